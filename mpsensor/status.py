@@ -8,13 +8,13 @@ return codes into :class:`Status`, in the manner of cvxpy's per-solver
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from enum import Enum
+from enum import StrEnum
 from typing import Any
 
 __all__ = ["SolverStats", "Status"]
 
 
-class Status(str, Enum):
+class Status(StrEnum):
     """Outcome of a numerical solve.
 
     ``OPTIMAL`` and ``OPTIMAL_INACCURATE`` are the only statuses whose result

@@ -1,0 +1,854 @@
+r"""Track coverage :math:`P_S^k(\mathcal X)` (sec. 3.1, Theorem 3.6) and its gains.
+
+The probability that a straight target track is detected by at least ``k``
+sensors of a network of disks :math:`\mathcal D(p_i, r_i)` in the square
+:math:`\mathcal S = [0, L]^2`.
+
+Track model
+    ``"paper"`` (default, sec. 3.1 / App. B): the entry point :math:`b` is
+    uniform on the perimeter and the heading uniform on the inward
+    half-circle, i.e. the angle :math:`\theta'` between the heading and the
+    inward normal is uniform on :math:`(-\pi/2, \pi/2)`.
+    ``"isotropic"``: the motion-invariant line measure; the entry point is
+    uniform on the perimeter and :math:`\sin\theta'` is uniform on
+    :math:`(-1, 1)` (density :math:`\cos\theta'/2`).  By Crofton's formula a
+    line meeting :math:`\mathcal S` meets a disk inside it with probability
+    :math:`2\pi r / 4L`.
+Track geometry
+    ``"ray"`` (default, the paper's cones): the half-line from the entry
+    point; ``"chord"``: the segment inside :math:`\mathcal S`, which counts
+    disk :math:`i` only if it meets :math:`\mathcal D_i \cap \mathcal S`.
+    They differ only for disks that stick out of :math:`\mathcal S`.
+
+For an entry point :math:`b` the set of headings whose track meets disk
+:math:`i` is an interval, the *coverage cone* (3.4)-(3.6): centred on the
+direction of :math:`p_i - b` (via ``atan2``, erratum A1) with half-opening
+:math:`\arcsin(r_i / \lVert p_i - b\rVert)`, clipped to the inward
+half-circle (A3); if :math:`b` lies in the closed disk every inward heading
+counts (A2).  The *k-coverage measure* at :math:`b` is the measure of the
+headings that lie in at least ``k`` cones; it is computed by sorting the
+:math:`2N` endpoints (Klee's measure, ``method="sweep"``), which equals the
+union of the :math:`\binom Nk` k-subset cones of App. D
+(``method="cone_union"``) and the inclusion-exclusion of (3.10)
+(``method="inclusion_exclusion"``, errata A1-A3 fixed); the last two are slow
+reference implementations.
+
+Discretization of (3.10) with step ``boundary_step`` :math:`= \delta b`
+(DESIGN.md sec. 2, erratum A5): each corner is used exactly once, the left
+side at :math:`y = l\,\delta b`, the bottom at :math:`x = l\,\delta b`
+(frame :math:`F_S`), the right side at :math:`y = L - l\,\delta b` and the
+top at :math:`x = L - l\,\delta b` (frame :math:`F'_S`), with
+:math:`l = 1..L/\delta b` on the left and right and
+:math:`l = 0..L/\delta b - 1` on the bottom and top, weight
+:math:`\delta b / (4 \pi L)`.  Total coverage then gives exactly 1 and the
+value is exactly invariant under the 180-degree rotation of the square.
+``boundary_step=None`` gives the :math:`\delta b \to 0` limit by adaptive
+quadrature along each side.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from collections.abc import Callable
+from dataclasses import dataclass
+from itertools import combinations
+from typing import Literal, NamedTuple
+
+import numpy as np
+from scipy import integrate
+
+from mpsensor._checks import (
+    check_choice,
+    check_int,
+    check_points,
+    check_positive,
+    check_radii,
+)
+
+__all__ = [
+    "BoundaryIntercepts",
+    "CoverageProfile",
+    "MonteCarloEstimate",
+    "boundary_intercepts",
+    "coverage_gain",
+    "coverage_profile",
+    "track_coverage",
+    "track_coverage_montecarlo",
+]
+
+Model = Literal["paper", "isotropic"]
+Geometry = Literal["ray", "chord"]
+Method = Literal["sweep", "cone_union", "inclusion_exclusion"]
+
+MODELS: tuple[str, ...] = ("paper", "isotropic")
+GEOMETRIES: tuple[str, ...] = ("ray", "chord")
+METHODS: tuple[str, ...] = ("sweep", "cone_union", "inclusion_exclusion")
+
+#: Relative tolerance of the "entry point inside the closed disk" test, so
+#: that points on a circle computed in floating point count as on it.
+INSIDE_RTOL = 1e-12
+
+#: Largest number of k-subsets for ``method="inclusion_exclusion"`` (the
+#: literal formula has 2**m - 1 terms, erratum A6).
+MAX_INCLUSION_EXCLUSION_SUBSETS = 20
+
+# Exact inward normals of the four sides (left, bottom, right, top); exact
+# integers keep the 180-degree rotation symmetry exact in floating point.
+_NORMALS = np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0], [0.0, -1.0]])
+
+
+# --------------------------------------------------------------------------
+# Boundary discretization
+# --------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class BoundaryIntercepts:
+    """Entry points of the discretized perimeter (corner rule of DESIGN.md).
+
+    Attributes
+    ----------
+    points : ndarray, shape (n_b, 2)
+        Entry points :math:`b` on the perimeter, metres.  ``n_b = 4 L / db``.
+    normals : ndarray, shape (n_b, 2)
+        Inward unit normal of the side each point belongs to.
+    side_index : ndarray of int, shape (n_b,)
+        0 left (:math:`x = 0`), 1 bottom, 2 right, 3 top.
+    weight : float
+        Probability weight of one intercept, ``db / (4 L) = 1 / n_b``; the
+        coverage is ``sum(fraction) / n_b``.
+    """
+
+    points: np.ndarray
+    normals: np.ndarray
+    side_index: np.ndarray
+    weight: float
+
+
+def _steps_per_side(side: float, boundary_step: float) -> int:
+    n = round(side / boundary_step)
+    if n < 1 or abs(side / boundary_step - n) > 1e-9 * max(1.0, side / boundary_step):
+        raise ValueError(
+            f"boundary_step: must divide side={side!r} into an integer number of steps, "
+            f"got {boundary_step!r}"
+        )
+    return n
+
+
+def boundary_intercepts(side: float, boundary_step: float) -> BoundaryIntercepts:
+    """Discretize the perimeter of ``[0, side]^2`` with step ``boundary_step``.
+
+    Parameters
+    ----------
+    side : float
+        Side length :math:`L` of the square, metres.
+    boundary_step : float
+        Step :math:`\\delta b`, metres; must divide ``side``.
+
+    Returns
+    -------
+    BoundaryIntercepts
+        ``4 * side / boundary_step`` intercepts, each corner exactly once.
+    """
+    side = check_positive("side", side)
+    boundary_step = check_positive("boundary_step", boundary_step)
+    n = _steps_per_side(side, boundary_step)
+    db = side / n
+    up = np.arange(1, n + 1) * db  # l = 1..n
+    across = np.arange(0, n) * db  # l = 0..n-1
+    zeros = np.zeros(n)
+    full = np.full(n, side)
+    points = np.concatenate(
+        [
+            np.column_stack([zeros, up]),  # left:   (0, l db)
+            np.column_stack([across, zeros]),  # bottom: (l db, 0)
+            np.column_stack([full, side - up]),  # right:  (L, L - l db)
+            np.column_stack([side - across, full]),  # top:    (L - l db, L)
+        ]
+    )
+    side_index = np.repeat(np.arange(4), n)
+    return BoundaryIntercepts(points, _NORMALS[side_index], side_index, db / (4.0 * side))
+
+
+# --------------------------------------------------------------------------
+# Coverage cones
+# --------------------------------------------------------------------------
+
+
+def _half_range(model: str) -> float:
+    """Half-length of the heading coordinate: pi/2 (angle) or 1 (sine)."""
+    return math.pi / 2 if model == "paper" else 1.0
+
+
+def _to_frame(points: np.ndarray, normals: np.ndarray, centres: np.ndarray):
+    """Components of ``centres - points`` along the inward normal and its left
+    perpendicular.  ``points``/``normals`` (n_b, 2), ``centres`` (n_b|1, N, 2)."""
+    vx = centres[..., 0] - points[:, None, 0]
+    vy = centres[..., 1] - points[:, None, 1]
+    nx = normals[:, None, 0]
+    ny = normals[:, None, 1]
+    return vx * nx + vy * ny, vy * nx - vx * ny
+
+
+def _angles_in_frame(points, normals, pts):
+    """Angle relative to the inward normal of ``pts - points``; pts (n_b, N, C, 2)."""
+    vx = pts[..., 0] - points[:, None, None, 0]
+    vy = pts[..., 1] - points[:, None, None, 1]
+    nx = normals[:, None, None, 0]
+    ny = normals[:, None, None, 1]
+    return np.arctan2(vy * nx - vx * ny, vx * nx + vy * ny)
+
+
+def _cone_angles(
+    points: np.ndarray,
+    normals: np.ndarray,
+    centres: np.ndarray,
+    radii: np.ndarray,
+    side: float,
+    geometry: str,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Clipped coverage cones as angle intervals relative to the inward normal.
+
+    Parameters
+    ----------
+    points, normals : ndarray, shape (n_b, 2)
+    centres : ndarray, shape (n_b, N, 2) or (1, N, 2)
+    radii : ndarray, shape (N,) or (n_b, N)
+    side : float
+    geometry : {"ray", "chord"}
+
+    Returns
+    -------
+    lo, hi : ndarray, shape (n_b, N)
+        Interval endpoints in ``[-pi/2, pi/2]``; an empty cone has ``lo == hi``.
+    """
+    half = math.pi / 2
+    vn, vt = _to_frame(points, normals, centres)
+    d = np.sqrt(vn * vn + vt * vt)  # (hypot is ~15x slower here)
+    inside = d <= radii * (1.0 + INSIDE_RTOL)
+    if geometry == "ray":
+        phi = np.arctan2(vt, vn)
+        with np.errstate(divide="ignore"):
+            alpha = np.divide(radii, d)
+        np.minimum(alpha, 1.0, out=alpha)
+        np.arcsin(alpha, out=alpha)
+        lo = np.subtract(phi, alpha)
+        np.maximum(lo, -half, out=lo)
+        hi = np.add(phi, alpha, out=phi)
+        np.minimum(hi, half, out=hi)
+    else:
+        lo, hi = _chord_cone_angles(points, normals, centres, radii, side, d)
+    np.minimum(lo, hi, out=lo)  # an empty cone becomes lo == hi
+    lo[inside] = -half
+    hi[inside] = half
+    return lo, hi
+
+
+def _chord_cone_angles(points, normals, centres, radii, side, d):
+    """Directions from ``b`` to the convex set ``D_i ∩ S`` (``geometry="chord"``).
+
+    The extreme directions are attained at tangent points of the circle that
+    lie in S, at intersections of the circle with the sides of S, or at corners
+    of S inside the disk; the interval is [min, max] of their angles.
+    """
+    n_b = points.shape[0]
+    centres = np.broadcast_to(centres, (n_b, centres.shape[1], 2))
+    r = np.broadcast_to(radii, centres.shape[:2])
+    px, py = centres[..., 0], centres[..., 1]
+    tol = 1e-12 * side
+    cands = []
+    # Tangent points from b: b + sqrt(d^2 - r^2) * direction(phi +- alpha).
+    bx = points[:, None, 0]
+    by = points[:, None, 1]
+    vx, vy = px - bx, py - by
+    with np.errstate(divide="ignore", invalid="ignore"):  # d = 0: b is inside anyway
+        sin_a = np.minimum(r / d, 1.0)
+        cos_a = np.sqrt(1.0 - sin_a**2)
+        ux, uy = vx / d, vy / d
+        t = d * cos_a
+        for sgn in (1.0, -1.0):
+            dx = ux * cos_a - sgn * uy * sin_a
+            dy = uy * cos_a + sgn * ux * sin_a
+            cands.append(np.stack([bx + t * dx, by + t * dy], axis=-1))
+    # Circle / side-line intersections.
+    for axis, value in ((0, 0.0), (0, side), (1, 0.0), (1, side)):
+        c_axis = centres[..., axis]
+        c_other = centres[..., 1 - axis]
+        with np.errstate(invalid="ignore"):
+            h = np.sqrt(r**2 - (c_axis - value) ** 2)
+        for sgn in (1.0, -1.0):
+            pt = np.empty(centres.shape)
+            pt[..., axis] = value
+            pt[..., 1 - axis] = c_other + sgn * h
+            cands.append(pt)
+    # Corners of S inside the disk.
+    for cx, cy in ((0.0, 0.0), (side, 0.0), (side, side), (0.0, side)):
+        pt = np.empty(centres.shape)
+        pt[..., 0] = cx
+        pt[..., 1] = cy
+        ok = np.hypot(px - cx, py - cy) <= r * (1.0 + INSIDE_RTOL)
+        pt[~ok] = np.nan
+        cands.append(pt)
+    pts = np.stack(cands, axis=2)  # (n_b, N, 14, 2)
+    valid = (
+        np.isfinite(pts).all(axis=-1)
+        & (pts[..., 0] >= -tol)
+        & (pts[..., 0] <= side + tol)
+        & (pts[..., 1] >= -tol)
+        & (pts[..., 1] <= side + tol)
+    )
+    ang = _angles_in_frame(points, normals, np.where(valid[..., None], pts, 0.0))
+    ang = np.clip(ang, -math.pi / 2, math.pi / 2)
+    lo = np.where(valid, ang, np.inf).min(axis=2)
+    hi = np.where(valid, ang, -np.inf).max(axis=2)
+    none = ~valid.any(axis=2)
+    lo = np.where(none, 0.0, lo)
+    hi = np.where(none, 0.0, hi)
+    return lo, hi
+
+
+def _cones(points, normals, centres, radii, side, geometry, model):
+    """Cones in the model's heading coordinate: angle (paper) or sine (isotropic)."""
+    lo, hi = _cone_angles(points, normals, centres, radii, side, geometry)
+    if model == "isotropic":
+        return np.sin(lo), np.sin(hi)
+    return lo, hi
+
+
+# --------------------------------------------------------------------------
+# k-coverage measure at each intercept
+# --------------------------------------------------------------------------
+
+
+def _sweep_measure(lo: np.ndarray, hi: np.ndarray, k: int) -> np.ndarray:
+    """Measure of the points covered by >= k intervals, per row (Klee's sweep)."""
+    n = lo.shape[1]
+    if k > n:
+        return np.zeros(lo.shape[0])
+    ends = np.concatenate([lo, hi], axis=1)
+    order = np.argsort(ends, axis=1)
+    ends = np.take_along_axis(ends, order, axis=1)
+    count = np.cumsum(np.where(order < n, 1, -1), axis=1)[:, :-1]
+    return np.sum(np.diff(ends, axis=1) * (count >= k), axis=1)
+
+
+def _union_length(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """Length of the union of intervals per row (Klee 1977: sort and merge)."""
+    order = np.argsort(lo, axis=1)
+    lo = np.take_along_axis(lo, order, axis=1)
+    hi = np.take_along_axis(hi, order, axis=1)
+    reach = np.maximum.accumulate(hi, axis=1)
+    prev = np.concatenate([np.full((lo.shape[0], 1), -np.inf), reach[:, :-1]], axis=1)
+    return np.sum(np.maximum(hi - np.maximum(lo, prev), 0.0), axis=1)
+
+
+def _cone_union_measure(lo: np.ndarray, hi: np.ndarray, k: int) -> np.ndarray:
+    """App. D: union of the C(N, k) k-subset cones (D.1), each the intersection
+    of k cones (Prop. 3.5), measured by Klee's algorithm.  Slow reference."""
+    n = lo.shape[1]
+    if k > n:
+        return np.zeros(lo.shape[0])
+    subsets = np.array(list(combinations(range(n), k)), dtype=np.intp)
+    out = np.empty(lo.shape[0])
+    rows = max(1, 2_000_000 // (len(subsets) * k))
+    for s in range(0, lo.shape[0], rows):
+        lo_k = lo[s : s + rows][:, subsets].max(axis=2)
+        hi_k = hi[s : s + rows][:, subsets].min(axis=2)
+        hi_k = np.maximum(hi_k, lo_k)  # empty k-coverage cone
+        out[s : s + rows] = _union_length(lo_k, hi_k)
+    return out
+
+
+def _inclusion_exclusion_measure(lo: np.ndarray, hi: np.ndarray, k: int) -> np.ndarray:
+    """Eq. (3.10)/(B.3) literally: sum over all non-empty collections J of
+    k-subsets of (-1)^(|J|+1) psi(union of J), psi the opening angle of the
+    p-coverage cone of the union (Prop. 3.5).  Terms with the same union are
+    grouped (same value); 2**C(N,k) - 1 terms, tiny N only."""
+    n = lo.shape[1]
+    if k > n:
+        return np.zeros(lo.shape[0])
+    subsets = list(combinations(range(n), k))
+    m = len(subsets)
+    if m > MAX_INCLUSION_EXCLUSION_SUBSETS:
+        raise ValueError(
+            f"method: 'inclusion_exclusion' needs C(N, k) <= {MAX_INCLUSION_EXCLUSION_SUBSETS} "
+            f"(it has 2**C(N, k) - 1 terms), got C({n}, {k}) = {m}; use method='sweep'"
+        )
+    masks = np.array([sum(1 << i for i in s) for s in subsets], dtype=np.int64)
+    union = np.zeros(1, dtype=np.int64)
+    sign = np.full(1, -1, dtype=np.int64)  # (-1)^(|J|+1) for J empty: -1
+    for j in range(m):  # collections as bit patterns, built by doubling
+        union = np.concatenate([union, union | masks[j]])
+        sign = np.concatenate([sign, -sign])
+    union, sign = union[1:], sign[1:]
+    distinct, inverse = np.unique(union, return_inverse=True)
+    coef = np.zeros(len(distinct), dtype=np.int64)
+    np.add.at(coef, inverse, sign)
+    keep = coef != 0
+    distinct, coef = distinct[keep], coef[keep]
+    member = ((distinct[:, None] >> np.arange(n)[None, :]) & 1).astype(bool)  # (u, n)
+    lo_u = np.where(member[None], lo[:, None, :], -np.inf).max(axis=2)
+    hi_u = np.where(member[None], hi[:, None, :], np.inf).min(axis=2)
+    psi = np.maximum(hi_u - lo_u, 0.0)
+    return psi @ coef.astype(float)
+
+
+_MEASURES: dict[str, Callable[[np.ndarray, np.ndarray, int], np.ndarray]] = {
+    "sweep": _sweep_measure,
+    "cone_union": _cone_union_measure,
+    "inclusion_exclusion": _inclusion_exclusion_measure,
+}
+
+
+# --------------------------------------------------------------------------
+# Public evaluators
+# --------------------------------------------------------------------------
+
+
+def _check_common(positions, radii, side, k, model, geometry):
+    positions = check_points("positions", positions)
+    radii = check_radii("radii", radii, positions.shape[0])
+    side = check_positive("side", side)
+    k = check_int("k", k, minimum=1)
+    check_choice("model", model, MODELS)
+    check_choice("geometry", geometry, GEOMETRIES)
+    return positions, radii, side, k
+
+
+@dataclass(frozen=True)
+class CoverageProfile:
+    """k-coverage per intercept.
+
+    Attributes
+    ----------
+    intercepts : BoundaryIntercepts
+    fraction : ndarray, shape (n_b,)
+        Probability that a track entering at each intercept (heading drawn
+        from the model) is detected by at least ``k`` sensors.
+    value : float
+        :math:`P_S^k` = ``fraction.sum() / n_b``.
+    model, geometry : str
+    """
+
+    intercepts: BoundaryIntercepts
+    fraction: np.ndarray
+    value: float
+    model: str
+    geometry: str
+
+
+def _fractions(points, normals, positions, radii, side, k, model, geometry, method):
+    lo, hi = _cones(points, normals, positions[None], radii, side, geometry, model)
+    return _MEASURES[method](lo, hi, k) / (2.0 * _half_range(model))
+
+
+def coverage_profile(
+    positions: np.ndarray,
+    radii: float | np.ndarray,
+    side: float,
+    k: int,
+    *,
+    boundary_step: float,
+    model: Model = "paper",
+    geometry: Geometry = "ray",
+    method: Method = "sweep",
+) -> CoverageProfile:
+    """k-coverage of every intercept of the discretized perimeter.
+
+    Parameters are those of :func:`track_coverage` (``boundary_step`` must be
+    a number here).
+
+    Returns
+    -------
+    CoverageProfile
+    """
+    positions, radii, side, k = _check_common(positions, radii, side, k, model, geometry)
+    check_choice("method", method, METHODS)
+    ib = boundary_intercepts(side, boundary_step)
+    frac = _fractions(ib.points, ib.normals, positions, radii, side, k, model, geometry, method)
+    return CoverageProfile(ib, frac, float(frac.sum() / len(frac)), model, geometry)
+
+
+def track_coverage(
+    positions: np.ndarray,
+    radii: float | np.ndarray,
+    side: float,
+    k: int,
+    *,
+    boundary_step: float | None,
+    model: Model = "paper",
+    geometry: Geometry = "ray",
+    method: Method = "sweep",
+) -> float:
+    r"""Probability :math:`P_S^k` that a track is detected by at least ``k`` sensors.
+
+    Parameters
+    ----------
+    positions : array_like, shape (N, 2)
+        Sensor positions (disk centres), metres.
+    radii : float or array_like, shape (N,)
+        Sensing radii, metres (heterogeneous radii allowed).
+    side : float
+        Side :math:`L` of the square workspace :math:`[0, L]^2`, metres.
+    k : int
+        Required number of detections, ``k >= 1``; ``k > N`` gives 0.
+    boundary_step : float or None
+        Discretization step :math:`\delta b` of the perimeter (metres, must
+        divide ``side``): the value is exact for that discretization of
+        (3.10).  ``None`` gives the :math:`\delta b \to 0` limit by adaptive
+        quadrature (``scipy.integrate.quad``, absolute error ~1e-10).
+    model : {"paper", "isotropic"}
+        Track model (see the module docstring).
+    geometry : {"ray", "chord"}
+        Track geometry (see the module docstring).
+    method : {"sweep", "cone_union", "inclusion_exclusion"}
+        ``"sweep"`` (fast, O(N log N) per intercept); the paper's union of
+        k-subset cones (App. D); the literal inclusion-exclusion of (3.10)
+        (needs ``C(N, k) <= 20``).  All give the same value up to rounding.
+
+    Returns
+    -------
+    float
+        :math:`P_S^k \in [0, 1]`.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from mpsensor.coverage import track_coverage
+    >>> p = track_coverage([[5.0, 5.0]], 1.0, 10.0, 1, boundary_step=None,
+    ...                    model="isotropic")
+    >>> round(p, 6), round(2 * np.pi * 1.0 / 40.0, 6)   # Crofton
+    (0.15708, 0.15708)
+    """
+    positions, radii, side, k = _check_common(positions, radii, side, k, model, geometry)
+    check_choice("method", method, METHODS)
+    if boundary_step is None:
+        return _coverage_limit(positions, radii, side, k, model, geometry, method)[0]
+    ib = boundary_intercepts(side, boundary_step)
+    frac = _fractions(ib.points, ib.normals, positions, radii, side, k, model, geometry, method)
+    return float(frac.sum() / len(frac))  # weight db / (4L) = 1 / n_b
+
+
+def _side_breakpoints(positions, radii, side, s_index):
+    """Arc-length positions on side ``s_index`` where a circle crosses the side
+    line (the k-coverage measure jumps there)."""
+    axis, value = {0: (0, 0.0), 1: (1, 0.0), 2: (0, side), 3: (1, side)}[s_index]
+    off = positions[:, axis] - value
+    along = positions[:, 1 - axis]
+    h2 = radii**2 - off**2
+    ok = h2 >= 0
+    h = np.sqrt(np.where(ok, h2, 0.0))
+    pts = np.concatenate([(along - h)[ok], (along + h)[ok]])
+    pts = pts[(pts > 0) & (pts < side)]
+    return np.unique(pts)
+
+
+def _coverage_limit(positions, radii, side, k, model, geometry, method):
+    """The db -> 0 limit: (1 / 4L) * sum over sides of the integral of the
+    detected fraction along the side.  Returns (value, abs error estimate)."""
+    total = 0.0
+    err = 0.0
+    for s_index in range(4):
+        normal = _NORMALS[s_index : s_index + 1]
+
+        def point(s, s_index=s_index):
+            return {
+                0: (0.0, s),
+                1: (s, 0.0),
+                2: (side, s),
+                3: (s, side),
+            }[s_index]
+
+        def f(s, normal=normal, point=point):
+            b = np.array([point(s)])
+            return float(
+                _fractions(b, normal, positions, radii, side, k, model, geometry, method)[0]
+            )
+
+        bps = _side_breakpoints(positions, radii, side, s_index)
+        with warnings.catch_warnings():
+            # QUADPACK warns when rounding stops it short of the (tight)
+            # tolerance; the error estimate is returned either way.
+            warnings.simplefilter("ignore", integrate.IntegrationWarning)
+            value, e = integrate.quad(
+                f,
+                0.0,
+                side,
+                points=bps if len(bps) else None,
+                epsabs=1e-10 * side,
+                epsrel=1e-10,
+                limit=max(200, 4 * len(bps) + 50),
+            )
+        total += value
+        err += e
+    return total / (4.0 * side), err / (4.0 * side)
+
+
+def coverage_gain(
+    positions: np.ndarray,
+    radii: float | np.ndarray,
+    side: float,
+    k: int,
+    sensor: int,
+    candidates: np.ndarray,
+    *,
+    boundary_step: float,
+    model: Model = "paper",
+    geometry: Geometry = "ray",
+) -> np.ndarray:
+    r"""Change of :math:`P_S^k` if sensor ``sensor`` moved to each candidate.
+
+    With the other :math:`N-1` sensors fixed, the headings covered by at
+    least ``k`` sensors are those covered by ``>= k`` others plus those
+    covered by exactly ``k-1`` others *and* by sensor ``i``.  So per
+    intercept the set :math:`E_{k-1}` where exactly ``k-1`` others cover is
+    precomputed once (as a cumulative measure), and the gain of a candidate
+    disk is its cone's overlap with :math:`E_{k-1}` minus that of the
+    sensor's current cone: the gain (3.11) of moving the sensor.
+
+    Parameters
+    ----------
+    positions : array_like, shape (N, 2)
+        Current sensor positions, metres.
+    radii : float or array_like, shape (N,)
+        Sensing radii; the moved sensor keeps its radius.
+    side : float
+        Side of the square, metres.
+    k : int
+        Required detections, ``k >= 1``.
+    sensor : int
+        Index of the sensor that moves, ``0 <= sensor < N``.
+    candidates : array_like, shape (M, 2)
+        Candidate positions, metres.
+    boundary_step : float
+        Discretization step (must divide ``side``); the gain is exact for it.
+    model, geometry : str
+        As in :func:`track_coverage`.
+
+    Returns
+    -------
+    ndarray, shape (M,)
+        ``track_coverage(moved) - track_coverage(positions)`` for each
+        candidate (same ``boundary_step``, model and geometry), to rounding.
+    """
+    positions, radii, side, k = _check_common(positions, radii, side, k, model, geometry)
+    n = positions.shape[0]
+    sensor = check_int("sensor", sensor, minimum=0)
+    if sensor >= n:
+        raise ValueError(f"sensor: must be < the number of sensors ({n}), got {sensor}")
+    candidates = check_points("candidates", candidates)
+    if boundary_step is None:
+        raise ValueError("boundary_step: coverage_gain needs a number (the step), got None")
+    ib = boundary_intercepts(side, boundary_step)
+    a = _half_range(model)
+    others = np.delete(np.arange(n), sensor)
+    r_i = radii[sensor]
+    m = candidates.shape[0]
+    # Rows (intercepts) outer, so each block's lookup tables stay in cache;
+    # candidates inner in chunks bounding the temporaries.
+    rows = 8
+    cols = max(256, 2_000_000 // rows // max(1, 14 if geometry == "chord" else 1))
+    total = np.zeros(m)
+    old = 0.0
+    for s in range(0, len(ib.points), rows):
+        pts, nrm = ib.points[s : s + rows], ib.normals[s : s + rows]
+        lo, hi = _cones(pts, nrm, positions[None, others], radii[others], side, geometry, model)
+        table = _ExactlyCovered(lo, hi, k - 1, a)
+        o_lo, o_hi = _cones(
+            pts, nrm, positions[None, [sensor]], radii[[sensor]], side, geometry, model
+        )
+        old += float((table(o_hi) - table(o_lo)).sum())
+        for c in range(0, m, cols):
+            cand = candidates[c : c + cols]
+            c_lo, c_hi = _cones(
+                pts, nrm, cand[None], np.full(len(cand), r_i), side, geometry, model
+            )
+            total[c : c + cols] += (table(c_hi) - table(c_lo)).sum(axis=0)
+    return (total - old) * (ib.weight / (2.0 * a))
+
+
+class _ExactlyCovered:
+    """Cumulative measure F_b(x) = |E_b ∩ [-a, x]| of the set E_b where exactly
+    ``j`` of the given intervals overlap, for a block of rows b.
+
+    F_b is piecewise linear with slope 0 or 1 and breakpoints at the interval
+    endpoints.  It is evaluated exactly but fast: a uniform grid of G cells
+    stores F and the slope at each node; a query in a cell without a
+    breakpoint is one multiply-add, and the few queries that fall in a cell
+    containing a breakpoint go through an exact binary search.  (numpy's
+    searchsorted alone costs ~50 ns per query here: the grid makes the
+    10,000-candidate gain several times faster.)
+    """
+
+    def __init__(self, lo: np.ndarray, hi: np.ndarray, j: int, a: float, cells: int = 4096):
+        r, n = lo.shape
+        ends = np.concatenate([np.full((r, 1), -a), lo, hi, np.full((r, 1), a)], axis=1)
+        delta = np.zeros(ends.shape)
+        delta[:, 1 : n + 1] = 1.0
+        delta[:, n + 1 : 2 * n + 1] = -1.0
+        order = np.argsort(ends, axis=1, kind="stable")
+        xs = np.take_along_axis(ends, order, axis=1)
+        count = np.cumsum(np.take_along_axis(delta, order, axis=1), axis=1)
+        slope = (count[:, :-1] == j).astype(float)
+        cum = np.concatenate(
+            [np.zeros((r, 1)), np.cumsum(np.diff(xs, axis=1) * slope, axis=1)], axis=1
+        )
+        self.a, self.rows, self.width = a, r, xs.shape[1]
+        self.xs, self.cum, self.slope = xs, cum, slope
+        self.cells = cells
+        self.h = 2.0 * a / cells
+        nodes = -a + self.h * np.arange(cells)  # left end of each cell
+        # Histogram of breakpoints per cell; j = index of the last breakpoint
+        # at or before the cell gives the slope and F at the cell's left node
+        # wherever no breakpoint lies inside the cell.
+        u = (xs + a) * (1.0 / self.h)
+        flat = np.arange(r)[:, None] * cells
+        c = np.clip(u.astype(np.intp), 0, cells - 1)
+        hist = np.bincount((c + flat).ravel(), minlength=r * cells).reshape(r, cells)
+        jc = np.clip(np.cumsum(hist, axis=1) - 1, 0, self.width - 2)
+        s_cell = np.take_along_axis(slope, jc, axis=1)
+        f_node = np.take_along_axis(cum, jc, axis=1) + s_cell * (
+            nodes[None, :] - np.take_along_axis(xs, jc, axis=1)
+        )
+        # S = NaN marks a cell with a breakpoint strictly inside (both
+        # neighbours when a breakpoint is within rounding of a node); its
+        # queries take the exact search.  The outer ends -a, a are nodes.
+        mark = np.zeros(r * cells, dtype=bool)
+        for eps in (-1e-9, 1e-9):
+            g = np.clip((u[:, 1:-1] + eps).astype(np.intp), 0, cells - 1)
+            mark[(g + flat).ravel()] = True
+        s = np.where(mark.reshape(r, cells), np.nan, s_cell)
+        self.a_cell = (f_node - s * nodes[None, :]).ravel()
+        self.s_flat = s.ravel()
+        self.row_base = flat
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        """F_b(x) for queries ``x`` of shape (rows, M) in [-a, a]."""
+        g = ((x + self.a) * (1.0 / self.h)).astype(np.intp)  # x >= -a: trunc = floor
+        np.clip(g, 0, self.cells - 1, out=g)
+        g += self.row_base[: x.shape[0]]
+        f = np.take(self.s_flat, g)
+        f *= x
+        f += np.take(self.a_cell, g)
+        slow = np.isnan(f)
+        if slow.any():
+            ri, ci = np.nonzero(slow)
+            xq = x[ri, ci]
+            span = 4.0 * self.a
+            xp = (self.xs + np.arange(self.rows)[:, None] * span).ravel()
+            jj = np.searchsorted(xp, xq + ri * span, side="right") - 1 - ri * self.width
+            jj = np.clip(jj, 0, self.width - 2)
+            f[ri, ci] = self.cum[ri, jj] + self.slope[ri, jj] * (xq - self.xs[ri, jj])
+        return f
+
+
+# --------------------------------------------------------------------------
+# Monte Carlo
+# --------------------------------------------------------------------------
+
+
+class MonteCarloEstimate(NamedTuple):
+    """Monte Carlo estimate of :math:`P_S^k`.
+
+    Attributes
+    ----------
+    estimate : float
+        Fraction of sampled tracks detected by at least ``k`` sensors.
+    stderr : float
+        Its standard error, ``sqrt(p (1 - p) / n_tracks)``.
+    """
+
+    estimate: float
+    stderr: float
+
+
+def track_coverage_montecarlo(
+    positions: np.ndarray,
+    radii: float | np.ndarray,
+    side: float,
+    k: int,
+    *,
+    n_tracks: int,
+    rng: np.random.Generator | int | None = None,
+    model: Model = "paper",
+    geometry: Geometry = "ray",
+    boundary_step: float | None = None,
+    chunk: int = 200_000,
+) -> MonteCarloEstimate:
+    """Estimate :math:`P_S^k` by sampling tracks and testing them against the disks.
+
+    Independent of the cone construction: each sampled track (entry point and
+    heading drawn from ``model``) is tested directly, a disk counting when
+    its distance to the ray (``geometry="ray"``) or to the chord inside S
+    (``"chord"``) is at most its radius.
+
+    Parameters
+    ----------
+    positions, radii, side, k, model, geometry
+        As in :func:`track_coverage`.
+    n_tracks : int
+        Number of sampled tracks.
+    rng : numpy.random.Generator, int or None
+        Random source (seed); ``None`` draws a fresh seed.
+    boundary_step : float or None
+        ``None`` (default) samples entry points uniformly on the continuous
+        perimeter (compare with ``track_coverage(..., boundary_step=None)``);
+        a step samples uniformly among the discretized intercepts, so the
+        estimate converges to the discretized value.
+    chunk : int
+        Tracks per vectorized block.
+
+    Returns
+    -------
+    MonteCarloEstimate
+        ``(estimate, stderr)``.
+    """
+    positions, radii, side, k = _check_common(positions, radii, side, k, model, geometry)
+    n_tracks = check_int("n_tracks", n_tracks, minimum=1)
+    chunk = check_int("chunk", chunk, minimum=1)
+    rng = np.random.default_rng(rng)
+    if boundary_step is not None:
+        ib = boundary_intercepts(side, boundary_step)
+    hits_k = 0
+    done = 0
+    while done < n_tracks:
+        m = min(chunk, n_tracks - done)
+        if boundary_step is None:
+            s_index = rng.integers(0, 4, size=m)
+            u = rng.uniform(0.0, side, size=m)
+            b = np.empty((m, 2))
+            b[:, 0] = np.select([s_index == 0, s_index == 2], [0.0, side], u)
+            b[:, 1] = np.select([s_index == 1, s_index == 3], [0.0, side], u)
+            normal = _NORMALS[s_index]
+        else:
+            idx = rng.integers(0, len(ib.points), size=m)
+            b = ib.points[idx]
+            normal = ib.normals[idx]
+        if model == "paper":
+            rel = rng.uniform(-math.pi / 2, math.pi / 2, size=m)
+        else:
+            rel = np.arcsin(rng.uniform(-1.0, 1.0, size=m))
+        base = np.arctan2(normal[:, 1], normal[:, 0])
+        dx, dy = np.cos(base + rel), np.sin(base + rel)
+        if geometry == "ray":
+            t_max = np.full(m, np.inf)
+        else:
+            t_max = _exit_distance(b, dx, dy, side)
+        vx = positions[None, :, 0] - b[:, None, 0]
+        vy = positions[None, :, 1] - b[:, None, 1]
+        t = np.clip(vx * dx[:, None] + vy * dy[:, None], 0.0, t_max[:, None])
+        dist = np.hypot(vx - t * dx[:, None], vy - t * dy[:, None])
+        hits = (dist <= radii[None, :] * (1.0 + INSIDE_RTOL)).sum(axis=1)
+        hits_k += int((hits >= k).sum())
+        done += m
+    p = hits_k / n_tracks
+    return MonteCarloEstimate(p, math.sqrt(p * (1.0 - p) / n_tracks))
+
+
+def _exit_distance(b, dx, dy, side):
+    """Distance from ``b`` along (dx, dy) to the boundary of S (>= 0)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        tx = np.where(dx > 0, (side - b[:, 0]) / dx, np.where(dx < 0, -b[:, 0] / dx, np.inf))
+        ty = np.where(dy > 0, (side - b[:, 1]) / dy, np.where(dy < 0, -b[:, 1] / dy, np.inf))
+    return np.maximum(np.minimum(tx, ty), 0.0)

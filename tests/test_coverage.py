@@ -1,0 +1,392 @@
+"""Tests of mpsensor.coverage against independent references.
+
+References used (none comes from the code under test):
+- Crofton's formula: under the isotropic line measure a line meeting the
+  square S meets a disk inside S with probability 2 pi r / (4 L).
+- For one disk strictly inside S (paper model, ray geometry) the cone at an
+  entry point b has opening 2 asin(r / |p - b|); the tests integrate that
+  closed form with scipy (limit) or sum it over intercepts they build
+  themselves with the corner rule of DESIGN.md (discretized value).
+- Monte Carlo over sampled tracks, tested directly against the disks
+  (point-to-ray / point-to-segment distance), within 4 standard errors.
+- Total coverage, monotonicity, symmetry and [0, 1] invariants.
+"""
+
+from __future__ import annotations
+
+import doctest
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy import integrate
+
+import mpsensor.coverage as cov
+from mpsensor.bounds import boundary_configuration
+from mpsensor.coverage import (
+    boundary_intercepts,
+    coverage_gain,
+    coverage_profile,
+    track_coverage,
+    track_coverage_montecarlo,
+)
+
+L = 10.0
+
+
+def _corner_rule_points(side, n):
+    """Intercepts of DESIGN.md sec. 2, built independently of the module."""
+    db = side / n
+    pts = []
+    pts += [(0.0, i * db) for i in range(1, n + 1)]
+    pts += [(i * db, 0.0) for i in range(0, n)]
+    pts += [(side, side - i * db) for i in range(1, n + 1)]
+    pts += [(side - i * db, side) for i in range(0, n)]
+    return np.array(pts)
+
+
+# ---------------------------------------------------------------- references
+
+
+@pytest.mark.parametrize(
+    "centre, radius",
+    [((5.0, 5.0), 1.0), ((2.0, 7.5), 1.5), ((8.0, 3.0), 0.4), ((5.0, 5.0), 4.9)],
+)
+def test_crofton_isotropic_single_disk(centre, radius):
+    value = track_coverage([centre], radius, L, 1, boundary_step=None, model="isotropic")
+    assert value == pytest.approx(2 * math.pi * radius / (4 * L), abs=1e-9)
+
+
+@pytest.mark.parametrize("geometry", ["ray", "chord"])
+def test_crofton_discretized_converges(geometry):
+    exact = 2 * math.pi * 1.3 / (4 * L)
+    errs = [
+        abs(
+            track_coverage(
+                [[4.0, 6.0]], 1.3, L, 1, boundary_step=db, model="isotropic", geometry=geometry
+            )
+            - exact
+        )
+        for db in (1.0, 0.1, 0.01)
+    ]
+    assert errs[0] > errs[1] > errs[2]
+    assert errs[2] < 1e-5
+
+
+def _single_disk_paper_limit(p, r, side):
+    def side_integral(f):
+        return integrate.quad(f, 0, side, epsabs=1e-12, limit=200)[0]
+
+    px, py = p
+    total = 0.0
+    total += side_integral(lambda s: 2 * math.asin(r / math.hypot(px, py - s)))  # left
+    total += side_integral(lambda s: 2 * math.asin(r / math.hypot(px - s, py)))  # bottom
+    total += side_integral(lambda s: 2 * math.asin(r / math.hypot(side - px, py - s)))
+    total += side_integral(lambda s: 2 * math.asin(r / math.hypot(px - s, side - py)))
+    return total / (4 * math.pi * side)
+
+
+@pytest.mark.parametrize("centre, radius", [((5.0, 5.0), 1.0), ((3.0, 6.5), 2.0)])
+def test_paper_model_single_disk_limit_matches_closed_form_integral(centre, radius):
+    ref = _single_disk_paper_limit(centre, radius, L)
+    assert track_coverage([centre], radius, L, 1, boundary_step=None) == pytest.approx(
+        ref, abs=1e-9
+    )
+
+
+@pytest.mark.parametrize("n", [4, 10, 37])
+def test_paper_model_single_disk_discretized_matches_corner_rule_sum(n):
+    p, r = np.array([3.0, 6.5]), 2.0
+    pts = _corner_rule_points(L, n)
+    ref = sum(2 * math.asin(r / np.linalg.norm(p - b)) for b in pts) / (4 * math.pi * L) * (L / n)
+    assert track_coverage([p], r, L, 1, boundary_step=L / n) == pytest.approx(ref, abs=1e-14)
+
+
+def test_boundary_intercepts_corner_rule():
+    ib = boundary_intercepts(L, 2.5)
+    np.testing.assert_array_equal(ib.points, _corner_rule_points(L, 4))
+    corners = [(0, 0), (L, 0), (L, L), (0, L)]
+    for c in corners:  # every corner exactly once
+        assert np.sum(np.all(ib.points == c, axis=1)) == 1
+    assert ib.weight == pytest.approx(1 / len(ib.points))
+
+
+# ---------------------------------------------------------------- invariants
+
+
+@pytest.mark.parametrize("k", [1, 2, 3])
+@pytest.mark.parametrize("model", ["paper", "isotropic"])
+@pytest.mark.parametrize("geometry", ["ray", "chord"])
+def test_total_coverage_is_exactly_one(k, model, geometry):
+    # k copies of a disk that contains S: every track is seen k times.
+    positions = np.full((k, 2), L / 2)
+    for step in (L / 7, L / 40, None):
+        value = track_coverage(
+            positions, L, L, k, boundary_step=step, model=model, geometry=geometry
+        )
+        if step is None:
+            assert value == pytest.approx(1.0, abs=1e-12)
+        else:
+            assert value == 1.0
+
+
+@pytest.mark.parametrize("side, radius", [(10.0, 1.0), (10.0, 3.0), (12.0, 1.7), (100.0, 5.0)])
+def test_provable_boundary_layout_gives_total_two_coverage(side, radius):
+    positions = boundary_configuration(side, radius, layout="sides")
+    value = track_coverage(positions, radius, side, 2, boundary_step=side / 200)
+    assert value == pytest.approx(1.0, abs=1e-12)
+    # independent check: no sampled track is seen fewer than twice
+    est = track_coverage_montecarlo(positions, radius, side, 2, n_tracks=100_000, rng=3)
+    assert est.estimate == 1.0
+
+
+def test_k_larger_than_n_is_zero():
+    assert track_coverage([[5, 5], [6, 6]], 3.0, L, 3, boundary_step=0.5) == 0.0
+
+
+positions_st = st.lists(st.tuples(st.floats(0, L), st.floats(0, L)), min_size=1, max_size=5).map(
+    np.array
+)
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    positions=positions_st,
+    radii=st.lists(st.floats(0.2, 6.0), min_size=5, max_size=5),
+    k=st.integers(1, 3),
+    n=st.sampled_from([4, 5, 8]),
+    model=st.sampled_from(["paper", "isotropic"]),
+    geometry=st.sampled_from(["ray", "chord"]),
+)
+def test_sweep_equals_cone_union_equals_inclusion_exclusion(
+    positions, radii, k, n, model, geometry
+):
+    radii = np.array(radii[: len(positions)])
+    vals = [
+        track_coverage(
+            positions, radii, L, k, boundary_step=L / n, model=model, geometry=geometry, method=m
+        )
+        for m in ("sweep", "cone_union", "inclusion_exclusion")
+    ]
+    assert vals[1] == pytest.approx(vals[0], abs=1e-12)
+    assert vals[2] == pytest.approx(vals[0], abs=1e-12)
+    assert 0.0 <= vals[0] <= 1.0
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    positions=positions_st,
+    extra=st.tuples(st.floats(0, L), st.floats(0, L)),
+    r_extra=st.floats(0.1, 4.0),
+    k=st.integers(1, 4),
+    model=st.sampled_from(["paper", "isotropic"]),
+    geometry=st.sampled_from(["ray", "chord"]),
+)
+def test_monotone_when_a_sensor_is_added(positions, extra, r_extra, k, model, geometry):
+    radii = np.linspace(0.5, 2.5, len(positions))
+    kw = dict(boundary_step=0.5, model=model, geometry=geometry)
+    before = track_coverage(positions, radii, L, k, **kw)
+    after = track_coverage(np.vstack([positions, extra]), np.append(radii, r_extra), L, k, **kw)
+    assert after >= before - 1e-15
+    assert 0.0 <= before <= after <= 1.0
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    positions=positions_st,
+    k=st.integers(1, 3),
+    model=st.sampled_from(["paper", "isotropic"]),
+)
+def test_chord_never_exceeds_ray(positions, k, model):
+    radii = np.full(len(positions), 2.0)
+    prof_ray = coverage_profile(positions, radii, L, k, boundary_step=0.5, model=model)
+    prof_chord = coverage_profile(
+        positions, radii, L, k, boundary_step=0.5, model=model, geometry="chord"
+    )
+    assert np.all(prof_chord.fraction <= prof_ray.fraction + 1e-12)
+
+
+def test_chord_equals_ray_for_disks_inside_the_square():
+    positions = np.array([[2.0, 2.0], [5.0, 6.0], [7.5, 3.0], [3.0, 8.0]])
+    radii = np.array([1.0, 1.5, 0.8, 1.2])
+    for k in (1, 2, 3):
+        a = track_coverage(positions, radii, L, k, boundary_step=0.25)
+        b = track_coverage(positions, radii, L, k, boundary_step=0.25, geometry="chord")
+        assert a == pytest.approx(b, abs=1e-12)
+
+
+def _dyadic_config(rng, n):
+    return np.round(rng.uniform(0, L, (n, 2)) * 8) / 8, np.round(rng.uniform(0.5, 3, n) * 8) / 8
+
+
+@pytest.mark.parametrize("model", ["paper", "isotropic"])
+@pytest.mark.parametrize("geometry", ["ray", "chord"])
+def test_exact_invariance_under_180_degree_rotation(model, geometry):
+    rng = np.random.default_rng(11)
+    pos, radii = _dyadic_config(rng, 6)
+    rotated = L - pos  # exact for dyadic coordinates
+    for k in (1, 2, 3):
+        kw = dict(boundary_step=0.5, model=model, geometry=geometry)
+        a = track_coverage(pos, radii, L, k, **kw)
+        b = track_coverage(rotated, radii, L, k, **kw)
+        assert a == pytest.approx(b, abs=1e-14)
+
+
+@pytest.mark.parametrize(
+    "transform",
+    [
+        lambda p: np.column_stack([L - p[:, 1], p[:, 0]]),  # rotate 90 degrees
+        lambda p: np.column_stack([L - p[:, 0], p[:, 1]]),  # mirror x
+        lambda p: p[:, ::-1],  # mirror in the diagonal
+    ],
+)
+def test_invariance_under_square_symmetries(transform):
+    rng = np.random.default_rng(5)
+    pos, radii = _dyadic_config(rng, 5)
+    for k in (1, 2):
+        lim_a = track_coverage(pos, radii, L, k, boundary_step=None)
+        lim_b = track_coverage(transform(pos), radii, L, k, boundary_step=None)
+        assert lim_a == pytest.approx(lim_b, abs=1e-8)
+        # discretized: the corner rule breaks these symmetries by O(db)
+        d_a = track_coverage(pos, radii, L, k, boundary_step=0.05)
+        d_b = track_coverage(transform(pos), radii, L, k, boundary_step=0.05)
+        assert abs(d_a - d_b) < 0.05 / L
+
+
+def test_discretization_converges_to_the_limit():
+    rng = np.random.default_rng(2)
+    pos = rng.uniform(0, L, (6, 2))
+    radii = rng.uniform(0.8, 2.5, 6)
+    for k in (1, 2, 3):
+        lim = track_coverage(pos, radii, L, k, boundary_step=None)
+        errs = [
+            abs(track_coverage(pos, radii, L, k, boundary_step=db) - lim)
+            for db in (1.0, 0.1, 0.01, 0.001)
+        ]
+        assert errs[-1] < 2e-4
+        assert errs[-1] < errs[0]
+        assert max(errs[2:]) <= 0.02 * 0.01 / L * 100  # O(db) once resolved
+
+
+# ---------------------------------------------------------------- Monte Carlo
+
+
+@pytest.mark.parametrize("model", ["paper", "isotropic"])
+@pytest.mark.parametrize("geometry", ["ray", "chord"])
+def test_sweep_agrees_with_monte_carlo(model, geometry):
+    rng = np.random.default_rng(8)
+    pos = rng.uniform(0, L, (7, 2))
+    radii = rng.uniform(0.7, 2.5, 7)  # heterogeneous, some sticking out of S
+    for k, seed in ((1, 1), (2, 2), (3, 3)):
+        kw = dict(model=model, geometry=geometry)
+        disc = track_coverage(pos, radii, L, k, boundary_step=0.5, **kw)
+        mc = track_coverage_montecarlo(
+            pos, radii, L, k, n_tracks=200_000, rng=seed, boundary_step=0.5, **kw
+        )
+        assert abs(disc - mc.estimate) < 4 * mc.stderr
+        lim = track_coverage(pos, radii, L, k, boundary_step=None, **kw)
+        mc = track_coverage_montecarlo(pos, radii, L, k, n_tracks=200_000, rng=seed + 10, **kw)
+        assert abs(lim - mc.estimate) < 4 * mc.stderr
+
+
+def test_monte_carlo_is_deterministic_for_a_seed():
+    pos = [[3.0, 3.0], [6.0, 7.0]]
+    a = track_coverage_montecarlo(pos, 2.0, L, 1, n_tracks=5000, rng=42)
+    b = track_coverage_montecarlo(pos, 2.0, L, 1, n_tracks=5000, rng=np.random.default_rng(42))
+    assert a == b
+    assert 0 < a.stderr < 0.01
+
+
+# ---------------------------------------------------------------- gains
+
+
+@pytest.mark.parametrize("k", [1, 2, 3])
+@pytest.mark.parametrize("model", ["paper", "isotropic"])
+@pytest.mark.parametrize("geometry", ["ray", "chord"])
+def test_coverage_gain_equals_difference_of_full_evaluations(k, model, geometry):
+    rng = np.random.default_rng(100 + k)
+    pos = rng.uniform(0, L, (6, 2))
+    radii = rng.uniform(0.8, 2.5, 6)
+    cands = np.vstack([rng.uniform(-1, L + 1, (25, 2)), pos[2], pos[0]])
+    kw = dict(boundary_step=0.5, model=model, geometry=geometry)
+    gains = coverage_gain(pos, radii, L, k, 2, cands, **kw)
+    base = track_coverage(pos, radii, L, k, **kw)
+    for c, g in zip(cands, gains, strict=True):
+        moved = pos.copy()
+        moved[2] = c
+        assert g == pytest.approx(track_coverage(moved, radii, L, k, **kw) - base, abs=1e-12)
+    assert gains[-2] == pytest.approx(0.0, abs=1e-15)  # staying put
+
+
+def test_coverage_gain_single_sensor():
+    cands = np.array([[5.0, 5.0], [1.0, 1.0]])
+    g = coverage_gain([[2.0, 3.0]], 1.0, L, 1, 0, cands, boundary_step=0.5)
+    for c, gi in zip(cands, g, strict=True):
+        ref = track_coverage([c], 1.0, L, 1, boundary_step=0.5)
+        ref -= track_coverage([[2.0, 3.0]], 1.0, L, 1, boundary_step=0.5)
+        assert gi == pytest.approx(ref, abs=1e-12)
+
+
+def test_coverage_gain_many_candidates_matches_in_blocks():
+    # more candidates than one block, and more intercepts than one row block
+    rng = np.random.default_rng(7)
+    pos = rng.uniform(0, 100, (20, 2))
+    cands = rng.uniform(0, 100, (3000, 2))
+    g = coverage_gain(pos, 5.0, 100.0, 3, 4, cands, boundary_step=2.0)
+    for j in rng.choice(len(cands), 8, replace=False):
+        moved = pos.copy()
+        moved[4] = cands[j]
+        ref = track_coverage(moved, 5.0, 100.0, 3, boundary_step=2.0)
+        ref -= track_coverage(pos, 5.0, 100.0, 3, boundary_step=2.0)
+        assert g[j] == pytest.approx(ref, abs=1e-12)
+
+
+# ---------------------------------------------------------------- bad input
+
+
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        (dict(positions=[[1, 2]], radii=-1.0), "radii[0]: must be > 0"),
+        (dict(positions=[[1, float("nan")]], radii=1.0), "positions[0]: must be finite"),
+        (dict(positions=[[1, 2]], radii=1.0, k=0), "k: must be >= 1"),
+        (dict(positions=[[1, 2]], radii=1.0, k=1.5), "k: must be an integer"),
+        (dict(positions=[[1, 2]], radii=1.0, side=-3.0), "side: must be > 0"),
+        (dict(positions=[[1, 2]], radii=1.0, boundary_step=0.3), "boundary_step: must divide"),
+        (dict(positions=[[1, 2]], radii=1.0, model="uniform"), "model: must be one of"),
+        (dict(positions=[[1, 2]], radii=1.0, geometry="line"), "geometry: must be one of"),
+        (dict(positions=[[1, 2]], radii=[1.0, 2.0]), "radii: must be a scalar or have shape"),
+        (dict(positions=[1, 2, 3]), "positions: must have shape"),
+        (dict(positions=[[1, 2]], radii=float("inf")), "radii[0]: must be finite"),
+    ],
+)
+def test_bad_input_raises_clear_errors(kwargs, message):
+    args = dict(positions=[[1, 2]], radii=1.0, side=L, k=1, boundary_step=0.5)
+    args.update(kwargs)
+    with pytest.raises(ValueError) as err:
+        track_coverage(
+            args.pop("positions"),
+            args.pop("radii"),
+            args.pop("side"),
+            args.pop("k"),
+            **args,
+        )
+    assert message in str(err.value)
+
+
+def test_inclusion_exclusion_refuses_large_problems():
+    pos = np.random.default_rng(0).uniform(0, L, (8, 2))
+    with pytest.raises(ValueError, match="inclusion_exclusion"):
+        track_coverage(pos, 1.0, L, 3, boundary_step=1.0, method="inclusion_exclusion")
+
+
+def test_gain_bad_sensor_index():
+    with pytest.raises(ValueError, match="sensor: must be < the number of sensors"):
+        coverage_gain([[1, 1]], 1.0, L, 1, 3, [[2, 2]], boundary_step=1.0)
+
+
+def test_module_docstring_examples_run():
+    failures, _ = doctest.testmod(cov)
+    assert failures == 0
