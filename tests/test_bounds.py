@@ -1,0 +1,282 @@
+"""Tests of mpsensor.bounds (Theorem 4.1, App. C, errata B1-B8).
+
+References: hand-evaluated formulas of the paper, an independent numerical
+maximisation of (C.5) over the pursuer heading, dimensional analysis, and
+track_coverage (an independent module) for the boundary layouts of B2.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+import pytest
+from scipy import optimize
+
+from mpsensor import bounds
+from mpsensor.bounds import (
+    boundary_configuration,
+    capture_time_anywhere,
+    ell_max,
+    n_ell,
+    n_min,
+    t_ell,
+    t_u,
+    t_u_terms,
+    total_coverage_count,
+    worst_case_capture_time,
+)
+from mpsensor.coverage import track_coverage, track_coverage_montecarlo
+
+SPEEDS = dict(v_target_min=0.3, v_target_mean=0.4, v_pursuer_mean=0.8, v_pursuer_max=1.0)
+
+
+def test_n_min_hand_values():
+    assert n_min(10.0, 1.0, 3) == 21  # floor(20) + 1
+    assert n_min(10.0, 3.0, 3) == 7  # floor(6.67) + 1
+    assert n_min(10.0, 3.0, 12) == 10  # k - 2 dominates
+    assert n_min(0.7, 0.1, 3) == 15  # 2 * 0.7 / 0.1 = 13.999999999999998 in floats
+
+
+def test_n_min_equals_printed_max_form():
+    # (4.1) = (1/2)[f + k - 1 + |f - k + 3|] with f = floor(2L/r)
+    for side, radius, k in itertools.product([10, 33, 100], [0.7, 2.0, 9.0], range(2, 60, 7)):
+        f = math.floor(2 * side / radius)
+        printed = (f + k - 1 + abs(f - k + 3)) / 2
+        assert n_min(side, radius, k) == printed
+
+
+def test_t_u_hand_value_corrected_and_printed():
+    side, radius, k, m, n = 10.0, 1.0, 3, 5, 2
+    s = SPEEDS
+    vt, vp, vmax = s["v_target_mean"], s["v_pursuer_mean"], s["v_pursuer_max"]
+    anywhere = side * (vt + math.sqrt(2 * vmax**2 - vt**2)) / (vmax**2 - vt**2)
+    detect = (math.sqrt(2) * side - 2 * radius) / s["v_target_min"]
+    obs_leg = (math.sqrt(2) * side - radius) / vp
+    corrected = detect + math.ceil(5 / 2) * obs_leg + radius / (vmax - vt) + 2 * anywhere
+    printed = detect + (5 // 2 + 1) * obs_leg + radius / (vmax**2 - vt**2) + 2 * anywhere
+    assert t_u(side, radius, k, m, n, **s) == pytest.approx(corrected, rel=1e-14)
+    assert t_u(side, radius, k, m, n, **s, as_printed=True) == pytest.approx(printed, rel=1e-14)
+    terms = t_u_terms(side, radius, k, m, n, **s)
+    assert sum(terms[:4]) == pytest.approx(terms.total, rel=1e-15)
+
+
+def test_b7_integer_round_counts():
+    # (k - 2) M = N exactly: one round of extra detections, not two.
+    terms = t_u_terms(10.0, 1.0, 4, 3, 6, **SPEEDS)
+    printed = t_u_terms(10.0, 1.0, 4, 3, 6, **SPEEDS, as_printed=True)
+    leg = (math.sqrt(2) * 10.0 - 1.0) / SPEEDS["v_pursuer_mean"]
+    assert terms.observe == pytest.approx(leg)
+    assert printed.observe == pytest.approx(2 * leg)
+    # M = N: one capture round, no later rounds.
+    assert t_u_terms(10.0, 1.0, 3, 4, 4, **SPEEDS).capture_rest == 0.0
+    assert t_u_terms(10.0, 1.0, 3, 4, 4, **SPEEDS, as_printed=True).capture_rest > 0.0
+    # k = 2: no extra detections needed.
+    assert t_u_terms(10.0, 1.0, 2, 4, 4, **SPEEDS).observe == 0.0
+
+
+def test_c6_worst_case_capture_time_by_independent_maximisation():
+    radius, vp, vt = 2.0, 1.5, 0.6
+
+    def capture_time(theta_p):  # positive root of (C.5)
+        a, b, c = vp**2 - vt**2, 2 * radius * vt * math.cos(theta_p), -(radius**2)
+        return (-b + math.sqrt(b * b - 4 * a * c)) / (2 * a)
+
+    res = optimize.minimize_scalar(lambda th: -capture_time(th), bounds=(0, 2 * math.pi))
+    assert res.x == pytest.approx(math.pi, abs=1e-4)
+    assert worst_case_capture_time(radius, vp, vt) == pytest.approx(-res.fun, rel=1e-9)
+    assert worst_case_capture_time(radius, vp, vt) == pytest.approx(radius / (vp - vt))
+
+
+def test_t_u_reduces_to_c6_when_other_terms_vanish():
+    # r = L / sqrt2 makes the detection term sqrt2 L - 2 r vanish; k = 2 needs
+    # no extra detections; M <= N needs one capture round: T_u = (C.6).
+    side = 10.0
+    radius = side / math.sqrt(2)
+    value = t_u(side, radius, 2, 1, 3, **SPEEDS)
+    vt, vmax = SPEEDS["v_target_mean"], SPEEDS["v_pursuer_max"]
+    assert value == pytest.approx(radius / (vmax - vt), rel=1e-12)
+
+
+def test_capture_time_anywhere_is_root_of_quadratic():
+    side, vp, vt = 7.0, 2.0, 1.2
+    t = capture_time_anywhere(side, vp, vt)
+    assert (vp**2 - vt**2) * t**2 - 2 * side * vt * t - 2 * side**2 == pytest.approx(0, abs=1e-9)
+    # a target at sqrt2 L receding at 45 degrees: |delta - p| = V_p t
+    delta = np.array([side, side]) + vt * t * np.array([1.0, 0.0])
+    assert np.linalg.norm(delta) == pytest.approx(vp * t, rel=1e-12)
+
+
+@pytest.mark.parametrize("as_printed", [False, True])
+def test_dimensional_scaling(as_printed):
+    c, s = 37.0, 0.25  # lengths x c, speeds x s: times x c / s
+    base = dict(side=10.0, radius=1.3)
+    sp = {name: v * s for name, v in SPEEDS.items()}
+    for k, m, n in [(3, 2, 5), (4, 7, 3), (2, 1, 1)]:
+        t0 = t_u(base["side"], base["radius"], k, m, n, **SPEEDS, as_printed=as_printed)
+        t1 = t_u(c * base["side"], c * base["radius"], k, m, n, **sp, as_printed=as_printed)
+        if not as_printed:  # the printed third term has wrong units (B3)
+            assert t1 == pytest.approx(c / s * t0, rel=1e-12)
+        else:
+            assert t1 != pytest.approx(c / s * t0, rel=1e-6)
+    for ell in (1, 2):
+        a = t_ell(10.0, 1.0, ell, **SPEEDS, as_printed=as_printed)
+        b = t_ell(10.0 * c, c, ell, **sp, as_printed=as_printed)
+        assert b == pytest.approx(c / s * a, rel=1e-12)
+    assert n_min(10.0 * c, 1.3 * c, 3) == n_min(10.0, 1.3, 3)
+
+
+def _grid():
+    for side, radius, k, m in itertools.product(
+        [10.0, 37.0, 100.0], [0.5, 1.0, 2.5], [2, 3, 4, 5], [1, 3, 10]
+    ):
+        for vt_min, vt, vp, vmax in [(0.3, 0.4, 0.8, 1.0), (2.0, 3.0, 4.0, 9.0), (1, 1, 1, 1.1)]:
+            for ell in range(1, ell_max(side, radius) + 1):
+                yield side, radius, k, m, ell, (vt_min, vt, vp, vmax)
+
+
+def test_t_ell_below_t_u_on_a_grid_corrected():
+    count = 0
+    for side, radius, k, m, ell, speeds in _grid():
+        n = n_ell(side, radius, k, m, ell)
+        assert n >= n_min(side, radius, k) - 1  # the l = 1 ring is floor(2L/r)
+        assert t_ell(side, radius, ell, *speeds, k=k) <= t_u(side, radius, k, m, n, *speeds) + 1e-9
+        count += 1
+    assert count > 500
+
+
+def test_printed_t_u_violates_t_ell_below_t_u_b6():
+    side, radius, k, m, ell = 10.0, 1.0, 3, 1, 1
+    speeds = (2.0, 3.0, 4.0, 9.0)  # V_p,max + mean V_tau > 1: printed capture term too small
+    n = n_ell(side, radius, k, m, ell, as_printed=True)
+    assert t_ell(side, radius, ell, *speeds, as_printed=True) > t_u(
+        side, radius, k, m, n, *speeds, as_printed=True
+    )
+    violations = sum(
+        t_ell(s, r, e, *sp, as_printed=True)
+        > t_u(s, r, kk, mm, n_ell(s, r, kk, mm, e, as_printed=True), *sp, as_printed=True)
+        for s, r, kk, mm, e, sp in _grid()
+    )
+    assert violations > 0
+
+
+def test_t_ell_equals_t_u_for_ell_1_and_k_3():
+    # "T_l = T_u when l = 1 and k = 3" (with M < N so no later capture rounds)
+    side, radius, m = 10.0, 1.0, 2
+    n = n_ell(side, radius, 3, m, 1)
+    assert t_ell(side, radius, 1, **SPEEDS) == pytest.approx(
+        t_u(side, radius, 3, m, n, **SPEEDS), rel=1e-14
+    )
+
+
+def test_t_ell_printed_abs_form_is_the_max_b5():
+    for side, radius, k, _m, ell, speeds in _grid():
+        if k == 2:
+            continue
+        assert t_ell(side, radius, ell, *speeds, as_printed=True) == pytest.approx(
+            t_ell(side, radius, ell, *speeds), rel=1e-12
+        )
+
+
+def test_n_ell_hand_values_and_printed_form():
+    # L = 100, r = 5: floor(2L/r) = 40; N_l = 40 l - 4 l (l - 1)
+    assert [n_ell(100.0, 5.0, 3, 1, e) for e in range(1, 6)] == [40, 72, 96, 112, 120]
+    assert n_ell(100.0, 5.0, 3, 100, 1) == 100  # (k - 2) M dominates
+    assert n_ell(100.0, 5.0, 2, 100, 1) == 100  # corrected keeps M (C.8)
+    assert n_ell(100.0, 5.0, 2, 100, 1, as_printed=True) == 40  # (4.4) drops it
+    assert n_ell(100.0, 5.0, 4, 30, 2, as_printed=True) == n_ell(100.0, 5.0, 4, 30, 2)
+
+
+def test_ell_range_is_enforced():
+    assert ell_max(100.0, 5.0) == 5
+    with pytest.raises(ValueError, match="ell: must be in 1..floor"):
+        n_ell(100.0, 5.0, 3, 1, 6)
+    with pytest.raises(ValueError, match="none: r > L/4"):
+        t_ell(10.0, 3.0, 1, **SPEEDS)
+
+
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        (dict(v_pursuer_max=0.4, v_pursuer_mean=0.3), "v_pursuer_max: must be > v_target_mean"),
+        (dict(v_target_min=0.5), "v_target_mean: must be >= v_target_min"),
+        (dict(v_pursuer_mean=1.5), "v_pursuer_mean: must be <= v_pursuer_max"),
+        (dict(v_target_min=0.0), "v_target_min: must be > 0"),
+        (dict(v_target_min=float("nan")), "v_target_min: must be finite"),
+    ],
+)
+def test_t_u_rejects_bad_speeds(kwargs, message):
+    speeds = dict(SPEEDS, **kwargs)
+    with pytest.raises(ValueError, match=message):
+        t_u(10.0, 1.0, 3, 1, 21, **speeds)
+
+
+def test_t_u_rejects_bad_counts():
+    with pytest.raises(ValueError, match="k: must be >= 2"):
+        t_u(10.0, 1.0, 1, 1, 21, **SPEEDS)
+    with pytest.raises(ValueError, match="n_sensors: must be >= 1"):
+        t_u(10.0, 1.0, 3, 1, 0, **SPEEDS)
+    with pytest.raises(ValueError, match="radius: must be > 0"):
+        n_min(10.0, -1.0, 3)
+
+
+# ------------------------------------------------------------------ B2
+
+
+@pytest.mark.parametrize(
+    "side, radius",
+    [(10.0, 1.0), (10.0, 1.25), (10.0, 2.5), (10.0, 3.0), (12.0, 1.7), (100.0, 5.0), (9.0, 2.0)],
+)
+def test_b2_true_p_s2_of_the_boundary_layouts(side, radius, capsys):
+    """Report the true P_S^2 of App. C's boundary layouts (erratum B2)."""
+    step = side / 400
+    floor_n = math.floor(2 * side / radius + 1e-9)
+    paper = track_coverage(boundary_configuration(side, radius), radius, side, 2, boundary_step=step)
+    paper1 = track_coverage(
+        boundary_configuration(side, radius, floor_n + 1), radius, side, 2, boundary_step=step
+    )
+    sides = boundary_configuration(side, radius, layout="sides")
+    provable = track_coverage(sides, radius, side, 2, boundary_step=step)
+    with capsys.disabled():
+        print(
+            f"\n  B2 L={side:g} r={radius:g}: floor(2L/r)={floor_n} on the perimeter: "
+            f"P_S^2={paper:.6f}; +1: {paper1:.6f}; 'sides' layout ({len(sides)} sensors): "
+            f"{provable:.6f}"
+        )
+    assert len(sides) == total_coverage_count(side, radius)
+    assert provable == pytest.approx(1.0, abs=1e-12)
+    integral = abs(side / (2 * radius) - round(side / (2 * radius))) < 1e-9
+    if integral:  # tangent chain: the paper's claim holds
+        assert total_coverage_count(side, radius) == floor_n
+        assert paper == pytest.approx(1.0, abs=1e-12)
+    else:  # gaps or corner cuts: detected fewer than twice
+        assert paper < 1.0 - 1e-3
+        assert total_coverage_count(side, radius) > floor_n
+
+
+def test_b2_floor_plus_one_on_the_perimeter_is_not_total_coverage():
+    # Independent check by Monte Carlo: some tracks are seen at most once.
+    side, radius = 10.0, 1.0
+    pos = boundary_configuration(side, radius, n_min(side, radius, 3))
+    est = track_coverage_montecarlo(pos, radius, side, 2, n_tracks=50_000, rng=1)
+    assert est.estimate < 0.99
+
+
+def test_boundary_configuration_geometry():
+    pos = boundary_configuration(10.0, 1.0, layout="sides")
+    on_boundary = np.isclose(pos, 0).any(axis=1) | np.isclose(pos, 10).any(axis=1)
+    assert on_boundary.all()
+    for corner in [(0, 0), (10, 0), (10, 10), (0, 10)]:
+        dists = np.linalg.norm(pos - corner, axis=1)
+        assert np.sum(np.isclose(dists, 1.0)) == 2  # every corner on two disks
+    paper = boundary_configuration(10.0, 1.0)
+    gaps = np.linalg.norm(np.diff(np.vstack([paper, paper[:1]]), axis=0), axis=1)
+    assert len(paper) == 20
+    assert np.allclose(gaps[gaps > 1.9], 2.0)  # tangent chain along each side
+    with pytest.raises(ValueError, match="layout 'sides' has total_coverage_count = 20"):
+        boundary_configuration(10.0, 1.0, 21, layout="sides")
+
+
+def test_module_exports():
+    assert set(bounds.__all__) >= {"n_min", "t_u", "n_ell", "t_ell", "total_coverage_count"}

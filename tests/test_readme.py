@@ -1,0 +1,59 @@
+"""The README's commands and code blocks run as written."""
+
+from __future__ import annotations
+
+import re
+import shlex
+from pathlib import Path
+
+import pytest
+
+from mpsensor.cli import main
+
+ROOT = Path(__file__).resolve().parents[1]
+README = (ROOT / "README.md").read_text()
+
+
+def _blocks(lang):
+    return re.findall(rf"```{lang}\n(.*?)```", README, flags=re.S)
+
+
+def test_readme_starts_with_the_two_commands():
+    bash = _blocks("bash")
+    assert bash[0].strip().startswith("python -m pip install . && mpsensor ")
+    assert bash[1].strip() == "python -m pip install '.[test]' && python -m pytest"
+    assert README.index("```bash") < README.index("```python")
+
+
+def test_readme_main_job_command_runs(monkeypatch, capsys):
+    monkeypatch.chdir(ROOT)
+    cmd = _blocks("bash")[0].strip().split("&&", 1)[1].split()
+    assert cmd[0] == "mpsensor"
+    assert main(cmd[1:]) == 0
+    assert "P_S^3" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("code", _blocks("python"))
+def test_readme_python_blocks_run(code, monkeypatch, capsys):
+    monkeypatch.chdir(ROOT)
+    exec(compile(code, "README.md", "exec"), {"__name__": "__readme__"})
+    out = capsys.readouterr().out
+    assert "P_S^2" in out
+
+
+def test_readme_quick_start_is_short():
+    assert len(_blocks("python")[0].strip().splitlines()) <= 20
+
+
+@pytest.mark.parametrize(
+    "line", [ln for b in _blocks("bash")[2:] for ln in b.splitlines() if ln.startswith("mpsensor")]
+)
+def test_readme_cli_examples_run(line, monkeypatch):
+    monkeypatch.chdir(ROOT)
+    args = shlex.split(line)[1:]
+    if args == ["--help"]:
+        with pytest.raises(SystemExit) as exc:
+            main(args)
+        assert exc.value.code == 0
+    else:
+        assert main(args) == 0
