@@ -232,7 +232,9 @@ def test_b2_true_p_s2_of_the_boundary_layouts(side, radius, capsys):
     """Report the true P_S^2 of App. C's boundary layouts (erratum B2)."""
     step = side / 400
     floor_n = math.floor(2 * side / radius + 1e-9)
-    paper = track_coverage(boundary_configuration(side, radius), radius, side, 2, boundary_step=step)
+    paper = track_coverage(
+        boundary_configuration(side, radius), radius, side, 2, boundary_step=step
+    )
     paper1 = track_coverage(
         boundary_configuration(side, radius, floor_n + 1), radius, side, 2, boundary_step=step
     )
