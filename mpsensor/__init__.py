@@ -1,3 +1,48 @@
-"""mpsensor: mobile sensor networks that detect and intercept moving targets."""
+"""mpsensor: mobile sensor networks that detect and intercept moving targets.
+
+The public API lives in the modules (``mpsensor.coverage``,
+``mpsensor.bounds``, ``mpsensor.scenario``, ``mpsensor.io``, ...); the most
+used names are also available here, imported on first use so that
+``import mpsensor`` stays cheap.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any
 
 __version__ = "0.1.0"
+
+_LAZY = {
+    "track_coverage": "mpsensor.coverage",
+    "track_coverage_montecarlo": "mpsensor.coverage",
+    "coverage_gain": "mpsensor.coverage",
+    "coverage_profile": "mpsensor.coverage",
+    "n_min": "mpsensor.bounds",
+    "t_u": "mpsensor.bounds",
+    "n_ell": "mpsensor.bounds",
+    "t_ell": "mpsensor.bounds",
+    "load_scenario": "mpsensor.io",
+    "write_json": "mpsensor.io",
+    "Scenario": "mpsensor.scenario",
+    "Sensor": "mpsensor.scenario",
+    "Target": "mpsensor.scenario",
+    "Workspace": "mpsensor.scenario",
+    "Platform": "mpsensor.scenario",
+    "Obstacle": "mpsensor.scenario",
+    "Status": "mpsensor.status",
+    "ScenarioError": "mpsensor.errors",
+    "MpsensorError": "mpsensor.errors",
+}
+
+__all__ = ["__version__", *_LAZY]
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        return getattr(importlib.import_module(_LAZY[name]), name)
+    raise AttributeError(f"module 'mpsensor' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(__all__)

@@ -71,6 +71,7 @@ __all__ = [
     "CoverageProfile",
     "MonteCarloEstimate",
     "boundary_intercepts",
+    "coverage_cones",
     "coverage_gain",
     "coverage_profile",
     "track_coverage",
@@ -314,6 +315,49 @@ def _cones(points, normals, centres, radii, side, geometry, model):
     if model == "isotropic":
         return np.sin(lo), np.sin(hi)
     return lo, hi
+
+
+def coverage_cones(
+    points: np.ndarray,
+    normals: np.ndarray,
+    positions: np.ndarray,
+    radii: float | np.ndarray,
+    *,
+    side: float,
+    geometry: Geometry = "ray",
+) -> tuple[np.ndarray, np.ndarray]:
+    """Coverage cones (3.4)-(3.6) of every disk from every entry point.
+
+    Parameters
+    ----------
+    points : array_like, shape (n_b, 2)
+        Entry points on the perimeter (e.g. ``boundary_intercepts(...).points``).
+    normals : array_like, shape (n_b, 2)
+        Inward unit normals at the entry points.
+    positions : array_like, shape (N, 2)
+        Disk centres, metres.
+    radii : float or array_like, shape (N,)
+        Disk radii, metres.
+    side : float
+        Side of S (needed by ``geometry="chord"``).
+    geometry : {"ray", "chord"}
+
+    Returns
+    -------
+    lo, hi : ndarray, shape (n_b, N)
+        Heading intervals ``[lo, hi]`` in radians *relative to the inward
+        normal*, within ``[-pi/2, pi/2]`` (clipped, erratum A3; the full
+        interval when the entry point lies in the closed disk, A2; an empty
+        cone has ``lo == hi``).  The k-coverage cone of a family of disks
+        (Prop. 3.5) is ``[max lo, min hi]`` over the family.
+    """
+    points = check_points("points", points)
+    normals = check_points("normals", normals, n=points.shape[0])
+    positions = check_points("positions", positions)
+    radii = check_radii("radii", radii, positions.shape[0])
+    side = check_positive("side", side)
+    check_choice("geometry", geometry, GEOMETRIES)
+    return _cone_angles(points, normals, positions[None], radii, side, geometry)
 
 
 # --------------------------------------------------------------------------

@@ -43,7 +43,7 @@ OBSTACLES = {
 }
 
 
-def main() -> None:
+def main(out: Path | None = None) -> Path:
     sensors = [tuple(p) for p in boundary_configuration(L, R, layout="sides")]
     for j in range(10):
         a = 2 * math.pi * j / 10 + math.pi / 10
@@ -92,8 +92,12 @@ def main() -> None:
             f"speed = {5.0 + 0.5 * j:.2f}",
             f"t0 = {600.0 * j:.1f}",
         ]
-    Path(__file__).with_name("large.toml").write_text("\n".join(lines) + "\n")
+    out = Path(__file__).with_name("large.toml") if out is None else Path(out)
+    out.write_text("\n".join(lines) + "\n")
+    return out
 
 
 if __name__ == "__main__":
-    main()
+    import sys
+
+    main(Path(sys.argv[1]) if len(sys.argv) > 1 else None)

@@ -1,0 +1,102 @@
+"""The mpsensor command line: output, JSON, exit codes, clean errors."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from mpsensor.cli import main
+
+ROOT = Path(__file__).resolve().parents[1]
+SC2 = str(ROOT / "problems" / "scenario2.toml")
+BOUNDS = "--L 10 --r 1 --k 3 --M 2 --vt-min 0.3 --vt-mean 0.4 --vp-mean 0.8 --vp-max 1".split()
+
+
+def test_coverage_prints_every_field(capsys, tmp_path):
+    out_json = tmp_path / "cov.json"
+    assert main(["coverage", SC2, "--k", "2", "--json", str(out_json)]) == 0
+    out = capsys.readouterr().out
+    for field in ("P_S^2", "model", "geometry", "step", "method", "time", "paper", "ray"):
+        assert field in out
+    data = json.loads(out_json.read_text())
+    assert data["k"] == 2 and data["method"] == "sweep" and 0 < data["value"] < 1
+    assert f"{data['value']:.12f}" in out
+
+
+def test_coverage_methods_agree(capsys):
+    values = []
+    for method in ("sweep", "cone_union", "inclusion_exclusion"):
+        assert main(["coverage", SC2, "--k", "3", "--step", "0.5", "--method", method]) == 0
+        line = next(ln for ln in capsys.readouterr().out.splitlines() if ln.startswith("P_S^3"))
+        values.append(float(line.split()[1]))
+    assert max(values) - min(values) < 1e-11
+
+
+def test_coverage_k_larger_than_n_is_a_clean_error(capsys):
+    assert main(["coverage", SC2, "--k", "9"]) == 2
+    err = capsys.readouterr().err
+    assert "k: must be <= the number of sensors" in err
+    assert "Traceback" not in err
+
+
+def test_coverage_bad_file_exit_code_and_message(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text(
+        "schema_version = 1\nk = 0\n[workspace]\nside = 10.0\n"
+        "[[sensors]]\nposition = [1.0, 1.0]\nradius = -1.0\n"
+    )
+    proc = subprocess.run(
+        [sys.executable, "-m", "mpsensor.cli", "coverage", str(bad)],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert proc.returncode == 2
+    assert "sensors[0].radius: must be > 0" in proc.stderr
+    assert "k: must be >= 1" in proc.stderr
+    assert "Traceback" not in proc.stderr
+
+
+def test_bounds_prints_n_min_t_u_and_table(capsys):
+    assert main(["bounds", *BOUNDS]) == 0
+    out = capsys.readouterr().out
+    assert "N_min = 21" in out and "T_u(N = 21)" in out
+    rows = [ln.split() for ln in out.splitlines() if ln.strip()[:1].isdigit()]
+    assert [int(r[0]) for r in rows] == [1, 2]  # floor(L / 4r) = 2 rings
+    assert int(rows[0][1]) == 20 and int(rows[1][1]) == 32
+
+
+def test_bounds_as_printed_differs(capsys):
+    main(["bounds", *BOUNDS])
+    corrected = capsys.readouterr().out
+    main(["bounds", *BOUNDS, "--as-printed"])
+    printed = capsys.readouterr().out
+    assert "as printed" in printed and corrected != printed
+
+
+def test_bounds_warns_below_n_min(capsys):
+    assert main(["bounds", *BOUNDS, "--N", "5"]) == 0
+    assert "N < N_min" in capsys.readouterr().out
+
+
+def test_bounds_bad_speeds_clean_error(capsys):
+    args = ["bounds", *BOUNDS[:-4], "--vp-mean", "0.3", "--vp-max", "0.35"]
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert "v_pursuer_max: must be > v_target_mean" in err
+
+
+def test_help_lists_subcommands(capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["--help"])
+    assert exc.value.code == 0
+    out = capsys.readouterr().out
+    assert "coverage" in out and "bounds" in out
+    for sub in ("coverage", "bounds"):
+        with pytest.raises(SystemExit):
+            main([sub, "--help"])
+        assert "example:" in capsys.readouterr().out

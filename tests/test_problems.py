@@ -1,0 +1,109 @@
+"""The scenario files in problems/: they load, match their documentation, and
+scenario2.toml reproduces the detections of the paper's Table 5.1."""
+
+from __future__ import annotations
+
+import importlib.util
+import math
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from mpsensor.coverage import track_coverage
+from mpsensor.io import load_scenario
+
+PROBLEMS = Path(__file__).resolve().parents[1] / "problems"
+FILES = sorted(PROBLEMS.glob("*.toml"))
+
+
+def test_the_three_problem_files_exist():
+    assert {"scenario1.toml", "scenario2.toml", "large.toml"} <= {f.name for f in FILES}
+
+
+@pytest.mark.parametrize("path", FILES, ids=lambda p: p.name)
+def test_problem_file_loads(path):
+    sc = load_scenario(path)
+    assert sc.n_sensors >= sc.k
+    sc.require_k_sensors()
+
+
+def test_reference_values_in_problems_readme():
+    text = (PROBLEMS / "README.md").read_text()
+    rows = re.findall(r"\| `(\w+\.toml)` \| P_S\^(\d) = ([0-9.]+) \|", text)
+    assert len(rows) == 3
+    for name, k, value in rows:
+        sc = load_scenario(PROBLEMS / name)
+        got = track_coverage(
+            sc.positions, sc.radii, sc.workspace.side, int(k), boundary_step=sc.boundary_step
+        )
+        assert got == pytest.approx(float(value), abs=1e-6)
+
+
+def _entry_time(target, centre, radius):
+    """First time t >= 0 at which the target's straight track enters the disk."""
+    p0 = np.asarray(target.entry_point)
+    v = target.speed * np.array([math.cos(target.heading), math.sin(target.heading)])
+    w = p0 - centre
+    a, b, c = v @ v, 2 * (w @ v), w @ w - radius**2
+    disc = b * b - 4 * a * c
+    if disc < 0:
+        return None
+    t1, t2 = (-b - math.sqrt(disc)) / (2 * a), (-b + math.sqrt(disc)) / (2 * a)
+    if t2 < 0:
+        return None
+    return target.t0 + max(t1, 0.0)
+
+
+def test_scenario2_reproduces_the_static_detections_of_table_5_1():
+    sc = load_scenario(PROBLEMS / "scenario2.toml")
+    assert sorted(sc.radii) == [1.0, 1.0, 1.0, 1.25, 1.5]
+    assert sc.k == 3 and sc.k_partial == 2 and sc.workspace.side == 10.0
+    # (time, sensor, target) of Table 5.1 while the sensors are still static;
+    # target 2 enters S 0.048 s after the table's clock starts (t0 >= 0).
+    shift = {1: 0.0, 2: 0.048}
+    table = [(0.40, 1, 2), (1.70, 4, 1), (5.45, 3, 1), (6.35, 4, 2)]
+    for t, s, j in table:
+        got = _entry_time(sc.targets[j - 1], sc.positions[s - 1], sc.radii[s - 1])
+        assert got == pytest.approx(t + shift[j], abs=0.02)
+    # no other sensor sees a target before its first deployment (t = 5.45 s)
+    first = {}
+    for j, target in enumerate(sc.targets, start=1):
+        for s in range(1, 6):
+            t = _entry_time(target, sc.positions[s - 1], sc.radii[s - 1])
+            if t is not None and t < 5.45 + shift[j] - 0.05:
+                first[(s, j)] = t
+    assert set(first) == {(1, 2), (4, 1)}
+
+
+def test_scenario2_tracks_fit_the_table_positions():
+    sc = load_scenario(PROBLEMS / "scenario2.toml")
+    detections = {
+        1: [(1.70, 0.49, 6.99), (5.45, 1.56, 8.06), (6.30, 1.80, 8.30)],
+        2: [(0.40, 3.46, 9.78), (6.35, 2.94, 6.85), (8.55, 2.75, 5.77)],
+    }
+    shift = {1: 0.0, 2: 0.048}
+    for j, rows in detections.items():
+        target = sc.targets[j - 1]
+        for t, x, y in rows:
+            assert np.allclose(target.position(t + shift[j]), (x, y), atol=0.02)
+
+
+def test_large_matches_the_paper_timing_example_and_regenerates(tmp_path):
+    sc = load_scenario(PROBLEMS / "large.toml")
+    assert sc.workspace.side == 100_000.0 and sc.n_sensors == 50 and sc.k == 3
+    assert np.all(sc.radii == 5000.0) and sc.n_targets == 10
+    assert len(sc.workspace.obstacles) >= 1
+    spec = importlib.util.spec_from_file_location("make_large", PROBLEMS / "make_large.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    out = mod.main(tmp_path / "large.toml")
+    assert out.read_text() == (PROBLEMS / "large.toml").read_text()
+
+
+def test_scenario1_has_static_sensors_and_one_pursuer():
+    sc = load_scenario(PROBLEMS / "scenario1.toml")
+    mobile = [s for s in sc.sensors if s.v_max > 0]
+    assert len(mobile) == 1 and sc.n_sensors - 1 >= sc.k
+    assert len(sc.workspace.obstacles) >= 1 and sc.n_targets == 1
