@@ -395,7 +395,7 @@ def test_module_docstring_examples_run():
 def test_coverage_cones_match_closed_form_and_conventions():
     # Entry point on the left side, inward normal +x.
     b, n = np.array([[0.0, 5.0]]), np.array([[1.0, 0.0]])
-    lo, hi = cov.coverage_cones(b, n, [[4.0, 8.0], [1.0, 5.5], [2.0, 9.9]], [2.0, 1.0, 5.0], side=L)
+    lo, hi = cov.coverage_cones(b, n, [[4.0, 8.0], [1.0, 5.5], [2.0, 9.9]], [2.0, 1.2, 5.0], side=L)
     phi, alpha = math.atan2(3.0, 4.0), math.asin(2.0 / 5.0)
     assert (lo[0, 0], hi[0, 0]) == pytest.approx((phi - alpha, phi + alpha), abs=1e-15)
     assert (lo[0, 1], hi[0, 1]) == (-math.pi / 2, math.pi / 2)  # b inside the disk (A2)
