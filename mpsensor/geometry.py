@@ -19,7 +19,10 @@ from mpsensor.errors import Problem, ScenarioError
 
 __all__ = [
     "as_points",
+    "c_obstacle",
     "convex_polygon_problems",
+    "halfplanes",
+    "minkowski_sum_convex",
     "orient_ccw",
     "polygon",
     "polygon_signed_area",
@@ -180,3 +183,73 @@ def polygon(vertices: ArrayLike) -> Polygon:
     shapely.Polygon
     """
     return Polygon(as_points(vertices, "vertices"))
+
+
+def minkowski_sum_convex(a: ArrayLike, b: ArrayLike) -> NDArray[np.float64]:
+    """Minkowski sum of two convex polygons, as a CCW convex polygon.
+
+    The sum of convex polygons is the convex hull of the pairwise vertex sums
+    (exact; O(n m) with shapely's hull, fine for the small polygons here).
+
+    Parameters
+    ----------
+    a, b : array_like, shape (n, 2) and (m, 2)
+        Vertices of convex polygons (any orientation).
+
+    Returns
+    -------
+    ndarray, shape (p, 2)
+        Vertices of ``a + b``, counter-clockwise, without the closing vertex.
+    """
+    a = as_points(a, "a")
+    b = as_points(b, "b")
+    sums = (a[:, None, :] + b[None, :, :]).reshape(-1, 2)
+    hull = shapely.MultiPoint(sums).convex_hull
+    if hull.geom_type != "Polygon":
+        raise ValueError(f"a + b: must have positive area, got a {hull.geom_type}")
+    return orient_ccw(np.asarray(hull.exterior.coords)[:-1])
+
+
+def c_obstacle(obstacle: ArrayLike, platform: ArrayLike | None) -> NDArray[np.float64]:
+    """C-obstacle of a convex obstacle for a convex platform at a fixed heading.
+
+    The set of reference-point positions at which the platform overlaps the
+    obstacle: ``obstacle ⊕ (-platform)`` (App. D; exact for convex polygons).
+
+    Parameters
+    ----------
+    obstacle : array_like, shape (n, 2)
+        Obstacle vertices in the world frame.
+    platform : array_like, shape (m, 2) or None
+        Platform vertices relative to the reference point, already rotated to
+        the heading (``Platform.placed((0, 0), heading)``); ``None`` for a
+        point robot (the C-obstacle is the obstacle).
+
+    Returns
+    -------
+    ndarray, shape (p, 2)
+        CCW vertices.
+    """
+    if platform is None:
+        return orient_ccw(obstacle)
+    return minkowski_sum_convex(obstacle, -as_points(platform, "platform"))
+
+
+def halfplanes(vertices: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Outward unit normals and offsets of a convex polygon's edges.
+
+    A point ``p`` lies outside the polygon iff ``max_j(normals[j] @ p -
+    offsets[j]) > 0``; that maximum is the distance to the nearest edge line
+    for points just outside an edge, and minus the distance to the boundary
+    for points inside.
+
+    Returns
+    -------
+    normals : ndarray, shape (n, 2)
+    offsets : ndarray, shape (n,)
+    """
+    v = orient_ccw(vertices)
+    e = np.roll(v, -1, axis=0) - v
+    n = np.column_stack([e[:, 1], -e[:, 0]])
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    return n, np.einsum("ij,ij->i", n, v)

@@ -1,0 +1,218 @@
+"""Tests of mpsensor.placement (eq. 3.2).
+
+Independent references: the exact objective re-evaluated with the slow
+``method="cone_union"`` and by Monte Carlo; shapely for platform/obstacle
+overlap; plain numpy for box and separation; the exact sampled-track
+fraction for the surrogate's zero-smoothing limit.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import shapely
+
+from mpsensor.coverage import track_coverage, track_coverage_montecarlo
+from mpsensor.io import load_scenario
+from mpsensor.placement import (
+    FEASIBILITY_TOL,
+    PlacementProblem,
+    _sample_tracks,
+    smoothed_coverage,
+    solve_placement,
+)
+from mpsensor.scenario import Obstacle, Platform, Workspace
+from mpsensor.status import Status
+
+ROOT = __import__("pathlib").Path(__file__).resolve().parents[1]
+
+OBSTACLE = [[4.0, 4.0], [6.0, 4.0], [6.0, 6.0], [4.0, 6.0]]
+
+
+def _problem(**kw):
+    args = dict(
+        workspace=Workspace(10.0, [Obstacle(OBSTACLE)]),
+        radii=(1.5, 1.0, 1.0, 1.25),
+        k=2,
+        boundary_step=0.25,
+        min_separation="disjoint",
+        platforms=Platform.square(0.5),
+    )
+    args.update(kw)
+    return PlacementProblem(**args)
+
+
+def _check_feasible(problem, pos):
+    tol = FEASIBILITY_TOL * problem.side
+    assert np.all(pos >= -tol) and np.all(pos <= problem.side + tol)
+    sep = problem.separation_matrix()
+    if sep is not None:
+        for i in range(len(pos)):
+            for j in range(i + 1, len(pos)):
+                assert np.linalg.norm(pos[i] - pos[j]) >= sep[i, j] - tol
+    for i, p in enumerate(pos):
+        plat = problem.platforms[i] if problem.platforms else None
+        body = shapely.Polygon(plat.placed(p, 0.0)) if plat is not None else shapely.Point(p)
+        for obs in problem.workspace.obstacles:
+            assert body.intersection(shapely.Polygon(obs.array)).area <= 1e-9
+
+
+@pytest.mark.parametrize(
+    "method", ["ipopt", "sqp", "boundary", "lattice", "lloyd", "greedy", "differential_evolution"]
+)
+def test_every_method_returns_a_feasible_rescored_placement(method):
+    problem = _problem()
+    opts = {"maxiter": 5, "popsize": 5} if method == "differential_evolution" else None
+    res = solve_placement(problem, method=method, rng=1, n_starts=2, options=opts)
+    assert res.positions.shape == (4, 2)
+    if res.status is Status.INFEASIBLE:  # baselines may not satisfy the constraints
+        assert method in ("boundary", "lattice", "lloyd", "greedy") and res.max_violation > 0
+        return
+    assert res.feasible
+    _check_feasible(problem, res.positions)
+    # re-scored exactly: equal to an independent evaluation (App. D cone union)
+    ref = track_coverage(
+        res.positions, problem.radii, 10.0, 2, boundary_step=0.25, method="cone_union"
+    )
+    assert res.objective == pytest.approx(ref, abs=1e-12)
+    assert res.stats.wall_time > 0 and res.method == method
+
+
+def test_nlp_objective_agrees_with_monte_carlo():
+    problem = _problem()
+    res = solve_placement(problem, rng=0, n_starts=1)
+    mc = track_coverage_montecarlo(
+        res.positions, problem.radii, 10.0, 2, n_tracks=100_000, rng=4, boundary_step=0.25
+    )
+    assert abs(res.objective - mc.estimate) < 4 * mc.stderr
+
+
+def test_nlp_beats_random_starts():
+    problem = _problem(min_separation=None, platforms=None, workspace=Workspace(10.0))
+    rng = np.random.default_rng(3)
+    for _ in range(3):
+        x0 = rng.uniform(0, 10, (4, 2))
+        res = solve_placement(problem, initial=x0, n_starts=1)
+        assert res.objective > problem.objective(x0) + 0.02
+        assert res.status.ok
+
+
+def test_total_two_coverage_reached_when_n_is_the_boundary_count():
+    # L / (2 r) = 2 is an integer: 4 * 2 = 8 boundary sensors give P_S^2 = 1.
+    problem = PlacementProblem(Workspace(10.0), (2.5,) * 8, 2, boundary_step=0.1)
+    res = solve_placement(problem, rng=0)
+    assert res.objective >= 0.999
+
+
+def test_warm_started_resolve_does_not_get_worse():
+    problem = _problem()
+    first = solve_placement(problem, rng=2, n_starts=2)
+    again = solve_placement(problem, initial=first.positions, n_starts=1)
+    assert again.objective >= first.objective - 1e-12
+    assert again.feasible
+
+
+def test_infeasible_separation_is_a_status_not_an_exception():
+    # 30 disjoint disks of radius 2 cannot fit in a 10 m square
+    problem = PlacementProblem(
+        Workspace(10.0), (2.0,) * 30, 2, boundary_step=0.5, min_separation="disjoint"
+    )
+    res = solve_placement(problem, rng=0, n_starts=1, smoothing=(1.0,))
+    assert res.status is Status.INFEASIBLE
+    assert res.max_violation > 0 and not res.feasible
+    assert "violation" in res.message
+    assert np.all(np.isfinite(res.positions))
+
+
+def test_iteration_limit_is_reported():
+    problem = _problem(min_separation=None)
+    res = solve_placement(problem, rng=0, n_starts=1, options={"max_iter": 1}, smoothing=(1.0,))
+    assert res.status is Status.LIMIT_REACHED
+    assert "Maximum_Iterations_Exceeded" in res.message
+    res = solve_placement(
+        problem, method="sqp", rng=0, n_starts=1, options={"max_iter": 1}, smoothing=(1.0,)
+    )
+    assert res.status is Status.LIMIT_REACHED
+
+
+def test_surrogate_converges_to_the_sampled_exact_value():
+    problem = PlacementProblem(Workspace(10.0), (1.5, 1.0, 1.2), 2, boundary_step=0.5)
+    pos = np.array([[3.0, 3.0], [5.0, 6.0], [7.0, 4.0]])
+    tracks, stride = _sample_tracks(problem, 64, 10**9)
+    assert stride == 1
+    # independent: the exact fraction of the same sample tracks hit >= k times
+    b, u = tracks[:, :2], tracks[:, 2:4]
+    v = pos[None, :, :] - b[:, None, :]
+    along = np.einsum("tij,tj->ti", v, u)
+    dist = np.where(
+        along >= 0,
+        np.abs(v[..., 0] * u[:, None, 1] - v[..., 1] * u[:, None, 0]),
+        np.linalg.norm(v, axis=2),
+    )
+    sampled = np.mean((dist <= np.array(problem.radii)).sum(axis=1) >= 2)
+    errs = [
+        abs(smoothed_coverage(problem, pos, s, n_headings=64, max_tracks=10**9) - sampled)
+        for s in (1.0, 0.3, 0.1, 0.03, 0.01)
+    ]
+    assert all(a >= b - 1e-3 for a, b in zip(errs, errs[1:], strict=False))
+    assert errs[-1] < 3e-3
+    # and the sampled value approximates the exact P_S^k (heading quadrature)
+    assert sampled == pytest.approx(problem.objective(pos), abs=5e-3)
+
+
+def test_surrogate_gradient_is_finite_at_degenerate_points():
+    import casadi as ca
+
+    from mpsensor.placement import _Surrogate
+
+    problem = PlacementProblem(Workspace(10.0), (1.0, 1.0), 2, boundary_step=0.5)
+    sur = _Surrogate(problem, 8, 500)
+    grad = ca.Function("g", [sur.x, sur.p], [ca.gradient(sur.value, sur.x)])
+    b = sur.tracks[0, :2]
+    for pos in ([b, b], [[0.0, 0.0], [0.0, 0.0]], [[10.0, 10.0], [5.0, 5.0]]):
+        for s in (1.0, 1e-3):
+            g = np.asarray(grad(np.ravel(pos), sur.params(s)))
+            assert np.all(np.isfinite(g))
+
+
+def test_nlp_beats_area_coverage_on_scenario2():
+    sc = load_scenario(ROOT / "problems" / "scenario2.toml")
+    problem = PlacementProblem.from_scenario(sc, k=2)
+    nlp = solve_placement(problem, rng=0)
+    lloyd = solve_placement(problem, method="lloyd", rng=0)
+    assert nlp.objective > lloyd.objective + 0.05
+
+
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        (dict(k=5), "k: must be <= the number of sensors"),
+        (dict(radii=(1.0, -1.0)), "radii[1]: must be > 0"),
+        (dict(min_separation=-1.0), "min_separation: must be >= 0"),
+        (dict(boundary_step=0.3), "boundary_step: must divide"),
+        (dict(model="flat"), "model: must be one of"),
+        (dict(platforms=(Platform.square(0.5),) * 3), "platforms: must be one Platform or 4"),
+    ],
+)
+def test_bad_problems_raise(kwargs, message):
+    with pytest.raises(ValueError) as err:
+        _problem(**kwargs)
+    assert message in str(err.value)
+
+
+def test_bad_solve_arguments_raise():
+    problem = _problem()
+    with pytest.raises(ValueError, match="method: must be one of"):
+        solve_placement(problem, method="newton")
+    with pytest.raises(ValueError, match="initial: must be a finite array of shape"):
+        solve_placement(problem, initial=np.zeros((3, 2)))
+
+
+def test_deterministic_for_a_seed():
+    problem = _problem()
+    a = solve_placement(problem, rng=5, n_starts=3)
+    b = solve_placement(problem, rng=5, n_starts=3)
+    np.testing.assert_array_equal(a.positions, b.positions)
+    assert math.isclose(a.objective, b.objective)
