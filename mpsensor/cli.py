@@ -4,6 +4,7 @@ Subcommands::
 
     mpsensor coverage SCENARIO.toml   track coverage P_S^k of a scenario's sensors
     mpsensor bounds --L ... --r ...   N_min, T_u and the N_l, T_l table (Theorem 4.1)
+    mpsensor place SCENARIO.toml      optimal initial placement (eq. 3.2)
 
 Bad input (a scenario file that does not validate, an impossible parameter)
 prints a clean message to stderr and exits with status 2; no traceback.
@@ -121,6 +122,77 @@ def _cmd_bounds(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_place(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from mpsensor.io import load_scenario, write_json
+    from mpsensor.placement import METHODS, PlacementProblem, solve_placement
+
+    scenario = load_scenario(args.scenario)
+    k = scenario.k_partial if args.k is None else args.k
+    if k > scenario.n_sensors:
+        scenario.replace(k=k).require_k_sensors()
+    sep = args.separation
+    if sep is not None and sep != "disjoint":
+        sep = float(sep)
+    problem = PlacementProblem.from_scenario(scenario, k=k, min_separation=sep)
+    methods = args.method or ["ipopt"]
+    if "all" in methods:
+        methods = list(METHODS)
+    results = {}
+    for m in methods:
+        results[m] = solve_placement(problem, method=m, n_starts=args.starts, rng=args.seed)
+    current = problem.objective(scenario.positions)
+    print(
+        f"placement of {scenario.n_sensors} sensors, {scenario.name or args.scenario}: "
+        f"P_S^{k} ({problem.model}, {problem.geometry}, step {problem.boundary_step:g} m), "
+        f"separation {sep if sep is not None else 'none'}"
+    )
+    head = f"{'method':<24} {'P_S^' + str(k):>9} {'surrogate':>9} {'status':<19} {'time (s)':>8}"
+    print(head)
+    print("-" * len(head))
+    print(f"{'(scenario file)':<24} {current:>9.5f} {'':>9} {'':<19} {'':>8}")
+    for m, r in results.items():
+        print(
+            f"{m:<24} {r.objective:>9.5f} {r.surrogate_objective:>9.4f} {str(r.status):<19} "
+            f"{r.stats.wall_time:>8.2f}"
+        )
+    for m, r in results.items():
+        if not r.status.ok:
+            print(f"note: {m}: {r.message}")
+    if args.plot:
+        from mpsensor.plotting import placement_figure
+
+        panels = {"scenario file": scenario.positions}
+        panels.update({f"{m}: P = {r.objective:.4f}": r.positions for m, r in results.items()})
+        platforms = [s.platform for s in scenario.sensors]
+        placement_figure(
+            scenario.workspace, panels, scenario.radii, platforms=platforms, path=args.plot
+        )
+        print(f"figure written to {args.plot}")
+    if args.json:
+        write_json(
+            args.json,
+            {
+                "scenario": scenario.name,
+                "k": k,
+                "results": {
+                    m: {
+                        "positions": np.asarray(r.positions).tolist(),
+                        "objective": r.objective,
+                        "surrogate_objective": r.surrogate_objective,
+                        "status": str(r.status),
+                        "message": r.message,
+                        "wall_time": r.stats.wall_time,
+                        "iterations": r.stats.iterations,
+                    }
+                    for m, r in results.items()
+                },
+            },
+        )
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``mpsensor`` command."""
     parser = argparse.ArgumentParser(
@@ -171,6 +243,39 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--N", type=int, help="number of sensors for T_u (default N_min)")
     p.add_argument("--as-printed", action="store_true", help="the paper's printed formulas")
     p.set_defaults(func=_cmd_bounds)
+
+    p = sub.add_parser(
+        "place",
+        help="optimal initial placement of the sensors (eq. 3.2)",
+        description="Place the scenario's sensors to maximize P_S^k (CasADi NLP or a baseline).",
+        epilog=(
+            "example: mpsensor place problems/scenario2.toml --method ipopt --method lloyd "
+            "--separation disjoint --plot placement.png"
+        ),
+    )
+    p.add_argument("scenario", help="scenario file (TOML)")
+    p.add_argument(
+        "--method",
+        action="append",
+        choices=(
+            "ipopt",
+            "sqp",
+            "boundary",
+            "lattice",
+            "lloyd",
+            "greedy",
+            "differential_evolution",
+            "all",
+        ),
+        help="method (repeatable; default ipopt; 'all' for every method)",
+    )
+    p.add_argument("--starts", type=int, default=4, help="NLP starts (default 4)")
+    p.add_argument("--k", type=int, help="detections (default: the scenario's k_partial)")
+    p.add_argument("--separation", help="minimum separation in metres, or 'disjoint'")
+    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--plot", metavar="PNG", help="save a figure of the placements")
+    p.add_argument("--json", metavar="PATH", help="write the results as JSON")
+    p.set_defaults(func=_cmd_place)
     return parser
 
 

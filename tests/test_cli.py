@@ -100,3 +100,20 @@ def test_help_lists_subcommands(capsys):
         with pytest.raises(SystemExit):
             main([sub, "--help"])
         assert "example:" in capsys.readouterr().out
+
+
+def test_place_prints_table_writes_figure_and_json(capsys, tmp_path):
+    png, js = tmp_path / "p.png", tmp_path / "p.json"
+    args = ["place", SC2, "--method", "ipopt", "--method", "lloyd", "--starts", "2"]
+    assert main([*args, "--plot", str(png), "--json", str(js)]) == 0
+    out = capsys.readouterr().out
+    assert "ipopt" in out and "lloyd" in out and "P_S^2" in out
+    assert png.stat().st_size > 10_000 and png.read_bytes()[:4] == b"\x89PNG"
+    data = json.loads(js.read_text())
+    assert set(data["results"]) == {"ipopt", "lloyd"}
+    assert data["results"]["ipopt"]["objective"] > data["results"]["lloyd"]["objective"]
+
+
+def test_place_bad_separation_is_a_clean_error(capsys):
+    assert main(["place", SC2, "--separation", "-2"]) == 2
+    assert "min_separation: must be >= 0" in capsys.readouterr().err

@@ -1,0 +1,96 @@
+"""Matplotlib figures (layer 6).
+
+Built on :class:`matplotlib.figure.Figure` directly (no pyplot state, no GUI
+backend needed), so figures render the same on a headless machine.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+from matplotlib.patches import Circle
+from matplotlib.patches import Polygon as MplPolygon
+
+from mpsensor.scenario import Platform, Workspace
+
+__all__ = ["placement_figure", "plot_placement", "plot_workspace"]
+
+
+def plot_workspace(ax: Axes, workspace: Workspace) -> None:
+    """Draw the square S and its obstacles on ``ax`` (equal aspect, metres)."""
+    side = workspace.side
+    ax.plot([0, side, side, 0, 0], [0, 0, side, side, 0], color="black", lw=1.2)
+    for obs in workspace.obstacles:
+        ax.add_patch(MplPolygon(obs.array, closed=True, fc="0.35", ec="black", lw=0.8))
+    pad = 0.05 * side
+    ax.set_xlim(-pad, side + pad)
+    ax.set_ylim(-pad, side + pad)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+
+
+def plot_placement(
+    ax: Axes,
+    workspace: Workspace,
+    positions: np.ndarray,
+    radii: Sequence[float] | np.ndarray,
+    *,
+    platforms: Sequence[Platform | None] | None = None,
+    title: str | None = None,
+    labels: bool = True,
+) -> None:
+    """Draw sensors (centres, sensing disks, platforms) in the workspace.
+
+    Parameters
+    ----------
+    ax : matplotlib Axes
+    workspace : Workspace
+    positions : array_like, shape (N, 2)
+    radii : array_like, shape (N,)
+    platforms : sequence of Platform or None, optional
+        Footprints drawn at heading 0.
+    title : str, optional
+    labels : bool
+        Number the sensors 1..N.
+    """
+    plot_workspace(ax, workspace)
+    pos = np.asarray(positions, dtype=float)
+    radii = np.broadcast_to(np.asarray(radii, dtype=float), (len(pos),))
+    for i, (p, r) in enumerate(zip(pos, radii, strict=True)):
+        ax.add_patch(Circle(p, r, fc=(0.2, 0.45, 0.85, 0.18), ec=(0.1, 0.3, 0.7), lw=0.8))
+        plat = platforms[i] if platforms is not None else None
+        if plat is not None:
+            ax.add_patch(MplPolygon(plat.placed(p, 0.0), closed=True, fc="tab:orange", lw=0))
+        if labels:
+            ax.annotate(str(i + 1), p, textcoords="offset points", xytext=(3, 3), fontsize=7)
+    ax.plot(pos[:, 0], pos[:, 1], "k.", ms=3)
+    if title:
+        ax.set_title(title, fontsize=9)
+
+
+def placement_figure(
+    workspace: Workspace,
+    placements: Mapping[str, np.ndarray],
+    radii: Sequence[float] | np.ndarray,
+    *,
+    platforms: Sequence[Platform | None] | None = None,
+    path: str | Path | None = None,
+) -> Figure:
+    """One panel per placement (title: its key), saved to ``path`` if given."""
+    n = len(placements)
+    cols = min(n, 3)
+    rows = -(-n // cols)
+    fig = Figure(figsize=(4.0 * cols, 4.0 * rows), layout="constrained")
+    axes = fig.subplots(rows, cols, squeeze=False).ravel()
+    for ax, (name, pos) in zip(axes, placements.items(), strict=False):
+        plot_placement(ax, workspace, pos, radii, platforms=platforms, title=name)
+    for ax in axes[n:]:
+        ax.set_visible(False)
+    if path is not None:
+        fig.savefig(path, dpi=120)
+    return fig
