@@ -1,0 +1,356 @@
+r"""Rewards (3.1), the A* channel (3.3) and pursuit paths (3.17) (layer 4).
+
+Reward of moving a sensor from cell :math:`\kappa_l` to an adjacent cell
+:math:`\kappa_r` (3.1): :math:`R = P_R(\kappa_r) + \Delta P_S^k(\kappa_l,
+\kappa_r)`, with :math:`P_R` the probability of detecting a partially
+observed target from the cell (3.15; uniform over each C-target by default,
+pluggable) and :math:`\Delta P_S^k` the change of track coverage (3.11) when
+the sensor's disk moves between the cells' centroids, all cells at once with
+:func:`mpsensor.coverage.coverage_gain`.
+
+Channel search (DESIGN.md sec. 3): A* cannot take negative costs, and a
+reward sum is a longest-path problem; along a channel the
+:math:`\Delta P_S^k` terms telescope.  So arcs get the non-negative cost
+
+.. math::  c(\kappa_l, \kappa_r) = w_d\, d(\kappa_l, \kappa_r)
+           + w_r\, (R_{\max} - R(\kappa_l, \kappa_r)),
+
+with :math:`d` the distance between centroids (3.17) and :math:`R_{\max}`
+the largest arc reward of the graph (an upper bound of every :math:`R`), and
+A* uses the heuristic :math:`w_d \lVert \bar q - \bar q_f\rVert`, admissible
+because the reward term is never negative.  The final cell (sec. 3) is the
+observation cell maximizing :math:`P_R + P_S^k`; without observation cells,
+the cell whose centroid most increases :math:`P_S^k` (or the current cell
+when no move helps).
+
+Waypoints: the start point, the midpoints of the portals (shared edges)
+along the channel, and the goal point; consecutive waypoints lie in one
+closed convex cell, so the polyline stays in :math:`\mathcal C_{free}`.  A
+shortcut pass then drops waypoints whose neighbours see each other inside
+:math:`\mathcal C_{free}` (checked with shapely).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import networkx as nx
+import numpy as np
+import shapely
+
+from mpsensor._checks import check_int, check_points, check_positive
+from mpsensor.coverage import coverage_gain, track_coverage
+from mpsensor.decomposition import CellDecomposition
+from mpsensor.status import Status
+
+__all__ = [
+    "ChannelResult",
+    "cell_rewards",
+    "plan_detection",
+    "plan_pursuit_path",
+    "uniform_track_reward",
+    "waypoints_through",
+]
+
+RewardFn = Callable[[CellDecomposition, int], float]
+
+
+def uniform_track_reward(p_detect: float = 1.0) -> RewardFn:
+    """:math:`P_R` uniform over each C-target (3.15), the paper's choice.
+
+    A cell inside the C-targets of the tracks ``J`` gets
+    :math:`1 - (1 - p)^{|J|}`: the probability of at least one new detection
+    when each target is detected with probability ``p_detect`` once within
+    range; void cells get 0.
+    """
+    p = check_positive("p_detect", p_detect)
+    if p > 1:
+        raise ValueError(f"p_detect: must be <= 1, got {p_detect!r}")
+
+    def reward(dec: CellDecomposition, cell: int) -> float:
+        m = len(dec.graph.nodes[cell]["track"])
+        return 1.0 - (1.0 - p) ** m
+
+    return reward
+
+
+@dataclass(frozen=True)
+class ChannelResult:
+    """A channel of cells and its waypoints.
+
+    Attributes
+    ----------
+    cells : list of int
+        Cell ids from the start cell to the goal cell (empty if none).
+    waypoints : ndarray, shape (m, 2)
+        Polyline in :math:`\\mathcal C_{free}`, metres.
+    cost : float
+        A* cost of the channel (planning cost units for detection, metres
+        for pursuit); inf if none.
+    reward : float
+        Sum of the arc rewards (3.1) along the channel (detection), or
+        ``P_R + P_S^k`` gain of the goal; NaN for pursuit.
+    length : float
+        Length of the waypoint polyline, metres.
+    status : Status
+        ``OPTIMAL``, or ``NO_SOLUTION`` (start or goal outside
+        :math:`\\mathcal C_{free}`, or not connected).
+    message : str
+    goal_cell : int
+        -1 if none.
+    """
+
+    cells: list[int]
+    waypoints: np.ndarray
+    cost: float
+    reward: float
+    length: float
+    status: Status
+    message: str
+    goal_cell: int = -1
+    extra: dict = field(default_factory=dict)
+
+
+def _no_solution(message: str, start: np.ndarray) -> ChannelResult:
+    return ChannelResult(
+        [], start[None, :], float("inf"), float("nan"), 0.0, Status.NO_SOLUTION, message
+    )
+
+
+def cell_rewards(
+    dec: CellDecomposition,
+    positions: np.ndarray,
+    radii: float | np.ndarray,
+    side: float,
+    k: int,
+    sensor: int,
+    *,
+    boundary_step: float,
+    p_reward: RewardFn | None = None,
+    model: str = "paper",
+    geometry: str = "ray",
+) -> tuple[np.ndarray, np.ndarray]:
+    """:math:`P_R` and the coverage gain of moving ``sensor`` to each cell.
+
+    Returns
+    -------
+    p_r : ndarray, shape (n_cells,)
+        :math:`P_R(\\kappa)` (3.15).
+    gain : ndarray, shape (n_cells,)
+        :math:`P_S^k(\\mathcal X_\\kappa) - P_S^k(\\mathcal X)`, the sensor
+        moved to the cell's centroid (3.11), one vectorized call.
+    """
+    reward = p_reward or uniform_track_reward()
+    n = dec.graph.number_of_nodes()
+    p_r = np.array([reward(dec, i) for i in range(n)])
+    gain = coverage_gain(
+        positions,
+        radii,
+        side,
+        k,
+        sensor,
+        dec.centroids,
+        boundary_step=boundary_step,
+        model=model,
+        geometry=geometry,
+    )
+    return p_r, gain
+
+
+def plan_detection(
+    dec: CellDecomposition,
+    positions: np.ndarray,
+    radii: float | np.ndarray,
+    side: float,
+    k: int,
+    sensor: int,
+    *,
+    boundary_step: float,
+    p_reward: RewardFn | None = None,
+    w_distance: float = 1.0,
+    w_reward: float | None = None,
+    model: str = "paper",
+    geometry: str = "ray",
+) -> ChannelResult:
+    """The detection-mode channel (3.3) of sensor ``sensor``.
+
+    Parameters
+    ----------
+    dec : CellDecomposition
+        Cells of the sensor's configuration space (with the C-targets of the
+        partially observed tracks).
+    positions, radii, side, k, boundary_step, model, geometry
+        The network and the coverage settings (as in
+        :func:`mpsensor.coverage.track_coverage`).
+    sensor : int
+        The sensor to deploy.
+    p_reward : callable, optional
+        ``p_reward(dec, cell) -> P_R``; default :func:`uniform_track_reward`.
+    w_distance, w_reward : float
+        Cost weights; ``w_reward`` defaults to ``L`` (a unit of reward is
+        worth crossing the square once), so that the two terms are
+        commensurate.
+
+    Returns
+    -------
+    ChannelResult
+    """
+    positions = check_points("positions", positions)
+    sensor = check_int("sensor", sensor, minimum=0)
+    w_d = check_positive("w_distance", w_distance, allow_zero=True)
+    w_r = side if w_reward is None else check_positive("w_reward", w_reward, allow_zero=True)
+    start = positions[sensor]
+    c0 = int(dec.locate(start[None])[0])
+    if c0 < 0:
+        return _no_solution(f"sensor {sensor} at {start.tolist()} is outside C_free", start)
+    p_r, gain = cell_rewards(
+        dec,
+        positions,
+        radii,
+        side,
+        k,
+        sensor,
+        boundary_step=boundary_step,
+        p_reward=p_reward,
+        model=model,
+        geometry=geometry,
+    )
+    base = track_coverage(
+        positions, radii, side, k, boundary_step=boundary_step, model=model, geometry=geometry
+    )
+    comp = nx.node_connected_component(dec.graph, c0)
+    obs = [i for i in dec.observation_cells() if i in comp]
+    score = p_r + base + gain  # P_R + P_S^k with the sensor in the cell
+    if obs:
+        goal = max(obs, key=lambda i: (score[i], -i))
+    else:
+        cand = sorted(comp)
+        goal = max(cand, key=lambda i: (gain[i], -i))
+        if gain[goal] <= 0:
+            goal = c0
+    g = dec.graph
+    # arc reward (3.1) in both directions: R(l -> r) = P_R(r) + gain(r) - gain(l)
+    r_max = 0.0
+    for a, b in g.edges():
+        r_max = max(r_max, p_r[b] + gain[b] - gain[a], p_r[a] + gain[a] - gain[b])
+
+    def cost(u: int, v: int, d: dict) -> float:
+        arc_r = p_r[v] + gain[v] - gain[u]
+        return w_d * d["distance"] + w_r * (r_max - arc_r)
+
+    cent = dec.centroids
+
+    def heuristic(u: int, v: int) -> float:
+        return w_d * float(np.linalg.norm(cent[u] - cent[v]))
+
+    cells = nx.astar_path(g, c0, goal, heuristic=heuristic, weight=cost)
+    total = float(sum(cost(u, v, g.edges[u, v]) for u, v in zip(cells, cells[1:], strict=False)))
+    reward = float(sum(p_r[v] + gain[v] - gain[u] for u, v in zip(cells, cells[1:], strict=False)))
+    target = cent[goal] if goal != c0 else start
+    wps = waypoints_through(dec, cells, start, target)
+    return ChannelResult(
+        cells,
+        wps,
+        total,
+        reward,
+        _length(wps),
+        Status.OPTIMAL,
+        f"channel of {len(cells)} cells to cell {goal} ({g.nodes[goal]['kind']})",
+        goal,
+        {"p_r": p_r, "gain": gain, "r_max": r_max},
+    )
+
+
+def plan_pursuit_path(
+    dec: CellDecomposition,
+    start: np.ndarray,
+    goal: np.ndarray,
+) -> ChannelResult:
+    """Obstacle-free shortest channel from ``start`` to ``goal`` (sec. 3.3, 3.17).
+
+    A* on the centroid distances (3.17) with the straight-line heuristic,
+    from the cell of ``start`` to the cell of ``goal``; waypoints through the
+    portals, shortcut inside :math:`\\mathcal C_{free}`.
+
+    Returns
+    -------
+    ChannelResult
+        ``NO_SOLUTION`` when a point is outside :math:`\\mathcal C_{free}` or
+        the two cells are not connected.
+    """
+    pts = check_points("start/goal", np.vstack([start, goal]))
+    start, goal = pts[0], pts[1]
+    c0, cf = (int(c) for c in dec.locate(pts))
+    if c0 < 0:
+        return _no_solution(f"start {start.tolist()} is outside C_free", start)
+    if cf < 0:
+        return _no_solution(f"goal {goal.tolist()} is outside C_free", start)
+    cent = dec.centroids
+    try:
+        cells = nx.astar_path(
+            dec.graph,
+            c0,
+            cf,
+            heuristic=lambda u, v: float(np.linalg.norm(cent[u] - cent[v])),
+            weight="distance",
+        )
+    except nx.NetworkXNoPath:
+        return _no_solution(f"cells {c0} and {cf} are not connected", start)
+    cost = float(
+        sum(dec.graph.edges[u, v]["distance"] for u, v in zip(cells, cells[1:], strict=False))
+    )
+    wps = waypoints_through(dec, cells, start, goal)
+    return ChannelResult(
+        cells,
+        wps,
+        cost,
+        float("nan"),
+        _length(wps),
+        Status.OPTIMAL,
+        f"channel of {len(cells)} cells",
+        cf,
+    )
+
+
+def waypoints_through(
+    dec: CellDecomposition,
+    cells: list[int],
+    start: np.ndarray,
+    goal: np.ndarray,
+    *,
+    shortcut: bool = True,
+) -> np.ndarray:
+    """Waypoints from ``start`` to ``goal`` through the portals of a channel.
+
+    Portal midpoints (each on the shared edge of two consecutive convex
+    cells), then, if ``shortcut``, greedy removal of waypoints whose
+    neighbours see each other within :math:`\\mathcal C_{free}`.
+
+    Returns
+    -------
+    ndarray, shape (m, 2)
+    """
+    pts = [np.asarray(start, float)]
+    for u, v in zip(cells, cells[1:], strict=False):
+        portal = dec.graph.edges[u, v]["portal"]
+        pts.append(portal.mean(axis=0))
+    pts.append(np.asarray(goal, float))
+    wps = np.array(pts)
+    if shortcut and len(wps) > 2:
+        free = dec.free_space.buffer(1e-9 * max(1.0, dec.configuration_space.length))
+        shapely.prepare(free)
+        out = [wps[0]]
+        i = 0
+        while i < len(wps) - 1:
+            j = len(wps) - 1
+            while j > i + 1 and not free.covers(shapely.LineString([wps[i], wps[j]])):
+                j -= 1
+            out.append(wps[j])
+            i = j
+        wps = np.array(out)
+    return wps
+
+
+def _length(wps: np.ndarray) -> float:
+    return float(np.sum(np.linalg.norm(np.diff(wps, axis=0), axis=1))) if len(wps) > 1 else 0.0

@@ -1,0 +1,370 @@
+r"""Cell decomposition of the configuration space and the connectivity graph (sec. 3.2).
+
+For one sensor (convex platform :math:`\mathcal A` at a fixed heading,
+sensing radius :math:`r`):
+
+- the configuration space :math:`\mathcal C` is S shrunk by the platform
+  (positions at which the platform lies inside S);
+- C-obstacles (App. D): each convex obstacle Minkowski-summed with the
+  reflected platform (:func:`mpsensor.geometry.c_obstacle`), exact;
+- C-targets (Def. 3.7): the estimated track (its chord in S) grown
+  isotropically by :math:`r` (the pill of Fig. 3.2), clipped to
+  :math:`\mathcal C`.  The pill is approximated by an **inscribed** convex
+  polygon (``quad_segs`` segments per quarter circle, vertices on the exact
+  arcs), so every configuration of an observation cell truly sees the track
+  (Def. 3.2); the polygon misses at most a sliver of depth
+  :math:`r\,(1 - \cos(\pi / (4\,\mathrm{quad\_segs})))` (0.48 % of r for the
+  default 8);
+- decomposition: (I) :math:`\mathcal C_{void}` = C minus C-obstacles and
+  C-targets and (II) each C-target minus the C-obstacles, split so that each
+  cell lies in one fixed set of C-targets, into convex cells with disjoint
+  interiors; (III) the connectivity graph (Def. 3.3).
+
+Method: a vertical slab decomposition (the walls of the vertical
+decomposition of Fig. 3.3, drawn through every vertex and edge crossing of
+the arrangement), computed with shapely set operations slab by slab; inside
+a slab no vertex lies strictly between the walls, so every piece is a convex
+trapezoid.  Horizontally adjacent trapezoids with the same track set are
+then merged greedily while their union stays convex, which removes most of
+the walls that the full vertical decomposition would not have.  We chose
+this over a hand-written sweep-line trapezoidal map: it is short, relies on
+shapely's robust overlay, and its cells satisfy the same invariants.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import networkx as nx
+import numpy as np
+import shapely
+from shapely.geometry import Polygon, box
+
+from mpsensor._checks import check_int, check_points, check_positive
+from mpsensor.geometry import c_obstacle
+from mpsensor.scenario import Platform, Workspace
+
+__all__ = ["CellDecomposition", "c_target", "configuration_space", "decompose"]
+
+#: Relative area / length tolerance of the decomposition (times L^2 or L).
+REL_TOL = 1e-9
+
+
+def configuration_space(workspace: Workspace, platform: Platform | None) -> Polygon:
+    """:math:`\\mathcal C`: reference-point positions with the platform (heading 0) in S."""
+    side = workspace.side
+    if platform is None:
+        return box(0.0, 0.0, side, side)
+    v = platform.placed((0.0, 0.0), 0.0)
+    lo, hi = v.min(axis=0), v.max(axis=0)
+    if np.any(hi - lo >= side):
+        raise ValueError(f"platform: must fit in the workspace (side {side}), got extent {hi - lo}")
+    return box(-lo[0], -lo[1], side - hi[0], side - hi[1])
+
+
+def _segment_of(track: Any, side: float) -> np.ndarray | None:
+    """A track's chord in S: an object with ``chord(side)`` or a (2, 2) array."""
+    if hasattr(track, "chord"):
+        seg = track.chord(side)
+        return None if seg is None else np.asarray(seg, dtype=float)
+    seg = check_points("track", track)
+    if seg.shape != (2, 2):
+        raise ValueError(f"track: must be a (2, 2) segment or have chord(), got shape {seg.shape}")
+    return seg
+
+
+def c_target(segment: np.ndarray, radius: float, *, quad_segs: int = 8) -> Polygon:
+    """The pill of Def. 3.7 / Fig. 3.2: the segment grown by ``radius``.
+
+    An inscribed convex polygon (shapely's round buffer: vertices on the
+    exact arcs); see the module docstring for the error bound.
+    """
+    seg = np.asarray(segment, dtype=float)
+    radius = check_positive("radius", radius)
+    if np.allclose(seg[0], seg[1]):
+        return shapely.Point(seg[0]).buffer(radius, quad_segs=quad_segs)
+    return shapely.LineString(seg).buffer(radius, quad_segs=quad_segs)
+
+
+@dataclass(frozen=True)
+class CellDecomposition:
+    """Cells of :math:`\\mathcal C_{free}` and their connectivity graph.
+
+    Attributes
+    ----------
+    graph : networkx.Graph
+        Nodes ``0..n-1`` with attributes ``polygon`` (shapely Polygon),
+        ``kind`` (``"void"`` or ``"observation"``), ``centroid`` (ndarray
+        (2,)), ``track`` (frozenset of track indices whose C-target contains
+        the cell), ``area``; arcs between cells sharing a boundary segment of
+        positive length, with ``portal`` ((2, 2) ndarray, the shared segment)
+        and ``distance`` (between the centroids, eq. 3.17, metres).
+    free_space : shapely geometry
+        :math:`\\mathcal C_{free}`.
+    c_obstacles : list of shapely Polygon
+    c_targets : list of shapely Polygon or None
+        One per input track (``None`` for a track that misses S).
+    configuration_space : shapely Polygon
+    """
+
+    graph: nx.Graph
+    free_space: Any
+    c_obstacles: list[Polygon]
+    c_targets: list[Polygon | None]
+    configuration_space: Polygon
+
+    @property
+    def polygons(self) -> list[Polygon]:
+        """Cell polygons in node order."""
+        return [self.graph.nodes[i]["polygon"] for i in range(self.graph.number_of_nodes())]
+
+    @property
+    def centroids(self) -> np.ndarray:
+        """Cell centroids, shape (n_cells, 2)."""
+        return np.array([self.graph.nodes[i]["centroid"] for i in range(len(self.graph))])
+
+    def observation_cells(self, track: int | None = None) -> list[int]:
+        """Ids of the observation cells (of one track, if given)."""
+        return [
+            i
+            for i, d in self.graph.nodes(data=True)
+            if d["kind"] == "observation" and (track is None or track in d["track"])
+        ]
+
+    def locate(self, points: np.ndarray) -> np.ndarray:
+        """Cell id of each point, shape (M,); -1 outside :math:`\\mathcal C_{free}`.
+
+        A point on a shared boundary gets the smallest id of the cells that
+        contain it.
+        """
+        pts = check_points("points", points)
+        tree = self._tree()
+        geoms = shapely.points(pts)
+        idx = tree.query(geoms, predicate="intersects")
+        out = np.full(len(pts), -1, dtype=np.intp)
+        if idx.size:
+            order = np.lexsort((idx[1], idx[0]))
+            p_i, c_i = idx[0][order], idx[1][order]
+            first = np.ones(len(p_i), dtype=bool)
+            first[1:] = p_i[1:] != p_i[:-1]
+            out[p_i[first]] = c_i[first]
+        return out
+
+    def _tree(self) -> shapely.STRtree:
+        tree = self.__dict__.get("_strtree")
+        if tree is None:
+            tree = shapely.STRtree(self.polygons)
+            object.__setattr__(self, "_strtree", tree)
+        return tree
+
+
+def _xs_of(geoms: Sequence[Any]) -> np.ndarray:
+    """x-coordinates of every vertex of the geometries."""
+    return np.concatenate([shapely.get_coordinates(g)[:, 0] for g in geoms if g is not None])
+
+
+def _crossing_xs(polys: Sequence[Polygon]) -> list[float]:
+    """x-coordinates of the crossings between the boundaries of the polygons."""
+    xs: list[float] = []
+    bounds = [p.boundary for p in polys]
+    tree = shapely.STRtree(bounds)
+    pairs = tree.query(bounds, predicate="intersects")
+    for a, b in zip(*pairs, strict=True):
+        if a < b:
+            inter = shapely.intersection(bounds[a], bounds[b])
+            xs.extend(shapely.get_coordinates(inter)[:, 0].tolist())
+    return xs
+
+
+def _parts(geom: Any, tol: float) -> list[Polygon]:
+    """Polygonal parts of a geometry with area > tol."""
+    if geom.is_empty:
+        return []
+    if geom.geom_type == "Polygon":
+        return [geom] if geom.area > tol else []
+    return [g for g in getattr(geom, "geoms", []) if g.geom_type == "Polygon" and g.area > tol]
+
+
+def _clean(poly: Polygon, tol: float) -> Polygon:
+    """Drop repeated and collinear vertices (keeps the polygon exact)."""
+    return shapely.simplify(poly, tol * 1e-3).normalize()
+
+
+def _is_convex(poly: Polygon, tol: float) -> bool:
+    return poly.convex_hull.area - poly.area <= max(tol, 1e-9 * poly.area)
+
+
+def decompose(
+    workspace: Workspace,
+    platform: Platform | None,
+    radius: float,
+    tracks: Sequence[Any] = (),
+    *,
+    quad_segs: int = 8,
+    merge: bool = True,
+) -> CellDecomposition:
+    """Decompose :math:`\\mathcal C_{free}` into void and observation cells (sec. 3.2).
+
+    Parameters
+    ----------
+    workspace : Workspace
+        The square S and its convex obstacles.
+    platform : Platform or None
+        The sensor's footprint at heading 0 (``None``: a point robot).
+    radius : float
+        Sensing radius :math:`r`, metres (grows the C-targets).
+    tracks : sequence
+        Estimated tracks of partially observed targets: objects with a
+        ``chord(side)`` method (e.g. :class:`mpsensor.tracks.TrackEstimate`)
+        or (2, 2) segments, metres.  Their index is the ``track`` id.
+    quad_segs : int
+        Segments per quarter circle of the inscribed pill polygons.
+    merge : bool
+        Merge horizontally adjacent trapezoids while the union stays convex.
+
+    Returns
+    -------
+    CellDecomposition
+    """
+    if not isinstance(workspace, Workspace):
+        raise ValueError(f"workspace: must be a Workspace, got {workspace!r}")
+    radius = check_positive("radius", radius)
+    quad_segs = check_int("quad_segs", quad_segs, minimum=1)
+    side = workspace.side
+    a_tol = REL_TOL * side * side
+    cspace = configuration_space(workspace, platform)
+    shape = None if platform is None else platform.placed((0.0, 0.0), 0.0)
+    cobs = [Polygon(c_obstacle(o.array, shape)) for o in workspace.obstacles]
+    free = cspace.difference(shapely.union_all(cobs)) if cobs else cspace
+    ctargets: list[Polygon | None] = []
+    for t in tracks:
+        seg = _segment_of(t, side)
+        if seg is None:
+            ctargets.append(None)
+            continue
+        pill = c_target(seg, radius, quad_segs=quad_segs).intersection(cspace)
+        ctargets.append(pill if pill.area > a_tol else None)
+    live = [(j, p) for j, p in enumerate(ctargets) if p is not None]
+
+    # Slab walls: every vertex and every boundary crossing of the arrangement.
+    polys = [cspace, *[c.intersection(cspace) for c in cobs], *[p for _, p in live]]
+    polys = [p for p in polys if not p.is_empty and p.area > 0]
+    xs = np.concatenate([_xs_of(polys), np.asarray(_crossing_xs(polys))])
+    x0, y0, x1, y1 = cspace.bounds
+    xs = np.unique(np.clip(xs, x0, x1))
+    walls = [xs[0]]
+    for x in xs[1:]:  # drop walls closer than the tolerance
+        if x - walls[-1] > REL_TOL * side:
+            walls.append(x)
+    walls[-1] = x1
+
+    cells: list[tuple[Polygon, frozenset[int]]] = []
+    slab_of: list[int] = []
+    for s, (xa, xb) in enumerate(zip(walls[:-1], walls[1:], strict=True)):
+        slab = box(xa, y0 - 1.0, xb, y1 + 1.0)
+        pieces = [(p, frozenset()) for p in _parts(free.intersection(slab), a_tol)]
+        for j, pill in live:
+            nxt = []
+            for p, lab in pieces:
+                nxt += [(q, lab | {j}) for q in _parts(p.intersection(pill), a_tol)]
+                nxt += [(q, lab) for q in _parts(p.difference(pill), a_tol)]
+            pieces = nxt
+        for p, lab in pieces:
+            cells.append((_clean(p, REL_TOL * side), lab))
+            slab_of.append(s)
+
+    if merge:
+        cells = _merge(cells, slab_of, walls, a_tol, REL_TOL * side)
+
+    g = nx.Graph()
+    for i, (p, lab) in enumerate(cells):
+        c = p.centroid
+        g.add_node(
+            i,
+            polygon=p,
+            kind="observation" if lab else "void",
+            centroid=np.array([c.x, c.y]),
+            track=lab,
+            area=p.area,
+        )
+    _connect(g, [p for p, _ in cells], REL_TOL * side)
+    return CellDecomposition(g, free, cobs, ctargets, cspace)
+
+
+def _merge(cells, slab_of, walls, a_tol, l_tol):
+    """Greedy left-to-right merge of trapezoids across slab walls: merge a cell
+    with a cell of the next slab when they share one full wall segment (the
+    left cell's right side equals the right cell's left side), have the same
+    track set, and their union is convex."""
+    polys = [p for p, _ in cells]
+    labs = [lab for _, lab in cells]
+    alive = [True] * len(cells)
+    by_slab: dict[int, list[int]] = {}
+    for i, s in enumerate(slab_of):
+        by_slab.setdefault(s, []).append(i)
+    # cells of slab s (merged ones included) end at wall s + 1
+    for s in range(len(walls) - 2):
+        x = walls[s + 1]
+        right = by_slab.get(s + 1, [])
+        left = [i for i in by_slab.get(s, []) if alive[i]]
+        for i in left:
+            ei = _wall_side(polys[i], x, l_tol)
+            if ei is None:
+                continue
+            for j in right:
+                if not alive[j] or labs[j] != labs[i]:
+                    continue
+                ej = _wall_side(polys[j], x, l_tol)
+                if ej is None or abs(ej[0] - ei[0]) > l_tol or abs(ej[1] - ei[1]) > l_tol:
+                    continue
+                u = shapely.union(polys[i], polys[j])
+                if u.geom_type == "Polygon" and _is_convex(u, a_tol):
+                    polys[j] = _clean(u, l_tol)
+                    alive[i] = False
+                    break
+    return [(polys[i], labs[i]) for i in range(len(polys)) if alive[i]]
+
+
+def _wall_side(poly: Polygon, x: float, tol: float) -> tuple[float, float] | None:
+    """(y_min, y_max) of the polygon's side on the vertical line at x."""
+    c = np.asarray(poly.exterior.coords)
+    on = np.abs(c[:, 0] - x) <= tol
+    if on.sum() < 2:
+        return None
+    ys = c[on, 1]
+    return float(ys.min()), float(ys.max())
+
+
+def _connect(g: nx.Graph, polys: list[Polygon], l_tol: float) -> None:
+    """Arcs between cells whose boundaries share a segment of positive length."""
+    if len(polys) < 2:
+        return
+    tree = shapely.STRtree(polys)
+    a, b = tree.query(polys, predicate="intersects")
+    keep = a < b
+    a, b = a[keep], b[keep]
+    if not len(a):
+        return
+    shared = shapely.intersection(
+        shapely.boundary(np.asarray(polys, dtype=object)[a]),
+        shapely.boundary(np.asarray(polys, dtype=object)[b]),
+    )
+    lengths = shapely.length(shared)
+    for i, j, geom, length in zip(a, b, shared, lengths, strict=True):
+        if length <= l_tol:
+            continue
+        merged = shapely.line_merge(geom) if geom.geom_type != "LineString" else geom
+        coords = shapely.get_coordinates(merged)
+        # the shared boundary of two convex cells is one segment: its extremes
+        d = coords @ (coords[-1] - coords[0])
+        portal = np.array([coords[np.argmin(d)], coords[np.argmax(d)]])
+        ci, cj = g.nodes[int(i)]["centroid"], g.nodes[int(j)]["centroid"]
+        g.add_edge(
+            int(i),
+            int(j),
+            portal=portal,
+            distance=float(np.linalg.norm(ci - cj)),
+            portal_length=float(length),
+        )

@@ -1,0 +1,140 @@
+"""Invariants of the cell decomposition (sec. 3.2) on random workspaces.
+
+References: shapely areas/predicates computed independently of the cells
+(the free space is rebuilt here from the obstacles), the exact pill
+(distance to the segment) for the C-target error bound.
+"""
+
+from __future__ import annotations
+
+import math
+
+import networkx as nx
+import numpy as np
+import pytest
+import shapely
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from mpsensor.decomposition import c_target, configuration_space, decompose
+from mpsensor.scenario import Obstacle, Platform, Workspace
+
+L = 10.0
+
+
+@st.composite
+def workspaces(draw):
+    """Up to 4 non-overlapping convex obstacles (random triangles/quads)."""
+    rng = np.random.default_rng(draw(st.integers(0, 10_000)))
+    obstacles = []
+    for _ in range(draw(st.integers(0, 4))):
+        c = rng.uniform(1.5, 8.5, 2)
+        m = int(rng.integers(3, 6))
+        ang = np.sort(rng.uniform(0, 2 * np.pi, m))
+        rad = rng.uniform(0.4, 1.3, m)
+        verts = c + np.column_stack([rad * np.cos(ang), rad * np.sin(ang)])
+        poly = shapely.Polygon(verts).convex_hull
+        if poly.area < 0.1:
+            continue
+        if any(poly.buffer(0.05).intersects(shapely.Polygon(o.array)) for o in obstacles):
+            continue
+        obstacles.append(Obstacle(np.asarray(poly.exterior.coords)[:-1]))
+    tracks = []
+    for _ in range(draw(st.integers(0, 3))):
+        a = rng.uniform(0, L, 2)
+        b = rng.uniform(0, L, 2)
+        tracks.append(np.array([a, b]))
+    platform = draw(st.sampled_from([None, Platform.square(0.3)]))
+    radius = draw(st.floats(0.5, 2.0))
+    return Workspace(L, obstacles), platform, radius, tracks
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(workspaces())
+def test_decomposition_invariants(case):
+    ws, platform, radius, tracks = case
+    dec = decompose(ws, platform, radius, tracks)
+    polys = dec.polygons
+    side_tol = 1e-9 * L * L
+    # free space rebuilt independently: C minus the obstacles grown by the platform
+    cspace = configuration_space(ws, platform)
+    if platform is None:
+        grown = [shapely.Polygon(o.array) for o in ws.obstacles]
+    else:  # obstacle ⊕ (-platform) as the hull of all vertex differences
+        body = platform.placed((0, 0), 0.0)
+        grown = [
+            shapely.MultiPoint([v - d for v in o.array for d in body]).convex_hull
+            for o in ws.obstacles
+        ]
+    free = cspace.difference(shapely.union_all(grown)) if grown else cspace
+    assert abs(sum(p.area for p in polys) - free.area) <= 1e-9 * free.area
+    assert abs(shapely.union_all(polys).area - free.area) <= 1e-9 * free.area
+    assert shapely.union_all(polys).symmetric_difference(free).area <= 1e-9 * free.area
+    for p in polys:  # convex and valid
+        assert p.is_valid
+        assert p.convex_hull.area - p.area <= 1e-9 * max(p.area, 1.0)
+    tree = shapely.STRtree(polys)
+    a, b = tree.query(polys, predicate="intersects")
+    for i, j in zip(a, b, strict=True):  # pairwise disjoint interiors
+        if i < j:
+            assert polys[i].intersection(polys[j]).area <= side_tol
+    for i, d in dec.graph.nodes(data=True):  # observation cells inside their C-targets
+        assert (d["kind"] == "observation") == bool(d["track"])
+        for j in d["track"]:
+            assert d["polygon"].difference(dec.c_targets[j]).area <= side_tol
+        for j, ct in enumerate(dec.c_targets):  # and a void cell is outside every C-target
+            if ct is not None and j not in d["track"]:
+                assert d["polygon"].intersection(ct).area <= 1e-7 * d["polygon"].area + side_tol
+    for i, j, e in dec.graph.edges(data=True):  # arcs only for shared edges of positive length
+        shared = polys[i].boundary.intersection(polys[j].boundary).length
+        assert shared > 1e-9 * L
+        assert np.linalg.norm(e["portal"][1] - e["portal"][0]) == pytest.approx(shared, rel=1e-6)
+    for i, j in zip(a, b, strict=True):  # and every such pair is an arc
+        if i < j and polys[i].boundary.intersection(polys[j].boundary).length > 1e-6:
+            assert dec.graph.has_edge(int(i), int(j))
+    if free.geom_type == "Polygon":  # G connected when C_free is
+        assert nx.is_connected(dec.graph)
+    else:
+        assert nx.number_connected_components(dec.graph) == len(free.geoms)
+
+
+def test_locate_points():
+    ws = Workspace(L, [Obstacle([[4, 4], [6, 4], [6, 6], [4, 6]])])
+    dec = decompose(ws, Platform.square(0.5), 1.0, [np.array([[0.0, 2.0], [10.0, 2.0]])])
+    pts = np.array([[1.0, 1.0], [5.0, 5.0], [9.0, 9.0], [0.1, 0.1], [5.0, 2.0]])
+    ids = dec.locate(pts)
+    assert ids[1] == -1 and ids[3] == -1  # in the C-obstacle; outside C (platform)
+    for p, i in zip(pts, ids, strict=True):
+        if i >= 0:
+            assert dec.graph.nodes[i]["polygon"].covers(shapely.Point(p))
+    assert dec.graph.nodes[ids[4]]["kind"] == "observation"
+
+
+@pytest.mark.parametrize("quad_segs", [2, 8, 16])
+def test_c_target_is_an_inscribed_pill_with_the_documented_error(quad_segs):
+    seg = np.array([[2.0, 3.0], [7.0, 6.0]])
+    r = 1.5
+    pill = c_target(seg, r, quad_segs=quad_segs)
+    line = shapely.LineString(seg)
+    coords = np.asarray(pill.exterior.coords)
+    d = np.array([line.distance(shapely.Point(c)) for c in coords])
+    assert np.all(d <= r * (1 + 1e-12))  # inscribed: vertices on or inside the exact pill
+    exact = line.buffer(r, quad_segs=256)
+    depth = exact.hausdorff_distance(pill)
+    bound = r * (1 - math.cos(math.pi / (4 * quad_segs)))
+    assert depth <= bound * 1.01
+    assert pill.convex_hull.area - pill.area <= 1e-12
+
+
+def test_decomposition_without_obstacles_or_tracks_is_one_cell():
+    dec = decompose(Workspace(L), None, 1.0)
+    assert dec.graph.number_of_nodes() == 1
+    assert dec.graph.nodes[0]["kind"] == "void"
+    assert dec.graph.nodes[0]["polygon"].area == pytest.approx(L * L)
+
+
+def test_bad_arguments():
+    with pytest.raises(ValueError, match="radius: must be > 0"):
+        decompose(Workspace(L), None, -1.0)
+    with pytest.raises(ValueError, match="platform: must fit"):
+        decompose(Workspace(1.0), Platform.square(2.0), 1.0)
