@@ -78,7 +78,7 @@ def test_decomposition_invariants(case):
     for i, j in zip(a, b, strict=True):  # pairwise disjoint interiors
         if i < j:
             assert polys[i].intersection(polys[j]).area <= side_tol
-    for i, d in dec.graph.nodes(data=True):  # observation cells inside their C-targets
+    for _, d in dec.graph.nodes(data=True):  # observation cells inside their C-targets
         assert (d["kind"] == "observation") == bool(d["track"])
         for j in d["track"]:
             assert d["polygon"].difference(dec.c_targets[j]).area <= side_tol

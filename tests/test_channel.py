@@ -1,0 +1,141 @@
+"""Channel search (3.3), rewards (3.1) and pursuit paths (3.17).
+
+References: brute force over all simple paths (networkx.all_simple_paths)
+with the same costs, Dijkstra for the A* optimum, shapely for staying in
+C_free, full re-evaluation of P_S^k for the coverage gains.
+"""
+
+from __future__ import annotations
+
+import networkx as nx
+import numpy as np
+import pytest
+import shapely
+
+from mpsensor.channel import (
+    cell_rewards,
+    plan_detection,
+    plan_pursuit_path,
+    uniform_track_reward,
+)
+from mpsensor.coverage import track_coverage
+from mpsensor.decomposition import decompose
+from mpsensor.scenario import Obstacle, Platform, Workspace
+from mpsensor.status import Status
+
+L = 10.0
+POS = np.array([[2.0, 2.0], [8.0, 2.0], [2.0, 8.0], [8.5, 8.0]])
+RADII = np.array([1.5, 1.0, 1.2, 1.0])
+
+
+def _dec(tracks=(np.array([[0.0, 5.0], [10.0, 7.0]]),)):
+    ws = Workspace(
+        L, [Obstacle([[4, 3], [6, 3], [6, 5], [4, 5]]), Obstacle([[6, 7], [7, 6], [7, 8]])]
+    )
+    return decompose(ws, Platform.square(0.4), 1.0, list(tracks))
+
+
+def _in_free(dec, wps):
+    free = dec.free_space.buffer(1e-7)
+    return all(
+        free.covers(shapely.LineString([a, b])) for a, b in zip(wps[:-1], wps[1:], strict=True)
+    )
+
+
+def test_rewards_match_full_evaluations():
+    dec = _dec()
+    p_r, gain = cell_rewards(dec, POS, RADII, L, 2, 1, boundary_step=0.25)
+    base = track_coverage(POS, RADII, L, 2, boundary_step=0.25)
+    for i in range(0, dec.graph.number_of_nodes(), 3):
+        moved = POS.copy()
+        moved[1] = dec.graph.nodes[i]["centroid"]
+        assert gain[i] == pytest.approx(
+            track_coverage(moved, RADII, L, 2, boundary_step=0.25) - base, abs=1e-12
+        )
+        assert p_r[i] == (1.0 if dec.graph.nodes[i]["track"] else 0.0)
+
+
+def test_detection_channel_equals_brute_force_optimum():
+    dec = _dec()
+    res = plan_detection(dec, POS, RADII, L, 2, 1, boundary_step=0.25)
+    assert res.status is Status.OPTIMAL
+    ex = res.extra
+    p_r, gain, r_max = ex["p_r"], ex["gain"], ex["r_max"]
+    g = dec.graph
+    assert min(p_r[v] + gain[v] - gain[u] for u, v in g.edges()) <= r_max  # R_max bounds R
+
+    def cost(path):
+        return sum(
+            g.edges[u, v]["distance"] + L * (r_max - (p_r[v] + gain[v] - gain[u]))
+            for u, v in zip(path, path[1:], strict=False)
+        )
+
+    start = res.cells[0]
+    brute = min(cost(p) for p in nx.all_simple_paths(g, start, res.goal_cell, cutoff=12))
+    assert res.cost == pytest.approx(brute, rel=1e-12)
+    assert g.nodes[res.goal_cell]["kind"] == "observation"
+    assert _in_free(dec, res.waypoints)
+    assert np.allclose(res.waypoints[0], POS[1])
+
+
+def test_goal_maximizes_reward_plus_coverage():
+    dec = _dec()
+    res = plan_detection(dec, POS, RADII, L, 2, 1, boundary_step=0.25)
+    p_r, gain = res.extra["p_r"], res.extra["gain"]
+    obs = dec.observation_cells()
+    assert res.goal_cell in obs
+    assert p_r[res.goal_cell] + gain[res.goal_cell] == pytest.approx(max(p_r[obs] + gain[obs]))
+
+
+def test_without_tracks_the_goal_improves_coverage_or_stays():
+    dec = _dec(tracks=())
+    res = plan_detection(dec, POS, RADII, L, 2, 0, boundary_step=0.25)
+    gain = res.extra["gain"]
+    if gain.max() > 0:
+        assert gain[res.goal_cell] == pytest.approx(gain.max())
+    else:
+        assert res.cells == [res.goal_cell]
+
+
+def test_pursuit_astar_equals_dijkstra_and_stays_in_free_space():
+    dec = _dec()
+    rng = np.random.default_rng(0)
+    pts = rng.uniform(0.3, 9.7, (40, 2))
+    ids = dec.locate(pts)
+    pts = pts[ids >= 0]
+    for a, b in zip(pts[::2], pts[1::2], strict=False):
+        res = plan_pursuit_path(dec, a, b)
+        assert res.status is Status.OPTIMAL
+        c0, cf = dec.locate(np.array([a, b]))
+        ref = nx.dijkstra_path_length(dec.graph, c0, cf, weight="distance")
+        assert res.cost == pytest.approx(ref, rel=1e-12)
+        assert _in_free(dec, res.waypoints)
+        assert np.allclose(res.waypoints[0], a) and np.allclose(res.waypoints[-1], b)
+        assert res.length >= np.linalg.norm(b - a) - 1e-9
+
+
+def test_path_exists_iff_connected():
+    # a wall of two obstacles splits the square into two components
+    ws = Workspace(
+        L,
+        [
+            Obstacle([[4.8, 0.0], [5.2, 0.0], [5.2, 5.0], [4.8, 5.0]]),
+            Obstacle([[4.8, 5.0], [5.2, 5.0], [5.2, 10.0], [4.8, 10.0]]),
+        ],
+    )
+    dec = decompose(ws, None, 1.0)
+    assert nx.number_connected_components(dec.graph) == 2
+    res = plan_pursuit_path(dec, [1.0, 1.0], [9.0, 9.0])
+    assert res.status is Status.NO_SOLUTION and "not connected" in res.message
+    assert plan_pursuit_path(dec, [1.0, 1.0], [1.0, 9.0]).status is Status.OPTIMAL
+    out = plan_pursuit_path(dec, [5.0, 2.0], [1.0, 9.0])
+    assert out.status is Status.NO_SOLUTION and "outside C_free" in out.message
+
+
+def test_uniform_track_reward_probability():
+    dec = _dec(tracks=(np.array([[0.0, 5.0], [10.0, 7.0]]), np.array([[0.0, 6.0], [10.0, 6.5]])))
+    rew = uniform_track_reward(0.5)
+    both = [i for i, d in dec.graph.nodes(data=True) if len(d["track"]) == 2]
+    assert both and rew(dec, both[0]) == pytest.approx(0.75)
+    with pytest.raises(ValueError, match="p_detect: must be <= 1"):
+        uniform_track_reward(2.0)
