@@ -28,7 +28,10 @@ POS = np.array([[2.0, 2.0], [8.0, 2.0], [2.0, 8.0], [8.5, 8.0]])
 RADII = np.array([1.5, 1.0, 1.2, 1.0])
 
 
-def _dec(tracks=(np.array([[0.0, 5.0], [10.0, 7.0]]),)):
+TRACK = np.array([[0.0, 5.0], [10.0, 7.0]])
+
+
+def _dec(tracks=(TRACK,)):
     ws = Workspace(
         L, [Obstacle([[4, 3], [6, 3], [6, 5], [4, 5]]), Obstacle([[6, 7], [7, 6], [7, 8]])]
     )
