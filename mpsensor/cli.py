@@ -5,6 +5,7 @@ Subcommands::
     mpsensor coverage SCENARIO.toml   track coverage P_S^k of a scenario's sensors
     mpsensor bounds --L ... --r ...   N_min, T_u and the N_l, T_l table (Theorem 4.1)
     mpsensor place SCENARIO.toml      optimal initial placement (eq. 3.2)
+    mpsensor decompose SCENARIO.toml  cells and connectivity graph (sec. 3.2)
 
 Bad input (a scenario file that does not validate, an impossible parameter)
 prints a clean message to stderr and exits with status 2; no traceback.
@@ -193,6 +194,74 @@ def _cmd_place(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_decompose(args: argparse.Namespace) -> int:
+    import networkx as nx
+    import numpy as np
+    import shapely
+
+    from mpsensor.decomposition import decompose
+    from mpsensor.io import load_scenario, write_json
+
+    scenario = load_scenario(args.scenario)
+    n = scenario.n_sensors
+    if not 0 <= args.sensor < n:
+        raise ValueError(f"--sensor: must be in 0..{n - 1}, got {args.sensor}")
+    sensor = scenario.sensors[args.sensor]
+    side = scenario.workspace.side
+    tracks = []
+    if args.tracks == "targets":  # the targets' true lines as hypothesized tracks
+        square = shapely.box(0.0, 0.0, side, side)
+        for t in scenario.targets:
+            far = t.position(t.t0 + 4.0 * side / t.speed)
+            chord = shapely.LineString([t.entry_point, far]).intersection(square)
+            if not chord.is_empty and chord.length > 0:
+                tracks.append(np.asarray(chord.coords)[[0, -1]])
+    t0 = time.perf_counter()
+    dec = decompose(scenario.workspace, sensor.platform, sensor.radius, tracks)
+    elapsed = time.perf_counter() - t0
+    g = dec.graph
+    rows = [
+        ("scenario", f"{scenario.name or '-'} ({args.scenario})"),
+        ("sensor", f"{sensor.name} (radius {sensor.radius:g} m)"),
+        ("tracks", str(len(tracks))),
+        ("cells", str(g.number_of_nodes())),
+        ("observation", str(len(dec.observation_cells()))),
+        ("arcs", str(g.number_of_edges())),
+        ("components", str(nx.number_connected_components(g))),
+        ("C_free area", f"{dec.free_space.area:.6g} m^2"),
+        ("time", f"{elapsed * 1e3:.2f} ms"),
+    ]
+    width = max(len(a) for a, _ in rows)
+    for a, b in rows:
+        print(f"{a:<{width}}  {b}")
+    if args.plot:
+        from mpsensor.plotting import decomposition_figure
+
+        decomposition_figure(dec, scenario.workspace, path=args.plot)
+        print(f"figure written to {args.plot}")
+    if args.json:
+        write_json(
+            args.json,
+            {
+                "cells": [
+                    {
+                        "id": i,
+                        "kind": d["kind"],
+                        "track": sorted(d["track"]),
+                        "centroid": d["centroid"],
+                        "polygon": np.asarray(d["polygon"].exterior.coords)[:-1],
+                    }
+                    for i, d in g.nodes(data=True)
+                ],
+                "arcs": [
+                    {"cells": [u, v], "portal": e["portal"], "distance": e["distance"]}
+                    for u, v, e in g.edges(data=True)
+                ],
+            },
+        )
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``mpsensor`` command."""
     parser = argparse.ArgumentParser(
@@ -276,6 +345,24 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--plot", metavar="PNG", help="save a figure of the placements")
     p.add_argument("--json", metavar="PATH", help="write the results as JSON")
     p.set_defaults(func=_cmd_place)
+
+    p = sub.add_parser(
+        "decompose",
+        help="cell decomposition and connectivity graph of a sensor (sec. 3.2)",
+        description="Void and observation cells of C_free and their connectivity graph.",
+        epilog="example: mpsensor decompose problems/scenario2.toml --sensor 1 --plot cells.png",
+    )
+    p.add_argument("scenario", help="scenario file (TOML)")
+    p.add_argument("--sensor", type=int, default=0, help="sensor index (default 0)")
+    p.add_argument(
+        "--tracks",
+        choices=("targets", "none"),
+        default="targets",
+        help="C-targets from the targets' lines (default) or none",
+    )
+    p.add_argument("--plot", metavar="PNG", help="save Figs. 3.3/3.4-style figures")
+    p.add_argument("--json", metavar="PATH", help="write cells and arcs as JSON")
+    p.set_defaults(func=_cmd_decompose)
     return parser
 
 

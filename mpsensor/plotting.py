@@ -15,9 +15,10 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Circle
 from matplotlib.patches import Polygon as MplPolygon
 
+from mpsensor.decomposition import CellDecomposition
 from mpsensor.scenario import Platform, Workspace
 
-__all__ = ["placement_figure", "plot_placement", "plot_workspace"]
+__all__ = ["decomposition_figure", "placement_figure", "plot_placement", "plot_workspace"]
 
 
 def plot_workspace(ax: Axes, workspace: Workspace) -> None:
@@ -93,4 +94,48 @@ def placement_figure(
         ax.set_visible(False)
     if path is not None:
         fig.savefig(path, dpi=120)
+    return fig
+
+
+def decomposition_figure(
+    dec: CellDecomposition,
+    workspace: Workspace,
+    *,
+    path: str | Path | None = None,
+    number_cells: bool = True,
+) -> Figure:
+    """Figs. 3.3 and 3.4: the cells (dashed) with C-obstacles (dark) and
+    C-targets (light), and the connectivity graph (observation nodes grey)."""
+    fig = Figure(figsize=(11.0, 5.2), layout="constrained")
+    ax1, ax2 = fig.subplots(1, 2)
+    for ax in (ax1, ax2):
+        plot_workspace(ax, workspace)
+    for ct in dec.c_targets:
+        if ct is not None:
+            for part in getattr(ct, "geoms", [ct]):
+                ax1.add_patch(
+                    MplPolygon(np.asarray(part.exterior.coords), fc="0.85", ec="0.6", lw=0.6)
+                )
+    for co in dec.c_obstacles:
+        ax1.add_patch(MplPolygon(np.asarray(co.exterior.coords), fc="0.45", ec="black", lw=0.6))
+    g = dec.graph
+    for i, d in g.nodes(data=True):
+        xy = np.asarray(d["polygon"].exterior.coords)
+        ax1.plot(xy[:, 0], xy[:, 1], ls="--", lw=0.5, color="tab:blue")
+        if number_cells:
+            ax1.annotate(str(i), d["centroid"], fontsize=5, ha="center", va="center")
+    ax1.set_title("cells, C-obstacles (dark), C-targets (light)", fontsize=9)
+    cent = dec.centroids
+    for u, v in g.edges():
+        ax2.plot(*np.array([cent[u], cent[v]]).T, color="0.5", lw=0.6)
+    kinds = np.array([g.nodes[i]["kind"] == "observation" for i in range(len(g))])
+    ax2.scatter(*cent[~kinds].T, s=18, facecolor="white", edgecolor="black", lw=0.6, zorder=3)
+    ax2.scatter(*cent[kinds].T, s=18, facecolor="0.55", edgecolor="black", lw=0.6, zorder=3)
+    ax2.set_title(
+        f"connectivity graph: {g.number_of_nodes()} nodes, {g.number_of_edges()} arcs "
+        f"(observation grey)",
+        fontsize=9,
+    )
+    if path is not None:
+        fig.savefig(path, dpi=130)
     return fig

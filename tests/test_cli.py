@@ -117,3 +117,20 @@ def test_place_prints_table_writes_figure_and_json(capsys, tmp_path):
 def test_place_bad_separation_is_a_clean_error(capsys):
     assert main(["place", SC2, "--separation", "-2"]) == 2
     assert "min_separation: must be >= 0" in capsys.readouterr().err
+
+
+def test_decompose_prints_counts_and_writes_figure(capsys, tmp_path):
+    png, js = tmp_path / "d.png", tmp_path / "d.json"
+    assert main(["decompose", SC2, "--sensor", "1", "--plot", str(png), "--json", str(js)]) == 0
+    out = capsys.readouterr().out
+    assert "observation" in out and "components   1" in out
+    data = json.loads(js.read_text())
+    n_cells = int(next(ln.split()[1] for ln in out.splitlines() if ln.startswith("cells")))
+    assert len(data["cells"]) == n_cells
+    assert any(c["kind"] == "observation" for c in data["cells"])
+    assert png.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_decompose_bad_sensor_index(capsys):
+    assert main(["decompose", SC2, "--sensor", "7"]) == 2
+    assert "--sensor: must be in 0..4" in capsys.readouterr().err
