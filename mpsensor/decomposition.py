@@ -262,10 +262,22 @@ def decompose(
 
     cells: list[tuple[Polygon, frozenset[int]]] = []
     slab_of: list[int] = []
+    # Work slab by slab with only the local C-obstacles and C-targets (STR
+    # trees), so the cost grows with the local complexity, not with all of it.
+    ob_tree = shapely.STRtree(cobs) if cobs else None
+    pill_tree = shapely.STRtree([p for _, p in live]) if live else None
     for s, (xa, xb) in enumerate(zip(walls[:-1], walls[1:], strict=True)):
         slab = box(xa, y0 - 1.0, xb, y1 + 1.0)
-        pieces = [(p, frozenset()) for p in _parts(free.intersection(slab), a_tol)]
-        for j, pill in live:
+        region = cspace.intersection(slab)
+        if ob_tree is not None:
+            near = ob_tree.query(slab, predicate="intersects")
+            if len(near):
+                region = region.difference(shapely.union_all([cobs[i] for i in near]))
+        pieces = [(p, frozenset()) for p in _parts(region, a_tol)]
+        near_pills = (
+            [] if pill_tree is None else sorted(pill_tree.query(slab, predicate="intersects"))
+        )
+        for j, pill in (live[i] for i in near_pills):
             nxt = []
             for p, lab in pieces:
                 nxt += [(q, lab | {j}) for q in _parts(p.intersection(pill), a_tol)]
@@ -347,19 +359,23 @@ def _connect(g: nx.Graph, polys: list[Polygon], l_tol: float) -> None:
     a, b = a[keep], b[keep]
     if not len(a):
         return
+    arr = np.asarray(polys, dtype=object)
+    # The part of a's boundary within eps of b's boundary: robust to the
+    # last-digit offsets that shapely's overlay leaves between two cells that
+    # share an edge (an exact line intersection would then be only points).
     shared = shapely.intersection(
-        shapely.boundary(np.asarray(polys, dtype=object)[a]),
-        shapely.boundary(np.asarray(polys, dtype=object)[b]),
+        shapely.boundary(arr[a]), shapely.buffer(shapely.boundary(arr[b]), 10 * l_tol)
     )
     lengths = shapely.length(shared)
     for i, j, geom, length in zip(a, b, shared, lengths, strict=True):
         if length <= l_tol:
             continue
-        merged = shapely.line_merge(geom) if geom.geom_type != "LineString" else geom
-        coords = shapely.get_coordinates(merged)
-        # the shared boundary of two convex cells is one segment: its extremes
-        d = coords @ (coords[-1] - coords[0])
-        portal = np.array([coords[np.argmin(d)], coords[np.argmax(d)]])
+        coords = shapely.get_coordinates(geom)
+        # the shared boundary of two convex cells is one segment: its two
+        # farthest points
+        diff = coords[:, None, :] - coords[None, :, :]
+        far = np.unravel_index(np.argmax(np.einsum("ijk,ijk->ij", diff, diff)), diff.shape[:2])
+        portal = coords[list(far)]
         ci, cj = g.nodes[int(i)]["centroid"], g.nodes[int(j)]["centroid"]
         g.add_edge(
             int(i),

@@ -75,9 +75,12 @@ def test_decomposition_invariants(case):
         assert p.convex_hull.area - p.area <= 1e-9 * max(p.area, 1.0)
     tree = shapely.STRtree(polys)
     a, b = tree.query(polys, predicate="intersects")
-    for i, j in zip(a, b, strict=True):  # pairwise disjoint interiors
-        if i < j:
-            assert polys[i].intersection(polys[j]).area <= side_tol
+    for i, j in zip(a, b, strict=True):  # pairwise disjoint interiors, to rounding:
+        if i < j:  # GEOS overlays and predicates of near-coincident edges disagree at
+            # the last digits, so a pair passes if either says so (the area sum
+            # check above bounds the total overlap by 1e-9 of the area)
+            pi, pj = polys[i], polys[j]
+            assert pi.touches(pj) or pi.intersection(pj).area <= side_tol
     for _, d in dec.graph.nodes(data=True):  # observation cells inside their C-targets
         assert (d["kind"] == "observation") == bool(d["track"])
         for j in d["track"]:
@@ -85,12 +88,24 @@ def test_decomposition_invariants(case):
         for j, ct in enumerate(dec.c_targets):  # and a void cell is outside every C-target
             if ct is not None and j not in d["track"]:
                 assert d["polygon"].intersection(ct).area <= 1e-7 * d["polygon"].area + side_tol
+
+    def shared_length(i, j):  # boundary of i within 1e-8 L of the boundary of j
+        return polys[i].boundary.intersection(polys[j].boundary.buffer(1e-8 * L)).length
+
     for i, j, e in dec.graph.edges(data=True):  # arcs only for shared edges of positive length
-        shared = polys[i].boundary.intersection(polys[j].boundary).length
+        shared = shared_length(i, j)
         assert shared > 1e-9 * L
-        assert np.linalg.norm(e["portal"][1] - e["portal"][0]) == pytest.approx(shared, rel=1e-6)
+        # the portal: a segment on both boundaries spanning the shared part (its
+        # chord; the buffered overlap may also pick up 1e-8 L of a neighbouring
+        # near-parallel edge, hence 1 %)
+        assert np.linalg.norm(e["portal"][1] - e["portal"][0]) == pytest.approx(
+            shared, rel=1e-2, abs=1e-6
+        )
+        for end in e["portal"]:
+            assert polys[i].boundary.distance(shapely.Point(end)) <= 1e-7 * L
+            assert polys[j].boundary.distance(shapely.Point(end)) <= 1e-7 * L
     for i, j in zip(a, b, strict=True):  # and every such pair is an arc
-        if i < j and polys[i].boundary.intersection(polys[j].boundary).length > 1e-6:
+        if i < j and shared_length(i, j) > 1e-6:
             assert dec.graph.has_edge(int(i), int(j))
     if free.geom_type == "Polygon":  # G connected when C_free is
         assert nx.is_connected(dec.graph)
