@@ -32,6 +32,7 @@ shortcut pass then drops waypoints whose neighbours see each other inside
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -240,9 +241,10 @@ def plan_detection(
         return w_d * d["distance"] + w_r * (r_max - arc_r)
 
     cent = dec.centroids
+    xs, ys = cent.T.tolist()
 
     def heuristic(u: int, v: int) -> float:
-        return w_d * float(np.linalg.norm(cent[u] - cent[v]))
+        return w_d * math.hypot(xs[u] - xs[v], ys[u] - ys[v])
 
     cells = nx.astar_path(g, c0, goal, heuristic=heuristic, weight=cost)
     total = float(sum(cost(u, v, g.edges[u, v]) for u, v in zip(cells, cells[1:], strict=False)))
@@ -286,15 +288,13 @@ def plan_pursuit_path(
         return _no_solution(f"start {start.tolist()} is outside C_free", start)
     if cf < 0:
         return _no_solution(f"goal {goal.tolist()} is outside C_free", start)
-    cent = dec.centroids
+    xs, ys = dec.centroids.T.tolist()  # plain floats: the heuristic runs per node
+
+    def heuristic(u: int, v: int) -> float:
+        return math.hypot(xs[u] - xs[v], ys[u] - ys[v])
+
     try:
-        cells = nx.astar_path(
-            dec.graph,
-            c0,
-            cf,
-            heuristic=lambda u, v: float(np.linalg.norm(cent[u] - cent[v])),
-            weight="distance",
-        )
+        cells = nx.astar_path(dec.graph, c0, cf, heuristic=heuristic, weight="distance")
     except nx.NetworkXNoPath:
         return _no_solution(f"cells {c0} and {cf} are not connected", start)
     cost = float(

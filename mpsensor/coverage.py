@@ -691,14 +691,14 @@ def coverage_gain(
     m = candidates.shape[0]
     # Rows (intercepts) outer, so each block's lookup tables stay in cache;
     # candidates inner in chunks bounding the temporaries.
-    rows = 8
+    rows = 8 if m >= 1024 else len(ib.points)  # small blocks keep the grid tables in cache
     cols = max(256, 2_000_000 // rows // max(1, 14 if geometry == "chord" else 1))
     total = np.zeros(m)
     old = 0.0
     for s in range(0, len(ib.points), rows):
         pts, nrm = ib.points[s : s + rows], ib.normals[s : s + rows]
         lo, hi = _cones(pts, nrm, positions[None, others], radii[others], side, geometry, model)
-        table = _ExactlyCovered(lo, hi, k - 1, a)
+        table = _ExactlyCovered(lo, hi, k - 1, a, cells=4096 if m >= 1024 else 0)
         o_lo, o_hi = _cones(
             pts, nrm, positions[None, [sensor]], radii[[sensor]], side, geometry, model
         )
@@ -741,6 +741,8 @@ class _ExactlyCovered:
         self.a, self.rows, self.width = a, r, xs.shape[1]
         self.xs, self.cum, self.slope = xs, cum, slope
         self.cells = cells
+        if not cells:  # few queries: binary search only
+            return
         self.h = 2.0 * a / cells
         nodes = -a + self.h * np.arange(cells)  # left end of each cell
         # Histogram of breakpoints per cell; j = index of the last breakpoint
@@ -767,8 +769,19 @@ class _ExactlyCovered:
         self.s_flat = s.ravel()
         self.row_base = flat
 
+    def exact(self, ri: np.ndarray, xq: np.ndarray) -> np.ndarray:
+        """F at points ``xq`` of rows ``ri`` (1-d arrays) by binary search."""
+        span = 4.0 * self.a
+        xp = (self.xs + np.arange(self.rows)[:, None] * span).ravel()
+        jj = np.searchsorted(xp, xq + ri * span, side="right") - 1 - ri * self.width
+        jj = np.clip(jj, 0, self.width - 2)
+        return self.cum[ri, jj] + self.slope[ri, jj] * (xq - self.xs[ri, jj])
+
     def __call__(self, x: np.ndarray) -> np.ndarray:
         """F_b(x) for queries ``x`` of shape (rows, M) in [-a, a]."""
+        if not self.cells:
+            ri = np.repeat(np.arange(x.shape[0]), x.shape[1])
+            return self.exact(ri, x.ravel()).reshape(x.shape)
         g = ((x + self.a) * (1.0 / self.h)).astype(np.intp)  # x >= -a: trunc = floor
         np.clip(g, 0, self.cells - 1, out=g)
         g += self.row_base[: x.shape[0]]
@@ -778,12 +791,7 @@ class _ExactlyCovered:
         slow = np.isnan(f)
         if slow.any():
             ri, ci = np.nonzero(slow)
-            xq = x[ri, ci]
-            span = 4.0 * self.a
-            xp = (self.xs + np.arange(self.rows)[:, None] * span).ravel()
-            jj = np.searchsorted(xp, xq + ri * span, side="right") - 1 - ri * self.width
-            jj = np.clip(jj, 0, self.width - 2)
-            f[ri, ci] = self.cum[ri, jj] + self.slope[ri, jj] * (xq - self.xs[ri, jj])
+            f[ri, ci] = self.exact(ri, x[ri, ci])
         return f
 
 

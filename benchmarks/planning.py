@@ -1,0 +1,323 @@
+"""Benchmark of the planning core: decomposition, rewards, A* (issue 4).
+
+The paper's sec. 4 (Pentium 4, 3.06 GHz): a detection-mode deployment for
+N = 50, k = 3, r = 5 km, L = 100 km took 0.797 s; pursuit A* took
+0.078-0.235 s on 340 nodes / 338 arcs and 1.672-60.125 s on 9,590 nodes /
+32,687 arcs.  Measured here, side by side in one run (medians of repeats):
+
+1. detection round on problems/large.toml (N = 50, k = 3, r = 5 km, L = 100 km,
+   two hypothesized tracks): decomposition, rewards of all cells
+   (coverage_gain), and plan_detection (rewards + A* + waypoints); target
+   <= 100 ms for decomposition + plan_detection;
+2. the reward step against evaluating P_S^k from scratch for every
+   observation cell (sweep, and the paper's cone union), target >= 100x;
+3. pursuit A* on random obstacle workspaces of ~340 and ~9,600 cells;
+   target <= 20 ms on the ~9,600-node graph.
+
+Run: ``python benchmarks/planning.py`` (``--quick`` for a smoke run).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import platform
+import statistics
+import sys
+import time
+from datetime import UTC, datetime
+from pathlib import Path
+
+import networkx as nx
+import numpy as np
+import shapely
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from mpsensor.channel import cell_rewards, plan_detection, plan_pursuit_path  # noqa: E402
+from mpsensor.coverage import track_coverage  # noqa: E402
+from mpsensor.decomposition import decompose  # noqa: E402
+from mpsensor.io import load_scenario  # noqa: E402
+from mpsensor.scenario import Obstacle, Platform, Workspace  # noqa: E402
+
+
+def timed(fn, repeats):
+    fn()  # warm-up
+    ts = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        out = fn()
+        ts.append(time.perf_counter() - t)
+    return statistics.median(ts), min(ts), out
+
+
+def chords(scenario, count):
+    side = scenario.workspace.side
+    square = shapely.box(0, 0, side, side)
+    out = []
+    for t in scenario.targets[:count]:
+        far = t.position(t.t0 + 4 * side / t.speed)
+        seg = shapely.LineString([t.entry_point, far]).intersection(square)
+        out.append(np.asarray(seg.coords)[[0, -1]])
+    return out
+
+
+def random_workspace(n, side=100_000.0, seed=0):
+    """n non-overlapping random convex obstacles (3-6 vertices)."""
+    rng = np.random.default_rng(seed)
+    square = shapely.box(0, 0, side, side)
+    obs, tries = [], 0
+    size = side / (3 * math.sqrt(n) + 5)
+    while len(obs) < n and tries < 50 * n:
+        tries += 1
+        c = rng.uniform(0.03 * side, 0.97 * side, 2)
+        m = int(rng.integers(3, 7))
+        a = np.sort(rng.uniform(0, 2 * np.pi, m))
+        rad = rng.uniform(0.2, 1.0, m) * size
+        poly = shapely.Polygon(c + np.c_[rad * np.cos(a), rad * np.sin(a)]).convex_hull
+        if poly.area <= 0 or not square.contains(poly):
+            continue
+        if any(poly.buffer(side * 0.002).intersects(o) for o in obs):
+            continue
+        obs.append(poly)
+    return Workspace(side, [Obstacle(np.asarray(p.exterior.coords)[:-1]) for p in obs])
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="few repeats, smaller graphs")
+    ap.add_argument("--repeats", type=int, default=None)
+    ap.add_argument("--out", default=None)
+    args = ap.parse_args(argv)
+    reps = args.repeats or (3 if args.quick else 15)
+    out = Path(
+        args.out
+        or ROOT
+        / "benchmarks"
+        / "results"
+        / ("planning_quick.json" if args.quick else "planning.json")
+    )
+    rows, results = [], {}
+
+    # 1. detection round on large.toml
+    sc = load_scenario(ROOT / "problems" / "large.toml")
+    side, k, step = sc.workspace.side, sc.k, sc.boundary_step
+    sensor = 44  # an interior sensor
+    plat, radius = sc.sensors[sensor].platform, sc.radii[sensor]
+    tracks = chords(sc, 2)
+    t_dec, _, dec = timed(lambda: decompose(sc.workspace, plat, radius, tracks), reps)
+    n_cells, n_arcs = dec.graph.number_of_nodes(), dec.graph.number_of_edges()
+    obs = dec.observation_cells()
+    t_rew, _, _ = timed(
+        lambda: cell_rewards(dec, sc.positions, sc.radii, side, k, sensor, boundary_step=step),
+        reps,
+    )
+    t_plan, _, plan = timed(
+        lambda: plan_detection(dec, sc.positions, sc.radii, side, k, sensor, boundary_step=step),
+        reps,
+    )
+    t_round = t_dec + t_plan
+    rows.append(
+        (
+            "1 decomposition (large.toml, 2 tracks)",
+            t_dec,
+            None,
+            f"{n_cells} cells, {len(obs)} observation, {n_arcs} arcs",
+        )
+    )
+    rows.append(("1 rewards of all cells (coverage_gain)", t_rew, None, f"{n_cells} cells"))
+    rows.append(("1 plan_detection (rewards + A* + waypoints)", t_plan, None, plan.message))
+    rows.append(("1 detection round: decompose + plan", t_round, 0.100, "paper: 0.797 s"))
+
+    # 2. reward step vs from scratch per observation cell
+    def scratch(method):
+        vals = []
+        for c in obs:
+            moved = sc.positions.copy()
+            moved[sensor] = dec.graph.nodes[c]["centroid"]
+            vals.append(track_coverage(moved, sc.radii, side, k, boundary_step=step, method=method))
+        return vals
+
+    t_scratch, _, _ = timed(lambda: scratch("sweep"), max(1, reps // 3))
+    n_cu = len(obs) if not args.quick else min(2, len(obs))
+    t0 = time.perf_counter()
+    for c in obs[:n_cu]:
+        moved = sc.positions.copy()
+        moved[sensor] = dec.graph.nodes[c]["centroid"]
+        track_coverage(moved, sc.radii, side, k, boundary_step=step, method="cone_union")
+    t_cu = (time.perf_counter() - t0) * len(obs) / max(n_cu, 1)
+    ratio_sweep = t_scratch / t_rew
+    ratio_cu = t_cu / t_rew
+    rows.append(
+        (
+            "2 from scratch, sweep, per observation cell",
+            t_scratch,
+            None,
+            f"{len(obs)} cells; reward step {ratio_sweep:.1f}x faster",
+        )
+    )
+    rows.append(
+        (
+            "2 from scratch, cone union (App. D), per cell",
+            t_cu,
+            None,
+            f"reward step {ratio_cu:.0f}x faster"
+            + ("" if n_cu == len(obs) else f" (timed {n_cu} cells, scaled)"),
+        )
+    )
+
+    # 3. pursuit A*
+    pursuit = {}
+    results_many: dict = {}
+    sizes = [("~340 nodes", 50), ("~9,600 nodes", 300 if args.quick else 1400)]
+    for label, n_obs in sizes:
+        ws = random_workspace(n_obs)
+        t0 = time.perf_counter()
+        d = decompose(ws, Platform.square(10.0), 5000.0)
+        t_build = time.perf_counter() - t0
+        g = d.graph
+        rng = np.random.default_rng(1)
+        pts = rng.uniform(0, side, (400, 2))
+        pts = pts[d.locate(pts) >= 0]
+        pairs = [(pts[i], pts[i + 1]) for i in range(0, min(len(pts) - 1, 2 * reps * 2), 2)]
+        t_astar, t_full, lens = [], [], []
+        xs, ys = d.centroids.T.tolist()
+
+        def heuristic(u, v, xs=xs, ys=ys):
+            return math.hypot(xs[u] - xs[v], ys[u] - ys[v])
+
+        for a, b in pairs:
+            c0, cf = (int(c) for c in d.locate(np.array([a, b])))
+            if not nx.has_path(g, c0, cf):
+                continue
+            t = time.perf_counter()
+            nx.astar_path(g, c0, cf, weight="distance", heuristic=heuristic)
+            t_astar.append(time.perf_counter() - t)
+            t = time.perf_counter()
+            res = plan_pursuit_path(d, a, b)
+            t_full.append(time.perf_counter() - t)
+            lens.append(len(res.cells))
+        pursuit[label] = {
+            "obstacles": len(ws.obstacles),
+            "nodes": g.number_of_nodes(),
+            "arcs": g.number_of_edges(),
+            "decomposition_s": t_build,
+            "astar_median_s": statistics.median(t_astar),
+            "astar_max_s": max(t_astar),
+            "plan_pursuit_path_median_s": statistics.median(t_full),
+            "channel_cells_median": statistics.median(lens),
+            "pairs": len(t_astar),
+        }
+        if "340" in label:  # reward of every cell vs from scratch, many cells
+            t_g, _, _ = timed(
+                lambda d=d: cell_rewards(
+                    d, sc.positions, sc.radii, side, k, sensor, boundary_step=step
+                ),
+                reps,
+            )
+
+            def scratch_all(d=d):
+                for c in range(d.graph.number_of_nodes()):
+                    moved = sc.positions.copy()
+                    moved[sensor] = d.graph.nodes[c]["centroid"]
+                    track_coverage(moved, sc.radii, side, k, boundary_step=step)
+
+            t_s, _, _ = timed(scratch_all, 1)
+            many = {
+                "cells": g.number_of_nodes(),
+                "rewards_s": t_g,
+                "scratch_s": t_s,
+                "ratio": t_s / t_g,
+            }
+            results_many.update(many)
+            rows.append(
+                (
+                    f"2 rewards of all {g.number_of_nodes()} cells (340-node workspace)",
+                    t_g,
+                    None,
+                    f"from scratch {t_s * 1e3:.0f} ms",
+                )
+            )
+            rows.append(
+                (f"2 reward step speed-up, {g.number_of_nodes()} cells", t_s / t_g, 100, "ratio")
+            )
+        target = 0.020 if "9,600" in label else None
+        rows.append(
+            (
+                f"3 A* ({g.number_of_nodes()} nodes, {g.number_of_edges()} arcs)",
+                statistics.median(t_astar),
+                target,
+                f"max {max(t_astar) * 1e3:.1f} ms; decomposition {t_build:.2f} s; "
+                f"with locate+waypoints {statistics.median(t_full) * 1e3:.1f} ms",
+            )
+        )
+    rows.append(
+        (
+            f"2 reward step speed-up, {len(obs)} observation cells (large.toml)",
+            ratio_sweep,
+            100,
+            "ratio",
+        )
+    )
+
+    print(f"{'item':<52} {'median':>10} {'target':>10}  result / notes")
+    print("-" * 110)
+    verdicts = []
+    for name, value, target, note in rows:
+        if note == "ratio":
+            ok = value >= target
+            verdicts.append((name, ok, value / target))
+            print(
+                f"{name:<52} {value:>9.1f}x {'>= ' + str(target) + 'x':>10}  "
+                f"{'PASS' if ok else f'MISS: {target / value:.1f}x short'}"
+            )
+            continue
+        v = f"{value * 1e3:.2f} ms"
+        if target is None:
+            print(f"{name:<52} {v:>10} {'-':>10}  {note}")
+        else:
+            ok = value <= target
+            verdicts.append((name, ok, value / target))
+            verdict = "PASS" if ok else f"MISS: {value / target:.1f}x over"
+            print(f"{name:<52} {v:>10} {f'<= {target * 1e3:g} ms':>10}  {verdict}; {note}")
+    results = {
+        "date": datetime.now(UTC).isoformat(),
+        "command": " ".join([Path(sys.executable).name, *sys.argv]),
+        "machine": {
+            "platform": platform.platform(),
+            "python": platform.python_version(),
+            "numpy": np.__version__,
+            "networkx": nx.__version__,
+            "shapely": shapely.__version__,
+        },
+        "detection_round": {
+            "decompose_s": t_dec,
+            "rewards_s": t_rew,
+            "plan_s": t_plan,
+            "round_s": t_round,
+            "cells": n_cells,
+            "observation_cells": len(obs),
+            "arcs": n_arcs,
+            "target_s": 0.1,
+        },
+        "reward_vs_scratch": {
+            "sweep_scratch_s": t_scratch,
+            "cone_union_scratch_s": t_cu,
+            "rewards_s": t_rew,
+            "ratio_sweep": ratio_sweep,
+            "ratio_cone_union": ratio_cu,
+            "target_ratio": 100,
+        },
+        "pursuit": pursuit,
+        "verdicts": [{"item": n, "pass": ok, "ratio_to_target": r} for n, ok, r in verdicts],
+    }
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(results, indent=2))
+    print(f"\nJSON written to {out}")
+    print("Reproduce with: python benchmarks/planning.py" + (" --quick" if args.quick else ""))
+
+
+if __name__ == "__main__":
+    main()
