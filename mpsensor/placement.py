@@ -52,7 +52,10 @@ problem and reused across starts and continuation stages.
 
 from __future__ import annotations
 
+import contextlib
 import math
+import os
+import tempfile
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -437,6 +440,24 @@ def _map_status(solver: str, stats: dict[str, Any]) -> Status:
     return Status.SOLVER_ERROR
 
 
+def _jit_dir() -> str:
+    """Where CasADi's JIT writes its generated C and compiled objects: the
+    system temporary folder, never the working directory (CasADi removes its
+    files when the functions are destroyed)."""
+    return tempfile.gettempdir()
+
+
+@contextlib.contextmanager
+def _in_jit_dir():
+    """CasADi writes the JIT source to the working directory: build there."""
+    here = os.getcwd()
+    os.chdir(_jit_dir())
+    try:
+        yield
+    finally:
+        os.chdir(here)
+
+
 _JIT: dict[str, Any] | None = None
 
 
@@ -447,10 +468,15 @@ def _jit_options() -> dict[str, Any]:
     if _JIT is None:
         import casadi as ca
 
-        opts = {"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O2"]}}
+        opts = {
+            "jit": True,
+            "compiler": "shell",
+            "jit_options": {"flags": ["-O2"], "directory": _jit_dir() + os.sep},
+        }
         try:
             x = ca.SX.sym("x")
-            ca.Function("probe", [x], [x * x], opts)(1.0)
+            with _in_jit_dir():
+                ca.Function("probe", [x], [x * x], opts)(1.0)
             _JIT = opts
         except Exception:  # no compiler: fall back to the VM
             _JIT = {}
@@ -532,7 +558,8 @@ class _NLP:
                     for k, v in options.items()
                 }
             )
-            self.solver = ca.nlpsol("placement", "ipopt", nlp, opts)
+            with _in_jit_dir():
+                self.solver = ca.nlpsol("placement", "ipopt", nlp, opts)
         else:
             opts = {
                 "print_time": False,
@@ -551,7 +578,8 @@ class _NLP:
             }
             opts.update(jit)
             opts.update(options)
-            self.solver = ca.nlpsol("placement", "sqpmethod", nlp, opts)
+            with _in_jit_dir():
+                self.solver = ca.nlpsol("placement", "sqpmethod", nlp, opts)
 
     def solve(self, x0: np.ndarray, smoothing: float) -> tuple[np.ndarray, Status, str, int]:
         try:

@@ -216,3 +216,10 @@ def test_deterministic_for_a_seed():
     b = solve_placement(problem, rng=5, n_starts=3)
     np.testing.assert_array_equal(a.positions, b.positions)
     assert math.isclose(a.objective, b.objective)
+
+
+def test_solving_leaves_the_working_directory_clean(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    problem = PlacementProblem(Workspace(10.0), (1.0, 1.3, 0.7), 2, boundary_step=0.5)
+    solve_placement(problem, rng=0, n_starts=1, smoothing=(1.0,))
+    assert list(tmp_path.iterdir()) == []
