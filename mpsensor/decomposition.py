@@ -364,11 +364,11 @@ def _connect(g: nx.Graph, polys: list[Polygon], l_tol: float) -> None:
     # last-digit offsets that shapely's overlay leaves between two cells that
     # share an edge (an exact line intersection would then be only points).
     shared = shapely.intersection(
-        shapely.boundary(arr[a]), shapely.buffer(shapely.boundary(arr[b]), 10 * l_tol)
+        shapely.boundary(arr[a]), shapely.buffer(shapely.boundary(arr[b]), l_tol)
     )
     lengths = shapely.length(shared)
     for i, j, geom, length in zip(a, b, shared, lengths, strict=True):
-        if length <= l_tol:
+        if length <= 2 * l_tol:
             continue
         coords = shapely.get_coordinates(geom)
         # the shared boundary of two convex cells is one segment: its two

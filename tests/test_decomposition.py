@@ -89,8 +89,8 @@ def test_decomposition_invariants(case):
             if ct is not None and j not in d["track"]:
                 assert d["polygon"].intersection(ct).area <= 1e-7 * d["polygon"].area + side_tol
 
-    def shared_length(i, j):  # boundary of i within 1e-8 L of the boundary of j
-        return polys[i].boundary.intersection(polys[j].boundary.buffer(1e-8 * L)).length
+    def shared_length(i, j):  # boundary of i within 1e-9 L of the boundary of j
+        return polys[i].boundary.intersection(polys[j].boundary.buffer(1e-9 * L)).length
 
     for i, j, e in dec.graph.edges(data=True):  # arcs only for shared edges of positive length
         shared = shared_length(i, j)
@@ -153,3 +153,11 @@ def test_bad_arguments():
         decompose(Workspace(L), None, -1.0)
     with pytest.raises(ValueError, match="platform: must fit"):
         decompose(Workspace(1.0), Platform.square(2.0), 1.0)
+
+
+@pytest.mark.slow
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(workspaces())
+def test_decomposition_invariants_many_examples(case):
+    """The same invariants on 300 random workspaces (``pytest -m slow``)."""
+    test_decomposition_invariants.hypothesis.inner_test(case)
