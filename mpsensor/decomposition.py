@@ -262,6 +262,7 @@ def decompose(
 
     cells: list[tuple[Polygon, frozenset[int]]] = []
     slab_of: list[int] = []
+    grid = 1e-12 * side
     # Work slab by slab with only the local C-obstacles and C-targets (STR
     # trees), so the cost grows with the local complexity, not with all of it.
     ob_tree = shapely.STRtree(cobs) if cobs else None
@@ -280,8 +281,9 @@ def decompose(
         for j, pill in (live[i] for i in near_pills):
             nxt = []
             for p, lab in pieces:
-                nxt += [(q, lab | {j}) for q in _parts(p.intersection(pill), a_tol)]
-                nxt += [(q, lab) for q in _parts(p.difference(pill), a_tol)]
+                inside, outside = _split(p, pill, a_tol, grid)
+                nxt += [(q, lab | {j}) for q in inside]
+                nxt += [(q, lab) for q in outside]
             pieces = nxt
         for p, lab in pieces:
             cells.append((_clean(p, REL_TOL * side), lab))
@@ -303,6 +305,18 @@ def decompose(
         )
     _connect(g, [p for p, _ in cells], REL_TOL * side)
     return CellDecomposition(g, free, cobs, ctargets, cspace)
+
+
+def _split(p: Polygon, pill: Polygon, a_tol: float, grid: float):
+    """Parts of ``p`` inside and outside ``pill``; the floating overlay first,
+    GEOS's snap-rounding overlay (grid ``grid``) when the floating one does
+    not conserve the area (it can fail on near-coincident edges)."""
+    inside = _parts(p.intersection(pill), a_tol)
+    outside = _parts(p.difference(pill), a_tol)
+    if abs(sum(q.area for q in inside) + sum(q.area for q in outside) - p.area) > a_tol:
+        inside = _parts(shapely.intersection(p, pill, grid_size=grid), a_tol)
+        outside = _parts(shapely.difference(p, pill, grid_size=grid), a_tol)
+    return inside, outside
 
 
 def _merge(cells, slab_of, walls, a_tol, l_tol):
@@ -332,7 +346,10 @@ def _merge(cells, slab_of, walls, a_tol, l_tol):
                 if ej is None or abs(ej[0] - ei[0]) > l_tol or abs(ej[1] - ei[1]) > l_tol:
                     continue
                 u = shapely.union(polys[i], polys[j])
-                if u.geom_type == "Polygon" and _is_convex(u, a_tol):
+                # GEOS's floating overlay can fail on near-coincident edges:
+                # accept the union only if it conserves the area
+                conserved = abs(u.area - polys[i].area - polys[j].area) <= a_tol
+                if conserved and u.geom_type == "Polygon" and _is_convex(u, a_tol):
                     polys[j] = _clean(u, l_tol)
                     alive[i] = False
                     break

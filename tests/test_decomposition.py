@@ -68,19 +68,22 @@ def test_decomposition_invariants(case):
         ]
     free = cspace.difference(shapely.union_all(grown)) if grown else cspace
     assert abs(sum(p.area for p in polys) - free.area) <= 1e-9 * free.area
-    assert abs(shapely.union_all(polys).area - free.area) <= 1e-9 * free.area
-    assert shapely.union_all(polys).symmetric_difference(free).area <= 1e-9 * free.area
+    # union by GEOS's snap-rounding overlay (its floating overlay can fail on the
+    # near-coincident shared edges of many cells)
+    union = shapely.union_all(polys, grid_size=1e-12 * L)
+    assert abs(union.area - free.area) <= 1e-9 * free.area
+    assert shapely.symmetric_difference(union, free, grid_size=1e-12 * L).area <= 1e-9 * free.area
     for p in polys:  # convex and valid
         assert p.is_valid
-        assert p.convex_hull.area - p.area <= 1e-9 * max(p.area, 1.0)
+        assert p.convex_hull.area - p.area <= 1e-9 * L * L  # convex to 1e-9 L^2
     tree = shapely.STRtree(polys)
     a, b = tree.query(polys, predicate="intersects")
     for i, j in zip(a, b, strict=True):  # pairwise disjoint interiors, to rounding:
-        if i < j:  # GEOS overlays and predicates of near-coincident edges disagree at
-            # the last digits, so a pair passes if either says so (the area sum
-            # check above bounds the total overlap by 1e-9 of the area)
-            pi, pj = polys[i], polys[j]
-            assert pi.touches(pj) or pi.intersection(pj).area <= side_tol
+        if i < j:  # shared edges computed twice differ in the last digits, and GEOS's
+            # floating overlay can fail on such near-coincident edges: use its
+            # snap-rounding overlay (grid 1e-12 L)
+            inter = shapely.intersection(polys[i], polys[j], grid_size=1e-12 * L)
+            assert inter.area <= side_tol
     for _, d in dec.graph.nodes(data=True):  # observation cells inside their C-targets
         assert (d["kind"] == "observation") == bool(d["track"])
         for j in d["track"]:

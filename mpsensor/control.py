@@ -1,0 +1,1280 @@
+r"""Unicycle model, reference trajectories and tracking MPC (layer 3).
+
+The pursuers move as the nonholonomic unicycle of eq. (2.1),
+
+.. math::
+    \dot x = v \cos\theta, \qquad \dot y = v \sin\theta, \qquad \dot\theta = \omega,
+
+with the limits :math:`0 \le v \le v_{\max}` and :math:`|\omega| \le \omega_{\max}`
+(turn radius :math:`r_t = v_{\max}/\omega_{\max}`).  This module is the inner
+loop of the planner: it knows the unicycle, time-parametrized references and
+convex *corridors* (half-planes), never graphs or cells; the planning layers
+turn an A* channel into waypoints and corridor polygons and pass them here.
+
+* :func:`unicycle_step` integrates (2.1) exactly over a step with constant
+  controls.
+* :class:`Reference` is a time-parametrized state/control trajectory, and
+  :func:`trajectory_from_waypoints` builds one through waypoints with
+  straight segments and circular fillets that respect the limits.
+* :class:`UnicycleMPC` is a tracking MPC built once (CasADi ``nlpsol``) and
+  solved many times with warm starts; :func:`simulate_tracking` runs it in
+  closed loop on the exact model.
+
+Solver choice (measured by ``benchmarks/pursuit_mpc.py``)
+    The default ``solver="sqp"`` is CasADi's ``sqpmethod`` with the exact
+    Hessian of the Lagrangian (regularized to be positive definite) and the
+    sparse active-set QP solver ``qrqp``.  Warm-started from the shifted
+    previous plan and multipliers it needs 1-3 SQP iterations per step and
+    is several times faster than IPOPT (an interior-point method cannot
+    exploit a good active-set guess), which stays available as
+    ``solver="ipopt"`` (exact Hessian, ``warm_start_init_point`` when
+    multipliers are available).  The NLP is built from ``SX`` expressions,
+    so function evaluations are cheap in CasADi's virtual machine;
+    ``jit=True`` compiles them with the system C compiler, which costs
+    several seconds per build and saved little on this small problem, so it
+    is off by default.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import os
+import tempfile
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from mpsensor._checks import check_choice, check_int, check_points, check_positive, check_real
+from mpsensor.status import Status
+
+__all__ = [
+    "HESSIANS",
+    "SOLVERS",
+    "MPCStep",
+    "MPCWeights",
+    "Reference",
+    "TrackingResult",
+    "UnicycleMPC",
+    "simulate_tracking",
+    "trajectory_from_waypoints",
+    "unicycle_step",
+]
+
+#: Solvers of :class:`UnicycleMPC`.
+SOLVERS = ("sqp", "ipopt")
+
+#: Hessians of the Lagrangian of :class:`UnicycleMPC`.
+HESSIANS = ("exact", "gauss-newton")
+
+#: Largest accepted constraint violation of a solution the solver calls
+#: optimal (dynamics residual and corridor excess, metres or radians).
+FEASIBILITY_TOL = 1e-5
+
+_NX, _NU = 3, 2
+_STAGE = _NX + _NU  # decision variables per stage: (v_k, omega_k, x_{k+1}, y_{k+1}, theta_{k+1})
+
+
+# ---------------------------------------------------------------- model
+
+
+def unicycle_step(state: ArrayLike, control: ArrayLike, dt: ArrayLike) -> NDArray[np.float64]:
+    r"""Exact integration of the unicycle (2.1) over ``dt`` with constant controls.
+
+    With :math:`h = \omega\,\Delta t/2`, the arc of radius :math:`v/\omega`
+    gives :math:`x^+ = x + \frac{v}{\omega}(\sin(\theta + 2h) - \sin\theta)`,
+    :math:`y^+ = y - \frac{v}{\omega}(\cos(\theta + 2h) - \cos\theta)`, which
+    is rewritten as
+
+    .. math::
+        x^+ = x + v\,\Delta t\,\operatorname{sinc}(h)\cos(\theta + h),\quad
+        y^+ = y + v\,\Delta t\,\operatorname{sinc}(h)\sin(\theta + h),\quad
+        \theta^+ = \theta + \omega\,\Delta t
+
+    (:math:`\operatorname{sinc}(h) = \sin h / h`, 1 at 0): exact for every
+    :math:`\omega`, and the straight line :math:`\omega = 0` needs no special
+    case or small-angle branch.
+
+    Parameters
+    ----------
+    state : array_like, shape (..., 3)
+        ``[x, y, theta]``, metres and radians.
+    control : array_like, shape (..., 2)
+        ``[v, omega]``, m/s and rad/s; broadcast against ``state``.
+    dt : float or array_like, shape (...)
+        Step, seconds (negative integrates backwards).
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
+        The state after ``dt``; the heading is not wrapped.
+    """
+    s = np.asarray(state, dtype=float)
+    u = np.asarray(control, dtype=float)
+    if s.shape[-1:] != (3,):
+        raise ValueError(f"state: must have shape (..., 3), got array of shape {s.shape}")
+    if u.shape[-1:] != (2,):
+        raise ValueError(f"control: must have shape (..., 2), got array of shape {u.shape}")
+    dt = np.asarray(dt, dtype=float)
+    v, omega = u[..., 0], u[..., 1]
+    theta = s[..., 2]
+    half = 0.5 * omega * dt
+    chord = v * dt * np.sinc(half / np.pi)  # numpy's sinc is sin(pi x)/(pi x)
+    mid = theta + half
+    return np.stack(
+        np.broadcast_arrays(
+            s[..., 0] + chord * np.cos(mid), s[..., 1] + chord * np.sin(mid), theta + 2.0 * half
+        ),
+        axis=-1,
+    )
+
+
+def _sinc_series(h):
+    """sin(h)/h as its Taylor polynomial to h**14 (CasADi expressions or floats).
+
+    The truncation error is below h**16/17! < 4e-12 for |h| <= pi/2, i.e. for
+    ``omega_max * dt <= pi``, which the MPC requires; unlike sin(h)/h it is
+    smooth and defined at 0, as the NLP needs.
+    """
+    h2 = h * h
+    coeffs = [(-1.0) ** n / math.factorial(2 * n + 1) for n in range(8)]
+    out = coeffs[-1]
+    for c in reversed(coeffs[:-1]):
+        out = out * h2 + c
+    return out
+
+
+def _controls_from_states(states: np.ndarray, dt: float) -> np.ndarray:
+    """Controls (n-1, 2) that move the unicycle exactly between consecutive
+    states (n, 3) in ``dt``, if it can: omega from the heading change, v from
+    the chord (inverse of :func:`unicycle_step`; v >= 0 by construction)."""
+    theta = np.unwrap(states[:, 2])
+    omega = np.diff(theta) / dt
+    chord = np.linalg.norm(np.diff(states[:, :2], axis=0), axis=1)
+    v = chord / (dt * np.sinc(0.5 * omega * dt / np.pi))
+    return np.column_stack([v, omega])
+
+
+def _wrap(angle):
+    """Angle(s) wrapped to [-pi, pi)."""
+    return (np.asarray(angle, dtype=float) + np.pi) % (2.0 * np.pi) - np.pi
+
+
+# ---------------------------------------------------------------- references
+
+
+def _readonly(a: np.ndarray) -> np.ndarray:
+    a = np.array(a, dtype=float)
+    a.setflags(write=False)
+    return a
+
+
+@dataclass(frozen=True)
+class Reference:
+    """A time-parametrized unicycle trajectory.  Pure data.
+
+    Parameters
+    ----------
+    times : array_like, shape (n,)
+        Strictly increasing sample times, seconds (not necessarily uniform).
+    states : array_like, shape (n, 3)
+        ``[x, y, theta]`` at ``times``, metres and radians.  Headings are
+        stored unwrapped (``numpy.unwrap``), so that interpolation turns the
+        short way.
+    controls : array_like, shape (n, 2)
+        ``[v, omega]`` (m/s, rad/s) held on ``[times[j], times[j+1])``; the
+        last row is the control after the end (normally zero: stopped).
+    """
+
+    times: np.ndarray
+    states: np.ndarray
+    controls: np.ndarray
+
+    def __post_init__(self) -> None:
+        t = np.asarray(self.times, dtype=float)
+        x = np.asarray(self.states, dtype=float)
+        u = np.asarray(self.controls, dtype=float)
+        if t.ndim != 1 or len(t) < 1:
+            raise ValueError(f"times: must have shape (n,) with n >= 1, got shape {t.shape}")
+        n = len(t)
+        if x.shape != (n, 3):
+            raise ValueError(f"states: must have shape ({n}, 3), got array of shape {x.shape}")
+        if u.shape != (n, 2):
+            raise ValueError(f"controls: must have shape ({n}, 2), got array of shape {u.shape}")
+        for name, a in (("times", t), ("states", x), ("controls", u)):
+            if not np.all(np.isfinite(a)):
+                raise ValueError(f"{name}: must be finite, got non-finite values")
+        if n > 1 and np.any(np.diff(t) <= 0):
+            raise ValueError("times: must be strictly increasing")
+        x = x.copy()
+        x[:, 2] = np.unwrap(x[:, 2])
+        object.__setattr__(self, "times", _readonly(t))
+        object.__setattr__(self, "states", _readonly(x))
+        object.__setattr__(self, "controls", _readonly(u))
+
+    @property
+    def t_start(self) -> float:
+        """First time, seconds."""
+        return float(self.times[0])
+
+    @property
+    def t_end(self) -> float:
+        """Last time, seconds."""
+        return float(self.times[-1])
+
+    @property
+    def duration(self) -> float:
+        """``t_end - t_start``, seconds."""
+        return self.t_end - self.t_start
+
+    def sample(self, t: ArrayLike) -> NDArray[np.float64]:
+        """States at times ``t`` by linear interpolation (heading unwrapped).
+
+        Parameters
+        ----------
+        t : float or array_like, shape (...)
+            Times, seconds; clamped to ``[t_start, t_end]`` (the reference
+            holds its first and last states).
+
+        Returns
+        -------
+        ndarray, shape (..., 3)
+        """
+        tq = np.asarray(t, dtype=float)
+        cols = [np.interp(tq, self.times, self.states[:, j]) for j in range(3)]
+        return np.stack(cols, axis=-1)
+
+    def sample_controls(self, t: ArrayLike) -> NDArray[np.float64]:
+        """Controls at times ``t`` (zero-order hold), shape (..., 2); the last
+        row of :attr:`controls` after ``t_end``, the first before ``t_start``."""
+        tq = np.asarray(t, dtype=float)
+        j = np.clip(np.searchsorted(self.times, tq, side="right") - 1, 0, len(self.times) - 1)
+        return self.controls[j]
+
+    def window(self, t: float, horizon: int, dt: float) -> NDArray[np.float64]:
+        """The states at ``t, t + dt, ..., t + horizon dt``, shape (horizon + 1, 3):
+        the ``reference_window`` of :meth:`UnicycleMPC.step`."""
+        return self.sample(float(t) + float(dt) * np.arange(int(horizon) + 1))
+
+
+def trajectory_from_waypoints(
+    waypoints: ArrayLike,
+    v_max: float,
+    omega_max: float,
+    *,
+    dt: float,
+    start_heading: float | None = None,
+    v_ref: float | None = None,
+) -> Reference:
+    r"""A time-parametrized reference through waypoints within the unicycle limits.
+
+    Construction (every piece has constant controls, so the reference is an
+    exact unicycle trajectory):
+
+    1. Consecutive duplicate waypoints are dropped; the path is the polyline
+       through the rest, with segment lengths :math:`L_i` and headings
+       :math:`\psi_i`.
+    2. At every interior waypoint with turn angle
+       :math:`\varphi = \operatorname{wrap}(\psi_i - \psi_{i-1})` the corner is
+       replaced by a circular fillet tangent to both segments, of radius
+       :math:`\rho = v_{ref}/\omega_{\max}` (the tightest turn at cruise
+       speed), which starts and ends at the distance
+       :math:`d = \rho\tan(|\varphi|/2)` from the corner.  Each segment lends
+       at most half its length to each of its corners (all of it for the
+       first and last segments, which have one corner only).  If
+       :math:`d` does not fit, the radius shrinks to fit and the speed on the
+       fillet drops to :math:`\rho\,\omega_{\max}`.  Either way the fillet is
+       driven at :math:`|\omega| = \omega_{\max}` for
+       :math:`|\varphi|/\omega_{\max}` seconds, with :math:`0 < v \le v_{ref}`:
+       no turning in place at corners.  A reversal (:math:`|\varphi| = \pi`)
+       has no fillet of positive radius and degenerates to a turn in place.
+    3. Straight pieces are driven at :math:`v_{ref}` with :math:`\omega = 0`.
+    4. If ``start_heading`` differs from :math:`\psi_0`, the reference first
+       turns in place at the first waypoint, the short way, at
+       :math:`\omega_{\max}`.
+    5. Each piece is sampled with ``ceil(duration / dt)`` equal steps (at
+       most ``dt``; piece ends are samples, so the times are not uniform in
+       general), the states are integrated exactly with
+       :func:`unicycle_step` and the last sample, at the last waypoint, holds
+       the control ``(0, 0)``.
+
+    The path deviates from the polyline only on fillets, by at most
+    :math:`\rho(1/\cos(\varphi/2) - 1)` at the corner.  To leave a tracking
+    controller some authority, pass ``v_ref`` and ``omega_max`` below the
+    robot's limits.
+
+    Parameters
+    ----------
+    waypoints : array_like, shape (m, 2)
+        Positions, metres.
+    v_max : float
+        Speed limit, m/s (> 0).
+    omega_max : float
+        Turn-rate limit, rad/s (> 0).
+    dt : float
+        Largest sampling step, seconds.
+    start_heading : float, optional
+        Initial heading, radians; default: the first segment's.
+    v_ref : float, optional
+        Cruise speed, m/s, ``0 < v_ref <= v_max``; default ``v_max``.
+
+    Returns
+    -------
+    Reference
+        Starting at time 0.  A single distinct waypoint gives a one-sample
+        stationary reference.
+    """
+    w = check_points("waypoints", waypoints)
+    v_max = check_positive("v_max", v_max)
+    omega_max = check_positive("omega_max", omega_max)
+    dt = check_positive("dt", dt)
+    v = v_max if v_ref is None else check_positive("v_ref", v_ref)
+    if v > v_max:
+        raise ValueError(f"v_ref: must be <= v_max ({v_max}), got {v_ref!r}")
+    if start_heading is not None:
+        start_heading = check_real("start_heading", start_heading)
+    scale = max(1.0, float(np.max(np.abs(w))))
+    keep = np.ones(len(w), dtype=bool)
+    keep[1:] = np.linalg.norm(np.diff(w, axis=0), axis=1) > 1e-12 * scale
+    w = w[keep]
+    if len(w) == 1:
+        heading = 0.0 if start_heading is None else start_heading
+        return Reference([0.0], [[w[0, 0], w[0, 1], heading]], [[0.0, 0.0]])
+
+    seg = np.diff(w, axis=0)
+    length = np.linalg.norm(seg, axis=1)
+    psi = np.arctan2(seg[:, 1], seg[:, 0])
+    n_seg = len(seg)
+    # corner c (1..n_seg-1) sits at waypoint c, between segments c-1 and c
+    tangent = np.zeros(n_seg + 1)  # tangent length d at waypoint c
+    arc_speed = np.zeros(n_seg + 1)
+    phi = np.zeros(n_seg + 1)
+    rho_nominal = v / omega_max
+    for c in range(1, n_seg):
+        turn = float(_wrap(psi[c] - psi[c - 1]))
+        if turn >= math.pi - 1e-12:  # wrap gives [-pi, pi): a reversal is -pi
+            turn = -math.pi
+        phi[c] = turn
+        if abs(turn) < 1e-12:
+            continue
+        avail = min(
+            length[c - 1] * (1.0 if c - 1 == 0 else 0.5),
+            length[c] * (1.0 if c == n_seg - 1 else 0.5),
+        )
+        if abs(turn) > math.pi - 1e-9:  # reversal: turn in place
+            continue
+        t_half = math.tan(abs(turn) / 2.0)
+        rho = min(rho_nominal, avail / t_half)
+        tangent[c] = rho * t_half
+        arc_speed[c] = rho * omega_max
+
+    pieces: list[tuple[float, float, float]] = []  # (duration, v, omega)
+    heading0 = float(psi[0])
+    if start_heading is not None:
+        turn0 = float(_wrap(psi[0] - start_heading))
+        heading0 = start_heading + turn0
+        if abs(turn0) > 0.0:
+            pieces.append((abs(turn0) / omega_max, 0.0, math.copysign(omega_max, turn0)))
+        heading0 = start_heading
+    for i in range(n_seg):
+        straight = length[i] - tangent[i] - tangent[i + 1]
+        if straight > 1e-12 * scale:
+            pieces.append((straight / v, v, 0.0))
+        c = i + 1
+        if c < n_seg and abs(phi[c]) >= 1e-12:
+            pieces.append((abs(phi[c]) / omega_max, arc_speed[c], math.copysign(omega_max, phi[c])))
+
+    times = [0.0]
+    states = [np.array([w[0, 0], w[0, 1], heading0])]
+    controls = []
+    for duration, pv, pw in pieces:
+        n = max(1, math.ceil(duration / dt - 1e-9))
+        h = duration / n
+        for _ in range(n):
+            states.append(unicycle_step(states[-1], (pv, pw), h))
+            times.append(times[-1] + h)
+            controls.append((pv, pw))
+    controls.append((0.0, 0.0))
+    return Reference(np.array(times), np.array(states), np.array(controls))
+
+
+# ---------------------------------------------------------------- MPC records
+
+
+@dataclass(frozen=True)
+class MPCWeights:
+    r"""Weights of the tracking cost of :class:`UnicycleMPC`.
+
+    The cost over the horizon is
+
+    .. math::
+        \sum_{k=1}^{N} c_k\big(q_p \lVert p_k - p^r_k\rVert^2
+            + q_\theta\, 2(1 - \cos(\theta_k - \theta^r_k))\big)
+        + \sum_{k=0}^{N-1} \big(r_v (v_k - v^r_k)^2 + r_\omega(\omega_k - \omega^r_k)^2
+            + s_v (v_k - v_{k-1})^2 + s_\omega(\omega_k - \omega_{k-1})^2\big)
+
+    with :math:`c_k = 1` and :math:`c_N =` ``terminal``; :math:`u^r_k` are the
+    feed-forward controls that move the unicycle exactly along the reference
+    window (control effort is measured from them, so that tracking a moving
+    reference costs no effort) and :math:`u_{-1}` is the control applied at the
+    previous step (smoothness).  The heading term is :math:`\approx e_\theta^2`
+    and blind to :math:`2\pi` wraps.
+
+    Attributes
+    ----------
+    position : float
+        :math:`q_p`, 1/m^2.
+    heading : float
+        :math:`q_\theta`, 1/rad^2.
+    v, omega : float
+        :math:`r_v` (s^2/m^2) and :math:`r_\omega` (s^2/rad^2), effort.
+    dv, domega : float
+        :math:`s_v`, :math:`s_\omega`, smoothness (same units).
+    terminal : float
+        Factor of the state terms at the last predicted step.
+    """
+
+    position: float = 20.0
+    heading: float = 1.0
+    v: float = 0.05
+    omega: float = 0.02
+    dv: float = 0.5
+    domega: float = 0.05
+    terminal: float = 5.0
+
+    def __post_init__(self) -> None:
+        for name in ("position", "heading", "v", "omega", "dv", "domega", "terminal"):
+            check_positive(f"weights.{name}", getattr(self, name), allow_zero=True)
+
+
+@dataclass(frozen=True)
+class MPCStep:
+    """Outcome of one :meth:`UnicycleMPC.step`.
+
+    Attributes
+    ----------
+    control : ndarray, shape (2,)
+        ``[v, omega]`` to apply now (m/s, rad/s), always within the limits.
+    predicted : ndarray, shape (N + 1, 3)
+        The plan's predicted states from the current state, metres/radians
+        (the solver's, or the fallback plan rolled out exactly).
+    status : Status
+        The solver's status; not ``ok`` means a fallback control was used.
+    message : str
+        Solver's return status text and notes.
+    solve_time : float
+        Wall time of the solver call, seconds (0 when it was skipped).
+    consecutive_failures : int
+        Failed steps in a row up to and including this one (0 on success).
+    iterations : int
+        Solver iterations.
+    fallback : str
+        ``"none"`` (solution used), ``"shifted_plan"`` (next control of the
+        last successful plan) or ``"stop"`` (plan exhausted: ``v = omega = 0``).
+    """
+
+    control: np.ndarray
+    predicted: np.ndarray
+    status: Status
+    message: str
+    solve_time: float
+    consecutive_failures: int
+    iterations: int = 0
+    fallback: str = "none"
+
+
+@dataclass(frozen=True)
+class TrackingResult:
+    """Outcome of :func:`simulate_tracking` (K closed-loop steps).
+
+    Attributes
+    ----------
+    times : ndarray, shape (K + 1,)
+        Seconds.
+    states : ndarray, shape (K + 1, 3)
+        Closed-loop states (exact unicycle), metres/radians.
+    controls : ndarray, shape (K, 2)
+        Applied controls.
+    statuses : tuple of Status, length K
+    rms_position_error, max_position_error : float
+        Over all K + 1 states, metres.
+    failures : int
+        Steps whose status was not ``ok``.
+    reference_states : ndarray, shape (K + 1, 3)
+        The reference at ``times``.
+    position_errors : ndarray, shape (K + 1,)
+        ``|p(t) - p_ref(t)|``, metres.
+    solve_times : ndarray, shape (K,)
+        Seconds.
+    iterations : ndarray, shape (K,)
+    """
+
+    times: np.ndarray
+    states: np.ndarray
+    controls: np.ndarray
+    statuses: tuple[Status, ...]
+    rms_position_error: float
+    max_position_error: float
+    failures: int
+    reference_states: np.ndarray = field(repr=False, default=None)
+    position_errors: np.ndarray = field(repr=False, default=None)
+    solve_times: np.ndarray = field(repr=False, default=None)
+    iterations: np.ndarray = field(repr=False, default=None)
+
+    def rms_after(self, t: float) -> float:
+        """RMS position error over the states at times >= ``t``, metres."""
+        e = self.position_errors[self.times >= t]
+        return float(np.sqrt(np.mean(e**2))) if len(e) else math.nan
+
+
+# ---------------------------------------------------------------- NLP
+
+
+_IPOPT_STATUS = {
+    "Solve_Succeeded": Status.OPTIMAL,
+    "Solved_To_Acceptable_Level": Status.OPTIMAL_INACCURATE,
+    "Feasible_Point_Found": Status.OPTIMAL_INACCURATE,
+    "Maximum_Iterations_Exceeded": Status.LIMIT_REACHED,
+    "Maximum_CpuTime_Exceeded": Status.LIMIT_REACHED,
+    "Maximum_WallTime_Exceeded": Status.LIMIT_REACHED,
+    "Infeasible_Problem_Detected": Status.INFEASIBLE,
+    "Search_Direction_Becomes_Too_Small": Status.OPTIMAL_INACCURATE,
+}
+
+
+def _status_from_stats(solver: str, stats: dict[str, Any]) -> Status:
+    """One :class:`Status` from an nlpsol's stats (IPOPT or sqpmethod)."""
+    text = str(stats.get("return_status", ""))
+    if solver == "ipopt":
+        return _IPOPT_STATUS.get(text, Status.SOLVER_ERROR)
+    if stats.get("success"):
+        return Status.OPTIMAL
+    low = text.lower()
+    if "iteration" in low or "limit" in low:
+        return Status.LIMIT_REACHED
+    if "infeasib" in low:
+        return Status.INFEASIBLE
+    return Status.SOLVER_ERROR
+
+
+@contextlib.contextmanager
+def _in_tempdir():
+    """CasADi's JIT writes its C sources to the working directory: build in
+    the system temporary folder instead."""
+    here = os.getcwd()
+    os.chdir(tempfile.gettempdir())
+    try:
+        yield
+    finally:
+        os.chdir(here)
+
+
+_JIT_WORKS: bool | None = None
+
+
+def _jit_options(enabled: bool) -> dict[str, Any]:
+    """CasADi JIT options if ``enabled`` and a C compiler works here, else none."""
+    global _JIT_WORKS
+    if not enabled:
+        return {}
+    import casadi as ca  # the one import site of casadi is this module
+
+    opts = {
+        "jit": True,
+        "compiler": "shell",
+        "jit_options": {"flags": ["-O2"], "directory": tempfile.gettempdir() + os.sep},
+    }
+    if _JIT_WORKS is None:
+        try:
+            x = ca.SX.sym("x")
+            with _in_tempdir():
+                ca.Function("mpsensor_control_probe", [x], [x * x], opts)(1.0)
+            _JIT_WORKS = True
+        except Exception:  # no compiler: CasADi's virtual machine
+            _JIT_WORKS = False
+    return opts if _JIT_WORKS else {}
+
+
+class _NLP:
+    """The MPC's NLP for one shape (horizon, dt, weights, half-planes, solver).
+
+    Decision variables, stage by stage: ``w = [u_0, x_1, u_1, x_2, ...,
+    u_{N-1}, x_N]`` (5 per stage); constraints per stage: the 3 dynamics
+    residuals ``x_{k+1} - F(x_k, u_k)`` (= 0) and ``M`` corridor rows
+    ``A_k p_{k+1}`` (<= b, given as ``ubg``; +inf for padded rows).
+    Parameters: ``x_0`` (3), the reference states 1..N (3N), feed-forward
+    controls (2N), the previous control (2) and the corridor normals (2MN).
+    Positions are relative to the current position (conditioning).
+    """
+
+    def __init__(
+        self,
+        horizon: int,
+        dt: float,
+        weights: MPCWeights,
+        n_halfplanes: int,
+        solver: str,
+        hessian: str,
+        options: dict[str, Any],
+        jit: bool,
+    ) -> None:
+        import casadi as ca
+
+        n, m = horizon, n_halfplanes
+        self.horizon, self.n_halfplanes, self.solver_name = n, m, solver
+        x0 = ca.SX.sym("x0", _NX)
+        ref = ca.SX.sym("ref", _NX, n)
+        uref = ca.SX.sym("uref", _NU, n)
+        uprev = ca.SX.sym("uprev", _NU)
+        normals = ca.SX.sym("A", 2 * m, n) if m else ca.SX(0, n)
+        w, g, res = [], [], []
+        x, u_last = x0, uprev
+        for k in range(n):
+            u = ca.SX.sym(f"u{k}", _NU)
+            xn = ca.SX.sym(f"x{k + 1}", _NX)
+            w += [u, xn]
+            half = 0.5 * dt * u[1]
+            chord = dt * u[0] * _sinc_series(half)
+            step = ca.vertcat(
+                x[0] + chord * ca.cos(x[2] + half),
+                x[1] + chord * ca.sin(x[2] + half),
+                x[2] + dt * u[1],
+            )
+            g.append(xn - step)
+            if m:
+                a = ca.reshape(normals[:, k], m, 2)
+                g.append(ca.mtimes(a, xn[:2]))
+            # the cost is a sum of squared residuals; 2 (1 - cos e) is the
+            # squared chord between the unit heading vectors
+            c = weights.terminal if k == n - 1 else 1.0
+            sp, sh = math.sqrt(c * weights.position), math.sqrt(c * weights.heading)
+            res += [
+                sp * (xn[:2] - ref[:2, k]),
+                sh * (ca.cos(xn[2]) - ca.cos(ref[2, k])),
+                sh * (ca.sin(xn[2]) - ca.sin(ref[2, k])),
+                math.sqrt(weights.v) * (u[0] - uref[0, k]),
+                math.sqrt(weights.omega) * (u[1] - uref[1, k]),
+                math.sqrt(weights.dv) * (u[0] - u_last[0]),
+                math.sqrt(weights.domega) * (u[1] - u_last[1]),
+            ]
+            x, u_last = xn, u
+        p = ca.vertcat(x0, ca.vec(ref), ca.vec(uref), uprev, ca.vec(normals))
+        wv = ca.vertcat(*w)
+        residual = ca.vertcat(*res)
+        nlp = {"x": wv, "p": p, "f": ca.sumsqr(residual), "g": ca.vertcat(*g)}
+        hess_opts: dict[str, Any] = {}
+        if hessian == "gauss-newton":
+            jr = ca.jacobian(residual, wv)
+            lam_f = ca.SX.sym("lam_f")
+            lam_g = ca.SX.sym("lam_g", nlp["g"].shape[0])
+            gn = lam_f * 2.0 * ca.mtimes(jr.T, jr) + 1e-9 * ca.SX.eye(wv.shape[0])
+            hess_opts["hess_lag"] = ca.Function(
+                "gauss_newton",
+                [wv, p, lam_f, lam_g],
+                [gn],
+                ["x", "p", "lam_f", "lam_g"],
+                ["hess_gamma_x_x"],
+            )
+        self.n_w = n * _STAGE
+        self.n_g = n * (_NX + m)
+        self.n_p = int(p.shape[0])
+        jit_opts = _jit_options(jit)
+        with _in_tempdir():
+            if solver == "ipopt":
+                base = {
+                    "print_time": False,
+                    "ipopt.print_level": 0,
+                    "ipopt.sb": "yes",
+                    "ipopt.tol": 1e-8,
+                    "ipopt.acceptable_tol": 1e-5,
+                    "ipopt.max_iter": 100,
+                }
+                if hess_opts:
+                    base["hess_lag"] = hess_opts["hess_lag"]
+                base.update(jit_opts)
+                base.update(options)
+                self.cold = ca.nlpsol("unicycle_mpc", "ipopt", nlp, base)
+                warm = dict(base)
+                warm.update(
+                    {
+                        "ipopt.warm_start_init_point": "yes",
+                        "ipopt.mu_init": 1e-4,
+                        "ipopt.warm_start_bound_push": 1e-6,
+                        "ipopt.warm_start_slack_bound_push": 1e-6,
+                        "ipopt.warm_start_mult_bound_push": 1e-6,
+                    }
+                )
+                warm.update(options)
+                self.warm = ca.nlpsol("unicycle_mpc_warm", "ipopt", nlp, warm)
+            else:
+                base = {
+                    "print_time": False,
+                    "print_header": False,
+                    "print_iteration": False,
+                    "print_status": False,
+                    "error_on_fail": False,
+                    "max_iter": 50,
+                    "tol_pr": 1e-8,
+                    "tol_du": 1e-8,
+                    "qpsol": "qrqp",
+                    "qpsol_options": {
+                        "print_iter": False,
+                        "print_header": False,
+                        "print_info": False,
+                        "error_on_fail": False,
+                    },
+                }
+                base.update(hess_opts)
+                base.update(jit_opts)
+                base.update(options)
+                self.cold = ca.nlpsol("unicycle_mpc", "sqpmethod", nlp, base)
+                self.warm = self.cold
+
+    def solve(self, w0, p, lbx, ubx, ubg, lam_x0=None, lam_g0=None):
+        """One solve; returns (w, lam_x, lam_g, stats).  May raise RuntimeError."""
+        lbg = np.full(self.n_g, -np.inf)
+        lbg.reshape(self.horizon, -1)[:, :_NX] = 0.0
+        args = {"x0": w0, "p": p, "lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}
+        fn = self.cold
+        if lam_x0 is not None:
+            args["lam_x0"], args["lam_g0"] = lam_x0, lam_g0
+            fn = self.warm
+        sol = fn(**args)
+        stats = fn.stats()
+        return (
+            np.asarray(sol["x"]).ravel(),
+            np.asarray(sol["lam_x"]).ravel(),
+            np.asarray(sol["lam_g"]).ravel(),
+            stats,
+        )
+
+
+_NLP_CACHE: dict[tuple, _NLP] = {}
+
+
+def _get_nlp(horizon, dt, weights, n_halfplanes, solver, hessian, options, jit) -> _NLP:
+    """Build once per shape and settings; reused by every MPC of that shape."""
+    key = (horizon, dt, weights, n_halfplanes, solver, hessian, repr(sorted(options.items())), jit)
+    nlp = _NLP_CACHE.get(key)
+    if nlp is None:
+        if len(_NLP_CACHE) >= 16:
+            _NLP_CACHE.pop(next(iter(_NLP_CACHE)))
+        nlp = _NLP_CACHE[key] = _NLP(
+            horizon, dt, weights, n_halfplanes, solver, hessian, options, jit
+        )
+    return nlp
+
+
+# ---------------------------------------------------------------- MPC
+
+
+CorridorSpec = Any  # (A, b), stacked (A (N, m, 2), b (N, m)), or N pairs; see UnicycleMPC.step
+
+
+class UnicycleMPC:
+    r"""Tracking MPC of the unicycle (2.1), built once and warm-started.
+
+    At every step it solves, over the horizon :math:`N` with step
+    :math:`\Delta t`,
+
+    .. math::
+        \min_{u_0..u_{N-1},\,x_1..x_N} J \quad\text{s.t.}\quad
+        x_{k+1} = F(x_k, u_k),\ 0 \le v_k \le v_{\max},\
+        |\omega_k| \le \omega_{\max},\ A_k p_{k+1} \le b_k
+
+    with :math:`x_0` the measured state, :math:`F` the exact discretization
+    of :func:`unicycle_step` (its sinc as a degree-14 polynomial, exact to
+    4e-12 for :math:`\omega_{\max}\Delta t \le \pi`, which is required), the
+    cost :math:`J` of :class:`MPCWeights` and the optional convex corridor
+    :math:`A_k p \le b_k` on every predicted position (not on :math:`x_0`,
+    which is measured).  Multiple shooting; the NLP is built once per shape
+    (and shared between instances of the same shape) and solved with the
+    previous solution shifted by one step as the initial guess, primal and
+    dual.  The first step, and every step after a failure, starts from the
+    reference window instead (see :meth:`step`).
+
+    Parameters
+    ----------
+    v_max : float
+        Speed limit, m/s.
+    omega_max : float
+        Turn-rate limit, rad/s.
+    horizon : int
+        Number of steps :math:`N`.
+    dt : float
+        Step, seconds.
+    weights : MPCWeights, dict or None
+        Cost weights (a dict overrides the defaults field by field).
+    corridor_halfplanes : int, optional
+        Largest number of half-planes of one corridor polygon.  The NLP then
+        has that many corridor rows per step; polygons with fewer edges are
+        padded with inactive rows, so the NLP is built once.  ``None``: no
+        corridor constraints (``step(corridor=...)`` is then an error).
+    max_iter : int
+        Iteration limit of the solver; 0 forces a ``LIMIT_REACHED`` failure
+        unless the initial guess is already optimal (for tests).
+    solver : {"sqp", "ipopt"}
+        ``sqpmethod`` + ``qrqp`` with exact Hessian (default, fastest with
+        warm starts) or IPOPT with exact Hessian.
+    warm_start : bool
+        Initialize each solve from the shifted previous solution (primal and
+        multipliers); ``False`` initializes every solve from the reference
+        window (for comparisons).
+    jit : bool
+        Compile the NLP's functions with the system C compiler, if one
+        works (slow build, little gain at this size).
+    solver_options : dict, optional
+        Extra CasADi/solver options (e.g. ``{"qpsol": "osqp"}`` or
+        ``{"ipopt.tol": 1e-6}``).
+
+    Attributes
+    ----------
+    force_failure : int
+        Test hook: the next ``force_failure`` calls of :meth:`step` skip the
+        solver and report ``SOLVER_ERROR`` (message ``"forced failure"``),
+        exercising the fallback; decremented by each such call.
+    """
+
+    def __init__(
+        self,
+        v_max: float,
+        omega_max: float,
+        horizon: int = 20,
+        dt: float = 0.1,
+        weights: MPCWeights | dict[str, float] | None = None,
+        *,
+        corridor_halfplanes: int | None = None,
+        max_iter: int = 50,
+        solver: str = "sqp",
+        hessian: str = "exact",
+        warm_start: bool = True,
+        jit: bool = False,
+        solver_options: dict[str, Any] | None = None,
+    ) -> None:
+        self.v_max = check_positive("v_max", v_max)
+        self.omega_max = check_positive("omega_max", omega_max)
+        self.horizon = check_int("horizon", horizon, minimum=1)
+        self.dt = check_positive("dt", dt)
+        if self.omega_max * self.dt > math.pi:
+            raise ValueError(
+                f"omega_max * dt: must be <= pi (at most half a turn per step), "
+                f"got {self.omega_max * self.dt!r}"
+            )
+        if weights is None:
+            weights = MPCWeights()
+        elif isinstance(weights, dict):
+            weights = MPCWeights(**weights)
+        elif not isinstance(weights, MPCWeights):
+            raise ValueError(f"weights: must be MPCWeights, a dict or None, got {weights!r}")
+        self.weights = weights
+        if corridor_halfplanes is None:
+            self.corridor_halfplanes = 0
+        else:
+            self.corridor_halfplanes = check_int(
+                "corridor_halfplanes", corridor_halfplanes, minimum=1
+            )
+        self.max_iter = check_int("max_iter", max_iter, minimum=0)
+        self.solver = check_choice("solver", solver, SOLVERS)
+        self.hessian = check_choice("hessian", hessian, HESSIANS)
+        self.warm_start = bool(warm_start)
+        options = dict(solver_options or {})
+        options["ipopt.max_iter" if self.solver == "ipopt" else "max_iter"] = self.max_iter
+        self._nlp = _get_nlp(
+            self.horizon,
+            self.dt,
+            self.weights,
+            self.corridor_halfplanes,
+            self.solver,
+            self.hessian,
+            options,
+            bool(jit),
+        )
+        n = self.horizon
+        lbx = np.full((n, _STAGE), -np.inf)
+        ubx = np.full((n, _STAGE), np.inf)
+        lbx[:, 0], ubx[:, 0] = 0.0, self.v_max
+        lbx[:, 1], ubx[:, 1] = -self.omega_max, self.omega_max
+        self._lbx, self._ubx = lbx.ravel(), ubx.ravel()
+        self.force_failure = 0
+        self.reset()
+
+    # ------------------------------------------------------------ state
+
+    def reset(self) -> None:
+        """Forget the previous plan, multipliers, control and failure count."""
+        self._plan_u: np.ndarray | None = None  # (N, 2) last successful plan
+        self._plan_index = 0  # index in _plan_u of the control applied last
+        self._guess: tuple[np.ndarray, np.ndarray] | None = None  # (U (N,2), X (N,3)) absolute
+        self._duals: tuple[np.ndarray, np.ndarray] | None = None
+        self._last_control: np.ndarray | None = None
+        self._failures = 0
+
+    @property
+    def consecutive_failures(self) -> int:
+        """Failed steps in a row so far."""
+        return self._failures
+
+    @property
+    def last_control(self) -> np.ndarray | None:
+        """The control returned by the last step, shape (2,), or ``None``."""
+        return None if self._last_control is None else self._last_control.copy()
+
+    # ------------------------------------------------------------ helpers
+
+    def _corridor_arrays(self, corridor: CorridorSpec) -> tuple[np.ndarray, np.ndarray]:
+        """Normals (N, M, 2) and offsets (N, M) with padded rows (A = 0, b = inf)."""
+        n, m = self.horizon, self.corridor_halfplanes
+        normals = np.zeros((n, m, 2))
+        offsets = np.full((n, m), np.inf)
+        if corridor is None:
+            return normals, offsets
+        if m == 0:
+            raise ValueError(
+                "corridor: this MPC was built without corridor rows "
+                "(pass corridor_halfplanes=... to the constructor)"
+            )
+        pairs: list[tuple[Any, Any]]
+        single = None
+        if isinstance(corridor, tuple | list) and len(corridor) == 2:
+            try:
+                a0 = np.asarray(corridor[0], dtype=float)
+                b0 = np.asarray(corridor[1], dtype=float)
+            except (TypeError, ValueError):
+                a0 = b0 = None
+            if a0 is not None and a0.ndim in (2, 3) and a0.shape[-1] == 2:
+                single = (a0, b0)
+        if single is not None and single[0].ndim == 2:
+            pairs = [single] * n
+        elif single is not None:
+            a0, b0 = single
+            if a0.shape[0] != n or b0.shape != a0.shape[:2]:
+                raise ValueError(
+                    f"corridor: stacked half-planes must have shapes ({n}, m, 2) and ({n}, m), "
+                    f"got {a0.shape} and {b0.shape}"
+                )
+            pairs = [(a0[k], b0[k]) for k in range(n)]
+        else:
+            pairs = list(corridor)
+            if len(pairs) != n:
+                raise ValueError(
+                    f"corridor: must be (A, b), stacked (A, b) or {n} pairs (one per "
+                    f"predicted step), got {len(pairs)} entries"
+                )
+        for k, (a, b) in enumerate(pairs):
+            a = np.asarray(a, dtype=float)
+            b = np.asarray(b, dtype=float)
+            if a.ndim != 2 or a.shape[1] != 2 or b.shape != (a.shape[0],):
+                raise ValueError(
+                    f"corridor[{k}]: A must have shape (m, 2) and b shape (m,), "
+                    f"got {a.shape} and {b.shape}"
+                )
+            if a.shape[0] > m:
+                raise ValueError(
+                    f"corridor[{k}]: at most corridor_halfplanes = {m} half-planes, "
+                    f"got {a.shape[0]}"
+                )
+            if not np.all(np.isfinite(a)) or np.any(np.isnan(b)):
+                raise ValueError(f"corridor[{k}]: A must be finite and b not NaN")
+            normals[k, : len(a)] = a
+            offsets[k, : len(a)] = b
+        return normals, offsets
+
+    def _initial_guess(self, state, ref_rel, uref, origin):
+        """Primal guess (U (N, 2), X (N, 3)) relative to ``origin``: the shifted
+        previous plan if there is one (and warm starts are on), else the
+        reference window."""
+        if self.warm_start and self._guess is not None:
+            u_prev, x_prev = self._guess
+            u = np.vstack([u_prev[1:], u_prev[-1:]])
+            x_last = unicycle_step(x_prev[-1], u_prev[-1], self.dt)
+            x = np.vstack([x_prev[1:], x_last[None]])
+            x[:, :2] -= origin
+            # same branch of the heading as the measured state
+            x[:, 2] += 2.0 * np.pi * np.round((state[2] - x[0, 2]) / (2.0 * np.pi))
+            return u, x, True
+        x = ref_rel[1:].copy()
+        x[:, 2] += 2.0 * np.pi * np.round((state[2] - ref_rel[0, 2]) / (2.0 * np.pi))
+        return uref.copy(), x, False
+
+    def _shifted_duals(self):
+        lam_x, lam_g = self._duals
+        n = self.horizon
+        lx = lam_x.reshape(n, _STAGE)
+        lg = lam_g.reshape(n, -1)
+        return (
+            np.vstack([lx[1:], lx[-1:]]).ravel(),
+            np.vstack([lg[1:], lg[-1:]]).ravel(),
+        )
+
+    def _fallback(self, state, status, message, solve_time, iterations) -> MPCStep:
+        self._failures += 1
+        n = self.horizon
+        self._duals = None
+        if self._plan_u is not None and self._plan_index + 1 < n:
+            self._plan_index += 1
+            remaining = self._plan_u[self._plan_index :]
+            u_plan = np.vstack([remaining, np.zeros((n - len(remaining), 2))])
+            kind = "shifted_plan"
+        else:
+            self._plan_u = None
+            u_plan = np.zeros((n, 2))
+            kind = "stop"
+        predicted = [np.asarray(state, dtype=float)]
+        for k in range(n):
+            predicted.append(unicycle_step(predicted[-1], u_plan[k], self.dt))
+        predicted = np.array(predicted)
+        control = u_plan[0].copy()
+        self._guess = (u_plan, predicted[1:]) if kind == "shifted_plan" else None
+        # the guess is stored as "the plan applied now"; _initial_guess shifts it
+        self._last_control = control
+        note = "shifted previous plan" if kind == "shifted_plan" else "plan exhausted: stop"
+        return MPCStep(
+            control,
+            predicted,
+            status,
+            f"{message}; fallback: {note}",
+            solve_time,
+            self._failures,
+            iterations,
+            kind,
+        )
+
+    # ------------------------------------------------------------ step
+
+    def step(
+        self,
+        state: ArrayLike,
+        reference_window: ArrayLike,
+        corridor: CorridorSpec = None,
+        *,
+        reference_controls: ArrayLike | None = None,
+    ) -> MPCStep:
+        """Solve the MPC from ``state`` and return the control to apply now.
+
+        Parameters
+        ----------
+        state : array_like, shape (3,)
+            Measured ``[x, y, theta]``, metres and radians.
+        reference_window : array_like, shape (N + 1, 3)
+            Reference states at ``t, t + dt, ..., t + N dt`` (row 0 is the
+            current time: it only enters the feed-forward of ``u_0``), e.g.
+            :meth:`Reference.window`.
+        corridor : optional
+            Convex polygon(s) ``A p <= b`` (``A`` outward normals, shape
+            (m, 2); ``b`` offsets, shape (m,); metres) that the predicted
+            positions 1..N must stay in, with ``m <= corridor_halfplanes``:
+            one pair ``(A, b)`` for every step, a stacked pair with shapes
+            (N, m, 2) and (N, m), or a sequence of N pairs (entry k - 1
+            constrains predicted position k; their m may differ).  Offsets
+            of +inf mark inactive rows.  E.g.
+            ``mpsensor.geometry.halfplanes(vertices)``.
+        reference_controls : array_like, shape (N, 2), optional
+            Feed-forward controls; default: the controls that move the
+            unicycle exactly between consecutive window states, clipped to
+            the limits.
+
+        Returns
+        -------
+        MPCStep
+            A solver failure (status not ok, exception, non-finite or
+            infeasible solution) never raises: the control is then the next
+            one of the last successful plan, shifted by one step per failure,
+            and ``(0, 0)`` once that plan is exhausted.
+
+        Raises
+        ------
+        ValueError
+            For malformed or non-finite inputs.
+        """
+        n = self.horizon
+        x0 = np.asarray(state, dtype=float)
+        if x0.shape != (3,) or not np.all(np.isfinite(x0)):
+            raise ValueError(f"state: must be 3 finite numbers, got {state!r}")
+        ref = np.asarray(reference_window, dtype=float)
+        if ref.shape != (n + 1, 3) or not np.all(np.isfinite(ref)):
+            raise ValueError(
+                f"reference_window: must be a finite array of shape ({n + 1}, 3), "
+                f"got shape {ref.shape}"
+            )
+        ref = ref.copy()
+        ref[:, 2] = np.unwrap(ref[:, 2])
+        if reference_controls is None:
+            uref = _controls_from_states(ref, self.dt)
+        else:
+            uref = np.asarray(reference_controls, dtype=float)
+            if uref.shape != (n, 2) or not np.all(np.isfinite(uref)):
+                raise ValueError(
+                    f"reference_controls: must be a finite array of shape ({n}, 2), "
+                    f"got shape {uref.shape}"
+                )
+        uref = np.column_stack(
+            [
+                np.clip(uref[:, 0], 0.0, self.v_max),
+                np.clip(uref[:, 1], -self.omega_max, self.omega_max),
+            ]
+        )
+        normals, offsets = self._corridor_arrays(corridor)
+
+        if self.force_failure > 0:
+            self.force_failure -= 1
+            return self._fallback(x0, Status.SOLVER_ERROR, "forced failure", 0.0, 0)
+
+        origin = x0[:2].copy()
+        ref_rel = ref.copy()
+        ref_rel[:, :2] -= origin
+        x0_rel = np.array([0.0, 0.0, x0[2]])
+        u_prev = uref[0] if self._last_control is None else self._last_control
+        with np.errstate(invalid="ignore"):
+            ubg_corr = offsets - np.einsum("kmi,i->km", normals, origin)
+        ubg = np.hstack([np.zeros((n, _NX)), ubg_corr]).ravel()
+        p = np.concatenate(
+            [
+                x0_rel,
+                ref_rel[1:].ravel(),  # column-major (3, N) == row-major (N, 3)
+                uref.ravel(),
+                u_prev,
+                normals.transpose(0, 2, 1).ravel(),  # per step: reshape(A_k column, m, 2)
+            ]
+        )
+        u_guess, x_guess, warm = self._initial_guess(x0, ref_rel, uref, origin)
+        w0 = np.hstack([u_guess, x_guess]).ravel()
+        duals = self._shifted_duals() if (warm and self._duals is not None) else (None, None)
+
+        t0 = time.perf_counter()
+        try:
+            w, lam_x, lam_g, stats = self._nlp.solve(w0, p, self._lbx, self._ubx, ubg, *duals)
+        except Exception as exc:  # CasADi raises RuntimeError on hard failures
+            solve_time = time.perf_counter() - t0
+            return self._fallback(x0, Status.SOLVER_ERROR, f"{self.solver}: {exc}", solve_time, 0)
+        solve_time = time.perf_counter() - t0
+        iterations = int(stats.get("iter_count", 0) or 0)
+        status = _status_from_stats(self.solver, stats)
+        message = f"{self.solver}: {stats.get('return_status', '')}"
+        if not (np.all(np.isfinite(w)) and np.all(np.isfinite(lam_x))):
+            return self._fallback(
+                x0, Status.SOLVER_ERROR, message + " (non-finite solution)", solve_time, iterations
+            )
+        stage = w.reshape(n, _STAGE)
+        u_sol = stage[:, :_NU].copy()
+        x_sol = stage[:, _NU:].copy()
+        if status.ok:
+            violation = self._violation(x0_rel, u_sol, x_sol, normals, ubg_corr)
+            if violation > FEASIBILITY_TOL:
+                status = Status.SOLVER_ERROR
+                message += f" (constraint violation {violation:.3g} > {FEASIBILITY_TOL:g})"
+        if not status.ok:
+            return self._fallback(x0, status, message, solve_time, iterations)
+
+        u_sol[:, 0] = np.clip(u_sol[:, 0], 0.0, self.v_max)
+        u_sol[:, 1] = np.clip(u_sol[:, 1], -self.omega_max, self.omega_max)
+        x_abs = x_sol.copy()
+        x_abs[:, :2] += origin
+        self._plan_u = u_sol
+        self._plan_index = 0
+        self._guess = (u_sol, x_abs)
+        self._duals = (lam_x, lam_g)
+        self._failures = 0
+        control = u_sol[0].copy()
+        self._last_control = control
+        predicted = np.vstack([x0[None], x_abs])
+        return MPCStep(control, predicted, status, message, solve_time, 0, iterations)
+
+    def _violation(self, x0, u, x, normals, ubg_corr) -> float:
+        """Largest dynamics residual and corridor excess of a solution."""
+        prev = np.vstack([x0[None], x[:-1]])
+        dyn = np.max(np.abs(x - unicycle_step(prev, u, self.dt)))
+        worst = float(dyn)
+        if self.corridor_halfplanes:
+            excess = np.einsum("kmi,ki->km", normals, x[:, :2]) - ubg_corr
+            worst = max(worst, float(np.max(excess, initial=0.0)))
+        bound = max(
+            float(np.max(-u[:, 0], initial=0.0)),
+            float(np.max(u[:, 0] - self.v_max, initial=0.0)),
+            float(np.max(np.abs(u[:, 1]) - self.omega_max, initial=0.0)),
+        )
+        return max(worst, bound)
+
+
+# ---------------------------------------------------------------- closed loop
+
+
+def simulate_tracking(
+    mpc: UnicycleMPC,
+    reference: Reference,
+    x0: ArrayLike,
+    *,
+    steps: int | None = None,
+    corridor: CorridorSpec | Callable[[float, np.ndarray, np.ndarray], CorridorSpec] = None,
+    disturbance: Callable[[int, np.ndarray], np.ndarray] | None = None,
+    reset: bool = True,
+) -> TrackingResult:
+    """Closed-loop tracking of ``reference`` with the exact unicycle.
+
+    At step j (time ``t_j = reference.t_start + j * mpc.dt``) the MPC gets the
+    state and ``reference.window(t_j, mpc.horizon, mpc.dt)``; its control is
+    applied for ``mpc.dt`` with :func:`unicycle_step`.
+
+    Parameters
+    ----------
+    mpc : UnicycleMPC
+    reference : Reference
+    x0 : array_like, shape (3,)
+        Initial state, metres and radians.
+    steps : int, optional
+        Number of steps K; default ``ceil(reference.duration / mpc.dt)``.
+    corridor : optional
+        A corridor for :meth:`UnicycleMPC.step`, or a callable
+        ``corridor(t, window, state)`` returning one per step.
+    disturbance : callable, optional
+        ``disturbance(j, state) -> state``: applied after each step (e.g.
+        model error or noise), for robustness studies.
+    reset : bool
+        Call ``mpc.reset()`` first.
+
+    Returns
+    -------
+    TrackingResult
+    """
+    x = np.asarray(x0, dtype=float)
+    if x.shape != (3,) or not np.all(np.isfinite(x)):
+        raise ValueError(f"x0: must be 3 finite numbers, got {x0!r}")
+    if steps is None:
+        steps = max(1, math.ceil(reference.duration / mpc.dt - 1e-9))
+    steps = check_int("steps", steps, minimum=1)
+    if reset:
+        mpc.reset()
+    times = reference.t_start + mpc.dt * np.arange(steps + 1)
+    states = [x]
+    controls, statuses, solve_times, iters = [], [], [], []
+    for j in range(steps):
+        window = reference.window(times[j], mpc.horizon, mpc.dt)
+        spec = corridor(times[j], window, x) if callable(corridor) else corridor
+        res = mpc.step(x, window, spec)
+        x = unicycle_step(x, res.control, mpc.dt)
+        if disturbance is not None:
+            x = np.asarray(disturbance(j, x), dtype=float)
+        states.append(x)
+        controls.append(res.control)
+        statuses.append(res.status)
+        solve_times.append(res.solve_time)
+        iters.append(res.iterations)
+    states_a = np.array(states)
+    ref_states = reference.sample(times)
+    err = np.linalg.norm(states_a[:, :2] - ref_states[:, :2], axis=1)
+    return TrackingResult(
+        times=times,
+        states=states_a,
+        controls=np.array(controls),
+        statuses=tuple(statuses),
+        rms_position_error=float(np.sqrt(np.mean(err**2))),
+        max_position_error=float(np.max(err)),
+        failures=sum(not s.ok for s in statuses),
+        reference_states=ref_states,
+        position_errors=err,
+        solve_times=np.array(solve_times),
+        iterations=np.array(iters),
+    )
