@@ -53,6 +53,7 @@ problem and reused across starts and continuation stages.
 from __future__ import annotations
 
 import contextlib
+import functools
 import math
 import os
 import tempfile
@@ -289,12 +290,17 @@ def feasibility(problem: PlacementProblem, positions: np.ndarray) -> float:
         d = np.linalg.norm(p[:, None, :] - p[None, :, :], axis=2)
         iu = np.triu_indices(len(p), 1)
         worst = max(worst, float(np.max(sep[iu] - d[iu], initial=0.0)))
-    for i, cobs in enumerate(problem.c_obstacles()):
-        for poly in cobs:
-            n, b = halfplanes(poly)
+    for i, planes in enumerate(_cobstacle_halfplanes(problem)):
+        for n, b in planes:
             inside = -float(np.max(n @ p[i] - b))  # > 0: depth inside
             worst = max(worst, inside)
     return worst - tol if worst > tol else 0.0
+
+
+@functools.lru_cache(maxsize=32)
+def _cobstacle_halfplanes(problem: PlacementProblem) -> list[list[tuple[np.ndarray, np.ndarray]]]:
+    """Half-planes of every sensor's C-obstacles (cached per problem)."""
+    return [[halfplanes(poly) for poly in cobs] for cobs in problem.c_obstacles()]
 
 
 # ---------------------------------------------------------------- surrogate
@@ -428,7 +434,7 @@ def _map_status(solver: str, stats: dict[str, Any]) -> Status:
     text = str(stats.get("return_status", ""))
     if solver == "ipopt":
         return _IPOPT_STATUS.get(text, Status.SOLVER_ERROR)
-    low = text.lower()
+    low = text.lower().replace("_", " ")
     if stats.get("success"):
         return Status.OPTIMAL
     if "iteration" in low or "max_iter" in low or "limit" in low:
@@ -700,7 +706,17 @@ def _greedy(problem: PlacementProblem, per_side: int = 41) -> np.ndarray:
                 ok &= np.linalg.norm(cand - q, axis=1) >= sep[m, j]
         c = cand[ok] if ok.any() else cand
         gains = coverage_gain(pos, radii[: m + 1], side, k_m, m, c, **kw) + base
-        placed.append(c[int(np.argmax(gains))])
+        # ties (e.g. no single sensor can add a k-fold detection yet) are
+        # broken by the gain in single coverage, then by the distance to the
+        # sensors already placed, so sensors do not pile up
+        single = coverage_gain(pos, radii[: m + 1], side, 1, m, c, **kw)
+        spread = (
+            np.min(np.linalg.norm(c[:, None, :] - np.array(placed)[None], axis=2), axis=1)
+            if placed
+            else np.zeros(len(c))
+        )  # and then by the distance to the sensors already placed
+        best = np.lexsort((spread, np.round(single, 12), np.round(gains, 12)))[-1]
+        placed.append(c[int(best)])
     return np.array(placed)
 
 
@@ -835,27 +851,29 @@ def _solve_nlp(
         x = np.clip(np.asarray(x0, float), 0, problem.side).ravel()
         # the best feasible point seen on this start (start and every stage),
         # by the exact objective: a warm start never comes back worse
-        cand = [(x.reshape(-1, 2), Status.SOLVER_ERROR, "")]
-        status, text = Status.SOLVER_ERROR, ""
+        cand = [(x.reshape(-1, 2), None, "initial point")]
+        failure = ""
         for s in schedule:
             x, status, text, it = nlp.solve(x, s)
             iterations += it
             if status is Status.SOLVER_ERROR:
+                failure = text or "solver failed"
                 break
             cand.append((x.reshape(-1, 2), status, text))
-        last_status, last_text = status, text
-        if last_status is Status.SOLVER_ERROR and not text:
-            last_text = "solver failed"
         scored = []
         for pos, st, tx in cand:
             viol = feasibility(problem, pos)
             obj = problem.objective(pos) if viol <= 0 else -np.inf
             scored.append(((viol <= 0, obj if viol <= 0 else -viol), pos, st, tx, viol))
-        key, pos, _, tx, viol = max(reversed(scored), key=lambda s: s[0])  # ties: latest
-        st = last_status  # the solver's verdict on this start
-        if pos is not cand[-1][0]:  # an earlier point was better than the last stage
-            which = "initial point" if pos is cand[0][0] else "earlier stage"
-            tx = f"{last_text}; kept the better {which}"
+        key, pos, st, tx, viol = max(reversed(scored), key=lambda s: s[0])  # ties: latest
+        last = cand[-1]
+        if st is None:  # the start itself was best: report the solver's last verdict
+            st = last[1] if last[1] is not None else Status.SOLVER_ERROR
+            tx = f"{last[2] if last[1] is not None else failure}; kept the better initial point"
+        elif pos is not last[0]:
+            tx = f"{tx}; kept this earlier stage (the last stage: {last[2]})"
+        if failure and st is not Status.SOLVER_ERROR:
+            tx = f"{tx}; a later stage failed: {failure}"
         if viol > 0:
             st = Status.INFEASIBLE
         objectives.append(key[1] if key[0] else float("nan"))

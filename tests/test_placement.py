@@ -223,3 +223,10 @@ def test_solving_leaves_the_working_directory_clean(tmp_path, monkeypatch):
     problem = PlacementProblem(Workspace(10.0), (1.0, 1.3, 0.7), 2, boundary_step=0.5)
     solve_placement(problem, rng=0, n_starts=1, smoothing=(1.0,))
     assert list(tmp_path.iterdir()) == []
+
+
+def test_greedy_does_not_stack_sensors():
+    problem = PlacementProblem(Workspace(10.0), (1.0,) * 6, 2, boundary_step=0.1)
+    res = solve_placement(problem, method="greedy")
+    assert len(np.unique(np.round(res.positions, 9), axis=0)) == 6
+    assert res.objective > 0.1
