@@ -225,8 +225,16 @@ def test_solving_leaves_the_working_directory_clean(tmp_path, monkeypatch):
     assert list(tmp_path.iterdir()) == []
 
 
-def test_greedy_does_not_stack_sensors():
-    problem = PlacementProblem(Workspace(10.0), (1.0,) * 6, 2, boundary_step=0.1)
+def test_greedy_breaks_ties_instead_of_stacking():
+    # 50 sensors, k = 2: after ~40 sensors no single one adds a double
+    # detection; ties must not all go to the first candidate
+    problem = PlacementProblem(Workspace(100.0), (5.0,) * 50, 2, boundary_step=2.0)
     res = solve_placement(problem, method="greedy")
-    assert len(np.unique(np.round(res.positions, 9), axis=0)) == 6
-    assert res.objective > 0.1
+    assert len(np.unique(np.round(res.positions, 9), axis=0)) >= 20
+    assert res.objective > 0.9
+    # with disjoint disks, no two sensors share a place
+    problem = PlacementProblem(
+        Workspace(10.0), (1.0,) * 6, 2, boundary_step=0.1, min_separation="disjoint"
+    )
+    res = solve_placement(problem, method="greedy")
+    assert res.feasible and len(np.unique(np.round(res.positions, 9), axis=0)) == 6
