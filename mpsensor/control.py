@@ -20,18 +20,24 @@ turn an A* channel into waypoints and corridor polygons and pass them here.
   solved many times with warm starts; :func:`simulate_tracking` runs it in
   closed loop on the exact model.
 
-Solver choice (measured by ``benchmarks/pursuit_mpc.py``)
-    The default ``solver="sqp"`` is CasADi's ``sqpmethod`` with the exact
-    Hessian of the Lagrangian (regularized to be positive definite) and the
-    sparse active-set QP solver ``qrqp``.  Warm-started from the shifted
-    previous plan and multipliers it needs 1-3 SQP iterations per step and
-    is several times faster than IPOPT (an interior-point method cannot
-    exploit a good active-set guess), which stays available as
-    ``solver="ipopt"`` (exact Hessian, ``warm_start_init_point`` when
-    multipliers are available).  The NLP is built from ``SX`` expressions,
-    so function evaluations are cheap in CasADi's virtual machine;
-    ``jit=True`` compiles them with the system C compiler, which costs
-    several seconds per build and saved little on this small problem, so it
+Solver choice (measured by ``benchmarks/pursuit_mpc.py``, N = 20, dt = 0.1 s)
+    The default ``solver="sqp"`` is CasADi's ``sqpmethod`` (line search) with
+    the exact Hessian of the Lagrangian, no convexification, and the sparse
+    active-set QP solver ``qrqp``; tolerances 1e-6 (``tol_pr``, ``tol_du``).
+    It needs 1-2 SQP iterations per step, about 0.4-0.6 ms per solve and
+    0.7-1 ms per :meth:`UnicycleMPC.step` (the rest is argument conversion and
+    the independent checks), 3-4x faster than IPOPT, which stays available as
+    ``solver="ipopt"`` (exact Hessian, tolerance 1e-6,
+    ``warm_start_init_point`` when multipliers are available): an
+    interior-point method needs several iterations even from a good guess.
+    A Gauss-Newton Hessian (positive semidefinite by construction) was tried
+    and failed to converge from large initial errors; a regularized exact
+    Hessian converged only linearly.  Warm starts (shifted primal and
+    multipliers) save iterations (IPOPT: about 40 %; SQP: 10-35 %), but for SQP
+    not time: its per-call overhead dominates at 1-2 iterations.  The NLP is
+    built from ``SX`` expressions, so evaluations are cheap in CasADi's
+    virtual machine; ``jit=True`` compiles them with the system C compiler,
+    which costs ~5 s per build and saved 0.1-0.2 ms per step (10-25 %), so it
     is off by default.
 """
 
@@ -53,7 +59,6 @@ from mpsensor._checks import check_choice, check_int, check_points, check_positi
 from mpsensor.status import Status
 
 __all__ = [
-    "HESSIANS",
     "SOLVERS",
     "MPCStep",
     "MPCWeights",
@@ -67,9 +72,6 @@ __all__ = [
 
 #: Solvers of :class:`UnicycleMPC`.
 SOLVERS = ("sqp", "ipopt")
-
-#: Hessians of the Lagrangian of :class:`UnicycleMPC`.
-HESSIANS = ("exact", "gauss-newton")
 
 #: Largest accepted constraint violation of a solution the solver calls
 #: optimal (dynamics residual and corridor excess, metres or radians).
@@ -133,6 +135,30 @@ def unicycle_step(state: ArrayLike, control: ArrayLike, dt: ArrayLike) -> NDArra
     )
 
 
+def _step_raw(s: np.ndarray, u: np.ndarray, dt: float) -> np.ndarray:
+    """:func:`unicycle_step` for float arrays of shapes (k, 3) and (k, 2) (or
+    (3,) and (2,)) without checks: the MPC's hot path."""
+    half = (0.5 * dt) * u[..., 1]
+    chord = dt * u[..., 0] * np.sinc(half / np.pi)
+    mid = s[..., 2] + half
+    out = np.empty(s.shape)
+    out[..., 0] = s[..., 0] + chord * np.cos(mid)
+    out[..., 1] = s[..., 1] + chord * np.sin(mid)
+    out[..., 2] = s[..., 2] + 2.0 * half
+    return out
+
+
+def _unwrap(theta: np.ndarray) -> np.ndarray:
+    """``numpy.unwrap`` of a 1-d array (jumps > pi folded), without its overhead."""
+    d = np.diff(theta)
+    d -= (2.0 * np.pi) * np.round(d / (2.0 * np.pi))
+    out = np.empty_like(theta)
+    out[0] = theta[0]
+    np.cumsum(d, out=out[1:])
+    out[1:] += theta[0]
+    return out
+
+
 def _sinc_series(h):
     """sin(h)/h as its Taylor polynomial to h**14 (CasADi expressions or floats).
 
@@ -152,7 +178,7 @@ def _controls_from_states(states: np.ndarray, dt: float) -> np.ndarray:
     """Controls (n-1, 2) that move the unicycle exactly between consecutive
     states (n, 3) in ``dt``, if it can: omega from the heading change, v from
     the chord (inverse of :func:`unicycle_step`; v >= 0 by construction)."""
-    theta = np.unwrap(states[:, 2])
+    theta = _unwrap(states[:, 2])
     omega = np.diff(theta) / dt
     chord = np.linalg.norm(np.diff(states[:, :2], axis=0), axis=1)
     v = chord / (dt * np.sinc(0.5 * omega * dt / np.pi))
@@ -375,11 +401,10 @@ def trajectory_from_waypoints(
     pieces: list[tuple[float, float, float]] = []  # (duration, v, omega)
     heading0 = float(psi[0])
     if start_heading is not None:
-        turn0 = float(_wrap(psi[0] - start_heading))
-        heading0 = start_heading + turn0
-        if abs(turn0) > 0.0:
-            pieces.append((abs(turn0) / omega_max, 0.0, math.copysign(omega_max, turn0)))
         heading0 = start_heading
+        turn0 = float(_wrap(psi[0] - start_heading))
+        if turn0 != 0.0:
+            pieces.append((abs(turn0) / omega_max, 0.0, math.copysign(omega_max, turn0)))
     for i in range(n_seg):
         straight = length[i] - tangent[i] - tangent[i + 1]
         if straight > 1e-12 * scale:
@@ -475,6 +500,9 @@ class MPCStep:
     fallback : str
         ``"none"`` (solution used), ``"shifted_plan"`` (next control of the
         last successful plan) or ``"stop"`` (plan exhausted: ``v = omega = 0``).
+    planned_controls : ndarray, shape (N, 2)
+        The plan's controls; row 0 is ``control`` (a fallback plan is the
+        rest of the last successful one, padded with zeros).
     """
 
     control: np.ndarray
@@ -485,6 +513,7 @@ class MPCStep:
     consecutive_failures: int
     iterations: int = 0
     fallback: str = "none"
+    planned_controls: np.ndarray | None = field(default=None, repr=False)
 
 
 @dataclass(frozen=True)
@@ -520,10 +549,10 @@ class TrackingResult:
     rms_position_error: float
     max_position_error: float
     failures: int
-    reference_states: np.ndarray = field(repr=False, default=None)
-    position_errors: np.ndarray = field(repr=False, default=None)
-    solve_times: np.ndarray = field(repr=False, default=None)
-    iterations: np.ndarray = field(repr=False, default=None)
+    reference_states: np.ndarray = field(repr=False)
+    position_errors: np.ndarray = field(repr=False)
+    solve_times: np.ndarray = field(repr=False)
+    iterations: np.ndarray = field(repr=False)
 
     def rms_after(self, t: float) -> float:
         """RMS position error over the states at times >= ``t``, metres."""
@@ -618,7 +647,6 @@ class _NLP:
         weights: MPCWeights,
         n_halfplanes: int,
         solver: str,
-        hessian: str,
         options: dict[str, Any],
         jit: bool,
     ) -> None:
@@ -666,22 +694,12 @@ class _NLP:
         wv = ca.vertcat(*w)
         residual = ca.vertcat(*res)
         nlp = {"x": wv, "p": p, "f": ca.sumsqr(residual), "g": ca.vertcat(*g)}
-        hess_opts: dict[str, Any] = {}
-        if hessian == "gauss-newton":
-            jr = ca.jacobian(residual, wv)
-            lam_f = ca.SX.sym("lam_f")
-            lam_g = ca.SX.sym("lam_g", nlp["g"].shape[0])
-            gn = lam_f * 2.0 * ca.mtimes(jr.T, jr) + 1e-9 * ca.SX.eye(wv.shape[0])
-            hess_opts["hess_lag"] = ca.Function(
-                "gauss_newton",
-                [wv, p, lam_f, lam_g],
-                [gn],
-                ["x", "p", "lam_f", "lam_g"],
-                ["hess_gamma_x_x"],
-            )
         self.n_w = n * _STAGE
         self.n_g = n * (_NX + m)
         self.n_p = int(p.shape[0])
+        lbg = np.full((n, _NX + m), -np.inf)
+        lbg[:, :_NX] = 0.0
+        self.lbg = ca.DM(lbg.ravel())
         jit_opts = _jit_options(jit)
         with _in_tempdir():
             if solver == "ipopt":
@@ -689,12 +707,11 @@ class _NLP:
                     "print_time": False,
                     "ipopt.print_level": 0,
                     "ipopt.sb": "yes",
-                    "ipopt.tol": 1e-8,
-                    "ipopt.acceptable_tol": 1e-5,
+                    "ipopt.tol": 1e-6,
+                    "ipopt.acceptable_tol": 1e-4,
                     "ipopt.max_iter": 100,
+                    "calc_lam_p": False,
                 }
-                if hess_opts:
-                    base["hess_lag"] = hess_opts["hess_lag"]
                 base.update(jit_opts)
                 base.update(options)
                 self.cold = ca.nlpsol("unicycle_mpc", "ipopt", nlp, base)
@@ -718,8 +735,9 @@ class _NLP:
                     "print_status": False,
                     "error_on_fail": False,
                     "max_iter": 50,
-                    "tol_pr": 1e-8,
-                    "tol_du": 1e-8,
+                    "tol_pr": 1e-6,
+                    "tol_du": 1e-6,
+                    "calc_lam_p": False,
                     "qpsol": "qrqp",
                     "qpsol_options": {
                         "print_iter": False,
@@ -728,7 +746,6 @@ class _NLP:
                         "error_on_fail": False,
                     },
                 }
-                base.update(hess_opts)
                 base.update(jit_opts)
                 base.update(options)
                 self.cold = ca.nlpsol("unicycle_mpc", "sqpmethod", nlp, base)
@@ -736,19 +753,17 @@ class _NLP:
 
     def solve(self, w0, p, lbx, ubx, ubg, lam_x0=None, lam_g0=None):
         """One solve; returns (w, lam_x, lam_g, stats).  May raise RuntimeError."""
-        lbg = np.full(self.n_g, -np.inf)
-        lbg.reshape(self.horizon, -1)[:, :_NX] = 0.0
-        args = {"x0": w0, "p": p, "lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": ubg}
+        args = {"x0": w0, "p": p, "lbx": lbx, "ubx": ubx, "lbg": self.lbg, "ubg": ubg}
         fn = self.cold
         if lam_x0 is not None:
             args["lam_x0"], args["lam_g0"] = lam_x0, lam_g0
             fn = self.warm
-        sol = fn(**args)
+        sol = fn.call(args)  # constant inputs are DM already: each conversion costs ~20 us
         stats = fn.stats()
         return (
-            np.asarray(sol["x"]).ravel(),
-            np.asarray(sol["lam_x"]).ravel(),
-            np.asarray(sol["lam_g"]).ravel(),
+            np.array(sol["x"].nonzeros()),
+            np.array(sol["lam_x"].nonzeros()),
+            np.array(sol["lam_g"].nonzeros()),
             stats,
         )
 
@@ -756,16 +771,14 @@ class _NLP:
 _NLP_CACHE: dict[tuple, _NLP] = {}
 
 
-def _get_nlp(horizon, dt, weights, n_halfplanes, solver, hessian, options, jit) -> _NLP:
+def _get_nlp(horizon, dt, weights, n_halfplanes, solver, options, jit) -> _NLP:
     """Build once per shape and settings; reused by every MPC of that shape."""
-    key = (horizon, dt, weights, n_halfplanes, solver, hessian, repr(sorted(options.items())), jit)
+    key = (horizon, dt, weights, n_halfplanes, solver, repr(sorted(options.items())), jit)
     nlp = _NLP_CACHE.get(key)
     if nlp is None:
         if len(_NLP_CACHE) >= 16:
             _NLP_CACHE.pop(next(iter(_NLP_CACHE)))
-        nlp = _NLP_CACHE[key] = _NLP(
-            horizon, dt, weights, n_halfplanes, solver, hessian, options, jit
-        )
+        nlp = _NLP_CACHE[key] = _NLP(horizon, dt, weights, n_halfplanes, solver, options, jit)
     return nlp
 
 
@@ -850,7 +863,6 @@ class UnicycleMPC:
         corridor_halfplanes: int | None = None,
         max_iter: int = 50,
         solver: str = "sqp",
-        hessian: str = "exact",
         warm_start: bool = True,
         jit: bool = False,
         solver_options: dict[str, Any] | None = None,
@@ -879,7 +891,6 @@ class UnicycleMPC:
             )
         self.max_iter = check_int("max_iter", max_iter, minimum=0)
         self.solver = check_choice("solver", solver, SOLVERS)
-        self.hessian = check_choice("hessian", hessian, HESSIANS)
         self.warm_start = bool(warm_start)
         options = dict(solver_options or {})
         options["ipopt.max_iter" if self.solver == "ipopt" else "max_iter"] = self.max_iter
@@ -889,7 +900,6 @@ class UnicycleMPC:
             self.weights,
             self.corridor_halfplanes,
             self.solver,
-            self.hessian,
             options,
             bool(jit),
         )
@@ -898,7 +908,11 @@ class UnicycleMPC:
         ubx = np.full((n, _STAGE), np.inf)
         lbx[:, 0], ubx[:, 0] = 0.0, self.v_max
         lbx[:, 1], ubx[:, 1] = -self.omega_max, self.omega_max
-        self._lbx, self._ubx = lbx.ravel(), ubx.ravel()
+        import casadi as ca
+
+        self._lbx, self._ubx = ca.DM(lbx.ravel()), ca.DM(ubx.ravel())
+        self._u_lo = np.array([0.0, -self.omega_max])
+        self._u_hi = np.array([self.v_max, self.omega_max])
         self.force_failure = 0
         self.reset()
 
@@ -931,13 +945,12 @@ class UnicycleMPC:
         normals = np.zeros((n, m, 2))
         offsets = np.full((n, m), np.inf)
         if corridor is None:
-            return normals, offsets
+            return normals, offsets  # every row inactive
         if m == 0:
             raise ValueError(
                 "corridor: this MPC was built without corridor rows "
                 "(pass corridor_halfplanes=... to the constructor)"
             )
-        pairs: list[tuple[Any, Any]]
         single = None
         if isinstance(corridor, tuple | list) and len(corridor) == 2:
             try:
@@ -947,41 +960,54 @@ class UnicycleMPC:
                 a0 = b0 = None
             if a0 is not None and a0.ndim in (2, 3) and a0.shape[-1] == 2:
                 single = (a0, b0)
-        if single is not None and single[0].ndim == 2:
-            pairs = [single] * n
-        elif single is not None:
+        if single is not None and single[0].ndim == 2:  # one polygon for every step
+            a, b = self._polygon("corridor", *single)
+            normals[:, : len(a)] = a
+            offsets[:, : len(a)] = b
+        elif single is not None:  # stacked
             a0, b0 = single
             if a0.shape[0] != n or b0.shape != a0.shape[:2]:
                 raise ValueError(
                     f"corridor: stacked half-planes must have shapes ({n}, m, 2) and ({n}, m), "
                     f"got {a0.shape} and {b0.shape}"
                 )
-            pairs = [(a0[k], b0[k]) for k in range(n)]
-        else:
+            self._polygon("corridor", a0.reshape(-1, 2), b0.ravel(), rows=a0.shape[1])
+            normals[:, : a0.shape[1]] = a0
+            offsets[:, : a0.shape[1]] = b0
+        else:  # one pair per step; each distinct pair object is checked once
             pairs = list(corridor)
             if len(pairs) != n:
                 raise ValueError(
                     f"corridor: must be (A, b), stacked (A, b) or {n} pairs (one per "
                     f"predicted step), got {len(pairs)} entries"
                 )
-        for k, (a, b) in enumerate(pairs):
-            a = np.asarray(a, dtype=float)
-            b = np.asarray(b, dtype=float)
-            if a.ndim != 2 or a.shape[1] != 2 or b.shape != (a.shape[0],):
-                raise ValueError(
-                    f"corridor[{k}]: A must have shape (m, 2) and b shape (m,), "
-                    f"got {a.shape} and {b.shape}"
-                )
-            if a.shape[0] > m:
-                raise ValueError(
-                    f"corridor[{k}]: at most corridor_halfplanes = {m} half-planes, "
-                    f"got {a.shape[0]}"
-                )
-            if not np.all(np.isfinite(a)) or np.any(np.isnan(b)):
-                raise ValueError(f"corridor[{k}]: A must be finite and b not NaN")
-            normals[k, : len(a)] = a
-            offsets[k, : len(a)] = b
+            seen: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = {}
+            for k, pair in enumerate(pairs):
+                key = (id(pair[0]), id(pair[1]))
+                if key not in seen:
+                    seen[key] = self._polygon(f"corridor[{k}]", pair[0], pair[1])
+                a, b = seen[key]
+                normals[k, : len(a)] = a
+                offsets[k, : len(a)] = b
         return normals, offsets
+
+    def _polygon(self, name, a, b, rows=None):
+        """Checked half-planes ``A`` (m, 2) and ``b`` (m,) of one polygon."""
+        a = np.asarray(a, dtype=float)
+        b = np.asarray(b, dtype=float)
+        if a.ndim != 2 or a.shape[1] != 2 or b.shape != (a.shape[0],):
+            raise ValueError(
+                f"{name}: A must have shape (m, 2) and b shape (m,), got {a.shape} and {b.shape}"
+            )
+        m = a.shape[0] if rows is None else rows
+        if m > self.corridor_halfplanes:
+            raise ValueError(
+                f"{name}: at most corridor_halfplanes = {self.corridor_halfplanes} "
+                f"half-planes, got {m}"
+            )
+        if not np.isfinite(a).all() or np.isnan(b).any():
+            raise ValueError(f"{name}: A must be finite and b not NaN")
+        return a, b
 
     def _initial_guess(self, state, ref_rel, uref, origin):
         """Primal guess (U (N, 2), X (N, 3)) relative to ``origin``: the shifted
@@ -990,7 +1016,7 @@ class UnicycleMPC:
         if self.warm_start and self._guess is not None:
             u_prev, x_prev = self._guess
             u = np.vstack([u_prev[1:], u_prev[-1:]])
-            x_last = unicycle_step(x_prev[-1], u_prev[-1], self.dt)
+            x_last = _step_raw(x_prev[-1], u_prev[-1], self.dt)
             x = np.vstack([x_prev[1:], x_last[None]])
             x[:, :2] -= origin
             # same branch of the heading as the measured state
@@ -1041,6 +1067,7 @@ class UnicycleMPC:
             self._failures,
             iterations,
             kind,
+            u_plan,
         )
 
     # ------------------------------------------------------------ step
@@ -1101,7 +1128,7 @@ class UnicycleMPC:
                 f"got shape {ref.shape}"
             )
         ref = ref.copy()
-        ref[:, 2] = np.unwrap(ref[:, 2])
+        ref[:, 2] = _unwrap(ref[:, 2])
         if reference_controls is None:
             uref = _controls_from_states(ref, self.dt)
         else:
@@ -1111,12 +1138,7 @@ class UnicycleMPC:
                     f"reference_controls: must be a finite array of shape ({n}, 2), "
                     f"got shape {uref.shape}"
                 )
-        uref = np.column_stack(
-            [
-                np.clip(uref[:, 0], 0.0, self.v_max),
-                np.clip(uref[:, 1], -self.omega_max, self.omega_max),
-            ]
-        )
+        uref = np.clip(uref, self._u_lo, self._u_hi)
         normals, offsets = self._corridor_arrays(corridor)
 
         if self.force_failure > 0:
@@ -1181,12 +1203,14 @@ class UnicycleMPC:
         control = u_sol[0].copy()
         self._last_control = control
         predicted = np.vstack([x0[None], x_abs])
-        return MPCStep(control, predicted, status, message, solve_time, 0, iterations)
+        return MPCStep(
+            control, predicted, status, message, solve_time, 0, iterations, "none", u_sol.copy()
+        )
 
     def _violation(self, x0, u, x, normals, ubg_corr) -> float:
         """Largest dynamics residual and corridor excess of a solution."""
         prev = np.vstack([x0[None], x[:-1]])
-        dyn = np.max(np.abs(x - unicycle_step(prev, u, self.dt)))
+        dyn = np.max(np.abs(x - _step_raw(prev, u, self.dt)))
         worst = float(dyn)
         if self.corridor_halfplanes:
             excess = np.einsum("kmi,ki->km", normals, x[:, :2]) - ubg_corr
