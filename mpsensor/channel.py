@@ -47,8 +47,10 @@ from mpsensor.status import Status
 
 __all__ = [
     "ChannelResult",
+    "PursuitPlan",
     "cell_rewards",
     "plan_detection",
+    "plan_interception",
     "plan_pursuit_path",
     "uniform_track_reward",
     "waypoints_through",
@@ -354,3 +356,135 @@ def waypoints_through(
 
 def _length(wps: np.ndarray) -> float:
     return float(np.sum(np.linalg.norm(np.diff(wps, axis=0), axis=1))) if len(wps) > 1 else 0.0
+
+
+@dataclass(frozen=True)
+class PursuitPlan:
+    """Interception point, time and obstacle-free path of one pursuer.
+
+    Attributes
+    ----------
+    time : float
+        Interception time from now, seconds (the pursuer at ``v_max`` along
+        ``waypoints``; along a free line of sight, the turn-then-straight time
+        of (3.16)).
+    point : ndarray, shape (2,)
+        Interception point :math:`\\delta`, metres.
+    waypoints : ndarray, shape (m, 2)
+        Obstacle-free polyline from the pursuer to :math:`\\delta`.
+    cells : list of int
+        The A* channel.
+    iterations : int
+        Re-solves of the interception along the path (0 when the straight
+        path to :math:`\\delta` is free).
+    status : Status
+        ``OPTIMAL``; ``LIMIT_REACHED`` when the path/time iteration did not
+        settle; ``NO_SOLUTION`` when no interception exists or its point is
+        unreachable; the interception's status otherwise (e.g. ``INFEASIBLE``
+        when the target leaves S first).
+    message : str
+    """
+
+    time: float
+    point: np.ndarray
+    waypoints: np.ndarray
+    cells: list[int]
+    iterations: int
+    status: Status
+    message: str
+
+
+def plan_interception(
+    dec: CellDecomposition,
+    pursuer_pose: np.ndarray,
+    v_max: float,
+    omega_max: float,
+    target_position: np.ndarray,
+    target_velocity: np.ndarray,
+    *,
+    workspace=None,
+    max_iter: int = 30,
+    tol: float = 1e-6,
+) -> PursuitPlan:
+    """Interception (3.16) combined with the obstacle-free channel (sec. 3.3).
+
+    First the interception point :math:`\\delta` of the turn-then-straight
+    pursuit ignoring obstacles (:func:`mpsensor.intercept.intercept`); if the
+    straight path to it is free the plan is that.  Otherwise the channel path
+    (:func:`plan_pursuit_path`) is longer, so the pursuer arrives later and
+    the target has moved on: iterate ``t <- length(path to delta(t)) / v_max``,
+    ``delta(t) = tau0 + t v``.  The path length is 1-Lipschitz in its end
+    point and the target is slower than the pursuer, so the iteration
+    contracts with rate at most ``|v| / v_max``; it stops when the time
+    changes by less than ``tol`` (relative).
+
+    Parameters
+    ----------
+    dec : CellDecomposition
+        Cells of the pursuer's configuration space.
+    pursuer_pose : array_like, shape (3,)
+        ``[x, y, theta]``.
+    v_max, omega_max : float
+        Pursuer limits.
+    target_position, target_velocity : array_like, shape (2,)
+        The target's position now and its constant velocity.
+    workspace : Workspace, optional
+        Report a target that leaves S before the interception.
+    max_iter : int
+    tol : float
+
+    Returns
+    -------
+    PursuitPlan
+    """
+    from mpsensor.intercept import intercept  # layer 2
+
+    pose = np.asarray(pursuer_pose, dtype=float)
+    tau0 = np.asarray(target_position, dtype=float)
+    vel = np.asarray(target_velocity, dtype=float)
+    sol = intercept(pose, v_max, omega_max, tau0, vel, workspace=workspace)
+    start = pose[:2]
+    if sol.status is Status.NO_SOLUTION:
+        return PursuitPlan(
+            float("inf"),
+            tau0,
+            start[None],
+            [],
+            0,
+            Status.NO_SOLUTION,
+            f"no interception: {sol.message}",
+        )
+    t = float(sol.time)
+    delta = np.asarray(sol.point, dtype=float)
+    path = plan_pursuit_path(dec, start, delta)
+    if path.status is not Status.OPTIMAL:
+        return PursuitPlan(t, delta, start[None], [], 0, Status.NO_SOLUTION, path.message)
+    if len(path.waypoints) == 2:  # line of sight: the (3.16) solution stands
+        return PursuitPlan(t, delta, path.waypoints, path.cells, 0, sol.status, sol.message)
+    status, message = Status.LIMIT_REACHED, f"path/time iteration did not settle in {max_iter}"
+    it = 0
+    for it in range(1, max_iter + 1):
+        t_new = max(t, path.length / v_max)
+        delta = tau0 + t_new * vel
+        path = plan_pursuit_path(dec, start, delta)
+        if path.status is not Status.OPTIMAL:
+            return PursuitPlan(
+                t_new,
+                delta,
+                start[None],
+                [],
+                it,
+                Status.NO_SOLUTION,
+                f"interception point unreachable: {path.message}",
+            )
+        settled = abs(t_new - t) <= tol * max(t_new, 1e-12)
+        t = t_new
+        if settled:
+            status = Status.OPTIMAL
+            message = f"path around obstacles: {it} re-solves"
+            break
+    if workspace is not None:
+        side = workspace.side
+        if np.any(delta < 0) or np.any(delta > side):
+            status, message = Status.INFEASIBLE, f"target leaves S before interception at t = {t:g}"
+    return PursuitPlan(t, delta, path.waypoints, path.cells, it, status, message)

@@ -142,3 +142,42 @@ def test_uniform_track_reward_probability():
     assert both and rew(dec, both[0]) == pytest.approx(0.75)
     with pytest.raises(ValueError, match="p_detect: must be <= 1"):
         uniform_track_reward(2.0)
+
+
+def test_interception_line_of_sight_equals_3_16():
+    from mpsensor.channel import plan_interception
+    from mpsensor.intercept import intercept
+
+    dec = decompose(Workspace(L), None, 1.0)
+    pose, tau0, vel = np.array([2.0, 2.0, 0.3]), np.array([8.0, 3.0]), np.array([-0.1, 0.3])
+    plan = plan_interception(dec, pose, 1.0, 2.0, tau0, vel)
+    ref = intercept(pose, 1.0, 2.0, tau0, vel)
+    assert plan.status is Status.OPTIMAL and plan.iterations == 0
+    assert plan.time == pytest.approx(float(ref.time))
+    assert np.allclose(plan.point, ref.point)
+
+
+def test_interception_around_an_obstacle_is_consistent():
+    from mpsensor.channel import plan_interception
+
+    ws = Workspace(L, [Obstacle([[4.0, 1.0], [6.0, 1.0], [6.0, 9.0], [4.0, 9.0]])])
+    dec = decompose(ws, None, 1.0)
+    pose, tau0, vel = np.array([2.0, 5.0, 0.0]), np.array([8.0, 5.0]), np.array([0.0, 0.2])
+    plan = plan_interception(dec, pose, 1.0, 1e9, tau0, vel)
+    assert plan.status is Status.OPTIMAL and plan.iterations >= 1
+    # consistent: the pursuer covers the path at v_max exactly when the target is there
+    length = np.sum(np.linalg.norm(np.diff(plan.waypoints, axis=0), axis=1))
+    assert length / 1.0 == pytest.approx(plan.time, rel=1e-5)
+    assert np.allclose(plan.point, tau0 + plan.time * vel, atol=1e-9)
+    assert _in_free(dec, plan.waypoints)
+    # and later than the obstacle-free interception
+    straight = plan_interception(decompose(Workspace(L), None, 1.0), pose, 1.0, 1e9, tau0, vel)
+    assert plan.time > straight.time + 1.0
+
+
+def test_interception_no_solution_when_target_is_faster():
+    from mpsensor.channel import plan_interception
+
+    dec = decompose(Workspace(L), None, 1.0)
+    plan = plan_interception(dec, [1.0, 1.0, 0.0], 0.5, 2.0, [5.0, 5.0], [1.0, 0.0])
+    assert plan.status is Status.NO_SOLUTION
