@@ -752,7 +752,8 @@ def solve_placement(
         First start (NLP methods) / initial population member (DE).
     n_starts : int
         NLP starts: ``initial`` if given, then the App. B/C boundary layout,
-        then uniform random placements (seeded by ``rng``).
+        then uniform random placements (seeded by ``rng``).  A feasible start
+        with :math:`P_S^k = 1` (the global maximum) ends the search at once.
     options : dict, optional
         Solver options (IPOPT options without the ``ipopt.`` prefix, e.g.
         ``{"max_iter": 50}``; sqpmethod options; for DE the keyword arguments
@@ -836,7 +837,7 @@ def _random_start(problem: PlacementProblem, rng: np.random.Generator) -> np.nda
 def _solve_nlp(
     problem, method, initial, n_starts, options, rng, n_headings, max_tracks, schedule, t0
 ) -> PlacementResult:
-    nlp = _get_nlp(problem, method, options, n_headings, max_tracks)
+    nlp = None  # built on first use (a start at the global maximum needs none)
     starts = []
     if initial is not None:
         starts.append(initial)
@@ -853,7 +854,22 @@ def _solve_nlp(
         # by the exact objective: a warm start never comes back worse
         cand = [(x.reshape(-1, 2), None, "initial point")]
         failure = ""
+        start_value = problem.objective(x.reshape(-1, 2))
+        if start_value >= 1.0 and feasibility(problem, x.reshape(-1, 2)) <= 0:
+            # P_S^k = 1 is the global maximum: nothing to improve, and no
+            # later start can do better
+            objectives.append(start_value)
+            best = (
+                (True, start_value),
+                x.reshape(-1, 2),
+                Status.OPTIMAL,
+                "the start already has P_S^k = 1 (global maximum)",
+                0.0,
+            )
+            break
         for s in schedule:
+            if nlp is None:
+                nlp = _get_nlp(problem, method, options, n_headings, max_tracks)
             x, status, text, it = nlp.solve(x, s)
             iterations += it
             if status is Status.SOLVER_ERROR:
@@ -886,14 +902,18 @@ def _solve_nlp(
     return PlacementResult(
         positions=pos,
         objective=problem.objective(pos),
-        surrogate_objective=nlp.surrogate(pos, schedule[-1]),
+        surrogate_objective=float("nan") if nlp is None else nlp.surrogate(pos, schedule[-1]),
         status=status,
         message=message,
         stats=SolverStats(
             method,
             iterations,
             time.perf_counter() - t0,
-            {"starts": len(starts), "objectives": objectives, "n_tracks": nlp.surrogate.n_tracks},
+            {
+                "starts": len(objectives),
+                "objectives": objectives,
+                "n_tracks": 0 if nlp is None else nlp.surrogate.n_tracks,
+            },
         ),
         method=method,
         max_violation=viol,
