@@ -6,6 +6,7 @@ Subcommands::
     mpsensor bounds --L ... --r ...   N_min, T_u and the N_l, T_l table (Theorem 4.1)
     mpsensor place SCENARIO.toml      optimal initial placement (eq. 3.2)
     mpsensor decompose SCENARIO.toml  cells and connectivity graph (sec. 3.2)
+    mpsensor run SCENARIO.toml        the detection-pursuit game (sec. 5, Algorithm 1)
 
 Bad input (a scenario file that does not validate, an impossible parameter)
 prints a clean message to stderr and exits with status 2; no traceback.
@@ -262,11 +263,160 @@ def _cmd_decompose(args: argparse.Namespace) -> int:
     return 0
 
 
+#: Table 5.1 of the paper (Scenario 2): event, time (s), position (m) or None,
+#: sensor and target (numbered from 1, as in the paper).
+PAPER_TABLE_5_1: tuple[tuple[str, float, tuple[float, float] | None, int, int], ...] = (
+    ("Detect", 0.40, (3.46, 9.78), 1, 2),
+    ("Detect", 1.70, (0.49, 6.99), 4, 1),
+    ("Detect", 5.45, (1.56, 8.06), 3, 1),
+    ("Deploy", 5.45, (1.75, 8.25), 1, 1),
+    ("Detect", 6.30, (1.80, 8.30), 1, 1),
+    ("Pursue", 6.30, None, 3, 1),
+    ("Detect", 6.35, (2.94, 6.85), 4, 2),
+    ("Deploy", 6.35, (2.75, 5.25), 2, 2),
+    ("Capture", 6.60, (1.76, 8.57), 3, 1),
+    ("Detect", 8.55, (2.75, 5.77), 2, 2),
+    ("Pursue", 8.55, None, 2, 2),
+    ("Capture", 9.40, (2.75, 5.55), 2, 2),
+)
+
+
+def paper_table_5_1() -> list[str]:
+    """Table 5.1 of the paper as lines of text (title, header, rule, 12 rows)."""
+    rows = [("Event", "Time (s)", "Position (m)", "Sensor", "Target")]
+    for event, t, pos, sensor, target in PAPER_TABLE_5_1:
+        where = "-" if pos is None else f"({pos[0]:.2f},{pos[1]:.2f})"
+        rows.append((event, f"{t:.2f}", where, str(sensor), str(target)))
+    widths = [max(len(r[c]) for r in rows) for c in range(5)]
+    lines = ["  ".join(cell.ljust(w) for cell, w in zip(r, widths, strict=True)) for r in rows]
+    lines.insert(1, "  ".join("-" * w for w in widths))
+    return ["Table 5.1 of the paper (Scenario 2)", *(line.rstrip() for line in lines)]
+
+
+def side_by_side(left: Sequence[str], right: Sequence[str], *, gap: str = "   |   ") -> str:
+    """Two blocks of lines next to each other (the left one padded)."""
+    width = max((len(x) for x in left), default=0)
+    n = max(len(left), len(right))
+    rows = []
+    for i in range(n):
+        a = left[i] if i < len(left) else ""
+        b = right[i] if i < len(right) else ""
+        rows.append(f"{a:<{width}}{gap}{b}".rstrip() if b else a.rstrip())
+    return "\n".join(rows)
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    import dataclasses
+    from pathlib import Path
+
+    from tqdm import tqdm
+
+    from mpsensor.io import load_scenario
+
+    scenario = load_scenario(args.scenario)
+    from mpsensor.sim import GameConfig, simulate  # after the file is checked (exit 2 first)
+
+    overrides = {}
+    for flag, field, value in (
+        ("--t-max", "t_max", args.t_max),
+        ("--dt", "dt", args.dt),
+    ):
+        if value is not None:
+            if not value > 0:
+                raise ValueError(f"{flag}: must be > 0, got {value!r}")
+            overrides[field] = value
+    if args.seed is not None:
+        overrides["seed"] = args.seed
+    config = GameConfig.from_scenario(scenario)
+    if overrides:
+        config = dataclasses.replace(config, **overrides)
+    name = scenario.name or Path(args.scenario).stem
+    out = Path(args.out) if args.out is not None else Path("runs") / name
+
+    quiet = args.quiet or not sys.stderr.isatty()
+    bar = tqdm(
+        total=float(config.t_max),
+        unit="s",
+        desc=f"simulating {name}",
+        file=sys.stderr,
+        disable=quiet,
+        bar_format=(
+            "{desc}: {percentage:3.0f}%|{bar}| t = {n:.2f}/{total:g} s [{elapsed}<{remaining}]"
+        ),
+    )
+
+    def progress(t: float, t_max: float) -> None:
+        if bar.total != t_max:
+            bar.total = float(t_max)
+        step = min(float(t), float(t_max)) - bar.n
+        if step > 0:
+            bar.update(step)
+
+    t0 = time.perf_counter()
+    try:
+        result = simulate(scenario, config, progress=progress)
+    finally:
+        bar.close()
+    wall = time.perf_counter() - t0
+
+    table = result.event_table().rstrip("\n").splitlines()
+    if scenario.name == "scenario2":
+        print(side_by_side([f"this run (seed {config.seed})", *table], paper_table_5_1()))
+    else:
+        print("\n".join(table))
+    n_det = sum(e.kind == "detect" for e in result.events)
+    n_cap = sum(e.kind == "capture" for e in result.events)
+    if result.terminated:
+        state = f"terminated at t = {result.end_time:.2f} s"
+    else:
+        state = f"NOT terminated at t_max = {config.t_max:g} s (end time {result.end_time:.2f} s)"
+    speed = f" ({result.end_time / wall:.0f}x real time)" if wall > 0 else ""
+    print(
+        f"game {state}; captures {n_cap}/{scenario.n_targets}, detections {n_det}, "
+        f"wall time {wall:.2f} s{speed}"
+    )
+
+    out.mkdir(parents=True, exist_ok=True)
+    written = [out / "events.csv", out / "summary.json"]
+    result.to_csv(written[0])
+    result.to_json(written[1])
+    if not args.no_figures or args.animate:
+        from mpsensor import plotting
+
+        if not args.no_figures:
+            written += plotting.game_figures(result, out)
+        if args.animate:
+            written.append(plotting.animate_game(result, out / "game.gif"))
+    print(f"wrote {len(written)} files to {out}: " + ", ".join(p.name for p in written))
+    return 0
+
+
+class _CommandListFormatter(argparse.HelpFormatter):
+    """Help formatter that keeps each subcommand and its help on one line.
+
+    argparse (3.11) sizes the name column without the extra indentation of
+    subcommands, so a long name (``decompose``) pushes its help to the next
+    line; this widens the column to fit every subcommand name, and never
+    wraps a help text (the one-line summaries of the subcommands).
+    """
+
+    def _split_lines(self, text: str, width: int) -> list[str]:
+        return [" ".join(text.split())]
+
+    def add_argument(self, action: argparse.Action) -> None:
+        super().add_argument(action)
+        if action.help is not argparse.SUPPRESS:
+            for sub in getattr(action, "_get_subactions", list)():
+                width = len(self._format_action_invocation(sub)) + self._current_indent
+                self._action_max_length = max(self._action_max_length, width + 2)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``mpsensor`` command."""
     parser = argparse.ArgumentParser(
         prog="mpsensor",
         description="Mobile sensor networks that detect and intercept moving targets.",
+        formatter_class=_CommandListFormatter,
     )
     parser.add_argument("--version", action="version", version=f"mpsensor {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
@@ -363,6 +513,26 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--plot", metavar="PNG", help="save Figs. 3.3/3.4-style figures")
     p.add_argument("--json", metavar="PATH", help="write cells and arcs as JSON")
     p.set_defaults(func=_cmd_decompose)
+
+    p = sub.add_parser(
+        "run",
+        help="play the detection-pursuit game (sec. 5, Algorithm 1)",
+        description=(
+            "Simulate the detection-pursuit game of a scenario (Algorithm 1): print the "
+            "event log and a summary, and write events.csv, summary.json, figures in the "
+            "style of Figs. 5.2-5.7 and optionally a GIF into --out."
+        ),
+        epilog="example: mpsensor run problems/scenario2.toml --out runs/scenario2 --animate",
+    )
+    p.add_argument("scenario", help="scenario file (TOML)")
+    p.add_argument("--out", metavar="DIR", help="output directory (default runs/<scenario name>)")
+    p.add_argument("--seed", type=int, help="random seed (default: the scenario's)")
+    p.add_argument("--t-max", type=float, metavar="S", help="time limit, s (default: scenario)")
+    p.add_argument("--dt", type=float, metavar="S", help="time step, s (default: scenario)")
+    p.add_argument("--animate", action="store_true", help="also write game.gif")
+    p.add_argument("--no-figures", action="store_true", help="do not write the PNG figures")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_run)
     return parser
 
 

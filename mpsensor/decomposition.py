@@ -234,6 +234,7 @@ def decompose(
     quad_segs = check_int("quad_segs", quad_segs, minimum=1)
     side = workspace.side
     a_tol = REL_TOL * side * side
+    dust = 1e-4 * a_tol  # pieces below this area are rounding dust (dropped)
     cspace = configuration_space(workspace, platform)
     shape = None if platform is None else platform.placed((0.0, 0.0), 0.0)
     cobs = [Polygon(c_obstacle(o.array, shape)) for o in workspace.obstacles]
@@ -274,14 +275,14 @@ def decompose(
             near = ob_tree.query(slab, predicate="intersects")
             if len(near):
                 region = region.difference(shapely.union_all([cobs[i] for i in near]))
-        pieces = [(p, frozenset()) for p in _parts(region, a_tol)]
+        pieces = [(p, frozenset()) for p in _parts(region, dust)]
         near_pills = (
             [] if pill_tree is None else sorted(pill_tree.query(slab, predicate="intersects"))
         )
         for j, pill in (live[i] for i in near_pills):
             nxt = []
             for p, lab in pieces:
-                inside, outside = _split(p, pill, a_tol, grid)
+                inside, outside = _split(p, pill, dust, grid)
                 nxt += [(q, lab | {j}) for q in inside]
                 nxt += [(q, lab) for q in outside]
             pieces = nxt

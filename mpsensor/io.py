@@ -30,7 +30,9 @@ import numpy as np
 
 from mpsensor.errors import _MISSING, Problem, ScenarioError
 from mpsensor.scenario import (
+    GAME_KEYS,
     CoverageSettings,
+    GameSettings,
     Obstacle,
     Platform,
     Scenario,
@@ -66,6 +68,7 @@ _TOP_KEYS = (
     "workspace",
     "sensors",
     "targets",
+    "game",
 )
 _TOP_REQUIRED = ("schema_version", "k", "workspace", "sensors")
 _COVERAGE_KEYS = ("boundary_step", "model", "geometry")
@@ -160,6 +163,14 @@ class _Parser:
         if table is None:
             return None
         return self.build("coverage", CoverageSettings, table, _COVERAGE_KEYS, ())
+
+    def game(self, data: Mapping[str, Any]) -> GameSettings | None:
+        if "game" not in data:
+            return GameSettings()
+        table = self.table("game", data["game"])
+        if table is None:
+            return None
+        return self.build("game", GameSettings, table, GAME_KEYS, ())
 
     def workspace(
         self, data: Mapping[str, Any]
@@ -289,12 +300,14 @@ def parse_scenario(data: Mapping[str, Any], *, source: str = "") -> Scenario:
     name = chk.string("name", data["name"]) if "name" in data else ""
     description = chk.string("description", data["description"]) if "description" in data else ""
     coverage = p.coverage(data)
+    game = p.game(data)
     side, obstacles, workspace = p.workspace(data)
     sensors = p.sensors(data)
     targets = p.targets(data)
 
     if not chk.problems:
         assert workspace is not None and sensors is not None and coverage is not None
+        assert game is not None
         try:
             return Scenario(
                 workspace=workspace,
@@ -305,6 +318,7 @@ def parse_scenario(data: Mapping[str, Any], *, source: str = "") -> Scenario:
                 k_partial=k_partial,
                 coverage=coverage,
                 description=description or "",
+                game=game,
             )
         except ScenarioError as exc:
             raise _with_source(exc, source) from None

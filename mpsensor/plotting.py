@@ -18,7 +18,15 @@ from matplotlib.patches import Polygon as MplPolygon
 from mpsensor.decomposition import CellDecomposition
 from mpsensor.scenario import Platform, Workspace
 
-__all__ = ["decomposition_figure", "placement_figure", "plot_placement", "plot_workspace"]
+__all__ = [
+    "animate_game",
+    "decomposition_figure",
+    "game_figures",
+    "game_snapshot",
+    "placement_figure",
+    "plot_placement",
+    "plot_workspace",
+]
 
 
 def plot_workspace(ax: Axes, workspace: Workspace) -> None:
@@ -139,3 +147,361 @@ def decomposition_figure(
     if path is not None:
         fig.savefig(path, dpi=130)
     return fig
+
+
+# --------------------------------------------------------------------------
+# The detection-pursuit game (sec. 5, Figs. 5.2-5.7)
+# --------------------------------------------------------------------------
+
+#: Sensing-disk colours (face, edge) by sensor mode.
+MODE_COLOURS: dict[str, tuple[tuple[float, ...], tuple[float, ...]]] = {
+    "detection": ((0.2, 0.45, 0.85, 0.18), (0.1, 0.3, 0.7, 1.0)),
+    "pursuit": ((0.9, 0.15, 0.15, 0.22), (0.75, 0.05, 0.05, 1.0)),
+}
+
+#: Target colours (cycled); no blue or red, which are the sensors' modes.
+TARGET_COLOURS = ("tab:green", "tab:purple", "tab:brown", "tab:pink", "tab:olive", "tab:cyan")
+
+#: Line colour of a planned path by its kind (other kinds: grey).
+PATH_COLOURS = {
+    "deploy": "tab:orange",
+    "update": "tab:orange",
+    "pursue": "crimson",
+    "pursuit": "crimson",
+    "replan": "crimson",
+}
+
+#: The snapshots of :func:`game_figures`: file stem, event kind (None: t = 0 or
+#: the end) and what the figure shows (Figs. 5.2-5.7).
+GAME_FIGURES: tuple[tuple[str, str | None, str], ...] = (
+    ("game_1_placement", None, "initial placement"),
+    ("game_2_first_detection", "detect", "first detection"),
+    ("game_3_first_deploy", "deploy", "first hypothesized track and deployment"),
+    ("game_4_first_pursuit", "pursue", "first pursuit"),
+    ("game_5_first_capture", "capture", "first capture"),
+    ("game_6_final", None, "final arrangement"),
+)
+
+
+def _target_colour(j: int) -> str:
+    return TARGET_COLOURS[j % len(TARGET_COLOURS)]
+
+
+def _time_index(times: np.ndarray, t: float) -> int:
+    """Index of the last stored state at or before ``t`` (0 if ``t`` is earlier)."""
+    if len(times) == 0:
+        raise ValueError("result: has no stored states (times is empty)")
+    tol = 1e-9 * max(1.0, abs(float(t)))
+    i = int(np.searchsorted(times, float(t) + tol, side="right")) - 1
+    return min(max(i, 0), len(times) - 1)
+
+
+def _events_until(result, t: float, kinds: str | tuple[str, ...]) -> list:
+    kinds = (kinds,) if isinstance(kinds, str) else kinds
+    tol = 1e-9 * max(1.0, abs(float(t)))
+    return [e for e in result.events if e.kind in kinds and e.time <= t + tol]
+
+
+def _active_paths(result, t: float, idx: int) -> list[tuple[float, int, str, np.ndarray]]:
+    """Planned paths being followed at ``t``.
+
+    The path of a sensor is its latest one started at or before ``t``; it is
+    active until the sensor reaches its last waypoint (within 1 % of the side)
+    or until a capture or escape event of that sensor after it started.
+    """
+    tol = 1e-9 * max(1.0, abs(float(t)))
+    latest: dict[int, tuple[float, int, str, np.ndarray]] = {}
+    for start, sensor, kind, waypoints in result.paths:
+        if start <= t + tol and (sensor not in latest or start >= latest[sensor][0]):
+            latest[sensor] = (start, sensor, kind, np.asarray(waypoints, dtype=float))
+    side = result.scenario.workspace.side
+    states = np.asarray(result.sensor_states)
+    active = []
+    for sensor, (start, _, kind, wp) in sorted(latest.items()):
+        if wp.ndim != 2 or len(wp) == 0:
+            continue
+        ended = any(
+            e.sensor == sensor and start - tol <= e.time <= t + tol
+            for e in result.events
+            if e.kind in ("capture", "escape")
+        )
+        here = states[idx, sensor, :2]
+        arrived = np.hypot(*(here - wp[-1])) <= 0.01 * side and t > start + tol
+        if not ended and not arrived:
+            active.append((start, sensor, kind, wp))
+    return active
+
+
+def game_snapshot(ax: Axes, result, t: float) -> None:
+    """Draw the state of a detection-pursuit game at time ``t`` (Figs. 5.2-5.7).
+
+    Uses the last stored state at or before ``t``.  Drawn, with the ``gid``
+    of the artists in brackets (for tests and for restyling):
+
+    - the workspace and its obstacles (:func:`plot_workspace`);
+    - every sensor: its sensing disk (``"sensor_disk"``; blue in detection
+      mode, red in pursuit mode), its platform at its heading
+      (``"platform"``), its label 1..N and its trajectory so far
+      (``"sensor_trail"``);
+    - every target in the game: its true track so far (``"target_track"``)
+      and its current position (``"target"``);
+    - the detections so far at their event positions (``"detections"``, one
+      line of markers per target) and false alarms (``"false_alarms"``);
+    - hypothesized tracks: the dashed chord of each target's latest track
+      estimate made at or before ``t`` (``"hypothesized_track"``);
+    - the deployment and pursuit paths being followed at ``t``
+      (``"path"``, see ``_active_paths``);
+    - captured targets, at their capture positions (``"capture"``).
+
+    Parameters
+    ----------
+    ax : matplotlib Axes
+    result : mpsensor.sim.SimulationResult
+        Or any object with the same fields.
+    t : float
+        Time, seconds.
+    """
+    sc = result.scenario
+    ws = sc.workspace
+    side = ws.side
+    times = np.asarray(result.times, dtype=float)
+    idx = _time_index(times, t)
+    states = np.asarray(result.sensor_states, dtype=float)
+    pose = states[idx]
+    modes = result.sensor_modes[idx]
+    radii = np.asarray(sc.radii, dtype=float)
+
+    # Workspace, disks and labels; the disks are then coloured by mode.
+    n_before = len(ax.patches)
+    plot_placement(ax, ws, pose[:, :2], radii, platforms=None, labels=True)
+    disks = [p for p in ax.patches[n_before:] if isinstance(p, Circle)]
+    for i, disk in enumerate(disks):
+        face, edge = MODE_COLOURS.get(str(modes[i]), MODE_COLOURS["detection"])
+        disk.set_facecolor(face)
+        disk.set_edgecolor(edge)
+        disk.set_gid("sensor_disk")
+    for i, s in enumerate(sc.sensors):
+        ax.plot(*states[: idx + 1, i, :2].T, color="0.4", lw=0.6, alpha=0.7, gid="sensor_trail")
+        if s.platform is not None:
+            xy = s.platform.placed(pose[i, :2], pose[i, 2])
+            edge = MODE_COLOURS.get(str(modes[i]), MODE_COLOURS["detection"])[1]
+            ax.add_patch(
+                MplPolygon(xy, closed=True, fc="tab:orange", ec=edge, lw=0.5, gid="platform")
+            )
+
+    # True targets so far.
+    tpos = np.asarray(result.target_positions, dtype=float)
+    for j in range(tpos.shape[1]):
+        colour = _target_colour(j)
+        ax.plot(*tpos[: idx + 1, j].T, color=colour, lw=1.0, gid="target_track")
+        here = tpos[idx, j]
+        if np.all(np.isfinite(here)):
+            ax.plot(*here, "o", color=colour, ms=5, mec="black", mew=0.5, gid="target")
+
+    # Hypothesized tracks (latest estimate so far).
+    tol = 1e-9 * max(1.0, abs(float(t)))
+    for j, history in sorted(result.tracks.items()):
+        made = [est for (when, est) in history if when <= t + tol]
+        if not made or made[-1] is None:
+            continue
+        chord = made[-1].chord(side)
+        if chord is not None:
+            colour = _target_colour(int(j)) if isinstance(j, int | np.integer) else "0.3"
+            ax.plot(*chord.T, ls="--", lw=1.0, color=colour, gid="hypothesized_track")
+
+    # Detections and false alarms so far.
+    by_target: dict[object, list[tuple[float, float]]] = {}
+    for e in _events_until(result, t, "detect"):
+        if e.position is not None:
+            by_target.setdefault(e.target, []).append(tuple(e.position))
+    for j, pts in by_target.items():
+        colour = _target_colour(int(j)) if isinstance(j, int | np.integer) else "0.3"
+        arr = np.asarray(pts, dtype=float)
+        ax.plot(
+            *arr.T, ls="none", marker="D", ms=4, mfc=colour, mec="black", mew=0.5, gid="detections"
+        )
+    alarms = [e.position for e in _events_until(result, t, "false_alarm") if e.position is not None]
+    if alarms:
+        arr = np.asarray(alarms, dtype=float)
+        ax.plot(*arr.T, ls="none", marker="x", ms=5, color="0.2", gid="false_alarms")
+
+    # Paths being followed.
+    for _, _, kind, wp in _active_paths(result, t, idx):
+        colour = PATH_COLOURS.get(str(kind), "0.5")
+        ax.plot(*wp.T, ls=":", lw=1.4, color=colour, gid="path")
+        ax.plot(*wp[-1], marker="+", ms=7, color=colour, gid="path")
+
+    # Captured targets.
+    for e in _events_until(result, t, "capture"):
+        where = e.position
+        if where is None and e.target is not None:
+            seen = tpos[: idx + 1, e.target]
+            seen = seen[np.all(np.isfinite(seen), axis=1)]
+            where = seen[-1] if len(seen) else None
+        if where is None:
+            continue
+        ax.plot(*where, marker="*", ms=13, mfc="gold", mec="black", mew=0.7, gid="capture")
+        if e.target is not None:
+            ax.annotate(
+                f"target {e.target + 1} captured",
+                where,
+                textcoords="offset points",
+                xytext=(6, -10),
+                fontsize=7,
+            )
+
+
+def _legend_handles() -> list:
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    det_face, det_edge = MODE_COLOURS["detection"]
+    pur_face, pur_edge = MODE_COLOURS["pursuit"]
+    return [
+        Patch(fc=det_face, ec=det_edge, label="sensor (detection)"),
+        Patch(fc=pur_face, ec=pur_edge, label="sensor (pursuit)"),
+        Line2D([], [], color=TARGET_COLOURS[0], marker="o", ms=4, label="target and track"),
+        Line2D([], [], ls="none", marker="D", ms=4, mfc="0.6", mec="black", label="detection"),
+        Line2D([], [], ls="--", color="0.3", label="hypothesized track"),
+        Line2D([], [], ls=":", color=PATH_COLOURS["deploy"], label="deployment path"),
+        Line2D([], [], ls=":", color=PATH_COLOURS["pursue"], label="pursuit path"),
+        Line2D([], [], ls="none", marker="*", ms=9, mfc="gold", mec="black", label="capture"),
+    ]
+
+
+def _who(event) -> str:
+    parts = []
+    if event.sensor is not None:
+        parts.append(f"sensor {event.sensor + 1}")
+    if event.target is not None:
+        parts.append(f"target {event.target + 1}")
+    return f" ({', '.join(parts)})" if parts else ""
+
+
+def game_figures(result, out_dir: str | Path, *, dpi: int = 120) -> list[Path]:
+    """Snapshots of a game in the style of Figs. 5.2-5.7, saved as PNGs.
+
+    One figure per entry of :data:`GAME_FIGURES`: the initial placement
+    (t = 0), the first detection, the first hypothesized track (the first
+    ``deploy`` event), the first pursuit, the first capture and the final
+    arrangement (``result.end_time``).  Each is titled with its time and what
+    it shows.  A figure whose event never happened in the game is **skipped**:
+    it is not written and not in the returned list.
+
+    Parameters
+    ----------
+    result : mpsensor.sim.SimulationResult
+    out_dir : str or Path
+        Directory (created if missing).
+    dpi : int
+        Resolution of the PNGs.
+
+    Returns
+    -------
+    list of Path
+        The files written, in the order of :data:`GAME_FIGURES`.
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    times = np.asarray(result.times, dtype=float)
+    if len(times) == 0:
+        raise ValueError("result: has no stored states (times is empty)")
+    written = []
+    for stem, kind, what in GAME_FIGURES:
+        if kind is None and stem.endswith("placement"):
+            t_state = t = float(times[0])
+            title = what
+        elif kind is None:
+            # The last stored state: the end of the step of the last event.
+            t_state = float(times[-1])
+            t = float(result.end_time) if np.isfinite(result.end_time) else t_state
+            if result.terminated:
+                title = f"{what} (game terminated, all targets captured)"
+            else:
+                title = f"{what} (game NOT terminated at t_max)"
+        else:
+            first = next((e for e in result.events if e.kind == kind), None)
+            if first is None:
+                continue
+            t = float(first.time)
+            title = what + _who(first)
+            # Events happen inside a step; its end state shows their effect.
+            i = int(np.searchsorted(times, t - 1e-9 * max(1.0, abs(t)), side="left"))
+            t_state = float(times[min(i, len(times) - 1)])
+        fig = Figure(figsize=(5.6, 6.4), layout="constrained")
+        ax = fig.subplots()
+        game_snapshot(ax, result, t_state)
+        # (a suptitle: an axes title is clipped with an "outside" legend and
+        # an equal aspect under the constrained layout)
+        fig.suptitle(f"t = {t:.2f} s: {title}", fontsize=9)
+        fig.legend(handles=_legend_handles(), loc="outside lower center", ncols=3, fontsize=7)
+        path = out / f"{stem}.png"
+        fig.savefig(path, dpi=dpi)
+        written.append(path)
+    return written
+
+
+def animate_game(
+    result,
+    path: str | Path,
+    *,
+    fps: int = 10,
+    stride: int | None = None,
+    max_frames: int = 200,
+    dpi: int = 80,
+) -> Path:
+    """A GIF of the whole game (matplotlib ``FuncAnimation`` + ``PillowWriter``).
+
+    Parameters
+    ----------
+    result : mpsensor.sim.SimulationResult
+    path : str or Path
+        The GIF to write.
+    fps : int
+        Frames per second of the GIF.
+    stride : int, optional
+        Use every ``stride``-th stored state (the last state is always
+        included); default: the smallest stride giving at most
+        ``max_frames`` frames.
+    max_frames : int
+        Bound on the number of frames when ``stride`` is not given.
+    dpi : int
+        Resolution.
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
+    from matplotlib.animation import FuncAnimation, PillowWriter
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    times = np.asarray(result.times, dtype=float)
+    n = len(times)
+    if n == 0:
+        raise ValueError("result: has no stored states (times is empty)")
+    if stride is None:
+        stride = max(1, -(-n // max(1, max_frames)))
+    if int(stride) < 1:
+        raise ValueError(f"stride: must be >= 1, got {stride!r}")
+    frames = list(range(0, n, int(stride)))
+    if frames[-1] != n - 1:
+        frames.append(n - 1)
+    fig = Figure(figsize=(5.0, 5.2), layout="constrained")
+    FigureCanvasAgg(fig)
+    ax = fig.subplots()
+
+    def draw(i: int):
+        ax.clear()
+        t = float(times[i])
+        game_snapshot(ax, result, t)
+        n_det = len(_events_until(result, t, "detect"))
+        n_cap = len(_events_until(result, t, "capture"))
+        ax.set_title(f"t = {t:.2f} s   detections {n_det}   captures {n_cap}", fontsize=9)
+        return []
+
+    anim = FuncAnimation(fig, draw, frames=frames, blit=False, cache_frame_data=False)
+    out = Path(path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    anim.save(out, writer=PillowWriter(fps=fps), dpi=dpi)
+    return out

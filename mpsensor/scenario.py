@@ -43,8 +43,11 @@ from mpsensor.errors import _MISSING, Problem, ScenarioError
 
 __all__ = [
     "GEOMETRIES",
+    "PLACEMENT_METHODS",
     "MODELS",
     "CoverageSettings",
+    "GAME_KEYS",
+    "GameSettings",
     "Obstacle",
     "Platform",
     "Scenario",
@@ -674,6 +677,127 @@ class CoverageSettings:
         object.__setattr__(self, "boundary_step", step)
 
 
+#: Keys of the optional ``[game]`` table, in schema order.
+GAME_KEYS: tuple[str, ...] = (
+    "dt",
+    "t_max",
+    "capture_radius",
+    "capture_timeframe",
+    "coverage_update_interval",
+    "p_detect",
+    "false_alarm_rate",
+    "measurement_noise",
+    "placement",
+    "replan_interval",
+    "seed",
+)
+
+#: Initial-placement methods of the game (the names of
+#: ``mpsensor.placement.METHODS``, repeated here because this layer cannot
+#: import the placement module; a test checks that the two agree).
+PLACEMENT_METHODS: tuple[str, ...] = (
+    "ipopt",
+    "sqp",
+    "boundary",
+    "lattice",
+    "lloyd",
+    "greedy",
+    "differential_evolution",
+)
+
+
+def game_problems(values: dict[str, Any]) -> tuple[list[Problem], dict[str, Any]]:
+    """Check the settings of a game (the ``[game]`` table, :class:`GameSettings`).
+
+    ``None`` means "not given" and is accepted for every key.  Rules: ``dt``,
+    ``t_max``, ``capture_radius``, ``replan_interval``,
+    ``coverage_update_interval`` > 0; ``capture_timeframe``,
+    ``false_alarm_rate``, ``measurement_noise`` >= 0; ``0 < p_detect <= 1``;
+    ``placement`` one of :data:`PLACEMENT_METHODS`; ``seed`` an integer >= 0;
+    ``dt <= t_max`` when both are given.
+
+    Parameters
+    ----------
+    values : dict
+        Key -> value for (some of) :data:`GAME_KEYS`.
+
+    Returns
+    -------
+    problems : list of Problem
+        Paths are the keys (``"dt"``).
+    normalised : dict
+        The values that passed, as floats / int / str (``None`` kept).
+    """
+    chk = _Checker()
+    out: dict[str, Any] = {}
+    positive = ("dt", "t_max", "capture_radius", "replan_interval", "coverage_update_interval")
+    non_negative = ("capture_timeframe", "false_alarm_rate", "measurement_noise")
+    for key, value in values.items():
+        if value is None:
+            out[key] = None
+        elif key in positive:
+            out[key] = chk.number(key, value, gt=0)
+        elif key in non_negative:
+            out[key] = chk.number(key, value, ge=0)
+        elif key == "p_detect":
+            x = chk.number(key, value, gt=0)
+            if x is not None and x > 1:
+                chk.add(key, x, "must be <= 1")
+                x = None
+            out[key] = x
+        elif key == "placement":
+            out[key] = chk.choice(key, value, PLACEMENT_METHODS)
+        elif key == "seed":
+            out[key] = chk.integer(key, value, ge=0)
+        else:
+            chk.add(key, value, f"unknown key (allowed: {', '.join(GAME_KEYS)})")
+    dt, t_max = out.get("dt"), out.get("t_max")
+    if dt is not None and t_max is not None and dt > t_max:
+        chk.add("dt", dt, f"must be <= t_max ({t_max!r})")
+    return chk.problems, out
+
+
+@dataclass(frozen=True)
+class GameSettings:
+    """Settings of the detection-pursuit game stored with a scenario (``[game]``).
+
+    Every field is optional; ``None`` (the default) means "use the default
+    of :class:`mpsensor.sim.GameConfig`".  Units: seconds, metres,
+    detections per sensor per second.  The meaning of each key is documented
+    in ``problems/README.md`` and in :class:`mpsensor.sim.GameConfig`; the
+    rules are those of :func:`game_problems`.
+
+    Raises
+    ------
+    mpsensor.errors.ScenarioError
+        Listing every problem, with paths such as ``"dt"``.
+    """
+
+    dt: float | None = None
+    t_max: float | None = None
+    capture_radius: float | None = None
+    capture_timeframe: float | None = None
+    coverage_update_interval: float | None = None
+    p_detect: float | None = None
+    false_alarm_rate: float | None = None
+    measurement_noise: float | None = None
+    placement: str | None = None
+    replan_interval: float | None = None
+    seed: int | None = None
+
+    def __post_init__(self) -> None:
+        values = {key: getattr(self, key) for key in GAME_KEYS}
+        problems, out = game_problems(values)
+        if problems:
+            raise ScenarioError(problems)
+        for key, value in out.items():
+            object.__setattr__(self, key, value)
+
+    def given(self) -> dict[str, Any]:
+        """The keys that were set (not ``None``), in schema order."""
+        return {key: getattr(self, key) for key in GAME_KEYS if getattr(self, key) is not None}
+
+
 # --------------------------------------------------------------------------
 # scenario
 
@@ -913,6 +1037,9 @@ class Scenario:
         a new :class:`CoverageSettings` to re-resolve it for a new side.
     description : str, optional
         Free text.
+    game : GameSettings, optional
+        Settings of the detection-pursuit game (the ``[game]`` table; all
+        defaults when absent), read by :meth:`mpsensor.sim.GameConfig.from_scenario`.
 
     Raises
     ------
@@ -928,6 +1055,7 @@ class Scenario:
     k_partial: int | None = None
     coverage: CoverageSettings = CoverageSettings()
     description: str = ""
+    game: GameSettings = GameSettings()
 
     def __post_init__(self) -> None:
         chk = _Checker()
@@ -944,6 +1072,8 @@ class Scenario:
             coverage = None
         chk.string("name", self.name)
         chk.string("description", self.description)
+        if not isinstance(self.game, GameSettings):
+            chk.add("game", self.game, "must be a GameSettings")
         sensors = _with_default_names(sensors, "sensor")
         targets = _with_default_names(targets, "target")
         side = None if ws is None else ws.side

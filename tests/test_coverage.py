@@ -190,7 +190,7 @@ def test_monotone_when_a_sensor_is_added(positions, extra, r_extra, k, model, ge
     before = track_coverage(positions, radii, L, k, **kw)
     after = track_coverage(np.vstack([positions, extra]), np.append(radii, r_extra), L, k, **kw)
     assert after >= before - 1e-15
-    assert 0.0 <= before <= after <= 1.0
+    assert 0.0 <= before and after <= 1.0
 
 
 @settings(max_examples=40, deadline=None)

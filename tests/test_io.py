@@ -340,3 +340,62 @@ def test_write_json_atomic(tmp_path):
         write_json(dest, {"c": object()})
     assert json.loads(dest.read_text()) == {"b": 2}
     assert [p.name for p in dest.parent.iterdir()] == ["result.json"]
+
+
+# ---------------------------------------------------------------- [game]
+
+GAME_BASE = (
+    "schema_version = 1\nk = 2\nworkspace = { side = 10 }\n"
+    "sensors = [{ position = [1, 1], radius = 1 }, { position = [5, 5], radius = 1 }]\n"
+)
+
+
+def test_game_table_round_trip(tmp_path):
+    from mpsensor.scenario import GameSettings
+    from mpsensor.sim import GameConfig
+
+    assert loads(GAME_BASE).game == GameSettings()
+    text = GAME_BASE + (
+        "[game]\ndt = 0.1\nt_max = 30\ncapture_radius = 0.25\ncapture_timeframe = 0.2\n"
+        "coverage_update_interval = 5.0\np_detect = 0.9\nfalse_alarm_rate = 0.01\n"
+        'measurement_noise = 0.02\nplacement = "greedy"\nreplan_interval = 1.0\nseed = 7\n'
+    )
+    f = tmp_path / "game.toml"
+    f.write_text(text)
+    sc = load_scenario(f)
+    cfg = GameConfig.from_scenario(sc)
+    assert cfg == GameConfig(
+        dt=0.1,
+        t_max=30.0,
+        capture_radius=0.25,
+        capture_timeframe=0.2,
+        coverage_update_interval=5.0,
+        p_detect=0.9,
+        false_alarm_rate=0.01,
+        measurement_noise=0.02,
+        placement="greedy",
+        replan_interval=1.0,
+        seed=7,
+    )
+    assert sc.game.given()["t_max"] == 30.0 and isinstance(sc.game.t_max, float)
+    assert to_jsonable(sc)["game"]["seed"] == 7
+    partial = GameConfig.from_scenario(loads(GAME_BASE + "[game]\nt_max = 5\n"))
+    assert partial == GameConfig(t_max=5.0)
+
+
+def test_game_table_errors():
+    with pytest.raises(ScenarioError) as info:
+        loads(
+            GAME_BASE + '[game]\ndt = -1\np_detect = 2\nplacement = "magic"\nseed = 1.5\nfoo = 1\n'
+        )
+    paths = sorted(p.path for p in info.value.problems)
+    assert paths == ["game.dt", "game.foo", "game.p_detect", "game.placement", "game.seed"]
+    text = str(info.value)
+    assert "game.dt: must be > 0, got -1" in text
+    assert "game.p_detect: must be <= 1, got 2.0" in text
+    with pytest.raises(ScenarioError) as info:
+        loads(GAME_BASE + "game = 3\n")
+    assert [p.path for p in info.value.problems] == ["game"]
+    with pytest.raises(ScenarioError) as info:
+        loads(GAME_BASE + "[game]\ndt = 2\nt_max = 1\n")
+    assert [str(p) for p in info.value.problems] == ["game.dt: must be <= t_max (1.0), got 2.0"]

@@ -1,0 +1,189 @@
+"""Game benchmark (issue 6): wall time of whole detection-pursuit games.
+
+Runs, in one process:
+
+1. ``problems/scenario2.toml`` (the paper's Table 5.1 game) with the default
+   configuration (dt = 0.05 s): wall time against simulated time, target at
+   least 20x faster than real time (one untimed warm-up run, then the median
+   of ``--repeats`` runs);
+2. the same game preceded by the initial placement (``--placement``, default
+   ``ipopt``, k = k_partial), for the share of the placement module;
+3. ``problems/large.toml`` (L = 100 km, N = 50, M = 10) with a time limit of
+   ``--large-t-max`` = 6000 s of simulated time and dt = 5 s: wall time,
+   target <= 60 s, and whether the game terminated within the limit (the
+   targets enter one by one until t = 5400 s, so it cannot: within 6000 s
+   each is detected once, on entry);
+4. the same with ``--large-full-t-max`` = 30000 s, long enough for the game
+   to end: wall time (target <= 60 s) and end time.
+
+For each run, the share of the wall time spent in each module, measured by
+the simulator with ``time.perf_counter`` around the calls
+(``SimulationResult.summary["module_time"]``): placement, decomposition,
+rewards and A* (``plan_detection``), interception and pursuit paths
+(``plan_interception``), trajectory generation, track fitting; the rest is
+the simulator itself (events, integration, bookkeeping).
+
+Prints a table with PASS/MISS and the factor to the target, writes
+``benchmarks/results/game.json``.
+
+Run: ``python benchmarks/game.py`` (``--quick``: no placement run, large
+game with t_max = 1000 s, results in ``game_quick.json``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import platform
+import statistics
+import sys
+import time
+from datetime import UTC, datetime
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from mpsensor.io import load_scenario, write_json  # noqa: E402
+from mpsensor.sim import MODULES, GameConfig, simulate  # noqa: E402
+
+
+def run(path: Path, config: GameConfig, repeats: int) -> dict:
+    scenario = load_scenario(path)
+    walls = []
+    result = None
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        result = simulate(scenario, config)
+        walls.append(time.perf_counter() - t0)
+    assert result is not None
+    wall = statistics.median(walls)
+    s = result.summary
+    module_time = {k: float(s["module_time"][k]) for k in MODULES}
+    share = {k: v / s["wall_time"] for k, v in module_time.items()}
+    share["simulator"] = max(0.0, 1.0 - sum(share.values()))
+    return {
+        "scenario": str(path.relative_to(ROOT)),
+        "config": {
+            "dt": config.dt,
+            "t_max": config.t_max,
+            "placement": config.placement,
+            "seed": config.seed,
+        },
+        "wall_time": wall,
+        "wall_times": walls,
+        "simulated_time": float(result.end_time),
+        "speedup": float(result.end_time) / wall,
+        "terminated": bool(result.terminated),
+        "captures": int(s["captures"]),
+        "detections": int(s["detections"]),
+        "escapes": int(s["escapes"]),
+        "events": len(result.events),
+        "steps": int(s["steps"]),
+        "module_time": module_time,
+        "module_share": share,
+        "placement": s["placement"],
+        "event_table": result.event_table(),
+    }
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="smoke run")
+    ap.add_argument("--repeats", type=int, default=3, help="timed runs of Scenario 2 (3)")
+    ap.add_argument("--placement", default="ipopt", help="placement method of run 2 (ipopt)")
+    ap.add_argument("--large-t-max", type=float, default=None, help="s (6000; 1000 quick)")
+    ap.add_argument("--large-full-t-max", type=float, default=30000.0, help="s (30000)")
+    ap.add_argument("--large-dt", type=float, default=5.0, help="s (5)")
+    ap.add_argument("--out", type=Path, default=None)
+    args = ap.parse_args(argv)
+    large_t_max = args.large_t_max or (1000.0 if args.quick else 6000.0)
+    out = args.out or ROOT / "benchmarks" / "results" / (
+        "game_quick.json" if args.quick else "game.json"
+    )
+    s2 = ROOT / "problems" / "scenario2.toml"
+    simulate(load_scenario(s2), GameConfig())  # warm-up: imports, caches
+    runs = {"scenario2": run(s2, GameConfig(), args.repeats)}
+    if not args.quick:
+        runs["scenario2_placement"] = run(s2, GameConfig(placement=args.placement), 1)
+    large_cfg = GameConfig(dt=args.large_dt, t_max=large_t_max)
+    large = ROOT / "problems" / "large.toml"
+    runs["large"] = run(large, large_cfg, 1)
+    if not args.quick:
+        full_cfg = GameConfig(dt=args.large_dt, t_max=args.large_full_t_max)
+        runs["large_full"] = run(large, full_cfg, 1)
+
+    checks = [
+        {
+            "item": "scenario2: simulated / wall time",
+            "value": runs["scenario2"]["speedup"],
+            "target": ">= 20",
+            "pass": runs["scenario2"]["speedup"] >= 20,
+            "factor": runs["scenario2"]["speedup"] / 20,
+        },
+        {
+            "item": f"large: wall time (t_max {large_t_max:g} s, dt {args.large_dt:g} s)",
+            "value": runs["large"]["wall_time"],
+            "target": "<= 60 s",
+            "pass": runs["large"]["wall_time"] <= 60,
+            "factor": 60 / runs["large"]["wall_time"],
+        },
+    ]
+    if "large_full" in runs:
+        full = runs["large_full"]
+        checks.append(
+            {
+                "item": f"large: wall time (t_max {args.large_full_t_max:g} s, dt "
+                f"{args.large_dt:g} s)",
+                "value": full["wall_time"],
+                "target": "<= 60 s",
+                "pass": full["wall_time"] <= 60,
+                "factor": 60 / full["wall_time"],
+            }
+        )
+    print(runs["scenario2"]["event_table"])
+    print()
+    print(f"{'check':58s} {'value':>10s} {'target':>8s} {'factor':>8s}  result")
+    for c in checks:
+        print(
+            f"{c['item']:58s} {c['value']:10.3f} {c['target']:>8s} {c['factor']:7.2f}x"
+            f"  {'PASS' if c['pass'] else 'MISS'}"
+        )
+    print()
+    names = [*MODULES, "simulator"]
+    print(
+        f"{'run':22s} {'wall s':>8s} {'sim s':>8s} {'term':>5s} "
+        + " ".join(f"{n[:12]:>12s}" for n in names)
+    )
+    for key, r in runs.items():
+        shares = " ".join(f"{100 * r['module_share'][n]:11.1f}%" for n in names)
+        print(
+            f"{key:22s} {r['wall_time']:8.3f} {r['simulated_time']:8.1f} "
+            f"{str(r['terminated']):>5s} {shares}"
+        )
+    print()
+    for key in ("large", "large_full"):
+        if key in runs:
+            r = runs[key]
+            print(
+                f"{key}: t_max {r['config']['t_max']:g} s, terminated={r['terminated']}, "
+                f"end time {r['simulated_time']:.1f} s, captures {r['captures']}/10, "
+                f"detections {r['detections']}, escapes {r['escapes']}"
+            )
+    data = {
+        "benchmark": "game",
+        "date": datetime.now(UTC).isoformat(timespec="seconds"),
+        "machine": {"platform": platform.platform(), "python": platform.python_version()},
+        "command": "python benchmarks/game.py" + (" " + " ".join(argv or sys.argv[1:])).rstrip(),
+        "checks": checks,
+        "runs": {
+            k: {kk: vv for kk, vv in r.items() if kk != "event_table"} for k, r in runs.items()
+        },
+        "scenario2_event_table": runs["scenario2"]["event_table"],
+    }
+    write_json(out, data)
+    print(f"wrote {out.relative_to(ROOT)}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,455 @@
+"""Game figures, the GIF and ``mpsensor run`` (issue 6).
+
+The plotting and CLI code is tested on a small hand-made result with the
+fields of :class:`mpsensor.sim.SimulationResult` (2 sensors, 1 target).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import io
+import json
+import subprocess
+import sys
+import types
+from pathlib import Path
+from typing import Any, NamedTuple
+
+import numpy as np
+import pytest
+from matplotlib.colors import to_rgba
+from matplotlib.figure import Figure
+from matplotlib.patches import Circle
+from PIL import Image
+
+from mpsensor import cli
+from mpsensor.cli import PAPER_TABLE_5_1, main, paper_table_5_1, side_by_side
+from mpsensor.plotting import MODE_COLOURS, animate_game, game_figures, game_snapshot
+from mpsensor.scenario import Obstacle, Platform, Scenario, Sensor, Target, Workspace
+from mpsensor.tracks import fit_track
+
+ROOT = Path(__file__).resolve().parents[1]
+SC2 = str(ROOT / "problems" / "scenario2.toml")
+
+
+class Event(NamedTuple):
+    kind: str
+    time: float
+    position: tuple[float, float] | None
+    sensor: int | None
+    target: int | None
+    detail: str = ""
+
+
+@dataclasses.dataclass
+class FakeResult:
+    """The fields of SimulationResult used by plotting and the CLI."""
+
+    scenario: Scenario
+    config: Any
+    events: tuple[Event, ...]
+    times: np.ndarray
+    sensor_states: np.ndarray
+    sensor_modes: np.ndarray
+    target_positions: np.ndarray
+    target_states: np.ndarray
+    tracks: dict
+    paths: list
+    terminated: bool
+    end_time: float
+    summary: dict
+
+    def event_table(self) -> str:
+        rows = [f"{'Event':<12} {'Time':>6}  Position       Sensor Target"]
+        for e in self.events:
+            pos = "-" if e.position is None else f"({e.position[0]:.2f},{e.position[1]:.2f})"
+            s = "-" if e.sensor is None else e.sensor + 1
+            g = "-" if e.target is None else e.target + 1
+            rows.append(f"{e.kind:<12} {e.time:>6.2f}  {pos:<14} {s!s:>6} {g!s:>6}")
+        return "\n".join(rows)
+
+    def to_csv(self, path) -> None:
+        lines = ["kind,time"] + [f"{e.kind},{e.time}" for e in self.events]
+        Path(path).write_text("\n".join(lines) + "\n")
+
+    def to_json(self, path) -> None:
+        Path(path).write_text(json.dumps(self.summary))
+
+
+def _scenario() -> Scenario:
+    ws = Workspace(10.0, [Obstacle([[7.0, 1.0], [8.5, 1.0], [8.5, 2.5], [7.0, 2.5]])])
+    plat = Platform.square(0.25)
+    sensors = (
+        Sensor((3.0, 5.0), 1.5, platform=plat, v_max=2.0, omega_max=4.0),
+        Sensor((6.0, 8.0), 1.0, platform=plat, v_max=2.0, omega_max=4.0),
+    )
+    target = Target((0.0, 5.0), 0.0, 1.0)
+    return Scenario(ws, sensors, (target,), k=3, k_partial=2, name="fake")
+
+
+def make_result(*, drop: tuple[str, ...] = ()) -> FakeResult:
+    """A 3 s game: sensor 2 deploys at 1 s, pursues at 2 s, captures at 3 s."""
+    times = np.linspace(0.0, 3.0, 31)
+    n = len(times)
+    states = np.zeros((n, 2, 3))
+    states[:, 0, :2] = (3.0, 5.0)
+    a, b, c = np.array([6.0, 8.0]), np.array([5.0, 6.0]), np.array([3.0, 5.2])
+    for i, t in enumerate(times):
+        if t <= 1.0:
+            p = a
+        elif t <= 2.0:
+            p = a + (t - 1.0) * (b - a)
+        else:
+            p = b + (t - 2.0) * (c - b)
+        states[i, 1, :2] = p
+        states[i, 1, 2] = -2.0 if t > 1.0 else 0.0
+    modes = np.full((n, 2), "detection", dtype=object)
+    modes[(times >= 2.0) & (times < 3.0), 1] = "pursuit"
+    tpos = np.stack([times, np.full(n, 5.0)], axis=1)[:, None, :].copy()
+    tstate = np.full((n, 1), "fully_observed", dtype=object)
+    tstate[times < 2.0, 0] = "partially_observed"
+    tstate[times < 1.0, 0] = "seen"
+    tstate[times < 0.5, 0] = "unobserved"
+    tstate[times >= 3.0, 0] = "captured"
+    events = (
+        Event("detect", 0.5, (0.5, 5.0), 0, 0),
+        Event("detect", 1.0, (1.0, 5.02), 0, 0),
+        Event("deploy", 1.0, (5.0, 6.0), 1, 0),
+        Event("false_alarm", 1.2, (7.0, 4.0), 0, None),
+        Event("detect", 2.0, (2.0, 4.99), 1, 0),
+        Event("pursue", 2.0, None, 1, 0),
+        Event("capture", 3.0, (3.0, 5.0), 1, 0),
+    )
+    events = tuple(e for e in events if e.kind not in drop)
+    det = [e for e in events if e.kind == "detect"]
+    tracks = {
+        0: [
+            (
+                det[i].time,
+                fit_track([e.time for e in det[: i + 1]], [e.position for e in det[: i + 1]]),
+            )
+            for i in range(1, len(det))
+        ]
+    }
+    paths = [(1.0, 1, "deploy", np.array([a, (a + b) / 2, b]))]
+    if "pursue" not in drop:
+        paths.append((2.0, 1, "pursue", np.array([b, c])))
+    captured = "capture" in {e.kind for e in events}
+    if not captured:
+        tstate[times >= 3.0, 0] = "fully_observed"
+    else:
+        tpos[times > 3.0 + 1e-9] = np.nan
+    config = types.SimpleNamespace(t_max=3.0, dt=0.1, seed=0)
+    return FakeResult(
+        scenario=_scenario(),
+        config=config,
+        events=events,
+        times=times,
+        sensor_states=states,
+        sensor_modes=modes,
+        target_positions=tpos,
+        target_states=tstate,
+        tracks=tracks,
+        paths=paths,
+        terminated=captured,
+        end_time=3.0,
+        summary={"captures": int(captured)},
+    )
+
+
+def _by_gid(ax, gid: str) -> list:
+    return [a for a in (*ax.lines, *ax.patches) if a.get_gid() == gid]
+
+
+def _snapshot(result, t):
+    ax = Figure().subplots()
+    game_snapshot(ax, result, t)
+    return ax
+
+
+def _n_points(lines) -> int:
+    return sum(len(ln.get_xydata()) for ln in lines)
+
+
+# --------------------------------------------------------------------------
+# game_snapshot
+
+
+def test_snapshot_at_start_draws_sensors_only():
+    ax = _snapshot(make_result(), 0.0)
+    disks = [p for p in ax.patches if isinstance(p, Circle)]
+    assert sorted(d.radius for d in disks) == [1.0, 1.5]
+    assert len(_by_gid(ax, "sensor_disk")) == 2 and len(_by_gid(ax, "platform")) == 2
+    detection_face = to_rgba(MODE_COLOURS["detection"][0])
+    assert all(d.get_facecolor() == pytest.approx(detection_face) for d in disks)
+    for gid in ("detections", "hypothesized_track", "path", "capture", "false_alarms"):
+        assert _by_gid(ax, gid) == []
+    assert [t.get_text() for t in ax.texts] == ["1", "2"]
+    # the target is at the boundary at t = 0
+    assert len(_by_gid(ax, "target")) == 1
+
+
+def test_snapshot_during_pursuit():
+    ax = _snapshot(make_result(), 2.5)
+    disks = _by_gid(ax, "sensor_disk")
+    pursuit_face = to_rgba(MODE_COLOURS["pursuit"][0])
+    detection_face = to_rgba(MODE_COLOURS["detection"][0])
+    assert disks[0].get_facecolor() == pytest.approx(detection_face)
+    assert disks[1].get_facecolor() == pytest.approx(pursuit_face)
+    assert _n_points(_by_gid(ax, "detections")) == 3
+    assert _n_points(_by_gid(ax, "false_alarms")) == 1
+    (chord,) = _by_gid(ax, "hypothesized_track")
+    assert chord.get_linestyle() == "--"
+    xy = chord.get_xydata()
+    assert xy[:, 0] == pytest.approx([0.0, 10.0], abs=1e-6)  # the chord spans S
+    paths = _by_gid(ax, "path")
+    assert paths and all(np.allclose(p.get_xydata()[-1], [3.0, 5.2]) for p in paths)
+    assert _by_gid(ax, "capture") == []
+    # the target's true track so far ends at its current position
+    (track,) = _by_gid(ax, "target_track")
+    assert track.get_xydata()[-1] == pytest.approx([2.5, 5.0])
+
+
+def test_snapshot_deployment_path_and_first_estimate():
+    ax = _snapshot(make_result(), 1.5)
+    paths = _by_gid(ax, "path")
+    assert paths and np.allclose(paths[0].get_xydata()[-1], [5.0, 6.0])
+    assert len(_by_gid(ax, "hypothesized_track")) == 1
+    assert _n_points(_by_gid(ax, "detections")) == 2
+
+
+def test_snapshot_after_capture_marks_the_capture():
+    ax = _snapshot(make_result(), 3.0)
+    (star,) = _by_gid(ax, "capture")
+    assert star.get_xydata()[0] == pytest.approx([3.0, 5.0])
+    assert _by_gid(ax, "path") == []  # the pursuit ended with the capture
+    assert any("captured" in t.get_text() for t in ax.texts)
+    disks = _by_gid(ax, "sensor_disk")
+    assert disks[1].get_facecolor() == pytest.approx(to_rgba(MODE_COLOURS["detection"][0]))
+
+
+# --------------------------------------------------------------------------
+# game_figures and animate_game
+
+
+def test_game_figures_writes_every_snapshot(tmp_path):
+    paths = game_figures(make_result(), tmp_path / "figs")
+    assert [p.name for p in paths] == [
+        "game_1_placement.png",
+        "game_2_first_detection.png",
+        "game_3_first_deploy.png",
+        "game_4_first_pursuit.png",
+        "game_5_first_capture.png",
+        "game_6_final.png",
+    ]
+    for p in paths:
+        assert p.read_bytes()[:4] == b"\x89PNG" and p.stat().st_size > 10_000
+
+
+def test_game_figures_skips_events_that_never_happened(tmp_path):
+    result = make_result(drop=("pursue", "capture"))
+    paths = game_figures(result, tmp_path)
+    names = [p.name for p in paths]
+    assert names == [
+        "game_1_placement.png",
+        "game_2_first_detection.png",
+        "game_3_first_deploy.png",
+        "game_6_final.png",
+    ]
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(names)
+
+
+def test_animate_game_writes_a_gif(tmp_path):
+    out = animate_game(make_result(), tmp_path / "g" / "game.gif", fps=5, stride=5)
+    assert out.read_bytes()[:6] == b"GIF89a"
+    with Image.open(out) as im:
+        assert im.n_frames > 1
+
+
+def test_animate_game_bad_stride(tmp_path):
+    with pytest.raises(ValueError, match="stride"):
+        animate_game(make_result(), tmp_path / "g.gif", stride=0)
+
+
+# --------------------------------------------------------------------------
+# the command line
+
+
+def test_help_lists_run_with_an_example(capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["--help"])
+    assert exc.value.code == 0
+    out = capsys.readouterr().out
+    for sub in ("coverage", "bounds", "place", "decompose", "run"):
+        (line,) = [ln for ln in out.splitlines() if ln.strip().startswith(sub + " ")]
+        assert len(line.split()) > 2  # name and a one-line help
+        with pytest.raises(SystemExit):
+            main([sub, "--help"])
+        assert "example: mpsensor " + sub in capsys.readouterr().out
+
+
+def test_paper_table_and_side_by_side():
+    lines = paper_table_5_1()
+    assert len(PAPER_TABLE_5_1) == 12 and len(lines) == 3 + 12
+    assert lines[3].split() == ["Detect", "0.40", "(3.46,9.78)", "1", "2"]
+    assert lines[8].split() == ["Pursue", "6.30", "-", "3", "1"]
+    assert lines[-1].split() == ["Capture", "9.40", "(2.75,5.55)", "2", "2"]
+    text = side_by_side(["a", "bbb"], ["x", "y", "z"], gap=" | ")
+    assert text.splitlines() == ["a   | x", "bbb | y", "    | z"]
+
+
+def test_run_bad_scenario_file_exits_2(tmp_path, capsys):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("schema_version = 1\n[workspace]\nside = -1.0\n")
+    assert main(["run", str(bad), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("mpsensor run: error:") and "Traceback" not in err
+    assert not (tmp_path / "out").exists()
+
+
+def test_run_missing_file_exits_2(tmp_path, capsys):
+    assert main(["run", str(tmp_path / "nope.toml")]) == 2
+    assert "no such file" in capsys.readouterr().err
+
+
+@pytest.fixture
+def fake_sim(monkeypatch):
+    """Replace mpsensor.sim by a module whose simulate() returns make_result()."""
+    calls = {}
+
+    @dataclasses.dataclass(frozen=True)
+    class GameConfig:
+        dt: float = 0.05
+        t_max: float = 30.0
+        seed: int = 0
+
+        @classmethod
+        def from_scenario(cls, scenario):
+            return cls()
+
+    def simulate(scenario, config=None, *, policy=None, progress=None):
+        calls["config"] = config
+        calls["scenario"] = scenario
+        if progress is not None:
+            for t in (0.0, 1.5, 3.0):
+                progress(t, config.t_max)
+        return make_result()
+
+    module = types.ModuleType("mpsensor.sim")
+    module.GameConfig = GameConfig
+    module.simulate = simulate
+    monkeypatch.setitem(sys.modules, "mpsensor.sim", module)
+    import mpsensor
+
+    monkeypatch.setattr(mpsensor, "sim", module, raising=False)
+    return calls
+
+
+def test_run_with_a_fake_simulator(fake_sim, tmp_path, capsys):
+    out = tmp_path / "run"
+    args = ["run", SC2, "--out", str(out), "--seed", "7", "--t-max", "3", "--dt", "0.1"]
+    assert main([*args, "--animate"]) == 0
+    assert fake_sim["config"].seed == 7 and fake_sim["config"].t_max == 3.0
+    assert fake_sim["config"].dt == 0.1
+    text = capsys.readouterr().out
+    lines = text.splitlines()
+    # the run's table with Table 5.1 of the paper next to it
+    assert "Table 5.1 of the paper" in lines[0] and "this run" in lines[0]
+    assert sum("   |   " in ln for ln in lines) == len(paper_table_5_1())
+    assert "Capture  9.40      (2.75,5.55)   2       2" in text
+    assert "capture        3.00" in text
+    summary = next(ln for ln in lines if ln.startswith("game "))
+    assert "game terminated at t = 3.00 s" in summary
+    assert "captures 1/2" in summary and "detections 3" in summary and "wall time" in summary
+    names = {p.name for p in out.iterdir()}
+    assert {"events.csv", "summary.json", "game.gif", "game_6_final.png"} <= names
+    assert len([n for n in names if n.endswith(".png")]) == 6
+
+
+def test_run_no_figures_and_not_terminated(fake_sim, monkeypatch, tmp_path, capsys):
+    def not_terminated(scenario, config=None, *, policy=None, progress=None):
+        return make_result(drop=("capture",))
+
+    monkeypatch.setattr(sys.modules["mpsensor.sim"], "simulate", not_terminated)
+    out = tmp_path / "run"
+    assert main(["run", SC2, "--out", str(out), "--no-figures", "--quiet"]) == 0
+    text = capsys.readouterr().out
+    assert "game NOT terminated at t_max = 30 s" in text and "captures 0/2" in text
+    assert sorted(p.name for p in out.iterdir()) == ["events.csv", "summary.json"]
+
+
+def test_run_bad_overrides_exit_2(fake_sim, capsys):
+    assert main(["run", SC2, "--t-max", "-1"]) == 2
+    assert "--t-max: must be > 0" in capsys.readouterr().err
+    assert "config" not in fake_sim
+
+
+def test_run_default_out_dir_is_runs_scenario_name(fake_sim, monkeypatch, tmp_path, capsys):
+    monkeypatch.chdir(tmp_path)
+    assert main(["run", SC2, "--no-figures"]) == 0
+    assert (tmp_path / "runs" / "scenario2" / "events.csv").is_file()
+    assert cli.PAPER_TABLE_5_1 is PAPER_TABLE_5_1
+
+
+# --------------------------------------------------------------------------
+# end to end, with the simulator
+
+
+def _cli(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, "-m", "mpsensor.cli", *args],
+        capture_output=True,
+        text=True,
+        check=False,
+        cwd=ROOT,
+    )
+
+
+def test_run_scenario2_end_to_end(tmp_path):
+    out = tmp_path / "sc2"
+    proc = _cli("run", SC2, "--out", str(out), "--t-max", "15")
+    assert proc.returncode == 0, proc.stderr
+    assert "Traceback" not in proc.stderr
+    assert "simulating" not in proc.stderr  # no progress bar when stderr is not a TTY
+    lines = proc.stdout.splitlines()
+    assert "this run (seed 0)" in lines[0] and "Table 5.1 of the paper" in lines[0]
+    assert lines[1].split("|")[0].split()[0] == "Event"
+    # the paper's rows are next to the run's (same line, after the gap)
+    (row,) = [ln for ln in lines if "Detect   0.40      (3.46,9.78)   1       2" in ln]
+    assert row.split("|")[0].strip().startswith("Detect")
+    assert sum("   |   " in ln for ln in lines) >= len(paper_table_5_1())
+    summary = next(ln for ln in lines if ln.startswith("game "))
+    assert "terminated at t = " in summary and "wall time" in summary
+    header = (out / "events.csv").read_text().splitlines()[0]
+    assert header.startswith("kind,time")
+    assert isinstance(json.loads((out / "summary.json").read_text()), dict)
+    assert (out / "game_1_placement.png").is_file() and (out / "game_6_final.png").is_file()
+
+
+def test_run_bad_scenario_file_end_to_end(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text(
+        "schema_version = 1\n[workspace]\nside = 10.0\n"
+        "[[sensors]]\nposition = [1.0, 1.0]\nradius = -1.0\n"
+    )
+    proc = _cli("run", str(bad), "--out", str(tmp_path / "out"))
+    assert proc.returncode == 2
+    assert "mpsensor run: error:" in proc.stderr and "sensors[0].radius: must be > 0" in proc.stderr
+    assert "Traceback" not in proc.stderr and proc.stdout == ""
+
+
+class _TTY(io.StringIO):
+    def isatty(self) -> bool:
+        return True
+
+
+@pytest.mark.parametrize("quiet", [False, True])
+def test_run_progress_bar_on_a_tty(fake_sim, monkeypatch, tmp_path, quiet):
+    err = _TTY()
+    monkeypatch.setattr(sys, "stderr", err)
+    args = ["run", SC2, "--out", str(tmp_path), "--no-figures", "--t-max", "3"]
+    assert main([*args, "--quiet"] if quiet else args) == 0
+    if quiet:
+        assert err.getvalue() == ""
+    else:
+        assert "simulating scenario2" in err.getvalue() and "t = 3.00/3 s" in err.getvalue()

@@ -1,0 +1,316 @@
+"""Tests of mpsensor.sim: the hybrid detection-pursuit game (sec. 5, Algorithm 1).
+
+References: the scenario's ground truth (target tracks, obstacles) checked
+independently with numpy and shapely; Table 5.1 of the paper for the first
+detections of Scenario 2; Theorem 4.1 (mpsensor.bounds.n_min) for a network
+too small to terminate.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+import shapely
+
+from mpsensor import placement
+from mpsensor.bounds import n_min
+from mpsensor.io import load_scenario
+from mpsensor.scenario import PLACEMENT_METHODS, Platform, Scenario, Sensor, Target, Workspace
+from mpsensor.sim import (
+    EVENT_KINDS,
+    GameConfig,
+    PaperPolicy,
+    Policy,
+    StaticPolicy,
+    TargetMode,
+    simulate,
+)
+from mpsensor.tracks import distinct_times
+
+PROBLEMS = Path(__file__).parents[1] / "problems"
+
+
+@pytest.fixture(scope="module")
+def scenario2():
+    return load_scenario(PROBLEMS / "scenario2.toml")
+
+
+@pytest.fixture(scope="module")
+def game2(scenario2):
+    return simulate(scenario2, GameConfig(dt=0.05, t_max=30.0))
+
+
+# ---------------------------------------------------------------- Scenario 2
+
+
+def test_scenario2_terminates_with_both_targets_captured(game2, scenario2):
+    assert game2.terminated
+    captures = game2.events_of("capture")
+    assert sorted(e.target for e in captures) == [0, 1]
+    assert game2.end_time == pytest.approx(max(e.time for e in captures))
+    assert game2.times[-1] == pytest.approx(game2.end_time, abs=0.05 + 1e-9)
+    assert game2.summary["terminated"] is True and game2.summary["captures"] == 2
+    # each capture follows k detections of that target at distinct times
+    for cap in captures:
+        times = [
+            e.time
+            for e in game2.events
+            if e.kind in ("detect", "false_alarm") and e.target == cap.target and e.time < cap.time
+        ]
+        assert len(distinct_times(times)) >= scenario2.k
+        pursue = [e for e in game2.events_of("pursue") if e.target == cap.target]
+        assert len(pursue) == 1 and pursue[0].sensor == cap.sensor
+        assert pursue[0].time >= sorted(distinct_times(times))[scenario2.k - 1] - 1e-9
+        # the capture position is the true target position, within epsilon of the pursuer
+        truth = scenario2.targets[cap.target].position(cap.time)
+        assert np.allclose(cap.position, truth)
+
+
+def test_scenario2_first_detections_match_table_5_1(game2):
+    first_deploy = min(e.time for e in game2.events_of("deploy"))
+    early = [(e.time, e.sensor, e.target) for e in game2.events_of("detect")]
+    early = [d for d in early if d[0] <= first_deploy + 1e-9]
+    # Table 5.1 (1-based): 0.40 s target 2 by sensor 1 (our target 2 enters
+    # 0.048 s late, see problems/scenario2.toml), 1.70 s target 1 by sensor 4,
+    # 5.45 s target 1 by sensor 3
+    table = [(0.40, 0, 1), (1.70, 3, 0), (5.45, 2, 0)]
+    assert [(s, t) for _, s, t in early] == [(s, t) for _, s, t in table]
+    for (t, _, _), (ref, _, _) in zip(early, table, strict=True):
+        assert abs(t - ref) <= 0.1
+    first = game2.events_of("deploy")[0]
+    assert (first.sensor, first.target) == (0, 0)  # Table 5.1: sensor 1 for target 1
+
+
+def test_detections_are_exact_entry_times(game2, scenario2):
+    """Each detection is where the true track enters the (moving) disk."""
+    for e in game2.events_of("detect"):
+        truth = scenario2.targets[e.target].position(e.time)
+        assert np.allclose(e.position, truth, atol=1e-12)
+        k = int(np.searchsorted(game2.times, e.time))
+        # the sensor position at the detection, interpolated within its step
+        t0, t1 = game2.times[k - 1], game2.times[k]
+        if any(i == e.sensor and t0 < t < t1 for t, i, _, _ in game2.paths):
+            continue  # re-planned inside the step: two chords, not one
+        w = (e.time - t0) / (t1 - t0)
+        p = (1 - w) * game2.sensor_states[k - 1, e.sensor, :2] + w * game2.sensor_states[
+            k, e.sensor, :2
+        ]
+        r = scenario2.sensors[e.sensor].radius
+        assert math.hypot(*(truth - p)) == pytest.approx(r, abs=1e-6)
+
+
+def test_every_event_once_and_in_order(game2):
+    keys = [(e.kind, round(e.time, 12), e.sensor, e.target) for e in game2.events]
+    assert len(keys) == len(set(keys))
+    assert all(e.kind in EVENT_KINDS for e in game2.events)
+    times = [e.time for e in game2.events]
+    assert times == sorted(times)
+    assert game2.summary["detections"] == len(game2.events_of("detect"))
+
+
+def test_platforms_never_overlap_obstacles(game2, scenario2):
+    obstacles = np.array([o.polygon for o in scenario2.workspace.obstacles])
+    side = scenario2.side
+    for i, s in enumerate(scenario2.sensors):
+        states = game2.sensor_states[:, i]
+        verts = s.platform.placed(states[:, :2], states[:, 2])
+        polys = shapely.polygons(verts)
+        area = shapely.area(shapely.intersection(polys[:, None], obstacles[None, :]))
+        assert area.max() <= 1e-12 * side**2
+        assert verts.min() >= -1e-9 and verts.max() <= side + 1e-9
+
+
+def test_sensors_move_as_unicycles(game2, scenario2):
+    """Speed within v_max and turn rate within omega_max at every step."""
+    dt = np.diff(game2.times)
+    for i, s in enumerate(scenario2.sensors):
+        xy = game2.sensor_states[:, i, :2]
+        th = game2.sensor_states[:, i, 2]
+        step = np.linalg.norm(np.diff(xy, axis=0), axis=1)
+        assert np.all(step <= s.v_max * dt + 1e-9)
+        assert np.all(np.abs(np.diff(th)) <= s.omega_max * dt + 1e-9)
+    assert game2.summary["distance_travelled"][0] > 0
+    assert "pursuit" in set(game2.sensor_modes.ravel())
+
+
+def test_target_records(game2, scenario2):
+    cap = {e.target: e.time for e in game2.events_of("capture")}
+    for j, tgt in enumerate(scenario2.targets):
+        before = game2.times < cap[j] - 1e-9
+        pos = game2.target_positions[:, j]
+        assert np.allclose(pos[before], tgt.position(game2.times[before]))
+        assert np.all(np.isnan(pos[~before]))
+        assert game2.target_states[-1, j] == TargetMode.CAPTURED
+        assert TargetMode.FULLY_OBSERVED in set(game2.target_states[:, j])
+        assert game2.tracks[j], "every target got a track estimate"
+        t_fit, est = game2.tracks[j][-1]
+        assert est.speed == pytest.approx(tgt.speed, rel=1e-6)
+
+
+def test_same_seed_same_game(scenario2):
+    cfg = GameConfig(dt=0.1, t_max=15.0, false_alarm_rate=0.05, measurement_noise=0.01, seed=3)
+    a = simulate(scenario2, cfg)
+    b = simulate(scenario2, cfg)
+    assert a.events == b.events
+    assert np.array_equal(a.sensor_states, b.sensor_states)
+    c = simulate(scenario2, GameConfig(dt=0.1, t_max=15.0, false_alarm_rate=0.05, seed=4))
+    assert c.events != a.events
+    assert a.summary["false_alarms"] > 0
+
+
+def test_missed_detections(scenario2):
+    full = simulate(scenario2, GameConfig(dt=0.1, t_max=8.0))
+    low = simulate(scenario2, GameConfig(dt=0.1, t_max=8.0, p_detect=0.3, seed=1))
+    assert low.summary["detections"] < full.summary["detections"]
+
+
+def test_outputs(game2, tmp_path):
+    table = game2.event_table()
+    lines = table.splitlines()
+    assert lines[0].split() == ["Event", "Time", "(s)", "Position", "(m)", "Sensor", "Target"]
+    assert len(lines) == len(game2.events) + 2
+    assert lines[2].split() == ["Detect", "0.46", "(3.46,9.78)", "1", "2"]
+    assert lines[-1].startswith("Capture")
+    rows = list(csv.DictReader(game2.to_csv(tmp_path / "events.csv").open()))
+    assert len(rows) == len(game2.events) and rows[0]["kind"] == "detect"
+    data = json.loads(game2.to_json(tmp_path / "game.json").read_text())
+    assert data["summary"]["terminated"] is True
+    assert len(data["events"]) == len(game2.events)
+    assert set(data["summary"]["module_time"]) >= {"decomposition", "plan_interception"}
+
+
+# ---------------------------------------------------------------- other games
+
+
+def test_small_network_does_not_terminate():
+    """N < N_min (Thm 4.1) and a track no sensor sees: the game runs to t_max."""
+    ws = Workspace(10.0)
+    sensor = Sensor((8.0, 8.0), 0.5, platform=Platform.square(0.2), v_max=1.0, omega_max=2.0)
+    target = Target((0.0, 2.0), 0.0, 0.3)
+    sc = Scenario(ws, (sensor,), (target,), k=3, k_partial=2)
+    assert sc.n_sensors < n_min(sc.side, 0.5, 3)
+    res = simulate(sc, GameConfig(dt=0.1, t_max=20.0))
+    assert res.terminated is False and res.summary["terminated"] is False
+    assert res.end_time == 20.0 and res.times[-1] == pytest.approx(20.0)
+    assert not res.events_of("capture") and not res.events_of("detect")
+    assert res.target_states[-1, 0] == TargetMode.UNOBSERVED
+
+
+def test_escape_is_logged():
+    sc = Scenario(
+        Workspace(4.0),
+        (Sensor((3.0, 3.0), 0.5, v_max=1.0, omega_max=2.0),),
+        (Target((0.0, 1.0), 0.0, 0.5),),
+        k=3,
+    )
+    res = simulate(sc, GameConfig(dt=0.1, t_max=10.0))
+    (esc,) = res.events_of("escape")
+    assert esc.time == pytest.approx(8.0) and esc.position == pytest.approx((4.0, 1.0))
+    assert res.target_states[-1, 0] == TargetMode.ESCAPED and not res.terminated
+
+
+def test_static_policy_scenario1():
+    sc = load_scenario(PROBLEMS / "scenario1.toml")
+    res = simulate(sc, GameConfig(dt=0.1, t_max=40.0), policy=StaticPolicy())
+    static = [i for i, s in enumerate(sc.sensors) if s.v_max == 0]
+    assert static
+    for i in static:
+        assert np.all(res.sensor_states[:, i] == res.sensor_states[0, i])
+        assert set(res.sensor_modes[:, i]) == {"detection"}
+    assert not res.events_of("deploy") and not res.events_of("update")
+    for e in res.events_of("pursue"):
+        assert sc.sensors[e.sensor].v_max > 0
+    assert res.terminated and res.summary["policy"] == "static"
+
+
+def test_coverage_updates_move_idle_sensors(scenario2):
+    res = simulate(scenario2, GameConfig(dt=0.1, t_max=4.0, coverage_update_interval=1.0))
+    updates = res.events_of("update")
+    assert updates, "an idle sensor moves to improve P_S^k"
+    assert all(e.sensor is not None and e.position is not None for e in updates)
+
+
+def test_initial_placement(scenario2):
+    res = simulate(scenario2, GameConfig(dt=0.1, t_max=1.0, placement="boundary"))
+    info = res.summary["placement"]
+    assert info["method"] == "boundary" and "status" in info
+    if info["used"]:
+        assert not np.allclose(res.sensor_states[0, :, :2], scenario2.positions)
+
+
+def test_policies_implement_the_protocol():
+    assert isinstance(PaperPolicy(), Policy) and isinstance(StaticPolicy(), Policy)
+    assert PLACEMENT_METHODS == placement.METHODS
+
+
+def test_progress_callback(scenario2):
+    seen = []
+    simulate(scenario2, GameConfig(dt=0.1, t_max=1.0), progress=lambda t, T: seen.append((t, T)))
+    assert len(seen) == 10 and seen[-1] == pytest.approx((1.0, 1.0))
+
+
+# ---------------------------------------------------------------- configuration
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"dt": -1.0}, "dt: must be > 0, got -1.0"),
+        ({"dt": 2.0, "t_max": 1.0}, "dt: must be <= t_max (1.0), got 2.0"),
+        ({"p_detect": 1.5}, "p_detect: must be <= 1, got 1.5"),
+        ({"p_detect": 0.0}, "p_detect: must be > 0, got 0.0"),
+        ({"capture_radius": 0.0}, "capture_radius: must be > 0"),
+        ({"capture_timeframe": -0.1}, "capture_timeframe: must be >= 0"),
+        ({"false_alarm_rate": float("nan")}, "false_alarm_rate: must be finite"),
+        ({"measurement_noise": "big"}, "measurement_noise: must be a number"),
+        ({"placement": "magic"}, "placement: must be one of"),
+        ({"seed": -1}, "seed: must be >= 0, got -1"),
+        ({"seed": 1.5}, "seed: must be an integer"),
+        ({"replan_interval": None}, "replan_interval: must not be None"),
+        ({"coverage_update_interval": 0}, "coverage_update_interval: must be > 0"),
+    ],
+)
+def test_game_config_validation(kwargs, message):
+    with pytest.raises(ValueError, match=None) as info:
+        GameConfig(**kwargs)
+    assert message in str(info.value)
+
+
+def test_game_config_defaults_and_scenario(scenario2):
+    cfg = GameConfig()
+    assert (cfg.dt, cfg.t_max, cfg.capture_timeframe, cfg.replan_interval) == (
+        0.05,
+        60.0,
+        0.1,
+        0.5,
+    )
+    assert cfg.resolved_capture_radius(10.0) == pytest.approx(0.2)
+    assert GameConfig.from_scenario(scenario2) == cfg
+    assert GameConfig.from_scenario(scenario2, seed=5).seed == 5
+    with pytest.raises(ValueError, match="config: must be a GameConfig"):
+        simulate(scenario2, {"dt": 0.1})  # type: ignore[arg-type]
+
+
+def test_sensors_on_the_boundary_can_pursue():
+    """Sensors whose platform sticks out of S plan from the nearest free point."""
+    plat = Platform.square(0.25)
+    sensors = tuple(
+        Sensor((x, 0.0), 1.0, platform=plat, v_max=1.0, omega_max=2.0) for x in (2.0, 4.0, 6.0)
+    )
+    sc = Scenario(Workspace(10.0), sensors, (Target((0.0, 0.8), 0.0, 0.3),), k=3)
+    res = simulate(sc, GameConfig(dt=0.1, t_max=40.0))
+    assert [e.sensor for e in res.events_of("detect")][:3] == [0, 1, 2]
+    (pursue,) = res.events_of("pursue")
+    assert res.terminated and res.events_of("capture")[0].sensor == pursue.sensor
+
+
+def test_no_targets_game_is_over_at_once():
+    sc = Scenario(Workspace(5.0), (Sensor((1.0, 1.0), 1.0),))
+    res = simulate(sc, GameConfig(dt=0.1, t_max=5.0))
+    assert res.terminated and res.end_time == 0.0 and res.events == ()
+    assert res.sensor_states.shape == (1, 1, 3) and res.target_positions.shape == (1, 0, 2)
