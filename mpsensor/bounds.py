@@ -7,7 +7,7 @@ and mean target speeds, :math:`\bar V_p` and :math:`V_{p,\max}` the mean and
 maximum pursuer speeds.  SI units throughout.
 
 Every function computes the **corrected** form by default and the paper's
-printed form with ``as_printed=True``; the errata (DESIGN.md sec. 4) are:
+printed form with ``as_printed=True``; the errata (docs/DESIGN.md sec. 4) are:
 
 - **B1** (C.1) lacks an absolute value; (4.1) is
   :math:`N_{\min} = \max\{\lfloor 2L/r\rfloor + 1,\ k - 2\}`.
@@ -28,8 +28,9 @@ printed form with ``as_printed=True``; the errata (DESIGN.md sec. 4) are:
 - **B8** (4.2) uses :math:`N` where (C.4), (C.7) use :math:`N_{\min}`: the
   number of sensors is an argument.
 
-Beyond the errata, the corrected :math:`T_u` clamps its detection term at 0
-(it would be negative for :math:`r > L/\sqrt 2`), and the corrected
+Beyond the errata, the corrected :math:`T_u` and :math:`T_\ell` clamp the
+distance legs :math:`\sqrt2 L - 2r` and :math:`\sqrt2 L - r` at 0 (they
+would be negative for very large radii), and the corrected
 :math:`N_\ell` keeps (C.8)'s :math:`M` (needed for :math:`k = 2`).
 """
 
@@ -241,7 +242,7 @@ def t_u_terms(
         rest = (m // n) * anywhere
     else:
         detect = max(_SQRT2 * side - 2.0 * radius, 0.0) / vt_min
-        observe = _ceil_div((k - 2) * m, n) * (_SQRT2 * side - radius) / vp
+        observe = _ceil_div((k - 2) * m, n) * max(_SQRT2 * side - radius, 0.0) / vp
         first = radius / (vp_max - vt)
         rest = (_ceil_div(m, n) - 1) * anywhere
     return TimeBound(detect, observe, first, rest, detect + observe + first + rest)
@@ -401,7 +402,7 @@ def t_ell(
         observe = (_SQRT2 * side - radius) / vp
     else:
         detect = max(2 * radius, _SQRT2 * side - 2 * radius * (2 * _SQRT2 * (ell - 1) + 1)) / vt_min
-        observe = 0.0 if k == 2 else (_SQRT2 * side - radius) / vp
+        observe = 0.0 if k == 2 else max(_SQRT2 * side - radius, 0.0) / vp
     return detect + observe + radius / (vp_max - vt)
 
 

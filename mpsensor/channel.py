@@ -8,7 +8,7 @@ pluggable) and :math:`\Delta P_S^k` the change of track coverage (3.11) when
 the sensor's disk moves between the cells' centroids, all cells at once with
 :func:`mpsensor.coverage.coverage_gain`.
 
-Channel search (DESIGN.md sec. 3): A* cannot take negative costs, and a
+Channel search (docs/DESIGN.md sec. 3): A* cannot take negative costs, and a
 reward sum is a longest-path problem; along a channel the
 :math:`\Delta P_S^k` terms telescope.  So arcs get the non-negative cost
 
@@ -201,6 +201,10 @@ def plan_detection(
     """
     positions = check_points("positions", positions)
     sensor = check_int("sensor", sensor, minimum=0)
+    if sensor >= len(positions):
+        raise ValueError(
+            f"sensor: must be < the number of sensors ({len(positions)}), got {sensor}"
+        )
     w_d = check_positive("w_distance", w_distance, allow_zero=True)
     w_r = side if w_reward is None else check_positive("w_reward", w_reward, allow_zero=True)
     start = positions[sensor]
@@ -283,6 +287,11 @@ def plan_pursuit_path(
         ``NO_SOLUTION`` when a point is outside :math:`\\mathcal C_{free}` or
         the two cells are not connected.
     """
+    start = np.asarray(start, dtype=float)
+    goal = np.asarray(goal, dtype=float)
+    for name, v in (("start", start), ("goal", goal)):
+        if v.shape != (2,):
+            raise ValueError(f"{name}: must be a point of shape (2,), got shape {v.shape}")
     pts = check_points("start/goal", np.vstack([start, goal]))
     start, goal = pts[0], pts[1]
     c0, cf = (int(c) for c in dec.locate(pts))
@@ -442,6 +451,13 @@ def plan_interception(
     pose = np.asarray(pursuer_pose, dtype=float)
     tau0 = np.asarray(target_position, dtype=float)
     vel = np.asarray(target_velocity, dtype=float)
+    for name, v, shape in (
+        ("pursuer_pose", pose, (3,)),
+        ("target_position", tau0, (2,)),
+        ("target_velocity", vel, (2,)),
+    ):
+        if v.shape != shape:
+            raise ValueError(f"{name}: must have shape {shape} (one pursuer), got {v.shape}")
     sol = intercept(pose, v_max, omega_max, tau0, vel, workspace=workspace)
     start = pose[:2]
     if sol.status is Status.NO_SOLUTION:

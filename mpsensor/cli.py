@@ -136,7 +136,12 @@ def _cmd_place(args: argparse.Namespace) -> int:
         scenario.replace(k=k).require_k_sensors()
     sep = args.separation
     if sep is not None and sep != "disjoint":
-        sep = float(sep)
+        try:
+            sep = float(sep)
+        except ValueError:
+            raise ValueError(
+                f"--separation: must be a distance in metres or 'disjoint', got {sep!r}"
+            ) from None
     problem = PlacementProblem.from_scenario(scenario, k=k, min_separation=sep)
     methods = args.method or ["ipopt"]
     if "all" in methods:
@@ -205,9 +210,9 @@ def _cmd_decompose(args: argparse.Namespace) -> int:
 
     scenario = load_scenario(args.scenario)
     n = scenario.n_sensors
-    if not 0 <= args.sensor < n:
-        raise ValueError(f"--sensor: must be in 0..{n - 1}, got {args.sensor}")
-    sensor = scenario.sensors[args.sensor]
+    if not 1 <= args.sensor <= n:
+        raise ValueError(f"--sensor: must be in 1..{n} (1-based), got {args.sensor}")
+    sensor = scenario.sensors[args.sensor - 1]
     side = scenario.workspace.side
     tracks = []
     if args.tracks == "targets":  # the targets' true lines as hypothesized tracks
@@ -500,10 +505,10 @@ def build_parser() -> argparse.ArgumentParser:
         "decompose",
         help="cell decomposition and connectivity graph of a sensor (sec. 3.2)",
         description="Void and observation cells of C_free and their connectivity graph.",
-        epilog="example: mpsensor decompose problems/scenario2.toml --sensor 1 --plot cells.png",
+        epilog="example: mpsensor decompose problems/scenario2.toml --sensor 2 --plot cells.png",
     )
     p.add_argument("scenario", help="scenario file (TOML)")
-    p.add_argument("--sensor", type=int, default=0, help="sensor index (default 0)")
+    p.add_argument("--sensor", type=int, default=1, help="sensor number, 1-based (default 1)")
     p.add_argument(
         "--tracks",
         choices=("targets", "none"),

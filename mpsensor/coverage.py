@@ -18,7 +18,9 @@ Track geometry
     ``"ray"`` (default, the paper's cones): the half-line from the entry
     point; ``"chord"``: the segment inside :math:`\mathcal S`, which counts
     disk :math:`i` only if it meets :math:`\mathcal D_i \cap \mathcal S`.
-    They differ only for disks that stick out of :math:`\mathcal S`.
+    They differ only for disks that stick out of :math:`\mathcal S` (a ray
+    continues past the far side, so under ``"ray"`` even a disk wholly outside
+    S can be hit; positions are not required to lie in S).
 
 For an entry point :math:`b` the set of headings whose track meets disk
 :math:`i` is an interval, the *coverage cone* (3.4)-(3.6): centred on the
@@ -34,7 +36,7 @@ union of the :math:`\binom Nk` k-subset cones of App. D
 reference implementations.
 
 Discretization of (3.10) with step ``boundary_step`` :math:`= \delta b`
-(DESIGN.md sec. 2, erratum A5): each corner is used exactly once, the left
+(docs/DESIGN.md sec. 2, erratum A5): each corner is used exactly once, the left
 side at :math:`y = l\,\delta b`, the bottom at :math:`x = l\,\delta b`
 (frame :math:`F_S`), the right side at :math:`y = L - l\,\delta b` and the
 top at :math:`x = L - l\,\delta b` (frame :math:`F'_S`), with
@@ -106,7 +108,7 @@ _NORMALS = np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0], [0.0, -1.0]])
 
 @dataclass(frozen=True)
 class BoundaryIntercepts:
-    """Entry points of the discretized perimeter (corner rule of DESIGN.md).
+    """Entry points of the discretized perimeter (corner rule of docs/DESIGN.md).
 
     Attributes
     ----------
@@ -353,6 +355,10 @@ def coverage_cones(
     """
     points = check_points("points", points)
     normals = check_points("normals", normals, n=points.shape[0])
+    norms = np.linalg.norm(normals, axis=1)
+    if not np.allclose(norms, 1.0, rtol=0, atol=1e-9):
+        i = int(np.argmax(np.abs(norms - 1.0)))
+        raise ValueError(f"normals[{i}]: must be a unit vector, got norm {norms[i]!r}")
     positions = check_points("positions", positions)
     radii = check_radii("radii", radii, positions.shape[0])
     side = check_positive("side", side)

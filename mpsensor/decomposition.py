@@ -230,6 +230,8 @@ def decompose(
     """
     if not isinstance(workspace, Workspace):
         raise ValueError(f"workspace: must be a Workspace, got {workspace!r}")
+    if platform is not None and not isinstance(platform, Platform):
+        raise ValueError(f"platform: must be a Platform or None, got {platform!r}")
     radius = check_positive("radius", radius)
     quad_segs = check_int("quad_segs", quad_segs, minimum=1)
     side = workspace.side

@@ -15,7 +15,7 @@ where :math:`\ell(\delta) = r_t\,\phi + \lVert p_1 - \delta\rVert` is the
 length of the turn-then-straight path (the paper's
 :math:`r_t\phi + \lVert c-\delta\rVert\cos\alpha`).
 
-Errata (DESIGN.md sec. 4) and choices
+Errata (docs/DESIGN.md sec. 4) and choices
 -------------------------------------
 - **C1**: the arc :math:`\phi` is swept in the *turning* direction:
   :math:`(a_1 - a_0) \bmod 2\pi` for a left turn and

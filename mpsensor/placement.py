@@ -36,7 +36,9 @@ Surrogate
     (coarse to sharp; :data:`SMOOTHING_SCHEDULE`), warm-starting each stage.
 
 Constraints
-    The box :math:`0 \le x_i, y_i \le L` (simple bounds); ``min_separation``
+    The box :math:`0 \le x_i, y_i \le L`, shrunk by the sensor's platform
+    so that the platform lies in S (the configuration space; simple bounds);
+    ``min_separation``
     (a distance, or ``"disjoint"`` for :math:`r_i + r_j`) as
     :math:`\lVert p_i - p_j\rVert^2 \ge s_{ij}^2`; with obstacles, each
     platform (at its fixed heading) outside every C-obstacle (App. D,
@@ -201,6 +203,22 @@ class PlacementProblem:
         """Side L of the square, metres."""
         return self.workspace.side
 
+    def position_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Box of each sensor's centre, shapes (N, 2) and (N, 2), metres.
+
+        The configuration space C: the square shrunk by the sensor's platform
+        (at heading 0), so that the whole platform lies in S; the square
+        itself for a point sensor.
+        """
+        n, side = self.n_sensors, self.side
+        lo, hi = np.zeros((n, 2)), np.full((n, 2), side)
+        for i in range(n):
+            plat = None if self.platforms is None else self.platforms[i]
+            if plat is not None:
+                v = plat.placed((0.0, 0.0), 0.0)
+                lo[i], hi[i] = -v.min(axis=0), side - v.max(axis=0)
+        return lo, hi
+
     def separation_matrix(self) -> np.ndarray | None:
         """Required pairwise distances, shape (N, N) (``None`` without)."""
         if self.min_separation is None:
@@ -248,7 +266,10 @@ class PlacementResult:
     status : Status
         ``OPTIMAL`` / ``OPTIMAL_INACCURATE`` (solver converged, placement
         feasible), ``LIMIT_REACHED``, ``INFEASIBLE`` (the placement violates a
-        constraint beyond tolerance), ``SOLVER_ERROR``.
+        constraint beyond tolerance), ``SOLVER_ERROR``.  For the constructive
+        baselines (boundary, lattice, lloyd, greedy) ``OPTIMAL`` only means
+        that the construction completed with a feasible placement: they
+        make no optimality claim.
     message : str
         The solver's own status text and any notes.
     stats : SolverStats
@@ -277,14 +298,16 @@ class PlacementResult:
 def feasibility(problem: PlacementProblem, positions: np.ndarray) -> float:
     """Largest violation of the problem's constraints by ``positions``.
 
-    Box, separation and obstacles (centre outside each C-obstacle, i.e.
-    platform not overlapping the obstacle), each in metres, minus the
+    Box (the configuration space: platform inside S), separation and
+    obstacles (centre outside each C-obstacle, i.e. platform not
+    overlapping the obstacle), each in metres, minus the
     tolerance ``FEASIBILITY_TOL * L``; a value <= 0 means feasible.
     """
     p = np.asarray(positions, dtype=float)
     side = problem.side
     tol = FEASIBILITY_TOL * side
-    worst = float(max(np.max(-p), np.max(p - side), 0.0))
+    lo, hi = problem.position_bounds()
+    worst = float(max(np.max(lo - p), np.max(p - hi), 0.0))
     sep = problem.separation_matrix()
     if sep is not None and len(p) > 1:
         d = np.linalg.norm(p[:, None, :] - p[None, :, :], axis=2)
@@ -499,7 +522,11 @@ def _get_nlp(problem, method, options, n_headings, max_tracks) -> _NLP:
     if nlp is None:
         if len(_NLP_CACHE) >= 8:
             _NLP_CACHE.pop(next(iter(_NLP_CACHE)))
-        nlp = _NLP_CACHE[key] = _NLP(problem, method, options, n_headings, max_tracks)
+        try:
+            nlp = _NLP(problem, method, options, n_headings, max_tracks)
+        except RuntimeError as exc:  # CasADi rejects unknown or ill-typed options
+            raise ValueError(f"options: not accepted by {method}: {exc}") from None
+        _NLP_CACHE[key] = nlp
     return nlp
 
 
@@ -543,8 +570,9 @@ class _NLP:
             nlp["g"] = ca.vertcat(*g)
         self.lbg = np.array(lbg)
         self.ubg = np.full(len(lbg), np.inf)
-        self.lbx = np.zeros(2 * n)
-        self.ubx = np.full(2 * n, side)
+        lo, hi = problem.position_bounds()
+        self.lbx = lo.ravel()
+        self.ubx = hi.ravel()
         self.method = method
         jit = _jit_options()
         if method == "ipopt":
@@ -809,10 +837,14 @@ def solve_placement(
     elif method == "greedy":
         pos = _greedy(problem)
     else:
-        pos, iterations, message = _differential_evolution(problem, initial, options, rng)
+        pos, iterations, message, de_status = _differential_evolution(
+            problem, initial, options, rng
+        )
     pos = np.asarray(pos, dtype=float)
     viol = feasibility(problem, pos)
     status = Status.OPTIMAL if viol <= 0 else Status.INFEASIBLE
+    if method == "differential_evolution" and viol <= 0:
+        status = de_status  # LIMIT_REACHED when scipy stopped at maxiter
     if viol > 0:
         message = (message + "; " if message else "") + f"constraints violated by {viol:.3g} m"
     return PlacementResult(
@@ -849,7 +881,8 @@ def _solve_nlp(
     objectives = []
     iterations = 0
     for x0 in starts:
-        x = np.clip(np.asarray(x0, float), 0, problem.side).ravel()
+        lo, hi = problem.position_bounds()
+        x = np.clip(np.asarray(x0, float), lo, hi).ravel()
         # the best feasible point seen on this start (start and every stage),
         # by the exact objective: a warm start never comes back worse
         cand = [(x.reshape(-1, 2), None, "initial point")]
@@ -942,4 +975,9 @@ def _differential_evolution(problem, initial, options, rng):
         constraints=constraints,
         **kw,
     )
-    return res.x.reshape(-1, 2), int(res.nit), f"differential_evolution: {res.message}"
+    return (
+        res.x.reshape(-1, 2),
+        int(res.nit),
+        f"differential_evolution: {res.message}",
+        Status.OPTIMAL if res.success else Status.LIMIT_REACHED,
+    )

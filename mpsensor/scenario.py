@@ -62,9 +62,9 @@ __all__ = [
 Point = tuple[float, float]
 Vertices = tuple[Point, ...]
 
-#: Track models of the coverage computation (DESIGN.md sec. 2).
+#: Track models of the coverage computation (docs/DESIGN.md sec. 2).
 MODELS: tuple[str, ...] = ("paper", "isotropic")
-#: Track geometries of the coverage computation (DESIGN.md sec. 2).
+#: Track geometries of the coverage computation (docs/DESIGN.md sec. 2).
 GEOMETRIES: tuple[str, ...] = ("ray", "chord")
 
 _LENGTH_RTOL = 1e-9  # lengths, relative to the workspace side
@@ -651,9 +651,9 @@ class CoverageSettings:
         resolved value, which must divide the side into an integer number of
         steps.
     model : {"paper", "isotropic"}, optional
-        Track model (DESIGN.md sec. 2).
+        Track model (docs/DESIGN.md sec. 2).
     geometry : {"ray", "chord"}, optional
-        Track geometry (DESIGN.md sec. 2).
+        Track geometry (docs/DESIGN.md sec. 2).
 
     Raises
     ------

@@ -16,7 +16,7 @@ Track-before-detect (sec. 2, Definitions 2.2-2.4)
     ======================  ===============  =================================
 
     Def. 2.3 leaves ``l = 1`` unclassified; such tracks are
-    "unobserved-but-seen" (DESIGN.md sec. 2): they are kept, since the single
+    "unobserved-but-seen" (docs/DESIGN.md sec. 2): they are kept, since the single
     detection feeds the track estimate.  Def. 2.4 asks for ``k > 2`` while the
     placement and Scenario 2 use ``k = 2``: every ``k >= 2`` is supported
     (with ``k = 2`` no track is ever partially observed).
@@ -172,7 +172,7 @@ def _is_numeric(value: Any) -> bool:
 
 
 class TrackState(StrEnum):
-    """Observation state of a track (Definitions 2.2-2.4, DESIGN.md sec. 2)."""
+    """Observation state of a track (Definitions 2.2-2.4, docs/DESIGN.md sec. 2)."""
 
     UNOBSERVED = "unobserved"
     """No detection (Def. 2.2)."""

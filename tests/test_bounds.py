@@ -282,3 +282,8 @@ def test_boundary_configuration_geometry():
 
 def test_module_exports():
     assert set(bounds.__all__) >= {"n_min", "t_u", "n_ell", "t_ell", "total_coverage_count"}
+
+
+def test_time_bounds_never_negative_for_huge_radii():
+    terms = t_u_terms(10.0, 100.0, 3, 2, 21, **SPEEDS)
+    assert terms.detect == 0.0 and terms.observe == 0.0 and terms.total > 0

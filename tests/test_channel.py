@@ -181,3 +181,17 @@ def test_interception_no_solution_when_target_is_faster():
     dec = decompose(Workspace(L), None, 1.0)
     plan = plan_interception(dec, [1.0, 1.0, 0.0], 0.5, 2.0, [5.0, 5.0], [1.0, 0.0])
     assert plan.status is Status.NO_SOLUTION
+
+
+def test_planning_misuse_names_the_argument():
+    from mpsensor.channel import plan_interception
+
+    dec = _dec()
+    with pytest.raises(ValueError, match="sensor: must be < the number of sensors"):
+        plan_detection(dec, POS, RADII, L, 2, 9, boundary_step=0.25)
+    with pytest.raises(ValueError, match="start: must be a point of shape"):
+        plan_pursuit_path(dec, [5.0, 4.5, 0.0], [5.0, 4.5])
+    with pytest.raises(ValueError, match="pursuer_pose: must have shape"):
+        plan_interception(dec, [[5, 4, 0], [5, 4, 0]], 1.0, 2.0, [1.0, 1.0], [0.1, 0.0])
+    with pytest.raises(ValueError, match="platform: must be a Platform"):
+        decompose(Workspace(L), "square", 1.0)

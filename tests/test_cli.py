@@ -121,7 +121,7 @@ def test_place_bad_separation_is_a_clean_error(capsys):
 
 def test_decompose_prints_counts_and_writes_figure(capsys, tmp_path):
     png, js = tmp_path / "d.png", tmp_path / "d.json"
-    assert main(["decompose", SC2, "--sensor", "1", "--plot", str(png), "--json", str(js)]) == 0
+    assert main(["decompose", SC2, "--sensor", "2", "--plot", str(png), "--json", str(js)]) == 0
     out = capsys.readouterr().out
     assert "observation" in out and "components   1" in out
     data = json.loads(js.read_text())
@@ -133,4 +133,4 @@ def test_decompose_prints_counts_and_writes_figure(capsys, tmp_path):
 
 def test_decompose_bad_sensor_index(capsys):
     assert main(["decompose", SC2, "--sensor", "7"]) == 2
-    assert "--sensor: must be in 0..4" in capsys.readouterr().err
+    assert "--sensor: must be in 1..5" in capsys.readouterr().err

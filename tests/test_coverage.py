@@ -404,3 +404,9 @@ def test_coverage_cones_match_closed_form_and_conventions():
     lo, hi = cov.coverage_cones(b, n, [[1.2, 5.0]], [1.1], side=L)
     assert hi[0, 0] - lo[0, 0] == pytest.approx(2 * math.asin(1.1 / 1.2))
     assert hi[0, 0] - lo[0, 0] > math.pi / 2
+
+
+def test_coverage_cones_rejects_non_unit_normals():
+    ib = boundary_intercepts(L, 2.5)
+    with pytest.raises(ValueError, match=r"normals\[0\]: must be a unit vector"):
+        cov.coverage_cones(ib.points, 2 * ib.normals, [[5.0, 5.0]], 1.0, side=L)

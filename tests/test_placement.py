@@ -57,6 +57,8 @@ def _check_feasible(problem, pos):
         body = shapely.Polygon(plat.placed(p, 0.0)) if plat is not None else shapely.Point(p)
         for obs in problem.workspace.obstacles:
             assert body.intersection(shapely.Polygon(obs.array)).area <= 1e-9
+        square = shapely.box(0, 0, problem.side, problem.side).buffer(tol)
+        assert square.covers(body)  # the platform lies in S (configuration space)
 
 
 @pytest.mark.parametrize(
@@ -238,3 +240,29 @@ def test_greedy_breaks_ties_instead_of_stacking():
     )
     res = solve_placement(problem, method="greedy")
     assert res.feasible and len(np.unique(np.round(res.positions, 9), axis=0)) == 6
+
+
+def test_unknown_solver_option_is_a_clear_error():
+    problem = PlacementProblem(Workspace(10.0), (1.0, 1.1), 2, boundary_step=0.5)
+    with pytest.raises(ValueError, match="options: not accepted by ipopt"):
+        solve_placement(
+            problem, n_starts=1, initial=[[2.0, 2.0], [6.0, 6.0]], options={"no_such_option": 1}
+        )
+
+
+def test_differential_evolution_budget_is_a_limit_not_optimal():
+    problem = PlacementProblem(Workspace(10.0), (1.0, 1.1), 2, boundary_step=0.5)
+    res = solve_placement(
+        problem, method="differential_evolution", rng=0, options={"maxiter": 2, "popsize": 4}
+    )
+    assert res.status is Status.LIMIT_REACHED and res.feasible
+
+
+def test_placements_keep_platforms_inside_the_square():
+    problem = PlacementProblem(
+        Workspace(10.0), (1.5, 1.5, 1.5), 2, boundary_step=0.5, platforms=Platform.square(1.0)
+    )
+    res = solve_placement(problem, rng=0, n_starts=2)
+    assert np.all(res.positions >= 0.5 - 1e-6) and np.all(res.positions <= 9.5 + 1e-6)
+    boundary = solve_placement(problem, method="boundary")
+    assert boundary.status is Status.INFEASIBLE  # centres on the perimeter: platforms stick out

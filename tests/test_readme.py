@@ -25,12 +25,16 @@ def test_readme_starts_with_the_two_commands():
     assert README.index("```bash") < README.index("```python")
 
 
-def test_readme_main_job_command_runs(monkeypatch, capsys):
-    monkeypatch.chdir(ROOT)
+def test_readme_main_job_command_runs(monkeypatch, capsys, tmp_path):
     cmd = _blocks("bash")[0].strip().split("&&", 1)[1].split()
-    assert cmd[0] == "mpsensor"
-    assert main(cmd[1:]) == 0
-    assert "P_S^3" in capsys.readouterr().out
+    assert cmd[:2] == ["mpsensor", "run"]
+    # run from a scratch directory (the command writes runs/<name>/ there)
+    args = [str(ROOT / a) if a.endswith(".toml") else a for a in cmd[1:]]
+    monkeypatch.chdir(tmp_path)
+    assert main([*args, "--quiet"]) == 0
+    out = capsys.readouterr().out
+    assert "Table 5.1" in out and "terminated" in out
+    assert (tmp_path / "runs" / "scenario2" / "events.csv").exists()
 
 
 @pytest.mark.parametrize("code", _blocks("python"))
