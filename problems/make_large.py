@@ -61,6 +61,10 @@ def main(out: Path | None = None) -> Path:
         "[coverage]",
         "boundary_step = 1000.0",
         "",
+        "[game]",
+        "dt = 5.0          # s: the game spans hours",
+        "t_max = 30000.0   # s: the last target enters at 5400 s",
+        "",
         "[workspace]",
         f"side = {L!r}",
     ]
