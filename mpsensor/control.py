@@ -43,10 +43,7 @@ Solver choice (measured by ``benchmarks/pursuit_mpc.py``, N = 20, dt = 0.1 s)
 
 from __future__ import annotations
 
-import contextlib
 import math
-import os
-import tempfile
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -55,8 +52,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from mpsensor._casadi import in_jit_dir, jit_options
 from mpsensor._checks import check_choice, check_int, check_points, check_positive, check_real
-from mpsensor.status import Status
+from mpsensor.status import Status, from_nlpsol
 
 __all__ = [
     "SOLVERS",
@@ -563,71 +561,6 @@ class TrackingResult:
 # ---------------------------------------------------------------- NLP
 
 
-_IPOPT_STATUS = {
-    "Solve_Succeeded": Status.OPTIMAL,
-    "Solved_To_Acceptable_Level": Status.OPTIMAL_INACCURATE,
-    "Feasible_Point_Found": Status.OPTIMAL_INACCURATE,
-    "Maximum_Iterations_Exceeded": Status.LIMIT_REACHED,
-    "Maximum_CpuTime_Exceeded": Status.LIMIT_REACHED,
-    "Maximum_WallTime_Exceeded": Status.LIMIT_REACHED,
-    "Infeasible_Problem_Detected": Status.INFEASIBLE,
-    "Search_Direction_Becomes_Too_Small": Status.OPTIMAL_INACCURATE,
-}
-
-
-def _status_from_stats(solver: str, stats: dict[str, Any]) -> Status:
-    """One :class:`Status` from an nlpsol's stats (IPOPT or sqpmethod)."""
-    text = str(stats.get("return_status", ""))
-    if solver == "ipopt":
-        return _IPOPT_STATUS.get(text, Status.SOLVER_ERROR)
-    if stats.get("success"):
-        return Status.OPTIMAL
-    low = text.lower()
-    if "iteration" in low or "limit" in low:
-        return Status.LIMIT_REACHED
-    if "infeasib" in low:
-        return Status.INFEASIBLE
-    return Status.SOLVER_ERROR
-
-
-@contextlib.contextmanager
-def _in_tempdir():
-    """CasADi's JIT writes its C sources to the working directory: build in
-    the system temporary folder instead."""
-    here = os.getcwd()
-    os.chdir(tempfile.gettempdir())
-    try:
-        yield
-    finally:
-        os.chdir(here)
-
-
-_JIT_WORKS: bool | None = None
-
-
-def _jit_options(enabled: bool) -> dict[str, Any]:
-    """CasADi JIT options if ``enabled`` and a C compiler works here, else none."""
-    global _JIT_WORKS
-    if not enabled:
-        return {}
-    import casadi as ca  # the one import site of casadi is this module
-
-    opts = {
-        "jit": True,
-        "compiler": "shell",
-        "jit_options": {"flags": ["-O2"], "directory": tempfile.gettempdir() + os.sep},
-    }
-    if _JIT_WORKS is None:
-        try:
-            x = ca.SX.sym("x")
-            with _in_tempdir():
-                ca.Function("mpsensor_control_probe", [x], [x * x], opts)(1.0)
-            _JIT_WORKS = True
-        except Exception:  # no compiler: CasADi's virtual machine
-            _JIT_WORKS = False
-    return opts if _JIT_WORKS else {}
-
-
 class _NLP:
     """The MPC's NLP for one shape (horizon, dt, weights, half-planes, solver).
 
@@ -700,8 +633,8 @@ class _NLP:
         lbg = np.full((n, _NX + m), -np.inf)
         lbg[:, :_NX] = 0.0
         self.lbg = ca.DM(lbg.ravel())
-        jit_opts = _jit_options(jit)
-        with _in_tempdir():
+        jit_opts = jit_options() if jit else {}
+        with in_jit_dir():
             if solver == "ipopt":
                 base = {
                     "print_time": False,
@@ -1174,7 +1107,7 @@ class UnicycleMPC:
             return self._fallback(x0, Status.SOLVER_ERROR, f"{self.solver}: {exc}", solve_time, 0)
         solve_time = time.perf_counter() - t0
         iterations = int(stats.get("iter_count", 0) or 0)
-        status = _status_from_stats(self.solver, stats)
+        status = from_nlpsol(self.solver, stats)
         message = f"{self.solver}: {stats.get('return_status', '')}"
         if not (np.all(np.isfinite(w)) and np.all(np.isfinite(lam_x))):
             return self._fallback(

@@ -54,11 +54,8 @@ problem and reused across starts and continuation stages.
 
 from __future__ import annotations
 
-import contextlib
 import functools
 import math
-import os
-import tempfile
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -68,6 +65,7 @@ import numpy as np
 from scipy import optimize
 from scipy.spatial import cKDTree
 
+from mpsensor._casadi import in_jit_dir, jit_options
 from mpsensor._checks import check_choice, check_int, check_positive, check_radii
 from mpsensor.bounds import boundary_configuration, total_coverage_count
 from mpsensor.coverage import (
@@ -79,7 +77,7 @@ from mpsensor.coverage import (
 )
 from mpsensor.geometry import c_obstacle, halfplanes
 from mpsensor.scenario import Platform, Scenario, Workspace
-from mpsensor.status import SolverStats, Status
+from mpsensor.status import SolverStats, Status, from_nlpsol
 
 __all__ = [
     "FEASIBILITY_TOL",
@@ -433,85 +431,6 @@ def smoothed_coverage(
 # ---------------------------------------------------------------- NLP
 
 
-_IPOPT_STATUS = {
-    "Solve_Succeeded": Status.OPTIMAL,
-    "Solved_To_Acceptable_Level": Status.OPTIMAL_INACCURATE,
-    "Feasible_Point_Found": Status.OPTIMAL_INACCURATE,
-    "Maximum_Iterations_Exceeded": Status.LIMIT_REACHED,
-    "Maximum_CpuTime_Exceeded": Status.LIMIT_REACHED,
-    "Maximum_WallTime_Exceeded": Status.LIMIT_REACHED,
-    "Infeasible_Problem_Detected": Status.INFEASIBLE,
-    "Restoration_Failed": Status.SOLVER_ERROR,
-    "Search_Direction_Becomes_Too_Small": Status.OPTIMAL_INACCURATE,
-    "Diverging_Iterates": Status.SOLVER_ERROR,
-    "Error_In_Step_Computation": Status.SOLVER_ERROR,
-    "Invalid_Number_Detected": Status.SOLVER_ERROR,
-    "Not_Enough_Degrees_Of_Freedom": Status.SOLVER_ERROR,
-    "Invalid_Option": Status.SOLVER_ERROR,
-    "Internal_Error": Status.SOLVER_ERROR,
-}
-
-
-def _map_status(solver: str, stats: dict[str, Any]) -> Status:
-    """One status from an nlpsol's stats (IPOPT or sqpmethod)."""
-    text = str(stats.get("return_status", ""))
-    if solver == "ipopt":
-        return _IPOPT_STATUS.get(text, Status.SOLVER_ERROR)
-    low = text.lower().replace("_", " ")
-    if stats.get("success"):
-        return Status.OPTIMAL
-    if "iteration" in low or "max_iter" in low or "limit" in low:
-        return Status.LIMIT_REACHED
-    if "infeasib" in low:
-        return Status.INFEASIBLE
-    if "too small" in low or "acceptable" in low:
-        return Status.OPTIMAL_INACCURATE
-    return Status.SOLVER_ERROR
-
-
-def _jit_dir() -> str:
-    """Where CasADi's JIT writes its generated C and compiled objects: the
-    system temporary folder, never the working directory (CasADi removes its
-    files when the functions are destroyed)."""
-    return tempfile.gettempdir()
-
-
-@contextlib.contextmanager
-def _in_jit_dir():
-    """CasADi writes the JIT source to the working directory: build there."""
-    here = os.getcwd()
-    os.chdir(_jit_dir())
-    try:
-        yield
-    finally:
-        os.chdir(here)
-
-
-_JIT: dict[str, Any] | None = None
-
-
-def _jit_options() -> dict[str, Any]:
-    """CasADi JIT options when a C compiler works here (4-5x faster
-    evaluations of the surrogate), else none (CasADi's virtual machine)."""
-    global _JIT
-    if _JIT is None:
-        import casadi as ca
-
-        opts = {
-            "jit": True,
-            "compiler": "shell",
-            "jit_options": {"flags": ["-O2"], "directory": _jit_dir() + os.sep},
-        }
-        try:
-            x = ca.SX.sym("x")
-            with _in_jit_dir():
-                ca.Function("probe", [x], [x * x], opts)(1.0)
-            _JIT = opts
-        except Exception:  # no compiler: fall back to the VM
-            _JIT = {}
-    return dict(_JIT)
-
-
 _NLP_CACHE: dict[tuple, _NLP] = {}
 
 
@@ -574,7 +493,7 @@ class _NLP:
         self.lbx = lo.ravel()
         self.ubx = hi.ravel()
         self.method = method
-        jit = _jit_options()
+        jit = jit_options()
         if method == "ipopt":
             opts = {
                 "ipopt.print_level": 0,
@@ -592,7 +511,7 @@ class _NLP:
                     for k, v in options.items()
                 }
             )
-            with _in_jit_dir():
+            with in_jit_dir():
                 self.solver = ca.nlpsol("placement", "ipopt", nlp, opts)
         else:
             opts = {
@@ -612,7 +531,7 @@ class _NLP:
             }
             opts.update(jit)
             opts.update(options)
-            with _in_jit_dir():
+            with in_jit_dir():
                 self.solver = ca.nlpsol("placement", "sqpmethod", nlp, opts)
 
     def solve(self, x0: np.ndarray, smoothing: float) -> tuple[np.ndarray, Status, str, int]:
@@ -632,7 +551,7 @@ class _NLP:
         if not np.all(np.isfinite(x)):
             return x0, Status.SOLVER_ERROR, f"{self.method}: non-finite iterate", 0
         it = int(stats.get("iter_count", 0) or 0)
-        return x, _map_status(self.method, stats), str(stats.get("return_status", "")), it
+        return x, from_nlpsol(self.method, stats), str(stats.get("return_status", "")), it
 
 
 # ---------------------------------------------------------------- baselines
