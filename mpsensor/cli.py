@@ -91,7 +91,35 @@ def _cmd_coverage(args: argparse.Namespace) -> int:
     return 0
 
 
+_BOUNDS_FLAGS = {
+    "side": "--L",
+    "radius": "--r",
+    "k": "--k",
+    "n_targets": "--M",
+    "n_sensors": "--N",
+    "v_target_min": "--vt-min",
+    "v_target_mean": "--vt-mean",
+    "v_pursuer_mean": "--vp-mean",
+    "v_pursuer_max": "--vp-max",
+}
+
+
 def _cmd_bounds(args: argparse.Namespace) -> int:
+    try:
+        return _bounds(args)
+    except ValueError as exc:  # name the command-line flags, not the arguments
+        text = str(exc)
+        for name, flag in _BOUNDS_FLAGS.items():
+            text = text.replace(f"{name}:", f"{flag}:").replace(f"({name} ", f"({flag} ")
+            text = (
+                text.replace(f"be > {name} ", f"be > {flag} ")
+                .replace(f"be >= {name} ", f"be >= {flag} ")
+                .replace(f"be <= {name} ", f"be <= {flag} ")
+            )
+        raise ValueError(text) from None
+
+
+def _bounds(args: argparse.Namespace) -> int:
     from mpsensor import bounds
 
     speeds = (args.vt_min, args.vt_mean, args.vp_mean, args.vp_max)
@@ -434,8 +462,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("scenario", help="scenario file (TOML, see problems/README.md)")
     p.add_argument("--k", type=int, help="required detections (default: the scenario's k)")
-    p.add_argument("--step", type=float, help="boundary step db in metres (default: scenario)")
-    p.add_argument("--limit", action="store_true", help="the db -> 0 limit (quadrature)")
+    step = p.add_mutually_exclusive_group()
+    step.add_argument("--step", type=float, help="boundary step db in metres (default: scenario)")
+    step.add_argument("--limit", action="store_true", help="the db -> 0 limit (quadrature)")
     p.add_argument("--model", choices=("paper", "isotropic"), help="track model")
     p.add_argument("--geometry", choices=("ray", "chord"), help="track geometry")
     p.add_argument(

@@ -1205,7 +1205,10 @@ def intercept_holonomic(
         arc=np.where(solved, 0.0, np.nan),
         path_length=length,
         status=status,
-        exact_root=solved.copy(),
+        # an exact root: the pursuer arrives exactly when the target does (with
+        # a workspace the SOCP may return a later feasible time: it waits)
+        exact_root=solved
+        & (np.nan_to_num(residual, nan=np.inf) <= 1e-6 * (np.hypot(*w.T) + vmax * ts)),
         residual=residual,
         message=message,
     )

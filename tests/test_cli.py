@@ -87,7 +87,7 @@ def test_bounds_bad_speeds_clean_error(capsys):
     args = ["bounds", *BOUNDS[:-4], "--vp-mean", "0.3", "--vp-max", "0.35"]
     assert main(args) == 2
     err = capsys.readouterr().err
-    assert "v_pursuer_max: must be > v_target_mean" in err
+    assert "--vp-max: must be > --vt-mean (0.4)" in err
 
 
 def test_help_lists_subcommands(capsys):

@@ -530,3 +530,16 @@ def test_bad_holonomic_inputs():
         intercept_holonomic([0, 0, 0], 1.0, [1, 1], [0, 0])
     with pytest.raises(ValueError, match="^turn_radius"):
         turn_straight_path([0, 0, 0], -1.0, [1, 1])
+
+
+def test_socp_with_workspace_reports_waiting_as_not_an_exact_root():
+    from mpsensor.intercept import intercept_holonomic
+    from mpsensor.scenario import Workspace
+
+    sol = intercept_holonomic(
+        [0.0, 0.0], 1.0, [-5.0, 5.0], [0.3, 0.0], solver="socp", workspace=Workspace(10.0)
+    )
+    # the target reaches the square's edge first: the pursuer must wait there
+    assert sol.residual > 1.0 and not sol.exact_root
+    free = intercept_holonomic([0.0, 0.0], 1.0, [-5.0, 5.0], [0.3, 0.0])
+    assert free.exact_root and free.residual < 1e-9
