@@ -43,6 +43,7 @@ Solver choice (measured by ``benchmarks/pursuit_mpc.py``, N = 20, dt = 0.1 s)
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Callable
@@ -353,6 +354,8 @@ def trajectory_from_waypoints(
         stationary reference.
     """
     w = check_points("waypoints", waypoints)
+    if len(w) == 0:
+        raise ValueError("waypoints: must have at least one point, got an empty array")
     v_max = check_positive("v_max", v_max)
     omega_max = check_positive("omega_max", omega_max)
     dt = check_positive("dt", dt)
@@ -812,7 +815,13 @@ class UnicycleMPC:
         if weights is None:
             weights = MPCWeights()
         elif isinstance(weights, dict):
-            weights = MPCWeights(**weights)
+            try:
+                weights = MPCWeights(**weights)
+            except TypeError:
+                allowed = ", ".join(f.name for f in dataclasses.fields(MPCWeights))
+                raise ValueError(
+                    f"weights: keys must be among {allowed}, got {sorted(weights)}"
+                ) from None
         elif not isinstance(weights, MPCWeights):
             raise ValueError(f"weights: must be MPCWeights, a dict or None, got {weights!r}")
         self.weights = weights

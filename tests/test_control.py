@@ -469,3 +469,15 @@ def test_control_stays_below_the_planning_layers():
         "if m in sys.modules]; assert not bad, bad"
     )
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_misuse_names_the_argument():
+    import pytest as _pytest
+
+    from mpsensor.control import UnicycleMPC as _MPC
+    from mpsensor.control import trajectory_from_waypoints as _traj
+
+    with _pytest.raises(ValueError, match="waypoints: must have at least one point"):
+        _traj(np.zeros((0, 2)), 1.0, 1.0, dt=0.1)
+    with _pytest.raises(ValueError, match="weights: keys must be among"):
+        _MPC(1.0, 2.0, weights={"pos": 1.0})
