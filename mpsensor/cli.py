@@ -7,6 +7,8 @@ Subcommands::
     mpsensor place SCENARIO.toml      optimal initial placement (eq. 3.2)
     mpsensor decompose SCENARIO.toml  cells and connectivity graph (sec. 3.2)
     mpsensor run SCENARIO.toml        the detection-pursuit game (sec. 5, Algorithm 1)
+    mpsensor sweep SPEC.toml          many random games (JSON Lines records), local or Dask
+    mpsensor report RESULTS.jsonl     tables and figures of a sweep (Theorem 4.1 benchmark)
 
 Bad input (a scenario file that does not validate, an impossible parameter)
 prints a clean message to stderr and exits with status 2; no traceback.
@@ -424,6 +426,74 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from mpsensor.sweep import load_sweep_spec, run_sweep
+
+    spec = load_sweep_spec(args.spec)
+    executor = None
+    client = None
+    if args.scheduler == "local-dask":
+        executor = "dask"
+    elif args.scheduler:
+        import distributed
+
+        client = distributed.Client(args.scheduler)
+        executor = client
+    t0 = time.perf_counter()
+    try:
+        records = run_sweep(
+            spec,
+            executor=executor,
+            out=args.out,
+            resume=not args.no_resume,
+            workers=args.workers,
+            progress=not args.quiet,
+        )
+    finally:
+        if client is not None:
+            client.close()
+    elapsed = time.perf_counter() - t0
+    errors = sum(r["error"] is not None for r in records)
+    done = sum(bool(r["terminated"]) for r in records)
+    print(f"sweep     {spec.name or args.spec}: {len(records)} games ({spec.n_games} in the grid)")
+    print(f"ended     {done} terminated, {errors} errors")
+    print(f"time      {elapsed:.1f} s")
+    print(f"records   {args.out}")
+    return 0
+
+
+def _cmd_report(args: argparse.Namespace) -> int:
+    from mpsensor.sweep import report
+
+    res = report(args.results, args.out)
+    a = res["answers"]
+
+    def f(x):
+        return "-" if x is None else f"{x:.3f}"
+
+    rows = [
+        ("games", f"{a['games']} ({a['errors']} errors)"),
+        (
+            "N >= N_min terminated",
+            f"{f(a['fraction_terminated_n_ge_n_min'])} "
+            f"({a['terminated_n_ge_n_min']}/{a['games_n_ge_n_min']})",
+        ),
+        (
+            "N < N_min not terminated",
+            f"{f(a['fraction_not_terminated_n_lt_n_min'])} "
+            f"({a['not_terminated_n_lt_n_min']}/{a['games_n_lt_n_min']})",
+        ),
+        ("max t_f/T_u corrected", f(a["max_t_f_over_t_u_corrected"])),
+        ("max t_f/T_u printed", f(a["max_t_f_over_t_u_printed"])),
+    ]
+    width = max(len(x) for x, _ in rows)
+    for x, y in rows:
+        print(f"{x:<{width}}  {y}")
+    for path in res["files"]:
+        print(f"wrote {path}")
+    return 0
+
+
 class _CommandListFormatter(argparse.HelpFormatter):
     """Help formatter that keeps each subcommand and its help on one line.
 
@@ -567,6 +637,39 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-figures", action="store_true", help="do not write the PNG figures")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_run)
+
+    p = sub.add_parser(
+        "sweep",
+        help="play a grid of random games, one JSON Lines record each",
+        description=(
+            "Play every game of a sweep spec (problems/README.md, 'Sweep spec files') on a "
+            "local process pool or a Dask cluster; resumes an interrupted run."
+        ),
+        epilog=(
+            "example: mpsensor sweep problems/sweeps/smoke.toml --out runs/smoke.jsonl --workers 2"
+        ),
+    )
+    p.add_argument("spec", help="sweep spec file (TOML)")
+    p.add_argument("--out", required=True, metavar="PATH", help="JSON Lines output")
+    p.add_argument("--workers", type=int, help="worker processes (default: CPU count)")
+    p.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="Dask scheduler address, or 'local-dask' for a LocalCluster (default: local pool)",
+    )
+    p.add_argument("--no-resume", action="store_true", help="start a new file")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_sweep)
+
+    p = sub.add_parser(
+        "report",
+        help="tables and figures of a sweep (N_min, T_u, T_l)",
+        description="Write report.md, report.json and PNG figures of a sweep's records.",
+        epilog="example: mpsensor report runs/smoke.jsonl --out runs/smoke-report",
+    )
+    p.add_argument("results", help="JSON Lines records of mpsensor sweep")
+    p.add_argument("--out", required=True, metavar="DIR", help="output directory")
+    p.set_defaults(func=_cmd_report)
     return parser
 
 
