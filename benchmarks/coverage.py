@@ -41,6 +41,7 @@ from typing import Any
 
 import numpy as np
 import scipy
+from _bench import fmt_factor, timed  # noqa: E402
 
 import mpsensor
 from mpsensor.coverage import (
@@ -83,45 +84,10 @@ TARGETS: dict[str, dict[str, Any]] = {
 # --------------------------------------------------------------------------
 
 
-def _stats(times: list[float]) -> dict[str, Any]:
-    a = np.asarray(times, dtype=float)
-    q1, med, q3 = np.percentile(a, [25.0, 50.0, 75.0])
-    return {
-        "median_s": float(med),
-        "min_s": float(a.min()),
-        "max_s": float(a.max()),
-        "q1_s": float(q1),
-        "q3_s": float(q3),
-        "iqr_s": float(q3 - q1),
-        "repeats": int(a.size),
-        "times_s": a.tolist(),
-    }
-
-
-def timed(fn: Callable[[], Any], repeats: int) -> tuple[Any, dict[str, Any]]:
-    """One warm-up call, then ``repeats`` timed calls; (warm-up result, stats)."""
-    result = fn()
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return result, _stats(times)
-
-
 def fmt_time(seconds: float) -> str:
     if seconds >= 1.0:
         return f"{seconds:.4g} s"
     return f"{seconds * 1e3:.4g} ms"
-
-
-def fmt_factor(f: float, over: bool) -> str:
-    """Format a factor so that a value > 1 never prints as 1 (or below)."""
-    for digits in range(2, 8):
-        s = f"{f:.{digits}f}" if f < 10 else f"{f:.{max(0, digits - 2)}f}"
-        if not over or float(s) > 1.0:
-            return s
-    return repr(f)
 
 
 def verdict(key: str, measured: float) -> dict[str, Any]:

@@ -47,6 +47,7 @@ from typing import Any
 
 import numpy as np
 import scipy
+from _bench import fmt_factor  # noqa: E402
 from matplotlib.figure import Figure
 
 import mpsensor
@@ -99,15 +100,6 @@ def fmt_time(seconds: float | None) -> str:
     if seconds >= 1.0:
         return f"{seconds:.4g} s"
     return f"{seconds * 1e3:.4g} ms"
-
-
-def fmt_factor(f: float, over: bool) -> str:
-    """Format a factor so that a value > 1 never prints as 1 (or below)."""
-    for digits in range(2, 8):
-        s = f"{f:.{digits}f}" if f < 10 else f"{f:.{max(0, digits - 2)}f}"
-        if not over or float(s) > 1.0:
-            return s
-    return repr(f)
 
 
 def fmt_measured(key: str, value: float) -> str:

@@ -33,12 +33,12 @@ import shlex
 import sys
 import time
 from collections import Counter
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import scipy
+from _bench import timed  # noqa: E402
 
 import mpsensor
 from mpsensor.intercept import intercept, intercept_holonomic
@@ -66,30 +66,6 @@ def random_problems(n: int, seed: int, fast_fraction: float = 0.1):
     ang = rng.uniform(-np.pi, np.pi, n)
     vel = np.column_stack([speed * np.cos(ang), speed * np.sin(ang)])
     return pose, v_max, omega, tau0, vel
-
-
-def _stats(times: list[float]) -> dict[str, Any]:
-    a = np.asarray(times, dtype=float)
-    q1, med, q3 = np.percentile(a, [25.0, 50.0, 75.0])
-    return {
-        "median_s": float(med),
-        "min_s": float(a.min()),
-        "max_s": float(a.max()),
-        "iqr_s": float(q3 - q1),
-        "repeats": int(a.size),
-        "times_s": a.tolist(),
-    }
-
-
-def timed(fn: Callable[[], Any], repeats: int) -> tuple[Any, dict[str, Any]]:
-    """One warm-up call, then ``repeats`` timed calls; (warm-up result, stats)."""
-    result = fn()
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return result, _stats(times)
 
 
 def fmt_factor(f: float, over: bool) -> str:

@@ -58,6 +58,7 @@ from typing import Any
 
 import casadi as ca
 import numpy as np
+from _bench import fmt_factor  # noqa: E402
 
 import mpsensor
 from mpsensor.control import (
@@ -95,15 +96,6 @@ def fmt_time(seconds: float) -> str:
     if seconds >= 1.0:
         return f"{seconds:.4g} s"
     return f"{seconds * 1e3:.3g} ms"
-
-
-def fmt_factor(f: float, over: bool) -> str:
-    """Format a factor so that a value > 1 never prints as 1 (or below)."""
-    for digits in range(2, 8):
-        s = f"{f:.{digits}f}" if f < 10 else f"{f:.{max(0, digits - 2)}f}"
-        if not over or float(s) > 1.0:
-            return s
-    return repr(f)
 
 
 def verdict(measured: float, target: float) -> dict[str, Any]:
