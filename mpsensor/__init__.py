@@ -14,6 +14,16 @@ from typing import Any
 __version__ = "0.1.0"
 
 _LAZY = {
+    # the main verbs
+    "simulate": "mpsensor.sim",
+    "solve_placement": "mpsensor.placement",
+    "intercept": "mpsensor.intercept",
+    "decompose": "mpsensor.decomposition",
+    "plan_detection": "mpsensor.channel",
+    "fit_track": "mpsensor.tracks",
+    # records and helpers
+    "GameConfig": "mpsensor.scenario",
+    "CoverageSettings": "mpsensor.scenario",
     "track_coverage": "mpsensor.coverage",
     "track_coverage_montecarlo": "mpsensor.coverage",
     "coverage_gain": "mpsensor.coverage",
@@ -33,6 +43,7 @@ _LAZY = {
     "Status": "mpsensor.status",
     "ScenarioError": "mpsensor.errors",
     "MpsensorError": "mpsensor.errors",
+    "InvalidArgumentError": "mpsensor.errors",
 }
 
 __all__ = ["__version__", *_LAZY]

@@ -41,7 +41,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from mpsensor._checks import check_choice, check_int, check_positive
+from mpsensor._validation import check_choice, check_int, check_positive
 
 __all__ = [
     "TimeBound",

@@ -40,7 +40,7 @@ import networkx as nx
 import numpy as np
 import shapely
 
-from mpsensor._checks import check_int, check_points, check_positive
+from mpsensor._validation import check_int, check_points, check_positive
 from mpsensor.coverage import coverage_gain, track_coverage
 from mpsensor.decomposition import CellDecomposition
 from mpsensor.status import Status

@@ -54,7 +54,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from mpsensor._casadi import in_jit_dir, jit_options
-from mpsensor._checks import check_choice, check_int, check_points, check_positive, check_real
+from mpsensor._validation import check_choice, check_int, check_points, check_positive, check_real
 from mpsensor.status import Status, from_nlpsol
 
 __all__ = [

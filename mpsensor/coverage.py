@@ -60,7 +60,7 @@ from typing import Literal, NamedTuple
 import numpy as np
 from scipy import integrate
 
-from mpsensor._checks import (
+from mpsensor._validation import (
     check_choice,
     check_int,
     check_points,

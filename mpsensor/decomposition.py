@@ -42,7 +42,7 @@ import numpy as np
 import shapely
 from shapely.geometry import Polygon, box
 
-from mpsensor._checks import check_int, check_points, check_positive
+from mpsensor._validation import check_int, check_points, check_positive
 from mpsensor.geometry import c_obstacle
 from mpsensor.scenario import Platform, Workspace
 

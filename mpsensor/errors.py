@@ -2,14 +2,20 @@
 
 Only misuse raises: a routine solver failure is reported through
 :class:`mpsensor.status.Status` in a result record, never as an exception.
+
+Every argument error raised by the package is an
+:class:`InvalidArgumentError` (a :class:`ValueError`), whose message reads
+``"name: rule, got value"``; :class:`ScenarioError` is the one that lists
+every problem of a scenario (or of one of its records) at once.
 """
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import Any
 
-__all__ = ["MpsensorError", "Problem", "ScenarioError"]
+__all__ = ["InvalidArgumentError", "MpsensorError", "Problem", "ScenarioError"]
 
 
 class MpsensorError(Exception):
@@ -23,10 +29,10 @@ class Problem:
     Attributes
     ----------
     path : str
-        Key path in the scenario, e.g. ``"sensors[2].radius"`` (empty for the
-        whole document).
+        Argument name or key path, e.g. ``"radius"`` or
+        ``"sensors[2].radius"`` (empty for the whole document).
     value : Any
-        The offending value (``None`` when the key is missing).
+        The offending value (:data:`MISSING` when the key is missing).
     rule : str
         The rule, phrased so that ``f"{path}: {rule}, got {value!r}"`` reads
         as a sentence, e.g. ``"must be > 0"``.
@@ -50,9 +56,9 @@ class Problem:
 
     def __str__(self) -> str:
         where = self.path or "<scenario>"
-        if self.value is _MISSING:
+        if self.value is MISSING:
             return f"{where}: {self.rule}"
-        return f"{where}: {self.rule}, got {self.value!r}"
+        return f"{where}: {self.rule}, got {_short_repr(self.value)}"
 
 
 class _Missing:
@@ -60,27 +66,71 @@ class _Missing:
         return "<missing>"
 
 
-#: Sentinel used as :attr:`Problem.value` for a missing key.
-_MISSING: Any = _Missing()
+#: Sentinel used as :attr:`Problem.value` for a missing key or value.
+MISSING: Any = _Missing()
+_MISSING = MISSING  # the name of earlier versions
+
+_REPR_LIMIT = 200  # characters of a value shown in a message
 
 
-class ScenarioError(MpsensorError, ValueError):
-    """Invalid scenario data; lists every problem found, one per line.
+def _short_repr(value: Any) -> str:
+    """``repr(value)``, cut to about 200 characters (a message stays one line)."""
+    try:
+        text = repr(value)
+    except Exception:  # a value whose repr fails still gets a message
+        text = f"<{type(value).__name__}>"
+    if len(text) > _REPR_LIMIT:
+        text = text[: _REPR_LIMIT - 20] + f"... ({len(text)} characters)"
+    return text
+
+
+class InvalidArgumentError(MpsensorError, ValueError):
+    """An argument (or a field of a record) breaks a rule.
+
+    The message is ``"name: rule, got value"``, one such sentence per
+    problem (joined by ``"; "``); :attr:`problems` keeps them as records and
+    :attr:`argument` names the first offending argument.
 
     Parameters
     ----------
-    problems : list of Problem
-        All problems found (never empty).
+    problems : Problem or iterable of Problem
+        Never empty.
     """
 
-    def __init__(self, problems: list[Problem] | Problem):
+    def __init__(self, problems: Problem | Iterable[Problem]):
         if isinstance(problems, Problem):
             problems = [problems]
         self.problems: list[Problem] = list(problems)
+        if not self.problems:
+            raise ValueError("InvalidArgumentError needs at least one problem")
+        super().__init__(self._text())
+
+    def _text(self) -> str:
+        return "; ".join(str(p) for p in self.problems)
+
+    @property
+    def argument(self) -> str:
+        """Name (key path) of the first offending argument."""
+        return self.problems[0].path
+
+    def prefixed(self, prefix: str) -> InvalidArgumentError:
+        """A new error of the same class whose problem paths start with ``prefix``."""
+        return type(self)([p.prefixed(prefix) for p in self.problems])
+
+
+class ScenarioError(InvalidArgumentError):
+    """Invalid scenario data; lists every problem found, one per line.
+
+    Raised by the records of :mod:`mpsensor.scenario` and by the loaders of
+    :mod:`mpsensor.io`, with key paths relative to the object checked.
+
+    Parameters
+    ----------
+    problems : Problem or iterable of Problem
+        All problems found (never empty).
+    """
+
+    def _text(self) -> str:
         n = len(self.problems)
         head = f"{n} problem{'s' if n != 1 else ''} in scenario:"
-        super().__init__("\n".join([head, *(f"  {p}" for p in self.problems)]))
-
-    def prefixed(self, prefix: str) -> ScenarioError:
-        """Return a new error whose problem paths start with ``prefix``."""
-        return ScenarioError([p.prefixed(prefix) for p in self.problems])
+        return "\n".join([head, *(f"  {p}" for p in self.problems)])

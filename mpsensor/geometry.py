@@ -4,6 +4,13 @@ Used by :mod:`mpsensor.scenario` to validate obstacles and platforms, and by
 the numerical modules to turn vertex arrays into shapely geometry.  Polygons
 are given as ``(n, 2)`` vertex arrays without the closing vertex repeated;
 counter-clockwise (CCW) orientation has positive signed area.
+
+The square workspace :math:`S = [0, L]^2` is written once, here: its sides in
+one order (:data:`SQUARE_SIDES`: left, bottom, right, top, the order of the
+coverage integral's frames :math:`F_S` and :math:`F'_S`), their inward
+normals and headings, the distance along a ray to the boundary
+(:func:`ray_exit`) and the clipping of a line to the square
+(:func:`clip_line`).
 """
 
 from __future__ import annotations
@@ -18,7 +25,13 @@ from shapely.geometry import LinearRing, MultiPoint, Polygon
 from mpsensor.errors import Problem, ScenarioError
 
 __all__ = [
+    "INWARD_HEADINGS",
+    "INWARD_NORMALS",
+    "SQUARE_SIDES",
     "as_points",
+    "clip_line",
+    "ray_exit",
+    "side_distances",
     "c_obstacle",
     "convex_polygon_problems",
     "halfplanes",
@@ -253,3 +266,115 @@ def halfplanes(vertices: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.flo
     n = np.column_stack([e[:, 1], -e[:, 0]])
     n /= np.linalg.norm(n, axis=1, keepdims=True)
     return n, np.einsum("ij,ij->i", n, v)
+
+
+# --------------------------------------------------------------------------
+# the square workspace S = [0, L]^2
+
+#: The sides of the square, in the one order used everywhere.
+SQUARE_SIDES: tuple[str, ...] = ("left", "bottom", "right", "top")
+#: Inward unit normals of :data:`SQUARE_SIDES`, shape (4, 2).
+INWARD_NORMALS: NDArray[np.float64] = np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0], [0.0, -1.0]])
+INWARD_NORMALS.setflags(write=False)
+#: Headings (rad) of the inward normals of :data:`SQUARE_SIDES`.
+INWARD_HEADINGS: tuple[float, ...] = (0.0, 0.5 * math.pi, math.pi, -0.5 * math.pi)
+
+
+def side_distances(points: ArrayLike, side: float) -> NDArray[np.float64]:
+    """Signed distances of points to the four side lines of ``[0, side]^2``.
+
+    Parameters
+    ----------
+    points : array_like, shape (..., 2)
+    side : float
+        ``L``, metres.
+
+    Returns
+    -------
+    ndarray, shape (..., 4)
+        ``(x, y, L - x, L - y)``, in the order of :data:`SQUARE_SIDES`;
+        all >= 0 for a point of S.
+    """
+    p = np.asarray(points, dtype=float)
+    return np.stack([p[..., 0], p[..., 1], side - p[..., 0], side - p[..., 1]], axis=-1)
+
+
+def ray_exit(points: ArrayLike, directions: ArrayLike, side: float) -> NDArray[np.float64]:
+    """Parameter ``s >= 0`` at which ``point + s * direction`` leaves ``[0, side]^2``.
+
+    Vectorised.  With a unit direction ``s`` is a distance (m); with a
+    velocity it is a time (s).  A zero direction never leaves (``inf``); a
+    point already outside on the way out gives 0.
+
+    Parameters
+    ----------
+    points : array_like, shape (..., 2)
+    directions : array_like, shape (..., 2)
+        Broadcast against ``points``.
+    side : float
+
+    Returns
+    -------
+    ndarray, shape (...)
+
+    Examples
+    --------
+    >>> float(ray_exit([2.0, 5.0], [1.0, 0.0], 10.0))
+    8.0
+    """
+    p = np.asarray(points, dtype=float)
+    d = np.asarray(directions, dtype=float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = np.where(
+            d > 0,
+            (side - p) / np.where(d > 0, d, 1.0),
+            np.where(d < 0, -p / np.where(d < 0, d, 1.0), np.inf),
+        )
+    return np.maximum(np.min(s, axis=-1), 0.0)
+
+
+def clip_line(
+    point: ArrayLike, direction: ArrayLike, side: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64], float, float] | None:
+    """Liang-Barsky clipping of the line ``point + s * direction`` to ``[0, side]^2``.
+
+    Parameters
+    ----------
+    point, direction : array_like, shape (2,)
+    side : float
+
+    Returns
+    -------
+    (entry, exit, s_in, s_out) or None
+        The entry and exit points (``s`` increasing), each snapped exactly
+        onto the side that bounds it, and their parameters; ``None`` if the
+        line misses the square.
+
+    Examples
+    --------
+    >>> entry, exit, s_in, s_out = clip_line([-1.0, 5.0], [1.0, 0.0], 10.0)
+    >>> entry.tolist(), exit.tolist(), s_in, s_out
+    ([0.0, 5.0], [10.0, 5.0], 1.0, 11.0)
+    """
+    p0 = np.asarray(point, dtype=float)
+    d = np.asarray(direction, dtype=float)
+    p = np.array([-d[0], d[0], -d[1], d[1]])
+    q = np.array([p0[0], side - p0[0], p0[1], side - p0[1]])
+    if np.any((p == 0) & (q < 0)):
+        return None
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r = q / p
+    lower = np.where(p < 0, r, -np.inf)
+    upper = np.where(p > 0, r, np.inf)
+    i_lo, i_hi = int(np.argmax(lower)), int(np.argmin(upper))
+    s_lo, s_hi = float(lower[i_lo]), float(upper[i_hi])
+    if s_lo > s_hi or not (math.isfinite(s_lo) and math.isfinite(s_hi)):
+        return None
+    # constraint j bounds x (j = 0, 1) or y (j = 2, 3) at 0 or side
+    wall = np.array([0.0, side, 0.0, side])
+    ends = []
+    for s, j in ((s_lo, i_lo), (s_hi, i_hi)):
+        e = np.clip(p0 + s * d, 0.0, side)
+        e[j // 2] = wall[j]
+        ends.append(e)
+    return ends[0], ends[1], s_lo, s_hi

@@ -102,7 +102,7 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from mpsensor._checks import check_choice, check_positive
+from mpsensor._validation import check_choice, check_positive
 from mpsensor.scenario import Workspace
 from mpsensor.status import Status
 

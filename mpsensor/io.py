@@ -28,23 +28,22 @@ from typing import Any
 
 import numpy as np
 
-from mpsensor.errors import _MISSING, Problem, ScenarioError
+from mpsensor._validation import Checker
+from mpsensor.errors import MISSING, InvalidArgumentError, Problem, ScenarioError
 from mpsensor.scenario import (
     GAME_KEYS,
     CoverageSettings,
-    GameSettings,
+    GameConfig,
     Obstacle,
     Platform,
     Scenario,
     Sensor,
     Target,
     Workspace,
-    _check_counts,
-    _Checker,
-    _with_default_names,
     scenario_problems,
     workspace_problems,
 )
+from mpsensor.scenario.checks import check_counts, with_default_names
 
 __all__ = [
     "SCHEMA_VERSION",
@@ -100,7 +99,7 @@ class _Parser:
     """Walks a TOML document, collecting problems in ``self.chk``."""
 
     def __init__(self) -> None:
-        self.chk = _Checker()
+        self.chk = Checker()
 
     # -- structure ---------------------------------------------------------
 
@@ -130,7 +129,7 @@ class _Parser:
                 self.chk.add(_join(path, str(key)), value, rule)
         missing = [key for key in required if key not in table]
         for key in missing:
-            self.chk.add(_join(path, key), _MISSING, "required key is missing")
+            self.chk.add(_join(path, key), MISSING, "required key is missing")
         return missing
 
     def build(
@@ -149,7 +148,7 @@ class _Parser:
         kwargs.update(overrides)
         try:
             obj = cls(**kwargs)
-        except ScenarioError as exc:
+        except InvalidArgumentError as exc:
             self.chk.extend(exc.problems, path)
             return None
         return None if missing else obj
@@ -164,13 +163,13 @@ class _Parser:
             return None
         return self.build("coverage", CoverageSettings, table, _COVERAGE_KEYS, ())
 
-    def game(self, data: Mapping[str, Any]) -> GameSettings | None:
+    def game(self, data: Mapping[str, Any]) -> GameConfig | None:
         if "game" not in data:
-            return GameSettings()
+            return GameConfig()
         table = self.table("game", data["game"])
         if table is None:
             return None
-        return self.build("game", GameSettings, table, GAME_KEYS, ())
+        return self.build("game", GameConfig, table, GAME_KEYS, ())
 
     def workspace(
         self, data: Mapping[str, Any]
@@ -296,7 +295,7 @@ def parse_scenario(data: Mapping[str, Any], *, source: str = "") -> Scenario:
         if version is not None and version != SCHEMA_VERSION:
             rule = f"must be {SCHEMA_VERSION} (the schema version this mpsensor reads)"
             chk.add("schema_version", version, rule)
-    k, k_partial = _check_counts(chk, data.get("k", _MISSING), data.get("k_partial"))
+    k, k_partial = check_counts(chk, data.get("k", MISSING), data.get("k_partial"))
     name = chk.string("name", data["name"]) if "name" in data else ""
     description = chk.string("description", data["description"]) if "description" in data else ""
     coverage = p.coverage(data)
@@ -323,8 +322,8 @@ def parse_scenario(data: Mapping[str, Any], *, source: str = "") -> Scenario:
         except ScenarioError as exc:
             raise _with_source(exc, source) from None
 
-    sensors = _with_default_names(sensors, "sensor")
-    targets = _with_default_names(targets, "target")
+    sensors = with_default_names(sensors, "sensor")
+    targets = with_default_names(targets, "target")
     chk.extend(scenario_problems(side, obstacles, sensors, targets, coverage))
     raise _with_source(ScenarioError(chk.problems), source)
 
@@ -353,16 +352,16 @@ def load_scenario(path: str | os.PathLike[str]) -> Scenario:
             data = tomllib.load(f)
     except FileNotFoundError:
         rule = f"cannot read scenario file {str(p)!r}: no such file"
-        raise ScenarioError(Problem("", _MISSING, rule)) from None
+        raise ScenarioError(Problem("", MISSING, rule)) from None
     except OSError as exc:
         rule = f"cannot read scenario file {str(p)!r}: {exc.strerror or exc}"
-        raise ScenarioError(Problem("", _MISSING, rule)) from None
+        raise ScenarioError(Problem("", MISSING, rule)) from None
     except tomllib.TOMLDecodeError as exc:
         rule = f"cannot parse TOML file {str(p)!r}: {exc}"
-        raise ScenarioError(Problem("", _MISSING, rule)) from None
+        raise ScenarioError(Problem("", MISSING, rule)) from None
     except UnicodeDecodeError as exc:
         rule = f"cannot parse TOML file {str(p)!r}: not valid UTF-8 ({exc.reason})"
-        raise ScenarioError(Problem("", _MISSING, rule)) from None
+        raise ScenarioError(Problem("", MISSING, rule)) from None
     return parse_scenario(data, source=str(p))
 
 

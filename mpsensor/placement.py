@@ -66,7 +66,7 @@ from scipy import optimize
 from scipy.spatial import cKDTree
 
 from mpsensor._casadi import in_jit_dir, jit_options
-from mpsensor._checks import check_choice, check_int, check_positive, check_radii
+from mpsensor._validation import check_choice, check_int, check_positive, check_radii
 from mpsensor.bounds import boundary_configuration, total_coverage_count
 from mpsensor.coverage import (
     GEOMETRIES,

@@ -100,7 +100,7 @@ from mpsensor.decomposition import CellDecomposition, decompose
 from mpsensor.errors import ScenarioError
 from mpsensor.io import write_json
 from mpsensor.placement import PlacementProblem, solve_placement
-from mpsensor.scenario import GAME_KEYS, Platform, Scenario, game_problems
+from mpsensor.scenario import GameConfig, Platform, Scenario
 from mpsensor.tracks import Detection, TrackEstimate, distinct_times, fit_track
 
 __all__ = [
@@ -161,84 +161,6 @@ class TargetMode(StrEnum):
 
 # --------------------------------------------------------------------------
 # configuration
-
-
-@dataclass(frozen=True)
-class GameConfig:
-    """Settings of one game.  Validated at construction.
-
-    Parameters
-    ----------
-    dt : float
-        Time step, s (> 0, <= ``t_max``).
-    t_max : float
-        Time limit, s (> 0).  A game still running then ends with
-        ``terminated=False``.
-    capture_radius : float or None
-        Capture threshold :math:`\\varepsilon`, m (> 0); ``None``: ``0.02 L``.
-    capture_timeframe : float
-        :math:`\\Delta_c`, s (>= 0): how long :math:`e < \\varepsilon` must hold.
-    coverage_update_interval : float or None
-        Period of the coverage updates, s (> 0); ``None``: off.
-    p_detect : float
-        Probability ``0 < p <= 1`` that an entry into a disk is detected.
-    false_alarm_rate : float
-        False detections per sensor per second (>= 0).
-    measurement_noise : float
-        Standard deviation of the Gaussian noise on each coordinate of a
-        detection, m (>= 0).
-    placement : str or None
-        ``None``: the scenario's positions; otherwise a method of
-        :func:`mpsensor.placement.solve_placement`, run with ``k = k_partial``
-        before the game.
-    replan_interval : float
-        Period of the pursuers' re-planning, s (> 0).
-    seed : int
-        Seed of every random draw of the game (>= 0).
-
-    Raises
-    ------
-    ValueError
-        ``"field: rule, got value"`` for every bad field (joined by ``"; "``).
-    """
-
-    dt: float = 0.05
-    t_max: float = 60.0
-    capture_radius: float | None = None
-    capture_timeframe: float = 0.1
-    coverage_update_interval: float | None = None
-    p_detect: float = 1.0
-    false_alarm_rate: float = 0.0
-    measurement_noise: float = 0.0
-    placement: str | None = None
-    replan_interval: float = 0.5
-    seed: int = 0
-
-    def __post_init__(self) -> None:
-        values = {key: getattr(self, key) for key in GAME_KEYS}
-        problems, out = game_problems(values)
-        optional = ("capture_radius", "coverage_update_interval", "placement")
-        messages = [str(p) for p in problems]
-        for key in GAME_KEYS:
-            if key not in optional and values[key] is None:
-                messages.append(f"{key}: must not be None, got None")
-        if messages:
-            raise ValueError("; ".join(messages))
-        for key, value in out.items():
-            object.__setattr__(self, key, value)
-
-    @classmethod
-    def from_scenario(cls, scenario: Scenario, **overrides: Any) -> GameConfig:
-        """The configuration of a scenario's optional ``[game]`` table.
-
-        Keys missing from the table take the defaults above; ``overrides``
-        (field values) win over both.
-        """
-        return cls(**{**scenario.game.given(), **overrides})
-
-    def resolved_capture_radius(self, side: float) -> float:
-        """:attr:`capture_radius`, or ``0.02 * side`` when it is None."""
-        return 0.02 * side if self.capture_radius is None else float(self.capture_radius)
 
 
 # --------------------------------------------------------------------------

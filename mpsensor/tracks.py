@@ -56,7 +56,7 @@ from typing import Any, Literal
 import cvxpy as cp
 import numpy as np
 
-from mpsensor._checks import check_choice, check_int, check_points, check_positive
+from mpsensor._validation import check_choice, check_int, check_points, check_positive
 from mpsensor.status import SolverStats, Status
 
 __all__ = [

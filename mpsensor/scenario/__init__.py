@@ -1,0 +1,56 @@
+"""Validated, immutable description of a game scenario (layer 1).
+
+=======================  ===================================================
+module                   holds
+=======================  ===================================================
+``scenario.records``     :class:`Obstacle`, :class:`Workspace`,
+                         :class:`Platform`, :class:`Sensor`,
+                         :class:`Target`, :class:`Scenario`
+``scenario.settings``    :class:`CoverageSettings`, :class:`GameConfig` and
+                         the vocabularies (:class:`CoverageModel`,
+                         :class:`TrackGeometry`, :class:`PlacementMethod`)
+``scenario.checks``      the cross-object checks (:func:`scenario_problems`)
+=======================  ===================================================
+
+Every name is importable from ``mpsensor.scenario`` itself.
+"""
+
+from mpsensor.scenario.checks import scenario_problems, workspace_problems
+from mpsensor.scenario.records import Obstacle, Platform, Scenario, Sensor, Target, Workspace
+from mpsensor.scenario.settings import (
+    GAME_KEYS,
+    GEOMETRIES,
+    MODELS,
+    PLACEMENT_METHODS,
+    CoverageModel,
+    CoverageSettings,
+    GameConfig,
+    GameSettings,
+    PlacementMethod,
+    TrackGeometry,
+    game_problems,
+    resolve_boundary_step,
+)
+
+__all__ = [
+    "GAME_KEYS",
+    "GEOMETRIES",
+    "MODELS",
+    "PLACEMENT_METHODS",
+    "CoverageModel",
+    "CoverageSettings",
+    "GameConfig",
+    "GameSettings",
+    "Obstacle",
+    "PlacementMethod",
+    "Platform",
+    "Scenario",
+    "Sensor",
+    "Target",
+    "TrackGeometry",
+    "Workspace",
+    "game_problems",
+    "resolve_boundary_step",
+    "scenario_problems",
+    "workspace_problems",
+]

@@ -1,0 +1,299 @@
+"""Cross-object checks of a scenario (layer 1).
+
+The records of :mod:`mpsensor.scenario.records` validate themselves; the
+checks that involve several objects (a sensor inside an obstacle, a target
+entry point on the boundary, ...) live here.  They tolerate ``None`` in
+place of parts that failed to validate, so that :mod:`mpsensor.io` can
+report per-object and cross-object problems in one error.
+
+Tolerances (relative to the workspace side ``L``): lengths ``1e-9 * L``,
+areas ``1e-12 * L**2``; polygon checks use ``1e-12 * max(1, bbox size)**2``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any, TypeVar
+
+import numpy as np
+import shapely
+from numpy.typing import NDArray
+from shapely.geometry import Polygon
+
+from mpsensor import geometry
+from mpsensor._validation import Checker, Vertices, is_sequence
+from mpsensor.errors import MISSING, Problem
+from mpsensor.scenario.settings import CoverageSettings, resolve_boundary_step
+
+if TYPE_CHECKING:
+    from mpsensor.scenario.records import Obstacle, Sensor, Target
+
+__all__ = [
+    "LENGTH_RTOL",
+    "check_counts",
+    "coerce_items",
+    "convex_vertices",
+    "scenario_problems",
+    "vertex_array",
+    "with_default_names",
+    "workspace_problems",
+]
+
+LENGTH_RTOL = 1e-9  # lengths, relative to the workspace side
+AREA_RTOL = 1e-12  # areas, relative to the squared workspace side
+_HEADING_TOL = 1e-12  # cos of the angle to the wall for "strictly inward"
+
+
+def _bound(x: float) -> str:
+    return f"{x:g}"
+
+
+def _polygon_tol(arr: NDArray[np.float64]) -> float:
+    size = float(np.max(np.ptp(arr, axis=0))) if len(arr) else 0.0
+    return AREA_RTOL * max(1.0, size) ** 2
+
+
+def convex_vertices(chk: Checker, path: str, verts: Vertices) -> Vertices | None:
+    """Check a convex polygon; return its vertices CCW, or None (problem recorded)."""
+    arr = np.array(verts, dtype=float).reshape(-1, 2)
+    rules = geometry.convex_polygon_problems(arr, tol=_polygon_tol(arr))
+    for rule in rules:
+        chk.add(path, verts, rule)
+    if rules:
+        return None
+    return tuple((float(x), float(y)) for x, y in geometry.orient_ccw(arr))
+
+
+def vertex_array(verts: Vertices) -> NDArray[np.float64]:
+    return np.array(verts, dtype=float).reshape(-1, 2)
+
+
+def workspace_problems(side: float | None, obstacles: Sequence[Obstacle | None]) -> list[Problem]:
+    """Problems of obstacles relative to the workspace and to each other.
+
+    Each obstacle must lie in :math:`S = [0, L]^2` (vertices within
+    ``1e-9 * L`` of it) and no two may overlap (intersection area
+    ``> 1e-12 * L**2``; touching is fine).
+
+    Parameters
+    ----------
+    side : float or None
+        Validated workspace side ``L`` (metres); ``None`` (it failed to
+        validate) skips every check.
+    obstacles : sequence of Obstacle or None
+        Validated obstacles; ``None`` entries (failed to validate) are
+        skipped but keep their index in the paths.
+
+    Returns
+    -------
+    list of Problem
+        Paths relative to the workspace, e.g. ``"obstacles[1].vertices"``.
+    """
+    if side is None:
+        return []
+    problems: list[Problem] = []
+    tol = LENGTH_RTOL * side
+    valid = [(i, o) for i, o in enumerate(obstacles) if o is not None]
+    for i, o in valid:
+        a = o.array
+        if np.any(a < -tol) or np.any(a > side + tol):
+            rule = f"must lie inside the workspace [0, {_bound(side)}]^2"
+            problems.append(Problem(f"obstacles[{i}].vertices", o.vertices, rule))
+    if len(valid) > 1:
+        polys = np.array([o.polygon for _, o in valid], dtype=object)
+        areas = shapely.area(shapely.intersection(polys[:, None], polys[None, :]))
+        for a, (i, _) in enumerate(valid):
+            for b in range(a + 1, len(valid)):
+                if areas[a, b] > AREA_RTOL * side**2:
+                    j, oj = valid[b]
+                    rule = f"must not overlap obstacles[{i}] (intersection area {areas[a, b]:.3g})"
+                    problems.append(Problem(f"obstacles[{j}].vertices", oj.vertices, rule))
+    return problems
+
+
+_T = TypeVar("_T")
+
+
+def coerce_items(chk: Checker, path: str, value: Any, cls: type[_T]) -> list[_T | None] | None:
+    """The items of a sequence of ``cls`` (``None`` for each wrong item, recorded)."""
+    if not is_sequence(value):
+        chk.add(path, value, f"must be a sequence of {cls.__name__}")
+        return None
+    out: list[_T | None] = []
+    for i, item in enumerate(value):
+        if isinstance(item, cls):
+            out.append(item)
+        else:
+            chk.add(f"{path}[{i}]", item, f"must be a {cls.__name__}")
+            out.append(None)
+    return out
+
+
+def with_default_names(items: list[_T | None] | None, stem: str) -> list[_T | None] | None:
+    """Fill in ``f"{stem}{i + 1}"`` for empty names (``None`` entries kept)."""
+    if items is None:
+        return None
+    return [
+        dataclasses.replace(x, name=f"{stem}{i + 1}") if x is not None and not x.name else x
+        for i, x in enumerate(items)
+    ]
+
+
+def check_counts(chk: Checker, k: Any, k_partial: Any) -> tuple[int | None, int | None]:
+    """Validate ``k`` (``MISSING``: already reported) and ``k_partial`` (None: default)."""
+    kk = None if k is MISSING else chk.integer("k", k, ge=1)
+    if k_partial is None:
+        return kk, (None if kk is None else min(2, kk))
+    kp = chk.integer("k_partial", k_partial, ge=1)
+    if kp is not None and kk is not None and kp > kk:
+        chk.add("k_partial", kp, f"must be <= k ({kk})")
+        kp = None
+    return kk, kp
+
+
+def _unique_names(path: str, items: Sequence[Sensor | Target | None]) -> list[Problem]:
+    problems: list[Problem] = []
+    first: dict[str, int] = {}
+    for i, x in enumerate(items):
+        if x is None:
+            continue
+        if x.name in first:
+            rule = f"must be unique (also the name of {path}[{first[x.name]}])"
+            problems.append(Problem(f"{path}[{i}].name", x.name, rule))
+        else:
+            first[x.name] = i
+    return problems
+
+
+def _sensor_problems(
+    side: float, obstacles: Sequence[Obstacle | None], sensors: Sequence[Sensor | None]
+) -> list[Problem]:
+    problems: list[Problem] = []
+    valid = [(i, s) for i, s in enumerate(sensors) if s is not None]
+    if not valid:
+        return problems
+    tol = LENGTH_RTOL * side
+    pos = np.array([s.position for _, s in valid], dtype=float)
+    inside = np.all((pos >= -tol) & (pos <= side + tol), axis=1)
+    obs = [(j, o) for j, o in enumerate(obstacles) if o is not None]
+    polys = np.array([o.polygon for _, o in obs], dtype=object)
+    dist = shapely.distance(shapely.points(pos)[:, None], polys[None, :]) if obs else None
+    for a, (i, s) in enumerate(valid):
+        path = f"sensors[{i}]"
+        if not inside[a]:
+            rule = f"must lie in the workspace [0, {_bound(side)}]^2"
+            problems.append(Problem(f"{path}.position", s.position, rule))
+        if dist is not None:
+            for b, (j, _) in enumerate(obs):
+                if dist[a, b] <= tol:
+                    rule = f"must not lie inside or on workspace.obstacles[{j}]"
+                    problems.append(Problem(f"{path}.position", s.position, rule))
+        if s.platform is not None and obs:
+            placed = Polygon(s.platform.placed(s.position, s.heading))
+            areas = shapely.area(shapely.intersection(placed, polys))
+            for b, (j, _) in enumerate(obs):
+                if areas[b] > AREA_RTOL * side**2:
+                    rule = (
+                        f"must not overlap workspace.obstacles[{j}] when placed at the "
+                        f"sensor's position and heading (intersection area {areas[b]:.3g})"
+                    )
+                    problems.append(Problem(f"{path}.platform", s.platform, rule))
+    return problems
+
+
+def _target_problems(
+    side: float, sensors: Sequence[Sensor | None] | None, targets: Sequence[Target | None]
+) -> list[Problem]:
+    problems: list[Problem] = []
+    valid = [(i, t) for i, t in enumerate(targets) if t is not None]
+    if not valid:
+        return problems
+    tol = LENGTH_RTOL * side
+    e = np.array([t.entry_point for _, t in valid], dtype=float)
+    h = np.array([t.heading for _, t in valid], dtype=float)
+    inside = np.all((e >= -tol) & (e <= side + tol), axis=1)
+    wall_dist = geometry.side_distances(e, side)
+    on = (np.abs(wall_dist) <= tol) & inside[:, None]  # (t, 4): on which sides
+    d = np.stack([np.cos(h), np.sin(h)], axis=1)
+    inward = d @ geometry.INWARD_NORMALS.T > _HEADING_TOL  # (t, 4)
+    fastest = None
+    if sensors and all(s is not None for s in sensors):
+        fastest = max(s.v_max for s in sensors if s is not None)
+    for a, (i, t) in enumerate(valid):
+        path = f"targets[{i}]"
+        if not on[a].any():
+            rule = f"must lie on the boundary of the workspace [0, {_bound(side)}]^2"
+            problems.append(Problem(f"{path}.entry_point", t.entry_point, rule))
+        elif not np.all(inward[a][on[a]]):
+            walls = [w for w, flag in zip(geometry.SQUARE_SIDES, on[a], strict=True) if flag]
+            where = " and ".join(walls) + (" sides" if len(walls) > 1 else " side")
+            rule = f"must point strictly into the workspace (entry point on the {where})"
+            problems.append(Problem(f"{path}.heading", t.heading, rule))
+        if fastest is not None and not t.speed < fastest:
+            rule = (
+                f"must be < the fastest sensor's v_max ({fastest!r}): "
+                "the paper assumes V_p,max > V_tau,max"
+            )
+            problems.append(Problem(f"{path}.speed", t.speed, rule))
+    return problems
+
+
+def scenario_problems(
+    side: float | None,
+    obstacles: Sequence[Obstacle | None],
+    sensors: Sequence[Sensor | None] | None,
+    targets: Sequence[Target | None] | None,
+    coverage: CoverageSettings | None,
+) -> list[Problem]:
+    """Cross-object problems of a scenario.
+
+    Checks: at least one sensor; unique sensor and target names; every
+    sensor centre in the closed square ``S`` and not inside or on an
+    obstacle; a sensor's placed platform does not overlap an obstacle; every
+    target entry point on the boundary of ``S`` with its heading pointing
+    strictly into ``S`` (at a corner, into the open quarter-plane); every
+    target slower than the fastest sensor; the resolved ``boundary_step``
+    divides the side into an integer number of steps.
+
+    Parameters
+    ----------
+    side : float or None
+        Validated workspace side ``L``; ``None`` skips the geometric checks.
+    obstacles : sequence of Obstacle or None
+        Validated obstacles (``None``: failed, skipped).
+    sensors : sequence of Sensor or None, or None
+        Validated sensors, names already defaulted (``None`` entries: failed,
+        skipped; the speed check then is skipped too).  ``None``: skip.
+    targets : sequence of Target or None, or None
+        Validated targets, names already defaulted.  ``None``: skip.
+    coverage : CoverageSettings or None
+        Validated settings (``None``: skip the step check).
+
+    Returns
+    -------
+    list of Problem
+        Paths relative to the scenario, e.g. ``"sensors[2].position"``.
+    """
+    problems: list[Problem] = []
+    if sensors is not None:
+        if len(sensors) == 0:
+            problems.append(Problem("sensors", MISSING, "at least one sensor is required"))
+        problems += _unique_names("sensors", sensors)
+        if side is not None:
+            problems += _sensor_problems(side, obstacles, sensors)
+    if targets is not None:
+        problems += _unique_names("targets", targets)
+        if side is not None:
+            problems += _target_problems(side, sensors, targets)
+    if coverage is not None and side is not None:
+        step = resolve_boundary_step(side, coverage.boundary_step)
+        ratio = side / step
+        n = round(ratio)
+        if n < 1 or abs(ratio - n) > LENGTH_RTOL * ratio:
+            rule = (
+                f"must divide the workspace side ({side!r}) into an integer number of steps "
+                f"(side/boundary_step = {ratio:.6g})"
+            )
+            problems.append(Problem("coverage.boundary_step", step, rule))
+    return problems

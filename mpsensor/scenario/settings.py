@@ -1,0 +1,312 @@
+"""Settings records and the vocabularies of a scenario (layer 1).
+
+Every vocabulary of the scenario schema is one string enum, declared once
+here and used by every module that needs it (the coverage model, the track
+geometry, the placement method); the tuples :data:`MODELS`,
+:data:`GEOMETRIES` and :data:`PLACEMENT_METHODS` are their values, kept for
+earlier import paths.
+
+:class:`GameConfig` is the one record of a game's settings: the ``[game]``
+table of a scenario file, :attr:`mpsensor.scenario.Scenario.game`, and the
+``config`` of :func:`mpsensor.sim.simulate`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from enum import StrEnum
+from typing import Any
+
+from mpsensor._validation import Checker
+from mpsensor.errors import Problem, ScenarioError
+
+__all__ = [
+    "GAME_KEYS",
+    "GEOMETRIES",
+    "MODELS",
+    "PLACEMENT_METHODS",
+    "CoverageModel",
+    "CoverageSettings",
+    "GameConfig",
+    "GameSettings",
+    "PlacementMethod",
+    "TrackGeometry",
+    "game_problems",
+    "resolve_boundary_step",
+]
+
+
+class CoverageModel(StrEnum):
+    """Track model of the coverage computation (docs/DESIGN.md sec. 2)."""
+
+    PAPER = "paper"
+    """Entry point uniform on the perimeter, heading uniform on the inward half-circle."""
+    ISOTROPIC = "isotropic"
+    """The motion-invariant line measure (uniform direction, uniform offset)."""
+
+    def __str__(self) -> str:
+        return self.value
+
+
+class TrackGeometry(StrEnum):
+    """Track geometry of the coverage computation (docs/DESIGN.md sec. 2)."""
+
+    RAY = "ray"
+    """The half-line from the entry point (the paper's cones)."""
+    CHORD = "chord"
+    """The segment inside S: a disk counts only if the chord meets D_i ∩ S."""
+
+    def __str__(self) -> str:
+        return self.value
+
+
+class PlacementMethod(StrEnum):
+    """Methods of :func:`mpsensor.placement.solve_placement`."""
+
+    IPOPT = "ipopt"
+    SQP = "sqp"
+    BOUNDARY = "boundary"
+    LATTICE = "lattice"
+    LLOYD = "lloyd"
+    GREEDY = "greedy"
+    DIFFERENTIAL_EVOLUTION = "differential_evolution"
+
+    def __str__(self) -> str:
+        return self.value
+
+
+#: Values of :class:`CoverageModel`.
+MODELS: tuple[str, ...] = tuple(m.value for m in CoverageModel)
+#: Values of :class:`TrackGeometry`.
+GEOMETRIES: tuple[str, ...] = tuple(g.value for g in TrackGeometry)
+#: Values of :class:`PlacementMethod`.
+PLACEMENT_METHODS: tuple[str, ...] = tuple(m.value for m in PlacementMethod)
+
+_DEFAULT_STEPS = 100  # boundary_step defaults to side / 100
+
+
+def resolve_boundary_step(side: float, boundary_step: float | None) -> float:
+    """The boundary step in use: ``boundary_step``, or ``side / 100`` when None.
+
+    Parameters
+    ----------
+    side : float
+        Workspace side, metres.
+    boundary_step : float or None
+        Requested step, metres.
+
+    Returns
+    -------
+    float
+
+    Examples
+    --------
+    >>> resolve_boundary_step(10.0, None)
+    0.1
+    """
+    return side / _DEFAULT_STEPS if boundary_step is None else float(boundary_step)
+
+
+@dataclass(frozen=True)
+class CoverageSettings:
+    """Settings of the track-coverage computation.
+
+    Parameters
+    ----------
+    boundary_step : float or None, optional
+        Step ``db`` > 0 of the discretised boundary integral (3.10), metres.
+        ``None`` (default) means ``side / 100``; :class:`Scenario` stores the
+        resolved value, which must divide the side into an integer number of
+        steps.
+    model : CoverageModel or {"paper", "isotropic"}, optional
+        Track model (docs/DESIGN.md sec. 2); stored as the enum member.
+    geometry : TrackGeometry or {"ray", "chord"}, optional
+        Track geometry (docs/DESIGN.md sec. 2); stored as the enum member.
+
+    Raises
+    ------
+    mpsensor.errors.ScenarioError
+        Listing every problem, with paths ``"boundary_step"``, ``"model"``,
+        ``"geometry"``.
+    """
+
+    boundary_step: float | None = None
+    model: CoverageModel = CoverageModel.PAPER
+    geometry: TrackGeometry = TrackGeometry.RAY
+
+    def __post_init__(self) -> None:
+        chk = Checker()
+        step = None
+        if self.boundary_step is not None:
+            step = chk.number("boundary_step", self.boundary_step, gt=0)
+        model = chk.choice("model", self.model, CoverageModel)
+        geometry = chk.choice("geometry", self.geometry, TrackGeometry)
+        chk.raise_if_any()
+        object.__setattr__(self, "boundary_step", step)
+        object.__setattr__(self, "model", model)
+        object.__setattr__(self, "geometry", geometry)
+
+
+#: Keys of the optional ``[game]`` table, in schema order (the fields of
+#: :class:`GameConfig`).
+GAME_KEYS: tuple[str, ...] = (
+    "dt",
+    "t_max",
+    "capture_radius",
+    "capture_timeframe",
+    "coverage_update_interval",
+    "p_detect",
+    "false_alarm_rate",
+    "measurement_noise",
+    "placement",
+    "replan_interval",
+    "seed",
+)
+
+#: Keys of :class:`GameConfig` that may be ``None`` (meaning in its docstring).
+_OPTIONAL_GAME_KEYS = ("capture_radius", "coverage_update_interval", "placement")
+
+
+def game_problems(values: dict[str, Any]) -> tuple[list[Problem], dict[str, Any]]:
+    """Check the settings of a game (the ``[game]`` table, :class:`GameConfig`).
+
+    ``None`` is accepted for the optional keys ``capture_radius``,
+    ``coverage_update_interval`` and ``placement``.  Rules: ``dt``,
+    ``t_max``, ``capture_radius``, ``replan_interval``,
+    ``coverage_update_interval`` > 0; ``capture_timeframe``,
+    ``false_alarm_rate``, ``measurement_noise`` >= 0; ``0 < p_detect <= 1``;
+    ``placement`` one of :data:`PLACEMENT_METHODS`; ``seed`` an integer >= 0;
+    ``dt <= t_max`` when both are given.
+
+    Parameters
+    ----------
+    values : dict
+        Key -> value for (some of) :data:`GAME_KEYS`.
+
+    Returns
+    -------
+    problems : list of Problem
+        Paths are the keys (``"dt"``).
+    normalised : dict
+        The values that passed, as floats / int / enum members.
+    """
+    chk = Checker()
+    out: dict[str, Any] = {}
+    positive = ("dt", "t_max", "capture_radius", "replan_interval", "coverage_update_interval")
+    non_negative = ("capture_timeframe", "false_alarm_rate", "measurement_noise")
+    for key, value in values.items():
+        if value is None:
+            if key in GAME_KEYS and key not in _OPTIONAL_GAME_KEYS:
+                chk.add(key, None, "must not be None")
+            out[key] = None
+        elif key in positive:
+            out[key] = chk.number(key, value, gt=0)
+        elif key in non_negative:
+            out[key] = chk.number(key, value, ge=0)
+        elif key == "p_detect":
+            out[key] = chk.number(key, value, gt=0, le=1)
+        elif key == "placement":
+            out[key] = chk.choice(key, value, PlacementMethod)
+        elif key == "seed":
+            out[key] = chk.integer(key, value, ge=0)
+        else:
+            chk.add(key, value, f"unknown key (allowed: {', '.join(GAME_KEYS)})")
+    dt, t_max = out.get("dt"), out.get("t_max")
+    if dt is not None and t_max is not None and dt > t_max:
+        chk.add("dt", dt, f"must be <= t_max ({t_max!r})")
+    return chk.problems, out
+
+
+@dataclass(frozen=True)
+class GameConfig:
+    r"""Settings of one detection-pursuit game.  Validated at construction.
+
+    The ``[game]`` table of a scenario file holds these keys (all optional;
+    a missing key takes the default below).  Units: seconds, metres,
+    detections per sensor per second.
+
+    Parameters
+    ----------
+    dt : float
+        Time step, s (> 0, <= ``t_max``).
+    t_max : float
+        Time limit, s (> 0).  A game still running then ends with
+        ``terminated=False``.
+    capture_radius : float or None
+        Capture threshold :math:`\varepsilon`, m (> 0); ``None``: ``0.02 L``.
+    capture_timeframe : float
+        :math:`\Delta_c`, s (>= 0): how long :math:`e < \varepsilon` must hold.
+    coverage_update_interval : float or None
+        Period of the coverage updates, s (> 0); ``None``: off.
+    p_detect : float
+        Probability ``0 < p <= 1`` that an entry into a disk is detected.
+    false_alarm_rate : float
+        False detections per sensor per second (>= 0).
+    measurement_noise : float
+        Standard deviation of the Gaussian noise on each coordinate of a
+        detection, m (>= 0).
+    placement : PlacementMethod or str or None
+        ``None``: the scenario's positions; otherwise a method of
+        :func:`mpsensor.placement.solve_placement`, run with ``k = k_partial``
+        before the game.
+    replan_interval : float
+        Period of the pursuers' re-planning, s (> 0).
+    seed : int
+        Seed of every random draw of the game (>= 0).
+
+    Raises
+    ------
+    mpsensor.errors.ScenarioError
+        Listing every bad field (``"dt: must be > 0, got -1"``).
+    """
+
+    dt: float = 0.05
+    t_max: float = 60.0
+    capture_radius: float | None = None
+    capture_timeframe: float = 0.1
+    coverage_update_interval: float | None = None
+    p_detect: float = 1.0
+    false_alarm_rate: float = 0.0
+    measurement_noise: float = 0.0
+    placement: PlacementMethod | None = None
+    replan_interval: float = 0.5
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        values = {key: getattr(self, key) for key in GAME_KEYS}
+        problems, out = game_problems(values)
+        if problems:
+            raise ScenarioError(problems)
+        for key, value in out.items():
+            object.__setattr__(self, key, value)
+
+    @classmethod
+    def from_scenario(cls, scenario: Any, **overrides: Any) -> GameConfig:
+        """The configuration of a scenario (its ``[game]`` table), with overrides.
+
+        Parameters
+        ----------
+        scenario : Scenario
+        **overrides
+            Field values that win over the scenario's.
+
+        Returns
+        -------
+        GameConfig
+        """
+        return dataclasses.replace(scenario.game, **overrides)
+
+    def given(self) -> dict[str, Any]:
+        """The fields that differ from the defaults, in schema order (what a
+        ``[game]`` table needs to hold)."""
+        default = GameConfig()
+        return {k: getattr(self, k) for k in GAME_KEYS if getattr(self, k) != getattr(default, k)}
+
+    def resolved_capture_radius(self, side: float) -> float:
+        """:attr:`capture_radius`, or ``0.02 * side`` when it is None."""
+        return 0.02 * side if self.capture_radius is None else float(self.capture_radius)
+
+
+#: The name of :class:`GameConfig` in earlier versions (the ``[game]`` table).
+GameSettings = GameConfig
