@@ -900,3 +900,78 @@ def _differential_evolution(problem, initial, options, rng):
         f"differential_evolution: {res.message}",
         Status.OPTIMAL if res.success else Status.LIMIT_REACHED,
     )
+
+
+@dataclass(frozen=True)
+class PlacedScenario:
+    """Outcome of :func:`place_scenario`.
+
+    Attributes
+    ----------
+    scenario : Scenario
+        The scenario with its sensors at the placement (unchanged when the
+        placement was not used).
+    result : PlacementResult
+    used : bool
+        Whether the sensors were moved (the placement is feasible and the
+        moved scenario validates).
+    message : str
+        Why the placement was not used (empty when it was).
+    wall_time : float
+        Seconds spent, validation included.
+    """
+
+    scenario: Scenario
+    result: PlacementResult
+    used: bool
+    message: str = ""
+    wall_time: float = 0.0
+
+
+def place_scenario(
+    scenario: Scenario,
+    method: str = "ipopt",
+    *,
+    rng: np.random.Generator | int | None = None,
+    **options: Any,
+) -> PlacedScenario:
+    """Place a scenario's sensors (eq. 3.2 with ``k = k_partial``) and move them there.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    method : str
+        A method of :func:`solve_placement`.
+    rng : numpy.random.Generator, int or None
+        Seed of the random starts.
+    **options
+        Passed to :func:`solve_placement`.
+
+    Returns
+    -------
+    PlacedScenario
+        The placement is used only if it is feasible and the moved scenario
+        validates (a sensor's platform may not overlap an obstacle at its
+        heading); otherwise the scenario is returned unchanged, with the
+        reason.
+    """
+    import dataclasses
+
+    from mpsensor.errors import ScenarioError
+
+    t0 = time.perf_counter()
+    problem = PlacementProblem.from_scenario(scenario)
+    res = solve_placement(problem, method=method, rng=rng, **options)
+    placed, used, message = scenario, False, ""
+    if res.feasible:
+        sensors = tuple(
+            dataclasses.replace(s, position=(float(p[0]), float(p[1])))
+            for s, p in zip(scenario.sensors, res.positions, strict=True)
+        )
+        try:
+            placed, used = scenario.replace(sensors=sensors), True
+        except ScenarioError as exc:
+            message = str(exc)
+    else:
+        message = f"placement infeasible (max violation {res.max_violation:.3g} m)"
+    return PlacedScenario(placed, res, used, message, time.perf_counter() - t0)

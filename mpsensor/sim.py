@@ -97,9 +97,8 @@ import shapely.ops
 from mpsensor.channel import ChannelResult, PursuitPlan, plan_detection, plan_interception
 from mpsensor.control import Reference, trajectory_from_waypoints, unicycle_step
 from mpsensor.decomposition import CellDecomposition, decompose
-from mpsensor.errors import ScenarioError
 from mpsensor.io import write_json
-from mpsensor.placement import PlacementProblem, solve_placement
+from mpsensor.placement import place_scenario
 from mpsensor.scenario import GameConfig, Platform, Scenario
 from mpsensor.tracks import Detection, TrackEstimate, distinct_times, fit_track
 
@@ -1315,26 +1314,17 @@ def simulate(
     info = None
     place_time = 0.0
     if config.placement is not None:
-        t0 = _time.perf_counter()
-        problem = PlacementProblem.from_scenario(scenario)
-        res = solve_placement(problem, method=config.placement, rng=config.seed)
-        place_time = _time.perf_counter() - t0
+        placed = place_scenario(scenario, config.placement, rng=config.seed)
+        scenario, place_time = placed.scenario, placed.wall_time
+        res = placed.result
         info = {
             "method": config.placement,
             "status": str(res.status),
             "objective": float(res.objective),
-            "used": bool(res.feasible),
+            "used": placed.used,
         }
-        if res.feasible:
-            sensors = tuple(
-                dataclasses.replace(s, position=(float(p[0]), float(p[1])))
-                for s, p in zip(scenario.sensors, res.positions, strict=True)
-            )
-            try:
-                scenario = scenario.replace(sensors=sensors)
-            except ScenarioError as exc:
-                info["used"] = False
-                info["message"] = str(exc)
+        if placed.message and res.feasible:
+            info["message"] = placed.message
     sim = _Simulator(scenario, config, policy, progress)
     sim.placement_info = info
     sim.g.module_time["placement"] = place_time
