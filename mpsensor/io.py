@@ -47,6 +47,7 @@ from mpsensor.scenario.checks import check_counts, with_default_names
 
 __all__ = [
     "SCHEMA_VERSION",
+    "atomic_write_text",
     "dumps_json",
     "load_scenario",
     "parse_scenario",
@@ -456,6 +457,43 @@ def dumps_json(obj: Any) -> str:
     return json.dumps(to_jsonable(obj), indent=2, allow_nan=False)
 
 
+def atomic_write_text(path: str | os.PathLike[str], text: str) -> Path:
+    """Write text to a file atomically: the one file writer of mpsensor.
+
+    The text is written to a temporary file in the same folder, flushed to
+    disk and moved over ``path`` with :func:`os.replace`, so a reader never
+    sees a partial file.  The parent folder is created if needed; the file
+    keeps the mode of the file it replaces (``0o644`` for a new file).
+
+    Parameters
+    ----------
+    path : str or path-like
+        Destination file.
+    text : str
+        Written as UTF-8.
+
+    Returns
+    -------
+    pathlib.Path
+        The destination.
+    """
+    dest = Path(path)
+    dest.parent.mkdir(parents=True, exist_ok=True)
+    mode = dest.stat().st_mode & 0o777 if dest.exists() else 0o644
+    fd, tmp = tempfile.mkstemp(dir=dest.parent, prefix=f".{dest.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="") as f:
+            f.write(text)
+            f.flush()
+            os.fsync(f.fileno())
+        os.chmod(tmp, mode)
+        os.replace(tmp, dest)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return dest
+
+
 def write_json(path: str | os.PathLike[str], obj: Any) -> Path:
     """Write ``obj`` as JSON, atomically.
 
@@ -476,19 +514,4 @@ def write_json(path: str | os.PathLike[str], obj: Any) -> Path:
     pathlib.Path
         The destination.
     """
-    dest = Path(path)
-    text = dumps_json(obj) + "\n"  # fails before any file is touched
-    dest.parent.mkdir(parents=True, exist_ok=True)
-    mode = dest.stat().st_mode & 0o777 if dest.exists() else 0o644
-    fd, tmp = tempfile.mkstemp(dir=dest.parent, prefix=f".{dest.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
-        os.chmod(tmp, mode)
-        os.replace(tmp, dest)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return dest
+    return atomic_write_text(path, dumps_json(obj) + "\n")  # fails before any file is touched

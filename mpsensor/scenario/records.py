@@ -31,6 +31,7 @@ import shapely
 from numpy.typing import ArrayLike, NDArray
 from shapely.geometry import Polygon
 
+from mpsensor import geometry
 from mpsensor._validation import Checker, Point, Vertices, is_sequence
 from mpsensor.errors import MISSING, Problem, ScenarioError
 from mpsensor.scenario.checks import (
@@ -445,6 +446,39 @@ class Target:
         """
         dt = np.asarray(t, dtype=float) - self.t0
         return np.asarray(self.entry_point) + dt[..., None] * self.velocity
+
+    def exit_time(self, side: float) -> float:
+        """Time at which the straight track leaves ``[0, side]^2`` (``inf`` if never), s.
+
+        Examples
+        --------
+        >>> Target((0.0, 5.0), 0.0, 2.0, t0=1.0).exit_time(10.0)
+        6.0
+        """
+        return self.t0 + float(geometry.ray_exit(self.entry_point, self.velocity, side))
+
+    def chord(self, side: float) -> NDArray[np.float64] | None:
+        """The part of the track's line inside ``[0, side]^2`` ahead of the entry point.
+
+        Returns
+        -------
+        ndarray, shape (2, 2) or None
+            From the entry point (or where the line enters S, if later) to
+            the exit point, metres; ``None`` if the track never crosses S.
+
+        Examples
+        --------
+        >>> Target((0.0, 5.0), 0.0, 2.0).chord(10.0).tolist()
+        [[0.0, 5.0], [10.0, 5.0]]
+        """
+        clipped = geometry.clip_line(self.entry_point, self.direction, side)
+        if clipped is None:
+            return None
+        entry, exit_, s_in, s_out = clipped
+        if s_out <= 0.0 or s_out - max(s_in, 0.0) <= 0.0:
+            return None
+        start = entry if s_in > 0.0 else np.asarray(self.entry_point, dtype=float)
+        return np.vstack([start, exit_])
 
 
 @dataclass(frozen=True)
