@@ -37,31 +37,53 @@ Track estimate (:func:`fit_track`)
     used in the final fit, which makes :math:`p_0` their centroid and the
     estimates of :math:`p_0` and :math:`v` uncorrelated.
 
-This module is the only import site of cvxpy in mpsensor.  A routine solver
-failure is reported through :class:`~mpsensor.status.Status` in the result,
-never raised; only misuse (bad arguments) raises ``ValueError``.
+Solver statuses
+    cvxpy's status is mapped by :func:`mpsensor.status.from_cvxpy` (the one
+    map, re-exported here as :data:`CVXPY_STATUS_MAP`); the independent check
+    of the solver's answer (:data:`OBJECTIVE_RTOL`, :data:`OBJECTIVE_ATOL`)
+    may only downgrade that status.  A routine solver failure is reported
+    through :class:`~mpsensor.status.Status` in the result, never raised;
+    only misuse (bad arguments) raises
+    :class:`~mpsensor.errors.InvalidArgumentError`, naming the argument.
+
+The module is one concept (detections, their track states and the
+straight-line fit of a track); it exceeds ~600 lines because the fit is one
+algorithm family (least squares, the robust Huber/L1 solve with its
+verification, gating) that is documented where it is written.
 """
 
 from __future__ import annotations
 
 import math
-import numbers
 import time as _time
 import warnings
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from enum import StrEnum
-from typing import Any, Literal
+from typing import Any, Literal, NamedTuple
 
-import cvxpy as cp
 import numpy as np
 
-from mpsensor._validation import check_choice, check_int, check_points, check_positive
-from mpsensor.status import SolverStats, Status
+from mpsensor._validation import (
+    check_choice,
+    check_id,
+    check_instance,
+    check_int,
+    check_points,
+    check_positive,
+    check_times,
+    fail,
+    is_number,
+)
+from mpsensor.geometry import clip_line
+from mpsensor.status import CVXPY_STATUS_MAP as CVXPY_STATUS_MAP  # re-export, issue 10
+from mpsensor.status import SolverResult, SolverStats, Status, from_cvxpy
 
 __all__ = [
     "Detection",
+    "DetectionArrays",
     "TrackEstimate",
+    "TrackRay",
     "TrackState",
     "associate",
     "detection_arrays",
@@ -94,18 +116,8 @@ MAX_GATING_ROUNDS = 10
 OBJECTIVE_RTOL = 1e-4
 OBJECTIVE_ATOL = 1e-7
 
-#: cvxpy status -> mpsensor status (cvxpy's own names, see ``cvxpy.settings``).
-CVXPY_STATUS_MAP: dict[str, Status] = {
-    "optimal": Status.OPTIMAL,
-    "optimal_inaccurate": Status.OPTIMAL_INACCURATE,
-    "user_limit": Status.LIMIT_REACHED,
-    "infeasible": Status.SOLVER_ERROR,
-    "infeasible_inaccurate": Status.SOLVER_ERROR,
-    "unbounded": Status.SOLVER_ERROR,
-    "unbounded_inaccurate": Status.SOLVER_ERROR,
-    "infeasible_or_unbounded": Status.SOLVER_ERROR,
-    "solver_error": Status.SOLVER_ERROR,
-}
+# CVXPY_STATUS_MAP (imported above) is mpsensor.status.CVXPY_STATUS_MAP, the one
+# map of cvxpy statuses, kept importable from here.
 
 
 # --------------------------------------------------------------------------
@@ -113,15 +125,19 @@ CVXPY_STATUS_MAP: dict[str, Status] = {
 # --------------------------------------------------------------------------
 
 
-def _check_id(name: str, value: Any, *, optional: bool) -> int | str | None:
-    if value is None and optional:
-        return None
-    if isinstance(value, str):
-        return value
-    if isinstance(value, numbers.Integral) and not isinstance(value, bool):
-        return int(value)
-    rule = "must be an int, a str or None" if optional else "must be an int or a str"
-    raise ValueError(f"{name}: {rule}, got {value!r}")
+def _check_position(value: Any) -> tuple[float, float]:
+    """A finite point ``(x, y)``: exactly two numbers (not an array of points)."""
+    if isinstance(value, str | bytes):
+        fail("position", "must be a sequence of 2 numbers (x, y)", value)
+    try:
+        pos = np.asarray(value, dtype=float)
+    except (TypeError, ValueError, OverflowError):
+        fail("position", "must be a sequence of 2 numbers (x, y)", value)
+    if pos.shape != (2,):
+        fail("position", "must be a sequence of 2 numbers (x, y)", value)
+    if not np.all(np.isfinite(pos)):
+        fail("position", "must be finite", value)
+    return float(pos[0]), float(pos[1])
 
 
 @dataclass(frozen=True)
@@ -149,26 +165,9 @@ class Detection:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "time", check_positive("time", self.time, allow_zero=True))
-        pos = np.asarray(self.position, dtype=float) if _is_numeric(self.position) else None
-        if pos is None or pos.shape != (2,):
-            raise ValueError(
-                f"position: must be a sequence of 2 numbers (x, y), got {self.position!r}"
-            )
-        if not np.all(np.isfinite(pos)):
-            raise ValueError(f"position: must be finite, got {self.position!r}")
-        object.__setattr__(self, "position", (float(pos[0]), float(pos[1])))
-        object.__setattr__(self, "sensor", _check_id("sensor", self.sensor, optional=False))
-        object.__setattr__(self, "target", _check_id("target", self.target, optional=True))
-
-
-def _is_numeric(value: Any) -> bool:
-    if isinstance(value, str | bytes):
-        return False
-    try:
-        np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        return False
-    return True
+        object.__setattr__(self, "position", _check_position(self.position))
+        object.__setattr__(self, "sensor", check_id("sensor", self.sensor))
+        object.__setattr__(self, "target", check_id("target", self.target, optional=True))
 
 
 class TrackState(StrEnum):
@@ -185,20 +184,6 @@ class TrackState(StrEnum):
 
     def __str__(self) -> str:
         return self.value
-
-
-def _check_times(name: str, value: Any) -> np.ndarray:
-    try:
-        t = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name}: must be a 1-D array of numbers, got {value!r}") from None
-    if t.ndim != 1:
-        raise ValueError(f"{name}: must be a 1-D array of shape (n,), got array of shape {t.shape}")
-    bad = ~np.isfinite(t)
-    if bad.any():
-        i = int(np.flatnonzero(bad)[0])
-        raise ValueError(f"{name}[{i}]: must be finite, got {float(t[i])!r}")
-    return t
 
 
 def distinct_times(times: Sequence[float] | np.ndarray, tol: float = 1e-9) -> np.ndarray:
@@ -227,7 +212,7 @@ def distinct_times(times: Sequence[float] | np.ndarray, tol: float = 1e-9) -> np
     >>> distinct_times([2.0, 0.0, 2.0, 1.0]).tolist()
     [0.0, 1.0, 2.0]
     """
-    t = np.sort(_check_times("times", times))
+    t = np.sort(check_times("times", times))
     tol = check_positive("tol", tol, allow_zero=True)
     if t.size == 0:
         return t
@@ -269,6 +254,14 @@ def track_state(n_detections_at_distinct_times: int, k: int) -> TrackState:
     return TrackState.FULLY_OBSERVED
 
 
+def _check_detections(detections: Iterable[Any]) -> list[Detection]:
+    out = list(detections)
+    for i, d in enumerate(out):
+        if not isinstance(d, Detection):
+            fail(f"detections[{i}]", "must be a Detection", d)
+    return out
+
+
 def associate(
     detections: Iterable[Detection], *, include_unassigned: bool = False
 ) -> dict[int | str | None, list[Detection]]:
@@ -290,17 +283,31 @@ def associate(
         Target id -> its detections sorted by time (ties keep the input
         order); keys in order of first appearance.
     """
+    check_instance("include_unassigned", include_unassigned, bool)
     groups: dict[int | str | None, list[Detection]] = {}
-    for i, d in enumerate(detections):
-        if not isinstance(d, Detection):
-            raise ValueError(f"detections[{i}]: must be a Detection, got {d!r}")
+    for d in _check_detections(detections):
         if d.target is None and not include_unassigned:
             continue
         groups.setdefault(d.target, []).append(d)
     return {key: sorted(group, key=lambda d: d.time) for key, group in groups.items()}
 
 
-def detection_arrays(detections: Sequence[Detection]) -> tuple[np.ndarray, np.ndarray]:
+class DetectionArrays(NamedTuple):
+    """Times and positions of detections (:func:`detection_arrays`).
+
+    Attributes
+    ----------
+    times : ndarray, shape (n,)
+        Seconds.
+    positions : ndarray, shape (n, 2)
+        Metres.
+    """
+
+    times: np.ndarray
+    positions: np.ndarray
+
+
+def detection_arrays(detections: Sequence[Detection]) -> DetectionArrays:
     """Times and positions of detections, as arrays for :func:`fit_track`.
 
     Parameters
@@ -309,17 +316,13 @@ def detection_arrays(detections: Sequence[Detection]) -> tuple[np.ndarray, np.nd
 
     Returns
     -------
-    times : ndarray, shape (n,)
-        Seconds.
-    positions : ndarray, shape (n, 2)
-        Metres.
+    DetectionArrays
+        ``(times, positions)``: shapes ``(n,)`` (s) and ``(n, 2)`` (m).
     """
-    for i, d in enumerate(detections):
-        if not isinstance(d, Detection):
-            raise ValueError(f"detections[{i}]: must be a Detection, got {d!r}")
-    times = np.array([d.time for d in detections], dtype=float)
-    positions = np.array([d.position for d in detections], dtype=float).reshape(-1, 2)
-    return times, positions
+    dets = _check_detections(detections)
+    times = np.array([d.time for d in dets], dtype=float)
+    positions = np.array([d.position for d in dets], dtype=float).reshape(-1, 2)
+    return DetectionArrays(times, positions)
 
 
 # --------------------------------------------------------------------------
@@ -333,43 +336,30 @@ def _readonly(a: np.ndarray) -> np.ndarray:
     return a
 
 
-def _clip_line(
-    point: np.ndarray, direction: np.ndarray, side: float
-) -> tuple[np.ndarray, np.ndarray] | None:
-    """Liang-Barsky clipping of the line ``point + s direction`` to ``[0, side]^2``.
+class TrackRay(NamedTuple):
+    """An estimated track as the paper's ray (:meth:`TrackEstimate.ray`).
 
-    Returns the entry and exit points (``s`` increasing), each snapped exactly
-    onto the side that bounds it, or ``None`` if the line misses the square.
+    Attributes
+    ----------
+    entry : ndarray, shape (2,)
+        Where the line enters ``S`` moving forwards in time, metres.
+    direction : ndarray, shape (2,)
+        Unit vector of the velocity.
     """
-    d = direction
-    p = np.array([-d[0], d[0], -d[1], d[1]])
-    q = np.array([point[0], side - point[0], point[1], side - point[1]])
-    if np.any((p == 0) & (q < 0)):
-        return None
-    with np.errstate(divide="ignore", invalid="ignore"):
-        r = q / p
-    lower = np.where(p < 0, r, -np.inf)
-    upper = np.where(p > 0, r, np.inf)
-    i_lo, i_hi = int(np.argmax(lower)), int(np.argmin(upper))
-    s_lo, s_hi = lower[i_lo], upper[i_hi]
-    if s_lo > s_hi:
-        return None
-    # side value of constraint j: x (j = 0, 1) or y (j = 2, 3) equals 0 or side
-    wall = np.array([0.0, side, 0.0, side])
-    ends = []
-    for s, j in ((s_lo, i_lo), (s_hi, i_hi)):
-        e = np.clip(point + s * d, 0.0, side)
-        e[j // 2] = wall[j]
-        ends.append(e)
-    return ends[0], ends[1]
+
+    entry: np.ndarray
+    direction: np.ndarray
 
 
 @dataclass(frozen=True, eq=False)
-class TrackEstimate:
+class TrackEstimate(SolverResult):
     r"""Straight-line, constant-velocity estimate of a target track.
 
     The estimated position at time ``t`` is
-    :math:`p(t) = p_0 + v\,(t - t_\mathrm{ref})`.
+    :math:`p(t) = p_0 + v\,(t - t_\mathrm{ref})`.  A
+    :class:`~mpsensor.status.SolverResult`: ``status``, ``message`` and
+    ``stats`` are keyword-only.  Estimates compare by identity (their fields
+    are arrays).
 
     Attributes
     ----------
@@ -393,15 +383,15 @@ class TrackEstimate:
         Detections used in the final fit (all ``True`` without gating).
     dof : int
         Degrees of freedom of the residual variance, ``2 n_inliers - 4``.
+    method : {"lstsq", "huber", "l1"}
+        Estimator requested.
     status : Status
         ``OPTIMAL`` for least squares and for a verified robust solve;
         otherwise the robust solve's outcome, in which case the estimate is the
         plain least-squares fit (see :func:`fit_track`).
     message : str
         What was done, in words.
-    method : {"lstsq", "huber", "l1"}
-        Estimator requested.
-    stats : SolverStats or None
+    stats : SolverStats
         Solver statistics; ``extra`` holds, where they apply, ``cvxpy_status``,
         ``objective`` (of the scaled problem), ``huber_delta`` and ``gate``
         (metres) and ``n_outliers``.
@@ -420,13 +410,14 @@ class TrackEstimate:
     residual_rms: float
     inliers: np.ndarray
     dof: int
-    status: Status
-    message: str
     method: str
-    stats: SolverStats | None = None
     heading: float = field(init=False)
     speed: float = field(init=False)
     n_detections: int = field(init=False)
+
+    # identity semantics, not the core's field-wise comparison (arrays)
+    __eq__ = object.__eq__
+    __hash__ = object.__hash__
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -453,16 +444,20 @@ class TrackEstimate:
         ndarray, shape (2,) or (m, 2)
             Positions, metres.
         """
-        tt = np.asarray(t, dtype=float)
+        try:
+            tt = np.asarray(t, dtype=float)
+        except (TypeError, ValueError, OverflowError):
+            fail("t", "must be a number or an array of numbers", t)
         return self.position + (tt - self.t_ref)[..., None] * self.velocity
 
     def _clip(self, side: float) -> tuple[np.ndarray, np.ndarray] | None:
         side = check_positive("side", side)
         if self.speed == 0.0:
             return None
-        return _clip_line(self.position, self.velocity / self.speed, side)
+        clipped = clip_line(self.position, self.velocity / self.speed, side)
+        return None if clipped is None else (clipped[0], clipped[1])
 
-    def ray(self, side: float) -> tuple[np.ndarray, np.ndarray] | None:
+    def ray(self, side: float) -> TrackRay | None:
         """The estimated track as the paper's ray: entry point and heading.
 
         Parameters
@@ -472,17 +467,17 @@ class TrackEstimate:
 
         Returns
         -------
-        (entry, direction) or None
-            ``entry`` (2,), metres: the point of the boundary of S where the
-            estimated line enters S moving forwards in time (Liang-Barsky
-            clipping; exactly on a side).  ``direction`` (2,): the unit vector
-            of the velocity.  ``None`` if the line misses S or the estimate is
-            stationary.
+        TrackRay or None
+            ``(entry, direction)``: ``entry`` (2,), metres, the point of the
+            boundary of S where the estimated line enters S moving forwards
+            in time (:func:`mpsensor.geometry.clip_line`; exactly on a side);
+            ``direction`` (2,), the unit vector of the velocity.  ``None`` if
+            the line misses S or the estimate is stationary.
         """
         ends = self._clip(side)
         if ends is None:
             return None
-        return ends[0], self.velocity / self.speed
+        return TrackRay(ends[0], self.velocity / self.speed)
 
     def chord(self, side: float) -> np.ndarray | None:
         """Segment of the estimated line inside ``S = [0, side]^2``.
@@ -518,6 +513,16 @@ def _lstsq(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     return np.linalg.lstsq(x, y, rcond=None)[0]
 
 
+class _Robust(NamedTuple):
+    """Outcome of :func:`_solve_robust` (scaled coordinates)."""
+
+    theta: np.ndarray | None  # (2, 2) coefficients, None if abandoned
+    status: Status
+    message: str
+    extra: dict[str, Any]
+    iterations: int
+
+
 def _solve_robust(
     x: np.ndarray,
     y: np.ndarray,
@@ -525,8 +530,14 @@ def _solve_robust(
     delta: float,
     solver_options: Mapping[str, Any],
     theta_start: np.ndarray,
-) -> tuple[np.ndarray | None, Status, str, dict[str, Any], int]:
-    """Robust fit in scaled coordinates; returns (theta or None, status, message, extra, iters)."""
+) -> _Robust:
+    """Robust fit in scaled coordinates, its status mapped by :func:`from_cvxpy`.
+
+    The independent check of the answer (finite point, objective recomputed
+    in numpy) may only downgrade that status, to ``SOLVER_ERROR``.
+    """
+    import cvxpy as cp  # lazy: only robust fits need cvxpy
+
     theta = cp.Variable((2, 2))
     norms = cp.norm(y - x @ theta, 2, axis=1)
     if loss == "huber":
@@ -541,23 +552,23 @@ def _solve_robust(
             problem.solve(solver=cp.CLARABEL, **dict(solver_options))
     except cp.error.SolverError as exc:
         extra["cvxpy_status"] = "solver_error"
-        return None, Status.SOLVER_ERROR, f"Clarabel failed: {exc}", extra, 0
+        return _Robust(None, Status.SOLVER_ERROR, f"Clarabel failed: {exc}", extra, 0)
     stats = problem.solver_stats
     iters = int(stats.num_iters) if stats is not None and stats.num_iters is not None else 0
     cvx_status = str(problem.status)
     extra["cvxpy_status"] = cvx_status
-    status = CVXPY_STATUS_MAP.get(cvx_status, Status.SOLVER_ERROR)
+    status = from_cvxpy(cvx_status)
 
-    def fail(status: Status, why: str):
-        return None, status, f"Clarabel returned {cvx_status!r} {why}", extra, iters
+    def abandon(status: Status, why: str) -> _Robust:
+        return _Robust(None, status, f"Clarabel returned {cvx_status!r} {why}", extra, iters)
 
     if not status.ok:
-        return fail(status, f"after {iters} iterations")
+        return abandon(status, f"after {iters} iterations")
     value = theta.value
     reported = problem.value
     extra["objective"] = reported  # in the scaled coordinates of the solve
     if value is None or reported is None or not np.all(np.isfinite(value)):
-        return fail(Status.SOLVER_ERROR, "without a finite point")
+        return abandon(Status.SOLVER_ERROR, "without a finite point")
     # independent check: recompute the objective at the returned point; it must
     # agree with the solver's value and be no worse than the LS starting point
     f_sol = _loss_value(np.linalg.norm(y - x @ value, axis=1), loss, delta)
@@ -565,12 +576,12 @@ def _solve_robust(
     tol = OBJECTIVE_RTOL * max(abs(f_sol), abs(f_ls)) + OBJECTIVE_ATOL * x.shape[0]
     if not math.isfinite(float(reported)) or abs(f_sol - float(reported)) > tol:
         why = f"but its objective {reported!r} does not match the recomputed {f_sol!r}"
-        return fail(Status.SOLVER_ERROR, why)
+        return abandon(Status.SOLVER_ERROR, why)
     if f_sol > f_ls + tol:
         why = f"but its objective {f_sol!r} is worse than at the least-squares start {f_ls!r}"
-        return fail(Status.SOLVER_ERROR, why)
+        return abandon(Status.SOLVER_ERROR, why)
     word = "optimal" if status is Status.OPTIMAL else "optimal (inaccurate, verified)"
-    return value, status, f"{word} in {iters} iterations", extra, iters
+    return _Robust(value, status, f"{word} in {iters} iterations", extra, iters)
 
 
 def _line_summary(
@@ -649,6 +660,39 @@ def _n_distinct(t: np.ndarray) -> int:
     return int(distinct_times(t).size)
 
 
+def _fit_arguments(
+    times: Any,
+    positions: Any,
+    robust: Any,
+    loss: Any,
+    huber_delta: Any,
+    gate: Any,
+    solver_options: Any,
+) -> tuple[np.ndarray, np.ndarray, str, float | None, float | None, Mapping[str, Any]]:
+    """The checked arguments of :func:`fit_track` (times, positions, loss,
+    huber_delta, gate, solver_options); raises InvalidArgumentError."""
+    t = check_times("times", times)
+    n = t.size
+    if n < 2:
+        fail("times", "must have at least 2 entries", n)
+    p = check_points("positions", positions, n=n)
+    if _n_distinct(t) < 2:
+        fail("times", "must contain at least 2 distinct times", t.tolist())
+    check_instance("robust", robust, bool)
+    loss = check_choice("loss", loss, LOSSES)
+    if huber_delta is not None:
+        huber_delta = check_positive("huber_delta", huber_delta)
+    if gate is not None:
+        gate = math.inf if is_number(gate) and gate == math.inf else check_positive("gate", gate)
+    if solver_options is None:
+        solver_options = {}
+    if not isinstance(solver_options, Mapping) or not all(
+        isinstance(k, str) for k in solver_options
+    ):
+        fail("solver_options", "must be a mapping with str keys", solver_options)
+    return t, p, loss, huber_delta, gate, solver_options
+
+
 def fit_track(
     times: Sequence[float] | np.ndarray,
     positions: Sequence[Sequence[float]] | np.ndarray,
@@ -658,7 +702,6 @@ def fit_track(
     huber_delta: float | None = None,
     gate: float | None = None,
     solver_options: Mapping[str, Any] | None = None,
-    rng: np.random.Generator | int | None = None,
 ) -> TrackEstimate:
     r"""Fit a straight constant-velocity track to timed positions.
 
@@ -719,9 +762,6 @@ def fit_track(
         ``{"max_iter": 50}``, ``{"tol_gap_rel": 1e-10}`` or
         ``{"accept_unknown": True}`` (Clarabel's "insufficient progress" with
         a point then counts as ``optimal_inaccurate``).
-    rng : numpy.random.Generator, int or None, optional
-        Accepted for the uniform API of mpsensor; the fit is deterministic and
-        does not use it.
 
     Returns
     -------
@@ -735,14 +775,22 @@ def fit_track(
           worse, within the same tolerance, than at the least-squares start);
         - ``OPTIMAL_INACCURATE``: Clarabel's "almost solved", verified the same
           way;
-        - ``LIMIT_REACHED`` (iteration or time limit) or ``SOLVER_ERROR``
-          (solver failure, infeasible/unbounded report, failed check): the
-          robust part is abandoned and the estimate is the plain least-squares
-          fit of all detections; ``message`` says why.  Nothing is raised.
+        - ``LIMIT_REACHED`` (iteration or time limit), ``INFEASIBLE`` or
+          ``SOLVER_ERROR`` (solver failure, unbounded report, failed check):
+          the robust part is abandoned and the estimate is the plain
+          least-squares fit of all detections; ``message`` says why.
+          Nothing is raised.
+
+        cvxpy's status is mapped by :func:`mpsensor.status.from_cvxpy`, the
+        one map of the package.  The robust problem is unconstrained, so it
+        cannot be infeasible; should Clarabel report it ``infeasible`` anyway
+        the status is ``INFEASIBLE`` (as everywhere in mpsensor), no longer
+        ``SOLVER_ERROR`` as before issue 10.  The independent check only
+        downgrades a status (to ``SOLVER_ERROR``), never upgrades one.
 
     Raises
     ------
-    ValueError
+    InvalidArgumentError
         For bad arguments (shapes, NaN/inf, fewer than 2 distinct times,
         unknown loss, non-positive thresholds), naming the argument.
 
@@ -752,36 +800,10 @@ def fit_track(
     >>> round(est.speed, 12), round(est.heading, 12), est.t_ref
     (1.414213562373, 0.785398163397, 1.0)
     """
-    t = _check_times("times", times)
+    t, p, loss, huber_delta, gate, solver_options = _fit_arguments(
+        times, positions, robust, loss, huber_delta, gate, solver_options
+    )
     n = t.size
-    if n < 2:
-        raise ValueError(f"times: must have at least 2 entries, got {n}")
-    p = check_points("positions", positions, n=n)
-    if _n_distinct(t) < 2:
-        raise ValueError(f"times: must contain at least 2 distinct times, got {t.tolist()!r}")
-    if not isinstance(robust, bool):
-        raise ValueError(f"robust: must be a bool, got {robust!r}")
-    loss = check_choice("loss", loss, LOSSES)
-    if huber_delta is not None:
-        huber_delta = check_positive("huber_delta", huber_delta)
-    if gate is not None:
-        if isinstance(gate, numbers.Real) and not isinstance(gate, bool) and gate == math.inf:
-            gate = math.inf
-        else:
-            gate = check_positive("gate", gate)
-    if solver_options is None:
-        solver_options = {}
-    if not isinstance(solver_options, Mapping) or not all(
-        isinstance(k, str) for k in solver_options
-    ):
-        raise ValueError(f"solver_options: must be a mapping with str keys, got {solver_options!r}")
-    try:
-        np.random.default_rng(rng)
-    except (TypeError, ValueError):
-        raise ValueError(
-            f"rng: must be a numpy Generator, an int seed or None, got {rng!r}"
-        ) from None
-
     start = _time.perf_counter()
     all_in = np.ones(n, dtype=bool)
 
@@ -798,12 +820,19 @@ def fit_track(
     norms_ls = np.linalg.norm(y - x @ theta_ls, axis=1)
     gate_s = None if gate is None else gate / sp
 
-    def finish(mask, status, message, method, solver, iters, extra):
-        t_ref, p0, v, cov, rms, dof = _final_fit(t, p, mask)
+    def finish(mask, status, message, method, solver, iters, extra, line=None) -> TrackEstimate:
+        """The least-squares fit on ``mask``, or the robust ``line = (p0, v)`` itself."""
+        if line is None:
+            t_ref, p0, v, cov, rms, dof = _final_fit(t, p, mask)
+        else:
+            v = line[1]
+            t_ref, p0, cov, rms, dof = _line_summary(t, p, line[0], v, tc)
         stats = SolverStats(solver, iters, _time.perf_counter() - start, extra)
-        return TrackEstimate(t_ref, p0, v, cov, rms, mask, dof, status, message, method, stats)
+        return TrackEstimate(
+            t_ref, p0, v, cov, rms, mask, dof, method, status=status, message=message, stats=stats
+        )
 
-    def gated(norms_s):
+    def gated(norms_s, extra):
         """Gate and count; returns (mask or None, words for the message)."""
         mask, g, rounds = _gate(x, y, t, norms_s, gate_s)
         extra["gate"] = g * sp
@@ -821,7 +850,7 @@ def fit_track(
         extra: dict[str, Any] = {}
         mask, message = all_in, f"least-squares fit of {n} detections"
         if gate is not None:
-            mask, gate_msg = gated(norms_ls)
+            mask, gate_msg = gated(norms_ls, extra)
             message += "; " + gate_msg
         mask = all_in if mask is None else mask
         return finish(mask, Status.OPTIMAL, message, "lstsq", "numpy.lstsq", 0, extra)
@@ -830,30 +859,19 @@ def fit_track(
         delta_s = max(MAD_SCALE * float(np.median(norms_ls)), HUBER_DELTA_FLOOR)
     else:
         delta_s = huber_delta / sp
-    theta, status, solve_msg, extra, iters = _solve_robust(
-        x, y, loss, delta_s, solver_options, theta_ls
-    )
+    solved = _solve_robust(x, y, loss, delta_s, solver_options, theta_ls)
+    theta, status, extra, iters = solved.theta, solved.status, solved.extra, solved.iterations
     if loss == "huber":
         extra["huber_delta"] = delta_s * sp
     if theta is None:
-        message = f"{loss} fit: {solve_msg}; returning the least-squares fit of {n} detections"
+        message = f"{loss} fit: {solved.message}; returning the least-squares fit of {n} detections"
         return finish(all_in, status, message, loss, "clarabel", iters, extra)
-    mask, gate_msg = gated(np.linalg.norm(y - x @ theta, axis=1))
-    message = f"{loss} fit {solve_msg}; {gate_msg}"
+    mask, gate_msg = gated(np.linalg.norm(y - x @ theta, axis=1), extra)
+    message = f"{loss} fit {solved.message}; {gate_msg}"
     if mask is not None:
-        return finish(
-            mask,
-            status,
-            message + "; least-squares refit on the inliers",
-            loss,
-            "clarabel",
-            iters,
-            extra,
-        )
+        message += "; least-squares refit on the inliers"
+        return finish(mask, status, message, loss, "clarabel", iters, extra)
     # no refit possible: the robust estimate itself, every detection an inlier
-    p0 = pc + sp * theta[0]
-    v = (sp / st) * theta[1]
-    t_ref, p0, cov, rms, dof = _line_summary(t, p, p0, v, tc)
-    stats = SolverStats("clarabel", iters, _time.perf_counter() - start, extra)
+    line = (pc + sp * theta[0], (sp / st) * theta[1])
     message += "; robust estimate"
-    return TrackEstimate(t_ref, p0, v, cov, rms, all_in, dof, status, message, loss, stats)
+    return finish(all_in, status, message, loss, "clarabel", iters, extra, line)

@@ -26,11 +26,15 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
+import mpsensor.status as status_module
 import mpsensor.tracks as tracks
-from mpsensor.status import Status
+from mpsensor.errors import InvalidArgumentError
+from mpsensor.status import SolverResult, SolverStats, Status
 from mpsensor.tracks import (
     Detection,
+    DetectionArrays,
     TrackEstimate,
+    TrackRay,
     TrackState,
     associate,
     detection_arrays,
@@ -560,7 +564,10 @@ def test_inaccurate_solution_that_fails_verification_is_rejected(monkeypatch):
 @pytest.mark.parametrize(
     "cvx_status, expected",
     [
-        ("infeasible", Status.SOLVER_ERROR),
+        # the one map (status.from_cvxpy): the unconstrained robust fit reported
+        # infeasible is INFEASIBLE (SOLVER_ERROR before issue 10)
+        ("infeasible", Status.INFEASIBLE),
+        ("infeasible_inaccurate", Status.INFEASIBLE),
         ("unbounded", Status.SOLVER_ERROR),
         ("user_limit", Status.LIMIT_REACHED),
         ("something_new", Status.SOLVER_ERROR),
@@ -599,26 +606,89 @@ P3 = [[0.0, 0.0], [1.0, 1.0], [2.0, 2.0]]
         ((T3, P3), {"gate": -1.0}, r"^gate: "),
         ((T3, P3), {"gate": math.nan}, r"^gate: "),
         ((T3, P3), {"solver_options": [("max_iter", 1)]}, r"^solver_options: "),
-        ((T3, P3), {"rng": "seed"}, r"^rng: "),
+        ((T3, P3), {"solver_options": {1: 2}}, r"^solver_options: "),
     ],
 )
 def test_fit_track_bad_inputs(args, kwargs, pattern):
-    with pytest.raises(ValueError, match=pattern):
+    with pytest.raises(InvalidArgumentError, match=pattern):
         fit_track(*args, **kwargs)
 
 
-def test_track_estimate_derived_fields():
-    est = TrackEstimate(
-        0.0,
-        [0.0, 0.0],
-        [0.0, -2.0],
-        np.zeros((4, 4)),
-        0.0,
-        [True, True],
-        0,
-        "optimal",
-        "",
-        "lstsq",
+def test_fit_track_has_no_rng_parameter():
+    # the fit is deterministic; the unused rng parameter was removed (issue 10)
+    with pytest.raises(TypeError):
+        fit_track(T3, P3, rng=0)  # type: ignore[call-arg]
+
+
+def _estimate(**core):
+    return TrackEstimate(
+        0.0, [0.0, 0.0], [0.0, -2.0], np.zeros((4, 4)), 0.0, [True, True], 0, "lstsq", **core
     )
+
+
+def test_track_estimate_derived_fields():
+    est = _estimate(status="optimal")
     assert est.heading == pytest.approx(-math.pi / 2) and est.speed == 2.0
     assert est.status is Status.OPTIMAL and est.n_detections == 2
+
+
+def test_track_estimate_is_a_solver_result_with_keyword_core():
+    est = _estimate(status=Status.LIMIT_REACHED, message="m", stats=SolverStats("x", 3))
+    assert isinstance(est, SolverResult) and not est.ok
+    assert (est.message, est.stats.iterations, est.method) == ("m", 3, "lstsq")
+    assert _estimate(status=Status.OPTIMAL).stats.solver == "none"  # the core's default
+    with pytest.raises(TypeError):  # status, message, stats are keyword-only
+        TrackEstimate(0.0, [0, 0], [1, 0], np.zeros((4, 4)), 0.0, [1, 1], 0, "lstsq", "optimal")
+    # identity semantics (array fields), hashable as before
+    a, b = _estimate(status="optimal"), _estimate(status="optimal")
+    assert a == a and a != b and len({a, b}) == 2
+    assert dataclasses.replace(a, method="huber").method == "huber"
+
+
+def test_records_returned_are_named_tuples():
+    arrays = detection_arrays([Detection(0.0, (1.0, 2.0), 0), Detection(1.0, (2.0, 2.0), 0)])
+    assert isinstance(arrays, DetectionArrays) and arrays.positions.shape == (2, 2)
+    ray = fit_track(*arrays).ray(L)
+    assert isinstance(ray, TrackRay)
+    np.testing.assert_array_equal(ray.entry, [0.0, 2.0])
+    np.testing.assert_allclose(ray.direction, [1.0, 0.0])
+
+
+def test_cvxpy_status_map_is_the_one_map():
+    assert tracks.CVXPY_STATUS_MAP is status_module.CVXPY_STATUS_MAP
+
+
+_EST = fit_track(T3, P3)
+
+
+@pytest.mark.parametrize(
+    "call, name",
+    [
+        (lambda: Detection(-1.0, (0, 0), 0), "time"),
+        (lambda: Detection(1.0, "xy", 0), "position"),
+        (lambda: Detection(1.0, (0, 0), 1.5), "sensor"),
+        (lambda: Detection(1.0, (0, 0), 0, target=[1]), "target"),
+        (lambda: distinct_times("abc"), "times"),
+        (lambda: distinct_times([0.0, 1.0], tol=math.nan), "tol"),
+        (lambda: track_state(-1, 3), "n_detections_at_distinct_times"),
+        (lambda: track_state(2, 1), "k"),
+        (lambda: associate([Detection(0.0, (0, 0), 0), "d"]), "detections[1]"),
+        (lambda: associate([], include_unassigned="yes"), "include_unassigned"),
+        (lambda: detection_arrays([None]), "detections[0]"),
+        (lambda: fit_track([0.0, math.nan], P3[:2]), "times[1]"),
+        (lambda: fit_track(T3, P3[:2]), "positions"),
+        (lambda: fit_track(T3, P3, robust=1), "robust"),
+        (lambda: fit_track(T3, P3, loss="l2"), "loss"),
+        (lambda: fit_track(T3, P3, huber_delta=-1.0), "huber_delta"),
+        (lambda: fit_track(T3, P3, gate=0.0), "gate"),
+        (lambda: fit_track(T3, P3, solver_options=3), "solver_options"),
+        (lambda: _EST.position_at("now"), "t"),
+        (lambda: _EST.ray(-1.0), "side"),
+        (lambda: _EST.chord(math.inf), "side"),
+    ],
+)
+def test_every_argument_error_is_an_invalid_argument_error_naming_it(call, name):
+    with pytest.raises(InvalidArgumentError) as info:
+        call()
+    assert info.value.argument == name
+    assert str(info.value).startswith(f"{name}: ") and ", got " in str(info.value)
