@@ -90,21 +90,45 @@ at the returned time is a jump over 0 (``exact_root=False``, status
 ``OPTIMAL``: the earliest feasible time is the answer), and
 :math:`F(t)` above that is ``LIMIT_REACHED``.
 
+Statuses
+--------
+The CasADi rootfinder's outcome is mapped by
+:func:`mpsensor.status.from_rootfinder` and cvxpy's (``solver="socp"`` of
+:func:`intercept_holonomic`) by :func:`mpsensor.status.from_cvxpy`; the
+independent checks of an answer (the residual above, the bracket of the
+root, the cone constraint) may only downgrade a status.  Bad arguments
+raise :class:`~mpsensor.errors.InvalidArgumentError`, naming the argument.
+
 SI units (m, s, rad), angles counter-clockwise.
+
+The module exceeds ~600 lines because it is one algorithm family (the
+turn-then-straight time equation and its three root finders, plus the
+holonomic bound), whose correctness arguments are written next to the code.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+import time as _time
+from dataclasses import dataclass, field
 from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from mpsensor._validation import check_choice, check_positive
+from mpsensor._casadi import build_once
+from mpsensor._validation import (
+    broadcast_rows,
+    check_choice,
+    check_instance,
+    check_per_problem,
+    check_positive,
+    check_rows,
+    fail,
+)
+from mpsensor.geometry import side_distances
 from mpsensor.scenario import Workspace
-from mpsensor.status import Status
+from mpsensor.status import SolverStats, Status, from_cvxpy, from_rootfinder
 
 __all__ = [
     "HOLONOMIC_SOLVERS",
@@ -148,6 +172,12 @@ class InterceptSolution:
     ``(2,)``) when all the inputs were single problems.  Fields of problems
     with status ``NO_SOLUTION`` are NaN (``turn`` is ``""``).
 
+    The record carries the result core of mpsensor under the same names
+    (``status``, ``message``, ``stats``, keyword-only, and :attr:`ok`), but
+    it is not a :class:`~mpsensor.status.SolverResult`: ``status`` and
+    ``message`` are arrays, one entry per problem, and ``stats`` describes
+    the whole call.
+
     Attributes
     ----------
     time : ndarray, shape (P,)
@@ -163,16 +193,22 @@ class InterceptSolution:
         Length of the turn-then-straight path to ``point``, m.  It equals
         ``v_max * time`` up to ``residual``, and is shorter when
         ``exact_root`` is False (the pursuer arrives early).
-    status : ndarray of Status, shape (P,)
-        See :class:`~mpsensor.status.Status`.
     exact_root : ndarray of bool, shape (P,)
         True if the time equation has an exact root at ``time``; False when
         the equation jumps over 0 (erratum C2) and ``time`` is the earliest
         feasible time.
     residual : ndarray, shape (P,)
         :math:`|t V_{p,\\max} - \\ell(\\delta)|`, m.
+    status : ndarray of Status, shape (P,)
+        See :class:`~mpsensor.status.Status`.
     message : ndarray of str, shape (P,)
         What happened, per problem.
+    stats : SolverStats
+        Of the whole call: ``solver`` is the method (``"newton"``,
+        ``"bracket"``, ``"casadi"``, ``"closed_form"`` or ``"socp"``),
+        ``iterations`` the most iterations any problem took (0 where they
+        are not counted: ``"bracket"``, ``"closed_form"``), ``wall_time``
+        the time of the call, s.
     """
 
     time: NDArray[np.float64] | float
@@ -180,10 +216,11 @@ class InterceptSolution:
     turn: NDArray[np.str_] | str
     arc: NDArray[np.float64] | float
     path_length: NDArray[np.float64] | float
-    status: NDArray[np.object_] | Status
     exact_root: NDArray[np.bool_] | bool
     residual: NDArray[np.float64] | float
-    message: NDArray[np.object_] | str
+    status: NDArray[np.object_] | Status = field(kw_only=True)
+    message: NDArray[np.object_] | str = field(kw_only=True)
+    stats: SolverStats = field(default_factory=lambda: SolverStats("none"), kw_only=True)
 
     @property
     def ok(self) -> NDArray[np.bool_] | bool:
@@ -225,66 +262,6 @@ class TurnStraightPath(NamedTuple):
 # argument handling
 
 
-def _fail(name: str, rule: str, value: Any) -> None:
-    raise ValueError(f"{name}: {rule}, got {value!r}")
-
-
-def _rows(name: str, value: Any, width: int) -> tuple[NDArray[np.float64], bool]:
-    """``value`` as a finite ``(n, width)`` array; True if it was a single row."""
-    try:
-        a = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        _fail(name, f"must be an array of shape (P, {width}) or ({width},) of numbers", value)
-    single = a.ndim == 1
-    if single:
-        a = a[None, :]
-    if a.ndim != 2 or a.shape[1] != width:
-        _fail(
-            name, f"must have shape (P, {width}) or ({width},)", f"array of shape {np.shape(value)}"
-        )
-    bad = ~np.isfinite(a).all(axis=1)
-    if bad.any():
-        i = int(np.flatnonzero(bad)[0])
-        _fail(f"{name}[{i}]" if not single else name, "must be finite", a[i].tolist())
-    return a, single
-
-
-def _per_problem(name: str, value: Any, *, allow_inf: bool = False) -> tuple[NDArray, bool]:
-    """A positive scalar or ``(P,)`` array; True if it was a scalar."""
-    if np.ndim(value) == 0:
-        if allow_inf and isinstance(value, (int, float, np.floating)) and value == math.inf:
-            return np.array([math.inf]), True
-        return np.array([check_positive(name, value)]), True
-    try:
-        a = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        _fail(name, "must be a number or an array of shape (P,) of numbers", value)
-    if a.ndim != 1:
-        _fail(name, "must be a number or have shape (P,)", f"array of shape {a.shape}")
-    finite = np.isfinite(a) | ((a == math.inf) if allow_inf else False)
-    bad = ~finite | ~(a > 0)
-    if bad.any():
-        i = int(np.flatnonzero(bad)[0])
-        _fail(f"{name}[{i}]", "must be finite" if not finite[i] else "must be > 0", float(a[i]))
-    return a, False
-
-
-def _broadcast(arrays: dict[str, NDArray]) -> tuple[int, dict[str, NDArray]]:
-    """Broadcast the leading dimension of named arrays to a common ``P``.
-
-    The first argument with more than one row sets ``P``; an argument with
-    another number of rows (not 1) is reported by name.
-    """
-    first = next((k for k, a in arrays.items() if len(a) != 1), None)
-    n = 1 if first is None else len(arrays[first])
-    out = {}
-    for name, a in arrays.items():
-        if len(a) not in (1, n):
-            raise ValueError(f"{name}: must have 1 row or {n} rows like {first}, got {len(a)} rows")
-        out[name] = np.broadcast_to(a, (n, *a.shape[1:])) if len(a) == 1 else a
-    return n, out
-
-
 _STATUSES = np.empty(len(Status), dtype=object)
 _STATUSES[:] = list(Status)  # _STATUSES[code] -> object array of Status, vectorized
 _CODE = {st: i for i, st in enumerate(Status)}
@@ -298,8 +275,8 @@ def _status_array(n: int, status: Status) -> NDArray[np.object_]:
 
 
 def _check_workspace(workspace: Any) -> Workspace | None:
-    if workspace is not None and not isinstance(workspace, Workspace):
-        _fail("workspace", "must be a mpsensor.scenario.Workspace or None", workspace)
+    if workspace is not None:
+        check_instance("workspace", workspace, Workspace, "mpsensor.scenario.Workspace or None")
     return workspace
 
 
@@ -579,9 +556,6 @@ def _newton(batch: _Batch, found: _Found, atol, tol: float) -> tuple[NDArray, ND
     return out_t, iters
 
 
-_CASADI_CACHE: dict[tuple[str, float], Any] = {}
-
-
 def _casadi_rootfinder(rule: str, tol: float) -> Any:
     """CasADi Newton rootfinder on F of one piece (built once per rule and tol).
 
@@ -590,10 +564,11 @@ def _casadi_rootfinder(rule: str, tol: float) -> Any:
     max(1e-3 tol, 1e-15)`` (the time error is the residual over ``|F'|``, which
     can be small), ``abstolStep = 1e-14``.
     """
-    key = (rule, tol)
-    if key in _CASADI_CACHE:
-        return _CASADI_CACHE[key]
-    import casadi as ca  # the one import site of casadi in this module
+    return build_once("intercept_rootfinder", (rule, tol), lambda: _build_rootfinder(rule, tol))
+
+
+def _build_rootfinder(rule: str, tol: float) -> Any:
+    import casadi as ca  # lazy: only method="casadi" needs casadi
 
     x = ca.SX.sym("x")
     p = ca.SX.sym("p", 10)
@@ -626,13 +601,24 @@ def _casadi_rootfinder(rule: str, tol: float) -> Any:
         "max_iter": _MAX_ITER,
         "error_on_fail": False,
     }
-    rf = ca.rootfinder("mpsensor_intercept", "newton", {"x": x, "p": p, "g": g}, opts)
-    _CASADI_CACHE[key] = rf
-    return rf
+    return ca.rootfinder("mpsensor_intercept", "newton", {"x": x, "p": p, "g": g}, opts)
 
 
-def _casadi_solve(batch: _Batch, found: _Found, scale, tol: float):
-    """Per-problem CasADi Newton from lo; returns (t, status_override, message)."""
+class _Roots(NamedTuple):
+    """Outcome of :func:`_casadi_solve`, per problem."""
+
+    t: NDArray  # the root, NaN where the rootfinder raised
+    status: list[Status | None]  # None: OPTIMAL so far (the residual check follows)
+    message: list[str | None]
+    iterations: int  # most iterations of any problem
+
+
+def _casadi_solve(batch: _Batch, found: _Found, scale, tol: float) -> _Roots:
+    """Per-problem CasADi Newton from lo, statuses by :func:`from_rootfinder`.
+
+    A root outside the bracket of the first root downgrades ``OPTIMAL`` to
+    ``SOLVER_ERROR``.
+    """
     rf = _casadi_rootfinder(batch.rule, tol)
     t_ref = np.where(found.hi > 0.0, found.hi, 1.0)
     params = np.column_stack(
@@ -652,6 +638,7 @@ def _casadi_solve(batch: _Batch, found: _Found, scale, tol: float):
     t = np.empty(batch.n)
     status: list[Status | None] = [None] * batch.n
     messages: list[str | None] = [None] * batch.n
+    iterations = 0
     for i in range(batch.n):
         try:
             t[i] = float(rf(found.lo[i] / t_ref[i], params[i])) * t_ref[i]
@@ -660,19 +647,20 @@ def _casadi_solve(batch: _Batch, found: _Found, scale, tol: float):
             t[i] = np.nan
             status[i], messages[i] = Status.SOLVER_ERROR, f"casadi rootfinder failed: {exc}"
             continue
+        iterations = max(iterations, int(stats.get("iter_count", 0)))
         width = found.hi[i] - found.lo[i]
         slack = 1e-9 * max(width, abs(found.hi[i]), 1e-300)
-        if not stats.get("success", False):
-            rs = stats.get("return_status", "unknown")
-            st = Status.LIMIT_REACHED if "max_iter" in rs else Status.SOLVER_ERROR
-            status[i], messages[i] = st, f"casadi newton: {rs}"
+        st = from_rootfinder(stats)
+        if st is not Status.OPTIMAL:
+            status[i] = st
+            messages[i] = f"casadi newton: {stats.get('return_status', 'unknown')}"
         elif not (found.lo[i] - slack <= t[i] <= found.hi[i] + slack):
             status[i] = Status.SOLVER_ERROR
             messages[i] = (
                 f"casadi newton converged to t = {t[i]:.9g} s, outside the bracket "
                 f"[{found.lo[i]:.9g}, {found.hi[i]:.9g}] of the first root"
             )
-    return t, status, messages
+    return _Roots(t, status, messages, iterations)
 
 
 def _bracket_reference(batch: _Batch, t_lo, t_hi, atol) -> tuple[NDArray, NDArray]:
@@ -728,6 +716,175 @@ def _bracket_reference(batch: _Batch, t_lo, t_hi, atol) -> tuple[NDArray, NDArra
     return t_out, found
 
 
+class _Times(NamedTuple):
+    """Interception times found by one method, flat arrays of shape (n,)."""
+
+    time: NDArray  # NaN where none was found
+    code: NDArray  # int8 index into _STATUSES
+    message: NDArray  # object array of str ("" where nothing was said yet)
+    avail_left: NDArray  # circle availability of the piece of the time
+    avail_right: NDArray
+    explicit: NDArray  # availability given by a piece (else the closed-disk test)
+    iterations: int  # most iterations of any problem (0: not counted)
+
+
+def _find_times(batch: _Batch, method: str, tol: float) -> tuple[_Times, NDArray]:
+    """The first interception time of every problem by ``method``; also ``scale``."""
+    n = batch.n
+    t_lo, t_hi, exists, scale = _window(batch)
+    atol = tol * scale
+    time = np.full(n, np.nan)
+    code = np.full(n, _CODE[Status.NO_SOLUTION], dtype=np.int8)  # index into _STATUSES
+    message = np.full(n, "", dtype=object)
+    av_l = np.ones(n, dtype=bool)
+    av_r = np.ones(n, dtype=bool)
+    explicit = np.zeros(n, dtype=bool)
+    iterations = 0
+    fast = batch.speed >= batch.v_max
+    message[~exists] = (
+        "no interception: the target is at least as fast as the pursuer and "
+        "the holonomic bound |tau0 + t v - p0| <= v_max t has no solution"
+    )
+
+    if method == "bracket":
+        t_ref = np.where(fast, t_lo, 0.0)
+        idx = np.flatnonzero(exists)
+        tb, ok = _bracket_reference(batch.take(idx), t_ref[idx], t_hi[idx], atol[idx])
+        time[idx[ok]] = tb[ok]
+        code[idx[ok]] = _CODE[Status.OPTIMAL]
+        miss = idx[~ok]
+    else:
+        miss_list = []
+        for group, samples in ((~fast & exists, 2), (fast & exists, _FAST_SAMPLES)):
+            idx = np.flatnonzero(group)
+            if idx.size == 0:
+                continue
+            sub = batch.take(idx)
+            found = _first_feasible(sub, t_lo[idx], t_hi[idx], atol[idx], samples)
+            av_l[idx], av_r[idx] = found.avail_left, found.avail_right
+            explicit[idx] = True
+            miss_list.append(idx[found.kind == 0])
+            at = found.kind == 1
+            if at.any():  # F(t) <= atol at a piece start: refine if F(t) > 0 (root just after)
+                a = np.flatnonzero(at)
+                time[idx[a]] = _polish(
+                    sub.take(a),
+                    found.t[a],
+                    found.avail_left[a],
+                    found.avail_right[a],
+                    found.t[a],
+                    found.end[a],
+                )
+            code[idx[at]] = _CODE[Status.OPTIMAL]
+            root = np.flatnonzero(found.kind == 2)
+            if root.size == 0:
+                continue
+            rsub = sub.take(root)
+            rfound = _Found(*(np.asarray(f)[root] for f in found))
+            if method == "newton":
+                tr, iters = _newton(rsub, rfound, atol[idx[root]], tol)
+                time[idx[root]] = tr
+                code[idx[root]] = _CODE[Status.OPTIMAL]
+                iterations = max(iterations, int(iters.max()))
+            else:
+                roots = _casadi_solve(rsub, rfound, scale[idx[root]], tol)
+                time[idx[root]] = roots.t
+                iterations = max(iterations, roots.iterations)
+                for m, i in enumerate(idx[root]):
+                    st = roots.status[m]
+                    code[i] = _CODE[st if st is not None else Status.OPTIMAL]
+                    if roots.message[m] is not None:
+                        message[i] = roots.message[m]
+        miss = np.concatenate(miss_list) if miss_list else np.array([], dtype=int)
+
+    # fast targets whose window has no F <= 0 escape; slow ones cannot (F(t_hi) <= 0)
+    escaped = miss[fast[miss]]
+    message[escaped] = (
+        "no interception: the target is at least as fast as the pursuer and no "
+        "turn-then-straight path reaches it between the holonomic roots"
+    )
+    for i in miss[~fast[miss]]:
+        code[i] = _CODE[Status.SOLVER_ERROR]
+        message[i] = f"no sign change of the time equation up to t_hi = {t_hi[i]:.9g} s"
+    return _Times(time, code, message, av_l, av_r, explicit, iterations), scale
+
+
+def _verify(
+    batch: _Batch,
+    found: _Times,
+    tau0: NDArray,
+    vel: NDArray,
+    tol: float,
+    scale: NDArray,
+    workspace: Workspace | None,
+) -> dict[str, NDArray]:
+    """The fields of the solution at the times found, the residual checked.
+
+    The check may only downgrade an ``OPTIMAL`` time: to
+    ``OPTIMAL_INACCURATE`` (residual above ``tol * scale``), to
+    ``LIMIT_REACHED`` (``F`` above the loose tolerance), or to ``INFEASIBLE``
+    (the point is outside the workspace).  ``code`` and ``message`` of
+    ``found`` are updated in place.
+    """
+    time, code, message = found.time, found.code, found.message
+    vmax = batch.v_max
+    atol = tol * scale
+    solved = np.isfinite(time)
+    ts = np.where(solved, time, 0.0)
+    ev_explicit = batch.evaluate(ts, found.avail_left, found.avail_right)
+    ev_closed = batch.evaluate(ts)
+    pick = found.explicit
+    length = np.where(pick, ev_explicit.length, ev_closed.length)
+    arc = np.where(pick, ev_explicit.arc, ev_closed.arc)
+    left = np.where(pick, ev_explicit.left, ev_closed.left)
+    F = length - vmax * ts
+    residual = np.abs(F)
+    point = tau0 + ts[:, None] * vel
+
+    ok_run = solved & (code == _CODE[Status.OPTIMAL])
+    loose = max(_INACCURATE_RTOL, tol) * scale
+    accurate = ok_run & (residual <= atol)
+    inaccurate = ok_run & ~accurate & (residual <= loose)
+    jump = ok_run & ~accurate & (F < -loose)  # a jump is O(r_t), far above rounding
+    failed = ok_run & ~accurate & (F > loose)
+    exact = accurate | inaccurate
+    message[accurate & (message == "")] = _MSG_OK
+    code[inaccurate] = _CODE[Status.OPTIMAL_INACCURATE]
+    message[inaccurate] = _MSG_INACCURATE
+    code[failed] = _CODE[Status.LIMIT_REACHED]
+    for i in np.flatnonzero(failed):
+        message[i] = f"no convergence: residual {residual[i]:.3e} m > 1e-6 * scale"
+    for i in np.flatnonzero(jump):
+        message[i] = (
+            f"no exact root (erratum C2): the time equation jumps below 0 at t = {ts[i]:.9g} s, "
+            "where delta crosses a turn circle; earliest feasible time returned"
+        )
+    if workspace is not None:
+        ok_code = (code == _CODE[Status.OPTIMAL]) | (code == _CODE[Status.OPTIMAL_INACCURATE])
+        leaves = solved & _outside(point, workspace) & ok_code
+        code[leaves] = _CODE[Status.INFEASIBLE]
+        for i in np.flatnonzero(leaves):
+            message[i] = f"target leaves S before interception at t = {ts[i]:.9g} s"
+
+    nan = ~solved
+    time[nan] = np.nan
+    point[nan] = np.nan
+    length[nan] = np.nan
+    arc = np.where(nan, np.nan, arc)
+    residual[nan] = np.nan
+    return {
+        "time": time,
+        "point": point,
+        "turn": np.where(nan, "", np.where(left, "L", "R")),
+        "arc": arc,
+        "path_length": length,
+        "exact_root": exact,
+        "residual": residual,
+        "status": _STATUSES[code],
+        "message": message,
+    }
+
+
 # --------------------------------------------------------------------------
 # public API
 
@@ -757,14 +914,23 @@ def turn_straight_path(
     -------
     TurnStraightPath
         Arrays over the ``P`` problems (always arrays).
+
+    Raises
+    ------
+    InvalidArgumentError
+        For malformed arguments, naming the argument.
     """
     check_choice("turn_rule", turn_rule, TURN_RULES)
-    pose, _ = _rows("pursuer_pose", pursuer_pose, 3)
-    pts, _ = _rows("point", point, 2)
-    r = np.asarray(turn_radius, dtype=float)
+    pose, _ = check_rows("pursuer_pose", pursuer_pose, 3)
+    pts, _ = check_rows("point", point, 2)
+    rule = "must be >= 0 and finite, a number or shape (P,)"
+    try:
+        r = np.asarray(turn_radius, dtype=float)
+    except (TypeError, ValueError, OverflowError):
+        fail("turn_radius", rule, turn_radius)
     if r.ndim > 1 or not np.isfinite(r).all() or (r < 0).any():
-        _fail("turn_radius", "must be >= 0 and finite, a number or shape (P,)", turn_radius)
-    n, arr = _broadcast({"pursuer_pose": pose, "point": pts, "turn_radius": np.atleast_1d(r)})
+        fail("turn_radius", rule, turn_radius)
+    n, arr = broadcast_rows({"pursuer_pose": pose, "point": pts, "turn_radius": np.atleast_1d(r)})
     pose, pts, r = arr["pursuer_pose"], arr["point"], arr["turn_radius"]
     c, s = np.cos(pose[:, 2]), np.sin(pose[:, 2])
     dx, dy = pts[:, 0] - pose[:, 0], pts[:, 1] - pose[:, 1]
@@ -785,12 +951,12 @@ def turn_straight_path(
 
 
 def _outside(points: NDArray, workspace: Workspace) -> NDArray:
+    """Points more than ``1e-9 L`` outside ``S`` (:func:`~mpsensor.geometry.side_distances`)."""
     side = workspace.side
-    eps = _WORKSPACE_RTOL * side
-    return ((points < -eps) | (points > side + eps)).any(axis=1)
+    return (side_distances(points, side) < -_WORKSPACE_RTOL * side).any(axis=-1)
 
 
-def _package(single: bool, **fields: Any) -> InterceptSolution:
+def _package(single: bool, stats: SolverStats, **fields: Any) -> InterceptSolution:
     if single:
         out = {}
         for key, value in fields.items():
@@ -805,11 +971,56 @@ def _package(single: bool, **fields: Any) -> InterceptSolution:
                 out[key] = str(v)
             else:
                 out[key] = float(v)
-        return InterceptSolution(**out)
+        return InterceptSolution(**out, stats=stats)
     for value in fields.values():
         if isinstance(value, np.ndarray):
             value.setflags(write=False)
-    return InterceptSolution(**fields)
+    return InterceptSolution(**fields, stats=stats)
+
+
+def _problems(
+    pursuer_pose: ArrayLike,
+    v_max: float | ArrayLike,
+    omega_max: float | ArrayLike,
+    target_position: ArrayLike,
+    target_velocity: ArrayLike,
+    turn_rule: str,
+) -> tuple[bool, _Batch, NDArray, NDArray]:
+    """Checked, broadcast problems of :func:`intercept` in the pursuer's body frame.
+
+    Returns ``(single, batch, tau0, vel)``: whether every input was a single
+    problem, the problems, and the target positions and velocities (n, 2).
+    """
+    pose, s1 = check_rows("pursuer_pose", pursuer_pose, 3)
+    tau0, s2 = check_rows("target_position", target_position, 2)
+    vel, s3 = check_rows("target_velocity", target_velocity, 2)
+    vmax, s4 = check_per_problem("v_max", v_max)
+    omega, s5 = check_per_problem("omega_max", omega_max, allow_inf=True)
+    single = s1 and s2 and s3 and s4 and s5
+    _, arr = broadcast_rows(
+        {
+            "pursuer_pose": pose,
+            "target_position": tau0,
+            "target_velocity": vel,
+            "v_max": vmax,
+            "omega_max": omega,
+        }
+    )
+    pose, tau0, vel = arr["pursuer_pose"], arr["target_position"], arr["target_velocity"]
+    vmax, omega = np.asarray(arr["v_max"], dtype=float), np.asarray(arr["omega_max"], dtype=float)
+    c, s = np.cos(pose[:, 2]), np.sin(pose[:, 2])
+    wx, wy = tau0[:, 0] - pose[:, 0], tau0[:, 1] - pose[:, 1]
+    r = vmax / omega  # omega = inf -> 0
+    batch = _Batch(
+        c * wx + s * wy,
+        -s * wx + c * wy,
+        c * vel[:, 0] + s * vel[:, 1],
+        -s * vel[:, 0] + c * vel[:, 1],
+        vmax,
+        r,
+        turn_rule,
+    )
+    return single, batch, tau0, vel
 
 
 def intercept(
@@ -857,7 +1068,8 @@ def intercept(
         point with F <= 0, then :func:`scipy.optimize.brentq` (one problem at
         a time; closed-disk test for C2 at every point, no piece logic).
         ``"casadi"``: ``casadi.rootfinder("newton")`` on F restricted to the
-        same piece as ``"newton"``, one problem at a time.
+        same piece as ``"newton"``, one problem at a time (its outcome
+        mapped by :func:`mpsensor.status.from_rootfinder`).
     tol : float
         Relative tolerance on the residual (module docstring), > 0.
     turn_rule : {"shortest", "paper"}
@@ -870,180 +1082,56 @@ def intercept(
 
     Raises
     ------
-    ValueError
+    InvalidArgumentError
         For malformed arguments, naming the argument.  Routine failures
         (no interception, solver trouble) are statuses, never exceptions.
+
+    Examples
+    --------
+    A pursuer at the origin heading along x (turn radius ``1 / 0.5 = 2`` m)
+    and a target standing at ``(0, 10)``: a left turn of 1.82 rad, then
+    straight.
+
+    >>> sol = intercept([0.0, 0.0, 0.0], 1.0, 0.5, [0.0, 10.0], [0.0, 0.0])
+    >>> round(sol.time, 6), sol.turn, round(sol.arc, 6), str(sol.status)
+    (11.39292, 'L', 1.823477, 'optimal')
+
+    Many targets at once (arrays of shape ``(P,)``):
+
+    >>> sol = intercept([0.0, 0.0, 0.0], 1.0, 1.0, [[10.0, 0.0], [20.0, 0.0]], [-1.0, 0.0])
+    >>> sol.time.tolist(), [str(s) for s in sol.status]
+    ([5.0, 10.0], ['optimal', 'optimal'])
     """
+    start = _time.perf_counter()
     check_choice("method", method, METHODS)
     check_choice("turn_rule", turn_rule, TURN_RULES)
     tol = check_positive("tol", tol)
     workspace = _check_workspace(workspace)
-    pose, s1 = _rows("pursuer_pose", pursuer_pose, 3)
-    tau0, s2 = _rows("target_position", target_position, 2)
-    vel, s3 = _rows("target_velocity", target_velocity, 2)
-    vmax, s4 = _per_problem("v_max", v_max)
-    omega, s5 = _per_problem("omega_max", omega_max, allow_inf=True)
-    single = s1 and s2 and s3 and s4 and s5
-    n, arr = _broadcast(
-        {
-            "pursuer_pose": pose,
-            "target_position": tau0,
-            "target_velocity": vel,
-            "v_max": vmax,
-            "omega_max": omega,
-        }
+    single, batch, tau0, vel = _problems(
+        pursuer_pose, v_max, omega_max, target_position, target_velocity, turn_rule
     )
-    pose, tau0, vel = arr["pursuer_pose"], arr["target_position"], arr["target_velocity"]
-    vmax, omega = np.asarray(arr["v_max"], dtype=float), np.asarray(arr["omega_max"], dtype=float)
-
-    c, s = np.cos(pose[:, 2]), np.sin(pose[:, 2])
-    wx, wy = tau0[:, 0] - pose[:, 0], tau0[:, 1] - pose[:, 1]
-    r = vmax / omega  # omega = inf -> 0
-    batch = _Batch(
-        c * wx + s * wy,
-        -s * wx + c * wy,
-        c * vel[:, 0] + s * vel[:, 1],
-        -s * vel[:, 0] + c * vel[:, 1],
-        vmax,
-        r,
-        turn_rule,
-    )
-    t_lo, t_hi, exists, scale = _window(batch)
-    atol = tol * scale
-
-    time = np.full(n, np.nan)
-    code = np.full(n, _CODE[Status.NO_SOLUTION], dtype=np.int8)  # index into _STATUSES
-    message = np.full(n, "", dtype=object)
-    exact = np.zeros(n, dtype=bool)
-    av_l = np.ones(n, dtype=bool)
-    av_r = np.ones(n, dtype=bool)
-    explicit = np.zeros(n, dtype=bool)  # availability given by a piece (else closed disk)
-    fast = batch.speed >= vmax
-    message[~exists] = (
-        "no interception: the target is at least as fast as the pursuer and "
-        "the holonomic bound |tau0 + t v - p0| <= v_max t has no solution"
-    )
-
-    if method == "bracket":
-        t_ref = np.where(fast, t_lo, 0.0)
-        idx = np.flatnonzero(exists)
-        tb, ok = _bracket_reference(batch.take(idx), t_ref[idx], t_hi[idx], atol[idx])
-        time[idx[ok]] = tb[ok]
-        code[idx[ok]] = _CODE[Status.OPTIMAL]
-        miss = idx[~ok]
-    else:
-        miss_list = []
-        for group, samples in ((~fast & exists, 2), (fast & exists, _FAST_SAMPLES)):
-            idx = np.flatnonzero(group)
-            if idx.size == 0:
-                continue
-            sub = batch.take(idx)
-            found = _first_feasible(sub, t_lo[idx], t_hi[idx], atol[idx], samples)
-            av_l[idx], av_r[idx] = found.avail_left, found.avail_right
-            explicit[idx] = True
-            miss_list.append(idx[found.kind == 0])
-            at = found.kind == 1
-            if at.any():  # F(t) <= atol at a piece start: refine if F(t) > 0 (root just after)
-                a = np.flatnonzero(at)
-                time[idx[a]] = _polish(
-                    sub.take(a),
-                    found.t[a],
-                    found.avail_left[a],
-                    found.avail_right[a],
-                    found.t[a],
-                    found.end[a],
-                )
-            code[idx[at]] = _CODE[Status.OPTIMAL]
-            root = np.flatnonzero(found.kind == 2)
-            if root.size == 0:
-                continue
-            rsub = sub.take(root)
-            rfound = _Found(*(np.asarray(f)[root] for f in found))
-            if method == "newton":
-                tr, _ = _newton(rsub, rfound, atol[idx[root]], tol)
-                time[idx[root]] = tr
-                code[idx[root]] = _CODE[Status.OPTIMAL]
-            else:
-                tr, st, msg = _casadi_solve(rsub, rfound, scale[idx[root]], tol)
-                time[idx[root]] = tr
-                for m, i in enumerate(idx[root]):
-                    code[i] = _CODE[st[m] if st[m] is not None else Status.OPTIMAL]
-                    if msg[m] is not None:
-                        message[i] = msg[m]
-        miss = np.concatenate(miss_list) if miss_list else np.array([], dtype=int)
-
-    # fast targets whose window has no F <= 0 escape; slow ones cannot (F(t_hi) <= 0)
-    escaped = miss[fast[miss]]
-    message[escaped] = (
-        "no interception: the target is at least as fast as the pursuer and no "
-        "turn-then-straight path reaches it between the holonomic roots"
-    )
-    for i in miss[~fast[miss]]:
-        code[i] = _CODE[Status.SOLVER_ERROR]
-        message[i] = f"no sign change of the time equation up to t_hi = {t_hi[i]:.9g} s"
-
-    # outputs at the solution
-    solved = np.isfinite(time)
-    ts = np.where(solved, time, 0.0)
-    ev_explicit = batch.evaluate(ts, av_l, av_r)
-    ev_closed = batch.evaluate(ts)
-    pick = explicit
-    length = np.where(pick, ev_explicit.length, ev_closed.length)
-    arc = np.where(pick, ev_explicit.arc, ev_closed.arc)
-    left = np.where(pick, ev_explicit.left, ev_closed.left)
-    F = length - vmax * ts
-    residual = np.abs(F)
-    point = tau0 + ts[:, None] * vel
-
-    ok_run = solved & (code == _CODE[Status.OPTIMAL])
-    loose = max(_INACCURATE_RTOL, tol) * scale
-    accurate = ok_run & (residual <= atol)
-    inaccurate = ok_run & ~accurate & (residual <= loose)
-    jump = ok_run & ~accurate & (F < -loose)  # a jump is O(r_t), far above rounding
-    failed = ok_run & ~accurate & (F > loose)
-    exact = accurate | inaccurate
-    message[accurate & (message == "")] = _MSG_OK
-    code[inaccurate] = _CODE[Status.OPTIMAL_INACCURATE]
-    message[inaccurate] = _MSG_INACCURATE
-    code[failed] = _CODE[Status.LIMIT_REACHED]
-    for i in np.flatnonzero(failed):
-        message[i] = f"no convergence: residual {residual[i]:.3e} m > 1e-6 * scale"
-    for i in np.flatnonzero(jump):
-        message[i] = (
-            f"no exact root (erratum C2): the time equation jumps below 0 at t = {ts[i]:.9g} s, "
-            "where delta crosses a turn circle; earliest feasible time returned"
-        )
-    if workspace is not None:
-        ok_code = (code == _CODE[Status.OPTIMAL]) | (code == _CODE[Status.OPTIMAL_INACCURATE])
-        leaves = solved & _outside(point, workspace) & ok_code
-        code[leaves] = _CODE[Status.INFEASIBLE]
-        for i in np.flatnonzero(leaves):
-            message[i] = f"target leaves S before interception at t = {ts[i]:.9g} s"
-
-    nan = ~solved
-    time[nan] = np.nan
-    point[nan] = np.nan
-    length[nan] = np.nan
-    arc = np.where(nan, np.nan, arc)
-    residual[nan] = np.nan
-    turn = np.where(nan, "", np.where(left, "L", "R"))
-    return _package(
-        single,
-        time=time,
-        point=point,
-        turn=turn,
-        arc=arc,
-        path_length=length,
-        status=_STATUSES[code],
-        exact_root=exact,
-        residual=residual,
-        message=message,
-    )
+    found, scale = _find_times(batch, method, tol)
+    fields = _verify(batch, found, tau0, vel, tol, scale, workspace)
+    stats = SolverStats(method, found.iterations, _time.perf_counter() - start)
+    return _package(single, stats, **fields)
 
 
-def _socp_statuses(p0, tau0, vel, vmax, workspace):
-    """Solve min t s.t. |tau0 + t v - p0| <= V t (, delta in S) per problem with Clarabel."""
-    import cvxpy as cp
+class _Socp(NamedTuple):
+    """Outcome of :func:`_socp_statuses`, per problem."""
+
+    time: NDArray
+    status: list[Status]
+    message: list[str]
+    iterations: int  # most Clarabel iterations of any problem
+
+
+def _socp_statuses(p0, tau0, vel, vmax, workspace) -> _Socp:
+    """Solve min t s.t. |tau0 + t v - p0| <= V t (, delta in S) per problem with Clarabel.
+
+    cvxpy's status is mapped by :func:`from_cvxpy`; the check of the cone
+    constraint at the returned time may only downgrade it.
+    """
+    import cvxpy as cp  # lazy: only solver="socp" needs cvxpy
 
     t = cp.Variable(nonneg=True)
     w = cp.Parameter(2)
@@ -1059,6 +1147,7 @@ def _socp_statuses(p0, tau0, vel, vmax, workspace):
     times = np.full(n, np.nan)
     statuses: list[Status] = []
     messages: list[str] = []
+    iterations = 0
     for i in range(n):
         w.value, v.value, speed.value = tau0[i] - p0[i], vel[i], vmax[i]
         if workspace is not None:
@@ -1072,13 +1161,17 @@ def _socp_statuses(p0, tau0, vel, vmax, workspace):
             statuses.append(Status.SOLVER_ERROR)
             messages.append(f"clarabel failed: {exc}")
             continue
-        if cv in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE) and t.value is not None:
+        solver_stats = prob.solver_stats
+        if solver_stats is not None and solver_stats.num_iters is not None:
+            iterations = max(iterations, int(solver_stats.num_iters))
+        status = from_cvxpy(cv)
+        if status.ok and t.value is not None:
             ti = float(t.value)
             gap = float(np.hypot(*(w.value + ti * v.value))) - vmax[i] * ti
             size = scale + vmax[i] * ti
             times[i] = ti
             tight = abs(gap) <= 1e-6 * size or workspace is not None and gap < 0
-            if cv == cp.OPTIMAL and tight:
+            if status is Status.OPTIMAL and tight:
                 statuses.append(Status.OPTIMAL)
                 messages.append("clarabel: optimal, checked")
             elif abs(gap) <= 1e-4 * size or (workspace is not None and gap < 1e-4 * size):
@@ -1087,12 +1180,12 @@ def _socp_statuses(p0, tau0, vel, vmax, workspace):
             else:
                 statuses.append(Status.SOLVER_ERROR)
                 messages.append(f"clarabel: {cv} but the check fails ({gap:.3e} m)")
-        elif cv in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE):
+        elif status is Status.INFEASIBLE:
             ti = np.nan
             if free is not None:
                 try:
                     free.solve(solver=cp.CLARABEL)
-                    if free.status in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE):
+                    if from_cvxpy(free.status).ok:
                         ti = float(t.value)
                 except cp.error.SolverError:
                     pass
@@ -1103,10 +1196,10 @@ def _socp_statuses(p0, tau0, vel, vmax, workspace):
             else:
                 statuses.append(Status.NO_SOLUTION)
                 messages.append("no interception: the SOCP is infeasible (target escapes)")
-        else:
-            statuses.append(Status.SOLVER_ERROR)
+        else:  # an "optimal" without a point is downgraded; else cvxpy's status as mapped
+            statuses.append(Status.SOLVER_ERROR if status.ok else status)
             messages.append(f"clarabel: status {cv}")
-    return times, statuses, messages
+    return _Socp(times, statuses, messages, iterations)
 
 
 def intercept_holonomic(
@@ -1142,23 +1235,42 @@ def intercept_holonomic(
         :math:`(V^2 - |v|^2)t^2 - 2 (w\\cdot v) t - |w|^2 = 0`,
         :math:`w = \\tau_0 - p_0`, in cancellation-free form (vectorized).
         ``"socp"``: minimize t s.t. the second-order cone constraint, with
-        cvxpy and Clarabel, one problem at a time (statuses mapped and the
-        result checked).
+        cvxpy and Clarabel, one problem at a time (statuses mapped by
+        :func:`mpsensor.status.from_cvxpy` and the result checked).
 
     Returns
     -------
     InterceptSolution
         ``turn`` is ``""`` and ``arc`` 0 (no heading); ``path_length`` is
         :math:`\\lVert\\delta - p_0\\rVert`.
+
+    Raises
+    ------
+    InvalidArgumentError
+        For malformed arguments, naming the argument.
+
+    Examples
+    --------
+    A target standing 10 m away, a pursuer at 2 m/s:
+
+    >>> sol = intercept_holonomic([0.0, 0.0], 2.0, [6.0, 8.0], [0.0, 0.0])
+    >>> sol.time, sol.point.tolist(), str(sol.status)
+    (5.0, [6.0, 8.0], 'optimal')
+
+    A target that flees as fast as the pursuer is never caught:
+
+    >>> str(intercept_holonomic([0.0, 0.0], 1.0, [10.0, 0.0], [1.0, 0.0]).status)
+    'no_solution'
     """
+    begin = _time.perf_counter()
     check_choice("solver", solver, HOLONOMIC_SOLVERS)
     workspace = _check_workspace(workspace)
-    p0, s1 = _rows("pursuer_position", pursuer_position, 2)
-    tau0, s2 = _rows("target_position", target_position, 2)
-    vel, s3 = _rows("target_velocity", target_velocity, 2)
-    vmax, s4 = _per_problem("v_max", v_max)
+    p0, s1 = check_rows("pursuer_position", pursuer_position, 2)
+    tau0, s2 = check_rows("target_position", target_position, 2)
+    vel, s3 = check_rows("target_velocity", target_velocity, 2)
+    vmax, s4 = check_per_problem("v_max", v_max)
     single = s1 and s2 and s3 and s4
-    n, arr = _broadcast(
+    n, arr = broadcast_rows(
         {
             "pursuer_position": p0,
             "target_position": tau0,
@@ -1169,6 +1281,7 @@ def intercept_holonomic(
     p0, tau0, vel = arr["pursuer_position"], arr["target_position"], arr["target_velocity"]
     vmax = np.asarray(arr["v_max"], dtype=float)
     w = tau0 - p0
+    iterations = 0
     if solver == "closed_form":
         a = vmax**2 - (vel**2).sum(axis=1)
         t1, _, exists = _holonomic_roots((w**2).sum(axis=1), (w * vel).sum(axis=1), a)
@@ -1181,9 +1294,10 @@ def intercept_holonomic(
             "no interception: the target is at least as fast as the pursuer and escapes",
         ).astype(object)
     else:
-        time, st, msg = _socp_statuses(p0, tau0, vel, vmax, workspace)
-        status = np.array(st, dtype=object)
-        message = np.array(msg, dtype=object)
+        socp = _socp_statuses(p0, tau0, vel, vmax, workspace)
+        time, iterations = socp.time, socp.iterations
+        status = np.array(socp.status, dtype=object)
+        message = np.array(socp.message, dtype=object)
     solved = np.isfinite(time)
     ts = np.where(solved, time, 0.0)
     point = tau0 + ts[:, None] * vel
@@ -1197,18 +1311,20 @@ def intercept_holonomic(
     point[~solved] = np.nan
     length[~solved] = np.nan
     residual[~solved] = np.nan
+    stats = SolverStats(solver, iterations, _time.perf_counter() - begin)
     return _package(
         single,
+        stats,
         time=time.astype(float),
         point=point,
         turn=np.full(n, "", dtype="<U1"),
         arc=np.where(solved, 0.0, np.nan),
         path_length=length,
-        status=status,
         # an exact root: the pursuer arrives exactly when the target does (with
         # a workspace the SOCP may return a later feasible time: it waits)
         exact_root=solved
         & (np.nan_to_num(residual, nan=np.inf) <= 1e-6 * (np.hypot(*w.T) + vmax * ts)),
         residual=residual,
+        status=status,
         message=message,
     )

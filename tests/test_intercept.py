@@ -13,12 +13,18 @@ References, independent of the module's geometry:
 
 from __future__ import annotations
 
+import dataclasses
+import doctest
 import math
 
+import cvxpy
 import numpy as np
 import pytest
 
+import mpsensor._casadi as casadi_helpers
+import mpsensor.intercept as intercept_module
 from mpsensor.bounds import worst_case_capture_time
+from mpsensor.errors import InvalidArgumentError
 from mpsensor.intercept import (
     InterceptSolution,
     intercept,
@@ -26,7 +32,7 @@ from mpsensor.intercept import (
     turn_straight_path,
 )
 from mpsensor.scenario import Workspace
-from mpsensor.status import Status
+from mpsensor.status import SolverStats, Status
 
 # --------------------------------------------------------------------------
 # independent reference: time-stepping simulation
@@ -510,7 +516,7 @@ def test_tolerance_below_rounding_is_inaccurate_not_an_error():
         ({"workspace": 10.0}, "workspace"),
     ],
 )
-def test_bad_inputs_raise_value_error_naming_the_argument(kwargs, name):
+def test_bad_inputs_raise_invalid_argument_error_naming_the_argument(kwargs, name):
     args = {
         "pursuer_pose": [[0, 0, 0], [1, 1, 1]],
         "v_max": 1.0,
@@ -519,7 +525,7 @@ def test_bad_inputs_raise_value_error_naming_the_argument(kwargs, name):
         "target_velocity": [0.1, 0],
     }
     args.update(kwargs)
-    with pytest.raises(ValueError, match=rf"^{name}"):
+    with pytest.raises(InvalidArgumentError, match=rf"^{name}"):
         intercept(**args)
 
 
@@ -543,3 +549,131 @@ def test_socp_with_workspace_reports_waiting_as_not_an_exact_root():
     assert sol.residual > 1.0 and not sol.exact_root
     free = intercept_holonomic([0.0, 0.0], 1.0, [-5.0, 5.0], [0.3, 0.0])
     assert free.exact_root and free.residual < 1e-9
+
+
+# --------------------------------------------------------------------------
+# issue 10: one validation kit, one status map, build once, the result core
+
+
+def test_doctests():
+    result = doctest.testmod(intercept_module)
+    assert result.attempted >= 4
+    assert result.failed == 0
+
+
+_POSE, _TAU, _VEL = [0.0, 0.0, 0.0], [5.0, 5.0], [0.1, 0.0]
+
+
+@pytest.mark.parametrize(
+    "call, name",
+    [
+        (lambda: intercept([0, 0], 1.0, 1.0, _TAU, _VEL), "pursuer_pose"),
+        (lambda: intercept([[0, 0, math.nan], _POSE], 1.0, 1.0, _TAU, _VEL), "pursuer_pose[0]"),
+        (lambda: intercept(_POSE, "fast", 1.0, _TAU, _VEL), "v_max"),
+        (lambda: intercept(_POSE, [1.0, 0.0], 1.0, _TAU, _VEL), "v_max[1]"),
+        (lambda: intercept(_POSE, 1.0, -1.0, _TAU, _VEL), "omega_max"),
+        (lambda: intercept(_POSE, 1.0, 1.0, [[1, 2]] * 3, [[0, 0]] * 2), "target_velocity"),
+        (lambda: intercept(_POSE, 1.0, 1.0, _TAU, [math.inf, 0]), "target_velocity"),
+        (lambda: intercept(_POSE, 1.0, 1.0, _TAU, _VEL, workspace="S"), "workspace"),
+        (lambda: intercept(_POSE, 1.0, 1.0, _TAU, _VEL, method="secant"), "method"),
+        (lambda: intercept(_POSE, 1.0, 1.0, _TAU, _VEL, tol=-1.0), "tol"),
+        (lambda: intercept(_POSE, 1.0, 1.0, _TAU, _VEL, turn_rule="near"), "turn_rule"),
+        (lambda: intercept_holonomic([0, 0, 0], 1.0, _TAU, _VEL), "pursuer_position"),
+        (lambda: intercept_holonomic([0, 0], True, _TAU, _VEL), "v_max"),
+        (lambda: intercept_holonomic([0, 0], 1.0, "here", _VEL), "target_position"),
+        (lambda: intercept_holonomic([0, 0], 1.0, _TAU, [0, math.nan]), "target_velocity"),
+        (lambda: intercept_holonomic([0, 0], 1.0, _TAU, _VEL, workspace=10), "workspace"),
+        (lambda: intercept_holonomic([0, 0], 1.0, _TAU, _VEL, solver="qp"), "solver"),
+        (lambda: turn_straight_path([0, 0], 1.0, _TAU), "pursuer_pose"),
+        (lambda: turn_straight_path(_POSE, -1.0, _TAU), "turn_radius"),
+        (lambda: turn_straight_path(_POSE, "big", _TAU), "turn_radius"),
+        (lambda: turn_straight_path(_POSE, [[1.0]], _TAU), "turn_radius"),
+        (lambda: turn_straight_path(_POSE, 1.0, [1, 2, 3]), "point"),
+        (lambda: turn_straight_path(_POSE, 1.0, _TAU, turn_rule="x"), "turn_rule"),
+    ],
+)
+def test_every_argument_error_is_an_invalid_argument_error_naming_it(call, name):
+    with pytest.raises(InvalidArgumentError) as info:
+        call()
+    assert info.value.argument == name
+    assert str(info.value).startswith(f"{name}: ") and ", got " in str(info.value)
+
+
+def test_solution_carries_the_result_core():
+    one = intercept(_POSE, 1.0, 0.5, [0.0, 10.0], [0.0, 0.0])
+    assert isinstance(one.stats, SolverStats) and one.stats.solver == "newton"
+    assert one.stats.iterations >= 1 and one.stats.wall_time > 0.0
+    many = intercept([_POSE] * 3, 1.0, 0.5, [0.0, 10.0], [0.0, 0.0], method="bracket")
+    assert many.stats.solver == "bracket" and many.status.shape == many.message.shape == (3,)
+    hol = intercept_holonomic([0, 0], 1.0, _TAU, _VEL, solver="socp")
+    assert hol.stats.solver == "socp" and hol.stats.iterations >= 1
+    names = [f.name for f in dataclasses.fields(InterceptSolution)]
+    assert names[-3:] == ["status", "message", "stats"]
+    assert all(f.kw_only for f in dataclasses.fields(InterceptSolution)[-3:])
+
+
+class _FakeRootfinder:
+    """Stands in for the CasADi rootfinder: returns ``x`` and the given stats."""
+
+    def __init__(self, stats, x=None):
+        self._stats, self._x = stats, x
+
+    def __call__(self, x0, p):
+        return x0 if self._x is None else self._x
+
+    def stats(self):
+        return self._stats
+
+
+@pytest.mark.parametrize(
+    "stats, x, expected, words",
+    [
+        ({"success": False, "return_status": "max_iteration_reached"}, None,
+         Status.LIMIT_REACHED, "max_iteration_reached"),
+        ({"success": False, "return_status": "non-finite"}, None,
+         Status.SOLVER_ERROR, "non-finite"),
+        # success, but the root is outside the bracket: the check downgrades it
+        ({"success": True, "return_status": "success"}, 1e6,
+         Status.SOLVER_ERROR, "outside the bracket"),
+    ],
+)  # fmt: skip
+def test_casadi_outcome_goes_through_from_rootfinder(monkeypatch, stats, x, expected, words):
+    fake = _FakeRootfinder(stats, x)
+    monkeypatch.setattr(intercept_module, "_casadi_rootfinder", lambda rule, tol: fake)
+    sol = intercept(_POSE, 1.0, 0.5, [0.0, 10.0], [0.0, 0.0], method="casadi")
+    assert sol.status is expected and words in sol.message
+
+
+def test_casadi_rootfinder_is_built_once():
+    casadi_helpers.clear_cache("intercept_rootfinder")
+    intercept(_POSE, 1.0, 0.5, [0.0, 10.0], [0.0, 0.0], method="casadi", tol=1e-8)
+    first = intercept_module._casadi_rootfinder("shortest", 1e-8)
+    intercept(_POSE, 1.0, 0.5, [0.0, 12.0], [0.0, 0.0], method="casadi", tol=1e-8)
+    assert intercept_module._casadi_rootfinder("shortest", 1e-8) is first
+
+
+def _patched_cvxpy_status(monkeypatch, status):
+    original = cvxpy.Problem.solve
+
+    def fake(self, *args, **kwargs):
+        result = original(self, *args, **kwargs)
+        self._status = status
+        return result
+
+    monkeypatch.setattr(cvxpy.Problem, "solve", fake)
+
+
+@pytest.mark.parametrize(
+    "cvx_status, expected",
+    [
+        ("optimal_inaccurate", Status.OPTIMAL_INACCURATE),  # verified, not upgraded
+        ("infeasible", Status.NO_SOLUTION),  # the cone alone: the target escapes
+        ("user_limit", Status.LIMIT_REACHED),  # status.from_cvxpy, the one map
+        ("unbounded", Status.SOLVER_ERROR),
+        ("something_new", Status.SOLVER_ERROR),
+    ],
+)
+def test_socp_statuses_go_through_from_cvxpy(monkeypatch, cvx_status, expected):
+    _patched_cvxpy_status(monkeypatch, cvx_status)
+    sol = intercept_holonomic([0, 0], 1.0, _TAU, _VEL, solver="socp")
+    assert sol.status is expected
