@@ -1086,6 +1086,13 @@ def intercept(
         For malformed arguments, naming the argument.  Routine failures
         (no interception, solver trouble) are statuses, never exceptions.
 
+    Notes
+    -----
+    Nine parameters, one over the package's limit of eight, by design: the
+    five arrays of the vectorised problem are broadcast against each other
+    (numpy style, one pursuer to many targets and vice versa), which a
+    record of them would only wrap; the four options are keyword-only.
+
     Examples
     --------
     A pursuer at the origin heading along x (turn radius ``1 / 0.5 = 2`` m)
