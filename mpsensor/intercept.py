@@ -109,7 +109,9 @@ holonomic bound), whose correctness arguments are written next to the code.
 from __future__ import annotations
 
 import math
+import sys
 import time as _time
+import types
 from dataclasses import dataclass, field
 from typing import Any, NamedTuple
 
@@ -1335,3 +1337,19 @@ def intercept_holonomic(
         status=status,
         message=message,
     )
+
+
+class _CallableModule(types.ModuleType):
+    """This module, callable as :func:`intercept`.
+
+    ``mpsensor.intercept`` names both this module and the top-level verb
+    :func:`intercept`; once the module is imported, Python binds the package
+    attribute to the module, so the module itself forwards calls to the
+    function and ``mpsensor.intercept(...)`` works either way.
+    """
+
+    def __call__(self, *args: Any, **kwargs: Any) -> InterceptSolution:
+        return intercept(*args, **kwargs)
+
+
+sys.modules[__name__].__class__ = _CallableModule
