@@ -1,4 +1,4 @@
-"""Scenario files in (TOML), results out (JSON) (layer 1).
+"""Scenario files in (TOML), results out (JSON), one atomic file writer (layer 1).
 
 The scenario schema (``schema_version = 1``) is documented, key by key, in
 ``problems/README.md``.  :func:`load_scenario` and :func:`parse_scenario`
@@ -10,6 +10,16 @@ dataclasses of :mod:`mpsensor.scenario` and the cross-object checks of
 :func:`mpsensor.scenario.scenario_problems`.  An object that fails its own
 checks (a sensor with a bad radius, say) is left out of the cross-object
 checks, which still run on the others.
+
+:func:`read_toml` is the one TOML reader (scenario and sweep spec files);
+:func:`atomic_write_bytes` is the one file writer of mpsensor (every JSON,
+Markdown, JSON Lines and PNG file it writes goes through it or
+:func:`atomic_write_text`).  The one exception, by design, is the
+append-one-line path of :func:`mpsensor.sweep.run_sweep`: a record is
+appended to the JSON Lines file with one ``write`` of its full line, then
+``flush`` and ``os.fsync``, so that a crash loses at most the line being
+written (resume drops a truncated last line and rewrites the file
+atomically).
 """
 
 from __future__ import annotations
@@ -47,10 +57,12 @@ from mpsensor.scenario.checks import check_counts, with_default_names
 
 __all__ = [
     "SCHEMA_VERSION",
+    "atomic_write_bytes",
     "atomic_write_text",
     "dumps_json",
     "load_scenario",
     "parse_scenario",
+    "read_toml",
     "to_jsonable",
     "write_json",
 ]
@@ -349,21 +361,53 @@ def load_scenario(path: str | os.PathLike[str]) -> Scenario:
     """
     p = Path(path)
     try:
+        data = read_toml(p, what="scenario file")
+    except InvalidArgumentError as exc:
+        raise ScenarioError(Problem("", MISSING, exc.problems[0].rule)) from None
+    return parse_scenario(data, source=str(p))
+
+
+def read_toml(path: str | os.PathLike[str], *, what: str = "TOML file") -> dict[str, Any]:
+    """Read a TOML file: the one TOML reader of mpsensor.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The file.
+    what : str
+        What the file is, for the message (``"scenario file"``).
+
+    Returns
+    -------
+    dict
+        The document, as :func:`tomllib.load` returns it.
+
+    Raises
+    ------
+    mpsensor.errors.InvalidArgumentError
+        Naming ``path`` if the file cannot be read (missing, a folder,
+        unreadable), is not valid UTF-8 or not valid TOML.
+
+    Examples
+    --------
+    >>> read_toml("nope.toml")
+    Traceback (most recent call last):
+    ...
+    mpsensor.errors.InvalidArgumentError: path: cannot read TOML file 'nope.toml': no such file
+    """
+    p = Path(path)
+    try:
         with p.open("rb") as f:
-            data = tomllib.load(f)
+            return tomllib.load(f)
     except FileNotFoundError:
-        rule = f"cannot read scenario file {str(p)!r}: no such file"
-        raise ScenarioError(Problem("", MISSING, rule)) from None
+        rule = f"cannot read {what} {str(p)!r}: no such file"
     except OSError as exc:
-        rule = f"cannot read scenario file {str(p)!r}: {exc.strerror or exc}"
-        raise ScenarioError(Problem("", MISSING, rule)) from None
+        rule = f"cannot read {what} {str(p)!r}: {exc.strerror or exc}"
     except tomllib.TOMLDecodeError as exc:
         rule = f"cannot parse TOML file {str(p)!r}: {exc}"
-        raise ScenarioError(Problem("", MISSING, rule)) from None
     except UnicodeDecodeError as exc:
         rule = f"cannot parse TOML file {str(p)!r}: not valid UTF-8 ({exc.reason})"
-        raise ScenarioError(Problem("", MISSING, rule)) from None
-    return parse_scenario(data, source=str(p))
+    raise InvalidArgumentError(Problem("path", MISSING, rule))
 
 
 # --------------------------------------------------------------------------
@@ -457,10 +501,10 @@ def dumps_json(obj: Any) -> str:
     return json.dumps(to_jsonable(obj), indent=2, allow_nan=False)
 
 
-def atomic_write_text(path: str | os.PathLike[str], text: str) -> Path:
-    """Write text to a file atomically: the one file writer of mpsensor.
+def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
+    """Write bytes to a file atomically: the one file writer of mpsensor.
 
-    The text is written to a temporary file in the same folder, flushed to
+    The data is written to a temporary file in the same folder, flushed to
     disk and moved over ``path`` with :func:`os.replace`, so a reader never
     sees a partial file.  The parent folder is created if needed; the file
     keeps the mode of the file it replaces (``0o644`` for a new file).
@@ -469,8 +513,7 @@ def atomic_write_text(path: str | os.PathLike[str], text: str) -> Path:
     ----------
     path : str or path-like
         Destination file.
-    text : str
-        Written as UTF-8.
+    data : bytes
 
     Returns
     -------
@@ -482,8 +525,8 @@ def atomic_write_text(path: str | os.PathLike[str], text: str) -> Path:
     mode = dest.stat().st_mode & 0o777 if dest.exists() else 0o644
     fd, tmp = tempfile.mkstemp(dir=dest.parent, prefix=f".{dest.name}.", suffix=".tmp")
     try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="") as f:
-            f.write(text)
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
             f.flush()
             os.fsync(f.fileno())
         os.chmod(tmp, mode)
@@ -494,18 +537,39 @@ def atomic_write_text(path: str | os.PathLike[str], text: str) -> Path:
     return dest
 
 
-def write_json(path: str | os.PathLike[str], obj: Any) -> Path:
-    """Write ``obj`` as JSON, atomically.
+def atomic_write_text(path: str | os.PathLike[str], text: str) -> Path:
+    """Write text (UTF-8, newlines as given) to a file atomically.
 
-    The text is written to a temporary file in the same folder, flushed to
-    disk and moved over ``path`` with :func:`os.replace`, so a reader never
-    sees a partial file.  The parent folder is created if needed; the file
-    keeps the mode of the file it replaces (``0o644`` for a new file).
+    :func:`atomic_write_bytes` of the encoded text.
 
     Parameters
     ----------
     path : str or path-like
         Destination file.
+    text : str
+
+    Returns
+    -------
+    pathlib.Path
+        The destination.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> path = atomic_write_text(pathlib.Path(tempfile.mkdtemp()) / "a.txt", "one\\n")
+    >>> path.read_text()
+    'one\\n'
+    """
+    return atomic_write_bytes(path, text.encode("utf-8"))
+
+
+def write_json(path: str | os.PathLike[str], obj: Any) -> Path:
+    """Write ``obj`` as JSON (:func:`dumps_json` and a newline), atomically.
+
+    Parameters
+    ----------
+    path : str or path-like
+        Destination file (see :func:`atomic_write_bytes`).
     obj : Any
         Anything :func:`to_jsonable` accepts.
 

@@ -17,6 +17,7 @@ import math
 from pathlib import Path
 
 from mpsensor.bounds import boundary_configuration
+from mpsensor.io import atomic_write_text
 
 L = 100_000.0
 R = 5_000.0
@@ -97,8 +98,7 @@ def main(out: Path | None = None) -> Path:
             f"t0 = {600.0 * j:.1f}",
         ]
     out = Path(__file__).with_name("large.toml") if out is None else Path(out)
-    out.write_text("\n".join(lines) + "\n")
-    return out
+    return atomic_write_text(out, "\n".join(lines) + "\n")
 
 
 if __name__ == "__main__":

@@ -12,8 +12,17 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mpsensor.errors import ScenarioError
-from mpsensor.io import dumps_json, load_scenario, parse_scenario, to_jsonable, write_json
+from mpsensor.errors import InvalidArgumentError, ScenarioError
+from mpsensor.io import (
+    atomic_write_bytes,
+    atomic_write_text,
+    dumps_json,
+    load_scenario,
+    parse_scenario,
+    read_toml,
+    to_jsonable,
+    write_json,
+)
 from mpsensor.scenario import CoverageSettings, Platform, Scenario
 from mpsensor.status import SolverStats, Status
 
@@ -340,6 +349,33 @@ def test_write_json_atomic(tmp_path):
         write_json(dest, {"c": object()})
     assert json.loads(dest.read_text()) == {"b": 2}
     assert [p.name for p in dest.parent.iterdir()] == ["result.json"]
+
+
+def test_atomic_writers_keep_the_mode(tmp_path):
+    dest = tmp_path / "new" / "a.bin"
+    assert atomic_write_bytes(dest, b"\x00\x01") == dest and dest.read_bytes() == b"\x00\x01"
+    assert dest.stat().st_mode & 0o777 == 0o644
+    dest.chmod(0o600)
+    atomic_write_text(dest, "caf\u00e9\r\n")  # UTF-8, newlines as given
+    assert dest.read_bytes() == "caf\u00e9\r\n".encode() and dest.stat().st_mode & 0o777 == 0o600
+    assert [p.name for p in dest.parent.iterdir()] == ["a.bin"]
+
+
+def test_read_toml_names_the_path(tmp_path):
+    f = tmp_path / "a.toml"
+    f.write_text("x = 1\n")
+    assert read_toml(f) == {"x": 1}
+    for bad, words in (
+        (tmp_path / "nope.toml", "cannot read sweep spec"),
+        (tmp_path, "cannot read sweep spec"),
+    ):
+        with pytest.raises(InvalidArgumentError, match=words) as info:
+            read_toml(bad, what="sweep spec")
+        assert info.value.argument == "path" and str(bad) in str(info.value)
+    f.write_text("x = [\n")
+    with pytest.raises(InvalidArgumentError, match="cannot parse TOML file") as info:
+        read_toml(f)
+    assert not isinstance(info.value, ScenarioError)
 
 
 # ---------------------------------------------------------------- [game]
