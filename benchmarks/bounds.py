@@ -86,7 +86,7 @@ def main(argv=None) -> int:
     )
     sweep_wall = time.perf_counter() - t0
     rep = report(records, report_dir)
-    a = rep["answers"]
+    a = rep.answers.to_dict()
     print(f"main sweep: {len(records)} games in {sweep_wall:.1f} s ({args.workers} workers)")
     for key, value in a.items():
         print(f"  {key:<42} {value}")

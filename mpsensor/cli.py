@@ -465,31 +465,31 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 def _cmd_report(args: argparse.Namespace) -> int:
     from mpsensor.sweep import report
 
-    res = report(args.results, args.out)
-    a = res["answers"]
+    rep = report(args.results, args.out)
+    a = rep.answers
 
-    def f(x):
+    def f(x: float | None) -> str:
         return "-" if x is None else f"{x:.3f}"
 
     rows = [
-        ("games", f"{a['games']} ({a['errors']} errors)"),
+        ("games", f"{a.games} ({a.errors} errors)"),
         (
             "N >= N_min terminated",
-            f"{f(a['fraction_terminated_n_ge_n_min'])} "
-            f"({a['terminated_n_ge_n_min']}/{a['games_n_ge_n_min']})",
+            f"{f(a.fraction_terminated_n_ge_n_min)} "
+            f"({a.terminated_n_ge_n_min}/{a.games_n_ge_n_min})",
         ),
         (
             "N < N_min not terminated",
-            f"{f(a['fraction_not_terminated_n_lt_n_min'])} "
-            f"({a['not_terminated_n_lt_n_min']}/{a['games_n_lt_n_min']})",
+            f"{f(a.fraction_not_terminated_n_lt_n_min)} "
+            f"({a.not_terminated_n_lt_n_min}/{a.games_n_lt_n_min})",
         ),
-        ("max t_f/T_u corrected", f(a["max_t_f_over_t_u_corrected"])),
-        ("max t_f/T_u printed", f(a["max_t_f_over_t_u_printed"])),
+        ("max t_f/T_u corrected", f(a.max_t_f_over_t_u_corrected)),
+        ("max t_f/T_u printed", f(a.max_t_f_over_t_u_printed)),
     ]
     width = max(len(x) for x, _ in rows)
     for x, y in rows:
         print(f"{x:<{width}}  {y}")
-    for path in res["files"]:
+    for path in rep.files:
         print(f"wrote {path}")
     return 0
 

@@ -6,8 +6,10 @@ backend needed), so figures render the same on a headless machine.
 
 from __future__ import annotations
 
+import io
 from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 from matplotlib.axes import Axes
@@ -16,7 +18,11 @@ from matplotlib.patches import Circle
 from matplotlib.patches import Polygon as MplPolygon
 
 from mpsensor.decomposition import CellDecomposition
+from mpsensor.io import atomic_write_bytes
 from mpsensor.scenario import Platform, Workspace
+
+if TYPE_CHECKING:  # the sweep report's rows, for the annotations
+    from mpsensor.sweep.records import RatioRow, TerminationRow
 
 __all__ = [
     "animate_game",
@@ -26,6 +32,9 @@ __all__ = [
     "placement_figure",
     "plot_placement",
     "plot_workspace",
+    "sweep_figures",
+    "termination_rate_figure",
+    "tf_over_tu_figure",
 ]
 
 
@@ -505,3 +514,111 @@ def animate_game(
     out.parent.mkdir(parents=True, exist_ok=True)
     anim.save(out, writer=PillowWriter(fps=fps), dpi=dpi)
     return out
+
+
+# --------------------------------------------------------------------------
+# sweeps (the rows come from mpsensor.sweep.report)
+
+
+def termination_rate_figure(rows: Sequence[TerminationRow]) -> Figure:
+    """Termination rate against ``N - N_min``, one line per ``(k, M)``.
+
+    Parameters
+    ----------
+    rows : sequence of mpsensor.sweep.records.TerminationRow
+        Per ``(k, M, N)`` (:attr:`SweepReport.termination
+        <mpsensor.sweep.records.SweepReport>`).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    fig = Figure(figsize=(6.5, 4.2))
+    ax = fig.subplots()
+    combos = sorted({(r.k, r.n_targets) for r in rows})
+    for k, m in combos:
+        cell = [r for r in rows if r.k == k and r.n_targets == m]
+        ax.plot(
+            [r.n_minus_n_min for r in cell],
+            [r.rate for r in cell],
+            marker="o",
+            ls="-" if k == min(c[0] for c in combos) else "--",
+            label=f"k={k}, M={m}",
+        )
+    ax.axvline(0.0, color="0.4", lw=0.8, ls=":")
+    ax.set_xlabel("N - N_min")
+    ax.set_ylabel("termination rate")
+    ax.set_ylim(-0.03, 1.03)
+    ax.set_title("Games that end (every target captured) vs N")
+    ax.legend(fontsize=7, ncol=2)
+    fig.tight_layout()
+    return fig
+
+
+def tf_over_tu_figure(rows: Sequence[RatioRow]) -> Figure:
+    """Box plots of ``t_f / T_u`` per ``N``, corrected and as printed.
+
+    Parameters
+    ----------
+    rows : sequence of mpsensor.sweep.records.RatioRow
+        Per ``N`` (:attr:`SweepReport.t_f_over_t_u
+        <mpsensor.sweep.records.SweepReport>`), with their ratios
+        (``RatioStats.values``); an ``N`` without terminated games has no box.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    fig = Figure(figsize=(8.5, 3.8))
+    axes = fig.subplots(1, 2, sharey=True)
+    for ax, which, label in zip(
+        axes, ("corrected", "printed"), ("corrected", "as printed"), strict=True
+    ):
+        keep = [(r.n_sensors, getattr(r, which).values) for r in rows]
+        keep = [(n, d) for n, d in keep if d]
+        if keep:
+            ax.boxplot([list(d) for _, d in keep], tick_labels=[str(n) for n, _ in keep])
+        ax.axhline(1.0, color="red", lw=0.8, ls="--")
+        ax.set_xlabel("N")
+        ax.set_title(f"t_f / T_u ({label})")
+    axes[0].set_ylabel("t_f / T_u (terminated games)")
+    fig.tight_layout()
+    return fig
+
+
+def _save_png(fig: Figure, path: str | Path, *, dpi: int = 120) -> Path:
+    """Save a figure as a PNG, atomically (:func:`mpsensor.io.atomic_write_bytes`)."""
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi)
+    return atomic_write_bytes(path, buf.getvalue())
+
+
+def sweep_figures(
+    termination: Sequence[TerminationRow],
+    ratios: Sequence[RatioRow],
+    out_dir: str | Path,
+    *,
+    dpi: int = 120,
+) -> list[Path]:
+    """The figures of a sweep report: ``termination_rate.png``, ``tf_over_tu.png``.
+
+    Parameters
+    ----------
+    termination : sequence of TerminationRow
+        :func:`termination_rate_figure`.
+    ratios : sequence of RatioRow
+        :func:`tf_over_tu_figure`.
+    out_dir : str or Path
+        Directory (created if missing).
+    dpi : int
+
+    Returns
+    -------
+    list of Path
+        The files written.
+    """
+    out = Path(out_dir)
+    return [
+        _save_png(termination_rate_figure(termination), out / "termination_rate.png", dpi=dpi),
+        _save_png(tf_over_tu_figure(ratios), out / "tf_over_tu.png", dpi=dpi),
+    ]

@@ -5,6 +5,8 @@ from __future__ import annotations
 import concurrent.futures as cf
 import json
 import math
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -12,7 +14,11 @@ import pytest
 
 from mpsensor.bounds import boundary_configuration, total_coverage_count
 from mpsensor.cli import main
+from mpsensor.errors import InvalidArgumentError
 from mpsensor.sweep import (
+    GAME_RECORD_FIELDS,
+    GameRecord,
+    SweepReport,
     SweepSpec,
     game_id,
     load_records,
@@ -64,8 +70,9 @@ def test_spec_toml_forms_and_errors(tmp_path):
     spec = load_sweep_spec(p)
     assert spec.seeds == (5, 6, 7) and spec.k == (4,) and spec.v_target == ((0.1, 0.2),)
     p.write_text("nonsense = 1\n")
-    with pytest.raises(ValueError, match="unknown keys"):
+    with pytest.raises(InvalidArgumentError, match="nonsense: unknown key") as info:
         load_sweep_spec(p)
+    assert info.value.argument == "nonsense" and str(p) in info.value.__notes__[0]
     with pytest.raises(ValueError, match="k: must be >= 2"):
         SweepSpec(k=(1,))
     with pytest.raises(ValueError, match="t_max_factor"):
@@ -173,7 +180,8 @@ def test_failing_game_is_recorded(tmp_path):
     assert len(recs) == 2 and len(load_records(tmp_path / "f.jsonl")) == 2
     bad = [r for r in recs if r["v_pursuer_max"] == 0.15][0]
     good = [r for r in recs if r["v_pursuer_max"] == 1.0][0]
-    assert bad["error"].startswith("ValueError: v_pursuer_max") and bad["terminated"] is None
+    assert bad["error"].startswith("InvalidArgumentError: v_pursuer_max: must be > v_target_max")
+    assert bad["terminated"] is None
     assert good["error"] is None and isinstance(good["terminated"], bool)
 
 
@@ -229,7 +237,8 @@ def test_report_fractions_and_files(tmp_path):
         _record(9, None, error="ValueError: boom"),
     ]
     res = report(records, tmp_path / "rep")
-    a = res["answers"]
+    assert isinstance(res, SweepReport)
+    a = res.answers.to_dict()
     assert a["games"] == 9 and a["errors"] == 1
     assert a["games_n_ge_n_min"] == 4 and a["terminated_n_ge_n_min"] == 3
     assert a["fraction_terminated_n_ge_n_min"] == pytest.approx(0.75)
@@ -240,14 +249,166 @@ def test_report_fractions_and_files(tmp_path):
     assert a["max_t_f_over_t_u_corrected_n_ge_n_min"] == pytest.approx(0.6)
     assert a["t_f_above_t_u_printed_n_ge_n_min"] == 1  # 60 > 50
     assert a["t_f_above_t_u_corrected_n_ge_n_min"] == 0
-    rows = {(r["k"], r["n_sensors"]): r for r in res["termination_by_k_n"]}
-    assert rows[(3, 6)]["rate"] == pytest.approx(1 / 3) and rows[(4, 6)]["rate"] == 0.0
-    assert {r["ell"] for r in res["t_ell"]} == {1}  # ell_max(10, 2.5) = 1
+    rows = {(r.k, r.n_sensors): r for r in res.termination_by_k_n}
+    assert rows[(3, 6)].rate == pytest.approx(1 / 3) and rows[(4, 6)].rate == 0.0
+    assert {r.ell for r in res.t_ell} == {1}  # ell_max(10, 2.5) = 1
     for name in ("report.md", "report.json", "termination_rate.png", "tf_over_tu.png"):
         assert (tmp_path / "rep" / name).stat().st_size > 0
+    assert sorted(Path(f).name for f in res.files) == sorted(
+        ["report.md", "report.json", "termination_rate.png", "tf_over_tu.png"]
+    )
     md = (tmp_path / "rep" / "report.md").read_text()
     assert "0.75 (3/4)" in md and "ValueError: boom" in md
-    assert json.loads((tmp_path / "rep" / "report.json").read_text())["answers"] == a
+    on_disk = json.loads((tmp_path / "rep" / "report.json").read_text())
+    assert on_disk["answers"] == a and on_disk == res.to_dict()
+    # the report.json keys of earlier versions
+    assert list(on_disk) == [
+        "answers",
+        "termination_by_k_n",
+        "termination",
+        "t_f_over_t_u",
+        "t_ell",
+        "errors",
+        "files",
+    ]
+    assert "n_targets" not in on_disk["termination_by_k_n"][0]
+    assert list(on_disk["termination"][0])[:3] == ["k", "n_targets", "n_sensors"]
+    assert list(on_disk["t_f_over_t_u"][0]["corrected"]) == ["count", "median", "p90", "max"]
+    assert on_disk["errors"] == [{"game_id": records[-1]["game_id"], "error": "ValueError: boom"}]
+    # the record round trip (the ratios behind the box plot are not in report.json)
+    back = SweepReport.from_dict(on_disk)
+    assert back == res and back.to_dict() == on_disk
+    assert res.t_f_over_t_u[0].corrected.values and not back.t_f_over_t_u[0].corrected.values
+
+
+def test_report_without_games(tmp_path):
+    res = report([_record(9, None, error="RuntimeError: worker died")], tmp_path / "rep")
+    assert res.answers.games == 1 and res.answers.errors == 1
+    assert res.answers.fraction_terminated_n_ge_n_min is None
+    assert [Path(f).name for f in res.files] == ["report.md", "report.json"]
+
+
+# --------------------------------------------------------------------------
+# records
+
+
+def test_game_record_round_trip(serial_records, tmp_path):
+    full, path = serial_records
+    for rec in full:
+        assert set(rec) == set(GAME_RECORD_FIELDS)
+        assert GameRecord.from_dict(rec).to_dict() == rec
+    params = load_sweep_spec(SMOKE).games()[0]
+    failed = GameRecord.failed(params, RuntimeError("worker died")).to_dict()
+    # a game that did not run has every field but t_max_used (as on disk before)
+    assert set(failed) == set(GAME_RECORD_FIELDS) - {"t_max_used"}
+    assert failed["error"] == "RuntimeError: worker died" and failed["terminated"] is None
+    assert GameRecord.from_dict(failed).to_dict() == failed
+    assert GameRecord.from_dict({"game_id": "g"}).terminated is None
+    with pytest.raises(InvalidArgumentError) as info:
+        GameRecord.from_dict({**full[0], "bogus": 1})
+    assert info.value.argument == "record.bogus"
+
+
+def test_report_does_not_import_the_runner():
+    """No sweep <-> report cycle: the report, the spec and the records load alone."""
+    code = (
+        "import sys\n"
+        "import mpsensor.sweep.reporting, mpsensor.sweep.spec, mpsensor.sweep.records\n"
+        "bad = [m for m in ('mpsensor.sweep.run', 'mpsensor.sim') if m in sys.modules]\n"
+        "assert not bad, bad\n"
+        "from mpsensor.sweep import report, SweepSpec\n"
+        "assert 'mpsensor.sweep.run' not in sys.modules\n"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True, cwd=ROOT)
+
+
+def test_leaves_do_not_import_their_package():
+    import ast
+
+    for leaf in (ROOT / "mpsensor" / "sweep").glob("*.py"):
+        if leaf.name == "__init__.py":
+            continue
+        tree = ast.parse(leaf.read_text())
+        for node in ast.walk(tree):
+            if isinstance(node, ast.ImportFrom):
+                assert node.module != "mpsensor.sweep", leaf.name
+                assert node.module != "mpsensor.sweep.run" or leaf.name == "run.py", leaf.name
+
+
+# --------------------------------------------------------------------------
+# argument errors
+
+
+@pytest.mark.parametrize(
+    ("field", "value", "argument", "rule"),
+    [
+        ("side", (-1.0,), "side", "must be > 0"),
+        ("radius", ("a",), "radius", "must be a list of numbers"),
+        ("k", (1,), "k", "must be >= 2"),
+        ("n_sensors", (0,), "n_sensors", "must be >= 1"),
+        ("n_targets", (1.5,), "n_targets", "must be a list of integers"),
+        ("v_target", ((0.2, 0.1),), "v_target[0]", "0 < min <= max"),
+        ("v_target", ((0.1, 0.2), (0.1, 0.2, 0.3)), "v_target[1]", "pair"),
+        ("v_target", (), "v_target", "must not be empty"),
+        ("v_target", 0.1, "v_target", "list of [min, max] pairs"),
+        ("v_pursuer_max", (0.0,), "v_pursuer_max", "must be > 0"),
+        ("omega_max", (float("nan"),), "omega_max", "finite"),
+        ("dt", (-0.25,), "dt", "must be > 0"),
+        ("t_max", (0.0,), "t_max", "must be > 0"),
+        ("seeds", (-1,), "seeds", "must be >= 0"),
+        ("seeds", (), "seeds", "must not be empty"),
+        ("t_max_factor", None, "t_max_factor", "when t_max is empty"),
+        ("t_max_factor", -2.0, "t_max_factor", "must be > 0"),
+        ("target_interval", -1.0, "target_interval", "must be >= 0"),
+        ("heading_spread", 2.0, "heading_spread", "(0, pi/2]"),
+        ("capture_radius", 0.0, "capture_radius", "must be > 0"),
+        ("capture_timeframe", -0.1, "capture_timeframe", "must be >= 0"),
+        ("replan_interval", 0, "replan_interval", "must be > 0"),
+        ("name", 3, "name", "must be a string"),
+    ],
+)
+def test_bad_spec_field_names_it(field, value, argument, rule):
+    with pytest.raises(InvalidArgumentError) as info:
+        SweepSpec(**{field: value})
+    assert info.value.argument == argument and rule in info.value.problems[0].rule
+
+
+def test_spec_lists_every_bad_field_and_file_errors(tmp_path):
+    with pytest.raises(InvalidArgumentError) as info:
+        SweepSpec(k=(1,), dt=(-1.0,), heading_spread=0.0)
+    assert [p.path for p in info.value.problems] == ["k", "dt", "heading_spread"]
+    p = tmp_path / "s.toml"
+    for text, argument in (
+        ("seeds = { count = 0 }\n", "seeds.count"),
+        ("seeds = { start = 2 }\n", "seeds.count"),
+        ("seeds = { count = 2, step = 3 }\n", "seeds.step"),
+        ("k = [1]\nbogus = 2\n", "bogus"),
+        ("k = [\n", "path"),
+    ):
+        p.write_text(text)
+        with pytest.raises(InvalidArgumentError) as info:
+            load_sweep_spec(p)
+        assert info.value.argument == argument, text
+    with pytest.raises(InvalidArgumentError, match="missing.toml") as info:
+        load_sweep_spec(tmp_path / "missing.toml")
+    assert info.value.argument == "path"
+
+
+def test_bad_run_arguments_name_them(tmp_path):
+    out = tmp_path / "r.jsonl"
+    for kwargs, argument in (
+        ({"spec": "smoke.toml"}, "spec"),
+        ({"spec": SweepSpec(), "executor": "threads"}, "executor"),
+        ({"spec": SweepSpec(), "executor": object()}, "executor"),
+        ({"spec": SweepSpec(), "workers": 0}, "workers"),
+    ):
+        with pytest.raises(InvalidArgumentError) as info:
+            run_sweep(out=out, progress=False, **kwargs)
+        assert info.value.argument == argument
+    assert not out.exists()
+    with pytest.raises(InvalidArgumentError) as info:
+        make_game(SweepSpec(v_pursuer_max=(0.15,)).games()[0])
+    assert info.value.argument == "v_pursuer_max"
 
 
 # --------------------------------------------------------------------------
