@@ -1,7 +1,9 @@
 """Matplotlib figures (layer 6).
 
 Built on :class:`matplotlib.figure.Figure` directly (no pyplot state, no GUI
-backend needed), so figures render the same on a headless machine.
+backend needed), so figures render the same on a headless machine.  Every
+figure of the package is here (placement, decomposition, game, sweep), a few
+dozen lines each, which makes the module a little over 600 lines.
 """
 
 from __future__ import annotations

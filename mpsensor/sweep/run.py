@@ -23,6 +23,8 @@ from importlib import metadata
 from pathlib import Path
 from typing import Any
 
+from tqdm import tqdm
+
 from mpsensor._validation import check_instance, check_int, fail
 from mpsensor.bounds import n_min, t_u
 from mpsensor.scenario import GameConfig
@@ -273,8 +275,6 @@ def run_sweep(
     mpsensor.errors.InvalidArgumentError
         For a bad ``spec``, ``executor`` or ``workers``.
     """
-    from tqdm import tqdm
-
     _check_executor(executor)
     check_instance("spec", spec, SweepSpec)
     if workers is not None:
