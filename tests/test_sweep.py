@@ -322,6 +322,16 @@ def test_report_does_not_import_the_runner():
     subprocess.run([sys.executable, "-c", code], check=True, cwd=ROOT)
 
 
+def test_every_public_name_resolves():
+    import mpsensor.sweep as sweep
+
+    for name in [*sweep.__all__, "_local_cluster"]:  # benchmarks/bounds.py imports the latter
+        assert getattr(sweep, name) is not None
+    assert set(sweep.__all__) <= set(dir(sweep))
+    with pytest.raises(AttributeError, match="nope"):
+        sweep.nope  # noqa: B018
+
+
 def test_leaves_do_not_import_their_package():
     import ast
 
