@@ -40,9 +40,11 @@ from typing import Any
 import networkx as nx
 import numpy as np
 import shapely
+import shapely.ops
+from numpy.typing import ArrayLike, NDArray
 from shapely.geometry import Polygon, box
 
-from mpsensor._validation import check_int, check_points, check_positive
+from mpsensor._validation import check_instance, check_int, check_points, check_positive, fail
 from mpsensor.geometry import c_obstacle
 from mpsensor.scenario import Platform, Workspace
 
@@ -60,7 +62,7 @@ def configuration_space(workspace: Workspace, platform: Platform | None) -> Poly
     v = platform.placed((0.0, 0.0), 0.0)
     lo, hi = v.min(axis=0), v.max(axis=0)
     if np.any(hi - lo >= side):
-        raise ValueError(f"platform: must fit in the workspace (side {side}), got extent {hi - lo}")
+        fail("platform", f"must fit in the workspace (side {side})", f"extent {(hi - lo).tolist()}")
     return box(-lo[0], -lo[1], side - hi[0], side - hi[1])
 
 
@@ -71,7 +73,7 @@ def _segment_of(track: Any, side: float) -> np.ndarray | None:
         return None if seg is None else np.asarray(seg, dtype=float)
     seg = check_points("track", track)
     if seg.shape != (2, 2):
-        raise ValueError(f"track: must be a (2, 2) segment or have chord(), got shape {seg.shape}")
+        fail("track", "must be a (2, 2) segment or have chord()", f"array of shape {seg.shape}")
     return seg
 
 
@@ -152,6 +154,86 @@ class CellDecomposition:
             out[p_i[first]] = c_i[first]
         return out
 
+    def free_start(self, point: ArrayLike, *, reach: float) -> NDArray[np.float64] | None:
+        """Where a sensor's plans start: its position, or the nearest point of a
+        cell within ``reach``.
+
+        A sensor whose position lies outside :math:`\\mathcal C_{free}` (e.g.
+        placed on the boundary of S, its platform sticking out) plans from
+        the nearest point of :attr:`free_space`, moved a hair towards the
+        inside of a cell so that :meth:`locate` finds it.
+
+        Parameters
+        ----------
+        point : array_like, shape (2,)
+            The sensor's position, metres.
+        reach : float
+            Farthest accepted distance to :math:`\\mathcal C_{free}`, metres
+            (>= 0), e.g. the platform's circumradius.
+
+        Returns
+        -------
+        ndarray, shape (2,) or None
+            ``point`` itself when it lies in a cell; ``None`` when no cell is
+            within ``reach``.
+
+        Examples
+        --------
+        >>> from mpsensor.scenario import Workspace
+        >>> dec = decompose(Workspace(10.0), Platform.square(0.5), 1.0)
+        >>> dec.free_start([5.0, 5.0], reach=0.5).tolist()
+        [5.0, 5.0]
+        >>> dec.free_start([5.0, 0.0], reach=0.5).tolist()
+        [5.0, 0.25]
+        >>> dec.free_start([5.0, -1.0], reach=0.5) is None
+        True
+        """
+        p = check_points("point", point, n=1)[0]
+        reach = check_positive("reach", reach, allow_zero=True)
+        if self.locate(p[None])[0] >= 0:
+            return p
+        free = self.free_space
+        near = shapely.ops.nearest_points(free, shapely.Point(p))[0]
+        q = np.array([near.x, near.y])
+        if np.hypot(*(q - p)) > reach:
+            return None
+        # step a hair inside, so that the point lies in a cell
+        c = np.asarray(free.representative_point().coords[0])
+        for f in (0.0, 1e-9, 1e-7, 1e-5):
+            cand = q + f * (c - q)
+            if self.locate(cand[None])[0] >= 0:
+                return cand
+        return None
+
+    def to_dict(self) -> dict[str, Any]:
+        """The cells and arcs as plain data (for :func:`mpsensor.io.write_json`).
+
+        Returns
+        -------
+        dict
+            ``{"cells": [{"id", "kind", "track", "centroid", "polygon"}, ...],
+            "arcs": [{"cells", "portal", "distance"}, ...]}``: ``track`` the
+            sorted track ids, ``polygon`` the exterior vertices (n, 2)
+            without the closing one, metres.
+        """
+        g = self.graph
+        return {
+            "cells": [
+                {
+                    "id": i,
+                    "kind": d["kind"],
+                    "track": sorted(d["track"]),
+                    "centroid": d["centroid"],
+                    "polygon": np.asarray(d["polygon"].exterior.coords)[:-1],
+                }
+                for i, d in g.nodes(data=True)
+            ],
+            "arcs": [
+                {"cells": [u, v], "portal": e["portal"], "distance": e["distance"]}
+                for u, v, e in g.edges(data=True)
+            ],
+        }
+
     def _tree(self) -> shapely.STRtree:
         tree = self.__dict__.get("_strtree")
         if tree is None:
@@ -227,11 +309,22 @@ def decompose(
     Returns
     -------
     CellDecomposition
+
+    Examples
+    --------
+    A square obstacle in the middle and one track along ``y = 2``:
+
+    >>> from mpsensor.scenario import Obstacle
+    >>> ws = Workspace(10.0, [Obstacle([[4, 4], [6, 4], [6, 6], [4, 6]])])
+    >>> dec = decompose(ws, Platform.square(0.5), 1.0, [[[0.0, 2.0], [10.0, 2.0]]])
+    >>> dec.graph.number_of_nodes(), dec.observation_cells()
+    (6, [3])
+    >>> dec.locate([[1.0, 2.0], [5.0, 5.0]]).tolist()  # on the track; inside the obstacle
+    [3, -1]
     """
-    if not isinstance(workspace, Workspace):
-        raise ValueError(f"workspace: must be a Workspace, got {workspace!r}")
-    if platform is not None and not isinstance(platform, Platform):
-        raise ValueError(f"platform: must be a Platform or None, got {platform!r}")
+    check_instance("workspace", workspace, Workspace)
+    if platform is not None:
+        check_instance("platform", platform, Platform, "Platform or None")
     radius = check_positive("radius", radius)
     quad_segs = check_int("quad_segs", quad_segs, minimum=1)
     side = workspace.side
@@ -397,10 +490,4 @@ def _connect(g: nx.Graph, polys: list[Polygon], l_tol: float) -> None:
         far = np.unravel_index(np.argmax(np.einsum("ijk,ijk->ij", diff, diff)), diff.shape[:2])
         portal = coords[list(far)]
         ci, cj = g.nodes[int(i)]["centroid"], g.nodes[int(j)]["centroid"]
-        g.add_edge(
-            int(i),
-            int(j),
-            portal=portal,
-            distance=float(np.linalg.norm(ci - cj)),
-            portal_length=float(length),
-        )
+        g.add_edge(int(i), int(j), portal=portal, distance=float(np.linalg.norm(ci - cj)))

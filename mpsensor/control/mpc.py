@@ -1,44 +1,40 @@
-r"""Unicycle model, reference trajectories and tracking MPC (layer 3).
+r"""Tracking MPC of the unicycle (2.1), built once and warm-started.
 
-The pursuers move as the nonholonomic unicycle of eq. (2.1),
+* :class:`UnicycleMPC` is a tracking MPC built once (CasADi ``nlpsol``,
+  through :func:`mpsensor._casadi.build_once`) and solved many times with
+  warm starts; :class:`MPCWeights` are its cost weights and
+  :class:`MPCStep` the outcome of one step.
+* :func:`simulate_tracking` runs it in closed loop on the exact model
+  (:func:`mpsensor.control.unicycle.unicycle_step`) and returns a
+  :class:`TrackingResult`.
 
-.. math::
-    \dot x = v \cos\theta, \qquad \dot y = v \sin\theta, \qquad \dot\theta = \omega,
+Statuses come from :func:`mpsensor.status.from_nlpsol` only; a solution the
+solver calls optimal is checked independently (dynamics residual, corridor
+excess, bounds) and downgraded to ``SOLVER_ERROR`` above
+:data:`FEASIBILITY_TOL`.
 
-with the limits :math:`0 \le v \le v_{\max}` and :math:`|\omega| \le \omega_{\max}`
-(turn radius :math:`r_t = v_{\max}/\omega_{\max}`).  This module is the inner
-loop of the planner: it knows the unicycle, time-parametrized references and
-convex *corridors* (half-planes), never graphs or cells; the planning layers
-turn an A* channel into waypoints and corridor polygons and pass them here.
-
-* :func:`unicycle_step` integrates (2.1) exactly over a step with constant
-  controls.
-* :class:`Reference` is a time-parametrized state/control trajectory, and
-  :func:`trajectory_from_waypoints` builds one through waypoints with
-  straight segments and circular fillets that respect the limits.
-* :class:`UnicycleMPC` is a tracking MPC built once (CasADi ``nlpsol``) and
-  solved many times with warm starts; :func:`simulate_tracking` runs it in
-  closed loop on the exact model.
-
-Solver choice (measured by ``benchmarks/pursuit_mpc.py``, N = 20, dt = 0.1 s)
+Solver choice (measured by ``benchmarks/pursuit_mpc.py``)
     The default ``solver="sqp"`` is CasADi's ``sqpmethod`` (line search) with
     the exact Hessian of the Lagrangian, no convexification, and the sparse
     active-set QP solver ``qrqp``; tolerances 1e-6 (``tol_pr``, ``tol_du``).
-    It needs 1-2 SQP iterations per step, about 0.4-0.6 ms per solve and
-    0.7-1 ms per :meth:`UnicycleMPC.step` (the rest is argument conversion and
-    the independent checks), 3-4x faster than IPOPT, which stays available as
+    From a warm start it needs one or two SQP iterations per step and is
+    several times faster than IPOPT, which stays available as
     ``solver="ipopt"`` (exact Hessian, tolerance 1e-6,
     ``warm_start_init_point`` when multipliers are available): an
     interior-point method needs several iterations even from a good guess.
     A Gauss-Newton Hessian (positive semidefinite by construction) was tried
     and failed to converge from large initial errors; a regularized exact
     Hessian converged only linearly.  Warm starts (shifted primal and
-    multipliers) save iterations (IPOPT: about 40 %; SQP: 10-35 %), but for SQP
-    not time: its per-call overhead dominates at 1-2 iterations.  The NLP is
-    built from ``SX`` expressions, so evaluations are cheap in CasADi's
-    virtual machine; ``jit=True`` compiles them with the system C compiler,
-    which costs ~5 s per build and saved 0.1-0.2 ms per step (10-25 %), so it
-    is off by default.
+    multipliers) save iterations, but for SQP not time: its per-call
+    overhead dominates at one or two iterations.  The NLP is built from
+    ``SX`` expressions, so evaluations are cheap in CasADi's virtual machine;
+    ``jit=True`` compiles them with the system C compiler, a slow build for
+    a small gain at this size, so it is off by default.
+
+This module is longer than ~600 lines because it is one controller: its
+records, its NLP (whose stage layout ``_NX``/``_NU``/``_STAGE`` the
+controller's warm starts, fallbacks and feasibility checks index) and its
+closed loop; splitting them would spread that private layout over modules.
 """
 
 from __future__ import annotations
@@ -51,22 +47,21 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
-from mpsensor._casadi import in_jit_dir, jit_options
-from mpsensor._validation import check_choice, check_int, check_points, check_positive, check_real
-from mpsensor.status import Status, from_nlpsol
+from mpsensor._casadi import build_once, in_jit_dir, jit_options
+from mpsensor._validation import check_choice, check_int, check_positive, fail
+from mpsensor.control.unicycle import Reference, unicycle_step
+from mpsensor.status import SolverResult, SolverStats, Status, from_nlpsol
 
 __all__ = [
+    "FEASIBILITY_TOL",
     "SOLVERS",
     "MPCStep",
     "MPCWeights",
-    "Reference",
     "TrackingResult",
     "UnicycleMPC",
     "simulate_tracking",
-    "trajectory_from_waypoints",
-    "unicycle_step",
 ]
 
 #: Solvers of :class:`UnicycleMPC`.
@@ -80,58 +75,7 @@ _NX, _NU = 3, 2
 _STAGE = _NX + _NU  # decision variables per stage: (v_k, omega_k, x_{k+1}, y_{k+1}, theta_{k+1})
 
 
-# ---------------------------------------------------------------- model
-
-
-def unicycle_step(state: ArrayLike, control: ArrayLike, dt: ArrayLike) -> NDArray[np.float64]:
-    r"""Exact integration of the unicycle (2.1) over ``dt`` with constant controls.
-
-    With :math:`h = \omega\,\Delta t/2`, the arc of radius :math:`v/\omega`
-    gives :math:`x^+ = x + \frac{v}{\omega}(\sin(\theta + 2h) - \sin\theta)`,
-    :math:`y^+ = y - \frac{v}{\omega}(\cos(\theta + 2h) - \cos\theta)`, which
-    is rewritten as
-
-    .. math::
-        x^+ = x + v\,\Delta t\,\operatorname{sinc}(h)\cos(\theta + h),\quad
-        y^+ = y + v\,\Delta t\,\operatorname{sinc}(h)\sin(\theta + h),\quad
-        \theta^+ = \theta + \omega\,\Delta t
-
-    (:math:`\operatorname{sinc}(h) = \sin h / h`, 1 at 0): exact for every
-    :math:`\omega`, and the straight line :math:`\omega = 0` needs no special
-    case or small-angle branch.
-
-    Parameters
-    ----------
-    state : array_like, shape (..., 3)
-        ``[x, y, theta]``, metres and radians.
-    control : array_like, shape (..., 2)
-        ``[v, omega]``, m/s and rad/s; broadcast against ``state``.
-    dt : float or array_like, shape (...)
-        Step, seconds (negative integrates backwards).
-
-    Returns
-    -------
-    ndarray, shape (..., 3)
-        The state after ``dt``; the heading is not wrapped.
-    """
-    s = np.asarray(state, dtype=float)
-    u = np.asarray(control, dtype=float)
-    if s.shape[-1:] != (3,):
-        raise ValueError(f"state: must have shape (..., 3), got array of shape {s.shape}")
-    if u.shape[-1:] != (2,):
-        raise ValueError(f"control: must have shape (..., 2), got array of shape {u.shape}")
-    dt = np.asarray(dt, dtype=float)
-    v, omega = u[..., 0], u[..., 1]
-    theta = s[..., 2]
-    half = 0.5 * omega * dt
-    chord = v * dt * np.sinc(half / np.pi)  # numpy's sinc is sin(pi x)/(pi x)
-    mid = theta + half
-    return np.stack(
-        np.broadcast_arrays(
-            s[..., 0] + chord * np.cos(mid), s[..., 1] + chord * np.sin(mid), theta + 2.0 * half
-        ),
-        axis=-1,
-    )
+# ---------------------------------------------------------------- helpers
 
 
 def _step_raw(s: np.ndarray, u: np.ndarray, dt: float) -> np.ndarray:
@@ -184,250 +128,6 @@ def _controls_from_states(states: np.ndarray, dt: float) -> np.ndarray:
     return np.column_stack([v, omega])
 
 
-def _wrap(angle):
-    """Angle(s) wrapped to [-pi, pi)."""
-    return (np.asarray(angle, dtype=float) + np.pi) % (2.0 * np.pi) - np.pi
-
-
-# ---------------------------------------------------------------- references
-
-
-def _readonly(a: np.ndarray) -> np.ndarray:
-    a = np.array(a, dtype=float)
-    a.setflags(write=False)
-    return a
-
-
-@dataclass(frozen=True)
-class Reference:
-    """A time-parametrized unicycle trajectory.  Pure data.
-
-    Parameters
-    ----------
-    times : array_like, shape (n,)
-        Strictly increasing sample times, seconds (not necessarily uniform).
-    states : array_like, shape (n, 3)
-        ``[x, y, theta]`` at ``times``, metres and radians.  Headings are
-        stored unwrapped (``numpy.unwrap``), so that interpolation turns the
-        short way.
-    controls : array_like, shape (n, 2)
-        ``[v, omega]`` (m/s, rad/s) held on ``[times[j], times[j+1])``; the
-        last row is the control after the end (normally zero: stopped).
-    """
-
-    times: np.ndarray
-    states: np.ndarray
-    controls: np.ndarray
-
-    def __post_init__(self) -> None:
-        t = np.asarray(self.times, dtype=float)
-        x = np.asarray(self.states, dtype=float)
-        u = np.asarray(self.controls, dtype=float)
-        if t.ndim != 1 or len(t) < 1:
-            raise ValueError(f"times: must have shape (n,) with n >= 1, got shape {t.shape}")
-        n = len(t)
-        if x.shape != (n, 3):
-            raise ValueError(f"states: must have shape ({n}, 3), got array of shape {x.shape}")
-        if u.shape != (n, 2):
-            raise ValueError(f"controls: must have shape ({n}, 2), got array of shape {u.shape}")
-        for name, a in (("times", t), ("states", x), ("controls", u)):
-            if not np.all(np.isfinite(a)):
-                raise ValueError(f"{name}: must be finite, got non-finite values")
-        if n > 1 and np.any(np.diff(t) <= 0):
-            raise ValueError("times: must be strictly increasing")
-        x = x.copy()
-        x[:, 2] = np.unwrap(x[:, 2])
-        object.__setattr__(self, "times", _readonly(t))
-        object.__setattr__(self, "states", _readonly(x))
-        object.__setattr__(self, "controls", _readonly(u))
-
-    @property
-    def t_start(self) -> float:
-        """First time, seconds."""
-        return float(self.times[0])
-
-    @property
-    def t_end(self) -> float:
-        """Last time, seconds."""
-        return float(self.times[-1])
-
-    @property
-    def duration(self) -> float:
-        """``t_end - t_start``, seconds."""
-        return self.t_end - self.t_start
-
-    def sample(self, t: ArrayLike) -> NDArray[np.float64]:
-        """States at times ``t`` by linear interpolation (heading unwrapped).
-
-        Parameters
-        ----------
-        t : float or array_like, shape (...)
-            Times, seconds; clamped to ``[t_start, t_end]`` (the reference
-            holds its first and last states).
-
-        Returns
-        -------
-        ndarray, shape (..., 3)
-        """
-        tq = np.asarray(t, dtype=float)
-        cols = [np.interp(tq, self.times, self.states[:, j]) for j in range(3)]
-        return np.stack(cols, axis=-1)
-
-    def sample_controls(self, t: ArrayLike) -> NDArray[np.float64]:
-        """Controls at times ``t`` (zero-order hold), shape (..., 2); the last
-        row of :attr:`controls` after ``t_end``, the first before ``t_start``."""
-        tq = np.asarray(t, dtype=float)
-        j = np.clip(np.searchsorted(self.times, tq, side="right") - 1, 0, len(self.times) - 1)
-        return self.controls[j]
-
-    def window(self, t: float, horizon: int, dt: float) -> NDArray[np.float64]:
-        """The states at ``t, t + dt, ..., t + horizon dt``, shape (horizon + 1, 3):
-        the ``reference_window`` of :meth:`UnicycleMPC.step`."""
-        return self.sample(float(t) + float(dt) * np.arange(int(horizon) + 1))
-
-
-def trajectory_from_waypoints(
-    waypoints: ArrayLike,
-    v_max: float,
-    omega_max: float,
-    *,
-    dt: float,
-    start_heading: float | None = None,
-    v_ref: float | None = None,
-) -> Reference:
-    r"""A time-parametrized reference through waypoints within the unicycle limits.
-
-    Construction (every piece has constant controls, so the reference is an
-    exact unicycle trajectory):
-
-    1. Consecutive duplicate waypoints are dropped; the path is the polyline
-       through the rest, with segment lengths :math:`L_i` and headings
-       :math:`\psi_i`.
-    2. At every interior waypoint with turn angle
-       :math:`\varphi = \operatorname{wrap}(\psi_i - \psi_{i-1})` the corner is
-       replaced by a circular fillet tangent to both segments, of radius
-       :math:`\rho = v_{ref}/\omega_{\max}` (the tightest turn at cruise
-       speed), which starts and ends at the distance
-       :math:`d = \rho\tan(|\varphi|/2)` from the corner.  Each segment lends
-       at most half its length to each of its corners (all of it for the
-       first and last segments, which have one corner only).  If
-       :math:`d` does not fit, the radius shrinks to fit and the speed on the
-       fillet drops to :math:`\rho\,\omega_{\max}`.  Either way the fillet is
-       driven at :math:`|\omega| = \omega_{\max}` for
-       :math:`|\varphi|/\omega_{\max}` seconds, with :math:`0 < v \le v_{ref}`:
-       no turning in place at corners.  A reversal (:math:`|\varphi| = \pi`)
-       has no fillet of positive radius and degenerates to a turn in place.
-    3. Straight pieces are driven at :math:`v_{ref}` with :math:`\omega = 0`.
-    4. If ``start_heading`` differs from :math:`\psi_0`, the reference first
-       turns in place at the first waypoint, the short way, at
-       :math:`\omega_{\max}`.
-    5. Each piece is sampled with ``ceil(duration / dt)`` equal steps (at
-       most ``dt``; piece ends are samples, so the times are not uniform in
-       general), the states are integrated exactly with
-       :func:`unicycle_step` and the last sample, at the last waypoint, holds
-       the control ``(0, 0)``.
-
-    The path deviates from the polyline only on fillets, by at most
-    :math:`\rho(1/\cos(\varphi/2) - 1)` at the corner.  To leave a tracking
-    controller some authority, pass ``v_ref`` and ``omega_max`` below the
-    robot's limits.
-
-    Parameters
-    ----------
-    waypoints : array_like, shape (m, 2)
-        Positions, metres.
-    v_max : float
-        Speed limit, m/s (> 0).
-    omega_max : float
-        Turn-rate limit, rad/s (> 0).
-    dt : float
-        Largest sampling step, seconds.
-    start_heading : float, optional
-        Initial heading, radians; default: the first segment's.
-    v_ref : float, optional
-        Cruise speed, m/s, ``0 < v_ref <= v_max``; default ``v_max``.
-
-    Returns
-    -------
-    Reference
-        Starting at time 0.  A single distinct waypoint gives a one-sample
-        stationary reference.
-    """
-    w = check_points("waypoints", waypoints)
-    if len(w) == 0:
-        raise ValueError("waypoints: must have at least one point, got an empty array")
-    v_max = check_positive("v_max", v_max)
-    omega_max = check_positive("omega_max", omega_max)
-    dt = check_positive("dt", dt)
-    v = v_max if v_ref is None else check_positive("v_ref", v_ref)
-    if v > v_max:
-        raise ValueError(f"v_ref: must be <= v_max ({v_max}), got {v_ref!r}")
-    if start_heading is not None:
-        start_heading = check_real("start_heading", start_heading)
-    scale = max(1.0, float(np.max(np.abs(w))))
-    keep = np.ones(len(w), dtype=bool)
-    keep[1:] = np.linalg.norm(np.diff(w, axis=0), axis=1) > 1e-12 * scale
-    w = w[keep]
-    if len(w) == 1:
-        heading = 0.0 if start_heading is None else start_heading
-        return Reference([0.0], [[w[0, 0], w[0, 1], heading]], [[0.0, 0.0]])
-
-    seg = np.diff(w, axis=0)
-    length = np.linalg.norm(seg, axis=1)
-    psi = np.arctan2(seg[:, 1], seg[:, 0])
-    n_seg = len(seg)
-    # corner c (1..n_seg-1) sits at waypoint c, between segments c-1 and c
-    tangent = np.zeros(n_seg + 1)  # tangent length d at waypoint c
-    arc_speed = np.zeros(n_seg + 1)
-    phi = np.zeros(n_seg + 1)
-    rho_nominal = v / omega_max
-    for c in range(1, n_seg):
-        turn = float(_wrap(psi[c] - psi[c - 1]))
-        if turn >= math.pi - 1e-12:  # wrap gives [-pi, pi): a reversal is -pi
-            turn = -math.pi
-        phi[c] = turn
-        if abs(turn) < 1e-12:
-            continue
-        avail = min(
-            length[c - 1] * (1.0 if c - 1 == 0 else 0.5),
-            length[c] * (1.0 if c == n_seg - 1 else 0.5),
-        )
-        if abs(turn) > math.pi - 1e-9:  # reversal: turn in place
-            continue
-        t_half = math.tan(abs(turn) / 2.0)
-        rho = min(rho_nominal, avail / t_half)
-        tangent[c] = rho * t_half
-        arc_speed[c] = rho * omega_max
-
-    pieces: list[tuple[float, float, float]] = []  # (duration, v, omega)
-    heading0 = float(psi[0])
-    if start_heading is not None:
-        heading0 = start_heading
-        turn0 = float(_wrap(psi[0] - start_heading))
-        if turn0 != 0.0:
-            pieces.append((abs(turn0) / omega_max, 0.0, math.copysign(omega_max, turn0)))
-    for i in range(n_seg):
-        straight = length[i] - tangent[i] - tangent[i + 1]
-        if straight > 1e-12 * scale:
-            pieces.append((straight / v, v, 0.0))
-        c = i + 1
-        if c < n_seg and abs(phi[c]) >= 1e-12:
-            pieces.append((abs(phi[c]) / omega_max, arc_speed[c], math.copysign(omega_max, phi[c])))
-
-    times = [0.0]
-    states = [np.array([w[0, 0], w[0, 1], heading0])]
-    controls = []
-    for duration, pv, pw in pieces:
-        n = max(1, math.ceil(duration / dt - 1e-9))
-        h = duration / n
-        for _ in range(n):
-            states.append(unicycle_step(states[-1], (pv, pw), h))
-            times.append(times[-1] + h)
-            controls.append((pv, pw))
-    controls.append((0.0, 0.0))
-    return Reference(np.array(times), np.array(states), np.array(controls))
-
-
 # ---------------------------------------------------------------- MPC records
 
 
@@ -478,8 +178,8 @@ class MPCWeights:
 
 
 @dataclass(frozen=True)
-class MPCStep:
-    """Outcome of one :meth:`UnicycleMPC.step`.
+class MPCStep(SolverResult):
+    """Outcome of one :meth:`UnicycleMPC.step` (on the :class:`~mpsensor.status.SolverResult` core).
 
     Attributes
     ----------
@@ -488,10 +188,6 @@ class MPCStep:
     predicted : ndarray, shape (N + 1, 3)
         The plan's predicted states from the current state, metres/radians
         (the solver's, or the fallback plan rolled out exactly).
-    status : Status
-        The solver's status; not ``ok`` means a fallback control was used.
-    message : str
-        Solver's return status text and notes.
     solve_time : float
         Wall time of the solver call, seconds (0 when it was skipped).
     consecutive_failures : int
@@ -504,12 +200,17 @@ class MPCStep:
     planned_controls : ndarray, shape (N, 2)
         The plan's controls; row 0 is ``control`` (a fallback plan is the
         rest of the last successful one, padded with zeros).
+    status : Status
+        The solver's status; not ``ok`` means a fallback control was used
+        (keyword-only, like ``message`` and ``stats``).
+    message : str
+        Solver's return status text and notes.
+    stats : SolverStats
+        Solver name, iterations and ``solve_time``.
     """
 
     control: np.ndarray
     predicted: np.ndarray
-    status: Status
-    message: str
     solve_time: float
     consecutive_failures: int
     iterations: int = 0
@@ -518,8 +219,9 @@ class MPCStep:
 
 
 @dataclass(frozen=True)
-class TrackingResult:
-    """Outcome of :func:`simulate_tracking` (K closed-loop steps).
+class TrackingResult(SolverResult):
+    """Outcome of :func:`simulate_tracking` (K closed-loop steps), on the
+    :class:`~mpsensor.status.SolverResult` core.
 
     Attributes
     ----------
@@ -541,6 +243,13 @@ class TrackingResult:
     solve_times : ndarray, shape (K,)
         Seconds.
     iterations : ndarray, shape (K,)
+    status : Status
+        ``OPTIMAL`` when every step was solved, else the status of the first
+        step that fell back (keyword-only, like ``message`` and ``stats``).
+    message : str
+        How many steps fell back.
+    stats : SolverStats
+        The MPC's solver, total iterations and total solve time.
     """
 
     times: np.ndarray
@@ -704,18 +413,13 @@ class _NLP:
         )
 
 
-_NLP_CACHE: dict[tuple, _NLP] = {}
-
-
 def _get_nlp(horizon, dt, weights, n_halfplanes, solver, options, jit) -> _NLP:
-    """Build once per shape and settings; reused by every MPC of that shape."""
+    """Build once per shape and settings (:func:`mpsensor._casadi.build_once`);
+    reused by every MPC of that shape."""
     key = (horizon, dt, weights, n_halfplanes, solver, repr(sorted(options.items())), jit)
-    nlp = _NLP_CACHE.get(key)
-    if nlp is None:
-        if len(_NLP_CACHE) >= 16:
-            _NLP_CACHE.pop(next(iter(_NLP_CACHE)))
-        nlp = _NLP_CACHE[key] = _NLP(horizon, dt, weights, n_halfplanes, solver, options, jit)
-    return nlp
+    return build_once(
+        "mpc_nlp", key, lambda: _NLP(horizon, dt, weights, n_halfplanes, solver, options, jit)
+    )
 
 
 # ---------------------------------------------------------------- MPC
@@ -808,9 +512,10 @@ class UnicycleMPC:
         self.horizon = check_int("horizon", horizon, minimum=1)
         self.dt = check_positive("dt", dt)
         if self.omega_max * self.dt > math.pi:
-            raise ValueError(
-                f"omega_max * dt: must be <= pi (at most half a turn per step), "
-                f"got {self.omega_max * self.dt!r}"
+            fail(
+                "omega_max * dt",
+                "must be <= pi (at most half a turn per step)",
+                self.omega_max * self.dt,
             )
         if weights is None:
             weights = MPCWeights()
@@ -819,11 +524,9 @@ class UnicycleMPC:
                 weights = MPCWeights(**weights)
             except TypeError:
                 allowed = ", ".join(f.name for f in dataclasses.fields(MPCWeights))
-                raise ValueError(
-                    f"weights: keys must be among {allowed}, got {sorted(weights)}"
-                ) from None
+                fail("weights", f"keys must be among {allowed}", sorted(weights))
         elif not isinstance(weights, MPCWeights):
-            raise ValueError(f"weights: must be MPCWeights, a dict or None, got {weights!r}")
+            fail("weights", "must be MPCWeights, a dict or None", weights)
         self.weights = weights
         if corridor_halfplanes is None:
             self.corridor_halfplanes = 0
@@ -889,9 +592,11 @@ class UnicycleMPC:
         if corridor is None:
             return normals, offsets  # every row inactive
         if m == 0:
-            raise ValueError(
-                "corridor: this MPC was built without corridor rows "
-                "(pass corridor_halfplanes=... to the constructor)"
+            fail(
+                "corridor",
+                "needs an MPC built with corridor rows (pass corridor_halfplanes=... "
+                "to the constructor)",
+                "a corridor",
             )
         single = None
         if isinstance(corridor, tuple | list) and len(corridor) == 2:
@@ -909,9 +614,10 @@ class UnicycleMPC:
         elif single is not None:  # stacked
             a0, b0 = single
             if a0.shape[0] != n or b0.shape != a0.shape[:2]:
-                raise ValueError(
-                    f"corridor: stacked half-planes must have shapes ({n}, m, 2) and ({n}, m), "
-                    f"got {a0.shape} and {b0.shape}"
+                fail(
+                    "corridor",
+                    f"stacked half-planes must have shapes ({n}, m, 2) and ({n}, m)",
+                    f"shapes {a0.shape} and {b0.shape}",
                 )
             self._polygon("corridor", a0.reshape(-1, 2), b0.ravel(), rows=a0.shape[1])
             normals[:, : a0.shape[1]] = a0
@@ -919,9 +625,10 @@ class UnicycleMPC:
         else:  # one pair per step; each distinct pair object is checked once
             pairs = list(corridor)
             if len(pairs) != n:
-                raise ValueError(
-                    f"corridor: must be (A, b), stacked (A, b) or {n} pairs (one per "
-                    f"predicted step), got {len(pairs)} entries"
+                fail(
+                    "corridor",
+                    f"must be (A, b), stacked (A, b) or {n} pairs (one per predicted step)",
+                    f"{len(pairs)} entries",
                 )
             seen: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = {}
             for k, pair in enumerate(pairs):
@@ -938,17 +645,14 @@ class UnicycleMPC:
         a = np.asarray(a, dtype=float)
         b = np.asarray(b, dtype=float)
         if a.ndim != 2 or a.shape[1] != 2 or b.shape != (a.shape[0],):
-            raise ValueError(
-                f"{name}: A must have shape (m, 2) and b shape (m,), got {a.shape} and {b.shape}"
+            fail(
+                name, "A must have shape (m, 2) and b shape (m,)", f"shapes {a.shape} and {b.shape}"
             )
         m = a.shape[0] if rows is None else rows
         if m > self.corridor_halfplanes:
-            raise ValueError(
-                f"{name}: at most corridor_halfplanes = {self.corridor_halfplanes} "
-                f"half-planes, got {m}"
-            )
+            fail(name, f"at most corridor_halfplanes = {self.corridor_halfplanes} half-planes", m)
         if not np.isfinite(a).all() or np.isnan(b).any():
-            raise ValueError(f"{name}: A must be finite and b not NaN")
+            fail(name, "A must be finite and b not NaN", "non-finite values")
         return a, b
 
     def _initial_guess(self, state, ref_rel, uref, origin):
@@ -1003,13 +707,14 @@ class UnicycleMPC:
         return MPCStep(
             control,
             predicted,
-            status,
-            f"{message}; fallback: {note}",
             solve_time,
             self._failures,
             iterations,
             kind,
             u_plan,
+            status=status,
+            message=f"{message}; fallback: {note}",
+            stats=SolverStats(self.solver, iterations, solve_time),
         )
 
     # ------------------------------------------------------------ step
@@ -1062,12 +767,13 @@ class UnicycleMPC:
         n = self.horizon
         x0 = np.asarray(state, dtype=float)
         if x0.shape != (3,) or not np.all(np.isfinite(x0)):
-            raise ValueError(f"state: must be 3 finite numbers, got {state!r}")
+            fail("state", "must be 3 finite numbers", state)
         ref = np.asarray(reference_window, dtype=float)
         if ref.shape != (n + 1, 3) or not np.all(np.isfinite(ref)):
-            raise ValueError(
-                f"reference_window: must be a finite array of shape ({n + 1}, 3), "
-                f"got shape {ref.shape}"
+            fail(
+                "reference_window",
+                f"must be a finite array of shape ({n + 1}, 3)",
+                f"array of shape {ref.shape}",
             )
         ref = ref.copy()
         ref[:, 2] = _unwrap(ref[:, 2])
@@ -1076,9 +782,10 @@ class UnicycleMPC:
         else:
             uref = np.asarray(reference_controls, dtype=float)
             if uref.shape != (n, 2) or not np.all(np.isfinite(uref)):
-                raise ValueError(
-                    f"reference_controls: must be a finite array of shape ({n}, 2), "
-                    f"got shape {uref.shape}"
+                fail(
+                    "reference_controls",
+                    f"must be a finite array of shape ({n}, 2)",
+                    f"array of shape {uref.shape}",
                 )
         uref = np.clip(uref, self._u_lo, self._u_hi)
         normals, offsets = self._corridor_arrays(corridor)
@@ -1146,7 +853,16 @@ class UnicycleMPC:
         self._last_control = control
         predicted = np.vstack([x0[None], x_abs])
         return MPCStep(
-            control, predicted, status, message, solve_time, 0, iterations, "none", u_sol.copy()
+            control,
+            predicted,
+            solve_time,
+            0,
+            iterations,
+            "none",
+            u_sol.copy(),
+            status=status,
+            message=message,
+            stats=SolverStats(self.solver, iterations, solve_time),
         )
 
     def _violation(self, x0, u, x, normals, ubg_corr) -> float:
@@ -1207,7 +923,7 @@ def simulate_tracking(
     """
     x = np.asarray(x0, dtype=float)
     if x.shape != (3,) or not np.all(np.isfinite(x)):
-        raise ValueError(f"x0: must be 3 finite numbers, got {x0!r}")
+        fail("x0", "must be 3 finite numbers", x0)
     if steps is None:
         steps = max(1, math.ceil(reference.duration / mpc.dt - 1e-9))
     steps = check_int("steps", steps, minimum=1)
@@ -1231,6 +947,8 @@ def simulate_tracking(
     states_a = np.array(states)
     ref_states = reference.sample(times)
     err = np.linalg.norm(states_a[:, :2] - ref_states[:, :2], axis=1)
+    failures = sum(not s.ok for s in statuses)
+    first_failure = next((s for s in statuses if not s.ok), Status.OPTIMAL)
     return TrackingResult(
         times=times,
         states=states_a,
@@ -1238,9 +956,12 @@ def simulate_tracking(
         statuses=tuple(statuses),
         rms_position_error=float(np.sqrt(np.mean(err**2))),
         max_position_error=float(np.max(err)),
-        failures=sum(not s.ok for s in statuses),
+        failures=failures,
         reference_states=ref_states,
         position_errors=err,
         solve_times=np.array(solve_times),
         iterations=np.array(iters),
+        status=first_failure,
+        message=f"{failures} of {steps} steps fell back",
+        stats=SolverStats(mpc.solver, int(sum(iters)), float(sum(solve_times))),
     )

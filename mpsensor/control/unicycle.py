@@ -1,0 +1,495 @@
+r"""The unicycle model (2.1), time-parametrized references and collision-safe references.
+
+The pursuers move as the nonholonomic unicycle of eq. (2.1),
+
+.. math::
+    \dot x = v \cos\theta, \qquad \dot y = v \sin\theta, \qquad \dot\theta = \omega,
+
+with the limits :math:`0 \le v \le v_{\max}` and :math:`|\omega| \le \omega_{\max}`
+(turn radius :math:`r_t = v_{\max}/\omega_{\max}`).
+
+* :func:`unicycle_step` integrates (2.1) exactly over a step with constant
+  controls.
+* :class:`Reference` is a time-parametrized state/control trajectory, and
+  :func:`trajectory_from_waypoints` builds one through waypoints with
+  straight segments and circular fillets that respect the limits.
+* :func:`collides` checks a reference sample by sample against a workspace
+  with the true platform (shapely), and :func:`collision_safe_reference`
+  builds the reference a sensor of the game follows: filleted when that is
+  collision-free, else segment by segment (turn in place, then straight),
+  which stays on the polyline.
+
+This module knows the unicycle and the workspace, never graphs or cells; the
+planning layers turn an A* channel into waypoints and pass them here.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+from numpy.typing import ArrayLike, NDArray
+
+from mpsensor._validation import check_instance, check_points, check_positive, check_real, fail
+from mpsensor.scenario import Platform, Workspace
+
+__all__ = [
+    "Reference",
+    "collides",
+    "collision_safe_reference",
+    "trajectory_from_waypoints",
+    "unicycle_step",
+]
+
+
+# ---------------------------------------------------------------- model
+
+
+def unicycle_step(state: ArrayLike, control: ArrayLike, dt: ArrayLike) -> NDArray[np.float64]:
+    r"""Exact integration of the unicycle (2.1) over ``dt`` with constant controls.
+
+    With :math:`h = \omega\,\Delta t/2`, the arc of radius :math:`v/\omega`
+    gives :math:`x^+ = x + \frac{v}{\omega}(\sin(\theta + 2h) - \sin\theta)`,
+    :math:`y^+ = y - \frac{v}{\omega}(\cos(\theta + 2h) - \cos\theta)`, which
+    is rewritten as
+
+    .. math::
+        x^+ = x + v\,\Delta t\,\operatorname{sinc}(h)\cos(\theta + h),\quad
+        y^+ = y + v\,\Delta t\,\operatorname{sinc}(h)\sin(\theta + h),\quad
+        \theta^+ = \theta + \omega\,\Delta t
+
+    (:math:`\operatorname{sinc}(h) = \sin h / h`, 1 at 0): exact for every
+    :math:`\omega`, and the straight line :math:`\omega = 0` needs no special
+    case or small-angle branch.
+
+    Parameters
+    ----------
+    state : array_like, shape (..., 3)
+        ``[x, y, theta]``, metres and radians.
+    control : array_like, shape (..., 2)
+        ``[v, omega]``, m/s and rad/s; broadcast against ``state``.
+    dt : float or array_like, shape (...)
+        Step, seconds (negative integrates backwards).
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
+        The state after ``dt``; the heading is not wrapped.
+    """
+    s = np.asarray(state, dtype=float)
+    u = np.asarray(control, dtype=float)
+    if s.shape[-1:] != (3,):
+        fail("state", "must have shape (..., 3)", f"array of shape {s.shape}")
+    if u.shape[-1:] != (2,):
+        fail("control", "must have shape (..., 2)", f"array of shape {u.shape}")
+    dt = np.asarray(dt, dtype=float)
+    v, omega = u[..., 0], u[..., 1]
+    theta = s[..., 2]
+    half = 0.5 * omega * dt
+    chord = v * dt * np.sinc(half / np.pi)  # numpy's sinc is sin(pi x)/(pi x)
+    mid = theta + half
+    return np.stack(
+        np.broadcast_arrays(
+            s[..., 0] + chord * np.cos(mid), s[..., 1] + chord * np.sin(mid), theta + 2.0 * half
+        ),
+        axis=-1,
+    )
+
+
+def _wrap(angle):
+    """Angle(s) wrapped to [-pi, pi)."""
+    return (np.asarray(angle, dtype=float) + np.pi) % (2.0 * np.pi) - np.pi
+
+
+# ---------------------------------------------------------------- references
+
+
+def _readonly(a: np.ndarray) -> np.ndarray:
+    a = np.array(a, dtype=float)
+    a.setflags(write=False)
+    return a
+
+
+@dataclass(frozen=True)
+class Reference:
+    """A time-parametrized unicycle trajectory.  Pure data.
+
+    Parameters
+    ----------
+    times : array_like, shape (n,)
+        Strictly increasing sample times, seconds (not necessarily uniform).
+    states : array_like, shape (n, 3)
+        ``[x, y, theta]`` at ``times``, metres and radians.  Headings are
+        stored unwrapped (``numpy.unwrap``), so that interpolation turns the
+        short way.
+    controls : array_like, shape (n, 2)
+        ``[v, omega]`` (m/s, rad/s) held on ``[times[j], times[j+1])``; the
+        last row is the control after the end (normally zero: stopped).
+    """
+
+    times: np.ndarray
+    states: np.ndarray
+    controls: np.ndarray
+
+    def __post_init__(self) -> None:
+        t = np.asarray(self.times, dtype=float)
+        x = np.asarray(self.states, dtype=float)
+        u = np.asarray(self.controls, dtype=float)
+        if t.ndim != 1 or len(t) < 1:
+            fail("times", "must have shape (n,) with n >= 1", f"array of shape {t.shape}")
+        n = len(t)
+        if x.shape != (n, 3):
+            fail("states", f"must have shape ({n}, 3)", f"array of shape {x.shape}")
+        if u.shape != (n, 2):
+            fail("controls", f"must have shape ({n}, 2)", f"array of shape {u.shape}")
+        for name, a in (("times", t), ("states", x), ("controls", u)):
+            if not np.all(np.isfinite(a)):
+                fail(name, "must be finite", "non-finite values")
+        if n > 1 and np.any(np.diff(t) <= 0):
+            fail("times", "must be strictly increasing", t.tolist())
+        x = x.copy()
+        x[:, 2] = np.unwrap(x[:, 2])
+        object.__setattr__(self, "times", _readonly(t))
+        object.__setattr__(self, "states", _readonly(x))
+        object.__setattr__(self, "controls", _readonly(u))
+
+    @property
+    def t_start(self) -> float:
+        """First time, seconds."""
+        return float(self.times[0])
+
+    @property
+    def t_end(self) -> float:
+        """Last time, seconds."""
+        return float(self.times[-1])
+
+    @property
+    def duration(self) -> float:
+        """``t_end - t_start``, seconds."""
+        return self.t_end - self.t_start
+
+    def sample(self, t: ArrayLike) -> NDArray[np.float64]:
+        """States at times ``t`` by linear interpolation (heading unwrapped).
+
+        Parameters
+        ----------
+        t : float or array_like, shape (...)
+            Times, seconds; clamped to ``[t_start, t_end]`` (the reference
+            holds its first and last states).
+
+        Returns
+        -------
+        ndarray, shape (..., 3)
+        """
+        tq = np.asarray(t, dtype=float)
+        cols = [np.interp(tq, self.times, self.states[:, j]) for j in range(3)]
+        return np.stack(cols, axis=-1)
+
+    def sample_controls(self, t: ArrayLike) -> NDArray[np.float64]:
+        """Controls at times ``t`` (zero-order hold), shape (..., 2); the last
+        row of :attr:`controls` after ``t_end``, the first before ``t_start``."""
+        tq = np.asarray(t, dtype=float)
+        j = np.clip(np.searchsorted(self.times, tq, side="right") - 1, 0, len(self.times) - 1)
+        return self.controls[j]
+
+    def window(self, t: float, horizon: int, dt: float) -> NDArray[np.float64]:
+        """The states at ``t, t + dt, ..., t + horizon dt``, shape (horizon + 1, 3):
+        the ``reference_window`` of :meth:`UnicycleMPC.step`."""
+        return self.sample(float(t) + float(dt) * np.arange(int(horizon) + 1))
+
+
+def trajectory_from_waypoints(
+    waypoints: ArrayLike,
+    v_max: float,
+    omega_max: float,
+    *,
+    dt: float,
+    start_heading: float | None = None,
+    v_ref: float | None = None,
+) -> Reference:
+    r"""A time-parametrized reference through waypoints within the unicycle limits.
+
+    Construction (every piece has constant controls, so the reference is an
+    exact unicycle trajectory):
+
+    1. Consecutive duplicate waypoints are dropped; the path is the polyline
+       through the rest, with segment lengths :math:`L_i` and headings
+       :math:`\psi_i`.
+    2. At every interior waypoint with turn angle
+       :math:`\varphi = \operatorname{wrap}(\psi_i - \psi_{i-1})` the corner is
+       replaced by a circular fillet tangent to both segments, of radius
+       :math:`\rho = v_{ref}/\omega_{\max}` (the tightest turn at cruise
+       speed), which starts and ends at the distance
+       :math:`d = \rho\tan(|\varphi|/2)` from the corner.  Each segment lends
+       at most half its length to each of its corners (all of it for the
+       first and last segments, which have one corner only).  If
+       :math:`d` does not fit, the radius shrinks to fit and the speed on the
+       fillet drops to :math:`\rho\,\omega_{\max}`.  Either way the fillet is
+       driven at :math:`|\omega| = \omega_{\max}` for
+       :math:`|\varphi|/\omega_{\max}` seconds, with :math:`0 < v \le v_{ref}`:
+       no turning in place at corners.  A reversal (:math:`|\varphi| = \pi`)
+       has no fillet of positive radius and degenerates to a turn in place.
+    3. Straight pieces are driven at :math:`v_{ref}` with :math:`\omega = 0`.
+    4. If ``start_heading`` differs from :math:`\psi_0`, the reference first
+       turns in place at the first waypoint, the short way, at
+       :math:`\omega_{\max}`.
+    5. Each piece is sampled with ``ceil(duration / dt)`` equal steps (at
+       most ``dt``; piece ends are samples, so the times are not uniform in
+       general), the states are integrated exactly with
+       :func:`unicycle_step` and the last sample, at the last waypoint, holds
+       the control ``(0, 0)``.
+
+    The path deviates from the polyline only on fillets, by at most
+    :math:`\rho(1/\cos(\varphi/2) - 1)` at the corner.  To leave a tracking
+    controller some authority, pass ``v_ref`` and ``omega_max`` below the
+    robot's limits.
+
+    Parameters
+    ----------
+    waypoints : array_like, shape (m, 2)
+        Positions, metres.
+    v_max : float
+        Speed limit, m/s (> 0).
+    omega_max : float
+        Turn-rate limit, rad/s (> 0).
+    dt : float
+        Largest sampling step, seconds.
+    start_heading : float, optional
+        Initial heading, radians; default: the first segment's.
+    v_ref : float, optional
+        Cruise speed, m/s, ``0 < v_ref <= v_max``; default ``v_max``.
+
+    Returns
+    -------
+    Reference
+        Starting at time 0.  A single distinct waypoint gives a one-sample
+        stationary reference.
+
+    Examples
+    --------
+    Two metres east, then two north, at 1 m/s turning at most 2 rad/s (the
+    corner becomes a quarter circle of radius 0.5 m):
+
+    >>> ref = trajectory_from_waypoints([[0, 0], [2, 0], [2, 2]], 1.0, 2.0, dt=0.1)
+    >>> round(ref.t_end, 4), ref.states[-1].round(6).tolist()
+    (3.7854, [2.0, 2.0, 1.570796])
+    """
+    w = check_points("waypoints", waypoints)
+    if len(w) == 0:
+        fail("waypoints", "must have at least one point", "an empty array")
+    v_max = check_positive("v_max", v_max)
+    omega_max = check_positive("omega_max", omega_max)
+    dt = check_positive("dt", dt)
+    v = v_max if v_ref is None else check_positive("v_ref", v_ref)
+    if v > v_max:
+        fail("v_ref", f"must be <= v_max ({v_max})", v_ref)
+    if start_heading is not None:
+        start_heading = check_real("start_heading", start_heading)
+    scale = max(1.0, float(np.max(np.abs(w))))
+    keep = np.ones(len(w), dtype=bool)
+    keep[1:] = np.linalg.norm(np.diff(w, axis=0), axis=1) > 1e-12 * scale
+    w = w[keep]
+    if len(w) == 1:
+        heading = 0.0 if start_heading is None else start_heading
+        return Reference([0.0], [[w[0, 0], w[0, 1], heading]], [[0.0, 0.0]])
+
+    seg = np.diff(w, axis=0)
+    length = np.linalg.norm(seg, axis=1)
+    psi = np.arctan2(seg[:, 1], seg[:, 0])
+    n_seg = len(seg)
+    # corner c (1..n_seg-1) sits at waypoint c, between segments c-1 and c
+    tangent = np.zeros(n_seg + 1)  # tangent length d at waypoint c
+    arc_speed = np.zeros(n_seg + 1)
+    phi = np.zeros(n_seg + 1)
+    rho_nominal = v / omega_max
+    for c in range(1, n_seg):
+        turn = float(_wrap(psi[c] - psi[c - 1]))
+        if turn >= math.pi - 1e-12:  # wrap gives [-pi, pi): a reversal is -pi
+            turn = -math.pi
+        phi[c] = turn
+        if abs(turn) < 1e-12:
+            continue
+        avail = min(
+            length[c - 1] * (1.0 if c - 1 == 0 else 0.5),
+            length[c] * (1.0 if c == n_seg - 1 else 0.5),
+        )
+        if abs(turn) > math.pi - 1e-9:  # reversal: turn in place
+            continue
+        t_half = math.tan(abs(turn) / 2.0)
+        rho = min(rho_nominal, avail / t_half)
+        tangent[c] = rho * t_half
+        arc_speed[c] = rho * omega_max
+
+    pieces: list[tuple[float, float, float]] = []  # (duration, v, omega)
+    heading0 = float(psi[0])
+    if start_heading is not None:
+        heading0 = start_heading
+        turn0 = float(_wrap(psi[0] - start_heading))
+        if turn0 != 0.0:
+            pieces.append((abs(turn0) / omega_max, 0.0, math.copysign(omega_max, turn0)))
+    for i in range(n_seg):
+        straight = length[i] - tangent[i] - tangent[i + 1]
+        if straight > 1e-12 * scale:
+            pieces.append((straight / v, v, 0.0))
+        c = i + 1
+        if c < n_seg and abs(phi[c]) >= 1e-12:
+            pieces.append((abs(phi[c]) / omega_max, arc_speed[c], math.copysign(omega_max, phi[c])))
+
+    times = [0.0]
+    states = [np.array([w[0, 0], w[0, 1], heading0])]
+    controls = []
+    for duration, pv, pw in pieces:
+        n = max(1, math.ceil(duration / dt - 1e-9))
+        h = duration / n
+        for _ in range(n):
+            states.append(unicycle_step(states[-1], (pv, pw), h))
+            times.append(times[-1] + h)
+            controls.append((pv, pw))
+    controls.append((0.0, 0.0))
+    return Reference(np.array(times), np.array(states), np.array(controls))
+
+
+# ---------------------------------------------------------------- collision safety
+
+
+def collides(reference: Reference, workspace: Workspace, platform: Platform | None = None) -> bool:
+    """Whether a reference leaves S or overlaps an obstacle at one of its samples.
+
+    Parameters
+    ----------
+    reference : Reference
+    workspace : Workspace
+        The square S and its obstacles.
+    platform : Platform, optional
+        The vehicle's footprint, placed at every sample's pose; ``None``: a
+        point robot (its reference point is checked).
+
+    Returns
+    -------
+    bool
+        True when a sample's footprint sticks out of S by more than
+        ``1e-9 L`` or overlaps an obstacle by more than ``1e-12 L^2`` (a
+        point robot: lies inside an obstacle).
+
+    Examples
+    --------
+    >>> from mpsensor.scenario import Obstacle
+    >>> ws = Workspace(10.0, [Obstacle([[4, 4], [6, 4], [6, 6], [4, 6]])])
+    >>> ref = trajectory_from_waypoints([[1, 5], [9, 5]], 1.0, 1.0, dt=0.5)
+    >>> collides(ref, ws), collides(ref, Workspace(10.0))
+    (True, False)
+    """
+    check_instance("reference", reference, Reference)
+    check_instance("workspace", workspace, Workspace)
+    if platform is not None:
+        check_instance("platform", platform, Platform, "Platform or None")
+    side = workspace.side
+    obstacles = [o.polygon for o in workspace.obstacles]
+    tol = 1e-9 * side
+    if platform is None:
+        pts = reference.states[:, :2]
+        if np.any(pts < -tol) or np.any(pts > side + tol):
+            return True
+        if not obstacles:
+            return False
+        inside = shapely.contains_xy(shapely.union_all(obstacles), pts[:, 0], pts[:, 1])
+        return bool(np.any(inside))
+    verts = platform.placed(reference.states[:, :2], reference.states[:, 2])
+    if np.any(verts < -tol) or np.any(verts > side + tol):
+        return True
+    if not obstacles:
+        return False
+    polys = shapely.polygons(verts)
+    area = shapely.area(shapely.intersection(polys[:, None], np.array(obstacles)[None]))
+    return bool(np.any(area > 1e-12 * side**2))
+
+
+def collision_safe_reference(
+    pose: ArrayLike,
+    waypoints: ArrayLike,
+    v_max: float,
+    omega_max: float,
+    *,
+    dt: float,
+    workspace: Workspace,
+    platform: Platform | None = None,
+) -> Reference:
+    """The reference a vehicle at ``pose`` follows along a planned path.
+
+    The path starts at the vehicle: the first waypoint is replaced by the
+    pose's position when they coincide (within ``1e-9 L``), else the position
+    is put in front of it (a path planned from the nearest point of
+    :math:`\\mathcal C_{free}`, :meth:`mpsensor.decomposition.CellDecomposition.free_start`,
+    is reached first in a straight line).  The reference is
+    :func:`trajectory_from_waypoints` from the pose's heading; if that
+    :func:`collides` (a fillet clips an obstacle), it is rebuilt segment by
+    segment instead (turn in place, then straight), which stays on the
+    polyline.
+
+    Parameters
+    ----------
+    pose : array_like, shape (3,)
+        ``[x, y, theta]`` now, metres and radians.
+    waypoints : array_like, shape (m, 2)
+        The planned path, metres (m >= 1).
+    v_max, omega_max : float
+        Limits, m/s and rad/s (> 0).
+    dt : float
+        Largest sampling step, s.
+    workspace : Workspace
+    platform : Platform, optional
+        The vehicle's true footprint (``None``: a point robot).
+
+    Returns
+    -------
+    Reference
+        Starting at time 0; a one-sample stationary reference when the path
+        has no point besides the pose.
+
+    Examples
+    --------
+    >>> ref = collision_safe_reference(
+    ...     [1.0, 1.0, 0.0], [[1.0, 1.0], [5.0, 1.0]], 1.0, 2.0, dt=0.5, workspace=Workspace(10.0)
+    ... )
+    >>> ref.t_end, ref.states[-1].tolist()
+    (4.0, [5.0, 1.0, 0.0])
+    """
+    p = np.asarray(pose, dtype=float)
+    if p.shape != (3,) or not np.all(np.isfinite(p)):
+        fail("pose", "must be 3 finite numbers", pose)
+    wps = check_points("waypoints", waypoints)
+    if len(wps) == 0:
+        fail("waypoints", "must have at least one point", "an empty array")
+    check_instance("workspace", workspace, Workspace)
+    side = workspace.side
+    if np.hypot(*(wps[0] - p[:2])) > 1e-9 * side:  # planned from outside C_free
+        wps = np.vstack([p[:2], wps])
+    else:
+        wps = np.vstack([p[:2], wps[1:]])
+    if len(wps) < 2:
+        return Reference([0.0], [p], [[0.0, 0.0]])
+    ref = trajectory_from_waypoints(wps, v_max, omega_max, dt=dt, start_heading=float(p[2]))
+    if not collides(ref, workspace, platform):
+        return ref
+    return _segment_by_segment(p, wps, v_max, omega_max, dt)
+
+
+def _segment_by_segment(
+    pose: np.ndarray, wps: Sequence[np.ndarray], v_max: float, omega_max: float, dt: float
+) -> Reference:
+    """Turn in place, then straight, for every segment of the polyline."""
+    times, states, controls = [0.0], [pose.copy()], []
+    for a, b in zip(wps[:-1], wps[1:], strict=True):
+        piece = trajectory_from_waypoints(
+            np.vstack([a, b]), v_max, omega_max, dt=dt, start_heading=float(states[-1][2])
+        )
+        if len(piece.times) < 2:
+            continue
+        times += (times[-1] + piece.times[1:]).tolist()
+        states += list(piece.states[1:])
+        controls += list(piece.controls[:-1])
+    controls.append(np.zeros(2))
+    return Reference(np.array(times), np.array(states), np.array(controls))
