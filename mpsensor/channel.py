@@ -28,22 +28,29 @@ along the channel, and the goal point; consecutive waypoints lie in one
 closed convex cell, so the polyline stays in :math:`\mathcal C_{free}`.  A
 shortcut pass then drops waypoints whose neighbours see each other inside
 :math:`\mathcal C_{free}` (checked with shapely).
+
+The module is a little over ~600 lines: the two planners share the result
+records, the waypoint construction and the A* conventions, and their
+docstrings carry runnable examples.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import networkx as nx
 import numpy as np
 import shapely
 
-from mpsensor._validation import check_int, check_points, check_positive
+from mpsensor._validation import check_instance, check_int, check_points, check_positive, fail
 from mpsensor.coverage import coverage_gain, track_coverage
 from mpsensor.decomposition import CellDecomposition
-from mpsensor.status import Status
+from mpsensor.intercept import intercept
+from mpsensor.scenario import CoverageModel, CoverageSettings, TrackGeometry, Workspace
+from mpsensor.scenario.settings import resolve_boundary_step
+from mpsensor.status import SolverResult, SolverStats, Status
 
 __all__ = [
     "ChannelResult",
@@ -69,7 +76,7 @@ def uniform_track_reward(p_detect: float = 1.0) -> RewardFn:
     """
     p = check_positive("p_detect", p_detect)
     if p > 1:
-        raise ValueError(f"p_detect: must be <= 1, got {p_detect!r}")
+        fail("p_detect", "must be <= 1", p_detect)
 
     def reward(dec: CellDecomposition, cell: int) -> float:
         m = len(dec.graph.nodes[cell]["track"])
@@ -79,8 +86,8 @@ def uniform_track_reward(p_detect: float = 1.0) -> RewardFn:
 
 
 @dataclass(frozen=True)
-class ChannelResult:
-    """A channel of cells and its waypoints.
+class ChannelResult(SolverResult):
+    """A channel of cells and its waypoints (on the :class:`~mpsensor.status.SolverResult` core).
 
     Attributes
     ----------
@@ -96,12 +103,24 @@ class ChannelResult:
         ``P_R + P_S^k`` gain of the goal; NaN for pursuit.
     length : float
         Length of the waypoint polyline, metres.
-    status : Status
-        ``OPTIMAL``, or ``NO_SOLUTION`` (start or goal outside
-        :math:`\\mathcal C_{free}`, or not connected).
-    message : str
     goal_cell : int
         -1 if none.
+    p_r : ndarray, shape (n_cells,) or None
+        :math:`P_R` of every cell (3.15) (detection channels; ``None`` for
+        pursuit and failed plans).
+    gain : ndarray, shape (n_cells,) or None
+        Coverage gain :math:`P_S^k(\\mathcal X_\\kappa) - P_S^k(\\mathcal X)` of
+        moving the sensor to each cell's centroid (detection channels).
+    r_max : float
+        :math:`R_{\\max}`, the largest arc reward of the graph (detection;
+        NaN otherwise).
+    status : Status
+        ``OPTIMAL``, or ``NO_SOLUTION`` (start or goal outside
+        :math:`\\mathcal C_{free}`, or not connected); keyword-only, like
+        ``message`` and ``stats``.
+    message : str
+    stats : SolverStats
+        ``solver`` ``"astar"``.
     """
 
     cells: list[int]
@@ -109,16 +128,50 @@ class ChannelResult:
     cost: float
     reward: float
     length: float
-    status: Status
-    message: str
     goal_cell: int = -1
-    extra: dict = field(default_factory=dict)
+    p_r: np.ndarray | None = None
+    gain: np.ndarray | None = None
+    r_max: float = math.nan
+
+
+_ASTAR = SolverStats("astar")
 
 
 def _no_solution(message: str, start: np.ndarray) -> ChannelResult:
     return ChannelResult(
-        [], start[None, :], float("inf"), float("nan"), 0.0, Status.NO_SOLUTION, message
+        [],
+        start[None, :],
+        math.inf,
+        math.nan,
+        0.0,
+        status=Status.NO_SOLUTION,
+        message=message,
+        stats=_ASTAR,
     )
+
+
+def _coverage_settings(
+    side: float,
+    coverage: CoverageSettings | None,
+    boundary_step: float | None,
+    model: CoverageModel | str | None,
+    geometry: TrackGeometry | str | None,
+) -> tuple[float | None, CoverageModel | str, TrackGeometry | str]:
+    """``(boundary_step, model, geometry)`` from a record or the keyword form."""
+    if coverage is None:
+        if boundary_step is None:
+            fail("boundary_step", "must be given (or coverage=CoverageSettings(...))")
+        return boundary_step, model or CoverageModel.PAPER, geometry or TrackGeometry.RAY
+    check_instance("coverage", coverage, CoverageSettings, "CoverageSettings or None")
+    given = [
+        n
+        for n, v in (("boundary_step", boundary_step), ("model", model), ("geometry", geometry))
+        if v is not None
+    ]
+    if given:
+        fail("coverage", f"must not be given together with {', '.join(given)}", coverage)
+    step = resolve_boundary_step(side, coverage.boundary_step)
+    return step, coverage.model, coverage.geometry
 
 
 def cell_rewards(
@@ -129,12 +182,18 @@ def cell_rewards(
     k: int,
     sensor: int,
     *,
-    boundary_step: float,
+    coverage: CoverageSettings | None = None,
+    boundary_step: float | None = None,
     p_reward: RewardFn | None = None,
-    model: str = "paper",
-    geometry: str = "ray",
+    model: CoverageModel | str | None = None,
+    geometry: TrackGeometry | str | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """:math:`P_R` and the coverage gain of moving ``sensor`` to each cell.
+
+    The coverage settings come as a record (``coverage``) or, as in earlier
+    versions, as the keywords ``boundary_step`` (then required), ``model``
+    (default ``"paper"``) and ``geometry`` (default ``"ray"``); not both.
+    Hence more than 8 parameters: the keyword form is kept.
 
     Returns
     -------
@@ -144,6 +203,7 @@ def cell_rewards(
         :math:`P_S^k(\\mathcal X_\\kappa) - P_S^k(\\mathcal X)`, the sensor
         moved to the cell's centroid (3.11), one vectorized call.
     """
+    step, model, geometry = _coverage_settings(side, coverage, boundary_step, model, geometry)
     reward = p_reward or uniform_track_reward()
     n = dec.graph.number_of_nodes()
     p_r = np.array([reward(dec, i) for i in range(n)])
@@ -154,7 +214,7 @@ def cell_rewards(
         k,
         sensor,
         dec.centroids,
-        boundary_step=boundary_step,
+        boundary_step=step,
         model=model,
         geometry=geometry,
     )
@@ -169,12 +229,13 @@ def plan_detection(
     k: int,
     sensor: int,
     *,
-    boundary_step: float,
+    coverage: CoverageSettings | None = None,
+    boundary_step: float | None = None,
     p_reward: RewardFn | None = None,
     w_distance: float = 1.0,
     w_reward: float | None = None,
-    model: str = "paper",
-    geometry: str = "ray",
+    model: CoverageModel | str | None = None,
+    geometry: TrackGeometry | str | None = None,
 ) -> ChannelResult:
     """The detection-mode channel (3.3) of sensor ``sensor``.
 
@@ -183,11 +244,18 @@ def plan_detection(
     dec : CellDecomposition
         Cells of the sensor's configuration space (with the C-targets of the
         partially observed tracks).
-    positions, radii, side, k, boundary_step, model, geometry
-        The network and the coverage settings (as in
-        :func:`mpsensor.coverage.track_coverage`).
+    positions, radii, side, k
+        The network (as in :func:`mpsensor.coverage.track_coverage`).
     sensor : int
         The sensor to deploy.
+    coverage : CoverageSettings, optional
+        The coverage settings (e.g. ``scenario.coverage``; a ``None``
+        boundary step means ``side / 100``).
+    boundary_step, model, geometry : optional
+        The keyword form of ``coverage`` (earlier versions): ``boundary_step``
+        is then required, ``model`` defaults to ``"paper"``, ``geometry`` to
+        ``"ray"``.  Not together with ``coverage``; the keyword form is why
+        this function has more than 8 parameters.
     p_reward : callable, optional
         ``p_reward(dec, cell) -> P_R``; default :func:`uniform_track_reward`.
     w_distance, w_reward : float
@@ -198,13 +266,28 @@ def plan_detection(
     Returns
     -------
     ChannelResult
+        With the per-cell ``p_r`` and ``gain`` and ``r_max``.
+
+    Examples
+    --------
+    Sensor 1 of three is sent to observe a track along ``y = 3``:
+
+    >>> from mpsensor.decomposition import decompose
+    >>> from mpsensor.scenario import Obstacle, Platform
+    >>> ws = Workspace(10.0, [Obstacle([[4, 4], [6, 4], [6, 6], [4, 6]])])
+    >>> dec = decompose(ws, Platform.square(0.3), 1.5, [[[0.0, 3.0], [10.0, 3.0]]])
+    >>> positions = [[2.0, 8.0], [8.0, 8.0], [5.0, 1.5]]
+    >>> res = plan_detection(
+    ...     dec, positions, 1.5, 10.0, 2, 0, coverage=CoverageSettings(boundary_step=0.5)
+    ... )
+    >>> str(res.status), dec.graph.nodes[res.goal_cell]["kind"], res.waypoints[0].tolist()
+    ('optimal', 'observation', [2.0, 8.0])
     """
     positions = check_points("positions", positions)
     sensor = check_int("sensor", sensor, minimum=0)
     if sensor >= len(positions):
-        raise ValueError(
-            f"sensor: must be < the number of sensors ({len(positions)}), got {sensor}"
-        )
+        fail("sensor", f"must be < the number of sensors ({len(positions)})", sensor)
+    step, model, geometry = _coverage_settings(side, coverage, boundary_step, model, geometry)
     w_d = check_positive("w_distance", w_distance, allow_zero=True)
     w_r = side if w_reward is None else check_positive("w_reward", w_reward, allow_zero=True)
     start = positions[sensor]
@@ -218,13 +301,13 @@ def plan_detection(
         side,
         k,
         sensor,
-        boundary_step=boundary_step,
+        boundary_step=step,
         p_reward=p_reward,
         model=model,
         geometry=geometry,
     )
     base = track_coverage(
-        positions, radii, side, k, boundary_step=boundary_step, model=model, geometry=geometry
+        positions, radii, side, k, boundary_step=step, model=model, geometry=geometry
     )
     comp = nx.node_connected_component(dec.graph, c0)
     obs = [i for i in dec.observation_cells() if i in comp]
@@ -263,10 +346,13 @@ def plan_detection(
         total,
         reward,
         _length(wps),
-        Status.OPTIMAL,
-        f"channel of {len(cells)} cells to cell {goal} ({g.nodes[goal]['kind']})",
         goal,
-        {"p_r": p_r, "gain": gain, "r_max": r_max},
+        p_r,
+        gain,
+        float(r_max),
+        status=Status.OPTIMAL,
+        message=f"channel of {len(cells)} cells to cell {goal} ({g.nodes[goal]['kind']})",
+        stats=_ASTAR,
     )
 
 
@@ -291,7 +377,7 @@ def plan_pursuit_path(
     goal = np.asarray(goal, dtype=float)
     for name, v in (("start", start), ("goal", goal)):
         if v.shape != (2,):
-            raise ValueError(f"{name}: must be a point of shape (2,), got shape {v.shape}")
+            fail(name, "must be a point of shape (2,)", f"array of shape {v.shape}")
     pts = check_points("start/goal", np.vstack([start, goal]))
     start, goal = pts[0], pts[1]
     c0, cf = (int(c) for c in dec.locate(pts))
@@ -316,11 +402,12 @@ def plan_pursuit_path(
         cells,
         wps,
         cost,
-        float("nan"),
+        math.nan,
         _length(wps),
-        Status.OPTIMAL,
-        f"channel of {len(cells)} cells",
         cf,
+        status=Status.OPTIMAL,
+        message=f"channel of {len(cells)} cells",
+        stats=_ASTAR,
     )
 
 
@@ -368,8 +455,9 @@ def _length(wps: np.ndarray) -> float:
 
 
 @dataclass(frozen=True)
-class PursuitPlan:
-    """Interception point, time and obstacle-free path of one pursuer.
+class PursuitPlan(SolverResult):
+    """Interception point, time and obstacle-free path of one pursuer (on the
+    :class:`~mpsensor.status.SolverResult` core).
 
     Attributes
     ----------
@@ -390,8 +478,11 @@ class PursuitPlan:
         ``OPTIMAL``; ``LIMIT_REACHED`` when the path/time iteration did not
         settle; ``NO_SOLUTION`` when no interception exists or its point is
         unreachable; the interception's status otherwise (e.g. ``INFEASIBLE``
-        when the target leaves S first).
+        when the target leaves S first).  Keyword-only, like ``message`` and
+        ``stats``.
     message : str
+    stats : SolverStats
+        ``solver`` ``"plan_interception"`` and ``iterations``.
     """
 
     time: float
@@ -399,8 +490,27 @@ class PursuitPlan:
     waypoints: np.ndarray
     cells: list[int]
     iterations: int
-    status: Status
-    message: str
+
+
+def _plan(
+    t: float,
+    point: np.ndarray,
+    waypoints: np.ndarray,
+    cells: list[int],
+    iterations: int,
+    status: Status,
+    message: str,
+) -> PursuitPlan:
+    return PursuitPlan(
+        t,
+        point,
+        waypoints,
+        cells,
+        iterations,
+        status=status,
+        message=message,
+        stats=SolverStats("plan_interception", iterations),
+    )
 
 
 def plan_interception(
@@ -411,7 +521,7 @@ def plan_interception(
     target_position: np.ndarray,
     target_velocity: np.ndarray,
     *,
-    workspace=None,
+    workspace: Workspace | None = None,
     max_iter: int = 30,
     tol: float = 1e-6,
 ) -> PursuitPlan:
@@ -445,9 +555,27 @@ def plan_interception(
     Returns
     -------
     PursuitPlan
-    """
-    from mpsensor.intercept import intercept  # layer 2
 
+    Notes
+    -----
+    Nine parameters: the pursuer's pose and limits and the target's state
+    are the data of (3.16), as in :func:`mpsensor.intercept.intercept`; the
+    rest are keywords.
+
+    Examples
+    --------
+    A square obstacle between the pursuer and a target moving east along
+    ``y = 3``; the straight line to the interception point is blocked, so
+    the path goes around and the point is re-solved:
+
+    >>> from mpsensor.decomposition import decompose
+    >>> from mpsensor.scenario import Obstacle, Platform
+    >>> ws = Workspace(10.0, [Obstacle([[4, 4], [6, 4], [6, 6], [4, 6]])])
+    >>> dec = decompose(ws, Platform.square(0.3), 1.5)
+    >>> plan = plan_interception(dec, [5.0, 8.0, 0.0], 1.0, 2.0, [1.0, 3.0], [0.3, 0.0])
+    >>> str(plan.status), len(plan.waypoints) > 2, plan.iterations > 0
+    ('optimal', True, True)
+    """
     pose = np.asarray(pursuer_pose, dtype=float)
     tau0 = np.asarray(target_position, dtype=float)
     vel = np.asarray(target_velocity, dtype=float)
@@ -457,12 +585,14 @@ def plan_interception(
         ("target_velocity", vel, (2,)),
     ):
         if v.shape != shape:
-            raise ValueError(f"{name}: must have shape {shape} (one pursuer), got {v.shape}")
+            fail(name, f"must have shape {shape} (one pursuer)", f"array of shape {v.shape}")
+    if workspace is not None:
+        check_instance("workspace", workspace, Workspace, "Workspace or None")
     sol = intercept(pose, v_max, omega_max, tau0, vel, workspace=workspace)
     start = pose[:2]
     if sol.status is Status.NO_SOLUTION:
-        return PursuitPlan(
-            float("inf"),
+        return _plan(
+            math.inf,
             tau0,
             start[None],
             [],
@@ -474,9 +604,9 @@ def plan_interception(
     delta = np.asarray(sol.point, dtype=float)
     path = plan_pursuit_path(dec, start, delta)
     if path.status is not Status.OPTIMAL:
-        return PursuitPlan(t, delta, start[None], [], 0, Status.NO_SOLUTION, path.message)
+        return _plan(t, delta, start[None], [], 0, Status.NO_SOLUTION, path.message)
     if len(path.waypoints) == 2:  # line of sight: the (3.16) solution stands
-        return PursuitPlan(t, delta, path.waypoints, path.cells, 0, sol.status, sol.message)
+        return _plan(t, delta, path.waypoints, path.cells, 0, sol.status, sol.message)
     status, message = Status.LIMIT_REACHED, f"path/time iteration did not settle in {max_iter}"
     it = 0
     for it in range(1, max_iter + 1):
@@ -484,7 +614,7 @@ def plan_interception(
         delta = tau0 + t_new * vel
         path = plan_pursuit_path(dec, start, delta)
         if path.status is not Status.OPTIMAL:
-            return PursuitPlan(
+            return _plan(
                 t_new,
                 delta,
                 start[None],
@@ -503,4 +633,4 @@ def plan_interception(
         side = workspace.side
         if np.any(delta < 0) or np.any(delta > side):
             status, message = Status.INFEASIBLE, f"target leaves S before interception at t = {t:g}"
-    return PursuitPlan(t, delta, path.waypoints, path.cells, it, status, message)
+    return _plan(t, delta, path.waypoints, path.cells, it, status, message)

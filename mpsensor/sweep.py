@@ -466,8 +466,10 @@ def play_game(params: Mapping[str, Any]) -> dict[str, Any]:
         record["terminated"] = bool(result.terminated)
         record["end_time"] = float(result.end_time)
         record["t_f"] = float(result.end_time) if result.terminated else None
-        for key in ("captures", "detections", "escapes"):
-            record[key] = int(result.summary[key])
+        summary = result.summary
+        record["captures"] = summary.captures
+        record["detections"] = summary.detections
+        record["escapes"] = summary.escapes
     except Exception as exc:  # a failed game is a record, not a crash
         record["error"] = f"{type(exc).__name__}: {exc}"
     record["wall_time"] = time.perf_counter() - t0

@@ -62,8 +62,7 @@ def test_detection_channel_equals_brute_force_optimum():
     dec = _dec()
     res = plan_detection(dec, POS, RADII, L, 2, 1, boundary_step=0.25)
     assert res.status is Status.OPTIMAL
-    ex = res.extra
-    p_r, gain, r_max = ex["p_r"], ex["gain"], ex["r_max"]
+    p_r, gain, r_max = res.p_r, res.gain, res.r_max
     g = dec.graph
     assert min(p_r[v] + gain[v] - gain[u] for u, v in g.edges()) <= r_max  # R_max bounds R
 
@@ -84,7 +83,7 @@ def test_detection_channel_equals_brute_force_optimum():
 def test_goal_maximizes_reward_plus_coverage():
     dec = _dec()
     res = plan_detection(dec, POS, RADII, L, 2, 1, boundary_step=0.25)
-    p_r, gain = res.extra["p_r"], res.extra["gain"]
+    p_r, gain = res.p_r, res.gain
     obs = dec.observation_cells()
     assert res.goal_cell in obs
     assert p_r[res.goal_cell] + gain[res.goal_cell] == pytest.approx(max(p_r[obs] + gain[obs]))
@@ -93,7 +92,7 @@ def test_goal_maximizes_reward_plus_coverage():
 def test_without_tracks_the_goal_improves_coverage_or_stays():
     dec = _dec(tracks=())
     res = plan_detection(dec, POS, RADII, L, 2, 0, boundary_step=0.25)
-    gain = res.extra["gain"]
+    gain = res.gain
     if gain.max() > 0:
         assert gain[res.goal_cell] == pytest.approx(gain.max())
     else:

@@ -54,7 +54,7 @@ def test_scenario2_terminates_with_both_targets_captured(game2, scenario2):
     assert sorted(e.target for e in captures) == [0, 1]
     assert game2.end_time == pytest.approx(max(e.time for e in captures))
     assert game2.times[-1] == pytest.approx(game2.end_time, abs=0.05 + 1e-9)
-    assert game2.summary["terminated"] is True and game2.summary["captures"] == 2
+    assert game2.summary.terminated is True and game2.summary.captures == 2
     # each capture follows k detections of that target at distinct times
     for cap in captures:
         times = [
@@ -94,7 +94,7 @@ def test_detections_are_exact_entry_times(game2, scenario2):
         k = int(np.searchsorted(game2.times, e.time))
         # the sensor position at the detection, interpolated within its step
         t0, t1 = game2.times[k - 1], game2.times[k]
-        if any(i == e.sensor and t0 < t < t1 for t, i, _, _ in game2.paths):
+        if any(p.sensor == e.sensor and t0 < p.time < t1 for p in game2.paths):
             continue  # re-planned inside the step: two chords, not one
         w = (e.time - t0) / (t1 - t0)
         p = (1 - w) * game2.sensor_states[k - 1, e.sensor, :2] + w * game2.sensor_states[
@@ -110,7 +110,7 @@ def test_every_event_once_and_in_order(game2):
     assert all(e.kind in EVENT_KINDS for e in game2.events)
     times = [e.time for e in game2.events]
     assert times == sorted(times)
-    assert game2.summary["detections"] == len(game2.events_of("detect"))
+    assert game2.summary.detections == len(game2.events_of("detect"))
 
 
 def test_platforms_never_overlap_obstacles(game2, scenario2):
@@ -134,7 +134,7 @@ def test_sensors_move_as_unicycles(game2, scenario2):
         step = np.linalg.norm(np.diff(xy, axis=0), axis=1)
         assert np.all(step <= s.v_max * dt + 1e-9)
         assert np.all(np.abs(np.diff(th)) <= s.omega_max * dt + 1e-9)
-    assert game2.summary["distance_travelled"][0] > 0
+    assert game2.summary.distance_travelled[0] > 0
     assert "pursuit" in set(game2.sensor_modes.ravel())
 
 
@@ -160,13 +160,13 @@ def test_same_seed_same_game(scenario2):
     assert np.array_equal(a.sensor_states, b.sensor_states)
     c = simulate(scenario2, GameConfig(dt=0.1, t_max=15.0, false_alarm_rate=0.05, seed=4))
     assert c.events != a.events
-    assert a.summary["false_alarms"] > 0
+    assert a.summary.false_alarms > 0
 
 
 def test_missed_detections(scenario2):
     full = simulate(scenario2, GameConfig(dt=0.1, t_max=8.0))
     low = simulate(scenario2, GameConfig(dt=0.1, t_max=8.0, p_detect=0.3, seed=1))
-    assert low.summary["detections"] < full.summary["detections"]
+    assert low.summary.detections < full.summary.detections
 
 
 def test_outputs(game2, tmp_path):
@@ -195,7 +195,7 @@ def test_small_network_does_not_terminate():
     sc = Scenario(ws, (sensor,), (target,), k=3, k_partial=2)
     assert sc.n_sensors < n_min(sc.side, 0.5, 3)
     res = simulate(sc, GameConfig(dt=0.1, t_max=20.0))
-    assert res.terminated is False and res.summary["terminated"] is False
+    assert res.terminated is False and res.summary.terminated is False
     assert res.end_time == 20.0 and res.times[-1] == pytest.approx(20.0)
     assert not res.events_of("capture") and not res.events_of("detect")
     assert res.target_states[-1, 0] == TargetMode.UNOBSERVED
@@ -225,7 +225,7 @@ def test_static_policy_scenario1():
     assert not res.events_of("deploy") and not res.events_of("update")
     for e in res.events_of("pursue"):
         assert sc.sensors[e.sensor].v_max > 0
-    assert res.terminated and res.summary["policy"] == "static"
+    assert res.terminated and res.summary.policy == "static"
 
 
 def test_coverage_updates_move_idle_sensors(scenario2):
@@ -237,9 +237,9 @@ def test_coverage_updates_move_idle_sensors(scenario2):
 
 def test_initial_placement(scenario2):
     res = simulate(scenario2, GameConfig(dt=0.1, t_max=1.0, placement="boundary"))
-    info = res.summary["placement"]
-    assert info["method"] == "boundary" and "status" in info
-    if info["used"]:
+    info = res.summary.placement
+    assert info.method == "boundary" and info.status
+    if info.used:
         assert not np.allclose(res.sensor_states[0, :, :2], scenario2.positions)
 
 

@@ -1,0 +1,143 @@
+r"""The detection-pursuit game: hybrid simulator of sec. 5 and Algorithm 1 (layer 5).
+
+Modes (Fig. 2.1)
+    Sensors are in :class:`SensorMode` ``DETECTION`` or ``PURSUIT``.  Targets
+    are :class:`TargetMode` ``UNOBSERVED`` (no detection, Def. 2.2),
+    ``SEEN`` (detections at fewer than ``k_partial`` distinct times, at
+    least one), ``PARTIALLY_OBSERVED`` (``k_partial <= l < k`` detections at
+    distinct times, Def. 2.3; ``k_partial`` at least 2), ``FULLY_OBSERVED``
+    (``l >= k``, Def. 2.4), ``CAPTURED`` and ``ESCAPED`` (left S); the four
+    observation states are those of :class:`mpsensor.tracks.TrackState`.  A
+    target is in the game from its ``t0`` until it is captured (or leaves S).
+
+Dynamics
+    Fixed time step ``dt``.  Targets move on their straight tracks (2.2).
+    A sensor follows the reference that
+    :func:`mpsensor.control.collision_safe_reference` builds through its
+    latest plan's waypoints, integrating the reference's piecewise constant
+    controls exactly with :func:`mpsensor.control.unicycle_step` (2.1); a
+    sensor without a reference (or past its end) stands still.
+
+Collision safety
+    The cell decompositions are built for the *rotation-safe* footprint of
+    each platform (:meth:`mpsensor.scenario.Platform.rotation_safe`: the
+    regular octagon circumscribing the disk of the platform's
+    circumradius), so that a reference point in :math:`\mathcal C_{free}` is
+    collision-free at every heading (the planner works at a fixed heading,
+    the unicycle turns).  Every reference is checked sample by sample
+    against the obstacles with the true platform
+    (:func:`mpsensor.control.collides`); if a fillet clips an obstacle the
+    reference is rebuilt segment by segment (turn in place, then straight),
+    which stays on the polyline.
+
+Events (exact times inside a step; :mod:`mpsensor.sim.engine`)
+    Within a step both a target and a sensor move on straight lines (the
+    sensor on the chord of its step), so the relative motion is linear and
+    the time at which the distance crosses ``r_i`` from above is the
+    smaller root of a quadratic.  Sensor ``i`` detects target ``j`` when the
+    target *enters* the disk (or appears inside it at its ``t0``); the
+    detection records the true position then, plus Gaussian noise
+    (``measurement_noise``); with ``p_detect < 1`` each entry is detected
+    with that probability; a new detection of the same pair needs the target
+    to leave and re-enter the disk (relative motion: the sensor moving onto
+    the target counts).  False alarms are Poisson (``false_alarm_rate`` per
+    sensor per second), at a uniform time in the step and a uniform point
+    of the sensor's disk; each is associated with a target drawn uniformly
+    among the targets in the game at that time (the data association the
+    paper assumes would have to choose one; truth ``target=None``), so it
+    enters that target's track fit, which is then robust
+    (``fit_track(..., robust=True)``).  A false alarm when no target is in
+    the game is logged and discarded.  Capture: the true distance between
+    the assigned pursuer and its target below ``capture_radius`` without
+    interruption for ``capture_timeframe`` (the entry time into the
+    ``capture_radius`` disk is computed the same way); the capture is logged
+    at the end of that timeframe and the target is removed.  A target that
+    leaves S is logged ``"escape"`` at its exit time
+    (:meth:`mpsensor.scenario.Target.exit_time`).
+
+Decisions (:mod:`mpsensor.sim.policies`)
+    Taken by a :class:`Policy` (default :class:`PaperPolicy`, Algorithm 1)
+    at the time of the detection that triggers them: a new detection time
+    that makes a track partially observed (``k_partial <= l < k``) refits
+    it and calls :meth:`Policy.on_partially_observed`; the ``k``-th calls
+    :meth:`Policy.on_fully_observed` (retried every ``replan_interval``
+    while no pursuer can be assigned).  When a sensor's motion changes
+    inside a step, its entries and captures for the rest of the step are
+    recomputed from its new motion.  Pursuers re-plan their interception
+    every ``replan_interval`` (at step ends) with the latest track estimate;
+    while the target is inside the pursuer's own disk the pursuer measures
+    its position (true + noise) and uses that with the estimated velocity.
+    A detection deployment interrupted because its sensor became a pursuer,
+    and every partially observed track nobody is deployed for after a
+    capture, get their observation round again at the next re-plan tick.
+    A sensor whose position lies outside :math:`\mathcal C_{free}` (its
+    platform sticks out of S or touches an obstacle, e.g. sensors placed on
+    the boundary) plans from the nearest point of a cell, within one
+    rotation-safe circumradius
+    (:meth:`mpsensor.decomposition.CellDecomposition.free_start`), and first
+    drives straight there.  Coverage updates run at step ends every
+    ``coverage_update_interval``.
+
+Game end
+    When every target is captured (``terminated=True``, end time = the last
+    capture) or at ``t_max`` (``terminated=False``).
+
+Layout
+    :mod:`~mpsensor.sim.records` (the vocabularies, :class:`Event`,
+    :class:`PlannedPath`, :class:`GameSummary`, :class:`SimulationResult`,
+    the one event-table formatter), :mod:`~mpsensor.sim.policies`,
+    :mod:`~mpsensor.sim.state` (:class:`GameState`) and
+    :mod:`~mpsensor.sim.engine` (the event queue and :func:`simulate`);
+    every public name is re-exported here.
+"""
+
+from __future__ import annotations
+
+from mpsensor.scenario import GameConfig
+from mpsensor.sim.engine import QueueKind, simulate
+from mpsensor.sim.policies import PaperPolicy, Policy, StaticPolicy
+from mpsensor.sim.records import (
+    EVENT_KINDS,
+    MODULES,
+    PAPER_TABLE_5_1,
+    SENSOR_MODES,
+    Event,
+    EventKind,
+    GameSummary,
+    PathKind,
+    PlacementSummary,
+    PlannedPath,
+    SensorMode,
+    SimulationResult,
+    TargetMode,
+    event_table,
+)
+from mpsensor.sim.state import CloseWindow, GameState, SensorState, TargetState, observation_mode
+
+__all__ = [
+    "EVENT_KINDS",
+    "MODULES",
+    "PAPER_TABLE_5_1",
+    "SENSOR_MODES",
+    "CloseWindow",
+    "Event",
+    "EventKind",
+    "GameConfig",
+    "GameState",
+    "GameSummary",
+    "PaperPolicy",
+    "PathKind",
+    "PlacementSummary",
+    "PlannedPath",
+    "Policy",
+    "QueueKind",
+    "SensorMode",
+    "SensorState",
+    "SimulationResult",
+    "StaticPolicy",
+    "TargetMode",
+    "TargetState",
+    "event_table",
+    "observation_mode",
+    "simulate",
+]

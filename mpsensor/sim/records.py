@@ -1,0 +1,474 @@
+r"""Records of the detection-pursuit game: vocabularies, events, paths, results.
+
+The vocabularies of the game are string enums declared here once:
+:class:`EventKind` (the event log), :class:`SensorMode` (Fig. 2.1),
+:class:`PathKind` (why a sensor follows a planned path) and
+:class:`TargetMode`, whose observation states *are* those of
+:class:`mpsensor.tracks.TrackState` (Definitions 2.2-2.4) followed by the two
+states that end a target's game, ``CAPTURED`` and ``ESCAPED``.  The tuples
+:data:`EVENT_KINDS` and :data:`SENSOR_MODES` are the enums' values.
+
+:func:`event_table` is the one formatter of an event log (Table 5.1 style);
+:data:`PAPER_TABLE_5_1` is the paper's Table 5.1 as :class:`Event` records,
+formatted by it.
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import io
+from collections.abc import Iterable
+from dataclasses import dataclass
+from enum import StrEnum
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from mpsensor._validation import check_choice
+from mpsensor.io import atomic_write_text, write_json
+from mpsensor.scenario import GameConfig, Scenario
+from mpsensor.tracks import TrackEstimate, TrackState
+
+__all__ = [
+    "EVENT_KINDS",
+    "MODULES",
+    "PAPER_TABLE_5_1",
+    "SENSOR_MODES",
+    "Event",
+    "EventKind",
+    "GameSummary",
+    "PathKind",
+    "PlacementSummary",
+    "PlannedPath",
+    "SensorMode",
+    "SimulationResult",
+    "TargetMode",
+    "event_table",
+]
+
+
+class EventKind(StrEnum):
+    """Kinds of :class:`Event` (the rows of Table 5.1)."""
+
+    DETECT = "detect"
+    """A target entered a sensor's disk and was detected."""
+    FALSE_ALARM = "false_alarm"
+    """A false detection (Poisson), associated with a target in the game."""
+    DEPLOY = "deploy"
+    """A detection-mode sensor starts along a channel to observe a partial track."""
+    PURSUE = "pursue"
+    """A sensor switches to pursuit of a fully observed target."""
+    CAPTURE = "capture"
+    """A pursuer stayed within the capture radius for the capture timeframe."""
+    ESCAPE = "escape"
+    """A target left S."""
+    UPDATE = "update"
+    """An idle sensor moves to improve the coverage P_S^k."""
+
+    def __str__(self) -> str:
+        return self.value
+
+    @property
+    def title(self) -> str:
+        """The name in an event table: ``"False alarm"`` for ``FALSE_ALARM``."""
+        return self.value.replace("_", " ").capitalize()
+
+
+class SensorMode(StrEnum):
+    """Modes of a sensor (Fig. 2.1)."""
+
+    DETECTION = "detection"
+    PURSUIT = "pursuit"
+
+    def __str__(self) -> str:
+        return self.value
+
+
+class PathKind(StrEnum):
+    """Why a sensor follows a :class:`PlannedPath`."""
+
+    DEPLOY = "deploy"
+    """A detection channel to observe a partially observed track."""
+    PURSUE = "pursue"
+    """The first interception path of a pursuit."""
+    REPLAN = "replan"
+    """A re-planned interception path (every ``replan_interval``)."""
+    UPDATE = "update"
+    """A coverage update."""
+
+    def __str__(self) -> str:
+        return self.value
+
+
+#: Discrete state of a target (Fig. 2.1): the members of
+#: :class:`mpsensor.tracks.TrackState` (declared there once, Definitions
+#: 2.2-2.4) followed by ``CAPTURED`` and ``ESCAPED`` (left S).  Built with the
+#: functional :class:`~enum.StrEnum` API, so a new observation state of
+#: ``TrackState`` is a target mode at once; ``TargetMode(s.value)`` converts a
+#: ``TrackState`` ``s``.
+TargetMode = StrEnum(  # type: ignore[misc]
+    "TargetMode",
+    [*((s.name, s.value) for s in TrackState), ("CAPTURED", "captured"), ("ESCAPED", "escaped")],
+    module=__name__,
+    qualname="TargetMode",
+)
+TargetMode.__doc__ = (
+    "Discrete state of a target (Fig. 2.1): the observation states of "
+    ":class:`mpsensor.tracks.TrackState` (``UNOBSERVED``, ``SEEN``, "
+    "``PARTIALLY_OBSERVED``, ``FULLY_OBSERVED``), then ``CAPTURED`` and ``ESCAPED``."
+)
+
+#: Values of :class:`SensorMode`.
+SENSOR_MODES: tuple[str, ...] = tuple(m.value for m in SensorMode)
+
+#: Values of :class:`EventKind`.
+EVENT_KINDS: tuple[str, ...] = tuple(k.value for k in EventKind)
+
+#: Modules whose wall time the simulator measures (:attr:`GameSummary.module_time`).
+MODULES: tuple[str, ...] = (
+    "placement",
+    "decomposition",
+    "plan_detection",
+    "plan_interception",
+    "trajectory",
+    "track_fit",
+)
+
+
+# --------------------------------------------------------------------------
+# events
+
+
+@dataclass(frozen=True)
+class Event:
+    """One entry of the event log.
+
+    Attributes
+    ----------
+    kind : EventKind
+        Given as a member or its value.
+    time : float
+        s.
+    position : tuple of float or None
+        Measured position (``detect``, ``false_alarm``), goal point
+        (``deploy``, ``update``), true target position (``capture``,
+        ``escape``), ``None`` for ``pursue`` (the interception point is in
+        ``detail``), m.
+    sensor, target : int or None
+        0-based indices (``target`` of a false alarm: the target it was
+        associated with, ``None`` if none was in the game).
+    detail : str
+    """
+
+    kind: EventKind
+    time: float
+    position: tuple[float, float] | None
+    sensor: int | None
+    target: int | None
+    detail: str = ""
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "kind", check_choice("kind", self.kind, EventKind))
+
+
+def _title(kind: Any) -> str:
+    return str(kind).replace("_", " ").capitalize()
+
+
+def event_table(events: Iterable[Event]) -> str:
+    """An event log as a text table in the style of Table 5.1: the one formatter.
+
+    Columns Event, Time (s), Position (m), Sensor, Target; sensors and
+    targets numbered from 1 like the paper; ``-`` for no value.
+
+    Parameters
+    ----------
+    events : iterable of Event
+
+    Returns
+    -------
+    str
+        Header, rule and one line per event (no trailing spaces).
+
+    Examples
+    --------
+    >>> print(event_table(PAPER_TABLE_5_1[:2]))
+    Event   Time (s)  Position (m)  Sensor  Target
+    ------  --------  ------------  ------  ------
+    Detect  0.40      (3.46,9.78)   1       2
+    Detect  1.70      (0.49,6.99)   4       1
+    """
+    rows = [("Event", "Time (s)", "Position (m)", "Sensor", "Target")]
+    for e in events:
+        pos = "-" if e.position is None else f"({e.position[0]:.2f},{e.position[1]:.2f})"
+        rows.append(
+            (
+                _title(e.kind),
+                f"{e.time:.2f}",
+                pos,
+                "-" if e.sensor is None else str(e.sensor + 1),
+                "-" if e.target is None else str(e.target + 1),
+            )
+        )
+    widths = [max(len(r[c]) for r in rows) for c in range(5)]
+    lines = ["  ".join(cell.ljust(w) for cell, w in zip(r, widths, strict=True)) for r in rows]
+    lines.insert(1, "  ".join("-" * w for w in widths))
+    return "\n".join(line.rstrip() for line in lines)
+
+
+def _paper(kind: str, time: float, position: tuple[float, float] | None, s: int, t: int) -> Event:
+    """A row of Table 5.1, with the paper's 1-based sensor and target numbers."""
+    return Event(EventKind(kind), time, position, s - 1, t - 1, "Table 5.1")
+
+
+#: Table 5.1 of the paper (Scenario 2) as events (0-based indices, like every
+#: :class:`Event`; :func:`event_table` prints them 1-based, as the paper does).
+PAPER_TABLE_5_1: tuple[Event, ...] = (
+    _paper("detect", 0.40, (3.46, 9.78), 1, 2),
+    _paper("detect", 1.70, (0.49, 6.99), 4, 1),
+    _paper("detect", 5.45, (1.56, 8.06), 3, 1),
+    _paper("deploy", 5.45, (1.75, 8.25), 1, 1),
+    _paper("detect", 6.30, (1.80, 8.30), 1, 1),
+    _paper("pursue", 6.30, None, 3, 1),
+    _paper("detect", 6.35, (2.94, 6.85), 4, 2),
+    _paper("deploy", 6.35, (2.75, 5.25), 2, 2),
+    _paper("capture", 6.60, (1.76, 8.57), 3, 1),
+    _paper("detect", 8.55, (2.75, 5.77), 2, 2),
+    _paper("pursue", 8.55, None, 2, 2),
+    _paper("capture", 9.40, (2.75, 5.55), 2, 2),
+)
+
+
+# --------------------------------------------------------------------------
+# paths and summaries
+
+
+def _readonly(a: Any) -> np.ndarray:
+    out = np.array(a, dtype=float)
+    out.setflags(write=False)
+    return out
+
+
+@dataclass(frozen=True)
+class PlannedPath:
+    """A planned path that a sensor followed.
+
+    Attributes
+    ----------
+    time : float
+        When the sensor started following it, s.
+    sensor : int
+        0-based.
+    kind : PathKind
+    waypoints : ndarray, shape (m, 2)
+        The plan's waypoints (a channel's or an interception path's), m;
+        read-only.
+    end_time : float
+        When the sensor stopped following it, s: its reference finished, a
+        later plan of the same sensor replaced it (or the sensor was stopped,
+        e.g. at a capture), or the game ended, whichever came first.
+    """
+
+    time: float
+    sensor: int
+    kind: PathKind
+    waypoints: np.ndarray
+    end_time: float
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "kind", check_choice("kind", self.kind, PathKind))
+        object.__setattr__(self, "waypoints", _readonly(self.waypoints))
+
+    def active(self, t: float, tol: float = 0.0) -> bool:
+        """Whether the sensor was following this path at time ``t``
+        (``time <= t < end_time``, within ``tol`` seconds)."""
+        return self.time <= t + tol and t + tol < self.end_time
+
+
+class _ReadAsMapping:
+    """``summary["key"]`` reads the field ``key``: code written for the
+    summary dict of earlier versions keeps working."""
+
+    def __getitem__(self, key: str) -> Any:
+        names = {f.name for f in dataclasses.fields(self)}  # type: ignore[arg-type]
+        if key not in names:
+            raise KeyError(key)
+        return getattr(self, key)
+
+
+@dataclass(frozen=True)
+class PlacementSummary(_ReadAsMapping):
+    """How the sensors were placed before a game (``GameConfig.placement``).
+
+    Attributes
+    ----------
+    method : str
+        The placement method.
+    status : str
+        The placement result's :class:`~mpsensor.status.Status` value.
+    objective : float
+        :math:`P_S^{k}` of the placement (``k = k_partial``).
+    used : bool
+        Whether the game started from the placement (False: from the
+        scenario's positions, which were better).
+    message : str or None
+        The placement driver's note, when the placement is feasible and it
+        has one.
+    """
+
+    method: str
+    status: str
+    objective: float
+    used: bool
+    message: str | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        """The summary as a dict (``message`` only when there is one)."""
+        out: dict[str, Any] = {
+            "method": self.method,
+            "status": self.status,
+            "objective": self.objective,
+            "used": self.used,
+        }
+        if self.message is not None:
+            out["message"] = self.message
+        return out
+
+
+@dataclass(frozen=True)
+class GameSummary(_ReadAsMapping):
+    """Figures of one game.
+
+    Attributes
+    ----------
+    end_time : float
+        s (:attr:`SimulationResult.end_time`).
+    terminated : bool
+    captures, detections, false_alarms, escapes : int
+        Events of each kind.
+    distance_travelled : tuple of float
+        Per sensor, m.
+    wall_time : float
+        s, from the start of :func:`~mpsensor.sim.simulate` (placement
+        included).
+    module_time : dict
+        s per module of :data:`MODULES`.
+    module_share : dict
+        ``module_time`` as a fraction of ``wall_time``.
+    steps : int
+        Time steps played.
+    policy : str
+        The policy's ``name`` (its class name if it has none).
+    placement : PlacementSummary or None
+        ``None`` when the game started from the scenario's positions.
+    """
+
+    end_time: float
+    terminated: bool
+    captures: int
+    detections: int
+    false_alarms: int
+    escapes: int
+    distance_travelled: tuple[float, ...]
+    wall_time: float
+    module_time: dict[str, float]
+    module_share: dict[str, float]
+    steps: int
+    policy: str
+    placement: PlacementSummary | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        """The summary as plain data (the ``"summary"`` of :meth:`SimulationResult.to_json`)."""
+        out = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        out["distance_travelled"] = list(self.distance_travelled)
+        out["module_time"] = dict(self.module_time)
+        out["module_share"] = dict(self.module_share)
+        out["placement"] = None if self.placement is None else self.placement.to_dict()
+        return out
+
+
+@dataclass(frozen=True, eq=False)
+class SimulationResult:
+    """Outcome of :func:`~mpsensor.sim.simulate`.
+
+    Attributes
+    ----------
+    scenario : Scenario
+        As simulated (sensor positions replaced by the placement's, if any).
+    config : GameConfig
+    events : tuple of Event
+        In time order.
+    times : ndarray, shape (T,)
+        Sample times, s (step ends; the last one is the end of the game).
+    sensor_states : ndarray, shape (T, N, 3)
+        ``[x, y, theta]`` of each sensor.
+    sensor_modes : ndarray of str, shape (T, N)
+        :class:`SensorMode` values.
+    target_positions : ndarray, shape (T, M, 2)
+        NaN when the target is not in the game (before ``t0``, captured,
+        escaped).
+    target_states : ndarray of str, shape (T, M)
+        :class:`TargetMode` values.
+    tracks : dict
+        target -> list of ``(time, TrackEstimate)``, every fit of the game.
+    paths : tuple of PlannedPath
+        Every plan followed, in the order they started.
+    terminated : bool
+        Every target captured (True at once for a scenario without targets).
+    end_time : float
+        Time of the last capture if terminated (0 without targets), else ``t_max``.
+    summary : GameSummary
+    """
+
+    scenario: Scenario
+    config: GameConfig
+    events: tuple[Event, ...]
+    times: np.ndarray
+    sensor_states: np.ndarray
+    sensor_modes: np.ndarray
+    target_positions: np.ndarray
+    target_states: np.ndarray
+    tracks: dict[int, list[tuple[float, TrackEstimate]]]
+    paths: tuple[PlannedPath, ...]
+    terminated: bool
+    end_time: float
+    summary: GameSummary
+
+    def events_of(self, kind: EventKind | str) -> list[Event]:
+        """The events of one kind, in time order."""
+        kind = check_choice("kind", kind, EventKind)
+        return [e for e in self.events if e.kind is kind]
+
+    def event_table(self) -> str:
+        """The event log as a text table in the style of Table 5.1 (:func:`event_table`)."""
+        return event_table(self.events)
+
+    def to_csv(self, path: str | Path) -> Path:
+        """Write the events as CSV (columns kind, time, x, y, sensor, target,
+        detail; 0-based indices, empty cells for ``None``), atomically
+        (:func:`mpsensor.io.atomic_write_text`)."""
+        buf = io.StringIO(newline="")
+        w = csv.writer(buf)
+        w.writerow(["kind", "time", "x", "y", "sensor", "target", "detail"])
+        for e in self.events:
+            x, y = ("", "") if e.position is None else (repr(c) for c in e.position)
+            w.writerow(
+                [
+                    e.kind.value,
+                    repr(e.time),
+                    x,
+                    y,
+                    "" if e.sensor is None else e.sensor,
+                    "" if e.target is None else e.target,
+                    e.detail,
+                ]
+            )
+        return atomic_write_text(path, buf.getvalue())
+
+    def to_json(self, path: str | Path) -> Path:
+        """Write ``{"summary": summary.to_dict(), "events": [...]}`` with
+        :func:`mpsensor.io.write_json`."""
+        events = [dataclasses.asdict(e) for e in self.events]
+        return write_json(path, {"summary": self.summary.to_dict(), "events": events})

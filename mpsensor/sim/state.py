@@ -1,0 +1,635 @@
+r"""The state of a running game and the actions of a policy (:class:`GameState`).
+
+A :class:`GameState` holds the mutable state of every sensor
+(:class:`SensorState`) and target (:class:`TargetState`), the event log, the
+planned paths and the track fits.  The event engine
+(:mod:`mpsensor.sim.engine`) and the policies (:mod:`mpsensor.sim.policies`)
+act on it through its public methods only:
+
+- queries: :meth:`GameState.pose`, :meth:`~GameState.positions`,
+  :meth:`~GameState.sensor_indices`, :meth:`~GameState.has_detected`,
+  :meth:`~GameState.is_moving`, :meth:`~GameState.estimate`,
+  :meth:`~GameState.partial_tracks`, :meth:`~GameState.in_game`;
+- planning helpers for policies: :meth:`~GameState.decomposition`,
+  :meth:`~GameState.plan_detection`, :meth:`~GameState.plan_interception`
+  (the planners live in :mod:`mpsensor.channel`; where a plan starts,
+  :meth:`mpsensor.decomposition.CellDecomposition.free_start`; the reference
+  a sensor follows, :func:`mpsensor.control.collision_safe_reference`);
+- actions: :meth:`~GameState.deploy`, :meth:`~GameState.pursue`,
+  :meth:`~GameState.follow`, :meth:`~GameState.stop`,
+  :meth:`~GameState.advance`, :meth:`~GameState.release`,
+  :meth:`~GameState.add_detection`, :meth:`~GameState.measure`,
+  :meth:`~GameState.log`.
+
+Sensors follow their reference's piecewise constant controls exactly
+(:func:`mpsensor.control.unicycle_step`); a sensor without a reference (or
+past its end) stands still.
+"""
+
+from __future__ import annotations
+
+import math
+import time as _time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any, TypeVar
+
+import networkx as nx
+import numpy as np
+
+from mpsensor._validation import check_choice
+from mpsensor.channel import ChannelResult, PursuitPlan, plan_detection, plan_interception
+from mpsensor.control import Reference, collision_safe_reference, unicycle_step
+from mpsensor.decomposition import CellDecomposition, decompose
+from mpsensor.scenario import GameConfig, Platform, Scenario
+from mpsensor.sim.records import (
+    MODULES,
+    Event,
+    EventKind,
+    PathKind,
+    PlannedPath,
+    SensorMode,
+    TargetMode,
+)
+from mpsensor.tracks import (
+    Detection,
+    TrackEstimate,
+    TrackState,
+    distinct_times,
+    fit_track,
+    track_state,
+)
+
+__all__ = [
+    "CloseWindow",
+    "GameState",
+    "SensorState",
+    "TargetState",
+    "observation_mode",
+]
+
+_TIME_TOL = 1e-9  # detections closer than this (s) are at the same time
+
+T = TypeVar("T")
+
+
+def observation_mode(n_times: int, k: int, k_partial: int) -> TargetMode:
+    """The observation state of a target with ``n_times`` detections at distinct times.
+
+    :func:`mpsensor.tracks.track_state` with the game's thresholds: fully
+    observed from ``k`` detection times (``k = 1`` included), partially
+    observed from ``k_partial`` (``>= 2``; fewer than ``k_partial`` but at
+    least one is ``SEEN``).
+
+    Examples
+    --------
+    >>> [str(observation_mode(n, 4, 3)) for n in range(5)]
+    ['unobserved', 'seen', 'seen', 'partially_observed', 'fully_observed']
+    """
+    if n_times >= k:
+        return TargetMode.FULLY_OBSERVED
+    state = track_state(n_times, max(k, 2))
+    if state is TrackState.PARTIALLY_OBSERVED and n_times < k_partial:
+        state = TrackState.SEEN
+    return TargetMode(state.value)
+
+
+@dataclass(eq=False)
+class SensorState:
+    """The mutable state of one sensor in a game.
+
+    Attributes
+    ----------
+    state : ndarray, shape (3,)
+        Pose ``[x, y, theta]`` at time ``t_state`` (m, rad).
+    t_state : float
+        s.
+    ref : Reference or None
+        The reference followed, in local time from ``ref_start``.
+    ref_start : float
+        s.
+    mode : SensorMode
+    pursuing : int or None
+        The target of a pursuit.
+    last_plan : float
+        Time of the last interception plan, s.
+    distance : float
+        Travelled so far, m.
+    """
+
+    state: np.ndarray
+    t_state: float = 0.0
+    ref: Reference | None = None
+    ref_start: float = 0.0
+    mode: SensorMode = SensorMode.DETECTION
+    pursuing: int | None = None
+    last_plan: float = -math.inf
+    distance: float = 0.0
+
+
+@dataclass(frozen=True)
+class CloseWindow:
+    """The last interval in which a pursuer was within the capture radius of its target.
+
+    Attributes
+    ----------
+    pursuer : int
+    since : float
+        Since when the pursuer has been close without interruption, s.
+    entry, exit : float
+        The interval of the last step in which it was close, s.
+    """
+
+    pursuer: int
+    since: float
+    entry: float
+    exit: float
+
+
+@dataclass(eq=False)
+class TargetState:
+    """The mutable state of one target in a game.
+
+    Attributes
+    ----------
+    t0, t_exit : float
+        When it enters and leaves S, s.
+    mode : TargetMode
+    detections : list of Detection
+        False alarms associated with it included.
+    estimate : TrackEstimate or None
+        Latest track fit.
+    n_fitted : int
+        Distinct detection times of the latest fit that added one.
+    pursuer : int or None
+    appeared : bool
+        Whether its ``t0`` has passed (entries are then crossings of a circle).
+    close_window : CloseWindow or None
+    """
+
+    t0: float
+    t_exit: float
+    mode: TargetMode = TargetMode.UNOBSERVED
+    detections: list[Detection] = field(default_factory=list)
+    estimate: TrackEstimate | None = None
+    n_fitted: int = 0
+    pursuer: int | None = None
+    appeared: bool = False
+    close_window: CloseWindow | None = None
+
+
+def _integrate(
+    state: np.ndarray, ref: Reference | None, a: float, b: float
+) -> tuple[np.ndarray, float]:
+    """Follow a reference's controls exactly from local time a to b."""
+    if ref is None or b <= a or a >= ref.t_end:
+        return state, 0.0
+    times = ref.times
+    cuts = times[(times > a) & (times < b)]
+    pts = [a, *cuts.tolist(), b]
+    dist = 0.0
+    for lo, hi in zip(pts[:-1], pts[1:], strict=True):
+        u = ref.sample_controls(lo)
+        if u[0] == 0.0 and u[1] == 0.0:
+            continue
+        state = unicycle_step(state, u, hi - lo)
+        dist += abs(float(u[0])) * (hi - lo)
+    return state, dist
+
+
+class GameState:
+    """The mutable state of a running game, and the actions of a policy.
+
+    Policies read ``scenario``, ``config``, ``time``, ``deployed_for`` (per
+    sensor: the target of its detection deployment, ``"coverage"`` for a
+    coverage update, ``None``), and call :meth:`partial_tracks`,
+    :meth:`estimate`, :meth:`sensor_indices`, :meth:`has_detected`,
+    :meth:`is_moving`, :meth:`plan_detection`, :meth:`plan_interception`,
+    :meth:`deploy` and :meth:`pursue`.
+
+    Attributes
+    ----------
+    scenario : Scenario
+    config : GameConfig
+    time : float
+        Now, s.
+    sensors : list of SensorState
+    targets : list of TargetState
+    events : list of Event
+        In the order they were logged.
+    tracks : dict
+        target -> list of ``(time, TrackEstimate)``.
+    module_time : dict
+        Wall time per module of :data:`~mpsensor.sim.records.MODULES`, s.
+    deployed_for : list
+    interrupted : set of int
+        Partially observed targets whose observation round is played again.
+    changed : set of int
+        Sensors whose motion changed now (the engine recomputes their events).
+    rng : numpy.random.Generator
+        Every random draw of the game.
+    """
+
+    def __init__(self, scenario: Scenario, config: GameConfig) -> None:
+        self.scenario = scenario
+        self.config = config
+        self.side = scenario.side
+        self.time = 0.0
+        self.events: list[Event] = []
+        self.tracks: dict[int, list[tuple[float, TrackEstimate]]] = {
+            j: [] for j in range(scenario.n_targets)
+        }
+        self.module_time = dict.fromkeys(MODULES, 0.0)
+        self.sensors = [
+            SensorState(np.array([*s.position, s.heading], dtype=float)) for s in scenario.sensors
+        ]
+        self.targets = [TargetState(t.t0, t.exit_time(self.side)) for t in scenario.targets]
+        self.deployed_for: list[int | str | None] = [None] * scenario.n_sensors
+        self.interrupted: set[int] = set()
+        self.changed: set[int] = set()
+        self.rng = np.random.default_rng(config.seed)
+        self.k = scenario.k
+        self.k_partial = max(2, scenario.k_partial)
+        self._robust = config.false_alarm_rate > 0
+        self._dec_cache: dict[Any, CellDecomposition] = {}
+        self._safe: list[Platform | None] = [
+            None if s.platform is None else s.platform.rotation_safe() for s in scenario.sensors
+        ]
+        # planned paths: [time, sensor, kind, waypoints, end], and each sensor's open one
+        self._paths: list[list[Any]] = []
+        self._open: dict[int, int] = {}
+
+    # -- queries ------------------------------------------------------------
+
+    def pose(self, i: int, t: float | None = None) -> np.ndarray:
+        """Pose ``[x, y, theta]`` of sensor ``i`` at time ``t`` (default now)."""
+        t = self.time if t is None else t
+        s = self.sensors[i]
+        state, _ = _integrate(s.state, s.ref, s.t_state - s.ref_start, t - s.ref_start)
+        return state
+
+    def positions(self) -> np.ndarray:
+        """Sensor positions now, shape (N, 2)."""
+        return np.array([self.pose(i)[:2] for i in range(len(self.sensors))])
+
+    def sensor_indices(
+        self, *, mode: SensorMode | str | None = None, mobile: bool | None = None
+    ) -> list[int]:
+        """Sensors in a mode and/or (not) mobile (``v_max > 0``), increasing."""
+        out = []
+        for i, (s, spec) in enumerate(zip(self.sensors, self.scenario.sensors, strict=True)):
+            if mode is not None and s.mode != mode:
+                continue
+            if mobile is not None and (spec.v_max > 0) != mobile:
+                continue
+            out.append(i)
+        return out
+
+    def has_detected(self, sensor: int, target: int) -> bool:
+        """Whether ``sensor`` has a detection of ``target`` (false alarms included)."""
+        return any(d.sensor == sensor for d in self.targets[target].detections)
+
+    def is_moving(self, sensor: int) -> bool:
+        """Whether the sensor still has a reference to follow now."""
+        s = self.sensors[sensor]
+        return s.ref is not None and self.time - s.ref_start < s.ref.t_end
+
+    def estimate(self, target: int) -> TrackEstimate | None:
+        """Latest track estimate of a target (None before 2 detection times)."""
+        return self.targets[target].estimate
+
+    def partial_tracks(self) -> list[tuple[int, TrackEstimate]]:
+        """``(target, estimate)`` of every partially observed target."""
+        return [
+            (j, t.estimate)
+            for j, t in enumerate(self.targets)
+            if t.mode is TargetMode.PARTIALLY_OBSERVED and t.estimate is not None
+        ]
+
+    def in_game(self, target: int, t: float) -> bool:
+        """Whether a target is in the game at time ``t``: entered, not left S,
+        not captured."""
+        tg = self.targets[target]
+        return (
+            tg.t0 <= t + 1e-12
+            and t < tg.t_exit
+            and tg.mode not in (TargetMode.CAPTURED, TargetMode.ESCAPED)
+        )
+
+    # -- planning -----------------------------------------------------------
+
+    def timed(self, module: str, fn: Callable[[], T]) -> T:
+        """``fn()``, its wall time added to ``module_time[module]``."""
+        t0 = _time.perf_counter()
+        try:
+            return fn()
+        finally:
+            self.module_time[module] += _time.perf_counter() - t0
+
+    def remaining_track(self, target: int) -> np.ndarray | None:
+        """The part of a target's estimated chord in S still ahead of it now,
+        shape (2, 2) (from its estimated position, or the entry point if it is
+        not in S yet, to the exit point); None if it has no estimate or is
+        estimated to have left S."""
+        est = self.targets[target].estimate
+        chord = None if est is None else est.chord(self.side)
+        if chord is None or est is None:
+            return None
+        u = est.velocity / est.speed
+        q = est.position_at(self.time)
+        s_in, s_out = float((chord[0] - q) @ u), float((chord[1] - q) @ u)
+        if s_out <= 1e-9 * self.side:
+            return None
+        return np.vstack([chord[0] if s_in > 0 else q, chord[1]])
+
+    def decomposition(
+        self, sensor: int, tracks: Sequence[tuple[int, TrackEstimate]]
+    ) -> CellDecomposition:
+        """Cells of a sensor's configuration space with the C-targets of the
+        remaining parts (:meth:`remaining_track`) of ``tracks`` now.
+
+        The configuration space is that of the sensor's rotation-safe
+        footprint (:meth:`mpsensor.scenario.Platform.rotation_safe`), so that
+        a reference point in :math:`\\mathcal C_{free}` is collision-free at
+        every heading.  The C-target of a track is the pill around the part
+        of its estimated chord still ahead of the target (the paper grows the
+        whole ray; the part behind the target cannot give a new detection).
+        Cached by (platform, radius, tracks and their fits, time).
+        """
+        spec = self.scenario.sensors[sensor]
+        segments = [self.remaining_track(j) for j, _ in tracks]
+        segments = [seg for seg in segments if seg is not None]
+        key = (
+            spec.platform,
+            spec.radius,
+            tuple((j, len(self.tracks[j])) for j, _ in tracks),
+            self.time if segments else None,
+        )
+        dec = self._dec_cache.get(key)
+        if dec is None:
+            dec = self.timed(
+                "decomposition",
+                lambda: decompose(
+                    self.scenario.workspace, self._safe[sensor], spec.radius, segments
+                ),
+            )
+            # keep the obstacle-only cells and those of the current round
+            self._dec_cache = {
+                k: v for k, v in self._dec_cache.items() if k[3] is None or k[3] == self.time
+            }
+            self._dec_cache[key] = dec
+        return dec
+
+    def _free_start(self, sensor: int, dec: CellDecomposition, point: np.ndarray):
+        """Where the sensor's plans start (within one rotation-safe
+        circumradius plus ``1e-6 L`` of its position)."""
+        plat = self._safe[sensor]
+        reach = (0.0 if plat is None else plat.circumradius) + 1e-6 * self.side
+        return dec.free_start(point, reach=reach)
+
+    def plan_detection(
+        self, sensor: int, tracks: Sequence[tuple[int, TrackEstimate]]
+    ) -> ChannelResult | None:
+        """:func:`mpsensor.channel.plan_detection` for a sensor now (None if it failed).
+
+        A sensor outside :math:`\\mathcal C_{free}` plans from the nearest
+        point of a cell (:meth:`~mpsensor.decomposition.CellDecomposition.free_start`).
+        """
+        dec = self.decomposition(sensor, tracks)
+        sc = self.scenario
+        positions = self.positions()
+        start = self._free_start(sensor, dec, positions[sensor])
+        if start is None:
+            return None
+        positions[sensor] = start
+        try:
+            return self.timed(
+                "plan_detection",
+                lambda: plan_detection(
+                    dec,
+                    positions,
+                    sc.radii,
+                    sc.side,
+                    max(1, sc.k_partial),
+                    sensor,
+                    coverage=sc.coverage,
+                ),
+            )
+        except nx.NetworkXException:
+            return None
+
+    def _measured_state(self, sensor: int, target: int) -> tuple[np.ndarray, np.ndarray] | None:
+        """Position now and velocity of a target as the pursuer knows them:
+        the track estimate, or, while the target is inside the pursuer's own
+        disk, its measured position (true + noise) with the estimated velocity."""
+        est = self.targets[target].estimate
+        if est is None:
+            return None
+        pos = est.position_at(self.time)
+        true = self.scenario.targets[target].position(self.time)
+        if np.hypot(*(true - self.pose(sensor)[:2])) <= self.scenario.sensors[sensor].radius:
+            pos = self.measure(true)
+        return pos, est.velocity
+
+    def plan_interception(self, sensor: int, target: int) -> PursuitPlan | None:
+        """:func:`mpsensor.channel.plan_interception` for a sensor and target now."""
+        spec = self.scenario.sensors[sensor]
+        known = self._measured_state(sensor, target)
+        if known is None or spec.omega_max is None or spec.v_max <= 0:
+            return None
+        dec = self.decomposition(sensor, ())
+        pose = self.pose(sensor)
+        start = self._free_start(sensor, dec, pose[:2])
+        if start is None:
+            return None
+        pose[:2] = start
+        try:
+            return self.timed(
+                "plan_interception",
+                lambda: plan_interception(
+                    dec,
+                    pose,
+                    spec.v_max,
+                    spec.omega_max,
+                    known[0],
+                    known[1],
+                    workspace=self.scenario.workspace,
+                ),
+            )
+        except nx.NetworkXException:
+            return None
+
+    def measure(self, point: np.ndarray) -> np.ndarray:
+        """A measurement of a true position: ``point`` plus Gaussian noise of
+        standard deviation ``config.measurement_noise`` on each coordinate."""
+        sigma = self.config.measurement_noise
+        return point + (self.rng.normal(0.0, sigma, 2) if sigma > 0 else np.zeros(2))
+
+    # -- actions ------------------------------------------------------------
+
+    def advance(self, sensor: int, t: float) -> None:
+        """Integrate a sensor along its reference up to time ``t``."""
+        s = self.sensors[sensor]
+        state, dist = _integrate(s.state, s.ref, s.t_state - s.ref_start, t - s.ref_start)
+        s.state, s.t_state, s.distance = state, t, s.distance + dist
+
+    def stop(self, sensor: int) -> None:
+        """Stop a sensor where it is now: it drops its reference (its planned
+        path ends now) and its motion has changed."""
+        self.advance(sensor, self.time)
+        s = self.sensors[sensor]
+        s.ref, s.ref_start = None, self.time
+        self.changed.add(sensor)
+        idx = self._open.pop(sensor, None)
+        if idx is not None:
+            self._paths[idx][4] = min(self._paths[idx][4], self.time)
+
+    def follow(self, sensor: int, waypoints: np.ndarray, kind: PathKind | str) -> bool:
+        """Send a sensor along a planned path from now on.
+
+        Builds the collision-safe reference
+        (:func:`mpsensor.control.collision_safe_reference`, timed as
+        ``"trajectory"``) and records the :class:`PlannedPath`.  Returns False
+        (nothing changes) if the sensor cannot move or the path does not
+        move it.
+        """
+        ref = self._reference(sensor, waypoints)
+        if ref is None or len(ref.times) < 2:
+            return False
+        self.stop(sensor)
+        s = self.sensors[sensor]
+        s.ref, s.ref_start = ref, self.time
+        self._open[sensor] = len(self._paths)
+        wps = np.asarray(waypoints, dtype=float).copy()
+        path_kind = check_choice("kind", kind, PathKind)
+        self._paths.append([self.time, sensor, path_kind, wps, self.time + ref.t_end])
+        return True
+
+    def _reference(self, sensor: int, waypoints: np.ndarray) -> Reference | None:
+        spec = self.scenario.sensors[sensor]
+        if spec.v_max <= 0 or spec.omega_max is None:
+            return None
+        pose = self.pose(sensor)
+        omega_max = spec.omega_max
+        return self.timed(
+            "trajectory",
+            lambda: collision_safe_reference(
+                pose,
+                waypoints,
+                spec.v_max,
+                omega_max,
+                dt=self.config.dt,
+                workspace=self.scenario.workspace,
+                platform=spec.platform,
+            ),
+        )
+
+    def deploy(
+        self,
+        sensor: int,
+        target: int | None,
+        channel: ChannelResult,
+        *,
+        kind: PathKind | str = PathKind.DEPLOY,
+        detail: str = "",
+    ) -> bool:
+        """Send a detection-mode sensor along a channel; log ``kind`` ("deploy"
+        or "update") with the goal point.  Returns False (nothing logged) if no
+        motion results."""
+        if not self.follow(sensor, channel.waypoints, kind):
+            return False
+        self.deployed_for[sensor] = target if target is not None else "coverage"
+        goal = channel.waypoints[-1]
+        text = detail or (
+            f"reward {channel.reward:.6g}, cost {channel.cost:.6g}, goal cell {channel.goal_cell}"
+        )
+        self.log(EventKind(str(kind)), (float(goal[0]), float(goal[1])), sensor, target, text)
+        return True
+
+    def pursue(self, sensor: int, target: int, plan: PursuitPlan) -> bool:
+        """Switch a sensor to pursuit of ``target`` along ``plan``; log "pursue".
+
+        A pursuer already at the interception point stops there and waits."""
+        if not self.follow(sensor, plan.waypoints, PathKind.PURSUE):
+            self.stop(sensor)
+        s = self.sensors[sensor]
+        s.mode, s.pursuing, s.last_plan = SensorMode.PURSUIT, target, self.time
+        was = self.deployed_for[sensor]
+        if isinstance(was, int) and was != target:
+            self.interrupted.add(was)  # its observation round is played again
+        self.deployed_for[sensor] = None
+        tg = self.targets[target]
+        tg.pursuer, tg.close_window = sensor, None
+        d = plan.point
+        self.log(
+            EventKind.PURSUE,
+            None,
+            sensor,
+            target,
+            f"interception at ({d[0]:.4g}, {d[1]:.4g}) in {plan.time:.4g} s ({plan.status})",
+        )
+        return True
+
+    def release(self, target: int) -> None:
+        """A target leaves the game: its pursuer stops and returns to detection
+        mode, and the sensors deployed for it that have arrived are free."""
+        i = self.targets[target].pursuer
+        if i is not None:
+            self.stop(i)
+            s = self.sensors[i]
+            s.mode, s.pursuing = SensorMode.DETECTION, None
+        self.targets[target].pursuer = None
+        for i, d in enumerate(self.deployed_for):
+            if d == target and not self.is_moving(i):
+                self.deployed_for[i] = None
+
+    def add_detection(self, target: int, detection: Detection) -> bool:
+        """Add a detection (or an associated false alarm) to a target's track.
+
+        The track is refitted (:func:`mpsensor.tracks.fit_track`, robust when
+        false alarms are on; timed as ``"track_fit"``) from 2 distinct
+        detection times on, and the target's mode follows
+        (:func:`observation_mode`).
+
+        Returns
+        -------
+        bool
+            Whether the detection added a new distinct time (False for a
+            target out of the game).
+        """
+        tg = self.targets[target]
+        if tg.mode in (TargetMode.CAPTURED, TargetMode.ESCAPED):
+            return False
+        tg.detections.append(detection)
+        times = np.array([d.time for d in tg.detections])
+        n_times = len(distinct_times(times, _TIME_TOL))
+        before = tg.n_fitted
+        if n_times >= 2 and (n_times > before or tg.estimate is not None):
+            # a new time, or the same time as an earlier one: refit with it
+            pos = np.array([d.position for d in tg.detections])
+            tg.estimate = self.timed(
+                "track_fit", lambda: fit_track(times, pos, robust=self._robust)
+            )
+            if n_times > before:
+                tg.n_fitted = n_times
+            self.tracks[target].append((self.time, tg.estimate))
+        tg.mode = observation_mode(n_times, self.k, self.k_partial)
+        return n_times > before
+
+    def log(
+        self,
+        kind: EventKind | str,
+        position: tuple[float, float] | None,
+        sensor: int | None,
+        target: int | None,
+        detail: str = "",
+    ) -> None:
+        """Append an event at the current time."""
+        self.events.append(Event(kind, float(self.time), position, sensor, target, detail))
+
+    def planned_paths(self, end_time: float) -> tuple[PlannedPath, ...]:
+        """Every path followed, in the order they started, for a game that
+        ended at ``end_time`` (s)."""
+        return tuple(
+            PlannedPath(t, i, kind, wps, min(end, end_time)) for t, i, kind, wps, end in self._paths
+        )
