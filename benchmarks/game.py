@@ -18,7 +18,7 @@ Runs, in one process:
 
 For each run, the share of the wall time spent in each module, measured by
 the simulator with ``time.perf_counter`` around the calls
-(``SimulationResult.summary["module_time"]``): placement, decomposition,
+(``SimulationResult.summary.module_time``): placement, decomposition,
 rewards and A* (``plan_detection``), interception and pursuit paths
 (``plan_interception``), trajectory generation, track fitting; the rest is
 the simulator itself (events, integration, bookkeeping).
@@ -58,8 +58,8 @@ def run(path: Path, config: GameConfig, repeats: int) -> dict:
     assert result is not None
     wall = statistics.median(walls)
     s = result.summary
-    module_time = {k: float(s["module_time"][k]) for k in MODULES}
-    share = {k: v / s["wall_time"] for k, v in module_time.items()}
+    module_time = {k: float(s.module_time[k]) for k in MODULES}
+    share = {k: v / s.wall_time for k, v in module_time.items()}
     share["simulator"] = max(0.0, 1.0 - sum(share.values()))
     return {
         "scenario": str(path.relative_to(ROOT)),
@@ -74,14 +74,14 @@ def run(path: Path, config: GameConfig, repeats: int) -> dict:
         "simulated_time": float(result.end_time),
         "speedup": float(result.end_time) / wall,
         "terminated": bool(result.terminated),
-        "captures": int(s["captures"]),
-        "detections": int(s["detections"]),
-        "escapes": int(s["escapes"]),
+        "captures": s.captures,
+        "detections": s.detections,
+        "escapes": s.escapes,
         "events": len(result.events),
-        "steps": int(s["steps"]),
+        "steps": s.steps,
         "module_time": module_time,
         "module_share": share,
-        "placement": s["placement"],
+        "placement": None if s.placement is None else s.placement.to_dict(),
         "event_table": result.event_table(),
     }
 

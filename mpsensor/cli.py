@@ -20,8 +20,10 @@ import argparse
 import sys
 import time
 from collections.abc import Sequence
+from typing import Any
 
 from mpsensor import __version__
+from mpsensor._validation import fail
 from mpsensor.errors import MpsensorError
 
 __all__ = ["main"]
@@ -232,8 +234,6 @@ def _cmd_place(args: argparse.Namespace) -> int:
 
 def _cmd_decompose(args: argparse.Namespace) -> int:
     import networkx as nx
-    import numpy as np
-    import shapely
 
     from mpsensor.decomposition import decompose
     from mpsensor.io import load_scenario, write_json
@@ -241,17 +241,13 @@ def _cmd_decompose(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario)
     n = scenario.n_sensors
     if not 1 <= args.sensor <= n:
-        raise ValueError(f"--sensor: must be in 1..{n} (1-based), got {args.sensor}")
+        fail("--sensor", f"must be in 1..{n} (1-based)", args.sensor)
     sensor = scenario.sensors[args.sensor - 1]
     side = scenario.workspace.side
     tracks = []
     if args.tracks == "targets":  # the targets' true lines as hypothesized tracks
-        square = shapely.box(0.0, 0.0, side, side)
-        for t in scenario.targets:
-            far = t.position(t.t0 + 4.0 * side / t.speed)
-            chord = shapely.LineString([t.entry_point, far]).intersection(square)
-            if not chord.is_empty and chord.length > 0:
-                tracks.append(np.asarray(chord.coords)[[0, -1]])
+        chords = (t.chord(side) for t in scenario.targets)
+        tracks = [c for c in chords if c is not None]
     t0 = time.perf_counter()
     dec = decompose(scenario.workspace, sensor.platform, sensor.radius, tracks)
     elapsed = time.perf_counter() - t0
@@ -276,56 +272,26 @@ def _cmd_decompose(args: argparse.Namespace) -> int:
         decomposition_figure(dec, scenario.workspace, path=args.plot)
         print(f"figure written to {args.plot}")
     if args.json:
-        write_json(
-            args.json,
-            {
-                "cells": [
-                    {
-                        "id": i,
-                        "kind": d["kind"],
-                        "track": sorted(d["track"]),
-                        "centroid": d["centroid"],
-                        "polygon": np.asarray(d["polygon"].exterior.coords)[:-1],
-                    }
-                    for i, d in g.nodes(data=True)
-                ],
-                "arcs": [
-                    {"cells": [u, v], "portal": e["portal"], "distance": e["distance"]}
-                    for u, v, e in g.edges(data=True)
-                ],
-            },
-        )
+        write_json(args.json, dec.to_dict())
     return 0
 
 
-#: Table 5.1 of the paper (Scenario 2): event, time (s), position (m) or None,
-#: sensor and target (numbered from 1, as in the paper).
-PAPER_TABLE_5_1: tuple[tuple[str, float, tuple[float, float] | None, int, int], ...] = (
-    ("Detect", 0.40, (3.46, 9.78), 1, 2),
-    ("Detect", 1.70, (0.49, 6.99), 4, 1),
-    ("Detect", 5.45, (1.56, 8.06), 3, 1),
-    ("Deploy", 5.45, (1.75, 8.25), 1, 1),
-    ("Detect", 6.30, (1.80, 8.30), 1, 1),
-    ("Pursue", 6.30, None, 3, 1),
-    ("Detect", 6.35, (2.94, 6.85), 4, 2),
-    ("Deploy", 6.35, (2.75, 5.25), 2, 2),
-    ("Capture", 6.60, (1.76, 8.57), 3, 1),
-    ("Detect", 8.55, (2.75, 5.77), 2, 2),
-    ("Pursue", 8.55, None, 2, 2),
-    ("Capture", 9.40, (2.75, 5.55), 2, 2),
-)
+def __getattr__(name: str) -> Any:
+    # PAPER_TABLE_5_1 lives in mpsensor.sim.records; imported on first use so
+    # that the command line starts without the simulator
+    if name == "PAPER_TABLE_5_1":
+        from mpsensor.sim.records import PAPER_TABLE_5_1
+
+        return PAPER_TABLE_5_1
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def paper_table_5_1() -> list[str]:
-    """Table 5.1 of the paper as lines of text (title, header, rule, 12 rows)."""
-    rows = [("Event", "Time (s)", "Position (m)", "Sensor", "Target")]
-    for event, t, pos, sensor, target in PAPER_TABLE_5_1:
-        where = "-" if pos is None else f"({pos[0]:.2f},{pos[1]:.2f})"
-        rows.append((event, f"{t:.2f}", where, str(sensor), str(target)))
-    widths = [max(len(r[c]) for r in rows) for c in range(5)]
-    lines = ["  ".join(cell.ljust(w) for cell, w in zip(r, widths, strict=True)) for r in rows]
-    lines.insert(1, "  ".join("-" * w for w in widths))
-    return ["Table 5.1 of the paper (Scenario 2)", *(line.rstrip() for line in lines)]
+    """Table 5.1 of the paper as lines of text (title, header, rule, 12 rows):
+    :data:`mpsensor.sim.PAPER_TABLE_5_1` formatted by :func:`mpsensor.sim.event_table`."""
+    from mpsensor.sim.records import PAPER_TABLE_5_1, event_table
+
+    return ["Table 5.1 of the paper (Scenario 2)", *event_table(PAPER_TABLE_5_1).splitlines()]
 
 
 def side_by_side(left: Sequence[str], right: Sequence[str], *, gap: str = "   |   ") -> str:
@@ -358,7 +324,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     ):
         if value is not None:
             if not value > 0:
-                raise ValueError(f"{flag}: must be > 0, got {value!r}")
+                fail(flag, "must be > 0", value)
             overrides[field] = value
     if args.seed is not None:
         overrides["seed"] = args.seed
@@ -399,8 +365,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         print(side_by_side([f"this run (seed {config.seed})", *table], paper_table_5_1()))
     else:
         print("\n".join(table))
-    n_det = sum(e.kind == "detect" for e in result.events)
-    n_cap = sum(e.kind == "capture" for e in result.events)
+    n_det, n_cap = result.summary.detections, result.summary.captures
     if result.terminated:
         state = f"terminated at t = {result.end_time:.2f} s"
     else:

@@ -17,6 +17,7 @@ from matplotlib.patches import Polygon as MplPolygon
 
 from mpsensor.decomposition import CellDecomposition
 from mpsensor.scenario import Platform, Workspace
+from mpsensor.sim.records import PathKind, PlannedPath
 
 __all__ = [
     "animate_game",
@@ -162,13 +163,12 @@ MODE_COLOURS: dict[str, tuple[tuple[float, ...], tuple[float, ...]]] = {
 #: Target colours (cycled); no blue or red, which are the sensors' modes.
 TARGET_COLOURS = ("tab:green", "tab:purple", "tab:brown", "tab:pink", "tab:olive", "tab:cyan")
 
-#: Line colour of a planned path by its kind (other kinds: grey).
-PATH_COLOURS = {
-    "deploy": "tab:orange",
-    "update": "tab:orange",
-    "pursue": "crimson",
-    "pursuit": "crimson",
-    "replan": "crimson",
+#: Line colour of a planned path by its :class:`~mpsensor.sim.PathKind`.
+PATH_COLOURS: dict[PathKind, str] = {
+    PathKind.DEPLOY: "tab:orange",
+    PathKind.UPDATE: "tab:orange",
+    PathKind.PURSUE: "crimson",
+    PathKind.REPLAN: "crimson",
 }
 
 #: The snapshots of :func:`game_figures`: file stem, event kind (None: t = 0 or
@@ -202,34 +202,12 @@ def _events_until(result, t: float, kinds: str | tuple[str, ...]) -> list:
     return [e for e in result.events if e.kind in kinds and e.time <= t + tol]
 
 
-def _active_paths(result, t: float, idx: int) -> list[tuple[float, int, str, np.ndarray]]:
-    """Planned paths being followed at ``t``.
-
-    The path of a sensor is its latest one started at or before ``t``; it is
-    active until the sensor reaches its last waypoint (within 1 % of the side)
-    or until a capture or escape event of that sensor after it started.
-    """
+def _active_paths(result, t: float) -> list[PlannedPath]:
+    """The planned paths being followed at ``t`` (:meth:`PlannedPath.active`:
+    from their ``time`` until their ``end_time``), by sensor."""
     tol = 1e-9 * max(1.0, abs(float(t)))
-    latest: dict[int, tuple[float, int, str, np.ndarray]] = {}
-    for start, sensor, kind, waypoints in result.paths:
-        if start <= t + tol and (sensor not in latest or start >= latest[sensor][0]):
-            latest[sensor] = (start, sensor, kind, np.asarray(waypoints, dtype=float))
-    side = result.scenario.workspace.side
-    states = np.asarray(result.sensor_states)
-    active = []
-    for sensor, (start, _, kind, wp) in sorted(latest.items()):
-        if wp.ndim != 2 or len(wp) == 0:
-            continue
-        ended = any(
-            e.sensor == sensor and start - tol <= e.time <= t + tol
-            for e in result.events
-            if e.kind in ("capture", "escape")
-        )
-        here = states[idx, sensor, :2]
-        arrived = np.hypot(*(here - wp[-1])) <= 0.01 * side and t > start + tol
-        if not ended and not arrived:
-            active.append((start, sensor, kind, wp))
-    return active
+    active = [p for p in result.paths if p.active(t, tol) and len(p.waypoints)]
+    return sorted(active, key=lambda p: p.sensor)
 
 
 def game_snapshot(ax: Axes, result, t: float) -> None:
@@ -250,7 +228,8 @@ def game_snapshot(ax: Axes, result, t: float) -> None:
     - hypothesized tracks: the dashed chord of each target's latest track
       estimate made at or before ``t`` (``"hypothesized_track"``);
     - the deployment and pursuit paths being followed at ``t``
-      (``"path"``, see ``_active_paths``);
+      (``"path"``: the :class:`~mpsensor.sim.PlannedPath` records active at
+      ``t``);
     - captured targets, at their capture positions (``"capture"``).
 
     Parameters
@@ -326,10 +305,10 @@ def game_snapshot(ax: Axes, result, t: float) -> None:
         ax.plot(*arr.T, ls="none", marker="x", ms=5, color="0.2", gid="false_alarms")
 
     # Paths being followed.
-    for _, _, kind, wp in _active_paths(result, t, idx):
-        colour = PATH_COLOURS.get(str(kind), "0.5")
-        ax.plot(*wp.T, ls=":", lw=1.4, color=colour, gid="path")
-        ax.plot(*wp[-1], marker="+", ms=7, color=colour, gid="path")
+    for path in _active_paths(result, t):
+        colour = PATH_COLOURS.get(path.kind, "0.5")
+        ax.plot(*path.waypoints.T, ls=":", lw=1.4, color=colour, gid="path")
+        ax.plot(*path.waypoints[-1], marker="+", ms=7, color=colour, gid="path")
 
     # Captured targets.
     for e in _events_until(result, t, "capture"):

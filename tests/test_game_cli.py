@@ -26,6 +26,7 @@ from mpsensor import cli
 from mpsensor.cli import PAPER_TABLE_5_1, main, paper_table_5_1, side_by_side
 from mpsensor.plotting import MODE_COLOURS, animate_game, game_figures, game_snapshot
 from mpsensor.scenario import Obstacle, Platform, Scenario, Sensor, Target, Workspace
+from mpsensor.sim import GameSummary, PathKind, PlannedPath
 from mpsensor.tracks import fit_track
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -54,10 +55,10 @@ class FakeResult:
     target_positions: np.ndarray
     target_states: np.ndarray
     tracks: dict
-    paths: list
+    paths: tuple[PlannedPath, ...]
     terminated: bool
     end_time: float
-    summary: dict
+    summary: GameSummary
 
     def event_table(self) -> str:
         rows = [f"{'Event':<12} {'Time':>6}  Position       Sensor Target"]
@@ -73,7 +74,7 @@ class FakeResult:
         Path(path).write_text("\n".join(lines) + "\n")
 
     def to_json(self, path) -> None:
-        Path(path).write_text(json.dumps(self.summary))
+        Path(path).write_text(json.dumps(self.summary.to_dict()))
 
 
 def _scenario() -> Scenario:
@@ -131,9 +132,9 @@ def make_result(*, drop: tuple[str, ...] = ()) -> FakeResult:
             for i in range(1, len(det))
         ]
     }
-    paths = [(1.0, 1, "deploy", np.array([a, (a + b) / 2, b]))]
+    paths = [PlannedPath(1.0, 1, PathKind.DEPLOY, np.array([a, (a + b) / 2, b]), 2.0)]
     if "pursue" not in drop:
-        paths.append((2.0, 1, "pursue", np.array([b, c])))
+        paths.append(PlannedPath(2.0, 1, PathKind.PURSUE, np.array([b, c]), 3.0))
     captured = "capture" in {e.kind for e in events}
     if not captured:
         tstate[times >= 3.0, 0] = "fully_observed"
@@ -150,10 +151,23 @@ def make_result(*, drop: tuple[str, ...] = ()) -> FakeResult:
         target_positions=tpos,
         target_states=tstate,
         tracks=tracks,
-        paths=paths,
+        paths=tuple(paths),
         terminated=captured,
         end_time=3.0,
-        summary={"captures": int(captured)},
+        summary=GameSummary(
+            end_time=3.0,
+            terminated=captured,
+            captures=int(captured),
+            detections=len(det),
+            false_alarms=sum(e.kind == "false_alarm" for e in events),
+            escapes=0,
+            distance_travelled=(0.0, 5.0),
+            wall_time=0.1,
+            module_time={},
+            module_share={},
+            steps=n - 1,
+            policy="paper",
+        ),
     )
 
 

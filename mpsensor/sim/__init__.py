@@ -111,8 +111,9 @@ from mpsensor.sim.records import (
     SimulationResult,
     TargetMode,
     event_table,
+    observation_mode,
 )
-from mpsensor.sim.state import CloseWindow, GameState, SensorState, TargetState, observation_mode
+from mpsensor.sim.state import CloseWindow, GameState, SensorState, TargetState
 
 __all__ = [
     "EVENT_KINDS",

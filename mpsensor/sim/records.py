@@ -5,7 +5,9 @@ The vocabularies of the game are string enums declared here once:
 :class:`PathKind` (why a sensor follows a planned path) and
 :class:`TargetMode`, whose observation states *are* those of
 :class:`mpsensor.tracks.TrackState` (Definitions 2.2-2.4) followed by the two
-states that end a target's game, ``CAPTURED`` and ``ESCAPED``.  The tuples
+states that end a target's game, ``CAPTURED`` and ``ESCAPED``;
+:func:`observation_mode` classifies a target by its detection times with
+:func:`mpsensor.tracks.track_state` and the game's thresholds.  The tuples
 :data:`EVENT_KINDS` and :data:`SENSOR_MODES` are the enums' values.
 
 :func:`event_table` is the one formatter of an event log (Table 5.1 style);
@@ -29,7 +31,7 @@ import numpy as np
 from mpsensor._validation import check_choice
 from mpsensor.io import atomic_write_text, write_json
 from mpsensor.scenario import GameConfig, Scenario
-from mpsensor.tracks import TrackEstimate, TrackState
+from mpsensor.tracks import TrackEstimate, TrackState, track_state
 
 __all__ = [
     "EVENT_KINDS",
@@ -46,6 +48,7 @@ __all__ = [
     "SimulationResult",
     "TargetMode",
     "event_table",
+    "observation_mode",
 ]
 
 
@@ -119,6 +122,28 @@ TargetMode.__doc__ = (
     ":class:`mpsensor.tracks.TrackState` (``UNOBSERVED``, ``SEEN``, "
     "``PARTIALLY_OBSERVED``, ``FULLY_OBSERVED``), then ``CAPTURED`` and ``ESCAPED``."
 )
+
+
+def observation_mode(n_times: int, k: int, k_partial: int) -> TargetMode:
+    """The observation state of a target with ``n_times`` detections at distinct times.
+
+    :func:`mpsensor.tracks.track_state` with the game's thresholds: fully
+    observed from ``k`` detection times (``k = 1`` included), partially
+    observed from ``k_partial`` (``>= 2``; fewer than ``k_partial`` but at
+    least one is ``SEEN``).
+
+    Examples
+    --------
+    >>> [str(observation_mode(n, 4, 3)) for n in range(5)]
+    ['unobserved', 'seen', 'seen', 'partially_observed', 'fully_observed']
+    """
+    if n_times >= k:
+        return TargetMode.FULLY_OBSERVED
+    state = track_state(n_times, max(k, 2))
+    if state is TrackState.PARTIALLY_OBSERVED and n_times < k_partial:
+        state = TrackState.SEEN
+    return TargetMode(state.value)
+
 
 #: Values of :class:`SensorMode`.
 SENSOR_MODES: tuple[str, ...] = tuple(m.value for m in SensorMode)

@@ -4,26 +4,12 @@ A :class:`GameState` holds the mutable state of every sensor
 (:class:`SensorState`) and target (:class:`TargetState`), the event log, the
 planned paths and the track fits.  The event engine
 (:mod:`mpsensor.sim.engine`) and the policies (:mod:`mpsensor.sim.policies`)
-act on it through its public methods only:
-
-- queries: :meth:`GameState.pose`, :meth:`~GameState.positions`,
-  :meth:`~GameState.sensor_indices`, :meth:`~GameState.has_detected`,
-  :meth:`~GameState.is_moving`, :meth:`~GameState.estimate`,
-  :meth:`~GameState.partial_tracks`, :meth:`~GameState.in_game`;
-- planning helpers for policies: :meth:`~GameState.decomposition`,
-  :meth:`~GameState.plan_detection`, :meth:`~GameState.plan_interception`
-  (the planners live in :mod:`mpsensor.channel`; where a plan starts,
-  :meth:`mpsensor.decomposition.CellDecomposition.free_start`; the reference
-  a sensor follows, :func:`mpsensor.control.collision_safe_reference`);
-- actions: :meth:`~GameState.deploy`, :meth:`~GameState.pursue`,
-  :meth:`~GameState.follow`, :meth:`~GameState.stop`,
-  :meth:`~GameState.advance`, :meth:`~GameState.release`,
-  :meth:`~GameState.add_detection`, :meth:`~GameState.measure`,
-  :meth:`~GameState.log`.
-
-Sensors follow their reference's piecewise constant controls exactly
-(:func:`mpsensor.control.unicycle_step`); a sensor without a reference (or
-past its end) stands still.
+act on it through its public methods only.  It plans nothing itself: the
+planners are :mod:`mpsensor.channel`'s, where a plan starts is
+:meth:`mpsensor.decomposition.CellDecomposition.free_start`, and the
+reference a sensor follows is :func:`mpsensor.control.collision_safe_reference`,
+whose piecewise constant controls it integrates exactly
+(:func:`mpsensor.control.unicycle_step`).
 """
 
 from __future__ import annotations
@@ -50,48 +36,20 @@ from mpsensor.sim.records import (
     PlannedPath,
     SensorMode,
     TargetMode,
+    observation_mode,
 )
-from mpsensor.tracks import (
-    Detection,
-    TrackEstimate,
-    TrackState,
-    distinct_times,
-    fit_track,
-    track_state,
-)
+from mpsensor.tracks import Detection, TrackEstimate, distinct_times, fit_track
 
 __all__ = [
     "CloseWindow",
     "GameState",
     "SensorState",
     "TargetState",
-    "observation_mode",
 ]
 
 _TIME_TOL = 1e-9  # detections closer than this (s) are at the same time
 
 T = TypeVar("T")
-
-
-def observation_mode(n_times: int, k: int, k_partial: int) -> TargetMode:
-    """The observation state of a target with ``n_times`` detections at distinct times.
-
-    :func:`mpsensor.tracks.track_state` with the game's thresholds: fully
-    observed from ``k`` detection times (``k = 1`` included), partially
-    observed from ``k_partial`` (``>= 2``; fewer than ``k_partial`` but at
-    least one is ``SEEN``).
-
-    Examples
-    --------
-    >>> [str(observation_mode(n, 4, 3)) for n in range(5)]
-    ['unobserved', 'seen', 'seen', 'partially_observed', 'fully_observed']
-    """
-    if n_times >= k:
-        return TargetMode.FULLY_OBSERVED
-    state = track_state(n_times, max(k, 2))
-    if state is TrackState.PARTIALLY_OBSERVED and n_times < k_partial:
-        state = TrackState.SEEN
-    return TargetMode(state.value)
 
 
 @dataclass(eq=False)
