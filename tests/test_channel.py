@@ -13,15 +13,18 @@ import pytest
 import shapely
 
 from mpsensor.channel import (
+    PursuitPlan,
     cell_rewards,
     plan_detection,
+    plan_interception,
     plan_pursuit_path,
     uniform_track_reward,
 )
 from mpsensor.coverage import track_coverage
 from mpsensor.decomposition import decompose
-from mpsensor.scenario import Obstacle, Platform, Workspace
-from mpsensor.status import Status
+from mpsensor.errors import InvalidArgumentError
+from mpsensor.scenario import CoverageSettings, Obstacle, Platform, Workspace
+from mpsensor.status import SolverResult, Status
 
 L = 10.0
 POS = np.array([[2.0, 2.0], [8.0, 2.0], [2.0, 8.0], [8.5, 8.0]])
@@ -194,3 +197,72 @@ def test_planning_misuse_names_the_argument():
         plan_interception(dec, [[5, 4, 0], [5, 4, 0]], 1.0, 2.0, [1.0, 1.0], [0.1, 0.0])
     with pytest.raises(ValueError, match="platform: must be a Platform"):
         decompose(Workspace(L), "square", 1.0)
+
+
+# ---------------------------------------------------------------- records and settings
+
+
+def test_coverage_record_equals_the_keyword_form():
+    dec = _dec()
+    kw = plan_detection(dec, POS, RADII, L, 2, 1, boundary_step=0.25, geometry="chord")
+    rec = plan_detection(
+        dec, POS, RADII, L, 2, 1, coverage=CoverageSettings(boundary_step=0.25, geometry="chord")
+    )
+    assert rec.cells == kw.cells and rec.cost == kw.cost and rec.reward == kw.reward
+    assert np.array_equal(rec.gain, kw.gain) and np.array_equal(rec.p_r, kw.p_r)
+    a = cell_rewards(dec, POS, RADII, L, 2, 1, coverage=CoverageSettings(boundary_step=0.25))
+    b = cell_rewards(dec, POS, RADII, L, 2, 1, boundary_step=0.25)
+    assert all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
+    # a record without a step uses side / 100, as a Scenario does
+    default = plan_detection(dec, POS, RADII, L, 2, 1, coverage=CoverageSettings())
+    explicit = plan_detection(dec, POS, RADII, L, 2, 1, boundary_step=L / 100)
+    assert np.array_equal(default.gain, explicit.gain)
+
+
+def test_coverage_settings_misuse_names_the_argument():
+    dec = _dec()
+    with pytest.raises(InvalidArgumentError) as info:
+        plan_detection(dec, POS, RADII, L, 2, 1)
+    assert info.value.argument == "boundary_step"
+    with pytest.raises(InvalidArgumentError) as info:
+        plan_detection(dec, POS, RADII, L, 2, 1, coverage=CoverageSettings(), boundary_step=0.25)
+    assert info.value.argument == "coverage" and "boundary_step" in str(info.value)
+    with pytest.raises(InvalidArgumentError) as info:
+        plan_detection(dec, POS, RADII, L, 2, 1, coverage={"boundary_step": 0.25})
+    assert info.value.argument == "coverage"
+
+
+def test_results_share_the_solver_result_core():
+    dec = _dec()
+    ch = plan_detection(dec, POS, RADII, L, 2, 1, boundary_step=0.25)
+    assert isinstance(ch, SolverResult) and ch.ok and ch.stats.solver == "astar"
+    n = dec.graph.number_of_nodes()
+    assert ch.p_r.shape == ch.gain.shape == (n,) and np.isfinite(ch.r_max)
+    path = plan_pursuit_path(dec, [1.0, 1.0], [9.0, 9.0])
+    assert path.ok and path.p_r is None and path.gain is None and np.isnan(path.r_max)
+    out = plan_pursuit_path(dec, [5.0, 4.0], [9.0, 9.0])  # inside an obstacle
+    assert not out.ok and out.cells == [] and out.cost == np.inf
+    plan = plan_interception(dec, [1.0, 1.0, 0.0], 1.0, 2.0, [9.0, 1.0], [0.0, 0.2])
+    assert isinstance(plan, SolverResult) and plan.stats.solver == "plan_interception"
+    assert plan.stats.iterations == plan.iterations
+    with pytest.raises(TypeError):
+        PursuitPlan(1.0, np.zeros(2), np.zeros((1, 2)), [], 0, Status.OPTIMAL, "")  # kw-only core
+
+
+def test_misuse_raises_invalid_argument_errors():
+    dec = _dec()
+    cases = [
+        (lambda: plan_detection(dec, POS, RADII, L, 2, 9, boundary_step=0.25), "sensor"),
+        (lambda: plan_pursuit_path(dec, [5.0, 4.5, 0.0], [5.0, 4.5]), "start"),
+        (lambda: plan_interception(dec, [5, 4], 1.0, 2.0, [1.0, 1.0], [0.1, 0.0]), "pursuer_pose"),
+        (lambda: plan_interception(dec, [5, 4, 0], 1.0, 2.0, [1.0], [0.1, 0.0]), "target_position"),
+        (
+            lambda: plan_interception(dec, [5, 4, 0], 1, 2, [1, 1], [0.1, 0], workspace="S"),
+            "workspace",
+        ),
+        (lambda: uniform_track_reward(1.5), "p_detect"),
+    ]
+    for call, name in cases:
+        with pytest.raises(InvalidArgumentError) as info:
+            call()
+        assert info.value.argument == name

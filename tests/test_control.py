@@ -18,12 +18,17 @@ import shapely
 from mpsensor.control import (
     MPCWeights,
     Reference,
+    TrackingResult,
     UnicycleMPC,
+    collides,
+    collision_safe_reference,
     simulate_tracking,
     trajectory_from_waypoints,
     unicycle_step,
 )
-from mpsensor.status import Status
+from mpsensor.errors import InvalidArgumentError
+from mpsensor.scenario import Obstacle, Platform, Workspace
+from mpsensor.status import SolverResult, Status
 
 V_MAX, OMEGA_MAX, DT, N = 1.0, 2.0, 0.1, 20
 
@@ -481,3 +486,107 @@ def test_misuse_names_the_argument():
         _traj(np.zeros((0, 2)), 1.0, 1.0, dt=0.1)
     with _pytest.raises(ValueError, match="weights: keys must be among"):
         _MPC(1.0, 2.0, weights={"pos": 1.0})
+
+
+# ---------------------------------------------------------------- collision safety
+
+_WS = Workspace(10.0, [Obstacle([[3.5, 1.3], [4.7, 1.3], [4.7, 2.5], [3.5, 2.5]])])
+_CORNER = [[1.0, 1.0], [5.0, 1.0], [5.0, 5.0]]
+
+
+def test_collides_checks_every_sample_with_the_true_platform():
+    """The fillet of the corner at (5, 1) clips the obstacle with a 0.5 m
+    square platform (checked here against shapely directly); the reference
+    point alone stays clear, and so does the platform without the obstacle."""
+    plat = Platform.square(0.5)
+    ref = trajectory_from_waypoints(_CORNER, 1.0, 2.0, dt=0.05, start_heading=0.0)
+    polys = shapely.polygons(plat.placed(ref.states[:, :2], ref.states[:, 2]))
+    overlap = shapely.area(shapely.intersection(polys, _WS.obstacles[0].polygon))
+    assert overlap.max() > 1e-6
+    assert collides(ref, _WS, plat)
+    assert not collides(ref, _WS)  # point robot
+    assert not collides(ref, Workspace(10.0), plat)
+    out = trajectory_from_waypoints([[1.0, 1.0], [1.0, 10.0]], 1.0, 2.0, dt=0.5)
+    assert collides(out, Workspace(10.0), plat)  # the platform leaves S at the end
+
+
+def test_collision_safe_reference_falls_back_to_segments():
+    plat = Platform.square(0.5)
+    ref = collision_safe_reference(
+        [1.0, 1.0, 0.0], _CORNER, 1.0, 2.0, dt=0.05, workspace=_WS, platform=plat
+    )
+    assert not collides(ref, _WS, plat)
+    # turn in place, then straight: never moving and turning at once, and on the polyline
+    assert np.all(ref.controls[:, 0] * ref.controls[:, 1] == 0.0)
+    line = shapely.LineString(_CORNER)
+    assert max(line.distance(shapely.Point(p)) for p in ref.states[:, :2]) < 1e-9
+    assert ref.states[-1, :2] == pytest.approx([5.0, 5.0])
+    # without the obstacle the filleted reference is kept
+    free = collision_safe_reference(
+        [1.0, 1.0, 0.0], _CORNER, 1.0, 2.0, dt=0.05, workspace=Workspace(10.0), platform=plat
+    )
+    assert free.t_end < ref.t_end and np.any(free.controls[:, 0] * free.controls[:, 1] != 0)
+
+
+def test_collision_safe_reference_starts_at_the_pose():
+    ws = Workspace(10.0)
+    # the plan starts 0.5 m away (planned from the nearest free point): drive there first
+    ref = collision_safe_reference(
+        [0.5, 1.0, 0.0], [[1.0, 1.0], [5.0, 1.0]], 1.0, 2.0, dt=0.1, workspace=ws
+    )
+    assert ref.states[0].tolist() == [0.5, 1.0, 0.0] and ref.t_end == pytest.approx(4.5)
+    # the plan starts at the pose: the pose replaces its first point
+    same = collision_safe_reference(
+        [1.0, 1.0, 0.0], [[1.0, 1.0], [5.0, 1.0]], 1.0, 2.0, dt=0.1, workspace=ws
+    )
+    assert same.t_end == pytest.approx(4.0)
+    # nothing besides the pose: a stationary one-sample reference
+    still = collision_safe_reference([1.0, 1.0, 0.3], [[1.0, 1.0]], 1.0, 2.0, dt=0.1, workspace=ws)
+    assert len(still.times) == 1 and still.states[0].tolist() == [1.0, 1.0, 0.3]
+
+
+def test_collision_checks_name_the_argument():
+    ws = Workspace(10.0)
+    ref = trajectory_from_waypoints(_CORNER, 1.0, 2.0, dt=0.5)
+    cases = [
+        (lambda: collides("ref", ws), "reference"),
+        (lambda: collides(ref, 10.0), "workspace"),
+        (lambda: collides(ref, ws, "square"), "platform"),
+        (lambda: collision_safe_reference([1, 1], _CORNER, 1, 2, dt=0.1, workspace=ws), "pose"),
+        (lambda: collision_safe_reference([1, 1, 0], [], 1, 2, dt=0.1, workspace=ws), "waypoints"),
+        (lambda: collision_safe_reference([1, 1, 0], _CORNER, 0, 2, dt=0.1, workspace=ws), "v_max"),
+        (
+            lambda: collision_safe_reference([1, 1, 0], _CORNER, 1, 2, dt=0.1, workspace=None),
+            "workspace",
+        ),
+        (lambda: unicycle_step([0, 0], [1, 0], 0.1), "state"),
+        (lambda: Reference([0.0, 0.0], np.zeros((2, 3)), np.zeros((2, 2))), "times"),
+    ]
+    for call, name in cases:
+        with pytest.raises(InvalidArgumentError) as info:
+            call()
+        assert info.value.argument == name, name
+
+
+# ---------------------------------------------------------------- result records
+
+
+def test_mpc_results_share_the_solver_result_core(mpc):
+    ref = _line_reference()
+    step = mpc.step(ref.states[0], ref.window(0.0, N, DT))
+    assert isinstance(step, SolverResult) and step.ok
+    assert step.stats.solver == "sqp" and step.stats.iterations == step.iterations
+    assert step.stats.wall_time == step.solve_time
+    res = simulate_tracking(mpc, ref, ref.states[0], steps=5)
+    assert isinstance(res, TrackingResult) and res.ok and res.status is Status.OPTIMAL
+    assert res.message == "0 of 5 steps fell back"
+    assert res.stats.iterations == int(res.iterations.sum())
+    mpc.force_failure = 1
+    bad = simulate_tracking(mpc, ref, ref.states[0], steps=3)
+    assert not bad.ok and bad.status is Status.SOLVER_ERROR and bad.failures == 1
+
+
+def test_mpc_nlp_is_built_once_through_the_shared_cache(mpc):
+    from mpsensor import _casadi
+
+    assert mpc._nlp in _casadi._CACHE["mpc_nlp"].values()

@@ -17,6 +17,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from mpsensor.decomposition import c_target, configuration_space, decompose
+from mpsensor.errors import InvalidArgumentError
 from mpsensor.scenario import Obstacle, Platform, Workspace
 
 L = 10.0
@@ -164,3 +165,67 @@ def test_bad_arguments():
 def test_decomposition_invariants_many_examples(case):
     """The same invariants on 300 random workspaces (``pytest -m slow``)."""
     test_decomposition_invariants.hypothesis.inner_test(case)
+
+
+# ---------------------------------------------------------------- free_start, to_dict
+
+
+def test_free_start_inside_near_and_far():
+    """A point in a cell is returned as is; a point outside C_free within reach
+    moves to the nearest point of a cell; beyond reach there is none.
+
+    Reference: C_free of a 0.5 m square platform is [0.25, 9.75]^2 minus the
+    obstacle grown by 0.25 m, [3.75, 6.25]^2, so the nearest points are known.
+    """
+    ws = Workspace(L, [Obstacle([[4, 4], [6, 4], [6, 6], [4, 6]])])
+    dec = decompose(ws, Platform.square(0.5), 1.0)
+    assert dec.free_start([2.0, 2.0], reach=0.0).tolist() == [2.0, 2.0]
+    for point, nearest in (
+        ([5.0, 0.0], [5.0, 0.25]),  # the platform sticks out of S
+        ([5.0, 3.9], [5.0, 3.75]),  # it touches the obstacle
+        ([L, L], [9.75, 9.75]),
+    ):
+        start = dec.free_start(point, reach=0.5)
+        assert start == pytest.approx(nearest, abs=1e-6)
+        assert dec.locate(start[None])[0] >= 0
+    assert dec.free_start([5.0, -1.0], reach=0.5) is None
+    assert dec.free_start([5.0, 5.0], reach=0.1) is None  # deep inside the C-obstacle
+
+
+def test_free_start_bad_arguments_name_the_argument():
+    dec = decompose(Workspace(L), None, 1.0)
+    with pytest.raises(InvalidArgumentError) as info:
+        dec.free_start([1.0, 1.0], reach=-1.0)
+    assert info.value.argument == "reach"
+    with pytest.raises(InvalidArgumentError) as info:
+        dec.free_start([[1.0, 1.0], [2.0, 2.0]], reach=1.0)
+    assert info.value.argument == "point"
+
+
+def test_to_dict_lists_every_cell_and_arc():
+    ws = Workspace(L, [Obstacle([[4, 4], [6, 4], [6, 6], [4, 6]])])
+    dec = decompose(ws, Platform.square(0.5), 1.0, [[[0.0, 2.0], [L, 2.0]]])
+    data = dec.to_dict()
+    g = dec.graph
+    assert [c["id"] for c in data["cells"]] == list(g.nodes)
+    assert len(data["arcs"]) == g.number_of_edges()
+    for c in data["cells"]:
+        poly = shapely.Polygon(c["polygon"])
+        assert poly.area == pytest.approx(g.nodes[c["id"]]["area"])
+        assert c["track"] == sorted(g.nodes[c["id"]]["track"])
+    for a in data["arcs"]:
+        assert set(a) == {"cells", "portal", "distance"} and g.has_edge(*a["cells"])
+    # arcs carry portal and distance only (no undocumented attributes)
+    assert all(set(e) == {"portal", "distance"} for _, _, e in g.edges(data=True))
+
+
+def test_decompose_bad_arguments_are_invalid_argument_errors():
+    with pytest.raises(InvalidArgumentError) as info:
+        decompose("square", None, 1.0)
+    assert info.value.argument == "workspace"
+    with pytest.raises(InvalidArgumentError) as info:
+        decompose(Workspace(1.0), Platform.square(2.0), 1.0)
+    assert info.value.argument == "platform"
+    with pytest.raises(InvalidArgumentError) as info:
+        decompose(Workspace(L), None, 1.0, [np.zeros((3, 2))])
+    assert info.value.argument == "track"

@@ -24,7 +24,13 @@ from PIL import Image
 
 from mpsensor import cli
 from mpsensor.cli import PAPER_TABLE_5_1, main, paper_table_5_1, side_by_side
-from mpsensor.plotting import MODE_COLOURS, animate_game, game_figures, game_snapshot
+from mpsensor.plotting import (
+    MODE_COLOURS,
+    PATH_COLOURS,
+    animate_game,
+    game_figures,
+    game_snapshot,
+)
 from mpsensor.scenario import Obstacle, Platform, Scenario, Sensor, Target, Workspace
 from mpsensor.sim import GameSummary, PathKind, PlannedPath
 from mpsensor.tracks import fit_track
@@ -232,6 +238,20 @@ def test_snapshot_deployment_path_and_first_estimate():
     assert _n_points(_by_gid(ax, "detections")) == 2
 
 
+def test_paths_are_drawn_while_they_are_followed():
+    """A path is drawn from its time until its end_time, wherever the sensor is."""
+    result = make_result()
+    stopped = dataclasses.replace(result.paths[0], end_time=1.2)
+    result = dataclasses.replace(result, paths=(stopped, *result.paths[1:]))
+    assert _by_gid(_snapshot(result, 1.1), "path")
+    assert _by_gid(_snapshot(result, 1.5), "path") == []  # stopped at 1.2, not arrived
+
+
+def test_path_colours_cover_every_path_kind():
+    assert set(PATH_COLOURS) == set(PathKind)
+    assert PATH_COLOURS[PathKind.PURSUE] == PATH_COLOURS[PathKind.REPLAN] != PATH_COLOURS["deploy"]
+
+
 def test_snapshot_after_capture_marks_the_capture():
     ax = _snapshot(make_result(), 3.0)
     (star,) = _by_gid(ax, "capture")
@@ -310,6 +330,28 @@ def test_paper_table_and_side_by_side():
     assert lines[-1].split() == ["Capture", "9.40", "(2.75,5.55)", "2", "2"]
     text = side_by_side(["a", "bbb"], ["x", "y", "z"], gap=" | ")
     assert text.splitlines() == ["a   | x", "bbb | y", "    | z"]
+
+
+def test_paper_table_is_the_one_event_table():
+    from mpsensor.sim import PAPER_TABLE_5_1 as events
+    from mpsensor.sim import event_table
+
+    assert PAPER_TABLE_5_1 is events
+    assert paper_table_5_1()[1:] == event_table(events).splitlines()
+
+
+def test_decompose_json_is_the_decomposition_record(tmp_path, capsys):
+    from mpsensor.decomposition import decompose
+    from mpsensor.io import load_scenario, to_jsonable
+
+    js = tmp_path / "d.json"
+    assert main(["decompose", SC2, "--sensor", "2", "--json", str(js)]) == 0
+    sc = load_scenario(SC2)
+    s = sc.sensors[1]
+    tracks = [t.chord(sc.side) for t in sc.targets]
+    dec = decompose(sc.workspace, s.platform, s.radius, tracks)
+    assert json.loads(js.read_text()) == to_jsonable(dec.to_dict())
+    assert "tracks       2" in capsys.readouterr().out
 
 
 def test_run_bad_scenario_file_exits_2(tmp_path, capsys):

@@ -9,6 +9,7 @@ too small to terminate.
 from __future__ import annotations
 
 import csv
+import dataclasses
 import json
 import math
 from pathlib import Path
@@ -19,18 +20,33 @@ import shapely
 
 from mpsensor import placement
 from mpsensor.bounds import n_min
+from mpsensor.errors import InvalidArgumentError
 from mpsensor.io import load_scenario
 from mpsensor.scenario import PLACEMENT_METHODS, Platform, Scenario, Sensor, Target, Workspace
 from mpsensor.sim import (
     EVENT_KINDS,
+    MODULES,
+    PAPER_TABLE_5_1,
+    SENSOR_MODES,
+    Event,
+    EventKind,
     GameConfig,
+    GameState,
+    GameSummary,
     PaperPolicy,
+    PathKind,
+    PlacementSummary,
+    PlannedPath,
     Policy,
+    QueueKind,
+    SensorMode,
     StaticPolicy,
     TargetMode,
+    event_table,
+    observation_mode,
     simulate,
 )
-from mpsensor.tracks import distinct_times
+from mpsensor.tracks import Detection, TrackState, distinct_times, track_state
 
 PROBLEMS = Path(__file__).parents[1] / "problems"
 
@@ -314,3 +330,219 @@ def test_no_targets_game_is_over_at_once():
     res = simulate(sc, GameConfig(dt=0.1, t_max=5.0))
     assert res.terminated and res.end_time == 0.0 and res.events == ()
     assert res.sensor_states.shape == (1, 1, 3) and res.target_positions.shape == (1, 0, 2)
+
+
+# ---------------------------------------------------------------- records and vocabularies
+
+
+def test_vocabularies_are_enums_and_the_tuples_their_values():
+    assert EVENT_KINDS == tuple(k.value for k in EventKind)
+    assert EVENT_KINDS == (
+        "detect",
+        "false_alarm",
+        "deploy",
+        "pursue",
+        "capture",
+        "escape",
+        "update",
+    )
+    assert SENSOR_MODES == tuple(m.value for m in SensorMode) == ("detection", "pursuit")
+    assert [k.value for k in PathKind] == ["deploy", "pursue", "replan", "update"]
+    assert EventKind.FALSE_ALARM.title == "False alarm" and str(EventKind.DETECT) == "detect"
+    assert [int(q) for q in QueueKind] == [0, 1, 2, 3]
+    assert QueueKind.CAPTURE < QueueKind.DETECT < QueueKind.FALSE_ALARM < QueueKind.EXIT
+
+
+def test_target_mode_is_track_state_plus_the_end_states():
+    assert [m.name for m in TargetMode] == [s.name for s in TrackState] + ["CAPTURED", "ESCAPED"]
+    for s in TrackState:
+        assert TargetMode(s.value) == s and str(TargetMode(s.value)) == s.value
+    assert TargetMode.CAPTURED == "captured" and TargetMode.__module__ == "mpsensor.sim.records"
+
+
+@pytest.mark.parametrize(
+    ("k", "k_partial", "expected"),
+    [
+        (3, 2, ["unobserved", "seen", "partially_observed", "fully_observed", "fully_observed"]),
+        (4, 3, ["unobserved", "seen", "seen", "partially_observed", "fully_observed"]),
+        (1, 2, ["unobserved", *["fully_observed"] * 4]),
+        (2, 2, ["unobserved", "seen", "fully_observed", "fully_observed", "fully_observed"]),
+    ],
+)
+def test_observation_mode_follows_track_state(k, k_partial, expected):
+    got = [str(observation_mode(n, k, k_partial)) for n in range(5)]
+    assert got == expected
+    for n in range(5):  # where the game's thresholds are the defaults, it is track_state
+        if k >= 2 and k_partial == 2:
+            assert observation_mode(n, k, 2).value == track_state(n, k).value
+
+
+def test_event_coerces_its_kind_and_rejects_unknown_ones():
+    e = Event("detect", 1.0, (1.0, 2.0), 0, 1)
+    assert e.kind is EventKind.DETECT
+    with pytest.raises(InvalidArgumentError) as info:
+        Event("pursuit", 1.0, None, 0, 1)
+    assert info.value.argument == "kind"
+
+
+def test_paper_table_is_events_formatted_by_the_one_formatter():
+    assert len(PAPER_TABLE_5_1) == 12 and all(isinstance(e, Event) for e in PAPER_TABLE_5_1)
+    first = PAPER_TABLE_5_1[0]
+    assert (first.kind, first.time, first.sensor, first.target) == (EventKind.DETECT, 0.4, 0, 1)
+    lines = event_table(PAPER_TABLE_5_1).splitlines()
+    assert lines[0].split() == ["Event", "Time", "(s)", "Position", "(m)", "Sensor", "Target"]
+    assert lines[2].split() == ["Detect", "0.40", "(3.46,9.78)", "1", "2"]
+    assert lines[7].split() == ["Pursue", "6.30", "-", "3", "1"]
+    assert set(lines[1]) == {"-", " "}
+
+
+def test_planned_paths_record_when_each_plan_was_followed(game2):
+    assert isinstance(game2.paths, tuple) and game2.paths
+    by_sensor: dict[int, list[PlannedPath]] = {}
+    for p in game2.paths:
+        assert isinstance(p, PlannedPath) and isinstance(p.kind, PathKind)
+        assert p.waypoints.ndim == 2 and p.waypoints.shape[1] == 2
+        assert not p.waypoints.flags.writeable
+        assert p.time <= p.end_time <= game2.end_time + 1e-12
+        by_sensor.setdefault(p.sensor, []).append(p)
+    for paths in by_sensor.values():
+        for a, b in zip(paths, paths[1:], strict=False):  # a later plan ends the earlier one
+            assert a.end_time <= b.time + 1e-12
+    # a pursuer's last path ends at its capture
+    for cap in game2.events_of("capture"):
+        last = [p for p in by_sensor[cap.sensor] if p.time <= cap.time][-1]
+        assert last.kind in (PathKind.PURSUE, PathKind.REPLAN)
+        assert last.end_time == pytest.approx(cap.time)
+    p = game2.paths[0]
+    assert p.active(p.time) and not p.active(p.end_time)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        p.end_time = 0.0  # type: ignore[misc]
+    with pytest.raises(InvalidArgumentError):
+        PlannedPath(0.0, 0, "pursuit", [[0.0, 0.0]], 1.0)
+
+
+def test_summary_is_a_record_with_the_keys_of_the_dict_it_replaces(game2, tmp_path):
+    s = game2.summary
+    assert isinstance(s, GameSummary) and s.placement is None
+    keys = {
+        "end_time",
+        "terminated",
+        "captures",
+        "detections",
+        "false_alarms",
+        "escapes",
+        "distance_travelled",
+        "wall_time",
+        "module_time",
+        "module_share",
+        "steps",
+        "policy",
+        "placement",
+    }
+    d = s.to_dict()
+    assert set(d) == keys and isinstance(d["distance_travelled"], list)
+    assert set(s.module_time) == set(MODULES)
+    assert sum(s.module_share.values()) <= 1.0
+    assert s.module_share["decomposition"] == pytest.approx(
+        s.module_time["decomposition"] / s.wall_time
+    )
+    assert s["captures"] == s.captures == 2  # read access of the old dict
+    with pytest.raises(KeyError):
+        s["nope"]
+    data = json.loads(game2.to_json(tmp_path / "g.json").read_text())
+    assert set(data["summary"]) == keys and data["summary"]["captures"] == 2
+    assert data["events"][0]["kind"] == "detect"
+
+
+def test_placement_summary():
+    p = PlacementSummary("boundary", "optimal", 0.5, True)
+    assert p.to_dict() == {
+        "method": "boundary",
+        "status": "optimal",
+        "objective": 0.5,
+        "used": True,
+    }
+    assert PlacementSummary("lloyd", "optimal", 0.5, False, "kept").to_dict()["message"] == "kept"
+    assert p["method"] == "boundary"
+
+
+def test_placement_time_is_in_the_wall_time_of_the_one_summary(scenario2):
+    res = simulate(scenario2, GameConfig(dt=0.1, t_max=0.5, placement="boundary"))
+    s = res.summary
+    assert s.module_time["placement"] > 0 and s.wall_time >= s.module_time["placement"]
+    assert s.module_share["placement"] == pytest.approx(s.module_time["placement"] / s.wall_time)
+    assert isinstance(s.placement, PlacementSummary) and s.placement.method == "boundary"
+
+
+def test_simulate_misuse_names_the_argument(scenario2):
+    cases = [
+        (lambda: simulate("scenario2.toml"), "scenario"),
+        (lambda: simulate(scenario2, {"dt": 0.1}), "config"),
+        (lambda: simulate(scenario2, policy=object()), "policy"),
+        (lambda: simulate(scenario2, GameConfig(t_max=1.0)).events_of("pursuit"), "kind"),
+    ]
+    for call, name in cases:
+        with pytest.raises(InvalidArgumentError) as info:
+            call()
+        assert info.value.argument == name
+
+
+# ---------------------------------------------------------------- the game state
+
+
+def test_game_state_tracks_a_target_through_its_detections(scenario2):
+    g = GameState(scenario2, GameConfig())
+    assert g.targets[0].t_exit == scenario2.targets[0].exit_time(scenario2.side)
+    assert g.targets[0].mode is TargetMode.UNOBSERVED
+    tgt = scenario2.targets[0]
+    for t, expected, new in (
+        (1.0, TargetMode.SEEN, True),
+        (1.0, TargetMode.SEEN, True),  # same time: still one time, no fit yet
+        (2.0, TargetMode.PARTIALLY_OBSERVED, True),
+        (2.0, TargetMode.PARTIALLY_OBSERVED, False),  # same time as the last fit
+        (3.0, TargetMode.FULLY_OBSERVED, True),
+    ):
+        g.time = t
+        p = tgt.position(t)
+        assert g.add_detection(0, Detection(t, (float(p[0]), float(p[1])), 0, 0)) is new
+        assert g.targets[0].mode is expected
+    assert [when for when, _ in g.tracks[0]] == [2.0, 2.0, 3.0]  # every fit
+    assert g.estimate(0).speed == pytest.approx(tgt.speed)
+    assert g.in_game(0, 3.0) and not g.in_game(0, g.targets[0].t_exit)
+    g.targets[0].mode = TargetMode.CAPTURED
+    assert not g.add_detection(0, Detection(4.0, (1.0, 1.0), 0, 0))
+
+
+def test_game_state_follow_stop_and_planned_paths(scenario2):
+    g = GameState(scenario2, GameConfig(dt=0.1))
+    start = g.pose(1).copy()
+    goal = start[:2] + [0.5, 0.0]
+    assert g.follow(1, np.vstack([start[:2], goal]), PathKind.DEPLOY)
+    assert g.is_moving(1) and g.changed == {1}
+    g.time = 0.3
+    assert g.pose(1)[:2] == pytest.approx(start[:2] + [0.3, 0.0], abs=0.05)
+    g.stop(1)
+    assert not g.is_moving(1)
+    (path,) = g.planned_paths(10.0)
+    assert (path.time, path.sensor, path.kind, path.end_time) == (0.0, 1, PathKind.DEPLOY, 0.3)
+    assert not g.follow(1, [g.pose(1)[:2]], PathKind.DEPLOY)  # no motion: nothing changes
+    assert g.measure(np.array([1.0, 2.0])).tolist() == [1.0, 2.0]  # no noise configured
+
+
+def test_engine_and_policies_use_only_public_game_state():
+    """No cross-class private calls: the sim modules touch underscored
+    attributes of ``self`` only."""
+    import ast
+
+    import mpsensor.sim
+
+    for path in Path(mpsensor.sim.__file__).parent.glob("*.py"):
+        tree = ast.parse(path.read_text())
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Attribute) and node.attr.startswith("_"):
+                if node.attr.startswith("__"):
+                    continue
+                owner = node.value
+                assert isinstance(owner, ast.Name) and owner.id == "self", (
+                    f"{path.name}:{node.lineno}: {ast.unparse(node)}"
+                )

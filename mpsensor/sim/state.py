@@ -552,8 +552,10 @@ class GameState:
         Returns
         -------
         bool
-            Whether the detection added a new distinct time (False for a
-            target out of the game).
+            Whether the track now has more distinct detection times than at
+            its last fit that added one (so every detection before the
+            second distinct time counts as new); False for a target out of
+            the game.
         """
         tg = self.targets[target]
         if tg.mode in (TargetMode.CAPTURED, TargetMode.ESCAPED):
