@@ -48,8 +48,13 @@ from mpsensor._validation import check_instance, check_int, check_points, check_
 from mpsensor.coverage import coverage_gain, track_coverage
 from mpsensor.decomposition import CellDecomposition
 from mpsensor.intercept import intercept
-from mpsensor.scenario import CoverageModel, CoverageSettings, TrackGeometry, Workspace
-from mpsensor.scenario.settings import resolve_boundary_step
+from mpsensor.scenario import (
+    CoverageModel,
+    CoverageSettings,
+    TrackGeometry,
+    Workspace,
+    resolve_boundary_step,
+)
 from mpsensor.status import SolverResult, SolverStats, Status
 
 __all__ = [
