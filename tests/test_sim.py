@@ -447,6 +447,7 @@ def test_summary_is_a_record_with_the_keys_of_the_dict_it_replaces(game2, tmp_pa
         s.module_time["decomposition"] / s.wall_time
     )
     assert s["captures"] == s.captures == 2  # read access of the old dict
+    assert "captures" in s and "nope" not in s
     with pytest.raises(KeyError):
         s["nope"]
     data = json.loads(game2.to_json(tmp_path / "g.json").read_text())

@@ -317,10 +317,12 @@ class _ReadAsMapping:
     summary dict of earlier versions keeps working."""
 
     def __getitem__(self, key: str) -> Any:
-        names = {f.name for f in dataclasses.fields(self)}  # type: ignore[arg-type]
-        if key not in names:
+        if key not in self:
             raise KeyError(key)
         return getattr(self, key)
+
+    def __contains__(self, key: object) -> bool:
+        return key in {f.name for f in dataclasses.fields(self)}  # type: ignore[arg-type]
 
 
 @dataclass(frozen=True)
