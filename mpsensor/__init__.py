@@ -8,8 +8,7 @@ used names are also available here, imported on first use so that
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
+from mpsensor._lazy import lazy_namespace
 
 __version__ = "0.1.0"
 
@@ -49,11 +48,4 @@ _LAZY = {
 __all__ = ["__version__", *_LAZY]
 
 
-def __getattr__(name: str) -> Any:
-    if name in _LAZY:
-        return getattr(importlib.import_module(_LAZY[name]), name)
-    raise AttributeError(f"module 'mpsensor' has no attribute {name!r}")
-
-
-def __dir__() -> list[str]:
-    return sorted(__all__)
+__getattr__, __dir__ = lazy_namespace(__name__, _LAZY, globals())

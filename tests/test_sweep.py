@@ -314,7 +314,7 @@ def test_report_does_not_import_the_runner():
     code = (
         "import sys\n"
         "import mpsensor.sweep.reporting, mpsensor.sweep.spec, mpsensor.sweep.records\n"
-        "bad = [m for m in ('mpsensor.sweep.run', 'mpsensor.sim') if m in sys.modules]\n"
+        "bad = [m for m in ('mpsensor.sweep.run', 'mpsensor.sim.engine') if m in sys.modules]\n"
         "assert not bad, bad\n"
         "from mpsensor.sweep import report, SweepSpec\n"
         "assert 'mpsensor.sweep.run' not in sys.modules\n"

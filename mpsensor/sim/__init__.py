@@ -88,32 +88,42 @@ Layout
     the one event-table formatter), :mod:`~mpsensor.sim.policies`,
     :mod:`~mpsensor.sim.state` (:class:`GameState`) and
     :mod:`~mpsensor.sim.engine` (the event queue and :func:`simulate`);
-    every public name is re-exported here.
+    every public name is re-exported here, imported on first use.
 """
 
 from __future__ import annotations
 
-from mpsensor.scenario import GameConfig
-from mpsensor.sim.engine import QueueKind, simulate
-from mpsensor.sim.policies import PaperPolicy, Policy, StaticPolicy
-from mpsensor.sim.records import (
-    EVENT_KINDS,
-    MODULES,
-    PAPER_TABLE_5_1,
-    SENSOR_MODES,
-    Event,
-    EventKind,
-    GameSummary,
-    PathKind,
-    PlacementSummary,
-    PlannedPath,
-    SensorMode,
-    SimulationResult,
-    TargetMode,
-    event_table,
-    observation_mode,
-)
-from mpsensor.sim.state import CloseWindow, GameState, SensorState, TargetState
+from mpsensor._lazy import lazy_namespace
+
+#: Public name -> its module; each module is imported on first use, so that
+#: importing one leaf (``mpsensor.sim.records``) does not import the engine.
+_NAMES = {
+    "GameConfig": "mpsensor.scenario",
+    "QueueKind": "mpsensor.sim.engine",
+    "simulate": "mpsensor.sim.engine",
+    "PaperPolicy": "mpsensor.sim.policies",
+    "Policy": "mpsensor.sim.policies",
+    "StaticPolicy": "mpsensor.sim.policies",
+    "EVENT_KINDS": "mpsensor.sim.records",
+    "MODULES": "mpsensor.sim.records",
+    "PAPER_TABLE_5_1": "mpsensor.sim.records",
+    "SENSOR_MODES": "mpsensor.sim.records",
+    "Event": "mpsensor.sim.records",
+    "EventKind": "mpsensor.sim.records",
+    "GameSummary": "mpsensor.sim.records",
+    "PathKind": "mpsensor.sim.records",
+    "PlacementSummary": "mpsensor.sim.records",
+    "PlannedPath": "mpsensor.sim.records",
+    "SensorMode": "mpsensor.sim.records",
+    "SimulationResult": "mpsensor.sim.records",
+    "TargetMode": "mpsensor.sim.records",
+    "event_table": "mpsensor.sim.records",
+    "observation_mode": "mpsensor.sim.records",
+    "CloseWindow": "mpsensor.sim.state",
+    "GameState": "mpsensor.sim.state",
+    "SensorState": "mpsensor.sim.state",
+    "TargetState": "mpsensor.sim.state",
+}
 
 __all__ = [
     "EVENT_KINDS",
@@ -142,3 +152,5 @@ __all__ = [
     "observation_mode",
     "simulate",
 ]
+
+__getattr__, __dir__ = lazy_namespace(__name__, _NAMES, globals())

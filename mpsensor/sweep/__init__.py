@@ -33,8 +33,9 @@ simulator.  Imports flow ``spec``, ``games``, ``records`` -> ``run``,
 
 from __future__ import annotations
 
-import importlib
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
+
+from mpsensor._lazy import lazy_namespace
 
 if TYPE_CHECKING:
     from mpsensor.sweep.games import make_game
@@ -84,14 +85,4 @@ __all__ = [
 ]
 
 
-def __getattr__(name: str) -> Any:
-    module = _LAZY.get(name) or _LAZY_PRIVATE.get(name)
-    if module is None:
-        raise AttributeError(f"module 'mpsensor.sweep' has no attribute {name!r}")
-    value = getattr(importlib.import_module(module), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(__all__))
+__getattr__, __dir__ = lazy_namespace(__name__, {**_LAZY, **_LAZY_PRIVATE}, globals())

@@ -1,0 +1,48 @@
+"""Lazy package namespaces (PEP 562), written once (layer 0, private).
+
+``mpsensor``, ``mpsensor.sim`` and ``mpsensor.sweep`` re-export the public
+names of their modules but import a module only when one of its names is
+first used, so that ``import mpsensor`` is cheap and importing one leaf (say
+``mpsensor.sim.records``) does not import its siblings.
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Callable, Mapping
+from typing import Any
+
+__all__ = ["lazy_namespace"]
+
+
+def lazy_namespace(
+    package: str, names: Mapping[str, str], namespace: dict[str, Any]
+) -> tuple[Callable[[str], Any], Callable[[], list[str]]]:
+    """The ``__getattr__`` and ``__dir__`` of a package that re-exports lazily.
+
+    Parameters
+    ----------
+    package : str
+        The package's name (for the error message).
+    names : Mapping
+        Exported name -> the module that defines it.
+    namespace : dict
+        The package's ``globals()``; a name, once loaded, is stored there.
+
+    Returns
+    -------
+    (__getattr__, __dir__)
+    """
+
+    def __getattr__(name: str) -> Any:
+        module = names.get(name)
+        if module is None:
+            raise AttributeError(f"module {package!r} has no attribute {name!r}")
+        value = getattr(importlib.import_module(module), name)
+        namespace[name] = value
+        return value
+
+    def __dir__() -> list[str]:
+        return sorted(set(namespace) | set(names))
+
+    return __getattr__, __dir__
