@@ -46,47 +46,99 @@ top at :math:`x = L - l\,\delta b` (frame :math:`F'_S`), with
 value is exactly invariant under the 180-degree rotation of the square.
 ``boundary_step=None`` gives the :math:`\delta b \to 0` limit by adaptive
 quadrature along each side.
+
+Coverage settings
+    The evaluators take the settings in one of two forms, never both: the
+    keywords ``boundary_step``, ``model``, ``geometry`` (as above:
+    ``boundary_step=None`` is the :math:`\delta b \to 0` limit), or one
+    :class:`~mpsensor.scenario.CoverageSettings` record, ``coverage=``, such
+    as :attr:`mpsensor.scenario.Scenario.coverage`.  A record's
+    ``boundary_step=None`` means ``side / 100``
+    (:func:`~mpsensor.scenario.resolve_boundary_step`, as for a scenario);
+    the limit is reached only through the keyword form.  The vocabularies
+    are :class:`~mpsensor.scenario.CoverageModel` and
+    :class:`~mpsensor.scenario.TrackGeometry` (:data:`MODELS`,
+    :data:`GEOMETRIES` are their values) and :class:`CoverageMethod`.
+
+This module is longer than 600 lines because it is one computation: the
+cones, their three k-coverage measures, the discretized and limit integrals,
+the gain table and the Monte Carlo check share their private helpers, and
+no part is used without the others.
 """
 
 from __future__ import annotations
 
 import math
+import time
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
+from enum import StrEnum
 from itertools import combinations
-from typing import Literal, NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 from scipy import integrate
 
 from mpsensor._validation import (
     check_choice,
+    check_instance,
     check_int,
     check_points,
     check_positive,
     check_radii,
+    fail,
+)
+from mpsensor.errors import MISSING
+from mpsensor.geometry import INWARD_NORMALS, SQUARE_SIDES, ray_exit
+from mpsensor.scenario import (
+    GEOMETRIES,
+    MODELS,
+    CoverageModel,
+    CoverageSettings,
+    Scenario,
+    TrackGeometry,
+    resolve_boundary_step,
 )
 
 __all__ = [
+    "GEOMETRIES",
+    "METHODS",
+    "MODELS",
     "BoundaryIntercepts",
+    "CoverageMethod",
+    "CoverageModel",
     "CoverageProfile",
+    "CoverageReport",
+    "CoverageSettings",
     "MonteCarloEstimate",
+    "TrackGeometry",
     "boundary_intercepts",
     "coverage_cones",
     "coverage_gain",
     "coverage_profile",
+    "coverage_report",
     "track_coverage",
     "track_coverage_montecarlo",
 ]
 
-Model = Literal["paper", "isotropic"]
-Geometry = Literal["ray", "chord"]
-Method = Literal["sweep", "cone_union", "inclusion_exclusion"]
 
-MODELS: tuple[str, ...] = ("paper", "isotropic")
-GEOMETRIES: tuple[str, ...] = ("ray", "chord")
-METHODS: tuple[str, ...] = ("sweep", "cone_union", "inclusion_exclusion")
+class CoverageMethod(StrEnum):
+    """How the k-coverage measure at an entry point is computed."""
+
+    SWEEP = "sweep"
+    """Klee's sweep over the 2N cone endpoints, O(N log N) (fast)."""
+    CONE_UNION = "cone_union"
+    """The union of the C(N, k) k-subset cones of App. D (slow reference)."""
+    INCLUSION_EXCLUSION = "inclusion_exclusion"
+    """The literal inclusion-exclusion of (3.10) (tiny N only)."""
+
+    def __str__(self) -> str:
+        return self.value
+
+
+#: Values of :class:`CoverageMethod`.
+METHODS: tuple[str, ...] = tuple(m.value for m in CoverageMethod)
 
 #: Relative tolerance of the "entry point inside the closed disk" test, so
 #: that points on a circle computed in floating point count as on it.
@@ -96,9 +148,15 @@ INSIDE_RTOL = 1e-12
 #: literal formula has 2**m - 1 terms, erratum A6).
 MAX_INCLUSION_EXCLUSION_SUBSETS = 20
 
-# Exact inward normals of the four sides (left, bottom, right, top); exact
-# integers keep the 180-degree rotation symmetry exact in floating point.
-_NORMALS = np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0], [0.0, -1.0]])
+# The line of each side of geometry.SQUARE_SIDES: the coordinate fixed on it
+# (0: x, 1: y) and whether it is fixed at L (else at 0).
+_SIDE_LINES = {"left": (0, False), "bottom": (1, False), "right": (0, True), "top": (1, True)}
+
+
+def _side_line(s_index: int, side: float) -> tuple[int, float]:
+    """``(axis, value)`` of side ``SQUARE_SIDES[s_index]``: the line ``x[axis] = value``."""
+    axis, far = _SIDE_LINES[SQUARE_SIDES[s_index]]
+    return axis, side if far else 0.0
 
 
 # --------------------------------------------------------------------------
@@ -117,7 +175,8 @@ class BoundaryIntercepts:
     normals : ndarray, shape (n_b, 2)
         Inward unit normal of the side each point belongs to.
     side_index : ndarray of int, shape (n_b,)
-        0 left (:math:`x = 0`), 1 bottom, 2 right, 3 top.
+        Index into :data:`mpsensor.geometry.SQUARE_SIDES`: 0 left
+        (:math:`x = 0`), 1 bottom, 2 right, 3 top.
     weight : float
         Probability weight of one intercept, ``db / (4 L) = 1 / n_b``; the
         coverage is ``sum(fraction) / n_b``.
@@ -132,9 +191,10 @@ class BoundaryIntercepts:
 def _steps_per_side(side: float, boundary_step: float) -> int:
     n = round(side / boundary_step)
     if n < 1 or abs(side / boundary_step - n) > 1e-9 * max(1.0, side / boundary_step):
-        raise ValueError(
-            f"boundary_step: must divide side={side!r} into an integer number of steps, "
-            f"got {boundary_step!r}"
+        fail(
+            "boundary_step",
+            f"must divide side={side!r} into an integer number of steps",
+            boundary_step,
         )
     return n
 
@@ -162,7 +222,7 @@ def boundary_intercepts(side: float, boundary_step: float) -> BoundaryIntercepts
     across = np.arange(0, n) * db  # l = 0..n-1
     zeros = np.zeros(n)
     full = np.full(n, side)
-    points = np.concatenate(
+    points = np.concatenate(  # the sides in the order of geometry.SQUARE_SIDES
         [
             np.column_stack([zeros, up]),  # left:   (0, l db)
             np.column_stack([across, zeros]),  # bottom: (l db, 0)
@@ -171,7 +231,7 @@ def boundary_intercepts(side: float, boundary_step: float) -> BoundaryIntercepts
         ]
     )
     side_index = np.repeat(np.arange(4), n)
-    return BoundaryIntercepts(points, _NORMALS[side_index], side_index, db / (4.0 * side))
+    return BoundaryIntercepts(points, INWARD_NORMALS[side_index], side_index, db / (4.0 * side))
 
 
 # --------------------------------------------------------------------------
@@ -275,7 +335,8 @@ def _chord_cone_angles(points, normals, centres, radii, side, d):
             dy = uy * cos_a + sgn * ux * sin_a
             cands.append(np.stack([bx + t * dx, by + t * dy], axis=-1))
     # Circle / side-line intersections.
-    for axis, value in ((0, 0.0), (0, side), (1, 0.0), (1, side)):
+    for s_index in range(len(SQUARE_SIDES)):
+        axis, value = _side_line(s_index, side)
         c_axis = centres[..., axis]
         c_other = centres[..., 1 - axis]
         with np.errstate(invalid="ignore"):
@@ -311,10 +372,11 @@ def _chord_cone_angles(points, normals, centres, radii, side, d):
     return lo, hi
 
 
-def _cones(points, normals, centres, radii, side, geometry, model):
-    """Cones in the model's heading coordinate: angle (paper) or sine (isotropic)."""
-    lo, hi = _cone_angles(points, normals, centres, radii, side, geometry)
-    if model == "isotropic":
+def _cones(points, normals, centres, radii, ev: _Evaluation):
+    """Cones in the model's heading coordinate: angle (paper) or sine (isotropic),
+    with the side, geometry and model of ``ev``."""
+    lo, hi = _cone_angles(points, normals, centres, radii, ev.side, ev.geometry)
+    if ev.model == "isotropic":
         return np.sin(lo), np.sin(hi)
     return lo, hi
 
@@ -326,7 +388,7 @@ def coverage_cones(
     radii: float | np.ndarray,
     *,
     side: float,
-    geometry: Geometry = "ray",
+    geometry: TrackGeometry | str = TrackGeometry.RAY,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Coverage cones (3.4)-(3.6) of every disk from every entry point.
 
@@ -358,11 +420,11 @@ def coverage_cones(
     norms = np.linalg.norm(normals, axis=1)
     if not np.allclose(norms, 1.0, rtol=0, atol=1e-9):
         i = int(np.argmax(np.abs(norms - 1.0)))
-        raise ValueError(f"normals[{i}]: must be a unit vector, got norm {norms[i]!r}")
+        fail(f"normals[{i}]", "must be a unit vector", normals[i].tolist())
     positions = check_points("positions", positions)
     radii = check_radii("radii", radii, positions.shape[0])
     side = check_positive("side", side)
-    check_choice("geometry", geometry, GEOMETRIES)
+    geometry = check_choice("geometry", geometry, TrackGeometry)
     return _cone_angles(points, normals, positions[None], radii, side, geometry)
 
 
@@ -421,9 +483,11 @@ def _inclusion_exclusion_measure(lo: np.ndarray, hi: np.ndarray, k: int) -> np.n
     subsets = list(combinations(range(n), k))
     m = len(subsets)
     if m > MAX_INCLUSION_EXCLUSION_SUBSETS:
-        raise ValueError(
-            f"method: 'inclusion_exclusion' needs C(N, k) <= {MAX_INCLUSION_EXCLUSION_SUBSETS} "
-            f"(it has 2**C(N, k) - 1 terms), got C({n}, {k}) = {m}; use method='sweep'"
+        fail(
+            "method",
+            f"'inclusion_exclusion' needs C(N, k) <= {MAX_INCLUSION_EXCLUSION_SUBSETS} "
+            f"(it has 2**C(N, k) - 1 terms, here C({n}, {k}) = {m}; use method='sweep')",
+            "inclusion_exclusion",
         )
     masks = np.array([sum(1 << i for i in s) for s in subsets], dtype=np.int64)
     union = np.zeros(1, dtype=np.int64)
@@ -444,10 +508,10 @@ def _inclusion_exclusion_measure(lo: np.ndarray, hi: np.ndarray, k: int) -> np.n
     return psi @ coef.astype(float)
 
 
-_MEASURES: dict[str, Callable[[np.ndarray, np.ndarray, int], np.ndarray]] = {
-    "sweep": _sweep_measure,
-    "cone_union": _cone_union_measure,
-    "inclusion_exclusion": _inclusion_exclusion_measure,
+_MEASURES: dict[CoverageMethod, Callable[[np.ndarray, np.ndarray, int], np.ndarray]] = {
+    CoverageMethod.SWEEP: _sweep_measure,
+    CoverageMethod.CONE_UNION: _cone_union_measure,
+    CoverageMethod.INCLUSION_EXCLUSION: _inclusion_exclusion_measure,
 }
 
 
@@ -456,14 +520,78 @@ _MEASURES: dict[str, Callable[[np.ndarray, np.ndarray, int], np.ndarray]] = {
 # --------------------------------------------------------------------------
 
 
-def _check_common(positions, radii, side, k, model, geometry):
+@dataclass(frozen=True)
+class _Evaluation:
+    """The checked arguments of one coverage evaluation (private)."""
+
+    positions: np.ndarray  # (N, 2), metres
+    radii: np.ndarray  # (N,), metres
+    side: float
+    k: int
+    boundary_step: float | None  # None: the db -> 0 limit
+    model: CoverageModel
+    geometry: TrackGeometry
+    method: CoverageMethod = CoverageMethod.SWEEP
+
+
+def _evaluation(
+    positions: Any,
+    radii: Any,
+    side: Any,
+    k: Any,
+    *,
+    boundary_step: Any,
+    model: Any,
+    geometry: Any,
+    coverage: Any,
+    method: Any = CoverageMethod.SWEEP,
+    step_default: Any = MISSING,
+) -> _Evaluation:
+    """Check the common arguments and resolve the coverage settings.
+
+    Either ``coverage`` (a CoverageSettings; its ``boundary_step=None`` is
+    ``side / 100``) or the keywords; ``boundary_step`` left unset takes
+    ``step_default`` (MISSING: it must be given).
+    """
     positions = check_points("positions", positions)
     radii = check_radii("radii", radii, positions.shape[0])
     side = check_positive("side", side)
     k = check_int("k", k, minimum=1)
-    check_choice("model", model, MODELS)
-    check_choice("geometry", geometry, GEOMETRIES)
-    return positions, radii, side, k
+    if coverage is not None:
+        check_instance("coverage", coverage, CoverageSettings)
+        given = [
+            name
+            for name, value in (
+                ("boundary_step", boundary_step),
+                ("model", model),
+                ("geometry", geometry),
+            )
+            if value is not (MISSING if name == "boundary_step" else None)
+        ]
+        if given:
+            fail(
+                "coverage",
+                f"must not be combined with {', '.join(given)} (the record holds the settings)",
+                coverage,
+            )
+        step: float | None = resolve_boundary_step(side, coverage.boundary_step)
+        model, geometry = coverage.model, coverage.geometry
+    else:
+        step = step_default if boundary_step is MISSING else boundary_step
+        if step is MISSING:
+            fail(
+                "boundary_step",
+                "must be given (a step in metres, or None for the db -> 0 limit), "
+                "or pass coverage=",
+            )
+        model = check_choice(
+            "model", CoverageModel.PAPER if model is None else model, CoverageModel
+        )
+        geometry = check_choice(
+            "geometry", TrackGeometry.RAY if geometry is None else geometry, TrackGeometry
+        )
+    method = check_choice("method", method, CoverageMethod)
+    return _Evaluation(positions, radii, side, k, step, model, geometry, method)
 
 
 @dataclass(frozen=True)
@@ -478,19 +606,21 @@ class CoverageProfile:
         from the model) is detected by at least ``k`` sensors.
     value : float
         :math:`P_S^k` = ``fraction.sum() / n_b``.
-    model, geometry : str
+    model : CoverageModel
+    geometry : TrackGeometry
     """
 
     intercepts: BoundaryIntercepts
     fraction: np.ndarray
     value: float
-    model: str
-    geometry: str
+    model: CoverageModel
+    geometry: TrackGeometry
 
 
-def _fractions(points, normals, positions, radii, side, k, model, geometry, method):
-    lo, hi = _cones(points, normals, positions[None], radii, side, geometry, model)
-    return _MEASURES[method](lo, hi, k) / (2.0 * _half_range(model))
+def _fractions(points: np.ndarray, normals: np.ndarray, ev: _Evaluation) -> np.ndarray:
+    """Detected fraction of the headings at each entry point, shape (n_b,)."""
+    lo, hi = _cones(points, normals, ev.positions[None], ev.radii, ev)
+    return _MEASURES[ev.method](lo, hi, ev.k) / (2.0 * _half_range(ev.model))
 
 
 def coverage_profile(
@@ -499,10 +629,11 @@ def coverage_profile(
     side: float,
     k: int,
     *,
-    boundary_step: float,
-    model: Model = "paper",
-    geometry: Geometry = "ray",
-    method: Method = "sweep",
+    boundary_step: float = MISSING,
+    model: CoverageModel | str | None = None,
+    geometry: TrackGeometry | str | None = None,
+    method: CoverageMethod | str = CoverageMethod.SWEEP,
+    coverage: CoverageSettings | None = None,
 ) -> CoverageProfile:
     """k-coverage of every intercept of the discretized perimeter.
 
@@ -513,11 +644,20 @@ def coverage_profile(
     -------
     CoverageProfile
     """
-    positions, radii, side, k = _check_common(positions, radii, side, k, model, geometry)
-    check_choice("method", method, METHODS)
-    ib = boundary_intercepts(side, boundary_step)
-    frac = _fractions(ib.points, ib.normals, positions, radii, side, k, model, geometry, method)
-    return CoverageProfile(ib, frac, float(frac.sum() / len(frac)), model, geometry)
+    ev = _evaluation(
+        positions,
+        radii,
+        side,
+        k,
+        boundary_step=boundary_step,
+        model=model,
+        geometry=geometry,
+        coverage=coverage,
+        method=method,
+    )
+    ib = boundary_intercepts(ev.side, ev.boundary_step)
+    frac = _fractions(ib.points, ib.normals, ev)
+    return CoverageProfile(ib, frac, float(frac.sum() / len(frac)), ev.model, ev.geometry)
 
 
 def track_coverage(
@@ -526,12 +666,16 @@ def track_coverage(
     side: float,
     k: int,
     *,
-    boundary_step: float | None,
-    model: Model = "paper",
-    geometry: Geometry = "ray",
-    method: Method = "sweep",
+    boundary_step: float | None = MISSING,
+    model: CoverageModel | str | None = None,
+    geometry: TrackGeometry | str | None = None,
+    method: CoverageMethod | str = CoverageMethod.SWEEP,
+    coverage: CoverageSettings | None = None,
 ) -> float:
     r"""Probability :math:`P_S^k` that a track is detected by at least ``k`` sensors.
+
+    Nine parameters: the settings come as the keywords ``boundary_step``,
+    ``model``, ``geometry`` or as one record ``coverage`` (module docstring).
 
     Parameters
     ----------
@@ -548,19 +692,28 @@ def track_coverage(
         divide ``side``): the value is exact for that discretization of
         (3.10).  ``None`` gives the :math:`\delta b \to 0` limit by adaptive
         quadrature (``scipy.integrate.quad``, absolute error ~1e-10).
-    model : {"paper", "isotropic"}
-        Track model (see the module docstring).
-    geometry : {"ray", "chord"}
-        Track geometry (see the module docstring).
-    method : {"sweep", "cone_union", "inclusion_exclusion"}
+        Required unless ``coverage`` is given.
+    model : CoverageModel or {"paper", "isotropic"}, optional
+        Track model (see the module docstring); default ``"paper"``.
+    geometry : TrackGeometry or {"ray", "chord"}, optional
+        Track geometry (see the module docstring); default ``"ray"``.
+    method : CoverageMethod or {"sweep", "cone_union", "inclusion_exclusion"}
         ``"sweep"`` (fast, O(N log N) per intercept); the paper's union of
         k-subset cones (App. D); the literal inclusion-exclusion of (3.10)
         (needs ``C(N, k) <= 20``).  All give the same value up to rounding.
+    coverage : CoverageSettings, optional
+        The settings as one record, instead of ``boundary_step``, ``model``
+        and ``geometry`` (its ``boundary_step=None`` means ``side / 100``).
 
     Returns
     -------
     float
         :math:`P_S^k \in [0, 1]`.
+
+    Raises
+    ------
+    mpsensor.errors.InvalidArgumentError
+        Naming the bad argument.
 
     Examples
     --------
@@ -570,20 +723,37 @@ def track_coverage(
     ...                    model="isotropic")
     >>> round(p, 6), round(2 * np.pi * 1.0 / 40.0, 6)   # Crofton
     (0.15708, 0.15708)
+
+    The same settings as a record (a scenario's ``coverage``), at a step:
+
+    >>> from mpsensor.scenario import CoverageSettings
+    >>> settings = CoverageSettings(boundary_step=0.5, model="isotropic")
+    >>> track_coverage([[5.0, 5.0]], 1.0, 10.0, 1, coverage=settings) == track_coverage(
+    ...     [[5.0, 5.0]], 1.0, 10.0, 1, boundary_step=0.5, model="isotropic")
+    True
     """
-    positions, radii, side, k = _check_common(positions, radii, side, k, model, geometry)
-    check_choice("method", method, METHODS)
-    if boundary_step is None:
-        return _coverage_limit(positions, radii, side, k, model, geometry, method)[0]
-    ib = boundary_intercepts(side, boundary_step)
-    frac = _fractions(ib.points, ib.normals, positions, radii, side, k, model, geometry, method)
+    ev = _evaluation(
+        positions,
+        radii,
+        side,
+        k,
+        boundary_step=boundary_step,
+        model=model,
+        geometry=geometry,
+        coverage=coverage,
+        method=method,
+    )
+    if ev.boundary_step is None:
+        return _coverage_limit(ev)[0]
+    ib = boundary_intercepts(ev.side, ev.boundary_step)
+    frac = _fractions(ib.points, ib.normals, ev)
     return float(frac.sum() / len(frac))  # weight db / (4L) = 1 / n_b
 
 
 def _side_breakpoints(positions, radii, side, s_index):
     """Arc-length positions on side ``s_index`` where a circle crosses the side
     line (the k-coverage measure jumps there)."""
-    axis, value = {0: (0, 0.0), 1: (1, 0.0), 2: (0, side), 3: (1, side)}[s_index]
+    axis, value = _side_line(s_index, side)
     off = positions[:, axis] - value
     along = positions[:, 1 - axis]
     h2 = radii**2 - off**2
@@ -594,34 +764,27 @@ def _side_breakpoints(positions, radii, side, s_index):
     return np.unique(pts)
 
 
-def _coverage_limit(positions, radii, side, k, model, geometry, method):
+def _coverage_limit(ev: _Evaluation) -> tuple[float, float]:
     """The db -> 0 limit: (1 / 4L) * sum over sides of the integral of the
     detected fraction along the side.  Returns (value, abs error estimate)."""
+    side = ev.side
     total = 0.0
     err = 0.0
-    for s_index in range(4):
-        normal = _NORMALS[s_index : s_index + 1]
+    for s_index in range(len(SQUARE_SIDES)):
+        normal = INWARD_NORMALS[s_index : s_index + 1]
+        axis, value = _side_line(s_index, side)
 
-        def point(s, s_index=s_index):
-            return {
-                0: (0.0, s),
-                1: (s, 0.0),
-                2: (side, s),
-                3: (s, side),
-            }[s_index]
+        def f(s, normal=normal, axis=axis, value=value):
+            b = np.empty((1, 2))
+            b[0, axis], b[0, 1 - axis] = value, s
+            return float(_fractions(b, normal, ev)[0])
 
-        def f(s, normal=normal, point=point):
-            b = np.array([point(s)])
-            return float(
-                _fractions(b, normal, positions, radii, side, k, model, geometry, method)[0]
-            )
-
-        bps = _side_breakpoints(positions, radii, side, s_index)
+        bps = _side_breakpoints(ev.positions, ev.radii, side, s_index)
         with warnings.catch_warnings():
             # QUADPACK warns when rounding stops it short of the (tight)
             # tolerance; the error estimate is returned either way.
             warnings.simplefilter("ignore", integrate.IntegrationWarning)
-            value, e = integrate.quad(
+            value_s, e = integrate.quad(
                 f,
                 0.0,
                 side,
@@ -630,7 +793,7 @@ def _coverage_limit(positions, radii, side, k, model, geometry, method):
                 epsrel=1e-10,
                 limit=max(200, 4 * len(bps) + 50),
             )
-        total += value
+        total += value_s
         err += e
     return total / (4.0 * side), err / (4.0 * side)
 
@@ -643,9 +806,10 @@ def coverage_gain(
     sensor: int,
     candidates: np.ndarray,
     *,
-    boundary_step: float,
-    model: Model = "paper",
-    geometry: Geometry = "ray",
+    boundary_step: float = MISSING,
+    model: CoverageModel | str | None = None,
+    geometry: TrackGeometry | str | None = None,
+    coverage: CoverageSettings | None = None,
 ) -> np.ndarray:
     r"""Change of :math:`P_S^k` if sensor ``sensor`` moved to each candidate.
 
@@ -656,6 +820,9 @@ def coverage_gain(
     precomputed once (as a cumulative measure), and the gain of a candidate
     disk is its cone's overlap with :math:`E_{k-1}` minus that of the
     sensor's current cone: the gain (3.11) of moving the sensor.
+
+    Ten parameters: the settings come as the keywords ``boundary_step``,
+    ``model``, ``geometry`` or as one record ``coverage`` (module docstring).
 
     Parameters
     ----------
@@ -673,47 +840,68 @@ def coverage_gain(
         Candidate positions, metres.
     boundary_step : float
         Discretization step (must divide ``side``); the gain is exact for it.
-    model, geometry : str
+        Required unless ``coverage`` is given.
+    model, geometry : str, optional
         As in :func:`track_coverage`.
+    coverage : CoverageSettings, optional
+        The settings as one record, as in :func:`track_coverage`.
 
     Returns
     -------
     ndarray, shape (M,)
         ``track_coverage(moved) - track_coverage(positions)`` for each
         candidate (same ``boundary_step``, model and geometry), to rounding.
+
+    Examples
+    --------
+    >>> from mpsensor.coverage import coverage_gain, track_coverage
+    >>> pos = [[2.0, 2.0], [8.0, 8.0]]
+    >>> gain = coverage_gain(pos, 1.0, 10.0, 1, 1, [[8.0, 8.0], [2.0, 2.0], [5.0, 5.0]],
+    ...                      boundary_step=0.5)
+    >>> round(float(gain[0]), 12), bool(gain[1] < 0)   # staying gains nothing, stacking loses
+    (0.0, True)
+    >>> moved = track_coverage([[2.0, 2.0], [5.0, 5.0]], 1.0, 10.0, 1, boundary_step=0.5)
+    >>> bool(abs(gain[2] - (moved - track_coverage(pos, 1.0, 10.0, 1, boundary_step=0.5))) < 1e-12)
+    True
     """
-    positions, radii, side, k = _check_common(positions, radii, side, k, model, geometry)
+    ev = _evaluation(
+        positions,
+        radii,
+        side,
+        k,
+        boundary_step=boundary_step,
+        model=model,
+        geometry=geometry,
+        coverage=coverage,
+    )
+    positions, radii, side, k = ev.positions, ev.radii, ev.side, ev.k
     n = positions.shape[0]
     sensor = check_int("sensor", sensor, minimum=0)
     if sensor >= n:
-        raise ValueError(f"sensor: must be < the number of sensors ({n}), got {sensor}")
+        fail("sensor", f"must be < the number of sensors ({n})", sensor)
     candidates = check_points("candidates", candidates)
-    if boundary_step is None:
-        raise ValueError("boundary_step: coverage_gain needs a number (the step), got None")
-    ib = boundary_intercepts(side, boundary_step)
-    a = _half_range(model)
+    if ev.boundary_step is None:
+        fail("boundary_step", "coverage_gain needs a number (the step)", None)
+    ib = boundary_intercepts(side, ev.boundary_step)
+    a = _half_range(ev.model)
     others = np.delete(np.arange(n), sensor)
     r_i = radii[sensor]
     m = candidates.shape[0]
     # Rows (intercepts) outer, so each block's lookup tables stay in cache;
     # candidates inner in chunks bounding the temporaries.
     rows = 8 if m >= 1024 else len(ib.points)  # small blocks keep the grid tables in cache
-    cols = max(256, 2_000_000 // rows // max(1, 14 if geometry == "chord" else 1))
+    cols = max(256, 2_000_000 // rows // max(1, 14 if ev.geometry == "chord" else 1))
     total = np.zeros(m)
     old = 0.0
     for s in range(0, len(ib.points), rows):
         pts, nrm = ib.points[s : s + rows], ib.normals[s : s + rows]
-        lo, hi = _cones(pts, nrm, positions[None, others], radii[others], side, geometry, model)
+        lo, hi = _cones(pts, nrm, positions[None, others], radii[others], ev)
         table = _ExactlyCovered(lo, hi, k - 1, a, cells=4096 if m >= 1024 else 0)
-        o_lo, o_hi = _cones(
-            pts, nrm, positions[None, [sensor]], radii[[sensor]], side, geometry, model
-        )
+        o_lo, o_hi = _cones(pts, nrm, positions[None, [sensor]], radii[[sensor]], ev)
         old += float((table(o_hi) - table(o_lo)).sum())
         for c in range(0, m, cols):
             cand = candidates[c : c + cols]
-            c_lo, c_hi = _cones(
-                pts, nrm, cand[None], np.full(len(cand), r_i), side, geometry, model
-            )
+            c_lo, c_hi = _cones(pts, nrm, cand[None], np.full(len(cand), r_i), ev)
             total[c : c + cols] += (table(c_hi) - table(c_lo)).sum(axis=0)
     return (total - old) * (ib.weight / (2.0 * a))
 
@@ -829,10 +1017,11 @@ def track_coverage_montecarlo(
     *,
     n_tracks: int,
     rng: np.random.Generator | int | None = None,
-    model: Model = "paper",
-    geometry: Geometry = "ray",
-    boundary_step: float | None = None,
+    model: CoverageModel | str | None = None,
+    geometry: TrackGeometry | str | None = None,
+    boundary_step: float | None = MISSING,
     chunk: int = 200_000,
+    coverage: CoverageSettings | None = None,
 ) -> MonteCarloEstimate:
     """Estimate :math:`P_S^k` by sampling tracks and testing them against the disks.
 
@@ -840,6 +1029,9 @@ def track_coverage_montecarlo(
     heading drawn from ``model``) is tested directly, a disk counting when
     its distance to the ray (``geometry="ray"``) or to the chord inside S
     (``"chord"``) is at most its radius.
+
+    Eleven parameters: the settings come as the keywords ``boundary_step``,
+    ``model``, ``geometry`` or as one record ``coverage`` (module docstring).
 
     Parameters
     ----------
@@ -856,43 +1048,62 @@ def track_coverage_montecarlo(
         estimate converges to the discretized value.
     chunk : int
         Tracks per vectorized block.
+    coverage : CoverageSettings, optional
+        The settings as one record, instead of ``boundary_step``, ``model``
+        and ``geometry``: entry points are then sampled among the intercepts
+        of its (resolved) step, as ``track_coverage(..., coverage=...)``
+        evaluates.
 
     Returns
     -------
     MonteCarloEstimate
         ``(estimate, stderr)``.
     """
-    positions, radii, side, k = _check_common(positions, radii, side, k, model, geometry)
+    ev = _evaluation(
+        positions,
+        radii,
+        side,
+        k,
+        boundary_step=boundary_step,
+        model=model,
+        geometry=geometry,
+        coverage=coverage,
+        step_default=None,
+    )
+    positions, radii, side, k = ev.positions, ev.radii, ev.side, ev.k
     n_tracks = check_int("n_tracks", n_tracks, minimum=1)
     chunk = check_int("chunk", chunk, minimum=1)
     rng = np.random.default_rng(rng)
-    if boundary_step is not None:
-        ib = boundary_intercepts(side, boundary_step)
+    if ev.boundary_step is not None:
+        ib = boundary_intercepts(side, ev.boundary_step)
     hits_k = 0
     done = 0
     while done < n_tracks:
         m = min(chunk, n_tracks - done)
-        if boundary_step is None:
-            s_index = rng.integers(0, 4, size=m)
+        if ev.boundary_step is None:
+            s_index = rng.integers(0, len(SQUARE_SIDES), size=m)
             u = rng.uniform(0.0, side, size=m)
             b = np.empty((m, 2))
-            b[:, 0] = np.select([s_index == 0, s_index == 2], [0.0, side], u)
-            b[:, 1] = np.select([s_index == 1, s_index == 3], [0.0, side], u)
-            normal = _NORMALS[s_index]
+            for j in range(len(SQUARE_SIDES)):
+                on = s_index == j
+                axis, value = _side_line(j, side)
+                b[on, axis] = value
+                b[on, 1 - axis] = u[on]
+            normal = INWARD_NORMALS[s_index]
         else:
             idx = rng.integers(0, len(ib.points), size=m)
             b = ib.points[idx]
             normal = ib.normals[idx]
-        if model == "paper":
+        if ev.model == "paper":
             rel = rng.uniform(-math.pi / 2, math.pi / 2, size=m)
         else:
             rel = np.arcsin(rng.uniform(-1.0, 1.0, size=m))
         base = np.arctan2(normal[:, 1], normal[:, 0])
         dx, dy = np.cos(base + rel), np.sin(base + rel)
-        if geometry == "ray":
+        if ev.geometry == "ray":
             t_max = np.full(m, np.inf)
         else:
-            t_max = _exit_distance(b, dx, dy, side)
+            t_max = ray_exit(b, np.column_stack([dx, dy]), side)
         vx = positions[None, :, 0] - b[:, None, 0]
         vy = positions[None, :, 1] - b[:, None, 1]
         t = np.clip(vx * dx[:, None] + vy * dy[:, None], 0.0, t_max[:, None])
@@ -904,9 +1115,116 @@ def track_coverage_montecarlo(
     return MonteCarloEstimate(p, math.sqrt(p * (1.0 - p) / n_tracks))
 
 
-def _exit_distance(b, dx, dy, side):
-    """Distance from ``b`` along (dx, dy) to the boundary of S (>= 0)."""
-    with np.errstate(divide="ignore", invalid="ignore"):
-        tx = np.where(dx > 0, (side - b[:, 0]) / dx, np.where(dx < 0, -b[:, 0] / dx, np.inf))
-        ty = np.where(dy > 0, (side - b[:, 1]) / dy, np.where(dy < 0, -b[:, 1] / dy, np.inf))
-    return np.maximum(np.minimum(tx, ty), 0.0)
+# --------------------------------------------------------------------------
+# A scenario's coverage, as a record (``mpsensor coverage``)
+# --------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class CoverageReport:
+    """:math:`P_S^k` of a scenario's sensors and the settings it was computed with.
+
+    Attributes
+    ----------
+    scenario : str or None
+        The scenario's name.
+    value : float
+        :math:`P_S^k`.
+    k : int
+    model : CoverageModel
+    geometry : TrackGeometry
+    boundary_step : float or None
+        Metres; ``None`` for the :math:`\\delta b \\to 0` limit.
+    method : CoverageMethod
+    wall_time : float
+        Seconds spent in :func:`track_coverage`.
+    n_sensors : int
+    side : float
+        Metres.
+    """
+
+    scenario: str | None
+    value: float
+    k: int
+    model: CoverageModel
+    geometry: TrackGeometry
+    boundary_step: float | None
+    method: CoverageMethod
+    wall_time: float
+    n_sensors: int
+    side: float
+
+    @property
+    def n_intercepts(self) -> int | None:
+        """Number of boundary intercepts (``None`` for the limit)."""
+        if self.boundary_step is None:
+            return None
+        return len(boundary_intercepts(self.side, self.boundary_step).points)
+
+
+def coverage_report(
+    scenario: Scenario,
+    k: int | None = None,
+    *,
+    boundary_step: float | None = MISSING,
+    model: CoverageModel | str | None = None,
+    geometry: TrackGeometry | str | None = None,
+    method: CoverageMethod | str = CoverageMethod.SWEEP,
+) -> CoverageReport:
+    """:math:`P_S^k` of a scenario's sensors, with the scenario's coverage
+    settings unless overridden.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    k : int, optional
+        Required detections; default the scenario's ``k``.
+    boundary_step : float or None, optional
+        Default the scenario's step; ``None`` gives the
+        :math:`\\delta b \\to 0` limit (as in :func:`track_coverage`).
+    model, geometry : str, optional
+        Default the scenario's.
+    method : CoverageMethod or str
+
+    Returns
+    -------
+    CoverageReport
+
+    Raises
+    ------
+    mpsensor.errors.InvalidArgumentError
+        Naming the bad argument (:class:`~mpsensor.errors.ScenarioError`
+        with path ``"k"`` when ``k`` exceeds the number of sensors).
+    """
+    check_instance("scenario", scenario, Scenario)
+    k = scenario.k if k is None else check_int("k", k, minimum=1)
+    if k > scenario.n_sensors:
+        scenario.replace(k=k).require_k_sensors()
+    settings = scenario.coverage
+    step = settings.boundary_step if boundary_step is MISSING else boundary_step
+    model = settings.model if model is None else model
+    geometry = settings.geometry if geometry is None else geometry
+    t0 = time.perf_counter()
+    value = track_coverage(
+        scenario.positions,
+        scenario.radii,
+        scenario.side,
+        k,
+        boundary_step=step,
+        model=model,
+        geometry=geometry,
+        method=method,
+    )
+    elapsed = time.perf_counter() - t0
+    return CoverageReport(
+        scenario=scenario.name,
+        value=value,
+        k=k,
+        model=CoverageModel(model),
+        geometry=TrackGeometry(geometry),
+        boundary_step=None if step is None else float(step),
+        method=CoverageMethod(method),
+        wall_time=elapsed,
+        n_sensors=scenario.n_sensors,
+        side=scenario.side,
+    )
