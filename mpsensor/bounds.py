@@ -28,6 +28,11 @@ printed form with ``as_printed=True``; the errata (docs/DESIGN.md sec. 4) are:
 - **B8** (4.2) uses :math:`N` where (C.4), (C.7) use :math:`N_{\min}`: the
   number of sensors is an argument.
 
+The four speeds of :func:`t_u`, :func:`t_u_terms` and :func:`t_ell` are
+given either loose (``v_target_min, v_target_mean, v_pursuer_mean,
+v_pursuer_max``, positionally or by keyword) or as one :class:`Speeds`
+record (in their place, or ``speeds=``).
+
 Beyond the errata, the corrected :math:`T_u` and :math:`T_\ell` clamp the
 distance legs :math:`\sqrt2 L - 2r` and :math:`\sqrt2 L - r` at 0 (they
 would be negative for very large radii), and the corrected
@@ -37,16 +42,21 @@ would be negative for very large radii), and the corrected
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
 
-from mpsensor._validation import check_choice, check_int, check_positive
+from mpsensor._validation import check_choice, check_instance, check_int, check_positive, fail
 
 __all__ = [
+    "SPEED_ARGUMENTS",
+    "Speeds",
     "TimeBound",
     "boundary_configuration",
     "capture_time_anywhere",
+    "check_speeds",
     "ell_max",
     "n_ell",
     "n_min",
@@ -77,21 +87,132 @@ def _ceil_div(a: int, b: int) -> int:
     return -(-a // b)
 
 
-def _speeds(v_target_min, v_target_mean, v_pursuer_mean, v_pursuer_max):
-    vt_min = check_positive("v_target_min", v_target_min)
-    vt = check_positive("v_target_mean", v_target_mean)
-    vp = check_positive("v_pursuer_mean", v_pursuer_mean)
-    vp_max = check_positive("v_pursuer_max", v_pursuer_max)
+#: The names of the four speeds, in the order of the loose arguments.
+SPEED_ARGUMENTS: tuple[str, ...] = (
+    "v_target_min",
+    "v_target_mean",
+    "v_pursuer_mean",
+    "v_pursuer_max",
+)
+
+
+def _checked_speeds(
+    values: tuple[object, object, object, object], label: Callable[[str], str]
+) -> tuple[float, float, float, float]:
+    """The four speeds as floats, or the first broken rule raised (names by ``label``)."""
+    n_vt_min, n_vt, n_vp, n_vp_max = (label(name) for name in SPEED_ARGUMENTS)
+    vt_min = check_positive(n_vt_min, values[0])
+    vt = check_positive(n_vt, values[1])
+    vp = check_positive(n_vp, values[2])
+    vp_max = check_positive(n_vp_max, values[3])
     if vt < vt_min:
-        raise ValueError(f"v_target_mean: must be >= v_target_min ({vt_min!r}), got {vt!r}")
+        fail(n_vt, f"must be >= {n_vt_min} ({vt_min!r})", vt)
     if vp > vp_max:
-        raise ValueError(f"v_pursuer_mean: must be <= v_pursuer_max ({vp_max!r}), got {vp!r}")
+        fail(n_vp, f"must be <= {n_vp_max} ({vp_max!r})", vp)
     if vp_max <= vt:
-        raise ValueError(
-            f"v_pursuer_max: must be > v_target_mean ({vt!r}) (the paper assumes "
-            f"V_p,max > V_tau,max), got {vp_max!r}"
-        )
+        fail(n_vp_max, f"must be > {n_vt} ({vt!r}) (the paper assumes V_p,max > V_tau,max)", vp_max)
     return vt_min, vt, vp, vp_max
+
+
+@dataclass(frozen=True)
+class Speeds:
+    r"""The four speeds of Theorem 4.1, m/s.  Validated at construction.
+
+    Parameters
+    ----------
+    v_target_min : float
+        :math:`V_{\tau,\min} > 0`.
+    v_target_mean : float
+        :math:`\bar V_\tau \ge V_{\tau,\min}`.
+    v_pursuer_mean : float
+        :math:`\bar V_p > 0`, at most ``v_pursuer_max``.
+    v_pursuer_max : float
+        :math:`V_{p,\max} > \bar V_\tau` (the paper assumes
+        :math:`V_{p,\max} > V_{\tau,\max}`).
+
+    Raises
+    ------
+    mpsensor.errors.InvalidArgumentError
+        Naming the first speed that breaks a rule.
+
+    Examples
+    --------
+    >>> Speeds(0.3, 0.4, 0.8, 1.0).v_pursuer_max
+    1.0
+    """
+
+    v_target_min: float
+    v_target_mean: float
+    v_pursuer_mean: float
+    v_pursuer_max: float
+
+    def __post_init__(self) -> None:
+        values = _checked_speeds(self.astuple(), str)
+        for name, value in zip(SPEED_ARGUMENTS, values, strict=True):
+            object.__setattr__(self, name, value)
+
+    def astuple(self) -> tuple[float, float, float, float]:
+        """``(v_target_min, v_target_mean, v_pursuer_mean, v_pursuer_max)``."""
+        return (self.v_target_min, self.v_target_mean, self.v_pursuer_mean, self.v_pursuer_max)
+
+
+def check_speeds(
+    v_target_min: float,
+    v_target_mean: float,
+    v_pursuer_mean: float,
+    v_pursuer_max: float,
+    *,
+    names: Mapping[str, str] | None = None,
+) -> Speeds:
+    """The :class:`Speeds` of four loose speeds, the errors naming them by ``names``.
+
+    Parameters
+    ----------
+    v_target_min, v_target_mean, v_pursuer_mean, v_pursuer_max : float
+        As in :class:`Speeds`.
+    names : mapping, optional
+        Argument name (:data:`SPEED_ARGUMENTS`) -> the name to use in error
+        messages, e.g. a command-line flag (``{"v_pursuer_max": "--vp-max"}``);
+        names not in it are used as they are.
+
+    Returns
+    -------
+    Speeds
+
+    Raises
+    ------
+    mpsensor.errors.InvalidArgumentError
+        For the first broken rule, its path and message in ``names``.
+    """
+    values = (v_target_min, v_target_mean, v_pursuer_mean, v_pursuer_max)
+    names = dict(names or {})
+    _checked_speeds(values, lambda name: names.get(name, name))
+    return Speeds(*values)
+
+
+def _speeds(
+    v_target_min: float | Speeds | None,
+    v_target_mean: float | None,
+    v_pursuer_mean: float | None,
+    v_pursuer_max: float | None,
+    speeds: Speeds | None,
+) -> Speeds:
+    """The speeds of a call: a :class:`Speeds` (first loose argument or
+    ``speeds=``) or the four loose ones."""
+    if isinstance(v_target_min, Speeds):
+        if speeds is not None:
+            fail("speeds", "must be given once (a Speeds in place of v_target_min, or speeds=)")
+        speeds, v_target_min = v_target_min, None
+    loose = (v_target_min, v_target_mean, v_pursuer_mean, v_pursuer_max)
+    if speeds is not None:
+        check_instance("speeds", speeds, Speeds)
+        if any(v is not None for v in loose):
+            fail("speeds", "must not be combined with the loose speeds (v_target_min, ...)", speeds)
+        return speeds
+    for name, value in zip(SPEED_ARGUMENTS, loose, strict=True):
+        if value is None:
+            fail(name, "must be given (a speed in m/s), or pass speeds=")
+    return Speeds(*loose)
 
 
 def n_min(side: float, radius: float, k: int) -> int:
@@ -113,6 +234,11 @@ def n_min(side: float, radius: float, k: int) -> int:
     Returns
     -------
     int
+
+    Examples
+    --------
+    >>> n_min(10.0, 1.0, 3)   # floor(2 L / r) + 1
+    21
     """
     side = check_positive("side", side)
     radius = check_positive("radius", radius)
@@ -131,7 +257,7 @@ def worst_case_capture_time(radius: float, v_pursuer_max: float, v_target: float
     vp = check_positive("v_pursuer_max", v_pursuer_max)
     vt = check_positive("v_target", v_target)
     if vp <= vt:
-        raise ValueError(f"v_pursuer_max: must be > v_target ({vt!r}), got {vp!r}")
+        fail("v_pursuer_max", f"must be > v_target ({vt!r})", vp)
     return radius / (vp - vt)
 
 
@@ -147,7 +273,7 @@ def capture_time_anywhere(side: float, v_pursuer_max: float, v_target: float) ->
     vp = check_positive("v_pursuer_max", v_pursuer_max)
     vt = check_positive("v_target", v_target)
     if vp <= vt:
-        raise ValueError(f"v_pursuer_max: must be > v_target ({vt!r}), got {vp!r}")
+        fail("v_pursuer_max", f"must be > v_target ({vt!r})", vp)
     return side * (vt + math.sqrt(2.0 * vp**2 - vt**2)) / (vp**2 - vt**2)
 
 
@@ -181,11 +307,12 @@ def t_u_terms(
     k: int,
     n_targets: int,
     n_sensors: int,
-    v_target_min: float,
-    v_target_mean: float,
-    v_pursuer_mean: float,
-    v_pursuer_max: float,
+    v_target_min: float | Speeds | None = None,
+    v_target_mean: float | None = None,
+    v_pursuer_mean: float | None = None,
+    v_pursuer_max: float | None = None,
     *,
+    speeds: Speeds | None = None,
     as_printed: bool = False,
 ) -> TimeBound:
     r"""Terms of the game-end bound :math:`T_u`, eqs. (4.2)-(4.3).
@@ -206,6 +333,9 @@ def t_u_terms(
     (Theorem 4.1); it is computed for any ``n_sensors >= 1`` so that sweeps
     can tabulate it.
 
+    Eleven parameters: the four speeds are kept loose for earlier callers;
+    pass one :class:`Speeds` instead (in their place or as ``speeds=``).
+
     Parameters
     ----------
     side, radius : float
@@ -221,19 +351,28 @@ def t_u_terms(
         Target speeds, m/s, ``0 < min <= mean``.
     v_pursuer_mean, v_pursuer_max : float
         Pursuer speeds, m/s, ``0 < mean <= max`` and ``max > v_target_mean``.
+    speeds : Speeds, optional
+        The four speeds as one record (then the loose ones are not given).
     as_printed : bool
         Evaluate the paper's printed formula instead.
 
     Returns
     -------
     TimeBound
+
+    Raises
+    ------
+    mpsensor.errors.InvalidArgumentError
+        Naming the first bad argument.
     """
     side = check_positive("side", side)
     radius = check_positive("radius", radius)
     k = check_int("k", k, minimum=2)
     m = check_int("n_targets", n_targets, minimum=1)
     n = check_int("n_sensors", n_sensors, minimum=1)
-    vt_min, vt, vp, vp_max = _speeds(v_target_min, v_target_mean, v_pursuer_mean, v_pursuer_max)
+    vt_min, vt, vp, vp_max = _speeds(
+        v_target_min, v_target_mean, v_pursuer_mean, v_pursuer_max, speeds
+    ).astuple()
     anywhere = capture_time_anywhere(side, vp_max, vt)
     if as_printed:
         detect = (_SQRT2 * side - 2.0 * radius) / vt_min
@@ -254,17 +393,27 @@ def t_u(
     k: int,
     n_targets: int,
     n_sensors: int,
-    v_target_min: float,
-    v_target_mean: float,
-    v_pursuer_mean: float,
-    v_pursuer_max: float,
+    v_target_min: float | Speeds | None = None,
+    v_target_mean: float | None = None,
+    v_pursuer_mean: float | None = None,
+    v_pursuer_max: float | None = None,
     *,
+    speeds: Speeds | None = None,
     as_printed: bool = False,
 ) -> float:
     """Upper bound :math:`T_u` on the game-end time, eqs. (4.2)-(4.3), seconds.
 
-    The sum of :func:`t_u_terms` (see there for the formulas, parameters and
-    errata).
+    The sum of :func:`t_u_terms` (see there for the formulas, parameters,
+    errata and the two forms of the speeds).
+
+    Examples
+    --------
+    >>> speeds = Speeds(v_target_min=0.3, v_target_mean=0.4, v_pursuer_mean=0.8,
+    ...                 v_pursuer_max=1.0)
+    >>> round(t_u(10.0, 1.0, 3, 2, 21, speeds), 4)
+    58.5681
+    >>> t_u(10.0, 1.0, 3, 2, 21, 0.3, 0.4, 0.8, 1.0) == t_u(10.0, 1.0, 3, 2, 21, speeds=speeds)
+    True
     """
     return t_u_terms(
         side,
@@ -276,6 +425,7 @@ def t_u(
         v_target_mean,
         v_pursuer_mean,
         v_pursuer_max,
+        speeds=speeds,
         as_printed=as_printed,
     ).total
 
@@ -292,11 +442,8 @@ def _check_ell(side: float, radius: float, ell: int) -> int:
     ell = check_int("ell", ell, minimum=1)
     top = ell_max(side, radius)
     if ell > top:
-        raise ValueError(
-            f"ell: must be in 1..floor(L / (4 r)) = {top} (sec. 4)"
-            + (" (none: r > L/4)" if top == 0 else "")
-            + f", got {ell}"
-        )
+        rule = f"must be in 1..floor(L / (4 r)) = {top} (sec. 4)"
+        fail("ell", rule + (" (none: r > L/4)" if top == 0 else ""), ell)
     return ell
 
 
@@ -349,11 +496,12 @@ def t_ell(
     side: float,
     radius: float,
     ell: int,
-    v_target_min: float,
-    v_target_mean: float,
-    v_pursuer_mean: float,
-    v_pursuer_max: float,
+    v_target_min: float | Speeds | None = None,
+    v_target_mean: float | None = None,
+    v_pursuer_mean: float | None = None,
+    v_pursuer_max: float | None = None,
     *,
+    speeds: Speeds | None = None,
     k: int | None = None,
     as_printed: bool = False,
 ) -> float:
@@ -369,6 +517,9 @@ def t_ell(
     drops the observation term (no extra detections are needed, B7); the
     default ``k=None`` follows the paper (``k > 2``).
 
+    Ten parameters: the four speeds are kept loose for earlier callers;
+    pass one :class:`Speeds` instead (in their place or as ``speeds=``).
+
     Parameters
     ----------
     side, radius : float
@@ -377,6 +528,8 @@ def t_ell(
         ``1 <= ell <= ell_max(side, radius)``.
     v_target_min, v_target_mean, v_pursuer_mean, v_pursuer_max : float
         As in :func:`t_u_terms`.
+    speeds : Speeds, optional
+        The four speeds as one record (then the loose ones are not given).
     k : int or None
         Required detections (``>= 2``); only ``k = 2`` changes the value.
     as_printed : bool
@@ -392,7 +545,9 @@ def t_ell(
     ell = _check_ell(side, radius, ell)
     if k is not None:
         k = check_int("k", k, minimum=2)
-    vt_min, vt, vp, vp_max = _speeds(v_target_min, v_target_mean, v_pursuer_mean, v_pursuer_max)
+    vt_min, vt, vp, vp_max = _speeds(
+        v_target_min, v_target_mean, v_pursuer_mean, v_pursuer_max, speeds
+    ).astuple()
     if as_printed:
         detect = (
             _SQRT2 / 2 * side
@@ -474,10 +629,8 @@ def boundary_configuration(
         return _perimeter_point(side, spacing * (np.arange(n) + 0.5))
     per_side = _ceil(side / (2.0 * radius))
     if n_sensors is not None and n_sensors != 4 * per_side:
-        raise ValueError(
-            f"n_sensors: layout 'sides' has total_coverage_count = {4 * per_side} sensors, "
-            f"got {n_sensors!r}"
-        )
+        rule = f"layout 'sides' has total_coverage_count = {4 * per_side} sensors"
+        fail("n_sensors", rule, n_sensors)
     if per_side == 1:
         along = np.array([side / 2.0])
     else:
