@@ -1,0 +1,59 @@
+r"""Optimal initial placement, eq. (3.2): a smoothed CasADi NLP and baselines (layer 3).
+
+Problem (3.2): choose the sensor positions :math:`\mathcal X` that maximize
+the track coverage :math:`P_S^k(\mathcal X)` (sec. 3.1) with every sensor in
+the square (its platform inside S, clear of the obstacles, optionally a
+minimum separation).  The NLP maximizes a smoothed surrogate and every
+result is re-scored exactly with :func:`mpsensor.coverage.track_coverage`.
+
+=========================================  ===================================
+module                                     holds
+=========================================  ===================================
+:mod:`mpsensor.placement.problem`          :class:`PlacementProblem`,
+                                           :class:`PlacementResult`,
+                                           :func:`feasibility`
+:mod:`mpsensor.placement.nlp`              the surrogate
+                                           (:func:`smoothed_coverage`), the
+                                           CasADi NLP, continuation and
+                                           multistart
+:mod:`mpsensor.placement.baselines`        ``BASELINES``: the constructive
+                                           baselines and differential
+                                           evolution, one function each
+:mod:`mpsensor.placement.solve`            :func:`solve_placement`,
+                                           :func:`place_scenario`
+=========================================  ===================================
+"""
+
+from mpsensor.placement.baselines import BASELINES, Layout
+from mpsensor.placement.nlp import (
+    NLP_METHODS,
+    SMOOTHING_SCHEDULE,
+    smoothed_coverage,
+)
+from mpsensor.placement.nlp import _sample_tracks as _sample_tracks  # imported by the tests
+from mpsensor.placement.nlp import _Surrogate as _Surrogate  # imported by the tests
+from mpsensor.placement.problem import (
+    FEASIBILITY_TOL,
+    PlacementProblem,
+    PlacementResult,
+    feasibility,
+)
+from mpsensor.placement.solve import METHODS, PlacedScenario, place_scenario, solve_placement
+from mpsensor.scenario import PlacementMethod
+
+__all__ = [
+    "BASELINES",
+    "FEASIBILITY_TOL",
+    "METHODS",
+    "NLP_METHODS",
+    "SMOOTHING_SCHEDULE",
+    "Layout",
+    "PlacedScenario",
+    "PlacementMethod",
+    "PlacementProblem",
+    "PlacementResult",
+    "feasibility",
+    "place_scenario",
+    "smoothed_coverage",
+    "solve_placement",
+]

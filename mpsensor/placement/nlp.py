@@ -1,0 +1,505 @@
+r"""The smoothed placement NLP: surrogate, CasADi NLP, continuation, multistart (layer 3).
+
+:math:`P_S^k` is piecewise smooth with kinks and jumps, so the NLP maximizes
+a **smoothed surrogate**, and every result is **re-scored exactly** with
+:func:`mpsensor.coverage.track_coverage` at the problem's boundary step.
+
+Surrogate
+    A fixed set of :math:`T` sample tracks :math:`(b_t, \hat u_t)`: entry
+    points of the problem's boundary discretization (every ``stride``-th
+    intercept) times ``n_headings`` headings at the midpoints of a uniform
+    grid of the model's heading coordinate (the angle for ``"paper"``, its
+    sine for ``"isotropic"``).  With :math:`\sigma(z) = (1 + \tanh(z/2))/2`
+    (bounded: no overflow), track :math:`t` "hits" disk :math:`i` softly with
+
+    .. math::
+        h_{ti} = \sigma\!\Big(\frac{r_i^2 - d_{ti}^2}{2 r_i \varepsilon}\Big)\,
+                 \sigma\!\Big(\frac{s_{ti} + r_i}{\varepsilon}\Big)
+
+    (:math:`d` the distance from :math:`p_i` to the track's line and
+    :math:`s` the position of its foot along the track; for
+    ``geometry="chord"`` a third factor requires :math:`s \le \ell_t + r_i`,
+    :math:`\ell_t` the chord length), and is detected at least :math:`k`
+    times softly with :math:`\sigma((\sum_i h_{ti} - k + \tfrac12)/\tau)`.
+    The surrogate is the mean over tracks.  It uses no square root, arcsine
+    or unbounded exponential, so it is smooth everywhere the solver goes.
+    The smoothing ``s`` sets :math:`\varepsilon = 0.25\,s\,\bar r` and
+    :math:`\tau = 0.5\,s`; as :math:`s \to 0` every factor tends to the exact
+    indicator (up to the :math:`r_i` slack behind the entry point, which only
+    matters for disks behind it), so the surrogate tends to the fraction of
+    the sample tracks detected at least :math:`k` times, which converges to
+    :math:`P_S^k` at the problem's step as ``n_headings`` grows and
+    ``stride`` is 1.  A continuation loop solves at ``s = 1, 0.35, 0.12``
+    (coarse to sharp; :data:`SMOOTHING_SCHEDULE`), warm-starting each stage.
+
+Constraints
+    The box :math:`0 \le x_i, y_i \le L`, shrunk by the sensor's platform
+    so that the platform lies in S (the configuration space; simple bounds);
+    ``min_separation`` (a distance, or ``"disjoint"`` for :math:`r_i + r_j`)
+    as :math:`\lVert p_i - p_j\rVert^2 \ge s_{ij}^2`; with obstacles, each
+    platform (at its fixed heading) outside every C-obstacle (App. D,
+    :func:`mpsensor.geometry.c_obstacle`), written as a log-sum-exp smooth
+    max over the C-obstacle's edge half-planes that is conservative by at most
+    ``1e-3 L``.  Every returned placement is checked exactly against these
+    constraints (:func:`mpsensor.placement.problem.feasibility`); a violated
+    one gives status ``INFEASIBLE``.
+
+Multistart
+    The starts are ``initial`` if given, then the App. B/C boundary layout,
+    then uniform random placements.  On each start the best feasible point
+    seen (the start and every stage), by the exact objective, is kept: a warm
+    start never comes back worse.  A feasible start with :math:`P_S^k = 1`
+    (the global maximum) ends the search at once.
+
+The CasADi function of the surrogate and the solver are built once per
+problem and solver settings (:func:`mpsensor._casadi.build_once`) and reused
+across starts and continuation stages.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from mpsensor._casadi import build_once, in_jit_dir, jit_options
+from mpsensor._validation import check_positive, fail
+from mpsensor.coverage import boundary_intercepts
+from mpsensor.geometry import halfplanes
+from mpsensor.placement.baselines import free_grid, perimeter_layout
+from mpsensor.placement.problem import PlacementProblem, PlacementResult, feasibility
+from mpsensor.scenario import PlacementMethod
+from mpsensor.status import SolverStats, Status, from_nlpsol
+
+__all__ = ["NLP_METHODS", "SMOOTHING_SCHEDULE", "smoothed_coverage", "solve_nlp"]
+
+#: Continuation schedule of the smoothing parameter (coarse to sharp).
+SMOOTHING_SCHEDULE = (1.0, 0.35, 0.12)
+
+#: The methods solved as the smoothed NLP (CasADi ``nlpsol`` plugins).
+NLP_METHODS: tuple[PlacementMethod, ...] = (PlacementMethod.IPOPT, PlacementMethod.SQP)
+
+#: Built NLPs kept (:func:`mpsensor._casadi.build_once`).
+_NLP_CACHE_SIZE = 8
+
+
+# ---------------------------------------------------------------- surrogate
+
+
+def _sample_tracks(
+    problem: PlacementProblem, n_headings: int, max_tracks: int
+) -> tuple[np.ndarray, int]:
+    """Sample tracks (T, 5): bx, by, ux, uy, chord length; and the stride of
+    the entry points."""
+    ib = boundary_intercepts(problem.side, problem.boundary_step)
+    stride = max(1, math.ceil(len(ib.points) * n_headings / max_tracks))
+    pts, nrm = ib.points[::stride], ib.normals[::stride]
+    grid = -1.0 + (2.0 * np.arange(n_headings) + 1.0) / n_headings  # midpoints in (-1, 1)
+    rel = grid * (math.pi / 2) if problem.model == "paper" else np.arcsin(grid)
+    base = np.arctan2(nrm[:, 1], nrm[:, 0])
+    ang = (base[:, None] + rel[None, :]).ravel()
+    b = np.repeat(pts, n_headings, axis=0)
+    ux, uy = np.cos(ang), np.sin(ang)
+    side = problem.side
+    with np.errstate(divide="ignore", invalid="ignore"):
+        tx = np.where(
+            ux > 1e-15, (side - b[:, 0]) / ux, np.where(ux < -1e-15, -b[:, 0] / ux, np.inf)
+        )
+        ty = np.where(
+            uy > 1e-15, (side - b[:, 1]) / uy, np.where(uy < -1e-15, -b[:, 1] / uy, np.inf)
+        )
+    chord = np.maximum(np.minimum(tx, ty), 0.0)
+    if problem.geometry == "ray":
+        chord = np.full_like(chord, 1e3 * side)  # inactive factor
+    return np.column_stack([b, ux, uy, chord]), stride
+
+
+def _sigmoid(z):
+    import casadi as ca
+
+    return 0.5 * (1.0 + ca.tanh(0.5 * z))
+
+
+class _Surrogate:
+    """CasADi surrogate of P_S^k for one problem (built once)."""
+
+    def __init__(self, problem: PlacementProblem, n_headings: int, max_tracks: int):
+        import casadi as ca
+
+        self.problem = problem
+        n = problem.n_sensors
+        radii = np.asarray(problem.radii)
+        self.tracks, self.stride = _sample_tracks(problem, n_headings, max_tracks)
+        self.n_tracks = len(self.tracks)
+        x = ca.SX.sym("x", 2 * n)
+        d = ca.SX.sym("d", 5)
+        eps = ca.SX.sym("eps")
+        tau = ca.SX.sym("tau")
+        px, py = x[0::2], x[1::2]
+        vx, vy = px - d[0], py - d[1]
+        along = vx * d[2] + vy * d[3]
+        perp = vx * d[3] - vy * d[2]
+        r = ca.DM(radii)
+        hit = _sigmoid((r**2 - perp**2) / (2.0 * r * eps)) * _sigmoid((along + r) / eps)
+        if problem.geometry == "chord":
+            hit = hit * _sigmoid((d[4] - along + r) / eps)
+        out = _sigmoid((ca.sum1(hit) - problem.k + 0.5) / tau)
+        track = ca.Function("track", [x, d, eps, tau], [out])
+        mapped = track.map(self.n_tracks, "thread", 2)
+        X = ca.MX.sym("X", 2 * n)
+        P = ca.MX.sym("P", 2)
+        value = ca.sum2(mapped(X, ca.DM(self.tracks.T), P[0], P[1])) / self.n_tracks
+        self.x, self.p, self.value = X, P, value
+        self.function = ca.Function("surrogate", [X, P], [value])
+        self.r_mean = float(radii.mean())
+
+    def params(self, smoothing: float) -> list[float]:
+        """The parameters ``(epsilon, tau)`` of a smoothing ``s``."""
+        return [0.25 * smoothing * self.r_mean, 0.5 * smoothing]
+
+    def __call__(self, positions: np.ndarray, smoothing: float) -> float:
+        return float(self.function(np.asarray(positions, float).ravel(), self.params(smoothing)))
+
+
+def smoothed_coverage(
+    problem: PlacementProblem,
+    positions: np.ndarray,
+    smoothing: float,
+    *,
+    n_headings: int = 32,
+    max_tracks: int = 6000,
+) -> float:
+    """The placement NLP's smoothed surrogate of :math:`P_S^k` (see module docs).
+
+    Parameters
+    ----------
+    problem : PlacementProblem
+    positions : array_like, shape (N, 2)
+    smoothing : float
+        Smoothing ``s > 0``; the surrogate tends to the sampled-track
+        estimate of :math:`P_S^k` as ``s -> 0``.
+    n_headings : int
+        Headings per sampled entry point.
+    max_tracks : int
+        Largest number of sample tracks (entry points are strided to fit).
+
+    Returns
+    -------
+    float
+    """
+    check_positive("smoothing", smoothing)
+    return _Surrogate(problem, n_headings, max_tracks)(positions, smoothing)
+
+
+# ---------------------------------------------------------------- NLP
+
+
+@dataclass(frozen=True)
+class _Stage:
+    """One solver call of the continuation: its point and verdict."""
+
+    x: np.ndarray  # (2N,)
+    status: Status
+    text: str
+    iterations: int = 0
+
+
+class _NLP:
+    """The CasADi NLP of one problem: surrogate, constraints, one solver."""
+
+    def __init__(
+        self,
+        problem: PlacementProblem,
+        method: PlacementMethod,
+        options: dict[str, Any],
+        n_headings: int,
+        max_tracks: int,
+    ):
+        import casadi as ca
+
+        self.problem = problem
+        self.surrogate = _Surrogate(problem, n_headings, max_tracks)
+        X, P = self.surrogate.x, self.surrogate.p
+        n, side = problem.n_sensors, problem.side
+        g, lbg = [], []
+        sep = problem.separation_matrix()
+        if sep is not None:
+            for i in range(n):
+                for j in range(i + 1, n):
+                    dx, dy = X[2 * i] - X[2 * j], X[2 * i + 1] - X[2 * j + 1]
+                    g.append(dx * dx + dy * dy)
+                    lbg.append(sep[i, j] ** 2)
+        margin = 1e-3 * side
+        for i, cobs in enumerate(problem.c_obstacles()):
+            pi = ca.vertcat(X[2 * i], X[2 * i + 1])
+            for poly in cobs:
+                nrm, off = halfplanes(poly)
+                beta = math.log(len(off)) / margin
+                z = ca.mtimes(ca.DM(nrm), pi) - ca.DM(off)
+                g.append(ca.logsumexp(beta * z) / beta)  # smooth max >= max
+                lbg.append(math.log(len(off)) / beta)  # LSE >= log(m)/beta => max >= 0
+        self.n_g = len(g)
+        nlp = {"x": X, "p": P, "f": -self.surrogate.value}
+        if g:
+            nlp["g"] = ca.vertcat(*g)
+        self.lbg = np.array(lbg)
+        self.ubg = np.full(len(lbg), np.inf)
+        lo, hi = problem.position_bounds()
+        self.lbx = lo.ravel()
+        self.ubx = hi.ravel()
+        self.method = method
+        jit = jit_options()
+        if method is PlacementMethod.IPOPT:
+            opts = {
+                "ipopt.print_level": 0,
+                "print_time": False,
+                "ipopt.sb": "yes",
+                "ipopt.hessian_approximation": "limited-memory",
+                "ipopt.max_iter": 80,
+                "ipopt.tol": 1e-5,
+                "ipopt.acceptable_tol": 1e-3,
+            }
+            opts.update(jit)
+            opts.update(
+                {
+                    f"ipopt.{k}" if not k.startswith(("ipopt.", "print", "jit")) else k: v
+                    for k, v in options.items()
+                }
+            )
+            with in_jit_dir():
+                self.solver = ca.nlpsol("placement", "ipopt", nlp, opts)
+        else:
+            opts = {
+                "print_time": False,
+                "print_header": False,
+                "print_iteration": False,
+                "print_status": False,
+                "hessian_approximation": "limited-memory",
+                "max_iter": 100,
+                "qpsol": "qrqp",
+                "qpsol_options": {
+                    "print_iter": False,
+                    "print_header": False,
+                    "error_on_fail": False,
+                },
+                "error_on_fail": False,
+            }
+            opts.update(jit)
+            opts.update(options)
+            with in_jit_dir():
+                self.solver = ca.nlpsol("placement", "sqpmethod", nlp, opts)
+
+    def solve(self, x0: np.ndarray, smoothing: float) -> _Stage:
+        """One solve from ``x0`` (2N,) at smoothing ``s``."""
+        try:
+            sol = self.solver(
+                x0=x0,
+                p=self.surrogate.params(smoothing),
+                lbx=self.lbx,
+                ubx=self.ubx,
+                lbg=self.lbg if self.n_g else [],
+                ubg=self.ubg if self.n_g else [],
+            )
+        except RuntimeError as exc:  # CasADi raises on hard failures
+            return _Stage(x0, Status.SOLVER_ERROR, f"{self.method}: {exc}")
+        stats = self.solver.stats()
+        x = np.asarray(sol["x"]).ravel()
+        if not np.all(np.isfinite(x)):
+            return _Stage(x0, Status.SOLVER_ERROR, f"{self.method}: non-finite iterate")
+        return _Stage(
+            x,
+            from_nlpsol(self.method.value, stats),
+            str(stats.get("return_status", "")),
+            int(stats.get("iter_count", 0) or 0),
+        )
+
+
+def _get_nlp(
+    problem: PlacementProblem,
+    method: PlacementMethod,
+    options: dict[str, Any],
+    n_headings: int,
+    max_tracks: int,
+) -> _NLP:
+    """Build once per problem (shape, data and solver settings), reuse after."""
+    key = (problem, method, repr(sorted(options.items())), n_headings, max_tracks)
+    try:
+        return build_once(
+            "placement_nlp",
+            key,
+            lambda: _NLP(problem, method, options, n_headings, max_tracks),
+            max_size=_NLP_CACHE_SIZE,
+        )
+    except RuntimeError as exc:  # CasADi rejects unknown or ill-typed options
+        reason = str(exc)
+    fail("options", f"not accepted by {method}: {reason}", options)
+
+
+# ---------------------------------------------------------------- multistart
+
+
+@dataclass(frozen=True)
+class _Candidate:
+    """A point of one start: the start itself (``status`` None) or a stage."""
+
+    positions: np.ndarray  # (N, 2)
+    status: Status | None
+    text: str
+
+
+@dataclass(frozen=True)
+class _StartOutcome:
+    """The point kept on one start, its verdict and the work done."""
+
+    key: tuple[bool, float]  # (feasible, objective if feasible else -violation): max is best
+    positions: np.ndarray  # (N, 2)
+    status: Status
+    text: str
+    violation: float
+    iterations: int = 0
+    global_max: bool = False  # the start itself is feasible with P_S^k = 1
+
+    @property
+    def objective(self) -> float:
+        """Exact objective of the point kept (NaN if infeasible)."""
+        return self.key[1] if self.key[0] else float("nan")
+
+
+def _random_start(problem: PlacementProblem, rng: np.random.Generator) -> np.ndarray:
+    free = free_grid(problem, 60)
+    jitter = rng.uniform(-0.5, 0.5, (problem.n_sensors, 2)) * problem.side / 60
+    pts = free[rng.choice(len(free), problem.n_sensors, replace=len(free) < problem.n_sensors)]
+    return np.clip(pts + jitter, 0.0, problem.side)
+
+
+def _starts(
+    problem: PlacementProblem,
+    initial: np.ndarray | None,
+    n_starts: int,
+    rng: np.random.Generator,
+) -> list[np.ndarray]:
+    """``initial`` (if given), the boundary layout, then random placements."""
+    starts = [] if initial is None else [initial]
+    if len(starts) < n_starts:
+        starts.append(perimeter_layout(problem))
+    while len(starts) < n_starts:
+        starts.append(_random_start(problem, rng))
+    return starts
+
+
+def _score(problem: PlacementProblem, cand: _Candidate) -> tuple[tuple[bool, float], float]:
+    """``(key, violation)`` of a candidate, by the exact objective."""
+    viol = feasibility(problem, cand.positions)
+    if viol <= 0:
+        return (True, problem.objective(cand.positions)), viol
+    return (False, -viol), viol
+
+
+def _solve_start(
+    problem: PlacementProblem,
+    x0: np.ndarray,
+    schedule: tuple[float, ...],
+    get_nlp: Callable[[], _NLP],
+) -> _StartOutcome:
+    """Continuation from one start (none if the start is already at the
+    global maximum: feasible with P_S^k = 1)."""
+    lo, hi = problem.position_bounds()
+    x = np.clip(np.asarray(x0, float), lo, hi).ravel()
+    cands = [_Candidate(x.reshape(-1, 2), None, "initial point")]
+    start_value = problem.objective(cands[0].positions)
+    if start_value >= 1.0 and feasibility(problem, cands[0].positions) <= 0:
+        text = "the start already has P_S^k = 1 (global maximum)"
+        return _StartOutcome(
+            (True, start_value), cands[0].positions, Status.OPTIMAL, text, 0.0, global_max=True
+        )
+    failure = ""
+    iterations = 0
+    for s in schedule:
+        stage = get_nlp().solve(x, s)
+        iterations += stage.iterations
+        if stage.status is Status.SOLVER_ERROR:
+            failure = stage.text or "solver failed"
+            break
+        x = stage.x
+        cands.append(_Candidate(x.reshape(-1, 2), stage.status, stage.text))
+    scored = [(*_score(problem, c), c) for c in cands]
+    key, viol, kept = max(reversed(scored), key=lambda s: s[0])  # ties: the latest
+    last = cands[-1]
+    status, text = kept.status, kept.text
+    if status is None:  # the start itself was best: report the solver's last verdict
+        status = last.status if last.status is not None else Status.SOLVER_ERROR
+        text = f"{last.text if last.status is not None else failure}; kept the better initial point"
+    elif kept is not last:
+        text = f"{text}; kept this earlier stage (the last stage: {last.text})"
+    if failure and status is not Status.SOLVER_ERROR:
+        text = f"{text}; a later stage failed: {failure}"
+    if viol > 0:
+        status = Status.INFEASIBLE
+    return _StartOutcome(key, kept.positions, status, text, viol, iterations)
+
+
+def solve_nlp(
+    problem: PlacementProblem,
+    method: PlacementMethod,
+    *,
+    initial: np.ndarray | None,
+    n_starts: int,
+    options: dict[str, Any],
+    rng: np.random.Generator,
+    n_headings: int,
+    max_tracks: int,
+    smoothing: Sequence[float],
+) -> PlacementResult:
+    """The smoothed NLP with continuation and multistart (arguments checked
+    by :func:`mpsensor.placement.solve_placement`, which documents them)."""
+    t0 = time.perf_counter()
+    schedule = tuple(smoothing)
+    nlp: _NLP | None = None  # built on first use (a start at the global maximum needs none)
+
+    def get_nlp() -> _NLP:
+        nonlocal nlp
+        if nlp is None:
+            nlp = _get_nlp(problem, method, options, n_headings, max_tracks)
+        return nlp
+
+    best: _StartOutcome | None = None
+    objectives: list[float] = []
+    iterations = 0
+    for x0 in _starts(problem, initial, n_starts, rng):
+        out = _solve_start(problem, x0, schedule, get_nlp)
+        iterations += out.iterations
+        objectives.append(out.objective)
+        if out.global_max:  # nothing to improve, and no later start can do better
+            best = out
+            break
+        if best is None or out.key > best.key:
+            best = out
+    assert best is not None
+    message = f"{method}: {best.text}" if best.text else str(method)
+    if best.violation > 0:
+        message += f"; no feasible placement found (violation {best.violation:.3g} m)"
+    return PlacementResult(
+        positions=best.positions,
+        objective=problem.objective(best.positions),
+        surrogate_objective=float("nan")
+        if nlp is None
+        else nlp.surrogate(best.positions, schedule[-1]),
+        method=method,
+        max_violation=best.violation,
+        status=best.status,
+        message=message,
+        stats=SolverStats(
+            str(method),
+            iterations,
+            time.perf_counter() - t0,
+            {
+                "starts": len(objectives),
+                "objectives": objectives,
+                "n_tracks": 0 if nlp is None else nlp.surrogate.n_tracks,
+            },
+        ),
+    )
