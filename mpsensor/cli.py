@@ -22,7 +22,7 @@ import time
 from collections.abc import Sequence
 
 from mpsensor import __version__
-from mpsensor.errors import MpsensorError
+from mpsensor.errors import InvalidArgumentError, MpsensorError, Problem
 
 __all__ = ["main"]
 
@@ -30,69 +30,50 @@ EXIT_USAGE = 2
 
 
 def _cmd_coverage(args: argparse.Namespace) -> int:
-    from mpsensor.coverage import boundary_intercepts, track_coverage
-    from mpsensor.io import load_scenario, write_json
+    from mpsensor.coverage import coverage_report
+    from mpsensor.io import load_scenario, to_jsonable, write_json
 
     scenario = load_scenario(args.scenario)
-    k = scenario.k if args.k is None else args.k
-    if k > scenario.n_sensors:
-        scenario.replace(k=k).require_k_sensors()
-    settings = scenario.coverage
-    model = args.model or settings.model
-    geometry = args.geometry or settings.geometry
-    step = None if args.limit else (args.step or settings.boundary_step)
-    side = scenario.workspace.side
-    t0 = time.perf_counter()
-    value = track_coverage(
-        scenario.positions,
-        scenario.radii,
-        side,
-        k,
-        boundary_step=step,
-        model=model,
-        geometry=geometry,
+    overrides = {}
+    if args.limit:
+        overrides["boundary_step"] = None
+    elif args.step:
+        overrides["boundary_step"] = args.step
+    report = coverage_report(
+        scenario,
+        args.k,
+        model=args.model,
+        geometry=args.geometry,
         method=args.method,
+        **overrides,
     )
-    elapsed = time.perf_counter() - t0
-    if step is None:
+    if report.boundary_step is None:
         step_text = "limit db -> 0 (adaptive quadrature)"
     else:
-        n_b = len(boundary_intercepts(side, step).points)
-        step_text = f"{step:g} m ({n_b} intercepts)"
+        step_text = f"{report.boundary_step:g} m ({report.n_intercepts} intercepts)"
     rows = [
         ("scenario", f"{scenario.name or '-'} ({args.scenario})"),
-        ("sensors", f"{scenario.n_sensors} in a {side:g} m square"),
-        (f"P_S^{k}", f"{value:.12f}"),
-        ("k", str(k)),
-        ("model", model),
-        ("geometry", geometry),
+        ("sensors", f"{report.n_sensors} in a {report.side:g} m square"),
+        (f"P_S^{report.k}", f"{report.value:.12f}"),
+        ("k", str(report.k)),
+        ("model", str(report.model)),
+        ("geometry", str(report.geometry)),
         ("step", step_text),
-        ("method", args.method),
-        ("time", f"{elapsed * 1e3:.3f} ms"),
+        ("method", str(report.method)),
+        ("time", f"{report.wall_time * 1e3:.3f} ms"),
     ]
     width = max(len(a) for a, _ in rows)
     for a, b in rows:
         print(f"{a:<{width}}  {b}")
     if args.json:
+        fields = to_jsonable(report)
         write_json(
-            args.json,
-            {
-                "scenario": scenario.name,
-                "file": str(args.scenario),
-                "value": value,
-                "k": k,
-                "model": model,
-                "geometry": geometry,
-                "boundary_step": step,
-                "method": args.method,
-                "wall_time": elapsed,
-                "n_sensors": scenario.n_sensors,
-                "side": side,
-            },
+            args.json, {"scenario": fields.pop("scenario"), "file": str(args.scenario), **fields}
         )
     return 0
 
 
+#: Argument of :mod:`mpsensor.bounds` -> the flag of ``mpsensor bounds`` that sets it.
 _BOUNDS_FLAGS = {
     "side": "--L",
     "radius": "--r",
@@ -109,25 +90,23 @@ _BOUNDS_FLAGS = {
 def _cmd_bounds(args: argparse.Namespace) -> int:
     try:
         return _bounds(args)
-    except ValueError as exc:  # name the command-line flags, not the arguments
-        text = str(exc)
-        for name, flag in _BOUNDS_FLAGS.items():
-            text = text.replace(f"{name}:", f"{flag}:").replace(f"({name} ", f"({flag} ")
-            text = (
-                text.replace(f"be > {name} ", f"be > {flag} ")
-                .replace(f"be >= {name} ", f"be >= {flag} ")
-                .replace(f"be <= {name} ", f"be <= {flag} ")
-            )
-        raise ValueError(text) from None
+    except InvalidArgumentError as exc:  # name the command-line flags, not the arguments
+        problems = [
+            Problem(_BOUNDS_FLAGS.get(p.path, p.path), p.value, p.rule) for p in exc.problems
+        ]
+        raise InvalidArgumentError(problems) from None
 
 
 def _bounds(args: argparse.Namespace) -> int:
     from mpsensor import bounds
 
-    speeds = (args.vt_min, args.vt_mean, args.vp_mean, args.vp_max)
     nmin = bounds.n_min(args.L, args.r, args.k)
     n = nmin if args.N is None else args.N
-    terms = bounds.t_u_terms(args.L, args.r, args.k, args.M, n, *speeds, as_printed=args.as_printed)
+    # the speeds are checked with the flags' names (a rule may name another speed)
+    speeds = bounds.check_speeds(
+        args.vt_min, args.vt_mean, args.vp_mean, args.vp_max, names=_BOUNDS_FLAGS
+    )
+    terms = bounds.t_u_terms(args.L, args.r, args.k, args.M, n, speeds, as_printed=args.as_printed)
     form = "as printed in the paper" if args.as_printed else "corrected (errata B1-B8)"
     print(f"Theorem 4.1, {form}")
     print(f"  L = {args.L:g} m, r = {args.r:g} m, k = {args.k}, M = {args.M}")
@@ -149,14 +128,12 @@ def _bounds(args: argparse.Namespace) -> int:
     print(f"{'l':>4} {'N_l':>8} {'T_l (s)':>12}")
     for ell in range(1, top + 1):
         n_l = bounds.n_ell(args.L, args.r, args.k, args.M, ell, as_printed=args.as_printed)
-        t_l = bounds.t_ell(args.L, args.r, ell, *speeds, k=args.k, as_printed=args.as_printed)
+        t_l = bounds.t_ell(args.L, args.r, ell, speeds, k=args.k, as_printed=args.as_printed)
         print(f"{ell:>4} {n_l:>8} {t_l:>12.6g}")
     return 0
 
 
 def _cmd_place(args: argparse.Namespace) -> int:
-    import numpy as np
-
     from mpsensor.io import load_scenario, write_json
     from mpsensor.placement import METHODS, PlacementProblem, solve_placement
 
@@ -169,8 +146,8 @@ def _cmd_place(args: argparse.Namespace) -> int:
         try:
             sep = float(sep)
         except ValueError:
-            raise ValueError(
-                f"--separation: must be a distance in metres or 'disjoint', got {sep!r}"
+            raise InvalidArgumentError(
+                Problem("--separation", sep, "must be a distance in metres or 'disjoint'")
             ) from None
     problem = PlacementProblem.from_scenario(scenario, k=k, min_separation=sep)
     methods = args.method or ["ipopt"]
@@ -208,25 +185,7 @@ def _cmd_place(args: argparse.Namespace) -> int:
         )
         print(f"figure written to {args.plot}")
     if args.json:
-        write_json(
-            args.json,
-            {
-                "scenario": scenario.name,
-                "k": k,
-                "results": {
-                    m: {
-                        "positions": np.asarray(r.positions).tolist(),
-                        "objective": r.objective,
-                        "surrogate_objective": r.surrogate_objective,
-                        "status": str(r.status),
-                        "message": r.message,
-                        "wall_time": r.stats.wall_time,
-                        "iterations": r.stats.iterations,
-                    }
-                    for m, r in results.items()
-                },
-            },
-        )
+        write_json(args.json, {"scenario": scenario.name, "k": k, "results": results})
     return 0
 
 
