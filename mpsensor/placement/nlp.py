@@ -69,7 +69,7 @@ import numpy as np
 from mpsensor._casadi import build_once, in_jit_dir, jit_options
 from mpsensor._validation import check_positive, fail
 from mpsensor.coverage import boundary_intercepts
-from mpsensor.geometry import halfplanes
+from mpsensor.geometry import halfplanes, ray_exit
 from mpsensor.placement.baselines import free_grid, perimeter_layout
 from mpsensor.placement.problem import PlacementProblem, PlacementResult, feasibility
 from mpsensor.scenario import PlacementMethod
@@ -105,14 +105,8 @@ def _sample_tracks(
     b = np.repeat(pts, n_headings, axis=0)
     ux, uy = np.cos(ang), np.sin(ang)
     side = problem.side
-    with np.errstate(divide="ignore", invalid="ignore"):
-        tx = np.where(
-            ux > 1e-15, (side - b[:, 0]) / ux, np.where(ux < -1e-15, -b[:, 0] / ux, np.inf)
-        )
-        ty = np.where(
-            uy > 1e-15, (side - b[:, 1]) / uy, np.where(uy < -1e-15, -b[:, 1] / uy, np.inf)
-        )
-    chord = np.maximum(np.minimum(tx, ty), 0.0)
+    u = np.column_stack([ux, uy])
+    chord = ray_exit(b, np.where(np.abs(u) > 1e-15, u, 0.0), side)  # a tiny component: parallel
     if problem.geometry == "ray":
         chord = np.full_like(chord, 1e3 * side)  # inactive factor
     return np.column_stack([b, ux, uy, chord]), stride
