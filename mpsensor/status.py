@@ -220,14 +220,16 @@ def from_scipy(result: Any) -> Status:
     """One :class:`Status` from a :class:`scipy.optimize.OptimizeResult`.
 
     ``success`` -> ``OPTIMAL``; a message naming an iteration or evaluation
-    limit (``maxiter``, ``maxfev``) -> ``LIMIT_REACHED``; otherwise the text
-    decides as for nlpsol plugins (infeasibility, tolerances), else
-    ``SOLVER_ERROR``.
+    limit (``maxiter``, ``maxfev``) or a stop requested by the caller's
+    ``callback`` (a budget) -> ``LIMIT_REACHED``; otherwise the text decides
+    as for nlpsol plugins (infeasibility, tolerances), else ``SOLVER_ERROR``.
     """
     if bool(getattr(result, "success", False)):
         return Status.OPTIMAL
     text = str(getattr(result, "message", ""))
     low = text.lower()
     if "maximum" in low or "maxiter" in low or "maxfev" in low or "exceeded" in low:
+        return Status.LIMIT_REACHED
+    if "callback" in low:  # "callback function requested stop early", "`callback` raised ..."
         return Status.LIMIT_REACHED
     return _from_text(text)

@@ -266,3 +266,99 @@ def test_placements_keep_platforms_inside_the_square():
     assert np.all(res.positions >= 0.5 - 1e-6) and np.all(res.positions <= 9.5 + 1e-6)
     boundary = solve_placement(problem, method="boundary")
     assert boundary.status is Status.INFEASIBLE  # centres on the perimeter: platforms stick out
+
+
+# ---------------------------------------------------------------- records and tables
+
+
+def test_every_placement_method_has_exactly_one_solver():
+    from mpsensor.placement import BASELINES, METHODS, NLP_METHODS
+    from mpsensor.scenario import PLACEMENT_METHODS, PlacementMethod
+
+    assert set(BASELINES) | set(NLP_METHODS) == set(PlacementMethod)
+    assert not set(BASELINES) & set(NLP_METHODS)
+    assert all(isinstance(m, PlacementMethod) for m in (*BASELINES, *NLP_METHODS))
+    assert METHODS == PLACEMENT_METHODS == tuple(m.value for m in PlacementMethod)
+
+
+def test_problem_stores_the_vocabularies_as_enums():
+    from mpsensor.scenario import CoverageModel, CoverageSettings, TrackGeometry
+
+    a = _problem(model="isotropic", geometry="chord")
+    b = _problem(model=CoverageModel.ISOTROPIC, geometry=TrackGeometry.CHORD)
+    assert a.model is CoverageModel.ISOTROPIC and a.geometry is TrackGeometry.CHORD
+    assert a == b and hash(a) == hash(b)
+    assert a.coverage == CoverageSettings(0.25, "isotropic", "chord")
+
+
+def test_result_is_a_solver_result_with_keyword_only_core():
+    from mpsensor.placement import PlacementResult
+    from mpsensor.scenario import PlacementMethod
+    from mpsensor.status import SolverResult
+
+    res = solve_placement(_problem(), method="lattice")
+    assert isinstance(res, SolverResult) and res.ok
+    assert res.method is PlacementMethod.LATTICE
+    with pytest.raises(TypeError):
+        PlacementResult(res.positions, 0.5, float("nan"), "lattice", 0.0, Status.OPTIMAL)
+
+
+def test_the_nlp_is_built_once_per_problem_and_settings():
+    from mpsensor.placement.nlp import _get_nlp
+    from mpsensor.scenario import PlacementMethod
+
+    problem = PlacementProblem(Workspace(10.0), (1.0, 1.1), 2, boundary_step=0.5)
+    a = _get_nlp(problem, PlacementMethod.IPOPT, {}, 8, 200)
+    assert _get_nlp(problem, PlacementMethod.IPOPT, {}, 8, 200) is a
+    assert _get_nlp(problem, PlacementMethod.IPOPT, {"max_iter": 3}, 8, 200) is not a
+
+
+@pytest.mark.parametrize(
+    "call, argument",
+    [
+        (lambda: _problem(k=5), "k"),
+        (lambda: _problem(radii=(1.0, -1.0)), "radii[1]"),
+        (lambda: _problem(boundary_step=0.3), "boundary_step"),
+        (lambda: _problem(geometry="line"), "geometry"),
+        (lambda: _problem(workspace=10.0), "workspace"),
+        (lambda: _problem(platforms=(Platform.square(0.5), None, None, "box")), "platforms[3]"),
+        (lambda: solve_placement(_problem(), method="newton"), "method"),
+        (lambda: solve_placement(_problem(), n_starts=0), "n_starts"),
+        (lambda: solve_placement(_problem(), initial=np.zeros((3, 2))), "initial"),
+        (lambda: solve_placement("problem"), "problem"),
+        (lambda: smoothed_coverage(_problem(), np.zeros((4, 2)), 0.0), "smoothing"),
+    ],
+)
+def test_bad_arguments_are_invalid_argument_errors_naming_the_argument(call, argument):
+    from mpsensor.errors import InvalidArgumentError
+
+    with pytest.raises(InvalidArgumentError) as err:
+        call()
+    assert err.value.argument == argument
+
+
+def test_rejected_solver_option_names_options():
+    from mpsensor.errors import InvalidArgumentError
+
+    problem = PlacementProblem(Workspace(10.0), (1.0, 1.1), 2, boundary_step=0.5)
+    with pytest.raises(InvalidArgumentError) as err:
+        solve_placement(problem, method="sqp", n_starts=1, options={"no_such_option": 1})
+    assert err.value.argument == "options"
+
+
+def test_differential_evolution_stopped_by_a_callback_is_a_limit():
+    # a wall-clock budget (benchmarks/placement.py) stops DE through its callback
+    problem = PlacementProblem(Workspace(10.0), (1.0, 1.1), 2, boundary_step=0.5)
+    calls = []
+
+    def stop_after_two(intermediate_result):
+        calls.append(intermediate_result.fun)
+        return len(calls) >= 2
+
+    res = solve_placement(
+        problem,
+        method="differential_evolution",
+        rng=0,
+        options={"maxiter": 20, "popsize": 4, "callback": stop_after_two},
+    )
+    assert res.status is Status.LIMIT_REACHED and "callback" in res.message
