@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import re
 
 import numpy as np
 import pytest
@@ -16,8 +17,10 @@ from scipy import optimize
 
 from mpsensor import bounds
 from mpsensor.bounds import (
+    Speeds,
     boundary_configuration,
     capture_time_anywhere,
+    check_speeds,
     ell_max,
     n_ell,
     n_min,
@@ -28,6 +31,7 @@ from mpsensor.bounds import (
     worst_case_capture_time,
 )
 from mpsensor.coverage import track_coverage, track_coverage_montecarlo
+from mpsensor.errors import InvalidArgumentError
 
 SPEEDS = dict(v_target_min=0.3, v_target_mean=0.4, v_pursuer_mean=0.8, v_pursuer_max=1.0)
 
@@ -287,3 +291,85 @@ def test_module_exports():
 def test_time_bounds_never_negative_for_huge_radii():
     terms = t_u_terms(10.0, 100.0, 3, 2, 21, **SPEEDS)
     assert terms.detect == 0.0 and terms.observe == 0.0 and terms.total > 0
+
+
+# ------------------------------------------------------------------ the Speeds record
+
+
+def test_speeds_record_equals_loose_speeds():
+    sp = Speeds(**SPEEDS)
+    loose = tuple(SPEEDS.values())
+    for as_printed in (False, True):
+        ref = t_u_terms(10.0, 1.0, 4, 3, 6, *loose, as_printed=as_printed)
+        assert t_u_terms(10.0, 1.0, 4, 3, 6, sp, as_printed=as_printed) == ref
+        assert t_u_terms(10.0, 1.0, 4, 3, 6, speeds=sp, as_printed=as_printed) == ref
+        assert t_u(10.0, 1.0, 4, 3, 6, sp, as_printed=as_printed) == ref.total
+        for k in (None, 2, 3):
+            ref_l = t_ell(10.0, 1.0, 2, **SPEEDS, k=k, as_printed=as_printed)
+            assert t_ell(10.0, 1.0, 2, sp, k=k, as_printed=as_printed) == ref_l
+            assert t_ell(10.0, 1.0, 2, speeds=sp, k=k, as_printed=as_printed) == ref_l
+    assert sp.astuple() == loose and all(type(v) is float for v in Speeds(1, 2, 3, 4).astuple())
+
+
+@pytest.mark.parametrize(
+    "kwargs, argument, message",
+    [
+        (dict(v_pursuer_max=0.4, v_pursuer_mean=0.3), "v_pursuer_max", "must be > v_target_mean"),
+        (dict(v_target_min=0.5), "v_target_mean", "must be >= v_target_min (0.5)"),
+        (dict(v_pursuer_mean=1.5), "v_pursuer_mean", "must be <= v_pursuer_max (1.0)"),
+        (dict(v_target_min=0.0), "v_target_min", "must be > 0"),
+        (dict(v_pursuer_max=True), "v_pursuer_max", "must be a real number"),
+    ],
+)
+def test_speeds_record_has_the_rules_of_the_loose_form(kwargs, argument, message):
+    speeds = dict(SPEEDS, **kwargs)
+    with pytest.raises(InvalidArgumentError, match=re.escape(message)) as err:
+        Speeds(**speeds)
+    assert err.value.argument == argument
+    with pytest.raises(InvalidArgumentError) as loose:
+        t_u(10.0, 1.0, 3, 1, 21, **speeds)
+    assert str(loose.value) == str(err.value)
+
+
+def test_check_speeds_names_the_speeds_as_the_caller_does():
+    names = {"v_target_min": "--vt-min", "v_target_mean": "--vt-mean"}
+    with pytest.raises(InvalidArgumentError) as err:
+        check_speeds(0.5, 0.4, 0.8, 1.0, names=names)
+    assert err.value.argument == "--vt-mean"
+    assert str(err.value) == "--vt-mean: must be >= --vt-min (0.5), got 0.4"
+    assert check_speeds(*SPEEDS.values()) == Speeds(**SPEEDS)
+
+
+def test_speeds_given_twice_or_missing_is_an_argument_error():
+    sp = Speeds(**SPEEDS)
+    with pytest.raises(InvalidArgumentError) as err:
+        t_u(10.0, 1.0, 3, 1, 21, sp, speeds=sp)
+    assert err.value.argument == "speeds"
+    with pytest.raises(InvalidArgumentError) as err:
+        t_ell(10.0, 1.0, 1, 0.3, speeds=sp)
+    assert err.value.argument == "speeds"
+    with pytest.raises(InvalidArgumentError) as err:
+        t_u(10.0, 1.0, 3, 1, 21, speeds=tuple(SPEEDS.values()))
+    assert err.value.argument == "speeds"
+    with pytest.raises(InvalidArgumentError) as err:
+        t_u(10.0, 1.0, 3, 1, 21, 0.3, 0.4, 0.8)
+    assert err.value.argument == "v_pursuer_max"
+
+
+@pytest.mark.parametrize(
+    "call, argument",
+    [
+        (lambda: n_min(10.0, 1.0, 1), "k"),
+        (lambda: n_min(-1.0, 1.0, 3), "side"),
+        (lambda: n_ell(100.0, 5.0, 3, 1, 6), "ell"),
+        (lambda: t_u(10.0, 1.0, 3, 0, 21, **SPEEDS), "n_targets"),
+        (lambda: bounds.worst_case_capture_time(1.0, 0.3, 0.4), "v_pursuer_max"),
+        (lambda: bounds.capture_time_anywhere(10.0, 0.3, 0.4), "v_pursuer_max"),
+        (lambda: boundary_configuration(10.0, 1.0, 21, layout="sides"), "n_sensors"),
+        (lambda: boundary_configuration(10.0, 1.0, layout="ring"), "layout"),
+    ],
+)
+def test_bad_arguments_are_invalid_argument_errors_naming_the_argument(call, argument):
+    with pytest.raises(InvalidArgumentError) as err:
+        call()
+    assert err.value.argument == argument

@@ -24,7 +24,23 @@ def test_coverage_prints_every_field(capsys, tmp_path):
         assert field in out
     data = json.loads(out_json.read_text())
     assert data["k"] == 2 and data["method"] == "sweep" and 0 < data["value"] < 1
+    assert list(data) == [
+        "scenario", "file", "value", "k", "model", "geometry", "boundary_step", "method",
+        "wall_time", "n_sensors", "side",
+    ]  # fmt: skip
     assert f"{data['value']:.12f}" in out
+
+
+def test_coverage_step_and_limit_override_the_scenario(capsys, tmp_path):
+    out_json = tmp_path / "cov.json"
+    assert main(["coverage", SC2, "--limit", "--model", "isotropic", "--json", str(out_json)]) == 0
+    out = capsys.readouterr().out
+    assert "limit db -> 0" in out and "isotropic" in out
+    data = json.loads(out_json.read_text())
+    assert data["boundary_step"] is None and data["model"] == "isotropic"
+    assert main(["coverage", SC2, "--step", "0.5", "--geometry", "chord"]) == 0
+    out = capsys.readouterr().out
+    assert "0.5 m (80 intercepts)" in out and "chord" in out
 
 
 def test_coverage_methods_agree(capsys):
@@ -90,6 +106,28 @@ def test_bounds_bad_speeds_clean_error(capsys):
     assert "--vp-max: must be > --vt-mean (0.4)" in err
 
 
+@pytest.mark.parametrize(
+    "changes, message",
+    [
+        (["--r", "-1"], "--r: must be > 0, got -1.0"),
+        (["--k", "1"], "--k: must be >= 2, got 1"),
+        (["--M", "0"], "--M: must be >= 1, got 0"),
+        (["--N", "0"], "--N: must be >= 1, got 0"),
+        (["--vt-min", "0.5"], "--vt-mean: must be >= --vt-min (0.5), got 0.4"),
+        (["--vp-mean", "1.8"], "--vp-mean: must be <= --vp-max (1.0), got 1.8"),
+    ],
+)
+def test_bounds_errors_name_the_flags(capsys, changes, message):
+    args = list(BOUNDS)
+    for flag, value in zip(changes[::2], changes[1::2], strict=True):
+        if flag in args:
+            args[args.index(flag) + 1] = value
+        else:
+            args += [flag, value]
+    assert main(["bounds", *args]) == 2
+    assert capsys.readouterr().err.strip() == f"mpsensor bounds: error: {message}"
+
+
 def test_help_lists_subcommands(capsys):
     with pytest.raises(SystemExit) as exc:
         main(["--help"])
@@ -112,6 +150,10 @@ def test_place_prints_table_writes_figure_and_json(capsys, tmp_path):
     data = json.loads(js.read_text())
     assert set(data["results"]) == {"ipopt", "lloyd"}
     assert data["results"]["ipopt"]["objective"] > data["results"]["lloyd"]["objective"]
+    lloyd = data["results"]["lloyd"]  # the PlacementResult record, serialised
+    assert lloyd["method"] == "lloyd" and lloyd["status"] == "optimal"
+    assert lloyd["surrogate_objective"] is None and lloyd["stats"]["solver"] == "lloyd"
+    assert len(lloyd["positions"]) == 5 and lloyd["max_violation"] == 0.0
 
 
 def test_place_bad_separation_is_a_clean_error(capsys):

@@ -26,14 +26,18 @@ from scipy import integrate
 import mpsensor.coverage as cov
 from mpsensor.bounds import boundary_configuration
 from mpsensor.coverage import (
+    CoverageSettings,
     boundary_intercepts,
     coverage_gain,
     coverage_profile,
+    coverage_report,
     track_coverage,
     track_coverage_montecarlo,
 )
+from mpsensor.errors import InvalidArgumentError
 
 L = 10.0
+ROOT = __import__("pathlib").Path(__file__).resolve().parents[1]
 
 
 def _corner_rule_points(side, n):
@@ -410,3 +414,125 @@ def test_coverage_cones_rejects_non_unit_normals():
     ib = boundary_intercepts(L, 2.5)
     with pytest.raises(ValueError, match=r"normals\[0\]: must be a unit vector"):
         cov.coverage_cones(ib.points, 2 * ib.normals, [[5.0, 5.0]], 1.0, side=L)
+
+
+# ---------------------------------------------------------------- settings as a record
+
+
+SCATTER = np.array([[1.0, 2.0], [4.5, 6.0], [8.0, 3.5], [6.0, 9.5], [3.0, 4.0]])
+SCATTER_RADII = np.array([1.5, 1.0, 2.0, 0.7, 1.2])
+
+
+@pytest.mark.parametrize("model", ["paper", "isotropic"])
+@pytest.mark.parametrize("geometry", ["ray", "chord"])
+def test_coverage_settings_record_equals_keyword_form(model, geometry):
+    rec = CoverageSettings(boundary_step=0.5, model=model, geometry=geometry)
+    kw = dict(boundary_step=0.5, model=model, geometry=geometry)
+    args = (SCATTER, SCATTER_RADII, L, 2)
+    assert abs(track_coverage(*args, coverage=rec) - track_coverage(*args, **kw)) <= 1e-15
+    prof_rec, prof_kw = coverage_profile(*args, coverage=rec), coverage_profile(*args, **kw)
+    np.testing.assert_allclose(prof_rec.fraction, prof_kw.fraction, rtol=0, atol=1e-15)
+    assert prof_rec.model == model and prof_rec.geometry == geometry
+    cands = np.array([[5.0, 5.0], [0.5, 9.0], [9.5, 0.5]])
+    np.testing.assert_allclose(
+        coverage_gain(*args, 1, cands, coverage=rec),
+        coverage_gain(*args, 1, cands, **kw),
+        rtol=0,
+        atol=1e-15,
+    )
+    a = track_coverage_montecarlo(*args, n_tracks=5000, rng=1, coverage=rec)
+    b = track_coverage_montecarlo(*args, n_tracks=5000, rng=1, **kw)
+    assert a == b
+
+
+def test_coverage_settings_without_a_step_is_side_over_100_not_the_limit():
+    args = (SCATTER, SCATTER_RADII, L, 2)
+    rec = CoverageSettings()  # boundary_step=None: resolved like a scenario's
+    assert rec.boundary_step is None
+    assert track_coverage(*args, coverage=rec) == track_coverage(*args, boundary_step=L / 100)
+    limit = track_coverage(*args, boundary_step=None)  # the keyword form keeps the limit
+    assert limit != track_coverage(*args, coverage=rec)
+    assert limit == pytest.approx(track_coverage(*args, coverage=rec), abs=5e-3)
+
+
+@pytest.mark.parametrize(
+    "kwargs, argument",
+    [
+        (dict(coverage=CoverageSettings(), boundary_step=0.5), "coverage"),
+        (dict(coverage=CoverageSettings(), model="paper"), "coverage"),
+        (dict(coverage=CoverageSettings(), geometry="ray"), "coverage"),
+        (dict(coverage={"boundary_step": 0.5}), "coverage"),
+        (dict(), "boundary_step"),
+        (dict(boundary_step=0.5, method="exact"), "method"),
+    ],
+)
+def test_coverage_settings_misuse_names_the_argument(kwargs, argument):
+    with pytest.raises(InvalidArgumentError) as err:
+        track_coverage(SCATTER, SCATTER_RADII, L, 2, **kwargs)
+    assert err.value.argument == argument
+
+
+def test_one_vocabulary_per_concept():
+    from mpsensor.scenario import settings
+
+    assert cov.MODELS is settings.MODELS and cov.GEOMETRIES is settings.GEOMETRIES
+    assert cov.CoverageModel is settings.CoverageModel
+    assert cov.METHODS == tuple(m.value for m in cov.CoverageMethod)
+    assert cov.METHODS == ("sweep", "cone_union", "inclusion_exclusion")
+    prof = coverage_profile(SCATTER, 1.0, L, 1, boundary_step=1.0, model="isotropic")
+    assert prof.model is cov.CoverageModel.ISOTROPIC
+
+
+def test_coverage_report_of_a_scenario():
+    from mpsensor.io import load_scenario, to_jsonable
+
+    sc = load_scenario(ROOT / "problems" / "scenario2.toml")
+    rep = coverage_report(sc, 2)
+    ref = track_coverage(sc.positions, sc.radii, sc.side, 2, coverage=sc.coverage)
+    assert rep.value == ref and rep.k == 2 and rep.boundary_step == sc.boundary_step
+    assert rep.n_intercepts == 4 * round(sc.side / sc.boundary_step)
+    assert rep.wall_time >= 0 and rep.n_sensors == sc.n_sensors and rep.side == sc.side
+    limit = coverage_report(sc, 2, boundary_step=None, model="isotropic", method="cone_union")
+    assert limit.boundary_step is None and limit.n_intercepts is None
+    assert limit.value == pytest.approx(
+        track_coverage(sc.positions, sc.radii, sc.side, 2, boundary_step=None, model="isotropic"),
+        abs=1e-12,
+    )
+    assert coverage_report(sc).k == sc.k
+    data = to_jsonable(limit)
+    assert data["model"] == "isotropic" and data["method"] == "cone_union"
+    assert data["boundary_step"] is None
+    with pytest.raises(InvalidArgumentError) as err:
+        coverage_report(sc, sc.n_sensors + 1)
+    assert err.value.argument == "k"
+
+
+@pytest.mark.parametrize(
+    "call, argument",
+    [
+        (lambda: track_coverage([[1, 2]], -1.0, L, 1, boundary_step=0.5), "radii[0]"),
+        (lambda: track_coverage([[1, 2]], 1.0, L, 1, boundary_step=0.3), "boundary_step"),
+        (lambda: track_coverage([[1, 2]], 1.0, L, 1, boundary_step=0.5, model="u"), "model"),
+        (lambda: coverage_gain([[1, 1]], 1.0, L, 1, 3, [[2, 2]], boundary_step=1.0), "sensor"),
+        (
+            lambda: coverage_gain([[1, 1]], 1.0, L, 1, 0, [[2, 2]], boundary_step=None),
+            "boundary_step",
+        ),
+        (lambda: coverage_profile([[1, 1]], 1.0, L, 1, boundary_step=None), "boundary_step"),
+        (lambda: track_coverage_montecarlo([[1, 1]], 1.0, L, 1, n_tracks=0), "n_tracks"),
+        (
+            lambda: track_coverage(
+                np.zeros((8, 2)), 1.0, L, 3, boundary_step=1.0, method="inclusion_exclusion"
+            ),
+            "method",
+        ),
+        (
+            lambda: cov.coverage_cones([[0.0, 5.0]], [[2.0, 0.0]], [[5.0, 5.0]], 1.0, side=L),
+            "normals[0]",
+        ),
+    ],
+)
+def test_bad_arguments_are_invalid_argument_errors_naming_the_argument(call, argument):
+    with pytest.raises(InvalidArgumentError) as err:
+        call()
+    assert err.value.argument == argument
