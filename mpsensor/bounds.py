@@ -37,6 +37,11 @@ Beyond the errata, the corrected :math:`T_u` and :math:`T_\ell` clamp the
 distance legs :math:`\sqrt2 L - 2r` and :math:`\sqrt2 L - r` at 0 (they
 would be negative for very large radii), and the corrected
 :math:`N_\ell` keeps (C.8)'s :math:`M` (needed for :math:`k = 2`).
+
+This module is longer than 600 lines because it is one theorem: each bound
+is one function with its corrected and printed forms and the derivation of
+its errata in the docstring; splitting it would part the errata from their
+formulas.
 """
 
 from __future__ import annotations

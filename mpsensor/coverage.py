@@ -559,15 +559,9 @@ def _evaluation(
     k = check_int("k", k, minimum=1)
     if coverage is not None:
         check_instance("coverage", coverage, CoverageSettings)
-        given = [
-            name
-            for name, value in (
-                ("boundary_step", boundary_step),
-                ("model", model),
-                ("geometry", geometry),
-            )
-            if value is not (MISSING if name == "boundary_step" else None)
-        ]
+        keywords = (("boundary_step", boundary_step, MISSING), ("model", model, None))
+        keywords += (("geometry", geometry, None),)
+        given = [name for name, value, unset in keywords if value is not unset]
         if given:
             fail(
                 "coverage",
