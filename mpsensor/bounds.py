@@ -409,7 +409,8 @@ def t_u(
     """Upper bound :math:`T_u` on the game-end time, eqs. (4.2)-(4.3), seconds.
 
     The sum of :func:`t_u_terms` (see there for the formulas, parameters,
-    errata and the two forms of the speeds).
+    errata and the two forms of the speeds).  Eleven parameters: the four
+    speeds stay loose for earlier callers beside the :class:`Speeds` record.
 
     Examples
     --------

@@ -632,7 +632,8 @@ def coverage_profile(
     """k-coverage of every intercept of the discretized perimeter.
 
     Parameters are those of :func:`track_coverage` (``boundary_step`` must be
-    a number here).
+    a number here); nine parameters, since the coverage keywords are kept
+    beside the ``coverage`` record.
 
     Returns
     -------

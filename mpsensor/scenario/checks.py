@@ -66,6 +66,7 @@ def convex_vertices(chk: Checker, path: str, verts: Vertices) -> Vertices | None
 
 
 def vertex_array(verts: Vertices) -> NDArray[np.float64]:
+    """Vertices as a new float array of shape ``(n, 2)``."""
     return np.array(verts, dtype=float).reshape(-1, 2)
 
 
