@@ -27,6 +27,7 @@ from mpsensor.errors import MISSING, InvalidArgumentError, Problem, ScenarioErro
 
 __all__ = [
     "Checker",
+    "as_float_array",
     "broadcast_rows",
     "check_choice",
     "check_id",
@@ -38,6 +39,7 @@ __all__ = [
     "check_positive",
     "check_radii",
     "check_real",
+    "check_rng",
     "check_rows",
     "check_times",
     "choice_values",
@@ -151,6 +153,35 @@ def check_instance(name: str, value: Any, cls: type | tuple[type, ...], what: st
     return value
 
 
+def as_float_array(
+    name: str, value: Any, *, shape: tuple[int, ...] | None = None, finite: bool = True
+) -> NDArray[np.float64]:
+    """``value`` as a float array (a new one), checked.
+
+    Parameters
+    ----------
+    name : str
+        The argument's name, for the message.
+    value : array_like
+    shape : tuple of int, optional
+        Required trailing shape (e.g. ``(2,)`` for points, ``(3,)`` for poses).
+    finite : bool
+        Reject NaN and infinities.
+    """
+    if isinstance(value, (str, bytes)) or isinstance(value, (bool, np.bool_)):
+        fail(name, "must be an array of numbers", value)
+    try:
+        a = np.array(value, dtype=float)
+    except (TypeError, ValueError, OverflowError):
+        fail(name, "must be an array of numbers", value)
+    if shape is not None and a.shape[a.ndim - len(shape) :] != shape:
+        want = ", ".join(["..."] + [str(n) for n in shape])
+        fail(name, f"must have shape ({want})", f"array of shape {a.shape}")
+    if finite and not np.all(np.isfinite(a)):
+        fail(name, "must be finite", value if a.size <= 8 else f"array of shape {a.shape}")
+    return a
+
+
 def check_points(name: str, value: Any, *, n: int | None = None) -> NDArray[np.float64]:
     """Return ``value`` as a finite float array of shape ``(n, 2)``.
 
@@ -236,6 +267,17 @@ def broadcast_rows(arrays: dict[str, NDArray[Any]]) -> tuple[int, dict[str, NDAr
             fail(name, f"must have 1 row or {n} rows like {first}", f"{len(a)} rows")
         out[name] = np.broadcast_to(a, (n, *a.shape[1:])) if len(a) == 1 else a
     return n, out
+
+
+def check_rng(name: str, value: Any) -> np.random.Generator:
+    """A :class:`numpy.random.Generator` from a Generator, a seed (int >= 0) or None."""
+    if value is None or isinstance(value, np.random.Generator):
+        return np.random.default_rng(value)
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Integral):
+        fail(name, "must be a numpy.random.Generator, an integer seed >= 0 or None", value)
+    if int(value) < 0:
+        fail(name, "must be >= 0 (a seed)", value)
+    return np.random.default_rng(int(value))
 
 
 def check_times(name: str, value: Any) -> NDArray[np.float64]:

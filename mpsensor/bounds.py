@@ -75,6 +75,24 @@ __all__ = [
 _SQRT2 = math.sqrt(2.0)
 
 
+#: Largest ratio side / radius the bounds accept (a finite, countable network).
+MAX_SIDE_OVER_RADIUS = 1e9
+#: Largest number of sensors :func:`boundary_configuration` lays out.
+MAX_LAYOUT_SENSORS = 1_000_000
+
+
+def _check_ratio(side: float, radius: float) -> None:
+    """side / radius must be finite and at most :data:`MAX_SIDE_OVER_RADIUS`."""
+    ratio = side / radius
+    if not ratio <= MAX_SIDE_OVER_RADIUS:
+        fail(
+            "radius",
+            f"must be >= side / {MAX_SIDE_OVER_RADIUS:g} (side = {side!r}; "
+            "side / radius would count more sensors than any network)",
+            radius,
+        )
+
+
 def _floor(x: float) -> int:
     """floor(x), treating x within 1e-9 (relative) of an integer as that
     integer, so that e.g. 2 * 0.7 / 0.1 counts as 14."""
@@ -247,6 +265,7 @@ def n_min(side: float, radius: float, k: int) -> int:
     """
     side = check_positive("side", side)
     radius = check_positive("radius", radius)
+    _check_ratio(side, radius)
     k = check_int("k", k, minimum=2)
     return max(_floor(2.0 * side / radius) + 1, k - 2)
 
@@ -279,7 +298,8 @@ def capture_time_anywhere(side: float, v_pursuer_max: float, v_target: float) ->
     vt = check_positive("v_target", v_target)
     if vp <= vt:
         fail("v_pursuer_max", f"must be > v_target ({vt!r})", vp)
-    return side * (vt + math.sqrt(2.0 * vp**2 - vt**2)) / (vp**2 - vt**2)
+    x = vt / vp  # in (0, 1): the same formula without squaring large speeds
+    return side * (x + math.sqrt(2.0 - x * x)) / (vp * (1.0 - x) * (1.0 + x))
 
 
 class TimeBound(NamedTuple):
@@ -372,6 +392,7 @@ def t_u_terms(
     """
     side = check_positive("side", side)
     radius = check_positive("radius", radius)
+    _check_ratio(side, radius)
     k = check_int("k", k, minimum=2)
     m = check_int("n_targets", n_targets, minimum=1)
     n = check_int("n_sensors", n_sensors, minimum=1)
@@ -441,6 +462,7 @@ def ell_max(side: float, radius: float) -> int:
     packing (C.2); 0 when no ring beyond the boundary fits (:math:`r > L/4`)."""
     side = check_positive("side", side)
     radius = check_positive("radius", radius)
+    _check_ratio(side, radius)
     return _floor(side / (4.0 * radius))
 
 
@@ -448,8 +470,8 @@ def _check_ell(side: float, radius: float, ell: int) -> int:
     ell = check_int("ell", ell, minimum=1)
     top = ell_max(side, radius)
     if ell > top:
-        rule = f"must be in 1..floor(L / (4 r)) = {top} (sec. 4)"
-        fail("ell", rule + (" (none: r > L/4)" if top == 0 else ""), ell)
+        rule = f"must be in 1..floor(side / (4 radius)) = {top} (sec. 4)"
+        fail("ell", rule + (" (none: radius > side / 4)" if top == 0 else ""), ell)
     return ell
 
 
@@ -489,6 +511,7 @@ def n_ell(
     """
     side = check_positive("side", side)
     radius = check_positive("radius", radius)
+    _check_ratio(side, radius)
     k = check_int("k", k, minimum=2)
     m = check_int("n_targets", n_targets, minimum=1)
     ell = _check_ell(side, radius, ell)
@@ -548,6 +571,7 @@ def t_ell(
     """
     side = check_positive("side", side)
     radius = check_positive("radius", radius)
+    _check_ratio(side, radius)
     ell = _check_ell(side, radius, ell)
     if k is not None:
         k = check_int("k", k, minimum=2)
@@ -583,6 +607,7 @@ def total_coverage_count(side: float, radius: float) -> int:
     """
     side = check_positive("side", side)
     radius = check_positive("radius", radius)
+    _check_ratio(side, radius)
     return 4 * _ceil(side / (2.0 * radius))
 
 
@@ -627,10 +652,13 @@ def boundary_configuration(
     """
     side = check_positive("side", side)
     radius = check_positive("radius", radius)
+    _check_ratio(side, radius)
     check_choice("layout", layout, ("paper", "sides"))
     if layout == "paper":
         n = _floor(2.0 * side / radius) if n_sensors is None else n_sensors
-        n = check_int("n_sensors", n, minimum=1)
+        if n_sensors is None and n < 1:
+            fail("radius", f"must be <= 2 side ({2 * side!r}) for a boundary layout", radius)
+        n = check_int("n_sensors", n, minimum=1, maximum=MAX_LAYOUT_SENSORS)
         spacing = 4.0 * side / n
         return _perimeter_point(side, spacing * (np.arange(n) + 0.5))
     per_side = _ceil(side / (2.0 * radius))

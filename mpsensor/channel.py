@@ -39,12 +39,20 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import networkx as nx
 import numpy as np
 import shapely
 
-from mpsensor._validation import check_instance, check_int, check_points, check_positive, fail
+from mpsensor._validation import (
+    as_float_array,
+    check_instance,
+    check_int,
+    check_points,
+    check_positive,
+    fail,
+)
 from mpsensor.coverage import coverage_gain, track_coverage
 from mpsensor.decomposition import CellDecomposition
 from mpsensor.intercept import intercept
@@ -208,6 +216,7 @@ def cell_rewards(
         :math:`P_S^k(\\mathcal X_\\kappa) - P_S^k(\\mathcal X)`, the sensor
         moved to the cell's centroid (3.11), one vectorized call.
     """
+    check_instance("dec", dec, CellDecomposition)
     step, model, geometry = _coverage_settings(side, coverage, boundary_step, model, geometry)
     reward = p_reward or uniform_track_reward()
     n = dec.graph.number_of_nodes()
@@ -292,6 +301,7 @@ def plan_detection(
     sensor = check_int("sensor", sensor, minimum=0)
     if sensor >= len(positions):
         fail("sensor", f"must be < the number of sensors ({len(positions)})", sensor)
+    check_instance("dec", dec, CellDecomposition)
     step, model, geometry = _coverage_settings(side, coverage, boundary_step, model, geometry)
     w_d = check_positive("w_distance", w_distance, allow_zero=True)
     w_r = side if w_reward is None else check_positive("w_reward", w_reward, allow_zero=True)
@@ -361,6 +371,14 @@ def plan_detection(
     )
 
 
+def _point(name: str, value: Any) -> np.ndarray:
+    """A finite point of shape (2,)."""
+    p = as_float_array(name, value)
+    if p.shape != (2,):
+        fail(name, "must be a point of shape (2,)", f"array of shape {p.shape}")
+    return p
+
+
 def plan_pursuit_path(
     dec: CellDecomposition,
     start: np.ndarray,
@@ -378,13 +396,10 @@ def plan_pursuit_path(
         ``NO_SOLUTION`` when a point is outside :math:`\\mathcal C_{free}` or
         the two cells are not connected.
     """
-    start = np.asarray(start, dtype=float)
-    goal = np.asarray(goal, dtype=float)
-    for name, v in (("start", start), ("goal", goal)):
-        if v.shape != (2,):
-            fail(name, "must be a point of shape (2,)", f"array of shape {v.shape}")
-    pts = check_points("start/goal", np.vstack([start, goal]))
-    start, goal = pts[0], pts[1]
+    check_instance("dec", dec, CellDecomposition)
+    start = _point("start", start)
+    goal = _point("goal", goal)
+    pts = np.vstack([start, goal])
     c0, cf = (int(c) for c in dec.locate(pts))
     if c0 < 0:
         return _no_solution(f"start {start.tolist()} is outside C_free", start)
@@ -581,9 +596,10 @@ def plan_interception(
     >>> str(plan.status), len(plan.waypoints) > 2, plan.iterations > 0
     ('optimal', True, True)
     """
-    pose = np.asarray(pursuer_pose, dtype=float)
-    tau0 = np.asarray(target_position, dtype=float)
-    vel = np.asarray(target_velocity, dtype=float)
+    check_instance("dec", dec, CellDecomposition)
+    pose = as_float_array("pursuer_pose", pursuer_pose)
+    tau0 = as_float_array("target_position", target_position)
+    vel = as_float_array("target_velocity", target_velocity)
     for name, v, shape in (
         ("pursuer_pose", pose, (3,)),
         ("target_position", tau0, (2,)),
@@ -595,16 +611,9 @@ def plan_interception(
         check_instance("workspace", workspace, Workspace, "Workspace or None")
     sol = intercept(pose, v_max, omega_max, tau0, vel, workspace=workspace)
     start = pose[:2]
-    if sol.status is Status.NO_SOLUTION:
-        return _plan(
-            math.inf,
-            tau0,
-            start[None],
-            [],
-            0,
-            Status.NO_SOLUTION,
-            f"no interception: {sol.message}",
-        )
+    if not sol.status.ok or not np.all(np.isfinite(sol.point)):
+        status = Status.SOLVER_ERROR if sol.status.ok else sol.status  # ok but not finite
+        return _plan(math.inf, tau0, start[None], [], 0, status, f"no interception: {sol.message}")
     t = float(sol.time)
     delta = np.asarray(sol.point, dtype=float)
     path = plan_pursuit_path(dec, start, delta)

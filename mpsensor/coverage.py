@@ -87,6 +87,7 @@ from mpsensor._validation import (
     check_points,
     check_positive,
     check_radii,
+    check_rng,
     fail,
 )
 from mpsensor.errors import MISSING
@@ -188,8 +189,20 @@ class BoundaryIntercepts:
     weight: float
 
 
+#: Largest number of boundary steps per side (memory: 4 intercepts a step).
+MAX_STEPS_PER_SIDE = 2_500_000
+
+
 def _steps_per_side(side: float, boundary_step: float) -> int:
-    n = round(side / boundary_step)
+    ratio = side / boundary_step
+    if not ratio <= MAX_STEPS_PER_SIDE:
+        fail(
+            "boundary_step",
+            f"must be >= side / {MAX_STEPS_PER_SIDE:,} (side = {side!r}: at most "
+            f"{MAX_STEPS_PER_SIDE:,} steps per side)",
+            boundary_step,
+        )
+    n = round(ratio)
     if n < 1 or abs(side / boundary_step - n) > 1e-9 * max(1.0, side / boundary_step):
         fail(
             "boundary_step",
@@ -1068,7 +1081,7 @@ def track_coverage_montecarlo(
     positions, radii, side, k = ev.positions, ev.radii, ev.side, ev.k
     n_tracks = check_int("n_tracks", n_tracks, minimum=1)
     chunk = check_int("chunk", chunk, minimum=1)
-    rng = np.random.default_rng(rng)
+    rng = check_rng("rng", rng)
     if ev.boundary_step is not None:
         ib = boundary_intercepts(side, ev.boundary_step)
     hits_k = 0

@@ -359,12 +359,19 @@ def load_scenario(path: str | os.PathLike[str]) -> Scenario:
         If the file cannot be read or parsed (one problem with an empty path
         naming the file), or lists every problem of its content.
     """
-    p = Path(path)
+    p = _path("path", path)
     try:
         data = read_toml(p, what="scenario file")
     except InvalidArgumentError as exc:
         raise ScenarioError(Problem("", MISSING, exc.problems[0].rule)) from None
     return parse_scenario(data, source=str(p))
+
+
+def _path(name: str, value: Any) -> Path:
+    """A file path argument: a str or path-like (not bytes, not a number)."""
+    if not isinstance(value, (str, os.PathLike)) or isinstance(value, bytes):
+        raise InvalidArgumentError(Problem(name, value, "must be a file path (str or path-like)"))
+    return Path(value)
 
 
 def read_toml(path: str | os.PathLike[str], *, what: str = "TOML file") -> dict[str, Any]:
@@ -395,7 +402,7 @@ def read_toml(path: str | os.PathLike[str], *, what: str = "TOML file") -> dict[
     ...
     mpsensor.errors.InvalidArgumentError: path: cannot read TOML file 'nope.toml': no such file
     """
-    p = Path(path)
+    p = _path("path", path)
     try:
         with p.open("rb") as f:
             return tomllib.load(f)

@@ -196,7 +196,7 @@ def test_ell_range_is_enforced():
     assert ell_max(100.0, 5.0) == 5
     with pytest.raises(ValueError, match="ell: must be in 1..floor"):
         n_ell(100.0, 5.0, 3, 1, 6)
-    with pytest.raises(ValueError, match="none: r > L/4"):
+    with pytest.raises(ValueError, match="none: radius > side / 4"):
         t_ell(10.0, 3.0, 1, **SPEEDS)
 
 

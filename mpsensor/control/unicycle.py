@@ -33,7 +33,14 @@ import numpy as np
 import shapely
 from numpy.typing import ArrayLike, NDArray
 
-from mpsensor._validation import check_instance, check_points, check_positive, check_real, fail
+from mpsensor._validation import (
+    as_float_array,
+    check_instance,
+    check_points,
+    check_positive,
+    check_real,
+    fail,
+)
 from mpsensor.scenario import Platform, Workspace
 
 __all__ = [
@@ -79,13 +86,9 @@ def unicycle_step(state: ArrayLike, control: ArrayLike, dt: ArrayLike) -> NDArra
     ndarray, shape (..., 3)
         The state after ``dt``; the heading is not wrapped.
     """
-    s = np.asarray(state, dtype=float)
-    u = np.asarray(control, dtype=float)
-    if s.shape[-1:] != (3,):
-        fail("state", "must have shape (..., 3)", f"array of shape {s.shape}")
-    if u.shape[-1:] != (2,):
-        fail("control", "must have shape (..., 2)", f"array of shape {u.shape}")
-    dt = np.asarray(dt, dtype=float)
+    s = as_float_array("state", state, shape=(3,))
+    u = as_float_array("control", control, shape=(2,))
+    dt = as_float_array("dt", dt)
     v, omega = u[..., 0], u[..., 1]
     theta = s[..., 2]
     half = 0.5 * omega * dt

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from mpsensor._validation import (
+    as_float_array,
     check_choice,
     check_instance,
     check_int,
@@ -89,7 +90,7 @@ class PlacementProblem:
 
     def __post_init__(self) -> None:
         check_instance("workspace", self.workspace, Workspace, "mpsensor.scenario.Workspace")
-        radii = np.atleast_1d(np.asarray(self.radii, dtype=float))
+        radii = np.atleast_1d(as_float_array("radii", self.radii, finite=False))
         if radii.ndim != 1 or len(radii) < 1:
             fail("radii", "must be a non-empty 1-d array", self.radii)
         radii = check_radii("radii", radii, len(radii))

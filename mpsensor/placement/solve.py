@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from mpsensor._validation import check_choice, check_instance, check_int, fail
+from mpsensor._validation import check_choice, check_instance, check_int, check_rng, fail
 from mpsensor.errors import ScenarioError
 from mpsensor.placement.baselines import BASELINES
 from mpsensor.placement.nlp import NLP_METHODS, SMOOTHING_SCHEDULE, solve_nlp
@@ -105,7 +105,7 @@ def solve_placement(
     check_instance("problem", problem, PlacementProblem)
     method = check_choice("method", method, PlacementMethod)
     n_starts = check_int("n_starts", n_starts, minimum=1)
-    rng = np.random.default_rng(rng)
+    rng = check_rng("rng", rng)
     options = dict(options or {})
     n = problem.n_sensors
     if initial is not None:

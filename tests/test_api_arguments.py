@@ -1,0 +1,209 @@
+"""API meta-test of argument errors (python-control's ``kwargs_test`` spirit).
+
+Every main verb and record of the public API is called once with valid
+arguments, then once per (argument, hostile value) with that one argument
+replaced.  Each call must either succeed (the value is acceptable, e.g.
+``None`` meaning "default") or raise :class:`~mpsensor.errors.InvalidArgumentError`
+whose first problem names that argument (``"radius: must be > 0, got -1"``);
+any other exception is a bug.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from mpsensor import bounds, control, coverage, decomposition, tracks
+from mpsensor.channel import plan_detection, plan_interception, plan_pursuit_path
+from mpsensor.errors import InvalidArgumentError
+from mpsensor.intercept import intercept, intercept_holonomic, turn_straight_path
+from mpsensor.io import load_scenario
+from mpsensor.placement import PlacementProblem, solve_placement
+from mpsensor.scenario import (
+    CoverageSettings,
+    GameConfig,
+    Obstacle,
+    Platform,
+    Scenario,
+    Sensor,
+    Target,
+    Workspace,
+)
+from mpsensor.sim import simulate
+
+ROOT = Path(__file__).resolve().parents[1]
+
+#: Values no argument of the API accepts everywhere.
+HOSTILE = (
+    object(),
+    math.nan,
+    math.inf,
+    -1,
+    0,
+    "nope",
+    [[1.0, 2.0, 3.0]],
+    1e300,
+    True,
+)
+
+_WS = Workspace(10.0, (Obstacle([[6, 6], [8, 6], [7, 8]]),))
+_DEC = decomposition.decompose(_WS, None, 1.0)
+_PROBLEM = PlacementProblem(_WS, (1.5, 1.5, 1.5), 2, boundary_step=0.5)
+_SMALL = Scenario(
+    _WS,
+    (
+        Sensor((2.0, 2.0), 1.5, v_max=1.0, omega_max=2.0),
+        Sensor((2.0, 8.0), 1.5, v_max=1.0, omega_max=2.0),
+        Sensor((5.0, 5.0), 1.5, v_max=1.0, omega_max=2.0),
+    ),
+    (Target((0.0, 5.0), 0.1, 0.3),),
+    k=3,
+)
+_POS = np.array([[2.0, 2.0], [5.0, 5.0], [8.0, 3.0]])
+
+#: name -> (callable, valid keyword arguments)
+CALLS = {
+    "track_coverage": (
+        coverage.track_coverage,
+        dict(positions=_POS, radii=1.5, side=10.0, k=2, boundary_step=0.5),
+    ),
+    "coverage_gain": (
+        coverage.coverage_gain,
+        dict(
+            positions=_POS, radii=1.5, side=10.0, k=2, sensor=0, candidates=[[3.0, 3.0]],
+            boundary_step=0.5,
+        ),
+    ),
+    "track_coverage_montecarlo": (
+        coverage.track_coverage_montecarlo,
+        dict(positions=_POS, radii=1.5, side=10.0, k=2, n_tracks=200, rng=0),
+    ),
+    "n_min": (bounds.n_min, dict(side=10.0, radius=1.0, k=3)),
+    "n_ell": (bounds.n_ell, dict(side=10.0, radius=1.0, k=3, n_targets=2, ell=1)),
+    "t_u": (
+        bounds.t_u,
+        dict(
+            side=10.0, radius=1.0, k=3, n_targets=2, n_sensors=21, v_target_min=0.3,
+            v_target_mean=0.4, v_pursuer_mean=0.8, v_pursuer_max=1.0,
+        ),
+    ),
+    "t_ell": (
+        bounds.t_ell,
+        dict(
+            side=10.0, radius=1.0, ell=1, v_target_min=0.3, v_target_mean=0.4,
+            v_pursuer_mean=0.8, v_pursuer_max=1.0,
+        ),
+    ),
+    "boundary_configuration": (bounds.boundary_configuration, dict(side=10.0, radius=1.0)),
+    "fit_track": (
+        tracks.fit_track,
+        dict(times=[0.0, 1.0, 2.0], positions=[[0.0, 0.0], [1.0, 1.0], [2.0, 2.0]]),
+    ),
+    "distinct_times": (tracks.distinct_times, dict(times=[0.0, 1.0])),
+    "track_state": (tracks.track_state, dict(n_detections_at_distinct_times=2, k=3)),
+    "intercept": (
+        intercept,
+        dict(
+            pursuer_pose=[0.0, 0.0, 0.0], v_max=1.0, omega_max=2.0, target_position=[3.0, 0.0],
+            target_velocity=[0.0, 0.5],
+        ),
+    ),
+    "intercept_holonomic": (
+        intercept_holonomic,
+        dict(
+            pursuer_position=[0.0, 0.0], v_max=1.0, target_position=[3.0, 0.0],
+            target_velocity=[0.0, 0.5],
+        ),
+    ),
+    "turn_straight_path": (
+        turn_straight_path,
+        dict(pursuer_pose=[0.0, 0.0, 0.0], turn_radius=0.5, point=[3.0, 1.0]),
+    ),
+    "decompose": (decomposition.decompose, dict(workspace=_WS, platform=None, radius=1.0)),
+    "plan_detection": (
+        plan_detection,
+        dict(dec=_DEC, positions=_POS, radii=1.5, side=10.0, k=2, sensor=0, boundary_step=0.5),
+    ),
+    "plan_pursuit_path": (
+        plan_pursuit_path,
+        dict(dec=_DEC, start=[1.0, 1.0], goal=[9.0, 1.0]),
+    ),
+    "plan_interception": (
+        plan_interception,
+        dict(
+            dec=_DEC, pursuer_pose=[1.0, 1.0, 0.0], v_max=1.0, omega_max=2.0,
+            target_position=[4.0, 1.0], target_velocity=[0.0, 0.3],
+        ),
+    ),
+    "solve_placement": (solve_placement, dict(problem=_PROBLEM, method="greedy")),
+    "PlacementProblem": (
+        PlacementProblem,
+        dict(workspace=_WS, radii=(1.5, 1.5), k=2, boundary_step=0.5),
+    ),
+    "trajectory_from_waypoints": (
+        control.trajectory_from_waypoints,
+        dict(waypoints=[[0.0, 0.0], [1.0, 0.0]], v_max=1.0, omega_max=2.0, dt=0.1),
+    ),
+    "unicycle_step": (control.unicycle_step, dict(state=[0.0, 0.0, 0.0], control=[1.0, 0.0], dt=0.1)),
+    "simulate": (simulate, dict(scenario=_SMALL, config=GameConfig(dt=0.25, t_max=2.0))),
+    "GameConfig": (GameConfig, dict(dt=0.1, t_max=5.0, p_detect=0.9, seed=1)),
+    "CoverageSettings": (CoverageSettings, dict(boundary_step=0.5, model="paper")),
+    "Workspace": (Workspace, dict(side=10.0)),
+    "Obstacle": (Obstacle, dict(vertices=[[1.0, 1.0], [2.0, 1.0], [1.0, 2.0]])),
+    "Platform": (Platform, dict(vertices=[[-0.1, -0.1], [0.1, -0.1], [0.1, 0.1], [-0.1, 0.1]])),
+    "Sensor": (Sensor, dict(position=(1.0, 1.0), radius=1.0, v_max=1.0, omega_max=2.0)),
+    "Target": (Target, dict(entry_point=(0.0, 5.0), heading=0.0, speed=0.5)),
+    "Scenario": (
+        Scenario,
+        dict(workspace=Workspace(10.0), sensors=(Sensor((1.0, 1.0), 1.0),), k=1),
+    ),
+    "load_scenario": (load_scenario, dict(path=ROOT / "problems" / "scenario2.toml")),
+}
+
+
+#: (call, argument) whose hostile value is a valid value that makes another
+#: argument wrong, and the error rightly names that one.
+RELATED = {
+    ("PlacementProblem", "radii"): "a scalar radius is one sensor: then k > N",
+}
+
+
+def _names(err: InvalidArgumentError) -> set[str]:
+    """The root names of the arguments an error's problems name."""
+    out = set()
+    for p in err.problems:
+        out.add(p.path.split(".")[0].split("[")[0])
+    return out
+
+
+CASES = [
+    (name, param, i)
+    for name, (_, kwargs) in CALLS.items()
+    for param in kwargs
+    for i in range(len(HOSTILE))
+]
+
+
+@pytest.mark.parametrize("name", sorted(CALLS))
+def test_valid_call(name):
+    fn, kwargs = CALLS[name]
+    fn(**kwargs)
+
+
+@pytest.mark.parametrize("name, param, i", CASES)
+def test_hostile_argument(name, param, i):
+    fn, kwargs = CALLS[name]
+    bad = HOSTILE[i]
+    try:
+        fn(**{**kwargs, param: bad})
+    except InvalidArgumentError as err:
+        named = _names(err)
+        # the error names the argument, or states a rule relating it to the
+        # argument it names ("v_target_mean: must be >= v_target_min ...")
+        ok = param in named or param in str(err) or (name, param) in RELATED
+        ok = ok or (param == "path" and "" in named)  # the file itself (not found, bad TOML)
+        assert ok, f"{name}({param}={bad!r}) raised an error naming {sorted(named)}: {err}"
+    # any other exception propagates and fails the test: a raw traceback
