@@ -62,6 +62,8 @@ __all__ = [
     "boundary_configuration",
     "capture_time_anywhere",
     "check_speeds",
+    "concentric_configuration",
+    "detection_time_bound",
     "ell_max",
     "n_ell",
     "n_min",
@@ -238,12 +240,37 @@ def _speeds(
     return Speeds(*loose)
 
 
-def n_min(side: float, radius: float, k: int) -> int:
-    r"""Minimum number of sensors that guarantees termination, eq. (4.1).
+def _is_integer(x: float) -> bool:
+    """Whether x is an integer within the tolerance of :func:`_floor`."""
+    return abs(x - round(x)) <= 1e-9 * max(1.0, abs(x))
 
-    :math:`N_{\min} = \max\{\lfloor 2L/r\rfloor + 1,\ k - 2\}` (erratum B1:
-    (C.1) as printed drops the absolute value of (4.1); (4.1) itself is
-    right, so there is no ``as_printed`` variant).
+
+def n_min(side: float, radius: float, k: int, integer_exception: bool = False) -> int:
+    r"""Minimum number of sensors that guarantees termination, eq. (4.1) / (C.1).
+
+    .. math::
+        N_{\min} = \max\{\lfloor 2L/r\rfloor + 1,\ k - 2,\ 1\}
+
+    which (4.1) writes as :math:`\tfrac12[\lfloor 2L/r\rfloor + k - 1 +
+    |\lfloor 2L/r\rfloor - k + 3|]` (erratum B1: the second form of (C.1)
+    drops that absolute value; (4.1) itself is right, so there is no
+    ``as_printed`` variant).
+
+    App. C's proof of the converse ("if :math:`N < N_{\min}` the game cannot
+    be guaranteed to terminate") adds: "with the notable exception that if
+    :math:`2L/r` is an integer, then :math:`N_{\min}` should be decreased by
+    one" -- :math:`N \ge 2L/r` sensors can then cover the whole perimeter (a
+    tangent chain, Fig. B.1), so the interval :math:`\mathcal I_m` of
+    uncovered intercepts the proof needs need not exist.  The exception
+    belongs to the first case of the proof (the :math:`\lfloor 2L/r\rfloor
+    + 1` branch); with ``integer_exception=True``:
+
+    .. math::
+        N_{\min} = \max\{\lfloor 2L/r\rfloor + 1 - [2L/r \in \mathbb Z],\
+        k - 2,\ 1\}.
+
+    ``2L/r`` counts as an integer within a relative ``1e-9`` (so that e.g.
+    ``2 * 0.7 / 0.1`` is 14).
 
     Parameters
     ----------
@@ -253,6 +280,8 @@ def n_min(side: float, radius: float, k: int) -> int:
         :math:`r`, metres.
     k : int
         Required detections, ``k >= 2``.
+    integer_exception : bool
+        Apply App. C's exception (default False: eq. 4.1 as stated).
 
     Returns
     -------
@@ -262,12 +291,24 @@ def n_min(side: float, radius: float, k: int) -> int:
     --------
     >>> n_min(10.0, 1.0, 3)   # floor(2 L / r) + 1
     21
+    >>> n_min(10.0, 1.0, 3, integer_exception=True)   # 2 L / r = 20 is an integer
+    20
+    >>> n_min(10.0, 3.0, 3, integer_exception=True)   # 2 L / r = 6.67: no exception
+    7
+    >>> n_min(10.0, 5.0, 8, integer_exception=True)   # the k - 2 branch: unchanged
+    6
     """
     side = check_positive("side", side)
     radius = check_positive("radius", radius)
     _check_ratio(side, radius)
     k = check_int("k", k, minimum=2)
-    return max(_floor(2.0 * side / radius) + 1, k - 2)
+    if not isinstance(integer_exception, (bool, np.bool_)):
+        fail("integer_exception", "must be a bool", integer_exception)
+    ratio = 2.0 * side / radius
+    first = _floor(ratio) + 1
+    if integer_exception and _is_integer(ratio):
+        first -= 1
+    return max(first, k - 2, 1)
 
 
 def worst_case_capture_time(radius: float, v_pursuer_max: float, v_target: float) -> float:
@@ -578,17 +619,65 @@ def t_ell(
     vt_min, vt, vp, vp_max = _speeds(
         v_target_min, v_target_mean, v_pursuer_mean, v_pursuer_max, speeds
     ).astuple()
+    detect = _detection_leg(side, radius, ell, as_printed) / vt_min
     if as_printed:
-        detect = (
+        observe = (_SQRT2 * side - radius) / vp
+    else:
+        observe = 0.0 if k == 2 else max(_SQRT2 * side - radius, 0.0) / vp
+    return detect + observe + radius / (vp_max - vt)
+
+
+def _detection_leg(side: float, radius: float, ell: int, as_printed: bool) -> float:
+    """The distance of (C.3) (the third line as printed, the max corrected)."""
+    if as_printed:
+        return (
             _SQRT2 / 2 * side
             - 2 * _SQRT2 * radius * (ell - 1)
             + abs(2 * radius * (1 + _SQRT2 * (ell - 1)) - _SQRT2 / 2 * side)
-        ) / vt_min
-        observe = (_SQRT2 * side - radius) / vp
-    else:
-        detect = max(2 * radius, _SQRT2 * side - 2 * radius * (2 * _SQRT2 * (ell - 1) + 1)) / vt_min
-        observe = 0.0 if k == 2 else max(_SQRT2 * side - radius, 0.0) / vp
-    return detect + observe + radius / (vp_max - vt)
+        )
+    return max(2 * radius, _SQRT2 * side - 2 * radius * (2 * _SQRT2 * (ell - 1) + 1))
+
+
+def detection_time_bound(
+    side: float, radius: float, ell: int, v_target_min: float, *, as_printed: bool = False
+) -> float:
+    r""":math:`\Delta T_d(N)` of (C.3): two detections per target with :math:`N \ge N_\ell`.
+
+    .. math::
+        \Delta T_d(N) = \frac{\max\{2r,\ \sqrt2 L - 2r[2\sqrt2(\ell-1)+1]\}}
+        {V_{\tau,\min}}
+
+    (erratum B5: the second line of (C.3) is a min; ``as_printed`` evaluates
+    the third line, which is the max).  The first term of :func:`t_ell`;
+    with :math:`N_{\min}` sensors the detection term of :func:`t_u_terms`
+    is :math:`(\sqrt2 L - 2r)/V_{\tau,\min}` instead (App. C).
+
+    Parameters
+    ----------
+    side, radius : float
+        Metres.
+    ell : int
+        ``1 <= ell <= ell_max(side, radius)``.
+    v_target_min : float
+        m/s, > 0.
+    as_printed : bool
+
+    Returns
+    -------
+    float
+        Seconds.
+
+    Examples
+    --------
+    >>> round(detection_time_bound(10.0, 1.25, 2, 0.1), 6)   # (sqrt2 L - 2r (2 sqrt2 + 1)) / V
+    45.710678
+    """
+    side = check_positive("side", side)
+    radius = check_positive("radius", radius)
+    _check_ratio(side, radius)
+    ell = _check_ell(side, radius, ell)
+    vt_min = check_positive("v_target_min", v_target_min)
+    return _detection_leg(side, radius, ell, as_printed) / vt_min
 
 
 def total_coverage_count(side: float, radius: float) -> int:
@@ -608,7 +697,7 @@ def total_coverage_count(side: float, radius: float) -> int:
     side = check_positive("side", side)
     radius = check_positive("radius", radius)
     _check_ratio(side, radius)
-    return 4 * _ceil(side / (2.0 * radius))
+    return 4 * max(1, _ceil(side / (2.0 * radius)))
 
 
 def _perimeter_point(side: float, s: np.ndarray) -> np.ndarray:
@@ -661,7 +750,7 @@ def boundary_configuration(
         n = check_int("n_sensors", n, minimum=1, maximum=MAX_LAYOUT_SENSORS)
         spacing = 4.0 * side / n
         return _perimeter_point(side, spacing * (np.arange(n) + 0.5))
-    per_side = _ceil(side / (2.0 * radius))
+    per_side = max(1, _ceil(side / (2.0 * radius)))
     if n_sensors is not None and n_sensors != 4 * per_side:
         rule = f"layout 'sides' has total_coverage_count = {4 * per_side} sensors"
         fail("n_sensors", rule, n_sensors)
@@ -680,3 +769,71 @@ def boundary_configuration(
             np.column_stack([zeros, side - along]),  # left
         ]
     )
+
+
+def _square_ring(side: float, inset: float, n: int) -> np.ndarray:
+    """``n`` points equally spaced by arc length along the perimeter of the
+    square ``[inset, side - inset]^2``, the first at half a spacing from its
+    lower-left corner (the rule of ``boundary_configuration(layout="paper")``)."""
+    inner = side - 2.0 * inset
+    if inner <= 0.0:
+        return np.full((n, 2), side / 2.0)
+    spacing = 4.0 * inner / n
+    return _perimeter_point(inner, spacing * (np.arange(n) + 0.5)) + inset
+
+
+def concentric_configuration(side: float, radius: float, n_sensors: int) -> np.ndarray:
+    r"""The concentric packing of App. C, eq. (C.2) and Fig. B.1.
+
+    Ring 1 is the provable boundary ring of :func:`total_coverage_count`
+    (``boundary_configuration(layout="sides")``, :math:`P_S^2 = 1`; erratum
+    B2).  Ring :math:`\ell \ge 2` lies on the square inset by
+    :math:`2r(\ell - 1)` and holds (C.2)'s
+    :math:`\lfloor 2L/r\rfloor - 8(\ell - 1)` sensors (each ring has 8
+    fewer, the triangular-number term :math:`8T_{\ell-1}` summed), equally
+    spaced along it (a tangent chain when :math:`L/2r` is an integer); rings
+    are filled in order and the sensors left after the last full ring are
+    spread the same way on the next one.  Where no ring fits (the inset
+    square vanishes) the rest sit at the centre.  With :math:`N = N_\ell`
+    sensors (eq. 4.4) and :math:`L/2r` an integer the layout is exactly the
+    packing of :math:`\ell` rings of (C.2); otherwise ring 1 holds
+    ``total_coverage_count`` rather than :math:`\lfloor 2L/r\rfloor`.
+
+    Parameters
+    ----------
+    side, radius : float
+        Metres.
+    n_sensors : int
+        ``>= total_coverage_count(side, radius)``.
+
+    Returns
+    -------
+    ndarray, shape (n_sensors, 2)
+        Ring 1 first, then ring 2, ..., metres.
+
+    Examples
+    --------
+    >>> p = concentric_configuration(10.0, 1.25, 24)   # N_2 = 2 * 16 - 8
+    >>> p.shape, sorted({float(min(x, y, 10 - x, 10 - y)) for x, y in p})
+    ((24, 2), [0.0, 2.5])
+    """
+    side = check_positive("side", side)
+    radius = check_positive("radius", radius)
+    _check_ratio(side, radius)
+    tcc = total_coverage_count(side, radius)
+    n = check_int("n_sensors", n_sensors, minimum=tcc, maximum=MAX_LAYOUT_SENSORS)
+    rings = [boundary_configuration(side, radius, layout="sides")]
+    left = n - tcc
+    per_ring = _floor(2.0 * side / radius)
+    ell = 2
+    while left > 0:
+        inset = 2.0 * radius * (ell - 1)
+        count = per_ring - 8 * (ell - 1)
+        if count <= 0 or side - 2.0 * inset <= 0.0:
+            rings.append(np.full((left, 2), side / 2.0))
+            break
+        take = min(count, left)
+        rings.append(_square_ring(side, inset, take))
+        left -= take
+        ell += 1
+    return np.vstack(rings)

@@ -351,7 +351,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
-    from mpsensor.sweep import load_sweep_spec, run_sweep
+    from mpsensor.sweep import connect_dask, load_sweep_spec, run_sweep
 
     spec = load_sweep_spec(args.spec)
     executor = None
@@ -359,9 +359,10 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     if args.scheduler == "local-dask":
         executor = "dask"
     elif args.scheduler:
-        import distributed
-
-        client = distributed.Client(args.scheduler)
+        try:
+            client = connect_dask(args.scheduler, timeout=args.connect_timeout)
+        except InvalidArgumentError as exc:
+            fail("--scheduler", exc.problems[0].rule, args.scheduler)
         executor = client
     t0 = time.perf_counter()
     try:
@@ -373,46 +374,42 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
             workers=args.workers,
             progress=not args.quiet,
         )
+    except InvalidArgumentError as exc:
+        if exc.argument == "out":
+            fail("--out", exc.problems[0].rule, args.out)
+        raise
     finally:
         if client is not None:
             client.close()
     elapsed = time.perf_counter() - t0
     errors = sum(r["error"] is not None for r in records)
     done = sum(bool(r["terminated"]) for r in records)
+    premise = sum(bool(r.get("premise")) for r in records)
     print(f"sweep     {spec.name or args.spec}: {len(records)} games ({spec.n_games} in the grid)")
-    print(f"ended     {done} terminated, {errors} errors")
+    print(f"ended     {done} terminated, {errors} errors, {premise} under the premise")
     print(f"time      {elapsed:.1f} s")
     print(f"records   {args.out}")
     return 0
 
 
 def _cmd_report(args: argparse.Namespace) -> int:
+    import json
+    from pathlib import Path
+
     from mpsensor.sweep import report
 
-    rep = report(args.results, args.out)
-    a = rep.answers
-
-    def f(x: float | None) -> str:
-        return "-" if x is None else f"{x:.3f}"
-
-    rows = [
-        ("games", f"{a.games} ({a.errors} errors)"),
-        (
-            "N >= N_min terminated",
-            f"{f(a.fraction_terminated_n_ge_n_min)} "
-            f"({a.terminated_n_ge_n_min}/{a.games_n_ge_n_min})",
-        ),
-        (
-            "N < N_min not terminated",
-            f"{f(a.fraction_not_terminated_n_lt_n_min)} "
-            f"({a.not_terminated_n_lt_n_min}/{a.games_n_lt_n_min})",
-        ),
-        ("max t_f/T_u corrected", f(a.max_t_f_over_t_u_corrected)),
-        ("max t_f/T_u printed", f(a.max_t_f_over_t_u_printed)),
-    ]
-    width = max(len(x) for x, _ in rows)
-    for x, y in rows:
-        print(f"{x:<{width}}  {y}")
+    worst = []
+    for path in args.worst_case or ():
+        try:
+            worst.append(json.loads(Path(path).read_text(encoding="utf-8")))
+        except (OSError, ValueError) as exc:
+            fail("--worst-case", f"must be a worst-case JSON file ({exc})", path)
+    rep = report(args.results, args.out, worst_cases=worst, parquet=args.parquet)
+    s = rep.summary
+    print(f"games     {s.games} ({s.errors} errors, {s.premise_games} under the premise)")
+    width = max((len(v.claim) for v in rep.verdicts), default=0)
+    for v in rep.verdicts:
+        print(f"{v.claim:<{width}}  {v.verdict}")
     for path in rep.files:
         print(f"wrote {path}")
     return 0
@@ -581,18 +578,39 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="ADDRESS",
         help="Dask scheduler address, or 'local-dask' for a LocalCluster (default: local pool)",
     )
+    p.add_argument(
+        "--connect-timeout",
+        type=float,
+        default=3.0,
+        metavar="S",
+        help="seconds to wait for the Dask scheduler (default 3)",
+    )
     p.add_argument("--no-resume", action="store_true", help="start a new file")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_sweep)
 
     p = sub.add_parser(
         "report",
-        help="tables and figures of a sweep (N_min, T_u, T_l)",
-        description="Write report.md, report.json and PNG figures of a sweep's records.",
+        help="verdicts, tables and figures of a sweep (Theorem 4.1)",
+        description=(
+            "Check each claim of Theorem 4.1 on a sweep's records (95 % Wilson intervals, "
+            "paired McNemar tests at N_min) and write report.md, report.json and PNG figures."
+        ),
         epilog="example: mpsensor report runs/smoke.jsonl --out runs/smoke-report",
     )
     p.add_argument("results", help="JSON Lines records of mpsensor sweep")
     p.add_argument("--out", required=True, metavar="DIR", help="output directory")
+    p.add_argument(
+        "--worst-case",
+        action="append",
+        metavar="JSON",
+        help="a worst-case search's JSON (benchmarks/bounds.py) to state too (repeatable)",
+    )
+    p.add_argument(
+        "--parquet",
+        action="store_true",
+        help="also write games.parquet and targets.parquet (pandas + pyarrow)",
+    )
     p.set_defaults(func=_cmd_report)
     return parser
 

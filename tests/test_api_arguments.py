@@ -10,13 +10,15 @@ any other exception is a bug.
 
 from __future__ import annotations
 
+import json
 import math
+import tempfile
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from mpsensor import bounds, control, coverage, decomposition, tracks
+from mpsensor import bounds, control, coverage, decomposition, stats, sweep, tracks
 from mpsensor.channel import plan_detection, plan_interception, plan_pursuit_path
 from mpsensor.errors import InvalidArgumentError
 from mpsensor.intercept import intercept, intercept_holonomic, turn_straight_path
@@ -63,6 +65,11 @@ _SMALL = Scenario(
     k=3,
 )
 _POS = np.array([[2.0, 2.0], [5.0, 5.0], [8.0, 3.0]])
+_TMP = Path(tempfile.mkdtemp(prefix="mpsensor_api_args_"))
+#: one short game of a sweep (a coarse step, one target) and its record
+_GAME = sweep.SweepSpec(n_sensors=(8,), dt=(1.0,), t_max=(30.0,), seeds=(0,)).games()[0]
+_RECORDS = _TMP / "records.jsonl"
+_RECORDS.write_text(json.dumps(sweep.play_game(_GAME)) + "\n")
 
 #: name -> (callable, valid keyword arguments)
 CALLS = {
@@ -86,7 +93,45 @@ CALLS = {
         coverage.track_coverage_montecarlo,
         dict(positions=_POS, radii=1.5, side=10.0, k=2, n_tracks=200, rng=0),
     ),
-    "n_min": (bounds.n_min, dict(side=10.0, radius=1.0, k=3)),
+    "n_min": (bounds.n_min, dict(side=10.0, radius=1.0, k=3, integer_exception=True)),
+    "concentric_configuration": (
+        bounds.concentric_configuration,
+        dict(side=10.0, radius=1.25, n_sensors=24),
+    ),
+    "detection_time_bound": (
+        bounds.detection_time_bound,
+        dict(side=10.0, radius=1.25, ell=2, v_target_min=0.1),
+    ),
+    "proportion": (stats.proportion, dict(successes=3, trials=10, confidence=0.95)),
+    "mcnemar_exact": (stats.mcnemar_exact, dict(a=[True, False], b=[True, True])),
+    "quantile_interval": (stats.quantile_interval, dict(values=[1.0, 2.0, 3.0], q=0.5)),
+    "SweepSpec": (
+        sweep.SweepSpec,
+        dict(
+            radius=(2.5,),
+            n_sensors="theorem",
+            target_motion="cross",
+            layout="theorem",
+            seeds=(0, 1),
+            blocks=({"k": 3},),
+        ),
+    ),
+    "load_records": (sweep.load_records, dict(path=_RECORDS)),
+    "target_table": (sweep.target_table, dict(records=_RECORDS)),
+    "report": (sweep.report, dict(records_or_path=_RECORDS, out_dir=_TMP / "report")),
+    "run_sweep": (
+        sweep.run_sweep,
+        dict(
+            spec=sweep.SweepSpec(n_sensors=(8,), dt=(1.0,), t_max=(30.0,)),
+            executor="serial",
+            out=_TMP / "run.jsonl",
+            progress=False,
+        ),
+    ),
+    "worst_case_search": (
+        sweep.worst_case_search,
+        dict(params=_GAME, maxiter=0, popsize=2, seed=0, workers=1),
+    ),
     "n_ell": (bounds.n_ell, dict(side=10.0, radius=1.0, k=3, n_targets=2, ell=1)),
     "t_u": (
         bounds.t_u,
@@ -197,6 +242,7 @@ CALLS = {
 #: argument wrong, and the error rightly names that one.
 RELATED = {
     ("PlacementProblem", "radii"): "a scalar radius is one sensor: then k > N",
+    ("proportion", "trials"): "a valid trials below successes makes successes wrong",
 }
 
 

@@ -13,22 +13,30 @@ end the game, within :math:`T_u`?".
 module                   holds
 =======================  ===================================================
 ``sweep.spec``           :class:`SweepSpec`, :data:`GRID_KEYS`,
-                         :func:`load_sweep_spec`, :func:`game_id`
-``sweep.games``          :func:`make_game`, the seeded random game of one
-                         parameter set (here, not in :mod:`mpsensor.scenario`:
-                         it lays the sensors out with :mod:`mpsensor.bounds`)
+                         :class:`TargetMotion`, :class:`SensorLayout`,
+                         :func:`load_sweep_spec`, :func:`game_id`,
+                         :func:`theorem_n_range`
+``sweep.games``          :func:`make_game`, the game of one parameter set
+                         (here, not in :mod:`mpsensor.scenario`: it lays
+                         the sensors out with :mod:`mpsensor.bounds`), and
+                         the premise check :func:`layout_coverage`
 ``sweep.records``        :class:`GameRecord` (a line of the records file,
-                         :data:`GAME_RECORD_FIELDS`), :func:`load_records`,
-                         :class:`SweepReport` and its rows
+                         :data:`GAME_RECORD_FIELDS`), :class:`TargetOutcome`
+``sweep.files``          :func:`load_records` (a pandas DataFrame),
+                         :func:`target_table`, :func:`read_record_dicts`
 ``sweep.run``            :func:`play_game`, :func:`run_sweep` (local pool,
-                         Dask, resume)
+                         Dask, resume), :func:`connect_dask`
+``sweep.results``        :class:`SweepReport` and its rows
 ``sweep.reporting``      :func:`report` (its figures: :mod:`mpsensor.plotting`)
+``sweep.worst``          :func:`worst_case_search` (differential evolution
+                         over the targets' entry points and headings)
 =======================  ===================================================
 
 Every name is importable from ``mpsensor.sweep`` itself, imported on first
 use: ``import mpsensor.sweep.reporting`` (or ``spec``) does not import the
-simulator.  Imports flow ``spec``, ``games``, ``records`` -> ``run``,
-``reporting``.
+simulator.  Imports flow ``spec``, ``games``, ``records``, ``files``,
+``results`` -> ``run``; ``claims``, ``markdown`` -> ``reporting``;
+``run`` -> ``worst``.
 """
 
 from __future__ import annotations
@@ -38,50 +46,108 @@ from typing import TYPE_CHECKING
 from mpsensor._lazy import lazy_namespace
 
 if TYPE_CHECKING:
-    from mpsensor.sweep.games import make_game
+    from mpsensor.sweep.files import load_records, read_record_dicts, target_table
+    from mpsensor.sweep.games import layout_coverage, make_game
     from mpsensor.sweep.records import (
         GAME_RECORD_FIELDS,
         GameRecord,
-        SweepAnswers,
-        SweepReport,
-        load_records,
+        TargetFate,
+        TargetOutcome,
+        TargetStage,
     )
     from mpsensor.sweep.reporting import report
-    from mpsensor.sweep.run import play_game, run_sweep
-    from mpsensor.sweep.spec import GRID_KEYS, SweepSpec, game_id, load_sweep_spec
+    from mpsensor.sweep.results import (
+        CellRow,
+        ClaimVerdict,
+        EscapeRow,
+        PhaseRow,
+        StepRow,
+        SweepReport,
+        SweepSummary,
+        TEllRow,
+    )
+    from mpsensor.sweep.run import connect_dask, play_game, run_sweep, target_outcomes
+    from mpsensor.sweep.spec import (
+        GRID_KEYS,
+        SensorLayout,
+        SweepSpec,
+        TargetMotion,
+        game_id,
+        load_sweep_spec,
+        theorem_n_range,
+    )
+    from mpsensor.sweep.worst import WorstCaseResult, worst_case_search
 
 _LAZY = {
     "GRID_KEYS": "mpsensor.sweep.spec",
+    "SensorLayout": "mpsensor.sweep.spec",
     "SweepSpec": "mpsensor.sweep.spec",
+    "TargetMotion": "mpsensor.sweep.spec",
     "game_id": "mpsensor.sweep.spec",
     "load_sweep_spec": "mpsensor.sweep.spec",
+    "theorem_n_range": "mpsensor.sweep.spec",
+    "layout_coverage": "mpsensor.sweep.games",
     "make_game": "mpsensor.sweep.games",
     "GAME_RECORD_FIELDS": "mpsensor.sweep.records",
     "GameRecord": "mpsensor.sweep.records",
-    "SweepAnswers": "mpsensor.sweep.records",
-    "SweepReport": "mpsensor.sweep.records",
-    "load_records": "mpsensor.sweep.records",
+    "TargetFate": "mpsensor.sweep.records",
+    "TargetOutcome": "mpsensor.sweep.records",
+    "TargetStage": "mpsensor.sweep.records",
+    "load_records": "mpsensor.sweep.files",
+    "read_record_dicts": "mpsensor.sweep.files",
+    "target_table": "mpsensor.sweep.files",
+    "CellRow": "mpsensor.sweep.results",
+    "ClaimVerdict": "mpsensor.sweep.results",
+    "EscapeRow": "mpsensor.sweep.results",
+    "PhaseRow": "mpsensor.sweep.results",
+    "StepRow": "mpsensor.sweep.results",
+    "SweepReport": "mpsensor.sweep.results",
+    "SweepSummary": "mpsensor.sweep.results",
+    "TEllRow": "mpsensor.sweep.results",
+    "connect_dask": "mpsensor.sweep.run",
     "play_game": "mpsensor.sweep.run",
     "run_sweep": "mpsensor.sweep.run",
+    "target_outcomes": "mpsensor.sweep.run",
     "report": "mpsensor.sweep.reporting",
+    "WorstCaseResult": "mpsensor.sweep.worst",
+    "worst_case_search": "mpsensor.sweep.worst",
 }
 # private names other code imports from here (benchmarks/bounds.py)
 _LAZY_PRIVATE = {"_local_cluster": "mpsensor.sweep.run"}
 
 __all__ = [
+    "CellRow",
+    "ClaimVerdict",
+    "EscapeRow",
     "GAME_RECORD_FIELDS",
     "GRID_KEYS",
     "GameRecord",
-    "SweepAnswers",
+    "PhaseRow",
+    "SensorLayout",
+    "StepRow",
     "SweepReport",
     "SweepSpec",
+    "SweepSummary",
+    "TEllRow",
+    "TargetFate",
+    "TargetMotion",
+    "TargetOutcome",
+    "TargetStage",
+    "WorstCaseResult",
+    "connect_dask",
     "game_id",
+    "layout_coverage",
     "load_records",
     "load_sweep_spec",
     "make_game",
     "play_game",
+    "read_record_dicts",
     "report",
     "run_sweep",
+    "target_outcomes",
+    "target_table",
+    "theorem_n_range",
+    "worst_case_search",
 ]
 
 

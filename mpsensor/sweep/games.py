@@ -1,48 +1,98 @@
 r"""The random game of one parameter set of a sweep (:func:`make_game`).
 
 It lives in :mod:`mpsensor.sweep`, not in :mod:`mpsensor.scenario`: the
-sensors are laid out by :func:`mpsensor.bounds.boundary_configuration` and
-:func:`mpsensor.bounds.total_coverage_count`, a layer above the scenario
-records.
+sensors are laid out by :mod:`mpsensor.bounds` (App. B/C's layouts), a
+layer above the scenario records.
 
 Common random numbers: the targets of a game depend only on its ``seed``
 (and ``M``, ``L``, speeds), not on ``N``, so games that differ only in ``N``
-face the same targets.
+face the same targets (the pairs of the McNemar test of the report).
 
-- **Sensors** (stream ``default_rng([seed, 2])``): with ``N`` smaller than
-  :func:`~mpsensor.bounds.total_coverage_count` the ``"paper"`` boundary ring
-  of :func:`~mpsensor.bounds.boundary_configuration` (``N`` centres equally
-  spaced along the perimeter, deterministic); otherwise the provable
+- **Sensors** (:func:`sensor_layout`; stream ``default_rng([seed, 2])``):
+  layout ``"ring"`` -- with ``N`` smaller than
+  :func:`~mpsensor.bounds.total_coverage_count` the ``"paper"`` boundary
+  ring of :func:`~mpsensor.bounds.boundary_configuration` (``N`` centres
+  equally spaced along the perimeter, deterministic); otherwise the provable
   ``"sides"`` ring (total 2-coverage, erratum B2) plus ``N -
-  total_coverage_count`` sensors uniform in S.  Every sensor is a mobile
-  point robot with ``v_max = v_pursuer_max``, ``omega_max``, heading towards
-  the centre of S.
-- **Targets** (stream ``default_rng([seed, 1])``): target ``j`` enters at
-  ``t0 = j * target_interval`` at a uniform point of a uniform side (within
-  ``[0.05 L, 0.95 L]`` along it, away from the corners), heading the inward
-  normal plus a uniform offset in ``(-heading_spread, heading_spread)``,
-  speed uniform in ``[v_target_min, v_target_max]``.
+  total_coverage_count`` sensors uniform in S.  Layout ``"theorem"`` -- the
+  same paper ring below ``total_coverage_count``, the concentric packing
+  (C.2) / Fig. B.1 from it on
+  (:func:`~mpsensor.bounds.concentric_configuration`; deterministic).  Every
+  sensor is a mobile point robot with ``v_max = v_pursuer_max``,
+  ``omega_max``, heading towards the centre of S.
+- **Targets** (:func:`random_targets`; stream ``default_rng([seed, 1])``):
+  target ``j`` enters at ``t0 = j * target_interval`` at a uniform point of
+  a uniform side (within ``[0.05 L, 0.95 L]`` along it, away from the
+  corners), heading the inward normal plus a uniform offset in
+  ``(-heading_spread, heading_spread)``, speed uniform in ``[v_target_min,
+  v_target_max]``, moving by the game's ``target_motion``.
+- **The premise** (:func:`layout_coverage`): :math:`P_S^2` of the sensors'
+  initial layout, App. C's total-coverage configuration :math:`\mathcal
+  X_0^*` having :math:`P_S^2 = 1`.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import functools
 import math
-from collections.abc import Mapping
-from typing import Any
+from collections.abc import Mapping, Sequence
+from typing import Any, NamedTuple
 
 import numpy as np
 
-from mpsensor._validation import fail
-from mpsensor.bounds import boundary_configuration, total_coverage_count
+from mpsensor._validation import check_choice, fail
+from mpsensor.bounds import (
+    boundary_configuration,
+    concentric_configuration,
+    total_coverage_count,
+)
+from mpsensor.coverage import track_coverage
 from mpsensor.geometry import INWARD_HEADINGS, SQUARE_SIDES
 from mpsensor.scenario import Scenario, Sensor, Target, Workspace
+from mpsensor.sweep.spec import SensorLayout, TargetMotion
 
-__all__ = ["make_game"]
+__all__ = [
+    "LayoutCoverage",
+    "TargetSpec",
+    "layout_coverage",
+    "make_game",
+    "motion_supported",
+    "random_targets",
+    "sensor_layout",
+]
 
 #: The sides of S as a target's side is drawn (0..3, counter-clockwise from
 #: the origin).  Part of every game's random stream: changing it changes
 #: the games.
 _DRAWN_SIDES = ("bottom", "right", "top", "left")
+
+#: Discretisation of the perimeter used to screen a layout's P_S^2, as a
+#: fraction of L (the value is exact for that discretisation of eq. 3.10).
+_SCREEN_STEP = 1e-3
+#: P_S^2 within this of 1 counts as total coverage.
+COVERAGE_TOL = 1e-9
+
+
+class TargetSpec(NamedTuple):
+    """One target of a game before it becomes a :class:`~mpsensor.scenario.Target`.
+
+    Attributes
+    ----------
+    entry_point : tuple of float
+        On the boundary of S, m.
+    heading : float
+        rad.
+    speed : float
+        m/s.
+    t0 : float
+        s.
+    """
+
+    entry_point: tuple[float, float]
+    heading: float
+    speed: float
+    t0: float
 
 
 def _entry_point(side: str, along: float, length: float) -> tuple[float, float]:
@@ -55,13 +105,184 @@ def _entry_point(side: str, along: float, length: float) -> tuple[float, float]:
     }[side]
 
 
-def make_game(params: Mapping[str, Any]) -> Scenario:
-    """Build the random game of one parameter set (see the module docstring).
+def _motion_field() -> str | None:
+    """The name of the motion-model field of :class:`~mpsensor.scenario.Target`
+    (None while the simulator has none: every target then crosses S)."""
+    names = {f.name for f in dataclasses.fields(Target)}
+    for name in ("motion", "target_motion"):
+        if name in names:
+            return name
+    return None
+
+
+def motion_supported(motion: TargetMotion | str) -> bool:
+    """Whether the simulator can play targets that move by ``motion``.
+
+    ``"cross"`` always; ``"reflect"`` when :class:`~mpsensor.scenario.Target`
+    has a motion model.
+    """
+    motion = check_choice("target_motion", motion, TargetMotion)
+    return motion is TargetMotion.CROSS or _motion_field() is not None
+
+
+def _target(spec: TargetSpec, motion: TargetMotion) -> Target:
+    kwargs: dict[str, Any] = {
+        "entry_point": (float(spec.entry_point[0]), float(spec.entry_point[1])),
+        "heading": float(spec.heading),
+        "speed": float(spec.speed),
+        "t0": float(spec.t0),
+    }
+    name = _motion_field()
+    if name is not None:
+        kwargs[name] = str(motion)
+    elif motion is not TargetMotion.CROSS:
+        fail(
+            "target_motion",
+            "'reflect' needs a simulator whose targets have a motion model "
+            "(mpsensor.scenario.Target has none)",
+            str(motion),
+        )
+    return Target(**kwargs)
+
+
+def random_targets(params: Mapping[str, Any]) -> list[TargetSpec]:
+    """The seeded random targets of a game (module docstring).
 
     Parameters
     ----------
     params : mapping
         One element of :meth:`mpsensor.sweep.SweepSpec.games`.
+
+    Returns
+    -------
+    list of TargetSpec
+        ``M`` targets; they depend on ``seed``, ``M``, ``L``, the speeds,
+        ``heading_spread`` and ``target_interval`` only.
+    """
+    side = float(params["side"])
+    m, seed = int(params["n_targets"]), int(params["seed"])
+    v_lo, v_hi = float(params["v_target_min"]), float(params["v_target_max"])
+    t_rng = np.random.default_rng([seed, 1])
+    sides = t_rng.integers(0, 4, size=m)
+    along = t_rng.uniform(0.05 * side, 0.95 * side, size=m)
+    offsets = t_rng.uniform(-1.0, 1.0, size=m) * float(params["heading_spread"])
+    speeds = t_rng.uniform(v_lo, v_hi, size=m)
+    out = []
+    for j in range(m):
+        name = _DRAWN_SIDES[int(sides[j])]
+        out.append(
+            TargetSpec(
+                entry_point=_entry_point(name, float(along[j]), side),
+                heading=INWARD_HEADINGS[SQUARE_SIDES.index(name)] + float(offsets[j]),
+                speed=float(speeds[j]),
+                t0=j * float(params["target_interval"]),
+            )
+        )
+    return out
+
+
+def sensor_layout(params: Mapping[str, Any]) -> tuple[np.ndarray, np.ndarray]:
+    """Where the sensors of a game start (module docstring).
+
+    Parameters
+    ----------
+    params : mapping
+        One element of :meth:`mpsensor.sweep.SweepSpec.games` (a missing
+        ``layout`` is ``"ring"``).
+
+    Returns
+    -------
+    positions : ndarray, shape (N, 2)
+        m.
+    deterministic : ndarray of bool, shape (N,)
+        Which sensors do not depend on the seed (the boundary ring, the
+        rings of the concentric packing); :func:`layout_coverage` screens
+        these (adding sensors never lowers :math:`P_S^2`).
+    """
+    side, radius = float(params["side"]), float(params["radius"])
+    n, seed = int(params["n_sensors"]), int(params["seed"])
+    layout = check_choice("layout", params.get("layout", "ring"), SensorLayout)
+    tcc = total_coverage_count(side, radius)
+    if n < tcc:
+        pos = boundary_configuration(side, radius, n, layout="paper")
+        return pos, np.ones(n, dtype=bool)
+    if layout is SensorLayout.THEOREM:
+        return concentric_configuration(side, radius, n), np.ones(n, dtype=bool)
+    ring = boundary_configuration(side, radius, layout="sides")
+    s_rng = np.random.default_rng([seed, 2])
+    pos = np.vstack([ring, s_rng.uniform(0.0, side, size=(n - tcc, 2))])
+    return pos, np.arange(n) < tcc
+
+
+class LayoutCoverage(NamedTuple):
+    """:math:`P_S^2` of a layout (the premise :math:`P_S^2(\\mathcal X_0^*) = 1`).
+
+    Attributes
+    ----------
+    p_s2 : float
+        :math:`P_S^2` of the deterministic part of the layout (a lower bound
+        of the whole layout's): the :math:`\\delta b \\to 0` limit when that
+        is 1 within :data:`COVERAGE_TOL`, else the value at
+        :math:`\\delta b = 10^{-3} L` (exact for that discretisation of
+        3.10); track model ``"paper"``, geometry ``"chord"`` (a disk
+        counts only where the chord inside S meets it).
+    total : bool
+        Whether the layout is totally 2-covering (``p_s2 >= 1 - COVERAGE_TOL``).
+    """
+
+    p_s2: float
+    total: bool
+
+
+@functools.lru_cache(maxsize=256)
+def _coverage(
+    side: float, radius: float, points: tuple[tuple[float, float], ...]
+) -> LayoutCoverage:
+    pos = np.array(points, dtype=float).reshape(-1, 2)
+    if len(pos) < 2:
+        return LayoutCoverage(0.0, False)
+    step = side * _SCREEN_STEP
+    value = track_coverage(pos, radius, side, 2, boundary_step=step, geometry="chord")
+    if value >= 1.0 - COVERAGE_TOL:
+        value = track_coverage(pos, radius, side, 2, boundary_step=None, geometry="chord")
+    return LayoutCoverage(float(value), bool(value >= 1.0 - COVERAGE_TOL))
+
+
+def layout_coverage(params: Mapping[str, Any]) -> LayoutCoverage:
+    """:math:`P_S^2` of a game's initial layout: is it App. C's total-coverage
+    configuration?  Cached per layout (a sweep has few distinct layouts).
+
+    Parameters
+    ----------
+    params : mapping
+        One element of :meth:`mpsensor.sweep.SweepSpec.games`.
+
+    Returns
+    -------
+    LayoutCoverage
+
+    Examples
+    --------
+    >>> from mpsensor.sweep import SweepSpec
+    >>> [layout_coverage(g).total for g in SweepSpec(n_sensors=(7, 8)).games()]
+    [False, True]
+    """
+    pos, fixed = sensor_layout(params)
+    points = tuple((float(x), float(y)) for x, y in pos[fixed])
+    return _coverage(float(params["side"]), float(params["radius"]), points)
+
+
+def make_game(params: Mapping[str, Any], targets: Sequence[TargetSpec] | None = None) -> Scenario:
+    """Build the game of one parameter set (see the module docstring).
+
+    Parameters
+    ----------
+    params : mapping
+        One element of :meth:`mpsensor.sweep.SweepSpec.games` (a missing
+        ``target_motion`` is ``"cross"``, a missing ``layout`` ``"ring"``).
+    targets : sequence of TargetSpec, optional
+        The targets (default: :func:`random_targets`); the worst-case
+        search (:func:`mpsensor.sweep.worst_case_search`) chooses them.
 
     Returns
     -------
@@ -71,8 +292,9 @@ def make_game(params: Mapping[str, Any]) -> Scenario:
     Raises
     ------
     mpsensor.errors.InvalidArgumentError
-        For impossible parameters (``v_pursuer_max <= v_target_max``; a
-        :class:`~mpsensor.errors.ScenarioError` for a bad scenario).
+        For impossible parameters (``v_pursuer_max <= v_target_max``,
+        ``target_motion = "reflect"`` without a simulator that supports it;
+        a :class:`~mpsensor.errors.ScenarioError` for a bad scenario).
 
     Examples
     --------
@@ -82,19 +304,12 @@ def make_game(params: Mapping[str, Any]) -> Scenario:
     (4, 2, [0.0, 5.0])
     """
     side, radius = float(params["side"]), float(params["radius"])
-    n, m, seed = int(params["n_sensors"]), int(params["n_targets"]), int(params["seed"])
-    v_lo, v_hi = float(params["v_target_min"]), float(params["v_target_max"])
+    v_hi = float(params["v_target_max"])
     v_p = float(params["v_pursuer_max"])
     if not v_p > v_hi:
         fail("v_pursuer_max", f"must be > v_target_max ({v_hi!r}) (V_p,max > V_tau,max)", v_p)
-    t_rng = np.random.default_rng([seed, 1])
-    s_rng = np.random.default_rng([seed, 2])
-    tcc = total_coverage_count(side, radius)
-    if n < tcc:
-        pos = boundary_configuration(side, radius, n, layout="paper")
-    else:
-        ring = boundary_configuration(side, radius, layout="sides")
-        pos = np.vstack([ring, s_rng.uniform(0.0, side, size=(n - tcc, 2))])
+    motion = check_choice("target_motion", params.get("target_motion", "cross"), TargetMotion)
+    pos, _ = sensor_layout(params)
     centre = np.array([side / 2, side / 2])
     sensors = [
         Sensor(
@@ -106,25 +321,11 @@ def make_game(params: Mapping[str, Any]) -> Scenario:
         )
         for p in pos
     ]
-    sides = t_rng.integers(0, 4, size=m)
-    along = t_rng.uniform(0.05 * side, 0.95 * side, size=m)
-    offsets = t_rng.uniform(-1.0, 1.0, size=m) * float(params["heading_spread"])
-    speeds = t_rng.uniform(v_lo, v_hi, size=m)
-    targets = []
-    for j in range(m):
-        name = _DRAWN_SIDES[int(sides[j])]
-        targets.append(
-            Target(
-                entry_point=_entry_point(name, float(along[j]), side),
-                heading=INWARD_HEADINGS[SQUARE_SIDES.index(name)] + float(offsets[j]),
-                speed=float(speeds[j]),
-                t0=j * float(params["target_interval"]),
-            )
-        )
+    chosen = random_targets(params) if targets is None else list(targets)
     return Scenario(
         workspace=Workspace(side),
         sensors=tuple(sensors),
-        targets=tuple(targets),
+        targets=tuple(_target(t, motion) for t in chosen),
         k=int(params["k"]),
         name=str(params.get("game_id", "")),
     )

@@ -1,59 +1,213 @@
-r"""The records of a sweep and their files.
+r"""The records of a sweep's games.
 
-- :class:`GameRecord`: one game, one line of the JSON Lines file of
-  :func:`mpsensor.sweep.run_sweep` (:data:`GAME_RECORD_FIELDS` is the one
-  list of its fields); :func:`load_records` reads such a file,
-  :func:`write_records` rewrites one atomically, :func:`append_record` adds
-  one line.
-- :class:`SweepReport` and its rows (:class:`SweepAnswers`,
-  :class:`TerminationRow`, :class:`RatioRow`, :class:`RatioStats`,
-  :class:`TEllRow`, :class:`GameError`): what
-  :func:`mpsensor.sweep.report` computes; ``to_dict()`` is the content of
-  its ``report.json``.
+:class:`GameRecord`: one game, one line of the JSON Lines file of
+:func:`mpsensor.sweep.run_sweep` (:data:`GAME_RECORD_FIELDS` is the one list
+of its fields), with one :class:`TargetOutcome` per target (its fate, the
+stage it had reached, and the times of every phase of App. C).
 
-The records of a file stay plain dicts (``GameRecord.to_dict()``) where
-they cross a process boundary or are returned by :func:`load_records` and
-:func:`~mpsensor.sweep.run_sweep`.
+The records cross process boundaries as plain dicts
+(:meth:`GameRecord.to_dict`); :func:`~mpsensor.sweep.run_sweep` returns them
+so.  Their files (JSON Lines, DataFrames, Parquet) are
+:mod:`mpsensor.sweep.files`; the report's records are in
+:mod:`mpsensor.sweep.results`.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import json
-import os
-from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
-from pathlib import Path
-from typing import IO, Any
+import numbers
+from collections.abc import Mapping
+from dataclasses import dataclass
+from enum import StrEnum
+from typing import Any
 
 from mpsensor._validation import fail
-from mpsensor.io import atomic_write_text, to_jsonable
+from mpsensor.errors import InvalidArgumentError, Problem
 
 __all__ = [
     "GAME_RECORD_FIELDS",
     "RESULT_FIELDS",
-    "GameError",
+    "TARGET_FIELDS",
     "GameRecord",
-    "RatioRow",
-    "RatioStats",
-    "SweepAnswers",
-    "SweepReport",
-    "TEllRow",
-    "TerminationRow",
-    "append_record",
-    "dumps_record",
-    "load_records",
-    "write_records",
+    "TargetFate",
+    "TargetOutcome",
+    "TargetStage",
 ]
 
 
 def _from_dict(cls: type, data: Mapping[str, Any], name: str) -> dict[str, Any]:
     """The keyword arguments of ``cls`` in ``data``; an unknown key is an error."""
+    if not isinstance(data, Mapping):
+        fail(name, f"must be a mapping of the fields of {cls.__name__}", data)
     names = {f.name for f in dataclasses.fields(cls) if f.init}
     for key in data:
         if key not in names:
             fail(f"{name}.{key}", f"unknown field of {cls.__name__}", data[key])
     return dict(data)
+
+
+def _type_problems(obj: Any, name: str) -> list[Problem]:
+    """Fields of a record whose value is not of the annotated type (None allowed
+    where the annotation says so)."""
+    out = []
+    for f in dataclasses.fields(obj):
+        value = getattr(obj, f.name)
+        ann = str(f.type)
+        if value is None:
+            if "None" not in ann:
+                out.append(Problem(f"{name}.{f.name}", value, "must not be null"))
+            continue
+        head = ann.split("|")[0].strip().split("[")[0]
+        ok = {
+            "float": isinstance(value, numbers.Real) and not isinstance(value, bool),
+            "int": isinstance(value, numbers.Integral) and not isinstance(value, bool),
+            "bool": isinstance(value, bool),
+            "str": isinstance(value, str),
+            "dict": isinstance(value, Mapping),
+            "tuple": isinstance(value, (list, tuple)),
+        }.get(head, True)
+        if not ok:
+            out.append(Problem(f"{name}.{f.name}", value, f"must be {head} or null"))
+    return out
+
+
+# --------------------------------------------------------------------------
+# one target
+
+
+class TargetFate(StrEnum):
+    """How a target's game ended."""
+
+    CAPTURED = "captured"
+    ESCAPED = "escaped"
+    """It left S (only with ``target_motion = "cross"``)."""
+    IN_GAME = "in_game"
+    """Still in S, not captured, when the game stopped at ``t_max``."""
+
+    def __str__(self) -> str:
+        return self.value
+
+
+class TargetStage(StrEnum):
+    """The furthest stage a target reached (at its escape, capture or the game's end).
+
+    Counted in *distinct* detection times (Def. 2.3: detections "obtained
+    at different moments in time"): two sensors that detect a target at the
+    same instant (an entry point inside two overlapping disks) give one.
+    """
+
+    UNOBSERVED = "unobserved"
+    """Never detected (Def. 2.2)."""
+    SEEN_ONCE = "seen_once"
+    """One distinct detection time (Def. 2.3 leaves ``l = 1`` unclassified)."""
+    PARTIALLY_OBSERVED = "partially_observed"
+    """``2 <= l < k`` distinct detection times (Def. 2.3)."""
+    FULLY_OBSERVED = "fully_observed"
+    """``l >= k`` (Def. 2.4), but no pursuer was assigned."""
+    PURSUED = "pursued"
+    """A pursuer was assigned (the target may have been captured)."""
+
+    def __str__(self) -> str:
+        return self.value
+
+
+@dataclass(frozen=True, kw_only=True)
+class TargetOutcome:
+    r"""What happened to one target of a game: the phases of App. C.
+
+    Times are absolute game times, s (None: the event did not happen).
+
+    Parameters
+    ----------
+    target : int
+        0-based index.
+    fate : TargetFate
+    stage : TargetStage
+    speed : float
+        The target's speed, m/s.
+    t_entry : float
+        When it entered S (its ``t0``).
+    t_detect_1, t_detect_2, t_detect_k : float or None
+        First, second and ``k``-th distinct detection times; the ``k``-th
+        makes the track fully observed.
+    t_pursuit : float or None
+        When a pursuer was first assigned.
+    t_capture, t_escape : float or None
+    n_detection_times : int
+        Distinct detection times.
+    source : str
+        ``"engine"`` (the simulator's own per-target record) or
+        ``"events"`` (derived from the event log).
+    """
+
+    target: int
+    fate: TargetFate
+    stage: TargetStage
+    speed: float
+    t_entry: float
+    t_detect_1: float | None = None
+    t_detect_2: float | None = None
+    t_detect_k: float | None = None
+    t_pursuit: float | None = None
+    t_capture: float | None = None
+    t_escape: float | None = None
+    n_detection_times: int = 0
+    source: str = "events"
+
+    def __post_init__(self) -> None:
+        for name, enum in (("fate", TargetFate), ("stage", TargetStage)):
+            value = getattr(self, name)
+            if not isinstance(value, enum):
+                try:
+                    object.__setattr__(self, name, enum(value))
+                except ValueError:
+                    fail(f"target.{name}", f"must be one of {[str(m) for m in enum]}", value)
+        problems = _type_problems(self, "target")
+        if problems:
+            raise InvalidArgumentError(problems)
+
+    @property
+    def detect_time(self) -> float | None:
+        r"""Entry to the second distinct detection, s (against :math:`\Delta T_d`)."""
+        return None if self.t_detect_2 is None else self.t_detect_2 - self.t_entry
+
+    @property
+    def observe_time(self) -> float | None:
+        r"""Second to ``k``-th distinct detection, s (against :math:`\Delta T_o`)."""
+        if self.t_detect_k is None or self.t_detect_2 is None:
+            return None
+        return self.t_detect_k - self.t_detect_2
+
+    @property
+    def capture_time(self) -> float | None:
+        r"""Fully observed to captured, s (against :math:`\Delta T_c`)."""
+        if self.t_capture is None or self.t_detect_k is None:
+            return None
+        return self.t_capture - self.t_detect_k
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> TargetOutcome:
+        """The record of its :meth:`to_dict` (the derived times are ignored)."""
+        data = {k: v for k, v in dict(data).items() if k not in _DERIVED}
+        return cls(**_from_dict(cls, data, "target"))
+
+    def to_dict(self) -> dict[str, Any]:
+        """Field name -> value, then the derived phase times."""
+        out: dict[str, Any] = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        out["fate"], out["stage"] = str(self.fate), str(self.stage)
+        for name in _DERIVED:
+            out[name] = getattr(self, name)
+        return out
+
+
+#: The derived phase durations of a :class:`TargetOutcome` (in its dict, not fields).
+_DERIVED = ("detect_time", "observe_time", "capture_time")
+
+#: The keys of :meth:`TargetOutcome.to_dict`.
+TARGET_FIELDS: tuple[str, ...] = (
+    *(f.name for f in dataclasses.fields(TargetOutcome)),
+    *_DERIVED,
+)
 
 
 # --------------------------------------------------------------------------
@@ -66,10 +220,11 @@ class GameRecord:
 
     The parameters are those of :meth:`mpsensor.sweep.SweepSpec.games`;
     the bounds are those of :mod:`mpsensor.bounds` with the speeds of the
-    spec: ``v_target_min``, ``v_target_mean = (v_target_min +
-    v_target_max) / 2`` (not the drawn speeds) and ``v_pursuer_mean =
-    v_pursuer_max`` (sensors drive their references at full speed).  A
-    field missing from a line reads as ``None``.
+    spec -- ``v_target_min``, ``v_target_mean = (v_target_min +
+    v_target_max) / 2``, ``v_pursuer_mean = v_pursuer_max`` (sensors drive
+    their references at full speed) -- and, for ``t_u_realised``, the
+    speeds the game realised.  A field missing from a line reads as
+    ``None``.
 
     Parameters
     ----------
@@ -88,6 +243,11 @@ class GameRecord:
     t_max, t_max_factor : float or None
         The spec's time limit (s), or the factor of the corrected
         :math:`T_u` used when ``t_max`` is None.
+    target_motion : str or None
+        ``"cross"`` or ``"reflect"`` (None in records written before the
+        key existed: ``"cross"``).
+    layout : str or None
+        ``"ring"`` or ``"theorem"`` (None: ``"ring"``).
     target_interval, heading_spread : float
         s and rad (:func:`mpsensor.sweep.make_game`).
     capture_radius : float or None
@@ -96,9 +256,35 @@ class GameRecord:
         s.
     seed : int
     n_min : int or None
-        :func:`mpsensor.bounds.n_min`.
+        :func:`mpsensor.bounds.n_min`, eq. (4.1).
+    n_min_exception : int or None
+        The same with App. C's integer exception.
     t_u_printed, t_u_corrected : float or None
         :func:`mpsensor.bounds.t_u` as printed and corrected, s.
+    t_u_realised : float or None
+        The corrected :math:`T_u` with the game's realised speeds: the
+        slowest and the mean target speed drawn, the sensors' mean speed
+        while following a plan (``v_pursuer_realised``), s.
+    t_d_bound, t_o_bound, t_c_bound : float or None
+        The corrected phase bounds :math:`\Delta T_d`, :math:`\Delta T_o`,
+        :math:`\Delta T_c` (:func:`mpsensor.bounds.t_u_terms`: detect,
+        observe, capture_first + capture_rest), s.
+    t_d_bound_printed, t_o_bound_printed, t_c_bound_printed : float or None
+        As printed.
+    ell : int or None
+        The largest :math:`\ell` with :math:`N \ge N_\ell` (eq. 4.4), None
+        if none.
+    t_ell, t_d_ell : float or None
+        :math:`T_\ell` (eq. 4.5, corrected) and :math:`\Delta T_d(N)` of
+        (C.3) for that :math:`\ell`, s.
+    p_s2 : float or None
+        :math:`P_S^2` of the initial layout
+        (:func:`mpsensor.sweep.games.layout_coverage`).
+    total_coverage : bool or None
+        Whether the initial layout is totally 2-covering (:math:`P_S^2 = 1`).
+    premise : bool or None
+        The theorem's premise holds: targets stay in S (``"reflect"``) and
+        the layout is totally covering.
     t_max_used : float or None
         The time limit the game ran with, s; absent from the line (None)
         when the game did not run.
@@ -106,10 +292,20 @@ class GameRecord:
         Every target captured before ``t_max_used``.
     t_f : float or None
         End time of a terminated game, s.
+    t_last_entry : float or None
+        When the last target entered S, s.
+    t_f_from_last_entry : float or None
+        ``t_f - t_last_entry`` (App. C counts from "after all targets are in
+        S").
     end_time : float or None
         When the game stopped, s.
     captures, detections, escapes : int or None
         Counts of the game's summary.
+    v_pursuer_realised : float or None
+        Distance travelled by the sensors over the time they followed plans,
+        m/s (None if no sensor moved).
+    targets : tuple of dict or None
+        :meth:`TargetOutcome.to_dict` of each target.
     wall_time : float or None
         s (None for an executor failure).
     error : str or None
@@ -118,6 +314,12 @@ class GameRecord:
     versions : dict or None
         Distribution name -> version (``mpsensor``, ``casadi``,
         ``shapely``, ``numpy``).
+
+    Raises
+    ------
+    mpsensor.errors.InvalidArgumentError
+        For a value of the wrong type (``"record.n_sensors: must be int or
+        null, got 'a'"``) or an unknown field (:meth:`from_dict`).
 
     Examples
     --------
@@ -141,6 +343,8 @@ class GameRecord:
     dt: float | None = None
     t_max: float | None = None
     t_max_factor: float | None = None
+    target_motion: str | None = None
+    layout: str | None = None
     target_interval: float | None = None
     heading_spread: float | None = None
     capture_radius: float | None = None
@@ -148,18 +352,43 @@ class GameRecord:
     replan_interval: float | None = None
     seed: int | None = None
     n_min: int | None = None
+    n_min_exception: int | None = None
     t_u_printed: float | None = None
     t_u_corrected: float | None = None
+    t_u_realised: float | None = None
+    t_d_bound: float | None = None
+    t_o_bound: float | None = None
+    t_c_bound: float | None = None
+    t_d_bound_printed: float | None = None
+    t_o_bound_printed: float | None = None
+    t_c_bound_printed: float | None = None
+    ell: int | None = None
+    t_ell: float | None = None
+    t_d_ell: float | None = None
+    p_s2: float | None = None
+    total_coverage: bool | None = None
+    premise: bool | None = None
     t_max_used: float | None = None
     terminated: bool | None = None
     t_f: float | None = None
+    t_last_entry: float | None = None
+    t_f_from_last_entry: float | None = None
     end_time: float | None = None
     captures: int | None = None
     detections: int | None = None
     escapes: int | None = None
+    v_pursuer_realised: float | None = None
+    targets: tuple[dict[str, Any], ...] | None = None
     wall_time: float | None = None
     error: str | None = None
     versions: dict[str, str | None] | None = None
+
+    def __post_init__(self) -> None:
+        problems = _type_problems(self, "record")
+        if problems:
+            raise InvalidArgumentError(problems)
+        if self.targets is not None:
+            object.__setattr__(self, "targets", tuple(dict(t) for t in self.targets))
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> GameRecord:
@@ -175,9 +404,15 @@ class GameRecord:
             {**params, "error": f"{type(error).__name__}: {error}", "versions": versions}
         )
 
+    def outcomes(self) -> tuple[TargetOutcome, ...]:
+        """The :class:`TargetOutcome` of each target (empty for a game that did not run)."""
+        return tuple(TargetOutcome.from_dict(t) for t in self.targets or ())
+
     def to_dict(self) -> dict[str, Any]:
         """The JSON line's dict: every field, ``t_max_used`` only when set."""
         out = {name: getattr(self, name) for name in GAME_RECORD_FIELDS}
+        if self.targets is not None:
+            out["targets"] = [dict(t) for t in self.targets]
         if self.t_max_used is None:
             del out["t_max_used"]
         return out
@@ -187,383 +422,6 @@ class GameRecord:
 GAME_RECORD_FIELDS: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(GameRecord))
 
 #: The fields a game fills in (None until it does): the bounds and the outcome.
-RESULT_FIELDS: tuple[str, ...] = (
-    "terminated",
-    "t_f",
-    "end_time",
-    "captures",
-    "detections",
-    "escapes",
-    "n_min",
-    "t_u_printed",
-    "t_u_corrected",
+RESULT_FIELDS: tuple[str, ...] = tuple(
+    GAME_RECORD_FIELDS[GAME_RECORD_FIELDS.index("n_min") : GAME_RECORD_FIELDS.index("wall_time")]
 )
-
-
-# --------------------------------------------------------------------------
-# the JSON Lines file
-
-
-def dumps_record(record: Mapping[str, Any]) -> str:
-    """One JSON line (without its newline): sorted keys, never ``NaN``."""
-    return json.dumps(to_jsonable(record), sort_keys=True, allow_nan=False)
-
-
-def load_records(path: str | os.PathLike[str]) -> list[dict[str, Any]]:
-    """The records of a JSON Lines file (:meth:`GameRecord.to_dict` dicts).
-
-    Lines that do not parse (a truncated last line after a crash) are
-    skipped, duplicates of a ``game_id`` keep the first; a missing file has
-    no records.
-
-    Parameters
-    ----------
-    path : str or path-like
-
-    Returns
-    -------
-    list of dict
-    """
-    out: list[dict[str, Any]] = []
-    seen: set[str] = set()
-    p = Path(path)
-    if not p.exists():
-        return out
-    for line in p.read_text(encoding="utf-8").splitlines():
-        try:
-            rec = json.loads(line)
-        except json.JSONDecodeError:
-            continue
-        if not isinstance(rec, dict) or "game_id" not in rec or rec["game_id"] in seen:
-            continue
-        seen.add(rec["game_id"])
-        out.append(rec)
-    return out
-
-
-def write_records(path: str | os.PathLike[str], records: Sequence[Mapping[str, Any]]) -> Path:
-    """Replace ``path`` atomically by exactly these records (keeping its mode)."""
-    return atomic_write_text(path, "".join(dumps_record(r) + "\n" for r in records))
-
-
-def append_record(f: IO[str], record: Mapping[str, Any]) -> None:
-    """Append one record to an open JSON Lines file, durably.
-
-    The one file write of mpsensor that is not atomic, by design: the full
-    line in one ``write``, then ``flush`` and ``os.fsync``, so that a crash
-    loses at most this line (:func:`load_records` skips a truncated one).
-    """
-    f.write(dumps_record(record) + "\n")
-    f.flush()
-    os.fsync(f.fileno())
-
-
-# --------------------------------------------------------------------------
-# the report
-
-
-@dataclass(frozen=True, kw_only=True)
-class SweepAnswers:
-    r"""Does :math:`N \ge N_{\min}` end the game, within :math:`T_u`?
-
-    Over the games without an error; "ratio" is :math:`t_f / T_u` of a
-    terminated game, corrected or as printed.
-
-    Parameters
-    ----------
-    games, errors : int
-        Every game, and those with an error (left out of the rest).
-    games_n_ge_n_min, terminated_n_ge_n_min : int
-        Games with :math:`N \ge N_{\min}`, and those that terminated.
-    fraction_terminated_n_ge_n_min : float or None
-        Their ratio (None without such games).
-    not_terminated_n_ge_n_min_escaped : int
-        Games with :math:`N \ge N_{\min}` that did not terminate and lost a
-        target (it left S).
-    games_n_lt_n_min, not_terminated_n_lt_n_min : int
-        Games with :math:`N < N_{\min}`, and those that did not terminate.
-    fraction_not_terminated_n_lt_n_min : float or None
-    max_t_f_over_t_u_corrected, max_t_f_over_t_u_printed : float or None
-        Largest ratio over every terminated game.
-    max_t_f_over_t_u_corrected_n_ge_n_min, max_t_f_over_t_u_printed_n_ge_n_min : float or None
-        Largest ratio over the terminated games with :math:`N \ge N_{\min}`.
-    t_f_above_t_u_corrected_n_ge_n_min, t_f_above_t_u_printed_n_ge_n_min : int
-        Games with :math:`N \ge N_{\min}` and :math:`t_f > T_u`.
-    """
-
-    games: int
-    errors: int
-    games_n_ge_n_min: int
-    terminated_n_ge_n_min: int
-    fraction_terminated_n_ge_n_min: float | None
-    not_terminated_n_ge_n_min_escaped: int
-    games_n_lt_n_min: int
-    not_terminated_n_lt_n_min: int
-    fraction_not_terminated_n_lt_n_min: float | None
-    max_t_f_over_t_u_corrected: float | None
-    max_t_f_over_t_u_printed: float | None
-    max_t_f_over_t_u_corrected_n_ge_n_min: float | None
-    max_t_f_over_t_u_printed_n_ge_n_min: float | None
-    t_f_above_t_u_corrected_n_ge_n_min: int
-    t_f_above_t_u_printed_n_ge_n_min: int
-
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> SweepAnswers:
-        """The record of its :meth:`to_dict`."""
-        return cls(**_from_dict(cls, data, "answers"))
-
-    def to_dict(self) -> dict[str, Any]:
-        """Field name -> value, in field order."""
-        return dataclasses.asdict(self)
-
-
-@dataclass(frozen=True, kw_only=True)
-class TerminationRow:
-    r"""How many games of one cell terminated.
-
-    A cell is ``(k, M, N)``, or ``(k, N)`` over every ``M`` when
-    ``n_targets`` is None (that key is then left out of :meth:`to_dict`).
-
-    Parameters
-    ----------
-    k, n_sensors, n_min, n_minus_n_min : int
-        The cell's :math:`k`, :math:`N`, :math:`N_{\min}` and
-        :math:`N - N_{\min}`.
-    games, terminated : int
-    rate : float or None
-        ``terminated / games``.
-    not_terminated_escaped : int
-        Games that did not terminate and lost a target.
-    n_targets : int or None
-        The cell's :math:`M`.
-    """
-
-    k: int
-    n_sensors: int
-    n_min: int
-    n_minus_n_min: int
-    games: int
-    terminated: int
-    rate: float | None
-    not_terminated_escaped: int
-    n_targets: int | None = None
-
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> TerminationRow:
-        """The record of its :meth:`to_dict`."""
-        return cls(**_from_dict(cls, data, "row"))
-
-    def to_dict(self) -> dict[str, Any]:
-        """The JSON row (``k``, ``n_targets``, ``n_sensors``, ... in that order)."""
-        out: dict[str, Any] = {"k": self.k}
-        if self.n_targets is not None:
-            out["n_targets"] = self.n_targets
-        out.update(
-            (name, getattr(self, name))
-            for name in (
-                "n_sensors",
-                "n_min",
-                "n_minus_n_min",
-                "games",
-                "terminated",
-                "rate",
-                "not_terminated_escaped",
-            )
-        )
-        return out
-
-
-@dataclass(frozen=True, kw_only=True)
-class RatioStats:
-    r"""Statistics of :math:`t_f / T_u` over the terminated games of a group.
-
-    Parameters
-    ----------
-    count : int
-    median, p90, max : float or None
-        None without terminated games.
-    values : tuple of float
-        The ratios themselves (for the box plot); not in :meth:`to_dict`
-        nor compared.
-    """
-
-    count: int
-    median: float | None
-    p90: float | None
-    max: float | None
-    values: tuple[float, ...] = field(default=(), compare=False, repr=False)
-
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> RatioStats:
-        """The record of its :meth:`to_dict` (no ``values``)."""
-        return cls(**_from_dict(cls, data, "stats"))
-
-    def to_dict(self) -> dict[str, Any]:
-        """``count``, ``median``, ``p90``, ``max``."""
-        return {"count": self.count, "median": self.median, "p90": self.p90, "max": self.max}
-
-
-@dataclass(frozen=True, kw_only=True)
-class RatioRow:
-    r""":math:`t_f / T_u` of the games with one :math:`N`.
-
-    Parameters
-    ----------
-    n_sensors, games, terminated : int
-    corrected, printed : RatioStats
-        Against the corrected and the printed :math:`T_u`.
-    """
-
-    n_sensors: int
-    games: int
-    terminated: int
-    corrected: RatioStats
-    printed: RatioStats
-
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> RatioRow:
-        """The record of its :meth:`to_dict`."""
-        kw = _from_dict(cls, data, "row")
-        kw["corrected"] = RatioStats.from_dict(kw["corrected"])
-        kw["printed"] = RatioStats.from_dict(kw["printed"])
-        return cls(**kw)
-
-    def to_dict(self) -> dict[str, Any]:
-        """Field name -> value (the statistics as dicts)."""
-        return {
-            "n_sensors": self.n_sensors,
-            "games": self.games,
-            "terminated": self.terminated,
-            "corrected": self.corrected.to_dict(),
-            "printed": self.printed.to_dict(),
-        }
-
-
-@dataclass(frozen=True, kw_only=True)
-class TEllRow:
-    r""":math:`T_\ell` (eq. 4.5) of one group and :math:`\ell` against the observed :math:`t_f`.
-
-    A group is one ``(L, r, v_target_min, v_target_max, v_pursuer_max, k,
-    M)``; the row is the games of the group with one :math:`N`.
-
-    Parameters
-    ----------
-    side, radius, v_target_min, v_target_max, v_pursuer_max : float
-    k, n_targets : int
-    ell : int
-        :math:`\ell = 1 .. \ell_{\max}`.
-    n_ell : int
-        :func:`mpsensor.bounds.n_ell`.
-    t_ell_corrected, t_ell_printed : float
-        :func:`mpsensor.bounds.t_ell`, s.
-    n_sensors : int
-    n_at_least_n_ell : bool
-    games, terminated : int
-    t_f_median, t_f_max : float or None
-        Over the terminated games, s.
-    fraction_t_f_le_t_ell : float or None
-        Of the terminated games, those with :math:`t_f \le T_\ell`
-        (corrected).
-    """
-
-    side: float
-    radius: float
-    v_target_min: float
-    v_target_max: float
-    v_pursuer_max: float
-    k: int
-    n_targets: int
-    ell: int
-    n_ell: int
-    t_ell_corrected: float
-    t_ell_printed: float
-    n_sensors: int
-    n_at_least_n_ell: bool
-    games: int
-    terminated: int
-    t_f_median: float | None
-    t_f_max: float | None
-    fraction_t_f_le_t_ell: float | None
-
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> TEllRow:
-        """The record of its :meth:`to_dict`."""
-        return cls(**_from_dict(cls, data, "row"))
-
-    def to_dict(self) -> dict[str, Any]:
-        """Field name -> value, in field order."""
-        return dataclasses.asdict(self)
-
-
-@dataclass(frozen=True)
-class GameError:
-    """A game left out of the report: its id and ``"ExceptionType: message"``."""
-
-    game_id: str
-    error: str
-
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> GameError:
-        """The record of its :meth:`to_dict`."""
-        return cls(**_from_dict(cls, data, "error"))
-
-    def to_dict(self) -> dict[str, Any]:
-        """``game_id`` and ``error``."""
-        return {"game_id": self.game_id, "error": self.error}
-
-
-@dataclass(frozen=True, kw_only=True)
-class SweepReport:
-    r"""What :func:`mpsensor.sweep.report` found and wrote.
-
-    Parameters
-    ----------
-    answers : SweepAnswers
-    termination_by_k_n : tuple of TerminationRow
-        Per ``(k, N)`` (``n_targets`` None).
-    termination : tuple of TerminationRow
-        Per ``(k, M, N)``.
-    t_f_over_t_u : tuple of RatioRow
-        Per ``N``.
-    t_ell : tuple of TEllRow
-        Per group, :math:`\ell` and ``N``.
-    errors : tuple of GameError
-    files : tuple of str
-        The files written: the figures (``termination_rate.png``,
-        ``tf_over_tu.png``, when there are games without an error),
-        ``report.md`` and ``report.json``.
-    """
-
-    answers: SweepAnswers
-    termination_by_k_n: tuple[TerminationRow, ...]
-    termination: tuple[TerminationRow, ...]
-    t_f_over_t_u: tuple[RatioRow, ...]
-    t_ell: tuple[TEllRow, ...]
-    errors: tuple[GameError, ...]
-    files: tuple[str, ...]
-
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> SweepReport:
-        """The record of its :meth:`to_dict` (a parsed ``report.json``)."""
-        kw = _from_dict(cls, data, "report")
-        return cls(
-            answers=SweepAnswers.from_dict(kw["answers"]),
-            termination_by_k_n=tuple(TerminationRow.from_dict(r) for r in kw["termination_by_k_n"]),
-            termination=tuple(TerminationRow.from_dict(r) for r in kw["termination"]),
-            t_f_over_t_u=tuple(RatioRow.from_dict(r) for r in kw["t_f_over_t_u"]),
-            t_ell=tuple(TEllRow.from_dict(r) for r in kw["t_ell"]),
-            errors=tuple(GameError.from_dict(r) for r in kw["errors"]),
-            files=tuple(kw["files"]),
-        )
-
-    def to_dict(self) -> dict[str, Any]:
-        """The content of ``report.json``."""
-        return {
-            "answers": self.answers.to_dict(),
-            "termination_by_k_n": [r.to_dict() for r in self.termination_by_k_n],
-            "termination": [r.to_dict() for r in self.termination],
-            "t_f_over_t_u": [r.to_dict() for r in self.t_f_over_t_u],
-            "t_ell": [r.to_dict() for r in self.t_ell],
-            "errors": [e.to_dict() for e in self.errors],
-            "files": list(self.files),
-        }

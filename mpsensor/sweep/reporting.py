@@ -1,14 +1,29 @@
-r"""Tables and figures of a sweep: :func:`report`.
+r"""Tables, figures and verdicts of a sweep: :func:`report`.
 
-The report answers "does :math:`N \ge N_{\min}` end the game, within
-:math:`T_u`?" (Theorem 4.1) from the records of
-:func:`mpsensor.sweep.run_sweep`; it computes the rows
-(:class:`~mpsensor.sweep.records.SweepReport`), :mod:`mpsensor.plotting`
-draws them.
+The report checks each claim of Theorem 4.1 on the records of
+:func:`mpsensor.sweep.run_sweep` and states the data's verdict, with a 95 %
+Wilson interval on every rate (:mod:`mpsensor.stats`):
+
+- **termination** -- every game with :math:`N \ge N_{\min}` under the
+  premise (targets stay in S, a totally covering initial layout) ends;
+- :math:`t_f \le T_u` in every such game (corrected and as printed; from
+  :math:`t = 0` and from the last target's entry; with the spec's and with
+  the game's realised speeds);
+- **each phase** per target: detection within :math:`\Delta T_d`,
+  observation within :math:`\Delta T_o`, capture within :math:`\Delta T_c`;
+- :math:`N < N_{\min}` cannot be guaranteed to end (some game does not);
+- :math:`t_f \le T_\ell` with :math:`N \ge N_\ell`;
+- **the step**: where termination steps up (the same seeds at each
+  :math:`N`, paired exact McNemar tests) and which :math:`N_{\min}` --
+  eq. (4.1) or App. C's integer exception -- it supports.
+
+:mod:`mpsensor.plotting` draws the figures; the records of the report are
+in :mod:`mpsensor.sweep.results`.
 """
 
 from __future__ import annotations
 
+import math
 import os
 from collections import defaultdict
 from collections.abc import Iterable, Mapping, Sequence
@@ -17,387 +32,479 @@ from typing import Any
 
 import numpy as np
 
+from mpsensor._validation import fail
 from mpsensor.bounds import ell_max, n_ell, t_ell
 from mpsensor.io import atomic_write_text, write_json
 from mpsensor.plotting import sweep_figures
-from mpsensor.sweep.records import (
+from mpsensor.stats import mcnemar_exact, proportion, quantile_interval
+from mpsensor.sweep.claims import (
+    ALPHA,
+    PHASES,
+    count,
+    game_within,
+    largest,
+    phase_outcome,
+    ratio,
+    verdicts,
+    worst_verdicts,
+)
+from mpsensor.sweep.files import read_record_dicts, records_frame, target_table
+from mpsensor.sweep.markdown import markdown
+from mpsensor.sweep.records import GameRecord, TargetFate, TargetStage
+from mpsensor.sweep.results import (
+    CellRow,
+    EscapeRow,
     GameError,
-    GameRecord,
-    RatioRow,
-    RatioStats,
-    SweepAnswers,
+    PhaseRow,
+    StepRow,
     SweepReport,
+    SweepSummary,
     TEllRow,
-    TerminationRow,
-    load_records,
 )
 
 __all__ = ["report"]
 
-#: The keys of a T_l group (with k and M).
-_GROUP = ("side", "radius", "v_target_min", "v_target_max", "v_pursuer_max")
+#: The parameters of a study group (every parameter but N and the seed).
+_GROUP_KEYS = (
+    "side",
+    "radius",
+    "k",
+    "n_targets",
+    "target_motion",
+    "layout",
+    "v_target_min",
+    "v_target_max",
+    "v_pursuer_max",
+    "omega_max",
+    "dt",
+    "t_max",
+    "t_max_factor",
+    "target_interval",
+    "heading_spread",
+    "capture_radius",
+    "capture_timeframe",
+    "replan_interval",
+)
+#: Always in a group's label, with their short names.
+_LABEL_KEYS = {"side": "L", "radius": "r", "k": "k", "n_targets": "M"}
 
 
-def _frac(num: int, den: int) -> float | None:
-    return num / den if den else None
+def _motion(r: GameRecord) -> str:
+    return r.target_motion or "cross"
 
 
-def _ratios(records: Sequence[GameRecord], bound: str) -> list[float]:
-    """``t_f / T_u`` of the terminated games (``bound``: ``"t_u_corrected"`` or ``_printed``)."""
-    return [r.t_f / getattr(r, bound) for r in records if r.terminated and getattr(r, bound)]
+def _layout(r: GameRecord) -> str:
+    return r.layout or "ring"
 
 
-def _stats(values: Sequence[float]) -> RatioStats:
-    if not values:
-        return RatioStats(count=0, median=None, p90=None, max=None)
-    a = np.asarray(values, dtype=float)
-    return RatioStats(
-        count=len(values),
-        median=float(np.median(a)),
-        p90=float(np.quantile(a, 0.9)),
-        max=float(a.max()),
-        values=tuple(values),
+def _group_key(r: GameRecord) -> tuple:
+    values = []
+    for key in _GROUP_KEYS:
+        if key == "target_motion":
+            values.append(_motion(r))
+        elif key == "layout":
+            values.append(_layout(r))
+        else:
+            values.append(getattr(r, key))
+    return tuple(values)
+
+
+def _labels(keys: Iterable[tuple]) -> dict[tuple, str]:
+    """A short label per group: L, r, k, M, the motion, the layout, and
+    every other parameter that differs between groups."""
+    keys = list(keys)
+    varying = [
+        i
+        for i, name in enumerate(_GROUP_KEYS)
+        if name not in _LABEL_KEYS
+        and name not in ("target_motion", "layout")
+        and len({k[i] for k in keys}) > 1
+    ]
+    out = {}
+    for key in keys:
+        parts = [f"{short}={key[_GROUP_KEYS.index(name)]:g}" for name, short in _LABEL_KEYS.items()]
+        parts += [key[_GROUP_KEYS.index("target_motion")], key[_GROUP_KEYS.index("layout")]]
+        parts += [f"{_GROUP_KEYS[i]}={key[i]}" for i in varying]
+        out[key] = " ".join(parts)
+    return out
+
+
+# --------------------------------------------------------------------------
+# cells
+
+
+def _cell(label: str, games: Sequence[GameRecord]) -> CellRow:
+    r = games[0]
+    t_f = [g.t_f if g.terminated and g.t_f is not None else math.inf for g in games]
+    ps = [g.p_s2 for g in games if g.p_s2 is not None]
+    return CellRow(
+        group=label,
+        side=r.side,
+        radius=r.radius,
+        k=r.k,
+        n_targets=r.n_targets,
+        target_motion=_motion(r),
+        layout=_layout(r),
+        n_sensors=r.n_sensors,
+        n_min=r.n_min,
+        n_min_exception=r.n_min_exception if r.n_min_exception is not None else r.n_min,
+        p_s2=min(ps) if ps else None,
+        total_coverage=all(bool(g.total_coverage) for g in games),
+        premise=all(bool(g.premise) for g in games),
+        games=len(games),
+        terminated=count(games, lambda g: bool(g.terminated)),
+        within_t_u=count(games, lambda g: game_within(g, g.t_u_corrected)),
+        within_t_u_printed=count(games, lambda g: game_within(g, g.t_u_printed)),
+        within_t_u_from_last_entry=count(
+            games, lambda g: game_within(g, g.t_u_corrected, from_last_entry=True)
+        ),
+        within_t_u_realised=count(games, lambda g: game_within(g, g.t_u_realised)),
+        t_u_corrected=r.t_u_corrected,
+        t_u_printed=r.t_u_printed,
+        t_f=quantile_interval(t_f, 0.5),
+        t_f_max=largest(g.t_f for g in games if g.terminated),
+        ratio_max=largest(ratio(g, g.t_u_corrected) for g in games),
+        ratio_realised_max=largest(ratio(g, g.t_u_realised) for g in games),
+        ell=r.ell,
+        t_ell=r.t_ell,
     )
 
 
-def _escaped(r: GameRecord) -> bool:
-    """A game that did not terminate because a target left S."""
-    return not r.terminated and bool(r.escapes)
+# --------------------------------------------------------------------------
+# phases
 
 
-def _termination(ok: Sequence[GameRecord]) -> list[TerminationRow]:
-    cells: dict[tuple, list[GameRecord]] = defaultdict(list)
-    for r in ok:
-        cells[(r.k, r.n_targets, r.n_sensors, r.n_min)].append(r)
+def _phase_rows(label: str, games: Sequence[GameRecord]) -> list[PhaseRow]:
     rows = []
-    for (k, m, n, nmin), rs in sorted(cells.items()):
-        t = sum(bool(r.terminated) for r in rs)
+    for name, start, end, b_corr, b_print in PHASES:
+        ok, ok_p, ratios = [], [], []
+        for r in games:
+            bound, printed = getattr(r, b_corr), getattr(r, b_print)
+            for o in r.outcomes():
+                within, value = phase_outcome(r, o, start, end, bound)
+                if within is None:
+                    continue
+                ok.append(within)
+                ok_p.append(phase_outcome(r, o, start, end, printed)[0] is not False)
+                if value is not None and bound:
+                    ratios.append(value / bound)
+        r0 = games[0]
         rows.append(
-            TerminationRow(
-                k=k,
-                n_targets=m,
-                n_sensors=n,
-                n_min=nmin,
-                n_minus_n_min=n - nmin,
-                games=len(rs),
-                terminated=t,
-                rate=_frac(t, len(rs)),
-                not_terminated_escaped=sum(_escaped(r) for r in rs),
+            PhaseRow(
+                group=label,
+                n_sensors=r0.n_sensors,
+                phase=name,
+                bound=getattr(r0, b_corr),
+                bound_printed=getattr(r0, b_print),
+                targets=len(ok),
+                within=proportion(sum(ok), len(ok)),
+                within_printed=proportion(sum(ok_p), len(ok_p)),
+                ratio_median=float(np.median(ratios)) if ratios else None,
+                ratio_max=max(ratios) if ratios else None,
             )
         )
     return rows
 
 
-def _by_k_n(rows: Sequence[TerminationRow]) -> list[TerminationRow]:
-    agg: dict[tuple, list[int]] = defaultdict(lambda: [0, 0, 0])
-    for row in rows:
-        a = agg[(row.k, row.n_sensors, row.n_min)]
-        a[0] += row.games
-        a[1] += row.terminated
-        a[2] += row.not_terminated_escaped
-    return [
-        TerminationRow(
-            k=k,
-            n_sensors=n,
-            n_min=nmin,
-            n_minus_n_min=n - nmin,
-            games=g,
-            terminated=t,
-            rate=_frac(t, g),
-            not_terminated_escaped=e,
-        )
-        for (k, n, nmin), (g, t, e) in sorted(agg.items())
-    ]
-
-
-def _ratio_rows(ok: Sequence[GameRecord]) -> list[RatioRow]:
-    per_n: dict[int, list[GameRecord]] = defaultdict(list)
-    for r in ok:
-        per_n[r.n_sensors].append(r)
-    return [
-        RatioRow(
-            n_sensors=n,
-            games=len(rs),
-            terminated=sum(bool(r.terminated) for r in rs),
-            corrected=_stats(_ratios(rs, "t_u_corrected")),
-            printed=_stats(_ratios(rs, "t_u_printed")),
-        )
-        for n, rs in sorted(per_n.items())
-    ]
-
-
-def _t_ell_rows(ok: Sequence[GameRecord]) -> list[TEllRow]:
-    groups: dict[tuple, list[GameRecord]] = defaultdict(list)
-    for r in ok:
-        groups[(*(getattr(r, g) for g in _GROUP), r.k, r.n_targets)].append(r)
-    rows = []
-    for key, rs in sorted(groups.items()):
-        side, radius, v_lo, v_hi, v_p, k, m = key
-        speeds = {
-            "v_target_min": v_lo,
-            "v_target_mean": 0.5 * (v_lo + v_hi),
-            "v_pursuer_mean": v_p,
-            "v_pursuer_max": v_p,
-        }
-        for ell in range(1, ell_max(side, radius) + 1):
-            n_l = n_ell(side, radius, k, m, ell)
-            tl = t_ell(side, radius, ell, **speeds, k=k)
-            tl_p = t_ell(side, radius, ell, **speeds, k=k, as_printed=True)
-            for n in sorted({r.n_sensors for r in rs}):
-                sel = [r for r in rs if r.n_sensors == n]
-                tf = [r.t_f for r in sel if r.terminated]
-                rows.append(
-                    TEllRow(
-                        side=side,
-                        radius=radius,
-                        v_target_min=v_lo,
-                        v_target_max=v_hi,
-                        v_pursuer_max=v_p,
-                        k=k,
-                        n_targets=m,
-                        ell=ell,
-                        n_ell=n_l,
-                        t_ell_corrected=tl,
-                        t_ell_printed=tl_p,
-                        n_sensors=n,
-                        n_at_least_n_ell=n >= n_l,
-                        games=len(sel),
-                        terminated=len(tf),
-                        t_f_median=float(np.median(tf)) if tf else None,
-                        t_f_max=max(tf) if tf else None,
-                        fraction_t_f_le_t_ell=_frac(sum(t <= tl for t in tf), len(tf)),
-                    )
-                )
-    return rows
-
-
-def _answers(ok: Sequence[GameRecord], n_errors: int) -> SweepAnswers:
-    above = [r for r in ok if r.n_sensors >= r.n_min]
-    below = [r for r in ok if r.n_sensors < r.n_min]
-    t_above = sum(bool(r.terminated) for r in above)
-    t_below = sum(bool(r.terminated) for r in below)
-
-    def _max(rs: Sequence[GameRecord], bound: str) -> float | None:
-        vals = _ratios(rs, bound)
-        return max(vals) if vals else None
-
-    def _exceed(rs: Sequence[GameRecord], bound: str) -> int:
-        return sum(1 for x in _ratios(rs, bound) if x > 1.0)
-
-    return SweepAnswers(
-        games=len(ok) + n_errors,
-        errors=n_errors,
-        games_n_ge_n_min=len(above),
-        terminated_n_ge_n_min=t_above,
-        fraction_terminated_n_ge_n_min=_frac(t_above, len(above)),
-        not_terminated_n_ge_n_min_escaped=sum(_escaped(r) for r in above),
-        games_n_lt_n_min=len(below),
-        not_terminated_n_lt_n_min=len(below) - t_below,
-        fraction_not_terminated_n_lt_n_min=_frac(len(below) - t_below, len(below)),
-        max_t_f_over_t_u_corrected=_max(ok, "t_u_corrected"),
-        max_t_f_over_t_u_printed=_max(ok, "t_u_printed"),
-        max_t_f_over_t_u_corrected_n_ge_n_min=_max(above, "t_u_corrected"),
-        max_t_f_over_t_u_printed_n_ge_n_min=_max(above, "t_u_printed"),
-        t_f_above_t_u_corrected_n_ge_n_min=_exceed(above, "t_u_corrected"),
-        t_f_above_t_u_printed_n_ge_n_min=_exceed(above, "t_u_printed"),
+def _escape_row(label: str, games: Sequence[GameRecord]) -> EscapeRow:
+    escaped: dict[str, int] = dict.fromkeys((str(s) for s in TargetStage), 0)
+    in_game: dict[str, int] = dict.fromkeys((str(s) for s in TargetStage), 0)
+    total = 0
+    for r in games:
+        for o in r.outcomes():
+            total += 1
+            if o.fate is TargetFate.ESCAPED:
+                escaped[str(o.stage)] += 1
+            elif o.fate is TargetFate.IN_GAME:
+                in_game[str(o.stage)] += 1
+    return EscapeRow(
+        group=label,
+        n_sensors=games[0].n_sensors,
+        targets=total,
+        escaped=sum(escaped.values()),
+        in_game=sum(in_game.values()),
+        escaped_by_stage=escaped,
+        in_game_by_stage=in_game,
     )
 
 
 # --------------------------------------------------------------------------
-# report.md
+# the step
 
 
-def _fmt(x: Any, digits: int = 3) -> str:
-    if x is None:
-        return "-"
-    if isinstance(x, float):
-        return f"{x:.{digits}g}"
-    return str(x)
+def _paired(a: Sequence[GameRecord], b: Sequence[GameRecord]) -> tuple[list[bool], list[bool]]:
+    """Termination of the same seeds at two N (seeds present in both)."""
+    by_seed = {r.seed: bool(r.terminated) for r in b}
+    seeds = [r.seed for r in a if r.seed in by_seed]
+    ta = {r.seed: bool(r.terminated) for r in a}
+    return [ta[s] for s in seeds], [by_seed[s] for s in seeds]
 
 
-def _md_table(header: Sequence[str], rows: Iterable[Sequence[Any]]) -> str:
-    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    lines += ["| " + " | ".join(_fmt(c) for c in r) + " |" for r in rows]
-    return "\n".join(lines)
+def _step(label: str, per_n: Mapping[int, Sequence[GameRecord]]) -> StepRow:
+    ns = sorted(per_n)
+    r0 = per_n[ns[0]][0]
+    nmin = r0.n_min
+    nmin_x = r0.n_min_exception if r0.n_min_exception is not None else nmin
+    rate = {n: sum(bool(r.terminated) for r in per_n[n]) / len(per_n[n]) for n in ns}
+    all_from = None
+    for i, n in enumerate(ns):
+        if all(rate[m] == 1.0 for m in ns[i:]):
+            all_from = n
+            break
+    plateau = None
+    for i, n in enumerate(ns):
+        better = False
+        for m in ns[i + 1 :]:
+            a, b = _paired(per_n[n], per_n[m])
+            if rate[m] > rate[n] and a and mcnemar_exact(a, b).p_value < ALPHA:
+                better = True
+                break
+        if not better:
+            plateau = n
+            break
 
+    def at(n: int):
+        if n in per_n and n - 1 in per_n:
+            a, b = _paired(per_n[n - 1], per_n[n])
+            return mcnemar_exact(a, b) if a else None
+        return None
 
-def _answers_md(a: SweepAnswers) -> str:
-    return _md_table(
-        ["question", "value"],
-        [
-            (
-                "fraction of games with N >= N_min that terminate",
-                f"{_fmt(a.fraction_terminated_n_ge_n_min)} "
-                f"({a.terminated_n_ge_n_min}/{a.games_n_ge_n_min})",
-            ),
-            ("of those that do not: a target escaped S", a.not_terminated_n_ge_n_min_escaped),
-            (
-                "fraction of games with N < N_min that do not terminate",
-                f"{_fmt(a.fraction_not_terminated_n_lt_n_min)} "
-                f"({a.not_terminated_n_lt_n_min}/{a.games_n_lt_n_min})",
-            ),
-            ("largest t_f / T_u, corrected", a.max_t_f_over_t_u_corrected),
-            ("largest t_f / T_u, printed", a.max_t_f_over_t_u_printed),
-            ("largest t_f / T_u corrected, N >= N_min", a.max_t_f_over_t_u_corrected_n_ge_n_min),
-            ("largest t_f / T_u printed, N >= N_min", a.max_t_f_over_t_u_printed_n_ge_n_min),
-            ("games N >= N_min with t_f > T_u corrected", a.t_f_above_t_u_corrected_n_ge_n_min),
-            ("games N >= N_min with t_f > T_u printed", a.t_f_above_t_u_printed_n_ge_n_min),
-        ],
+    step = all_from if all_from is not None else plateau
+    if step is None:
+        supported = "undetermined"
+    elif step == ns[0]:
+        supported = f"no step in the grid (N >= {step} all alike)"
+    elif step == nmin == nmin_x:
+        supported = "both (they agree)"
+    elif step == nmin_x:
+        supported = "App. C exception"
+    elif step == nmin:
+        supported = "eq. 4.1"
+    else:
+        supported = f"neither (step at N = {step})"
+    return StepRow(
+        group=label,
+        n_min=nmin,
+        n_min_exception=nmin_x,
+        all_terminate_from=all_from,
+        plateau_from=plateau,
+        at_n_min=at(nmin),
+        at_n_min_exception=at(nmin_x) if nmin_x != nmin else None,
+        supported=supported,
     )
 
 
-def _markdown(rep: SweepReport, figures: Sequence[Path]) -> str:
-    a = rep.answers
-    md = [
-        "# Sweep report: Theorem 4.1 against simulated games",
-        "",
-        f"{a.games} games, {a.errors} errors (not counted below).",
-        "",
-        "## Answers",
-        "",
-        _answers_md(a),
-        "",
-        "## Termination rate vs N (per k)",
-        "",
-        "A game terminates when every target is captured; one that does not either "
-        "lost a target (it left S: escape) or reached t_max.",
-        "",
-        _md_table(
-            ["k", "N", "N - N_min", "games", "terminated", "rate", "not terminated: escape"],
-            [
-                (
-                    r.k,
-                    r.n_sensors,
-                    r.n_minus_n_min,
-                    r.games,
-                    r.terminated,
-                    r.rate,
-                    r.not_terminated_escaped,
+# --------------------------------------------------------------------------
+# T_l
+
+
+def _t_ell_rows(label: str, per_n: Mapping[int, Sequence[GameRecord]]) -> list[TEllRow]:
+    r0 = next(iter(per_n.values()))[0]
+    side, radius, k, m = r0.side, r0.radius, r0.k, r0.n_targets
+    speeds = {
+        "v_target_min": r0.v_target_min,
+        "v_target_mean": 0.5 * (r0.v_target_min + r0.v_target_max),
+        "v_pursuer_mean": r0.v_pursuer_max,
+        "v_pursuer_max": r0.v_pursuer_max,
+    }
+    rows = []
+    for ell in range(1, ell_max(side, radius) + 1):
+        n_l = n_ell(side, radius, k, m, ell)
+        tl = t_ell(side, radius, ell, **speeds, k=k)
+        tl_p = t_ell(side, radius, ell, **speeds, k=k, as_printed=True)
+        for n in sorted(per_n):
+            sel = per_n[n]
+            rows.append(
+                TEllRow(
+                    group=label,
+                    ell=ell,
+                    n_ell=n_l,
+                    t_ell_corrected=tl,
+                    t_ell_printed=tl_p,
+                    n_sensors=n,
+                    n_at_least_n_ell=n >= n_l,
+                    games=len(sel),
+                    terminated=sum(bool(r.terminated) for r in sel),
+                    t_f_max=largest(r.t_f for r in sel if r.terminated),
+                    within_t_ell=count(sel, lambda r, b=tl: game_within(r, b)),
                 )
-                for r in rep.termination_by_k_n
-            ],
-        ),
-        "",
-        "## Termination rate per (k, M, N)",
-        "",
-        _md_table(
-            ["k", "M", "N", "N - N_min", "games", "terminated", "rate"],
-            [
-                (r.k, r.n_targets, r.n_sensors, r.n_minus_n_min, r.games, r.terminated, r.rate)
-                for r in rep.termination
-            ],
-        ),
-        "",
-        "## t_f / T_u per N (terminated games)",
-        "",
-        _md_table(
-            ["N", "games", "terminated", "corr. median", "corr. p90", "corr. max"]
-            + ["printed median", "printed p90", "printed max"],
-            [
-                (
-                    r.n_sensors,
-                    r.games,
-                    r.terminated,
-                    r.corrected.median,
-                    r.corrected.p90,
-                    r.corrected.max,
-                    r.printed.median,
-                    r.printed.p90,
-                    r.printed.max,
-                )
-                for r in rep.t_f_over_t_u
-            ],
-        ),
-        "",
-        "## T_l (ell = 1..ell_max) vs the observed t_f",
-        "",
-        "T_l (eq. 4.5, corrected and printed) is a bound for N >= N_l sensors; "
-        "the columns on the right are the terminated games with that N.",
-        "",
-        _md_table(
-            ["k", "M", "ell", "N_l", "T_l corr.", "T_l printed", "N", "N >= N_l"]
-            + ["terminated/games", "t_f median", "t_f max", "frac t_f <= T_l"],
-            [
-                (
-                    r.k,
-                    r.n_targets,
-                    r.ell,
-                    r.n_ell,
-                    r.t_ell_corrected,
-                    r.t_ell_printed,
-                    r.n_sensors,
-                    "yes" if r.n_at_least_n_ell else "no",
-                    f"{r.terminated}/{r.games}",
-                    r.t_f_median,
-                    r.t_f_max,
-                    r.fraction_t_f_le_t_ell,
-                )
-                for r in rep.t_ell
-            ],
-        ),
-        "",
-        "## Figures",
-        "",
-        *[f"![{p.stem}]({p.name})" for p in figures],
-        "",
-    ]
-    if rep.errors:
-        md += ["## Errors", "", *[f"- `{e.game_id}`: {e.error}" for e in rep.errors], ""]
-    return "\n".join(md)
+            )
+    return rows
+
+
+# --------------------------------------------------------------------------
+# --------------------------------------------------------------------------
+def _figure_values(games: Sequence[GameRecord]) -> tuple[dict, dict]:
+    """The ratios of the box plots: t_f / T_u and phase / bound, per N - N_min."""
+    ratios: dict[str, dict[int, list[float]]] = {"corrected": {}, "printed": {}}
+    phases: dict[str, dict[int, list[float]]] = {name: {} for name, *_ in PHASES}
+    for r in games:
+        x = r.n_sensors - r.n_min
+        for which, bound in (("corrected", r.t_u_corrected), ("printed", r.t_u_printed)):
+            value = ratio(r, bound)
+            if value is not None:
+                ratios[which].setdefault(x, []).append(value)
+        for name, start, end, b_corr, _ in PHASES:
+            bound = getattr(r, b_corr)
+            for o in r.outcomes():
+                t0, t1 = getattr(o, start), getattr(o, end)
+                if t0 is not None and t1 is not None and bound:
+                    phases[name].setdefault(x, []).append((t1 - t0) / bound)
+    return ratios, phases
 
 
 # --------------------------------------------------------------------------
 # the verb
 
 
+def _records(records_or_path: Any) -> list[dict[str, Any]]:
+    if isinstance(records_or_path, (str, os.PathLike)):
+        return read_record_dicts(records_or_path, name="records_or_path")
+    if isinstance(records_or_path, (bytes, Mapping)) or not isinstance(records_or_path, Iterable):
+        fail(
+            "records_or_path",
+            "must be a records file, a DataFrame of load_records or an iterable of records",
+            records_or_path,
+        )
+    if hasattr(records_or_path, "to_dict") and hasattr(records_or_path, "columns"):
+        rows = records_or_path.to_dict("records")
+        out = []
+        for row in rows:
+            rec = {k: (None if _missing(v) else v) for k, v in row.items()}
+            if isinstance(rec.get("versions"), str):
+                import json
+
+                rec["versions"] = json.loads(rec["versions"])
+            out.append(rec)
+        return out
+    out = []
+    for i, r in enumerate(records_or_path):
+        if not isinstance(r, Mapping):
+            fail(f"records_or_path[{i}]", "must be a record (a mapping)", r)
+        out.append(dict(r))
+    return out
+
+
+def _missing(value: Any) -> bool:
+    try:
+        import pandas as pd
+
+        return value is pd.NA or (isinstance(value, float) and math.isnan(value))
+    except ImportError:  # pragma: no cover
+        return False
+
+
 def report(
     records_or_path: Iterable[Mapping[str, Any]] | str | os.PathLike[str],
     out_dir: str | os.PathLike[str],
+    *,
+    worst_cases: Sequence[Mapping[str, Any]] = (),
+    parquet: bool = False,
 ) -> SweepReport:
-    r"""Tables and figures of a sweep: ``report.md``, PNG figures, ``report.json``.
+    r"""Verdicts, tables and figures of a sweep: ``report.md``, PNGs, ``report.json``.
 
     Records with an ``error`` are listed but left out of every statistic.
 
     Parameters
     ----------
-    records_or_path : iterable of dict or path
+    records_or_path : iterable of dict, DataFrame or path
         Records of :func:`mpsensor.sweep.run_sweep` (dicts with the fields
-        of :class:`~mpsensor.sweep.records.GameRecord`; only the fields the
-        report reads are needed), or its JSON Lines file.
+        of :class:`~mpsensor.sweep.records.GameRecord`), the frame of
+        :func:`~mpsensor.sweep.load_records`, or a records file.
     out_dir : path
         Created if needed.
+    worst_cases : sequence of dict
+        :meth:`mpsensor.sweep.WorstCaseResult.to_dict` of worst-case
+        searches to state in the report.
+    parquet : bool
+        Also write ``games.parquet`` (:func:`~mpsensor.sweep.load_records`'s
+        frame) and ``targets.parquet`` (:func:`~mpsensor.sweep.target_table`).
 
     Returns
     -------
     SweepReport
-        The answers (fractions terminated for :math:`N \ge N_{\min}` and
-        not terminated for :math:`N < N_{\min}`, largest :math:`t_f /
-        T_u`), the rows of every table, the errors and the files written
-        (``termination_rate.png``, ``tf_over_tu.png``, ``report.md``,
-        ``report.json``); ``report.json`` holds its :meth:`~SweepReport.to_dict`.
+        The verdicts under the premise (``verdicts``) and on every game
+        (``all_games_verdicts``), the rows of every
+        table and the files written (``termination_rate.png``,
+        ``t_f_vs_n.png``, ``tf_over_tu.png``, ``phase_ratios.png``,
+        ``escapes.png``, ``report.md``, ``report.json``);
+        ``report.json`` holds its :meth:`~SweepReport.to_dict`.
+
+    Raises
+    ------
+    mpsensor.errors.InvalidArgumentError
+        For a missing or malformed records file or record (naming the line
+        and the field), or an ``out_dir`` that is a file.
     """
-    if isinstance(records_or_path, (str, os.PathLike)):
-        records = load_records(records_or_path)
-    else:
-        records = [dict(r) for r in records_or_path]
+    records = _records(records_or_path)
     games = [GameRecord.from_dict(r) for r in records]
+    if not isinstance(out_dir, (str, os.PathLike)):
+        fail("out_dir", "must be a path", out_dir)
+    if not isinstance(parquet, bool):
+        fail("parquet", "must be a bool", parquet)
+    if not isinstance(worst_cases, (list, tuple)) or not all(
+        isinstance(w, Mapping) for w in worst_cases
+    ):
+        fail("worst_cases", "must be a sequence of WorstCaseResult.to_dict() dicts", worst_cases)
     out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        fail("out_dir", "is a file; give a directory", os.fspath(out_dir))
     out.mkdir(parents=True, exist_ok=True)
     ok = [r for r in games if r.error is None]
+    for r in ok:
+        for name in ("side", "radius", "k", "n_sensors", "n_targets", "n_min", "terminated"):
+            if getattr(r, name) is None:
+                fail(f"record {r.game_id}.{name}", "must be set in a game without an error")
     errors = tuple(GameError(r.game_id, r.error) for r in games if r.error is not None)
-    term = _termination(ok)
-    ratios = _ratio_rows(ok)
-    figures = sweep_figures(term, ratios, out) if ok else []
-    files = (*figures, out / "report.md", out / "report.json")
+    groups: dict[tuple, dict[int, list[GameRecord]]] = defaultdict(lambda: defaultdict(list))
+    for r in ok:
+        groups[_group_key(r)][r.n_sensors].append(r)
+    labels = _labels(groups)
+    cells, phases, escapes, steps, steps_premise, tl = [], [], [], [], [], []
+    for key in sorted(groups, key=lambda k: tuple(str(x) for x in k)):
+        per_n = groups[key]
+        for n in sorted(per_n):
+            cells.append(_cell(labels[key], per_n[n]))
+            phases += _phase_rows(labels[key], per_n[n])
+            escapes.append(_escape_row(labels[key], per_n[n]))
+        step = _step(labels[key], per_n)
+        steps.append(step)
+        if key[_GROUP_KEYS.index("target_motion")] == "reflect":
+            steps_premise.append(step)  # targets stay in S: the premise's groups
+        tl += _t_ell_rows(labels[key], per_n)
+    premise = [r for r in ok if r.premise]
+    on_premise = verdicts(premise, "premise games", "", steps_premise)
+    on_premise += worst_verdicts(worst_cases)
+    extra = verdicts(ok, "all games", "all: ", steps)
+    summary = SweepSummary(
+        games=len(games),
+        errors=len(errors),
+        premise_games=len(premise),
+        motions=tuple(sorted({_motion(r) for r in ok})),
+        layouts=tuple(sorted({_layout(r) for r in ok})),
+        groups=len(groups),
+        min_games_per_cell=min((c.games for c in cells), default=0),
+    )
+    shown = premise or ok  # the box plots pool the premise games when there are any
+    figures = sweep_figures(cells, *_figure_values(shown), escapes, out) if ok else []
+    files = [*figures, out / "report.md", out / "report.json"]
+    if parquet:
+        records_frame(records).to_parquet(out / "games.parquet")
+        target_table(records).to_parquet(out / "targets.parquet")
+        files += [out / "games.parquet", out / "targets.parquet"]
     rep = SweepReport(
-        answers=_answers(ok, len(errors)),
-        termination_by_k_n=tuple(_by_k_n(term)),
-        termination=tuple(term),
-        t_f_over_t_u=tuple(ratios),
-        t_ell=tuple(_t_ell_rows(ok)),
+        summary=summary,
+        verdicts=tuple(on_premise),
+        cells=tuple(cells),
+        steps=tuple(steps),
+        phases=tuple(phases),
+        escapes=tuple(escapes),
+        t_ell=tuple(tl),
         errors=errors,
+        all_games_verdicts=tuple(extra),
+        worst_cases=tuple(dict(w) for w in worst_cases),
         files=tuple(str(p) for p in files),
     )
-    atomic_write_text(out / "report.md", _markdown(rep, figures))
+    atomic_write_text(out / "report.md", markdown(rep, figures))
     write_json(out / "report.json", rep.to_dict())
     return rep

@@ -25,43 +25,76 @@ from typing import Any
 
 from tqdm import tqdm
 
-from mpsensor._validation import check_instance, check_int, fail
-from mpsensor.bounds import n_min, t_u
+from mpsensor._validation import check_instance, check_int, check_positive, fail
+from mpsensor.bounds import (
+    detection_time_bound,
+    ell_max,
+    n_ell,
+    n_min,
+    t_ell,
+    t_u,
+    t_u_terms,
+)
 from mpsensor.scenario import GameConfig
-from mpsensor.sim import simulate
-from mpsensor.sweep.games import make_game
+from mpsensor.sim import EventKind, SimulationResult, simulate
+from mpsensor.sweep.files import append_record, dumps_record, read_record_dicts, write_records
+from mpsensor.sweep.games import layout_coverage, make_game
 from mpsensor.sweep.records import (
     RESULT_FIELDS,
     GameRecord,
-    append_record,
-    dumps_record,
-    load_records,
-    write_records,
+    TargetFate,
+    TargetOutcome,
+    TargetStage,
 )
-from mpsensor.sweep.spec import SweepSpec
+from mpsensor.sweep.spec import SweepSpec, TargetMotion
+from mpsensor.tracks import distinct_times
 
-__all__ = ["play_game", "run_sweep"]
+__all__ = ["connect_dask", "play_game", "run_sweep", "target_outcomes"]
 
 _DIST_VERSIONS = ("mpsensor", "casadi", "shapely", "numpy")
 
+#: Detections closer in time than this (s) are one detection time (the
+#: simulator's own tolerance, mpsensor.sim.state).
+_TIME_TOL = 1e-9
 
-def _bounds(params: Mapping[str, Any]) -> dict[str, Any]:
-    """``n_min`` and the printed and corrected ``t_u`` of a game (:class:`GameRecord`)."""
-    args = {
-        "side": params["side"],
-        "radius": params["radius"],
-        "k": params["k"],
-        "n_targets": params["n_targets"],
-        "n_sensors": params["n_sensors"],
+
+def _speeds(params: Mapping[str, Any]) -> dict[str, float]:
+    """The four speeds of the bounds, from the spec (:class:`GameRecord`)."""
+    return {
         "v_target_min": params["v_target_min"],
         "v_target_mean": 0.5 * (params["v_target_min"] + params["v_target_max"]),
         "v_pursuer_mean": params["v_pursuer_max"],
         "v_pursuer_max": params["v_pursuer_max"],
     }
+
+
+def _bounds(params: Mapping[str, Any]) -> dict[str, Any]:
+    """The bounds of a game's record: N_min (both), T_u (both), the phases, T_l."""
+    side, radius, k = params["side"], params["radius"], params["k"]
+    m, n = params["n_targets"], params["n_sensors"]
+    speeds = _speeds(params)
+    corr = t_u_terms(side, radius, k, m, n, **speeds)
+    printed = t_u_terms(side, radius, k, m, n, **speeds, as_printed=True)
+    ell = None
+    for candidate in range(1, ell_max(side, radius) + 1):
+        if n >= n_ell(side, radius, k, m, candidate):
+            ell = candidate
     return {
-        "n_min": n_min(params["side"], params["radius"], params["k"]),
-        "t_u_printed": t_u(**args, as_printed=True),
-        "t_u_corrected": t_u(**args),
+        "n_min": n_min(side, radius, k),
+        "n_min_exception": n_min(side, radius, k, integer_exception=True),
+        "t_u_printed": printed.total,
+        "t_u_corrected": corr.total,
+        "t_d_bound": corr.detect,
+        "t_o_bound": corr.observe,
+        "t_c_bound": corr.capture_first + corr.capture_rest,
+        "t_d_bound_printed": printed.detect,
+        "t_o_bound_printed": printed.observe,
+        "t_c_bound_printed": printed.capture_first + printed.capture_rest,
+        "ell": ell,
+        "t_ell": None if ell is None else t_ell(side, radius, ell, **speeds, k=k),
+        "t_d_ell": (
+            None if ell is None else detection_time_bound(side, radius, ell, speeds["v_target_min"])
+        ),
     }
 
 
@@ -75,7 +108,204 @@ def _versions() -> dict[str, str | None]:
     return out
 
 
-def play_game(params: Mapping[str, Any]) -> dict[str, Any]:
+# --------------------------------------------------------------------------
+# per-target outcomes
+
+#: Names the simulator's per-target record may give each field of
+#: :class:`TargetOutcome` (the first that is present wins).
+_ENGINE_NAMES: dict[str, tuple[str, ...]] = {
+    "fate": ("fate",),
+    "stage": ("stage", "stage_at_escape"),
+    "t_entry": ("t_entry", "entry_time", "t0"),
+    "t_detect_1": ("t_detect_1", "first_detection", "t_first_detection"),
+    "t_detect_2": ("t_detect_2", "second_detection", "t_second_detection"),
+    "t_detect_k": ("t_detect_k", "t_fully_observed", "kth_detection", "fully_observed"),
+    "t_pursuit": ("t_pursuit", "pursuit_start", "t_pursuit_start"),
+    "t_capture": ("t_capture", "capture_time"),
+    "t_escape": ("t_escape", "escape_time", "t_exit"),
+    "n_detection_times": ("n_detection_times", "n_distinct_detections", "detection_times"),
+}
+
+
+def _engine_records(result: SimulationResult) -> Sequence[Any] | None:
+    """The simulator's per-target outcome records, when it has them."""
+    for owner in (result.summary, result):
+        for name in ("targets", "target_outcomes"):
+            recs = getattr(owner, name, None)
+            if recs and not isinstance(recs, Mapping):
+                return list(recs)
+    return None
+
+
+def _field(rec: Any, names: tuple[str, ...]) -> Any:
+    for name in names:
+        value = rec.get(name) if isinstance(rec, Mapping) else getattr(rec, name, None)
+        if value is not None:
+            return value
+    return None
+
+
+def _from_engine(rec: Any, j: int, speed: float) -> TargetOutcome:
+    values = {key: _field(rec, names) for key, names in _ENGINE_NAMES.items()}
+    count = values["n_detection_times"]
+    if isinstance(count, (list, tuple)):
+        count = len(count)
+    stage = str(values["stage"])
+    stage = {"never_detected": "unobserved", "one_detection": "seen_once"}.get(stage, stage)
+    return TargetOutcome(
+        target=j,
+        fate=str(values["fate"]),
+        stage=stage,
+        speed=float(speed),
+        t_entry=float(values["t_entry"]),
+        t_detect_1=values["t_detect_1"],
+        t_detect_2=values["t_detect_2"],
+        t_detect_k=values["t_detect_k"],
+        t_pursuit=values["t_pursuit"],
+        t_capture=values["t_capture"],
+        t_escape=values["t_escape"],
+        n_detection_times=int(count or 0),
+        source="engine",
+    )
+
+
+def target_outcomes(result: SimulationResult) -> tuple[TargetOutcome, ...]:
+    """What happened to each target of a game (:class:`TargetOutcome`).
+
+    The simulator's own per-target records when its summary has them
+    (``source = "engine"``); otherwise derived from the event log
+    (``source = "events"``): the detection times of a target are those of
+    its ``detect`` events (and the false alarms associated with it, which
+    enter its track), counted once per distinct time
+    (:func:`mpsensor.tracks.distinct_times`, the simulator's tolerance), its
+    pursuit the first ``pursue`` event, its capture and escape the events of
+    those kinds.  The event log is exact for crossing targets; a reflecting
+    target's track restarts at each reflection, which only the simulator's
+    record knows.
+
+    Parameters
+    ----------
+    result : SimulationResult
+
+    Returns
+    -------
+    tuple of TargetOutcome
+        One per target, in order.
+    """
+    sc = result.scenario
+    engine = _engine_records(result)
+    if engine is not None and len(engine) == sc.n_targets:
+        return tuple(
+            _from_engine(r, j, t.speed)
+            for j, (r, t) in enumerate(zip(engine, sc.targets, strict=True))
+        )
+    k = sc.k
+    times: dict[int, list[float]] = {j: [] for j in range(sc.n_targets)}
+    first: dict[tuple[str, int], float] = {}
+    for e in result.events:
+        if e.target is None:
+            continue
+        if e.kind in (EventKind.DETECT, EventKind.FALSE_ALARM):
+            times[e.target].append(e.time)
+        elif e.kind in (EventKind.PURSUE, EventKind.CAPTURE, EventKind.ESCAPE):
+            first.setdefault((str(e.kind), e.target), e.time)
+    out = []
+    for j, tgt in enumerate(sc.targets):
+        d = distinct_times(times[j], _TIME_TOL).tolist() if times[j] else []
+        t_pursuit = first.get(("pursue", j))
+        t_capture = first.get(("capture", j))
+        t_escape = first.get(("escape", j))
+        if t_pursuit is not None:
+            stage = TargetStage.PURSUED
+        elif len(d) >= k:
+            stage = TargetStage.FULLY_OBSERVED
+        elif len(d) >= 2:
+            stage = TargetStage.PARTIALLY_OBSERVED
+        elif len(d) == 1:
+            stage = TargetStage.SEEN_ONCE
+        else:
+            stage = TargetStage.UNOBSERVED
+        if t_capture is not None:
+            fate = TargetFate.CAPTURED
+        elif t_escape is not None:
+            fate = TargetFate.ESCAPED
+        else:
+            fate = TargetFate.IN_GAME
+        out.append(
+            TargetOutcome(
+                target=j,
+                fate=fate,
+                stage=stage,
+                speed=float(tgt.speed),
+                t_entry=float(tgt.t0),
+                t_detect_1=d[0] if d else None,
+                t_detect_2=d[1] if len(d) >= 2 else None,
+                t_detect_k=d[k - 1] if len(d) >= k else None,
+                t_pursuit=t_pursuit,
+                t_capture=t_capture,
+                t_escape=t_escape,
+                n_detection_times=len(d),
+            )
+        )
+    return tuple(out)
+
+
+def _realised(result: SimulationResult, params: Mapping[str, Any]) -> dict[str, Any]:
+    """The sensors' realised mean speed and T_u with the game's realised speeds."""
+    sc = result.scenario
+    moving = sum(max(0.0, p.end_time - p.time) for p in result.paths)
+    dist = float(sum(result.summary.distance_travelled))
+    v_p = float(params["v_pursuer_max"])
+    v_real = dist / moving if moving > 0 and dist > 0 else None
+    speeds = [t.speed for t in sc.targets]
+    t_u_real = None
+    if speeds:
+        t_u_real = t_u(
+            params["side"],
+            params["radius"],
+            params["k"],
+            params["n_targets"],
+            params["n_sensors"],
+            v_target_min=min(speeds),
+            v_target_mean=max(min(speeds), sum(speeds) / len(speeds)),
+            v_pursuer_mean=min(v_p, v_real) if v_real else v_p,
+            v_pursuer_max=v_p,
+        )
+    return {"v_pursuer_realised": v_real, "t_u_realised": t_u_real}
+
+
+def _outcome(result: SimulationResult, params: Mapping[str, Any]) -> dict[str, Any]:
+    """The outcome fields of a game's record."""
+    summary = result.summary
+    entries = [t.t0 for t in result.scenario.targets]
+    t_last = max(entries) if entries else None
+    t_f = float(result.end_time) if result.terminated else None
+    return {
+        "terminated": bool(result.terminated),
+        "end_time": float(result.end_time),
+        "t_f": t_f,
+        "t_last_entry": t_last,
+        "t_f_from_last_entry": None if t_f is None or t_last is None else t_f - t_last,
+        "captures": summary.captures,
+        "detections": summary.detections,
+        "escapes": summary.escapes,
+        "targets": [o.to_dict() for o in target_outcomes(result)],
+        **_realised(result, params),
+    }
+
+
+def _config(params: Mapping[str, Any], t_max: float) -> GameConfig:
+    return GameConfig(
+        dt=float(params["dt"]),
+        t_max=float(t_max),
+        capture_radius=params["capture_radius"],
+        capture_timeframe=float(params["capture_timeframe"]),
+        replan_interval=float(params["replan_interval"]),
+        seed=int(params["seed"]),
+    )
+
+
+def play_game(params: Mapping[str, Any], targets: Sequence[Any] | None = None) -> dict[str, Any]:
     """Play one game and return its record (never raises for a game error).
 
     This is the function the workers run (a top-level function of an
@@ -85,41 +315,36 @@ def play_game(params: Mapping[str, Any]) -> dict[str, Any]:
     ----------
     params : mapping
         One element of :meth:`mpsensor.sweep.SweepSpec.games`.
+    targets : sequence of mpsensor.sweep.games.TargetSpec, optional
+        The targets (default: the game's seeded random targets).
 
     Returns
     -------
     dict
         :meth:`GameRecord.to_dict <mpsensor.sweep.records.GameRecord.to_dict>`:
-        the parameters, the bounds, the outcome, ``wall_time``, ``error``
-        (``None`` or ``"ExceptionType: message"``) and ``versions``.
+        the parameters, the bounds, the premise (:math:`P_S^2` of the
+        layout, the motion), the outcome with one
+        :class:`~mpsensor.sweep.records.TargetOutcome` per target,
+        ``wall_time``, ``error`` (``None`` or ``"ExceptionType: message"``)
+        and ``versions``.
     """
     t0 = time.perf_counter()
     record: dict[str, Any] = dict(params)
     record.update({key: None for key in RESULT_FIELDS})
     record["error"] = None
     try:
-        scenario = make_game(params)
+        scenario = make_game(params, targets)
         record.update(_bounds(params))
+        coverage = layout_coverage(params)
+        record["p_s2"], record["total_coverage"] = coverage.p_s2, coverage.total
+        motion = params.get("target_motion", "cross")
+        record["premise"] = bool(motion == TargetMotion.REFLECT and coverage.total)
         t_max = params["t_max"]
         if t_max is None:
             t_max = float(params["t_max_factor"]) * record["t_u_corrected"]
-        config = GameConfig(
-            dt=float(params["dt"]),
-            t_max=float(t_max),
-            capture_radius=params["capture_radius"],
-            capture_timeframe=float(params["capture_timeframe"]),
-            replan_interval=float(params["replan_interval"]),
-            seed=int(params["seed"]),
-        )
-        result = simulate(scenario, config)
+        result = simulate(scenario, _config(params, t_max))
         record["t_max_used"] = float(t_max)
-        record["terminated"] = bool(result.terminated)
-        record["end_time"] = float(result.end_time)
-        record["t_f"] = float(result.end_time) if result.terminated else None
-        summary = result.summary
-        record["captures"] = summary.captures
-        record["detections"] = summary.detections
-        record["escapes"] = summary.escapes
+        record.update(_outcome(result, params))
     except Exception as exc:  # a failed game is a record, not a crash
         record["error"] = f"{type(exc).__name__}: {exc}"
     record["wall_time"] = time.perf_counter() - t0
@@ -129,6 +354,54 @@ def play_game(params: Mapping[str, Any]) -> dict[str, Any]:
 
 # --------------------------------------------------------------------------
 # executors
+
+
+def connect_dask(address: str, *, timeout: float = 3.0) -> Any:
+    """A :class:`distributed.Client` of the Dask scheduler at ``address``.
+
+    Parameters
+    ----------
+    address : str
+        E.g. ``"tcp://10.0.0.5:8786"`` (``dask scheduler`` prints it).
+    timeout : float
+        Seconds to wait for the scheduler (> 0).
+
+    Returns
+    -------
+    distributed.Client
+
+    Raises
+    ------
+    mpsensor.errors.InvalidArgumentError
+        Naming ``scheduler`` when no scheduler answers at ``address`` within
+        ``timeout`` (one line, not the connection's traceback) or the
+        address does not parse.
+    """
+    timeout = check_positive("timeout", timeout)
+    if not isinstance(address, str) or not address.strip():
+        fail("scheduler", "must be a Dask scheduler address such as tcp://host:8786", address)
+    import logging
+
+    import distributed
+
+    quiet = [logging.getLogger(name) for name in ("distributed", "distributed.client")]
+    levels = [log.level for log in quiet]
+    for log in quiet:
+        log.setLevel(logging.CRITICAL)  # the one-line error below says it all
+    try:
+        return distributed.Client(address, timeout=timeout)
+    except (OSError, TimeoutError) as exc:
+        reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        fail(
+            "scheduler",
+            f"no Dask scheduler answered within {timeout:g} s ({reason})",
+            address,
+        )
+    except (ValueError, TypeError) as exc:
+        fail("scheduler", f"is not a Dask scheduler address ({exc})", address)
+    finally:
+        for log, level in zip(quiet, levels, strict=True):
+            log.setLevel(level)
 
 
 def _dask_client(executor: Any, workers: int | None) -> tuple[Any, Any]:
@@ -223,7 +496,7 @@ def _resume(path: Path, resume: bool) -> dict[str, dict[str, Any]]:
     if not resume:
         write_records(path, [])
         return {}
-    kept = load_records(path)
+    kept = read_record_dicts(path)
     raw = path.read_text(encoding="utf-8")
     if raw and (not raw.endswith("\n") or len(kept) != len(raw.splitlines())):
         write_records(path, kept)
@@ -281,8 +554,17 @@ def run_sweep(
     check_instance("spec", spec, SweepSpec)
     if workers is not None:
         check_int("workers", workers, minimum=1)
+    if not isinstance(out, (str, os.PathLike)):
+        fail("out", "must be a path", out)
+    if not isinstance(resume, bool):
+        fail("resume", "must be a bool", resume)
     path = Path(out)
-    path.parent.mkdir(parents=True, exist_ok=True)
+    if path.is_dir():
+        fail("out", "is a directory; give the path of a JSON Lines file", os.fspath(out))
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        fail("out", f"its directory cannot be created ({exc.strerror})", os.fspath(out))
     games = spec.games()
     ids = [g["game_id"] for g in games]
     done = _resume(path, resume)

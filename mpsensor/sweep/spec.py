@@ -1,7 +1,20 @@
-"""The parameter grid of a sweep: :class:`SweepSpec`, its TOML file and the game ids.
+r"""The parameter grid of a sweep: :class:`SweepSpec`, its TOML file and the game ids.
 
 A spec file's keys are documented in ``problems/README.md`` ("Sweep spec
 files"); every key is optional and takes the default of :class:`SweepSpec`.
+
+Vocabularies: :class:`TargetMotion` (how a target moves when it reaches the
+boundary of S) and :class:`SensorLayout` (where the sensors start).  A spec
+may hold ``blocks``: sub-grids that override some keys (e.g. one block per
+:math:`(L, r)` pair with its own :math:`k` and :math:`M`), and
+``n_sensors = "theorem"``: every :math:`N` from :math:`\lfloor 2L/r\rfloor
+- 2` to :math:`\max(N_{\ell_{\max}}, N_{\min}) + 2` of each
+:math:`(L, r, k, M)` (:func:`theorem_n_range`).
+
+This module is longer than 600 lines because it is one concept, the grid:
+its validation (every problem at once, with the key paths of blocks), its
+expansion (blocks, the theorem's range of :math:`N`), the game ids and the
+file reader share the spec's rules; most of its length is their docstrings.
 """
 
 from __future__ import annotations
@@ -13,7 +26,8 @@ import json
 import math
 import os
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from enum import StrEnum
 from typing import Any
 
 from mpsensor._validation import (
@@ -22,13 +36,62 @@ from mpsensor._validation import (
     check_number_list,
     check_positive,
     check_real,
+    fail,
     is_number,
 )
+from mpsensor.bounds import ell_max, n_ell, n_min
 from mpsensor.errors import InvalidArgumentError
 from mpsensor.io import read_toml
 from mpsensor.scenario import game_problems
 
-__all__ = ["GRID_KEYS", "PARAM_KEYS", "SCALAR_KEYS", "SweepSpec", "game_id", "load_sweep_spec"]
+__all__ = [
+    "GRID_KEYS",
+    "MAX_GAMES",
+    "PARAM_KEYS",
+    "SCALAR_KEYS",
+    "SensorLayout",
+    "SweepSpec",
+    "TargetMotion",
+    "game_id",
+    "load_sweep_spec",
+    "theorem_n_range",
+]
+
+#: Largest number of games a spec may hold (checked before the grid is built).
+MAX_GAMES = 1_000_000
+
+
+class TargetMotion(StrEnum):
+    """How a target of a sweep moves when it reaches the boundary of S."""
+
+    CROSS = "cross"
+    """A straight line through S: the target leaves S (an escape).  The
+    default, as in every spec before this key existed."""
+    REFLECT = "reflect"
+    """Specular reflection at the boundary: the target stays in S for the
+    whole game, the premise of sec. 2 and App. C ("every target remains in
+    S").  Needs a simulator whose targets have a motion model."""
+
+    def __str__(self) -> str:
+        return self.value
+
+
+class SensorLayout(StrEnum):
+    """Where the sensors of a sweep's game start (:func:`mpsensor.sweep.make_game`)."""
+
+    RING = "ring"
+    """Below ``total_coverage_count``: the paper's boundary ring of N equally
+    spaced sensors; from it on, the provable ``"sides"`` ring plus the rest
+    uniform in S (seeded).  The default, as before this key existed."""
+    THEOREM = "theorem"
+    r"""App. C's configurations: below ``total_coverage_count`` the paper's
+    ring (the :math:`\lfloor 2L/r\rfloor`-sensor claim of App. C, checked
+    by :math:`P_S^2`), from it on the concentric packing (C.2) / Fig. B.1
+    (:func:`mpsensor.bounds.concentric_configuration`).  Deterministic."""
+
+    def __str__(self) -> str:
+        return self.value
+
 
 #: Keys of a spec that are lists (the grid axes), in the order of the game id.
 GRID_KEYS: tuple[str, ...] = (
@@ -42,6 +105,8 @@ GRID_KEYS: tuple[str, ...] = (
     "omega_max",
     "dt",
     "t_max",
+    "target_motion",
+    "layout",
     "seeds",
 )
 
@@ -54,6 +119,7 @@ SCALAR_KEYS: tuple[str, ...] = (
     "capture_radius",
     "capture_timeframe",
     "replan_interval",
+    "blocks",
 )
 
 #: Keys of the parameters of one game (an element of :meth:`SweepSpec.games`,
@@ -71,6 +137,8 @@ PARAM_KEYS: tuple[str, ...] = (
     "dt",
     "t_max",
     "t_max_factor",
+    "target_motion",
+    "layout",
     "target_interval",
     "heading_spread",
     "capture_radius",
@@ -79,8 +147,20 @@ PARAM_KEYS: tuple[str, ...] = (
     "seed",
 )
 
+#: Parameters left out of :func:`game_id`'s hash when they have this value,
+#: so that the games of specs written before the key existed keep their ids.
+_HASH_DEFAULTS = {"target_motion": "cross", "layout": "ring"}
+
+#: The value of ``n_sensors`` that asks for :func:`theorem_n_range`.
+THEOREM_N = "theorem"
+
 #: Integer grid axes and their minimum.
 _INT_AXES = {"k": 2, "n_sensors": 1, "n_targets": 1, "seeds": 0}
+#: Grid axes of strings and their vocabularies.
+_CHOICE_AXES: dict[str, type[StrEnum]] = {
+    "target_motion": TargetMotion,
+    "layout": SensorLayout,
+}
 _POSITIVE_AXES = ("side", "radius", "v_pursuer_max", "omega_max", "dt", "t_max")
 #: Keys of a spec file that are read and ignored.
 _IGNORED_KEYS = ("schema_version", "description")
@@ -117,14 +197,56 @@ def _speed_ranges(chk: Checker, value: Any) -> tuple[tuple[float, float], ...] |
     return tuple(out) if len(out) == len(pairs) else None
 
 
+def theorem_n_range(side: float, radius: float, k: int, n_targets: int) -> tuple[int, ...]:
+    r"""The sensor counts that probe Theorem 4.1 for one :math:`(L, r, k, M)`.
+
+    Every integer :math:`N` from :math:`\max(1, \lfloor 2L/r\rfloor - 2)` to
+    :math:`\max(N_{\ell_{\max}}, N_{\min}) + 2` (eq. 4.4 with the largest
+    ring count :math:`\ell_{\max} = \lfloor L/4r\rfloor`, when there is one;
+    eq. 4.1 without App. C's exception), so that both :math:`N_{\min}` (with
+    and without the exception), the :math:`\ell \ge 2` rings and two counts
+    beyond are in the grid.
+
+    Examples
+    --------
+    >>> theorem_n_range(10.0, 2.5, 3, 1)     # floor(8) - 2 .. N_min 9 + 2
+    (6, 7, 8, 9, 10, 11)
+    >>> theorem_n_range(10.0, 1.25, 3, 1)    # N_2 = 2 * 16 - 8 = 24
+    (14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26)
+    """
+    low = max(1, math.floor(2.0 * side / radius + 1e-9) - 2)
+    top = n_min(side, radius, k)
+    lm = ell_max(side, radius)
+    if lm >= 1:
+        top = max(top, n_ell(side, radius, k, n_targets, lm))
+    return tuple(range(low, top + 3))
+
+
+def _check_n_range(side: float, radius: float) -> None:
+    """The range of :func:`theorem_n_range` must be countable."""
+    if 2.0 * side / radius > MAX_GAMES:
+        fail(
+            "n_sensors",
+            f'"{THEOREM_N}" needs 2 side / radius <= {MAX_GAMES} '
+            f"(side {side:g}, radius {radius:g})",
+            THEOREM_N,
+        )
+
+
+#: Keys a block may not set.
+_NOT_IN_BLOCKS = ("name", "blocks")
+
+
 @dataclass(frozen=True)
 class SweepSpec:
     r"""A parameter grid of games (the games: :func:`mpsensor.sweep.make_game`).
 
     Every grid axis is a tuple; the games are the Cartesian product of the
     axes, in the order of :data:`GRID_KEYS`, ``seeds`` varying fastest.
-    Grid values are normalised (floats, ints); the scalars are checked but
-    kept as given, since :func:`game_id` hashes them.
+    With ``blocks``, the games are those of every block in turn (a block is
+    this spec with some keys replaced), each game once.  Grid values are
+    normalised (floats, ints, enum values); the scalars are checked but kept
+    as given, since :func:`game_id` hashes them.
 
     Parameters
     ----------
@@ -132,8 +254,11 @@ class SweepSpec:
         :math:`L` and :math:`r`, m.
     k : tuple of int
         Required detections (>= 2).
-    n_sensors, n_targets : tuple of int
-        :math:`N` and :math:`M` (>= 1).
+    n_sensors : tuple of int or "theorem"
+        :math:`N` (>= 1); ``"theorem"``: :func:`theorem_n_range` of each
+        :math:`(L, r, k, M)`.
+    n_targets : tuple of int
+        :math:`M` (>= 1).
     v_target : tuple of (float, float)
         Target speed ranges ``(v_target_min, v_target_max)``, m/s.
     v_pursuer_max, omega_max : tuple of float
@@ -144,12 +269,17 @@ class SweepSpec:
     t_max : tuple of float
         Time limit, s.  Empty: ``t_max_factor`` times the corrected
         :math:`T_u` of the game.
+    target_motion : tuple of TargetMotion values
+        ``"cross"`` (default) or ``"reflect"`` (targets stay in S).
+    layout : tuple of SensorLayout values
+        ``"ring"`` (default) or ``"theorem"`` (App. C's configurations).
     seeds : tuple of int
         Game seeds (>= 0), the seed of :class:`mpsensor.sim.GameConfig` too.
     t_max_factor : float or None
         Used when ``t_max`` is empty (> 0 then).
     target_interval : float
-        ``t0`` of target ``j`` is ``j * target_interval``, s (>= 0).
+        ``t0`` of target ``j`` is ``j * target_interval``, s (>= 0; 0:
+        simultaneous entry).
     heading_spread : float
         Half-width of the heading offset about the inward normal, rad
         (``0 < spread <= pi/2``).
@@ -157,12 +287,17 @@ class SweepSpec:
         m (> 0); ``None``: the simulator's default ``0.02 L``.
     capture_timeframe, replan_interval : float
         s (>= 0 and > 0), passed to :class:`mpsensor.sim.GameConfig`.
+    blocks : tuple of dict
+        Sub-grids: each maps some of the other keys (not ``name``) to
+        values; empty: this spec is one grid.
     name : str
 
     Raises
     ------
     mpsensor.errors.InvalidArgumentError
-        Listing every bad field, by name (``"k: must be >= 2, got 1"``).
+        Listing every bad field, by name (``"k: must be >= 2, got 1"``,
+        ``"blocks[1].radius: ..."``), or a grid of more than
+        :data:`MAX_GAMES` games.
 
     Examples
     --------
@@ -173,18 +308,24 @@ class SweepSpec:
     [(6, 0), (6, 1), (9, 0), (9, 1)]
     >>> spec.v_target
     ((0.1, 0.2),)
+    >>> two = SweepSpec(blocks=({"radius": 2.5, "k": 3}, {"radius": 5.0, "k": 8}),
+    ...                 n_sensors="theorem")
+    >>> sorted({(g["radius"], g["k"], g["n_sensors"]) for g in two.games()})[-3:]
+    [(5.0, 8, 6), (5.0, 8, 7), (5.0, 8, 8)]
     """
 
     side: tuple[float, ...] = (10.0,)
     radius: tuple[float, ...] = (2.5,)
     k: tuple[int, ...] = (3,)
-    n_sensors: tuple[int, ...] = (9,)
+    n_sensors: tuple[int, ...] | str = (9,)
     n_targets: tuple[int, ...] = (1,)
     v_target: tuple[tuple[float, float], ...] = ((0.1, 0.2),)
     v_pursuer_max: tuple[float, ...] = (1.0,)
     omega_max: tuple[float, ...] = (2.0,)
     dt: tuple[float, ...] = (0.25,)
     t_max: tuple[float, ...] = ()
+    target_motion: tuple[str, ...] = ("cross",)
+    layout: tuple[str, ...] = ("ring",)
     seeds: tuple[int, ...] = (0,)
     t_max_factor: float | None = 2.0
     target_interval: float = 5.0
@@ -192,6 +333,7 @@ class SweepSpec:
     capture_radius: float | None = None
     capture_timeframe: float = 0.1
     replan_interval: float = 1.0
+    blocks: tuple[Mapping[str, Any], ...] = field(default=())
     name: str = ""
 
     def __post_init__(self) -> None:
@@ -202,16 +344,21 @@ class SweepSpec:
                 axis = _speed_ranges(chk, value)
             elif key == "t_max" and isinstance(value, (list, tuple)) and not value:
                 axis = ()
+            elif key == "n_sensors" and value == THEOREM_N:
+                axis = THEOREM_N
+            elif key in _CHOICE_AXES:
+                axis = _choice_axis(chk, key, value)
             else:
                 kind = int if key in _INT_AXES else float
                 axis = _collect(chk, check_number_list, key, value, kind)
             if axis is None:
                 continue
-            for x in axis:
-                if key in _INT_AXES:
-                    _collect(chk, check_int, key, x, minimum=_INT_AXES[key])
-                elif key in _POSITIVE_AXES:
-                    _collect(chk, check_positive, key, x)
+            if isinstance(axis, tuple):
+                for x in axis:
+                    if key in _INT_AXES:
+                        _collect(chk, check_int, key, x, minimum=_INT_AXES[key])
+                    elif key in _POSITIVE_AXES:
+                        _collect(chk, check_positive, key, x)
             object.__setattr__(self, key, axis)
         if isinstance(self.t_max, tuple) and not self.t_max:
             if self.t_max_factor is None:
@@ -231,63 +378,183 @@ class SweepSpec:
         )
         chk.extend(problems)
         chk.string("name", self.name)
+        subs = self._check_blocks(chk)
+        if not chk.problems and not subs and self.n_sensors == THEOREM_N:
+            for side, radius in itertools.product(self.side, self.radius):
+                _collect(chk, _check_n_range, side, radius)
         chk.raise_if_any(InvalidArgumentError)
+        object.__setattr__(self, "_subs", subs)
+        count = self._count()
+        if count > MAX_GAMES:
+            fail("seeds", f"the grid has {count} games, more than {MAX_GAMES}", len(self.seeds))
+
+    def _check_blocks(self, chk: Checker) -> tuple[SweepSpec, ...]:
+        """The sub-specs of ``blocks`` (their problems recorded as ``blocks[i].key``)."""
+        if not isinstance(self.blocks, (list, tuple)):
+            chk.add("blocks", self.blocks, "must be a list of tables")
+            return ()
+        if chk.problems:
+            return ()
+        subs = []
+        allowed = [f.name for f in dataclasses.fields(self) if f.name not in _NOT_IN_BLOCKS]
+        for i, block in enumerate(self.blocks):
+            where = f"blocks[{i}]"
+            if not isinstance(block, Mapping) or not block:
+                chk.add(where, block, "must be a non-empty table of spec keys")
+                continue
+            bad = [key for key in block if key not in allowed]
+            for key in bad:
+                chk.add(
+                    f"{where}.{key}", block[key], f"unknown key (allowed: {', '.join(allowed)})"
+                )
+            if bad:
+                continue
+            try:
+                subs.append(dataclasses.replace(self, blocks=(), name=self.name, **dict(block)))
+            except InvalidArgumentError as exc:
+                chk.extend(exc.problems, prefix=where)
+        object.__setattr__(
+            self, "blocks", tuple(dict(b) if isinstance(b, Mapping) else b for b in self.blocks)
+        )
+        return tuple(subs)
+
+    def _axes(self) -> list[tuple[Any, ...]]:
+        return [getattr(self, key) or (None,) for key in GRID_KEYS]
+
+    def _count(self) -> int:
+        subs: tuple[SweepSpec, ...] = getattr(self, "_subs", ())
+        if subs:
+            return sum(s._count() for s in subs)
+        if self.n_sensors != THEOREM_N:
+            return math.prod(len(a) for a in self._axes())
+        rest = math.prod(
+            len(a)
+            for key, a in zip(GRID_KEYS, self._axes(), strict=True)
+            if key not in ("side", "radius", "k", "n_targets", "n_sensors")
+        )
+        per = sum(
+            len(theorem_n_range(s, r, k, m))
+            for s, r, k, m in itertools.product(self.side, self.radius, self.k, self.n_targets)
+        )
+        return per * rest
 
     @property
     def n_games(self) -> int:
-        """Number of games of the grid."""
-        axes = [getattr(self, key) or (None,) for key in GRID_KEYS]
-        return math.prod(len(a) for a in axes)
+        """Number of games of the grid (each game once)."""
+        if getattr(self, "_subs", ()):
+            return len(self.games())
+        return self._count()
 
     def games(self) -> list[dict[str, Any]]:
-        """The parameters of every game, in grid order.
+        """The parameters of every game, in grid order (block by block).
 
         Returns
         -------
         list of dict
             Plain dicts (they cross process boundaries), with the keys of
-            :data:`PARAM_KEYS` and ``"game_id"``.
+            :data:`PARAM_KEYS` and ``"game_id"``.  A game that two blocks
+            share is listed once (where it first appears).
         """
-        axes = [getattr(self, key) or (None,) for key in GRID_KEYS]
+        subs: tuple[SweepSpec, ...] = getattr(self, "_subs", ())
+        if subs:
+            seen: set[str] = set()
+            out = []
+            for sub in subs:
+                for g in sub.games():
+                    if g["game_id"] not in seen:
+                        seen.add(g["game_id"])
+                        out.append(g)
+            return out
+        axes = self._axes()
+        if self.n_sensors == THEOREM_N:
+            axes[GRID_KEYS.index("n_sensors")] = (THEOREM_N,)
         out = []
         for combo in itertools.product(*axes):
             g = dict(zip(GRID_KEYS, combo, strict=True))
-            v_lo, v_hi = g.pop("v_target")
-            seed = g.pop("seeds")
-            params = {
-                "side": g["side"],
-                "radius": g["radius"],
-                "k": g["k"],
-                "n_sensors": g["n_sensors"],
-                "n_targets": g["n_targets"],
-                "v_target_min": v_lo,
-                "v_target_max": v_hi,
-                "v_pursuer_max": g["v_pursuer_max"],
-                "omega_max": g["omega_max"],
-                "dt": g["dt"],
-                "t_max": g["t_max"],
-                "t_max_factor": None if g["t_max"] is not None else self.t_max_factor,
-                "target_interval": self.target_interval,
-                "heading_spread": self.heading_spread,
-                "capture_radius": self.capture_radius,
-                "capture_timeframe": self.capture_timeframe,
-                "replan_interval": self.replan_interval,
-                "seed": seed,
+            counts = (
+                theorem_n_range(g["side"], g["radius"], g["k"], g["n_targets"])
+                if g["n_sensors"] == THEOREM_N
+                else (g["n_sensors"],)
+            )
+            for n in counts:
+                out.append(self._params({**g, "n_sensors": n}))
+        if self.n_sensors == THEOREM_N:  # seeds fastest within each N, as in a plain grid
+            order = {key: i for i, key in enumerate(GRID_KEYS)}
+            grid_pos = {
+                key: {v: i for i, v in enumerate(getattr(self, key) or (None,))}
+                for key in GRID_KEYS
+                if key not in ("n_sensors", "v_target", "seeds")
             }
-            params["game_id"] = game_id(params)
-            out.append(params)
+
+            def key_of(p: dict[str, Any]) -> tuple:
+                return (
+                    *(
+                        grid_pos[k][p[k]]
+                        for k in sorted(grid_pos, key=order.__getitem__)
+                        if order[k] < order["n_sensors"]
+                    ),
+                    p["n_sensors"],
+                )
+
+            out.sort(key=key_of)  # stable: the later axes keep their order
         return out
 
+    def _params(self, g: Mapping[str, Any]) -> dict[str, Any]:
+        v_lo, v_hi = g["v_target"]
+        params = {
+            "side": g["side"],
+            "radius": g["radius"],
+            "k": g["k"],
+            "n_sensors": g["n_sensors"],
+            "n_targets": g["n_targets"],
+            "v_target_min": v_lo,
+            "v_target_max": v_hi,
+            "v_pursuer_max": g["v_pursuer_max"],
+            "omega_max": g["omega_max"],
+            "dt": g["dt"],
+            "t_max": g["t_max"],
+            "t_max_factor": None if g["t_max"] is not None else self.t_max_factor,
+            "target_motion": g["target_motion"],
+            "layout": g["layout"],
+            "target_interval": self.target_interval,
+            "heading_spread": self.heading_spread,
+            "capture_radius": self.capture_radius,
+            "capture_timeframe": self.capture_timeframe,
+            "replan_interval": self.replan_interval,
+            "seed": g["seeds"],
+        }
+        params["game_id"] = game_id(params)
+        return params
+
     def subset(self, **axes: Any) -> SweepSpec:
-        """A copy with some grid axes replaced (e.g. ``seeds=(0, 1)``)."""
+        """A copy with some keys replaced (e.g. ``seeds=(0, 1)``); blocks keep
+        their own values of the keys they set."""
         return dataclasses.replace(self, **axes)
+
+
+def _choice_axis(chk: Checker, key: str, value: Any) -> tuple[str, ...] | None:
+    """A list of values of a vocabulary (a scalar is a list of one), as strings."""
+    items = list(value) if isinstance(value, (list, tuple)) else [value]
+    if not items:
+        chk.add(key, value, "must not be empty")
+        return None
+    out = []
+    for x in items:
+        member = chk.choice(key, x, _CHOICE_AXES[key])
+        if member is None:
+            return None
+        out.append(str(member))
+    return tuple(out)
 
 
 def game_id(params: Mapping[str, Any]) -> str:
     """Deterministic id of a game.
 
     A readable prefix plus 8 hex digits of the SHA-1 of every parameter (so
-    games differing in a fixed key differ too).
+    games differing in a fixed key differ too).  ``target_motion = "cross"``
+    and ``layout = "ring"`` are left out of the hash, so that the games of
+    specs written before these keys existed keep their ids (and their
+    records resume).
 
     Parameters
     ----------
@@ -302,37 +569,52 @@ def game_id(params: Mapping[str, Any]) -> str:
     --------
     >>> game_id(SweepSpec(n_targets=(3,), seeds=(7,)).games()[0])
     'L10-r2.5-k3-N9-M3-s7-612a0123'
+    >>> game_id(SweepSpec(n_targets=(3,), seeds=(7,), target_motion="reflect").games()[0])
+    'L10-r2.5-k3-N9-M3-s7-reflect-7439c5f7'
     """
-    body = {k: v for k, v in params.items() if k != "game_id"}
+    body = {
+        k: v
+        for k, v in params.items()
+        if k != "game_id" and not (k in _HASH_DEFAULTS and v == _HASH_DEFAULTS[k])
+    }
     digest = hashlib.sha1(json.dumps(body, sort_keys=True).encode()).hexdigest()[:8]
     p = params
+    motion = p.get("target_motion", "cross")
     return (
         f"L{p['side']:g}-r{p['radius']:g}-k{p['k']}-N{p['n_sensors']}-M{p['n_targets']}"
-        f"-s{p['seed']}-{digest}"
+        f"-s{p['seed']}{'' if motion == 'cross' else '-' + str(motion)}-{digest}"
     )
 
 
-def _seed_range(chk: Checker, table: Mapping[str, Any]) -> tuple[int, ...] | None:
-    """``seeds = { count = n, start = s }``."""
+def _seed_range(chk: Checker, table: Mapping[str, Any], where: str) -> tuple[int, ...] | None:
+    """``seeds = { count = n, start = s }`` (at most :data:`MAX_GAMES` seeds)."""
     for key in table:
         if key not in ("count", "start"):
-            chk.add(f"seeds.{key}", table[key], "unknown key (allowed: count, start)")
+            chk.add(f"{where}.{key}", table[key], "unknown key (allowed: count, start)")
     if "count" not in table:
-        chk.add("seeds.count", None, "required key is missing")
+        chk.add(f"{where}.count", None, "required key is missing")
         return None
-    count = _collect(chk, check_int, "seeds.count", table["count"], minimum=1)
-    start = _collect(chk, check_int, "seeds.start", table.get("start", 0), minimum=0)
+    count = _collect(chk, check_int, f"{where}.count", table["count"], minimum=1, maximum=MAX_GAMES)
+    start = _collect(chk, check_int, f"{where}.start", table.get("start", 0), minimum=0)
     if count is None or start is None:
         return None
     return tuple(range(start, start + count))
+
+
+def _seed_tables(chk: Checker, data: dict[str, Any], where: str) -> None:
+    """Replace a ``seeds = { count, start }`` table of ``data`` by its seeds."""
+    if isinstance(data.get("seeds"), Mapping):
+        seeds = _seed_range(chk, data["seeds"], where)
+        data["seeds"] = (0,) if seeds is None else seeds
 
 
 def load_sweep_spec(path: str | os.PathLike[str]) -> SweepSpec:
     """Read a sweep spec from TOML (keys: ``problems/README.md``, "Sweep spec files").
 
     Every key is optional (defaults of :class:`SweepSpec`); a grid key may be
-    a scalar or a list; ``seeds`` may also be ``{ count = n, start = s }``.
-    ``schema_version`` and ``description`` are read and ignored.
+    a scalar or a list; ``seeds`` may also be ``{ count = n, start = s }``;
+    ``[[blocks]]`` tables are sub-grids.  ``schema_version`` and
+    ``description`` are read and ignored.
 
     Parameters
     ----------
@@ -366,9 +648,15 @@ def load_sweep_spec(path: str | os.PathLike[str]) -> SweepSpec:
             del data[key]
         elif key not in allowed:
             chk.add(key, data.pop(key), f"unknown key (allowed: {', '.join(allowed)})")
-    if isinstance(data.get("seeds"), Mapping):
-        seeds = _seed_range(chk, data["seeds"])
-        data["seeds"] = (0,) if seeds is None else seeds
+    _seed_tables(chk, data, "seeds")
+    if isinstance(data.get("blocks"), list):
+        blocks = []
+        for i, block in enumerate(data["blocks"]):
+            if isinstance(block, Mapping):
+                block = dict(block)
+                _seed_tables(chk, block, f"blocks[{i}].seeds")
+            blocks.append(block)
+        data["blocks"] = tuple(blocks)
     spec = _collect(chk, SweepSpec, **data)
     if chk.problems:
         exc = InvalidArgumentError(chk.problems)

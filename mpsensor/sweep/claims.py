@@ -1,0 +1,328 @@
+r"""The claims of Theorem 4.1 and the data's verdict on each (:func:`verdicts`).
+
+A claim is checked on a scope of games (or of their targets); its verdict
+is the rate at which it holds with a 95 % Wilson interval
+(:func:`mpsensor.stats.proportion`) and up to five counterexamples.  The
+helpers here (:func:`game_within`, :func:`phase_outcome`, :data:`PHASES`)
+are the one definition of "within a bound" the report's tables share.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from typing import Any
+
+from mpsensor.stats import Proportion, proportion
+from mpsensor.sweep.records import GameRecord, TargetFate, TargetOutcome
+from mpsensor.sweep.results import ClaimVerdict, StepRow
+
+__all__ = [
+    "ALPHA",
+    "PHASES",
+    "SLACK",
+    "count",
+    "game_within",
+    "largest",
+    "phase_outcome",
+    "ratio",
+    "verdicts",
+    "within_bound",
+    "worst_verdicts",
+]
+
+#: Relative slack of "t <= bound" (rounding of the recorded times).
+SLACK = 1e-9
+
+#: Significance level of the McNemar tests of the step.
+ALPHA = 0.05
+
+#: The phases of App. C: (name, start field, end field, bound, printed bound).
+PHASES = (
+    ("detect", "t_entry", "t_detect_2", "t_d_bound", "t_d_bound_printed"),
+    ("observe", "t_detect_2", "t_detect_k", "t_o_bound", "t_o_bound_printed"),
+    ("capture", "t_detect_k", "t_capture", "t_c_bound", "t_c_bound_printed"),
+)
+
+
+def within_bound(value: float | None, bound: float | None) -> bool:
+    """Whether ``value <= bound`` (within :data:`SLACK`, relative and absolute); False for None."""
+    return value is not None and bound is not None and value <= bound * (1 + SLACK) + SLACK
+
+
+def game_within(r: GameRecord, bound: float | None, *, from_last_entry: bool = False) -> bool:
+    """Whether a game ended with :math:`t_f` (or :math:`t_f - t_{last entry}`) within ``bound``."""
+    if not r.terminated:
+        return False
+    value = r.t_f_from_last_entry if from_last_entry else r.t_f
+    return within_bound(value, bound)
+
+
+def count(games: Sequence[GameRecord], test: Callable[[GameRecord], bool]) -> Proportion:
+    """The games for which ``test`` holds, as a :class:`~mpsensor.stats.Proportion`."""
+    return proportion(sum(bool(test(r)) for r in games), len(games))
+
+
+def ratio(r: GameRecord, bound: float | None) -> float | None:
+    """:math:`t_f / \\text{bound}` of a game that ended, else None."""
+    if not r.terminated or r.t_f is None or not bound:
+        return None
+    return r.t_f / bound
+
+
+def largest(values: Iterable[float | None]) -> float | None:
+    """The largest value that is not None (None if there is none)."""
+    vals = [v for v in values if v is not None]
+    return max(vals) if vals else None
+
+
+def phase_outcome(
+    r: GameRecord, o: TargetOutcome, start: str, end: str, bound: float | None
+) -> tuple[bool | None, float | None]:
+    """(within the bound?, phase time) of one target's phase of :data:`PHASES`.
+
+    ``start``/``end`` name the :class:`~mpsensor.sweep.records.TargetOutcome`
+    times of the phase.  A phase that did not finish counts as beyond the
+    bound when the target stayed in the game longer than the bound after it
+    began; (None, None) when it left the game before that (or the phase
+    never began).
+    """
+    t0, t1 = getattr(o, start), getattr(o, end)
+    if t0 is None or bound is None:
+        return None, None
+    if t1 is not None:
+        return within_bound(t1 - t0, bound), t1 - t0
+    left = o.t_escape if o.fate is TargetFate.ESCAPED else r.end_time
+    if left is not None and left - t0 > bound * (1 + SLACK) + SLACK:
+        return False, None  # still unfinished when the bound ran out
+    return None, None
+
+
+def _verdict_text(p: Proportion, what: str) -> str:
+    if p.trials == 0:
+        return f"no {what} in scope"
+    if p.successes == p.trials:
+        return f"holds in every {what[:-1]} ({p.text()})"
+    return f"fails in {p.trials - p.successes} of {p.trials} {what} (holds: {p.text()})"
+
+
+def _claim(
+    claim: str,
+    statement: str,
+    scope: str,
+    games: Sequence[GameRecord],
+    test: Callable[[GameRecord], bool],
+) -> ClaimVerdict:
+    p = count(games, test)
+    bad = [r.game_id for r in games if not test(r)][:5]
+    return ClaimVerdict(
+        claim=claim,
+        statement=statement,
+        scope=scope,
+        holds=p,
+        verdict=_verdict_text(p, "games"),
+        counterexamples=tuple(bad),
+    )
+
+
+def _phase_claim(
+    claim: str, statement: str, scope: str, games: Sequence[GameRecord], phase: int, printed: bool
+) -> ClaimVerdict:
+    _, start, end, b_corr, b_print = PHASES[phase]
+    ok, bad = [], []
+    for r in games:
+        bound = getattr(r, b_print if printed else b_corr)
+        for o in r.outcomes():
+            within, _ = phase_outcome(r, o, start, end, bound)
+            if within is None:
+                continue
+            ok.append(within)
+            if not within and r.game_id not in bad:
+                bad.append(r.game_id)
+    p = proportion(sum(ok), len(ok))
+    return ClaimVerdict(
+        claim=claim,
+        statement=statement,
+        scope=scope,
+        holds=p,
+        verdict=_verdict_text(p, "targets"),
+        counterexamples=tuple(bad[:5]),
+    )
+
+
+def verdicts(
+    games: Sequence[GameRecord], scope_name: str, prefix: str, steps: Sequence[StepRow]
+) -> list[ClaimVerdict]:
+    """The verdict on every claim of Theorem 4.1 for one scope of games.
+
+    Parameters
+    ----------
+    games : sequence of GameRecord
+        The scope (e.g. the games under the premise), errors excluded.
+    scope_name : str
+        Its name in the verdicts' ``scope``.
+    prefix : str
+        Put before every claim id (``"all: "``).
+    steps : sequence of StepRow
+        The step rows of the scope's groups.
+
+    Returns
+    -------
+    list of ClaimVerdict
+    """
+    ge = [r for r in games if r.n_sensors >= r.n_min]
+    ge_x = [
+        r for r in games if r.n_sensors >= (r.n_min_exception if r.n_min_exception else r.n_min)
+    ]
+    lt = [r for r in games if r.n_sensors < r.n_min]
+    ell = [r for r in ge if r.ell is not None]
+    scope = f"{scope_name}, N >= N_min (eq. 4.1)"
+    out = [
+        _claim(
+            prefix + "termination",
+            "Thm 4.1: with N >= N_min (4.1) the game terminates (every target captured)",
+            scope,
+            ge,
+            lambda r: bool(r.terminated),
+        ),
+        _claim(
+            prefix + "termination (App. C N_min)",
+            "the same with N >= N_min decreased by one when 2L/r is an integer (App. C)",
+            f"{scope_name}, N >= N_min with App. C's exception",
+            ge_x,
+            lambda r: bool(r.terminated),
+        ),
+        _claim(
+            prefix + "t_f <= T_u",
+            "eq. (4.2)-(4.3), corrected (errata B3, B4, B7, B8): t_f <= T_u",
+            scope,
+            ge,
+            lambda r: game_within(r, r.t_u_corrected),
+        ),
+        _claim(
+            prefix + "t_f <= T_u printed",
+            "eq. (4.2)-(4.3) as printed: t_f <= T_u",
+            scope,
+            ge,
+            lambda r: game_within(r, r.t_u_printed),
+        ),
+        _claim(
+            prefix + "t_f <= T_u after last entry",
+            "App. C counts from 'after all targets are in S': t_f - t_last_entry <= T_u",
+            scope,
+            ge,
+            lambda r: game_within(r, r.t_u_corrected, from_last_entry=True),
+        ),
+        _claim(
+            prefix + "t_f <= T_u realised speeds",
+            "T_u (corrected) with the game's realised target and pursuer speeds",
+            scope,
+            ge,
+            lambda r: game_within(r, r.t_u_realised),
+        ),
+        _phase_claim(
+            prefix + "detect <= dT_d",
+            "App. C: two distinct detections within dT_d = (sqrt2 L - 2r) / V_tau,min of entry",
+            f"targets of {scope}",
+            ge,
+            0,
+            False,
+        ),
+        _phase_claim(
+            prefix + "observe <= dT_o",
+            "(C.4) corrected: the k-th detection within dT_o = ceil((k-2)M/N)(sqrt2 L - r)/V_p "
+            "of the second",
+            f"targets of {scope}",
+            ge,
+            1,
+            False,
+        ),
+        _phase_claim(
+            prefix + "observe <= dT_o printed",
+            "(C.4) as printed: [floor((k-2)M/N) + 1] (sqrt2 L - r) / V_p",
+            f"targets of {scope}",
+            ge,
+            1,
+            True,
+        ),
+        _phase_claim(
+            prefix + "capture <= dT_c",
+            "(C.6)-(C.7) corrected: capture within dT_c of the k-th detection",
+            f"targets of {scope}",
+            ge,
+            2,
+            False,
+        ),
+        _phase_claim(
+            prefix + "capture <= dT_c printed",
+            "(4.3) as printed: r/(V_p,max^2 - V_tau^2) + floor(M/N) (...) L",
+            f"targets of {scope}",
+            ge,
+            2,
+            True,
+        ),
+        _claim(
+            prefix + "t_f <= T_l",
+            "eq. (4.5): with N >= N_l the game ends within T_l (largest such ell, corrected)",
+            f"{scope_name}, N >= N_l",
+            ell,
+            lambda r: game_within(r, r.t_ell),
+        ),
+    ]
+    not_ended = sum(not r.terminated for r in lt)
+    p = proportion(not_ended, len(lt))
+    out.append(
+        ClaimVerdict(
+            claim=prefix + "N < N_min not guaranteed",
+            statement="App. C: with N < N_min the game cannot be guaranteed to terminate",
+            scope=f"{scope_name}, N < N_min",
+            holds=p,
+            verdict=(
+                "no games in scope"
+                if not lt
+                else (
+                    f"shown: {not_ended} of {len(lt)} games did not terminate ({p.text()})"
+                    if not_ended
+                    else f"not shown: every one of {len(lt)} games terminated "
+                    "(a worst case may still not)"
+                )
+            ),
+            counterexamples=tuple(r.game_id for r in lt if not r.terminated)[:5],
+        )
+    )
+    found = "; ".join(f"{s.group}: {s.supported}" for s in steps) or "no groups in scope"
+    out.append(
+        ClaimVerdict(
+            claim=prefix + "step",
+            statement="where termination steps up, and which N_min (4.1 or App. C) it supports",
+            scope=scope_name,
+            holds=None,
+            verdict=found,
+        )
+    )
+    return out
+
+
+def worst_verdicts(worst: Sequence[Mapping[str, Any]]) -> list[ClaimVerdict]:
+    """One verdict per worst-case search (:meth:`WorstCaseResult.to_dict` dicts)."""
+    out = []
+    for w in worst:
+        best = w.get("best") or {}
+        ratio = best.get("ratio")
+        ended = "ended" if best.get("terminated") else "did not end"
+        text = (
+            "no evaluation"
+            if ratio is None
+            else f"max t_f / T_u = {ratio:.4g} ({ended}; {w.get('evaluations')} games, "
+            f"seed {w.get('seed')})"
+        )
+        out.append(
+            ClaimVerdict(
+                claim="worst case " + str(w.get("label", "")),
+                statement="the largest t_f / T_u (corrected) an optimiser finds over entry "
+                "points and headings (targets at V_tau,min, simultaneous entry)",
+                scope=str(w.get("label", "")),
+                holds=None,
+                verdict=text,
+            )
+        )
+    return out

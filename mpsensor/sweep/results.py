@@ -1,0 +1,460 @@
+r"""The records of a sweep's report (:func:`mpsensor.sweep.report`).
+
+:class:`SweepReport` holds what the report found: the verdict on each claim
+of Theorem 4.1 (:class:`ClaimVerdict`), one :class:`CellRow` per study
+cell (a group of games that differ only in their seed, at one :math:`N`),
+the step in termination per group (:class:`StepRow`), the per-phase checks
+(:class:`PhaseRow`), the targets left uncaptured by stage
+(:class:`EscapeRow`), :math:`T_\ell` (:class:`TEllRow`), the games that
+failed (:class:`GameError`) and the files written.  Every rate is a
+:class:`mpsensor.stats.Proportion` with its 95 % Wilson interval.
+``SweepReport.to_dict()`` is the content of ``report.json``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from mpsensor._validation import fail
+from mpsensor.stats import IntervalMethod, McNemarResult, Proportion, QuantileInterval
+
+__all__ = [
+    "CellRow",
+    "ClaimVerdict",
+    "EscapeRow",
+    "GameError",
+    "PhaseRow",
+    "StepRow",
+    "SweepReport",
+    "SweepSummary",
+    "TEllRow",
+]
+
+
+def _kwargs(cls: type, data: Mapping[str, Any], name: str) -> dict[str, Any]:
+    if not isinstance(data, Mapping):
+        fail(name, f"must be a mapping of the fields of {cls.__name__}", data)
+    names = {f.name for f in dataclasses.fields(cls)}
+    for key in data:
+        if key not in names:
+            fail(f"{name}.{key}", f"unknown field of {cls.__name__}", data[key])
+    return dict(data)
+
+
+def _prop(data: Mapping[str, Any] | Proportion | None) -> Proportion | None:
+    if data is None or isinstance(data, Proportion):
+        return data
+    kw = dict(data)
+    kw["method"] = IntervalMethod(kw["method"])
+    return Proportion(**kw)
+
+
+def _plain(value: Any) -> Any:
+    """A row value as JSON data (records as their dicts)."""
+    if hasattr(value, "to_dict"):
+        return value.to_dict()
+    if isinstance(value, tuple):
+        return [_plain(v) for v in value]
+    return value
+
+
+class _Row:
+    """``to_dict`` (records as dicts) and ``from_dict`` (Proportions and the
+    other records rebuilt) for the frozen row dataclasses."""
+
+    _PROPORTIONS: tuple[str, ...] = ()
+    _RECORDS: Mapping[str, type] = {}
+
+    def to_dict(self) -> dict[str, Any]:
+        """Field name -> value (nested records as dicts)."""
+        return {f.name: _plain(getattr(self, f.name)) for f in dataclasses.fields(self)}  # type: ignore[arg-type]
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]):  # noqa: ANN206 - returns cls
+        """The record of its :meth:`to_dict`."""
+        kw = _kwargs(cls, data, "row")
+        for name in cls._PROPORTIONS:
+            if name in kw:
+                kw[name] = _prop(kw[name])
+        for name, rec in cls._RECORDS.items():
+            if kw.get(name) is not None:
+                kw[name] = rec(**kw[name])
+        for f in dataclasses.fields(cls):  # type: ignore[arg-type]
+            if isinstance(kw.get(f.name), list):
+                kw[f.name] = tuple(kw[f.name])
+        return cls(**kw)
+
+
+@dataclass(frozen=True, kw_only=True)
+class SweepSummary(_Row):
+    """What the records hold.
+
+    Attributes
+    ----------
+    games, errors : int
+        Every game, and those with an error (left out of everything else).
+    premise_games : int
+        Games under the theorem's premise (``reflect`` targets, a totally
+        covering initial layout).
+    motions, layouts : tuple of str
+        The target motions and sensor layouts played.
+    groups : int
+        Study groups (games that differ only in :math:`N` and the seed).
+    min_games_per_cell : int
+        The fewest games of a cell (the referee's ">= 300 per cell").
+    """
+
+    games: int
+    errors: int
+    premise_games: int
+    motions: tuple[str, ...]
+    layouts: tuple[str, ...]
+    groups: int
+    min_games_per_cell: int
+
+
+@dataclass(frozen=True, kw_only=True)
+class ClaimVerdict(_Row):
+    """The data's verdict on one claim of Theorem 4.1.
+
+    Attributes
+    ----------
+    claim : str
+        A short id (``"termination"``, ``"t_f <= T_u"``, ...).
+    statement : str
+        The claim, in words, with the paper's equation.
+    scope : str
+        The games (or targets) it is checked on.
+    holds : Proportion or None
+        The games (targets) where it holds, with the 95 % interval of that
+        rate; None for a claim without a rate (the step).
+    verdict : str
+        ``"holds in every game ..."``, ``"fails in ..."``, ``"no games in
+        scope"``, or the step's finding.
+    counterexamples : tuple of str
+        Up to five game ids where it fails.
+    """
+
+    _PROPORTIONS = ("holds",)
+
+    claim: str
+    statement: str
+    scope: str
+    holds: Proportion | None
+    verdict: str
+    counterexamples: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True, kw_only=True)
+class CellRow(_Row):
+    r"""One study cell: the games of a group at one :math:`N` (one per seed).
+
+    Attributes
+    ----------
+    group : str
+        The group's label (``"L=10 r=2.5 k=3 M=1 reflect theorem"``).
+    side, radius : float
+    k, n_targets, n_sensors : int
+    target_motion, layout : str
+    n_min, n_min_exception : int
+        Eq. (4.1), and with App. C's integer exception.
+    p_s2 : float or None
+        :math:`P_S^2` of the initial layout (the smallest of the cell).
+    total_coverage, premise : bool
+        Every game of the cell has a totally covering layout / the premise.
+    games : int
+    terminated : Proportion
+        Games that ended (every target captured).
+    within_t_u, within_t_u_printed : Proportion
+        Games with :math:`t_f \le T_u` (corrected / as printed); a game
+        that did not end counts as not within.
+    within_t_u_from_last_entry : Proportion
+        :math:`t_f - t_{\text{last entry}} \le T_u` (corrected).
+    within_t_u_realised : Proportion
+        :math:`t_f \le T_u` with the game's realised speeds.
+    t_u_corrected, t_u_printed : float
+        s (the same for every game of the cell).
+    t_f : QuantileInterval
+        Median of :math:`t_f` over every game (a game that did not end
+        counts as :math:`+\infty`), with its distribution-free 95 % interval.
+    t_f_max : float or None
+        Over the games that ended, s.
+    ratio_max, ratio_realised_max : float or None
+        Largest :math:`t_f / T_u` (corrected; realised speeds).
+    ell : int or None
+        Largest :math:`\ell` with :math:`N \ge N_\ell`.
+    t_ell : float or None
+        :math:`T_\ell` for it, s.
+    """
+
+    _PROPORTIONS = (
+        "terminated",
+        "within_t_u",
+        "within_t_u_printed",
+        "within_t_u_from_last_entry",
+        "within_t_u_realised",
+    )
+    _RECORDS = {"t_f": QuantileInterval}
+
+    group: str
+    side: float
+    radius: float
+    k: int
+    n_targets: int
+    target_motion: str
+    layout: str
+    n_sensors: int
+    n_min: int
+    n_min_exception: int
+    p_s2: float | None
+    total_coverage: bool
+    premise: bool
+    games: int
+    terminated: Proportion
+    within_t_u: Proportion
+    within_t_u_printed: Proportion
+    within_t_u_from_last_entry: Proportion
+    within_t_u_realised: Proportion
+    t_u_corrected: float
+    t_u_printed: float
+    t_f: QuantileInterval
+    t_f_max: float | None
+    ratio_max: float | None
+    ratio_realised_max: float | None
+    ell: int | None
+    t_ell: float | None
+
+
+@dataclass(frozen=True, kw_only=True)
+class StepRow(_Row):
+    r"""Where termination steps up in one group, and which :math:`N_{\min}` that supports.
+
+    Attributes
+    ----------
+    group : str
+    n_min, n_min_exception : int
+    all_terminate_from : int or None
+        The smallest :math:`N` of the grid from which every game (every
+        larger :math:`N` too) terminated; None if there is none.
+    plateau_from : int or None
+        The smallest :math:`N` after which no larger :math:`N` of the grid
+        terminates significantly more often (paired exact McNemar test,
+        two-sided, 5 %, the same seeds at both :math:`N`).
+    at_n_min : McNemarResult or None
+        :math:`N_{\min} - 1` against :math:`N_{\min}` (same seeds), when
+        both are in the grid.
+    at_n_min_exception : McNemarResult or None
+        The same at App. C's :math:`N_{\min}`.
+    supported : str
+        Which :math:`N_{\min}` the step supports: ``"eq. 4.1"``, ``"App. C
+        exception"``, ``"both (they agree)"``, ``"neither (step at N = n)"``
+        or ``"undetermined"``.
+    """
+
+    _RECORDS = {"at_n_min": McNemarResult, "at_n_min_exception": McNemarResult}
+
+    group: str
+    n_min: int
+    n_min_exception: int
+    all_terminate_from: int | None
+    plateau_from: int | None
+    at_n_min: McNemarResult | None
+    at_n_min_exception: McNemarResult | None
+    supported: str
+
+
+@dataclass(frozen=True, kw_only=True)
+class PhaseRow(_Row):
+    r"""One phase of App. C's bound, per target, in one cell.
+
+    Attributes
+    ----------
+    group : str
+    n_sensors : int
+    phase : str
+        ``"detect"`` (entry to the second distinct detection, against
+        :math:`\Delta T_d`), ``"observe"`` (second to ``k``-th, against
+        :math:`\Delta T_o`), ``"capture"`` (fully observed to captured,
+        against :math:`\Delta T_c`).
+    bound, bound_printed : float
+        The phase bound, corrected and as printed, s.
+    targets : int
+        Targets whose phase finished, or did not finish although the game
+        ran longer than the bound after the phase began (those count as
+        beyond the bound); targets that left the game earlier are not
+        counted.
+    within, within_printed : Proportion
+        Targets whose phase took at most the bound.
+    ratio_median, ratio_max : float or None
+        Phase time / corrected bound over the targets whose phase finished.
+    """
+
+    _PROPORTIONS = ("within", "within_printed")
+
+    group: str
+    n_sensors: int
+    phase: str
+    bound: float
+    bound_printed: float
+    targets: int
+    within: Proportion
+    within_printed: Proportion
+    ratio_median: float | None
+    ratio_max: float | None
+
+
+@dataclass(frozen=True, kw_only=True)
+class EscapeRow(_Row):
+    """The targets of one cell that were not captured, by fate and stage.
+
+    Attributes
+    ----------
+    group : str
+    n_sensors, targets, escaped, in_game : int
+        Targets of the cell; of them escaped (left S) and still in S at the
+        end (not captured).
+    escaped_by_stage, in_game_by_stage : dict
+        :class:`~mpsensor.sweep.records.TargetStage` value -> count.
+    """
+
+    group: str
+    n_sensors: int
+    targets: int
+    escaped: int
+    in_game: int
+    escaped_by_stage: dict[str, int]
+    in_game_by_stage: dict[str, int]
+
+
+@dataclass(frozen=True, kw_only=True)
+class TEllRow(_Row):
+    r""":math:`T_\ell` (eq. 4.5) of one group and :math:`\ell` against the observed :math:`t_f`.
+
+    Attributes
+    ----------
+    group : str
+    ell, n_ell : int
+        :math:`\ell = 1 .. \ell_{\max}` and :func:`mpsensor.bounds.n_ell`.
+    t_ell_corrected, t_ell_printed : float
+        s.
+    n_sensors : int
+    n_at_least_n_ell : bool
+    games, terminated : int
+    t_f_max : float or None
+        Over the terminated games, s.
+    within_t_ell : Proportion
+        Games with :math:`t_f \le T_\ell` (corrected; not ended: not within).
+    """
+
+    _PROPORTIONS = ("within_t_ell",)
+
+    group: str
+    ell: int
+    n_ell: int
+    t_ell_corrected: float
+    t_ell_printed: float
+    n_sensors: int
+    n_at_least_n_ell: bool
+    games: int
+    terminated: int
+    t_f_max: float | None
+    within_t_ell: Proportion
+
+
+@dataclass(frozen=True)
+class GameError:
+    """A game left out of the report: its id and ``"ExceptionType: message"``."""
+
+    game_id: str
+    error: str
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> GameError:
+        """The record of its :meth:`to_dict`."""
+        return cls(**_kwargs(cls, data, "error"))
+
+    def to_dict(self) -> dict[str, Any]:
+        """``game_id`` and ``error``."""
+        return {"game_id": self.game_id, "error": self.error}
+
+
+#: The sections of report.json, in order (the :class:`SweepReport` fields).
+_SECTIONS: dict[str, type] = {
+    "verdicts": ClaimVerdict,
+    "all_games_verdicts": ClaimVerdict,
+    "cells": CellRow,
+    "steps": StepRow,
+    "phases": PhaseRow,
+    "escapes": EscapeRow,
+    "t_ell": TEllRow,
+    "errors": GameError,
+}
+
+
+@dataclass(frozen=True, kw_only=True)
+class SweepReport:
+    r"""What :func:`mpsensor.sweep.report` found and wrote.
+
+    Attributes
+    ----------
+    summary : SweepSummary
+    verdicts : tuple of ClaimVerdict
+        One per claim of Theorem 4.1 (and per variant of its bound), on the
+        games under the premise, then one per worst-case search.
+    all_games_verdicts : tuple of ClaimVerdict
+        The same claims on every game (premise or not).
+    cells : tuple of CellRow
+    steps : tuple of StepRow
+    phases : tuple of PhaseRow
+    escapes : tuple of EscapeRow
+    t_ell : tuple of TEllRow
+    errors : tuple of GameError
+    worst_cases : tuple of dict
+        The worst-case searches given to the report
+        (:meth:`mpsensor.sweep.WorstCaseResult.to_dict`).
+    files : tuple of str
+        The files written: the figures, ``report.md``, ``report.json``
+        (and the Parquet tables when asked for).
+    """
+
+    summary: SweepSummary
+    verdicts: tuple[ClaimVerdict, ...]
+    all_games_verdicts: tuple[ClaimVerdict, ...]
+    cells: tuple[CellRow, ...]
+    steps: tuple[StepRow, ...]
+    phases: tuple[PhaseRow, ...]
+    escapes: tuple[EscapeRow, ...]
+    t_ell: tuple[TEllRow, ...]
+    errors: tuple[GameError, ...]
+    worst_cases: tuple[dict[str, Any], ...] = ()
+    files: tuple[str, ...] = ()
+
+    def verdict(self, claim: str) -> ClaimVerdict:
+        """The verdict on one claim, by its id."""
+        for v in self.verdicts:
+            if v.claim == claim:
+                return v
+        fail("claim", f"must be one of {[v.claim for v in self.verdicts]}", claim)
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> SweepReport:
+        """The record of its :meth:`to_dict` (a parsed ``report.json``)."""
+        kw = _kwargs(cls, data, "report")
+        out: dict[str, Any] = {"summary": SweepSummary.from_dict(kw["summary"])}
+        for name, row in _SECTIONS.items():
+            out[name] = tuple(row.from_dict(r) for r in kw[name])
+        out["worst_cases"] = tuple(dict(w) for w in kw.get("worst_cases", ()))
+        out["files"] = tuple(kw.get("files", ()))
+        return cls(**out)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The content of ``report.json``."""
+        out: dict[str, Any] = {"summary": self.summary.to_dict()}
+        for name in _SECTIONS:
+            out[name] = [r.to_dict() for r in getattr(self, name)]
+        out["worst_cases"] = [dict(w) for w in self.worst_cases]
+        out["files"] = list(self.files)
+        return out
