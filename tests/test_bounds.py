@@ -284,6 +284,127 @@ def test_boundary_configuration_geometry():
         boundary_configuration(10.0, 1.0, 21, layout="sides")
 
 
+# ------------------------------------------------------ App. C's integer exception
+
+
+def test_n_min_integer_exception_hand_values():
+    # 2L/r = 8 (an integer): N_min = 9 by (4.1), 8 with App. C's exception
+    assert n_min(10.0, 2.5, 3) == 9 and n_min(10.0, 2.5, 3, integer_exception=True) == 8
+    # 2L/r = 6.67: no exception
+    assert n_min(10.0, 3.0, 3) == n_min(10.0, 3.0, 3, integer_exception=True) == 7
+    # the k - 2 branch is the proof's second case: the exception does not apply
+    assert n_min(10.0, 5.0, 8) == n_min(10.0, 5.0, 8, integer_exception=True) == 6
+    assert n_min(10.0, 2.5, 12, integer_exception=True) == 10  # k - 2 = 10 > 8
+    assert n_min(10.0, 2.5, 11, integer_exception=True) == 9  # max(8, 9)
+    # 2 * 0.7 / 0.1 = 13.999999999999998 in floats is the integer 14
+    assert n_min(0.7, 0.1, 3) == 15 and n_min(0.7, 0.1, 3, integer_exception=True) == 14
+    assert n_min(5.0, 10.0, 2, integer_exception=True) == 1  # 2L/r = 1: max{1, 0, 1}
+
+
+def test_n_min_integer_exception_against_exact_arithmetic():
+    # an independent evaluation of App. C with rational arithmetic
+    from fractions import Fraction
+
+    for side, radius, k in itertools.product(
+        ["10", "7.5", "12", "0.7"], ["2.5", "3", "1.25", "0.1", "5", "0.35"], range(2, 30, 3)
+    ):
+        ratio = 2 * Fraction(side) / Fraction(radius)
+        first = math.floor(ratio) + 1 - (1 if ratio.denominator == 1 else 0)
+        expected = max(first, k - 2, 1)
+        got = n_min(float(side), float(radius), k, integer_exception=True)
+        assert got == expected, (side, radius, k)
+        assert n_min(float(side), float(radius), k) == max(math.floor(ratio) + 1, k - 2)
+
+
+def test_n_min_integer_exception_must_be_a_bool():
+    with pytest.raises(InvalidArgumentError) as info:
+        n_min(10.0, 2.5, 3, integer_exception="yes")
+    assert info.value.argument == "integer_exception"
+
+
+# ------------------------------------------------- the concentric packing (C.2)
+
+
+def _inset(points: np.ndarray, side: float) -> np.ndarray:
+    """Distance of each point to the boundary of [0, side]^2."""
+    return np.minimum.reduce([points[:, 0], points[:, 1], side - points[:, 0], side - points[:, 1]])
+
+
+def _arc(points: np.ndarray, side: float, a: float) -> np.ndarray:
+    """Arc length of points on the square [a, side - a]^2, counter-clockwise from (a, a)."""
+    w = side - 2 * a
+    out = []
+    for x, y in points:
+        if abs(y - a) < 1e-9:
+            out.append(x - a)
+        elif abs(x - (side - a)) < 1e-9:
+            out.append(w + y - a)
+        elif abs(y - (side - a)) < 1e-9:
+            out.append(2 * w + side - a - x)
+        else:
+            out.append(3 * w + side - a - y)
+    return np.array(out)
+
+
+@pytest.mark.parametrize(("side", "radius"), [(10.0, 1.25), (20.0, 1.25), (16.0, 1.0)])
+def test_concentric_packing_matches_c2_ring_by_ring(side, radius):
+    f = math.floor(2 * side / radius)  # L / 2r is an integer: ring 1 is floor(2L/r)
+    assert total_coverage_count(side, radius) == f
+    for ell in range(1, ell_max(side, radius) + 1):
+        n = ell * f - 4 * ell * (ell - 1)  # (C.2)
+        assert n == n_ell(side, radius, 2, 1, ell)
+        p = bounds.concentric_configuration(side, radius, n)
+        assert p.shape == (n, 2)
+        start = 0
+        for ring in range(1, ell + 1):
+            count = f - 8 * (ring - 1)  # ring ring holds 8 (ring - 1) fewer (8 T_{l-1} summed)
+            pts = p[start : start + count]
+            np.testing.assert_allclose(_inset(pts, side), 2 * radius * (ring - 1), atol=1e-12)
+            # a tangent chain: centres 2r apart by arc length around the ring
+            arc = np.sort(_arc(pts, side, 2 * radius * (ring - 1)))
+            gaps = np.diff(np.concatenate([arc, arc[:1] + 4 * (side - 4 * radius * (ring - 1))]))
+            np.testing.assert_allclose(gaps, 2 * radius, atol=1e-9)
+            start += count
+        assert start == n
+
+
+def test_concentric_packing_ring_one_is_total_coverage_and_partial_rings():
+    side, radius = 20.0, 3.0  # L / 2r not an integer: ring 1 is the provable "sides" ring
+    tcc = total_coverage_count(side, radius)
+    p = bounds.concentric_configuration(side, radius, tcc + 3)
+    np.testing.assert_allclose(p[:tcc], boundary_configuration(side, radius, layout="sides"))
+    assert track_coverage(p, radius, side, 2, boundary_step=None, geometry="chord") == 1.0
+    np.testing.assert_allclose(_inset(p[tcc:], side), 2 * radius)  # the next ring, partly filled
+    # no room for more rings: the rest at the centre
+    q = bounds.concentric_configuration(10.0, 2.5, 30)
+    assert np.allclose(q[8 + 0 :][-1], [5.0, 5.0])
+    with pytest.raises(InvalidArgumentError) as info:
+        bounds.concentric_configuration(side, radius, tcc - 1)
+    assert info.value.argument == "n_sensors"
+
+
+def test_detection_time_bound_is_c3_and_the_first_term_of_t_ell():
+    side, radius, v = 10.0, 1.25, 0.1
+    for ell in (1, 2):
+        hand = max(
+            2 * radius, math.sqrt(2) * side - 2 * radius * (2 * math.sqrt(2) * (ell - 1) + 1)
+        )
+        assert bounds.detection_time_bound(side, radius, ell, v) == pytest.approx(hand / v)
+        rest = t_ell(side, radius, ell, **SPEEDS) - t_ell(side, radius, 1, **SPEEDS)
+        first = bounds.detection_time_bound(side, radius, ell, SPEEDS["v_target_min"])
+        first_1 = bounds.detection_time_bound(side, radius, 1, SPEEDS["v_target_min"])
+        assert rest == pytest.approx(first - first_1)
+        assert bounds.detection_time_bound(side, radius, ell, v, as_printed=True) == pytest.approx(
+            hand / v
+        )
+
+
+def test_total_coverage_count_for_a_huge_radius():
+    # one disk per side, not zero (L / 2r rounds to 0 within the integer tolerance)
+    assert total_coverage_count(10.0, 1e300) == 4
+    assert boundary_configuration(10.0, 1e300, layout="sides").shape == (4, 2)
+
+
 def test_module_exports():
     assert set(bounds.__all__) >= {"n_min", "t_u", "n_ell", "t_ell", "total_coverage_count"}
 

@@ -1,35 +1,59 @@
-"""Tests of mpsensor.sweep: specs, random games, resume, executors, failures, report."""
+"""Tests of mpsensor.sweep: specs, games, the premise, per-target outcomes,
+resume (after a real kill), executors, failures and the command line."""
 
 from __future__ import annotations
 
 import concurrent.futures as cf
+import dataclasses
 import json
 import math
+import os
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
 
-from mpsensor.bounds import boundary_configuration, total_coverage_count
+from mpsensor.bounds import (
+    boundary_configuration,
+    concentric_configuration,
+    ell_max,
+    n_ell,
+    n_min,
+    t_u,
+    t_u_terms,
+    total_coverage_count,
+)
 from mpsensor.cli import main
 from mpsensor.errors import InvalidArgumentError
+from mpsensor.scenario import GameConfig, Scenario, Sensor, Target, Workspace
+from mpsensor.sim import Event, EventKind, simulate
 from mpsensor.sweep import (
     GAME_RECORD_FIELDS,
     GameRecord,
-    SweepReport,
     SweepSpec,
+    TargetFate,
+    TargetStage,
     game_id,
-    load_records,
+    layout_coverage,
     load_sweep_spec,
     make_game,
-    report,
+    motion_supported,
+    play_game,
+    read_record_dicts,
     run_sweep,
+    target_outcomes,
+    theorem_n_range,
 )
+from mpsensor.sweep import games as sweep_games
 
 ROOT = Path(__file__).resolve().parents[1]
 SMOKE = ROOT / "problems" / "sweeps" / "smoke.toml"
+DEFAULT = ROOT / "problems" / "sweeps" / "default.toml"
 
 
 def _strip(records):
@@ -52,16 +76,50 @@ def serial_records(smoke, tmp_path_factory):
 
 
 # --------------------------------------------------------------------------
-# specs and games
+# specs
 
 
 def test_spec_files_load():
     smoke = load_sweep_spec(SMOKE)
     assert smoke.n_games == len(smoke.games()) == 8
-    default = load_sweep_spec(ROOT / "problems" / "sweeps" / "default.toml")
-    assert default.k == (3, 4) and default.n_targets == (1, 3, 5)
-    assert len(default.seeds) >= 20
-    assert min(default.n_sensors) < 9 < max(default.n_sensors)  # around N_min = 9
+    default = load_sweep_spec(DEFAULT)
+    games = default.games()
+    assert default.n_games == len(games)
+    cells: dict[tuple, int] = {}
+    for g in games:
+        key = (g["side"], g["radius"], g["k"], g["n_targets"], g["target_motion"], g["n_sensors"])
+        cells[key] = cells.get(key, 0) + 1
+    assert min(cells.values()) >= 300  # the referee's games per cell
+    pairs = {(g["side"], g["radius"]) for g in games}
+    assert len(pairs) >= 3
+    assert any(not float(2 * s / r).is_integer() for s, r in pairs)  # 2L/r not an integer
+    assert any(s / r >= 8 and ell_max(s, r) >= 2 for s, r in pairs)  # ell >= 2 is tested
+    # k large enough that N_min is the k - 2 branch somewhere
+    assert any(g["k"] - 2 > math.floor(2 * g["side"] / g["radius"]) + 1 for g in games)
+    # every N from floor(2L/r) - 2 to N_ell + 2 in each (L, r, k, M)
+    for side, radius, k, m, motion, _n in cells:
+        ns = {
+            n
+            for (s, r, kk, mm, mo, n) in cells
+            if (s, r, kk, mm, mo) == (side, radius, k, m, motion)
+        }
+        assert set(theorem_n_range(side, radius, k, m)) <= ns
+
+
+def test_theorem_n_range_is_every_n_around_the_bound():
+    for side, radius, k, m in (
+        (10.0, 2.5, 3, 1),
+        (10.0, 1.25, 3, 3),
+        (10.0, 5.0, 8, 1),
+        (10.0, 3.0, 4, 5),
+    ):
+        lo = max(1, math.floor(2 * side / radius) - 2)
+        top = n_min(side, radius, k)
+        if ell_max(side, radius) >= 1:
+            top = max(top, n_ell(side, radius, k, m, ell_max(side, radius)))
+        assert theorem_n_range(side, radius, k, m) == tuple(range(lo, top + 3))
+    # N_2 = 24 for L = 10, r = 1.25: the ell = 2 rings are in the grid
+    assert 24 in theorem_n_range(10.0, 1.25, 3, 1) and 26 in theorem_n_range(10.0, 1.25, 3, 1)
 
 
 def test_spec_toml_forms_and_errors(tmp_path):
@@ -69,6 +127,7 @@ def test_spec_toml_forms_and_errors(tmp_path):
     p.write_text("k = 4\nseeds = { count = 3, start = 5 }\nv_target = [0.1, 0.2]\n")
     spec = load_sweep_spec(p)
     assert spec.seeds == (5, 6, 7) and spec.k == (4,) and spec.v_target == ((0.1, 0.2),)
+    assert spec.target_motion == ("cross",) and spec.layout == ("ring",)  # the old defaults
     p.write_text("nonsense = 1\n")
     with pytest.raises(InvalidArgumentError, match="nonsense: unknown key") as info:
         load_sweep_spec(p)
@@ -79,13 +138,89 @@ def test_spec_toml_forms_and_errors(tmp_path):
         SweepSpec(t_max_factor=None)
 
 
-def test_game_ids_deterministic_and_distinct():
+def test_spec_blocks_and_the_theorem_range(tmp_path):
+    p = tmp_path / "b.toml"
+    p.write_text(
+        'n_sensors = "theorem"\nlayout = "theorem"\nseeds = { count = 2 }\n'
+        "[[blocks]]\nradius = 2.5\nn_targets = [1, 3]\n"
+        "[[blocks]]\nradius = 5.0\nk = 8\nseeds = { count = 1, start = 7 }\n"
+    )
+    spec = load_sweep_spec(p)
+    games = spec.games()
+    a = [g for g in games if g["radius"] == 2.5]
+    b = [g for g in games if g["radius"] == 5.0]
+    assert {g["n_sensors"] for g in a} == set(theorem_n_range(10.0, 2.5, 3, 1)) | set(
+        theorem_n_range(10.0, 2.5, 3, 3)
+    )
+    assert len(a) == 2 * (
+        len(theorem_n_range(10.0, 2.5, 3, 1)) + len(theorem_n_range(10.0, 2.5, 3, 3))
+    )
+    assert {g["seed"] for g in b} == {7} and {g["k"] for g in b} == {8}
+    assert {g["n_sensors"] for g in b} == set(theorem_n_range(10.0, 5.0, 8, 1))
+    assert spec.n_games == len(games) == len({g["game_id"] for g in games})
+    assert all(g["layout"] == "theorem" for g in games)
+    # seeds vary fastest within an N (the pairs of the McNemar test are adjacent)
+    assert [g["seed"] for g in a[:4]] == [0, 1, 0, 1]
+    # a game two blocks share is listed once
+    twice = SweepSpec(blocks=({"k": 3}, {"k": (3, 4)}))
+    assert twice.n_games == 2
+    for text, argument in (
+        ("[[blocks]]\nbogus = 1\n", "blocks[0].bogus"),
+        ("[[blocks]]\nradius = -1.0\n", "blocks[0].radius"),
+        ("[[blocks]]\nname = 'x'\n", "blocks[0].name"),
+        ('target_motion = "teleport"\n', "target_motion"),
+        ('layout = ["ring", "grid"]\n', "layout"),
+        ('n_sensors = "some"\n', "n_sensors"),
+        ("[[blocks]]\nseeds = { start = 1 }\n", "blocks[0].seeds.count"),
+    ):
+        p.write_text(text)
+        with pytest.raises(InvalidArgumentError) as info:
+            load_sweep_spec(p)
+        assert info.value.argument == argument, text
+
+
+def test_game_ids_deterministic_distinct_and_stable_for_old_specs():
     a, b = SweepSpec(seeds=(0, 1, 2)).games(), SweepSpec(seeds=(0, 1, 2)).games()
     assert [g["game_id"] for g in a] == [g["game_id"] for g in b]
     assert len({g["game_id"] for g in a}) == 3
     other = SweepSpec(seeds=(0,), target_interval=7.0).games()[0]
     assert other["game_id"] != a[0]["game_id"]  # a fixed key changes the hash
     assert game_id(a[0]) == a[0]["game_id"]
+    # the id of a game of a spec written before target_motion / layout existed
+    old = {k: v for k, v in a[0].items() if k not in ("target_motion", "layout", "game_id")}
+    assert game_id(old) == a[0]["game_id"] == "L10-r2.5-k3-N9-M1-s0-" + a[0]["game_id"][-8:]
+    reflect = {**a[0], "target_motion": "reflect"}
+    assert game_id(reflect) != a[0]["game_id"] and "-reflect-" in game_id(reflect)
+    theorem = SweepSpec(seeds=(0,), layout="theorem").games()[0]
+    assert theorem["game_id"] != a[0]["game_id"]
+
+
+def test_issue_13_spec_audit_is_rejected_at_load(tmp_path, capsys):
+    """dt = nan, radius = inf, seeds = {start = 0}: a one-line error, exit 2."""
+    for text, argument in (
+        ("dt = nan\n", "dt"),
+        ("radius = inf\n", "radius"),
+        ("seeds = { start = 0 }\n", "seeds.count"),
+        ("seeds = { count = 10000000000 }\n", "seeds.count"),
+    ):
+        p = tmp_path / "audit.toml"
+        p.write_text(text)
+        with pytest.raises(InvalidArgumentError) as info:
+            load_sweep_spec(p)
+        assert info.value.argument == argument
+        assert main(["sweep", str(p), "--out", str(tmp_path / "a.jsonl"), "--quiet"]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and argument in err and "Traceback" not in err
+        assert not (tmp_path / "a.jsonl").exists()
+
+
+def test_spec_size_is_checked_before_the_grid_is_built():
+    with pytest.raises(InvalidArgumentError, match="more than"):
+        SweepSpec(seeds=tuple(range(1000)), n_sensors=tuple(range(1, 1001)), k=(3, 4))
+
+
+# --------------------------------------------------------------------------
+# games and layouts
 
 
 def test_make_game_layout_and_targets():
@@ -113,6 +248,221 @@ def test_make_game_layout_and_targets():
         make_game(SweepSpec(v_pursuer_max=(0.15,)).games()[0])
 
 
+def test_theorem_layout_is_the_concentric_packing():
+    g = SweepSpec(radius=(1.25,), n_sensors=(24,), layout="theorem").games()[0]
+    np.testing.assert_allclose(make_game(g).positions, concentric_configuration(10.0, 1.25, 24))
+    g = SweepSpec(radius=(1.25,), n_sensors=(14,), layout="theorem").games()[0]
+    np.testing.assert_allclose(
+        make_game(g).positions, boundary_configuration(10.0, 1.25, 14, layout="paper")
+    )
+
+
+def _mc_p_s2(positions, radius, side, n=20000, seed=3):
+    """P_S^2 by direct Monte Carlo on chords (an implementation independent
+    of mpsensor.coverage): entry uniform on the perimeter, heading uniform in
+    the inward half-circle (the paper's model), the chord to the exit point,
+    the number of disks the chord meets."""
+    rng = np.random.default_rng(seed)
+    s = rng.uniform(0, 4 * side, n)
+    q = np.minimum((s // side).astype(int), 3)
+    t = s - q * side
+    entry = np.stack(
+        [
+            np.choose(q, [t, np.full(n, side), side - t, np.zeros(n)]),
+            np.choose(q, [np.zeros(n), t, np.full(n, side), side - t]),
+        ],
+        axis=1,
+    )
+    normal = np.choose(q, [np.pi / 2, np.pi, -np.pi / 2, 0.0])
+    th = normal + rng.uniform(-np.pi / 2, np.pi / 2, n)
+    d = np.stack([np.cos(th), np.sin(th)], axis=1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        tx = np.where(
+            d[:, 0] > 0,
+            (side - entry[:, 0]) / d[:, 0],
+            np.where(d[:, 0] < 0, -entry[:, 0] / d[:, 0], np.inf),
+        )
+        ty = np.where(
+            d[:, 1] > 0,
+            (side - entry[:, 1]) / d[:, 1],
+            np.where(d[:, 1] < 0, -entry[:, 1] / d[:, 1], np.inf),
+        )
+    length = np.minimum(tx, ty)
+    hits = np.zeros(n, dtype=int)
+    for p in np.asarray(positions):
+        w = p - entry
+        u = np.clip(np.sum(w * d, axis=1), 0, length)
+        closest = entry + u[:, None] * d
+        hits += np.linalg.norm(closest - p, axis=1) <= radius
+    return float(np.mean(hits >= 2)), float(np.std(hits >= 2) / math.sqrt(n))
+
+
+@pytest.mark.parametrize(("radius", "n"), [(2.5, 7), (3.0, 7), (2.5, 8), (3.0, 8)])
+def test_layout_coverage_against_an_independent_monte_carlo(radius, n):
+    g = SweepSpec(radius=(radius,), n_sensors=(n,), layout="theorem").games()[0]
+    cov = layout_coverage(g)
+    pos = make_game(g).positions
+    mc, se = _mc_p_s2(pos, radius, 10.0)
+    assert abs(cov.p_s2 - mc) < 4 * se + 1e-3
+    assert cov.total == (n == 8)  # total_coverage_count(10, r) = 8 for both radii
+    if cov.total:
+        assert cov.p_s2 == 1.0 and mc == 1.0
+
+
+def test_target_motion_reaches_the_target_record(monkeypatch):
+    """make_game passes target_motion to a Target with a motion model (a fake
+    Target here: the simulator's own model is issue 12's) and rejects
+    "reflect" without one."""
+    params = {**SweepSpec(n_targets=(2,)).games()[0], "target_motion": "reflect"}
+    if not motion_supported("reflect"):  # the spec rejects it at load, the game too
+        with pytest.raises(InvalidArgumentError) as info:
+            SweepSpec(target_motion="reflect")
+        assert info.value.argument == "target_motion"
+        with pytest.raises(InvalidArgumentError) as info:
+            make_game(params)
+        assert info.value.argument == "target_motion"
+    else:
+        assert SweepSpec(target_motion="reflect").target_motion == ("reflect",)
+
+    @dataclasses.dataclass(frozen=True)
+    class MovingTarget(Target):
+        motion: str = "cross"
+
+    monkeypatch.setattr(sweep_games, "Target", MovingTarget)
+    game = make_game(params)
+    assert [t.motion for t in game.targets] == ["reflect", "reflect"]
+    cross = make_game(SweepSpec(n_targets=(2,)).games()[0])
+    assert [t.motion for t in cross.targets] == ["cross", "cross"]
+    assert [t.entry_point for t in cross.targets] == [t.entry_point for t in game.targets]
+
+
+# --------------------------------------------------------------------------
+# per-target outcomes
+
+
+def _fake_result(events, targets, k=3, summary=None):
+    sensors = tuple(Sensor((float(i), 5.0), 1.0, v_max=1.0, omega_max=2.0) for i in range(1, 5))
+    sc = Scenario(Workspace(10.0), sensors, tuple(targets), k=k)
+    return SimpleNamespace(scenario=sc, events=tuple(events), summary=summary or SimpleNamespace())
+
+
+def _ev(kind, t, sensor, target):
+    return Event(kind, t, (1.0, 1.0), sensor, target)
+
+
+def test_target_outcomes_from_the_event_log():
+    targets = [Target((0.0, 5.0), 0.0, 0.5, t0=t0) for t0 in (0.0, 1.0, 2.0, 3.0)]
+    events = [
+        # target 0: detected by two sensors at the same instant, then leaves S
+        _ev(EventKind.DETECT, 0.5, 0, 0),
+        _ev(EventKind.DETECT, 0.5, 1, 0),
+        _ev(EventKind.ESCAPE, 9.0, None, 0),
+        # target 1: three distinct times, pursued, captured
+        _ev(EventKind.DETECT, 1.5, 0, 1),
+        _ev(EventKind.DETECT, 2.5, 1, 1),
+        _ev(EventKind.DETECT, 2.5, 3, 1),
+        _ev(EventKind.DETECT, 4.0, 2, 1),
+        _ev(EventKind.PURSUE, 4.0, 2, 1),
+        _ev(EventKind.CAPTURE, 6.0, 2, 1),
+        # target 2: partially observed when the game ended
+        _ev(EventKind.DETECT, 3.0, 0, 2),
+        _ev(EventKind.DETECT, 3.5, 1, 2),
+        # target 3: fully observed, nobody pursued it, escaped
+        _ev(EventKind.DETECT, 3.0, 0, 3),
+        _ev(EventKind.DETECT, 4.0, 1, 3),
+        _ev(EventKind.DETECT, 5.0, 2, 3),
+        _ev(EventKind.ESCAPE, 8.0, None, 3),
+    ]
+    out = target_outcomes(_fake_result(events, targets))
+    assert [o.fate for o in out] == [
+        TargetFate.ESCAPED,
+        TargetFate.CAPTURED,
+        TargetFate.IN_GAME,
+        TargetFate.ESCAPED,
+    ]
+    assert [o.stage for o in out] == [
+        TargetStage.SEEN_ONCE,  # simultaneous detections count once (Def. 2.3)
+        TargetStage.PURSUED,
+        TargetStage.PARTIALLY_OBSERVED,
+        TargetStage.FULLY_OBSERVED,
+    ]
+    o = out[1]
+    assert (o.t_entry, o.t_detect_1, o.t_detect_2, o.t_detect_k) == (1.0, 1.5, 2.5, 4.0)
+    assert (o.t_pursuit, o.t_capture, o.n_detection_times) == (4.0, 6.0, 3)
+    assert (o.detect_time, o.observe_time, o.capture_time) == (1.5, 1.5, 2.0)
+    assert out[0].n_detection_times == 1 and out[0].t_escape == 9.0
+    assert all(x.source == "events" for x in out)
+
+
+def test_target_outcomes_prefer_the_simulators_records():
+    targets = [Target((0.0, 5.0), 0.0, 0.5)]
+    rec = SimpleNamespace(
+        fate="escaped",
+        stage="one_detection",
+        entry_time=0.0,
+        first_detection=0.5,
+        second_detection=None,
+        t_fully_observed=None,
+        pursuit_start=None,
+        capture_time=None,
+        escape_time=7.0,
+        n_distinct_detections=1,
+    )
+    out = target_outcomes(_fake_result([], targets, summary=SimpleNamespace(targets=(rec,))))
+    assert out[0].source == "engine" and out[0].stage is TargetStage.SEEN_ONCE
+    assert out[0].fate is TargetFate.ESCAPED and out[0].t_escape == 7.0
+
+
+def test_target_outcomes_of_a_real_game():
+    """The simulator's doctest game: three detections along the track."""
+    sensors = tuple(Sensor((x, 5.0), 1.0, v_max=1.0, omega_max=2.0) for x in (2.0, 4.0, 6.0))
+    sc = Scenario(Workspace(10.0), sensors, (Target((0.0, 5.5), 0.0, 0.5),), k=3)
+    res = simulate(sc, GameConfig(dt=0.1, t_max=20.0))
+    (o,) = target_outcomes(res)
+    detections = sorted({e.time for e in res.events_of("detect")})
+    assert o.fate is TargetFate.CAPTURED and o.stage is TargetStage.PURSUED
+    assert [o.t_detect_1, o.t_detect_2, o.t_detect_k] == detections[:3]
+    assert o.t_capture == pytest.approx(res.end_time)
+    assert o.t_pursuit == res.events_of("pursue")[0].time
+
+
+def test_play_game_record_bounds_and_outcome():
+    g = SweepSpec(n_sensors=(9,), n_targets=(3,), seeds=(1,), layout="theorem").games()[0]
+    r = play_game(g)
+    assert r["error"] is None and set(r) == set(GAME_RECORD_FIELDS)
+    speeds = dict(v_target_min=0.1, v_target_mean=0.15, v_pursuer_mean=1.0, v_pursuer_max=1.0)
+    terms = t_u_terms(10.0, 2.5, 3, 3, 9, **speeds)
+    printed = t_u_terms(10.0, 2.5, 3, 3, 9, **speeds, as_printed=True)
+    assert (r["n_min"], r["n_min_exception"]) == (9, 8)
+    assert r["t_u_corrected"] == terms.total and r["t_u_printed"] == printed.total
+    assert r["t_d_bound"] == terms.detect and r["t_o_bound"] == terms.observe
+    assert r["t_c_bound"] == terms.capture_first + terms.capture_rest
+    assert r["t_c_bound_printed"] == printed.capture_first + printed.capture_rest
+    assert (r["p_s2"], r["total_coverage"], r["premise"]) == (1.0, True, False)  # cross
+    assert r["t_last_entry"] == 10.0 and len(r["targets"]) == 3
+    speeds_drawn = [t.speed for t in make_game(g).targets]
+    assert [t["speed"] for t in r["targets"]] == speeds_drawn
+    if r["terminated"]:
+        assert r["t_f_from_last_entry"] == pytest.approx(r["t_f"] - 10.0)
+    real = t_u(
+        10.0,
+        2.5,
+        3,
+        3,
+        9,
+        min(speeds_drawn),
+        float(np.mean(speeds_drawn)),
+        min(1.0, r["v_pursuer_realised"]),
+        1.0,
+    )
+    assert r["t_u_realised"] == pytest.approx(real)
+    assert 0 < r["v_pursuer_realised"] <= 1.0 + 1e-9
+    for t in r["targets"]:
+        if t["t_detect_2"] is not None:
+            assert t["detect_time"] == pytest.approx(t["t_detect_2"] - t["t_entry"])
+    assert GameRecord.from_dict(r).to_dict() == r
+
+
 # --------------------------------------------------------------------------
 # resume
 
@@ -124,7 +474,7 @@ def test_resume_after_crash_mid_line(serial_records, tmp_path):
     crashed = tmp_path / "crashed.jsonl"
     # killed while writing the 4th record: 3 full lines and half a line
     crashed.write_text("".join(lines[:3]) + lines[3][: len(lines[3]) // 2])
-    assert len(load_records(crashed)) == 3
+    assert len(read_record_dicts(crashed)) == 3
     resumed = run_sweep(load_sweep_spec(SMOKE), executor="serial", out=crashed, progress=False)
     assert _strip(resumed) == _strip(full)
     on_disk = [json.loads(x) for x in crashed.read_text().splitlines()]
@@ -133,6 +483,33 @@ def test_resume_after_crash_mid_line(serial_records, tmp_path):
     assert _strip(on_disk) == _strip(full)
     # the 3 records written before the crash were kept, not replayed
     assert [json.loads(x)["wall_time"] for x in lines[:3]] == [r["wall_time"] for r in on_disk[:3]]
+
+
+def test_resume_after_a_real_kill_loses_nothing(tmp_path):
+    """SIGKILL a running `mpsensor sweep` mid-run, then resume: the same
+    records as an uninterrupted run, the ones written before the kill kept."""
+    spec_path = tmp_path / "kill.toml"
+    spec_path.write_text(SMOKE.read_text().replace("seeds = [0, 1]", "seeds = { count = 6 }"))
+    spec = load_sweep_spec(spec_path)
+    assert spec.n_games == 24
+    full = run_sweep(spec, executor="serial", out=tmp_path / "full.jsonl", progress=False)
+    out = tmp_path / "killed.jsonl"
+    cmd = [sys.executable, "-m", "mpsensor.cli", "sweep", str(spec_path), "--out", str(out)]
+    proc = subprocess.Popen([*cmd, "--workers", "1", "--quiet"], cwd=ROOT, start_new_session=True)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline:
+        if out.exists() and len(out.read_text().splitlines()) >= 2:
+            break
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGKILL)  # the sweep and its pool worker
+    proc.wait()
+    before = read_record_dicts(out)
+    assert 2 <= len(before) < 24  # killed mid-run
+    assert subprocess.run([*cmd, "--workers", "1", "--quiet"], cwd=ROOT).returncode == 0
+    after = read_record_dicts(out)
+    assert _strip(after) == _strip(full)
+    kept = {r["game_id"]: r["wall_time"] for r in before}
+    assert all(r["wall_time"] == kept[r["game_id"]] for r in after if r["game_id"] in kept)
 
 
 def test_resume_after_partial_spec_then_rerun_is_noop(smoke, serial_records, tmp_path):
@@ -170,6 +547,21 @@ def test_local_pool_and_dask_match_serial(smoke, serial_records, tmp_path):
     assert all(r["versions"]["casadi"] and r["versions"]["mpsensor"] for r in local)
 
 
+def test_wrong_scheduler_is_one_line_exit_2_within_seconds(tmp_path, capsys):
+    t0 = time.perf_counter()
+    code = main(
+        ["sweep", str(SMOKE), "--out", str(tmp_path / "x.jsonl"), "--quiet"]
+        + ["--scheduler", "tcp://127.0.0.1:9", "--connect-timeout", "1"]
+    )
+    assert code == 2 and time.perf_counter() - t0 < 10
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--scheduler" in err and "Traceback" not in err
+    assert (
+        main(["sweep", str(SMOKE), "--out", str(tmp_path / "x.jsonl"), "--scheduler", "a::b"]) == 2
+    )
+    assert "--scheduler" in capsys.readouterr().err
+
+
 # --------------------------------------------------------------------------
 # failures
 
@@ -177,7 +569,7 @@ def test_local_pool_and_dask_match_serial(smoke, serial_records, tmp_path):
 def test_failing_game_is_recorded(tmp_path):
     spec = SweepSpec(n_sensors=(9,), v_target=((0.1, 0.2),), v_pursuer_max=(0.15, 1.0), seeds=(0,))
     recs = run_sweep(spec, executor="serial", out=tmp_path / "f.jsonl", progress=False)
-    assert len(recs) == 2 and len(load_records(tmp_path / "f.jsonl")) == 2
+    assert len(recs) == 2 and len(read_record_dicts(tmp_path / "f.jsonl")) == 2
     bad = [r for r in recs if r["v_pursuer_max"] == 0.15][0]
     good = [r for r in recs if r["v_pursuer_max"] == 1.0][0]
     assert bad["error"].startswith("InvalidArgumentError: v_pursuer_max: must be > v_target_max")
@@ -200,100 +592,21 @@ def test_executor_failure_is_recorded(tmp_path):
     assert [r["error"] for r in recs] == ["RuntimeError: worker died"] * 2
 
 
-# --------------------------------------------------------------------------
-# report
-
-
-def _record(n, terminated, t_f=None, *, k=3, m=1, error=None):
-    return {
-        "game_id": f"g{n}-{terminated}-{t_f}-{k}-{m}-{error}",
-        "side": 10.0,
-        "radius": 2.5,
-        "k": k,
-        "n_sensors": n,
-        "n_targets": m,
-        "v_target_min": 0.1,
-        "v_target_max": 0.2,
-        "v_pursuer_max": 1.0,
-        "n_min": 9,
-        "terminated": None if error else terminated,
-        "t_f": t_f if terminated else None,
-        "t_u_corrected": 100.0,
-        "t_u_printed": 50.0,
-        "error": error,
-    }
-
-
-def test_report_fractions_and_files(tmp_path):
-    records = [
-        _record(9, True, 20.0),
-        _record(9, True, 40.0),
-        _record(9, False),
-        _record(12, True, 60.0),
-        _record(6, False),
-        _record(6, False),
-        _record(6, True, 80.0),
-        _record(6, False, k=4),
-        _record(9, None, error="ValueError: boom"),
-    ]
-    res = report(records, tmp_path / "rep")
-    assert isinstance(res, SweepReport)
-    a = res.answers.to_dict()
-    assert a["games"] == 9 and a["errors"] == 1
-    assert a["games_n_ge_n_min"] == 4 and a["terminated_n_ge_n_min"] == 3
-    assert a["fraction_terminated_n_ge_n_min"] == pytest.approx(0.75)
-    assert a["games_n_lt_n_min"] == 4 and a["not_terminated_n_lt_n_min"] == 3
-    assert a["fraction_not_terminated_n_lt_n_min"] == pytest.approx(0.75)
-    assert a["max_t_f_over_t_u_corrected"] == pytest.approx(0.8)
-    assert a["max_t_f_over_t_u_printed"] == pytest.approx(1.6)
-    assert a["max_t_f_over_t_u_corrected_n_ge_n_min"] == pytest.approx(0.6)
-    assert a["t_f_above_t_u_printed_n_ge_n_min"] == 1  # 60 > 50
-    assert a["t_f_above_t_u_corrected_n_ge_n_min"] == 0
-    rows = {(r.k, r.n_sensors): r for r in res.termination_by_k_n}
-    assert rows[(3, 6)].rate == pytest.approx(1 / 3) and rows[(4, 6)].rate == 0.0
-    assert {r.ell for r in res.t_ell} == {1}  # ell_max(10, 2.5) = 1
-    for name in ("report.md", "report.json", "termination_rate.png", "tf_over_tu.png"):
-        assert (tmp_path / "rep" / name).stat().st_size > 0
-    assert sorted(Path(f).name for f in res.files) == sorted(
-        ["report.md", "report.json", "termination_rate.png", "tf_over_tu.png"]
-    )
-    md = (tmp_path / "rep" / "report.md").read_text()
-    assert "0.75 (3/4)" in md and "ValueError: boom" in md
-    on_disk = json.loads((tmp_path / "rep" / "report.json").read_text())
-    assert on_disk["answers"] == a and on_disk == res.to_dict()
-    # the report.json keys of earlier versions
-    assert list(on_disk) == [
-        "answers",
-        "termination_by_k_n",
-        "termination",
-        "t_f_over_t_u",
-        "t_ell",
-        "errors",
-        "files",
-    ]
-    assert "n_targets" not in on_disk["termination_by_k_n"][0]
-    assert list(on_disk["termination"][0])[:3] == ["k", "n_targets", "n_sensors"]
-    assert list(on_disk["t_f_over_t_u"][0]["corrected"]) == ["count", "median", "p90", "max"]
-    assert on_disk["errors"] == [{"game_id": records[-1]["game_id"], "error": "ValueError: boom"}]
-    # the record round trip (the ratios behind the box plot are not in report.json)
-    back = SweepReport.from_dict(on_disk)
-    assert back == res and back.to_dict() == on_disk
-    assert res.t_f_over_t_u[0].corrected.values and not back.t_f_over_t_u[0].corrected.values
-
-
-def test_report_without_games(tmp_path):
-    res = report([_record(9, None, error="RuntimeError: worker died")], tmp_path / "rep")
-    assert res.answers.games == 1 and res.answers.errors == 1
-    assert res.answers.fraction_terminated_n_ge_n_min is None
-    assert [Path(f).name for f in res.files] == ["report.md", "report.json"]
+def test_sweep_out_a_directory_is_an_argument_error(tmp_path, capsys):
+    with pytest.raises(InvalidArgumentError) as info:
+        run_sweep(SweepSpec(), out=tmp_path, executor="serial", progress=False)
+    assert info.value.argument == "out"
+    assert main(["sweep", str(SMOKE), "--out", str(tmp_path), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert "--out: is a directory" in err and err.count("\n") == 1
 
 
 # --------------------------------------------------------------------------
 # records
 
 
-def test_game_record_round_trip(serial_records, tmp_path):
-    full, path = serial_records
+def test_game_record_round_trip_and_types(serial_records):
+    full, _ = serial_records
     for rec in full:
         assert set(rec) == set(GAME_RECORD_FIELDS)
         assert GameRecord.from_dict(rec).to_dict() == rec
@@ -307,6 +620,9 @@ def test_game_record_round_trip(serial_records, tmp_path):
     with pytest.raises(InvalidArgumentError) as info:
         GameRecord.from_dict({**full[0], "bogus": 1})
     assert info.value.argument == "record.bogus"
+    with pytest.raises(InvalidArgumentError) as info:
+        GameRecord.from_dict({**full[0], "n_sensors": "a"})
+    assert info.value.argument == "record.n_sensors"
 
 
 def test_report_does_not_import_the_runner():
@@ -342,7 +658,8 @@ def test_leaves_do_not_import_their_package():
         for node in ast.walk(tree):
             if isinstance(node, ast.ImportFrom):
                 assert node.module != "mpsensor.sweep", leaf.name
-                assert node.module != "mpsensor.sweep.run" or leaf.name == "run.py", leaf.name
+                allowed = ("run.py", "worst.py")
+                assert node.module != "mpsensor.sweep.run" or leaf.name in allowed, leaf.name
 
 
 # --------------------------------------------------------------------------
@@ -365,6 +682,8 @@ def test_leaves_do_not_import_their_package():
         ("omega_max", (float("nan"),), "omega_max", "finite"),
         ("dt", (-0.25,), "dt", "must be > 0"),
         ("t_max", (0.0,), "t_max", "must be > 0"),
+        ("target_motion", ("cross", "warp"), "target_motion", "must be one of"),
+        ("layout", (), "layout", "must not be empty"),
         ("seeds", (-1,), "seeds", "must be >= 0"),
         ("seeds", (), "seeds", "must not be empty"),
         ("t_max_factor", None, "t_max_factor", "when t_max is empty"),
@@ -374,6 +693,8 @@ def test_leaves_do_not_import_their_package():
         ("capture_radius", 0.0, "capture_radius", "must be > 0"),
         ("capture_timeframe", -0.1, "capture_timeframe", "must be >= 0"),
         ("replan_interval", 0, "replan_interval", "must be > 0"),
+        ("blocks", ({},), "blocks[0]", "non-empty table"),
+        ("blocks", 3, "blocks", "list of tables"),
         ("name", 3, "name", "must be a string"),
     ],
 )
@@ -431,8 +752,35 @@ def test_cli_sweep_and_report(tmp_path, capsys):
     out = tmp_path / "r.jsonl"
     assert main(["sweep", str(spec), "--out", str(out), "--workers", "1", "--quiet"]) == 0
     assert "1 games" in capsys.readouterr().out
-    assert len(load_records(out)) == 1
-    assert main(["report", str(out), "--out", str(tmp_path / "rep")]) == 0
-    assert "report.md" in capsys.readouterr().out
+    assert len(read_record_dicts(out)) == 1
+    assert main(["report", str(out), "--out", str(tmp_path / "rep"), "--parquet"]) == 0
+    text = capsys.readouterr().out
+    assert "report.md" in text and "games.parquet" in text and "termination" in text
     assert main(["sweep", str(tmp_path / "missing.toml"), "--out", str(out)]) == 2
     assert "missing.toml" in capsys.readouterr().err
+
+
+def test_cli_report_audit_cases(tmp_path, capsys):
+    """Issue 13: report on a missing file, or on malformed records: exit 2, one line."""
+    cases = {
+        "missing.jsonl": None,
+        "bad_type.jsonl": '{"game_id": "x", "n_sensors": "a"}\n',
+        "no_fields.jsonl": '{"game_id": "x"}\n',
+        "not_json.jsonl": 'garbage\n{"game_id": "x"}\n',
+        "no_id.jsonl": '{"n_sensors": 3}\n',
+    }
+    for name, text in cases.items():
+        path = tmp_path / name
+        if text is not None:
+            path.write_text(text)
+        assert main(["report", str(path), "--out", str(tmp_path / "rep")]) == 2, name
+        err = capsys.readouterr().err
+        assert err.startswith("mpsensor report: error:") and err.count("\n") == 1, err
+        assert "Traceback" not in err
+    good = tmp_path / "good.jsonl"
+    good.write_text('{"game_id": "x", "error": "RuntimeError: worker died"}\n')
+    assert (
+        main(["report", str(good), "--out", str(tmp_path / "rep"), "--worst-case", "nope.json"])
+        == 2
+    )
+    assert "--worst-case" in capsys.readouterr().err

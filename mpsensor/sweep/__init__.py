@@ -74,6 +74,7 @@ if TYPE_CHECKING:
         TargetMotion,
         game_id,
         load_sweep_spec,
+        motion_supported,
         theorem_n_range,
     )
     from mpsensor.sweep.worst import WorstCaseResult, worst_case_search
@@ -85,6 +86,7 @@ _LAZY = {
     "TargetMotion": "mpsensor.sweep.spec",
     "game_id": "mpsensor.sweep.spec",
     "load_sweep_spec": "mpsensor.sweep.spec",
+    "motion_supported": "mpsensor.sweep.spec",
     "theorem_n_range": "mpsensor.sweep.spec",
     "layout_coverage": "mpsensor.sweep.games",
     "make_game": "mpsensor.sweep.games",
@@ -140,6 +142,7 @@ __all__ = [
     "load_records",
     "load_sweep_spec",
     "make_game",
+    "motion_supported",
     "play_game",
     "read_record_dicts",
     "report",

@@ -33,7 +33,6 @@ face the same targets (the pairs of the McNemar test of the report).
 
 from __future__ import annotations
 
-import dataclasses
 import functools
 import math
 from collections.abc import Mapping, Sequence
@@ -50,14 +49,13 @@ from mpsensor.bounds import (
 from mpsensor.coverage import track_coverage
 from mpsensor.geometry import INWARD_HEADINGS, SQUARE_SIDES
 from mpsensor.scenario import Scenario, Sensor, Target, Workspace
-from mpsensor.sweep.spec import SensorLayout, TargetMotion
+from mpsensor.sweep.spec import SensorLayout, TargetMotion, motion_field
 
 __all__ = [
     "LayoutCoverage",
     "TargetSpec",
     "layout_coverage",
     "make_game",
-    "motion_supported",
     "random_targets",
     "sensor_layout",
 ]
@@ -105,26 +103,6 @@ def _entry_point(side: str, along: float, length: float) -> tuple[float, float]:
     }[side]
 
 
-def _motion_field() -> str | None:
-    """The name of the motion-model field of :class:`~mpsensor.scenario.Target`
-    (None while the simulator has none: every target then crosses S)."""
-    names = {f.name for f in dataclasses.fields(Target)}
-    for name in ("motion", "target_motion"):
-        if name in names:
-            return name
-    return None
-
-
-def motion_supported(motion: TargetMotion | str) -> bool:
-    """Whether the simulator can play targets that move by ``motion``.
-
-    ``"cross"`` always; ``"reflect"`` when :class:`~mpsensor.scenario.Target`
-    has a motion model.
-    """
-    motion = check_choice("target_motion", motion, TargetMotion)
-    return motion is TargetMotion.CROSS or _motion_field() is not None
-
-
 def _target(spec: TargetSpec, motion: TargetMotion) -> Target:
     kwargs: dict[str, Any] = {
         "entry_point": (float(spec.entry_point[0]), float(spec.entry_point[1])),
@@ -132,7 +110,7 @@ def _target(spec: TargetSpec, motion: TargetMotion) -> Target:
         "speed": float(spec.speed),
         "t0": float(spec.t0),
     }
-    name = _motion_field()
+    name = motion_field(Target)
     if name is not None:
         kwargs[name] = str(motion)
     elif motion is not TargetMotion.CROSS:

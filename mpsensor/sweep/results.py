@@ -8,12 +8,14 @@ the step in termination per group (:class:`StepRow`), the per-phase checks
 (:class:`EscapeRow`), :math:`T_\ell` (:class:`TEllRow`), the games that
 failed (:class:`GameError`) and the files written.  Every rate is a
 :class:`mpsensor.stats.Proportion` with its 95 % Wilson interval.
-``SweepReport.to_dict()`` is the content of ``report.json``.
+``SweepReport.to_dict()`` is the content of ``report.json`` (JSON has no
+infinity: an unbounded interval end or an infinite median is ``null`` there).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -53,11 +55,17 @@ def _prop(data: Mapping[str, Any] | Proportion | None) -> Proportion | None:
 
 
 def _plain(value: Any) -> Any:
-    """A row value as JSON data (records as their dicts)."""
+    """A row value as JSON data: records as their dicts, an infinite or NaN
+    float as None (JSON has no infinity: e.g. the median time of a cell whose
+    games mostly never ended)."""
     if hasattr(value, "to_dict"):
-        return value.to_dict()
-    if isinstance(value, tuple):
+        return _plain(value.to_dict())
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, (tuple, list)):
         return [_plain(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
     return value
 
 
@@ -455,6 +463,6 @@ class SweepReport:
         out: dict[str, Any] = {"summary": self.summary.to_dict()}
         for name in _SECTIONS:
             out[name] = [r.to_dict() for r in getattr(self, name)]
-        out["worst_cases"] = [dict(w) for w in self.worst_cases]
+        out["worst_cases"] = [_plain(dict(w)) for w in self.worst_cases]
         out["files"] = list(self.files)
         return out

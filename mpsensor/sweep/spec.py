@@ -32,6 +32,7 @@ from typing import Any
 
 from mpsensor._validation import (
     Checker,
+    check_choice,
     check_int,
     check_number_list,
     check_positive,
@@ -42,7 +43,7 @@ from mpsensor._validation import (
 from mpsensor.bounds import ell_max, n_ell, n_min
 from mpsensor.errors import InvalidArgumentError
 from mpsensor.io import read_toml
-from mpsensor.scenario import game_problems
+from mpsensor.scenario import Target, game_problems
 
 __all__ = [
     "GRID_KEYS",
@@ -54,6 +55,7 @@ __all__ = [
     "TargetMotion",
     "game_id",
     "load_sweep_spec",
+    "motion_supported",
     "theorem_n_range",
 ]
 
@@ -146,6 +148,26 @@ PARAM_KEYS: tuple[str, ...] = (
     "replan_interval",
     "seed",
 )
+
+
+def motion_field(cls: type = Target) -> str | None:
+    """The name of the motion-model field of a target record (default
+    :class:`~mpsensor.scenario.Target`); None while it has none (every
+    target then crosses S)."""
+    names = {f.name for f in dataclasses.fields(cls)}
+    for name in ("motion", "target_motion"):
+        if name in names:
+            return name
+    return None
+
+
+def motion_supported(motion: TargetMotion | str) -> bool:
+    """Whether the simulator can play targets that move by ``motion``:
+    ``"cross"`` always, ``"reflect"`` when :class:`~mpsensor.scenario.Target`
+    has a motion model."""
+    motion = check_choice("target_motion", motion, TargetMotion)
+    return motion is TargetMotion.CROSS or motion_field() is not None
+
 
 #: Parameters left out of :func:`game_id`'s hash when they have this value,
 #: so that the games of specs written before the key existed keep their ids.
@@ -378,6 +400,15 @@ class SweepSpec:
         )
         chk.extend(problems)
         chk.string("name", self.name)
+        if isinstance(self.target_motion, tuple) and not chk.problems:
+            for motion in self.target_motion:
+                if not motion_supported(motion):
+                    chk.add(
+                        "target_motion",
+                        motion,
+                        "needs a simulator whose targets have a motion model "
+                        "(mpsensor.scenario.Target has none)",
+                    )
         subs = self._check_blocks(chk)
         if not chk.problems and not subs and self.n_sensors == THEOREM_N:
             for side, radius in itertools.product(self.side, self.radius):
@@ -569,7 +600,8 @@ def game_id(params: Mapping[str, Any]) -> str:
     --------
     >>> game_id(SweepSpec(n_targets=(3,), seeds=(7,)).games()[0])
     'L10-r2.5-k3-N9-M3-s7-612a0123'
-    >>> game_id(SweepSpec(n_targets=(3,), seeds=(7,), target_motion="reflect").games()[0])
+    >>> params = SweepSpec(n_targets=(3,), seeds=(7,)).games()[0]
+    >>> game_id({**params, "target_motion": "reflect"})
     'L10-r2.5-k3-N9-M3-s7-reflect-7439c5f7'
     """
     body = {

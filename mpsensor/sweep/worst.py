@@ -16,8 +16,9 @@ Objective of one game: :math:`t_f / T_u` if it ended; if it did not,
 :math:`t_{\max} / T_u` (the game outlasted its limit: a termination
 failure, at least as bad as any game that ended) unless a target left S
 (``target_motion = "cross"``: outside the theorem's premise, scored 0).
-The budget is DE's: ``popsize * 2M`` games per generation, ``maxiter + 1``
-generations at most (no early stop: ``tol = 0``); seeded.
+The budget is DE's: ``max(5, popsize * 2M)`` games per generation (scipy's
+population has at least 5 members), ``maxiter + 1`` generations (no early
+stop: ``tol = 0``); seeded.
 """
 
 from __future__ import annotations
@@ -115,7 +116,7 @@ class WorstCaseResult(SolverResult):
         The game's parameters (``target_interval`` 0).
     seed : int
     budget : int
-        Games DE may play: ``popsize * 2M * (maxiter + 1)``.
+        Games DE may play: ``max(5, popsize * 2M) * (maxiter + 1)``.
     evaluations : int
         Games it played.
     ratio : float
@@ -181,8 +182,8 @@ def worst_case_search(
     maxiter : int
         DE generations after the initial population (>= 0).
     popsize : int
-        DE's population multiplier (>= 2): ``popsize * 2M`` games per
-        generation.
+        DE's population multiplier (>= 2): ``max(5, popsize * 2M)`` games
+        per generation.
     seed : int
         DE's seed (>= 0): the search is deterministic.
     workers : int
@@ -209,7 +210,7 @@ def worst_case_search(
     except (KeyError, TypeError, ValueError) as exc:
         fail("params", f"must be the parameters of one game ({exc})", params)
     dim = 2 * m
-    budget = popsize * dim * (maxiter + 1)
+    budget = max(5, popsize * dim) * (maxiter + 1)  # scipy's population has >= 5 members
     bounds = [(0.0, 4.0 * side), (-(math.pi / 2 - _EDGE), math.pi / 2 - _EDGE)] * m
     history: list[float] = []
 
