@@ -270,10 +270,12 @@ def _step(label: str, per_n: Mapping[int, Sequence[GameRecord]]) -> StepRow:
         return None
 
     step = all_from if all_from is not None else plateau
-    if step is None:
+    if max(rate.values()) == 0.0:
+        supported = "undetermined: no game of the grid terminated"
+    elif step is None:
         supported = "undetermined"
     elif step == ns[0]:
-        supported = f"no step in the grid (N >= {step} all alike)"
+        supported = f"no significant step within the grid (N >= {step} alike)"
     elif step == nmin == nmin_x:
         supported = "both (they agree)"
     elif step == nmin_x:

@@ -258,8 +258,10 @@ class StepRow(_Row):
         The same at App. C's :math:`N_{\min}`.
     supported : str
         Which :math:`N_{\min}` the step supports: ``"eq. 4.1"``, ``"App. C
-        exception"``, ``"both (they agree)"``, ``"neither (step at N = n)"``
-        or ``"undetermined"``.
+        exception"``, ``"both (they agree)"``, ``"neither (step at N = n)"``,
+        ``"no significant step within the grid ..."`` or ``"undetermined:
+        ..."`` (e.g. no game terminated).  The step is
+        ``all_terminate_from`` when there is one, else ``plateau_from``.
     """
 
     _RECORDS = {"at_n_min": McNemarResult, "at_n_min_exception": McNemarResult}
