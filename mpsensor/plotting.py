@@ -593,7 +593,8 @@ def t_f_vs_n_figure(cells: Sequence[CellRow]) -> Figure:
     matplotlib.figure.Figure
         One panel per (L, r, k, layout); per (M, motion) the median
         :math:`t_f` (a game that did not end counts as infinite; an
-        unbounded interval end is drawn at the top of the panel), the
+        unbounded interval end is drawn at the top of the panel, an
+        infinite median as an open triangle there), the
         corrected :math:`T_u` (solid) and the printed one (dotted).
     """
     fams = _families(cells)
@@ -610,10 +611,15 @@ def t_f_vs_n_figure(cells: Sequence[CellRow]) -> Figure:
             med = np.array([clip(c.t_f.estimate) for c in line])
             lo = med - np.array([clip(c.t_f.low) if c.t_f.low else 0.0 for c in line])
             hi = np.array([clip(c.t_f.high) for c in line]) - med
+            ended = np.array(
+                [c.t_f.estimate is not None and np.isfinite(c.t_f.estimate) for c in line]
+            )
+            if (~ended).any():  # the median game never ended: a triangle at the top
+                ax.plot(n[~ended], med[~ended], "^", color=colour, ms=5, mfc="none")
             ax.errorbar(
-                n,
-                med,
-                yerr=[np.maximum(lo, 0), np.maximum(hi, 0)],
+                n[ended],
+                med[ended],
+                yerr=[np.maximum(lo, 0)[ended], np.maximum(hi, 0)[ended]],
                 marker="o",
                 ms=3,
                 capsize=2,
