@@ -405,8 +405,13 @@ class GameRecord:
         )
 
     def outcomes(self) -> tuple[TargetOutcome, ...]:
-        """The :class:`TargetOutcome` of each target (empty for a game that did not run)."""
-        return tuple(TargetOutcome.from_dict(t) for t in self.targets or ())
+        """The :class:`TargetOutcome` of each target (empty for a game that did
+        not run); parsed once and kept (the record is frozen)."""
+        cached = self.__dict__.get("_outcomes")
+        if cached is None:
+            cached = tuple(TargetOutcome.from_dict(t) for t in self.targets or ())
+            object.__setattr__(self, "_outcomes", cached)
+        return cached
 
     def to_dict(self) -> dict[str, Any]:
         """The JSON line's dict: every field, ``t_max_used`` only when set."""
