@@ -134,7 +134,7 @@ def test_verdicts_under_the_premise(study):
     assert rep.verdict("termination (App. C N_min)").holds == proportion(30, 30)
     v = rep.verdict("t_f <= T_u")  # seed 0 at N = 9 took 120 s > 100 s
     assert v.holds == proportion(19, 20) and v.counterexamples == ("g-N9-s0-reflect",)
-    assert v.verdict.startswith("fails in 1 of 20 games")
+    assert v.verdict.startswith("fails in 1 of 20 games: 0 did not end, 1 ended late")
     assert rep.verdict("t_f <= T_u printed").holds == proportion(18, 20)  # and 95 > 90
     assert rep.verdict("t_f <= T_u after last entry").holds == proportion(19, 20)
     assert rep.verdict("t_f <= T_l").holds == proportion(19, 20)

@@ -97,12 +97,12 @@ def phase_outcome(
     return None, None
 
 
-def _verdict_text(p: Proportion, what: str) -> str:
+def _verdict_text(p: Proportion, what: str, detail: str = "") -> str:
     if p.trials == 0:
         return f"no {what} in scope"
     if p.successes == p.trials:
         return f"holds in every {what[:-1]} ({p.text()})"
-    return f"fails in {p.trials - p.successes} of {p.trials} {what} (holds: {p.text()})"
+    return f"fails in {p.trials - p.successes} of {p.trials} {what}{detail} (holds: {p.text()})"
 
 
 def _claim(
@@ -113,13 +113,18 @@ def _claim(
     test: Callable[[GameRecord], bool],
 ) -> ClaimVerdict:
     p = count(games, test)
-    bad = [r.game_id for r in games if not test(r)][:5]
+    failed = [r for r in games if not test(r)]
+    bad = [r.game_id for r in failed][:5]
+    unended = sum(not r.terminated for r in failed)
+    detail = ""
+    if failed and "termination" not in claim:
+        detail = f": {unended} did not end, {len(failed) - unended} ended late"
     return ClaimVerdict(
         claim=claim,
         statement=statement,
         scope=scope,
         holds=p,
-        verdict=_verdict_text(p, "games"),
+        verdict=_verdict_text(p, "games", detail),
         counterexamples=tuple(bad),
     )
 
