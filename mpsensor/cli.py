@@ -10,8 +10,35 @@ Subcommands::
     mpsensor sweep SPEC.toml          many random games (JSON Lines records), local or Dask
     mpsensor report RESULTS.jsonl     tables and figures of a sweep (Theorem 4.1 benchmark)
 
-Bad input (a scenario file that does not validate, an impossible parameter)
-prints a clean message to stderr and exits with status 2; no traceback.
+Conventions shared by every subcommand (the machinery is written once, in
+``mpsensor._cli``, for the commands added later too; the public checks are
+re-exported here):
+
+- results (tables) go to stdout; notes, warnings and progress go to stderr
+  through :mod:`logging` (logger ``"mpsensor"``): ``-q/--quiet`` keeps only
+  warnings and errors (and hides progress bars), ``-v/--verbose`` adds
+  debugging notes (and the traceback of an error);
+- bad input (an unknown option, a missing or empty input file, an output path
+  that cannot be written, a scenario file that does not validate, an
+  impossible parameter) prints one message naming the flag and the rule to
+  stderr and exits with status 2, with no traceback; an unknown option also
+  shows the subcommand's usage; an operating-system failure while running
+  (a full disk) is one line and status 1;
+- every path is checked before any work starts: an input file
+  (:func:`check_input_file`) must be a readable, non-empty regular file; an
+  output (:func:`check_output_path`) must not be a folder where a file is
+  written (or a file where a folder is), must not overwrite an input, and
+  its missing parent folders are created only inside the working directory;
+- sensors and targets are numbered from 1 in every table printed (the
+  Python API and the files it writes are 0-based).
+
+The module is one piece beyond 600 lines: the parser of seven subcommands and
+their bodies (each one parses, calls the library and prints; nothing is
+computed here), kept together while the commands are edited in parallel
+branches; the shared machinery is in ``mpsensor._cli``.
+
+A new path argument is declared with ``Parser.add_path`` (``mpsensor._cli``) so that
+:func:`main` checks it up front.
 """
 
 from __future__ import annotations
@@ -23,12 +50,52 @@ from collections.abc import Sequence
 from typing import Any
 
 from mpsensor import __version__
-from mpsensor._validation import fail
+from mpsensor._cli import (
+    EXIT_FAILURE,
+    EXIT_USAGE,
+    MAX_TOML_BYTES,
+    CommandListFormatter,
+    Parser,
+    PathKind,
+    check_input_file,
+    check_output_path,
+    check_paths,
+    command_logging,
+    common_options,
+    default_run_dir,
+    flag_names,
+    log,
+    ring_rows,
+    safe_folder_name,
+)
+from mpsensor._validation import check_int, fail
 from mpsensor.errors import InvalidArgumentError, MpsensorError, Problem
 
-__all__ = ["main"]
+__all__ = [
+    "EXIT_FAILURE",
+    "EXIT_USAGE",
+    "PathKind",
+    "build_parser",
+    "check_input_file",
+    "check_output_path",
+    "default_run_dir",
+    "main",
+    "safe_folder_name",
+]
 
-EXIT_USAGE = 2
+
+# --------------------------------------------------------------------------
+# the commands
+
+
+#: Argument of :func:`mpsensor.coverage.coverage_report` -> flag of ``mpsensor coverage``.
+_COVERAGE_FLAGS = {
+    "k": "--k",
+    "boundary_step": "--step",
+    "model": "--model",
+    "geometry": "--geometry",
+    "method": "--method",
+}
 
 
 def _cmd_coverage(args: argparse.Namespace) -> int:
@@ -39,16 +106,17 @@ def _cmd_coverage(args: argparse.Namespace) -> int:
     overrides = {}
     if args.limit:
         overrides["boundary_step"] = None
-    elif args.step:
+    elif args.step is not None:  # --step 0 is an error, not "the file's step"
         overrides["boundary_step"] = args.step
-    report = coverage_report(
-        scenario,
-        args.k,
-        model=args.model,
-        geometry=args.geometry,
-        method=args.method,
-        **overrides,
-    )
+    with flag_names(_COVERAGE_FLAGS):
+        report = coverage_report(
+            scenario,
+            args.k,
+            model=args.model,
+            geometry=args.geometry,
+            method=args.method,
+            **overrides,
+        )
     if report.boundary_step is None:
         step_text = "limit db -> 0 (adaptive quadrature)"
     else:
@@ -64,15 +132,20 @@ def _cmd_coverage(args: argparse.Namespace) -> int:
         ("method", str(report.method)),
         ("time", f"{report.wall_time * 1e3:.3f} ms"),
     ]
-    width = max(len(a) for a, _ in rows)
-    for a, b in rows:
-        print(f"{a:<{width}}  {b}")
+    _print_rows(rows)
     if args.json:
         fields = to_jsonable(report)
         write_json(
             args.json, {"scenario": fields.pop("scenario"), "file": str(args.scenario), **fields}
         )
+        log.info("wrote %s", args.json)
     return 0
+
+
+def _print_rows(rows: Sequence[tuple[str, str]]) -> None:
+    width = max(len(a) for a, _ in rows)
+    for a, b in rows:
+        print(f"{a:<{width}}  {b}")
 
 
 #: Argument of :mod:`mpsensor.bounds` -> the flag of ``mpsensor bounds`` that sets it.
@@ -88,20 +161,19 @@ _BOUNDS_FLAGS = {
     "v_pursuer_max": "--vp-max",
 }
 
+#: Default and largest number of rows of the N_l, T_l table of ``mpsensor bounds``.
+BOUNDS_ROWS, MAX_BOUNDS_ROWS = 20, 10_000
+
 
 def _cmd_bounds(args: argparse.Namespace) -> int:
-    try:
+    with flag_names(_BOUNDS_FLAGS):  # name the command-line flags, not the arguments
         return _bounds(args)
-    except InvalidArgumentError as exc:  # name the command-line flags, not the arguments
-        problems = [
-            Problem(_BOUNDS_FLAGS.get(p.path, p.path), p.value, p.rule) for p in exc.problems
-        ]
-        raise InvalidArgumentError(problems) from None
 
 
 def _bounds(args: argparse.Namespace) -> int:
     from mpsensor import bounds
 
+    rows_limit = check_int("--rows", args.rows, minimum=1, maximum=MAX_BOUNDS_ROWS)
     nmin = bounds.n_min(args.L, args.r, args.k)
     n = nmin if args.N is None else args.N
     # the speeds are checked with the flags' names (a rule may name another speed)
@@ -124,15 +196,50 @@ def _bounds(args: argparse.Namespace) -> int:
     print(f"  first capture {terms.capture_first:.6g} s")
     print(f"  later capture {terms.capture_rest:.6g} s")
     top = bounds.ell_max(args.L, args.r)
+    rings = []
     if top == 0:
         print("N_l, T_l: no concentric ring beyond the boundary fits (r > L/4)")
-        return 0
-    print(f"{'l':>4} {'N_l':>8} {'T_l (s)':>12}")
-    for ell in range(1, top + 1):
-        n_l = bounds.n_ell(args.L, args.r, args.k, args.M, ell, as_printed=args.as_printed)
-        t_l = bounds.t_ell(args.L, args.r, ell, speeds, k=args.k, as_printed=args.as_printed)
-        print(f"{ell:>4} {n_l:>8} {t_l:>12.6g}")
+    else:
+        for ell in ring_rows(top, rows_limit):
+            n_l = bounds.n_ell(args.L, args.r, args.k, args.M, ell, as_printed=args.as_printed)
+            t_l = bounds.t_ell(args.L, args.r, ell, speeds, k=args.k, as_printed=args.as_printed)
+            rings.append({"l": ell, "n_l": n_l, "t_l": t_l})
+        cells = [(str(x["l"]), str(x["n_l"]), f"{x['t_l']:.6g}") for x in rings]
+        w = [max(len(head), *(len(c[i]) for c in cells)) for i, head in enumerate(("l", "N_l"))]
+        print(f"{'l':>{w[0] + 2}} {'N_l':>{w[1] + 2}} {'T_l (s)':>12}")
+        for a, b, c in cells:
+            print(f"{a:>{w[0] + 2}} {b:>{w[1] + 2}} {c:>12}")
+        if len(rings) < top:
+            print(f"({len(rings)} of the {top:,} rings l = 1..{top:,}; --rows to show more)")
+    if args.json:
+        from mpsensor.io import write_json
+
+        inputs = {flag.lstrip("-"): getattr(args, name) for name, flag in _BOUNDS_ARGS.items()}
+        inputs["N"] = n
+        record = {
+            "form": "printed" if args.as_printed else "corrected",
+            "inputs": inputs,
+            "n_min": nmin,
+            "t_u": terms._asdict(),
+            "l_max": top,
+            "rings": rings,
+        }
+        write_json(args.json, record)
+        log.info("wrote %s", args.json)
     return 0
+
+
+#: Namespace attribute of ``mpsensor bounds`` -> its flag (the JSON record's inputs).
+_BOUNDS_ARGS = {
+    "L": "--L",
+    "r": "--r",
+    "k": "--k",
+    "M": "--M",
+    "vt_min": "--vt-min",
+    "vt_mean": "--vt-mean",
+    "vp_mean": "--vp-mean",
+    "vp_max": "--vp-max",
+}
 
 
 def _cmd_place(args: argparse.Namespace) -> int:
@@ -200,7 +307,7 @@ def _cmd_decompose(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario)
     n = scenario.n_sensors
     if not 1 <= args.sensor <= n:
-        fail("--sensor", f"must be in 1..{n} (1-based)", args.sensor)
+        fail("--sensor", f"must be in 1..{n} (sensors are numbered from 1)", args.sensor)
     sensor = scenario.sensors[args.sensor - 1]
     side = scenario.workspace.side
     tracks = []
@@ -213,7 +320,7 @@ def _cmd_decompose(args: argparse.Namespace) -> int:
     g = dec.graph
     rows = [
         ("scenario", f"{scenario.name or '-'} ({args.scenario})"),
-        ("sensor", f"{sensor.name} (radius {sensor.radius:g} m)"),
+        ("sensor", f"{args.sensor}: {sensor.name} (radius {sensor.radius:g} m)"),
         ("tracks", str(len(tracks))),
         ("cells", str(g.number_of_nodes())),
         ("observation", str(len(dec.observation_cells()))),
@@ -222,16 +329,15 @@ def _cmd_decompose(args: argparse.Namespace) -> int:
         ("C_free area", f"{dec.free_space.area:.6g} m^2"),
         ("time", f"{elapsed * 1e3:.2f} ms"),
     ]
-    width = max(len(a) for a, _ in rows)
-    for a, b in rows:
-        print(f"{a:<{width}}  {b}")
+    _print_rows(rows)
     if args.plot:
         from mpsensor.plotting import decomposition_figure
 
         decomposition_figure(dec, scenario.workspace, path=args.plot)
-        print(f"figure written to {args.plot}")
+        log.info("wrote %s", args.plot)
     if args.json:
         write_json(args.json, dec.to_dict())
+        log.info("wrote %s", args.json)
     return 0
 
 
@@ -291,7 +397,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if overrides:
         config = dataclasses.replace(config, **overrides)
     name = scenario.name or Path(args.scenario).stem
-    out = Path(args.out) if args.out is not None else Path("runs") / name
+    # the default folder is runs/<name> with the name made safe (never outside the cwd)
+    out = Path(args.out) if args.out is not None else default_run_dir(scenario.name, args.scenario)
 
     quiet = args.quiet or not sys.stderr.isatty()
     bar = tqdm(
@@ -418,43 +525,31 @@ def _cmd_report(args: argparse.Namespace) -> int:
     return 0
 
 
-class _CommandListFormatter(argparse.HelpFormatter):
-    """Help formatter that keeps each subcommand and its help on one line.
-
-    argparse (3.11) sizes the name column without the extra indentation of
-    subcommands, so a long name (``decompose``) pushes its help to the next
-    line; this widens the column to fit every subcommand name, and never
-    wraps a help text (the one-line summaries of the subcommands).
-    """
-
-    def _split_lines(self, text: str, width: int) -> list[str]:
-        return [" ".join(text.split())]
-
-    def add_argument(self, action: argparse.Action) -> None:
-        super().add_argument(action)
-        if action.help is not argparse.SUPPRESS:
-            for sub in getattr(action, "_get_subactions", list)():
-                width = len(self._format_action_invocation(sub)) + self._current_indent
-                self._action_max_length = max(self._action_max_length, width + 2)
-
-
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``mpsensor`` command."""
-    parser = argparse.ArgumentParser(
+    parser = Parser(
         prog="mpsensor",
         description="Mobile sensor networks that detect and intercept moving targets.",
-        formatter_class=_CommandListFormatter,
+        formatter_class=CommandListFormatter,
+        epilog="mpsensor COMMAND --help shows the options of a command.",
     )
     parser.add_argument("--version", action="version", version=f"mpsensor {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    common = [common_options()]
 
     p = sub.add_parser(
         "coverage",
+        parents=common,
         help="track coverage P_S^k of a scenario's sensors (sec. 3.1)",
         description="Probability that a straight track is detected by at least k sensors.",
         epilog="example: mpsensor coverage problems/scenario2.toml --k 2 --step 0.05",
     )
-    p.add_argument("scenario", help="scenario file (TOML, see problems/README.md)")
+    p.add_path(
+        "scenario",
+        kind=PathKind.INPUT,
+        max_bytes=MAX_TOML_BYTES,
+        help="scenario file (TOML, see problems/README.md)",
+    )
     p.add_argument("--k", type=int, help="required detections (default: the scenario's k)")
     step = p.add_mutually_exclusive_group()
     step.add_argument("--step", type=float, help="boundary step db in metres (default: scenario)")
@@ -467,11 +562,12 @@ def build_parser() -> argparse.ArgumentParser:
         default="sweep",
         help="evaluation method (default: sweep)",
     )
-    p.add_argument("--json", metavar="PATH", help="also write the result as JSON")
+    p.add_path("--json", kind=PathKind.FILE, metavar="PATH", help="also write the result as JSON")
     p.set_defaults(func=_cmd_coverage)
 
     p = sub.add_parser(
         "bounds",
+        parents=common,
         help="N_min, T_u and the N_l, T_l table of Theorem 4.1",
         description="Closed-form bounds of Theorem 4.1 (corrected unless --as-printed).",
         epilog=(
@@ -489,10 +585,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--vp-max", type=float, required=True, help="maximum pursuer speed, m/s")
     p.add_argument("--N", type=int, help="number of sensors for T_u (default N_min)")
     p.add_argument("--as-printed", action="store_true", help="the paper's printed formulas")
+    p.add_argument(
+        "--rows",
+        type=int,
+        default=BOUNDS_ROWS,
+        help=f"at most this many rows of the N_l, T_l table, spread over l = 1..floor(L/4r) "
+        f"(default {BOUNDS_ROWS}, at most {MAX_BOUNDS_ROWS:,})",
+    )
+    p.add_path("--json", kind=PathKind.FILE, metavar="PATH", help="also write the bounds as JSON")
     p.set_defaults(func=_cmd_bounds)
 
     p = sub.add_parser(
         "place",
+        parents=common,
         help="optimal initial placement of the sensors (eq. 3.2)",
         description="Place the scenario's sensors to maximize P_S^k (CasADi NLP or a baseline).",
         epilog=(
@@ -500,7 +605,9 @@ def build_parser() -> argparse.ArgumentParser:
             "--separation disjoint --plot placement.png"
         ),
     )
-    p.add_argument("scenario", help="scenario file (TOML)")
+    p.add_path(
+        "scenario", kind=PathKind.INPUT, max_bytes=MAX_TOML_BYTES, help="scenario file (TOML)"
+    )
     p.add_argument(
         "--method",
         action="append",
@@ -520,30 +627,38 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--k", type=int, help="detections (default: the scenario's k_partial)")
     p.add_argument("--separation", help="minimum separation in metres, or 'disjoint'")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    p.add_argument("--plot", metavar="PNG", help="save a figure of the placements")
-    p.add_argument("--json", metavar="PATH", help="write the results as JSON")
+    p.add_path(
+        "--plot", kind=PathKind.FIGURE, metavar="PNG", help="save a figure of the placements"
+    )
+    p.add_path("--json", kind=PathKind.FILE, metavar="PATH", help="write the results as JSON")
     p.set_defaults(func=_cmd_place)
 
     p = sub.add_parser(
         "decompose",
+        parents=common,
         help="cell decomposition and connectivity graph of a sensor (sec. 3.2)",
         description="Void and observation cells of C_free and their connectivity graph.",
         epilog="example: mpsensor decompose problems/scenario2.toml --sensor 2 --plot cells.png",
     )
-    p.add_argument("scenario", help="scenario file (TOML)")
-    p.add_argument("--sensor", type=int, default=1, help="sensor number, 1-based (default 1)")
+    p.add_path(
+        "scenario", kind=PathKind.INPUT, max_bytes=MAX_TOML_BYTES, help="scenario file (TOML)"
+    )
+    p.add_argument("--sensor", type=int, default=1, help="sensor number, from 1 (default 1)")
     p.add_argument(
         "--tracks",
         choices=("targets", "none"),
         default="targets",
         help="C-targets from the targets' lines (default) or none",
     )
-    p.add_argument("--plot", metavar="PNG", help="save Figs. 3.3/3.4-style figures")
-    p.add_argument("--json", metavar="PATH", help="write cells and arcs as JSON")
+    p.add_path(
+        "--plot", kind=PathKind.FIGURE, metavar="PNG", help="save a Figs. 3.3/3.4-style figure"
+    )
+    p.add_path("--json", kind=PathKind.FILE, metavar="PATH", help="write cells and arcs as JSON")
     p.set_defaults(func=_cmd_decompose)
 
     p = sub.add_parser(
         "run",
+        parents=common,
         help="play the detection-pursuit game (sec. 5, Algorithm 1)",
         description=(
             "Simulate the detection-pursuit game of a scenario (Algorithm 1): print the "
@@ -552,18 +667,25 @@ def build_parser() -> argparse.ArgumentParser:
         ),
         epilog="example: mpsensor run problems/scenario2.toml --out runs/scenario2 --animate",
     )
-    p.add_argument("scenario", help="scenario file (TOML)")
-    p.add_argument("--out", metavar="DIR", help="output directory (default runs/<scenario name>)")
+    p.add_path(
+        "scenario", kind=PathKind.INPUT, max_bytes=MAX_TOML_BYTES, help="scenario file (TOML)"
+    )
+    p.add_path(
+        "--out",
+        kind=PathKind.FOLDER,
+        metavar="DIR",
+        help="output directory (default runs/<scenario name>)",
+    )
     p.add_argument("--seed", type=int, help="random seed (default: the scenario's)")
     p.add_argument("--t-max", type=float, metavar="S", help="time limit, s (default: scenario)")
     p.add_argument("--dt", type=float, metavar="S", help="time step, s (default: scenario)")
     p.add_argument("--animate", action="store_true", help="also write game.gif")
     p.add_argument("--no-figures", action="store_true", help="do not write the PNG figures")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_run)
 
     p = sub.add_parser(
         "sweep",
+        parents=common,
         help="play a grid of random games, one JSON Lines record each",
         description=(
             "Play every game of a sweep spec (problems/README.md, 'Sweep spec files') on a "
@@ -573,8 +695,8 @@ def build_parser() -> argparse.ArgumentParser:
             "example: mpsensor sweep problems/sweeps/smoke.toml --out runs/smoke.jsonl --workers 2"
         ),
     )
-    p.add_argument("spec", help="sweep spec file (TOML)")
-    p.add_argument("--out", required=True, metavar="PATH", help="JSON Lines output")
+    p.add_path("spec", kind=PathKind.INPUT, max_bytes=MAX_TOML_BYTES, help="sweep spec file (TOML)")
+    p.add_path("--out", kind=PathKind.FILE, required=True, metavar="PATH", help="JSON Lines output")
     p.add_argument("--workers", type=int, help="worker processes (default: CPU count)")
     p.add_argument(
         "--scheduler",
@@ -582,30 +704,55 @@ def build_parser() -> argparse.ArgumentParser:
         help="Dask scheduler address, or 'local-dask' for a LocalCluster (default: local pool)",
     )
     p.add_argument("--no-resume", action="store_true", help="start a new file")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_sweep)
 
     p = sub.add_parser(
         "report",
+        parents=common,
         help="tables and figures of a sweep (N_min, T_u, T_l)",
         description="Write report.md, report.json and PNG figures of a sweep's records.",
         epilog="example: mpsensor report runs/smoke.jsonl --out runs/smoke-report",
     )
-    p.add_argument("results", help="JSON Lines records of mpsensor sweep")
-    p.add_argument("--out", required=True, metavar="DIR", help="output directory")
+    p.add_path("results", kind=PathKind.INPUT, help="JSON Lines records of mpsensor sweep")
+    p.add_path("--out", kind=PathKind.FOLDER, required=True, metavar="DIR", help="output directory")
     p.set_defaults(func=_cmd_report)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``mpsensor`` console script; returns the exit status."""
+    """Entry point of the ``mpsensor`` console script; returns the exit status.
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        The arguments (default ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        0 on success, :data:`EXIT_USAGE` (2) for bad input, :data:`EXIT_FAILURE`
+        (1) when the operating system fails a write; argparse exits (2) on
+        an unknown option after showing the subcommand's usage.
+    """
     parser = build_parser()
-    args = parser.parse_args(argv)
-    try:
-        return args.func(args)
-    except (MpsensorError, ValueError) as exc:
-        print(f"mpsensor {args.command}: error: {exc}", file=sys.stderr)
-        return EXIT_USAGE
+    args, extra = parser.parse_known_args(argv)
+    command = parser._subparsers._group_actions[0].choices[args.command]  # type: ignore[union-attr]
+    if extra:  # the usage of the subcommand, not of mpsensor
+        command.error(f"unrecognized arguments: {' '.join(extra)}")
+    with command_logging(args.command, args.verbose, args.quiet):
+        log.debug("mpsensor %s, Python %s", __version__, sys.version.split()[0])
+        try:
+            check_paths(command, args)
+            return args.func(args)
+        except (MpsensorError, ValueError) as exc:
+            log.debug("the error's traceback", exc_info=True)
+            print(f"mpsensor {args.command}: error: {exc}", file=sys.stderr)
+            return EXIT_USAGE
+        except OSError as exc:  # the disk, not the input: one line, status 1
+            log.debug("the error's traceback", exc_info=True)
+            what = f"{exc.strerror or exc}" + (f": {exc.filename!r}" if exc.filename else "")
+            print(f"mpsensor {args.command}: error: {what}", file=sys.stderr)
+            return EXIT_FAILURE
 
 
 if __name__ == "__main__":  # pragma: no cover

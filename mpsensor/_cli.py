@@ -1,0 +1,419 @@
+"""The machinery shared by the subcommands of :mod:`mpsensor.cli` (layer 6, private).
+
+Written once for every subcommand, including those added later:
+
+- the path checks (:func:`check_input_file`, :func:`check_output_path`),
+  declared per argument with :meth:`Parser.add_path` and run by
+  :func:`check_paths` before a command starts;
+- a safe default output folder (:func:`safe_folder_name`, :func:`default_run_dir`);
+- argument errors renamed to the command-line flags (:func:`flag_names`);
+- ``-q/--quiet`` and ``-v/--verbose`` (:func:`common_options`) and the
+  ``mpsensor`` logger routed to stderr for one command (:func:`command_logging`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import enum
+import logging
+import os
+import re
+import sys
+import warnings
+from collections.abc import Iterator, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+from mpsensor._validation import fail
+from mpsensor.errors import InvalidArgumentError, Problem
+
+__all__ = [
+    "EXIT_FAILURE",
+    "EXIT_USAGE",
+    "MAX_FOLDER_NAME",
+    "MAX_TOML_BYTES",
+    "CommandListFormatter",
+    "Parser",
+    "PathKind",
+    "check_input_file",
+    "check_output_path",
+    "check_paths",
+    "command_logging",
+    "common_options",
+    "default_run_dir",
+    "flag_names",
+    "log",
+    "ring_rows",
+    "safe_folder_name",
+]
+
+#: Exit status of bad input: usage, flags, files (as argparse).
+EXIT_USAGE = 2
+#: Exit status of an operating-system failure while running (a full disk, ...).
+EXIT_FAILURE = 1
+
+#: The logger of the command line (notes and warnings go to stderr through it).
+log = logging.getLogger("mpsensor")
+
+#: Largest TOML input (scenario, sweep spec) read, bytes: a bound on memory.
+MAX_TOML_BYTES = 64 * 2**20
+#: Longest folder name made from a scenario name (``runs/<name>``).
+MAX_FOLDER_NAME = 100
+
+
+# --------------------------------------------------------------------------
+# paths: the one place where the command line checks its files
+
+
+class PathKind(enum.Enum):
+    """What a path argument of a subcommand is (how :func:`main` checks it)."""
+
+    #: An input file: a readable, non-empty regular file.
+    INPUT = "input"
+    #: An output file (written, replaced, or appended to).
+    FILE = "file"
+    #: An output figure: an output file whose suffix is a matplotlib format.
+    FIGURE = "figure"
+    #: An output folder (created if missing).
+    FOLDER = "folder"
+
+
+def check_input_file(
+    flag: str, path: str | os.PathLike[str], *, max_bytes: int | None = None
+) -> Path:
+    """Check an input file before anything is read: the one input check.
+
+    Parameters
+    ----------
+    flag : str
+        The flag or argument name used in the message, e.g. ``"scenario"``.
+    path : str or path-like
+        The file.
+    max_bytes : int, optional
+        Largest size accepted (a bound on memory), bytes.
+
+    Returns
+    -------
+    pathlib.Path
+
+    Raises
+    ------
+    mpsensor.InvalidArgumentError
+        ``flag: rule, got 'path'``: no such file, a folder, unreadable, empty
+        or too large.
+    """
+    p = Path(path)
+    try:
+        st = p.stat()
+    except FileNotFoundError:
+        fail(flag, "must be an existing file (no such file)", str(p))
+    except OSError as exc:
+        fail(flag, f"must be a readable file ({exc.strerror or exc})", str(p))
+    if p.is_dir():
+        fail(flag, "must be a file, not a folder", str(p))
+    if not p.is_file():
+        fail(flag, "must be a regular file", str(p))
+    if not os.access(p, os.R_OK):
+        fail(flag, "must be a readable file (permission denied)", str(p))
+    if st.st_size == 0:
+        fail(flag, "must not be an empty file", str(p))
+    if max_bytes is not None and st.st_size > max_bytes:
+        fail(flag, f"must be at most {max_bytes // 2**20} MiB ({st.st_size:,} bytes)", str(p))
+    return p
+
+
+def _figure_formats() -> dict[str, str]:
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    return FigureCanvasBase.get_supported_filetypes()
+
+
+def _inside(path: Path, folder: Path) -> bool:
+    try:
+        path.relative_to(folder)
+    except ValueError:
+        return False
+    return True
+
+
+def check_output_path(
+    flag: str,
+    path: str | os.PathLike[str],
+    kind: PathKind = PathKind.FILE,
+    *,
+    inputs: Sequence[str | os.PathLike[str]] = (),
+) -> Path:
+    """Check an output path before any work is done: the one output check.
+
+    An output file must not be an existing folder, an output folder not an
+    existing file; an output must not be one of the ``inputs``; a figure's
+    name must end in a format matplotlib writes. The folder that will hold the
+    output must be writable; missing parent folders are created later only
+    when they lie inside the working directory (nothing is written elsewhere
+    but where the user pointed).
+
+    Parameters
+    ----------
+    flag : str
+        The flag named in the message, e.g. ``"--json"``.
+    path : str or path-like
+    kind : PathKind
+        :attr:`PathKind.FILE`, :attr:`PathKind.FIGURE` or :attr:`PathKind.FOLDER`.
+    inputs : sequence of path-like
+        Input files the output must not replace.
+
+    Returns
+    -------
+    pathlib.Path
+
+    Raises
+    ------
+    mpsensor.InvalidArgumentError
+        ``flag: rule, got 'path'``.
+    """
+    if kind is PathKind.INPUT:
+        raise ValueError("check_output_path: kind must be an output kind, got PathKind.INPUT")
+    p = Path(path)
+    text = str(path)
+    if not text or "\0" in text:
+        fail(flag, "must be a path", text)
+    if kind is PathKind.FOLDER:
+        if p.exists() and not p.is_dir():
+            fail(flag, "must be a folder, not an existing file", text)
+    else:
+        if p.is_dir() or text.endswith(("/", os.sep)):
+            fail(flag, "must be a file, not a folder", text)
+        if p.exists() and not p.is_file():
+            fail(flag, "must be a regular file", text)
+        for other in inputs:
+            with contextlib.suppress(OSError):
+                if p.exists() and p.samefile(other):
+                    fail(flag, f"must not overwrite the input file {str(other)!r}", text)
+    if kind is PathKind.FIGURE:
+        formats = _figure_formats()
+        suffix = p.suffix[1:].lower()
+        if suffix not in formats:
+            shown = ", ".join(f".{f}" for f in ("png", "pdf", "svg") if f in formats)
+            fail(flag, f"must end in a figure format ({shown}, ...)", text)
+    # the folder that holds the output, and the nearest one that exists
+    holder = p.absolute().parent
+    existing = holder
+    while not existing.exists() and existing != existing.parent:
+        existing = existing.parent
+    if not existing.is_dir():
+        fail(flag, f"cannot be created: {str(existing)!r} is not a folder", text)
+    if existing != holder and not _inside(holder, Path.cwd().absolute()):
+        fail(
+            flag,
+            f"must be in an existing folder ({str(holder)!r} does not exist; missing "
+            "folders are created only inside the working directory)",
+            text,
+        )
+    if not os.access(existing, os.W_OK | os.X_OK):
+        fail(flag, f"must be writable (folder {str(existing)!r}: permission denied)", text)
+    return p
+
+
+def safe_folder_name(name: str, *, fallback: str = "game") -> str:
+    """A scenario name made into one folder name: no separators, no ``..``.
+
+    Characters other than letters, digits, ``.``, ``_`` and ``-`` become
+    ``_``; leading and trailing dots, dashes and underscores go; at most
+    :data:`MAX_FOLDER_NAME` characters; ``fallback`` if nothing is left.
+
+    Examples
+    --------
+    >>> safe_folder_name("../../x"), safe_folder_name("/etc/passwd"), safe_folder_name("..")
+    ('x', 'etc_passwd', 'game')
+    >>> safe_folder_name("Scenario 2 (paper)")
+    'Scenario_2_paper'
+    """
+    text = re.sub(r"[^A-Za-z0-9._-]+", "_", str(name)).strip("._-")[:MAX_FOLDER_NAME]
+    text = text.strip("._-")
+    return text or fallback
+
+
+def default_run_dir(scenario_name: str | None, scenario_file: str | os.PathLike[str]) -> Path:
+    """``runs/<name>`` in the working directory, for ``mpsensor run`` without ``--out``.
+
+    The name is the scenario's ``name`` (or the file's stem) through
+    :func:`safe_folder_name`, so that a name such as ``"../../x"`` or an
+    absolute path never leads outside the working directory; the folder is
+    checked like ``--out``.
+    """
+    stem = safe_folder_name(Path(scenario_file).stem)
+    out = Path("runs") / safe_folder_name(scenario_name or stem, fallback=stem)
+    return check_output_path("--out", out, PathKind.FOLDER)
+
+
+def check_paths(parser: Parser, args: argparse.Namespace) -> None:
+    """Check every declared path argument of a parsed command (inputs first)."""
+    inputs = []
+    for dest, (flag, kind, max_bytes) in parser.paths.items():
+        value = getattr(args, dest, None)
+        if value is not None and kind is PathKind.INPUT:
+            inputs.append(check_input_file(flag, value, max_bytes=max_bytes))
+    seen: dict[Path, str] = {}
+    for dest, (flag, kind, _) in parser.paths.items():
+        value = getattr(args, dest, None)
+        if value is None or kind is PathKind.INPUT:
+            continue
+        p = check_output_path(flag, value, kind, inputs=inputs)
+        key = p.absolute()
+        if key in seen:
+            fail(flag, f"must differ from {seen[key]}", str(value))
+        seen[key] = flag
+
+
+@contextlib.contextmanager
+def flag_names(names: Mapping[str, str]) -> Iterator[None]:
+    """Re-raise an argument error with the command-line flags' names."""
+    try:
+        yield
+    except InvalidArgumentError as exc:
+        if type(exc) is not InvalidArgumentError:  # a ScenarioError keeps its key paths
+            raise
+        problems = [Problem(names.get(p.path, p.path), p.value, p.rule) for p in exc.problems]
+        raise InvalidArgumentError(problems) from None
+
+
+def ring_rows(top: int, limit: int) -> list[int]:
+    """Which rings ``l`` the N_l, T_l table shows: all of ``1..top`` if they
+    fit in ``limit`` rows, else ``limit`` values spread geometrically from 1
+    to ``top`` (both included), so that the table stays short for any radius.
+
+    Examples
+    --------
+    >>> ring_rows(3, 20)
+    [1, 2, 3]
+    >>> ring_rows(2_500_000_000, 5)
+    [1, 224, 50059, 11186934, 2500000000]
+    """
+    if top <= limit:
+        return list(range(1, top + 1))
+    rows: list[int] = []
+    for i in range(limit):
+        left = limit - 1 - i  # rows still to come after this one
+        if not rows:
+            x = 1 if limit > 1 else top
+        else:  # the geometric step from the last row to top over the rows left
+            prev = rows[-1]
+            x = max(round(prev * (top / prev) ** (1.0 / (left + 1))), prev + 1)
+        rows.append(min(x, top - left))
+    return rows
+
+
+class CommandListFormatter(argparse.HelpFormatter):
+    """Help formatter that keeps each subcommand and its help on one line.
+
+    argparse (3.11) sizes the name column without the extra indentation of
+    subcommands, so a long name (``decompose``) pushes its help to the next
+    line; this widens the column to fit every subcommand name, and never
+    wraps a help text (the one-line summaries of the subcommands).
+    """
+
+    def _split_lines(self, text: str, width: int) -> list[str]:
+        return [" ".join(text.split())]
+
+    def add_argument(self, action: argparse.Action) -> None:
+        super().add_argument(action)
+        if action.help is not argparse.SUPPRESS:
+            for sub in getattr(action, "_get_subactions", list)():
+                width = len(self._format_action_invocation(sub)) + self._current_indent
+                self._action_max_length = max(self._action_max_length, width + 2)
+
+
+class Parser(argparse.ArgumentParser):
+    """An argument parser that knows which of its arguments are paths.
+
+    :meth:`add_path` declares a path argument (an input file, an output file,
+    a figure or a folder); :func:`main` checks every declared path of the
+    command before running it (:func:`check_input_file`,
+    :func:`check_output_path`).
+    """
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        #: dest -> (flag shown in messages, kind, largest size of an input)
+        self.paths: dict[str, tuple[str, PathKind, int | None]] = {}
+
+    def add_path(
+        self, *names: str, kind: PathKind, max_bytes: int | None = None, **kwargs: Any
+    ) -> argparse.Action:
+        """``add_argument`` for a path; ``kind`` says how :func:`main` checks it."""
+        action = self.add_argument(*names, **kwargs)
+        flag = action.option_strings[-1] if action.option_strings else action.dest
+        self.paths[action.dest] = (flag, PathKind(kind), max_bytes)
+        return action
+
+
+def common_options() -> argparse.ArgumentParser:
+    """``-q/--quiet`` and ``-v/--verbose``, shared by every subcommand."""
+    common = argparse.ArgumentParser(add_help=False)
+    group = common.add_argument_group("output")
+    loud = group.add_mutually_exclusive_group()
+    loud.add_argument(
+        "-q", "--quiet", action="store_true", help="only results, warnings and errors; no progress"
+    )
+    loud.add_argument(
+        "-v",
+        "--verbose",
+        action="count",
+        default=0,
+        help="also debugging notes (and the traceback of an error)",
+    )
+    return common
+
+
+class _StderrHandler(logging.StreamHandler):  # type: ignore[type-arg]
+    """A handler that writes to the *current* ``sys.stderr`` (tests swap it)."""
+
+    def __init__(self) -> None:
+        super().__init__(sys.stderr)
+
+    @property  # type: ignore[override]
+    def stream(self) -> Any:
+        return sys.stderr
+
+    @stream.setter
+    def stream(self, value: Any) -> None:
+        pass
+
+
+class _Formatter(logging.Formatter):
+    def __init__(self, command: str) -> None:
+        super().__init__()
+        self.prefix = f"mpsensor {command}: "
+
+    def format(self, record: logging.LogRecord) -> str:
+        text = record.getMessage()
+        if record.levelno >= logging.WARNING:
+            text = f"{record.levelname.lower()}: {text}"
+        if record.exc_info and record.levelno <= logging.DEBUG:
+            text += "\n" + self.formatException(record.exc_info)
+        return self.prefix + text
+
+
+@contextlib.contextmanager
+def command_logging(command: str, verbose: int, quiet: bool) -> Iterator[None]:
+    """Route the ``mpsensor`` logger and Python warnings to stderr for one command."""
+    handler = _StderrHandler()
+    handler.setFormatter(_Formatter(command))
+    level = logging.WARNING if quiet else logging.DEBUG if verbose else logging.INFO
+    saved = (log.level, log.propagate)
+    log.addHandler(handler)
+    log.setLevel(level)
+    log.propagate = False
+
+    def show(message: Any, category: type[Warning], *args: Any, **kwargs: Any) -> None:
+        log.warning("%s", message)
+
+    try:
+        with warnings.catch_warnings():
+            warnings.showwarning = show
+            yield
+    finally:
+        log.removeHandler(handler)
+        log.setLevel(saved[0])
+        log.propagate = saved[1]
