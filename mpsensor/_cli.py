@@ -268,12 +268,16 @@ def check_paths(parser: Parser, args: argparse.Namespace) -> None:
 
 @contextlib.contextmanager
 def flag_names(names: Mapping[str, str]) -> Iterator[None]:
-    """Re-raise an argument error with the command-line flags' names."""
+    """Re-raise an argument error with the command-line flags' names.
+
+    Wrap only calls made after the input files were read and checked: an
+    error raised there (a :class:`~mpsensor.errors.ScenarioError` too, for a
+    scenario changed by a flag) comes from a flag, and is reported as one
+    :class:`~mpsensor.errors.InvalidArgumentError` naming it.
+    """
     try:
         yield
     except InvalidArgumentError as exc:
-        if type(exc) is not InvalidArgumentError:  # a ScenarioError keeps its key paths
-            raise
         problems = [Problem(names.get(p.path, p.path), p.value, p.rule) for p in exc.problems]
         raise InvalidArgumentError(problems) from None
 
