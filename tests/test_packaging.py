@@ -1,0 +1,87 @@
+"""Packaging: the version in one place, LICENSE, py.typed, the changelog, the extras."""
+
+from __future__ import annotations
+
+import importlib.metadata
+import re
+import subprocess
+import sys
+import tomllib
+import zipfile
+from pathlib import Path
+
+import pytest
+
+import mpsensor
+from mpsensor.cli import main
+
+ROOT = Path(__file__).resolve().parents[1]
+PYPROJECT = tomllib.loads((ROOT / "pyproject.toml").read_text())
+
+
+def test_the_version_is_written_once():
+    project = PYPROJECT["project"]
+    assert "version" not in project and "version" in project["dynamic"]
+    assert PYPROJECT["tool"]["setuptools"]["dynamic"]["version"] == {"attr": "mpsensor.__version__"}
+    assert re.fullmatch(r"\d+\.\d+\.\d+", mpsensor.__version__)
+    # no other file spells the version out
+    literal = re.compile(rf"""version\s*=\s*["']{re.escape(mpsensor.__version__)}["']""")
+    hits = [
+        p
+        for p in [*ROOT.glob("*.toml"), *ROOT.glob("*.py"), *(ROOT / "mpsensor").rglob("*.py")]
+        if literal.search(p.read_text(encoding="utf-8"))
+    ]
+    assert hits == [], hits
+    assert importlib.metadata.version("mpsensor") == mpsensor.__version__
+
+
+def test_cli_version(capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["--version"])
+    assert exc.value.code == 0
+    assert capsys.readouterr().out.strip() == f"mpsensor {mpsensor.__version__}"
+
+
+def test_license_is_the_mit_license_pyproject_names():
+    text = (ROOT / "LICENSE").read_text()
+    assert PYPROJECT["project"]["license"] == {"text": "MIT"}
+    assert text.startswith("MIT License\n")
+    assert "Permission is hereby granted, free of charge" in text
+    assert 'THE SOFTWARE IS PROVIDED "AS IS"' in text
+
+
+def test_py_typed_is_shipped():
+    assert (ROOT / "mpsensor" / "py.typed").is_file()
+    assert "py.typed" in PYPROJECT["tool"]["setuptools"]["package-data"]["mpsensor"]
+
+
+def test_changelog_has_the_released_and_the_unreleased_version():
+    text = (ROOT / "CHANGELOG.md").read_text()
+    heads = re.findall(r"(?m)^## \[([^\]]+)\]", text)
+    assert heads[0] == "Unreleased" and mpsensor.__version__ in heads
+    for issue in range(10, 16):
+        assert f"issue {issue}" in text
+
+
+def test_the_test_extra_includes_the_docs_extra():
+    extras = PYPROJECT["project"]["optional-dependencies"]
+    names = {re.split(r"[<>=\[ ]", d)[0] for d in extras["docs"]}
+    assert names == {"sphinx", "pydata-sphinx-theme", "numpydoc", "sphinx-gallery"}
+    assert "mpsensor[docs]" in extras["test"]
+
+
+@pytest.mark.slow
+def test_the_wheel_ships_py_typed_license_and_the_version(tmp_path):
+    proc = subprocess.run(
+        [sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(tmp_path), str(ROOT)],
+        capture_output=True,
+        text=True,
+        timeout=600,
+        check=False,
+    )
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    (wheel,) = tmp_path.glob("mpsensor-*.whl")
+    assert wheel.name.startswith(f"mpsensor-{mpsensor.__version__}-")
+    names = zipfile.ZipFile(wheel).namelist()
+    assert "mpsensor/py.typed" in names
+    assert any(n.endswith("LICENSE") for n in names)
