@@ -1,23 +1,39 @@
-"""Track coverage P_S^k and the bounds of Theorem 4.1 on the paper's Scenario 2.
+"""
+Track coverage and the bounds of Theorem 4.1
+============================================
 
-Run: python examples/coverage_and_bounds.py
+Track coverage :math:`P_S^k` (sec. 3.1, Theorem 3.6) of the paper's Scenario 2:
+exact for the boundary step, its :math:`\\delta b \\to 0` limit and a Monte
+Carlo check; the best new place for one sensor from one vectorised call; the
+bounds of Theorem 4.1 corrected and as printed; and erratum B2 (the paper's
+perimeter layout does not give :math:`P_S^2 = 1`).
+
+Run: ``python examples/coverage_and_bounds.py``
 """
 
 from pathlib import Path
 
+import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.patches import Circle
 
 from mpsensor.bounds import boundary_configuration, n_min, t_u_terms, total_coverage_count
-from mpsensor.coverage import coverage_gain, track_coverage, track_coverage_montecarlo
+from mpsensor.coverage import (
+    coverage_gain,
+    coverage_profile,
+    track_coverage,
+    track_coverage_montecarlo,
+)
 from mpsensor.io import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 
-# 1. Load the scenario (validated; a bad file lists every problem at once).
+# %%
+# Load the scenario (validated; a bad file lists every problem at once), then
+# :math:`P_S^k` for k = 1..3.
 sc = load_scenario(ROOT / "problems" / "scenario2.toml")
 L, pos, radii = sc.workspace.side, sc.positions, sc.radii
 
-# 2. P_S^k for k = 1..3: exact for the boundary step, and the db -> 0 limit.
 for k in (1, 2, 3):
     exact = track_coverage(pos, radii, L, k, boundary_step=0.05)
     limit = track_coverage(pos, radii, L, k, boundary_step=None)
@@ -27,20 +43,50 @@ for k in (1, 2, 3):
         f" +- {mc.stderr:.5f})"
     )
 
-# 3. Where should sensor 3 go to help P_S^2 most?  One call for a whole grid.
+# %%
+# Where should sensor 3 go to help :math:`P_S^2` most? One call for a whole
+# grid of candidate positions (the gains of eq. 3.11).
 g = np.linspace(0, L, 51)
 grid = np.stack(np.meshgrid(g, g), -1).reshape(-1, 2)
 gain = coverage_gain(pos, radii, L, 2, 2, grid, boundary_step=0.05)
 print("best spot for sensor 3:", grid[gain.argmax()], f"(gain {gain.max():+.4f})")
 
-# 4. Theorem 4.1 with the errata fixed, next to the printed formulas.
+# %%
+# The sensors, the gain map of sensor 3 and the 2-coverage of every entry
+# point on the perimeter (the fraction of inward headings detected twice).
+profile = coverage_profile(pos, radii, L, 2, boundary_step=0.05)
+fig, (ax0, ax1) = plt.subplots(1, 2, figsize=(10, 4.2), layout="constrained")
+im = ax0.imshow(
+    gain.reshape(g.size, g.size), origin="lower", extent=(0, L, 0, L), cmap="RdBu_r",
+    vmin=-abs(gain).max(), vmax=abs(gain).max(),
+)  # fmt: skip
+for i, (p, r) in enumerate(zip(pos, radii, strict=True)):
+    ax0.add_patch(Circle(p, r, fill=False, lw=1.5, color="k" if i != 2 else "tab:green"))
+    ax0.annotate(str(i + 1), p, ha="center", va="center")
+ax0.plot(*grid[gain.argmax()], "*", color="tab:green", ms=14)
+ax0.set(title="gain in $P_S^2$ of moving sensor 3", xlabel="x (m)", ylabel="y (m)")
+ax0.set_aspect("equal")
+fig.colorbar(im, ax=ax0, shrink=0.8)
+s = np.arange(profile.fraction.size) * 0.05
+ax1.plot(s, profile.fraction, lw=1)
+for corner in (L, 2 * L, 3 * L):
+    ax1.axvline(corner, color="0.7", lw=0.8)
+ax1.set(
+    title=f"2-coverage along the perimeter ($P_S^2$ = {profile.value:.4f})",
+    xlabel="intercept (m along the perimeter, by side)",
+    ylabel="fraction of headings",
+)
+
+# %%
+# Theorem 4.1 with the errata fixed, next to the printed formulas.
 args = (L, 1.0, 3, 2, n_min(L, 1.0, 3), 0.3, 0.4, 0.8, 1.0)
 print("N_min =", n_min(L, 1.0, 3))
 print("T_u corrected:", t_u_terms(*args))
 print("T_u printed:  ", t_u_terms(*args, as_printed=True))
 
-# 5. Erratum B2: the paper's floor(2L/r)+1 perimeter sensors do not give P_S^2 = 1,
-#    the provable 'sides' layout does.
+# %%
+# Erratum B2: the paper's :math:`\lfloor 2L/r\rfloor + 1` perimeter sensors
+# do not give :math:`P_S^2 = 1`; the provable ``"sides"`` layout does.
 paper = boundary_configuration(L, 1.0, n_min(L, 1.0, 3))
 sides = boundary_configuration(L, 1.0, layout="sides")
 print(
@@ -49,3 +95,4 @@ print(
     f"{total_coverage_count(L, 1.0)} of the 'sides' layout: "
     f"{track_coverage(sides, 1.0, L, 2, boundary_step=0.05):.4f}"
 )
+plt.show()

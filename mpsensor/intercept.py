@@ -16,7 +16,7 @@ length of the turn-then-straight path (the paper's
 :math:`r_t\phi + \lVert c-\delta\rVert\cos\alpha`).
 
 Errata (docs/DESIGN.md sec. 4) and choices
--------------------------------------
+------------------------------------------
 - **C1**: the arc :math:`\phi` is swept in the *turning* direction:
   :math:`(a_1 - a_0) \bmod 2\pi` for a left turn and
   :math:`(a_0 - a_1) \bmod 2\pi` for a right turn (:math:`a_0`, :math:`a_1`

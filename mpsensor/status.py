@@ -4,16 +4,16 @@ Each solver's own return codes are translated into :class:`Status` here and
 nowhere else, one table per solver, in the manner of cvxpy's per-solver
 ``STATUS_MAP``:
 
-=====================  ==================================================
-adapter                solver
-=====================  ==================================================
-:func:`from_nlpsol`    CasADi ``nlpsol`` (IPOPT's ``return_status``
-                       strings; ``sqpmethod`` and other plugins by their
-                       ``success`` flag and text)
-:func:`from_cvxpy`     cvxpy's status strings (Clarabel underneath)
-:func:`from_rootfinder` CasADi ``rootfinder`` (Newton) ``stats()``
-:func:`from_scipy`     a :class:`scipy.optimize.OptimizeResult`
-=====================  ==================================================
+=======================  ================================================
+adapter                  solver
+=======================  ================================================
+:func:`from_nlpsol`      CasADi ``nlpsol`` (IPOPT's ``return_status``
+                         strings; ``sqpmethod`` and other plugins by their
+                         ``success`` flag and text)
+:func:`from_cvxpy`       cvxpy's status strings (Clarabel underneath)
+:func:`from_rootfinder`  CasADi ``rootfinder`` (Newton) ``stats()``
+:func:`from_scipy`       a :class:`scipy.optimize.OptimizeResult`
+=======================  ================================================
 
 An adapter reports what the solver said; a caller that verifies the answer
 independently (a residual, an exact re-scoring) may only *downgrade* it.

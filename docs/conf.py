@@ -1,0 +1,102 @@
+"""Sphinx configuration of the mpsensor documentation.
+
+Build (warnings are errors)::
+
+    python -m pip install '.[docs]'
+    python -m sphinx -W -b html docs docs/_build/html
+
+Without running the gallery's examples (fast; the figures are then missing)::
+
+    python -m sphinx -W -b html -D plot_gallery=0 docs docs/_build/html
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+
+import matplotlib
+
+import mpsensor
+
+matplotlib.use("Agg")
+
+DOCS = Path(__file__).resolve().parent
+sys.path.insert(0, str(DOCS / "_ext"))
+
+project = "mpsensor"
+author = "The mpsensor developers"
+copyright = "2026, The mpsensor developers"
+version = release = mpsensor.__version__
+
+extensions = [
+    "sphinx.ext.autodoc",
+    "sphinx.ext.autosummary",
+    "sphinx.ext.mathjax",
+    "sphinx.ext.viewcode",
+    "numpydoc",
+    "sphinx_gallery.gen_gallery",
+    "myst_parser",
+    "apigen",
+    "clidoc",
+]
+
+source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
+root_doc = "index"
+exclude_patterns = ["_build", "**/README.md", "auto_examples/*.ipynb", "auto_examples/*.py"]
+templates_path = ["_templates"]
+
+# the API reference: one page per public module (_ext/apigen.py), a page per name
+autosummary_generate = True
+autosummary_imported_members = True
+autosummary_ignore_module_all = False
+autodoc_default_options = {"member-order": "bysource"}
+autodoc_typehints = "none"  # numpydoc's Parameters sections carry the types
+numpydoc_show_class_members = False
+numpydoc_class_members_toctree = False
+
+# the docstrings' math and the guide's equations
+mathjax3_config = {"tex": {"macros": {"S": r"\mathcal{S}"}}}
+
+myst_enable_extensions = ["dollarmath"]
+myst_heading_anchors = 3
+
+# the gallery: every script of examples/ runs and its figures are shown
+sphinx_gallery_conf = {
+    "examples_dirs": str(DOCS.parent / "examples"),
+    "gallery_dirs": str(DOCS / "auto_examples"),
+    "filename_pattern": r"\.py$",
+    "ignore_pattern": r"__init__\.py",
+    "download_all_examples": False,
+    "matplotlib_animations": (True, "jshtml"),
+    "within_subsection_order": "FileNameSortKey",
+    "remove_config_comments": True,
+    "show_memory": False,
+    "min_reported_time": 1,
+    "abort_on_example_error": True,
+    "only_warn_on_example_error": False,
+    "reset_modules": ("matplotlib",),
+    "backreferences_dir": None,
+    "image_scrapers": ("gallery_scraper.figure_objects", "matplotlib"),
+    "capture_repr": ("_repr_html_", "__repr__"),
+}
+
+html_theme = "pydata_sphinx_theme"
+html_title = f"mpsensor {release}"
+html_static_path = ["_static"]
+html_css_files = ["mpsensor.css"]
+html_show_sourcelink = False
+html_theme_options = {
+    "navbar_align": "left",
+    "show_toc_level": 2,
+    "navigation_with_keys": False,
+    "secondary_sidebar_items": ["page-toc"],
+    "footer_start": ["copyright"],
+    "footer_end": ["sphinx-version"],
+}
+html_sidebars = {"index": [], "changelog": []}
+html_context = {"default_mode": "light"}
+
+# a build is reproducible: no clock in the pages, no network
+os.environ.setdefault("MPLBACKEND", "Agg")
