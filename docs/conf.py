@@ -55,6 +55,18 @@ autodoc_default_options = {"member-order": "bysource"}
 autodoc_typehints = "none"  # numpydoc's Parameters sections carry the types
 numpydoc_show_class_members = False
 numpydoc_class_members_toctree = False
+numpydoc_attributes_as_param_list = False  # attributes are link targets
+
+# every cross-reference must resolve (the aliases of re-exported names are
+# resolved by _ext/apigen.py), except to other projects (no intersphinx: the
+# build needs no network) and to private names
+nitpicky = True
+nitpick_ignore_regex = [
+    (r"py:.*", r"(numpy|scipy|shapely|networkx|casadi|cvxpy|matplotlib|tqdm|dask|distributed)(\..*)?"),
+    (r"py:.*", r"(enum|logging|os|dataclasses|tomllib|pathlib|typing|collections|concurrent)(\..*)?"),
+    (r"py:.*", r"(str|int|float|bool|dict|list|tuple|object|None|ValueError|Exception)"),
+    (r"py:.*", r"(.*\.)?_\w+(\..*)?"),  # private names
+]
 
 # the docstrings' math and the guide's equations
 mathjax3_config = {"tex": {"macros": {"S": r"\mathcal{S}"}}}

@@ -26,7 +26,8 @@ from mpsensor.coverage import (
 )
 from mpsensor.io import load_scenario
 
-ROOT = Path(__file__).resolve().parents[1]
+# the repository (sphinx-gallery runs the examples from examples/, without __file__)
+ROOT = Path(__file__).resolve().parents[1] if "__file__" in globals() else Path.cwd().parent
 
 # %%
 # Load the scenario (validated; a bad file lists every problem at once), then

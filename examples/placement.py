@@ -19,7 +19,8 @@ from mpsensor.io import load_scenario
 from mpsensor.placement import PlacementProblem, solve_placement
 from mpsensor.plotting import placement_figure
 
-ROOT = Path(__file__).resolve().parents[1]
+# the repository (sphinx-gallery runs the examples from examples/, without __file__)
+ROOT = Path(__file__).resolve().parents[1] if "__file__" in globals() else Path.cwd().parent
 sc = load_scenario(ROOT / "problems" / "scenario2.toml")
 
 # %%

@@ -220,7 +220,7 @@ def safe_folder_name(name: str, *, fallback: str = "game") -> str:
 
     Characters other than letters, digits, ``.``, ``_`` and ``-`` become
     ``_``; leading and trailing dots, dashes and underscores go; at most
-    :data:`MAX_FOLDER_NAME` characters; ``fallback`` if nothing is left.
+    ``MAX_FOLDER_NAME`` (100) characters; ``fallback`` if nothing is left.
 
     Examples
     --------

@@ -1,6 +1,6 @@
 """Write the API reference pages of mpsensor from each public module's ``__all__``.
 
-Run by ``docs/conf.py`` at every build, so that the reference can never miss
+Run at every build (when the configuration is read), so that the reference can never miss
 a public name: every public module (no ``_``-prefixed part) gets a page with
 its docstring; each object is documented once, at its *canonical* module (the
 shortest public module that exports it among the defining module and its
@@ -189,11 +189,106 @@ def write_pages(out: Path, package: str = "mpsensor") -> list[str]:
     return modules
 
 
-def on_builder_inited(app) -> None:  # pragma: no cover - run by Sphinx
+def aliases(package: str = "mpsensor") -> dict[str, str]:
+    """Every public path of every object -> the path where it is documented.
+
+    ``mpsensor.sim.GameConfig`` -> ``mpsensor.scenario.GameConfig``, and the
+    defining module's path too (``mpsensor.control.mpc.simulate_tracking`` ->
+    ``mpsensor.control.simulate_tracking``), so that a docstring may name an
+    object by any path it is importable from.
+    """
+    _, entries = collect(public_modules(package))
+    table = {}
+    for e in entries:
+        homes = list(e.exporters)
+        home = getattr(e.obj, "__module__", None)
+        if isinstance(home, str):
+            homes.append(home)
+        for m in homes:
+            table[f"{m}.{e.name}"] = e.target
+    return table
+
+
+_ALIASES: dict[str, str] = {}
+
+
+def _alias_of(target: str, context: str | None) -> str | None:
+    """The documented path of ``target`` (a full or a short name seen from
+    module ``context``), for an object or one of its members."""
+    candidates = [target]
+    if context:
+        parts = context.split(".")
+        candidates += [".".join([*parts[:i], target]) for i in range(len(parts), 0, -1)]
+    for full in candidates:
+        pieces = full.split(".")
+        for cut in range(len(pieces), 1, -1):  # an object, then a member of one
+            head = ".".join(pieces[:cut])
+            if head in _ALIASES:
+                return ".".join([_ALIASES[head], *pieces[cut:]])
+    # a short name seen from nowhere (a summary line quoted on another page):
+    # the one public object of that name, if there is exactly one
+    first, _, rest = target.partition(".")
+    found = {v for k, v in _ALIASES.items() if k.rsplit(".", 1)[-1] == first}
+    if len(found) == 1:
+        return ".".join([found.pop(), *([rest] if rest else [])])
+    return None
+
+
+def _xref(app, env, node, contnode, reftype: str, target: str):
+    domain = env.get_domain("py")
+    return domain.resolve_xref(env, node["refdoc"], app.builder, reftype, target, node, contnode)
+
+
+def on_missing_reference(app, env, node, contnode):  # pragma: no cover - run by Sphinx
+    """Resolve a Python reference that Sphinx did not find.
+
+    1. Through the documented path of a re-exported name (:func:`aliases`).
+    2. A member (``Class.field``) that has no entry of its own (a dataclass
+       field, described in the class's Attributes section): the class.
+    3. A module constant outside ``__all__`` (``GAME_FIGURES``): its module.
+    """
+    if node.get("refdomain") != "py":
+        return None
+    target, reftype = node.get("reftarget", ""), node["reftype"]
+    context = node.get("py:module")
+    documented = _alias_of(target, context)
+    if documented is not None and documented != target:
+        found = _xref(app, env, node, contnode, reftype, documented)
+        if found is not None:
+            return found
+    owner, _, member = (documented or target).rpartition(".")
+    if not owner and node.get("py:class"):  # a member named from inside its class
+        owner = node["py:class"]
+    if owner and reftype in ("attr", "meth", "data"):
+        owner_doc = _alias_of(owner, context) or owner
+        found = _xref(app, env, node, contnode, "class", owner_doc)
+        if found is not None:
+            return found
+    if "." not in target and context and reftype in ("data", "const", "attr"):
+        module = importlib.import_module(context)
+        public = [m for m in (context, *_parents(context)) if not _private(m)]
+        if hasattr(module, target) and public:
+            return _xref(app, env, node, contnode, "mod", public[0])
+    return None
+
+
+def _parents(module: str) -> list[str]:
+    parts = module.split(".")
+    return [".".join(parts[:i]) for i in range(len(parts) - 1, 0, -1)]
+
+
+def _private(module: str) -> bool:
+    return any(part.startswith("_") for part in module.split(".")[1:])
+
+
+def on_config_inited(app, config) -> None:  # pragma: no cover - run by Sphinx
     write_pages(Path(app.srcdir) / "api")
+    _ALIASES.clear()
+    _ALIASES.update(aliases())
 
 
 def setup(app):  # pragma: no cover - run by Sphinx
-    # before autosummary writes the stubs of the pages (priority 500)
-    app.connect("builder-inited", on_builder_inited, priority=100)
+    # before Sphinx lists the source files (autosummary then writes the stubs)
+    app.connect("config-inited", on_config_inited)
+    app.connect("missing-reference", on_missing_reference)
     return {"parallel_read_safe": True, "parallel_write_safe": True}

@@ -1,0 +1,175 @@
+"""The documentation site builds with warnings as errors and documents everything.
+
+The default run builds the site without running the gallery's examples
+(``-D plot_gallery=0``, ~15 s; the examples themselves run in
+``tests/test_examples.py``); the slow test builds it in full, with every
+example run and its figures in the gallery (``.ci/run`` does that build too).
+Both build a copy of ``docs/`` and ``examples/`` in a scratch folder, so
+that nothing is written into the repository.
+
+The reference is checked against the package, not against the generator:
+every object named in the ``__all__`` of every public module is imported
+and must be, by identity, an object of the inventory (``objects.inv``), and
+its name must appear on its module's page.
+"""
+
+from __future__ import annotations
+
+import importlib
+import inspect
+import pkgutil
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from sphinx.util.inventory import InventoryFile
+
+import mpsensor
+from mpsensor.cli import build_parser
+
+ROOT = Path(__file__).resolve().parents[1]
+GUIDE = [
+    "conventions",
+    "coverage",
+    "bounds",
+    "placement",
+    "decomposition",
+    "pursuit",
+    "game",
+    "study",
+]
+ERRATA = {
+    "coverage": [f"A{i}" for i in range(1, 7)],
+    "bounds": [f"B{i}" for i in range(1, 9)],
+    "pursuit": ["C1", "C2", "C3"],
+}
+#: Equations of the paper each guide page must show (its parts of the paper).
+EQUATIONS = {
+    "coverage": ["3.6", "3.10", "3.11"],
+    "bounds": ["4.1", "4.2-4.3", "4.4", "4.5"],
+    "placement": ["3.2"],
+    "decomposition": ["3.1", "3.3", "3.12", "3.13", "3.15", "3.17"],
+    "pursuit": ["2.1", "3.16"],
+}
+
+
+def _build(tmp: Path, *, gallery: bool) -> Path:
+    """Build a copy of docs/ (and examples/, problems/, CHANGELOG.md) in ``tmp``."""
+    ignore = shutil.ignore_patterns("_build", "api", "auto_examples", "sg_execution_times.rst")
+    shutil.copytree(ROOT / "docs", tmp / "docs", ignore=ignore)
+    shutil.copytree(ROOT / "examples", tmp / "examples", ignore=shutil.ignore_patterns("*.png"))
+    shutil.copy(ROOT / "CHANGELOG.md", tmp / "CHANGELOG.md")
+    if gallery:
+        shutil.copytree(ROOT / "problems", tmp / "problems")
+    out = tmp / "html"
+    cmd = [sys.executable, "-m", "sphinx", "-W", "--keep-going", "-q", "-b", "html"]
+    cmd += [] if gallery else ["-D", "plot_gallery=0"]
+    proc = subprocess.run(
+        [*cmd, str(tmp / "docs"), str(out)],
+        capture_output=True,
+        text=True,
+        timeout=1500,
+        check=False,
+        cwd=tmp,
+    )
+    assert proc.returncode == 0, proc.stderr[-5000:]
+    return out
+
+
+@pytest.fixture(scope="module")
+def site(tmp_path_factory) -> Path:
+    return _build(tmp_path_factory.mktemp("docs"), gallery=False)
+
+
+def _public_modules() -> list[str]:
+    names = ["mpsensor"]
+    for info in pkgutil.walk_packages(mpsensor.__path__, prefix="mpsensor."):
+        if not any(p.startswith("_") for p in info.name.split(".")[1:]):
+            names.append(info.name)
+    return names
+
+
+def _lookup(path: str) -> object:
+    """Import ``a.b.c`` as deep a module as possible, then getattr the rest."""
+    parts = path.split(".")
+    for cut in range(len(parts), 0, -1):
+        try:
+            obj = importlib.import_module(".".join(parts[:cut]))
+        except ImportError:
+            continue
+        for attr in parts[cut:]:
+            obj = getattr(obj, attr)
+        return obj
+    raise ImportError(path)
+
+
+def test_every_public_name_is_in_the_reference(site):
+    with open(site / "objects.inv", "rb") as f:
+        inventory = InventoryFile.load(f, "", lambda a, b: b)
+    documented = {}
+    for kind, items in inventory.items():
+        if kind.startswith("py:") and kind != "py:module":
+            for name in items:
+                obj = _lookup(name)
+                documented.setdefault(id(obj), []).append(name)
+    modules = _public_modules()
+    assert set(modules) <= set(inventory["py:module"]), "a public module has no page"
+    missing = []
+    for modname in modules:
+        module = importlib.import_module(modname)
+        page = (site / "api" / f"{modname}.html").read_text()
+        for name in getattr(module, "__all__", ()):
+            obj = getattr(module, name)
+            if inspect.ismodule(obj):  # mpsensor.intercept: the module and its verb
+                obj = getattr(obj, name)
+            if id(obj) not in documented:
+                missing.append(f"{modname}.{name}")
+            elif not re.search(rf"\b{re.escape(name)}\b", page):
+                missing.append(f"{modname}.{name} (not on its module's page)")
+    assert missing == []
+
+
+def test_the_guide_has_a_page_per_part_with_equations_and_errata(site):
+    for page in GUIDE:
+        html = (site / "guide" / f"{page}.html").read_text()
+        text = re.sub(r"<[^>]+>", " ", html)
+        assert "paper" in text.lower()
+        for eq in EQUATIONS.get(page, []):
+            assert f"\\tag{{{eq}}}" in html, f"{page}: equation ({eq})"
+        for erratum in ERRATA.get(page, []):
+            assert re.search(rf"\b{erratum}\b", text), f"{page}: erratum {erratum}"
+    assert "math notranslate" in (site / "guide" / "coverage.html").read_text()
+
+
+def test_the_cli_page_shows_every_flag_of_every_command(site):
+    text = (site / "cli.html").read_text()
+    sub = build_parser()._subparsers._group_actions[0]
+    for command, parser in sub.choices.items():
+        assert f"usage: mpsensor {command}" in text
+        for action in parser._actions:
+            for flag in action.option_strings:
+                assert flag in text, f"mpsensor {command} {flag}"
+
+
+def test_every_example_has_a_gallery_page(site):
+    for script in sorted((ROOT / "examples").glob("*.py")):
+        page = site / "auto_examples" / f"{script.stem}.html"
+        assert page.is_file(), script.name
+
+
+def test_the_design_and_the_changelog_are_pages(site):
+    assert "Where does X live" in (site / "DESIGN.html").read_text()
+    assert "Unreleased" in (site / "changelog.html").read_text()
+
+
+@pytest.mark.slow
+def test_full_build_runs_every_example_and_shows_its_figures(tmp_path):
+    out = _build(tmp_path, gallery=True)
+    for script in sorted((ROOT / "examples").glob("*.py")):
+        html = (out / "auto_examples" / f"{script.stem}.html").read_text()
+        figures = re.findall(r'class="sphx-glr-(?:single|multi)-img"', html)
+        animated = "animation" in html and "<img" in html
+        assert figures or animated, f"{script.name}: no figure in the gallery"
