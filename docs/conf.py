@@ -61,9 +61,13 @@ numpydoc_attributes_as_param_list = False  # attributes are link targets
 # resolved by _ext/apigen.py), except to other projects (no intersphinx: the
 # build needs no network) and to private names
 nitpicky = True
+_OTHER_PROJECTS = (
+    "numpy", "scipy", "shapely", "networkx", "casadi", "cvxpy", "matplotlib", "tqdm", "dask",
+    "distributed", "enum", "logging", "os", "dataclasses", "tomllib", "pathlib", "typing",
+    "collections", "concurrent",
+)  # fmt: skip
 nitpick_ignore_regex = [
-    (r"py:.*", r"(numpy|scipy|shapely|networkx|casadi|cvxpy|matplotlib|tqdm|dask|distributed)(\..*)?"),
-    (r"py:.*", r"(enum|logging|os|dataclasses|tomllib|pathlib|typing|collections|concurrent)(\..*)?"),
+    (r"py:.*", rf"({'|'.join(_OTHER_PROJECTS)})(\..*)?"),
     (r"py:.*", r"(str|int|float|bool|dict|list|tuple|object|None|ValueError|Exception)"),
     (r"py:.*", r"(.*\.)?_\w+(\..*)?"),  # private names
 ]

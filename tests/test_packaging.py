@@ -66,9 +66,7 @@ def test_changelog_has_the_released_and_the_unreleased_version():
 def test_the_test_extra_includes_the_docs_extra():
     extras = PYPROJECT["project"]["optional-dependencies"]
     names = {re.split(r"[<>=\[ ]", d)[0] for d in extras["docs"]}
-    assert names == {
-        "sphinx", "pydata-sphinx-theme", "numpydoc", "sphinx-gallery", "myst-parser"
-    }
+    assert names == {"sphinx", "pydata-sphinx-theme", "numpydoc", "sphinx-gallery", "myst-parser"}
     assert "mpsensor[docs]" in extras["test"]
 
 
