@@ -41,7 +41,18 @@ hol = intercept_holonomic(pose[:2], v_max, tau0, v_tau)
 print(f"holonomic lower bound: t = {hol.time:.3f} s ({hol.status})")
 
 # %%
-# The path: the arc on the turn circle, then the tangent to :math:`\delta`.
+# 10,000 pursuers on a grid, all heading east, against the same target: one call.
+g = np.linspace(0.0, 10.0, 100)
+xy = np.stack(np.meshgrid(g, g), -1).reshape(-1, 2)
+poses = np.column_stack([xy, np.zeros(len(xy))])
+t0 = time.perf_counter()
+many = intercept(poses, v_max, omega_max, tau0, v_tau)
+elapsed = time.perf_counter() - t0
+print(f"{len(xy):,} problems in {elapsed * 1e3:.1f} ms ({elapsed / len(xy) * 1e6:.1f} us each)")
+
+# %%
+# Left, the path: the arc on the turn circle, then the tangent to
+# :math:`\delta`; right, the capture time from every start of the grid.
 path = turn_straight_path(pose, v_max / omega_max, sol.point)  # arrays of one problem
 centre, p1 = path.centre[0], path.tangent_point[0]
 a0 = np.arctan2(pose[1] - centre[1], pose[0] - centre[0])
@@ -59,16 +70,6 @@ ax0.quiver(*pose[:2], np.cos(pose[2]), np.sin(pose[2]), color="crimson", scale=8
 ax0.set(xlim=(-0.5, 10), ylim=(-0.5, 10), aspect="equal", xlabel="x (m)", ylabel="y (m)")
 ax0.set_title(f"t = {sol.time:.2f} s (holonomic bound {hol.time:.2f} s)")
 ax0.legend(loc="upper right", fontsize=8)
-
-# %%
-# 10,000 pursuers on a grid, all heading east, against the same target: one call.
-g = np.linspace(0.0, 10.0, 100)
-xy = np.stack(np.meshgrid(g, g), -1).reshape(-1, 2)
-poses = np.column_stack([xy, np.zeros(len(xy))])
-t0 = time.perf_counter()
-many = intercept(poses, v_max, omega_max, tau0, v_tau)
-elapsed = time.perf_counter() - t0
-print(f"{len(xy):,} problems in {elapsed * 1e3:.1f} ms ({elapsed / len(xy) * 1e6:.1f} us each)")
 im = ax1.imshow(
     np.asarray(many.time, float).reshape(g.size, g.size),
     origin="lower", extent=(0, 10, 0, 10), cmap="viridis",
