@@ -111,7 +111,7 @@ html_theme_options = {
     "footer_start": ["copyright"],
     "footer_end": ["sphinx-version"],
 }
-html_sidebars = {"index": [], "changelog": []}
+html_sidebars = {page: [] for page in ("index", "getting_started", "cli", "DESIGN", "changelog")}
 html_context = {"default_mode": "light"}
 
 # a build is reproducible: no clock in the pages, no network
