@@ -22,10 +22,10 @@ Track-before-detect (sec. 2, Definitions 2.2-2.4)
     (with ``k = 2`` no track is ever partially observed).
 
 Data association
-    The paper assumes a data-association algorithm.  :func:`associate` uses
-    the ground truth carried by simulated detections (:attr:`Detection.target`)
-    instead; false alarms are injected by giving a detection the id of the
-    track they corrupt.
+    The paper assumes a data-association algorithm ("such as [39, 12, 21]").
+    :mod:`mpsensor.association` is one that never reads the ground truth;
+    :func:`associate` here groups simulated detections by the ground truth
+    they carry (:attr:`Detection.target`), for comparisons and metrics.
 
 Track estimate (:func:`fit_track`)
     Constant-velocity model :math:`p(t) = p_0 + v\,(t - t_\mathrm{ref})`,
@@ -81,6 +81,7 @@ from mpsensor.status import SolverResult, SolverStats, Status, from_cvxpy
 
 __all__ = [
     "Detection",
+    "DiskEntry",
     "DetectionArrays",
     "TrackEstimate",
     "TrackRay",
@@ -125,19 +126,45 @@ OBJECTIVE_ATOL = 1e-7
 # --------------------------------------------------------------------------
 
 
-def _check_position(value: Any) -> tuple[float, float]:
+def _check_position(value: Any, name: str = "position") -> tuple[float, float]:
     """A finite point ``(x, y)``: exactly two numbers (not an array of points)."""
     if isinstance(value, str | bytes):
-        fail("position", "must be a sequence of 2 numbers (x, y)", value)
+        fail(name, "must be a sequence of 2 numbers (x, y)", value)
     try:
         pos = np.asarray(value, dtype=float)
     except (TypeError, ValueError, OverflowError):
-        fail("position", "must be a sequence of 2 numbers (x, y)", value)
+        fail(name, "must be a sequence of 2 numbers (x, y)", value)
     if pos.shape != (2,):
-        fail("position", "must be a sequence of 2 numbers (x, y)", value)
+        fail(name, "must be a sequence of 2 numbers (x, y)", value)
     if not np.all(np.isfinite(pos)):
-        fail("position", "must be finite", value)
+        fail(name, "must be finite", value)
     return float(pos[0]), float(pos[1])
+
+
+@dataclass(frozen=True)
+class DiskEntry:
+    r"""How a sensor's disk moved when a target entered it (:attr:`Detection.entry`).
+
+    A detection made *at the entry* of a target into the disk tells more than
+    a position: the target's velocity relative to the disk points into it,
+    :math:`(v - u) \cdot (c - z) \ge 0` (``z`` the detection, ``c`` the centre,
+    ``u`` its velocity).  :mod:`mpsensor.association` gates on it.
+
+    Attributes
+    ----------
+    centre : tuple of float, length 2
+        Centre of the disk at the detection time, metres.
+    velocity : tuple of float, length 2
+        Velocity of the disk (of the sensor) then, m/s; ``(0, 0)`` for a static
+        sensor.
+    """
+
+    centre: tuple[float, float]
+    velocity: tuple[float, float] = (0.0, 0.0)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "centre", _check_position(self.centre, "centre"))
+        object.__setattr__(self, "velocity", _check_position(self.velocity, "velocity"))
 
 
 @dataclass(frozen=True)
@@ -155,19 +182,28 @@ class Detection:
         Id of the sensor that made the detection.
     target : int, str or None
         Ground-truth id of the target (simulations); ``None`` for a detection
-        that belongs to no target (a false alarm not associated with a track).
+        that belongs to no target (a false alarm).  Only :func:`associate`
+        (ground truth) and the metrics of :mod:`mpsensor.association` read
+        it; the associator never does.
+    entry : DiskEntry or None
+        Set when the detection was reported as the target entering the
+        sensor's disk (the entry detection model); ``None`` otherwise (a scan,
+        a target that appeared inside the disk).
     """
 
     time: float
     position: tuple[float, float]
     sensor: int | str
     target: int | str | None = None
+    entry: DiskEntry | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "time", check_positive("time", self.time, allow_zero=True))
         object.__setattr__(self, "position", _check_position(self.position))
         object.__setattr__(self, "sensor", check_id("sensor", self.sensor))
         object.__setattr__(self, "target", check_id("target", self.target, optional=True))
+        if self.entry is not None:
+            check_instance("entry", self.entry, DiskEntry, "DiskEntry or None")
 
 
 class TrackState(StrEnum):

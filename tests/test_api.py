@@ -27,7 +27,7 @@ PACKAGE = Path(mpsensor.__file__).parent
 LAYERS: tuple[tuple[str, ...], ...] = (
     ("errors", "status", "_validation", "_casadi", "_lazy"),
     ("geometry", "scenario", "io"),
-    ("bounds", "coverage", "tracks", "intercept"),
+    ("bounds", "coverage", "tracks", "association", "intercept"),
     ("decomposition", "placement", "control"),
     ("channel",),
     ("sim",),

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mpsensor import bounds, control, coverage, decomposition, tracks
+from mpsensor import association, bounds, control, coverage, decomposition, tracks
 from mpsensor.channel import plan_detection, plan_interception, plan_pursuit_path
 from mpsensor.errors import InvalidArgumentError
 from mpsensor.intercept import intercept, intercept_holonomic, turn_straight_path
@@ -63,6 +63,8 @@ _SMALL = Scenario(
     k=3,
 )
 _POS = np.array([[2.0, 2.0], [5.0, 5.0], [8.0, 3.0]])
+_ASSOC = association.AssociationSettings(k=3, speed_min=0.2, speed_max=1.0, side=10.0)
+_DETS = [tracks.Detection(t, (0.5 * t, 5.0), 0, target=0) for t in (2.0, 4.0, 6.0)]
 
 #: name -> (callable, valid keyword arguments)
 CALLS = {
@@ -190,6 +192,22 @@ CALLS = {
         dict(workspace=Workspace(10.0), sensors=(Sensor((1.0, 1.0), 1.0),), k=1),
     ),
     "load_scenario": (load_scenario, dict(path=ROOT / "problems" / "scenario2.toml")),
+    "AssociationSettings": (
+        association.AssociationSettings,
+        dict(k=3, speed_min=0.2, speed_max=1.0, side=10.0, noise=0.01, t_start=0.0),
+    ),
+    "Associator": (association.Associator, dict(settings=_ASSOC)),
+    "consistent": (association.consistent, dict(detections=_DETS, settings=_ASSOC)),
+    "associate_stream": (
+        association.associate_stream,
+        dict(detections=_DETS, settings=_ASSOC, ground_truth=False),
+    ),
+    "association_metrics": (
+        association.association_metrics,
+        dict(tracks=[], detections=_DETS, k=3, time_tol=1e-9),
+    ),
+    "Detection": (tracks.Detection, dict(time=1.0, position=(1.0, 2.0), sensor=0)),
+    "DiskEntry": (tracks.DiskEntry, dict(centre=(1.0, 2.0), velocity=(0.0, 0.5))),
 }
 
 

@@ -1,0 +1,108 @@
+r"""Data association without ground truth: tracks from detections alone (layer 2).
+
+The paper assumes "a data-association algorithm (such as [39, 12, 21])"
+that groups the detections of each target, "subject to errors and false
+alarms".  This module is one.  A detection (:class:`mpsensor.tracks.Detection`)
+carries a time, a position and a sensor; the :class:`Associator` never reads
+its ground-truth ``target``.  Only :func:`association_metrics` does, to score
+an association against the hidden truth.
+
+Model (sec. 2)
+    A target moves on a straight line at a constant speed in
+    ``[speed_min, speed_max]`` (the paper's :math:`V_{\tau,\min}`,
+    :math:`V_{\tau,\max}`); a detection is its position plus isotropic
+    Gaussian noise of standard deviation ``noise`` per coordinate, or a false
+    alarm anywhere.  With ``t_start`` set, targets enter S through its
+    boundary at or after ``t_start`` (the game's targets, ``t0 >= 0``).
+
+Hypotheses (track-oriented, M-of-N initiation in the spirit of Stone Soup's
+``MultiMeasurementInitiator``)
+    A *hypothesis* is a set of detections that one target could have made.
+    Each new detection that no confirmed track takes starts a hypothesis of
+    its own and extends every hypothesis it is consistent with, while the
+    hypothesis without it is kept: competing explanations live side by side
+    while they are ambiguous.  A set is *consistent* (:func:`consistent`)
+    when the least-squares line through it
+
+    - fits: :math:`\sum \lVert r_i\rVert^2 / \sigma^2 \le \chi^2_{2n-4}(P)`
+      (``noise = 0``: residual RMS below ``1e-9 L``);
+    - has a speed in ``[speed_min, speed_max]`` within its uncertainty;
+    - with ``t_start``: is outside S (or on its boundary) at ``t_start``;
+    - moves, relative to each sensor disk whose entry made a detection
+      (:attr:`Detection.entry <mpsensor.tracks.Detection.entry>`), into the
+      disk there.
+
+    Detections at one time (within ``time_tol``) count once toward ``k``
+    (Def. 2.3); in one track they must be one point within the noise.
+
+Tracks
+    The hypotheses that reach ``k`` detection times become *confirmed*
+    tracks (``FULLY_OBSERVED``), chosen greedily, best first, among those
+    that share no detection; they take their detections for good (every
+    other hypothesis holding one is dropped).  Among the other hypotheses
+    the associator reports a best set of disjoint ones (most detection
+    times, then most detections, best fit, the one already reported, the
+    oldest) as the tentative tracks (``SEEN``, ``PARTIALLY_OBSERVED``).
+    Later detections go first to the confirmed tracks: gated on the
+    predicted position (Mahalanobis, :math:`\chi^2_2(P)`) and assigned with
+    :func:`scipy.optimize.linear_sum_assignment`.  A confirmed track is
+    re-fitted with :func:`mpsensor.tracks.fit_track` (``robust=True``,
+    ``loss="l1"``, when there is noise; gate :math:`\sqrt{\chi^2_2(P)}\,\sigma`):
+    detections the
+    robust fit rejects leave it (``OVERTURNED``), and a track left with fewer
+    than ``k`` times is tentative again.  Track ids are stable integers: a
+    reported hypothesis keeps the id of the track whose detections it holds.
+
+Deletion (Stone Soup's deleters)
+    A track (and every hypothesis) whose line has left S by more than its
+    uncertainty is deleted; so is a hypothesis of one detection time older
+    than the longest a target can stay in S (``max_age``, from ``speed_min``).
+    :meth:`Associator.delete` removes a track on request (a captured target,
+    a pursuit given up); the detections of a deleted track are retired.
+
+Bounds
+    At most ``max_hypotheses`` hypotheses are kept (the worst are pruned,
+    counted in :attr:`AssociationUpdate.pruned`); each update costs
+    :math:`O(H n)` for ``H`` hypotheses of at most ``n`` detections, plus
+    the assignment of a batch to the confirmed tracks.
+
+Modules: :mod:`~mpsensor.association.records` (the records),
+:mod:`~mpsensor.association.gates` (the tests), :mod:`~mpsensor.association.truth`
+(the ground-truth twin), :mod:`~mpsensor.association.associator` (the
+associator and :func:`associate_stream`), :mod:`~mpsensor.association.metrics`.
+"""
+
+from __future__ import annotations
+
+from mpsensor.association.associator import Associator, associate_stream
+from mpsensor.association.gates import Gates, consistent
+from mpsensor.association.metrics import AssociationMetrics, association_metrics
+from mpsensor.association.records import (
+    LENGTH_RTOL,
+    MAX_BATCH,
+    AssociationResult,
+    AssociationSettings,
+    AssociationUpdate,
+    Track,
+    TrackChange,
+    TrackEvent,
+)
+from mpsensor.association.truth import GroundTruthAssociator
+
+__all__ = [
+    "LENGTH_RTOL",
+    "MAX_BATCH",
+    "AssociationMetrics",
+    "AssociationResult",
+    "AssociationSettings",
+    "AssociationUpdate",
+    "Associator",
+    "Gates",
+    "GroundTruthAssociator",
+    "Track",
+    "TrackChange",
+    "TrackEvent",
+    "associate_stream",
+    "association_metrics",
+    "consistent",
+]

@@ -1,0 +1,638 @@
+"""The associator: tracks from detections alone (layer 2); see :mod:`mpsensor.association`.
+
+:class:`Associator` is the online solver (``update`` a detection or a batch of
+simultaneous ones, ``advance`` the clock, ``delete`` a track), and
+:func:`associate_stream` the batch one (a whole stream, with the associator or
+its ground-truth twin :class:`~mpsensor.association.truth.GroundTruthAssociator`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time as _time
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+
+from mpsensor._validation import check_instance, check_positive, fail
+from mpsensor.association.gates import Gates, Line
+from mpsensor.association.records import (
+    AssociationResult,
+    AssociationSettings,
+    AssociationUpdate,
+    Track,
+    TrackChange,
+    TrackEvent,
+    check_batch,
+    check_records,
+    ordered_changes,
+)
+from mpsensor.association.truth import GroundTruthAssociator
+from mpsensor.status import SolverStats, Status
+from mpsensor.tracks import Detection, TrackEstimate, TrackState, fit_track
+
+__all__ = ["Associator", "associate_stream"]
+
+
+@dataclass(eq=False)
+class _Hyp:
+    """A hypothesis: detections one target could have made (indices, arrival order)."""
+
+    dets: tuple[int, ...]
+    n_times: int
+    line: Line | None  # None with one detection time
+    last: float  # latest detection time, s
+    seq: int  # creation order (the older wins ties)
+    key: frozenset[int] = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.key = frozenset(self.dets)
+
+
+class Associator:
+    """Online data association: detections in, tracks out (see the module docstring).
+
+    Parameters
+    ----------
+    settings : AssociationSettings
+
+    Examples
+    --------
+    One target at 0.5 m/s along y = 5, and a detection too far away to be
+    it; ``k = 3``:
+
+    >>> from mpsensor.tracks import Detection
+    >>> a = Associator(AssociationSettings(k=3, speed_min=0.2, speed_max=1.0, side=10.0))
+    >>> [(c.track, str(c.event)) for c in a.update(Detection(2.0, (1.0, 5.0), 0)).changes]
+    [(1, 'created')]
+    >>> [(c.track, str(c.event)) for c in a.update(Detection(3.0, (8.0, 1.0), 1)).changes]
+    [(2, 'created')]
+    >>> u = a.update(Detection(6.0, (3.0, 5.0), 2))
+    >>> [(c.track, str(c.event), str(c.state)) for c in u.changes]
+    [(1, 'extended', 'partially_observed')]
+    >>> u = a.update(Detection(10.0, (5.0, 5.0), 3))
+    >>> [(c.track, str(c.event)) for c in u.changes]
+    [(1, 'extended'), (1, 'confirmed')]
+    >>> t = a.track(1)
+    >>> str(t.state), t.n_times, round(t.estimate.speed, 6)
+    ('fully_observed', 3, 0.5)
+    """
+
+    def __init__(self, settings: AssociationSettings) -> None:
+        self.settings = check_instance("settings", settings, AssociationSettings)
+        self._gate = Gates(settings)
+        self._dets: list[Detection] = []
+        self._times: list[float] = []
+        self._pos: list[tuple[float, float]] = []
+        self._retired: set[int] = set()  # detections of deleted tracks
+        self._pool: list[_Hyp] = []  # tentative hypotheses
+        self._seq = 0
+        self._next_id = 1
+        self._now = -math.inf
+        self._members: dict[int, tuple[int, ...]] = {}  # live track -> detections
+        self._confirmed: dict[int, _Hyp] = {}  # the confirmed ones
+        self._snap: dict[int, Track] = {}
+        self._snap_key: dict[int, tuple[tuple[int, ...], bool]] = {}
+        self._history: dict[int, Track] = {}
+        self._superseded: set[int] = set()  # deleted: detections explained otherwise
+        self._estimates: dict[tuple[tuple[int, ...], bool], TrackEstimate | None] = {}
+
+    # -- queries ---------------------------------------------------------------
+
+    @property
+    def tracks(self) -> tuple[Track, ...]:
+        """The live tracks, by id."""
+        return tuple(self._snap[i] for i in sorted(self._snap))
+
+    @property
+    def all_tracks(self) -> tuple[Track, ...]:
+        """Every track ever reported (a deleted one as it was when deleted), by id."""
+        return tuple(self._history[i] for i in sorted(self._history))
+
+    @property
+    def final_tracks(self) -> tuple[Track, ...]:
+        """The tracks that explain the detections: the live ones and the deleted
+        ones whose detections no other track took (left S, deleted on request), by id."""
+        return tuple(self._history[i] for i in sorted(self._history) if i not in self._superseded)
+
+    def track(self, track_id: int) -> Track:
+        """The live track ``track_id``.
+
+        Raises
+        ------
+        mpsensor.errors.InvalidArgumentError
+            If there is no such live track.
+        """
+        if isinstance(track_id, bool) or track_id not in self._snap:
+            fail("track_id", "must be the id of a live track", track_id)
+        return self._snap[track_id]
+
+    @property
+    def n_hypotheses(self) -> int:
+        """Tentative hypotheses held now."""
+        return len(self._pool)
+
+    @property
+    def time(self) -> float:
+        """Time of the last update, s (``-inf`` before the first)."""
+        return self._now
+
+    # -- the gates, on detections by index -----------------------------------------
+
+    def _arrays(self, idx: Sequence[int]) -> tuple[np.ndarray, np.ndarray]:
+        t = np.array([self._times[i] for i in idx])
+        return t, np.array([self._pos[i] for i in idx]).reshape(-1, 2)
+
+    def _line_of(self, idx: Sequence[int]) -> tuple[int, Line | None]:
+        """(distinct times, least-squares line or None with one time)."""
+        return self._gate.line(*self._arrays(idx))
+
+    def _gates(self, idx: Sequence[int]) -> bool:
+        """Whether one target could have made the detections ``idx``."""
+        t, z = self._arrays(idx)
+        return self._gate.consistent(t, z, [self._dets[i].entry for i in idx])
+
+    def _left_s(self, hyp: _Hyp, t: float) -> bool:
+        first = np.asarray(self._pos[hyp.dets[0]])
+        return self._gate.has_left(hyp.line, t, first, hyp.last)
+
+    # -- public verbs ------------------------------------------------------------
+
+    def update(self, detections: Detection | Sequence[Detection]) -> AssociationUpdate:
+        """Associate one detection, or several made at one time.
+
+        Parameters
+        ----------
+        detections : Detection or sequence of Detection
+            At one time (within ``time_tol``), not earlier than the previous
+            update; at most :data:`MAX_BATCH`.
+
+        Returns
+        -------
+        AssociationUpdate
+
+        Raises
+        ------
+        mpsensor.errors.InvalidArgumentError
+            For detections out of time order, at several times, or that are
+            not :class:`~mpsensor.tracks.Detection` records.
+        """
+        dets = check_batch(detections, self._now, self.settings.time_tol)
+        t = max(self._now, max(d.time for d in dets))
+        changes: list[TrackChange] = []
+        self._expire(t, changes)
+        self._now = t
+        first = len(self._dets)
+        for d in dets:
+            self._dets.append(d)
+            self._times.append(d.time)
+            self._pos.append(d.position)
+        new = list(range(first, len(self._dets)))
+        free = self._assign_confirmed(self._groups(new), t, changes)
+        self._extend_pool(free, t)
+        self._promote(t, changes)
+        pruned = self._select(t, set(new), changes)
+        return self._result(t, dets, new, changes, pruned)
+
+    def advance(self, time: float) -> AssociationUpdate:
+        """Move the clock to ``time`` without a detection: delete what has left S.
+
+        Parameters
+        ----------
+        time : float
+            s, not earlier than the last update.
+
+        Returns
+        -------
+        AssociationUpdate
+        """
+        t = check_positive("time", time, allow_zero=True)
+        if t < self._now - self.settings.time_tol:
+            fail("time", f"must not be earlier than the last update ({self._now!r} s)", time)
+        t = max(t, self._now)
+        changes: list[TrackChange] = []
+        self._expire(t, changes)
+        self._now = t
+        pruned = self._select(t, set(), changes)
+        return self._result(t, (), [], changes, pruned)
+
+    def delete(self, track_id: int, reason: str = "deleted on request") -> AssociationUpdate:
+        """Delete a live track (a captured target, a pursuit given up).
+
+        Its detections are retired: no later hypothesis uses them.
+
+        Parameters
+        ----------
+        track_id : int
+        reason : str, optional
+            Recorded in the track's ``reason`` and the change's ``detail``.
+
+        Returns
+        -------
+        AssociationUpdate
+        """
+        self.track(track_id)
+        check_instance("reason", reason, str)
+        t = self._now
+        changes: list[TrackChange] = []
+        self._drop(track_id, t, reason, changes, retire=True)
+        pruned = self._select(t, set(), changes)
+        return self._result(t, (), [], changes, pruned)
+
+    # -- steps of an update ------------------------------------------------------
+
+    def _expire(self, t: float, changes: list[TrackChange]) -> None:
+        """Delete the tracks and hypotheses that have left S (or went stale)."""
+        gone = [
+            (tid, "left S by its estimate")
+            for tid in sorted(self._confirmed)
+            if self._left_s(self._confirmed[tid], t)
+        ]
+        tentative = {
+            frozenset(m): tid for tid, m in self._members.items() if tid not in self._confirmed
+        }
+        stale = {id(h) for h in self._pool if self._left_s(h, t)}
+        for h in self._pool:
+            if id(h) in stale and h.key in tentative:
+                why = "left S by its estimate" if h.line is not None else "stale: one time, too old"
+                gone.append((tentative[h.key], why))
+        self._pool = [h for h in self._pool if id(h) not in stale]
+        for tid, why in gone:
+            self._drop(tid, t, why, changes, retire=True)
+
+    def _drop(
+        self, tid: int, t: float, reason: str, changes: list[TrackChange], *, retire: bool
+    ) -> None:
+        """Delete a live track; ``retire``: its detections with it."""
+        members = self._members[tid]
+        self._refresh_one(tid, t, members)
+        del self._members[tid]
+        self._confirmed.pop(tid, None)
+        if retire:
+            self._retired.update(members)
+            self._pool = [h for h in self._pool if not (h.key & self._retired)]
+        snap = dataclasses.replace(self._snap.pop(tid), deleted=t, reason=reason, updated=t)
+        self._snap_key.pop(tid, None)
+        self._history[tid] = snap
+        changes.append(TrackChange(tid, TrackEvent.DELETED, snap.state, reason))
+
+    def _groups(self, new: list[int]) -> list[list[int]]:
+        """Simultaneous detections of one point (several sensors) as groups."""
+        groups: list[list[int]] = []
+        for i in new:
+            for g in groups:
+                if self._gates([*g, i]):
+                    g.append(i)
+                    break
+            else:
+                groups.append([i])
+        return groups
+
+    def _assign_confirmed(
+        self, groups: list[list[int]], t: float, changes: list[TrackChange]
+    ) -> list[list[int]]:
+        """Assign groups to the confirmed tracks (gated, linear_sum_assignment);
+        return the groups left for the hypotheses."""
+        ids = sorted(self._confirmed)
+        if not ids or not groups:
+            return groups
+        big = 1e300
+        cost = np.full((len(groups), len(ids)), big)
+        for a, g in enumerate(groups):
+            z = np.mean([self._pos[i] for i in g], axis=0)
+            for b, tid in enumerate(ids):
+                h = self._confirmed[tid]
+                m2 = 0.0 if h.line is None else self._gate.mahalanobis2(h.line, t, z)
+                if m2 <= self._gate.g2 and self._gates([*h.dets, *g]):
+                    cost[a, b] = m2
+        rows, cols = linear_sum_assignment(cost)
+        used = {int(a) for a, b in zip(rows, cols, strict=True) if cost[a, b] < big}
+        free = [g for a, g in enumerate(groups) if a not in used]
+        for a, b in zip(rows, cols, strict=True):
+            if cost[a, b] >= big:
+                continue
+            tid, h = ids[b], self._confirmed[ids[b]]
+            dets = (*h.dets, *groups[a])
+            n_times, line = self._line_of(dets)
+            self._confirmed[tid] = _Hyp(dets, n_times, line, t, h.seq)
+            self._members[tid] = dets
+            changes.append(TrackChange(tid, TrackEvent.EXTENDED, TrackState.FULLY_OBSERVED))
+            back = self._refit(tid, t, changes)
+            if back:
+                free.append(sorted(back))
+        return free
+
+    def _refit(self, tid: int, t: float, changes: list[TrackChange]) -> set[int]:
+        """Robust re-fit of a confirmed track; the detections it rejects leave.
+
+        Rejected detections of earlier times are retired (false alarms);
+        those of this update are returned, for the hypotheses."""
+        s = self.settings
+        h = self._confirmed[tid]
+        if not s.robust_fit or h.line is None:
+            return set()
+        est = self._estimate(h.dets, confirmed=True)
+        if est is None or bool(np.all(est.inliers)):
+            return set()
+        out = {i for i, keep in zip(h.dets, est.inliers, strict=True) if not keep}
+        dets = tuple(i for i in h.dets if i not in out)
+        old = {i for i in out if self._times[i] < t - s.time_tol}
+        self._retired.update(old)
+        self._pool = [p for p in self._pool if not (p.key & self._retired)]
+        n_times, line = self._line_of(dets)
+        hyp = _Hyp(dets, n_times, line, max(self._times[i] for i in dets), h.seq)
+        self._members[tid] = dets
+        words = f"robust re-fit rejected {len(out)} detection(s)"
+        if n_times >= s.k:
+            self._confirmed[tid] = hyp
+        else:  # tentative again: back among the hypotheses, with its id
+            del self._confirmed[tid]
+            self._pool.append(hyp)
+            words += "; no longer confirmed"
+        changes.append(TrackChange(tid, TrackEvent.OVERTURNED, self._state(n_times), words))
+        return out - old
+
+    def _extend_pool(self, free: list[list[int]], t: float) -> None:
+        """Each free group starts a hypothesis and extends every consistent one."""
+        s = self.settings
+        born: list[_Hyp] = []
+        if self._pool:
+            last = np.array([self._pos[h.dets[-1]] for h in self._pool])
+            gap = t - np.array([self._times[h.dets[-1]] for h in self._pool])
+            slack = 4 * self._gate.g1 * s.noise + 2 * self._gate.tol
+        for g in free:
+            cand: list[_Hyp] = []
+            if self._pool:
+                dist = np.hypot(*(last - np.asarray(self._pos[g[0]])).T)
+                near = (dist <= s.speed_max * gap * (1 + 1e-9) + slack) & (
+                    dist >= s.speed_min * gap * (1 - 1e-9) - slack
+                )
+                cand = [h for h, ok in zip(self._pool, near, strict=True) if ok]
+            for h in cand:
+                dets = (*h.dets, *g)
+                if self._gates(dets):
+                    n_times, line = self._line_of(dets)
+                    born.append(_Hyp(dets, n_times, line, t, self._new_seq()))
+            n_times, line = self._line_of(g)
+            born.append(_Hyp(tuple(g), n_times, line, t, self._new_seq()))
+        self._pool.extend(born)
+
+    def _new_seq(self) -> int:
+        self._seq += 1
+        return self._seq
+
+    def _score(self, h: _Hyp, reported: set[frozenset[int]], new: set[int]) -> tuple:
+        """Larger is better: detection times, detections, fit, reported already
+        (or extending a reported track with this update's detections), older."""
+        sigma = self.settings.noise
+        fit = -h.line.ssr / sigma**2 if (h.line is not None and sigma > 0) else 0.0
+        kept = int(h.key in reported or (h.key - new) in reported)
+        return (h.n_times, len(h.dets), fit, kept, -h.seq)
+
+    def _tentative(self) -> list[int]:
+        return sorted(tid for tid in self._members if tid not in self._confirmed)
+
+    def _promote(self, t: float, changes: list[TrackChange]) -> None:
+        """Hypotheses with k times become confirmed tracks (greedy, best first)."""
+        s = self.settings
+        ready = [h for h in self._pool if h.n_times >= s.k]
+        if not ready:
+            return
+        reported = {frozenset(self._members[tid]) for tid in self._tentative()}
+        ready.sort(key=lambda h: self._score(h, reported, set()), reverse=True)
+        taken: set[int] = set()
+        back: list[int] = []
+        for h in ready:
+            if h.key & taken:
+                continue
+            taken |= h.key
+            tid = self._heir(h.key)
+            if tid is None:
+                tid = self._new_track(t, changes)
+            else:
+                before = frozenset(self._members[tid])
+                if h.key - before:
+                    changes.append(TrackChange(tid, TrackEvent.EXTENDED, TrackState.FULLY_OBSERVED))
+                if before - h.key:
+                    words = f"{len(before - h.key)} detection(s) now explained otherwise"
+                    changes.append(
+                        TrackChange(tid, TrackEvent.OVERTURNED, TrackState.FULLY_OBSERVED, words)
+                    )
+            self._members[tid] = h.dets
+            self._confirmed[tid] = h
+            changes.append(TrackChange(tid, TrackEvent.CONFIRMED, TrackState.FULLY_OBSERVED))
+            back += sorted(self._refit(tid, t, changes))
+        self._pool = [h for h in self._pool if not (h.key & taken)]
+        for i in back:  # rejected at once by the robust re-fit: a hypothesis of its own
+            self._pool.append(_Hyp((i,), 1, None, t, self._new_seq()))
+
+    def _heir(self, key: frozenset[int]) -> int | None:
+        """The tentative track holding most of ``key`` (the oldest on ties), if any."""
+        best, best_n = None, 0
+        for tid in self._tentative():
+            n = len(key & frozenset(self._members[tid]))
+            if n > best_n:
+                best, best_n = tid, n
+        return best
+
+    def _new_track(self, t: float, changes: list[TrackChange]) -> int:
+        tid = self._next_id
+        self._next_id += 1
+        changes.append(TrackChange(tid, TrackEvent.CREATED, TrackState.SEEN))
+        self._snap[tid] = Track(tid, TrackState.SEEN, (), 0, None, t, t)
+        return tid
+
+    def _select(self, t: float, new: set[int], changes: list[TrackChange]) -> int:
+        """Report a best set of disjoint hypotheses as the tentative tracks;
+        prune the pool to ``max_hypotheses``.  Returns the number pruned."""
+        s = self.settings
+        old = self._tentative()
+        reported = {frozenset(self._members[tid]) for tid in old}
+        ranked = sorted(self._pool, key=lambda h: self._score(h, reported, new), reverse=True)
+        chosen: list[_Hyp] = []
+        taken: set[int] = set()
+        for h in ranked:
+            if not (h.key & taken):
+                chosen.append(h)
+                taken |= h.key
+        pruned = 0
+        if len(self._pool) > s.max_hypotheses:
+            keep = {id(h) for h in chosen}
+            room = max(0, s.max_hypotheses - len(keep))
+            keep |= {id(h) for h in [h for h in ranked if id(h) not in keep][:room]}
+            pruned = len(self._pool) - len(keep)
+            self._pool = [h for h in self._pool if id(h) in keep]
+        # ids: a chosen hypothesis takes the id of the old tentative track it
+        # overlaps most (linear_sum_assignment on the overlaps), else a new one
+        chosen.sort(key=lambda h: min(h.dets))
+        heirs: dict[int, int] = {}
+        if chosen and old:
+            overlap = np.array(
+                [[len(h.key & frozenset(self._members[tid])) for tid in old] for h in chosen],
+                dtype=float,
+            )
+            ties = 1e-6 * np.arange(len(old))[None, :]  # the older id wins a tie
+            rows, cols = linear_sum_assignment(-overlap + ties)
+            heirs = {
+                int(a): old[int(b)] for a, b in zip(rows, cols, strict=True) if overlap[a, b] > 0
+            }
+        kept = set(heirs.values())
+        for tid in old:
+            if tid not in kept:
+                self._drop(tid, t, "its detections are explained otherwise", changes, retire=False)
+                self._superseded.add(tid)
+        for a, h in enumerate(chosen):
+            tid = heirs.get(a)
+            if tid is None:
+                tid = self._new_track(t, changes)
+            else:
+                before = frozenset(self._members[tid])
+                state = self._state(h.n_times)
+                if h.key - before:
+                    changes.append(TrackChange(tid, TrackEvent.EXTENDED, state))
+                if before - h.key:
+                    words = f"{len(before - h.key)} detection(s) now explained otherwise"
+                    changes.append(TrackChange(tid, TrackEvent.OVERTURNED, state, words))
+            self._members[tid] = h.dets
+        return pruned
+
+    # -- snapshots -----------------------------------------------------------------
+
+    def _result(
+        self,
+        t: float,
+        dets: tuple[Detection, ...],
+        new: list[int],
+        changes: list[TrackChange],
+        pruned: int,
+    ) -> AssociationUpdate:
+        for tid in list(self._members):
+            self._refresh_one(tid, t, self._members[tid])
+        holder = {i: tid for tid, m in self._members.items() for i in m}
+        assigned = tuple(holder.get(i) for i in new)
+        final = {tid: snap.state for tid, snap in self._history.items()}
+        return AssociationUpdate(t, dets, assigned, ordered_changes(changes, final), pruned)
+
+    def _refresh_one(self, tid: int, t: float, members: tuple[int, ...]) -> None:
+        """Re-build the snapshot of a track whose detections or state changed."""
+        confirmed = tid in self._confirmed
+        key = (members, confirmed)
+        if self._snap_key.get(tid) == key:
+            return
+        self._snap_key[tid] = key
+        old = self._snap[tid]
+        n_times = self._line_of(members)[0]
+        if confirmed:
+            when = old.confirmed if old.state is TrackState.FULLY_OBSERVED else t
+        else:
+            when = None
+        snap = Track(
+            tid,
+            self._state(n_times) if not confirmed else TrackState.FULLY_OBSERVED,
+            tuple(self._dets[i] for i in members),
+            n_times,
+            self._estimate(members, confirmed=confirmed),
+            old.created,
+            t,
+            when,
+        )
+        self._snap[tid] = snap
+        self._history[tid] = snap
+
+    def _state(self, n_times: int) -> TrackState:
+        if n_times >= self.settings.k:
+            return TrackState.FULLY_OBSERVED
+        return TrackState.SEEN if n_times <= 1 else TrackState.PARTIALLY_OBSERVED
+
+    def _estimate(self, dets: tuple[int, ...], *, confirmed: bool) -> TrackEstimate | None:
+        """:func:`fit_track` of detections (robust for a confirmed track), cached."""
+        s = self.settings
+        robust = confirmed and s.robust_fit
+        key = (dets, robust)
+        if key in self._estimates:
+            return self._estimates[key]
+        est = None
+        if self._line_of(dets)[0] >= 2:
+            times = np.array([self._times[i] for i in dets])
+            pos = np.array([self._pos[i] for i in dets])
+            if robust and s.noise > 0:
+                # L1 (sum of residual norms): with few detections a Huber fit
+                # still leans towards a false alarm that an L1 fit ignores
+                gate = math.sqrt(self._gate.g2) * s.noise
+                est = fit_track(times, pos, robust=True, loss="l1", gate=gate)
+            else:
+                est = fit_track(times, pos, robust=robust)
+        if len(self._estimates) > 4096:
+            self._estimates.clear()
+        self._estimates[key] = est
+        return est
+
+
+def associate_stream(
+    detections: Iterable[Detection],
+    settings: AssociationSettings,
+    *,
+    ground_truth: bool = False,
+) -> AssociationResult:
+    """Associate a stream of detections (sorted by time; ties are one batch).
+
+    Parameters
+    ----------
+    detections : iterable of Detection
+    settings : AssociationSettings
+    ground_truth : bool, optional
+        Use :class:`GroundTruthAssociator` (the truth) instead.
+
+    Returns
+    -------
+    AssociationResult
+
+    Examples
+    --------
+    >>> from mpsensor.tracks import Detection
+    >>> dets = [Detection(t, (0.5 * t, 5.0), i, target=0) for i, t in enumerate((2.0, 4.0, 6.0))]
+    >>> dets.append(Detection(3.0, (9.0, 9.0), 3))  # a false alarm
+    >>> s = AssociationSettings(k=3, speed_min=0.2, speed_max=1.0, side=10.0)
+    >>> res = associate_stream(dets, s)
+    >>> [(t.id, str(t.state), t.n_times) for t in res.tracks]
+    [(1, 'fully_observed', 3), (2, 'seen', 1)]
+    >>> from mpsensor.association import association_metrics
+    >>> association_metrics(res.tracks, dets, k=3).purity
+    1.0
+    """
+    check_instance("settings", settings, AssociationSettings)
+    check_instance("ground_truth", ground_truth, bool)
+    dets = check_records("detections", detections, Detection)
+    start = _time.perf_counter()
+    assoc: Associator | GroundTruthAssociator
+    assoc = GroundTruthAssociator(settings) if ground_truth else Associator(settings)
+    order = sorted(range(len(dets)), key=lambda i: (dets[i].time, i))
+    updates: list[AssociationUpdate] = []
+    most, batch = 0, []
+    for i in order:
+        if batch and dets[i].time - batch[0].time > settings.time_tol:
+            updates.append(assoc.update(batch))
+            most = max(most, getattr(assoc, "n_hypotheses", 0))
+            batch = []
+        batch.append(dets[i])
+    if batch:
+        updates.append(assoc.update(batch))
+        most = max(most, getattr(assoc, "n_hypotheses", 0))
+    pruned = sum(u.pruned for u in updates)
+    status = Status.LIMIT_REACHED if pruned else Status.OPTIMAL
+    what = "ground truth" if ground_truth else "association"
+    message = f"{what} of {len(dets)} detections in {len(updates)} updates"
+    if pruned:
+        message += f"; {pruned} hypotheses pruned (max_hypotheses = {settings.max_hypotheses})"
+    stats = SolverStats(
+        "mpsensor.association",
+        len(updates),
+        _time.perf_counter() - start,
+        {"pruned": pruned, "most_hypotheses": most},
+    )
+    return AssociationResult(
+        assoc.final_tracks, tuple(updates), status=status, message=message, stats=stats
+    )

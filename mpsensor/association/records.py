@@ -1,0 +1,324 @@
+"""Records of data association: settings, tracks, changes, updates, results (layer 2).
+
+The vocabulary :class:`TrackEvent` (what an update did to a track), the
+problem :class:`AssociationSettings`, the snapshot :class:`Track`, and what an
+update reports (:class:`TrackChange`, :class:`AssociationUpdate`) or a whole
+stream's association (:class:`AssociationResult`).  See
+:mod:`mpsensor.association` for the algorithm.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Iterable
+from dataclasses import dataclass
+from enum import StrEnum
+from typing import Any
+
+from mpsensor._validation import Checker, fail
+from mpsensor.errors import InvalidArgumentError
+from mpsensor.status import SolverResult
+from mpsensor.tracks import Detection, TrackEstimate, TrackState
+
+__all__ = [
+    "LENGTH_RTOL",
+    "MAX_BATCH",
+    "AssociationResult",
+    "AssociationSettings",
+    "AssociationUpdate",
+    "Track",
+    "TrackChange",
+    "TrackEvent",
+]
+
+#: Lengths below ``LENGTH_RTOL * side`` are zero (the noise-free gates).
+LENGTH_RTOL = 1e-9
+
+#: Most detections in one :meth:`Associator.update` (a batch is assigned in O(n^3)).
+MAX_BATCH = 10_000
+
+
+class TrackEvent(StrEnum):
+    """What an update did to a track (:class:`TrackChange`)."""
+
+    CREATED = "created"
+    """A new track (a new id), from a detection no track explained."""
+    EXTENDED = "extended"
+    """The track took a detection."""
+    OVERTURNED = "overturned"
+    """Detections left the track: a robust re-fit rejected them, or a better
+    explanation of its detections replaced it."""
+    CONFIRMED = "confirmed"
+    """The track reached ``k`` detection times: positively detected (Def. 2.4)."""
+    DELETED = "deleted"
+    """The track is gone (left S, went stale, explained by another track, or
+    deleted on request); its id is not reused."""
+
+    def __str__(self) -> str:
+        return self.value
+
+
+@dataclass(frozen=True)
+class AssociationSettings:
+    r"""The association problem: what targets and detections are like.
+
+    Parameters
+    ----------
+    k : int
+        Detections at distinct times that confirm a track (``>= 1``).
+    speed_min, speed_max : float
+        Bounds of the targets' speeds, m/s (``0 <= speed_min < speed_max``).
+    side : float
+        Side ``L`` of S = [0, L]^2, metres.
+    noise : float, optional
+        Standard deviation of the detection noise per coordinate, m (>= 0).
+    gate_probability : float, optional
+        Probability ``P`` that a true detection passes a gate
+        (``0 < P < 1``); gates are the :math:`\chi^2` and normal quantiles of
+        ``P``.
+    t_start : float or None, optional
+        Targets enter S through its boundary at or after this time, s (the
+        game: 0).  ``None``: no such gate.
+    time_tol : float, optional
+        Detection times closer than this are one time, s (>= 0).
+    max_hypotheses : int, optional
+        Most hypotheses kept (>= 1).
+    robust : bool or None, optional
+        Re-fit confirmed tracks robustly; ``None``: when ``noise > 0``.
+    max_age : float or None, optional
+        Longest a hypothesis with one detection time is kept, s (> 0);
+        ``None``: the longest a target at ``speed_min`` can stay in S from
+        that detection (infinite when ``speed_min = 0``).
+
+    Raises
+    ------
+    mpsensor.errors.InvalidArgumentError
+        Naming every bad field.
+    """
+
+    k: int
+    speed_min: float
+    speed_max: float
+    side: float
+    noise: float = 0.0
+    gate_probability: float = 0.9999
+    t_start: float | None = None
+    time_tol: float = 1e-9
+    max_hypotheses: int = 1000
+    robust: bool | None = None
+    max_age: float | None = None
+
+    def __post_init__(self) -> None:
+        chk = Checker()
+        values = {
+            "k": chk.integer("k", self.k, ge=1),
+            "speed_min": chk.number("speed_min", self.speed_min, ge=0),
+            "speed_max": chk.number("speed_max", self.speed_max, gt=0),
+            "side": chk.number("side", self.side, gt=0),
+            "noise": chk.number("noise", self.noise, ge=0),
+            "gate_probability": chk.number("gate_probability", self.gate_probability, gt=0),
+            "time_tol": chk.number("time_tol", self.time_tol, ge=0),
+            "max_hypotheses": chk.integer("max_hypotheses", self.max_hypotheses, ge=1),
+        }
+        p = values["gate_probability"]
+        if p is not None and not p < 1:
+            chk.add("gate_probability", p, "must be < 1")
+        lo, hi = values["speed_min"], values["speed_max"]
+        if lo is not None and hi is not None and not lo < hi:
+            chk.add("speed_max", hi, f"must be > speed_min ({lo!r})")
+        if self.t_start is not None:
+            values["t_start"] = chk.number("t_start", self.t_start)
+        if self.max_age is not None:
+            values["max_age"] = chk.number("max_age", self.max_age, gt=0)
+        if self.robust is not None and not isinstance(self.robust, bool):
+            chk.add("robust", self.robust, "must be True, False or None")
+        chk.raise_if_any(InvalidArgumentError)
+        for key, value in values.items():
+            object.__setattr__(self, key, value)
+
+    @property
+    def robust_fit(self) -> bool:
+        """Whether confirmed tracks are re-fitted robustly."""
+        return self.noise > 0 if self.robust is None else self.robust
+
+
+@dataclass(frozen=True, eq=False)
+class Track:
+    """A track as the associator reports it (a snapshot; compares by identity).
+
+    Attributes
+    ----------
+    id : int
+        Stable id (1, 2, ... in order of creation; never reused).
+    state : TrackState
+        ``SEEN``, ``PARTIALLY_OBSERVED`` or ``FULLY_OBSERVED`` (confirmed).
+    detections : tuple of Detection
+        In the order they arrived.
+    n_times : int
+        Distinct detection times (what counts toward ``k``).
+    estimate : TrackEstimate or None
+        :func:`mpsensor.tracks.fit_track` of the detections (robust for a
+        confirmed track when :attr:`AssociationSettings.robust_fit`); None
+        with fewer than 2 times.
+    created, updated : float
+        Time of creation and of the last change, s.
+    confirmed : float or None
+        When it was (last) confirmed, s.
+    deleted : float or None
+        When it was deleted, s; ``reason`` says why.
+    reason : str
+    """
+
+    id: int
+    state: TrackState
+    detections: tuple[Detection, ...]
+    n_times: int
+    estimate: TrackEstimate | None
+    created: float
+    updated: float
+    confirmed: float | None = None
+    deleted: float | None = None
+    reason: str = ""
+
+    @property
+    def alive(self) -> bool:
+        """Whether the track has not been deleted."""
+        return self.deleted is None
+
+
+@dataclass(frozen=True)
+class TrackChange:
+    """One thing an update did to one track.
+
+    Attributes
+    ----------
+    track : int
+        Track id.
+    event : TrackEvent
+    state : TrackState
+        The track's state after the update.
+    detail : str
+        In words (why it was deleted or overturned).
+    """
+
+    track: int
+    event: TrackEvent
+    state: TrackState
+    detail: str = ""
+
+
+@dataclass(frozen=True)
+class AssociationUpdate:
+    """What one :meth:`Associator.update` (or ``advance``, ``delete``) did.
+
+    Attributes
+    ----------
+    time : float
+        s.
+    detections : tuple of Detection
+        The detections given (empty for ``advance`` and ``delete``).
+    assigned : tuple of (int or None)
+        Per detection, the id of the track that holds it after the update
+        (None: no reported track does; it may still be in a hypothesis).
+    changes : tuple of TrackChange
+        Grouped by kind: deletions, creations, extensions, overturns,
+        confirmations; by track id within a kind.
+    pruned : int
+        Hypotheses dropped by the ``max_hypotheses`` bound.
+    """
+
+    time: float
+    detections: tuple[Detection, ...] = ()
+    assigned: tuple[int | None, ...] = ()
+    changes: tuple[TrackChange, ...] = ()
+    pruned: int = 0
+
+    def tracks_with(self, event: TrackEvent | str) -> tuple[int, ...]:
+        """Ids of the tracks that had ``event`` in this update, in order."""
+        ev = TrackEvent(event)
+        return tuple(c.track for c in self.changes if c.event is ev)
+
+
+# --------------------------------------------------------------------------
+# internal: lines through detections and hypotheses
+
+
+@dataclass(frozen=True, eq=False)
+class AssociationResult(SolverResult):
+    """The association of a whole detection stream (:func:`associate_stream`).
+
+    Attributes
+    ----------
+    tracks : tuple of Track
+        The final tracks (:attr:`Associator.final_tracks`), by id.
+    updates : tuple of AssociationUpdate
+        One per batch of simultaneous detections, in time order.
+    status : Status
+        ``OPTIMAL``, or ``LIMIT_REACHED`` when the ``max_hypotheses`` bound
+        pruned hypotheses (the association is then one of the best kept).
+    message : str
+    stats : SolverStats
+        ``iterations``: updates; ``extra``: ``pruned``, ``most_hypotheses``.
+    """
+
+    tracks: tuple[Track, ...]
+    updates: tuple[AssociationUpdate, ...]
+
+
+def check_records(name: str, value: Any, cls: type) -> list[Any]:
+    """``value`` as a list of ``cls`` records (any iterable but a string)."""
+    if isinstance(value, (str, bytes)) or not isinstance(value, Iterable):
+        fail(name, f"must be a sequence of {cls.__name__}", value)
+    out = list(value)
+    for i, item in enumerate(out):
+        if not isinstance(item, cls):
+            fail(f"{name}[{i}]", f"must be a {cls.__name__}", item)
+    return out
+
+
+def check_batch(detections: Any, now: float, time_tol: float) -> tuple[Detection, ...]:
+    """The detections of one update: Detection records at one time, not before ``now``."""
+    if isinstance(detections, Detection):
+        dets: tuple[Any, ...] = (detections,)
+    elif isinstance(detections, (list, tuple)):
+        dets = tuple(detections)
+    else:
+        fail("detections", "must be a Detection or a sequence of Detection", detections)
+    if not dets:
+        fail("detections", "must hold at least one Detection", detections)
+    if len(dets) > MAX_BATCH:
+        fail("detections", f"must hold at most {MAX_BATCH:,} detections", len(dets))
+    for i, d in enumerate(dets):
+        if not isinstance(d, Detection):
+            fail(f"detections[{i}]", "must be a Detection", d)
+    times = [d.time for d in dets]
+    if max(times) - min(times) > time_tol:
+        fail("detections", "must all be at one time (within time_tol)", times)
+    if min(times) < now - time_tol:
+        fail("detections", f"must not be earlier than the last update ({now!r} s)", min(times))
+    return dets
+
+
+_ORDER = {
+    TrackEvent.DELETED: 0,
+    TrackEvent.CREATED: 1,
+    TrackEvent.EXTENDED: 2,
+    TrackEvent.OVERTURNED: 3,
+    TrackEvent.CONFIRMED: 4,
+}
+
+
+def ordered_changes(
+    changes: list[TrackChange], final: dict[int, TrackState]
+) -> tuple[TrackChange, ...]:
+    """Changes grouped by kind (deleted, created, extended, overturned,
+    confirmed), by track within a kind, one per (track, kind), each with the
+    track's state after the update; a track created and deleted in one
+    update is left out."""
+    seen: dict[tuple[int, TrackEvent], TrackChange] = {}
+    for c in changes:
+        seen[(c.track, c.event)] = dataclasses.replace(c, state=final.get(c.track, c.state))
+    born = {c.track for c in changes if c.event is TrackEvent.CREATED}
+    died = {c.track for c in changes if c.event is TrackEvent.DELETED}
+    out = [c for c in seen.values() if not (c.track in born and c.track in died)]
+    return tuple(sorted(out, key=lambda c: (_ORDER[c.event], c.track)))
