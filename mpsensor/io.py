@@ -53,9 +53,18 @@ from mpsensor.scenario import (
     scenario_problems,
     workspace_problems,
 )
-from mpsensor.scenario.checks import check_counts, with_default_names
+from mpsensor.scenario.checks import (
+    MAX_SENSORS,
+    MAX_TARGETS,
+    check_counts,
+    count_at_most,
+    obstacle_counts,
+    with_default_names,
+)
 
 __all__ = [
+    "MAX_FILE_BYTES",
+    "MAX_NESTING",
     "SCHEMA_VERSION",
     "atomic_write_bytes",
     "atomic_write_text",
@@ -69,6 +78,13 @@ __all__ = [
 
 #: The only scenario-file schema version this version of mpsensor reads.
 SCHEMA_VERSION = 1
+
+#: Largest TOML file :func:`read_toml` reads, bytes (read no further).
+MAX_FILE_BYTES = 16 * 2**20
+
+#: Deepest nesting of arrays and tables in a TOML document (``tomllib``
+#: recurses once per level).
+MAX_NESTING = 32
 
 _TOP_KEYS = (
     "schema_version",
@@ -196,6 +212,8 @@ class _Parser:
         obstacles: list[Obstacle | None] = []
         if "obstacles" in table:
             items = self.array_of_tables("workspace.obstacles", table["obstacles"]) or []
+            if not obstacle_counts(self.chk, "workspace.obstacles", items):
+                items = []
             for i, item in enumerate(items):
                 path = f"workspace.obstacles[{i}]"
                 t = self.table(path, item)
@@ -233,7 +251,7 @@ class _Parser:
         if "sensors" not in data:
             return None
         items = self.array_of_tables("sensors", data["sensors"])
-        if items is None:
+        if items is None or not count_at_most(self.chk, "sensors", items, MAX_SENSORS, "sensors"):
             return None
         sensors: list[Sensor | None] = []
         for i, item in enumerate(items):
@@ -255,7 +273,7 @@ class _Parser:
         if "targets" not in data:
             return []
         items = self.array_of_tables("targets", data["targets"])
-        if items is None:
+        if items is None or not count_at_most(self.chk, "targets", items, MAX_TARGETS, "targets"):
             return None
         targets: list[Target | None] = []
         for i, item in enumerate(items):
@@ -393,7 +411,9 @@ def read_toml(path: str | os.PathLike[str], *, what: str = "TOML file") -> dict[
     ------
     mpsensor.errors.InvalidArgumentError
         Naming ``path`` if the file cannot be read (missing, a folder,
-        unreadable), is not valid UTF-8 or not valid TOML.
+        unreadable), is larger than :data:`MAX_FILE_BYTES`, is not valid
+        UTF-8, not valid TOML, or nests arrays and tables deeper than
+        :data:`MAX_NESTING` levels.
 
     Examples
     --------
@@ -403,9 +423,17 @@ def read_toml(path: str | os.PathLike[str], *, what: str = "TOML file") -> dict[
     mpsensor.errors.InvalidArgumentError: path: cannot read TOML file 'nope.toml': no such file
     """
     p = _path("path", path)
+    deep = f"arrays and tables nested deeper than {MAX_NESTING} levels"
     try:
         with p.open("rb") as f:
-            return tomllib.load(f)
+            raw = f.read(MAX_FILE_BYTES + 1)  # never more (a device, a huge file)
+        if len(raw) > MAX_FILE_BYTES:
+            rule = f"cannot read {what} {str(p)!r}: larger than {MAX_FILE_BYTES:,} bytes"
+        else:
+            data = tomllib.loads(raw.decode("utf-8"))
+            if _nesting(data) <= MAX_NESTING:
+                return data
+            rule = f"cannot parse TOML file {str(p)!r}: {deep}"
     except FileNotFoundError:
         rule = f"cannot read {what} {str(p)!r}: no such file"
     except OSError as exc:
@@ -414,7 +442,25 @@ def read_toml(path: str | os.PathLike[str], *, what: str = "TOML file") -> dict[
         rule = f"cannot parse TOML file {str(p)!r}: {exc}"
     except UnicodeDecodeError as exc:
         rule = f"cannot parse TOML file {str(p)!r}: not valid UTF-8 ({exc.reason})"
+    except RecursionError:  # tomllib recurses once per level of nesting
+        rule = f"cannot parse TOML file {str(p)!r}: {deep}"
     raise InvalidArgumentError(Problem("path", MISSING, rule))
+
+
+def _nesting(data: Any) -> int:
+    """Depth of nested arrays and tables of a parsed document (iterative)."""
+    deepest = 0
+    stack = [(data, 0)]
+    while stack:
+        node, depth = stack.pop()
+        deepest = max(deepest, depth)
+        if depth > MAX_NESTING:
+            break
+        if isinstance(node, dict):
+            stack.extend((v, depth + 1) for v in node.values())
+        elif isinstance(node, list):
+            stack.extend((v, depth + 1) for v in node)
+    return deepest
 
 
 # --------------------------------------------------------------------------

@@ -8,11 +8,34 @@ report per-object and cross-object problems in one error.
 
 Tolerances (relative to the workspace side ``L``): lengths ``1e-9 * L``,
 areas ``1e-12 * L**2``; polygon checks use ``1e-12 * max(1, bbox size)**2``.
+
+Limits (bounded time and memory; each checked before anything is built from
+the value it limits):
+
+=============================  ===========================================
+:data:`MAX_MAGNITUDE`          every coordinate, length, speed, turn rate,
+                               heading and time: ``|x| <= 1e100`` (products
+                               of three stay finite in float64)
+:data:`MIN_MAGNITUDE`          every positive length, speed and turn rate:
+                               ``>= 1e-100``
+:data:`MAX_POLYGON_VERTICES`   vertices of one obstacle or platform: 1,000
+:data:`MAX_OBSTACLES`          obstacles: 1,000
+:data:`MAX_TOTAL_VERTICES`     vertices of all obstacles: 10,000
+:data:`MAX_SENSORS`            sensors: 1,000
+:data:`MAX_TARGETS`            targets: 1,000
+:data:`MAX_BOUNDARY_STEPS`     ``side / boundary_step``: 2,500,000 (the
+                               coverage integral's limit)
+:data:`MAX_RADIUS_OVER_SIDE`   ``radius <= 100 * side`` (a disk of radius
+                               ``sqrt(2) L`` centred in S covers S already)
+platform size                  circumradius ``<= sqrt(2) L`` (a vehicle that
+                               fits in S)
+=============================  ===========================================
 """
 
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any, TypeVar
 
@@ -31,7 +54,20 @@ if TYPE_CHECKING:
 
 __all__ = [
     "LENGTH_RTOL",
+    "MAX_BOUNDARY_STEPS",
+    "MAX_MAGNITUDE",
+    "MAX_OBSTACLES",
+    "MAX_POLYGON_VERTICES",
+    "MAX_RADIUS_OVER_SIDE",
+    "MAX_SENSORS",
+    "MAX_TARGETS",
+    "MAX_TOTAL_VERTICES",
+    "MIN_MAGNITUDE",
     "check_counts",
+    "count_at_most",
+    "magnitude",
+    "obstacle_counts",
+    "polygon_vertices",
     "coerce_items",
     "convex_vertices",
     "scenario_problems",
@@ -43,6 +79,69 @@ __all__ = [
 LENGTH_RTOL = 1e-9  # lengths, relative to the workspace side
 AREA_RTOL = 1e-12  # areas, relative to the squared workspace side
 _HEADING_TOL = 1e-12  # cos of the angle to the wall for "strictly inward"
+
+#: Largest magnitude of any number of a scenario (coordinate, length, speed,
+#: turn rate, heading, time): products of three stay finite in float64.
+MAX_MAGNITUDE = 1e100
+#: Smallest positive length, speed or turn rate.
+MIN_MAGNITUDE = 1e-100
+#: Most vertices of one polygon (obstacle or platform); its checks cost O(n^2).
+MAX_POLYGON_VERTICES = 1_000
+#: Most obstacles of a workspace.
+MAX_OBSTACLES = 1_000
+#: Most vertices of all the obstacles of a workspace together.
+MAX_TOTAL_VERTICES = 10_000
+#: Most sensors of a scenario.
+MAX_SENSORS = 1_000
+#: Most targets of a scenario.
+MAX_TARGETS = 1_000
+#: Most boundary steps per side, ``side / boundary_step`` (the limit of
+#: :data:`mpsensor.coverage.MAX_STEPS_PER_SIDE`, which layer 1 cannot import).
+MAX_BOUNDARY_STEPS = 2_500_000
+#: Largest detection radius relative to the side.
+MAX_RADIUS_OVER_SIDE = 100.0
+
+_LIMIT_TEXT = f"{MAX_MAGNITUDE:g}"
+
+
+def magnitude(chk: Checker, path: str, x: float | None, *, positive: bool = False) -> float | None:
+    """``x`` if ``|x| <= MAX_MAGNITUDE`` (and, ``positive``, ``x >= MIN_MAGNITUDE``);
+    else None, the problem recorded.  ``None`` (already reported) passes through."""
+    if x is None:
+        return None
+    if abs(x) > MAX_MAGNITUDE:
+        chk.add(path, x, f"must have a magnitude <= {_LIMIT_TEXT} (limit of mpsensor)")
+        return None
+    if positive and 0 < x < MIN_MAGNITUDE:
+        chk.add(path, x, f"must be 0 or >= {MIN_MAGNITUDE:g} (limit of mpsensor)")
+        return None
+    return x
+
+
+def count_at_most(chk: Checker, path: str, value: Any, limit: int, what: str) -> bool:
+    """Whether a sequence has at most ``limit`` items (the problem recorded if not).
+
+    Not a sequence: True (the caller reports the type)."""
+    if is_sequence(value) and len(value) > limit:
+        chk.add(path, len(value), f"must have at most {limit:,} {what} (limit of mpsensor)")
+        return False
+    return True
+
+
+def polygon_vertices(chk: Checker, path: str, value: Any) -> Vertices | None:
+    """Checked vertices of a polygon: at most :data:`MAX_POLYGON_VERTICES`
+    finite ``[x, y]`` pairs of magnitude <= :data:`MAX_MAGNITUDE`, convex
+    (:func:`convex_vertices`); stored counter-clockwise.  None on a problem."""
+    if not count_at_most(chk, path, value, MAX_POLYGON_VERTICES, "vertices"):
+        return None
+    verts = chk.vertices(path, value)
+    if verts is None:
+        return None
+    if any(abs(c) > MAX_MAGNITUDE for p in verts for c in p):
+        rule = f"must have coordinates of magnitude <= {_LIMIT_TEXT} (limit of mpsensor)"
+        chk.add(path, verts, rule)
+        return None
+    return convex_vertices(chk, path, verts)
 
 
 def _bound(x: float) -> str:
@@ -102,15 +201,39 @@ def workspace_problems(side: float | None, obstacles: Sequence[Obstacle | None])
             rule = f"must lie inside the workspace [0, {_bound(side)}]^2"
             problems.append(Problem(f"obstacles[{i}].vertices", o.vertices, rule))
     if len(valid) > 1:
+        # candidate pairs from an R-tree (not all n^2 pairs), in index order
         polys = np.array([o.polygon for _, o in valid], dtype=object)
-        areas = shapely.area(shapely.intersection(polys[:, None], polys[None, :]))
-        for a, (i, _) in enumerate(valid):
-            for b in range(a + 1, len(valid)):
-                if areas[a, b] > AREA_RTOL * side**2:
-                    j, oj = valid[b]
-                    rule = f"must not overlap obstacles[{i}] (intersection area {areas[a, b]:.3g})"
+        first, second = shapely.STRtree(polys).query(polys, predicate="intersects")
+        pairs = sorted((int(a), int(b)) for a, b in zip(first, second, strict=True) if a < b)
+        if pairs:
+            ia, ib = np.array(pairs).T
+            areas = shapely.area(shapely.intersection(polys[ia], polys[ib]))
+            for (a, b), area in zip(pairs, areas, strict=True):
+                if area > AREA_RTOL * side**2:
+                    (i, _), (j, oj) = valid[a], valid[b]
+                    rule = f"must not overlap obstacles[{i}] (intersection area {area:.3g})"
                     problems.append(Problem(f"obstacles[{j}].vertices", oj.vertices, rule))
     return problems
+
+
+def obstacle_counts(chk: Checker, path: str, items: Any) -> bool:
+    """Whether a sequence of obstacles (records or vertex lists) is within
+    :data:`MAX_OBSTACLES` and :data:`MAX_TOTAL_VERTICES` (problems recorded)."""
+    if not is_sequence(items):
+        return True
+    if not count_at_most(chk, path, items, MAX_OBSTACLES, "obstacles"):
+        return False
+    total = 0
+    for item in items:
+        verts = getattr(item, "vertices", item)
+        if isinstance(verts, dict) or hasattr(verts, "get"):  # a TOML table
+            verts = verts.get("vertices", ())
+        total += len(verts) if is_sequence(verts) else 0
+    if total > MAX_TOTAL_VERTICES:
+        rule = f"must have at most {MAX_TOTAL_VERTICES:,} vertices in all (limit of mpsensor)"
+        chk.add(path, total, rule)
+        return False
+    return True
 
 
 _T = TypeVar("_T")
@@ -182,6 +305,19 @@ def _sensor_problems(
     dist = shapely.distance(shapely.points(pos)[:, None], polys[None, :]) if obs else None
     for a, (i, s) in enumerate(valid):
         path = f"sensors[{i}]"
+        if not s.radius <= MAX_RADIUS_OVER_SIDE * side:
+            rule = (
+                f"must be <= {MAX_RADIUS_OVER_SIDE:g} * side ({MAX_RADIUS_OVER_SIDE * side:g}; "
+                "a disk of radius sqrt(2) side centred in S covers S)"
+            )
+            problems.append(Problem(f"{path}.radius", s.radius, rule))
+        if s.platform is not None and not s.platform.circumradius <= math.sqrt(2) * side:
+            rule = (
+                f"must fit in the workspace (circumradius {s.platform.circumradius:.6g} "
+                f"> sqrt(2) * side = {math.sqrt(2) * side:.6g})"
+            )
+            problems.append(Problem(f"{path}.platform", s.platform, rule))
+            continue  # the overlap test below would work on a meaningless polygon
         if not inside[a]:
             rule = f"must lie in the workspace [0, {_bound(side)}]^2"
             problems.append(Problem(f"{path}.position", s.position, rule))
@@ -223,6 +359,14 @@ def _target_problems(
         fastest = max(s.v_max for s in sensors if s is not None)
     for a, (i, t) in enumerate(valid):
         path = f"targets[{i}]"
+        for key in ("t0", "speed", "heading"):
+            value = getattr(t, key)
+            if abs(value) > MAX_MAGNITUDE:
+                rule = f"must have a magnitude <= {_LIMIT_TEXT} (limit of mpsensor)"
+                problems.append(Problem(f"{path}.{key}", value, rule))
+            elif key == "speed" and value < MIN_MAGNITUDE:
+                rule = f"must be >= {MIN_MAGNITUDE:g} (limit of mpsensor)"
+                problems.append(Problem(f"{path}.{key}", value, rule))
         if not on[a].any():
             rule = f"must lie on the boundary of the workspace [0, {_bound(side)}]^2"
             problems.append(Problem(f"{path}.entry_point", t.entry_point, rule))
@@ -249,13 +393,18 @@ def scenario_problems(
 ) -> list[Problem]:
     """Cross-object problems of a scenario.
 
-    Checks: at least one sensor; unique sensor and target names; every
-    sensor centre in the closed square ``S`` and not inside or on an
-    obstacle; a sensor's placed platform does not overlap an obstacle; every
-    target entry point on the boundary of ``S`` with its heading pointing
-    strictly into ``S`` (at a corner, into the open quarter-plane); every
-    target slower than the fastest sensor; the resolved ``boundary_step``
-    divides the side into an integer number of steps.
+    Checks: at most :data:`MAX_SENSORS` sensors and :data:`MAX_TARGETS`
+    targets (nothing else is checked beyond); at least one sensor; unique
+    sensor and target names; every sensor centre in the closed square ``S``
+    and not inside or on an obstacle; a radius ``<= MAX_RADIUS_OVER_SIDE *
+    L``; a platform that fits in S (circumradius ``<= sqrt(2) L``) and, placed,
+    does not overlap an obstacle; every target entry point on the boundary of
+    ``S`` with its heading pointing strictly into ``S`` (at a corner, into the
+    open quarter-plane); every target's ``t0``, ``speed`` and ``heading`` of
+    magnitude ``<= MAX_MAGNITUDE``, its speed ``>= MIN_MAGNITUDE`` and below
+    the fastest sensor's; the resolved ``boundary_step`` gives at most
+    :data:`MAX_BOUNDARY_STEPS` steps and divides the side into an integer
+    number of them.
 
     Parameters
     ----------
@@ -277,6 +426,12 @@ def scenario_problems(
         Paths relative to the scenario, e.g. ``"sensors[2].position"``.
     """
     problems: list[Problem] = []
+    counted = (("sensors", sensors, MAX_SENSORS), ("targets", targets, MAX_TARGETS))
+    for path, items, limit in counted:
+        if items is not None and len(items) > limit:
+            rule = f"must have at most {limit:,} {path} (limit of mpsensor)"
+            problems.append(Problem(path, len(items), rule))
+            return problems  # nothing else is checked on so many
     if sensors is not None:
         if len(sensors) == 0:
             problems.append(Problem("sensors", MISSING, "at least one sensor is required"))
@@ -290,6 +445,13 @@ def scenario_problems(
     if coverage is not None and side is not None:
         step = resolve_boundary_step(side, coverage.boundary_step)
         ratio = side / step
+        if not ratio <= MAX_BOUNDARY_STEPS:
+            rule = (
+                f"must be >= side / {MAX_BOUNDARY_STEPS:,} ({side / MAX_BOUNDARY_STEPS:.6g}: at "
+                f"most {MAX_BOUNDARY_STEPS:,} steps per side, the limit of the coverage integral)"
+            )
+            problems.append(Problem("coverage.boundary_step", step, rule))
+            return problems
         n = round(ratio)
         if n < 1 or abs(ratio - n) > LENGTH_RTOL * ratio:
             rule = (

@@ -36,9 +36,12 @@ from mpsensor._validation import Checker, Point, Vertices, is_sequence
 from mpsensor.errors import MISSING, Problem, ScenarioError
 from mpsensor.scenario.checks import (
     LENGTH_RTOL,
+    MAX_MAGNITUDE,
     check_counts,
     coerce_items,
-    convex_vertices,
+    magnitude,
+    obstacle_counts,
+    polygon_vertices,
     scenario_problems,
     vertex_array,
     with_default_names,
@@ -56,9 +59,10 @@ class Obstacle:
     Parameters
     ----------
     vertices : sequence of [x, y], shape (n, 2)
-        At least 3 vertices of a convex polygon, in either orientation (stored
-        counter-clockwise), metres.  Collinear vertices are allowed; repeated
-        vertices, self-intersections and zero area are not.
+        At least 3 and at most 1,000 vertices of a convex polygon, in either
+        orientation (stored counter-clockwise), metres, of magnitude
+        ``<= 1e100``.  Collinear vertices are allowed; repeated vertices,
+        self-intersections and zero area are not.
     name : str, optional
         Label used in messages and plots.
 
@@ -73,9 +77,7 @@ class Obstacle:
 
     def __post_init__(self) -> None:
         chk = Checker()
-        verts = chk.vertices("vertices", self.vertices)
-        if verts is not None:
-            verts = convex_vertices(chk, "vertices", verts)
+        verts = polygon_vertices(chk, "vertices", self.vertices)
         chk.string("name", self.name)
         chk.raise_if_any()
         object.__setattr__(self, "vertices", verts)
@@ -94,6 +96,8 @@ class Obstacle:
 def _coerce_obstacles(chk: Checker, value: Any) -> list[Obstacle | None] | None:
     if isinstance(value, Obstacle) or not is_sequence(value):
         chk.add("obstacles", value, "must be a sequence of Obstacle or vertex lists")
+        return None
+    if not obstacle_counts(chk, "obstacles", value):
         return None
     out: list[Obstacle | None] = []
     for i, item in enumerate(value):
@@ -136,7 +140,7 @@ class Workspace:
 
     def __post_init__(self) -> None:
         chk = Checker()
-        side = chk.number("side", self.side, gt=0)
+        side = magnitude(chk, "side", chk.number("side", self.side, gt=0), positive=True)
         obstacles = _coerce_obstacles(chk, self.obstacles)
         if obstacles is not None:
             chk.extend(workspace_problems(side, obstacles))
@@ -186,7 +190,8 @@ class Platform:
     Parameters
     ----------
     vertices : sequence of [x, y], shape (n, 2)
-        Vertices of a convex polygon (stored counter-clockwise), metres.  The
+        Vertices of a convex polygon (stored counter-clockwise), metres: as
+        for :class:`Obstacle` (at most 1,000, magnitude ``<= 1e100``).  The
         closed polygon must contain the origin.
 
     Raises
@@ -199,9 +204,7 @@ class Platform:
 
     def __post_init__(self) -> None:
         chk = Checker()
-        verts = chk.vertices("vertices", self.vertices)
-        if verts is not None:
-            verts = convex_vertices(chk, "vertices", verts)
+        verts = polygon_vertices(chk, "vertices", self.vertices)
         if verts is not None:
             arr = vertex_array(verts)
             tol = LENGTH_RTOL * max(1.0, float(np.max(np.ptp(arr, axis=0))))
@@ -228,10 +231,11 @@ class Platform:
         ------
         mpsensor.errors.ScenarioError
             With path ``"square"`` (the key of the scenario file) if ``side``
-            is not a finite number > 0.
+            is not a finite number > 0 within the magnitude limits
+            (``1e-100 <= side <= 1e100``).
         """
         chk = Checker()
-        s = chk.number("square", side, gt=0)
+        s = magnitude(chk, "square", chk.number("square", side, gt=0), positive=True)
         chk.raise_if_any()
         assert s is not None
         h = 0.5 * s
@@ -318,6 +322,11 @@ class Sensor:
     name : str, optional
         Unique name; :class:`Scenario` fills in ``"sensor1"``, ... when empty.
 
+    Every number has a magnitude ``<= 1e100``, and every positive one is
+    ``>= 1e-100`` (:mod:`mpsensor.scenario.checks`: the limits); the radius
+    relative to the workspace and the platform's size are checked by
+    :class:`Scenario`.
+
     Raises
     ------
     mpsensor.errors.ScenarioError
@@ -336,8 +345,12 @@ class Sensor:
     def __post_init__(self) -> None:
         chk = Checker()
         position = chk.point("position", self.position)
-        radius = chk.number("radius", self.radius, gt=0)
-        heading = chk.number("heading", self.heading)
+        if position is not None and max(abs(position[0]), abs(position[1])) > MAX_MAGNITUDE:
+            rule = f"must have coordinates of magnitude <= {MAX_MAGNITUDE:g} (limit of mpsensor)"
+            chk.add("position", position, rule)
+            position = None
+        radius = magnitude(chk, "radius", chk.number("radius", self.radius, gt=0), positive=True)
+        heading = magnitude(chk, "heading", chk.number("heading", self.heading))
         platform = self.platform
         if platform is not None and not isinstance(platform, Platform):
             if is_sequence(platform):
@@ -348,10 +361,11 @@ class Sensor:
             else:
                 rule = "must be a Platform, a list of [x, y] vertices or None"
                 chk.add("platform", platform, rule)
-        v_max = chk.number("v_max", self.v_max, ge=0)
+        v_max = magnitude(chk, "v_max", chk.number("v_max", self.v_max, ge=0), positive=True)
         omega_max = None
         if self.omega_max is not None:
             omega_max = chk.number("omega_max", self.omega_max, gt=0)
+            omega_max = magnitude(chk, "omega_max", omega_max, positive=True)
         elif v_max is not None and v_max > 0:
             chk.add("omega_max", MISSING, f"is required when v_max > 0 (v_max = {v_max!r})")
         chk.string("name", self.name)
