@@ -226,9 +226,12 @@ def obstacle_counts(chk: Checker, path: str, items: Any) -> bool:
     total = 0
     for item in items:
         verts = getattr(item, "vertices", item)
-        if isinstance(verts, dict) or hasattr(verts, "get"):  # a TOML table
+        if hasattr(verts, "get"):  # a TOML table
             verts = verts.get("vertices", ())
-        total += len(verts) if is_sequence(verts) else 0
+        n = len(verts) if is_sequence(verts) else 0
+        if n > MAX_POLYGON_VERTICES:
+            return True  # that obstacle's own check reports it, and builds nothing
+        total += n
     if total > MAX_TOTAL_VERTICES:
         rule = f"must have at most {MAX_TOTAL_VERTICES:,} vertices in all (limit of mpsensor)"
         chk.add(path, total, rule)
