@@ -65,6 +65,13 @@ def scenario2() -> tuple[Layout, list[Line]]:
     return lay, [line(t.entry_point, t.heading, t.speed, t.t0, sc.side) for t in sc.targets]
 
 
+def grid(side=10.0, n=4, radius=1.0) -> Layout:
+    """``n x n`` static disks of one radius at the centres of a grid of S."""
+    c = (np.arange(n) + 0.5) * side / n
+    xx, yy = np.meshgrid(c, c)
+    return Layout(side, np.column_stack([xx.ravel(), yy.ravel()]), np.full(n * n, radius))
+
+
 def random_lines(rng, n, side, speed_min, speed_max, t_span, spread=1.0) -> list[Line]:
     """``n`` targets entering at a uniform point of a uniform side (away from the
     corners), heading the inward normal +- ``spread``, at a uniform time in

@@ -58,7 +58,10 @@ Deletion (Stone Soup's deleters)
     uncertainty is deleted; so is a hypothesis of one detection time older
     than the longest a target can stay in S (``max_age``, from ``speed_min``).
     :meth:`Associator.delete` removes a track on request (a captured target,
-    a pursuit given up); the detections of a deleted track are retired.
+    a pursuit given up).  The detections of a confirmed track that left S,
+    and of a track deleted on request, are retired (no hypothesis uses them
+    again); those of a tentative track that left S stay in the other
+    hypotheses (it may have been a wrong grouping).
 
 Bounds
     At most ``max_hypotheses`` hypotheses are kept (the worst are pruned,

@@ -245,9 +245,10 @@ class Associator:
     # -- steps of an update ------------------------------------------------------
 
     def _expire(self, t: float, changes: list[TrackChange]) -> None:
-        """Delete the tracks and hypotheses that have left S (or went stale)."""
+        """Delete the tracks and hypotheses that have left S (or went stale); a
+        confirmed track's detections are retired with it."""
         gone = [
-            (tid, "left S by its estimate")
+            (tid, "left S by its estimate", True)
             for tid in sorted(self._confirmed)
             if self._left_s(self._confirmed[tid], t)
         ]
@@ -258,10 +259,13 @@ class Associator:
         for h in self._pool:
             if id(h) in stale and h.key in tentative:
                 why = "left S by its estimate" if h.line is not None else "stale: one time, too old"
-                gone.append((tentative[h.key], why))
+                # a tentative track may have been a wrong grouping: its
+                # detections stay in the other hypotheses, but not in its parts
+                gone.append((tentative[h.key], why, False))
+                stale |= {id(p) for p in self._pool if p.key <= h.key}
         self._pool = [h for h in self._pool if id(h) not in stale]
-        for tid, why in gone:
-            self._drop(tid, t, why, changes, retire=True)
+        for tid, why, retire in gone:
+            self._drop(tid, t, why, changes, retire=retire)
 
     def _drop(
         self, tid: int, t: float, reason: str, changes: list[TrackChange], *, retire: bool

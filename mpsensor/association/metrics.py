@@ -30,9 +30,10 @@ class AssociationMetrics:
     Attributes
     ----------
     purity : float
-        Over the tracks with at least 2 detection times that are not false:
-        detections of their majority target / their detections (1.0 when
-        there is no such track).
+        Over the tracks with at least 2 detection times that hold a
+        detection of some target: detections of their majority target /
+        their detections (1.0 when there is no such track).  A track of
+        false alarms only is left out (and, confirmed, is a false track).
     confirmed_purity : float
         The same over the confirmed tracks (those that were fully observed).
     swaps : int
@@ -111,7 +112,7 @@ def association_metrics(
         num = den = 0
         for tr in group:
             who, n = majority(tr)
-            if who is None or 2 * n <= len(tr.detections):
+            if who is None:  # false alarms only: a false track, not in the purity
                 continue
             num += n
             den += len(tr.detections)
