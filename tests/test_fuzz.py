@@ -6,9 +6,8 @@ and tests/data/ (tests/fuzzing.py) through the loaders and the command line.
   raises InvalidArgumentError.
 - ``mpsensor.cli.main`` on mutated files and hostile flags exits with status
   0 or 2, prints no traceback, within a time bound.  The audit's cases are
-  listed one by one; those the command line still fails (cli.py belongs to
-  issue 15, the game's hangs to phase B of issue 13) are strict xfails with
-  the reason.
+  listed one by one; those the game still fails (its hangs, phase B of
+  issue 13) are strict xfails with the reason.
 
 The default run uses a small budget; ``-m slow`` a larger one.
 """
@@ -163,7 +162,6 @@ def test_fuzz_cli_long(tmp_path, monkeypatch):
 
 
 S2 = str(ROOT / "problems" / "scenario2.toml")
-CLI15 = "cli.py (issue 15): "
 PHASE_B = "the game (issue 13, phase B): "
 BOUNDS = ["--k", "3", "--M", "1", "--vt-min", "0.3", "--vt-mean", "0.4", "--vp-mean", "0.8"]
 BOUNDS += ["--vp-max", "1"]
@@ -182,31 +180,31 @@ AUDIT = [
         "coverage-step-0",
         lambda t: ["coverage", S2, "--step", "0"],
         2,
-        CLI15 + "exit 0: uses the file's step",
+        None,
     ),
     (
         "coverage-json-dir",
         lambda t: ["coverage", S2, "--json", str(t)],
         2,
-        CLI15 + "IsADirectoryError",
+        None,
     ),
     (
         "run-out-file",
         lambda t: ["run", S2, "--out", write(t, "f", "").as_posix(), "--t-max", "1", "--quiet"],
         2,
-        CLI15 + "FileExistsError",
+        None,
     ),
     (
         "place-plot-unwritable",
         lambda t: ["place", S2, "--method", "greedy", "--plot", "/nonexistent-dir/x/y.png"],
         2,
-        CLI15 + "FileNotFoundError",
+        None,
     ),
     (
         "report-missing",
         lambda t: ["report", str(t / "missing.jsonl"), "--out", str(t / "r")],
         2,
-        CLI15 + "exit 0",
+        None,
     ),
     ("decompose-sensor-0", lambda t: ["decompose", S2, "--sensor", "0"], 2, None),
     ("coverage-k-0", lambda t: ["coverage", S2, "--k", "0"], 2, None),
@@ -268,9 +266,6 @@ def test_cli_audit_case(tmp_path, monkeypatch, build, expected, seconds):
     assert "Traceback" not in err
 
 
-@pytest.mark.xfail(
-    strict=True, reason=CLI15 + "a scenario name '../../x' writes outside the working directory"
-)
 def test_cli_run_writes_nothing_outside_the_working_directory(tmp_path, monkeypatch):
     work = tmp_path / "a" / "b"
     work.mkdir(parents=True)
