@@ -27,11 +27,11 @@ PACKAGE = Path(mpsensor.__file__).parent
 LAYERS: tuple[tuple[str, ...], ...] = (
     ("errors", "status", "_validation", "_casadi", "_lazy", "stats"),
     ("geometry", "scenario", "io"),
-    ("bounds", "coverage", "tracks", "intercept"),
+    ("bounds", "coverage", "tracks", "association", "intercept"),
     ("decomposition", "placement", "control"),
     ("channel",),
     ("sim",),
-    ("plotting", "sweep", "envs", "cli"),
+    ("plotting", "sweep", "envs", "_cli", "cli"),
 )
 ORDER = [name for layer in LAYERS for name in layer]
 

@@ -598,7 +598,7 @@ def test_sweep_out_a_directory_is_an_argument_error(tmp_path, capsys):
     assert info.value.argument == "out"
     assert main(["sweep", str(SMOKE), "--out", str(tmp_path), "--quiet"]) == 2
     err = capsys.readouterr().err
-    assert "--out: is a directory" in err and err.count("\n") == 1
+    assert "--out: must be a file, not a folder" in err and err.count("\n") == 1
 
 
 # --------------------------------------------------------------------------
