@@ -217,6 +217,12 @@ def test_issue_13_spec_audit_is_rejected_at_load(tmp_path, capsys):
 def test_spec_size_is_checked_before_the_grid_is_built():
     with pytest.raises(InvalidArgumentError, match="more than"):
         SweepSpec(seeds=tuple(range(1000)), n_sensors=tuple(range(1, 1001)), k=(3, 4))
+    with pytest.raises(InvalidArgumentError, match="more than") as info:
+        SweepSpec(n_sensors="theorem", k=(10**18,))  # N_min = k - 2: an endless range of N
+    assert info.value.argument == "n_sensors"
+    with pytest.raises(InvalidArgumentError, match="repeat") as info:
+        SweepSpec(k=(3, 3))  # the same games twice
+    assert info.value.argument == "k"
 
 
 # --------------------------------------------------------------------------

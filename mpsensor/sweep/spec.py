@@ -59,8 +59,10 @@ __all__ = [
     "theorem_n_range",
 ]
 
-#: Largest number of games a spec may hold (checked before the grid is built).
-MAX_GAMES = 1_000_000
+#: Largest number of games a spec may hold (checked before the grid is built):
+#: listing them takes about 3 s; a larger study is several specs (or blocks
+#: of one file run as separate specs).
+MAX_GAMES = 200_000
 
 
 class TargetMotion(StrEnum):
@@ -236,16 +238,19 @@ def theorem_n_range(side: float, radius: float, k: int, n_targets: int) -> tuple
     >>> theorem_n_range(10.0, 1.25, 3, 1)    # N_2 = 2 * 16 - 8 = 24
     (14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26)
     """
-    low = max(1, math.floor(2.0 * side / radius + 1e-9) - 2)
-    top = n_min(side, radius, k)
-    lm = ell_max(side, radius)
-    if lm >= 1:
-        top = max(top, n_ell(side, radius, k, n_targets, lm))
-    return tuple(range(low, top + 3))
+    low, stop = _theorem_ends(side, radius, k, n_targets)
+    if stop - low > MAX_GAMES:
+        fail(
+            "n_sensors",
+            f'"{THEOREM_N}" would give {stop - low} values of N for (L, r, k, M) = '
+            f"({side:g}, {radius:g}, {k}, {n_targets}), more than {MAX_GAMES}",
+            THEOREM_N,
+        )
+    return tuple(range(low, stop))
 
 
-def _check_n_range(side: float, radius: float) -> None:
-    """The range of :func:`theorem_n_range` must be countable."""
+def _theorem_ends(side: float, radius: float, k: int, n_targets: int) -> tuple[int, int]:
+    """``(first, stop)`` of :func:`theorem_n_range`, without building it."""
     if 2.0 * side / radius > MAX_GAMES:
         fail(
             "n_sensors",
@@ -253,6 +258,12 @@ def _check_n_range(side: float, radius: float) -> None:
             f"(side {side:g}, radius {radius:g})",
             THEOREM_N,
         )
+    low = max(1, math.floor(2.0 * side / radius + 1e-9) - 2)
+    top = n_min(side, radius, k)
+    lm = ell_max(side, radius)
+    if lm >= 1:
+        top = max(top, n_ell(side, radius, k, n_targets, lm))
+    return low, top + 3
 
 
 #: Keys a block may not set.
@@ -375,6 +386,9 @@ class SweepSpec:
                 axis = _collect(chk, check_number_list, key, value, kind)
             if axis is None:
                 continue
+            if isinstance(axis, tuple) and len(set(axis)) < len(axis):
+                chk.add(key, value, "must not repeat a value (each game once)")
+                continue
             if isinstance(axis, tuple):
                 for x in axis:
                     if key in _INT_AXES:
@@ -412,12 +426,17 @@ class SweepSpec:
         subs = self._check_blocks(chk)
         if not chk.problems and not subs and self.n_sensors == THEOREM_N:
             for side, radius in itertools.product(self.side, self.radius):
-                _collect(chk, _check_n_range, side, radius)
+                _collect(chk, _theorem_ends, side, radius, 3, 1)
         chk.raise_if_any(InvalidArgumentError)
         object.__setattr__(self, "_subs", subs)
         count = self._count()
         if count > MAX_GAMES:
-            fail("seeds", f"the grid has {count} games, more than {MAX_GAMES}", len(self.seeds))
+            name, value = (
+                ("n_sensors", THEOREM_N)
+                if self.n_sensors == THEOREM_N
+                else ("seeds", len(self.seeds))
+            )
+            fail(name, f"the grid has {count} games, more than {MAX_GAMES}", value)
 
     def _check_blocks(self, chk: Checker) -> tuple[SweepSpec, ...]:
         """The sub-specs of ``blocks`` (their problems recorded as ``blocks[i].key``)."""
@@ -463,10 +482,12 @@ class SweepSpec:
             for key, a in zip(GRID_KEYS, self._axes(), strict=True)
             if key not in ("side", "radius", "k", "n_targets", "n_sensors")
         )
-        per = sum(
-            len(theorem_n_range(s, r, k, m))
-            for s, r, k, m in itertools.product(self.side, self.radius, self.k, self.n_targets)
-        )
+        per = 0
+        for s, r, k, m in itertools.product(self.side, self.radius, self.k, self.n_targets):
+            low, stop = _theorem_ends(s, r, k, m)
+            per += stop - low
+            if per > MAX_GAMES:
+                break
         return per * rest
 
     @property
