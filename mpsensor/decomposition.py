@@ -33,6 +33,7 @@ shapely's robust overlay, and its cells satisfy the same invariants.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -48,7 +49,7 @@ from mpsensor._validation import check_instance, check_int, check_points, check_
 from mpsensor.geometry import c_obstacle
 from mpsensor.scenario import Platform, Workspace
 
-__all__ = ["CellDecomposition", "c_target", "configuration_space", "decompose"]
+__all__ = ["CellDecomposition", "c_target", "configuration_space", "decompose", "map_cell_centre"]
 
 #: Relative area / length tolerance of the decomposition (times L^2 or L).
 REL_TOL = 1e-9
@@ -64,6 +65,49 @@ def configuration_space(workspace: Workspace, platform: Platform | None) -> Poly
     if np.any(hi - lo >= side):
         fail("platform", f"must fit in the workspace (side {side})", f"extent {(hi - lo).tolist()}")
     return box(-lo[0], -lo[1], side - hi[0], side - hi[1])
+
+
+def map_cell_centre(points: ArrayLike, cell: float, side: float) -> NDArray[np.float64]:
+    """Centre of the square map cell (sec. 5.2) holding each point.
+
+    The map divides ``S = [0, side]^2`` into cells ``[a, a + cell) x [b, b +
+    cell)``, half-open, so a point on a grid line belongs to the cell above
+    or to the right of it; a point within ``1e-9`` cell sizes below a grid
+    line counts as on it (a value that is mathematically on the line but
+    rounded just below, e.g. the midpoint of a chord from the top to the
+    bottom wall, lands in the same cell either way).  The last row and
+    column also hold the far walls ``x = side``, ``y = side``; when ``cell``
+    does not divide ``side`` they are narrower, and their centre is the
+    centre of the part inside S.
+
+    Parameters
+    ----------
+    points : array_like, shape (..., 2)
+        Points of S, m.
+    cell : float
+        Side of a map cell, m (> 0).
+    side : float
+        L, m.
+
+    Returns
+    -------
+    ndarray, shape (..., 2)
+
+    Examples
+    --------
+    >>> map_cell_centre([[2.612, 5.0], [1.75, 8.25], [10.0, 0.0]], 0.5, 10.0).tolist()
+    [[2.75, 5.25], [1.75, 8.25], [9.75, 0.25]]
+    """
+    p = np.asarray(points, dtype=float)
+    cell = check_positive("cell", cell)
+    side = check_positive("side", side)
+    if p.shape[-1:] != (2,) or not np.all(np.isfinite(p)):
+        fail("points", "must be finite points of shape (..., 2)", f"array of shape {p.shape}")
+    n = max(1, math.ceil(side / cell - 1e-9))
+    k = np.clip(np.floor(p / cell + 1e-9), 0, n - 1)
+    lo = k * cell
+    hi = np.minimum(lo + cell, side)
+    return 0.5 * (lo + hi)
 
 
 def _segment_of(track: Any, side: float) -> np.ndarray | None:

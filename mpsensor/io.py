@@ -89,8 +89,8 @@ _OBSTACLE_KEYS = ("name", "vertices")
 _SENSOR_KEYS = ("name", "position", "heading", "radius", "platform", "v_max", "omega_max")
 _SENSOR_REQUIRED = ("position", "radius")
 _PLATFORM_KEYS = ("square", "vertices")
-_TARGET_KEYS = ("name", "entry_point", "heading", "speed", "t0")
-_TARGET_REQUIRED = ("entry_point", "heading", "speed")
+_TARGET_KEYS = ("name", "entry_point", "start", "heading", "speed", "t0", "motion")
+_TARGET_REQUIRED = ("heading", "speed")  # and one of entry_point / start (Target checks it)
 
 # Valid stand-ins for missing required keys, so that an object with a missing
 # key still has its other keys checked (the object itself is then discarded).
@@ -264,7 +264,10 @@ class _Parser:
             if table is None:
                 targets.append(None)
                 continue
-            targets.append(self.build(path, Target, table, _TARGET_KEYS, _TARGET_REQUIRED))
+            extra = {} if "entry_point" in table else {"entry_point": None}
+            targets.append(
+                self.build(path, Target, table, _TARGET_KEYS, _TARGET_REQUIRED, **extra)
+            )
         return targets
 
 

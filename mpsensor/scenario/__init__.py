@@ -8,7 +8,9 @@ module                   holds
                          :class:`Target`, :class:`Scenario`
 ``scenario.settings``    :class:`CoverageSettings`, :class:`GameConfig` and
                          the vocabularies (:class:`CoverageModel`,
-                         :class:`TrackGeometry`, :class:`PlacementMethod`)
+                         :class:`TrackGeometry`, :class:`PlacementMethod`,
+                         :class:`TargetMotion`, :class:`PolicyName`,
+                         :class:`Controller`, :class:`CoverageObjective`)
 ``scenario.checks``      the cross-object checks (:func:`scenario_problems`)
 =======================  ===================================================
 
@@ -22,11 +24,15 @@ from mpsensor.scenario.settings import (
     GEOMETRIES,
     MODELS,
     PLACEMENT_METHODS,
+    Controller,
     CoverageModel,
+    CoverageObjective,
     CoverageSettings,
     GameConfig,
     GameSettings,
     PlacementMethod,
+    PolicyName,
+    TargetMotion,
     TrackGeometry,
     game_problems,
     resolve_boundary_step,
@@ -37,16 +43,20 @@ __all__ = [
     "GEOMETRIES",
     "MODELS",
     "PLACEMENT_METHODS",
+    "Controller",
     "CoverageModel",
+    "CoverageObjective",
     "CoverageSettings",
     "GameConfig",
     "GameSettings",
     "Obstacle",
     "PlacementMethod",
     "Platform",
+    "PolicyName",
     "Scenario",
     "Sensor",
     "Target",
+    "TargetMotion",
     "TrackGeometry",
     "Workspace",
     "game_problems",

@@ -211,7 +211,7 @@ def _target_problems(
     if not valid:
         return problems
     tol = LENGTH_RTOL * side
-    e = np.array([t.entry_point for _, t in valid], dtype=float)
+    e = np.array([t.origin for _, t in valid], dtype=float)
     h = np.array([t.heading for _, t in valid], dtype=float)
     inside = np.all((e >= -tol) & (e <= side + tol), axis=1)
     wall_dist = geometry.side_distances(e, side)
@@ -223,13 +223,18 @@ def _target_problems(
         fastest = max(s.v_max for s in sensors if s is not None)
     for a, (i, t) in enumerate(valid):
         path = f"targets[{i}]"
-        if not on[a].any():
+        key = "entry_point" if t.entry_point is not None else "start"
+        given = t.entry_point if t.entry_point is not None else t.start
+        if key == "entry_point" and not on[a].any():
             rule = f"must lie on the boundary of the workspace [0, {_bound(side)}]^2"
-            problems.append(Problem(f"{path}.entry_point", t.entry_point, rule))
+            problems.append(Problem(f"{path}.entry_point", given, rule))
+        elif key == "start" and not inside[a]:
+            rule = f"must lie in the workspace [0, {_bound(side)}]^2"
+            problems.append(Problem(f"{path}.start", given, rule))
         elif not np.all(inward[a][on[a]]):
             walls = [w for w, flag in zip(geometry.SQUARE_SIDES, on[a], strict=True) if flag]
             where = " and ".join(walls) + (" sides" if len(walls) > 1 else " side")
-            rule = f"must point strictly into the workspace (entry point on the {where})"
+            rule = f"must point strictly into the workspace ({key} on the {where})"
             problems.append(Problem(f"{path}.heading", t.heading, rule))
         if fastest is not None and not t.speed < fastest:
             rule = (

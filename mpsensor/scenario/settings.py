@@ -14,6 +14,7 @@ table of a scenario file, :attr:`mpsensor.scenario.Scenario.game`, and the
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 from enum import StrEnum
 from typing import Any
@@ -26,11 +27,15 @@ __all__ = [
     "GEOMETRIES",
     "MODELS",
     "PLACEMENT_METHODS",
+    "Controller",
     "CoverageModel",
+    "CoverageObjective",
     "CoverageSettings",
     "GameConfig",
     "GameSettings",
     "PlacementMethod",
+    "PolicyName",
+    "TargetMotion",
     "TrackGeometry",
     "game_problems",
     "resolve_boundary_step",
@@ -71,6 +76,57 @@ class PlacementMethod(StrEnum):
     LLOYD = "lloyd"
     GREEDY = "greedy"
     DIFFERENTIAL_EVOLUTION = "differential_evolution"
+
+    def __str__(self) -> str:
+        return self.value
+
+
+class TargetMotion(StrEnum):
+    """Motion model of a target (:class:`mpsensor.scenario.Target`)."""
+
+    CROSS = "cross"
+    """A straight track at constant velocity (2.2); the target leaves S where the line does."""
+    REFLECT = "reflect"
+    """Straight legs with specular reflection at the boundary of S: the target stays in S
+    for ever (the premise of Theorem 4.1, sec. 2 and App. C)."""
+
+    def __str__(self) -> str:
+        return self.value
+
+
+class PolicyName(StrEnum):
+    """Decision rules of the game (:mod:`mpsensor.sim.policies`), by name."""
+
+    FAITHFUL = "faithful"
+    """What the paper's Table 5.1 shows its simulation did (the default)."""
+    REWARD = "reward"
+    """The text of sec. 3: the goal cell maximises P_R + P_S^k, the channel the reward (3.1)."""
+    STATIC = "static"
+    """No detection deployments: only pursuits (Scenario 1 without the reward)."""
+
+    def __str__(self) -> str:
+        return self.value
+
+
+class Controller(StrEnum):
+    """How a sensor follows its planned path in the game."""
+
+    EXACT = "exact"
+    """The reference's own piecewise constant controls, integrated exactly."""
+    MPC = "mpc"
+    """The tracking MPC (:class:`mpsensor.control.UnicycleMPC`) in closed loop."""
+
+    def __str__(self) -> str:
+        return self.value
+
+
+class CoverageObjective(StrEnum):
+    """What a coverage update of the game maximises (Alg. 1 l. 29-34)."""
+
+    TRACK = "track"
+    """The track coverage P_S^k (sec. 3.1)."""
+    AREA = "area"
+    """The area of S covered by the union of the disks (sec. 5.2, Fig. 5.7)."""
 
     def __str__(self) -> str:
         return self.value
@@ -156,28 +212,38 @@ GAME_KEYS: tuple[str, ...] = (
     "capture_radius",
     "capture_timeframe",
     "coverage_update_interval",
+    "coverage_objective",
+    "final_rearrangement",
     "p_detect",
     "false_alarm_rate",
     "measurement_noise",
     "placement",
     "replan_interval",
     "seed",
+    "policy",
+    "map_cell",
+    "controller",
+    "mpc_horizon",
+    "mpc_period",
 )
 
 #: Keys of :class:`GameConfig` that may be ``None`` (meaning in its docstring).
-_OPTIONAL_GAME_KEYS = ("capture_radius", "coverage_update_interval", "placement")
+_OPTIONAL_GAME_KEYS = ("capture_radius", "coverage_update_interval", "placement", "map_cell")
 
 
 def game_problems(values: dict[str, Any]) -> tuple[list[Problem], dict[str, Any]]:
     """Check the settings of a game (the ``[game]`` table, :class:`GameConfig`).
 
     ``None`` is accepted for the optional keys ``capture_radius``,
-    ``coverage_update_interval`` and ``placement``.  Rules: ``dt``,
-    ``t_max``, ``capture_radius``, ``replan_interval``,
-    ``coverage_update_interval`` > 0; ``capture_timeframe``,
-    ``false_alarm_rate``, ``measurement_noise`` >= 0; ``0 < p_detect <= 1``;
-    ``placement`` one of :data:`PLACEMENT_METHODS`; ``seed`` an integer >= 0;
-    ``dt <= t_max`` when both are given.
+    ``coverage_update_interval``, ``placement`` and ``map_cell``.  Rules:
+    ``dt``, ``t_max``, ``capture_radius``, ``replan_interval``,
+    ``coverage_update_interval``, ``map_cell``, ``mpc_period`` > 0;
+    ``capture_timeframe``, ``false_alarm_rate``, ``measurement_noise`` >= 0;
+    ``0 < p_detect <= 1``; ``placement``, ``policy``, ``controller``,
+    ``coverage_objective`` one of their enum's values; ``seed`` an integer
+    >= 0; ``mpc_horizon`` an integer in [1, 200]; ``final_rearrangement`` a
+    boolean, and true only with a ``coverage_update_interval``; ``dt <=
+    t_max`` when both are given.
 
     Parameters
     ----------
@@ -189,12 +255,26 @@ def game_problems(values: dict[str, Any]) -> tuple[list[Problem], dict[str, Any]
     problems : list of Problem
         Paths are the keys (``"dt"``).
     normalised : dict
-        The values that passed, as floats / int / enum members.
+        The values that passed, as floats / int / bool / enum members.
     """
     chk = Checker()
     out: dict[str, Any] = {}
-    positive = ("dt", "t_max", "capture_radius", "replan_interval", "coverage_update_interval")
+    positive = (
+        "dt",
+        "t_max",
+        "capture_radius",
+        "replan_interval",
+        "coverage_update_interval",
+        "map_cell",
+        "mpc_period",
+    )
     non_negative = ("capture_timeframe", "false_alarm_rate", "measurement_noise")
+    enums: dict[str, type[StrEnum]] = {
+        "placement": PlacementMethod,
+        "policy": PolicyName,
+        "controller": Controller,
+        "coverage_objective": CoverageObjective,
+    }
     for key, value in values.items():
         if value is None:
             if key in GAME_KEYS and key not in _OPTIONAL_GAME_KEYS:
@@ -206,16 +286,32 @@ def game_problems(values: dict[str, Any]) -> tuple[list[Problem], dict[str, Any]
             out[key] = chk.number(key, value, ge=0)
         elif key == "p_detect":
             out[key] = chk.number(key, value, gt=0, le=1)
-        elif key == "placement":
-            out[key] = chk.choice(key, value, PlacementMethod)
+        elif key in enums:
+            out[key] = chk.choice(key, value, enums[key])
         elif key == "seed":
             out[key] = chk.integer(key, value, ge=0)
+        elif key == "mpc_horizon":
+            out[key] = chk.integer(key, value, ge=1)
+            if out[key] is not None and out[key] > _MAX_HORIZON:
+                chk.add(key, value, f"must be <= {_MAX_HORIZON}")
+                out[key] = None
+        elif key == "final_rearrangement":
+            if isinstance(value, bool):
+                out[key] = value
+            else:
+                chk.add(key, value, "must be a boolean (true or false)")
         else:
             chk.add(key, value, f"unknown key (allowed: {', '.join(GAME_KEYS)})")
     dt, t_max = out.get("dt"), out.get("t_max")
     if dt is not None and t_max is not None and dt > t_max:
         chk.add("dt", dt, f"must be <= t_max ({t_max!r})")
+    if out.get("final_rearrangement") and values.get("coverage_update_interval") is None:
+        rule = "needs a coverage_update_interval (the rearrangement waits for its next tick)"
+        chk.add("final_rearrangement", True, rule)
     return chk.problems, out
+
+
+_MAX_HORIZON = 200  # steps of the MPC: the NLP grows linearly with it
 
 
 @dataclass(frozen=True)
@@ -254,6 +350,33 @@ class GameConfig:
         Period of the pursuers' re-planning, s (> 0).
     seed : int
         Seed of every random draw of the game (>= 0).
+    coverage_objective : CoverageObjective or {"track", "area"}
+        What a coverage update maximises: the track coverage :math:`P_S^k`
+        (default) or the area covered by the disks (sec. 5.2).
+    final_rearrangement : bool
+        After the last capture, play on until the next coverage update
+        tick and send every mobile sensor to the arrangement that maximises
+        the area coverage (sec. 5.2, Fig. 5.7: "the network is rearranged to
+        maximize area coverage at the next recalculation interval");
+        requires ``coverage_update_interval``.  The game's ``end_time``
+        stays the last capture; the recording goes on until the sensors
+        have arrived.
+    policy : PolicyName or {"faithful", "reward", "static"}
+        The decision rules (:mod:`mpsensor.sim.policies`); default
+        ``"faithful"`` (the rules Table 5.1 shows, see problems/scenario2.md).
+    map_cell : float or None
+        Side of the square cells of the obstacle and coverage map (sec. 5.2),
+        m (> 0): the faithful policy sends a deployed sensor to the centre of
+        the cell holding the midpoint of the estimated chord; ``None``:
+        ``L / 20`` (0.5 m in the paper's 10 m square).
+    controller : Controller or {"exact", "mpc"}
+        How sensors follow their planned paths: the reference's controls
+        integrated exactly (default), or the tracking MPC in closed loop.
+    mpc_horizon : int
+        Steps of the MPC's horizon (1..200; default 10).
+    mpc_period : float
+        The MPC's step, s (> 0): it is solved every ``mpc_period`` rounded
+        up to a whole number of game steps ``dt`` (default 0.1 s).
 
     Raises
     ------
@@ -272,6 +395,13 @@ class GameConfig:
     placement: PlacementMethod | None = None
     replan_interval: float = 0.5
     seed: int = 0
+    coverage_objective: CoverageObjective = CoverageObjective.TRACK
+    final_rearrangement: bool = False
+    policy: PolicyName = PolicyName.FAITHFUL
+    map_cell: float | None = None
+    controller: Controller = Controller.EXACT
+    mpc_horizon: int = 10
+    mpc_period: float = 0.1
 
     def __post_init__(self) -> None:
         values = {key: getattr(self, key) for key in GAME_KEYS}
@@ -306,6 +436,14 @@ class GameConfig:
     def resolved_capture_radius(self, side: float) -> float:
         """:attr:`capture_radius`, or ``0.02 * side`` when it is None."""
         return 0.02 * side if self.capture_radius is None else float(self.capture_radius)
+
+    def resolved_map_cell(self, side: float) -> float:
+        """:attr:`map_cell`, or ``side / 20`` when it is None."""
+        return side / 20 if self.map_cell is None else float(self.map_cell)
+
+    def control_steps(self) -> int:
+        """Game steps per MPC step: ``ceil(mpc_period / dt)`` (at least 1)."""
+        return max(1, math.ceil(self.mpc_period / self.dt - 1e-9))
 
 
 #: The name of :class:`GameConfig` in earlier versions (the ``[game]`` table).

@@ -25,7 +25,14 @@ import numpy as np
 from mpsensor._validation import check_instance, fail
 from mpsensor.placement import place_scenario
 from mpsensor.scenario import GameConfig, Scenario
-from mpsensor.sim.policies import PaperPolicy, Policy
+from mpsensor.sim.outcomes import (
+    ControlSummary,
+    TargetFate,
+    TargetOutcome,
+    TargetStage,
+    outcome_from_times,
+)
+from mpsensor.sim.policies import Policy, policy_from_name, rearrange_for_area
 from mpsensor.sim.records import (
     EventKind,
     GameSummary,
@@ -47,7 +54,8 @@ class QueueKind(IntEnum):
     CAPTURE = 0
     DETECT = 1
     FALSE_ALARM = 2
-    EXIT = 3
+    BOUNCE = 3
+    EXIT = 4
 
 
 class _Entry(NamedTuple):
@@ -55,7 +63,7 @@ class _Entry(NamedTuple):
 
     time: float
     kind: QueueKind
-    sensor: int  # -1 for an exit
+    sensor: int  # -1 for an exit or a bounce
     target: int  # -1 for a false alarm
 
 
@@ -119,6 +127,9 @@ class _Engine:
         self.pending: set[int] = set()
         self.pending_tick = -math.inf
         self.next_update = config.coverage_update_interval or math.inf
+        self.capturer: dict[int, int] = {}
+        self.over = False  # every target captured (the game may play on to rearrange)
+        self.rearranged = False
 
     # -- per-target bookkeeping ----------------------------------------------
 
@@ -144,6 +155,7 @@ class _Engine:
         g, sc, cfg = self.g, self.sc, self.cfg
         n, m = sc.n_sensors, sc.n_targets
         n_steps = max(1, math.ceil(cfg.t_max / cfg.dt - 1e-9))
+        control_steps = cfg.control_steps()
         times = [0.0]
         states = [np.array([s.state for s in g.sensors])]
         modes = [[s.mode for s in g.sensors]]
@@ -155,6 +167,10 @@ class _Engine:
         for step in range(0 if terminated else n_steps):
             t_a = step * cfg.dt
             t_b = min(cfg.t_max, (step + 1) * cfg.dt)
+            if g.mpc is not None and step % control_steps == 0:
+                g.time = t_a
+                g.control_tick()
+                g.changed = set()
             self._step(t_a, t_b)
             times.append(t_b)
             states.append(np.array([s.state for s in g.sensors]))
@@ -163,10 +179,14 @@ class _Engine:
             tstates.append([str(t.mode) for t in g.targets])
             if self.progress is not None:
                 self.progress(t_b, cfg.t_max)
-            if m > 0 and all(t.mode is TargetMode.CAPTURED for t in g.targets):
-                terminated = True
+            if not self.over and all(t.mode is TargetMode.CAPTURED for t in g.targets):
+                terminated = self.over = True
                 end_time = max(e.time for e in g.events if e.kind is EventKind.CAPTURE)
+                if not cfg.final_rearrangement:
+                    break
+            if self.over and self.rearranged and not any(g.is_moving(i) for i in range(n)):
                 break
+        last = times[-1]
         events = tuple(sorted(g.events, key=lambda e: e.time))
         wall = _time.perf_counter() - wall0
         summary = GameSummary(
@@ -183,6 +203,9 @@ class _Engine:
             steps=len(times) - 1,
             policy=getattr(self.policy, "name", type(self.policy).__name__),
             placement=placement,
+            outcomes=self._outcomes(last),
+            control=ControlSummary() if g.mpc is None else g.mpc.summary(),
+            simulated_time=last,
         )
         return SimulationResult(
             scenario=sc,
@@ -194,17 +217,40 @@ class _Engine:
             target_positions=np.array(tpos).reshape(len(times), m, 2),
             target_states=np.array(tstates, dtype=str).reshape(len(times), m),
             tracks=g.tracks,
-            paths=g.planned_paths(end_time),
+            paths=g.planned_paths(last),
             terminated=terminated,
             end_time=end_time,
             summary=summary,
         )
 
+    def _outcomes(self, last: float) -> tuple[TargetOutcome, ...]:
+        """One :class:`TargetOutcome` per target, at the end of the recording ``last``."""
+        g = self.g
+        out = []
+        for j, tg in enumerate(g.targets):
+            marks = {
+                "fully_observed_time": tg.fully_observed_at,
+                "pursuit_time": tg.pursuit_at,
+                "track_restarts": tg.restarts,
+            }
+            if tg.mode is TargetMode.CAPTURED:
+                fate, stage, end = TargetFate.CAPTURED, TargetStage.PURSUED, tg.left_at
+                marks.update(capture_time=tg.left_at, capturing_sensor=self.capturer.get(j))
+            elif tg.mode is TargetMode.ESCAPED:
+                fate, stage, end = TargetFate.ESCAPED, tg.stage_at_exit, tg.left_at
+            elif tg.t0 > last:
+                fate, stage, end = TargetFate.NOT_ENTERED, TargetStage.NEVER_DETECTED, None
+            else:
+                fate, stage, end = TargetFate.INSIDE, g.stage(j), last
+            assert stage is not None
+            out.append(outcome_from_times(j, fate, stage, tg.t0, end, tg.all_times, g.k, **marks))
+        return tuple(out)
+
     def _target_positions(self, t: float) -> np.ndarray:
         out = np.full((self.sc.n_targets, 2), np.nan)
-        for j, tgt in enumerate(self.sc.targets):
+        for j in range(self.sc.n_targets):
             if self.g.in_game(j, t):
-                out[j] = tgt.position(t)
+                out[j] = self.g.target_position(j, t)
         return out
 
     def _initial_detections(self) -> None:
@@ -215,9 +261,9 @@ class _Engine:
             if tgt.t0 > 0:
                 continue
             g.targets[j].appeared = True
-            p = np.asarray(tgt.entry_point)
+            p = tgt.origin
             for i in range(self.sc.n_sensors):
-                if np.hypot(*(p - g.sensors[i].state[:2])) <= self.radii[i]:
+                if np.hypot(*(p - g.sensors[i].state[:2])) <= self.radii[i] * (1 + 1e-9):
                     self.inside[i, j] = True
                     self._detect(i, j, p)
 
@@ -233,15 +279,26 @@ class _Engine:
     def _motion_events(self, sensors: list[int], t_from: float, t_b: float, *, fresh: bool):
         """Entries into disks and captures of ``sensors`` in ``[t_from, t_b]``.
 
-        Sensors move on the chord of their motion in the interval, targets on
-        their tracks.  ``fresh``: the sensors' motion changed at ``t_from``
-        (their inside flags are recomputed there, without events).
+        Sensors move on the chord of their motion in the interval; targets
+        on their tracks, split at their bounces (a reflecting target moves
+        on a straight line between bounces), so that in every piece the
+        relative motion is linear and the entry times are exact roots.
+        ``fresh``: the sensors' motion changed at ``t_from`` (their inside
+        flags are recomputed there, without events).
         """
         g, sc, cfg = self.g, self.sc, self.cfg
+        side = sc.side
         idx = np.asarray(sensors, dtype=int)
         p_a = np.array([g.pose(i, t_from)[:2] for i in sensors]).reshape(-1, 2)
         p_b = np.array([g.pose(i, t_b)[:2] for i in sensors]).reshape(-1, 2)
+        span = t_b - t_from
+
+        def sensors_at(t: float) -> np.ndarray:
+            w = (t - t_from) / span if span > 0 else 0.0
+            return p_a + w * (p_b - p_a)
+
         radii = self.radii[idx]
+        grow = radii * (1 + 1e-9)  # on the circle, within rounding, is inside
         out: list[_Entry] = []
         for j, tg in enumerate(g.targets):
             if tg.mode in _OUT:
@@ -250,43 +307,50 @@ class _Engine:
                 continue
             tgt = sc.targets[j]
             ta = max(t_from, tg.t0)
-            w = (ta - t_from) / (t_b - t_from) if t_b > t_from else 0.0
-            q_a, q_b = tgt.position(ta), tgt.position(t_b)
-            d0 = q_a[None, :] - (p_a + w * (p_b - p_a))
-            d1 = q_b[None, :] - p_b
-            grow = radii * (1 + 1e-9)  # on the circle, within rounding, is inside
+            cuts = [ta, *(float(b) for b in tgt.bounce_times(ta, t_b, side) if b < t_b), t_b]
+            d_start = tgt.position(ta, side)[None, :] - sensors_at(ta)
             if not tg.appeared:  # appears at t0: inside at once counts as an entry
-                start_in = np.hypot(d0[:, 0], d0[:, 1]) <= grow
+                start_in = np.hypot(d_start[:, 0], d_start[:, 1]) <= grow
                 for a in np.flatnonzero(start_in):
                     out.append(_Entry(ta, QueueKind.DETECT, int(idx[a]), j))
                 self.inside[idx, j] = start_in
             elif fresh:
-                self.inside[idx, j] = np.hypot(d0[:, 0], d0[:, 1]) <= grow
-            end_in = np.hypot(d1[:, 0], d1[:, 1]) <= grow
-            frac = _entry_fraction(d0, d1, radii)  # outside at ta, on the circle later
-            entered = ~self.inside[idx, j] & (np.isfinite(frac) | end_in)
-            frac = np.where(np.isfinite(frac), frac, 1.0)
-            for a in np.flatnonzero(entered):
-                out.append(
-                    _Entry(ta + float(frac[a]) * (t_b - ta), QueueKind.DETECT, int(idx[a]), j)
-                )
-            self.inside[idx, j] = end_in
+                self.inside[idx, j] = np.hypot(d_start[:, 0], d_start[:, 1]) <= grow
             i = tg.pursuer
-            if i is not None and i in sensors:
-                a = sensors.index(i)
-                prev = None
+            a_p = sensors.index(i) if (i is not None and i in sensors) else None
+            since: float | None = None
+            if a_p is not None:
                 win = tg.close_window
-                if win is not None and win.pursuer == i and win.entry <= ta <= win.exit:
-                    prev = win.since
+                if win is not None and win.pursuer == i and win.entry <= ta <= win.exit + 1e-12:
+                    since = win.since
                 tg.close_window = None
-                iv = _inside_interval(d0[a], d1[a], self.eps)
-                if iv is not None:
-                    t_in, t_out = ta + iv[0] * (t_b - ta), ta + iv[1] * (t_b - ta)
-                    since = prev if (prev is not None and iv[0] == 0.0) else t_in
-                    tg.close_window = CloseWindow(i, since, t_in, t_out)
-                    due = since + cfg.capture_timeframe
-                    if due <= t_out + 1e-12:
-                        out.append(_Entry(max(due, ta), QueueKind.CAPTURE, i, j))
+            capture_queued = False
+            for s0, s1 in zip(cuts[:-1], cuts[1:], strict=True):
+                d0 = tgt.position(s0, side)[None, :] - sensors_at(s0)
+                d1 = tgt.position(s1, side)[None, :] - sensors_at(s1)
+                end_in = np.hypot(d1[:, 0], d1[:, 1]) <= grow
+                frac = _entry_fraction(d0, d1, radii)  # outside at s0, on the circle later
+                entered = ~self.inside[idx, j] & (np.isfinite(frac) | end_in)
+                frac = np.where(np.isfinite(frac), frac, 1.0)
+                for a in np.flatnonzero(entered):
+                    t_det = s0 + float(frac[a]) * (s1 - s0)
+                    out.append(_Entry(t_det, QueueKind.DETECT, int(idx[a]), j))
+                self.inside[idx, j] = end_in
+                if a_p is None or i is None:
+                    continue
+                iv = _inside_interval(d0[a_p], d1[a_p], self.eps)
+                if iv is None:
+                    since = None
+                    continue
+                t_in, t_out = s0 + iv[0] * (s1 - s0), s0 + iv[1] * (s1 - s0)
+                since = since if (since is not None and iv[0] == 0.0) else t_in
+                tg.close_window = CloseWindow(i, since, t_in, t_out)
+                due = since + cfg.capture_timeframe
+                if not capture_queued and due <= t_out + 1e-12:
+                    out.append(_Entry(max(due, s0), QueueKind.CAPTURE, i, j))
+                    capture_queued = True
+                if iv[1] < 1.0:
+                    since = None
         return out
 
     def _step(self, t_a: float, t_b: float) -> None:
@@ -298,8 +362,12 @@ class _Engine:
         for j, tg in enumerate(g.targets):
             if tg.t0 <= t_b:
                 tg.appeared = True
-            if t_a < tg.t_exit <= t_b and tg.mode not in _OUT:
+            if tg.mode in _OUT:
+                continue
+            if t_a < tg.t_exit <= t_b:
                 queue.append(_Entry(tg.t_exit, QueueKind.EXIT, -1, j))
+            for b in sc.targets[j].bounce_times(t_a, t_b, sc.side):
+                queue.append(_Entry(float(b), QueueKind.BOUNCE, -1, j))
         if cfg.false_alarm_rate > 0:
             for i in range(n):
                 for _ in range(int(g.rng.poisson(cfg.false_alarm_rate * h))):
@@ -314,9 +382,11 @@ class _Engine:
                 self._capture(i, j, t_e)
             elif kind is QueueKind.DETECT:
                 if g.in_game(j, t_e):
-                    self._detect(i, j, sc.targets[j].position(t_e))
+                    self._detect(i, j, g.target_position(j, t_e))
             elif kind is QueueKind.FALSE_ALARM:
                 self._false_alarm(i, t_e)
+            elif kind is QueueKind.BOUNCE:
+                self._bounce(j, t_e)
             else:
                 self._exit(j, t_e)
             if g.changed:  # new motion from t_e: redo its entries and captures
@@ -341,15 +411,21 @@ class _Engine:
         self._replans(t_b)
         if t_b + 1e-9 >= self.next_update:
             self.next_update += cfg.coverage_update_interval or math.inf
-            self.policy.on_coverage_update(g)
+            if not self.over:
+                self.policy.on_coverage_update(g)
+            elif cfg.final_rearrangement and not self.rearranged:
+                rearrange_for_area(g)
+                self.rearranged = True
 
     def _capture(self, i: int, j: int, t_e: float) -> None:
         g = self.g
         tg = g.targets[j]
         if tg.pursuer != i or tg.mode in _OUT:
             return
-        p = self.sc.targets[j].position(t_e)
+        p = g.target_position(j, t_e)
         g.log(EventKind.CAPTURE, (float(p[0]), float(p[1])), i, j)
+        tg.left_at, tg.stage_at_exit = t_e, g.stage(j)
+        self.capturer[j] = i
         self._release(j)
         tg.mode = TargetMode.CAPTURED
         # a sensor is free again: replay the observation round of the
@@ -362,10 +438,21 @@ class _Engine:
         g = self.g
         tg = g.targets[j]
         if tg.mode is not TargetMode.CAPTURED:
-            p = self.sc.targets[j].position(t_e)
+            p = g.target_position(j, t_e)
             g.log(EventKind.ESCAPE, (float(p[0]), float(p[1])), None, j)
+            tg.left_at, tg.stage_at_exit = t_e, g.stage(j)
             self._release(j)
             tg.mode = TargetMode.ESCAPED
+
+    def _bounce(self, j: int, t_e: float) -> None:
+        """A reflecting target hit a wall: log it and restart its track."""
+        g = self.g
+        if not g.in_game(j, t_e):
+            return
+        p = g.target_position(j, t_e)
+        g.log(EventKind.BOUNCE, (float(p[0]), float(p[1])), None, j, "track restarted")
+        g.restart_track(j)
+        self.pending.discard(j)
 
     def _false_alarm(self, i: int, t_e: float) -> None:
         g = self.g
@@ -429,7 +516,9 @@ def simulate(
     config : GameConfig, optional
         Default: :meth:`GameConfig.from_scenario` (the file's ``[game]`` table).
     policy : Policy, optional
-        Default :class:`PaperPolicy` (Algorithm 1).
+        Default: the policy named by ``config.policy``
+        (:func:`~mpsensor.sim.policies.policy_from_name`; ``"faithful"``
+        unless the scenario says otherwise).
     progress : callable, optional
         ``progress(t, t_max)`` after every step (a progress bar).
 
@@ -465,7 +554,7 @@ def simulate(
     check_instance("scenario", scenario, Scenario)
     config = GameConfig.from_scenario(scenario) if config is None else config
     check_instance("config", config, GameConfig, "GameConfig or None")
-    policy = PaperPolicy() if policy is None else policy
+    policy = policy_from_name(config.policy) if policy is None else policy
     if not isinstance(policy, Policy):
         fail("policy", "must implement the Policy protocol", policy)
     placement = None

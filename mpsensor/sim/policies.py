@@ -1,10 +1,30 @@
-"""Decision rules of the game: the :class:`Policy` protocol, :class:`PaperPolicy`
-(Algorithm 1, the default) and :class:`StaticPolicy` (Scenario 1).
+r"""Decision rules of the game: the :class:`Policy` protocol and the named policies.
 
-The engine calls a policy at the time of the detection that triggers a
-decision; the policy acts on the :class:`~mpsensor.sim.state.GameState`
-through its public methods (``plan_detection``, ``plan_interception``,
-``deploy``, ``pursue``, ...).
+=================  =====================================================
+``"faithful"``     :class:`FaithfulPolicy` (default): the rules the
+                   paper's Table 5.1 shows its simulation followed
+``"reward"``       :class:`RewardPolicy`: the text of sec. 3, the goal
+                   cell maximising :math:`P_R + P_S^k` and the channel
+                   maximising the reward (3.1)
+``"static"``       :class:`StaticPolicy`: pursuits only (no detection
+                   deployments, no coverage updates)
+=================  =====================================================
+
+:func:`policy_from_name` builds one from its name (``[game] policy``,
+``mpsensor run --policy``).  The engine calls a policy at the time of the
+detection that triggers a decision; the policy acts on the
+:class:`~mpsensor.sim.state.GameState` through its public methods
+(``plan_detection``, ``plan_path``, ``plan_interception``, ``deploy``,
+``pursue``, ...).  :func:`rearrange_for_area` is the rearrangement of the
+whole network after the last capture (sec. 5.2, Fig. 5.7).
+
+Coverage updates (Alg. 1 l. 29-34), every ``coverage_update_interval``,
+are the same for the faithful and the reward policy: the idle (not
+deployed, not moving) mobile detection-mode sensor whose best move gains the
+most of ``coverage_objective`` moves there: ``"track"``, the best cell of
+:func:`mpsensor.channel.plan_detection` without tracks (its :math:`P_S^k`
+gain); ``"area"``, the map-cell centre that adds the most covered area
+(:func:`area_gains`).  Nothing moves when no gain is positive.
 """
 
 from __future__ import annotations
@@ -13,11 +33,28 @@ import math
 from collections.abc import Sequence
 from typing import Protocol, runtime_checkable
 
+import numpy as np
+import shapely
+
+from mpsensor._validation import check_choice
 from mpsensor.channel import ChannelResult, PursuitPlan
+from mpsensor.decomposition import map_cell_centre
+from mpsensor.scenario import CoverageObjective, PolicyName
 from mpsensor.sim.records import PathKind, SensorMode
 from mpsensor.sim.state import GameState
 
-__all__ = ["PaperPolicy", "Policy", "StaticPolicy"]
+__all__ = [
+    "POLICIES",
+    "FaithfulPolicy",
+    "PaperPolicy",
+    "Policy",
+    "RewardPolicy",
+    "StaticPolicy",
+    "area_gains",
+    "deployment_goal",
+    "policy_from_name",
+    "rearrange_for_area",
+]
 
 
 @runtime_checkable
@@ -46,7 +83,8 @@ class Policy(Protocol):
 
 
 def _assign_pursuer(game: GameState, target: int, candidates: Sequence[int]) -> bool:
-    """Plan an interception for every candidate; the least capture time wins."""
+    """Plan an interception for every candidate; the least capture time wins
+    (ties: the lower index)."""
     est = game.estimate(target)
     if est is None:
         return False
@@ -65,25 +103,262 @@ def _assign_pursuer(game: GameState, target: int, candidates: Sequence[int]) -> 
     return game.pursue(best[1], target, best[2])
 
 
-class PaperPolicy:
-    """Algorithm 1 of the paper (the default policy).
+# --------------------------------------------------------------------------
+# coverage: P_S^k gains of the channel planner, or the covered area on a grid
+
+#: Points per side of the grid on which :func:`area_gains` measures covered area.
+AREA_GRID = 80
+
+
+def _area_points(game: GameState) -> np.ndarray:
+    """Grid points of S outside the obstacles, shape (P, 2) (cell centres)."""
+    side = game.side
+    g = (np.arange(AREA_GRID) + 0.5) / AREA_GRID * side
+    pts = np.array(np.meshgrid(g, g)).reshape(2, -1).T
+    ws = game.scenario.workspace
+    if ws.obstacles:
+        inside = shapely.contains_xy(shapely.union_all(ws.obstacle_polygons), pts[:, 0], pts[:, 1])
+        pts = pts[~inside]
+    return pts
+
+
+def _free_points(game: GameState, sensor: int, points: np.ndarray) -> np.ndarray:
+    """The points at which the sensor's reference point lies in its C_free."""
+    dec = game.decomposition(sensor, ())
+    return points[dec.locate(points) >= 0]
+
+
+def area_gains(
+    game: GameState, sensor: int, positions: np.ndarray, candidates: np.ndarray
+) -> np.ndarray:
+    """Covered area gained by moving ``sensor`` from ``positions[sensor]`` to each candidate.
+
+    The area of S outside the obstacles covered by the union of the disks,
+    measured on a grid of :data:`AREA_GRID` x :data:`AREA_GRID` points (each
+    worth ``(L / AREA_GRID)^2``), m^2.
+
+    Parameters
+    ----------
+    game : GameState
+    sensor : int
+    positions : ndarray, shape (N, 2)
+        The network, m.
+    candidates : ndarray, shape (C, 2)
+        New positions of ``sensor``, m.
+
+    Returns
+    -------
+    ndarray, shape (C,)
+    """
+    pts = _area_points(game)
+    radii = game.scenario.radii
+    others = np.delete(np.arange(len(positions)), sensor)
+    covered = np.zeros(len(pts), dtype=bool)
+    for i in others:
+        covered |= np.sum((pts - positions[i]) ** 2, axis=1) <= radii[i] ** 2
+    free = pts[~covered]
+    r2 = radii[sensor] ** 2
+    now = np.sum(np.sum((free - positions[sensor]) ** 2, axis=1) <= r2)
+    cand = np.asarray(candidates, dtype=float).reshape(-1, 2)
+    new = np.zeros(len(cand))
+    for a in range(0, len(cand), 256):  # bounded memory: 256 x P distances at a time
+        block = cand[a : a + 256]
+        d2 = np.sum((free[None, :, :] - block[:, None, :]) ** 2, axis=2)
+        new[a : a + 256] = np.sum(d2 <= r2, axis=1)
+    return (new - now) * (game.side / AREA_GRID) ** 2
+
+
+def _map_centres(game: GameState) -> np.ndarray:
+    """Centres of every map cell, shape (n^2, 2)."""
+    h = game.config.resolved_map_cell(game.side)
+    n = max(1, math.ceil(game.side / h - 1e-9))
+    g = map_cell_centre(np.column_stack([(np.arange(n) + 0.5) * h, np.zeros(n)]), h, game.side)
+    xs = g[:, 0]
+    return np.array(np.meshgrid(xs, xs)).reshape(2, -1).T
+
+
+def _coverage_update(game: GameState) -> None:
+    """Alg. 1 l. 29-34: the idle sensor with the best coverage gain moves (module docstring)."""
+    objective = game.config.coverage_objective
+    best: tuple[float, int, ChannelResult] | None = None
+    positions = game.positions()
+    for i in game.sensor_indices(mode=SensorMode.DETECTION, mobile=True):
+        if game.deployed_for[i] is not None or game.is_moving(i):
+            continue
+        if objective is CoverageObjective.AREA:
+            cand = _free_points(game, i, _map_centres(game))
+            if not len(cand):
+                continue
+            gains = area_gains(game, i, positions, cand)
+            a = int(np.argmax(gains))
+            gain = float(gains[a])
+            ch = game.plan_path(i, cand[a]) if gain > 1e-12 else None
+        else:
+            ch = game.plan_detection(i, ())
+            if ch is None or not ch.status.ok or len(ch.cells) < 2:
+                continue
+            gain = float(ch.gain[ch.goal_cell]) if ch.gain is not None else math.nan
+        if ch is None or not gain > 1e-12:
+            continue
+        if best is None or (-gain, i) < (-best[0], best[1]):
+            best = (gain, i, ch)
+    if best is not None:
+        unit = "m^2" if objective is CoverageObjective.AREA else "P_S^k"
+        game.deploy(
+            best[1], None, best[2], kind=PathKind.UPDATE, detail=f"{objective} gain {best[0]:.6g} {unit}"
+        )
+
+
+def rearrange_for_area(game: GameState, *, sweeps: int = 3) -> list[int]:
+    """Send every idle mobile sensor to an arrangement that maximises the covered area.
+
+    Sec. 5.2 / Fig. 5.7: "the network is rearranged to maximize area
+    coverage at the next recalculation interval".  Coordinate ascent from
+    the present positions: ``sweeps`` times, each mobile detection-mode
+    sensor in turn moves (on paper) to the map-cell centre in its
+    :math:`\\mathcal C_{free}` that adds the most covered area
+    (:func:`area_gains`) given the others; then each sensor whose position
+    changed is deployed there along its obstacle-free path (event
+    ``"update"``).
+
+    Returns
+    -------
+    list of int
+        The sensors sent.
+    """
+    movers = [
+        i
+        for i in game.sensor_indices(mode=SensorMode.DETECTION, mobile=True)
+        if not game.is_moving(i)
+    ]
+    positions = game.positions()
+    start = positions.copy()
+    cands = {i: _free_points(game, i, _map_centres(game)) for i in movers}
+    for _ in range(sweeps):
+        moved = False
+        for i in movers:
+            if not len(cands[i]):
+                continue
+            gains = area_gains(game, i, positions, cands[i])
+            a = int(np.argmax(gains))
+            if gains[a] > 1e-12:
+                positions[i] = cands[i][a]
+                moved = True
+        if not moved:
+            break
+    sent = []
+    for i in movers:
+        if np.allclose(positions[i], start[i]):
+            continue
+        ch = game.plan_path(i, positions[i])
+        if ch is not None and game.deploy(
+            i, None, ch, kind=PathKind.UPDATE, detail="final rearrangement: area coverage"
+        ):
+            sent.append(i)
+    return sent
+
+
+# --------------------------------------------------------------------------
+# the policies
+
+
+def deployment_goal(game: GameState, target: int, sensor: int) -> np.ndarray | None:
+    """Where the faithful policy sends ``sensor`` to observe ``target``.
+
+    The centre of the map cell (:func:`mpsensor.decomposition.map_cell_centre`,
+    cells of ``config.map_cell``) holding the midpoint of the target's
+    estimated chord in S; if that point is not in the sensor's
+    :math:`\\mathcal C_{free}`, the nearest point of it within half a map
+    cell's diagonal.  ``None`` without an estimate or a free point.
+    """
+    est = game.estimate(target)
+    chord = None if est is None else est.chord(game.side)
+    if chord is None:
+        return None
+    h = game.config.resolved_map_cell(game.side)
+    goal = map_cell_centre(chord.mean(axis=0), h, game.side)
+    dec = game.decomposition(sensor, ())
+    return dec.free_start(goal, reach=h / math.sqrt(2.0))
+
+
+class FaithfulPolicy:
+    """The rules the paper's simulation followed, as its Table 5.1 shows them (default).
+
+    Read off Table 5.1 (Scenario 2) and Algorithm 1 (see
+    ``problems/scenario2.md``):
+
+    - **Partially observed track** (Alg. 1 l. 15-21), the round of the track
+      that triggered it (not of every partially observed track): the goal
+      is the centre of the map cell holding the midpoint of the estimated
+      chord in S (:func:`deployment_goal`; Table 5.1's goals (1.75, 8.25) and
+      (2.75, 5.25) are exactly that for 0.5 m cells); the candidates are
+      the mobile detection-mode sensors that have not detected the target
+      (a sensor inside its C-target is not excluded), except those still
+      on their way to another deployment; each plans its obstacle-free
+      shortest path (:meth:`GameState.plan_path`) and the one that gets
+      there first (:meth:`GameState.travel_time`: initial turn, fillets,
+      straight pieces at ``v_max``; ties: the lower index) is deployed.
+    - **Fully observed track** (Alg. 1 l. 22-26): every mobile sensor not in
+      pursuit that is faster than the estimated target plans an interception
+      (:func:`mpsensor.channel.plan_interception`); the least capture time
+      wins ("the reward (distance)" of sec. 5.2).
+    - **Coverage update** (Alg. 1 l. 29-34): see the module docstring.
+    """
+
+    name = "faithful"
+
+    def on_partially_observed(self, game: GameState, target: int) -> None:
+        best: tuple[float, int, ChannelResult] | None = None
+        for i in game.sensor_indices(mode=SensorMode.DETECTION, mobile=True):
+            if game.has_detected(i, target):
+                continue
+            if game.deployed_for[i] is not None and game.is_moving(i):
+                continue
+            goal = deployment_goal(game, target, i)
+            if goal is None:
+                continue
+            path = game.plan_path(i, goal)
+            if path is None or len(path.waypoints) < 2:
+                continue
+            t = game.travel_time(i, path.waypoints)
+            if not math.isfinite(t):
+                continue
+            if best is None or (t, i) < best[:2]:
+                best = (t, i, path)
+        if best is not None:
+            t, i, path = best
+            goal = path.waypoints[-1]
+            detail = f"goal ({goal[0]:.4g}, {goal[1]:.4g}) in {t:.4g} s ({len(path.cells)} cells)"
+            game.deploy(i, target, path, kind=PathKind.DEPLOY, detail=detail)
+
+    def on_fully_observed(self, game: GameState, target: int) -> bool:
+        return _assign_pursuer(
+            game, target, game.sensor_indices(mode=SensorMode.DETECTION, mobile=True)
+        )
+
+    def on_coverage_update(self, game: GameState) -> None:
+        _coverage_update(game)
+
+
+class RewardPolicy:
+    """The text of sec. 3 (Algorithm 1 with the reward (3.1)).
 
     - Partially observed track: every detection-mode mobile sensor that has
       not detected the target and is not already deployed plans its
       detection channel (:func:`mpsensor.channel.plan_detection`, with the
       C-targets of every partially observed track, each grown around the
-      part of its estimated chord still ahead of the target); the greatest ``reward``
-      is deployed (ties: lower cost, then lower index).  Channels that do not
-      move the sensor, and failed plans, are not candidates.
-    - Fully observed track: every mobile sensor not in pursuit that is
-      faster than the estimated target plans an interception
-      (:func:`mpsensor.channel.plan_interception`); the least time wins.
-    - Coverage update: the idle (not deployed) mobile detection-mode sensor
-      whose best cell (plan_detection without tracks) gives the largest
-      :math:`P_S^k` gain moves there (nothing if no gain is positive).
+      part of its estimated chord still ahead of the target): the goal is
+      the observation cell maximising :math:`P_R + P_S^k` (sec. 3, with
+      :math:`P_R` uniform over each C-target, so a cell in two C-targets
+      beats a cell in one), the channel the one maximising the reward (3.1)
+      by A* on non-negative costs; the greatest ``reward`` is deployed
+      (ties: lower cost, then lower index).  Channels that do not move the
+      sensor, and failed plans, are not candidates.
+    - Fully observed track: as :class:`FaithfulPolicy`.
+    - Coverage update: see the module docstring.
     """
 
-    name = "paper"
+    name = "reward"
 
     def on_partially_observed(self, game: GameState, target: int) -> None:
         tracks = game.partial_tracks()
@@ -108,26 +383,17 @@ class PaperPolicy:
         )
 
     def on_coverage_update(self, game: GameState) -> None:
-        best: tuple[float, int, ChannelResult] | None = None
-        for i in game.sensor_indices(mode=SensorMode.DETECTION, mobile=True):
-            if game.deployed_for[i] is not None or game.is_moving(i):
-                continue
-            ch = game.plan_detection(i, ())
-            if ch is None or not ch.status.ok or len(ch.cells) < 2:
-                continue
-            gain = float(ch.gain[ch.goal_cell]) if ch.gain is not None else math.nan
-            if not gain > 1e-12:
-                continue
-            if best is None or (-gain, i) < (-best[0], best[1]):
-                best = (gain, i, ch)
-        if best is not None:
-            game.deploy(best[1], None, best[2], kind=PathKind.UPDATE, detail=f"gain {best[0]:.6g}")
+        _coverage_update(game)
+
+
+#: The name of :class:`RewardPolicy` in earlier versions (it was the default then).
+PaperPolicy = RewardPolicy
 
 
 class StaticPolicy:
-    """Scenario 1: sensors with ``v_max = 0`` never move; only mobile sensors
-    pursue (least interception time); no detection deployments and no
-    coverage updates."""
+    """Pursuits only: sensors with ``v_max = 0`` never move; only mobile
+    sensors pursue (least interception time); no detection deployments and
+    no coverage updates."""
 
     name = "static"
 
@@ -141,3 +407,22 @@ class StaticPolicy:
 
     def on_coverage_update(self, game: GameState) -> None:
         return None
+
+
+#: Policy name -> class.
+POLICIES: dict[PolicyName, type] = {
+    PolicyName.FAITHFUL: FaithfulPolicy,
+    PolicyName.REWARD: RewardPolicy,
+    PolicyName.STATIC: StaticPolicy,
+}
+
+
+def policy_from_name(name: PolicyName | str) -> Policy:
+    """A new policy of the given name (:class:`~mpsensor.scenario.PolicyName`).
+
+    Examples
+    --------
+    >>> policy_from_name("reward").name
+    'reward'
+    """
+    return POLICIES[check_choice("policy", name, PolicyName)]()

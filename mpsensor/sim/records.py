@@ -20,6 +20,7 @@ from __future__ import annotations
 import csv
 import dataclasses
 import io
+import math
 from collections.abc import Iterable
 from dataclasses import dataclass
 from enum import StrEnum
@@ -31,9 +32,11 @@ import numpy as np
 from mpsensor._validation import check_choice
 from mpsensor.io import atomic_write_text, write_json
 from mpsensor.scenario import GameConfig, Scenario
+from mpsensor.sim.outcomes import ControlSummary, TargetOutcome
 from mpsensor.tracks import TrackEstimate, TrackState, track_state
 
 __all__ = [
+    "CSV_COLUMNS",
     "EVENT_KINDS",
     "MODULES",
     "PAPER_TABLE_5_1",
@@ -68,7 +71,9 @@ class EventKind(StrEnum):
     ESCAPE = "escape"
     """A target left S."""
     UPDATE = "update"
-    """An idle sensor moves to improve the coverage P_S^k."""
+    """An idle sensor moves to improve the coverage (Alg. 1 l. 29-34)."""
+    BOUNCE = "bounce"
+    """A reflecting target hit the boundary of S; its track restarts."""
 
     def __str__(self) -> str:
         return self.value
@@ -145,6 +150,19 @@ def observation_mode(n_times: int, k: int, k_partial: int) -> TargetMode:
     return TargetMode(state.value)
 
 
+#: Columns of :meth:`SimulationResult.to_csv` (``sensor``, ``target``: numbered from 1).
+CSV_COLUMNS: tuple[str, ...] = (
+    "kind",
+    "time",
+    "x",
+    "y",
+    "sensor",
+    "target",
+    "sensor_x",
+    "sensor_y",
+    "detail",
+)
+
 #: Values of :class:`SensorMode`.
 SENSOR_MODES: tuple[str, ...] = tuple(m.value for m in SensorMode)
 
@@ -159,6 +177,7 @@ MODULES: tuple[str, ...] = (
     "plan_interception",
     "trajectory",
     "track_fit",
+    "mpc",
 )
 
 
@@ -182,9 +201,16 @@ class Event:
         ``escape``), ``None`` for ``pursue`` (the interception point is in
         ``detail``), m.
     sensor, target : int or None
-        0-based indices (``target`` of a false alarm: the target it was
-        associated with, ``None`` if none was in the game).
+        0-based indices, like the whole Python API (``target`` of a false
+        alarm: the target it was associated with, ``None`` if none was in
+        the game); the tables and files the game writes number from 1.
     detail : str
+    sensor_position : tuple of float or None
+        Where the event's sensor was at the event, m: the detecting sensor
+        (``detect``), the pursuer (``capture``: the "position" of the
+        capture rows of Table 5.1 is the pursuer's), the deployed sensor
+        when it set off (``deploy``, ``pursue``, ``update``); ``None``
+        without a sensor.
     """
 
     kind: EventKind
@@ -193,9 +219,26 @@ class Event:
     sensor: int | None
     target: int | None
     detail: str = ""
+    sensor_position: tuple[float, float] | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "kind", check_choice("kind", self.kind, EventKind))
+
+    def to_dict(self, *, one_based: bool = False) -> dict[str, Any]:
+        """Plain data; ``one_based``: ``sensor`` and ``target`` numbered from 1 (the
+        numbering of the files the game writes)."""
+        shift = 1 if one_based else 0
+        return {
+            "kind": self.kind.value,
+            "time": self.time,
+            "position": None if self.position is None else list(self.position),
+            "sensor": None if self.sensor is None else self.sensor + shift,
+            "target": None if self.target is None else self.target + shift,
+            "detail": self.detail,
+            "sensor_position": (
+                None if self.sensor_position is None else list(self.sensor_position)
+            ),
+        }
 
 
 def _title(kind: Any) -> str:
@@ -206,7 +249,9 @@ def event_table(events: Iterable[Event]) -> str:
     """An event log as a text table in the style of Table 5.1: the one formatter.
 
     Columns Event, Time (s), Position (m), Sensor, Target; sensors and
-    targets numbered from 1 like the paper; ``-`` for no value.
+    targets numbered from 1 like the paper; ``-`` for no value.  The
+    position is :attr:`Event.position`, except for captures: there, as in
+    Table 5.1, it is the pursuer's (:attr:`Event.sensor_position`).
 
     Parameters
     ----------
@@ -227,7 +272,8 @@ def event_table(events: Iterable[Event]) -> str:
     """
     rows = [("Event", "Time (s)", "Position (m)", "Sensor", "Target")]
     for e in events:
-        pos = "-" if e.position is None else f"({e.position[0]:.2f},{e.position[1]:.2f})"
+        where = e.sensor_position if e.kind is EventKind.CAPTURE else e.position
+        pos = "-" if where is None else f"({where[0]:.2f},{where[1]:.2f})"
         rows.append(
             (
                 _title(e.kind),
@@ -244,12 +290,18 @@ def event_table(events: Iterable[Event]) -> str:
 
 
 def _paper(kind: str, time: float, position: tuple[float, float] | None, s: int, t: int) -> Event:
-    """A row of Table 5.1, with the paper's 1-based sensor and target numbers."""
+    """A row of Table 5.1, with the paper's 1-based sensor and target numbers
+    (a capture's position is the pursuer's: its ``sensor_position``)."""
+    if kind == "capture":
+        return Event(EventKind(kind), time, None, s - 1, t - 1, "Table 5.1", position)
     return Event(EventKind(kind), time, position, s - 1, t - 1, "Table 5.1")
 
 
 #: Table 5.1 of the paper (Scenario 2) as events (0-based indices, like every
 #: :class:`Event`; :func:`event_table` prints them 1-based, as the paper does).
+#: The capture rows' positions are the pursuer's (0.22 m from the targets'
+#: tracks), so they are the events' ``sensor_position``; their target
+#: positions are not in the table (``None``).
 PAPER_TABLE_5_1: tuple[Event, ...] = (
     _paper("detect", 0.40, (3.46, 9.78), 1, 2),
     _paper("detect", 1.70, (0.49, 6.99), 4, 1),
@@ -390,6 +442,16 @@ class GameSummary(_ReadAsMapping):
         The policy's ``name`` (its class name if it has none).
     placement : PlacementSummary or None
         ``None`` when the game started from the scenario's positions.
+    outcomes : tuple of TargetOutcome
+        One per target, in target order
+        (:class:`~mpsensor.sim.outcomes.TargetOutcome`).
+    control : ControlSummary
+        The path-following controller's figures (MPC steps, status counts,
+        fallbacks, tracking error).
+    simulated_time : float
+        The last time played, s: ``end_time``, or later when the game played
+        on after the last capture (``final_rearrangement``); the real-time
+        factor is ``simulated_time / wall_time``.
     """
 
     end_time: float
@@ -405,14 +467,26 @@ class GameSummary(_ReadAsMapping):
     steps: int
     policy: str
     placement: PlacementSummary | None = None
+    outcomes: tuple[TargetOutcome, ...] = ()
+    control: ControlSummary = dataclasses.field(default_factory=ControlSummary)
+    simulated_time: float = math.nan
 
-    def to_dict(self) -> dict[str, Any]:
-        """The summary as plain data (the ``"summary"`` of :meth:`SimulationResult.to_json`)."""
+    @property
+    def real_time_factor(self) -> float:
+        """``simulated_time / wall_time`` (inf for a zero wall time)."""
+        return self.simulated_time / self.wall_time if self.wall_time > 0 else math.inf
+
+    def to_dict(self, *, one_based: bool = False) -> dict[str, Any]:
+        """The summary as plain data (the ``"summary"`` of :meth:`SimulationResult.to_json`);
+        ``one_based``: the outcomes' targets and sensors numbered from 1."""
         out = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
         out["distance_travelled"] = list(self.distance_travelled)
         out["module_time"] = dict(self.module_time)
         out["module_share"] = dict(self.module_share)
         out["placement"] = None if self.placement is None else self.placement.to_dict()
+        out["outcomes"] = [o.to_dict(one_based=one_based) for o in self.outcomes]
+        out["control"] = self.control.to_dict()
+        out["real_time_factor"] = self.real_time_factor
         return out
 
 
@@ -473,29 +547,43 @@ class SimulationResult:
         return event_table(self.events)
 
     def to_csv(self, path: str | Path) -> Path:
-        """Write the events as CSV (columns kind, time, x, y, sensor, target,
-        detail; 0-based indices, empty cells for ``None``), atomically
-        (:func:`mpsensor.io.atomic_write_text`)."""
+        """Write the events as CSV, atomically (:func:`mpsensor.io.atomic_write_text`).
+
+        Columns :data:`CSV_COLUMNS`: ``kind, time, x, y, sensor, target,
+        sensor_x, sensor_y, detail``.  ``sensor`` and ``target`` are numbered
+        **from 1**, like the paper's tables and every file the game writes
+        (the Python API is 0-based); ``x, y`` is the event's
+        :attr:`Event.position`, ``sensor_x, sensor_y`` its
+        :attr:`Event.sensor_position`; empty cells for ``None``.
+        """
         buf = io.StringIO(newline="")
         w = csv.writer(buf)
-        w.writerow(["kind", "time", "x", "y", "sensor", "target", "detail"])
+        w.writerow(CSV_COLUMNS)
         for e in self.events:
             x, y = ("", "") if e.position is None else (repr(c) for c in e.position)
+            sx, sy = ("", "") if e.sensor_position is None else (repr(c) for c in e.sensor_position)
             w.writerow(
                 [
                     e.kind.value,
                     repr(e.time),
                     x,
                     y,
-                    "" if e.sensor is None else e.sensor,
-                    "" if e.target is None else e.target,
+                    "" if e.sensor is None else e.sensor + 1,
+                    "" if e.target is None else e.target + 1,
+                    sx,
+                    sy,
                     e.detail,
                 ]
             )
         return atomic_write_text(path, buf.getvalue())
 
     def to_json(self, path: str | Path) -> Path:
-        """Write ``{"summary": summary.to_dict(), "events": [...]}`` with
-        :func:`mpsensor.io.write_json`."""
-        events = [dataclasses.asdict(e) for e in self.events]
-        return write_json(path, {"summary": self.summary.to_dict(), "events": events})
+        """Write ``{"summary": ..., "events": [...]}`` with :func:`mpsensor.io.write_json`;
+        sensors and targets numbered from 1 (``one_based=True``), as in every
+        file the game writes."""
+        data = {
+            "numbering": "sensors and targets are numbered from 1",
+            "summary": self.summary.to_dict(one_based=True),
+            "events": [e.to_dict(one_based=True) for e in self.events],
+        }
+        return write_json(path, data)

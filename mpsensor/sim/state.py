@@ -24,10 +24,17 @@ import networkx as nx
 import numpy as np
 
 from mpsensor._validation import check_choice
-from mpsensor.channel import ChannelResult, PursuitPlan, plan_detection, plan_interception
+from mpsensor.channel import (
+    ChannelResult,
+    PursuitPlan,
+    plan_detection,
+    plan_interception,
+    plan_pursuit_path,
+)
 from mpsensor.control import Reference, collision_safe_reference, unicycle_step
 from mpsensor.decomposition import CellDecomposition, decompose
-from mpsensor.scenario import GameConfig, Platform, Scenario
+from mpsensor.scenario import Controller, GameConfig, Platform, Scenario
+from mpsensor.sim.outcomes import SAME_TIME_TOL, TargetStage
 from mpsensor.sim.records import (
     MODULES,
     Event,
@@ -38,6 +45,7 @@ from mpsensor.sim.records import (
     TargetMode,
     observation_mode,
 )
+from mpsensor.sim.tracking import MPCDriver
 from mpsensor.tracks import Detection, TrackEstimate, distinct_times, fit_track
 
 __all__ = [
@@ -47,7 +55,7 @@ __all__ = [
     "TargetState",
 ]
 
-_TIME_TOL = 1e-9  # detections closer than this (s) are at the same time
+_TIME_TOL = SAME_TIME_TOL  # detections closer than this (s) are at the same moment (Def. 2.3)
 
 T = TypeVar("T")
 
@@ -73,6 +81,9 @@ class SensorState:
         Time of the last interception plan, s.
     distance : float
         Travelled so far, m.
+    u : ndarray, shape (2,)
+        With the MPC controller: the control ``[v, omega]`` held since
+        ``t_state`` (m/s, rad/s).
     """
 
     state: np.ndarray
@@ -83,6 +94,7 @@ class SensorState:
     pursuing: int | None = None
     last_plan: float = -math.inf
     distance: float = 0.0
+    u: np.ndarray = field(default_factory=lambda: np.zeros(2))
 
 
 @dataclass(frozen=True)
@@ -123,6 +135,16 @@ class TargetState:
     appeared : bool
         Whether its ``t0`` has passed (entries are then crossings of a circle).
     close_window : CloseWindow or None
+    all_times : list of float
+        Every detection time of the game, restarts included (for the outcome).
+    restarts : int
+        Track restarts (bounces of a reflecting target).
+    fully_observed_at, pursuit_at : float or None
+        First time the track was fully observed / got a pursuer, s.
+    left_at : float or None
+        When it left the game (capture or exit), s.
+    stage_at_exit : TargetStage or None
+        Its stage when it left the game.
     """
 
     t0: float
@@ -134,6 +156,12 @@ class TargetState:
     pursuer: int | None = None
     appeared: bool = False
     close_window: CloseWindow | None = None
+    all_times: list[float] = field(default_factory=list)
+    restarts: int = 0
+    fully_observed_at: float | None = None
+    pursuit_at: float | None = None
+    left_at: float | None = None
+    stage_at_exit: TargetStage | None = None
 
 
 def _integrate(
@@ -216,15 +244,28 @@ class GameState:
         # planned paths: [time, sensor, kind, waypoints, end], and each sensor's open one
         self._paths: list[list[Any]] = []
         self._open: dict[int, int] = {}
+        #: The tracking MPCs (``controller = "mpc"``), else None.
+        self.mpc: MPCDriver | None = (
+            MPCDriver(scenario.sensors, config, scenario.side)
+            if config.controller is Controller.MPC
+            else None
+        )
 
     # -- queries ------------------------------------------------------------
 
     def pose(self, i: int, t: float | None = None) -> np.ndarray:
-        """Pose ``[x, y, theta]`` of sensor ``i`` at time ``t`` (default now)."""
+        """Pose ``[x, y, theta]`` of sensor ``i`` at time ``t`` (default now), a new array.
+
+        With the exact controller, the reference's controls integrated
+        exactly; with the MPC, the control held since the last solve."""
         t = self.time if t is None else t
         s = self.sensors[i]
+        if self.mpc is not None:
+            if t <= s.t_state or not s.u.any():
+                return s.state.copy()
+            return unicycle_step(s.state, s.u, t - s.t_state)
         state, _ = _integrate(s.state, s.ref, s.t_state - s.ref_start, t - s.ref_start)
-        return state
+        return np.array(state, dtype=float)
 
     def positions(self) -> np.ndarray:
         """Sensor positions now, shape (N, 2)."""
@@ -248,9 +289,29 @@ class GameState:
         return any(d.sensor == sensor for d in self.targets[target].detections)
 
     def is_moving(self, sensor: int) -> bool:
-        """Whether the sensor still has a reference to follow now."""
+        """Whether the sensor still has a reference to follow now (with the MPC:
+        until it has arrived at the reference's end and stopped)."""
         s = self.sensors[sensor]
+        if self.mpc is not None:
+            return s.ref is not None
         return s.ref is not None and self.time - s.ref_start < s.ref.t_end
+
+    def target_position(self, target: int, t: float | None = None) -> np.ndarray:
+        """True position of a target at time ``t`` (default now), m."""
+        t = self.time if t is None else t
+        return self.scenario.targets[target].position(t, self.side)
+
+    def stage(self, target: int) -> TargetStage:
+        """How far the network has got with a target now (:class:`TargetStage`)."""
+        tg = self.targets[target]
+        if tg.pursuer is not None:
+            return TargetStage.PURSUED
+        return {
+            TargetMode.UNOBSERVED: TargetStage.NEVER_DETECTED,
+            TargetMode.SEEN: TargetStage.SEEN,
+            TargetMode.PARTIALLY_OBSERVED: TargetStage.PARTIALLY_OBSERVED,
+            TargetMode.FULLY_OBSERVED: TargetStage.FULLY_OBSERVED,
+        }.get(tg.mode, TargetStage.PURSUED)
 
     def estimate(self, target: int) -> TrackEstimate | None:
         """Latest track estimate of a target (None before 2 detection times)."""
@@ -384,7 +445,7 @@ class GameState:
         if est is None:
             return None
         pos = est.position_at(self.time)
-        true = self.scenario.targets[target].position(self.time)
+        true = self.target_position(target)
         if np.hypot(*(true - self.pose(sensor)[:2])) <= self.scenario.sensors[sensor].radius:
             pos = self.measure(true)
         return pos, est.velocity
@@ -417,6 +478,28 @@ class GameState:
         except nx.NetworkXException:
             return None
 
+    def plan_path(self, sensor: int, goal: np.ndarray) -> ChannelResult | None:
+        """The obstacle-free shortest path of a sensor to ``goal`` now
+        (:func:`mpsensor.channel.plan_pursuit_path` on its obstacle-only cells,
+        from :meth:`~mpsensor.decomposition.CellDecomposition.free_start`);
+        None if the sensor cannot move or no path exists."""
+        spec = self.scenario.sensors[sensor]
+        if spec.v_max <= 0 or spec.omega_max is None:
+            return None
+        dec = self.decomposition(sensor, ())
+        start = self._free_start(sensor, dec, self.pose(sensor)[:2])
+        if start is None:
+            return None
+        path = self.timed("plan_detection", lambda: plan_pursuit_path(dec, start, goal))
+        return path if path.status.ok else None
+
+    def travel_time(self, sensor: int, waypoints: np.ndarray) -> float:
+        """How long the sensor's reference along ``waypoints`` takes from now
+        (initial turn, fillets and straight pieces at ``v_max``), s; inf if it
+        cannot move."""
+        ref = self._reference(sensor, waypoints)
+        return math.inf if ref is None else float(ref.t_end)
+
     def measure(self, point: np.ndarray) -> np.ndarray:
         """A measurement of a true position: ``point`` plus Gaussian noise of
         standard deviation ``config.measurement_noise`` on each coordinate."""
@@ -426,8 +509,14 @@ class GameState:
     # -- actions ------------------------------------------------------------
 
     def advance(self, sensor: int, t: float) -> None:
-        """Integrate a sensor along its reference up to time ``t``."""
+        """Integrate a sensor along its reference (or its held MPC control) up to time ``t``."""
         s = self.sensors[sensor]
+        if self.mpc is not None:
+            if t > s.t_state:
+                state = self.pose(sensor, t)
+                s.distance += abs(float(s.u[0])) * (t - s.t_state)
+                s.state, s.t_state = state, t
+            return
         state, dist = _integrate(s.state, s.ref, s.t_state - s.ref_start, t - s.ref_start)
         s.state, s.t_state, s.distance = state, t, s.distance + dist
 
@@ -437,6 +526,7 @@ class GameState:
         self.advance(sensor, self.time)
         s = self.sensors[sensor]
         s.ref, s.ref_start = None, self.time
+        s.u = np.zeros(2)
         self.changed.add(sensor)
         idx = self._open.pop(sensor, None)
         if idx is not None:
@@ -460,8 +550,38 @@ class GameState:
         self._open[sensor] = len(self._paths)
         wps = np.asarray(waypoints, dtype=float).copy()
         path_kind = check_choice("kind", kind, PathKind)
-        self._paths.append([self.time, sensor, path_kind, wps, self.time + ref.t_end])
+        end = math.inf if self.mpc is not None else self.time + ref.t_end
+        self._paths.append([self.time, sensor, path_kind, wps, end])
+        if self.mpc is not None:
+            self.mpc.reset(sensor)
+            self._mpc_solve(sensor)
         return True
+
+    def _mpc_solve(self, sensor: int) -> None:
+        """Solve the sensor's MPC now and hold its control (or stop it once
+        it has arrived); timed as ``"mpc"``."""
+        assert self.mpc is not None
+        mpc = self.mpc
+        s = self.sensors[sensor]
+        if s.ref is None:
+            return
+        self.advance(sensor, self.time)
+        t_local = self.time - s.ref_start
+        if mpc.arrived(s.state, s.ref, t_local):
+            self.stop(sensor)
+            return
+        dec = self.decomposition(sensor, ())
+        ref = s.ref
+        s.u = self.timed("mpc", lambda: mpc.control(sensor, s.state, ref, t_local, dec))
+        self.changed.add(sensor)
+
+    def control_tick(self) -> None:
+        """An MPC step now for every sensor that follows a reference."""
+        if self.mpc is None:
+            return
+        for i, s in enumerate(self.sensors):
+            if s.ref is not None:
+                self._mpc_solve(i)
 
     def _reference(self, sensor: int, waypoints: np.ndarray) -> Reference | None:
         spec = self.scenario.sensors[sensor]
@@ -518,6 +638,8 @@ class GameState:
         self.deployed_for[sensor] = None
         tg = self.targets[target]
         tg.pursuer, tg.close_window = sensor, None
+        if tg.pursuit_at is None:
+            tg.pursuit_at = self.time
         d = plan.point
         self.log(
             EventKind.PURSUE,
@@ -561,6 +683,7 @@ class GameState:
         if tg.mode in (TargetMode.CAPTURED, TargetMode.ESCAPED):
             return False
         tg.detections.append(detection)
+        tg.all_times.append(float(detection.time))
         times = np.array([d.time for d in tg.detections])
         n_times = len(distinct_times(times, _TIME_TOL))
         before = tg.n_fitted
@@ -574,7 +697,37 @@ class GameState:
                 tg.n_fitted = n_times
             self.tracks[target].append((self.time, tg.estimate))
         tg.mode = observation_mode(n_times, self.k, self.k_partial)
+        if tg.mode is TargetMode.FULLY_OBSERVED and tg.fully_observed_at is None:
+            tg.fully_observed_at = self.time
         return n_times > before
+
+    def restart_track(self, target: int) -> None:
+        """A reflecting target bounced: its earlier detections lie on another
+        line, so its track starts again from no detection.
+
+        Its detections are dropped from the track (they stay in the outcome's
+        detection times), its estimate is gone (``tracks`` gets ``(now,
+        None)``), it is unobserved again; its pursuer stops and returns to
+        detection mode, and the sensors deployed for it stop.  (Ground-truth
+        association: the tracker is told of the bounce.)
+        """
+        tg = self.targets[target]
+        if tg.mode in (TargetMode.CAPTURED, TargetMode.ESCAPED):
+            return
+        tg.detections = []
+        tg.estimate, tg.n_fitted, tg.mode = None, 0, TargetMode.UNOBSERVED
+        tg.restarts += 1
+        self.tracks[target].append((self.time, None))  # type: ignore[arg-type]
+        i = tg.pursuer
+        if i is not None:
+            self.stop(i)
+            self.sensors[i].mode, self.sensors[i].pursuing = SensorMode.DETECTION, None
+        tg.pursuer, tg.close_window = None, None
+        for i, d in enumerate(self.deployed_for):
+            if d == target:
+                self.stop(i)
+                self.deployed_for[i] = None
+        self.interrupted.discard(target)
 
     def log(
         self,
@@ -584,8 +737,12 @@ class GameState:
         target: int | None,
         detail: str = "",
     ) -> None:
-        """Append an event at the current time."""
-        self.events.append(Event(kind, float(self.time), position, sensor, target, detail))
+        """Append an event at the current time (with the sensor's position now)."""
+        where = None
+        if sensor is not None:
+            p = self.pose(sensor)
+            where = (float(p[0]), float(p[1]))
+        self.events.append(Event(kind, float(self.time), position, sensor, target, detail, where))
 
     def planned_paths(self, end_time: float) -> tuple[PlannedPath, ...]:
         """Every path followed, in the order they started, for a game that
