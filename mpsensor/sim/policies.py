@@ -107,7 +107,7 @@ def _assign_pursuer(game: GameState, target: int, candidates: Sequence[int]) -> 
 # coverage: P_S^k gains of the channel planner, or the covered area on a grid
 
 #: Points per side of the grid on which :func:`area_gains` measures covered area.
-AREA_GRID = 80
+AREA_GRID = 50
 
 
 def _area_points(game: GameState) -> np.ndarray:
@@ -126,6 +126,17 @@ def _free_points(game: GameState, sensor: int, points: np.ndarray) -> np.ndarray
     """The points at which the sensor's reference point lies in its C_free."""
     dec = game.decomposition(sensor, ())
     return points[dec.locate(points) >= 0]
+
+
+def _covers(centres: np.ndarray, points: np.ndarray, radius: float) -> np.ndarray:
+    """Boolean (C, P): whether the disk at each centre covers each point
+    (computed in blocks of 256 centres: bounded memory)."""
+    out = np.zeros((len(centres), len(points)), dtype=bool)
+    r2 = radius * radius
+    for a in range(0, len(centres), 256):
+        block = centres[a : a + 256]
+        out[a : a + 256] = np.sum((points[None, :, :] - block[:, None, :]) ** 2, axis=2) <= r2
+    return out
 
 
 def area_gains(
@@ -152,20 +163,29 @@ def area_gains(
     """
     pts = _area_points(game)
     radii = game.scenario.radii
-    others = np.delete(np.arange(len(positions)), sensor)
-    covered = np.zeros(len(pts), dtype=bool)
-    for i in others:
-        covered |= np.sum((pts - positions[i]) ** 2, axis=1) <= radii[i] ** 2
-    free = pts[~covered]
-    r2 = radii[sensor] ** 2
-    now = np.sum(np.sum((free - positions[sensor]) ** 2, axis=1) <= r2)
     cand = np.asarray(candidates, dtype=float).reshape(-1, 2)
-    new = np.zeros(len(cand))
-    for a in range(0, len(cand), 256):  # bounded memory: 256 x P distances at a time
-        block = cand[a : a + 256]
-        d2 = np.sum((free[None, :, :] - block[:, None, :]) ** 2, axis=2)
-        new[a : a + 256] = np.sum(d2 <= r2, axis=1)
-    return (new - now) * (game.side / AREA_GRID) ** 2
+    return _gains(pts, _covers(cand, pts, radii[sensor]), sensor, positions, radii, game.side)
+
+
+def _gains(
+    pts: np.ndarray,
+    covers: np.ndarray,
+    sensor: int,
+    positions: np.ndarray,
+    radii: np.ndarray,
+    side: float,
+) -> np.ndarray:
+    """:func:`area_gains` from the candidates' coverage matrix (C, P)."""
+    covered = np.zeros(len(pts), dtype=bool)
+    for i in range(len(positions)):
+        if i != sensor:
+            covered |= np.sum((pts - positions[i]) ** 2, axis=1) <= radii[i] ** 2
+    free = ~covered
+    now = np.count_nonzero(
+        free & (np.sum((pts - positions[sensor]) ** 2, axis=1) <= radii[sensor] ** 2)
+    )
+    new = covers @ free.astype(np.int64)
+    return (new - now) * (side / AREA_GRID) ** 2
 
 
 def _map_centres(game: GameState) -> np.ndarray:
@@ -205,7 +225,11 @@ def _coverage_update(game: GameState) -> None:
     if best is not None:
         unit = "m^2" if objective is CoverageObjective.AREA else "P_S^k"
         game.deploy(
-            best[1], None, best[2], kind=PathKind.UPDATE, detail=f"{objective} gain {best[0]:.6g} {unit}"
+            best[1],
+            None,
+            best[2],
+            kind=PathKind.UPDATE,
+            detail=f"{objective} gain {best[0]:.6g} {unit}",
         )
 
 
@@ -233,13 +257,16 @@ def rearrange_for_area(game: GameState, *, sweeps: int = 3) -> list[int]:
     ]
     positions = game.positions()
     start = positions.copy()
+    radii = game.scenario.radii
+    pts = _area_points(game)
     cands = {i: _free_points(game, i, _map_centres(game)) for i in movers}
+    covers = {i: _covers(cands[i], pts, radii[i]) for i in movers}
     for _ in range(sweeps):
         moved = False
         for i in movers:
             if not len(cands[i]):
                 continue
-            gains = area_gains(game, i, positions, cands[i])
+            gains = _gains(pts, covers[i], i, positions, radii, game.side)
             a = int(np.argmax(gains))
             if gains[a] > 1e-12:
                 positions[i] = cands[i][a]
