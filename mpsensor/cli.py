@@ -274,9 +274,10 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from mpsensor.io import load_scenario
 
     scenario = load_scenario(args.scenario)
-    from mpsensor.sim import GameConfig, simulate  # after the file is checked (exit 2 first)
+    # after the file is checked (exit 2 first)
+    from mpsensor.sim import GameConfig, compare_events, simulate
 
-    overrides = {}
+    overrides: dict[str, Any] = {}
     for flag, field, value in (
         ("--t-max", "t_max", args.t_max),
         ("--dt", "dt", args.dt),
@@ -285,8 +286,16 @@ def _cmd_run(args: argparse.Namespace) -> int:
             if not value > 0:
                 fail(flag, "must be > 0", value)
             overrides[field] = value
-    if args.seed is not None:
-        overrides["seed"] = args.seed
+    for field, value in (
+        ("seed", args.seed),
+        ("policy", args.policy),
+        ("controller", args.controller),
+    ):
+        if value is not None:
+            overrides[field] = value
+    for flag, value, low in (("--fps", args.fps, 1), ("--dpi", args.dpi, 10)):
+        if value is not None and value < low:
+            fail(flag, f"must be >= {low}", value)
     config = GameConfig.from_scenario(scenario)
     if overrides:
         config = dataclasses.replace(config, **overrides)
@@ -319,21 +328,31 @@ def _cmd_run(args: argparse.Namespace) -> int:
         bar.close()
     wall = time.perf_counter() - t0
 
-    table = result.event_table().rstrip("\n").splitlines()
+    s = result.summary
     if scenario.name == "scenario2":
-        print(side_by_side([f"this run (seed {config.seed})", *table], paper_table_5_1()))
+        comparison = compare_events(result.events)
+        print(comparison.format(left=f"this run (seed {config.seed}, policy {s.policy})"))
     else:
-        print("\n".join(table))
-    n_det, n_cap = result.summary.detections, result.summary.captures
+        print(result.event_table())
     if result.terminated:
         state = f"terminated at t = {result.end_time:.2f} s"
     else:
         state = f"NOT terminated at t_max = {config.t_max:g} s (end time {result.end_time:.2f} s)"
-    speed = f" ({result.end_time / wall:.0f}x real time)" if wall > 0 else ""
+    speed = f" ({s.simulated_time / wall:.0f}x real time)" if wall > 0 else ""
     print(
-        f"game {state}; captures {n_cap}/{scenario.n_targets}, detections {n_det}, "
-        f"wall time {wall:.2f} s{speed}"
+        f"game {state}; captures {s.captures}/{scenario.n_targets}, detections "
+        f"{s.detections}; simulated {s.simulated_time:.2f} s in {wall:.2f} s of wall time{speed}"
     )
+    fates = ", ".join(f"target {o.target + 1} {o.fate} ({o.stage})" for o in s.outcomes)
+    if fates:
+        print(f"targets: {fates}")
+    c = s.control
+    if c.controller == "mpc":
+        counts = ", ".join(f"{k} {v}" for k, v in sorted(c.status_counts.items()))
+        print(
+            f"MPC: {c.steps} steps every {c.period:g} s ({counts}), {c.fallbacks} fallbacks; "
+            f"tracking error rms {c.tracking_rms:.3f} m, max {c.tracking_max:.3f} m"
+        )
 
     out.mkdir(parents=True, exist_ok=True)
     written = [out / "events.csv", out / "summary.json"]
@@ -342,10 +361,12 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if not args.no_figures or args.animate:
         from mpsensor import plotting
 
+        dpi = {} if args.dpi is None else {"dpi": args.dpi}
         if not args.no_figures:
-            written += plotting.game_figures(result, out)
+            written += plotting.game_figures(result, out, **dpi)
         if args.animate:
-            written.append(plotting.animate_game(result, out / "game.gif"))
+            fps = {} if args.fps is None else {"fps": args.fps}
+            written.append(plotting.animate_game(result, out / "game.gif", **fps, **dpi))
     print(f"wrote {len(written)} files to {out}: " + ", ".join(p.name for p in written))
     return 0
 
@@ -547,8 +568,10 @@ def build_parser() -> argparse.ArgumentParser:
         help="play the detection-pursuit game (sec. 5, Algorithm 1)",
         description=(
             "Simulate the detection-pursuit game of a scenario (Algorithm 1): print the "
-            "event log and a summary, and write events.csv, summary.json, figures in the "
-            "style of Figs. 5.2-5.7 and optionally a GIF into --out."
+            "event log (for the paper's Scenario 2, next to Table 5.1 with a verdict per row) "
+            "and a summary, and write events.csv and summary.json (sensors and targets "
+            "numbered from 1), figures in the style of Figs. 5.2-5.7 and optionally a GIF "
+            "into --out."
         ),
         epilog="example: mpsensor run problems/scenario2.toml --out runs/scenario2 --animate",
     )
@@ -557,7 +580,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, help="random seed (default: the scenario's)")
     p.add_argument("--t-max", type=float, metavar="S", help="time limit, s (default: scenario)")
     p.add_argument("--dt", type=float, metavar="S", help="time step, s (default: scenario)")
+    p.add_argument(
+        "--policy",
+        choices=("faithful", "reward", "static"),
+        help="decision rules (default: the scenario's [game] policy, else faithful)",
+    )
+    p.add_argument(
+        "--controller",
+        choices=("exact", "mpc"),
+        help="path following: the reference's controls or the tracking MPC (default: scenario)",
+    )
     p.add_argument("--animate", action="store_true", help="also write game.gif")
+    p.add_argument("--fps", type=int, metavar="N", help="frames per second of game.gif (10)")
+    p.add_argument("--dpi", type=int, metavar="N", help="resolution of the figures and the GIF")
     p.add_argument("--no-figures", action="store_true", help="do not write the PNG figures")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_run)

@@ -265,9 +265,7 @@ class _Parser:
                 targets.append(None)
                 continue
             extra = {} if "entry_point" in table else {"entry_point": None}
-            targets.append(
-                self.build(path, Target, table, _TARGET_KEYS, _TARGET_REQUIRED, **extra)
-            )
+            targets.append(self.build(path, Target, table, _TARGET_KEYS, _TARGET_REQUIRED, **extra))
         return targets
 
 

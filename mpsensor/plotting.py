@@ -29,6 +29,7 @@ if TYPE_CHECKING:  # the sweep report's rows, for the annotations
 
 __all__ = [
     "animate_game",
+    "game_legend_handles",
     "decomposition_figure",
     "game_figures",
     "game_snapshot",
@@ -177,9 +178,17 @@ TARGET_COLOURS = ("tab:green", "tab:purple", "tab:brown", "tab:pink", "tab:olive
 #: Line colour of a planned path by its :class:`~mpsensor.sim.PathKind`.
 PATH_COLOURS: dict[PathKind, str] = {
     PathKind.DEPLOY: "tab:orange",
-    PathKind.UPDATE: "tab:orange",
+    PathKind.UPDATE: "teal",
     PathKind.PURSUE: "crimson",
     PathKind.REPLAN: "crimson",
+}
+
+#: Legend text of a planned path by its kind (the goal is marked with a +).
+PATH_LABELS: dict[PathKind, str] = {
+    PathKind.DEPLOY: "deployment path, goal +",
+    PathKind.UPDATE: "coverage update path, goal +",
+    PathKind.PURSUE: "pursuit path, interception +",
+    PathKind.REPLAN: "pursuit path, interception +",
 }
 
 #: The snapshots of :func:`game_figures`: file stem, event kind (None: t = 0 or
@@ -221,27 +230,34 @@ def _active_paths(result, t: float) -> list[PlannedPath]:
     return sorted(active, key=lambda p: p.sensor)
 
 
+_LABEL_BOX = {"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none", "alpha": 0.75}
+
+
 def game_snapshot(ax: Axes, result, t: float) -> None:
     """Draw the state of a detection-pursuit game at time ``t`` (Figs. 5.2-5.7).
 
-    Uses the last stored state at or before ``t``.  Drawn, with the ``gid``
-    of the artists in brackets (for tests and for restyling):
+    Uses the last stored state at or before ``t``.  Sensors and targets are
+    numbered from 1, like the paper.  Drawn, with the ``gid`` of the artists
+    in brackets (for tests and for restyling):
 
     - the workspace and its obstacles (:func:`plot_workspace`);
     - every sensor: its sensing disk (``"sensor_disk"``; blue in detection
       mode, red in pursuit mode), its platform at its heading
-      (``"platform"``), its label 1..N and its trajectory so far
-      (``"sensor_trail"``);
+      (``"platform"``), its number inside the top of its disk, away from
+      the centre where captures happen (``"sensor_label"``), and its path
+      so far (``"sensor_trail"``);
     - every target in the game: its true track so far (``"target_track"``)
-      and its current position (``"target"``);
+      and its current position (``"target"``), in the target's colour;
     - the detections so far at their event positions (``"detections"``, one
-      line of markers per target) and false alarms (``"false_alarms"``);
+      line of markers per target, in its colour) and false alarms
+      (``"false_alarms"``);
     - hypothesized tracks: the dashed chord of each target's latest track
       estimate made at or before ``t`` (``"hypothesized_track"``);
-    - the deployment and pursuit paths being followed at ``t``
+    - the planned paths being followed at ``t`` and their goals, ``+``
       (``"path"``: the :class:`~mpsensor.sim.PlannedPath` records active at
-      ``t``);
-    - captured targets, at their capture positions (``"capture"``).
+      ``t``, coloured by :data:`PATH_COLOURS`);
+    - captured targets, a star at the target's position at its capture
+      (``"capture"``) with a boxed label set off from it (``"capture_label"``).
 
     Parameters
     ----------
@@ -261,23 +277,36 @@ def game_snapshot(ax: Axes, result, t: float) -> None:
     modes = result.sensor_modes[idx]
     radii = np.asarray(sc.radii, dtype=float)
 
-    # Workspace, disks and labels; the disks are then coloured by mode.
-    n_before = len(ax.patches)
-    plot_placement(ax, ws, pose[:, :2], radii, platforms=None, labels=True)
-    disks = [p for p in ax.patches[n_before:] if isinstance(p, Circle)]
-    for i, disk in enumerate(disks):
-        face, edge = MODE_COLOURS.get(str(modes[i]), MODE_COLOURS["detection"])
-        disk.set_facecolor(face)
-        disk.set_edgecolor(edge)
-        disk.set_gid("sensor_disk")
+    # Workspace, disks (coloured by mode), platforms, trails and labels.
+    plot_workspace(ax, ws)
     for i, s in enumerate(sc.sensors):
-        ax.plot(*states[: idx + 1, i, :2].T, color="0.4", lw=0.6, alpha=0.7, gid="sensor_trail")
+        face, edge = MODE_COLOURS.get(str(modes[i]), MODE_COLOURS["detection"])
+        ax.add_patch(
+            Circle(pose[i, :2], radii[i], fc=face, ec=edge, lw=0.8, gid="sensor_disk", zorder=1)
+        )
+        ax.plot(*states[: idx + 1, i, :2].T, color="0.35", lw=0.7, alpha=0.8, gid="sensor_trail")
         if s.platform is not None:
             xy = s.platform.placed(pose[i, :2], pose[i, 2])
-            edge = MODE_COLOURS.get(str(modes[i]), MODE_COLOURS["detection"])[1]
             ax.add_patch(
-                MplPolygon(xy, closed=True, fc="tab:orange", ec=edge, lw=0.5, gid="platform")
+                MplPolygon(
+                    xy, closed=True, fc="tab:orange", ec=edge, lw=0.5, gid="platform", zorder=3
+                )
             )
+        else:
+            ax.plot(*pose[i, :2], "s", color="tab:orange", ms=4, gid="platform", zorder=3)
+        ax.text(
+            pose[i, 0],
+            pose[i, 1] + 0.72 * radii[i],
+            str(i + 1),
+            ha="center",
+            va="center",
+            fontsize=7,
+            fontweight="bold",
+            color=edge,
+            bbox=_LABEL_BOX,
+            gid="sensor_label",
+            zorder=6,
+        )
 
     # True targets so far.
     tpos = np.asarray(result.target_positions, dtype=float)
@@ -286,9 +315,9 @@ def game_snapshot(ax: Axes, result, t: float) -> None:
         ax.plot(*tpos[: idx + 1, j].T, color=colour, lw=1.0, gid="target_track")
         here = tpos[idx, j]
         if np.all(np.isfinite(here)):
-            ax.plot(*here, "o", color=colour, ms=5, mec="black", mew=0.5, gid="target")
+            ax.plot(*here, "o", color=colour, ms=5, mec="black", mew=0.5, gid="target", zorder=4)
 
-    # Hypothesized tracks (latest estimate so far).
+    # Hypothesized tracks (latest estimate so far; none after a restart).
     tol = 1e-9 * max(1.0, abs(float(t)))
     for j, history in sorted(result.tracks.items()):
         made = [est for (when, est) in history if when <= t + tol]
@@ -308,20 +337,28 @@ def game_snapshot(ax: Axes, result, t: float) -> None:
         colour = _target_colour(int(j)) if isinstance(j, int | np.integer) else "0.3"
         arr = np.asarray(pts, dtype=float)
         ax.plot(
-            *arr.T, ls="none", marker="D", ms=4, mfc=colour, mec="black", mew=0.5, gid="detections"
+            *arr.T,
+            ls="none",
+            marker="D",
+            ms=4,
+            mfc=colour,
+            mec="black",
+            mew=0.5,
+            gid="detections",
+            zorder=4,
         )
     alarms = [e.position for e in _events_until(result, t, "false_alarm") if e.position is not None]
     if alarms:
         arr = np.asarray(alarms, dtype=float)
         ax.plot(*arr.T, ls="none", marker="x", ms=5, color="0.2", gid="false_alarms")
 
-    # Paths being followed.
+    # Paths being followed, with their goals.
     for path in _active_paths(result, t):
         colour = PATH_COLOURS.get(path.kind, "0.5")
         ax.plot(*path.waypoints.T, ls=":", lw=1.4, color=colour, gid="path")
-        ax.plot(*path.waypoints[-1], marker="+", ms=7, color=colour, gid="path")
+        ax.plot(*path.waypoints[-1], marker="+", ms=8, mew=1.5, color=colour, gid="path")
 
-    # Captured targets.
+    # Captured targets: the star where the target was, the label set off in a box.
     for e in _events_until(result, t, "capture"):
         where = e.position
         if where is None and e.target is not None:
@@ -330,33 +367,78 @@ def game_snapshot(ax: Axes, result, t: float) -> None:
             where = seen[-1] if len(seen) else None
         if where is None:
             continue
-        ax.plot(*where, marker="*", ms=13, mfc="gold", mec="black", mew=0.7, gid="capture")
+        ax.plot(
+            *where, marker="*", ms=13, mfc="gold", mec="black", mew=0.7, gid="capture", zorder=5
+        )
         if e.target is not None:
+            who = "" if e.sensor is None else f" by sensor {e.sensor + 1}"
             ax.annotate(
-                f"target {e.target + 1} captured",
+                f"target {e.target + 1} captured{who}",
                 where,
                 textcoords="offset points",
-                xytext=(6, -10),
+                xytext=(10, -16),
                 fontsize=7,
+                bbox=_LABEL_BOX,
+                arrowprops={"arrowstyle": "-", "lw": 0.5, "color": "0.3"},
+                gid="capture_label",
+                zorder=6,
             )
 
 
-def _legend_handles() -> list:
+def game_legend_handles(result) -> list:
+    """Legend entries of :func:`game_snapshot` for a result: the sensor modes,
+    platform and path, one entry per target (its colour and number), the
+    markers and every kind of planned path."""
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
 
     det_face, det_edge = MODE_COLOURS["detection"]
     pur_face, pur_edge = MODE_COLOURS["pursuit"]
-    return [
-        Patch(fc=det_face, ec=det_edge, label="sensor (detection)"),
-        Patch(fc=pur_face, ec=pur_edge, label="sensor (pursuit)"),
-        Line2D([], [], color=TARGET_COLOURS[0], marker="o", ms=4, label="target and track"),
+    handles = [
+        Patch(fc=det_face, ec=det_edge, label="sensor disk (detection)"),
+        Patch(fc=pur_face, ec=pur_edge, label="sensor disk (pursuit)"),
+        Line2D(
+            [],
+            [],
+            color="0.35",
+            lw=0.7,
+            marker="s",
+            ms=5,
+            mfc="tab:orange",
+            mec="0.35",
+            label="sensor (number), its path",
+        ),
+    ]
+    for j in range(result.scenario.n_targets):
+        handles.append(
+            Line2D(
+                [],
+                [],
+                color=_target_colour(j),
+                marker="o",
+                ms=4,
+                mec="black",
+                mew=0.5,
+                label=f"target {j + 1}, its track",
+            )
+        )
+    handles += [
         Line2D([], [], ls="none", marker="D", ms=4, mfc="0.6", mec="black", label="detection"),
         Line2D([], [], ls="--", color="0.3", label="hypothesized track"),
-        Line2D([], [], ls=":", color=PATH_COLOURS["deploy"], label="deployment path"),
-        Line2D([], [], ls=":", color=PATH_COLOURS["pursue"], label="pursuit path"),
-        Line2D([], [], ls="none", marker="*", ms=9, mfc="gold", mec="black", label="capture"),
     ]
+    seen = set()
+    for kind in (PathKind.DEPLOY, PathKind.PURSUE, PathKind.UPDATE):
+        label = PATH_LABELS[kind]
+        if label in seen:
+            continue
+        seen.add(label)
+        handles.append(
+            Line2D([], [], ls=":", lw=1.4, color=PATH_COLOURS[kind], marker="+", label=label)
+        )
+    handles.append(
+        Line2D([], [], ls="none", marker="*", ms=9, mfc="gold", mec="black", label="capture")
+    )
+    return handles
 
 
 def _who(event) -> str:
@@ -368,15 +450,31 @@ def _who(event) -> str:
     return f" ({', '.join(parts)})" if parts else ""
 
 
+def _game_figure(result, t_state: float, title: str, *, legend: bool = True) -> Figure:
+    fig = Figure(figsize=(5.8, 7.0), layout="constrained")
+    ax = fig.subplots()
+    game_snapshot(ax, result, t_state)
+    # (a suptitle: an axes title is clipped with an "outside" legend and
+    # an equal aspect under the constrained layout)
+    fig.suptitle(title, fontsize=9)
+    if legend:
+        fig.legend(
+            handles=game_legend_handles(result), loc="outside lower center", ncols=3, fontsize=7
+        )
+    return fig
+
+
 def game_figures(result, out_dir: str | Path, *, dpi: int = 120) -> list[Path]:
     """Snapshots of a game in the style of Figs. 5.2-5.7, saved as PNGs.
 
     One figure per entry of :data:`GAME_FIGURES`: the initial placement
     (t = 0), the first detection, the first hypothesized track (the first
     ``deploy`` event), the first pursuit, the first capture and the final
-    arrangement (``result.end_time``).  Each is titled with its time and what
-    it shows.  A figure whose event never happened in the game is **skipped**:
-    it is not written and not in the returned list.
+    arrangement (the last stored state: after the rearrangement, when the
+    game played on after its last capture).  Each is titled with its time
+    and what it shows, and has the legend of :func:`game_legend_handles`.  A
+    figure whose event never happened in the game is **skipped**: it is not
+    written and not in the returned list.
 
     Parameters
     ----------
@@ -399,32 +497,26 @@ def game_figures(result, out_dir: str | Path, *, dpi: int = 120) -> list[Path]:
     written = []
     for stem, kind, what in GAME_FIGURES:
         if kind is None and stem.endswith("placement"):
-            t_state = t = float(times[0])
-            title = what
+            t_state = float(times[0])
+            title = f"t = {t_state:.2f} s: {what}"
         elif kind is None:
-            # The last stored state: the end of the step of the last event.
             t_state = float(times[-1])
-            t = float(result.end_time) if np.isfinite(result.end_time) else t_state
             if result.terminated:
-                title = f"{what} (game terminated, all targets captured)"
+                end = float(result.end_time)
+                title = f"t = {t_state:.2f} s: {what} (all targets captured at {end:.2f} s"
+                title += ")" if t_state <= end + 1e-9 else "; network rearranged since)"
             else:
-                title = f"{what} (game NOT terminated at t_max)"
+                title = f"t = {t_state:.2f} s: {what} (game NOT terminated at t_max)"
         else:
             first = next((e for e in result.events if e.kind == kind), None)
             if first is None:
                 continue
             t = float(first.time)
-            title = what + _who(first)
+            title = f"t = {t:.2f} s: {what}{_who(first)}"
             # Events happen inside a step; its end state shows their effect.
             i = int(np.searchsorted(times, t - 1e-9 * max(1.0, abs(t)), side="left"))
             t_state = float(times[min(i, len(times) - 1)])
-        fig = Figure(figsize=(5.6, 6.4), layout="constrained")
-        ax = fig.subplots()
-        game_snapshot(ax, result, t_state)
-        # (a suptitle: an axes title is clipped with an "outside" legend and
-        # an equal aspect under the constrained layout)
-        fig.suptitle(f"t = {t:.2f} s: {title}", fontsize=9)
-        fig.legend(handles=_legend_handles(), loc="outside lower center", ncols=3, fontsize=7)
+        fig = _game_figure(result, t_state, title)
         path = out / f"{stem}.png"
         fig.savefig(path, dpi=dpi)
         written.append(path)
@@ -440,7 +532,8 @@ def animate_game(
     max_frames: int = 200,
     dpi: int = 80,
 ) -> Path:
-    """A GIF of the whole game (matplotlib ``FuncAnimation`` + ``PillowWriter``).
+    """A GIF of the whole game, with the legend of :func:`game_legend_handles`
+    (matplotlib ``FuncAnimation`` + ``PillowWriter``).
 
     Parameters
     ----------
@@ -448,7 +541,7 @@ def animate_game(
     path : str or Path
         The GIF to write.
     fps : int
-        Frames per second of the GIF.
+        Frames per second of the GIF (>= 1).
     stride : int, optional
         Use every ``stride``-th stored state (the last state is always
         included); default: the smallest stride giving at most
@@ -456,7 +549,7 @@ def animate_game(
     max_frames : int
         Bound on the number of frames when ``stride`` is not given.
     dpi : int
-        Resolution.
+        Resolution (>= 10).
 
     Returns
     -------
@@ -470,6 +563,10 @@ def animate_game(
     n = len(times)
     if n == 0:
         raise ValueError("result: has no stored states (times is empty)")
+    if isinstance(fps, bool) or not isinstance(fps, int | np.integer) or fps < 1:
+        raise ValueError(f"fps: must be an integer >= 1, got {fps!r}")
+    if isinstance(dpi, bool) or not isinstance(dpi, int | np.integer) or dpi < 10:
+        raise ValueError(f"dpi: must be an integer >= 10, got {dpi!r}")
     if stride is None:
         stride = max(1, -(-n // max(1, max_frames)))
     if int(stride) < 1:
@@ -477,9 +574,10 @@ def animate_game(
     frames = list(range(0, n, int(stride)))
     if frames[-1] != n - 1:
         frames.append(n - 1)
-    fig = Figure(figsize=(5.0, 5.2), layout="constrained")
+    fig = Figure(figsize=(5.6, 6.8), layout="constrained")
     FigureCanvasAgg(fig)
     ax = fig.subplots()
+    fig.legend(handles=game_legend_handles(result), loc="outside lower center", ncols=3, fontsize=6)
 
     def draw(i: int):
         ax.clear()
@@ -493,7 +591,7 @@ def animate_game(
     anim = FuncAnimation(fig, draw, frames=frames, blit=False, cache_frame_data=False)
     out = Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)
-    anim.save(out, writer=PillowWriter(fps=fps), dpi=dpi)
+    anim.save(out, writer=PillowWriter(fps=int(fps)), dpi=int(dpi))
     return out
 
 

@@ -188,6 +188,14 @@ def _gains(
     return (new - now) * (side / AREA_GRID) ** 2
 
 
+def _best(gains: np.ndarray, candidates: np.ndarray, here: np.ndarray) -> int:
+    """The candidate with the largest gain; among equal gains (the grid counts
+    whole points, so ties are exact) the nearest to ``here``."""
+    top = gains >= gains.max() - 1e-12
+    dist = np.where(top, np.hypot(*(candidates - here).T), np.inf)
+    return int(np.argmin(dist))
+
+
 def _map_centres(game: GameState) -> np.ndarray:
     """Centres of every map cell, shape (n^2, 2)."""
     h = game.config.resolved_map_cell(game.side)
@@ -210,7 +218,7 @@ def _coverage_update(game: GameState) -> None:
             if not len(cand):
                 continue
             gains = area_gains(game, i, positions, cand)
-            a = int(np.argmax(gains))
+            a = _best(gains, cand, positions[i])
             gain = float(gains[a])
             ch = game.plan_path(i, cand[a]) if gain > 1e-12 else None
         else:
@@ -243,7 +251,8 @@ def rearrange_for_area(game: GameState, *, sweeps: int = 3) -> list[int]:
     :math:`\\mathcal C_{free}` that adds the most covered area
     (:func:`area_gains`) given the others; then each sensor whose position
     changed is deployed there along its obstacle-free path (event
-    ``"update"``).
+    ``"update"``).  Among equally good cells a sensor takes the nearest, so
+    the network moves no more than it must.
 
     Returns
     -------
@@ -267,7 +276,7 @@ def rearrange_for_area(game: GameState, *, sweeps: int = 3) -> list[int]:
             if not len(cands[i]):
                 continue
             gains = _gains(pts, covers[i], i, positions, radii, game.side)
-            a = int(np.argmax(gains))
+            a = _best(gains, cands[i], positions[i])
             if gains[a] > 1e-12:
                 positions[i] = cands[i][a]
                 moved = True
