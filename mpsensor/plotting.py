@@ -376,7 +376,9 @@ def game_snapshot(ax: Axes, result, t: float) -> None:
                 f"target {e.target + 1} captured{who}",
                 where,
                 textcoords="offset points",
-                xytext=(10, -16),
+                xytext=(10, -10),  # the box's top-left corner clears the star
+                ha="left",
+                va="top",
                 fontsize=7,
                 bbox=_LABEL_BOX,
                 arrowprops={"arrowstyle": "-", "lw": 0.5, "color": "0.3"},

@@ -1,4 +1,4 @@
-"""Game figures, the GIF and ``mpsensor run`` (issue 6).
+"""Game figures, the GIF and ``mpsensor run`` (issues 6 and 12).
 
 The plotting and CLI code is tested on a small hand-made result with the
 fields of :class:`mpsensor.sim.SimulationResult` (2 sensors, 1 target).
@@ -13,7 +13,7 @@ import subprocess
 import sys
 import types
 from pathlib import Path
-from typing import Any, NamedTuple
+from typing import Any
 
 import numpy as np
 import pytest
@@ -32,20 +32,12 @@ from mpsensor.plotting import (
     game_snapshot,
 )
 from mpsensor.scenario import Obstacle, Platform, Scenario, Sensor, Target, Workspace
-from mpsensor.sim import GameSummary, PathKind, PlannedPath
+from mpsensor.plotting import game_legend_handles
+from mpsensor.sim import Event, GameSummary, PathKind, PlannedPath, compare_events, event_table
 from mpsensor.tracks import fit_track
 
 ROOT = Path(__file__).resolve().parents[1]
 SC2 = str(ROOT / "problems" / "scenario2.toml")
-
-
-class Event(NamedTuple):
-    kind: str
-    time: float
-    position: tuple[float, float] | None
-    sensor: int | None
-    target: int | None
-    detail: str = ""
 
 
 @dataclasses.dataclass
@@ -67,13 +59,7 @@ class FakeResult:
     summary: GameSummary
 
     def event_table(self) -> str:
-        rows = [f"{'Event':<12} {'Time':>6}  Position       Sensor Target"]
-        for e in self.events:
-            pos = "-" if e.position is None else f"({e.position[0]:.2f},{e.position[1]:.2f})"
-            s = "-" if e.sensor is None else e.sensor + 1
-            g = "-" if e.target is None else e.target + 1
-            rows.append(f"{e.kind:<12} {e.time:>6.2f}  {pos:<14} {s!s:>6} {g!s:>6}")
-        return "\n".join(rows)
+        return event_table(self.events)
 
     def to_csv(self, path) -> None:
         lines = ["kind,time"] + [f"{e.kind},{e.time}" for e in self.events]
@@ -125,7 +111,7 @@ def make_result(*, drop: tuple[str, ...] = ()) -> FakeResult:
         Event("false_alarm", 1.2, (7.0, 4.0), 0, None),
         Event("detect", 2.0, (2.0, 4.99), 1, 0),
         Event("pursue", 2.0, None, 1, 0),
-        Event("capture", 3.0, (3.0, 5.0), 1, 0),
+        Event("capture", 3.0, (3.0, 5.0), 1, 0, "", (3.0, 5.2)),
     )
     events = tuple(e for e in events if e.kind not in drop)
     det = [e for e in events if e.kind == "detect"]
@@ -172,7 +158,8 @@ def make_result(*, drop: tuple[str, ...] = ()) -> FakeResult:
             module_time={},
             module_share={},
             steps=n - 1,
-            policy="paper",
+            policy="faithful",
+            simulated_time=3.0,
         ),
     )
 
@@ -303,6 +290,56 @@ def test_animate_game_writes_a_gif(tmp_path):
 def test_animate_game_bad_stride(tmp_path):
     with pytest.raises(ValueError, match="stride"):
         animate_game(make_result(), tmp_path / "g.gif", stride=0)
+    for kw, name in (({"fps": 0}, "fps"), ({"dpi": 5}, "dpi"), ({"fps": 2.5}, "fps")):
+        with pytest.raises(ValueError, match=name):
+            animate_game(make_result(), tmp_path / "g.gif", **kw)
+
+
+def test_animate_game_has_a_legend_and_takes_fps_and_dpi(tmp_path):
+    small = animate_game(make_result(), tmp_path / "a.gif", fps=4, dpi=40, stride=10)
+    large = animate_game(make_result(), tmp_path / "b.gif", fps=4, dpi=80, stride=10)
+    with Image.open(small) as a, Image.open(large) as b:
+        assert b.size[0] == pytest.approx(2 * a.size[0], rel=0.05)
+        assert a.info["duration"] == 250  # 4 frames per second
+
+
+def test_legend_has_one_entry_per_target_and_every_path_kind():
+    result = make_result()
+    labels = [h.get_label() for h in game_legend_handles(result)]
+    assert [lb for lb in labels if lb.startswith("target")] == ["target 1, its track"]
+    t = result.scenario.targets[0]
+    second = dataclasses.replace(t, name="other")
+    two = dataclasses.replace(result, scenario=result.scenario.replace(targets=(t, second)))
+    labels2 = [h.get_label() for h in game_legend_handles(two)]
+    assert [lb for lb in labels2 if lb.startswith("target ")] == [
+        "target 1, its track",
+        "target 2, its track",
+    ]
+    for text in ("deployment path, goal +", "pursuit path, interception +", "capture"):
+        assert text in labels
+    assert any("its path" in lb for lb in labels)  # the sensors' paths
+
+
+def test_capture_label_is_set_off_from_the_marker():
+    """The capture's label box does not cover the capture star, and the
+    sensors' numbers sit away from their centres (where captures happen)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    fig = Figure(figsize=(5, 5), dpi=100)
+    canvas = FigureCanvasAgg(fig)
+    ax = fig.subplots()
+    game_snapshot(ax, make_result(), 3.0)
+    canvas.draw()
+    renderer = canvas.get_renderer()
+    (star,) = _by_gid(ax, "capture")
+    sx, sy = ax.transData.transform(star.get_xydata()[0])
+    (label,) = [t for t in ax.texts if t.get_gid() == "capture_label"]
+    box = label.get_bbox_patch().get_window_extent(renderer)  # the box, not the leader line
+    star_radius = 13 / 2 * fig.dpi / 72  # marker size 13 pt
+    assert box.x0 > sx + star_radius or box.y1 < sy - star_radius
+    for t in (t for t in ax.texts if t.get_gid() == "sensor_label"):
+        tb = t.get_window_extent(renderer)
+        assert not (tb.x0 <= sx <= tb.x1 and tb.y0 <= sy <= tb.y1)
 
 
 # --------------------------------------------------------------------------
@@ -378,6 +415,8 @@ def fake_sim(monkeypatch):
         dt: float = 0.05
         t_max: float = 30.0
         seed: int = 0
+        policy: str = "faithful"
+        controller: str = "exact"
 
         @classmethod
         def from_scenario(cls, scenario):
@@ -394,6 +433,7 @@ def fake_sim(monkeypatch):
     module = types.ModuleType("mpsensor.sim")
     module.GameConfig = GameConfig
     module.simulate = simulate
+    module.compare_events = compare_events
     monkeypatch.setitem(sys.modules, "mpsensor.sim", module)
     import mpsensor
 
@@ -409,11 +449,13 @@ def test_run_with_a_fake_simulator(fake_sim, tmp_path, capsys):
     assert fake_sim["config"].dt == 0.1
     text = capsys.readouterr().out
     lines = text.splitlines()
-    # the run's table with Table 5.1 of the paper next to it
-    assert "Table 5.1 of the paper" in lines[0] and "this run" in lines[0]
-    assert sum("   |   " in ln for ln in lines) == len(paper_table_5_1())
+    # the run's events next to Table 5.1, row by row, with a verdict per row
+    assert "this run (seed 7, policy faithful)" in lines[0] and "Table 5.1" in lines[0]
+    rows = [ln for ln in lines if ln.count(" | ") == 2][2:]  # after the header and the rule
+    assert len(rows) == 12  # one per row of the table (the fake game has 7 events)
     assert "Capture  9.40      (2.75,5.55)   2       2" in text
-    assert "capture        3.00" in text
+    assert "Capture  3.00      (3.00,5.20)   2       1" in text  # the pursuer's position
+    assert "NO: " in text and "rows match" in text
     summary = next(ln for ln in lines if ln.startswith("game "))
     assert "game terminated at t = 3.00 s" in summary
     assert "captures 1/2" in summary and "detections 3" in summary and "wall time" in summary
@@ -468,16 +510,17 @@ def test_run_scenario2_end_to_end(tmp_path):
     assert "Traceback" not in proc.stderr
     assert "simulating" not in proc.stderr  # no progress bar when stderr is not a TTY
     lines = proc.stdout.splitlines()
-    assert "this run (seed 0)" in lines[0] and "Table 5.1 of the paper" in lines[0]
+    assert "this run (seed 0, policy faithful)" in lines[0] and "Table 5.1" in lines[0]
     assert lines[1].split("|")[0].split()[0] == "Event"
-    # the paper's rows are next to the run's (same line, after the gap)
-    (row,) = [ln for ln in lines if "Detect   0.40      (3.46,9.78)   1       2" in ln]
-    assert row.split("|")[0].strip().startswith("Detect")
-    assert sum("   |   " in ln for ln in lines) >= len(paper_table_5_1())
+    # the paper's rows are next to the run's (same line), each with its verdict
+    (row,) = [ln for ln in lines if ln.startswith("Detect   0.40      (3.46,9.78)   1       2")]
+    assert row.split("|")[1].split() == ["Detect", "0.40", "(3.46,9.78)", "1", "2"]
+    assert row.rstrip().endswith("match")
+    assert "12/12 rows match" in proc.stdout
     summary = next(ln for ln in lines if ln.startswith("game "))
-    assert "terminated at t = " in summary and "wall time" in summary
+    assert "terminated at t = 9.40 s" in summary and "wall time" in summary
     header = (out / "events.csv").read_text().splitlines()[0]
-    assert header.startswith("kind,time")
+    assert header == "kind,time,x,y,sensor,target,sensor_x,sensor_y,detail"
     assert isinstance(json.loads((out / "summary.json").read_text()), dict)
     assert (out / "game_1_placement.png").is_file() and (out / "game_6_final.png").is_file()
 

@@ -42,8 +42,9 @@ def test_reference_values_in_problems_readme():
 
 
 def _entry_time(target, centre, radius):
-    """First time t >= 0 at which the target's straight track enters the disk."""
-    p0 = np.asarray(target.entry_point)
+    """First time t >= t0 at which the target's straight track enters the disk
+    (closed form: the smaller root of |origin + (t - t0) v - c| = r)."""
+    p0 = np.asarray(target.origin)
     v = target.speed * np.array([math.cos(target.heading), math.sin(target.heading)])
     w = p0 - centre
     a, b, c = v @ v, 2 * (w @ v), w @ w - radius**2
@@ -60,19 +61,22 @@ def test_scenario2_reproduces_the_static_detections_of_table_5_1():
     sc = load_scenario(PROBLEMS / "scenario2.toml")
     assert sorted(sc.radii) == [1.0, 1.0, 1.0, 1.25, 1.5]
     assert sc.k == 3 and sc.k_partial == 2 and sc.workspace.side == 10.0
-    # (time, sensor, target) of Table 5.1 while the sensors are still static;
-    # target 2 enters S 0.048 s after the table's clock starts (t0 >= 0).
-    shift = {1: 0.0, 2: 0.048}
+    assert all(s.platform is not None and s.platform.circumradius > 0 for s in sc.sensors)
+    # both targets are inside S at the table's t = 0
+    for t in sc.targets:
+        assert t.entry_point is None and t.t0 == 0.0
+        assert 0 < t.start[0] < 10 and 0 < t.start[1] < 10
+    # (time, sensor, target) of Table 5.1 while the detecting sensors are static
     table = [(0.40, 1, 2), (1.70, 4, 1), (5.45, 3, 1), (6.35, 4, 2)]
     for t, s, j in table:
         got = _entry_time(sc.targets[j - 1], sc.positions[s - 1], sc.radii[s - 1])
-        assert got == pytest.approx(t + shift[j], abs=0.02)
-    # no other sensor sees a target before its first deployment (t = 5.45 s)
+        assert got == pytest.approx(t, abs=0.02)
+    # no other sensor's initial disk is entered before the first deployment (5.45 s)
     first = {}
     for j, target in enumerate(sc.targets, start=1):
         for s in range(1, 6):
             t = _entry_time(target, sc.positions[s - 1], sc.radii[s - 1])
-            if t is not None and t < 5.45 + shift[j] - 0.05:
+            if t is not None and t < 5.45 - 0.05:
                 first[(s, j)] = t
     assert set(first) == {(1, 2), (4, 1)}
 
@@ -83,11 +87,10 @@ def test_scenario2_tracks_fit_the_table_positions():
         1: [(1.70, 0.49, 6.99), (5.45, 1.56, 8.06), (6.30, 1.80, 8.30)],
         2: [(0.40, 3.46, 9.78), (6.35, 2.94, 6.85), (8.55, 2.75, 5.77)],
     }
-    shift = {1: 0.0, 2: 0.048}
     for j, rows in detections.items():
         target = sc.targets[j - 1]
         for t, x, y in rows:
-            assert np.allclose(target.position(t + shift[j]), (x, y), atol=0.02)
+            assert np.allclose(target.position(t), (x, y), atol=0.01)
 
 
 def test_large_matches_the_paper_timing_example_and_regenerates(tmp_path):
@@ -107,3 +110,21 @@ def test_scenario1_has_static_sensors_and_one_pursuer():
     mobile = [s for s in sc.sensors if s.v_max > 0]
     assert len(mobile) == 1 and sc.n_sensors - 1 >= sc.k
     assert len(sc.workspace.obstacles) >= 1 and sc.n_targets == 1
+    assert sc.game.policy == "reward"  # sec. 5.1: "the use of the reward function (3.1)"
+    # the static detectors: P_S^2 as the file's header states, disjoint disks
+    static = [s for s in sc.sensors if s.v_max == 0]
+    pos = np.array([s.position for s in static])
+    radii = np.array([s.radius for s in static])
+    stated = float(re.search(r"P_S\^2 = ([0-9.]+)", (PROBLEMS / "scenario1.toml").read_text())[1])
+    assert track_coverage(pos, radii, 10.0, 2, boundary_step=0.05) == pytest.approx(stated, abs=1e-4)
+    d = np.linalg.norm(pos[:, None] - pos[None], axis=-1) + np.eye(len(pos)) * 99
+    assert np.all(d >= radii[:, None] + radii[None] - 1e-6)
+
+
+@pytest.mark.slow
+def test_scenario1_regenerates(tmp_path):
+    spec = importlib.util.spec_from_file_location("make_scenario1", PROBLEMS / "make_scenario1.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    out = mod.main(tmp_path / "scenario1.toml")
+    assert out.read_text() == (PROBLEMS / "scenario1.toml").read_text()

@@ -2,8 +2,8 @@
 
 References: the scenario's ground truth (target tracks, obstacles) checked
 independently with numpy and shapely; Table 5.1 of the paper for the first
-detections of Scenario 2; Theorem 4.1 (mpsensor.bounds.n_min) for a network
-too small to terminate.
+detections of Scenario 2 (the whole table: tests/test_table_5_1.py);
+Theorem 4.1 (mpsensor.bounds.n_min) for a network too small to terminate.
 """
 
 from __future__ import annotations
@@ -33,6 +33,7 @@ from mpsensor.sim import (
     GameConfig,
     GameState,
     GameSummary,
+    FaithfulPolicy,
     PaperPolicy,
     PathKind,
     PlacementSummary,
@@ -40,6 +41,7 @@ from mpsensor.sim import (
     Policy,
     QueueKind,
     SensorMode,
+    RewardPolicy,
     StaticPolicy,
     TargetMode,
     event_table,
@@ -82,18 +84,22 @@ def test_scenario2_terminates_with_both_targets_captured(game2, scenario2):
         pursue = [e for e in game2.events_of("pursue") if e.target == cap.target]
         assert len(pursue) == 1 and pursue[0].sensor == cap.sensor
         assert pursue[0].time >= sorted(distinct_times(times))[scenario2.k - 1] - 1e-9
-        # the capture position is the true target position, within epsilon of the pursuer
+        # the capture position is the true target position, within epsilon of the
+        # pursuer, whose position is the event's sensor_position
         truth = scenario2.targets[cap.target].position(cap.time)
         assert np.allclose(cap.position, truth)
+        k = int(np.searchsorted(game2.times, cap.time))
+        assert math.dist(cap.sensor_position, truth) <= 0.2 + 1e-9  # epsilon = 0.02 L
+        assert math.dist(cap.sensor_position, game2.sensor_states[k, cap.sensor, :2]) <= 0.05
 
 
 def test_scenario2_first_detections_match_table_5_1(game2):
     first_deploy = min(e.time for e in game2.events_of("deploy"))
     early = [(e.time, e.sensor, e.target) for e in game2.events_of("detect")]
     early = [d for d in early if d[0] <= first_deploy + 1e-9]
-    # Table 5.1 (1-based): 0.40 s target 2 by sensor 1 (our target 2 enters
-    # 0.048 s late, see problems/scenario2.toml), 1.70 s target 1 by sensor 4,
-    # 5.45 s target 1 by sensor 3
+    # Table 5.1 (1-based): 0.40 s target 2 by sensor 1, 1.70 s target 1 by
+    # sensor 4, 5.45 s target 1 by sensor 3 (these rows do not depend on the
+    # capture settings that differ from the file's in game2)
     table = [(0.40, 0, 1), (1.70, 3, 0), (5.45, 2, 0)]
     assert [(s, t) for _, s, t in early] == [(s, t) for _, s, t in table]
     for (t, _, _), (ref, _, _) in zip(early, table, strict=True):
@@ -190,10 +196,13 @@ def test_outputs(game2, tmp_path):
     lines = table.splitlines()
     assert lines[0].split() == ["Event", "Time", "(s)", "Position", "(m)", "Sensor", "Target"]
     assert len(lines) == len(game2.events) + 2
-    assert lines[2].split() == ["Detect", "0.46", "(3.46,9.78)", "1", "2"]
+    assert lines[2].split() == ["Detect", "0.40", "(3.46,9.78)", "1", "2"]
     assert lines[-1].startswith("Capture")
     rows = list(csv.DictReader(game2.to_csv(tmp_path / "events.csv").open()))
     assert len(rows) == len(game2.events) and rows[0]["kind"] == "detect"
+    # numbered from 1 in the file (sensor 1 sees target 2 first), 0-based in the API
+    assert (rows[0]["sensor"], rows[0]["target"]) == ("1", "2")
+    assert (game2.events[0].sensor, game2.events[0].target) == (0, 1)
     data = json.loads(game2.to_json(tmp_path / "game.json").read_text())
     assert data["summary"]["terminated"] is True
     assert len(data["events"]) == len(game2.events)
@@ -230,18 +239,36 @@ def test_escape_is_logged():
     assert res.target_states[-1, 0] == TargetMode.ESCAPED and not res.terminated
 
 
-def test_static_policy_scenario1():
-    sc = load_scenario(PROBLEMS / "scenario1.toml")
+def test_static_policy_pursues_only():
+    """Three static detectors on a track and one mobile pursuer: no deployment,
+    the static sensors never move, the pursuer captures."""
+    plat = Platform.square(0.25)
+    sensors = tuple(Sensor((x, 5.0), 1.0, platform=plat) for x in (2.0, 4.0, 6.0))
+    sensors += (Sensor((8.0, 8.0), 1.0, platform=plat, v_max=1.0, omega_max=2.0),)
+    sc = Scenario(Workspace(10.0), sensors, (Target((0.0, 5.5), 0.0, 0.3),), k=3)
     res = simulate(sc, GameConfig(dt=0.1, t_max=40.0), policy=StaticPolicy())
-    static = [i for i, s in enumerate(sc.sensors) if s.v_max == 0]
-    assert static
-    for i in static:
+    for i in range(3):
         assert np.all(res.sensor_states[:, i] == res.sensor_states[0, i])
         assert set(res.sensor_modes[:, i]) == {"detection"}
     assert not res.events_of("deploy") and not res.events_of("update")
-    for e in res.events_of("pursue"):
-        assert sc.sensors[e.sensor].v_max > 0
+    assert [e.sensor for e in res.events_of("pursue")] == [3]
     assert res.terminated and res.summary.policy == "static"
+
+
+def test_scenario1_static_detectors_and_the_reward_policy():
+    """Scenario 1 (sec. 5.1): static detectors never move; the reward policy
+    sends the one pursuer to observe the partial track, then to capture it."""
+    sc = load_scenario(PROBLEMS / "scenario1.toml")
+    assert sc.game.policy == "reward"
+    res = simulate(sc, GameConfig.from_scenario(sc, dt=0.1))
+    pursuer = sc.n_sensors - 1
+    for i in range(pursuer):
+        assert sc.sensors[i].v_max == 0
+        assert np.all(res.sensor_states[:, i] == res.sensor_states[0, i])
+    kinds = [(e.kind.value, e.sensor) for e in res.events]
+    assert kinds.index(("deploy", pursuer)) < kinds.index(("pursue", pursuer))
+    assert "reward" in res.events_of("deploy")[0].detail  # the channel's reward (3.1)
+    assert res.terminated and res.summary.policy == "reward"
 
 
 def test_coverage_updates_move_idle_sensors(scenario2):
@@ -260,7 +287,9 @@ def test_initial_placement(scenario2):
 
 
 def test_policies_implement_the_protocol():
-    assert isinstance(PaperPolicy(), Policy) and isinstance(StaticPolicy(), Policy)
+    for cls in (FaithfulPolicy, RewardPolicy, StaticPolicy):
+        assert isinstance(cls(), Policy)
+    assert PaperPolicy is RewardPolicy  # the earlier name of the sec. 3 policy
     assert PLACEMENT_METHODS == placement.METHODS
 
 
@@ -289,6 +318,15 @@ def test_progress_callback(scenario2):
         ({"seed": 1.5}, "seed: must be an integer"),
         ({"replan_interval": None}, "replan_interval: must not be None"),
         ({"coverage_update_interval": 0}, "coverage_update_interval: must be > 0"),
+        ({"policy": "paper"}, "policy: must be one of"),
+        ({"controller": "pid"}, "controller: must be one of"),
+        ({"mpc_horizon": 0}, "mpc_horizon: must be >= 1"),
+        ({"mpc_horizon": 500}, "mpc_horizon: must be <= 200"),
+        ({"mpc_period": 0.0}, "mpc_period: must be > 0"),
+        ({"map_cell": -0.5}, "map_cell: must be > 0"),
+        ({"coverage_objective": "volume"}, "coverage_objective: must be one of"),
+        ({"final_rearrangement": 1}, "final_rearrangement: must be a boolean"),
+        ({"final_rearrangement": True}, "final_rearrangement: needs a coverage_update_interval"),
     ],
 )
 def test_game_config_validation(kwargs, message):
@@ -306,7 +344,12 @@ def test_game_config_defaults_and_scenario(scenario2):
         0.5,
     )
     assert cfg.resolved_capture_radius(10.0) == pytest.approx(0.2)
-    assert GameConfig.from_scenario(scenario2) == cfg
+    assert (cfg.policy, cfg.controller, cfg.coverage_objective) == ("faithful", "exact", "track")
+    assert cfg.resolved_map_cell(10.0) == pytest.approx(0.5) and cfg.control_steps() == 2
+    file = GameConfig.from_scenario(scenario2)  # the file's [game] table
+    assert file == scenario2.game and file != cfg
+    assert (file.policy, file.map_cell, file.coverage_objective) == ("faithful", 0.5, "area")
+    assert file.final_rearrangement and file.coverage_update_interval == 10.0
     assert GameConfig.from_scenario(scenario2, seed=5).seed == 5
     with pytest.raises(ValueError, match="config: must be a GameConfig"):
         simulate(scenario2, {"dt": 0.1})  # type: ignore[arg-type]
@@ -345,12 +388,14 @@ def test_vocabularies_are_enums_and_the_tuples_their_values():
         "capture",
         "escape",
         "update",
+        "bounce",
     )
     assert SENSOR_MODES == tuple(m.value for m in SensorMode) == ("detection", "pursuit")
     assert [k.value for k in PathKind] == ["deploy", "pursue", "replan", "update"]
     assert EventKind.FALSE_ALARM.title == "False alarm" and str(EventKind.DETECT) == "detect"
-    assert [int(q) for q in QueueKind] == [0, 1, 2, 3]
-    assert QueueKind.CAPTURE < QueueKind.DETECT < QueueKind.FALSE_ALARM < QueueKind.EXIT
+    assert [int(q) for q in QueueKind] == [0, 1, 2, 3, 4]
+    assert QueueKind.CAPTURE < QueueKind.DETECT < QueueKind.FALSE_ALARM < QueueKind.BOUNCE
+    assert QueueKind.BOUNCE < QueueKind.EXIT
 
 
 def test_target_mode_is_track_state_plus_the_end_states():
@@ -408,11 +453,12 @@ def test_planned_paths_record_when_each_plan_was_followed(game2):
     for paths in by_sensor.values():
         for a, b in zip(paths, paths[1:], strict=False):  # a later plan ends the earlier one
             assert a.end_time <= b.time + 1e-12
-    # a pursuer's last path ends at its capture
+    # a pursuer's last path ends at its capture at the latest (it may have
+    # arrived at the interception point earlier and waited there)
     for cap in game2.events_of("capture"):
         last = [p for p in by_sensor[cap.sensor] if p.time <= cap.time][-1]
         assert last.kind in (PathKind.PURSUE, PathKind.REPLAN)
-        assert last.end_time == pytest.approx(cap.time)
+        assert last.end_time <= cap.time + 1e-9
     p = game2.paths[0]
     assert p.active(p.time) and not p.active(p.end_time)
     with pytest.raises(dataclasses.FrozenInstanceError):
@@ -438,9 +484,12 @@ def test_summary_is_a_record_with_the_keys_of_the_dict_it_replaces(game2, tmp_pa
         "steps",
         "policy",
         "placement",
+        "outcomes",
+        "control",
+        "simulated_time",
     }
     d = s.to_dict()
-    assert set(d) == keys and isinstance(d["distance_travelled"], list)
+    assert set(d) == keys | {"real_time_factor"} and isinstance(d["distance_travelled"], list)
     assert set(s.module_time) == set(MODULES)
     assert sum(s.module_share.values()) <= 1.0
     assert s.module_share["decomposition"] == pytest.approx(
@@ -451,8 +500,10 @@ def test_summary_is_a_record_with_the_keys_of_the_dict_it_replaces(game2, tmp_pa
     with pytest.raises(KeyError):
         s["nope"]
     data = json.loads(game2.to_json(tmp_path / "g.json").read_text())
-    assert set(data["summary"]) == keys and data["summary"]["captures"] == 2
+    assert set(data["summary"]) == keys | {"real_time_factor"}
+    assert data["summary"]["captures"] == 2
     assert data["events"][0]["kind"] == "detect"
+    assert (data["events"][0]["sensor"], data["events"][0]["target"]) == (1, 2)  # from 1
 
 
 def test_placement_summary():
@@ -517,11 +568,13 @@ def test_game_state_tracks_a_target_through_its_detections(scenario2):
 def test_game_state_follow_stop_and_planned_paths(scenario2):
     g = GameState(scenario2, GameConfig(dt=0.1))
     start = g.pose(1).copy()
-    goal = start[:2] + [0.5, 0.0]
+    ahead = np.array([math.cos(start[2]), math.sin(start[2])])  # along its heading
+    goal = start[:2] + 0.5 * ahead
     assert g.follow(1, np.vstack([start[:2], goal]), PathKind.DEPLOY)
     assert g.is_moving(1) and g.changed == {1}
     g.time = 0.3
-    assert g.pose(1)[:2] == pytest.approx(start[:2] + [0.3, 0.0], abs=0.05)
+    v = scenario2.sensors[1].v_max
+    assert g.pose(1)[:2] == pytest.approx(start[:2] + 0.3 * v * ahead, abs=1e-9)
     g.stop(1)
     assert not g.is_moving(1)
     (path,) = g.planned_paths(10.0)

@@ -234,7 +234,8 @@ def _target_problems(
         elif not np.all(inward[a][on[a]]):
             walls = [w for w, flag in zip(geometry.SQUARE_SIDES, on[a], strict=True) if flag]
             where = " and ".join(walls) + (" sides" if len(walls) > 1 else " side")
-            rule = f"must point strictly into the workspace ({key} on the {where})"
+            point = "entry point" if key == "entry_point" else "start"
+            rule = f"must point strictly into the workspace ({point} on the {where})"
             problems.append(Problem(f"{path}.heading", t.heading, rule))
         if fastest is not None and not t.speed < fastest:
             rule = (

@@ -26,7 +26,10 @@ __all__ = ["RowComparison", "TableComparison", "compare_events"]
 
 
 def _where(e: Event) -> tuple[float, float] | None:
-    return e.sensor_position if e.kind is EventKind.CAPTURE else e.position
+    """The position a table row shows: the pursuer's for a capture."""
+    if EventKind(e.kind) is EventKind.CAPTURE:
+        return getattr(e, "sensor_position", None)
+    return e.position
 
 
 def _cells(e: Event | None) -> tuple[str, str, str, str, str]:
@@ -35,7 +38,7 @@ def _cells(e: Event | None) -> tuple[str, str, str, str, str]:
     w = _where(e)
     pos = "-" if w is None else f"({w[0]:.2f},{w[1]:.2f})"
     return (
-        e.kind.title,
+        EventKind(e.kind).title,
         f"{e.time:.2f}",
         pos,
         "-" if e.sensor is None else str(e.sensor + 1),
@@ -80,7 +83,9 @@ class RowComparison:
     def same_event(self) -> bool:
         """The event, sensor and target agree (times and positions aside)."""
         e, r = self.event, self.reference
-        return e is not None and (e.kind, e.sensor, e.target) == (r.kind, r.sensor, r.target)
+        if e is None:
+            return False
+        return (EventKind(e.kind), e.sensor, e.target) == (r.kind, r.sensor, r.target)
 
 
 @dataclass(frozen=True)
@@ -206,8 +211,8 @@ def compare_events(
         if e is None:
             problems.append("no event")
         else:
-            if e.kind is not r.kind:
-                problems.append(f"{e.kind.value} instead of {r.kind.value}")
+            if EventKind(e.kind) is not r.kind:
+                problems.append(f"{EventKind(e.kind).value} instead of {r.kind.value}")
             for what, x, y in (("sensor", e.sensor, r.sensor), ("target", e.target, r.target)):
                 if x != y:
                     got = "-" if x is None else x + 1
