@@ -530,25 +530,27 @@ def simulate(
 
     Examples
     --------
-    Three sensors along a target's track: each detects it once; the third
+    Three sensors along a target's track: the first two detections make the
+    track partially observed, and the faithful policy sends the third sensor
+    to the map cell holding the middle of the estimated chord; its
     detection makes the track fully observed (``k = 3``) and the fastest
-    interceptor pursues and captures it:
+    interceptor pursues and captures the target:
 
     >>> from mpsensor.scenario import Scenario, Sensor, Target, Workspace
     >>> sensors = tuple(Sensor((x, 5.0), 1.0, v_max=1.0, omega_max=2.0) for x in (2.0, 4.0, 6.0))
     >>> sc = Scenario(Workspace(10.0), sensors, (Target((0.0, 5.5), 0.0, 0.5),), k=3)
     >>> res = simulate(sc, GameConfig(dt=0.1, t_max=20.0))
     >>> res.terminated, round(res.end_time, 2)
-    (True, 12.58)
+    (True, 9.91)
     >>> print(res.event_table())
     Event    Time (s)  Position (m)  Sensor  Target
     -------  --------  ------------  ------  ------
     Detect   2.27      (1.13,5.50)   1       1
     Detect   6.27      (3.13,5.50)   2       1
-    Detect   10.27     (5.13,5.50)   3       1
-    Pursue   10.27     -             2       1
-    Detect   10.94     (5.47,5.50)   2       1
-    Capture  12.58     (6.29,5.50)   2       1
+    Deploy   6.27      (5.25,5.75)   3       1
+    Detect   8.57      (4.28,5.50)   3       1
+    Pursue   8.57      -             2       1
+    Capture  9.91      (4.84,5.41)   2       1
     """
     wall0 = _time.perf_counter()
     check_instance("scenario", scenario, Scenario)

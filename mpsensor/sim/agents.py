@@ -1,0 +1,147 @@
+"""The mutable state of one sensor and one target in a running game.
+
+:class:`SensorState` and :class:`TargetState` are the per-agent records that
+:class:`mpsensor.sim.state.GameState` holds (and re-exports);
+:class:`CloseWindow` is the interval in which a pursuer has been within the
+capture radius of its target; :func:`integrate_reference` follows a
+reference's piecewise constant controls exactly
+(:func:`mpsensor.control.unicycle_step`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from mpsensor.control import Reference, unicycle_step
+from mpsensor.sim.outcomes import TargetStage
+from mpsensor.sim.records import SensorMode, TargetMode
+from mpsensor.tracks import Detection, TrackEstimate
+
+__all__ = ["CloseWindow", "SensorState", "TargetState", "integrate_reference"]
+
+
+@dataclass(eq=False)
+class SensorState:
+    """The mutable state of one sensor in a game.
+
+    Attributes
+    ----------
+    state : ndarray, shape (3,)
+        Pose ``[x, y, theta]`` at time ``t_state`` (m, rad).
+    t_state : float
+        s.
+    ref : Reference or None
+        The reference followed, in local time from ``ref_start``.
+    ref_start : float
+        s.
+    mode : SensorMode
+    pursuing : int or None
+        The target of a pursuit.
+    last_plan : float
+        Time of the last interception plan, s.
+    distance : float
+        Travelled so far, m.
+    u : ndarray, shape (2,)
+        With the MPC controller: the control ``[v, omega]`` held since
+        ``t_state`` (m/s, rad/s).
+    """
+
+    state: np.ndarray
+    t_state: float = 0.0
+    ref: Reference | None = None
+    ref_start: float = 0.0
+    mode: SensorMode = SensorMode.DETECTION
+    pursuing: int | None = None
+    last_plan: float = -math.inf
+    distance: float = 0.0
+    u: np.ndarray = field(default_factory=lambda: np.zeros(2))
+
+
+@dataclass(frozen=True)
+class CloseWindow:
+    """The last interval in which a pursuer was within the capture radius of its target.
+
+    Attributes
+    ----------
+    pursuer : int
+    since : float
+        Since when the pursuer has been close without interruption, s.
+    entry, exit : float
+        The interval of the last step in which it was close, s.
+    """
+
+    pursuer: int
+    since: float
+    entry: float
+    exit: float
+
+
+@dataclass(eq=False)
+class TargetState:
+    """The mutable state of one target in a game.
+
+    Attributes
+    ----------
+    t0, t_exit : float
+        When it enters and leaves S, s.
+    mode : TargetMode
+    detections : list of Detection
+        False alarms associated with it included.
+    estimate : TrackEstimate or None
+        Latest track fit.
+    n_fitted : int
+        Distinct detection times of the latest fit that added one.
+    pursuer : int or None
+    appeared : bool
+        Whether its ``t0`` has passed (entries are then crossings of a circle).
+    close_window : CloseWindow or None
+    all_times : list of float
+        Every detection time of the game, restarts included (for the outcome).
+    restarts : int
+        Track restarts (bounces of a reflecting target).
+    fully_observed_at, pursuit_at : float or None
+        First time the track was fully observed / got a pursuer, s.
+    left_at : float or None
+        When it left the game (capture or exit), s.
+    stage_at_exit : TargetStage or None
+        Its stage when it left the game.
+    """
+
+    t0: float
+    t_exit: float
+    mode: TargetMode = TargetMode.UNOBSERVED
+    detections: list[Detection] = field(default_factory=list)
+    estimate: TrackEstimate | None = None
+    n_fitted: int = 0
+    pursuer: int | None = None
+    appeared: bool = False
+    close_window: CloseWindow | None = None
+    all_times: list[float] = field(default_factory=list)
+    restarts: int = 0
+    fully_observed_at: float | None = None
+    pursuit_at: float | None = None
+    left_at: float | None = None
+    stage_at_exit: TargetStage | None = None
+
+
+def integrate_reference(
+    state: np.ndarray, ref: Reference | None, a: float, b: float
+) -> tuple[np.ndarray, float]:
+    """Follow a reference's controls exactly from local time ``a`` to ``b``:
+    the new state and the distance travelled (m)."""
+    if ref is None or b <= a or a >= ref.t_end:
+        return state, 0.0
+    times = ref.times
+    cuts = times[(times > a) & (times < b)]
+    pts = [a, *cuts.tolist(), b]
+    dist = 0.0
+    for lo, hi in zip(pts[:-1], pts[1:], strict=True):
+        u = ref.sample_controls(lo)
+        if u[0] == 0.0 and u[1] == 0.0:
+            continue
+        state = unicycle_step(state, u, hi - lo)
+        dist += abs(float(u[0])) * (hi - lo)
+    return state, dist
