@@ -45,7 +45,14 @@ import shapely.ops
 from numpy.typing import ArrayLike, NDArray
 from shapely.geometry import Polygon, box
 
-from mpsensor._validation import check_instance, check_int, check_points, check_positive, fail
+from mpsensor._validation import (
+    as_float_array,
+    check_instance,
+    check_int,
+    check_points,
+    check_positive,
+    fail,
+)
 from mpsensor.geometry import c_obstacle
 from mpsensor.scenario import Platform, Workspace
 
@@ -98,11 +105,11 @@ def map_cell_centre(points: ArrayLike, cell: float, side: float) -> NDArray[np.f
     >>> map_cell_centre([[2.612, 5.0], [1.75, 8.25], [10.0, 0.0]], 0.5, 10.0).tolist()
     [[2.75, 5.25], [1.75, 8.25], [9.75, 0.25]]
     """
-    p = np.asarray(points, dtype=float)
+    p = as_float_array("points", points)
     cell = check_positive("cell", cell)
     side = check_positive("side", side)
-    if p.shape[-1:] != (2,) or not np.all(np.isfinite(p)):
-        fail("points", "must be finite points of shape (..., 2)", f"array of shape {p.shape}")
+    if p.shape[-1:] != (2,):
+        fail("points", "must be points of shape (..., 2)", f"array of shape {p.shape}")
     n = max(1, math.ceil(side / cell - 1e-9))
     k = np.clip(np.floor(p / cell + 1e-9), 0, n - 1)
     lo = k * cell

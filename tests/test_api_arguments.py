@@ -32,7 +32,7 @@ from mpsensor.scenario import (
     Target,
     Workspace,
 )
-from mpsensor.sim import simulate
+from mpsensor.sim import PAPER_TABLE_5_1, compare_events, policy_from_name, simulate
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -178,13 +178,42 @@ CALLS = {
         dict(state=[0.0, 0.0, 0.0], control=[1.0, 0.0], dt=0.1),
     ),
     "simulate": (simulate, dict(scenario=_SMALL, config=GameConfig(dt=0.25, t_max=2.0))),
-    "GameConfig": (GameConfig, dict(dt=0.1, t_max=5.0, p_detect=0.9, seed=1)),
+    "GameConfig": (
+        GameConfig,
+        dict(
+            dt=0.1,
+            t_max=5.0,
+            p_detect=0.9,
+            seed=1,
+            policy="reward",
+            controller="mpc",
+            mpc_horizon=8,
+            mpc_period=0.2,
+            map_cell=0.5,
+            coverage_update_interval=2.0,
+            coverage_objective="area",
+            final_rearrangement=True,
+        ),
+    ),
+    "compare_events": (
+        compare_events,
+        dict(events=PAPER_TABLE_5_1, time_tol=0.1, position_tol=0.05, position_kinds=("detect",)),
+    ),
+    "policy_from_name": (policy_from_name, dict(name="faithful")),
+    "map_cell_centre": (
+        decomposition.map_cell_centre,
+        dict(points=[[2.6, 5.0]], cell=0.5, side=10.0),
+    ),
     "CoverageSettings": (CoverageSettings, dict(boundary_step=0.5, model="paper")),
     "Workspace": (Workspace, dict(side=10.0)),
     "Obstacle": (Obstacle, dict(vertices=[[1.0, 1.0], [2.0, 1.0], [1.0, 2.0]])),
     "Platform": (Platform, dict(vertices=[[-0.1, -0.1], [0.1, -0.1], [0.1, 0.1], [-0.1, 0.1]])),
     "Sensor": (Sensor, dict(position=(1.0, 1.0), radius=1.0, v_max=1.0, omega_max=2.0)),
-    "Target": (Target, dict(entry_point=(0.0, 5.0), heading=0.0, speed=0.5)),
+    "Target": (Target, dict(entry_point=(0.0, 5.0), heading=0.0, speed=0.5, motion="reflect")),
+    "Target(start)": (
+        Target,
+        dict(entry_point=None, heading=1.0, speed=0.5, start=(2.0, 3.0), motion="cross"),
+    ),
     "Scenario": (
         Scenario,
         dict(workspace=Workspace(10.0), sensors=(Sensor((1.0, 1.0), 1.0),), k=1),

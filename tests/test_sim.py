@@ -278,6 +278,28 @@ def test_coverage_updates_move_idle_sensors(scenario2):
     assert all(e.sensor is not None and e.position is not None for e in updates)
 
 
+def test_area_coverage_updates_spread_overlapping_disks():
+    """Alg. 1 l. 29-34 with coverage_objective = "area": one idle sensor per
+    interval moves to the map cell that adds the most covered area; the area
+    of the union of the disks (shapely, independent of the game's grid) grows."""
+    plat = Platform.square(0.25)
+    sensors = tuple(
+        Sensor(p, 1.0, platform=plat, v_max=1.0, omega_max=2.0)
+        for p in ((4.0, 4.0), (4.5, 4.0), (4.0, 4.5))
+    )
+    sc = Scenario(Workspace(10.0), sensors, (Target((0.0, 9.5), 0.0, 0.1),), k=3)
+    cfg = GameConfig(dt=0.1, t_max=20.0, coverage_update_interval=5.0, coverage_objective="area")
+    res = simulate(sc, cfg)
+    updates = res.events_of("update")
+    assert [round(e.time, 6) for e in updates] == [5.0, 10.0, 15.0][: len(updates)]
+    assert len(updates) >= 2 and all("area gain" in e.detail for e in updates)
+
+    def area(xy):
+        return shapely.union_all([shapely.Point(p).buffer(1.0, quad_segs=64) for p in xy]).area
+
+    assert area(res.sensor_states[-1, :, :2]) > area(res.sensor_states[0, :, :2]) + 1.0
+
+
 def test_initial_placement(scenario2):
     res = simulate(scenario2, GameConfig(dt=0.1, t_max=1.0, placement="boundary"))
     info = res.summary.placement

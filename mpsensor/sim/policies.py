@@ -461,4 +461,4 @@ def policy_from_name(name: PolicyName | str) -> Policy:
     >>> policy_from_name("reward").name
     'reward'
     """
-    return POLICIES[check_choice("policy", name, PolicyName)]()
+    return POLICIES[check_choice("name", name, PolicyName)]()

@@ -19,7 +19,7 @@ import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
-from mpsensor._validation import check_positive
+from mpsensor._validation import check_choice, check_positive, fail
 from mpsensor.sim.records import PAPER_TABLE_5_1, Event, EventKind
 
 __all__ = ["RowComparison", "TableComparison", "compare_events"]
@@ -162,6 +162,18 @@ class TableComparison:
         return "\n".join(out)
 
 
+def _event_list(name: str, value: object) -> list[Event]:
+    """The events of an iterable (an :class:`Event`, or a record with its fields)."""
+    if isinstance(value, str | bytes) or not isinstance(value, Iterable):
+        fail(name, "must be a sequence of Event records", value)
+    out = list(value)
+    for e in out:
+        if not all(hasattr(e, f) for f in ("kind", "time", "position", "sensor", "target")):
+            fail(name, "must be a sequence of Event records", e)
+        check_choice(name, e.kind, EventKind)
+    return out
+
+
 def compare_events(
     events: Iterable[Event],
     reference: Sequence[Event] = PAPER_TABLE_5_1,
@@ -199,10 +211,12 @@ def compare_events(
     """
     time_tol = check_positive("time_tol", time_tol)
     position_tol = check_positive("position_tol", position_tol)
-    pos_kinds = tuple(EventKind(k) for k in position_kinds)
-    ref = tuple(reference)
+    if isinstance(position_kinds, str | bytes) or not isinstance(position_kinds, Iterable):
+        fail("position_kinds", "must be a sequence of event kinds", position_kinds)
+    pos_kinds = tuple(check_choice("position_kinds", k, EventKind) for k in position_kinds)
+    ref = _event_list("reference", reference)
     kinds = {e.kind for e in ref}
-    ours = [e for e in events if e.kind in kinds]
+    ours = [e for e in _event_list("events", events) if EventKind(e.kind) in kinds]
     rows = []
     for a, r in enumerate(ref):
         e = ours[a] if a < len(ours) else None
