@@ -35,6 +35,7 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 import shapely
+from scipy.spatial import cKDTree
 
 from mpsensor._validation import check_choice
 from mpsensor.channel import ChannelResult, PursuitPlan
@@ -130,12 +131,13 @@ def _free_points(game: GameState, sensor: int, points: np.ndarray) -> np.ndarray
 
 def _covers(centres: np.ndarray, points: np.ndarray, radius: float) -> np.ndarray:
     """Boolean (C, P): whether the disk at each centre covers each point
-    (computed in blocks of 256 centres: bounded memory)."""
+    (scipy's k-d tree finds the points within ``radius`` of each centre)."""
     out = np.zeros((len(centres), len(points)), dtype=bool)
-    r2 = radius * radius
-    for a in range(0, len(centres), 256):
-        block = centres[a : a + 256]
-        out[a : a + 256] = np.sum((points[None, :, :] - block[:, None, :]) ** 2, axis=2) <= r2
+    if not len(centres) or not len(points):
+        return out
+    near = cKDTree(points).query_ball_point(centres, radius)
+    rows = np.repeat(np.arange(len(centres)), [len(n) for n in near])
+    out[rows, np.concatenate(near).astype(int)] = True
     return out
 
 
@@ -269,7 +271,7 @@ def rearrange_for_area(game: GameState, *, sweeps: int = 3) -> list[int]:
     radii = game.scenario.radii
     pts = _area_points(game)
     cands = {i: _free_points(game, i, _map_centres(game)) for i in movers}
-    covers = {i: _covers(cands[i], pts, radii[i]) for i in movers}
+    covers = {i: _covers(cands[i], pts, float(radii[i])) for i in movers}
     for _ in range(sweeps):
         moved = False
         for i in movers:
