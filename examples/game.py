@@ -6,22 +6,40 @@ Run: python examples/game.py
 from pathlib import Path
 
 from mpsensor.io import load_scenario
-from mpsensor.sim import GameConfig, simulate
+from mpsensor.scenario import Target
+from mpsensor.sim import GameConfig, compare_events, simulate
 
 ROOT = Path(__file__).resolve().parents[1]
 sc = load_scenario(ROOT / "problems" / "scenario2.toml")
 
-# 1. Settings come from the scenario's [game] table (defaults otherwise).
+# 1. Settings come from the scenario's [game] table (the faithful policy, the
+#    calibrated capture threshold, the final rearrangement for area coverage).
 config = GameConfig.from_scenario(sc)
 
-# 2. Play: detections, track hypotheses, deployments, pursuits, captures.
+# 2. Play: detections, track hypotheses, deployments, pursuits, captures,
+#    then compare every row with the paper's Table 5.1.
 result = simulate(sc, config)
-print(result.event_table())
-print(f"terminated: {result.terminated} at t = {result.end_time:.2f} s")
+print(result.event_table())  # sensors and targets numbered from 1, like the paper
+print(compare_events(result.events).verdict())
+for o in result.summary.outcomes:  # the Python API is 0-based
+    print(
+        f"target {o.target + 1}: {o.fate}, captured at {o.capture_time:.2f} s by sensor "
+        f"{o.capturing_sensor + 1}, detections at {[round(t, 2) for t in o.detection_times]}"
+    )
 
-# 3. The same seed gives the same game; false alarms go through the robust fit.
-noisy = simulate(sc, GameConfig.from_scenario(sc, false_alarm_rate=0.005, seed=1))
+# 3. The same game with the tracking MPC in the loop, and with the reward policy of sec. 3.
+mpc = simulate(sc, GameConfig.from_scenario(sc, controller="mpc", final_rearrangement=False))
+c = mpc.summary.control
 print(
-    f"with false alarms: {noisy.summary['false_alarms']} false alarms, "
-    f"{noisy.summary['captures']} captures, terminated {noisy.terminated}"
+    f"MPC: {c.steps} steps, {c.status_counts}, {c.fallbacks} fallbacks, "
+    f"tracking error rms {c.tracking_rms:.3f} m; captures {mpc.summary.captures}"
 )
+reward = simulate(sc, GameConfig.from_scenario(sc, policy="reward"))
+print(f"reward policy: {compare_events(reward.events).verdict()}")
+
+# 4. A target that reflects at the walls stays in S for ever (Theorem 4.1's premise);
+#    each bounce restarts its track.
+bouncing = Target(None, 2.2, 0.4, start=(6.0, 1.0), motion="reflect", name="bouncer")
+game = simulate(sc.replace(targets=(bouncing,)), GameConfig(t_max=90.0))
+(o,) = game.summary.outcomes
+print(f"reflecting target: {o.fate} at {o.capture_time:.2f} s after {o.track_restarts} bounces")
