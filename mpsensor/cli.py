@@ -583,7 +583,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--policy",
         choices=("faithful", "reward", "static"),
-        help="decision rules (default: the scenario's [game] policy, else faithful)",
+        help="decision rules (default: the scenario's [game] policy, else reward)",
     )
     p.add_argument(
         "--controller",

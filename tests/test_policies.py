@@ -226,5 +226,6 @@ def test_game_config_selects_the_policy():
         assert res.summary.policy == name
         (deploy,) = res.events_of("deploy")
         assert deploy.sensor == 2 and deploy.detail.startswith(word)
-    faithful = simulate(sc, GameConfig(dt=0.1, t_max=15.0)).events_of("deploy")[0]
+    faithful = simulate(sc, GameConfig(dt=0.1, t_max=15.0, policy="faithful"))
+    faithful = faithful.events_of("deploy")[0]
     assert faithful.position == pytest.approx((5.25, 5.25))

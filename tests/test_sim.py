@@ -60,7 +60,7 @@ def scenario2():
 
 @pytest.fixture(scope="module")
 def game2(scenario2):
-    return simulate(scenario2, GameConfig(dt=0.05, t_max=30.0))
+    return simulate(scenario2, GameConfig(dt=0.05, t_max=30.0, policy="faithful"))
 
 
 # ---------------------------------------------------------------- Scenario 2
@@ -366,7 +366,7 @@ def test_game_config_defaults_and_scenario(scenario2):
         0.5,
     )
     assert cfg.resolved_capture_radius(10.0) == pytest.approx(0.2)
-    assert (cfg.policy, cfg.controller, cfg.coverage_objective) == ("faithful", "exact", "track")
+    assert (cfg.policy, cfg.controller, cfg.coverage_objective) == ("reward", "exact", "track")
     assert cfg.resolved_map_cell(10.0) == pytest.approx(0.5) and cfg.control_steps() == 2
     file = GameConfig.from_scenario(scenario2)  # the file's [game] table
     assert file == scenario2.game and file != cfg

@@ -5,7 +5,8 @@ module                   holds
 =======================  ===================================================
 ``scenario.records``     :class:`Obstacle`, :class:`Workspace`,
                          :class:`Platform`, :class:`Sensor`,
-                         :class:`Target`, :class:`Scenario`
+                         :class:`Scenario`
+``scenario.target``      :class:`Target` (its track and motion model)
 ``scenario.settings``    :class:`CoverageSettings`, :class:`GameConfig` and
                          the vocabularies (:class:`CoverageModel`,
                          :class:`TrackGeometry`, :class:`PlacementMethod`,

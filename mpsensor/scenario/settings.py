@@ -98,9 +98,10 @@ class PolicyName(StrEnum):
     """Decision rules of the game (:mod:`mpsensor.sim.policies`), by name."""
 
     FAITHFUL = "faithful"
-    """What the paper's Table 5.1 shows its simulation did (the default)."""
+    """What the paper's Table 5.1 shows its simulation did."""
     REWARD = "reward"
-    """The text of sec. 3: the goal cell maximises P_R + P_S^k, the channel the reward (3.1)."""
+    """The text of sec. 3 (the default): the goal cell maximises P_R + P_S^k, the channel
+    the reward (3.1)."""
     STATIC = "static"
     """No detection deployments: only pursuits (Scenario 1 without the reward)."""
 
@@ -361,9 +362,11 @@ class GameConfig:
         requires ``coverage_update_interval``.  The game's ``end_time``
         stays the last capture; the recording goes on until the sensors
         have arrived.
-    policy : PolicyName or {"faithful", "reward", "static"}
-        The decision rules (:mod:`mpsensor.sim.policies`); default
-        ``"faithful"`` (the rules Table 5.1 shows, see problems/scenario2.md).
+    policy : PolicyName or {"reward", "faithful", "static"}
+        The decision rules (:mod:`mpsensor.sim.policies`): ``"reward"``
+        (default: the reward (3.1) of sec. 3, the rule Theorem 4.1's analysis
+        assumes), ``"faithful"`` (the rules Table 5.1 shows; Scenario 2's
+        file selects it), ``"static"``; why: problems/scenario2.md.
     map_cell : float or None
         Side of the square cells of the obstacle and coverage map (sec. 5.2),
         m (> 0): the faithful policy sends a deployed sensor to the centre of
@@ -397,7 +400,7 @@ class GameConfig:
     seed: int = 0
     coverage_objective: CoverageObjective = CoverageObjective.TRACK
     final_rearrangement: bool = False
-    policy: PolicyName = PolicyName.FAITHFUL
+    policy: PolicyName = PolicyName.REWARD
     map_cell: float | None = None
     controller: Controller = Controller.EXACT
     mpc_horizon: int = 10

@@ -8,15 +8,22 @@ Modes (Fig. 2.1)
     distinct times, Def. 2.3; ``k_partial`` at least 2), ``FULLY_OBSERVED``
     (``l >= k``, Def. 2.4), ``CAPTURED`` and ``ESCAPED`` (left S); the four
     observation states are those of :class:`mpsensor.tracks.TrackState`.  A
-    target is in the game from its ``t0`` until it is captured (or leaves S).
+    target is in the game from its ``t0`` (entering S, or already inside it,
+    ``Target(start=...)``) until it is captured (or leaves S).  Detections
+    within :data:`SAME_TIME_TOL` of each other are one moment (Def. 2.3).
 
 Dynamics
-    Fixed time step ``dt``.  Targets move on their straight tracks (2.2).
+    Fixed time step ``dt``.  Targets move on their straight tracks (2.2), or
+    reflect at the walls (``motion = "reflect"``: the step is split at every
+    bounce, which is logged ``"bounce"`` and restarts the target's track).
     A sensor follows the reference that
     :func:`mpsensor.control.collision_safe_reference` builds through its
-    latest plan's waypoints, integrating the reference's piecewise constant
-    controls exactly with :func:`mpsensor.control.unicycle_step` (2.1); a
-    sensor without a reference (or past its end) stands still.
+    latest plan's waypoints: with ``controller = "exact"`` it applies the
+    reference's piecewise constant controls, integrated exactly with
+    :func:`mpsensor.control.unicycle_step` (2.1); with ``"mpc"`` the
+    tracking MPC drives it (:mod:`mpsensor.sim.tracking`), its control held
+    between solves and integrated exactly; a sensor without a reference (or
+    past its end) stands still.
 
 Collision safety
     The cell decompositions are built for the *rotation-safe* footprint of
@@ -56,7 +63,8 @@ Events (exact times inside a step; :mod:`mpsensor.sim.engine`)
     (:meth:`mpsensor.scenario.Target.exit_time`).
 
 Decisions (:mod:`mpsensor.sim.policies`)
-    Taken by a :class:`Policy` (default :class:`PaperPolicy`, Algorithm 1)
+    Taken by a :class:`Policy` (``config.policy``: ``"reward"``, the
+    default, sec. 3; ``"faithful"``, what Table 5.1 shows; ``"static"``)
     at the time of the detection that triggers them: a new detection time
     that makes a track partially observed (``k_partial <= l < k``) refits
     it and calls :meth:`Policy.on_partially_observed`; the ``k``-th calls
@@ -76,17 +84,26 @@ Decisions (:mod:`mpsensor.sim.policies`)
     rotation-safe circumradius
     (:meth:`mpsensor.decomposition.CellDecomposition.free_start`), and first
     drives straight there.  Coverage updates run at step ends every
-    ``coverage_update_interval``.
+    ``coverage_update_interval`` (``coverage_objective``: track or area
+    coverage).
 
 Game end
     When every target is captured (``terminated=True``, end time = the last
-    capture) or at ``t_max`` (``terminated=False``).
+    capture) or at ``t_max`` (``terminated=False``).  With
+    ``final_rearrangement`` the recording goes on after the last capture:
+    at the next coverage tick the network rearranges for area coverage
+    (Fig. 5.7) and the game ends when the sensors have arrived.  Every
+    target gets a :class:`TargetOutcome` in the summary.
 
 Layout
     :mod:`~mpsensor.sim.records` (the vocabularies, :class:`Event`,
     :class:`PlannedPath`, :class:`GameSummary`, :class:`SimulationResult`,
-    the one event-table formatter), :mod:`~mpsensor.sim.policies`,
-    :mod:`~mpsensor.sim.state` (:class:`GameState`) and
+    the one event-table formatter), :mod:`~mpsensor.sim.outcomes` (the
+    per-target outcomes, the controller's summary),
+    :mod:`~mpsensor.sim.table` (a log compared with Table 5.1),
+    :mod:`~mpsensor.sim.policies`, :mod:`~mpsensor.sim.agents` and
+    :mod:`~mpsensor.sim.state` (:class:`GameState`),
+    :mod:`~mpsensor.sim.tracking` (the MPC in the loop) and
     :mod:`~mpsensor.sim.engine` (the event queue and :func:`simulate`);
     every public name is re-exported here, imported on first use.
 """

@@ -1,14 +1,17 @@
 r"""The event engine of the game and :func:`simulate`.
 
 Time advances in fixed steps ``dt``.  Within a step both a target and a
-sensor move on straight lines (the sensor on the chord of its step), so the
-relative motion is linear and the time at which the distance crosses a
+sensor move on straight lines (the sensor on the chord of its step; a
+reflecting target's step is split at its bounces), so the relative motion
+is linear piece by piece and the time at which the distance crosses a
 radius from above is the smaller root of a quadratic.  Every event of a
-step (an entry into a disk, a capture, a false alarm, a target leaving S)
-goes into one ``heapq`` queue ordered by ``(time, QueueKind, sensor,
-target)``; when a decision changes a sensor's motion inside the step, its
-entries and captures for the rest of the step are dropped from the queue
-and recomputed from its new motion.
+step (an entry into a disk, a capture, a false alarm, a bounce, a target
+leaving S) goes into one ``heapq`` queue ordered by ``(time, QueueKind,
+sensor, target)``; when a decision changes a sensor's motion inside the
+step, its entries and captures for the rest of the step are dropped from
+the queue and recomputed from its new motion.  With the MPC controller the
+MPC is solved at the start of every ``control_steps`` steps, before the
+step's events are computed.
 """
 
 from __future__ import annotations
@@ -517,7 +520,7 @@ def simulate(
         Default: :meth:`GameConfig.from_scenario` (the file's ``[game]`` table).
     policy : Policy, optional
         Default: the policy named by ``config.policy``
-        (:func:`~mpsensor.sim.policies.policy_from_name`; ``"faithful"``
+        (:func:`~mpsensor.sim.policies.policy_from_name`; ``"reward"``
         unless the scenario says otherwise).
     progress : callable, optional
         ``progress(t, t_max)`` after every step (a progress bar).
@@ -530,27 +533,34 @@ def simulate(
 
     Examples
     --------
-    Three sensors along a target's track: the first two detections make the
-    track partially observed, and the faithful policy sends the third sensor
-    to the map cell holding the middle of the estimated chord; its
+    Three sensors along a target's track: each detects it once; the third
     detection makes the track fully observed (``k = 3``) and the fastest
-    interceptor pursues and captures the target:
+    interceptor pursues and captures it (the default reward policy; the
+    capture row shows the pursuer's position, as Table 5.1 does):
 
     >>> from mpsensor.scenario import Scenario, Sensor, Target, Workspace
     >>> sensors = tuple(Sensor((x, 5.0), 1.0, v_max=1.0, omega_max=2.0) for x in (2.0, 4.0, 6.0))
     >>> sc = Scenario(Workspace(10.0), sensors, (Target((0.0, 5.5), 0.0, 0.5),), k=3)
     >>> res = simulate(sc, GameConfig(dt=0.1, t_max=20.0))
     >>> res.terminated, round(res.end_time, 2)
-    (True, 9.91)
+    (True, 12.58)
     >>> print(res.event_table())
     Event    Time (s)  Position (m)  Sensor  Target
     -------  --------  ------------  ------  ------
     Detect   2.27      (1.13,5.50)   1       1
     Detect   6.27      (3.13,5.50)   2       1
-    Deploy   6.27      (5.25,5.75)   3       1
-    Detect   8.57      (4.28,5.50)   3       1
-    Pursue   8.57      -             2       1
-    Capture  9.91      (4.84,5.41)   2       1
+    Detect   10.27     (5.13,5.50)   3       1
+    Pursue   10.27     -             2       1
+    Detect   10.94     (5.47,5.50)   2       1
+    Capture  12.58     (6.15,5.44)   2       1
+
+    With the faithful policy the second detection sends the third sensor to
+    the map cell holding the middle of the estimated chord, and the game is
+    over sooner:
+
+    >>> fast = simulate(sc, GameConfig(dt=0.1, t_max=20.0, policy="faithful"))
+    >>> [(str(e.kind), e.sensor) for e in fast.events_of("deploy")], round(fast.end_time, 2)
+    ([('deploy', 2)], 9.91)
     """
     wall0 = _time.perf_counter()
     check_instance("scenario", scenario, Scenario)

@@ -1,11 +1,12 @@
 r"""Decision rules of the game: the :class:`Policy` protocol and the named policies.
 
 =================  =====================================================
-``"faithful"``     :class:`FaithfulPolicy` (default): the rules the
-                   paper's Table 5.1 shows its simulation followed
-``"reward"``       :class:`RewardPolicy`: the text of sec. 3, the goal
-                   cell maximising :math:`P_R + P_S^k` and the channel
-                   maximising the reward (3.1)
+``"reward"``       :class:`RewardPolicy` (default): the text of sec. 3,
+                   the goal cell maximising :math:`P_R + P_S^k` and the
+                   channel maximising the reward (3.1)
+``"faithful"``     :class:`FaithfulPolicy`: the rules the paper's Table
+                   5.1 shows its simulation followed (Scenario 2's file
+                   selects it)
 ``"static"``       :class:`StaticPolicy`: pursuits only (no detection
                    deployments, no coverage updates)
 =================  =====================================================
@@ -320,7 +321,7 @@ def deployment_goal(game: GameState, target: int, sensor: int) -> np.ndarray | N
 
 
 class FaithfulPolicy:
-    """The rules the paper's simulation followed, as its Table 5.1 shows them (default).
+    """The rules the paper's simulation followed, as its Table 5.1 shows them.
 
     Read off Table 5.1 (Scenario 2) and Algorithm 1 (see
     ``problems/scenario2.md``):
@@ -379,7 +380,7 @@ class FaithfulPolicy:
 
 
 class RewardPolicy:
-    """The text of sec. 3 (Algorithm 1 with the reward (3.1)).
+    """The text of sec. 3 (Algorithm 1 with the reward (3.1)); the default.
 
     - Partially observed track: every detection-mode mobile sensor that has
       not detected the target and is not already deployed plans its
