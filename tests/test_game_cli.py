@@ -29,10 +29,10 @@ from mpsensor.plotting import (
     PATH_COLOURS,
     animate_game,
     game_figures,
+    game_legend_handles,
     game_snapshot,
 )
 from mpsensor.scenario import Obstacle, Platform, Scenario, Sensor, Target, Workspace
-from mpsensor.plotting import game_legend_handles
 from mpsensor.sim import Event, GameSummary, PathKind, PlannedPath, compare_events, event_table
 from mpsensor.tracks import fit_track
 

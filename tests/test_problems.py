@@ -116,7 +116,8 @@ def test_scenario1_has_static_sensors_and_one_pursuer():
     pos = np.array([s.position for s in static])
     radii = np.array([s.radius for s in static])
     stated = float(re.search(r"P_S\^2 = ([0-9.]+)", (PROBLEMS / "scenario1.toml").read_text())[1])
-    assert track_coverage(pos, radii, 10.0, 2, boundary_step=0.05) == pytest.approx(stated, abs=1e-4)
+    p2 = track_coverage(pos, radii, 10.0, 2, boundary_step=0.05)
+    assert p2 == pytest.approx(stated, abs=1e-4)
     d = np.linalg.norm(pos[:, None] - pos[None], axis=-1) + np.eye(len(pos)) * 99
     assert np.all(d >= radii[:, None] + radii[None] - 1e-6)
 

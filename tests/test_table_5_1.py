@@ -107,7 +107,10 @@ def test_final_rearrangement_after_the_captures(game2, scenario2):
     assert "area" in updates[0].detail
 
     def covered(xy):
-        disks = [shapely.Point(p).buffer(r, quad_segs=64) for p, r in zip(xy, scenario2.radii)]
+        disks = [
+            shapely.Point(p).buffer(r, quad_segs=64)
+            for p, r in zip(xy, scenario2.radii, strict=True)
+        ]
         s = shapely.box(0, 0, 10, 10).difference(
             shapely.union_all(scenario2.workspace.obstacle_polygons)
         )
