@@ -5,7 +5,8 @@
 :class:`CloseWindow` is the interval in which a pursuer has been within the
 capture radius of its target; :func:`integrate_reference` follows a
 reference's piecewise constant controls exactly
-(:func:`mpsensor.control.unicycle_step`).
+(:func:`mpsensor.control.unicycle_step`) and :func:`path_duration` is how
+long a unicycle takes along a path.
 """
 
 from __future__ import annotations
@@ -15,12 +16,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from mpsensor.control import Reference, unicycle_step
+from mpsensor.control import Reference, trajectory_from_waypoints, unicycle_step
 from mpsensor.sim.outcomes import TargetStage
 from mpsensor.sim.records import SensorMode, TargetMode
 from mpsensor.tracks import Detection, TrackEstimate
 
-__all__ = ["CloseWindow", "SensorState", "TargetState", "integrate_reference"]
+__all__ = ["CloseWindow", "SensorState", "TargetState", "integrate_reference", "path_duration"]
 
 
 @dataclass(eq=False)
@@ -145,3 +146,29 @@ def integrate_reference(
         state = unicycle_step(state, u, hi - lo)
         dist += abs(float(u[0])) * (hi - lo)
     return state, dist
+
+
+def path_duration(
+    pose: np.ndarray, waypoints: np.ndarray, v_max: float, omega_max: float, side: float
+) -> float:
+    """How long a unicycle at ``pose`` takes along ``waypoints``, s.
+
+    The duration of the filleted reference
+    (:func:`mpsensor.control.trajectory_from_waypoints`: initial turn in
+    place, fillets and straight pieces at ``v_max``) from the pose through
+    the waypoints (the first one dropped when it is the pose, within
+    ``1e-9 side``): the reference a sensor follows unless a fillet clips an
+    obstacle (then it turns in place at the corners, a little longer).  Not
+    checked for collisions, so that candidates are cheap to rank.
+    """
+    wps = np.asarray(waypoints, dtype=float).reshape(-1, 2)
+    if len(wps) and np.hypot(*(wps[0] - pose[:2])) <= 1e-9 * side:
+        wps = wps[1:]
+    wps = np.vstack([pose[:2], wps])
+    if len(wps) < 2:
+        return 0.0
+    # one sample per piece is enough: each piece's duration is exact
+    coarse = float(np.sum(np.linalg.norm(np.diff(wps, axis=0), axis=1))) / v_max
+    coarse += math.pi / omega_max
+    ref = trajectory_from_waypoints(wps, v_max, omega_max, dt=coarse, start_heading=float(pose[2]))
+    return float(ref.t_end)

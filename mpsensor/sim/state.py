@@ -30,15 +30,16 @@ from mpsensor.channel import (
     plan_interception,
     plan_pursuit_path,
 )
-from mpsensor.control import (
-    Reference,
-    collision_safe_reference,
-    trajectory_from_waypoints,
-    unicycle_step,
-)
+from mpsensor.control import Reference, collision_safe_reference, unicycle_step
 from mpsensor.decomposition import CellDecomposition, decompose
 from mpsensor.scenario import Controller, GameConfig, Platform, Scenario
-from mpsensor.sim.agents import CloseWindow, SensorState, TargetState, integrate_reference
+from mpsensor.sim.agents import (
+    CloseWindow,
+    SensorState,
+    TargetState,
+    integrate_reference,
+    path_duration,
+)
 from mpsensor.sim.outcomes import SAME_TIME_TOL, TargetStage
 from mpsensor.sim.records import (
     MODULES,
@@ -376,33 +377,14 @@ class GameState:
         return path if path.status.ok else None
 
     def travel_time(self, sensor: int, waypoints: np.ndarray) -> float:
-        """How long the sensor takes from its pose now along ``waypoints``, s:
-        the duration of the filleted reference
-        (:func:`mpsensor.control.trajectory_from_waypoints`: initial turn in
-        place, fillets and straight pieces at ``v_max``), the one it follows
-        unless a fillet clips an obstacle (then it turns in place at the
-        corners instead, a little longer); inf if it cannot move.  Not
-        checked for collisions, so candidates are cheap to rank."""
+        """How long the sensor takes from its pose now along ``waypoints``, s
+        (:func:`~mpsensor.sim.agents.path_duration`; timed as ``"trajectory"``);
+        inf if it cannot move."""
         spec = self.scenario.sensors[sensor]
         if spec.v_max <= 0 or spec.omega_max is None:
             return math.inf
-        pose = self.pose(sensor)
-        wps = np.asarray(waypoints, dtype=float).reshape(-1, 2)
-        if len(wps) and np.hypot(*(wps[0] - pose[:2])) <= 1e-9 * self.side:
-            wps = wps[1:]
-        wps = np.vstack([pose[:2], wps])
-        if len(wps) < 2:
-            return 0.0
-        v, w = spec.v_max, spec.omega_max
-        # one sample per piece is enough for the duration (it is exact per piece)
-        coarse = float(np.sum(np.linalg.norm(np.diff(wps, axis=0), axis=1))) / v + math.pi / w
-        ref = self.timed(
-            "trajectory",
-            lambda: trajectory_from_waypoints(
-                wps, v, w, dt=max(coarse, self.config.dt), start_heading=float(pose[2])
-            ),
-        )
-        return float(ref.t_end)
+        pose, v, w = self.pose(sensor), spec.v_max, spec.omega_max
+        return self.timed("trajectory", lambda: path_duration(pose, waypoints, v, w, self.side))
 
     def measure(self, point: np.ndarray) -> np.ndarray:
         """A measurement of a true position: ``point`` plus Gaussian noise of
