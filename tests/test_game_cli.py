@@ -480,6 +480,33 @@ def test_run_bad_overrides_exit_2(fake_sim, capsys):
     assert main(["run", SC2, "--t-max", "-1"]) == 2
     assert "--t-max: must be > 0" in capsys.readouterr().err
     assert "config" not in fake_sim
+    assert main(["run", SC2, "--fps", "0"]) == 2
+    assert "--fps: must be >= 1" in capsys.readouterr().err
+    assert main(["run", SC2, "--dpi", "3"]) == 2
+    assert "--dpi: must be >= 10" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main(["run", SC2, "--policy", "greedy"])
+    assert "invalid choice" in capsys.readouterr().err
+
+
+def test_run_policy_controller_fps_and_dpi_flags(fake_sim, monkeypatch, tmp_path, capsys):
+    seen = {}
+
+    def animate(result, path, **kw):
+        seen["animate"] = kw
+        Path(path).write_bytes(b"GIF89a")
+        return Path(path)
+
+    def figures(result, out, **kw):
+        seen["figures"] = kw
+        return []
+
+    monkeypatch.setattr("mpsensor.plotting.animate_game", animate)
+    monkeypatch.setattr("mpsensor.plotting.game_figures", figures)
+    args = ["run", SC2, "--out", str(tmp_path), "--policy", "reward", "--controller", "mpc"]
+    assert main([*args, "--animate", "--fps", "4", "--dpi", "60"]) == 0
+    assert (fake_sim["config"].policy, fake_sim["config"].controller) == ("reward", "mpc")
+    assert seen == {"animate": {"fps": 4, "dpi": 60}, "figures": {"dpi": 60}}
 
 
 def test_run_default_out_dir_is_runs_scenario_name(fake_sim, monkeypatch, tmp_path, capsys):

@@ -129,3 +129,27 @@ def test_scenario1_regenerates(tmp_path):
     spec.loader.exec_module(mod)
     out = mod.main(tmp_path / "scenario1.toml")
     assert out.read_text() == (PROBLEMS / "scenario1.toml").read_text()
+
+
+def _calibration():
+    spec = importlib.util.spec_from_file_location(
+        "calibrate_scenario2", PROBLEMS / "calibrate_scenario2.py"
+    )
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_calibration_script_checks_every_row_of_the_file(capsys):
+    mod = _calibration()
+    assert mod.main([]) == 0  # every row of Table 5.1 matches
+    out = capsys.readouterr().out
+    assert "12/12 rows match" in out and "largest time error" in out
+    # its closed forms are the file's values (to the digits written)
+    sc = load_scenario(PROBLEMS / "scenario2.toml")
+    assert np.allclose(mod.sensor4_centre(mod.fit_targets()), sc.sensors[3].position, atol=1e-4)
+    for fitted, stored in zip(mod.fit_targets(), sc.targets, strict=True):
+        assert np.allclose(fitted.start, stored.start, atol=1e-5)
+        assert fitted.heading == pytest.approx(stored.heading, abs=1e-6)
+        assert fitted.speed == pytest.approx(stored.speed, abs=1e-5)
+    assert [s.radius for s in sc.sensors] == [mod.RADII[i] for i in range(1, 6)]
