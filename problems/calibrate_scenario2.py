@@ -276,8 +276,9 @@ def write(sc: Scenario, path: Path) -> None:
         "",
         "[game]",
         "dt = 0.05                       # s: the paper's event times are multiples of 0.05 s",
-        f"capture_radius = {sc.game.capture_radius:.4f}        # m: epsilon (calibrated)",
-        f"capture_timeframe = {sc.game.capture_timeframe:.4f}     # s: Delta_c (calibrated)",
+        f"capture_radius = {sc.game.capture_radius:.4f}         # m: epsilon (calibrated)",
+        f"capture_timeframe = {sc.game.capture_timeframe:g}"
+        "         # s: Delta_c, one step of the paper's clock",
         'policy = "faithful"             # the rules Table 5.1 shows (problems/scenario2.md)',
         "map_cell = 0.5                  # m: the obstacle/coverage map grid of sec. 5.2",
         "coverage_update_interval = 10.0 # s: Alg. 1 l. 29-34",
