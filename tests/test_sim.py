@@ -549,6 +549,10 @@ def test_placement_time_is_in_the_wall_time_of_the_one_summary(scenario2):
 
 
 def test_simulate_misuse_names_the_argument(scenario2):
+    slow_mpc = GameConfig(controller="mpc", mpc_period=2.0)  # 2 s x 2 rad/s > pi
+    with pytest.raises(InvalidArgumentError, match="at most half a turn per step") as info:
+        simulate(scenario2, slow_mpc)
+    assert info.value.argument == "config.mpc_period"
     cases = [
         (lambda: simulate("scenario2.toml"), "scenario"),
         (lambda: simulate(scenario2, {"dt": 0.1}), "config"),

@@ -566,6 +566,16 @@ def simulate(
     check_instance("scenario", scenario, Scenario)
     config = GameConfig.from_scenario(scenario) if config is None else config
     check_instance("config", config, GameConfig, "GameConfig or None")
+    if config.controller == "mpc":
+        period = config.control_steps() * config.dt
+        for i, s in enumerate(scenario.sensors):
+            if s.v_max > 0 and s.omega_max is not None and s.omega_max * period > math.pi:
+                fail(
+                    "config.mpc_period",
+                    f"times omega_max of sensors[{i}] ({s.omega_max!r} rad/s) must be <= pi "
+                    f"(the MPC's step is {period:g} s: at most half a turn per step)",
+                    config.mpc_period,
+                )
     policy = policy_from_name(config.policy) if policy is None else policy
     if not isinstance(policy, Policy):
         fail("policy", "must implement the Policy protocol", policy)
