@@ -4,7 +4,8 @@ A :class:`Scenario` is the square workspace :math:`S = [0, L]^2` with convex
 obstacles (:class:`Workspace`), the sensors (:class:`Sensor`, each a disk of
 radius ``radius`` carried by a unicycle with an optional convex
 :class:`Platform`), the targets (:class:`Target`, straight tracks entering
-through the boundary), the detection counts ``k``/``k_partial``, the
+through the boundary or starting inside S, crossing S or reflected at its
+walls), the detection counts ``k``/``k_partial``, the
 :class:`~mpsensor.scenario.settings.CoverageSettings` of the track-coverage
 model and the :class:`~mpsensor.scenario.settings.GameConfig` of the game.
 
@@ -31,7 +32,6 @@ import shapely
 from numpy.typing import ArrayLike, NDArray
 from shapely.geometry import Polygon
 
-from mpsensor import geometry
 from mpsensor._validation import Checker, Point, Vertices, is_sequence
 from mpsensor.errors import MISSING, Problem, ScenarioError
 from mpsensor.scenario.checks import (
@@ -48,6 +48,7 @@ from mpsensor.scenario.checks import (
     workspace_problems,
 )
 from mpsensor.scenario.settings import CoverageSettings, GameConfig, resolve_boundary_step
+from mpsensor.scenario.target import Target
 
 __all__ = ["Obstacle", "Platform", "Scenario", "Sensor", "Target", "Workspace"]
 
@@ -388,111 +389,6 @@ class Sensor:
         if self.v_max == 0 or self.omega_max is None:
             return 0.0
         return self.v_max / self.omega_max
-
-
-@dataclass(frozen=True)
-class Target:
-    """A target moving on a straight track at constant speed.
-
-    Parameters
-    ----------
-    entry_point : [x, y]
-        Where the target enters the workspace (on its boundary, checked by
-        :class:`Scenario`), metres.
-    heading : float
-        Direction of motion, radians (pointing into the workspace).
-    speed : float
-        Speed > 0, m/s.
-    t0 : float, optional
-        Time >= 0 at which the target is at ``entry_point``, s (default 0).
-    name : str, optional
-        Unique name; :class:`Scenario` fills in ``"target1"``, ... when empty.
-
-    Raises
-    ------
-    mpsensor.errors.ScenarioError
-        Listing every problem, with paths such as ``"speed"``.
-    """
-
-    entry_point: Point
-    heading: float
-    speed: float
-    t0: float = 0.0
-    name: str = ""
-
-    def __post_init__(self) -> None:
-        chk = Checker()
-        entry_point = chk.point("entry_point", self.entry_point)
-        heading = chk.number("heading", self.heading)
-        speed = chk.number("speed", self.speed, gt=0)
-        t0 = chk.number("t0", self.t0, ge=0)
-        chk.string("name", self.name)
-        chk.raise_if_any()
-        object.__setattr__(self, "entry_point", entry_point)
-        object.__setattr__(self, "heading", heading)
-        object.__setattr__(self, "speed", speed)
-        object.__setattr__(self, "t0", t0)
-
-    @property
-    def direction(self) -> NDArray[np.float64]:
-        """Unit vector of the heading, shape ``(2,)``."""
-        return np.array([math.cos(self.heading), math.sin(self.heading)])
-
-    @property
-    def velocity(self) -> NDArray[np.float64]:
-        """Velocity vector, m/s, shape ``(2,)``."""
-        return self.speed * self.direction
-
-    def position(self, t: ArrayLike) -> NDArray[np.float64]:
-        """Position on the track at time(s) ``t``.
-
-        ``entry_point + (t - t0) * velocity``; times before ``t0`` are
-        extrapolated backwards along the line (not masked).
-
-        Parameters
-        ----------
-        t : array_like, shape (...)
-            Times, s.
-
-        Returns
-        -------
-        numpy.ndarray, shape (..., 2)
-        """
-        dt = np.asarray(t, dtype=float) - self.t0
-        return np.asarray(self.entry_point) + dt[..., None] * self.velocity
-
-    def exit_time(self, side: float) -> float:
-        """Time at which the straight track leaves ``[0, side]^2`` (``inf`` if never), s.
-
-        Examples
-        --------
-        >>> Target((0.0, 5.0), 0.0, 2.0, t0=1.0).exit_time(10.0)
-        6.0
-        """
-        return self.t0 + float(geometry.ray_exit(self.entry_point, self.velocity, side))
-
-    def chord(self, side: float) -> NDArray[np.float64] | None:
-        """The part of the track's line inside ``[0, side]^2`` ahead of the entry point.
-
-        Returns
-        -------
-        ndarray, shape (2, 2) or None
-            From the entry point (or where the line enters S, if later) to
-            the exit point, metres; ``None`` if the track never crosses S.
-
-        Examples
-        --------
-        >>> Target((0.0, 5.0), 0.0, 2.0).chord(10.0).tolist()
-        [[0.0, 5.0], [10.0, 5.0]]
-        """
-        clipped = geometry.clip_line(self.entry_point, self.direction, side)
-        if clipped is None:
-            return None
-        entry, exit_, s_in, s_out = clipped
-        if s_out <= 0.0 or s_out - max(s_in, 0.0) <= 0.0:
-            return None
-        start = entry if s_in > 0.0 else np.asarray(self.entry_point, dtype=float)
-        return np.vstack([start, exit_])
 
 
 @dataclass(frozen=True)
