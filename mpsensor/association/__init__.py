@@ -17,7 +17,8 @@ Model (sec. 2)
 
 Hypotheses
     Track-oriented, M-of-N initiation in the spirit of Stone Soup's
-    ``MultiMeasurementInitiator``.  A *hypothesis* is a set of detections that one target could have made.
+    ``MultiMeasurementInitiator``.  A *hypothesis* is a set of detections
+    that one target could have made.
     Each new detection that no confirmed track takes starts a hypothesis of
     its own and extends every hypothesis it is consistent with, while the
     hypothesis without it is kept: competing explanations live side by side
