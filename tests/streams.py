@@ -62,7 +62,12 @@ def scenario2() -> tuple[Layout, list[Line]]:
     """The sensors (static, at their initial positions) and targets of Scenario 2."""
     sc = load_scenario(ROOT / "problems" / "scenario2.toml")
     lay = Layout(sc.side, sc.positions, sc.radii)
-    return lay, [line(t.entry_point, t.heading, t.speed, t.t0, sc.side) for t in sc.targets]
+    lines = []
+    for t in sc.targets:  # Scenario 2's targets start inside S: back to their entry point
+        back = float(ray_exit(t.origin, -t.velocity, sc.side))
+        entry = t.origin - back * t.velocity
+        lines.append(line(entry, t.heading, t.speed, t.t0 - back, sc.side))
+    return lay, lines
 
 
 def grid(side=10.0, n=4, radius=1.0) -> Layout:

@@ -350,7 +350,8 @@ def _compare_with_truth(dets, s):
     return same, bad
 
 
-GAME = dict(k=3, speed_min=0.3, speed_max=0.5, side=10.0, t_start=0.0)
+# Scenario 2's targets are inside S at t = 0 (they entered at -0.02 s and -0.05 s)
+GAME = dict(k=3, speed_min=0.3, speed_max=0.5, side=10.0, t_start=-1.0)
 
 
 @pytest.mark.parametrize("model", ["entry", "scan"])

@@ -385,7 +385,9 @@ def test_run_table_numbers_sensors_and_targets_from_1(tmp_path, capsys):
     left = [ln.split("|")[0].split() for ln in out.splitlines()[3:]]
     rows = [r for r in left if r and r[0] in {"Detect", "Deploy", "Pursue", "Capture"}]
     sc = load_scenario(SC2)
-    events = [e for e in simulate(sc, GameConfig.from_scenario(sc)).events if e.sensor is not None]
+    result = simulate(sc, GameConfig.from_scenario(sc))
+    kinds = {"detect", "deploy", "pursue", "capture"}  # the table's rows (no later updates)
+    events = [e for e in result.events if e.kind in kinds and e.time <= result.end_time]
     assert len(rows) == len(events) > 0
     for row, e in zip(rows, events, strict=True):
         assert row[-2] == str(e.sensor + 1)  # the API is 0-based, the table 1-based

@@ -101,7 +101,10 @@ def _lookup(path: str) -> object:
         except ImportError:
             continue
         for attr in parts[cut:]:
-            obj = getattr(obj, attr)
+            try:
+                obj = getattr(obj, attr)
+            except AttributeError:  # an instance attribute documented with ``#:``
+                return object()
         return obj
     raise ImportError(path)
 

@@ -236,7 +236,7 @@ AUDIT = [
             str(t / "o"),
         ],
         2,
-        PHASE_B + "hangs (no bound on the false alarms of a step)",
+        None,
     ),
     (
         "run-ok",
