@@ -4,7 +4,6 @@ resume (after a real kill), executors, failures and the command line."""
 from __future__ import annotations
 
 import concurrent.futures as cf
-import dataclasses
 import json
 import math
 import os
@@ -30,8 +29,9 @@ from mpsensor.bounds import (
 )
 from mpsensor.cli import main
 from mpsensor.errors import InvalidArgumentError
-from mpsensor.scenario import GameConfig, Scenario, Sensor, Target, Workspace
-from mpsensor.sim import Event, EventKind, simulate
+from mpsensor.scenario import GameConfig, Scenario, Sensor, Target, TargetMotion, Workspace
+from mpsensor.sim import simulate
+from mpsensor.sim.outcomes import TargetOutcome as SimOutcome
 from mpsensor.sweep import (
     GAME_RECORD_FIELDS,
     GameRecord,
@@ -42,14 +42,12 @@ from mpsensor.sweep import (
     layout_coverage,
     load_sweep_spec,
     make_game,
-    motion_supported,
     play_game,
     read_record_dicts,
     run_sweep,
     target_outcomes,
     theorem_n_range,
 )
-from mpsensor.sweep import games as sweep_games
 
 ROOT = Path(__file__).resolve().parents[1]
 SMOKE = ROOT / "problems" / "sweeps" / "smoke.toml"
@@ -315,30 +313,12 @@ def test_layout_coverage_against_an_independent_monte_carlo(radius, n):
         assert cov.p_s2 == 1.0 and mc == 1.0
 
 
-def test_target_motion_reaches_the_target_record(monkeypatch):
-    """make_game passes target_motion to a Target with a motion model (a fake
-    Target here: the simulator's own model is issue 12's) and rejects
-    "reflect" without one."""
-    params = {**SweepSpec(n_targets=(2,)).games()[0], "target_motion": "reflect"}
-    if not motion_supported("reflect"):  # the spec rejects it at load, the game too
-        with pytest.raises(InvalidArgumentError) as info:
-            SweepSpec(target_motion="reflect")
-        assert info.value.argument == "target_motion"
-        with pytest.raises(InvalidArgumentError) as info:
-            make_game(params)
-        assert info.value.argument == "target_motion"
-    else:
-        assert SweepSpec(target_motion="reflect").target_motion == ("reflect",)
-
-    @dataclasses.dataclass(frozen=True)
-    class MovingTarget(Target):
-        motion: str = "cross"
-
-    monkeypatch.setattr(sweep_games, "Target", MovingTarget)
+def test_target_motion_reaches_the_target_record():
+    params = SweepSpec(target_motion="reflect", n_targets=(2,)).games()[0]
     game = make_game(params)
-    assert [t.motion for t in game.targets] == ["reflect", "reflect"]
+    assert [t.motion for t in game.targets] == [TargetMotion.REFLECT] * 2
     cross = make_game(SweepSpec(n_targets=(2,)).games()[0])
-    assert [t.motion for t in cross.targets] == ["cross", "cross"]
+    assert [t.motion for t in cross.targets] == [TargetMotion.CROSS] * 2
     assert [t.entry_point for t in cross.targets] == [t.entry_point for t in game.targets]
 
 
@@ -346,77 +326,64 @@ def test_target_motion_reaches_the_target_record(monkeypatch):
 # per-target outcomes
 
 
-def _fake_result(events, targets, k=3, summary=None):
-    sensors = tuple(Sensor((float(i), 5.0), 1.0, v_max=1.0, omega_max=2.0) for i in range(1, 5))
-    sc = Scenario(Workspace(10.0), sensors, tuple(targets), k=k)
-    return SimpleNamespace(scenario=sc, events=tuple(events), summary=summary or SimpleNamespace())
-
-
-def _ev(kind, t, sensor, target):
-    return Event(kind, t, (1.0, 1.0), sensor, target)
-
-
-def test_target_outcomes_from_the_event_log():
-    targets = [Target((0.0, 5.0), 0.0, 0.5, t0=t0) for t0 in (0.0, 1.0, 2.0, 3.0)]
-    events = [
-        # target 0: detected by two sensors at the same instant, then leaves S
-        _ev(EventKind.DETECT, 0.5, 0, 0),
-        _ev(EventKind.DETECT, 0.5, 1, 0),
-        _ev(EventKind.ESCAPE, 9.0, None, 0),
-        # target 1: three distinct times, pursued, captured
-        _ev(EventKind.DETECT, 1.5, 0, 1),
-        _ev(EventKind.DETECT, 2.5, 1, 1),
-        _ev(EventKind.DETECT, 2.5, 3, 1),
-        _ev(EventKind.DETECT, 4.0, 2, 1),
-        _ev(EventKind.PURSUE, 4.0, 2, 1),
-        _ev(EventKind.CAPTURE, 6.0, 2, 1),
-        # target 2: partially observed when the game ended
-        _ev(EventKind.DETECT, 3.0, 0, 2),
-        _ev(EventKind.DETECT, 3.5, 1, 2),
-        # target 3: fully observed, nobody pursued it, escaped
-        _ev(EventKind.DETECT, 3.0, 0, 3),
-        _ev(EventKind.DETECT, 4.0, 1, 3),
-        _ev(EventKind.DETECT, 5.0, 2, 3),
-        _ev(EventKind.ESCAPE, 8.0, None, 3),
-    ]
-    out = target_outcomes(_fake_result(events, targets))
-    assert [o.fate for o in out] == [
-        TargetFate.ESCAPED,
-        TargetFate.CAPTURED,
-        TargetFate.IN_GAME,
-        TargetFate.ESCAPED,
-    ]
-    assert [o.stage for o in out] == [
-        TargetStage.SEEN_ONCE,  # simultaneous detections count once (Def. 2.3)
-        TargetStage.PURSUED,
-        TargetStage.PARTIALLY_OBSERVED,
-        TargetStage.FULLY_OBSERVED,
-    ]
-    o = out[1]
-    assert (o.t_entry, o.t_detect_1, o.t_detect_2, o.t_detect_k) == (1.0, 1.5, 2.5, 4.0)
-    assert (o.t_pursuit, o.t_capture, o.n_detection_times) == (4.0, 6.0, 3)
-    assert (o.detect_time, o.observe_time, o.capture_time) == (1.5, 1.5, 2.0)
-    assert out[0].n_detection_times == 1 and out[0].t_escape == 9.0
-    assert all(x.source == "events" for x in out)
-
-
-def test_target_outcomes_prefer_the_simulators_records():
-    targets = [Target((0.0, 5.0), 0.0, 0.5)]
-    rec = SimpleNamespace(
-        fate="escaped",
-        stage="one_detection",
-        entry_time=0.0,
-        first_detection=0.5,
-        second_detection=None,
-        t_fully_observed=None,
-        pursuit_start=None,
-        capture_time=None,
-        escape_time=7.0,
-        n_distinct_detections=1,
+def test_target_outcomes_are_the_simulators_records():
+    sc = Scenario(
+        Workspace(10.0),
+        (Sensor((1.0, 5.0), 1.0, v_max=1.0, omega_max=2.0),),
+        (Target((0.0, 5.0), 0.0, 0.5), Target((0.0, 2.0), 0.0, 0.5, t0=1.0)),
+        k=3,
     )
-    out = target_outcomes(_fake_result([], targets, summary=SimpleNamespace(targets=(rec,))))
-    assert out[0].source == "engine" and out[0].stage is TargetStage.SEEN_ONCE
-    assert out[0].fate is TargetFate.ESCAPED and out[0].t_escape == 7.0
+    outcomes = (
+        SimOutcome(0, "captured", "pursued", 0.0, 9.0, (0.5, 2.5, 4.0), 4.0, 4.0, 9.0, 0, 0, 3),
+        SimOutcome(1, "escaped", "seen", 1.0, 21.0, (1.5,), k=3),
+    )
+    fake = SimpleNamespace(scenario=sc, summary=SimpleNamespace(outcomes=outcomes))
+    a, b = target_outcomes(fake)
+    assert (a.fate, a.stage) == (TargetFate.CAPTURED, TargetStage.PURSUED)
+    assert (a.t_detect_1, a.t_detect_2, a.t_detect_k, a.t_fully_observed) == (0.5, 2.5, 4.0, 4.0)
+    assert (a.detect_time, a.observe_time, a.capture_time) == (2.5, 1.5, 5.0)
+    assert (b.fate, b.stage, b.t_detect_2, b.t_capture, b.t_end) == (
+        TargetFate.ESCAPED,
+        TargetStage.SEEN,
+        None,  # NaN in the simulator's record
+        None,
+        21.0,
+    )
+    assert b.speed == 0.5 and b.n_detection_times == 1
+    with pytest.raises(InvalidArgumentError):
+        target_outcomes(
+            SimpleNamespace(scenario=sc, summary=SimpleNamespace(outcomes=outcomes[:1]))
+        )
+
+
+def test_simultaneous_detections_count_once():
+    """An entry point inside two disks: two detections at one instant are one
+    distinct detection time (Def. 2.3); the target leaves S seen once."""
+    sensors = (
+        Sensor((0.5, 4.4), 1.0, v_max=1.0, omega_max=2.0),
+        Sensor((0.5, 5.6), 1.0, v_max=1.0, omega_max=2.0),
+    )
+    sc = Scenario(Workspace(10.0), sensors, (Target((0.0, 5.0), 0.0, 0.5),), k=3)
+    res = simulate(sc, GameConfig(dt=0.25, t_max=30.0))
+    assert len(res.events_of("detect")) == 2  # both sensors at t = 0
+    (o,) = target_outcomes(res)
+    assert o.n_detection_times == 1 and o.t_detect_1 == 0.0 and o.t_detect_2 is None
+    assert (o.fate, o.stage) == (TargetFate.ESCAPED, TargetStage.SEEN)
+    assert o.t_end == pytest.approx(20.0)
+
+
+def test_reflecting_targets_never_escape():
+    spec = SweepSpec(
+        n_sensors=(6, 9), n_targets=(3,), seeds=(0, 1), target_motion="reflect", layout="theorem"
+    )
+    for r in spec.games():
+        rec = play_game(r)
+        assert rec["error"] is None and rec["escapes"] == 0
+        assert {t["fate"] for t in rec["targets"]} <= {"captured", "inside"}
+        # the premise: targets stay in S and the layout covers (N = 9 >= 8, not N = 6)
+        assert rec["premise"] == (r["n_sensors"] == 9) == rec["total_coverage"]
+        if not rec["terminated"]:
+            assert {t["fate"] for t in rec["targets"]} >= {"inside"}
 
 
 def test_target_outcomes_of_a_real_game():
@@ -428,6 +395,7 @@ def test_target_outcomes_of_a_real_game():
     detections = sorted({e.time for e in res.events_of("detect")})
     assert o.fate is TargetFate.CAPTURED and o.stage is TargetStage.PURSUED
     assert [o.t_detect_1, o.t_detect_2, o.t_detect_k] == detections[:3]
+    assert o.t_fully_observed == detections[2]
     assert o.t_capture == pytest.approx(res.end_time)
     assert o.t_pursuit == res.events_of("pursue")[0].time
 

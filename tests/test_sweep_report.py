@@ -40,11 +40,12 @@ def _target(t_f, *, terminated=True, end=200.0):
     if not terminated:  # seen once, still in S at the end
         return {
             "target": 0,
-            "fate": "in_game",
-            "stage": "seen_once",
+            "fate": "inside",
+            "stage": "seen",
             "speed": 0.1,
             "t_entry": 0.0,
             "t_detect_1": 1.0,
+            "t_end": end,
             "n_detection_times": 1,
         }
     return {
@@ -56,8 +57,10 @@ def _target(t_f, *, terminated=True, end=200.0):
         "t_detect_1": 1.0,
         "t_detect_2": 10.0,
         "t_detect_k": t_f - 10.0,
+        "t_fully_observed": t_f - 10.0,
         "t_pursuit": t_f - 10.0,
         "t_capture": t_f,
+        "t_end": t_f,
         "n_detection_times": 3,
     }
 
@@ -187,7 +190,7 @@ def test_cells_escapes_and_files(study):
     assert cells[9].ratio_max == pytest.approx(1.2)
     assert cells[10].within_t_u_printed == proportion(9, 10)
     esc = {e.n_sensors: e for e in rep.escapes}
-    assert esc[7].in_game == 10 and esc[7].in_game_by_stage["seen_once"] == 10
+    assert esc[7].in_game == 10 and esc[7].in_game_by_stage["seen"] == 10
     assert esc[8].escaped == 0 and esc[8].in_game == 0
     names = sorted(Path(f).name for f in rep.files)
     assert names == sorted(
@@ -258,7 +261,7 @@ def test_load_records_is_a_dataframe_one_row_per_game(tmp_path):
     assert [list(t) for t in back["targets"]][1][0]["t_capture"] == 45.0
     # one row per target; the report takes the frame too
     tt = target_table(df)
-    assert len(tt) == 40 and set(tt["fate"]) == {"captured", "in_game"}
+    assert len(tt) == 40 and set(tt["fate"]) == {"captured", "inside"}
     assert tt.loc[tt["n_sensors"] == 9, "capture_time"].max() == 10.0
     tt.to_parquet(tmp_path / "targets.parquet")
     assert report(df, tmp_path / "rep").verdict("t_f <= T_u").holds == proportion(19, 20)
@@ -276,8 +279,8 @@ def test_load_records_of_a_real_sweep_and_parquet_files(tmp_path):
     targets = pd.read_parquet(tmp_path / "rep" / "targets.parquet")
     assert len(games) == 2 and len(targets) == 4
     assert set(targets["stage"]) <= {
-        "unobserved",
-        "seen_once",
+        "never_detected",
+        "seen",
         "partially_observed",
         "fully_observed",
         "pursued",

@@ -46,14 +46,14 @@ from typing import TYPE_CHECKING
 from mpsensor._lazy import lazy_namespace
 
 if TYPE_CHECKING:
+    from mpsensor.scenario import TargetMotion
+    from mpsensor.sim.outcomes import TargetFate, TargetStage
     from mpsensor.sweep.files import load_records, read_record_dicts, target_table
     from mpsensor.sweep.games import layout_coverage, make_game
     from mpsensor.sweep.records import (
         GAME_RECORD_FIELDS,
         GameRecord,
-        TargetFate,
         TargetOutcome,
-        TargetStage,
     )
     from mpsensor.sweep.reporting import report
     from mpsensor.sweep.results import (
@@ -71,10 +71,8 @@ if TYPE_CHECKING:
         GRID_KEYS,
         SensorLayout,
         SweepSpec,
-        TargetMotion,
         game_id,
         load_sweep_spec,
-        motion_supported,
         theorem_n_range,
     )
     from mpsensor.sweep.worst import WorstCaseResult, worst_case_search
@@ -83,18 +81,17 @@ _LAZY = {
     "GRID_KEYS": "mpsensor.sweep.spec",
     "SensorLayout": "mpsensor.sweep.spec",
     "SweepSpec": "mpsensor.sweep.spec",
-    "TargetMotion": "mpsensor.sweep.spec",
+    "TargetMotion": "mpsensor.scenario",
     "game_id": "mpsensor.sweep.spec",
     "load_sweep_spec": "mpsensor.sweep.spec",
-    "motion_supported": "mpsensor.sweep.spec",
     "theorem_n_range": "mpsensor.sweep.spec",
     "layout_coverage": "mpsensor.sweep.games",
     "make_game": "mpsensor.sweep.games",
     "GAME_RECORD_FIELDS": "mpsensor.sweep.records",
     "GameRecord": "mpsensor.sweep.records",
-    "TargetFate": "mpsensor.sweep.records",
+    "TargetFate": "mpsensor.sim.outcomes",
     "TargetOutcome": "mpsensor.sweep.records",
-    "TargetStage": "mpsensor.sweep.records",
+    "TargetStage": "mpsensor.sim.outcomes",
     "load_records": "mpsensor.sweep.files",
     "read_record_dicts": "mpsensor.sweep.files",
     "target_table": "mpsensor.sweep.files",
@@ -142,7 +139,6 @@ __all__ = [
     "load_records",
     "load_sweep_spec",
     "make_game",
-    "motion_supported",
     "play_game",
     "read_record_dicts",
     "report",

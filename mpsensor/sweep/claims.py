@@ -12,8 +12,9 @@ from __future__ import annotations
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from typing import Any
 
+from mpsensor.sim.outcomes import TargetFate
 from mpsensor.stats import Proportion, proportion
-from mpsensor.sweep.records import GameRecord, TargetFate, TargetOutcome
+from mpsensor.sweep.records import GameRecord, TargetOutcome
 from mpsensor.sweep.results import ClaimVerdict, StepRow
 
 __all__ = [
@@ -39,8 +40,8 @@ ALPHA = 0.05
 #: The phases of App. C: (name, start field, end field, bound, printed bound).
 PHASES = (
     ("detect", "t_entry", "t_detect_2", "t_d_bound", "t_d_bound_printed"),
-    ("observe", "t_detect_2", "t_detect_k", "t_o_bound", "t_o_bound_printed"),
-    ("capture", "t_detect_k", "t_capture", "t_c_bound", "t_c_bound_printed"),
+    ("observe", "t_detect_2", "t_fully_observed", "t_o_bound", "t_o_bound_printed"),
+    ("capture", "t_fully_observed", "t_capture", "t_c_bound", "t_c_bound_printed"),
 )
 
 
@@ -91,7 +92,9 @@ def phase_outcome(
         return None, None
     if t1 is not None:
         return within_bound(t1 - t0, bound), t1 - t0
-    left = o.t_escape if o.fate is TargetFate.ESCAPED else r.end_time
+    if o.fate is TargetFate.NOT_ENTERED:
+        return None, None
+    left = o.t_end if o.t_end is not None else r.end_time
     if left is not None and left - t0 > bound * (1 + SLACK) + SLACK:
         return False, None  # still unfinished when the bound ran out
     return None, None

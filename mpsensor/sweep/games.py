@@ -25,7 +25,8 @@ face the same targets (the pairs of the McNemar test of the report).
   a uniform side (within ``[0.05 L, 0.95 L]`` along it, away from the
   corners), heading the inward normal plus a uniform offset in
   ``(-heading_spread, heading_spread)``, speed uniform in ``[v_target_min,
-  v_target_max]``, moving by the game's ``target_motion``.
+  v_target_max]``, moving by the game's ``target_motion``
+  (:class:`mpsensor.scenario.TargetMotion`: ``"reflect"`` keeps it in S).
 - **The premise** (:func:`layout_coverage`): :math:`P_S^2` of the sensors'
   initial layout, App. C's total-coverage configuration :math:`\mathcal
   X_0^*` having :math:`P_S^2 = 1`.
@@ -48,8 +49,8 @@ from mpsensor.bounds import (
 )
 from mpsensor.coverage import track_coverage
 from mpsensor.geometry import INWARD_HEADINGS, SQUARE_SIDES
-from mpsensor.scenario import Scenario, Sensor, Target, Workspace
-from mpsensor.sweep.spec import SensorLayout, TargetMotion, motion_field
+from mpsensor.scenario import Scenario, Sensor, Target, TargetMotion, Workspace
+from mpsensor.sweep.spec import SensorLayout
 
 __all__ = [
     "LayoutCoverage",
@@ -104,23 +105,13 @@ def _entry_point(side: str, along: float, length: float) -> tuple[float, float]:
 
 
 def _target(spec: TargetSpec, motion: TargetMotion) -> Target:
-    kwargs: dict[str, Any] = {
-        "entry_point": (float(spec.entry_point[0]), float(spec.entry_point[1])),
-        "heading": float(spec.heading),
-        "speed": float(spec.speed),
-        "t0": float(spec.t0),
-    }
-    name = motion_field(Target)
-    if name is not None:
-        kwargs[name] = str(motion)
-    elif motion is not TargetMotion.CROSS:
-        fail(
-            "target_motion",
-            "'reflect' needs a simulator whose targets have a motion model "
-            "(mpsensor.scenario.Target has none)",
-            str(motion),
-        )
-    return Target(**kwargs)
+    return Target(
+        entry_point=(float(spec.entry_point[0]), float(spec.entry_point[1])),
+        heading=float(spec.heading),
+        speed=float(spec.speed),
+        t0=float(spec.t0),
+        motion=motion,
+    )
 
 
 def random_targets(params: Mapping[str, Any]) -> list[TargetSpec]:
@@ -270,9 +261,8 @@ def make_game(params: Mapping[str, Any], targets: Sequence[TargetSpec] | None = 
     Raises
     ------
     mpsensor.errors.InvalidArgumentError
-        For impossible parameters (``v_pursuer_max <= v_target_max``,
-        ``target_motion = "reflect"`` without a simulator that supports it;
-        a :class:`~mpsensor.errors.ScenarioError` for a bad scenario).
+        For impossible parameters (``v_pursuer_max <= v_target_max``; a
+        :class:`~mpsensor.errors.ScenarioError` for a bad scenario).
 
     Examples
     --------

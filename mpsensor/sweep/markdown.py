@@ -7,8 +7,8 @@ from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
+from mpsensor.sim.outcomes import TargetStage
 from mpsensor.stats import Proportion
-from mpsensor.sweep.records import TargetStage
 from mpsensor.sweep.results import ClaimVerdict, SweepReport
 
 __all__ = ["markdown"]

@@ -15,23 +15,23 @@ so.  Their files (JSON Lines, DataFrames, Parquet) are
 from __future__ import annotations
 
 import dataclasses
+import math
 import numbers
 from collections.abc import Mapping
 from dataclasses import dataclass
-from enum import StrEnum
 from typing import Any
 
 from mpsensor._validation import fail
 from mpsensor.errors import InvalidArgumentError, Problem
+from mpsensor.sim.outcomes import TargetFate, TargetStage
+from mpsensor.sim.outcomes import TargetOutcome as SimOutcome
 
 __all__ = [
     "GAME_RECORD_FIELDS",
     "RESULT_FIELDS",
     "TARGET_FIELDS",
     "GameRecord",
-    "TargetFate",
     "TargetOutcome",
-    "TargetStage",
 ]
 
 
@@ -75,69 +75,51 @@ def _type_problems(obj: Any, name: str) -> list[Problem]:
 # one target
 
 
-class TargetFate(StrEnum):
-    """How a target's game ended."""
-
-    CAPTURED = "captured"
-    ESCAPED = "escaped"
-    """It left S (only with ``target_motion = "cross"``)."""
-    IN_GAME = "in_game"
-    """Still in S, not captured, when the game stopped at ``t_max``."""
-
-    def __str__(self) -> str:
-        return self.value
-
-
-class TargetStage(StrEnum):
-    """The furthest stage a target reached (at its escape, capture or the game's end).
-
-    Counted in *distinct* detection times (Def. 2.3: detections "obtained
-    at different moments in time"): two sensors that detect a target at the
-    same instant (an entry point inside two overlapping disks) give one.
-    """
-
-    UNOBSERVED = "unobserved"
-    """Never detected (Def. 2.2)."""
-    SEEN_ONCE = "seen_once"
-    """One distinct detection time (Def. 2.3 leaves ``l = 1`` unclassified)."""
-    PARTIALLY_OBSERVED = "partially_observed"
-    """``2 <= l < k`` distinct detection times (Def. 2.3)."""
-    FULLY_OBSERVED = "fully_observed"
-    """``l >= k`` (Def. 2.4), but no pursuer was assigned."""
-    PURSUED = "pursued"
-    """A pursuer was assigned (the target may have been captured)."""
-
-    def __str__(self) -> str:
-        return self.value
-
-
 @dataclass(frozen=True, kw_only=True)
 class TargetOutcome:
     r"""What happened to one target of a game: the phases of App. C.
 
-    Times are absolute game times, s (None: the event did not happen).
+    The sweep's (JSON) form of the simulator's own record,
+    :class:`mpsensor.sim.outcomes.TargetOutcome` (its vocabularies
+    :class:`~mpsensor.sim.outcomes.TargetFate` and
+    :class:`~mpsensor.sim.outcomes.TargetStage`): times are absolute game
+    times, s, and None where the simulator has NaN (the event did not
+    happen).  Detection times are *distinct* moments (Def. 2.3: two sensors
+    that see a target at the same instant give one).
 
     Parameters
     ----------
     target : int
         0-based index.
     fate : TargetFate
+        ``"captured"``, ``"escaped"`` (left S: ``target_motion = "cross"``
+        only), ``"inside"`` (in S, not captured, at ``t_max``) or
+        ``"not_entered"``.
     stage : TargetStage
+        The stage it had reached when it left the game: ``"never_detected"``,
+        ``"seen"`` (one distinct detection time), ``"partially_observed"``,
+        ``"fully_observed"`` (not pursued: no feasible interception) or
+        ``"pursued"``.
     speed : float
         The target's speed, m/s.
     t_entry : float
-        When it entered S (its ``t0``).
+        When it entered the game (its ``t0``).
     t_detect_1, t_detect_2, t_detect_k : float or None
-        First, second and ``k``-th distinct detection times; the ``k``-th
-        makes the track fully observed.
+        First, second and ``k``-th distinct detection times over the game.
+    t_fully_observed : float or None
+        When one of its tracks first became fully observed (its ``k``-th
+        distinct detection; a reflection restarts the track, so with
+        ``"reflect"`` it may come after ``t_detect_k``).
     t_pursuit : float or None
         When a pursuer was first assigned.
-    t_capture, t_escape : float or None
+    t_capture : float or None
+    t_end : float or None
+        When it left the game (capture, exit from S, or the end of the
+        game).
     n_detection_times : int
         Distinct detection times.
-    source : str
-        ``"engine"`` (the simulator's own per-target record) or
-        ``"events"`` (derived from the event log).
+    track_restarts : int
+        Reflections that restarted its track.
     """
 
     target: int
@@ -148,11 +130,12 @@ class TargetOutcome:
     t_detect_1: float | None = None
     t_detect_2: float | None = None
     t_detect_k: float | None = None
+    t_fully_observed: float | None = None
     t_pursuit: float | None = None
     t_capture: float | None = None
-    t_escape: float | None = None
+    t_end: float | None = None
     n_detection_times: int = 0
-    source: str = "events"
+    track_restarts: int = 0
 
     def __post_init__(self) -> None:
         for name, enum in (("fate", TargetFate), ("stage", TargetStage)):
@@ -166,6 +149,30 @@ class TargetOutcome:
         if problems:
             raise InvalidArgumentError(problems)
 
+    @classmethod
+    def of_simulation(cls, outcome: SimOutcome, speed: float) -> TargetOutcome:
+        """The sweep's record of the simulator's :class:`~mpsensor.sim.outcomes.TargetOutcome`."""
+
+        def t(x: float) -> float | None:
+            return None if x is None or not math.isfinite(x) else float(x)
+
+        return cls(
+            target=int(outcome.target),
+            fate=outcome.fate,
+            stage=outcome.stage,
+            speed=float(speed),
+            t_entry=float(outcome.entry_time),
+            t_detect_1=t(outcome.first_detection),
+            t_detect_2=t(outcome.second_detection),
+            t_detect_k=t(outcome.kth_detection),
+            t_fully_observed=t(outcome.fully_observed_time),
+            t_pursuit=t(outcome.pursuit_time),
+            t_capture=t(outcome.capture_time),
+            t_end=t(outcome.end_time),
+            n_detection_times=len(outcome.detection_times),
+            track_restarts=int(outcome.track_restarts),
+        )
+
     @property
     def detect_time(self) -> float | None:
         r"""Entry to the second distinct detection, s (against :math:`\Delta T_d`)."""
@@ -173,17 +180,17 @@ class TargetOutcome:
 
     @property
     def observe_time(self) -> float | None:
-        r"""Second to ``k``-th distinct detection, s (against :math:`\Delta T_o`)."""
-        if self.t_detect_k is None or self.t_detect_2 is None:
+        r"""Second distinct detection to fully observed, s (against :math:`\Delta T_o`)."""
+        if self.t_fully_observed is None or self.t_detect_2 is None:
             return None
-        return self.t_detect_k - self.t_detect_2
+        return self.t_fully_observed - self.t_detect_2
 
     @property
     def capture_time(self) -> float | None:
         r"""Fully observed to captured, s (against :math:`\Delta T_c`)."""
-        if self.t_capture is None or self.t_detect_k is None:
+        if self.t_capture is None or self.t_fully_observed is None:
             return None
-        return self.t_capture - self.t_detect_k
+        return self.t_capture - self.t_fully_observed
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> TargetOutcome:
@@ -248,6 +255,8 @@ class GameRecord:
         key existed: ``"cross"``).
     layout : str or None
         ``"ring"`` or ``"theorem"`` (None: ``"ring"``).
+    policy : str or None
+        The game's :class:`mpsensor.scenario.PolicyName` (None: ``"reward"``).
     target_interval, heading_spread : float
         s and rad (:func:`mpsensor.sweep.make_game`).
     capture_radius : float or None
@@ -345,6 +354,7 @@ class GameRecord:
     t_max_factor: float | None = None
     target_motion: str | None = None
     layout: str | None = None
+    policy: str | None = None
     target_interval: float | None = None
     heading_spread: float | None = None
     capture_radius: float | None = None

@@ -36,6 +36,7 @@ from mpsensor._validation import fail
 from mpsensor.bounds import ell_max, n_ell, t_ell
 from mpsensor.io import atomic_write_text, write_json
 from mpsensor.plotting import sweep_figures
+from mpsensor.sim.outcomes import TargetFate, TargetStage
 from mpsensor.stats import mcnemar_exact, proportion, quantile_interval
 from mpsensor.sweep.claims import (
     ALPHA,
@@ -50,7 +51,7 @@ from mpsensor.sweep.claims import (
 )
 from mpsensor.sweep.files import read_record_dicts, records_frame, target_table
 from mpsensor.sweep.markdown import markdown
-from mpsensor.sweep.records import GameRecord, TargetFate, TargetStage
+from mpsensor.sweep.records import GameRecord
 from mpsensor.sweep.results import (
     CellRow,
     EscapeRow,
@@ -72,6 +73,7 @@ _GROUP_KEYS = (
     "n_targets",
     "target_motion",
     "layout",
+    "policy",
     "v_target_min",
     "v_target_max",
     "v_pursuer_max",
@@ -104,6 +106,8 @@ def _group_key(r: GameRecord) -> tuple:
             values.append(_motion(r))
         elif key == "layout":
             values.append(_layout(r))
+        elif key == "policy":
+            values.append(r.policy or "reward")
         else:
             values.append(getattr(r, key))
     return tuple(values)
@@ -215,7 +219,7 @@ def _escape_row(label: str, games: Sequence[GameRecord]) -> EscapeRow:
             total += 1
             if o.fate is TargetFate.ESCAPED:
                 escaped[str(o.stage)] += 1
-            elif o.fate is TargetFate.IN_GAME:
+            elif o.fate is TargetFate.INSIDE:
                 in_game[str(o.stage)] += 1
     return EscapeRow(
         group=label,

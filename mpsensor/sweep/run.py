@@ -35,27 +35,16 @@ from mpsensor.bounds import (
     t_u,
     t_u_terms,
 )
-from mpsensor.scenario import GameConfig
-from mpsensor.sim import EventKind, SimulationResult, simulate
+from mpsensor.scenario import GameConfig, TargetMotion
+from mpsensor.sim import SimulationResult, simulate
 from mpsensor.sweep.files import append_record, dumps_record, read_record_dicts, write_records
 from mpsensor.sweep.games import layout_coverage, make_game
-from mpsensor.sweep.records import (
-    RESULT_FIELDS,
-    GameRecord,
-    TargetFate,
-    TargetOutcome,
-    TargetStage,
-)
-from mpsensor.sweep.spec import SweepSpec, TargetMotion
-from mpsensor.tracks import distinct_times
+from mpsensor.sweep.records import RESULT_FIELDS, GameRecord, TargetOutcome
+from mpsensor.sweep.spec import SweepSpec
 
 __all__ = ["connect_dask", "play_game", "run_sweep", "target_outcomes"]
 
 _DIST_VERSIONS = ("mpsensor", "casadi", "shapely", "numpy")
-
-#: Detections closer in time than this (s) are one detection time (the
-#: simulator's own tolerance, mpsensor.sim.state).
-_TIME_TOL = 1e-9
 
 
 def _speeds(params: Mapping[str, Any]) -> dict[str, float]:
@@ -111,77 +100,15 @@ def _versions() -> dict[str, str | None]:
 # --------------------------------------------------------------------------
 # per-target outcomes
 
-#: Names the simulator's per-target record may give each field of
-#: :class:`TargetOutcome` (the first that is present wins).
-_ENGINE_NAMES: dict[str, tuple[str, ...]] = {
-    "fate": ("fate",),
-    "stage": ("stage", "stage_at_escape"),
-    "t_entry": ("t_entry", "entry_time", "t0"),
-    "t_detect_1": ("t_detect_1", "first_detection", "t_first_detection"),
-    "t_detect_2": ("t_detect_2", "second_detection", "t_second_detection"),
-    "t_detect_k": ("t_detect_k", "t_fully_observed", "kth_detection", "fully_observed"),
-    "t_pursuit": ("t_pursuit", "pursuit_start", "t_pursuit_start"),
-    "t_capture": ("t_capture", "capture_time"),
-    "t_escape": ("t_escape", "escape_time", "t_exit"),
-    "n_detection_times": ("n_detection_times", "n_distinct_detections", "detection_times"),
-}
-
-
-def _engine_records(result: SimulationResult) -> Sequence[Any] | None:
-    """The simulator's per-target outcome records, when it has them."""
-    for owner in (result.summary, result):
-        for name in ("targets", "target_outcomes"):
-            recs = getattr(owner, name, None)
-            if recs and not isinstance(recs, Mapping):
-                return list(recs)
-    return None
-
-
-def _field(rec: Any, names: tuple[str, ...]) -> Any:
-    for name in names:
-        value = rec.get(name) if isinstance(rec, Mapping) else getattr(rec, name, None)
-        if value is not None:
-            return value
-    return None
-
-
-def _from_engine(rec: Any, j: int, speed: float) -> TargetOutcome:
-    values = {key: _field(rec, names) for key, names in _ENGINE_NAMES.items()}
-    count = values["n_detection_times"]
-    if isinstance(count, (list, tuple)):
-        count = len(count)
-    stage = str(values["stage"])
-    stage = {"never_detected": "unobserved", "one_detection": "seen_once"}.get(stage, stage)
-    return TargetOutcome(
-        target=j,
-        fate=str(values["fate"]),
-        stage=stage,
-        speed=float(speed),
-        t_entry=float(values["t_entry"]),
-        t_detect_1=values["t_detect_1"],
-        t_detect_2=values["t_detect_2"],
-        t_detect_k=values["t_detect_k"],
-        t_pursuit=values["t_pursuit"],
-        t_capture=values["t_capture"],
-        t_escape=values["t_escape"],
-        n_detection_times=int(count or 0),
-        source="engine",
-    )
-
 
 def target_outcomes(result: SimulationResult) -> tuple[TargetOutcome, ...]:
     """What happened to each target of a game (:class:`TargetOutcome`).
 
-    The simulator's own per-target records when its summary has them
-    (``source = "engine"``); otherwise derived from the event log
-    (``source = "events"``): the detection times of a target are those of
-    its ``detect`` events (and the false alarms associated with it, which
-    enter its track), counted once per distinct time
-    (:func:`mpsensor.tracks.distinct_times`, the simulator's tolerance), its
-    pursuit the first ``pursue`` event, its capture and escape the events of
-    those kinds.  The event log is exact for crossing targets; a reflecting
-    target's track restarts at each reflection, which only the simulator's
-    record knows.
+    The sweep's form of the simulator's own per-target records
+    (:attr:`mpsensor.sim.GameSummary.outcomes`): the fate, the stage the
+    target had reached, its distinct detection times (simultaneous
+    detections count once, Def. 2.3), when its track was first fully
+    observed, its pursuit and capture; NaN times become None.
 
     Parameters
     ----------
@@ -192,62 +119,13 @@ def target_outcomes(result: SimulationResult) -> tuple[TargetOutcome, ...]:
     tuple of TargetOutcome
         One per target, in order.
     """
-    sc = result.scenario
-    engine = _engine_records(result)
-    if engine is not None and len(engine) == sc.n_targets:
-        return tuple(
-            _from_engine(r, j, t.speed)
-            for j, (r, t) in enumerate(zip(engine, sc.targets, strict=True))
-        )
-    k = sc.k
-    times: dict[int, list[float]] = {j: [] for j in range(sc.n_targets)}
-    first: dict[tuple[str, int], float] = {}
-    for e in result.events:
-        if e.target is None:
-            continue
-        if e.kind in (EventKind.DETECT, EventKind.FALSE_ALARM):
-            times[e.target].append(e.time)
-        elif e.kind in (EventKind.PURSUE, EventKind.CAPTURE, EventKind.ESCAPE):
-            first.setdefault((str(e.kind), e.target), e.time)
-    out = []
-    for j, tgt in enumerate(sc.targets):
-        d = distinct_times(times[j], _TIME_TOL).tolist() if times[j] else []
-        t_pursuit = first.get(("pursue", j))
-        t_capture = first.get(("capture", j))
-        t_escape = first.get(("escape", j))
-        if t_pursuit is not None:
-            stage = TargetStage.PURSUED
-        elif len(d) >= k:
-            stage = TargetStage.FULLY_OBSERVED
-        elif len(d) >= 2:
-            stage = TargetStage.PARTIALLY_OBSERVED
-        elif len(d) == 1:
-            stage = TargetStage.SEEN_ONCE
-        else:
-            stage = TargetStage.UNOBSERVED
-        if t_capture is not None:
-            fate = TargetFate.CAPTURED
-        elif t_escape is not None:
-            fate = TargetFate.ESCAPED
-        else:
-            fate = TargetFate.IN_GAME
-        out.append(
-            TargetOutcome(
-                target=j,
-                fate=fate,
-                stage=stage,
-                speed=float(tgt.speed),
-                t_entry=float(tgt.t0),
-                t_detect_1=d[0] if d else None,
-                t_detect_2=d[1] if len(d) >= 2 else None,
-                t_detect_k=d[k - 1] if len(d) >= k else None,
-                t_pursuit=t_pursuit,
-                t_capture=t_capture,
-                t_escape=t_escape,
-                n_detection_times=len(d),
-            )
-        )
-    return tuple(out)
+    outcomes = result.summary.outcomes
+    targets = result.scenario.targets
+    if len(outcomes) != len(targets):
+        fail("result", f"must have one outcome per target ({len(targets)})", len(outcomes))
+    return tuple(
+        TargetOutcome.of_simulation(o, t.speed) for o, t in zip(outcomes, targets, strict=True)
+    )
 
 
 def _realised(result: SimulationResult, params: Mapping[str, Any]) -> dict[str, Any]:
@@ -302,6 +180,7 @@ def _config(params: Mapping[str, Any], t_max: float) -> GameConfig:
         capture_timeframe=float(params["capture_timeframe"]),
         replan_interval=float(params["replan_interval"]),
         seed=int(params["seed"]),
+        policy=params.get("policy", "reward"),
     )
 
 

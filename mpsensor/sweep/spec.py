@@ -3,8 +3,10 @@ r"""The parameter grid of a sweep: :class:`SweepSpec`, its TOML file and the gam
 A spec file's keys are documented in ``problems/README.md`` ("Sweep spec
 files"); every key is optional and takes the default of :class:`SweepSpec`.
 
-Vocabularies: :class:`TargetMotion` (how a target moves when it reaches the
-boundary of S) and :class:`SensorLayout` (where the sensors start).  A spec
+Vocabularies: :class:`mpsensor.scenario.TargetMotion` (how a target moves
+when it reaches the boundary of S: ``"cross"`` or ``"reflect"``, the
+theorem's premise), :class:`mpsensor.scenario.PolicyName` (the game's
+decision rules) and :class:`SensorLayout` (where the sensors start).  A spec
 may hold ``blocks``: sub-grids that override some keys (e.g. one block per
 :math:`(L, r)` pair with its own :math:`k` and :math:`M`), and
 ``n_sensors = "theorem"``: every :math:`N` from :math:`\lfloor 2L/r\rfloor
@@ -32,7 +34,6 @@ from typing import Any
 
 from mpsensor._validation import (
     Checker,
-    check_choice,
     check_int,
     check_number_list,
     check_positive,
@@ -43,7 +44,7 @@ from mpsensor._validation import (
 from mpsensor.bounds import ell_max, n_ell, n_min
 from mpsensor.errors import InvalidArgumentError
 from mpsensor.io import read_toml
-from mpsensor.scenario import Target, game_problems
+from mpsensor.scenario import PolicyName, TargetMotion, game_problems
 
 __all__ = [
     "GRID_KEYS",
@@ -52,10 +53,8 @@ __all__ = [
     "SCALAR_KEYS",
     "SensorLayout",
     "SweepSpec",
-    "TargetMotion",
     "game_id",
     "load_sweep_spec",
-    "motion_supported",
     "theorem_n_range",
 ]
 
@@ -63,21 +62,6 @@ __all__ = [
 #: listing them takes about 3 s; a larger study is several specs (or blocks
 #: of one file run as separate specs).
 MAX_GAMES = 200_000
-
-
-class TargetMotion(StrEnum):
-    """How a target of a sweep moves when it reaches the boundary of S."""
-
-    CROSS = "cross"
-    """A straight line through S: the target leaves S (an escape).  The
-    default, as in every spec before this key existed."""
-    REFLECT = "reflect"
-    """Specular reflection at the boundary: the target stays in S for the
-    whole game, the premise of sec. 2 and App. C ("every target remains in
-    S").  Needs a simulator whose targets have a motion model."""
-
-    def __str__(self) -> str:
-        return self.value
 
 
 class SensorLayout(StrEnum):
@@ -111,6 +95,7 @@ GRID_KEYS: tuple[str, ...] = (
     "t_max",
     "target_motion",
     "layout",
+    "policy",
     "seeds",
 )
 
@@ -143,6 +128,7 @@ PARAM_KEYS: tuple[str, ...] = (
     "t_max_factor",
     "target_motion",
     "layout",
+    "policy",
     "target_interval",
     "heading_spread",
     "capture_radius",
@@ -152,28 +138,9 @@ PARAM_KEYS: tuple[str, ...] = (
 )
 
 
-def motion_field(cls: type = Target) -> str | None:
-    """The name of the motion-model field of a target record (default
-    :class:`~mpsensor.scenario.Target`); None while it has none (every
-    target then crosses S)."""
-    names = {f.name for f in dataclasses.fields(cls)}
-    for name in ("motion", "target_motion"):
-        if name in names:
-            return name
-    return None
-
-
-def motion_supported(motion: TargetMotion | str) -> bool:
-    """Whether the simulator can play targets that move by ``motion``:
-    ``"cross"`` always, ``"reflect"`` when :class:`~mpsensor.scenario.Target`
-    has a motion model."""
-    motion = check_choice("target_motion", motion, TargetMotion)
-    return motion is TargetMotion.CROSS or motion_field() is not None
-
-
 #: Parameters left out of :func:`game_id`'s hash when they have this value,
 #: so that the games of specs written before the key existed keep their ids.
-_HASH_DEFAULTS = {"target_motion": "cross", "layout": "ring"}
+_HASH_DEFAULTS = {"target_motion": "cross", "layout": "ring", "policy": "reward"}
 
 #: The value of ``n_sensors`` that asks for :func:`theorem_n_range`.
 THEOREM_N = "theorem"
@@ -184,6 +151,7 @@ _INT_AXES = {"k": 2, "n_sensors": 1, "n_targets": 1, "seeds": 0}
 _CHOICE_AXES: dict[str, type[StrEnum]] = {
     "target_motion": TargetMotion,
     "layout": SensorLayout,
+    "policy": PolicyName,
 }
 _POSITIVE_AXES = ("side", "radius", "v_pursuer_max", "omega_max", "dt", "t_max")
 #: Keys of a spec file that are read and ignored.
@@ -306,6 +274,9 @@ class SweepSpec:
         ``"cross"`` (default) or ``"reflect"`` (targets stay in S).
     layout : tuple of SensorLayout values
         ``"ring"`` (default) or ``"theorem"`` (App. C's configurations).
+    policy : tuple of PolicyName values
+        The game's decision rules (``"reward"``, the default: sec. 3's
+        reward policy, the one App. C's proof describes).
     seeds : tuple of int
         Game seeds (>= 0), the seed of :class:`mpsensor.sim.GameConfig` too.
     t_max_factor : float or None
@@ -359,6 +330,7 @@ class SweepSpec:
     t_max: tuple[float, ...] = ()
     target_motion: tuple[str, ...] = ("cross",)
     layout: tuple[str, ...] = ("ring",)
+    policy: tuple[str, ...] = ("reward",)
     seeds: tuple[int, ...] = (0,)
     t_max_factor: float | None = 2.0
     target_interval: float = 5.0
@@ -414,15 +386,6 @@ class SweepSpec:
         )
         chk.extend(problems)
         chk.string("name", self.name)
-        if isinstance(self.target_motion, tuple) and not chk.problems:
-            for motion in self.target_motion:
-                if not motion_supported(motion):
-                    chk.add(
-                        "target_motion",
-                        motion,
-                        "needs a simulator whose targets have a motion model "
-                        "(mpsensor.scenario.Target has none)",
-                    )
         subs = self._check_blocks(chk)
         if not chk.problems and not subs and self.n_sensors == THEOREM_N:
             for side, radius in itertools.product(self.side, self.radius):
@@ -568,6 +531,7 @@ class SweepSpec:
             "t_max_factor": None if g["t_max"] is not None else self.t_max_factor,
             "target_motion": g["target_motion"],
             "layout": g["layout"],
+            "policy": g["policy"],
             "target_interval": self.target_interval,
             "heading_spread": self.heading_spread,
             "capture_radius": self.capture_radius,
@@ -603,10 +567,10 @@ def game_id(params: Mapping[str, Any]) -> str:
     """Deterministic id of a game.
 
     A readable prefix plus 8 hex digits of the SHA-1 of every parameter (so
-    games differing in a fixed key differ too).  ``target_motion = "cross"``
-    and ``layout = "ring"`` are left out of the hash, so that the games of
-    specs written before these keys existed keep their ids (and their
-    records resume).
+    games differing in a fixed key differ too).  ``target_motion = "cross"``,
+    ``layout = "ring"`` and ``policy = "reward"`` are left out of the hash,
+    so that the games of specs written before these keys existed keep their
+    ids (and their records resume).
 
     Parameters
     ----------
