@@ -327,7 +327,7 @@ class EscapeRow(_Row):
         Targets of the cell; of them escaped (left S) and still in S at the
         end (not captured).
     escaped_by_stage, in_game_by_stage : dict
-        :class:`~mpsensor.sweep.records.TargetStage` value -> count.
+        :class:`~mpsensor.sim.outcomes.TargetStage` value -> count.
     """
 
     group: str

@@ -7,7 +7,7 @@ receives the parameters of a game (a plain dict, an element of
 plain dict, :meth:`GameRecord.to_dict <mpsensor.sweep.records.GameRecord>`).
 The parent process is the only writer of the output file; each record is
 one ``write`` of its full line, then ``flush`` and ``os.fsync``
-(:func:`~mpsensor.sweep.records.append_record`).
+(:func:`~mpsensor.sweep.files.append_record`).
 """
 
 from __future__ import annotations
@@ -102,7 +102,7 @@ def _versions() -> dict[str, str | None]:
 
 
 def target_outcomes(result: SimulationResult) -> tuple[TargetOutcome, ...]:
-    """What happened to each target of a game (:class:`TargetOutcome`).
+    """What happened to each target of a game (:class:`~mpsensor.sweep.records.TargetOutcome`).
 
     The sweep's form of the simulator's own per-target records
     (:attr:`mpsensor.sim.GameSummary.outcomes`): the fate, the stage the
@@ -116,7 +116,7 @@ def target_outcomes(result: SimulationResult) -> tuple[TargetOutcome, ...]:
 
     Returns
     -------
-    tuple of TargetOutcome
+    tuple of mpsensor.sweep.records.TargetOutcome
         One per target, in order.
     """
     outcomes = result.summary.outcomes
