@@ -20,7 +20,9 @@
    runs must give the same records (timing fields aside); that is checked.
 
 Prints the verdicts, the figures and a PASS/MISS table, writes
-``benchmarks/results/bounds.json`` (``bounds_quick.json`` with ``--quick``).
+``benchmarks/results/bounds.json`` (``bounds_quick.json`` with ``--quick``,
+``bounds_seedsN.json`` with ``--seeds N``: a reduced study never overwrites
+the full one's files).
 
 Run: ``python benchmarks/bounds.py`` (``--quick``: 4 seeds, a small search
 budget, scaling on 2 seeds).
@@ -133,7 +135,8 @@ def main(argv=None) -> int:
         args.scaling_seeds = 2
         args.search_maxiter = min(args.search_maxiter, 1)
         args.search_popsize = min(args.search_popsize, 3)
-    suffix = "_quick" if args.quick else ""
+    # a reduced run (--seeds N) writes its own files, never the full study's
+    suffix = "_quick" if args.quick else (f"_seeds{args.seeds}" if args.seeds else "")
     results = ROOT / "benchmarks" / "results"
     out_json = Path(args.out) if args.out else results / f"bounds{suffix}.json"
     records_path = results / f"bounds_records{suffix}.jsonl"
@@ -265,7 +268,8 @@ def main(argv=None) -> int:
         {
             "date_utc": datetime.now(UTC).isoformat(timespec="seconds"),
             "command": " ".join([sys.executable, *sys.argv]),
-            "reproduce": "python benchmarks/bounds.py" + (" --quick" if args.quick else ""),
+            "reproduce": "python benchmarks/bounds.py"
+            + (" --quick" if args.quick else (f" --seeds {args.seeds}" if args.seeds else "")),
             "machine": {
                 "platform": platform.platform(),
                 "python": platform.python_version(),
