@@ -780,7 +780,9 @@ def phase_ratios_figure(phases: Mapping[str, Mapping[int, Sequence[float]]]) -> 
     ----------
     phases : mapping
         ``{"detect" | "observe" | "capture": {N - N_min: ratios}}``: phase
-        time / corrected bound of every target whose phase finished.
+        time / corrected bound of every target whose phase finished (drawn
+        on a log scale; zero times, e.g. no observation phase with
+        ``k = 2``, are left out).
 
     Returns
     -------
@@ -794,10 +796,12 @@ def phase_ratios_figure(phases: Mapping[str, Mapping[int, Sequence[float]]]) -> 
         "capture": "capture / dT_c",
     }
     for ax, name in zip(axes, ("detect", "observe", "capture"), strict=True):
-        _boxes(ax, phases.get(name, {}))
+        positive = {x: [v for v in vs if v > 0] for x, vs in phases.get(name, {}).items()}
+        _boxes(ax, positive)
+        ax.set_yscale("log")  # the outliers are tens of times the bound
         ax.set_xlabel("N - N_min")
         ax.set_title(titles[name], fontsize=9)
-    axes[0].set_ylabel("phase time / bound (corrected)")
+    axes[0].set_ylabel("phase time / bound (corrected, log scale)")
     fig.tight_layout()
     return fig
 
