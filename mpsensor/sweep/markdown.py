@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from mpsensor.sim.outcomes import TargetStage
-from mpsensor.stats import Proportion
+from mpsensor.stats import Proportion, proportion
 from mpsensor.sweep.results import ClaimVerdict, SweepReport
 
 __all__ = ["markdown"]
@@ -65,6 +65,13 @@ def markdown(rep: SweepReport, figures: Sequence[Path]) -> str:
         "## The same claims on every game (premise or not)",
         "",
         _verdict_table(rep.all_games_verdicts),
+        "",
+        "## Per group, N >= N_min under the premise",
+        "",
+        _md_table(
+            ["group", "N", "games", "terminated", "t_f <= T_u", "t_f <= T_u printed"],
+            _group_rows(rep),
+        ),
         "",
         "## The step in termination",
         "",
@@ -193,6 +200,33 @@ def markdown(rep: SweepReport, figures: Sequence[Path]) -> str:
     if rep.errors:
         md += ["## Errors", "", *[f"- `{e.game_id}`: {e.error}" for e in rep.errors], ""]
     return "\n".join(md)
+
+
+def _group_rows(rep: SweepReport) -> list[tuple]:
+    """The cells with N >= N_min under the premise, summed per group."""
+    groups: dict[str, list] = {}
+    for c in rep.cells:
+        if c.premise and c.n_sensors >= c.n_min:
+            groups.setdefault(c.group, []).append(c)
+    rows = []
+    for group, cells in groups.items():
+        games = sum(c.games for c in cells)
+
+        def total(name: str, cells: list = cells, games: int = games) -> Proportion:
+            return proportion(sum(getattr(c, name).successes for c in cells), games)
+
+        ns = f"{min(c.n_sensors for c in cells)}..{max(c.n_sensors for c in cells)}"
+        rows.append(
+            (
+                group,
+                ns,
+                games,
+                total("terminated"),
+                total("within_t_u"),
+                total("within_t_u_printed"),
+            )
+        )
+    return rows
 
 
 def _mcnemar(m: Any) -> str:
