@@ -525,9 +525,15 @@ def _cmd_report(args: argparse.Namespace) -> int:
     worst = []
     for path in args.worst_case or ():
         try:
-            worst.append(json.loads(Path(path).read_text(encoding="utf-8")))
+            data = json.loads(Path(path).read_text(encoding="utf-8"))
         except (OSError, ValueError) as exc:
             fail("--worst-case", f"must be a worst-case JSON file ({exc})", path)
+        if isinstance(data, dict) and "worst_cases" in data:  # benchmarks/results/bounds.json
+            data = data["worst_cases"]
+        found = data if isinstance(data, list) else [data]
+        if not all(isinstance(w, dict) and "best" in w for w in found):
+            fail("--worst-case", "must hold WorstCaseResult.to_dict() records", path)
+        worst += found
     rep = report(args.results, args.out, worst_cases=worst, parquet=args.parquet)
     s = rep.summary
     print(f"games     {s.games} ({s.errors} errors, {s.premise_games} under the premise)")
@@ -757,7 +763,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--worst-case",
         action="append",
         metavar="JSON",
-        help="a worst-case search's JSON (benchmarks/bounds.py) to state too (repeatable)",
+        help="worst-case searches to state too: a WorstCaseResult JSON, a list of them, or "
+        "benchmarks/results/bounds.json (repeatable)",
     )
     p.add_argument(
         "--parquet",

@@ -16,6 +16,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
+from mpsensor.cli import main
 from mpsensor.errors import InvalidArgumentError
 from mpsensor.stats import mcnemar_exact, proportion
 from mpsensor.sweep import (
@@ -321,6 +322,22 @@ def test_worst_case_search_is_seeded_and_keeps_its_budget(tmp_path):
     assert a.params["target_interval"] == 0.0
     verdicts = report([], tmp_path / "rep", worst_cases=[a.to_dict()])
     assert any(v.claim.startswith("worst case") for v in verdicts.verdicts)
+    # the command line takes the search's JSON, a list of them, or benchmarks' bounds.json
+    records = tmp_path / "r.jsonl"
+    write_records(records, [play_game(a.params)])
+    for i, data in enumerate((a.to_dict(), [a.to_dict()], {"worst_cases": [a.to_dict()]})):
+        path = tmp_path / f"worst{i}.json"
+        path.write_text(json.dumps(data))
+        out = tmp_path / f"rep{i}"
+        assert main(["report", str(records), "--out", str(out), "--worst-case", str(path)]) == 0
+        assert "worst case" in (out / "report.md").read_text()
+    (tmp_path / "bad.json").write_text("[1, 2]")
+    assert (
+        main(
+            ["report", str(records), "--out", str(out), "--worst-case", str(tmp_path / "bad.json")]
+        )
+        == 2
+    )
 
 
 def test_worst_case_search_arguments():
