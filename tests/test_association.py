@@ -314,7 +314,20 @@ def test_ground_truth_twin():
     assert _events(u) == [(1, "extended"), (1, "confirmed")]
     assert [(t.id, t.n_times) for t in g.tracks] == [(1, 3), (2, 1)]
     g.delete(1, "captured")
-    assert g.update(_det(5, 4, 4, 0, target="b")).assigned == (None,)
+    # a later detection of its target starts a new track
+    u = g.update(_det(5, 4, 4, 0, target="b"))
+    assert u.assigned == (3,) and _events(u) == [(3, "created")]
+    # told that "b" changed course (a bounce): its track is deleted, the next starts anew
+    u = g.restart("b", "bounce")
+    assert _events(u) == [(3, "deleted")] and g.all_tracks[2].reason == "bounce"
+    assert g.restart("nobody").changes == ()
+    assert g.update(_det(6, 4.5, 4, 1, target="b")).assigned == (4,)
+    # deletion by time, the associator's rules: one detection time of "a" at
+    # (5, 5), t = 2, goes stale after 5 sqrt(2) / 0.2 = 35.36 s
+    assert g.next_expiry(30.0) is None
+    assert g.next_expiry(40.0) == pytest.approx(2 + 5 * math.sqrt(2) / 0.2)
+    u = g.advance(38.0)
+    assert _events(u) == [(2, "deleted")] and "stale" in u.changes[0].detail
 
 
 def _batches(dets, tol=1e-9):
@@ -494,6 +507,10 @@ def test_metrics_by_hand():
     # majority counts / lengths: track 1 3/4, 2 1/2, 3 2/3, 4 1/2 (all >= 2 times)
     assert m.purity == pytest.approx((3 + 1 + 2 + 1) / (4 + 2 + 3 + 2))
     assert m.confirmed_purity == pytest.approx((3 + 2 + 1) / (4 + 3 + 2))
+    assert m.track_purity == 0.0 and m.confirmed_track_purity == 0.0  # none is pure
+    pure = association_metrics([_track(1, a[:3]), _track(2, [a[3], fa[0]])], a + fa, k=3)
+    assert (pure.track_purity, pure.confirmed_track_purity) == (0.5, 0.5)
+    assert pure.purity == pytest.approx(4 / 5)
     assert m.false_tracks == 1
     assert m.duplicate_tracks == 0
     assert m.missed_targets == 1  # c: three times, in no track

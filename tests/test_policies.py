@@ -32,10 +32,14 @@ from mpsensor.tracks import Detection
 L = 10.0
 
 
-def _detect(g: GameState, target: int, sensor: int, t: float) -> None:
+def _detect(g: GameState, target: int, sensor: int, t: float) -> int:
+    """``sensor`` detects ``target`` at ``t``: the tracker's update; returns the
+    id of the track the detection went to (here the first target's detections go
+    to track 1, the second's to track 2)."""
     g.time = t
     p = g.target_position(target, t)
-    g.add_detection(target, Detection(t, (float(p[0]), float(p[1])), sensor, target))
+    update, _ = g.observe([Detection(t, (float(p[0]), float(p[1])), sensor, target)])
+    return update.assigned[0]
 
 
 def _mobile(p, heading=0.0, v=1.0, w=1.0, r=0.5):
@@ -66,12 +70,12 @@ def test_goal_is_the_map_cell_of_the_chord_midpoint():
     g = GameState(sc, GameConfig())
     _detect(g, 0, 0, 1.0)
     _detect(g, 0, 0, 2.0)
-    chord = g.estimate(0).chord(L)
+    chord = g.estimate(1).chord(L)
     assert chord[:, 1].tolist() == [10.0, 0.0]  # ends snapped onto the walls
     mid = chord.mean(axis=0)
     assert mid[1] == 5.0
     expected = [0.5 * math.floor(mid[0] / 0.5) + 0.25, 5.25]
-    assert deployment_goal(g, 0, 0).tolist() == pytest.approx(expected)
+    assert deployment_goal(g, 1, 0).tolist() == pytest.approx(expected)
 
 
 def test_goal_in_an_obstacle_moves_to_the_nearest_free_point():
@@ -81,7 +85,7 @@ def test_goal_in_an_obstacle_moves_to_the_nearest_free_point():
     g = GameState(sc, GameConfig())
     _detect(g, 0, 0, 1.0)
     _detect(g, 0, 0, 2.0)
-    goal = deployment_goal(g, 0, 0)
+    goal = deployment_goal(g, 1, 0)
     assert goal[0] == pytest.approx(5.6, abs=1e-6) or goal[1] == pytest.approx(5.6, abs=1e-6)
     assert math.dist(goal, (5.25, 5.25)) <= 0.5 / math.sqrt(2) * 1.0001
 
@@ -116,21 +120,21 @@ def test_the_sensor_that_gets_there_first_is_deployed_not_the_nearest():
     g = _two_candidates(heading_a=math.pi / 2)  # A faces away: a half turn first
     t_a, t_b = _time((5.25, 7.25), math.pi / 2, goal), _time((5.25, 1.25), math.pi / 2, goal)
     assert t_b < t_a and math.dist((5.25, 7.25), goal) < math.dist((5.25, 1.25), goal)
-    FaithfulPolicy().on_partially_observed(g, 0)
-    assert _deployed(g) == {3: 0}
+    FaithfulPolicy().on_partially_observed(g, 1)
+    assert _deployed(g) == {3: 1}
     (deploy,) = [e for e in g.events if e.kind == "deploy"]
     assert deploy.position == pytest.approx(goal) and deploy.sensor_position == (5.25, 1.25)
     assert f"in {t_b:.4g} s" in deploy.detail
     # facing the goal, A is quicker (2 s < 4 s) and goes
     g = _two_candidates(heading_a=-math.pi / 2)
-    FaithfulPolicy().on_partially_observed(g, 0)
-    assert _deployed(g) == {2: 0}
+    FaithfulPolicy().on_partially_observed(g, 1)
+    assert _deployed(g) == {2: 1}
 
 
 def test_a_sensor_that_detected_the_target_is_not_deployed():
     g = _two_candidates(heading_a=-math.pi / 2, detector_a=True)  # A made detection 2
-    FaithfulPolicy().on_partially_observed(g, 0)
-    assert _deployed(g) == {3: 0}
+    FaithfulPolicy().on_partially_observed(g, 1)
+    assert _deployed(g) == {3: 1}
 
 
 def test_a_sensor_inside_the_c_target_is_a_candidate():
@@ -145,8 +149,8 @@ def test_a_sensor_inside_the_c_target_is_a_candidate():
     g = GameState(sc, GameConfig())
     _detect(g, 0, 0, 1.0)
     _detect(g, 0, 1, 6.0)
-    FaithfulPolicy().on_partially_observed(g, 0)
-    assert _deployed(g) == {2: 0}
+    FaithfulPolicy().on_partially_observed(g, 1)
+    assert _deployed(g) == {2: 1}
 
 
 def test_the_round_is_for_the_triggering_track_and_spares_busy_sensors():
@@ -166,14 +170,14 @@ def test_the_round_is_for_the_triggering_track_and_spares_busy_sensors():
     g = GameState(sc, GameConfig())
     _detect(g, 0, 0, 1.0)
     _detect(g, 0, 1, 3.0)
-    FaithfulPolicy().on_partially_observed(g, 0)
-    assert _deployed(g) == {4: 0}
+    FaithfulPolicy().on_partially_observed(g, 1)
+    assert _deployed(g) == {4: 1}
     assert g.events[-1].position == pytest.approx((5.25, 2.25))  # target 1's cell
     _detect(g, 1, 2, 3.5)
     _detect(g, 1, 3, 3.6)
     assert g.is_moving(4)
-    FaithfulPolicy().on_partially_observed(g, 1)
-    assert _deployed(g) == {4: 0, 5: 1}
+    FaithfulPolicy().on_partially_observed(g, 2)
+    assert _deployed(g) == {4: 1, 5: 2}
     assert g.events[-1].position == pytest.approx((5.25, 8.25))  # target 2's cell
 
 
@@ -199,8 +203,8 @@ def test_the_pursuer_is_the_least_interception_time_among_sensors_not_in_pursuit
         i: float(intercept(g.pose(i), sc.sensors[i].v_max, sc.sensors[i].omega_max, here, vel).time)
         for i in (3, 4)
     }
-    assert FaithfulPolicy().on_fully_observed(g, 0)
-    assert g.targets[0].pursuer == min(times, key=times.get)
+    assert FaithfulPolicy().on_fully_observed(g, 1)
+    assert g.live_tracks[1].pursuer == min(times, key=times.get)
     (pursue,) = [e for e in g.events if e.kind == "pursue"]
     assert f"in {times[pursue.sensor]:.4g} s" in pursue.detail
 

@@ -169,9 +169,11 @@ def test_target_records(game2, scenario2):
         assert np.all(np.isnan(pos[~before]))
         assert game2.target_states[-1, j] == TargetMode.CAPTURED
         assert TargetMode.FULLY_OBSERVED in set(game2.target_states[:, j])
-        assert game2.tracks[j], "every target got a track estimate"
-        t_fit, est = game2.tracks[j][-1]
+        (tid,) = [t for t, who in game2.track_targets.items() if who == j]
+        assert game2.tracks[tid], "every target got a track estimate"
+        (t_fit, est), (t_gone, gone) = game2.tracks[tid][-2:]
         assert est.speed == pytest.approx(tgt.speed, rel=1e-6)
+        assert gone is None and t_gone == pytest.approx(cap[j])  # deleted: captured
 
 
 def test_same_seed_same_game(scenario2):
@@ -392,8 +394,10 @@ def test_sensors_on_the_boundary_can_pursue():
 
 def test_no_targets_game_is_over_at_once():
     sc = Scenario(Workspace(5.0), (Sensor((1.0, 1.0), 1.0),))
-    res = simulate(sc, GameConfig(dt=0.1, t_max=5.0))
+    with pytest.warns(UserWarning, match="has no targets"):
+        res = simulate(sc, GameConfig(dt=0.1, t_max=5.0))
     assert res.terminated and res.end_time == 0.0 and res.events == ()
+    assert res.summary.end_reason == "no_targets"
     assert res.sensor_states.shape == (1, 1, 3) and res.target_positions.shape == (1, 0, 2)
 
 
@@ -411,13 +415,14 @@ def test_vocabularies_are_enums_and_the_tuples_their_values():
         "escape",
         "update",
         "bounce",
+        "cancel",
     )
     assert SENSOR_MODES == tuple(m.value for m in SensorMode) == ("detection", "pursuit")
     assert [k.value for k in PathKind] == ["deploy", "pursue", "replan", "update"]
     assert EventKind.FALSE_ALARM.title == "False alarm" and str(EventKind.DETECT) == "detect"
-    assert [int(q) for q in QueueKind] == [0, 1, 2, 3, 4]
+    assert [int(q) for q in QueueKind] == [0, 1, 2, 3, 4, 5, 6]
     assert QueueKind.CAPTURE < QueueKind.DETECT < QueueKind.FALSE_ALARM < QueueKind.BOUNCE
-    assert QueueKind.BOUNCE < QueueKind.EXIT
+    assert QueueKind.BOUNCE < QueueKind.EXIT < QueueKind.SCAN < QueueKind.EXPIRE
 
 
 def test_target_mode_is_track_state_plus_the_end_states():
@@ -509,6 +514,8 @@ def test_summary_is_a_record_with_the_keys_of_the_dict_it_replaces(game2, tmp_pa
         "outcomes",
         "control",
         "simulated_time",
+        "end_reason",
+        "association",
     }
     d = s.to_dict()
     assert set(d) == keys | {"real_time_factor"} and isinstance(d["distance_travelled"], list)
@@ -526,6 +533,10 @@ def test_summary_is_a_record_with_the_keys_of_the_dict_it_replaces(game2, tmp_pa
     assert data["summary"]["captures"] == 2
     assert data["events"][0]["kind"] == "detect"
     assert (data["events"][0]["sensor"], data["events"][0]["target"]) == (1, 2)  # from 1
+    assert data["events"][0]["track"] == 1  # the tracker's id
+    assert data["summary"]["end_reason"] == "captured"
+    assoc = data["summary"]["association"]
+    assert assoc["mode"] == "tracker" and assoc["metrics"]["purity"] == 1.0
 
 
 def test_placement_summary():
@@ -569,26 +580,33 @@ def test_simulate_misuse_names_the_argument(scenario2):
 
 
 def test_game_state_tracks_a_target_through_its_detections(scenario2):
+    """Detections reach the tracker without their target; the track's record
+    and the target's recorded mode follow its distinct detection times, and
+    a new time (not a repeat at the same time) is a decision."""
     g = GameState(scenario2, GameConfig())
     assert g.targets[0].t_exit == scenario2.targets[0].exit_time(scenario2.side)
     assert g.targets[0].mode is TargetMode.UNOBSERVED
     tgt = scenario2.targets[0]
-    for t, expected, new in (
-        (1.0, TargetMode.SEEN, True),
-        (1.0, TargetMode.SEEN, True),  # same time: still one time, no fit yet
-        (2.0, TargetMode.PARTIALLY_OBSERVED, True),
-        (2.0, TargetMode.PARTIALLY_OBSERVED, False),  # same time as the last fit
-        (3.0, TargetMode.FULLY_OBSERVED, True),
+    for t, expected, decide in (
+        (1.0, TargetMode.SEEN, [1]),
+        (1.0, TargetMode.SEEN, []),  # same time: still one time
+        (2.0, TargetMode.PARTIALLY_OBSERVED, [1]),
+        (2.0, TargetMode.PARTIALLY_OBSERVED, []),  # same time as the last
+        (3.0, TargetMode.FULLY_OBSERVED, [1]),
     ):
         g.time = t
         p = tgt.position(t)
-        assert g.add_detection(0, Detection(t, (float(p[0]), float(p[1])), 0, 0)) is new
-        assert g.targets[0].mode is expected
-    assert [when for when, _ in g.tracks[0]] == [2.0, 2.0, 3.0]  # every fit
-    assert g.estimate(0).speed == pytest.approx(tgt.speed)
+        update, got = g.observe([Detection(t, (float(p[0]), float(p[1])), 0, 0)])
+        assert update.assigned == (1,) and got == decide
+        assert all(d.target is None for d in update.detections)  # the truth stays out
+        assert g.targets[0].mode is expected and g.live_tracks[1].mode is expected
+    assert [when for when, _ in g.tracks[1]] == [2.0, 2.0, 3.0]  # every fit
+    assert g.estimate(1).speed == pytest.approx(tgt.speed)
+    assert g.targets[0].fully_observed_at == 3.0 and g.targets[0].all_times == [1, 1, 2, 2, 3]
     assert g.in_game(0, 3.0) and not g.in_game(0, g.targets[0].t_exit)
-    g.targets[0].mode = TargetMode.CAPTURED
-    assert not g.add_detection(0, Detection(4.0, (1.0, 1.0), 0, 0))
+    assert g.drop_track(1, "captured") == [] and 1 not in g.live_tracks
+    assert g.tracks[1][-1] == (3.0, None) and g.targets[0].mode is TargetMode.UNOBSERVED
+    assert g.book.metrics().purity == 1.0
 
 
 def test_game_state_follow_stop_and_planned_paths(scenario2):

@@ -19,6 +19,7 @@ from mpsensor.errors import ScenarioError
 from mpsensor.io import parse_scenario
 from mpsensor.scenario import GameConfig, Platform, Scenario, Sensor, Target, Workspace
 from mpsensor.sim import GameState, simulate
+from mpsensor.tracks import Detection
 
 L = 10.0
 
@@ -220,10 +221,13 @@ def test_a_reflecting_target_never_escapes():
     assert o.track_restarts == len(res.events_of("bounce"))
 
 
-def test_a_bounce_restarts_the_track():
+@pytest.mark.parametrize("association", ["tracker", "truth"])
+def test_a_bounce_restarts_the_track(association):
     """Two detections on the first leg make the track partially observed; the
     bounce off the right wall restarts it, so the next detection (on the way
-    back) is its first again, not its third."""
+    back) is its first again, not its third.  With ground-truth association
+    the oracle is told of the bounce; the associator is not: the track's
+    estimate leaves S at the wall, where the track is deleted."""
     plat = Platform.square(0.25)
     sensors = (
         Sensor((3.0, 5.1), 0.6, platform=plat),
@@ -232,7 +236,7 @@ def test_a_bounce_restarts_the_track():
     )
     target = Target(None, 0.05, 0.5, start=(1.0, 5.0), motion="reflect")
     sc = Scenario(Workspace(L), sensors, (target,), k=3, k_partial=2)
-    res = simulate(sc, GameConfig(dt=0.05, t_max=30.0, policy="static"))
+    res = simulate(sc, GameConfig(dt=0.05, t_max=30.0, policy="static", association=association))
     bounce = res.events_of("bounce")[0]
     dets = res.events_of("detect")
     assert [e.time < bounce.time for e in dets] == [True, True, False]
@@ -241,25 +245,42 @@ def test_a_bounce_restarts_the_track():
     assert res.target_states[k, 0] == "unobserved"
     assert res.target_states[-1, 0] == "seen"  # one detection on the new leg
     assert not res.events_of("pursue")
-    assert res.tracks[0][-1] == (pytest.approx(bounce.time), None)  # no estimate since
+    (first, second) = sorted(res.tracks)  # track 1 of the first leg, 2 of the way back
+    assert res.tracks[first][-1] == (pytest.approx(bounce.time), None)  # deleted at the wall
+    assert res.tracks[second] == []  # seen once: no estimate
+    assert [e.track for e in dets] == [first, first, second]
     (o,) = res.summary.outcomes
     assert o.stage == "seen" and len(o.detection_times) == 3 and o.track_restarts == 1
 
 
-def test_restart_track_frees_the_pursuer_and_the_deployed():
+@pytest.mark.parametrize("association", ["tracker", "truth"])
+def test_restart_track_frees_the_pursuer_and_the_deployed(association):
+    """With ground-truth association a bounce restarts the target's track: its
+    pursuer returns to detection mode, the sensor deployed for it is free, each
+    cancellation is logged.  The associator is told nothing."""
     plat = Platform.square(0.25)
     sensors = tuple(
         Sensor(p, 1.0, platform=plat, v_max=1.0, omega_max=2.0)
         for p in [(2.0, 2.0), (5.0, 5.0), (8.0, 8.0)]
     )
-    sc = Scenario(
-        Workspace(L), sensors, (Target(None, 0.0, 0.3, start=(1.0, 1.0), motion="reflect"),), k=3
-    )
-    g = GameState(sc, GameConfig())
-    tg = g.targets[0]
-    tg.pursuer, tg.mode = 0, "fully_observed"
-    g.sensors[0].mode, g.sensors[0].pursuing = "pursuit", 0
-    g.deployed_for[1] = 0
+    target = Target(None, 0.0, 0.3, start=(1.0, 1.0), motion="reflect")
+    sc = Scenario(Workspace(L), sensors, (target,), k=3)
+    g = GameState(sc, GameConfig(association=association))
+    for t in (1.0, 2.0, 3.0):
+        g.time = t
+        p = g.target_position(0)
+        g.observe([Detection(t, (float(p[0]), float(p[1])), 2, 0)])
+    (tid,) = g.live_tracks
+    g.live_tracks[tid].pursuer = 0
+    g.sensors[0].mode, g.sensors[0].pursuing = "pursuit", tid
+    g.deployed_for[1] = tid
+    g.targets[0].restarts += 1  # the engine counts the bounce
     g.restart_track(0)
-    assert tg.pursuer is None and g.sensors[0].mode == "detection" and g.deployed_for[1] is None
-    assert tg.mode == "unobserved" and tg.restarts == 1 and g.tracks[0][-1] == (0.0, None)
+    if association == "tracker":
+        assert g.sensors[0].mode == "pursuit" and g.deployed_for[1] == tid
+        return
+    assert tid not in g.live_tracks and g.tracks[tid][-1] == (3.0, None)
+    assert g.sensors[0].mode == "detection" and g.deployed_for[1] is None
+    (cancel,) = [e for e in g.events if e.kind == "cancel"]
+    assert (cancel.sensor, cancel.track, cancel.target) == (0, tid, 0)
+    assert g.targets[0].mode == "unobserved" and g.targets[0].restarts == 1

@@ -140,6 +140,38 @@ class Associator:
         """Time of the last update, s (``-inf`` before the first)."""
         return self._now
 
+    def next_expiry(self, until: float) -> float | None:
+        """When the first live track will be deleted by time alone, if before ``until``.
+
+        The earliest time in ``(time, until]`` at which a live track's line
+        has left S by more than its uncertainty, or its single detection time
+        has gone stale (:meth:`Gates.expiry`); None if none will.  A game
+        calls :meth:`advance` then, so that a track of a target that left S
+        is deleted when its estimate says so, not at the next detection.
+        """
+        best: float | None = None
+        tentative = {
+            frozenset(m): tid for tid, m in self._members.items() if tid not in self._confirmed
+        }
+        hyps = [self._confirmed[tid] for tid in sorted(self._confirmed)]
+        hyps += [h for h in self._pool if h.key in tentative]
+        for h in hyps:
+            first = np.asarray(self._pos[h.dets[0]])
+            te = self._gate.expiry(h.line, self._now, until, first, h.last)
+            if te is not None and (best is None or te < best):
+                best = te
+        return best
+
+    def gate_radius(self, track_id: int, time: float) -> float:
+        """Radius about a live track's predicted position at ``time`` that holds its
+        target with probability ``gate_probability``, m (:meth:`Gates.gate_radius`;
+        infinite for a track of one detection time)."""
+        tr = self.track(track_id)
+        t = np.array([d.time for d in tr.detections])
+        z = np.array([d.position for d in tr.detections])
+        line = self._gate.line(t, z)[1]
+        return math.inf if line is None else self._gate.gate_radius(line, time)
+
     # -- the gates, on detections by index -----------------------------------------
 
     def _arrays(self, idx: Sequence[int]) -> tuple[np.ndarray, np.ndarray]:

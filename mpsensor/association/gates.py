@@ -176,6 +176,55 @@ class Gates:
             return float(d @ d) / (sigma**2 + self.sd_at(line, t) ** 2)
         return float(d @ d) / (2 * self.tol) ** 2 * self.g2
 
+    def gate_radius(self, line: Line, t: float) -> float:
+        """Radius of the disk about ``line.at(t)`` that holds a target's true
+        position with probability ``P``, m: :math:`\\sqrt{\\chi^2_2(P)}` times
+        the standard deviation :meth:`sd_at`, plus ``2e-9 L`` (noise-free:
+        that alone)."""
+        return math.sqrt(self.g2) * self.sd_at(line, t) + 2 * self.tol
+
+    def expiry(
+        self, line: Line | None, t_from: float, t_to: float, first: np.ndarray, last: float
+    ) -> float | None:
+        """The first time in ``(t_from, t_to]`` at which :meth:`has_left` holds, or None.
+
+        With a line the test is checked at ``t_to`` and the crossing found by
+        bisection to the float resolution (the position leaves S at a
+        constant rate once outside, and its uncertainty grows at most
+        linearly, so after the line's exit the test holds for good); with
+        one detection time it is ``last + age`` (just after it).
+        """
+        if not self.has_left(line, t_to, first, last):
+            return None
+        if line is None:
+            age = self.age(first)
+            return float(np.nextafter(last + age, math.inf))
+        lo, hi = t_from, t_to
+        if self.has_left(line, lo, first, last):
+            return lo
+        for _ in range(200):
+            mid = 0.5 * (lo + hi)
+            if not lo < mid < hi:
+                break
+            if self.has_left(line, mid, first, last):
+                hi = mid
+            else:
+                lo = mid
+        return hi
+
+    def age(self, first: np.ndarray) -> float:
+        """How long a single detection at ``first`` stays credible, s: ``max_age``
+        or the longest a target at ``speed_min`` can stay in S from ``first``
+        (infinite when ``speed_min = 0``)."""
+        s = self.settings
+        if s.max_age is not None:
+            return float(s.max_age)
+        if s.speed_min <= 0:
+            return math.inf
+        x, y = float(first[0]), float(first[1])
+        far = max(math.hypot(x - cx, y - cy) for cx in (0, s.side) for cy in (0, s.side))
+        return far / s.speed_min
+
     def has_left(self, line: Line | None, t: float, first: np.ndarray, last: float) -> bool:
         """Whether a track's target has left S by time ``t``.
 
@@ -187,14 +236,7 @@ class Gates:
         s = self.settings
         if line is not None:
             return depth(line.at(t), s.side) < -(self.g1 * self.sd_at(line, t) + self.tol)
-        age = s.max_age
-        if age is None:
-            if s.speed_min <= 0:
-                return False
-            x, y = float(first[0]), float(first[1])
-            far = max(math.hypot(x - cx, y - cy) for cx in (0, s.side) for cy in (0, s.side))
-            age = far / s.speed_min
-        return t - last > age
+        return t - last > self.age(first)
 
 
 def consistent(detections: Sequence[Detection], settings: AssociationSettings) -> bool:

@@ -36,6 +36,12 @@ class AssociationMetrics:
         false alarms only is left out (and, confirmed, is a false track).
     confirmed_purity : float
         The same over the confirmed tracks (those that were fully observed).
+    track_purity : float
+        Per track: over the same tracks as ``purity``, the fraction whose
+        detections all come from one target (no false alarm, no second
+        target); 1.0 when there is no such track.
+    confirmed_track_purity : float
+        The same over the confirmed tracks.
     swaps : int
         Over the targets: how often the track holding a target's next
         detection (in time order, among its detections held by a track)
@@ -58,6 +64,8 @@ class AssociationMetrics:
 
     purity: float
     confirmed_purity: float
+    track_purity: float
+    confirmed_track_purity: float
     swaps: int
     false_tracks: int
     duplicate_tracks: int
@@ -108,15 +116,18 @@ def association_metrics(
         best = max(counts.items(), key=lambda kv: (kv[1], -list(counts).index(kv[0])))
         return best
 
-    def purity_of(group: list[Track]) -> float:
-        num = den = 0
+    def purity_of(group: list[Track]) -> tuple[float, float]:
+        """(per detection, per track) purity of the tracks holding a target's detection."""
+        num = den = pure = counted = 0
         for tr in group:
             who, n = majority(tr)
             if who is None:  # false alarms only: a false track, not in the purity
                 continue
             num += n
             den += len(tr.detections)
-        return num / den if den else 1.0
+            counted += 1
+            pure += n == len(tr.detections)
+        return (num / den if den else 1.0), (pure / counted if counted else 1.0)
 
     estimated = [tr for tr in tracks if tr.n_times >= 2]
     confirmed = sorted(
@@ -150,9 +161,13 @@ def association_metrics(
         ids = [holder[id(d)] for d in sorted(ds, key=lambda d: d.time) if id(d) in holder]
         swaps += sum(a != b for a, b in zip(ids, ids[1:], strict=False))
     fa_confirmed = sum(d.target is None for tr in confirmed for d in tr.detections)
+    purity, track_purity = purity_of(estimated)
+    confirmed_purity, confirmed_track_purity = purity_of(confirmed)
     return AssociationMetrics(
-        purity=purity_of(estimated),
-        confirmed_purity=purity_of(confirmed),
+        purity=purity,
+        confirmed_purity=confirmed_purity,
+        track_purity=track_purity,
+        confirmed_track_purity=confirmed_track_purity,
         swaps=swaps,
         false_tracks=false_tracks,
         duplicate_tracks=duplicates,

@@ -67,7 +67,8 @@ class AssociationSettings:
     k : int
         Detections at distinct times that confirm a track (``>= 1``).
     speed_min, speed_max : float
-        Bounds of the targets' speeds, m/s (``0 <= speed_min < speed_max``).
+        Bounds of the targets' speeds, m/s (``0 <= speed_min <= speed_max``,
+        ``speed_max > 0``; equal bounds: every target has that speed).
     side : float
         Side ``L`` of S = [0, L]^2, metres.
     noise : float, optional
@@ -124,8 +125,8 @@ class AssociationSettings:
         if p is not None and not p < 1:
             chk.add("gate_probability", p, "must be < 1")
         lo, hi = values["speed_min"], values["speed_max"]
-        if lo is not None and hi is not None and not lo < hi:
-            chk.add("speed_max", hi, f"must be > speed_min ({lo!r})")
+        if lo is not None and hi is not None and not lo <= hi:
+            chk.add("speed_max", hi, f"must be >= speed_min ({lo!r})")
         if self.t_start is not None:
             values["t_start"] = chk.number("t_start", self.t_start)
         if self.max_age is not None:

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from mpsensor._validation import check_instance, check_positive, fail
+from mpsensor.association.gates import Gates
 from mpsensor.association.records import (
     AssociationSettings,
     AssociationUpdate,
@@ -33,22 +34,32 @@ class GroundTruthAssociator:
     """The association the simulator knows: detections grouped by their true target.
 
     The twin of :class:`Associator` (same verbs, same records) that reads
-    :attr:`Detection.target <mpsensor.tracks.Detection.target>`: one track per
-    target, in order of first detection; a false alarm (``target=None``) goes
-    to no track.  It deletes a track only on request.  With noise and false
-    alarms off, :class:`Associator` must give the same tracks.
+    :attr:`Detection.target <mpsensor.tracks.Detection.target>`: a target's
+    detections form one track, tracks are numbered in order of creation; a
+    false alarm (``target=None``) goes to no track.  It deletes tracks by
+    the associator's rules of time (a track whose line has left S by more
+    than its uncertainty, a single detection time gone stale:
+    :meth:`Gates.has_left <mpsensor.association.gates.Gates.has_left>`), on
+    request (:meth:`delete`) and when told that its target changed course
+    (:meth:`restart`); a target's later detections then start a new track.
+    With noise and false alarms off, :class:`Associator` must give the same
+    tracks.
 
     Parameters
     ----------
     settings : AssociationSettings
         ``k``, ``time_tol`` and ``robust`` are used (the estimate of every
-        track is robust when :attr:`AssociationSettings.robust_fit`).
+        track is robust when :attr:`AssociationSettings.robust_fit`), and the
+        bounds that say when a track has left S.
     """
 
     def __init__(self, settings: AssociationSettings) -> None:
         self.settings = check_instance("settings", settings, AssociationSettings)
+        self._gate = Gates(settings)
         self._now = -math.inf
-        self._of_target: dict[Any, int] = {}
+        self._next_id = 1
+        self._of_target: dict[Any, int] = {}  # target -> its live track
+        self._target_of: dict[int, Any] = {}  # live track -> its target
         self._dets: dict[int, list[Detection]] = {}
         self._snap: dict[int, Track] = {}
         self._history: dict[int, Track] = {}
@@ -80,8 +91,9 @@ class GroundTruthAssociator:
         """Add detections (at one time) to their targets' tracks; see :meth:`Associator.update`."""
         dets = check_batch(detections, self._now, self.settings.time_tol)
         t = max(self._now, max(d.time for d in dets))
-        self._now = t
         changes: list[TrackChange] = []
+        self._expire(t, changes)
+        self._now = t
         assigned: list[int | None] = []
         for d in dets:
             if d.target is None:
@@ -89,13 +101,12 @@ class GroundTruthAssociator:
                 continue
             tid = self._of_target.get(d.target)
             if tid is None:
-                tid = len(self._of_target) + 1
+                tid = self._next_id
+                self._next_id += 1
                 self._of_target[d.target] = tid
+                self._target_of[tid] = d.target
                 self._dets[tid] = []
                 changes.append(TrackChange(tid, TrackEvent.CREATED, TrackState.SEEN))
-            elif tid not in self._snap:  # deleted on request: its detections stay out
-                assigned.append(None)
-                continue
             else:
                 changes.append(TrackChange(tid, TrackEvent.EXTENDED, TrackState.SEEN))
             self._dets[tid].append(d)
@@ -106,14 +117,23 @@ class GroundTruthAssociator:
             ):
                 changes.append(TrackChange(tid, TrackEvent.CONFIRMED, snap.state))
             assigned.append(tid)
+        return self._result(t, dets, tuple(assigned), changes)
+
+    def _result(
+        self,
+        t: float,
+        dets: tuple[Detection, ...],
+        assigned: tuple[int | None, ...],
+        changes: list[TrackChange],
+    ) -> AssociationUpdate:
         final = {tid: snap.state for tid, snap in self._history.items()}
-        return AssociationUpdate(t, dets, tuple(assigned), ordered_changes(changes, final))
+        return AssociationUpdate(t, dets, assigned, ordered_changes(changes, final))
 
     def _build(self, tid: int, t: float, old: Track | None) -> Track:
         s = self.settings
         dets = self._dets[tid]
         times = np.array([d.time for d in dets])
-        n_times = 1 + int(np.sum(np.diff(np.sort(times)) > s.time_tol))
+        n_times = self._gate.n_times(times)
         est = None
         if n_times >= 2:
             pos = np.array([d.position for d in dets])
@@ -131,21 +151,70 @@ class GroundTruthAssociator:
         self._history[tid] = snap
         return snap
 
+    def _line(self, tid: int):
+        dets = self._dets[tid]
+        t = np.array([d.time for d in dets])
+        z = np.array([d.position for d in dets])
+        return self._gate.line(t, z)[1], z[0], float(t.max())
+
+    def _expire(self, t: float, changes: list[TrackChange]) -> None:
+        for tid in sorted(self._snap):
+            line, first, last = self._line(tid)
+            if self._gate.has_left(line, t, first, last):
+                why = "left S by its estimate" if line is not None else "stale: one time, too old"
+                self._drop(tid, t, why, changes)
+
+    def _drop(self, tid: int, t: float, reason: str, changes: list[TrackChange]) -> None:
+        snap = self._snap.pop(tid)
+        gone = dataclasses.replace(snap, deleted=t, reason=reason, updated=t)
+        self._history[tid] = gone
+        target = self._target_of.pop(tid)
+        self._of_target.pop(target, None)
+        changes.append(TrackChange(tid, TrackEvent.DELETED, gone.state, reason))
+
+    def next_expiry(self, until: float) -> float | None:
+        """When the first live track will be deleted by time alone, if before
+        ``until`` (see :meth:`Associator.next_expiry`)."""
+        best: float | None = None
+        for tid in sorted(self._snap):
+            line, first, last = self._line(tid)
+            te = self._gate.expiry(line, self._now, until, first, last)
+            if te is not None and (best is None or te < best):
+                best = te
+        return best
+
+    def gate_radius(self, track_id: int, time: float) -> float:
+        """See :meth:`Associator.gate_radius`."""
+        self.track(track_id)
+        line = self._line(track_id)[0]
+        return math.inf if line is None else self._gate.gate_radius(line, time)
+
     def advance(self, time: float) -> AssociationUpdate:
-        """Move the clock (nothing else happens: the truth knows no deletion by time)."""
+        """Move the clock to ``time`` without a detection: delete the tracks that
+        have left S or gone stale (the associator's rules of time)."""
         t = check_positive("time", time, allow_zero=True)
         if t < self._now - self.settings.time_tol:
             fail("time", f"must not be earlier than the last update ({self._now!r} s)", time)
-        self._now = max(t, self._now)
-        return AssociationUpdate(self._now)
+        t = max(t, self._now)
+        changes: list[TrackChange] = []
+        self._expire(t, changes)
+        self._now = t
+        return self._result(t, (), (), changes)
 
     def delete(self, track_id: int, reason: str = "deleted on request") -> AssociationUpdate:
-        """Delete a live track; later detections of its target go to no track."""
-        snap = self.track(track_id)
+        """Delete a live track; later detections of its target start a new track."""
+        self.track(track_id)
         check_instance("reason", reason, str)
-        t = self._now
-        gone = dataclasses.replace(snap, deleted=t, reason=reason, updated=t)
-        del self._snap[track_id]
-        self._history[track_id] = gone
-        change = TrackChange(track_id, TrackEvent.DELETED, gone.state, reason)
-        return AssociationUpdate(t, changes=(change,))
+        changes: list[TrackChange] = []
+        self._drop(track_id, self._now, reason, changes)
+        return self._result(self._now, (), (), changes)
+
+    def restart(self, target: Any, reason: str = "restarted") -> AssociationUpdate:
+        """Delete the live track of ``target`` (if it has one): its next detections
+        start a new track (a reflecting target bounced: they lie on another line)."""
+        check_instance("reason", reason, str)
+        changes: list[TrackChange] = []
+        tid = self._of_target.get(target)
+        if tid is not None:
+            self._drop(tid, self._now, reason, changes)
+        return self._result(self._now, (), (), changes)

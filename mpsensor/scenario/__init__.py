@@ -11,7 +11,9 @@ module                   holds
                          the vocabularies (:class:`CoverageModel`,
                          :class:`TrackGeometry`, :class:`PlacementMethod`,
                          :class:`TargetMotion`, :class:`PolicyName`,
-                         :class:`Controller`, :class:`CoverageObjective`)
+                         :class:`Controller`, :class:`CoverageObjective`,
+                         :class:`DetectionModel`,
+                         :class:`AssociationMode`)
 ``scenario.checks``      the cross-object checks (:func:`scenario_problems`)
 =======================  ===================================================
 
@@ -23,12 +25,15 @@ from mpsensor.scenario.records import Obstacle, Platform, Scenario, Sensor, Targ
 from mpsensor.scenario.settings import (
     GAME_KEYS,
     GEOMETRIES,
+    MAX_GAME_STEPS,
     MODELS,
     PLACEMENT_METHODS,
+    AssociationMode,
     Controller,
     CoverageModel,
     CoverageObjective,
     CoverageSettings,
+    DetectionModel,
     GameConfig,
     GameSettings,
     PlacementMethod,
@@ -42,12 +47,15 @@ from mpsensor.scenario.settings import (
 __all__ = [
     "GAME_KEYS",
     "GEOMETRIES",
+    "MAX_GAME_STEPS",
     "MODELS",
     "PLACEMENT_METHODS",
+    "AssociationMode",
     "Controller",
     "CoverageModel",
     "CoverageObjective",
     "CoverageSettings",
+    "DetectionModel",
     "GameConfig",
     "GameSettings",
     "Obstacle",

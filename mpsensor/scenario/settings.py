@@ -25,12 +25,15 @@ from mpsensor.errors import Problem, ScenarioError
 __all__ = [
     "GAME_KEYS",
     "GEOMETRIES",
+    "MAX_GAME_STEPS",
     "MODELS",
     "PLACEMENT_METHODS",
+    "AssociationMode",
     "Controller",
     "CoverageModel",
     "CoverageObjective",
     "CoverageSettings",
+    "DetectionModel",
     "GameConfig",
     "GameSettings",
     "PlacementMethod",
@@ -116,6 +119,35 @@ class Controller(StrEnum):
     """The reference's own piecewise constant controls, integrated exactly."""
     MPC = "mpc"
     """The tracking MPC (:class:`mpsensor.control.UnicycleMPC`) in closed loop."""
+
+    def __str__(self) -> str:
+        return self.value
+
+
+class DetectionModel(StrEnum):
+    """How a sensor of the game detects targets (``[game] detection_model``)."""
+
+    ENTRY = "entry"
+    """A target is detected when it enters the disk (with probability ``p_detect`` per
+    entry); false alarms are Poisson in time, ``false_alarm_rate`` per sensor-second."""
+    SCAN = "scan"
+    """Every ``scan_interval`` seconds each sensor looks and detects every target inside
+    its disk with probability ``p_detect`` per scan; each scan has a Poisson number of
+    false alarms of mean ``false_alarm_rate * scan_interval``."""
+
+    def __str__(self) -> str:
+        return self.value
+
+
+class AssociationMode(StrEnum):
+    """Who groups the game's detections into tracks (``[game] association``)."""
+
+    TRACKER = "tracker"
+    """:class:`mpsensor.association.Associator`: from the detections alone (the
+    default; a detection reaches it without its target)."""
+    TRUTH = "truth"
+    """:class:`mpsensor.association.GroundTruthAssociator`: by the true target (an
+    oracle, for comparisons; false alarms go to no track)."""
 
     def __str__(self) -> str:
         return self.value
@@ -226,25 +258,48 @@ GAME_KEYS: tuple[str, ...] = (
     "controller",
     "mpc_horizon",
     "mpc_period",
+    "detection_model",
+    "scan_interval",
+    "association",
+    "target_speed_min",
+    "target_speed_max",
+    "pursuit_timeout",
 )
 
 #: Keys of :class:`GameConfig` that may be ``None`` (meaning in its docstring).
-_OPTIONAL_GAME_KEYS = ("capture_radius", "coverage_update_interval", "placement", "map_cell")
+_OPTIONAL_GAME_KEYS = (
+    "capture_radius",
+    "coverage_update_interval",
+    "placement",
+    "map_cell",
+    "target_speed_min",
+    "target_speed_max",
+)
+
+#: Most time steps of one game (``t_max / dt``) and, with the scan model, most
+#: scans (``t_max / scan_interval``): a limit of mpsensor that bounds the work
+#: and the memory of a game before it starts.
+MAX_GAME_STEPS = 1_000_000
 
 
 def game_problems(values: dict[str, Any]) -> tuple[list[Problem], dict[str, Any]]:
     """Check the settings of a game (the ``[game]`` table, :class:`GameConfig`).
 
     ``None`` is accepted for the optional keys ``capture_radius``,
-    ``coverage_update_interval``, ``placement`` and ``map_cell``.  Rules:
-    ``dt``, ``t_max``, ``capture_radius``, ``replan_interval``,
-    ``coverage_update_interval``, ``map_cell``, ``mpc_period`` > 0;
-    ``capture_timeframe``, ``false_alarm_rate``, ``measurement_noise`` >= 0;
-    ``0 < p_detect <= 1``; ``placement``, ``policy``, ``controller``,
-    ``coverage_objective`` one of their enum's values; ``seed`` an integer
-    >= 0; ``mpc_horizon`` an integer in [1, 200]; ``final_rearrangement`` a
-    boolean, and true only with a ``coverage_update_interval``; ``dt <=
-    t_max`` when both are given.
+    ``coverage_update_interval``, ``placement``, ``map_cell``,
+    ``target_speed_min`` and ``target_speed_max``.  Rules: ``dt``, ``t_max``,
+    ``capture_radius``, ``replan_interval``, ``coverage_update_interval``,
+    ``map_cell``, ``mpc_period``, ``scan_interval``, ``pursuit_timeout``,
+    ``target_speed_max`` > 0; ``capture_timeframe``, ``false_alarm_rate``,
+    ``measurement_noise``, ``target_speed_min`` >= 0; ``0 < p_detect <= 1``;
+    ``placement``, ``policy``, ``controller``, ``coverage_objective``,
+    ``detection_model``, ``association`` one of their enum's values;
+    ``seed`` an integer >= 0; ``mpc_horizon`` an integer in [1, 200];
+    ``final_rearrangement`` a boolean, and true only with a
+    ``coverage_update_interval``; ``dt <= t_max`` and ``t_max / dt <=``
+    :data:`MAX_GAME_STEPS` when both are given (with the scan model also
+    ``t_max / scan_interval``); ``target_speed_min <= target_speed_max``
+    when both are given.
 
     Parameters
     ----------
@@ -268,13 +323,23 @@ def game_problems(values: dict[str, Any]) -> tuple[list[Problem], dict[str, Any]
         "coverage_update_interval",
         "map_cell",
         "mpc_period",
+        "scan_interval",
+        "pursuit_timeout",
+        "target_speed_max",
     )
-    non_negative = ("capture_timeframe", "false_alarm_rate", "measurement_noise")
+    non_negative = (
+        "capture_timeframe",
+        "false_alarm_rate",
+        "measurement_noise",
+        "target_speed_min",
+    )
     enums: dict[str, type[StrEnum]] = {
         "placement": PlacementMethod,
         "policy": PolicyName,
         "controller": Controller,
         "coverage_objective": CoverageObjective,
+        "detection_model": DetectionModel,
+        "association": AssociationMode,
     }
     for key, value in values.items():
         if value is None:
@@ -306,6 +371,27 @@ def game_problems(values: dict[str, Any]) -> tuple[list[Problem], dict[str, Any]
     dt, t_max = out.get("dt"), out.get("t_max")
     if dt is not None and t_max is not None and dt > t_max:
         chk.add("dt", dt, f"must be <= t_max ({t_max!r})")
+    elif dt is not None and t_max is not None and t_max / dt > MAX_GAME_STEPS:
+        rule = (
+            f"must be >= t_max / {MAX_GAME_STEPS:,} = {t_max / MAX_GAME_STEPS:g} s "
+            f"(at most {MAX_GAME_STEPS:,} steps per game, limit of mpsensor)"
+        )
+        chk.add("dt", dt, rule)
+    scan = out.get("scan_interval")
+    if (
+        out.get("detection_model") is DetectionModel.SCAN
+        and scan is not None
+        and t_max is not None
+        and t_max / scan > MAX_GAME_STEPS
+    ):
+        rule = (
+            f"must be >= t_max / {MAX_GAME_STEPS:,} = {t_max / MAX_GAME_STEPS:g} s "
+            f"(at most {MAX_GAME_STEPS:,} scans per game, limit of mpsensor)"
+        )
+        chk.add("scan_interval", scan, rule)
+    lo, hi = out.get("target_speed_min"), out.get("target_speed_max")
+    if lo is not None and hi is not None and lo > hi:
+        chk.add("target_speed_max", hi, f"must be >= target_speed_min ({lo!r})")
     if out.get("final_rearrangement") and values.get("coverage_update_interval") is None:
         rule = "needs a coverage_update_interval (the rearrangement waits for its next tick)"
         chk.add("final_rearrangement", True, rule)
@@ -326,10 +412,11 @@ class GameConfig:
     Parameters
     ----------
     dt : float
-        Time step, s (> 0, <= ``t_max``).
+        Time step, s (> 0, <= ``t_max``; at most :data:`MAX_GAME_STEPS` steps).
     t_max : float
-        Time limit, s (> 0).  A game still running then ends with
-        ``terminated=False``.
+        Time limit, s (> 0).  A game ends earlier when nothing is left to
+        do (every target captured or gone); one still running at ``t_max``
+        ends with ``terminated=False``.
     capture_radius : float or None
         Capture threshold :math:`\varepsilon`, m (> 0); ``None``: ``0.02 L``.
     capture_timeframe : float
@@ -337,9 +424,13 @@ class GameConfig:
     coverage_update_interval : float or None
         Period of the coverage updates, s (> 0); ``None``: off.
     p_detect : float
-        Probability ``0 < p <= 1`` that an entry into a disk is detected.
+        Probability ``0 < p <= 1`` that an entry into a disk is detected
+        (``detection_model = "entry"``), or that a scan detects a target
+        inside the disk (``"scan"``).
     false_alarm_rate : float
-        False detections per sensor per second (>= 0).
+        False detections per sensor per second (>= 0), uniform in the
+        sensor's disk (with the scan model: a Poisson number of mean
+        ``false_alarm_rate * scan_interval`` per scan).
     measurement_noise : float
         Standard deviation of the Gaussian noise on each coordinate of a
         detection, m (>= 0).
@@ -380,6 +471,25 @@ class GameConfig:
     mpc_period : float
         The MPC's step, s (> 0): it is solved every ``mpc_period`` rounded
         up to a whole number of game steps ``dt`` (default 0.1 s).
+    detection_model : DetectionModel or {"entry", "scan"}
+        How sensors detect: at the entry of a target into the disk
+        (default, sec. 2), or by scans every ``scan_interval``.
+    scan_interval : float
+        Time between two scans of a sensor, s (> 0; default 1): scans at
+        ``0, scan_interval, 2 scan_interval, ...`` (scan model only).
+    association : AssociationMode or {"tracker", "truth"}
+        Who groups detections into tracks: the associator, from the
+        detections alone (default), or the ground truth (an oracle, for
+        comparisons).
+    target_speed_min, target_speed_max : float or None
+        The bounds of the targets' speeds that the associator gates with,
+        m/s (:math:`V_{\tau,\min}`, :math:`V_{\tau,\max}` of sec. 2);
+        ``None``: the least / greatest speed of the scenario's targets.
+    pursuit_timeout : float
+        s (> 0; default 2): a pursuer that expects its target inside its
+        disk (the track's prediction lies there by more than the gate) and
+        sees nothing near it for this long gives the pursuit up; the track
+        is dropped and the pursuer returns to detection mode.
 
     Raises
     ------
@@ -405,6 +515,12 @@ class GameConfig:
     controller: Controller = Controller.EXACT
     mpc_horizon: int = 10
     mpc_period: float = 0.1
+    detection_model: DetectionModel = DetectionModel.ENTRY
+    scan_interval: float = 1.0
+    association: AssociationMode = AssociationMode.TRACKER
+    target_speed_min: float | None = None
+    target_speed_max: float | None = None
+    pursuit_timeout: float = 2.0
 
     def __post_init__(self) -> None:
         values = {key: getattr(self, key) for key in GAME_KEYS}

@@ -116,8 +116,13 @@ from mpsensor._lazy import lazy_namespace
 #: importing one leaf (``mpsensor.sim.records``) does not import the engine.
 _NAMES = {
     "GameConfig": "mpsensor.scenario",
+    "MAX_FALSE_ALARMS": "mpsensor.sim.engine",
+    "MAX_MANOEUVRE_TIME": "mpsensor.sim.engine",
+    "MAX_RECORDED": "mpsensor.sim.engine",
     "QueueKind": "mpsensor.sim.engine",
     "simulate": "mpsensor.sim.engine",
+    "TrackBook": "mpsensor.sim.network",
+    "association_settings": "mpsensor.sim.network",
     "POLICIES": "mpsensor.sim.policies",
     "FaithfulPolicy": "mpsensor.sim.policies",
     "PaperPolicy": "mpsensor.sim.policies",
@@ -129,7 +134,9 @@ _NAMES = {
     "policy_from_name": "mpsensor.sim.policies",
     "rearrange_for_area": "mpsensor.sim.policies",
     "SAME_TIME_TOL": "mpsensor.sim.outcomes",
+    "AssociationSummary": "mpsensor.sim.outcomes",
     "ControlSummary": "mpsensor.sim.outcomes",
+    "GameEnd": "mpsensor.sim.outcomes",
     "TargetFate": "mpsensor.sim.outcomes",
     "TargetOutcome": "mpsensor.sim.outcomes",
     "TargetStage": "mpsensor.sim.outcomes",
@@ -158,6 +165,7 @@ _NAMES = {
     "GameState": "mpsensor.sim.state",
     "SensorState": "mpsensor.sim.state",
     "TargetState": "mpsensor.sim.state",
+    "TrackRecord": "mpsensor.sim.state",
 }
 
 __all__ = sorted(_NAMES)  # noqa: PLE0605

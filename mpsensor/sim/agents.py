@@ -1,7 +1,8 @@
 """The mutable state of one sensor and one target in a running game.
 
 :class:`SensorState` and :class:`TargetState` are the per-agent records that
-:class:`mpsensor.sim.state.GameState` holds (and re-exports);
+:class:`mpsensor.sim.state.GameState` holds (and re-exports), and
+:class:`TrackRecord` what the network holds of one track;
 :class:`CloseWindow` is the interval in which a pursuer has been within the
 capture radius of its target; :func:`integrate_reference` follows a
 reference's piecewise constant controls exactly
@@ -16,12 +17,20 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from mpsensor.association import Track
 from mpsensor.control import Reference, trajectory_from_waypoints, unicycle_step
 from mpsensor.sim.outcomes import TargetStage
 from mpsensor.sim.records import SensorMode, TargetMode
-from mpsensor.tracks import Detection, TrackEstimate
+from mpsensor.tracks import TrackEstimate
 
-__all__ = ["CloseWindow", "SensorState", "TargetState", "integrate_reference", "path_duration"]
+__all__ = [
+    "CloseWindow",
+    "SensorState",
+    "TargetState",
+    "TrackRecord",
+    "integrate_reference",
+    "path_duration",
+]
 
 
 @dataclass(eq=False)
@@ -40,7 +49,7 @@ class SensorState:
         s.
     mode : SensorMode
     pursuing : int or None
-        The target of a pursuit.
+        The track id of a pursuit.
     last_plan : float
         Time of the last interception plan, s.
     distance : float
@@ -82,29 +91,28 @@ class CloseWindow:
 
 @dataclass(eq=False)
 class TargetState:
-    """The mutable state of one target in a game.
+    """The true state of one target in a game (the simulator's, hidden from the network).
 
     Attributes
     ----------
     t0, t_exit : float
         When it enters and leaves S, s.
     mode : TargetMode
-    detections : list of Detection
-        False alarms associated with it included.
-    estimate : TrackEstimate or None
-        Latest track fit.
-    n_fitted : int
-        Distinct detection times of the latest fit that added one.
-    pursuer : int or None
+        Its observation state as recorded (the most advanced of the live
+        tracks whose majority target it is, ``UNOBSERVED`` if none), then
+        ``CAPTURED`` or ``ESCAPED``.
     appeared : bool
         Whether its ``t0`` has passed (entries are then crossings of a circle).
-    close_window : CloseWindow or None
+    close : dict
+        Pursuer -> :class:`CloseWindow`: the pursuers within the capture
+        radius of it in the last step.
     all_times : list of float
-        Every detection time of the game, restarts included (for the outcome).
+        Every time it was detected (its own detections, not false alarms).
     restarts : int
-        Track restarts (bounces of a reflecting target).
+        Bounces (motion ``"reflect"``): each starts a new straight line.
     fully_observed_at, pursuit_at : float or None
-        First time the track was fully observed / got a pursuer, s.
+        First time a track of it (its majority target) was fully observed /
+        got a pursuer, s.
     left_at : float or None
         When it left the game (capture or exit), s.
     stage_at_exit : TargetStage or None
@@ -114,18 +122,50 @@ class TargetState:
     t0: float
     t_exit: float
     mode: TargetMode = TargetMode.UNOBSERVED
-    detections: list[Detection] = field(default_factory=list)
-    estimate: TrackEstimate | None = None
-    n_fitted: int = 0
-    pursuer: int | None = None
     appeared: bool = False
-    close_window: CloseWindow | None = None
+    close: dict[int, CloseWindow] = field(default_factory=dict)
     all_times: list[float] = field(default_factory=list)
     restarts: int = 0
     fully_observed_at: float | None = None
     pursuit_at: float | None = None
     left_at: float | None = None
     stage_at_exit: TargetStage | None = None
+
+
+@dataclass(eq=False)
+class TrackRecord:
+    """What the network holds of one live track in a game.
+
+    Attributes
+    ----------
+    id : int
+        The tracker's track id.
+    track : Track
+        The tracker's latest snapshot (detections, distinct times, estimate).
+    mode : TargetMode
+        ``SEEN``, ``PARTIALLY_OBSERVED`` or ``FULLY_OBSERVED`` (with the game's
+        ``k_partial``: :func:`~mpsensor.sim.records.observation_mode`).
+    n_decided : int
+        Its distinct detection times at its last decision (a new time
+        triggers the next).
+    pursuer : int or None
+        The sensor pursuing it.
+    missed_since : float or None
+        Since when its pursuer has expected it inside its disk without seeing
+        it there, s (``pursuit_timeout``).
+    """
+
+    id: int
+    track: Track
+    mode: TargetMode
+    n_decided: int = 0
+    pursuer: int | None = None
+    missed_since: float | None = None
+
+    @property
+    def estimate(self) -> TrackEstimate | None:
+        """The track's latest estimate (None with fewer than 2 detection times)."""
+        return self.track.estimate
 
 
 def integrate_reference(

@@ -5,20 +5,37 @@ sensor move on straight lines (the sensor on the chord of its step; a
 reflecting target's step is split at its bounces), so the relative motion
 is linear piece by piece and the time at which the distance crosses a
 radius from above is the smaller root of a quadratic.  Every event of a
-step (an entry into a disk, a capture, a false alarm, a bounce, a target
-leaving S) goes into one ``heapq`` queue ordered by ``(time, QueueKind,
-sensor, target)``; when a decision changes a sensor's motion inside the
-step, its entries and captures for the rest of the step are dropped from
-the queue and recomputed from its new motion.  With the MPC controller the
-MPC is solved at the start of every ``control_steps`` steps, before the
-step's events are computed.
+step (an entry into a disk, a capture, a false alarm, a scan, a bounce, a
+target leaving S, a track the tracker will delete) goes into one ``heapq``
+queue ordered by ``(time, QueueKind, sensor, target)``; when a decision
+changes a sensor's motion inside the step, its entries and captures for the
+rest of the step are dropped from the queue and recomputed from its new
+motion.  With the MPC controller the MPC is solved at the start of every
+``control_steps`` steps, before the step's events are computed.
+
+Detections go to the network's tracker (:meth:`GameState.observe
+<mpsensor.sim.state.GameState.observe>`) without their target; every
+decision that follows is about a track.  The tracker's deletions by time
+(a track whose estimate has left S) are queued at their exact times
+(:meth:`mpsensor.association.Associator.next_expiry`), so that a pursuer
+stops when its track says its target has left, not a step later.
+
+Limits (checked by :func:`simulate` before the game starts, each an
+:class:`~mpsensor.errors.InvalidArgumentError` naming the field):
+:data:`~mpsensor.scenario.MAX_GAME_STEPS` steps (and scans),
+:data:`MAX_FALSE_ALARMS` expected false alarms, :data:`MAX_RECORDED`
+recorded agent states, and a half turn or a crossing of S of a mobile
+sensor within :data:`MAX_MANOEUVRE_TIME`.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import heapq
+import logging
 import math
 import time as _time
+import warnings
 from collections.abc import Callable
 from enum import IntEnum
 from typing import Any, NamedTuple
@@ -26,10 +43,13 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from mpsensor._validation import check_instance, fail
+from mpsensor.association import MAX_BATCH
 from mpsensor.placement import place_scenario
-from mpsensor.scenario import GameConfig, Scenario
+from mpsensor.scenario import AssociationMode, DetectionModel, GameConfig, Scenario
 from mpsensor.sim.outcomes import (
+    AssociationSummary,
     ControlSummary,
+    GameEnd,
     TargetFate,
     TargetOutcome,
     TargetStage,
@@ -46,9 +66,28 @@ from mpsensor.sim.records import (
     TargetMode,
 )
 from mpsensor.sim.state import CloseWindow, GameState
-from mpsensor.tracks import Detection
+from mpsensor.tracks import Detection, DiskEntry
 
-__all__ = ["QueueKind", "simulate"]
+__all__ = [
+    "MAX_FALSE_ALARMS",
+    "MAX_MANOEUVRE_TIME",
+    "MAX_RECORDED",
+    "QueueKind",
+    "simulate",
+]
+
+log = logging.getLogger("mpsensor.sim")
+
+#: Most false alarms a game may expect (``false_alarm_rate`` x sensors x ``t_max``):
+#: each is a detection for the tracker, whose work grows with them.
+MAX_FALSE_ALARMS = 10_000
+
+#: Most agent states a game records: (steps + 1) x (sensors + targets).
+MAX_RECORDED = 5_000_000
+
+#: Longest a mobile sensor may take for a half turn (pi / omega_max) or to cross S
+#: (side / v_max), s: beyond it the times of a planned path lose their resolution.
+MAX_MANOEUVRE_TIME = 1e9
 
 
 class QueueKind(IntEnum):
@@ -59,6 +98,8 @@ class QueueKind(IntEnum):
     FALSE_ALARM = 2
     BOUNCE = 3
     EXIT = 4
+    SCAN = 5
+    EXPIRE = 6
 
 
 class _Entry(NamedTuple):
@@ -66,8 +107,8 @@ class _Entry(NamedTuple):
 
     time: float
     kind: QueueKind
-    sensor: int  # -1 for an exit or a bounce
-    target: int  # -1 for a false alarm
+    sensor: int  # -1 for an exit, a bounce, a scan or an expiry
+    target: int  # -1 for a false alarm, a scan or an expiry
 
 
 _OUT = (TargetMode.CAPTURED, TargetMode.ESCAPED)
@@ -127,29 +168,60 @@ class _Engine:
         self.eps = config.resolved_capture_radius(scenario.side)
         self.inside = np.zeros((scenario.n_sensors, scenario.n_targets), dtype=bool)
         self.radii = scenario.radii
-        self.pending: set[int] = set()
+        self.entry_model = config.detection_model is DetectionModel.ENTRY
+        self.truth = config.association is AssociationMode.TRUTH
+        self.pending: set[int] = set()  # fully observed tracks waiting for a pursuer
         self.pending_tick = -math.inf
         self.next_update = config.coverage_update_interval or math.inf
         self.capturer: dict[int, int] = {}
-        self.over = False  # every target captured (the game may play on to rearrange)
+        self.over = False  # nothing left to do (the game may play on to rearrange)
         self.rearranged = False
+        self.queue: list[_Entry] = []
+        self.t_end_step = 0.0
+        # per sensor: the chord it moves on now (start time, start point, velocity)
+        self.chord: dict[int, tuple[float, np.ndarray, np.ndarray]] = {}
+        self.appears: set[tuple[int, int]] = set()  # (sensor, target): appears inside
 
-    # -- per-target bookkeeping ----------------------------------------------
+    # -- the network's decisions -------------------------------------------------
 
-    def _add_detection(self, j: int, det: Detection) -> None:
-        """A detection of target ``j``; the decisions it triggers."""
+    def _decide(self, tracks: list[int]) -> None:
+        """The decisions of tracks with a new distinct detection time (Alg. 1)."""
         g = self.g
-        new_time = g.add_detection(j, det)
-        tg = g.targets[j]
-        if tg.mode is TargetMode.FULLY_OBSERVED:
-            if tg.pursuer is None and new_time and not self.policy.on_fully_observed(g, j):
-                self.pending.add(j)
-        elif tg.mode is TargetMode.PARTIALLY_OBSERVED and new_time:
-            self.policy.on_partially_observed(g, j)
+        for tid in tracks:
+            rec = g.live_tracks.get(tid)
+            if rec is None:
+                continue
+            if rec.mode is TargetMode.FULLY_OBSERVED:
+                if rec.pursuer is None and not self.policy.on_fully_observed(g, tid):
+                    self.pending.add(tid)
+            elif rec.mode is TargetMode.PARTIALLY_OBSERVED:
+                self.policy.on_partially_observed(g, tid)
 
-    def _release(self, j: int) -> None:
-        self.g.release(j)
-        self.pending.discard(j)
+    def _observe(self, detections: list[Detection]) -> None:
+        """Detections made now: logged, given to the tracker, decided on."""
+        g = self.g
+        for a in range(0, len(detections), MAX_BATCH):
+            batch = detections[a : a + MAX_BATCH]
+            first = len(g.events)
+            for d in batch:
+                kind = EventKind.DETECT if d.target is not None else EventKind.FALSE_ALARM
+                detail = "" if d.target is not None else "truth: no target"
+                g.log(kind, d.position, int(d.sensor), d.target, detail)
+            update, decide = g.observe(batch)
+            for k, tid in enumerate(update.assigned):
+                e = g.events[first + k]
+                detail = e.detail
+                if e.kind is EventKind.FALSE_ALARM and tid is not None:
+                    detail += f"; in track {tid}"
+                g.events[first + k] = dataclasses.replace(e, track=tid, detail=detail)
+            self._decide(decide)
+        self._queue_expiry()
+
+    def _queue_expiry(self) -> None:
+        """Queue the tracker's next deletion by time in this step, if any."""
+        te = self.g.book.next_expiry(self.t_end_step)
+        if te is not None:
+            heapq.heappush(self.queue, _Entry(te, QueueKind.EXPIRE, -1, -1))
 
     # -- main loop --------------------------------------------------------------
 
@@ -166,6 +238,7 @@ class _Engine:
         tstates = [[str(t.mode) for t in g.targets]]
         terminated = m == 0  # no target: the game is over before it starts
         end_time = 0.0 if terminated else cfg.t_max
+        reason = GameEnd.NO_TARGETS if terminated else GameEnd.T_MAX
         self._initial_detections()
         for step in range(0 if terminated else n_steps):
             t_a = step * cfg.dt
@@ -182,9 +255,12 @@ class _Engine:
             tstates.append([str(t.mode) for t in g.targets])
             if self.progress is not None:
                 self.progress(t_b, cfg.t_max)
-            if not self.over and all(t.mode is TargetMode.CAPTURED for t in g.targets):
-                terminated = self.over = True
-                end_time = max(e.time for e in g.events if e.kind is EventKind.CAPTURE)
+            if not self.over and all(t.mode in _OUT for t in g.targets):
+                # nothing left to do: every target captured or gone
+                self.over = True
+                terminated = all(t.mode is TargetMode.CAPTURED for t in g.targets)
+                reason = GameEnd.CAPTURED if terminated else GameEnd.CLEARED
+                end_time = max(float(t.left_at) for t in g.targets if t.left_at is not None)
                 if not cfg.final_rearrangement:
                     break
             if self.over and self.rearranged and not any(g.is_moving(i) for i in range(n)):
@@ -209,6 +285,13 @@ class _Engine:
             outcomes=self._outcomes(last),
             control=ControlSummary() if g.mpc is None else g.mpc.summary(),
             simulated_time=last,
+            end_reason=reason,
+            association=AssociationSummary(
+                mode=str(cfg.association),
+                metrics=g.book.metrics(),
+                tracks=len(g.book.tracker.all_tracks),
+                **g.counts,
+            ),
         )
         return SimulationResult(
             scenario=sc,
@@ -224,6 +307,7 @@ class _Engine:
             terminated=terminated,
             end_time=end_time,
             summary=summary,
+            track_targets={tr.id: g.book.majority(tr)[0] for tr in g.book.tracker.all_tracks},
         )
 
     def _outcomes(self, last: float) -> tuple[TargetOutcome, ...]:
@@ -257,7 +341,8 @@ class _Engine:
         return out
 
     def _initial_detections(self) -> None:
-        """Targets with t0 = 0 that start inside a disk are detected at t = 0."""
+        """Targets with t0 = 0 that start inside a disk are detected at t = 0
+        (entry model; with the scan model the scan at 0 sees them)."""
         g = self.g
         g.time = 0.0
         for j, tgt in enumerate(self.sc.targets):
@@ -268,16 +353,28 @@ class _Engine:
             for i in range(self.sc.n_sensors):
                 if np.hypot(*(p - g.sensors[i].state[:2])) <= self.radii[i] * (1 + 1e-9):
                     self.inside[i, j] = True
-                    self._detect(i, j, p)
+                    if self.entry_model:
+                        self._detect(i, j, p, entry=False)
 
-    def _detect(self, i: int, j: int, true_pos: np.ndarray) -> None:
+    def _detect(self, i: int, j: int, true_pos: np.ndarray, *, entry: bool = True) -> None:
+        """Sensor ``i`` detects target ``j`` now (entry model), with ``p_detect``.
+
+        ``entry``: the target entered the disk (the detection carries how the
+        disk moved, :class:`~mpsensor.tracks.DiskEntry`); False: it appeared
+        inside it."""
         g = self.g
         if self.cfg.p_detect < 1 and not g.rng.random() < self.cfg.p_detect:
             return
         z = g.measure(true_pos)
-        det = Detection(g.time, (float(z[0]), float(z[1])), i, j)
-        g.log(EventKind.DETECT, det.position, i, j)
-        self._add_detection(j, det)
+        disk = self._disk_entry(i) if entry else None
+        self._observe([Detection(g.time, (float(z[0]), float(z[1])), i, j, disk)])
+
+    def _disk_entry(self, i: int) -> DiskEntry:
+        """Where sensor ``i``'s disk is now and how it moves: on the chord its
+        entries were computed on (so the relative velocity points into it)."""
+        t_from, p_from, vel = self.chord.get(i, (self.g.time, self.g.pose(i)[:2], np.zeros(2)))
+        c = p_from + (self.g.time - t_from) * vel
+        return DiskEntry((float(c[0]), float(c[1])), (float(vel[0]), float(vel[1])))
 
     def _motion_events(self, sensors: list[int], t_from: float, t_b: float, *, fresh: bool):
         """Entries into disks and captures of ``sensors`` in ``[t_from, t_b]``.
@@ -287,7 +384,10 @@ class _Engine:
         on a straight line between bounces), so that in every piece the
         relative motion is linear and the entry times are exact roots.
         ``fresh``: the sensors' motion changed at ``t_from`` (their inside
-        flags are recomputed there, without events).
+        flags are recomputed there, without events).  Entries are detections
+        only with the entry model; a capture is a pursuer (any sensor in
+        pursuit mode) within the capture radius of any target for the
+        capture timeframe.
         """
         g, sc, cfg = self.g, self.sc, self.cfg
         side = sc.side
@@ -295,6 +395,9 @@ class _Engine:
         p_a = np.array([g.pose(i, t_from)[:2] for i in sensors]).reshape(-1, 2)
         p_b = np.array([g.pose(i, t_b)[:2] for i in sensors]).reshape(-1, 2)
         span = t_b - t_from
+        for a, i in enumerate(sensors):
+            vel = (p_b[a] - p_a[a]) / span if span > 0 else np.zeros(2)
+            self.chord[i] = (t_from, p_a[a].copy(), vel)
 
         def sensors_at(t: float) -> np.ndarray:
             w = (t - t_from) / span if span > 0 else 0.0
@@ -302,6 +405,7 @@ class _Engine:
 
         radii = self.radii[idx]
         grow = radii * (1 + 1e-9)  # on the circle, within rounding, is inside
+        pursuers = [a for a, i in enumerate(sensors) if g.sensors[i].mode is SensorMode.PURSUIT]
         out: list[_Entry] = []
         for j, tg in enumerate(g.targets):
             if tg.mode in _OUT:
@@ -315,19 +419,18 @@ class _Engine:
             if not tg.appeared:  # appears at t0: inside at once counts as an entry
                 start_in = np.hypot(d_start[:, 0], d_start[:, 1]) <= grow
                 for a in np.flatnonzero(start_in):
-                    out.append(_Entry(ta, QueueKind.DETECT, int(idx[a]), j))
+                    if self.entry_model:
+                        out.append(_Entry(ta, QueueKind.DETECT, int(idx[a]), j))
+                        self.appears.add((int(idx[a]), j))
                 self.inside[idx, j] = start_in
             elif fresh:
                 self.inside[idx, j] = np.hypot(d_start[:, 0], d_start[:, 1]) <= grow
-            i = tg.pursuer
-            a_p = sensors.index(i) if (i is not None and i in sensors) else None
-            since: float | None = None
-            if a_p is not None:
-                win = tg.close_window
-                if win is not None and win.pursuer == i and win.entry <= ta <= win.exit + 1e-12:
-                    since = win.since
-                tg.close_window = None
-            capture_queued = False
+            since: dict[int, float | None] = {}
+            for a in pursuers:
+                win = tg.close.pop(sensors[a], None)
+                ok = win is not None and win.entry <= ta <= win.exit + 1e-12
+                since[a] = win.since if (ok and win is not None) else None
+            queued: set[int] = set()
             for s0, s1 in zip(cuts[:-1], cuts[1:], strict=True):
                 d0 = tgt.position(s0, side)[None, :] - sensors_at(s0)
                 d1 = tgt.position(s1, side)[None, :] - sensors_at(s1)
@@ -335,25 +438,26 @@ class _Engine:
                 frac = _entry_fraction(d0, d1, radii)  # outside at s0, on the circle later
                 entered = ~self.inside[idx, j] & (np.isfinite(frac) | end_in)
                 frac = np.where(np.isfinite(frac), frac, 1.0)
-                for a in np.flatnonzero(entered):
-                    t_det = s0 + float(frac[a]) * (s1 - s0)
-                    out.append(_Entry(t_det, QueueKind.DETECT, int(idx[a]), j))
+                if self.entry_model:
+                    for a in np.flatnonzero(entered):
+                        t_det = s0 + float(frac[a]) * (s1 - s0)
+                        out.append(_Entry(t_det, QueueKind.DETECT, int(idx[a]), j))
                 self.inside[idx, j] = end_in
-                if a_p is None or i is None:
-                    continue
-                iv = _inside_interval(d0[a_p], d1[a_p], self.eps)
-                if iv is None:
-                    since = None
-                    continue
-                t_in, t_out = s0 + iv[0] * (s1 - s0), s0 + iv[1] * (s1 - s0)
-                since = since if (since is not None and iv[0] == 0.0) else t_in
-                tg.close_window = CloseWindow(i, since, t_in, t_out)
-                due = since + cfg.capture_timeframe
-                if not capture_queued and due <= t_out + 1e-12:
-                    out.append(_Entry(max(due, s0), QueueKind.CAPTURE, i, j))
-                    capture_queued = True
-                if iv[1] < 1.0:
-                    since = None
+                for a in pursuers:
+                    i = sensors[a]
+                    iv = _inside_interval(d0[a], d1[a], self.eps)
+                    if iv is None:
+                        since[a] = None
+                        continue
+                    t_in, t_out = s0 + iv[0] * (s1 - s0), s0 + iv[1] * (s1 - s0)
+                    was = since[a]
+                    start = was if (was is not None and iv[0] == 0.0) else t_in
+                    tg.close[i] = CloseWindow(i, start, t_in, t_out)
+                    due = start + cfg.capture_timeframe
+                    if a not in queued and due <= t_out + 1e-12:
+                        out.append(_Entry(max(due, s0), QueueKind.CAPTURE, i, j))
+                        queued.add(a)
+                    since[a] = None if iv[1] < 1.0 else start
         return out
 
     def _step(self, t_a: float, t_b: float) -> None:
@@ -361,6 +465,7 @@ class _Engine:
         n = sc.n_sensors
         h = t_b - t_a
         g.time = t_a
+        self.t_end_step = t_b
         queue = self._motion_events(list(range(n)), t_a, t_b, fresh=False)
         for j, tg in enumerate(g.targets):
             if tg.t0 <= t_b:
@@ -371,43 +476,63 @@ class _Engine:
                 queue.append(_Entry(tg.t_exit, QueueKind.EXIT, -1, j))
             for b in sc.targets[j].bounce_times(t_a, t_b, sc.side):
                 queue.append(_Entry(float(b), QueueKind.BOUNCE, -1, j))
-        if cfg.false_alarm_rate > 0:
-            for i in range(n):
-                for _ in range(int(g.rng.poisson(cfg.false_alarm_rate * h))):
-                    u = float(g.rng.random())
-                    queue.append(_Entry(t_a + u * h, QueueKind.FALSE_ALARM, i, -1))
+        if self.entry_model:
+            if cfg.false_alarm_rate > 0:
+                for i in range(n):
+                    for _ in range(int(g.rng.poisson(cfg.false_alarm_rate * h))):
+                        u = float(g.rng.random())
+                        queue.append(_Entry(t_a + u * h, QueueKind.FALSE_ALARM, i, -1))
+        else:
+            # scans at 0, scan_interval, ...: those in [t_a, t_b) (within 1e-9 of a scan)
+            dt_scan = cfg.scan_interval
+            k = math.ceil(t_a / dt_scan - 1e-9)
+            while k * dt_scan < t_b - 1e-9 * dt_scan:
+                queue.append(_Entry(max(t_a, k * dt_scan), QueueKind.SCAN, -1, -1))
+                k += 1
+        te = g.book.next_expiry(t_b)
+        if te is not None:
+            queue.append(_Entry(te, QueueKind.EXPIRE, -1, -1))
         heapq.heapify(queue)
-        while queue:
-            t_e, kind, i, j = heapq.heappop(queue)
+        self.queue = queue
+        while self.queue:
+            t_e, kind, i, j = heapq.heappop(self.queue)
             g.time = t_e
             g.changed = set()
             if kind is QueueKind.CAPTURE:
                 self._capture(i, j, t_e)
             elif kind is QueueKind.DETECT:
+                appeared = (i, j) in self.appears
+                self.appears.discard((i, j))
                 if g.in_game(j, t_e):
-                    self._detect(i, j, g.target_position(j, t_e))
+                    self._detect(i, j, g.target_position(j, t_e), entry=not appeared)
             elif kind is QueueKind.FALSE_ALARM:
                 self._false_alarm(i, t_e)
+            elif kind is QueueKind.SCAN:
+                self._scan(t_e)
             elif kind is QueueKind.BOUNCE:
                 self._bounce(j, t_e)
+            elif kind is QueueKind.EXPIRE:
+                self._decide(g.expire())
+                self._queue_expiry()
             else:
                 self._exit(j, t_e)
             if g.changed:  # new motion from t_e: redo its entries and captures
                 moved = sorted(g.changed)
-                queue = [
+                self.queue = [
                     e
-                    for e in queue
+                    for e in self.queue
                     if not (
                         e.kind in (QueueKind.CAPTURE, QueueKind.DETECT) and e.sensor in g.changed
                     )
                 ]
-                queue += self._motion_events(moved, t_e, t_b, fresh=True)
-                heapq.heapify(queue)
+                self.queue += self._motion_events(moved, t_e, t_b, fresh=True)
+                heapq.heapify(self.queue)
                 g.changed = set()
         # end of step: every sensor to t_b
         g.time = t_b
         for i in range(n):
             g.advance(i, t_b)
+        self._decide(g.expire())
         for i in range(n):
             if g.deployed_for[i] is not None and not g.is_moving(i):
                 g.deployed_for[i] = None
@@ -421,57 +546,99 @@ class _Engine:
                 self.rearranged = True
 
     def _capture(self, i: int, j: int, t_e: float) -> None:
+        """Pursuer ``i`` stayed close to target ``j`` for the capture timeframe."""
         g = self.g
         tg = g.targets[j]
-        if tg.pursuer != i or tg.mode in _OUT:
+        s = g.sensors[i]
+        if s.mode is not SensorMode.PURSUIT or tg.mode in _OUT:
             return
+        tid = s.pursuing
         p = g.target_position(j, t_e)
-        g.log(EventKind.CAPTURE, (float(p[0]), float(p[1])), i, j)
-        tg.left_at, tg.stage_at_exit = t_e, g.stage(j)
-        self.capturer[j] = i
-        self._release(j)
+        g.log(EventKind.CAPTURE, (float(p[0]), float(p[1])), i, j, track=tid)
+        tg.left_at, tg.stage_at_exit = t_e, TargetStage.PURSUED
         tg.mode = TargetMode.CAPTURED
+        self.capturer[j] = i
+        decide: list[int] = []
+        if tid is not None and tid in g.live_tracks:
+            decide = g.drop_track(tid, "captured")
+        if tid is not None:
+            self.pending.discard(tid)
         # a sensor is free again: replay the observation round of the
-        # partially observed targets that nobody is deployed for
-        for jj, other in enumerate(g.targets):
-            if other.mode is TargetMode.PARTIALLY_OBSERVED and jj not in g.deployed_for:
-                g.interrupted.add(jj)
+        # partially observed tracks that nobody is deployed for
+        for other, rec in sorted(g.live_tracks.items()):
+            if rec.mode is TargetMode.PARTIALLY_OBSERVED and other not in g.deployed_for:
+                g.interrupted.add(other)
+        self._decide(decide)
+        self._queue_expiry()
 
     def _exit(self, j: int, t_e: float) -> None:
+        """Target ``j`` leaves S (the network is not told: its track leaves S by
+        its estimate)."""
         g = self.g
         tg = g.targets[j]
         if tg.mode is not TargetMode.CAPTURED:
             p = g.target_position(j, t_e)
             g.log(EventKind.ESCAPE, (float(p[0]), float(p[1])), None, j)
             tg.left_at, tg.stage_at_exit = t_e, g.stage(j)
-            self._release(j)
             tg.mode = TargetMode.ESCAPED
 
     def _bounce(self, j: int, t_e: float) -> None:
-        """A reflecting target hit a wall: log it and restart its track."""
+        """A reflecting target hit a wall: a new straight line.  With ground-truth
+        association the oracle restarts its track; the associator is not told."""
         g = self.g
         if not g.in_game(j, t_e):
             return
         p = g.target_position(j, t_e)
-        g.log(EventKind.BOUNCE, (float(p[0]), float(p[1])), None, j, "track restarted")
-        g.restart_track(j)
-        self.pending.discard(j)
+        detail = "track restarted (ground truth)" if self.truth else ""
+        g.log(EventKind.BOUNCE, (float(p[0]), float(p[1])), None, j, detail)
+        g.targets[j].restarts += 1
+        if self.truth:
+            self._decide(g.restart_track(j))
+            self._queue_expiry()
 
-    def _false_alarm(self, i: int, t_e: float) -> None:
+    def _disk_point(self, i: int, t_e: float) -> tuple[float, float]:
+        """A uniform point of sensor ``i``'s disk at ``t_e`` (clipped to S)."""
         g = self.g
         c = g.pose(i, t_e)[:2]
         rho = self.radii[i] * math.sqrt(float(g.rng.random()))
         phi = 2 * math.pi * float(g.rng.random())
-        z = c + rho * np.array([math.cos(phi), math.sin(phi)])
-        z = np.clip(z, 0.0, self.sc.side)
-        live = [j for j in range(self.sc.n_targets) if g.in_game(j, t_e)]
-        j = int(live[int(g.rng.integers(len(live)))]) if live else None
-        detail = "truth: no target" + ("" if j is None else f"; associated with target {j + 1}")
-        g.log(EventKind.FALSE_ALARM, (float(z[0]), float(z[1])), i, j, detail)
-        if j is not None:
-            self._add_detection(j, Detection(t_e, (float(z[0]), float(z[1])), i, None))
+        z = np.clip(c + rho * np.array([math.cos(phi), math.sin(phi)]), 0.0, self.sc.side)
+        return float(z[0]), float(z[1])
+
+    def _false_alarm(self, i: int, t_e: float) -> None:
+        """A false alarm of sensor ``i`` (entry model): a detection for the
+        tracker, reported like an entry into the disk."""
+        z = self._disk_point(i, t_e)
+        self._observe([Detection(t_e, z, i, None, self._disk_entry(i))])
+
+    def _scan(self, t_s: float) -> None:
+        """Every sensor looks now (scan model): each target inside its disk is
+        detected with ``p_detect``, plus a Poisson number of false alarms of
+        mean ``false_alarm_rate * scan_interval``; one update of the tracker."""
+        g, cfg = self.g, self.cfg
+        dets: list[Detection] = []
+        live = [j for j in range(self.sc.n_targets) if g.in_game(j, t_s)]
+        mean_fa = cfg.false_alarm_rate * cfg.scan_interval
+        for i in range(self.sc.n_sensors):
+            c = g.pose(i, t_s)[:2]
+            for j in live:
+                q = g.target_position(j, t_s)
+                if np.hypot(*(q - c)) > self.radii[i]:
+                    continue
+                if cfg.p_detect < 1 and not g.rng.random() < cfg.p_detect:
+                    continue
+                z = g.measure(q)
+                dets.append(Detection(t_s, (float(z[0]), float(z[1])), i, j))
+            if mean_fa > 0:
+                for _ in range(int(g.rng.poisson(mean_fa))):
+                    dets.append(Detection(t_s, self._disk_point(i, t_s), i, None))
+        if dets:
+            self._observe(dets)
 
     def _replans(self, t: float) -> None:
+        """Pursuers watch their track and re-plan every ``replan_interval``; a
+        pursuit whose target is not where its track says for ``pursuit_timeout``
+        is given up (the track is dropped); pending decisions are retried."""
         g, cfg = self.g, self.cfg
         for i, s in enumerate(g.sensors):
             if s.mode != SensorMode.PURSUIT or s.pursuing is None:
@@ -479,7 +646,17 @@ class _Engine:
             if t - s.last_plan + 1e-9 < cfg.replan_interval:
                 continue
             s.last_plan = t
-            plan = g.plan_interception(i, s.pursuing)
+            tid = s.pursuing
+            rec = g.live_tracks.get(tid)
+            if rec is None:
+                continue
+            known = g.watch(i, tid)
+            if rec.missed_since is not None and t - rec.missed_since + 1e-9 >= cfg.pursuit_timeout:
+                g.counts["lost"] += 1
+                why = f"its pursuer saw nothing where it said for {t - rec.missed_since:.3g} s"
+                self._decide(g.drop_track(tid, why))
+                continue
+            plan = g.plan_interception(i, tid, known)
             if plan is not None and plan.status.ok and math.isfinite(plan.time):
                 g.follow(i, plan.waypoints, PathKind.REPLAN)
         if not (self.pending or g.interrupted):
@@ -487,16 +664,21 @@ class _Engine:
         if t - self.pending_tick + 1e-9 < cfg.replan_interval:
             return
         self.pending_tick = t
-        for j in sorted(g.interrupted):
-            g.interrupted.discard(j)
-            if g.targets[j].mode is TargetMode.PARTIALLY_OBSERVED and j not in g.deployed_for:
-                self.policy.on_partially_observed(g, j)
-        for j in sorted(self.pending):
-            tg = g.targets[j]
-            if tg.pursuer is not None or tg.mode is not TargetMode.FULLY_OBSERVED:
-                self.pending.discard(j)
-            elif self.policy.on_fully_observed(g, j):
-                self.pending.discard(j)
+        for tid in sorted(g.interrupted):
+            g.interrupted.discard(tid)
+            rec = g.live_tracks.get(tid)
+            if (
+                rec is not None
+                and rec.mode is TargetMode.PARTIALLY_OBSERVED
+                and tid not in g.deployed_for
+            ):
+                self.policy.on_partially_observed(g, tid)
+        for tid in sorted(self.pending):
+            rec = g.live_tracks.get(tid)
+            if rec is None or rec.pursuer is not None or rec.mode is not TargetMode.FULLY_OBSERVED:
+                self.pending.discard(tid)
+            elif self.policy.on_fully_observed(g, tid):
+                self.pending.discard(tid)
 
 
 def simulate(
@@ -576,9 +758,14 @@ def simulate(
                     f"(the MPC's step is {period:g} s: at most half a turn per step)",
                     config.mpc_period,
                 )
+    _check_limits(scenario, config)
     policy = policy_from_name(config.policy) if policy is None else policy
     if not isinstance(policy, Policy):
         fail("policy", "must implement the Policy protocol", policy)
+    if scenario.n_targets == 0:
+        text = f"scenario {scenario.name or '(unnamed)'} has no targets: the game is over at t = 0"
+        log.warning("%s", text)
+        warnings.warn(text, UserWarning, stacklevel=2)
     placement = None
     place_time = 0.0
     if config.placement is not None:
@@ -594,3 +781,38 @@ def simulate(
         )
     engine = _Engine(scenario, config, policy, progress, place_time)
     return engine.run(wall0, placement)
+
+
+def _check_limits(scenario: Scenario, config: GameConfig) -> None:
+    """The limits of a game (module docstring), before anything is allocated."""
+    n, m = scenario.n_sensors, scenario.n_targets
+    n_steps = max(1, math.ceil(config.t_max / config.dt - 1e-9))
+    if (n_steps + 1) * (n + m) > MAX_RECORDED:
+        fail(
+            "config.dt",
+            f"gives {n_steps + 1:,} recorded states of {n + m} agents: (t_max / dt + 1) x "
+            f"(sensors + targets) must be <= {MAX_RECORDED:,} (limit of mpsensor)",
+            config.dt,
+        )
+    expected = config.false_alarm_rate * n * config.t_max
+    if expected > MAX_FALSE_ALARMS:
+        fail(
+            "config.false_alarm_rate",
+            f"times {n} sensors and t_max = {config.t_max:g} s gives {expected:,.0f} expected "
+            f"false alarms; must be <= {MAX_FALSE_ALARMS:,} per game (limit of mpsensor)",
+            config.false_alarm_rate,
+        )
+    for i, s in enumerate(scenario.sensors):
+        if s.v_max <= 0 or s.omega_max is None:
+            continue
+        for field, value, what in (
+            ("omega_max", math.pi / s.omega_max, "a half turn (pi / omega_max)"),
+            ("v_max", scenario.side / s.v_max, "a crossing of S (side / v_max)"),
+        ):
+            if value > MAX_MANOEUVRE_TIME:
+                fail(
+                    f"scenario.sensors[{i}].{field}",
+                    f"makes {what} last {value:.3g} s; must be <= {MAX_MANOEUVRE_TIME:g} s "
+                    "(limit of mpsensor: plans that long lose the resolution of their times)",
+                    getattr(s, field),
+                )

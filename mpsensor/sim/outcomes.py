@@ -4,8 +4,10 @@ r"""What became of each target, and how the sensors tracked their paths.
 (:attr:`~mpsensor.sim.GameSummary.outcomes`): its :class:`TargetFate`
 (captured, escaped, still inside S at ``t_max``, or never entered), the
 :class:`TargetStage` it had reached when it left the game, and the times of
-its track's milestones.  :class:`ControlSummary` holds the figures of the
-path-following controller (the tracking MPC or the exact reference).
+its track's milestones.  :class:`GameEnd` says why a game ended,
+:class:`AssociationSummary` how the network's tracks compare with the truth,
+and :class:`ControlSummary` holds the figures of the path-following
+controller (the tracking MPC or the exact reference).
 
 Distinct detection times
     Definition 2.3 counts detections "obtained at different moments in
@@ -18,6 +20,7 @@ Distinct detection times
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from enum import StrEnum
@@ -25,11 +28,14 @@ from typing import Any
 
 import numpy as np
 
+from mpsensor.association import AssociationMetrics
 from mpsensor.tracks import distinct_times
 
 __all__ = [
     "SAME_TIME_TOL",
+    "AssociationSummary",
     "ControlSummary",
+    "GameEnd",
     "TargetFate",
     "TargetOutcome",
     "TargetStage",
@@ -64,6 +70,23 @@ class TargetFate(StrEnum):
     """Still in S, not captured, when the game ended at ``t_max``."""
     NOT_ENTERED = "not_entered"
     """Its ``t0`` lies beyond the end of the game."""
+
+    def __str__(self) -> str:
+        return self.value
+
+
+class GameEnd(StrEnum):
+    """Why a game ended (:attr:`~mpsensor.sim.GameSummary.end_reason`)."""
+
+    CAPTURED = "captured"
+    """Every target was captured (the game terminated)."""
+    CLEARED = "cleared"
+    """Nothing was left to do: every target was captured or had left S, at least
+    one had left."""
+    T_MAX = "t_max"
+    """The time limit: a target was still inside S (or had not entered yet)."""
+    NO_TARGETS = "no_targets"
+    """The scenario has no target: the game is over before it starts."""
 
     def __str__(self) -> str:
         return self.value
@@ -111,21 +134,21 @@ class TargetOutcome:
         When it left the game (capture, exit from S, or the end of the
         game), s; NaN if it never entered.
     detection_times : tuple of float
-        Its distinct detection times over the whole game (false alarms
-        associated with it included, as the tracker counts them; detections
-        at the same moment count once, :data:`SAME_TIME_TOL`), s.  A bounce
-        restarts the track but not this list.
+        Its distinct detection times over the whole game (its own
+        detections, whichever tracks hold them; detections at the same
+        moment count once, :data:`SAME_TIME_TOL`), s.
     fully_observed_time : float
-        When its track first became fully observed (the ``k``-th distinct
-        detection time of one track), s; NaN if never.
+        When a track of it (one whose detections are mostly its own) first
+        became fully observed, s; NaN if never.
     pursuit_time : float
-        When its first pursuer was assigned, s; NaN if never.
+        When a pursuer was first assigned to a track of it, s; NaN if never.
     capture_time : float
         s; NaN unless captured.
     capturing_sensor : int or None
         0-based; ``None`` unless captured.
     track_restarts : int
-        Bounces that restarted its track (motion ``"reflect"``).
+        Its bounces (motion ``"reflect"``): each starts a new straight line
+        (with ground-truth association the oracle restarts its track there).
     k : int
         The game's ``k`` (for :attr:`kth_detection`).
     """
@@ -189,6 +212,55 @@ class TargetOutcome:
             ),
             "track_restarts": self.track_restarts,
         }
+
+
+@dataclass(frozen=True)
+class AssociationSummary:
+    """How the network's tracks of one game compare with the hidden truth.
+
+    Attributes
+    ----------
+    mode : str
+        ``"tracker"`` (:class:`mpsensor.association.Associator`) or
+        ``"truth"`` (the ground-truth oracle).
+    metrics : AssociationMetrics
+        :func:`mpsensor.association.association_metrics` of the tracker's
+        final tracks: ``purity`` per detection (detections of each track's
+        majority target over the detections of the tracks with at least 2
+        distinct times that hold one of a target), ``track_purity`` per
+        track (the fraction of those tracks whose detections are all of one
+        target), ``swaps``, ``false_tracks`` (confirmed tracks whose
+        majority target made no more than half of their detections), ...
+    tracks : int
+        Tracks the tracker reported.
+    deployments, false_deployments : int
+        Detection deployments for a track, and those for a false track (its
+        majority target made no more than half of its detections then).
+    pursuits, false_pursuits : int
+        Pursuits, and those of a false track.
+    lost : int
+        Pursuits given up: the pursuer saw nothing where its track said for
+        ``pursuit_timeout``.
+    cancelled : int
+        Pursuits and deployments cancelled (their track deleted or no longer
+        fully observed; the lost pursuits included).
+    """
+
+    mode: str
+    metrics: AssociationMetrics
+    tracks: int = 0
+    deployments: int = 0
+    false_deployments: int = 0
+    pursuits: int = 0
+    false_pursuits: int = 0
+    lost: int = 0
+    cancelled: int = 0
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain data (``metrics`` as a dict)."""
+        out = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        out["metrics"] = dataclasses.asdict(self.metrics)
+        return out
 
 
 @dataclass(frozen=True)

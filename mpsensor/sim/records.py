@@ -32,7 +32,7 @@ import numpy as np
 from mpsensor._validation import check_choice
 from mpsensor.io import atomic_write_text, write_json
 from mpsensor.scenario import GameConfig, Scenario
-from mpsensor.sim.outcomes import ControlSummary, TargetOutcome
+from mpsensor.sim.outcomes import AssociationSummary, ControlSummary, GameEnd, TargetOutcome
 from mpsensor.tracks import TrackEstimate, TrackState, track_state
 
 __all__ = [
@@ -59,9 +59,9 @@ class EventKind(StrEnum):
     """Kinds of :class:`Event` (the rows of Table 5.1)."""
 
     DETECT = "detect"
-    """A target entered a sensor's disk and was detected."""
+    """A target was detected (it entered a sensor's disk, or a scan saw it)."""
     FALSE_ALARM = "false_alarm"
-    """A false detection (Poisson), associated with a target in the game."""
+    """A false detection (Poisson): the tracker takes it for a detection."""
     DEPLOY = "deploy"
     """A detection-mode sensor starts along a channel to observe a partial track."""
     PURSUE = "pursue"
@@ -73,7 +73,11 @@ class EventKind(StrEnum):
     UPDATE = "update"
     """An idle sensor moves to improve the coverage (Alg. 1 l. 29-34)."""
     BOUNCE = "bounce"
-    """A reflecting target hit the boundary of S; its track restarts."""
+    """A reflecting target hit the boundary of S (a new straight line)."""
+    CANCEL = "cancel"
+    """A pursuit or a deployment is cancelled: its track was deleted (its estimate
+    left S, its detections are explained otherwise, its pursuer saw nothing where it
+    said) or is no longer fully observed."""
 
     def __str__(self) -> str:
         return self.value
@@ -161,6 +165,7 @@ CSV_COLUMNS: tuple[str, ...] = (
     "sensor_x",
     "sensor_y",
     "detail",
+    "track",
 )
 
 #: Values of :class:`SensorMode`.
@@ -177,6 +182,7 @@ MODULES: tuple[str, ...] = (
     "plan_interception",
     "trajectory",
     "track_fit",
+    "association",
     "mpc",
 )
 
@@ -201,9 +207,12 @@ class Event:
         ``escape``), ``None`` for ``pursue`` (the interception point is in
         ``detail``), m.
     sensor, target : int or None
-        0-based indices, like the whole Python API (``target`` of a false
-        alarm: the target it was associated with, ``None`` if none was in
-        the game); the tables and files the game writes number from 1.
+        0-based indices, like the whole Python API; the tables and files the
+        game writes number from 1.  ``target`` is the truth, which the
+        network never sees: the detected or captured target, ``None`` for a
+        false alarm; for a decision (``deploy``, ``pursue``, ``cancel``) the
+        majority target of its track's detections (``None``: a track of
+        false alarms).
     detail : str
     sensor_position : tuple of float or None
         Where the event's sensor was at the event, m: the detecting sensor
@@ -211,6 +220,11 @@ class Event:
         capture rows of Table 5.1 is the pursuer's), the deployed sensor
         when it set off (``deploy``, ``pursue``, ``update``); ``None``
         without a sensor.
+    track : int or None
+        The network's track: the track the tracker put a detection (or a
+        false alarm) in after its update, the track a decision is about, the
+        pursued track of a capture; ``None`` otherwise.  Track ids are the
+        tracker's (1, 2, ... in order of creation).
     """
 
     kind: EventKind
@@ -220,6 +234,7 @@ class Event:
     target: int | None
     detail: str = ""
     sensor_position: tuple[float, float] | None = None
+    track: int | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "kind", check_choice("kind", self.kind, EventKind))
@@ -238,6 +253,7 @@ class Event:
             "sensor_position": (
                 None if self.sensor_position is None else list(self.sensor_position)
             ),
+            "track": self.track,
         }
 
 
@@ -425,6 +441,7 @@ class GameSummary(_ReadAsMapping):
     end_time : float
         s (:attr:`SimulationResult.end_time`).
     terminated : bool
+        Every target captured.
     captures, detections, false_alarms, escapes : int
         Events of each kind.
     distance_travelled : tuple of float
@@ -452,6 +469,12 @@ class GameSummary(_ReadAsMapping):
         The last time played, s: ``end_time``, or later when the game played
         on after the last capture (``final_rearrangement``); the real-time
         factor is ``simulated_time / wall_time``.
+    end_reason : GameEnd
+        Why the game ended: every target captured, nothing left to do
+        (every target captured or gone), the time limit, no targets.
+    association : AssociationSummary or None
+        The network's tracks against the truth (None for a summary built by
+        hand).
     """
 
     end_time: float
@@ -470,6 +493,8 @@ class GameSummary(_ReadAsMapping):
     outcomes: tuple[TargetOutcome, ...] = ()
     control: ControlSummary = dataclasses.field(default_factory=ControlSummary)
     simulated_time: float = math.nan
+    end_reason: GameEnd = GameEnd.T_MAX
+    association: AssociationSummary | None = None
 
     @property
     def real_time_factor(self) -> float:
@@ -487,6 +512,8 @@ class GameSummary(_ReadAsMapping):
         out["outcomes"] = [o.to_dict(one_based=one_based) for o in self.outcomes]
         out["control"] = self.control.to_dict()
         out["real_time_factor"] = self.real_time_factor
+        out["end_reason"] = str(self.end_reason)
+        out["association"] = None if self.association is None else self.association.to_dict()
         return out
 
 
@@ -513,14 +540,19 @@ class SimulationResult:
     target_states : ndarray of str, shape (T, M)
         :class:`TargetMode` values.
     tracks : dict
-        target -> list of ``(time, TrackEstimate)``, every fit of the game.
+        Track id -> list of ``(time, TrackEstimate or None)``: every estimate
+        of every track of the game (``None``: the track was deleted then).
     paths : tuple of PlannedPath
         Every plan followed, in the order they started.
     terminated : bool
         Every target captured (True at once for a scenario without targets).
     end_time : float
-        Time of the last capture if terminated (0 without targets), else ``t_max``.
+        When the game ended: the last capture or exit from S when nothing was
+        left to do (0 without targets), else ``t_max``.
     summary : GameSummary
+    track_targets : dict
+        Track id -> the target that made most of its detections (``None``:
+        false alarms only), for figures and tables (the truth).
     """
 
     scenario: Scenario
@@ -536,6 +568,7 @@ class SimulationResult:
     terminated: bool
     end_time: float
     summary: GameSummary
+    track_targets: dict[int, int | None] = dataclasses.field(default_factory=dict)
 
     def events_of(self, kind: EventKind | str) -> list[Event]:
         """The events of one kind, in time order."""
@@ -550,8 +583,8 @@ class SimulationResult:
         """Write the events as CSV, atomically (:func:`mpsensor.io.atomic_write_text`).
 
         Columns :data:`CSV_COLUMNS`: ``kind, time, x, y, sensor, target,
-        sensor_x, sensor_y, detail``.  ``sensor`` and ``target`` are numbered
-        **from 1**, like the paper's tables and every file the game writes
+        sensor_x, sensor_y, detail, track`` (``track``: the tracker's id).
+        ``sensor`` and ``target`` are numbered **from 1**, like the paper's tables and every file the game writes
         (the Python API is 0-based); ``x, y`` is the event's
         :attr:`Event.position`, ``sensor_x, sensor_y`` its
         :attr:`Event.sensor_position`; empty cells for ``None``.
@@ -573,6 +606,7 @@ class SimulationResult:
                     sx,
                     sy,
                     e.detail,
+                    "" if e.track is None else e.track,
                 ]
             )
         return atomic_write_text(path, buf.getvalue())

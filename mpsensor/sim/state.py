@@ -1,8 +1,10 @@
 r"""The state of a running game and the actions of a policy (:class:`GameState`).
 
 A :class:`GameState` holds the mutable state of every sensor
-(:class:`SensorState`) and target (:class:`TargetState`), the event log, the
-planned paths and the track fits.  The event engine
+(:class:`SensorState`) and target (:class:`TargetState`, the truth), what the
+network knows (:class:`~mpsensor.sim.network.TrackBook`: the tracker and a
+:class:`TrackRecord` per live track), the event log and the planned paths.
+Decisions are about tracks (their ids), never targets.  The event engine
 (:mod:`mpsensor.sim.engine`) and the policies (:mod:`mpsensor.sim.policies`)
 act on it through its public methods only.  It plans nothing itself: the
 planners are :mod:`mpsensor.channel`'s, where a plan starts is
@@ -32,15 +34,17 @@ from mpsensor.channel import (
 )
 from mpsensor.control import Reference, collision_safe_reference, unicycle_step
 from mpsensor.decomposition import CellDecomposition, decompose
-from mpsensor.scenario import Controller, GameConfig, Platform, Scenario
+from mpsensor.scenario import AssociationMode, Controller, GameConfig, Platform, Scenario
 from mpsensor.sim.agents import (
     CloseWindow,
     SensorState,
     TargetState,
+    TrackRecord,
     integrate_reference,
     path_duration,
 )
-from mpsensor.sim.outcomes import SAME_TIME_TOL, TargetStage
+from mpsensor.sim.network import TrackBook
+from mpsensor.sim.outcomes import TargetStage
 from mpsensor.sim.records import (
     MODULES,
     Event,
@@ -49,19 +53,25 @@ from mpsensor.sim.records import (
     PlannedPath,
     SensorMode,
     TargetMode,
-    observation_mode,
 )
 from mpsensor.sim.tracking import MPCDriver
-from mpsensor.tracks import Detection, TrackEstimate, distinct_times, fit_track
+from mpsensor.tracks import Detection, TrackEstimate
 
 __all__ = [
     "CloseWindow",
     "GameState",
     "SensorState",
     "TargetState",
+    "TrackRecord",
 ]
 
-_TIME_TOL = SAME_TIME_TOL  # detections closer than this (s) are at the same moment (Def. 2.3)
+#: The order of the observation states (a target's recorded mode is its most advanced track's).
+_RANK = {
+    TargetMode.UNOBSERVED: 0,
+    TargetMode.SEEN: 1,
+    TargetMode.PARTIALLY_OBSERVED: 2,
+    TargetMode.FULLY_OBSERVED: 3,
+}
 
 T = TypeVar("T")
 
@@ -70,11 +80,14 @@ class GameState:
     """The mutable state of a running game, and the actions of a policy.
 
     Policies read ``scenario``, ``config``, ``time``, ``deployed_for`` (per
-    sensor: the target of its detection deployment, ``"coverage"`` for a
-    coverage update, ``None``), and call :meth:`partial_tracks`,
-    :meth:`estimate`, :meth:`sensor_indices`, :meth:`has_detected`,
-    :meth:`is_moving`, :meth:`plan_detection`, :meth:`plan_interception`,
-    :meth:`deploy` and :meth:`pursue`.
+    sensor: the track of its detection deployment, ``"coverage"`` for a
+    coverage update, ``None``), ``live_tracks``, and call
+    :meth:`partial_tracks`, :meth:`estimate`, :meth:`sensor_indices`,
+    :meth:`has_detected`, :meth:`is_moving`, :meth:`plan_detection`,
+    :meth:`plan_interception`, :meth:`deploy` and :meth:`pursue`.  A track is
+    named by its id (an int, the tracker's); the truth (``targets``,
+    :meth:`target_position`) is the simulator's, for the engine and the
+    records, and no policy reads it.
 
     Attributes
     ----------
@@ -84,15 +97,22 @@ class GameState:
         Now, s.
     sensors : list of SensorState
     targets : list of TargetState
+        The truth.
+    book : TrackBook
+        What the network knows: the tracker and the live tracks.
     events : list of Event
         In the order they were logged.
     tracks : dict
-        target -> list of ``(time, TrackEstimate)``.
+        Track id -> list of ``(time, TrackEstimate or None)``: every
+        estimate of the track (``None``: deleted then).
     module_time : dict
         Wall time per module of :data:`~mpsensor.sim.records.MODULES`, s.
     deployed_for : list
     interrupted : set of int
-        Partially observed targets whose observation round is played again.
+        Partially observed tracks whose observation round is played again.
+    counts : dict
+        Deployments, pursuits and their outcomes for
+        :class:`~mpsensor.sim.outcomes.AssociationSummary`.
     changed : set of int
         Sensors whose motion changed now (the engine recomputes their events).
     rng : numpy.random.Generator
@@ -105,9 +125,8 @@ class GameState:
         self.side = scenario.side
         self.time = 0.0
         self.events: list[Event] = []
-        self.tracks: dict[int, list[tuple[float, TrackEstimate]]] = {
-            j: [] for j in range(scenario.n_targets)
-        }
+        self.book = TrackBook(scenario, config)
+        self.tracks: dict[int, list[tuple[float, TrackEstimate | None]]] = self.book.history
         self.module_time = dict.fromkeys(MODULES, 0.0)
         self.sensors = [
             SensorState(np.array([*s.position, s.heading], dtype=float)) for s in scenario.sensors
@@ -119,7 +138,10 @@ class GameState:
         self.rng = np.random.default_rng(config.seed)
         self.k = scenario.k
         self.k_partial = max(2, scenario.k_partial)
-        self._robust = config.false_alarm_rate > 0
+        self.counts = dict.fromkeys(
+            ("deployments", "false_deployments", "pursuits", "false_pursuits", "lost", "cancelled"),
+            0,
+        )
         self._dec_cache: dict[Any, CellDecomposition] = {}
         self._safe: list[Platform | None] = [
             None if s.platform is None else s.platform.rotation_safe() for s in scenario.sensors
@@ -167,9 +189,14 @@ class GameState:
             out.append(i)
         return out
 
-    def has_detected(self, sensor: int, target: int) -> bool:
-        """Whether ``sensor`` has a detection of ``target`` (false alarms included)."""
-        return any(d.sensor == sensor for d in self.targets[target].detections)
+    @property
+    def live_tracks(self) -> dict[int, TrackRecord]:
+        """Track id -> :class:`TrackRecord` of every live track (read it, do not change it)."""
+        return self.book.live
+
+    def has_detected(self, sensor: int, track: int) -> bool:
+        """Whether the live track ``track`` holds a detection by ``sensor``."""
+        return self.book.has_detected(sensor, track)
 
     def is_moving(self, sensor: int) -> bool:
         """Whether the sensor still has a reference to follow now (with the MPC:
@@ -185,27 +212,32 @@ class GameState:
         return self.scenario.targets[target].position(t, self.side)
 
     def stage(self, target: int) -> TargetStage:
-        """How far the network has got with a target now (:class:`TargetStage`)."""
-        tg = self.targets[target]
-        if tg.pursuer is not None:
+        """How far the network has got with a target now (:class:`TargetStage`): from
+        the live tracks whose majority target it is (the truth, for the records)."""
+        recs = self.book.tracks_of(target)
+        if any(rec.pursuer is not None for rec in recs):
             return TargetStage.PURSUED
+        mode = max((rec.mode for rec in recs), key=_RANK.__getitem__, default=None)
+        if mode is None:
+            return (
+                TargetStage.SEEN if self.targets[target].all_times else TargetStage.NEVER_DETECTED
+            )
         return {
-            TargetMode.UNOBSERVED: TargetStage.NEVER_DETECTED,
             TargetMode.SEEN: TargetStage.SEEN,
             TargetMode.PARTIALLY_OBSERVED: TargetStage.PARTIALLY_OBSERVED,
             TargetMode.FULLY_OBSERVED: TargetStage.FULLY_OBSERVED,
-        }.get(tg.mode, TargetStage.PURSUED)
+        }[mode]
 
-    def estimate(self, target: int) -> TrackEstimate | None:
-        """Latest track estimate of a target (None before 2 detection times)."""
-        return self.targets[target].estimate
+    def estimate(self, track: int) -> TrackEstimate | None:
+        """Latest estimate of a live track (None before 2 detection times)."""
+        return self.book.estimate(track)
 
     def partial_tracks(self) -> list[tuple[int, TrackEstimate]]:
-        """``(target, estimate)`` of every partially observed target."""
+        """``(track, estimate)`` of every partially observed live track, by id."""
         return [
-            (j, t.estimate)
-            for j, t in enumerate(self.targets)
-            if t.mode is TargetMode.PARTIALLY_OBSERVED and t.estimate is not None
+            (tid, rec.track.estimate)
+            for tid, rec in sorted(self.book.live.items())
+            if rec.mode is TargetMode.PARTIALLY_OBSERVED and rec.track.estimate is not None
         ]
 
     def in_game(self, target: int, t: float) -> bool:
@@ -228,12 +260,12 @@ class GameState:
         finally:
             self.module_time[module] += _time.perf_counter() - t0
 
-    def remaining_track(self, target: int) -> np.ndarray | None:
-        """The part of a target's estimated chord in S still ahead of it now,
+    def remaining_track(self, track: int) -> np.ndarray | None:
+        """The part of a track's estimated chord in S still ahead of its target now,
         shape (2, 2) (from its estimated position, or the entry point if it is
         not in S yet, to the exit point); None if it has no estimate or is
         estimated to have left S."""
-        est = self.targets[target].estimate
+        est = self.book.estimate(track)
         chord = None if est is None else est.chord(self.side)
         if chord is None or est is None:
             return None
@@ -320,23 +352,67 @@ class GameState:
         except nx.NetworkXException:
             return None
 
-    def _measured_state(self, sensor: int, target: int) -> tuple[np.ndarray, np.ndarray] | None:
-        """Position now and velocity of a target as the pursuer knows them:
-        the track estimate, or, while the target is inside the pursuer's own
-        disk, its measured position (true + noise) with the estimated velocity."""
-        est = self.targets[target].estimate
-        if est is None:
-            return None
-        pos = est.position_at(self.time)
-        true = self.target_position(target)
-        if np.hypot(*(true - self.pose(sensor)[:2])) <= self.scenario.sensors[sensor].radius:
-            pos = self.measure(true)
-        return pos, est.velocity
+    def sightings(self, sensor: int) -> list[tuple[int, np.ndarray]]:
+        """The targets inside a sensor's disk now, measured (:meth:`measure`):
+        ``(target, position)`` by target index (the truth of the simulator;
+        the network only uses the positions)."""
+        c = self.pose(sensor)[:2]
+        r = self.scenario.sensors[sensor].radius
+        out = []
+        for j in range(len(self.targets)):
+            if self.in_game(j, self.time):
+                q = self.target_position(j)
+                if np.hypot(*(q - c)) <= r:
+                    out.append((j, self.measure(q)))
+        return out
 
-    def plan_interception(self, sensor: int, target: int) -> PursuitPlan | None:
-        """:func:`mpsensor.channel.plan_interception` for a sensor and target now."""
+    def watch(self, sensor: int, track: int) -> tuple[np.ndarray, np.ndarray, bool] | None:
+        """What a sensor sees of a live track now: ``(position, velocity, seen)``.
+
+        The prediction of the track's estimate, or, when the sensor sees a
+        target inside its own disk within the tracker's gate of the
+        prediction (:meth:`TrackBook.gate_radius`; with ground-truth
+        association: the track's own target), that measured position with
+        the estimated velocity (``seen``).  None without an estimate.  For a
+        pursuer (``TrackRecord.missed_since``): a prediction inside its disk by
+        more than the gate with no such sighting is a miss; a sighting ends
+        the misses.
+        """
+        rec = self.book.live.get(track)
+        est = None if rec is None else rec.track.estimate
+        if rec is None or est is None:
+            return None
+        pred = est.position_at(self.time)
+        gate = self.book.gate_radius(track, self.time)
+        seen = self.sightings(sensor)
+        if self.book.mode is AssociationMode.TRUTH:
+            own = self.book.target_of(track)
+            match = [z for j, z in seen if j == own]
+        else:
+            near = [(float(np.hypot(*(z - pred))), z) for _, z in seen]
+            match = [z for d, z in sorted(near, key=lambda dz: dz[0]) if d <= gate]
+        if rec.pursuer == sensor:
+            c = self.pose(sensor)[:2]
+            expected = np.hypot(*(pred - c)) <= self.scenario.sensors[sensor].radius - gate
+            if match:
+                rec.missed_since = None
+            elif expected and rec.missed_since is None:
+                rec.missed_since = self.time
+        if match:
+            return match[0], est.velocity, True
+        return pred, est.velocity, False
+
+    def plan_interception(
+        self,
+        sensor: int,
+        track: int,
+        known: tuple[np.ndarray, np.ndarray, bool] | None = None,
+    ) -> PursuitPlan | None:
+        """:func:`mpsensor.channel.plan_interception` for a sensor and a live track now
+        (from :meth:`watch`, or ``known``: what it returned)."""
         spec = self.scenario.sensors[sensor]
-        known = self._measured_state(sensor, target)
+        if known is None:
+            known = self.watch(sensor, track)
         if known is None or spec.omega_max is None or spec.v_max <= 0:
             return None
         dec = self.decomposition(sensor, ())
@@ -491,41 +567,52 @@ class GameState:
     def deploy(
         self,
         sensor: int,
-        target: int | None,
+        track: int | None,
         channel: ChannelResult,
         *,
         kind: PathKind | str = PathKind.DEPLOY,
         detail: str = "",
     ) -> bool:
-        """Send a detection-mode sensor along a channel; log ``kind`` ("deploy"
-        or "update") with the goal point.  Returns False (nothing logged) if no
+        """Send a detection-mode sensor along a channel to observe a live track
+        (``track=None``: a coverage update); log ``kind`` ("deploy" or
+        "update") with the goal point.  Returns False (nothing logged) if no
         motion results."""
         if not self.follow(sensor, channel.waypoints, kind):
             return False
-        self.deployed_for[sensor] = target if target is not None else "coverage"
+        self.deployed_for[sensor] = track if track is not None else "coverage"
         goal = channel.waypoints[-1]
         text = detail or (
             f"reward {channel.reward:.6g}, cost {channel.cost:.6g}, goal cell {channel.goal_cell}"
         )
-        self.log(EventKind(str(kind)), (float(goal[0]), float(goal[1])), sensor, target, text)
+        target = None
+        if track is not None:
+            target = self.book.target_of(track)
+            self.counts["deployments"] += 1
+            self.counts["false_deployments"] += self.book.is_false(track)
+        where = (float(goal[0]), float(goal[1]))
+        self.log(EventKind(str(kind)), where, sensor, target, text, track=track)
         return True
 
-    def pursue(self, sensor: int, target: int, plan: PursuitPlan) -> bool:
-        """Switch a sensor to pursuit of ``target`` along ``plan``; log "pursue".
+    def pursue(self, sensor: int, track: int, plan: PursuitPlan) -> bool:
+        """Switch a sensor to pursuit of a live track along ``plan``; log "pursue".
 
         A pursuer already at the interception point stops there and waits."""
+        rec = self.book.live[track]
         if not self.follow(sensor, plan.waypoints, PathKind.PURSUE):
             self.stop(sensor)
         s = self.sensors[sensor]
-        s.mode, s.pursuing, s.last_plan = SensorMode.PURSUIT, target, self.time
+        s.mode, s.pursuing, s.last_plan = SensorMode.PURSUIT, track, self.time
         was = self.deployed_for[sensor]
-        if isinstance(was, int) and was != target:
+        if isinstance(was, int) and was != track:
             self.interrupted.add(was)  # its observation round is played again
         self.deployed_for[sensor] = None
-        tg = self.targets[target]
-        tg.pursuer, tg.close_window = sensor, None
-        if tg.pursuit_at is None:
-            tg.pursuit_at = self.time
+        rec.pursuer, rec.missed_since = sensor, None
+        self.targets_close_reset(sensor)
+        target = self.book.target_of(track)
+        if target is not None and self.targets[target].pursuit_at is None:
+            self.targets[target].pursuit_at = self.time
+        self.counts["pursuits"] += 1
+        self.counts["false_pursuits"] += self.book.is_false(track)
         d = plan.point
         self.log(
             EventKind.PURSUE,
@@ -533,87 +620,135 @@ class GameState:
             sensor,
             target,
             f"interception at ({d[0]:.4g}, {d[1]:.4g}) in {plan.time:.4g} s ({plan.status})",
+            track=track,
         )
         return True
 
-    def release(self, target: int) -> None:
-        """A target leaves the game: its pursuer stops and returns to detection
-        mode, and the sensors deployed for it that have arrived are free."""
-        i = self.targets[target].pursuer
-        if i is not None:
-            self.stop(i)
-            s = self.sensors[i]
-            s.mode, s.pursuing = SensorMode.DETECTION, None
-        self.targets[target].pursuer = None
-        for i, d in enumerate(self.deployed_for):
-            if d == target and not self.is_moving(i):
-                self.deployed_for[i] = None
+    def targets_close_reset(self, sensor: int) -> None:
+        """A sensor starts a pursuit: no capture window of it is open."""
+        for tg in self.targets:
+            tg.close.pop(sensor, None)
 
-    def add_detection(self, target: int, detection: Detection) -> bool:
-        """Add a detection (or an associated false alarm) to a target's track.
+    # -- the network's tracks ----------------------------------------------------
 
-        The track is refitted (:func:`mpsensor.tracks.fit_track`, robust when
-        false alarms are on; timed as ``"track_fit"``) from 2 distinct
-        detection times on, and the target's mode follows
-        (:func:`observation_mode`).
+    def observe(self, detections: Sequence[Detection]) -> tuple[Any, list[int]]:
+        """Detections made now (with their truth) go to the tracker.
+
+        The associator gets them without their target
+        (:meth:`TrackBook.update`); the consequences of the update follow
+        (:meth:`settle`).
 
         Returns
         -------
-        bool
-            Whether the track now has more distinct detection times than at
-            its last fit that added one (so every detection before the
-            second distinct time counts as new); False for a target out of
-            the game.
+        update : AssociationUpdate
+            Its ``assigned`` gives each detection's track.
+        decide : list of int
+            Live tracks with a new distinct detection time: the engine calls
+            the policy for them.
         """
-        tg = self.targets[target]
-        if tg.mode in (TargetMode.CAPTURED, TargetMode.ESCAPED):
-            return False
-        tg.detections.append(detection)
-        tg.all_times.append(float(detection.time))
-        times = np.array([d.time for d in tg.detections])
-        n_times = len(distinct_times(times, _TIME_TOL))
-        before = tg.n_fitted
-        if n_times >= 2 and (n_times > before or tg.estimate is not None):
-            # a new time, or the same time as an earlier one: refit with it
-            pos = np.array([d.position for d in tg.detections])
-            tg.estimate = self.timed(
-                "track_fit", lambda: fit_track(times, pos, robust=self._robust)
-            )
-            if n_times > before:
-                tg.n_fitted = n_times
-            self.tracks[target].append((self.time, tg.estimate))
-        tg.mode = observation_mode(n_times, self.k, self.k_partial)
-        if tg.mode is TargetMode.FULLY_OBSERVED and tg.fully_observed_at is None:
-            tg.fully_observed_at = self.time
-        return n_times > before
+        for d in detections:
+            if d.target is not None:
+                self.targets[int(d.target)].all_times.append(float(d.time))
+        update, items = self.timed("association", lambda: self.book.update(detections, self.time))
+        return update, self.settle(items)
 
-    def restart_track(self, target: int) -> None:
-        """A reflecting target bounced: its earlier detections lie on another
-        line, so its track starts again from no detection.
+    def expire(self) -> list[int]:
+        """Move the tracker's clock to now: the tracks that have left S by their
+        estimate (or went stale) are deleted (:meth:`settle`); the tracks to decide."""
+        _, items = self.timed("association", lambda: self.book.advance(self.time))
+        return self.settle(items)
 
-        Its detections are dropped from the track (they stay in the outcome's
-        detection times), its estimate is gone (``tracks`` gets ``(now,
-        None)``), it is unobserved again; its pursuer stops and returns to
-        detection mode, and the sensors deployed for it stop.  (Ground-truth
-        association: the tracker is told of the bounce.)
+    def drop_track(self, track: int, reason: str) -> list[int]:
+        """Delete a live track now (``reason`` ``"captured"``, or a pursuit given
+        up) with its consequences (:meth:`settle`); the tracks to decide."""
+        _, items = self.book.delete(track, reason, self.time)
+        return self.settle(items)
+
+    def restart_track(self, target: int) -> list[int]:
+        """A reflecting target bounced.  With ground-truth association the oracle
+        restarts its track (its detections so far lie on another line): the
+        track is deleted, with its consequences (:meth:`settle`); the associator
+        is told nothing (its track leaves S by its estimate)."""
+        _, items = self.book.restart(target, "its target bounced (ground truth)", self.time)
+        return self.settle(items)
+
+    def settle(self, items: list[tuple[str, int, str]]) -> list[int]:
+        """The consequences of a tracker update (:meth:`TrackBook.refresh`'s items).
+
+        A deleted track: its pursuer stops and returns to detection mode, the
+        sensors deployed for it stop (after a capture, those that have
+        arrived are free and the others go on), its observation round is not
+        played again; each cancelled pursuit or deployment is logged
+        ``"cancel"``.  A pursued track that is no longer fully observed loses
+        its pursuer (logged ``"cancel"``).  The records of the targets follow.
+
+        Returns
+        -------
+        list of int
+            The live tracks with a new distinct detection time, by id.
         """
-        tg = self.targets[target]
-        if tg.mode in (TargetMode.CAPTURED, TargetMode.ESCAPED):
-            return
-        tg.detections = []
-        tg.estimate, tg.n_fitted, tg.mode = None, 0, TargetMode.UNOBSERVED
-        tg.restarts += 1
-        self.tracks[target].append((self.time, None))  # type: ignore[arg-type]
-        i = tg.pursuer
-        if i is not None:
-            self.stop(i)
-            self.sensors[i].mode, self.sensors[i].pursuing = SensorMode.DETECTION, None
-        tg.pursuer, tg.close_window = None, None
+        decide = []
+        for what, tid, why in items:
+            if what == "deleted":
+                self._gone(tid, why)
+            elif what == "demoted":
+                rec = self.book.live[tid]
+                i = rec.pursuer
+                rec.pursuer = None
+                if i is not None:
+                    self._end_pursuit(i, tid, "its track is no longer fully observed")
+            else:
+                decide.append(tid)
+        self._refresh_targets()
+        return sorted(set(decide))
+
+    def _end_pursuit(self, sensor: int, track: int, why: str) -> None:
+        self.stop(sensor)
+        s = self.sensors[sensor]
+        s.mode, s.pursuing = SensorMode.DETECTION, None
+        self.targets_close_reset(sensor)
+        self.counts["cancelled"] += 1
+        target = self.book.target_of(track)
+        self.log(EventKind.CANCEL, None, sensor, target, f"pursuit: {why}", track=track)
+
+    def _gone(self, track: int, why: str) -> None:
+        captured = why == "captured"
+        for i, s in enumerate(self.sensors):
+            if s.pursuing == track:
+                if captured:
+                    self.stop(i)
+                    s.mode, s.pursuing = SensorMode.DETECTION, None
+                    self.targets_close_reset(i)
+                else:
+                    self._end_pursuit(i, track, f"track {track} deleted: {why}")
         for i, d in enumerate(self.deployed_for):
-            if d == target:
+            if d != track:
+                continue
+            if not self.is_moving(i):
+                self.deployed_for[i] = None
+            elif not captured:
                 self.stop(i)
                 self.deployed_for[i] = None
-        self.interrupted.discard(target)
+                self.counts["cancelled"] += 1
+                target = self.book.target_of(track)
+                text = f"deployment: track {track} deleted: {why}"
+                self.log(EventKind.CANCEL, None, i, target, text, track=track)
+        self.interrupted.discard(track)
+
+    def _refresh_targets(self) -> None:
+        """Each target's recorded mode: its most advanced live track's (truth view)."""
+        best: dict[int, TargetMode] = {}
+        for tid, rec in self.book.live.items():
+            j = self.book.target_of(tid)
+            if j is None:
+                continue
+            if j not in best or _RANK[rec.mode] > _RANK[best[j]]:
+                best[j] = rec.mode
+            if rec.mode is TargetMode.FULLY_OBSERVED and self.targets[j].fully_observed_at is None:
+                self.targets[j].fully_observed_at = self.time
+        for j, tg in enumerate(self.targets):
+            if tg.mode not in (TargetMode.CAPTURED, TargetMode.ESCAPED):
+                tg.mode = best.get(j, TargetMode.UNOBSERVED)
 
     def log(
         self,
@@ -622,13 +757,17 @@ class GameState:
         sensor: int | None,
         target: int | None,
         detail: str = "",
+        *,
+        track: int | None = None,
     ) -> None:
-        """Append an event at the current time (with the sensor's position now)."""
+        """Append an event at the current time (with the sensor's position now);
+        ``target`` is the truth, ``track`` the network's name of it."""
         where = None
         if sensor is not None:
             p = self.pose(sensor)
             where = (float(p[0]), float(p[1]))
-        self.events.append(Event(kind, float(self.time), position, sensor, target, detail, where))
+        event = Event(kind, float(self.time), position, sensor, target, detail, where, track)
+        self.events.append(event)
 
     def planned_paths(self, end_time: float) -> tuple[PlannedPath, ...]:
         """Every path followed, in the order they started, for a game that
