@@ -584,8 +584,9 @@ class SimulationResult:
 
         Columns :data:`CSV_COLUMNS`: ``kind, time, x, y, sensor, target,
         sensor_x, sensor_y, detail, track`` (``track``: the tracker's id).
-        ``sensor`` and ``target`` are numbered **from 1**, like the paper's tables and every file the game writes
-        (the Python API is 0-based); ``x, y`` is the event's
+        ``sensor`` and ``target`` are numbered **from 1**, like the paper's
+        tables and every file the game writes (the Python API is 0-based);
+        ``x, y`` is the event's
         :attr:`Event.position`, ``sensor_x, sensor_y`` its
         :attr:`Event.sensor_position`; empty cells for ``None``.
         """
