@@ -1,32 +1,49 @@
-"""Robustness of data association (issue 13): synthetic Scenario 2 detection streams.
+"""Robustness of the game and of data association (issue 13).
 
 Run from the repository root::
 
-    python benchmarks/robustness.py            # 100 seeds per setting
-    python benchmarks/robustness.py --quick    # 20 seeds per setting
+    python benchmarks/robustness.py            # 100 seeds per game setting
+    python benchmarks/robustness.py --quick    # 20 seeds per game setting
 
-Streams come from ``tests/streams.py`` (the Scenario 2 sensors, static, and
-its two targets, plus streams of three random straight targets; the entry
-model, or the scan model at 1 Hz; Poisson false alarms uniform in the disks;
-Gaussian noise), written from sec. 2 independently of the game engine.  The
-"4x4 grid" rows put 16 static disks of 1 m in the same square (three random
-targets per stream), where targets are seen often enough to be confirmed.  Each
-setting reports the pooled purity of the tracks with at least 2 detection
-times that hold a detection of some target (detections of a track's majority
-target / its detections; a track of false alarms only is left out), and of
-the confirmed ones among them, the metrics of
-:func:`mpsensor.association.association_metrics` summed over the streams,
-and, without noise and false alarms, in how many streams the association is
-the ground truth's at every update.  The games of the issue's targets are
-added when the game uses the associator.
+**Games** (the issue's targets): ``problems/scenario2.toml`` with its own
+``[game]`` table (the faithful policy; ``final_rearrangement`` off, which
+changes nothing before the last capture), one game per seed
+(``GameConfig.seed``: the detections, false alarms and noise), with the
+associator (``association = "tracker"``, the default) and, as a reference,
+the ground-truth oracle (``"truth"``).  Each setting reports the fraction of
+games that terminated (every target captured) with its binomial standard
+error, how the games ended, the purity of the tracks pooled over the games
+(per detection: detections of each track's majority target over the
+detections of the tracks with >= 2 distinct times that hold a target's
+detection; per track: the fraction of those tracks whose detections are all
+one target's; also over the confirmed tracks alone), false tracks, wasted
+deployments and pursuits (for a false track), pursuits given up, and wall
+time.  Targets: entry model at 0.02 false alarms per sensor-second >= 95 %
+of games terminate, at 0.1 >= 80 %; scan model at 1 Hz with ``p_detect =
+0.9`` per scan and no false alarms >= 90 %; purity >= 99 % at 0.02.
 
-Prints a table and writes ``benchmarks/results/robustness.json``
+**Equivalence**: with noise and false alarms off (``p_detect = 1``), the
+game with the associator is event for event the game with ground-truth
+association: Scenario 2 and Scenario 1 (deterministic: one game each), and
+random games of :func:`mpsensor.sweep.games.make_game` (9 sensors, 3
+targets, one per seed).  A departure is classified as an ambiguity when,
+at the first update where the two trackers group differently, every
+associator track holding detections of several targets is one that a
+single straight target could have made (:func:`mpsensor.association.consistent`).
+
+**Streams** (phase A): the associator alone on synthetic Scenario 2
+detection streams (``tests/streams.py``, static sensors, written from sec. 2
+independently of the game engine), kept for comparison.
+
+Prints tables and writes ``benchmarks/results/robustness.json``
 (``robustness_quick.json`` with ``--quick``).
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
+import math
 import sys
 import time
 from pathlib import Path
@@ -45,7 +62,168 @@ from mpsensor.association import (  # noqa: E402
     associate_stream,
     association_metrics,
 )
-from mpsensor.io import write_json  # noqa: E402
+from mpsensor.io import load_scenario, write_json  # noqa: E402
+from mpsensor.scenario import GameConfig  # noqa: E402
+
+GAMES = [
+    # name, overrides of the file's [game] table, target (fraction terminated) or None
+    ("entry, 0.02 FA/sensor-s", dict(false_alarm_rate=0.02), 0.95),
+    ("entry, 0.1 FA/sensor-s", dict(false_alarm_rate=0.1), 0.80),
+    ("scan 1 Hz, p = 0.9, no FA", dict(detection_model="scan", p_detect=0.9), 0.90),
+    (
+        "entry, 0.02 FA/sensor-s, 2 cm noise",
+        dict(false_alarm_rate=0.02, measurement_noise=0.02),
+        None,
+    ),
+    (
+        "entry, 0.1 FA/sensor-s, 2 cm noise",
+        dict(false_alarm_rate=0.1, measurement_noise=0.02),
+        None,
+    ),
+    ("entry, p = 0.8, no FA", dict(p_detect=0.8), None),
+    (
+        "scan 1 Hz, p = 0.9, 0.02 FA/sensor-s, 2 cm noise",
+        dict(detection_model="scan", p_detect=0.9, false_alarm_rate=0.02, measurement_noise=0.02),
+        None,
+    ),
+]
+
+#: The purity target, at 0.02 false alarms per sensor-second (entry model).
+PURITY_TARGET = 0.99
+
+
+def _pooled(metrics):
+    """Pooled purities (per detection, per track), over all and confirmed tracks."""
+    den = sum(m.scored_detections for m in metrics)
+    num = sum(m.purity * m.scored_detections for m in metrics)
+    n = sum(m.n_scored for m in metrics)
+    pure = sum(m.track_purity * m.n_scored for m in metrics)
+    return (num / den if den else 1.0), (pure / n if n else 1.0), den, n
+
+
+def run_games(name, overrides, target, seeds, association):
+    from mpsensor.sim import simulate
+
+    sc = load_scenario(ROOT / "problems" / "scenario2.toml")
+    base = GameConfig.from_scenario(sc, final_rearrangement=False, association=association)
+    t0 = time.perf_counter()
+    rows = []
+    for seed in range(seeds):
+        res = simulate(sc, dataclasses.replace(base, seed=seed, **overrides))
+        s = res.summary
+        rows.append(s)
+    wall = time.perf_counter() - t0
+    n = len(rows)
+    done = sum(s.terminated for s in rows)
+    frac = done / n
+    se = math.sqrt(frac * (1 - frac) / n)
+    metrics = [s.association.metrics for s in rows]
+    purity, track_purity, dets, tracks = _pooled(metrics)
+    reasons = {}
+    for s in rows:
+        reasons[str(s.end_reason)] = reasons.get(str(s.end_reason), 0) + 1
+    out = dict(name=name, association=association, games=n, overrides=overrides)
+    out.update(terminated=done, fraction_terminated=frac, standard_error=se, end_reasons=reasons)
+    out.update(target=target, met=None if target is None else frac >= target)
+    out.update(purity_per_detection=purity, purity_per_track=track_purity)
+    out.update(scored_detections=dets, scored_tracks=tracks)
+    c_purity = sum(m.confirmed_purity for m in metrics) / n if n else 1.0
+    out.update(confirmed_purity_mean=c_purity)
+    out.update(
+        false_tracks=sum(m.false_tracks for m in metrics),
+        confirmed_tracks=sum(m.n_confirmed for m in metrics),
+        false_alarms=sum(s.false_alarms for s in rows),
+        false_alarms_in_confirmed=sum(m.false_alarms_in_confirmed for m in metrics),
+        deployments=sum(s.association.deployments for s in rows),
+        false_deployments=sum(s.association.false_deployments for s in rows),
+        pursuits=sum(s.association.pursuits for s in rows),
+        false_pursuits=sum(s.association.false_pursuits for s in rows),
+        lost_pursuits=sum(s.association.lost for s in rows),
+        cancelled=sum(s.association.cancelled for s in rows),
+        mean_end_time=float(np.mean([s.end_time for s in rows])),
+        wall_s=wall,
+    )
+    return out
+
+
+def _key(e):
+    return (str(e.kind), e.time, e.position, e.sensor, e.target, e.sensor_position)
+
+
+def _first_departure(scenario, config):
+    """Play the game with both trackers, recording every grouping: (same
+    events, ambiguous departure or None when there is none)."""
+    from mpsensor.association import consistent
+    from mpsensor.sim import simulate
+    from mpsensor.sim.network import TrackBook
+
+    logs = {}
+    orig = TrackBook.refresh
+
+    def spy(self, update, now):
+        out = orig(self, update, now)
+        part = frozenset(
+            frozenset((d.time, d.position, d.sensor) for d in rec.track.detections)
+            for rec in self.live.values()
+        )
+        logs.setdefault(id(self), []).append((part, self))
+        return out
+
+    TrackBook.refresh = spy
+    try:
+        a = simulate(scenario, dataclasses.replace(config, association="tracker"))
+        b = simulate(scenario, dataclasses.replace(config, association="truth"))
+    finally:
+        TrackBook.refresh = orig
+    same = [_key(e) for e in a.events] == [_key(e) for e in b.events]
+    la, lb = list(logs.values())
+    for (pa, book), (pb, _) in zip(la, lb, strict=False):
+        if pa == pb:
+            continue
+        ok = True
+        for rec in book.live.values():
+            targets = {book.truth(d) for d in rec.track.detections}
+            if len(targets) > 1 and not consistent(list(rec.track.detections), book.settings):
+                ok = False
+        return same, ok
+    return same, None
+
+
+def run_equivalence(seeds):
+    from mpsensor.sweep import SweepSpec
+    from mpsensor.sweep.games import make_game
+
+    out = {}
+    for name in ("scenario2", "scenario1"):
+        sc = load_scenario(ROOT / "problems" / f"{name}.toml")
+        same, _ = _first_departure(sc, GameConfig.from_scenario(sc))
+        out[name] = same
+    spec = SweepSpec(n_sensors=(9,), n_targets=(3,), seeds=tuple(range(seeds)), t_max=(120.0,))
+    t0 = time.perf_counter()
+    same = ambiguous = other = 0
+    for params in spec.games():
+        sc = make_game(params)
+        cfg = GameConfig(
+            dt=params["dt"],
+            t_max=params["t_max"],
+            capture_timeframe=params["capture_timeframe"],
+            replan_interval=params["replan_interval"],
+            seed=params["seed"],
+        )
+        s, amb = _first_departure(sc, cfg)
+        same += s
+        if not s:
+            ambiguous += amb is True
+            other += amb is not True
+    out["random"] = dict(
+        games=seeds,
+        identical=same,
+        ambiguous=ambiguous,
+        unexplained=other,
+        wall_s=time.perf_counter() - t0,
+    )
+    return out
+
 
 SPEEDS = dict(speed_min=0.3, speed_max=0.5)  # bounds of the targets' speeds, m/s
 
@@ -145,30 +323,83 @@ def run_setting(name, model, fa, noise, p, seeds):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="20 seeds per setting")
+    ap.add_argument("--quick", action="store_true", help="20 seeds per game setting")
     ap.add_argument("--seeds", type=int, help="seeds per setting (default 100, 20 with --quick)")
+    ap.add_argument("--no-truth", action="store_true", help="skip the ground-truth reference games")
+    ap.add_argument("--no-streams", action="store_true", help="skip the synthetic streams")
     ap.add_argument("--out", help="JSON output (default benchmarks/results/robustness.json)")
     args = ap.parse_args(argv)
     seeds = args.seeds or (20 if args.quick else 100)
     name = "robustness_quick.json" if args.quick else "robustness.json"
     out = Path(args.out) if args.out else ROOT / "benchmarks" / "results" / name
-    rows = [run_setting(*row, seeds) for row in SETTINGS]
-    print(f"Association in synthetic Scenario 2 streams ({2 * seeds} streams per setting)")
-    head = (
-        f"{'setting':46s} {'purity':>8s} {'confirmed':>9s} {'dets':>6s} {'conf':>5s} {'false':>5s}"
+    games = []
+    for gname, overrides, target in GAMES:
+        modes = ["tracker"] if args.no_truth else ["tracker", "truth"]
+        for mode in modes:
+            games.append(run_games(gname, overrides, target, seeds, mode))
+    print(f"Games: problems/scenario2.toml, {seeds} seeds per setting")
+    print(
+        f"{'setting':50s} {'assoc':7s} {'terminated':>16s} {'target':>7s} {'purity/det':>10s} "
+        f"{'/track':>7s} {'false':>5s} {'deploy (false)':>14s} {'pursue (false)':>14s} "
+        f"{'lost':>4s} {'wall':>6s}"
     )
-    print(head + f" {'dup':>4s} {'miss':>4s} {'swaps':>5s} {'FA in conf':>10s} {'= truth':>9s}")
-    for r in rows:
-        truth = f"{r['same_as_truth']}/{r['checked']}" if "checked" in r else "-"
+    for r in games:
+        verdict = "" if r["target"] is None else ("PASS" if r["met"] else "MISS")
+        tgt = "-" if r["target"] is None else f"{100 * r['target']:.0f}%"
+        term = f"{100 * r['fraction_terminated']:5.1f}% +- {100 * r['standard_error']:3.1f}"
         print(
-            f"{r['name']:46s} {100 * r['purity']:7.2f}% {100 * r['confirmed_purity']:8.2f}% "
-            f"{r['detections_in_tracks']:6d} "
-            f"{r['confirmed']:5d} {r['false_tracks']:5d} {r['duplicate_tracks']:4d} "
-            f"{r['missed_targets']:4d} {r['swaps']:5d} "
-            f"{r['false_alarms_in_confirmed']:4d}/{r['false_alarms']:<5d} {truth:>9s}"
+            f"{r['name']:50s} {r['association']:7s} {term:>16s} {tgt:>7s} "
+            f"{100 * r['purity_per_detection']:9.2f}% {100 * r['purity_per_track']:6.1f}% "
+            f"{r['false_tracks']:5d} {r['deployments']:6d} ({r['false_deployments']:4d}) "
+            f"{r['pursuits']:6d} ({r['false_pursuits']:4d}) {r['lost_pursuits']:4d} "
+            f"{r['wall_s']:5.0f}s {verdict}"
         )
-    write_json(out, {"seeds": seeds, "streams": rows})
+    first = next(r for r in games if r["association"] == "tracker")
+    purity_met = first["purity_per_detection"] >= PURITY_TARGET
+    print(
+        f"purity at 0.02 FA/sensor-s (target {100 * PURITY_TARGET:.0f} %): per detection "
+        f"{100 * first['purity_per_detection']:.2f} %, "
+        f"per track {100 * first['purity_per_track']:.2f} % "
+        f"over {first['scored_tracks']} tracks: {'PASS' if purity_met else 'MISS'}"
+    )
+    eq = run_equivalence(seeds)
+    r = eq["random"]
+    print(
+        f"\nEquivalence (noise and false alarms off): scenario2 identical {eq['scenario2']}, "
+        f"scenario1 identical {eq['scenario1']}; random games {r['identical']}/{r['games']} "
+        f"identical, {r['ambiguous']} ambiguous departures, {r['unexplained']} unexplained"
+    )
+    rows = []
+    if not args.no_streams:
+        rows = [run_setting(*row, seeds) for row in SETTINGS]
+        print(f"\nStreams: association in synthetic Scenario 2 streams ({2 * seeds} per setting)")
+        head = (
+            f"{'setting':46s} {'purity':>8s} {'confirmed':>9s} {'dets':>6s} {'conf':>5s} "
+            f"{'false':>5s}"
+        )
+        print(head + f" {'dup':>4s} {'miss':>4s} {'swaps':>5s} {'FA in conf':>10s} {'= truth':>9s}")
+        for r in rows:
+            truth = f"{r['same_as_truth']}/{r['checked']}" if "checked" in r else "-"
+            print(
+                f"{r['name']:46s} {100 * r['purity']:7.2f}% {100 * r['confirmed_purity']:8.2f}% "
+                f"{r['detections_in_tracks']:6d} "
+                f"{r['confirmed']:5d} {r['false_tracks']:5d} {r['duplicate_tracks']:4d} "
+                f"{r['missed_targets']:4d} {r['swaps']:5d} "
+                f"{r['false_alarms_in_confirmed']:4d}/{r['false_alarms']:<5d} {truth:>9s}"
+            )
     cmd = "python benchmarks/robustness.py" + (" --quick" if args.quick else "")
+    write_json(
+        out,
+        {
+            "command": cmd,
+            "seeds": seeds,
+            "games": games,
+            "purity_target": PURITY_TARGET,
+            "purity_met": purity_met,
+            "equivalence": eq,
+            "streams": rows,
+        },
+    )
     print(f"\nwrote {out.relative_to(ROOT) if out.is_relative_to(ROOT) else out}; command: {cmd}")
 
 

@@ -15,6 +15,11 @@ detection times ``t`` (n,) and positions ``z`` (n, 2):
   :math:`z\,\sigma_v`, :math:`\sigma_v = \sigma / \sqrt{\sum (t_i - \bar t)^2}`;
 - **entry into S** (``t_start`` set): the line is outside S, or on its
   boundary within :math:`z\,\sigma_p(t_\mathrm{start})`, at ``t_start``;
+- **through S** (every line): between its first and last detection the line
+  is somewhere inside S by more than ``1e-9 L`` minus
+  :math:`z\,\sigma_p(t)`, so that no line slides along a wall (two
+  detections on one wall, e.g. two targets entering there, are not one
+  target: a target moves into S);
 - **disk entry** (a detection with
   :attr:`~mpsensor.tracks.Detection.entry`): the velocity relative to the
   disk points into it, :math:`(v - u)\cdot(c - z) \ge -\mathrm{slack}`.
@@ -154,6 +159,8 @@ class Gates:
             inside = depth(line.at(s.t_start), s.side)
             if inside > self.g1 * self.sd_at(line, s.t_start) + self.tol:
                 return False
+        if not self.through_s(line, float(np.min(t)), float(np.max(t))):
+            return False
         for entry, zi in zip(entries, z, strict=False):
             if entry is None:
                 continue
@@ -163,6 +170,30 @@ class Gates:
             if float(rel @ inward) < -(slack + LENGTH_RTOL * s.speed_max * s.side):
                 return False
         return True
+
+    def through_s(self, line: Line, t0: float, t1: float) -> bool:
+        """Whether the line is inside S by more than ``1e-9 L - g1 sd_at(t)``
+        somewhere in ``[t0, t1]`` (the "through S" gate).
+
+        The depth in S is concave and piecewise linear along a line, so its
+        maximum is at an end of the interval or where two of the four
+        distances to the walls are equal.
+        """
+        side = self.settings.side
+        p, v = line.at(t0), line.v
+        # the four distances to the walls, each a + b (t - t0)
+        a = np.array([p[0], p[1], side - p[0], side - p[1]])
+        b = np.array([v[0], v[1], -v[0], -v[1]])
+        cand = [t0, t1]
+        for i in range(4):
+            for k in range(i + 1, 4):
+                if b[i] != b[k]:
+                    tk = t0 + (a[k] - a[i]) / (b[i] - b[k])
+                    if t0 < tk < t1:
+                        cand.append(float(tk))
+        return any(
+            depth(line.at(tk), side) > self.tol - self.g1 * self.sd_at(line, tk) for tk in cand
+        )
 
     def mahalanobis2(self, line: Line, t: float, z: np.ndarray) -> float:
         """Squared normalised distance of a point ``z`` (2,) from ``line.at(t)``.

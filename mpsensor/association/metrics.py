@@ -56,6 +56,11 @@ class AssociationMetrics:
         majority target of no confirmed track.
     n_tracks, n_confirmed, n_targets : int
         Tracks given, confirmed ones, targets with a detection.
+    n_scored, scored_detections : int
+        The tracks ``purity`` is over (at least 2 detection times, a
+        detection of some target) and their detections (to pool the purity
+        of several streams: ``sum(purity * scored_detections) /
+        sum(scored_detections)``).
     false_alarms : int
         Detections of no target in the stream.
     false_alarms_in_confirmed : int
@@ -75,6 +80,8 @@ class AssociationMetrics:
     n_targets: int
     false_alarms: int
     false_alarms_in_confirmed: int
+    n_scored: int = 0
+    scored_detections: int = 0
 
 
 def association_metrics(
@@ -161,6 +168,7 @@ def association_metrics(
         ids = [holder[id(d)] for d in sorted(ds, key=lambda d: d.time) if id(d) in holder]
         swaps += sum(a != b for a, b in zip(ids, ids[1:], strict=False))
     fa_confirmed = sum(d.target is None for tr in confirmed for d in tr.detections)
+    scored = [tr for tr in estimated if majority(tr)[0] is not None]
     purity, track_purity = purity_of(estimated)
     confirmed_purity, confirmed_track_purity = purity_of(confirmed)
     return AssociationMetrics(
@@ -177,4 +185,6 @@ def association_metrics(
         n_targets=len(by_target),
         false_alarms=sum(d.target is None for d in dets),
         false_alarms_in_confirmed=fa_confirmed,
+        n_scored=len(scored),
+        scored_detections=sum(len(tr.detections) for tr in scored),
     )

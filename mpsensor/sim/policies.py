@@ -41,7 +41,7 @@ from scipy.spatial import cKDTree
 from mpsensor._validation import check_choice
 from mpsensor.channel import ChannelResult, PursuitPlan
 from mpsensor.decomposition import map_cell_centre
-from mpsensor.scenario import CoverageObjective, PolicyName
+from mpsensor.scenario import CoverageObjective, DetectionModel, PolicyName
 from mpsensor.sim.records import PathKind, SensorMode
 from mpsensor.sim.state import GameState
 
@@ -64,30 +64,44 @@ class Policy(Protocol):
     """Decision rules of a game; the simulator calls them, they act on the
     :class:`GameState` (``deploy``, ``pursue`` and the planning helpers).
 
+    Decisions are about *tracks*: ``track`` is the id of a live track of
+    the network's tracker (:attr:`GameState.live_tracks`); a policy never
+    sees which target made a track's detections.
+
     Methods
     -------
-    on_partially_observed(game, target)
-        A new detection at a new time made ``target`` partially observed
-        (``k_partial <= l < k``, ``l >= 2``); its track has just been fitted.
-    on_fully_observed(game, target) -> bool
-        ``target`` is fully observed and has no pursuer (called at its k-th
-        detection and again at every re-plan tick until it gets one).
+    on_partially_observed(game, track)
+        A new detection at a new time made ``track`` partially observed
+        (``k_partial <= l < k``, ``l >= 2``); its estimate is up to date.
+    on_fully_observed(game, track) -> bool
+        ``track`` is fully observed and has no pursuer (called at its k-th
+        detection time and again at every re-plan tick until it gets one).
         Return True if a pursuer was assigned.
     on_coverage_update(game)
         A coverage update tick (only when ``coverage_update_interval`` is set).
     """
 
-    def on_partially_observed(self, game: GameState, target: int) -> None: ...
+    def on_partially_observed(self, game: GameState, track: int) -> None: ...
 
-    def on_fully_observed(self, game: GameState, target: int) -> bool: ...
+    def on_fully_observed(self, game: GameState, track: int) -> bool: ...
 
     def on_coverage_update(self, game: GameState) -> None: ...
 
 
-def _assign_pursuer(game: GameState, target: int, candidates: Sequence[int]) -> bool:
+def _seen_by(game: GameState, sensor: int, track: int) -> bool:
+    """Whether a sensor is no candidate to observe a track because it has
+    detected it: with the entry model it would detect its target again only
+    after the target left and re-entered its disk; with the scan model it sees
+    it again at its next scan, so it stays a candidate."""
+    if game.config.detection_model is DetectionModel.SCAN:
+        return False
+    return game.has_detected(sensor, track)
+
+
+def _assign_pursuer(game: GameState, track: int, candidates: Sequence[int]) -> bool:
     """Plan an interception for every candidate; the least capture time wins
     (ties: the lower index)."""
-    est = game.estimate(target)
+    est = game.estimate(track)
     if est is None:
         return False
     best: tuple[float, int, PursuitPlan] | None = None
@@ -95,14 +109,14 @@ def _assign_pursuer(game: GameState, target: int, candidates: Sequence[int]) -> 
         s = game.scenario.sensors[i]
         if not s.v_max > est.speed:
             continue
-        plan = game.plan_interception(i, target)
+        plan = game.plan_interception(i, track)
         if plan is None or not plan.status.ok or not math.isfinite(plan.time):
             continue
         if best is None or plan.time < best[0]:
             best = (plan.time, i, plan)
     if best is None:
         return False
-    return game.pursue(best[1], target, best[2])
+    return game.pursue(best[1], track, best[2])
 
 
 # --------------------------------------------------------------------------
@@ -301,16 +315,16 @@ def rearrange_for_area(game: GameState, *, sweeps: int = 3) -> list[int]:
 # the policies
 
 
-def deployment_goal(game: GameState, target: int, sensor: int) -> np.ndarray | None:
-    """Where the faithful policy sends ``sensor`` to observe ``target``.
+def deployment_goal(game: GameState, track: int, sensor: int) -> np.ndarray | None:
+    """Where the faithful policy sends ``sensor`` to observe a live track.
 
     The centre of the map cell (:func:`mpsensor.decomposition.map_cell_centre`,
-    cells of ``config.map_cell``) holding the midpoint of the target's
+    cells of ``config.map_cell``) holding the midpoint of the track's
     estimated chord in S; if that point is not in the sensor's
     :math:`\\mathcal C_{free}`, the nearest point of it within half a map
     cell's diagonal.  ``None`` without an estimate or a free point.
     """
-    est = game.estimate(target)
+    est = game.estimate(track)
     chord = None if est is None else est.chord(game.side)
     if chord is None:
         return None
@@ -331,9 +345,9 @@ class FaithfulPolicy:
       is the centre of the map cell holding the midpoint of the estimated
       chord in S (:func:`deployment_goal`; Table 5.1's goals (1.75, 8.25) and
       (2.75, 5.25) are exactly that for 0.5 m cells); the candidates are
-      the mobile detection-mode sensors that have not detected the target
-      (a sensor inside its C-target is not excluded), except those still
-      on their way to another deployment; each plans its obstacle-free
+      the mobile detection-mode sensors that have not detected the track
+      (with the entry model; a sensor inside its C-target is not excluded),
+      except those still on their way to another deployment; each plans its obstacle-free
       shortest path (:meth:`GameState.plan_path`) and the one that gets
       there first (:meth:`GameState.travel_time`: initial turn, fillets,
       straight pieces at ``v_max``; ties: the lower index) is deployed.
@@ -346,14 +360,14 @@ class FaithfulPolicy:
 
     name = "faithful"
 
-    def on_partially_observed(self, game: GameState, target: int) -> None:
+    def on_partially_observed(self, game: GameState, track: int) -> None:
         best: tuple[float, int, ChannelResult] | None = None
         for i in game.sensor_indices(mode=SensorMode.DETECTION, mobile=True):
-            if game.has_detected(i, target):
+            if _seen_by(game, i, track):
                 continue
             if game.deployed_for[i] is not None and game.is_moving(i):
                 continue
-            goal = deployment_goal(game, target, i)
+            goal = deployment_goal(game, track, i)
             if goal is None:
                 continue
             path = game.plan_path(i, goal)
@@ -368,11 +382,11 @@ class FaithfulPolicy:
             t, i, path = best
             goal = path.waypoints[-1]
             detail = f"goal ({goal[0]:.4g}, {goal[1]:.4g}) in {t:.4g} s ({len(path.cells)} cells)"
-            game.deploy(i, target, path, kind=PathKind.DEPLOY, detail=detail)
+            game.deploy(i, track, path, kind=PathKind.DEPLOY, detail=detail)
 
-    def on_fully_observed(self, game: GameState, target: int) -> bool:
+    def on_fully_observed(self, game: GameState, track: int) -> bool:
         return _assign_pursuer(
-            game, target, game.sensor_indices(mode=SensorMode.DETECTION, mobile=True)
+            game, track, game.sensor_indices(mode=SensorMode.DETECTION, mobile=True)
         )
 
     def on_coverage_update(self, game: GameState) -> None:
@@ -383,8 +397,8 @@ class RewardPolicy:
     """The text of sec. 3 (Algorithm 1 with the reward (3.1)); the default.
 
     - Partially observed track: every detection-mode mobile sensor that has
-      not detected the target and is not already deployed plans its
-      detection channel (:func:`mpsensor.channel.plan_detection`, with the
+      not detected the track (with the entry model) and is not already
+      deployed plans its detection channel (:func:`mpsensor.channel.plan_detection`, with the
       C-targets of every partially observed track, each grown around the
       part of its estimated chord still ahead of the target): the goal is
       the observation cell maximising :math:`P_R + P_S^k` (sec. 3, with
@@ -399,11 +413,11 @@ class RewardPolicy:
 
     name = "reward"
 
-    def on_partially_observed(self, game: GameState, target: int) -> None:
+    def on_partially_observed(self, game: GameState, track: int) -> None:
         tracks = game.partial_tracks()
         best: tuple[float, float, int, ChannelResult] | None = None
         for i in game.sensor_indices(mode=SensorMode.DETECTION, mobile=True):
-            if game.has_detected(i, target) or game.deployed_for[i] is not None:
+            if _seen_by(game, i, track) or game.deployed_for[i] is not None:
                 continue
             ch = game.plan_detection(i, tracks)
             if ch is None or not ch.status.ok or len(ch.cells) < 2:
@@ -414,11 +428,11 @@ class RewardPolicy:
             if best is None or key < best[:3]:
                 best = (*key, ch)
         if best is not None:
-            game.deploy(best[2], target, best[3], kind=PathKind.DEPLOY)
+            game.deploy(best[2], track, best[3], kind=PathKind.DEPLOY)
 
-    def on_fully_observed(self, game: GameState, target: int) -> bool:
+    def on_fully_observed(self, game: GameState, track: int) -> bool:
         return _assign_pursuer(
-            game, target, game.sensor_indices(mode=SensorMode.DETECTION, mobile=True)
+            game, track, game.sensor_indices(mode=SensorMode.DETECTION, mobile=True)
         )
 
     def on_coverage_update(self, game: GameState) -> None:
@@ -436,12 +450,12 @@ class StaticPolicy:
 
     name = "static"
 
-    def on_partially_observed(self, game: GameState, target: int) -> None:
+    def on_partially_observed(self, game: GameState, track: int) -> None:
         return None
 
-    def on_fully_observed(self, game: GameState, target: int) -> bool:
+    def on_fully_observed(self, game: GameState, track: int) -> bool:
         return _assign_pursuer(
-            game, target, game.sensor_indices(mode=SensorMode.DETECTION, mobile=True)
+            game, track, game.sensor_indices(mode=SensorMode.DETECTION, mobile=True)
         )
 
     def on_coverage_update(self, game: GameState) -> None:

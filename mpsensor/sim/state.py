@@ -675,11 +675,10 @@ class GameState:
     def settle(self, items: list[tuple[str, int, str]]) -> list[int]:
         """The consequences of a tracker update (:meth:`TrackBook.refresh`'s items).
 
-        A deleted track: its pursuer stops and returns to detection mode, the
-        sensors deployed for it stop (after a capture, those that have
-        arrived are free and the others go on), its observation round is not
-        played again; each cancelled pursuit or deployment is logged
-        ``"cancel"``.  A pursued track that is no longer fully observed loses
+        A deleted track (captured too): its pursuer stops and returns to
+        detection mode, the sensors deployed for it stop and are free, its
+        observation round is not played again; each cancelled pursuit or
+        deployment is logged ``"cancel"`` (the capturing pursuer's is not).  A pursued track that is no longer fully observed loses
         its pursuer (logged ``"cancel"``).  The records of the targets follow.
 
         Returns
@@ -724,11 +723,9 @@ class GameState:
         for i, d in enumerate(self.deployed_for):
             if d != track:
                 continue
-            if not self.is_moving(i):
-                self.deployed_for[i] = None
-            elif not captured:
+            self.deployed_for[i] = None
+            if self.is_moving(i):
                 self.stop(i)
-                self.deployed_for[i] = None
                 self.counts["cancelled"] += 1
                 target = self.book.target_of(track)
                 text = f"deployment: track {track} deleted: {why}"
