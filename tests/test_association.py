@@ -287,6 +287,28 @@ def test_a_single_detection_goes_stale():
     assert a.n_hypotheses == 0
 
 
+def test_the_expiry_of_a_single_detection_is_a_time_it_has_gone():
+    """``next_expiry`` returns a time at which ``advance`` deletes the track:
+    ``nextafter(last + age) - last`` can round back to ``age`` (it did at
+    t = 58.6 s in a game, which then queued the same expiry for ever)."""
+    from mpsensor.association.gates import Gates
+
+    rng = np.random.default_rng(0)
+    gates = Gates(S)
+    for _ in range(2000):
+        first = rng.uniform(0.0, 10.0, 2)
+        last = float(rng.uniform(0.0, 100.0))
+        te = gates.expiry(None, last, last + 1e3, first, last)
+        assert te is not None and gates.has_left(None, te, first, last)
+        assert last + gates.age(first) < te <= last + gates.age(first) + 1e-9
+    for _ in range(50):  # and the associator deletes it there
+        a = Associator(S)
+        t0 = float(rng.uniform(0.0, 60.0))
+        a.update(_det(t0, *rng.uniform(0.5, 9.5, 2)))
+        te = a.next_expiry(t0 + 100.0)
+        assert _events(a.advance(te)) == [(1, "deleted")]
+
+
 def test_max_hypotheses_bounds_the_pool():
     rng = np.random.default_rng(3)
     dets = [_det(0.1 * i, *rng.uniform(4, 6, 2), i % 5) for i in range(300)]

@@ -228,8 +228,15 @@ class Gates:
         if not self.has_left(line, t_to, first, last):
             return None
         if line is None:
-            age = self.age(first)
-            return float(np.nextafter(last + age, math.inf))
+            # the first float after last + age at which the test holds: the
+            # sum rounds, and ``t - last`` can round back to ``age`` (a caller
+            # that advances to this time must see the track go)
+            te = float(np.nextafter(last + self.age(first), math.inf))
+            for _ in range(64):
+                if self.has_left(None, te, first, last):
+                    return te
+                te = float(np.nextafter(te, math.inf))
+            return t_to
         lo, hi = t_from, t_to
         if self.has_left(line, lo, first, last):
             return lo
