@@ -6,8 +6,7 @@ and tests/data/ (tests/fuzzing.py) through the loaders and the command line.
   raises InvalidArgumentError.
 - ``mpsensor.cli.main`` on mutated files and hostile flags exits with status
   0 or 2, prints no traceback, within a time bound.  The audit's cases are
-  listed one by one; those the game still fails (its hangs, phase B of
-  issue 13) are strict xfails with the reason.
+  listed one by one.
 
 The default run uses a small budget; ``-m slow`` a larger one.
 """
@@ -162,7 +161,6 @@ def test_fuzz_cli_long(tmp_path, monkeypatch):
 
 
 S2 = str(ROOT / "problems" / "scenario2.toml")
-PHASE_B = "the game (issue 13, phase B): "
 BOUNDS = ["--k", "3", "--M", "1", "--vt-min", "0.3", "--vt-mean", "0.4", "--vp-mean", "0.8"]
 BOUNDS += ["--vp-max", "1"]
 
@@ -173,41 +171,36 @@ def _game_file(tmp, **game):
 
 
 AUDIT = [
-    # (id, argv builder, expected exit status, known failure or None)
-    ("bounds-r-1e-9", lambda t: ["bounds", "--L", "10", "--r", "1e-9", *BOUNDS], 2, None),
-    ("coverage-step-1e-9", lambda t: ["coverage", S2, "--step", "1e-9"], 2, None),
+    # (id, argv builder, expected exit status)
+    ("bounds-r-1e-9", lambda t: ["bounds", "--L", "10", "--r", "1e-9", *BOUNDS], 2),
+    ("coverage-step-1e-9", lambda t: ["coverage", S2, "--step", "1e-9"], 2),
     (
         "coverage-step-0",
         lambda t: ["coverage", S2, "--step", "0"],
         2,
-        None,
     ),
     (
         "coverage-json-dir",
         lambda t: ["coverage", S2, "--json", str(t)],
         2,
-        None,
     ),
     (
         "run-out-file",
         lambda t: ["run", S2, "--out", write(t, "f", "").as_posix(), "--t-max", "1", "--quiet"],
         2,
-        None,
     ),
     (
         "place-plot-unwritable",
         lambda t: ["place", S2, "--method", "greedy", "--plot", "/nonexistent-dir/x/y.png"],
         2,
-        None,
     ),
     (
         "report-missing",
         lambda t: ["report", str(t / "missing.jsonl"), "--out", str(t / "r")],
         2,
-        None,
     ),
-    ("decompose-sensor-0", lambda t: ["decompose", S2, "--sensor", "0"], 2, None),
-    ("coverage-k-0", lambda t: ["coverage", S2, "--k", "0"], 2, None),
+    ("decompose-sensor-0", lambda t: ["decompose", S2, "--sensor", "0"], 2),
+    ("coverage-k-0", lambda t: ["coverage", S2, "--k", "0"], 2),
     (
         "run-dt-1e-7",
         lambda t: [
@@ -222,8 +215,7 @@ AUDIT = [
             "--out",
             str(t / "o"),
         ],
-        2,
-        PHASE_B + "hangs (no bound on the steps of a game)",
+        2,  # a clear error: at most MAX_GAME_STEPS steps per game
     ),
     (
         "run-false-alarms-1e4",
@@ -236,13 +228,11 @@ AUDIT = [
             str(t / "o"),
         ],
         2,
-        None,
     ),
     (
         "run-ok",
         lambda t: ["run", S2, "--t-max", "1", "--no-figures", "--quiet", "--out", str(t / "o")],
         0,
-        None,
     ),
 ]
 
@@ -252,10 +242,9 @@ SLOW_CASES = {"place-plot-unwritable": 30.0}
 
 
 def _case(entry):
-    ident, build, expected, known = entry
-    marks = [pytest.mark.xfail(strict=True, reason=known)] if known else []
+    ident, build, expected = entry
     seconds = SLOW_CASES.get(ident, AUDIT_SECONDS)
-    return pytest.param(build, expected, seconds, id=ident, marks=marks)
+    return pytest.param(build, expected, seconds, id=ident)
 
 
 @pytest.mark.parametrize("build, expected, seconds", [_case(e) for e in AUDIT])
