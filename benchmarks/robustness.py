@@ -92,6 +92,16 @@ GAMES = [
 PURITY_TARGET = 0.99
 
 
+def wilson(successes, trials, confidence=0.95):
+    """Wilson's score interval of a binomial proportion (scipy's; the same as
+    ``mpsensor.stats.proportion`` on main, which this branch predates)."""
+    from scipy.stats import binomtest
+
+    ci = binomtest(successes, trials).proportion_ci(confidence_level=confidence, method="wilson")
+    rate = successes / trials
+    return max(0.0, min(float(ci.low), rate)), min(1.0, max(float(ci.high), rate))
+
+
 def _pooled(metrics):
     """Pooled purities (per detection, per track), over all and confirmed tracks."""
     den = sum(m.scored_detections for m in metrics)
@@ -117,6 +127,7 @@ def run_games(name, overrides, target, seeds, association):
     done = sum(s.terminated for s in rows)
     frac = done / n
     se = math.sqrt(frac * (1 - frac) / n)
+    low, high = wilson(done, n)
     metrics = [s.association.metrics for s in rows]
     purity, track_purity, dets, tracks = _pooled(metrics)
     reasons = {}
@@ -124,6 +135,7 @@ def run_games(name, overrides, target, seeds, association):
         reasons[str(s.end_reason)] = reasons.get(str(s.end_reason), 0) + 1
     out = dict(name=name, association=association, games=n, overrides=overrides)
     out.update(terminated=done, fraction_terminated=frac, standard_error=se, end_reasons=reasons)
+    out.update(wilson_95=[low, high])
     out.update(target=target, met=None if target is None else frac >= target)
     out.update(purity_per_detection=purity, purity_per_track=track_purity)
     out.update(scored_detections=dets, scored_tracks=tracks)
@@ -274,6 +286,9 @@ def _same_as_truth(dets, settings) -> bool:
 
 def run_setting(name, model, fa, noise, p, seeds):
     lay, s2_targets = scenario2()
+    # Scenario 2's targets are inside S at t = 0 (they entered at -0.02 s and
+    # -0.05 s): entry gate at t_start = -1 s; the random lines enter at t >= 0
+    s2_settings = AssociationSettings(k=3, side=lay.side, t_start=-1.0, noise=noise, **SPEEDS)
     settings = AssociationSettings(k=3, side=lay.side, t_start=0.0, noise=noise, **SPEEDS)
     totals = dict(
         num=0, den=0, cnum=0, cden=0, false_tracks=0, duplicate_tracks=0, missed_targets=0
@@ -283,10 +298,13 @@ def run_setting(name, model, fa, noise, p, seeds):
     t0 = time.perf_counter()
     for seed in range(seeds):
         rng = np.random.default_rng(seed)
-        pairs = [(lay, s2_targets), (lay, random_lines(rng, 3, lay.side, 0.3, 0.5, 20.0))]
+        lines = random_lines(rng, 3, lay.side, 0.3, 0.5, 20.0)
+        pairs = [(lay, s2_targets, s2_settings), (lay, lines, settings)]
         if model == "grid":  # 16 disks of 1 m: targets are seen often enough to confirm
-            pairs = [(grid(), random_lines(rng, 3, lay.side, 0.3, 0.5, 20.0)) for _ in range(2)]
-        for layout, targets in pairs:
+            pairs = [
+                (grid(), random_lines(rng, 3, lay.side, 0.3, 0.5, 20.0), settings) for _ in range(2)
+            ]
+        for layout, targets, settings in pairs:
             dets = _stream(model, layout, targets, rng, fa, noise, p)
             res = associate_stream(dets, settings)
             m = association_metrics(res.tracks, dets, k=3)
@@ -339,16 +357,18 @@ def main(argv=None):
             games.append(run_games(gname, overrides, target, seeds, mode))
     print(f"Games: problems/scenario2.toml, {seeds} seeds per setting")
     print(
-        f"{'setting':50s} {'assoc':7s} {'terminated':>16s} {'target':>7s} {'purity/det':>10s} "
+        f"{'setting':50s} {'assoc':7s} {'terminated [Wilson 95%]':>24s} {'target':>7s} "
+        f"{'purity/det':>10s} "
         f"{'/track':>7s} {'false':>5s} {'deploy (false)':>14s} {'pursue (false)':>14s} "
         f"{'lost':>4s} {'wall':>6s}"
     )
     for r in games:
         verdict = "" if r["target"] is None else ("PASS" if r["met"] else "MISS")
         tgt = "-" if r["target"] is None else f"{100 * r['target']:.0f}%"
-        term = f"{100 * r['fraction_terminated']:5.1f}% +- {100 * r['standard_error']:3.1f}"
+        lo, hi = r["wilson_95"]
+        term = f"{r['terminated']}/{r['games']} [{100 * lo:.0f}, {100 * hi:.0f}]%"
         print(
-            f"{r['name']:50s} {r['association']:7s} {term:>16s} {tgt:>7s} "
+            f"{r['name']:50s} {r['association']:7s} {term:>24s} {tgt:>7s} "
             f"{100 * r['purity_per_detection']:9.2f}% {100 * r['purity_per_track']:6.1f}% "
             f"{r['false_tracks']:5d} {r['deployments']:6d} ({r['false_deployments']:4d}) "
             f"{r['pursuits']:6d} ({r['false_pursuits']:4d}) {r['lost_pursuits']:4d} "
@@ -356,9 +376,13 @@ def main(argv=None):
         )
     first = next(r for r in games if r["association"] == "tracker")
     purity_met = first["purity_per_detection"] >= PURITY_TARGET
+    dets = first["scored_detections"]
+    p_lo, p_hi = wilson(round(first["purity_per_detection"] * dets), dets) if dets else (1.0, 1.0)
+    first["purity_wilson_95"] = [p_lo, p_hi]  # detections of one game are not independent
     print(
         f"purity at 0.02 FA/sensor-s (target {100 * PURITY_TARGET:.0f} %): per detection "
-        f"{100 * first['purity_per_detection']:.2f} %, "
+        f"{100 * first['purity_per_detection']:.2f} % [{100 * p_lo:.1f}, {100 * p_hi:.1f}] "
+        f"of {dets} detections, "
         f"per track {100 * first['purity_per_track']:.2f} % "
         f"over {first['scored_tracks']} tracks: {'PASS' if purity_met else 'MISS'}"
     )
