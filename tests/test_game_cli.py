@@ -546,8 +546,11 @@ def test_run_scenario2_end_to_end(tmp_path):
     assert "12/12 rows match" in proc.stdout
     summary = next(ln for ln in lines if ln.startswith("game "))
     assert "terminated at t = 9.40 s" in summary and "wall time" in summary
-    header = (out / "events.csv").read_text().splitlines()[0]
-    assert header == "kind,time,x,y,sensor,target,sensor_x,sensor_y,detail"
+    rows = (out / "events.csv").read_text().splitlines()
+    assert rows[0] == "kind,time,x,y,sensor,target,sensor_x,sensor_y,detail,track"
+    # every detection went to a track of the network (its id, from 1)
+    tracks = [r.split(",")[-1] for r in rows[1:] if r.startswith("detect,")]
+    assert len(tracks) == 6 and all(t.isdigit() and int(t) >= 1 for t in tracks)
     assert isinstance(json.loads((out / "summary.json").read_text()), dict)
     assert (out / "game_1_placement.png").is_file() and (out / "game_6_final.png").is_file()
 

@@ -4,6 +4,11 @@
 simultaneous ones, ``advance`` the clock, ``delete`` a track), and
 :func:`associate_stream` the batch one (a whole stream, with the associator or
 its ground-truth twin :class:`~mpsensor.association.truth.GroundTruthAssociator`).
+
+Kept in one piece beyond 600 lines: one algorithm, whose steps (expire,
+assign to confirmed tracks, extend the hypotheses, promote, select) all
+index the same detection arrays and hypothesis pool; the gates, the
+records and the metrics are modules of their own.
 """
 
 from __future__ import annotations

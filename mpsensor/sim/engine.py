@@ -26,6 +26,12 @@ Limits (checked by :func:`simulate` before the game starts, each an
 :data:`MAX_FALSE_ALARMS` expected false alarms, :data:`MAX_RECORDED`
 recorded agent states, and a half turn or a crossing of S of a mobile
 sensor within :data:`MAX_MANOEUVRE_TIME`.
+
+Beyond 600 lines: the event queue, the handlers of its events and the loop
+share one state (the queue is rebuilt for a sensor whose motion a handler
+changed); the loop is about to be split into start / step / finish methods
+(a step-wise environment on top of it), which is when its handlers can
+move to a module of their own.
 """
 
 from __future__ import annotations

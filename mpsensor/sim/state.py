@@ -12,6 +12,13 @@ planners are :mod:`mpsensor.channel`'s, where a plan starts is
 reference a sensor follows is :func:`mpsensor.control.collision_safe_reference`,
 whose piecewise constant controls it integrates exactly
 (:func:`mpsensor.control.unicycle_step`).
+
+Beyond 600 lines (issue 13 added the tracks): every action (deploy, pursue,
+cancel, observe, drop a track) changes the sensors, the track records and
+the log together and keeps them consistent in one place; the per-agent
+records already live in :mod:`mpsensor.sim.agents` and the tracks in
+:mod:`mpsensor.sim.network`.  Moving the pursuit actions to a module of
+their own is the next split, left for now.
 """
 
 from __future__ import annotations
