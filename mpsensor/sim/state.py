@@ -685,8 +685,9 @@ class GameState:
         A deleted track (captured too): its pursuer stops and returns to
         detection mode, the sensors deployed for it stop and are free, its
         observation round is not played again; each cancelled pursuit or
-        deployment is logged ``"cancel"`` (the capturing pursuer's is not).  A pursued track that is no longer fully observed loses
-        its pursuer (logged ``"cancel"``).  The records of the targets follow.
+        deployment is logged ``"cancel"`` (the capturing pursuer's is not).
+        A pursued track that is no longer fully observed loses its pursuer
+        (logged ``"cancel"``).  The records of the targets follow.
 
         Returns
         -------
