@@ -656,7 +656,12 @@ def _final_fit(
 
 
 def _gate(
-    x: np.ndarray, y: np.ndarray, t: np.ndarray, norms: np.ndarray, gate: float | None
+    x: np.ndarray,
+    y: np.ndarray,
+    t: np.ndarray,
+    norms: np.ndarray,
+    gate: float | None,
+    floor: float = GATE_FLOOR,
 ) -> tuple[np.ndarray | None, float, int]:
     """Gating with least-squares refits, in scaled coordinates.
 
@@ -671,7 +676,7 @@ def _gate(
     def gate_of(nrm: np.ndarray) -> float:
         if gate is not None:
             return gate
-        return max(GATE_FACTOR * MAD_SCALE * float(np.median(nrm)), GATE_FLOOR)
+        return max(GATE_FACTOR * MAD_SCALE * float(np.median(nrm)), floor)
 
     g = gate_of(norms)
     mask = norms <= g
@@ -855,6 +860,10 @@ def fit_track(
     theta_ls = _lstsq(x, y)
     norms_ls = np.linalg.norm(y - x @ theta_ls, axis=1)
     gate_s = None if gate is None else gate / sp
+    # the default gate's floor: GATE_FLOOR of the spread, and never below the
+    # rounding of the coordinates themselves (positions that barely move, far
+    # from the origin, have a spread of a few ulps)
+    floor_s = max(GATE_FLOOR, 1e3 * np.finfo(float).eps * float(np.max(np.abs(p))) / sp)
 
     def finish(mask, status, message, method, solver, iters, extra, line=None) -> TrackEstimate:
         """The least-squares fit on ``mask``, or the robust ``line = (p0, v)`` itself."""
@@ -870,7 +879,7 @@ def fit_track(
 
     def gated(norms_s, extra):
         """Gate and count; returns (mask or None, words for the message)."""
-        mask, g, rounds = _gate(x, y, t, norms_s, gate_s)
+        mask, g, rounds = _gate(x, y, t, norms_s, gate_s, floor_s)
         extra["gate"] = g * sp
         if mask is None:
             extra["n_outliers"] = 0

@@ -238,6 +238,18 @@ def test_robust_exact_on_noise_free_lines(line, loss):
     _check_exact(est, p0, v, times)
 
 
+@pytest.mark.parametrize("loss", ["l1", "huber"])
+def test_robust_fit_of_a_point_that_barely_moves(loss):
+    """Hypothesis found it: at (0, 2) with a speed of 2.9e-15 m/s the spread is
+    a few ulps of the coordinates, and a gate of 1e-5 spreads (2e-20 m)
+    rejected a point for its rounding; the gate's floor is the coordinates'
+    rounding."""
+    p0, v, times = np.array([0.0, 2.0]), np.array([0.0, 2.8598464e-15]), np.array([0.0, 1.0, 2.0])
+    est = fit_track(times, p0 + times[:, None] * v, robust=True, loss=loss)
+    assert est.status.ok and bool(np.all(est.inliers))
+    _check_exact(est, p0, v, times)
+
+
 def test_two_points_exact_fit_zero_covariance():
     est = fit_track([1.0, 3.0], [[0.0, 0.0], [4.0, 2.0]])
     np.testing.assert_allclose(est.velocity, [2.0, 1.0], atol=1e-14)
