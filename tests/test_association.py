@@ -287,6 +287,28 @@ def test_a_single_detection_goes_stale():
     assert a.n_hypotheses == 0
 
 
+def test_the_expiry_of_a_single_detection_is_a_time_it_has_gone():
+    """``next_expiry`` returns a time at which ``advance`` deletes the track:
+    ``nextafter(last + age) - last`` can round back to ``age`` (it did at
+    t = 58.6 s in a game, which then queued the same expiry for ever)."""
+    from mpsensor.association.gates import Gates
+
+    rng = np.random.default_rng(0)
+    gates = Gates(S)
+    for _ in range(2000):
+        first = rng.uniform(0.0, 10.0, 2)
+        last = float(rng.uniform(0.0, 100.0))
+        te = gates.expiry(None, last, last + 1e3, first, last)
+        assert te is not None and gates.has_left(None, te, first, last)
+        assert last + gates.age(first) < te <= last + gates.age(first) + 1e-9
+    for _ in range(50):  # and the associator deletes it there
+        a = Associator(S)
+        t0 = float(rng.uniform(0.0, 60.0))
+        a.update(_det(t0, *rng.uniform(0.5, 9.5, 2)))
+        te = a.next_expiry(t0 + 100.0)
+        assert _events(a.advance(te)) == [(1, "deleted")]
+
+
 def test_max_hypotheses_bounds_the_pool():
     rng = np.random.default_rng(3)
     dets = [_det(0.1 * i, *rng.uniform(4, 6, 2), i % 5) for i in range(300)]
@@ -314,7 +336,20 @@ def test_ground_truth_twin():
     assert _events(u) == [(1, "extended"), (1, "confirmed")]
     assert [(t.id, t.n_times) for t in g.tracks] == [(1, 3), (2, 1)]
     g.delete(1, "captured")
-    assert g.update(_det(5, 4, 4, 0, target="b")).assigned == (None,)
+    # a later detection of its target starts a new track
+    u = g.update(_det(5, 4, 4, 0, target="b"))
+    assert u.assigned == (3,) and _events(u) == [(3, "created")]
+    # told that "b" changed course (a bounce): its track is deleted, the next starts anew
+    u = g.restart("b", "bounce")
+    assert _events(u) == [(3, "deleted")] and g.all_tracks[2].reason == "bounce"
+    assert g.restart("nobody").changes == ()
+    assert g.update(_det(6, 4.5, 4, 1, target="b")).assigned == (4,)
+    # deletion by time, the associator's rules: one detection time of "a" at
+    # (5, 5), t = 2, goes stale after 5 sqrt(2) / 0.2 = 35.36 s
+    assert g.next_expiry(30.0) is None
+    assert g.next_expiry(40.0) == pytest.approx(2 + 5 * math.sqrt(2) / 0.2)
+    u = g.advance(38.0)
+    assert _events(u) == [(2, "deleted")] and "stale" in u.changes[0].detail
 
 
 def _batches(dets, tol=1e-9):
@@ -494,6 +529,10 @@ def test_metrics_by_hand():
     # majority counts / lengths: track 1 3/4, 2 1/2, 3 2/3, 4 1/2 (all >= 2 times)
     assert m.purity == pytest.approx((3 + 1 + 2 + 1) / (4 + 2 + 3 + 2))
     assert m.confirmed_purity == pytest.approx((3 + 2 + 1) / (4 + 3 + 2))
+    assert m.track_purity == 0.0 and m.confirmed_track_purity == 0.0  # none is pure
+    pure = association_metrics([_track(1, a[:3]), _track(2, [a[3], fa[0]])], a + fa, k=3)
+    assert (pure.track_purity, pure.confirmed_track_purity) == (0.5, 0.5)
+    assert pure.purity == pytest.approx(4 / 5)
     assert m.false_tracks == 1
     assert m.duplicate_tracks == 0
     assert m.missed_targets == 1  # c: three times, in no track

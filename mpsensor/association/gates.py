@@ -15,6 +15,11 @@ detection times ``t`` (n,) and positions ``z`` (n, 2):
   :math:`z\,\sigma_v`, :math:`\sigma_v = \sigma / \sqrt{\sum (t_i - \bar t)^2}`;
 - **entry into S** (``t_start`` set): the line is outside S, or on its
   boundary within :math:`z\,\sigma_p(t_\mathrm{start})`, at ``t_start``;
+- **through S** (every line): between its first and last detection the line
+  is somewhere inside S by more than ``1e-9 L`` minus
+  :math:`z\,\sigma_p(t)`, so that no line slides along a wall (two
+  detections on one wall, e.g. two targets entering there, are not one
+  target: a target moves into S);
 - **disk entry** (a detection with
   :attr:`~mpsensor.tracks.Detection.entry`): the velocity relative to the
   disk points into it, :math:`(v - u)\cdot(c - z) \ge -\mathrm{slack}`.
@@ -154,6 +159,8 @@ class Gates:
             inside = depth(line.at(s.t_start), s.side)
             if inside > self.g1 * self.sd_at(line, s.t_start) + self.tol:
                 return False
+        if not self.through_s(line, float(np.min(t)), float(np.max(t))):
+            return False
         for entry, zi in zip(entries, z, strict=False):
             if entry is None:
                 continue
@@ -163,6 +170,30 @@ class Gates:
             if float(rel @ inward) < -(slack + LENGTH_RTOL * s.speed_max * s.side):
                 return False
         return True
+
+    def through_s(self, line: Line, t0: float, t1: float) -> bool:
+        """Whether the line is inside S by more than ``1e-9 L - g1 sd_at(t)``
+        somewhere in ``[t0, t1]`` (the "through S" gate).
+
+        The depth in S is concave and piecewise linear along a line, so its
+        maximum is at an end of the interval or where two of the four
+        distances to the walls are equal.
+        """
+        side = self.settings.side
+        p, v = line.at(t0), line.v
+        # the four distances to the walls, each a + b (t - t0)
+        a = np.array([p[0], p[1], side - p[0], side - p[1]])
+        b = np.array([v[0], v[1], -v[0], -v[1]])
+        cand = [t0, t1]
+        for i in range(4):
+            for k in range(i + 1, 4):
+                if b[i] != b[k]:
+                    tk = t0 + (a[k] - a[i]) / (b[i] - b[k])
+                    if t0 < tk < t1:
+                        cand.append(float(tk))
+        return any(
+            depth(line.at(tk), side) > self.tol - self.g1 * self.sd_at(line, tk) for tk in cand
+        )
 
     def mahalanobis2(self, line: Line, t: float, z: np.ndarray) -> float:
         """Squared normalised distance of a point ``z`` (2,) from ``line.at(t)``.
@@ -176,6 +207,62 @@ class Gates:
             return float(d @ d) / (sigma**2 + self.sd_at(line, t) ** 2)
         return float(d @ d) / (2 * self.tol) ** 2 * self.g2
 
+    def gate_radius(self, line: Line, t: float) -> float:
+        """Radius of the disk about ``line.at(t)`` that holds a target's true
+        position with probability ``P``, m: :math:`\\sqrt{\\chi^2_2(P)}` times
+        the standard deviation :meth:`sd_at`, plus ``2e-9 L`` (noise-free:
+        that alone)."""
+        return math.sqrt(self.g2) * self.sd_at(line, t) + 2 * self.tol
+
+    def expiry(
+        self, line: Line | None, t_from: float, t_to: float, first: np.ndarray, last: float
+    ) -> float | None:
+        """The first time in ``(t_from, t_to]`` at which :meth:`has_left` holds, or None.
+
+        With a line the test is checked at ``t_to`` and the crossing found by
+        bisection to the float resolution (the position leaves S at a
+        constant rate once outside, and its uncertainty grows at most
+        linearly, so after the line's exit the test holds for good); with
+        one detection time it is ``last + age`` (just after it).
+        """
+        if not self.has_left(line, t_to, first, last):
+            return None
+        if line is None:
+            # the first float after last + age at which the test holds: the
+            # sum rounds, and ``t - last`` can round back to ``age`` (a caller
+            # that advances to this time must see the track go)
+            te = float(np.nextafter(last + self.age(first), math.inf))
+            for _ in range(64):
+                if self.has_left(None, te, first, last):
+                    return te
+                te = float(np.nextafter(te, math.inf))
+            return t_to
+        lo, hi = t_from, t_to
+        if self.has_left(line, lo, first, last):
+            return lo
+        for _ in range(200):
+            mid = 0.5 * (lo + hi)
+            if not lo < mid < hi:
+                break
+            if self.has_left(line, mid, first, last):
+                hi = mid
+            else:
+                lo = mid
+        return hi
+
+    def age(self, first: np.ndarray) -> float:
+        """How long a single detection at ``first`` stays credible, s: ``max_age``
+        or the longest a target at ``speed_min`` can stay in S from ``first``
+        (infinite when ``speed_min = 0``)."""
+        s = self.settings
+        if s.max_age is not None:
+            return float(s.max_age)
+        if s.speed_min <= 0:
+            return math.inf
+        x, y = float(first[0]), float(first[1])
+        far = max(math.hypot(x - cx, y - cy) for cx in (0, s.side) for cy in (0, s.side))
+        return far / s.speed_min
+
     def has_left(self, line: Line | None, t: float, first: np.ndarray, last: float) -> bool:
         """Whether a track's target has left S by time ``t``.
 
@@ -187,14 +274,7 @@ class Gates:
         s = self.settings
         if line is not None:
             return depth(line.at(t), s.side) < -(self.g1 * self.sd_at(line, t) + self.tol)
-        age = s.max_age
-        if age is None:
-            if s.speed_min <= 0:
-                return False
-            x, y = float(first[0]), float(first[1])
-            far = max(math.hypot(x - cx, y - cy) for cx in (0, s.side) for cy in (0, s.side))
-            age = far / s.speed_min
-        return t - last > age
+        return t - last > self.age(first)
 
 
 def consistent(detections: Sequence[Detection], settings: AssociationSettings) -> bool:
