@@ -145,6 +145,7 @@ _NAMES = {
     "TableComparison": "mpsensor.sim.table",
     "compare_events": "mpsensor.sim.table",
     "MPCDriver": "mpsensor.sim.tracking",
+    "GameRun": "mpsensor.sim.stepping",
     "CSV_COLUMNS": "mpsensor.sim.records",
     "EVENT_KINDS": "mpsensor.sim.records",
     "MODULES": "mpsensor.sim.records",

@@ -158,12 +158,13 @@ class _Engine:
         policy: Policy,
         progress: Callable[[float, float], Any] | None,
         placement_time: float,
+        state_type: type[GameState] = GameState,
     ) -> None:
         self.sc = scenario
         self.cfg = config
         self.policy = policy
         self.progress = progress
-        self.g = GameState(scenario, config)
+        self.g = state_type(scenario, config)
         self.g.module_time["placement"] = placement_time
         self.eps = config.resolved_capture_radius(scenario.side)
         self.inside = np.zeros((scenario.n_sensors, scenario.n_targets), dtype=bool)
@@ -223,54 +224,87 @@ class _Engine:
         if te is not None:
             heapq.heappush(self.queue, _Entry(te, QueueKind.EXPIRE, -1, -1))
 
-    # -- main loop --------------------------------------------------------------
+    # -- main loop: start(), step() until it says the game is over, finish() --------
 
     def run(self, wall0: float, placement: PlacementSummary | None) -> SimulationResult:
         """Play the game; ``wall0``: ``time.perf_counter()`` when :func:`simulate` began."""
+        self.start()
+        while not self.step():
+            pass
+        return self.finish(wall0, placement)
+
+    def start(self) -> None:
+        """Set the game up at t = 0: the recording's first row, the detections at t = 0."""
+        g, sc, cfg = self.g, self.sc, self.cfg
+        self.n_steps = max(1, math.ceil(cfg.t_max / cfg.dt - 1e-9))
+        self.control_steps = cfg.control_steps()
+        self.step_index = 0
+        self.times = [0.0]
+        self.states = [np.array([s.state for s in g.sensors])]
+        self.modes = [[s.mode for s in g.sensors]]
+        self.tpos = [self._target_positions(0.0)]
+        self.tstates = [[str(t.mode) for t in g.targets]]
+        self.terminated = sc.n_targets == 0  # no target: the game is over before it starts
+        self.end_time = 0.0 if self.terminated else cfg.t_max
+        self.reason = GameEnd.NO_TARGETS if self.terminated else GameEnd.T_MAX
+        self.done = self.terminated
+        self._initial_detections()
+
+    def step(self) -> bool:
+        """Play the next step of ``dt`` (none once the game is done); whether it is done.
+
+        Done: every step to ``t_max`` played, or nothing left to do (every
+        target captured or gone, :attr:`over`) and, with
+        ``final_rearrangement``, the rearranged sensors arrived.
+        """
+        if self.done:
+            return True
+        g, cfg = self.g, self.cfg
+        step = self.step_index
+        t_a = step * cfg.dt
+        t_b = min(cfg.t_max, (step + 1) * cfg.dt)
+        if g.mpc is not None and step % self.control_steps == 0:
+            g.time = t_a
+            g.control_tick()
+            g.changed = set()
+        self._step(t_a, t_b)
+        self.step_index += 1
+        self.times.append(t_b)
+        self.states.append(np.array([s.state for s in g.sensors]))
+        self.modes.append([s.mode for s in g.sensors])
+        self.tpos.append(self._target_positions(t_b))
+        self.tstates.append([str(t.mode) for t in g.targets])
+        if self.progress is not None:
+            self.progress(t_b, cfg.t_max)
+        if not self.over and all(t.mode in _OUT for t in g.targets):
+            # nothing left to do: every target captured or gone
+            self.over = True
+            self.terminated = all(t.mode is TargetMode.CAPTURED for t in g.targets)
+            self.reason = GameEnd.CAPTURED if self.terminated else GameEnd.CLEARED
+            self.end_time = max(float(t.left_at) for t in g.targets if t.left_at is not None)
+            if not cfg.final_rearrangement:
+                self.done = True
+        if (
+            self.over
+            and self.rearranged
+            and not any(g.is_moving(i) for i in range(self.sc.n_sensors))
+        ):
+            self.done = True
+        if self.step_index >= self.n_steps:
+            self.done = True
+        return self.done
+
+    def finish(self, wall0: float, placement: PlacementSummary | None) -> SimulationResult:
+        """The :class:`SimulationResult` of the steps played so far."""
         g, sc, cfg = self.g, self.sc, self.cfg
         n, m = sc.n_sensors, sc.n_targets
-        n_steps = max(1, math.ceil(cfg.t_max / cfg.dt - 1e-9))
-        control_steps = cfg.control_steps()
-        times = [0.0]
-        states = [np.array([s.state for s in g.sensors])]
-        modes = [[s.mode for s in g.sensors]]
-        tpos = [self._target_positions(0.0)]
-        tstates = [[str(t.mode) for t in g.targets]]
-        terminated = m == 0  # no target: the game is over before it starts
-        end_time = 0.0 if terminated else cfg.t_max
-        reason = GameEnd.NO_TARGETS if terminated else GameEnd.T_MAX
-        self._initial_detections()
-        for step in range(0 if terminated else n_steps):
-            t_a = step * cfg.dt
-            t_b = min(cfg.t_max, (step + 1) * cfg.dt)
-            if g.mpc is not None and step % control_steps == 0:
-                g.time = t_a
-                g.control_tick()
-                g.changed = set()
-            self._step(t_a, t_b)
-            times.append(t_b)
-            states.append(np.array([s.state for s in g.sensors]))
-            modes.append([s.mode for s in g.sensors])
-            tpos.append(self._target_positions(t_b))
-            tstates.append([str(t.mode) for t in g.targets])
-            if self.progress is not None:
-                self.progress(t_b, cfg.t_max)
-            if not self.over and all(t.mode in _OUT for t in g.targets):
-                # nothing left to do: every target captured or gone
-                self.over = True
-                terminated = all(t.mode is TargetMode.CAPTURED for t in g.targets)
-                reason = GameEnd.CAPTURED if terminated else GameEnd.CLEARED
-                end_time = max(float(t.left_at) for t in g.targets if t.left_at is not None)
-                if not cfg.final_rearrangement:
-                    break
-            if self.over and self.rearranged and not any(g.is_moving(i) for i in range(n)):
-                break
+        times = self.times
         last = times[-1]
         events = tuple(sorted(g.events, key=lambda e: e.time))
         wall = _time.perf_counter() - wall0
         summary = GameSummary(
-            end_time=end_time,
-            terminated=terminated,
+            end_time=self.end_time,
+            terminated=self.terminated,
             captures=sum(e.kind is EventKind.CAPTURE for e in events),
             detections=sum(e.kind is EventKind.DETECT for e in events),
             false_alarms=sum(e.kind is EventKind.FALSE_ALARM for e in events),
@@ -285,7 +319,7 @@ class _Engine:
             outcomes=self._outcomes(last),
             control=ControlSummary() if g.mpc is None else g.mpc.summary(),
             simulated_time=last,
-            end_reason=reason,
+            end_reason=self.reason,
             association=AssociationSummary(
                 mode=str(cfg.association),
                 metrics=g.book.metrics(),
@@ -298,14 +332,14 @@ class _Engine:
             config=cfg,
             events=events,
             times=np.array(times),
-            sensor_states=np.array(states).reshape(len(times), n, 3),
-            sensor_modes=np.array(modes, dtype=str).reshape(len(times), n),
-            target_positions=np.array(tpos).reshape(len(times), m, 2),
-            target_states=np.array(tstates, dtype=str).reshape(len(times), m),
+            sensor_states=np.array(self.states).reshape(len(times), n, 3),
+            sensor_modes=np.array(self.modes, dtype=str).reshape(len(times), n),
+            target_positions=np.array(self.tpos).reshape(len(times), m, 2),
+            target_states=np.array(self.tstates, dtype=str).reshape(len(times), m),
             tracks=g.tracks,
             paths=g.planned_paths(last),
-            terminated=terminated,
-            end_time=end_time,
+            terminated=self.terminated,
+            end_time=self.end_time,
             summary=summary,
             track_targets={tr.id: g.book.majority(tr)[0] for tr in g.book.tracker.all_tracks},
         )
@@ -745,6 +779,21 @@ def simulate(
     ([('deploy', 2)], 9.91)
     """
     wall0 = _time.perf_counter()
+    engine, placement = _prepare(scenario, config, policy, progress, GameState, stacklevel=3)
+    return engine.run(wall0, placement)
+
+
+def _prepare(
+    scenario: Scenario,
+    config: GameConfig | None,
+    policy: Policy | None,
+    progress: Callable[[float, float], Any] | None,
+    state_type: type[GameState],
+    *,
+    stacklevel: int,
+) -> tuple[_Engine, PlacementSummary | None]:
+    """The checks, the placement and the engine of a game (:func:`simulate`,
+    :class:`mpsensor.sim.stepping.GameRun`)."""
     check_instance("scenario", scenario, Scenario)
     config = GameConfig.from_scenario(scenario) if config is None else config
     check_instance("config", config, GameConfig, "GameConfig or None")
@@ -765,7 +814,7 @@ def simulate(
     if scenario.n_targets == 0:
         text = f"scenario {scenario.name or '(unnamed)'} has no targets: the game is over at t = 0"
         log.warning("%s", text)
-        warnings.warn(text, UserWarning, stacklevel=2)
+        warnings.warn(text, UserWarning, stacklevel=stacklevel)
     placement = None
     place_time = 0.0
     if config.placement is not None:
@@ -779,8 +828,8 @@ def simulate(
             used=placed.used,
             message=placed.message if (placed.message and res.feasible) else None,
         )
-    engine = _Engine(scenario, config, policy, progress, place_time)
-    return engine.run(wall0, placement)
+    engine = _Engine(scenario, config, policy, progress, place_time, state_type)
+    return engine, placement
 
 
 def _check_limits(scenario: Scenario, config: GameConfig) -> None:
