@@ -181,6 +181,7 @@ PATH_COLOURS: dict[PathKind, str] = {
     PathKind.UPDATE: "teal",
     PathKind.PURSUE: "crimson",
     PathKind.REPLAN: "crimson",
+    PathKind.AGENT: "tab:gray",
 }
 
 #: Legend text of a planned path by its kind (the goal is marked with a +).
@@ -189,6 +190,7 @@ PATH_LABELS: dict[PathKind, str] = {
     PathKind.UPDATE: "coverage update path, goal +",
     PathKind.PURSUE: "pursuit path, interception +",
     PathKind.REPLAN: "pursuit path, interception +",
+    PathKind.AGENT: "agent's path, waypoint +",
 }
 
 #: The snapshots of :func:`game_figures`: file stem, event kind (None: t = 0 or

@@ -18,6 +18,7 @@ import pytest
 
 from mpsensor import association, bounds, control, coverage, decomposition, tracks
 from mpsensor.channel import plan_detection, plan_interception, plan_pursuit_path
+from mpsensor.envs import parallel_env
 from mpsensor.errors import InvalidArgumentError
 from mpsensor.intercept import intercept, intercept_holonomic, turn_straight_path
 from mpsensor.io import load_scenario
@@ -221,6 +222,18 @@ CALLS = {
         dict(workspace=Workspace(10.0), sensors=(Sensor((1.0, 1.0), 1.0),), k=1),
     ),
     "load_scenario": (load_scenario, dict(path=ROOT / "problems" / "scenario2.toml")),
+    "parallel_env": (
+        parallel_env,
+        dict(
+            scenario=_SMALL,
+            config=GameConfig(dt=0.25, t_max=2.0),
+            steps_per_action=2,
+            max_tracks=4,
+            max_detections=2,
+            rewards={"capture": 5.0},
+            render_pixels=64,
+        ),
+    ),
     "AssociationSettings": (
         association.AssociationSettings,
         dict(k=3, speed_min=0.2, speed_max=1.0, side=10.0, noise=0.01, t_start=0.0),

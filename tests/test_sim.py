@@ -418,7 +418,7 @@ def test_vocabularies_are_enums_and_the_tuples_their_values():
         "cancel",
     )
     assert SENSOR_MODES == tuple(m.value for m in SensorMode) == ("detection", "pursuit")
-    assert [k.value for k in PathKind] == ["deploy", "pursue", "replan", "update"]
+    assert [k.value for k in PathKind] == ["deploy", "pursue", "replan", "update", "agent"]
     assert EventKind.FALSE_ALARM.title == "False alarm" and str(EventKind.DETECT) == "detect"
     assert [int(q) for q in QueueKind] == [0, 1, 2, 3, 4, 5, 6]
     assert QueueKind.CAPTURE < QueueKind.DETECT < QueueKind.FALSE_ALARM < QueueKind.BOUNCE

@@ -109,6 +109,8 @@ class PathKind(StrEnum):
     """A re-planned interception path (every ``replan_interval``)."""
     UPDATE = "update"
     """A coverage update."""
+    AGENT = "agent"
+    """A path to a waypoint an agent of the environment commanded (:mod:`mpsensor.envs`)."""
 
     def __str__(self) -> str:
         return self.value

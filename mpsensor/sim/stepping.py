@@ -107,6 +107,11 @@ class GameRun:
         return self._engine.over
 
     @property
+    def rearranged(self) -> bool:
+        """Whether the final rearrangement (``final_rearrangement``) has been sent."""
+        return self._engine.rearranged
+
+    @property
     def end_reason(self) -> GameEnd:
         """Why the game ended, or will end if no more happens (``T_MAX``)."""
         return self._engine.reason

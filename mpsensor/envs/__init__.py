@@ -1,0 +1,59 @@
+r"""The detection-pursuit game as a multi-agent environment (PettingZoo), an optional extra.
+
+``pip install 'mpsensor[envs]'`` (PettingZoo and Gymnasium); importing
+:mod:`mpsensor` does not need them.
+
+:func:`parallel_env` builds a PettingZoo ``ParallelEnv``
+(:class:`SensorNetworkEnv`) whose agents are the sensors, ``"sensor_1"``,
+``"sensor_2"``, ... (numbered from 1; the Python API's sensor index is the
+number minus 1).  What an agent observes and does, the rewards, the end and
+the seeding: :mod:`mpsensor.envs.game_env` and :mod:`mpsensor.envs.spaces`.
+:class:`PaperPolicyAgent` (the paper's policy, i.e. the game's own) replays
+``mpsensor run``; :class:`RandomWaypointAgent` is the random-waypoint
+mobility model; :func:`rollout` plays one episode.
+"""
+
+from __future__ import annotations
+
+try:
+    import gymnasium  # noqa: F401
+    import pettingzoo  # noqa: F401
+except ImportError as exc:  # pragma: no cover - depends on the installation
+    raise ImportError(
+        "mpsensor.envs needs PettingZoo and Gymnasium: pip install 'mpsensor[envs]'"
+    ) from exc
+
+from mpsensor.envs.agents import PaperPolicyAgent, RandomWaypointAgent, Rollout, rollout
+from mpsensor.envs.game_env import (
+    MAX_SLOTS,
+    RENDER_MODES,
+    SensorNetworkEnv,
+    agent_name,
+    parallel_env,
+)
+from mpsensor.envs.held import HeldGameState
+from mpsensor.envs.spaces import (
+    DETECTION_FIELDS,
+    SENSOR_FIELDS,
+    TRACK_FIELDS,
+    ActionMode,
+    RewardWeights,
+)
+
+__all__ = [
+    "DETECTION_FIELDS",
+    "MAX_SLOTS",
+    "RENDER_MODES",
+    "SENSOR_FIELDS",
+    "TRACK_FIELDS",
+    "ActionMode",
+    "HeldGameState",
+    "PaperPolicyAgent",
+    "RandomWaypointAgent",
+    "RewardWeights",
+    "Rollout",
+    "SensorNetworkEnv",
+    "agent_name",
+    "parallel_env",
+    "rollout",
+]

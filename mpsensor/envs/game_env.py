@@ -1,0 +1,437 @@
+r"""The detection-pursuit game as a PettingZoo ``ParallelEnv`` (:class:`SensorNetworkEnv`).
+
+Agents are the sensors, named ``"sensor_1"``, ``"sensor_2"``, ... (numbered
+from 1 like every table and figure of mpsensor; agent ``"sensor_{i+1}"`` is
+``scenario.sensors[i]``, index ``i`` of the 0-based Python API).  One call
+of :meth:`~SensorNetworkEnv.step` plays ``steps_per_action`` steps of the
+game's ``dt`` (:class:`mpsensor.sim.stepping.GameRun`), with every event at
+its exact time inside them.  Observations, actions and the global state:
+:mod:`mpsensor.envs.spaces`; rewards: :class:`~mpsensor.envs.spaces.RewardWeights`.
+
+Actions
+    ``{"mode": 0, ...}`` leaves the sensor to the game's own policy
+    (``[game] policy``): with every agent doing so, the environment plays
+    exactly the game of :func:`mpsensor.simulate` and ``mpsensor run``,
+    event for event (:class:`~mpsensor.envs.agents.PaperPolicyAgent`).
+    ``{"mode": 1, "waypoint": [x, y]}`` holds the sensor: it goes to the
+    waypoint (clipped to S; the nearest point of the free space if it is in
+    an obstacle) along the obstacle-free shortest path at ``v_max``
+    (:class:`~mpsensor.envs.held.HeldGameState`); the game assigns it no
+    deployment and no pursuit while it is held, and it captures any target it
+    keeps within the capture radius for the capture timeframe.  A missing
+    agent's action is mode 0.
+
+End
+    ``terminated``: the game's own end (every target captured or gone, after
+    the final rearrangement if the scenario asks for it, once the sensors
+    the game moves have arrived; at once for a scenario without targets).
+    ``truncated``: ``t_max`` reached first.  Every agent ends at the same step.
+
+Seeding
+    ``reset(seed=s)`` plays the game with ``GameConfig.seed = s`` (the seed of
+    every random draw: false alarms, missed detections, noise) and seeds the
+    environment's own generator with ``s``; a later ``reset()`` without a
+    seed draws the next game's seed from that generator.  The first
+    ``reset()`` without a seed plays the scenario's own ``seed`` (so that
+    the environment reproduces ``mpsensor run``), not an entropy seed as
+    Gymnasium's default would.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+from pettingzoo import ParallelEnv
+
+from mpsensor._validation import check_choice, check_instance, check_int, check_rng, fail
+from mpsensor.envs.held import HeldGameState
+from mpsensor.envs.spaces import (
+    ActionMode,
+    RewardWeights,
+    action_space,
+    observation,
+    observation_space,
+    state,
+    state_space,
+)
+from mpsensor.io import load_scenario
+from mpsensor.scenario import MAX_GAME_STEPS, GameConfig, Scenario
+from mpsensor.sim.records import EventKind, SensorMode, SimulationResult
+from mpsensor.sim.stepping import GameRun
+
+__all__ = ["MAX_SLOTS", "RENDER_MODES", "SensorNetworkEnv", "agent_name", "parallel_env"]
+
+#: Most rows of ``"tracks"`` or ``"detections"`` in an observation.
+MAX_SLOTS = 1024
+
+#: The render modes (``None``: no rendering).
+RENDER_MODES = ("rgb_array",)
+
+
+def agent_name(sensor: int) -> str:
+    """The agent of the 0-based sensor index ``sensor``: ``"sensor_{sensor + 1}"``."""
+    return f"sensor_{sensor + 1}"
+
+
+class SensorNetworkEnv(ParallelEnv):
+    """The game of a scenario as a PettingZoo ``ParallelEnv`` (module docstring).
+
+    Build it with :func:`parallel_env`, whose parameters it takes.
+    """
+
+    metadata = {
+        "name": "mpsensor_pursuit_v0",
+        "render_modes": list(RENDER_MODES),
+        "is_parallelizable": True,
+        "render_fps": 10,
+    }
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        *,
+        config: GameConfig | None = None,
+        steps_per_action: int = 1,
+        max_tracks: int = 8,
+        max_detections: int = 8,
+        rewards: RewardWeights | Mapping[str, Any] | None = None,
+        render_mode: str | None = None,
+        render_pixels: int = 400,
+    ) -> None:
+        check_instance("scenario", scenario, Scenario)
+        config = GameConfig.from_scenario(scenario) if config is None else config
+        check_instance("config", config, GameConfig, "GameConfig or None")
+        self.steps_per_action = check_int(
+            "steps_per_action", steps_per_action, minimum=1, maximum=MAX_GAME_STEPS
+        )
+        self.max_tracks = check_int("max_tracks", max_tracks, minimum=1, maximum=MAX_SLOTS)
+        self.max_detections = check_int(
+            "max_detections", max_detections, minimum=1, maximum=MAX_SLOTS
+        )
+        if rewards is None:
+            rewards = RewardWeights()
+        elif isinstance(rewards, Mapping):
+            names = {f.name for f in dataclasses.fields(RewardWeights)}
+            for key in rewards:
+                if key not in names:
+                    fail("rewards", f"has an unknown key {key!r}; keys: {sorted(names)}", rewards)
+            rewards = RewardWeights(**rewards)
+        self.rewards = check_instance(
+            "rewards", rewards, RewardWeights, "RewardWeights, dict or None"
+        )
+        if render_mode is not None:
+            check_choice("render_mode", render_mode, RENDER_MODES)
+        self.render_mode = render_mode
+        self.render_pixels = check_int("render_pixels", render_pixels, minimum=32, maximum=4096)
+        if scenario.n_sensors == 0:
+            fail("scenario", "must have at least one sensor (the agents)", scenario.name)
+        self.scenario = scenario
+        self.config = config
+        self.possible_agents = [agent_name(i) for i in range(scenario.n_sensors)]
+        self.agents: list[str] = []
+        self._index = {a: i for i, a in enumerate(self.possible_agents)}
+        side, t_max, n = scenario.side, config.t_max, scenario.n_sensors
+        obs = observation_space(n, side, t_max, self.max_tracks, self.max_detections)
+        self.observation_spaces = {
+            a: obs if i == 0 else _copy(obs) for i, a in enumerate(self.possible_agents)
+        }
+        self.action_spaces = {a: action_space(side) for a in self.possible_agents}
+        self.state_space = state_space(n, scenario.n_targets, side, t_max)
+        self._rng: np.random.Generator | None = None
+        self._run: GameRun | None = None
+        self._trail: list[np.ndarray] = []
+        self._figure: Any = None
+
+    # -- the spaces --------------------------------------------------------------
+
+    def observation_space(self, agent: str):
+        """The observation space of ``agent`` (the same object at every call)."""
+        return self.observation_spaces[agent]
+
+    def action_space(self, agent: str):
+        """The action space of ``agent`` (the same object at every call)."""
+        return self.action_spaces[agent]
+
+    # -- the game ------------------------------------------------------------------
+
+    @property
+    def game(self) -> GameRun:
+        """The game being played (after :meth:`reset`)."""
+        if self._run is None:
+            fail("env", "must be reset before it is stepped", "not reset")
+        return self._run
+
+    def reset(self, seed: int | None = None, options: dict | None = None):
+        """Start a new game; ``(observations, infos)``.
+
+        Parameters
+        ----------
+        seed : int, optional
+            The game's seed (module docstring, Seeding).
+        options : dict, optional
+            Accepted for the API; no option is read.
+        """
+        if seed is not None:
+            self._rng = check_rng("seed", seed)
+            game_seed = int(seed)
+        elif self._rng is None:
+            self._rng = np.random.default_rng(self.config.seed)
+            game_seed = self.config.seed
+        else:
+            game_seed = int(self._rng.integers(0, 2**31 - 1))
+        config = dataclasses.replace(self.config, seed=game_seed)
+        self._run = GameRun(self.scenario, config, state_type=HeldGameState)
+        self.agents = list(self.possible_agents)
+        self._trail = [self._positions()]
+        g = self._run.state
+        obs = {a: observation(g, i, self.max_tracks, self.max_detections) for a, i in self._items()}
+        infos = {a: {"time": 0.0, "seed": game_seed} for a in self.agents}
+        return obs, infos
+
+    def step(self, actions: Mapping[str, Any]):
+        """Apply the agents' actions and play ``steps_per_action`` steps of ``dt``.
+
+        Returns
+        -------
+        observations, rewards, terminations, truncations, infos : dict
+            Keyed by the live agents (all of them until the game ends).
+        """
+        run = self.game
+        if not self.agents:
+            fail("env", "must be reset: the game is over", "stepped after its end")
+        if not isinstance(actions, Mapping):
+            fail("actions", "must be a dict agent -> action", actions)
+        g = run.state
+        assert isinstance(g, HeldGameState)
+        commands = {}
+        for key in actions:
+            if key not in self._index:
+                fail("actions", f"has an unknown agent {key!r}", key)
+        for a, i in self._items():
+            commands[a] = self._apply(g, a, i, actions.get(a))
+        g.changed = set()
+        first, t0 = len(g.events), run.time
+        for _ in range(self.steps_per_action):
+            if run.step() or self._ended(run, g):
+                break
+        g.drop_captured_tracks(first)
+        rewards = self._rewards(g, first, run.time - t0)
+        done = run.done or self._ended(run, g)
+        obs = {a: observation(g, i, self.max_tracks, self.max_detections) for a, i in self._items()}
+        term = {a: done and run.over for a in self.agents}
+        trunc = {a: done and not run.over for a in self.agents}
+        infos: dict[str, dict] = {
+            a: {"time": run.time, "command": commands[a]} for a in self.agents
+        }
+        if done:
+            for a in self.agents:
+                infos[a]["end_reason"] = str(run.end_reason)
+            self.agents = []
+        self._trail.append(self._positions())
+        return obs, rewards, term, trunc, infos
+
+    def _ended(self, run: GameRun, g: HeldGameState) -> bool:
+        """The game's end with agents (module docstring, End): the game over and,
+        with a final rearrangement, the sensors the game moves arrived (held ones
+        move on as long as their agents want)."""
+        if not run.over:
+            return False
+        if not self.config.final_rearrangement:
+            return True
+        free = [i for i in range(self.scenario.n_sensors) if i not in g.held]
+        return run.rearranged and not any(g.is_moving(i) for i in free)
+
+    def _items(self):
+        return [(a, self._index[a]) for a in self.agents]
+
+    def _apply(self, g: HeldGameState, agent: str, i: int, action: Any) -> str:
+        """One agent's action now; what was done (``"policy"``, ``"waypoint"``,
+        ``"no path"``)."""
+        mode, goal = ActionMode.POLICY, None
+        if action is not None:
+            if not isinstance(action, Mapping) or "mode" not in action:
+                fail(f"actions[{agent!r}]", 'must be a dict with "mode" (and "waypoint")', action)
+            raw = action["mode"]
+            if isinstance(raw, np.ndarray) and raw.shape == ():
+                raw = raw.item()
+            mode = ActionMode(check_int(f"actions[{agent!r}]['mode']", raw, minimum=0, maximum=1))
+            if mode is ActionMode.WAYPOINT:
+                if "waypoint" not in action:
+                    fail(f"actions[{agent!r}]", 'must have a "waypoint" with mode 1', action)
+                try:
+                    goal = np.asarray(action["waypoint"], dtype=float)
+                except (TypeError, ValueError):
+                    goal = None
+                if goal is None or goal.shape != (2,) or not np.all(np.isfinite(goal)):
+                    fail(
+                        f"actions[{agent!r}]['waypoint']",
+                        "must be 2 finite numbers (x, y in metres)",
+                        action["waypoint"],
+                    )
+        if mode is ActionMode.POLICY:
+            g.release(i)
+            return "policy"
+        side = self.scenario.side
+        goal = np.clip(goal, 0.0, side)
+        return "waypoint" if g.command(i, goal) else "no path"
+
+    def _rewards(self, g: HeldGameState, first: int, elapsed: float) -> dict[str, float]:
+        w = self.rewards
+        own = np.zeros(self.scenario.n_sensors)
+        common = w.time * elapsed
+        for e in g.events[first:]:
+            if e.kind is EventKind.ESCAPE:
+                common += w.escape
+            elif e.sensor is None:
+                continue
+            elif e.kind is EventKind.CAPTURE:
+                own[e.sensor] += w.capture
+            elif e.kind is EventKind.DETECT:
+                own[e.sensor] += w.detection
+            elif e.kind is EventKind.FALSE_ALARM:
+                own[e.sensor] += w.false_alarm
+        if w.team:
+            own[:] = own.sum()
+        return {a: float(own[i] + common) for a, i in self._items()}
+
+    def state(self) -> np.ndarray:
+        """The global state now (:func:`mpsensor.envs.spaces.state`: the truth)."""
+        return state(self.game.state)
+
+    def result(self) -> SimulationResult:
+        """The :class:`~mpsensor.sim.records.SimulationResult` of the game so far."""
+        return self.game.result()
+
+    # -- rendering -------------------------------------------------------------------
+
+    def _positions(self) -> np.ndarray:
+        return np.array([s.state[:2] for s in self.game.state.sensors])
+
+    def render(self) -> np.ndarray | None:
+        """An ``(H, W, 3)`` ``uint8`` image of the game now (``render_mode="rgb_array"``:
+        the workspace, the disks coloured by mode, the paths so far, the track
+        estimates and, as crosses, the true targets); None without a render mode."""
+        if self.render_mode is None:
+            return None
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+        from matplotlib.figure import Figure
+        from matplotlib.patches import Circle
+
+        from mpsensor.plotting import MODE_COLOURS, TARGET_COLOURS, plot_workspace
+
+        g = self.game.state
+        sc = self.scenario
+        dpi = 100
+        fig = Figure(figsize=(self.render_pixels / dpi,) * 2, dpi=dpi)
+        canvas = FigureCanvasAgg(fig)
+        ax = fig.add_axes((0.02, 0.02, 0.96, 0.9))
+        plot_workspace(ax, sc.workspace)
+        trail = np.array(self._trail)
+        for i, s in enumerate(g.sensors):
+            mode = "pursuit" if s.mode is SensorMode.PURSUIT else "detection"
+            face, edge = MODE_COLOURS[mode]
+            x, y, th = s.state
+            ax.add_patch(Circle((x, y), sc.sensors[i].radius, fc=face, ec=edge, lw=1))
+            ax.plot(trail[:, i, 0], trail[:, i, 1], color=edge, lw=0.8)
+            r = 0.03 * sc.side
+            ax.plot([x, x + r * math.cos(th)], [y, y + r * math.sin(th)], color="k", lw=1.5)
+            ax.text(x, y, str(i + 1), fontsize=7, ha="center", va="center")
+        for _, rec in sorted(g.live_tracks.items()):
+            est = rec.track.estimate
+            if est is None:
+                continue
+            p = est.position_at(g.time)
+            v = est.velocity
+            ax.plot(*p, "o", ms=4, color="0.2")
+            ax.plot([p[0], p[0] + 2 * v[0]], [p[1], p[1] + 2 * v[1]], color="0.2", lw=1)
+        for j in range(sc.n_targets):
+            if g.in_game(j, g.time):
+                q = g.target_position(j)
+                ax.plot(*q, "x", ms=7, mew=2, color=TARGET_COLOURS[j % len(TARGET_COLOURS)])
+        ax.set_xlim(0, sc.side)
+        ax.set_ylim(0, sc.side)
+        ax.set_aspect("equal")
+        ax.set_xticks([])
+        ax.set_yticks([])
+        ax.set_title(f"{sc.name or 'game'}  t = {g.time:.2f} s", fontsize=9)
+        canvas.draw()
+        img = np.asarray(canvas.buffer_rgba())[..., :3].copy()
+        return img
+
+    def close(self) -> None:
+        """Nothing to release (no window is opened); the game is dropped."""
+        self._run = None
+        self.agents = []
+
+
+def _copy(space):
+    """An equal, separate space (each agent's space seeds on its own)."""
+    import copy
+
+    return copy.deepcopy(space)
+
+
+def parallel_env(scenario: Scenario | str | os.PathLike[str], **options: Any) -> SensorNetworkEnv:
+    """The detection-pursuit game of a scenario as a PettingZoo ``ParallelEnv``.
+
+    Parameters
+    ----------
+    scenario : Scenario or str or path-like
+        The scenario, or its TOML file (:func:`mpsensor.io.load_scenario`).
+    **options
+        ``config`` (:class:`~mpsensor.scenario.GameConfig`; default: the
+        scenario's ``[game]`` table), ``steps_per_action`` (steps of ``dt``
+        per environment step, default 1), ``max_tracks`` (rows of the
+        observation's ``"tracks"``, default 8), ``max_detections`` (rows of
+        ``"detections"``, default 8), ``rewards``
+        (:class:`~mpsensor.envs.spaces.RewardWeights` or a dict of its
+        fields), ``render_mode`` (``"rgb_array"`` or None), ``render_pixels``
+        (side of the rendered image, default 400).
+
+    Returns
+    -------
+    SensorNetworkEnv
+        Agents ``"sensor_1"``, ... (module :mod:`mpsensor.envs.game_env`).
+
+    Raises
+    ------
+    mpsensor.errors.InvalidArgumentError
+        For an unknown or bad option (``"max_tracks: must be >= 1, got 0"``).
+    mpsensor.errors.ScenarioError
+        For a bad scenario file.
+
+    Examples
+    --------
+    >>> env = parallel_env("problems/scenario2.toml")
+    >>> obs, infos = env.reset(seed=0)
+    >>> env.agents
+    ['sensor_1', 'sensor_2', 'sensor_3', 'sensor_4', 'sensor_5']
+    >>> obs["sensor_1"]["pose"].round(2).tolist()
+    [3.58, 8.79, -2.85]
+    >>> actions = {a: {"mode": 0, "waypoint": np.zeros(2)} for a in env.agents}
+    >>> obs, rewards, term, trunc, infos = env.step(actions)
+    """
+    if not isinstance(scenario, Scenario):
+        if not isinstance(scenario, (str, os.PathLike)) or isinstance(scenario, bytes):
+            fail("scenario", "must be a Scenario or a scenario file path", scenario)
+        if not os.path.isfile(scenario):
+            fail("scenario", "must be a Scenario or an existing scenario file", scenario)
+        scenario = load_scenario(scenario)
+    allowed = (
+        "config",
+        "steps_per_action",
+        "max_tracks",
+        "max_detections",
+        "rewards",
+        "render_mode",
+        "render_pixels",
+    )
+    for key in options:
+        if key not in allowed:
+            fail("options", f"has an unknown option {key!r}; options: {', '.join(allowed)}", key)
+    return SensorNetworkEnv(scenario, **options)
