@@ -358,6 +358,8 @@ class SensorNetworkEnv(ParallelEnv):
         ax.set_aspect("equal")
         ax.set_xticks([])
         ax.set_yticks([])
+        ax.set_xlabel("")
+        ax.set_ylabel("")
         ax.set_title(f"{sc.name or 'game'}  t = {g.time:.2f} s", fontsize=9)
         canvas.draw()
         img = np.asarray(canvas.buffer_rgba())[..., :3].copy()
@@ -411,10 +413,15 @@ def parallel_env(scenario: Scenario | str | os.PathLike[str], **options: Any) ->
     >>> obs, infos = env.reset(seed=0)
     >>> env.agents
     ['sensor_1', 'sensor_2', 'sensor_3', 'sensor_4', 'sensor_5']
-    >>> obs["sensor_1"]["pose"].round(2).tolist()
+    >>> [round(float(v), 2) for v in obs["sensor_1"]["pose"]]  # x, y, heading
     [3.58, 8.79, -2.85]
-    >>> actions = {a: {"mode": 0, "waypoint": np.zeros(2)} for a in env.agents}
+
+    Sensor 1 follows the game's policy, sensor 2 goes to (5, 5):
+
+    >>> actions = {"sensor_1": {"mode": 0}, "sensor_2": {"mode": 1, "waypoint": [5.0, 5.0]}}
     >>> obs, rewards, term, trunc, infos = env.step(actions)
+    >>> infos["sensor_2"]["command"], int(obs["sensor_2"]["mode"])
+    ('waypoint', 1)
     """
     if not isinstance(scenario, Scenario):
         if not isinstance(scenario, (str, os.PathLike)) or isinstance(scenario, bytes):

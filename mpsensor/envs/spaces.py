@@ -1,28 +1,28 @@
 r"""What an agent of the environment sees and does: spaces, observations, actions, rewards.
 
-Every agent is one sensor.  Its observation is a :class:`gymnasium.spaces.Dict`
+Every agent is one sensor.  Its observation is a ``gymnasium.spaces.Dict``
 of fixed shapes (``float32``; padded rows carry a 0 in their mask):
 
-==================  ============  ===================================================
-key                 shape         content
-==================  ============  ===================================================
-``"pose"``          (3,)          own ``x, y`` (m, in [0, L]) and heading (rad, [-pi, pi])
-``"mode"``          ()            own mode, ``Discrete(2)``: 0 detection, 1 pursuit
-``"time"``          (1,)          the game's clock, s, in [0, t_max]
-``"others"``        (N - 1, 4)    the other sensors, in agent order: ``x, y, heading, mode``
-``"tracks"``        (T, 7)        the network's live tracks, nearest first:
-                                  ``x, y, vx, vy`` (the estimate now, m, m/s; one
-                                  detection: its position, zero velocity),
-                                  ``times`` (distinct detection times), ``level``
-                                  (1 seen, 2 partially, 3 fully observed),
-                                  ``pursuer`` (0 none, 1 this sensor, 2 another)
-``"tracks_mask"``   (T,)          ``MultiBinary``: 1 for a real row
-``"detections"``    (D, 4)        the network's last detections, newest first:
-                                  ``age`` (s), ``x, y`` (m, as measured), ``mine``
-                                  (1: made by this sensor); false alarms included,
-                                  the network cannot tell them apart
-``"detections_mask"`` (D,)        ``MultiBinary``
-==================  ============  ===================================================
+=====================  ==========  ====================================================
+key                    shape       content
+=====================  ==========  ====================================================
+``"pose"``             (3,)        own ``x, y`` (m, in [0, L]) and heading (rad, [-pi, pi])
+``"mode"``             ()          own mode, ``Discrete(2)``: 0 detection, 1 pursuit
+``"time"``             (1,)        the game's clock, s, in [0, t_max]
+``"others"``           (N - 1, 4)  the other sensors, in agent order: ``x, y, heading, mode``
+``"tracks"``           (T, 7)      the network's live tracks, nearest first:
+                                   ``x, y, vx, vy`` (the estimate now, m, m/s; one
+                                   detection: its position, zero velocity),
+                                   ``times`` (distinct detection times), ``level``
+                                   (1 seen, 2 partially, 3 fully observed),
+                                   ``pursuer`` (0 none, 1 this sensor, 2 another)
+``"tracks_mask"``      (T,)        ``MultiBinary``: 1 for a real row
+``"detections"``       (D, 4)      the network's last detections, newest first:
+                                   ``age`` (s), ``x, y`` (m, as measured), ``mine``
+                                   (1: made by this sensor); false alarms included,
+                                   the network cannot tell them apart
+``"detections_mask"``  (D,)        ``MultiBinary``
+=====================  ==========  ====================================================
 
 ``T = max_tracks``, ``D = max_detections`` (options of
 :func:`~mpsensor.envs.parallel_env`).  No observation holds a target's
