@@ -230,6 +230,21 @@ def test_no_truth_in_observations(sc2):
         ob, *_ = b.step(act)
 
 
+def test_end_without_targets_and_at_t_max(sc2):
+    empty = sc2.replace(targets=())
+    env = parallel_env(empty)
+    with pytest.warns(UserWarning, match="no targets"):
+        env.reset(seed=0)
+    _, _, term, trunc, infos = env.step({})
+    assert all(term.values()) and not any(trunc.values()) and env.agents == []
+    assert infos["sensor_1"]["end_reason"] == "no_targets"
+    # a game cut short by t_max is truncated, not terminated
+    short = parallel_env(sc2, config=GameConfig.from_scenario(sc2, t_max=1.0), steps_per_action=8)
+    ro = rollout(short, PaperPolicyAgent())
+    assert ro.truncated and not ro.terminated and ro.times[-1] == pytest.approx(1.0)
+    assert len(ro.times) == 1 + math.ceil(20 / 8)
+
+
 def test_render(sc2):
     env = parallel_env(sc2, render_mode="rgb_array", render_pixels=120)
     env.reset(seed=0)

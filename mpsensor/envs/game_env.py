@@ -61,6 +61,7 @@ from mpsensor.envs.spaces import (
 )
 from mpsensor.io import load_scenario
 from mpsensor.scenario import MAX_GAME_STEPS, GameConfig, Scenario
+from mpsensor.sim.outcomes import GameEnd
 from mpsensor.sim.records import EventKind, SensorMode, SimulationResult
 from mpsensor.sim.stepping import GameRun
 
@@ -223,8 +224,10 @@ class SensorNetworkEnv(ParallelEnv):
         rewards = self._rewards(g, first, run.time - t0)
         done = run.done or self._ended(run, g)
         obs = {a: observation(g, i, self.max_tracks, self.max_detections) for a, i in self._items()}
-        term = {a: done and run.over for a in self.agents}
-        trunc = {a: done and not run.over for a in self.agents}
+        # the game's own end (captured, cleared, no targets), or t_max
+        ended = done and run.end_reason is not GameEnd.T_MAX
+        term = {a: ended for a in self.agents}
+        trunc = {a: done and not ended for a in self.agents}
         infos: dict[str, dict] = {
             a: {"time": run.time, "command": commands[a]} for a in self.agents
         }
