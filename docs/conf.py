@@ -64,7 +64,7 @@ nitpicky = True
 _OTHER_PROJECTS = (
     "numpy", "scipy", "shapely", "networkx", "casadi", "cvxpy", "matplotlib", "tqdm", "dask",
     "distributed", "enum", "logging", "os", "dataclasses", "tomllib", "pathlib", "typing",
-    "collections", "concurrent",
+    "collections", "concurrent", "pettingzoo", "gymnasium",
 )  # fmt: skip
 nitpick_ignore_regex = [
     (r"py:.*", rf"({'|'.join(_OTHER_PROJECTS)})(\..*)?"),
