@@ -19,6 +19,10 @@ module                                     holds
 :mod:`mpsensor.placement.baselines`        ``BASELINES``: the constructive
                                            baselines and differential
                                            evolution, one function each
+:mod:`mpsensor.placement.refine`           :func:`refine_exact`: gradient
+                                           ascent and compass search on the
+                                           exact objective, to a certified
+                                           local maximum
 :mod:`mpsensor.placement.solve`            :func:`solve_placement`,
                                            :func:`place_scenario`
 =========================================  ===================================
@@ -26,6 +30,7 @@ module                                     holds
 
 from mpsensor.placement.baselines import BASELINES, Layout
 from mpsensor.placement.nlp import (
+    CONSTRUCTIVE_STARTS,
     NLP_METHODS,
     SMOOTHING_SCHEDULE,
     smoothed_coverage,
@@ -33,16 +38,21 @@ from mpsensor.placement.nlp import (
 from mpsensor.placement.nlp import _sample_tracks as _sample_tracks  # imported by the tests
 from mpsensor.placement.nlp import _Surrogate as _Surrogate  # imported by the tests
 from mpsensor.placement.problem import (
+    COINCIDENT_FRACTION,
     FEASIBILITY_TOL,
     PlacementProblem,
     PlacementResult,
     feasibility,
+    stacked_pairs,
 )
+from mpsensor.placement.refine import Refinement, refine_exact
 from mpsensor.placement.solve import METHODS, PlacedScenario, place_scenario, solve_placement
 from mpsensor.scenario import PlacementMethod
 
 __all__ = [
     "BASELINES",
+    "COINCIDENT_FRACTION",
+    "CONSTRUCTIVE_STARTS",
     "FEASIBILITY_TOL",
     "METHODS",
     "NLP_METHODS",
@@ -52,8 +62,11 @@ __all__ = [
     "PlacementMethod",
     "PlacementProblem",
     "PlacementResult",
+    "Refinement",
     "feasibility",
     "place_scenario",
+    "refine_exact",
     "smoothed_coverage",
     "solve_placement",
+    "stacked_pairs",
 ]

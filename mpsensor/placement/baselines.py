@@ -33,9 +33,9 @@ from scipy import optimize
 from scipy.spatial import cKDTree
 
 from mpsensor.bounds import boundary_configuration, total_coverage_count
-from mpsensor.coverage import coverage_gain, track_coverage
+from mpsensor.coverage import boundary_intercepts, coverage_cones, coverage_gain, track_coverage
 from mpsensor.geometry import halfplanes
-from mpsensor.placement.problem import PlacementProblem, feasibility
+from mpsensor.placement.problem import PlacementProblem, Progress, feasibility
 from mpsensor.scenario import PlacementMethod
 from mpsensor.status import Status, from_scipy
 
@@ -158,13 +158,99 @@ def _lloyd(problem: PlacementProblem, *, rng: np.random.Generator, **_: Any) -> 
     return Layout(p)
 
 
-def _greedy(problem: PlacementProblem, **_: Any) -> Layout:
+class _FixedCandidates:
+    r"""Exact gains of one more sensor at each of a fixed set of candidates.
+
+    The greedy's inner loop asks, for many configurations of the sensors
+    already placed, the gain :math:`\Delta P_S^k` of a new sensor at each of
+    the same M candidates.  The gain at an entry point is the overlap of the
+    candidate's cone with the set where exactly ``k - 1`` placed sensors
+    cover (as in :func:`mpsensor.coverage.coverage_gain`); here the
+    candidate cones are computed and sorted once per radius, so one query
+    costs a few passes over the (intercepts x candidates) table instead of
+    a binary search per candidate and intercept (about 5x faster).  Values
+    equal those of ``coverage_gain`` to rounding.
+    """
+
+    #: Largest table (intercepts x 2 M) kept; larger problems use coverage_gain.
+    MAX_ENTRIES = 4_000_000
+
+    def __init__(self, problem: PlacementProblem, candidates: np.ndarray):
+        ib = boundary_intercepts(problem.side, problem.boundary_step)
+        self.problem = problem
+        self.points, self.normals = ib.points, ib.normals
+        self.candidates = candidates
+        self.half = math.pi / 2 if problem.model == "paper" else 1.0
+        self.ok = len(ib.points) * 2 * len(candidates) <= self.MAX_ENTRIES
+        self._tables: dict[float, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+
+    def _cones(self, positions: np.ndarray, radii: np.ndarray) -> np.ndarray:
+        """Cones (n_b, 2 n) ``[lo | hi]`` in the model's coordinate, in [-a, a]."""
+        lo, hi = coverage_cones(
+            self.points,
+            self.normals,
+            positions,
+            radii,
+            side=self.problem.side,
+            geometry=self.problem.geometry,
+        )
+        ends = np.concatenate([lo, hi], axis=1)
+        if self.problem.model != "paper":
+            ends = np.sin(ends)
+        return np.clip(ends, -self.half, self.half)  # empty cones stay empty
+
+    def _table(self, radius: float):
+        if radius not in self._tables:
+            m = len(self.candidates)
+            q = self._cones(self.candidates, np.full(m, radius))
+            order = np.argsort(q, axis=1)
+            qs = np.take_along_axis(q, order, axis=1)
+            sign = np.where(order >= m, 1.0, -1.0)
+            self._tables[radius] = (qs, (order % m).ravel(), sign)
+        return self._tables[radius]
+
+    def gains(self, positions: np.ndarray, radii: np.ndarray, k: int, radius: float) -> np.ndarray:
+        """P_S^k gain (M,) of adding a sensor of ``radius`` at each candidate to
+        the sensors at ``positions`` (n, 2) with ``radii``."""
+        qs, idx, sign = self._table(radius)
+        n_b, width2 = qs.shape
+        a, n = self.half, len(positions)
+        if n:
+            ends = self._cones(positions, radii)
+        else:
+            ends = np.empty((n_b, 0))
+        xs = np.concatenate([np.full((n_b, 1), -a), ends, np.full((n_b, 1), a)], axis=1)
+        delta = np.concatenate([[0.0], np.ones(n), -np.ones(n), [0.0]])
+        order = np.argsort(xs, axis=1, kind="stable")
+        xs = np.take_along_axis(xs, order, axis=1)
+        count = np.cumsum(delta[order], axis=1)
+        slope = (count[:, :-1] == k - 1).astype(float)
+        cum = np.concatenate(
+            [np.zeros((n_b, 1)), np.cumsum(np.diff(xs, axis=1) * slope, axis=1)], axis=1
+        )
+        w = xs.shape[1]
+        span = 4.0 * a
+        rows = np.arange(n_b)[:, None]
+        first = np.searchsorted((qs + rows * span).ravel(), (xs + rows * span).ravel(), "left")
+        hist = np.bincount(first, minlength=n_b * width2 + 1)[: n_b * width2]
+        j = np.cumsum(hist).reshape(n_b, width2) - rows * w - 1
+        np.clip(j, 0, w - 2, out=j)
+        flat = (j + rows * w).ravel()
+        f = cum.ravel()[flat] + slope.ravel()[flat - np.repeat(np.arange(n_b), width2)] * (
+            qs.ravel() - xs.ravel()[flat]
+        )
+        total = np.bincount(idx, weights=f * sign.ravel(), minlength=len(self.candidates))
+        return total / (n_b * 2.0 * a)
+
+
+def _greedy(problem: PlacementProblem, *, progress: Progress | None = None, **_: Any) -> Layout:
     """Sensor by sensor: each new sensor where it adds the most P_S^min(k, m)."""
     side = problem.side
     cand = free_grid(problem, GREEDY_GRID)
     radii = np.asarray(problem.radii)
     sep = problem.separation_matrix()
     cov = problem.coverage
+    fixed = _FixedCandidates(problem, cand)
     placed: list[np.ndarray] = []
     far = np.array([-1e3 * side, -1e3 * side])  # a parked sensor covers (almost) nothing
     for m in range(problem.n_sensors):
@@ -175,19 +261,32 @@ def _greedy(problem: PlacementProblem, **_: Any) -> Layout:
         if sep is not None:
             for j, q in enumerate(placed):
                 ok &= np.linalg.norm(cand - q, axis=1) >= sep[m, j]
-        c = cand[ok] if ok.any() else cand
-        gains = coverage_gain(pos, radii[: m + 1], side, k_m, m, c, coverage=cov) + base
+        if not ok.any():
+            ok[:] = True
+        c = cand[ok]
+        if fixed.ok:
+            raw = fixed.gains(pos[:m], radii[:m], k_m, float(radii[m]))[ok]
+        else:
+            raw = coverage_gain(pos, radii[: m + 1], side, k_m, m, c, coverage=cov)
+        gains = np.round(raw + base, 12)
         # ties (e.g. no single sensor can add a k-fold detection yet) are
         # broken by the gain in single coverage, then by the distance to the
-        # sensors already placed, so sensors do not pile up
-        single = coverage_gain(pos, radii[: m + 1], side, 1, m, c, coverage=cov)
-        spread = (
-            np.min(np.linalg.norm(c[:, None, :] - np.array(placed)[None], axis=2), axis=1)
-            if placed
-            else np.zeros(len(c))
-        )
-        best = np.lexsort((spread, np.round(single, 12), np.round(gains, 12)))[-1]
+        # sensors already placed, so sensors do not pile up (computed for
+        # the tied candidates only)
+        tied = np.flatnonzero(gains == gains.max())
+        best = tied[-1]
+        if len(tied) > 1:
+            ct = c[tied]
+            single = coverage_gain(pos, radii[: m + 1], side, 1, m, ct, coverage=cov)
+            spread = (
+                np.min(np.linalg.norm(ct[:, None, :] - np.array(placed)[None], axis=2), axis=1)
+                if placed
+                else np.zeros(len(ct))
+            )
+            best = tied[np.lexsort((spread, np.round(single, 12)))[-1]]
         placed.append(c[int(best)])
+        if progress is not None:
+            progress(m + 1, problem.n_sensors)
     return Layout(np.array(placed))
 
 
@@ -197,9 +296,11 @@ def _differential_evolution(
     initial: np.ndarray | None,
     options: dict[str, Any],
     rng: np.random.Generator,
+    progress: Progress | None = None,
 ) -> Layout:
     """scipy's differential evolution on the exact objective (box, and the
-    separation and obstacle constraints as one nonlinear constraint)."""
+    separation and obstacle constraints as one nonlinear constraint);
+    ``progress(generation, maxiter)`` after each generation."""
     n, side = problem.n_sensors, problem.side
     bounds = [(0.0, side)] * (2 * n)
     constraints = []
@@ -211,6 +312,15 @@ def _differential_evolution(
         constraints.append(optimize.NonlinearConstraint(cons, 0.0, np.inf))
     kw = dict(maxiter=200, popsize=15, tol=1e-8, polish=False, seed=rng)
     kw.update(options)
+    if progress is not None:
+        user, generation = kw.get("callback"), [0]
+
+        def callback(intermediate_result):
+            generation[0] += 1
+            progress(generation[0], int(kw["maxiter"]))
+            return bool(user(intermediate_result)) if user is not None else False
+
+        kw["callback"] = callback
     if initial is not None and "init" not in kw:
         pop = np.vstack([initial.ravel(), rng.uniform(0, side, (kw["popsize"] * 2 * n - 1, 2 * n))])
         kw["init"] = pop

@@ -58,6 +58,7 @@ across starts and continuation stages.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Callable, Sequence
@@ -67,21 +68,47 @@ from typing import Any
 import numpy as np
 
 from mpsensor._casadi import build_once, in_jit_dir, jit_options
-from mpsensor._validation import check_positive, fail
+from mpsensor._validation import check_instance, check_int, check_points, check_positive, fail
 from mpsensor.coverage import boundary_intercepts
 from mpsensor.geometry import halfplanes, ray_exit
-from mpsensor.placement.baselines import free_grid, perimeter_layout
-from mpsensor.placement.problem import PlacementProblem, PlacementResult, feasibility
+from mpsensor.placement.baselines import BASELINES, free_grid
+from mpsensor.placement.problem import PlacementProblem, PlacementResult, Progress, feasibility
+from mpsensor.placement.refine import refine_exact
 from mpsensor.scenario import PlacementMethod
 from mpsensor.status import SolverStats, Status, from_nlpsol
 
-__all__ = ["NLP_METHODS", "SMOOTHING_SCHEDULE", "smoothed_coverage", "solve_nlp"]
+__all__ = [
+    "CONSTRUCTIVE_STARTS",
+    "NLP_METHODS",
+    "SMOOTHING_SCHEDULE",
+    "check_schedule",
+    "check_surrogate",
+    "objective_scale",
+    "smoothed_coverage",
+    "solve_nlp",
+]
 
 #: Continuation schedule of the smoothing parameter (coarse to sharp).
 SMOOTHING_SCHEDULE = (1.0, 0.35, 0.12)
 
 #: The methods solved as the smoothed NLP (CasADi ``nlpsol`` plugins).
 NLP_METHODS: tuple[PlacementMethod, ...] = (PlacementMethod.IPOPT, PlacementMethod.SQP)
+
+#: The constructive baselines that are starts of the NLP (``constructive=True``),
+#: in this order (``lloyd`` first: it draws from the random source).
+CONSTRUCTIVE_STARTS: tuple[PlacementMethod, ...] = (
+    PlacementMethod.LLOYD,
+    PlacementMethod.BOUNDARY,
+    PlacementMethod.LATTICE,
+    PlacementMethod.GREEDY,
+)
+
+#: Random starts (best first, after their coarse stages) that also get the
+#: sharpest stage.
+EXPLOIT_STARTS = 3
+
+#: Iterations of one continuation stage, at most (solver option ``max_iter``).
+STAGE_ITERATIONS = 80
 
 #: Built NLPs kept (:func:`mpsensor._casadi.build_once`).
 _NLP_CACHE_SIZE = 8
@@ -143,7 +170,8 @@ class _Surrogate:
             hit = hit * _sigmoid((d[4] - along + r) / eps)
         out = _sigmoid((ca.sum1(hit) - problem.k + 0.5) / tau)
         track = ca.Function("track", [x, d, eps, tau], [out])
-        mapped = track.map(self.n_tracks, "thread", 2)
+        # serial: on a shared 2-core machine two threads were 2.3x slower (measured)
+        mapped = track.map(self.n_tracks, "serial")
         X = ca.MX.sym("X", 2 * n)
         P = ca.MX.sym("P", 2)
         value = ca.sum2(mapped(X, ca.DM(self.tracks.T), P[0], P[1])) / self.n_tracks
@@ -185,8 +213,49 @@ def smoothed_coverage(
     -------
     float
     """
+    check_instance("problem", problem, PlacementProblem)
     check_positive("smoothing", smoothing)
+    n_headings, max_tracks = check_surrogate(problem, n_headings, max_tracks)
+    positions = check_points("positions", positions, n=problem.n_sensors)
     return _Surrogate(problem, n_headings, max_tracks)(positions, smoothing)
+
+
+#: Largest number of sample tracks of the surrogate (memory and time).
+MAX_TRACKS = 200_000
+#: Largest number of headings per entry point.
+MAX_HEADINGS = 4096
+#: Largest number of continuation stages.
+MAX_STAGES = 20
+
+
+def check_surrogate(problem: PlacementProblem, n_headings: Any, max_tracks: Any) -> tuple[int, int]:
+    """Check the sample-track settings: integers >= 1, at most
+    :data:`MAX_HEADINGS` headings and :data:`MAX_TRACKS` tracks in all."""
+    n_headings = check_int("n_headings", n_headings, minimum=1, maximum=MAX_HEADINGS)
+    max_tracks = check_int("max_tracks", max_tracks, minimum=1)
+    n_b = 4 * round(problem.side / problem.boundary_step)
+    stride = max(1, math.ceil(n_b * n_headings / max_tracks))
+    if math.ceil(n_b / stride) * n_headings > MAX_TRACKS:
+        fail(
+            "max_tracks",
+            f"gives more than {MAX_TRACKS:,} sample tracks ({n_b} entry points x "
+            f"{n_headings} headings): lower it or n_headings",
+            max_tracks,
+        )
+    return n_headings, max_tracks
+
+
+def check_schedule(smoothing: Any) -> tuple[float, ...]:
+    """Check a continuation schedule: 1 to :data:`MAX_STAGES` finite numbers
+    > 0, strictly decreasing (coarse to sharp)."""
+    if isinstance(smoothing, (str, bytes)) or not isinstance(smoothing, Sequence):
+        fail("smoothing", "must be a sequence of numbers > 0, coarse to sharp", smoothing)
+    if not 1 <= len(smoothing) <= MAX_STAGES:
+        fail("smoothing", f"must have 1 to {MAX_STAGES} stages", smoothing)
+    out = tuple(check_positive(f"smoothing[{i}]", s) for i, s in enumerate(smoothing))
+    if any(b >= a for a, b in zip(out, out[1:], strict=False)):
+        fail("smoothing", "must be strictly decreasing (coarse to sharp)", smoothing)
+    return out
 
 
 # ---------------------------------------------------------------- NLP
@@ -200,6 +269,19 @@ class _Stage:
     status: Status
     text: str
     iterations: int = 0
+
+
+def objective_scale(problem: PlacementProblem) -> float:
+    """Factor of the NLP objective, ``N * mean(r)`` (metres).
+
+    Moving one of N sensors by its radius changes :math:`P_S^k` by about
+    ``1/N``, so the gradient is about ``1 / (N r)`` per metre: for N = 50,
+    r = 5 m about 1e-3.  Unscaled, IPOPT's (absolute) acceptable-tolerance
+    test then passes after a few iterations at points where its barrier
+    has only pulled the sensors inwards (measured: P_S^2 = 0.21 from a
+    random start with P_S^2 = 0.72).  Scaled, the gradient is O(1).
+    """
+    return problem.n_sensors * float(np.mean(problem.radii))
 
 
 class _NLP:
@@ -237,7 +319,7 @@ class _NLP:
                 g.append(ca.logsumexp(beta * z) / beta)  # smooth max >= max
                 lbg.append(math.log(len(off)) / beta)  # LSE >= log(m)/beta => max >= 0
         self.n_g = len(g)
-        nlp = {"x": X, "p": P, "f": -self.surrogate.value}
+        nlp = {"x": X, "p": P, "f": -objective_scale(problem) * self.surrogate.value}
         if g:
             nlp["g"] = ca.vertcat(*g)
         self.lbg = np.array(lbg)
@@ -253,16 +335,14 @@ class _NLP:
                 "print_time": False,
                 "ipopt.sb": "yes",
                 "ipopt.hessian_approximation": "limited-memory",
-                "ipopt.max_iter": 80,
+                "ipopt.max_iter": STAGE_ITERATIONS,
                 "ipopt.tol": 1e-5,
                 "ipopt.acceptable_tol": 1e-3,
             }
             opts.update(jit)
+            own = ("ipopt.", "print", "jit", "compiler")  # nlpsol's own options
             opts.update(
-                {
-                    f"ipopt.{k}" if not k.startswith(("ipopt.", "print", "jit")) else k: v
-                    for k, v in options.items()
-                }
+                {f"ipopt.{k}" if not k.startswith(own) else k: v for k, v in options.items()}
             )
             with in_jit_dir():
                 self.solver = ca.nlpsol("placement", "ipopt", nlp, opts)
@@ -273,7 +353,7 @@ class _NLP:
                 "print_iteration": False,
                 "print_status": False,
                 "hessian_approximation": "limited-memory",
-                "max_iter": 100,
+                "max_iter": STAGE_ITERATIONS,
                 "qpsol": "qrqp",
                 "qpsol_options": {
                     "print_iter": False,
@@ -337,23 +417,25 @@ def _get_nlp(
 
 
 @dataclass(frozen=True)
-class _Candidate:
-    """A point of one start: the start itself (``status`` None) or a stage."""
+class _Start:
+    """A start of the multistart: where it comes from and where it enters the schedule."""
 
+    label: str  # "initial", a baseline's name, "random 3"
     positions: np.ndarray  # (N, 2)
-    status: Status | None
-    text: str
+    warm: bool  # a given or constructive start: enters at the sharpest stage
 
 
 @dataclass(frozen=True)
 class _StartOutcome:
     """The point kept on one start, its verdict and the work done."""
 
+    label: str
     key: tuple[bool, float]  # (feasible, objective if feasible else -violation): max is best
     positions: np.ndarray  # (N, 2)
     status: Status
     text: str
     violation: float
+    start_value: float  # exact objective of the start (NaN if infeasible)
     iterations: int = 0
     global_max: bool = False  # the start itself is feasible with P_S^k = 1
 
@@ -374,66 +456,83 @@ def _starts(
     problem: PlacementProblem,
     initial: np.ndarray | None,
     n_starts: int,
+    constructive: bool,
     rng: np.random.Generator,
-) -> list[np.ndarray]:
-    """``initial`` (if given), the boundary layout, then random placements."""
-    starts = [] if initial is None else [initial]
-    if len(starts) < n_starts:
-        starts.append(perimeter_layout(problem))
-    while len(starts) < n_starts:
-        starts.append(_random_start(problem, rng))
+) -> list[_Start]:
+    """``initial`` (if given), the constructive baselines (if asked), then
+    ``n_starts`` random placements (seeded by ``rng``)."""
+    starts = [] if initial is None else [_Start("initial", np.asarray(initial, float), True)]
+    if constructive:
+        for m in CONSTRUCTIVE_STARTS:
+            layout = BASELINES[m](problem, initial=None, options={}, rng=rng)
+            starts.append(_Start(str(m), np.asarray(layout.positions, float), True))
+    for i in range(n_starts):
+        starts.append(_Start(f"random {i + 1}", _random_start(problem, rng), False))
     return starts
 
 
-def _score(problem: PlacementProblem, cand: _Candidate) -> tuple[tuple[bool, float], float]:
-    """``(key, violation)`` of a candidate, by the exact objective."""
-    viol = feasibility(problem, cand.positions)
+def _score(problem: PlacementProblem, positions: np.ndarray) -> tuple[tuple[bool, float], float]:
+    """``(key, violation)`` of a placement, by the exact objective."""
+    viol = feasibility(problem, positions)
     if viol <= 0:
-        return (True, problem.objective(cand.positions)), viol
+        return (True, problem.objective(positions)), viol
     return (False, -viol), viol
 
 
 def _solve_start(
     problem: PlacementProblem,
-    x0: np.ndarray,
+    start: _Start,
     schedule: tuple[float, ...],
     get_nlp: Callable[[], _NLP],
 ) -> _StartOutcome:
-    """Continuation from one start (none if the start is already at the
-    global maximum: feasible with P_S^k = 1)."""
+    """Continuation from one start.
+
+    A warm start enters at the sharpest stage only (a coarse surrogate
+    flattens a good placement: measured on N = 50, P_S^2 1.0 -> 0.44 at
+    s = 1).  Every stage starts from the best point so far and is kept
+    only if it raises the exact objective (feasible points before
+    infeasible ones).  None is run if the start is already at the global
+    maximum (feasible with P_S^k = 1).
+    """
     lo, hi = problem.position_bounds()
-    x = np.clip(np.asarray(x0, float), lo, hi).ravel()
-    cands = [_Candidate(x.reshape(-1, 2), None, "initial point")]
-    start_value = problem.objective(cands[0].positions)
-    if start_value >= 1.0 and feasibility(problem, cands[0].positions) <= 0:
+    key, viol = _score(problem, start.positions)
+    start_value = key[1] if key[0] else float("nan")
+    if key[0] and key[1] >= 1.0:
         text = "the start already has P_S^k = 1 (global maximum)"
         return _StartOutcome(
-            (True, start_value), cands[0].positions, Status.OPTIMAL, text, 0.0, global_max=True
+            start.label, key, start.positions, Status.OPTIMAL, text, viol, start_value, 0, True
         )
-    failure = ""
+    best_x, best_key, best_viol = start.positions, key, viol
+    status: Status | None = None
+    texts: list[str] = []
+    last: _Stage | None = None
     iterations = 0
-    for s in schedule:
+    x = np.clip(start.positions, lo, hi).ravel()
+    for s in schedule[-1:] if start.warm else schedule:
         stage = get_nlp().solve(x, s)
         iterations += stage.iterations
+        last = stage
         if stage.status is Status.SOLVER_ERROR:
-            failure = stage.text or "solver failed"
-            break
-        x = stage.x
-        cands.append(_Candidate(x.reshape(-1, 2), stage.status, stage.text))
-    scored = [(*_score(problem, c), c) for c in cands]
-    key, viol, kept = max(reversed(scored), key=lambda s: s[0])  # ties: the latest
-    last = cands[-1]
-    status, text = kept.status, kept.text
-    if status is None:  # the start itself was best: report the solver's last verdict
-        status = last.status if last.status is not None else Status.SOLVER_ERROR
-        text = f"{last.text if last.status is not None else failure}; kept the better initial point"
-    elif kept is not last:
-        text = f"{text}; kept this earlier stage (the last stage: {last.text})"
-    if failure and status is not Status.SOLVER_ERROR:
-        text = f"{text}; a later stage failed: {failure}"
-    if viol > 0:
+            texts.append(f"s = {s:g}: {stage.text or 'solver failed'}")
+            continue
+        pos = stage.x.reshape(-1, 2)
+        key, viol = _score(problem, pos)
+        if key > best_key:
+            best_x, best_key, best_viol = pos, key, viol
+            status, text = stage.status, stage.text
+            x = stage.x
+        else:
+            texts.append(f"s = {s:g} not kept ({stage.text}; exact objective not raised)")
+    if status is None:  # no stage was kept: report the solver's last verdict
+        status = Status.SOLVER_ERROR if last is None else last.status
+        text = "kept the start (no stage raised the exact objective)"
+    if texts:
+        text = f"{text}; " + "; ".join(texts)
+    if best_viol > 0:
         status = Status.INFEASIBLE
-    return _StartOutcome(key, kept.positions, status, text, viol, iterations)
+    return _StartOutcome(
+        start.label, best_key, best_x, status, text, best_viol, start_value, iterations
+    )
 
 
 def solve_nlp(
@@ -442,14 +541,17 @@ def solve_nlp(
     *,
     initial: np.ndarray | None,
     n_starts: int,
+    constructive: bool,
     options: dict[str, Any],
     rng: np.random.Generator,
     n_headings: int,
     max_tracks: int,
     smoothing: Sequence[float],
+    progress: Progress | None = None,
 ) -> PlacementResult:
-    """The smoothed NLP with continuation and multistart (arguments checked
-    by :func:`mpsensor.placement.solve_placement`, which documents them)."""
+    """The smoothed NLP with continuation, multistart and the exact refinement
+    (arguments checked by :func:`mpsensor.placement.solve_placement`, which
+    documents them)."""
     t0 = time.perf_counter()
     schedule = tuple(smoothing)
     nlp: _NLP | None = None  # built on first use (a start at the global maximum needs none)
@@ -460,39 +562,82 @@ def solve_nlp(
             nlp = _get_nlp(problem, method, options, n_headings, max_tracks)
         return nlp
 
-    best: _StartOutcome | None = None
-    objectives: list[float] = []
+    starts = _starts(problem, initial, n_starts, constructive, rng)
+    total = len(starts) + 1  # and the refinement
+    # Explore: a warm start's sharp stage, a random start's coarse stages.
+    outcomes: list[_StartOutcome] = []
     iterations = 0
-    for x0 in _starts(problem, initial, n_starts, rng):
-        out = _solve_start(problem, x0, schedule, get_nlp)
+    for done, start in enumerate(starts, 1):
+        stages = schedule[-1:] if start.warm else schedule[:-1] or schedule
+        out = _solve_start(problem, start, stages, get_nlp)
         iterations += out.iterations
-        objectives.append(out.objective)
+        outcomes.append(out)
+        if progress is not None:
+            progress(done, total)
         if out.global_max:  # nothing to improve, and no later start can do better
-            best = out
             break
-        if best is None or out.key > best.key:
-            best = out
-    assert best is not None
-    message = f"{method}: {best.text}" if best.text else str(method)
-    if best.violation > 0:
-        message += f"; no feasible placement found (violation {best.violation:.3g} m)"
+    # Exploit: the sharp stage for the best random starts, then the refinement.
+    outcomes.sort(key=lambda o: o.key, reverse=True)
+    if not outcomes[0].global_max and len(schedule) > 1:
+        for i, out in enumerate(outcomes[:EXPLOIT_STARTS]):
+            if not out.label.startswith("random"):
+                continue
+            more = _solve_start(problem, _Start(out.label, out.positions, True), schedule, get_nlp)
+            iterations += more.iterations
+            if more.key > out.key:
+                text = f"{out.text}; then s = {schedule[-1]:g}: {more.text}"
+                outcomes[i] = dataclasses.replace(
+                    more, start_value=out.start_value, text=text, iterations=out.iterations
+                )
+    best = max(outcomes, key=lambda o: o.key)
+    positions, violation = best.positions, best.violation
+    status, text = best.status, best.text
+    certified = best.global_max
+    refined = None
+    if best.violation <= 0 and not best.global_max:
+        refined = refine_exact(problem, best.positions)
+        positions, certified = refined.positions, refined.certified
+        violation = feasibility(problem, positions)
+        text += (
+            f"; refined on the exact objective: {refined.initial_objective:.6f} -> "
+            f"{refined.objective:.6f} ({refined.gradient_steps} gradient steps, "
+            f"{refined.pattern_moves} pattern moves)"
+        )
+        if certified:
+            text += ", a certified local maximum"
+        else:
+            text += ", stopped by its limits before certifying a local maximum"
+            if status is Status.OPTIMAL:
+                status = Status.OPTIMAL_INACCURATE
+    if progress is not None:
+        progress(total, total)
+    message = f"{method}: start {best.label}: {text}"
+    if violation > 0:
+        message += f"; no feasible placement found (violation {violation:.3g} m)"
+        status = Status.INFEASIBLE
+    failed = [o.label for o in outcomes if o.status is Status.SOLVER_ERROR]
+    if failed:
+        message += f"; {method} failed on {len(failed)} of {len(outcomes)} starts"
     return PlacementResult(
-        positions=best.positions,
-        objective=problem.objective(best.positions),
-        surrogate_objective=float("nan")
-        if nlp is None
-        else nlp.surrogate(best.positions, schedule[-1]),
+        positions=positions,
+        objective=problem.objective(positions),
+        surrogate_objective=float("nan") if nlp is None else nlp.surrogate(positions, schedule[-1]),
         method=method,
-        max_violation=best.violation,
-        status=best.status,
+        max_violation=max(violation, 0.0),
+        status=status,
         message=message,
         stats=SolverStats(
             str(method),
             iterations,
             time.perf_counter() - t0,
             {
-                "starts": len(objectives),
-                "objectives": objectives,
+                "starts": len(outcomes),
+                "start_labels": [o.label for o in outcomes],
+                "start_objectives": [o.start_value for o in outcomes],
+                "objectives": [o.objective for o in outcomes],
+                "best_start": best.label,
+                "refined_from": None if refined is None else refined.initial_objective,
+                "certified": bool(certified),
                 "n_tracks": 0 if nlp is None else nlp.surrogate.n_tracks,
             },
         ),

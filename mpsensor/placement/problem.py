@@ -11,7 +11,9 @@ through (tolerance :data:`FEASIBILITY_TOL` times ``L``).
 from __future__ import annotations
 
 import functools
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -38,14 +40,26 @@ from mpsensor.scenario import (
 from mpsensor.status import SolverResult
 
 __all__ = [
+    "COINCIDENT_FRACTION",
     "FEASIBILITY_TOL",
     "PlacementProblem",
     "PlacementResult",
     "feasibility",
+    "move_violation",
+    "sensor_violations",
+    "stacked_pairs",
+    "stacking_note",
 ]
 
 #: Relative tolerance (times the side L) of the feasibility checks.
 FEASIBILITY_TOL = 1e-6
+
+#: Two sensors are near-coincident ("stacked") when their centres are closer
+#: than this fraction of the smaller radius.
+COINCIDENT_FRACTION = 0.1
+
+#: A progress callback, ``progress(done, total)``.
+Progress = Callable[[int, int], Any]
 
 
 @dataclass(frozen=True)
@@ -161,6 +175,11 @@ class PlacementProblem:
         (at heading 0), so that the whole platform lies in S; the square
         itself for a point sensor.
         """
+        lo, hi = self._bounds
+        return lo.copy(), hi.copy()
+
+    @functools.cached_property
+    def _bounds(self) -> tuple[np.ndarray, np.ndarray]:
         n, side = self.n_sensors, self.side
         lo, hi = np.zeros((n, 2)), np.full((n, 2), side)
         for i in range(n):
@@ -211,6 +230,11 @@ class PlacementResult(SolverResult):
     method : PlacementMethod
     max_violation : float
         Largest constraint violation of ``positions``, metres (0 if none).
+    stacked : tuple of (int, int)
+        Pairs ``(i, j)`` (0-based, ``i < j``) of near-coincident sensors
+        (:func:`stacked_pairs`): a degenerate optimum of eq. (3.2), which
+        counts two coincident disks as two detections; the message says so
+        and suggests ``min_separation``.
     status : Status
         ``OPTIMAL`` / ``OPTIMAL_INACCURATE`` (solver converged, placement
         feasible), ``LIMIT_REACHED``, ``INFEASIBLE`` (the placement violates a
@@ -230,6 +254,7 @@ class PlacementResult(SolverResult):
     surrogate_objective: float
     method: PlacementMethod
     max_violation: float = 0.0
+    stacked: tuple[tuple[int, int], ...] = ()
 
     @property
     def feasible(self) -> bool:
@@ -260,6 +285,97 @@ def feasibility(problem: PlacementProblem, positions: np.ndarray) -> float:
             inside = -float(np.max(n @ p[i] - b))  # > 0: depth inside
             worst = max(worst, inside)
     return worst - tol if worst > tol else 0.0
+
+
+def stacked_pairs(problem: PlacementProblem, positions: np.ndarray) -> tuple[tuple[int, int], ...]:
+    """Pairs of near-coincident sensors, 0-based ``(i, j)`` with ``i < j``.
+
+    Sensors ``i`` and ``j`` are stacked when their centres are closer than
+    ``COINCIDENT_FRACTION * min(r_i, r_j)``.  Without a separation
+    constraint eq. (3.2) rewards such placements (two coincident disks
+    detect every track through them twice); the detections are then not
+    spatially distributed.
+    """
+    p = np.asarray(positions, dtype=float)
+    r = np.asarray(problem.radii)
+    d = np.linalg.norm(p[:, None, :] - p[None, :, :], axis=2)
+    close = d < COINCIDENT_FRACTION * np.minimum(r[:, None], r[None, :])
+    i, j = np.nonzero(np.triu(close, 1))
+    return tuple((int(a), int(b)) for a, b in zip(i, j, strict=True))
+
+
+def stacking_note(pairs: tuple[tuple[int, int], ...]) -> str:
+    """The message about stacked sensors (1-based numbers), or ``""``."""
+    if not pairs:
+        return ""
+    shown = ", ".join(f"{i + 1}&{j + 1}" for i, j in pairs[:8])
+    more = f" and {len(pairs) - 8} more" if len(pairs) > 8 else ""
+    return (
+        f"degenerate placement: {len(pairs)} pair(s) of near-coincident sensors "
+        f"({shown}{more}; centres closer than {COINCIDENT_FRACTION:g} r): eq. (3.2) counts "
+        "two coincident disks as two detections; set min_separation (a distance in "
+        "metres, or 'disjoint') for spatially distributed detections"
+    )
+
+
+def move_violation(
+    problem: PlacementProblem, positions: np.ndarray, sensor: int, candidates: np.ndarray
+) -> np.ndarray:
+    """Largest constraint violation (metres, 0 if none) of moving one sensor.
+
+    Vectorized over candidate positions of sensor ``sensor`` with the
+    others at ``positions`` (N, 2): the box of its configuration space,
+    its C-obstacles and the separation from every other sensor, each with
+    no tolerance.  ``candidates`` (M, 2); returns shape (M,).
+    """
+    c = np.asarray(candidates, dtype=float)
+    lo, hi = problem.position_bounds()
+    worst = np.maximum(np.max(lo[sensor] - c, axis=1), np.max(c - hi[sensor], axis=1))
+    worst = np.maximum(worst, 0.0)
+    for nrm, off in cobstacle_halfplanes(problem)[sensor]:
+        worst = np.maximum(worst, -np.max(c @ nrm.T - off, axis=1))
+    sep = problem.separation_matrix()
+    if sep is not None and len(positions) > 1:
+        others = np.delete(np.arange(len(positions)), sensor)
+        d = np.linalg.norm(c[:, None, :] - np.asarray(positions)[None, others], axis=2)
+        worst = np.maximum(worst, np.max(sep[sensor, others][None] - d, axis=1))
+    return worst
+
+
+def sensor_violations(problem: PlacementProblem, positions: np.ndarray) -> np.ndarray:
+    """Largest constraint violation of each sensor (N,), metres, no tolerance.
+
+    Box, C-obstacles and separation (charged to both sensors of a pair);
+    vectorized over the sensors.
+    """
+    p = np.asarray(positions, dtype=float)
+    lo, hi = problem.position_bounds()
+    worst = np.maximum(np.max(lo - p, axis=1), np.max(p - hi, axis=1))
+    worst = np.maximum(worst, 0.0)
+    for nrm, off in _stacked_halfplanes(problem):  # (N, m, 2), (N, m) per obstacle
+        worst = np.maximum(worst, -np.max(np.einsum("nmj,nj->nm", nrm, p) - off, axis=1))
+    sep = problem.separation_matrix()
+    if sep is not None and len(p) > 1:
+        d = np.linalg.norm(p[:, None, :] - p[None, :, :], axis=2)
+        short = sep - d
+        np.fill_diagonal(short, -np.inf)
+        worst = np.maximum(worst, np.max(short, axis=1))
+    return worst
+
+
+@functools.lru_cache(maxsize=32)
+def _stacked_halfplanes(problem: PlacementProblem) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Per obstacle, the half-planes of every sensor's C-obstacle stacked over
+    the sensors, padded with copies of an edge: (N, m, 2), (N, m)."""
+    per_sensor = cobstacle_halfplanes(problem)
+    out = []
+    for j in range(len(problem.workspace.obstacles)):
+        planes = [per_sensor[i][j] for i in range(problem.n_sensors)]
+        m = max(len(off) for _, off in planes)
+        nrm = np.stack([np.vstack([n] + [n[:1]] * (m - len(o))) for n, o in planes])
+        off = np.stack([np.concatenate([o, np.repeat(o[:1], m - len(o))]) for _, o in planes])
+        out.append((nrm, off))
+    return out
 
 
 @functools.lru_cache(maxsize=32)

@@ -22,11 +22,32 @@ from typing import Any
 
 import numpy as np
 
-from mpsensor._validation import check_choice, check_instance, check_int, check_rng, fail
+from mpsensor._casadi import check_solver_options
+from mpsensor._validation import (
+    as_float_array,
+    check_choice,
+    check_instance,
+    check_int,
+    check_rng,
+    fail,
+)
 from mpsensor.errors import ScenarioError
 from mpsensor.placement.baselines import BASELINES
-from mpsensor.placement.nlp import NLP_METHODS, SMOOTHING_SCHEDULE, solve_nlp
-from mpsensor.placement.problem import PlacementProblem, PlacementResult, feasibility
+from mpsensor.placement.nlp import (
+    NLP_METHODS,
+    SMOOTHING_SCHEDULE,
+    check_schedule,
+    check_surrogate,
+    solve_nlp,
+)
+from mpsensor.placement.problem import (
+    PlacementProblem,
+    PlacementResult,
+    Progress,
+    feasibility,
+    stacked_pairs,
+    stacking_note,
+)
 from mpsensor.scenario import PLACEMENT_METHODS, PlacementMethod, Scenario
 from mpsensor.status import SolverStats, Status
 
@@ -36,57 +57,81 @@ __all__ = ["METHODS", "PlacedScenario", "place_scenario", "solve_placement"]
 METHODS: tuple[str, ...] = PLACEMENT_METHODS
 
 
+#: Largest number of random starts of the NLP methods.
+MAX_STARTS = 1000
+
+
 def solve_placement(
     problem: PlacementProblem,
     *,
     method: PlacementMethod | str = PlacementMethod.IPOPT,
     initial: np.ndarray | None = None,
     n_starts: int = 4,
+    constructive: bool = True,
     options: dict[str, Any] | None = None,
     rng: np.random.Generator | int | None = None,
     n_headings: int = 24,
     max_tracks: int = 2000,
     smoothing: Sequence[float] = SMOOTHING_SCHEDULE,
+    progress: Progress | None = None,
 ) -> PlacementResult:
     """Solve the placement problem (3.2).
 
-    Nine parameters: the last three tune the surrogate of the NLP methods
-    and have defaults that rarely need changing.
+    Eleven parameters: ``n_headings``, ``max_tracks`` and ``smoothing`` tune
+    the surrogate of the NLP methods and rarely need changing; ``progress``
+    reports the work done.
 
     Parameters
     ----------
     problem : PlacementProblem
     method : PlacementMethod or str
         ``"ipopt"`` (default) or ``"sqp"`` (CasADi ``sqpmethod``): the
-        smoothed NLP with continuation and multistart.  Baselines in the same
-        API: ``"boundary"`` (App. B/C perimeter layout), ``"lattice"`` (best
-        regular grid), ``"lloyd"`` (area-coverage centroidal Voronoi),
-        ``"greedy"`` (sensor by sensor over a candidate grid with
-        :func:`mpsensor.coverage.coverage_gain`), ``"differential_evolution"``
-        (scipy, on the exact objective; slow, strong global reference).
+        smoothed NLP with continuation and multistart, then a refinement on
+        the exact objective (:func:`mpsensor.placement.refine_exact`) to a
+        certified local maximum.  Baselines in the same API: ``"boundary"``
+        (App. B/C perimeter layout), ``"lattice"`` (best regular grid),
+        ``"lloyd"`` (area-coverage centroidal Voronoi), ``"greedy"`` (sensor
+        by sensor over a candidate grid with
+        :func:`mpsensor.coverage.coverage_gain`),
+        ``"differential_evolution"`` (scipy, on the exact objective; slow).
     initial : array_like, shape (N, 2), optional
-        First start (NLP methods) / initial population member (DE).
+        First start (NLP methods, entering the schedule at its sharpest
+        stage) / initial population member (DE).
     n_starts : int
-        NLP starts: ``initial`` if given, then the App. B/C boundary layout,
-        then uniform random placements (seeded by ``rng``).  A feasible start
-        with :math:`P_S^k = 1` (the global maximum) ends the search at once.
+        Random starts of the NLP methods (uniform placements seeded by
+        ``rng``), besides ``initial`` and the constructive starts.  A
+        feasible start with :math:`P_S^k = 1` (the global maximum) ends the
+        search at once.
+    constructive : bool
+        Also start the NLP from the constructive baselines (lloyd, boundary,
+        lattice, greedy), so that its answer is never below theirs.
+        ``False``: random starts (and ``initial``) only.
     options : dict, optional
         Solver options (IPOPT options without the ``ipopt.`` prefix, e.g.
-        ``{"max_iter": 50}``; sqpmethod options; for DE the keyword arguments
-        of :func:`scipy.optimize.differential_evolution`).
+        ``{"max_iter": 50}``, per continuation stage; sqpmethod options; JIT
+        keys restricted by :func:`mpsensor._casadi.check_solver_options`;
+        for DE the keyword arguments of
+        :func:`scipy.optimize.differential_evolution`).
     rng : numpy.random.Generator, int or None
         Random source.
     n_headings, max_tracks : int
         Sample tracks of the surrogate (see
-        :func:`mpsensor.placement.smoothed_coverage`).
+        :func:`mpsensor.placement.smoothed_coverage`); at most 200,000 tracks.
     smoothing : sequence of float
-        Continuation schedule, coarse to sharp.
+        Continuation schedule, 1 to 20 numbers > 0, strictly decreasing
+        (coarse to sharp).
+    progress : callable, optional
+        ``progress(done, total)`` after each start of the NLP methods (and
+        the refinement), each sensor of ``"greedy"`` and each generation of
+        DE.
 
     Returns
     -------
     PlacementResult
         Always returned for routine solver failures (status and message);
-        only invalid arguments raise.
+        only invalid arguments raise.  Near-coincident sensors are listed in
+        ``stacked`` and noted in the message, with the suggestion of
+        ``min_separation``.
 
     Raises
     ------
@@ -104,30 +149,56 @@ def solve_placement(
     """
     check_instance("problem", problem, PlacementProblem)
     method = check_choice("method", method, PlacementMethod)
-    n_starts = check_int("n_starts", n_starts, minimum=1)
+    n_starts = check_int("n_starts", n_starts, minimum=1, maximum=MAX_STARTS)
+    if not isinstance(constructive, (bool, np.bool_)):
+        fail("constructive", "must be True or False", constructive)
     rng = check_rng("rng", rng)
-    options = dict(options or {})
+    if progress is not None and not callable(progress):
+        fail("progress", "must be a callable progress(done, total) or None", progress)
+    n_headings, max_tracks = check_surrogate(problem, n_headings, max_tracks)
+    schedule = check_schedule(smoothing)
     n = problem.n_sensors
     if initial is not None:
-        initial = np.asarray(initial, dtype=float)
+        initial = as_float_array("initial", initial, finite=False)
         if initial.shape != (n, 2) or not np.all(np.isfinite(initial)):
             fail("initial", f"must be a finite array of shape ({n}, 2)", initial)
 
     if method in NLP_METHODS:
-        return solve_nlp(
+        res = solve_nlp(
             problem,
             method,
             initial=initial,
             n_starts=n_starts,
-            options=options,
+            constructive=bool(constructive),
+            options=check_solver_options("options", options),
             rng=rng,
             n_headings=n_headings,
             max_tracks=max_tracks,
-            smoothing=smoothing,
+            smoothing=schedule,
+            progress=progress,
         )
+    else:
+        if options is not None and not isinstance(options, dict):
+            fail("options", "must be a dict or None", options)
+        res = _solve_baseline(problem, method, initial, dict(options or {}), rng, progress)
+    pairs = stacked_pairs(problem, res.positions)
+    if not pairs:
+        return res
+    return dataclasses.replace(res, stacked=pairs, message=f"{res.message}; {stacking_note(pairs)}")
 
+
+def _solve_baseline(
+    problem: PlacementProblem,
+    method: PlacementMethod,
+    initial: np.ndarray | None,
+    options: dict[str, Any],
+    rng: np.random.Generator,
+    progress: Progress | None,
+) -> PlacementResult:
+    """A baseline of :data:`BASELINES`, re-scored exactly and checked."""
     t0 = time.perf_counter()
-    layout = BASELINES[method](problem, initial=initial, options=options, rng=rng)
+    kw: dict[str, Any] = {} if progress is None else {"progress": progress}
+    layout = BASELINES[method](problem, initial=initial, options=options, rng=rng, **kw)
     pos = np.asarray(layout.positions, dtype=float)
     viol = feasibility(problem, pos)
     message = layout.message

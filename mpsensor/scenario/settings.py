@@ -19,12 +19,13 @@ from enum import StrEnum
 from typing import Any
 
 from mpsensor._validation import Checker
-from mpsensor.errors import Problem, ScenarioError
+from mpsensor.errors import MISSING, Problem, ScenarioError
 
 __all__ = [
     "GAME_KEYS",
     "GEOMETRIES",
     "MODELS",
+    "PLACEMENT_KEYS",
     "PLACEMENT_METHODS",
     "CoverageModel",
     "CoverageSettings",
@@ -165,7 +166,42 @@ GAME_KEYS: tuple[str, ...] = (
 )
 
 #: Keys of :class:`GameConfig` that may be ``None`` (meaning in its docstring).
-_OPTIONAL_GAME_KEYS = ("capture_radius", "coverage_update_interval", "placement")
+_OPTIONAL_GAME_KEYS = (
+    "capture_radius",
+    "coverage_update_interval",
+    "placement",
+    "placement_min_separation",
+)
+
+#: Keys of the inline-table form of ``[game] placement``.
+PLACEMENT_KEYS: tuple[str, ...] = ("method", "min_separation")
+
+
+def _separation(chk: Checker, path: str, value: Any) -> float | str | None:
+    """A placement's minimum separation: a distance >= 0 (m) or "disjoint"."""
+    if value == "disjoint":
+        return "disjoint"
+    if isinstance(value, str):
+        chk.add(path, value, 'must be a distance >= 0 in metres or "disjoint"')
+        return None
+    return chk.number(path, value, ge=0)
+
+
+def _placement(chk: Checker, value: Any, out: dict[str, Any]) -> None:
+    """``placement``: a method name, or ``{method = ..., min_separation = ...}``."""
+    if not isinstance(value, dict):
+        out["placement"] = chk.choice("placement", value, PlacementMethod)
+        return
+    for key in value:
+        if key not in PLACEMENT_KEYS:
+            chk.add(f"placement.{key}", value[key], "unknown key (allowed: method, min_separation)")
+    if "method" not in value:
+        chk.add("placement.method", MISSING, "required key is missing")
+    else:
+        out["placement"] = chk.choice("placement.method", value["method"], PlacementMethod)
+    if "min_separation" in value:
+        sep = _separation(chk, "placement.min_separation", value["min_separation"])
+        out["placement_min_separation"] = sep
 
 
 def game_problems(values: dict[str, Any]) -> tuple[list[Problem], dict[str, Any]]:
@@ -176,7 +212,9 @@ def game_problems(values: dict[str, Any]) -> tuple[list[Problem], dict[str, Any]
     ``t_max``, ``capture_radius``, ``replan_interval``,
     ``coverage_update_interval`` > 0; ``capture_timeframe``,
     ``false_alarm_rate``, ``measurement_noise`` >= 0; ``0 < p_detect <= 1``;
-    ``placement`` one of :data:`PLACEMENT_METHODS`; ``seed`` an integer >= 0;
+    ``placement`` one of :data:`PLACEMENT_METHODS` or a table ``{method =
+    ..., min_separation = ...}`` (a distance >= 0 in metres or
+    ``"disjoint"``); ``seed`` an integer >= 0;
     ``dt <= t_max`` when both are given.
 
     Parameters
@@ -207,11 +245,15 @@ def game_problems(values: dict[str, Any]) -> tuple[list[Problem], dict[str, Any]
         elif key == "p_detect":
             out[key] = chk.number(key, value, gt=0, le=1)
         elif key == "placement":
-            out[key] = chk.choice(key, value, PlacementMethod)
+            _placement(chk, value, out)
+        elif key == "placement_min_separation":
+            out[key] = _separation(chk, key, value)
         elif key == "seed":
             out[key] = chk.integer(key, value, ge=0)
         else:
             chk.add(key, value, f"unknown key (allowed: {', '.join(GAME_KEYS)})")
+    if out.get("placement_min_separation") is not None and out.get("placement") is None:
+        chk.add("placement.min_separation", out["placement_min_separation"], "needs a method")
     dt, t_max = out.get("dt"), out.get("t_max")
     if dt is not None and t_max is not None and dt > t_max:
         chk.add("dt", dt, f"must be <= t_max ({t_max!r})")
@@ -246,10 +288,16 @@ class GameConfig:
     measurement_noise : float
         Standard deviation of the Gaussian noise on each coordinate of a
         detection, m (>= 0).
-    placement : PlacementMethod or str or None
+    placement : PlacementMethod or str or dict or None
         ``None``: the scenario's positions; otherwise a method of
         :func:`mpsensor.placement.solve_placement`, run with ``k = k_partial``
-        before the game.
+        before the game.  The ``[game]`` table may also give a table
+        ``placement = { method = "ipopt", min_separation = 0.5 }``; it is
+        split into :attr:`placement` and :attr:`placement_min_separation`.
+    placement_min_separation : float or "disjoint" or None
+        Minimum distance between the placed sensors, metres (>= 0), or
+        ``"disjoint"`` (:math:`r_i + r_j`); ``None``: none (eq. 3.2 as
+        printed, which may stack sensors).  Needs :attr:`placement`.
     replan_interval : float
         Period of the pursuers' re-planning, s (> 0).
     seed : int
@@ -270,11 +318,18 @@ class GameConfig:
     false_alarm_rate: float = 0.0
     measurement_noise: float = 0.0
     placement: PlacementMethod | None = None
+    placement_min_separation: float | str | None = None
     replan_interval: float = 0.5
     seed: int = 0
 
     def __post_init__(self) -> None:
         values = {key: getattr(self, key) for key in GAME_KEYS}
+        if isinstance(self.placement, dict) and self.placement_min_separation is not None:
+            raise ScenarioError(
+                [Problem("placement_min_separation", self.placement_min_separation, "given twice")]
+            )
+        if self.placement_min_separation is not None:
+            values["placement_min_separation"] = self.placement_min_separation
         problems, out = game_problems(values)
         if problems:
             raise ScenarioError(problems)
@@ -301,7 +356,8 @@ class GameConfig:
         """The fields that differ from the defaults, in schema order (what a
         ``[game]`` table needs to hold)."""
         default = GameConfig()
-        return {k: getattr(self, k) for k in GAME_KEYS if getattr(self, k) != getattr(default, k)}
+        keys = (*GAME_KEYS, "placement_min_separation")
+        return {k: getattr(self, k) for k in keys if getattr(self, k) != getattr(default, k)}
 
     def resolved_capture_radius(self, side: float) -> float:
         """:attr:`capture_radius`, or ``0.02 * side`` when it is None."""

@@ -1,0 +1,262 @@
+r"""Local refinement of a placement on the exact objective (layer 3).
+
+The NLP of :mod:`mpsensor.placement.nlp` maximizes a smoothed surrogate;
+its maximizer is close to, but not, a maximizer of the exact discretized
+:math:`P_S^k` that every result is scored with.  :func:`refine_exact` climbs
+the exact objective from a placement, in two phases that alternate until
+neither improves:
+
+Gradient ascent
+    The exact :math:`P_S^k` is piecewise smooth: a sum over entry points of
+    sorted cone endpoints, each smooth in one sensor position away from ties
+    (:func:`mpsensor.coverage.track_coverage_gradient`, analytic).  Steps
+    along the gradient (scaled so that the sensor that moves most moves
+    ``t`` metres), projected on the box, with ``t`` doubled after an
+    accepted step and halved after a rejected one; a step is accepted only
+    if it is feasible and raises the exact value.  A sensor whose move would
+    break an obstacle or separation constraint is held for that step.
+Pattern search
+    The exact objective also *jumps* (an entry point that enters a disk sees
+    the whole half-circle) and has kinks at ties (stacked sensors), where a
+    gradient says nothing.  So every sensor in turn tries all moves in the 8
+    compass directions with the steps :data:`PATTERN_STEPS` (times ``L``,
+    from ``1e-3 L`` to ``1e-1 L``), all evaluated in one vectorized call of
+    :func:`mpsensor.coverage.coverage_gain` (exact, the other sensors
+    fixed), keeps the feasible one that gains most if it gains more than
+    :data:`MOVE_GAIN`, and the sweep repeats until no sensor moves.  This is
+    a generating-set (compass) search: the 8 directions positively span the
+    plane, so a placement where it stops is a local maximum of the exact
+    objective with respect to every such move.
+
+A refinement that ends with a sweep in which no sensor moves is
+*certified*: no move of one sensor in any of the 8 directions by any of the
+steps raises the exact :math:`P_S^k` by more than :data:`MOVE_GAIN`.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from mpsensor.coverage import coverage_gain, track_coverage_gradient
+from mpsensor.placement.problem import (
+    FEASIBILITY_TOL,
+    PlacementProblem,
+    move_violation,
+    sensor_violations,
+)
+
+__all__ = [
+    "DIRECTIONS",
+    "MOVE_GAIN",
+    "PATTERN_STEPS",
+    "Refinement",
+    "refine_exact",
+]
+
+#: Steps of the pattern search, as fractions of the side L (1e-3 .. 1e-1:
+#: 21 geometric steps and the round values between).
+PATTERN_STEPS: tuple[float, ...] = tuple(
+    sorted(
+        {
+            float(f"{s:.6g}")
+            for s in (
+                *np.geomspace(1e-3, 1e-1, 21),
+                *(m * 10.0**e for e in (-3, -2) for m in (1, 2, 3, 5, 7)),
+            )
+        }
+    )
+)
+
+#: The 8 compass directions of the pattern search, shape (8, 2).
+DIRECTIONS: np.ndarray = np.array(
+    [(math.cos(j * math.pi / 4), math.sin(j * math.pi / 4)) for j in range(8)]
+)
+
+#: Coarse subset of :data:`PATTERN_STEPS` for the sweeps before the
+#: certifying one (fewer candidates per sensor).
+COARSE_STEPS: tuple[float, ...] = (1e-3, 2e-3, 5e-3, 1e-2, 2e-2, 5e-2, 1e-1)
+
+#: A pattern move is taken only if it raises the exact P_S^k by more than this.
+MOVE_GAIN = 1e-7
+
+#: Pattern-search sweeps, at most (a sweep visits the active sensors).
+MAX_SWEEPS = 200
+
+#: Gradient steps per gradient phase, at most.
+MAX_GRADIENT_STEPS = 30
+
+#: Step lengths tried along the gradient ray (times L): the best is taken,
+#: so a downward jump of the objective close to the point does not stop it.
+RAY_STEPS: tuple[float, ...] = tuple(float(f"{s:.6g}") for s in np.geomspace(1e-4, 5e-2, 10))
+
+
+@dataclass(frozen=True)
+class Refinement:
+    """Outcome of :func:`refine_exact`.
+
+    Attributes
+    ----------
+    positions : ndarray, shape (N, 2)
+        The refined placement (feasible if the start was).
+    objective : float
+        Its exact :math:`P_S^k`.
+    initial_objective : float
+        The exact :math:`P_S^k` of the start.
+    gradient_steps : int
+        Accepted gradient steps.
+    pattern_moves : int
+        Accepted one-sensor pattern moves.
+    certified : bool
+        The last pattern sweep moved no sensor: a local maximum for every
+        one-sensor move of :data:`PATTERN_STEPS` in :data:`DIRECTIONS`.
+    """
+
+    positions: np.ndarray
+    objective: float
+    initial_objective: float
+    gradient_steps: int
+    pattern_moves: int
+    certified: bool
+
+
+def _violation(problem: PlacementProblem, positions: np.ndarray) -> np.ndarray:
+    """Per-sensor constraint violation (N,) beyond the tolerance
+    ``FEASIBILITY_TOL * L``, metres (0 where satisfied)."""
+    tol = FEASIBILITY_TOL * problem.side
+    return np.maximum(sensor_violations(problem, positions) - tol, 0.0)
+
+
+def _gradient_phase(
+    problem: PlacementProblem, x: np.ndarray, value: float, deadline: float
+) -> tuple[np.ndarray, float, int]:
+    """Projected gradient ascent on the exact objective (module docstring)."""
+    side = problem.side
+    radii = np.asarray(problem.radii)
+    lo, hi = problem.position_bounds()
+    constrained = problem.min_separation is not None or bool(problem.workspace.obstacles)
+    steps = np.asarray(RAY_STEPS) * side
+    accepted = 0
+    for _ in range(MAX_GRADIENT_STEPS):
+        if time.perf_counter() > deadline:
+            break
+        _, g = track_coverage_gradient(x, radii, side, problem.k, coverage=problem.coverage)
+        norm = np.linalg.norm(g, axis=1)
+        if not np.any(norm > 0):
+            break
+        d = g / norm.max()
+        best, best_value = None, value + 1e-12
+        for t in steps:
+            y = np.clip(x + t * d, lo, hi)
+            if constrained:
+                bad = _violation(problem, y) > 0
+                if bad.any():  # hold the sensors that would break a constraint
+                    y[bad] = x[bad]
+                    if np.any(_violation(problem, y) > 0):
+                        continue
+            v = problem.objective(y)
+            if v > best_value:
+                best, best_value = y, v
+        if best is None:
+            break
+        x, value = best, best_value
+        accepted += 1
+    return x, value, accepted
+
+
+def _offsets(side: float, steps: tuple[float, ...]) -> np.ndarray:
+    """Pattern moves, shape (8 * len(steps), 2), metres."""
+    lengths = np.asarray(steps) * side
+    return (lengths[:, None, None] * DIRECTIONS[None]).reshape(-1, 2)
+
+
+def _sweep(
+    problem: PlacementProblem, x: np.ndarray, offsets: np.ndarray, sensors
+) -> tuple[np.ndarray, list[int]]:
+    """One compass sweep over ``sensors``: each takes its best feasible move if
+    it gains more than :data:`MOVE_GAIN`.  Returns the placement and the
+    sensors that moved."""
+    tol = FEASIBILITY_TOL * problem.side
+    radii = np.asarray(problem.radii)
+    moved = []
+    for i in sensors:
+        cand = x[i] + offsets
+        cand = cand[move_violation(problem, x, i, cand) <= tol]
+        if not len(cand):
+            continue
+        gain = coverage_gain(x, radii, problem.side, problem.k, i, cand, coverage=problem.coverage)
+        j = int(np.argmax(gain))
+        if gain[j] > MOVE_GAIN:
+            x = x.copy()
+            x[i] = cand[j]
+            moved.append(i)
+    return x, moved
+
+
+def _neighbours(problem: PlacementProblem, x: np.ndarray, moved: list[int]) -> list[int]:
+    """Sensors whose best move a move of ``moved`` most likely changed: within
+    ``2 (r_i + r_j) + 0.1 L`` of one of them (a heuristic: the certifying
+    sweep visits every sensor)."""
+    r = np.asarray(problem.radii)
+    d = np.linalg.norm(x[:, None, :] - x[None, moved, :], axis=2)
+    near = d <= 2.0 * (r[:, None] + r[None, moved]) + 0.1 * problem.side
+    return [int(i) for i in np.flatnonzero(near.any(axis=1))]
+
+
+def refine_exact(
+    problem: PlacementProblem,
+    positions: np.ndarray,
+    *,
+    time_limit: float = math.inf,
+) -> Refinement:
+    """Climb the exact :math:`P_S^k` from ``positions`` to a certified local maximum.
+
+    Gradient phases and compass sweeps alternate (module docstring): sweeps
+    with the :data:`COARSE_STEPS` over the sensors near the last moves,
+    until none moves, then a certifying sweep with every step of
+    :data:`PATTERN_STEPS` over every sensor; the refinement ends when a
+    certifying sweep moves no sensor.
+
+    Parameters
+    ----------
+    problem : PlacementProblem
+    positions : array_like, shape (N, 2)
+        A feasible placement (an infeasible one is returned unchanged).
+    time_limit : float
+        Seconds; the refinement stops after the phase that passes it
+        (``certified`` False).
+
+    Returns
+    -------
+    Refinement
+        Never worse than the start: every accepted step raises the exact value.
+    """
+    deadline = time.perf_counter() + time_limit
+    x = np.array(positions, dtype=float)
+    value = start = problem.objective(x)
+    if np.any(_violation(problem, x) > 0):
+        return Refinement(x, start, start, 0, 0, False)
+    coarse = _offsets(problem.side, COARSE_STEPS)
+    full = _offsets(problem.side, PATTERN_STEPS)
+    everyone = list(range(problem.n_sensors))
+    steps = moves = 0
+    certified = False
+    active = everyone
+    for _ in range(MAX_SWEEPS):
+        if time.perf_counter() > deadline:
+            break
+        x, value, n = _gradient_phase(problem, x, value, deadline)
+        steps += n
+        x, moved = _sweep(problem, x, coarse, active)
+        if not moved:  # the certifying sweep: every sensor, every step
+            x, moved = _sweep(problem, x, full, everyone)
+            if not moved:
+                certified = True
+                break
+        moves += len(moved)
+        active = _neighbours(problem, x, moved)
+    value = problem.objective(x)
+    return Refinement(x, value, start, steps, moves, certified)
