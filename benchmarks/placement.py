@@ -149,9 +149,10 @@ def _problems() -> dict[str, tuple[str, Callable[[], PlacementProblem], dict[str
             lambda: PlacementProblem(Workspace(100.0), (5.0,) * 16, 2, boundary_step=1.0),
             {},
         ),
-        "n50_r4.4": (
-            "L = 100 m, step 1 m, 50 sensors r = 4.4 m (2L/r = 45.45, not an integer), k = 2",
-            lambda: PlacementProblem(Workspace(100.0), (4.4,) * 50, 2, boundary_step=1.0),
+        "n50_r4.1": (
+            "L = 100 m, step 1 m, 50 sensors r = 4.1 m (2L/r = 48.8, not an integer: the "
+            "App. B/C boundary layout gives 0.9906, erratum B2), k = 2",
+            lambda: PlacementProblem(Workspace(100.0), (4.1,) * 50, 2, boundary_step=1.0),
             {},
         ),
         "paper50_random": (

@@ -135,8 +135,22 @@ def _bounds(args: argparse.Namespace) -> int:
     return 0
 
 
+def _writable(flag: str, path: str, write: Any) -> None:
+    """Run ``write(path)``; an OS error (unwritable folder, ...) is a clean error."""
+    try:
+        write(path)
+    except OSError as exc:
+        raise InvalidArgumentError(
+            Problem(flag, path, f"cannot be written ({exc.strerror or exc})")
+        ) from None
+
+
 def _cmd_place(args: argparse.Namespace) -> int:
-    from mpsensor.io import load_scenario, write_json
+    import dataclasses
+
+    from tqdm import tqdm
+
+    from mpsensor.io import load_scenario, write_json, write_scenario
     from mpsensor.placement import METHODS, PlacementProblem, solve_placement
 
     scenario = load_scenario(args.scenario)
@@ -144,7 +158,9 @@ def _cmd_place(args: argparse.Namespace) -> int:
     if k > scenario.n_sensors:
         scenario.replace(k=k).require_k_sensors()
     sep = args.separation
-    if sep is not None and sep != "disjoint":
+    if sep is None:  # the scenario's own [game] placement separation, if any
+        sep = scenario.game.placement_min_separation
+    elif sep != "disjoint":
         try:
             sep = float(sep)
         except ValueError:
@@ -152,12 +168,30 @@ def _cmd_place(args: argparse.Namespace) -> int:
                 Problem("--separation", sep, "must be a distance in metres or 'disjoint'")
             ) from None
     problem = PlacementProblem.from_scenario(scenario, k=k, min_separation=sep)
-    methods = args.method or ["ipopt"]
+    methods = args.method or [str(scenario.game.placement or "ipopt")]
     if "all" in methods:
         methods = list(METHODS)
+    quiet = not sys.stderr.isatty()
     results = {}
     for m in methods:
-        results[m] = solve_placement(problem, method=m, n_starts=args.starts, rng=args.seed)
+        # a bar on stderr for the methods that take more than a second (tqdm's delay)
+        with tqdm(
+            total=1, desc=f"placing ({m})", file=sys.stderr, disable=quiet, delay=1.0, leave=False
+        ) as bar:
+
+            def progress(done: int, total: int, bar: Any = bar) -> None:
+                bar.total = total
+                bar.n = done
+                bar.refresh()
+
+            results[m] = solve_placement(
+                problem,
+                method=m,
+                n_starts=args.starts,
+                constructive=not args.random_only,
+                rng=args.seed,
+                progress=progress,
+            )
     current = problem.objective(scenario.positions)
     print(
         f"placement of {scenario.n_sensors} sensors, {scenario.name or args.scenario}: "
@@ -173,7 +207,24 @@ def _cmd_place(args: argparse.Namespace) -> int:
             f"{m:<24} {r.objective:>9.5f} {r.surrogate_objective:>9.4f} {str(r.status):<19} "
             f"{r.stats.wall_time:>8.2f}"
         )
+    feasible = {m: r for m, r in results.items() if r.feasible}
+    best_m = max(feasible, key=lambda m: feasible[m].objective) if feasible else None
+    if best_m is not None:
+        best = feasible[best_m]
+        print()
+        print(f"positions ({best_m}, P_S^{k} = {best.objective:.5f}):")
+        print(f"{'sensor':>6}  {'name':<12} {'radius (m)':>10} {'x (m)':>10} {'y (m)':>10}")
+        for i, (s, p) in enumerate(zip(scenario.sensors, best.positions, strict=True), 1):
+            print(f"{i:>6}  {s.name:<12} {s.radius:>10.4g} {p[0]:>10.4f} {p[1]:>10.4f}")
     for m, r in results.items():
+        if r.stacked:
+            pairs = ", ".join(f"{i + 1} and {j + 1}" for i, j in r.stacked)
+            print(
+                f"warning: {m}: sensors {pairs} are (nearly) stacked: eq. (3.2) counts two "
+                "coincident disks as two detections; use --separation DIST or "
+                "--separation disjoint (or [game] placement = { method = ..., "
+                "min_separation = ... }) for spatially distributed detections"
+            )
         if not r.status.ok:
             print(f"note: {m}: {r.message}")
     if args.plot:
@@ -182,12 +233,33 @@ def _cmd_place(args: argparse.Namespace) -> int:
         panels = {"scenario file": scenario.positions}
         panels.update({f"{m}: P = {r.objective:.4f}": r.positions for m, r in results.items()})
         platforms = [s.platform for s in scenario.sensors]
-        placement_figure(
-            scenario.workspace, panels, scenario.radii, platforms=platforms, path=args.plot
+        _writable(
+            "--plot",
+            args.plot,
+            lambda path: placement_figure(
+                scenario.workspace, panels, scenario.radii, platforms=platforms, path=path
+            ),
         )
         print(f"figure written to {args.plot}")
     if args.json:
-        write_json(args.json, {"scenario": scenario.name, "k": k, "results": results})
+        _writable(
+            "--json",
+            args.json,
+            lambda path: write_json(path, {"scenario": scenario.name, "k": k, "results": results}),
+        )
+    if args.write_scenario:
+        if best_m is None:
+            print("error: no feasible placement: --write-scenario not written", file=sys.stderr)
+            return 1
+        sensors = tuple(
+            dataclasses.replace(s, position=(float(p[0]), float(p[1])))
+            for s, p in zip(scenario.sensors, feasible[best_m].positions, strict=True)
+        )
+        # the sensors are placed: the written file does not place them again
+        game = dataclasses.replace(scenario.game, placement=None, placement_min_separation=None)
+        placed = scenario.replace(sensors=sensors, game=game)
+        _writable("--write-scenario", args.write_scenario, lambda p: write_scenario(p, placed))
+        print(f"placed scenario ({best_m}) written to {args.write_scenario}")
     return 0
 
 
@@ -514,14 +586,32 @@ def build_parser() -> argparse.ArgumentParser:
             "differential_evolution",
             "all",
         ),
-        help="method (repeatable; default ipopt; 'all' for every method)",
+        help="method (repeatable; default: the scenario's [game] placement, else ipopt; "
+        "'all' for every method)",
     )
-    p.add_argument("--starts", type=int, default=4, help="NLP starts (default 4)")
+    p.add_argument(
+        "--starts", type=int, default=4, help="random starts of the NLP methods (default 4)"
+    )
+    p.add_argument(
+        "--random-only",
+        action="store_true",
+        help="NLP methods: random starts only (no constructive baselines among the starts)",
+    )
     p.add_argument("--k", type=int, help="detections (default: the scenario's k_partial)")
-    p.add_argument("--separation", help="minimum separation in metres, or 'disjoint'")
+    p.add_argument(
+        "--separation",
+        help="minimum separation in metres, or 'disjoint' (default: the scenario's [game] "
+        "placement min_separation, else none)",
+    )
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     p.add_argument("--plot", metavar="PNG", help="save a figure of the placements")
     p.add_argument("--json", metavar="PATH", help="write the results as JSON")
+    p.add_argument(
+        "--write-scenario",
+        metavar="OUT.toml",
+        help="write the scenario with its sensors at the best feasible placement (TOML, "
+        "loadable by every command)",
+    )
     p.set_defaults(func=_cmd_place)
 
     p = sub.add_parser(

@@ -49,7 +49,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from mpsensor._casadi import build_once, in_jit_dir, jit_options
+from mpsensor._casadi import build_once, check_solver_options, in_jit_dir, jit_options
 from mpsensor._validation import check_choice, check_int, check_positive, fail
 from mpsensor.control.unicycle import Reference, unicycle_step
 from mpsensor.status import SolverResult, SolverStats, Status, from_nlpsol
@@ -537,7 +537,7 @@ class UnicycleMPC:
         self.max_iter = check_int("max_iter", max_iter, minimum=0)
         self.solver = check_choice("solver", solver, SOLVERS)
         self.warm_start = bool(warm_start)
-        options = dict(solver_options or {})
+        options = check_solver_options("solver_options", solver_options)
         options["ipopt.max_iter" if self.solver == "ipopt" else "max_iter"] = self.max_iter
         self._nlp = _get_nlp(
             self.horizon,

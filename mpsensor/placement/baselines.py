@@ -39,7 +39,7 @@ from mpsensor.placement.problem import PlacementProblem, Progress, feasibility
 from mpsensor.scenario import PlacementMethod
 from mpsensor.status import Status, from_scipy
 
-__all__ = ["BASELINES", "Layout", "free_grid", "perimeter_layout"]
+__all__ = ["BASELINES", "CandidateGains", "Layout", "free_grid", "perimeter_layout"]
 
 #: Iterations of Lloyd's algorithm (it stops earlier once the sites are fixed).
 LLOYD_ITERATIONS = 100
@@ -158,7 +158,7 @@ def _lloyd(problem: PlacementProblem, *, rng: np.random.Generator, **_: Any) -> 
     return Layout(p)
 
 
-class _FixedCandidates:
+class CandidateGains:
     r"""Exact gains of one more sensor at each of a fixed set of candidates.
 
     The greedy's inner loop asks, for many configurations of the sensors
@@ -186,60 +186,71 @@ class _FixedCandidates:
 
     def _cones(self, positions: np.ndarray, radii: np.ndarray) -> np.ndarray:
         """Cones (n_b, 2 n) ``[lo | hi]`` in the model's coordinate, in [-a, a]."""
-        lo, hi = coverage_cones(
-            self.points,
-            self.normals,
-            positions,
-            radii,
-            side=self.problem.side,
-            geometry=self.problem.geometry,
-        )
+        # chord cones need 14 candidate points per (intercept, disk): chunk them
+        per = 14 if self.problem.geometry == "chord" else 1
+        chunk = max(1, 2_000_000 // (len(self.points) * per))
+        parts = [
+            coverage_cones(
+                self.points,
+                self.normals,
+                positions[i : i + chunk],
+                radii[i : i + chunk],
+                side=self.problem.side,
+                geometry=self.problem.geometry,
+            )
+            for i in range(0, len(positions), chunk)
+        ]
+        lo = np.concatenate([p[0] for p in parts], axis=1)
+        hi = np.concatenate([p[1] for p in parts], axis=1)
         ends = np.concatenate([lo, hi], axis=1)
         if self.problem.model != "paper":
             ends = np.sin(ends)
         return np.clip(ends, -self.half, self.half)  # empty cones stay empty
 
-    def _table(self, radius: float):
+    def _table(self, radius: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Per radius: the sorted candidate endpoints shifted row by row (flat),
+        their candidate index, the signed endpoints and the signs."""
         if radius not in self._tables:
             m = len(self.candidates)
             q = self._cones(self.candidates, np.full(m, radius))
             order = np.argsort(q, axis=1)
             qs = np.take_along_axis(q, order, axis=1)
-            sign = np.where(order >= m, 1.0, -1.0)
-            self._tables[radius] = (qs, (order % m).ravel(), sign)
+            sign = np.where(order >= m, 1.0, -1.0).ravel()
+            shifted = (qs + np.arange(len(qs))[:, None] * (4.0 * self.half)).ravel()
+            idx = (order % m).ravel().astype(np.int32)
+            self._tables[radius] = (shifted, idx, qs.ravel() * sign, sign)
         return self._tables[radius]
 
     def gains(self, positions: np.ndarray, radii: np.ndarray, k: int, radius: float) -> np.ndarray:
         """P_S^k gain (M,) of adding a sensor of ``radius`` at each candidate to
         the sensors at ``positions`` (n, 2) with ``radii``."""
-        qs, idx, sign = self._table(radius)
-        n_b, width2 = qs.shape
+        shifted, idx, signed_q, sign = self._table(radius)
+        n_b = len(self.points)
+        width2 = len(shifted) // n_b
         a, n = self.half, len(positions)
-        if n:
-            ends = self._cones(positions, radii)
-        else:
-            ends = np.empty((n_b, 0))
+        ends = self._cones(positions, radii) if n else np.empty((n_b, 0))
         xs = np.concatenate([np.full((n_b, 1), -a), ends, np.full((n_b, 1), a)], axis=1)
         delta = np.concatenate([[0.0], np.ones(n), -np.ones(n), [0.0]])
         order = np.argsort(xs, axis=1, kind="stable")
         xs = np.take_along_axis(xs, order, axis=1)
-        count = np.cumsum(delta[order], axis=1)
-        slope = (count[:, :-1] == k - 1).astype(float)
+        slope = (np.cumsum(delta[order], axis=1)[:, :-1] == k - 1).astype(float)
         cum = np.concatenate(
             [np.zeros((n_b, 1)), np.cumsum(np.diff(xs, axis=1) * slope, axis=1)], axis=1
         )
-        w = xs.shape[1]
-        span = 4.0 * a
+        # F(q) = cum_j + slope_j (q - x_j) = intercept_j + slope_j q on segment j
+        intercept = (cum[:, :-1] - slope * xs[:, :-1]).ravel()
+        slope = slope.ravel()
+        w = xs.shape[1] - 1  # segments per row
         rows = np.arange(n_b)[:, None]
-        first = np.searchsorted((qs + rows * span).ravel(), (xs + rows * span).ravel(), "left")
-        hist = np.bincount(first, minlength=n_b * width2 + 1)[: n_b * width2]
-        j = np.cumsum(hist).reshape(n_b, width2) - rows * w - 1
-        np.clip(j, 0, w - 2, out=j)
-        flat = (j + rows * w).ravel()
-        f = cum.ravel()[flat] + slope.ravel()[flat - np.repeat(np.arange(n_b), width2)] * (
-            qs.ravel() - xs.ravel()[flat]
-        )
-        total = np.bincount(idx, weights=f * sign.ravel(), minlength=len(self.candidates))
+        # segment of each (sorted) query: the breakpoints at or before it, minus one
+        first = np.searchsorted(shifted, (xs[:, :-1] + rows * (4.0 * a)).ravel(), "left")
+        seg = np.cumsum(np.bincount(first, minlength=len(shifted) + 1)[:-1]).reshape(n_b, width2)
+        seg -= rows * w + 1
+        np.clip(seg, 0, w - 1, out=seg)
+        seg += rows * w
+        flat = seg.ravel()
+        weights = intercept[flat] * sign + slope[flat] * signed_q
+        total = np.bincount(idx, weights=weights, minlength=len(self.candidates))
         return total / (n_b * 2.0 * a)
 
 
@@ -250,7 +261,7 @@ def _greedy(problem: PlacementProblem, *, progress: Progress | None = None, **_:
     radii = np.asarray(problem.radii)
     sep = problem.separation_matrix()
     cov = problem.coverage
-    fixed = _FixedCandidates(problem, cand)
+    fixed = CandidateGains(problem, cand)
     placed: list[np.ndarray] = []
     far = np.array([-1e3 * side, -1e3 * side])  # a parked sensor covers (almost) nothing
     for m in range(problem.n_sensors):
@@ -264,8 +275,9 @@ def _greedy(problem: PlacementProblem, *, progress: Progress | None = None, **_:
         if not ok.any():
             ok[:] = True
         c = cand[ok]
-        if fixed.ok:
+        if fixed.ok:  # the gain over the placed sensors alone (not the parked one)
             raw = fixed.gains(pos[:m], radii[:m], k_m, float(radii[m]))[ok]
+            base = track_coverage(pos[:m], radii[:m], side, k_m, coverage=cov) if m else 0.0
         else:
             raw = coverage_gain(pos, radii[: m + 1], side, k_m, m, c, coverage=cov)
         gains = np.round(raw + base, 12)
@@ -277,7 +289,10 @@ def _greedy(problem: PlacementProblem, *, progress: Progress | None = None, **_:
         best = tied[-1]
         if len(tied) > 1:
             ct = c[tied]
-            single = coverage_gain(pos, radii[: m + 1], side, 1, m, ct, coverage=cov)
+            if fixed.ok:
+                single = fixed.gains(pos[:m], radii[:m], 1, float(radii[m]))[ok][tied]
+            else:
+                single = coverage_gain(pos, radii[: m + 1], side, 1, m, ct, coverage=cov)
             spread = (
                 np.min(np.linalg.norm(ct[:, None, :] - np.array(placed)[None], axis=2), axis=1)
                 if placed

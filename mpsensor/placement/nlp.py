@@ -58,10 +58,11 @@ across starts and continuation stages.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import math
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -95,17 +96,20 @@ SMOOTHING_SCHEDULE = (1.0, 0.35, 0.12)
 NLP_METHODS: tuple[PlacementMethod, ...] = (PlacementMethod.IPOPT, PlacementMethod.SQP)
 
 #: The constructive baselines that are starts of the NLP (``constructive=True``),
-#: in this order (``lloyd`` first: it draws from the random source).
+#: in this order (cheapest first).
 CONSTRUCTIVE_STARTS: tuple[PlacementMethod, ...] = (
-    PlacementMethod.LLOYD,
     PlacementMethod.BOUNDARY,
     PlacementMethod.LATTICE,
+    PlacementMethod.LLOYD,
     PlacementMethod.GREEDY,
 )
 
 #: Random starts (best first, after their coarse stages) that also get the
 #: sharpest stage.
 EXPLOIT_STARTS = 3
+
+#: Best distinct outcomes of the multistart refined on the exact objective.
+REFINE_STARTS = 2
 
 #: Iterations of one continuation stage, at most (solver option ``max_iter``).
 STAGE_ITERATIONS = 80
@@ -445,11 +449,28 @@ class _StartOutcome:
         return self.key[1] if self.key[0] else float("nan")
 
 
-def _random_start(problem: PlacementProblem, rng: np.random.Generator) -> np.ndarray:
+def _random_start(
+    problem: PlacementProblem, rng: np.random.Generator, band: bool = False
+) -> np.ndarray:
+    """A random placement (N, 2) on a jittered grid of obstacle-free points:
+    uniform in S, or (``band``) each sensor within its radius of the
+    perimeter, where the entry points of every track lie (measured on five
+    suite problems: the refined median is 1-9 % higher from such starts)."""
     free = free_grid(problem, 60)
-    jitter = rng.uniform(-0.5, 0.5, (problem.n_sensors, 2)) * problem.side / 60
-    pts = free[rng.choice(len(free), problem.n_sensors, replace=len(free) < problem.n_sensors)]
-    return np.clip(pts + jitter, 0.0, problem.side)
+    side = problem.side
+    jitter = rng.uniform(-0.5, 0.5, (problem.n_sensors, 2)) * side / 60
+    if band:
+        depth = np.minimum(
+            np.minimum(free[:, 0], side - free[:, 0]), np.minimum(free[:, 1], side - free[:, 1])
+        )
+        pts = np.empty((problem.n_sensors, 2))
+        for i, r in enumerate(problem.radii):
+            pool = free[depth <= r] if np.any(depth <= r) else free
+            pts[i] = pool[rng.integers(len(pool))]
+    else:
+        pts = free[rng.choice(len(free), problem.n_sensors, replace=len(free) < problem.n_sensors)]
+    lo, hi = problem.position_bounds()
+    return np.clip(pts + jitter, lo, hi)
 
 
 def _starts(
@@ -458,17 +479,26 @@ def _starts(
     n_starts: int,
     constructive: bool,
     rng: np.random.Generator,
-) -> list[_Start]:
-    """``initial`` (if given), the constructive baselines (if asked), then
-    ``n_starts`` random placements (seeded by ``rng``)."""
-    starts = [] if initial is None else [_Start("initial", np.asarray(initial, float), True)]
+) -> Iterator[_Start]:
+    """``initial`` (if given), the constructive baselines (if asked, cheapest
+    first, built one by one so that a start at the global maximum spares
+    the others), then ``n_starts`` random placements (seeded by ``rng``).
+
+    Lloyd's start draws from a copy of ``rng`` taken before anything else
+    uses it, so it is the placement ``solve_placement(problem,
+    method="lloyd", rng=rng)`` returns.
+    """
+    lloyd_rng = copy.deepcopy(rng)
+    if initial is not None:
+        yield _Start("initial", np.asarray(initial, float), True)
     if constructive:
         for m in CONSTRUCTIVE_STARTS:
-            layout = BASELINES[m](problem, initial=None, options={}, rng=rng)
-            starts.append(_Start(str(m), np.asarray(layout.positions, float), True))
-    for i in range(n_starts):
-        starts.append(_Start(f"random {i + 1}", _random_start(problem, rng), False))
-    return starts
+            r = lloyd_rng if m is PlacementMethod.LLOYD else rng
+            layout = BASELINES[m](problem, initial=None, options={}, rng=r)
+            yield _Start(str(m), np.asarray(layout.positions, float), True)
+    for i in range(n_starts):  # two near the perimeter, then one uniform, ...
+        band = i % 3 != 2
+        yield _Start(f"random {i + 1}", _random_start(problem, rng, band), False)
 
 
 def _score(problem: PlacementProblem, positions: np.ndarray) -> tuple[tuple[bool, float], float]:
@@ -562,12 +592,16 @@ def solve_nlp(
             nlp = _get_nlp(problem, method, options, n_headings, max_tracks)
         return nlp
 
-    starts = _starts(problem, initial, n_starts, constructive, rng)
-    total = len(starts) + 1  # and the refinement
+    total = (initial is not None) + len(CONSTRUCTIVE_STARTS) * constructive + n_starts + 1
     # Explore: a warm start's sharp stage, a random start's coarse stages.
     outcomes: list[_StartOutcome] = []
     iterations = 0
-    for done, start in enumerate(starts, 1):
+    t_starts = 0.0  # time building the constructive starts
+    starts = _starts(problem, initial, n_starts, constructive, rng)
+    for done in range(1, total):
+        t = time.perf_counter()
+        start = next(starts)
+        t_starts += time.perf_counter() - t
         stages = schedule[-1:] if start.warm else schedule[:-1] or schedule
         out = _solve_start(problem, start, stages, get_nlp)
         iterations += out.iterations
@@ -589,19 +623,30 @@ def solve_nlp(
                 outcomes[i] = dataclasses.replace(
                     more, start_value=out.start_value, text=text, iterations=out.iterations
                 )
-    best = max(outcomes, key=lambda o: o.key)
+    t_nlp = time.perf_counter()
+    outcomes.sort(key=lambda o: o.key, reverse=True)
+    best = outcomes[0]
     positions, violation = best.positions, best.violation
     status, text = best.status, best.text
     certified = best.global_max
     refined = None
     if best.violation <= 0 and not best.global_max:
-        refined = refine_exact(problem, best.positions)
+        # refine the best few distinct outcomes; keep the best refined one
+        chosen: list[_StartOutcome] = []
+        for out in outcomes:
+            if out.violation <= 0 and all(out.key[1] != c.key[1] for c in chosen):
+                chosen.append(out)
+            if len(chosen) == REFINE_STARTS:
+                break
+        pairs = [(o, refine_exact(problem, o.positions)) for o in chosen]
+        best, refined = max(pairs, key=lambda p: p[1].objective)
+        status, text = best.status, best.text
         positions, certified = refined.positions, refined.certified
         violation = feasibility(problem, positions)
         text += (
             f"; refined on the exact objective: {refined.initial_objective:.6f} -> "
             f"{refined.objective:.6f} ({refined.gradient_steps} gradient steps, "
-            f"{refined.pattern_moves} pattern moves)"
+            f"{refined.pattern_moves} pattern moves, {refined.global_moves} relocations/swaps)"
         )
         if certified:
             text += ", a certified local maximum"
@@ -639,6 +684,9 @@ def solve_nlp(
                 "refined_from": None if refined is None else refined.initial_objective,
                 "certified": bool(certified),
                 "n_tracks": 0 if nlp is None else nlp.surrogate.n_tracks,
+                "time_starts_s": t_starts,
+                "time_nlp_s": t_nlp - t0 - t_starts,
+                "time_refine_s": time.perf_counter() - t_nlp,
             },
         ),
     )

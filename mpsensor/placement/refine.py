@@ -35,13 +35,15 @@ steps raises the exact :math:`P_S^k` by more than :data:`MOVE_GAIN`.
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from dataclasses import dataclass
 
 import numpy as np
 
-from mpsensor.coverage import coverage_gain, track_coverage_gradient
+from mpsensor.coverage import coverage_gain, track_coverage, track_coverage_gradient
+from mpsensor.placement.baselines import CandidateGains, free_grid
 from mpsensor.placement.problem import (
     FEASIBILITY_TOL,
     PlacementProblem,
@@ -86,6 +88,15 @@ MOVE_GAIN = 1e-7
 #: Pattern-search sweeps, at most (a sweep visits the active sensors).
 MAX_SWEEPS = 200
 
+#: Points per side of the relocation grid of the global moves.
+RELOCATION_GRID = 25
+
+#: A relocation or swap is taken only if it raises the exact P_S^k by more than this.
+GLOBAL_GAIN = 1e-5
+
+#: Relocations and swaps per refinement, at most.
+MAX_GLOBAL_MOVES = 50
+
 #: Gradient steps per gradient phase, at most.
 MAX_GRADIENT_STEPS = 30
 
@@ -113,6 +124,8 @@ class Refinement:
     certified : bool
         The last pattern sweep moved no sensor: a local maximum for every
         one-sensor move of :data:`PATTERN_STEPS` in :data:`DIRECTIONS`.
+    global_moves : int
+        Accepted relocations and swaps.
     """
 
     positions: np.ndarray
@@ -121,6 +134,7 @@ class Refinement:
     gradient_steps: int
     pattern_moves: int
     certified: bool
+    global_moves: int = 0
 
 
 def _violation(problem: PlacementProblem, positions: np.ndarray) -> np.ndarray:
@@ -206,10 +220,100 @@ def _neighbours(problem: PlacementProblem, x: np.ndarray, moved: list[int]) -> l
     return [int(i) for i in np.flatnonzero(near.any(axis=1))]
 
 
+def _local(
+    problem: PlacementProblem, x: np.ndarray, value: float, deadline: float
+) -> tuple[np.ndarray, float, int, int, bool]:
+    """Gradient phases and compass sweeps until a certifying sweep moves no
+    sensor: ``(x, value, gradient steps, pattern moves, certified)``."""
+    coarse = _offsets(problem.side, COARSE_STEPS)
+    full = _offsets(problem.side, PATTERN_STEPS)
+    everyone = list(range(problem.n_sensors))
+    steps = moves = 0
+    active = everyone
+    for _ in range(MAX_SWEEPS):
+        if time.perf_counter() > deadline:
+            break
+        x, value, n = _gradient_phase(problem, x, value, deadline)
+        steps += n
+        x, moved = _sweep(problem, x, coarse, active)
+        if not moved:  # the certifying sweep: every sensor, every step
+            x, moved = _sweep(problem, x, full, everyone)
+            if not moved:
+                return x, problem.objective(x), steps, moves, True
+        moves += len(moved)
+        active = _neighbours(problem, x, moved)
+    return x, problem.objective(x), steps, moves, False
+
+
+def _global_move(
+    problem: PlacementProblem, x: np.ndarray, value: float, grid: CandidateGains
+) -> tuple[np.ndarray, float, str] | None:
+    """The best relocation of one sensor to a grid point, or swap of two
+    sensors of different radii, if it raises the exact objective by more
+    than :data:`GLOBAL_GAIN`: ``(placement, value, what)``; else ``None``."""
+    tol = FEASIBILITY_TOL * problem.side
+    radii = np.asarray(problem.radii)
+    best: tuple[np.ndarray, float, str] | None = None
+    best_value = value + GLOBAL_GAIN
+    n = problem.n_sensors
+    for i in range(n):
+        others = np.delete(np.arange(n), i)
+        base = (
+            track_coverage(
+                x[others], radii[others], problem.side, problem.k, coverage=problem.coverage
+            )
+            if n > 1
+            else 0.0
+        )
+        gains = grid.gains(x[others], radii[others], problem.k, float(radii[i])) + base
+        ok = move_violation(problem, x, i, grid.candidates) <= tol
+        gains[~ok] = -np.inf
+        j = int(np.argmax(gains))
+        if gains[j] > best_value:
+            y = x.copy()
+            y[i] = grid.candidates[j]
+            v = problem.objective(y)  # exact (the gains are exact to rounding)
+            if v > best_value:
+                best, best_value = (y, v, f"sensor {i + 1} to a grid point"), v
+        # onto another sensor: the stacked optima of eq. (3.2) without a separation
+        onto = x[others][move_violation(problem, x, i, x[others]) <= tol]
+        if len(onto):
+            stack = value + coverage_gain(
+                x, radii, problem.side, problem.k, i, onto, coverage=problem.coverage
+            )
+            j = int(np.argmax(stack))
+            if stack[j] > best_value:
+                y = x.copy()
+                y[i] = onto[j]
+                v = problem.objective(y)
+                if v > best_value:
+                    best, best_value = (y, v, f"sensor {i + 1} onto another sensor"), v
+    for i in range(n):
+        for j in range(i + 1, n):
+            if radii[i] == radii[j]:
+                continue
+            y = x.copy()
+            y[[i, j]] = x[[j, i]]
+            if np.any(_violation(problem, y) > 0):
+                continue
+            v = problem.objective(y)
+            if v > best_value:
+                best, best_value = (y, v, f"sensors {i + 1} and {j + 1} swapped"), v
+    return best
+
+
+@functools.lru_cache(maxsize=2)
+def _relocation_grid(problem: PlacementProblem) -> CandidateGains:
+    """The relocation candidates and their cone tables, kept for the last
+    problems (the tables are built once per radius)."""
+    return CandidateGains(problem, free_grid(problem, RELOCATION_GRID))
+
+
 def refine_exact(
     problem: PlacementProblem,
     positions: np.ndarray,
     *,
+    global_moves: bool = True,
     time_limit: float = math.inf,
 ) -> Refinement:
     """Climb the exact :math:`P_S^k` from ``positions`` to a certified local maximum.
@@ -217,14 +321,21 @@ def refine_exact(
     Gradient phases and compass sweeps alternate (module docstring): sweeps
     with the :data:`COARSE_STEPS` over the sensors near the last moves,
     until none moves, then a certifying sweep with every step of
-    :data:`PATTERN_STEPS` over every sensor; the refinement ends when a
-    certifying sweep moves no sensor.
+    :data:`PATTERN_STEPS` over every sensor; the local search ends when a
+    certifying sweep moves no sensor.  With ``global_moves``, the best
+    relocation of one sensor to a point of a :data:`RELOCATION_GRID` grid
+    (exact gains, the others fixed) or swap of two sensors of different
+    radii is then taken if it gains more than :data:`GLOBAL_GAIN`, and the
+    local search runs again (a variable-neighbourhood search), until no
+    such move gains.
 
     Parameters
     ----------
     problem : PlacementProblem
     positions : array_like, shape (N, 2)
         A feasible placement (an infeasible one is returned unchanged).
+    global_moves : bool
+        Also try relocations and swaps.
     time_limit : float
         Seconds; the refinement stops after the phase that passes it
         (``certified`` False).
@@ -239,24 +350,20 @@ def refine_exact(
     value = start = problem.objective(x)
     if np.any(_violation(problem, x) > 0):
         return Refinement(x, start, start, 0, 0, False)
-    coarse = _offsets(problem.side, COARSE_STEPS)
-    full = _offsets(problem.side, PATTERN_STEPS)
-    everyone = list(range(problem.n_sensors))
-    steps = moves = 0
-    certified = False
-    active = everyone
-    for _ in range(MAX_SWEEPS):
-        if time.perf_counter() > deadline:
-            break
-        x, value, n = _gradient_phase(problem, x, value, deadline)
-        steps += n
-        x, moved = _sweep(problem, x, coarse, active)
-        if not moved:  # the certifying sweep: every sensor, every step
-            x, moved = _sweep(problem, x, full, everyone)
-            if not moved:
-                certified = True
+    x, value, steps, moves, certified = _local(problem, x, value, deadline)
+    jumps = 0
+    if global_moves and certified:
+        grid = _relocation_grid(problem)
+        for _ in range(MAX_GLOBAL_MOVES):
+            if time.perf_counter() > deadline:
                 break
-        moves += len(moved)
-        active = _neighbours(problem, x, moved)
-    value = problem.objective(x)
-    return Refinement(x, value, start, steps, moves, certified)
+            move = _global_move(problem, x, value, grid)
+            if move is None:
+                break
+            jumps += 1
+            x, value, _ = move
+            x, value, n, m, certified = _local(problem, x, value, deadline)
+            steps, moves = steps + n, moves + m
+            if not certified:
+                break
+    return Refinement(x, value, start, steps, moves, certified, jumps)

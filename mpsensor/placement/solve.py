@@ -31,7 +31,7 @@ from mpsensor._validation import (
     check_rng,
     fail,
 )
-from mpsensor.errors import ScenarioError
+from mpsensor.errors import MISSING, ScenarioError
 from mpsensor.placement.baselines import BASELINES
 from mpsensor.placement.nlp import (
     NLP_METHODS,
@@ -250,6 +250,7 @@ def place_scenario(
     method: PlacementMethod | str = PlacementMethod.IPOPT,
     *,
     rng: np.random.Generator | int | None = None,
+    min_separation: float | str | None = MISSING,
     **options: Any,
 ) -> PlacedScenario:
     """Place a scenario's sensors (eq. 3.2 with ``k = k_partial``) and move them there.
@@ -261,6 +262,10 @@ def place_scenario(
         A method of :func:`solve_placement`.
     rng : numpy.random.Generator, int or None
         Seed of the random starts.
+    min_separation : float, "disjoint" or None
+        Minimum distance between the sensors (metres, or ``"disjoint"``);
+        default: the scenario's ``[game] placement`` ``min_separation``
+        (:attr:`~mpsensor.scenario.GameConfig.placement_min_separation`).
     **options
         Passed to :func:`solve_placement`.
 
@@ -273,7 +278,10 @@ def place_scenario(
         reason.
     """
     t0 = time.perf_counter()
-    problem = PlacementProblem.from_scenario(scenario)
+    check_instance("scenario", scenario, Scenario)
+    if min_separation is MISSING:
+        min_separation = scenario.game.placement_min_separation
+    problem = PlacementProblem.from_scenario(scenario, min_separation=min_separation)
     res = solve_placement(problem, method=method, rng=rng, **options)
     placed, used, message = scenario, False, ""
     if res.feasible:

@@ -471,7 +471,12 @@ def simulate(
     placement = None
     place_time = 0.0
     if config.placement is not None:
-        placed = place_scenario(scenario, config.placement, rng=config.seed)
+        placed = place_scenario(
+            scenario,
+            config.placement,
+            rng=config.seed,
+            min_separation=config.placement_min_separation,
+        )
         scenario, place_time = placed.scenario, placed.wall_time
         res = placed.result
         placement = PlacementSummary(
