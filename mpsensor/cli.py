@@ -12,6 +12,9 @@ Subcommands::
 
 Bad input (a scenario file that does not validate, an impossible parameter)
 prints a clean message to stderr and exits with status 2; no traceback.
+
+This module is longer than 600 lines because it is one parser and one
+printer per subcommand, and the commands share its error handling.
 """
 
 from __future__ import annotations

@@ -774,7 +774,7 @@ def _frame_derivatives(points, normals, centres, radii):
     d = np.sqrt(d2)
     nx, ny = normals[:, None, 0], normals[:, None, 1]
     phi = np.arctan2(vt, vn)
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         # d phi / d p = (vn t - vt n) / d^2 with t = (-ny, nx)
         dphi = np.stack([-vn * ny - vt * nx, vn * nx - vt * ny], axis=-1) / d2[..., None]
         ratio = np.minimum(radii / d, 1.0)

@@ -20,6 +20,13 @@ appended to the JSON Lines file with one ``write`` of its full line, then
 ``flush`` and ``os.fsync``, so that a crash loses at most the line being
 written (resume drops a truncated last line and rewrites the file
 atomically).
+
+:func:`dumps_scenario` / :func:`write_scenario` write a scenario back as a
+scenario file that :func:`load_scenario` reads as an equal scenario.
+
+This module is longer than 600 lines because the scenario schema is read
+and written here, in one place: the parser, the writer and the file
+helpers share its key lists.
 """
 
 from __future__ import annotations

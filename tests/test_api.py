@@ -49,8 +49,13 @@ MANY_PARAMETERS: dict[str, str] = {
     "mpsensor.channel.plan_detection": "coverage keywords kept beside the CoverageSettings record",
     "mpsensor.channel.plan_interception": "pursuer pose and limits, target state, workspace",
     "mpsensor.intercept.intercept": "five broadcast arrays and four options",
-    "mpsensor.placement.solve.solve_placement": "three surrogate settings beside the method",
-    "mpsensor.placement.nlp.solve_nlp": "the internal entry of solve_placement, which checks them",
+    "mpsensor.placement.solve.solve_placement": (
+        "three surrogate settings, the constructive flag and progress beside the method"
+    ),
+    "mpsensor.coverage.track_coverage_gradient": "coverage keywords kept beside the record",
+    "mpsensor.placement.multistart.solve_nlp": (
+        "the internal entry of solve_placement, which checks them"
+    ),
 }
 
 

@@ -20,8 +20,8 @@ from mpsensor import bounds, control, coverage, decomposition, tracks
 from mpsensor.channel import plan_detection, plan_interception, plan_pursuit_path
 from mpsensor.errors import InvalidArgumentError
 from mpsensor.intercept import intercept, intercept_holonomic, turn_straight_path
-from mpsensor.io import load_scenario
-from mpsensor.placement import PlacementProblem, solve_placement
+from mpsensor.io import dumps_scenario, load_scenario
+from mpsensor.placement import PlacementProblem, refine_exact, solve_placement
 from mpsensor.scenario import (
     CoverageSettings,
     GameConfig,
@@ -165,6 +165,27 @@ CALLS = {
         ),
     ),
     "solve_placement": (solve_placement, dict(problem=_PROBLEM, method="greedy")),
+    "solve_placement_settings": (  # the NLP settings are checked for every method
+        solve_placement,
+        dict(
+            problem=_PROBLEM,
+            method="boundary",
+            initial=None,
+            n_starts=1,
+            constructive=True,
+            options=None,
+            n_headings=8,
+            max_tracks=200,
+            smoothing=(1.0,),
+            progress=None,
+        ),
+    ),
+    "track_coverage_gradient": (
+        coverage.track_coverage_gradient,
+        dict(positions=_POS, radii=1.5, side=10.0, k=2, boundary_step=0.5),
+    ),
+    "refine_exact": (refine_exact, dict(problem=_PROBLEM, positions=_POS, time_limit=1.0)),
+    "dumps_scenario": (dumps_scenario, dict(scenario=_SMALL)),
     "PlacementProblem": (
         PlacementProblem,
         dict(workspace=_WS, radii=(1.5, 1.5), k=2, boundary_step=0.5),

@@ -121,7 +121,7 @@ def test_infeasible_separation_is_a_status_not_an_exception():
     problem = PlacementProblem(
         Workspace(10.0), (2.0,) * 30, 2, boundary_step=0.5, min_separation="disjoint"
     )
-    res = solve_placement(problem, rng=0, n_starts=1, smoothing=(1.0,))
+    res = solve_placement(problem, rng=0, n_starts=1, constructive=False, smoothing=(1.0,))
     assert res.status is Status.INFEASIBLE
     assert res.max_violation > 0 and not res.feasible
     assert "violation" in res.message

@@ -13,9 +13,10 @@ module                                     holds
                                            :class:`PlacementResult`,
                                            :func:`feasibility`
 :mod:`mpsensor.placement.nlp`              the surrogate
-                                           (:func:`smoothed_coverage`), the
-                                           CasADi NLP, continuation and
-                                           multistart
+                                           (:func:`smoothed_coverage`) and the
+                                           CasADi NLP
+:mod:`mpsensor.placement.multistart`       the starts, the continuation and
+                                           the driver of the NLP methods
 :mod:`mpsensor.placement.baselines`        ``BASELINES``: the constructive
                                            baselines and differential
                                            evolution, one function each
@@ -29,12 +30,8 @@ module                                     holds
 """
 
 from mpsensor.placement.baselines import BASELINES, Layout
-from mpsensor.placement.nlp import (
-    CONSTRUCTIVE_STARTS,
-    NLP_METHODS,
-    SMOOTHING_SCHEDULE,
-    smoothed_coverage,
-)
+from mpsensor.placement.multistart import CONSTRUCTIVE_STARTS
+from mpsensor.placement.nlp import NLP_METHODS, SMOOTHING_SCHEDULE, smoothed_coverage
 from mpsensor.placement.nlp import _sample_tracks as _sample_tracks  # imported by the tests
 from mpsensor.placement.nlp import _Surrogate as _Surrogate  # imported by the tests
 from mpsensor.placement.problem import (

@@ -1,8 +1,9 @@
-r"""The smoothed placement NLP: surrogate, CasADi NLP, continuation, multistart (layer 3).
+r"""The smoothed placement NLP: surrogate, constraints, one CasADi solver (layer 3).
 
 :math:`P_S^k` is piecewise smooth with kinks and jumps, so the NLP maximizes
-a **smoothed surrogate**, and every result is **re-scored exactly** with
-:func:`mpsensor.coverage.track_coverage` at the problem's boundary step.
+a **smoothed surrogate**; the multistart driver
+(:mod:`mpsensor.placement.multistart`) scores every point it keeps with the
+exact objective and refines the best ones on it.
 
 Surrogate
     A fixed set of :math:`T` sample tracks :math:`(b_t, \hat u_t)`: entry
@@ -29,8 +30,18 @@ Surrogate
     matters for disks behind it), so the surrogate tends to the fraction of
     the sample tracks detected at least :math:`k` times, which converges to
     :math:`P_S^k` at the problem's step as ``n_headings`` grows and
-    ``stride`` is 1.  A continuation loop solves at ``s = 1, 0.35, 0.12``
-    (coarse to sharp; :data:`SMOOTHING_SCHEDULE`), warm-starting each stage.
+    ``stride`` is 1.  The continuation schedule is :data:`SMOOTHING_SCHEDULE`
+    (``s = 1, 0.35``).  A sharper stage (``s = 0.12``, the earlier default)
+    is not in it: measured on three suite problems it ran into its
+    iteration limit with 250-300 function evaluations and changed the exact
+    objective by -0.008 to +0.002; the exact refinement does that job.
+
+Objective scale
+    The NLP minimizes ``-objective_scale(problem) * surrogate`` (``N`` times
+    the mean radius): unscaled, the gradient is about ``1 / (N r)`` per
+    metre and IPOPT's acceptable-tolerance test stopped it at points where
+    its barrier had only pulled the sensors inwards (measured on N = 50,
+    r = 5, L = 100: P_S^2 0.72 -> 0.21 in 20 iterations).
 
 Constraints
     The box :math:`0 \le x_i, y_i \le L`, shrunk by the sensor's platform
@@ -41,15 +52,7 @@ Constraints
     :func:`mpsensor.geometry.c_obstacle`), written as a log-sum-exp smooth
     max over the C-obstacle's edge half-planes that is conservative by at most
     ``1e-3 L``.  Every returned placement is checked exactly against these
-    constraints (:func:`mpsensor.placement.problem.feasibility`); a violated
-    one gives status ``INFEASIBLE``.
-
-Multistart
-    The starts are ``initial`` if given, then the App. B/C boundary layout,
-    then uniform random placements.  On each start the best feasible point
-    seen (the start and every stage), by the exact objective, is kept: a warm
-    start never comes back worse.  A feasible start with :math:`P_S^k = 1`
-    (the global maximum) ends the search at once.
+    constraints (:func:`mpsensor.placement.problem.feasibility`).
 
 The CasADi function of the surrogate and the solver are built once per
 problem and solver settings (:func:`mpsensor._casadi.build_once`) and reused
@@ -58,11 +61,8 @@ across starts and continuation stages.
 
 from __future__ import annotations
 
-import copy
-import dataclasses
 import math
-import time
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -72,44 +72,24 @@ from mpsensor._casadi import build_once, in_jit_dir, jit_options
 from mpsensor._validation import check_instance, check_int, check_points, check_positive, fail
 from mpsensor.coverage import boundary_intercepts
 from mpsensor.geometry import halfplanes, ray_exit
-from mpsensor.placement.baselines import BASELINES, free_grid
-from mpsensor.placement.problem import PlacementProblem, PlacementResult, Progress, feasibility
-from mpsensor.placement.refine import refine_exact
+from mpsensor.placement.problem import PlacementProblem
 from mpsensor.scenario import PlacementMethod
-from mpsensor.status import SolverStats, Status, from_nlpsol
+from mpsensor.status import Status, from_nlpsol
 
 __all__ = [
-    "CONSTRUCTIVE_STARTS",
     "NLP_METHODS",
     "SMOOTHING_SCHEDULE",
     "check_schedule",
     "check_surrogate",
     "objective_scale",
     "smoothed_coverage",
-    "solve_nlp",
 ]
 
 #: Continuation schedule of the smoothing parameter (coarse to sharp).
-SMOOTHING_SCHEDULE = (1.0, 0.35, 0.12)
+SMOOTHING_SCHEDULE = (1.0, 0.35)
 
 #: The methods solved as the smoothed NLP (CasADi ``nlpsol`` plugins).
 NLP_METHODS: tuple[PlacementMethod, ...] = (PlacementMethod.IPOPT, PlacementMethod.SQP)
-
-#: The constructive baselines that are starts of the NLP (``constructive=True``),
-#: in this order (cheapest first).
-CONSTRUCTIVE_STARTS: tuple[PlacementMethod, ...] = (
-    PlacementMethod.BOUNDARY,
-    PlacementMethod.LATTICE,
-    PlacementMethod.LLOYD,
-    PlacementMethod.GREEDY,
-)
-
-#: Random starts (best first, after their coarse stages) that also get the
-#: sharpest stage.
-EXPLOIT_STARTS = 3
-
-#: Best distinct outcomes of the multistart refined on the exact objective.
-REFINE_STARTS = 2
 
 #: Iterations of one continuation stage, at most (solver option ``max_iter``).
 STAGE_ITERATIONS = 80
@@ -415,278 +395,3 @@ def _get_nlp(
     except RuntimeError as exc:  # CasADi rejects unknown or ill-typed options
         reason = str(exc)
     fail("options", f"not accepted by {method}: {reason}", options)
-
-
-# ---------------------------------------------------------------- multistart
-
-
-@dataclass(frozen=True)
-class _Start:
-    """A start of the multistart: where it comes from and where it enters the schedule."""
-
-    label: str  # "initial", a baseline's name, "random 3"
-    positions: np.ndarray  # (N, 2)
-    warm: bool  # a given or constructive start: enters at the sharpest stage
-
-
-@dataclass(frozen=True)
-class _StartOutcome:
-    """The point kept on one start, its verdict and the work done."""
-
-    label: str
-    key: tuple[bool, float]  # (feasible, objective if feasible else -violation): max is best
-    positions: np.ndarray  # (N, 2)
-    status: Status
-    text: str
-    violation: float
-    start_value: float  # exact objective of the start (NaN if infeasible)
-    iterations: int = 0
-    global_max: bool = False  # the start itself is feasible with P_S^k = 1
-
-    @property
-    def objective(self) -> float:
-        """Exact objective of the point kept (NaN if infeasible)."""
-        return self.key[1] if self.key[0] else float("nan")
-
-
-def _random_start(
-    problem: PlacementProblem, rng: np.random.Generator, band: bool = False
-) -> np.ndarray:
-    """A random placement (N, 2) on a jittered grid of obstacle-free points:
-    uniform in S, or (``band``) each sensor within its radius of the
-    perimeter, where the entry points of every track lie (measured on five
-    suite problems: the refined median is 1-9 % higher from such starts)."""
-    free = free_grid(problem, 60)
-    side = problem.side
-    jitter = rng.uniform(-0.5, 0.5, (problem.n_sensors, 2)) * side / 60
-    if band:
-        depth = np.minimum(
-            np.minimum(free[:, 0], side - free[:, 0]), np.minimum(free[:, 1], side - free[:, 1])
-        )
-        pts = np.empty((problem.n_sensors, 2))
-        for i, r in enumerate(problem.radii):
-            pool = free[depth <= r] if np.any(depth <= r) else free
-            pts[i] = pool[rng.integers(len(pool))]
-    else:
-        pts = free[rng.choice(len(free), problem.n_sensors, replace=len(free) < problem.n_sensors)]
-    lo, hi = problem.position_bounds()
-    return np.clip(pts + jitter, lo, hi)
-
-
-def _starts(
-    problem: PlacementProblem,
-    initial: np.ndarray | None,
-    n_starts: int,
-    constructive: bool,
-    rng: np.random.Generator,
-) -> Iterator[_Start]:
-    """``initial`` (if given), the constructive baselines (if asked, cheapest
-    first, built one by one so that a start at the global maximum spares
-    the others), then ``n_starts`` random placements (seeded by ``rng``).
-
-    Lloyd's start draws from a copy of ``rng`` taken before anything else
-    uses it, so it is the placement ``solve_placement(problem,
-    method="lloyd", rng=rng)`` returns.
-    """
-    lloyd_rng = copy.deepcopy(rng)
-    if initial is not None:
-        yield _Start("initial", np.asarray(initial, float), True)
-    if constructive:
-        for m in CONSTRUCTIVE_STARTS:
-            r = lloyd_rng if m is PlacementMethod.LLOYD else rng
-            layout = BASELINES[m](problem, initial=None, options={}, rng=r)
-            yield _Start(str(m), np.asarray(layout.positions, float), True)
-    for i in range(n_starts):  # two near the perimeter, then one uniform, ...
-        band = i % 3 != 2
-        yield _Start(f"random {i + 1}", _random_start(problem, rng, band), False)
-
-
-def _score(problem: PlacementProblem, positions: np.ndarray) -> tuple[tuple[bool, float], float]:
-    """``(key, violation)`` of a placement, by the exact objective."""
-    viol = feasibility(problem, positions)
-    if viol <= 0:
-        return (True, problem.objective(positions)), viol
-    return (False, -viol), viol
-
-
-def _solve_start(
-    problem: PlacementProblem,
-    start: _Start,
-    schedule: tuple[float, ...],
-    get_nlp: Callable[[], _NLP],
-) -> _StartOutcome:
-    """Continuation from one start.
-
-    A warm start enters at the sharpest stage only (a coarse surrogate
-    flattens a good placement: measured on N = 50, P_S^2 1.0 -> 0.44 at
-    s = 1).  Every stage starts from the best point so far and is kept
-    only if it raises the exact objective (feasible points before
-    infeasible ones).  None is run if the start is already at the global
-    maximum (feasible with P_S^k = 1).
-    """
-    lo, hi = problem.position_bounds()
-    key, viol = _score(problem, start.positions)
-    start_value = key[1] if key[0] else float("nan")
-    if key[0] and key[1] >= 1.0:
-        text = "the start already has P_S^k = 1 (global maximum)"
-        return _StartOutcome(
-            start.label, key, start.positions, Status.OPTIMAL, text, viol, start_value, 0, True
-        )
-    best_x, best_key, best_viol = start.positions, key, viol
-    status: Status | None = None
-    texts: list[str] = []
-    last: _Stage | None = None
-    iterations = 0
-    x = np.clip(start.positions, lo, hi).ravel()
-    for s in schedule[-1:] if start.warm else schedule:
-        stage = get_nlp().solve(x, s)
-        iterations += stage.iterations
-        last = stage
-        if stage.status is Status.SOLVER_ERROR:
-            texts.append(f"s = {s:g}: {stage.text or 'solver failed'}")
-            continue
-        pos = stage.x.reshape(-1, 2)
-        key, viol = _score(problem, pos)
-        if key > best_key:
-            best_x, best_key, best_viol = pos, key, viol
-            status, text = stage.status, stage.text
-            x = stage.x
-        else:
-            texts.append(f"s = {s:g} not kept ({stage.text}; exact objective not raised)")
-    if status is None:  # no stage was kept: report the solver's last verdict
-        status = Status.SOLVER_ERROR if last is None else last.status
-        text = "kept the start (no stage raised the exact objective)"
-    if texts:
-        text = f"{text}; " + "; ".join(texts)
-    if best_viol > 0:
-        status = Status.INFEASIBLE
-    return _StartOutcome(
-        start.label, best_key, best_x, status, text, best_viol, start_value, iterations
-    )
-
-
-def solve_nlp(
-    problem: PlacementProblem,
-    method: PlacementMethod,
-    *,
-    initial: np.ndarray | None,
-    n_starts: int,
-    constructive: bool,
-    options: dict[str, Any],
-    rng: np.random.Generator,
-    n_headings: int,
-    max_tracks: int,
-    smoothing: Sequence[float],
-    progress: Progress | None = None,
-) -> PlacementResult:
-    """The smoothed NLP with continuation, multistart and the exact refinement
-    (arguments checked by :func:`mpsensor.placement.solve_placement`, which
-    documents them)."""
-    t0 = time.perf_counter()
-    schedule = tuple(smoothing)
-    nlp: _NLP | None = None  # built on first use (a start at the global maximum needs none)
-
-    def get_nlp() -> _NLP:
-        nonlocal nlp
-        if nlp is None:
-            nlp = _get_nlp(problem, method, options, n_headings, max_tracks)
-        return nlp
-
-    total = (initial is not None) + len(CONSTRUCTIVE_STARTS) * constructive + n_starts + 1
-    # Explore: a warm start's sharp stage, a random start's coarse stages.
-    outcomes: list[_StartOutcome] = []
-    iterations = 0
-    t_starts = 0.0  # time building the constructive starts
-    starts = _starts(problem, initial, n_starts, constructive, rng)
-    for done in range(1, total):
-        t = time.perf_counter()
-        start = next(starts)
-        t_starts += time.perf_counter() - t
-        stages = schedule[-1:] if start.warm else schedule[:-1] or schedule
-        out = _solve_start(problem, start, stages, get_nlp)
-        iterations += out.iterations
-        outcomes.append(out)
-        if progress is not None:
-            progress(done, total)
-        if out.global_max:  # nothing to improve, and no later start can do better
-            break
-    # Exploit: the sharp stage for the best random starts, then the refinement.
-    outcomes.sort(key=lambda o: o.key, reverse=True)
-    if not outcomes[0].global_max and len(schedule) > 1:
-        for i, out in enumerate(outcomes[:EXPLOIT_STARTS]):
-            if not out.label.startswith("random"):
-                continue
-            more = _solve_start(problem, _Start(out.label, out.positions, True), schedule, get_nlp)
-            iterations += more.iterations
-            if more.key > out.key:
-                text = f"{out.text}; then s = {schedule[-1]:g}: {more.text}"
-                outcomes[i] = dataclasses.replace(
-                    more, start_value=out.start_value, text=text, iterations=out.iterations
-                )
-    t_nlp = time.perf_counter()
-    outcomes.sort(key=lambda o: o.key, reverse=True)
-    best = outcomes[0]
-    positions, violation = best.positions, best.violation
-    status, text = best.status, best.text
-    certified = best.global_max
-    refined = None
-    if best.violation <= 0 and not best.global_max:
-        # refine the best few distinct outcomes; keep the best refined one
-        chosen: list[_StartOutcome] = []
-        for out in outcomes:
-            if out.violation <= 0 and all(out.key[1] != c.key[1] for c in chosen):
-                chosen.append(out)
-            if len(chosen) == REFINE_STARTS:
-                break
-        pairs = [(o, refine_exact(problem, o.positions)) for o in chosen]
-        best, refined = max(pairs, key=lambda p: p[1].objective)
-        status, text = best.status, best.text
-        positions, certified = refined.positions, refined.certified
-        violation = feasibility(problem, positions)
-        text += (
-            f"; refined on the exact objective: {refined.initial_objective:.6f} -> "
-            f"{refined.objective:.6f} ({refined.gradient_steps} gradient steps, "
-            f"{refined.pattern_moves} pattern moves, {refined.global_moves} relocations/swaps)"
-        )
-        if certified:
-            text += ", a certified local maximum"
-        else:
-            text += ", stopped by its limits before certifying a local maximum"
-            if status is Status.OPTIMAL:
-                status = Status.OPTIMAL_INACCURATE
-    if progress is not None:
-        progress(total, total)
-    message = f"{method}: start {best.label}: {text}"
-    if violation > 0:
-        message += f"; no feasible placement found (violation {violation:.3g} m)"
-        status = Status.INFEASIBLE
-    failed = [o.label for o in outcomes if o.status is Status.SOLVER_ERROR]
-    if failed:
-        message += f"; {method} failed on {len(failed)} of {len(outcomes)} starts"
-    return PlacementResult(
-        positions=positions,
-        objective=problem.objective(positions),
-        surrogate_objective=float("nan") if nlp is None else nlp.surrogate(positions, schedule[-1]),
-        method=method,
-        max_violation=max(violation, 0.0),
-        status=status,
-        message=message,
-        stats=SolverStats(
-            str(method),
-            iterations,
-            time.perf_counter() - t0,
-            {
-                "starts": len(outcomes),
-                "start_labels": [o.label for o in outcomes],
-                "start_objectives": [o.start_value for o in outcomes],
-                "objectives": [o.objective for o in outcomes],
-                "best_start": best.label,
-                "refined_from": None if refined is None else refined.initial_objective,
-                "certified": bool(certified),
-                "n_tracks": 0 if nlp is None else nlp.surrogate.n_tracks,
-                "time_starts_s": t_starts,
-                "time_nlp_s": t_nlp - t0 - t_starts,
-                "time_refine_s": time.perf_counter() - t_nlp,
-            },
-        ),
-    )

@@ -42,6 +42,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from mpsensor._validation import check_instance, check_points, check_positive, fail
 from mpsensor.coverage import coverage_gain, track_coverage, track_coverage_gradient
 from mpsensor.placement.baselines import CandidateGains, free_grid
 from mpsensor.placement.problem import (
@@ -345,8 +346,13 @@ def refine_exact(
     Refinement
         Never worse than the start: every accepted step raises the exact value.
     """
+    check_instance("problem", problem, PlacementProblem)
+    x = check_points("positions", positions, n=problem.n_sensors)
+    if not isinstance(global_moves, (bool, np.bool_)):
+        fail("global_moves", "must be True or False", global_moves)
+    if time_limit != math.inf:
+        time_limit = check_positive("time_limit", time_limit)
     deadline = time.perf_counter() + time_limit
-    x = np.array(positions, dtype=float)
     value = start = problem.objective(x)
     if np.any(_violation(problem, x) > 0):
         return Refinement(x, start, start, 0, 0, False)

@@ -33,13 +33,8 @@ from mpsensor._validation import (
 )
 from mpsensor.errors import MISSING, ScenarioError
 from mpsensor.placement.baselines import BASELINES
-from mpsensor.placement.nlp import (
-    NLP_METHODS,
-    SMOOTHING_SCHEDULE,
-    check_schedule,
-    check_surrogate,
-    solve_nlp,
-)
+from mpsensor.placement.multistart import solve_nlp
+from mpsensor.placement.nlp import NLP_METHODS, SMOOTHING_SCHEDULE, check_schedule, check_surrogate
 from mpsensor.placement.problem import (
     PlacementProblem,
     PlacementResult,

@@ -1,0 +1,340 @@
+r"""The multistart driver of the placement NLP (layer 3).
+
+:func:`solve_nlp` runs the NLP of :mod:`mpsensor.placement.nlp` from many
+starts and polishes the best points on the exact objective
+(:func:`mpsensor.placement.refine.refine_exact`).
+
+Starts
+    ``initial`` if given; the constructive baselines
+    (:data:`CONSTRUCTIVE_STARTS`: the App. B/C boundary layout, the best
+    lattice, Lloyd's area coverage, the greedy), so that the answer is
+    never below a baseline it could have started from; then ``n_starts``
+    random placements, two of every three with each sensor within its
+    radius of the perimeter (where every track enters) and one uniform.
+    A feasible start with :math:`P_S^k = 1` (the global maximum) ends the
+    search at once.
+Continuation that keeps a good start
+    A random start runs the whole smoothing schedule; a given or
+    constructive ("warm") start is only scored, and the best
+    :data:`EXPLOIT_STARTS` of all outcomes that are warm enter at the
+    sharpest stage only (a coarse surrogate flattens a good placement:
+    measured on N = 50, P_S^2 1.0 -> 0.44 at s = 1).  Every stage starts
+    from the best point so far and is kept only if it raises the *exact*
+    objective.
+Refinement
+    The best :data:`REFINE_STARTS` distinct outcomes are refined on the
+    exact objective (gradient ascent, compass search to a certified local
+    maximum, relocations and swaps) and the best is returned.
+
+Why the earlier NLP ended at the same value from every seed on obstacle
+fields (issue 11): the best placements of eq. (3.2) without a separation
+stack sensors in pairs (P_S^2 of coincident pairs is P_S^1 of half as many
+disks); no continuous ascent from generic starts merges two sensors, so
+every random start of every seed converged to an unstacked local maximum
+(0.65-0.70 on the 15 m field) and the deterministic boundary start decided
+the result.  The surrogate's resolution, the log-sum-exp obstacle
+constraints and the schedule were measured and ruled out (the numbers are
+in the issue's closing note); the constructive greedy start finds the
+stacked optimum.
+"""
+
+from __future__ import annotations
+
+import copy
+import time
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from mpsensor.placement.baselines import BASELINES, free_grid
+from mpsensor.placement.nlp import _NLP, _get_nlp, _Stage
+from mpsensor.placement.problem import PlacementProblem, PlacementResult, Progress, feasibility
+from mpsensor.placement.refine import refine_exact
+from mpsensor.scenario import PlacementMethod
+from mpsensor.status import SolverStats, Status
+
+__all__ = ["CONSTRUCTIVE_STARTS", "EXPLOIT_STARTS", "REFINE_STARTS", "solve_nlp"]
+
+#: The constructive baselines that are starts of the NLP (``constructive=True``),
+#: in this order (cheapest first).
+CONSTRUCTIVE_STARTS: tuple[PlacementMethod, ...] = (
+    PlacementMethod.BOUNDARY,
+    PlacementMethod.LATTICE,
+    PlacementMethod.LLOYD,
+    PlacementMethod.GREEDY,
+)
+
+#: The warm starts among the best outcomes of the exploration (random starts
+#: after their schedule, warm ones only scored) that get the sharpest stage.
+EXPLOIT_STARTS = 3
+
+#: Best distinct outcomes of the multistart refined on the exact objective.
+REFINE_STARTS = 2
+
+
+@dataclass(frozen=True)
+class _Start:
+    """A start of the multistart: where it comes from and where it enters the schedule."""
+
+    label: str  # "initial", a baseline's name, "random 3"
+    positions: np.ndarray  # (N, 2)
+    warm: bool  # a given or constructive start: enters at the sharpest stage
+
+
+@dataclass(frozen=True)
+class _StartOutcome:
+    """The point kept on one start, its verdict and the work done."""
+
+    label: str
+    key: tuple[bool, float]  # (feasible, objective if feasible else -violation): max is best
+    positions: np.ndarray  # (N, 2)
+    status: Status | None  # None: no NLP stage run yet
+    text: str
+    violation: float
+    start_value: float  # exact objective of the start (NaN if infeasible)
+    iterations: int = 0
+    global_max: bool = False  # the start itself is feasible with P_S^k = 1
+
+    @property
+    def objective(self) -> float:
+        """Exact objective of the point kept (NaN if infeasible)."""
+        return self.key[1] if self.key[0] else float("nan")
+
+
+def _random_start(
+    problem: PlacementProblem, rng: np.random.Generator, band: bool = False
+) -> np.ndarray:
+    """A random placement (N, 2) on a jittered grid of obstacle-free points:
+    uniform in S, or (``band``) each sensor within its radius of the
+    perimeter, where the entry points of every track lie (measured on five
+    suite problems: the refined median is 1-9 % higher from such starts)."""
+    free = free_grid(problem, 60)
+    side = problem.side
+    jitter = rng.uniform(-0.5, 0.5, (problem.n_sensors, 2)) * side / 60
+    if band:
+        depth = np.minimum(
+            np.minimum(free[:, 0], side - free[:, 0]), np.minimum(free[:, 1], side - free[:, 1])
+        )
+        pts = np.empty((problem.n_sensors, 2))
+        for i, r in enumerate(problem.radii):
+            pool = free[depth <= r] if np.any(depth <= r) else free
+            pts[i] = pool[rng.integers(len(pool))]
+    else:
+        pts = free[rng.choice(len(free), problem.n_sensors, replace=len(free) < problem.n_sensors)]
+    lo, hi = problem.position_bounds()
+    return np.clip(pts + jitter, lo, hi)
+
+
+def _starts(
+    problem: PlacementProblem,
+    initial: np.ndarray | None,
+    n_starts: int,
+    constructive: bool,
+    rng: np.random.Generator,
+) -> Iterator[_Start]:
+    """``initial`` (if given), the constructive baselines (if asked, cheapest
+    first, built one by one so that a start at the global maximum spares
+    the others), then ``n_starts`` random placements (seeded by ``rng``).
+
+    Lloyd's start draws from a copy of ``rng`` taken before anything else
+    uses it, so it is the placement ``solve_placement(problem,
+    method="lloyd", rng=rng)`` returns.
+    """
+    lloyd_rng = copy.deepcopy(rng)
+    if initial is not None:
+        yield _Start("initial", np.asarray(initial, float), True)
+    if constructive:
+        for m in CONSTRUCTIVE_STARTS:
+            r = lloyd_rng if m is PlacementMethod.LLOYD else rng
+            layout = BASELINES[m](problem, initial=None, options={}, rng=r)
+            yield _Start(str(m), np.asarray(layout.positions, float), True)
+    for i in range(n_starts):  # two near the perimeter, then one uniform, ...
+        band = i % 3 != 2
+        yield _Start(f"random {i + 1}", _random_start(problem, rng, band), False)
+
+
+def _score(problem: PlacementProblem, positions: np.ndarray) -> tuple[tuple[bool, float], float]:
+    """``(key, violation)`` of a placement, by the exact objective."""
+    viol = feasibility(problem, positions)
+    if viol <= 0:
+        return (True, problem.objective(positions)), viol
+    return (False, -viol), viol
+
+
+def _solve_start(
+    problem: PlacementProblem,
+    start: _Start,
+    stages: tuple[float, ...],
+    get_nlp: Callable[[], _NLP],
+) -> _StartOutcome:
+    """The continuation ``stages`` (smoothings) from one start.
+
+    Every stage starts from the best point so far and is kept only if it
+    raises the exact objective (feasible points before infeasible ones).
+    None is run if the start is already at the global maximum (feasible
+    with P_S^k = 1).  No stage (``stages = ()``): the start is only scored.
+    """
+    lo, hi = problem.position_bounds()
+    key, viol = _score(problem, start.positions)
+    start_value = key[1] if key[0] else float("nan")
+    if key[0] and key[1] >= 1.0:
+        text = "the start already has P_S^k = 1 (global maximum)"
+        return _StartOutcome(
+            start.label, key, start.positions, Status.OPTIMAL, text, viol, start_value, 0, True
+        )
+    best_x, best_key, best_viol = start.positions, key, viol
+    status: Status | None = None
+    texts: list[str] = []
+    last: _Stage | None = None
+    iterations = 0
+    x = np.clip(start.positions, lo, hi).ravel()
+    for s in stages:
+        stage = get_nlp().solve(x, s)
+        iterations += stage.iterations
+        last = stage
+        if stage.status is Status.SOLVER_ERROR:
+            texts.append(f"s = {s:g}: {stage.text or 'solver failed'}")
+            continue
+        pos = stage.x.reshape(-1, 2)
+        key, viol = _score(problem, pos)
+        if key > best_key:
+            best_x, best_key, best_viol = pos, key, viol
+            status, text = stage.status, stage.text
+            x = stage.x
+        else:
+            texts.append(f"s = {s:g} not kept ({stage.text}; exact objective not raised)")
+    if status is None and last is not None:  # no stage was kept: the solver's last verdict
+        status = last.status
+        text = "kept the start (no stage raised the exact objective)"
+    elif status is None:  # no stage run (a warm start, only scored)
+        text = "scored"
+    if texts:
+        text = f"{text}; " + "; ".join(texts)
+    if best_viol > 0 and status is not None:
+        status = Status.INFEASIBLE
+    return _StartOutcome(
+        start.label, best_key, best_x, status, text, best_viol, start_value, iterations
+    )
+
+
+def solve_nlp(
+    problem: PlacementProblem,
+    method: PlacementMethod,
+    *,
+    initial: np.ndarray | None,
+    n_starts: int,
+    constructive: bool,
+    options: dict[str, Any],
+    rng: np.random.Generator,
+    n_headings: int,
+    max_tracks: int,
+    smoothing: Sequence[float],
+    progress: Progress | None = None,
+) -> PlacementResult:
+    """The smoothed NLP with continuation, multistart and the exact refinement
+    (arguments checked by :func:`mpsensor.placement.solve_placement`, which
+    documents them)."""
+    t0 = time.perf_counter()
+    schedule = tuple(smoothing)
+    nlp: _NLP | None = None  # built on first use (a start at the global maximum needs none)
+
+    def get_nlp() -> _NLP:
+        nonlocal nlp
+        if nlp is None:
+            nlp = _get_nlp(problem, method, options, n_headings, max_tracks)
+        return nlp
+
+    total = (initial is not None) + len(CONSTRUCTIVE_STARTS) * constructive + n_starts + 1
+    # Explore: random starts run the coarse stages; warm starts are only scored.
+    outcomes: list[_StartOutcome] = []
+    iterations = 0
+    t_starts = 0.0  # time building the constructive starts
+    starts = _starts(problem, initial, n_starts, constructive, rng)
+    for done in range(1, total):
+        t = time.perf_counter()
+        start = next(starts)
+        t_starts += time.perf_counter() - t
+        out = _solve_start(problem, start, () if start.warm else schedule, get_nlp)
+        iterations += out.iterations
+        outcomes.append(out)
+        if progress is not None:
+            progress(done, total)
+        if out.global_max:  # nothing to improve, and no later start can do better
+            break
+    # Exploit: the sharpest stage for the best warm starts, then the refinement.
+    outcomes.sort(key=lambda o: o.key, reverse=True)
+    if not outcomes[0].global_max:
+        for i, out in enumerate(outcomes[:EXPLOIT_STARTS]):
+            if out.status is None:  # a warm start, only scored so far
+                warm = _Start(out.label, out.positions, True)
+                outcomes[i] = _solve_start(problem, warm, schedule[-1:], get_nlp)
+                iterations += outcomes[i].iterations
+    t_nlp = time.perf_counter()
+    outcomes.sort(key=lambda o: o.key, reverse=True)
+    best = outcomes[0]
+    positions, violation = best.positions, best.violation
+    status, text = best.status, best.text
+    certified = best.global_max
+    refined = None
+    if best.violation <= 0 and not best.global_max:
+        # refine the best few distinct outcomes; keep the best refined one
+        chosen: list[_StartOutcome] = []
+        for out in outcomes:
+            if out.violation <= 0 and all(out.key[1] != c.key[1] for c in chosen):
+                chosen.append(out)
+            if len(chosen) == REFINE_STARTS:
+                break
+        pairs = [(o, refine_exact(problem, o.positions)) for o in chosen]
+        best, refined = max(pairs, key=lambda p: p[1].objective)
+        status, text = best.status, best.text
+        positions, certified = refined.positions, refined.certified
+        violation = feasibility(problem, positions)
+        text += (
+            f"; refined on the exact objective: {refined.initial_objective:.6f} -> "
+            f"{refined.objective:.6f} ({refined.gradient_steps} gradient steps, "
+            f"{refined.pattern_moves} pattern moves, {refined.global_moves} relocations/swaps)"
+        )
+        if certified:
+            text += ", a certified local maximum"
+        else:
+            text += ", stopped by its limits before certifying a local maximum"
+            if status is Status.OPTIMAL:
+                status = Status.OPTIMAL_INACCURATE
+    if progress is not None:
+        progress(total, total)
+    message = f"{method}: start {best.label}: {text}"
+    if violation > 0:
+        message += f"; no feasible placement found (violation {violation:.3g} m)"
+        status = Status.INFEASIBLE
+    failed = [o.label for o in outcomes if o.status is Status.SOLVER_ERROR]
+    if failed:
+        message += f"; {method} failed on {len(failed)} of {len(outcomes)} starts"
+    return PlacementResult(
+        positions=positions,
+        objective=problem.objective(positions),
+        surrogate_objective=float("nan") if nlp is None else nlp.surrogate(positions, schedule[-1]),
+        method=method,
+        max_violation=max(violation, 0.0),
+        status=status,
+        message=message,
+        stats=SolverStats(
+            str(method),
+            iterations,
+            time.perf_counter() - t0,
+            {
+                "starts": len(outcomes),
+                "start_labels": [o.label for o in outcomes],
+                "start_objectives": [o.start_value for o in outcomes],
+                "objectives": [o.objective for o in outcomes],
+                "best_start": best.label,
+                "refined_from": None if refined is None else refined.initial_objective,
+                "certified": bool(certified),
+                "n_tracks": 0 if nlp is None else nlp.surrogate.n_tracks,
+                "time_starts_s": t_starts,
+                "time_nlp_s": t_nlp - t0 - t_starts,
+                "time_refine_s": time.perf_counter() - t_nlp,
+            },
+        ),
+    )
