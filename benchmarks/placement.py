@@ -248,6 +248,9 @@ def record(res, seed: int, **extra: Any) -> dict[str, Any]:
         "max_violation_m": float(res.max_violation),
         "certified": st.extra.get("certified"),
         "best_start": st.extra.get("best_start"),
+        "time_parts_s": {
+            part: st.extra.get(f"time_{part}_s") for part in ("starts", "nlp", "refine")
+        },
         "positions_m": np.asarray(res.positions).tolist(),
         **extra,
     }
@@ -424,7 +427,7 @@ def main(argv: list[str] | None = None) -> int:
             )
         ref = best["problems"].get(name, {}).get("objective", -1.0)
         run_best = max(r["objective"] for e in ms.values() for r in e["runs"])
-        if run_best > ref:  # a better placement than the stored reference
+        if run_best > ref and not args.quick:  # a better placement than the stored reference
             e_m, r_b = max(
                 ((m, r) for m, e in ms.items() for r in e["runs"]), key=lambda t: t[1]["objective"]
             )
@@ -435,7 +438,7 @@ def main(argv: list[str] | None = None) -> int:
                 f"seed {r_b['seed']}",
             }
             write_json(ROOT / BEST_KNOWN, best)
-            ref = run_best
+        ref = max(ref, run_best)
         ip = ms["ipopt"]["summary"]
         ratio = ip["median_objective"] / ref
         de_t, de_lb = de_time_to(

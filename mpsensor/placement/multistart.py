@@ -51,7 +51,7 @@ import numpy as np
 from mpsensor.placement.baselines import BASELINES, free_grid
 from mpsensor.placement.nlp import _NLP, _get_nlp, _Stage
 from mpsensor.placement.problem import PlacementProblem, PlacementResult, Progress, feasibility
-from mpsensor.placement.refine import refine_exact
+from mpsensor.placement.refine import Refinement, refine_exact
 from mpsensor.scenario import PlacementMethod
 from mpsensor.status import SolverStats, Status
 
@@ -68,7 +68,7 @@ CONSTRUCTIVE_STARTS: tuple[PlacementMethod, ...] = (
 
 #: The warm starts among the best outcomes of the exploration (random starts
 #: after their schedule, warm ones only scored) that get the sharpest stage.
-EXPLOIT_STARTS = 3
+EXPLOIT_STARTS = 2
 
 #: Best distinct outcomes of the multistart refined on the exact objective.
 REFINE_STARTS = 2
@@ -275,20 +275,31 @@ def solve_nlp(
     outcomes.sort(key=lambda o: o.key, reverse=True)
     best = outcomes[0]
     positions, violation = best.positions, best.violation
-    status, text = best.status, best.text
+    status, text = best.status or Status.OPTIMAL, best.text  # (the top ones ran a stage)
     certified = best.global_max
     refined = None
     if best.violation <= 0 and not best.global_max:
-        # refine the best few distinct outcomes; keep the best refined one
-        chosen: list[_StartOutcome] = []
+        # refine the best distinct outcomes, the next one only if it could
+        # win: its gap to the best refined value is less than twice what the
+        # refinement gained on the first; stop at the global maximum
+        pairs: list[tuple[_StartOutcome, Refinement]] = []
         for out in outcomes:
-            if out.violation <= 0 and all(out.key[1] != c.key[1] for c in chosen):
-                chosen.append(out)
-            if len(chosen) == REFINE_STARTS:
+            if len(pairs) == REFINE_STARTS or out.violation > 0:
                 break
-        pairs = [(o, refine_exact(problem, o.positions)) for o in chosen]
+            if pairs:
+                top = max(r.objective for _, r in pairs)
+                gained = pairs[0][1].objective - pairs[0][1].initial_objective
+                if top >= 1.0:  # the global maximum
+                    break
+                if out.key[1] == pairs[-1][0].key[1]:  # the same point, likely
+                    continue
+                if top - out.key[1] >= 2.0 * gained:
+                    break
+            pairs.append((out, refine_exact(problem, out.positions)))
         best, refined = max(pairs, key=lambda p: p[1].objective)
         status, text = best.status, best.text
+        if status is None:  # a warm start refined without an NLP stage
+            status, text = Status.OPTIMAL, "no NLP stage run on it"
         positions, certified = refined.positions, refined.certified
         violation = feasibility(problem, positions)
         text += (

@@ -92,7 +92,7 @@ SMOOTHING_SCHEDULE = (1.0, 0.35)
 NLP_METHODS: tuple[PlacementMethod, ...] = (PlacementMethod.IPOPT, PlacementMethod.SQP)
 
 #: Iterations of one continuation stage, at most (solver option ``max_iter``).
-STAGE_ITERATIONS = 80
+STAGE_ITERATIONS = 60
 
 #: Built NLPs kept (:func:`mpsensor._casadi.build_once`).
 _NLP_CACHE_SIZE = 8

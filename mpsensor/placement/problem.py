@@ -236,17 +236,28 @@ class PlacementResult(SolverResult):
         counts two coincident disks as two detections; the message says so
         and suggests ``min_separation``.
     status : Status
-        ``OPTIMAL`` / ``OPTIMAL_INACCURATE`` (solver converged, placement
-        feasible), ``LIMIT_REACHED``, ``INFEASIBLE`` (the placement violates a
-        constraint beyond tolerance), ``SOLVER_ERROR``.  For the constructive
+        NLP methods: the solver's verdict on the stage that produced the
+        winning point (``OPTIMAL``, ``OPTIMAL_INACCURATE``,
+        ``LIMIT_REACHED``, ``SOLVER_ERROR``), ``OPTIMAL`` becoming
+        ``OPTIMAL_INACCURATE`` when the exact refinement stopped before
+        certifying a local maximum; ``INFEASIBLE`` when the placement
+        violates a constraint beyond tolerance.  For the constructive
         baselines (boundary, lattice, lloyd, greedy) ``OPTIMAL`` only means
         that the construction completed with a feasible placement: they
         make no optimality claim.  Keyword-only, as ``message`` and ``stats``.
     message : str
         The solver's own status text and any notes.
     stats : SolverStats
-        Solver name, iterations (summed over starts and stages), wall time,
-        ``extra["starts"]`` tried, ``extra["objectives"]`` per start.
+        Solver name, iterations (summed over starts and stages), wall time;
+        for the NLP methods ``extra`` holds ``starts`` (tried),
+        ``start_labels``, ``start_objectives`` (exact, before the NLP) and
+        ``objectives`` (after it), best first; ``best_start``;
+        ``refined_from`` (exact value before the refinement); ``certified``
+        (the placement is a certified local maximum of the exact objective,
+        :func:`mpsensor.placement.refine_exact`); ``n_tracks``; and the
+        seconds spent building the constructive starts, in the NLP and in
+        the refinement (``time_starts_s``, ``time_nlp_s``,
+        ``time_refine_s``).
     """
 
     positions: np.ndarray

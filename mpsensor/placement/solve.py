@@ -93,10 +93,11 @@ def solve_placement(
         First start (NLP methods, entering the schedule at its sharpest
         stage) / initial population member (DE).
     n_starts : int
-        Random starts of the NLP methods (uniform placements seeded by
-        ``rng``), besides ``initial`` and the constructive starts.  A
+        Random starts of the NLP methods (seeded by ``rng``; two of every
+        three with each sensor within its radius of the perimeter, one
+        uniform), besides ``initial`` and the constructive starts.  A
         feasible start with :math:`P_S^k = 1` (the global maximum) ends the
-        search at once.
+        search at once.  More starts: better placements, more time.
     constructive : bool
         Also start the NLP from the constructive baselines (lloyd, boundary,
         lattice, greedy), so that its answer is never below theirs.
