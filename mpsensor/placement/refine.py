@@ -2,35 +2,46 @@ r"""Local refinement of a placement on the exact objective (layer 3).
 
 The NLP of :mod:`mpsensor.placement.nlp` maximizes a smoothed surrogate;
 its maximizer is close to, but not, a maximizer of the exact discretized
-:math:`P_S^k` that every result is scored with.  :func:`refine_exact` climbs
-the exact objective from a placement, in two phases that alternate until
-neither improves:
+:math:`P_S^k` that every result is scored with (measured: the refinement
+raises NLP results by 0.1-2 %).  :func:`refine_exact` climbs the exact
+objective from a placement; every accepted move raises it.
 
 Gradient ascent
     The exact :math:`P_S^k` is piecewise smooth: a sum over entry points of
     sorted cone endpoints, each smooth in one sensor position away from ties
-    (:func:`mpsensor.coverage.track_coverage_gradient`, analytic).  Steps
-    along the gradient (scaled so that the sensor that moves most moves
-    ``t`` metres), projected on the box, with ``t`` doubled after an
-    accepted step and halved after a rejected one; a step is accepted only
-    if it is feasible and raises the exact value.  A sensor whose move would
-    break an obstacle or separation constraint is held for that step.
-Pattern search
-    The exact objective also *jumps* (an entry point that enters a disk sees
-    the whole half-circle) and has kinks at ties (stacked sensors), where a
-    gradient says nothing.  So every sensor in turn tries all moves in the 8
-    compass directions with the steps :data:`PATTERN_STEPS` (times ``L``,
-    from ``1e-3 L`` to ``1e-1 L``), all evaluated in one vectorized call of
-    :func:`mpsensor.coverage.coverage_gain` (exact, the other sensors
-    fixed), keeps the feasible one that gains most if it gains more than
-    :data:`MOVE_GAIN`, and the sweep repeats until no sensor moves.  This is
-    a generating-set (compass) search: the 8 directions positively span the
-    plane, so a placement where it stops is a local maximum of the exact
-    objective with respect to every such move.
+    (:func:`mpsensor.coverage.track_coverage_gradient`, analytic).  Each
+    step tries the points ``x + t d`` (``d`` the gradient scaled so that
+    the sensor that moves most moves ``t``; ``t`` over :data:`RAY_STEPS`
+    times ``L``), projected on the box, and takes the best feasible one if
+    it raises the exact value; trying several lengths steps over the
+    objective's downward jumps.  A sensor whose move would break an
+    obstacle or separation constraint is held for that step.
+Compass search
+    The exact objective also *jumps* (an entry point that enters a disk
+    sees the whole half-circle: at N = 50 a jump every few centimetres of
+    motion) and has kinks at ties (stacked sensors), where a gradient says
+    nothing.  So each sensor in turn tries every move in the 8 compass
+    directions by the steps :data:`PATTERN_STEPS` (times ``L``, from
+    ``1e-3 L`` to ``1e-1 L``), all evaluated in one vectorized call of
+    :func:`mpsensor.coverage.coverage_gain` (exact, the others fixed), and
+    takes the best feasible one if it gains more than :data:`MOVE_GAIN`.
+    Sweeps with the :data:`COARSE_STEPS` visit the sensors near the last
+    moves; then a sweep with every step visits every sensor; the local
+    search ends when such a sweep moves no sensor.  This is a
+    generating-set (compass) search: the 8 directions positively span the
+    plane.
+Global moves (variable-neighbourhood search)
+    At a local maximum, the best relocation of one sensor to a point of a
+    :data:`RELOCATION_GRID` x :data:`RELOCATION_GRID` grid or onto another
+    sensor (eq. 3.2 without a separation has stacked optima), or swap of two
+    sensors of different radii, is taken if it gains more than
+    :data:`GLOBAL_GAIN` (exact gains for every candidate at once,
+    :class:`mpsensor.placement.baselines.CandidateGains`), and the local
+    search runs again, until no such move gains.
 
-A refinement that ends with a sweep in which no sensor moves is
-*certified*: no move of one sensor in any of the 8 directions by any of the
-steps raises the exact :math:`P_S^k` by more than :data:`MOVE_GAIN`.
+A refinement whose last sweep moved no sensor is *certified*: no move of
+one sensor in any of the 8 directions by any of the steps raises the exact
+:math:`P_S^k` by more than :data:`MOVE_GAIN` (``1e-7``).
 """
 
 from __future__ import annotations
@@ -53,9 +64,13 @@ from mpsensor.placement.problem import (
 )
 
 __all__ = [
+    "COARSE_STEPS",
     "DIRECTIONS",
+    "GLOBAL_GAIN",
     "MOVE_GAIN",
     "PATTERN_STEPS",
+    "RAY_STEPS",
+    "RELOCATION_GRID",
     "Refinement",
     "refine_exact",
 ]
@@ -266,7 +281,13 @@ def _global_move(
             if n > 1
             else 0.0
         )
-        gains = grid.gains(x[others], radii[others], problem.k, float(radii[i])) + base
+        if grid.ok:
+            gains = grid.gains(x[others], radii[others], problem.k, float(radii[i])) + base
+        else:  # too many intercepts for the tables: the chunked coverage_gain
+            cand = grid.candidates
+            gains = value + coverage_gain(
+                x, radii, problem.side, problem.k, i, cand, coverage=problem.coverage
+            )
         ok = move_violation(problem, x, i, grid.candidates) <= tol
         gains[~ok] = -np.inf
         j = int(np.argmax(gains))
