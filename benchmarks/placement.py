@@ -11,9 +11,9 @@ isotropic-model, chord-geometry field.  For each problem and seed (default
 
 Best known values come from ``benchmarks/results/placement_best_known.json``,
 written by ``--best-known`` (a long differential evolution polished with
-``refine_exact``, plus a long multistart; the budget is stated in the file)
-and raised by any better placement found by a run of this script (the file
-says which).
+``refine_exact``, plus a long multistart; the budget is stated in the file);
+a run of this script that finds a better placement uses it as the reference
+(and says so in its JSON) but does not write the file.
 
 Targets (medians over the seeds, measured side by side in one run):
 
@@ -425,20 +425,11 @@ def main(argv: list[str] | None = None) -> int:
                 f"median {fmt_time(s['median_time_s'])}  ({time.perf_counter() - t0:.0f} s)",
                 flush=True,
             )
-        ref = best["problems"].get(name, {}).get("objective", -1.0)
+        best = load_best_known(ROOT / BEST_KNOWN)  # re-read: a --best-known run may add to it
+        entry = best["problems"].get(name, {})
+        stored = entry.get("objective", -1.0)
         run_best = max(r["objective"] for e in ms.values() for r in e["runs"])
-        if run_best > ref and not args.quick:  # a better placement than the stored reference
-            e_m, r_b = max(
-                ((m, r) for m, e in ms.items() for r in e["runs"]), key=lambda t: t[1]["objective"]
-            )
-            best["problems"][name] = {
-                "objective": run_best,
-                "positions_m": r_b["positions_m"],
-                "source": f"benchmarks/placement.py run {started.isoformat()}: {e_m}, "
-                f"seed {r_b['seed']}",
-            }
-            write_json(ROOT / BEST_KNOWN, best)
-        ref = max(ref, run_best)
+        ref = max(stored, run_best)  # a better placement of this run raises the reference
         ip = ms["ipopt"]["summary"]
         ratio = ip["median_objective"] / ref
         de_t, de_lb = de_time_to(
@@ -491,7 +482,8 @@ def main(argv: list[str] | None = None) -> int:
             "description": desc,
             "n_sensors": n,
             "best_known": ref,
-            "best_known_source": best["problems"].get(name, {}).get("source"),
+            "best_known_stored": stored,
+            "best_known_source": entry.get("source") if stored >= run_best else "this run",
             "methods": ms,
             "ipopt_ratio": ratio,
             "de_time_to_ipopt_s": de_t,

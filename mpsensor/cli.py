@@ -593,7 +593,10 @@ def build_parser() -> argparse.ArgumentParser:
         "'all' for every method)",
     )
     p.add_argument(
-        "--starts", type=int, default=4, help="random starts of the NLP methods (default 4)"
+        "--starts",
+        type=int,
+        default=None,
+        help="random starts of the NLP methods (default: 12 for N <= 5 down to 4 for N >= 15)",
     )
     p.add_argument(
         "--random-only",

@@ -43,7 +43,13 @@ from mpsensor.placement.problem import (
     stacked_pairs,
 )
 from mpsensor.placement.refine import Refinement, refine_exact
-from mpsensor.placement.solve import METHODS, PlacedScenario, place_scenario, solve_placement
+from mpsensor.placement.solve import (
+    METHODS,
+    PlacedScenario,
+    default_starts,
+    place_scenario,
+    solve_placement,
+)
 from mpsensor.scenario import PlacementMethod
 
 __all__ = [
@@ -60,6 +66,7 @@ __all__ = [
     "PlacementProblem",
     "PlacementResult",
     "Refinement",
+    "default_starts",
     "feasibility",
     "place_scenario",
     "refine_exact",

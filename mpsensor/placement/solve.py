@@ -46,7 +46,7 @@ from mpsensor.placement.problem import (
 from mpsensor.scenario import PLACEMENT_METHODS, PlacementMethod, Scenario
 from mpsensor.status import SolverStats, Status
 
-__all__ = ["METHODS", "PlacedScenario", "place_scenario", "solve_placement"]
+__all__ = ["METHODS", "PlacedScenario", "default_starts", "place_scenario", "solve_placement"]
 
 #: Values of :class:`~mpsensor.scenario.PlacementMethod`.
 METHODS: tuple[str, ...] = PLACEMENT_METHODS
@@ -56,12 +56,23 @@ METHODS: tuple[str, ...] = PLACEMENT_METHODS
 MAX_STARTS = 1000
 
 
+def default_starts(problem: PlacementProblem) -> int:
+    """The default number of random starts: ``clip(60 // N, 4, 12)``.
+
+    One start's NLP costs about N times the cost of one sensor's terms, so
+    this keeps the work of the random starts about the same for N from 5
+    to 15 (small problems, whose starts are cheap, get more of them) and
+    at 4 starts beyond.
+    """
+    return int(np.clip(60 // problem.n_sensors, 4, 12))
+
+
 def solve_placement(
     problem: PlacementProblem,
     *,
     method: PlacementMethod | str = PlacementMethod.IPOPT,
     initial: np.ndarray | None = None,
-    n_starts: int = 4,
+    n_starts: int | None = None,
     constructive: bool = True,
     options: dict[str, Any] | None = None,
     rng: np.random.Generator | int | None = None,
@@ -92,12 +103,14 @@ def solve_placement(
     initial : array_like, shape (N, 2), optional
         First start (NLP methods, entering the schedule at its sharpest
         stage) / initial population member (DE).
-    n_starts : int
+    n_starts : int or None
         Random starts of the NLP methods (seeded by ``rng``; two of every
         three with each sensor within its radius of the perimeter, one
-        uniform), besides ``initial`` and the constructive starts.  A
-        feasible start with :math:`P_S^k = 1` (the global maximum) ends the
-        search at once.  More starts: better placements, more time.
+        uniform), besides ``initial`` and the constructive starts.
+        ``None`` (default): :func:`default_starts` (12 starts for N <= 5,
+        6 for N = 10, 4 for N >= 15).  A feasible
+        start with :math:`P_S^k = 1` (the global maximum) ends the search at
+        once.  More starts: better placements, more time.
     constructive : bool
         Also start the NLP from the constructive baselines (lloyd, boundary,
         lattice, greedy), so that its answer is never below theirs.
@@ -145,6 +158,8 @@ def solve_placement(
     """
     check_instance("problem", problem, PlacementProblem)
     method = check_choice("method", method, PlacementMethod)
+    if n_starts is None:
+        n_starts = default_starts(problem)
     n_starts = check_int("n_starts", n_starts, minimum=1, maximum=MAX_STARTS)
     if not isinstance(constructive, (bool, np.bool_)):
         fail("constructive", "must be True or False", constructive)
