@@ -367,6 +367,41 @@ def best_known_search(args: argparse.Namespace, names: list[str]) -> int:
 
 
 # --------------------------------------------------------------------------
+# Figures
+
+
+def write_figures(results_path: Path, fig_dir: Path) -> list[Path]:
+    """Per problem: the best seed of ipopt, greedy and DE, and the best known."""
+    import json
+
+    from mpsensor.plotting import placement_figure
+
+    data = json.loads(Path(results_path).read_text())
+    best = load_best_known(ROOT / BEST_KNOWN)["problems"]
+    fig_dir.mkdir(parents=True, exist_ok=True)
+    out = []
+    for name, res in data["results"].items():
+        problem = PROBLEMS[name][1]()
+        panels = {}
+        for m in ("ipopt", "greedy", "differential_evolution"):
+            if m in res["methods"]:
+                r = max(res["methods"][m]["runs"], key=lambda r: r["objective"])
+                panels[f"{m} (seed {r['seed']}): {r['objective']:.4f}"] = np.array(r["positions_m"])
+        if name in best:
+            panels[f"best known: {best[name]['objective']:.4f}"] = np.array(
+                best[name]["positions_m"]
+            )
+        path = fig_dir / f"placement_{name}.png"
+        fig = placement_figure(
+            problem.workspace, panels, problem.radii, platforms=problem.platforms, path=None
+        )
+        fig.suptitle(f"{name}: {res['description']}", fontsize=8)
+        fig.savefig(path, dpi=100)
+        out.append(path)
+    return out
+
+
+# --------------------------------------------------------------------------
 # Main
 
 
@@ -378,6 +413,12 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--de-seconds", type=float, default=None, help="DE budget per seed (60; 5)")
     p.add_argument("--out", type=Path, default=None, help=f"JSON output (default {DEFAULT_OUT})")
     p.add_argument("--best-known", action="store_true", help="run the long reference search")
+    p.add_argument(
+        "--figures-from",
+        type=Path,
+        default=None,
+        help="only draw benchmarks/figures/placement_<problem>.png from a results JSON",
+    )
     p.add_argument("--best-known-out", default=str(BEST_KNOWN), help="best-known JSON file")
     p.add_argument("--de-long-s", type=float, default=600.0, help="best-known DE budget (s)")
     p.add_argument("--restarts", type=int, default=12, help="best-known multistart calls")
@@ -402,6 +443,10 @@ def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     if args.best_known:
         return best_known_search(args, args.names)
+    if args.figures_from is not None:
+        for path in write_figures(args.figures_from, ROOT / "benchmarks" / "figures"):
+            print(f"figure written to {path}")
+        return 0
     command = shlex.join([sys.executable, *(sys.argv if argv is None else ["x", *argv])])
     started = _dt.datetime.now(_dt.UTC)
     t_start = time.perf_counter()
@@ -524,6 +569,9 @@ def main(argv: list[str] | None = None) -> int:
         },
     )
     print(f"JSON written to {out}")
+    if not args.quick:
+        for path in write_figures(out, ROOT / "benchmarks" / "figures"):
+            print(f"figure written to {path}")
     return 0
 
 
