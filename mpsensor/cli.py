@@ -181,11 +181,12 @@ def _cmd_place(args: argparse.Namespace) -> int:
         with tqdm(
             total=1, desc=f"placing ({m})", file=sys.stderr, disable=quiet, delay=1.0, leave=False
         ) as bar:
+            t_bar = time.monotonic()
 
-            def progress(done: int, total: int, bar: Any = bar) -> None:
-                bar.total = total
-                bar.n = done
-                bar.refresh()
+            def progress(done: int, total: int, bar: Any = bar, t0: float = t_bar) -> None:
+                bar.total, bar.n = total, done
+                if time.monotonic() - t0 >= 1.0:  # shown only after a second
+                    bar.refresh()
 
             results[m] = solve_placement(
                 problem,
