@@ -113,6 +113,11 @@ GLOBAL_GAIN = 1e-5
 #: Relocations and swaps per refinement, at most.
 MAX_GLOBAL_MOVES = 50
 
+#: Swaps (highest immediate value first) searched locally when no global
+#: move gains, and how many times per refinement.
+DEEP_SWAPS = 2
+MAX_DEEP_ROUNDS = 1
+
 #: Gradient steps per gradient phase, at most.
 MAX_GRADIENT_STEPS = 30
 
@@ -378,13 +383,21 @@ def refine_exact(
     if np.any(_violation(problem, x) > 0):
         return Refinement(x, start, start, 0, 0, False)
     x, value, steps, moves, certified = _local(problem, x, value, deadline)
-    jumps = 0
+    jumps = deep = 0
     if global_moves and certified:
         grid = _relocation_grid(problem)
         for _ in range(MAX_GLOBAL_MOVES):
             if time.perf_counter() > deadline:
                 break
             move = _global_move(problem, x, value, grid)
+            if move is None and deep < MAX_DEEP_ROUNDS:
+                deep += 1
+                move = _deep_swap(problem, x, value, deadline)
+                if move is not None:  # already a certified local maximum
+                    jumps += 1
+                    x, value, n, m = move
+                    steps, moves = steps + n, moves + m
+                    continue
             if move is None:
                 break
             jumps += 1
@@ -394,3 +407,35 @@ def refine_exact(
             if not certified:
                 break
     return Refinement(x, value, start, steps, moves, certified, jumps)
+
+
+def _deep_swap(
+    problem: PlacementProblem, x: np.ndarray, value: float, deadline: float
+) -> tuple[np.ndarray, float, int, int] | None:
+    """Swaps of two sensors of different radii followed by the local search.
+
+    A swap rarely gains at once (each cluster's arrangement suits its
+    radii), but after the local search it can (measured on Scenario 2:
+    0.3944 -> 0.3975 by exchanging a 1.25 m and a 1 m sensor between two
+    clusters).  The :data:`DEEP_SWAPS` feasible swaps of highest immediate
+    value are searched locally; the best is returned if it beats ``value``
+    by :data:`GLOBAL_GAIN`: ``(placement, value, gradient steps, pattern
+    moves)``.
+    """
+    radii = np.asarray(problem.radii)
+    swaps = []
+    for i in range(problem.n_sensors):
+        for j in range(i + 1, problem.n_sensors):
+            if radii[i] != radii[j]:
+                y = x.copy()
+                y[[i, j]] = x[[j, i]]
+                if not np.any(_violation(problem, y) > 0):
+                    swaps.append((problem.objective(y), y))
+    swaps.sort(key=lambda t: -t[0])
+    best, steps, moves = None, 0, 0
+    for v, y in swaps[:DEEP_SWAPS]:
+        y, v, n, m, ok = _local(problem, y, v, deadline)
+        steps, moves = steps + n, moves + m
+        if ok and v > value + GLOBAL_GAIN and (best is None or v > best[1]):
+            best = (y, v)
+    return None if best is None else (best[0], best[1], steps, moves)
