@@ -25,17 +25,21 @@ from mpsensor.scenario import Platform, Workspace
 from mpsensor.sim.records import PathKind, PlannedPath
 
 if TYPE_CHECKING:  # the sweep report's rows, for the annotations
-    from mpsensor.sweep.records import RatioRow, TerminationRow
+    from mpsensor.sweep.results import CellRow, EscapeRow
 
 __all__ = [
     "animate_game",
+    "game_legend_handles",
     "decomposition_figure",
     "game_figures",
     "game_snapshot",
     "placement_figure",
     "plot_placement",
     "plot_workspace",
+    "escapes_figure",
+    "phase_ratios_figure",
     "sweep_figures",
+    "t_f_vs_n_figure",
     "termination_rate_figure",
     "tf_over_tu_figure",
 ]
@@ -177,9 +181,17 @@ TARGET_COLOURS = ("tab:green", "tab:purple", "tab:brown", "tab:pink", "tab:olive
 #: Line colour of a planned path by its :class:`~mpsensor.sim.PathKind`.
 PATH_COLOURS: dict[PathKind, str] = {
     PathKind.DEPLOY: "tab:orange",
-    PathKind.UPDATE: "tab:orange",
+    PathKind.UPDATE: "teal",
     PathKind.PURSUE: "crimson",
     PathKind.REPLAN: "crimson",
+}
+
+#: Legend text of a planned path by its kind (the goal is marked with a +).
+PATH_LABELS: dict[PathKind, str] = {
+    PathKind.DEPLOY: "deployment path, goal +",
+    PathKind.UPDATE: "coverage update path, goal +",
+    PathKind.PURSUE: "pursuit path, interception +",
+    PathKind.REPLAN: "pursuit path, interception +",
 }
 
 #: The snapshots of :func:`game_figures`: file stem, event kind (None: t = 0 or
@@ -221,27 +233,34 @@ def _active_paths(result, t: float) -> list[PlannedPath]:
     return sorted(active, key=lambda p: p.sensor)
 
 
+_LABEL_BOX = {"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none", "alpha": 0.75}
+
+
 def game_snapshot(ax: Axes, result, t: float) -> None:
     """Draw the state of a detection-pursuit game at time ``t`` (Figs. 5.2-5.7).
 
-    Uses the last stored state at or before ``t``.  Drawn, with the ``gid``
-    of the artists in brackets (for tests and for restyling):
+    Uses the last stored state at or before ``t``.  Sensors and targets are
+    numbered from 1, like the paper.  Drawn, with the ``gid`` of the artists
+    in brackets (for tests and for restyling):
 
     - the workspace and its obstacles (:func:`plot_workspace`);
     - every sensor: its sensing disk (``"sensor_disk"``; blue in detection
       mode, red in pursuit mode), its platform at its heading
-      (``"platform"``), its label 1..N and its trajectory so far
-      (``"sensor_trail"``);
+      (``"platform"``), its number inside the top of its disk, away from
+      the centre where captures happen (``"sensor_label"``), and its path
+      so far (``"sensor_trail"``);
     - every target in the game: its true track so far (``"target_track"``)
-      and its current position (``"target"``);
+      and its current position (``"target"``), in the target's colour;
     - the detections so far at their event positions (``"detections"``, one
-      line of markers per target) and false alarms (``"false_alarms"``);
+      line of markers per target, in its colour) and false alarms
+      (``"false_alarms"``);
     - hypothesized tracks: the dashed chord of each target's latest track
       estimate made at or before ``t`` (``"hypothesized_track"``);
-    - the deployment and pursuit paths being followed at ``t``
+    - the planned paths being followed at ``t`` and their goals, ``+``
       (``"path"``: the :class:`~mpsensor.sim.PlannedPath` records active at
-      ``t``);
-    - captured targets, at their capture positions (``"capture"``).
+      ``t``, coloured by :data:`PATH_COLOURS`);
+    - captured targets, a star at the target's position at its capture
+      (``"capture"``) with a boxed label set off from it (``"capture_label"``).
 
     Parameters
     ----------
@@ -261,23 +280,36 @@ def game_snapshot(ax: Axes, result, t: float) -> None:
     modes = result.sensor_modes[idx]
     radii = np.asarray(sc.radii, dtype=float)
 
-    # Workspace, disks and labels; the disks are then coloured by mode.
-    n_before = len(ax.patches)
-    plot_placement(ax, ws, pose[:, :2], radii, platforms=None, labels=True)
-    disks = [p for p in ax.patches[n_before:] if isinstance(p, Circle)]
-    for i, disk in enumerate(disks):
-        face, edge = MODE_COLOURS.get(str(modes[i]), MODE_COLOURS["detection"])
-        disk.set_facecolor(face)
-        disk.set_edgecolor(edge)
-        disk.set_gid("sensor_disk")
+    # Workspace, disks (coloured by mode), platforms, trails and labels.
+    plot_workspace(ax, ws)
     for i, s in enumerate(sc.sensors):
-        ax.plot(*states[: idx + 1, i, :2].T, color="0.4", lw=0.6, alpha=0.7, gid="sensor_trail")
+        face, edge = MODE_COLOURS.get(str(modes[i]), MODE_COLOURS["detection"])
+        ax.add_patch(
+            Circle(pose[i, :2], radii[i], fc=face, ec=edge, lw=0.8, gid="sensor_disk", zorder=1)
+        )
+        ax.plot(*states[: idx + 1, i, :2].T, color="0.35", lw=0.7, alpha=0.8, gid="sensor_trail")
         if s.platform is not None:
             xy = s.platform.placed(pose[i, :2], pose[i, 2])
-            edge = MODE_COLOURS.get(str(modes[i]), MODE_COLOURS["detection"])[1]
             ax.add_patch(
-                MplPolygon(xy, closed=True, fc="tab:orange", ec=edge, lw=0.5, gid="platform")
+                MplPolygon(
+                    xy, closed=True, fc="tab:orange", ec=edge, lw=0.5, gid="platform", zorder=3
+                )
             )
+        else:
+            ax.plot(*pose[i, :2], "s", color="tab:orange", ms=4, gid="platform", zorder=3)
+        ax.text(
+            pose[i, 0],
+            pose[i, 1] + 0.72 * radii[i],
+            str(i + 1),
+            ha="center",
+            va="center",
+            fontsize=7,
+            fontweight="bold",
+            color=edge,
+            bbox=_LABEL_BOX,
+            gid="sensor_label",
+            zorder=6,
+        )
 
     # True targets so far.
     tpos = np.asarray(result.target_positions, dtype=float)
@@ -286,9 +318,9 @@ def game_snapshot(ax: Axes, result, t: float) -> None:
         ax.plot(*tpos[: idx + 1, j].T, color=colour, lw=1.0, gid="target_track")
         here = tpos[idx, j]
         if np.all(np.isfinite(here)):
-            ax.plot(*here, "o", color=colour, ms=5, mec="black", mew=0.5, gid="target")
+            ax.plot(*here, "o", color=colour, ms=5, mec="black", mew=0.5, gid="target", zorder=4)
 
-    # Hypothesized tracks (latest estimate so far).
+    # Hypothesized tracks (latest estimate so far; none after a restart).
     tol = 1e-9 * max(1.0, abs(float(t)))
     for j, history in sorted(result.tracks.items()):
         made = [est for (when, est) in history if when <= t + tol]
@@ -308,20 +340,28 @@ def game_snapshot(ax: Axes, result, t: float) -> None:
         colour = _target_colour(int(j)) if isinstance(j, int | np.integer) else "0.3"
         arr = np.asarray(pts, dtype=float)
         ax.plot(
-            *arr.T, ls="none", marker="D", ms=4, mfc=colour, mec="black", mew=0.5, gid="detections"
+            *arr.T,
+            ls="none",
+            marker="D",
+            ms=4,
+            mfc=colour,
+            mec="black",
+            mew=0.5,
+            gid="detections",
+            zorder=4,
         )
     alarms = [e.position for e in _events_until(result, t, "false_alarm") if e.position is not None]
     if alarms:
         arr = np.asarray(alarms, dtype=float)
         ax.plot(*arr.T, ls="none", marker="x", ms=5, color="0.2", gid="false_alarms")
 
-    # Paths being followed.
+    # Paths being followed, with their goals.
     for path in _active_paths(result, t):
         colour = PATH_COLOURS.get(path.kind, "0.5")
         ax.plot(*path.waypoints.T, ls=":", lw=1.4, color=colour, gid="path")
-        ax.plot(*path.waypoints[-1], marker="+", ms=7, color=colour, gid="path")
+        ax.plot(*path.waypoints[-1], marker="+", ms=8, mew=1.5, color=colour, gid="path")
 
-    # Captured targets.
+    # Captured targets: the star where the target was, the label set off in a box.
     for e in _events_until(result, t, "capture"):
         where = e.position
         if where is None and e.target is not None:
@@ -330,33 +370,80 @@ def game_snapshot(ax: Axes, result, t: float) -> None:
             where = seen[-1] if len(seen) else None
         if where is None:
             continue
-        ax.plot(*where, marker="*", ms=13, mfc="gold", mec="black", mew=0.7, gid="capture")
+        ax.plot(
+            *where, marker="*", ms=13, mfc="gold", mec="black", mew=0.7, gid="capture", zorder=5
+        )
         if e.target is not None:
+            who = "" if e.sensor is None else f" by sensor {e.sensor + 1}"
             ax.annotate(
-                f"target {e.target + 1} captured",
+                f"target {e.target + 1} captured{who}",
                 where,
                 textcoords="offset points",
-                xytext=(6, -10),
+                xytext=(10, -10),  # the box's top-left corner clears the star
+                ha="left",
+                va="top",
                 fontsize=7,
+                bbox=_LABEL_BOX,
+                arrowprops={"arrowstyle": "-", "lw": 0.5, "color": "0.3"},
+                gid="capture_label",
+                zorder=6,
             )
 
 
-def _legend_handles() -> list:
+def game_legend_handles(result) -> list:
+    """Legend entries of :func:`game_snapshot` for a result: the sensor modes,
+    platform and path, one entry per target (its colour and number), the
+    markers and every kind of planned path."""
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
 
     det_face, det_edge = MODE_COLOURS["detection"]
     pur_face, pur_edge = MODE_COLOURS["pursuit"]
-    return [
-        Patch(fc=det_face, ec=det_edge, label="sensor (detection)"),
-        Patch(fc=pur_face, ec=pur_edge, label="sensor (pursuit)"),
-        Line2D([], [], color=TARGET_COLOURS[0], marker="o", ms=4, label="target and track"),
+    handles = [
+        Patch(fc=det_face, ec=det_edge, label="sensor disk (detection)"),
+        Patch(fc=pur_face, ec=pur_edge, label="sensor disk (pursuit)"),
+        Line2D(
+            [],
+            [],
+            color="0.35",
+            lw=0.7,
+            marker="s",
+            ms=5,
+            mfc="tab:orange",
+            mec="0.35",
+            label="sensor (number), its path",
+        ),
+    ]
+    for j in range(result.scenario.n_targets):
+        handles.append(
+            Line2D(
+                [],
+                [],
+                color=_target_colour(j),
+                marker="o",
+                ms=4,
+                mec="black",
+                mew=0.5,
+                label=f"target {j + 1}, its track",
+            )
+        )
+    handles += [
         Line2D([], [], ls="none", marker="D", ms=4, mfc="0.6", mec="black", label="detection"),
         Line2D([], [], ls="--", color="0.3", label="hypothesized track"),
-        Line2D([], [], ls=":", color=PATH_COLOURS["deploy"], label="deployment path"),
-        Line2D([], [], ls=":", color=PATH_COLOURS["pursue"], label="pursuit path"),
-        Line2D([], [], ls="none", marker="*", ms=9, mfc="gold", mec="black", label="capture"),
     ]
+    seen = set()
+    for kind in (PathKind.DEPLOY, PathKind.PURSUE, PathKind.UPDATE):
+        label = PATH_LABELS[kind]
+        if label in seen:
+            continue
+        seen.add(label)
+        handles.append(
+            Line2D([], [], ls=":", lw=1.4, color=PATH_COLOURS[kind], marker="+", label=label)
+        )
+    handles.append(
+        Line2D([], [], ls="none", marker="*", ms=9, mfc="gold", mec="black", label="capture")
+    )
+    return handles
 
 
 def _who(event) -> str:
@@ -368,15 +455,31 @@ def _who(event) -> str:
     return f" ({', '.join(parts)})" if parts else ""
 
 
+def _game_figure(result, t_state: float, title: str, *, legend: bool = True) -> Figure:
+    fig = Figure(figsize=(5.8, 7.0), layout="constrained")
+    ax = fig.subplots()
+    game_snapshot(ax, result, t_state)
+    # (a suptitle: an axes title is clipped with an "outside" legend and
+    # an equal aspect under the constrained layout)
+    fig.suptitle(title, fontsize=9)
+    if legend:
+        fig.legend(
+            handles=game_legend_handles(result), loc="outside lower center", ncols=3, fontsize=7
+        )
+    return fig
+
+
 def game_figures(result, out_dir: str | Path, *, dpi: int = 120) -> list[Path]:
     """Snapshots of a game in the style of Figs. 5.2-5.7, saved as PNGs.
 
     One figure per entry of :data:`GAME_FIGURES`: the initial placement
     (t = 0), the first detection, the first hypothesized track (the first
     ``deploy`` event), the first pursuit, the first capture and the final
-    arrangement (``result.end_time``).  Each is titled with its time and what
-    it shows.  A figure whose event never happened in the game is **skipped**:
-    it is not written and not in the returned list.
+    arrangement (the last stored state: after the rearrangement, when the
+    game played on after its last capture).  Each is titled with its time
+    and what it shows, and has the legend of :func:`game_legend_handles`.  A
+    figure whose event never happened in the game is **skipped**: it is not
+    written and not in the returned list.
 
     Parameters
     ----------
@@ -399,32 +502,26 @@ def game_figures(result, out_dir: str | Path, *, dpi: int = 120) -> list[Path]:
     written = []
     for stem, kind, what in GAME_FIGURES:
         if kind is None and stem.endswith("placement"):
-            t_state = t = float(times[0])
-            title = what
+            t_state = float(times[0])
+            title = f"t = {t_state:.2f} s: {what}"
         elif kind is None:
-            # The last stored state: the end of the step of the last event.
             t_state = float(times[-1])
-            t = float(result.end_time) if np.isfinite(result.end_time) else t_state
             if result.terminated:
-                title = f"{what} (game terminated, all targets captured)"
+                end = float(result.end_time)
+                title = f"t = {t_state:.2f} s: {what} (all targets captured at {end:.2f} s"
+                title += ")" if t_state <= end + 1e-9 else "; network rearranged since)"
             else:
-                title = f"{what} (game NOT terminated at t_max)"
+                title = f"t = {t_state:.2f} s: {what} (game NOT terminated at t_max)"
         else:
             first = next((e for e in result.events if e.kind == kind), None)
             if first is None:
                 continue
             t = float(first.time)
-            title = what + _who(first)
+            title = f"t = {t:.2f} s: {what}{_who(first)}"
             # Events happen inside a step; its end state shows their effect.
             i = int(np.searchsorted(times, t - 1e-9 * max(1.0, abs(t)), side="left"))
             t_state = float(times[min(i, len(times) - 1)])
-        fig = Figure(figsize=(5.6, 6.4), layout="constrained")
-        ax = fig.subplots()
-        game_snapshot(ax, result, t_state)
-        # (a suptitle: an axes title is clipped with an "outside" legend and
-        # an equal aspect under the constrained layout)
-        fig.suptitle(f"t = {t:.2f} s: {title}", fontsize=9)
-        fig.legend(handles=_legend_handles(), loc="outside lower center", ncols=3, fontsize=7)
+        fig = _game_figure(result, t_state, title)
         path = out / f"{stem}.png"
         fig.savefig(path, dpi=dpi)
         written.append(path)
@@ -440,7 +537,8 @@ def animate_game(
     max_frames: int = 200,
     dpi: int = 80,
 ) -> Path:
-    """A GIF of the whole game (matplotlib ``FuncAnimation`` + ``PillowWriter``).
+    """A GIF of the whole game, with the legend of :func:`game_legend_handles`
+    (matplotlib ``FuncAnimation`` + ``PillowWriter``).
 
     Parameters
     ----------
@@ -448,7 +546,7 @@ def animate_game(
     path : str or Path
         The GIF to write.
     fps : int
-        Frames per second of the GIF.
+        Frames per second of the GIF (>= 1).
     stride : int, optional
         Use every ``stride``-th stored state (the last state is always
         included); default: the smallest stride giving at most
@@ -456,7 +554,7 @@ def animate_game(
     max_frames : int
         Bound on the number of frames when ``stride`` is not given.
     dpi : int
-        Resolution.
+        Resolution (>= 10).
 
     Returns
     -------
@@ -470,6 +568,10 @@ def animate_game(
     n = len(times)
     if n == 0:
         raise ValueError("result: has no stored states (times is empty)")
+    if isinstance(fps, bool) or not isinstance(fps, int | np.integer) or fps < 1:
+        raise ValueError(f"fps: must be an integer >= 1, got {fps!r}")
+    if isinstance(dpi, bool) or not isinstance(dpi, int | np.integer) or dpi < 10:
+        raise ValueError(f"dpi: must be an integer >= 10, got {dpi!r}")
     if stride is None:
         stride = max(1, -(-n // max(1, max_frames)))
     if int(stride) < 1:
@@ -477,9 +579,10 @@ def animate_game(
     frames = list(range(0, n, int(stride)))
     if frames[-1] != n - 1:
         frames.append(n - 1)
-    fig = Figure(figsize=(5.0, 5.2), layout="constrained")
+    fig = Figure(figsize=(5.6, 6.8), layout="constrained")
     FigureCanvasAgg(fig)
     ax = fig.subplots()
+    fig.legend(handles=game_legend_handles(result), loc="outside lower center", ncols=3, fontsize=6)
 
     def draw(i: int):
         ax.clear()
@@ -493,7 +596,7 @@ def animate_game(
     anim = FuncAnimation(fig, draw, frames=frames, blit=False, cache_frame_data=False)
     out = Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)
-    anim.save(out, writer=PillowWriter(fps=fps), dpi=dpi)
+    anim.save(out, writer=PillowWriter(fps=int(fps)), dpi=int(dpi))
     return out
 
 
@@ -501,50 +604,159 @@ def animate_game(
 # sweeps (the rows come from mpsensor.sweep.report)
 
 
-def termination_rate_figure(rows: Sequence[TerminationRow]) -> Figure:
-    """Termination rate against ``N - N_min``, one line per ``(k, M)``.
+def _families(cells: Sequence[CellRow]) -> dict[tuple, list[CellRow]]:
+    """Cells per panel (L, r, k, layout); a panel's lines are (M, motion)."""
+    out: dict[tuple, list[CellRow]] = {}
+    for c in cells:
+        out.setdefault((c.side, c.radius, c.k, c.layout), []).append(c)
+    return out
+
+
+def _panels(n: int, width: float = 4.2, height: float = 3.2) -> tuple[Figure, list[Axes]]:
+    cols = min(3, max(1, n))
+    rows = -(-n // cols)
+    fig = Figure(figsize=(width * cols, height * rows + 0.4))
+    axes = np.atleast_1d(fig.subplots(rows, cols, squeeze=False)).ravel().tolist()
+    for ax in axes[n:]:
+        ax.set_visible(False)
+    return fig, axes[:n]
+
+
+def _lines(cells: Sequence[CellRow]) -> dict[tuple[int, str], list[CellRow]]:
+    out: dict[tuple[int, str], list[CellRow]] = {}
+    for c in sorted(cells, key=lambda c: (c.n_targets, c.target_motion, c.n_sensors)):
+        out.setdefault((c.n_targets, c.target_motion), []).append(c)
+    return out
+
+
+def _n_min_lines(ax: Axes, cells: Sequence[CellRow]) -> None:
+    c = cells[0]
+    ax.axvline(c.n_min, color="0.3", lw=0.9, ls="--", label=f"N_min (4.1) = {c.n_min}")
+    if c.n_min_exception != c.n_min:
+        ax.axvline(
+            c.n_min_exception, color="0.5", lw=0.9, ls=":", label=f"App. C: {c.n_min_exception}"
+        )
+
+
+def termination_rate_figure(cells: Sequence[CellRow]) -> Figure:
+    """Termination rate against N with 95 % Wilson intervals and the N_min lines.
+
+    One panel per (L, r, k, layout), one line per (M, target motion).
 
     Parameters
     ----------
-    rows : sequence of mpsensor.sweep.records.TerminationRow
-        Per ``(k, M, N)`` (:attr:`SweepReport.termination
-        <mpsensor.sweep.records.SweepReport>`).
+    cells : sequence of mpsensor.sweep.results.CellRow
+        :attr:`SweepReport.cells <mpsensor.sweep.results.SweepReport>`.
 
     Returns
     -------
     matplotlib.figure.Figure
     """
-    fig = Figure(figsize=(6.5, 4.2))
-    ax = fig.subplots()
-    combos = sorted({(r.k, r.n_targets) for r in rows})
-    for k, m in combos:
-        cell = [r for r in rows if r.k == k and r.n_targets == m]
-        ax.plot(
-            [r.n_minus_n_min for r in cell],
-            [r.rate for r in cell],
-            marker="o",
-            ls="-" if k == min(c[0] for c in combos) else "--",
-            label=f"k={k}, M={m}",
-        )
-    ax.axvline(0.0, color="0.4", lw=0.8, ls=":")
-    ax.set_xlabel("N - N_min")
-    ax.set_ylabel("termination rate")
-    ax.set_ylim(-0.03, 1.03)
-    ax.set_title("Games that end (every target captured) vs N")
-    ax.legend(fontsize=7, ncol=2)
+    fams = _families(cells)
+    fig, axes = _panels(len(fams))
+    for ax, ((side, radius, k, layout), cs) in zip(axes, sorted(fams.items()), strict=True):
+        for (m, motion), line in _lines(cs).items():
+            n = [c.n_sensors for c in line]
+            rate = np.array([c.terminated.rate for c in line], dtype=float)
+            lo = rate - np.array([c.terminated.low for c in line], dtype=float)
+            hi = np.array([c.terminated.high for c in line], dtype=float) - rate
+            ax.errorbar(
+                n,
+                rate,
+                yerr=[lo, hi],
+                marker="o",
+                ms=3,
+                capsize=2,
+                ls="-" if motion == "reflect" else "--",
+                label=f"M={m}, {motion}",
+            )
+        _n_min_lines(ax, cs)
+        ax.set_ylim(-0.03, 1.03)
+        ax.set_xlabel("N")
+        ax.set_ylabel("termination rate")
+        ax.set_title(f"L={side:g} r={radius:g} k={k} ({layout})", fontsize=9)
+        ax.legend(fontsize=6)
+    fig.suptitle("Games that end (every target captured), 95 % Wilson intervals", fontsize=10)
     fig.tight_layout()
     return fig
 
 
-def tf_over_tu_figure(rows: Sequence[RatioRow]) -> Figure:
-    """Box plots of ``t_f / T_u`` per ``N``, corrected and as printed.
+def t_f_vs_n_figure(cells: Sequence[CellRow]) -> Figure:
+    """Median t_f (95 % distribution-free interval) and T_u against N.
 
     Parameters
     ----------
-    rows : sequence of mpsensor.sweep.records.RatioRow
-        Per ``N`` (:attr:`SweepReport.t_f_over_t_u
-        <mpsensor.sweep.records.SweepReport>`), with their ratios
-        (``RatioStats.values``); an ``N`` without terminated games has no box.
+    cells : sequence of mpsensor.sweep.results.CellRow
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One panel per (L, r, k, layout); per (M, motion) the median
+        :math:`t_f` (a game that did not end counts as infinite; an
+        unbounded interval end is drawn at the top of the panel, an
+        infinite median as an open triangle there), the
+        corrected :math:`T_u` (solid) and the printed one (dotted).
+    """
+    fams = _families(cells)
+    fig, axes = _panels(len(fams))
+    for ax, ((side, radius, k, layout), cs) in zip(axes, sorted(fams.items()), strict=True):
+        top = 1.15 * max(max(c.t_u_corrected, c.t_u_printed) for c in cs)
+        for i, ((m, motion), line) in enumerate(_lines(cs).items()):
+            colour = f"C{i % 10}"
+            n = np.array([c.n_sensors for c in line], dtype=float)
+
+            def clip(x: float | None, top: float = top) -> float:
+                return top if x is None or not np.isfinite(x) else min(float(x), top)
+
+            med = np.array([clip(c.t_f.estimate) for c in line])
+            lo = med - np.array([clip(c.t_f.low) if c.t_f.low else 0.0 for c in line])
+            hi = np.array([clip(c.t_f.high) for c in line]) - med
+            ended = np.array(
+                [c.t_f.estimate is not None and np.isfinite(c.t_f.estimate) for c in line]
+            )
+            if (~ended).any():  # the median game never ended: a triangle at the top
+                ax.plot(n[~ended], med[~ended], "^", color=colour, ms=5, mfc="none")
+            ax.errorbar(
+                n[ended],
+                med[ended],
+                yerr=[np.maximum(lo, 0)[ended], np.maximum(hi, 0)[ended]],
+                marker="o",
+                ms=3,
+                capsize=2,
+                color=colour,
+                ls="none",
+                label=f"t_f median, M={m} {motion}",
+            )
+            ax.plot(n, [c.t_u_corrected for c in line], color=colour, lw=1.0, label="T_u corr.")
+            ax.plot(n, [c.t_u_printed for c in line], color=colour, lw=0.8, ls=":")
+        _n_min_lines(ax, cs)
+        ax.set_ylim(0.0, top * 1.02)
+        ax.set_xlabel("N")
+        ax.set_ylabel("time, s")
+        ax.set_title(f"L={side:g} r={radius:g} k={k} ({layout})", fontsize=9)
+        ax.legend(fontsize=5.5, ncol=2)
+    fig.suptitle(
+        "t_f (median, 95 % interval) and T_u (solid: corrected, dotted: printed)", fontsize=10
+    )
+    fig.tight_layout()
+    return fig
+
+
+def _boxes(ax: Axes, values: Mapping[int, Sequence[float]]) -> None:
+    keep = [(x, list(v)) for x, v in sorted(values.items()) if len(v)]
+    if keep:
+        ax.boxplot([v for _, v in keep], tick_labels=[str(x) for x, _ in keep], showfliers=True)
+    ax.axhline(1.0, color="red", lw=0.8, ls="--")
+
+
+def tf_over_tu_figure(ratios: Mapping[str, Mapping[int, Sequence[float]]]) -> Figure:
+    """Box plots of t_f / T_u per N - N_min, corrected and as printed.
+
+    Parameters
+    ----------
+    ratios : mapping
+        ``{"corrected": {N - N_min: ratios}, "printed": {...}}`` over the
+        games that ended.
 
     Returns
     -------
@@ -552,17 +764,96 @@ def tf_over_tu_figure(rows: Sequence[RatioRow]) -> Figure:
     """
     fig = Figure(figsize=(8.5, 3.8))
     axes = fig.subplots(1, 2, sharey=True)
-    for ax, which, label in zip(
-        axes, ("corrected", "printed"), ("corrected", "as printed"), strict=True
-    ):
-        keep = [(r.n_sensors, getattr(r, which).values) for r in rows]
-        keep = [(n, d) for n, d in keep if d]
-        if keep:
-            ax.boxplot([list(d) for _, d in keep], tick_labels=[str(n) for n, _ in keep])
-        ax.axhline(1.0, color="red", lw=0.8, ls="--")
+    for ax, which in zip(axes, ("corrected", "printed"), strict=True):
+        _boxes(ax, ratios.get(which, {}))
+        ax.set_xlabel("N - N_min")
+        ax.set_title(f"t_f / T_u ({which})")
+    axes[0].set_ylabel("t_f / T_u (games that ended)")
+    fig.tight_layout()
+    return fig
+
+
+def phase_ratios_figure(phases: Mapping[str, Mapping[int, Sequence[float]]]) -> Figure:
+    """Box plots of each phase's time over its bound, per N - N_min.
+
+    Parameters
+    ----------
+    phases : mapping
+        ``{"detect" | "observe" | "capture": {N - N_min: ratios}}``: phase
+        time / corrected bound of every target whose phase finished (drawn
+        on a log scale; zero times, e.g. no observation phase with
+        ``k = 2``, are left out).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    fig = Figure(figsize=(12.0, 3.6))
+    axes = fig.subplots(1, 3)
+    titles = {
+        "detect": "detection / dT_d",
+        "observe": "observation / dT_o",
+        "capture": "capture / dT_c",
+    }
+    for ax, name in zip(axes, ("detect", "observe", "capture"), strict=True):
+        positive = {x: [v for v in vs if v > 0] for x, vs in phases.get(name, {}).items()}
+        _boxes(ax, positive)
+        ax.set_yscale("log")  # the outliers are tens of times the bound
+        ax.set_xlabel("N - N_min")
+        ax.set_title(titles[name], fontsize=9)
+    axes[0].set_ylabel("phase time / bound (corrected, log scale)")
+    fig.tight_layout()
+    return fig
+
+
+#: Colours of the stages a target had reached (escape breakdown).
+_STAGE_COLOURS = ("0.75", "tab:orange", "tab:blue", "tab:purple", "tab:red")
+
+
+def escapes_figure(rows: Sequence[EscapeRow]) -> Figure:
+    """Targets not captured per N, by the stage they had reached.
+
+    Parameters
+    ----------
+    rows : sequence of mpsensor.sweep.results.EscapeRow
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One panel per group; stacked bars of the fraction of targets that
+        escaped (solid) or were still in S at the end (hatched), per stage.
+    """
+    groups: dict[str, list[EscapeRow]] = {}
+    for r in rows:
+        groups.setdefault(r.group, []).append(r)
+    fig, axes = _panels(len(groups), 4.2, 3.0)
+    for ax, (label, rs) in zip(axes, sorted(groups.items()), strict=True):
+        rs = sorted(rs, key=lambda r: r.n_sensors)
+        n = np.array([r.n_sensors for r in rs], dtype=float)
+        total = np.array([max(r.targets, 1) for r in rs], dtype=float)
+        bottom = np.zeros(len(rs))
+        stages = list(rs[0].escaped_by_stage)
+        for which, hatch in (("escaped_by_stage", None), ("in_game_by_stage", "//")):
+            for stage, colour in zip(stages, _STAGE_COLOURS, strict=False):
+                h = np.array([getattr(r, which).get(stage, 0) for r in rs]) / total
+                if not h.any():
+                    continue
+                ax.bar(
+                    n,
+                    h,
+                    bottom=bottom,
+                    color=colour,
+                    hatch=hatch,
+                    width=0.8,
+                    label=f"{'escaped' if hatch is None else 'in S'}: {stage}",
+                )
+                bottom += h
         ax.set_xlabel("N")
-        ax.set_title(f"t_f / T_u ({label})")
-    axes[0].set_ylabel("t_f / T_u (terminated games)")
+        ax.set_ylabel("fraction of targets")
+        ax.set_title(label, fontsize=8)
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=5.5)
+    fig.suptitle("Targets not captured, by the stage they had reached", fontsize=10)
     fig.tight_layout()
     return fig
 
@@ -575,20 +866,27 @@ def _save_png(fig: Figure, path: str | Path, *, dpi: int = 120) -> Path:
 
 
 def sweep_figures(
-    termination: Sequence[TerminationRow],
-    ratios: Sequence[RatioRow],
+    cells: Sequence[CellRow],
+    ratios: Mapping[str, Mapping[int, Sequence[float]]],
+    phases: Mapping[str, Mapping[int, Sequence[float]]],
+    escapes: Sequence[EscapeRow],
     out_dir: str | Path,
     *,
-    dpi: int = 120,
+    dpi: int = 110,
 ) -> list[Path]:
-    """The figures of a sweep report: ``termination_rate.png``, ``tf_over_tu.png``.
+    """The figures of a sweep report.
+
+    ``termination_rate.png`` (:func:`termination_rate_figure`),
+    ``t_f_vs_n.png`` (:func:`t_f_vs_n_figure`), ``tf_over_tu.png``
+    (:func:`tf_over_tu_figure`), ``phase_ratios.png``
+    (:func:`phase_ratios_figure`), ``escapes.png`` (:func:`escapes_figure`).
 
     Parameters
     ----------
-    termination : sequence of TerminationRow
-        :func:`termination_rate_figure`.
-    ratios : sequence of RatioRow
-        :func:`tf_over_tu_figure`.
+    cells : sequence of CellRow
+    ratios, phases : mapping
+        As :func:`tf_over_tu_figure` and :func:`phase_ratios_figure` take them.
+    escapes : sequence of EscapeRow
     out_dir : str or Path
         Directory (created if missing).
     dpi : int
@@ -600,6 +898,9 @@ def sweep_figures(
     """
     out = Path(out_dir)
     return [
-        _save_png(termination_rate_figure(termination), out / "termination_rate.png", dpi=dpi),
+        _save_png(termination_rate_figure(cells), out / "termination_rate.png", dpi=dpi),
+        _save_png(t_f_vs_n_figure(cells), out / "t_f_vs_n.png", dpi=dpi),
         _save_png(tf_over_tu_figure(ratios), out / "tf_over_tu.png", dpi=dpi),
+        _save_png(phase_ratios_figure(phases), out / "phase_ratios.png", dpi=dpi),
+        _save_png(escapes_figure(escapes), out / "escapes.png", dpi=dpi),
     ]

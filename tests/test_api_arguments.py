@@ -10,13 +10,15 @@ any other exception is a bug.
 
 from __future__ import annotations
 
+import json
 import math
+import tempfile
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from mpsensor import bounds, control, coverage, decomposition, tracks
+from mpsensor import association, bounds, control, coverage, decomposition, stats, sweep, tracks
 from mpsensor.channel import plan_detection, plan_interception, plan_pursuit_path
 from mpsensor.errors import InvalidArgumentError
 from mpsensor.intercept import intercept, intercept_holonomic, turn_straight_path
@@ -32,7 +34,7 @@ from mpsensor.scenario import (
     Target,
     Workspace,
 )
-from mpsensor.sim import simulate
+from mpsensor.sim import PAPER_TABLE_5_1, compare_events, policy_from_name, simulate
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -63,6 +65,13 @@ _SMALL = Scenario(
     k=3,
 )
 _POS = np.array([[2.0, 2.0], [5.0, 5.0], [8.0, 3.0]])
+_TMP = Path(tempfile.mkdtemp(prefix="mpsensor_api_args_"))
+#: one short game of a sweep (a coarse step, one target) and its record
+_GAME = sweep.SweepSpec(n_sensors=(8,), dt=(1.0,), t_max=(30.0,), seeds=(0,)).games()[0]
+_RECORDS = _TMP / "records.jsonl"
+_RECORDS.write_text(json.dumps(sweep.play_game(_GAME)) + "\n")
+_ASSOC = association.AssociationSettings(k=3, speed_min=0.2, speed_max=1.0, side=10.0)
+_DETS = [tracks.Detection(t, (0.5 * t, 5.0), 0, target=0) for t in (2.0, 4.0, 6.0)]
 
 #: name -> (callable, valid keyword arguments)
 CALLS = {
@@ -86,7 +95,45 @@ CALLS = {
         coverage.track_coverage_montecarlo,
         dict(positions=_POS, radii=1.5, side=10.0, k=2, n_tracks=200, rng=0),
     ),
-    "n_min": (bounds.n_min, dict(side=10.0, radius=1.0, k=3)),
+    "n_min": (bounds.n_min, dict(side=10.0, radius=1.0, k=3, integer_exception=True)),
+    "concentric_configuration": (
+        bounds.concentric_configuration,
+        dict(side=10.0, radius=1.25, n_sensors=24),
+    ),
+    "detection_time_bound": (
+        bounds.detection_time_bound,
+        dict(side=10.0, radius=1.25, ell=2, v_target_min=0.1),
+    ),
+    "proportion": (stats.proportion, dict(successes=3, trials=10, confidence=0.95)),
+    "mcnemar_exact": (stats.mcnemar_exact, dict(a=[True, False], b=[True, True])),
+    "quantile_interval": (stats.quantile_interval, dict(values=[1.0, 2.0, 3.0], q=0.5)),
+    "SweepSpec": (
+        sweep.SweepSpec,
+        dict(
+            radius=(2.5,),
+            n_sensors="theorem",
+            target_motion="cross",
+            layout="theorem",
+            seeds=(0, 1),
+            blocks=({"k": 3},),
+        ),
+    ),
+    "load_records": (sweep.load_records, dict(path=_RECORDS)),
+    "target_table": (sweep.target_table, dict(records=_RECORDS)),
+    "report": (sweep.report, dict(records_or_path=_RECORDS, out_dir=_TMP / "report")),
+    "run_sweep": (
+        sweep.run_sweep,
+        dict(
+            spec=sweep.SweepSpec(n_sensors=(8,), dt=(1.0,), t_max=(30.0,)),
+            executor="serial",
+            out=_TMP / "run.jsonl",
+            progress=False,
+        ),
+    ),
+    "worst_case_search": (
+        sweep.worst_case_search,
+        dict(params=_GAME, maxiter=0, popsize=2, seed=0, workers=1),
+    ),
     "n_ell": (bounds.n_ell, dict(side=10.0, radius=1.0, k=3, n_targets=2, ell=1)),
     "t_u": (
         bounds.t_u,
@@ -199,18 +246,63 @@ CALLS = {
         dict(state=[0.0, 0.0, 0.0], control=[1.0, 0.0], dt=0.1),
     ),
     "simulate": (simulate, dict(scenario=_SMALL, config=GameConfig(dt=0.25, t_max=2.0))),
-    "GameConfig": (GameConfig, dict(dt=0.1, t_max=5.0, p_detect=0.9, seed=1)),
+    "GameConfig": (
+        GameConfig,
+        dict(
+            dt=0.1,
+            t_max=5.0,
+            p_detect=0.9,
+            seed=1,
+            policy="reward",
+            controller="mpc",
+            mpc_horizon=8,
+            mpc_period=0.2,
+            map_cell=0.5,
+            coverage_update_interval=2.0,
+            coverage_objective="area",
+            final_rearrangement=True,
+        ),
+    ),
+    "compare_events": (
+        compare_events,
+        dict(events=PAPER_TABLE_5_1, time_tol=0.1, position_tol=0.05, position_kinds=("detect",)),
+    ),
+    "policy_from_name": (policy_from_name, dict(name="faithful")),
+    "map_cell_centre": (
+        decomposition.map_cell_centre,
+        dict(points=[[2.6, 5.0]], cell=0.5, side=10.0),
+    ),
     "CoverageSettings": (CoverageSettings, dict(boundary_step=0.5, model="paper")),
     "Workspace": (Workspace, dict(side=10.0)),
     "Obstacle": (Obstacle, dict(vertices=[[1.0, 1.0], [2.0, 1.0], [1.0, 2.0]])),
     "Platform": (Platform, dict(vertices=[[-0.1, -0.1], [0.1, -0.1], [0.1, 0.1], [-0.1, 0.1]])),
     "Sensor": (Sensor, dict(position=(1.0, 1.0), radius=1.0, v_max=1.0, omega_max=2.0)),
-    "Target": (Target, dict(entry_point=(0.0, 5.0), heading=0.0, speed=0.5)),
+    "Target": (Target, dict(entry_point=(0.0, 5.0), heading=0.0, speed=0.5, motion="reflect")),
+    "Target(start)": (
+        Target,
+        dict(entry_point=None, heading=1.0, speed=0.5, start=(2.0, 3.0), motion="cross"),
+    ),
     "Scenario": (
         Scenario,
         dict(workspace=Workspace(10.0), sensors=(Sensor((1.0, 1.0), 1.0),), k=1),
     ),
     "load_scenario": (load_scenario, dict(path=ROOT / "problems" / "scenario2.toml")),
+    "AssociationSettings": (
+        association.AssociationSettings,
+        dict(k=3, speed_min=0.2, speed_max=1.0, side=10.0, noise=0.01, t_start=0.0),
+    ),
+    "Associator": (association.Associator, dict(settings=_ASSOC)),
+    "consistent": (association.consistent, dict(detections=_DETS, settings=_ASSOC)),
+    "associate_stream": (
+        association.associate_stream,
+        dict(detections=_DETS, settings=_ASSOC, ground_truth=False),
+    ),
+    "association_metrics": (
+        association.association_metrics,
+        dict(tracks=[], detections=_DETS, k=3, time_tol=1e-9),
+    ),
+    "Detection": (tracks.Detection, dict(time=1.0, position=(1.0, 2.0), sensor=0)),
+    "DiskEntry": (tracks.DiskEntry, dict(centre=(1.0, 2.0), velocity=(0.0, 0.5))),
 }
 
 
@@ -218,6 +310,7 @@ CALLS = {
 #: argument wrong, and the error rightly names that one.
 RELATED = {
     ("PlacementProblem", "radii"): "a scalar radius is one sensor: then k > N",
+    ("proportion", "trials"): "a valid trials below successes makes successes wrong",
 }
 
 

@@ -154,10 +154,12 @@ def test_cli_place_reports_stacking(capsys, tmp_path):
     sc = Scenario(Workspace(10.0), tuple(Sensor((1.0 + i, 5.0), 1.0) for i in range(4)), k=2)
     write_scenario(path, sc)
     assert main(["place", str(path), "--method", "greedy"]) == 0
-    out = capsys.readouterr().out
-    assert "stacked" in out and "--separation" in out
+    err = capsys.readouterr().err  # a warning: on stderr, through the logger (-q keeps it)
+    assert "warning: greedy: sensors" in err and "stacked" in err and "--separation" in err
+    assert main(["place", str(path), "-q", "--method", "greedy"]) == 0
+    assert "stacked" in capsys.readouterr().err
     assert main(["place", str(path), "--method", "greedy", "--separation", "disjoint"]) == 0
-    assert "stacked" not in capsys.readouterr().out
+    assert "stacked" not in capsys.readouterr().err
 
 
 # ---------------------------------------------------------------- the exact gradient
@@ -345,7 +347,21 @@ def test_round_trip_of_every_kind_of_value(tmp_path):
         k=2,
         name="all",
         description="line one\nline two",
-        game=GameConfig(dt=0.1, t_max=9.0, placement="sqp", placement_min_separation=0.25, seed=3),
+        game=GameConfig(
+            dt=0.1,
+            t_max=9.0,
+            placement="sqp",
+            placement_min_separation=0.25,
+            seed=3,
+            policy="static",
+            controller="mpc",
+            map_cell=0.4,
+            mpc_horizon=7,
+            mpc_period=0.3,
+            coverage_update_interval=5.0,
+            final_rearrangement=True,
+            coverage_objective="area",
+        ),
     )
     assert load_scenario(write_scenario(tmp_path / "all.toml", sc)) == sc
 

@@ -5,10 +5,13 @@ module                   holds
 =======================  ===================================================
 ``scenario.records``     :class:`Obstacle`, :class:`Workspace`,
                          :class:`Platform`, :class:`Sensor`,
-                         :class:`Target`, :class:`Scenario`
+                         :class:`Scenario`
+``scenario.target``      :class:`Target` (its track and motion model)
 ``scenario.settings``    :class:`CoverageSettings`, :class:`GameConfig` and
                          the vocabularies (:class:`CoverageModel`,
-                         :class:`TrackGeometry`, :class:`PlacementMethod`)
+                         :class:`TrackGeometry`, :class:`PlacementMethod`,
+                         :class:`TargetMotion`, :class:`PolicyName`,
+                         :class:`Controller`, :class:`CoverageObjective`)
 ``scenario.checks``      the cross-object checks (:func:`scenario_problems`)
 =======================  ===================================================
 
@@ -22,11 +25,15 @@ from mpsensor.scenario.settings import (
     GEOMETRIES,
     MODELS,
     PLACEMENT_METHODS,
+    Controller,
     CoverageModel,
+    CoverageObjective,
     CoverageSettings,
     GameConfig,
     GameSettings,
     PlacementMethod,
+    PolicyName,
+    TargetMotion,
     TrackGeometry,
     game_problems,
     resolve_boundary_step,
@@ -37,16 +44,20 @@ __all__ = [
     "GEOMETRIES",
     "MODELS",
     "PLACEMENT_METHODS",
+    "Controller",
     "CoverageModel",
+    "CoverageObjective",
     "CoverageSettings",
     "GameConfig",
     "GameSettings",
     "Obstacle",
     "PlacementMethod",
     "Platform",
+    "PolicyName",
     "Scenario",
     "Sensor",
     "Target",
+    "TargetMotion",
     "TrackGeometry",
     "Workspace",
     "game_problems",

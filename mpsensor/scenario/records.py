@@ -4,7 +4,8 @@ A :class:`Scenario` is the square workspace :math:`S = [0, L]^2` with convex
 obstacles (:class:`Workspace`), the sensors (:class:`Sensor`, each a disk of
 radius ``radius`` carried by a unicycle with an optional convex
 :class:`Platform`), the targets (:class:`Target`, straight tracks entering
-through the boundary), the detection counts ``k``/``k_partial``, the
+through the boundary or starting inside S, crossing S or reflected at its
+walls), the detection counts ``k``/``k_partial``, the
 :class:`~mpsensor.scenario.settings.CoverageSettings` of the track-coverage
 model and the :class:`~mpsensor.scenario.settings.GameConfig` of the game.
 
@@ -31,20 +32,23 @@ import shapely
 from numpy.typing import ArrayLike, NDArray
 from shapely.geometry import Polygon
 
-from mpsensor import geometry
 from mpsensor._validation import Checker, Point, Vertices, is_sequence
 from mpsensor.errors import MISSING, Problem, ScenarioError
 from mpsensor.scenario.checks import (
     LENGTH_RTOL,
+    MAX_MAGNITUDE,
     check_counts,
     coerce_items,
-    convex_vertices,
+    magnitude,
+    obstacle_counts,
+    polygon_vertices,
     scenario_problems,
     vertex_array,
     with_default_names,
     workspace_problems,
 )
 from mpsensor.scenario.settings import CoverageSettings, GameConfig, resolve_boundary_step
+from mpsensor.scenario.target import Target
 
 __all__ = ["Obstacle", "Platform", "Scenario", "Sensor", "Target", "Workspace"]
 
@@ -56,9 +60,10 @@ class Obstacle:
     Parameters
     ----------
     vertices : sequence of [x, y], shape (n, 2)
-        At least 3 vertices of a convex polygon, in either orientation (stored
-        counter-clockwise), metres.  Collinear vertices are allowed; repeated
-        vertices, self-intersections and zero area are not.
+        At least 3 and at most 1,000 vertices of a convex polygon, in either
+        orientation (stored counter-clockwise), metres, of magnitude
+        ``<= 1e100``.  Collinear vertices are allowed; repeated vertices,
+        self-intersections and zero area are not.
     name : str, optional
         Label used in messages and plots.
 
@@ -73,9 +78,7 @@ class Obstacle:
 
     def __post_init__(self) -> None:
         chk = Checker()
-        verts = chk.vertices("vertices", self.vertices)
-        if verts is not None:
-            verts = convex_vertices(chk, "vertices", verts)
+        verts = polygon_vertices(chk, "vertices", self.vertices)
         chk.string("name", self.name)
         chk.raise_if_any()
         object.__setattr__(self, "vertices", verts)
@@ -94,6 +97,8 @@ class Obstacle:
 def _coerce_obstacles(chk: Checker, value: Any) -> list[Obstacle | None] | None:
     if isinstance(value, Obstacle) or not is_sequence(value):
         chk.add("obstacles", value, "must be a sequence of Obstacle or vertex lists")
+        return None
+    if not obstacle_counts(chk, "obstacles", value):
         return None
     out: list[Obstacle | None] = []
     for i, item in enumerate(value):
@@ -136,7 +141,7 @@ class Workspace:
 
     def __post_init__(self) -> None:
         chk = Checker()
-        side = chk.number("side", self.side, gt=0)
+        side = magnitude(chk, "side", chk.number("side", self.side, gt=0), positive=True)
         obstacles = _coerce_obstacles(chk, self.obstacles)
         if obstacles is not None:
             chk.extend(workspace_problems(side, obstacles))
@@ -186,7 +191,8 @@ class Platform:
     Parameters
     ----------
     vertices : sequence of [x, y], shape (n, 2)
-        Vertices of a convex polygon (stored counter-clockwise), metres.  The
+        Vertices of a convex polygon (stored counter-clockwise), metres: as
+        for :class:`Obstacle` (at most 1,000, magnitude ``<= 1e100``).  The
         closed polygon must contain the origin.
 
     Raises
@@ -199,9 +205,7 @@ class Platform:
 
     def __post_init__(self) -> None:
         chk = Checker()
-        verts = chk.vertices("vertices", self.vertices)
-        if verts is not None:
-            verts = convex_vertices(chk, "vertices", verts)
+        verts = polygon_vertices(chk, "vertices", self.vertices)
         if verts is not None:
             arr = vertex_array(verts)
             tol = LENGTH_RTOL * max(1.0, float(np.max(np.ptp(arr, axis=0))))
@@ -228,10 +232,11 @@ class Platform:
         ------
         mpsensor.errors.ScenarioError
             With path ``"square"`` (the key of the scenario file) if ``side``
-            is not a finite number > 0.
+            is not a finite number > 0 within the magnitude limits
+            (``1e-100 <= side <= 1e100``).
         """
         chk = Checker()
-        s = chk.number("square", side, gt=0)
+        s = magnitude(chk, "square", chk.number("square", side, gt=0), positive=True)
         chk.raise_if_any()
         assert s is not None
         h = 0.5 * s
@@ -318,6 +323,11 @@ class Sensor:
     name : str, optional
         Unique name; :class:`Scenario` fills in ``"sensor1"``, ... when empty.
 
+    Every number has a magnitude ``<= 1e100``, and every positive one is
+    ``>= 1e-100`` (:mod:`mpsensor.scenario.checks`: the limits); the radius
+    relative to the workspace and the platform's size are checked by
+    :class:`Scenario`.
+
     Raises
     ------
     mpsensor.errors.ScenarioError
@@ -336,8 +346,12 @@ class Sensor:
     def __post_init__(self) -> None:
         chk = Checker()
         position = chk.point("position", self.position)
-        radius = chk.number("radius", self.radius, gt=0)
-        heading = chk.number("heading", self.heading)
+        if position is not None and max(abs(position[0]), abs(position[1])) > MAX_MAGNITUDE:
+            rule = f"must have coordinates of magnitude <= {MAX_MAGNITUDE:g} (limit of mpsensor)"
+            chk.add("position", position, rule)
+            position = None
+        radius = magnitude(chk, "radius", chk.number("radius", self.radius, gt=0), positive=True)
+        heading = magnitude(chk, "heading", chk.number("heading", self.heading))
         platform = self.platform
         if platform is not None and not isinstance(platform, Platform):
             if is_sequence(platform):
@@ -348,10 +362,11 @@ class Sensor:
             else:
                 rule = "must be a Platform, a list of [x, y] vertices or None"
                 chk.add("platform", platform, rule)
-        v_max = chk.number("v_max", self.v_max, ge=0)
+        v_max = magnitude(chk, "v_max", chk.number("v_max", self.v_max, ge=0), positive=True)
         omega_max = None
         if self.omega_max is not None:
             omega_max = chk.number("omega_max", self.omega_max, gt=0)
+            omega_max = magnitude(chk, "omega_max", omega_max, positive=True)
         elif v_max is not None and v_max > 0:
             chk.add("omega_max", MISSING, f"is required when v_max > 0 (v_max = {v_max!r})")
         chk.string("name", self.name)
@@ -374,111 +389,6 @@ class Sensor:
         if self.v_max == 0 or self.omega_max is None:
             return 0.0
         return self.v_max / self.omega_max
-
-
-@dataclass(frozen=True)
-class Target:
-    """A target moving on a straight track at constant speed.
-
-    Parameters
-    ----------
-    entry_point : [x, y]
-        Where the target enters the workspace (on its boundary, checked by
-        :class:`Scenario`), metres.
-    heading : float
-        Direction of motion, radians (pointing into the workspace).
-    speed : float
-        Speed > 0, m/s.
-    t0 : float, optional
-        Time >= 0 at which the target is at ``entry_point``, s (default 0).
-    name : str, optional
-        Unique name; :class:`Scenario` fills in ``"target1"``, ... when empty.
-
-    Raises
-    ------
-    mpsensor.errors.ScenarioError
-        Listing every problem, with paths such as ``"speed"``.
-    """
-
-    entry_point: Point
-    heading: float
-    speed: float
-    t0: float = 0.0
-    name: str = ""
-
-    def __post_init__(self) -> None:
-        chk = Checker()
-        entry_point = chk.point("entry_point", self.entry_point)
-        heading = chk.number("heading", self.heading)
-        speed = chk.number("speed", self.speed, gt=0)
-        t0 = chk.number("t0", self.t0, ge=0)
-        chk.string("name", self.name)
-        chk.raise_if_any()
-        object.__setattr__(self, "entry_point", entry_point)
-        object.__setattr__(self, "heading", heading)
-        object.__setattr__(self, "speed", speed)
-        object.__setattr__(self, "t0", t0)
-
-    @property
-    def direction(self) -> NDArray[np.float64]:
-        """Unit vector of the heading, shape ``(2,)``."""
-        return np.array([math.cos(self.heading), math.sin(self.heading)])
-
-    @property
-    def velocity(self) -> NDArray[np.float64]:
-        """Velocity vector, m/s, shape ``(2,)``."""
-        return self.speed * self.direction
-
-    def position(self, t: ArrayLike) -> NDArray[np.float64]:
-        """Position on the track at time(s) ``t``.
-
-        ``entry_point + (t - t0) * velocity``; times before ``t0`` are
-        extrapolated backwards along the line (not masked).
-
-        Parameters
-        ----------
-        t : array_like, shape (...)
-            Times, s.
-
-        Returns
-        -------
-        numpy.ndarray, shape (..., 2)
-        """
-        dt = np.asarray(t, dtype=float) - self.t0
-        return np.asarray(self.entry_point) + dt[..., None] * self.velocity
-
-    def exit_time(self, side: float) -> float:
-        """Time at which the straight track leaves ``[0, side]^2`` (``inf`` if never), s.
-
-        Examples
-        --------
-        >>> Target((0.0, 5.0), 0.0, 2.0, t0=1.0).exit_time(10.0)
-        6.0
-        """
-        return self.t0 + float(geometry.ray_exit(self.entry_point, self.velocity, side))
-
-    def chord(self, side: float) -> NDArray[np.float64] | None:
-        """The part of the track's line inside ``[0, side]^2`` ahead of the entry point.
-
-        Returns
-        -------
-        ndarray, shape (2, 2) or None
-            From the entry point (or where the line enters S, if later) to
-            the exit point, metres; ``None`` if the track never crosses S.
-
-        Examples
-        --------
-        >>> Target((0.0, 5.0), 0.0, 2.0).chord(10.0).tolist()
-        [[0.0, 5.0], [10.0, 5.0]]
-        """
-        clipped = geometry.clip_line(self.entry_point, self.direction, side)
-        if clipped is None:
-            return None
-        entry, exit_, s_in, s_out = clipped
-        if s_out <= 0.0 or s_out - max(s_in, 0.0) <= 0.0:
-            return None
-        start = entry if s_in > 0.0 else np.asarray(self.entry_point, dtype=float)
-        return np.vstack([start, exit_])
 
 
 @dataclass(frozen=True)
