@@ -14,6 +14,8 @@ starts, continuation ``s = 1, 0.35, 0.12``, under one change at a time:
 * the objective scale (unscaled, as before issue 11);
 * whether the starts differ (smallest distance between two starts) and
   whether the NLP fails (status counts: a fallback returned);
+* the old NLP's first start, the App. B/C boundary layout, which is the
+  same for every seed, through the same schedule;
 
 and compares with the greedy placement, whose near-coincident pairs it
 counts.  Exact P_S^2 throughout.
@@ -80,6 +82,7 @@ def main() -> int:
     starts = [_random_start(problem, rng) for _ in range(8)]
     d = min(float(np.abs(a - b).max()) for i, a in enumerate(starts) for b in starts[i + 1 :])
     greedy = solve_placement(problem, method="greedy")
+    boundary = solve_placement(problem, method="boundary")
     rows = {
         "default (24 headings, 2000 tracks, scaled)": run(problem, starts, SCHEDULE),
         "fine surrogate (64 headings, every entry point)": run(
@@ -89,6 +92,10 @@ def main() -> int:
         "sharp stage only (s = 0.12)": run(problem, starts, (0.12,)),
         "coarser start (s = 3, 1, 0.35, 0.12)": run(problem, starts, (3.0, *SCHEDULE)),
         "unscaled objective (before issue 11)": run(problem, starts, SCHEDULE, scale=1.0),
+        # the old NLP's first start, the same for every seed
+        "App. B/C boundary start (deterministic), unscaled": run(
+            problem, [boundary.positions], SCHEDULE, scale=1.0
+        ),
     }
     print(f"field12: {PROBLEMS['field12'][0]}")
     print(f"8 random starts, smallest distance between two: {d:.2f} m (max-norm)")
@@ -96,6 +103,7 @@ def main() -> int:
     for name, r in rows.items():
         print(f"{name:<50} {r['median']:>8.4f} {r['max']:>8.4f}  {r['statuses']}")
     pairs = stacked_pairs(problem, greedy.positions)
+    print(f"boundary layout itself: {boundary.objective:.4f}")
     print(
         f"greedy: {greedy.objective:.4f}, {len(pairs)} stacked pairs "
         f"(sensors {', '.join(f'{i + 1}&{j + 1}' for i, j in pairs)})"
@@ -107,6 +115,7 @@ def main() -> int:
             "starts_min_distance_m": d,
             "variants": rows,
             "greedy": {"objective": greedy.objective, "stacked_pairs": pairs},
+            "boundary_layout_objective": boundary.objective,
             "greedy_positions_m": greedy.positions.tolist(),
         },
     )

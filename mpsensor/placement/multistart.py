@@ -30,12 +30,13 @@ Why the earlier NLP ended at the same value from every seed on obstacle
 fields (issue 11): the best placements of eq. (3.2) without a separation
 stack sensors in pairs (P_S^2 of coincident pairs is P_S^1 of half as many
 disks); no continuous ascent from generic starts merges two sensors, so
-every random start of every seed converged to an unstacked local maximum
-(0.65-0.70 on the 15 m field) and the deterministic boundary start decided
-the result.  The surrogate's resolution, the log-sum-exp obstacle
-constraints and the schedule were measured and ruled out (the numbers are
-in the issue's closing note); the constructive greedy start finds the
-stacked optimum.
+every random start converged to an unstacked local maximum (median 0.670,
+best 0.678 on the issue's field) below the outcome of the deterministic
+boundary start (0.699), which therefore decided every seed.  The
+surrogate's resolution, the log-sum-exp obstacle constraints and the
+schedule were measured and ruled out
+(``benchmarks/placement_diagnosis.py``; ``docs/DESIGN.md``, section 3); the
+constructive greedy start finds the stacked optimum (0.792).
 """
 
 from __future__ import annotations
