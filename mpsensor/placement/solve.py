@@ -2,7 +2,7 @@ r"""The drivers of the placement: :func:`solve_placement` and :func:`place_scena
 
 :func:`solve_placement` checks its arguments and dispatches on the
 :class:`~mpsensor.scenario.PlacementMethod`: the NLP methods to
-:func:`mpsensor.placement.nlp.solve_nlp`, the others through the table
+:func:`mpsensor.placement.multistart.solve_nlp`, the others through the table
 :data:`mpsensor.placement.baselines.BASELINES`; every placement is re-scored
 exactly and checked against the constraints.  :func:`place_scenario` places
 a scenario's sensors and moves them there (what
