@@ -24,7 +24,10 @@ Targets (medians over the seeds, measured side by side in one run):
 * >= 10x faster than differential evolution to reach the same value
   (DE's best-so-far after each generation; when DE never gets there within
   its budget the ratio is a lower bound);
-* N = 50, r = 5, L = 100, k = 2 from random starts only: P_S^2 >= 0.995.
+* N = 50, r = 5, L = 100, k = 2 from random starts only: P_S^2 >= 0.995;
+* the ipopt placement (median seed) is a local maximum of the exact
+  objective: no feasible move of one sensor in 8 directions by 1e-3 L to
+  1e-1 L raises it by more than 1e-4.
 
 Run from the repository root::
 
@@ -53,7 +56,7 @@ import scipy
 
 import mpsensor
 from mpsensor.io import load_scenario, write_json
-from mpsensor.placement import PlacementProblem, refine_exact, solve_placement
+from mpsensor.placement import PlacementProblem, feasibility, refine_exact, solve_placement
 from mpsensor.scenario import Obstacle, Workspace
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -67,6 +70,11 @@ METHODS = ("ipopt", "sqp", "lloyd", "boundary", "lattice", "greedy", "differenti
 CONSTRUCTIVE = ("lloyd", "boundary", "lattice", "greedy")
 RATIO = 0.995  # of the best known
 RANDOM_ONLY_TARGET = 0.995
+#: The local-maximum property of issue 11: moves of one sensor in 8 directions by
+#: steps from 1e-3 L to 1e-1 L (not only the refinement's own steps).
+MOVE_DIRECTIONS = np.array([(math.cos(a), math.sin(a)) for a in np.arange(8) * math.pi / 4])
+MOVE_STEPS = (1e-3, 1.7e-3, 4.3e-3, 8.9e-3, 0.0155, 0.0377, 0.0611, 0.1)
+MOVE_GAIN_TARGET = 1e-4
 
 
 # --------------------------------------------------------------------------
@@ -293,6 +301,21 @@ def run_method(problem, method: str, seeds: list[int], kw: dict[str, Any], de_s:
     return out
 
 
+def best_move_gain(problem: PlacementProblem, positions: np.ndarray) -> float:
+    """Largest exact gain of one feasible move of one sensor (MOVE_DIRECTIONS x
+    MOVE_STEPS x L), each scored from scratch with ``problem.objective``."""
+    base = problem.objective(positions)
+    best = -math.inf
+    for i in range(problem.n_sensors):
+        for d in MOVE_DIRECTIONS:
+            for s in MOVE_STEPS:
+                moved = positions.copy()
+                moved[i] += s * problem.side * d
+                if feasibility(problem, moved) <= 0:
+                    best = max(best, problem.objective(moved) - base)
+    return best
+
+
 def de_time_to(runs: list[dict[str, Any]], values: list[float]) -> tuple[float, bool]:
     """Median over seeds of DE's time to reach the seed's value; (median, lower bound?)."""
     times, bounds = [], []
@@ -503,6 +526,16 @@ def main(argv: list[str] | None = None) -> int:
                     for ri, rb in zip(ms["ipopt"]["runs"], ms[b]["runs"], strict=True)
                 )
                 checks.append((f"ipopt >= {b} on every seed", ok, "yes" if ok else "NO"))
+        # the local-maximum property, on the ipopt placement of the median seed
+        med = sorted(ms["ipopt"]["runs"], key=lambda r: r["objective"])[(len(seeds) - 1) // 2]
+        gain = best_move_gain(problem, np.asarray(med["positions_m"]))
+        checks.append(
+            (
+                f"no one-sensor move gains > {MOVE_GAIN_TARGET:g} (median seed)",
+                gain <= MOVE_GAIN_TARGET,
+                f"{gain:.2e}",
+            )
+        )
         if name == "paper50_random":
             v = ip["median_objective"]
             label = f"P_S^2 >= {RANDOM_ONLY_TARGET} (random starts)"
