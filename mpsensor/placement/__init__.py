@@ -13,36 +13,49 @@ module                                     holds
                                            :class:`PlacementResult`,
                                            :func:`feasibility`
 :mod:`mpsensor.placement.nlp`              the surrogate
-                                           (:func:`smoothed_coverage`), the
-                                           CasADi NLP, continuation and
-                                           multistart
+                                           (:func:`smoothed_coverage`) and the
+                                           CasADi NLP
+:mod:`mpsensor.placement.multistart`       the starts, the continuation and
+                                           the driver of the NLP methods
 :mod:`mpsensor.placement.baselines`        ``BASELINES``: the constructive
                                            baselines and differential
                                            evolution, one function each
+:mod:`mpsensor.placement.refine`           :func:`refine_exact`: gradient
+                                           ascent and compass search on the
+                                           exact objective, to a certified
+                                           local maximum
 :mod:`mpsensor.placement.solve`            :func:`solve_placement`,
                                            :func:`place_scenario`
 =========================================  ===================================
 """
 
 from mpsensor.placement.baselines import BASELINES, Layout
-from mpsensor.placement.nlp import (
-    NLP_METHODS,
-    SMOOTHING_SCHEDULE,
-    smoothed_coverage,
-)
+from mpsensor.placement.multistart import CONSTRUCTIVE_STARTS
+from mpsensor.placement.nlp import NLP_METHODS, SMOOTHING_SCHEDULE, smoothed_coverage
 from mpsensor.placement.nlp import _sample_tracks as _sample_tracks  # imported by the tests
 from mpsensor.placement.nlp import _Surrogate as _Surrogate  # imported by the tests
 from mpsensor.placement.problem import (
+    COINCIDENT_FRACTION,
     FEASIBILITY_TOL,
     PlacementProblem,
     PlacementResult,
     feasibility,
+    stacked_pairs,
 )
-from mpsensor.placement.solve import METHODS, PlacedScenario, place_scenario, solve_placement
+from mpsensor.placement.refine import Refinement, refine_exact
+from mpsensor.placement.solve import (
+    METHODS,
+    PlacedScenario,
+    default_starts,
+    place_scenario,
+    solve_placement,
+)
 from mpsensor.scenario import PlacementMethod
 
 __all__ = [
     "BASELINES",
+    "COINCIDENT_FRACTION",
+    "CONSTRUCTIVE_STARTS",
     "FEASIBILITY_TOL",
     "METHODS",
     "NLP_METHODS",
@@ -52,8 +65,12 @@ __all__ = [
     "PlacementMethod",
     "PlacementProblem",
     "PlacementResult",
+    "Refinement",
+    "default_starts",
     "feasibility",
     "place_scenario",
+    "refine_exact",
     "smoothed_coverage",
     "solve_placement",
+    "stacked_pairs",
 ]

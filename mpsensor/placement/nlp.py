@@ -1,8 +1,9 @@
-r"""The smoothed placement NLP: surrogate, CasADi NLP, continuation, multistart (layer 3).
+r"""The smoothed placement NLP: surrogate, constraints, one CasADi solver (layer 3).
 
 :math:`P_S^k` is piecewise smooth with kinks and jumps, so the NLP maximizes
-a **smoothed surrogate**, and every result is **re-scored exactly** with
-:func:`mpsensor.coverage.track_coverage` at the problem's boundary step.
+a **smoothed surrogate**; the multistart driver
+(:mod:`mpsensor.placement.multistart`) scores every point it keeps with the
+exact objective and refines the best ones on it.
 
 Surrogate
     A fixed set of :math:`T` sample tracks :math:`(b_t, \hat u_t)`: entry
@@ -29,8 +30,18 @@ Surrogate
     matters for disks behind it), so the surrogate tends to the fraction of
     the sample tracks detected at least :math:`k` times, which converges to
     :math:`P_S^k` at the problem's step as ``n_headings`` grows and
-    ``stride`` is 1.  A continuation loop solves at ``s = 1, 0.35, 0.12``
-    (coarse to sharp; :data:`SMOOTHING_SCHEDULE`), warm-starting each stage.
+    ``stride`` is 1.  The continuation schedule is :data:`SMOOTHING_SCHEDULE`
+    (``s = 1, 0.35``).  A sharper stage (``s = 0.12``, the earlier default)
+    is not in it: measured on three suite problems it ran into its
+    iteration limit with 250-300 function evaluations and changed the exact
+    objective by -0.008 to +0.002; the exact refinement does that job.
+
+Objective scale
+    The NLP minimizes ``-objective_scale(problem) * surrogate`` (``N`` times
+    the mean radius): unscaled, the gradient is about ``1 / (N r)`` per
+    metre and IPOPT's acceptable-tolerance test stopped it at points where
+    its barrier had only pulled the sensors inwards (measured on N = 50,
+    r = 5, L = 100: P_S^2 0.72 -> 0.21 in 20 iterations).
 
 Constraints
     The box :math:`0 \le x_i, y_i \le L`, shrunk by the sensor's platform
@@ -41,15 +52,7 @@ Constraints
     :func:`mpsensor.geometry.c_obstacle`), written as a log-sum-exp smooth
     max over the C-obstacle's edge half-planes that is conservative by at most
     ``1e-3 L``.  Every returned placement is checked exactly against these
-    constraints (:func:`mpsensor.placement.problem.feasibility`); a violated
-    one gives status ``INFEASIBLE``.
-
-Multistart
-    The starts are ``initial`` if given, then the App. B/C boundary layout,
-    then uniform random placements.  On each start the best feasible point
-    seen (the start and every stage), by the exact objective, is kept: a warm
-    start never comes back worse.  A feasible start with :math:`P_S^k = 1`
-    (the global maximum) ends the search at once.
+    constraints (:func:`mpsensor.placement.problem.feasibility`).
 
 The CasADi function of the surrogate and the solver are built once per
 problem and solver settings (:func:`mpsensor._casadi.build_once`) and reused
@@ -59,29 +62,37 @@ across starts and continuation stages.
 from __future__ import annotations
 
 import math
-import time
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from mpsensor._casadi import build_once, in_jit_dir, jit_options
-from mpsensor._validation import check_positive, fail
+from mpsensor._validation import check_instance, check_int, check_points, check_positive, fail
 from mpsensor.coverage import boundary_intercepts
 from mpsensor.geometry import halfplanes, ray_exit
-from mpsensor.placement.baselines import free_grid, perimeter_layout
-from mpsensor.placement.problem import PlacementProblem, PlacementResult, feasibility
+from mpsensor.placement.problem import PlacementProblem
 from mpsensor.scenario import PlacementMethod
-from mpsensor.status import SolverStats, Status, from_nlpsol
+from mpsensor.status import Status, from_nlpsol
 
-__all__ = ["NLP_METHODS", "SMOOTHING_SCHEDULE", "smoothed_coverage", "solve_nlp"]
+__all__ = [
+    "NLP_METHODS",
+    "SMOOTHING_SCHEDULE",
+    "check_schedule",
+    "check_surrogate",
+    "objective_scale",
+    "smoothed_coverage",
+]
 
 #: Continuation schedule of the smoothing parameter (coarse to sharp).
-SMOOTHING_SCHEDULE = (1.0, 0.35, 0.12)
+SMOOTHING_SCHEDULE = (1.0, 0.35)
 
 #: The methods solved as the smoothed NLP (CasADi ``nlpsol`` plugins).
 NLP_METHODS: tuple[PlacementMethod, ...] = (PlacementMethod.IPOPT, PlacementMethod.SQP)
+
+#: Iterations of one continuation stage, at most (solver option ``max_iter``).
+STAGE_ITERATIONS = 60
 
 #: Built NLPs kept (:func:`mpsensor._casadi.build_once`).
 _NLP_CACHE_SIZE = 8
@@ -143,7 +154,8 @@ class _Surrogate:
             hit = hit * _sigmoid((d[4] - along + r) / eps)
         out = _sigmoid((ca.sum1(hit) - problem.k + 0.5) / tau)
         track = ca.Function("track", [x, d, eps, tau], [out])
-        mapped = track.map(self.n_tracks, "thread", 2)
+        # serial: on a shared 2-core machine two threads were 2.3x slower (measured)
+        mapped = track.map(self.n_tracks, "serial")
         X = ca.MX.sym("X", 2 * n)
         P = ca.MX.sym("P", 2)
         value = ca.sum2(mapped(X, ca.DM(self.tracks.T), P[0], P[1])) / self.n_tracks
@@ -185,8 +197,49 @@ def smoothed_coverage(
     -------
     float
     """
+    check_instance("problem", problem, PlacementProblem)
     check_positive("smoothing", smoothing)
+    n_headings, max_tracks = check_surrogate(problem, n_headings, max_tracks)
+    positions = check_points("positions", positions, n=problem.n_sensors)
     return _Surrogate(problem, n_headings, max_tracks)(positions, smoothing)
+
+
+#: Largest number of sample tracks of the surrogate (memory and time).
+MAX_TRACKS = 200_000
+#: Largest number of headings per entry point.
+MAX_HEADINGS = 4096
+#: Largest number of continuation stages.
+MAX_STAGES = 20
+
+
+def check_surrogate(problem: PlacementProblem, n_headings: Any, max_tracks: Any) -> tuple[int, int]:
+    """Check the sample-track settings: integers >= 1, at most
+    :data:`MAX_HEADINGS` headings and :data:`MAX_TRACKS` tracks in all."""
+    n_headings = check_int("n_headings", n_headings, minimum=1, maximum=MAX_HEADINGS)
+    max_tracks = check_int("max_tracks", max_tracks, minimum=1)
+    n_b = 4 * round(problem.side / problem.boundary_step)
+    stride = max(1, math.ceil(n_b * n_headings / max_tracks))
+    if math.ceil(n_b / stride) * n_headings > MAX_TRACKS:
+        fail(
+            "max_tracks",
+            f"gives more than {MAX_TRACKS:,} sample tracks ({n_b} entry points x "
+            f"{n_headings} headings): lower it or n_headings",
+            max_tracks,
+        )
+    return n_headings, max_tracks
+
+
+def check_schedule(smoothing: Any) -> tuple[float, ...]:
+    """Check a continuation schedule: 1 to :data:`MAX_STAGES` finite numbers
+    > 0, strictly decreasing (coarse to sharp)."""
+    if isinstance(smoothing, (str, bytes)) or not isinstance(smoothing, Sequence):
+        fail("smoothing", "must be a sequence of numbers > 0, coarse to sharp", smoothing)
+    if not 1 <= len(smoothing) <= MAX_STAGES:
+        fail("smoothing", f"must have 1 to {MAX_STAGES} stages", smoothing)
+    out = tuple(check_positive(f"smoothing[{i}]", s) for i, s in enumerate(smoothing))
+    if any(b >= a for a, b in zip(out, out[1:], strict=False)):
+        fail("smoothing", "must be strictly decreasing (coarse to sharp)", smoothing)
+    return out
 
 
 # ---------------------------------------------------------------- NLP
@@ -200,6 +253,19 @@ class _Stage:
     status: Status
     text: str
     iterations: int = 0
+
+
+def objective_scale(problem: PlacementProblem) -> float:
+    """Factor of the NLP objective, ``N * mean(r)`` (metres).
+
+    Moving one of N sensors by its radius changes :math:`P_S^k` by about
+    ``1/N``, so the gradient is about ``1 / (N r)`` per metre: for N = 50,
+    r = 5 m about 1e-3.  Unscaled, IPOPT's (absolute) acceptable-tolerance
+    test then passes after a few iterations at points where its barrier
+    has only pulled the sensors inwards (measured: P_S^2 = 0.21 from a
+    random start with P_S^2 = 0.72).  Scaled, the gradient is O(1).
+    """
+    return problem.n_sensors * float(np.mean(problem.radii))
 
 
 class _NLP:
@@ -237,7 +303,7 @@ class _NLP:
                 g.append(ca.logsumexp(beta * z) / beta)  # smooth max >= max
                 lbg.append(math.log(len(off)) / beta)  # LSE >= log(m)/beta => max >= 0
         self.n_g = len(g)
-        nlp = {"x": X, "p": P, "f": -self.surrogate.value}
+        nlp = {"x": X, "p": P, "f": -objective_scale(problem) * self.surrogate.value}
         if g:
             nlp["g"] = ca.vertcat(*g)
         self.lbg = np.array(lbg)
@@ -253,16 +319,14 @@ class _NLP:
                 "print_time": False,
                 "ipopt.sb": "yes",
                 "ipopt.hessian_approximation": "limited-memory",
-                "ipopt.max_iter": 80,
+                "ipopt.max_iter": STAGE_ITERATIONS,
                 "ipopt.tol": 1e-5,
                 "ipopt.acceptable_tol": 1e-3,
             }
             opts.update(jit)
+            own = ("ipopt.", "print", "jit", "compiler")  # nlpsol's own options
             opts.update(
-                {
-                    f"ipopt.{k}" if not k.startswith(("ipopt.", "print", "jit")) else k: v
-                    for k, v in options.items()
-                }
+                {f"ipopt.{k}" if not k.startswith(own) else k: v for k, v in options.items()}
             )
             with in_jit_dir():
                 self.solver = ca.nlpsol("placement", "ipopt", nlp, opts)
@@ -273,7 +337,7 @@ class _NLP:
                 "print_iteration": False,
                 "print_status": False,
                 "hessian_approximation": "limited-memory",
-                "max_iter": 100,
+                "max_iter": STAGE_ITERATIONS,
                 "qpsol": "qrqp",
                 "qpsol_options": {
                     "print_iter": False,
@@ -331,169 +395,3 @@ def _get_nlp(
     except RuntimeError as exc:  # CasADi rejects unknown or ill-typed options
         reason = str(exc)
     fail("options", f"not accepted by {method}: {reason}", options)
-
-
-# ---------------------------------------------------------------- multistart
-
-
-@dataclass(frozen=True)
-class _Candidate:
-    """A point of one start: the start itself (``status`` None) or a stage."""
-
-    positions: np.ndarray  # (N, 2)
-    status: Status | None
-    text: str
-
-
-@dataclass(frozen=True)
-class _StartOutcome:
-    """The point kept on one start, its verdict and the work done."""
-
-    key: tuple[bool, float]  # (feasible, objective if feasible else -violation): max is best
-    positions: np.ndarray  # (N, 2)
-    status: Status
-    text: str
-    violation: float
-    iterations: int = 0
-    global_max: bool = False  # the start itself is feasible with P_S^k = 1
-
-    @property
-    def objective(self) -> float:
-        """Exact objective of the point kept (NaN if infeasible)."""
-        return self.key[1] if self.key[0] else float("nan")
-
-
-def _random_start(problem: PlacementProblem, rng: np.random.Generator) -> np.ndarray:
-    free = free_grid(problem, 60)
-    jitter = rng.uniform(-0.5, 0.5, (problem.n_sensors, 2)) * problem.side / 60
-    pts = free[rng.choice(len(free), problem.n_sensors, replace=len(free) < problem.n_sensors)]
-    return np.clip(pts + jitter, 0.0, problem.side)
-
-
-def _starts(
-    problem: PlacementProblem,
-    initial: np.ndarray | None,
-    n_starts: int,
-    rng: np.random.Generator,
-) -> list[np.ndarray]:
-    """``initial`` (if given), the boundary layout, then random placements."""
-    starts = [] if initial is None else [initial]
-    if len(starts) < n_starts:
-        starts.append(perimeter_layout(problem))
-    while len(starts) < n_starts:
-        starts.append(_random_start(problem, rng))
-    return starts
-
-
-def _score(problem: PlacementProblem, cand: _Candidate) -> tuple[tuple[bool, float], float]:
-    """``(key, violation)`` of a candidate, by the exact objective."""
-    viol = feasibility(problem, cand.positions)
-    if viol <= 0:
-        return (True, problem.objective(cand.positions)), viol
-    return (False, -viol), viol
-
-
-def _solve_start(
-    problem: PlacementProblem,
-    x0: np.ndarray,
-    schedule: tuple[float, ...],
-    get_nlp: Callable[[], _NLP],
-) -> _StartOutcome:
-    """Continuation from one start (none if the start is already at the
-    global maximum: feasible with P_S^k = 1)."""
-    lo, hi = problem.position_bounds()
-    x = np.clip(np.asarray(x0, float), lo, hi).ravel()
-    cands = [_Candidate(x.reshape(-1, 2), None, "initial point")]
-    start_value = problem.objective(cands[0].positions)
-    if start_value >= 1.0 and feasibility(problem, cands[0].positions) <= 0:
-        text = "the start already has P_S^k = 1 (global maximum)"
-        return _StartOutcome(
-            (True, start_value), cands[0].positions, Status.OPTIMAL, text, 0.0, global_max=True
-        )
-    failure = ""
-    iterations = 0
-    for s in schedule:
-        stage = get_nlp().solve(x, s)
-        iterations += stage.iterations
-        if stage.status is Status.SOLVER_ERROR:
-            failure = stage.text or "solver failed"
-            break
-        x = stage.x
-        cands.append(_Candidate(x.reshape(-1, 2), stage.status, stage.text))
-    scored = [(*_score(problem, c), c) for c in cands]
-    key, viol, kept = max(reversed(scored), key=lambda s: s[0])  # ties: the latest
-    last = cands[-1]
-    status, text = kept.status, kept.text
-    if status is None:  # the start itself was best: report the solver's last verdict
-        status = last.status if last.status is not None else Status.SOLVER_ERROR
-        text = f"{last.text if last.status is not None else failure}; kept the better initial point"
-    elif kept is not last:
-        text = f"{text}; kept this earlier stage (the last stage: {last.text})"
-    if failure and status is not Status.SOLVER_ERROR:
-        text = f"{text}; a later stage failed: {failure}"
-    if viol > 0:
-        status = Status.INFEASIBLE
-    return _StartOutcome(key, kept.positions, status, text, viol, iterations)
-
-
-def solve_nlp(
-    problem: PlacementProblem,
-    method: PlacementMethod,
-    *,
-    initial: np.ndarray | None,
-    n_starts: int,
-    options: dict[str, Any],
-    rng: np.random.Generator,
-    n_headings: int,
-    max_tracks: int,
-    smoothing: Sequence[float],
-) -> PlacementResult:
-    """The smoothed NLP with continuation and multistart (arguments checked
-    by :func:`mpsensor.placement.solve_placement`, which documents them)."""
-    t0 = time.perf_counter()
-    schedule = tuple(smoothing)
-    nlp: _NLP | None = None  # built on first use (a start at the global maximum needs none)
-
-    def get_nlp() -> _NLP:
-        nonlocal nlp
-        if nlp is None:
-            nlp = _get_nlp(problem, method, options, n_headings, max_tracks)
-        return nlp
-
-    best: _StartOutcome | None = None
-    objectives: list[float] = []
-    iterations = 0
-    for x0 in _starts(problem, initial, n_starts, rng):
-        out = _solve_start(problem, x0, schedule, get_nlp)
-        iterations += out.iterations
-        objectives.append(out.objective)
-        if out.global_max:  # nothing to improve, and no later start can do better
-            best = out
-            break
-        if best is None or out.key > best.key:
-            best = out
-    assert best is not None
-    message = f"{method}: {best.text}" if best.text else str(method)
-    if best.violation > 0:
-        message += f"; no feasible placement found (violation {best.violation:.3g} m)"
-    return PlacementResult(
-        positions=best.positions,
-        objective=problem.objective(best.positions),
-        surrogate_objective=float("nan")
-        if nlp is None
-        else nlp.surrogate(best.positions, schedule[-1]),
-        method=method,
-        max_violation=best.violation,
-        status=best.status,
-        message=message,
-        stats=SolverStats(
-            str(method),
-            iterations,
-            time.perf_counter() - t0,
-            {
-                "starts": len(objectives),
-                "objectives": objectives,
-                "n_tracks": 0 if nlp is None else nlp.surrogate.n_tracks,
-            },
-        ),
-    )

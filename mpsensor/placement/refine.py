@@ -1,0 +1,441 @@
+r"""Local refinement of a placement on the exact objective (layer 3).
+
+The NLP of :mod:`mpsensor.placement.nlp` maximizes a smoothed surrogate;
+its maximizer is close to, but not, a maximizer of the exact discretized
+:math:`P_S^k` that every result is scored with (measured: the refinement
+raises NLP results by 0.1-2 %).  :func:`refine_exact` climbs the exact
+objective from a placement; every accepted move raises it.
+
+Gradient ascent
+    The exact :math:`P_S^k` is piecewise smooth: a sum over entry points of
+    sorted cone endpoints, each smooth in one sensor position away from ties
+    (:func:`mpsensor.coverage.track_coverage_gradient`, analytic).  Each
+    step tries the points ``x + t d`` (``d`` the gradient scaled so that
+    the sensor that moves most moves ``t``; ``t`` over :data:`RAY_STEPS`
+    times ``L``), projected on the box, and takes the best feasible one if
+    it raises the exact value; trying several lengths steps over the
+    objective's downward jumps.  A sensor whose move would break an
+    obstacle or separation constraint is held for that step.
+Compass search
+    The exact objective also *jumps* (an entry point that enters a disk
+    sees the whole half-circle: at N = 50 a jump every few centimetres of
+    motion) and has kinks at ties (stacked sensors), where a gradient says
+    nothing.  So each sensor in turn tries every move in the 8 compass
+    directions by the steps :data:`PATTERN_STEPS` (times ``L``, from
+    ``1e-3 L`` to ``1e-1 L``), all evaluated in one vectorized call of
+    :func:`mpsensor.coverage.coverage_gain` (exact, the others fixed), and
+    takes the best feasible one if it gains more than :data:`MOVE_GAIN`.
+    Sweeps with the :data:`COARSE_STEPS` visit the sensors near the last
+    moves; then a sweep with every step visits every sensor; the local
+    search ends when such a sweep moves no sensor.  This is a
+    generating-set (compass) search: the 8 directions positively span the
+    plane.
+Global moves (variable-neighbourhood search)
+    At a local maximum, the best relocation of one sensor to a point of a
+    :data:`RELOCATION_GRID` x :data:`RELOCATION_GRID` grid or onto another
+    sensor (eq. 3.2 without a separation has stacked optima), or swap of two
+    sensors of different radii, is taken if it gains more than
+    :data:`GLOBAL_GAIN` (exact gains for every candidate at once,
+    :class:`mpsensor.placement.baselines.CandidateGains`), and the local
+    search runs again, until no such move gains.
+
+A refinement whose last sweep moved no sensor is *certified*: no move of
+one sensor in any of the 8 directions by any of the steps raises the exact
+:math:`P_S^k` by more than :data:`MOVE_GAIN` (``1e-7``).
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from mpsensor._validation import check_instance, check_points, check_positive, fail
+from mpsensor.coverage import coverage_gain, track_coverage, track_coverage_gradient
+from mpsensor.placement.baselines import CandidateGains, free_grid
+from mpsensor.placement.problem import (
+    FEASIBILITY_TOL,
+    PlacementProblem,
+    move_violation,
+    sensor_violations,
+)
+
+__all__ = [
+    "COARSE_STEPS",
+    "DIRECTIONS",
+    "GLOBAL_GAIN",
+    "MOVE_GAIN",
+    "PATTERN_STEPS",
+    "RAY_STEPS",
+    "RELOCATION_GRID",
+    "Refinement",
+    "refine_exact",
+]
+
+#: Steps of the pattern search, as fractions of the side L (1e-3 .. 1e-1:
+#: 21 geometric steps and the round values between).
+PATTERN_STEPS: tuple[float, ...] = tuple(
+    sorted(
+        {
+            float(f"{s:.6g}")
+            for s in (
+                *np.geomspace(1e-3, 1e-1, 21),
+                *(m * 10.0**e for e in (-3, -2) for m in (1, 2, 3, 5, 7)),
+            )
+        }
+    )
+)
+
+#: The 8 compass directions of the pattern search, shape (8, 2).
+DIRECTIONS: np.ndarray = np.array(
+    [(math.cos(j * math.pi / 4), math.sin(j * math.pi / 4)) for j in range(8)]
+)
+
+#: Coarse subset of :data:`PATTERN_STEPS` for the sweeps before the
+#: certifying one (fewer candidates per sensor).
+COARSE_STEPS: tuple[float, ...] = (1e-3, 2e-3, 5e-3, 1e-2, 2e-2, 5e-2, 1e-1)
+
+#: A pattern move is taken only if it raises the exact P_S^k by more than this.
+MOVE_GAIN = 1e-7
+
+#: Pattern-search sweeps, at most (a sweep visits the active sensors).
+MAX_SWEEPS = 200
+
+#: Points per side of the relocation grid of the global moves.
+RELOCATION_GRID = 25
+
+#: A relocation or swap is taken only if it raises the exact P_S^k by more than this.
+GLOBAL_GAIN = 1e-5
+
+#: Relocations and swaps per refinement, at most.
+MAX_GLOBAL_MOVES = 50
+
+#: Swaps (highest immediate value first) searched locally when no global
+#: move gains, and how many times per refinement.
+DEEP_SWAPS = 2
+MAX_DEEP_ROUNDS = 1
+
+#: Gradient steps per gradient phase, at most.
+MAX_GRADIENT_STEPS = 30
+
+#: Step lengths tried along the gradient ray (times L): the best is taken,
+#: so a downward jump of the objective close to the point does not stop it.
+RAY_STEPS: tuple[float, ...] = tuple(float(f"{s:.6g}") for s in np.geomspace(1e-4, 5e-2, 10))
+
+
+@dataclass(frozen=True)
+class Refinement:
+    """Outcome of :func:`refine_exact`.
+
+    Attributes
+    ----------
+    positions : ndarray, shape (N, 2)
+        The refined placement (feasible if the start was).
+    objective : float
+        Its exact :math:`P_S^k`.
+    initial_objective : float
+        The exact :math:`P_S^k` of the start.
+    gradient_steps : int
+        Accepted gradient steps.
+    pattern_moves : int
+        Accepted one-sensor pattern moves.
+    certified : bool
+        The last pattern sweep moved no sensor: a local maximum for every
+        one-sensor move of :data:`PATTERN_STEPS` in :data:`DIRECTIONS`.
+    global_moves : int
+        Accepted relocations and swaps.
+    """
+
+    positions: np.ndarray
+    objective: float
+    initial_objective: float
+    gradient_steps: int
+    pattern_moves: int
+    certified: bool
+    global_moves: int = 0
+
+
+def _violation(problem: PlacementProblem, positions: np.ndarray) -> np.ndarray:
+    """Per-sensor constraint violation (N,) beyond the tolerance
+    ``FEASIBILITY_TOL * L``, metres (0 where satisfied)."""
+    tol = FEASIBILITY_TOL * problem.side
+    return np.maximum(sensor_violations(problem, positions) - tol, 0.0)
+
+
+def _gradient_phase(
+    problem: PlacementProblem, x: np.ndarray, value: float, deadline: float
+) -> tuple[np.ndarray, float, int]:
+    """Projected gradient ascent on the exact objective (module docstring)."""
+    side = problem.side
+    radii = np.asarray(problem.radii)
+    lo, hi = problem.position_bounds()
+    constrained = problem.min_separation is not None or bool(problem.workspace.obstacles)
+    steps = np.asarray(RAY_STEPS) * side
+    accepted = 0
+    for _ in range(MAX_GRADIENT_STEPS):
+        if time.perf_counter() > deadline:
+            break
+        _, g = track_coverage_gradient(x, radii, side, problem.k, coverage=problem.coverage)
+        norm = np.linalg.norm(g, axis=1)
+        if not np.any(norm > 0):
+            break
+        d = g / norm.max()
+        best, best_value = None, value + 1e-12
+        for t in steps:
+            y = np.clip(x + t * d, lo, hi)
+            if constrained:
+                bad = _violation(problem, y) > 0
+                if bad.any():  # hold the sensors that would break a constraint
+                    y[bad] = x[bad]
+                    if np.any(_violation(problem, y) > 0):
+                        continue
+            v = problem.objective(y)
+            if v > best_value:
+                best, best_value = y, v
+        if best is None:
+            break
+        x, value = best, best_value
+        accepted += 1
+    return x, value, accepted
+
+
+def _offsets(side: float, steps: tuple[float, ...]) -> np.ndarray:
+    """Pattern moves, shape (8 * len(steps), 2), metres."""
+    lengths = np.asarray(steps) * side
+    return (lengths[:, None, None] * DIRECTIONS[None]).reshape(-1, 2)
+
+
+def _sweep(
+    problem: PlacementProblem, x: np.ndarray, offsets: np.ndarray, sensors
+) -> tuple[np.ndarray, list[int]]:
+    """One compass sweep over ``sensors``: each takes its best feasible move if
+    it gains more than :data:`MOVE_GAIN`.  Returns the placement and the
+    sensors that moved."""
+    tol = FEASIBILITY_TOL * problem.side
+    radii = np.asarray(problem.radii)
+    moved = []
+    for i in sensors:
+        cand = x[i] + offsets
+        cand = cand[move_violation(problem, x, i, cand) <= tol]
+        if not len(cand):
+            continue
+        gain = coverage_gain(x, radii, problem.side, problem.k, i, cand, coverage=problem.coverage)
+        j = int(np.argmax(gain))
+        if gain[j] > MOVE_GAIN:
+            x = x.copy()
+            x[i] = cand[j]
+            moved.append(i)
+    return x, moved
+
+
+def _neighbours(problem: PlacementProblem, x: np.ndarray, moved: list[int]) -> list[int]:
+    """Sensors whose best move a move of ``moved`` most likely changed: within
+    ``2 (r_i + r_j) + 0.1 L`` of one of them (a heuristic: the certifying
+    sweep visits every sensor)."""
+    r = np.asarray(problem.radii)
+    d = np.linalg.norm(x[:, None, :] - x[None, moved, :], axis=2)
+    near = d <= 2.0 * (r[:, None] + r[None, moved]) + 0.1 * problem.side
+    return [int(i) for i in np.flatnonzero(near.any(axis=1))]
+
+
+def _local(
+    problem: PlacementProblem, x: np.ndarray, value: float, deadline: float
+) -> tuple[np.ndarray, float, int, int, bool]:
+    """Gradient phases and compass sweeps until a certifying sweep moves no
+    sensor: ``(x, value, gradient steps, pattern moves, certified)``."""
+    coarse = _offsets(problem.side, COARSE_STEPS)
+    full = _offsets(problem.side, PATTERN_STEPS)
+    everyone = list(range(problem.n_sensors))
+    steps = moves = 0
+    active = everyone
+    for _ in range(MAX_SWEEPS):
+        if time.perf_counter() > deadline:
+            break
+        x, value, n = _gradient_phase(problem, x, value, deadline)
+        steps += n
+        x, moved = _sweep(problem, x, coarse, active)
+        if not moved:  # the certifying sweep: every sensor, every step
+            x, moved = _sweep(problem, x, full, everyone)
+            if not moved:
+                return x, problem.objective(x), steps, moves, True
+        moves += len(moved)
+        active = _neighbours(problem, x, moved)
+    return x, problem.objective(x), steps, moves, False
+
+
+def _global_move(
+    problem: PlacementProblem, x: np.ndarray, value: float, grid: CandidateGains
+) -> tuple[np.ndarray, float, str] | None:
+    """The best relocation of one sensor to a grid point, or swap of two
+    sensors of different radii, if it raises the exact objective by more
+    than :data:`GLOBAL_GAIN`: ``(placement, value, what)``; else ``None``."""
+    tol = FEASIBILITY_TOL * problem.side
+    radii = np.asarray(problem.radii)
+    best: tuple[np.ndarray, float, str] | None = None
+    best_value = value + GLOBAL_GAIN
+    n = problem.n_sensors
+    for i in range(n):
+        others = np.delete(np.arange(n), i)
+        base = (
+            track_coverage(
+                x[others], radii[others], problem.side, problem.k, coverage=problem.coverage
+            )
+            if n > 1
+            else 0.0
+        )
+        if grid.ok:
+            gains = grid.gains(x[others], radii[others], problem.k, float(radii[i])) + base
+        else:  # too many intercepts for the tables: the chunked coverage_gain
+            cand = grid.candidates
+            gains = value + coverage_gain(
+                x, radii, problem.side, problem.k, i, cand, coverage=problem.coverage
+            )
+        ok = move_violation(problem, x, i, grid.candidates) <= tol
+        gains[~ok] = -np.inf
+        j = int(np.argmax(gains))
+        if gains[j] > best_value:
+            y = x.copy()
+            y[i] = grid.candidates[j]
+            v = problem.objective(y)  # exact (the gains are exact to rounding)
+            if v > best_value:
+                best, best_value = (y, v, f"sensor {i + 1} to a grid point"), v
+        # onto another sensor: the stacked optima of eq. (3.2) without a separation
+        onto = x[others][move_violation(problem, x, i, x[others]) <= tol]
+        if len(onto):
+            stack = value + coverage_gain(
+                x, radii, problem.side, problem.k, i, onto, coverage=problem.coverage
+            )
+            j = int(np.argmax(stack))
+            if stack[j] > best_value:
+                y = x.copy()
+                y[i] = onto[j]
+                v = problem.objective(y)
+                if v > best_value:
+                    best, best_value = (y, v, f"sensor {i + 1} onto another sensor"), v
+    for i in range(n):
+        for j in range(i + 1, n):
+            if radii[i] == radii[j]:
+                continue
+            y = x.copy()
+            y[[i, j]] = x[[j, i]]
+            if np.any(_violation(problem, y) > 0):
+                continue
+            v = problem.objective(y)
+            if v > best_value:
+                best, best_value = (y, v, f"sensors {i + 1} and {j + 1} swapped"), v
+    return best
+
+
+@functools.lru_cache(maxsize=2)
+def _relocation_grid(problem: PlacementProblem) -> CandidateGains:
+    """The relocation candidates and their cone tables, kept for the last
+    problems (the tables are built once per radius)."""
+    return CandidateGains(problem, free_grid(problem, RELOCATION_GRID))
+
+
+def refine_exact(
+    problem: PlacementProblem,
+    positions: np.ndarray,
+    *,
+    global_moves: bool = True,
+    time_limit: float = math.inf,
+) -> Refinement:
+    """Climb the exact :math:`P_S^k` from ``positions`` to a certified local maximum.
+
+    Gradient phases and compass sweeps alternate (module docstring): sweeps
+    with the :data:`COARSE_STEPS` over the sensors near the last moves,
+    until none moves, then a certifying sweep with every step of
+    :data:`PATTERN_STEPS` over every sensor; the local search ends when a
+    certifying sweep moves no sensor.  With ``global_moves``, the best
+    relocation of one sensor to a point of a :data:`RELOCATION_GRID` grid
+    (exact gains, the others fixed) or swap of two sensors of different
+    radii is then taken if it gains more than :data:`GLOBAL_GAIN`, and the
+    local search runs again (a variable-neighbourhood search), until no
+    such move gains.
+
+    Parameters
+    ----------
+    problem : PlacementProblem
+    positions : array_like, shape (N, 2)
+        A feasible placement (an infeasible one is returned unchanged).
+    global_moves : bool
+        Also try relocations and swaps.
+    time_limit : float
+        Seconds; the refinement stops after the phase that passes it
+        (``certified`` False).
+
+    Returns
+    -------
+    Refinement
+        Never worse than the start: every accepted step raises the exact value.
+    """
+    check_instance("problem", problem, PlacementProblem)
+    x = check_points("positions", positions, n=problem.n_sensors)
+    if not isinstance(global_moves, (bool, np.bool_)):
+        fail("global_moves", "must be True or False", global_moves)
+    if time_limit != math.inf:
+        time_limit = check_positive("time_limit", time_limit)
+    deadline = time.perf_counter() + time_limit
+    value = start = problem.objective(x)
+    if np.any(_violation(problem, x) > 0):
+        return Refinement(x, start, start, 0, 0, False)
+    x, value, steps, moves, certified = _local(problem, x, value, deadline)
+    jumps = deep = 0
+    if global_moves and certified:
+        grid = _relocation_grid(problem)
+        for _ in range(MAX_GLOBAL_MOVES):
+            if time.perf_counter() > deadline:
+                break
+            move = _global_move(problem, x, value, grid)
+            if move is None and deep < MAX_DEEP_ROUNDS:
+                deep += 1
+                move = _deep_swap(problem, x, value, deadline)
+                if move is not None:  # already a certified local maximum
+                    jumps += 1
+                    x, value, n, m = move
+                    steps, moves = steps + n, moves + m
+                    continue
+            if move is None:
+                break
+            jumps += 1
+            x, value, _ = move
+            x, value, n, m, certified = _local(problem, x, value, deadline)
+            steps, moves = steps + n, moves + m
+            if not certified:
+                break
+    return Refinement(x, value, start, steps, moves, certified, jumps)
+
+
+def _deep_swap(
+    problem: PlacementProblem, x: np.ndarray, value: float, deadline: float
+) -> tuple[np.ndarray, float, int, int] | None:
+    """Swaps of two sensors of different radii followed by the local search.
+
+    A swap rarely gains at once (each cluster's arrangement suits its
+    radii), but after the local search it can (measured on Scenario 2:
+    0.3944 -> 0.3975 by exchanging a 1.25 m and a 1 m sensor between two
+    clusters).  The :data:`DEEP_SWAPS` feasible swaps of highest immediate
+    value are searched locally; the best is returned if it beats ``value``
+    by :data:`GLOBAL_GAIN`: ``(placement, value, gradient steps, pattern
+    moves)``.
+    """
+    radii = np.asarray(problem.radii)
+    swaps = []
+    for i in range(problem.n_sensors):
+        for j in range(i + 1, problem.n_sensors):
+            if radii[i] != radii[j]:
+                y = x.copy()
+                y[[i, j]] = x[[j, i]]
+                if not np.any(_violation(problem, y) > 0):
+                    swaps.append((problem.objective(y), y))
+    swaps.sort(key=lambda t: -t[0])
+    best, steps, moves = None, 0, 0
+    for v, y in swaps[:DEEP_SWAPS]:
+        y, v, n, m, ok = _local(problem, y, v, deadline)
+        steps, moves = steps + n, moves + m
+        if ok and v > value + GLOBAL_GAIN and (best is None or v > best[1]):
+            best = (y, v)
+    return None if best is None else (best[0], best[1], steps, moves)
