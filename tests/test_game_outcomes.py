@@ -1,7 +1,7 @@
 """Per-target outcome records and the files the game writes (issue 12).
 
 Every target gets a frozen :class:`TargetOutcome`: its fate, the stage it had
-reached when it left the game, and its milestones.  The rule of Def. 2.3,
+reached when it left the game, and its milestones.  The rule of sec. 2,
 detections "obtained at different moments in time", is explicit: detections
 at the same moment count once.  Files number sensors and targets from 1.
 """

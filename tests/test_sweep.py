@@ -358,7 +358,7 @@ def test_target_outcomes_are_the_simulators_records():
 
 def test_simultaneous_detections_count_once():
     """An entry point inside two disks: two detections at one instant are one
-    distinct detection time (Def. 2.3); the target leaves S seen once."""
+    distinct detection time (sec. 2); the target leaves S seen once."""
     sensors = (
         Sensor((0.5, 4.4), 1.0, v_max=1.0, omega_max=2.0),
         Sensor((0.5, 5.6), 1.0, v_max=1.0, omega_max=2.0),

@@ -34,7 +34,8 @@ Hypotheses
       disk there.
 
     Detections at one time (within ``time_tol``) count once toward ``k``
-    (Def. 2.3); in one track they must be one point within the noise.
+    (sec. 2: detections "obtained at different moments in time"); in one
+    track they must be one point within the noise.
 
 Tracks
     The hypotheses that reach ``k`` detection times become *confirmed*

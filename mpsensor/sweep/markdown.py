@@ -55,7 +55,8 @@ def markdown(rep: SweepReport, figures: Sequence[Path]) -> str:
         f"layouts: {', '.join(s.layouts)}.",
         "",
         "Rates are given with their 95 % Wilson score interval and (successes/trials). "
-        "Detections count once per distinct time (Def. 2.3). A game that did not end "
+        "Detections count once per distinct time (sec. 2: detections 'obtained at "
+        "different moments in time'). A game that did not end "
         "counts as t_f = inf.",
         "",
         "## Verdicts under the premise",

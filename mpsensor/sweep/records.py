@@ -84,8 +84,9 @@ class TargetOutcome:
     :class:`~mpsensor.sim.outcomes.TargetFate` and
     :class:`~mpsensor.sim.outcomes.TargetStage`): times are absolute game
     times, s, and None where the simulator has NaN (the event did not
-    happen).  Detection times are *distinct* moments (Def. 2.3: two sensors
-    that see a target at the same instant give one).
+    happen).  Detection times are *distinct* moments (sec. 2: a track is
+    formed from detections "obtained at different moments in time"; two
+    sensors that see a target at the same instant give one).
 
     Parameters
     ----------

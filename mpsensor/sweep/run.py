@@ -48,7 +48,14 @@ _DIST_VERSIONS = ("mpsensor", "casadi", "shapely", "numpy")
 
 
 def _speeds(params: Mapping[str, Any]) -> dict[str, float]:
-    """The four speeds of the bounds, from the spec (:class:`GameRecord`)."""
+    """The four speeds of the bounds, from the spec (:class:`GameRecord`).
+
+    Convention: the mean pursuer speed of (4.2)-(4.3) and (C.4) is taken as
+    ``v_pursuer_max`` (every sensor of a sweep game moves at its top speed
+    between turns), which makes dT_o and T_u tighter than with a realised
+    mean; the records' "T_u with realised speeds" checks the bound with the
+    speeds the game actually had.
+    """
     return {
         "v_target_min": params["v_target_min"],
         "v_target_mean": 0.5 * (params["v_target_min"] + params["v_target_max"]),
@@ -107,7 +114,7 @@ def target_outcomes(result: SimulationResult) -> tuple[TargetOutcome, ...]:
     The sweep's form of the simulator's own per-target records
     (:attr:`mpsensor.sim.GameSummary.outcomes`): the fate, the stage the
     target had reached, its distinct detection times (simultaneous
-    detections count once, Def. 2.3), when its track was first fully
+    detections count once: sec. 2's "different moments in time"), when its track was first fully
     observed, its pursuit and capture; NaN times become None.
 
     Parameters
