@@ -268,6 +268,23 @@ def test_load_records_is_a_dataframe_one_row_per_game(tmp_path):
     assert report(df, tmp_path / "rep").verdict("t_f <= T_u").holds == proportion(19, 20)
 
 
+def test_gzip_records_load_like_the_plain_file(tmp_path):
+    """A study's records archived as ``.jsonl.gz`` load to the same frame; a
+    corrupt archive is an argument error naming the path."""
+    import gzip
+
+    path = tmp_path / "study.jsonl"
+    write_records(path, _study())
+    gz = tmp_path / "study.jsonl.gz"
+    gz.write_bytes(gzip.compress(path.read_bytes()))
+    pd.testing.assert_frame_equal(load_records(gz), load_records(path))
+    bad = tmp_path / "bad.jsonl.gz"
+    bad.write_bytes(b"not gzip at all")
+    with pytest.raises(InvalidArgumentError) as info:
+        load_records(bad)
+    assert info.value.argument == "path" and "cannot be read" in str(info.value)
+
+
 def test_load_records_of_a_real_sweep_and_parquet_files(tmp_path):
     spec = SweepSpec(n_sensors=(8, 9), n_targets=(2,), seeds=(0,), layout="theorem")
     recs = run_sweep(spec, executor="serial", out=tmp_path / "r.jsonl", progress=False)

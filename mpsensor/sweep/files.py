@@ -13,6 +13,7 @@ r"""The files of a sweep's records: JSON Lines, pandas DataFrames, Parquet.
 from __future__ import annotations
 
 import dataclasses
+import gzip
 import json
 import os
 from collections.abc import Iterable, Mapping, Sequence
@@ -62,7 +63,8 @@ def read_record_dicts(path: str | os.PathLike[str], *, name: str = "path") -> li
     Parameters
     ----------
     path : str or path-like
-        An existing records file (:func:`mpsensor.sweep.run_sweep`).
+        An existing records file (:func:`mpsensor.sweep.run_sweep`), or
+        its gzip-compressed copy (a name ending in ``.gz``).
     name : str
         The argument name in error messages.
 
@@ -85,8 +87,12 @@ def read_record_dicts(path: str | os.PathLike[str], *, name: str = "path") -> li
         what = "is a directory" if p.is_dir() else "no such records file"
         fail(name, f"{what} (mpsensor sweep writes one)", os.fspath(path))
     try:
-        lines = p.read_text(encoding="utf-8").splitlines()
-    except (OSError, UnicodeDecodeError) as exc:
+        if p.suffix == ".gz":  # a compressed archive of a study's records
+            with gzip.open(p, "rt", encoding="utf-8") as f:
+                lines = f.read().splitlines()
+        else:
+            lines = p.read_text(encoding="utf-8").splitlines()
+    except (OSError, EOFError, UnicodeDecodeError) as exc:
         fail(name, f"cannot be read ({exc})", os.fspath(path))
     out: list[dict[str, Any]] = []
     seen: set[str] = set()
