@@ -64,6 +64,7 @@ from mpsensor.association import (  # noqa: E402
 )
 from mpsensor.io import load_scenario, write_json  # noqa: E402
 from mpsensor.scenario import GameConfig  # noqa: E402
+from mpsensor.stats import proportion  # noqa: E402
 
 GAMES = [
     # name, overrides of the file's [game] table, target (fraction terminated) or None
@@ -92,14 +93,10 @@ GAMES = [
 PURITY_TARGET = 0.99
 
 
-def wilson(successes, trials, confidence=0.95):
-    """Wilson's score interval of a binomial proportion (scipy's; the same as
-    ``mpsensor.stats.proportion`` on main, which this branch predates)."""
-    from scipy.stats import binomtest
-
-    ci = binomtest(successes, trials).proportion_ci(confidence_level=confidence, method="wilson")
-    rate = successes / trials
-    return max(0.0, min(float(ci.low), rate)), min(1.0, max(float(ci.high), rate))
+def wilson(successes: int, trials: int, confidence: float = 0.95) -> tuple[float, float]:
+    """Wilson's score interval of a binomial proportion (:func:`mpsensor.stats.proportion`)."""
+    p = proportion(successes, trials, confidence=confidence)
+    return float(p.low), float(p.high)
 
 
 def _pooled(metrics):
