@@ -23,6 +23,7 @@ The constructions ignore ``initial`` and ``options``.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -254,14 +255,23 @@ class CandidateGains:
         return total / (n_b * 2.0 * a)
 
 
+@functools.lru_cache(maxsize=1)
+def _greedy_gains(problem: PlacementProblem) -> CandidateGains:
+    """The greedy's candidates and their cone tables, built once per problem
+    (kept for the last problem only, the tables take up to about 100 MB per
+    radius): the greedy is a start of every NLP solve, and sorting the
+    tables is most of its cost (measured on Scenario 2: 1.0 of 1.2 s)."""
+    return CandidateGains(problem, free_grid(problem, GREEDY_GRID))
+
+
 def _greedy(problem: PlacementProblem, *, progress: Progress | None = None, **_: Any) -> Layout:
     """Sensor by sensor: each new sensor where it adds the most P_S^min(k, m)."""
     side = problem.side
-    cand = free_grid(problem, GREEDY_GRID)
+    fixed = _greedy_gains(problem)
+    cand = fixed.candidates
     radii = np.asarray(problem.radii)
     sep = problem.separation_matrix()
     cov = problem.coverage
-    fixed = CandidateGains(problem, cand)
     placed: list[np.ndarray] = []
     far = np.array([-1e3 * side, -1e3 * side])  # a parked sensor covers (almost) nothing
     for m in range(problem.n_sensors):

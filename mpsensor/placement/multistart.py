@@ -204,6 +204,8 @@ def _solve_start(
             best_x, best_key, best_viol = pos, key, viol
             status, text = stage.status, stage.text
             x = stage.x
+            if key[0] and key[1] >= 1.0:  # the global maximum: no later stage can raise it
+                break
         else:
             texts.append(f"s = {s:g} not kept ({stage.text}; exact objective not raised)")
     if status is None and last is not None:  # no stage was kept: the solver's last verdict
@@ -216,7 +218,15 @@ def _solve_start(
     if best_viol > 0 and status is not None:
         status = Status.INFEASIBLE
     return _StartOutcome(
-        start.label, best_key, best_x, status, text, best_viol, start_value, iterations
+        start.label,
+        best_key,
+        best_x,
+        status,
+        text,
+        best_viol,
+        start_value,
+        iterations,
+        best_key[0] and best_key[1] >= 1.0,
     )
 
 

@@ -256,7 +256,11 @@ def _local(
             break
         x, value, n = _gradient_phase(problem, x, value, deadline)
         steps += n
+        if value >= 1.0:  # the global maximum: no move can raise it
+            return x, value, steps, moves, True
         x, moved = _sweep(problem, x, coarse, active)
+        if moved and (v := problem.objective(x)) >= 1.0:
+            return x, v, steps, moves + len(moved), True
         if not moved:  # the certifying sweep: every sensor, every step
             x, moved = _sweep(problem, x, full, everyone)
             if not moved:
@@ -384,7 +388,7 @@ def refine_exact(
         return Refinement(x, start, start, 0, 0, False)
     x, value, steps, moves, certified = _local(problem, x, value, deadline)
     jumps = deep = 0
-    if global_moves and certified:
+    if global_moves and certified and value < 1.0:  # (P_S^k = 1: the global maximum)
         grid = _relocation_grid(problem)
         for _ in range(MAX_GLOBAL_MOVES):
             if time.perf_counter() > deadline:
