@@ -242,10 +242,16 @@ def _neighbours(problem: PlacementProblem, x: np.ndarray, moved: list[int]) -> l
 
 
 def _local(
-    problem: PlacementProblem, x: np.ndarray, value: float, deadline: float
+    problem: PlacementProblem,
+    x: np.ndarray,
+    value: float,
+    deadline: float,
+    certify: bool = True,
 ) -> tuple[np.ndarray, float, int, int, bool]:
     """Gradient phases and compass sweeps until a certifying sweep moves no
-    sensor: ``(x, value, gradient steps, pattern moves, certified)``."""
+    sensor: ``(x, value, gradient steps, pattern moves, certified)``.
+    ``certify=False``: stop when a coarse sweep moves no sensor (a cheaper
+    screen of a start; ``certified`` False)."""
     coarse = _offsets(problem.side, COARSE_STEPS)
     full = _offsets(problem.side, PATTERN_STEPS)
     everyone = list(range(problem.n_sensors))
@@ -261,6 +267,8 @@ def _local(
         x, moved = _sweep(problem, x, coarse, active)
         if moved and (v := problem.objective(x)) >= 1.0:
             return x, v, steps, moves + len(moved), True
+        if not moved and not certify:
+            return x, problem.objective(x), steps, moves, False
         if not moved:  # the certifying sweep: every sensor, every step
             x, moved = _sweep(problem, x, full, everyone)
             if not moved:
@@ -436,10 +444,20 @@ def _deep_swap(
                 if not np.any(_violation(problem, y) > 0):
                     swaps.append((problem.objective(y), y))
     swaps.sort(key=lambda t: -t[0])
+    # screen each swap with the coarse local search (no certifying sweep),
+    # then certify only the best one, if it could win (measured: the
+    # certifying sweeps were half the time of this search, and change a
+    # screened value by < 1e-4)
     best, steps, moves = None, 0, 0
     for v, y in swaps[:DEEP_SWAPS]:
-        y, v, n, m, ok = _local(problem, y, v, deadline)
+        y, v, n, m, _ = _local(problem, y, v, deadline, certify=False)
         steps, moves = steps + n, moves + m
-        if ok and v > value + GLOBAL_GAIN and (best is None or v > best[1]):
+        if best is None or v > best[1]:
             best = (y, v)
-    return None if best is None else (best[0], best[1], steps, moves)
+    if best is None or best[1] <= value:
+        return None
+    y, v, n, m, ok = _local(problem, best[0], best[1], deadline)
+    steps, moves = steps + n, moves + m
+    if ok and v > value + GLOBAL_GAIN:
+        return y, v, steps, moves
+    return None
