@@ -11,8 +11,10 @@ Starts
     never below a baseline it could have started from; then ``n_starts``
     random placements, two of every three with each sensor within its
     radius of the perimeter (where every track enters) and one uniform.
-    A feasible start with :math:`P_S^k = 1` (the global maximum) ends the
-    search at once.
+    A feasible start with :math:`P_S^k = 1` (the global maximum, to
+    :data:`~mpsensor.placement.refine.GLOBAL_MAX`) ends the search at once;
+    so does an outcome of :data:`EARLY_REFINE` or more, best so far, that
+    the local refinement takes to 1 within the mean time of a start.
 Continuation that keeps a good start
     A random start runs the whole smoothing schedule; a given or
     constructive ("warm") start is only scored, and the best
@@ -42,6 +44,7 @@ constructive greedy start finds the stacked optimum (0.792).
 from __future__ import annotations
 
 import copy
+import dataclasses
 import time
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
@@ -52,11 +55,17 @@ import numpy as np
 from mpsensor.placement.baselines import BASELINES, free_grid
 from mpsensor.placement.nlp import _NLP, _get_nlp, _Stage
 from mpsensor.placement.problem import PlacementProblem, PlacementResult, Progress, feasibility
-from mpsensor.placement.refine import Refinement, refine_exact
+from mpsensor.placement.refine import GLOBAL_MAX, Refinement, refine_exact
 from mpsensor.scenario import PlacementMethod
 from mpsensor.status import SolverStats, Status
 
-__all__ = ["CONSTRUCTIVE_STARTS", "EXPLOIT_STARTS", "REFINE_STARTS", "solve_nlp"]
+__all__ = [
+    "CONSTRUCTIVE_STARTS",
+    "EARLY_REFINE",
+    "EXPLOIT_STARTS",
+    "REFINE_STARTS",
+    "solve_nlp",
+]
 
 #: The constructive baselines that are starts of the NLP (``constructive=True``),
 #: in this order (cheapest first).
@@ -73,6 +82,14 @@ EXPLOIT_STARTS = 2
 
 #: Best distinct outcomes of the multistart refined on the exact objective.
 REFINE_STARTS = 2
+
+#: An NLP outcome with at least this exact P_S^k that is the best so far is
+#: refined at once (local search only, for at most the mean time of a start
+#: so far); if that reaches P_S^k = 1, the global maximum, the search ends.
+#: Measured on the paper's N = 50 case (seeds 0-2, 12 random starts):
+#: the local refinement took every outcome >= 0.9948 to 1 (0.3-1.6 s) and
+#: none below 0.9935 within 2 s.
+EARLY_REFINE = 0.995
 
 
 @dataclass(frozen=True)
@@ -180,8 +197,8 @@ def _solve_start(
     lo, hi = problem.position_bounds()
     key, viol = _score(problem, start.positions)
     start_value = key[1] if key[0] else float("nan")
-    if key[0] and key[1] >= 1.0:
-        text = "the start already has P_S^k = 1 (global maximum)"
+    if key[0] and key[1] >= GLOBAL_MAX:
+        text = "the start already has P_S^k = 1 (the global maximum, to 1e-7)"
         return _StartOutcome(
             start.label, key, start.positions, Status.OPTIMAL, text, viol, start_value, 0, True
         )
@@ -204,7 +221,7 @@ def _solve_start(
             best_x, best_key, best_viol = pos, key, viol
             status, text = stage.status, stage.text
             x = stage.x
-            if key[0] and key[1] >= 1.0:  # the global maximum: no later stage can raise it
+            if key[0] and key[1] >= GLOBAL_MAX:  # the global maximum: no stage can raise it
                 break
         else:
             texts.append(f"s = {s:g} not kept ({stage.text}; exact objective not raised)")
@@ -226,7 +243,25 @@ def _solve_start(
         best_viol,
         start_value,
         iterations,
-        best_key[0] and best_key[1] >= 1.0,
+        best_key[0] and best_key[1] >= GLOBAL_MAX,
+    )
+
+
+def _refine_to_global(
+    problem: PlacementProblem, out: _StartOutcome, time_limit: float
+) -> _StartOutcome:
+    """The outcome refined on the exact objective (local search, at most
+    ``time_limit`` s) if that reaches the global maximum P_S^k = 1, else
+    ``out`` unchanged (see :data:`EARLY_REFINE`)."""
+    ref = refine_exact(problem, out.positions, global_moves=False, time_limit=time_limit)
+    if ref.objective < GLOBAL_MAX or feasibility(problem, ref.positions) > 0:
+        return out
+    text = (
+        f"{out.text}; refined on the exact objective: "
+        f"{ref.initial_objective:.6f} -> {ref.objective:.6f} (the global maximum)"
+    )
+    return dataclasses.replace(
+        out, key=(True, ref.objective), positions=ref.positions, text=text, global_max=True
     )
 
 
@@ -262,13 +297,24 @@ def solve_nlp(
     outcomes: list[_StartOutcome] = []
     iterations = 0
     t_starts = 0.0  # time building the constructive starts
+    t_stages: list[float] = []  # time of each start that ran NLP stages
     starts = _starts(problem, initial, n_starts, constructive, rng)
     for done in range(1, total):
         t = time.perf_counter()
         start = next(starts)
         t_starts += time.perf_counter() - t
+        t = time.perf_counter()
         out = _solve_start(problem, start, () if start.warm else schedule, get_nlp)
+        if out.status is not None:
+            t_stages.append(time.perf_counter() - t)
         iterations += out.iterations
+        if (
+            out.status is not None
+            and out.key[0]
+            and EARLY_REFINE <= out.key[1] < GLOBAL_MAX
+            and all(out.key >= o.key for o in outcomes)
+        ):
+            out = _refine_to_global(problem, out, float(np.mean(t_stages)))
         outcomes.append(out)
         if progress is not None:
             progress(done, total)
@@ -300,7 +346,7 @@ def solve_nlp(
             if pairs:
                 top = max(r.objective for _, r in pairs)
                 gained = pairs[0][1].objective - pairs[0][1].initial_objective
-                if top >= 1.0:  # the global maximum
+                if top >= GLOBAL_MAX:  # the global maximum
                     break
                 if out.key[1] == pairs[-1][0].key[1]:  # the same point, likely
                     continue

@@ -67,6 +67,7 @@ __all__ = [
     "COARSE_STEPS",
     "DIRECTIONS",
     "GLOBAL_GAIN",
+    "GLOBAL_MAX",
     "MOVE_GAIN",
     "PATTERN_STEPS",
     "RAY_STEPS",
@@ -100,6 +101,11 @@ COARSE_STEPS: tuple[float, ...] = (1e-3, 2e-3, 5e-3, 1e-2, 2e-2, 5e-2, 1e-1)
 
 #: A pattern move is taken only if it raises the exact P_S^k by more than this.
 MOVE_GAIN = 1e-7
+
+#: A placement with P_S^k >= GLOBAL_MAX is at the global maximum to within
+#: MOVE_GAIN (P_S^k <= 1): no move can raise it by more, so the refinement
+#: stops there, certified.
+GLOBAL_MAX = 1.0 - MOVE_GAIN
 
 #: Pattern-search sweeps, at most (a sweep visits the active sensors).
 MAX_SWEEPS = 200
@@ -262,10 +268,10 @@ def _local(
             break
         x, value, n = _gradient_phase(problem, x, value, deadline)
         steps += n
-        if value >= 1.0:  # the global maximum: no move can raise it
+        if value >= GLOBAL_MAX:  # the global maximum: no move can raise it
             return x, value, steps, moves, True
         x, moved = _sweep(problem, x, coarse, active)
-        if moved and (v := problem.objective(x)) >= 1.0:
+        if moved and (v := problem.objective(x)) >= GLOBAL_MAX:
             return x, v, steps, moves + len(moved), True
         if not moved and not certify:
             return x, problem.objective(x), steps, moves, False
@@ -396,7 +402,7 @@ def refine_exact(
         return Refinement(x, start, start, 0, 0, False)
     x, value, steps, moves, certified = _local(problem, x, value, deadline)
     jumps = deep = 0
-    if global_moves and certified and value < 1.0:  # (P_S^k = 1: the global maximum)
+    if global_moves and certified and value < GLOBAL_MAX:  # (else the global maximum)
         grid = _relocation_grid(problem)
         for _ in range(MAX_GLOBAL_MOVES):
             if time.perf_counter() > deadline:
