@@ -388,3 +388,22 @@ def test_write_scenario_refuses_a_non_scenario(tmp_path):
     with pytest.raises(InvalidArgumentError):
         dumps_scenario({"k": 2})
     assert not (tmp_path / "x.toml").exists()
+
+
+def test_refinement_stops_at_the_global_maximum(monkeypatch):
+    # 8 boundary sensors with L / (2 r) = 2 give P_S^2 = 1 (App. B/C): no move
+    # can raise it, so neither the sweeps nor the global moves run
+    import mpsensor.placement.refine as refine
+
+    problem = PlacementProblem(Workspace(10.0), (2.5,) * 8, 2, boundary_step=0.1)
+    start = solve_placement(problem, method="boundary").positions
+    assert problem.objective(start) >= refine.GLOBAL_MAX
+
+    def no_call(*args, **kwargs):
+        raise AssertionError("searched past the global maximum")
+
+    monkeypatch.setattr(refine, "_sweep", no_call)
+    monkeypatch.setattr(refine, "_global_move", no_call)
+    res = refine_exact(problem, start)
+    assert res.certified and res.objective >= refine.GLOBAL_MAX
+    np.testing.assert_array_equal(res.positions, start)
