@@ -67,6 +67,7 @@ __all__ = [
     "COARSE_STEPS",
     "DIRECTIONS",
     "GLOBAL_GAIN",
+    "GLOBAL_MAX",
     "MOVE_GAIN",
     "PATTERN_STEPS",
     "RAY_STEPS",
@@ -100,6 +101,11 @@ COARSE_STEPS: tuple[float, ...] = (1e-3, 2e-3, 5e-3, 1e-2, 2e-2, 5e-2, 1e-1)
 
 #: A pattern move is taken only if it raises the exact P_S^k by more than this.
 MOVE_GAIN = 1e-7
+
+#: A placement with P_S^k >= GLOBAL_MAX is at the global maximum to within
+#: MOVE_GAIN (P_S^k <= 1): no move can raise it by more, so the refinement
+#: stops there, certified.
+GLOBAL_MAX = 1.0 - MOVE_GAIN
 
 #: Pattern-search sweeps, at most (a sweep visits the active sensors).
 MAX_SWEEPS = 200
@@ -242,10 +248,16 @@ def _neighbours(problem: PlacementProblem, x: np.ndarray, moved: list[int]) -> l
 
 
 def _local(
-    problem: PlacementProblem, x: np.ndarray, value: float, deadline: float
+    problem: PlacementProblem,
+    x: np.ndarray,
+    value: float,
+    deadline: float,
+    certify: bool = True,
 ) -> tuple[np.ndarray, float, int, int, bool]:
     """Gradient phases and compass sweeps until a certifying sweep moves no
-    sensor: ``(x, value, gradient steps, pattern moves, certified)``."""
+    sensor: ``(x, value, gradient steps, pattern moves, certified)``.
+    ``certify=False``: stop when a coarse sweep moves no sensor (a cheaper
+    screen of a start; ``certified`` False)."""
     coarse = _offsets(problem.side, COARSE_STEPS)
     full = _offsets(problem.side, PATTERN_STEPS)
     everyone = list(range(problem.n_sensors))
@@ -256,7 +268,13 @@ def _local(
             break
         x, value, n = _gradient_phase(problem, x, value, deadline)
         steps += n
+        if value >= GLOBAL_MAX:  # the global maximum: no move can raise it
+            return x, value, steps, moves, True
         x, moved = _sweep(problem, x, coarse, active)
+        if moved and (v := problem.objective(x)) >= GLOBAL_MAX:
+            return x, v, steps, moves + len(moved), True
+        if not moved and not certify:
+            return x, problem.objective(x), steps, moves, False
         if not moved:  # the certifying sweep: every sensor, every step
             x, moved = _sweep(problem, x, full, everyone)
             if not moved:
@@ -384,7 +402,7 @@ def refine_exact(
         return Refinement(x, start, start, 0, 0, False)
     x, value, steps, moves, certified = _local(problem, x, value, deadline)
     jumps = deep = 0
-    if global_moves and certified:
+    if global_moves and certified and value < GLOBAL_MAX:  # (else the global maximum)
         grid = _relocation_grid(problem)
         for _ in range(MAX_GLOBAL_MOVES):
             if time.perf_counter() > deadline:
@@ -432,10 +450,20 @@ def _deep_swap(
                 if not np.any(_violation(problem, y) > 0):
                     swaps.append((problem.objective(y), y))
     swaps.sort(key=lambda t: -t[0])
+    # screen each swap with the coarse local search (no certifying sweep),
+    # then certify only the best one, if it could win (measured: the
+    # certifying sweeps were half the time of this search, and change a
+    # screened value by < 1e-4)
     best, steps, moves = None, 0, 0
     for v, y in swaps[:DEEP_SWAPS]:
-        y, v, n, m, ok = _local(problem, y, v, deadline)
+        y, v, n, m, _ = _local(problem, y, v, deadline, certify=False)
         steps, moves = steps + n, moves + m
-        if ok and v > value + GLOBAL_GAIN and (best is None or v > best[1]):
+        if best is None or v > best[1]:
             best = (y, v)
-    return None if best is None else (best[0], best[1], steps, moves)
+    if best is None or best[1] <= value:
+        return None
+    y, v, n, m, ok = _local(problem, best[0], best[1], deadline)
+    steps, moves = steps + n, moves + m
+    if ok and v > value + GLOBAL_GAIN:
+        return y, v, steps, moves
+    return None
