@@ -108,10 +108,10 @@ def test_total_obstacle_vertices(tmp_path):
 
 def test_counts_of_obstacles_sensors_targets(tmp_path):
     many = "\n".join(
-        "[[workspace.obstacles]]\nvertices = [[1, 1], [1.001, 1], [1, 1.001]]" for _ in range(1001)
+        "[[workspace.obstacles]]\nvertices = [[1, 1], [1.001, 1], [1, 1.001]]" for _ in range(2001)
     )
     (p,) = _problems(tmp_path, GOOD + "\n" + many)
-    assert p.path == "workspace.obstacles" and p.value == 1002  # the file's own one too
+    assert p.path == "workspace.obstacles" and p.value == 2002  # the file's own one too
     sensors = "\n".join("[[sensors]]\nposition = [1, 1]\nradius = 1" for _ in range(1001))
     ps = _problems(tmp_path, GOOD + "\n" + sensors)
     assert [(q.path, q.value) for q in ps] == [("sensors", 1004)]
@@ -178,7 +178,7 @@ def test_endless_file_is_not_read_to_its_end():
         (lambda: Sensor((1, 1), 1.0, v_max=1.0, omega_max=1e-300), "omega_max"),
         (lambda: Workspace(1e300), "side"),
         (lambda: Workspace(1e-300), "side"),
-        (lambda: Workspace(10.0, [[[1, 1], [2, 1], [1, 2]]] * 1001), "obstacles"),
+        (lambda: Workspace(10.0, [[[1, 1], [2, 1], [1, 2]]] * 2001), "obstacles"),
     ],
 )
 def test_records_reject_values_beyond_the_limits(make, path):

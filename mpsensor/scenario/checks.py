@@ -19,7 +19,7 @@ the value it limits):
 :data:`MIN_MAGNITUDE`          every positive length, speed and turn rate:
                                ``>= 1e-100``
 :data:`MAX_POLYGON_VERTICES`   vertices of one obstacle or platform: 1,000
-:data:`MAX_OBSTACLES`          obstacles: 1,000
+:data:`MAX_OBSTACLES`          obstacles: 2,000
 :data:`MAX_TOTAL_VERTICES`     vertices of all obstacles: 10,000
 :data:`MAX_SENSORS`            sensors: 1,000
 :data:`MAX_TARGETS`            targets: 1,000
@@ -87,8 +87,8 @@ MAX_MAGNITUDE = 1e100
 MIN_MAGNITUDE = 1e-100
 #: Most vertices of one polygon (obstacle or platform); its checks cost O(n^2).
 MAX_POLYGON_VERTICES = 1_000
-#: Most obstacles of a workspace.
-MAX_OBSTACLES = 1_000
+#: Most obstacles of a workspace (the planning benchmark decomposes 1,400).
+MAX_OBSTACLES = 2_000
 #: Most vertices of all the obstacles of a workspace together.
 MAX_TOTAL_VERTICES = 10_000
 #: Most sensors of a scenario.
