@@ -323,19 +323,22 @@ def _cone_angles(
     return lo, hi
 
 
-def _chord_cone_angles(points, normals, centres, radii, side, d):
-    """Directions from ``b`` to the convex set ``D_i ∩ S`` (``geometry="chord"``).
+def _chord_candidates(points, centres, radii, side, d, *, jacobian=False):
+    """Candidate extreme points of the directions from ``b`` to ``D_i ∩ S``.
 
-    The extreme directions are attained at tangent points of the circle that
-    lie in S, at intersections of the circle with the sides of S, or at corners
-    of S inside the disk; the interval is [min, max] of their angles.
+    Tangent points of the circle from ``b`` (2), circle / side-line
+    intersections (8) and corners of S inside the disk (4): ``pts`` (n_b, N,
+    14, 2), NaN where a candidate does not exist, and ``valid`` (n_b, N, 14),
+    the candidates that exist and lie in S.  ``centres`` (n_b, N, 2), ``d``
+    (n_b, N) the distances from ``b``.  With ``jacobian``, also the
+    derivatives d pt / d p (n_b, N, 2, 2) of the 8 side intersections (for
+    :func:`_chord_cone_jacobian`; the tangent points' angles have their own
+    closed form and corners do not move), else an empty list.
     """
-    n_b = points.shape[0]
-    centres = np.broadcast_to(centres, (n_b, centres.shape[1], 2))
     r = np.broadcast_to(radii, centres.shape[:2])
     px, py = centres[..., 0], centres[..., 1]
     tol = 1e-12 * side
-    cands = []
+    cands, side_jac = [], []
     # Tangent points from b: b + sqrt(d^2 - r^2) * direction(phi +- alpha).
     bx = points[:, None, 0]
     by = points[:, None, 1]
@@ -354,13 +357,19 @@ def _chord_cone_angles(points, normals, centres, radii, side, d):
         axis, value = _side_line(s_index, side)
         c_axis = centres[..., axis]
         c_other = centres[..., 1 - axis]
-        with np.errstate(invalid="ignore"):
+        with np.errstate(invalid="ignore", divide="ignore"):
             h = np.sqrt(r**2 - (c_axis - value) ** 2)
+            dh = -(c_axis - value) / h if jacobian else None  # d h / d p_axis
         for sgn in (1.0, -1.0):
             pt = np.empty(centres.shape)
             pt[..., axis] = value
             pt[..., 1 - axis] = c_other + sgn * h
             cands.append(pt)
+            if jacobian:
+                dpt = np.zeros(centres.shape + (2,))  # d pt[j] / d p[m]: (..., j, m)
+                dpt[..., 1 - axis, 1 - axis] = 1.0
+                dpt[..., 1 - axis, axis] = sgn * dh
+                side_jac.append(dpt)
     # Corners of S inside the disk.
     for cx, cy in ((0.0, 0.0), (side, 0.0), (side, side), (0.0, side)):
         pt = np.empty(centres.shape)
@@ -377,6 +386,20 @@ def _chord_cone_angles(points, normals, centres, radii, side, d):
         & (pts[..., 1] >= -tol)
         & (pts[..., 1] <= side + tol)
     )
+    return pts, valid, side_jac
+
+
+def _chord_cone_angles(points, normals, centres, radii, side, d):
+    """Directions from ``b`` to the convex set ``D_i ∩ S`` (``geometry="chord"``).
+
+    The extreme directions are attained at tangent points of the circle that
+    lie in S, at intersections of the circle with the sides of S, or at corners
+    of S inside the disk (:func:`_chord_candidates`); the interval is [min,
+    max] of their angles.
+    """
+    n_b = points.shape[0]
+    centres = np.broadcast_to(centres, (n_b, centres.shape[1], 2))
+    pts, valid, _ = _chord_candidates(points, centres, radii, side, d)
     ang = _angles_in_frame(points, normals, np.where(valid[..., None], pts, 0.0))
     ang = np.clip(ang, -math.pi / 2, math.pi / 2)
     lo = np.where(valid, ang, np.inf).min(axis=2)
@@ -840,58 +863,13 @@ def _cone_jacobian(
 
 def _chord_cone_jacobian(points, normals, centres, radii, side, d):
     """:func:`_chord_cone_angles` with the gradient of the extreme candidate."""
-    n_b = points.shape[0]
-    r = np.broadcast_to(radii, centres.shape[:2])
-    px, py = centres[..., 0], centres[..., 1]
-    tol = 1e-12 * side
-    phi, alpha, dphi, dalpha, _ = _frame_derivatives(points, normals, centres, radii)
-    bx = points[:, None, 0]
-    by = points[:, None, 1]
-    vx, vy = px - bx, py - by
+    _, _, dphi, dalpha, _ = _frame_derivatives(points, normals, centres, radii)
+    vx = centres[..., 0] - points[:, None, 0]
+    vy = centres[..., 1] - points[:, None, 1]
     dist = np.sqrt(vx * vx + vy * vy)
-    cands, jac = [], []  # candidate points (n_b, N, 2) and d angle / d p (n_b, N, 2)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        sin_a = np.minimum(r / dist, 1.0)
-        cos_a = np.sqrt(1.0 - sin_a**2)
-        ux, uy = vx / dist, vy / dist
-        t = dist * cos_a
-        for sgn in (1.0, -1.0):  # tangent points: angles phi + sgn alpha
-            dx = ux * cos_a - sgn * uy * sin_a
-            dy = uy * cos_a + sgn * ux * sin_a
-            cands.append(np.stack([bx + t * dx, by + t * dy], axis=-1))
-            jac.append(dphi + sgn * dalpha)
-    side_jac = []
-    for s_index in range(len(SQUARE_SIDES)):  # circle / side-line intersections
-        axis, value = _side_line(s_index, side)
-        c_axis = centres[..., axis]
-        c_other = centres[..., 1 - axis]
-        with np.errstate(invalid="ignore", divide="ignore"):
-            h = np.sqrt(r**2 - (c_axis - value) ** 2)
-            dh = -(c_axis - value) / h  # d h / d p_axis
-        for sgn in (1.0, -1.0):
-            pt = np.empty(centres.shape)
-            pt[..., axis] = value
-            pt[..., 1 - axis] = c_other + sgn * h
-            cands.append(pt)
-            dpt = np.zeros(centres.shape + (2,))  # d pt[j] / d p[m]: (..., j, m)
-            dpt[..., 1 - axis, 1 - axis] = 1.0
-            dpt[..., 1 - axis, axis] = sgn * dh
-            side_jac.append(dpt)
-    for cx, cy in ((0.0, 0.0), (side, 0.0), (side, side), (0.0, side)):  # corners
-        pt = np.empty(centres.shape)
-        pt[..., 0] = cx
-        pt[..., 1] = cy
-        ok = np.hypot(px - cx, py - cy) <= r * (1.0 + INSIDE_RTOL)
-        pt[~ok] = np.nan
-        cands.append(pt)
-    pts = np.stack(cands, axis=2)  # (n_b, N, 14, 2)
-    valid = (
-        np.isfinite(pts).all(axis=-1)
-        & (pts[..., 0] >= -tol)
-        & (pts[..., 0] <= side + tol)
-        & (pts[..., 1] >= -tol)
-        & (pts[..., 1] <= side + tol)
-    )
+    pts, valid, side_jac = _chord_candidates(points, centres, radii, side, dist, jacobian=True)
+    # the tangent points' angles are phi +- alpha: d angle / d p (n_b, N, 2)
+    jac = [dphi + dalpha, dphi - dalpha]
     safe = np.where(valid[..., None], pts, 0.0)
     ang = _angles_in_frame(points, normals, safe)
     dang_dpt = _angle_jacobian(points, normals, safe)  # (n_b, N, 14, 2)
@@ -913,7 +891,7 @@ def _chord_cone_jacobian(points, normals, centres, radii, side, d):
     lo, hi = np.where(none, 0.0, lo), np.where(none, 0.0, hi)
     dlo = np.where(none[..., None], 0.0, dlo)
     dhi = np.where(none[..., None], 0.0, dhi)
-    del n_b, phi, alpha, d
+    del d
     return lo, hi, dlo, dhi
 
 
