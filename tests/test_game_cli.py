@@ -546,6 +546,8 @@ def test_run_scenario2_end_to_end(tmp_path):
     assert "12/12 rows match" in proc.stdout
     summary = next(ln for ln in lines if ln.startswith("game "))
     assert "terminated at t = 9.40 s" in summary and "wall time" in summary
+    # the recording runs on after the last capture (Fig. 5.7's rearrangement): said so
+    assert "simulated 12.65 s" in summary and "including the final rearrangement" in summary
     rows = (out / "events.csv").read_text().splitlines()
     assert rows[0] == "kind,time,x,y,sensor,target,sensor_x,sensor_y,detail,track"
     # every detection went to a track of the network (its id, from 1)
