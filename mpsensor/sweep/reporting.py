@@ -62,31 +62,13 @@ from mpsensor.sweep.results import (
     SweepSummary,
     TEllRow,
 )
+from mpsensor.sweep.spec import PARAM_KEYS
 
 __all__ = ["report"]
 
-#: The parameters of a study group (every parameter but N and the seed).
-_GROUP_KEYS = (
-    "side",
-    "radius",
-    "k",
-    "n_targets",
-    "target_motion",
-    "layout",
-    "policy",
-    "v_target_min",
-    "v_target_max",
-    "v_pursuer_max",
-    "omega_max",
-    "dt",
-    "t_max",
-    "t_max_factor",
-    "target_interval",
-    "heading_spread",
-    "capture_radius",
-    "capture_timeframe",
-    "replan_interval",
-)
+#: The parameters of a study group: every parameter of a game (the spec's
+#: :data:`~mpsensor.sweep.spec.PARAM_KEYS`) but N and the seed.
+_GROUP_KEYS = tuple(key for key in PARAM_KEYS if key not in ("n_sensors", "seed"))
 #: Always in a group's label, with their short names.
 _LABEL_KEYS = {"side": "L", "radius": "r", "k": "k", "n_targets": "M"}
 
