@@ -349,6 +349,12 @@ def test_valid_call(name):
     fn(**kwargs)
 
 
+@pytest.fixture(autouse=True)
+def _in_a_temporary_folder(tmp_path, monkeypatch):
+    """Hostile values used as relative output folders ("nope") land in tmp_path."""
+    monkeypatch.chdir(tmp_path)
+
+
 @pytest.mark.parametrize("name, param, i", CASES)
 def test_hostile_argument(name, param, i):
     fn, kwargs = CALLS[name]

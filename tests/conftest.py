@@ -1,0 +1,76 @@
+"""Shared paths of the test suite, and the check that it leaves the clone untouched.
+
+Every test module takes the repository's folders from here (``from conftest
+import ROOT, PROBLEMS``) instead of defining its own ``Path(__file__)``
+arithmetic, so a test file can move between the folders of ``tests/``.
+
+At the end of a run the working tree's ``git status`` must equal the one at
+its start: a test that writes into the repository (instead of ``tmp_path``)
+fails the run, naming the paths it left behind.
+"""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+from pathlib import Path
+
+import pytest
+
+#: the repository's root (the folder holding ``pyproject.toml``)
+ROOT = Path(__file__).resolve().parent.parent
+#: the scenario files
+PROBLEMS = ROOT / "problems"
+#: the gallery's scripts
+EXAMPLES = ROOT / "examples"
+#: the benchmark scripts
+BENCHMARKS = ROOT / "benchmarks"
+#: small files the tests read
+DATA = Path(__file__).resolve().parent / "data"
+
+
+def git_status(root: Path = ROOT) -> frozenset[str] | None:
+    """The working tree's status lines (untracked files included), or None.
+
+    None when ``root`` is not a git work tree or git is missing (an unpacked
+    sdist): there is then nothing to compare.
+    """
+    git = shutil.which("git")
+    if git is None or not (root / ".git").exists():
+        return None
+    out = subprocess.run(
+        [git, "status", "--porcelain", "--untracked-files=all"],
+        cwd=root,
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    if out.returncode != 0:
+        return None
+    return frozenset(line for line in out.stdout.splitlines() if line.strip())
+
+
+def status_change(before: frozenset[str] | None, after: frozenset[str] | None) -> list[str]:
+    """The status lines that differ between two snapshots (sorted; [] if equal)."""
+    if before is None or after is None:
+        return []
+    return sorted(before ^ after)
+
+
+_STATUS_AT_START: list[frozenset[str] | None] = []
+
+
+def pytest_sessionstart(session: pytest.Session) -> None:
+    _STATUS_AT_START.append(git_status())
+
+
+def pytest_sessionfinish(session: pytest.Session, exitstatus: int) -> None:
+    if not _STATUS_AT_START or getattr(session.config, "workerinput", None) is not None:
+        return
+    changed = status_change(_STATUS_AT_START[0], git_status())
+    if changed:
+        reporter = session.config.pluginmanager.get_plugin("terminalreporter")
+        lines = ["the test run changed the repository's git status:", *changed]
+        if reporter is not None:
+            reporter.write_line("\n".join(lines), red=True)
+        session.exitstatus = pytest.ExitCode.TESTS_FAILED
