@@ -26,7 +26,7 @@ PACKAGE = Path(mpsensor.__file__).parent
 #: modules of its own layer listed before it, or of lower layers.
 LAYERS: tuple[tuple[str, ...], ...] = (
     ("errors", "status", "_validation", "_casadi", "_lazy", "stats"),
-    ("geometry", "scenario", "io"),
+    ("geometry", "footprint", "scenario", "io"),
     ("bounds", "coverage", "tracks", "association", "intercept"),
     ("decomposition", "placement", "control"),
     ("channel",),
