@@ -7,8 +7,9 @@ sensing radius :math:`r`):
   (positions at which the platform lies inside S);
 - C-obstacles (App. D): each convex obstacle Minkowski-summed with the
   reflected platform (:func:`mpsensor.geometry.c_obstacle`), exact;
-- C-targets (Def. 3.7): the estimated track (its chord in S) grown
-  isotropically by :math:`r` (the pill of Fig. 3.2), clipped to
+- C-targets (Def. 3.7): the estimated track (its chord in S) grown by the
+  sensing footprint (:meth:`mpsensor.footprint.Footprint.grow`; for the
+  paper's disk isotropically by :math:`r`, the pill of Fig. 3.2), clipped to
   :math:`\mathcal C`.  The pill is approximated by an **inscribed** convex
   polygon (``quad_segs`` segments per quarter circle, vertices on the exact
   arcs), so every configuration of an observation cell truly sees the track
@@ -53,6 +54,7 @@ from mpsensor._validation import (
     check_positive,
     fail,
 )
+from mpsensor.footprint import DiskFootprint, Footprint
 from mpsensor.geometry import c_obstacle
 from mpsensor.scenario import Platform, Workspace
 
@@ -128,17 +130,34 @@ def _segment_of(track: Any, side: float) -> np.ndarray | None:
     return seg
 
 
-def c_target(segment: np.ndarray, radius: float, *, quad_segs: int = 8) -> Polygon:
-    """The pill of Def. 3.7 / Fig. 3.2: the segment grown by ``radius``.
+def c_target(segment: np.ndarray, radius: float | Footprint, *, quad_segs: int = 8) -> Polygon:
+    """The C-target of Def. 3.7 / Fig. 3.2: the segment grown by the footprint.
 
-    An inscribed convex polygon (shapely's round buffer: vertices on the
-    exact arcs); see the module docstring for the error bound.
+    For a disk of radius ``radius`` the pill, an inscribed convex polygon
+    (shapely's round buffer: vertices on the exact arcs); see the module
+    docstring for the error bound.  The growth is the footprint's
+    (:meth:`mpsensor.footprint.Footprint.grow`).
+
+    Parameters
+    ----------
+    segment : array_like, shape (2, 2)
+        The track's chord, metres.
+    radius : float or Footprint
+        Sensing radius (a :class:`~mpsensor.footprint.DiskFootprint`), metres,
+        or the sensor's footprint.
+    quad_segs : int
+        Segments per quarter circle.
+
+    Returns
+    -------
+    shapely.Polygon
     """
-    seg = np.asarray(segment, dtype=float)
-    radius = check_positive("radius", radius)
-    if np.allclose(seg[0], seg[1]):
-        return shapely.Point(seg[0]).buffer(radius, quad_segs=quad_segs)
-    return shapely.LineString(seg).buffer(radius, quad_segs=quad_segs)
+    return _footprint(radius).grow(segment, quad_segs=quad_segs)
+
+
+def _footprint(radius: float | Footprint) -> Footprint:
+    """The footprint itself, or the disk of that radius."""
+    return radius if isinstance(radius, Footprint) else DiskFootprint(radius)
 
 
 @dataclass(frozen=True)
@@ -332,7 +351,7 @@ def _is_convex(poly: Polygon, tol: float) -> bool:
 def decompose(
     workspace: Workspace,
     platform: Platform | None,
-    radius: float,
+    radius: float | Footprint,
     tracks: Sequence[Any] = (),
     *,
     quad_segs: int = 8,
@@ -346,8 +365,10 @@ def decompose(
         The square S and its convex obstacles.
     platform : Platform or None
         The sensor's footprint at heading 0 (``None``: a point robot).
-    radius : float
-        Sensing radius :math:`r`, metres (grows the C-targets).
+    radius : float or Footprint
+        Sensing radius :math:`r`, metres, or the sensor's footprint (a
+        :class:`~mpsensor.footprint.DiskFootprint` of that radius): its
+        :meth:`~mpsensor.footprint.Footprint.grow` makes the C-targets.
     tracks : sequence
         Estimated tracks of partially observed targets: objects with a
         ``chord(side)`` method (e.g. :class:`mpsensor.tracks.TrackEstimate`)
@@ -376,7 +397,7 @@ def decompose(
     check_instance("workspace", workspace, Workspace)
     if platform is not None:
         check_instance("platform", platform, Platform, "Platform or None")
-    radius = check_positive("radius", radius)
+    footprint = _footprint(radius)
     quad_segs = check_int("quad_segs", quad_segs, minimum=1)
     side = workspace.side
     a_tol = REL_TOL * side * side
@@ -391,7 +412,7 @@ def decompose(
         if seg is None:
             ctargets.append(None)
             continue
-        pill = c_target(seg, radius, quad_segs=quad_segs).intersection(cspace)
+        pill = footprint.grow(seg, quad_segs=quad_segs).intersection(cspace)
         ctargets.append(pill if pill.area > a_tol else None)
     live = [(j, p) for j, p in enumerate(ctargets) if p is not None]
 

@@ -229,3 +229,34 @@ def test_decompose_bad_arguments_are_invalid_argument_errors():
     with pytest.raises(InvalidArgumentError) as info:
         decompose(Workspace(L), None, 1.0, [np.zeros((3, 2))])
     assert info.value.argument == "track"
+
+
+def test_the_footprint_grows_the_c_targets():
+    """decompose takes a footprint in place of the radius: a disk of r gives the
+    same cells; another footprint's grow makes the C-targets."""
+    from dataclasses import dataclass
+
+    from mpsensor.footprint import DiskFootprint
+
+    ws = Workspace(L, [Obstacle([[4, 4], [6, 4], [6, 6], [4, 6]])])
+    track = [[[0.0, 2.0], [10.0, 2.5]]]
+    by_radius = decompose(ws, Platform.square(0.5), 1.0, track)
+    by_disk = decompose(ws, Platform.square(0.5), DiskFootprint(1.0), track)
+    assert [p.wkb for p in by_disk.polygons] == [p.wkb for p in by_radius.polygons]
+    assert c_target(track[0], DiskFootprint(1.0)).equals_exact(c_target(track[0], 1.0), 0.0)
+
+    @dataclass(frozen=True)
+    class Band(DiskFootprint):
+        """A toy footprint: the segment grown into a square-ended band."""
+
+        def grow(self, segment, *, quad_segs=8):
+            return shapely.LineString(segment).buffer(self.radius, cap_style="flat")
+
+    dec = decompose(ws, Platform.square(0.5), Band(1.0), track)
+    ct = dec.c_targets[0]
+    assert ct.area == pytest.approx(
+        Band(1.0).grow(track[0]).intersection(dec.configuration_space).area
+    )
+    assert ct.area < by_radius.c_targets[0].area  # no round caps
+    with pytest.raises(InvalidArgumentError, match="radius: must be > 0"):
+        decompose(ws, None, -1.0)

@@ -376,3 +376,14 @@ def test_batch_of_no_footprints():
     assert entry_fractions([], np.zeros((3, 0, 2)), np.zeros((3, 0, 2))).shape == (3, 0)
     with pytest.raises(InvalidArgumentError, match="footprints: "):
         entry_fractions([1.0], np.zeros((1, 2)), np.zeros((1, 2)))
+
+
+def test_a_sensor_has_its_footprint():
+    from mpsensor.scenario import Sensor
+
+    s = Sensor([1.0, 2.0], 1.25)
+    assert s.footprint == DiskFootprint(1.25)
+    assert s.footprint.contains(s.position_array, [[2.25, 2.0], [2.3, 2.0]]).tolist() == [
+        True,
+        False,
+    ]

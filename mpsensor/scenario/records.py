@@ -34,6 +34,7 @@ from shapely.geometry import Polygon
 
 from mpsensor._validation import Checker, Point, Vertices, is_sequence
 from mpsensor.errors import MISSING, Problem, ScenarioError
+from mpsensor.footprint import DiskFootprint
 from mpsensor.scenario.checks import (
     LENGTH_RTOL,
     MAX_MAGNITUDE,
@@ -382,6 +383,11 @@ class Sensor:
     def position_array(self) -> NDArray[np.float64]:
         """Position as a new float array of shape ``(2,)``."""
         return np.array(self.position, dtype=float)
+
+    @property
+    def footprint(self) -> DiskFootprint:
+        """The sensing footprint: the closed disk of :attr:`radius` (sec. 2)."""
+        return DiskFootprint(self.radius)
 
     @property
     def turn_radius(self) -> float:
