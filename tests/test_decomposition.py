@@ -252,11 +252,12 @@ def test_the_footprint_grows_the_c_targets():
         def grow(self, segment, *, quad_segs=8):
             return shapely.LineString(segment).buffer(self.radius, cap_style="flat")
 
-    dec = decompose(ws, Platform.square(0.5), Band(1.0), track)
+    short = [[[2.0, 2.0], [8.0, 2.5]]]
+    dec = decompose(ws, Platform.square(0.5), Band(1.0), short)
     ct = dec.c_targets[0]
-    assert ct.area == pytest.approx(
-        Band(1.0).grow(track[0]).intersection(dec.configuration_space).area
-    )
-    assert ct.area < by_radius.c_targets[0].area  # no round caps
+    assert ct.area == pytest.approx(2.0 * math.hypot(6.0, 0.5))  # the band, inside C
+    assert dec.observation_cells()
+    pill = decompose(ws, Platform.square(0.5), 1.0, short).c_targets[0]
+    assert ct.area < pill.area - 3.0  # no round caps (pi r^2 less, inscribed)
     with pytest.raises(InvalidArgumentError, match="radius: must be > 0"):
         decompose(ws, None, -1.0)
