@@ -45,9 +45,11 @@ MANY_PARAMETERS: dict[str, str] = {
     "mpsensor.coverage.coverage_gain": "coverage keywords kept beside the CoverageSettings record",
     "mpsensor.coverage.coverage_profile": "coverage keywords kept beside the record",
     "mpsensor.coverage.track_coverage_montecarlo": "coverage keywords kept beside the record",
-    "mpsensor.channel.cell_rewards": "coverage keywords kept beside the CoverageSettings record",
-    "mpsensor.channel.plan_detection": "coverage keywords kept beside the CoverageSettings record",
-    "mpsensor.channel.plan_interception": "pursuer pose and limits, target state, workspace",
+    "mpsensor.channel.reward.cell_rewards": "coverage keywords kept beside the record",
+    "mpsensor.channel.detection.plan_detection": "coverage keywords kept beside the record",
+    "mpsensor.channel.pursuit.plan_interception": (
+        "pursuer pose and limits, target state, workspace"
+    ),
     "mpsensor.intercept.intercept": "five broadcast arrays and four options",
     "mpsensor.placement.solve.solve_placement": (
         "three surrogate settings, the constructive flag and progress beside the method"

@@ -1,0 +1,156 @@
+r"""The detection-mode channel (3.3): A* over the cells with non-negative
+arc costs built from the rewards (3.1); see :mod:`mpsensor.channel`."""
+
+from __future__ import annotations
+
+import math
+
+import networkx as nx
+import numpy as np
+
+from mpsensor._validation import check_instance, check_int, check_points, check_positive, fail
+from mpsensor.channel.records import _ASTAR, ChannelResult, _no_solution
+from mpsensor.channel.reward import RewardFn, _coverage_settings, cell_rewards
+from mpsensor.channel.waypoints import _length, waypoints_through
+from mpsensor.coverage import track_coverage
+from mpsensor.decomposition import CellDecomposition
+from mpsensor.scenario import CoverageModel, CoverageSettings, TrackGeometry
+from mpsensor.status import Status
+
+__all__ = ["plan_detection"]
+
+
+def plan_detection(
+    dec: CellDecomposition,
+    positions: np.ndarray,
+    radii: float | np.ndarray,
+    side: float,
+    k: int,
+    sensor: int,
+    *,
+    coverage: CoverageSettings | None = None,
+    boundary_step: float | None = None,
+    p_reward: RewardFn | None = None,
+    w_distance: float = 1.0,
+    w_reward: float | None = None,
+    model: CoverageModel | str | None = None,
+    geometry: TrackGeometry | str | None = None,
+) -> ChannelResult:
+    """The detection-mode channel (3.3) of sensor ``sensor``.
+
+    Parameters
+    ----------
+    dec : CellDecomposition
+        Cells of the sensor's configuration space (with the C-targets of the
+        partially observed tracks).
+    positions, radii, side, k
+        The network (as in :func:`mpsensor.coverage.track_coverage`).
+    sensor : int
+        The sensor to deploy.
+    coverage : CoverageSettings, optional
+        The coverage settings (e.g. ``scenario.coverage``; a ``None``
+        boundary step means ``side / 100``).
+    boundary_step, model, geometry : optional
+        The keyword form of ``coverage`` (earlier versions): ``boundary_step``
+        is then required, ``model`` defaults to ``"paper"``, ``geometry`` to
+        ``"ray"``.  Not together with ``coverage``; the keyword form is why
+        this function has more than 8 parameters.
+    p_reward : callable, optional
+        ``p_reward(dec, cell) -> P_R``; default :func:`uniform_track_reward`.
+    w_distance, w_reward : float
+        Cost weights; ``w_reward`` defaults to ``L`` (a unit of reward is
+        worth crossing the square once), so that the two terms are
+        commensurate.
+
+    Returns
+    -------
+    ChannelResult
+        With the per-cell ``p_r`` and ``gain`` and ``r_max``.
+
+    Examples
+    --------
+    Sensor 1 of three is sent to observe a track along ``y = 3``:
+
+    >>> from mpsensor.decomposition import decompose
+    >>> from mpsensor.scenario import Obstacle, Platform, Workspace
+    >>> ws = Workspace(10.0, [Obstacle([[4, 4], [6, 4], [6, 6], [4, 6]])])
+    >>> dec = decompose(ws, Platform.square(0.3), 1.5, [[[0.0, 3.0], [10.0, 3.0]]])
+    >>> positions = [[2.0, 8.0], [8.0, 8.0], [5.0, 1.5]]
+    >>> res = plan_detection(
+    ...     dec, positions, 1.5, 10.0, 2, 0, coverage=CoverageSettings(boundary_step=0.5)
+    ... )
+    >>> str(res.status), dec.graph.nodes[res.goal_cell]["kind"], res.waypoints[0].tolist()
+    ('optimal', 'observation', [2.0, 8.0])
+    """
+    positions = check_points("positions", positions)
+    sensor = check_int("sensor", sensor, minimum=0)
+    if sensor >= len(positions):
+        fail("sensor", f"must be < the number of sensors ({len(positions)})", sensor)
+    check_instance("dec", dec, CellDecomposition)
+    step, model, geometry = _coverage_settings(side, coverage, boundary_step, model, geometry)
+    w_d = check_positive("w_distance", w_distance, allow_zero=True)
+    w_r = side if w_reward is None else check_positive("w_reward", w_reward, allow_zero=True)
+    start = positions[sensor]
+    c0 = int(dec.locate(start[None])[0])
+    if c0 < 0:
+        return _no_solution(f"sensor {sensor} at {start.tolist()} is outside C_free", start)
+    p_r, gain = cell_rewards(
+        dec,
+        positions,
+        radii,
+        side,
+        k,
+        sensor,
+        boundary_step=step,
+        p_reward=p_reward,
+        model=model,
+        geometry=geometry,
+    )
+    base = track_coverage(
+        positions, radii, side, k, boundary_step=step, model=model, geometry=geometry
+    )
+    comp = nx.node_connected_component(dec.graph, c0)
+    obs = [i for i in dec.observation_cells() if i in comp]
+    score = p_r + base + gain  # P_R + P_S^k with the sensor in the cell
+    if obs:
+        goal = max(obs, key=lambda i: (score[i], -i))
+    else:
+        cand = sorted(comp)
+        goal = max(cand, key=lambda i: (gain[i], -i))
+        if gain[goal] <= 0:
+            goal = c0
+    g = dec.graph
+    # arc reward (3.1) in both directions: R(l -> r) = P_R(r) + gain(r) - gain(l)
+    r_max = 0.0
+    for a, b in g.edges():
+        r_max = max(r_max, p_r[b] + gain[b] - gain[a], p_r[a] + gain[a] - gain[b])
+
+    def cost(u: int, v: int, d: dict) -> float:
+        arc_r = p_r[v] + gain[v] - gain[u]
+        return w_d * d["distance"] + w_r * (r_max - arc_r)
+
+    cent = dec.centroids
+    xs, ys = cent.T.tolist()
+
+    def heuristic(u: int, v: int) -> float:
+        return w_d * math.hypot(xs[u] - xs[v], ys[u] - ys[v])
+
+    cells = nx.astar_path(g, c0, goal, heuristic=heuristic, weight=cost)
+    total = float(sum(cost(u, v, g.edges[u, v]) for u, v in zip(cells, cells[1:], strict=False)))
+    reward = float(sum(p_r[v] + gain[v] - gain[u] for u, v in zip(cells, cells[1:], strict=False)))
+    target = cent[goal] if goal != c0 else start
+    wps = waypoints_through(dec, cells, start, target)
+    return ChannelResult(
+        cells,
+        wps,
+        total,
+        reward,
+        _length(wps),
+        goal,
+        p_r,
+        gain,
+        float(r_max),
+        status=Status.OPTIMAL,
+        message=f"channel of {len(cells)} cells to cell {goal} ({g.nodes[goal]['kind']})",
+        stats=_ASTAR,
+    )

@@ -1,0 +1,115 @@
+"""The result records of the channel planners (on the SolverResult core)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from mpsensor.status import SolverResult, SolverStats, Status
+
+__all__ = ["ChannelResult", "PursuitPlan"]
+
+
+@dataclass(frozen=True)
+class ChannelResult(SolverResult):
+    """A channel of cells and its waypoints (on the :class:`~mpsensor.status.SolverResult` core).
+
+    Attributes
+    ----------
+    cells : list of int
+        Cell ids from the start cell to the goal cell (empty if none).
+    waypoints : ndarray, shape (m, 2)
+        Polyline in :math:`\\mathcal C_{free}`, metres.
+    cost : float
+        A* cost of the channel (planning cost units for detection, metres
+        for pursuit); inf if none.
+    reward : float
+        Sum of the arc rewards (3.1) along the channel (detection), or
+        ``P_R + P_S^k`` gain of the goal; NaN for pursuit.
+    length : float
+        Length of the waypoint polyline, metres.
+    goal_cell : int
+        -1 if none.
+    p_r : ndarray, shape (n_cells,) or None
+        :math:`P_R` of every cell (3.15) (detection channels; ``None`` for
+        pursuit and failed plans).
+    gain : ndarray, shape (n_cells,) or None
+        Coverage gain :math:`P_S^k(\\mathcal X_\\kappa) - P_S^k(\\mathcal X)` of
+        moving the sensor to each cell's centroid (detection channels).
+    r_max : float
+        :math:`R_{\\max}`, the largest arc reward of the graph (detection;
+        NaN otherwise).
+    status : Status
+        ``OPTIMAL``, or ``NO_SOLUTION`` (start or goal outside
+        :math:`\\mathcal C_{free}`, or not connected); keyword-only, like
+        ``message`` and ``stats``.
+    message : str
+    stats : SolverStats
+        ``solver`` ``"astar"``.
+    """
+
+    cells: list[int]
+    waypoints: np.ndarray
+    cost: float
+    reward: float
+    length: float
+    goal_cell: int = -1
+    p_r: np.ndarray | None = None
+    gain: np.ndarray | None = None
+    r_max: float = math.nan
+
+
+_ASTAR = SolverStats("astar")
+
+
+def _no_solution(message: str, start: np.ndarray) -> ChannelResult:
+    return ChannelResult(
+        [],
+        start[None, :],
+        math.inf,
+        math.nan,
+        0.0,
+        status=Status.NO_SOLUTION,
+        message=message,
+        stats=_ASTAR,
+    )
+
+
+@dataclass(frozen=True)
+class PursuitPlan(SolverResult):
+    """Interception point, time and obstacle-free path of one pursuer (on the
+    :class:`~mpsensor.status.SolverResult` core).
+
+    Attributes
+    ----------
+    time : float
+        Interception time from now, seconds (the pursuer at ``v_max`` along
+        ``waypoints``; along a free line of sight, the turn-then-straight time
+        of (3.16)).
+    point : ndarray, shape (2,)
+        Interception point :math:`\\delta`, metres.
+    waypoints : ndarray, shape (m, 2)
+        Obstacle-free polyline from the pursuer to :math:`\\delta`.
+    cells : list of int
+        The A* channel.
+    iterations : int
+        Re-solves of the interception along the path (0 when the straight
+        path to :math:`\\delta` is free).
+    status : Status
+        ``OPTIMAL``; ``LIMIT_REACHED`` when the path/time iteration did not
+        settle; ``NO_SOLUTION`` when no interception exists or its point is
+        unreachable; the interception's status otherwise (e.g. ``INFEASIBLE``
+        when the target leaves S first).  Keyword-only, like ``message`` and
+        ``stats``.
+    message : str
+    stats : SolverStats
+        ``solver`` ``"plan_interception"`` and ``iterations``.
+    """
+
+    time: float
+    point: np.ndarray
+    waypoints: np.ndarray
+    cells: list[int]
+    iterations: int

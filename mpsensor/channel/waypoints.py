@@ -1,0 +1,60 @@
+r"""Waypoints through the portals of a channel, shortcut in :math:`\mathcal C_{free}`.
+
+The start point, the midpoints of the portals (shared edges) along the
+channel, and the goal point; consecutive waypoints lie in one closed convex
+cell, so the polyline stays in :math:`\mathcal C_{free}`.  A shortcut pass
+then drops waypoints whose neighbours see each other inside
+:math:`\mathcal C_{free}` (checked with shapely).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import shapely
+
+from mpsensor.decomposition import CellDecomposition
+
+__all__ = ["waypoints_through"]
+
+
+def waypoints_through(
+    dec: CellDecomposition,
+    cells: list[int],
+    start: np.ndarray,
+    goal: np.ndarray,
+    *,
+    shortcut: bool = True,
+) -> np.ndarray:
+    """Waypoints from ``start`` to ``goal`` through the portals of a channel.
+
+    Portal midpoints (each on the shared edge of two consecutive convex
+    cells), then, if ``shortcut``, greedy removal of waypoints whose
+    neighbours see each other within :math:`\\mathcal C_{free}`.
+
+    Returns
+    -------
+    ndarray, shape (m, 2)
+    """
+    pts = [np.asarray(start, float)]
+    for u, v in zip(cells, cells[1:], strict=False):
+        portal = dec.graph.edges[u, v]["portal"]
+        pts.append(portal.mean(axis=0))
+    pts.append(np.asarray(goal, float))
+    wps = np.array(pts)
+    if shortcut and len(wps) > 2:
+        free = dec.free_space.buffer(1e-9 * max(1.0, dec.configuration_space.length))
+        shapely.prepare(free)
+        out = [wps[0]]
+        i = 0
+        while i < len(wps) - 1:
+            j = len(wps) - 1
+            while j > i + 1 and not free.covers(shapely.LineString([wps[i], wps[j]])):
+                j -= 1
+            out.append(wps[j])
+            i = j
+        wps = np.array(out)
+    return wps
+
+
+def _length(wps: np.ndarray) -> float:
+    return float(np.sum(np.linalg.norm(np.diff(wps, axis=0), axis=1))) if len(wps) > 1 else 0.0
