@@ -25,8 +25,9 @@ registration: a member of :class:`FootprintKind` (or any string) and
 
 Positions are metres, angles radians.  Arrays broadcast over leading axes;
 a point is the last axis of length 2.  For networks with one footprint per
-sensor, :func:`entry_fractions` and :func:`cone_intervals` evaluate many
-footprints at once (one vectorized call when they are all of one class).
+sensor, :func:`containment`, :func:`entry_fractions` and
+:func:`cone_intervals` evaluate many footprints at once (one vectorized call
+when they are all of one class).
 """
 
 from __future__ import annotations
@@ -57,6 +58,7 @@ __all__ = [
     "Footprint",
     "FootprintKind",
     "cone_intervals",
+    "containment",
     "entry_fractions",
     "footprint_from",
     "register_footprint",
@@ -221,6 +223,13 @@ class Footprint(ABC):
         """
 
     # -- many footprints at once ------------------------------------------------
+
+    @classmethod
+    def _containment(cls, footprints: Sequence[Footprint], centres, points, rtol) -> np.ndarray:
+        """:meth:`contains` of ``footprints[a]`` on row ``a`` (axis -2)."""
+        c, p = np.broadcast_arrays(centres, points)
+        rows = [f.contains(c[..., a, :], p[..., a, :], rtol=rtol) for a, f in enumerate(footprints)]
+        return np.stack(rows, axis=-1)
 
     @classmethod
     def _entry_fractions(cls, footprints: Sequence[Footprint], d0, d1) -> np.ndarray:
@@ -416,6 +425,12 @@ class DiskFootprint(Footprint):
         return Circle(centre, self.radius, **style)
 
     @classmethod
+    def _containment(cls, footprints, centres, points, rtol):
+        r = np.array([f.radius for f in footprints])
+        d = points - centres
+        return np.hypot(d[..., 0], d[..., 1]) <= r * (1 + rtol)
+
+    @classmethod
     def _entry_fractions(cls, footprints, d0, d1):
         r = np.array([f.radius for f in footprints])
         return _disk_entry_fraction(d0, d1, r)
@@ -436,6 +451,38 @@ def _one_class(footprints: Sequence[Footprint]) -> type[Footprint]:
         check_instance("footprints", f, Footprint, "a sequence of Footprint")
     kinds = {type(f) for f in footprints}
     return kinds.pop() if len(kinds) == 1 else Footprint
+
+
+def containment(
+    footprints: Sequence[Footprint],
+    centres: ArrayLike,
+    points: ArrayLike,
+    *,
+    rtol: float = 0.0,
+) -> NDArray[np.bool_]:
+    """:meth:`Footprint.contains` of one footprint per sensor.
+
+    Parameters
+    ----------
+    footprints : sequence of Footprint, length N
+    centres : array_like, shape (..., N, 2)
+        Sensor ``a``'s position on row ``a``, metres.
+    points : array_like, shape (..., N, 2)
+        The points, broadcast against ``centres``, metres.
+    rtol : float
+        Relative growth of every footprint (>= 0).
+
+    Returns
+    -------
+    ndarray of bool, shape (..., N)
+        One vectorized call when the footprints are of one class (for disks,
+        bit-identical to the per-footprint values).
+    """
+    c, p = _points("centres", centres), _points("points", points)
+    rtol = check_positive("rtol", rtol, allow_zero=True)
+    if not footprints:
+        return np.empty(np.broadcast_shapes(c.shape, p.shape)[:-1], dtype=bool)
+    return _one_class(footprints)._containment(footprints, c, p, rtol)
 
 
 def entry_fractions(

@@ -21,6 +21,7 @@ from mpsensor.footprint import (
     Footprint,
     FootprintKind,
     cone_intervals,
+    containment,
     entry_fractions,
     footprint_from,
     register_footprint,
@@ -76,6 +77,22 @@ def test_contains_broadcasts_and_matches_hypot():
     assert got.shape == (5, 7)
     d = pts - centres
     assert np.array_equal(got, np.sqrt(d[..., 0] ** 2 + d[..., 1] ** 2) <= 1.0)
+
+
+def test_containment_equals_the_engine_test_bit_for_bit():
+    # the engine: np.hypot(d[:, 0], d[:, 1]) <= radii * (1 + 1e-9), d = target - sensor
+    radii = RNG.uniform(0.5, 2.0, 8)
+    sensors = RNG.uniform(0, 5, (8, 2))
+    target = RNG.uniform(0, 5, 2)
+    d = target[None, :] - sensors
+    ref = np.hypot(d[:, 0], d[:, 1]) <= radii * (1 + 1e-9)
+    fps = [DiskFootprint(r) for r in radii]
+    assert np.array_equal(containment(fps, sensors, target[None, :], rtol=1e-9), ref)
+    ring = sensors + radii[:, None] * np.array([0.6, 0.8])  # on every circle
+    assert containment(fps, sensors, ring, rtol=1e-12).all()
+    assert not containment(fps, sensors, sensors + 1.01 * (ring - sensors)).any()
+    for a, fp in enumerate(fps):
+        assert fp.contains(sensors[a], target, rtol=1e-9) == ref[a]
 
 
 def test_contains_rejects_bad_shapes():
@@ -167,7 +184,10 @@ def test_generic_batch_loops_over_footprints():
     p = RNG.uniform(0, 5, (1, 2, 2))
     lo, hi = cone_intervals(fps, b, p)
     lo1, hi1 = cone_intervals([DiskFootprint(1.0), DiskFootprint(2.0)], b, p)
-    assert np.array_equal(lo, lo1) and np.array_equal(hi, hi1)
+    assert lo.shape == (30, 2) and np.array_equal(lo, lo1) and np.array_equal(hi, hi1)
+    inside = containment(fps, p, b)
+    assert inside.shape == (30, 2)
+    assert np.array_equal(inside, containment([DiskFootprint(1.0), DiskFootprint(2.0)], p, b))
 
 
 # -- sample ----------------------------------------------------------------------
