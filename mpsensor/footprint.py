@@ -149,21 +149,9 @@ class Footprint(ABC):
 
     @abstractmethod
     def sample(self, centre: ArrayLike, n: int, rng: Any) -> np.ndarray:
-        """``n`` independent uniform points of the footprint at ``centre``.
-
-        Parameters
-        ----------
-        centre : array_like, shape (2,)
-            Sensor position, metres.
-        n : int
-            Number of points (>= 0).
-        rng : numpy.random.Generator or int or None
-            Random source (or seed).
-
-        Returns
-        -------
-        ndarray, shape (n, 2)
-        """
+        """``n`` independent uniform points, shape (n, 2), of the footprint at
+        ``centre`` (shape (2,), metres); ``rng`` a numpy Generator, a seed or
+        None."""
 
     @abstractmethod
     def cone(
@@ -208,19 +196,9 @@ class Footprint(ABC):
 
     @abstractmethod
     def patch(self, centre: ArrayLike, **style: Any) -> Any:
-        """A matplotlib patch of the footprint at ``centre``.
-
-        Parameters
-        ----------
-        centre : array_like, shape (2,)
-            Sensor position, metres.
-        **style
-            Passed to the matplotlib patch (``fc``, ``ec``, ``lw``, ...).
-
-        Returns
-        -------
-        matplotlib.patches.Patch
-        """
+        """A matplotlib patch (``matplotlib.patches.Patch``) of the footprint at
+        ``centre`` (shape (2,), metres); ``style`` goes to the patch (``fc``,
+        ``ec``, ``lw``, ...)."""
 
     # -- many footprints at once ------------------------------------------------
 
@@ -500,8 +478,6 @@ def entry_fractions(
     Returns
     -------
     ndarray, shape (..., N)
-        One vectorized call when the footprints are of one class (for disks,
-        bit-identical to the per-footprint values).
     """
     d0, d1 = np.asarray(d0, float), np.asarray(d1, float)
     if not footprints:
@@ -564,12 +540,8 @@ def register_footprint(
     Returns
     -------
     type or callable
-        ``cls`` (or the decorator).
-
-    Raises
-    ------
-    mpsensor.errors.InvalidArgumentError
-        When ``kind`` is taken by another class or ``cls`` is no footprint.
+        ``cls`` (or the decorator); an :class:`~mpsensor.errors.InvalidArgumentError`
+        when ``kind`` is taken by another class or ``cls`` is no footprint.
 
     Examples
     --------
