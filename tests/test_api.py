@@ -151,15 +151,89 @@ def test_package_leaves_do_not_import_their_package(module):
     assert package not in _imports(path), f"{module} imports its own package {package}"
 
 
+#: Module sizes (docstrings count): at most this many modules over
+#: ``SOFT_LINES`` lines, and none over ``HARD_LINES`` (issue 19).
+SOFT_LINES, HARD_LINES, MAX_OVER_SOFT = 600, 800, 3
+#: Functions longer than this many code lines (blank lines, comments and the
+#: docstring not counted) must be split; the command line's parser builders
+#: (one ``add_argument`` per flag) are the one exception.
+MAX_FUNCTION_LINES = 80
+
+
+def _module_lines() -> dict[str, int]:
+    out = {}
+    for module in MODULES:
+        out[module] = len(_source(module).read_text(encoding="utf-8").splitlines())
+    return out
+
+
+def test_modules_stay_small():
+    lines = _module_lines()
+    over = {m: n for m, n in lines.items() if n > SOFT_LINES}
+    too_big = {m: n for m, n in over.items() if n > HARD_LINES}
+    assert not too_big, f"modules over {HARD_LINES} lines: {too_big}"
+    assert len(over) <= MAX_OVER_SOFT, (
+        f"{len(over)} modules over {SOFT_LINES} lines (at most {MAX_OVER_SOFT}): {over}"
+    )
+
+
+def function_code_lines(source: str) -> dict[str, int]:
+    """``{"qualified.name:line": code lines}`` of every function in ``source``.
+
+    A code line is a line of the function that is not blank, not only a
+    comment, and not part of its docstring.
+    """
+    lines = source.splitlines()
+    out: dict[str, int] = {}
+
+    def visit(node: ast.AST, prefix: str) -> None:
+        for child in ast.iter_child_nodes(node):
+            if isinstance(child, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                name = f"{prefix}{child.name}"
+                doc: set[int] = set()
+                first = child.body[0] if child.body else None
+                if (
+                    isinstance(first, ast.Expr)
+                    and isinstance(first.value, ast.Constant)
+                    and isinstance(first.value.value, str)
+                ):
+                    doc = set(range(first.lineno, first.end_lineno + 1))
+                n = 0
+                for i in range(child.lineno, child.end_lineno + 1):
+                    text = lines[i - 1].strip()
+                    if i not in doc and text and not text.startswith("#"):
+                        n += 1
+                out[f"{name}:{child.lineno}"] = n
+                visit(child, f"{name}.")
+            elif isinstance(child, ast.ClassDef):
+                visit(child, f"{prefix}{child.name}.")
+            else:
+                visit(child, prefix)
+
+    visit(ast.parse(source), "")
+    return out
+
+
+def test_function_code_lines_counts_code_only():
+    src = (
+        'def f(x):\n    """Doc.\n\n    More.\n    """\n    # a comment\n\n    y = x\n    return y\n'
+    )
+    assert function_code_lines(src) == {"f:1": 3}
+
+
+def _is_parser_builder(module: str, name: str) -> bool:
+    return module.startswith("mpsensor.cli") and "parser" in name.split(":")[0].split(".")[-1]
+
+
 @pytest.mark.parametrize("module", MODULES)
-def test_modules_stay_small_or_say_why(module):
-    path = _source(module)
-    n = len(path.read_text(encoding="utf-8").splitlines())
-    if n > 650:
-        doc = importlib.import_module(module).__doc__ or ""
-        assert re.search(r"\b600 lines\b", doc), (
-            f"{module} has {n} lines: split it, or say in its docstring why it exceeds 600 lines"
-        )
+def test_functions_stay_short(module):
+    counts = function_code_lines(_source(module).read_text(encoding="utf-8"))
+    long = {
+        name: n
+        for name, n in counts.items()
+        if n > MAX_FUNCTION_LINES and not _is_parser_builder(module, name)
+    }
+    assert not long, f"{module}: functions over {MAX_FUNCTION_LINES} code lines: {long}"
 
 
 def _public_callables():
