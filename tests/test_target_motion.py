@@ -131,11 +131,11 @@ def test_reflected_positions_and_bounces_match_an_event_by_event_reference(origi
     want = np.array([_position(legs, s) for s in times])
     assert np.abs(got - want).max() < 1e-9
     assert np.all((got >= 0) & (got <= L))
-    bounces = t.bounce_times(0.0, 200.0, L)
+    bounces = t.course_changes(0.0, 200.0, L)
     assert bounces == pytest.approx([leg[0] for leg in legs[1:]], abs=1e-9)
     # each half-open interval owns the bounces at its end: steps see every bounce once
     steps = np.linspace(0.0, 200.0, 41)
-    pieces = [t.bounce_times(a, b, L) for a, b in zip(steps[:-1], steps[1:], strict=True)]
+    pieces = [t.course_changes(a, b, L) for a, b in zip(steps[:-1], steps[1:], strict=True)]
     assert np.concatenate(pieces) == pytest.approx(bounces, abs=1e-12)
     for s0, _p, v_leg in legs:  # velocity on each leg
         assert t.velocity_at(s0 + 1e-6, L) == pytest.approx(v_leg)

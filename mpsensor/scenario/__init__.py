@@ -7,10 +7,12 @@ module                   holds
                          :class:`Platform`, :class:`Sensor`,
                          :class:`Scenario`
 ``scenario.target``      :class:`Target` (its track and motion model)
+``scenario.motion``      the motion models (``Motion``, ``Straight``,
+                         ``Reflect``, their registry) and :class:`TargetMotion`
 ``scenario.settings``    :class:`CoverageSettings`, :class:`GameConfig` and
                          the vocabularies (:class:`CoverageModel`,
                          :class:`TrackGeometry`, :class:`PlacementMethod`,
-                         :class:`TargetMotion`, :class:`PolicyName`,
+                         :class:`PolicyName`,
                          :class:`Controller`, :class:`CoverageObjective`,
                          :class:`DetectionModel`,
                          :class:`AssociationMode`)
@@ -21,6 +23,7 @@ Every name is importable from ``mpsensor.scenario`` itself.
 """
 
 from mpsensor.scenario.checks import scenario_problems, workspace_problems
+from mpsensor.scenario.motion import TargetMotion
 from mpsensor.scenario.records import Obstacle, Platform, Scenario, Sensor, Target, Workspace
 from mpsensor.scenario.settings import (
     GAME_KEYS,
@@ -38,7 +41,6 @@ from mpsensor.scenario.settings import (
     GameSettings,
     PlacementMethod,
     PolicyName,
-    TargetMotion,
     TrackGeometry,
     game_problems,
     resolve_boundary_step,

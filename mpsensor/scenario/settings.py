@@ -39,7 +39,6 @@ __all__ = [
     "GameSettings",
     "PlacementMethod",
     "PolicyName",
-    "TargetMotion",
     "TrackGeometry",
     "game_problems",
     "resolve_boundary_step",
@@ -80,19 +79,6 @@ class PlacementMethod(StrEnum):
     LLOYD = "lloyd"
     GREEDY = "greedy"
     DIFFERENTIAL_EVOLUTION = "differential_evolution"
-
-    def __str__(self) -> str:
-        return self.value
-
-
-class TargetMotion(StrEnum):
-    """Motion model of a target (:class:`mpsensor.scenario.Target`)."""
-
-    CROSS = "cross"
-    """A straight track at constant velocity (2.2); the target leaves S where the line does."""
-    REFLECT = "reflect"
-    """Straight legs with specular reflection at the boundary of S: the target stays in S
-    for ever (the premise of Theorem 4.1, sec. 2 and App. C)."""
 
     def __str__(self) -> str:
         return self.value

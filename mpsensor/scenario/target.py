@@ -1,14 +1,14 @@
 """The target record of a scenario: its track and motion model (layer 1).
 
-A :class:`Target` moves at constant speed, on a straight track through S
-(``"cross"``, eq. 2.2) or on straight legs reflected specularly at the walls
-of S (``"reflect"``, so that it stays in S for ever, the premise of Theorem
-4.1).  It enters through the boundary (``entry_point``) or starts inside S
-(``start``) at its ``t0``.  The reflected motion is the straight line
-unfolded into S (each coordinate a triangle wave of period 2L), so positions
-and bounce times are exact closed forms.  Cross-object checks (the entry
-point on the boundary, the heading inward) are in
-:mod:`mpsensor.scenario.checks`.
+A :class:`Target` enters through the boundary (``entry_point``) or starts
+inside S (``start``) at its ``t0``, with a heading and a speed, and moves by
+its motion model (``motion``): on a straight track through S (``"cross"``,
+eq. 2.2) or on straight legs reflected specularly at the walls of S
+(``"reflect"``, so that it stays in S for ever, the premise of Theorem 4.1).
+The motion models are the :class:`~mpsensor.scenario.motion.Motion` classes
+of :mod:`mpsensor.scenario.motion`; a target delegates its kinematics to its
+:attr:`Target.trajectory`.  Cross-object checks (the entry point on the
+boundary, the heading inward) are in :mod:`mpsensor.scenario.checks`.
 """
 
 from __future__ import annotations
@@ -16,30 +16,22 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from mpsensor import geometry
-from mpsensor._validation import Checker, Point, fail
-from mpsensor.scenario.settings import TargetMotion
+from mpsensor._validation import Checker, Point
+from mpsensor.scenario.motion import Motion, TargetMotion, motion_class, motion_key, motion_names
 
 __all__ = ["Target"]
-
-_MAX_BOUNCES = 1_000_000  # bounce times asked for at once (bounded memory)
-
-
-def _fold(u: NDArray[np.float64], side: float) -> NDArray[np.float64]:
-    """The triangle wave of period 2L: the unfolded coordinate of a straight
-    line reflected specularly at 0 and L."""
-    m = np.mod(u, 2.0 * side)
-    return np.where(m <= side, m, 2.0 * side - m)
 
 
 @dataclass(frozen=True)
 class Target:
-    """A target moving at constant speed: on a straight track (``"cross"``) or
-    on straight legs reflected at the boundary of S (``"reflect"``).
+    """A target and its motion model: a straight track (``"cross"``), straight
+    legs reflected at the boundary of S (``"reflect"``), or any registered
+    :class:`~mpsensor.scenario.motion.Motion`.
 
     Parameters
     ----------
@@ -62,11 +54,13 @@ class Target:
         (anywhere in the closed square; on its boundary the heading must
         point inward), metres: the targets of Table 5.1 are inside S at the
         table's t = 0.
-    motion : TargetMotion or {"cross", "reflect"}, keyword-only
-        ``"cross"`` (default): the straight track (2.2); the target leaves S
-        where the line does (:meth:`exit_time`).  ``"reflect"``: specular
-        reflection at the walls (at a corner both components reverse); the
-        target stays in S for ever, each leg a straight track.
+    motion : TargetMotion or str, keyword-only
+        A name of :data:`mpsensor.scenario.motion.MOTIONS` (stored as its
+        :class:`TargetMotion` member when it has one).  ``"cross"``
+        (default): the straight track (2.2); the target leaves S where the
+        line does (:meth:`exit_time`).  ``"reflect"``: specular reflection at
+        the walls (at a corner both components reverse); the target stays in
+        S for ever, each leg a straight track.
 
     Raises
     ------
@@ -76,7 +70,7 @@ class Target:
     Examples
     --------
     >>> t = Target(None, 0.0, 1.0, start=(8.0, 5.0), motion="reflect")
-    >>> t.position(3.0, side=10.0).tolist(), t.bounce_times(0.0, 5.0, 10.0).tolist()
+    >>> t.position(3.0, side=10.0).tolist(), t.course_changes(0.0, 5.0, 10.0).tolist()
     ([9.0, 5.0], [2.0])
     """
 
@@ -86,7 +80,7 @@ class Target:
     t0: float = 0.0
     name: str = ""
     start: Point | None = dataclasses.field(default=None, kw_only=True)
-    motion: TargetMotion = dataclasses.field(default=TargetMotion.CROSS, kw_only=True)
+    motion: TargetMotion | str = dataclasses.field(default=TargetMotion.CROSS, kw_only=True)
 
     def __post_init__(self) -> None:
         chk = Checker()
@@ -105,7 +99,7 @@ class Target:
         heading = chk.number("heading", self.heading)
         speed = chk.number("speed", self.speed, gt=0)
         t0 = chk.number("t0", self.t0, ge=0)
-        motion = chk.choice("motion", self.motion, TargetMotion)
+        motion = chk.choice("motion", self.motion, motion_names())
         chk.string("name", self.name)
         chk.raise_if_any()
         object.__setattr__(self, "entry_point", entry_point)
@@ -113,7 +107,7 @@ class Target:
         object.__setattr__(self, "heading", heading)
         object.__setattr__(self, "speed", speed)
         object.__setattr__(self, "t0", t0)
-        object.__setattr__(self, "motion", motion)
+        object.__setattr__(self, "motion", motion_key(motion))
 
     @property
     def origin(self) -> NDArray[np.float64]:
@@ -131,18 +125,15 @@ class Target:
         """Velocity vector at ``t0`` (of the whole track for ``"cross"``), m/s, shape ``(2,)``."""
         return self.speed * self.direction
 
-    @property
-    def reflects(self) -> bool:
-        """Whether the motion model is ``"reflect"``."""
-        return self.motion is TargetMotion.REFLECT
-
-    def _side(self, side: float | None) -> float:
-        if side is None:
-            fail("side", "is required for a reflecting target (motion = 'reflect')")
-        return float(side)
+    @cached_property
+    def trajectory(self) -> Motion:
+        """The :class:`~mpsensor.scenario.motion.Motion` of this target (its
+        registered class, from its origin, heading, speed and ``t0``)."""
+        return motion_class(self.motion)(self.origin, self.heading, self.speed, self.t0)
 
     def position(self, t: ArrayLike, side: float | None = None) -> NDArray[np.float64]:
-        """Position at time(s) ``t``.
+        """Position at time(s) ``t``
+        (:meth:`Motion.position <mpsensor.scenario.motion.Motion.position>`).
 
         ``"cross"``: ``origin + (t - t0) * velocity``; times before ``t0``
         are extrapolated backwards along the line (not masked).
@@ -161,28 +152,20 @@ class Target:
         -------
         numpy.ndarray, shape (..., 2)
         """
-        dt = np.asarray(t, dtype=float) - self.t0
-        u = self.origin + dt[..., None] * self.velocity
-        if not self.reflects:
-            return u
-        return _fold(u, self._side(side))
+        return self.trajectory.position(t, side)
 
     def velocity_at(self, t: float, side: float | None = None) -> NDArray[np.float64]:
-        """Velocity on the leg the target is on at ``t`` (after a bounce at ``t``), m/s."""
-        v = self.velocity
-        if not self.reflects:
-            return v
-        L = self._side(side)
-        u = self.origin + (float(t) - self.t0) * v
-        k = np.where(v >= 0, np.floor(u / L), np.ceil(u / L) - 1.0)
-        return np.where(np.mod(k, 2.0) == 0.0, v, -v)
+        """Velocity on the leg the target is on at ``t`` (after a course change at
+        ``t``), m/s, shape ``(2,)``."""
+        return self.trajectory.velocity(t, side)
 
-    def bounce_times(self, t_a: float, t_b: float, side: float) -> NDArray[np.float64]:
-        """Times in ``(max(t_a, t0), t_b]`` at which a reflecting target hits a wall.
+    def course_changes(self, t_a: float, t_b: float, side: float) -> NDArray[np.float64]:
+        """Times in ``(max(t_a, t0), t_b]`` at which the target changes course
+        (the bounces of a reflecting target; none for ``"cross"``).
 
-        Sorted, a corner (both coordinates at once, within ``1e-12`` s)
-        counted once; empty for ``"cross"``.  Each half-open interval owns
-        the bounces at its end, so consecutive steps see every bounce once.
+        Sorted, each once (a corner counted once); each half-open interval
+        owns the changes at its end, so consecutive steps see every change
+        once.  The game splits its steps there and restarts the track.
 
         Parameters
         ----------
@@ -195,27 +178,7 @@ class Target:
         -------
         ndarray, shape (n,)
         """
-        if not self.reflects or not t_b > max(t_a, self.t0):
-            return np.zeros(0)
-        lo = max(float(t_a), self.t0)
-        L = float(side)
-        out = []
-        for o, v in zip(self.origin, self.velocity, strict=True):
-            if v == 0.0:
-                continue
-            u_lo, u_hi = sorted((o + v * (lo - self.t0), o + v * (t_b - self.t0)))
-            k_lo, k_hi = math.ceil(u_lo / L), math.floor(u_hi / L)
-            if k_hi - k_lo + 1 > _MAX_BOUNCES:
-                fail("t_b", f"asks for more than {_MAX_BOUNCES} bounces at once", t_b)
-            ks = np.arange(k_lo, k_hi + 1, dtype=float)
-            out.append(self.t0 + (ks * L - o) / v)
-        if not out:
-            return np.zeros(0)
-        times = np.sort(np.concatenate(out))
-        times = times[(times > lo) & (times <= t_b)]
-        if len(times) > 1:
-            times = times[np.concatenate([[True], np.diff(times) > 1e-12])]
-        return times
+        return self.trajectory.course_changes(t_a, t_b, side)
 
     def exit_time(self, side: float) -> float:
         """Time at which the target leaves ``[0, side]^2``: where its straight
@@ -226,13 +189,12 @@ class Target:
         >>> Target((0.0, 5.0), 0.0, 2.0, t0=1.0).exit_time(10.0)
         6.0
         """
-        if self.reflects:
-            return math.inf
-        return self.t0 + float(geometry.ray_exit(self.origin, self.velocity, side))
+        return self.trajectory.exit_time(side)
 
     def chord(self, side: float) -> NDArray[np.float64] | None:
         """The part of the track's line inside ``[0, side]^2`` ahead of the
-        origin (for ``"reflect"``: the first leg).
+        origin (for ``"reflect"``: the first leg;
+        :meth:`Motion.first_chord <mpsensor.scenario.motion.Motion.first_chord>`).
 
         Returns
         -------
@@ -245,11 +207,4 @@ class Target:
         >>> Target((0.0, 5.0), 0.0, 2.0).chord(10.0).tolist()
         [[0.0, 5.0], [10.0, 5.0]]
         """
-        clipped = geometry.clip_line(self.origin, self.direction, side)
-        if clipped is None:
-            return None
-        entry, exit_, s_in, s_out = clipped
-        if s_out <= 0.0 or s_out - max(s_in, 0.0) <= 0.0:
-            return None
-        start = entry if s_in > 0.0 else self.origin
-        return np.vstack([start, exit_])
+        return self.trajectory.first_chord(side)

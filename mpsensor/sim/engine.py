@@ -454,7 +454,7 @@ class _Engine:
                 continue
             tgt = sc.targets[j]
             ta = max(t_from, tg.t0)
-            cuts = [ta, *(float(b) for b in tgt.bounce_times(ta, t_b, side) if b < t_b), t_b]
+            cuts = [ta, *(float(b) for b in tgt.course_changes(ta, t_b, side) if b < t_b), t_b]
             d_start = tgt.position(ta, side)[None, :] - sensors_at(ta)
             if not tg.appeared:  # appears at t0: inside at once counts as an entry
                 start_in = np.hypot(d_start[:, 0], d_start[:, 1]) <= grow
@@ -514,7 +514,7 @@ class _Engine:
                 continue
             if t_a < tg.t_exit <= t_b:
                 queue.append(_Entry(tg.t_exit, QueueKind.EXIT, -1, j))
-            for b in sc.targets[j].bounce_times(t_a, t_b, sc.side):
+            for b in sc.targets[j].course_changes(t_a, t_b, sc.side):
                 queue.append(_Entry(float(b), QueueKind.BOUNCE, -1, j))
         if self.entry_model:
             if cfg.false_alarm_rate > 0:

@@ -36,6 +36,7 @@ from mpsensor._validation import fail
 from mpsensor.bounds import ell_max, n_ell, t_ell
 from mpsensor.io import atomic_write_text, write_json
 from mpsensor.plotting import sweep_figures
+from mpsensor.scenario.motion import motion_class
 from mpsensor.sim.outcomes import TargetFate, TargetStage
 from mpsensor.stats import mcnemar_exact, proportion, quantile_interval
 from mpsensor.sweep.claims import (
@@ -457,7 +458,7 @@ def report(
             escapes.append(_escape_row(labels[key], per_n[n]))
         step = _step(labels[key], per_n)
         steps.append(step)
-        if key[_GROUP_KEYS.index("target_motion")] == "reflect":
+        if motion_class(key[_GROUP_KEYS.index("target_motion")], "target_motion").stays_inside:
             steps_premise.append(step)  # targets stay in S: the premise's groups
         tl += _t_ell_rows(labels[key], per_n)
     premise = [r for r in ok if r.premise]

@@ -35,7 +35,8 @@ from mpsensor.bounds import (
     t_u,
     t_u_terms,
 )
-from mpsensor.scenario import GameConfig, TargetMotion
+from mpsensor.scenario import GameConfig
+from mpsensor.scenario.motion import motion_class
 from mpsensor.sim import SimulationResult, simulate
 from mpsensor.sweep.files import append_record, dumps_record, read_record_dicts, write_records
 from mpsensor.sweep.games import layout_coverage, make_game
@@ -223,8 +224,8 @@ def play_game(params: Mapping[str, Any], targets: Sequence[Any] | None = None) -
         record.update(_bounds(params))
         coverage = layout_coverage(params)
         record["p_s2"], record["total_coverage"] = coverage.p_s2, coverage.total
-        motion = params.get("target_motion", "cross")
-        record["premise"] = bool(motion == TargetMotion.REFLECT and coverage.total)
+        motion = motion_class(params.get("target_motion", "cross"), "target_motion")
+        record["premise"] = bool(motion.stays_inside and coverage.total)
         t_max = params["t_max"]
         if t_max is None:
             t_max = float(params["t_max_factor"]) * record["t_u_corrected"]
