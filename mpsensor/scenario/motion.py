@@ -293,7 +293,10 @@ def motion_names() -> tuple[str, ...]:
 def motion_key(name: str) -> TargetMotion | str:
     """A registered name as its :class:`TargetMotion` member, or as itself (a motion
     registered without a member)."""
-    return TargetMotion._value2member_map_.get(name, name)  # type: ignore[return-value]
+    try:
+        return TargetMotion(name)
+    except ValueError:
+        return name
 
 
 def motion_class(name: str, path: str = "motion") -> type[Motion]:
