@@ -34,7 +34,7 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
 from mpsensor.control import Reference, UnicycleMPC, unicycle_step  # noqa: E402
-from mpsensor.intercept import intercept  # noqa: E402
+from mpsensor.interception import intercept  # noqa: E402
 
 V_MAX, OMEGA_MAX, DT, HORIZON, CAPTURE = 1.0, 2.0, 0.1, 20, 0.1
 

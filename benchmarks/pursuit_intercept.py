@@ -41,7 +41,7 @@ import scipy
 from _bench import timed  # noqa: E402
 
 import mpsensor
-from mpsensor.intercept import intercept, intercept_holonomic
+from mpsensor.interception import InterceptOptions, intercept, intercept_holonomic
 from mpsensor.io import write_json
 
 DEFAULT_OUT = Path("benchmarks") / "results" / "pursuit_intercept.json"
@@ -157,12 +157,12 @@ def main(argv: list[str] | None = None) -> int:
     newton, st_newton = timed(lambda: intercept(*problems), args.repeats)
     per_problem = st_newton["median_s"] / n
     t0 = time.perf_counter()
-    bracket = intercept(*problems, method="bracket")
+    bracket = intercept(*problems, options=InterceptOptions(method="bracket"))
     bracket_s = time.perf_counter() - t0
     m = min(args.casadi_n, n)
     sub = tuple(a[:m] for a in problems)
     t0 = time.perf_counter()
-    cas = intercept(*sub, method="casadi")
+    cas = intercept(*sub, options=InterceptOptions(method="casadi"))
     casadi_s = time.perf_counter() - t0
     _, st_hol = timed(lambda: intercept_holonomic(pose[:, :2], v_max, tau0, vel), args.repeats)
 

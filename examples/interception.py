@@ -18,7 +18,7 @@ import time
 import matplotlib.pyplot as plt
 import numpy as np
 
-from mpsensor.intercept import intercept, intercept_holonomic, turn_straight_path
+from mpsensor.interception import intercept, intercept_holonomic, turn_straight_path
 
 # %%
 # One pursuer at (2, 2) heading east, 1 m/s, 0.5 rad/s (turn radius 2 m);

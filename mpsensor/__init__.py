@@ -16,7 +16,7 @@ _LAZY = {
     # the main verbs
     "simulate": "mpsensor.sim",
     "solve_placement": "mpsensor.placement",
-    "intercept": "mpsensor.intercept",
+    "intercept": "mpsensor.interception",
     "decompose": "mpsensor.decomposition",
     "plan_detection": "mpsensor.channel",
     "fit_track": "mpsensor.tracks",

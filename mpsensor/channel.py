@@ -55,7 +55,7 @@ from mpsensor._validation import (
 )
 from mpsensor.coverage import coverage_gain, track_coverage
 from mpsensor.decomposition import CellDecomposition
-from mpsensor.intercept import intercept
+from mpsensor.interception import intercept
 from mpsensor.scenario import (
     CoverageModel,
     CoverageSettings,
@@ -67,6 +67,7 @@ from mpsensor.status import SolverResult, SolverStats, Status
 
 __all__ = [
     "ChannelResult",
+    "PlanIteration",
     "PursuitPlan",
     "cell_rewards",
     "plan_detection",
@@ -475,6 +476,27 @@ def _length(wps: np.ndarray) -> float:
 
 
 @dataclass(frozen=True)
+class PlanIteration:
+    """Limits of the path/time iteration of :func:`plan_interception`.
+
+    Attributes
+    ----------
+    max_iter : int
+        Most re-solves of the interception point along the channel path (>= 0).
+    tol : float
+        Relative change of the interception time below which the iteration
+        has settled (> 0, dimensionless).
+    """
+
+    max_iter: int = 30
+    tol: float = 1e-6
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "max_iter", check_int("max_iter", self.max_iter, minimum=0))
+        object.__setattr__(self, "tol", check_positive("tol", self.tol))
+
+
+@dataclass(frozen=True)
 class PursuitPlan(SolverResult):
     """Interception point, time and obstacle-free path of one pursuer (on the
     :class:`~mpsensor.status.SolverResult` core).
@@ -542,20 +564,19 @@ def plan_interception(
     target_velocity: np.ndarray,
     *,
     workspace: Workspace | None = None,
-    max_iter: int = 30,
-    tol: float = 1e-6,
+    iteration: PlanIteration | None = None,
 ) -> PursuitPlan:
     """Interception (3.16) combined with the obstacle-free channel (sec. 3.3).
 
     First the interception point :math:`\\delta` of the turn-then-straight
-    pursuit ignoring obstacles (:func:`mpsensor.intercept.intercept`); if the
+    pursuit ignoring obstacles (:func:`mpsensor.interception.intercept`); if the
     straight path to it is free the plan is that.  Otherwise the channel path
     (:func:`plan_pursuit_path`) is longer, so the pursuer arrives later and
     the target has moved on: iterate ``t <- length(path to delta(t)) / v_max``,
     ``delta(t) = tau0 + t v``.  The path length is 1-Lipschitz in its end
     point and the target is slower than the pursuer, so the iteration
     contracts with rate at most ``|v| / v_max``; it stops when the time
-    changes by less than ``tol`` (relative).
+    changes by less than ``iteration.tol`` (relative).
 
     Parameters
     ----------
@@ -569,18 +590,13 @@ def plan_interception(
         The target's position now and its constant velocity.
     workspace : Workspace, optional
         Report a target that leaves S before the interception.
-    max_iter : int
-    tol : float
+    iteration : PlanIteration, optional
+        Limits of the path/time iteration (default ``PlanIteration()``: 30
+        re-solves, relative tolerance 1e-6).
 
     Returns
     -------
     PursuitPlan
-
-    Notes
-    -----
-    Nine parameters: the pursuer's pose and limits and the target's state
-    are the data of (3.16), as in :func:`mpsensor.intercept.intercept`; the
-    rest are keywords.
 
     Examples
     --------
@@ -609,6 +625,10 @@ def plan_interception(
             fail(name, f"must have shape {shape} (one pursuer)", f"array of shape {v.shape}")
     if workspace is not None:
         check_instance("workspace", workspace, Workspace, "Workspace or None")
+    if iteration is None:
+        iteration = PlanIteration()
+    check_instance("iteration", iteration, PlanIteration, "PlanIteration or None")
+    max_iter, tol = iteration.max_iter, iteration.tol
     sol = intercept(pose, v_max, omega_max, tau0, vel, workspace=workspace)
     start = pose[:2]
     if not sol.status.ok or not np.all(np.isfinite(sol.point)):

@@ -60,7 +60,7 @@ from scipy.optimize import least_squares
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from mpsensor.intercept import intercept  # noqa: E402
+from mpsensor.interception import intercept  # noqa: E402
 from mpsensor.io import load_scenario  # noqa: E402
 from mpsensor.scenario import (  # noqa: E402
     GameConfig,

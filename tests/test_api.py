@@ -27,7 +27,7 @@ PACKAGE = Path(mpsensor.__file__).parent
 LAYERS: tuple[tuple[str, ...], ...] = (
     ("errors", "status", "_validation", "_casadi", "_lazy", "stats"),
     ("geometry", "scenario", "io"),
-    ("bounds", "coverage", "tracks", "association", "intercept"),
+    ("bounds", "coverage", "tracks", "association", "interception"),
     ("decomposition", "placement", "control"),
     ("channel",),
     ("sim",),
@@ -47,8 +47,6 @@ MANY_PARAMETERS: dict[str, str] = {
     "mpsensor.coverage.track_coverage_montecarlo": "coverage keywords kept beside the record",
     "mpsensor.channel.cell_rewards": "coverage keywords kept beside the CoverageSettings record",
     "mpsensor.channel.plan_detection": "coverage keywords kept beside the CoverageSettings record",
-    "mpsensor.channel.plan_interception": "pursuer pose and limits, target state, workspace",
-    "mpsensor.intercept.intercept": "five broadcast arrays and four options",
     "mpsensor.placement.solve.solve_placement": (
         "three surrogate settings, the constructive flag and progress beside the method"
     ),

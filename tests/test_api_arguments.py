@@ -22,7 +22,7 @@ from mpsensor import association, bounds, control, coverage, decomposition, stat
 from mpsensor.channel import plan_detection, plan_interception, plan_pursuit_path
 from mpsensor.envs import parallel_env
 from mpsensor.errors import InvalidArgumentError
-from mpsensor.intercept import intercept, intercept_holonomic, turn_straight_path
+from mpsensor.interception import intercept, intercept_holonomic, turn_straight_path
 from mpsensor.io import dumps_scenario, load_scenario
 from mpsensor.placement import PlacementProblem, refine_exact, solve_placement
 from mpsensor.scenario import (

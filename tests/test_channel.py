@@ -148,7 +148,7 @@ def test_uniform_track_reward_probability():
 
 def test_interception_line_of_sight_equals_3_16():
     from mpsensor.channel import plan_interception
-    from mpsensor.intercept import intercept
+    from mpsensor.interception import intercept
 
     dec = decompose(Workspace(L), None, 1.0)
     pose, tau0, vel = np.array([2.0, 2.0, 0.3]), np.array([8.0, 3.0]), np.array([-0.1, 0.3])

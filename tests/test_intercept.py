@@ -1,4 +1,4 @@
-"""Tests of mpsensor.intercept (eq. 3.16, errata C1-C3, App. C (C.5)-(C.6)).
+"""Tests of mpsensor.interception (eq. 3.16, errata C1-C3, App. C (C.5)-(C.6)).
 
 References, independent of the module's geometry:
 
@@ -21,15 +21,25 @@ import cvxpy
 import numpy as np
 import pytest
 
+import mpsensor
 import mpsensor._casadi as casadi_helpers
-import mpsensor.intercept as intercept_module
+import mpsensor.interception as interception
 from mpsensor.bounds import worst_case_capture_time
 from mpsensor.errors import InvalidArgumentError
-from mpsensor.intercept import (
+from mpsensor.interception import (
+    HolonomicSolver,
+    InterceptMethod,
+    InterceptOptions,
     InterceptSolution,
+    TurnRule,
+    holonomic,
     intercept,
     intercept_holonomic,
+    records,
+    rootfinder,
+    turn_straight,
     turn_straight_path,
+    unicycle,
 )
 from mpsensor.scenario import Workspace
 from mpsensor.status import SolverStats, Status
@@ -211,13 +221,15 @@ def test_turn_rules_paper_and_shortest_pick_the_same_turn():
     # behind and just outside c_L: both turns go nearly all the way round, the
     # left (nearest) one is shorter; the simulation confirms both lengths
     target = [-0.3, 0.02]
-    sol = intercept([0, 0, 0], 1.0, 1.0, target, [0, 0], turn_rule="paper")
+    sol = intercept(
+        [0, 0, 0], 1.0, 1.0, target, [0, 0], options=InterceptOptions(turn_rule="paper")
+    )
     assert sol.turn == "L" and sol.arc > 5.7
     assert sol.time == pytest.approx(simulate([0, 0, 0], 1, 1, target, "L")[0], abs=1e-6)
     assert simulate([0, 0, 0], 1, 1, target, "R")[0] > sol.time
     pose, v, om, tau0, vel = random_problems(200, seed=3)
     s = intercept(pose, v, om, tau0, vel)
-    p = intercept(pose, v, om, tau0, vel, turn_rule="paper")
+    p = intercept(pose, v, om, tau0, vel, options=InterceptOptions(turn_rule="paper"))
     np.testing.assert_array_equal(statuses(p), statuses(s))
     np.testing.assert_allclose(p.time, s.time, rtol=1e-12)
 
@@ -238,7 +250,9 @@ def test_stationary_target_inside_left_circle_uses_right_turn():
 def test_jump_over_zero_returns_earliest_feasible_time(method):
     # target at the centre of c_L leaves the circle at (1, 1) at t = 10/3; before,
     # only the long right turn is available (F > 0); after, a quarter circle left
-    sol = intercept([0, 0, 0], 1.0, 1.0, [0.0, 1.0], [0.3, 0.0], method=method)
+    sol = intercept(
+        [0, 0, 0], 1.0, 1.0, [0.0, 1.0], [0.3, 0.0], options=InterceptOptions(method=method)
+    )
     assert sol.status == Status.OPTIMAL
     assert not sol.exact_root
     assert sol.time == pytest.approx(1 / 0.3, rel=1e-12)
@@ -258,7 +272,9 @@ def test_target_passing_through_the_pursuer():
     sol = intercept([0, 0, 0], 1.0, 1.0, [0.0, 1.5], [0.0, -0.3])
     assert sol.status == Status.OPTIMAL and not sol.exact_root
     assert sol.time == pytest.approx(5.0, abs=1e-9)
-    ref = intercept([0, 0, 0], 1.0, 1.0, [0.0, 1.5], [0.0, -0.3], method="bracket")
+    ref = intercept(
+        [0, 0, 0], 1.0, 1.0, [0.0, 1.5], [0.0, -0.3], options=InterceptOptions(method="bracket")
+    )
     assert ref.time == pytest.approx(5.0, abs=1e-9)
 
 
@@ -269,7 +285,9 @@ def test_target_passing_through_the_pursuer():
 @pytest.mark.parametrize("method", ["newton", "bracket", "casadi"])
 @pytest.mark.parametrize("velocity", [(0.0, 0.0), (0.4, -0.2), (3.0, 1.0)])
 def test_target_at_the_pursuer(method, velocity):
-    sol = intercept([3.0, 4.0, 1.0], 1.0, 2.0, [3.0, 4.0], velocity, method=method)
+    sol = intercept(
+        [3.0, 4.0, 1.0], 1.0, 2.0, [3.0, 4.0], velocity, options=InterceptOptions(method=method)
+    )
     assert sol.time == 0.0 and sol.exact_root and sol.status == Status.OPTIMAL
     assert sol.path_length == 0.0 and sol.arc == 0.0
     np.testing.assert_array_equal(sol.point, [3.0, 4.0])
@@ -310,7 +328,9 @@ def test_parallel_tracks():
     # parallel track offset to the side, either direction; also the paper rule
     for vx in (0.5, -0.5):
         for rule in ("shortest", "paper"):
-            sol = intercept([0, 0, 0], 1.0, 0.4, [0.0, 6.0], [vx, 0.0], turn_rule=rule)
+            sol = intercept(
+                [0, 0, 0], 1.0, 0.4, [0.0, 6.0], [vx, 0.0], options=InterceptOptions(turn_rule=rule)
+            )
             assert sol.exact_root and sol.turn == "L"
             t_sim = simulate([0, 0, 0], 1.0, 0.4, sol.point, sol.turn)[0]
             assert t_sim == pytest.approx(sol.time, abs=1e-6)
@@ -328,12 +348,16 @@ def test_fast_target_coming_towards_is_intercepted():
 
 @pytest.mark.parametrize("method", ["newton", "bracket", "casadi"])
 def test_no_solution_when_faster_target_moves_away(method):
-    sol = intercept([0, 0, 0], 1.0, 1.0, [10.0, 0.0], [1.5, 0.2], method=method)
+    sol = intercept(
+        [0, 0, 0], 1.0, 1.0, [10.0, 0.0], [1.5, 0.2], options=InterceptOptions(method=method)
+    )
     assert sol.status == Status.NO_SOLUTION and not sol.ok
     assert math.isnan(sol.time) and np.isnan(sol.point).all() and sol.turn == ""
     assert "no interception" in sol.message
     # equal speed, receding: no solution either
-    sol = intercept([0, 0, 0], 1.0, 1.0, [10.0, 0.0], [1.0, 0.0], method=method)
+    sol = intercept(
+        [0, 0, 0], 1.0, 1.0, [10.0, 0.0], [1.0, 0.0], options=InterceptOptions(method=method)
+    )
     assert sol.status == Status.NO_SOLUTION
     hol = intercept_holonomic([0, 0], 1.0, [10.0, 0.0], [1.5, 0.2])
     assert hol.status == Status.NO_SOLUTION and math.isnan(hol.time)
@@ -346,7 +370,7 @@ def test_fast_target_that_only_a_holonomic_pursuer_catches():
     sol = intercept(*args)
     assert intercept(*args[:2], math.inf, *args[3:]).ok
     assert sol.status == Status.NO_SOLUTION
-    assert intercept(*args, method="bracket").status == Status.NO_SOLUTION
+    assert intercept(*args, options=InterceptOptions(method="bracket")).status == Status.NO_SOLUTION
 
 
 # --------------------------------------------------------------------------
@@ -382,7 +406,10 @@ def test_worst_case_capture_c6(v_target):
 
 def test_newton_bracket_casadi_agree_on_random_problems():
     pose, v, om, tau0, vel = random_problems(500, seed=2024, fast_fraction=0.15)
-    res = {m: intercept(pose, v, om, tau0, vel, method=m) for m in ("newton", "bracket", "casadi")}
+    res = {
+        m: intercept(pose, v, om, tau0, vel, options=InterceptOptions(method=m))
+        for m in ("newton", "bracket", "casadi")
+    }
     base = res["newton"]
     assert base.ok.sum() > 400
     assert (~base.exact_root & base.ok).any()  # some C2 jumps are in the sample
@@ -488,7 +515,7 @@ def test_vectorized_equals_per_problem_and_broadcasting():
 
 def test_tolerance_below_rounding_is_inaccurate_not_an_error():
     pose, v, om, tau0, vel = random_problems(50, seed=13)
-    sol = intercept(pose, v, om, tau0, vel, tol=1e-300)
+    sol = intercept(pose, v, om, tau0, vel, options=InterceptOptions(tol=1e-300))
     ref = intercept(pose, v, om, tau0, vel)
     assert set(statuses(sol)) <= {"optimal", "optimal_inaccurate"}
     np.testing.assert_allclose(sol.time, ref.time, rtol=1e-9)
@@ -510,10 +537,8 @@ def test_tolerance_below_rounding_is_inaccurate_not_an_error():
         ({"target_position": [1, 2, 3]}, "target_position"),
         ({"target_position": [[1, 2], [3, 4], [5, 6]]}, "target_position"),
         ({"target_velocity": [math.inf, 0]}, "target_velocity"),
-        ({"method": "secant"}, "method"),
-        ({"turn_rule": "nearest"}, "turn_rule"),
-        ({"tol": 0.0}, "tol"),
         ({"workspace": 10.0}, "workspace"),
+        ({"options": "newton"}, "options"),
     ],
 )
 def test_bad_inputs_raise_invalid_argument_error_naming_the_argument(kwargs, name):
@@ -529,6 +554,19 @@ def test_bad_inputs_raise_invalid_argument_error_naming_the_argument(kwargs, nam
         intercept(**args)
 
 
+@pytest.mark.parametrize(
+    ("kwargs", "name"),
+    [
+        ({"method": "secant"}, "method"),
+        ({"turn_rule": "nearest"}, "turn_rule"),
+        ({"tol": 0.0}, "tol"),
+    ],
+)
+def test_bad_options_raise_invalid_argument_error_naming_the_field(kwargs, name):
+    with pytest.raises(InvalidArgumentError, match=rf"^{name}"):
+        InterceptOptions(**kwargs)
+
+
 def test_bad_holonomic_inputs():
     with pytest.raises(ValueError, match="^solver"):
         intercept_holonomic([0, 0], 1.0, [1, 1], [0, 0], solver="qp")
@@ -539,7 +577,7 @@ def test_bad_holonomic_inputs():
 
 
 def test_socp_with_workspace_reports_waiting_as_not_an_exact_root():
-    from mpsensor.intercept import intercept_holonomic
+    from mpsensor.interception import intercept_holonomic
     from mpsensor.scenario import Workspace
 
     sol = intercept_holonomic(
@@ -556,9 +594,12 @@ def test_socp_with_workspace_reports_waiting_as_not_an_exact_root():
 
 
 def test_doctests():
-    result = doctest.testmod(intercept_module)
-    assert result.attempted >= 4
-    assert result.failed == 0
+    attempted = 0
+    for module in (records, turn_straight, holonomic, unicycle):
+        result = doctest.testmod(module)
+        assert result.failed == 0, module.__name__
+        attempted += result.attempted
+    assert attempted >= 6
 
 
 _POSE, _TAU, _VEL = [0.0, 0.0, 0.0], [5.0, 5.0], [0.1, 0.0]
@@ -575,9 +616,19 @@ _POSE, _TAU, _VEL = [0.0, 0.0, 0.0], [5.0, 5.0], [0.1, 0.0]
         (lambda: intercept(_POSE, 1.0, 1.0, [[1, 2]] * 3, [[0, 0]] * 2), "target_velocity"),
         (lambda: intercept(_POSE, 1.0, 1.0, _TAU, [math.inf, 0]), "target_velocity"),
         (lambda: intercept(_POSE, 1.0, 1.0, _TAU, _VEL, workspace="S"), "workspace"),
-        (lambda: intercept(_POSE, 1.0, 1.0, _TAU, _VEL, method="secant"), "method"),
-        (lambda: intercept(_POSE, 1.0, 1.0, _TAU, _VEL, tol=-1.0), "tol"),
-        (lambda: intercept(_POSE, 1.0, 1.0, _TAU, _VEL, turn_rule="near"), "turn_rule"),
+        (
+            lambda: intercept(
+                _POSE, 1.0, 1.0, _TAU, _VEL, options=InterceptOptions(method="secant")
+            ),
+            "method",
+        ),
+        (lambda: intercept(_POSE, 1.0, 1.0, _TAU, _VEL, options=InterceptOptions(tol=-1.0)), "tol"),
+        (
+            lambda: intercept(
+                _POSE, 1.0, 1.0, _TAU, _VEL, options=InterceptOptions(turn_rule="near")
+            ),
+            "turn_rule",
+        ),
         (lambda: intercept_holonomic([0, 0, 0], 1.0, _TAU, _VEL), "pursuer_position"),
         (lambda: intercept_holonomic([0, 0], True, _TAU, _VEL), "v_max"),
         (lambda: intercept_holonomic([0, 0], 1.0, "here", _VEL), "target_position"),
@@ -603,7 +654,9 @@ def test_solution_carries_the_result_core():
     one = intercept(_POSE, 1.0, 0.5, [0.0, 10.0], [0.0, 0.0])
     assert isinstance(one.stats, SolverStats) and one.stats.solver == "newton"
     assert one.stats.iterations >= 1 and one.stats.wall_time > 0.0
-    many = intercept([_POSE] * 3, 1.0, 0.5, [0.0, 10.0], [0.0, 0.0], method="bracket")
+    many = intercept(
+        [_POSE] * 3, 1.0, 0.5, [0.0, 10.0], [0.0, 0.0], options=InterceptOptions(method="bracket")
+    )
     assert many.stats.solver == "bracket" and many.status.shape == many.message.shape == (3,)
     hol = intercept_holonomic([0, 0], 1.0, _TAU, _VEL, solver="socp")
     assert hol.stats.solver == "socp" and hol.stats.iterations >= 1
@@ -639,17 +692,33 @@ class _FakeRootfinder:
 )  # fmt: skip
 def test_casadi_outcome_goes_through_from_rootfinder(monkeypatch, stats, x, expected, words):
     fake = _FakeRootfinder(stats, x)
-    monkeypatch.setattr(intercept_module, "_casadi_rootfinder", lambda rule, tol: fake)
-    sol = intercept(_POSE, 1.0, 0.5, [0.0, 10.0], [0.0, 0.0], method="casadi")
+    monkeypatch.setattr(rootfinder, "_casadi_rootfinder", lambda rule, tol: fake)
+    sol = intercept(
+        _POSE, 1.0, 0.5, [0.0, 10.0], [0.0, 0.0], options=InterceptOptions(method="casadi")
+    )
     assert sol.status is expected and words in sol.message
 
 
 def test_casadi_rootfinder_is_built_once():
     casadi_helpers.clear_cache("intercept_rootfinder")
-    intercept(_POSE, 1.0, 0.5, [0.0, 10.0], [0.0, 0.0], method="casadi", tol=1e-8)
-    first = intercept_module._casadi_rootfinder("shortest", 1e-8)
-    intercept(_POSE, 1.0, 0.5, [0.0, 12.0], [0.0, 0.0], method="casadi", tol=1e-8)
-    assert intercept_module._casadi_rootfinder("shortest", 1e-8) is first
+    intercept(
+        _POSE,
+        1.0,
+        0.5,
+        [0.0, 10.0],
+        [0.0, 0.0],
+        options=InterceptOptions(method="casadi", tol=1e-8),
+    )
+    first = rootfinder._casadi_rootfinder(TurnRule.SHORTEST, 1e-8)
+    intercept(
+        _POSE,
+        1.0,
+        0.5,
+        [0.0, 12.0],
+        [0.0, 0.0],
+        options=InterceptOptions(method="casadi", tol=1e-8),
+    )
+    assert rootfinder._casadi_rootfinder(TurnRule.SHORTEST, 1e-8) is first
 
 
 def _patched_cvxpy_status(monkeypatch, status):
@@ -677,3 +746,61 @@ def test_socp_statuses_go_through_from_cvxpy(monkeypatch, cvx_status, expected):
     _patched_cvxpy_status(monkeypatch, cvx_status)
     sol = intercept_holonomic([0, 0], 1.0, _TAU, _VEL, solver="socp")
     assert sol.status is expected
+
+
+# --------------------------------------------------------------------------
+# issue 19: a package of one algorithm family per module, vocabularies as enums
+
+
+def test_the_top_level_verb_is_the_function_and_the_package_is_not_callable():
+    assert mpsensor.intercept is intercept is interception.intercept
+    assert not callable(interception)
+    assert interception.__name__ == "mpsensor.interception"
+
+
+@pytest.mark.parametrize(
+    "enum, values",
+    [
+        (InterceptMethod, ("newton", "bracket", "casadi")),
+        (TurnRule, ("shortest", "paper")),
+        (HolonomicSolver, ("closed_form", "socp")),
+    ],
+)
+def test_vocabularies_are_enums_with_the_former_values(enum, values):
+    assert tuple(m.value for m in enum) == values
+    assert all(str(m) == m.value for m in enum)
+
+
+def test_options_accept_plain_strings_and_store_members():
+    opts = InterceptOptions(method="casadi", tol=1e-8, turn_rule="paper")
+    assert opts.method is InterceptMethod.CASADI and opts.turn_rule is TurnRule.PAPER
+    assert opts == InterceptOptions(InterceptMethod.CASADI, 1e-8, TurnRule.PAPER)
+    assert InterceptOptions() == InterceptOptions("newton", 1e-9, "shortest")
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        opts.tol = 1.0  # type: ignore[misc]
+
+
+def test_a_bad_vocabulary_value_lists_the_allowed_ones():
+    with pytest.raises(InvalidArgumentError) as info:
+        InterceptOptions(method="secant")
+    assert all(m in str(info.value) for m in ("newton", "bracket", "casadi"))
+    with pytest.raises(InvalidArgumentError) as info:
+        turn_straight_path(_POSE, 1.0, _TAU, turn_rule="near")
+    assert "shortest" in str(info.value) and "paper" in str(info.value)
+
+
+def test_options_must_be_the_record():
+    with pytest.raises(InvalidArgumentError) as info:
+        intercept(_POSE, 1.0, 1.0, _TAU, _VEL, options={"method": "bracket"})
+    assert info.value.argument == "options"
+
+
+def test_enum_members_and_strings_give_the_same_solution():
+    pose = [1.0, 2.0, 0.3]
+    by_name = intercept(pose, 1.0, 0.7, [6.0, 4.0], [0.2, -0.1], options=InterceptOptions("casadi"))
+    by_member = intercept(
+        pose, 1.0, 0.7, [6.0, 4.0], [0.2, -0.1], options=InterceptOptions(InterceptMethod.CASADI)
+    )
+    assert by_name.time == by_member.time and by_name.stats.solver == "casadi"
+    hol = intercept_holonomic([0, 0], 1.0, _TAU, _VEL, solver=HolonomicSolver.SOCP)
+    assert hol.stats.solver == "socp" and type(hol.stats.solver) is str

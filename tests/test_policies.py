@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from mpsensor.decomposition import map_cell_centre
-from mpsensor.intercept import intercept
+from mpsensor.interception import intercept
 from mpsensor.scenario import GameConfig, Obstacle, Scenario, Sensor, Target, Workspace
 from mpsensor.sim import (
     FaithfulPolicy,

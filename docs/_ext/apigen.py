@@ -29,7 +29,7 @@ ORDER = (
     "mpsensor.bounds",
     "mpsensor.coverage",
     "mpsensor.tracks",
-    "mpsensor.intercept",
+    "mpsensor.interception",
     "mpsensor.decomposition",
     "mpsensor.placement",
     "mpsensor.control",
