@@ -3,19 +3,22 @@
 :mod:`mpsensor.control.unicycle` holds the unicycle (2.1), time-parametrized
 references, waypoint trajectories and the collision-safe reference the game's
 sensors follow; :mod:`mpsensor.control.mpc` the tracking MPC and its closed
-loop.  Every public name of both is re-exported here.
+loop, whose NLP and stage layout are in :mod:`mpsensor.control.nlp`, its
+records and vocabularies in :mod:`mpsensor.control.records` and the checks of
+a step's inputs in :mod:`mpsensor.control.inputs`.  Every public name is
+re-exported here.
 """
 
 from __future__ import annotations
 
-from mpsensor.control.mpc import (
+from mpsensor.control.mpc import UnicycleMPC, simulate_tracking
+from mpsensor.control.records import (
     FEASIBILITY_TOL,
-    SOLVERS,
+    MPCFallback,
+    MPCSolver,
     MPCStep,
     MPCWeights,
     TrackingResult,
-    UnicycleMPC,
-    simulate_tracking,
 )
 from mpsensor.control.unicycle import (
     Reference,
@@ -27,7 +30,8 @@ from mpsensor.control.unicycle import (
 
 __all__ = [
     "FEASIBILITY_TOL",
-    "SOLVERS",
+    "MPCFallback",
+    "MPCSolver",
     "MPCStep",
     "MPCWeights",
     "Reference",
