@@ -16,6 +16,8 @@ import pytest
 import shapely
 
 from mpsensor.control import (
+    MPCFallback,
+    MPCSolver,
     MPCWeights,
     Reference,
     TrackingResult,
@@ -590,3 +592,54 @@ def test_mpc_nlp_is_built_once_through_the_shared_cache(mpc):
     from mpsensor import _casadi
 
     assert mpc._nlp in _casadi._CACHE["mpc_nlp"].values()
+
+
+# ---------------------------------------------------------------- issue 19: modules, enums
+
+
+def test_mpc_vocabularies_are_enums_accepting_plain_strings(mpc):
+    assert tuple(m.value for m in MPCSolver) == ("sqp", "ipopt")
+    assert tuple(m.value for m in MPCFallback) == ("none", "shifted_plan", "stop")
+    assert mpc.solver is MPCSolver.SQP
+    assert UnicycleMPC(V_MAX, OMEGA_MAX, solver=MPCSolver.IPOPT).solver is MPCSolver.IPOPT
+    with pytest.raises(InvalidArgumentError) as info:
+        UnicycleMPC(V_MAX, OMEGA_MAX, solver="acados")
+    assert info.value.argument == "solver"
+    assert "sqp" in str(info.value) and "ipopt" in str(info.value)
+
+
+def test_step_fallback_is_a_member_and_the_stats_solver_a_plain_string(mpc):
+    ref = _line_reference()
+    ok = mpc.step(ref.states[0], ref.window(0.0, N, DT))
+    assert ok.fallback is MPCFallback.NONE and type(ok.stats.solver) is str
+    mpc.force_failure = 1
+    bad = mpc.step(ref.states[1], ref.window(DT, N, DT))
+    assert bad.fallback is MPCFallback.SHIFTED_PLAN
+    np.testing.assert_array_equal(bad.control, ok.planned_controls[1])
+
+
+def test_mpc_modules_split_along_the_nlp_layout(mpc):
+    from mpsensor.control import inputs, nlp
+
+    assert nlp.STAGE == nlp.NX + nlp.NU == 5
+    assert mpc._nlp.n_w == N * nlp.STAGE
+    normals, offsets = inputs.corridor_arrays(None, N, 0)
+    window, feed = np.zeros((N + 1, 3)), np.zeros((N, 2))
+    p = nlp.step_parameters(np.zeros(3), window, feed, np.zeros(2), normals)
+    assert p.shape == (mpc._nlp.n_p,)
+    ubg, corr = nlp.constraint_bounds(normals, offsets, np.zeros(2))
+    assert ubg.shape == (mpc._nlp.n_g,) and corr.shape == (N, 0)
+    with pytest.raises(InvalidArgumentError, match="^corridor"):
+        inputs.corridor_arrays((np.eye(2), np.ones(2)), N, 0)
+
+
+def test_waypoint_pieces_are_the_straights_and_fillets():
+    from mpsensor.control.unicycle import _fillets, _pieces
+
+    length = np.array([2.0, 2.0])
+    psi = np.array([0.0, math.pi / 2])
+    corners = _fillets(length, psi, 0.5, 2.0)
+    np.testing.assert_allclose(corners[0], [0.0, 0.5, 0.0])  # d = rho tan(45 deg)
+    pieces = _pieces(length, psi, corners, (1.0, 2.0), None, 2.0)
+    assert [round(d, 12) for d, _, _ in pieces] == [1.5, round(math.pi / 4, 12), 1.5]
+    assert [w for _, _, w in pieces] == [0.0, 2.0, 0.0]

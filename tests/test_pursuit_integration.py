@@ -4,6 +4,7 @@ inside the convex cells of the channel (safe corridor) never leaves C_free."""
 from __future__ import annotations
 
 import numpy as np
+import pytest
 import shapely
 
 from mpsensor.channel import plan_pursuit_path
@@ -49,3 +50,24 @@ def test_channel_tracked_inside_its_cells_stays_in_free_space():
     assert all(free.covers(shapely.Point(p)) for p in res.states[:, :2])
     assert np.linalg.norm(res.states[-1, :2] - [9.0, 1.5]) < 0.2
     assert res.rms_position_error < 0.15
+
+
+def test_plan_interception_takes_its_iteration_limits_as_a_record():
+    from mpsensor.channel import PlanIteration, plan_interception
+    from mpsensor.errors import InvalidArgumentError
+
+    ws = Workspace(10.0, [Obstacle([[4, 4], [6, 4], [6, 6], [4, 6]])])
+    dec = decompose(ws, None, 1.5)
+    args = (dec, [5.0, 8.0, 0.0], 1.0, 2.0, [1.0, 3.0], [0.3, 0.0])
+    full = plan_interception(*args)
+    assert full.status is Status.OPTIMAL and full.iterations > 0
+    assert plan_interception(*args, iteration=PlanIteration()).time == full.time
+    none = plan_interception(*args, iteration=PlanIteration(max_iter=0))
+    assert none.status is Status.LIMIT_REACHED and none.iterations == 0
+    for kwargs, name in (({"max_iter": -1}, "max_iter"), ({"tol": 0.0}, "tol")):
+        with pytest.raises(InvalidArgumentError) as info:
+            PlanIteration(**kwargs)
+        assert info.value.argument == name
+    with pytest.raises(InvalidArgumentError) as info:
+        plan_interception(*args, iteration={"max_iter": 3})
+    assert info.value.argument == "iteration"

@@ -298,16 +298,25 @@ def trajectory_from_waypoints(
     if len(w) == 1:
         heading = 0.0 if start_heading is None else start_heading
         return Reference([0.0], [[w[0, 0], w[0, 1], heading]], [[0.0, 0.0]])
-
     seg = np.diff(w, axis=0)
     length = np.linalg.norm(seg, axis=1)
     psi = np.arctan2(seg[:, 1], seg[:, 0])
-    n_seg = len(seg)
-    # corner c (1..n_seg-1) sits at waypoint c, between segments c-1 and c
+    corners = _fillets(length, psi, v / omega_max, omega_max)
+    heading0 = float(psi[0]) if start_heading is None else start_heading
+    pieces = _pieces(length, psi, corners, (v, omega_max), start_heading, scale)
+    return _sample_pieces(np.array([w[0, 0], w[0, 1], heading0]), pieces, dt)
+
+
+def _fillets(length, psi, rho_nominal: float, omega_max: float):
+    """Tangent length ``d``, fillet speed and turn angle at every waypoint (arrays (S + 1,)).
+
+    Corner ``c`` (1..S-1) sits at waypoint ``c``, between segments ``c - 1``
+    and ``c``; a reversal keeps ``d = 0`` (a turn in place).
+    """
+    n_seg = len(length)
     tangent = np.zeros(n_seg + 1)  # tangent length d at waypoint c
     arc_speed = np.zeros(n_seg + 1)
     phi = np.zeros(n_seg + 1)
-    rho_nominal = v / omega_max
     for c in range(1, n_seg):
         turn = float(_wrap(psi[c] - psi[c - 1]))
         if turn >= math.pi - 1e-12:  # wrap gives [-pi, pi): a reversal is -pi
@@ -325,11 +334,18 @@ def trajectory_from_waypoints(
         rho = min(rho_nominal, avail / t_half)
         tangent[c] = rho * t_half
         arc_speed[c] = rho * omega_max
+    return tangent, arc_speed, phi
 
-    pieces: list[tuple[float, float, float]] = []  # (duration, v, omega)
-    heading0 = float(psi[0])
+
+def _pieces(length, psi, corners, limits, start_heading, scale) -> list[tuple[float, float, float]]:
+    """The constant-control pieces ``(duration, v, omega)``: an initial turn in
+    place to the first segment's heading, then straights and fillets;
+    ``limits = (v_ref, omega_max)``."""
+    tangent, arc_speed, phi = corners
+    v, omega_max = limits
+    n_seg = len(length)
+    pieces: list[tuple[float, float, float]] = []
     if start_heading is not None:
-        heading0 = start_heading
         turn0 = float(_wrap(psi[0] - start_heading))
         if turn0 != 0.0:
             pieces.append((abs(turn0) / omega_max, 0.0, math.copysign(omega_max, turn0)))
@@ -340,9 +356,14 @@ def trajectory_from_waypoints(
         c = i + 1
         if c < n_seg and abs(phi[c]) >= 1e-12:
             pieces.append((abs(phi[c]) / omega_max, arc_speed[c], math.copysign(omega_max, phi[c])))
+    return pieces
 
+
+def _sample_pieces(start: np.ndarray, pieces, dt: float) -> Reference:
+    """Each piece in ``ceil(duration / dt)`` equal steps, integrated exactly from
+    ``start``; the last sample holds the control ``(0, 0)``."""
     times = [0.0]
-    states = [np.array([w[0, 0], w[0, 1], heading0])]
+    states = [start]
     controls = []
     for duration, pv, pw in pieces:
         n = max(1, math.ceil(duration / dt - 1e-9))
