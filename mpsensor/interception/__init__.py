@@ -58,15 +58,19 @@ the cone constraint) may only downgrade a status.  Bad arguments raise
 
 Modules, one algorithm family each
 ----------------------------------
-========================================  ===========================================
-:mod:`~mpsensor.interception.records`     results, :class:`InterceptOptions`, the enums
-:mod:`~mpsensor.interception.turn_straight` the turn-then-straight path, :func:`turn_straight_path`
-:mod:`~mpsensor.interception.holonomic`   :func:`intercept_holonomic` (closed form, SOCP)
-:mod:`~mpsensor.interception.newton`      search window, pieces, safeguarded Newton
-:mod:`~mpsensor.interception.rootfinder`  CasADi's Newton rootfinder on a piece
-:mod:`~mpsensor.interception.bracket`     the reference grid scan and Brent's method
-:mod:`~mpsensor.interception.unicycle`    :func:`intercept`: driver and checks
-========================================  ===========================================
+- :mod:`~mpsensor.interception.records`: the results, :class:`InterceptOptions`
+  and the vocabularies (:class:`InterceptMethod`, :class:`TurnRule`,
+  :class:`HolonomicSolver`);
+- :mod:`~mpsensor.interception.turn_straight`: the turn-then-straight path
+  (:func:`turn_straight_path`) and the time equation in the body frame;
+- :mod:`~mpsensor.interception.holonomic`: :func:`intercept_holonomic`
+  (closed form, SOCP), the lower bound of the search window;
+- :mod:`~mpsensor.interception.newton`: the search window, the continuous
+  pieces and the safeguarded Newton method;
+- :mod:`~mpsensor.interception.rootfinder`: CasADi's Newton rootfinder on a piece;
+- :mod:`~mpsensor.interception.bracket`: the reference grid scan and Brent's method;
+- :mod:`~mpsensor.interception.unicycle`: :func:`intercept`, its driver and
+  the independent check of its answers.
 
 The top-level verb :func:`mpsensor.intercept` is :func:`intercept`.
 

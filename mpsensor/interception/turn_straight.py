@@ -153,7 +153,7 @@ def turn_straight_path(
     point : array_like, shape (P, 2) or (2,)
         Target point :math:`\\delta`, m.
     turn_rule : TurnRule or {"shortest", "paper"}
-        Turn selection (module docstring); a point inside a circle always
+        Turn selection (:mod:`mpsensor.interception`); a point inside a circle always
         uses the other circle (C2).
 
     Returns

@@ -292,7 +292,7 @@ def intercept(
     """Interception point and time of a target by a unicycle pursuer, eq. (3.16).
 
     Solves :math:`\\ell(\\tau_0 + t v_\\tau) = V_{p,\\max} t` for the smallest
-    :math:`t \\ge 0` (errata C1-C3; see the module docstring).  A single
+    :math:`t \\ge 0` (errata C1-C3 of :mod:`mpsensor.interception`).  A single
     pursuer is broadcast to many targets and vice versa.
 
     Parameters
