@@ -39,12 +39,13 @@ interception around obstacles).
 
 from mpsensor.channel.detection import plan_detection
 from mpsensor.channel.pursuit import plan_interception, plan_pursuit_path
-from mpsensor.channel.records import ChannelResult, PursuitPlan
+from mpsensor.channel.records import ChannelResult, PlanIteration, PursuitPlan
 from mpsensor.channel.reward import cell_rewards, uniform_track_reward
 from mpsensor.channel.waypoints import waypoints_through
 
 __all__ = [
     "ChannelResult",
+    "PlanIteration",
     "PursuitPlan",
     "cell_rewards",
     "plan_detection",

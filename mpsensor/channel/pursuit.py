@@ -9,10 +9,10 @@ import networkx as nx
 import numpy as np
 
 from mpsensor._validation import as_float_array, check_instance, fail
-from mpsensor.channel.records import _ASTAR, ChannelResult, PursuitPlan, _no_solution
+from mpsensor.channel.records import _ASTAR, ChannelResult, PlanIteration, PursuitPlan, _no_solution
 from mpsensor.channel.waypoints import _length, waypoints_through
 from mpsensor.decomposition import CellDecomposition
-from mpsensor.intercept import intercept
+from mpsensor.interception import intercept
 from mpsensor.scenario import Workspace
 from mpsensor.status import SolverStats, Status
 
@@ -109,20 +109,19 @@ def plan_interception(
     target_velocity: np.ndarray,
     *,
     workspace: Workspace | None = None,
-    max_iter: int = 30,
-    tol: float = 1e-6,
+    iteration: PlanIteration | None = None,
 ) -> PursuitPlan:
     """Interception (3.16) combined with the obstacle-free channel (sec. 3.3).
 
     First the interception point :math:`\\delta` of the turn-then-straight
-    pursuit ignoring obstacles (:func:`mpsensor.intercept.intercept`); if the
+    pursuit ignoring obstacles (:func:`mpsensor.interception.intercept`); if the
     straight path to it is free the plan is that.  Otherwise the channel path
     (:func:`plan_pursuit_path`) is longer, so the pursuer arrives later and
     the target has moved on: iterate ``t <- length(path to delta(t)) / v_max``,
     ``delta(t) = tau0 + t v``.  The path length is 1-Lipschitz in its end
     point and the target is slower than the pursuer, so the iteration
     contracts with rate at most ``|v| / v_max``; it stops when the time
-    changes by less than ``tol`` (relative).
+    changes by less than ``iteration.tol`` (relative).
 
     Parameters
     ----------
@@ -136,18 +135,13 @@ def plan_interception(
         The target's position now and its constant velocity.
     workspace : Workspace, optional
         Report a target that leaves S before the interception.
-    max_iter : int
-    tol : float
+    iteration : PlanIteration, optional
+        Limits of the path/time iteration (default ``PlanIteration()``: 30
+        re-solves, relative tolerance 1e-6).
 
     Returns
     -------
     PursuitPlan
-
-    Notes
-    -----
-    Nine parameters: the pursuer's pose and limits and the target's state
-    are the data of (3.16), as in :func:`mpsensor.intercept.intercept`; the
-    rest are keywords.
 
     Examples
     --------
@@ -176,6 +170,10 @@ def plan_interception(
             fail(name, f"must have shape {shape} (one pursuer)", f"array of shape {v.shape}")
     if workspace is not None:
         check_instance("workspace", workspace, Workspace, "Workspace or None")
+    if iteration is None:
+        iteration = PlanIteration()
+    check_instance("iteration", iteration, PlanIteration, "PlanIteration or None")
+    max_iter, tol = iteration.max_iter, iteration.tol
     sol = intercept(pose, v_max, omega_max, tau0, vel, workspace=workspace)
     start = pose[:2]
     if not sol.status.ok or not np.all(np.isfinite(sol.point)):

@@ -7,9 +7,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from mpsensor._validation import check_int, check_positive
 from mpsensor.status import SolverResult, SolverStats, Status
 
-__all__ = ["ChannelResult", "PursuitPlan"]
+__all__ = ["ChannelResult", "PlanIteration", "PursuitPlan"]
 
 
 @dataclass(frozen=True)
@@ -113,3 +114,24 @@ class PursuitPlan(SolverResult):
     waypoints: np.ndarray
     cells: list[int]
     iterations: int
+
+
+@dataclass(frozen=True)
+class PlanIteration:
+    """Limits of the path/time iteration of :func:`~mpsensor.channel.plan_interception`.
+
+    Attributes
+    ----------
+    max_iter : int
+        Most re-solves of the interception point along the channel path (>= 0).
+    tol : float
+        Relative change of the interception time below which the iteration
+        has settled (> 0, dimensionless).
+    """
+
+    max_iter: int = 30
+    tol: float = 1e-6
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "max_iter", check_int("max_iter", self.max_iter, minimum=0))
+        object.__setattr__(self, "tol", check_positive("tol", self.tol))
