@@ -1,4 +1,4 @@
-"""Timing and accuracy benchmark of :func:`mpsensor.intercept.intercept` (eq. 3.16).
+"""Timing and accuracy benchmark of :func:`mpsensor.intercept` (eq. 3.16).
 
 On ``n`` (default 10,000) seeded random problems (pursuer and target
 uniform in [0, 100 m]^2, heading uniform, v_max in [1, 3] m/s, omega_max in

@@ -16,7 +16,6 @@ its name must appear on its module's page.
 from __future__ import annotations
 
 import importlib
-import inspect
 import pkgutil
 import re
 import shutil
@@ -126,8 +125,6 @@ def test_every_public_name_is_in_the_reference(site):
         page = (site / "api" / f"{modname}.html").read_text()
         for name in getattr(module, "__all__", ()):
             obj = getattr(module, name)
-            if inspect.ismodule(obj):  # mpsensor.intercept: the module and its verb
-                obj = getattr(obj, name)
             if id(obj) not in documented:
                 missing.append(f"{modname}.{name}")
             elif not re.search(rf"\b{re.escape(name)}\b", page):

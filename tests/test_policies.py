@@ -5,7 +5,7 @@ round (exact positions on its track), calls the policy and checks its
 choice against an independent computation: the map cell of the chord's
 midpoint by hand, travel times as straight-line length / v_max plus the
 initial turn / omega_max, interception times with
-:func:`mpsensor.intercept.intercept`.
+:func:`mpsensor.intercept`.
 """
 
 from __future__ import annotations

@@ -64,12 +64,7 @@ def public_modules(package: str = "mpsensor") -> list[str]:
 
 
 def _resolve(module: ModuleType, name: str) -> object:
-    obj = getattr(module, name)
-    # mpsensor.intercept is both a module and a verb: the package attribute may
-    # be the (callable) module once it is imported; the verb is its namesake
-    if inspect.ismodule(obj) and hasattr(obj, name):
-        obj = getattr(obj, name)
-    return obj
+    return getattr(module, name)
 
 
 def _is_ancestor(package: str, module: str) -> bool:
