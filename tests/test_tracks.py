@@ -26,7 +26,6 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-import mpsensor.status as status_module
 import mpsensor.tracks as tracks
 from mpsensor.errors import InvalidArgumentError
 from mpsensor.status import SolverResult, SolverStats, Status
@@ -50,10 +49,24 @@ def _angle_error(a, b):
     return abs(math.remainder(a - b, 2 * math.pi))
 
 
-def test_doctests():
-    result = doctest.testmod(tracks)
-    assert result.attempted >= 3
+@pytest.mark.parametrize(
+    "module",
+    [tracks.detections, tracks.states, tracks.estimate, tracks.lines, tracks.robust, tracks.fit],
+    ids=lambda m: m.__name__,
+)
+def test_doctests(module):
+    result = doctest.testmod(module)
     assert result.failed == 0
+
+
+def test_doctests_exist():
+    assert sum(doctest.testmod(m).attempted for m in (tracks.states, tracks.fit)) >= 3
+
+
+def test_every_submodule_name_is_re_exported():
+    for module in (tracks.detections, tracks.states, tracks.estimate, tracks.fit, tracks.robust):
+        for name in module.__all__:
+            assert getattr(tracks, name) is getattr(module, name), name
 
 
 # ---------------------------------------------------------------- detections
@@ -666,8 +679,13 @@ def test_records_returned_are_named_tuples():
     np.testing.assert_allclose(ray.direction, [1.0, 0.0])
 
 
-def test_cvxpy_status_map_is_the_one_map():
-    assert tracks.CVXPY_STATUS_MAP is status_module.CVXPY_STATUS_MAP
+def test_loss_is_an_enum_and_its_strings_are_accepted():
+    a = fit_track(T3, P3, robust=True, loss="l1")
+    b = fit_track(T3, P3, robust=True, loss=tracks.Loss.L1)
+    assert a.method == b.method == "l1" and str(tracks.Loss.L1) == "l1"
+    np.testing.assert_array_equal(a.velocity, b.velocity)
+    with pytest.raises(InvalidArgumentError, match=r"^loss: .*'huber'.*'l1'"):
+        fit_track(T3, P3, robust=True, loss="l2")
 
 
 _EST = fit_track(T3, P3)
