@@ -68,7 +68,6 @@ class _Missing:
 
 #: Sentinel used as :attr:`Problem.value` for a missing key or value.
 MISSING: Any = _Missing()
-_MISSING = MISSING  # the name of earlier versions
 
 _REPR_LIMIT = 200  # characters of a value shown in a message
 

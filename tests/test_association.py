@@ -51,6 +51,8 @@ def _events(update):
     [
         association,
         association.associator,
+        association.base,
+        association.stream,
         association.gates,
         association.records,
         association.truth,
@@ -551,3 +553,34 @@ def test_metrics_duplicates_and_empty():
     assert (e.purity, e.n_tracks, e.missed_targets) == (1.0, 0, 0)
     with pytest.raises(InvalidArgumentError):
         association_metrics([object()], [], k=3)
+
+
+# ---------------------------------------------------------------- the shared base
+
+
+def test_both_trackers_share_the_track_book_and_its_queries():
+    s = AssociationSettings(k=3, speed_min=0.2, speed_max=1.0, side=10.0)
+    dets = [Detection(t, (0.5 * t, 5.0), i, target=0) for i, t in enumerate((2.0, 4.0, 6.0))]
+    for cls in (association.Associator, association.GroundTruthAssociator):
+        tracker = cls(s)
+        assert isinstance(tracker, association.TrackerBase)
+        assert tracker.time == -math.inf and tracker.tracks == ()
+        for d in dets:
+            tracker.update(d)
+        (tr,) = tracker.tracks
+        assert tracker.track(tr.id) is tr and tracker.final_tracks == tracker.all_tracks
+        assert math.isfinite(tracker.gate_radius(tr.id, 7.0))
+        with pytest.raises(InvalidArgumentError, match=r"^time: must not be earlier"):
+            tracker.advance(1.0)
+        with pytest.raises(InvalidArgumentError, match=r"^track_id: "):
+            tracker.track(99)
+
+
+def test_gates_count_distinct_times_by_the_one_rule():
+    from mpsensor.association.gates import Gates
+    from mpsensor.tracks import distinct_times
+
+    s = AssociationSettings(k=3, speed_min=0.2, speed_max=1.0, side=10.0, time_tol=0.1)
+    t = np.array([0.0, 0.05, 1.0, 1.08, 1.16, 3.0])
+    assert Gates(s).n_times(t) == distinct_times(t, 0.1).size == 3
+    assert Gates(s).n_times(np.array([])) == 0

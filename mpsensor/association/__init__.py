@@ -72,14 +72,18 @@ Bounds
     the assignment of a batch to the confirmed tracks.
 
 Modules: :mod:`~mpsensor.association.records` (the records),
-:mod:`~mpsensor.association.gates` (the tests), :mod:`~mpsensor.association.truth`
-(the ground-truth twin), :mod:`~mpsensor.association.associator` (the
-associator and :func:`associate_stream`), :mod:`~mpsensor.association.metrics`.
+:mod:`~mpsensor.association.gates` (the tests), :mod:`~mpsensor.association.base`
+(the track book and queries both trackers share),
+:mod:`~mpsensor.association.truth` (the ground-truth twin),
+:mod:`~mpsensor.association.associator` (the associator),
+:mod:`~mpsensor.association.stream` (:func:`associate_stream`),
+:mod:`~mpsensor.association.metrics`.
 """
 
 from __future__ import annotations
 
-from mpsensor.association.associator import Associator, associate_stream
+from mpsensor.association.associator import Associator
+from mpsensor.association.base import TrackerBase
 from mpsensor.association.gates import Gates, consistent
 from mpsensor.association.metrics import AssociationMetrics, association_metrics
 from mpsensor.association.records import (
@@ -92,6 +96,7 @@ from mpsensor.association.records import (
     TrackChange,
     TrackEvent,
 )
+from mpsensor.association.stream import associate_stream
 from mpsensor.association.truth import GroundTruthAssociator
 
 __all__ = [
@@ -107,6 +112,7 @@ __all__ = [
     "Track",
     "TrackChange",
     "TrackEvent",
+    "TrackerBase",
     "associate_stream",
     "association_metrics",
     "consistent",

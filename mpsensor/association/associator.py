@@ -1,45 +1,40 @@
 """The associator: tracks from detections alone (layer 2); see :mod:`mpsensor.association`.
 
 :class:`Associator` is the online solver (``update`` a detection or a batch of
-simultaneous ones, ``advance`` the clock, ``delete`` a track), and
-:func:`associate_stream` the batch one (a whole stream, with the associator or
-its ground-truth twin :class:`~mpsensor.association.truth.GroundTruthAssociator`).
-
-Kept in one piece beyond 600 lines: one algorithm, whose steps (expire,
-assign to confirmed tracks, extend the hypotheses, promote, select) all
-index the same detection arrays and hypothesis pool; the gates, the
-records and the metrics are modules of their own.
+simultaneous ones, ``advance`` the clock, ``delete`` a track); the batch one
+(a whole stream) is :func:`mpsensor.association.stream.associate_stream`.
+One algorithm, whose steps (expire, assign to confirmed tracks, extend the
+hypotheses, promote, select) all index the same detection arrays and
+hypothesis pool; the gates, the records, the queries shared with the
+ground-truth twin (:mod:`~mpsensor.association.base`) and the metrics are
+modules of their own.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
-import time as _time
-from collections.abc import Iterable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-from mpsensor._validation import check_instance, check_positive, fail
-from mpsensor.association.gates import Gates, Line
+from mpsensor._validation import check_instance
+from mpsensor.association.base import TrackerBase
+from mpsensor.association.gates import Line
 from mpsensor.association.records import (
-    AssociationResult,
     AssociationSettings,
     AssociationUpdate,
     Track,
     TrackChange,
     TrackEvent,
     check_batch,
-    check_records,
     ordered_changes,
 )
-from mpsensor.association.truth import GroundTruthAssociator
-from mpsensor.status import SolverStats, Status
 from mpsensor.tracks import Detection, TrackEstimate, TrackState, fit_track
 
-__all__ = ["Associator", "associate_stream"]
+__all__ = ["Associator"]
 
 
 @dataclass(eq=False)
@@ -57,7 +52,7 @@ class _Hyp:
         self.key = frozenset(self.dets)
 
 
-class Associator:
+class Associator(TrackerBase):
     """Online data association: detections in, tracks out (see the module docstring).
 
     Parameters
@@ -87,63 +82,24 @@ class Associator:
     """
 
     def __init__(self, settings: AssociationSettings) -> None:
-        self.settings = check_instance("settings", settings, AssociationSettings)
-        self._gate = Gates(settings)
+        super().__init__(settings)
         self._dets: list[Detection] = []
         self._times: list[float] = []
         self._pos: list[tuple[float, float]] = []
         self._retired: set[int] = set()  # detections of deleted tracks
         self._pool: list[_Hyp] = []  # tentative hypotheses
         self._seq = 0
-        self._next_id = 1
-        self._now = -math.inf
         self._members: dict[int, tuple[int, ...]] = {}  # live track -> detections
         self._confirmed: dict[int, _Hyp] = {}  # the confirmed ones
-        self._snap: dict[int, Track] = {}
         self._snap_key: dict[int, tuple[tuple[int, ...], bool]] = {}
-        self._history: dict[int, Track] = {}
-        self._superseded: set[int] = set()  # deleted: detections explained otherwise
         self._estimates: dict[tuple[tuple[int, ...], bool], TrackEstimate | None] = {}
 
     # -- queries ---------------------------------------------------------------
 
     @property
-    def tracks(self) -> tuple[Track, ...]:
-        """The live tracks, by id."""
-        return tuple(self._snap[i] for i in sorted(self._snap))
-
-    @property
-    def all_tracks(self) -> tuple[Track, ...]:
-        """Every track ever reported (a deleted one as it was when deleted), by id."""
-        return tuple(self._history[i] for i in sorted(self._history))
-
-    @property
-    def final_tracks(self) -> tuple[Track, ...]:
-        """The tracks that explain the detections: the live ones and the deleted
-        ones whose detections no other track took (left S, deleted on request), by id."""
-        return tuple(self._history[i] for i in sorted(self._history) if i not in self._superseded)
-
-    def track(self, track_id: int) -> Track:
-        """The live track ``track_id``.
-
-        Raises
-        ------
-        mpsensor.errors.InvalidArgumentError
-            If there is no such live track.
-        """
-        if isinstance(track_id, bool) or track_id not in self._snap:
-            fail("track_id", "must be the id of a live track", track_id)
-        return self._snap[track_id]
-
-    @property
     def n_hypotheses(self) -> int:
         """Tentative hypotheses held now."""
         return len(self._pool)
-
-    @property
-    def time(self) -> float:
-        """Time of the last update, s (``-inf`` before the first)."""
-        return self._now
 
     def next_expiry(self, until: float) -> float | None:
         """When the first live track will be deleted by time alone, if before ``until``.
@@ -166,16 +122,6 @@ class Associator:
             if te is not None and (best is None or te < best):
                 best = te
         return best
-
-    def gate_radius(self, track_id: int, time: float) -> float:
-        """Radius about a live track's predicted position at ``time`` that holds its
-        target with probability ``gate_probability``, m (:meth:`Gates.gate_radius`;
-        infinite for a track of one detection time)."""
-        tr = self.track(track_id)
-        t = np.array([d.time for d in tr.detections])
-        z = np.array([d.position for d in tr.detections])
-        line = self._gate.line(t, z)[1]
-        return math.inf if line is None else self._gate.gate_radius(line, time)
 
     # -- the gates, on detections by index -----------------------------------------
 
@@ -246,10 +192,7 @@ class Associator:
         -------
         AssociationUpdate
         """
-        t = check_positive("time", time, allow_zero=True)
-        if t < self._now - self.settings.time_tol:
-            fail("time", f"must not be earlier than the last update ({self._now!r} s)", time)
-        t = max(t, self._now)
+        t = self._clock(time)
         changes: list[TrackChange] = []
         self._expire(t, changes)
         self._now = t
@@ -583,11 +526,6 @@ class Associator:
         self._snap[tid] = snap
         self._history[tid] = snap
 
-    def _state(self, n_times: int) -> TrackState:
-        if n_times >= self.settings.k:
-            return TrackState.FULLY_OBSERVED
-        return TrackState.SEEN if n_times <= 1 else TrackState.PARTIALLY_OBSERVED
-
     def _estimate(self, dets: tuple[int, ...], *, confirmed: bool) -> TrackEstimate | None:
         """:func:`fit_track` of detections (robust for a confirmed track), cached."""
         s = self.settings
@@ -610,70 +548,3 @@ class Associator:
             self._estimates.clear()
         self._estimates[key] = est
         return est
-
-
-def associate_stream(
-    detections: Iterable[Detection],
-    settings: AssociationSettings,
-    *,
-    ground_truth: bool = False,
-) -> AssociationResult:
-    """Associate a stream of detections (sorted by time; ties are one batch).
-
-    Parameters
-    ----------
-    detections : iterable of Detection
-    settings : AssociationSettings
-    ground_truth : bool, optional
-        Use :class:`GroundTruthAssociator` (the truth) instead.
-
-    Returns
-    -------
-    AssociationResult
-
-    Examples
-    --------
-    >>> from mpsensor.tracks import Detection
-    >>> dets = [Detection(t, (0.5 * t, 5.0), i, target=0) for i, t in enumerate((2.0, 4.0, 6.0))]
-    >>> dets.append(Detection(3.0, (9.0, 9.0), 3))  # a false alarm
-    >>> s = AssociationSettings(k=3, speed_min=0.2, speed_max=1.0, side=10.0)
-    >>> res = associate_stream(dets, s)
-    >>> [(t.id, str(t.state), t.n_times) for t in res.tracks]
-    [(1, 'fully_observed', 3), (2, 'seen', 1)]
-    >>> from mpsensor.association import association_metrics
-    >>> association_metrics(res.tracks, dets, k=3).purity
-    1.0
-    """
-    check_instance("settings", settings, AssociationSettings)
-    check_instance("ground_truth", ground_truth, bool)
-    dets = check_records("detections", detections, Detection)
-    start = _time.perf_counter()
-    assoc: Associator | GroundTruthAssociator
-    assoc = GroundTruthAssociator(settings) if ground_truth else Associator(settings)
-    order = sorted(range(len(dets)), key=lambda i: (dets[i].time, i))
-    updates: list[AssociationUpdate] = []
-    most, batch = 0, []
-    for i in order:
-        if batch and dets[i].time - batch[0].time > settings.time_tol:
-            updates.append(assoc.update(batch))
-            most = max(most, getattr(assoc, "n_hypotheses", 0))
-            batch = []
-        batch.append(dets[i])
-    if batch:
-        updates.append(assoc.update(batch))
-        most = max(most, getattr(assoc, "n_hypotheses", 0))
-    pruned = sum(u.pruned for u in updates)
-    status = Status.LIMIT_REACHED if pruned else Status.OPTIMAL
-    what = "ground truth" if ground_truth else "association"
-    message = f"{what} of {len(dets)} detections in {len(updates)} updates"
-    if pruned:
-        message += f"; {pruned} hypotheses pruned (max_hypotheses = {settings.max_hypotheses})"
-    stats = SolverStats(
-        "mpsensor.association",
-        len(updates),
-        _time.perf_counter() - start,
-        {"pruned": pruned, "most_hypotheses": most},
-    )
-    return AssociationResult(
-        assoc.final_tracks, tuple(updates), status=status, message=message, stats=stats
-    )

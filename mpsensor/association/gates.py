@@ -42,7 +42,7 @@ from scipy.stats import chi2, norm
 
 from mpsensor._validation import check_instance, fail
 from mpsensor.association.records import LENGTH_RTOL, AssociationSettings, check_records
-from mpsensor.tracks import Detection, DiskEntry
+from mpsensor.tracks import Detection, DiskEntry, distinct_times
 
 __all__ = ["Gates", "Line", "consistent", "fit_line"]
 
@@ -118,10 +118,9 @@ class Gates:
         self.g1 = float(norm.ppf(0.5 + 0.5 * settings.gate_probability))  # 1-D gate
 
     def n_times(self, t: np.ndarray) -> int:
-        """Distinct detection times (closer than ``time_tol``: one)."""
-        if t.size == 0:
-            return 0
-        return 1 + int(np.sum(np.diff(np.sort(t)) > self.settings.time_tol))
+        """Distinct detection times (closer than ``time_tol``: one), by
+        :func:`mpsensor.tracks.distinct_times`."""
+        return int(distinct_times(t, self.settings.time_tol).size)
 
     def line(self, t: np.ndarray, z: np.ndarray) -> tuple[int, Line | None]:
         """(distinct times, the least-squares line, or None with one time)."""

@@ -54,9 +54,6 @@ class TrackEvent(StrEnum):
     """The track is gone (left S, went stale, explained by another track, or
     deleted on request); its id is not reused."""
 
-    def __str__(self) -> str:
-        return self.value
-
 
 @dataclass(frozen=True)
 class AssociationSettings:
@@ -233,15 +230,6 @@ class AssociationUpdate:
     assigned: tuple[int | None, ...] = ()
     changes: tuple[TrackChange, ...] = ()
     pruned: int = 0
-
-    def tracks_with(self, event: TrackEvent | str) -> tuple[int, ...]:
-        """Ids of the tracks that had ``event`` in this update, in order."""
-        ev = TrackEvent(event)
-        return tuple(c.track for c in self.changes if c.event is ev)
-
-
-# --------------------------------------------------------------------------
-# internal: lines through detections and hypotheses
 
 
 @dataclass(frozen=True, eq=False)

@@ -8,14 +8,13 @@ noise and false alarms off, the associator must give the same tracks.
 from __future__ import annotations
 
 import dataclasses
-import math
 from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 
-from mpsensor._validation import check_instance, check_positive, fail
-from mpsensor.association.gates import Gates
+from mpsensor._validation import check_instance
+from mpsensor.association.base import TrackerBase
 from mpsensor.association.records import (
     AssociationSettings,
     AssociationUpdate,
@@ -30,7 +29,7 @@ from mpsensor.tracks import Detection, TrackState, fit_track
 __all__ = ["GroundTruthAssociator"]
 
 
-class GroundTruthAssociator:
+class GroundTruthAssociator(TrackerBase):
     """The association the simulator knows: detections grouped by their true target.
 
     The twin of :class:`Associator` (same verbs, same records) that reads
@@ -54,38 +53,10 @@ class GroundTruthAssociator:
     """
 
     def __init__(self, settings: AssociationSettings) -> None:
-        self.settings = check_instance("settings", settings, AssociationSettings)
-        self._gate = Gates(settings)
-        self._now = -math.inf
-        self._next_id = 1
+        super().__init__(settings)
         self._of_target: dict[Any, int] = {}  # target -> its live track
         self._target_of: dict[int, Any] = {}  # live track -> its target
         self._dets: dict[int, list[Detection]] = {}
-        self._snap: dict[int, Track] = {}
-        self._history: dict[int, Track] = {}
-
-    @property
-    def time(self) -> float:
-        """Time of the last update, s."""
-        return self._now
-
-    @property
-    def tracks(self) -> tuple[Track, ...]:
-        """The live tracks, by id."""
-        return tuple(self._snap[i] for i in sorted(self._snap))
-
-    @property
-    def all_tracks(self) -> tuple[Track, ...]:
-        """Every track ever reported, by id."""
-        return tuple(self._history[i] for i in sorted(self._history))
-
-    final_tracks = all_tracks
-
-    def track(self, track_id: int) -> Track:
-        """The live track ``track_id`` (InvalidArgumentError if there is none)."""
-        if isinstance(track_id, bool) or track_id not in self._snap:
-            fail("track_id", "must be the id of a live track", track_id)
-        return self._snap[track_id]
 
     def update(self, detections: Detection | Sequence[Detection]) -> AssociationUpdate:
         """Add detections (at one time) to their targets' tracks; see :meth:`Associator.update`."""
@@ -138,10 +109,7 @@ class GroundTruthAssociator:
         if n_times >= 2:
             pos = np.array([d.position for d in dets])
             est = fit_track(times, pos, robust=s.robust_fit)
-        if n_times >= s.k:
-            state = TrackState.FULLY_OBSERVED
-        else:
-            state = TrackState.SEEN if n_times <= 1 else TrackState.PARTIALLY_OBSERVED
+        state = self._state(n_times)
         confirmed = None
         if state is TrackState.FULLY_OBSERVED:
             confirmed = old.confirmed if old is not None and old.confirmed is not None else t
@@ -183,19 +151,10 @@ class GroundTruthAssociator:
                 best = te
         return best
 
-    def gate_radius(self, track_id: int, time: float) -> float:
-        """See :meth:`Associator.gate_radius`."""
-        self.track(track_id)
-        line = self._line(track_id)[0]
-        return math.inf if line is None else self._gate.gate_radius(line, time)
-
     def advance(self, time: float) -> AssociationUpdate:
         """Move the clock to ``time`` without a detection: delete the tracks that
         have left S or gone stale (the associator's rules of time)."""
-        t = check_positive("time", time, allow_zero=True)
-        if t < self._now - self.settings.time_tol:
-            fail("time", f"must not be earlier than the last update ({self._now!r} s)", time)
-        t = max(t, self._now)
+        t = self._clock(time)
         changes: list[TrackChange] = []
         self._expire(t, changes)
         self._now = t
