@@ -17,7 +17,13 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.patches import Circle
 
-from mpsensor.bounds import boundary_configuration, n_min, t_u_terms, total_coverage_count
+from mpsensor.bounds import (
+    Speeds,
+    boundary_configuration,
+    n_min,
+    t_u_terms,
+    total_coverage_count,
+)
 from mpsensor.coverage import (
     coverage_gain,
     coverage_profile,
@@ -80,7 +86,7 @@ ax1.set(
 
 # %%
 # Theorem 4.1 with the errata fixed, next to the printed formulas.
-args = (L, 1.0, 3, 2, n_min(L, 1.0, 3), 0.3, 0.4, 0.8, 1.0)
+args = (L, 1.0, 3, 2, n_min(L, 1.0, 3), Speeds(0.3, 0.4, 0.8, 1.0))
 print("N_min =", n_min(L, 1.0, 3))
 print("T_u corrected:", t_u_terms(*args))
 print("T_u printed:  ", t_u_terms(*args, as_printed=True))

@@ -38,9 +38,6 @@ ORDER = [name for layer in LAYERS for name in layer]
 #: Public callables allowed more than 8 parameters, and why (each says so in
 #: its docstring too).
 MANY_PARAMETERS: dict[str, str] = {
-    "mpsensor.bounds.t_u": "the four speeds stay loose beside the Speeds record",
-    "mpsensor.bounds.t_u_terms": "the four speeds stay loose beside the Speeds record",
-    "mpsensor.bounds.t_ell": "the four speeds stay loose beside the Speeds record",
     "mpsensor.coverage.track_coverage": "coverage keywords kept beside the CoverageSettings record",
     "mpsensor.coverage.coverage_gain": "coverage keywords kept beside the CoverageSettings record",
     "mpsensor.coverage.coverage_profile": "coverage keywords kept beside the record",

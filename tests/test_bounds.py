@@ -34,6 +34,7 @@ from mpsensor.coverage import track_coverage, track_coverage_montecarlo
 from mpsensor.errors import InvalidArgumentError
 
 SPEEDS = dict(v_target_min=0.3, v_target_mean=0.4, v_pursuer_mean=0.8, v_pursuer_max=1.0)
+SP = Speeds(**SPEEDS)
 
 
 def test_n_min_hand_values():
@@ -54,30 +55,31 @@ def test_n_min_equals_printed_max_form():
 def test_t_u_hand_value_corrected_and_printed():
     side, radius, k, m, n = 10.0, 1.0, 3, 5, 2
     s = SPEEDS
+    sp = Speeds(**s)
     vt, vp, vmax = s["v_target_mean"], s["v_pursuer_mean"], s["v_pursuer_max"]
     anywhere = side * (vt + math.sqrt(2 * vmax**2 - vt**2)) / (vmax**2 - vt**2)
     detect = (math.sqrt(2) * side - 2 * radius) / s["v_target_min"]
     obs_leg = (math.sqrt(2) * side - radius) / vp
     corrected = detect + math.ceil(5 / 2) * obs_leg + radius / (vmax - vt) + 2 * anywhere
     printed = detect + (5 // 2 + 1) * obs_leg + radius / (vmax**2 - vt**2) + 2 * anywhere
-    assert t_u(side, radius, k, m, n, **s) == pytest.approx(corrected, rel=1e-14)
-    assert t_u(side, radius, k, m, n, **s, as_printed=True) == pytest.approx(printed, rel=1e-14)
-    terms = t_u_terms(side, radius, k, m, n, **s)
+    assert t_u(side, radius, k, m, n, sp) == pytest.approx(corrected, rel=1e-14)
+    assert t_u(side, radius, k, m, n, sp, as_printed=True) == pytest.approx(printed, rel=1e-14)
+    terms = t_u_terms(side, radius, k, m, n, sp)
     assert sum(terms[:4]) == pytest.approx(terms.total, rel=1e-15)
 
 
 def test_b7_integer_round_counts():
     # (k - 2) M = N exactly: one round of extra detections, not two.
-    terms = t_u_terms(10.0, 1.0, 4, 3, 6, **SPEEDS)
-    printed = t_u_terms(10.0, 1.0, 4, 3, 6, **SPEEDS, as_printed=True)
+    terms = t_u_terms(10.0, 1.0, 4, 3, 6, SP)
+    printed = t_u_terms(10.0, 1.0, 4, 3, 6, SP, as_printed=True)
     leg = (math.sqrt(2) * 10.0 - 1.0) / SPEEDS["v_pursuer_mean"]
     assert terms.observe == pytest.approx(leg)
     assert printed.observe == pytest.approx(2 * leg)
     # M = N: one capture round, no later rounds.
-    assert t_u_terms(10.0, 1.0, 3, 4, 4, **SPEEDS).capture_rest == 0.0
-    assert t_u_terms(10.0, 1.0, 3, 4, 4, **SPEEDS, as_printed=True).capture_rest > 0.0
+    assert t_u_terms(10.0, 1.0, 3, 4, 4, SP).capture_rest == 0.0
+    assert t_u_terms(10.0, 1.0, 3, 4, 4, SP, as_printed=True).capture_rest > 0.0
     # k = 2: no extra detections needed.
-    assert t_u_terms(10.0, 1.0, 2, 4, 4, **SPEEDS).observe == 0.0
+    assert t_u_terms(10.0, 1.0, 2, 4, 4, SP).observe == 0.0
 
 
 def test_c6_worst_case_capture_time_by_independent_maximisation():
@@ -98,7 +100,7 @@ def test_t_u_reduces_to_c6_when_other_terms_vanish():
     # no extra detections; M <= N needs one capture round: T_u = (C.6).
     side = 10.0
     radius = side / math.sqrt(2)
-    value = t_u(side, radius, 2, 1, 3, **SPEEDS)
+    value = t_u(side, radius, 2, 1, 3, SP)
     vt, vmax = SPEEDS["v_target_mean"], SPEEDS["v_pursuer_max"]
     assert value == pytest.approx(radius / (vmax - vt), rel=1e-12)
 
@@ -118,15 +120,15 @@ def test_dimensional_scaling(as_printed):
     base = dict(side=10.0, radius=1.3)
     sp = {name: v * s for name, v in SPEEDS.items()}
     for k, m, n in [(3, 2, 5), (4, 7, 3), (2, 1, 1)]:
-        t0 = t_u(base["side"], base["radius"], k, m, n, **SPEEDS, as_printed=as_printed)
-        t1 = t_u(c * base["side"], c * base["radius"], k, m, n, **sp, as_printed=as_printed)
+        t0 = t_u(base["side"], base["radius"], k, m, n, SP, as_printed=as_printed)
+        t1 = t_u(c * base["side"], c * base["radius"], k, m, n, Speeds(**sp), as_printed=as_printed)
         if not as_printed:  # the printed third term has wrong units (B3)
             assert t1 == pytest.approx(c / s * t0, rel=1e-12)
         else:
             assert t1 != pytest.approx(c / s * t0, rel=1e-6)
     for ell in (1, 2):
-        a = t_ell(10.0, 1.0, ell, **SPEEDS, as_printed=as_printed)
-        b = t_ell(10.0 * c, c, ell, **sp, as_printed=as_printed)
+        a = t_ell(10.0, 1.0, ell, SP, as_printed=as_printed)
+        b = t_ell(10.0 * c, c, ell, Speeds(**sp), as_printed=as_printed)
         assert b == pytest.approx(c / s * a, rel=1e-12)
     assert n_min(10.0 * c, 1.3 * c, 3) == n_min(10.0, 1.3, 3)
 
@@ -145,7 +147,10 @@ def test_t_ell_below_t_u_on_a_grid_corrected():
     for side, radius, k, m, ell, speeds in _grid():
         n = n_ell(side, radius, k, m, ell)
         assert n >= n_min(side, radius, k) - 1  # the l = 1 ring is floor(2L/r)
-        assert t_ell(side, radius, ell, *speeds, k=k) <= t_u(side, radius, k, m, n, *speeds) + 1e-9
+        assert (
+            t_ell(side, radius, ell, Speeds(*speeds), k=k)
+            <= t_u(side, radius, k, m, n, Speeds(*speeds)) + 1e-9
+        )
         count += 1
     assert count > 500
 
@@ -154,12 +159,12 @@ def test_printed_t_u_violates_t_ell_below_t_u_b6():
     side, radius, k, m, ell = 10.0, 1.0, 3, 1, 1
     speeds = (2.0, 3.0, 4.0, 9.0)  # V_p,max + mean V_tau > 1: printed capture term too small
     n = n_ell(side, radius, k, m, ell, as_printed=True)
-    assert t_ell(side, radius, ell, *speeds, as_printed=True) > t_u(
-        side, radius, k, m, n, *speeds, as_printed=True
+    assert t_ell(side, radius, ell, Speeds(*speeds), as_printed=True) > t_u(
+        side, radius, k, m, n, Speeds(*speeds), as_printed=True
     )
     violations = sum(
-        t_ell(s, r, e, *sp, as_printed=True)
-        > t_u(s, r, kk, mm, n_ell(s, r, kk, mm, e, as_printed=True), *sp, as_printed=True)
+        t_ell(s, r, e, Speeds(*sp), as_printed=True)
+        > t_u(s, r, kk, mm, n_ell(s, r, kk, mm, e, as_printed=True), Speeds(*sp), as_printed=True)
         for s, r, kk, mm, e, sp in _grid()
     )
     assert violations > 0
@@ -169,17 +174,15 @@ def test_t_ell_equals_t_u_for_ell_1_and_k_3():
     # "T_l = T_u when l = 1 and k = 3" (with M < N so no later capture rounds)
     side, radius, m = 10.0, 1.0, 2
     n = n_ell(side, radius, 3, m, 1)
-    assert t_ell(side, radius, 1, **SPEEDS) == pytest.approx(
-        t_u(side, radius, 3, m, n, **SPEEDS), rel=1e-14
-    )
+    assert t_ell(side, radius, 1, SP) == pytest.approx(t_u(side, radius, 3, m, n, SP), rel=1e-14)
 
 
 def test_t_ell_printed_abs_form_is_the_max_b5():
     for side, radius, k, _m, ell, speeds in _grid():
         if k == 2:
             continue
-        assert t_ell(side, radius, ell, *speeds, as_printed=True) == pytest.approx(
-            t_ell(side, radius, ell, *speeds), rel=1e-12
+        assert t_ell(side, radius, ell, Speeds(*speeds), as_printed=True) == pytest.approx(
+            t_ell(side, radius, ell, Speeds(*speeds)), rel=1e-12
         )
 
 
@@ -197,7 +200,7 @@ def test_ell_range_is_enforced():
     with pytest.raises(ValueError, match="ell: must be in 1..floor"):
         n_ell(100.0, 5.0, 3, 1, 6)
     with pytest.raises(ValueError, match="none: radius > side / 4"):
-        t_ell(10.0, 3.0, 1, **SPEEDS)
+        t_ell(10.0, 3.0, 1, SP)
 
 
 @pytest.mark.parametrize(
@@ -213,14 +216,14 @@ def test_ell_range_is_enforced():
 def test_t_u_rejects_bad_speeds(kwargs, message):
     speeds = dict(SPEEDS, **kwargs)
     with pytest.raises(ValueError, match=message):
-        t_u(10.0, 1.0, 3, 1, 21, **speeds)
+        t_u(10.0, 1.0, 3, 1, 21, Speeds(**speeds))
 
 
 def test_t_u_rejects_bad_counts():
     with pytest.raises(ValueError, match="k: must be >= 2"):
-        t_u(10.0, 1.0, 1, 1, 21, **SPEEDS)
+        t_u(10.0, 1.0, 1, 1, 21, SP)
     with pytest.raises(ValueError, match="n_sensors: must be >= 1"):
-        t_u(10.0, 1.0, 3, 1, 0, **SPEEDS)
+        t_u(10.0, 1.0, 3, 1, 0, SP)
     with pytest.raises(ValueError, match="radius: must be > 0"):
         n_min(10.0, -1.0, 3)
 
@@ -390,7 +393,7 @@ def test_detection_time_bound_is_c3_and_the_first_term_of_t_ell():
             2 * radius, math.sqrt(2) * side - 2 * radius * (2 * math.sqrt(2) * (ell - 1) + 1)
         )
         assert bounds.detection_time_bound(side, radius, ell, v) == pytest.approx(hand / v)
-        rest = t_ell(side, radius, ell, **SPEEDS) - t_ell(side, radius, 1, **SPEEDS)
+        rest = t_ell(side, radius, ell, SP) - t_ell(side, radius, 1, SP)
         first = bounds.detection_time_bound(side, radius, ell, SPEEDS["v_target_min"])
         first_1 = bounds.detection_time_bound(side, radius, 1, SPEEDS["v_target_min"])
         assert rest == pytest.approx(first - first_1)
@@ -410,26 +413,23 @@ def test_module_exports():
 
 
 def test_time_bounds_never_negative_for_huge_radii():
-    terms = t_u_terms(10.0, 100.0, 3, 2, 21, **SPEEDS)
+    terms = t_u_terms(10.0, 100.0, 3, 2, 21, SP)
     assert terms.detect == 0.0 and terms.observe == 0.0 and terms.total > 0
 
 
 # ------------------------------------------------------------------ the Speeds record
 
 
-def test_speeds_record_equals_loose_speeds():
-    sp = Speeds(**SPEEDS)
-    loose = tuple(SPEEDS.values())
+def test_time_bounds_take_the_speeds_record_positionally_or_by_keyword():
     for as_printed in (False, True):
-        ref = t_u_terms(10.0, 1.0, 4, 3, 6, *loose, as_printed=as_printed)
-        assert t_u_terms(10.0, 1.0, 4, 3, 6, sp, as_printed=as_printed) == ref
-        assert t_u_terms(10.0, 1.0, 4, 3, 6, speeds=sp, as_printed=as_printed) == ref
-        assert t_u(10.0, 1.0, 4, 3, 6, sp, as_printed=as_printed) == ref.total
+        ref = t_u_terms(10.0, 1.0, 4, 3, 6, SP, as_printed=as_printed)
+        assert t_u_terms(10.0, 1.0, 4, 3, 6, speeds=SP, as_printed=as_printed) == ref
+        assert t_u(10.0, 1.0, 4, 3, 6, SP, as_printed=as_printed) == ref.total
         for k in (None, 2, 3):
-            ref_l = t_ell(10.0, 1.0, 2, **SPEEDS, k=k, as_printed=as_printed)
-            assert t_ell(10.0, 1.0, 2, sp, k=k, as_printed=as_printed) == ref_l
-            assert t_ell(10.0, 1.0, 2, speeds=sp, k=k, as_printed=as_printed) == ref_l
-    assert sp.astuple() == loose and all(type(v) is float for v in Speeds(1, 2, 3, 4).astuple())
+            ref_l = t_ell(10.0, 1.0, 2, SP, k=k, as_printed=as_printed)
+            assert t_ell(10.0, 1.0, 2, speeds=SP, k=k, as_printed=as_printed) == ref_l
+    loose = tuple(SPEEDS.values())
+    assert SP.astuple() == loose and all(type(v) is float for v in Speeds(1, 2, 3, 4).astuple())
 
 
 @pytest.mark.parametrize(
@@ -447,9 +447,6 @@ def test_speeds_record_has_the_rules_of_the_loose_form(kwargs, argument, message
     with pytest.raises(InvalidArgumentError, match=re.escape(message)) as err:
         Speeds(**speeds)
     assert err.value.argument == argument
-    with pytest.raises(InvalidArgumentError) as loose:
-        t_u(10.0, 1.0, 3, 1, 21, **speeds)
-    assert str(loose.value) == str(err.value)
 
 
 def test_check_speeds_names_the_speeds_as_the_caller_does():
@@ -458,23 +455,20 @@ def test_check_speeds_names_the_speeds_as_the_caller_does():
         check_speeds(0.5, 0.4, 0.8, 1.0, names=names)
     assert err.value.argument == "--vt-mean"
     assert str(err.value) == "--vt-mean: must be >= --vt-min (0.5), got 0.4"
-    assert check_speeds(*SPEEDS.values()) == Speeds(**SPEEDS)
+    assert check_speeds(*SPEEDS.values()) == SP
 
 
-def test_speeds_given_twice_or_missing_is_an_argument_error():
-    sp = Speeds(**SPEEDS)
+def test_loose_speeds_are_no_longer_accepted():
     with pytest.raises(InvalidArgumentError) as err:
-        t_u(10.0, 1.0, 3, 1, 21, sp, speeds=sp)
-    assert err.value.argument == "speeds"
-    with pytest.raises(InvalidArgumentError) as err:
-        t_ell(10.0, 1.0, 1, 0.3, speeds=sp)
+        t_ell(10.0, 1.0, 1, 0.3)
     assert err.value.argument == "speeds"
     with pytest.raises(InvalidArgumentError) as err:
         t_u(10.0, 1.0, 3, 1, 21, speeds=tuple(SPEEDS.values()))
     assert err.value.argument == "speeds"
-    with pytest.raises(InvalidArgumentError) as err:
-        t_u(10.0, 1.0, 3, 1, 21, 0.3, 0.4, 0.8)
-    assert err.value.argument == "v_pursuer_max"
+    with pytest.raises(TypeError):
+        t_u(10.0, 1.0, 3, 1, 21, 0.3, 0.4, 0.8, 1.0)
+    with pytest.raises(TypeError):
+        t_u_terms(10.0, 1.0, 3, 1, 21, **SPEEDS)
 
 
 @pytest.mark.parametrize(
@@ -483,7 +477,7 @@ def test_speeds_given_twice_or_missing_is_an_argument_error():
         (lambda: n_min(10.0, 1.0, 1), "k"),
         (lambda: n_min(-1.0, 1.0, 3), "side"),
         (lambda: n_ell(100.0, 5.0, 3, 1, 6), "ell"),
-        (lambda: t_u(10.0, 1.0, 3, 0, 21, **SPEEDS), "n_targets"),
+        (lambda: t_u(10.0, 1.0, 3, 0, 21, SP), "n_targets"),
         (lambda: bounds.worst_case_capture_time(1.0, 0.3, 0.4), "v_pursuer_max"),
         (lambda: bounds.capture_time_anywhere(10.0, 0.3, 0.4), "v_pursuer_max"),
         (lambda: boundary_configuration(10.0, 1.0, 21, layout="sides"), "n_sensors"),

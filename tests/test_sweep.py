@@ -18,6 +18,7 @@ import numpy as np
 import pytest
 
 from mpsensor.bounds import (
+    Speeds,
     boundary_configuration,
     concentric_configuration,
     ell_max,
@@ -405,8 +406,8 @@ def test_play_game_record_bounds_and_outcome():
     r = play_game(g)
     assert r["error"] is None and set(r) == set(GAME_RECORD_FIELDS)
     speeds = dict(v_target_min=0.1, v_target_mean=0.15, v_pursuer_mean=1.0, v_pursuer_max=1.0)
-    terms = t_u_terms(10.0, 2.5, 3, 3, 9, **speeds)
-    printed = t_u_terms(10.0, 2.5, 3, 3, 9, **speeds, as_printed=True)
+    terms = t_u_terms(10.0, 2.5, 3, 3, 9, Speeds(**speeds))
+    printed = t_u_terms(10.0, 2.5, 3, 3, 9, Speeds(**speeds), as_printed=True)
     assert (r["n_min"], r["n_min_exception"]) == (9, 8)
     assert r["t_u_corrected"] == terms.total and r["t_u_printed"] == printed.total
     assert r["t_d_bound"] == terms.detect and r["t_o_bound"] == terms.observe
@@ -424,10 +425,12 @@ def test_play_game_record_bounds_and_outcome():
         3,
         3,
         9,
-        min(speeds_drawn),
-        float(np.mean(speeds_drawn)),
-        min(1.0, r["v_pursuer_realised"]),
-        1.0,
+        Speeds(
+            min(speeds_drawn),
+            float(np.mean(speeds_drawn)),
+            min(1.0, r["v_pursuer_realised"]),
+            1.0,
+        ),
     )
     assert r["t_u_realised"] == pytest.approx(real)
     assert 0 < r["v_pursuer_realised"] <= 1.0 + 1e-9

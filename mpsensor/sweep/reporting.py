@@ -33,7 +33,7 @@ from typing import Any
 import numpy as np
 
 from mpsensor._validation import fail
-from mpsensor.bounds import ell_max, n_ell, t_ell
+from mpsensor.bounds import Speeds, ell_max, n_ell, t_ell
 from mpsensor.io import atomic_write_text, write_json
 from mpsensor.plotting import sweep_figures
 from mpsensor.sim.outcomes import TargetFate, TargetStage
@@ -298,8 +298,8 @@ def _t_ell_rows(label: str, per_n: Mapping[int, Sequence[GameRecord]]) -> list[T
     rows = []
     for ell in range(1, ell_max(side, radius) + 1):
         n_l = n_ell(side, radius, k, m, ell)
-        tl = t_ell(side, radius, ell, **speeds, k=k)
-        tl_p = t_ell(side, radius, ell, **speeds, k=k, as_printed=True)
+        tl = t_ell(side, radius, ell, Speeds(**speeds), k=k)
+        tl_p = t_ell(side, radius, ell, Speeds(**speeds), k=k, as_printed=True)
         for n in sorted(per_n):
             sel = per_n[n]
             rows.append(

@@ -27,6 +27,7 @@ from tqdm import tqdm
 
 from mpsensor._validation import check_instance, check_int, check_positive, fail
 from mpsensor.bounds import (
+    Speeds,
     detection_time_bound,
     ell_max,
     n_ell,
@@ -69,8 +70,8 @@ def _bounds(params: Mapping[str, Any]) -> dict[str, Any]:
     side, radius, k = params["side"], params["radius"], params["k"]
     m, n = params["n_targets"], params["n_sensors"]
     speeds = _speeds(params)
-    corr = t_u_terms(side, radius, k, m, n, **speeds)
-    printed = t_u_terms(side, radius, k, m, n, **speeds, as_printed=True)
+    corr = t_u_terms(side, radius, k, m, n, Speeds(**speeds))
+    printed = t_u_terms(side, radius, k, m, n, Speeds(**speeds), as_printed=True)
     ell = None
     for candidate in range(1, ell_max(side, radius) + 1):
         if n >= n_ell(side, radius, k, m, candidate):
@@ -87,7 +88,7 @@ def _bounds(params: Mapping[str, Any]) -> dict[str, Any]:
         "t_o_bound_printed": printed.observe,
         "t_c_bound_printed": printed.capture_first + printed.capture_rest,
         "ell": ell,
-        "t_ell": None if ell is None else t_ell(side, radius, ell, **speeds, k=k),
+        "t_ell": None if ell is None else t_ell(side, radius, ell, Speeds(**speeds), k=k),
         "t_d_ell": (
             None if ell is None else detection_time_bound(side, radius, ell, speeds["v_target_min"])
         ),
@@ -151,10 +152,12 @@ def _realised(result: SimulationResult, params: Mapping[str, Any]) -> dict[str, 
             params["k"],
             params["n_targets"],
             params["n_sensors"],
-            v_target_min=min(speeds),
-            v_target_mean=max(min(speeds), sum(speeds) / len(speeds)),
-            v_pursuer_mean=min(v_p, v_real) if v_real else v_p,
-            v_pursuer_max=v_p,
+            Speeds(
+                v_target_min=min(speeds),
+                v_target_mean=max(min(speeds), sum(speeds) / len(speeds)),
+                v_pursuer_mean=min(v_p, v_real) if v_real else v_p,
+                v_pursuer_max=v_p,
+            ),
         )
     return {"v_pursuer_realised": v_real, "t_u_realised": t_u_real}
 
