@@ -14,7 +14,7 @@ from typing import Any
 
 from mpsensor._validation import check_int, check_positive
 from mpsensor.association.records import Track, check_records
-from mpsensor.tracks import Detection
+from mpsensor.tracks import Detection, distinct_times
 
 __all__ = ["AssociationMetrics", "association_metrics"]
 
@@ -109,47 +109,11 @@ def association_metrics(
     tracks = check_records("tracks", tracks, Track)
     dets = check_records("detections", detections, Detection)
 
-    def n_times(ts: list[float]) -> int:
-        ts = sorted(ts)
-        return 0 if not ts else 1 + sum(b - a > time_tol for a, b in zip(ts, ts[1:], strict=False))
-
-    def majority(tr: Track) -> tuple[Any, int]:
-        counts: dict[Any, int] = {}
-        for d in tr.detections:
-            if d.target is not None:
-                counts[d.target] = counts.get(d.target, 0) + 1
-        if not counts:
-            return None, 0
-        best = max(counts.items(), key=lambda kv: (kv[1], -list(counts).index(kv[0])))
-        return best
-
-    def purity_of(group: list[Track]) -> tuple[float, float]:
-        """(per detection, per track) purity of the tracks holding a target's detection."""
-        num = den = pure = counted = 0
-        for tr in group:
-            who, n = majority(tr)
-            if who is None:  # false alarms only: a false track, not in the purity
-                continue
-            num += n
-            den += len(tr.detections)
-            counted += 1
-            pure += n == len(tr.detections)
-        return (num / den if den else 1.0), (pure / counted if counted else 1.0)
-
     estimated = [tr for tr in tracks if tr.n_times >= 2]
     confirmed = sorted(
         (tr for tr in tracks if tr.confirmed is not None), key=lambda tr: (tr.confirmed, tr.id)
     )
-    false_tracks = duplicates = 0
-    found: set[Any] = set()
-    for tr in confirmed:
-        who, n = majority(tr)
-        if who is None or 2 * n <= len(tr.detections):
-            false_tracks += 1
-        elif who in found:
-            duplicates += 1
-        else:
-            found.add(who)
+    false_tracks, duplicates, found = _found_targets(confirmed)
     by_target: dict[Any, list[Detection]] = {}
     for d in dets:
         if d.target is not None:
@@ -157,20 +121,13 @@ def association_metrics(
     missed = sum(
         1
         for tgt, ds in by_target.items()
-        if n_times([d.time for d in ds]) >= k and tgt not in found
+        if distinct_times([d.time for d in ds], time_tol).size >= k and tgt not in found
     )
-    holder: dict[int, int] = {}
-    for tr in tracks:
-        for d in tr.detections:
-            holder[id(d)] = tr.id
-    swaps = 0
-    for ds in by_target.values():
-        ids = [holder[id(d)] for d in sorted(ds, key=lambda d: d.time) if id(d) in holder]
-        swaps += sum(a != b for a, b in zip(ids, ids[1:], strict=False))
+    swaps = _swaps(tracks, by_target)
     fa_confirmed = sum(d.target is None for tr in confirmed for d in tr.detections)
-    scored = [tr for tr in estimated if majority(tr)[0] is not None]
-    purity, track_purity = purity_of(estimated)
-    confirmed_purity, confirmed_track_purity = purity_of(confirmed)
+    scored = [tr for tr in estimated if _majority(tr)[0] is not None]
+    purity, track_purity = _purity(estimated)
+    confirmed_purity, confirmed_track_purity = _purity(confirmed)
     return AssociationMetrics(
         purity=purity,
         confirmed_purity=confirmed_purity,
@@ -188,3 +145,60 @@ def association_metrics(
         n_scored=len(scored),
         scored_detections=sum(len(tr.detections) for tr in scored),
     )
+
+
+def _majority(tr: Track) -> tuple[Any, int]:
+    """The target most of a track's detections belong to (the first on ties), and
+    how many; ``(None, 0)`` for a track of false alarms only."""
+    counts: dict[Any, int] = {}
+    for d in tr.detections:
+        if d.target is not None:
+            counts[d.target] = counts.get(d.target, 0) + 1
+    if not counts:
+        return None, 0
+    best = max(counts.items(), key=lambda kv: (kv[1], -list(counts).index(kv[0])))
+    return best
+
+
+def _purity(group: list[Track]) -> tuple[float, float]:
+    """(per detection, per track) purity of the tracks holding a target's detection."""
+    num = den = pure = counted = 0
+    for tr in group:
+        who, n = _majority(tr)
+        if who is None:  # false alarms only: a false track, not in the purity
+            continue
+        num += n
+        den += len(tr.detections)
+        counted += 1
+        pure += n == len(tr.detections)
+    return (num / den if den else 1.0), (pure / counted if counted else 1.0)
+
+
+def _found_targets(confirmed: list[Track]) -> tuple[int, int, set[Any]]:
+    """(false tracks, duplicate tracks, targets found) of the confirmed tracks, in
+    order of confirmation: a track whose majority target is already found is a
+    duplicate, one without a strict majority is false."""
+    false_tracks = duplicates = 0
+    found: set[Any] = set()
+    for tr in confirmed:
+        who, n = _majority(tr)
+        if who is None or 2 * n <= len(tr.detections):
+            false_tracks += 1
+        elif who in found:
+            duplicates += 1
+        else:
+            found.add(who)
+    return false_tracks, duplicates, found
+
+
+def _swaps(tracks: list[Track], by_target: dict[Any, list[Detection]]) -> int:
+    """Changes of track id along each target's detections, in time order."""
+    holder: dict[int, int] = {}
+    for tr in tracks:
+        for d in tr.detections:
+            holder[id(d)] = tr.id
+    swaps = 0
+    for ds in by_target.values():
+        ids = [holder[id(d)] for d in sorted(ds, key=lambda d: d.time) if id(d) in holder]
+        swaps += sum(a != b for a, b in zip(ids, ids[1:], strict=False))
+    return swaps
