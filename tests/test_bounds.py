@@ -488,3 +488,19 @@ def test_bad_arguments_are_invalid_argument_errors_naming_the_argument(call, arg
     with pytest.raises(InvalidArgumentError) as err:
         call()
     assert err.value.argument == argument
+
+
+def test_boundary_layout_is_an_enum_and_its_strings_are_accepted():
+    for layout in bounds.BoundaryLayout:
+        a = boundary_configuration(10.0, 1.5, layout=layout)
+        np.testing.assert_array_equal(a, boundary_configuration(10.0, 1.5, layout=str(layout)))
+    with pytest.raises(InvalidArgumentError, match=r"^layout: .*'paper'.*'sides'"):
+        boundary_configuration(10.0, 1.5, layout="ring")
+
+
+def test_every_submodule_name_is_re_exported():
+    from mpsensor.bounds import counts, layouts, rounding, speeds, times
+
+    for module in (counts, layouts, rounding, speeds, times):
+        for name in module.__all__:
+            assert getattr(bounds, name) is getattr(module, name), name
