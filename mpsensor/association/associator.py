@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -32,7 +32,7 @@ from mpsensor.association.records import (
     check_batch,
     ordered_changes,
 )
-from mpsensor.tracks import Detection, TrackEstimate, TrackState, fit_track
+from mpsensor.tracks import Detection, Loss, TrackEstimate, TrackState, fit_track
 
 __all__ = ["Associator"]
 
@@ -101,27 +101,16 @@ class Associator(TrackerBase):
         """Tentative hypotheses held now."""
         return len(self._pool)
 
-    def next_expiry(self, until: float) -> float | None:
-        """When the first live track will be deleted by time alone, if before ``until``.
-
-        The earliest time in ``(time, until]`` at which a live track's line
-        has left S by more than its uncertainty, or its single detection time
-        has gone stale (:meth:`Gates.expiry`); None if none will.  A game
-        calls :meth:`advance` then, so that a track of a target that left S
-        is deleted when its estimate says so, not at the next detection.
-        """
-        best: float | None = None
+    def _timed_lines(self) -> Iterator[tuple[Line | None, np.ndarray, float]]:
+        """The live tracks' hypotheses: the confirmed ones, by id, then the
+        tentative ones reported, as (line, first position, latest time)."""
         tentative = {
             frozenset(m): tid for tid, m in self._members.items() if tid not in self._confirmed
         }
         hyps = [self._confirmed[tid] for tid in sorted(self._confirmed)]
         hyps += [h for h in self._pool if h.key in tentative]
         for h in hyps:
-            first = np.asarray(self._pos[h.dets[0]])
-            te = self._gate.expiry(h.line, self._now, until, first, h.last)
-            if te is not None and (best is None or te < best):
-                best = te
-        return best
+            yield h.line, np.asarray(self._pos[h.dets[0]]), h.last
 
     # -- the gates, on detections by index -----------------------------------------
 
@@ -541,7 +530,7 @@ class Associator(TrackerBase):
                 # L1 (sum of residual norms): with few detections a Huber fit
                 # still leans towards a false alarm that an L1 fit ignores
                 gate = math.sqrt(self._gate.g2) * s.noise
-                est = fit_track(times, pos, robust=True, loss="l1", gate=gate)
+                est = fit_track(times, pos, robust=True, loss=Loss.L1, gate=gate)
             else:
                 est = fit_track(times, pos, robust=robust)
         if len(self._estimates) > 4096:

@@ -12,11 +12,12 @@ observation state of a number of detection times.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
 
 import numpy as np
 
 from mpsensor._validation import check_instance, check_positive, fail
-from mpsensor.association.gates import Gates
+from mpsensor.association.gates import Gates, Line
 from mpsensor.association.records import AssociationSettings, Track
 from mpsensor.tracks import TrackState
 
@@ -87,6 +88,27 @@ class TrackerBase:
         z = np.array([d.position for d in tr.detections])
         line = self._gate.line(t, z)[1]
         return math.inf if line is None else self._gate.gate_radius(line, time)
+
+    def next_expiry(self, until: float) -> float | None:
+        """When the first live track will be deleted by time alone, if before ``until``.
+
+        The earliest time in ``(time, until]`` at which a live track's line
+        has left S by more than its uncertainty, or its single detection time
+        has gone stale (:meth:`Gates.expiry`); None if none will.  A game
+        calls :meth:`advance` then, so that a track of a target that left S
+        is deleted when its estimate says so, not at the next detection.
+        """
+        best: float | None = None
+        for line, first, last in self._timed_lines():
+            te = self._gate.expiry(line, self._now, until, first, last)
+            if te is not None and (best is None or te < best):
+                best = te
+        return best
+
+    def _timed_lines(self) -> Iterator[tuple[Line | None, np.ndarray, float]]:
+        """The live tracks as (line or None, first position (2,), latest time);
+        each tracker says how it holds them."""
+        raise NotImplementedError
 
     def _clock(self, time: float) -> float:
         """``time`` (s) checked: not earlier than the last update (within ``time_tol``)."""

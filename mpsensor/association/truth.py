@@ -8,13 +8,14 @@ noise and false alarms off, the associator must give the same tracks.
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from typing import Any
 
 import numpy as np
 
 from mpsensor._validation import check_instance
 from mpsensor.association.base import TrackerBase
+from mpsensor.association.gates import Line
 from mpsensor.association.records import (
     AssociationSettings,
     AssociationUpdate,
@@ -119,7 +120,7 @@ class GroundTruthAssociator(TrackerBase):
         self._history[tid] = snap
         return snap
 
-    def _line(self, tid: int):
+    def _line(self, tid: int) -> tuple[Line | None, np.ndarray, float]:
         dets = self._dets[tid]
         t = np.array([d.time for d in dets])
         z = np.array([d.position for d in dets])
@@ -140,16 +141,10 @@ class GroundTruthAssociator(TrackerBase):
         self._of_target.pop(target, None)
         changes.append(TrackChange(tid, TrackEvent.DELETED, gone.state, reason))
 
-    def next_expiry(self, until: float) -> float | None:
-        """When the first live track will be deleted by time alone, if before
-        ``until`` (see :meth:`Associator.next_expiry`)."""
-        best: float | None = None
+    def _timed_lines(self) -> Iterator[tuple[Line | None, np.ndarray, float]]:
+        """The live tracks, by id, as (line, first position, latest time)."""
         for tid in sorted(self._snap):
-            line, first, last = self._line(tid)
-            te = self._gate.expiry(line, self._now, until, first, last)
-            if te is not None and (best is None or te < best):
-                best = te
-        return best
+            yield self._line(tid)
 
     def advance(self, time: float) -> AssociationUpdate:
         """Move the clock to ``time`` without a detection: delete the tracks that
