@@ -15,9 +15,10 @@ r"""Decision rules of the game: the :class:`Policy` protocol and the named polic
 ``mpsensor run --policy``).  The engine calls a policy at the time of the
 detection that triggers a decision; the policy acts on the
 :class:`~mpsensor.sim.state.GameState` through its public methods
-(``plan_detection``, ``plan_path``, ``plan_interception``, ``deploy``,
-``pursue``, ...).  :func:`rearrange_for_area` is the rearrangement of the
-whole network after the last capture (sec. 5.2, Fig. 5.7).
+(``deploy``, ``pursue``, ...) and its planner (``game.planner``:
+``plan_detection``, ``plan_path``, ``plan_interception``, ...).
+:func:`rearrange_for_area` is the rearrangement of the whole network after
+the last capture (sec. 5.2, Fig. 5.7).
 
 Coverage updates (Alg. 1 l. 29-34), every ``coverage_update_interval``,
 are the same for the faithful and the reward policy: the idle (not
@@ -48,7 +49,6 @@ from mpsensor.sim.state import GameState
 __all__ = [
     "POLICIES",
     "FaithfulPolicy",
-    "PaperPolicy",
     "Policy",
     "RewardPolicy",
     "StaticPolicy",
@@ -109,7 +109,7 @@ def _assign_pursuer(game: GameState, track: int, candidates: Sequence[int]) -> b
         s = game.scenario.sensors[i]
         if not s.v_max > est.speed:
             continue
-        plan = game.plan_interception(i, track)
+        plan = game.planner.plan_interception(i, track)
         if plan is None or not plan.status.ok or not math.isfinite(plan.time):
             continue
         if best is None or plan.time < best[0]:
@@ -140,7 +140,7 @@ def _area_points(game: GameState) -> np.ndarray:
 
 def _free_points(game: GameState, sensor: int, points: np.ndarray) -> np.ndarray:
     """The points at which the sensor's reference point lies in its C_free."""
-    dec = game.decomposition(sensor, ())
+    dec = game.planner.decomposition(sensor, ())
     return points[dec.locate(points) >= 0]
 
 
@@ -237,9 +237,9 @@ def _coverage_update(game: GameState) -> None:
             gains = area_gains(game, i, positions, cand)
             a = _best(gains, cand, positions[i])
             gain = float(gains[a])
-            ch = game.plan_path(i, cand[a]) if gain > 1e-12 else None
+            ch = game.planner.plan_path(i, cand[a]) if gain > 1e-12 else None
         else:
-            ch = game.plan_detection(i, ())
+            ch = game.planner.plan_detection(i, ())
             if ch is None or not ch.status.ok or len(ch.cells) < 2:
                 continue
             gain = float(ch.gain[ch.goal_cell]) if ch.gain is not None else math.nan
@@ -303,7 +303,7 @@ def rearrange_for_area(game: GameState, *, sweeps: int = 3) -> list[int]:
     for i in movers:
         if np.allclose(positions[i], start[i]):
             continue
-        ch = game.plan_path(i, positions[i])
+        ch = game.planner.plan_path(i, positions[i])
         if ch is not None and game.deploy(
             i, None, ch, kind=PathKind.UPDATE, detail="final rearrangement: area coverage"
         ):
@@ -330,7 +330,7 @@ def deployment_goal(game: GameState, track: int, sensor: int) -> np.ndarray | No
         return None
     h = game.config.resolved_map_cell(game.side)
     goal = map_cell_centre(chord.mean(axis=0), h, game.side)
-    dec = game.decomposition(sensor, ())
+    dec = game.planner.decomposition(sensor, ())
     return dec.free_start(goal, reach=h / math.sqrt(2.0))
 
 
@@ -370,10 +370,10 @@ class FaithfulPolicy:
             goal = deployment_goal(game, track, i)
             if goal is None:
                 continue
-            path = game.plan_path(i, goal)
+            path = game.planner.plan_path(i, goal)
             if path is None or len(path.waypoints) < 2:
                 continue
-            t = game.travel_time(i, path.waypoints)
+            t = game.planner.travel_time(i, path.waypoints)
             if not math.isfinite(t):
                 continue
             if best is None or (t, i) < best[:2]:
@@ -419,7 +419,7 @@ class RewardPolicy:
         for i in game.sensor_indices(mode=SensorMode.DETECTION, mobile=True):
             if _seen_by(game, i, track) or game.deployed_for[i] is not None:
                 continue
-            ch = game.plan_detection(i, tracks)
+            ch = game.planner.plan_detection(i, tracks)
             if ch is None or not ch.status.ok or len(ch.cells) < 2:
                 continue
             if not math.isfinite(ch.reward):
@@ -437,10 +437,6 @@ class RewardPolicy:
 
     def on_coverage_update(self, game: GameState) -> None:
         _coverage_update(game)
-
-
-#: The name of :class:`RewardPolicy` in earlier versions (it was the default then).
-PaperPolicy = RewardPolicy
 
 
 class StaticPolicy:

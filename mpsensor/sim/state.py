@@ -26,51 +26,36 @@ from __future__ import annotations
 import math
 import time as _time
 from collections.abc import Callable, Sequence
-from typing import Any, TypeVar
+from typing import Any, Protocol, TypeVar, runtime_checkable
 
-import networkx as nx
 import numpy as np
 
 from mpsensor._validation import check_choice
-from mpsensor.channel import (
-    ChannelResult,
-    PursuitPlan,
-    plan_detection,
-    plan_interception,
-    plan_pursuit_path,
-)
+from mpsensor.channel import ChannelResult, PursuitPlan
 from mpsensor.control import Reference, collision_safe_reference, unicycle_step
-from mpsensor.decomposition import CellDecomposition, decompose
-from mpsensor.scenario import AssociationMode, Controller, GameConfig, Platform, Scenario
+from mpsensor.scenario import AssociationMode, Controller, GameConfig, Scenario
 from mpsensor.sim.agents import (
-    CloseWindow,
     SensorState,
     TargetState,
     TrackRecord,
     integrate_reference,
-    path_duration,
 )
 from mpsensor.sim.network import TrackBook
 from mpsensor.sim.outcomes import TargetStage
+from mpsensor.sim.planner import Planner
+from mpsensor.sim.recorder import Recorder
 from mpsensor.sim.records import (
     MODULES,
     Event,
     EventKind,
     PathKind,
-    PlannedPath,
     SensorMode,
     TargetMode,
 )
 from mpsensor.sim.tracking import MPCDriver
 from mpsensor.tracks import Detection, TrackEstimate
 
-__all__ = [
-    "CloseWindow",
-    "GameState",
-    "SensorState",
-    "TargetState",
-    "TrackRecord",
-]
+__all__ = ["GameState", "SensorDriver"]
 
 #: The order of the observation states (a target's recorded mode is its most advanced track's).
 _RANK = {
@@ -81,6 +66,17 @@ _RANK = {
 }
 
 T = TypeVar("T")
+
+
+@runtime_checkable
+class SensorDriver(Protocol):
+    """A hook of the game: something else drives some sensors (the agents of
+    :mod:`mpsensor.envs`).  The state asks it wherever the game would move or
+    stop a sensor (:meth:`GameState.may_move`)."""
+
+    def allows(self, sensor: int) -> bool:
+        """Whether the game may change the motion of ``sensor`` now."""
+        ...
 
 
 class GameState:
@@ -126,12 +122,18 @@ class GameState:
         Every random draw of the game.
     """
 
-    def __init__(self, scenario: Scenario, config: GameConfig) -> None:
+    def __init__(
+        self,
+        scenario: Scenario,
+        config: GameConfig,
+        *,
+        hooks: SensorDriver | None = None,
+        recorder: Recorder | None = None,
+    ) -> None:
         self.scenario = scenario
         self.config = config
         self.side = scenario.side
         self.time = 0.0
-        self.events: list[Event] = []
         self.book = TrackBook(scenario, config)
         self.tracks: dict[int, list[tuple[float, TrackEstimate | None]]] = self.book.history
         self.module_time = dict.fromkeys(MODULES, 0.0)
@@ -149,19 +151,20 @@ class GameState:
             ("deployments", "false_deployments", "pursuits", "false_pursuits", "lost", "cancelled"),
             0,
         )
-        self._dec_cache: dict[Any, CellDecomposition] = {}
-        self._safe: list[Platform | None] = [
-            None if s.platform is None else s.platform.rotation_safe() for s in scenario.sensors
-        ]
-        # planned paths: [time, sensor, kind, waypoints, end], and each sensor's open one
-        self._paths: list[list[Any]] = []
-        self._open: dict[int, int] = {}
+        self.hooks = hooks
+        self.recorder = Recorder() if recorder is None else recorder
+        self.planner = Planner(self)
         #: The tracking MPCs (``controller = "mpc"``), else None.
         self.mpc: MPCDriver | None = (
             MPCDriver(scenario.sensors, config, scenario.side)
             if config.controller is Controller.MPC
             else None
         )
+
+    @property
+    def events(self) -> list[Event]:
+        """The event log, in the order the events were logged (the recorder's)."""
+        return self.recorder.events
 
     # -- queries ------------------------------------------------------------
 
@@ -267,98 +270,6 @@ class GameState:
         finally:
             self.module_time[module] += _time.perf_counter() - t0
 
-    def remaining_track(self, track: int) -> np.ndarray | None:
-        """The part of a track's estimated chord in S still ahead of its target now,
-        shape (2, 2) (from its estimated position, or the entry point if it is
-        not in S yet, to the exit point); None if it has no estimate or is
-        estimated to have left S."""
-        est = self.book.estimate(track)
-        chord = None if est is None else est.chord(self.side)
-        if chord is None or est is None:
-            return None
-        u = est.velocity / est.speed
-        q = est.position_at(self.time)
-        s_in, s_out = float((chord[0] - q) @ u), float((chord[1] - q) @ u)
-        if s_out <= 1e-9 * self.side:
-            return None
-        return np.vstack([chord[0] if s_in > 0 else q, chord[1]])
-
-    def decomposition(
-        self, sensor: int, tracks: Sequence[tuple[int, TrackEstimate]]
-    ) -> CellDecomposition:
-        """Cells of a sensor's configuration space with the C-targets of the
-        remaining parts (:meth:`remaining_track`) of ``tracks`` now.
-
-        The configuration space is that of the sensor's rotation-safe
-        footprint (:meth:`mpsensor.scenario.Platform.rotation_safe`), so that
-        a reference point in :math:`\\mathcal C_{free}` is collision-free at
-        every heading.  The C-target of a track is the pill around the part
-        of its estimated chord still ahead of the target (the paper grows the
-        whole ray; the part behind the target cannot give a new detection).
-        Cached by (platform, radius, tracks and their fits, time).
-        """
-        spec = self.scenario.sensors[sensor]
-        segments = [self.remaining_track(j) for j, _ in tracks]
-        segments = [seg for seg in segments if seg is not None]
-        key = (
-            spec.platform,
-            spec.radius,
-            tuple((j, len(self.tracks[j])) for j, _ in tracks),
-            self.time if segments else None,
-        )
-        dec = self._dec_cache.get(key)
-        if dec is None:
-            dec = self.timed(
-                "decomposition",
-                lambda: decompose(
-                    self.scenario.workspace, self._safe[sensor], spec.radius, segments
-                ),
-            )
-            # keep the obstacle-only cells and those of the current round
-            self._dec_cache = {
-                k: v for k, v in self._dec_cache.items() if k[3] is None or k[3] == self.time
-            }
-            self._dec_cache[key] = dec
-        return dec
-
-    def _free_start(self, sensor: int, dec: CellDecomposition, point: np.ndarray):
-        """Where the sensor's plans start (within one rotation-safe
-        circumradius plus ``1e-6 L`` of its position)."""
-        plat = self._safe[sensor]
-        reach = (0.0 if plat is None else plat.circumradius) + 1e-6 * self.side
-        return dec.free_start(point, reach=reach)
-
-    def plan_detection(
-        self, sensor: int, tracks: Sequence[tuple[int, TrackEstimate]]
-    ) -> ChannelResult | None:
-        """:func:`mpsensor.channel.plan_detection` for a sensor now (None if it failed).
-
-        A sensor outside :math:`\\mathcal C_{free}` plans from the nearest
-        point of a cell (:meth:`~mpsensor.decomposition.CellDecomposition.free_start`).
-        """
-        dec = self.decomposition(sensor, tracks)
-        sc = self.scenario
-        positions = self.positions()
-        start = self._free_start(sensor, dec, positions[sensor])
-        if start is None:
-            return None
-        positions[sensor] = start
-        try:
-            return self.timed(
-                "plan_detection",
-                lambda: plan_detection(
-                    dec,
-                    positions,
-                    sc.radii,
-                    sc.side,
-                    max(1, sc.k_partial),
-                    sensor,
-                    coverage=sc.coverage,
-                ),
-            )
-        except nx.NetworkXException:
-            return None
-
     def sightings(self, sensor: int) -> list[tuple[int, np.ndarray]]:
         """The targets inside a sensor's disk now, measured (:meth:`measure`):
         ``(target, position)`` by target index (the truth of the simulator;
@@ -409,66 +320,6 @@ class GameState:
             return match[0], est.velocity, True
         return pred, est.velocity, False
 
-    def plan_interception(
-        self,
-        sensor: int,
-        track: int,
-        known: tuple[np.ndarray, np.ndarray, bool] | None = None,
-    ) -> PursuitPlan | None:
-        """:func:`mpsensor.channel.plan_interception` for a sensor and a live track now
-        (from :meth:`watch`, or ``known``: what it returned)."""
-        spec = self.scenario.sensors[sensor]
-        if known is None:
-            known = self.watch(sensor, track)
-        if known is None or spec.omega_max is None or spec.v_max <= 0:
-            return None
-        dec = self.decomposition(sensor, ())
-        pose = self.pose(sensor)
-        start = self._free_start(sensor, dec, pose[:2])
-        if start is None:
-            return None
-        pose[:2] = start
-        try:
-            return self.timed(
-                "plan_interception",
-                lambda: plan_interception(
-                    dec,
-                    pose,
-                    spec.v_max,
-                    spec.omega_max,
-                    known[0],
-                    known[1],
-                    workspace=self.scenario.workspace,
-                ),
-            )
-        except nx.NetworkXException:
-            return None
-
-    def plan_path(self, sensor: int, goal: np.ndarray) -> ChannelResult | None:
-        """The obstacle-free shortest path of a sensor to ``goal`` now
-        (:func:`mpsensor.channel.plan_pursuit_path` on its obstacle-only cells,
-        from :meth:`~mpsensor.decomposition.CellDecomposition.free_start`);
-        None if the sensor cannot move or no path exists."""
-        spec = self.scenario.sensors[sensor]
-        if spec.v_max <= 0 or spec.omega_max is None:
-            return None
-        dec = self.decomposition(sensor, ())
-        start = self._free_start(sensor, dec, self.pose(sensor)[:2])
-        if start is None:
-            return None
-        path = self.timed("plan_detection", lambda: plan_pursuit_path(dec, start, goal))
-        return path if path.status.ok else None
-
-    def travel_time(self, sensor: int, waypoints: np.ndarray) -> float:
-        """How long the sensor takes from its pose now along ``waypoints``, s
-        (:func:`~mpsensor.sim.agents.path_duration`; timed as ``"trajectory"``);
-        inf if it cannot move."""
-        spec = self.scenario.sensors[sensor]
-        if spec.v_max <= 0 or spec.omega_max is None:
-            return math.inf
-        pose, v, w = self.pose(sensor), spec.v_max, spec.omega_max
-        return self.timed("trajectory", lambda: path_duration(pose, waypoints, v, w, self.side))
-
     def measure(self, point: np.ndarray) -> np.ndarray:
         """A measurement of a true position: ``point`` plus Gaussian noise of
         standard deviation ``config.measurement_noise`` on each coordinate."""
@@ -489,17 +340,25 @@ class GameState:
         state, dist = integrate_reference(s.state, s.ref, s.t_state - s.ref_start, t - s.ref_start)
         s.state, s.t_state, s.distance = state, t, s.distance + dist
 
+    def may_move(self, sensor: int) -> bool:
+        """Whether the game may change a sensor's motion now (False: the
+        :class:`SensorDriver` hook drives it)."""
+        return self.hooks is None or self.hooks.allows(sensor)
+
     def stop(self, sensor: int) -> None:
         """Stop a sensor where it is now: it drops its reference (its planned
-        path ends now) and its motion has changed."""
+        path ends now) and its motion has changed.  Nothing happens to a
+        sensor the hook drives (:meth:`may_move`)."""
+        if self.may_move(sensor):
+            self._halt(sensor)
+
+    def _halt(self, sensor: int) -> None:
         self.advance(sensor, self.time)
         s = self.sensors[sensor]
         s.ref, s.ref_start = None, self.time
         s.u = np.zeros(2)
         self.changed.add(sensor)
-        idx = self._open.pop(sensor, None)
-        if idx is not None:
-            self._paths[idx][4] = min(self._paths[idx][4], self.time)
+        self.recorder.close_path(sensor, self.time)
 
     def follow(self, sensor: int, waypoints: np.ndarray, kind: PathKind | str) -> bool:
         """Send a sensor along a planned path from now on.
@@ -508,19 +367,20 @@ class GameState:
         (:func:`mpsensor.control.collision_safe_reference`, timed as
         ``"trajectory"``) and records the :class:`PlannedPath`.  Returns False
         (nothing changes) if the sensor cannot move or the path does not
-        move it.
+        move it, or the hook drives it (:meth:`may_move`).
         """
+        if not self.may_move(sensor):
+            return False
         ref = self._reference(sensor, waypoints)
         if ref is None or len(ref.times) < 2:
             return False
-        self.stop(sensor)
+        self._halt(sensor)
         s = self.sensors[sensor]
         s.ref, s.ref_start = ref, self.time
-        self._open[sensor] = len(self._paths)
         wps = np.asarray(waypoints, dtype=float).copy()
         path_kind = check_choice("kind", kind, PathKind)
         end = math.inf if self.mpc is not None else self.time + ref.t_end
-        self._paths.append([self.time, sensor, path_kind, wps, end])
+        self.recorder.open_path(self.time, sensor, path_kind, wps, end)
         if self.mpc is not None:
             self.mpc.reset(sensor)
             self._mpc_solve(sensor)
@@ -537,9 +397,9 @@ class GameState:
         self.advance(sensor, self.time)
         t_local = self.time - s.ref_start
         if mpc.arrived(s.state, s.ref, t_local):
-            self.stop(sensor)
+            self._halt(sensor)  # the MPC stops even a sensor the hook drives
             return
-        dec = self.decomposition(sensor, ())
+        dec = self.planner.decomposition(sensor, ())
         ref = s.ref
         s.u = self.timed("mpc", lambda: mpc.control(sensor, s.state, ref, t_local, dec))
         self.changed.add(sensor)
@@ -772,11 +632,4 @@ class GameState:
             p = self.pose(sensor)
             where = (float(p[0]), float(p[1]))
         event = Event(kind, float(self.time), position, sensor, target, detail, where, track)
-        self.events.append(event)
-
-    def planned_paths(self, end_time: float) -> tuple[PlannedPath, ...]:
-        """Every path followed, in the order they started, for a game that
-        ended at ``end_time`` (s)."""
-        return tuple(
-            PlannedPath(t, i, kind, wps, min(end, end_time)) for t, i, kind, wps, end in self._paths
-        )
+        self.recorder.events.append(event)

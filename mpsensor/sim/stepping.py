@@ -1,41 +1,59 @@
-"""A game played step by step (:class:`GameRun`): :func:`~mpsensor.sim.engine.simulate`
-cut into its steps of ``dt``, for a learning loop (:mod:`mpsensor.envs`) or a
-debugger."""
+"""The one driver of a game (:class:`GameRun`): played step by step, or to the end.
+
+:func:`~mpsensor.sim.engine.simulate` is a :class:`GameRun` stepped until it
+is done.  Each step of ``dt`` solves the MPC (``controller = "mpc"``, every
+``control_steps`` steps), plays the step's events
+(:class:`~mpsensor.sim.events.EventSources`), moves every sensor to the
+step's end, re-plans (:class:`~mpsensor.sim.decisions.Decisions`), runs
+the coverage updates and records the agents
+(:class:`~mpsensor.sim.recorder.Recorder`).  A learning loop
+(:mod:`mpsensor.envs`) or a debugger acts on :attr:`GameRun.state` between
+steps; a :class:`~mpsensor.sim.state.SensorDriver` hook drives some sensors
+instead of the game.
+"""
 
 from __future__ import annotations
 
+import math
 import time as _time
+from collections.abc import Callable
+from typing import Any
 
-from mpsensor._validation import fail
 from mpsensor.scenario import GameConfig, Scenario
-from mpsensor.sim.engine import _prepare
+from mpsensor.sim.decisions import Decisions
+from mpsensor.sim.events import EventSources
+from mpsensor.sim.limits import prepare_game
 from mpsensor.sim.outcomes import GameEnd
-from mpsensor.sim.policies import Policy
-from mpsensor.sim.records import SimulationResult
-from mpsensor.sim.state import GameState
+from mpsensor.sim.policies import Policy, rearrange_for_area
+from mpsensor.sim.recorder import GameEnding, Recorder
+from mpsensor.sim.records import SimulationResult, TargetMode
+from mpsensor.sim.state import GameState, SensorDriver
 
 __all__ = ["GameRun"]
 
+_OUT = (TargetMode.CAPTURED, TargetMode.ESCAPED)
+
 
 class GameRun:
-    """A game played step by step: :func:`~mpsensor.sim.engine.simulate` cut into steps.
+    """A game played step by step; stepped to the end it is :func:`~mpsensor.sim.engine.simulate`.
 
     ``GameRun(scenario, config, policy=policy)`` does what ``simulate`` does
     before the first step (the checks, the placement, the detections at
     t = 0); each :meth:`step` plays one step of ``dt``; :meth:`result` is the
     :class:`~mpsensor.sim.records.SimulationResult` of the steps played so
-    far.  Stepping until :meth:`step` returns True and taking :meth:`result`
-    is :func:`~mpsensor.sim.engine.simulate`, event for event.  Between steps
-    a caller may act on :attr:`state` through its public methods (the
-    multi-agent environment :mod:`mpsensor.envs` does).
+    far.  Between steps a caller may act on :attr:`state` through its public
+    methods (the multi-agent environment :mod:`mpsensor.envs` does).
 
     Parameters
     ----------
     scenario, config, policy
         As for :func:`~mpsensor.sim.engine.simulate`.
-    state_type : type, optional
-        The :class:`~mpsensor.sim.state.GameState` class (a subclass may
-        refuse the policy some motions, as the environment's does).
+    hooks : SensorDriver, optional
+        Consulted wherever the game would move a sensor
+        (:meth:`GameState.may_move <mpsensor.sim.state.GameState.may_move>`):
+        the sensors it holds are driven by its owner, not by the game.
+    progress : callable, optional
+        ``progress(t, t_max)`` after every step.
 
     Examples
     --------
@@ -55,71 +73,111 @@ class GameRun:
         config: GameConfig | None = None,
         *,
         policy: Policy | None = None,
-        state_type: type[GameState] = GameState,
+        hooks: SensorDriver | None = None,
+        progress: Callable[[float, float], Any] | None = None,
     ) -> None:
         self._wall0 = _time.perf_counter()
-        if not (isinstance(state_type, type) and issubclass(state_type, GameState)):
-            fail("state_type", "must be GameState or a subclass of it", state_type)
-        self._engine, self._placement = _prepare(
-            scenario, config, policy, None, state_type, stacklevel=3
-        )
-        self._engine.start()
-
-    @property
-    def state(self) -> GameState:
-        """The running game (the truth and what the network knows)."""
-        return self._engine.g
-
-    @property
-    def scenario(self) -> Scenario:
-        """The scenario played (the placed one when the placement was used)."""
-        return self._engine.sc
-
-    @property
-    def config(self) -> GameConfig:
-        """The game's settings."""
-        return self._engine.cfg
-
-    @property
-    def policy(self) -> Policy:
-        """The decision rules of the game."""
-        return self._engine.policy
+        prep = prepare_game(scenario, config, policy)
+        self.scenario = prep.scenario
+        self.config = cfg = prep.config
+        self.policy = prep.policy
+        self.hooks = hooks
+        self._placement = prep.placement
+        self._progress = progress
+        self.recorder = Recorder()
+        self.state = g = GameState(self.scenario, cfg, hooks=hooks, recorder=self.recorder)
+        g.module_time["placement"] = prep.placement_time
+        self.decisions = Decisions(g, self.policy)
+        self.sources = EventSources(g, self.decisions)
+        self._next_update = cfg.coverage_update_interval or math.inf
+        self.over = False  # nothing left to do (the game may play on to rearrange)
+        self.rearranged = False
+        self._n_steps = max(1, math.ceil(cfg.t_max / cfg.dt - 1e-9))
+        self._control_steps = cfg.control_steps()
+        self.steps = 0
+        self.recorder.sample(0.0, g)
+        self._terminated = self.scenario.n_targets == 0  # no target: over before it starts
+        self._end_time = 0.0 if self._terminated else cfg.t_max
+        self.end_reason = GameEnd.NO_TARGETS if self._terminated else GameEnd.T_MAX
+        self.done = self._terminated
+        self.sources.initial_detections()
 
     @property
     def time(self) -> float:
         """The end of the last step played, s."""
-        return self._engine.times[-1]
-
-    @property
-    def steps(self) -> int:
-        """Steps played."""
-        return self._engine.step_index
-
-    @property
-    def done(self) -> bool:
-        """Whether the game is over (:meth:`step` plays nothing more)."""
-        return self._engine.done
-
-    @property
-    def over(self) -> bool:
-        """Whether nothing is left to do: every target captured or gone (the
-        game may play on after it for ``final_rearrangement``)."""
-        return self._engine.over
-
-    @property
-    def rearranged(self) -> bool:
-        """Whether the final rearrangement (``final_rearrangement``) has been sent."""
-        return self._engine.rearranged
-
-    @property
-    def end_reason(self) -> GameEnd:
-        """Why the game ended, or will end if no more happens (``T_MAX``)."""
-        return self._engine.reason
+        return self.recorder.times[-1]
 
     def step(self) -> bool:
-        """Play the next step of ``dt``; whether the game is now over (:attr:`done`)."""
-        return self._engine.step()
+        """Play the next step of ``dt`` (none once the game is done); whether it is done.
+
+        Done: every step to ``t_max`` played, or nothing left to do (every
+        target captured or gone, :attr:`over`) and, with
+        ``final_rearrangement``, the rearranged sensors arrived.
+        """
+        if self.done:
+            return True
+        g, cfg = self.state, self.config
+        step = self.steps
+        t_a = step * cfg.dt
+        t_b = min(cfg.t_max, (step + 1) * cfg.dt)
+        if g.mpc is not None and step % self._control_steps == 0:
+            g.time = t_a
+            g.control_tick()
+            g.changed = set()
+        self.sources.play(t_a, t_b)
+        self._end_of_step(t_b)
+        self.steps += 1
+        self.recorder.sample(t_b, g)
+        if self._progress is not None:
+            self._progress(t_b, cfg.t_max)
+        if not self.over and all(t.mode in _OUT for t in g.targets):
+            # nothing left to do: every target captured or gone
+            self.over = True
+            self._terminated = all(t.mode is TargetMode.CAPTURED for t in g.targets)
+            self.end_reason = GameEnd.CAPTURED if self._terminated else GameEnd.CLEARED
+            self._end_time = max(float(t.left_at) for t in g.targets if t.left_at is not None)
+            if not cfg.final_rearrangement:
+                self.done = True
+        if (
+            self.over
+            and self.rearranged
+            and not any(g.is_moving(i) for i in range(self.scenario.n_sensors))
+        ):
+            self.done = True
+        if self.steps >= self._n_steps:
+            self.done = True
+        return self.done
+
+    def _end_of_step(self, t_b: float) -> None:
+        """Every sensor to ``t_b``; deletions by time, re-plans, coverage updates."""
+        g, cfg = self.state, self.config
+        n = self.scenario.n_sensors
+        g.time = t_b
+        for i in range(n):
+            g.advance(i, t_b)
+        self.decisions.decide(g.expire())
+        for i in range(n):
+            if g.deployed_for[i] is not None and not g.is_moving(i):
+                g.deployed_for[i] = None
+        self.decisions.replan(t_b)
+        if t_b + 1e-9 >= self._next_update:
+            self._next_update += cfg.coverage_update_interval or math.inf
+            if not self.over:
+                self.policy.on_coverage_update(g)
+            elif cfg.final_rearrangement and not self.rearranged:
+                rearrange_for_area(g)
+                self.rearranged = True
+
+    def run(self) -> SimulationResult:
+        """Play every step left; the result (:func:`~mpsensor.sim.engine.simulate`)."""
+        while not self.step():
+            pass
+        return self.result()
 
     def result(self) -> SimulationResult:
         """The :class:`SimulationResult` of the steps played so far."""
-        return self._engine.finish(self._wall0, self._placement)
+        name = getattr(self.policy, "name", type(self.policy).__name__)
+        ending = GameEnding(
+            self._end_time, self._terminated, self.end_reason, name, self._placement, self._wall0
+        )
+        return self.recorder.result(self.state, ending)

@@ -1,0 +1,162 @@
+"""The limits of a game and what is done before its first step (:func:`prepare_game`).
+
+Limits (checked before the game starts, each an
+:class:`~mpsensor.errors.InvalidArgumentError` naming the field):
+:data:`~mpsensor.scenario.MAX_GAME_STEPS` steps (and scans),
+:data:`MAX_FALSE_ALARMS` expected false alarms, :data:`MAX_RECORDED`
+recorded agent states, and a half turn or a crossing of S of a mobile
+sensor within :data:`MAX_MANOEUVRE_TIME`.
+"""
+
+from __future__ import annotations
+
+import inspect
+import logging
+import math
+import warnings
+from dataclasses import dataclass
+from pathlib import Path
+
+from mpsensor._validation import check_instance, fail
+from mpsensor.placement import place_scenario
+from mpsensor.scenario import GameConfig, Scenario
+from mpsensor.sim.policies import Policy, policy_from_name
+from mpsensor.sim.records import PlacementSummary
+
+__all__ = [
+    "MAX_FALSE_ALARMS",
+    "MAX_MANOEUVRE_TIME",
+    "MAX_RECORDED",
+    "PreparedGame",
+    "check_limits",
+    "prepare_game",
+]
+
+log = logging.getLogger("mpsensor.sim")
+
+#: Most false alarms a game may expect (``false_alarm_rate`` x sensors x ``t_max``):
+#: each is a detection for the tracker, whose work grows with them.
+MAX_FALSE_ALARMS = 10_000
+
+#: Most agent states a game records: (steps + 1) x (sensors + targets).
+MAX_RECORDED = 5_000_000
+
+#: Longest a mobile sensor may take for a half turn (pi / omega_max) or to cross S
+#: (side / v_max), s: beyond it the times of a planned path lose their resolution.
+MAX_MANOEUVRE_TIME = 1e9
+
+
+@dataclass(frozen=True)
+class PreparedGame:
+    """A game ready for its first step (:func:`prepare_game`).
+
+    Attributes
+    ----------
+    scenario : Scenario
+        The one played (the placed one when the placement was used).
+    config : GameConfig
+    policy : Policy
+    placement : PlacementSummary or None
+    placement_time : float
+        Wall time of the placement, s.
+    """
+
+    scenario: Scenario
+    config: GameConfig
+    policy: Policy
+    placement: PlacementSummary | None
+    placement_time: float
+
+
+def _caller_stacklevel() -> int:
+    """The stack level of the first frame outside :mod:`mpsensor.sim` (for a warning)."""
+    here = str(Path(__file__).resolve().parent)
+    frame, level = inspect.currentframe(), 0
+    while frame is not None and str(Path(frame.f_code.co_filename).resolve().parent) == here:
+        frame, level = frame.f_back, level + 1
+    return level
+
+
+def prepare_game(
+    scenario: Scenario, config: GameConfig | None, policy: Policy | None
+) -> PreparedGame:
+    """The checks and the placement of a game, before its first step.
+
+    ``config`` None: :meth:`GameConfig.from_scenario`; ``policy`` None: the
+    one ``config.policy`` names.  A scenario without targets is warned about
+    (the game is over at t = 0)."""
+    check_instance("scenario", scenario, Scenario)
+    config = GameConfig.from_scenario(scenario) if config is None else config
+    check_instance("config", config, GameConfig, "GameConfig or None")
+    if config.controller == "mpc":
+        period = config.control_steps() * config.dt
+        for i, s in enumerate(scenario.sensors):
+            if s.v_max > 0 and s.omega_max is not None and s.omega_max * period > math.pi:
+                fail(
+                    "config.mpc_period",
+                    f"times omega_max of sensors[{i}] ({s.omega_max!r} rad/s) must be <= pi "
+                    f"(the MPC's step is {period:g} s: at most half a turn per step)",
+                    config.mpc_period,
+                )
+    check_limits(scenario, config)
+    policy = policy_from_name(config.policy) if policy is None else policy
+    if not isinstance(policy, Policy):
+        fail("policy", "must implement the Policy protocol", policy)
+    if scenario.n_targets == 0:
+        text = f"scenario {scenario.name or '(unnamed)'} has no targets: the game is over at t = 0"
+        log.warning("%s", text)
+        warnings.warn(text, UserWarning, stacklevel=_caller_stacklevel())
+    placement = None
+    place_time = 0.0
+    if config.placement is not None:
+        placed = place_scenario(
+            scenario,
+            config.placement,
+            rng=config.seed,
+            min_separation=config.placement_min_separation,
+        )
+        scenario, place_time = placed.scenario, placed.wall_time
+        res = placed.result
+        placement = PlacementSummary(
+            method=config.placement,
+            status=str(res.status),
+            objective=float(res.objective),
+            used=placed.used,
+            message=placed.message if (placed.message and res.feasible) else None,
+        )
+    return PreparedGame(scenario, config, policy, placement, place_time)
+
+
+def check_limits(scenario: Scenario, config: GameConfig) -> None:
+    """The limits of a game (module docstring), before anything is allocated."""
+    n, m = scenario.n_sensors, scenario.n_targets
+    n_steps = max(1, math.ceil(config.t_max / config.dt - 1e-9))
+    if (n_steps + 1) * (n + m) > MAX_RECORDED:
+        fail(
+            "config.dt",
+            f"gives {n_steps + 1:,} recorded states of {n + m} agents: (t_max / dt + 1) x "
+            f"(sensors + targets) must be <= {MAX_RECORDED:,} (limit of mpsensor)",
+            config.dt,
+        )
+    expected = config.false_alarm_rate * n * config.t_max
+    if expected > MAX_FALSE_ALARMS:
+        fail(
+            "config.false_alarm_rate",
+            f"times {n} sensors and t_max = {config.t_max:g} s gives {expected:,.0f} expected "
+            f"false alarms; must be <= {MAX_FALSE_ALARMS:,} per game (limit of mpsensor)",
+            config.false_alarm_rate,
+        )
+    for i, s in enumerate(scenario.sensors):
+        if s.v_max <= 0 or s.omega_max is None:
+            continue
+        for field, value, what in (
+            ("omega_max", math.pi / s.omega_max, "a half turn (pi / omega_max)"),
+            ("v_max", scenario.side / s.v_max, "a crossing of S (side / v_max)"),
+        ):
+            if value > MAX_MANOEUVRE_TIME:
+                fail(
+                    f"scenario.sensors[{i}].{field}",
+                    f"makes {what} last {value:.3g} s; must be <= {MAX_MANOEUVRE_TIME:g} s "
+                    "(limit of mpsensor: plans that long lose the resolution of their times)",
+                    getattr(s, field),
+                )

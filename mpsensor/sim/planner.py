@@ -1,0 +1,209 @@
+r"""The planner of a game (:class:`Planner`): where a sensor can go and how long it takes.
+
+The decomposition cache (the cells of a sensor's configuration space with
+the C-targets of the live tracks, :mod:`mpsensor.decomposition`), the
+detection, interception and path planners of :mod:`mpsensor.channel` for a
+sensor now, and travel times along a path.  It reads the game's state
+(poses, time, the network's tracks) and changes nothing in it; each planner
+call is timed in the game's ``module_time``.  Policies reach it as
+``game.planner``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any
+
+import networkx as nx
+import numpy as np
+
+from mpsensor.channel import (
+    ChannelResult,
+    PursuitPlan,
+    plan_detection,
+    plan_interception,
+    plan_pursuit_path,
+)
+from mpsensor.decomposition import CellDecomposition, decompose
+from mpsensor.scenario import Platform
+from mpsensor.sim.agents import path_duration
+from mpsensor.tracks import TrackEstimate
+
+if TYPE_CHECKING:
+    from mpsensor.sim.state import GameState
+
+__all__ = ["Planner"]
+
+
+class Planner:
+    """The planners of a game for its sensors now (one per :class:`GameState`).
+
+    Parameters
+    ----------
+    game : GameState
+        The game whose sensors it plans for (read only).
+    """
+
+    def __init__(self, game: GameState) -> None:
+        self.game = game
+        self.scenario = game.scenario
+        self.side = game.scenario.side
+        self._dec_cache: dict[Any, CellDecomposition] = {}
+        self._safe: list[Platform | None] = [
+            None if s.platform is None else s.platform.rotation_safe()
+            for s in game.scenario.sensors
+        ]
+
+    def remaining_track(self, track: int) -> np.ndarray | None:
+        """The part of a track's estimated chord in S still ahead of its target now,
+        shape (2, 2) (from its estimated position, or the entry point if it is
+        not in S yet, to the exit point); None if it has no estimate or is
+        estimated to have left S."""
+        est = self.game.book.estimate(track)
+        chord = None if est is None else est.chord(self.side)
+        if chord is None or est is None:
+            return None
+        u = est.velocity / est.speed
+        q = est.position_at(self.game.time)
+        s_in, s_out = float((chord[0] - q) @ u), float((chord[1] - q) @ u)
+        if s_out <= 1e-9 * self.side:
+            return None
+        return np.vstack([chord[0] if s_in > 0 else q, chord[1]])
+
+    def decomposition(
+        self, sensor: int, tracks: Sequence[tuple[int, TrackEstimate]]
+    ) -> CellDecomposition:
+        """Cells of a sensor's configuration space with the C-targets of the
+        remaining parts (:meth:`remaining_track`) of ``tracks`` now.
+
+        The configuration space is that of the sensor's rotation-safe
+        footprint (:meth:`mpsensor.scenario.Platform.rotation_safe`), so that
+        a reference point in :math:`\\mathcal C_{free}` is collision-free at
+        every heading.  The C-target of a track is the pill around the part
+        of its estimated chord still ahead of the target (the paper grows the
+        whole ray; the part behind the target cannot give a new detection).
+        Cached by (platform, radius, tracks and their fits, time).
+        """
+        spec = self.scenario.sensors[sensor]
+        segments = [self.remaining_track(j) for j, _ in tracks]
+        segments = [seg for seg in segments if seg is not None]
+        key = (
+            spec.platform,
+            spec.radius,
+            tuple((j, len(self.game.tracks[j])) for j, _ in tracks),
+            self.game.time if segments else None,
+        )
+        dec = self._dec_cache.get(key)
+        if dec is None:
+            dec = self.game.timed(
+                "decomposition",
+                lambda: decompose(
+                    self.scenario.workspace, self._safe[sensor], spec.radius, segments
+                ),
+            )
+            # keep the obstacle-only cells and those of the current round
+            self._dec_cache = {
+                k: v for k, v in self._dec_cache.items() if k[3] is None or k[3] == self.game.time
+            }
+            self._dec_cache[key] = dec
+        return dec
+
+    def free_start(self, sensor: int, dec: CellDecomposition, point: np.ndarray):
+        """Where the sensor's plans start (within one rotation-safe
+        circumradius plus ``1e-6 L`` of its position)."""
+        plat = self._safe[sensor]
+        reach = (0.0 if plat is None else plat.circumradius) + 1e-6 * self.side
+        return dec.free_start(point, reach=reach)
+
+    def plan_detection(
+        self, sensor: int, tracks: Sequence[tuple[int, TrackEstimate]]
+    ) -> ChannelResult | None:
+        """:func:`mpsensor.channel.plan_detection` for a sensor now (None if it failed).
+
+        A sensor outside :math:`\\mathcal C_{free}` plans from the nearest
+        point of a cell (:meth:`~mpsensor.decomposition.CellDecomposition.free_start`).
+        """
+        dec = self.decomposition(sensor, tracks)
+        sc = self.scenario
+        positions = self.game.positions()
+        start = self.free_start(sensor, dec, positions[sensor])
+        if start is None:
+            return None
+        positions[sensor] = start
+        try:
+            return self.game.timed(
+                "plan_detection",
+                lambda: plan_detection(
+                    dec,
+                    positions,
+                    sc.radii,
+                    sc.side,
+                    max(1, sc.k_partial),
+                    sensor,
+                    coverage=sc.coverage,
+                ),
+            )
+        except nx.NetworkXException:
+            return None
+
+    def plan_interception(
+        self,
+        sensor: int,
+        track: int,
+        known: tuple[np.ndarray, np.ndarray, bool] | None = None,
+    ) -> PursuitPlan | None:
+        """:func:`mpsensor.channel.plan_interception` for a sensor and a live track now
+        (from :meth:`watch`, or ``known``: what it returned)."""
+        spec = self.scenario.sensors[sensor]
+        if known is None:
+            known = self.game.watch(sensor, track)
+        if known is None or spec.omega_max is None or spec.v_max <= 0:
+            return None
+        dec = self.decomposition(sensor, ())
+        pose = self.game.pose(sensor)
+        start = self.free_start(sensor, dec, pose[:2])
+        if start is None:
+            return None
+        pose[:2] = start
+        try:
+            return self.game.timed(
+                "plan_interception",
+                lambda: plan_interception(
+                    dec,
+                    pose,
+                    spec.v_max,
+                    spec.omega_max,
+                    known[0],
+                    known[1],
+                    workspace=self.scenario.workspace,
+                ),
+            )
+        except nx.NetworkXException:
+            return None
+
+    def plan_path(self, sensor: int, goal: np.ndarray) -> ChannelResult | None:
+        """The obstacle-free shortest path of a sensor to ``goal`` now
+        (:func:`mpsensor.channel.plan_pursuit_path` on its obstacle-only cells,
+        from :meth:`~mpsensor.decomposition.CellDecomposition.free_start`);
+        None if the sensor cannot move or no path exists."""
+        spec = self.scenario.sensors[sensor]
+        if spec.v_max <= 0 or spec.omega_max is None:
+            return None
+        dec = self.decomposition(sensor, ())
+        start = self.free_start(sensor, dec, self.game.pose(sensor)[:2])
+        if start is None:
+            return None
+        path = self.game.timed("plan_detection", lambda: plan_pursuit_path(dec, start, goal))
+        return path if path.status.ok else None
+
+    def travel_time(self, sensor: int, waypoints: np.ndarray) -> float:
+        """How long the sensor takes from its pose now along ``waypoints``, s
+        (:func:`~mpsensor.sim.agents.path_duration`; timed as ``"trajectory"``);
+        inf if it cannot move."""
+        spec = self.scenario.sensors[sensor]
+        if spec.v_max <= 0 or spec.omega_max is None:
+            return math.inf
+        pose, v, w = self.game.pose(sensor), spec.v_max, spec.omega_max
+        side = self.side
+        return self.game.timed("trajectory", lambda: path_duration(pose, waypoints, v, w, side))
