@@ -31,7 +31,7 @@ from mpsensor.envs.game_env import (
     agent_name,
     parallel_env,
 )
-from mpsensor.envs.held import HeldGameState
+from mpsensor.envs.held import HeldSensors
 from mpsensor.envs.spaces import (
     DETECTION_FIELDS,
     SENSOR_FIELDS,
@@ -47,7 +47,7 @@ __all__ = [
     "SENSOR_FIELDS",
     "TRACK_FIELDS",
     "ActionMode",
-    "HeldGameState",
+    "HeldSensors",
     "PaperPolicyAgent",
     "RandomWaypointAgent",
     "RewardWeights",

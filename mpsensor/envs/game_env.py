@@ -16,7 +16,7 @@ Actions
     ``{"mode": 1, "waypoint": [x, y]}`` holds the sensor: it goes to the
     waypoint (clipped to S; the nearest point of the free space if it is in
     an obstacle) along the obstacle-free shortest path at ``v_max``
-    (:class:`~mpsensor.envs.held.HeldGameState`); the game assigns it no
+    (:class:`~mpsensor.envs.held.HeldSensors`, the game's hook); the game assigns it no
     deployment and no pursuit while it is held, and it captures any target it
     keeps within the capture radius for the capture timeframe.  A missing
     agent's action is mode 0.
@@ -49,7 +49,7 @@ import numpy as np
 from pettingzoo import ParallelEnv
 
 from mpsensor._validation import check_choice, check_instance, check_int, check_rng, fail
-from mpsensor.envs.held import HeldGameState
+from mpsensor.envs.held import HeldSensors
 from mpsensor.envs.spaces import (
     ActionMode,
     RewardWeights,
@@ -63,6 +63,7 @@ from mpsensor.io import load_scenario
 from mpsensor.scenario import MAX_GAME_STEPS, GameConfig, Scenario
 from mpsensor.sim.outcomes import GameEnd
 from mpsensor.sim.records import EventKind, SensorMode, SimulationResult
+from mpsensor.sim.state import GameState
 from mpsensor.sim.stepping import GameRun
 
 __all__ = ["MAX_SLOTS", "RENDER_MODES", "SensorNetworkEnv", "agent_name", "parallel_env"]
@@ -145,6 +146,7 @@ class SensorNetworkEnv(ParallelEnv):
         self.state_space = state_space(n, scenario.n_targets, side, t_max)
         self._rng: np.random.Generator | None = None
         self._run: GameRun | None = None
+        self._held = HeldSensors()
         self._trail: list[np.ndarray] = []
         self._figure: Any = None
 
@@ -186,7 +188,8 @@ class SensorNetworkEnv(ParallelEnv):
         else:
             game_seed = int(self._rng.integers(0, 2**31 - 1))
         config = dataclasses.replace(self.config, seed=game_seed)
-        self._run = GameRun(self.scenario, config, state_type=HeldGameState)
+        self._held = HeldSensors()
+        self._run = GameRun(self.scenario, config, hooks=self._held)
         self.agents = list(self.possible_agents)
         self._trail = [self._positions()]
         g = self._run.state
@@ -208,7 +211,6 @@ class SensorNetworkEnv(ParallelEnv):
         if not isinstance(actions, Mapping):
             fail("actions", "must be a dict agent -> action", actions)
         g = run.state
-        assert isinstance(g, HeldGameState)
         commands = {}
         for key in actions:
             if key not in self._index:
@@ -220,7 +222,7 @@ class SensorNetworkEnv(ParallelEnv):
         for _ in range(self.steps_per_action):
             if run.step() or self._ended(run, g):
                 break
-        g.drop_captured_tracks(first)
+        self._held.drop_captured_tracks(g, first)
         rewards = self._rewards(g, first, run.time - t0)
         done = run.done or self._ended(run, g)
         obs = {a: observation(g, i, self.max_tracks, self.max_detections) for a, i in self._items()}
@@ -238,7 +240,7 @@ class SensorNetworkEnv(ParallelEnv):
         self._trail.append(self._positions())
         return obs, rewards, term, trunc, infos
 
-    def _ended(self, run: GameRun, g: HeldGameState) -> bool:
+    def _ended(self, run: GameRun, g: GameState) -> bool:
         """The game's end with agents (module docstring, End): the game over and,
         with a final rearrangement, the sensors the game moves arrived (held ones
         move on as long as their agents want)."""
@@ -246,13 +248,13 @@ class SensorNetworkEnv(ParallelEnv):
             return False
         if not self.config.final_rearrangement:
             return True
-        free = [i for i in range(self.scenario.n_sensors) if i not in g.held]
+        free = [i for i in range(self.scenario.n_sensors) if i not in self._held.held]
         return run.rearranged and not any(g.is_moving(i) for i in free)
 
     def _items(self):
         return [(a, self._index[a]) for a in self.agents]
 
-    def _apply(self, g: HeldGameState, agent: str, i: int, action: Any) -> str:
+    def _apply(self, g: GameState, agent: str, i: int, action: Any) -> str:
         """One agent's action now; what was done (``"policy"``, ``"waypoint"``,
         ``"no path"``)."""
         mode, goal = ActionMode.POLICY, None
@@ -277,13 +279,13 @@ class SensorNetworkEnv(ParallelEnv):
                         action["waypoint"],
                     )
         if mode is ActionMode.POLICY:
-            g.release(i)
+            self._held.release(g, i)
             return "policy"
         side = self.scenario.side
         goal = np.clip(goal, 0.0, side)
-        return "waypoint" if g.command(i, goal) else "no path"
+        return "waypoint" if self._held.command(g, i, goal) else "no path"
 
-    def _rewards(self, g: HeldGameState, first: int, elapsed: float) -> dict[str, float]:
+    def _rewards(self, g: GameState, first: int, elapsed: float) -> dict[str, float]:
         w = self.rewards
         own = np.zeros(self.scenario.n_sensors)
         common = w.time * elapsed
