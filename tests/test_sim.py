@@ -24,17 +24,14 @@ from mpsensor.errors import InvalidArgumentError
 from mpsensor.io import load_scenario
 from mpsensor.scenario import PLACEMENT_METHODS, Platform, Scenario, Sensor, Target, Workspace
 from mpsensor.sim import (
-    EVENT_KINDS,
     MODULES,
     PAPER_TABLE_5_1,
-    SENSOR_MODES,
     Event,
     EventKind,
     FaithfulPolicy,
     GameConfig,
     GameState,
     GameSummary,
-    PaperPolicy,
     PathKind,
     PlacementSummary,
     PlannedPath,
@@ -129,7 +126,7 @@ def test_detections_are_exact_entry_times(game2, scenario2):
 def test_every_event_once_and_in_order(game2):
     keys = [(e.kind, round(e.time, 12), e.sensor, e.target) for e in game2.events]
     assert len(keys) == len(set(keys))
-    assert all(e.kind in EVENT_KINDS for e in game2.events)
+    assert all(isinstance(e.kind, EventKind) for e in game2.events)
     times = [e.time for e in game2.events]
     assert times == sorted(times)
     assert game2.summary.detections == len(game2.events_of("detect"))
@@ -313,7 +310,6 @@ def test_initial_placement(scenario2):
 def test_policies_implement_the_protocol():
     for cls in (FaithfulPolicy, RewardPolicy, StaticPolicy):
         assert isinstance(cls(), Policy)
-    assert PaperPolicy is RewardPolicy  # the earlier name of the sec. 3 policy
     assert PLACEMENT_METHODS == placement.METHODS
 
 
@@ -404,9 +400,8 @@ def test_no_targets_game_is_over_at_once():
 # ---------------------------------------------------------------- records and vocabularies
 
 
-def test_vocabularies_are_enums_and_the_tuples_their_values():
-    assert EVENT_KINDS == tuple(k.value for k in EventKind)
-    assert EVENT_KINDS == (
+def test_vocabularies_are_enums():
+    assert tuple(k.value for k in EventKind) == (
         "detect",
         "false_alarm",
         "deploy",
@@ -417,7 +412,7 @@ def test_vocabularies_are_enums_and_the_tuples_their_values():
         "bounce",
         "cancel",
     )
-    assert SENSOR_MODES == tuple(m.value for m in SensorMode) == ("detection", "pursuit")
+    assert tuple(m.value for m in SensorMode) == ("detection", "pursuit")
     assert [k.value for k in PathKind] == ["deploy", "pursue", "replan", "update", "agent"]
     assert EventKind.FALSE_ALARM.title == "False alarm" and str(EventKind.DETECT) == "detect"
     assert [int(q) for q in QueueKind] == [0, 1, 2, 3, 4, 5, 6]
@@ -494,7 +489,7 @@ def test_planned_paths_record_when_each_plan_was_followed(game2):
         PlannedPath(0.0, 0, "pursuit", [[0.0, 0.0]], 1.0)
 
 
-def test_summary_is_a_record_with_the_keys_of_the_dict_it_replaces(game2, tmp_path):
+def test_summary_is_a_record_with_its_keys_in_to_dict(game2, tmp_path):
     s = game2.summary
     assert isinstance(s, GameSummary) and s.placement is None
     keys = {
@@ -524,10 +519,9 @@ def test_summary_is_a_record_with_the_keys_of_the_dict_it_replaces(game2, tmp_pa
     assert s.module_share["decomposition"] == pytest.approx(
         s.module_time["decomposition"] / s.wall_time
     )
-    assert s["captures"] == s.captures == 2  # read access of the old dict
-    assert "captures" in s and "nope" not in s
-    with pytest.raises(KeyError):
-        s["nope"]
+    assert s.captures == 2
+    with pytest.raises(TypeError):  # a record, no mapping view
+        s["captures"]
     data = json.loads(game2.to_json(tmp_path / "g.json").read_text())
     assert set(data["summary"]) == keys | {"real_time_factor"}
     assert data["summary"]["captures"] == 2
@@ -548,7 +542,7 @@ def test_placement_summary():
         "used": True,
     }
     assert PlacementSummary("lloyd", "optimal", 0.5, False, "kept").to_dict()["message"] == "kept"
-    assert p["method"] == "boundary"
+    assert p.method == "boundary"
 
 
 def test_placement_time_is_in_the_wall_time_of_the_one_summary(scenario2):
@@ -621,7 +615,7 @@ def test_game_state_follow_stop_and_planned_paths(scenario2):
     assert g.pose(1)[:2] == pytest.approx(start[:2] + 0.3 * v * ahead, abs=1e-9)
     g.stop(1)
     assert not g.is_moving(1)
-    (path,) = g.planned_paths(10.0)
+    (path,) = g.recorder.planned_paths(10.0)
     assert (path.time, path.sensor, path.kind, path.end_time) == (0.0, 1, PathKind.DEPLOY, 0.3)
     assert not g.follow(1, [g.pose(1)[:2]], PathKind.DEPLOY)  # no motion: nothing changes
     assert g.measure(np.array([1.0, 2.0])).tolist() == [1.0, 2.0]  # no noise configured

@@ -7,8 +7,7 @@ The vocabularies of the game are string enums declared here once:
 :class:`mpsensor.tracks.TrackState` (Definitions 2.2-2.4) followed by the two
 states that end a target's game, ``CAPTURED`` and ``ESCAPED``;
 :func:`observation_mode` classifies a target by its detection times with
-:func:`mpsensor.tracks.track_state` and the game's thresholds.  The tuples
-:data:`EVENT_KINDS` and :data:`SENSOR_MODES` are the enums' values.
+:func:`mpsensor.tracks.track_state` and the game's thresholds.
 
 :func:`event_table` is the one formatter of an event log (Table 5.1 style);
 :data:`PAPER_TABLE_5_1` is the paper's Table 5.1 as :class:`Event` records,
@@ -37,10 +36,8 @@ from mpsensor.tracks import TrackEstimate, TrackState, track_state
 
 __all__ = [
     "CSV_COLUMNS",
-    "EVENT_KINDS",
     "MODULES",
     "PAPER_TABLE_5_1",
-    "SENSOR_MODES",
     "Event",
     "EventKind",
     "GameSummary",
@@ -79,9 +76,6 @@ class EventKind(StrEnum):
     left S, its detections are explained otherwise, its pursuer saw nothing where it
     said) or is no longer fully observed."""
 
-    def __str__(self) -> str:
-        return self.value
-
     @property
     def title(self) -> str:
         """The name in an event table: ``"False alarm"`` for ``FALSE_ALARM``."""
@@ -93,9 +87,6 @@ class SensorMode(StrEnum):
 
     DETECTION = "detection"
     PURSUIT = "pursuit"
-
-    def __str__(self) -> str:
-        return self.value
 
 
 class PathKind(StrEnum):
@@ -111,9 +102,6 @@ class PathKind(StrEnum):
     """A coverage update."""
     AGENT = "agent"
     """A path to a waypoint an agent of the environment commanded (:mod:`mpsensor.envs`)."""
-
-    def __str__(self) -> str:
-        return self.value
 
 
 #: Discrete state of a target (Fig. 2.1): the members of
@@ -169,12 +157,6 @@ CSV_COLUMNS: tuple[str, ...] = (
     "detail",
     "track",
 )
-
-#: Values of :class:`SensorMode`.
-SENSOR_MODES: tuple[str, ...] = tuple(m.value for m in SensorMode)
-
-#: Values of :class:`EventKind`.
-EVENT_KINDS: tuple[str, ...] = tuple(k.value for k in EventKind)
 
 #: Modules whose wall time the simulator measures (:attr:`GameSummary.module_time`).
 MODULES: tuple[str, ...] = (
@@ -382,21 +364,8 @@ class PlannedPath:
         return self.time <= t + tol and t + tol < self.end_time
 
 
-class _ReadAsMapping:
-    """``summary["key"]`` reads the field ``key``: code written for the
-    summary dict of earlier versions keeps working."""
-
-    def __getitem__(self, key: str) -> Any:
-        if key not in self:
-            raise KeyError(key)
-        return getattr(self, key)
-
-    def __contains__(self, key: object) -> bool:
-        return key in {f.name for f in dataclasses.fields(self)}  # type: ignore[arg-type]
-
-
 @dataclass(frozen=True)
-class PlacementSummary(_ReadAsMapping):
+class PlacementSummary:
     """How the sensors were placed before a game (``GameConfig.placement``).
 
     Attributes
@@ -435,7 +404,7 @@ class PlacementSummary(_ReadAsMapping):
 
 
 @dataclass(frozen=True)
-class GameSummary(_ReadAsMapping):
+class GameSummary:
     """Figures of one game.
 
     Attributes
