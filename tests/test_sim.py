@@ -615,7 +615,7 @@ def test_game_state_follow_stop_and_planned_paths(scenario2):
     assert g.pose(1)[:2] == pytest.approx(start[:2] + 0.3 * v * ahead, abs=1e-9)
     g.stop(1)
     assert not g.is_moving(1)
-    (path,) = g.recorder.planned_paths(10.0)
+    (path,) = g.journal.planned_paths(10.0)
     assert (path.time, path.sensor, path.kind, path.end_time) == (0.0, 1, PathKind.DEPLOY, 0.3)
     assert not g.follow(1, [g.pose(1)[:2]], PathKind.DEPLOY)  # no motion: nothing changes
     assert g.measure(np.array([1.0, 2.0])).tolist() == [1.0, 2.0]  # no noise configured

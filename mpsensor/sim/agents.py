@@ -117,6 +117,8 @@ class TargetState:
         When it left the game (capture or exit), s.
     stage_at_exit : TargetStage or None
         Its stage when it left the game.
+    captured_by : int or None
+        The sensor that captured it.
     """
 
     t0: float
@@ -130,6 +132,7 @@ class TargetState:
     pursuit_at: float | None = None
     left_at: float | None = None
     stage_at_exit: TargetStage | None = None
+    captured_by: int | None = None
 
 
 @dataclass(eq=False)

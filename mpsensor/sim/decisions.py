@@ -67,7 +67,7 @@ class Decisions:
             rec = g.live_tracks.get(tid)
             if rec is None:
                 continue
-            known = g.watch(i, tid)
+            known = g.planner.watch(i, tid)
             if rec.missed_since is not None and t - rec.missed_since + 1e-9 >= cfg.pursuit_timeout:
                 g.counts["lost"] += 1
                 why = f"its pursuer saw nothing where it said for {t - rec.missed_since:.3g} s"

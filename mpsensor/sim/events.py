@@ -362,7 +362,7 @@ class EventSources:
         g.log(EventKind.CAPTURE, (float(p[0]), float(p[1])), i, j, track=tid)
         tg.left_at, tg.stage_at_exit = t_e, TargetStage.PURSUED
         tg.mode = TargetMode.CAPTURED
-        g.recorder.capturer[j] = i
+        tg.captured_by = i
         decide: list[int] = []
         if tid is not None and tid in g.live_tracks:
             decide = g.drop_track(tid, "captured")

@@ -3,17 +3,18 @@ r"""The planner of a game (:class:`Planner`): where a sensor can go and how long
 The decomposition cache (the cells of a sensor's configuration space with
 the C-targets of the live tracks, :mod:`mpsensor.decomposition`), the
 detection, interception and path planners of :mod:`mpsensor.channel` for a
-sensor now, and travel times along a path.  It reads the game's state
-(poses, time, the network's tracks) and changes nothing in it; each planner
-call is timed in the game's ``module_time``.  Policies reach it as
+sensor now, travel times along a path, and what a sensor sees of a track
+(:meth:`Planner.watch`, the pursuers' measurements).  It reads the game's
+state (poses, time, the network's tracks) and changes nothing in it but a
+pursuer's misses; each planner call is timed in the game's ``module_time``.  Policies reach it as
 ``game.planner``.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
-from typing import TYPE_CHECKING, Any
+from collections.abc import Callable, Sequence
+from typing import Any, Protocol, TypeVar
 
 import networkx as nx
 import numpy as np
@@ -26,14 +27,37 @@ from mpsensor.channel import (
     plan_pursuit_path,
 )
 from mpsensor.decomposition import CellDecomposition, decompose
-from mpsensor.scenario import Platform
-from mpsensor.sim.agents import path_duration
+from mpsensor.scenario import AssociationMode, Platform, Scenario
+from mpsensor.sim.agents import TargetState, path_duration
+from mpsensor.sim.network import TrackBook
 from mpsensor.tracks import TrackEstimate
 
-if TYPE_CHECKING:
-    from mpsensor.sim.state import GameState
+__all__ = ["GameView", "Planner"]
 
-__all__ = ["Planner"]
+T = TypeVar("T")
+
+
+class GameView(Protocol):
+    """What a :class:`Planner` reads of its game (a
+    :class:`~mpsensor.sim.state.GameState`)."""
+
+    scenario: Scenario
+    time: float
+    book: TrackBook
+    targets: list[TargetState]
+    tracks: dict[int, list[tuple[float, TrackEstimate | None]]]
+
+    def pose(self, i: int, t: float | None = None) -> np.ndarray: ...
+
+    def positions(self) -> np.ndarray: ...
+
+    def in_game(self, target: int, t: float) -> bool: ...
+
+    def target_position(self, target: int, t: float | None = None) -> np.ndarray: ...
+
+    def measure(self, point: np.ndarray) -> np.ndarray: ...
+
+    def timed(self, module: str, fn: Callable[[], T]) -> T: ...
 
 
 class Planner:
@@ -41,11 +65,11 @@ class Planner:
 
     Parameters
     ----------
-    game : GameState
-        The game whose sensors it plans for (read only).
+    game : GameView
+        The game whose sensors it plans for (a :class:`~mpsensor.sim.state.GameState`).
     """
 
-    def __init__(self, game: GameState) -> None:
+    def __init__(self, game: GameView) -> None:
         self.game = game
         self.scenario = game.scenario
         self.side = game.scenario.side
@@ -147,6 +171,57 @@ class Planner:
         except nx.NetworkXException:
             return None
 
+    def sightings(self, sensor: int) -> list[tuple[int, np.ndarray]]:
+        """The targets inside a sensor's disk now, measured (:meth:`measure`):
+        ``(target, position)`` by target index (the truth of the simulator;
+        the network only uses the positions)."""
+        c = self.game.pose(sensor)[:2]
+        r = self.scenario.sensors[sensor].radius
+        out = []
+        for j in range(len(self.game.targets)):
+            if self.game.in_game(j, self.game.time):
+                q = self.game.target_position(j)
+                if np.hypot(*(q - c)) <= r:
+                    out.append((j, self.game.measure(q)))
+        return out
+
+    def watch(self, sensor: int, track: int) -> tuple[np.ndarray, np.ndarray, bool] | None:
+        """What a sensor sees of a live track now: ``(position, velocity, seen)``.
+
+        The prediction of the track's estimate, or, when the sensor sees a
+        target inside its own disk within the tracker's gate of the
+        prediction (:meth:`~mpsensor.sim.network.TrackBook.gate_radius`; with ground-truth
+        association: the track's own target), that measured position with
+        the estimated velocity (``seen``).  None without an estimate.  For a
+        pursuer (``TrackRecord.missed_since``): a prediction inside its disk by
+        more than the gate with no such sighting is a miss; a sighting ends
+        the misses.
+        """
+        book = self.game.book
+        rec = book.live.get(track)
+        est = None if rec is None else rec.track.estimate
+        if rec is None or est is None:
+            return None
+        pred = est.position_at(self.game.time)
+        gate = book.gate_radius(track, self.game.time)
+        seen = self.sightings(sensor)
+        if book.mode is AssociationMode.TRUTH:
+            own = book.target_of(track)
+            match = [z for j, z in seen if j == own]
+        else:
+            near = [(float(np.hypot(*(z - pred))), z) for _, z in seen]
+            match = [z for d, z in sorted(near, key=lambda dz: dz[0]) if d <= gate]
+        if rec.pursuer == sensor:
+            c = self.game.pose(sensor)[:2]
+            expected = np.hypot(*(pred - c)) <= self.scenario.sensors[sensor].radius - gate
+            if match:
+                rec.missed_since = None
+            elif expected and rec.missed_since is None:
+                rec.missed_since = self.game.time
+        if match:
+            return match[0], est.velocity, True
+        return pred, est.velocity, False
+
     def plan_interception(
         self,
         sensor: int,
@@ -157,7 +232,7 @@ class Planner:
         (from :meth:`watch`, or ``known``: what it returned)."""
         spec = self.scenario.sensors[sensor]
         if known is None:
-            known = self.game.watch(sensor, track)
+            known = self.watch(sensor, track)
         if known is None or spec.omega_max is None or spec.v_max <= 0:
             return None
         dec = self.decomposition(sensor, ())

@@ -1,18 +1,18 @@
 """The recorder of a game (:class:`Recorder`): its log, its trajectories, its outcomes.
 
-It keeps what happened: the event log, the planned paths, the states of the
-agents at every step end, who captured which target; and at the end it
-writes the :class:`~mpsensor.sim.records.SimulationResult` with its
+It keeps the states of the agents at every step end (the game's journal,
+:mod:`mpsensor.sim.journal`, keeps its events and planned paths); at the
+end it writes the :class:`~mpsensor.sim.records.SimulationResult` with its
 :class:`~mpsensor.sim.records.GameSummary` and one
 :class:`~mpsensor.sim.outcomes.TargetOutcome` per target.  It decides
-nothing: the state logs into it, the driver samples the agents into it.
+nothing: the driver samples the agents into it.
 """
 
 from __future__ import annotations
 
 import time as _time
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
@@ -26,18 +26,13 @@ from mpsensor.sim.outcomes import (
     outcome_from_times,
 )
 from mpsensor.sim.records import (
-    Event,
     EventKind,
     GameSummary,
-    PathKind,
     PlacementSummary,
-    PlannedPath,
     SimulationResult,
     TargetMode,
 )
-
-if TYPE_CHECKING:
-    from mpsensor.sim.state import GameState
+from mpsensor.sim.state import GameState
 
 __all__ = ["GameEnding", "Recorder"]
 
@@ -69,56 +64,32 @@ class GameEnding:
 
 
 class Recorder:
-    """What happened in a game: events, planned paths, trajectories, captures.
+    """What happened in a game: its trajectories, and at the end its result.
+
+    Parameters
+    ----------
+    game : GameState
+        The game it records (its journal holds the events and the paths).
 
     Attributes
     ----------
-    events : list of Event
-        In the order they were logged.
-    capturer : dict
-        Target -> the sensor that captured it.
     times : list of float
         The recorded times (0 and every step end), s.
     """
 
-    def __init__(self) -> None:
-        self.events: list[Event] = []
-        self.capturer: dict[int, int] = {}
-        # planned paths: [time, sensor, kind, waypoints, end], and each sensor's open one
-        self._paths: list[list[Any]] = []
-        self._open: dict[int, int] = {}
+    def __init__(self, game: GameState) -> None:
+        self.game = game
         self.times: list[float] = []
         self._states: list[np.ndarray] = []
         self._modes: list[list[Any]] = []
         self._tpos: list[np.ndarray] = []
         self._tstates: list[list[str]] = []
 
-    # -- planned paths ---------------------------------------------------------
-
-    def open_path(
-        self, t: float, sensor: int, kind: PathKind, waypoints: np.ndarray, end: float
-    ) -> None:
-        """A sensor starts along ``waypoints`` (shape (P, 2), m) at ``t`` until ``end``, s."""
-        self._open[sensor] = len(self._paths)
-        self._paths.append([t, sensor, kind, waypoints, end])
-
-    def close_path(self, sensor: int, t: float) -> None:
-        """A sensor's open path ends at ``t`` (s) at the latest."""
-        idx = self._open.pop(sensor, None)
-        if idx is not None:
-            self._paths[idx][4] = min(self._paths[idx][4], t)
-
-    def planned_paths(self, end_time: float) -> tuple[PlannedPath, ...]:
-        """Every path followed, in the order they started, for a game that
-        ended at ``end_time`` (s)."""
-        return tuple(
-            PlannedPath(t, i, kind, wps, min(end, end_time)) for t, i, kind, wps, end in self._paths
-        )
-
     # -- trajectories ----------------------------------------------------------
 
-    def sample(self, t: float, game: GameState) -> None:
+    def sample(self, t: float) -> None:
         """The states of every sensor and target at ``t`` (s), one recorded row."""
+        game = self.game
         self.times.append(t)
         self._states.append(np.array([s.state for s in game.sensors]))
         self._modes.append([s.mode for s in game.sensors])
@@ -131,8 +102,9 @@ class Recorder:
 
     # -- the result ------------------------------------------------------------
 
-    def outcomes(self, game: GameState, last: float) -> tuple[TargetOutcome, ...]:
+    def outcomes(self, last: float) -> tuple[TargetOutcome, ...]:
         """One :class:`TargetOutcome` per target, at the end of the recording ``last`` (s)."""
+        game = self.game
         out = []
         for j, tg in enumerate(game.targets):
             marks = {
@@ -142,7 +114,7 @@ class Recorder:
             }
             if tg.mode is TargetMode.CAPTURED:
                 fate, stage, end = TargetFate.CAPTURED, TargetStage.PURSUED, tg.left_at
-                marks.update(capture_time=tg.left_at, capturing_sensor=self.capturer.get(j))
+                marks.update(capture_time=tg.left_at, capturing_sensor=tg.captured_by)
             elif tg.mode is TargetMode.ESCAPED:
                 fate, stage, end = TargetFate.ESCAPED, tg.stage_at_exit, tg.left_at
             elif tg.t0 > last:
@@ -155,9 +127,10 @@ class Recorder:
             )
         return tuple(out)
 
-    def summary(self, game: GameState, ending: GameEnding) -> GameSummary:
+    def summary(self, ending: GameEnding) -> GameSummary:
         """The :class:`GameSummary` of the rows recorded so far."""
-        events = self.events
+        game = self.game
+        events = game.events
         wall = _time.perf_counter() - ending.wall0
         last = self.times[-1]
         return GameSummary(
@@ -174,7 +147,7 @@ class Recorder:
             steps=len(self.times) - 1,
             policy=ending.policy,
             placement=ending.placement,
-            outcomes=self.outcomes(game, last),
+            outcomes=self.outcomes(last),
             control=ControlSummary() if game.mpc is None else game.mpc.summary(),
             simulated_time=last,
             end_reason=ending.reason,
@@ -186,24 +159,25 @@ class Recorder:
             ),
         )
 
-    def result(self, game: GameState, ending: GameEnding) -> SimulationResult:
+    def result(self, ending: GameEnding) -> SimulationResult:
         """The :class:`SimulationResult` of the rows recorded so far."""
+        game = self.game
         sc = game.scenario
         n, m, k = sc.n_sensors, sc.n_targets, len(self.times)
         last = self.times[-1]
-        summary = self.summary(game, ending)
+        summary = self.summary(ending)
         book = game.book
         return SimulationResult(
             scenario=sc,
             config=game.config,
-            events=tuple(sorted(self.events, key=lambda e: e.time)),
+            events=tuple(sorted(game.events, key=lambda e: e.time)),
             times=np.array(self.times),
             sensor_states=np.array(self._states).reshape(k, n, 3),
             sensor_modes=np.array(self._modes, dtype=str).reshape(k, n),
             target_positions=np.array(self._tpos).reshape(k, m, 2),
             target_states=np.array(self._tstates, dtype=str).reshape(k, m),
             tracks=game.tracks,
-            paths=self.planned_paths(last),
+            paths=game.journal.planned_paths(last),
             terminated=ending.terminated,
             end_time=ending.end_time,
             summary=summary,

@@ -33,17 +33,17 @@ import numpy as np
 from mpsensor._validation import check_choice
 from mpsensor.channel import ChannelResult, PursuitPlan
 from mpsensor.control import Reference, collision_safe_reference, unicycle_step
-from mpsensor.scenario import AssociationMode, Controller, GameConfig, Scenario
+from mpsensor.scenario import Controller, GameConfig, Scenario
 from mpsensor.sim.agents import (
     SensorState,
     TargetState,
     TrackRecord,
     integrate_reference,
 )
+from mpsensor.sim.journal import Journal
 from mpsensor.sim.network import TrackBook
 from mpsensor.sim.outcomes import TargetStage
 from mpsensor.sim.planner import Planner
-from mpsensor.sim.recorder import Recorder
 from mpsensor.sim.records import (
     MODULES,
     Event,
@@ -128,7 +128,6 @@ class GameState:
         config: GameConfig,
         *,
         hooks: SensorDriver | None = None,
-        recorder: Recorder | None = None,
     ) -> None:
         self.scenario = scenario
         self.config = config
@@ -152,7 +151,7 @@ class GameState:
             0,
         )
         self.hooks = hooks
-        self.recorder = Recorder() if recorder is None else recorder
+        self.journal = Journal()
         self.planner = Planner(self)
         #: The tracking MPCs (``controller = "mpc"``), else None.
         self.mpc: MPCDriver | None = (
@@ -163,8 +162,8 @@ class GameState:
 
     @property
     def events(self) -> list[Event]:
-        """The event log, in the order the events were logged (the recorder's)."""
-        return self.recorder.events
+        """The event log, in the order the events were logged (the journal's)."""
+        return self.journal.events
 
     # -- queries ------------------------------------------------------------
 
@@ -270,56 +269,6 @@ class GameState:
         finally:
             self.module_time[module] += _time.perf_counter() - t0
 
-    def sightings(self, sensor: int) -> list[tuple[int, np.ndarray]]:
-        """The targets inside a sensor's disk now, measured (:meth:`measure`):
-        ``(target, position)`` by target index (the truth of the simulator;
-        the network only uses the positions)."""
-        c = self.pose(sensor)[:2]
-        r = self.scenario.sensors[sensor].radius
-        out = []
-        for j in range(len(self.targets)):
-            if self.in_game(j, self.time):
-                q = self.target_position(j)
-                if np.hypot(*(q - c)) <= r:
-                    out.append((j, self.measure(q)))
-        return out
-
-    def watch(self, sensor: int, track: int) -> tuple[np.ndarray, np.ndarray, bool] | None:
-        """What a sensor sees of a live track now: ``(position, velocity, seen)``.
-
-        The prediction of the track's estimate, or, when the sensor sees a
-        target inside its own disk within the tracker's gate of the
-        prediction (:meth:`TrackBook.gate_radius`; with ground-truth
-        association: the track's own target), that measured position with
-        the estimated velocity (``seen``).  None without an estimate.  For a
-        pursuer (``TrackRecord.missed_since``): a prediction inside its disk by
-        more than the gate with no such sighting is a miss; a sighting ends
-        the misses.
-        """
-        rec = self.book.live.get(track)
-        est = None if rec is None else rec.track.estimate
-        if rec is None or est is None:
-            return None
-        pred = est.position_at(self.time)
-        gate = self.book.gate_radius(track, self.time)
-        seen = self.sightings(sensor)
-        if self.book.mode is AssociationMode.TRUTH:
-            own = self.book.target_of(track)
-            match = [z for j, z in seen if j == own]
-        else:
-            near = [(float(np.hypot(*(z - pred))), z) for _, z in seen]
-            match = [z for d, z in sorted(near, key=lambda dz: dz[0]) if d <= gate]
-        if rec.pursuer == sensor:
-            c = self.pose(sensor)[:2]
-            expected = np.hypot(*(pred - c)) <= self.scenario.sensors[sensor].radius - gate
-            if match:
-                rec.missed_since = None
-            elif expected and rec.missed_since is None:
-                rec.missed_since = self.time
-        if match:
-            return match[0], est.velocity, True
-        return pred, est.velocity, False
-
     def measure(self, point: np.ndarray) -> np.ndarray:
         """A measurement of a true position: ``point`` plus Gaussian noise of
         standard deviation ``config.measurement_noise`` on each coordinate."""
@@ -358,7 +307,7 @@ class GameState:
         s.ref, s.ref_start = None, self.time
         s.u = np.zeros(2)
         self.changed.add(sensor)
-        self.recorder.close_path(sensor, self.time)
+        self.journal.close_path(sensor, self.time)
 
     def follow(self, sensor: int, waypoints: np.ndarray, kind: PathKind | str) -> bool:
         """Send a sensor along a planned path from now on.
@@ -380,7 +329,7 @@ class GameState:
         wps = np.asarray(waypoints, dtype=float).copy()
         path_kind = check_choice("kind", kind, PathKind)
         end = math.inf if self.mpc is not None else self.time + ref.t_end
-        self.recorder.open_path(self.time, sensor, path_kind, wps, end)
+        self.journal.open_path(self.time, sensor, path_kind, wps, end)
         if self.mpc is not None:
             self.mpc.reset(sensor)
             self._mpc_solve(sensor)
@@ -632,4 +581,4 @@ class GameState:
             p = self.pose(sensor)
             where = (float(p[0]), float(p[1]))
         event = Event(kind, float(self.time), position, sensor, target, detail, where, track)
-        self.recorder.events.append(event)
+        self.journal.events.append(event)

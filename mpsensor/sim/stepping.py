@@ -84,8 +84,8 @@ class GameRun:
         self.hooks = hooks
         self._placement = prep.placement
         self._progress = progress
-        self.recorder = Recorder()
-        self.state = g = GameState(self.scenario, cfg, hooks=hooks, recorder=self.recorder)
+        self.state = g = GameState(self.scenario, cfg, hooks=hooks)
+        self.recorder = Recorder(g)
         g.module_time["placement"] = prep.placement_time
         self.decisions = Decisions(g, self.policy)
         self.sources = EventSources(g, self.decisions)
@@ -95,7 +95,7 @@ class GameRun:
         self._n_steps = max(1, math.ceil(cfg.t_max / cfg.dt - 1e-9))
         self._control_steps = cfg.control_steps()
         self.steps = 0
-        self.recorder.sample(0.0, g)
+        self.recorder.sample(0.0)
         self._terminated = self.scenario.n_targets == 0  # no target: over before it starts
         self._end_time = 0.0 if self._terminated else cfg.t_max
         self.end_reason = GameEnd.NO_TARGETS if self._terminated else GameEnd.T_MAX
@@ -127,7 +127,7 @@ class GameRun:
         self.sources.play(t_a, t_b)
         self._end_of_step(t_b)
         self.steps += 1
-        self.recorder.sample(t_b, g)
+        self.recorder.sample(t_b)
         if self._progress is not None:
             self._progress(t_b, cfg.t_max)
         if not self.over and all(t.mode in _OUT for t in g.targets):
@@ -180,4 +180,4 @@ class GameRun:
         ending = GameEnding(
             self._end_time, self._terminated, self.end_reason, name, self._placement, self._wall0
         )
-        return self.recorder.result(self.state, ending)
+        return self.recorder.result(ending)
