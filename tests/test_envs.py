@@ -318,3 +318,21 @@ def test_game_run_steps_are_simulate(sc2):
         n += 1
     assert run.done and run.steps == n + 1
     assert run.result().events == mpsensor.simulate(sc2, cfg).events
+
+
+def test_the_env_drives_its_sensors_through_a_hook_of_the_game(sc2):
+    """The held sensors are a SensorDriver hook of a plain GameState, not a subclass."""
+    from mpsensor.envs import HeldSensors
+    from mpsensor.sim import GameState, SensorDriver
+
+    env = parallel_env(sc2)
+    env.reset(seed=1)
+    run = env.game
+    assert type(run.state) is GameState and isinstance(run.hooks, HeldSensors)
+    assert isinstance(run.hooks, SensorDriver) and run.state.hooks is run.hooks
+    env.step({"sensor_2": {"mode": 1, "waypoint": np.array([5.0, 5.0])}})
+    assert run.hooks.held == {1} and not run.state.may_move(1) and run.state.may_move(0)
+    path = np.array([run.state.pose(1)[:2], [1.0, 1.0]])
+    assert not run.state.follow(1, path, "deploy")  # the game may not move it
+    env.step({"sensor_2": {"mode": 0}})  # handed back to the policy
+    assert run.hooks.held == set() and run.state.may_move(1)

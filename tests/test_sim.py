@@ -638,3 +638,89 @@ def test_engine_and_policies_use_only_public_game_state():
                 assert isinstance(owner, ast.Name) and owner.id == "self", (
                     f"{path.name}:{node.lineno}: {ast.unparse(node)}"
                 )
+
+
+# ---------------------------------------------------------------- the driver and its parts
+
+
+class _Freeze:
+    """A SensorDriver hook that holds some sensors: the game may not move them."""
+
+    def __init__(self, held):
+        self.held = set(held)
+
+    def allows(self, sensor):
+        return sensor not in self.held
+
+
+def test_simulate_is_the_step_wise_driver_to_its_end(scenario2):
+    """simulate is GameRun run to its end: same events, trajectories and progress calls."""
+    from mpsensor.sim import GameRun
+
+    cfg = GameConfig(dt=0.1, t_max=12.0, false_alarm_rate=0.05, seed=2)
+    seen_a, seen_b = [], []
+    a = simulate(scenario2, cfg, progress=lambda t, T: seen_a.append(t))
+    run = GameRun(scenario2, cfg, progress=lambda t, T: seen_b.append(t))
+    b = run.run()
+    assert a.events == b.events and seen_a == seen_b == list(b.times[1:])
+    assert np.array_equal(a.sensor_states, b.sensor_states)
+    assert a.summary.steps == b.summary.steps == run.steps == len(run.recorder.times) - 1
+    assert run.done and run.step()  # nothing more to play
+
+
+def test_a_sensor_driver_hook_keeps_the_game_off_its_sensors(scenario2):
+    """The state asks the hook wherever the game would move a sensor: a held
+    sensor never moves and follows no planned path, the others play on."""
+    from mpsensor.sim import GameRun, SensorDriver
+
+    free = simulate(scenario2)
+    movers = {p.sensor for p in free.paths}
+    held = min(movers)
+    hook = _Freeze({held})
+    assert isinstance(hook, SensorDriver)
+    run = GameRun(scenario2, hooks=hook)
+    res = run.run()
+    assert type(run.state) is GameState and run.state.hooks is hook
+    assert not run.state.may_move(held) and run.state.may_move(held + 1)
+    assert np.array_equal(
+        res.sensor_states[:, held], res.sensor_states[:1, held].repeat(len(res.times), 0)
+    )
+    assert held not in {p.sensor for p in res.paths}
+    assert {p.sensor for p in res.paths} - {held}  # the game moves the others
+    assert not run.state.follow(held, np.array([[1.0, 1.0], [2.0, 2.0]]), PathKind.DEPLOY)
+
+
+def test_course_changes_are_the_bounces_of_a_reflecting_target():
+    """The one place the events ask a target's motion where it turns."""
+    from mpsensor.sim import Decisions, EventSources
+
+    bouncer = Target(None, 0.3, 0.8, start=(9.0, 9.0), motion="reflect")
+    straight = Target((0.0, 5.0), 0.0, 0.5)
+    sc = Scenario(
+        Workspace(10.0), (Sensor((5.0, 5.0), 1.0, v_max=1.0, omega_max=2.0),), (bouncer, straight)
+    )
+    g = GameState(sc, GameConfig(dt=0.1, t_max=60.0))
+    sources = EventSources(g, Decisions(g, StaticPolicy()))
+    turns = sources.course_changes(0, 0.0, 30.0)
+    assert turns and turns == [float(b) for b in bouncer.bounce_times(0.0, 30.0, 10.0)]
+    assert all(0.0 <= t <= 30.0 for t in turns)
+    assert sources.course_changes(1, 0.0, 30.0) == []
+    res = simulate(sc, GameConfig(dt=0.1, t_max=30.0, policy="static"))
+    assert [e.time for e in res.events_of("bounce")] == pytest.approx(turns)
+
+
+def test_the_recorder_and_the_journal_write_the_result(scenario2):
+    """The journal holds the state's log and paths; the recorder one row per step end."""
+    from mpsensor.sim import GameRun
+
+    run = GameRun(scenario2, GameConfig(dt=0.2, t_max=10.0))
+    for _ in range(20):
+        run.step()
+    res = run.result()
+    assert run.state.events is run.state.journal.events
+    assert res.paths == run.state.journal.planned_paths(run.time)
+    assert len(res.times) == len(run.recorder.times) == run.steps + 1 == 21
+    assert res.times[-1] == pytest.approx(4.0)
+    captured = [o for o in res.summary.outcomes if o.fate == "captured"]
+    for o in captured:
+        assert o.capturing_sensor == run.state.targets[o.target].captured_by

@@ -37,7 +37,7 @@ Collision safety
     reference is rebuilt segment by segment (turn in place, then straight),
     which stays on the polyline.
 
-Events (exact times inside a step; :mod:`mpsensor.sim.engine`)
+Events (exact times inside a step; :mod:`mpsensor.sim.events`)
     Within a step both a target and a sensor move on straight lines (the
     sensor on the chord of its step), so the relative motion is linear and
     the time at which the distance crosses ``r_i`` from above is the
@@ -101,11 +101,19 @@ Layout
     the one event-table formatter), :mod:`~mpsensor.sim.outcomes` (the
     per-target outcomes, the controller's summary),
     :mod:`~mpsensor.sim.table` (a log compared with Table 5.1),
-    :mod:`~mpsensor.sim.policies`, :mod:`~mpsensor.sim.agents` and
-    :mod:`~mpsensor.sim.state` (:class:`GameState`),
-    :mod:`~mpsensor.sim.tracking` (the MPC in the loop) and
-    :mod:`~mpsensor.sim.engine` (the event queue and :func:`simulate`);
-    every public name is re-exported here, imported on first use.
+    :mod:`~mpsensor.sim.policies`, :mod:`~mpsensor.sim.agents` (the
+    per-agent records), :mod:`~mpsensor.sim.state` (:class:`GameState`:
+    what a policy acts on, and the :class:`SensorDriver` hook),
+    :mod:`~mpsensor.sim.planner` (:class:`Planner`),
+    :mod:`~mpsensor.sim.journal` (:class:`Journal`: the log and the paths),
+    :mod:`~mpsensor.sim.tracking` (the MPC in the loop),
+    :mod:`~mpsensor.sim.events` (:class:`EventSources`: the event queue and
+    its handlers), :mod:`~mpsensor.sim.decisions` (:class:`Decisions`),
+    :mod:`~mpsensor.sim.recorder` (:class:`Recorder`: trajectories and the
+    result), :mod:`~mpsensor.sim.limits` (the checks before a game),
+    :mod:`~mpsensor.sim.stepping` (:class:`GameRun`, the one driver) and
+    :mod:`~mpsensor.sim.engine` (:func:`simulate`: a :class:`GameRun` to
+    its end); every public name is re-exported here, imported on first use.
 """
 
 from __future__ import annotations
@@ -149,6 +157,12 @@ _NAMES = {
     "compare_events": "mpsensor.sim.table",
     "MPCDriver": "mpsensor.sim.tracking",
     "GameRun": "mpsensor.sim.stepping",
+    "GameEnding": "mpsensor.sim.recorder",
+    "Journal": "mpsensor.sim.journal",
+    "GameView": "mpsensor.sim.planner",
+    "PreparedGame": "mpsensor.sim.limits",
+    "check_limits": "mpsensor.sim.limits",
+    "prepare_game": "mpsensor.sim.limits",
     "CSV_COLUMNS": "mpsensor.sim.records",
     "MODULES": "mpsensor.sim.records",
     "PAPER_TABLE_5_1": "mpsensor.sim.records",

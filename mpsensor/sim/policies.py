@@ -347,9 +347,10 @@ class FaithfulPolicy:
       (2.75, 5.25) are exactly that for 0.5 m cells); the candidates are
       the mobile detection-mode sensors that have not detected the track
       (with the entry model; a sensor inside its C-target is not excluded),
-      except those still on their way to another deployment; each plans its obstacle-free
-      shortest path (:meth:`GameState.plan_path`) and the one that gets
-      there first (:meth:`GameState.travel_time`: initial turn, fillets,
+      except those still on their way to another deployment; each plans its
+      obstacle-free shortest path (:meth:`~mpsensor.sim.planner.Planner.plan_path`)
+      and the one that gets there first
+      (:meth:`~mpsensor.sim.planner.Planner.travel_time`: initial turn, fillets,
       straight pieces at ``v_max``; ties: the lower index) is deployed.
     - **Fully observed track** (Alg. 1 l. 22-26): every mobile sensor not in
       pursuit that is faster than the estimated target plans an interception

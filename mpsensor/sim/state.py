@@ -1,24 +1,24 @@
 r"""The state of a running game and the actions of a policy (:class:`GameState`).
 
 A :class:`GameState` holds the mutable state of every sensor
-(:class:`SensorState`) and target (:class:`TargetState`, the truth), what the
-network knows (:class:`~mpsensor.sim.network.TrackBook`: the tracker and a
-:class:`TrackRecord` per live track), the event log and the planned paths.
-Decisions are about tracks (their ids), never targets.  The event engine
-(:mod:`mpsensor.sim.engine`) and the policies (:mod:`mpsensor.sim.policies`)
-act on it through its public methods only.  It plans nothing itself: the
-planners are :mod:`mpsensor.channel`'s, where a plan starts is
-:meth:`mpsensor.decomposition.CellDecomposition.free_start`, and the
-reference a sensor follows is :func:`mpsensor.control.collision_safe_reference`,
-whose piecewise constant controls it integrates exactly
-(:func:`mpsensor.control.unicycle_step`).
+(:class:`~mpsensor.sim.agents.SensorState`) and target
+(:class:`~mpsensor.sim.agents.TargetState`, the truth), what the network
+knows (:class:`~mpsensor.sim.network.TrackBook`: the tracker and a
+:class:`~mpsensor.sim.agents.TrackRecord` per live track), and the actions
+that change them together: deploy, pursue, follow, stop, observe, drop a
+track.  Decisions are about tracks (their ids), never targets.  The event
+sources (:mod:`mpsensor.sim.events`), the decisions
+(:mod:`mpsensor.sim.decisions`) and the policies
+(:mod:`mpsensor.sim.policies`) act on it through its public methods only.
 
-Beyond 600 lines (issue 13 added the tracks): every action (deploy, pursue,
-cancel, observe, drop a track) changes the sensors, the track records and
-the log together and keeps them consistent in one place; the per-agent
-records already live in :mod:`mpsensor.sim.agents` and the tracks in
-:mod:`mpsensor.sim.network`.  Moving the pursuit actions to a module of
-their own is the next split, left for now.
+Its collaborators: the planner (``planner``, :mod:`mpsensor.sim.planner`:
+the decompositions, the detection / interception / path planners, travel
+times, what a sensor sees of a track), the journal (``journal``,
+:mod:`mpsensor.sim.journal`: the event log and the planned paths) and an
+optional hook (``hooks``, a :class:`SensorDriver`) that drives some sensors
+instead of the game.  The reference a sensor follows is
+:func:`mpsensor.control.collision_safe_reference`, whose piecewise constant
+controls it integrates exactly (:func:`mpsensor.control.unicycle_step`).
 """
 
 from __future__ import annotations
@@ -86,8 +86,9 @@ class GameState:
     sensor: the track of its detection deployment, ``"coverage"`` for a
     coverage update, ``None``), ``live_tracks``, and call
     :meth:`partial_tracks`, :meth:`estimate`, :meth:`sensor_indices`,
-    :meth:`has_detected`, :meth:`is_moving`, :meth:`plan_detection`,
-    :meth:`plan_interception`, :meth:`deploy` and :meth:`pursue`.  A track is
+    :meth:`has_detected`, :meth:`is_moving`, :meth:`deploy`, :meth:`pursue`
+    and the planner's methods (``planner``,
+    :class:`~mpsensor.sim.planner.Planner`).  A track is
     named by its id (an int, the tracker's); the truth (``targets``,
     :meth:`target_position`) is the simulator's, for the engine and the
     records, and no policy reads it.
@@ -104,7 +105,7 @@ class GameState:
     book : TrackBook
         What the network knows: the tracker and the live tracks.
     events : list of Event
-        In the order they were logged.
+        In the order they were logged (the journal's).
     tracks : dict
         Track id -> list of ``(time, TrackEstimate or None)``: every
         estimate of the track (``None``: deleted then).
@@ -120,6 +121,12 @@ class GameState:
         Sensors whose motion changed now (the engine recomputes their events).
     rng : numpy.random.Generator
         Every random draw of the game.
+    planner : Planner
+        The planners for its sensors now.
+    journal : Journal
+        The event log and the planned paths.
+    hooks : SensorDriver or None
+        Drives some sensors instead of the game (:meth:`may_move`).
     """
 
     def __init__(

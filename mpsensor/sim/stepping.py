@@ -55,6 +55,32 @@ class GameRun:
     progress : callable, optional
         ``progress(t, t_max)`` after every step.
 
+    Attributes
+    ----------
+    scenario : Scenario
+        The scenario played (the placed one when the placement was used).
+    config : GameConfig
+    policy : Policy
+    state : GameState
+        The running game (the truth and what the network knows).
+    recorder : Recorder
+        The agents' states at every step end; the result.
+    decisions : Decisions
+        The policy's decisions (pending pursuits, re-plans).
+    sources : EventSources
+        The event queue of a step and its handlers.
+    steps : int
+        Steps played.
+    done : bool
+        Whether the game is over (:meth:`step` plays nothing more).
+    over : bool
+        Whether nothing is left to do: every target captured or gone (the
+        game may play on after it for ``final_rearrangement``).
+    rearranged : bool
+        Whether the final rearrangement has been sent.
+    end_reason : GameEnd
+        Why the game ended, or will end if no more happens (``T_MAX``).
+
     Examples
     --------
     >>> from mpsensor.io import load_scenario
