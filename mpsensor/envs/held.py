@@ -57,7 +57,7 @@ class HeldSensors:
         (:meth:`~mpsensor.sim.planner.Planner.plan_path`) to the point of
         :math:`\\mathcal C_{free}` nearest ``goal``; the sensor follows it at
         ``v_max`` (the game's collision-safe reference, logged as a
-        :class:`PlannedPath` of kind ``"agent"``).  The same goal as last time
+        :class:`~mpsensor.sim.records.PlannedPath` of kind ``"agent"``).  The same goal as last time
         (within ``1e-9 L``) keeps the path it follows.  Returns whether it has
         a path (False: none was found, or it cannot move; it stops).
         """
