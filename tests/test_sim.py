@@ -688,6 +688,8 @@ def test_a_sensor_driver_hook_keeps_the_game_off_its_sensors(scenario2):
     assert held not in {p.sensor for p in res.paths}
     assert {p.sensor for p in res.paths} - {held}  # the game moves the others
     assert not run.state.follow(held, np.array([[1.0, 1.0], [2.0, 2.0]]), PathKind.DEPLOY)
+    with pytest.raises(InvalidArgumentError, match="hooks: must implement the SensorDriver"):
+        GameRun(scenario2, hooks=object())
 
 
 def test_course_changes_are_the_bounces_of_a_reflecting_target():

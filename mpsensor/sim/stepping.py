@@ -19,6 +19,7 @@ import time as _time
 from collections.abc import Callable
 from typing import Any
 
+from mpsensor._validation import fail
 from mpsensor.scenario import GameConfig, Scenario
 from mpsensor.sim.decisions import Decisions
 from mpsensor.sim.events import EventSources
@@ -103,6 +104,8 @@ class GameRun:
         progress: Callable[[float, float], Any] | None = None,
     ) -> None:
         self._wall0 = _time.perf_counter()
+        if hooks is not None and not isinstance(hooks, SensorDriver):
+            fail("hooks", "must implement the SensorDriver protocol (allows(sensor))", hooks)
         prep = prepare_game(scenario, config, policy)
         self.scenario = prep.scenario
         self.config = cfg = prep.config
