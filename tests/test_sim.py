@@ -24,17 +24,14 @@ from mpsensor.errors import InvalidArgumentError
 from mpsensor.io import load_scenario
 from mpsensor.scenario import PLACEMENT_METHODS, Platform, Scenario, Sensor, Target, Workspace
 from mpsensor.sim import (
-    EVENT_KINDS,
     MODULES,
     PAPER_TABLE_5_1,
-    SENSOR_MODES,
     Event,
     EventKind,
     FaithfulPolicy,
     GameConfig,
     GameState,
     GameSummary,
-    PaperPolicy,
     PathKind,
     PlacementSummary,
     PlannedPath,
@@ -129,7 +126,7 @@ def test_detections_are_exact_entry_times(game2, scenario2):
 def test_every_event_once_and_in_order(game2):
     keys = [(e.kind, round(e.time, 12), e.sensor, e.target) for e in game2.events]
     assert len(keys) == len(set(keys))
-    assert all(e.kind in EVENT_KINDS for e in game2.events)
+    assert all(isinstance(e.kind, EventKind) for e in game2.events)
     times = [e.time for e in game2.events]
     assert times == sorted(times)
     assert game2.summary.detections == len(game2.events_of("detect"))
@@ -313,7 +310,6 @@ def test_initial_placement(scenario2):
 def test_policies_implement_the_protocol():
     for cls in (FaithfulPolicy, RewardPolicy, StaticPolicy):
         assert isinstance(cls(), Policy)
-    assert PaperPolicy is RewardPolicy  # the earlier name of the sec. 3 policy
     assert PLACEMENT_METHODS == placement.METHODS
 
 
@@ -404,9 +400,8 @@ def test_no_targets_game_is_over_at_once():
 # ---------------------------------------------------------------- records and vocabularies
 
 
-def test_vocabularies_are_enums_and_the_tuples_their_values():
-    assert EVENT_KINDS == tuple(k.value for k in EventKind)
-    assert EVENT_KINDS == (
+def test_vocabularies_are_enums():
+    assert tuple(k.value for k in EventKind) == (
         "detect",
         "false_alarm",
         "deploy",
@@ -417,7 +412,7 @@ def test_vocabularies_are_enums_and_the_tuples_their_values():
         "bounce",
         "cancel",
     )
-    assert SENSOR_MODES == tuple(m.value for m in SensorMode) == ("detection", "pursuit")
+    assert tuple(m.value for m in SensorMode) == ("detection", "pursuit")
     assert [k.value for k in PathKind] == ["deploy", "pursue", "replan", "update", "agent"]
     assert EventKind.FALSE_ALARM.title == "False alarm" and str(EventKind.DETECT) == "detect"
     assert [int(q) for q in QueueKind] == [0, 1, 2, 3, 4, 5, 6]
@@ -494,7 +489,7 @@ def test_planned_paths_record_when_each_plan_was_followed(game2):
         PlannedPath(0.0, 0, "pursuit", [[0.0, 0.0]], 1.0)
 
 
-def test_summary_is_a_record_with_the_keys_of_the_dict_it_replaces(game2, tmp_path):
+def test_summary_is_a_record_with_its_keys_in_to_dict(game2, tmp_path):
     s = game2.summary
     assert isinstance(s, GameSummary) and s.placement is None
     keys = {
@@ -524,10 +519,9 @@ def test_summary_is_a_record_with_the_keys_of_the_dict_it_replaces(game2, tmp_pa
     assert s.module_share["decomposition"] == pytest.approx(
         s.module_time["decomposition"] / s.wall_time
     )
-    assert s["captures"] == s.captures == 2  # read access of the old dict
-    assert "captures" in s and "nope" not in s
-    with pytest.raises(KeyError):
-        s["nope"]
+    assert s.captures == 2
+    with pytest.raises(TypeError):  # a record, no mapping view
+        s["captures"]
     data = json.loads(game2.to_json(tmp_path / "g.json").read_text())
     assert set(data["summary"]) == keys | {"real_time_factor"}
     assert data["summary"]["captures"] == 2
@@ -548,7 +542,7 @@ def test_placement_summary():
         "used": True,
     }
     assert PlacementSummary("lloyd", "optimal", 0.5, False, "kept").to_dict()["message"] == "kept"
-    assert p["method"] == "boundary"
+    assert p.method == "boundary"
 
 
 def test_placement_time_is_in_the_wall_time_of_the_one_summary(scenario2):
@@ -621,7 +615,7 @@ def test_game_state_follow_stop_and_planned_paths(scenario2):
     assert g.pose(1)[:2] == pytest.approx(start[:2] + 0.3 * v * ahead, abs=1e-9)
     g.stop(1)
     assert not g.is_moving(1)
-    (path,) = g.planned_paths(10.0)
+    (path,) = g.journal.planned_paths(10.0)
     assert (path.time, path.sensor, path.kind, path.end_time) == (0.0, 1, PathKind.DEPLOY, 0.3)
     assert not g.follow(1, [g.pose(1)[:2]], PathKind.DEPLOY)  # no motion: nothing changes
     assert g.measure(np.array([1.0, 2.0])).tolist() == [1.0, 2.0]  # no noise configured
@@ -644,3 +638,91 @@ def test_engine_and_policies_use_only_public_game_state():
                 assert isinstance(owner, ast.Name) and owner.id == "self", (
                     f"{path.name}:{node.lineno}: {ast.unparse(node)}"
                 )
+
+
+# ---------------------------------------------------------------- the driver and its parts
+
+
+class _Freeze:
+    """A SensorDriver hook that holds some sensors: the game may not move them."""
+
+    def __init__(self, held):
+        self.held = set(held)
+
+    def allows(self, sensor):
+        return sensor not in self.held
+
+
+def test_simulate_is_the_step_wise_driver_to_its_end(scenario2):
+    """simulate is GameRun run to its end: same events, trajectories and progress calls."""
+    from mpsensor.sim import GameRun
+
+    cfg = GameConfig(dt=0.1, t_max=12.0, false_alarm_rate=0.05, seed=2)
+    seen_a, seen_b = [], []
+    a = simulate(scenario2, cfg, progress=lambda t, T: seen_a.append(t))
+    run = GameRun(scenario2, cfg, progress=lambda t, T: seen_b.append(t))
+    b = run.run()
+    assert a.events == b.events and seen_a == seen_b == list(b.times[1:])
+    assert np.array_equal(a.sensor_states, b.sensor_states)
+    assert a.summary.steps == b.summary.steps == run.steps == len(run.recorder.times) - 1
+    assert run.done and run.step()  # nothing more to play
+
+
+def test_a_sensor_driver_hook_keeps_the_game_off_its_sensors(scenario2):
+    """The state asks the hook wherever the game would move a sensor: a held
+    sensor never moves and follows no planned path, the others play on."""
+    from mpsensor.sim import GameRun, SensorDriver
+
+    free = simulate(scenario2)
+    movers = {p.sensor for p in free.paths}
+    held = min(movers)
+    hook = _Freeze({held})
+    assert isinstance(hook, SensorDriver)
+    run = GameRun(scenario2, hooks=hook)
+    res = run.run()
+    assert type(run.state) is GameState and run.state.hooks is hook
+    assert not run.state.may_move(held) and run.state.may_move(held + 1)
+    assert np.array_equal(
+        res.sensor_states[:, held], res.sensor_states[:1, held].repeat(len(res.times), 0)
+    )
+    assert held not in {p.sensor for p in res.paths}
+    assert {p.sensor for p in res.paths} - {held}  # the game moves the others
+    assert not run.state.follow(held, np.array([[1.0, 1.0], [2.0, 2.0]]), PathKind.DEPLOY)
+    with pytest.raises(InvalidArgumentError, match="hooks: must implement the SensorDriver"):
+        GameRun(scenario2, hooks=object())
+
+
+def test_course_changes_are_the_bounces_of_a_reflecting_target():
+    """The one place the events ask a target's motion where it turns."""
+    from mpsensor.sim import Decisions, EventSources
+
+    bouncer = Target(None, 0.3, 0.8, start=(9.0, 9.0), motion="reflect")
+    straight = Target((0.0, 5.0), 0.0, 0.5)
+    sc = Scenario(
+        Workspace(10.0), (Sensor((5.0, 5.0), 1.0, v_max=1.0, omega_max=2.0),), (bouncer, straight)
+    )
+    g = GameState(sc, GameConfig(dt=0.1, t_max=60.0))
+    sources = EventSources(g, Decisions(g, StaticPolicy()))
+    turns = sources.course_changes(0, 0.0, 30.0)
+    assert turns and turns == [float(b) for b in bouncer.course_changes(0.0, 30.0, 10.0)]
+    assert all(0.0 <= t <= 30.0 for t in turns)
+    assert sources.course_changes(1, 0.0, 30.0) == []
+    res = simulate(sc, GameConfig(dt=0.1, t_max=30.0, policy="static"))
+    assert [e.time for e in res.events_of("bounce")] == pytest.approx(turns)
+
+
+def test_the_recorder_and_the_journal_write_the_result(scenario2):
+    """The journal holds the state's log and paths; the recorder one row per step end."""
+    from mpsensor.sim import GameRun
+
+    run = GameRun(scenario2, GameConfig(dt=0.2, t_max=10.0))
+    for _ in range(20):
+        run.step()
+    res = run.result()
+    assert run.state.events is run.state.journal.events
+    assert res.paths == run.state.journal.planned_paths(run.time)
+    assert len(res.times) == len(run.recorder.times) == run.steps + 1 == 21
+    assert res.times[-1] == pytest.approx(4.0)
+    captured = [o for o in res.summary.outcomes if o.fate == "captured"]
+    for o in captured:
+        assert o.capturing_sensor == run.state.targets[o.target].captured_by

@@ -37,7 +37,7 @@ Collision safety
     reference is rebuilt segment by segment (turn in place, then straight),
     which stays on the polyline.
 
-Events (exact times inside a step; :mod:`mpsensor.sim.engine`)
+Events (exact times inside a step; :mod:`mpsensor.sim.events`)
     Within a step both a target and a sensor move on straight lines (the
     sensor on the chord of its step), so the relative motion is linear and
     the time at which the distance crosses ``r_i`` from above is the
@@ -101,11 +101,19 @@ Layout
     the one event-table formatter), :mod:`~mpsensor.sim.outcomes` (the
     per-target outcomes, the controller's summary),
     :mod:`~mpsensor.sim.table` (a log compared with Table 5.1),
-    :mod:`~mpsensor.sim.policies`, :mod:`~mpsensor.sim.agents` and
-    :mod:`~mpsensor.sim.state` (:class:`GameState`),
-    :mod:`~mpsensor.sim.tracking` (the MPC in the loop) and
-    :mod:`~mpsensor.sim.engine` (the event queue and :func:`simulate`);
-    every public name is re-exported here, imported on first use.
+    :mod:`~mpsensor.sim.policies`, :mod:`~mpsensor.sim.agents` (the
+    per-agent records), :mod:`~mpsensor.sim.state` (:class:`GameState`:
+    what a policy acts on, and the :class:`SensorDriver` hook),
+    :mod:`~mpsensor.sim.planner` (:class:`Planner`),
+    :mod:`~mpsensor.sim.journal` (:class:`Journal`: the log and the paths),
+    :mod:`~mpsensor.sim.tracking` (the MPC in the loop),
+    :mod:`~mpsensor.sim.events` (:class:`EventSources`: the event queue and
+    its handlers), :mod:`~mpsensor.sim.decisions` (:class:`Decisions`),
+    :mod:`~mpsensor.sim.recorder` (:class:`Recorder`: trajectories and the
+    result), :mod:`~mpsensor.sim.limits` (the checks before a game),
+    :mod:`~mpsensor.sim.stepping` (:class:`GameRun`, the one driver) and
+    :mod:`~mpsensor.sim.engine` (:func:`simulate`: a :class:`GameRun` to
+    its end); every public name is re-exported here, imported on first use.
 """
 
 from __future__ import annotations
@@ -116,16 +124,19 @@ from mpsensor._lazy import lazy_namespace
 #: importing one leaf (``mpsensor.sim.records``) does not import the engine.
 _NAMES = {
     "GameConfig": "mpsensor.scenario",
-    "MAX_FALSE_ALARMS": "mpsensor.sim.engine",
-    "MAX_MANOEUVRE_TIME": "mpsensor.sim.engine",
-    "MAX_RECORDED": "mpsensor.sim.engine",
-    "QueueKind": "mpsensor.sim.engine",
+    "MAX_FALSE_ALARMS": "mpsensor.sim.limits",
+    "MAX_MANOEUVRE_TIME": "mpsensor.sim.limits",
+    "MAX_RECORDED": "mpsensor.sim.limits",
+    "QueueKind": "mpsensor.sim.events",
+    "EventSources": "mpsensor.sim.events",
+    "Decisions": "mpsensor.sim.decisions",
+    "Planner": "mpsensor.sim.planner",
+    "Recorder": "mpsensor.sim.recorder",
     "simulate": "mpsensor.sim.engine",
     "TrackBook": "mpsensor.sim.network",
     "association_settings": "mpsensor.sim.network",
     "POLICIES": "mpsensor.sim.policies",
     "FaithfulPolicy": "mpsensor.sim.policies",
-    "PaperPolicy": "mpsensor.sim.policies",
     "Policy": "mpsensor.sim.policies",
     "RewardPolicy": "mpsensor.sim.policies",
     "StaticPolicy": "mpsensor.sim.policies",
@@ -146,11 +157,15 @@ _NAMES = {
     "compare_events": "mpsensor.sim.table",
     "MPCDriver": "mpsensor.sim.tracking",
     "GameRun": "mpsensor.sim.stepping",
+    "GameEnding": "mpsensor.sim.recorder",
+    "Journal": "mpsensor.sim.journal",
+    "GameView": "mpsensor.sim.planner",
+    "PreparedGame": "mpsensor.sim.limits",
+    "check_limits": "mpsensor.sim.limits",
+    "prepare_game": "mpsensor.sim.limits",
     "CSV_COLUMNS": "mpsensor.sim.records",
-    "EVENT_KINDS": "mpsensor.sim.records",
     "MODULES": "mpsensor.sim.records",
     "PAPER_TABLE_5_1": "mpsensor.sim.records",
-    "SENSOR_MODES": "mpsensor.sim.records",
     "Event": "mpsensor.sim.records",
     "EventKind": "mpsensor.sim.records",
     "GameSummary": "mpsensor.sim.records",
@@ -162,11 +177,12 @@ _NAMES = {
     "TargetMode": "mpsensor.sim.records",
     "event_table": "mpsensor.sim.records",
     "observation_mode": "mpsensor.sim.records",
-    "CloseWindow": "mpsensor.sim.state",
+    "CloseWindow": "mpsensor.sim.agents",
     "GameState": "mpsensor.sim.state",
-    "SensorState": "mpsensor.sim.state",
-    "TargetState": "mpsensor.sim.state",
-    "TrackRecord": "mpsensor.sim.state",
+    "SensorDriver": "mpsensor.sim.state",
+    "SensorState": "mpsensor.sim.agents",
+    "TargetState": "mpsensor.sim.agents",
+    "TrackRecord": "mpsensor.sim.agents",
 }
 
 __all__ = sorted(_NAMES)  # noqa: PLE0605
