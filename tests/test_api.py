@@ -31,7 +31,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("decomposition", "placement", "control"),
     ("channel",),
     ("sim",),
-    ("plotting", "sweep", "envs", "_cli", "cli"),
+    ("plotting", "sweep", "envs", "cli"),
 )
 ORDER = [name for layer in LAYERS for name in layer]
 

@@ -22,8 +22,9 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Circle
 from PIL import Image
 
-from mpsensor import cli
-from mpsensor.cli import PAPER_TABLE_5_1, main, paper_table_5_1, side_by_side
+from mpsensor.cli import main
+from mpsensor.cli.run import paper_table_5_1, side_by_side
+from mpsensor.sim.records import PAPER_TABLE_5_1
 from mpsensor.plotting import (
     MODE_COLOURS,
     PATH_COLOURS,
@@ -513,7 +514,6 @@ def test_run_default_out_dir_is_runs_scenario_name(fake_sim, monkeypatch, tmp_pa
     monkeypatch.chdir(tmp_path)
     assert main(["run", SC2, "--no-figures"]) == 0
     assert (tmp_path / "runs" / "scenario2" / "events.csv").is_file()
-    assert cli.PAPER_TABLE_5_1 is PAPER_TABLE_5_1
 
 
 # --------------------------------------------------------------------------

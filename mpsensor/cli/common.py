@@ -1,4 +1,4 @@
-"""The machinery shared by the subcommands of :mod:`mpsensor.cli` (layer 6, private).
+"""The machinery shared by the subcommands of :mod:`mpsensor.cli` (layer 6).
 
 Written once for every subcommand, including those added later:
 
@@ -8,7 +8,8 @@ Written once for every subcommand, including those added later:
 - a safe default output folder (:func:`safe_folder_name`, :func:`default_run_dir`);
 - argument errors renamed to the command-line flags (:func:`flag_names`);
 - ``-q/--quiet`` and ``-v/--verbose`` (:func:`common_options`) and the
-  ``mpsensor`` logger routed to stderr for one command (:func:`command_logging`).
+  ``mpsensor`` logger routed to stderr for one command (:func:`command_logging`);
+- two-column result rows (:func:`print_rows`).
 """
 
 from __future__ import annotations
@@ -44,7 +45,7 @@ __all__ = [
     "default_run_dir",
     "flag_names",
     "log",
-    "ring_rows",
+    "print_rows",
     "safe_folder_name",
 ]
 
@@ -282,30 +283,11 @@ def flag_names(names: Mapping[str, str]) -> Iterator[None]:
         raise InvalidArgumentError(problems) from None
 
 
-def ring_rows(top: int, limit: int) -> list[int]:
-    """Which rings ``l`` the N_l, T_l table shows: all of ``1..top`` if they
-    fit in ``limit`` rows, else ``limit`` values spread geometrically from 1
-    to ``top`` (both included), so that the table stays short for any radius.
-
-    Examples
-    --------
-    >>> ring_rows(3, 20)
-    [1, 2, 3]
-    >>> ring_rows(2_500_000_000, 5)
-    [1, 224, 50059, 11186934, 2500000000]
-    """
-    if top <= limit:
-        return list(range(1, top + 1))
-    rows: list[int] = []
-    for i in range(limit):
-        left = limit - 1 - i  # rows still to come after this one
-        if not rows:
-            x = 1 if limit > 1 else top
-        else:  # the geometric step from the last row to top over the rows left
-            prev = rows[-1]
-            x = max(round(prev * (top / prev) ** (1.0 / (left + 1))), prev + 1)
-        rows.append(min(x, top - left))
-    return rows
+def print_rows(rows: Sequence[tuple[str, str]]) -> None:
+    """Print ``(name, value)`` rows as two columns, the names padded to one width."""
+    width = max(len(a) for a, _ in rows)
+    for a, b in rows:
+        print(f"{a:<{width}}  {b}")
 
 
 class CommandListFormatter(argparse.HelpFormatter):

@@ -1,0 +1,98 @@
+"""The parser of the ``mpsensor`` command and its entry point :func:`main`.
+
+Each subcommand is one module of :mod:`mpsensor.cli` with a ``register(sub,
+common)`` that adds its parser (and sets ``func``, the body) and a
+``run(args)`` that parses nothing, calls the library and prints; a new
+command is one module plus its line in :data:`COMMANDS`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+
+import mpsensor.cli.bounds as bounds_command
+import mpsensor.cli.coverage as coverage_command
+import mpsensor.cli.decompose as decompose_command
+import mpsensor.cli.place as place_command
+import mpsensor.cli.report as report_command
+import mpsensor.cli.run as run_command
+import mpsensor.cli.sweep as sweep_command
+from mpsensor import __version__
+from mpsensor.cli.common import (
+    EXIT_FAILURE,
+    EXIT_USAGE,
+    CommandListFormatter,
+    Parser,
+    check_paths,
+    command_logging,
+    common_options,
+    log,
+)
+from mpsensor.errors import MpsensorError
+
+__all__ = ["COMMANDS", "build_parser", "main"]
+
+#: The subcommands' modules, in the order ``mpsensor --help`` lists them.
+COMMANDS = (
+    coverage_command,
+    bounds_command,
+    place_command,
+    decompose_command,
+    run_command,
+    sweep_command,
+    report_command,
+)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of the ``mpsensor`` command."""
+    parser = Parser(
+        prog="mpsensor",
+        description="Mobile sensor networks that detect and intercept moving targets.",
+        formatter_class=CommandListFormatter,
+        epilog="mpsensor COMMAND --help shows the options of a command.",
+    )
+    parser.add_argument("--version", action="version", version=f"mpsensor {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    common = [common_options()]
+    for command in COMMANDS:
+        command.register(sub, common)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``mpsensor`` console script; returns the exit status.
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        The arguments (default ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        0 on success, :data:`EXIT_USAGE` (2) for bad input, :data:`EXIT_FAILURE`
+        (1) when the operating system fails a write; argparse exits (2) on
+        an unknown option after showing the subcommand's usage.
+    """
+    parser = build_parser()
+    args, extra = parser.parse_known_args(argv)
+    command = parser._subparsers._group_actions[0].choices[args.command]  # type: ignore[union-attr]
+    if extra:  # the usage of the subcommand, not of mpsensor
+        command.error(f"unrecognized arguments: {' '.join(extra)}")
+    with command_logging(args.command, args.verbose, args.quiet):
+        log.debug("mpsensor %s, Python %s", __version__, sys.version.split()[0])
+        try:
+            check_paths(command, args)
+            return args.func(args)
+        except (MpsensorError, ValueError) as exc:
+            log.debug("the error's traceback", exc_info=True)
+            print(f"mpsensor {args.command}: error: {exc}", file=sys.stderr)
+            return EXIT_USAGE
+        except OSError as exc:  # the disk, not the input: one line, status 1
+            log.debug("the error's traceback", exc_info=True)
+            what = f"{exc.strerror or exc}" + (f": {exc.filename!r}" if exc.filename else "")
+            print(f"mpsensor {args.command}: error: {what}", file=sys.stderr)
+            return EXIT_FAILURE

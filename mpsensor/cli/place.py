@@ -1,0 +1,209 @@
+"""``mpsensor place``: the optimal initial placement of the sensors (eq. 3.2)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from typing import Any
+
+from mpsensor.cli.common import EXIT_FAILURE, MAX_TOML_BYTES, PathKind, log
+from mpsensor.errors import InvalidArgumentError, Problem
+from mpsensor.scenario.settings import PlacementMethod
+
+__all__ = ["register", "run"]
+
+
+def run(args: argparse.Namespace) -> int:
+    """Place the scenario's sensors with each method asked for, print and write the results."""
+    from mpsensor.io import load_scenario, write_json
+    from mpsensor.placement import METHODS, PlacementProblem
+
+    scenario = load_scenario(args.scenario)
+    k = scenario.k_partial if args.k is None else args.k
+    if k > scenario.n_sensors:
+        scenario.replace(k=k).require_k_sensors()
+    sep = _separation(args.separation, scenario)
+    problem = PlacementProblem.from_scenario(scenario, k=k, min_separation=sep)
+    methods = args.method or [str(scenario.game.placement or "ipopt")]
+    if "all" in methods:
+        methods = list(METHODS)
+    results = {m: _solve(problem, m, args) for m in methods}
+    best_m = _print_results(args, scenario, problem, results, k, sep)
+    if args.plot:
+        from mpsensor.plotting import placement_figure
+
+        panels = {"scenario file": scenario.positions}
+        panels.update({f"{m}: P = {r.objective:.4f}": r.positions for m, r in results.items()})
+        platforms = [s.platform for s in scenario.sensors]
+        placement_figure(
+            scenario.workspace, panels, scenario.radii, platforms=platforms, path=args.plot
+        )
+        log.info("wrote %s", args.plot)
+    if args.json:
+        write_json(args.json, {"scenario": scenario.name, "k": k, "results": results})
+        log.info("wrote %s", args.json)
+    if args.write_scenario:
+        if best_m is None:
+            log.error("no feasible placement: --write-scenario not written")
+            return EXIT_FAILURE
+        _write_placed(args.write_scenario, scenario, results[best_m].positions, best_m)
+    return 0
+
+
+def _separation(text: str | None, scenario: Any) -> Any:
+    """``--separation``: a distance, ``"disjoint"``, or the scenario's own."""
+    if text is None:  # the scenario's own [game] placement separation, if any
+        return scenario.game.placement_min_separation
+    if text == "disjoint":
+        return text
+    try:
+        return float(text)
+    except ValueError:
+        raise InvalidArgumentError(
+            Problem("--separation", text, "must be a distance in metres or 'disjoint'")
+        ) from None
+
+
+def _solve(problem: Any, method: str, args: argparse.Namespace) -> Any:
+    """One method's placement, with a progress bar on stderr after a second."""
+    from tqdm import tqdm
+
+    from mpsensor.placement import solve_placement
+
+    quiet = args.quiet or not sys.stderr.isatty()
+    # a bar on stderr for the methods that take more than a second (tqdm's delay)
+    with tqdm(
+        total=1, desc=f"placing ({method})", file=sys.stderr, disable=quiet, delay=1.0, leave=False
+    ) as bar:
+        t_bar = time.monotonic()
+
+        def progress(done: int, total: int, bar: Any = bar, t0: float = t_bar) -> None:
+            bar.total, bar.n = total, done
+            if time.monotonic() - t0 >= 1.0:  # shown only after a second
+                bar.refresh()
+
+        return solve_placement(
+            problem,
+            method=method,
+            n_starts=args.starts,
+            constructive=not args.random_only,
+            rng=args.seed,
+            progress=progress,
+        )
+
+
+def _print_results(
+    args: argparse.Namespace, scenario: Any, problem: Any, results: dict[str, Any], k: int, sep: Any
+) -> str | None:
+    """Print the table of the methods and the best feasible positions; warn of
+    stacked sensors and failed methods. Returns the best feasible method."""
+    current = problem.objective(scenario.positions)
+    print(
+        f"placement of {scenario.n_sensors} sensors, {scenario.name or args.scenario}: "
+        f"P_S^{k} ({problem.model}, {problem.geometry}, step {problem.boundary_step:g} m), "
+        f"separation {sep if sep is not None else 'none'}"
+    )
+    head = f"{'method':<24} {'P_S^' + str(k):>9} {'surrogate':>9} {'status':<19} {'time (s)':>8}"
+    print(head)
+    print("-" * len(head))
+    print(f"{'(scenario file)':<24} {current:>9.5f} {'':>9} {'':<19} {'':>8}")
+    for m, r in results.items():
+        print(
+            f"{m:<24} {r.objective:>9.5f} {r.surrogate_objective:>9.4f} {str(r.status):<19} "
+            f"{r.stats.wall_time:>8.2f}"
+        )
+    feasible = {m: r for m, r in results.items() if r.feasible}
+    best_m = max(feasible, key=lambda m: feasible[m].objective) if feasible else None
+    if best_m is not None:
+        best = feasible[best_m]
+        print()
+        print(f"positions ({best_m}, P_S^{k} = {best.objective:.5f}):")
+        print(f"{'sensor':>6}  {'name':<12} {'radius (m)':>10} {'x (m)':>10} {'y (m)':>10}")
+        for i, (s, p) in enumerate(zip(scenario.sensors, best.positions, strict=True), 1):
+            print(f"{i:>6}  {s.name:<12} {s.radius:>10.4g} {p[0]:>10.4f} {p[1]:>10.4f}")
+    for m, r in results.items():
+        if r.stacked:
+            pairs = ", ".join(f"{i + 1} and {j + 1}" for i, j in r.stacked)
+            log.warning(
+                "%s: sensors %s are (nearly) stacked: eq. (3.2) counts two coincident disks as "
+                "two detections; use --separation DIST or --separation disjoint (or [game] "
+                "placement = { method = ..., min_separation = ... }) for spatially distributed "
+                "detections",
+                m,
+                pairs,
+            )
+        if not r.status.ok:
+            log.warning("%s: %s", m, r.message)
+    return best_m
+
+
+def _write_placed(path: str, scenario: Any, positions: Any, method: str) -> None:
+    """Write the scenario with its sensors at ``positions`` (not placed again)."""
+    import dataclasses
+
+    from mpsensor.io import write_scenario
+
+    sensors = tuple(
+        dataclasses.replace(s, position=(float(p[0]), float(p[1])))
+        for s, p in zip(scenario.sensors, positions, strict=True)
+    )
+    # the sensors are placed: the written file does not place them again
+    game = dataclasses.replace(scenario.game, placement=None, placement_min_separation=None)
+    placed = scenario.replace(sensors=sensors, game=game)
+    write_scenario(path, placed)
+    log.info("placed scenario (%s) written to %s", method, path)
+
+
+def register(sub: Any, common: list[argparse.ArgumentParser]) -> None:
+    """Add the ``place`` subcommand to the subparsers ``sub``."""
+    p = sub.add_parser(
+        "place",
+        parents=common,
+        help="optimal initial placement of the sensors (eq. 3.2)",
+        description="Place the scenario's sensors to maximize P_S^k (CasADi NLP or a baseline).",
+        epilog=(
+            "example: mpsensor place problems/scenario2.toml --method ipopt --method lloyd "
+            "--separation disjoint --plot placement.png"
+        ),
+    )
+    p.add_path(
+        "scenario", kind=PathKind.INPUT, max_bytes=MAX_TOML_BYTES, help="scenario file (TOML)"
+    )
+    p.add_argument(
+        "--method",
+        action="append",
+        choices=[*(m.value for m in PlacementMethod), "all"],
+        help="method (repeatable; default: the scenario's [game] placement, else ipopt; "
+        "'all' for every method)",
+    )
+    p.add_argument(
+        "--starts",
+        type=int,
+        default=None,
+        help="random starts of the NLP methods (default: 12 for N <= 5 down to 4 for N >= 15)",
+    )
+    p.add_argument(
+        "--random-only",
+        action="store_true",
+        help="NLP methods: random starts only (no constructive baselines among the starts)",
+    )
+    p.add_argument("--k", type=int, help="detections (default: the scenario's k_partial)")
+    p.add_argument(
+        "--separation",
+        help="minimum separation in metres, or 'disjoint' (default: the scenario's [game] "
+        "placement min_separation, else none)",
+    )
+    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_path(
+        "--plot", kind=PathKind.FIGURE, metavar="PNG", help="save a figure of the placements"
+    )
+    p.add_path("--json", kind=PathKind.FILE, metavar="PATH", help="write the results as JSON")
+    p.add_path(
+        "--write-scenario",
+        kind=PathKind.FILE,
+        metavar="OUT.toml",
+        help="write the scenario with its sensors at the best feasible placement (TOML, "
+        "loadable by every command)",
+    )
+    p.set_defaults(func=run)

@@ -1,0 +1,212 @@
+"""``mpsensor run``: the detection-pursuit game of a scenario (sec. 5, Algorithm 1)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from mpsensor._validation import fail
+from mpsensor.cli.common import MAX_TOML_BYTES, PathKind, default_run_dir
+from mpsensor.scenario.settings import Controller, PolicyName
+
+__all__ = ["paper_table_5_1", "register", "run", "side_by_side"]
+
+
+def paper_table_5_1() -> list[str]:
+    """Table 5.1 of the paper as lines of text (title, header, rule, 12 rows):
+    :data:`mpsensor.sim.PAPER_TABLE_5_1` formatted by :func:`mpsensor.sim.event_table`."""
+    from mpsensor.sim.records import PAPER_TABLE_5_1, event_table
+
+    return ["Table 5.1 of the paper (Scenario 2)", *event_table(PAPER_TABLE_5_1).splitlines()]
+
+
+def side_by_side(left: Sequence[str], right: Sequence[str], *, gap: str = "   |   ") -> str:
+    """Two blocks of lines next to each other (the left one padded)."""
+    width = max((len(x) for x in left), default=0)
+    n = max(len(left), len(right))
+    rows = []
+    for i in range(n):
+        a = left[i] if i < len(left) else ""
+        b = right[i] if i < len(right) else ""
+        rows.append(f"{a:<{width}}{gap}{b}".rstrip() if b else a.rstrip())
+    return "\n".join(rows)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Play the game, print its event log (beside Table 5.1 for Scenario 2) and
+    a summary, and write the event table, the summary and the figures."""
+    from mpsensor.io import load_scenario
+
+    scenario = load_scenario(args.scenario)
+    # after the file is checked (exit 2 first)
+    config = _config(args, scenario)
+    # the default folder is runs/<name> with the name made safe (never outside the cwd)
+    out = Path(args.out) if args.out is not None else default_run_dir(scenario.name, args.scenario)
+    name = scenario.name or Path(args.scenario).stem
+    t0 = time.perf_counter()
+    result = _simulate(scenario, config, name, quiet=args.quiet or not sys.stderr.isatty())
+    wall = time.perf_counter() - t0
+    _print_game(result, scenario, config, wall)
+    written = _write_files(result, out, args)
+    print(f"wrote {len(written)} files to {out}: " + ", ".join(p.name for p in written))
+    return 0
+
+
+def _config(args: argparse.Namespace, scenario: Any) -> Any:
+    """The scenario's :class:`~mpsensor.sim.GameConfig` with the flags' overrides."""
+    import dataclasses
+
+    from mpsensor.sim import GameConfig
+
+    overrides: dict[str, Any] = {}
+    for flag, field, value in (
+        ("--t-max", "t_max", args.t_max),
+        ("--dt", "dt", args.dt),
+    ):
+        if value is not None:
+            if not value > 0:
+                fail(flag, "must be > 0", value)
+            overrides[field] = value
+    for field, value in (
+        ("seed", args.seed),
+        ("policy", args.policy),
+        ("controller", args.controller),
+    ):
+        if value is not None:
+            overrides[field] = value
+    for flag, value, low in (("--fps", args.fps, 1), ("--dpi", args.dpi, 10)):
+        if value is not None and value < low:
+            fail(flag, f"must be >= {low}", value)
+    config = GameConfig.from_scenario(scenario)
+    if overrides:
+        config = dataclasses.replace(config, **overrides)
+    return config
+
+
+def _simulate(scenario: Any, config: Any, name: str, *, quiet: bool) -> Any:
+    """:func:`mpsensor.simulate` with a progress bar of the simulated time on stderr."""
+    from tqdm import tqdm
+
+    from mpsensor.sim import simulate
+
+    bar = tqdm(
+        total=float(config.t_max),
+        unit="s",
+        desc=f"simulating {name}",
+        file=sys.stderr,
+        disable=quiet,
+        bar_format=(
+            "{desc}: {percentage:3.0f}%|{bar}| t = {n:.2f}/{total:g} s [{elapsed}<{remaining}]"
+        ),
+    )
+
+    def progress(t: float, t_max: float) -> None:
+        if bar.total != t_max:
+            bar.total = float(t_max)
+        step = min(float(t), float(t_max)) - bar.n
+        if step > 0:
+            bar.update(step)
+
+    try:
+        return simulate(scenario, config, progress=progress)
+    finally:
+        bar.close()
+
+
+def _print_game(result: Any, scenario: Any, config: Any, wall: float) -> None:
+    """Print the event log (beside Table 5.1 for Scenario 2) and the game's summary."""
+    from mpsensor.sim import compare_events
+
+    s = result.summary
+    if scenario.name == "scenario2":
+        comparison = compare_events(result.events)
+        print(comparison.format(left=f"this run (seed {config.seed}, policy {s.policy})"))
+    else:
+        print(result.event_table())
+    if result.terminated:
+        state = f"terminated at t = {result.end_time:.2f} s"
+    else:
+        state = f"NOT terminated at t_max = {config.t_max:g} s (end time {result.end_time:.2f} s)"
+    speed = f" ({s.simulated_time / wall:.0f}x real time)" if wall > 0 else ""
+    if result.terminated and s.simulated_time > result.end_time:  # only the rearrangement plays on
+        speed += ", including the final rearrangement after the game"
+    print(
+        f"game {state}; captures {s.captures}/{scenario.n_targets}, detections "
+        f"{s.detections}; simulated {s.simulated_time:.2f} s in {wall:.2f} s of wall time{speed}"
+    )
+    fates = ", ".join(f"target {o.target + 1} {o.fate} ({o.stage})" for o in s.outcomes)
+    if fates:
+        print(f"targets: {fates}")
+    c = s.control
+    if c.controller == "mpc":
+        counts = ", ".join(f"{k} {v}" for k, v in sorted(c.status_counts.items()))
+        print(
+            f"MPC: {c.steps} steps every {c.period:g} s ({counts}), {c.fallbacks} fallbacks; "
+            f"tracking error rms {c.tracking_rms:.3f} m, max {c.tracking_max:.3f} m"
+        )
+
+
+def _write_files(result: Any, out: Path, args: argparse.Namespace) -> list[Path]:
+    """Write events.csv, summary.json, the figures and the GIF into ``out``."""
+    out.mkdir(parents=True, exist_ok=True)
+    written = [out / "events.csv", out / "summary.json"]
+    result.to_csv(written[0])
+    result.to_json(written[1])
+    if not args.no_figures or args.animate:
+        from mpsensor import plotting
+
+        dpi = {} if args.dpi is None else {"dpi": args.dpi}
+        if not args.no_figures:
+            written += plotting.game_figures(result, out, **dpi)
+        if args.animate:
+            fps = {} if args.fps is None else {"fps": args.fps}
+            written.append(plotting.animate_game(result, out / "game.gif", **fps, **dpi))
+    return written
+
+
+def register(sub: Any, common: list[argparse.ArgumentParser]) -> None:
+    """Add the ``run`` subcommand to the subparsers ``sub``."""
+    p = sub.add_parser(
+        "run",
+        parents=common,
+        help="play the detection-pursuit game (sec. 5, Algorithm 1)",
+        description=(
+            "Simulate the detection-pursuit game of a scenario (Algorithm 1): print the "
+            "event log (for the paper's Scenario 2, next to Table 5.1 with a verdict per row) "
+            "and a summary, and write events.csv and summary.json (sensors and targets "
+            "numbered from 1), figures in the style of Figs. 5.2-5.7 and optionally a GIF "
+            "into --out."
+        ),
+        epilog="example: mpsensor run problems/scenario2.toml --out runs/scenario2 --animate",
+    )
+    p.add_path(
+        "scenario", kind=PathKind.INPUT, max_bytes=MAX_TOML_BYTES, help="scenario file (TOML)"
+    )
+    p.add_path(
+        "--out",
+        kind=PathKind.FOLDER,
+        metavar="DIR",
+        help="output directory (default runs/<scenario name>)",
+    )
+    p.add_argument("--seed", type=int, help="random seed (default: the scenario's)")
+    p.add_argument("--t-max", type=float, metavar="S", help="time limit, s (default: scenario)")
+    p.add_argument("--dt", type=float, metavar="S", help="time step, s (default: scenario)")
+    p.add_argument(
+        "--policy",
+        choices=[m.value for m in PolicyName],
+        help="decision rules (default: the scenario's [game] policy, else reward)",
+    )
+    p.add_argument(
+        "--controller",
+        choices=[m.value for m in Controller],
+        help="path following: the reference's controls or the tracking MPC (default: scenario)",
+    )
+    p.add_argument("--animate", action="store_true", help="also write game.gif")
+    p.add_argument("--fps", type=int, metavar="N", help="frames per second of game.gif (10)")
+    p.add_argument("--dpi", type=int, metavar="N", help="resolution of the figures and the GIF")
+    p.add_argument("--no-figures", action="store_true", help="do not write the PNG figures")
+    p.set_defaults(func=run)
