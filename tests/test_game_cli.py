@@ -24,7 +24,6 @@ from PIL import Image
 
 from mpsensor.cli import main
 from mpsensor.cli.run import paper_table_5_1, side_by_side
-from mpsensor.sim.records import PAPER_TABLE_5_1
 from mpsensor.plotting import (
     MODE_COLOURS,
     PATH_COLOURS,
@@ -35,6 +34,7 @@ from mpsensor.plotting import (
 )
 from mpsensor.scenario import Obstacle, Platform, Scenario, Sensor, Target, Workspace
 from mpsensor.sim import Event, GameSummary, PathKind, PlannedPath, compare_events, event_table
+from mpsensor.sim.records import PAPER_TABLE_5_1
 from mpsensor.tracks import fit_track
 
 ROOT = Path(__file__).resolve().parents[1]
