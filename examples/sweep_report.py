@@ -20,8 +20,8 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 
 from mpsensor.bounds import n_min
-from mpsensor.plotting import t_f_vs_n_figure, termination_rate_figure
 from mpsensor.sweep import SweepSpec, load_records, report, run_sweep
+from mpsensor.sweep.figures import t_f_vs_n_figure, termination_rate_figure
 
 # %%
 # The grid: L = 10 m, r = 2.5 m (so N_min = 9, or 8 with App. C's exception:

@@ -24,3 +24,21 @@ def test_placement_figure_draws_every_disk(tmp_path):
     assert sorted(c.radius for c in circles) == [0.5, 1.0, 1.5]
     assert (tmp_path / "f.png").stat().st_size > 5_000
     assert [a.get_title() for a in fig.axes if a.get_visible()] == ["a", "b"]
+
+
+def test_the_sweep_figures_live_beside_the_sweep():
+    """The sweep's figures are in mpsensor.sweep.figures; plotting imports no sweep module."""
+    import subprocess
+    import sys
+
+    import mpsensor.plotting
+    import mpsensor.sweep.figures as figures
+
+    assert not hasattr(mpsensor.plotting, "sweep_figures")
+    assert callable(figures.sweep_figures) and callable(figures.termination_rate_figure)
+    code = (
+        "import sys, mpsensor.plotting\n"
+        "bad = [m for m in sys.modules if m.startswith('mpsensor.sweep')]\n"
+        "assert not bad, bad\n"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True)

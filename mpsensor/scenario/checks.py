@@ -37,7 +37,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Sequence
-from typing import TYPE_CHECKING, Any, TypeVar
+from typing import Any, TypeVar
 
 import numpy as np
 import shapely
@@ -47,10 +47,8 @@ from shapely.geometry import Polygon
 from mpsensor import geometry
 from mpsensor._validation import Checker, Vertices, is_sequence
 from mpsensor.errors import MISSING, Problem
+from mpsensor.scenario.protocols import ObstacleLike, SensorLike, TargetLike
 from mpsensor.scenario.settings import CoverageSettings, resolve_boundary_step
-
-if TYPE_CHECKING:
-    from mpsensor.scenario.records import Obstacle, Sensor, Target
 
 __all__ = [
     "LENGTH_RTOL",
@@ -169,7 +167,9 @@ def vertex_array(verts: Vertices) -> NDArray[np.float64]:
     return np.array(verts, dtype=float).reshape(-1, 2)
 
 
-def workspace_problems(side: float | None, obstacles: Sequence[Obstacle | None]) -> list[Problem]:
+def workspace_problems(
+    side: float | None, obstacles: Sequence[ObstacleLike | None]
+) -> list[Problem]:
     """Problems of obstacles relative to the workspace and to each other.
 
     Each obstacle must lie in :math:`S = [0, L]^2` (vertices within
@@ -279,7 +279,7 @@ def check_counts(chk: Checker, k: Any, k_partial: Any) -> tuple[int | None, int 
     return kk, kp
 
 
-def _unique_names(path: str, items: Sequence[Sensor | Target | None]) -> list[Problem]:
+def _unique_names(path: str, items: Sequence[SensorLike | TargetLike | None]) -> list[Problem]:
     problems: list[Problem] = []
     first: dict[str, int] = {}
     for i, x in enumerate(items):
@@ -294,7 +294,7 @@ def _unique_names(path: str, items: Sequence[Sensor | Target | None]) -> list[Pr
 
 
 def _sensor_problems(
-    side: float, obstacles: Sequence[Obstacle | None], sensors: Sequence[Sensor | None]
+    side: float, obstacles: Sequence[ObstacleLike | None], sensors: Sequence[SensorLike | None]
 ) -> list[Problem]:
     problems: list[Problem] = []
     valid = [(i, s) for i, s in enumerate(sensors) if s is not None]
@@ -343,7 +343,7 @@ def _sensor_problems(
 
 
 def _target_problems(
-    side: float, sensors: Sequence[Sensor | None] | None, targets: Sequence[Target | None]
+    side: float, sensors: Sequence[SensorLike | None] | None, targets: Sequence[TargetLike | None]
 ) -> list[Problem]:
     problems: list[Problem] = []
     valid = [(i, t) for i, t in enumerate(targets) if t is not None]
@@ -395,9 +395,9 @@ def _target_problems(
 
 def scenario_problems(
     side: float | None,
-    obstacles: Sequence[Obstacle | None],
-    sensors: Sequence[Sensor | None] | None,
-    targets: Sequence[Target | None] | None,
+    obstacles: Sequence[ObstacleLike | None],
+    sensors: Sequence[SensorLike | None] | None,
+    targets: Sequence[TargetLike | None] | None,
     coverage: CoverageSettings | None,
 ) -> list[Problem]:
     """Cross-object problems of a scenario.

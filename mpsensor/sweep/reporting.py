@@ -35,7 +35,6 @@ import numpy as np
 from mpsensor._validation import fail
 from mpsensor.bounds import ell_max, n_ell, t_ell
 from mpsensor.io import atomic_write_text, write_json
-from mpsensor.plotting import sweep_figures
 from mpsensor.sim.outcomes import TargetFate, TargetStage
 from mpsensor.stats import mcnemar_exact, proportion, quantile_interval
 from mpsensor.sweep.claims import (
@@ -49,6 +48,7 @@ from mpsensor.sweep.claims import (
     verdicts,
     worst_verdicts,
 )
+from mpsensor.sweep.figures import sweep_figures
 from mpsensor.sweep.files import read_record_dicts, records_frame, target_table
 from mpsensor.sweep.markdown import markdown
 from mpsensor.sweep.records import GameRecord
