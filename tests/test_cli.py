@@ -176,3 +176,61 @@ def test_decompose_prints_counts_and_writes_figure(capsys, tmp_path):
 def test_decompose_bad_sensor_index(capsys):
     assert main(["decompose", SC2, "--sensor", "7"]) == 2
     assert "--sensor: must be in 1..5" in capsys.readouterr().err
+
+
+def _choices(parser, command: str, flag: str) -> list[str] | None:
+    sub = parser._subparsers._group_actions[0].choices[command]
+    (action,) = [a for a in sub._actions if flag in a.option_strings]
+    return action.choices
+
+
+def test_the_choices_are_the_enums():
+    """Every choice list of the command line is its vocabulary's enum (one list)."""
+    from mpsensor.cli import build_parser
+    from mpsensor.cli.decompose import TrackSource
+    from mpsensor.coverage import CoverageMethod
+    from mpsensor.scenario.settings import (
+        Controller,
+        CoverageModel,
+        PlacementMethod,
+        PolicyName,
+        TrackGeometry,
+    )
+
+    parser = build_parser()
+    values = {
+        ("coverage", "--model"): CoverageModel,
+        ("coverage", "--geometry"): TrackGeometry,
+        ("coverage", "--method"): CoverageMethod,
+        ("run", "--policy"): PolicyName,
+        ("run", "--controller"): Controller,
+        ("decompose", "--tracks"): TrackSource,
+    }
+    for (command, flag), vocabulary in values.items():
+        assert _choices(parser, command, flag) == [m.value for m in vocabulary], (command, flag)
+    assert _choices(parser, "place", "--method") == [*(m.value for m in PlacementMethod), "all"]
+
+
+def test_one_module_per_command():
+    """Each subcommand is a module of mpsensor.cli with its parser and its body."""
+    from mpsensor.cli import build_parser
+    from mpsensor.cli.parser import COMMANDS
+
+    names = [m.__name__.rsplit(".", 1)[1] for m in COMMANDS]
+    assert names == ["coverage", "bounds", "place", "decompose", "run", "sweep", "report"]
+    parser = build_parser()
+    subs = parser._subparsers._group_actions[0].choices
+    assert list(subs) == names
+    for module in COMMANDS:
+        name = module.__name__.rsplit(".", 1)[1]
+        assert subs[name].get_default("func") is module.run
+
+
+def test_python_m_mpsensor_cli():
+    proc = subprocess.run(
+        [sys.executable, "-m", "mpsensor.cli", "bounds", *BOUNDS],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+    )
+    assert proc.returncode == 0 and proc.stdout.startswith("Theorem 4.1, corrected")

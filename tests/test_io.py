@@ -435,3 +435,16 @@ def test_game_table_errors():
     with pytest.raises(ScenarioError) as info:
         loads(GAME_BASE + "[game]\ndt = 2\nt_max = 1\n")
     assert [str(p) for p in info.value.problems] == ["game.dt: must be <= t_max (1.0), got 2.0"]
+
+
+def test_the_io_package_reexports_its_modules_names():
+    """mpsensor.io is a package of four modules; every public name is at mpsensor.io."""
+    import importlib
+
+    import mpsensor.io as io_package
+
+    for name in ("toml", "loader", "writer", "files"):
+        module = importlib.import_module(f"mpsensor.io.{name}")
+        for public in module.__all__:
+            if public != "as_path":  # the path check the loader shares
+                assert getattr(io_package, public) is getattr(module, public), public
