@@ -20,9 +20,15 @@ import mpsensor.sim.engine  # noqa: F401  (loaded before any test patches its im
 import mpsensor.sweep.reporting  # noqa: F401
 import mpsensor.sweep.run  # noqa: F401
 from mpsensor import bounds
-from mpsensor.cli import PathKind, build_parser, main
+from mpsensor.cli import (
+    PathKind,
+    build_parser,
+    check_output_path,
+    default_run_dir,
+    main,
+    safe_folder_name,
+)
 from mpsensor.cli.bounds import ring_rows
-from mpsensor.cli.common import check_output_path, default_run_dir, safe_folder_name
 from mpsensor.errors import InvalidArgumentError
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -16,7 +16,7 @@ One module per subcommand (:mod:`~mpsensor.cli.coverage`,
 :mod:`~mpsensor.cli.sweep`, :mod:`~mpsensor.cli.report`), each with its
 parser (``register``) and its body (``run``); the parser and :func:`main` in
 :mod:`~mpsensor.cli.parser`; the machinery shared by every subcommand, written
-once for the commands added later too, in :mod:`~mpsensor.cli.common`.
+once for the commands added later too, in ``mpsensor.cli._common``.
 
 Conventions shared by every subcommand:
 
@@ -39,14 +39,14 @@ Conventions shared by every subcommand:
   Python API and the files it writes are 0-based).
 
 A new path argument is declared with ``Parser.add_path``
-(:mod:`mpsensor.cli.common`) so that :func:`main` checks it up front; a new
+(``mpsensor.cli._common``) so that :func:`main` checks it up front; a new
 subcommand is one module (``register`` and ``run``) and its line in
-:data:`mpsensor.cli.parser.COMMANDS`.
+``mpsensor.cli.parser.COMMANDS``.
 """
 
 from __future__ import annotations
 
-from mpsensor.cli.common import (
+from mpsensor.cli._common import (
     EXIT_FAILURE,
     EXIT_USAGE,
     PathKind,

@@ -6,7 +6,7 @@ import argparse
 from typing import Any
 
 from mpsensor._validation import check_int
-from mpsensor.cli.common import PathKind, flag_names, log
+from mpsensor.cli._common import PathKind, flag_names, log
 
 __all__ = ["BOUNDS_ROWS", "MAX_BOUNDS_ROWS", "register", "ring_rows", "run"]
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from mpsensor.cli.common import MAX_TOML_BYTES, PathKind, flag_names, log, print_rows
+from mpsensor.cli._common import MAX_TOML_BYTES, PathKind, flag_names, log, print_rows
 from mpsensor.coverage import CoverageMethod
 from mpsensor.scenario.settings import CoverageModel, TrackGeometry
 

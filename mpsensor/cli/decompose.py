@@ -8,7 +8,7 @@ import time
 from typing import Any
 
 from mpsensor._validation import fail
-from mpsensor.cli.common import MAX_TOML_BYTES, PathKind, log, print_rows
+from mpsensor.cli._common import MAX_TOML_BYTES, PathKind, log, print_rows
 
 __all__ = ["TrackSource", "register", "run"]
 

@@ -3,7 +3,7 @@
 Each subcommand is one module of :mod:`mpsensor.cli` with a ``register(sub,
 common)`` that adds its parser (and sets ``func``, the body) and a
 ``run(args)`` that parses nothing, calls the library and prints; a new
-command is one module plus its line in :data:`COMMANDS`.
+command is one module plus its line in ``COMMANDS``.
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ import mpsensor.cli.report as report_command
 import mpsensor.cli.run as run_command
 import mpsensor.cli.sweep as sweep_command
 from mpsensor import __version__
-from mpsensor.cli.common import (
+from mpsensor.cli._common import (
     EXIT_FAILURE,
     EXIT_USAGE,
     CommandListFormatter,

@@ -7,7 +7,7 @@ import sys
 import time
 from typing import Any
 
-from mpsensor.cli.common import EXIT_FAILURE, MAX_TOML_BYTES, PathKind, log
+from mpsensor.cli._common import EXIT_FAILURE, MAX_TOML_BYTES, PathKind, log
 from mpsensor.errors import InvalidArgumentError, Problem
 from mpsensor.scenario.settings import PlacementMethod
 

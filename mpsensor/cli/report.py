@@ -6,7 +6,7 @@ import argparse
 from typing import Any
 
 from mpsensor._validation import fail
-from mpsensor.cli.common import PathKind
+from mpsensor.cli._common import PathKind
 
 __all__ = ["register", "run"]
 

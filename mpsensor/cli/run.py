@@ -10,7 +10,7 @@ from pathlib import Path
 from typing import Any
 
 from mpsensor._validation import fail
-from mpsensor.cli.common import MAX_TOML_BYTES, PathKind, default_run_dir
+from mpsensor.cli._common import MAX_TOML_BYTES, PathKind, default_run_dir
 from mpsensor.scenario.settings import Controller, PolicyName
 
 __all__ = ["paper_table_5_1", "register", "run", "side_by_side"]

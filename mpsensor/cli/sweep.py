@@ -7,7 +7,7 @@ import time
 from typing import Any
 
 from mpsensor._validation import fail
-from mpsensor.cli.common import MAX_TOML_BYTES, PathKind
+from mpsensor.cli._common import MAX_TOML_BYTES, PathKind
 from mpsensor.errors import InvalidArgumentError
 
 __all__ = ["register", "run"]

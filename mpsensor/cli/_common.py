@@ -1,4 +1,4 @@
-"""The machinery shared by the subcommands of :mod:`mpsensor.cli` (layer 6).
+"""The machinery shared by the subcommands of :mod:`mpsensor.cli` (layer 6, private).
 
 Written once for every subcommand, including those added later:
 
