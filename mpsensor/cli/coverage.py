@@ -91,7 +91,7 @@ def register(sub: Any, common: list[argparse.ArgumentParser]) -> None:
     p.add_argument(
         "--method",
         choices=[m.value for m in CoverageMethod],
-        default="sweep",
+        default=CoverageMethod.SWEEP.value,
         help="evaluation method (default: sweep)",
     )
     p.add_path("--json", kind=PathKind.FILE, metavar="PATH", help="also write the result as JSON")

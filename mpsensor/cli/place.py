@@ -25,7 +25,7 @@ def run(args: argparse.Namespace) -> int:
         scenario.replace(k=k).require_k_sensors()
     sep = _separation(args.separation, scenario)
     problem = PlacementProblem.from_scenario(scenario, k=k, min_separation=sep)
-    methods = args.method or [str(scenario.game.placement or "ipopt")]
+    methods = args.method or [str(scenario.game.placement or PlacementMethod.IPOPT.value)]
     if "all" in methods:
         methods = list(METHODS)
     results = {m: _solve(problem, m, args) for m in methods}

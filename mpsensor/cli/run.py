@@ -142,7 +142,7 @@ def _print_game(result: Any, scenario: Any, config: Any, wall: float) -> None:
     if fates:
         print(f"targets: {fates}")
     c = s.control
-    if c.controller == "mpc":
+    if c.controller == Controller.MPC:
         counts = ", ".join(f"{k} {v}" for k, v in sorted(c.status_counts.items()))
         print(
             f"MPC: {c.steps} steps every {c.period:g} s ({counts}), {c.fallbacks} fallbacks; "
