@@ -416,17 +416,8 @@ def decompose(
         ctargets.append(pill if pill.area > a_tol else None)
     live = [(j, p) for j, p in enumerate(ctargets) if p is not None]
 
-    # Slab walls: every vertex and every boundary crossing of the arrangement.
-    polys = [cspace, *[c.intersection(cspace) for c in cobs], *[p for _, p in live]]
-    polys = [p for p in polys if not p.is_empty and p.area > 0]
-    xs = np.concatenate([_xs_of(polys), np.asarray(_crossing_xs(polys))])
-    x0, y0, x1, y1 = cspace.bounds
-    xs = np.unique(np.clip(xs, x0, x1))
-    walls = [xs[0]]
-    for x in xs[1:]:  # drop walls closer than the tolerance
-        if x - walls[-1] > REL_TOL * side:
-            walls.append(x)
-    walls[-1] = x1
+    walls = _slab_walls(cspace, cobs, [p for _, p in live], REL_TOL * side)
+    _, y0, _, y1 = cspace.bounds
 
     cells: list[tuple[Polygon, frozenset[int]]] = []
     slab_of: list[int] = []
@@ -460,6 +451,28 @@ def decompose(
     if merge:
         cells = _merge(cells, slab_of, walls, a_tol, REL_TOL * side)
 
+    return CellDecomposition(_cell_graph(cells, REL_TOL * side), free, cobs, ctargets, cspace)
+
+
+def _slab_walls(cspace: Polygon, cobs: list[Polygon], pills: list[Polygon], l_tol: float):
+    """The slab walls (x, increasing): every vertex and every boundary crossing
+    of the arrangement, walls closer than ``l_tol`` merged, the last at the
+    right edge of the configuration space."""
+    polys = [cspace, *[c.intersection(cspace) for c in cobs], *pills]
+    polys = [p for p in polys if not p.is_empty and p.area > 0]
+    xs = np.concatenate([_xs_of(polys), np.asarray(_crossing_xs(polys))])
+    x0, _, x1, _ = cspace.bounds
+    xs = np.unique(np.clip(xs, x0, x1))
+    walls = [xs[0]]
+    for x in xs[1:]:  # drop walls closer than the tolerance
+        if x - walls[-1] > l_tol:
+            walls.append(x)
+    walls[-1] = x1
+    return walls
+
+
+def _cell_graph(cells: list[tuple[Polygon, frozenset[int]]], l_tol: float) -> nx.Graph:
+    """The connectivity graph: a node per cell (its attributes), an arc per portal."""
     g = nx.Graph()
     for i, (p, lab) in enumerate(cells):
         c = p.centroid
@@ -471,8 +484,8 @@ def decompose(
             track=lab,
             area=p.area,
         )
-    _connect(g, [p for p, _ in cells], REL_TOL * side)
-    return CellDecomposition(g, free, cobs, ctargets, cspace)
+    _connect(g, [p for p, _ in cells], l_tol)
+    return g
 
 
 def _split(p: Polygon, pill: Polygon, a_tol: float, grid: float):
