@@ -387,10 +387,9 @@ GAME_BASE = (
 
 
 def test_game_table_round_trip(tmp_path):
-    from mpsensor.scenario import GameSettings
     from mpsensor.sim import GameConfig
 
-    assert loads(GAME_BASE).game == GameSettings()
+    assert loads(GAME_BASE).game == GameConfig()
     text = GAME_BASE + (
         "[game]\ndt = 0.1\nt_max = 30\ncapture_radius = 0.25\ncapture_timeframe = 0.2\n"
         "coverage_update_interval = 5.0\np_detect = 0.9\nfalse_alarm_rate = 0.01\n"

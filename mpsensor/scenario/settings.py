@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from enum import StrEnum
 from typing import Any
 
@@ -36,7 +36,6 @@ __all__ = [
     "CoverageSettings",
     "DetectionModel",
     "GameConfig",
-    "GameSettings",
     "PlacementMethod",
     "PolicyName",
     "TargetMotion",
@@ -54,9 +53,6 @@ class CoverageModel(StrEnum):
     ISOTROPIC = "isotropic"
     """The motion-invariant line measure (uniform direction, uniform offset)."""
 
-    def __str__(self) -> str:
-        return self.value
-
 
 class TrackGeometry(StrEnum):
     """Track geometry of the coverage computation (docs/DESIGN.md sec. 2)."""
@@ -65,9 +61,6 @@ class TrackGeometry(StrEnum):
     """The half-line from the entry point (the paper's cones)."""
     CHORD = "chord"
     """The segment inside S: a disk counts only if the chord meets D_i ∩ S."""
-
-    def __str__(self) -> str:
-        return self.value
 
 
 class PlacementMethod(StrEnum):
@@ -80,9 +73,6 @@ class PlacementMethod(StrEnum):
     LLOYD = "lloyd"
     GREEDY = "greedy"
     DIFFERENTIAL_EVOLUTION = "differential_evolution"
-
-    def __str__(self) -> str:
-        return self.value
 
 
 class TargetMotion(StrEnum):
@@ -109,9 +99,6 @@ class PolicyName(StrEnum):
     STATIC = "static"
     """No detection deployments: only pursuits (Scenario 1 without the reward)."""
 
-    def __str__(self) -> str:
-        return self.value
-
 
 class Controller(StrEnum):
     """How a sensor follows its planned path in the game."""
@@ -120,9 +107,6 @@ class Controller(StrEnum):
     """The reference's own piecewise constant controls, integrated exactly."""
     MPC = "mpc"
     """The tracking MPC (:class:`mpsensor.control.UnicycleMPC`) in closed loop."""
-
-    def __str__(self) -> str:
-        return self.value
 
 
 class DetectionModel(StrEnum):
@@ -136,9 +120,6 @@ class DetectionModel(StrEnum):
     its disk with probability ``p_detect`` per scan; each scan has a Poisson number of
     false alarms of mean ``false_alarm_rate * scan_interval``."""
 
-    def __str__(self) -> str:
-        return self.value
-
 
 class AssociationMode(StrEnum):
     """Who groups the game's detections into tracks (``[game] association``)."""
@@ -150,9 +131,6 @@ class AssociationMode(StrEnum):
     """:class:`mpsensor.association.GroundTruthAssociator`: by the true target (an
     oracle, for comparisons; false alarms go to no track)."""
 
-    def __str__(self) -> str:
-        return self.value
-
 
 class CoverageObjective(StrEnum):
     """What a coverage update of the game maximises (Alg. 1 l. 29-34)."""
@@ -161,9 +139,6 @@ class CoverageObjective(StrEnum):
     """The track coverage P_S^k (sec. 3.1)."""
     AREA = "area"
     """The area of S covered by the union of the disks (sec. 5.2, Fig. 5.7)."""
-
-    def __str__(self) -> str:
-        return self.value
 
 
 #: Values of :class:`CoverageModel`.
@@ -238,46 +213,6 @@ class CoverageSettings:
         object.__setattr__(self, "geometry", geometry)
 
 
-#: Keys of the optional ``[game]`` table, in schema order (the fields of
-#: :class:`GameConfig`).
-GAME_KEYS: tuple[str, ...] = (
-    "dt",
-    "t_max",
-    "capture_radius",
-    "capture_timeframe",
-    "coverage_update_interval",
-    "coverage_objective",
-    "final_rearrangement",
-    "p_detect",
-    "false_alarm_rate",
-    "measurement_noise",
-    "placement",
-    "replan_interval",
-    "seed",
-    "policy",
-    "map_cell",
-    "controller",
-    "mpc_horizon",
-    "mpc_period",
-    "detection_model",
-    "scan_interval",
-    "association",
-    "target_speed_min",
-    "target_speed_max",
-    "pursuit_timeout",
-)
-
-#: Keys of :class:`GameConfig` that may be ``None`` (meaning in its docstring).
-_OPTIONAL_GAME_KEYS = (
-    "capture_radius",
-    "coverage_update_interval",
-    "placement",
-    "placement_min_separation",
-    "map_cell",
-    "target_speed_min",
-    "target_speed_max",
-)
-
 #: Most time steps of one game (``t_max / dt``) and, with the scan model, most
 #: scans (``t_max / scan_interval``): a limit of mpsensor that bounds the work
 #: and the memory of a game before it starts.
@@ -285,6 +220,81 @@ MAX_GAME_STEPS = 1_000_000
 
 #: Keys of the inline-table form of ``[game] placement``.
 PLACEMENT_KEYS: tuple[str, ...] = ("method", "min_separation")
+
+
+# --------------------------------------------------------------------------
+# the rules of GameConfig's fields (each declared beside its field)
+
+
+@dataclass(frozen=True)
+class Rule:
+    """How one field of :class:`GameConfig` is checked (its ``metadata["rule"]``).
+
+    Parameters
+    ----------
+    kind : {"number", "integer", "choice", "boolean", "placement", "separation"}
+        ``"number"``: a finite real within ``gt``/``ge``/``le``; ``"integer"``:
+        an integer (not a bool) ``>= ge`` and ``<= le``; ``"choice"``: a value
+        of ``enum``; ``"boolean"``: ``True`` or ``False``; ``"placement"``: a
+        :class:`PlacementMethod` or the table ``{method = ..., min_separation
+        = ...}``; ``"separation"``: a distance >= 0 (m) or ``"disjoint"``.
+    optional : bool
+        ``None`` is accepted (its meaning: :class:`GameConfig`'s docstring).
+    in_table : bool
+        A key of the ``[game]`` table (:data:`GAME_KEYS`); false for
+        ``placement_min_separation``, given there inside ``placement``.
+    """
+
+    kind: str
+    gt: float | None = None
+    ge: float | None = None
+    le: float | None = None
+    enum: type[StrEnum] | None = None
+    optional: bool = False
+    in_table: bool = True
+
+    def check(self, chk: Checker, key: str, value: Any, out: dict[str, Any]) -> None:
+        """Record the problems of ``value`` in ``chk``, its normalised form in ``out``."""
+        if value is None:
+            if not self.optional:
+                chk.add(key, None, "must not be None")
+            out[key] = None
+        elif self.kind == "number":
+            out[key] = chk.number(key, value, gt=self.gt, ge=self.ge, le=self.le)
+        elif self.kind == "integer":
+            n = chk.integer(key, value, ge=None if self.ge is None else int(self.ge))
+            if n is not None and self.le is not None and n > self.le:
+                chk.add(key, value, f"must be <= {self.le:g}")
+                n = None
+            out[key] = n
+        elif self.kind == "choice":
+            assert self.enum is not None
+            out[key] = chk.choice(key, value, self.enum)
+        elif self.kind == "boolean":
+            if isinstance(value, bool):
+                out[key] = value
+            else:
+                chk.add(key, value, "must be a boolean (true or false)")
+        elif self.kind == "placement":
+            _placement(chk, value, out)
+        else:
+            out[key] = _separation(chk, key, value)
+
+
+def _number(
+    default: Any, *, gt: float | None = None, ge: float | None = None, le: float | None = None
+) -> Any:
+    """A field that is a number (``None`` allowed when it is the default)."""
+    return _field(default, Rule("number", gt=gt, ge=ge, le=le, optional=default is None))
+
+
+def _choice(default: StrEnum) -> Any:
+    """A field that is a value of ``type(default)``."""
+    return _field(default, Rule("choice", enum=type(default)))
+
+
+def _field(default: Any, rule: Rule) -> Any:
+    return field(default=default, metadata={"rule": rule})
 
 
 def _separation(chk: Checker, path: str, value: Any) -> float | str | None:
@@ -314,30 +324,51 @@ def _placement(chk: Checker, value: Any, out: dict[str, Any]) -> None:
         out["placement_min_separation"] = sep
 
 
-def game_problems(values: dict[str, Any]) -> tuple[list[Problem], dict[str, Any]]:
-    """Check the settings of a game (the ``[game]`` table, :class:`GameConfig`).
+def _step_limit(chk: Checker, key: str, step: float, t_max: float, what: str) -> None:
+    """``t_max / step`` at most :data:`MAX_GAME_STEPS`."""
+    if t_max / step > MAX_GAME_STEPS:
+        rule = (
+            f"must be >= t_max / {MAX_GAME_STEPS:,} = {t_max / MAX_GAME_STEPS:g} s "
+            f"(at most {MAX_GAME_STEPS:,} {what} per game, limit of mpsensor)"
+        )
+        chk.add(key, step, rule)
 
-    ``None`` is accepted for the optional keys ``capture_radius``,
-    ``coverage_update_interval``, ``placement``, ``map_cell``,
-    ``target_speed_min`` and ``target_speed_max``.  Rules: ``dt``, ``t_max``,
-    ``capture_radius``, ``replan_interval``, ``coverage_update_interval``,
-    ``map_cell``, ``mpc_period``, ``scan_interval``, ``pursuit_timeout``,
-    ``target_speed_max`` > 0; ``capture_timeframe``, ``false_alarm_rate``,
-    ``measurement_noise``, ``target_speed_min`` >= 0; ``0 < p_detect <= 1``;
-    ``policy``, ``controller``, ``coverage_objective``, ``detection_model``,
-    ``association`` one of their enum's values; ``placement`` one of
-    :data:`PLACEMENT_METHODS` or a table ``{method = ..., min_separation =
-    ...}`` (a distance >= 0 in metres or ``"disjoint"``); ``seed`` an integer
-    >= 0; ``mpc_horizon`` an integer in [1, 200]; ``final_rearrangement`` a
-    boolean, and true only with a ``coverage_update_interval``; ``dt <=
-    t_max`` and ``t_max / dt <=`` :data:`MAX_GAME_STEPS` when both are given
-    (with the scan model also ``t_max / scan_interval``); ``target_speed_min
-    <= target_speed_max`` when both are given.
+
+def _relations(chk: Checker, values: dict[str, Any], out: dict[str, Any]) -> None:
+    """The rules between fields (those of one field are beside it in GameConfig)."""
+    if out.get("placement_min_separation") is not None and out.get("placement") is None:
+        chk.add("placement.min_separation", out["placement_min_separation"], "needs a method")
+    dt, t_max = out.get("dt"), out.get("t_max")
+    if dt is not None and t_max is not None and dt > t_max:
+        chk.add("dt", dt, f"must be <= t_max ({t_max!r})")
+    elif dt is not None and t_max is not None:
+        _step_limit(chk, "dt", dt, t_max, "steps")
+    scan = out.get("scan_interval")
+    if out.get("detection_model") is DetectionModel.SCAN and scan is not None and t_max is not None:
+        _step_limit(chk, "scan_interval", scan, t_max, "scans")
+    lo, hi = out.get("target_speed_min"), out.get("target_speed_max")
+    if lo is not None and hi is not None and lo > hi:
+        chk.add("target_speed_max", hi, f"must be >= target_speed_min ({lo!r})")
+    if out.get("final_rearrangement") and values.get("coverage_update_interval") is None:
+        rule = "needs a coverage_update_interval (the rearrangement waits for its next tick)"
+        chk.add("final_rearrangement", True, rule)
+
+
+def game_problems(values: dict[str, Any]) -> tuple[list[Problem], dict[str, Any]]:
+    """Check (some of) the settings of a game with the rules of :class:`GameConfig`.
+
+    Each field's rule is declared beside the field (its ``metadata["rule"]``,
+    a :class:`Rule`; the rules in words: :class:`GameConfig`'s docstring),
+    then the rules between fields: ``dt <= t_max`` and ``t_max / dt <=``
+    :data:`MAX_GAME_STEPS` (with the scan model also ``t_max /
+    scan_interval``), ``target_speed_min <= target_speed_max``,
+    ``final_rearrangement`` only with a ``coverage_update_interval``, a
+    ``placement_min_separation`` only with a ``placement``.
 
     Parameters
     ----------
     values : dict
-        Key -> value for (some of) :data:`GAME_KEYS`.
+        Field name -> value, for some fields of :class:`GameConfig`.
 
     Returns
     -------
@@ -348,95 +379,14 @@ def game_problems(values: dict[str, Any]) -> tuple[list[Problem], dict[str, Any]
     """
     chk = Checker()
     out: dict[str, Any] = {}
-    positive = (
-        "dt",
-        "t_max",
-        "capture_radius",
-        "replan_interval",
-        "coverage_update_interval",
-        "map_cell",
-        "mpc_period",
-        "scan_interval",
-        "pursuit_timeout",
-        "target_speed_max",
-    )
-    non_negative = (
-        "capture_timeframe",
-        "false_alarm_rate",
-        "measurement_noise",
-        "target_speed_min",
-    )
-    enums: dict[str, type[StrEnum]] = {  # placement: its own branch (a name or a table)
-        "policy": PolicyName,
-        "controller": Controller,
-        "coverage_objective": CoverageObjective,
-        "detection_model": DetectionModel,
-        "association": AssociationMode,
-    }
     for key, value in values.items():
-        if value is None:
-            if key in GAME_KEYS and key not in _OPTIONAL_GAME_KEYS:
-                chk.add(key, None, "must not be None")
-            out[key] = None
-        elif key in positive:
-            out[key] = chk.number(key, value, gt=0)
-        elif key in non_negative:
-            out[key] = chk.number(key, value, ge=0)
-        elif key == "p_detect":
-            out[key] = chk.number(key, value, gt=0, le=1)
-        elif key == "placement":
-            _placement(chk, value, out)
-        elif key == "placement_min_separation":
-            out[key] = _separation(chk, key, value)
-        elif key in enums:
-            out[key] = chk.choice(key, value, enums[key])
-        elif key == "seed":
-            out[key] = chk.integer(key, value, ge=0)
-        elif key == "mpc_horizon":
-            out[key] = chk.integer(key, value, ge=1)
-            if out[key] is not None and out[key] > _MAX_HORIZON:
-                chk.add(key, value, f"must be <= {_MAX_HORIZON}")
-                out[key] = None
-        elif key == "final_rearrangement":
-            if isinstance(value, bool):
-                out[key] = value
-            else:
-                chk.add(key, value, "must be a boolean (true or false)")
-        else:
+        rule = _RULES.get(key)
+        if rule is None:
             chk.add(key, value, f"unknown key (allowed: {', '.join(GAME_KEYS)})")
-    if out.get("placement_min_separation") is not None and out.get("placement") is None:
-        chk.add("placement.min_separation", out["placement_min_separation"], "needs a method")
-    dt, t_max = out.get("dt"), out.get("t_max")
-    if dt is not None and t_max is not None and dt > t_max:
-        chk.add("dt", dt, f"must be <= t_max ({t_max!r})")
-    elif dt is not None and t_max is not None and t_max / dt > MAX_GAME_STEPS:
-        rule = (
-            f"must be >= t_max / {MAX_GAME_STEPS:,} = {t_max / MAX_GAME_STEPS:g} s "
-            f"(at most {MAX_GAME_STEPS:,} steps per game, limit of mpsensor)"
-        )
-        chk.add("dt", dt, rule)
-    scan = out.get("scan_interval")
-    if (
-        out.get("detection_model") is DetectionModel.SCAN
-        and scan is not None
-        and t_max is not None
-        and t_max / scan > MAX_GAME_STEPS
-    ):
-        rule = (
-            f"must be >= t_max / {MAX_GAME_STEPS:,} = {t_max / MAX_GAME_STEPS:g} s "
-            f"(at most {MAX_GAME_STEPS:,} scans per game, limit of mpsensor)"
-        )
-        chk.add("scan_interval", scan, rule)
-    lo, hi = out.get("target_speed_min"), out.get("target_speed_max")
-    if lo is not None and hi is not None and lo > hi:
-        chk.add("target_speed_max", hi, f"must be >= target_speed_min ({lo!r})")
-    if out.get("final_rearrangement") and values.get("coverage_update_interval") is None:
-        rule = "needs a coverage_update_interval (the rearrangement waits for its next tick)"
-        chk.add("final_rearrangement", True, rule)
+        else:
+            rule.check(chk, key, value, out)
+    _relations(chk, values, out)
     return chk.problems, out
-
-
-_MAX_HORIZON = 200  # steps of the MPC: the NLP grows linearly with it
 
 
 @dataclass(frozen=True)
@@ -461,6 +411,17 @@ class GameConfig:
         :math:`\Delta_c`, s (>= 0): how long :math:`e < \varepsilon` must hold.
     coverage_update_interval : float or None
         Period of the coverage updates, s (> 0); ``None``: off.
+    coverage_objective : CoverageObjective or {"track", "area"}
+        What a coverage update maximises: the track coverage :math:`P_S^k`
+        (default) or the area covered by the disks (sec. 5.2).
+    final_rearrangement : bool
+        After the last capture, play on until the next coverage update
+        tick and send every mobile sensor to the arrangement that maximises
+        the area coverage (sec. 5.2, Fig. 5.7: "the network is rearranged to
+        maximize area coverage at the next recalculation interval");
+        requires ``coverage_update_interval``.  The game's ``end_time``
+        stays the last capture; the recording goes on until the sensors
+        have arrived.
     p_detect : float
         Probability ``0 < p <= 1`` that an entry into a disk is detected
         (``detection_model = "entry"``), or that a scan detects a target
@@ -478,25 +439,10 @@ class GameConfig:
         before the game.  The ``[game]`` table may also give a table
         ``placement = { method = "ipopt", min_separation = 0.5 }``; it is
         split into :attr:`placement` and :attr:`placement_min_separation`.
-    placement_min_separation : float or "disjoint" or None
-        Minimum distance between the placed sensors, metres (>= 0), or
-        ``"disjoint"`` (:math:`r_i + r_j`); ``None``: none (eq. 3.2 as
-        printed, which may stack sensors).  Needs :attr:`placement`.
     replan_interval : float
         Period of the pursuers' re-planning, s (> 0).
     seed : int
         Seed of every random draw of the game (>= 0).
-    coverage_objective : CoverageObjective or {"track", "area"}
-        What a coverage update maximises: the track coverage :math:`P_S^k`
-        (default) or the area covered by the disks (sec. 5.2).
-    final_rearrangement : bool
-        After the last capture, play on until the next coverage update
-        tick and send every mobile sensor to the arrangement that maximises
-        the area coverage (sec. 5.2, Fig. 5.7: "the network is rearranged to
-        maximize area coverage at the next recalculation interval");
-        requires ``coverage_update_interval``.  The game's ``end_time``
-        stays the last capture; the recording goes on until the sensors
-        have arrived.
     policy : PolicyName or {"reward", "faithful", "static"}
         The decision rules (:mod:`mpsensor.sim.policies`): ``"reward"``
         (default: the reward (3.1) of sec. 3, the rule Theorem 4.1's analysis
@@ -534,6 +480,10 @@ class GameConfig:
         disk (the track's prediction lies there by more than the gate) and
         sees nothing near it for this long gives the pursuit up; the track
         is dropped and the pursuer returns to detection mode.
+    placement_min_separation : float or "disjoint" or None
+        Minimum distance between the placed sensors, metres (>= 0), or
+        ``"disjoint"`` (:math:`r_i + r_j`); ``None``: none (eq. 3.2 as
+        printed, which may stack sensors).  Needs :attr:`placement`.
 
     Raises
     ------
@@ -541,40 +491,42 @@ class GameConfig:
         Listing every bad field (``"dt: must be > 0, got -1"``).
     """
 
-    dt: float = 0.05
-    t_max: float = 60.0
-    capture_radius: float | None = None
-    capture_timeframe: float = 0.1
-    coverage_update_interval: float | None = None
-    p_detect: float = 1.0
-    false_alarm_rate: float = 0.0
-    measurement_noise: float = 0.0
-    placement: PlacementMethod | None = None
-    placement_min_separation: float | str | None = None
-    replan_interval: float = 0.5
-    seed: int = 0
-    coverage_objective: CoverageObjective = CoverageObjective.TRACK
-    final_rearrangement: bool = False
-    policy: PolicyName = PolicyName.REWARD
-    map_cell: float | None = None
-    controller: Controller = Controller.EXACT
-    mpc_horizon: int = 10
-    mpc_period: float = 0.1
-    detection_model: DetectionModel = DetectionModel.ENTRY
-    scan_interval: float = 1.0
-    association: AssociationMode = AssociationMode.TRACKER
-    target_speed_min: float | None = None
-    target_speed_max: float | None = None
-    pursuit_timeout: float = 2.0
+    dt: float = _number(0.05, gt=0)
+    t_max: float = _number(60.0, gt=0)
+    capture_radius: float | None = _number(None, gt=0)
+    capture_timeframe: float = _number(0.1, ge=0)
+    coverage_update_interval: float | None = _number(None, gt=0)
+    coverage_objective: CoverageObjective = _choice(CoverageObjective.TRACK)
+    final_rearrangement: bool = _field(False, Rule("boolean"))
+    p_detect: float = _number(1.0, gt=0, le=1)
+    false_alarm_rate: float = _number(0.0, ge=0)
+    measurement_noise: float = _number(0.0, ge=0)
+    placement: PlacementMethod | None = _field(None, Rule("placement", optional=True))
+    replan_interval: float = _number(0.5, gt=0)
+    seed: int = _field(0, Rule("integer", ge=0))
+    policy: PolicyName = _choice(PolicyName.REWARD)
+    map_cell: float | None = _number(None, gt=0)
+    controller: Controller = _choice(Controller.EXACT)
+    mpc_horizon: int = _field(10, Rule("integer", ge=1, le=200))  # the NLP grows linearly
+    mpc_period: float = _number(0.1, gt=0)
+    detection_model: DetectionModel = _choice(DetectionModel.ENTRY)
+    scan_interval: float = _number(1.0, gt=0)
+    association: AssociationMode = _choice(AssociationMode.TRACKER)
+    target_speed_min: float | None = _number(None, ge=0)
+    target_speed_max: float | None = _number(None, gt=0)
+    pursuit_timeout: float = _number(2.0, gt=0)
+    placement_min_separation: float | str | None = _field(
+        None, Rule("separation", optional=True, in_table=False)
+    )
 
     def __post_init__(self) -> None:
-        values = {key: getattr(self, key) for key in GAME_KEYS}
+        values = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
         if isinstance(self.placement, dict) and self.placement_min_separation is not None:
             raise ScenarioError(
                 [Problem("placement_min_separation", self.placement_min_separation, "given twice")]
             )
-        if self.placement_min_separation is not None:
-            values["placement_min_separation"] = self.placement_min_separation
+        if self.placement_min_separation is None:
+            del values["placement_min_separation"]  # or it would undo the table's
         problems, out = game_problems(values)
         if problems:
             raise ScenarioError(problems)
@@ -601,7 +553,7 @@ class GameConfig:
         """The fields that differ from the defaults, in schema order (what a
         ``[game]`` table needs to hold)."""
         default = GameConfig()
-        keys = (*GAME_KEYS, "placement_min_separation")
+        keys = (f.name for f in dataclasses.fields(self))
         return {k: getattr(self, k) for k in keys if getattr(self, k) != getattr(default, k)}
 
     def resolved_capture_radius(self, side: float) -> float:
@@ -617,5 +569,10 @@ class GameConfig:
         return max(1, math.ceil(self.mpc_period / self.dt - 1e-9))
 
 
-#: The name of :class:`GameConfig` in earlier versions (the ``[game]`` table).
-GameSettings = GameConfig
+#: Keys of the optional ``[game]`` table, in schema order: the fields of
+#: :class:`GameConfig` whose rule is ``in_table``.
+GAME_KEYS: tuple[str, ...] = tuple(
+    f.name for f in dataclasses.fields(GameConfig) if f.metadata["rule"].in_table
+)
+#: Field name -> its :class:`Rule`.
+_RULES: dict[str, Rule] = {f.name: f.metadata["rule"] for f in dataclasses.fields(GameConfig)}
