@@ -206,7 +206,7 @@ def main(argv=None) -> int:
             w2, r2 = _timed(small, tmp / "w2.jsonl", executor=pool2)
         finally:
             pool2.shutdown()
-        from mpsensor.sweep import _local_cluster
+        from mpsensor.sweep.run import _local_cluster
 
         t0 = time.perf_counter()
         client, cluster = _local_cluster(2)  # what executor="dask" starts

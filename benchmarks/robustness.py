@@ -213,11 +213,11 @@ def run_equivalence(seeds):
     for params in spec.games():
         sc = make_game(params)
         cfg = GameConfig(
-            dt=params["dt"],
-            t_max=params["t_max"],
-            capture_timeframe=params["capture_timeframe"],
-            replan_interval=params["replan_interval"],
-            seed=params["seed"],
+            dt=params.dt,
+            t_max=params.t_max,
+            capture_timeframe=params.capture_timeframe,
+            replan_interval=params.replan_interval,
+            seed=params.seed,
         )
         s, amb = _first_departure(sc, cfg)
         same += s

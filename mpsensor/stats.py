@@ -74,9 +74,6 @@ class IntervalMethod(StrEnum):
     CLOPPER_PEARSON = "clopper_pearson"
     """The Clopper-Pearson ("exact") interval: never below the nominal level."""
 
-    def __str__(self) -> str:
-        return self.value
-
 
 #: Largest number of trials :func:`proportion` accepts (a bound on its work).
 MAX_TRIALS = 10**12

@@ -91,11 +91,11 @@ def _random_games(seeds):
     spec = SweepSpec(n_sensors=(9,), n_targets=(3,), seeds=tuple(seeds), t_max=(120.0,))
     for params in spec.games():
         cfg = GameConfig(
-            dt=params["dt"],
-            t_max=params["t_max"],
-            capture_timeframe=params["capture_timeframe"],
-            replan_interval=params["replan_interval"],
-            seed=params["seed"],
+            dt=params.dt,
+            t_max=params.t_max,
+            capture_timeframe=params.capture_timeframe,
+            replan_interval=params.replan_interval,
+            seed=params.seed,
         )
         yield make_game(params), cfg
 

@@ -4,6 +4,7 @@ resume (after a real kill), executors, failures and the command line."""
 from __future__ import annotations
 
 import concurrent.futures as cf
+import dataclasses
 import json
 import math
 import os
@@ -29,11 +30,21 @@ from mpsensor.bounds import (
 )
 from mpsensor.cli import main
 from mpsensor.errors import InvalidArgumentError
-from mpsensor.scenario import GameConfig, Scenario, Sensor, Target, TargetMotion, Workspace
+from mpsensor.scenario import (
+    GameConfig,
+    PolicyName,
+    Scenario,
+    Sensor,
+    Target,
+    TargetMotion,
+    Workspace,
+)
 from mpsensor.sim import simulate
 from mpsensor.sim.outcomes import TargetOutcome as SimOutcome
 from mpsensor.sweep import (
     GAME_RECORD_FIELDS,
+    PARAM_KEYS,
+    GameParams,
     GameRecord,
     SweepSpec,
     TargetFate,
@@ -85,15 +96,15 @@ def test_spec_files_load():
     assert default.n_games == len(games)
     cells: dict[tuple, int] = {}
     for g in games:
-        key = (g["side"], g["radius"], g["k"], g["n_targets"], g["target_motion"], g["n_sensors"])
+        key = (g.side, g.radius, g.k, g.n_targets, g.target_motion, g.n_sensors)
         cells[key] = cells.get(key, 0) + 1
     assert min(cells.values()) >= 300  # the referee's games per cell
-    pairs = {(g["side"], g["radius"]) for g in games}
+    pairs = {(g.side, g.radius) for g in games}
     assert len(pairs) >= 3
     assert any(not float(2 * s / r).is_integer() for s, r in pairs)  # 2L/r not an integer
     assert any(s / r >= 8 and ell_max(s, r) >= 2 for s, r in pairs)  # ell >= 2 is tested
     # k large enough that N_min is the k - 2 branch somewhere
-    assert any(g["k"] - 2 > math.floor(2 * g["side"] / g["radius"]) + 1 for g in games)
+    assert any(g.k - 2 > math.floor(2 * g.side / g.radius) + 1 for g in games)
     # every N from floor(2L/r) - 2 to N_ell + 2 in each (L, r, k, M)
     for side, radius, k, m, motion, _n in cells:
         ns = {
@@ -145,20 +156,20 @@ def test_spec_blocks_and_the_theorem_range(tmp_path):
     )
     spec = load_sweep_spec(p)
     games = spec.games()
-    a = [g for g in games if g["radius"] == 2.5]
-    b = [g for g in games if g["radius"] == 5.0]
-    assert {g["n_sensors"] for g in a} == set(theorem_n_range(10.0, 2.5, 3, 1)) | set(
+    a = [g for g in games if g.radius == 2.5]
+    b = [g for g in games if g.radius == 5.0]
+    assert {g.n_sensors for g in a} == set(theorem_n_range(10.0, 2.5, 3, 1)) | set(
         theorem_n_range(10.0, 2.5, 3, 3)
     )
     assert len(a) == 2 * (
         len(theorem_n_range(10.0, 2.5, 3, 1)) + len(theorem_n_range(10.0, 2.5, 3, 3))
     )
-    assert {g["seed"] for g in b} == {7} and {g["k"] for g in b} == {8}
-    assert {g["n_sensors"] for g in b} == set(theorem_n_range(10.0, 5.0, 8, 1))
-    assert spec.n_games == len(games) == len({g["game_id"] for g in games})
-    assert all(g["layout"] == "theorem" for g in games)
+    assert {g.seed for g in b} == {7} and {g.k for g in b} == {8}
+    assert {g.n_sensors for g in b} == set(theorem_n_range(10.0, 5.0, 8, 1))
+    assert spec.n_games == len(games) == len({g.game_id for g in games})
+    assert all(g.layout == "theorem" for g in games)
     # seeds vary fastest within an N (the pairs of the McNemar test are adjacent)
-    assert [g["seed"] for g in a[:4]] == [0, 1, 0, 1]
+    assert [g.seed for g in a[:4]] == [0, 1, 0, 1]
     # a game two blocks share is listed once
     twice = SweepSpec(blocks=({"k": 3}, {"k": (3, 4)}))
     assert twice.n_games == 2
@@ -179,18 +190,20 @@ def test_spec_blocks_and_the_theorem_range(tmp_path):
 
 def test_game_ids_deterministic_distinct_and_stable_for_old_specs():
     a, b = SweepSpec(seeds=(0, 1, 2)).games(), SweepSpec(seeds=(0, 1, 2)).games()
-    assert [g["game_id"] for g in a] == [g["game_id"] for g in b]
-    assert len({g["game_id"] for g in a}) == 3
+    assert [g.game_id for g in a] == [g.game_id for g in b]
+    assert len({g.game_id for g in a}) == 3
     other = SweepSpec(seeds=(0,), target_interval=7.0).games()[0]
-    assert other["game_id"] != a[0]["game_id"]  # a fixed key changes the hash
-    assert game_id(a[0]) == a[0]["game_id"]
+    assert other.game_id != a[0].game_id  # a fixed key changes the hash
+    assert game_id(a[0]) == a[0].game_id
     # the id of a game of a spec written before target_motion / layout existed
-    old = {k: v for k, v in a[0].items() if k not in ("target_motion", "layout", "game_id")}
-    assert game_id(old) == a[0]["game_id"] == "L10-r2.5-k3-N9-M1-s0-" + a[0]["game_id"][-8:]
-    reflect = {**a[0], "target_motion": "reflect"}
-    assert game_id(reflect) != a[0]["game_id"] and "-reflect-" in game_id(reflect)
+    drop = ("target_motion", "layout", "game_id")
+    old = GameParams.from_dict({k: v for k, v in a[0].to_dict().items() if k not in drop})
+    assert game_id(old) == a[0].game_id == "L10-r2.5-k3-N9-M1-s0-" + a[0].game_id[-8:]
+    assert old == a[0] and GameParams.from_dict(a[0].to_dict()) == a[0]
+    reflect = dataclasses.replace(a[0], target_motion="reflect", game_id="")
+    assert game_id(reflect) != a[0].game_id and "-reflect-" in game_id(reflect)
     theorem = SweepSpec(seeds=(0,), layout="theorem").games()[0]
-    assert theorem["game_id"] != a[0]["game_id"]
+    assert theorem.game_id != a[0].game_id
 
 
 def test_issue_13_spec_audit_is_rejected_at_load(tmp_path, capsys):
@@ -231,7 +244,7 @@ def test_make_game_layout_and_targets():
     side, radius = 10.0, 2.5
     tcc = total_coverage_count(side, radius)
     games = {
-        g["n_sensors"]: g
+        g.n_sensors: g
         for g in SweepSpec(n_sensors=(6, tcc, 12), n_targets=(3,), seeds=(4,)).games()
     }
     small = make_game(games[6])
@@ -381,7 +394,7 @@ def test_reflecting_targets_never_escape():
         assert rec["error"] is None and rec["escapes"] == 0
         assert {t["fate"] for t in rec["targets"]} <= {"captured", "inside"}
         # the premise: targets stay in S and the layout covers (N = 9 >= 8, not N = 6)
-        assert rec["premise"] == (r["n_sensors"] == 9) == rec["total_coverage"]
+        assert rec["premise"] == (r.n_sensors == 9) == rec["total_coverage"]
         if not rec["terminated"]:
             assert {t["fate"] for t in rec["targets"]} >= {"inside"}
 
@@ -615,7 +628,7 @@ def test_report_does_not_import_the_runner():
 def test_every_public_name_resolves():
     import mpsensor.sweep as sweep
 
-    for name in [*sweep.__all__, "_local_cluster"]:  # benchmarks/bounds.py imports the latter
+    for name in sweep.__all__:
         assert getattr(sweep, name) is not None
     assert set(sweep.__all__) <= set(dir(sweep))
     with pytest.raises(AttributeError, match="nope"):
@@ -758,3 +771,21 @@ def test_cli_report_audit_cases(tmp_path, capsys):
         == 2
     )
     assert "--worst-case" in capsys.readouterr().err
+
+
+def test_game_params_record_builds_the_game_config():
+    """One game's parameters: a frozen record whose dict is the first keys of its
+    record, which builds the game's GameConfig."""
+    p = SweepSpec(n_sensors=(9,), dt=(0.5,), t_max=(40.0,), capture_radius=0.3).games()[0]
+    assert isinstance(p, GameParams) and list(p.to_dict()) == [*PARAM_KEYS, "game_id"]
+    cfg = p.game_config()
+    assert (cfg.dt, cfg.t_max, cfg.capture_radius, cfg.seed) == (0.5, 40.0, 0.3, 0)
+    assert cfg.policy is PolicyName.REWARD and p.game_config(12.0).t_max == 12.0
+    # the record's fields start with the parameters, in order
+    assert GAME_RECORD_FIELDS[1 : 1 + len(PARAM_KEYS)] == PARAM_KEYS
+    assert GameParams.from_dict(play_game(p)) == p
+    q = SweepSpec(n_sensors=(9,)).games()[0]  # t_max = t_max_factor * T_u
+    with pytest.raises(InvalidArgumentError, match="t_max"):
+        q.game_config()
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        p.seed = 1  # type: ignore[misc]

@@ -310,7 +310,8 @@ def test_load_records_of_a_real_sweep_and_parquet_files(tmp_path):
 
 
 def test_targets_of_a_decision_vector():
-    params = {"side": 10.0, "v_target_min": 0.1}
+    params = SweepSpec(v_target=((0.1, 0.2),)).games()[0]
+    assert (params.side, params.v_target_min) == (10.0, 0.1)
     t = targets_of([2.5, 0.0, 12.5, 0.3, 27.5, -0.2, 39.0, 0.0], params)
     assert [x.entry_point for x in t] == [(2.5, 0.0), (10.0, 2.5), (2.5, 10.0), (0.0, 1.0)]
     assert [round(x.heading, 6) for x in t] == [
@@ -336,7 +337,7 @@ def test_worst_case_search_is_seeded_and_keeps_its_budget(tmp_path):
     rec = play_game(a.params, targets_of(a.best["x"], a.params))
     if rec["terminated"]:
         assert rec["t_f"] / rec["t_u_corrected"] == pytest.approx(a.ratio)
-    assert a.params["target_interval"] == 0.0
+    assert a.params.target_interval == 0.0
     verdicts = report([], tmp_path / "rep", worst_cases=[a.to_dict()])
     assert any(v.claim.startswith("worst case") for v in verdicts.verdicts)
     # the command line takes the search's JSON, a list of them, or benchmarks' bounds.json

@@ -14,8 +14,9 @@ module                   holds
 =======================  ===================================================
 ``sweep.spec``           :class:`SweepSpec`, :data:`GRID_KEYS`,
                          :class:`TargetMotion`, :class:`SensorLayout`,
-                         :func:`load_sweep_spec`, :func:`game_id`,
-                         :func:`theorem_n_range`
+                         :func:`load_sweep_spec`, :func:`theorem_n_range`
+``sweep.params``         :class:`GameParams` (one game's parameters; its
+                         :meth:`~GameParams.game_config`), :func:`game_id`
 ``sweep.games``          :func:`make_game`, the game of one parameter set
                          (here, not in :mod:`mpsensor.scenario`: it lays
                          the sensors out with :mod:`mpsensor.bounds`), and
@@ -34,7 +35,7 @@ module                   holds
 
 Every name is importable from ``mpsensor.sweep`` itself, imported on first
 use: ``import mpsensor.sweep.reporting`` (or ``spec``) does not import the
-simulator.  Imports flow ``spec``, ``games``, ``records``, ``files``,
+simulator.  Imports flow ``params`` -> ``spec``, ``games``, ``records``, ``files``,
 ``results`` -> ``run``; ``claims``, ``markdown`` -> ``reporting``;
 ``run`` -> ``worst``.
 """
@@ -50,6 +51,7 @@ if TYPE_CHECKING:
     from mpsensor.sim.outcomes import TargetFate, TargetStage
     from mpsensor.sweep.files import load_records, read_record_dicts, target_table
     from mpsensor.sweep.games import layout_coverage, make_game
+    from mpsensor.sweep.params import PARAM_KEYS, GameParams, game_id
     from mpsensor.sweep.records import (
         GAME_RECORD_FIELDS,
         GameRecord,
@@ -71,7 +73,6 @@ if TYPE_CHECKING:
         GRID_KEYS,
         SensorLayout,
         SweepSpec,
-        game_id,
         load_sweep_spec,
         theorem_n_range,
     )
@@ -82,7 +83,9 @@ _LAZY = {
     "SensorLayout": "mpsensor.sweep.spec",
     "SweepSpec": "mpsensor.sweep.spec",
     "TargetMotion": "mpsensor.scenario",
-    "game_id": "mpsensor.sweep.spec",
+    "GameParams": "mpsensor.sweep.params",
+    "PARAM_KEYS": "mpsensor.sweep.params",
+    "game_id": "mpsensor.sweep.params",
     "load_sweep_spec": "mpsensor.sweep.spec",
     "theorem_n_range": "mpsensor.sweep.spec",
     "layout_coverage": "mpsensor.sweep.games",
@@ -111,8 +114,6 @@ _LAZY = {
     "WorstCaseResult": "mpsensor.sweep.worst",
     "worst_case_search": "mpsensor.sweep.worst",
 }
-# private names other code imports from here (benchmarks/bounds.py)
-_LAZY_PRIVATE = {"_local_cluster": "mpsensor.sweep.run"}
 
 __all__ = [
     "CellRow",
@@ -120,7 +121,9 @@ __all__ = [
     "EscapeRow",
     "GAME_RECORD_FIELDS",
     "GRID_KEYS",
+    "GameParams",
     "GameRecord",
+    "PARAM_KEYS",
     "PhaseRow",
     "SensorLayout",
     "StepRow",
@@ -150,4 +153,4 @@ __all__ = [
 ]
 
 
-__getattr__, __dir__ = lazy_namespace(__name__, {**_LAZY, **_LAZY_PRIVATE}, globals())
+__getattr__, __dir__ = lazy_namespace(__name__, _LAZY, globals())

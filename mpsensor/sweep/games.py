@@ -36,8 +36,8 @@ from __future__ import annotations
 
 import functools
 import math
-from collections.abc import Mapping, Sequence
-from typing import Any, NamedTuple
+from collections.abc import Sequence
+from typing import NamedTuple
 
 import numpy as np
 
@@ -50,6 +50,7 @@ from mpsensor.bounds import (
 from mpsensor.coverage import track_coverage
 from mpsensor.geometry import INWARD_HEADINGS, SQUARE_SIDES
 from mpsensor.scenario import Scenario, Sensor, Target, TargetMotion, Workspace
+from mpsensor.sweep.params import GameParams
 from mpsensor.sweep.spec import SensorLayout
 
 __all__ = [
@@ -114,12 +115,12 @@ def _target(spec: TargetSpec, motion: TargetMotion) -> Target:
     )
 
 
-def random_targets(params: Mapping[str, Any]) -> list[TargetSpec]:
+def random_targets(params: GameParams) -> list[TargetSpec]:
     """The seeded random targets of a game (module docstring).
 
     Parameters
     ----------
-    params : mapping
+    params : GameParams
         One element of :meth:`mpsensor.sweep.SweepSpec.games`.
 
     Returns
@@ -128,13 +129,13 @@ def random_targets(params: Mapping[str, Any]) -> list[TargetSpec]:
         ``M`` targets; they depend on ``seed``, ``M``, ``L``, the speeds,
         ``heading_spread`` and ``target_interval`` only.
     """
-    side = float(params["side"])
-    m, seed = int(params["n_targets"]), int(params["seed"])
-    v_lo, v_hi = float(params["v_target_min"]), float(params["v_target_max"])
+    side = float(params.side)
+    m, seed = int(params.n_targets), int(params.seed)
+    v_lo, v_hi = float(params.v_target_min), float(params.v_target_max)
     t_rng = np.random.default_rng([seed, 1])
     sides = t_rng.integers(0, 4, size=m)
     along = t_rng.uniform(0.05 * side, 0.95 * side, size=m)
-    offsets = t_rng.uniform(-1.0, 1.0, size=m) * float(params["heading_spread"])
+    offsets = t_rng.uniform(-1.0, 1.0, size=m) * float(params.heading_spread)
     speeds = t_rng.uniform(v_lo, v_hi, size=m)
     out = []
     for j in range(m):
@@ -144,20 +145,19 @@ def random_targets(params: Mapping[str, Any]) -> list[TargetSpec]:
                 entry_point=_entry_point(name, float(along[j]), side),
                 heading=INWARD_HEADINGS[SQUARE_SIDES.index(name)] + float(offsets[j]),
                 speed=float(speeds[j]),
-                t0=j * float(params["target_interval"]),
+                t0=j * float(params.target_interval),
             )
         )
     return out
 
 
-def sensor_layout(params: Mapping[str, Any]) -> tuple[np.ndarray, np.ndarray]:
+def sensor_layout(params: GameParams) -> tuple[np.ndarray, np.ndarray]:
     """Where the sensors of a game start (module docstring).
 
     Parameters
     ----------
-    params : mapping
-        One element of :meth:`mpsensor.sweep.SweepSpec.games` (a missing
-        ``layout`` is ``"ring"``).
+    params : GameParams
+        One element of :meth:`mpsensor.sweep.SweepSpec.games`.
 
     Returns
     -------
@@ -168,9 +168,9 @@ def sensor_layout(params: Mapping[str, Any]) -> tuple[np.ndarray, np.ndarray]:
         rings of the concentric packing); :func:`layout_coverage` screens
         these (adding sensors never lowers :math:`P_S^2`).
     """
-    side, radius = float(params["side"]), float(params["radius"])
-    n, seed = int(params["n_sensors"]), int(params["seed"])
-    layout = check_choice("layout", params.get("layout", "ring"), SensorLayout)
+    side, radius = float(params.side), float(params.radius)
+    n, seed = int(params.n_sensors), int(params.seed)
+    layout = check_choice("layout", params.layout, SensorLayout)
     tcc = total_coverage_count(side, radius)
     if n < tcc:
         pos = boundary_configuration(side, radius, n, layout="paper")
@@ -217,13 +217,13 @@ def _coverage(
     return LayoutCoverage(float(value), bool(value >= 1.0 - COVERAGE_TOL))
 
 
-def layout_coverage(params: Mapping[str, Any]) -> LayoutCoverage:
+def layout_coverage(params: GameParams) -> LayoutCoverage:
     """:math:`P_S^2` of a game's initial layout: is it App. C's total-coverage
     configuration?  Cached per layout (a sweep has few distinct layouts).
 
     Parameters
     ----------
-    params : mapping
+    params : GameParams
         One element of :meth:`mpsensor.sweep.SweepSpec.games`.
 
     Returns
@@ -238,15 +238,15 @@ def layout_coverage(params: Mapping[str, Any]) -> LayoutCoverage:
     """
     pos, fixed = sensor_layout(params)
     points = tuple((float(x), float(y)) for x, y in pos[fixed])
-    return _coverage(float(params["side"]), float(params["radius"]), points)
+    return _coverage(float(params.side), float(params.radius), points)
 
 
-def make_game(params: Mapping[str, Any], targets: Sequence[TargetSpec] | None = None) -> Scenario:
+def make_game(params: GameParams, targets: Sequence[TargetSpec] | None = None) -> Scenario:
     """Build the game of one parameter set (see the module docstring).
 
     Parameters
     ----------
-    params : mapping
+    params : GameParams
         One element of :meth:`mpsensor.sweep.SweepSpec.games` (a missing
         ``target_motion`` is ``"cross"``, a missing ``layout`` ``"ring"``).
     targets : sequence of TargetSpec, optional
@@ -256,7 +256,7 @@ def make_game(params: Mapping[str, Any], targets: Sequence[TargetSpec] | None = 
     Returns
     -------
     mpsensor.scenario.Scenario
-        Named after ``params["game_id"]``.
+        Named after ``params.game_id``.
 
     Raises
     ------
@@ -271,12 +271,12 @@ def make_game(params: Mapping[str, Any], targets: Sequence[TargetSpec] | None = 
     >>> game.n_sensors, len(game.targets), [t.t0 for t in game.targets]
     (4, 2, [0.0, 5.0])
     """
-    side, radius = float(params["side"]), float(params["radius"])
-    v_hi = float(params["v_target_max"])
-    v_p = float(params["v_pursuer_max"])
+    side, radius = float(params.side), float(params.radius)
+    v_hi = float(params.v_target_max)
+    v_p = float(params.v_pursuer_max)
     if not v_p > v_hi:
         fail("v_pursuer_max", f"must be > v_target_max ({v_hi!r}) (V_p,max > V_tau,max)", v_p)
-    motion = check_choice("target_motion", params.get("target_motion", "cross"), TargetMotion)
+    motion = check_choice("target_motion", params.target_motion, TargetMotion)
     pos, _ = sensor_layout(params)
     centre = np.array([side / 2, side / 2])
     sensors = [
@@ -285,7 +285,7 @@ def make_game(params: Mapping[str, Any], targets: Sequence[TargetSpec] | None = 
             radius=radius,
             heading=float(math.atan2(centre[1] - p[1], centre[0] - p[0])),
             v_max=v_p,
-            omega_max=float(params["omega_max"]),
+            omega_max=float(params.omega_max),
         )
         for p in pos
     ]
@@ -294,6 +294,6 @@ def make_game(params: Mapping[str, Any], targets: Sequence[TargetSpec] | None = 
         workspace=Workspace(side),
         sensors=tuple(sensors),
         targets=tuple(_target(t, motion) for t in chosen),
-        k=int(params["k"]),
-        name=str(params.get("game_id", "")),
+        k=int(params.k),
+        name=str(params.game_id),
     )

@@ -25,6 +25,7 @@ from mpsensor._validation import fail
 from mpsensor.errors import InvalidArgumentError, Problem
 from mpsensor.sim.outcomes import TargetFate, TargetStage
 from mpsensor.sim.outcomes import TargetOutcome as SimOutcome
+from mpsensor.sweep.params import GameParams
 
 __all__ = [
     "GAME_RECORD_FIELDS",
@@ -408,12 +409,11 @@ class GameRecord:
 
     @classmethod
     def failed(
-        cls, params: Mapping[str, Any], error: BaseException, *, versions: dict | None = None
+        cls, params: GameParams, error: BaseException, *, versions: dict | None = None
     ) -> GameRecord:
         """The record of a game that did not run (``error``), without a wall time."""
-        return cls.from_dict(
-            {**params, "error": f"{type(error).__name__}: {error}", "versions": versions}
-        )
+        error_text = f"{type(error).__name__}: {error}"
+        return cls.from_dict({**params.to_dict(), "error": error_text, "versions": versions})
 
     def outcomes(self) -> tuple[TargetOutcome, ...]:
         """The :class:`TargetOutcome` of each target (empty for a game that did

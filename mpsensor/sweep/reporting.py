@@ -51,6 +51,7 @@ from mpsensor.sweep.claims import (
 )
 from mpsensor.sweep.files import read_record_dicts, records_frame, target_table
 from mpsensor.sweep.markdown import markdown
+from mpsensor.sweep.params import PARAM_KEYS
 from mpsensor.sweep.records import GameRecord
 from mpsensor.sweep.results import (
     CellRow,
@@ -62,12 +63,11 @@ from mpsensor.sweep.results import (
     SweepSummary,
     TEllRow,
 )
-from mpsensor.sweep.spec import PARAM_KEYS
 
 __all__ = ["report"]
 
 #: The parameters of a study group: every parameter of a game (the spec's
-#: :data:`~mpsensor.sweep.spec.PARAM_KEYS`) but N and the seed.
+#: :data:`~mpsensor.sweep.params.PARAM_KEYS`) but N and the seed.
 _GROUP_KEYS = tuple(key for key in PARAM_KEYS if key not in ("n_sensors", "seed"))
 #: Always in a group's label, with their short names.
 _LABEL_KEYS = {"side": "L", "radius": "r", "k": "k", "n_targets": "M"}

@@ -1,8 +1,8 @@
 """Play the games of a sweep: :func:`play_game` and :func:`run_sweep`.
 
 Execution: CasADi objects never cross process boundaries.  A worker
-receives the parameters of a game (a plain dict, an element of
-:meth:`~mpsensor.sweep.SweepSpec.games`), builds the scenario
+receives the parameters of a game (a :class:`~mpsensor.sweep.GameParams`,
+an element of :meth:`~mpsensor.sweep.SweepSpec.games`), builds the scenario
 (:func:`~mpsensor.sweep.make_game`), plays it and returns its record (a
 plain dict, :meth:`GameRecord.to_dict <mpsensor.sweep.records.GameRecord>`).
 The parent process is the only writer of the output file; each record is
@@ -18,7 +18,7 @@ import multiprocessing
 import os
 import sys
 import time
-from collections.abc import Callable, Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from importlib import metadata
 from pathlib import Path
 from typing import Any
@@ -35,10 +35,11 @@ from mpsensor.bounds import (
     t_u,
     t_u_terms,
 )
-from mpsensor.scenario import GameConfig, TargetMotion
+from mpsensor.scenario import TargetMotion
 from mpsensor.sim import SimulationResult, simulate
 from mpsensor.sweep.files import append_record, dumps_record, read_record_dicts, write_records
 from mpsensor.sweep.games import layout_coverage, make_game
+from mpsensor.sweep.params import GameParams
 from mpsensor.sweep.records import RESULT_FIELDS, GameRecord, TargetOutcome
 from mpsensor.sweep.spec import SweepSpec
 
@@ -47,7 +48,7 @@ __all__ = ["connect_dask", "play_game", "run_sweep", "target_outcomes"]
 _DIST_VERSIONS = ("mpsensor", "casadi", "shapely", "numpy")
 
 
-def _speeds(params: Mapping[str, Any]) -> dict[str, float]:
+def _speeds(params: GameParams) -> dict[str, float]:
     """The four speeds of the bounds, from the spec (:class:`GameRecord`).
 
     Convention: the mean pursuer speed of (4.2)-(4.3) and (C.4) is taken as
@@ -57,17 +58,17 @@ def _speeds(params: Mapping[str, Any]) -> dict[str, float]:
     speeds the game actually had.
     """
     return {
-        "v_target_min": params["v_target_min"],
-        "v_target_mean": 0.5 * (params["v_target_min"] + params["v_target_max"]),
-        "v_pursuer_mean": params["v_pursuer_max"],
-        "v_pursuer_max": params["v_pursuer_max"],
+        "v_target_min": params.v_target_min,
+        "v_target_mean": 0.5 * (params.v_target_min + params.v_target_max),
+        "v_pursuer_mean": params.v_pursuer_max,
+        "v_pursuer_max": params.v_pursuer_max,
     }
 
 
-def _bounds(params: Mapping[str, Any]) -> dict[str, Any]:
+def _bounds(params: GameParams) -> dict[str, Any]:
     """The bounds of a game's record: N_min (both), T_u (both), the phases, T_l."""
-    side, radius, k = params["side"], params["radius"], params["k"]
-    m, n = params["n_targets"], params["n_sensors"]
+    side, radius, k = params.side, params.radius, params.k
+    m, n = params.n_targets, params.n_sensors
     speeds = _speeds(params)
     corr = t_u_terms(side, radius, k, m, n, **speeds)
     printed = t_u_terms(side, radius, k, m, n, **speeds, as_printed=True)
@@ -135,22 +136,22 @@ def target_outcomes(result: SimulationResult) -> tuple[TargetOutcome, ...]:
     )
 
 
-def _realised(result: SimulationResult, params: Mapping[str, Any]) -> dict[str, Any]:
+def _realised(result: SimulationResult, params: GameParams) -> dict[str, Any]:
     """The sensors' realised mean speed and T_u with the game's realised speeds."""
     sc = result.scenario
     moving = sum(max(0.0, p.end_time - p.time) for p in result.paths)
     dist = float(sum(result.summary.distance_travelled))
-    v_p = float(params["v_pursuer_max"])
+    v_p = float(params.v_pursuer_max)
     v_real = dist / moving if moving > 0 and dist > 0 else None
     speeds = [t.speed for t in sc.targets]
     t_u_real = None
     if speeds:
         t_u_real = t_u(
-            params["side"],
-            params["radius"],
-            params["k"],
-            params["n_targets"],
-            params["n_sensors"],
+            params.side,
+            params.radius,
+            params.k,
+            params.n_targets,
+            params.n_sensors,
             v_target_min=min(speeds),
             v_target_mean=max(min(speeds), sum(speeds) / len(speeds)),
             v_pursuer_mean=min(v_p, v_real) if v_real else v_p,
@@ -159,7 +160,7 @@ def _realised(result: SimulationResult, params: Mapping[str, Any]) -> dict[str, 
     return {"v_pursuer_realised": v_real, "t_u_realised": t_u_real}
 
 
-def _outcome(result: SimulationResult, params: Mapping[str, Any]) -> dict[str, Any]:
+def _outcome(result: SimulationResult, params: GameParams) -> dict[str, Any]:
     """The outcome fields of a game's record."""
     summary = result.summary
     entries = [t.t0 for t in result.scenario.targets]
@@ -179,19 +180,7 @@ def _outcome(result: SimulationResult, params: Mapping[str, Any]) -> dict[str, A
     }
 
 
-def _config(params: Mapping[str, Any], t_max: float) -> GameConfig:
-    return GameConfig(
-        dt=float(params["dt"]),
-        t_max=float(t_max),
-        capture_radius=params["capture_radius"],
-        capture_timeframe=float(params["capture_timeframe"]),
-        replan_interval=float(params["replan_interval"]),
-        seed=int(params["seed"]),
-        policy=params.get("policy", "reward"),
-    )
-
-
-def play_game(params: Mapping[str, Any], targets: Sequence[Any] | None = None) -> dict[str, Any]:
+def play_game(params: GameParams, targets: Sequence[Any] | None = None) -> dict[str, Any]:
     """Play one game and return its record (never raises for a game error).
 
     This is the function the workers run (a top-level function of an
@@ -199,7 +188,7 @@ def play_game(params: Mapping[str, Any], targets: Sequence[Any] | None = None) -
 
     Parameters
     ----------
-    params : mapping
+    params : GameParams
         One element of :meth:`mpsensor.sweep.SweepSpec.games`.
     targets : sequence of mpsensor.sweep.games.TargetSpec, optional
         The targets (default: the game's seeded random targets).
@@ -215,7 +204,7 @@ def play_game(params: Mapping[str, Any], targets: Sequence[Any] | None = None) -
         and ``versions``.
     """
     t0 = time.perf_counter()
-    record: dict[str, Any] = dict(params)
+    record: dict[str, Any] = params.to_dict()
     record.update({key: None for key in RESULT_FIELDS})
     record["error"] = None
     try:
@@ -223,12 +212,12 @@ def play_game(params: Mapping[str, Any], targets: Sequence[Any] | None = None) -
         record.update(_bounds(params))
         coverage = layout_coverage(params)
         record["p_s2"], record["total_coverage"] = coverage.p_s2, coverage.total
-        motion = params.get("target_motion", "cross")
+        motion = params.target_motion
         record["premise"] = bool(motion == TargetMotion.REFLECT and coverage.total)
-        t_max = params["t_max"]
+        t_max = params.t_max
         if t_max is None:
-            t_max = float(params["t_max_factor"]) * record["t_u_corrected"]
-        result = simulate(scenario, _config(params, t_max))
+            t_max = float(params.t_max_factor) * record["t_u_corrected"]
+        result = simulate(scenario, params.game_config(t_max))
         record["t_max_used"] = float(t_max)
         record.update(_outcome(result, params))
     except Exception as exc:  # a failed game is a record, not a crash
@@ -317,10 +306,10 @@ def _local_cluster(workers: int) -> tuple[Any, Any]:
 
 
 def _iter_results(
-    games: Sequence[dict[str, Any]], executor: Any, workers: int | None
-) -> Iterable[tuple[dict[str, Any], dict[str, Any] | BaseException]]:
+    games: Sequence[GameParams], executor: Any, workers: int | None
+) -> Iterable[tuple[GameParams, dict[str, Any] | BaseException]]:
     """Yield ``(params, record or exception)`` as games finish."""
-    fn: Callable[[Mapping[str, Any]], dict[str, Any]] = play_game
+    fn: Callable[[GameParams], dict[str, Any]] = play_game
     if not games:
         return
     if executor == "serial":
@@ -360,10 +349,10 @@ def _iter_results(
             cluster.close()
 
 
-def _cost(params: Mapping[str, Any]) -> float:
+def _cost(params: GameParams) -> float:
     """Rough relative cost of a game (targets x sensors x steps), for scheduling."""
-    t_max = params["t_max"] or params["t_max_factor"] or 1.0
-    return params["n_targets"] * params["n_sensors"] * float(t_max) / float(params["dt"])
+    t_max = params.t_max or params.t_max_factor or 1.0
+    return params.n_targets * params.n_sensors * float(t_max) / float(params.dt)
 
 
 def _check_executor(executor: Any) -> None:
@@ -452,9 +441,9 @@ def run_sweep(
     except OSError as exc:
         fail("out", f"its directory cannot be created ({exc.strerror})", os.fspath(out))
     games = spec.games()
-    ids = [g["game_id"] for g in games]
+    ids = [g.game_id for g in games]
     done = _resume(path, resume)
-    pending = [g for g in games if g["game_id"] not in done]
+    pending = [g for g in games if g.game_id not in done]
     pending.sort(key=_cost, reverse=True)  # longest first: a short tail on the pool
     bar = tqdm(
         total=len(pending),

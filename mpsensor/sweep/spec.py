@@ -1,4 +1,4 @@
-r"""The parameter grid of a sweep: :class:`SweepSpec`, its TOML file and the game ids.
+r"""The parameter grid of a sweep: :class:`SweepSpec` and its TOML file.
 
 A spec file's keys are documented in ``problems/README.md`` ("Sweep spec
 files"); every key is optional and takes the default of :class:`SweepSpec`.
@@ -13,18 +13,14 @@ may hold ``blocks``: sub-grids that override some keys (e.g. one block per
 - 2` to :math:`\max(N_{\ell_{\max}}, N_{\min}) + 2` of each
 :math:`(L, r, k, M)` (:func:`theorem_n_range`).
 
-This module is longer than 600 lines because it is one concept, the grid:
-its validation (every problem at once, with the key paths of blocks), its
-expansion (blocks, the theorem's range of :math:`N`), the game ids and the
-file reader share the spec's rules; most of its length is their docstrings.
+One game of the grid is a :class:`~mpsensor.sweep.GameParams`
+(:mod:`mpsensor.sweep.params`, with its id).
 """
 
 from __future__ import annotations
 
 import dataclasses
-import hashlib
 import itertools
-import json
 import math
 import os
 from collections.abc import Callable, Mapping
@@ -45,15 +41,14 @@ from mpsensor.bounds import ell_max, n_ell, n_min
 from mpsensor.errors import InvalidArgumentError
 from mpsensor.io import read_toml
 from mpsensor.scenario import PolicyName, TargetMotion, game_problems
+from mpsensor.sweep.params import GameParams
 
 __all__ = [
     "GRID_KEYS",
     "MAX_GAMES",
-    "PARAM_KEYS",
     "SCALAR_KEYS",
     "SensorLayout",
     "SweepSpec",
-    "game_id",
     "load_sweep_spec",
     "theorem_n_range",
 ]
@@ -76,9 +71,6 @@ class SensorLayout(StrEnum):
     ring (the :math:`\lfloor 2L/r\rfloor`-sensor claim of App. C, checked
     by :math:`P_S^2`), from it on the concentric packing (C.2) / Fig. B.1
     (:func:`mpsensor.bounds.concentric_configuration`).  Deterministic."""
-
-    def __str__(self) -> str:
-        return self.value
 
 
 #: Keys of a spec that are lists (the grid axes), in the order of the game id.
@@ -110,37 +102,6 @@ SCALAR_KEYS: tuple[str, ...] = (
     "replan_interval",
     "blocks",
 )
-
-#: Keys of the parameters of one game (an element of :meth:`SweepSpec.games`,
-#: ``game_id`` aside), in order.
-PARAM_KEYS: tuple[str, ...] = (
-    "side",
-    "radius",
-    "k",
-    "n_sensors",
-    "n_targets",
-    "v_target_min",
-    "v_target_max",
-    "v_pursuer_max",
-    "omega_max",
-    "dt",
-    "t_max",
-    "t_max_factor",
-    "target_motion",
-    "layout",
-    "policy",
-    "target_interval",
-    "heading_spread",
-    "capture_radius",
-    "capture_timeframe",
-    "replan_interval",
-    "seed",
-)
-
-
-#: Parameters left out of :func:`game_id`'s hash when they have this value,
-#: so that the games of specs written before the key existed keep their ids.
-_HASH_DEFAULTS = {"target_motion": "cross", "layout": "ring", "policy": "reward"}
 
 #: The value of ``n_sensors`` that asks for :func:`theorem_n_range`.
 THEOREM_N = "theorem"
@@ -308,13 +269,13 @@ class SweepSpec:
     >>> spec = SweepSpec(n_sensors=(6, 9), seeds=(0, 1))
     >>> spec.n_games
     4
-    >>> [(g["n_sensors"], g["seed"]) for g in spec.games()]
+    >>> [(g.n_sensors, g.seed) for g in spec.games()]
     [(6, 0), (6, 1), (9, 0), (9, 1)]
     >>> spec.v_target
     ((0.1, 0.2),)
     >>> two = SweepSpec(blocks=({"radius": 2.5, "k": 3}, {"radius": 5.0, "k": 8}),
     ...                 n_sensors="theorem")
-    >>> sorted({(g["radius"], g["k"], g["n_sensors"]) for g in two.games()})[-3:]
+    >>> sorted({(g.radius, g.k, g.n_sensors) for g in two.games()})[-3:]
     [(5.0, 8, 6), (5.0, 8, 7), (5.0, 8, 8)]
     """
 
@@ -460,15 +421,14 @@ class SweepSpec:
             return len(self.games())
         return self._count()
 
-    def games(self) -> list[dict[str, Any]]:
+    def games(self) -> list[GameParams]:
         """The parameters of every game, in grid order (block by block).
 
         Returns
         -------
-        list of dict
-            Plain dicts (they cross process boundaries), with the keys of
-            :data:`PARAM_KEYS` and ``"game_id"``.  A game that two blocks
-            share is listed once (where it first appears).
+        list of GameParams
+            A game that two blocks share is listed once (where it first
+            appears).
         """
         subs: tuple[SweepSpec, ...] = getattr(self, "_subs", ())
         if subs:
@@ -476,8 +436,8 @@ class SweepSpec:
             out = []
             for sub in subs:
                 for g in sub.games():
-                    if g["game_id"] not in seen:
-                        seen.add(g["game_id"])
+                    if g.game_id not in seen:
+                        seen.add(g.game_id)
                         out.append(g)
             return out
         axes = self._axes()
@@ -501,46 +461,44 @@ class SweepSpec:
                 if key not in ("n_sensors", "v_target", "seeds")
             }
 
-            def key_of(p: dict[str, Any]) -> tuple:
+            def key_of(p: GameParams) -> tuple:
                 return (
                     *(
-                        grid_pos[k][p[k]]
+                        grid_pos[k][getattr(p, k)]
                         for k in sorted(grid_pos, key=order.__getitem__)
                         if order[k] < order["n_sensors"]
                     ),
-                    p["n_sensors"],
+                    p.n_sensors,
                 )
 
             out.sort(key=key_of)  # stable: the later axes keep their order
         return out
 
-    def _params(self, g: Mapping[str, Any]) -> dict[str, Any]:
+    def _params(self, g: Mapping[str, Any]) -> GameParams:
         v_lo, v_hi = g["v_target"]
-        params = {
-            "side": g["side"],
-            "radius": g["radius"],
-            "k": g["k"],
-            "n_sensors": g["n_sensors"],
-            "n_targets": g["n_targets"],
-            "v_target_min": v_lo,
-            "v_target_max": v_hi,
-            "v_pursuer_max": g["v_pursuer_max"],
-            "omega_max": g["omega_max"],
-            "dt": g["dt"],
-            "t_max": g["t_max"],
-            "t_max_factor": None if g["t_max"] is not None else self.t_max_factor,
-            "target_motion": g["target_motion"],
-            "layout": g["layout"],
-            "policy": g["policy"],
-            "target_interval": self.target_interval,
-            "heading_spread": self.heading_spread,
-            "capture_radius": self.capture_radius,
-            "capture_timeframe": self.capture_timeframe,
-            "replan_interval": self.replan_interval,
-            "seed": g["seeds"],
-        }
-        params["game_id"] = game_id(params)
-        return params
+        return GameParams(
+            side=g["side"],
+            radius=g["radius"],
+            k=g["k"],
+            n_sensors=g["n_sensors"],
+            n_targets=g["n_targets"],
+            v_target_min=v_lo,
+            v_target_max=v_hi,
+            v_pursuer_max=g["v_pursuer_max"],
+            omega_max=g["omega_max"],
+            dt=g["dt"],
+            t_max=g["t_max"],
+            t_max_factor=None if g["t_max"] is not None else self.t_max_factor,
+            target_motion=g["target_motion"],
+            layout=g["layout"],
+            policy=g["policy"],
+            target_interval=self.target_interval,
+            heading_spread=self.heading_spread,
+            capture_radius=self.capture_radius,
+            capture_timeframe=self.capture_timeframe,
+            replan_interval=self.replan_interval,
+            seed=g["seeds"],
+        )
 
     def subset(self, **axes: Any) -> SweepSpec:
         """A copy with some keys replaced (e.g. ``seeds=(0, 1)``); blocks keep
@@ -561,46 +519,6 @@ def _choice_axis(chk: Checker, key: str, value: Any) -> tuple[str, ...] | None:
             return None
         out.append(str(member))
     return tuple(out)
-
-
-def game_id(params: Mapping[str, Any]) -> str:
-    """Deterministic id of a game.
-
-    A readable prefix plus 8 hex digits of the SHA-1 of every parameter (so
-    games differing in a fixed key differ too).  ``target_motion = "cross"``,
-    ``layout = "ring"`` and ``policy = "reward"`` are left out of the hash,
-    so that the games of specs written before these keys existed keep their
-    ids (and their records resume).
-
-    Parameters
-    ----------
-    params : mapping
-        One element of :meth:`SweepSpec.games` (its ``"game_id"`` is ignored).
-
-    Returns
-    -------
-    str
-
-    Examples
-    --------
-    >>> game_id(SweepSpec(n_targets=(3,), seeds=(7,)).games()[0])
-    'L10-r2.5-k3-N9-M3-s7-612a0123'
-    >>> params = SweepSpec(n_targets=(3,), seeds=(7,)).games()[0]
-    >>> game_id({**params, "target_motion": "reflect"})
-    'L10-r2.5-k3-N9-M3-s7-reflect-7439c5f7'
-    """
-    body = {
-        k: v
-        for k, v in params.items()
-        if k != "game_id" and not (k in _HASH_DEFAULTS and v == _HASH_DEFAULTS[k])
-    }
-    digest = hashlib.sha1(json.dumps(body, sort_keys=True).encode()).hexdigest()[:8]
-    p = params
-    motion = p.get("target_motion", "cross")
-    return (
-        f"L{p['side']:g}-r{p['radius']:g}-k{p['k']}-N{p['n_sensors']}-M{p['n_targets']}"
-        f"-s{p['seed']}{'' if motion == 'cross' else '-' + str(motion)}-{digest}"
-    )
 
 
 def _seed_range(chk: Checker, table: Mapping[str, Any], where: str) -> tuple[int, ...] | None:

@@ -24,6 +24,7 @@ stop: ``tol = 0``); seeded.
 from __future__ import annotations
 
 import concurrent.futures as cf
+import dataclasses
 import functools
 import math
 import multiprocessing
@@ -35,10 +36,11 @@ from typing import Any
 import numpy as np
 from scipy import optimize
 
-from mpsensor._validation import check_int, check_rng, fail
+from mpsensor._validation import check_instance, check_int, check_rng
 from mpsensor.geometry import INWARD_HEADINGS, SQUARE_SIDES
 from mpsensor.status import SolverResult, SolverStats, from_scipy
 from mpsensor.sweep.games import TargetSpec
+from mpsensor.sweep.params import GameParams
 from mpsensor.sweep.run import play_game
 
 __all__ = ["WorstCaseResult", "targets_of", "worst_case_search"]
@@ -63,7 +65,7 @@ def _entry(s: float, side: float) -> tuple[tuple[float, float], str]:
     return point, name
 
 
-def targets_of(x: np.ndarray, params: Mapping[str, Any]) -> list[TargetSpec]:
+def targets_of(x: np.ndarray, params: GameParams) -> list[TargetSpec]:
     """The targets of a decision vector (module docstring): all at
     ``v_target_min``, entering at ``t = 0``.
 
@@ -71,19 +73,19 @@ def targets_of(x: np.ndarray, params: Mapping[str, Any]) -> list[TargetSpec]:
     ----------
     x : ndarray, shape (2 M,)
         ``[s_1, offset_1, s_2, offset_2, ...]``.
-    params : mapping
+    params : GameParams
         The game's parameters (``side``, ``v_target_min``).
 
     Returns
     -------
     list of TargetSpec
     """
-    side = float(params["side"])
+    side = float(params.side)
     out = []
     for s, offset in np.asarray(x, dtype=float).reshape(-1, 2):
         point, name = _entry(s, side)
         heading = INWARD_HEADINGS[SQUARE_SIDES.index(name)] + float(offset)
-        out.append(TargetSpec(point, heading, float(params["v_target_min"]), 0.0))
+        out.append(TargetSpec(point, heading, float(params.v_target_min), 0.0))
     return out
 
 
@@ -99,7 +101,7 @@ def _score(record: Mapping[str, Any]) -> float:
     return float(record["end_time"]) / t_u
 
 
-def _objective(x: np.ndarray, params: Mapping[str, Any]) -> float:
+def _objective(x: np.ndarray, params: GameParams) -> float:
     """-(t_f / T_u) of the game with the targets of ``x`` (DE minimises)."""
     return -_score(play_game(params, targets_of(x, params)))
 
@@ -112,7 +114,7 @@ class WorstCaseResult(SolverResult):
     ----------
     label : str
         ``"L=10 r=2.5 k=3 M=1 N=9 reflect theorem"``.
-    params : dict
+    params : GameParams
         The game's parameters (``target_interval`` 0).
     seed : int
     budget : int
@@ -133,7 +135,7 @@ class WorstCaseResult(SolverResult):
     """
 
     label: str
-    params: dict[str, Any]
+    params: GameParams
     seed: int
     budget: int
     evaluations: int
@@ -145,7 +147,7 @@ class WorstCaseResult(SolverResult):
         """Plain data (the worst-case JSON that :func:`mpsensor.sweep.report` reads)."""
         return {
             "label": self.label,
-            "params": dict(self.params),
+            "params": self.params.to_dict(),
             "seed": self.seed,
             "budget": self.budget,
             "evaluations": self.evaluations,
@@ -157,15 +159,15 @@ class WorstCaseResult(SolverResult):
         }
 
 
-def _label(p: Mapping[str, Any]) -> str:
+def _label(p: GameParams) -> str:
     return (
-        f"L={p['side']:g} r={p['radius']:g} k={p['k']} M={p['n_targets']} N={p['n_sensors']} "
-        f"{p.get('target_motion', 'cross')} {p.get('layout', 'ring')}"
+        f"L={p.side:g} r={p.radius:g} k={p.k} M={p.n_targets} N={p.n_sensors} "
+        f"{p.target_motion} {p.layout}"
     )
 
 
 def worst_case_search(
-    params: Mapping[str, Any],
+    params: GameParams,
     *,
     maxiter: int = 10,
     popsize: int = 8,
@@ -176,7 +178,7 @@ def worst_case_search(
 
     Parameters
     ----------
-    params : mapping
+    params : GameParams
         One element of :meth:`mpsensor.sweep.SweepSpec.games` (its targets
         are replaced; ``target_interval`` is set to 0).
     maxiter : int
@@ -202,13 +204,9 @@ def worst_case_search(
     popsize = check_int("popsize", popsize, minimum=2, maximum=1_000)
     seed = check_int("seed", seed, minimum=0)
     workers = check_int("workers", workers, minimum=1, maximum=1_024)
-    if not isinstance(params, Mapping):
-        fail("params", "must be the parameters of one game (SweepSpec.games())", params)
-    p = {**dict(params), "target_interval": 0.0}
-    try:
-        side, m = float(p["side"]), int(p["n_targets"])
-    except (KeyError, TypeError, ValueError) as exc:
-        fail("params", f"must be the parameters of one game ({exc})", params)
+    check_instance("params", params, GameParams, "the parameters of one game (SweepSpec.games())")
+    p = dataclasses.replace(params, target_interval=0.0)
+    side, m = float(p.side), int(p.n_targets)
     dim = 2 * m
     budget = max(5, popsize * dim) * (maxiter + 1)  # scipy's population has >= 5 members
     bounds = [(0.0, 4.0 * side), (-(math.pi / 2 - _EDGE), math.pi / 2 - _EDGE)] * m
@@ -255,7 +253,7 @@ def worst_case_search(
         "escapes": rec.get("escapes"),
         "entry_points": [list(t.entry_point) for t in targets],
         "headings": [t.heading for t in targets],
-        "speed": float(p["v_target_min"]),
+        "speed": float(p.v_target_min),
         "x": [float(v) for v in res.x],
         "error": rec.get("error"),
     }

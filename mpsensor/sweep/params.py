@@ -1,0 +1,202 @@
+"""The parameters of one game of a sweep: :class:`GameParams` and its id.
+
+A :class:`GameParams` is one point of a :class:`~mpsensor.sweep.SweepSpec`'s
+grid (:meth:`~mpsensor.sweep.SweepSpec.games`): what
+:func:`~mpsensor.sweep.make_game` builds the scenario from, what
+:meth:`GameParams.game_config` turns into the game's
+:class:`~mpsensor.scenario.GameConfig`, and the first fields of the game's
+record (:meth:`GameParams.to_dict`, :class:`~mpsensor.sweep.records.GameRecord`).
+It is a frozen record of plain values (it pickles, so it crosses process
+boundaries), checked by the spec that lists it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from mpsensor._validation import fail
+from mpsensor.scenario import GameConfig
+
+__all__ = ["PARAM_KEYS", "GameParams", "game_id"]
+
+#: Parameters left out of :func:`game_id`'s hash when they have this value,
+#: so that the games of specs written before the key existed keep their ids.
+_HASH_DEFAULTS = {"target_motion": "cross", "layout": "ring", "policy": "reward"}
+
+
+@dataclass(frozen=True, kw_only=True)
+class GameParams:
+    r"""The parameters of one game of a sweep (one point of its grid).
+
+    The values are kept as the spec normalised them (:func:`game_id` hashes
+    them, and the records hold them as they are).
+
+    Parameters
+    ----------
+    side, radius : float
+        :math:`L` and :math:`r`, m.
+    k, n_sensors, n_targets : int
+        Required detections, :math:`N`, :math:`M`.
+    v_target_min, v_target_max : float
+        The range of the targets' speeds, m/s.
+    v_pursuer_max, omega_max : float
+        The sensors' limits, m/s and rad/s.
+    dt : float
+        Game time step, s.
+    t_max : float or None
+        Time limit, s; ``None``: ``t_max_factor`` times the game's corrected
+        :math:`T_u`.
+    t_max_factor : float or None
+        Set only when ``t_max`` is None.
+    target_motion, layout, policy : str
+        Values of :class:`~mpsensor.scenario.TargetMotion`,
+        :class:`~mpsensor.sweep.SensorLayout`,
+        :class:`~mpsensor.scenario.PolicyName`; their defaults are those of
+        the records written before these keys existed.
+    target_interval : float
+        ``t0`` of target ``j`` is ``j * target_interval``, s.
+    heading_spread : float
+        Half-width of the heading offset about the inward normal, rad.
+    capture_radius : float or None
+        m; ``None``: the simulator's default ``0.02 L``.
+    capture_timeframe, replan_interval : float
+        s, as in :class:`~mpsensor.scenario.GameConfig`.
+    seed : int
+        The game's seed (targets, layout and :class:`GameConfig`).
+    game_id : str
+        ``""`` (default): :func:`game_id` of the other fields.
+
+    Examples
+    --------
+    >>> p = GameParams(side=10.0, radius=2.5, k=3, n_sensors=9, n_targets=1,
+    ...                v_target_min=0.1, v_target_max=0.2, v_pursuer_max=1.0,
+    ...                omega_max=2.0, dt=0.25, t_max=30.0, t_max_factor=None,
+    ...                target_interval=5.0, heading_spread=1.0,
+    ...                capture_radius=None, capture_timeframe=0.1,
+    ...                replan_interval=1.0, seed=0)
+    >>> p.game_config().t_max, p.game_id[:21]
+    (30.0, 'L10-r2.5-k3-N9-M1-s0-')
+    """
+
+    side: float
+    radius: float
+    k: int
+    n_sensors: int
+    n_targets: int
+    v_target_min: float
+    v_target_max: float
+    v_pursuer_max: float
+    omega_max: float
+    dt: float
+    t_max: float | None
+    t_max_factor: float | None
+    target_motion: str = "cross"
+    layout: str = "ring"
+    policy: str = "reward"
+    target_interval: float
+    heading_spread: float
+    capture_radius: float | None
+    capture_timeframe: float
+    replan_interval: float
+    seed: int
+    game_id: str = ""
+
+    def __post_init__(self) -> None:
+        if not self.game_id:
+            object.__setattr__(self, "game_id", game_id(self))
+
+    def to_dict(self) -> dict[str, Any]:
+        """Field name -> value, in order (:data:`PARAM_KEYS`, then ``game_id``):
+        the first keys of the game's record."""
+        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> GameParams:
+        """The parameters in a dict of :meth:`to_dict` or a game's record (its other
+        keys ignored; a parameter missing from a record written before the key
+        existed takes the default)."""
+        if not isinstance(data, Mapping):
+            fail("params", "must be the parameters of one game (SweepSpec.games())", data)
+        names = [f.name for f in dataclasses.fields(cls)]
+        try:
+            return cls(**{key: data[key] for key in names if key in data})
+        except TypeError as exc:
+            fail("params", f"must be the parameters of one game ({exc})", dict(data))
+
+    def game_config(self, t_max: float | None = None) -> GameConfig:
+        """The :class:`~mpsensor.scenario.GameConfig` of the game.
+
+        Parameters
+        ----------
+        t_max : float, optional
+            The time limit, s (default: :attr:`t_max`; needed when that is None:
+            ``t_max_factor`` times the game's corrected :math:`T_u`).
+
+        Returns
+        -------
+        GameConfig
+        """
+        t_max = self.t_max if t_max is None else t_max
+        if t_max is None:
+            fail("t_max", "must be given when the parameters' t_max is None", t_max)
+        return GameConfig(
+            dt=float(self.dt),
+            t_max=float(t_max),
+            capture_radius=self.capture_radius,
+            capture_timeframe=float(self.capture_timeframe),
+            replan_interval=float(self.replan_interval),
+            seed=int(self.seed),
+            policy=self.policy,
+        )
+
+
+#: Keys of the parameters of one game (the fields of :class:`GameParams`,
+#: ``game_id`` aside), in order.
+PARAM_KEYS: tuple[str, ...] = tuple(
+    f.name for f in dataclasses.fields(GameParams) if f.name != "game_id"
+)
+
+
+def game_id(params: GameParams) -> str:
+    """Deterministic id of a game.
+
+    A readable prefix plus 8 hex digits of the SHA-1 of every parameter (so
+    games differing in a fixed key differ too).  ``target_motion = "cross"``,
+    ``layout = "ring"`` and ``policy = "reward"`` are left out of the hash,
+    so that the games of specs written before these keys existed keep their
+    ids (and their records resume).
+
+    Parameters
+    ----------
+    params : GameParams
+        Its ``game_id`` is ignored.
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> from mpsensor.sweep import SweepSpec
+    >>> params = SweepSpec(n_targets=(3,), seeds=(7,)).games()[0]
+    >>> game_id(params)
+    'L10-r2.5-k3-N9-M3-s7-612a0123'
+    >>> game_id(dataclasses.replace(params, target_motion="reflect"))
+    'L10-r2.5-k3-N9-M3-s7-reflect-7439c5f7'
+    """
+    body = {
+        key: getattr(params, key)
+        for key in PARAM_KEYS
+        if not (key in _HASH_DEFAULTS and getattr(params, key) == _HASH_DEFAULTS[key])
+    }
+    digest = hashlib.sha1(json.dumps(body, sort_keys=True).encode()).hexdigest()[:8]
+    p = params
+    motion = "" if p.target_motion == "cross" else f"-{p.target_motion}"
+    return (
+        f"L{p.side:g}-r{p.radius:g}-k{p.k}-N{p.n_sensors}-M{p.n_targets}-s{p.seed}{motion}-{digest}"
+    )
