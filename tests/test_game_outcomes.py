@@ -101,7 +101,7 @@ def test_inside_at_t_max_and_never_entered():
     a, b = res.summary.outcomes
     assert (a.fate, a.stage, a.end_time) == ("inside", "partially_observed", 12.0)
     assert len(a.detection_times) == 2
-    assert (b.fate, b.stage, b.entry_time) == ("not_entered", "never_detected", 50.0)
+    assert (b.fate, b.stage, b.entry_time) == ("not_entered", "unobserved", 50.0)
     assert math.isnan(b.end_time) and b.detection_times == ()
 
 

@@ -40,7 +40,7 @@ from mpsensor.scenario import (
     Workspace,
 )
 from mpsensor.sim import simulate
-from mpsensor.sim.outcomes import TargetOutcome as SimOutcome
+from mpsensor.sim.outcomes import TargetOutcome
 from mpsensor.sweep import (
     GAME_RECORD_FIELDS,
     PARAM_KEYS,
@@ -56,7 +56,7 @@ from mpsensor.sweep import (
     play_game,
     read_record_dicts,
     run_sweep,
-    target_outcomes,
+    target_records,
     theorem_n_range,
 )
 
@@ -339,7 +339,7 @@ def test_target_motion_reaches_the_target_record():
 # per-target outcomes
 
 
-def test_target_outcomes_are_the_simulators_records():
+def test_target_records_are_the_simulators_outcomes():
     sc = Scenario(
         Workspace(10.0),
         (Sensor((1.0, 5.0), 1.0, v_max=1.0, omega_max=2.0),),
@@ -347,14 +347,14 @@ def test_target_outcomes_are_the_simulators_records():
         k=3,
     )
     outcomes = (
-        SimOutcome(0, "captured", "pursued", 0.0, 9.0, (0.5, 2.5, 4.0), 4.0, 4.0, 9.0, 0, 0, 3),
-        SimOutcome(1, "escaped", "seen", 1.0, 21.0, (1.5,), k=3),
+        TargetOutcome(0, "captured", "pursued", 0.0, 9.0, (0.5, 2.5, 4.0), 4.0, 4.0, 9.0, 0, 0, 3),
+        TargetOutcome(1, "escaped", "seen", 1.0, 21.0, (1.5,), k=3),
     )
     fake = SimpleNamespace(scenario=sc, summary=SimpleNamespace(outcomes=outcomes))
-    a, b = target_outcomes(fake)
+    a, b = target_records(fake)
     assert (a.fate, a.stage) == (TargetFate.CAPTURED, TargetStage.PURSUED)
     assert (a.t_detect_1, a.t_detect_2, a.t_detect_k, a.t_fully_observed) == (0.5, 2.5, 4.0, 4.0)
-    assert (a.detect_time, a.observe_time, a.capture_time) == (2.5, 1.5, 5.0)
+    assert (a.detect_duration, a.observe_duration, a.capture_duration) == (2.5, 1.5, 5.0)
     assert (b.fate, b.stage, b.t_detect_2, b.t_capture, b.t_end) == (
         TargetFate.ESCAPED,
         TargetStage.SEEN,
@@ -364,9 +364,7 @@ def test_target_outcomes_are_the_simulators_records():
     )
     assert b.speed == 0.5 and b.n_detection_times == 1
     with pytest.raises(InvalidArgumentError):
-        target_outcomes(
-            SimpleNamespace(scenario=sc, summary=SimpleNamespace(outcomes=outcomes[:1]))
-        )
+        target_records(SimpleNamespace(scenario=sc, summary=SimpleNamespace(outcomes=outcomes[:1])))
 
 
 def test_simultaneous_detections_count_once():
@@ -379,7 +377,7 @@ def test_simultaneous_detections_count_once():
     sc = Scenario(Workspace(10.0), sensors, (Target((0.0, 5.0), 0.0, 0.5),), k=3)
     res = simulate(sc, GameConfig(dt=0.25, t_max=30.0))
     assert len(res.events_of("detect")) == 2  # both sensors at t = 0
-    (o,) = target_outcomes(res)
+    (o,) = target_records(res)
     assert o.n_detection_times == 1 and o.t_detect_1 == 0.0 and o.t_detect_2 is None
     assert (o.fate, o.stage) == (TargetFate.ESCAPED, TargetStage.SEEN)
     assert o.t_end == pytest.approx(20.0)
@@ -399,12 +397,12 @@ def test_reflecting_targets_never_escape():
             assert {t["fate"] for t in rec["targets"]} >= {"inside"}
 
 
-def test_target_outcomes_of_a_real_game():
+def test_target_records_of_a_real_game():
     """The simulator's doctest game: three detections along the track."""
     sensors = tuple(Sensor((x, 5.0), 1.0, v_max=1.0, omega_max=2.0) for x in (2.0, 4.0, 6.0))
     sc = Scenario(Workspace(10.0), sensors, (Target((0.0, 5.5), 0.0, 0.5),), k=3)
     res = simulate(sc, GameConfig(dt=0.1, t_max=20.0))
-    (o,) = target_outcomes(res)
+    (o,) = target_records(res)
     detections = sorted({e.time for e in res.events_of("detect")})
     assert o.fate is TargetFate.CAPTURED and o.stage is TargetStage.PURSUED
     assert [o.t_detect_1, o.t_detect_2, o.t_detect_k] == detections[:3]
@@ -446,7 +444,7 @@ def test_play_game_record_bounds_and_outcome():
     assert 0 < r["v_pursuer_realised"] <= 1.0 + 1e-9
     for t in r["targets"]:
         if t["t_detect_2"] is not None:
-            assert t["detect_time"] == pytest.approx(t["t_detect_2"] - t["t_entry"])
+            assert t["detect_duration"] == pytest.approx(t["t_detect_2"] - t["t_entry"])
     assert GameRecord.from_dict(r).to_dict() == r
 
 

@@ -263,7 +263,7 @@ def test_load_records_is_a_dataframe_one_row_per_game(tmp_path):
     # one row per target; the report takes the frame too
     tt = target_table(df)
     assert len(tt) == 40 and set(tt["fate"]) == {"captured", "inside"}
-    assert tt.loc[tt["n_sensors"] == 9, "capture_time"].max() == 10.0
+    assert tt.loc[tt["n_sensors"] == 9, "capture_duration"].max() == 10.0
     tt.to_parquet(tmp_path / "targets.parquet")
     assert report(df, tmp_path / "rep").verdict("t_f <= T_u").holds == proportion(19, 20)
 
@@ -297,7 +297,7 @@ def test_load_records_of_a_real_sweep_and_parquet_files(tmp_path):
     targets = pd.read_parquet(tmp_path / "rep" / "targets.parquet")
     assert len(games) == 2 and len(targets) == 4
     assert set(targets["stage"]) <= {
-        "never_detected",
+        "unobserved",
         "seen",
         "partially_observed",
         "fully_observed",

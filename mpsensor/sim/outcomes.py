@@ -9,6 +9,16 @@ its track's milestones.  :class:`GameEnd` says why a game ended,
 and :class:`ControlSummary` holds the figures of the path-following
 controller (the tracking MPC or the exact reference).
 
+One vocabulary
+    :class:`TargetFate` (how a target's game ended) and :class:`TargetStage`
+    (how far the network had got with it) are the words for what becomes of
+    a target, here and in the sweep's
+    :class:`~mpsensor.sweep.records.TargetRecord` (its JSON form, with
+    ``None`` for NaN and the phase durations).  Every ``*_time`` of
+    :class:`TargetOutcome` is an absolute game time (s): ``capture_time`` is
+    *when* the target was captured; the sweep's durations are
+    ``*_duration``.
+
 Distinct detection times
     Definition 2.3 counts detections "obtained at different moments in
     time": detections within :data:`SAME_TIME_TOL` seconds of each other (a
@@ -29,10 +39,11 @@ from typing import Any
 import numpy as np
 
 from mpsensor.association import AssociationMetrics
-from mpsensor.tracks import distinct_times
+from mpsensor.tracks import TrackState, distinct_times
 
 __all__ = [
     "SAME_TIME_TOL",
+    "STAGE_RENAMES",
     "AssociationSummary",
     "ControlSummary",
     "GameEnd",
@@ -60,7 +71,12 @@ def distinct_detection_times(times: Any) -> tuple[float, ...]:
 
 
 class TargetFate(StrEnum):
-    """How a target's game ended."""
+    """What became of a target: how its game ended.
+
+    The one vocabulary of a target's fate: the simulator's
+    :class:`TargetOutcome` and the sweep's
+    :class:`~mpsensor.sweep.records.TargetRecord` (and its files) use it.
+    """
 
     CAPTURED = "captured"
     """Captured by a pursuer."""
@@ -71,12 +87,10 @@ class TargetFate(StrEnum):
     NOT_ENTERED = "not_entered"
     """Its ``t0`` lies beyond the end of the game."""
 
-    def __str__(self) -> str:
-        return self.value
-
 
 class GameEnd(StrEnum):
-    """Why a game ended (:attr:`~mpsensor.sim.GameSummary.end_reason`)."""
+    """Why a game ended (:attr:`~mpsensor.sim.GameSummary.end_reason`): the game's,
+    not a target's (that is :class:`TargetFate`)."""
 
     CAPTURED = "captured"
     """Every target was captured (the game terminated)."""
@@ -88,27 +102,33 @@ class GameEnd(StrEnum):
     NO_TARGETS = "no_targets"
     """The scenario has no target: the game is over before it starts."""
 
-    def __str__(self) -> str:
-        return self.value
 
+#: How far the network had got with a target when it left the game: the
+#: observation states of :class:`mpsensor.tracks.TrackState` (declared there
+#: once, Definitions 2.2-2.4), then ``PURSUED``.  Built with the functional
+#: :class:`~enum.StrEnum` API, like :class:`mpsensor.sim.TargetMode`, so the
+#: state without a detection has one name everywhere: ``UNOBSERVED``
+#: (``"unobserved"``; earlier sweep records called it ``"never_detected"``,
+#: :data:`STAGE_RENAMES`).
+TargetStage = StrEnum(  # type: ignore[misc]
+    "TargetStage",
+    [*((s.name, s.value) for s in TrackState), ("PURSUED", "pursued")],
+    module=__name__,
+    qualname="TargetStage",
+)
+TargetStage.__doc__ = (
+    "How far the network had got with a target when it left the game: "
+    "``UNOBSERVED`` (no detection, Def. 2.2), ``SEEN`` (detections at fewer than "
+    "``k_partial`` distinct times, at least one), ``PARTIALLY_OBSERVED`` "
+    "(``k_partial <= l < k`` distinct detection times, Def. 2.3), "
+    "``FULLY_OBSERVED`` (Def. 2.4, but not pursued: no sensor had a feasible "
+    "interception), ``PURSUED`` (a pursuer was assigned, and still was, or "
+    "captured it)."
+)
 
-class TargetStage(StrEnum):
-    """How far the network had got with a target when it left the game."""
-
-    NEVER_DETECTED = "never_detected"
-    """No detection (Def. 2.2)."""
-    SEEN = "seen"
-    """Detections at fewer than ``k_partial`` distinct times, at least one (with the
-    paper's ``k_partial = 2``: one distinct detection time)."""
-    PARTIALLY_OBSERVED = "partially_observed"
-    """``k_partial <= l < k`` distinct detection times (Def. 2.3)."""
-    FULLY_OBSERVED = "fully_observed"
-    """Fully observed (Def. 2.4) but not pursued: no sensor had a feasible interception."""
-    PURSUED = "pursued"
-    """A pursuer was assigned (and still was, or captured it)."""
-
-    def __str__(self) -> str:
-        return self.value
+#: Old stored value -> its :class:`TargetStage` value (read by the sweep's
+#: record loader, :meth:`mpsensor.sweep.records.TargetRecord.from_dict`).
+STAGE_RENAMES: dict[str, str] = {"never_detected": TargetStage.UNOBSERVED.value}
 
 
 def _nan_or(x: float | None) -> float:
@@ -143,7 +163,8 @@ class TargetOutcome:
     pursuit_time : float
         When a pursuer was first assigned to a track of it, s; NaN if never.
     capture_time : float
-        s; NaN unless captured.
+        When it was captured (absolute game time, like every ``*_time``
+        here), s; NaN unless captured.
     capturing_sensor : int or None
         0-based; ``None`` unless captured.
     track_restarts : int

@@ -22,7 +22,7 @@ module                   holds
                          the sensors out with :mod:`mpsensor.bounds`), and
                          the premise check :func:`layout_coverage`
 ``sweep.records``        :class:`GameRecord` (a line of the records file,
-                         :data:`GAME_RECORD_FIELDS`), :class:`TargetOutcome`
+                         :data:`GAME_RECORD_FIELDS`), :class:`TargetRecord`
 ``sweep.files``          :func:`load_records` (a pandas DataFrame),
                          :func:`target_table`, :func:`read_record_dicts`
 ``sweep.run``            :func:`play_game`, :func:`run_sweep` (local pool,
@@ -55,7 +55,7 @@ if TYPE_CHECKING:
     from mpsensor.sweep.records import (
         GAME_RECORD_FIELDS,
         GameRecord,
-        TargetOutcome,
+        TargetRecord,
     )
     from mpsensor.sweep.reporting import report
     from mpsensor.sweep.results import (
@@ -68,7 +68,7 @@ if TYPE_CHECKING:
         SweepSummary,
         TEllRow,
     )
-    from mpsensor.sweep.run import connect_dask, play_game, run_sweep, target_outcomes
+    from mpsensor.sweep.run import connect_dask, play_game, run_sweep, target_records
     from mpsensor.sweep.spec import (
         GRID_KEYS,
         SensorLayout,
@@ -93,7 +93,7 @@ _LAZY = {
     "GAME_RECORD_FIELDS": "mpsensor.sweep.records",
     "GameRecord": "mpsensor.sweep.records",
     "TargetFate": "mpsensor.sim.outcomes",
-    "TargetOutcome": "mpsensor.sweep.records",
+    "TargetRecord": "mpsensor.sweep.records",
     "TargetStage": "mpsensor.sim.outcomes",
     "load_records": "mpsensor.sweep.files",
     "read_record_dicts": "mpsensor.sweep.files",
@@ -109,7 +109,7 @@ _LAZY = {
     "connect_dask": "mpsensor.sweep.run",
     "play_game": "mpsensor.sweep.run",
     "run_sweep": "mpsensor.sweep.run",
-    "target_outcomes": "mpsensor.sweep.run",
+    "target_records": "mpsensor.sweep.run",
     "report": "mpsensor.sweep.reporting",
     "WorstCaseResult": "mpsensor.sweep.worst",
     "worst_case_search": "mpsensor.sweep.worst",
@@ -133,7 +133,7 @@ __all__ = [
     "TEllRow",
     "TargetFate",
     "TargetMotion",
-    "TargetOutcome",
+    "TargetRecord",
     "TargetStage",
     "WorstCaseResult",
     "connect_dask",
@@ -146,7 +146,7 @@ __all__ = [
     "read_record_dicts",
     "report",
     "run_sweep",
-    "target_outcomes",
+    "target_records",
     "target_table",
     "theorem_n_range",
     "worst_case_search",

@@ -14,7 +14,7 @@ from typing import Any
 
 from mpsensor.sim.outcomes import TargetFate
 from mpsensor.stats import Proportion, proportion
-from mpsensor.sweep.records import GameRecord, TargetOutcome
+from mpsensor.sweep.records import GameRecord, TargetRecord
 from mpsensor.sweep.results import ClaimVerdict, StepRow
 
 __all__ = [
@@ -77,11 +77,11 @@ def largest(values: Iterable[float | None]) -> float | None:
 
 
 def phase_outcome(
-    r: GameRecord, o: TargetOutcome, start: str, end: str, bound: float | None
+    r: GameRecord, o: TargetRecord, start: str, end: str, bound: float | None
 ) -> tuple[bool | None, float | None]:
     """(within the bound?, phase time) of one target's phase of :data:`PHASES`.
 
-    ``start``/``end`` name the :class:`~mpsensor.sweep.records.TargetOutcome`
+    ``start``/``end`` name the :class:`~mpsensor.sweep.records.TargetRecord`
     times of the phase.  A phase that did not finish counts as beyond the
     bound when the target stayed in the game longer than the bound after it
     began; (None, None) when it left the game before that (or the phase
@@ -139,7 +139,7 @@ def _phase_claim(
     ok, bad = [], []
     for r in games:
         bound = getattr(r, b_print if printed else b_corr)
-        for o in r.outcomes():
+        for o in r.target_records():
             within, _ = phase_outcome(r, o, start, end, bound)
             if within is None:
                 continue

@@ -28,7 +28,7 @@ from mpsensor.sweep.records import (
     GAME_RECORD_FIELDS,
     TARGET_FIELDS,
     GameRecord,
-    TargetOutcome,
+    TargetRecord,
 )
 
 if TYPE_CHECKING:
@@ -171,7 +171,7 @@ def load_records(path: str | os.PathLike[str]) -> pd.DataFrame:
         The columns of :data:`GAME_RECORD_FIELDS`, in file order, with
         nullable dtypes (``Float64``, ``Int64``, ``boolean``, ``string``;
         a missing value is ``<NA>``); ``targets`` holds each game's list of
-        :meth:`TargetOutcome.to_dict` dicts (:func:`target_table` flattens
+        :meth:`TargetRecord.to_dict` dicts (:func:`target_table` flattens
         them), ``versions`` a JSON string.  ``df.to_parquet(...)`` writes it
         (pyarrow).
 
@@ -246,9 +246,9 @@ def target_table(records: pd.DataFrame | Iterable[Mapping[str, Any]] | str | os.
     for rec in records:
         game = {key: _plain(rec.get(key)) for key in _TARGET_KEYS}
         for t in rec.get("targets") or ():
-            rows.append({**game, **TargetOutcome.from_dict(t).to_dict()})
+            rows.append({**game, **TargetRecord.from_dict(t).to_dict()})
     types = {f.name: _dtype(str(f.type)) for f in dataclasses.fields(GameRecord)}
-    types.update({f.name: _dtype(str(f.type)) for f in dataclasses.fields(TargetOutcome)})
+    types.update({f.name: _dtype(str(f.type)) for f in dataclasses.fields(TargetRecord)})
     types.update({name: "Float64" for name in _DERIVED})
     types.update({"fate": "string", "stage": "string"})
     columns = (*_TARGET_KEYS, *TARGET_FIELDS)

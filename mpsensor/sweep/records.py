@@ -2,7 +2,7 @@ r"""The records of a sweep's games.
 
 :class:`GameRecord`: one game, one line of the JSON Lines file of
 :func:`mpsensor.sweep.run_sweep` (:data:`GAME_RECORD_FIELDS` is the one list
-of its fields), with one :class:`TargetOutcome` per target (its fate, the
+of its fields), with one :class:`TargetRecord` per target (its fate, the
 stage it had reached, and the times of every phase of App. C).
 
 The records cross process boundaries as plain dicts
@@ -23,8 +23,7 @@ from typing import Any
 
 from mpsensor._validation import fail
 from mpsensor.errors import InvalidArgumentError, Problem
-from mpsensor.sim.outcomes import TargetFate, TargetStage
-from mpsensor.sim.outcomes import TargetOutcome as SimOutcome
+from mpsensor.sim.outcomes import STAGE_RENAMES, TargetFate, TargetOutcome, TargetStage
 from mpsensor.sweep.params import GameParams
 
 __all__ = [
@@ -32,7 +31,7 @@ __all__ = [
     "RESULT_FIELDS",
     "TARGET_FIELDS",
     "GameRecord",
-    "TargetOutcome",
+    "TargetRecord",
 ]
 
 
@@ -77,17 +76,19 @@ def _type_problems(obj: Any, name: str) -> list[Problem]:
 
 
 @dataclass(frozen=True, kw_only=True)
-class TargetOutcome:
-    r"""What happened to one target of a game: the phases of App. C.
+class TargetRecord:
+    r"""What happened to one target of a sweep's game: the phases of App. C.
 
-    The sweep's (JSON) form of the simulator's own record,
-    :class:`mpsensor.sim.outcomes.TargetOutcome` (its vocabularies
+    The sweep's (JSON) record of the simulator's
+    :class:`mpsensor.sim.outcomes.TargetOutcome` (with its vocabularies
     :class:`~mpsensor.sim.outcomes.TargetFate` and
-    :class:`~mpsensor.sim.outcomes.TargetStage`): times are absolute game
-    times, s, and None where the simulator has NaN (the event did not
-    happen).  Detection times are *distinct* moments (sec. 2: a track is
-    formed from detections "obtained at different moments in time"; two
-    sensors that see a target at the same instant give one).
+    :class:`~mpsensor.sim.outcomes.TargetStage`), plus the target's speed
+    and the phase durations: the ``t_*`` fields are absolute game times, s,
+    and None where the simulator has NaN (the event did not happen); the
+    ``*_duration`` properties are the lengths of the phases, s.  Detection
+    times are *distinct* moments (sec. 2: a track is formed from detections
+    "obtained at different moments in time"; two sensors that see a target
+    at the same instant give one).
 
     Parameters
     ----------
@@ -98,7 +99,9 @@ class TargetOutcome:
         only), ``"inside"`` (in S, not captured, at ``t_max``) or
         ``"not_entered"``.
     stage : TargetStage
-        The stage it had reached when it left the game: ``"never_detected"``,
+        The stage it had reached when it left the game: ``"unobserved"``
+        (no detection; ``"never_detected"`` in earlier records, read as
+        ``"unobserved"``),
         ``"seen"`` (one distinct detection time), ``"partially_observed"``,
         ``"fully_observed"`` (not pursued: no feasible interception) or
         ``"pursued"``.
@@ -152,7 +155,7 @@ class TargetOutcome:
             raise InvalidArgumentError(problems)
 
     @classmethod
-    def of_simulation(cls, outcome: SimOutcome, speed: float) -> TargetOutcome:
+    def of_simulation(cls, outcome: TargetOutcome, speed: float) -> TargetRecord:
         """The sweep's record of the simulator's :class:`~mpsensor.sim.outcomes.TargetOutcome`."""
 
         def t(x: float) -> float | None:
@@ -176,28 +179,36 @@ class TargetOutcome:
         )
 
     @property
-    def detect_time(self) -> float | None:
+    def detect_duration(self) -> float | None:
         r"""Entry to the second distinct detection, s (against :math:`\Delta T_d`)."""
         return None if self.t_detect_2 is None else self.t_detect_2 - self.t_entry
 
     @property
-    def observe_time(self) -> float | None:
+    def observe_duration(self) -> float | None:
         r"""Second distinct detection to fully observed, s (against :math:`\Delta T_o`)."""
         if self.t_fully_observed is None or self.t_detect_2 is None:
             return None
         return self.t_fully_observed - self.t_detect_2
 
     @property
-    def capture_time(self) -> float | None:
+    def capture_duration(self) -> float | None:
         r"""Fully observed to captured, s (against :math:`\Delta T_c`)."""
         if self.t_capture is None or self.t_fully_observed is None:
             return None
         return self.t_capture - self.t_fully_observed
 
     @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> TargetOutcome:
-        """The record of its :meth:`to_dict` (the derived times are ignored)."""
-        data = {k: v for k, v in dict(data).items() if k not in _DERIVED}
+    def from_dict(cls, data: Mapping[str, Any]) -> TargetRecord:
+        """The record of its :meth:`to_dict` (the derived durations are ignored).
+
+        Records written before the vocabulary was unified read too: their
+        durations ``detect_time``, ``observe_time``, ``capture_time`` are
+        ignored like the new ones, and their stage ``"never_detected"`` is
+        ``"unobserved"`` (:data:`~mpsensor.sim.outcomes.STAGE_RENAMES`).
+        """
+        data = {k: v for k, v in dict(data).items() if k not in (*_DERIVED, *_OLD_DERIVED)}
+        if isinstance(data.get("stage"), str):
+            data["stage"] = STAGE_RENAMES.get(data["stage"], data["stage"])
         return cls(**_from_dict(cls, data, "target"))
 
     def to_dict(self) -> dict[str, Any]:
@@ -209,12 +220,14 @@ class TargetOutcome:
         return out
 
 
-#: The derived phase durations of a :class:`TargetOutcome` (in its dict, not fields).
-_DERIVED = ("detect_time", "observe_time", "capture_time")
+#: The derived phase durations of a :class:`TargetRecord` (in its dict, not fields).
+_DERIVED = ("detect_duration", "observe_duration", "capture_duration")
+#: Their names in the records written before the vocabulary was unified.
+_OLD_DERIVED = ("detect_time", "observe_time", "capture_time")
 
-#: The keys of :meth:`TargetOutcome.to_dict`.
+#: The keys of :meth:`TargetRecord.to_dict`.
 TARGET_FIELDS: tuple[str, ...] = (
-    *(f.name for f in dataclasses.fields(TargetOutcome)),
+    *(f.name for f in dataclasses.fields(TargetRecord)),
     *_DERIVED,
 )
 
@@ -316,7 +329,7 @@ class GameRecord:
         Distance travelled by the sensors over the time they followed plans,
         m/s (None if no sensor moved).
     targets : tuple of dict or None
-        :meth:`TargetOutcome.to_dict` of each target.
+        :meth:`TargetRecord.to_dict` of each target.
     wall_time : float or None
         s (None for an executor failure).
     error : str or None
@@ -415,13 +428,13 @@ class GameRecord:
         error_text = f"{type(error).__name__}: {error}"
         return cls.from_dict({**params.to_dict(), "error": error_text, "versions": versions})
 
-    def outcomes(self) -> tuple[TargetOutcome, ...]:
-        """The :class:`TargetOutcome` of each target (empty for a game that did
+    def target_records(self) -> tuple[TargetRecord, ...]:
+        """The :class:`TargetRecord` of each target (empty for a game that did
         not run); parsed once and kept (the record is frozen)."""
-        cached = self.__dict__.get("_outcomes")
+        cached = self.__dict__.get("_target_records")
         if cached is None:
-            cached = tuple(TargetOutcome.from_dict(t) for t in self.targets or ())
-            object.__setattr__(self, "_outcomes", cached)
+            cached = tuple(TargetRecord.from_dict(t) for t in self.targets or ())
+            object.__setattr__(self, "_target_records", cached)
         return cached
 
     def to_dict(self) -> dict[str, Any]:

@@ -166,7 +166,7 @@ def _phase_rows(label: str, games: Sequence[GameRecord]) -> list[PhaseRow]:
         ok, ok_p, ratios = [], [], []
         for r in games:
             bound, printed = getattr(r, b_corr), getattr(r, b_print)
-            for o in r.outcomes():
+            for o in r.target_records():
                 within, value = phase_outcome(r, o, start, end, bound)
                 if within is None:
                     continue
@@ -197,7 +197,7 @@ def _escape_row(label: str, games: Sequence[GameRecord]) -> EscapeRow:
     in_game: dict[str, int] = dict.fromkeys((str(s) for s in TargetStage), 0)
     total = 0
     for r in games:
-        for o in r.outcomes():
+        for o in r.target_records():
             total += 1
             if o.fate is TargetFate.ESCAPED:
                 escaped[str(o.stage)] += 1
@@ -334,7 +334,7 @@ def _figure_values(games: Sequence[GameRecord]) -> tuple[dict, dict]:
                 ratios[which].setdefault(x, []).append(value)
         for name, start, end, b_corr, _ in PHASES:
             bound = getattr(r, b_corr)
-            for o in r.outcomes():
+            for o in r.target_records():
                 t0, t1 = getattr(o, start), getattr(o, end)
                 if t0 is not None and t1 is not None and bound:
                     phases[name].setdefault(x, []).append((t1 - t0) / bound)

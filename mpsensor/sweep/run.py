@@ -40,10 +40,10 @@ from mpsensor.sim import SimulationResult, simulate
 from mpsensor.sweep.files import append_record, dumps_record, read_record_dicts, write_records
 from mpsensor.sweep.games import layout_coverage, make_game
 from mpsensor.sweep.params import GameParams
-from mpsensor.sweep.records import RESULT_FIELDS, GameRecord, TargetOutcome
+from mpsensor.sweep.records import RESULT_FIELDS, GameRecord, TargetRecord
 from mpsensor.sweep.spec import SweepSpec
 
-__all__ = ["connect_dask", "play_game", "run_sweep", "target_outcomes"]
+__all__ = ["connect_dask", "play_game", "run_sweep", "target_records"]
 
 _DIST_VERSIONS = ("mpsensor", "casadi", "shapely", "numpy")
 
@@ -109,8 +109,8 @@ def _versions() -> dict[str, str | None]:
 # per-target outcomes
 
 
-def target_outcomes(result: SimulationResult) -> tuple[TargetOutcome, ...]:
-    """What happened to each target of a game (:class:`~mpsensor.sweep.records.TargetOutcome`).
+def target_records(result: SimulationResult) -> tuple[TargetRecord, ...]:
+    """What happened to each target of a game (:class:`~mpsensor.sweep.records.TargetRecord`).
 
     The sweep's form of the simulator's own per-target records
     (:attr:`mpsensor.sim.GameSummary.outcomes`): the fate, the stage the
@@ -124,7 +124,7 @@ def target_outcomes(result: SimulationResult) -> tuple[TargetOutcome, ...]:
 
     Returns
     -------
-    tuple of mpsensor.sweep.records.TargetOutcome
+    tuple of mpsensor.sweep.records.TargetRecord
         One per target, in order.
     """
     outcomes = result.summary.outcomes
@@ -132,7 +132,7 @@ def target_outcomes(result: SimulationResult) -> tuple[TargetOutcome, ...]:
     if len(outcomes) != len(targets):
         fail("result", f"must have one outcome per target ({len(targets)})", len(outcomes))
     return tuple(
-        TargetOutcome.of_simulation(o, t.speed) for o, t in zip(outcomes, targets, strict=True)
+        TargetRecord.of_simulation(o, t.speed) for o, t in zip(outcomes, targets, strict=True)
     )
 
 
@@ -175,7 +175,7 @@ def _outcome(result: SimulationResult, params: GameParams) -> dict[str, Any]:
         "captures": summary.captures,
         "detections": summary.detections,
         "escapes": summary.escapes,
-        "targets": [o.to_dict() for o in target_outcomes(result)],
+        "targets": [o.to_dict() for o in target_records(result)],
         **_realised(result, params),
     }
 
@@ -199,7 +199,7 @@ def play_game(params: GameParams, targets: Sequence[Any] | None = None) -> dict[
         :meth:`GameRecord.to_dict <mpsensor.sweep.records.GameRecord.to_dict>`:
         the parameters, the bounds, the premise (:math:`P_S^2` of the
         layout, the motion), the outcome with one
-        :class:`~mpsensor.sweep.records.TargetOutcome` per target,
+        :class:`~mpsensor.sweep.records.TargetRecord` per target,
         ``wall_time``, ``error`` (``None`` or ``"ExceptionType: message"``)
         and ``versions``.
     """
