@@ -128,3 +128,20 @@ def test_outcome_is_frozen_and_numbered_from_1_in_files(tmp_path):
             assert float(row["sensor_x"]) == e.sensor_position[0]
     cap = [r for r in rows if r["kind"] == "capture"][0]
     assert cap["sensor"] == str(o.capturing_sensor + 1) and cap["target"] == "1"
+
+
+def test_one_vocabulary_for_what_becomes_of_a_target():
+    """The stages are the tracker's observation states (one name for "no
+    detection": UNOBSERVED) plus PURSUED; the enums print their values."""
+    from mpsensor.sim import TargetMode
+    from mpsensor.sim.outcomes import STAGE_RENAMES
+    from mpsensor.tracks import TrackState
+
+    names = [s.name for s in TargetStage]
+    assert names == [*(s.name for s in TrackState), "PURSUED"]
+    assert TargetStage.UNOBSERVED.value == TrackState.UNOBSERVED.value == "unobserved"
+    assert TargetStage.UNOBSERVED.value == TargetMode.UNOBSERVED.value
+    assert "NEVER_DETECTED" not in names and STAGE_RENAMES == {"never_detected": "unobserved"}
+    assert {TargetFate.CAPTURED.value, TargetFate.ESCAPED.value} <= {m.value for m in TargetMode}
+    assert [str(f) for f in TargetFate] == ["captured", "escaped", "inside", "not_entered"]
+    assert f"{TargetStage.PURSUED}" == "pursued"

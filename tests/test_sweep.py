@@ -48,6 +48,7 @@ from mpsensor.sweep import (
     GameRecord,
     SweepSpec,
     TargetFate,
+    TargetRecord,
     TargetStage,
     game_id,
     layout_coverage,
@@ -395,6 +396,30 @@ def test_reflecting_targets_never_escape():
         assert rec["premise"] == (r.n_sensors == 9) == rec["total_coverage"]
         if not rec["terminated"]:
             assert {t["fate"] for t in rec["targets"]} >= {"inside"}
+
+
+def test_target_records_of_earlier_files_read_with_the_new_names():
+    """Records written before the vocabulary was unified: the stage
+    "never_detected" reads as "unobserved", the old duration keys are dropped
+    (derived, recomputed as ``*_duration``)."""
+    old = {
+        "target": 0,
+        "fate": "escaped",
+        "stage": "never_detected",
+        "speed": 0.1,
+        "t_entry": 0.0,
+        "t_end": 20.0,
+        "detect_time": None,
+        "observe_time": None,
+        "capture_time": None,
+    }
+    rec = TargetRecord.from_dict(old)
+    assert rec.stage is TargetStage.UNOBSERVED and rec.fate is TargetFate.ESCAPED
+    new = rec.to_dict()
+    assert new["stage"] == "unobserved" and "capture_time" not in new
+    assert new["capture_duration"] is None and TargetRecord.from_dict(new) == rec
+    with pytest.raises(InvalidArgumentError, match="target.stage"):
+        TargetRecord.from_dict({**old, "stage": "lost"})
 
 
 def test_target_records_of_a_real_game():
