@@ -23,6 +23,7 @@ from mpsensor.sweep import (
     GAME_RECORD_FIELDS,
     SweepReport,
     SweepSpec,
+    TargetStage,
     WorstCaseResult,
     load_records,
     play_game,
@@ -372,3 +373,15 @@ def test_worst_case_search_arguments():
     with pytest.raises(InvalidArgumentError) as info:
         worst_case_search({"side": 10.0})
     assert info.value.argument == "params"
+
+
+def test_the_committed_archive_of_earlier_records_still_loads():
+    """benchmarks/results holds records written with the stage "never_detected"
+    and the durations ``*_time``: they load with the current names."""
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "results"
+    text = (path / "bounds_records_seeds30.jsonl").read_text()
+    assert '"never_detected"' in text and '"capture_time"' in text  # the old format
+    tt = target_table(load_records(path / "bounds_records_seeds30.jsonl"))
+    assert set(tt["stage"]) <= {s.value for s in TargetStage} and "unobserved" in set(tt["stage"])
+    assert "capture_duration" in tt.columns and "capture_time" not in tt.columns
+    assert tt["capture_duration"].max() > 0
