@@ -24,10 +24,7 @@ from mpsensor.scenario.checks import scenario_problems, workspace_problems
 from mpsensor.scenario.records import Obstacle, Platform, Scenario, Sensor, Target, Workspace
 from mpsensor.scenario.settings import (
     GAME_KEYS,
-    GEOMETRIES,
     MAX_GAME_STEPS,
-    MODELS,
-    PLACEMENT_METHODS,
     AssociationMode,
     Controller,
     CoverageModel,
@@ -45,10 +42,7 @@ from mpsensor.scenario.settings import (
 
 __all__ = [
     "GAME_KEYS",
-    "GEOMETRIES",
     "MAX_GAME_STEPS",
-    "MODELS",
-    "PLACEMENT_METHODS",
     "AssociationMode",
     "Controller",
     "CoverageModel",

@@ -2,9 +2,7 @@
 
 Every vocabulary of the scenario schema is one string enum, declared once
 here and used by every module that needs it (the coverage model, the track
-geometry, the placement method); the tuples :data:`MODELS`,
-:data:`GEOMETRIES` and :data:`PLACEMENT_METHODS` are their values, kept for
-earlier import paths.
+geometry, the placement method, ...).
 
 :class:`GameConfig` is the one record of a game's settings: the ``[game]``
 table of a scenario file, :attr:`mpsensor.scenario.Scenario.game`, and the
@@ -24,11 +22,8 @@ from mpsensor.errors import MISSING, Problem, ScenarioError
 
 __all__ = [
     "GAME_KEYS",
-    "GEOMETRIES",
     "MAX_GAME_STEPS",
-    "MODELS",
     "PLACEMENT_KEYS",
-    "PLACEMENT_METHODS",
     "AssociationMode",
     "Controller",
     "CoverageModel",
@@ -140,13 +135,6 @@ class CoverageObjective(StrEnum):
     AREA = "area"
     """The area of S covered by the union of the disks (sec. 5.2, Fig. 5.7)."""
 
-
-#: Values of :class:`CoverageModel`.
-MODELS: tuple[str, ...] = tuple(m.value for m in CoverageModel)
-#: Values of :class:`TrackGeometry`.
-GEOMETRIES: tuple[str, ...] = tuple(g.value for g in TrackGeometry)
-#: Values of :class:`PlacementMethod`.
-PLACEMENT_METHODS: tuple[str, ...] = tuple(m.value for m in PlacementMethod)
 
 _DEFAULT_STEPS = 100  # boundary_step defaults to side / 100
 
