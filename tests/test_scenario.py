@@ -590,3 +590,41 @@ def test_pickle_and_copy():
     _ = sc.workspace.obstacles[0].polygon  # cached shapely geometry travels too
     assert pickle.loads(pickle.dumps(sc)) == sc
     assert copy.deepcopy(sc) == sc
+
+
+# --------------------------------------------------------------------------
+# GameConfig: each field's rule declared beside it
+
+
+def test_game_config_rules_are_declared_beside_the_fields():
+    from mpsensor.errors import ScenarioError
+    from mpsensor.scenario import GAME_KEYS, GameConfig, PolicyName, game_problems
+    from mpsensor.scenario.rules import Integer, Number, OneOf, Rule, Separation
+
+    fields = {f.name: f.metadata["rule"] for f in dataclasses.fields(GameConfig)}
+    assert all(isinstance(rule, Rule) for rule in fields.values())
+    # the [game] keys are the fields, in order, but the one given inside `placement`
+    assert GAME_KEYS == tuple(name for name in fields if name != "placement_min_separation")
+    assert isinstance(fields["placement_min_separation"], Separation)
+    assert fields["dt"] == Number(gt=0) and fields["capture_radius"] == Number(gt=0, optional=True)
+    assert fields["mpc_horizon"] == Integer(ge=1, le=200)
+    assert fields["policy"] == OneOf(enum=PolicyName)
+    # None is accepted exactly where the default is None
+    for f in dataclasses.fields(GameConfig):
+        assert f.metadata["rule"].optional == (f.default is None), f.name
+    # the one generic check: every problem at once, grammar "name: rule, got value"
+    with pytest.raises(ScenarioError) as info:
+        GameConfig(dt=-1, p_detect=3, seed=-4, mpc_horizon=201, policy="x", t_max=None)
+    assert [str(p) for p in info.value.problems] == [
+        "dt: must be > 0, got -1.0",
+        "t_max: must not be None, got None",
+        "p_detect: must be <= 1, got 3.0",
+        "seed: must be >= 0, got -4",
+        'policy: must be one of "faithful", "reward", "static", got \'x\'',
+        "mpc_horizon: must be <= 200, got 201",
+    ]
+    problems, out = game_problems({"replan_interval": "1", "bogus": 1})
+    assert [p.path for p in problems] == ["replan_interval", "bogus"] and out == {
+        "replan_interval": None
+    }
+    assert "unknown key (allowed: dt, t_max, " in problems[1].rule

@@ -14,6 +14,8 @@ module                   holds
                          :class:`Controller`, :class:`CoverageObjective`,
                          :class:`DetectionModel`,
                          :class:`AssociationMode`)
+``scenario.rules``       the rules of the settings' fields (:class:`~mpsensor.scenario.rules.Rule`:
+                         each field of :class:`GameConfig` declares its own)
 ``scenario.checks``      the cross-object checks (:func:`scenario_problems`)
 =======================  ===================================================
 

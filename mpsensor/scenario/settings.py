@@ -6,7 +6,9 @@ geometry, the placement method, ...).
 
 :class:`GameConfig` is the one record of a game's settings: the ``[game]``
 table of a scenario file, :attr:`mpsensor.scenario.Scenario.game`, and the
-``config`` of :func:`mpsensor.sim.simulate`.
+``config`` of :func:`mpsensor.sim.simulate`.  Each of its fields declares its
+rule beside it (:mod:`mpsensor.scenario.rules`); :data:`GAME_KEYS` are its
+fields.  A new setting is one field (and its line in the docstring).
 """
 
 from __future__ import annotations
@@ -18,12 +20,12 @@ from enum import StrEnum
 from typing import Any
 
 from mpsensor._validation import Checker
-from mpsensor.errors import MISSING, Problem, ScenarioError
+from mpsensor.errors import Problem, ScenarioError
+from mpsensor.scenario.rules import Flag, Integer, Number, OneOf, Placement, Rule, Separation
 
 __all__ = [
     "GAME_KEYS",
     "MAX_GAME_STEPS",
-    "PLACEMENT_KEYS",
     "AssociationMode",
     "Controller",
     "CoverageModel",
@@ -206,110 +208,22 @@ class CoverageSettings:
 #: and the memory of a game before it starts.
 MAX_GAME_STEPS = 1_000_000
 
-#: Keys of the inline-table form of ``[game] placement``.
-PLACEMENT_KEYS: tuple[str, ...] = ("method", "min_separation")
-
-
-# --------------------------------------------------------------------------
-# the rules of GameConfig's fields (each declared beside its field)
-
-
-@dataclass(frozen=True)
-class Rule:
-    """How one field of :class:`GameConfig` is checked (its ``metadata["rule"]``).
-
-    Parameters
-    ----------
-    kind : {"number", "integer", "choice", "boolean", "placement", "separation"}
-        ``"number"``: a finite real within ``gt``/``ge``/``le``; ``"integer"``:
-        an integer (not a bool) ``>= ge`` and ``<= le``; ``"choice"``: a value
-        of ``enum``; ``"boolean"``: ``True`` or ``False``; ``"placement"``: a
-        :class:`PlacementMethod` or the table ``{method = ..., min_separation
-        = ...}``; ``"separation"``: a distance >= 0 (m) or ``"disjoint"``.
-    optional : bool
-        ``None`` is accepted (its meaning: :class:`GameConfig`'s docstring).
-    in_table : bool
-        A key of the ``[game]`` table (:data:`GAME_KEYS`); false for
-        ``placement_min_separation``, given there inside ``placement``.
-    """
-
-    kind: str
-    gt: float | None = None
-    ge: float | None = None
-    le: float | None = None
-    enum: type[StrEnum] | None = None
-    optional: bool = False
-    in_table: bool = True
-
-    def check(self, chk: Checker, key: str, value: Any, out: dict[str, Any]) -> None:
-        """Record the problems of ``value`` in ``chk``, its normalised form in ``out``."""
-        if value is None:
-            if not self.optional:
-                chk.add(key, None, "must not be None")
-            out[key] = None
-        elif self.kind == "number":
-            out[key] = chk.number(key, value, gt=self.gt, ge=self.ge, le=self.le)
-        elif self.kind == "integer":
-            n = chk.integer(key, value, ge=None if self.ge is None else int(self.ge))
-            if n is not None and self.le is not None and n > self.le:
-                chk.add(key, value, f"must be <= {self.le:g}")
-                n = None
-            out[key] = n
-        elif self.kind == "choice":
-            assert self.enum is not None
-            out[key] = chk.choice(key, value, self.enum)
-        elif self.kind == "boolean":
-            if isinstance(value, bool):
-                out[key] = value
-            else:
-                chk.add(key, value, "must be a boolean (true or false)")
-        elif self.kind == "placement":
-            _placement(chk, value, out)
-        else:
-            out[key] = _separation(chk, key, value)
-
 
 def _number(
     default: Any, *, gt: float | None = None, ge: float | None = None, le: float | None = None
 ) -> Any:
     """A field that is a number (``None`` allowed when it is the default)."""
-    return _field(default, Rule("number", gt=gt, ge=ge, le=le, optional=default is None))
+    return _field(default, Number(gt=gt, ge=ge, le=le, optional=default is None))
 
 
 def _choice(default: StrEnum) -> Any:
     """A field that is a value of ``type(default)``."""
-    return _field(default, Rule("choice", enum=type(default)))
+    return _field(default, OneOf(enum=type(default)))
 
 
 def _field(default: Any, rule: Rule) -> Any:
+    """A dataclass field with its default and its rule."""
     return field(default=default, metadata={"rule": rule})
-
-
-def _separation(chk: Checker, path: str, value: Any) -> float | str | None:
-    """A placement's minimum separation: a distance >= 0 (m) or "disjoint"."""
-    if value == "disjoint":
-        return "disjoint"
-    if isinstance(value, str):
-        chk.add(path, value, 'must be a distance >= 0 in metres or "disjoint"')
-        return None
-    return chk.number(path, value, ge=0)
-
-
-def _placement(chk: Checker, value: Any, out: dict[str, Any]) -> None:
-    """``placement``: a method name, or ``{method = ..., min_separation = ...}``."""
-    if not isinstance(value, dict):
-        out["placement"] = chk.choice("placement", value, PlacementMethod)
-        return
-    for key in value:
-        if key not in PLACEMENT_KEYS:
-            chk.add(f"placement.{key}", value[key], "unknown key (allowed: method, min_separation)")
-    if "method" not in value:
-        chk.add("placement.method", MISSING, "required key is missing")
-    else:
-        out["placement"] = chk.choice("placement.method", value["method"], PlacementMethod)
-    if "min_separation" in value:
-        sep = _separation(chk, "placement.min_separation", value["min_separation"])
-        out["placement_min_separation"] = sep
 
 
 def _step_limit(chk: Checker, key: str, step: float, t_max: float, what: str) -> None:
@@ -485,17 +399,19 @@ class GameConfig:
     capture_timeframe: float = _number(0.1, ge=0)
     coverage_update_interval: float | None = _number(None, gt=0)
     coverage_objective: CoverageObjective = _choice(CoverageObjective.TRACK)
-    final_rearrangement: bool = _field(False, Rule("boolean"))
+    final_rearrangement: bool = _field(False, Flag())
     p_detect: float = _number(1.0, gt=0, le=1)
     false_alarm_rate: float = _number(0.0, ge=0)
     measurement_noise: float = _number(0.0, ge=0)
-    placement: PlacementMethod | None = _field(None, Rule("placement", optional=True))
+    placement: PlacementMethod | None = _field(
+        None, Placement(methods=PlacementMethod, optional=True)
+    )
     replan_interval: float = _number(0.5, gt=0)
-    seed: int = _field(0, Rule("integer", ge=0))
+    seed: int = _field(0, Integer(ge=0))
     policy: PolicyName = _choice(PolicyName.REWARD)
     map_cell: float | None = _number(None, gt=0)
     controller: Controller = _choice(Controller.EXACT)
-    mpc_horizon: int = _field(10, Rule("integer", ge=1, le=200))  # the NLP grows linearly
+    mpc_horizon: int = _field(10, Integer(ge=1, le=200))  # the NLP grows linearly
     mpc_period: float = _number(0.1, gt=0)
     detection_model: DetectionModel = _choice(DetectionModel.ENTRY)
     scan_interval: float = _number(1.0, gt=0)
@@ -504,7 +420,7 @@ class GameConfig:
     target_speed_max: float | None = _number(None, gt=0)
     pursuit_timeout: float = _number(2.0, gt=0)
     placement_min_separation: float | str | None = _field(
-        None, Rule("separation", optional=True, in_table=False)
+        None, Separation(optional=True, in_table=False)
     )
 
     def __post_init__(self) -> None:
