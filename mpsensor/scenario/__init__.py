@@ -14,12 +14,14 @@ module                   holds
                          :class:`Controller`, :class:`CoverageObjective`,
                          :class:`DetectionModel`,
                          :class:`AssociationMode`)
-``scenario.rules``       the rules of the settings' fields (:class:`~mpsensor.scenario.rules.Rule`:
-                         each field of :class:`GameConfig` declares its own)
+``scenario.rules``       :class:`~mpsensor.scenario.rules.Rule` and its
+                         kinds: each field of :class:`GameConfig`
+                         declares its own
 ``scenario.checks``      the cross-object checks (:func:`scenario_problems`)
 =======================  ===================================================
 
-Every name is importable from ``mpsensor.scenario`` itself.
+Every name is importable from ``mpsensor.scenario`` itself, but the rules
+(from ``mpsensor.scenario.rules``).
 """
 
 from mpsensor.scenario.checks import scenario_problems, workspace_problems
