@@ -24,7 +24,7 @@ from mpsensor._validation import fail
 from mpsensor.errors import InvalidArgumentError, Problem
 from mpsensor.io import atomic_write_text, to_jsonable
 from mpsensor.sweep.records import (
-    _DERIVED,
+    DURATION_FIELDS,
     GAME_RECORD_FIELDS,
     TARGET_FIELDS,
     GameRecord,
@@ -249,7 +249,7 @@ def target_table(records: pd.DataFrame | Iterable[Mapping[str, Any]] | str | os.
             rows.append({**game, **TargetRecord.from_dict(t).to_dict()})
     types = {f.name: _dtype(str(f.type)) for f in dataclasses.fields(GameRecord)}
     types.update({f.name: _dtype(str(f.type)) for f in dataclasses.fields(TargetRecord)})
-    types.update({name: "Float64" for name in _DERIVED})
+    types.update({name: "Float64" for name in DURATION_FIELDS})
     types.update({"fate": "string", "stage": "string"})
     columns = (*_TARGET_KEYS, *TARGET_FIELDS)
     return _frame(rows, columns, {k: v for k, v in types.items() if v and k in columns})

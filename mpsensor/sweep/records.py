@@ -27,6 +27,7 @@ from mpsensor.sim.outcomes import STAGE_RENAMES, TargetFate, TargetOutcome, Targ
 from mpsensor.sweep.params import GameParams
 
 __all__ = [
+    "DURATION_FIELDS",
     "GAME_RECORD_FIELDS",
     "RESULT_FIELDS",
     "TARGET_FIELDS",
@@ -206,7 +207,7 @@ class TargetRecord:
         ignored like the new ones, and their stage ``"never_detected"`` is
         ``"unobserved"`` (:data:`~mpsensor.sim.outcomes.STAGE_RENAMES`).
         """
-        data = {k: v for k, v in dict(data).items() if k not in (*_DERIVED, *_OLD_DERIVED)}
+        data = {k: v for k, v in dict(data).items() if k not in (*DURATION_FIELDS, *_OLD_DERIVED)}
         if isinstance(data.get("stage"), str):
             data["stage"] = STAGE_RENAMES.get(data["stage"], data["stage"])
         return cls(**_from_dict(cls, data, "target"))
@@ -215,20 +216,20 @@ class TargetRecord:
         """Field name -> value, then the derived phase times."""
         out: dict[str, Any] = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
         out["fate"], out["stage"] = str(self.fate), str(self.stage)
-        for name in _DERIVED:
+        for name in DURATION_FIELDS:
             out[name] = getattr(self, name)
         return out
 
 
-#: The derived phase durations of a :class:`TargetRecord` (in its dict, not fields).
-_DERIVED = ("detect_duration", "observe_duration", "capture_duration")
+#: The phase durations of a :class:`TargetRecord`: derived, in its dict, not fields.
+DURATION_FIELDS = ("detect_duration", "observe_duration", "capture_duration")
 #: Their names in the records written before the vocabulary was unified.
 _OLD_DERIVED = ("detect_time", "observe_time", "capture_time")
 
 #: The keys of :meth:`TargetRecord.to_dict`.
 TARGET_FIELDS: tuple[str, ...] = (
     *(f.name for f in dataclasses.fields(TargetRecord)),
-    *_DERIVED,
+    *DURATION_FIELDS,
 )
 
 
