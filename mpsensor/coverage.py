@@ -57,8 +57,7 @@ Coverage settings
     (:func:`~mpsensor.scenario.resolve_boundary_step`, as for a scenario);
     the limit is reached only through the keyword form.  The vocabularies
     are :class:`~mpsensor.scenario.CoverageModel` and
-    :class:`~mpsensor.scenario.TrackGeometry` (:data:`MODELS`,
-    :data:`GEOMETRIES` are their values) and :class:`CoverageMethod`.
+    :class:`~mpsensor.scenario.TrackGeometry` and :class:`CoverageMethod`.
 
 This module is longer than 600 lines because it is one computation: the
 cones, their three k-coverage measures, the discretized and limit integrals,
@@ -93,8 +92,6 @@ from mpsensor._validation import (
 from mpsensor.errors import MISSING
 from mpsensor.geometry import INWARD_NORMALS, SQUARE_SIDES, ray_exit
 from mpsensor.scenario import (
-    GEOMETRIES,
-    MODELS,
     CoverageModel,
     CoverageSettings,
     Scenario,
@@ -103,9 +100,7 @@ from mpsensor.scenario import (
 )
 
 __all__ = [
-    "GEOMETRIES",
     "METHODS",
-    "MODELS",
     "BoundaryIntercepts",
     "CoverageMethod",
     "CoverageModel",

@@ -475,7 +475,7 @@ def test_coverage_settings_misuse_names_the_argument(kwargs, argument):
 def test_one_vocabulary_per_concept():
     from mpsensor.scenario import settings
 
-    assert cov.MODELS is settings.MODELS and cov.GEOMETRIES is settings.GEOMETRIES
+    assert not hasattr(cov, "MODELS") and not hasattr(settings, "GEOMETRIES")
     assert cov.CoverageModel is settings.CoverageModel
     assert cov.METHODS == tuple(m.value for m in cov.CoverageMethod)
     assert cov.METHODS == ("sweep", "cone_union", "inclusion_exclusion")

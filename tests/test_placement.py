@@ -273,12 +273,12 @@ def test_placements_keep_platforms_inside_the_square():
 
 def test_every_placement_method_has_exactly_one_solver():
     from mpsensor.placement import BASELINES, METHODS, NLP_METHODS
-    from mpsensor.scenario import PLACEMENT_METHODS, PlacementMethod
+    from mpsensor.scenario import PlacementMethod
 
     assert set(BASELINES) | set(NLP_METHODS) == set(PlacementMethod)
     assert not set(BASELINES) & set(NLP_METHODS)
     assert all(isinstance(m, PlacementMethod) for m in (*BASELINES, *NLP_METHODS))
-    assert METHODS == PLACEMENT_METHODS == tuple(m.value for m in PlacementMethod)
+    assert METHODS == tuple(m.value for m in PlacementMethod)
 
 
 def test_problem_stores_the_vocabularies_as_enums():

@@ -22,7 +22,7 @@ from mpsensor import placement
 from mpsensor.bounds import n_min
 from mpsensor.errors import InvalidArgumentError
 from mpsensor.io import load_scenario
-from mpsensor.scenario import PLACEMENT_METHODS, Platform, Scenario, Sensor, Target, Workspace
+from mpsensor.scenario import PlacementMethod, Platform, Scenario, Sensor, Target, Workspace
 from mpsensor.sim import (
     EVENT_KINDS,
     MODULES,
@@ -314,7 +314,7 @@ def test_policies_implement_the_protocol():
     for cls in (FaithfulPolicy, RewardPolicy, StaticPolicy):
         assert isinstance(cls(), Policy)
     assert PaperPolicy is RewardPolicy  # the earlier name of the sec. 3 policy
-    assert PLACEMENT_METHODS == placement.METHODS
+    assert tuple(m.value for m in PlacementMethod) == placement.METHODS
 
 
 def test_progress_callback(scenario2):

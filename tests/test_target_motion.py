@@ -217,7 +217,7 @@ def test_a_reflecting_target_never_escapes():
     res = simulate(sc, GameConfig(dt=0.5, t_max=400.0, policy="static"))
     assert not res.events_of("escape") and len(res.events_of("bounce")) > 15
     (o,) = res.summary.outcomes
-    assert (o.fate, o.end_time) == ("inside", 400.0) and o.stage in ("never_detected", "seen")
+    assert (o.fate, o.end_time) == ("inside", 400.0) and o.stage in ("unobserved", "seen")
     assert o.track_restarts == len(res.events_of("bounce"))
 
 

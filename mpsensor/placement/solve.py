@@ -43,13 +43,13 @@ from mpsensor.placement.problem import (
     stacked_pairs,
     stacking_note,
 )
-from mpsensor.scenario import PLACEMENT_METHODS, PlacementMethod, Scenario
+from mpsensor.scenario import PlacementMethod, Scenario
 from mpsensor.status import SolverStats, Status
 
 __all__ = ["METHODS", "PlacedScenario", "default_starts", "place_scenario", "solve_placement"]
 
 #: Values of :class:`~mpsensor.scenario.PlacementMethod`.
-METHODS: tuple[str, ...] = PLACEMENT_METHODS
+METHODS: tuple[str, ...] = tuple(m.value for m in PlacementMethod)
 
 
 #: Largest number of random starts of the NLP methods.

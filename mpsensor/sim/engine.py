@@ -366,7 +366,7 @@ class _Engine:
             elif tg.mode is TargetMode.ESCAPED:
                 fate, stage, end = TargetFate.ESCAPED, tg.stage_at_exit, tg.left_at
             elif tg.t0 > last:
-                fate, stage, end = TargetFate.NOT_ENTERED, TargetStage.NEVER_DETECTED, None
+                fate, stage, end = TargetFate.NOT_ENTERED, TargetStage.UNOBSERVED, None
             else:
                 fate, stage, end = TargetFate.INSIDE, g.stage(j), last
             assert stage is not None

@@ -32,7 +32,13 @@ import numpy as np
 from mpsensor._validation import check_choice
 from mpsensor.io import atomic_write_text, write_json
 from mpsensor.scenario import GameConfig, Scenario
-from mpsensor.sim.outcomes import AssociationSummary, ControlSummary, GameEnd, TargetOutcome
+from mpsensor.sim.outcomes import (
+    AssociationSummary,
+    ControlSummary,
+    GameEnd,
+    TargetFate,
+    TargetOutcome,
+)
 from mpsensor.tracks import TrackEstimate, TrackState, track_state
 
 __all__ = [
@@ -124,7 +130,10 @@ class PathKind(StrEnum):
 #: ``TrackState`` ``s``.
 TargetMode = StrEnum(  # type: ignore[misc]
     "TargetMode",
-    [*((s.name, s.value) for s in TrackState), ("CAPTURED", "captured"), ("ESCAPED", "escaped")],
+    [
+        *((s.name, s.value) for s in TrackState),
+        *((f.name, f.value) for f in (TargetFate.CAPTURED, TargetFate.ESCAPED)),
+    ],
     module=__name__,
     qualname="TargetMode",
 )

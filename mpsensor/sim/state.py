@@ -226,9 +226,7 @@ class GameState:
             return TargetStage.PURSUED
         mode = max((rec.mode for rec in recs), key=_RANK.__getitem__, default=None)
         if mode is None:
-            return (
-                TargetStage.SEEN if self.targets[target].all_times else TargetStage.NEVER_DETECTED
-            )
+            return TargetStage.SEEN if self.targets[target].all_times else TargetStage.UNOBSERVED
         return {
             TargetMode.SEEN: TargetStage.SEEN,
             TargetMode.PARTIALLY_OBSERVED: TargetStage.PARTIALLY_OBSERVED,
