@@ -387,7 +387,6 @@ GAME_BASE = (
 
 
 def test_game_table_round_trip(tmp_path):
-    from mpsensor.scenario import GameConfig
     from mpsensor.sim import GameConfig
 
     assert loads(GAME_BASE).game == GameConfig()

@@ -22,7 +22,7 @@ from mpsensor import placement
 from mpsensor.bounds import n_min
 from mpsensor.errors import InvalidArgumentError
 from mpsensor.io import load_scenario
-from mpsensor.scenario import PLACEMENT_METHODS, Platform, Scenario, Sensor, Target, Workspace
+from mpsensor.scenario import PlacementMethod, Platform, Scenario, Sensor, Target, Workspace
 from mpsensor.sim import (
     MODULES,
     PAPER_TABLE_5_1,
@@ -310,7 +310,7 @@ def test_initial_placement(scenario2):
 def test_policies_implement_the_protocol():
     for cls in (FaithfulPolicy, RewardPolicy, StaticPolicy):
         assert isinstance(cls(), Policy)
-    assert PLACEMENT_METHODS == placement.METHODS
+    assert tuple(m.value for m in PlacementMethod) == placement.METHODS
 
 
 def test_progress_callback(scenario2):

@@ -4,6 +4,7 @@ resume (after a real kill), executors, failures and the command line."""
 from __future__ import annotations
 
 import concurrent.futures as cf
+import dataclasses
 import json
 import math
 import os
@@ -30,14 +31,25 @@ from mpsensor.bounds import (
 )
 from mpsensor.cli import main
 from mpsensor.errors import InvalidArgumentError
-from mpsensor.scenario import GameConfig, Scenario, Sensor, Target, TargetMotion, Workspace
+from mpsensor.scenario import (
+    GameConfig,
+    PolicyName,
+    Scenario,
+    Sensor,
+    Target,
+    TargetMotion,
+    Workspace,
+)
 from mpsensor.sim import simulate
-from mpsensor.sim.outcomes import TargetOutcome as SimOutcome
+from mpsensor.sim.outcomes import TargetOutcome
 from mpsensor.sweep import (
     GAME_RECORD_FIELDS,
+    PARAM_KEYS,
+    GameParams,
     GameRecord,
     SweepSpec,
     TargetFate,
+    TargetRecord,
     TargetStage,
     game_id,
     layout_coverage,
@@ -46,7 +58,7 @@ from mpsensor.sweep import (
     play_game,
     read_record_dicts,
     run_sweep,
-    target_outcomes,
+    target_records,
     theorem_n_range,
 )
 
@@ -86,15 +98,15 @@ def test_spec_files_load():
     assert default.n_games == len(games)
     cells: dict[tuple, int] = {}
     for g in games:
-        key = (g["side"], g["radius"], g["k"], g["n_targets"], g["target_motion"], g["n_sensors"])
+        key = (g.side, g.radius, g.k, g.n_targets, g.target_motion, g.n_sensors)
         cells[key] = cells.get(key, 0) + 1
     assert min(cells.values()) >= 300  # the referee's games per cell
-    pairs = {(g["side"], g["radius"]) for g in games}
+    pairs = {(g.side, g.radius) for g in games}
     assert len(pairs) >= 3
     assert any(not float(2 * s / r).is_integer() for s, r in pairs)  # 2L/r not an integer
     assert any(s / r >= 8 and ell_max(s, r) >= 2 for s, r in pairs)  # ell >= 2 is tested
     # k large enough that N_min is the k - 2 branch somewhere
-    assert any(g["k"] - 2 > math.floor(2 * g["side"] / g["radius"]) + 1 for g in games)
+    assert any(g.k - 2 > math.floor(2 * g.side / g.radius) + 1 for g in games)
     # every N from floor(2L/r) - 2 to N_ell + 2 in each (L, r, k, M)
     for side, radius, k, m, motion, _n in cells:
         ns = {
@@ -146,20 +158,20 @@ def test_spec_blocks_and_the_theorem_range(tmp_path):
     )
     spec = load_sweep_spec(p)
     games = spec.games()
-    a = [g for g in games if g["radius"] == 2.5]
-    b = [g for g in games if g["radius"] == 5.0]
-    assert {g["n_sensors"] for g in a} == set(theorem_n_range(10.0, 2.5, 3, 1)) | set(
+    a = [g for g in games if g.radius == 2.5]
+    b = [g for g in games if g.radius == 5.0]
+    assert {g.n_sensors for g in a} == set(theorem_n_range(10.0, 2.5, 3, 1)) | set(
         theorem_n_range(10.0, 2.5, 3, 3)
     )
     assert len(a) == 2 * (
         len(theorem_n_range(10.0, 2.5, 3, 1)) + len(theorem_n_range(10.0, 2.5, 3, 3))
     )
-    assert {g["seed"] for g in b} == {7} and {g["k"] for g in b} == {8}
-    assert {g["n_sensors"] for g in b} == set(theorem_n_range(10.0, 5.0, 8, 1))
-    assert spec.n_games == len(games) == len({g["game_id"] for g in games})
-    assert all(g["layout"] == "theorem" for g in games)
+    assert {g.seed for g in b} == {7} and {g.k for g in b} == {8}
+    assert {g.n_sensors for g in b} == set(theorem_n_range(10.0, 5.0, 8, 1))
+    assert spec.n_games == len(games) == len({g.game_id for g in games})
+    assert all(g.layout == "theorem" for g in games)
     # seeds vary fastest within an N (the pairs of the McNemar test are adjacent)
-    assert [g["seed"] for g in a[:4]] == [0, 1, 0, 1]
+    assert [g.seed for g in a[:4]] == [0, 1, 0, 1]
     # a game two blocks share is listed once
     twice = SweepSpec(blocks=({"k": 3}, {"k": (3, 4)}))
     assert twice.n_games == 2
@@ -180,18 +192,20 @@ def test_spec_blocks_and_the_theorem_range(tmp_path):
 
 def test_game_ids_deterministic_distinct_and_stable_for_old_specs():
     a, b = SweepSpec(seeds=(0, 1, 2)).games(), SweepSpec(seeds=(0, 1, 2)).games()
-    assert [g["game_id"] for g in a] == [g["game_id"] for g in b]
-    assert len({g["game_id"] for g in a}) == 3
+    assert [g.game_id for g in a] == [g.game_id for g in b]
+    assert len({g.game_id for g in a}) == 3
     other = SweepSpec(seeds=(0,), target_interval=7.0).games()[0]
-    assert other["game_id"] != a[0]["game_id"]  # a fixed key changes the hash
-    assert game_id(a[0]) == a[0]["game_id"]
+    assert other.game_id != a[0].game_id  # a fixed key changes the hash
+    assert game_id(a[0]) == a[0].game_id
     # the id of a game of a spec written before target_motion / layout existed
-    old = {k: v for k, v in a[0].items() if k not in ("target_motion", "layout", "game_id")}
-    assert game_id(old) == a[0]["game_id"] == "L10-r2.5-k3-N9-M1-s0-" + a[0]["game_id"][-8:]
-    reflect = {**a[0], "target_motion": "reflect"}
-    assert game_id(reflect) != a[0]["game_id"] and "-reflect-" in game_id(reflect)
+    drop = ("target_motion", "layout", "game_id")
+    old = GameParams.from_dict({k: v for k, v in a[0].to_dict().items() if k not in drop})
+    assert game_id(old) == a[0].game_id == "L10-r2.5-k3-N9-M1-s0-" + a[0].game_id[-8:]
+    assert old == a[0] and GameParams.from_dict(a[0].to_dict()) == a[0]
+    reflect = dataclasses.replace(a[0], target_motion="reflect", game_id="")
+    assert game_id(reflect) != a[0].game_id and "-reflect-" in game_id(reflect)
     theorem = SweepSpec(seeds=(0,), layout="theorem").games()[0]
-    assert theorem["game_id"] != a[0]["game_id"]
+    assert theorem.game_id != a[0].game_id
 
 
 def test_issue_13_spec_audit_is_rejected_at_load(tmp_path, capsys):
@@ -232,7 +246,7 @@ def test_make_game_layout_and_targets():
     side, radius = 10.0, 2.5
     tcc = total_coverage_count(side, radius)
     games = {
-        g["n_sensors"]: g
+        g.n_sensors: g
         for g in SweepSpec(n_sensors=(6, tcc, 12), n_targets=(3,), seeds=(4,)).games()
     }
     small = make_game(games[6])
@@ -327,7 +341,7 @@ def test_target_motion_reaches_the_target_record():
 # per-target outcomes
 
 
-def test_target_outcomes_are_the_simulators_records():
+def test_target_records_are_the_simulators_outcomes():
     sc = Scenario(
         Workspace(10.0),
         (Sensor((1.0, 5.0), 1.0, v_max=1.0, omega_max=2.0),),
@@ -335,14 +349,14 @@ def test_target_outcomes_are_the_simulators_records():
         k=3,
     )
     outcomes = (
-        SimOutcome(0, "captured", "pursued", 0.0, 9.0, (0.5, 2.5, 4.0), 4.0, 4.0, 9.0, 0, 0, 3),
-        SimOutcome(1, "escaped", "seen", 1.0, 21.0, (1.5,), k=3),
+        TargetOutcome(0, "captured", "pursued", 0.0, 9.0, (0.5, 2.5, 4.0), 4.0, 4.0, 9.0, 0, 0, 3),
+        TargetOutcome(1, "escaped", "seen", 1.0, 21.0, (1.5,), k=3),
     )
     fake = SimpleNamespace(scenario=sc, summary=SimpleNamespace(outcomes=outcomes))
-    a, b = target_outcomes(fake)
+    a, b = target_records(fake)
     assert (a.fate, a.stage) == (TargetFate.CAPTURED, TargetStage.PURSUED)
     assert (a.t_detect_1, a.t_detect_2, a.t_detect_k, a.t_fully_observed) == (0.5, 2.5, 4.0, 4.0)
-    assert (a.detect_time, a.observe_time, a.capture_time) == (2.5, 1.5, 5.0)
+    assert (a.detect_duration, a.observe_duration, a.capture_duration) == (2.5, 1.5, 5.0)
     assert (b.fate, b.stage, b.t_detect_2, b.t_capture, b.t_end) == (
         TargetFate.ESCAPED,
         TargetStage.SEEN,
@@ -352,9 +366,7 @@ def test_target_outcomes_are_the_simulators_records():
     )
     assert b.speed == 0.5 and b.n_detection_times == 1
     with pytest.raises(InvalidArgumentError):
-        target_outcomes(
-            SimpleNamespace(scenario=sc, summary=SimpleNamespace(outcomes=outcomes[:1]))
-        )
+        target_records(SimpleNamespace(scenario=sc, summary=SimpleNamespace(outcomes=outcomes[:1])))
 
 
 def test_simultaneous_detections_count_once():
@@ -367,7 +379,7 @@ def test_simultaneous_detections_count_once():
     sc = Scenario(Workspace(10.0), sensors, (Target((0.0, 5.0), 0.0, 0.5),), k=3)
     res = simulate(sc, GameConfig(dt=0.25, t_max=30.0))
     assert len(res.events_of("detect")) == 2  # both sensors at t = 0
-    (o,) = target_outcomes(res)
+    (o,) = target_records(res)
     assert o.n_detection_times == 1 and o.t_detect_1 == 0.0 and o.t_detect_2 is None
     assert (o.fate, o.stage) == (TargetFate.ESCAPED, TargetStage.SEEN)
     assert o.t_end == pytest.approx(20.0)
@@ -382,17 +394,41 @@ def test_reflecting_targets_never_escape():
         assert rec["error"] is None and rec["escapes"] == 0
         assert {t["fate"] for t in rec["targets"]} <= {"captured", "inside"}
         # the premise: targets stay in S and the layout covers (N = 9 >= 8, not N = 6)
-        assert rec["premise"] == (r["n_sensors"] == 9) == rec["total_coverage"]
+        assert rec["premise"] == (r.n_sensors == 9) == rec["total_coverage"]
         if not rec["terminated"]:
             assert {t["fate"] for t in rec["targets"]} >= {"inside"}
 
 
-def test_target_outcomes_of_a_real_game():
+def test_target_records_of_earlier_files_read_with_the_new_names():
+    """Records written before the vocabulary was unified: the stage
+    "never_detected" reads as "unobserved", the old duration keys are dropped
+    (derived, recomputed as ``*_duration``)."""
+    old = {
+        "target": 0,
+        "fate": "escaped",
+        "stage": "never_detected",
+        "speed": 0.1,
+        "t_entry": 0.0,
+        "t_end": 20.0,
+        "detect_time": None,
+        "observe_time": None,
+        "capture_time": None,
+    }
+    rec = TargetRecord.from_dict(old)
+    assert rec.stage is TargetStage.UNOBSERVED and rec.fate is TargetFate.ESCAPED
+    new = rec.to_dict()
+    assert new["stage"] == "unobserved" and "capture_time" not in new
+    assert new["capture_duration"] is None and TargetRecord.from_dict(new) == rec
+    with pytest.raises(InvalidArgumentError, match="target.stage"):
+        TargetRecord.from_dict({**old, "stage": "lost"})
+
+
+def test_target_records_of_a_real_game():
     """The simulator's doctest game: three detections along the track."""
     sensors = tuple(Sensor((x, 5.0), 1.0, v_max=1.0, omega_max=2.0) for x in (2.0, 4.0, 6.0))
     sc = Scenario(Workspace(10.0), sensors, (Target((0.0, 5.5), 0.0, 0.5),), k=3)
     res = simulate(sc, GameConfig(dt=0.1, t_max=20.0))
-    (o,) = target_outcomes(res)
+    (o,) = target_records(res)
     detections = sorted({e.time for e in res.events_of("detect")})
     assert o.fate is TargetFate.CAPTURED and o.stage is TargetStage.PURSUED
     assert [o.t_detect_1, o.t_detect_2, o.t_detect_k] == detections[:3]
@@ -436,7 +472,7 @@ def test_play_game_record_bounds_and_outcome():
     assert 0 < r["v_pursuer_realised"] <= 1.0 + 1e-9
     for t in r["targets"]:
         if t["t_detect_2"] is not None:
-            assert t["detect_time"] == pytest.approx(t["t_detect_2"] - t["t_entry"])
+            assert t["detect_duration"] == pytest.approx(t["t_detect_2"] - t["t_entry"])
     assert GameRecord.from_dict(r).to_dict() == r
 
 
@@ -618,7 +654,7 @@ def test_report_does_not_import_the_runner():
 def test_every_public_name_resolves():
     import mpsensor.sweep as sweep
 
-    for name in [*sweep.__all__, "_local_cluster"]:  # benchmarks/bounds.py imports the latter
+    for name in sweep.__all__:
         assert getattr(sweep, name) is not None
     assert set(sweep.__all__) <= set(dir(sweep))
     with pytest.raises(AttributeError, match="nope"):
@@ -761,3 +797,21 @@ def test_cli_report_audit_cases(tmp_path, capsys):
         == 2
     )
     assert "--worst-case" in capsys.readouterr().err
+
+
+def test_game_params_record_builds_the_game_config():
+    """One game's parameters: a frozen record whose dict is the first keys of its
+    record, which builds the game's GameConfig."""
+    p = SweepSpec(n_sensors=(9,), dt=(0.5,), t_max=(40.0,), capture_radius=0.3).games()[0]
+    assert isinstance(p, GameParams) and list(p.to_dict()) == [*PARAM_KEYS, "game_id"]
+    cfg = p.game_config()
+    assert (cfg.dt, cfg.t_max, cfg.capture_radius, cfg.seed) == (0.5, 40.0, 0.3, 0)
+    assert cfg.policy is PolicyName.REWARD and p.game_config(12.0).t_max == 12.0
+    # the record's fields start with the parameters, in order
+    assert GAME_RECORD_FIELDS[1 : 1 + len(PARAM_KEYS)] == PARAM_KEYS
+    assert GameParams.from_dict(play_game(p)) == p
+    q = SweepSpec(n_sensors=(9,)).games()[0]  # t_max = t_max_factor * T_u
+    with pytest.raises(InvalidArgumentError, match="t_max"):
+        q.game_config()
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        p.seed = 1  # type: ignore[misc]

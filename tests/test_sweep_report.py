@@ -23,6 +23,7 @@ from mpsensor.sweep import (
     GAME_RECORD_FIELDS,
     SweepReport,
     SweepSpec,
+    TargetStage,
     WorstCaseResult,
     load_records,
     play_game,
@@ -263,7 +264,7 @@ def test_load_records_is_a_dataframe_one_row_per_game(tmp_path):
     # one row per target; the report takes the frame too
     tt = target_table(df)
     assert len(tt) == 40 and set(tt["fate"]) == {"captured", "inside"}
-    assert tt.loc[tt["n_sensors"] == 9, "capture_time"].max() == 10.0
+    assert tt.loc[tt["n_sensors"] == 9, "capture_duration"].max() == 10.0
     tt.to_parquet(tmp_path / "targets.parquet")
     assert report(df, tmp_path / "rep").verdict("t_f <= T_u").holds == proportion(19, 20)
 
@@ -297,7 +298,7 @@ def test_load_records_of_a_real_sweep_and_parquet_files(tmp_path):
     targets = pd.read_parquet(tmp_path / "rep" / "targets.parquet")
     assert len(games) == 2 and len(targets) == 4
     assert set(targets["stage"]) <= {
-        "never_detected",
+        "unobserved",
         "seen",
         "partially_observed",
         "fully_observed",
@@ -310,7 +311,8 @@ def test_load_records_of_a_real_sweep_and_parquet_files(tmp_path):
 
 
 def test_targets_of_a_decision_vector():
-    params = {"side": 10.0, "v_target_min": 0.1}
+    params = SweepSpec(v_target=((0.1, 0.2),)).games()[0]
+    assert (params.side, params.v_target_min) == (10.0, 0.1)
     t = targets_of([2.5, 0.0, 12.5, 0.3, 27.5, -0.2, 39.0, 0.0], params)
     assert [x.entry_point for x in t] == [(2.5, 0.0), (10.0, 2.5), (2.5, 10.0), (0.0, 1.0)]
     assert [round(x.heading, 6) for x in t] == [
@@ -336,7 +338,7 @@ def test_worst_case_search_is_seeded_and_keeps_its_budget(tmp_path):
     rec = play_game(a.params, targets_of(a.best["x"], a.params))
     if rec["terminated"]:
         assert rec["t_f"] / rec["t_u_corrected"] == pytest.approx(a.ratio)
-    assert a.params["target_interval"] == 0.0
+    assert a.params.target_interval == 0.0
     verdicts = report([], tmp_path / "rep", worst_cases=[a.to_dict()])
     assert any(v.claim.startswith("worst case") for v in verdicts.verdicts)
     # the command line takes the search's JSON, a list of them, or benchmarks' bounds.json
@@ -371,3 +373,15 @@ def test_worst_case_search_arguments():
     with pytest.raises(InvalidArgumentError) as info:
         worst_case_search({"side": 10.0})
     assert info.value.argument == "params"
+
+
+def test_the_committed_archive_of_earlier_records_still_loads():
+    """benchmarks/results holds records written with the stage "never_detected"
+    and the durations ``*_time``: they load with the current names."""
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "results"
+    text = (path / "bounds_records_seeds30.jsonl").read_text()
+    assert '"never_detected"' in text and '"capture_time"' in text  # the old format
+    tt = target_table(load_records(path / "bounds_records_seeds30.jsonl"))
+    assert set(tt["stage"]) <= {s.value for s in TargetStage} and "unobserved" in set(tt["stage"])
+    assert "capture_duration" in tt.columns and "capture_time" not in tt.columns
+    assert tt["capture_duration"].max() > 0

@@ -16,10 +16,14 @@ module                   holds
                          :class:`Controller`, :class:`CoverageObjective`,
                          :class:`DetectionModel`,
                          :class:`AssociationMode`)
+``scenario.rules``       :class:`~mpsensor.scenario.rules.Rule` and its
+                         kinds: each field of :class:`GameConfig`
+                         declares its own
 ``scenario.checks``      the cross-object checks (:func:`scenario_problems`)
 =======================  ===================================================
 
-Every name is importable from ``mpsensor.scenario`` itself.
+Every name is importable from ``mpsensor.scenario`` itself, but the rules
+(from ``mpsensor.scenario.rules``).
 """
 
 from mpsensor.scenario.checks import scenario_problems, workspace_problems
@@ -27,10 +31,7 @@ from mpsensor.scenario.motion import TargetMotion
 from mpsensor.scenario.records import Obstacle, Platform, Scenario, Sensor, Target, Workspace
 from mpsensor.scenario.settings import (
     GAME_KEYS,
-    GEOMETRIES,
     MAX_GAME_STEPS,
-    MODELS,
-    PLACEMENT_METHODS,
     AssociationMode,
     Controller,
     CoverageModel,
@@ -38,7 +39,6 @@ from mpsensor.scenario.settings import (
     CoverageSettings,
     DetectionModel,
     GameConfig,
-    GameSettings,
     PlacementMethod,
     PolicyName,
     TrackGeometry,
@@ -48,10 +48,7 @@ from mpsensor.scenario.settings import (
 
 __all__ = [
     "GAME_KEYS",
-    "GEOMETRIES",
     "MAX_GAME_STEPS",
-    "MODELS",
-    "PLACEMENT_METHODS",
     "AssociationMode",
     "Controller",
     "CoverageModel",
@@ -59,7 +56,6 @@ __all__ = [
     "CoverageSettings",
     "DetectionModel",
     "GameConfig",
-    "GameSettings",
     "Obstacle",
     "PlacementMethod",
     "Platform",

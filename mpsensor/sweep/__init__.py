@@ -14,14 +14,15 @@ module                   holds
 =======================  ===================================================
 ``sweep.spec``           :class:`SweepSpec`, :data:`GRID_KEYS`,
                          :class:`TargetMotion`, :class:`SensorLayout`,
-                         :func:`load_sweep_spec`, :func:`game_id`,
-                         :func:`theorem_n_range`
+                         :func:`load_sweep_spec`, :func:`theorem_n_range`
+``sweep.params``         :class:`GameParams` (one game's parameters; its
+                         :meth:`~GameParams.game_config`), :func:`game_id`
 ``sweep.games``          :func:`make_game`, the game of one parameter set
                          (here, not in :mod:`mpsensor.scenario`: it lays
                          the sensors out with :mod:`mpsensor.bounds`), and
                          the premise check :func:`layout_coverage`
 ``sweep.records``        :class:`GameRecord` (a line of the records file,
-                         :data:`GAME_RECORD_FIELDS`), :class:`TargetOutcome`
+                         :data:`GAME_RECORD_FIELDS`), :class:`TargetRecord`
 ``sweep.files``          :func:`load_records` (a pandas DataFrame),
                          :func:`target_table`, :func:`read_record_dicts`
 ``sweep.run``            :func:`play_game`, :func:`run_sweep` (local pool,
@@ -34,7 +35,7 @@ module                   holds
 
 Every name is importable from ``mpsensor.sweep`` itself, imported on first
 use: ``import mpsensor.sweep.reporting`` (or ``spec``) does not import the
-simulator.  Imports flow ``spec``, ``games``, ``records``, ``files``,
+simulator.  Imports flow ``params`` -> ``spec``, ``games``, ``records``, ``files``,
 ``results`` -> ``run``; ``claims``, ``markdown`` -> ``reporting``;
 ``run`` -> ``worst``.
 """
@@ -50,10 +51,11 @@ if TYPE_CHECKING:
     from mpsensor.sim.outcomes import TargetFate, TargetStage
     from mpsensor.sweep.files import load_records, read_record_dicts, target_table
     from mpsensor.sweep.games import layout_coverage, make_game
+    from mpsensor.sweep.params import PARAM_KEYS, GameParams, game_id
     from mpsensor.sweep.records import (
         GAME_RECORD_FIELDS,
         GameRecord,
-        TargetOutcome,
+        TargetRecord,
     )
     from mpsensor.sweep.reporting import report
     from mpsensor.sweep.results import (
@@ -66,12 +68,11 @@ if TYPE_CHECKING:
         SweepSummary,
         TEllRow,
     )
-    from mpsensor.sweep.run import connect_dask, play_game, run_sweep, target_outcomes
+    from mpsensor.sweep.run import connect_dask, play_game, run_sweep, target_records
     from mpsensor.sweep.spec import (
         GRID_KEYS,
         SensorLayout,
         SweepSpec,
-        game_id,
         load_sweep_spec,
         theorem_n_range,
     )
@@ -82,7 +83,9 @@ _LAZY = {
     "SensorLayout": "mpsensor.sweep.spec",
     "SweepSpec": "mpsensor.sweep.spec",
     "TargetMotion": "mpsensor.scenario",
-    "game_id": "mpsensor.sweep.spec",
+    "GameParams": "mpsensor.sweep.params",
+    "PARAM_KEYS": "mpsensor.sweep.params",
+    "game_id": "mpsensor.sweep.params",
     "load_sweep_spec": "mpsensor.sweep.spec",
     "theorem_n_range": "mpsensor.sweep.spec",
     "layout_coverage": "mpsensor.sweep.games",
@@ -90,7 +93,7 @@ _LAZY = {
     "GAME_RECORD_FIELDS": "mpsensor.sweep.records",
     "GameRecord": "mpsensor.sweep.records",
     "TargetFate": "mpsensor.sim.outcomes",
-    "TargetOutcome": "mpsensor.sweep.records",
+    "TargetRecord": "mpsensor.sweep.records",
     "TargetStage": "mpsensor.sim.outcomes",
     "load_records": "mpsensor.sweep.files",
     "read_record_dicts": "mpsensor.sweep.files",
@@ -106,13 +109,11 @@ _LAZY = {
     "connect_dask": "mpsensor.sweep.run",
     "play_game": "mpsensor.sweep.run",
     "run_sweep": "mpsensor.sweep.run",
-    "target_outcomes": "mpsensor.sweep.run",
+    "target_records": "mpsensor.sweep.run",
     "report": "mpsensor.sweep.reporting",
     "WorstCaseResult": "mpsensor.sweep.worst",
     "worst_case_search": "mpsensor.sweep.worst",
 }
-# private names other code imports from here (benchmarks/bounds.py)
-_LAZY_PRIVATE = {"_local_cluster": "mpsensor.sweep.run"}
 
 __all__ = [
     "CellRow",
@@ -120,7 +121,9 @@ __all__ = [
     "EscapeRow",
     "GAME_RECORD_FIELDS",
     "GRID_KEYS",
+    "GameParams",
     "GameRecord",
+    "PARAM_KEYS",
     "PhaseRow",
     "SensorLayout",
     "StepRow",
@@ -130,7 +133,7 @@ __all__ = [
     "TEllRow",
     "TargetFate",
     "TargetMotion",
-    "TargetOutcome",
+    "TargetRecord",
     "TargetStage",
     "WorstCaseResult",
     "connect_dask",
@@ -143,11 +146,11 @@ __all__ = [
     "read_record_dicts",
     "report",
     "run_sweep",
-    "target_outcomes",
+    "target_records",
     "target_table",
     "theorem_n_range",
     "worst_case_search",
 ]
 
 
-__getattr__, __dir__ = lazy_namespace(__name__, {**_LAZY, **_LAZY_PRIVATE}, globals())
+__getattr__, __dir__ = lazy_namespace(__name__, _LAZY, globals())

@@ -52,6 +52,7 @@ from mpsensor.sweep.claims import (
 from mpsensor.sweep.figures import sweep_figures
 from mpsensor.sweep.files import read_record_dicts, records_frame, target_table
 from mpsensor.sweep.markdown import markdown
+from mpsensor.sweep.params import PARAM_KEYS
 from mpsensor.sweep.records import GameRecord
 from mpsensor.sweep.results import (
     CellRow,
@@ -63,12 +64,11 @@ from mpsensor.sweep.results import (
     SweepSummary,
     TEllRow,
 )
-from mpsensor.sweep.spec import PARAM_KEYS
 
 __all__ = ["report"]
 
 #: The parameters of a study group: every parameter of a game (the spec's
-#: :data:`~mpsensor.sweep.spec.PARAM_KEYS`) but N and the seed.
+#: :data:`~mpsensor.sweep.params.PARAM_KEYS`) but N and the seed.
 _GROUP_KEYS = tuple(key for key in PARAM_KEYS if key not in ("n_sensors", "seed"))
 #: Always in a group's label, with their short names.
 _LABEL_KEYS = {"side": "L", "radius": "r", "k": "k", "n_targets": "M"}
@@ -167,7 +167,7 @@ def _phase_rows(label: str, games: Sequence[GameRecord]) -> list[PhaseRow]:
         ok, ok_p, ratios = [], [], []
         for r in games:
             bound, printed = getattr(r, b_corr), getattr(r, b_print)
-            for o in r.outcomes():
+            for o in r.target_records():
                 within, value = phase_outcome(r, o, start, end, bound)
                 if within is None:
                     continue
@@ -198,7 +198,7 @@ def _escape_row(label: str, games: Sequence[GameRecord]) -> EscapeRow:
     in_game: dict[str, int] = dict.fromkeys((str(s) for s in TargetStage), 0)
     total = 0
     for r in games:
-        for o in r.outcomes():
+        for o in r.target_records():
             total += 1
             if o.fate is TargetFate.ESCAPED:
                 escaped[str(o.stage)] += 1
@@ -335,7 +335,7 @@ def _figure_values(games: Sequence[GameRecord]) -> tuple[dict, dict]:
                 ratios[which].setdefault(x, []).append(value)
         for name, start, end, b_corr, _ in PHASES:
             bound = getattr(r, b_corr)
-            for o in r.outcomes():
+            for o in r.target_records():
                 t0, t1 = getattr(o, start), getattr(o, end)
                 if t0 is not None and t1 is not None and bound:
                     phases[name].setdefault(x, []).append((t1 - t0) / bound)
