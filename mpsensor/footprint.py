@@ -15,6 +15,7 @@ its coverage cone from b      :meth:`Footprint.cone` (eq. 3.4-3.6)
 the C-target of a track       :meth:`Footprint.grow` (Def. 3.7, Fig. 3.2)
 its drawing                   :meth:`Footprint.patch` (matplotlib)
 its bounding radius           :attr:`Footprint.max_reach`
+inside by more than d?        :meth:`Footprint.inset` (a shrunk footprint)
 ============================  ==============================================
 
 The paper's footprint is :class:`DiskFootprint`.  A new footprint (say a
@@ -32,6 +33,7 @@ when they are all of one class).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Sequence
@@ -50,6 +52,7 @@ from mpsensor._validation import (
     check_positive,
     check_rng,
     fail,
+    is_number,
 )
 
 __all__ = [
@@ -77,6 +80,14 @@ def _points(name: str, value: ArrayLike) -> NDArray[np.float64]:
     if p.shape[-1:] != (2,):
         fail(name, "must be points of shape (..., 2)", f"array of shape {p.shape}")
     return p
+
+
+def _distance(name: str, value: Any) -> float:
+    """A real number >= 0, ``inf`` allowed."""
+    x = float(value) if is_number(value) else math.nan
+    if not x >= 0:  # (NaN fails)
+        fail(name, "must be a real number >= 0", value)
+    return x
 
 
 class Footprint(ABC):
@@ -192,6 +203,22 @@ class Footprint(ABC):
         -------
         shapely.Polygon
             Inscribed polygon (vertices on the exact boundary).
+        """
+
+    @abstractmethod
+    def inset(self, distance: float) -> Footprint | None:
+        """The footprint shrunk by ``distance``: the points at least ``distance``
+        inside it (its erosion by the disk of that radius).
+
+        Parameters
+        ----------
+        distance : float
+            Metres, >= 0 (``inf`` allowed: nothing is left).
+
+        Returns
+        -------
+        Footprint or None
+            ``None`` when nothing (of positive size) is left.
         """
 
     @abstractmethod
@@ -395,6 +422,21 @@ class DiskFootprint(Footprint):
         if np.allclose(seg[0], seg[1]):
             return shapely.Point(seg[0]).buffer(self.radius, quad_segs=quad_segs)
         return shapely.LineString(seg).buffer(self.radius, quad_segs=quad_segs)
+
+    def inset(self, distance: float) -> DiskFootprint | None:
+        """The disk of radius ``r - distance`` (same class), or ``None`` when
+        ``r - distance <= 0``; see :meth:`Footprint.inset`.
+
+        Examples
+        --------
+        >>> DiskFootprint(2.0).inset(0.5)
+        DiskFootprint(radius=1.5)
+        >>> DiskFootprint(2.0).inset(2.0) is None
+        True
+        """
+        d = _distance("distance", distance)
+        r = self.radius - d
+        return dataclasses.replace(self, radius=r) if r > 0 else None
 
     def patch(self, centre: ArrayLike, **style: Any) -> Any:
         """A :class:`matplotlib.patches.Circle`; see :meth:`Footprint.patch`."""

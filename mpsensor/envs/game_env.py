@@ -319,13 +319,12 @@ class SensorNetworkEnv(ParallelEnv):
 
     def render(self) -> np.ndarray | None:
         """An ``(H, W, 3)`` ``uint8`` image of the game now (``render_mode="rgb_array"``:
-        the workspace, the disks coloured by mode, the paths so far, the track
+        the workspace, the footprints coloured by mode, the paths so far, the track
         estimates and, as crosses, the true targets); None without a render mode."""
         if self.render_mode is None:
             return None
         from matplotlib.backends.backend_agg import FigureCanvasAgg
         from matplotlib.figure import Figure
-        from matplotlib.patches import Circle
 
         from mpsensor.plotting import MODE_COLOURS, TARGET_COLOURS, plot_workspace
 
@@ -341,7 +340,7 @@ class SensorNetworkEnv(ParallelEnv):
             mode = "pursuit" if s.mode is SensorMode.PURSUIT else "detection"
             face, edge = MODE_COLOURS[mode]
             x, y, th = s.state
-            ax.add_patch(Circle((x, y), sc.sensors[i].radius, fc=face, ec=edge, lw=1))
+            ax.add_patch(sc.sensors[i].footprint.patch((x, y), fc=face, ec=edge, lw=1))
             ax.plot(trail[:, i, 0], trail[:, i, 1], color=edge, lw=0.8)
             r = 0.03 * sc.side
             ax.plot([x, x + r * math.cos(th)], [y, y + r * math.sin(th)], color="k", lw=1.5)

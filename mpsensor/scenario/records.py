@@ -34,7 +34,7 @@ from shapely.geometry import Polygon
 
 from mpsensor._validation import Checker, Point, Vertices, is_sequence
 from mpsensor.errors import MISSING, Problem, ScenarioError
-from mpsensor.footprint import DiskFootprint
+from mpsensor.footprint import DiskFootprint, Footprint
 from mpsensor.scenario.checks import (
     LENGTH_RTOL,
     MAX_MAGNITUDE,
@@ -323,6 +323,12 @@ class Sensor:
         Maximum turn rate > 0, rad/s; required when ``v_max > 0``.
     name : str, optional
         Unique name; :class:`Scenario` fills in ``"sensor1"``, ... when empty.
+    sensing : Footprint or None, optional
+        The region the sensor sees (:mod:`mpsensor.footprint`); ``None``
+        (default) is the paper's disk of ``radius`` (a
+        :class:`~mpsensor.footprint.DiskFootprint` given here must have that
+        radius).  :attr:`footprint` is the one in use.  Scenario files do not
+        name one yet.
 
     Every number has a magnitude ``<= 1e100``, and every positive one is
     ``>= 1e-100`` (:mod:`mpsensor.scenario.checks`: the limits); the radius
@@ -343,6 +349,7 @@ class Sensor:
     v_max: float = 0.0
     omega_max: float | None = None
     name: str = ""
+    sensing: Footprint | None = None
 
     def __post_init__(self) -> None:
         chk = Checker()
@@ -371,6 +378,12 @@ class Sensor:
         elif v_max is not None and v_max > 0:
             chk.add("omega_max", MISSING, f"is required when v_max > 0 (v_max = {v_max!r})")
         chk.string("name", self.name)
+        sensing = self.sensing
+        if sensing is not None and not isinstance(sensing, Footprint):
+            chk.add("sensing", sensing, "must be a Footprint or None")
+        elif isinstance(sensing, DiskFootprint) and radius is not None:
+            if sensing.radius != radius:
+                chk.add("sensing", sensing, f"must be a disk of the sensor's radius {radius!r}")
         chk.raise_if_any()
         object.__setattr__(self, "position", position)
         object.__setattr__(self, "radius", radius)
@@ -385,9 +398,10 @@ class Sensor:
         return np.array(self.position, dtype=float)
 
     @property
-    def footprint(self) -> DiskFootprint:
-        """The sensing footprint: the closed disk of :attr:`radius` (sec. 2)."""
-        return DiskFootprint(self.radius)
+    def footprint(self) -> Footprint:
+        """The sensing footprint: :attr:`sensing`, or the closed disk of
+        :attr:`radius` (sec. 2)."""
+        return DiskFootprint(self.radius) if self.sensing is None else self.sensing
 
     @property
     def turn_radius(self) -> float:

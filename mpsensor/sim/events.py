@@ -3,8 +3,12 @@ r"""The event sources of a game (:class:`EventSources`): its queue and the handl
 Within a step both a target and a sensor move on straight lines (the
 sensor on the chord of its step; a target's step is split at its course
 changes, :meth:`EventSources.course_changes`), so the relative motion is
-linear piece by piece and the time at which the distance crosses a radius
-from above is the smaller root of a quadratic.  Every event of a step (an
+linear piece by piece and the time at which a target enters a sensor's
+footprint is exact (:meth:`mpsensor.footprint.Footprint.entry_fraction`;
+for the paper's disk the smaller root of a quadratic).  Every question about
+the region a sensor sees goes through its footprint
+(:attr:`mpsensor.scenario.Sensor.footprint`), the capture disk of radius
+``capture_radius`` through a :class:`~mpsensor.footprint.DiskFootprint`.  Every event of a step (an
 entry into a disk, a capture, a false alarm, a scan, a bounce, a target
 leaving S, a track the tracker will delete) goes into one ``heapq`` queue
 ordered by ``(time, QueueKind, sensor, target)``; when a decision changes a
@@ -31,6 +35,7 @@ from typing import NamedTuple
 import numpy as np
 
 from mpsensor.association import MAX_BATCH
+from mpsensor.footprint import DiskFootprint, containment, entry_fractions
 from mpsensor.scenario import AssociationMode, DetectionModel
 from mpsensor.sim.agents import CloseWindow
 from mpsensor.sim.decisions import Decisions
@@ -65,39 +70,9 @@ class _Entry(NamedTuple):
 
 _OUT = (TargetMode.CAPTURED, TargetMode.ESCAPED)
 
-
-def _entry_fraction(d0: np.ndarray, d1: np.ndarray, r: np.ndarray) -> np.ndarray:
-    """First s in [0, 1] at which |d0 + s (d1 - d0)| = r from outside; NaN if none.
-
-    Arrays broadcast over leading axes (d: (..., 2), r: (...)).  Points
-    inside (or on) the circle at s = 0 give NaN (no entry).
-    """
-    e = d1 - d0
-    a = np.sum(e * e, axis=-1)
-    b = np.sum(d0 * e, axis=-1)
-    c = np.sum(d0 * d0, axis=-1) - r * r
-    disc = b * b - a * c
-    with np.errstate(invalid="ignore", divide="ignore"):
-        s = (-b - np.sqrt(np.maximum(disc, 0.0))) / a
-    ok = (c > 0) & (a > 0) & (disc >= 0) & (s >= 0) & (s <= 1)
-    return np.where(ok, s, np.nan)
-
-
-def _inside_interval(d0: np.ndarray, d1: np.ndarray, r: float) -> tuple[float, float] | None:
-    """The sub-interval of s in [0, 1] where |d0 + s (d1 - d0)| < r, or None."""
-    e = d1 - d0
-    a = float(e @ e)
-    b = float(d0 @ e)
-    c = float(d0 @ d0) - r * r
-    if a <= 0:
-        return (0.0, 1.0) if c < 0 else None
-    disc = b * b - a * c
-    if disc <= 0:
-        return None
-    sq = math.sqrt(disc)
-    lo, hi = (-b - sq) / a, (-b + sq) / a
-    lo, hi = max(lo, 0.0), min(hi, 1.0)
-    return (lo, hi) if lo < hi else None
+#: Relative growth of a footprint in the entry model's inside tests: on the
+#: boundary, within rounding, is inside.
+_ON = 1e-9
 
 
 class EventSources:
@@ -117,8 +92,9 @@ class EventSources:
         self.cfg = config
         self.decisions = decisions
         self.eps = config.resolved_capture_radius(sc.side)
+        self.capture = DiskFootprint(self.eps)  # "close": within eps of a target
         self.inside = np.zeros((sc.n_sensors, sc.n_targets), dtype=bool)
-        self.radii = sc.radii
+        self.footprints = [s.footprint for s in sc.sensors]
         self.entry_model = config.detection_model is DetectionModel.ENTRY
         self.truth = config.association is AssociationMode.TRUTH
         self.queue: list[_Entry] = []
@@ -172,7 +148,7 @@ class EventSources:
             g.targets[j].appeared = True
             p = tgt.origin
             for i in range(self.sc.n_sensors):
-                if np.hypot(*(p - g.sensors[i].state[:2])) <= self.radii[i] * (1 + 1e-9):
+                if self.footprints[i].contains(g.sensors[i].state[:2], p, rtol=_ON):
                     self.inside[i, j] = True
                     if self.entry_model:
                         self._detect(i, j, p, entry=False)
@@ -224,8 +200,7 @@ class EventSources:
             w = (t - t_from) / span if span > 0 else 0.0
             return p_a + w * (p_b - p_a)
 
-        radii = self.radii[idx]
-        grow = radii * (1 + 1e-9)  # on the circle, within rounding, is inside
+        fps = [self.footprints[i] for i in sensors]
         pursuers = [a for a, i in enumerate(sensors) if g.sensors[i].mode is SensorMode.PURSUIT]
         out: list[_Entry] = []
         for j, tg in enumerate(g.targets):
@@ -236,16 +211,15 @@ class EventSources:
             tgt = sc.targets[j]
             ta = max(t_from, tg.t0)
             cuts = [ta, *(b for b in self.course_changes(j, ta, t_b) if b < t_b), t_b]
-            d_start = tgt.position(ta, side)[None, :] - sensors_at(ta)
-            if not tg.appeared:  # appears at t0: inside at once counts as an entry
-                start_in = np.hypot(d_start[:, 0], d_start[:, 1]) <= grow
-                for a in np.flatnonzero(start_in):
-                    if self.entry_model:
-                        out.append(_Entry(ta, QueueKind.DETECT, int(idx[a]), j))
-                        self.appears.add((int(idx[a]), j))
+            if fresh or not tg.appeared:
+                q = tgt.position(ta, side)[None, :]
+                start_in = containment(fps, sensors_at(ta), q, rtol=_ON)
+                if not tg.appeared:  # appears at t0: inside at once counts as an entry
+                    for a in np.flatnonzero(start_in):
+                        if self.entry_model:
+                            out.append(_Entry(ta, QueueKind.DETECT, int(idx[a]), j))
+                            self.appears.add((int(idx[a]), j))
                 self.inside[idx, j] = start_in
-            elif fresh:
-                self.inside[idx, j] = np.hypot(d_start[:, 0], d_start[:, 1]) <= grow
             since: dict[int, float | None] = {}
             for a in pursuers:
                 win = tg.close.pop(sensors[a], None)
@@ -254,9 +228,10 @@ class EventSources:
             queued: set[int] = set()
             for s0, s1 in zip(cuts[:-1], cuts[1:], strict=True):
                 d0 = tgt.position(s0, side)[None, :] - sensors_at(s0)
-                d1 = tgt.position(s1, side)[None, :] - sensors_at(s1)
-                end_in = np.hypot(d1[:, 0], d1[:, 1]) <= grow
-                frac = _entry_fraction(d0, d1, radii)  # outside at s0, on the circle later
+                c1, q1 = sensors_at(s1), tgt.position(s1, side)[None, :]
+                d1 = q1 - c1
+                end_in = containment(fps, c1, q1, rtol=_ON)
+                frac = entry_fractions(fps, d0, d1)  # outside at s0, on the boundary later
                 entered = ~self.inside[idx, j] & (np.isfinite(frac) | end_in)
                 frac = np.where(np.isfinite(frac), frac, 1.0)
                 if self.entry_model:
@@ -266,7 +241,7 @@ class EventSources:
                 self.inside[idx, j] = end_in
                 for a in pursuers:
                     i = sensors[a]
-                    iv = _inside_interval(d0[a], d1[a], self.eps)
+                    iv = self.capture.inside_interval(d0[a], d1[a])
                     if iv is None:
                         since[a] = None
                         continue
@@ -402,19 +377,17 @@ class EventSources:
             self.decisions.decide(g.restart_track(j))
             self._queue_expiry()
 
-    def _disk_point(self, i: int, t_e: float) -> tuple[float, float]:
-        """A uniform point of sensor ``i``'s disk at ``t_e`` (clipped to S)."""
+    def _footprint_point(self, i: int, t_e: float) -> tuple[float, float]:
+        """A uniform point of sensor ``i``'s footprint at ``t_e`` (clipped to S)."""
         g = self.g
-        c = g.pose(i, t_e)[:2]
-        rho = self.radii[i] * math.sqrt(float(g.rng.random()))
-        phi = 2 * math.pi * float(g.rng.random())
-        z = np.clip(c + rho * np.array([math.cos(phi), math.sin(phi)]), 0.0, self.sc.side)
+        (q,) = self.footprints[i].sample(g.pose(i, t_e)[:2], 1, g.rng)
+        z = np.clip(q, 0.0, self.sc.side)
         return float(z[0]), float(z[1])
 
     def _false_alarm(self, i: int, t_e: float) -> None:
         """A false alarm of sensor ``i`` (entry model): a detection for the
         tracker, reported like an entry into the disk."""
-        z = self._disk_point(i, t_e)
+        z = self._footprint_point(i, t_e)
         self.observe([Detection(t_e, z, i, None, self._disk_entry(i))])
 
     def _scan(self, t_s: float) -> None:
@@ -429,7 +402,7 @@ class EventSources:
             c = g.pose(i, t_s)[:2]
             for j in live:
                 q = g.target_position(j, t_s)
-                if np.hypot(*(q - c)) > self.radii[i]:
+                if not self.footprints[i].contains(c, q):
                     continue
                 if cfg.p_detect < 1 and not g.rng.random() < cfg.p_detect:
                     continue
@@ -437,6 +410,6 @@ class EventSources:
                 dets.append(Detection(t_s, (float(z[0]), float(z[1])), i, j))
             if mean_fa > 0:
                 for _ in range(int(g.rng.poisson(mean_fa))):
-                    dets.append(Detection(t_s, self._disk_point(i, t_s), i, None))
+                    dets.append(Detection(t_s, self._footprint_point(i, t_s), i, None))
         if dets:
             self.observe(dets)

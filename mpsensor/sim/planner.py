@@ -78,6 +78,7 @@ class Planner:
             None if s.platform is None else s.platform.rotation_safe()
             for s in game.scenario.sensors
         ]
+        self.footprints = [s.footprint for s in game.scenario.sensors]
 
     def remaining_track(self, track: int) -> np.ndarray | None:
         """The part of a track's estimated chord in S still ahead of its target now,
@@ -107,14 +108,17 @@ class Planner:
         every heading.  The C-target of a track is the pill around the part
         of its estimated chord still ahead of the target (the paper grows the
         whole ray; the part behind the target cannot give a new detection).
-        Cached by (platform, radius, tracks and their fits, time).
+        Cached by (platform, footprint, tracks and their fits, time); the
+        C-targets are grown by the sensor's footprint
+        (:meth:`mpsensor.footprint.Footprint.grow`).
         """
         spec = self.scenario.sensors[sensor]
         segments = [self.remaining_track(j) for j, _ in tracks]
         segments = [seg for seg in segments if seg is not None]
+        footprint = self.footprints[sensor]
         key = (
             spec.platform,
-            spec.radius,
+            footprint,
             tuple((j, len(self.game.tracks[j])) for j, _ in tracks),
             self.game.time if segments else None,
         )
@@ -122,9 +126,7 @@ class Planner:
         if dec is None:
             dec = self.game.timed(
                 "decomposition",
-                lambda: decompose(
-                    self.scenario.workspace, self._safe[sensor], spec.radius, segments
-                ),
+                lambda: decompose(self.scenario.workspace, self._safe[sensor], footprint, segments),
             )
             # keep the obstacle-only cells and those of the current round
             self._dec_cache = {
@@ -172,16 +174,16 @@ class Planner:
             return None
 
     def sightings(self, sensor: int) -> list[tuple[int, np.ndarray]]:
-        """The targets inside a sensor's disk now, measured (:meth:`measure`):
+        """The targets inside a sensor's footprint now, measured (:meth:`measure`):
         ``(target, position)`` by target index (the truth of the simulator;
         the network only uses the positions)."""
         c = self.game.pose(sensor)[:2]
-        r = self.scenario.sensors[sensor].radius
+        fp = self.footprints[sensor]
         out = []
         for j in range(len(self.game.targets)):
             if self.game.in_game(j, self.game.time):
                 q = self.game.target_position(j)
-                if np.hypot(*(q - c)) <= r:
+                if fp.contains(c, q):
                     out.append((j, self.game.measure(q)))
         return out
 
@@ -189,13 +191,14 @@ class Planner:
         """What a sensor sees of a live track now: ``(position, velocity, seen)``.
 
         The prediction of the track's estimate, or, when the sensor sees a
-        target inside its own disk within the tracker's gate of the
+        target inside its own footprint within the tracker's gate of the
         prediction (:meth:`~mpsensor.sim.network.TrackBook.gate_radius`; with ground-truth
         association: the track's own target), that measured position with
         the estimated velocity (``seen``).  None without an estimate.  For a
-        pursuer (``TrackRecord.missed_since``): a prediction inside its disk by
-        more than the gate with no such sighting is a miss; a sighting ends
-        the misses.
+        pursuer (``TrackRecord.missed_since``): a prediction inside its
+        footprint by more than the gate
+        (:meth:`~mpsensor.footprint.Footprint.inset`) with no such sighting is
+        a miss; a sighting ends the misses.
         """
         book = self.game.book
         rec = book.live.get(track)
@@ -212,8 +215,8 @@ class Planner:
             near = [(float(np.hypot(*(z - pred))), z) for _, z in seen]
             match = [z for d, z in sorted(near, key=lambda dz: dz[0]) if d <= gate]
         if rec.pursuer == sensor:
-            c = self.game.pose(sensor)[:2]
-            expected = np.hypot(*(pred - c)) <= self.scenario.sensors[sensor].radius - gate
+            core = self.footprints[sensor].inset(gate)
+            expected = core is not None and bool(core.contains(self.game.pose(sensor)[:2], pred))
             if match:
                 rec.missed_since = None
             elif expected and rec.missed_since is None:

@@ -42,6 +42,7 @@ from scipy.spatial import cKDTree
 from mpsensor._validation import check_choice
 from mpsensor.channel import ChannelResult, PursuitPlan
 from mpsensor.decomposition import map_cell_centre
+from mpsensor.footprint import DiskFootprint, Footprint
 from mpsensor.scenario import CoverageObjective, DetectionModel, PolicyName
 from mpsensor.sim.records import PathKind, SensorMode
 from mpsensor.sim.state import GameState
@@ -144,16 +145,38 @@ def _free_points(game: GameState, sensor: int, points: np.ndarray) -> np.ndarray
     return points[dec.locate(points) >= 0]
 
 
-def _covers(centres: np.ndarray, points: np.ndarray, radius: float) -> np.ndarray:
-    """Boolean (C, P): whether the disk at each centre covers each point
-    (scipy's k-d tree finds the points within ``radius`` of each centre)."""
+def _covers(centres: np.ndarray, points: np.ndarray, footprint: Footprint) -> np.ndarray:
+    """Boolean (C, P): whether the footprint at each centre covers each point.
+
+    The paper's disk (exactly :class:`~mpsensor.footprint.DiskFootprint`) takes
+    the fast path: scipy's k-d tree finds the points within its radius of each
+    centre.  It is kept rather than :meth:`Footprint.contains` because the
+    tree compares squared distances with ``r^2`` (as :func:`_covered` does),
+    which differs from the footprint's ``hypot <= r`` in the last bit for
+    points on the circle, and the games must stay as they were.  Any other
+    footprint: :meth:`Footprint.contains` of every pair.
+    """
     out = np.zeros((len(centres), len(points)), dtype=bool)
     if not len(centres) or not len(points):
         return out
-    near = cKDTree(points).query_ball_point(centres, radius)
+    if type(footprint) is not DiskFootprint:
+        return footprint.contains(centres[:, None, :], points[None, :, :])
+    near = cKDTree(points).query_ball_point(centres, footprint.radius)
     rows = np.repeat(np.arange(len(centres)), [len(n) for n in near])
     out[rows, np.concatenate(near).astype(int)] = True
     return out
+
+
+def _covered(footprint: Footprint, centre: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Boolean (P,): whether the footprint at ``centre`` covers each point.
+
+    For the paper's disk the squared distance against ``r^2`` (the test the
+    area gains were computed with: it can differ from ``hypot <= r`` in the
+    last bit on the circle); any other footprint: :meth:`Footprint.contains`.
+    """
+    if type(footprint) is DiskFootprint:
+        return np.sum((points - centre) ** 2, axis=1) <= footprint.radius**2
+    return footprint.contains(centre, points)
 
 
 def area_gains(
@@ -179,9 +202,9 @@ def area_gains(
     ndarray, shape (C,)
     """
     pts = _area_points(game)
-    radii = game.scenario.radii
+    fps = game.planner.footprints
     cand = np.asarray(candidates, dtype=float).reshape(-1, 2)
-    return _gains(pts, _covers(cand, pts, radii[sensor]), sensor, positions, radii, game.side)
+    return _gains(pts, _covers(cand, pts, fps[sensor]), sensor, positions, fps, game.side)
 
 
 def _gains(
@@ -189,18 +212,16 @@ def _gains(
     covers: np.ndarray,
     sensor: int,
     positions: np.ndarray,
-    radii: np.ndarray,
+    footprints: Sequence[Footprint],
     side: float,
 ) -> np.ndarray:
     """:func:`area_gains` from the candidates' coverage matrix (C, P)."""
     covered = np.zeros(len(pts), dtype=bool)
     for i in range(len(positions)):
         if i != sensor:
-            covered |= np.sum((pts - positions[i]) ** 2, axis=1) <= radii[i] ** 2
+            covered |= _covered(footprints[i], positions[i], pts)
     free = ~covered
-    now = np.count_nonzero(
-        free & (np.sum((pts - positions[sensor]) ** 2, axis=1) <= radii[sensor] ** 2)
-    )
+    now = np.count_nonzero(free & _covered(footprints[sensor], positions[sensor], pts))
     new = covers @ free.astype(np.int64)
     return (new - now) * (side / AREA_GRID) ** 2
 
@@ -283,16 +304,16 @@ def rearrange_for_area(game: GameState, *, sweeps: int = 3) -> list[int]:
     ]
     positions = game.positions()
     start = positions.copy()
-    radii = game.scenario.radii
+    fps = game.planner.footprints
     pts = _area_points(game)
     cands = {i: _free_points(game, i, _map_centres(game)) for i in movers}
-    covers = {i: _covers(cands[i], pts, float(radii[i])) for i in movers}
+    covers = {i: _covers(cands[i], pts, fps[i]) for i in movers}
     for _ in range(sweeps):
         moved = False
         for i in movers:
             if not len(cands[i]):
                 continue
-            gains = _gains(pts, covers[i], i, positions, radii, game.side)
+            gains = _gains(pts, covers[i], i, positions, fps, game.side)
             a = _best(gains, cands[i], positions[i])
             if gains[a] > 1e-12:
                 positions[i] = cands[i][a]
