@@ -26,9 +26,38 @@ from mpsensor.footprint import (
     footprint_from,
     register_footprint,
 )
-from mpsensor.sim.engine import _entry_fraction, _inside_interval
 
 RNG = np.random.default_rng(20261223)
+
+
+def _entry_fraction(d0, d1, r):
+    """The engine's entry fraction before the seam (written out: the reference)."""
+    e = d1 - d0
+    a = np.sum(e * e, axis=-1)
+    b = np.sum(d0 * e, axis=-1)
+    c = np.sum(d0 * d0, axis=-1) - r * r
+    disc = b * b - a * c
+    with np.errstate(invalid="ignore", divide="ignore"):
+        s = (-b - np.sqrt(np.maximum(disc, 0.0))) / a
+    ok = (c > 0) & (a > 0) & (disc >= 0) & (s >= 0) & (s <= 1)
+    return np.where(ok, s, np.nan)
+
+
+def _inside_interval(d0, d1, r):
+    """The engine's capture interval before the seam (written out: the reference)."""
+    e = d1 - d0
+    a = float(e @ e)
+    b = float(d0 @ e)
+    c = float(d0 @ d0) - r * r
+    if a <= 0:
+        return (0.0, 1.0) if c < 0 else None
+    disc = b * b - a * c
+    if disc <= 0:
+        return None
+    sq = math.sqrt(disc)
+    lo, hi = (-b - sq) / a, (-b + sq) / a
+    lo, hi = max(lo, 0.0), min(hi, 1.0)
+    return (lo, hi) if lo < hi else None
 
 
 # -- record ---------------------------------------------------------------------
@@ -407,3 +436,54 @@ def test_a_sensor_has_its_footprint():
         True,
         False,
     ]
+
+
+# -- inset -----------------------------------------------------------------------
+
+
+def test_inset_shrinks_the_disk():
+    fp = DiskFootprint(2.0)
+    core = fp.inset(0.5)
+    assert core == DiskFootprint(1.5)
+    assert fp.inset(0.0) == fp
+    assert fp.inset(2.0) is None and fp.inset(3.0) is None and fp.inset(math.inf) is None
+    # a point inside the core is inside the disk by more than the distance
+    c = np.array([1.0, 1.0])
+    pts = c + RNG.uniform(-2.0, 2.0, (500, 2))
+    d = np.hypot(*(pts - c).T)
+    assert np.array_equal(core.contains(c, pts), d <= 2.0 - 0.5)
+    assert (core.contains(c, pts) <= fp.contains(c, pts)).all()
+
+
+def test_inset_keeps_the_class():
+    @dataclass(frozen=True)
+    class Other(DiskFootprint):
+        """A disk of another class."""
+
+    assert type(Other(1.0).inset(0.25)) is Other
+
+
+@pytest.mark.parametrize("bad", [-0.1, math.nan, "1", True, None])
+def test_inset_distance_is_validated(bad):
+    with pytest.raises(InvalidArgumentError, match=r"^distance: must be a real number >= 0, got"):
+        DiskFootprint(1.0).inset(bad)
+
+
+# -- the sensor's footprint --------------------------------------------------------
+
+
+def test_a_sensor_can_carry_another_footprint():
+    from mpsensor.errors import ScenarioError
+    from mpsensor.scenario import Sensor
+
+    @dataclass(frozen=True)
+    class Other(DiskFootprint):
+        """A disk of another class."""
+
+    s = Sensor([1.0, 2.0], 1.25, sensing=Other(1.25))
+    assert type(s.footprint) is Other and s.footprint.radius == 1.25
+    assert Sensor([1.0, 2.0], 1.25).sensing is None
+    with pytest.raises(ScenarioError, match="sensing"):
+        Sensor([1.0, 2.0], 1.25, sensing=2.0)
+    with pytest.raises(ScenarioError, match="sensing.*radius 1.25"):
+        Sensor([1.0, 2.0], 1.25, sensing=DiskFootprint(2.0))
