@@ -9,7 +9,7 @@ for the paper's disk the smaller root of a quadratic).  Every question about
 the region a sensor sees goes through its footprint
 (:attr:`mpsensor.scenario.Sensor.footprint`), the capture disk of radius
 ``capture_radius`` through a :class:`~mpsensor.footprint.DiskFootprint`.  Every event of a step (an
-entry into a disk, a capture, a false alarm, a scan, a bounce, a target
+entry into a footprint, a capture, a false alarm, a scan, a bounce, a target
 leaving S, a track the tracker will delete) goes into one ``heapq`` queue
 ordered by ``(time, QueueKind, sensor, target)``; when a decision changes a
 sensor's motion inside the step, its entries and captures for the rest of
@@ -138,7 +138,7 @@ class EventSources:
             heapq.heappush(self.queue, _Entry(te, QueueKind.EXPIRE, -1, -1))
 
     def initial_detections(self) -> None:
-        """Targets with t0 = 0 that start inside a disk are detected at t = 0
+        """Targets with t0 = 0 that start inside a footprint are detected at t = 0
         (entry model; with the scan model the scan at 0 sees them)."""
         g = self.g
         g.time = 0.0
@@ -174,7 +174,7 @@ class EventSources:
         return DiskEntry((float(c[0]), float(c[1])), (float(vel[0]), float(vel[1])))
 
     def _motion_events(self, sensors: list[int], t_from: float, t_b: float, *, fresh: bool):
-        """Entries into disks and captures of ``sensors`` in ``[t_from, t_b]``.
+        """Entries into footprints and captures of ``sensors`` in ``[t_from, t_b]``.
 
         Sensors move on the chord of their motion in the interval; targets
         on their tracks, split at their bounces (a reflecting target moves
@@ -386,12 +386,12 @@ class EventSources:
 
     def _false_alarm(self, i: int, t_e: float) -> None:
         """A false alarm of sensor ``i`` (entry model): a detection for the
-        tracker, reported like an entry into the disk."""
+        tracker, reported like an entry into the footprint."""
         z = self._footprint_point(i, t_e)
         self.observe([Detection(t_e, z, i, None, self._disk_entry(i))])
 
     def _scan(self, t_s: float) -> None:
-        """Every sensor looks now (scan model): each target inside its disk is
+        """Every sensor looks now (scan model): each target inside its footprint is
         detected with ``p_detect``, plus a Poisson number of false alarms of
         mean ``false_alarm_rate * scan_interval``; one update of the tracker."""
         g, cfg = self.g, self.cfg

@@ -184,7 +184,7 @@ def area_gains(
 ) -> np.ndarray:
     """Covered area gained by moving ``sensor`` from ``positions[sensor]`` to each candidate.
 
-    The area of S outside the obstacles covered by the union of the disks,
+    The area of S outside the obstacles covered by the union of the footprints,
     measured on a grid of ``AREA_GRID`` x ``AREA_GRID`` (50 x 50) points (each
     worth ``(L / AREA_GRID)^2``), m^2.
 
