@@ -29,7 +29,9 @@ __all__ = [
     "MODELS",
     "PLACEMENT_KEYS",
     "PLACEMENT_METHODS",
+    "LIMIT",
     "AssociationMode",
+    "BoundaryLimit",
     "Controller",
     "CoverageModel",
     "CoverageObjective",
@@ -176,26 +178,47 @@ PLACEMENT_METHODS: tuple[str, ...] = tuple(m.value for m in PlacementMethod)
 _DEFAULT_STEPS = 100  # boundary_step defaults to side / 100
 
 
-def resolve_boundary_step(side: float, boundary_step: float | None) -> float:
+class BoundaryLimit(StrEnum):
+    """A boundary step that is not a length: the :math:`\\delta b \\to 0` limit."""
+
+    LIMIT = "limit"
+    """The limit of the discretised (3.10), by adaptive quadrature along each
+    side (:mod:`mpsensor.coverage.limit`); Monte Carlo samples the continuous
+    perimeter."""
+
+
+#: The :math:`\delta b \to 0` limit as a ``boundary_step`` (``"limit"`` in a file).
+LIMIT = BoundaryLimit.LIMIT
+
+
+def resolve_boundary_step(
+    side: float, boundary_step: float | BoundaryLimit | None
+) -> float | BoundaryLimit:
     """The boundary step in use: ``boundary_step``, or ``side / 100`` when None.
 
     Parameters
     ----------
     side : float
         Workspace side, metres.
-    boundary_step : float or None
-        Requested step, metres.
+    boundary_step : float, LIMIT or None
+        Requested step, metres; :data:`LIMIT` is returned unchanged.
 
     Returns
     -------
-    float
+    float or BoundaryLimit
 
     Examples
     --------
     >>> resolve_boundary_step(10.0, None)
     0.1
+    >>> resolve_boundary_step(10.0, LIMIT)
+    <BoundaryLimit.LIMIT: 'limit'>
     """
-    return side / _DEFAULT_STEPS if boundary_step is None else float(boundary_step)
+    if boundary_step is None:
+        return side / _DEFAULT_STEPS
+    if boundary_step is LIMIT:
+        return LIMIT
+    return float(boundary_step)
 
 
 @dataclass(frozen=True)
@@ -204,11 +227,13 @@ class CoverageSettings:
 
     Parameters
     ----------
-    boundary_step : float or None, optional
-        Step ``db`` > 0 of the discretised boundary integral (3.10), metres.
-        ``None`` (default) means ``side / 100``; :class:`Scenario` stores the
-        resolved value, which must divide the side into an integer number of
-        steps.
+    boundary_step : float, LIMIT or None, optional
+        Step ``db`` > 0 of the discretised boundary integral (3.10), metres,
+        or :data:`LIMIT` (also the string ``"limit"``) for the
+        :math:`\\delta b \\to 0` limit.  ``None`` (default) means only
+        ``side / 100`` (:func:`resolve_boundary_step`); :class:`Scenario`
+        stores the resolved value, which must divide the side into an
+        integer number of steps.
     model : CoverageModel or {"paper", "isotropic"}, optional
         Track model (docs/DESIGN.md sec. 2); stored as the enum member.
     geometry : TrackGeometry or {"ray", "chord"}, optional
@@ -221,21 +246,28 @@ class CoverageSettings:
         ``"geometry"``.
     """
 
-    boundary_step: float | None = None
+    boundary_step: float | BoundaryLimit | None = None
     model: CoverageModel = CoverageModel.PAPER
     geometry: TrackGeometry = TrackGeometry.RAY
 
     def __post_init__(self) -> None:
         chk = Checker()
-        step = None
-        if self.boundary_step is not None:
-            step = chk.number("boundary_step", self.boundary_step, gt=0)
+        step = self.boundary_step
+        if isinstance(step, str) and step == LIMIT:
+            step = LIMIT
+        elif step is not None:
+            step = chk.number("boundary_step", step, gt=0)
         model = chk.choice("model", self.model, CoverageModel)
         geometry = chk.choice("geometry", self.geometry, TrackGeometry)
         chk.raise_if_any()
         object.__setattr__(self, "boundary_step", step)
         object.__setattr__(self, "model", model)
         object.__setattr__(self, "geometry", geometry)
+
+    @property
+    def is_limit(self) -> bool:
+        """Whether the step is the :math:`\\delta b \\to 0` limit."""
+        return self.boundary_step is LIMIT
 
 
 #: Keys of the optional ``[game]`` table, in schema order (the fields of

@@ -1,0 +1,132 @@
+r"""Track coverage :math:`P_S^k(\mathcal X)` (sec. 3.1, Theorem 3.6) and its gains.
+
+The probability that a straight target track is detected by at least ``k``
+sensors of a network of disks :math:`\mathcal D(p_i, r_i)` in the square
+:math:`\mathcal S = [0, L]^2`.
+
+Track model
+    ``"paper"`` (default, sec. 3.1 / App. B): the entry point :math:`b` is
+    uniform on the perimeter and the heading uniform on the inward
+    half-circle, i.e. the angle :math:`\theta'` between the heading and the
+    inward normal is uniform on :math:`(-\pi/2, \pi/2)`.
+    ``"isotropic"``: the motion-invariant line measure; the entry point is
+    uniform on the perimeter and :math:`\sin\theta'` is uniform on
+    :math:`(-1, 1)` (density :math:`\cos\theta'/2`).  By Crofton's formula a
+    line meeting :math:`\mathcal S` meets a disk inside it with probability
+    :math:`2\pi r / 4L`.
+Track geometry
+    ``"ray"`` (default, the paper's cones): the half-line from the entry
+    point; ``"chord"``: the segment inside :math:`\mathcal S`, which counts
+    disk :math:`i` only if it meets :math:`\mathcal D_i \cap \mathcal S`.
+    They differ only for disks that stick out of :math:`\mathcal S` (a ray
+    continues past the far side, so under ``"ray"`` even a disk wholly outside
+    S can be hit; positions are not required to lie in S).
+
+For an entry point :math:`b` the set of headings whose track meets disk
+:math:`i` is an interval, the *coverage cone* (3.4)-(3.6): centred on the
+direction of :math:`p_i - b` (via ``atan2``, erratum A1) with half-opening
+:math:`\arcsin(r_i / \lVert p_i - b\rVert)`, clipped to the inward
+half-circle (A3); if :math:`b` lies in the closed disk every inward heading
+counts (A2).  The *k-coverage measure* at :math:`b` is the measure of the
+headings that lie in at least ``k`` cones; it is computed by sorting the
+:math:`2N` endpoints (Klee's measure, ``method="sweep"``), which equals the
+union of the :math:`\binom Nk` k-subset cones of App. D
+(``method="cone_union"``) and the inclusion-exclusion of (3.10)
+(``method="inclusion_exclusion"``, errata A1-A3 fixed); the last two are slow
+reference implementations.
+
+Discretization of (3.10) with step ``boundary_step`` :math:`= \delta b`
+(docs/DESIGN.md sec. 2, erratum A5): each corner is used exactly once, the left
+side at :math:`y = l\,\delta b`, the bottom at :math:`x = l\,\delta b`
+(frame :math:`F_S`), the right side at :math:`y = L - l\,\delta b` and the
+top at :math:`x = L - l\,\delta b` (frame :math:`F'_S`), with
+:math:`l = 1..L/\delta b` on the left and right and
+:math:`l = 0..L/\delta b - 1` on the bottom and top, weight
+:math:`\delta b / (4 \pi L)`.  Total coverage then gives exactly 1 and the
+value is exactly invariant under the 180-degree rotation of the square.
+The step :data:`LIMIT` gives the :math:`\delta b \to 0` limit by adaptive
+quadrature along each side.
+
+Coverage settings
+    One :class:`~mpsensor.scenario.CoverageSettings` record (``settings`` of
+    :class:`CoverageProblem`, ``coverage=`` of the verbs), such as
+    :attr:`mpsensor.scenario.Scenario.coverage`.  Its ``boundary_step`` is a
+    step in metres, :data:`LIMIT` (the :math:`\delta b \to 0` limit) or
+    ``None``, which means only ``side / 100``
+    (:func:`~mpsensor.scenario.resolve_boundary_step`).  The vocabularies are
+    :class:`~mpsensor.scenario.CoverageModel` and
+    :class:`~mpsensor.scenario.TrackGeometry` (:data:`MODELS`,
+    :data:`GEOMETRIES` are their values) and :class:`CoverageMethod`.
+
+=======================================  =====================================
+module                                   holds
+=======================================  =====================================
+:mod:`mpsensor.coverage.problem`         :class:`CoverageProblem`, the record
+:mod:`mpsensor.coverage.verbs`           :func:`track_coverage` and the other
+                                         free functions (thin, over a problem)
+:mod:`mpsensor.coverage.intercepts`      the discretised perimeter
+:mod:`mpsensor.coverage.cones`           the ray and chord coverage cones
+:mod:`mpsensor.coverage.measures`        the k-coverage measure (three ways)
+:mod:`mpsensor.coverage.discrete`        the discretised sum (3.10), batched
+:mod:`mpsensor.coverage.limit`           the :math:`\delta b \to 0` limit
+:mod:`mpsensor.coverage.gradient`        the analytic gradient
+:mod:`mpsensor.coverage.gains`           the gain (3.11) of moving one sensor
+:mod:`mpsensor.coverage.montecarlo`      the Monte Carlo estimate
+:mod:`mpsensor.coverage.report`          a scenario's coverage as a record
+=======================================  =====================================
+"""
+
+from __future__ import annotations
+
+from mpsensor.coverage.cones import INSIDE_RTOL, coverage_cones
+from mpsensor.coverage.discrete import CoverageProfile
+from mpsensor.coverage.gradient import CoverageGradient
+from mpsensor.coverage.intercepts import MAX_STEPS_PER_SIDE, BoundaryIntercepts, boundary_intercepts
+from mpsensor.coverage.measures import MAX_INCLUSION_EXCLUSION_SUBSETS, METHODS, CoverageMethod
+from mpsensor.coverage.montecarlo import MonteCarloEstimate
+from mpsensor.coverage.problem import CoverageProblem
+from mpsensor.coverage.report import CoverageReport, coverage_report
+from mpsensor.coverage.verbs import (
+    coverage_gain,
+    coverage_profile,
+    track_coverage,
+    track_coverage_gradient,
+    track_coverage_montecarlo,
+)
+from mpsensor.scenario import (
+    GEOMETRIES,
+    MODELS,
+    CoverageModel,
+    CoverageSettings,
+    TrackGeometry,
+)
+from mpsensor.scenario.settings import LIMIT, BoundaryLimit
+
+__all__ = [
+    "GEOMETRIES",
+    "INSIDE_RTOL",
+    "LIMIT",
+    "MAX_INCLUSION_EXCLUSION_SUBSETS",
+    "MAX_STEPS_PER_SIDE",
+    "METHODS",
+    "MODELS",
+    "BoundaryIntercepts",
+    "BoundaryLimit",
+    "CoverageGradient",
+    "CoverageMethod",
+    "CoverageModel",
+    "CoverageProblem",
+    "CoverageProfile",
+    "CoverageReport",
+    "CoverageSettings",
+    "MonteCarloEstimate",
+    "TrackGeometry",
+    "boundary_intercepts",
+    "coverage_cones",
+    "coverage_gain",
+    "coverage_profile",
+    "coverage_report",
+    "track_coverage",
+    "track_coverage_gradient",
+    "track_coverage_montecarlo",
+]
