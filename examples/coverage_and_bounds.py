@@ -19,6 +19,8 @@ from matplotlib.patches import Circle
 
 from mpsensor.bounds import boundary_configuration, n_min, t_u_terms, total_coverage_count
 from mpsensor.coverage import (
+    LIMIT,
+    CoverageSettings,
     coverage_gain,
     coverage_profile,
     track_coverage,
@@ -34,11 +36,12 @@ ROOT = Path(__file__).resolve().parents[1] if "__file__" in globals() else Path.
 # :math:`P_S^k` for k = 1..3.
 sc = load_scenario(ROOT / "problems" / "scenario2.toml")
 L, pos, radii = sc.workspace.side, sc.positions, sc.radii
+step, limit_step = CoverageSettings(boundary_step=0.05), CoverageSettings(boundary_step=LIMIT)
 
 for k in (1, 2, 3):
-    exact = track_coverage(pos, radii, L, k, boundary_step=0.05)
-    limit = track_coverage(pos, radii, L, k, boundary_step=None)
-    mc = track_coverage_montecarlo(pos, radii, L, k, n_tracks=200_000, rng=k)
+    exact = track_coverage(pos, radii, L, k, coverage=step)
+    limit = track_coverage(pos, radii, L, k, coverage=limit_step)
+    mc = track_coverage_montecarlo(pos, radii, L, k, n_tracks=200_000, rng=k, coverage=limit_step)
     print(
         f"P_S^{k} = {exact:.5f} (db -> 0: {limit:.5f}; Monte Carlo {mc.estimate:.5f}"
         f" +- {mc.stderr:.5f})"
@@ -49,13 +52,13 @@ for k in (1, 2, 3):
 # grid of candidate positions (the gains of eq. 3.11).
 g = np.linspace(0, L, 51)
 grid = np.stack(np.meshgrid(g, g), -1).reshape(-1, 2)
-gain = coverage_gain(pos, radii, L, 2, 2, grid, boundary_step=0.05)
+gain = coverage_gain(pos, radii, L, 2, 2, grid, coverage=step)
 print("best spot for sensor 3:", grid[gain.argmax()], f"(gain {gain.max():+.4f})")
 
 # %%
 # The sensors, the gain map of sensor 3 and the 2-coverage of every entry
 # point on the perimeter (the fraction of inward headings detected twice).
-profile = coverage_profile(pos, radii, L, 2, boundary_step=0.05)
+profile = coverage_profile(pos, radii, L, 2, coverage=step)
 fig, (ax0, ax1) = plt.subplots(1, 2, figsize=(10, 4.2), layout="constrained")
 im = ax0.imshow(
     gain.reshape(g.size, g.size), origin="lower", extent=(0, L, 0, L), cmap="RdBu_r",
@@ -92,8 +95,8 @@ paper = boundary_configuration(L, 1.0, n_min(L, 1.0, 3))
 sides = boundary_configuration(L, 1.0, layout="sides")
 print(
     f"P_S^2 with {len(paper)} perimeter sensors: "
-    f"{track_coverage(paper, 1.0, L, 2, boundary_step=0.05):.4f}; with the "
+    f"{track_coverage(paper, 1.0, L, 2, coverage=step):.4f}; with the "
     f"{total_coverage_count(L, 1.0)} of the 'sides' layout: "
-    f"{track_coverage(sides, 1.0, L, 2, boundary_step=0.05):.4f}"
+    f"{track_coverage(sides, 1.0, L, 2, coverage=step):.4f}"
 )
 plt.show()

@@ -228,9 +228,7 @@ def cell_rewards(
         k,
         sensor,
         dec.centroids,
-        boundary_step=step,
-        model=model,
-        geometry=geometry,
+        coverage=CoverageSettings(step, model, geometry),
     )
     return p_r, gain
 
@@ -322,7 +320,7 @@ def plan_detection(
         geometry=geometry,
     )
     base = track_coverage(
-        positions, radii, side, k, boundary_step=step, model=model, geometry=geometry
+        positions, radii, side, k, coverage=CoverageSettings(step, model, geometry)
     )
     comp = nx.node_connected_component(dec.graph, c0)
     obs = [i for i in dec.observation_cells() if i in comp]

@@ -99,13 +99,13 @@ _COVERAGE_FLAGS = {
 
 
 def _cmd_coverage(args: argparse.Namespace) -> int:
-    from mpsensor.coverage import coverage_report
+    from mpsensor.coverage import LIMIT, coverage_report
     from mpsensor.io import load_scenario, to_jsonable, write_json
 
     scenario = load_scenario(args.scenario)
     overrides = {}
     if args.limit:
-        overrides["boundary_step"] = None
+        overrides["boundary_step"] = LIMIT
     elif args.step is not None:  # --step 0 is an error, not "the file's step"
         overrides["boundary_step"] = args.step
     with flag_names(_COVERAGE_FLAGS):
@@ -117,7 +117,7 @@ def _cmd_coverage(args: argparse.Namespace) -> int:
             method=args.method,
             **overrides,
         )
-    if report.boundary_step is None:
+    if report.boundary_step is LIMIT:
         step_text = "limit db -> 0 (adaptive quadrature)"
     else:
         step_text = f"{report.boundary_step:g} m ({report.n_intercepts} intercepts)"

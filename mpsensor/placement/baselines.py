@@ -117,7 +117,7 @@ def _boundary(problem: PlacementProblem, **_: Any) -> Layout:
 def _lattice(problem: PlacementProblem, **_: Any) -> Layout:
     """Best regular grid (nx x ny cells, margins) by the exact objective."""
     n, side = problem.n_sensors, problem.side
-    best, best_val = None, -1.0
+    grids = []
     for nx in range(1, n + 1):
         ny = math.ceil(n / nx)
         for frac in (0.0, 0.25, 0.5):  # margin as a fraction of the spacing
@@ -132,11 +132,11 @@ def _lattice(problem: PlacementProblem, **_: Any) -> Layout:
                 else [side / 2]
             )
             pts = np.array([(x, y) for y in ys for x in xs])[:n]
-            if feasibility(problem, pts) > 0:
-                continue
-            val = problem.objective(pts)
-            if val > best_val:
-                best, best_val = pts, val
+            if not feasibility(problem, pts) > 0:
+                grids.append(pts)
+    best = None
+    if grids:  # one batch for every feasible grid; the first of the best
+        best = grids[int(np.argmax(problem.objectives(np.stack(grids))))]
     if best is None:  # no feasible grid: the best infeasible one is reported
         best = np.array([((i % n) + 0.5) / n * side for i in range(n)])[:, None].repeat(2, 1)
     return Layout(best)

@@ -26,7 +26,7 @@ from mpsensor._validation import (
     check_radii,
     fail,
 )
-from mpsensor.coverage import boundary_intercepts, track_coverage
+from mpsensor.coverage import CoverageProblem
 from mpsensor.geometry import c_obstacle, halfplanes
 from mpsensor.scenario import (
     CoverageModel,
@@ -113,9 +113,12 @@ class PlacementProblem:
         if k > len(radii):
             fail("k", f"must be <= the number of sensors ({len(radii)})", k)
         step = check_positive("boundary_step", self.boundary_step)
-        boundary_intercepts(self.workspace.side, step)  # the step must divide the side
         object.__setattr__(self, "model", check_choice("model", self.model, CoverageModel))
         object.__setattr__(self, "geometry", check_choice("geometry", self.geometry, TrackGeometry))
+        settings = CoverageSettings(step, self.model, self.geometry)
+        # the exact objective, checked once (the step must divide the side)
+        problem = CoverageProblem(self.workspace.side, radii, k, settings)
+        object.__setattr__(self, "_coverage_problem", problem)
         sep = self.min_separation
         if sep is not None and sep != "disjoint":
             check_positive("min_separation", sep, allow_zero=True)
@@ -163,10 +166,17 @@ class PlacementProblem:
         """Side L of the square, metres."""
         return self.workspace.side
 
-    @functools.cached_property
+    @property
     def coverage(self) -> CoverageSettings:
         """The coverage settings of the exact objective (step, model, geometry)."""
-        return CoverageSettings(self.boundary_step, self.model, self.geometry)
+        settings = self.coverage_problem.settings
+        assert settings is not None
+        return settings
+
+    @property
+    def coverage_problem(self) -> CoverageProblem:
+        """The exact objective :math:`P_S^k` as a problem, built and checked once."""
+        return self._coverage_problem  # type: ignore[attr-defined]
 
     def position_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """Box of each sensor's centre, shapes (N, 2) and (N, 2), metres.
@@ -209,9 +219,12 @@ class PlacementProblem:
 
     def objective(self, positions: np.ndarray) -> float:
         """Exact :math:`P_S^k` of ``positions`` (N, 2) at the problem's step."""
-        return track_coverage(
-            positions, np.asarray(self.radii), self.side, self.k, coverage=self.coverage
-        )
+        return self.coverage_problem.value(positions)
+
+    def objectives(self, configurations: np.ndarray) -> np.ndarray:
+        """Exact :math:`P_S^k` of each of ``configurations`` (M, N, 2), shape (M,),
+        vectorised (bit-identical to :meth:`objective`)."""
+        return self.coverage_problem.values(configurations)
 
 
 @dataclass(frozen=True)

@@ -54,7 +54,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from mpsensor._validation import check_instance, check_points, check_positive, fail
-from mpsensor.coverage import coverage_gain, track_coverage, track_coverage_gradient
+from mpsensor.coverage import track_coverage
 from mpsensor.placement.baselines import CandidateGains, free_grid
 from mpsensor.placement.problem import (
     FEASIBILITY_TOL,
@@ -175,21 +175,20 @@ def _gradient_phase(
     problem: PlacementProblem, x: np.ndarray, value: float, deadline: float
 ) -> tuple[np.ndarray, float, int]:
     """Projected gradient ascent on the exact objective (module docstring)."""
-    side = problem.side
-    radii = np.asarray(problem.radii)
+    cover = problem.coverage_problem
     lo, hi = problem.position_bounds()
     constrained = problem.min_separation is not None or bool(problem.workspace.obstacles)
-    steps = np.asarray(RAY_STEPS) * side
+    steps = np.asarray(RAY_STEPS) * problem.side
     accepted = 0
     for _ in range(MAX_GRADIENT_STEPS):
         if time.perf_counter() > deadline:
             break
-        _, g = track_coverage_gradient(x, radii, side, problem.k, coverage=problem.coverage)
+        _, g = cover.gradient(x)
         norm = np.linalg.norm(g, axis=1)
         if not np.any(norm > 0):
             break
         d = g / norm.max()
-        best, best_value = None, value + 1e-12
+        ys = []
         for t in steps:
             y = np.clip(x + t * d, lo, hi)
             if constrained:
@@ -198,12 +197,14 @@ def _gradient_phase(
                     y[bad] = x[bad]
                     if np.any(_violation(problem, y) > 0):
                         continue
-            v = problem.objective(y)
-            if v > best_value:
-                best, best_value = y, v
-        if best is None:
+            ys.append(y)
+        if not ys:
             break
-        x, value = best, best_value
+        values = problem.objectives(np.stack(ys))  # one batch for the whole ray
+        j = int(np.argmax(values))  # the first of the best, as a scan with ">" keeps
+        if not values[j] > value + 1e-12:
+            break
+        x, value = ys[j], float(values[j])
         accepted += 1
     return x, value, accepted
 
@@ -221,14 +222,13 @@ def _sweep(
     it gains more than :data:`MOVE_GAIN`.  Returns the placement and the
     sensors that moved."""
     tol = FEASIBILITY_TOL * problem.side
-    radii = np.asarray(problem.radii)
     moved = []
     for i in sensors:
         cand = x[i] + offsets
         cand = cand[move_violation(problem, x, i, cand) <= tol]
         if not len(cand):
             continue
-        gain = coverage_gain(x, radii, problem.side, problem.k, i, cand, coverage=problem.coverage)
+        gain = problem.coverage_problem.gain(x, i, cand)
         j = int(np.argmax(gain))
         if gain[j] > MOVE_GAIN:
             x = x.copy()
@@ -292,6 +292,7 @@ def _global_move(
     than :data:`GLOBAL_GAIN`: ``(placement, value, what)``; else ``None``."""
     tol = FEASIBILITY_TOL * problem.side
     radii = np.asarray(problem.radii)
+    cover = problem.coverage_problem
     best: tuple[np.ndarray, float, str] | None = None
     best_value = value + GLOBAL_GAIN
     n = problem.n_sensors
@@ -308,9 +309,7 @@ def _global_move(
             gains = grid.gains(x[others], radii[others], problem.k, float(radii[i])) + base
         else:  # too many intercepts for the tables: the chunked coverage_gain
             cand = grid.candidates
-            gains = value + coverage_gain(
-                x, radii, problem.side, problem.k, i, cand, coverage=problem.coverage
-            )
+            gains = value + cover.gain(x, i, cand)
         ok = move_violation(problem, x, i, grid.candidates) <= tol
         gains[~ok] = -np.inf
         j = int(np.argmax(gains))
@@ -323,9 +322,7 @@ def _global_move(
         # onto another sensor: the stacked optima of eq. (3.2) without a separation
         onto = x[others][move_violation(problem, x, i, x[others]) <= tol]
         if len(onto):
-            stack = value + coverage_gain(
-                x, radii, problem.side, problem.k, i, onto, coverage=problem.coverage
-            )
+            stack = value + cover.gain(x, i, onto)
             j = int(np.argmax(stack))
             if stack[j] > best_value:
                 y = x.copy()
@@ -333,6 +330,7 @@ def _global_move(
                 v = problem.objective(y)
                 if v > best_value:
                     best, best_value = (y, v, f"sensor {i + 1} onto another sensor"), v
+    swaps, labels = [], []
     for i in range(n):
         for j in range(i + 1, n):
             if radii[i] == radii[j]:
@@ -341,9 +339,12 @@ def _global_move(
             y[[i, j]] = x[[j, i]]
             if np.any(_violation(problem, y) > 0):
                 continue
-            v = problem.objective(y)
+            swaps.append(y)
+            labels.append(f"sensors {i + 1} and {j + 1} swapped")
+    if swaps:  # one batch for every swap, compared in the order of the scan
+        for y, v, what in zip(swaps, problem.objectives(np.stack(swaps)), labels, strict=True):
             if v > best_value:
-                best, best_value = (y, v, f"sensors {i + 1} and {j + 1} swapped"), v
+                best, best_value = (y, float(v), what), float(v)
     return best
 
 
@@ -441,14 +442,16 @@ def _deep_swap(
     moves)``.
     """
     radii = np.asarray(problem.radii)
-    swaps = []
+    ys = []
     for i in range(problem.n_sensors):
         for j in range(i + 1, problem.n_sensors):
             if radii[i] != radii[j]:
                 y = x.copy()
                 y[[i, j]] = x[[j, i]]
                 if not np.any(_violation(problem, y) > 0):
-                    swaps.append((problem.objective(y), y))
+                    ys.append(y)
+    values = problem.objectives(np.stack(ys)) if ys else []  # one batch for every swap
+    swaps = [(float(v), y) for v, y in zip(values, ys, strict=True)]
     swaps.sort(key=lambda t: -t[0])
     # screen each swap with the coarse local search (no certifying sweep),
     # then certify only the best one, if it could win (measured: the

@@ -47,7 +47,7 @@ from shapely.geometry import Polygon
 from mpsensor import geometry
 from mpsensor._validation import Checker, Vertices, is_sequence
 from mpsensor.errors import MISSING, Problem
-from mpsensor.scenario.settings import CoverageSettings, resolve_boundary_step
+from mpsensor.scenario.settings import LIMIT, CoverageSettings, resolve_boundary_step
 
 if TYPE_CHECKING:
     from mpsensor.scenario.records import Obstacle, Sensor, Target
@@ -453,6 +453,10 @@ def scenario_problems(
             problems += _target_problems(side, sensors, targets)
     if coverage is not None and side is not None:
         step = resolve_boundary_step(side, coverage.boundary_step)
+        if step is LIMIT:
+            rule = "must be a step in metres (the db -> 0 limit is an option of the evaluation)"
+            problems.append(Problem("coverage.boundary_step", str(step), rule))
+            return problems
         ratio = side / step
         if not ratio <= MAX_BOUNDARY_STEPS:
             rule = (

@@ -47,7 +47,7 @@ from mpsensor.bounds import (
     concentric_configuration,
     total_coverage_count,
 )
-from mpsensor.coverage import track_coverage
+from mpsensor.coverage import LIMIT, CoverageSettings, track_coverage
 from mpsensor.geometry import INWARD_HEADINGS, SQUARE_SIDES
 from mpsensor.scenario import Scenario, Sensor, Target, TargetMotion, Workspace
 from mpsensor.sweep.spec import SensorLayout
@@ -211,9 +211,11 @@ def _coverage(
     if len(pos) < 2:
         return LayoutCoverage(0.0, False)
     step = side * _SCREEN_STEP
-    value = track_coverage(pos, radius, side, 2, boundary_step=step, geometry="chord")
+    value = track_coverage(pos, radius, side, 2, coverage=CoverageSettings(step, geometry="chord"))
     if value >= 1.0 - COVERAGE_TOL:
-        value = track_coverage(pos, radius, side, 2, boundary_step=None, geometry="chord")
+        value = track_coverage(
+            pos, radius, side, 2, coverage=CoverageSettings(LIMIT, geometry="chord")
+        )
     return LayoutCoverage(float(value), bool(value >= 1.0 - COVERAGE_TOL))
 
 
