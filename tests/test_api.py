@@ -41,10 +41,6 @@ MANY_PARAMETERS: dict[str, str] = {
     "mpsensor.bounds.t_u": "the four speeds stay loose beside the Speeds record",
     "mpsensor.bounds.t_u_terms": "the four speeds stay loose beside the Speeds record",
     "mpsensor.bounds.t_ell": "the four speeds stay loose beside the Speeds record",
-    "mpsensor.coverage.track_coverage": "coverage keywords kept beside the CoverageSettings record",
-    "mpsensor.coverage.coverage_gain": "coverage keywords kept beside the CoverageSettings record",
-    "mpsensor.coverage.coverage_profile": "coverage keywords kept beside the record",
-    "mpsensor.coverage.track_coverage_montecarlo": "coverage keywords kept beside the record",
     "mpsensor.channel.cell_rewards": "coverage keywords kept beside the CoverageSettings record",
     "mpsensor.channel.plan_detection": "coverage keywords kept beside the CoverageSettings record",
     "mpsensor.channel.plan_interception": "pursuer pose and limits, target state, workspace",
@@ -52,7 +48,6 @@ MANY_PARAMETERS: dict[str, str] = {
     "mpsensor.placement.solve.solve_placement": (
         "three surrogate settings, the constructive flag and progress beside the method"
     ),
-    "mpsensor.coverage.track_coverage_gradient": "coverage keywords kept beside the record",
     "mpsensor.placement.multistart.solve_nlp": (
         "the internal entry of solve_placement, which checks them"
     ),

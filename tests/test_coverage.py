@@ -26,6 +26,7 @@ from scipy import integrate
 import mpsensor.coverage as cov
 from mpsensor.bounds import boundary_configuration
 from mpsensor.coverage import (
+    LIMIT,
     CoverageSettings,
     boundary_intercepts,
     coverage_gain,
@@ -38,6 +39,11 @@ from mpsensor.errors import InvalidArgumentError
 
 L = 10.0
 ROOT = __import__("pathlib").Path(__file__).resolve().parents[1]
+
+
+def cs(step, model="paper", geometry="ray"):
+    """The settings record (a step in metres or LIMIT)."""
+    return CoverageSettings(step, model, geometry)
 
 
 def _corner_rule_points(side, n):
@@ -59,7 +65,7 @@ def _corner_rule_points(side, n):
     [((5.0, 5.0), 1.0), ((2.0, 7.5), 1.5), ((8.0, 3.0), 0.4), ((5.0, 5.0), 4.9)],
 )
 def test_crofton_isotropic_single_disk(centre, radius):
-    value = track_coverage([centre], radius, L, 1, boundary_step=None, model="isotropic")
+    value = track_coverage([centre], radius, L, 1, coverage=cs(LIMIT, "isotropic"))
     assert value == pytest.approx(2 * math.pi * radius / (4 * L), abs=1e-9)
 
 
@@ -67,12 +73,7 @@ def test_crofton_isotropic_single_disk(centre, radius):
 def test_crofton_discretized_converges(geometry):
     exact = 2 * math.pi * 1.3 / (4 * L)
     errs = [
-        abs(
-            track_coverage(
-                [[4.0, 6.0]], 1.3, L, 1, boundary_step=db, model="isotropic", geometry=geometry
-            )
-            - exact
-        )
+        abs(track_coverage([[4.0, 6.0]], 1.3, L, 1, coverage=cs(db, "isotropic", geometry)) - exact)
         for db in (1.0, 0.1, 0.01)
     ]
     assert errs[0] > errs[1] > errs[2]
@@ -95,7 +96,7 @@ def _single_disk_paper_limit(p, r, side):
 @pytest.mark.parametrize("centre, radius", [((5.0, 5.0), 1.0), ((3.0, 6.5), 2.0)])
 def test_paper_model_single_disk_limit_matches_closed_form_integral(centre, radius):
     ref = _single_disk_paper_limit(centre, radius, L)
-    assert track_coverage([centre], radius, L, 1, boundary_step=None) == pytest.approx(
+    assert track_coverage([centre], radius, L, 1, coverage=cs(LIMIT)) == pytest.approx(
         ref, abs=1e-9
     )
 
@@ -105,7 +106,7 @@ def test_paper_model_single_disk_discretized_matches_corner_rule_sum(n):
     p, r = np.array([3.0, 6.5]), 2.0
     pts = _corner_rule_points(L, n)
     ref = sum(2 * math.asin(r / np.linalg.norm(p - b)) for b in pts) / (4 * math.pi * L) * (L / n)
-    assert track_coverage([p], r, L, 1, boundary_step=L / n) == pytest.approx(ref, abs=1e-14)
+    assert track_coverage([p], r, L, 1, coverage=cs(L / n)) == pytest.approx(ref, abs=1e-14)
 
 
 def test_boundary_intercepts_corner_rule():
@@ -127,9 +128,7 @@ def test_total_coverage_is_exactly_one(k, model, geometry):
     # k copies of a disk that contains S: every track is seen k times.
     positions = np.full((k, 2), L / 2)
     for step in (L / 7, L / 40, None):
-        value = track_coverage(
-            positions, L, L, k, boundary_step=step, model=model, geometry=geometry
-        )
+        value = track_coverage(positions, L, L, k, coverage=cs(step, model, geometry))
         if step is None:
             assert value == pytest.approx(1.0, abs=1e-12)
         else:
@@ -139,15 +138,17 @@ def test_total_coverage_is_exactly_one(k, model, geometry):
 @pytest.mark.parametrize("side, radius", [(10.0, 1.0), (10.0, 3.0), (12.0, 1.7), (100.0, 5.0)])
 def test_provable_boundary_layout_gives_total_two_coverage(side, radius):
     positions = boundary_configuration(side, radius, layout="sides")
-    value = track_coverage(positions, radius, side, 2, boundary_step=side / 200)
+    value = track_coverage(positions, radius, side, 2, coverage=cs(side / 200))
     assert value == pytest.approx(1.0, abs=1e-12)
     # independent check: no sampled track is seen fewer than twice
-    est = track_coverage_montecarlo(positions, radius, side, 2, n_tracks=100_000, rng=3)
+    est = track_coverage_montecarlo(
+        positions, radius, side, 2, n_tracks=100_000, rng=3, coverage=cs(LIMIT)
+    )
     assert est.estimate == 1.0
 
 
 def test_k_larger_than_n_is_zero():
-    assert track_coverage([[5, 5], [6, 6]], 3.0, L, 3, boundary_step=0.5) == 0.0
+    assert track_coverage([[5, 5], [6, 6]], 3.0, L, 3, coverage=cs(0.5)) == 0.0
 
 
 positions_st = st.lists(st.tuples(st.floats(0, L), st.floats(0, L)), min_size=1, max_size=5).map(
@@ -169,9 +170,7 @@ def test_sweep_equals_cone_union_equals_inclusion_exclusion(
 ):
     radii = np.array(radii[: len(positions)])
     vals = [
-        track_coverage(
-            positions, radii, L, k, boundary_step=L / n, model=model, geometry=geometry, method=m
-        )
+        track_coverage(positions, radii, L, k, coverage=cs(L / n, model, geometry), method=m)
         for m in ("sweep", "cone_union", "inclusion_exclusion")
     ]
     assert vals[1] == pytest.approx(vals[0], abs=1e-12)
@@ -190,7 +189,7 @@ def test_sweep_equals_cone_union_equals_inclusion_exclusion(
 )
 def test_monotone_when_a_sensor_is_added(positions, extra, r_extra, k, model, geometry):
     radii = np.linspace(0.5, 2.5, len(positions))
-    kw = dict(boundary_step=0.5, model=model, geometry=geometry)
+    kw = dict(coverage=cs(0.5, model, geometry))
     before = track_coverage(positions, radii, L, k, **kw)
     after = track_coverage(np.vstack([positions, extra]), np.append(radii, r_extra), L, k, **kw)
     assert after >= before - 1e-15
@@ -205,10 +204,8 @@ def test_monotone_when_a_sensor_is_added(positions, extra, r_extra, k, model, ge
 )
 def test_chord_never_exceeds_ray(positions, k, model):
     radii = np.full(len(positions), 2.0)
-    prof_ray = coverage_profile(positions, radii, L, k, boundary_step=0.5, model=model)
-    prof_chord = coverage_profile(
-        positions, radii, L, k, boundary_step=0.5, model=model, geometry="chord"
-    )
+    prof_ray = coverage_profile(positions, radii, L, k, coverage=cs(0.5, model))
+    prof_chord = coverage_profile(positions, radii, L, k, coverage=cs(0.5, model, "chord"))
     assert np.all(prof_chord.fraction <= prof_ray.fraction + 1e-12)
 
 
@@ -216,8 +213,8 @@ def test_chord_equals_ray_for_disks_inside_the_square():
     positions = np.array([[2.0, 2.0], [5.0, 6.0], [7.5, 3.0], [3.0, 8.0]])
     radii = np.array([1.0, 1.5, 0.8, 1.2])
     for k in (1, 2, 3):
-        a = track_coverage(positions, radii, L, k, boundary_step=0.25)
-        b = track_coverage(positions, radii, L, k, boundary_step=0.25, geometry="chord")
+        a = track_coverage(positions, radii, L, k, coverage=cs(0.25))
+        b = track_coverage(positions, radii, L, k, coverage=cs(0.25, "paper", "chord"))
         assert a == pytest.approx(b, abs=1e-12)
 
 
@@ -232,7 +229,7 @@ def test_exact_invariance_under_180_degree_rotation(model, geometry):
     pos, radii = _dyadic_config(rng, 6)
     rotated = L - pos  # exact for dyadic coordinates
     for k in (1, 2, 3):
-        kw = dict(boundary_step=0.5, model=model, geometry=geometry)
+        kw = dict(coverage=cs(0.5, model, geometry))
         a = track_coverage(pos, radii, L, k, **kw)
         b = track_coverage(rotated, radii, L, k, **kw)
         assert a == pytest.approx(b, abs=1e-14)
@@ -250,12 +247,12 @@ def test_invariance_under_square_symmetries(transform):
     rng = np.random.default_rng(5)
     pos, radii = _dyadic_config(rng, 5)
     for k in (1, 2):
-        lim_a = track_coverage(pos, radii, L, k, boundary_step=None)
-        lim_b = track_coverage(transform(pos), radii, L, k, boundary_step=None)
+        lim_a = track_coverage(pos, radii, L, k, coverage=cs(LIMIT))
+        lim_b = track_coverage(transform(pos), radii, L, k, coverage=cs(LIMIT))
         assert lim_a == pytest.approx(lim_b, abs=1e-8)
         # discretized: the corner rule breaks these symmetries by O(db)
-        d_a = track_coverage(pos, radii, L, k, boundary_step=0.05)
-        d_b = track_coverage(transform(pos), radii, L, k, boundary_step=0.05)
+        d_a = track_coverage(pos, radii, L, k, coverage=cs(0.05))
+        d_b = track_coverage(transform(pos), radii, L, k, coverage=cs(0.05))
         assert abs(d_a - d_b) < 0.05 / L
 
 
@@ -264,9 +261,9 @@ def test_discretization_converges_to_the_limit():
     pos = rng.uniform(0, L, (6, 2))
     radii = rng.uniform(0.8, 2.5, 6)
     for k in (1, 2, 3):
-        lim = track_coverage(pos, radii, L, k, boundary_step=None)
+        lim = track_coverage(pos, radii, L, k, coverage=cs(LIMIT))
         errs = [
-            abs(track_coverage(pos, radii, L, k, boundary_step=db) - lim)
+            abs(track_coverage(pos, radii, L, k, coverage=cs(db)) - lim)
             for db in (1.0, 0.1, 0.01, 0.001)
         ]
         assert errs[-1] < 2e-4
@@ -284,14 +281,14 @@ def test_sweep_agrees_with_monte_carlo(model, geometry):
     pos = rng.uniform(0, L, (7, 2))
     radii = rng.uniform(0.7, 2.5, 7)  # heterogeneous, some sticking out of S
     for k, seed in ((1, 1), (2, 2), (3, 3)):
-        kw = dict(model=model, geometry=geometry)
-        disc = track_coverage(pos, radii, L, k, boundary_step=0.5, **kw)
-        mc = track_coverage_montecarlo(
-            pos, radii, L, k, n_tracks=200_000, rng=seed, boundary_step=0.5, **kw
-        )
+        step, limit = cs(0.5, model, geometry), cs(LIMIT, model, geometry)
+        disc = track_coverage(pos, radii, L, k, coverage=step)
+        mc = track_coverage_montecarlo(pos, radii, L, k, n_tracks=200_000, rng=seed, coverage=step)
         assert abs(disc - mc.estimate) < 4 * mc.stderr
-        lim = track_coverage(pos, radii, L, k, boundary_step=None, **kw)
-        mc = track_coverage_montecarlo(pos, radii, L, k, n_tracks=200_000, rng=seed + 10, **kw)
+        lim = track_coverage(pos, radii, L, k, coverage=limit)
+        mc = track_coverage_montecarlo(
+            pos, radii, L, k, n_tracks=200_000, rng=seed + 10, coverage=limit
+        )
         assert abs(lim - mc.estimate) < 4 * mc.stderr
 
 
@@ -314,7 +311,7 @@ def test_coverage_gain_equals_difference_of_full_evaluations(k, model, geometry)
     pos = rng.uniform(0, L, (6, 2))
     radii = rng.uniform(0.8, 2.5, 6)
     cands = np.vstack([rng.uniform(-1, L + 1, (25, 2)), pos[2], pos[0]])
-    kw = dict(boundary_step=0.5, model=model, geometry=geometry)
+    kw = dict(coverage=cs(0.5, model, geometry))
     gains = coverage_gain(pos, radii, L, k, 2, cands, **kw)
     base = track_coverage(pos, radii, L, k, **kw)
     for c, g in zip(cands, gains, strict=True):
@@ -326,10 +323,10 @@ def test_coverage_gain_equals_difference_of_full_evaluations(k, model, geometry)
 
 def test_coverage_gain_single_sensor():
     cands = np.array([[5.0, 5.0], [1.0, 1.0]])
-    g = coverage_gain([[2.0, 3.0]], 1.0, L, 1, 0, cands, boundary_step=0.5)
+    g = coverage_gain([[2.0, 3.0]], 1.0, L, 1, 0, cands, coverage=cs(0.5))
     for c, gi in zip(cands, g, strict=True):
-        ref = track_coverage([c], 1.0, L, 1, boundary_step=0.5)
-        ref -= track_coverage([[2.0, 3.0]], 1.0, L, 1, boundary_step=0.5)
+        ref = track_coverage([c], 1.0, L, 1, coverage=cs(0.5))
+        ref -= track_coverage([[2.0, 3.0]], 1.0, L, 1, coverage=cs(0.5))
         assert gi == pytest.approx(ref, abs=1e-12)
 
 
@@ -338,12 +335,12 @@ def test_coverage_gain_many_candidates_matches_in_blocks():
     rng = np.random.default_rng(7)
     pos = rng.uniform(0, 100, (20, 2))
     cands = rng.uniform(0, 100, (3000, 2))
-    g = coverage_gain(pos, 5.0, 100.0, 3, 4, cands, boundary_step=2.0)
+    g = coverage_gain(pos, 5.0, 100.0, 3, 4, cands, coverage=cs(2.0))
     for j in rng.choice(len(cands), 8, replace=False):
         moved = pos.copy()
         moved[4] = cands[j]
-        ref = track_coverage(moved, 5.0, 100.0, 3, boundary_step=2.0)
-        ref -= track_coverage(pos, 5.0, 100.0, 3, boundary_step=2.0)
+        ref = track_coverage(moved, 5.0, 100.0, 3, coverage=cs(2.0))
+        ref -= track_coverage(pos, 5.0, 100.0, 3, coverage=cs(2.0))
         assert g[j] == pytest.approx(ref, abs=1e-12)
 
 
@@ -358,18 +355,20 @@ def test_coverage_gain_many_candidates_matches_in_blocks():
         (dict(positions=[[1, 2]], radii=1.0, k=0), "k: must be >= 1"),
         (dict(positions=[[1, 2]], radii=1.0, k=1.5), "k: must be an integer"),
         (dict(positions=[[1, 2]], radii=1.0, side=-3.0), "side: must be > 0"),
-        (dict(positions=[[1, 2]], radii=1.0, boundary_step=0.3), "boundary_step: must divide"),
-        (dict(positions=[[1, 2]], radii=1.0, model="uniform"), "model: must be one of"),
-        (dict(positions=[[1, 2]], radii=1.0, geometry="line"), "geometry: must be one of"),
-        (dict(positions=[[1, 2]], radii=[1.0, 2.0]), "radii: must be a scalar or have shape"),
+        (dict(positions=[[1, 2]], coverage=dict(boundary_step=0.3)), "boundary_step: must divide"),
+        (dict(positions=[[1, 2]], coverage=dict(model="uniform")), "model: must be one of"),
+        (dict(positions=[[1, 2]], coverage=dict(geometry="line")), "geometry: must be one of"),
+        (dict(positions=[[1, 2]], radii=[1.0, 2.0]), "positions: must have 2 rows"),
+        (dict(radii=[[1.0, 2.0]]), "radii: must be a number or a non-empty 1-d array"),
         (dict(positions=[1, 2, 3]), "positions: must have shape"),
         (dict(positions=[[1, 2]], radii=float("inf")), "radii[0]: must be finite"),
     ],
 )
 def test_bad_input_raises_clear_errors(kwargs, message):
-    args = dict(positions=[[1, 2]], radii=1.0, side=L, k=1, boundary_step=0.5)
+    args = dict(positions=[[1, 2]], radii=1.0, side=L, k=1, coverage=dict(boundary_step=0.5))
     args.update(kwargs)
     with pytest.raises(ValueError) as err:
+        args["coverage"] = CoverageSettings(**args["coverage"])
         track_coverage(
             args.pop("positions"),
             args.pop("radii"),
@@ -383,12 +382,12 @@ def test_bad_input_raises_clear_errors(kwargs, message):
 def test_inclusion_exclusion_refuses_large_problems():
     pos = np.random.default_rng(0).uniform(0, L, (8, 2))
     with pytest.raises(ValueError, match="inclusion_exclusion"):
-        track_coverage(pos, 1.0, L, 3, boundary_step=1.0, method="inclusion_exclusion")
+        track_coverage(pos, 1.0, L, 3, coverage=cs(1.0), method="inclusion_exclusion")
 
 
 def test_gain_bad_sensor_index():
     with pytest.raises(ValueError, match="sensor: must be < the number of sensors"):
-        coverage_gain([[1, 1]], 1.0, L, 1, 3, [[2, 2]], boundary_step=1.0)
+        coverage_gain([[1, 1]], 1.0, L, 1, 3, [[2, 2]], coverage=cs(1.0))
 
 
 def test_module_docstring_examples_run():
@@ -425,32 +424,36 @@ SCATTER_RADII = np.array([1.5, 1.0, 2.0, 0.7, 1.2])
 
 @pytest.mark.parametrize("model", ["paper", "isotropic"])
 @pytest.mark.parametrize("geometry", ["ray", "chord"])
-def test_coverage_settings_record_equals_keyword_form(model, geometry):
+def test_the_verbs_equal_the_problem_methods_exactly(model, geometry):
     rec = CoverageSettings(boundary_step=0.5, model=model, geometry=geometry)
-    kw = dict(boundary_step=0.5, model=model, geometry=geometry)
+    problem = cov.CoverageProblem(L, SCATTER_RADII, 2, rec)
     args = (SCATTER, SCATTER_RADII, L, 2)
-    assert abs(track_coverage(*args, coverage=rec) - track_coverage(*args, **kw)) <= 1e-15
-    prof_rec, prof_kw = coverage_profile(*args, coverage=rec), coverage_profile(*args, **kw)
-    np.testing.assert_allclose(prof_rec.fraction, prof_kw.fraction, rtol=0, atol=1e-15)
-    assert prof_rec.model == model and prof_rec.geometry == geometry
+    assert track_coverage(*args, coverage=rec) == problem.value(SCATTER)
+    prof = coverage_profile(*args, coverage=rec)
+    np.testing.assert_array_equal(prof.fraction, problem.profile(SCATTER).fraction)
+    assert prof.model == model and prof.geometry == geometry
     cands = np.array([[5.0, 5.0], [0.5, 9.0], [9.5, 0.5]])
-    np.testing.assert_allclose(
-        coverage_gain(*args, 1, cands, coverage=rec),
-        coverage_gain(*args, 1, cands, **kw),
-        rtol=0,
-        atol=1e-15,
+    np.testing.assert_array_equal(
+        coverage_gain(*args, 1, cands, coverage=rec), problem.gain(SCATTER, 1, cands)
     )
+    grad = cov.track_coverage_gradient(*args, coverage=rec)
+    np.testing.assert_array_equal(grad.gradient, problem.gradient(SCATTER).gradient)
     a = track_coverage_montecarlo(*args, n_tracks=5000, rng=1, coverage=rec)
-    b = track_coverage_montecarlo(*args, n_tracks=5000, rng=1, **kw)
-    assert a == b
+    assert a == problem.montecarlo(SCATTER, 5000, 1)
+
+
+def test_the_coverage_keywords_are_gone():
+    for name in ("boundary_step", "model", "geometry"):
+        with pytest.raises(TypeError, match=name):
+            track_coverage(SCATTER, SCATTER_RADII, L, 2, **{name: 0.5})
 
 
 def test_coverage_settings_without_a_step_is_side_over_100_not_the_limit():
     args = (SCATTER, SCATTER_RADII, L, 2)
     rec = CoverageSettings()  # boundary_step=None: resolved like a scenario's
     assert rec.boundary_step is None
-    assert track_coverage(*args, coverage=rec) == track_coverage(*args, boundary_step=L / 100)
-    limit = track_coverage(*args, boundary_step=None)  # the keyword form keeps the limit
+    assert track_coverage(*args, coverage=rec) == track_coverage(*args, coverage=cs(L / 100))
+    limit = track_coverage(*args, coverage=cs(LIMIT))  # the limit has its own name
     assert limit != track_coverage(*args, coverage=rec)
     assert limit == pytest.approx(track_coverage(*args, coverage=rec), abs=5e-3)
 
@@ -458,12 +461,8 @@ def test_coverage_settings_without_a_step_is_side_over_100_not_the_limit():
 @pytest.mark.parametrize(
     "kwargs, argument",
     [
-        (dict(coverage=CoverageSettings(), boundary_step=0.5), "coverage"),
-        (dict(coverage=CoverageSettings(), model="paper"), "coverage"),
-        (dict(coverage=CoverageSettings(), geometry="ray"), "coverage"),
-        (dict(coverage={"boundary_step": 0.5}), "coverage"),
-        (dict(), "boundary_step"),
-        (dict(boundary_step=0.5, method="exact"), "method"),
+        (dict(coverage={"boundary_step": 0.5}), "settings"),
+        (dict(coverage=cs(0.5), method="exact"), "method"),
     ],
 )
 def test_coverage_settings_misuse_names_the_argument(kwargs, argument):
@@ -479,7 +478,7 @@ def test_one_vocabulary_per_concept():
     assert cov.CoverageModel is settings.CoverageModel
     assert cov.METHODS == tuple(m.value for m in cov.CoverageMethod)
     assert cov.METHODS == ("sweep", "cone_union", "inclusion_exclusion")
-    prof = coverage_profile(SCATTER, 1.0, L, 1, boundary_step=1.0, model="isotropic")
+    prof = coverage_profile(SCATTER, 1.0, L, 1, coverage=cs(1.0, "isotropic"))
     assert prof.model is cov.CoverageModel.ISOTROPIC
 
 
@@ -492,16 +491,18 @@ def test_coverage_report_of_a_scenario():
     assert rep.value == ref and rep.k == 2 and rep.boundary_step == sc.boundary_step
     assert rep.n_intercepts == 4 * round(sc.side / sc.boundary_step)
     assert rep.wall_time >= 0 and rep.n_sensors == sc.n_sensors and rep.side == sc.side
-    limit = coverage_report(sc, 2, boundary_step=None, model="isotropic", method="cone_union")
-    assert limit.boundary_step is None and limit.n_intercepts is None
+    limit = coverage_report(sc, 2, boundary_step=LIMIT, model="isotropic", method="cone_union")
+    assert limit.boundary_step is LIMIT and limit.n_intercepts is None
+    default = coverage_report(sc, 2, boundary_step=None)  # None: only side / 100
+    assert default.boundary_step == sc.side / 100
     assert limit.value == pytest.approx(
-        track_coverage(sc.positions, sc.radii, sc.side, 2, boundary_step=None, model="isotropic"),
+        track_coverage(sc.positions, sc.radii, sc.side, 2, coverage=cs(LIMIT, "isotropic")),
         abs=1e-12,
     )
     assert coverage_report(sc).k == sc.k
     data = to_jsonable(limit)
     assert data["model"] == "isotropic" and data["method"] == "cone_union"
-    assert data["boundary_step"] is None
+    assert data["boundary_step"] == "limit"
     with pytest.raises(InvalidArgumentError) as err:
         coverage_report(sc, sc.n_sensors + 1)
     assert err.value.argument == "k"
@@ -510,19 +511,19 @@ def test_coverage_report_of_a_scenario():
 @pytest.mark.parametrize(
     "call, argument",
     [
-        (lambda: track_coverage([[1, 2]], -1.0, L, 1, boundary_step=0.5), "radii[0]"),
-        (lambda: track_coverage([[1, 2]], 1.0, L, 1, boundary_step=0.3), "boundary_step"),
-        (lambda: track_coverage([[1, 2]], 1.0, L, 1, boundary_step=0.5, model="u"), "model"),
-        (lambda: coverage_gain([[1, 1]], 1.0, L, 1, 3, [[2, 2]], boundary_step=1.0), "sensor"),
+        (lambda: track_coverage([[1, 2]], -1.0, L, 1, coverage=cs(0.5)), "radii[0]"),
+        (lambda: track_coverage([[1, 2]], 1.0, L, 1, coverage=cs(0.3)), "boundary_step"),
+        (lambda: track_coverage([[1, 2]], 1.0, L, 1, coverage=cs(0.5, "u")), "model"),
+        (lambda: coverage_gain([[1, 1]], 1.0, L, 1, 3, [[2, 2]], coverage=cs(1.0)), "sensor"),
         (
-            lambda: coverage_gain([[1, 1]], 1.0, L, 1, 0, [[2, 2]], boundary_step=None),
+            lambda: coverage_gain([[1, 1]], 1.0, L, 1, 0, [[2, 2]], coverage=cs(LIMIT)),
             "boundary_step",
         ),
-        (lambda: coverage_profile([[1, 1]], 1.0, L, 1, boundary_step=None), "boundary_step"),
+        (lambda: coverage_profile([[1, 1]], 1.0, L, 1, coverage=cs(LIMIT)), "boundary_step"),
         (lambda: track_coverage_montecarlo([[1, 1]], 1.0, L, 1, n_tracks=0), "n_tracks"),
         (
             lambda: track_coverage(
-                np.zeros((8, 2)), 1.0, L, 3, boundary_step=1.0, method="inclusion_exclusion"
+                np.zeros((8, 2)), 1.0, L, 3, coverage=cs(1.0), method="inclusion_exclusion"
             ),
             "method",
         ),

@@ -141,7 +141,7 @@ class CoverageProblem:
     def intercepts(self) -> BoundaryIntercepts:
         """The entry points of the step (not for ``LIMIT``)."""
         if self.is_limit:
-            fail("settings.boundary_step", "must be a step for the intercepts", LIMIT)
+            fail("boundary_step", "must be a step for the intercepts", str(LIMIT))
         return boundary_intercepts(self.side, float(self.boundary_step))
 
     # ------------------------------------------------------------------
@@ -160,7 +160,7 @@ class CoverageProblem:
 
     def _need_step(self, what: str) -> None:
         if self.is_limit:
-            fail("settings.boundary_step", f"must be a step (a number) for {what}", LIMIT)
+            fail("boundary_step", f"must be a step (a number) for {what}", str(LIMIT))
 
     # ------------------------------------------------------------------
     # the answers

@@ -179,15 +179,13 @@ _DEFAULT_STEPS = 100  # boundary_step defaults to side / 100
 
 
 class BoundaryLimit(StrEnum):
-    """A boundary step that is not a length: the :math:`\\delta b \\to 0` limit."""
+    """A boundary step that is not a length (``"limit"`` in a file)."""
 
     LIMIT = "limit"
-    """The limit of the discretised (3.10), by adaptive quadrature along each
-    side (:mod:`mpsensor.coverage.limit`); Monte Carlo samples the continuous
-    perimeter."""
+    """The :math:`\\delta b \\to 0` limit of the discretised (3.10)."""
 
 
-#: The :math:`\delta b \to 0` limit as a ``boundary_step`` (``"limit"`` in a file).
+#: The :math:`\delta b \to 0` limit as a ``boundary_step``.
 LIMIT = BoundaryLimit.LIMIT
 
 
@@ -211,14 +209,10 @@ def resolve_boundary_step(
     --------
     >>> resolve_boundary_step(10.0, None)
     0.1
-    >>> resolve_boundary_step(10.0, LIMIT)
-    <BoundaryLimit.LIMIT: 'limit'>
     """
     if boundary_step is None:
         return side / _DEFAULT_STEPS
-    if boundary_step is LIMIT:
-        return LIMIT
-    return float(boundary_step)
+    return LIMIT if boundary_step is LIMIT else float(boundary_step)
 
 
 @dataclass(frozen=True)
@@ -263,11 +257,6 @@ class CoverageSettings:
         object.__setattr__(self, "boundary_step", step)
         object.__setattr__(self, "model", model)
         object.__setattr__(self, "geometry", geometry)
-
-    @property
-    def is_limit(self) -> bool:
-        """Whether the step is the :math:`\\delta b \\to 0` limit."""
-        return self.boundary_step is LIMIT
 
 
 #: Keys of the optional ``[game]`` table, in schema order (the fields of
