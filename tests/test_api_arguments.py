@@ -78,7 +78,7 @@ _DETS = [tracks.Detection(t, (0.5 * t, 5.0), 0, target=0) for t in (2.0, 4.0, 6.
 CALLS = {
     "track_coverage": (
         coverage.track_coverage,
-        dict(positions=_POS, radii=1.5, side=10.0, k=2, boundary_step=0.5),
+        dict(positions=_POS, radii=1.5, side=10.0, k=2, coverage=CoverageSettings(0.5)),
     ),
     "coverage_gain": (
         coverage.coverage_gain,
@@ -89,7 +89,7 @@ CALLS = {
             k=2,
             sensor=0,
             candidates=[[3.0, 3.0]],
-            boundary_step=0.5,
+            coverage=CoverageSettings(0.5),
         ),
     ),
     "track_coverage_montecarlo": (
@@ -230,7 +230,7 @@ CALLS = {
     ),
     "track_coverage_gradient": (
         coverage.track_coverage_gradient,
-        dict(positions=_POS, radii=1.5, side=10.0, k=2, boundary_step=0.5),
+        dict(positions=_POS, radii=1.5, side=10.0, k=2, coverage=CoverageSettings(0.5)),
     ),
     "refine_exact": (refine_exact, dict(problem=_PROBLEM, positions=_POS, time_limit=1.0)),
     "dumps_scenario": (dumps_scenario, dict(scenario=_SMALL)),

@@ -30,7 +30,7 @@ from mpsensor.bounds import (
     total_coverage_count,
     worst_case_capture_time,
 )
-from mpsensor.coverage import track_coverage, track_coverage_montecarlo
+from mpsensor.coverage import LIMIT, CoverageSettings, track_coverage, track_coverage_montecarlo
 from mpsensor.errors import InvalidArgumentError
 
 SPEEDS = dict(v_target_min=0.3, v_target_mean=0.4, v_pursuer_mean=0.8, v_pursuer_max=1.0)
@@ -237,13 +237,17 @@ def test_b2_true_p_s2_of_the_boundary_layouts(side, radius, capsys):
     step = side / 400
     floor_n = math.floor(2 * side / radius + 1e-9)
     paper = track_coverage(
-        boundary_configuration(side, radius), radius, side, 2, boundary_step=step
+        boundary_configuration(side, radius), radius, side, 2, coverage=CoverageSettings(step)
     )
     paper1 = track_coverage(
-        boundary_configuration(side, radius, floor_n + 1), radius, side, 2, boundary_step=step
+        boundary_configuration(side, radius, floor_n + 1),
+        radius,
+        side,
+        2,
+        coverage=CoverageSettings(step),
     )
     sides = boundary_configuration(side, radius, layout="sides")
-    provable = track_coverage(sides, radius, side, 2, boundary_step=step)
+    provable = track_coverage(sides, radius, side, 2, coverage=CoverageSettings(step))
     with capsys.disabled():
         print(
             f"\n  B2 L={side:g} r={radius:g}: floor(2L/r)={floor_n} on the perimeter: "
@@ -373,7 +377,10 @@ def test_concentric_packing_ring_one_is_total_coverage_and_partial_rings():
     tcc = total_coverage_count(side, radius)
     p = bounds.concentric_configuration(side, radius, tcc + 3)
     np.testing.assert_allclose(p[:tcc], boundary_configuration(side, radius, layout="sides"))
-    assert track_coverage(p, radius, side, 2, boundary_step=None, geometry="chord") == 1.0
+    assert (
+        track_coverage(p, radius, side, 2, coverage=CoverageSettings(LIMIT, "paper", "chord"))
+        == 1.0
+    )
     np.testing.assert_allclose(_inset(p[tcc:], side), 2 * radius)  # the next ring, partly filled
     # no room for more rings: the rest at the centre
     q = bounds.concentric_configuration(10.0, 2.5, 30)

@@ -51,12 +51,12 @@ def _in_free(dec, wps):
 def test_rewards_match_full_evaluations():
     dec = _dec()
     p_r, gain = cell_rewards(dec, POS, RADII, L, 2, 1, boundary_step=0.25)
-    base = track_coverage(POS, RADII, L, 2, boundary_step=0.25)
+    base = track_coverage(POS, RADII, L, 2, coverage=CoverageSettings(0.25))
     for i in range(0, dec.graph.number_of_nodes(), 3):
         moved = POS.copy()
         moved[1] = dec.graph.nodes[i]["centroid"]
         assert gain[i] == pytest.approx(
-            track_coverage(moved, RADII, L, 2, boundary_step=0.25) - base, abs=1e-12
+            track_coverage(moved, RADII, L, 2, coverage=CoverageSettings(0.25)) - base, abs=1e-12
         )
         assert p_r[i] == (1.0 if dec.graph.nodes[i]["track"] else 0.0)
 

@@ -37,7 +37,7 @@ def test_coverage_step_and_limit_override_the_scenario(capsys, tmp_path):
     out = capsys.readouterr().out
     assert "limit db -> 0" in out and "isotropic" in out
     data = json.loads(out_json.read_text())
-    assert data["boundary_step"] is None and data["model"] == "isotropic"
+    assert data["boundary_step"] == "limit" and data["model"] == "isotropic"
     assert main(["coverage", SC2, "--step", "0.5", "--geometry", "chord"]) == 0
     out = capsys.readouterr().out
     assert "0.5 m (80 intercepts)" in out and "chord" in out

@@ -461,7 +461,7 @@ def test_coverage_settings_without_a_step_is_side_over_100_not_the_limit():
 @pytest.mark.parametrize(
     "kwargs, argument",
     [
-        (dict(coverage={"boundary_step": 0.5}), "settings"),
+        (dict(coverage={"boundary_step": 0.5}), "coverage"),
         (dict(coverage=cs(0.5), method="exact"), "method"),
     ],
 )

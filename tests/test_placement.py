@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 import shapely
 
-from mpsensor.coverage import track_coverage, track_coverage_montecarlo
+from mpsensor.coverage import CoverageSettings, track_coverage, track_coverage_montecarlo
 from mpsensor.io import load_scenario
 from mpsensor.placement import (
     FEASIBILITY_TOL,
@@ -76,7 +76,7 @@ def test_every_method_returns_a_feasible_rescored_placement(method):
     _check_feasible(problem, res.positions)
     # re-scored exactly: equal to an independent evaluation (App. D cone union)
     ref = track_coverage(
-        res.positions, problem.radii, 10.0, 2, boundary_step=0.25, method="cone_union"
+        res.positions, problem.radii, 10.0, 2, coverage=CoverageSettings(0.25), method="cone_union"
     )
     assert res.objective == pytest.approx(ref, abs=1e-12)
     assert res.stats.wall_time > 0 and res.method == method
@@ -86,7 +86,13 @@ def test_nlp_objective_agrees_with_monte_carlo():
     problem = _problem()
     res = solve_placement(problem, rng=0, n_starts=1)
     mc = track_coverage_montecarlo(
-        res.positions, problem.radii, 10.0, 2, n_tracks=100_000, rng=4, boundary_step=0.25
+        res.positions,
+        problem.radii,
+        10.0,
+        2,
+        n_tracks=100_000,
+        rng=4,
+        coverage=CoverageSettings(0.25),
     )
     assert abs(res.objective - mc.estimate) < 4 * mc.stderr
 

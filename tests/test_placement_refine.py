@@ -22,7 +22,13 @@ import pytest
 from mpsensor._casadi import check_solver_options
 from mpsensor.cli import main
 from mpsensor.control import UnicycleMPC
-from mpsensor.coverage import coverage_gain, track_coverage, track_coverage_gradient
+from mpsensor.coverage import (
+    LIMIT,
+    CoverageSettings,
+    coverage_gain,
+    track_coverage,
+    track_coverage_gradient,
+)
 from mpsensor.errors import InvalidArgumentError, ScenarioError
 from mpsensor.io import dumps_scenario, load_scenario, parse_scenario, write_scenario
 from mpsensor.placement import (
@@ -170,7 +176,7 @@ def test_cli_place_reports_stacking(capsys, tmp_path):
 @pytest.mark.parametrize("k", [1, 2, 3])
 def test_exact_gradient_matches_finite_differences(geometry, model, k):
     rng = np.random.default_rng(k)
-    kw = dict(boundary_step=0.25, model=model, geometry=geometry)
+    kw = dict(coverage=CoverageSettings(0.25, model, geometry))
     for _ in range(4):
         pos = rng.uniform(-1.0, 11.0, (5, 2))  # disks partly outside S too
         radii = rng.uniform(0.5, 2.5, 5)
@@ -192,7 +198,7 @@ def test_exact_gradient_matches_finite_differences(geometry, model, k):
 
 def test_gradient_needs_a_step():
     with pytest.raises(InvalidArgumentError) as err:
-        track_coverage_gradient([[1.0, 1.0]], 1.0, 10.0, 1, boundary_step=None)
+        track_coverage_gradient([[1.0, 1.0]], 1.0, 10.0, 1, coverage=CoverageSettings(LIMIT))
     assert err.value.argument == "boundary_step"
 
 

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mpsensor.coverage import track_coverage
+from mpsensor.coverage import CoverageSettings, track_coverage
 from mpsensor.io import load_scenario
 
 PROBLEMS = Path(__file__).resolve().parents[1] / "problems"
@@ -36,7 +36,11 @@ def test_reference_values_in_problems_readme():
     for name, k, value in rows:
         sc = load_scenario(PROBLEMS / name)
         got = track_coverage(
-            sc.positions, sc.radii, sc.workspace.side, int(k), boundary_step=sc.boundary_step
+            sc.positions,
+            sc.radii,
+            sc.workspace.side,
+            int(k),
+            coverage=CoverageSettings(sc.boundary_step),
         )
         assert got == pytest.approx(float(value), abs=1e-6)
 
@@ -116,7 +120,7 @@ def test_scenario1_has_static_sensors_and_one_pursuer():
     pos = np.array([s.position for s in static])
     radii = np.array([s.radius for s in static])
     stated = float(re.search(r"P_S\^2 = ([0-9.]+)", (PROBLEMS / "scenario1.toml").read_text())[1])
-    p2 = track_coverage(pos, radii, 10.0, 2, boundary_step=0.05)
+    p2 = track_coverage(pos, radii, 10.0, 2, coverage=CoverageSettings(0.05))
     assert p2 == pytest.approx(stated, abs=1e-4)
     d = np.linalg.norm(pos[:, None] - pos[None], axis=-1) + np.eye(len(pos)) * 99
     assert np.all(d >= radii[:, None] + radii[None] - 1e-6)

@@ -9,8 +9,11 @@ limit.  Results are those of the problem's methods, bit for bit.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
+from mpsensor._validation import check_instance
 from mpsensor.coverage.discrete import CoverageProfile
 from mpsensor.coverage.gradient import CoverageGradient
 from mpsensor.coverage.measures import CoverageMethod
@@ -25,6 +28,13 @@ __all__ = [
     "track_coverage_gradient",
     "track_coverage_montecarlo",
 ]
+
+
+def _problem(side: Any, radii: Any, k: Any, coverage: Any) -> CoverageProblem:
+    """The problem of a verb's arguments (its settings argument is ``coverage``)."""
+    if coverage is not None:
+        check_instance("coverage", coverage, CoverageSettings, "CoverageSettings or None")
+    return CoverageProblem(side, radii, k, coverage)
 
 
 def track_coverage(
@@ -79,7 +89,7 @@ def track_coverage(
     >>> round(p, 6), round(2 * np.pi * 1.0 / 40.0, 6)   # Crofton
     (0.15708, 0.15708)
     """
-    return CoverageProblem(side, radii, k, coverage).value(positions, method=method)
+    return _problem(side, radii, k, coverage).value(positions, method=method)
 
 
 def coverage_profile(
@@ -99,7 +109,7 @@ def coverage_profile(
     -------
     CoverageProfile
     """
-    return CoverageProblem(side, radii, k, coverage).profile(positions, method=method)
+    return _problem(side, radii, k, coverage).profile(positions, method=method)
 
 
 def track_coverage_gradient(
@@ -140,7 +150,7 @@ def track_coverage_gradient(
     >>> bool(abs(fd - grad[0, 0]) < 1e-5)
     True
     """
-    return CoverageProblem(side, radii, k, coverage).gradient(positions)
+    return _problem(side, radii, k, coverage).gradient(positions)
 
 
 def coverage_gain(
@@ -195,7 +205,7 @@ def coverage_gain(
     >>> bool(abs(gain[2] - (moved - track_coverage(pos, 1.0, 10.0, 1, coverage=step))) < 1e-12)
     True
     """
-    return CoverageProblem(side, radii, k, coverage).gain(positions, sensor, candidates)
+    return _problem(side, radii, k, coverage).gain(positions, sensor, candidates)
 
 
 def track_coverage_montecarlo(
@@ -232,5 +242,5 @@ def track_coverage_montecarlo(
     MonteCarloEstimate
         ``(estimate, stderr)``.
     """
-    problem = CoverageProblem(side, radii, k, coverage)
+    problem = _problem(side, radii, k, coverage)
     return problem.montecarlo(positions, n_tracks, rng, chunk=chunk)
