@@ -265,6 +265,87 @@ def _refine_to_global(
     )
 
 
+def _explore(
+    problem: PlacementProblem,
+    starts: Iterator[_Start],
+    total: int,
+    schedule: tuple[float, ...],
+    get_nlp: Callable[[], _NLP],
+    progress: Progress | None,
+) -> tuple[list[_StartOutcome], int, float]:
+    """Explore: random starts run the coarse stages; warm starts are only
+    scored.  ``(outcomes, iterations, time building the starts)``."""
+    outcomes: list[_StartOutcome] = []
+    iterations = 0
+    t_starts = 0.0  # time building the constructive starts
+    t_stages: list[float] = []  # time of each start that ran NLP stages
+    for done in range(1, total):
+        t = time.perf_counter()
+        start = next(starts)
+        t_starts += time.perf_counter() - t
+        t = time.perf_counter()
+        out = _solve_start(problem, start, () if start.warm else schedule, get_nlp)
+        if out.status is not None:
+            t_stages.append(time.perf_counter() - t)
+        iterations += out.iterations
+        if (
+            out.status is not None
+            and out.key[0]
+            and EARLY_REFINE <= out.key[1] < GLOBAL_MAX
+            and all(out.key >= o.key for o in outcomes)
+        ):
+            out = _refine_to_global(problem, out, float(np.mean(t_stages)))
+        outcomes.append(out)
+        if progress is not None:
+            progress(done, total)
+        if out.global_max:  # nothing to improve, and no later start can do better
+            break
+    return outcomes, iterations, t_starts
+
+
+def _exploit(
+    problem: PlacementProblem,
+    outcomes: list[_StartOutcome],
+    schedule: tuple[float, ...],
+    get_nlp: Callable[[], _NLP],
+) -> int:
+    """Exploit: the sharpest stage for the best warm starts (``outcomes``
+    sorted best first and updated in place); returns the iterations."""
+    iterations = 0
+    outcomes.sort(key=lambda o: o.key, reverse=True)
+    if not outcomes[0].global_max:
+        for i, out in enumerate(outcomes[:EXPLOIT_STARTS]):
+            if out.status is None:  # a warm start, only scored so far
+                warm = _Start(out.label, out.positions, True)
+                outcomes[i] = _solve_start(problem, warm, schedule[-1:], get_nlp)
+                iterations += outcomes[i].iterations
+    return iterations
+
+
+def _refine_outcomes(
+    problem: PlacementProblem, outcomes: list[_StartOutcome]
+) -> tuple[_StartOutcome, Refinement]:
+    """Refine the best distinct outcomes (sorted best first), the next one
+    only if it could win: its gap to the best refined value is less than
+    twice what the refinement gained on the first; stop at the global
+    maximum.  The outcome whose refinement is best, and that refinement."""
+    pairs: list[tuple[_StartOutcome, Refinement]] = []
+    for out in outcomes:
+        if len(pairs) == REFINE_STARTS or out.violation > 0:
+            break
+        if pairs:
+            top = max(r.objective for _, r in pairs)
+            gained = pairs[0][1].objective - pairs[0][1].initial_objective
+            if top >= GLOBAL_MAX:  # the global maximum
+                break
+            if out.key[1] == pairs[-1][0].key[1]:  # the same point, likely
+                continue
+            if top - out.key[1] >= 2.0 * gained:
+                break
+        pairs.append((out, refine_exact(problem, out.positions)))
+    return max(pairs, key=lambda p: p[1].objective)
+
+
 def solve_nlp(
     problem: PlacementProblem,
     method: PlacementMethod,
@@ -293,41 +374,9 @@ def solve_nlp(
         return nlp
 
     total = (initial is not None) + len(CONSTRUCTIVE_STARTS) * constructive + n_starts + 1
-    # Explore: random starts run the coarse stages; warm starts are only scored.
-    outcomes: list[_StartOutcome] = []
-    iterations = 0
-    t_starts = 0.0  # time building the constructive starts
-    t_stages: list[float] = []  # time of each start that ran NLP stages
     starts = _starts(problem, initial, n_starts, constructive, rng)
-    for done in range(1, total):
-        t = time.perf_counter()
-        start = next(starts)
-        t_starts += time.perf_counter() - t
-        t = time.perf_counter()
-        out = _solve_start(problem, start, () if start.warm else schedule, get_nlp)
-        if out.status is not None:
-            t_stages.append(time.perf_counter() - t)
-        iterations += out.iterations
-        if (
-            out.status is not None
-            and out.key[0]
-            and EARLY_REFINE <= out.key[1] < GLOBAL_MAX
-            and all(out.key >= o.key for o in outcomes)
-        ):
-            out = _refine_to_global(problem, out, float(np.mean(t_stages)))
-        outcomes.append(out)
-        if progress is not None:
-            progress(done, total)
-        if out.global_max:  # nothing to improve, and no later start can do better
-            break
-    # Exploit: the sharpest stage for the best warm starts, then the refinement.
-    outcomes.sort(key=lambda o: o.key, reverse=True)
-    if not outcomes[0].global_max:
-        for i, out in enumerate(outcomes[:EXPLOIT_STARTS]):
-            if out.status is None:  # a warm start, only scored so far
-                warm = _Start(out.label, out.positions, True)
-                outcomes[i] = _solve_start(problem, warm, schedule[-1:], get_nlp)
-                iterations += outcomes[i].iterations
+    outcomes, iterations, t_starts = _explore(problem, starts, total, schedule, get_nlp, progress)
+    iterations += _exploit(problem, outcomes, schedule, get_nlp)
     t_nlp = time.perf_counter()
     outcomes.sort(key=lambda o: o.key, reverse=True)
     best = outcomes[0]
@@ -336,24 +385,7 @@ def solve_nlp(
     certified = best.global_max
     refined = None
     if best.violation <= 0 and not best.global_max:
-        # refine the best distinct outcomes, the next one only if it could
-        # win: its gap to the best refined value is less than twice what the
-        # refinement gained on the first; stop at the global maximum
-        pairs: list[tuple[_StartOutcome, Refinement]] = []
-        for out in outcomes:
-            if len(pairs) == REFINE_STARTS or out.violation > 0:
-                break
-            if pairs:
-                top = max(r.objective for _, r in pairs)
-                gained = pairs[0][1].objective - pairs[0][1].initial_objective
-                if top >= GLOBAL_MAX:  # the global maximum
-                    break
-                if out.key[1] == pairs[-1][0].key[1]:  # the same point, likely
-                    continue
-                if top - out.key[1] >= 2.0 * gained:
-                    break
-            pairs.append((out, refine_exact(problem, out.positions)))
-        best, refined = max(pairs, key=lambda p: p[1].objective)
+        best, refined = _refine_outcomes(problem, outcomes)
         status, text = best.status, best.text
         if status is None:  # a warm start refined without an NLP stage
             status, text = Status.OPTIMAL, "no NLP stage run on it"
