@@ -101,9 +101,12 @@ def test_batch_values_equal_the_single_values_exactly(model, geometry, k):
 
 def test_batch_values_in_several_blocks_and_at_the_limit():
     rng = np.random.default_rng(9)
-    conf = rng.uniform(0.0, L, (40, 5, 2))
-    problem = CoverageProblem(L, RADII, 2, CoverageSettings(0.05, geometry="chord"))
-    np.testing.assert_array_equal(problem.values(conf), [problem.value(c) for c in conf])
+    conf = rng.uniform(-1.0, L + 1.0, (40, 5, 2))
+    for step in (2.5, 0.05):  # several configurations a block; one a block
+        for geometry in ("ray", "chord"):
+            problem = CoverageProblem(L, RADII, 2, CoverageSettings(step, geometry=geometry))
+            expected = [problem.value(c) for c in conf]
+            np.testing.assert_array_equal(problem.values(conf), expected)
     limit = CoverageProblem(L, RADII, 2, CoverageSettings(LIMIT))
     np.testing.assert_array_equal(limit.values(conf[:2]), [limit.value(c) for c in conf[:2]])
 
@@ -185,3 +188,29 @@ def test_a_scenario_stores_a_step_not_the_limit():
 
     with pytest.raises(ScenarioError, match="coverage.boundary_step"):
         Scenario(Workspace(L), [Sensor((5.0, 5.0), 1.0)], coverage=CoverageSettings(LIMIT), k=1)
+
+
+@pytest.mark.parametrize(
+    "module", ["problem", "verbs", "report", "intercepts", "cones", "measures", "discrete"]
+)
+def test_docstring_examples_of_the_submodules_run(module):
+    import doctest
+    import importlib
+
+    mod = importlib.import_module(f"mpsensor.coverage.{module}")
+    failures, _ = doctest.testmod(mod)
+    assert failures == 0
+
+
+def test_placement_problem_holds_one_coverage_problem():
+    from mpsensor.placement import PlacementProblem
+    from mpsensor.scenario import Workspace
+
+    problem = PlacementProblem(Workspace(L), tuple(RADII), 2, boundary_step=0.5)
+    cover = problem.coverage_problem
+    assert isinstance(cover, CoverageProblem) and cover is problem.coverage_problem
+    assert (cover.side, cover.k, cover.settings) == (L, 2, problem.coverage)
+    np.testing.assert_array_equal(cover.radii, RADII)
+    conf = np.random.default_rng(1).uniform(0, L, (4, 5, 2))
+    np.testing.assert_array_equal(problem.objectives(conf), [problem.objective(c) for c in conf])
+    assert problem.objective(POS) == track_coverage(POS, RADII, L, 2, coverage=problem.coverage)

@@ -23,9 +23,13 @@ from mpsensor.scenario import CoverageModel, TrackGeometry
 
 __all__ = ["CoverageProfile"]
 
-#: Largest (configurations x intercepts x sensors) of one block of the batch
-#: (memory; the chord geometry has 14 candidate points per element).
-_BATCH_BLOCK = 400_000
+#: Largest (configurations x intercepts x sensors) of one block of the batch,
+#: the chord geometry counting its 14 candidate points per element.  Small:
+#: one configuration of 800 intercepts x 5 sensors is already vectorised
+#: enough, and larger blocks fall out of the cache (measured: a block of 8
+#: such configurations took 1.4x the time of 8 single evaluations), while
+#: many small configurations gain (16 of 80 x 3: 3x faster than one by one).
+_BATCH_BLOCK = 4096
 
 
 @dataclass(frozen=True)
@@ -86,23 +90,29 @@ def _values(
 ) -> np.ndarray:
     """:math:`P_S^k` of each of ``configurations`` (M, N, 2), shape (M,).
 
-    The configurations of a block are stacked along the intercepts (each
-    intercept repeated once per configuration), so every element goes
-    through the arithmetic of :func:`_value`: the values are bit-identical.
+    The configurations of a block are stacked along the intercepts (ray
+    cones broadcast, chord cones repeat each intercept once per
+    configuration), so every element goes through the arithmetic of
+    :func:`_value`: the values are bit-identical.
     """
     ib = problem.intercepts
     m, n = configurations.shape[:2]
     n_b = len(ib.points)
     out = np.empty(m)
-    per = n_b * max(1, n) * (14 if problem.geometry == "chord" else 1)
-    block = max(1, _BATCH_BLOCK // per)
+    chord = problem.geometry == "chord"
+    block = max(1, _BATCH_BLOCK // (n_b * max(1, n) * (14 if chord else 1)))
+    scale = 2.0 * _half_range(problem.model)
     for s in range(0, m, block):
         conf = configurations[s : s + block]
         b = len(conf)
-        points = np.tile(ib.points, (b, 1))
-        normals = np.tile(ib.normals, (b, 1))
-        centres = np.repeat(conf, n_b, axis=0)  # (b * n_b, N, 2)
-        frac = _fractions(points, normals, centres, radii, problem, method).reshape(b, n_b)
+        if chord:  # the chord cones take one row of centres per entry point
+            points = np.tile(ib.points, (b, 1))
+            normals = np.tile(ib.normals, (b, 1))
+            lo, hi = _cones(points, normals, np.repeat(conf, n_b, axis=0), radii, problem)
+        else:  # the ray cones broadcast: (b, 1, N, 2) against (n_b, 2)
+            lo, hi = _cones(ib.points, ib.normals, conf[:, None], radii, problem)
+            lo, hi = lo.reshape(b * n_b, n), hi.reshape(b * n_b, n)
+        frac = (_MEASURES[method](lo, hi, problem.k) / scale).reshape(b, n_b)
         out[s : s + b] = [float(f.sum() / n_b) for f in frac]
     return out
 
