@@ -28,9 +28,6 @@ class CoverageMethod(StrEnum):
     INCLUSION_EXCLUSION = "inclusion_exclusion"
     """The literal inclusion-exclusion of (3.10) (tiny N only)."""
 
-    def __str__(self) -> str:
-        return self.value
-
 
 #: Values of :class:`CoverageMethod`.
 METHODS: tuple[str, ...] = tuple(m.value for m in CoverageMethod)
