@@ -38,16 +38,9 @@ ORDER = [name for layer in LAYERS for name in layer]
 #: Public callables allowed more than 8 parameters, and why (each says so in
 #: its docstring too).
 MANY_PARAMETERS: dict[str, str] = {
-    "mpsensor.coverage.track_coverage": "coverage keywords kept beside the CoverageSettings record",
-    "mpsensor.coverage.coverage_gain": "coverage keywords kept beside the CoverageSettings record",
-    "mpsensor.coverage.coverage_profile": "coverage keywords kept beside the record",
-    "mpsensor.coverage.track_coverage_montecarlo": "coverage keywords kept beside the record",
-    "mpsensor.channel.reward.cell_rewards": "coverage keywords kept beside the record",
-    "mpsensor.channel.detection.plan_detection": "coverage keywords kept beside the record",
     "mpsensor.placement.solve.solve_placement": (
         "three surrogate settings, the constructive flag and progress beside the method"
     ),
-    "mpsensor.coverage.track_coverage_gradient": "coverage keywords kept beside the record",
     "mpsensor.placement.multistart.solve_nlp": (
         "the internal entry of solve_placement, which checks them"
     ),

@@ -20,7 +20,7 @@ from mpsensor.channel import (
     plan_pursuit_path,
     uniform_track_reward,
 )
-from mpsensor.coverage import track_coverage
+from mpsensor.coverage import CoverageProblem, track_coverage
 from mpsensor.decomposition import decompose
 from mpsensor.errors import InvalidArgumentError
 from mpsensor.scenario import CoverageSettings, Obstacle, Platform, Workspace
@@ -29,6 +29,8 @@ from mpsensor.status import SolverResult, Status
 L = 10.0
 POS = np.array([[2.0, 2.0], [8.0, 2.0], [2.0, 8.0], [8.5, 8.0]])
 RADII = np.array([1.5, 1.0, 1.2, 1.0])
+#: the network's coverage problem (k = 2, a 0.25 m boundary step)
+PROBLEM = CoverageProblem(L, RADII, 2, CoverageSettings(0.25))
 
 
 TRACK = np.array([[0.0, 5.0], [10.0, 7.0]])
@@ -50,20 +52,20 @@ def _in_free(dec, wps):
 
 def test_rewards_match_full_evaluations():
     dec = _dec()
-    p_r, gain = cell_rewards(dec, POS, RADII, L, 2, 1, boundary_step=0.25)
-    base = track_coverage(POS, RADII, L, 2, boundary_step=0.25)
+    p_r, gain = cell_rewards(dec, PROBLEM, POS, 1)
+    base = track_coverage(POS, RADII, L, 2, coverage=CoverageSettings(0.25))
     for i in range(0, dec.graph.number_of_nodes(), 3):
         moved = POS.copy()
         moved[1] = dec.graph.nodes[i]["centroid"]
         assert gain[i] == pytest.approx(
-            track_coverage(moved, RADII, L, 2, boundary_step=0.25) - base, abs=1e-12
+            track_coverage(moved, RADII, L, 2, coverage=CoverageSettings(0.25)) - base, abs=1e-12
         )
         assert p_r[i] == (1.0 if dec.graph.nodes[i]["track"] else 0.0)
 
 
 def test_detection_channel_equals_brute_force_optimum():
     dec = _dec()
-    res = plan_detection(dec, POS, RADII, L, 2, 1, boundary_step=0.25)
+    res = plan_detection(dec, PROBLEM, POS, 1)
     assert res.status is Status.OPTIMAL
     p_r, gain, r_max = res.p_r, res.gain, res.r_max
     g = dec.graph
@@ -85,7 +87,7 @@ def test_detection_channel_equals_brute_force_optimum():
 
 def test_goal_maximizes_reward_plus_coverage():
     dec = _dec()
-    res = plan_detection(dec, POS, RADII, L, 2, 1, boundary_step=0.25)
+    res = plan_detection(dec, PROBLEM, POS, 1)
     p_r, gain = res.p_r, res.gain
     obs = dec.observation_cells()
     assert res.goal_cell in obs
@@ -94,7 +96,7 @@ def test_goal_maximizes_reward_plus_coverage():
 
 def test_without_tracks_the_goal_improves_coverage_or_stays():
     dec = _dec(tracks=())
-    res = plan_detection(dec, POS, RADII, L, 2, 0, boundary_step=0.25)
+    res = plan_detection(dec, PROBLEM, POS, 0)
     gain = res.gain
     if gain.max() > 0:
         assert gain[res.goal_cell] == pytest.approx(gain.max())
@@ -190,7 +192,7 @@ def test_planning_misuse_names_the_argument():
 
     dec = _dec()
     with pytest.raises(ValueError, match="sensor: must be < the number of sensors"):
-        plan_detection(dec, POS, RADII, L, 2, 9, boundary_step=0.25)
+        plan_detection(dec, PROBLEM, POS, 9)
     with pytest.raises(ValueError, match="start: must be a point of shape"):
         plan_pursuit_path(dec, [5.0, 4.5, 0.0], [5.0, 4.5])
     with pytest.raises(ValueError, match="pursuer_pose: must have shape"):
@@ -202,39 +204,38 @@ def test_planning_misuse_names_the_argument():
 # ---------------------------------------------------------------- records and settings
 
 
-def test_coverage_record_equals_the_keyword_form():
+def test_the_problem_carries_the_coverage_settings():
     dec = _dec()
-    kw = plan_detection(dec, POS, RADII, L, 2, 1, boundary_step=0.25, geometry="chord")
-    rec = plan_detection(
-        dec, POS, RADII, L, 2, 1, coverage=CoverageSettings(boundary_step=0.25, geometry="chord")
+    chord = CoverageProblem(L, RADII, 2, CoverageSettings(boundary_step=0.25, geometry="chord"))
+    res = plan_detection(dec, chord, POS, 1)
+    moved = POS.copy()
+    moved[1] = dec.graph.nodes[res.goal_cell]["centroid"]
+    settings = CoverageSettings(boundary_step=0.25, geometry="chord")
+    base = track_coverage(POS, RADII, L, 2, coverage=settings)
+    assert res.gain[res.goal_cell] == pytest.approx(
+        track_coverage(moved, RADII, L, 2, coverage=settings) - base, abs=1e-12
     )
-    assert rec.cells == kw.cells and rec.cost == kw.cost and rec.reward == kw.reward
-    assert np.array_equal(rec.gain, kw.gain) and np.array_equal(rec.p_r, kw.p_r)
-    a = cell_rewards(dec, POS, RADII, L, 2, 1, coverage=CoverageSettings(boundary_step=0.25))
-    b = cell_rewards(dec, POS, RADII, L, 2, 1, boundary_step=0.25)
-    assert all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
+    a = cell_rewards(dec, chord, POS, 1)
+    assert np.array_equal(a[1], res.gain) and np.array_equal(a[0], res.p_r)
     # a record without a step uses side / 100, as a Scenario does
-    default = plan_detection(dec, POS, RADII, L, 2, 1, coverage=CoverageSettings())
-    explicit = plan_detection(dec, POS, RADII, L, 2, 1, boundary_step=L / 100)
+    default = plan_detection(dec, CoverageProblem(L, RADII, 2, CoverageSettings()), POS, 1)
+    explicit = plan_detection(dec, CoverageProblem(L, RADII, 2, CoverageSettings(L / 100)), POS, 1)
     assert np.array_equal(default.gain, explicit.gain)
 
 
-def test_coverage_settings_misuse_names_the_argument():
+def test_a_coverage_problem_is_required():
     dec = _dec()
     with pytest.raises(InvalidArgumentError) as info:
-        plan_detection(dec, POS, RADII, L, 2, 1)
-    assert info.value.argument == "boundary_step"
+        plan_detection(dec, CoverageSettings(0.25), POS, 1)
+    assert info.value.argument == "problem"
     with pytest.raises(InvalidArgumentError) as info:
-        plan_detection(dec, POS, RADII, L, 2, 1, coverage=CoverageSettings(), boundary_step=0.25)
-    assert info.value.argument == "coverage" and "boundary_step" in str(info.value)
-    with pytest.raises(InvalidArgumentError) as info:
-        plan_detection(dec, POS, RADII, L, 2, 1, coverage={"boundary_step": 0.25})
-    assert info.value.argument == "coverage"
+        cell_rewards(dec, {"boundary_step": 0.25}, POS, 1)
+    assert info.value.argument == "problem"
 
 
 def test_results_share_the_solver_result_core():
     dec = _dec()
-    ch = plan_detection(dec, POS, RADII, L, 2, 1, boundary_step=0.25)
+    ch = plan_detection(dec, PROBLEM, POS, 1)
     assert isinstance(ch, SolverResult) and ch.ok and ch.stats.solver == "astar"
     n = dec.graph.number_of_nodes()
     assert ch.p_r.shape == ch.gain.shape == (n,) and np.isfinite(ch.r_max)
@@ -252,7 +253,7 @@ def test_results_share_the_solver_result_core():
 def test_misuse_raises_invalid_argument_errors():
     dec = _dec()
     cases = [
-        (lambda: plan_detection(dec, POS, RADII, L, 2, 9, boundary_step=0.25), "sensor"),
+        (lambda: plan_detection(dec, PROBLEM, POS, 9), "sensor"),
         (lambda: plan_pursuit_path(dec, [5.0, 4.5, 0.0], [5.0, 4.5]), "start"),
         (lambda: plan_interception(dec, [5, 4], 1.0, 2.0, [1.0, 1.0], [0.1, 0.0]), "pursuer_pose"),
         (lambda: plan_interception(dec, [5, 4, 0], 1.0, 2.0, [1.0], [0.1, 0.0]), "target_position"),

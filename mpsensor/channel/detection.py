@@ -10,11 +10,10 @@ import numpy as np
 
 from mpsensor._validation import check_instance, check_int, check_points, check_positive, fail
 from mpsensor.channel.records import _ASTAR, ChannelResult, _no_solution
-from mpsensor.channel.reward import RewardFn, _coverage_settings, cell_rewards
+from mpsensor.channel.reward import RewardFn, cell_rewards
 from mpsensor.channel.waypoints import _length, waypoints_through
-from mpsensor.coverage import track_coverage
+from mpsensor.coverage import CoverageProblem
 from mpsensor.decomposition import CellDecomposition
-from mpsensor.scenario import CoverageModel, CoverageSettings, TrackGeometry
 from mpsensor.status import Status
 
 __all__ = ["plan_detection"]
@@ -22,19 +21,13 @@ __all__ = ["plan_detection"]
 
 def plan_detection(
     dec: CellDecomposition,
+    problem: CoverageProblem,
     positions: np.ndarray,
-    radii: float | np.ndarray,
-    side: float,
-    k: int,
     sensor: int,
     *,
-    coverage: CoverageSettings | None = None,
-    boundary_step: float | None = None,
     p_reward: RewardFn | None = None,
     w_distance: float = 1.0,
     w_reward: float | None = None,
-    model: CoverageModel | str | None = None,
-    geometry: TrackGeometry | str | None = None,
 ) -> ChannelResult:
     """The detection-mode channel (3.3) of sensor ``sensor``.
 
@@ -43,18 +36,12 @@ def plan_detection(
     dec : CellDecomposition
         Cells of the sensor's configuration space (with the C-targets of the
         partially observed tracks).
-    positions, radii, side, k
-        The network (as in :func:`mpsensor.coverage.track_coverage`).
+    problem : CoverageProblem
+        The network's coverage problem (square ``L``, radii, ``k``, settings).
+    positions : array_like, shape (N, 2)
+        The sensors' positions now, metres.
     sensor : int
         The sensor to deploy.
-    coverage : CoverageSettings, optional
-        The coverage settings (e.g. ``scenario.coverage``; a ``None``
-        boundary step means ``side / 100``).
-    boundary_step, model, geometry : optional
-        The keyword form of ``coverage`` (earlier versions): ``boundary_step``
-        is then required, ``model`` defaults to ``"paper"``, ``geometry`` to
-        ``"ray"``.  Not together with ``coverage``; the keyword form is why
-        this function has more than 8 parameters.
     p_reward : callable, optional
         ``p_reward(dec, cell) -> P_R``; default :func:`uniform_track_reward`.
     w_distance, w_reward : float
@@ -72,13 +59,12 @@ def plan_detection(
     Sensor 1 of three is sent to observe a track along ``y = 3``:
 
     >>> from mpsensor.decomposition import decompose
-    >>> from mpsensor.scenario import Obstacle, Platform, Workspace
+    >>> from mpsensor.scenario import CoverageSettings, Obstacle, Platform, Workspace
     >>> ws = Workspace(10.0, [Obstacle([[4, 4], [6, 4], [6, 6], [4, 6]])])
     >>> dec = decompose(ws, Platform.square(0.3), 1.5, [[[0.0, 3.0], [10.0, 3.0]]])
     >>> positions = [[2.0, 8.0], [8.0, 8.0], [5.0, 1.5]]
-    >>> res = plan_detection(
-    ...     dec, positions, 1.5, 10.0, 2, 0, coverage=CoverageSettings(boundary_step=0.5)
-    ... )
+    >>> problem = CoverageProblem(10.0, 1.5, 2, CoverageSettings(boundary_step=0.5))
+    >>> res = plan_detection(dec, problem, positions, 0)
     >>> str(res.status), dec.graph.nodes[res.goal_cell]["kind"], res.waypoints[0].tolist()
     ('optimal', 'observation', [2.0, 8.0])
     """
@@ -87,28 +73,16 @@ def plan_detection(
     if sensor >= len(positions):
         fail("sensor", f"must be < the number of sensors ({len(positions)})", sensor)
     check_instance("dec", dec, CellDecomposition)
-    step, model, geometry = _coverage_settings(side, coverage, boundary_step, model, geometry)
+    check_instance("problem", problem, CoverageProblem)
+    side = problem.side
     w_d = check_positive("w_distance", w_distance, allow_zero=True)
     w_r = side if w_reward is None else check_positive("w_reward", w_reward, allow_zero=True)
     start = positions[sensor]
     c0 = int(dec.locate(start[None])[0])
     if c0 < 0:
         return _no_solution(f"sensor {sensor} at {start.tolist()} is outside C_free", start)
-    p_r, gain = cell_rewards(
-        dec,
-        positions,
-        radii,
-        side,
-        k,
-        sensor,
-        boundary_step=step,
-        p_reward=p_reward,
-        model=model,
-        geometry=geometry,
-    )
-    base = track_coverage(
-        positions, radii, side, k, boundary_step=step, model=model, geometry=geometry
-    )
+    p_r, gain = cell_rewards(dec, problem, positions, sensor, p_reward=p_reward)
+    base = problem.value(positions)
     comp = nx.node_connected_component(dec.graph, c0)
     obs = [i for i in dec.observation_cells() if i in comp]
     score = p_r + base + gain  # P_R + P_S^k with the sensor in the cell

@@ -26,6 +26,7 @@ from mpsensor.channel import (
     plan_interception,
     plan_pursuit_path,
 )
+from mpsensor.coverage import CoverageProblem
 from mpsensor.decomposition import CellDecomposition, decompose
 from mpsensor.scenario import AssociationMode, Platform, Scenario
 from mpsensor.sim.agents import TargetState, path_duration
@@ -79,6 +80,11 @@ class Planner:
             for s in game.scenario.sensors
         ]
         self.footprints = [s.footprint for s in game.scenario.sensors]
+        sc = game.scenario
+        #: the network's P_S^k problem of the detection mode (k_partial detections)
+        self.coverage_problem = CoverageProblem(
+            sc.side, sc.radii, max(1, sc.k_partial), sc.coverage
+        )
 
     def remaining_track(self, track: int) -> np.ndarray | None:
         """The part of a track's estimated chord in S still ahead of its target now,
@@ -151,7 +157,6 @@ class Planner:
         point of a cell (:meth:`~mpsensor.decomposition.CellDecomposition.free_start`).
         """
         dec = self.decomposition(sensor, tracks)
-        sc = self.scenario
         positions = self.game.positions()
         start = self.free_start(sensor, dec, positions[sensor])
         if start is None:
@@ -160,15 +165,7 @@ class Planner:
         try:
             return self.game.timed(
                 "plan_detection",
-                lambda: plan_detection(
-                    dec,
-                    positions,
-                    sc.radii,
-                    sc.side,
-                    max(1, sc.k_partial),
-                    sensor,
-                    coverage=sc.coverage,
-                ),
+                lambda: plan_detection(dec, self.coverage_problem, positions, sensor),
             )
         except nx.NetworkXException:
             return None
