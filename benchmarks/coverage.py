@@ -45,6 +45,8 @@ from _bench import fmt_factor, timed  # noqa: E402
 
 import mpsensor
 from mpsensor.coverage import (
+    LIMIT,
+    CoverageSettings,
     boundary_intercepts,
     coverage_gain,
     track_coverage,
@@ -127,7 +129,7 @@ def fmt_target(key: str) -> str:
 def coverage_fn(pos, rad, side, k, db, method="sweep") -> Callable[[], float]:
     def fn() -> float:
         return track_coverage(
-            pos, rad, side, k, boundary_step=db, model=MODEL, geometry=GEOMETRY, method=method
+            pos, rad, side, k, coverage=CoverageSettings(db, MODEL, GEOMETRY), method=method
         )
 
     return fn
@@ -151,9 +153,7 @@ def bench_gain(pos, rad, side, k, candidates, repeats: int, rng) -> dict[str, An
             k,
             0,
             candidates,
-            boundary_step=DB_COARSE,
-            model=MODEL,
-            geometry=GEOMETRY,
+            coverage=CoverageSettings(DB_COARSE, MODEL, GEOMETRY),
         )
 
     gains, st = timed(fn, repeats)
@@ -189,7 +189,7 @@ def bench_montecarlo(pos, rad, side, k, p: float, repeats: int) -> dict[str, Any
 
     def run(n: int):
         return track_coverage_montecarlo(
-            pos, rad, side, k, n_tracks=n, rng=0, model=MODEL, geometry=GEOMETRY
+            pos, rad, side, k, n_tracks=n, rng=0, coverage=CoverageSettings(LIMIT, MODEL, GEOMETRY)
         )
 
     # Pilot on a small fraction to decide whether the full n can be timed.
@@ -356,7 +356,7 @@ def main(argv: list[str] | None = None) -> int:
     # 3. Monte Carlo
     print("[3] db -> 0 limit (adaptive quadrature) and Monte Carlo ...", flush=True)
     t0 = time.perf_counter()
-    limit = coverage_fn(pos, rad, side, k, None)()
+    limit = coverage_fn(pos, rad, side, k, LIMIT)()
     t_limit = time.perf_counter() - t0
     mc = bench_montecarlo(pos, rad, side, k, limit, args.mc_repeats)
     disc = discretization_errors(pos, rad, side, k, limit)

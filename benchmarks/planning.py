@@ -37,7 +37,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from mpsensor.channel import cell_rewards, plan_detection, plan_pursuit_path  # noqa: E402
-from mpsensor.coverage import track_coverage  # noqa: E402
+from mpsensor.coverage import CoverageProblem, CoverageSettings, track_coverage  # noqa: E402
 from mpsensor.decomposition import decompose  # noqa: E402
 from mpsensor.io import load_scenario  # noqa: E402
 from mpsensor.scenario import Obstacle, Platform, Workspace  # noqa: E402
@@ -107,15 +107,17 @@ def main(argv=None):
     sensor = 44  # an interior sensor
     plat, radius = sc.sensors[sensor].platform, sc.radii[sensor]
     tracks = chords(sc, 2)
+    settings = CoverageSettings(step)
+    problem = CoverageProblem(side, sc.radii, k, settings)
     t_dec, _, dec = timed(lambda: decompose(sc.workspace, plat, radius, tracks), reps)
     n_cells, n_arcs = dec.graph.number_of_nodes(), dec.graph.number_of_edges()
     obs = dec.observation_cells()
     t_rew, _, _ = timed(
-        lambda: cell_rewards(dec, sc.positions, sc.radii, side, k, sensor, boundary_step=step),
+        lambda: cell_rewards(dec, problem, sc.positions, sensor),
         reps,
     )
     t_plan, _, plan = timed(
-        lambda: plan_detection(dec, sc.positions, sc.radii, side, k, sensor, boundary_step=step),
+        lambda: plan_detection(dec, problem, sc.positions, sensor),
         reps,
     )
     t_round = t_dec + t_plan
@@ -137,7 +139,11 @@ def main(argv=None):
         for c in obs:
             moved = sc.positions.copy()
             moved[sensor] = dec.graph.nodes[c]["centroid"]
-            vals.append(track_coverage(moved, sc.radii, side, k, boundary_step=step, method=method))
+            vals.append(
+                track_coverage(
+                    moved, sc.radii, side, k, coverage=CoverageSettings(step), method=method
+                )
+            )
         return vals
 
     t_scratch, _, _ = timed(lambda: scratch("sweep"), max(1, reps // 3))
@@ -146,7 +152,9 @@ def main(argv=None):
     for c in obs[:n_cu]:
         moved = sc.positions.copy()
         moved[sensor] = dec.graph.nodes[c]["centroid"]
-        track_coverage(moved, sc.radii, side, k, boundary_step=step, method="cone_union")
+        track_coverage(
+            moved, sc.radii, side, k, coverage=CoverageSettings(step), method="cone_union"
+        )
     t_cu = (time.perf_counter() - t0) * len(obs) / max(n_cu, 1)
     ratio_sweep = t_scratch / t_rew
     ratio_cu = t_cu / t_rew
@@ -213,7 +221,10 @@ def main(argv=None):
         if "340" in label:  # reward of every cell vs from scratch, many cells
             t_g, _, _ = timed(
                 lambda d=d: cell_rewards(
-                    d, sc.positions, sc.radii, side, k, sensor, boundary_step=step
+                    d,
+                    CoverageProblem(side, sc.radii, k, CoverageSettings(step)),
+                    sc.positions,
+                    sensor,
                 ),
                 reps,
             )
@@ -222,7 +233,7 @@ def main(argv=None):
                 for c in range(d.graph.number_of_nodes()):
                     moved = sc.positions.copy()
                     moved[sensor] = d.graph.nodes[c]["centroid"]
-                    track_coverage(moved, sc.radii, side, k, boundary_step=step)
+                    track_coverage(moved, sc.radii, side, k, coverage=CoverageSettings(step))
 
             t_s, _, _ = timed(scratch_all, 1)
             many = {

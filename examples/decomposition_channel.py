@@ -15,6 +15,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from mpsensor.channel import plan_detection, plan_pursuit_path
+from mpsensor.coverage import CoverageProblem, CoverageSettings
 from mpsensor.decomposition import decompose
 from mpsensor.io import load_scenario
 from mpsensor.plotting import decomposition_figure
@@ -39,7 +40,8 @@ print(f"{dec.graph.number_of_nodes()} cells, {len(dec.observation_cells())} obse
 # %%
 # The detection channel: reward (3.1) = :math:`P_R` + coverage gain, found by
 # A* on non-negative arc costs.
-plan = plan_detection(dec, sc.positions, sc.radii, 10.0, 3, sensor, boundary_step=0.05)
+problem = CoverageProblem(10.0, sc.radii, 3, CoverageSettings(boundary_step=0.05))
+plan = plan_detection(dec, problem, sc.positions, sensor)
 print(plan.status, plan.message)
 print("waypoints:", np.round(plan.waypoints, 2).tolist())
 
