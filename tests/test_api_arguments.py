@@ -20,6 +20,7 @@ import pytest
 
 from mpsensor import association, bounds, control, coverage, decomposition, stats, sweep, tracks
 from mpsensor.channel import plan_detection, plan_interception, plan_pursuit_path
+from mpsensor.coverage import CoverageProblem
 from mpsensor.envs import parallel_env
 from mpsensor.errors import InvalidArgumentError
 from mpsensor.interception import intercept, intercept_holonomic, turn_straight_path
@@ -189,7 +190,16 @@ CALLS = {
     "decompose": (decomposition.decompose, dict(workspace=_WS, platform=None, radius=1.0)),
     "plan_detection": (
         plan_detection,
-        dict(dec=_DEC, positions=_POS, radii=1.5, side=10.0, k=2, sensor=0, boundary_step=0.5),
+        dict(
+            dec=_DEC,
+            problem=CoverageProblem(10.0, 1.5, 2, CoverageSettings(0.5)),
+            positions=_POS,
+            sensor=0,
+        ),
+    ),
+    "CoverageProblem": (
+        CoverageProblem,
+        dict(side=10.0, radii=(1.5, 1.5, 1.5), k=2, settings=CoverageSettings(0.5)),
     ),
     "plan_pursuit_path": (
         plan_pursuit_path,
