@@ -64,7 +64,7 @@ nitpicky = True
 _OTHER_PROJECTS = (
     "numpy", "scipy", "shapely", "networkx", "casadi", "cvxpy", "matplotlib", "tqdm", "dask",
     "distributed", "enum", "logging", "os", "dataclasses", "tomllib", "pathlib", "typing",
-    "collections", "concurrent", "pettingzoo", "gymnasium",
+    "collections", "concurrent", "pettingzoo", "gymnasium", "abc",
 )  # fmt: skip
 nitpick_ignore_regex = [
     (r"py:.*", rf"({'|'.join(_OTHER_PROJECTS)})(\..*)?"),
