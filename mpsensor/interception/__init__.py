@@ -31,48 +31,21 @@ Errata (docs/DESIGN.md sec. 4) and choices
   the pursuer then arrives early (``path_length < v_max * time``) and waits.
 - **C3**: the root is found by a safeguarded Newton method on brackets on
   which :math:`F` is continuous, and the residual is verified.
-- ``turn_rule="shortest"`` (default) takes the turn with the shorter path: it
-  is the time-optimal choice among turn-then-straight paths.
-  ``turn_rule="paper"`` takes the circle whose centre is nearest
-  :math:`\delta` (ties go to :math:`c_R`, as printed), and the other one when
-  :math:`\delta` is inside it (C2).  The two rules pick the same turn except
-  on ties: the nearest centre is the circle on :math:`\delta`'s side of the
-  heading line, and when :math:`\delta` is outside that circle its path is
-  never longer (reflect the other path's arc across the heading line up to
-  where its straight leg crosses that line, and use that the path length has
-  a unit gradient; checked on random points in the tests).  The option is
-  kept for fidelity to the paper.  Neither rule gives the true time-optimal
-  (Dubins) path, which may also go straight first or turn twice.
+- ``turn_rule="shortest"`` (default) takes the turn with the shorter path,
+  time-optimal among turn-then-straight paths; ``turn_rule="paper"`` takes
+  the circle whose centre is nearest :math:`\delta` (ties to :math:`c_R`, as
+  printed), or the other one when :math:`\delta` is inside it (C2).  The two
+  pick the same turn except on ties (checked on random points in the tests).
+  Neither gives the true time-optimal (Dubins) path, which may also go
+  straight first or turn twice.
 - Obstacles are ignored, as in the paper (the channel search routes around
   them); with a ``workspace``, an interception point outside the square
   :math:`S` is reported with status ``INFEASIBLE``.
 
-Statuses
---------
-The CasADi rootfinder's outcome is mapped by
-:func:`mpsensor.status.from_rootfinder` and cvxpy's (``solver="socp"`` of
-:func:`intercept_holonomic`) by :func:`mpsensor.status.from_cvxpy`; the
-independent checks of an answer (the residual, the bracket of the root,
-the cone constraint) may only downgrade a status.  Bad arguments raise
-:class:`~mpsensor.errors.InvalidArgumentError`, naming the argument.
-
-Modules, one algorithm family each
-----------------------------------
-- :mod:`~mpsensor.interception.records`: the results, :class:`InterceptOptions`
-  and the vocabularies (:class:`InterceptMethod`, :class:`TurnRule`,
-  :class:`HolonomicSolver`);
-- :mod:`~mpsensor.interception.turn_straight`: the turn-then-straight path
-  (:func:`turn_straight_path`) and the time equation in the body frame;
-- :mod:`~mpsensor.interception.holonomic`: :func:`intercept_holonomic`
-  (closed form, SOCP), the lower bound of the search window;
-- :mod:`~mpsensor.interception.newton`: the search window, the continuous
-  pieces and the safeguarded Newton method;
-- :mod:`~mpsensor.interception.rootfinder`: CasADi's Newton rootfinder on a piece;
-- :mod:`~mpsensor.interception.bracket`: the reference grid scan and Brent's method;
-- :mod:`~mpsensor.interception.unicycle`: :func:`intercept`, its driver and
-  the independent check of its answers.
-
 The top-level verb :func:`mpsensor.intercept` is :func:`intercept`.
+Solver outcomes are mapped by :func:`mpsensor.status.from_rootfinder` and
+:func:`mpsensor.status.from_cvxpy`; the independent checks of an answer
+(residual, bracket, cone constraint) may only downgrade a status.
 
 SI units (m, s, rad), angles counter-clockwise.
 """

@@ -7,8 +7,6 @@ and Clarabel, statuses mapped by :func:`mpsensor.status.from_cvxpy` and
 the answer checked).  Its time is the lower bound :math:`t_{lb}` of the
 search window of :func:`~mpsensor.interception.intercept`, since
 :math:`\ell(\delta) \ge \lVert\delta - p_0\rVert`.
-
-SI units (m, s, rad).
 """
 
 from __future__ import annotations

@@ -1,18 +1,7 @@
 """The records and vocabularies of interception (eq. 3.16): results, options, enums.
 
-* :class:`InterceptMethod`, :class:`TurnRule`, :class:`HolonomicSolver`:
-  the vocabularies of :func:`~mpsensor.interception.intercept`,
-  :func:`~mpsensor.interception.turn_straight_path` and
-  :func:`~mpsensor.interception.intercept_holonomic` (a plain string of a
-  member's value is accepted wherever a member is).
-* :class:`InterceptOptions`: the options of
-  :func:`~mpsensor.interception.intercept` (method, tolerance, turn rule),
-  validated once.
-* :class:`InterceptSolution` (the result of both interception functions)
-  and :class:`TurnStraightPath` (the geometry of a turn-then-straight path).
-
-The private helpers below (the status code table, the packaging of a
-solution, the workspace test) are shared by the modules of the package.
+A plain string of a member's value is accepted wherever a member is.  The
+private helpers below are shared by the modules of the package.
 """
 
 from __future__ import annotations
@@ -80,8 +69,7 @@ class InterceptOptions:
         Root finder (:class:`InterceptMethod`; a plain string of a member's
         value is converted), default ``"newton"``.
     tol : float
-        Relative tolerance on the residual (> 0, dimensionless: times the
-        length scale of the problem, m; module docstring of
+        Relative tolerance on the residual (> 0; module docstring of
         :mod:`mpsensor.interception.unicycle`).
     turn_rule : TurnRule or str
         Turn selection (:class:`TurnRule`), default ``"shortest"``.
@@ -89,8 +77,7 @@ class InterceptOptions:
     Raises
     ------
     InvalidArgumentError
-        For a value outside a vocabulary (the message lists the allowed
-        values) or a non-positive ``tol``.
+        For a value outside a vocabulary or a non-positive ``tol``.
 
     Examples
     --------
@@ -114,13 +101,9 @@ class InterceptSolution:
 
     Vectorized over ``P`` problems; every field is a scalar (``point`` of shape
     ``(2,)``) when all the inputs were single problems.  Fields of problems
-    with status ``NO_SOLUTION`` are NaN (``turn`` is ``""``).
-
-    The record carries the result core of mpsensor under the same names
-    (``status``, ``message``, ``stats``, keyword-only, and :attr:`ok`), but
-    it is not a :class:`~mpsensor.status.SolverResult`: ``status`` and
-    ``message`` are arrays, one entry per problem, and ``stats`` describes
-    the whole call.
+    with status ``NO_SOLUTION`` are NaN (``turn`` is ``""``).  Not a
+    :class:`~mpsensor.status.SolverResult`: ``status`` and ``message`` are
+    arrays, one entry per problem; ``stats`` describes the whole call.
 
     Attributes
     ----------

@@ -1,21 +1,10 @@
 r"""The turn-then-straight path of a unicycle pursuer, the geometry of eq. (3.16).
 
-The pursuer starts at :math:`p_0` with heading :math:`\theta` and turns at
-its maximum rate on the left or the right circle of radius
-:math:`r_t = V/\omega_{\max}` (centres :math:`c_L`, :math:`c_R`) until it
-faces the point :math:`\delta`, then goes straight; the path length is
-:math:`\ell(\delta) = r_t\,\phi + \lVert p_1 - \delta\rVert` (the paper's
-:math:`r_t\phi + \lVert c-\delta\rVert\cos\alpha`), with the arc
-:math:`\phi` swept in the turning direction (erratum C1) and the other
-circle used when :math:`\delta` is inside the chosen one (C2).
-
-* :func:`turn_straight_path`: the path to given points (public).
-* ``Batch``: problems of :func:`~mpsensor.interception.intercept` in the
-  pursuer's body frame (x forward, y to the left), which evaluates the
-  time equation :math:`F(t) = \ell(\delta(t)) - V t` and its derivative;
-  shared by the root finders of the package.
-
-SI units (m, s, rad), angles counter-clockwise.
+:func:`turn_straight_path` gives the path to given points (errata C1, C2 of
+:mod:`mpsensor.interception`); ``Batch`` holds problems of
+:func:`~mpsensor.interception.intercept` in the pursuer's body frame (x
+forward, y to the left) and evaluates the time equation
+:math:`F(t) = \ell(\delta(t)) - V t` and its derivative for the root finders.
 """
 
 from __future__ import annotations

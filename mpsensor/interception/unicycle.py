@@ -2,11 +2,8 @@ r"""Interception of a target on a straight track by a unicycle pursuer, eq. (3.1
 
 :func:`intercept` finds the smallest :math:`t \ge 0` with
 :math:`F(t) = \ell(\tau_0 + t v_\tau) - V t = 0` by one of the methods of
-:class:`~mpsensor.interception.records.InterceptMethod` (the root finders
-of :mod:`~mpsensor.interception.newton`,
-:mod:`~mpsensor.interception.rootfinder` and
-:mod:`~mpsensor.interception.bracket`), then checks the answer
-independently.
+:class:`~mpsensor.interception.records.InterceptMethod`, then checks the
+answer independently.
 
 Tolerance
 ---------
@@ -20,8 +17,6 @@ Results with a larger residual up to ``max(1e-6, tol) * scale`` are
 at the returned time is a jump over 0 (``exact_root=False``, status
 ``OPTIMAL``: the earliest feasible time is the answer), and
 :math:`F(t)` above that is ``LIMIT_REACHED``.
-
-SI units (m, s, rad), angles counter-clockwise.
 """
 
 from __future__ import annotations
@@ -317,18 +312,9 @@ def intercept(
     options : InterceptOptions or None
         The root finder, its tolerance and the turn rule (default
         ``InterceptOptions()``: ``"newton"``, ``tol=1e-9``, ``"shortest"``).
-        Methods (:class:`~mpsensor.interception.records.InterceptMethod`):
-        ``"newton"``: vectorized safeguarded Newton (analytic derivative,
-        bisection when a step leaves the bracket) on the first continuous
-        piece of F that changes sign.  ``"bracket"``: reference; F on a grid
-        of 2049 points of ``[0, t_hi]`` plus the circle-crossing times, first
-        point with F <= 0, then :func:`scipy.optimize.brentq` (one problem at
-        a time; closed-disk test for C2 at every point, no piece logic).
-        ``"casadi"``: ``casadi.rootfinder("newton")`` on F restricted to the
-        same piece as ``"newton"``, one problem at a time (its outcome
-        mapped by :func:`mpsensor.status.from_rootfinder`).  ``tol`` is
-        relative (module docstring); the turn rules are those of
-        :class:`~mpsensor.interception.records.TurnRule`.
+        ``tol`` is relative (module docstring); the methods and turn rules
+        are those of :class:`~mpsensor.interception.records.InterceptMethod`
+        and :class:`~mpsensor.interception.records.TurnRule`.
 
     Returns
     -------
