@@ -1,12 +1,8 @@
 """The inputs of one MPC step, checked: state, reference window, feed-forward, corridor.
 
-:meth:`~mpsensor.control.mpc.UnicycleMPC.step` takes the measured state,
-the reference window (its headings unwrapped), optional feed-forward
-controls (default: the controls that move the unicycle exactly along the
-window, :func:`controls_from_states`) and an optional convex corridor in
-one of three forms (:func:`corridor_arrays` pads them to the NLP's fixed
-number of half-planes).  Errors name the argument
-(:mod:`mpsensor._validation`).  Metres, seconds, radians.
+:func:`corridor_arrays` pads the three corridor forms of
+:meth:`~mpsensor.control.mpc.UnicycleMPC.step` to the NLP's fixed number of
+half-planes.  Metres, seconds, radians.
 """
 
 from __future__ import annotations

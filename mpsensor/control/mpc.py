@@ -1,43 +1,23 @@
 r"""Tracking MPC of the unicycle (2.1), built once and warm-started.
 
-* :class:`UnicycleMPC` is a tracking MPC built once (CasADi ``nlpsol``,
-  through :func:`mpsensor._casadi.build_once`) and solved many times with
-  warm starts; :class:`MPCWeights` are its cost weights and
-  :class:`MPCStep` the outcome of one step.
-* :func:`simulate_tracking` runs it in closed loop on the exact model
-  (:func:`mpsensor.control.unicycle.unicycle_step`) and returns a
-  :class:`TrackingResult`.
-
-Statuses come from :func:`mpsensor.status.from_nlpsol` only; a solution the
-solver calls optimal is checked independently (dynamics residual, corridor
-excess, bounds) and downgraded to ``SOLVER_ERROR`` above
-:data:`FEASIBILITY_TOL`.
+:class:`UnicycleMPC` is built once (CasADi ``nlpsol``, through
+:func:`mpsensor._casadi.build_once`) and solved many times with warm starts;
+:func:`simulate_tracking` runs it in closed loop on the exact model.  The NLP
+and everything that indexes its stage layout are in
+:mod:`mpsensor.control.nlp`.  Statuses come from
+:func:`mpsensor.status.from_nlpsol` only; a solution the solver calls
+optimal is checked independently (dynamics residual, corridor excess,
+bounds) and downgraded to ``SOLVER_ERROR`` above :data:`FEASIBILITY_TOL`.
 
 Solver choice (measured by ``benchmarks/pursuit_mpc.py``)
-    The default ``solver="sqp"`` is CasADi's ``sqpmethod`` (line search) with
-    the exact Hessian of the Lagrangian, no convexification, and the sparse
-    active-set QP solver ``qrqp``; tolerances 1e-6 (``tol_pr``, ``tol_du``).
-    From a warm start it needs one or two SQP iterations per step and is
-    several times faster than IPOPT, which stays available as
-    ``solver="ipopt"`` (exact Hessian, tolerance 1e-6,
-    ``warm_start_init_point`` when multipliers are available): an
-    interior-point method needs several iterations even from a good guess.
-    A Gauss-Newton Hessian (positive semidefinite by construction) was tried
-    and failed to converge from large initial errors; a regularized exact
-    Hessian converged only linearly.  Warm starts (shifted primal and
-    multipliers) save iterations, but for SQP not time: its per-call
-    overhead dominates at one or two iterations.  The NLP is built from
-    ``SX`` expressions, so evaluations are cheap in CasADi's virtual machine;
-    ``jit=True`` compiles them with the system C compiler, a slow build for
-    a small gain at this size, so it is off by default.
-
-The controller keeps no layout of its own: the NLP, its stage layout and
-everything that indexes it (parameters, bounds, warm starts, the
-feasibility check) are in :mod:`mpsensor.control.nlp`; the records and the
-vocabularies (:class:`~mpsensor.control.records.MPCSolver`,
-:class:`~mpsensor.control.records.MPCFallback`) in
-:mod:`mpsensor.control.records`; the checks of a step's inputs (state,
-reference window, corridor) in :mod:`mpsensor.control.inputs`.
+    The default ``solver="sqp"`` is CasADi's ``sqpmethod`` with the exact
+    Hessian and the active-set QP solver ``qrqp`` (tolerances 1e-6): from a
+    warm start it needs one or two SQP iterations per step and is several
+    times faster than IPOPT (``solver="ipopt"``, exact Hessian, tolerance
+    1e-6).  A Gauss-Newton Hessian failed to converge from large initial
+    errors; a regularized exact Hessian converged only linearly.
+    ``jit=True`` compiles the ``SX`` functions with the system C compiler: a
+    slow build for a small gain at this size, so it is off by default.
 """
 
 from __future__ import annotations

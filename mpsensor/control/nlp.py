@@ -1,16 +1,8 @@
 """The NLP of the tracking MPC and its stage layout, written once.
 
-The decision vector of :class:`~mpsensor.control.mpc.UnicycleMPC`'s NLP
-is laid out stage by stage (:data:`NX` states, :data:`NU` controls,
-:data:`STAGE` per stage), and so are its constraints and parameters.
-Everything that indexes that layout lives here, so that it is never spread
-over modules: the NLP's construction (:class:`StageNLP`, built once per
-shape through :func:`mpsensor._casadi.build_once`), the parameter and
-bound vectors of a step (:func:`step_parameters`,
-:func:`constraint_bounds`), the warm start (:func:`initial_guess`,
-:func:`shifted_duals`), the solution's split into controls and states
-(:func:`split_solution`) and the independent feasibility check
-(:func:`violation`).
+The decision vector of :class:`~mpsensor.control.mpc.UnicycleMPC`'s NLP is
+laid out stage by stage (:data:`STAGE` variables per stage), and so are its
+constraints and parameters; everything that indexes that layout lives here.
 """
 
 from __future__ import annotations

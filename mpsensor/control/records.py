@@ -1,14 +1,6 @@
 """The records and vocabularies of the tracking MPC: weights, a step, a closed loop.
 
-* :class:`MPCSolver` (the NLP solvers) and :class:`MPCFallback` (what a
-  step applied when the solver's plan was not used): the vocabularies of
-  :class:`~mpsensor.control.mpc.UnicycleMPC` (a plain string of a member's
-  value is accepted wherever a member is).
-* :class:`MPCWeights`: the cost weights; :class:`MPCStep`: the outcome of
-  one step; :class:`TrackingResult`: the outcome of a closed loop
-  (:func:`~mpsensor.control.mpc.simulate_tracking`).
-* :data:`FEASIBILITY_TOL`: the largest accepted constraint violation of a
-  solution the solver calls optimal.
+A plain string of a vocabulary member's value is accepted wherever a member is.
 """
 
 from __future__ import annotations
@@ -105,9 +97,7 @@ class MPCWeights:
 
 @dataclass(frozen=True)
 class MPCStep(SolverResult):
-    """Outcome of one :meth:`~mpsensor.control.mpc.UnicycleMPC.step`.
-
-    On the :class:`~mpsensor.status.SolverResult` core.
+    """Outcome of one :meth:`~mpsensor.control.mpc.UnicycleMPC.step`, a ``SolverResult``.
 
     Attributes
     ----------
@@ -123,8 +113,7 @@ class MPCStep(SolverResult):
     iterations : int
         Solver iterations.
     fallback : MPCFallback
-        ``"none"`` (solution used), ``"shifted_plan"`` (next control of the
-        last successful plan) or ``"stop"`` (plan exhausted: ``v = omega = 0``).
+        What was applied (:class:`MPCFallback`).
     planned_controls : ndarray, shape (N, 2)
         The plan's controls; row 0 is ``control`` (a fallback plan is the
         rest of the last successful one, padded with zeros).

@@ -8,19 +8,8 @@ The pursuers move as the nonholonomic unicycle of eq. (2.1),
 with the limits :math:`0 \le v \le v_{\max}` and :math:`|\omega| \le \omega_{\max}`
 (turn radius :math:`r_t = v_{\max}/\omega_{\max}`).
 
-* :func:`unicycle_step` integrates (2.1) exactly over a step with constant
-  controls.
-* :class:`Reference` is a time-parametrized state/control trajectory, and
-  :func:`trajectory_from_waypoints` builds one through waypoints with
-  straight segments and circular fillets that respect the limits.
-* :func:`collides` checks a reference sample by sample against a workspace
-  with the true platform (shapely), and :func:`collision_safe_reference`
-  builds the reference a sensor of the game follows: filleted when that is
-  collision-free, else segment by segment (turn in place, then straight),
-  which stays on the polyline.
-
-This module knows the unicycle and the workspace, never graphs or cells; the
-planning layers turn an A* channel into waypoints and pass them here.
+The planning layers turn an A* channel into waypoints and pass them here;
+this module knows the unicycle and the workspace, never graphs or cells.
 """
 
 from __future__ import annotations
