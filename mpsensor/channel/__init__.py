@@ -23,18 +23,8 @@ observation cell maximizing :math:`P_R + P_S^k`; without observation cells,
 the cell whose centroid most increases :math:`P_S^k` (or the current cell
 when no move helps).
 
-Waypoints: the start point, the midpoints of the portals (shared edges)
-along the channel, and the goal point; consecutive waypoints lie in one
-closed convex cell, so the polyline stays in :math:`\mathcal C_{free}`.  A
-shortcut pass then drops waypoints whose neighbours see each other inside
-:math:`\mathcal C_{free}` (checked with shapely).
-
-One algorithm family per module: :mod:`~mpsensor.channel.records` (the
-result records), :mod:`~mpsensor.channel.reward` (:math:`P_R` and the
-coverage gains, 3.1/3.15), :mod:`~mpsensor.channel.detection` (the detection
-channel, 3.3), :mod:`~mpsensor.channel.waypoints` (the polyline through the
-portals), :mod:`~mpsensor.channel.pursuit` (the pursuit path 3.17 and the
-interception around obstacles).
+Waypoints: :func:`waypoints_through` (the portals' midpoints, shortcut
+inside :math:`\mathcal C_{free}`).
 """
 
 from mpsensor.channel.detection import plan_detection

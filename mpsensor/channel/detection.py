@@ -20,6 +20,18 @@ from mpsensor.status import Status
 __all__ = ["plan_detection"]
 
 
+def _goal_cell(dec: CellDecomposition, c0: int, score: np.ndarray, gain: np.ndarray) -> int:
+    """The final cell (sec. 3) reachable from ``c0``: the observation cell of
+    highest ``score`` (:math:`P_R + P_S^k`), else the cell of highest ``gain``
+    (``c0`` when no move helps); ties to the lowest index."""
+    comp = nx.node_connected_component(dec.graph, c0)
+    obs = [i for i in dec.observation_cells() if i in comp]
+    if obs:
+        return max(obs, key=lambda i: (score[i], -i))
+    goal = max(sorted(comp), key=lambda i: (gain[i], -i))
+    return c0 if gain[goal] <= 0 else goal
+
+
 def plan_detection(
     dec: CellDecomposition,
     positions: np.ndarray,
@@ -109,25 +121,18 @@ def plan_detection(
     base = track_coverage(
         positions, radii, side, k, boundary_step=step, model=model, geometry=geometry
     )
-    comp = nx.node_connected_component(dec.graph, c0)
-    obs = [i for i in dec.observation_cells() if i in comp]
-    score = p_r + base + gain  # P_R + P_S^k with the sensor in the cell
-    if obs:
-        goal = max(obs, key=lambda i: (score[i], -i))
-    else:
-        cand = sorted(comp)
-        goal = max(cand, key=lambda i: (gain[i], -i))
-        if gain[goal] <= 0:
-            goal = c0
+    goal = _goal_cell(dec, c0, p_r + base + gain, gain)
     g = dec.graph
-    # arc reward (3.1) in both directions: R(l -> r) = P_R(r) + gain(r) - gain(l)
+
+    def arc_reward(u: int, v: int) -> float:  # (3.1): R(u -> v) = P_R(v) + gain(v) - gain(u)
+        return p_r[v] + gain[v] - gain[u]
+
     r_max = 0.0
     for a, b in g.edges():
-        r_max = max(r_max, p_r[b] + gain[b] - gain[a], p_r[a] + gain[a] - gain[b])
+        r_max = max(r_max, arc_reward(a, b), arc_reward(b, a))
 
     def cost(u: int, v: int, d: dict) -> float:
-        arc_r = p_r[v] + gain[v] - gain[u]
-        return w_d * d["distance"] + w_r * (r_max - arc_r)
+        return w_d * d["distance"] + w_r * (r_max - arc_reward(u, v))
 
     cent = dec.centroids
     xs, ys = cent.T.tolist()
@@ -137,7 +142,7 @@ def plan_detection(
 
     cells = nx.astar_path(g, c0, goal, heuristic=heuristic, weight=cost)
     total = float(sum(cost(u, v, g.edges[u, v]) for u, v in zip(cells, cells[1:], strict=False)))
-    reward = float(sum(p_r[v] + gain[v] - gain[u] for u, v in zip(cells, cells[1:], strict=False)))
+    reward = float(sum(arc_reward(u, v) for u, v in zip(cells, cells[1:], strict=False)))
     target = cent[goal] if goal != c0 else start
     wps = waypoints_through(dec, cells, start, target)
     return ChannelResult(
