@@ -27,9 +27,7 @@ the arrangement), computed with shapely set operations slab by slab; inside
 a slab no vertex lies strictly between the walls, so every piece is a convex
 trapezoid.  Horizontally adjacent trapezoids with the same track set are
 then merged greedily while their union stays convex, which removes most of
-the walls that the full vertical decomposition would not have.  We chose
-this over a hand-written sweep-line trapezoidal map: it is short, relies on
-shapely's robust overlay, and its cells satisfy the same invariants.
+the walls that the full vertical decomposition would not have.
 """
 
 from __future__ import annotations

@@ -1,8 +1,6 @@
 """Small planar-geometry helpers built on numpy and shapely (layer 1).
 
-Used by :mod:`mpsensor.scenario` to validate obstacles and platforms, and by
-the numerical modules to turn vertex arrays into shapely geometry.  Polygons
-are given as ``(n, 2)`` vertex arrays without the closing vertex repeated;
+Polygons are given as ``(n, 2)`` vertex arrays without the closing vertex repeated;
 counter-clockwise (CCW) orientation has positive signed area.
 
 The square workspace :math:`S = [0, L]^2` is written once, here: its sides in

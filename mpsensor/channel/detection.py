@@ -63,10 +63,9 @@ def plan_detection(
         The coverage settings (e.g. ``scenario.coverage``; a ``None``
         boundary step means ``side / 100``).
     boundary_step, model, geometry : optional
-        The keyword form of ``coverage`` (earlier versions): ``boundary_step``
-        is then required, ``model`` defaults to ``"paper"``, ``geometry`` to
-        ``"ray"``.  Not together with ``coverage``; the keyword form is why
-        this function has more than 8 parameters.
+        The keyword form of ``coverage`` (``boundary_step`` then required,
+        ``model`` default ``"paper"``, ``geometry`` ``"ray"``), not together
+        with it; why this function has more than 8 parameters.
     p_reward : callable, optional
         ``p_reward(dec, cell) -> P_R``; default :func:`uniform_track_reward`.
     w_distance, w_reward : float

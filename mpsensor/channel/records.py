@@ -15,7 +15,7 @@ __all__ = ["ChannelResult", "PlanIteration", "PursuitPlan"]
 
 @dataclass(frozen=True)
 class ChannelResult(SolverResult):
-    """A channel of cells and its waypoints (on the :class:`~mpsensor.status.SolverResult` core).
+    """A channel of cells and its waypoints, a :class:`~mpsensor.status.SolverResult`.
 
     Attributes
     ----------
@@ -44,8 +44,7 @@ class ChannelResult(SolverResult):
         NaN otherwise).
     status : Status
         ``OPTIMAL``, or ``NO_SOLUTION`` (start or goal outside
-        :math:`\\mathcal C_{free}`, or not connected); keyword-only, like
-        ``message`` and ``stats``.
+        :math:`\\mathcal C_{free}`, or not connected).
     message : str
     stats : SolverStats
         ``solver`` ``"astar"``.
@@ -80,8 +79,7 @@ def _no_solution(message: str, start: np.ndarray) -> ChannelResult:
 
 @dataclass(frozen=True)
 class PursuitPlan(SolverResult):
-    """Interception point, time and obstacle-free path of one pursuer (on the
-    :class:`~mpsensor.status.SolverResult` core).
+    """Interception point, time and obstacle-free path of one pursuer, a ``SolverResult``.
 
     Attributes
     ----------
@@ -102,8 +100,7 @@ class PursuitPlan(SolverResult):
         ``OPTIMAL``; ``LIMIT_REACHED`` when the path/time iteration did not
         settle; ``NO_SOLUTION`` when no interception exists or its point is
         unreachable; the interception's status otherwise (e.g. ``INFEASIBLE``
-        when the target leaves S first).  Keyword-only, like ``message`` and
-        ``stats``.
+        when the target leaves S first).
     message : str
     stats : SolverStats
         ``solver`` ``"plan_interception"`` and ``iterations``.

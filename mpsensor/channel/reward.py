@@ -82,10 +82,8 @@ def cell_rewards(
 ) -> tuple[np.ndarray, np.ndarray]:
     """:math:`P_R` and the coverage gain of moving ``sensor`` to each cell.
 
-    The coverage settings come as a record (``coverage``) or, as in earlier
-    versions, as the keywords ``boundary_step`` (then required), ``model``
-    (default ``"paper"``) and ``geometry`` (default ``"ray"``); not both.
-    Hence more than 8 parameters: the keyword form is kept.
+    Parameters as in :func:`~mpsensor.channel.plan_detection`; the keyword
+    form of ``coverage`` is why it has more than 8 parameters.
 
     Returns
     -------

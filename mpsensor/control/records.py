@@ -118,8 +118,7 @@ class MPCStep(SolverResult):
         The plan's controls; row 0 is ``control`` (a fallback plan is the
         rest of the last successful one, padded with zeros).
     status : Status
-        The solver's status; not ``ok`` means a fallback control was used
-        (keyword-only, like ``message`` and ``stats``).
+        The solver's status; not ``ok`` means a fallback control was used.
     message : str
         Solver's return status text and notes.
     stats : SolverStats
@@ -137,8 +136,7 @@ class MPCStep(SolverResult):
 
 @dataclass(frozen=True)
 class TrackingResult(SolverResult):
-    """Outcome of :func:`~mpsensor.control.mpc.simulate_tracking` (K closed-loop steps), on the
-    :class:`~mpsensor.status.SolverResult` core.
+    """Outcome of :func:`~mpsensor.control.mpc.simulate_tracking` (K steps), a ``SolverResult``.
 
     Attributes
     ----------
@@ -162,7 +160,7 @@ class TrackingResult(SolverResult):
     iterations : ndarray, shape (K,)
     status : Status
         ``OPTIMAL`` when every step was solved, else the status of the first
-        step that fell back (keyword-only, like ``message`` and ``stats``).
+        step that fell back.
     message : str
         How many steps fell back.
     stats : SolverStats
