@@ -21,9 +21,7 @@ __all__ = ["plan_detection"]
 
 
 def _goal_cell(dec: CellDecomposition, c0: int, score: np.ndarray, gain: np.ndarray) -> int:
-    """The final cell (sec. 3) reachable from ``c0``: the observation cell of
-    highest ``score`` (:math:`P_R + P_S^k`), else the cell of highest ``gain``
-    (``c0`` when no move helps); ties to the lowest index."""
+    """The goal of :func:`plan_detection` (ties to the lowest index)."""
     comp = nx.node_connected_component(dec.graph, c0)
     obs = [i for i in dec.observation_cells() if i in comp]
     if obs:
@@ -49,6 +47,10 @@ def plan_detection(
     geometry: TrackGeometry | str | None = None,
 ) -> ChannelResult:
     """The detection-mode channel (3.3) of sensor ``sensor``.
+
+    The goal is the reachable observation cell of highest :math:`P_R +
+    P_S^k`; without one, the cell whose centroid most increases
+    :math:`P_S^k` (the current cell when no move helps).
 
     Parameters
     ----------
