@@ -101,15 +101,13 @@ class UnicycleMPC:
         Iteration limit of the solver; 0 forces a ``LIMIT_REACHED`` failure
         unless the initial guess is already optimal (for tests).
     solver : MPCSolver or {"sqp", "ipopt"}
-        ``sqpmethod`` + ``qrqp`` with exact Hessian (default, fastest with
-        warm starts) or IPOPT with exact Hessian.
+        The NLP solver (:class:`~mpsensor.control.records.MPCSolver`).
     warm_start : bool
         Initialize each solve from the shifted previous solution (primal and
         multipliers); ``False`` initializes every solve from the reference
         window (for comparisons).
     jit : bool
-        Compile the NLP's functions with the system C compiler, if one
-        works (slow build, little gain at this size).
+        Compile the NLP's functions with the system C compiler, if one works.
     solver_options : dict, optional
         Extra CasADi/solver options (e.g. ``{"qpsol": "osqp"}`` or
         ``{"ipopt.tol": 1e-6}``).

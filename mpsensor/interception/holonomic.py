@@ -1,11 +1,7 @@
 r"""Interception by a holonomic pursuer: the lower bound of eq. (3.16).
 
-The smallest :math:`t \ge 0` with
-:math:`\lVert\tau_0 + t v_\tau - p_0\rVert \le V t`, in closed form
-(vectorized, cancellation-free) or as a second-order cone program (cvxpy
-and Clarabel, statuses mapped by :func:`mpsensor.status.from_cvxpy` and
-the answer checked).  Its time is the lower bound :math:`t_{lb}` of the
-search window of :func:`~mpsensor.interception.intercept`, since
+Its time is the lower bound :math:`t_{lb}` of the search window of
+:func:`~mpsensor.interception.intercept`, since
 :math:`\ell(\delta) \ge \lVert\delta - p_0\rVert`.
 """
 

@@ -131,11 +131,9 @@ class InterceptSolution:
     message : ndarray of str, shape (P,)
         What happened, per problem.
     stats : SolverStats
-        Of the whole call: ``solver`` is the method (``"newton"``,
-        ``"bracket"``, ``"casadi"``, ``"closed_form"`` or ``"socp"``),
-        ``iterations`` the most iterations any problem took (0 where they
-        are not counted: ``"bracket"``, ``"closed_form"``), ``wall_time``
-        the time of the call, s.
+        Of the whole call: ``solver`` the method, ``iterations`` the most any
+        problem took (0 where not counted: ``"bracket"``, ``"closed_form"``),
+        ``wall_time`` in s.
     """
 
     time: NDArray[np.float64] | float
