@@ -1,6 +1,6 @@
 """The inputs of one MPC step, checked: state, reference window, feed-forward, corridor.
 
-:func:`corridor_arrays` pads the three corridor forms of
+``corridor_arrays`` pads the three corridor forms of
 :meth:`~mpsensor.control.mpc.UnicycleMPC.step` to the NLP's fixed number of
 half-planes.  Metres, seconds, radians.
 """

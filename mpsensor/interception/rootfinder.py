@@ -1,10 +1,10 @@
 """The first root of the time equation of eq. (3.16) by CasADi's Newton rootfinder.
 
-The same piece as :mod:`mpsensor.interception.newton` (located by
-:func:`~mpsensor.interception.newton.first_feasible`), solved one problem
-at a time with ``casadi.rootfinder("newton")``, built once per turn rule
-and tolerance (:func:`mpsensor._casadi.build_once`); its outcome is mapped
-by :func:`mpsensor.status.from_rootfinder`.
+The same piece as :mod:`mpsensor.interception.newton` (located by its
+``first_feasible``), solved one problem at a time with
+``casadi.rootfinder("newton")``, built once per turn rule and tolerance
+(:func:`mpsensor._casadi.build_once`); its outcome is mapped by
+:func:`mpsensor.status.from_rootfinder`.
 """
 
 from __future__ import annotations
