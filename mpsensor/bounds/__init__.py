@@ -28,23 +28,11 @@ printed form with ``as_printed=True``; the errata (docs/DESIGN.md sec. 4) are:
 - **B8** (4.2) uses :math:`N` where (C.4), (C.7) use :math:`N_{\min}`: the
   number of sensors is an argument.
 
-The four speeds of :func:`t_u`, :func:`t_u_terms` and :func:`t_ell` are one
-:class:`Speeds` record (:func:`check_speeds` builds one from loose speeds,
-naming them as the caller does).
-
 Beyond the errata, the corrected :math:`T_u` and :math:`T_\ell` clamp the
 distance legs :math:`\sqrt2 L - 2r` and :math:`\sqrt2 L - r` at 0 (they
 would be negative for very large radii), and the corrected
-:math:`N_\ell` keeps (C.8)'s :math:`M` (needed for :math:`k = 2`).
-
-Each bound is one function with its corrected and printed forms and the
-derivation of its errata in its docstring.  Modules:
-:mod:`~mpsensor.bounds.speeds` (:class:`Speeds`),
-:mod:`~mpsensor.bounds.counts` (:math:`N_{\min}`, :math:`N_\ell`),
-:mod:`~mpsensor.bounds.times` (:math:`T_u`, :math:`T_\ell`, their terms and
-the capture times), :mod:`~mpsensor.bounds.layouts` (App. B/C's boundary
-ring and concentric packing), :mod:`~mpsensor.bounds.rounding` (the counting
-rules they share).
+:math:`N_\ell` keeps (C.8)'s :math:`M` (needed for :math:`k = 2`).  Each
+function's docstring derives its errata.
 """
 
 from __future__ import annotations

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from mpsensor._validation import check_int, check_positive, fail
-from mpsensor.bounds.rounding import check_ratio, floor_count, is_integer
+from mpsensor._validation import check_int, fail
+from mpsensor.bounds.rounding import check_side_radius, floor_count, is_integer
 
 __all__ = ["ell_max", "n_ell", "n_min"]
 
@@ -63,9 +63,7 @@ def n_min(side: float, radius: float, k: int, integer_exception: bool = False) -
     >>> n_min(10.0, 5.0, 8, integer_exception=True)   # the k - 2 branch: unchanged
     6
     """
-    side = check_positive("side", side)
-    radius = check_positive("radius", radius)
-    check_ratio(side, radius)
+    side, radius = check_side_radius(side, radius)
     k = check_int("k", k, minimum=2)
     if not isinstance(integer_exception, (bool, np.bool_)):
         fail("integer_exception", "must be a bool", integer_exception)
@@ -79,9 +77,7 @@ def n_min(side: float, radius: float, k: int, integer_exception: bool = False) -
 def ell_max(side: float, radius: float) -> int:
     r"""Largest ring count :math:`\lfloor L / 4r\rfloor` of the concentric
     packing (C.2); 0 when no ring beyond the boundary fits (:math:`r > L/4`)."""
-    side = check_positive("side", side)
-    radius = check_positive("radius", radius)
-    check_ratio(side, radius)
+    side, radius = check_side_radius(side, radius)
     return floor_count(side / (4.0 * radius))
 
 
@@ -128,9 +124,7 @@ def n_ell(
     -------
     int
     """
-    side = check_positive("side", side)
-    radius = check_positive("radius", radius)
-    check_ratio(side, radius)
+    side, radius = check_side_radius(side, radius)
     k = check_int("k", k, minimum=2)
     m = check_int("n_targets", n_targets, minimum=1)
     ell = check_ell(side, radius, ell)

@@ -6,8 +6,8 @@ from enum import StrEnum
 
 import numpy as np
 
-from mpsensor._validation import check_choice, check_int, check_positive, fail
-from mpsensor.bounds.rounding import ceil_count, check_ratio, floor_count
+from mpsensor._validation import check_choice, check_int, fail
+from mpsensor.bounds.rounding import ceil_count, check_side_radius, floor_count
 
 __all__ = [
     "MAX_LAYOUT_SENSORS",
@@ -44,9 +44,7 @@ def total_coverage_count(side: float, radius: float) -> int:
     :math:`\lfloor 2L/r\rfloor + 1`) placed along the perimeter leaves tracks
     near the corners or in gaps detected fewer than twice.
     """
-    side = check_positive("side", side)
-    radius = check_positive("radius", radius)
-    check_ratio(side, radius)
+    side, radius = check_side_radius(side, radius)
     return 4 * max(1, ceil_count(side / (2.0 * radius)))
 
 
@@ -89,9 +87,7 @@ def boundary_configuration(
     ndarray, shape (N, 2)
         Sensor positions on the perimeter, metres.
     """
-    side = check_positive("side", side)
-    radius = check_positive("radius", radius)
-    check_ratio(side, radius)
+    side, radius = check_side_radius(side, radius)
     layout = check_choice("layout", layout, BoundaryLayout)
     if layout is BoundaryLayout.PAPER:
         n = floor_count(2.0 * side / radius) if n_sensors is None else n_sensors
@@ -167,9 +163,7 @@ def concentric_configuration(side: float, radius: float, n_sensors: int) -> np.n
     >>> p.shape, sorted({float(min(x, y, 10 - x, 10 - y)) for x, y in p})
     ((24, 2), [0.0, 2.5])
     """
-    side = check_positive("side", side)
-    radius = check_positive("radius", radius)
-    check_ratio(side, radius)
+    side, radius = check_side_radius(side, radius)
     tcc = total_coverage_count(side, radius)
     n = check_int("n_sensors", n_sensors, minimum=tcc, maximum=MAX_LAYOUT_SENSORS)
     rings = [boundary_configuration(side, radius, layout=BoundaryLayout.SIDES)]

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from mpsensor._validation import fail
+from mpsensor._validation import check_positive, fail
 
 __all__ = ["MAX_SIDE_OVER_RADIUS"]
 
@@ -14,16 +14,19 @@ SQRT2 = math.sqrt(2.0)
 MAX_SIDE_OVER_RADIUS = 1e9
 
 
-def check_ratio(side: float, radius: float) -> None:
-    """side / radius must be finite and at most :data:`MAX_SIDE_OVER_RADIUS`."""
-    ratio = side / radius
-    if not ratio <= MAX_SIDE_OVER_RADIUS:
+def check_side_radius(side: float, radius: float) -> tuple[float, float]:
+    """``side`` and ``radius`` as positive floats, their ratio at most
+    :data:`MAX_SIDE_OVER_RADIUS`."""
+    side = check_positive("side", side)
+    radius = check_positive("radius", radius)
+    if not side / radius <= MAX_SIDE_OVER_RADIUS:
         fail(
             "radius",
             f"must be >= side / {MAX_SIDE_OVER_RADIUS:g} (side = {side!r}; "
             "side / radius would count more sensors than any network)",
             radius,
         )
+    return side, radius
 
 
 def floor_count(x: float) -> int:

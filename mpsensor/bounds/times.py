@@ -7,7 +7,7 @@ from typing import NamedTuple
 
 from mpsensor._validation import check_instance, check_int, check_positive, fail
 from mpsensor.bounds.counts import check_ell
-from mpsensor.bounds.rounding import SQRT2, ceil_div, check_ratio
+from mpsensor.bounds.rounding import SQRT2, ceil_div, check_side_radius
 from mpsensor.bounds.speeds import Speeds
 
 __all__ = [
@@ -21,6 +21,15 @@ __all__ = [
 ]
 
 
+def _pursuit_speeds(v_pursuer_max: float, v_target: float) -> tuple[float, float]:
+    """``(v_pursuer_max, v_target)``, positive, the pursuer faster."""
+    vp = check_positive("v_pursuer_max", v_pursuer_max)
+    vt = check_positive("v_target", v_target)
+    if vp <= vt:
+        fail("v_pursuer_max", f"must be > v_target ({vt!r})", vp)
+    return vp, vt
+
+
 def worst_case_capture_time(radius: float, v_pursuer_max: float, v_target: float) -> float:
     r"""Worst capture time by the sensor that made the k-th detection, (C.6).
 
@@ -29,10 +38,7 @@ def worst_case_capture_time(radius: float, v_pursuer_max: float, v_target: float
     :math:`t_c^* = r / (V_{p,\max} - V_\tau)`.
     """
     radius = check_positive("radius", radius)
-    vp = check_positive("v_pursuer_max", v_pursuer_max)
-    vt = check_positive("v_target", v_target)
-    if vp <= vt:
-        fail("v_pursuer_max", f"must be > v_target ({vt!r})", vp)
+    vp, vt = _pursuit_speeds(v_pursuer_max, v_target)
     return radius / (vp - vt)
 
 
@@ -45,10 +51,7 @@ def capture_time_anywhere(side: float, v_pursuer_max: float, v_target: float) ->
     a target at distance :math:`\sqrt2 L` receding at 45 degrees.
     """
     side = check_positive("side", side)
-    vp = check_positive("v_pursuer_max", v_pursuer_max)
-    vt = check_positive("v_target", v_target)
-    if vp <= vt:
-        fail("v_pursuer_max", f"must be > v_target ({vt!r})", vp)
+    vp, vt = _pursuit_speeds(v_pursuer_max, v_target)
     x = vt / vp  # in (0, 1): the same formula without squaring large speeds
     return side * (x + math.sqrt(2.0 - x * x)) / (vp * (1.0 - x) * (1.0 + x))
 
@@ -131,9 +134,7 @@ def t_u_terms(
     mpsensor.errors.InvalidArgumentError
         Naming the first bad argument.
     """
-    side = check_positive("side", side)
-    radius = check_positive("radius", radius)
-    check_ratio(side, radius)
+    side, radius = check_side_radius(side, radius)
     k = check_int("k", k, minimum=2)
     m = check_int("n_targets", n_targets, minimum=1)
     n = check_int("n_sensors", n_sensors, minimum=1)
@@ -218,9 +219,7 @@ def t_ell(
     float
         Seconds.
     """
-    side = check_positive("side", side)
-    radius = check_positive("radius", radius)
-    check_ratio(side, radius)
+    side, radius = check_side_radius(side, radius)
     ell = check_ell(side, radius, ell)
     if k is not None:
         k = check_int("k", k, minimum=2)
@@ -278,9 +277,7 @@ def detection_time_bound(
     >>> round(detection_time_bound(10.0, 1.25, 2, 0.1), 6)   # (sqrt2 L - 2r (2 sqrt2 + 1)) / V
     45.710678
     """
-    side = check_positive("side", side)
-    radius = check_positive("radius", radius)
-    check_ratio(side, radius)
+    side, radius = check_side_radius(side, radius)
     ell = check_ell(side, radius, ell)
     vt_min = check_positive("v_target_min", v_target_min)
     return detection_leg(side, radius, ell, as_printed) / vt_min

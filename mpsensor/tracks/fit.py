@@ -81,7 +81,8 @@ def fit_track(
     r"""Fit a straight constant-velocity track to timed positions.
 
     Model :math:`p(t) = p_0 + v\,(t - t_\mathrm{ref})` with
-    :math:`t_\mathrm{ref}` the mean of the times used in the final fit.
+    :math:`t_\mathrm{ref}` the mean of the times used in the final fit (so
+    :math:`p_0` is their centroid, its estimate uncorrelated with :math:`v`).
 
     Least squares (``robust=False``)
         ``numpy.linalg.lstsq`` on all detections (after centring and scaling
@@ -154,14 +155,9 @@ def fit_track(
           ``SOLVER_ERROR`` (solver failure, unbounded report, failed check):
           the robust part is abandoned and the estimate is the plain
           least-squares fit of all detections; ``message`` says why.
-          Nothing is raised.
 
-        cvxpy's status is mapped by :func:`mpsensor.status.from_cvxpy`, the
-        one map of the package.  The robust problem is unconstrained, so it
-        cannot be infeasible; should Clarabel report it ``infeasible`` anyway
-        the status is ``INFEASIBLE`` (as everywhere in mpsensor), no longer
-        ``SOLVER_ERROR`` as before issue 10.  The independent check only
-        downgrades a status (to ``SOLVER_ERROR``), never upgrades one.
+        cvxpy's status is mapped by :func:`mpsensor.status.from_cvxpy`; the
+        independent check only downgrades it (to ``SOLVER_ERROR``).
 
     Raises
     ------
