@@ -17,25 +17,18 @@ Model (sec. 2)
 
 Hypotheses
     Track-oriented, M-of-N initiation in the spirit of Stone Soup's
-    ``MultiMeasurementInitiator``.  A *hypothesis* is a set of detections
-    that one target could have made.
-    Each new detection that no confirmed track takes starts a hypothesis of
-    its own and extends every hypothesis it is consistent with, while the
-    hypothesis without it is kept: competing explanations live side by side
-    while they are ambiguous.  A set is *consistent* (:func:`consistent`)
-    when the least-squares line through it
-
-    - fits: :math:`\sum \lVert r_i\rVert^2 / \sigma^2 \le \chi^2_{2n-4}(P)`
-      (``noise = 0``: residual RMS below ``1e-9 L``);
-    - has a speed in ``[speed_min, speed_max]`` within its uncertainty;
-    - with ``t_start``: is outside S (or on its boundary) at ``t_start``;
-    - moves, relative to each sensor disk whose entry made a detection
-      (:attr:`Detection.entry <mpsensor.tracks.Detection.entry>`), into the
-      disk there.
-
-    Detections at one time (within ``time_tol``) count once toward ``k``
-    (sec. 2: detections "obtained at different moments in time"); in one
-    track they must be one point within the noise.
+    ``MultiMeasurementInitiator``. A *hypothesis* is a set of detections that
+    one target could have made. Each new detection that no confirmed track
+    takes starts a hypothesis of its own and extends every hypothesis it is
+    consistent with, while the hypothesis without it is kept: competing
+    explanations live side by side while they are ambiguous. A set is
+    *consistent* (:func:`consistent`, the tests of
+    :mod:`~mpsensor.association.gates`) when its least-squares line fits
+    within the noise, has an admissible speed, enters S (with ``t_start``) and
+    moves into each sensor disk whose entry made a detection. Detections at
+    one time (within ``time_tol``) count once toward ``k`` (sec. 2: detections
+    "obtained at different moments in time"); in one track they must be one
+    point within the noise.
 
 Tracks
     The hypotheses that reach ``k`` detection times become *confirmed*
@@ -50,8 +43,7 @@ Tracks
     :func:`scipy.optimize.linear_sum_assignment`.  A confirmed track is
     re-fitted with :func:`mpsensor.tracks.fit_track` (``robust=True``,
     ``loss="l1"``, when there is noise; gate :math:`\sqrt{\chi^2_2(P)}\,\sigma`):
-    detections the
-    robust fit rejects leave it (``OVERTURNED``), and a track left with fewer
+    detections the robust fit rejects leave it (``OVERTURNED``), and a track left with fewer
     than ``k`` times is tentative again.  Track ids are stable integers: a
     reported hypothesis keeps the id of the track whose detections it holds.
 
@@ -70,14 +62,6 @@ Bounds
     counted in :attr:`AssociationUpdate.pruned`); each update costs
     :math:`O(H n)` for ``H`` hypotheses of at most ``n`` detections, plus
     the assignment of a batch to the confirmed tracks.
-
-Modules: :mod:`~mpsensor.association.records` (the records),
-:mod:`~mpsensor.association.gates` (the tests), :mod:`~mpsensor.association.base`
-(the track book and queries both trackers share),
-:mod:`~mpsensor.association.truth` (the ground-truth twin),
-:mod:`~mpsensor.association.associator` (the associator),
-:mod:`~mpsensor.association.stream` (:func:`associate_stream`),
-:mod:`~mpsensor.association.metrics`.
 """
 
 from __future__ import annotations

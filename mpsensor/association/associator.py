@@ -1,13 +1,7 @@
-"""The associator: tracks from detections alone (layer 2); see :mod:`mpsensor.association`.
+"""The online associator of :mod:`mpsensor.association` (layer 2).
 
-:class:`Associator` is the online solver (``update`` a detection or a batch of
-simultaneous ones, ``advance`` the clock, ``delete`` a track); the batch one
-(a whole stream) is :func:`mpsensor.association.stream.associate_stream`.
-One algorithm, whose steps (expire, assign to confirmed tracks, extend the
-hypotheses, promote, select) all index the same detection arrays and
-hypothesis pool; the gates, the records, the queries shared with the
-ground-truth twin (:mod:`~mpsensor.association.base`) and the metrics are
-modules of their own.
+One algorithm (expire, assign to confirmed tracks, extend the hypotheses,
+promote, select) on one set of detection arrays and one hypothesis pool.
 """
 
 from __future__ import annotations
@@ -53,7 +47,7 @@ class _Hyp:
 
 
 class Associator(TrackerBase):
-    """Online data association: detections in, tracks out (see the module docstring).
+    """Online data association: detections in, tracks out (see :mod:`mpsensor.association`).
 
     Parameters
     ----------

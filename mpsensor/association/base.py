@@ -1,13 +1,4 @@
-"""What both trackers share: the clock, the track book and its queries (layer 2).
-
-:class:`TrackerBase` is the base of
-:class:`~mpsensor.association.associator.Associator` and of its ground-truth
-twin :class:`~mpsensor.association.truth.GroundTruthAssociator`: the live
-tracks and the history of every track reported, the queries on them
-(:attr:`~TrackerBase.tracks`, :meth:`~TrackerBase.track`,
-:meth:`~TrackerBase.gate_radius`, ...), the check of a new time, and the
-observation state of a number of detection times.
-"""
+"""The clock, track book and queries both trackers share: :class:`TrackerBase` (layer 2)."""
 
 from __future__ import annotations
 
@@ -25,7 +16,7 @@ __all__ = ["TrackerBase"]
 
 
 class TrackerBase:
-    """The track book and the queries of a tracker.
+    """The track book and the queries of a tracker (the base of both trackers).
 
     Parameters
     ----------

@@ -1,9 +1,6 @@
 """How an association compares with the hidden truth (layer 2).
 
-:func:`association_metrics` scores tracks (of :mod:`mpsensor.association`, or
-of the game) against the ground truth their detections carry
-(:attr:`mpsensor.tracks.Detection.target`): purity, swaps, false, duplicate
-and missed tracks.
+Purity, swaps, false, duplicate and missed tracks (:func:`association_metrics`).
 """
 
 from __future__ import annotations

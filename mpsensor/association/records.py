@@ -1,11 +1,4 @@
-"""Records of data association: settings, tracks, changes, updates, results (layer 2).
-
-The vocabulary :class:`TrackEvent` (what an update did to a track), the
-problem :class:`AssociationSettings`, the snapshot :class:`Track`, and what an
-update reports (:class:`TrackChange`, :class:`AssociationUpdate`) or a whole
-stream's association (:class:`AssociationResult`).  See
-:mod:`mpsensor.association` for the algorithm.
-"""
+"""Records of data association: settings, tracks, changes, updates, results (layer 2)."""
 
 from __future__ import annotations
 

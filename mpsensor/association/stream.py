@@ -1,10 +1,4 @@
-"""A whole stream of detections associated at once: :func:`associate_stream` (layer 2).
-
-The batch driver of the two trackers, the
-:class:`~mpsensor.association.associator.Associator` and its ground-truth
-twin :class:`~mpsensor.association.truth.GroundTruthAssociator`: the stream
-is cut into batches of simultaneous detections, each one update.
-"""
+"""A whole stream of detections associated batch by batch: :func:`associate_stream` (layer 2)."""
 
 from __future__ import annotations
 

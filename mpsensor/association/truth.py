@@ -1,8 +1,7 @@
-"""The association the simulator knows: :class:`GroundTruthAssociator` (layer 2).
+"""The ground-truth twin of the associator: :class:`GroundTruthAssociator` (layer 2).
 
-The twin of :class:`~mpsensor.association.associator.Associator` (same verbs,
-same records) that groups detections by the ground truth they carry; with
-noise and false alarms off, the associator must give the same tracks.
+Same verbs and records; it groups detections by the ground truth they carry.
+With noise and false alarms off, the associator must give the same tracks.
 """
 
 from __future__ import annotations
