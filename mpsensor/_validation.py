@@ -42,7 +42,6 @@ __all__ = [
     "check_rng",
     "check_rows",
     "check_times",
-    "choice_values",
     "fail",
     "is_number",
     "is_sequence",
@@ -182,6 +181,14 @@ def as_float_array(
     return a
 
 
+def _asarray(name: str, value: Any, rule: str) -> NDArray[np.float64]:
+    """``np.asarray(value, dtype=float)``, or fail with ``rule``."""
+    try:
+        return np.asarray(value, dtype=float)
+    except (TypeError, ValueError, OverflowError):
+        fail(name, rule, value)
+
+
 def check_points(name: str, value: Any, *, n: int | None = None) -> NDArray[np.float64]:
     """Return ``value`` as a finite float array of shape ``(n, 2)``.
 
@@ -195,10 +202,7 @@ def check_points(name: str, value: Any, *, n: int | None = None) -> NDArray[np.f
 
 def check_rows(name: str, value: Any, width: int) -> tuple[NDArray[np.float64], bool]:
     """``value`` as a finite ``(P, width)`` float array; True if it was one row."""
-    try:
-        a = np.asarray(value, dtype=float)
-    except (TypeError, ValueError, OverflowError):
-        fail(name, f"must be an array of shape (P, {width}) or ({width},) of numbers", value)
+    a = _asarray(name, value, f"must be an array of shape (P, {width}) or ({width},) of numbers")
     single = a.ndim == 1
     if single:
         a = a[None, :]
@@ -215,10 +219,7 @@ def check_rows(name: str, value: Any, width: int) -> tuple[NDArray[np.float64], 
 
 def check_radii(name: str, value: Any, n: int) -> NDArray[np.float64]:
     """Return radii as a float array of shape ``(n,)`` (a scalar is broadcast)."""
-    try:
-        r = np.asarray(value, dtype=float)
-    except (TypeError, ValueError, OverflowError):
-        fail(name, "must be a number or an array of numbers", value)
+    r = _asarray(name, value, "must be a number or an array of numbers")
     if r.ndim == 0:
         r = np.full(n, float(r))
     if r.shape != (n,):
@@ -239,10 +240,7 @@ def check_per_problem(
         if allow_inf and is_number(value) and value == math.inf:
             return np.array([math.inf]), True
         return np.array([check_positive(name, value)]), True
-    try:
-        a = np.asarray(value, dtype=float)
-    except (TypeError, ValueError, OverflowError):
-        fail(name, "must be a number or an array of shape (P,) of numbers", value)
+    a = _asarray(name, value, "must be a number or an array of shape (P,) of numbers")
     if a.ndim != 1:
         fail(name, "must be a number or have shape (P,)", f"array of shape {a.shape}")
     finite = np.isfinite(a) | ((a == math.inf) if allow_inf else False)
@@ -282,10 +280,7 @@ def check_rng(name: str, value: Any) -> np.random.Generator:
 
 def check_times(name: str, value: Any) -> NDArray[np.float64]:
     """A finite 1-D float array of shape ``(n,)``."""
-    try:
-        t = np.asarray(value, dtype=float)
-    except (TypeError, ValueError, OverflowError):
-        fail(name, "must be a 1-D array of numbers", value)
+    t = _asarray(name, value, "must be a 1-D array of numbers")
     if t.ndim != 1:
         fail(name, "must be a 1-D array of shape (n,)", f"array of shape {t.shape}")
     bad = ~np.isfinite(t)

@@ -1,12 +1,8 @@
 """Exceptions of mpsensor (layer 0).
 
-Only misuse raises: a routine solver failure is reported through
-:class:`mpsensor.status.Status` in a result record, never as an exception.
-
-Every argument error raised by the package is an
-:class:`InvalidArgumentError` (a :class:`ValueError`), whose message reads
-``"name: rule, got value"``; :class:`ScenarioError` is the one that lists
-every problem of a scenario (or of one of its records) at once.
+Only misuse raises (:class:`InvalidArgumentError`, ``"name: rule, got
+value"``); a routine solver failure is reported through
+:class:`mpsensor.status.Status` in a result record.
 """
 
 from __future__ import annotations

@@ -1,24 +1,11 @@
 """One status vocabulary for every solver of mpsensor, and every adapter (layer 0).
 
 Each solver's own return codes are translated into :class:`Status` here and
-nowhere else, one table per solver, in the manner of cvxpy's per-solver
-``STATUS_MAP``:
-
-=======================  ================================================
-adapter                  solver
-=======================  ================================================
-:func:`from_nlpsol`      CasADi ``nlpsol`` (IPOPT's ``return_status``
-                         strings; ``sqpmethod`` and other plugins by their
-                         ``success`` flag and text)
-:func:`from_cvxpy`       cvxpy's status strings (Clarabel underneath)
-:func:`from_rootfinder`  CasADi ``rootfinder`` (Newton) ``stats()``
-:func:`from_scipy`       a :class:`scipy.optimize.OptimizeResult`
-=======================  ================================================
-
-An adapter reports what the solver said; a caller that verifies the answer
-independently (a residual, an exact re-scoring) may only *downgrade* it.
-Result records share one core, :class:`SolverResult` (``status``,
-``message``, ``stats``).
+nowhere else, one adapter per solver (``from_nlpsol``, ``from_cvxpy``,
+``from_rootfinder``, ``from_scipy``), in the manner of cvxpy's per-solver
+``STATUS_MAP``.  An adapter reports what the solver said; a caller that
+verifies the answer independently may only *downgrade* it.  Result records
+share one core, :class:`SolverResult` (``status``, ``message``, ``stats``).
 """
 
 from __future__ import annotations
@@ -60,9 +47,6 @@ class Status(StrEnum):
     def ok(self) -> bool:
         """True for ``OPTIMAL`` and ``OPTIMAL_INACCURATE``."""
         return self in (Status.OPTIMAL, Status.OPTIMAL_INACCURATE)
-
-    def __str__(self) -> str:
-        return self.value
 
 
 @dataclass(frozen=True)
