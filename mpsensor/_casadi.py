@@ -1,20 +1,11 @@
 """The CasADi helpers shared by the modules that build NLPs (private).
 
-- :func:`build_once`: the one build-once cache.  CasADi functions and
-  solvers are expensive to build (and to JIT-compile) and cheap to call, so
-  every module keeps its built objects here, keyed by what determines them
-  (shape, data, solver settings), with a bounded number per kind.
-- :func:`jit_options` / :func:`in_jit_dir`: CasADi's JIT writes its
-  generated C source to the *working directory*, so every JIT build runs
-  inside :func:`in_jit_dir` (the system temporary folder; CasADi removes its
-  files when the functions are destroyed).  The ``chdir`` is process-wide:
-  JIT builds are not thread-safe.
-- :func:`check_solver_options`: user options pass through it before they
-  reach CasADi.  CasADi's ``"shell"`` JIT compiler runs the command line
-  built from ``jit_options`` (``compiler``, ``flags``, ``linker``, ...), so
-  an option could run any program; only a compiler *name* from
-  :data:`JIT_COMPILERS` and plain flags from :data:`JIT_FLAGS` are let
-  through, anywhere in the (nested) options.
+CasADi objects are expensive to build and cheap to call: every module keeps
+them in the one cache of :func:`build_once`.  CasADi's JIT writes its C
+source to the working directory, so JIT builds run inside :func:`in_jit_dir`
+(a process-wide ``chdir``: not thread-safe).  Its ``"shell"`` compiler runs a
+command line built from the options, so user options pass through
+:func:`check_solver_options` first.
 """
 
 from __future__ import annotations

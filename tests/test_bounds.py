@@ -504,3 +504,36 @@ def test_every_submodule_name_is_re_exported():
     for module in (counts, layouts, rounding, speeds, times):
         for name in module.__all__:
             assert getattr(bounds, name) is getattr(module, name), name
+
+
+LAYER_SPEEDS = bounds.Speeds(0.2, 0.5, 1.0, 2.0)
+SIDE_RADIUS_CALLS = {
+    "n_min": lambda L, r: bounds.n_min(L, r, 3),
+    "ell_max": bounds.ell_max,
+    "n_ell": lambda L, r: bounds.n_ell(L, r, 3, 2, 1),
+    "t_u_terms": lambda L, r: bounds.t_u_terms(L, r, 3, 2, 4, LAYER_SPEEDS),
+    "t_ell": lambda L, r: bounds.t_ell(L, r, 1, LAYER_SPEEDS),
+    "detection_time_bound": lambda L, r: bounds.detection_time_bound(L, r, 1, 0.2),
+    "total_coverage_count": bounds.total_coverage_count,
+    "boundary_configuration": bounds.boundary_configuration,
+    "concentric_configuration": lambda L, r: bounds.concentric_configuration(L, r, 40),
+}
+
+
+@pytest.mark.parametrize("name", sorted(SIDE_RADIUS_CALLS))
+def test_every_bound_checks_side_and_radius_the_same_way(name):
+    call = SIDE_RADIUS_CALLS[name]
+    with pytest.raises(InvalidArgumentError, match=r"^side: must be > 0, got 0"):
+        call(0, 1.0)
+    with pytest.raises(InvalidArgumentError, match=r"^radius: must be a real number, got True"):
+        call(10.0, True)
+    with pytest.raises(InvalidArgumentError, match=r"^radius: must be >= side / 1e\+09"):
+        call(10.0, 1e-9)
+
+
+def test_capture_times_need_a_faster_pursuer():
+    for call in (bounds.worst_case_capture_time, bounds.capture_time_anywhere):
+        with pytest.raises(InvalidArgumentError, match=r"^v_pursuer_max: must be > v_target"):
+            call(1.0, 0.5, 0.5)
+        with pytest.raises(InvalidArgumentError, match=r"^v_target: must be > 0"):
+            call(1.0, 0.5, -1.0)

@@ -26,3 +26,8 @@ from mpsensor.status import Status, from_nlpsol
 def test_from_nlpsol(solver, stats, expected):
     assert from_nlpsol(solver, stats) is expected
     assert expected.ok == (expected in (Status.OPTIMAL, Status.OPTIMAL_INACCURATE))
+
+
+def test_status_prints_as_its_value():
+    for s in Status:
+        assert str(s) == f"{s}" == s.value

@@ -288,10 +288,7 @@ def consistent(detections: Sequence[Detection], settings: AssociationSettings) -
     Returns
     -------
     bool
-        The tests of :mod:`mpsensor.association.gates`: one point per time
-        (within the noise), a straight line that fits, a speed within the
-        bounds, entry into S after ``t_start``, and the direction of every
-        disk entry.
+        Whether they pass the tests of :mod:`mpsensor.association.gates`.
 
     Examples
     --------

@@ -1,7 +1,4 @@
-"""How an association compares with the hidden truth (layer 2).
-
-Purity, swaps, false, duplicate and missed tracks (:func:`association_metrics`).
-"""
+"""How an association compares with the hidden truth: :func:`association_metrics` (layer 2)."""
 
 from __future__ import annotations
 

@@ -1,8 +1,4 @@
-"""The ground-truth twin of the associator: :class:`GroundTruthAssociator` (layer 2).
-
-Same verbs and records; it groups detections by the ground truth they carry.
-With noise and false alarms off, the associator must give the same tracks.
-"""
+"""The ground-truth twin of the associator: :class:`GroundTruthAssociator` (layer 2)."""
 
 from __future__ import annotations
 

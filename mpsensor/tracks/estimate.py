@@ -41,10 +41,8 @@ class TrackEstimate(SolverResult):
     r"""Straight-line, constant-velocity estimate of a target track.
 
     The estimated position at time ``t`` is
-    :math:`p(t) = p_0 + v\,(t - t_\mathrm{ref})`.  A
-    :class:`~mpsensor.status.SolverResult`: ``status``, ``message`` and
-    ``stats`` are keyword-only.  Estimates compare by identity (their fields
-    are arrays).
+    :math:`p(t) = p_0 + v\,(t - t_\mathrm{ref})`.  Estimates compare by
+    identity (their fields are arrays).
 
     Attributes
     ----------
@@ -71,9 +69,7 @@ class TrackEstimate(SolverResult):
     method : {"lstsq", "huber", "l1"}
         Estimator requested.
     status : Status
-        ``OPTIMAL`` for least squares and for a verified robust solve;
-        otherwise the robust solve's outcome, in which case the estimate is the
-        plain least-squares fit (see :func:`fit_track`).
+        See :func:`~mpsensor.tracks.fit_track`.
     message : str
         What was done, in words.
     stats : SolverStats
@@ -153,11 +149,8 @@ class TrackEstimate(SolverResult):
         Returns
         -------
         TrackRay or None
-            ``(entry, direction)``: ``entry`` (2,), metres, the point of the
-            boundary of S where the estimated line enters S moving forwards
-            in time (:func:`mpsensor.geometry.clip_line`; exactly on a side);
-            ``direction`` (2,), the unit vector of the velocity.  ``None`` if
-            the line misses S or the estimate is stationary.
+            ``entry`` exactly on a side (:func:`mpsensor.geometry.clip_line`);
+            ``None`` if the line misses S or the estimate is stationary.
         """
         ends = self._clip(side)
         if ends is None:
