@@ -10,7 +10,7 @@ import numpy as np
 from mpsensor._validation import check_instance, check_positive, fail
 from mpsensor.association.gates import Gates, Line
 from mpsensor.association.records import AssociationSettings, Track
-from mpsensor.tracks import TrackState
+from mpsensor.tracks import TrackState, detection_arrays
 
 __all__ = ["TrackerBase"]
 
@@ -75,9 +75,7 @@ class TrackerBase:
         target with probability ``gate_probability``, m (:meth:`Gates.gate_radius`;
         infinite for a track of one detection time)."""
         tr = self.track(track_id)
-        t = np.array([d.time for d in tr.detections])
-        z = np.array([d.position for d in tr.detections])
-        line = self._gate.line(t, z)[1]
+        line = self._gate.line(*detection_arrays(tr.detections))[1]
         return math.inf if line is None else self._gate.gate_radius(line, time)
 
     def next_expiry(self, until: float) -> float | None:

@@ -42,7 +42,7 @@ from scipy.stats import chi2, norm
 
 from mpsensor._validation import check_instance, fail
 from mpsensor.association.records import LENGTH_RTOL, AssociationSettings, check_records
-from mpsensor.tracks import Detection, DiskEntry, distinct_times
+from mpsensor.tracks import Detection, DiskEntry, detection_arrays, distinct_times
 
 __all__ = ["Gates", "Line", "consistent", "fit_line"]
 
@@ -302,6 +302,5 @@ def consistent(detections: Sequence[Detection], settings: AssociationSettings) -
     detections = check_records("detections", detections, Detection)
     if not detections:
         fail("detections", "must hold at least one Detection", detections)
-    t = np.array([d.time for d in detections])
-    z = np.array([d.position for d in detections])
+    t, z = detection_arrays(detections)
     return gates.consistent(t, z, [d.entry for d in detections])

@@ -20,7 +20,7 @@ from mpsensor.association.records import (
     check_batch,
     ordered_changes,
 )
-from mpsensor.tracks import Detection, TrackState, fit_track
+from mpsensor.tracks import Detection, TrackState, detection_arrays, fit_track
 
 __all__ = ["GroundTruthAssociator"]
 
@@ -99,11 +99,10 @@ class GroundTruthAssociator(TrackerBase):
     def _build(self, tid: int, t: float, old: Track | None) -> Track:
         s = self.settings
         dets = self._dets[tid]
-        times = np.array([d.time for d in dets])
+        times, pos = detection_arrays(dets)
         n_times = self._gate.n_times(times)
         est = None
         if n_times >= 2:
-            pos = np.array([d.position for d in dets])
             est = fit_track(times, pos, robust=s.robust_fit)
         state = self._state(n_times)
         confirmed = None
@@ -116,9 +115,7 @@ class GroundTruthAssociator(TrackerBase):
         return snap
 
     def _line(self, tid: int) -> tuple[Line | None, np.ndarray, float]:
-        dets = self._dets[tid]
-        t = np.array([d.time for d in dets])
-        z = np.array([d.position for d in dets])
+        t, z = detection_arrays(self._dets[tid])
         return self._gate.line(t, z)[1], z[0], float(t.max())
 
     def _expire(self, t: float, changes: list[TrackChange]) -> None:

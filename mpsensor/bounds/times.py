@@ -248,12 +248,8 @@ def detection_time_bound(
 ) -> float:
     r""":math:`\Delta T_d(N)` of (C.3): two detections per target with :math:`N \ge N_\ell`.
 
-    .. math::
-        \Delta T_d(N) = \frac{\max\{2r,\ \sqrt2 L - 2r[2\sqrt2(\ell-1)+1]\}}
-        {V_{\tau,\min}}
-
-    (erratum B5: the second line of (C.3) is a min; ``as_printed`` evaluates
-    the third line, which is the max).  The first term of :func:`t_ell`;
+    The first term of :func:`t_ell` (erratum B5: the second line of (C.3) is
+    a min; ``as_printed`` evaluates the third line, which is the max);
     with :math:`N_{\min}` sensors the detection term of :func:`t_u_terms`
     is :math:`(\sqrt2 L - 2r)/V_{\tau,\min}` instead (App. C).
 
