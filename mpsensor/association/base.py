@@ -1,13 +1,4 @@
-"""What both trackers share: the clock, the track book and its queries (layer 2).
-
-:class:`TrackerBase` is the base of
-:class:`~mpsensor.association.associator.Associator` and of its ground-truth
-twin :class:`~mpsensor.association.truth.GroundTruthAssociator`: the live
-tracks and the history of every track reported, the queries on them
-(:attr:`~TrackerBase.tracks`, :meth:`~TrackerBase.track`,
-:meth:`~TrackerBase.gate_radius`, ...), the check of a new time, and the
-observation state of a number of detection times.
-"""
+"""The clock, track book and queries both trackers share: :class:`TrackerBase` (layer 2)."""
 
 from __future__ import annotations
 
@@ -19,13 +10,13 @@ import numpy as np
 from mpsensor._validation import check_instance, check_positive, fail
 from mpsensor.association.gates import Gates, Line
 from mpsensor.association.records import AssociationSettings, Track
-from mpsensor.tracks import TrackState
+from mpsensor.tracks import TrackState, detection_arrays
 
 __all__ = ["TrackerBase"]
 
 
 class TrackerBase:
-    """The track book and the queries of a tracker.
+    """The track book and the queries of a tracker (the base of both trackers).
 
     Parameters
     ----------
@@ -84,9 +75,7 @@ class TrackerBase:
         target with probability ``gate_probability``, m (:meth:`Gates.gate_radius`;
         infinite for a track of one detection time)."""
         tr = self.track(track_id)
-        t = np.array([d.time for d in tr.detections])
-        z = np.array([d.position for d in tr.detections])
-        line = self._gate.line(t, z)[1]
+        line = self._gate.line(*detection_arrays(tr.detections))[1]
         return math.inf if line is None else self._gate.gate_radius(line, time)
 
     def next_expiry(self, until: float) -> float | None:
