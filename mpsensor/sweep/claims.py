@@ -178,13 +178,32 @@ def verdicts(
     list of ClaimVerdict
     """
     ge = [r for r in games if r.n_sensors >= r.n_min]
+    lt = [r for r in games if r.n_sensors < r.n_min]
+    scope = f"{scope_name}, N >= N_min (eq. 4.1)"
+    return [
+        *_game_claims(games, ge, scope_name, prefix),
+        *_phase_claims(ge, scope, prefix),
+        _claim(
+            prefix + "t_f <= T_l",
+            "eq. (4.5): with N >= N_l the game ends within T_l (largest such ell, corrected)",
+            f"{scope_name}, N >= N_l",
+            [r for r in ge if r.ell is not None],
+            lambda r: game_within(r, r.t_ell),
+        ),
+        _below_n_min(lt, scope_name, prefix),
+        _step_verdict(steps, scope_name, prefix),
+    ]
+
+
+def _game_claims(
+    games: Sequence[GameRecord], ge: Sequence[GameRecord], scope_name: str, prefix: str
+) -> list[ClaimVerdict]:
+    """The claims on whole games with N >= N_min: termination and t_f <= T_u."""
     ge_x = [
         r for r in games if r.n_sensors >= (r.n_min_exception if r.n_min_exception else r.n_min)
     ]
-    lt = [r for r in games if r.n_sensors < r.n_min]
-    ell = [r for r in ge if r.ell is not None]
     scope = f"{scope_name}, N >= N_min (eq. 4.1)"
-    out = [
+    return [
         _claim(
             prefix + "termination",
             "Thm 4.1: with N >= N_min (4.1) the game terminates (every target captured)",
@@ -227,6 +246,12 @@ def verdicts(
             ge,
             lambda r: game_within(r, r.t_u_realised),
         ),
+    ]
+
+
+def _phase_claims(ge: Sequence[GameRecord], scope: str, prefix: str) -> list[ClaimVerdict]:
+    """The claims on each target's phases (detect, observe, capture)."""
+    return [
         _phase_claim(
             prefix + "detect <= dT_d",
             "App. C: two distinct detections within dT_d = (sqrt2 L - 2r) / V_tau,min of entry",
@@ -268,46 +293,42 @@ def verdicts(
             2,
             True,
         ),
-        _claim(
-            prefix + "t_f <= T_l",
-            "eq. (4.5): with N >= N_l the game ends within T_l (largest such ell, corrected)",
-            f"{scope_name}, N >= N_l",
-            ell,
-            lambda r: game_within(r, r.t_ell),
-        ),
     ]
+
+
+def _below_n_min(lt: Sequence[GameRecord], scope_name: str, prefix: str) -> ClaimVerdict:
+    """App. C: with N < N_min termination is not guaranteed (shown if a game did not end)."""
     not_ended = sum(not r.terminated for r in lt)
     p = proportion(not_ended, len(lt))
-    out.append(
-        ClaimVerdict(
-            claim=prefix + "N < N_min not guaranteed",
-            statement="App. C: with N < N_min the game cannot be guaranteed to terminate",
-            scope=f"{scope_name}, N < N_min",
-            holds=p,
-            verdict=(
-                "no games in scope"
-                if not lt
-                else (
-                    f"shown: {not_ended} of {len(lt)} games did not terminate ({p.text()})"
-                    if not_ended
-                    else f"not shown: every one of {len(lt)} games terminated "
-                    "(a worst case may still not)"
-                )
-            ),
-            counterexamples=tuple(r.game_id for r in lt if not r.terminated)[:5],
-        )
+    return ClaimVerdict(
+        claim=prefix + "N < N_min not guaranteed",
+        statement="App. C: with N < N_min the game cannot be guaranteed to terminate",
+        scope=f"{scope_name}, N < N_min",
+        holds=p,
+        verdict=(
+            "no games in scope"
+            if not lt
+            else (
+                f"shown: {not_ended} of {len(lt)} games did not terminate ({p.text()})"
+                if not_ended
+                else f"not shown: every one of {len(lt)} games terminated "
+                "(a worst case may still not)"
+            )
+        ),
+        counterexamples=tuple(r.game_id for r in lt if not r.terminated)[:5],
     )
+
+
+def _step_verdict(steps: Sequence[StepRow], scope_name: str, prefix: str) -> ClaimVerdict:
+    """Where termination steps up, per group."""
     found = "; ".join(f"{s.group}: {s.supported}" for s in steps) or "no groups in scope"
-    out.append(
-        ClaimVerdict(
-            claim=prefix + "step",
-            statement="where termination steps up, and which N_min (4.1 or App. C) it supports",
-            scope=scope_name,
-            holds=None,
-            verdict=found,
-        )
+    return ClaimVerdict(
+        claim=prefix + "step",
+        statement="where termination steps up, and which N_min (4.1 or App. C) it supports",
+        scope=scope_name,
+        holds=None,
+        verdict=found,
     )
-    return out
 
 
 def worst_verdicts(worst: Sequence[Mapping[str, Any]]) -> list[ClaimVerdict]:

@@ -44,21 +44,8 @@ def _verdict_table(verdicts: Sequence[ClaimVerdict]) -> str:
 def markdown(rep: SweepReport, figures: Sequence[Path]) -> str:
     r"""The text of ``report.md``: verdicts, step, cells, phases, escapes,
     :math:`T_\ell`, worst cases, figures and errors."""
-    s = rep.summary
     md = [
-        "# Sweep report: Theorem 4.1 against simulated games",
-        "",
-        f"{s.games} games ({s.errors} errors, not counted below) in {s.groups} groups; "
-        f"{s.premise_games} under the theorem's premise (targets stay in S: "
-        '`target_motion = "reflect"`, and the initial layout totally covering, P_S^2 = 1). '
-        f"Fewest games in a cell: {s.min_games_per_cell}. Motions: {', '.join(s.motions)}; "
-        f"layouts: {', '.join(s.layouts)}.",
-        "",
-        "Rates are given with their 95 % Wilson score interval and (successes/trials). "
-        "Detections count once per distinct time (sec. 2: detections 'obtained at "
-        "different moments in time'). A game that did not end "
-        "counts as t_f = inf.",
-        "",
+        *_intro(rep),
         "## Verdicts under the premise",
         "",
         _verdict_table(rep.verdicts),
@@ -74,6 +61,40 @@ def markdown(rep: SweepReport, figures: Sequence[Path]) -> str:
             _group_rows(rep),
         ),
         "",
+        *_step_section(rep),
+        *_cell_section(rep),
+        *_phase_section(rep),
+        *_escape_section(rep),
+        *_t_ell_section(rep),
+        *_worst_section(rep),
+    ]
+    md += ["## Figures", "", *[f"![{p.stem}]({p.name})" for p in figures], ""]
+    if rep.errors:
+        md += ["## Errors", "", *[f"- `{e.game_id}`: {e.error}" for e in rep.errors], ""]
+    return "\n".join(md)
+
+
+def _intro(rep: SweepReport) -> list[str]:
+    s = rep.summary
+    return [
+        "# Sweep report: Theorem 4.1 against simulated games",
+        "",
+        f"{s.games} games ({s.errors} errors, not counted below) in {s.groups} groups; "
+        f"{s.premise_games} under the theorem's premise (targets stay in S: "
+        '`target_motion = "reflect"`, and the initial layout totally covering, P_S^2 = 1). '
+        f"Fewest games in a cell: {s.min_games_per_cell}. Motions: {', '.join(s.motions)}; "
+        f"layouts: {', '.join(s.layouts)}.",
+        "",
+        "Rates are given with their 95 % Wilson score interval and (successes/trials). "
+        "Detections count once per distinct time (sec. 2: detections 'obtained at "
+        "different moments in time'). A game that did not end "
+        "counts as t_f = inf.",
+        "",
+    ]
+
+
+def _step_section(rep: SweepReport) -> list[str]:
+    return [
         "## The step in termination",
         "",
         "Same seeds at every N (common random numbers): the McNemar tests are paired, exact, "
@@ -97,6 +118,11 @@ def markdown(rep: SweepReport, figures: Sequence[Path]) -> str:
             ],
         ),
         "",
+    ]
+
+
+def _cell_section(rep: SweepReport) -> list[str]:
+    return [
         "## Cells",
         "",
         _md_table(
@@ -120,6 +146,11 @@ def markdown(rep: SweepReport, figures: Sequence[Path]) -> str:
             ],
         ),
         "",
+    ]
+
+
+def _phase_section(rep: SweepReport) -> list[str]:
+    return [
         "## Phases per target",
         "",
         "A target whose phase had not finished when the bound ran out counts as beyond it.",
@@ -143,6 +174,11 @@ def markdown(rep: SweepReport, figures: Sequence[Path]) -> str:
             ],
         ),
         "",
+    ]
+
+
+def _escape_section(rep: SweepReport) -> list[str]:
+    return [
         "## Targets not captured, by the stage they had reached",
         "",
         _md_table(
@@ -162,45 +198,49 @@ def markdown(rep: SweepReport, figures: Sequence[Path]) -> str:
         ),
         "",
     ]
-    if rep.t_ell:
+
+
+def _t_ell_section(rep: SweepReport) -> list[str]:
+    if not rep.t_ell:
+        return []
+    return [
+        "## T_l (ell = 1..ell_max) vs the observed t_f",
+        "",
+        _md_table(
+            ["group", "ell", "N_l", "T_l corr.", "T_l printed", "N", "N >= N_l"]
+            + ["terminated/games", "t_f max", "t_f <= T_l"],
+            [
+                (
+                    r.group,
+                    r.ell,
+                    r.n_ell,
+                    r.t_ell_corrected,
+                    r.t_ell_printed,
+                    r.n_sensors,
+                    r.n_at_least_n_ell,
+                    f"{r.terminated}/{r.games}",
+                    r.t_f_max,
+                    r.within_t_ell,
+                )
+                for r in rep.t_ell
+            ],
+        ),
+        "",
+    ]
+
+
+def _worst_section(rep: SweepReport) -> list[str]:
+    if not rep.worst_cases:
+        return []
+    md = ["## Worst-case searches", ""]
+    for w in rep.worst_cases:
+        best = w.get("best") or {}
         md += [
-            "## T_l (ell = 1..ell_max) vs the observed t_f",
-            "",
-            _md_table(
-                ["group", "ell", "N_l", "T_l corr.", "T_l printed", "N", "N >= N_l"]
-                + ["terminated/games", "t_f max", "t_f <= T_l"],
-                [
-                    (
-                        r.group,
-                        r.ell,
-                        r.n_ell,
-                        r.t_ell_corrected,
-                        r.t_ell_printed,
-                        r.n_sensors,
-                        r.n_at_least_n_ell,
-                        f"{r.terminated}/{r.games}",
-                        r.t_f_max,
-                        r.within_t_ell,
-                    )
-                    for r in rep.t_ell
-                ],
-            ),
-            "",
+            f"- {w.get('label')}: max t_f / T_u = {_fmt(best.get('ratio'), 4)} "
+            f"({w.get('evaluations')} games, budget {w.get('budget')}, seed {w.get('seed')});"
+            f" entries {best.get('entry_points')}, headings {best.get('headings')}",
         ]
-    if rep.worst_cases:
-        md += ["## Worst-case searches", ""]
-        for w in rep.worst_cases:
-            best = w.get("best") or {}
-            md += [
-                f"- {w.get('label')}: max t_f / T_u = {_fmt(best.get('ratio'), 4)} "
-                f"({w.get('evaluations')} games, budget {w.get('budget')}, seed {w.get('seed')});"
-                f" entries {best.get('entry_points')}, headings {best.get('headings')}",
-            ]
-        md.append("")
-    md += ["## Figures", "", *[f"![{p.stem}]({p.name})" for p in figures], ""]
-    if rep.errors:
-        md += ["## Errors", "", *[f"- `{e.game_id}`: {e.error}" for e in rep.errors], ""]
-    return "\n".join(md)
+    return [*md, ""]
 
 
 def _group_rows(rep: SweepReport) -> list[tuple]:

@@ -215,48 +215,11 @@ def worst_case_search(
     def record(intermediate_result: optimize.OptimizeResult) -> None:
         history.append(-float(intermediate_result.fun))
 
-    func = functools.partial(_objective, params=p)
     t0 = time.perf_counter()
-    pool = None
-    kw: dict[str, Any] = {}
-    if workers > 1:
-        pool = cf.ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"))
-        kw = {"workers": pool.map, "updating": "deferred"}
-    try:
-        res = optimize.differential_evolution(
-            func,
-            bounds,
-            maxiter=maxiter,
-            popsize=popsize,
-            tol=0.0,
-            atol=0.0,
-            polish=False,
-            init="latinhypercube",
-            seed=check_rng("seed", seed),
-            callback=record,
-            **kw,
-        )
-    finally:
-        if pool is not None:
-            pool.shutdown()
-    rec = play_game(p, targets_of(res.x, p))
-    targets = targets_of(res.x, p)
-    t_u_real = rec.get("t_u_realised")
-    best = {
-        "ratio": _score(rec),
-        "terminated": rec.get("terminated"),
-        "t_f": rec.get("t_f"),
-        "end_time": rec.get("end_time"),
-        "t_u_corrected": rec.get("t_u_corrected"),
-        "t_u_realised": t_u_real,
-        "ratio_realised": (rec["t_f"] / t_u_real if rec.get("terminated") and t_u_real else None),
-        "escapes": rec.get("escapes"),
-        "entry_points": [list(t.entry_point) for t in targets],
-        "headings": [t.heading for t in targets],
-        "speed": float(p.v_target_min),
-        "x": [float(v) for v in res.x],
-        "error": rec.get("error"),
-    }
+    res = _evolve(
+        functools.partial(_objective, params=p), bounds, maxiter, popsize, seed, workers, record
+    )
+    best = _best(p, res)
     return WorstCaseResult(
         label=_label(p),
         params=p,
@@ -272,3 +235,60 @@ def worst_case_search(
             "differential_evolution", iterations=int(res.nit), wall_time=time.perf_counter() - t0
         ),
     )
+
+
+def _evolve(
+    func: Any,
+    bounds: list[tuple[float, float]],
+    maxiter: int,
+    popsize: int,
+    seed: int,
+    workers: int,
+    callback: Any,
+) -> optimize.OptimizeResult:
+    """Run scipy's differential evolution (no early stop, no polish), in a
+    spawned process pool if ``workers > 1``."""
+    pool = None
+    kw: dict[str, Any] = {}
+    if workers > 1:
+        pool = cf.ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"))
+        kw = {"workers": pool.map, "updating": "deferred"}
+    try:
+        return optimize.differential_evolution(
+            func,
+            bounds,
+            maxiter=maxiter,
+            popsize=popsize,
+            tol=0.0,
+            atol=0.0,
+            polish=False,
+            init="latinhypercube",
+            seed=check_rng("seed", seed),
+            callback=callback,
+            **kw,
+        )
+    finally:
+        if pool is not None:
+            pool.shutdown()
+
+
+def _best(p: GameParams, res: optimize.OptimizeResult) -> dict[str, Any]:
+    """The game at DE's best decision vector, replayed, as the result's ``best``."""
+    rec = play_game(p, targets_of(res.x, p))
+    targets = targets_of(res.x, p)
+    t_u_real = rec.get("t_u_realised")
+    return {
+        "ratio": _score(rec),
+        "terminated": rec.get("terminated"),
+        "t_f": rec.get("t_f"),
+        "end_time": rec.get("end_time"),
+        "t_u_corrected": rec.get("t_u_corrected"),
+        "t_u_realised": t_u_real,
+        "ratio_realised": (rec["t_f"] / t_u_real if rec.get("terminated") and t_u_real else None),
+        "escapes": rec.get("escapes"),
+        "entry_points": [list(t.entry_point) for t in targets],
+        "headings": [t.heading for t in targets],
+        "speed": float(p.v_target_min),
+        "x": [float(v) for v in res.x],
+        "error": rec.get("error"),
+    }
