@@ -1,17 +1,11 @@
 r"""Interval estimates of rates and the exact McNemar test (layer 0).
 
-The statistics a referee asks of a Monte Carlo study of Theorem 4.1:
-
-- :func:`proportion` -- a rate :math:`x / n` with its two-sided confidence
-  interval, Wilson's score interval (default) or the Clopper-Pearson "exact"
-  interval;
-- :func:`mcnemar_exact` -- the exact (binomial) McNemar test of two paired
-  binary outcomes, e.g. the same seeds played at :math:`N_{\min} - 1` and at
-  :math:`N_{\min}` sensors.
-
-Formulas (both intervals come from :func:`scipy.stats.binomtest`, a
-well-kept implementation, rather than hand-written code; the tests check
-them against these closed forms):
+The statistics a referee asks of a Monte Carlo study of Theorem 4.1: a rate
+with its confidence interval (:func:`proportion`), a quantile with its
+distribution-free interval (:func:`quantile_interval`) and the exact McNemar
+test of paired outcomes (:func:`mcnemar_exact`; e.g. the same seeds at
+:math:`N_{\min} - 1` and :math:`N_{\min}` sensors).  Both intervals of a
+rate come from :func:`scipy.stats.binomtest`; the tests check them against:
 
 - **Wilson** (E. B. Wilson, JASA 22, 1927; Agresti & Coull, Am. Stat. 52,
   1998), :math:`\hat p = x/n`, :math:`z = \Phi^{-1}(1 - \alpha/2)`:
@@ -44,6 +38,7 @@ them against these closed forms):
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -130,6 +125,13 @@ class Proportion:
         )
 
 
+def _check_confidence(confidence: float) -> float:
+    confidence = check_real("confidence", confidence)
+    if not 0.0 < confidence < 1.0:
+        fail("confidence", "must be in (0, 1)", confidence)
+    return confidence
+
+
 def proportion(
     successes: int,
     trials: int,
@@ -168,9 +170,7 @@ def proportion(
     """
     trials = check_int("trials", trials, minimum=0, maximum=MAX_TRIALS)
     successes = check_int("successes", successes, minimum=0, maximum=max(trials, 0))
-    confidence = check_real("confidence", confidence)
-    if not 0.0 < confidence < 1.0:
-        fail("confidence", "must be in (0, 1)", confidence)
+    confidence = _check_confidence(confidence)
     method = check_choice("method", method, IntervalMethod)
     if trials == 0:
         return Proportion(successes, trials, None, None, None, confidence, method)
@@ -210,14 +210,7 @@ class McNemarResult:
 
     def to_dict(self) -> dict[str, object]:
         """Field name -> value."""
-        return {
-            "pairs": self.pairs,
-            "a_only": self.a_only,
-            "b_only": self.b_only,
-            "both": self.both,
-            "neither": self.neither,
-            "p_value": self.p_value,
-        }
+        return dataclasses.asdict(self)
 
 
 def mcnemar_exact(a: Sequence[bool], b: Sequence[bool]) -> McNemarResult:
@@ -297,14 +290,7 @@ class QuantileInterval:
 
     def to_dict(self) -> dict[str, object]:
         """Field name -> value."""
-        return {
-            "q": self.q,
-            "count": self.count,
-            "estimate": self.estimate,
-            "low": self.low,
-            "high": self.high,
-            "coverage": self.coverage,
-        }
+        return dataclasses.asdict(self)
 
 
 def quantile_interval(
@@ -340,9 +326,7 @@ def quantile_interval(
     q = check_real("q", q)
     if not 0.0 < q < 1.0:
         fail("q", "must be in (0, 1)", q)
-    confidence = check_real("confidence", confidence)
-    if not 0.0 < confidence < 1.0:
-        fail("confidence", "must be in (0, 1)", confidence)
+    confidence = _check_confidence(confidence)
     if not is_sequence(values):
         fail("values", "must be a sequence of numbers", values)
     try:

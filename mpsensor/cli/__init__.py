@@ -10,37 +10,23 @@ Subcommands::
     mpsensor sweep SPEC.toml          many random games (JSON Lines records), local or Dask
     mpsensor report RESULTS.jsonl     tables and figures of a sweep (Theorem 4.1 benchmark)
 
-One module per subcommand (:mod:`~mpsensor.cli.coverage`,
-:mod:`~mpsensor.cli.bounds`, :mod:`~mpsensor.cli.place`,
-:mod:`~mpsensor.cli.decompose`, :mod:`~mpsensor.cli.run`,
-:mod:`~mpsensor.cli.sweep`, :mod:`~mpsensor.cli.report`), each with its
-parser (``register``) and its body (``run``); the parser and :func:`main` in
-:mod:`~mpsensor.cli.parser`; the machinery shared by every subcommand, written
-once for the commands added later too, in ``mpsensor.cli._common``.
-
 Conventions shared by every subcommand:
 
 - results (tables) go to stdout; notes, warnings and progress go to stderr
   through :mod:`logging` (logger ``"mpsensor"``): ``-q/--quiet`` keeps only
-  warnings and errors (and hides progress bars), ``-v/--verbose`` adds
-  debugging notes (and the traceback of an error);
-- bad input (an unknown option, a missing or empty input file, an output path
-  that cannot be written, a scenario file that does not validate, an
-  impossible parameter) prints one message naming the flag and the rule to
-  stderr and exits with status 2, with no traceback; an unknown option also
-  shows the subcommand's usage; an operating-system failure while running
-  (a full disk) is one line and status 1;
-- every path is checked before any work starts: an input file
-  (:func:`check_input_file`) must be a readable, non-empty regular file; an
-  output (:func:`check_output_path`) must not be a folder where a file is
-  written (or a file where a folder is), must not overwrite an input, and
-  its missing parent folders are created only inside the working directory;
+  warnings and errors, ``-v/--verbose`` adds debugging notes (and the
+  traceback of an error);
+- bad input prints one message naming the flag and the rule to stderr and
+  exits with status 2, with no traceback (an unknown option also shows the
+  usage); an operating-system failure while running is one line and status 1;
+- every path is checked before any work starts (:func:`check_input_file`,
+  :func:`check_output_path`: no folder where a file is written, no
+  overwritten input, missing parents created only inside the working directory);
 - sensors and targets are numbered from 1 in every table printed (the
   Python API and the files it writes are 0-based).
 
-A new path argument is declared with ``Parser.add_path``
-(``mpsensor.cli._common``) so that :func:`main` checks it up front; a new
-subcommand is one module (``register`` and ``run``) and its line in
+A new subcommand is one module (``register`` and ``run``; a path argument
+declared with ``Parser.add_path``) and its line in
 ``mpsensor.cli.parser.COMMANDS``.
 """
 

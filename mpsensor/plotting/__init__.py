@@ -1,11 +1,7 @@
-"""Matplotlib figures (layer 6).
-
-Built on :class:`matplotlib.figure.Figure` directly (no pyplot state, no GUI
-backend needed), so figures render the same on a headless machine.  Two
-modules, re-exported here: :mod:`~mpsensor.plotting.workspace` (the workspace,
-a placement, a cell decomposition) and :mod:`~mpsensor.plotting.game` (the
-detection-pursuit game: snapshots, the six figures of a game, the GIF).  The
-figures of a sweep report live beside the sweep, in :mod:`mpsensor.sweep.figures`.
+"""Matplotlib figures (layer 6), on :class:`matplotlib.figure.Figure` directly
+(no pyplot state, no GUI backend): the workspace, a placement, a cell
+decomposition (:mod:`~mpsensor.plotting.workspace`) and the game
+(:mod:`~mpsensor.plotting.game`).  A sweep's figures: :mod:`mpsensor.sweep.figures`.
 """
 
 from __future__ import annotations

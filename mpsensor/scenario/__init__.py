@@ -1,29 +1,10 @@
 """Validated, immutable description of a game scenario (layer 1).
 
-=======================  ===================================================
-module                   holds
-=======================  ===================================================
-``scenario.records``     :class:`Obstacle`, :class:`Workspace`,
-                         :class:`Platform`, :class:`Sensor`,
-                         :class:`Scenario`
-``scenario.target``      :class:`Target` (its track and motion model)
-``scenario.motion``      the motion models (``Motion``, ``Straight``,
-                         ``Reflect``, their registry) and :class:`TargetMotion`
-``scenario.settings``    :class:`CoverageSettings`, :class:`GameConfig` and
-                         the vocabularies (:class:`CoverageModel`,
-                         :class:`TrackGeometry`, :class:`PlacementMethod`,
-                         :class:`PolicyName`,
-                         :class:`Controller`, :class:`CoverageObjective`,
-                         :class:`DetectionModel`,
-                         :class:`AssociationMode`)
-``scenario.rules``       :class:`~mpsensor.scenario.rules.Rule` and its
-                         kinds: each field of :class:`GameConfig`
-                         declares its own
-``scenario.checks``      the cross-object checks (:func:`scenario_problems`)
-=======================  ===================================================
-
-Every name is importable from ``mpsensor.scenario`` itself, but the rules
-(from ``mpsensor.scenario.rules``).
+Records (:mod:`~mpsensor.scenario.records`), the target and its motion models
+(:mod:`~mpsensor.scenario.target`, :mod:`~mpsensor.scenario.motion`), the
+settings and vocabularies (:mod:`~mpsensor.scenario.settings`, its field
+rules in :mod:`~mpsensor.scenario.rules`) and the cross-object checks
+(:mod:`~mpsensor.scenario.checks`), re-exported here but the rules.
 """
 
 from mpsensor.scenario.checks import scenario_problems, workspace_problems

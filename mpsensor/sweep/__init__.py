@@ -1,43 +1,15 @@
 r"""Many games in parallel: benchmarking Theorem 4.1 (layer 6).
 
-A :class:`SweepSpec` is a parameter grid (side :math:`L`, radius :math:`r`,
-:math:`k`, :math:`N`, :math:`M`, target speed range, pursuer
-``v_max``/``omega_max``, game ``dt``/``t_max``, seeds); every point of the
-grid is one game with a deterministic :func:`game_id`.  :func:`run_sweep`
-plays the games on a local process pool (default) or a Dask cluster and
-writes one JSON Lines record per game; :func:`report` turns records into
-tables, figures and the numbers that answer "does :math:`N \ge N_{\min}`
-end the game, within :math:`T_u`?".
-
-=======================  ===================================================
-module                   holds
-=======================  ===================================================
-``sweep.spec``           :class:`SweepSpec`, :data:`GRID_KEYS`,
-                         :class:`TargetMotion`, :class:`SensorLayout`,
-                         :func:`load_sweep_spec`, :func:`theorem_n_range`
-``sweep.params``         :class:`GameParams` (one game's parameters; its
-                         :meth:`~GameParams.game_config`), :func:`game_id`
-``sweep.games``          :func:`make_game`, the game of one parameter set
-                         (here, not in :mod:`mpsensor.scenario`: it lays
-                         the sensors out with :mod:`mpsensor.bounds`), and
-                         the premise check :func:`layout_coverage`
-``sweep.records``        :class:`GameRecord` (a line of the records file,
-                         :data:`GAME_RECORD_FIELDS`), :class:`TargetRecord`
-``sweep.files``          :func:`load_records` (a pandas DataFrame),
-                         :func:`target_table`, :func:`read_record_dicts`
-``sweep.run``            :func:`play_game`, :func:`run_sweep` (local pool,
-                         Dask, resume), :func:`connect_dask`
-``sweep.results``        :class:`SweepReport` and its rows
-``sweep.reporting``      :func:`report` (its figures: :mod:`mpsensor.plotting`)
-``sweep.worst``          :func:`worst_case_search` (differential evolution
-                         over the targets' entry points and headings)
-=======================  ===================================================
+A :class:`SweepSpec` is a parameter grid; every point of it is one game with
+a deterministic :func:`game_id`.  :func:`run_sweep` plays the games on a
+local process pool (default) or a Dask cluster and writes one JSON Lines
+record per game; :func:`report` turns records into tables, figures and the
+numbers that answer "does :math:`N \ge N_{\min}` end the game, within
+:math:`T_u`?"; :func:`worst_case_search` attacks the bound.
 
 Every name is importable from ``mpsensor.sweep`` itself, imported on first
 use: ``import mpsensor.sweep.reporting`` (or ``spec``) does not import the
-simulator.  Imports flow ``params`` -> ``spec``, ``games``, ``records``, ``files``,
-``results`` -> ``run``; ``claims``, ``markdown`` -> ``reporting``;
-``run`` -> ``worst``.
+simulator.
 """
 
 from __future__ import annotations
