@@ -9,27 +9,9 @@ report per-object and cross-object problems in one error.
 Tolerances (relative to the workspace side ``L``): lengths ``1e-9 * L``,
 areas ``1e-12 * L**2``; polygon checks use ``1e-12 * max(1, bbox size)**2``.
 
-Limits (bounded time and memory; each checked before anything is built from
-the value it limits):
-
-=============================  ===========================================
-:data:`MAX_MAGNITUDE`          every coordinate, length, speed, turn rate,
-                               heading and time: ``|x| <= 1e100`` (products
-                               of three stay finite in float64)
-:data:`MIN_MAGNITUDE`          every positive length, speed and turn rate:
-                               ``>= 1e-100``
-:data:`MAX_POLYGON_VERTICES`   vertices of one obstacle or platform: 1,000
-:data:`MAX_OBSTACLES`          obstacles: 2,000
-:data:`MAX_TOTAL_VERTICES`     vertices of all obstacles: 10,000
-:data:`MAX_SENSORS`            sensors: 1,000
-:data:`MAX_TARGETS`            targets: 1,000
-:data:`MAX_BOUNDARY_STEPS`     ``side / boundary_step``: 2,500,000 (the
-                               coverage integral's limit)
-:data:`MAX_RADIUS_OVER_SIDE`   ``radius <= 100 * side`` (a disk of radius
-                               ``sqrt(2) L`` centred in S covers S already)
-platform size                  circumradius ``<= sqrt(2) L`` (a vehicle that
-                               fits in S)
-=============================  ===========================================
+Limits (bounded time and memory): the ``MAX_*`` and ``MIN_*`` constants
+below, each checked before anything is built from the value it limits; a
+platform's circumradius is at most ``sqrt(2) L`` (a vehicle that fits in S).
 """
 
 from __future__ import annotations

@@ -1,29 +1,12 @@
 """How a target moves: the motion models of :class:`~mpsensor.scenario.Target` (layer 1).
 
-A motion model is a :class:`Motion`: built from the target's origin,
-heading, speed and ``t0``, it answers where the target is
-(:meth:`~Motion.position`), how fast it moves (:meth:`~Motion.velocity`),
-when it changes course (:meth:`~Motion.course_changes`), when it leaves S
-(:meth:`~Motion.exit_time`), the first straight piece of its track inside S
-(:meth:`~Motion.first_chord`) and whether it stays in S for ever
-(:attr:`~Motion.stays_inside`).  Between two consecutive course changes the
-target moves on a straight line at constant velocity: the game engine
-splits its steps at the course changes (so that the entry times into the
-sensing disks are exact roots) and restarts the target's track at each.
-
-=====================  ======================================================
-``"cross"``            :class:`Straight`: the straight track of the paper
-                       (2.2); the target leaves S where the line does.
-``"reflect"``          :class:`Reflect`: straight legs reflected specularly
-                       at the walls of S (the straight line unfolded into S,
-                       each coordinate a triangle wave of period 2L); the
-                       target stays in S for ever (the premise of Thm 4.1).
-=====================  ======================================================
-
-A new motion model is one :class:`Motion` subclass, one
-:class:`TargetMotion` member and one :func:`register_motion` line here
-(a motion registered without a member, e.g. by a test, is usable by
-:class:`~mpsensor.scenario.Target` too, by its registered name).
+A motion model is a :class:`Motion` (:class:`Straight`, the paper's ``"cross"``;
+:class:`Reflect`, ``"reflect"``): straight legs at constant velocity between
+course changes; the game engine splits its steps at the course changes (so
+that the entry times into the sensing disks are exact roots) and restarts the
+target's track at each.  A new motion model is one :class:`Motion` subclass,
+one :class:`TargetMotion` member and one :func:`register_motion` line here (a
+motion registered without a member is usable by its registered name).
 """
 
 from __future__ import annotations

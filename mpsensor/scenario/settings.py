@@ -1,14 +1,11 @@
 """Settings records and the vocabularies of a scenario (layer 1).
 
-Every vocabulary of the scenario schema is one string enum, declared once
-here and used by every module that needs it (the coverage model, the track
-geometry, the placement method, ...).
-
-:class:`GameConfig` is the one record of a game's settings: the ``[game]``
-table of a scenario file, :attr:`mpsensor.scenario.Scenario.game`, and the
-``config`` of :func:`mpsensor.sim.simulate`.  Each of its fields declares its
-rule beside it (:mod:`mpsensor.scenario.rules`); :data:`GAME_KEYS` are its
-fields.  A new setting is one field (and its line in the docstring).
+Every vocabulary of the scenario schema is one string enum, declared once here.
+:class:`GameConfig` is the one record of a game's settings (the ``[game]``
+table, :attr:`mpsensor.scenario.Scenario.game`, the ``config`` of
+:func:`mpsensor.sim.simulate`); each field declares its rule beside it
+(:mod:`mpsensor.scenario.rules`), so a new setting is one field (and its
+line in the docstring).
 """
 
 from __future__ import annotations
@@ -156,10 +153,9 @@ class CoverageSettings:
     Parameters
     ----------
     boundary_step : float or None, optional
-        Step ``db`` > 0 of the discretised boundary integral (3.10), metres.
-        ``None`` (default) means ``side / 100``; :class:`Scenario` stores the
-        resolved value, which must divide the side into an integer number of
-        steps.
+        Step ``db`` > 0 of the boundary integral (3.10), metres; ``None``:
+        ``side / 100``.  :class:`Scenario` stores the resolved value, which
+        must divide the side into whole steps.
     model : CoverageModel or {"paper", "isotropic"}, optional
         Track model (docs/DESIGN.md sec. 2); stored as the enum member.
     geometry : TrackGeometry or {"ray", "chord"}, optional
@@ -245,13 +241,8 @@ def _relations(chk: Checker, values: dict[str, Any], out: dict[str, Any]) -> Non
 def game_problems(values: dict[str, Any]) -> tuple[list[Problem], dict[str, Any]]:
     """Check (some of) the settings of a game with the rules of :class:`GameConfig`.
 
-    Each field's rule is declared beside the field (its ``metadata["rule"]``,
-    a :class:`Rule`; the rules in words: :class:`GameConfig`'s docstring),
-    then the rules between fields: ``dt <= t_max`` and ``t_max / dt <=``
-    :data:`MAX_GAME_STEPS` (with the scan model also ``t_max /
-    scan_interval``), ``target_speed_min <= target_speed_max``,
-    ``final_rearrangement`` only with a ``coverage_update_interval``, a
-    ``placement_min_separation`` only with a ``placement``.
+    Each field's rule (its ``metadata["rule"]``; in words: :class:`GameConfig`'s
+    docstring), then the rules between fields.
 
     Parameters
     ----------
@@ -303,13 +294,11 @@ class GameConfig:
         What a coverage update maximises: the track coverage :math:`P_S^k`
         (default) or the area covered by the disks (sec. 5.2).
     final_rearrangement : bool
-        After the last capture, play on until the next coverage update
-        tick and send every mobile sensor to the arrangement that maximises
-        the area coverage (sec. 5.2, Fig. 5.7: "the network is rearranged to
-        maximize area coverage at the next recalculation interval");
-        requires ``coverage_update_interval``.  The game's ``end_time``
-        stays the last capture; the recording goes on until the sensors
-        have arrived.
+        After the last capture, send every mobile sensor at the next
+        coverage update tick to the arrangement that maximises the area
+        coverage (sec. 5.2, Fig. 5.7); requires ``coverage_update_interval``.
+        ``end_time`` stays the last capture; the recording goes on until the
+        sensors have arrived.
     p_detect : float
         Probability ``0 < p <= 1`` that an entry into a disk is detected
         (``detection_model = "entry"``), or that a scan detects a target

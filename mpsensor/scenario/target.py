@@ -1,14 +1,8 @@
 """The target record of a scenario: its track and motion model (layer 1).
 
-A :class:`Target` enters through the boundary (``entry_point``) or starts
-inside S (``start``) at its ``t0``, with a heading and a speed, and moves by
-its motion model (``motion``): on a straight track through S (``"cross"``,
-eq. 2.2) or on straight legs reflected specularly at the walls of S
-(``"reflect"``, so that it stays in S for ever, the premise of Theorem 4.1).
-The motion models are the :class:`~mpsensor.scenario.motion.Motion` classes
-of :mod:`mpsensor.scenario.motion`; a target delegates its kinematics to its
-:attr:`Target.trajectory`.  Cross-object checks (the entry point on the
-boundary, the heading inward) are in :mod:`mpsensor.scenario.checks`.
+A :class:`Target` delegates its kinematics to its :attr:`Target.trajectory`, a
+:class:`~mpsensor.scenario.motion.Motion`; the cross-object checks (the entry
+point on the boundary, the heading inward) are in :mod:`mpsensor.scenario.checks`.
 """
 
 from __future__ import annotations
@@ -29,9 +23,8 @@ __all__ = ["Target"]
 
 @dataclass(frozen=True)
 class Target:
-    """A target and its motion model: a straight track (``"cross"``), straight
-    legs reflected at the boundary of S (``"reflect"``), or any registered
-    :class:`~mpsensor.scenario.motion.Motion`.
+    """A target and its motion model (a registered
+    :class:`~mpsensor.scenario.motion.Motion`).
 
     Parameters
     ----------
@@ -56,11 +49,9 @@ class Target:
         table's t = 0.
     motion : TargetMotion or str, keyword-only
         A name of :data:`mpsensor.scenario.motion.MOTIONS` (stored as its
-        :class:`TargetMotion` member when it has one).  ``"cross"``
-        (default): the straight track (2.2); the target leaves S where the
-        line does (:meth:`exit_time`).  ``"reflect"``: specular reflection at
-        the walls (at a corner both components reverse); the target stays in
-        S for ever, each leg a straight track.
+        :class:`TargetMotion` member when it has one): ``"cross"`` (default,
+        :class:`~mpsensor.scenario.motion.Straight`) or ``"reflect"``
+        (:class:`~mpsensor.scenario.motion.Reflect`).
 
     Raises
     ------
@@ -135,12 +126,6 @@ class Target:
         """Position at time(s) ``t``
         (:meth:`Motion.position <mpsensor.scenario.motion.Motion.position>`).
 
-        ``"cross"``: ``origin + (t - t0) * velocity``; times before ``t0``
-        are extrapolated backwards along the line (not masked).
-        ``"reflect"``: the same straight line unfolded into ``[0, side]^2``
-        (each coordinate a triangle wave of period ``2 side``), exact at
-        every time; ``side`` is then required.
-
         Parameters
         ----------
         t : array_like, shape (...)
@@ -161,11 +146,7 @@ class Target:
 
     def course_changes(self, t_a: float, t_b: float, side: float) -> NDArray[np.float64]:
         """Times in ``(max(t_a, t0), t_b]`` at which the target changes course
-        (the bounces of a reflecting target; none for ``"cross"``).
-
-        Sorted, each once (a corner counted once); each half-open interval
-        owns the changes at its end, so consecutive steps see every change
-        once.  The game splits its steps there and restarts the track.
+        (:meth:`Motion.course_changes <mpsensor.scenario.motion.Motion.course_changes>`).
 
         Parameters
         ----------
