@@ -1,13 +1,9 @@
 """The validated, immutable records of a scenario (layer 1).
 
-A :class:`Scenario` is the square workspace :math:`S = [0, L]^2` with convex
-obstacles (:class:`Workspace`), the sensors (:class:`Sensor`, each a disk of
-radius ``radius`` carried by a unicycle with an optional convex
-:class:`Platform`), the targets (:class:`Target`, straight tracks entering
-through the boundary or starting inside S, crossing S or reflected at its
-walls), the detection counts ``k``/``k_partial``, the
-:class:`~mpsensor.scenario.settings.CoverageSettings` of the track-coverage
-model and the :class:`~mpsensor.scenario.settings.GameConfig` of the game.
+A :class:`Scenario` is the workspace (:class:`Workspace`), the sensors
+(:class:`Sensor`, on an optional :class:`Platform`), the targets
+(:class:`Target`), the detection counts ``k``/``k_partial``, the coverage
+settings and the :class:`~mpsensor.scenario.settings.GameConfig` of the game.
 
 Every class is a frozen dataclass.  Inputs are normalised in
 ``__post_init__`` (lists, numpy arrays and ints become tuples of floats, so

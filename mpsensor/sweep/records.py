@@ -1,15 +1,6 @@
-r"""The records of a sweep's games.
-
-:class:`GameRecord`: one game, one line of the JSON Lines file of
-:func:`mpsensor.sweep.run_sweep` (:data:`GAME_RECORD_FIELDS` is the one list
-of its fields), with one :class:`TargetRecord` per target (its fate, the
-stage it had reached, and the times of every phase of App. C).
-
-The records cross process boundaries as plain dicts
-(:meth:`GameRecord.to_dict`); :func:`~mpsensor.sweep.run_sweep` returns them
-so.  Their files (JSON Lines, DataFrames, Parquet) are
-:mod:`mpsensor.sweep.files`; the report's records are in
-:mod:`mpsensor.sweep.results`.
+r"""The records of a sweep's games: :class:`GameRecord` (one line of the JSON
+Lines file; it crosses process boundaries as its plain dict) with one
+:class:`TargetRecord` per target.
 """
 
 from __future__ import annotations
@@ -81,31 +72,19 @@ class TargetRecord:
     r"""What happened to one target of a sweep's game: the phases of App. C.
 
     The sweep's (JSON) record of the simulator's
-    :class:`mpsensor.sim.outcomes.TargetOutcome` (with its vocabularies
-    :class:`~mpsensor.sim.outcomes.TargetFate` and
-    :class:`~mpsensor.sim.outcomes.TargetStage`), plus the target's speed
+    :class:`mpsensor.sim.outcomes.TargetOutcome`, plus the target's speed
     and the phase durations: the ``t_*`` fields are absolute game times, s,
-    and None where the simulator has NaN (the event did not happen); the
-    ``*_duration`` properties are the lengths of the phases, s.  Detection
-    times are *distinct* moments (sec. 2: a track is formed from detections
-    "obtained at different moments in time"; two sensors that see a target
-    at the same instant give one).
+    None where the event did not happen; detection times are *distinct*
+    moments (sec. 2).
 
     Parameters
     ----------
     target : int
         0-based index.
     fate : TargetFate
-        ``"captured"``, ``"escaped"`` (left S: ``target_motion = "cross"``
-        only), ``"inside"`` (in S, not captured, at ``t_max``) or
-        ``"not_entered"``.
+        What became of it.
     stage : TargetStage
-        The stage it had reached when it left the game: ``"unobserved"``
-        (no detection; ``"never_detected"`` in earlier records, read as
-        ``"unobserved"``),
-        ``"seen"`` (one distinct detection time), ``"partially_observed"``,
-        ``"fully_observed"`` (not pursued: no feasible interception) or
-        ``"pursued"``.
+        The stage it had reached when it left the game.
     speed : float
         The target's speed, m/s.
     t_entry : float
@@ -241,45 +220,18 @@ TARGET_FIELDS: tuple[str, ...] = (
 class GameRecord:
     r"""The record of one game of a sweep (a line of its JSON Lines file).
 
-    The parameters are those of :meth:`mpsensor.sweep.SweepSpec.games`;
-    the bounds are those of :mod:`mpsensor.bounds` with the speeds of the
-    spec -- ``v_target_min``, ``v_target_mean = (v_target_min +
-    v_target_max) / 2``, ``v_pursuer_mean = v_pursuer_max`` (sensors drive
-    their references at full speed) -- and, for ``t_u_realised``, the
-    speeds the game realised.  A field missing from a line reads as
-    ``None``.
+    The bounds are those of :mod:`mpsensor.bounds` with the spec's speeds
+    (``v_target_min``, the mean of the target speed range, ``v_pursuer_max``)
+    and, for ``t_u_realised``, the game's.  A field missing from a line
+    reads as ``None``.
+
+    The first fields, ``game_id`` to ``seed``, are those of
+    :class:`~mpsensor.sweep.params.GameParams` (meaning and units there;
+    None in records written before a key existed: ``target_motion``
+    ``"cross"``, ``layout`` ``"ring"``, ``policy`` ``"reward"``).
 
     Parameters
     ----------
-    game_id : str
-        :func:`mpsensor.sweep.game_id`.
-    side, radius : float
-        :math:`L` and :math:`r`, m.
-    k, n_sensors, n_targets : int
-        Required detections, :math:`N`, :math:`M`.
-    v_target_min, v_target_max : float
-        Target speed range, m/s.
-    v_pursuer_max, omega_max : float
-        Sensor limits, m/s and rad/s.
-    dt : float
-        Game time step, s.
-    t_max, t_max_factor : float or None
-        The spec's time limit (s), or the factor of the corrected
-        :math:`T_u` used when ``t_max`` is None.
-    target_motion : str or None
-        ``"cross"`` or ``"reflect"`` (None in records written before the
-        key existed: ``"cross"``).
-    layout : str or None
-        ``"ring"`` or ``"theorem"`` (None: ``"ring"``).
-    policy : str or None
-        The game's :class:`mpsensor.scenario.PolicyName` (None: ``"reward"``).
-    target_interval, heading_spread : float
-        s and rad (:func:`mpsensor.sweep.make_game`).
-    capture_radius : float or None
-        m (None: ``0.02 L``).
-    capture_timeframe, replan_interval : float
-        s.
-    seed : int
     n_min : int or None
         :func:`mpsensor.bounds.n_min`, eq. (4.1).
     n_min_exception : int or None
