@@ -1,32 +1,21 @@
 r"""The random game of one parameter set of a sweep (:func:`make_game`).
 
-It lives in :mod:`mpsensor.sweep`, not in :mod:`mpsensor.scenario`: the
-sensors are laid out by :mod:`mpsensor.bounds` (App. B/C's layouts), a
-layer above the scenario records.
-
-Common random numbers: the targets of a game depend only on its ``seed``
-(and ``M``, ``L``, speeds), not on ``N``, so games that differ only in ``N``
-face the same targets (the pairs of the McNemar test of the report).
+Here, not in :mod:`mpsensor.scenario`: :mod:`mpsensor.bounds` (a layer
+above) lays the sensors out.  Common random numbers: the targets of a game
+depend only on its ``seed`` (and ``M``, ``L``, speeds), not on ``N``, so
+games that differ only in ``N`` face the same targets (the pairs of the
+McNemar test of the report).
 
 - **Sensors** (:func:`sensor_layout`; stream ``default_rng([seed, 2])``):
-  layout ``"ring"`` -- with ``N`` smaller than
-  :func:`~mpsensor.bounds.total_coverage_count` the ``"paper"`` boundary
-  ring of :func:`~mpsensor.bounds.boundary_configuration` (``N`` centres
-  equally spaced along the perimeter, deterministic); otherwise the provable
-  ``"sides"`` ring (total 2-coverage, erratum B2) plus ``N -
-  total_coverage_count`` sensors uniform in S.  Layout ``"theorem"`` -- the
-  same paper ring below ``total_coverage_count``, the concentric packing
-  (C.2) / Fig. B.1 from it on
-  (:func:`~mpsensor.bounds.concentric_configuration`; deterministic).  Every
-  sensor is a mobile point robot with ``v_max = v_pursuer_max``,
-  ``omega_max``, heading towards the centre of S.
+  by the :class:`~mpsensor.sweep.SensorLayout`; every sensor is a mobile
+  point robot with ``v_max = v_pursuer_max``, ``omega_max``, heading towards
+  the centre of S.
 - **Targets** (:func:`random_targets`; stream ``default_rng([seed, 1])``):
   target ``j`` enters at ``t0 = j * target_interval`` at a uniform point of
   a uniform side (within ``[0.05 L, 0.95 L]`` along it, away from the
   corners), heading the inward normal plus a uniform offset in
   ``(-heading_spread, heading_spread)``, speed uniform in ``[v_target_min,
-  v_target_max]``, moving by the game's ``target_motion``
-  (:class:`mpsensor.scenario.TargetMotion`: ``"reflect"`` keeps it in S).
+  v_target_max]``, moving by the game's ``target_motion``.
 - **The premise** (:func:`layout_coverage`): :math:`P_S^2` of the sensors'
   initial layout, App. C's total-coverage configuration :math:`\mathcal
   X_0^*` having :math:`P_S^2 = 1`.

@@ -1,14 +1,4 @@
-"""The parameters of one game of a sweep: :class:`GameParams` and its id.
-
-A :class:`GameParams` is one point of a :class:`~mpsensor.sweep.SweepSpec`'s
-grid (:meth:`~mpsensor.sweep.SweepSpec.games`): what
-:func:`~mpsensor.sweep.make_game` builds the scenario from, what
-:meth:`GameParams.game_config` turns into the game's
-:class:`~mpsensor.scenario.GameConfig`, and the first fields of the game's
-record (:meth:`GameParams.to_dict`, :class:`~mpsensor.sweep.records.GameRecord`).
-It is a frozen record of plain values (it pickles, so it crosses process
-boundaries), checked by the spec that lists it.
-"""
+"""The parameters of one game of a sweep: :class:`GameParams` and its id."""
 
 from __future__ import annotations
 
@@ -33,8 +23,9 @@ _HASH_DEFAULTS = {"target_motion": "cross", "layout": "ring", "policy": "reward"
 class GameParams:
     r"""The parameters of one game of a sweep (one point of its grid).
 
-    The values are kept as the spec normalised them (:func:`game_id` hashes
-    them, and the records hold them as they are).
+    What :func:`~mpsensor.sweep.make_game` builds the scenario from and the
+    first fields of the game's record; a frozen record of plain values (it
+    pickles), kept as the spec normalised and checked them.
 
     Parameters
     ----------
@@ -165,11 +156,9 @@ PARAM_KEYS: tuple[str, ...] = tuple(
 def game_id(params: GameParams) -> str:
     """Deterministic id of a game.
 
-    A readable prefix plus 8 hex digits of the SHA-1 of every parameter (so
-    games differing in a fixed key differ too).  ``target_motion = "cross"``,
-    ``layout = "ring"`` and ``policy = "reward"`` are left out of the hash,
-    so that the games of specs written before these keys existed keep their
-    ids (and their records resume).
+    A readable prefix plus 8 hex digits of the SHA-1 of every parameter but
+    ``target_motion = "cross"``, ``layout = "ring"`` and ``policy = "reward"``
+    (so that games of specs without these keys keep their ids and resume).
 
     Parameters
     ----------

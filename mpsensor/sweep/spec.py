@@ -3,18 +3,9 @@ r"""The parameter grid of a sweep: :class:`SweepSpec` and its TOML file.
 A spec file's keys are documented in ``problems/README.md`` ("Sweep spec
 files"); every key is optional and takes the default of :class:`SweepSpec`.
 
-Vocabularies: :class:`mpsensor.scenario.TargetMotion` (how a target moves
-when it reaches the boundary of S: ``"cross"`` or ``"reflect"``, the
-theorem's premise), :class:`mpsensor.scenario.PolicyName` (the game's
-decision rules) and :class:`SensorLayout` (where the sensors start).  A spec
-may hold ``blocks``: sub-grids that override some keys (e.g. one block per
-:math:`(L, r)` pair with its own :math:`k` and :math:`M`), and
-``n_sensors = "theorem"``: every :math:`N` from :math:`\lfloor 2L/r\rfloor
-- 2` to :math:`\max(N_{\ell_{\max}}, N_{\min}) + 2` of each
-:math:`(L, r, k, M)` (:func:`theorem_n_range`).
-
-One game of the grid is a :class:`~mpsensor.sweep.GameParams`
-(:mod:`mpsensor.sweep.params`, with its id).
+A spec may hold ``blocks`` (sub-grids that override some keys) and
+``n_sensors = "theorem"`` (:func:`theorem_n_range`).  One game of the grid
+is a :class:`~mpsensor.sweep.GameParams`.
 """
 
 from __future__ import annotations
@@ -64,8 +55,8 @@ class SensorLayout(StrEnum):
 
     RING = "ring"
     """Below ``total_coverage_count``: the paper's boundary ring of N equally
-    spaced sensors; from it on, the provable ``"sides"`` ring plus the rest
-    uniform in S (seeded).  The default, as before this key existed."""
+    spaced sensors; from it on, the provable ``"sides"`` ring (total
+    2-coverage, erratum B2) plus the rest uniform in S (seeded).  The default."""
     THEOREM = "theorem"
     r"""App. C's configurations: below ``total_coverage_count`` the paper's
     ring (the :math:`\lfloor 2L/r\rfloor`-sensor claim of App. C, checked

@@ -39,7 +39,7 @@ from scipy import optimize
 from mpsensor._validation import check_instance, check_int, check_rng
 from mpsensor.geometry import INWARD_HEADINGS, SQUARE_SIDES
 from mpsensor.status import SolverResult, SolverStats, from_scipy
-from mpsensor.sweep.games import TargetSpec
+from mpsensor.sweep.games import TargetSpec, _entry_point
 from mpsensor.sweep.params import GameParams
 from mpsensor.sweep.run import play_game
 
@@ -54,15 +54,8 @@ _ARC_SIDES = ("bottom", "right", "top", "left")
 def _entry(s: float, side: float) -> tuple[tuple[float, float], str]:
     s = float(s) % (4.0 * side)
     q = min(int(s // side), 3)
-    t = s - q * side
     name = _ARC_SIDES[q]
-    point = {
-        "bottom": (t, 0.0),
-        "right": (side, t),
-        "top": (side - t, side),
-        "left": (0.0, side - t),
-    }[name]
-    return point, name
+    return _entry_point(name, s - q * side, side), name
 
 
 def targets_of(x: np.ndarray, params: GameParams) -> list[TargetSpec]:
