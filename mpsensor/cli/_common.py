@@ -333,6 +333,10 @@ class Parser(argparse.ArgumentParser):
         self.paths[action.dest] = (flag, PathKind(kind), max_bytes)
         return action
 
+    def add_scenario(self, text: str = "scenario file (TOML)") -> argparse.Action:
+        """The positional ``scenario`` input file (at most :data:`MAX_TOML_BYTES`)."""
+        return self.add_path("scenario", kind=PathKind.INPUT, max_bytes=MAX_TOML_BYTES, help=text)
+
 
 def common_options() -> argparse.ArgumentParser:
     """``-q/--quiet`` and ``-v/--verbose``, shared by every subcommand."""

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from mpsensor.cli._common import MAX_TOML_BYTES, PathKind, flag_names, log, print_rows
+from mpsensor.cli._common import PathKind, flag_names, log, print_rows
 from mpsensor.coverage import CoverageMethod
 from mpsensor.scenario.settings import CoverageModel, TrackGeometry
 
@@ -76,12 +76,7 @@ def register(sub: Any, common: list[argparse.ArgumentParser]) -> None:
         description="Probability that a straight track is detected by at least k sensors.",
         epilog="example: mpsensor coverage problems/scenario2.toml --k 2 --step 0.05",
     )
-    p.add_path(
-        "scenario",
-        kind=PathKind.INPUT,
-        max_bytes=MAX_TOML_BYTES,
-        help="scenario file (TOML, see problems/README.md)",
-    )
+    p.add_scenario("scenario file (TOML, see problems/README.md)")
     p.add_argument("--k", type=int, help="required detections (default: the scenario's k)")
     step = p.add_mutually_exclusive_group()
     step.add_argument("--step", type=float, help="boundary step db in metres (default: scenario)")

@@ -8,7 +8,7 @@ import time
 from typing import Any
 
 from mpsensor._validation import fail
-from mpsensor.cli._common import MAX_TOML_BYTES, PathKind, log, print_rows
+from mpsensor.cli._common import PathKind, log, print_rows
 
 __all__ = ["TrackSource", "register", "run"]
 
@@ -75,9 +75,7 @@ def register(sub: Any, common: list[argparse.ArgumentParser]) -> None:
         description="Void and observation cells of C_free and their connectivity graph.",
         epilog="example: mpsensor decompose problems/scenario2.toml --sensor 2 --plot cells.png",
     )
-    p.add_path(
-        "scenario", kind=PathKind.INPUT, max_bytes=MAX_TOML_BYTES, help="scenario file (TOML)"
-    )
+    p.add_scenario()
     p.add_argument("--sensor", type=int, default=1, help="sensor number, from 1 (default 1)")
     p.add_argument(
         "--tracks",

@@ -7,7 +7,7 @@ import sys
 import time
 from typing import Any
 
-from mpsensor.cli._common import EXIT_FAILURE, MAX_TOML_BYTES, PathKind, log
+from mpsensor.cli._common import EXIT_FAILURE, PathKind, log
 from mpsensor.errors import InvalidArgumentError, Problem
 from mpsensor.scenario.settings import PlacementMethod
 
@@ -167,9 +167,7 @@ def register(sub: Any, common: list[argparse.ArgumentParser]) -> None:
             "--separation disjoint --plot placement.png"
         ),
     )
-    p.add_path(
-        "scenario", kind=PathKind.INPUT, max_bytes=MAX_TOML_BYTES, help="scenario file (TOML)"
-    )
+    p.add_scenario()
     p.add_argument(
         "--method",
         action="append",

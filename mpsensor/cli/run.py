@@ -10,7 +10,7 @@ from pathlib import Path
 from typing import Any
 
 from mpsensor._validation import fail
-from mpsensor.cli._common import MAX_TOML_BYTES, PathKind, default_run_dir
+from mpsensor.cli._common import PathKind, default_run_dir
 from mpsensor.scenario.settings import Controller, PolicyName
 
 __all__ = ["paper_table_5_1", "register", "run", "side_by_side"]
@@ -183,9 +183,7 @@ def register(sub: Any, common: list[argparse.ArgumentParser]) -> None:
         ),
         epilog="example: mpsensor run problems/scenario2.toml --out runs/scenario2 --animate",
     )
-    p.add_path(
-        "scenario", kind=PathKind.INPUT, max_bytes=MAX_TOML_BYTES, help="scenario file (TOML)"
-    )
+    p.add_scenario()
     p.add_path(
         "--out",
         kind=PathKind.FOLDER,

@@ -1,13 +1,9 @@
 """Play the games of a sweep: :func:`play_game` and :func:`run_sweep`.
 
-Execution: CasADi objects never cross process boundaries.  A worker
-receives the parameters of a game (a :class:`~mpsensor.sweep.GameParams`,
-an element of :meth:`~mpsensor.sweep.SweepSpec.games`), builds the scenario
-(:func:`~mpsensor.sweep.make_game`), plays it and returns its record (a
-plain dict, :meth:`GameRecord.to_dict <mpsensor.sweep.records.GameRecord>`).
-The parent process is the only writer of the output file; each record is
-one ``write`` of its full line, then ``flush`` and ``os.fsync``
-(:func:`~mpsensor.sweep.files.append_record`).
+CasADi objects never cross process boundaries: a worker receives a
+:class:`~mpsensor.sweep.GameParams`, builds and plays the game and returns
+its record as a plain dict; the parent process is the only writer of the
+output file (:func:`~mpsensor.sweep.files.append_record`).
 """
 
 from __future__ import annotations
@@ -111,13 +107,9 @@ def _versions() -> dict[str, str | None]:
 
 
 def target_records(result: SimulationResult) -> tuple[TargetRecord, ...]:
-    """What happened to each target of a game (:class:`~mpsensor.sweep.records.TargetRecord`).
-
-    The sweep's form of the simulator's own per-target records
-    (:attr:`mpsensor.sim.GameSummary.outcomes`): the fate, the stage the
-    target had reached, its distinct detection times (simultaneous
-    detections count once: sec. 2's "different moments in time"), when its track was first fully
-    observed, its pursuit and capture; NaN times become None.
+    """What happened to each target of a game: the sweep's form
+    (:class:`~mpsensor.sweep.records.TargetRecord`) of
+    :attr:`mpsensor.sim.GameSummary.outcomes`.
 
     Parameters
     ----------

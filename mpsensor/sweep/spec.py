@@ -222,13 +222,10 @@ class SweepSpec:
     t_max : tuple of float
         Time limit, s.  Empty: ``t_max_factor`` times the corrected
         :math:`T_u` of the game.
-    target_motion : tuple of TargetMotion values
-        ``"cross"`` (default) or ``"reflect"`` (targets stay in S).
-    layout : tuple of SensorLayout values
-        ``"ring"`` (default) or ``"theorem"`` (App. C's configurations).
-    policy : tuple of PolicyName values
-        The game's decision rules (``"reward"``, the default: sec. 3's
-        reward policy, the one App. C's proof describes).
+    target_motion, layout, policy : tuple of str
+        Values of :class:`~mpsensor.scenario.TargetMotion` (default
+        ``"cross"``), :class:`SensorLayout` (``"ring"``) and
+        :class:`~mpsensor.scenario.PolicyName` (``"reward"``).
     seeds : tuple of int
         Game seeds (>= 0), the seed of :class:`mpsensor.sim.GameConfig` too.
     t_max_factor : float or None
