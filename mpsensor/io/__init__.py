@@ -4,9 +4,8 @@
 :class:`~mpsensor.errors.ScenarioError` listing every problem found, with
 full key paths (schema: ``problems/README.md``); :func:`dumps_scenario` /
 :func:`write_scenario` write a scenario that loads as an equal one;
-:func:`read_toml` is the one TOML reader; :func:`atomic_write_bytes` is the
-one file writer (the exception: :func:`mpsensor.sweep.run_sweep` appends a
-record with one ``write``, ``flush`` and ``os.fsync``).
+:func:`read_toml` is the one TOML reader; :func:`atomic_write_bytes` the one
+file writer.
 """
 
 from __future__ import annotations

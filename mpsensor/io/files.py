@@ -1,13 +1,6 @@
-"""Results out (JSON) and the one atomic file writer of mpsensor.
-
-:func:`atomic_write_bytes` is the one file writer of mpsensor (every JSON,
-Markdown, JSON Lines and PNG file it writes goes through it or
-:func:`atomic_write_text`).  The one exception, by design, is the
-append-one-line path of :func:`mpsensor.sweep.run_sweep`: a record is
-appended to the JSON Lines file with one ``write`` of its full line, then
-``flush`` and ``os.fsync``, so that a crash loses at most the line being
-written (resume drops a truncated last line and rewrites the file
-atomically).
+"""Results out (JSON) and the one atomic file writer of mpsensor (the one
+exception: the sweep appends a record line with one ``write``, ``flush`` and
+``os.fsync``, so that a crash loses at most that line).
 """
 
 from __future__ import annotations
@@ -152,9 +145,8 @@ def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
 
 
 def atomic_write_text(path: str | os.PathLike[str], text: str) -> Path:
-    """Write text (UTF-8, newlines as given) to a file atomically.
-
-    :func:`atomic_write_bytes` of the encoded text.
+    """Write text (UTF-8, newlines as given) to a file atomically
+    (:func:`atomic_write_bytes` of the encoded text).
 
     Parameters
     ----------
