@@ -49,13 +49,17 @@ def _lines(cells: Sequence[CellRow]) -> dict[tuple[int, str], list[CellRow]]:
     return out
 
 
-def _n_min_lines(ax: Axes, cells: Sequence[CellRow]) -> None:
+def _panel_axes(ax: Axes, cells: Sequence[CellRow], ylabel: str) -> None:
+    """A panel of cells against N: the N_min lines, the labels and the title."""
     c = cells[0]
     ax.axvline(c.n_min, color="0.3", lw=0.9, ls="--", label=f"N_min (4.1) = {c.n_min}")
     if c.n_min_exception != c.n_min:
         ax.axvline(
             c.n_min_exception, color="0.5", lw=0.9, ls=":", label=f"App. C: {c.n_min_exception}"
         )
+    ax.set_xlabel("N")
+    ax.set_ylabel(ylabel)
+    ax.set_title(f"L={c.side:g} r={c.radius:g} k={c.k} ({c.layout})", fontsize=9)
 
 
 def termination_rate_figure(cells: Sequence[CellRow]) -> Figure:
@@ -74,7 +78,7 @@ def termination_rate_figure(cells: Sequence[CellRow]) -> Figure:
     """
     fams = _families(cells)
     fig, axes = _panels(len(fams))
-    for ax, ((side, radius, k, layout), cs) in zip(axes, sorted(fams.items()), strict=True):
+    for ax, (_, cs) in zip(axes, sorted(fams.items()), strict=True):
         for (m, motion), line in _lines(cs).items():
             n = [c.n_sensors for c in line]
             rate = np.array([c.terminated.rate for c in line], dtype=float)
@@ -90,11 +94,8 @@ def termination_rate_figure(cells: Sequence[CellRow]) -> Figure:
                 ls="-" if motion == "reflect" else "--",
                 label=f"M={m}, {motion}",
             )
-        _n_min_lines(ax, cs)
+        _panel_axes(ax, cs, "termination rate")
         ax.set_ylim(-0.03, 1.03)
-        ax.set_xlabel("N")
-        ax.set_ylabel("termination rate")
-        ax.set_title(f"L={side:g} r={radius:g} k={k} ({layout})", fontsize=9)
         ax.legend(fontsize=6)
     fig.suptitle("Games that end (every target captured), 95 % Wilson intervals", fontsize=10)
     fig.tight_layout()
@@ -119,7 +120,7 @@ def t_f_vs_n_figure(cells: Sequence[CellRow]) -> Figure:
     """
     fams = _families(cells)
     fig, axes = _panels(len(fams))
-    for ax, ((side, radius, k, layout), cs) in zip(axes, sorted(fams.items()), strict=True):
+    for ax, (_, cs) in zip(axes, sorted(fams.items()), strict=True):
         top = 1.15 * max(max(c.t_u_corrected, c.t_u_printed) for c in cs)
         for i, ((m, motion), line) in enumerate(_lines(cs).items()):
             colour = f"C{i % 10}"
@@ -149,11 +150,8 @@ def t_f_vs_n_figure(cells: Sequence[CellRow]) -> Figure:
             )
             ax.plot(n, [c.t_u_corrected for c in line], color=colour, lw=1.0, label="T_u corr.")
             ax.plot(n, [c.t_u_printed for c in line], color=colour, lw=0.8, ls=":")
-        _n_min_lines(ax, cs)
+        _panel_axes(ax, cs, "time, s")
         ax.set_ylim(0.0, top * 1.02)
-        ax.set_xlabel("N")
-        ax.set_ylabel("time, s")
-        ax.set_title(f"L={side:g} r={radius:g} k={k} ({layout})", fontsize=9)
         ax.legend(fontsize=5.5, ncol=2)
     fig.suptitle(
         "t_f (median, 95 % interval) and T_u (solid: corrected, dotted: printed)", fontsize=10

@@ -1,14 +1,4 @@
-r"""The files of a sweep's records: JSON Lines, pandas DataFrames, Parquet.
-
-- :func:`read_record_dicts` reads a JSON Lines records file
-  (:func:`mpsensor.sweep.run_sweep`) as plain dicts, validated;
-- :func:`load_records` reads it as a ``pandas.DataFrame``, one row per
-  game (nullable dtypes, so it round-trips through Parquet with
-  ``df.to_parquet``; pyarrow);
-- :func:`target_table` gives one row per target;
-- :func:`write_records` rewrites a file atomically, :func:`append_record`
-  adds one line durably.
-"""
+r"""The files of a sweep's records: JSON Lines (plain or gzip), pandas DataFrames, Parquet."""
 
 from __future__ import annotations
 

@@ -1,12 +1,5 @@
-r"""The records of a sweep's report (:func:`mpsensor.sweep.report`).
-
-:class:`SweepReport` holds what the report found: the verdict on each claim
-of Theorem 4.1 (:class:`ClaimVerdict`), one :class:`CellRow` per study
-cell (a group of games that differ only in their seed, at one :math:`N`),
-the step in termination per group (:class:`StepRow`), the per-phase checks
-(:class:`PhaseRow`), the targets left uncaptured by stage
-(:class:`EscapeRow`), :math:`T_\ell` (:class:`TEllRow`), the games that
-failed (:class:`GameError`) and the files written.  Every rate is a
+r"""The records of a sweep's report (:func:`mpsensor.sweep.report`):
+:class:`SweepReport` and its rows, every rate a
 :class:`mpsensor.stats.Proportion` with its 95 % Wilson interval.
 ``SweepReport.to_dict()`` is the content of ``report.json`` (JSON has no
 infinity: an unbounded interval end or an infinite median is ``null`` there).
