@@ -348,14 +348,11 @@ def _game_figure(result, t_state: float, title: str, *, legend: bool = True) -> 
 def game_figures(result, out_dir: str | Path, *, dpi: int = 120) -> list[Path]:
     """Snapshots of a game in the style of Figs. 5.2-5.7, saved as PNGs.
 
-    One figure per entry of :data:`GAME_FIGURES`: the initial placement
-    (t = 0), the first detection, the first hypothesized track (the first
-    ``deploy`` event), the first pursuit, the first capture and the final
-    arrangement (the last stored state: after the rearrangement, when the
-    game played on after its last capture).  Each is titled with its time
-    and what it shows, and has the legend of :func:`game_legend_handles`.  A
-    figure whose event never happened in the game is **skipped**: it is not
-    written and not in the returned list.
+    One figure per entry of :data:`GAME_FIGURES` (the final arrangement is
+    the last stored state, after a rearrangement), titled with its time and
+    what it shows, with the legend of :func:`game_legend_handles`.  A figure
+    whose event never happened in the game is **skipped** (not written, not
+    returned).
 
     Parameters
     ----------

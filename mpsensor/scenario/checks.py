@@ -384,18 +384,15 @@ def scenario_problems(
 ) -> list[Problem]:
     """Cross-object problems of a scenario.
 
-    Checks: at most :data:`MAX_SENSORS` sensors and :data:`MAX_TARGETS`
-    targets (nothing else is checked beyond); at least one sensor; unique
-    sensor and target names; every sensor centre in the closed square ``S``
-    and not inside or on an obstacle; a radius ``<= MAX_RADIUS_OVER_SIDE *
-    L``; a platform that fits in S (circumradius ``<= sqrt(2) L``) and, placed,
-    does not overlap an obstacle; every target entry point on the boundary of
-    ``S`` with its heading pointing strictly into ``S`` (at a corner, into the
-    open quarter-plane); every target's ``t0``, ``speed`` and ``heading`` of
-    magnitude ``<= MAX_MAGNITUDE``, its speed ``>= MIN_MAGNITUDE`` and below
-    the fastest sensor's; the resolved ``boundary_step`` gives at most
-    :data:`MAX_BOUNDARY_STEPS` steps and divides the side into an integer
-    number of them.
+    Checks: the counts (:data:`MAX_SENSORS`, :data:`MAX_TARGETS`; nothing
+    else is checked beyond) and at least one sensor; unique names; every
+    sensor in the closed square ``S``, not on an obstacle, with a radius and
+    a platform that fit (the module's limits) and a placed platform that
+    overlaps no obstacle; every target entry point on the boundary of ``S``
+    heading strictly into it (at a corner, into the open quarter-plane),
+    its numbers within the limits and slower than the fastest sensor; a
+    ``boundary_step`` that divides the side into at most
+    :data:`MAX_BOUNDARY_STEPS` whole steps.
 
     Parameters
     ----------

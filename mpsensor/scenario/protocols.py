@@ -2,12 +2,8 @@
 
 :mod:`mpsensor.scenario.checks` sits below :mod:`mpsensor.scenario.records`
 (the records call the checks), so it annotates its arguments with these
-structural types instead of importing the records: :class:`ObstacleLike`
-(an :class:`~mpsensor.scenario.Obstacle`), :class:`SensorLike` (a
-:class:`~mpsensor.scenario.Sensor`, with a :class:`PlatformLike`
-:class:`~mpsensor.scenario.Platform`) and :class:`TargetLike` (a
-:class:`~mpsensor.scenario.Target`).  Read-only properties, so the frozen
-records satisfy them.
+structural types (read-only properties, which the frozen records satisfy)
+instead of importing the records.
 """
 
 from __future__ import annotations
