@@ -86,6 +86,7 @@ def dumps_scenario(scenario: Scenario) -> str:
     Examples
     --------
     >>> import tomllib
+    >>> from mpsensor.io import parse_scenario
     >>> from mpsensor.scenario import Scenario, Sensor, Workspace
     >>> sc = Scenario(Workspace(10.0), (Sensor((2.0, 3.0), 1.5),), k=1)
     >>> print(dumps_scenario(sc))  # doctest: +ELLIPSIS
