@@ -291,8 +291,7 @@ class GameConfig:
     coverage_update_interval : float or None
         Period of the coverage updates, s (> 0); ``None``: off.
     coverage_objective : CoverageObjective or {"track", "area"}
-        What a coverage update maximises: the track coverage :math:`P_S^k`
-        (default) or the area covered by the disks (sec. 5.2).
+        What a coverage update maximises (:class:`CoverageObjective`).
     final_rearrangement : bool
         After the last capture, send every mobile sensor at the next
         coverage update tick to the arrangement that maximises the area
@@ -321,33 +320,25 @@ class GameConfig:
     seed : int
         Seed of every random draw of the game (>= 0).
     policy : PolicyName or {"reward", "faithful", "static"}
-        The decision rules (:mod:`mpsensor.sim.policies`): ``"reward"``
-        (default: the reward (3.1) of sec. 3, the rule Theorem 4.1's analysis
-        assumes), ``"faithful"`` (the rules Table 5.1 shows; Scenario 2's
-        file selects it), ``"static"``; why: problems/scenario2.md.
+        The decision rules (:class:`PolicyName`; why the choice matters:
+        problems/scenario2.md).
     map_cell : float or None
-        Side of the square cells of the obstacle and coverage map (sec. 5.2),
-        m (> 0): the faithful policy sends a deployed sensor to the centre of
-        the cell holding the midpoint of the estimated chord; ``None``:
-        ``L / 20`` (0.5 m in the paper's 10 m square).
+        Side of the square cells of the obstacle and coverage map (sec. 5.2)
+        that the faithful policy deploys to, m (> 0); ``None``: ``L / 20``.
     controller : Controller or {"exact", "mpc"}
-        How sensors follow their planned paths: the reference's controls
-        integrated exactly (default), or the tracking MPC in closed loop.
+        How sensors follow their planned paths (:class:`Controller`).
     mpc_horizon : int
         Steps of the MPC's horizon (1..200; default 10).
     mpc_period : float
         The MPC's step, s (> 0): it is solved every ``mpc_period`` rounded
         up to a whole number of game steps ``dt`` (default 0.1 s).
     detection_model : DetectionModel or {"entry", "scan"}
-        How sensors detect: at the entry of a target into the disk
-        (default, sec. 2), or by scans every ``scan_interval``.
+        How sensors detect (:class:`DetectionModel`).
     scan_interval : float
         Time between two scans of a sensor, s (> 0; default 1): scans at
         ``0, scan_interval, 2 scan_interval, ...`` (scan model only).
     association : AssociationMode or {"tracker", "truth"}
-        Who groups detections into tracks: the associator, from the
-        detections alone (default), or the ground truth (an oracle, for
-        comparisons).
+        Who groups detections into tracks (:class:`AssociationMode`).
     target_speed_min, target_speed_max : float or None
         The bounds of the targets' speeds that the associator gates with,
         m/s (:math:`V_{\tau,\min}`, :math:`V_{\tau,\max}` of sec. 2);

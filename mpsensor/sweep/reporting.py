@@ -1,24 +1,11 @@
 r"""Tables, figures and verdicts of a sweep: :func:`report`.
 
-The report checks each claim of Theorem 4.1 on the records of
-:func:`mpsensor.sweep.run_sweep` and states the data's verdict, with a 95 %
-Wilson interval on every rate (:mod:`mpsensor.stats`):
-
-- **termination** -- every game with :math:`N \ge N_{\min}` under the
-  premise (targets stay in S, a totally covering initial layout) ends;
-- :math:`t_f \le T_u` in every such game (corrected and as printed; from
-  :math:`t = 0` and from the last target's entry; with the spec's and with
-  the game's realised speeds);
-- **each phase** per target: detection within :math:`\Delta T_d`,
-  observation within :math:`\Delta T_o`, capture within :math:`\Delta T_c`;
-- :math:`N < N_{\min}` cannot be guaranteed to end (some game does not);
-- :math:`t_f \le T_\ell` with :math:`N \ge N_\ell`;
-- **the step**: where termination steps up (the same seeds at each
-  :math:`N`, paired exact McNemar tests) and which :math:`N_{\min}` --
-  eq. (4.1) or App. C's integer exception -- it supports.
-
-:mod:`mpsensor.plotting` draws the figures; the records of the report are
-in :mod:`mpsensor.sweep.results`.
+The report checks each claim of Theorem 4.1 (termination with
+:math:`N \ge N_{\min}` under the premise, :math:`t_f \le T_u` in its
+variants, each phase per target, :math:`N < N_{\min}` not guaranteed,
+:math:`t_f \le T_\ell`, and where termination steps up: the verdicts of
+:mod:`mpsensor.sweep.claims`) on the records of
+:func:`mpsensor.sweep.run_sweep`, with a 95 % Wilson interval on every rate.
 """
 
 from __future__ import annotations
