@@ -230,16 +230,10 @@ class SweepSpec:
         Game seeds (>= 0), the seed of :class:`mpsensor.sim.GameConfig` too.
     t_max_factor : float or None
         Used when ``t_max`` is empty (> 0 then).
-    target_interval : float
-        ``t0`` of target ``j`` is ``j * target_interval``, s (>= 0; 0:
-        simultaneous entry).
-    heading_spread : float
-        Half-width of the heading offset about the inward normal, rad
-        (``0 < spread <= pi/2``).
-    capture_radius : float or None
-        m (> 0); ``None``: the simulator's default ``0.02 L``.
-    capture_timeframe, replan_interval : float
-        s (>= 0 and > 0), passed to :class:`mpsensor.sim.GameConfig`.
+    target_interval, heading_spread, capture_radius, capture_timeframe, replan_interval
+        One value for every game, as in :class:`~mpsensor.sweep.GameParams`
+        (``target_interval >= 0``, ``0 < heading_spread <= pi/2``, the others
+        as :class:`~mpsensor.scenario.GameConfig` checks them).
     blocks : tuple of dict
         Sub-grids: each maps some of the other keys (not ``name``) to
         values; empty: this spec is one grid.
