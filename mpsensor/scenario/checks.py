@@ -9,27 +9,9 @@ report per-object and cross-object problems in one error.
 Tolerances (relative to the workspace side ``L``): lengths ``1e-9 * L``,
 areas ``1e-12 * L**2``; polygon checks use ``1e-12 * max(1, bbox size)**2``.
 
-Limits (bounded time and memory; each checked before anything is built from
-the value it limits):
-
-=============================  ===========================================
-:data:`MAX_MAGNITUDE`          every coordinate, length, speed, turn rate,
-                               heading and time: ``|x| <= 1e100`` (products
-                               of three stay finite in float64)
-:data:`MIN_MAGNITUDE`          every positive length, speed and turn rate:
-                               ``>= 1e-100``
-:data:`MAX_POLYGON_VERTICES`   vertices of one obstacle or platform: 1,000
-:data:`MAX_OBSTACLES`          obstacles: 2,000
-:data:`MAX_TOTAL_VERTICES`     vertices of all obstacles: 10,000
-:data:`MAX_SENSORS`            sensors: 1,000
-:data:`MAX_TARGETS`            targets: 1,000
-:data:`MAX_BOUNDARY_STEPS`     ``side / boundary_step``: 2,500,000 (the
-                               coverage integral's limit)
-:data:`MAX_RADIUS_OVER_SIDE`   ``radius <= 100 * side`` (a disk of radius
-                               ``sqrt(2) L`` centred in S covers S already)
-platform size                  circumradius ``<= sqrt(2) L`` (a vehicle that
-                               fits in S)
-=============================  ===========================================
+Limits (bounded time and memory): the ``MAX_*`` and ``MIN_*`` constants
+below, each checked before anything is built from the value it limits; a
+platform's circumradius is at most ``sqrt(2) L`` (a vehicle that fits in S).
 """
 
 from __future__ import annotations
@@ -402,18 +384,15 @@ def scenario_problems(
 ) -> list[Problem]:
     """Cross-object problems of a scenario.
 
-    Checks: at most :data:`MAX_SENSORS` sensors and :data:`MAX_TARGETS`
-    targets (nothing else is checked beyond); at least one sensor; unique
-    sensor and target names; every sensor centre in the closed square ``S``
-    and not inside or on an obstacle; a radius ``<= MAX_RADIUS_OVER_SIDE *
-    L``; a platform that fits in S (circumradius ``<= sqrt(2) L``) and, placed,
-    does not overlap an obstacle; every target entry point on the boundary of
-    ``S`` with its heading pointing strictly into ``S`` (at a corner, into the
-    open quarter-plane); every target's ``t0``, ``speed`` and ``heading`` of
-    magnitude ``<= MAX_MAGNITUDE``, its speed ``>= MIN_MAGNITUDE`` and below
-    the fastest sensor's; the resolved ``boundary_step`` gives at most
-    :data:`MAX_BOUNDARY_STEPS` steps and divides the side into an integer
-    number of them.
+    Checks: the counts (:data:`MAX_SENSORS`, :data:`MAX_TARGETS`; nothing
+    else is checked beyond) and at least one sensor; unique names; every
+    sensor in the closed square ``S``, not on an obstacle, with a radius and
+    a platform that fit (the module's limits) and a placed platform that
+    overlaps no obstacle; every target entry point on the boundary of ``S``
+    heading strictly into it (at a corner, into the open quarter-plane),
+    its numbers within the limits and slower than the fastest sensor; a
+    ``boundary_step`` that divides the side into at most
+    :data:`MAX_BOUNDARY_STEPS` whole steps.
 
     Parameters
     ----------

@@ -1,14 +1,11 @@
 """Settings records and the vocabularies of a scenario (layer 1).
 
-Every vocabulary of the scenario schema is one string enum, declared once
-here and used by every module that needs it (the coverage model, the track
-geometry, the placement method, ...).
-
-:class:`GameConfig` is the one record of a game's settings: the ``[game]``
-table of a scenario file, :attr:`mpsensor.scenario.Scenario.game`, and the
-``config`` of :func:`mpsensor.sim.simulate`.  Each of its fields declares its
-rule beside it (:mod:`mpsensor.scenario.rules`); :data:`GAME_KEYS` are its
-fields.  A new setting is one field (and its line in the docstring).
+Every vocabulary of the scenario schema is one string enum, declared once here.
+:class:`GameConfig` is the one record of a game's settings (the ``[game]``
+table, :attr:`mpsensor.scenario.Scenario.game`, the ``config`` of
+:func:`mpsensor.sim.simulate`); each field declares its rule beside it
+(:mod:`mpsensor.scenario.rules`), so a new setting is one field (and its
+line in the docstring).
 """
 
 from __future__ import annotations
@@ -266,13 +263,8 @@ def _relations(chk: Checker, values: dict[str, Any], out: dict[str, Any]) -> Non
 def game_problems(values: dict[str, Any]) -> tuple[list[Problem], dict[str, Any]]:
     """Check (some of) the settings of a game with the rules of :class:`GameConfig`.
 
-    Each field's rule is declared beside the field (its ``metadata["rule"]``,
-    a :class:`Rule`; the rules in words: :class:`GameConfig`'s docstring),
-    then the rules between fields: ``dt <= t_max`` and ``t_max / dt <=``
-    :data:`MAX_GAME_STEPS` (with the scan model also ``t_max /
-    scan_interval``), ``target_speed_min <= target_speed_max``,
-    ``final_rearrangement`` only with a ``coverage_update_interval``, a
-    ``placement_min_separation`` only with a ``placement``.
+    Each field's rule (its ``metadata["rule"]``; in words: :class:`GameConfig`'s
+    docstring), then the rules between fields.
 
     Parameters
     ----------
@@ -321,16 +313,13 @@ class GameConfig:
     coverage_update_interval : float or None
         Period of the coverage updates, s (> 0); ``None``: off.
     coverage_objective : CoverageObjective or {"track", "area"}
-        What a coverage update maximises: the track coverage :math:`P_S^k`
-        (default) or the area covered by the disks (sec. 5.2).
+        What a coverage update maximises (:class:`CoverageObjective`).
     final_rearrangement : bool
-        After the last capture, play on until the next coverage update
-        tick and send every mobile sensor to the arrangement that maximises
-        the area coverage (sec. 5.2, Fig. 5.7: "the network is rearranged to
-        maximize area coverage at the next recalculation interval");
-        requires ``coverage_update_interval``.  The game's ``end_time``
-        stays the last capture; the recording goes on until the sensors
-        have arrived.
+        After the last capture, send every mobile sensor at the next
+        coverage update tick to the arrangement that maximises the area
+        coverage (sec. 5.2, Fig. 5.7); requires ``coverage_update_interval``.
+        ``end_time`` stays the last capture; the recording goes on until the
+        sensors have arrived.
     p_detect : float
         Probability ``0 < p <= 1`` that an entry into a disk is detected
         (``detection_model = "entry"``), or that a scan detects a target
@@ -353,33 +342,25 @@ class GameConfig:
     seed : int
         Seed of every random draw of the game (>= 0).
     policy : PolicyName or {"reward", "faithful", "static"}
-        The decision rules (:mod:`mpsensor.sim.policies`): ``"reward"``
-        (default: the reward (3.1) of sec. 3, the rule Theorem 4.1's analysis
-        assumes), ``"faithful"`` (the rules Table 5.1 shows; Scenario 2's
-        file selects it), ``"static"``; why: problems/scenario2.md.
+        The decision rules (:class:`PolicyName`; why the choice matters:
+        problems/scenario2.md).
     map_cell : float or None
-        Side of the square cells of the obstacle and coverage map (sec. 5.2),
-        m (> 0): the faithful policy sends a deployed sensor to the centre of
-        the cell holding the midpoint of the estimated chord; ``None``:
-        ``L / 20`` (0.5 m in the paper's 10 m square).
+        Side of the square cells of the obstacle and coverage map (sec. 5.2)
+        that the faithful policy deploys to, m (> 0); ``None``: ``L / 20``.
     controller : Controller or {"exact", "mpc"}
-        How sensors follow their planned paths: the reference's controls
-        integrated exactly (default), or the tracking MPC in closed loop.
+        How sensors follow their planned paths (:class:`Controller`).
     mpc_horizon : int
         Steps of the MPC's horizon (1..200; default 10).
     mpc_period : float
         The MPC's step, s (> 0): it is solved every ``mpc_period`` rounded
         up to a whole number of game steps ``dt`` (default 0.1 s).
     detection_model : DetectionModel or {"entry", "scan"}
-        How sensors detect: at the entry of a target into the disk
-        (default, sec. 2), or by scans every ``scan_interval``.
+        How sensors detect (:class:`DetectionModel`).
     scan_interval : float
         Time between two scans of a sensor, s (> 0; default 1): scans at
         ``0, scan_interval, 2 scan_interval, ...`` (scan model only).
     association : AssociationMode or {"tracker", "truth"}
-        Who groups detections into tracks: the associator, from the
-        detections alone (default), or the ground truth (an oracle, for
-        comparisons).
+        Who groups detections into tracks (:class:`AssociationMode`).
     target_speed_min, target_speed_max : float or None
         The bounds of the targets' speeds that the associator gates with,
         m/s (:math:`V_{\tau,\min}`, :math:`V_{\tau,\max}` of sec. 2);

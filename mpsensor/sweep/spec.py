@@ -3,18 +3,9 @@ r"""The parameter grid of a sweep: :class:`SweepSpec` and its TOML file.
 A spec file's keys are documented in ``problems/README.md`` ("Sweep spec
 files"); every key is optional and takes the default of :class:`SweepSpec`.
 
-Vocabularies: :class:`mpsensor.scenario.TargetMotion` (how a target moves
-when it reaches the boundary of S: ``"cross"`` or ``"reflect"``, the
-theorem's premise), :class:`mpsensor.scenario.PolicyName` (the game's
-decision rules) and :class:`SensorLayout` (where the sensors start).  A spec
-may hold ``blocks``: sub-grids that override some keys (e.g. one block per
-:math:`(L, r)` pair with its own :math:`k` and :math:`M`), and
-``n_sensors = "theorem"``: every :math:`N` from :math:`\lfloor 2L/r\rfloor
-- 2` to :math:`\max(N_{\ell_{\max}}, N_{\min}) + 2` of each
-:math:`(L, r, k, M)` (:func:`theorem_n_range`).
-
-One game of the grid is a :class:`~mpsensor.sweep.GameParams`
-(:mod:`mpsensor.sweep.params`, with its id).
+A spec may hold ``blocks`` (sub-grids that override some keys) and
+``n_sensors = "theorem"`` (:func:`theorem_n_range`).  One game of the grid
+is a :class:`~mpsensor.sweep.GameParams`.
 """
 
 from __future__ import annotations
@@ -64,8 +55,8 @@ class SensorLayout(StrEnum):
 
     RING = "ring"
     """Below ``total_coverage_count``: the paper's boundary ring of N equally
-    spaced sensors; from it on, the provable ``"sides"`` ring plus the rest
-    uniform in S (seeded).  The default, as before this key existed."""
+    spaced sensors; from it on, the provable ``"sides"`` ring (total
+    2-coverage, erratum B2) plus the rest uniform in S (seeded).  The default."""
     THEOREM = "theorem"
     r"""App. C's configurations: below ``total_coverage_count`` the paper's
     ring (the :math:`\lfloor 2L/r\rfloor`-sensor claim of App. C, checked
@@ -231,27 +222,18 @@ class SweepSpec:
     t_max : tuple of float
         Time limit, s.  Empty: ``t_max_factor`` times the corrected
         :math:`T_u` of the game.
-    target_motion : tuple of TargetMotion values
-        ``"cross"`` (default) or ``"reflect"`` (targets stay in S).
-    layout : tuple of SensorLayout values
-        ``"ring"`` (default) or ``"theorem"`` (App. C's configurations).
-    policy : tuple of PolicyName values
-        The game's decision rules (``"reward"``, the default: sec. 3's
-        reward policy, the one App. C's proof describes).
+    target_motion, layout, policy : tuple of str
+        Values of :class:`~mpsensor.scenario.TargetMotion` (default
+        ``"cross"``), :class:`SensorLayout` (``"ring"``) and
+        :class:`~mpsensor.scenario.PolicyName` (``"reward"``).
     seeds : tuple of int
         Game seeds (>= 0), the seed of :class:`mpsensor.sim.GameConfig` too.
     t_max_factor : float or None
         Used when ``t_max`` is empty (> 0 then).
-    target_interval : float
-        ``t0`` of target ``j`` is ``j * target_interval``, s (>= 0; 0:
-        simultaneous entry).
-    heading_spread : float
-        Half-width of the heading offset about the inward normal, rad
-        (``0 < spread <= pi/2``).
-    capture_radius : float or None
-        m (> 0); ``None``: the simulator's default ``0.02 L``.
-    capture_timeframe, replan_interval : float
-        s (>= 0 and > 0), passed to :class:`mpsensor.sim.GameConfig`.
+    target_interval, heading_spread, capture_radius, capture_timeframe, replan_interval
+        One value for every game, as in :class:`~mpsensor.sweep.GameParams`
+        (``target_interval >= 0``, ``0 < heading_spread <= pi/2``, the others
+        as :class:`~mpsensor.scenario.GameConfig` checks them).
     blocks : tuple of dict
         Sub-grids: each maps some of the other keys (not ``name``) to
         values; empty: this spec is one grid.
