@@ -1,17 +1,8 @@
 r"""Records of the detection-pursuit game: vocabularies, events, paths, results.
 
-The vocabularies of the game are string enums declared here once:
-:class:`EventKind` (the event log), :class:`SensorMode` (Fig. 2.1),
-:class:`PathKind` (why a sensor follows a planned path) and
-:class:`TargetMode`, whose observation states *are* those of
-:class:`mpsensor.tracks.TrackState` (Definitions 2.2-2.4) followed by the two
-states that end a target's game, ``CAPTURED`` and ``ESCAPED``;
-:func:`observation_mode` classifies a target by its detection times with
-:func:`mpsensor.tracks.track_state` and the game's thresholds.
-
-:func:`event_table` is the one formatter of an event log (Table 5.1 style);
-:data:`PAPER_TABLE_5_1` is the paper's Table 5.1 as :class:`Event` records,
-formatted by it.
+The game's string enums (:class:`EventKind`, :class:`SensorMode`,
+:class:`PathKind`, :class:`TargetMode`) are declared here once;
+:func:`event_table` is the one formatter of an event log (Table 5.1 style).
 """
 
 from __future__ import annotations
@@ -110,12 +101,9 @@ class PathKind(StrEnum):
     """A path to a waypoint an agent of the environment commanded (:mod:`mpsensor.envs`)."""
 
 
-#: Discrete state of a target (Fig. 2.1): the members of
-#: :class:`mpsensor.tracks.TrackState` (declared there once, Definitions
-#: 2.2-2.4) followed by ``CAPTURED`` and ``ESCAPED`` (left S).  Built with the
-#: functional :class:`~enum.StrEnum` API, so a new observation state of
-#: ``TrackState`` is a target mode at once; ``TargetMode(s.value)`` converts a
-#: ``TrackState`` ``s``.
+#: Built with the functional :class:`~enum.StrEnum` API, so a new observation
+#: state of ``TrackState`` is a target mode at once; ``TargetMode(s.value)``
+#: converts a ``TrackState`` ``s``.
 TargetMode = StrEnum(  # type: ignore[misc]
     "TargetMode",
     [
@@ -250,8 +238,24 @@ class Event:
         }
 
 
-def _title(kind: Any) -> str:
-    return str(kind).replace("_", " ").capitalize()
+def event_position(e: Event) -> tuple[float, float] | None:
+    """The position a table row shows: the pursuer's for a capture, as in Table 5.1
+    (``e`` an :class:`Event` or a record with its fields)."""
+    if EventKind(e.kind) is EventKind.CAPTURE:
+        return getattr(e, "sensor_position", None)
+    return e.position
+
+
+def event_row(e: Event) -> tuple[str, str, str, str, str]:
+    """The cells of one row of :func:`event_table` (numbered from 1, ``-`` for none)."""
+    where = event_position(e)
+    return (
+        EventKind(e.kind).title,
+        f"{e.time:.2f}",
+        "-" if where is None else f"({where[0]:.2f},{where[1]:.2f})",
+        "-" if e.sensor is None else str(e.sensor + 1),
+        "-" if e.target is None else str(e.target + 1),
+    )
 
 
 def event_table(events: Iterable[Event]) -> str:
@@ -280,18 +284,7 @@ def event_table(events: Iterable[Event]) -> str:
     Detect  1.70      (0.49,6.99)   4       1
     """
     rows = [("Event", "Time (s)", "Position (m)", "Sensor", "Target")]
-    for e in events:
-        where = e.sensor_position if e.kind is EventKind.CAPTURE else e.position
-        pos = "-" if where is None else f"({where[0]:.2f},{where[1]:.2f})"
-        rows.append(
-            (
-                _title(e.kind),
-                f"{e.time:.2f}",
-                pos,
-                "-" if e.sensor is None else str(e.sensor + 1),
-                "-" if e.target is None else str(e.target + 1),
-            )
-        )
+    rows += [event_row(e) for e in events]
     widths = [max(len(r[c]) for r in rows) for c in range(5)]
     lines = ["  ".join(cell.ljust(w) for cell, w in zip(r, widths, strict=True)) for r in rows]
     lines.insert(1, "  ".join("-" * w for w in widths))

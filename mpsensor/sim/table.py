@@ -20,30 +20,13 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
 from mpsensor._validation import check_choice, check_positive, fail
-from mpsensor.sim.records import PAPER_TABLE_5_1, Event, EventKind
+from mpsensor.sim.records import PAPER_TABLE_5_1, Event, EventKind, event_position, event_row
 
 __all__ = ["RowComparison", "TableComparison", "compare_events"]
 
 
-def _where(e: Event) -> tuple[float, float] | None:
-    """The position a table row shows: the pursuer's for a capture."""
-    if EventKind(e.kind) is EventKind.CAPTURE:
-        return getattr(e, "sensor_position", None)
-    return e.position
-
-
 def _cells(e: Event | None) -> tuple[str, str, str, str, str]:
-    if e is None:
-        return ("(none)", "", "", "", "")
-    w = _where(e)
-    pos = "-" if w is None else f"({w[0]:.2f},{w[1]:.2f})"
-    return (
-        EventKind(e.kind).title,
-        f"{e.time:.2f}",
-        pos,
-        "-" if e.sensor is None else str(e.sensor + 1),
-        "-" if e.target is None else str(e.target + 1),
-    )
+    return ("(none)", "", "", "", "") if e is None else event_row(e)
 
 
 @dataclass(frozen=True)
@@ -235,7 +218,7 @@ def compare_events(
             dt = e.time - r.time
             if not abs(dt) <= time_tol:
                 problems.append(f"time {dt:+.2f} s")
-            pe, pr = _where(e), _where(r)
+            pe, pr = event_position(e), event_position(r)
             if pe is not None and pr is not None:
                 dp = math.hypot(pe[0] - pr[0], pe[1] - pr[1])
             checked = r.kind in pos_kinds
