@@ -16,10 +16,8 @@ Actions
     ``{"mode": 1, "waypoint": [x, y]}`` holds the sensor: it goes to the
     waypoint (clipped to S; the nearest point of the free space if it is in
     an obstacle) along the obstacle-free shortest path at ``v_max``
-    (:class:`~mpsensor.envs.held.HeldSensors`, the game's hook); the game assigns it no
-    deployment and no pursuit while it is held, and it captures any target it
-    keeps within the capture radius for the capture timeframe.  A missing
-    agent's action is mode 0.
+    (:class:`~mpsensor.envs.held.HeldSensors`, the game's hook, says what a
+    held sensor may do).  A missing agent's action is mode 0.
 
 End
     ``terminated``: the game's own end (every target captured or gone, after

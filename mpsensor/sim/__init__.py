@@ -96,24 +96,10 @@ Game end
     target gets a :class:`TargetOutcome` in the summary.
 
 Layout
-    :mod:`~mpsensor.sim.records` (the vocabularies, :class:`Event`,
-    :class:`PlannedPath`, :class:`GameSummary`, :class:`SimulationResult`,
-    the one event-table formatter), :mod:`~mpsensor.sim.outcomes` (the
-    per-target outcomes, the controller's summary),
-    :mod:`~mpsensor.sim.table` (a log compared with Table 5.1),
-    :mod:`~mpsensor.sim.policies`, :mod:`~mpsensor.sim.agents` (the
-    per-agent records), :mod:`~mpsensor.sim.state` (:class:`GameState`:
-    what a policy acts on, and the :class:`SensorDriver` hook),
-    :mod:`~mpsensor.sim.planner` (:class:`Planner`),
-    :mod:`~mpsensor.sim.journal` (:class:`Journal`: the log and the paths),
-    :mod:`~mpsensor.sim.tracking` (the MPC in the loop),
-    :mod:`~mpsensor.sim.events` (:class:`EventSources`: the event queue and
-    its handlers), :mod:`~mpsensor.sim.decisions` (:class:`Decisions`),
-    :mod:`~mpsensor.sim.recorder` (:class:`Recorder`: trajectories and the
-    result), :mod:`~mpsensor.sim.limits` (the checks before a game),
-    :mod:`~mpsensor.sim.stepping` (:class:`GameRun`, the one driver) and
-    :mod:`~mpsensor.sim.engine` (:func:`simulate`: a :class:`GameRun` to
-    its end); every public name is re-exported here, imported on first use.
+    One collaborator per module (each module's docstring says what it
+    holds); :class:`GameRun` (:mod:`~mpsensor.sim.stepping`) is the one
+    driver and :func:`simulate` plays it to its end.  Every public name is
+    re-exported here, imported on first use.
 """
 
 from __future__ import annotations

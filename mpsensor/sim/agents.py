@@ -1,13 +1,8 @@
 """The mutable state of one sensor and one target in a running game.
 
 :class:`SensorState` and :class:`TargetState` are the per-agent records that
-:class:`mpsensor.sim.state.GameState` holds (and re-exports), and
-:class:`TrackRecord` what the network holds of one track;
-:class:`CloseWindow` is the interval in which a pursuer has been within the
-capture radius of its target; :func:`integrate_reference` follows a
-reference's piecewise constant controls exactly
-(:func:`mpsensor.control.unicycle_step`) and :func:`path_duration` is how
-long a unicycle takes along a path.
+:class:`mpsensor.sim.state.GameState` holds, :class:`TrackRecord` what the
+network holds of one track; the other names are their helpers.
 """
 
 from __future__ import annotations

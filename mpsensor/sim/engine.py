@@ -2,12 +2,6 @@
 
 The game is :class:`~mpsensor.sim.stepping.GameRun`'s, stepped until it is
 done: the same driver as the step-wise game, so that the two cannot part.
-Its parts: :mod:`~mpsensor.sim.limits` (the checks before the first step),
-:mod:`~mpsensor.sim.events` (the event queue and its handlers),
-:mod:`~mpsensor.sim.decisions` (the policy called for the tracks),
-:mod:`~mpsensor.sim.planner` (the planners for a sensor now),
-:mod:`~mpsensor.sim.state` (what the policy acts on) and
-:mod:`~mpsensor.sim.recorder` (the log, the trajectories, the result).
 """
 
 from __future__ import annotations

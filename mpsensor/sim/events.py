@@ -1,19 +1,13 @@
 r"""The event sources of a game (:class:`EventSources`): its queue and the handlers.
 
-Within a step both a target and a sensor move on straight lines (the
-sensor on the chord of its step; a target's step is split at its course
-changes, :meth:`EventSources.course_changes`), so the relative motion is
-linear piece by piece and the time at which a target enters a sensor's
-footprint is exact (:meth:`mpsensor.footprint.Footprint.entry_fraction`;
-for the paper's disk the smaller root of a quadratic).  Every question about
-the region a sensor sees goes through its footprint
-(:attr:`mpsensor.scenario.Sensor.footprint`), the capture disk of radius
-``capture_radius`` through a :class:`~mpsensor.footprint.DiskFootprint`.  Every event of a step (an
-entry into a footprint, a capture, a false alarm, a scan, a bounce, a target
-leaving S, a track the tracker will delete) goes into one ``heapq`` queue
-ordered by ``(time, QueueKind, sensor, target)``; when a decision changes a
-sensor's motion inside the step, its entries and captures for the rest of
-the step are dropped from the queue and recomputed from its new motion.
+The exact event times of :mod:`mpsensor.sim` ("Events") come from the
+sensors' footprints (:meth:`mpsensor.footprint.Footprint.entry_fraction`;
+the capture disk is a :class:`~mpsensor.footprint.DiskFootprint`), a
+target's step split at its course changes
+(:meth:`EventSources.course_changes`).  Every event of a step goes into one
+``heapq`` queue ordered by ``(time, QueueKind, sensor, target)``; when a
+decision changes a sensor's motion inside the step, its entries and
+captures for the rest of the step are recomputed.
 
 Detections go to the network's tracker (:meth:`GameState.observe
 <mpsensor.sim.state.GameState.observe>`) without their target; the

@@ -11,12 +11,10 @@ sources (:mod:`mpsensor.sim.events`), the decisions
 (:mod:`mpsensor.sim.decisions`) and the policies
 (:mod:`mpsensor.sim.policies`) act on it through its public methods only.
 
-Its collaborators: the planner (``planner``, :mod:`mpsensor.sim.planner`:
-the decompositions, the detection / interception / path planners, travel
-times, what a sensor sees of a track), the journal (``journal``,
-:mod:`mpsensor.sim.journal`: the event log and the planned paths) and an
-optional hook (``hooks``, a :class:`SensorDriver`) that drives some sensors
-instead of the game.  The reference a sensor follows is
+Its collaborators: the planner (``planner``, :mod:`mpsensor.sim.planner`),
+the journal (``journal``, :mod:`mpsensor.sim.journal`) and an optional hook
+(``hooks``, a :class:`SensorDriver`) that drives some sensors instead of
+the game.  The reference a sensor follows is
 :func:`mpsensor.control.collision_safe_reference`, whose piecewise constant
 controls it integrates exactly (:func:`mpsensor.control.unicycle_step`).
 """

@@ -1,7 +1,6 @@
 """The one driver of a game (:class:`GameRun`): played step by step, or to the end.
 
-:func:`~mpsensor.sim.engine.simulate` is a :class:`GameRun` stepped until it
-is done.  Each step of ``dt`` solves the MPC (``controller = "mpc"``, every
+Each step of ``dt`` solves the MPC (``controller = "mpc"``, every
 ``control_steps`` steps), plays the step's events
 (:class:`~mpsensor.sim.events.EventSources`), moves every sensor to the
 step's end, re-plans (:class:`~mpsensor.sim.decisions.Decisions`), runs
