@@ -1,13 +1,9 @@
 r"""What became of each target, and how the sensors tracked their paths.
 
-:class:`TargetOutcome` is the frozen per-target record of a game
-(:attr:`~mpsensor.sim.GameSummary.outcomes`): its :class:`TargetFate`
-(captured, escaped, still inside S at ``t_max``, or never entered), the
-:class:`TargetStage` it had reached when it left the game, and the times of
-its track's milestones.  :class:`GameEnd` says why a game ended,
-:class:`AssociationSummary` how the network's tracks compare with the truth,
-and :class:`ControlSummary` holds the figures of the path-following
-controller (the tracking MPC or the exact reference).
+:class:`TargetOutcome` (one per target,
+:attr:`~mpsensor.sim.GameSummary.outcomes`), :class:`GameEnd`,
+:class:`AssociationSummary` and :class:`ControlSummary`: the parts of a
+game's summary.
 
 One vocabulary
     :class:`TargetFate` (how a target's game ended) and :class:`TargetStage`

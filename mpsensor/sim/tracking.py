@@ -1,8 +1,6 @@
 r"""The tracking MPC in the game loop (``[game] controller = "mpc"``).
 
-With the ``"exact"`` controller a sensor applies its reference's own
-piecewise constant controls, integrated exactly.  With ``"mpc"`` every
-sensor that follows a reference is driven by a
+With ``"mpc"`` every sensor that follows a reference is driven by a
 :class:`mpsensor.control.UnicycleMPC` of its own limits: the MPC is solved
 every ``control_steps`` game steps (its step ``dt_mpc = control_steps *
 dt``) and whenever the sensor's plan changes, from the sensor's true state,
