@@ -4,10 +4,9 @@ r"""The detection-pursuit game as a multi-agent environment (PettingZoo), an opt
 :mod:`mpsensor` does not need them.
 
 :func:`parallel_env` builds a PettingZoo ``ParallelEnv``
-(:class:`SensorNetworkEnv`) whose agents are the sensors, ``"sensor_1"``,
-``"sensor_2"``, ... (numbered from 1; the Python API's sensor index is the
-number minus 1).  What an agent observes and does, the rewards, the end and
-the seeding: :mod:`mpsensor.envs.game_env` and :mod:`mpsensor.envs.spaces`.
+(:class:`SensorNetworkEnv`) whose agents are the sensors; what they observe
+and do, the rewards, the end and the seeding: :mod:`mpsensor.envs.game_env`
+and :mod:`mpsensor.envs.spaces`.
 :class:`PaperPolicyAgent` (the paper's policy, i.e. the game's own) replays
 ``mpsensor run``; :class:`RandomWaypointAgent` is the random-waypoint
 mobility model; :func:`rollout` plays one episode.

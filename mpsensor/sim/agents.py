@@ -142,7 +142,8 @@ class TrackRecord:
         The tracker's latest snapshot (detections, distinct times, estimate).
     mode : TargetMode
         ``SEEN``, ``PARTIALLY_OBSERVED`` or ``FULLY_OBSERVED`` (with the game's
-        ``k_partial``: :func:`~mpsensor.sim.records.observation_mode`).
+        ``k_partial``: :func:`~mpsensor.sim.records.observation_mode` of its
+        distinct detection times; ``FULLY_OBSERVED`` once confirmed).
     n_decided : int
         Its distinct detection times at its last decision (a new time
         triggers the next).

@@ -25,14 +25,7 @@ The association problem of a game (:func:`association_settings`)
     unknown time before, so the gate could only say that it entered before
     its first detection, which every detection in S says anyway: no gate.
 
-Track records
-    Each live track has a :class:`~mpsensor.sim.agents.TrackRecord`: the
-    tracker's latest snapshot, its mode for the game
-    (:func:`~mpsensor.sim.records.observation_mode` of its distinct
-    detection times; ``FULLY_OBSERVED`` once confirmed), its pursuer, and
-    the detection count of its last decision (a new distinct time triggers
-    the next).  ``history`` keeps every estimate of every track (``None``
-    when it was deleted).
+Each live track has a :class:`~mpsensor.sim.agents.TrackRecord`.
 """
 
 from __future__ import annotations
