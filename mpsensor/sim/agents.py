@@ -1,13 +1,8 @@
 """The mutable state of one sensor and one target in a running game.
 
 :class:`SensorState` and :class:`TargetState` are the per-agent records that
-:class:`mpsensor.sim.state.GameState` holds (and re-exports), and
-:class:`TrackRecord` what the network holds of one track;
-:class:`CloseWindow` is the interval in which a pursuer has been within the
-capture radius of its target; :func:`integrate_reference` follows a
-reference's piecewise constant controls exactly
-(:func:`mpsensor.control.unicycle_step`) and :func:`path_duration` is how
-long a unicycle takes along a path.
+:class:`mpsensor.sim.state.GameState` holds, :class:`TrackRecord` what the
+network holds of one track; the other names are their helpers.
 """
 
 from __future__ import annotations
@@ -147,7 +142,8 @@ class TrackRecord:
         The tracker's latest snapshot (detections, distinct times, estimate).
     mode : TargetMode
         ``SEEN``, ``PARTIALLY_OBSERVED`` or ``FULLY_OBSERVED`` (with the game's
-        ``k_partial``: :func:`~mpsensor.sim.records.observation_mode`).
+        ``k_partial``: :func:`~mpsensor.sim.records.observation_mode` of its
+        distinct detection times; ``FULLY_OBSERVED`` once confirmed).
     n_decided : int
         Its distinct detection times at its last decision (a new time
         triggers the next).
