@@ -22,8 +22,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-
-ROOT = Path(__file__).resolve().parents[1]
+from conftest import ROOT
 
 #: The seed files: the valid problems and test data, and the invalid test data.
 GOOD_SEEDS = sorted([*ROOT.glob("problems/*.toml"), *ROOT.glob("tests/data/*.toml")])

@@ -22,15 +22,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
+from conftest import ROOT
 
 from mpsensor.geometry import INWARD_HEADINGS, SQUARE_SIDES, ray_exit
 from mpsensor.io import load_scenario
 from mpsensor.tracks import Detection, DiskEntry
-
-ROOT = Path(__file__).resolve().parents[1]
 
 
 @dataclass(frozen=True)

@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import ROOT
 
 from mpsensor import association, bounds, control, coverage, decomposition, stats, sweep, tracks
 from mpsensor.channel import plan_detection, plan_interception, plan_pursuit_path
@@ -37,8 +38,6 @@ from mpsensor.scenario import (
     Workspace,
 )
 from mpsensor.sim import PAPER_TABLE_5_1, compare_events, policy_from_name, simulate
-
-ROOT = Path(__file__).resolve().parents[1]
 
 #: Values no argument of the API accepts everywhere.
 HOSTILE = (

@@ -24,12 +24,12 @@ import sys
 from pathlib import Path
 
 import pytest
+from conftest import ROOT
 from sphinx.util.inventory import InventoryFile
 
 import mpsensor
 from mpsensor.cli import build_parser
 
-ROOT = Path(__file__).resolve().parents[1]
 GUIDE = [
     "conventions",
     "coverage",

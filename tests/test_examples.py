@@ -13,11 +13,11 @@ import os
 import re
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
+from conftest import EXAMPLES as EXAMPLES_DIR  # noqa: E402
 
-EXAMPLES = sorted((Path(__file__).resolve().parents[1] / "examples").glob("*.py"))
+EXAMPLES = sorted(EXAMPLES_DIR.glob("*.py"))
 
 RUNNER = """
 import runpy, sys, weakref

@@ -12,13 +12,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import ROOT
 
 from mpsensor import coverage
 from mpsensor.errors import ScenarioError
 from mpsensor.io import MAX_FILE_BYTES, MAX_NESTING, load_scenario
 from mpsensor.scenario import Obstacle, Platform, Scenario, Sensor, Target, Workspace, checks
 
-ROOT = Path(__file__).resolve().parents[1]
 GOOD = (ROOT / "tests" / "data" / "good_minimal.toml").read_text()
 OBSTACLE = "vertices = [[6.0, 6.0], [6.0, 7.0], [7.0, 7.0], [7.0, 6.0]]"
 

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import DATA
 
 from mpsensor.errors import InvalidArgumentError, ScenarioError
 from mpsensor.io import (
@@ -26,9 +27,10 @@ from mpsensor.io import (
 from mpsensor.scenario import CoverageSettings, Platform, Scenario
 from mpsensor.status import SolverStats, Status
 
-DATA = Path(__file__).parent / "data"
 BAD = sorted((DATA / "bad").glob("*.toml"))
-README = Path(__file__).parents[1] / "problems" / "README.md"
+from conftest import PROBLEMS  # noqa: E402
+
+README = PROBLEMS / "README.md"
 
 
 def read_expectations(path: Path) -> tuple[str, str, int]:

@@ -5,13 +5,12 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
+from conftest import ROOT
 
 from mpsensor.cli import main
 
-ROOT = Path(__file__).resolve().parents[1]
 SC2 = str(ROOT / "problems" / "scenario2.toml")
 BOUNDS = "--L 10 --r 1 --k 3 --M 2 --vt-min 0.3 --vt-mean 0.4 --vp-mean 0.8 --vp-max 1".split()
 

@@ -15,6 +15,7 @@ import warnings
 from pathlib import Path
 
 import pytest
+from conftest import ROOT
 
 import mpsensor.sim.engine  # noqa: F401  (loaded before any test patches its imports)
 import mpsensor.sweep.reporting  # noqa: F401
@@ -31,7 +32,6 @@ from mpsensor.cli import (
 from mpsensor.cli.bounds import ring_rows
 from mpsensor.errors import InvalidArgumentError
 
-ROOT = Path(__file__).resolve().parents[1]
 SC2 = str(ROOT / "problems" / "scenario2.toml")
 SMOKE = str(ROOT / "problems" / "sweeps" / "smoke.toml")
 BOUNDS = "--L 10 --r 1 --k 3 --M 2 --vt-min 0.3 --vt-mean 0.4 --vp-mean 0.8 --vp-max 1".split()

@@ -12,10 +12,10 @@ from __future__ import annotations
 import dataclasses
 import math
 import re
-from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import ROOT
 
 from mpsensor.cli import main
 from mpsensor.control import UnicycleMPC
@@ -23,7 +23,6 @@ from mpsensor.io import load_scenario
 from mpsensor.sim import PAPER_TABLE_5_1, Event, GameConfig, compare_events, simulate
 from mpsensor.status import Status
 
-ROOT = Path(__file__).resolve().parents[1]
 SC2 = ROOT / "problems" / "scenario2.toml"
 README = (ROOT / "README.md").read_text()
 

@@ -12,11 +12,11 @@ import signal
 import subprocess
 import sys
 import time
-from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from conftest import ROOT
 
 from mpsensor.bounds import (
     Speeds,
@@ -62,7 +62,6 @@ from mpsensor.sweep import (
     theorem_n_range,
 )
 
-ROOT = Path(__file__).resolve().parents[1]
 SMOKE = ROOT / "problems" / "sweeps" / "smoke.toml"
 DEFAULT = ROOT / "problems" / "sweeps" / "default.toml"
 

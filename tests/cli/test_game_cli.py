@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+from conftest import ROOT
 from matplotlib.colors import to_rgba
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle
@@ -37,7 +38,6 @@ from mpsensor.sim import Event, GameSummary, PathKind, PlannedPath, compare_even
 from mpsensor.sim.records import PAPER_TABLE_5_1
 from mpsensor.tracks import fit_track
 
-ROOT = Path(__file__).resolve().parents[1]
 SC2 = str(ROOT / "problems" / "scenario2.toml")
 
 

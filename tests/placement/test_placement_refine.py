@@ -14,10 +14,10 @@ from __future__ import annotations
 import glob
 import math
 import tomllib
-from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import ROOT
 
 from mpsensor._casadi import check_solver_options
 from mpsensor.cli import main
@@ -42,7 +42,6 @@ from mpsensor.placement import (
 from mpsensor.placement.baselines import CandidateGains, free_grid
 from mpsensor.scenario import GameConfig, Obstacle, Platform, Scenario, Sensor, Target, Workspace
 
-ROOT = Path(__file__).resolve().parents[1]
 SC2 = str(ROOT / "problems" / "scenario2.toml")
 
 #: 8 directions and steps from 1e-3 L to 1e-1 L that are not the refinement's

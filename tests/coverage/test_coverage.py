@@ -19,6 +19,7 @@ import math
 
 import numpy as np
 import pytest
+from conftest import ROOT
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy import integrate
@@ -38,7 +39,6 @@ from mpsensor.coverage import (
 from mpsensor.errors import InvalidArgumentError
 
 L = 10.0
-ROOT = __import__("pathlib").Path(__file__).resolve().parents[1]
 
 
 def cs(step, model="paper", geometry="ray"):

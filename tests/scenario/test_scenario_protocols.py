@@ -7,11 +7,11 @@ from __future__ import annotations
 import ast
 from pathlib import Path
 
+from conftest import ROOT
+
 from mpsensor.io import load_scenario
 from mpsensor.scenario import checks
 from mpsensor.scenario.protocols import ObstacleLike, PlatformLike, SensorLike, TargetLike
-
-ROOT = Path(__file__).resolve().parents[1]
 
 
 def test_the_records_satisfy_the_protocols():

@@ -13,13 +13,13 @@ import math
 import subprocess
 import sys
 import warnings
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 pytest.importorskip("pettingzoo")
 
+from conftest import ROOT
 from pettingzoo.test import parallel_api_test  # noqa: E402
 
 import mpsensor  # noqa: E402
@@ -34,7 +34,6 @@ from mpsensor.errors import InvalidArgumentError  # noqa: E402
 from mpsensor.io import load_scenario  # noqa: E402
 from mpsensor.scenario import GameConfig, Scenario, Sensor, Target, Workspace  # noqa: E402
 
-ROOT = Path(__file__).resolve().parents[1]
 SCENARIO2 = ROOT / "problems" / "scenario2.toml"
 
 

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
+from conftest import ROOT
 
 from mpsensor.cli import main
 from mpsensor.errors import InvalidArgumentError
@@ -378,7 +379,7 @@ def test_worst_case_search_arguments():
 def test_the_committed_archive_of_earlier_records_still_loads():
     """benchmarks/results holds records written with the stage "never_detected"
     and the durations ``*_time``: they load with the current names."""
-    path = Path(__file__).resolve().parents[1] / "benchmarks" / "results"
+    path = ROOT / "benchmarks" / "results"
     text = (path / "bounds_records_seeds30.jsonl").read_text()
     assert '"never_detected"' in text and '"capture_time"' in text  # the old format
     tt = target_table(load_records(path / "bounds_records_seeds30.jsonl"))

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import shapely
+from conftest import PROBLEMS
 
 from mpsensor import placement
 from mpsensor.bounds import n_min
@@ -46,8 +47,6 @@ from mpsensor.sim import (
     simulate,
 )
 from mpsensor.tracks import Detection, TrackState, distinct_times, track_state
-
-PROBLEMS = Path(__file__).parents[1] / "problems"
 
 
 @pytest.fixture(scope="module")

@@ -13,6 +13,7 @@ import math
 import numpy as np
 import pytest
 import shapely
+from conftest import ROOT
 
 from mpsensor.coverage import CoverageSettings, track_coverage, track_coverage_montecarlo
 from mpsensor.io import load_scenario
@@ -25,8 +26,6 @@ from mpsensor.placement import (
 )
 from mpsensor.scenario import Obstacle, Platform, Workspace
 from mpsensor.status import Status
-
-ROOT = __import__("pathlib").Path(__file__).resolve().parents[1]
 
 OBSTACLE = [[4.0, 4.0], [6.0, 4.0], [6.0, 6.0], [4.0, 6.0]]
 

@@ -6,15 +6,14 @@ from __future__ import annotations
 import importlib.util
 import math
 import re
-from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import PROBLEMS
 
 from mpsensor.coverage import CoverageSettings, track_coverage
 from mpsensor.io import load_scenario
 
-PROBLEMS = Path(__file__).resolve().parents[1] / "problems"
 FILES = sorted(PROBLEMS.glob("*.toml"))
 
 
