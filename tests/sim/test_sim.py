@@ -2,7 +2,7 @@
 
 References: the scenario's ground truth (target tracks, obstacles) checked
 independently with numpy and shapely; Table 5.1 of the paper for the first
-detections of Scenario 2 (the whole table: tests/test_table_5_1.py);
+detections of Scenario 2 (the whole table: tests/sim/test_table_5_1.py);
 Theorem 4.1 (mpsensor.bounds.n_min) for a network too small to terminate.
 """
 
