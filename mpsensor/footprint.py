@@ -2,33 +2,14 @@ r"""The sensing footprint: the region a sensor sees around its position (layer 1
 
 The paper's sensor sees the closed disk :math:`D(p, r)` of radius :math:`r`
 around its position :math:`p` (sec. 2).  Everything that depends on the
-shape of that region goes through a :class:`Footprint`:
-
-============================  ==============================================
-question                      method
-============================  ==============================================
-is a point seen?              :meth:`Footprint.contains`
-when does a target enter?     :meth:`Footprint.entry_fraction` (a straight step)
-when is a target inside?      :meth:`Footprint.inside_interval` (a straight step)
-a uniform point of it         :meth:`Footprint.sample` (false alarms)
-its coverage cone from b      :meth:`Footprint.cone` (eq. 3.4-3.6)
-the C-target of a track       :meth:`Footprint.grow` (Def. 3.7, Fig. 3.2)
-its drawing                   :meth:`Footprint.patch` (matplotlib)
-its bounding radius           :attr:`Footprint.max_reach`
-inside by more than d?        :meth:`Footprint.inset` (a shrunk footprint)
-============================  ==============================================
-
-The paper's footprint is :class:`DiskFootprint`.  A new footprint (say a
-sector of a disk) is one subclass of :class:`Footprint` plus its
-registration: a member of :class:`FootprintKind` (or any string) and
-:func:`register_footprint`; :func:`footprint_from` then builds it by name
-(e.g. from a scenario file).
+shape of that region goes through a :class:`Footprint`; the paper's is
+:class:`DiskFootprint`, a new one is a subclass registered with
+:func:`register_footprint` (``docs/DESIGN.md``, the seams).
 
 Positions are metres, angles radians.  Arrays broadcast over leading axes;
-a point is the last axis of length 2.  For networks with one footprint per
-sensor, :func:`containment`, :func:`entry_fractions` and
-:func:`cone_intervals` evaluate many footprints at once (one vectorized call
-when they are all of one class).
+a point is the last axis of length 2.  :func:`containment`,
+:func:`entry_fractions` and :func:`cone_intervals` evaluate one footprint
+per sensor at once.
 """
 
 from __future__ import annotations
@@ -94,8 +75,14 @@ class Footprint(ABC):
     """What a sensor sees around its position: the protocol of a footprint.
 
     A subclass is a frozen, validated record (its parameters are fields)
-    that answers the questions below; register it with
-    :func:`register_footprint`.  Its ``kind`` names it in :data:`FOOTPRINTS`.
+    that answers: is a point seen (:meth:`contains`); when does a target
+    enter, or stay inside, on a straight step (:meth:`entry_fraction`,
+    :meth:`inside_interval`); a uniform point of it (:meth:`sample`, false
+    alarms); its coverage cone from b (:meth:`cone`, eq. 3.4-3.6); the
+    C-target of a track (:meth:`grow`, Def. 3.7, Fig. 3.2); the footprint
+    shrunk by d (:meth:`inset`); its drawing (:meth:`patch`) and bounding
+    radius (:attr:`max_reach`).  Register it with :func:`register_footprint`;
+    its ``kind`` names it in :data:`FOOTPRINTS`.
     """
 
     kind: ClassVar[str]
@@ -227,8 +214,6 @@ class Footprint(ABC):
         ``centre`` (shape (2,), metres); ``style`` goes to the patch (``fc``,
         ``ec``, ``lw``, ...)."""
 
-    # -- many footprints at once ------------------------------------------------
-
     @classmethod
     def _containment(cls, footprints: Sequence[Footprint], centres, points, rtol) -> np.ndarray:
         """:meth:`contains` of ``footprints[a]`` on row ``a`` (axis -2)."""
@@ -249,26 +234,15 @@ class Footprint(ABC):
         shape = np.broadcast_shapes(points.shape, centres.shape)
         b, p = np.broadcast_to(points, shape), np.broadcast_to(centres, shape)
         nrm = None if normals is None else np.broadcast_to(normals, shape)
-        lo, hi = zip(
-            *(
-                f.cone(b[..., a, :], p[..., a, :], None if nrm is None else nrm[..., a, :])
-                for a, f in enumerate(footprints)
-            ),
-            strict=True,
-        )
-        return np.stack(lo, axis=-1), np.stack(hi, axis=-1)
-
-
-# ---------------------------------------------------------------------------
-# The disk (the paper's footprint)
-# ---------------------------------------------------------------------------
+        cones = [
+            f.cone(b[..., a, :], p[..., a, :], None if nrm is None else nrm[..., a, :])
+            for a, f in enumerate(footprints)
+        ]
+        return np.stack([c[0] for c in cones], axis=-1), np.stack([c[1] for c in cones], axis=-1)
 
 
 def _disk_entry_fraction(d0: np.ndarray, d1: np.ndarray, r: Any) -> np.ndarray:
-    """First s in [0, 1] at which |d0 + s (d1 - d0)| = r from outside; NaN if none.
-
-    d (..., 2), r scalar or (...).
-    """
+    """First s in [0, 1] with |d0 + s (d1 - d0)| = r from outside (NaN if none); d (..., 2)."""
     e = d1 - d0
     a = np.sum(e * e, axis=-1)
     b = np.sum(d0 * e, axis=-1)
@@ -281,8 +255,7 @@ def _disk_entry_fraction(d0: np.ndarray, d1: np.ndarray, r: Any) -> np.ndarray:
 
 
 def _disk_cone(vx, vy, nx, ny, r, rtol: float) -> tuple[np.ndarray, np.ndarray]:
-    """Cone of the disk of radius ``r`` at relative position ``(vx, vy)`` in the
-    frame of x-axis ``(nx, ny)``: ``phi -+ asin(r / d)``; inside: [-pi, pi]."""
+    """:meth:`DiskFootprint.cone` of ``r`` at ``(vx, vy)`` in the frame of x-axis ``(nx, ny)``."""
     vn = vx * nx + vy * ny
     vt = vy * nx - vx * ny
     d = np.sqrt(vn * vn + vt * vt)  # (hypot is ~15x slower here)
@@ -461,11 +434,6 @@ class DiskFootprint(Footprint):
         return _disk_cone(*_frame_parts(points, centres, normals), r, cls.INSIDE_RTOL)
 
 
-# ---------------------------------------------------------------------------
-# Many footprints at once
-# ---------------------------------------------------------------------------
-
-
 def _one_class(footprints: Sequence[Footprint]) -> type[Footprint]:
     for f in footprints:
         check_instance("footprints", f, Footprint, "a sequence of Footprint")
@@ -557,10 +525,6 @@ def cone_intervals(
         return np.empty(shape), np.empty(shape)
     return _one_class(footprints)._cone_intervals(footprints, b, p, nrm)
 
-
-# ---------------------------------------------------------------------------
-# The registry
-# ---------------------------------------------------------------------------
 
 #: Footprint classes by kind (:class:`FootprintKind` value or a registered name).
 FOOTPRINTS: dict[str, type[Footprint]] = {FootprintKind.DISK: DiskFootprint}

@@ -28,17 +28,8 @@ Refinement
     exact objective (gradient ascent, compass search to a certified local
     maximum, relocations and swaps) and the best is returned.
 
-Why the earlier NLP ended at the same value from every seed on obstacle
-fields (issue 11): the best placements of eq. (3.2) without a separation
-stack sensors in pairs (P_S^2 of coincident pairs is P_S^1 of half as many
-disks); no continuous ascent from generic starts merges two sensors, so
-every random start converged to an unstacked local maximum (median 0.670,
-best 0.678 on the issue's field) below the outcome of the deterministic
-boundary start (0.699), which therefore decided every seed.  The
-surrogate's resolution, the log-sum-exp obstacle constraints and the
-schedule were measured and ruled out
-(``benchmarks/placement_diagnosis.py``; ``docs/DESIGN.md``, section 3); the
-constructive greedy start finds the stacked optimum (0.792).
+Why the constructive greedy start matters (sensors stacked in pairs, issue 11):
+``docs/DESIGN.md``, section 3.
 """
 
 from __future__ import annotations
@@ -346,6 +337,28 @@ def _refine_outcomes(
     return max(pairs, key=lambda p: p[1].objective)
 
 
+def _refine_best(
+    problem: PlacementProblem, outcomes: list[_StartOutcome]
+) -> tuple[_StartOutcome, Refinement, Status, str]:
+    """The refined best outcome, its refinement, status and message text."""
+    best, refined = _refine_outcomes(problem, outcomes)
+    status, text = best.status, best.text
+    if status is None:  # a warm start refined without an NLP stage
+        status, text = Status.OPTIMAL, "no NLP stage run on it"
+    text += (
+        f"; refined on the exact objective: {refined.initial_objective:.6f} -> "
+        f"{refined.objective:.6f} ({refined.gradient_steps} gradient steps, "
+        f"{refined.pattern_moves} pattern moves, {refined.global_moves} relocations/swaps)"
+    )
+    if refined.certified:
+        text += ", a certified local maximum"
+    else:
+        text += ", stopped by its limits before certifying a local maximum"
+        if status is Status.OPTIMAL:
+            status = Status.OPTIMAL_INACCURATE
+    return best, refined, status, text
+
+
 def solve_nlp(
     problem: PlacementProblem,
     method: PlacementMethod,
@@ -385,23 +398,9 @@ def solve_nlp(
     certified = best.global_max
     refined = None
     if best.violation <= 0 and not best.global_max:
-        best, refined = _refine_outcomes(problem, outcomes)
-        status, text = best.status, best.text
-        if status is None:  # a warm start refined without an NLP stage
-            status, text = Status.OPTIMAL, "no NLP stage run on it"
+        best, refined, status, text = _refine_best(problem, outcomes)
         positions, certified = refined.positions, refined.certified
         violation = feasibility(problem, positions)
-        text += (
-            f"; refined on the exact objective: {refined.initial_objective:.6f} -> "
-            f"{refined.objective:.6f} ({refined.gradient_steps} gradient steps, "
-            f"{refined.pattern_moves} pattern moves, {refined.global_moves} relocations/swaps)"
-        )
-        if certified:
-            text += ", a certified local maximum"
-        else:
-            text += ", stopped by its limits before certifying a local maximum"
-            if status is Status.OPTIMAL:
-                status = Status.OPTIMAL_INACCURATE
     if progress is not None:
         progress(total, total)
     message = f"{method}: start {best.label}: {text}"
