@@ -22,30 +22,14 @@ Track geometry
     continues past the far side, so under ``"ray"`` even a disk wholly outside
     S can be hit; positions are not required to lie in S).
 
-For an entry point :math:`b` the set of headings whose track meets disk
-:math:`i` is an interval, the *coverage cone* (3.4)-(3.6): centred on the
-direction of :math:`p_i - b` (via ``atan2``, erratum A1) with half-opening
-:math:`\arcsin(r_i / \lVert p_i - b\rVert)`, clipped to the inward
-half-circle (A3); if :math:`b` lies in the closed disk every inward heading
-counts (A2).  The *k-coverage measure* at :math:`b` is the measure of the
-headings that lie in at least ``k`` cones; it is computed by sorting the
-:math:`2N` endpoints (Klee's measure, ``method="sweep"``), which equals the
-union of the :math:`\binom Nk` k-subset cones of App. D
-(``method="cone_union"``) and the inclusion-exclusion of (3.10)
-(``method="inclusion_exclusion"``, errata A1-A3 fixed); the last two are slow
-reference implementations.
-
-Discretization of (3.10) with step ``boundary_step`` :math:`= \delta b`
-(docs/DESIGN.md sec. 2, erratum A5): each corner is used exactly once, the left
-side at :math:`y = l\,\delta b`, the bottom at :math:`x = l\,\delta b`
-(frame :math:`F_S`), the right side at :math:`y = L - l\,\delta b` and the
-top at :math:`x = L - l\,\delta b` (frame :math:`F'_S`), with
-:math:`l = 1..L/\delta b` on the left and right and
-:math:`l = 0..L/\delta b - 1` on the bottom and top, weight
-:math:`\delta b / (4 \pi L)`.  Total coverage then gives exactly 1 and the
-value is exactly invariant under the 180-degree rotation of the square.
-The step :data:`LIMIT` gives the :math:`\delta b \to 0` limit by adaptive
-quadrature along each side.
+For an entry point :math:`b` the headings whose track meets disk :math:`i`
+form its *coverage cone* (3.4)-(3.6) (:mod:`~mpsensor.coverage.cones`);
+the *k-coverage measure* at :math:`b` is the measure of the headings in at
+least ``k`` cones (:class:`CoverageMethod`, three algorithms with one
+value), and :math:`P_S^k` is its sum (3.10) over the entry points of the
+step ``boundary_step`` :math:`= \delta b` (the corner rule of erratum A5,
+:mod:`~mpsensor.coverage.intercepts`) or, for :data:`LIMIT`, its
+:math:`\delta b \to 0` limit by adaptive quadrature along each side.
 
 Coverage settings
     One :class:`~mpsensor.scenario.CoverageSettings` record (``settings`` of
@@ -56,23 +40,6 @@ Coverage settings
     (:func:`~mpsensor.scenario.resolve_boundary_step`).  The vocabularies are
     :class:`~mpsensor.scenario.CoverageModel` and
     :class:`~mpsensor.scenario.TrackGeometry` and :class:`CoverageMethod`.
-
-=======================================  =====================================
-module                                   holds
-=======================================  =====================================
-:mod:`mpsensor.coverage.problem`         :class:`CoverageProblem`, the record
-:mod:`mpsensor.coverage.verbs`           :func:`track_coverage` and the other
-                                         free functions (thin, over a problem)
-:mod:`mpsensor.coverage.intercepts`      the discretised perimeter
-:mod:`mpsensor.coverage.cones`           the ray and chord coverage cones
-:mod:`mpsensor.coverage.measures`        the k-coverage measure (three ways)
-:mod:`mpsensor.coverage.discrete`        the discretised sum (3.10), batched
-:mod:`mpsensor.coverage.limit`           the :math:`\delta b \to 0` limit
-:mod:`mpsensor.coverage.gradient`        the analytic gradient
-:mod:`mpsensor.coverage.gains`           the gain (3.11) of moving one sensor
-:mod:`mpsensor.coverage.montecarlo`      the Monte Carlo estimate
-:mod:`mpsensor.coverage.report`          a scenario's coverage as a record
-=======================================  =====================================
 """
 
 from __future__ import annotations

@@ -1,8 +1,13 @@
-"""The discretised perimeter of (3.10): the entry points and their weight.
+r"""The discretised perimeter of (3.10): the entry points and their weight.
 
 The corner rule of docs/DESIGN.md sec. 2 (erratum A5): each corner is used
-exactly once, so total coverage gives exactly 1 and the value is invariant
-under the 180-degree rotation of the square.
+exactly once, the left side at :math:`y = l\,\delta b`, the bottom at
+:math:`x = l\,\delta b` (frame :math:`F_S`), the right side at
+:math:`y = L - l\,\delta b` and the top at :math:`x = L - l\,\delta b`
+(frame :math:`F'_S`), with :math:`l = 1..L/\delta b` on the left and right
+and :math:`l = 0..L/\delta b - 1` on the bottom and top, weight
+:math:`\delta b / (4 \pi L)`.  Total coverage then gives exactly 1 and the
+value is exactly invariant under the 180-degree rotation of the square.
 """
 
 from __future__ import annotations

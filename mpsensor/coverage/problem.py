@@ -1,11 +1,4 @@
-r"""The coverage problem record: a network's radii, the square, ``k`` and the settings.
-
-:class:`CoverageProblem` is checked once, at construction; its methods take
-sensor positions and answer :math:`P_S^k` (one configuration or a batch),
-the per-intercept profile, the gradient, the gain of moving one sensor and
-a Monte Carlo estimate.  The free functions of :mod:`mpsensor.coverage.verbs`
-build one and call it.
-"""
+r"""The coverage problem record: a network's radii, the square, ``k`` and the settings."""
 
 from __future__ import annotations
 

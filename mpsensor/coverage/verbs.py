@@ -1,10 +1,7 @@
-r"""The public verbs of the coverage: each builds a :class:`CoverageProblem` and asks it.
+r"""The free functions of the coverage: each builds a :class:`CoverageProblem` and asks it.
 
-The settings come as one :class:`~mpsensor.scenario.CoverageSettings` record,
-``coverage=`` (default ``CoverageSettings()``: step ``side / 100``, the
-paper's model, rays), such as :attr:`mpsensor.scenario.Scenario.coverage`;
-``CoverageSettings(boundary_step=LIMIT)`` is the :math:`\delta b \to 0`
-limit.  Results are those of the problem's methods, bit for bit.
+Settings as in :mod:`mpsensor.coverage` (``coverage=``, default
+``CoverageSettings()``); results are those of the problem's methods, bit for bit.
 """
 
 from __future__ import annotations
@@ -170,14 +167,9 @@ def coverage_gain(
 
     Parameters
     ----------
-    positions : array_like, shape (N, 2)
-        Current sensor positions, metres.
-    radii : float or array_like, shape (N,)
-        Sensing radii; the moved sensor keeps its radius.
-    side : float
-        Side of the square, metres.
-    k : int
-        Required detections, ``k >= 1``.
+    positions, radii, side, k
+        As in :func:`track_coverage` (current positions); the moved sensor
+        keeps its radius.
     sensor : int
         Index of the sensor that moves, ``0 <= sensor < N``.
     candidates : array_like, shape (M, 2)

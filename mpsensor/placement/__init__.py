@@ -5,28 +5,6 @@ the track coverage :math:`P_S^k(\mathcal X)` (sec. 3.1) with every sensor in
 the square (its platform inside S, clear of the obstacles, optionally a
 minimum separation).  The NLP maximizes a smoothed surrogate and every
 result is re-scored exactly with :func:`mpsensor.coverage.track_coverage`.
-
-=========================================  ===================================
-module                                     holds
-=========================================  ===================================
-:mod:`mpsensor.placement.problem`          :class:`PlacementProblem`,
-                                           :class:`PlacementResult`,
-                                           :func:`feasibility`
-:mod:`mpsensor.placement.nlp`              the surrogate
-                                           (:func:`smoothed_coverage`) and the
-                                           CasADi NLP
-:mod:`mpsensor.placement.multistart`       the starts, the continuation and
-                                           the driver of the NLP methods
-:mod:`mpsensor.placement.baselines`        ``BASELINES``: the constructive
-                                           baselines and differential
-                                           evolution, one function each
-:mod:`mpsensor.placement.refine`           :func:`refine_exact`: gradient
-                                           ascent and compass search on the
-                                           exact objective, to a certified
-                                           local maximum
-:mod:`mpsensor.placement.solve`            :func:`solve_placement`,
-                                           :func:`place_scenario`
-=========================================  ===================================
 """
 
 from mpsensor.placement.baselines import BASELINES, Layout

@@ -1,11 +1,7 @@
 r"""The placement problem (3.2) as data, its result record and its constraints (layer 3).
 
-:class:`PlacementProblem` holds what the problem depends on (workspace,
-radii, ``k``, the coverage settings of the exact objective, separation,
-platforms); :class:`PlacementResult` is what every method of
-:func:`mpsensor.placement.solve_placement` returns; :func:`feasibility` is
-the exact check of the constraints that every returned placement goes
-through (tolerance :data:`FEASIBILITY_TOL` times ``L``).
+Every returned placement goes through :func:`feasibility`, the exact check
+of the constraints (tolerance :data:`FEASIBILITY_TOL` times ``L``).
 """
 
 from __future__ import annotations

@@ -7,9 +7,6 @@ r"""The drivers of the placement: :func:`solve_placement` and :func:`place_scena
 exactly and checked against the constraints.  :func:`place_scenario` places
 a scenario's sensors and moves them there (what
 :func:`mpsensor.sim.simulate` runs before a game).
-
-These drivers sit in a module of their own, not in ``problem.py``, because
-they import the NLP and the baselines, which import the problem.
 """
 
 from __future__ import annotations
