@@ -56,7 +56,13 @@ import scipy
 
 import mpsensor
 from mpsensor.io import load_scenario, write_json
-from mpsensor.placement import PlacementProblem, feasibility, refine_exact, solve_placement
+from mpsensor.placement import (
+    NLPSettings,
+    PlacementProblem,
+    feasibility,
+    refine_exact,
+    solve_placement,
+)
 from mpsensor.scenario import Obstacle, Workspace
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -370,7 +376,7 @@ def best_known_search(args: argparse.Namespace, names: list[str]) -> int:
                 problem,
                 rng=20_000 + i,
                 n_starts=args.restart_starts,
-                constructive=(i == 0) and kw.get("constructive", True),
+                nlp=NLPSettings(constructive=(i == 0) and kw.get("constructive", True)),
             )
             if res.feasible:
                 found.append((res.objective, res.positions, f"multistart rng={20_000 + i}"))

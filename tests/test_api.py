@@ -35,16 +35,9 @@ LAYERS: tuple[tuple[str, ...], ...] = (
 )
 ORDER = [name for layer in LAYERS for name in layer]
 
-#: Public callables allowed more than 8 parameters, and why (each says so in
-#: its docstring too).
-MANY_PARAMETERS: dict[str, str] = {
-    "mpsensor.placement.solve.solve_placement": (
-        "three surrogate settings, the constructive flag and progress beside the method"
-    ),
-    "mpsensor.placement.multistart.solve_nlp": (
-        "the internal entry of solve_placement, which checks them"
-    ),
-}
+#: Public callables allowed more than 8 parameters (issue 19: none; records
+#: group what used to be loose keywords).
+MANY_PARAMETERS: dict[str, str] = {}
 
 
 def _top(module: str) -> str:

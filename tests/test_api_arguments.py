@@ -26,7 +26,7 @@ from mpsensor.envs import parallel_env
 from mpsensor.errors import InvalidArgumentError
 from mpsensor.interception import intercept, intercept_holonomic, turn_straight_path
 from mpsensor.io import dumps_scenario, load_scenario
-from mpsensor.placement import PlacementProblem, refine_exact, solve_placement
+from mpsensor.placement import NLPSettings, PlacementProblem, refine_exact, solve_placement
 from mpsensor.scenario import (
     CoverageSettings,
     GameConfig,
@@ -216,6 +216,10 @@ CALLS = {
         ),
     ),
     "solve_placement": (solve_placement, dict(problem=_PROBLEM, method="greedy")),
+    "NLPSettings": (
+        NLPSettings,
+        dict(constructive=True, n_headings=8, max_tracks=200, smoothing=(1.0,)),
+    ),
     "solve_placement_settings": (  # the NLP settings are checked for every method
         solve_placement,
         dict(
@@ -223,11 +227,8 @@ CALLS = {
             method="boundary",
             initial=None,
             n_starts=1,
-            constructive=True,
             options=None,
-            n_headings=8,
-            max_tracks=200,
-            smoothing=(1.0,),
+            nlp=NLPSettings(True, 8, 200, (1.0,)),
             progress=None,
         ),
     ),

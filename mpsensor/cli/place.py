@@ -69,7 +69,7 @@ def _solve(problem: Any, method: str, args: argparse.Namespace) -> Any:
     """One method's placement, with a progress bar on stderr after a second."""
     from tqdm import tqdm
 
-    from mpsensor.placement import solve_placement
+    from mpsensor.placement import NLPSettings, solve_placement
 
     quiet = args.quiet or not sys.stderr.isatty()
     # a bar on stderr for the methods that take more than a second (tqdm's delay)
@@ -87,7 +87,7 @@ def _solve(problem: Any, method: str, args: argparse.Namespace) -> Any:
             problem,
             method=method,
             n_starts=args.starts,
-            constructive=not args.random_only,
+            nlp=NLPSettings(constructive=not args.random_only),
             rng=args.seed,
             progress=progress,
         )

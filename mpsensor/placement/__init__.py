@@ -9,7 +9,7 @@ result is re-scored exactly with :func:`mpsensor.coverage.track_coverage`.
 
 from mpsensor.placement.baselines import BASELINES, Layout
 from mpsensor.placement.multistart import CONSTRUCTIVE_STARTS
-from mpsensor.placement.nlp import NLP_METHODS, SMOOTHING_SCHEDULE, smoothed_coverage
+from mpsensor.placement.nlp import NLP_METHODS, SMOOTHING_SCHEDULE, NLPSettings, smoothed_coverage
 from mpsensor.placement.nlp import _sample_tracks as _sample_tracks  # imported by the tests
 from mpsensor.placement.nlp import _Surrogate as _Surrogate  # imported by the tests
 from mpsensor.placement.problem import (
@@ -37,6 +37,7 @@ __all__ = [
     "FEASIBILITY_TOL",
     "METHODS",
     "NLP_METHODS",
+    "NLPSettings",
     "SMOOTHING_SCHEDULE",
     "Layout",
     "PlacedScenario",

@@ -37,14 +37,14 @@ from __future__ import annotations
 import copy
 import dataclasses
 import time
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from mpsensor.placement.baselines import BASELINES, free_grid
-from mpsensor.placement.nlp import _NLP, _get_nlp, _Stage
+from mpsensor.placement.nlp import _NLP, NLPSettings, _get_nlp, _Stage
 from mpsensor.placement.problem import PlacementProblem, PlacementResult, Progress, feasibility
 from mpsensor.placement.refine import GLOBAL_MAX, Refinement, refine_exact
 from mpsensor.scenario import PlacementMethod
@@ -365,25 +365,22 @@ def solve_nlp(
     *,
     initial: np.ndarray | None,
     n_starts: int,
-    constructive: bool,
     options: dict[str, Any],
     rng: np.random.Generator,
-    n_headings: int,
-    max_tracks: int,
-    smoothing: Sequence[float],
+    settings: NLPSettings,
     progress: Progress | None = None,
 ) -> PlacementResult:
     """The smoothed NLP with continuation, multistart and the exact refinement
     (arguments checked by :func:`mpsensor.placement.solve_placement`, which
     documents them)."""
     t0 = time.perf_counter()
-    schedule = tuple(smoothing)
+    schedule, constructive = tuple(settings.smoothing), settings.constructive
     nlp: _NLP | None = None  # built on first use (a start at the global maximum needs none)
 
     def get_nlp() -> _NLP:
         nonlocal nlp
         if nlp is None:
-            nlp = _get_nlp(problem, method, options, n_headings, max_tracks)
+            nlp = _get_nlp(problem, method, options, settings.n_headings, settings.max_tracks)
         return nlp
 
     total = (initial is not None) + len(CONSTRUCTIVE_STARTS) * constructive + n_starts + 1

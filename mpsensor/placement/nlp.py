@@ -78,6 +78,7 @@ from mpsensor.status import Status, from_nlpsol
 
 __all__ = [
     "NLP_METHODS",
+    "NLPSettings",
     "SMOOTHING_SCHEDULE",
     "check_schedule",
     "check_surrogate",
@@ -240,6 +241,50 @@ def check_schedule(smoothing: Any) -> tuple[float, ...]:
     if any(b >= a for a, b in zip(out, out[1:], strict=False)):
         fail("smoothing", "must be strictly decreasing (coarse to sharp)", smoothing)
     return out
+
+
+@dataclass(frozen=True)
+class NLPSettings:
+    """Settings of the NLP methods (``"ipopt"``, ``"sqp"``) of
+    :func:`~mpsensor.placement.solve_placement`; the defaults rarely need changing.
+
+    Attributes
+    ----------
+    constructive : bool
+        Also start the NLP from the constructive baselines (lloyd, boundary,
+        lattice, greedy), so that its answer is never below theirs.
+        ``False``: random starts (and ``initial``) only.
+    n_headings, max_tracks : int
+        Sample tracks of the surrogate (:func:`smoothed_coverage`), >= 1; at
+        most :data:`MAX_TRACKS` tracks in all (checked against the problem
+        by ``solve_placement``).
+    smoothing : tuple of float
+        Continuation schedule, 1 to :data:`MAX_STAGES` numbers > 0, strictly
+        decreasing (coarse to sharp).
+
+    Examples
+    --------
+    >>> NLPSettings(smoothing=(1.0,)).smoothing
+    (1.0,)
+    >>> NLPSettings(n_headings=0)
+    Traceback (most recent call last):
+    ...
+    mpsensor.errors.InvalidArgumentError: n_headings: must be >= 1, got 0
+    """
+
+    constructive: bool = True
+    n_headings: int = 24
+    max_tracks: int = 2000
+    smoothing: tuple[float, ...] = SMOOTHING_SCHEDULE
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.constructive, (bool, np.bool_)):
+            fail("constructive", "must be True or False", self.constructive)
+        n_headings = check_int("n_headings", self.n_headings, minimum=1, maximum=MAX_HEADINGS)
+        object.__setattr__(self, "constructive", bool(self.constructive))
+        object.__setattr__(self, "n_headings", n_headings)
+        object.__setattr__(self, "max_tracks", check_int("max_tracks", self.max_tracks, minimum=1))
+        object.__setattr__(self, "smoothing", check_schedule(self.smoothing))
 
 
 # ---------------------------------------------------------------- NLP

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import dataclasses
 import time
-from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -31,7 +30,7 @@ from mpsensor._validation import (
 from mpsensor.errors import MISSING, ScenarioError
 from mpsensor.placement.baselines import BASELINES
 from mpsensor.placement.multistart import solve_nlp
-from mpsensor.placement.nlp import NLP_METHODS, SMOOTHING_SCHEDULE, check_schedule, check_surrogate
+from mpsensor.placement.nlp import NLP_METHODS, NLPSettings, check_surrogate
 from mpsensor.placement.problem import (
     PlacementProblem,
     PlacementResult,
@@ -70,19 +69,12 @@ def solve_placement(
     method: PlacementMethod | str = PlacementMethod.IPOPT,
     initial: np.ndarray | None = None,
     n_starts: int | None = None,
-    constructive: bool = True,
     options: dict[str, Any] | None = None,
     rng: np.random.Generator | int | None = None,
-    n_headings: int = 24,
-    max_tracks: int = 2000,
-    smoothing: Sequence[float] = SMOOTHING_SCHEDULE,
+    nlp: NLPSettings | None = None,
     progress: Progress | None = None,
 ) -> PlacementResult:
     """Solve the placement problem (3.2).
-
-    Eleven parameters: ``n_headings``, ``max_tracks`` and ``smoothing`` tune
-    the surrogate of the NLP methods and rarely need changing; ``progress``
-    reports the work done.
 
     Parameters
     ----------
@@ -108,10 +100,6 @@ def solve_placement(
         6 for N = 10, 4 for N >= 15).  A feasible
         start with :math:`P_S^k = 1` (the global maximum) ends the search at
         once.  More starts: better placements, more time.
-    constructive : bool
-        Also start the NLP from the constructive baselines (lloyd, boundary,
-        lattice, greedy), so that its answer is never below theirs.
-        ``False``: random starts (and ``initial``) only.
     options : dict, optional
         Solver options (IPOPT options without the ``ipopt.`` prefix, e.g.
         ``{"max_iter": 50}``, per continuation stage; sqpmethod options; JIT
@@ -120,12 +108,9 @@ def solve_placement(
         :func:`scipy.optimize.differential_evolution`).
     rng : numpy.random.Generator, int or None
         Random source.
-    n_headings, max_tracks : int
-        Sample tracks of the surrogate (see
-        :func:`mpsensor.placement.smoothed_coverage`); at most 200,000 tracks.
-    smoothing : sequence of float
-        Continuation schedule, 1 to 20 numbers > 0, strictly decreasing
-        (coarse to sharp).
+    nlp : NLPSettings, optional
+        The NLP methods' constructive starts, surrogate sample and
+        continuation schedule (default ``NLPSettings()``).
     progress : callable, optional
         ``progress(done, total)`` after each start of the NLP methods (and
         the refinement), each sensor of ``"greedy"`` and each generation of
@@ -158,13 +143,13 @@ def solve_placement(
     if n_starts is None:
         n_starts = default_starts(problem)
     n_starts = check_int("n_starts", n_starts, minimum=1, maximum=MAX_STARTS)
-    if not isinstance(constructive, (bool, np.bool_)):
-        fail("constructive", "must be True or False", constructive)
+    if nlp is None:
+        nlp = NLPSettings()
+    check_instance("nlp", nlp, NLPSettings, "NLPSettings or None")
     rng = check_rng("rng", rng)
     if progress is not None and not callable(progress):
         fail("progress", "must be a callable progress(done, total) or None", progress)
-    n_headings, max_tracks = check_surrogate(problem, n_headings, max_tracks)
-    schedule = check_schedule(smoothing)
+    check_surrogate(problem, nlp.n_headings, nlp.max_tracks)
     n = problem.n_sensors
     if initial is not None:
         initial = as_float_array("initial", initial, finite=False)
@@ -177,12 +162,9 @@ def solve_placement(
             method,
             initial=initial,
             n_starts=n_starts,
-            constructive=bool(constructive),
             options=check_solver_options("options", options),
             rng=rng,
-            n_headings=n_headings,
-            max_tracks=max_tracks,
-            smoothing=schedule,
+            settings=nlp,
             progress=progress,
         )
     else:

@@ -19,6 +19,7 @@ from mpsensor.coverage import CoverageSettings, track_coverage, track_coverage_m
 from mpsensor.io import load_scenario
 from mpsensor.placement import (
     FEASIBILITY_TOL,
+    NLPSettings,
     PlacementProblem,
     _sample_tracks,
     smoothed_coverage,
@@ -126,7 +127,9 @@ def test_infeasible_separation_is_a_status_not_an_exception():
     problem = PlacementProblem(
         Workspace(10.0), (2.0,) * 30, 2, boundary_step=0.5, min_separation="disjoint"
     )
-    res = solve_placement(problem, rng=0, n_starts=1, constructive=False, smoothing=(1.0,))
+    res = solve_placement(
+        problem, rng=0, n_starts=1, nlp=NLPSettings(constructive=False, smoothing=(1.0,))
+    )
     assert res.status is Status.INFEASIBLE
     assert res.max_violation > 0 and not res.feasible
     assert "violation" in res.message
@@ -135,11 +138,18 @@ def test_infeasible_separation_is_a_status_not_an_exception():
 
 def test_iteration_limit_is_reported():
     problem = _problem(min_separation=None)
-    res = solve_placement(problem, rng=0, n_starts=1, options={"max_iter": 1}, smoothing=(1.0,))
+    res = solve_placement(
+        problem, rng=0, n_starts=1, options={"max_iter": 1}, nlp=NLPSettings(smoothing=(1.0,))
+    )
     assert res.status is Status.LIMIT_REACHED
     assert "Maximum_Iterations_Exceeded" in res.message
     res = solve_placement(
-        problem, method="sqp", rng=0, n_starts=1, options={"max_iter": 1}, smoothing=(1.0,)
+        problem,
+        method="sqp",
+        rng=0,
+        n_starts=1,
+        options={"max_iter": 1},
+        nlp=NLPSettings(smoothing=(1.0,)),
     )
     assert res.status is Status.LIMIT_REACHED
 
@@ -228,7 +238,7 @@ def test_deterministic_for_a_seed():
 def test_solving_leaves_the_working_directory_clean(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     problem = PlacementProblem(Workspace(10.0), (1.0, 1.3, 0.7), 2, boundary_step=0.5)
-    solve_placement(problem, rng=0, n_starts=1, smoothing=(1.0,))
+    solve_placement(problem, rng=0, n_starts=1, nlp=NLPSettings(smoothing=(1.0,)))
     assert list(tmp_path.iterdir()) == []
 
 

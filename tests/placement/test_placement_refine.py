@@ -32,6 +32,7 @@ from mpsensor.coverage import (
 from mpsensor.errors import InvalidArgumentError, ScenarioError
 from mpsensor.io import dumps_scenario, load_scenario, parse_scenario, write_scenario
 from mpsensor.placement import (
+    NLPSettings,
     PlacementProblem,
     feasibility,
     place_scenario,
@@ -100,7 +101,7 @@ def test_default_placement_is_a_local_maximum_of_the_exact_objective(name):
 def test_the_nlp_alone_is_not_a_local_maximum_and_the_refinement_fixes_it():
     # the property above can fail: the surrogate's optimum is not the exact one
     problem = LOCAL_MAX_PROBLEMS["box, no separation"]
-    res = solve_placement(problem, rng=0, n_starts=1, constructive=False)
+    res = solve_placement(problem, rng=0, n_starts=1, nlp=NLPSettings(constructive=False))
     start = np.array([[2.0, 2.5], [7.0, 3.0], [5.0, 8.0], [1.0, 7.0]])
     rough = solve_placement(problem, method="lattice").positions
     for x in (start, rough):
@@ -250,8 +251,10 @@ def test_candidate_gains_equal_coverage_gain():
 )
 def test_bad_nlp_arguments_are_rejected_before_solving(kwargs, argument):
     problem = PlacementProblem(Workspace(10.0), (1.0, 1.2), 2, 0.5)
+    nlp_keys = {"constructive", "n_headings", "max_tracks", "smoothing"}
+    settings = {k: kwargs.pop(k) for k in list(kwargs) if k in nlp_keys}
     with pytest.raises(InvalidArgumentError) as err:
-        solve_placement(problem, **kwargs)
+        solve_placement(problem, **kwargs, nlp=NLPSettings(**settings) if settings else None)
     assert err.value.argument.split("[")[0] == argument
 
 
