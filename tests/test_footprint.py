@@ -317,11 +317,8 @@ def test_cone_reproduces_the_coverage_arithmetic():
 
 
 def test_cone_matches_coverage_module():
-    import mpsensor.coverage as cov
+    from mpsensor.coverage.cones import _cone_angles as fn
 
-    fn = getattr(cov, "_cone_angles", None)
-    if fn is None:  # coverage became a package: the arithmetic test above stands
-        pytest.skip("coverage._cone_angles moved")
     points = RNG.uniform(0, 10, (40, 2))
     normals = np.tile([0.0, 1.0], (40, 1))
     centres = RNG.uniform(0, 10, (1, 4, 2))
