@@ -525,6 +525,12 @@ def _merge(cells, slab_of, walls, a_tol, l_tol):
                 if ej is None or abs(ej[0] - ei[0]) > l_tol or abs(ej[1] - ei[1]) > l_tol:
                     continue
                 u = shapely.union(polys[i], polys[j])
+                if u.geom_type != "Polygon":
+                    # the shared wall's ends differ in the last bits (the
+                    # overlay then keeps two parts): snap the right cell's
+                    # vertices within l_tol onto the left cell's, so that
+                    # whether two cells merge does not hang on rounding
+                    u = shapely.union(polys[i], shapely.snap(polys[j], polys[i], l_tol))
                 # GEOS's floating overlay can fail on near-coincident edges:
                 # accept the union only if it conserves the area
                 conserved = abs(u.area - polys[i].area - polys[j].area) <= a_tol
@@ -550,7 +556,9 @@ def _connect(g: nx.Graph, polys: list[Polygon], l_tol: float) -> None:
     if len(polys) < 2:
         return
     tree = shapely.STRtree(polys)
-    a, b = tree.query(polys, predicate="intersects")
+    # candidates within l_tol, not only those that intersect: two cells whose
+    # shared edge is offset by the last bits must not lose their arc
+    a, b = tree.query(polys, predicate="dwithin", distance=l_tol)
     keep = a < b
     a, b = a[keep], b[keep]
     if not len(a):
