@@ -16,6 +16,7 @@ import mpsensor.cli.bounds as bounds_command
 import mpsensor.cli.coverage as coverage_command
 import mpsensor.cli.decompose as decompose_command
 import mpsensor.cli.place as place_command
+import mpsensor.cli.replay as replay_command
 import mpsensor.cli.report as report_command
 import mpsensor.cli.run as run_command
 import mpsensor.cli.sweep as sweep_command
@@ -43,6 +44,7 @@ COMMANDS = (
     run_command,
     sweep_command,
     report_command,
+    replay_command,
 )
 
 

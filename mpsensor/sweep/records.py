@@ -290,7 +290,19 @@ class GameRecord:
         fields are then None).
     versions : dict or None
         Distribution name -> version (``mpsensor``, ``casadi``,
-        ``shapely``, ``numpy``).
+        ``shapely``, ``numpy``, ``scipy``; records written before scipy was
+        added lack it).
+    mpsensor_version : str or None
+        ``mpsensor.__version__`` of the code that played the game.
+    commit : str or None
+        The git commit (40 hex digits) of that code; None outside a git
+        checkout (an installed wheel) and in records written before the
+        field existed (:mod:`mpsensor.sweep.provenance`).
+    dirty : bool or None
+        Whether tracked files of that checkout differed from ``commit``.
+    spec_hash : str or None
+        :func:`mpsensor.sweep.provenance.spec_hash` of the spec the sweep
+        ran (None for a game played outside :func:`~mpsensor.sweep.run_sweep`).
 
     Raises
     ------
@@ -360,6 +372,10 @@ class GameRecord:
     wall_time: float | None = None
     error: str | None = None
     versions: dict[str, str | None] | None = None
+    mpsensor_version: str | None = None
+    commit: str | None = None
+    dirty: bool | None = None
+    spec_hash: str | None = None
 
     def __post_init__(self) -> None:
         problems = _type_problems(self, "record")
@@ -375,11 +391,13 @@ class GameRecord:
 
     @classmethod
     def failed(
-        cls, params: GameParams, error: BaseException, *, versions: dict | None = None
+        cls, params: GameParams, error: BaseException, *, provenance: Mapping | None = None
     ) -> GameRecord:
-        """The record of a game that did not run (``error``), without a wall time."""
+        """The record of a game that did not run (``error``), without a wall
+        time; ``provenance``: the fields of
+        :func:`mpsensor.sweep.provenance.provenance`."""
         error_text = f"{type(error).__name__}: {error}"
-        return cls.from_dict({**params.to_dict(), "error": error_text, "versions": versions})
+        return cls.from_dict({**params.to_dict(), "error": error_text, **(provenance or {})})
 
     def target_records(self) -> tuple[TargetRecord, ...]:
         """The :class:`TargetRecord` of each target (empty for a game that did

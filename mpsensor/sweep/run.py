@@ -15,7 +15,6 @@ import os
 import sys
 import time
 from collections.abc import Callable, Iterable, Sequence
-from importlib import metadata
 from pathlib import Path
 from typing import Any
 
@@ -37,12 +36,11 @@ from mpsensor.sim import SimulationResult, simulate
 from mpsensor.sweep.files import append_record, dumps_record, read_record_dicts, write_records
 from mpsensor.sweep.games import layout_coverage, make_game
 from mpsensor.sweep.params import GameParams
+from mpsensor.sweep.provenance import provenance, spec_hash
 from mpsensor.sweep.records import RESULT_FIELDS, GameRecord, TargetRecord
 from mpsensor.sweep.spec import SweepSpec
 
 __all__ = ["connect_dask", "play_game", "run_sweep", "target_records"]
-
-_DIST_VERSIONS = ("mpsensor", "casadi", "shapely", "numpy")
 
 
 def _speeds(params: GameParams) -> dict[str, float]:
@@ -90,16 +88,6 @@ def _bounds(params: GameParams) -> dict[str, Any]:
             None if ell is None else detection_time_bound(side, radius, ell, speeds["v_target_min"])
         ),
     }
-
-
-def _versions() -> dict[str, str | None]:
-    out: dict[str, str | None] = {}
-    for dist in _DIST_VERSIONS:
-        try:
-            out[dist] = metadata.version(dist)
-        except metadata.PackageNotFoundError:
-            out[dist] = None
-    return out
 
 
 # --------------------------------------------------------------------------
@@ -196,7 +184,9 @@ def play_game(params: GameParams, targets: Sequence[Any] | None = None) -> dict[
         layout, the motion), the outcome with one
         :class:`~mpsensor.sweep.records.TargetRecord` per target,
         ``wall_time``, ``error`` (``None`` or ``"ExceptionType: message"``)
-        and ``versions``.
+        and the provenance (:func:`mpsensor.sweep.provenance.provenance`:
+        ``versions``, ``mpsensor_version``, ``commit``, ``dirty``;
+        ``spec_hash`` None, :func:`run_sweep` sets it).
     """
     t0 = time.perf_counter()
     record: dict[str, Any] = params.to_dict()
@@ -218,7 +208,7 @@ def play_game(params: GameParams, targets: Sequence[Any] | None = None) -> dict[
     except Exception as exc:  # a failed game is a record, not a crash
         record["error"] = f"{type(exc).__name__}: {exc}"
     record["wall_time"] = time.perf_counter() - t0
-    record["versions"] = _versions()
+    record.update(provenance())
     return GameRecord.from_dict(record).to_dict()
 
 
@@ -411,7 +401,9 @@ def run_sweep(
     list of dict
         The records (:class:`~mpsensor.sweep.records.GameRecord` dicts) of
         every game of the spec, in grid order (those found in ``out``
-        included).  Identical on every executor except for ``wall_time``.
+        included).  Identical on every executor except for ``wall_time``;
+        each carries the spec's ``spec_hash`` and the provenance of the
+        process that played it (``commit``, ...).
         An executor-level failure (e.g. a killed worker) is recorded like a
         game error.
 
@@ -436,6 +428,7 @@ def run_sweep(
     except OSError as exc:
         fail("out", f"its directory cannot be created ({exc.strerror})", os.fspath(out))
     games = spec.games()
+    digest = spec_hash(spec)
     ids = [g.game_id for g in games]
     done = _resume(path, resume)
     pending = [g for g in games if g.game_id not in done]
@@ -450,7 +443,8 @@ def run_sweep(
         with path.open("a", encoding="utf-8") as f:
             for params, res in _iter_results(pending, executor, workers):
                 if isinstance(res, BaseException):
-                    res = GameRecord.failed(params, res, versions=_versions()).to_dict()
+                    res = GameRecord.failed(params, res, provenance=provenance()).to_dict()
+                res["spec_hash"] = digest
                 append_record(f, res)
                 done[res["game_id"]] = json.loads(dumps_record(res))
                 bar.update(1)

@@ -1,0 +1,77 @@
+"""``mpsensor replay``: play archived games again and compare them with their records."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import Any
+
+from mpsensor.cli._common import EXIT_FAILURE, PathKind, flag_names
+
+__all__ = ["register", "run"]
+
+
+def _show(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 200 else text[:197] + "..."
+
+
+def run(args: argparse.Namespace) -> int:
+    """Replay the games (all, or a seeded sample); 0 when every one is identical, 1 otherwise."""
+    from mpsensor._validation import fail
+    from mpsensor.sweep.files import read_record_dicts
+    from mpsensor.sweep.replay import replay_record, sample_records
+
+    records = read_record_dicts(args.records, name="records")
+    if not records:
+        fail("records", "holds no game record", args.records)
+    with flag_names({"sample": "--sample", "seed": "--seed"}):
+        picked = sample_records(records, args.sample, seed=args.seed)
+    different = []
+    for rec in picked:
+        res = replay_record(rec)
+        if res.identical:
+            print(f"identical  {res.game_id}")
+        else:
+            different.append(res)
+            print(
+                f"different  {res.game_id}  {res.field}: archived {_show(res.archived)}, "
+                f"replayed {_show(res.replayed)}"
+            )
+    print(
+        f"replayed   {len(picked)} of {len(records)} games: "
+        f"{len(picked) - len(different)} identical, {len(different)} different"
+    )
+    if different:
+        first = different[0]
+        print(
+            f"mpsensor replay: {len(different)} of {len(picked)} games differ "
+            f"(first: {first.game_id}, field {first.field})",
+            file=sys.stderr,
+        )
+        return EXIT_FAILURE
+    return 0
+
+
+def register(sub: Any, common: list[argparse.ArgumentParser]) -> None:
+    """Add the ``replay`` subcommand to the subparsers ``sub``."""
+    p = sub.add_parser(
+        "replay",
+        parents=common,
+        help="play archived games again and compare them with their records",
+        description=(
+            "Play the games of a records file again (all, or a seeded sample) from their "
+            "parameters and compare each new record with the archived one field by field "
+            "(floats exactly; wall_time and the provenance fields versions, "
+            "mpsensor_version, commit, dirty, spec_hash not compared). Exit status 0 when "
+            "every game is identical, 1 when one differs (its first differing field is "
+            "printed), 2 on bad input."
+        ),
+        epilog="example: mpsensor replay tests/data/replay_records.jsonl --sample 10 --seed 1",
+    )
+    p.add_path("records", kind=PathKind.INPUT, help="JSON Lines records of mpsensor sweep")
+    p.add_argument("--sample", type=int, metavar="N", help="replay N games drawn at random")
+    p.add_argument(
+        "--seed", type=int, default=0, metavar="S", help="seed of the sample (default 0)"
+    )
+    p.set_defaults(func=run)
