@@ -34,9 +34,11 @@ def run(args: argparse.Namespace) -> int:
             print(f"identical  {res.game_id}")
         else:
             different.append(res)
+            more = len(res.fields) - 1
+            also = f" (and {more} more: {', '.join(res.fields[1:])})" if more else ""
             print(
                 f"different  {res.game_id}  {res.field}: archived {_show(res.archived)}, "
-                f"replayed {_show(res.replayed)}"
+                f"replayed {_show(res.replayed)}{also}"
             )
     print(
         f"replayed   {len(picked)} of {len(records)} games: "

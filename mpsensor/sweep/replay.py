@@ -52,12 +52,15 @@ class Replay:
         ``"targets"`` for a different number of targets); None: identical.
     archived, replayed : Any
         The two values of ``field`` (None when identical).
+    fields : tuple of str
+        Every differing field (for the targets, the first differing one).
     """
 
     game_id: str
     field: str | None = None
     archived: Any = None
     replayed: Any = None
+    fields: tuple[str, ...] = ()
 
     @property
     def identical(self) -> bool:
@@ -106,20 +109,23 @@ def compare_records(archived: Mapping[str, Any], replayed: Mapping[str, Any]) ->
     >>> compare_records({"game_id": "g", "t_f": 1.0}, {"game_id": "g", "t_f": 1.0}).identical
     True
     >>> compare_records({"game_id": "g", "t_f": 1.0}, {"game_id": "g", "t_f": 1.0000000000000002})
-    Replay(game_id='g', field='t_f', archived=1.0, replayed=1.0000000000000002)
+    Replay(game_id='g', field='t_f', archived=1.0, replayed=1.0000000000000002, fields=('t_f',))
     """
     replayed = json.loads(dumps_record(replayed))  # the JSON form, as archived
     game = str(archived.get("game_id"))
+    diffs: list[tuple[str, Any, Any]] = []
     for key in GAME_RECORD_FIELDS:
         if key in IGNORED_FIELDS or key not in archived:
             continue
         if key == "targets":
             diff = _first_target_difference(archived[key], replayed.get(key))
             if diff is not None:
-                return Replay(game, *diff)
+                diffs.append(diff)
         elif archived[key] != replayed.get(key):
-            return Replay(game, key, archived[key], replayed.get(key))
-    return Replay(game)
+            diffs.append((key, archived[key], replayed.get(key)))
+    if not diffs:
+        return Replay(game)
+    return Replay(game, *diffs[0], fields=tuple(d[0] for d in diffs))
 
 
 def replay_record(archived: Mapping[str, Any]) -> Replay:

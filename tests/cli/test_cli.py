@@ -216,7 +216,16 @@ def test_one_module_per_command():
     from mpsensor.cli.parser import COMMANDS
 
     names = [m.__name__.rsplit(".", 1)[1] for m in COMMANDS]
-    assert names == ["coverage", "bounds", "place", "decompose", "run", "sweep", "report"]
+    assert names == [
+        "coverage",
+        "bounds",
+        "place",
+        "decompose",
+        "run",
+        "sweep",
+        "report",
+        "replay",
+    ]
     parser = build_parser()
     subs = parser._subparsers._group_actions[0].choices
     assert list(subs) == names

@@ -45,6 +45,7 @@ VALID = {
     "run": [SC2, "--no-figures"],
     "sweep": [SMOKE, "--out", "out.jsonl"],
     "report": ["results.jsonl", "--out", "rep"],
+    "replay": ["results.jsonl"],
 }
 #: Subcommand -> its input argument (the position of the file in VALID).
 INPUTS = {
@@ -54,6 +55,7 @@ INPUTS = {
     "run": "scenario",
     "sweep": "spec",
     "report": "results",
+    "replay": "records",
 }
 
 
