@@ -261,3 +261,24 @@ def test_the_footprint_grows_the_c_targets():
     assert ct.area < pill.area - 3.0  # no round caps (pi r^2 less, inscribed)
     with pytest.raises(InvalidArgumentError, match="radius: must be > 0"):
         decompose(ws, None, -1.0)
+
+
+def test_cells_offset_by_the_last_bits_still_merge_and_connect():
+    """Issue 20: whether two cells merge (and whether they get an arc) must not
+    hang on a one-ulp offset of their shared wall (it decided the seed-30
+    game of the default study: 29.3 s or 131.3 s)."""
+    from shapely.geometry import Polygon, box
+
+    from mpsensor.decomposition import _connect, _merge
+
+    e = float(np.nextafter(1.0, 2.0))
+    left, right = box(0, 0, 1, 1), Polygon([(e, 0), (2, 0), (2, 1), (e, 1)])
+    merged = _merge(
+        [(left, frozenset({0})), (right, frozenset({0}))], [0, 1], [0, 1, 2], 1e-7, 1e-8
+    )
+    assert len(merged) == 1 and merged[0][0].area == pytest.approx(2.0)
+    g = nx.Graph()
+    for i, p in enumerate((left, right)):
+        g.add_node(i, centroid=np.array([p.centroid.x, p.centroid.y]))
+    _connect(g, [left, right], 1e-8)
+    assert list(g.edges()) == [(0, 1)]

@@ -262,3 +262,27 @@ def test_old_records_without_provenance_load_with_missing_values(tmp_path):
     path.write_text('{"game_id": "g1", "n_sensors": 9, "terminated": true}\n')
     df = load_records(path)
     assert df["commit"].isna().all() and df["mpsensor_version"].isna().all()
+
+
+def test_seed_30_does_not_hang_on_the_last_bits_of_a_target_speed(archive):
+    """Before the decomposition fix, 2 ulp more on target 2's speed turned the
+    29.3 s game into the archived 131.3 s one; now every perturbation ends alike."""
+    import math
+
+    import numpy as np
+
+    from mpsensor.sweep import GameParams
+    from mpsensor.sweep.games import random_targets
+
+    params = GameParams.from_dict(next(r for r in archive if r["game_id"] == SEED30))
+    base = random_targets(params)
+    ends = set()
+    for ulps in (-2, -1, 1, 2):
+        targets = list(base)
+        v = targets[1].speed
+        for _ in range(abs(ulps)):
+            v = np.nextafter(v, math.inf if ulps > 0 else -math.inf)
+        targets[1] = targets[1]._replace(speed=float(v))
+        rec = play_game(params, targets)
+        ends.add((round(rec["t_f"], 9), rec["detections"], rec["captures"]))
+    assert len(ends) == 1

@@ -67,9 +67,10 @@ DEFAULT = ROOT / "problems" / "sweeps" / "default.toml"
 
 
 def _strip(records):
-    """Records without wall time, sorted by game id."""
+    """Records without wall time and spec hash, sorted by game id (a resumed
+    record keeps the spec hash of the sweep that played it)."""
     return sorted(
-        ({k: v for k, v in r.items() if k != "wall_time"} for r in records),
+        ({k: v for k, v in r.items() if k not in ("wall_time", "spec_hash")} for r in records),
         key=lambda r: r["game_id"],
     )
 
@@ -670,7 +671,7 @@ def test_leaves_do_not_import_their_package():
         for node in ast.walk(tree):
             if isinstance(node, ast.ImportFrom):
                 assert node.module != "mpsensor.sweep", leaf.name
-                allowed = ("run.py", "worst.py")
+                allowed = ("run.py", "worst.py", "replay.py")
                 assert node.module != "mpsensor.sweep.run" or leaf.name in allowed, leaf.name
 
 
