@@ -164,7 +164,7 @@ def sample_records(
     n : int, optional
         Sample size (>= 1); None or ``n >= len(records)``: all.
     seed : int
-        Seed of :class:`random.Random` (>= 0).
+        Seed of the sample (Python's ``random.Random``, >= 0).
 
     Returns
     -------
