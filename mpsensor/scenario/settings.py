@@ -370,6 +370,15 @@ class GameConfig:
         disk (the track's prediction lies there by more than the gate) and
         sees nothing near it for this long gives the pursuit up; the track
         is dropped and the pursuer returns to detection mode.
+    sensor_reuse : bool
+        Whether a sensor that has already detected a track may be deployed
+        again to observe it (App. C's repeated deployment: a target's
+        :math:`k` detections from :math:`\lfloor (k-2)M/N_{\min}\rfloor + 1`
+        rounds of the same sensors, the :math:`k - 2` branch of (4.1)).
+        ``False`` (default): Alg. 1 l. 18, "for all Sensors that have not
+        detected this target" (entry model; with the scan model a sensor that
+        detected a target sees it again at its next scan and stays a
+        candidate either way).
     placement_min_separation : float or "disjoint" or None
         Minimum distance between the placed sensors, metres (>= 0), or
         ``"disjoint"`` (:math:`r_i + r_j`); ``None``: none (eq. 3.2 as
@@ -407,6 +416,7 @@ class GameConfig:
     target_speed_min: float | None = _number(None, ge=0)
     target_speed_max: float | None = _number(None, gt=0)
     pursuit_timeout: float = _number(2.0, gt=0)
+    sensor_reuse: bool = _field(False, Flag())
     placement_min_separation: float | str | None = _field(
         None, Separation(optional=True, in_table=False)
     )

@@ -93,8 +93,10 @@ def _seen_by(game: GameState, sensor: int, track: int) -> bool:
     """Whether a sensor is no candidate to observe a track because it has
     detected it: with the entry model it would detect its target again only
     after the target left and re-entered its disk; with the scan model it sees
-    it again at its next scan, so it stays a candidate."""
-    if game.config.detection_model is DetectionModel.SCAN:
+    it again at its next scan, so it stays a candidate.  With
+    ``config.sensor_reuse`` (App. C's repeated deployment) every sensor stays
+    a candidate."""
+    if game.config.detection_model is DetectionModel.SCAN or game.config.sensor_reuse:
         return False
     return game.has_detected(sensor, track)
 

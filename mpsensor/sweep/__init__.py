@@ -45,6 +45,7 @@ if TYPE_CHECKING:
         GRID_KEYS,
         SensorLayout,
         SweepSpec,
+        TargetPrior,
         load_sweep_spec,
         theorem_n_range,
     )
@@ -54,6 +55,7 @@ _LAZY = {
     "GRID_KEYS": "mpsensor.sweep.spec",
     "SensorLayout": "mpsensor.sweep.spec",
     "SweepSpec": "mpsensor.sweep.spec",
+    "TargetPrior": "mpsensor.sweep.spec",
     "TargetMotion": "mpsensor.scenario",
     "GameParams": "mpsensor.sweep.params",
     "PARAM_KEYS": "mpsensor.sweep.params",
@@ -105,6 +107,7 @@ __all__ = [
     "TEllRow",
     "TargetFate",
     "TargetMotion",
+    "TargetPrior",
     "TargetRecord",
     "TargetStage",
     "WorstCaseResult",

@@ -11,11 +11,17 @@ McNemar test of the report).
   point robot with ``v_max = v_pursuer_max``, ``omega_max``, heading towards
   the centre of S.
 - **Targets** (:func:`random_targets`; stream ``default_rng([seed, 1])``):
-  target ``j`` enters at ``t0 = j * target_interval`` at a uniform point of
-  a uniform side (within ``[0.05 L, 0.95 L]`` along it, away from the
-  corners), heading the inward normal plus a uniform offset in
-  ``(-heading_spread, heading_spread)``, speed uniform in ``[v_target_min,
-  v_target_max]``, moving by the game's ``target_motion``.
+  target ``j`` enters at ``t0 = j * target_interval``, speed uniform in
+  ``[v_target_min, v_target_max]``, moving by the game's ``target_motion``.
+  With ``target_prior = "full"`` (the paper's prior) its entry point is
+  uniform on the whole perimeter (arc length uniform in ``[0, 4L)``,
+  counter-clockwise from the origin; corners included) and its heading the
+  inward normal of that side plus a uniform offset in ``(-pi/2, pi/2)``;
+  with ``"restricted"`` (the earlier studies) a uniform side, a uniform
+  point within ``[0.05 L, 0.95 L]`` along it, and an offset in
+  ``(-heading_spread, heading_spread)``.  The targets do not depend on the
+  layout, the motion, the detection model or reuse: the arms of a study
+  meet the same targets.
 - **The premise** (:func:`layout_coverage`): :math:`P_S^2` of the sensors'
   initial layout, App. C's total-coverage configuration :math:`\mathcal
   X_0^*` having :math:`P_S^2 = 1`.
@@ -40,15 +46,17 @@ from mpsensor.coverage import LIMIT, CoverageSettings, track_coverage
 from mpsensor.geometry import INWARD_HEADINGS, SQUARE_SIDES
 from mpsensor.scenario import Scenario, Sensor, Target, TargetMotion, Workspace
 from mpsensor.sweep.params import GameParams
-from mpsensor.sweep.spec import SensorLayout
+from mpsensor.sweep.spec import SensorLayout, TargetPrior
 
 __all__ = [
     "LayoutCoverage",
     "TargetSpec",
+    "draw_key",
     "layout_coverage",
     "make_game",
     "random_targets",
     "sensor_layout",
+    "spread_configuration",
 ]
 
 #: The sides of S as a target's side is drawn (0..3, counter-clockwise from
@@ -116,15 +124,22 @@ def random_targets(params: GameParams) -> list[TargetSpec]:
     -------
     list of TargetSpec
         ``M`` targets; they depend on ``seed``, ``M``, ``L``, the speeds,
-        ``heading_spread`` and ``target_interval`` only.
+        ``target_prior``, ``heading_spread`` and ``target_interval`` only
+        (:func:`draw_key`).
     """
     side = float(params.side)
     m, seed = int(params.n_targets), int(params.seed)
     v_lo, v_hi = float(params.v_target_min), float(params.v_target_max)
     t_rng = np.random.default_rng([seed, 1])
-    sides = t_rng.integers(0, 4, size=m)
-    along = t_rng.uniform(0.05 * side, 0.95 * side, size=m)
-    offsets = t_rng.uniform(-1.0, 1.0, size=m) * float(params.heading_spread)
+    if params.target_prior == TargetPrior.FULL:
+        arc = t_rng.uniform(0.0, 4.0 * side, size=m)
+        sides = np.minimum(arc // side, 3).astype(int)
+        along = arc - sides * side
+        offsets = t_rng.uniform(-1.0, 1.0, size=m) * (math.pi / 2)
+    else:
+        sides = t_rng.integers(0, 4, size=m)
+        along = t_rng.uniform(0.05 * side, 0.95 * side, size=m)
+        offsets = t_rng.uniform(-1.0, 1.0, size=m) * float(params.heading_spread)
     speeds = t_rng.uniform(v_lo, v_hi, size=m)
     out = []
     for j in range(m):
@@ -166,10 +181,68 @@ def sensor_layout(params: GameParams) -> tuple[np.ndarray, np.ndarray]:
         return pos, np.ones(n, dtype=bool)
     if layout is SensorLayout.THEOREM:
         return concentric_configuration(side, radius, n), np.ones(n, dtype=bool)
+    if layout is SensorLayout.SPREAD:
+        return spread_configuration(side, radius, n), np.ones(n, dtype=bool)
     ring = boundary_configuration(side, radius, layout="sides")
     s_rng = np.random.default_rng([seed, 2])
     pos = np.vstack([ring, s_rng.uniform(0.0, side, size=(n - tcc, 2))])
     return pos, np.arange(n) < tcc
+
+
+def spread_configuration(side: float, radius: float, n_sensors: int) -> np.ndarray:
+    r"""App. C's concentric packing with no two sensors on one spot
+    (``layout = "spread"``, :class:`~mpsensor.sweep.SensorLayout`).
+
+    :func:`mpsensor.bounds.concentric_configuration`, except that the
+    :math:`e` sensors it stacks on the centre of S (where no further ring
+    fits) lie equally spaced on the circle of radius :math:`\min(r, L/4)`
+    about the centre, sensor :math:`j` at angle :math:`\pi/4 + 2\pi j/e`
+    (:math:`e = 1`: the centre itself).
+
+    Parameters
+    ----------
+    side, radius : float
+        m.
+    n_sensors : int
+        ``>= total_coverage_count(side, radius)``.
+
+    Returns
+    -------
+    ndarray, shape (n_sensors, 2)
+        m.
+
+    Examples
+    --------
+    >>> p = spread_configuration(10.0, 5.0, 8)
+    >>> len({(round(x, 9), round(y, 9)) for x, y in p}) == len(p)
+    True
+    """
+    pos = concentric_configuration(side, radius, n_sensors)
+    centre = np.array([side / 2.0, side / 2.0])
+    stacked = np.flatnonzero(np.all(np.abs(pos - centre) <= 1e-12 * side, axis=1))
+    if len(stacked) > 1:
+        rho = min(radius, side / 4.0)
+        angles = math.pi / 4 + 2.0 * math.pi * np.arange(len(stacked)) / len(stacked)
+        pos = pos.copy()
+        pos[stacked] = centre + rho * np.column_stack([np.cos(angles), np.sin(angles)])
+    return pos
+
+
+def draw_key(params: GameParams) -> tuple:
+    """What the targets of a game depend on (:func:`random_targets`): games
+    with one key meet the same targets (one draw, for the effective sample
+    size of the report)."""
+    spread = None if params.target_prior == TargetPrior.FULL else params.heading_spread
+    return (
+        int(params.seed),
+        int(params.n_targets),
+        float(params.side),
+        float(params.v_target_min),
+        float(params.v_target_max),
+        str(params.target_prior),
+        spread,
+        float(params.target_interval),
+    )
 
 
 class LayoutCoverage(NamedTuple):

@@ -16,7 +16,14 @@ __all__ = ["PARAM_KEYS", "GameParams", "game_id"]
 
 #: Parameters left out of :func:`game_id`'s hash when they have this value,
 #: so that the games of specs written before the key existed keep their ids.
-_HASH_DEFAULTS = {"target_motion": "cross", "layout": "ring", "policy": "reward"}
+_HASH_DEFAULTS: dict[str, Any] = {
+    "target_motion": "cross",
+    "layout": "ring",
+    "policy": "reward",
+    "target_prior": "restricted",
+    "detection_model": "entry",
+    "reuse": False,
+}
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -44,11 +51,17 @@ class GameParams:
         :math:`T_u`.
     t_max_factor : float or None
         Set only when ``t_max`` is None.
-    target_motion, layout, policy : str
+    target_motion, layout, policy, target_prior, detection_model : str
         Values of :class:`~mpsensor.scenario.TargetMotion`,
         :class:`~mpsensor.sweep.SensorLayout`,
-        :class:`~mpsensor.scenario.PolicyName`; their defaults are those of
-        the records written before these keys existed.
+        :class:`~mpsensor.scenario.PolicyName`,
+        :class:`~mpsensor.sweep.TargetPrior`,
+        :class:`~mpsensor.scenario.DetectionModel`; their defaults are those
+        of the records written before these keys existed (``"restricted"``
+        for the prior, where a spec's default is ``"full"``).
+    reuse : bool
+        :attr:`~mpsensor.scenario.GameConfig.sensor_reuse` (App. C's repeated
+        deployment); default False.
     target_interval : float
         ``t0`` of target ``j`` is ``j * target_interval``, s.
     heading_spread : float
@@ -89,6 +102,9 @@ class GameParams:
     target_motion: str = "cross"
     layout: str = "ring"
     policy: str = "reward"
+    target_prior: str = "restricted"
+    detection_model: str = "entry"
+    reuse: bool = False
     target_interval: float
     heading_spread: float
     capture_radius: float | None
@@ -143,6 +159,8 @@ class GameParams:
             replan_interval=float(self.replan_interval),
             seed=int(self.seed),
             policy=self.policy,
+            detection_model=self.detection_model,
+            sensor_reuse=bool(self.reuse),
         )
 
 
@@ -156,9 +174,12 @@ PARAM_KEYS: tuple[str, ...] = tuple(
 def game_id(params: GameParams) -> str:
     """Deterministic id of a game.
 
-    A readable prefix plus 8 hex digits of the SHA-1 of every parameter but
-    ``target_motion = "cross"``, ``layout = "ring"`` and ``policy = "reward"``
-    (so that games of specs without these keys keep their ids and resume).
+    A readable prefix (the motion when not ``"cross"``; ``-spread``,
+    ``-scan``, ``-reuse`` for those arms) plus 8 hex digits of the SHA-1 of
+    every parameter but ``target_motion = "cross"``, ``layout = "ring"``,
+    ``policy = "reward"``, ``target_prior = "restricted"``,
+    ``detection_model = "entry"`` and ``reuse = false`` (so that games of specs
+    without these keys keep their ids and resume).
 
     Parameters
     ----------
@@ -186,6 +207,9 @@ def game_id(params: GameParams) -> str:
     digest = hashlib.sha1(json.dumps(body, sort_keys=True).encode()).hexdigest()[:8]
     p = params
     motion = "" if p.target_motion == "cross" else f"-{p.target_motion}"
+    motion += "-spread" if p.layout == "spread" else ""
+    motion += "-scan" if p.detection_model == "scan" else ""
+    motion += "-reuse" if p.reuse else ""
     return (
         f"L{p.side:g}-r{p.radius:g}-k{p.k}-N{p.n_sensors}-M{p.n_targets}-s{p.seed}{motion}-{digest}"
     )

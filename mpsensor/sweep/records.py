@@ -228,7 +228,9 @@ class GameRecord:
     The first fields, ``game_id`` to ``seed``, are those of
     :class:`~mpsensor.sweep.params.GameParams` (meaning and units there;
     None in records written before a key existed: ``target_motion``
-    ``"cross"``, ``layout`` ``"ring"``, ``policy`` ``"reward"``).
+    ``"cross"``, ``layout`` ``"ring"``, ``policy`` ``"reward"``,
+    ``target_prior`` ``"restricted"``, ``detection_model`` ``"entry"``,
+    ``reuse`` false).
 
     Parameters
     ----------
@@ -323,6 +325,9 @@ class GameRecord:
     target_motion: str | None = None
     layout: str | None = None
     policy: str | None = None
+    target_prior: str | None = None
+    detection_model: str | None = None
+    reuse: bool | None = None
     target_interval: float | None = None
     heading_spread: float | None = None
     capture_radius: float | None = None

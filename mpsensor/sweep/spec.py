@@ -31,7 +31,7 @@ from mpsensor._validation import (
 from mpsensor.bounds import ell_max, n_ell, n_min
 from mpsensor.errors import InvalidArgumentError
 from mpsensor.io import read_toml
-from mpsensor.scenario import PolicyName, TargetMotion, game_problems
+from mpsensor.scenario import DetectionModel, PolicyName, TargetMotion, game_problems
 from mpsensor.sweep.params import GameParams
 
 __all__ = [
@@ -40,6 +40,7 @@ __all__ = [
     "SCALAR_KEYS",
     "SensorLayout",
     "SweepSpec",
+    "TargetPrior",
     "load_sweep_spec",
     "theorem_n_range",
 ]
@@ -62,6 +63,29 @@ class SensorLayout(StrEnum):
     ring (the :math:`\lfloor 2L/r\rfloor`-sensor claim of App. C, checked
     by :math:`P_S^2`), from it on the concentric packing (C.2) / Fig. B.1
     (:func:`mpsensor.bounds.concentric_configuration`).  Deterministic."""
+    SPREAD = "spread"
+    r"""As ``"theorem"``, but no two sensors on one spot: the sensors that the
+    concentric packing leaves at the centre of S (where no further ring fits)
+    lie instead equally spaced on the circle of radius :math:`\min(r, L/4)`
+    about the centre, the first at angle :math:`\pi/4` (one sensor: the
+    centre itself) (:func:`mpsensor.sweep.games.sensor_layout`).
+    Deterministic; the same as ``"theorem"`` where that stacks none."""
+
+
+class TargetPrior(StrEnum):
+    """Where a sweep's random targets enter and where they head
+    (:func:`mpsensor.sweep.games.random_targets`)."""
+
+    FULL = "full"
+    r"""The paper's prior (sec. 3.1, ``CoverageModel.PAPER``): the entry point
+    uniform on the whole perimeter of S (corners included), the heading
+    uniform in :math:`(-\pi/2, \pi/2)` about the inward normal of its side.
+    A spec's default."""
+    RESTRICTED = "restricted"
+    r"""The earlier studies' prior: a uniform side, the point uniform within
+    :math:`[0.05 L, 0.95 L]` along it, the heading within
+    :math:`\pm` ``heading_spread`` (default :math:`\pi/3`) of the normal.
+    The records written before the key existed."""
 
 
 #: Keys of a spec that are lists (the grid axes), in the order of the game id.
@@ -79,6 +103,9 @@ GRID_KEYS: tuple[str, ...] = (
     "target_motion",
     "layout",
     "policy",
+    "target_prior",
+    "detection_model",
+    "reuse",
     "seeds",
 )
 
@@ -104,7 +131,13 @@ _CHOICE_AXES: dict[str, type[StrEnum]] = {
     "target_motion": TargetMotion,
     "layout": SensorLayout,
     "policy": PolicyName,
+    "target_prior": TargetPrior,
+    "detection_model": DetectionModel,
 }
+#: Grid axes of booleans.
+_BOOL_AXES = ("reuse",)
+#: ``heading_spread`` of the restricted prior when the spec gives none, rad.
+RESTRICTED_SPREAD = math.pi / 3
 _POSITIVE_AXES = ("side", "radius", "v_pursuer_max", "omega_max", "dt", "t_max")
 #: Keys of a spec file that are read and ignored.
 _IGNORED_KEYS = ("schema_version", "description")
@@ -222,18 +255,27 @@ class SweepSpec:
     t_max : tuple of float
         Time limit, s.  Empty: ``t_max_factor`` times the corrected
         :math:`T_u` of the game.
-    target_motion, layout, policy : tuple of str
+    target_motion, layout, policy, target_prior, detection_model : tuple of str
         Values of :class:`~mpsensor.scenario.TargetMotion` (default
-        ``"cross"``), :class:`SensorLayout` (``"ring"``) and
-        :class:`~mpsensor.scenario.PolicyName` (``"reward"``).
+        ``"cross"``), :class:`SensorLayout` (``"ring"``),
+        :class:`~mpsensor.scenario.PolicyName` (``"reward"``),
+        :class:`TargetPrior` (``"full"``) and
+        :class:`~mpsensor.scenario.DetectionModel` (``"entry"``).
+    reuse : tuple of bool
+        :attr:`~mpsensor.scenario.GameConfig.sensor_reuse` (default
+        ``(False,)``): App. C's repeated deployment on or off.
     seeds : tuple of int
         Game seeds (>= 0), the seed of :class:`mpsensor.sim.GameConfig` too.
     t_max_factor : float or None
         Used when ``t_max`` is empty (> 0 then).
-    target_interval, heading_spread, capture_radius, capture_timeframe, replan_interval
+    target_interval, capture_radius, capture_timeframe, replan_interval
         One value for every game, as in :class:`~mpsensor.sweep.GameParams`
-        (``target_interval >= 0``, ``0 < heading_spread <= pi/2``, the others
-        as :class:`~mpsensor.scenario.GameConfig` checks them).
+        (``target_interval >= 0``, the others as
+        :class:`~mpsensor.scenario.GameConfig` checks them).
+    heading_spread : float or None
+        Of the restricted prior only (``0 < heading_spread <= pi/2``; None:
+        :data:`RESTRICTED_SPREAD`); the full prior's is :math:`\pi/2` and a
+        spec that plays it may not set this key.
     blocks : tuple of dict
         Sub-grids: each maps some of the other keys (not ``name``) to
         values; empty: this spec is one grid.
@@ -274,10 +316,13 @@ class SweepSpec:
     target_motion: tuple[str, ...] = ("cross",)
     layout: tuple[str, ...] = ("ring",)
     policy: tuple[str, ...] = ("reward",)
+    target_prior: tuple[str, ...] = ("full",)
+    detection_model: tuple[str, ...] = ("entry",)
+    reuse: tuple[bool, ...] = (False,)
     seeds: tuple[int, ...] = (0,)
     t_max_factor: float | None = 2.0
     target_interval: float = 5.0
-    heading_spread: float = math.pi / 3
+    heading_spread: float | None = None
     capture_radius: float | None = None
     capture_timeframe: float = 0.1
     replan_interval: float = 1.0
@@ -296,6 +341,8 @@ class SweepSpec:
                 axis = THEOREM_N
             elif key in _CHOICE_AXES:
                 axis = _choice_axis(chk, key, value)
+            elif key in _BOOL_AXES:
+                axis = _bool_axis(chk, key, value)
             else:
                 kind = int if key in _INT_AXES else float
                 axis = _collect(chk, check_number_list, key, value, kind)
@@ -317,9 +364,7 @@ class SweepSpec:
             else:
                 _collect(chk, check_positive, "t_max_factor", self.t_max_factor)
         _collect(chk, check_positive, "target_interval", self.target_interval, allow_zero=True)
-        spread = _collect(chk, check_real, "heading_spread", self.heading_spread)
-        if spread is not None and not 0 < spread <= math.pi / 2:
-            chk.add("heading_spread", self.heading_spread, "must be in (0, pi/2]")
+        self._check_spread(chk)
         problems, _ = game_problems(
             {
                 "capture_radius": self.capture_radius,
@@ -343,6 +388,21 @@ class SweepSpec:
                 else ("seeds", len(self.seeds))
             )
             fail(name, f"the grid has {count} games, more than {MAX_GAMES}", value)
+
+    def _check_spread(self, chk: Checker) -> None:
+        """``heading_spread``: in (0, pi/2], and only with the restricted prior."""
+        if self.heading_spread is None:
+            return
+        spread = _collect(chk, check_real, "heading_spread", self.heading_spread)
+        if spread is not None and not 0 < spread <= math.pi / 2:
+            chk.add("heading_spread", self.heading_spread, "must be in (0, pi/2]")
+        if isinstance(self.target_prior, tuple) and TargetPrior.FULL in self.target_prior:
+            chk.add(
+                "heading_spread",
+                self.heading_spread,
+                'applies to target_prior = "restricted" only (the full prior\'s heading is '
+                "uniform in (-pi/2, pi/2))",
+            )
 
     def _check_blocks(self, chk: Checker) -> tuple[SweepSpec, ...]:
         """The sub-specs of ``blocks`` (their problems recorded as ``blocks[i].key``)."""
@@ -474,13 +534,22 @@ class SweepSpec:
             target_motion=g["target_motion"],
             layout=g["layout"],
             policy=g["policy"],
+            target_prior=g["target_prior"],
+            detection_model=g["detection_model"],
+            reuse=g["reuse"],
             target_interval=self.target_interval,
-            heading_spread=self.heading_spread,
+            heading_spread=self._spread(g["target_prior"]),
             capture_radius=self.capture_radius,
             capture_timeframe=self.capture_timeframe,
             replan_interval=self.replan_interval,
             seed=g["seeds"],
         )
+
+    def _spread(self, prior: str) -> float:
+        """The heading half-width of a game of ``prior``, rad."""
+        if prior == TargetPrior.FULL:
+            return math.pi / 2
+        return RESTRICTED_SPREAD if self.heading_spread is None else self.heading_spread
 
     def subset(self, **axes: Any) -> SweepSpec:
         """A copy with some keys replaced (e.g. ``seeds=(0, 1)``); blocks keep
@@ -501,6 +570,19 @@ def _choice_axis(chk: Checker, key: str, value: Any) -> tuple[str, ...] | None:
             return None
         out.append(str(member))
     return tuple(out)
+
+
+def _bool_axis(chk: Checker, key: str, value: Any) -> tuple[bool, ...] | None:
+    """A list of booleans (a scalar is a list of one)."""
+    items = list(value) if isinstance(value, (list, tuple)) else [value]
+    if not items:
+        chk.add(key, value, "must not be empty")
+        return None
+    for x in items:
+        if not isinstance(x, bool):
+            chk.add(key, x, "must be true or false")
+            return None
+    return tuple(items)
 
 
 def _seed_range(chk: Checker, table: Mapping[str, Any], where: str) -> tuple[int, ...] | None:
