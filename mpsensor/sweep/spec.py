@@ -396,7 +396,7 @@ class SweepSpec:
         spread = _collect(chk, check_real, "heading_spread", self.heading_spread)
         if spread is not None and not 0 < spread <= math.pi / 2:
             chk.add("heading_spread", self.heading_spread, "must be in (0, pi/2]")
-        if isinstance(self.target_prior, tuple) and TargetPrior.FULL in self.target_prior:
+        elif isinstance(self.target_prior, tuple) and TargetPrior.FULL in self.target_prior:
             chk.add(
                 "heading_spread",
                 self.heading_spread,
