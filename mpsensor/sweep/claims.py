@@ -13,7 +13,7 @@ from collections.abc import Callable, Iterable, Mapping, Sequence
 from typing import Any
 
 from mpsensor.sim.outcomes import TargetFate
-from mpsensor.stats import Proportion, proportion
+from mpsensor.stats import IntervalMethod, McNemarResult, Proportion, mcnemar_exact, proportion
 from mpsensor.sweep.records import GameRecord, TargetRecord
 from mpsensor.sweep.results import ClaimVerdict, StepRow
 
@@ -21,9 +21,15 @@ __all__ = [
     "ALPHA",
     "PHASES",
     "SLACK",
+    "censor_factor",
+    "censored_ratio",
     "count",
+    "draw_of",
+    "draws",
+    "factor_text",
     "game_within",
     "largest",
+    "paired_difference",
     "phase_outcome",
     "ratio",
     "verdicts",
@@ -34,7 +40,9 @@ __all__ = [
 #: Relative slack of "t <= bound" (rounding of the recorded times).
 SLACK = 1e-9
 
-#: Significance level of the McNemar tests of the step.
+#: Significance level of every test of the report (the step's and the arms'
+#: McNemar tests): a p-value below it is "significant", any other (0.0525
+#: too) is not.
 ALPHA = 0.05
 
 #: The phases of App. C: (name, start field, end field, bound, printed bound).
@@ -61,6 +69,91 @@ def game_within(r: GameRecord, bound: float | None, *, from_last_entry: bool = F
 def count(games: Sequence[GameRecord], test: Callable[[GameRecord], bool]) -> Proportion:
     """The games for which ``test`` holds, as a :class:`~mpsensor.stats.Proportion`."""
     return proportion(sum(bool(test(r)) for r in games), len(games))
+
+
+def draw_of(r: GameRecord) -> tuple:
+    """The target draw of a game (what :func:`mpsensor.sweep.games.random_targets`
+    depends on): games with one draw met the same targets, whatever their
+    :math:`N`, layout, motion, detection model or reuse."""
+    prior = r.target_prior or "restricted"
+    spread = None if prior == "full" else r.heading_spread
+    return (
+        r.seed,
+        r.n_targets,
+        r.side,
+        r.v_target_min,
+        r.v_target_max,
+        prior,
+        spread,
+        r.target_interval,
+    )
+
+
+def draws(games: Iterable[GameRecord]) -> int:
+    """The effective sample size of a set of games: its distinct target draws
+    (:func:`draw_of`; the games of one seed at several N count once)."""
+    return len({draw_of(r) for r in games})
+
+
+def censor_factor(r: GameRecord) -> float | None:
+    r""":math:`c` of a game: it ran until :math:`c\,T_u` (corrected): the spec's
+    ``t_max_factor``, else ``t_max_used / t_u_corrected``; None if unknown."""
+    if r.t_max_factor:
+        return float(r.t_max_factor)
+    if r.t_max_used and r.t_u_corrected:
+        return float(r.t_max_used) / float(r.t_u_corrected)
+    return None
+
+
+def factor_text(games: Iterable[GameRecord]) -> str:
+    """``"1.25"`` (or ``"1.25, 2"``) -- the :math:`c` of a set of games."""
+    cs = sorted({round(c, 6) for c in (censor_factor(r) for r in games) if c is not None})
+    return ", ".join(f"{c:g}" for c in cs) or "c"
+
+
+def censored_ratio(r: GameRecord) -> tuple[float | None, bool]:
+    r"""(:math:`t_f / T_u`, censored?) of a game: a game that did not end (a
+    target still in S at :math:`c\,T_u`, or one that left S) counts as
+    censored at :math:`c` (its :math:`t_f / T_u` is at least that)."""
+    if r.terminated and r.t_f is not None and r.t_u_corrected:
+        return r.t_f / r.t_u_corrected, False
+    return censor_factor(r), True
+
+
+def paired_difference(
+    a: Sequence[bool], b: Sequence[bool], *, confidence: float = 0.95
+) -> tuple[McNemarResult, float | None, float | None, float | None]:
+    r"""The paired comparison of two arms on the same draws.
+
+    Parameters
+    ----------
+    a, b : sequence of bool
+        The outcome of each draw under arm A and arm B.
+    confidence : float
+
+    Returns
+    -------
+    test : McNemarResult
+        The exact McNemar test (:func:`mpsensor.stats.mcnemar_exact`).
+    difference : float or None
+        :math:`\hat p_B - \hat p_A = (n_{B\,only} - n_{A\,only}) / n`.
+    low, high : float or None
+        Its interval, exact conditional on the :math:`d` discordant pairs:
+        :math:`(2	heta - 1)\,d / n` at the ends of the Clopper-Pearson
+        interval of :math:`	heta = n_{B\,only} / d`; with :math:`d = 0`,
+        :math:`\pm` the Clopper-Pearson upper end of the discordance rate
+        :math:`0/n`.  None without pairs.
+    """
+    test = mcnemar_exact(a, b)
+    n, d = test.pairs, test.a_only + test.b_only
+    if n == 0:
+        return test, None, None, None
+    diff = (test.b_only - test.a_only) / n
+    if d == 0:
+        up = proportion(0, n, confidence=confidence, method=IntervalMethod.CLOPPER_PEARSON).high
+        return test, diff, -float(up), float(up)
+    theta = proportion(test.b_only, d, confidence=confidence, method=IntervalMethod.CLOPPER_PEARSON)
+    return test, diff, (2 * theta.low - 1) * d / n, (2 * theta.high - 1) * d / n
 
 
 def ratio(r: GameRecord, bound: float | None) -> float | None:
@@ -119,9 +212,10 @@ def _claim(
     failed = [r for r in games if not test(r)]
     bad = [r.game_id for r in failed][:5]
     unended = sum(not r.terminated for r in failed)
-    detail = ""
+    c = factor_text(games)
+    detail = f": not ended by {c} T_u" if failed and "termination" in claim else ""
     if failed and "termination" not in claim:
-        detail = f": {unended} did not end, {len(failed) - unended} ended late"
+        detail = f": {unended} not ended by {c} T_u, {len(failed) - unended} ended late"
     return ClaimVerdict(
         claim=claim,
         statement=statement,
@@ -129,14 +223,22 @@ def _claim(
         holds=p,
         verdict=_verdict_text(p, "games", detail),
         counterexamples=tuple(bad),
+        k=_k_of(games),
+        effective_n=draws(games),
     )
+
+
+def _k_of(games: Sequence[GameRecord]) -> int | None:
+    """The k of a scope when it is one."""
+    ks = {r.k for r in games}
+    return ks.pop() if len(ks) == 1 else None
 
 
 def _phase_claim(
     claim: str, statement: str, scope: str, games: Sequence[GameRecord], phase: int, printed: bool
 ) -> ClaimVerdict:
     _, start, end, b_corr, b_print = PHASES[phase]
-    ok, bad = [], []
+    ok, bad, seen = [], [], set()
     for r in games:
         bound = getattr(r, b_print if printed else b_corr)
         for o in r.target_records():
@@ -144,6 +246,7 @@ def _phase_claim(
             if within is None:
                 continue
             ok.append(within)
+            seen.add((draw_of(r), o.target))
             if not within and r.game_id not in bad:
                 bad.append(r.game_id)
     p = proportion(sum(ok), len(ok))
@@ -154,6 +257,8 @@ def _phase_claim(
         holds=p,
         verdict=_verdict_text(p, "targets"),
         counterexamples=tuple(bad[:5]),
+        k=_k_of(games),
+        effective_n=len(seen),
     )
 
 
@@ -165,7 +270,8 @@ def verdicts(
     Parameters
     ----------
     games : sequence of GameRecord
-        The scope (e.g. the games under the premise), errors excluded.
+        The scope (e.g. the games under the premise, of one :math:`k`: the
+        report never pools across :math:`k`), errors excluded.
     scope_name : str
         Its name in the verdicts' ``scope``.
     prefix : str
@@ -191,7 +297,7 @@ def verdicts(
             lambda r: game_within(r, r.t_ell),
         ),
         _below_n_min(lt, scope_name, prefix),
-        _step_verdict(steps, scope_name, prefix),
+        _step_verdict(steps, scope_name, prefix, _k_of(games)),
     ]
 
 
@@ -300,6 +406,7 @@ def _below_n_min(lt: Sequence[GameRecord], scope_name: str, prefix: str) -> Clai
     """App. C: with N < N_min termination is not guaranteed (shown if a game did not end)."""
     not_ended = sum(not r.terminated for r in lt)
     p = proportion(not_ended, len(lt))
+    c = factor_text(lt)
     return ClaimVerdict(
         claim=prefix + "N < N_min not guaranteed",
         statement="App. C: with N < N_min the game cannot be guaranteed to terminate",
@@ -309,25 +416,31 @@ def _below_n_min(lt: Sequence[GameRecord], scope_name: str, prefix: str) -> Clai
             "no games in scope"
             if not lt
             else (
-                f"shown: {not_ended} of {len(lt)} games did not terminate ({p.text()})"
+                f"shown: {not_ended} of {len(lt)} games not ended by {c} T_u ({p.text()})"
                 if not_ended
                 else f"not shown: every one of {len(lt)} games terminated "
                 "(a worst case may still not)"
             )
         ),
         counterexamples=tuple(r.game_id for r in lt if not r.terminated)[:5],
+        k=_k_of(lt),
+        effective_n=draws(lt),
     )
 
 
-def _step_verdict(steps: Sequence[StepRow], scope_name: str, prefix: str) -> ClaimVerdict:
+def _step_verdict(
+    steps: Sequence[StepRow], scope_name: str, prefix: str, k: int | None
+) -> ClaimVerdict:
     """Where termination steps up, per group."""
     found = "; ".join(f"{s.group}: {s.supported}" for s in steps) or "no groups in scope"
     return ClaimVerdict(
         claim=prefix + "step",
-        statement="where termination steps up, and which N_min (4.1 or App. C) it supports",
+        statement="where termination steps up, and which N_min (4.1 or App. C) it supports "
+        f"(paired exact McNemar, two-sided, alpha = {ALPHA:g})",
         scope=scope_name,
         holds=None,
         verdict=found,
+        k=k,
     )
 
 
@@ -337,18 +450,24 @@ def worst_verdicts(worst: Sequence[Mapping[str, Any]]) -> list[ClaimVerdict]:
     for w in worst:
         best = w.get("best") or {}
         ratio = best.get("ratio")
-        ended = "ended" if best.get("terminated") else "did not end"
+        ended = (
+            "ended"
+            if best.get("terminated")
+            else "not ended by c T_u: censored at c, the true value is at least this"
+        )
+        sample = w.get("sample_worst")
+        beside = "" if sample is None else f"; the random sample's worst {sample:.4g}"
         text = (
             "no evaluation"
             if ratio is None
-            else f"max t_f / T_u = {ratio:.4g} ({ended}; {w.get('evaluations')} games, "
-            f"seed {w.get('seed')})"
+            else f"max t_f / T_u >= {ratio:.4g} ({ended}; {w.get('evaluations')} games, "
+            f"seeds {w.get('seeds', w.get('seed'))}{beside})"
         )
         out.append(
             ClaimVerdict(
                 claim="worst case " + str(w.get("label", "")),
-                statement="the largest t_f / T_u (corrected) an optimiser finds over entry "
-                "points and headings (targets at V_tau,min, simultaneous entry)",
+                statement="the largest t_f / T_u (corrected) an optimiser finds over the full "
+                "prior (entry points, headings, speeds), started from the sample's worst games",
                 scope=str(w.get("label", "")),
                 holds=None,
                 verdict=text,

@@ -28,9 +28,14 @@ from mpsensor.stats import mcnemar_exact, proportion, quantile_interval
 from mpsensor.sweep.claims import (
     ALPHA,
     PHASES,
+    censor_factor,
+    censored_ratio,
     count,
+    draw_of,
+    draws,
     game_within,
     largest,
+    paired_difference,
     phase_outcome,
     ratio,
     verdicts,
@@ -42,6 +47,7 @@ from mpsensor.sweep.markdown import markdown
 from mpsensor.sweep.params import PARAM_KEYS
 from mpsensor.sweep.records import GameRecord
 from mpsensor.sweep.results import (
+    ArmRow,
     CellRow,
     EscapeRow,
     GameError,
@@ -59,6 +65,17 @@ __all__ = ["report"]
 _GROUP_KEYS = tuple(key for key in PARAM_KEYS if key not in ("n_sensors", "seed"))
 #: Always in a group's label, with their short names.
 _LABEL_KEYS = {"side": "L", "radius": "r", "k": "k", "n_targets": "M"}
+#: A parameter's value in a record written before the key existed.
+_OLD_DEFAULTS = {
+    "target_motion": "cross",
+    "layout": "ring",
+    "policy": "reward",
+    "target_prior": "restricted",
+    "detection_model": "entry",
+    "reuse": False,
+}
+#: The keys whose groups are paired arms (same draws, one cause changed).
+ARM_KEYS = ("target_motion", "detection_model", "reuse", "layout")
 
 
 def _motion(r: GameRecord) -> str:
@@ -72,14 +89,8 @@ def _layout(r: GameRecord) -> str:
 def _group_key(r: GameRecord) -> tuple:
     values = []
     for key in _GROUP_KEYS:
-        if key == "target_motion":
-            values.append(_motion(r))
-        elif key == "layout":
-            values.append(_layout(r))
-        elif key == "policy":
-            values.append(r.policy or "reward")
-        else:
-            values.append(getattr(r, key))
+        value = getattr(r, key)
+        values.append(_OLD_DEFAULTS[key] if value is None and key in _OLD_DEFAULTS else value)
     return tuple(values)
 
 
@@ -111,6 +122,9 @@ def _cell(label: str, games: Sequence[GameRecord]) -> CellRow:
     r = games[0]
     t_f = [g.t_f if g.terminated and g.t_f is not None else math.inf for g in games]
     ps = [g.p_s2 for g in games if g.p_s2 is not None]
+    censored = [censored_ratio(g) for g in games]
+    top = max((c for c in censored if c[0] is not None), default=(None, False))
+    cs = [c for c in (censor_factor(g) for g in games) if c is not None]
     return CellRow(
         group=label,
         side=r.side,
@@ -137,10 +151,14 @@ def _cell(label: str, games: Sequence[GameRecord]) -> CellRow:
         t_u_printed=r.t_u_printed,
         t_f=quantile_interval(t_f, 0.5),
         t_f_max=largest(g.t_f for g in games if g.terminated),
-        ratio_max=largest(ratio(g, g.t_u_corrected) for g in games),
+        ratio_max=top[0],
         ratio_realised_max=largest(ratio(g, g.t_u_realised) for g in games),
         ell=r.ell,
         t_ell=r.t_ell,
+        draws=draws(games),
+        not_ended=sum(not g.terminated for g in games),
+        censor_factor=max(cs) if cs else None,
+        ratio_max_censored=bool(top[1]),
     )
 
 
@@ -175,6 +193,7 @@ def _phase_rows(label: str, games: Sequence[GameRecord]) -> list[PhaseRow]:
                 within_printed=proportion(sum(ok_p), len(ok_p)),
                 ratio_median=float(np.median(ratios)) if ratios else None,
                 ratio_max=max(ratios) if ratios else None,
+                draws=draws(games),
             )
         )
     return rows
@@ -244,6 +263,11 @@ def _step(label: str, per_n: Mapping[int, Sequence[GameRecord]]) -> StepRow:
         return None
 
     step = all_from if all_from is not None else plateau
+    at_step = None
+    if step is not None and step != ns[0]:
+        below = ns[ns.index(step) - 1]
+        a, b = _paired(per_n[below], per_n[step])
+        at_step = mcnemar_exact(a, b) if a else None
     if max(rate.values()) == 0.0:
         supported = "undetermined: no game of the grid terminated"
     elif step is None:
@@ -258,6 +282,12 @@ def _step(label: str, per_n: Mapping[int, Sequence[GameRecord]]) -> StepRow:
         supported = "eq. 4.1"
     else:
         supported = f"neither (step at N = {step})"
+    if step is not None and step != ns[0] and (at_step is None or at_step.p_value >= ALPHA):
+        p = "no pairs" if at_step is None else f"p = {at_step.p_value:.3g}"
+        supported = (
+            f"not significant at alpha = {ALPHA:g} ({p} >= alpha at N = {step}): "
+            f"not supported (the point estimate would say: {supported})"
+        )
     return StepRow(
         group=label,
         n_min=nmin,
@@ -267,7 +297,92 @@ def _step(label: str, per_n: Mapping[int, Sequence[GameRecord]]) -> StepRow:
         at_n_min=at(nmin),
         at_n_min_exception=at(nmin_x) if nmin_x != nmin else None,
         supported=supported,
+        at_step=at_step,
     )
+
+
+# --------------------------------------------------------------------------
+# the arms
+
+
+def _arm_label(key: tuple, arm: str) -> str:
+    """The label of the groups of one arm comparison (``arm`` left out)."""
+    parts = [f"{short}={key[_GROUP_KEYS.index(name)]:g}" for name, short in _LABEL_KEYS.items()]
+    parts += [
+        f"{name}={key[_GROUP_KEYS.index(name)]}"
+        for name in ARM_KEYS
+        if name != arm and name in _GROUP_KEYS
+    ]
+    parts.append(f"prior={key[_GROUP_KEYS.index('target_prior')]}")
+    return " ".join(parts)
+
+
+def _arm_rows(groups: Mapping[tuple, Mapping[int, Sequence[GameRecord]]]) -> list[ArmRow]:
+    """Every pair of groups that differ in one arm key only, at every N both
+    played, on the draws both played (:class:`ArmRow`)."""
+    keys = sorted(groups, key=lambda k: tuple(str(x) for x in k))
+    rows = []
+    for i, ka in enumerate(keys):
+        for kb in keys[i + 1 :]:
+            diff = [j for j, (x, y) in enumerate(zip(ka, kb, strict=True)) if x != y]
+            if len(diff) != 1 or _GROUP_KEYS[diff[0]] not in ARM_KEYS:
+                continue
+            arm = _GROUP_KEYS[diff[0]]
+            a_key, b_key = sorted((ka, kb), key=lambda k: str(k[diff[0]]))
+            for n in sorted(set(groups[a_key]) & set(groups[b_key])):
+                rows += _arm_pair(a_key, b_key, arm, n, groups[a_key][n], groups[b_key][n])
+    return rows
+
+
+def _arm_pair(
+    a_key: tuple,
+    b_key: tuple,
+    arm: str,
+    n: int,
+    a_games: Sequence[GameRecord],
+    b_games: Sequence[GameRecord],
+) -> list[ArmRow]:
+    """The :class:`ArmRow` of each outcome at one N."""
+    b_by = {draw_of(r): r for r in b_games}
+    pairs = [(r, b_by[draw_of(r)]) for r in a_games if draw_of(r) in b_by]
+    if not pairs:
+        return []
+    j = _GROUP_KEYS.index(arm)
+    out = []
+    outcomes = {
+        "terminated": lambda r: bool(r.terminated),
+        "t_f <= T_u": lambda r: game_within(r, r.t_u_corrected),
+    }
+    for name, test in outcomes.items():
+        a = [test(ra) for ra, _ in pairs]
+        b = [test(rb) for _, rb in pairs]
+        mc, d, low, high = paired_difference(a, b)
+        if mc.p_value < ALPHA:
+            verdict = (
+                f"{b_key[j]} {'higher' if mc.b_only > mc.a_only else 'lower'} "
+                f"(p = {mc.p_value:.3g} < alpha = {ALPHA:g})"
+            )
+        else:
+            verdict = f"no difference shown at alpha = {ALPHA:g} (p = {mc.p_value:.3g})"
+        out.append(
+            ArmRow(
+                group=_arm_label(a_key, arm),
+                arm=arm,
+                a=str(a_key[j]),
+                b=str(b_key[j]),
+                n_sensors=n,
+                outcome=name,
+                pairs=len(pairs),
+                rate_a=proportion(sum(a), len(a)),
+                rate_b=proportion(sum(b), len(b)),
+                difference=d,
+                low=low,
+                high=high,
+                test=mc,
+                verdict=verdict,
+            )
+        )
+    return out
 
 
 # --------------------------------------------------------------------------
@@ -437,6 +552,7 @@ def report(
         groups[_group_key(r)][r.n_sensors].append(r)
     labels = _labels(groups)
     cells, phases, escapes, steps, steps_premise, tl = [], [], [], [], [], []
+    k_of: dict[str, int] = {}
     for key in sorted(groups, key=lambda k: tuple(str(x) for x in k)):
         per_n = groups[key]
         for n in sorted(per_n):
@@ -444,14 +560,23 @@ def report(
             phases += _phase_rows(labels[key], per_n[n])
             escapes.append(_escape_row(labels[key], per_n[n]))
         step = _step(labels[key], per_n)
+        k_of[step.group] = key[_GROUP_KEYS.index("k")]
         steps.append(step)
         if motion_class(key[_GROUP_KEYS.index("target_motion")], "target_motion").stays_inside:
             steps_premise.append(step)  # targets stay in S: the premise's groups
         tl += _t_ell_rows(labels[key], per_n)
     premise = [r for r in ok if r.premise]
-    on_premise = verdicts(premise, "premise games", "", steps_premise)
+    ks = sorted({r.k for r in ok})
+    on_premise, extra = [], []
+    for k in ks or [None]:  # never pooled across k
+        of_k = [s for s in steps_premise if k_of[s.group] == k]
+        everyone = [s for s in steps if k_of[s.group] == k]
+        scope = "" if k is None else f", k = {k}"
+        on_premise += verdicts(
+            [r for r in premise if r.k == k], f"premise games{scope}", "", of_k
+        )
+        extra += verdicts([r for r in ok if r.k == k], f"all games{scope}", "all: ", everyone)
     on_premise += worst_verdicts(worst_cases)
-    extra = verdicts(ok, "all games", "all: ", steps)
     summary = SweepSummary(
         games=len(games),
         errors=len(errors),
@@ -460,6 +585,12 @@ def report(
         layouts=tuple(sorted({_layout(r) for r in ok})),
         groups=len(groups),
         min_games_per_cell=min((c.games for c in cells), default=0),
+        draws=draws(ok),
+        ks=tuple(ks),
+        censor_factors=tuple(
+            sorted({round(c, 6) for c in (censor_factor(r) for r in ok) if c is not None})
+        ),
+        alpha=ALPHA,
     )
     shown = premise or ok  # the box plots pool the premise games when there are any
     figures = sweep_figures(cells, *_figure_values(shown), escapes, out) if ok else []
@@ -476,6 +607,7 @@ def report(
         phases=tuple(phases),
         escapes=tuple(escapes),
         t_ell=tuple(tl),
+        arms=tuple(_arm_rows(groups)),
         errors=errors,
         all_games_verdicts=tuple(extra),
         worst_cases=tuple(dict(w) for w in worst_cases),

@@ -17,6 +17,7 @@ from mpsensor._validation import fail
 from mpsensor.stats import IntervalMethod, McNemarResult, Proportion, QuantileInterval
 
 __all__ = [
+    "ArmRow",
     "CellRow",
     "ClaimVerdict",
     "EscapeRow",
@@ -91,7 +92,7 @@ class _Row:
 
 @dataclass(frozen=True, kw_only=True)
 class SweepSummary(_Row):
-    """What the records hold.
+    r"""What the records hold.
 
     Attributes
     ----------
@@ -106,6 +107,16 @@ class SweepSummary(_Row):
         Study groups (games that differ only in :math:`N` and the seed).
     min_games_per_cell : int
         The fewest games of a cell (the referee's ">= 300 per cell").
+    draws : int
+        Distinct target draws over every game (the effective sample size of
+        a statistic pooled over every game).
+    ks : tuple of int
+        The values of :math:`k` played; no verdict pools games across them.
+    censor_factors : tuple of float
+        The :math:`c` of the games: each ran until :math:`c\,T_u`
+        (corrected); "not ended by :math:`c\,T_u`" is a game still running then.
+    alpha : float
+        The significance level of every test of the report.
     """
 
     games: int
@@ -115,6 +126,10 @@ class SweepSummary(_Row):
     layouts: tuple[str, ...]
     groups: int
     min_games_per_cell: int
+    draws: int = 0
+    ks: tuple[int, ...] = ()
+    censor_factors: tuple[float, ...] = ()
+    alpha: float = 0.05
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -137,6 +152,13 @@ class ClaimVerdict(_Row):
         scope"``, or the step's finding.
     counterexamples : tuple of str
         Up to five game ids where it fails.
+    k : int or None
+        The :math:`k` of every game in scope (verdicts are per :math:`k`).
+    effective_n : int or None
+        Distinct target draws in scope (of targets: distinct draws times
+        target indices); the games of one draw at several :math:`N` are not
+        independent, so the interval of ``holds`` (on its ``trials``) is
+        optimistic when this is smaller.
     """
 
     _PROPORTIONS = ("holds",)
@@ -147,6 +169,8 @@ class ClaimVerdict(_Row):
     holds: Proportion | None
     verdict: str
     counterexamples: tuple[str, ...] = ()
+    k: int | None = None
+    effective_n: int | None = None
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -183,12 +207,25 @@ class CellRow(_Row):
         counts as :math:`+\infty`), with its distribution-free 95 % interval.
     t_f_max : float or None
         Over the games that ended, s.
-    ratio_max, ratio_realised_max : float or None
-        Largest :math:`t_f / T_u` (corrected; realised speeds).
+    ratio_max : float or None
+        Largest :math:`t_f / T_u` (corrected), a game that did not end
+        counted as censored at :math:`c` (``ratio_max_censored``: the
+        largest is such a game, so the true value is at least this).
+    ratio_realised_max : float or None
+        Largest :math:`t_f / T_u` with realised speeds, over the games that
+        ended.
     ell : int or None
         Largest :math:`\ell` with :math:`N \ge N_\ell`.
     t_ell : float or None
         :math:`T_\ell` for it, s.
+    draws : int
+        Distinct target draws of the cell (its effective sample size).
+    not_ended : int
+        Games not ended by :math:`c\,T_u` (a target still in S, or one that
+        left S).
+    censor_factor : float or None
+        :math:`c` (the largest of the cell's games).
+    ratio_max_censored : bool
     """
 
     _PROPORTIONS = (
@@ -227,6 +264,62 @@ class CellRow(_Row):
     ratio_realised_max: float | None
     ell: int | None
     t_ell: float | None
+    draws: int = 0
+    not_ended: int = 0
+    censor_factor: float | None = None
+    ratio_max_censored: bool = False
+
+
+@dataclass(frozen=True, kw_only=True)
+class ArmRow(_Row):
+    r"""Two arms compared on the same target draws, at one :math:`N`.
+
+    Two groups that differ in one arm key only (``target_motion``,
+    ``detection_model``, ``reuse``, ``layout``) play the same draws; each
+    draw's outcome under both is a pair (exact McNemar test).
+
+    Attributes
+    ----------
+    group : str
+        The groups' common label (the arm key left out).
+    arm : str
+        The key that differs.
+    a, b : str
+        Its value in arm A and arm B.
+    n_sensors : int
+    outcome : str
+        ``"terminated"`` (every target captured before :math:`c\,T_u`; with
+        ``"cross"`` targets, before any left S) or ``"t_f <= T_u"``.
+    pairs : int
+        Draws played under both arms (the effective sample size).
+    rate_a, rate_b : Proportion
+        The outcome's rate under each arm (95 % Wilson).
+    difference, low, high : float or None
+        :math:`\hat p_B - \hat p_A` and its 95 % interval
+        (:func:`mpsensor.sweep.claims.paired_difference`).
+    test : McNemarResult
+    verdict : str
+        At :attr:`SweepSummary.alpha`: ``"B higher (p = ... < alpha = 0.05)"``,
+        ``"B lower ..."`` or ``"no difference shown at alpha = 0.05 (p = ...)"``.
+    """
+
+    _PROPORTIONS = ("rate_a", "rate_b")
+    _RECORDS = {"test": McNemarResult}
+
+    group: str
+    arm: str
+    a: str
+    b: str
+    n_sensors: int
+    outcome: str
+    pairs: int
+    rate_a: Proportion
+    rate_b: Proportion
+    difference: float | None
+    low: float | None
+    high: float | None
+    test: McNemarResult
+    verdict: str
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -252,12 +345,20 @@ class StepRow(_Row):
     supported : str
         Which :math:`N_{\min}` the step supports: ``"eq. 4.1"``, ``"App. C
         exception"``, ``"both (they agree)"``, ``"neither (step at N = n)"``,
-        ``"no significant step within the grid ..."`` or ``"undetermined:
-        ..."`` (e.g. no game terminated).  The step is
-        ``all_terminate_from`` when there is one, else ``plateau_from``.
+        ``"no significant step within the grid ..."``, ``"undetermined:
+        ..."`` (e.g. no game terminated), or ``"not significant at alpha =
+        0.05 ..."`` when the paired test at the step (the N below it against
+        it) has :math:`p \ge \alpha`.  The step is ``all_terminate_from``
+        when there is one, else ``plateau_from``.
+    at_step : McNemarResult or None
+        The N of the grid below the step against the step.
     """
 
-    _RECORDS = {"at_n_min": McNemarResult, "at_n_min_exception": McNemarResult}
+    _RECORDS = {
+        "at_n_min": McNemarResult,
+        "at_n_min_exception": McNemarResult,
+        "at_step": McNemarResult,
+    }
 
     group: str
     n_min: int
@@ -267,6 +368,7 @@ class StepRow(_Row):
     at_n_min: McNemarResult | None
     at_n_min_exception: McNemarResult | None
     supported: str
+    at_step: McNemarResult | None = None
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -277,6 +379,8 @@ class PhaseRow(_Row):
     ----------
     group : str
     n_sensors : int
+    draws : int or None
+        Distinct target draws of the cell.
     phase : str
         ``"detect"`` (entry to the second distinct detection, against
         :math:`\Delta T_d`), ``"observe"`` (second to ``k``-th, against
@@ -307,6 +411,7 @@ class PhaseRow(_Row):
     within_printed: Proportion
     ratio_median: float | None
     ratio_max: float | None
+    draws: int | None = None
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -393,6 +498,7 @@ _SECTIONS: dict[str, type] = {
     "phases": PhaseRow,
     "escapes": EscapeRow,
     "t_ell": TEllRow,
+    "arms": ArmRow,
     "errors": GameError,
 }
 
@@ -414,6 +520,8 @@ class SweepReport:
     phases : tuple of PhaseRow
     escapes : tuple of EscapeRow
     t_ell : tuple of TEllRow
+    arms : tuple of ArmRow
+        The paired comparisons of the arms.
     errors : tuple of GameError
     worst_cases : tuple of dict
         The worst-case searches given to the report
@@ -432,15 +540,19 @@ class SweepReport:
     escapes: tuple[EscapeRow, ...]
     t_ell: tuple[TEllRow, ...]
     errors: tuple[GameError, ...]
+    arms: tuple[ArmRow, ...] = ()
     worst_cases: tuple[dict[str, Any], ...] = ()
     files: tuple[str, ...] = ()
 
-    def verdict(self, claim: str) -> ClaimVerdict:
-        """The verdict on one claim, by its id."""
-        for v in self.verdicts:
-            if v.claim == claim:
-                return v
-        fail("claim", f"must be one of {[v.claim for v in self.verdicts]}", claim)
+    def verdict(self, claim: str, k: int | None = None) -> ClaimVerdict:
+        """The verdict on one claim, by its id (and :math:`k`, needed when
+        the report has several)."""
+        found = [v for v in self.verdicts if v.claim == claim and (k is None or v.k == k)]
+        if len(found) == 1:
+            return found[0]
+        if len(found) > 1:
+            fail("k", f"must be given: claim {claim!r} has a verdict per k", k)
+        fail("claim", f"must be one of {sorted({v.claim for v in self.verdicts})}", claim)
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> SweepReport:
@@ -448,7 +560,7 @@ class SweepReport:
         kw = _kwargs(cls, data, "report")
         out: dict[str, Any] = {"summary": SweepSummary.from_dict(kw["summary"])}
         for name, row in _SECTIONS.items():
-            out[name] = tuple(row.from_dict(r) for r in kw[name])
+            out[name] = tuple(row.from_dict(r) for r in kw.get(name, ()))
         out["worst_cases"] = tuple(dict(w) for w in kw.get("worst_cases", ()))
         out["files"] = tuple(kw.get("files", ()))
         return cls(**out)

@@ -140,7 +140,8 @@ def test_verdicts_under_the_premise(study):
     assert rep.verdict("termination (App. C N_min)").holds == proportion(30, 30)
     v = rep.verdict("t_f <= T_u")  # seed 0 at N = 9 took 120 s > 100 s
     assert v.holds == proportion(19, 20) and v.counterexamples == ("g-N9-s0-reflect",)
-    assert v.verdict.startswith("fails in 1 of 20 games: 0 did not end, 1 ended late")
+    assert v.verdict.startswith("fails in 1 of 20 games: 0 not ended by 2 T_u, 1 ended late")
+    assert v.k == 3 and v.effective_n == 10  # 20 games at N = 9, 10 hold 10 target draws
     assert rep.verdict("t_f <= T_u printed").holds == proportion(18, 20)  # and 95 > 90
     assert rep.verdict("t_f <= T_u after last entry").holds == proportion(19, 20)
     assert rep.verdict("t_f <= T_l").holds == proportion(19, 20)
