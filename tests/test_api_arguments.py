@@ -133,7 +133,7 @@ CALLS = {
     ),
     "worst_case_search": (
         sweep.worst_case_search,
-        dict(params=_GAME, maxiter=0, popsize=2, seed=0, workers=1),
+        dict(params=_GAME, maxiter=0, popsize=2, seeds=(0,), workers=1),
     ),
     "n_ell": (bounds.n_ell, dict(side=10.0, radius=1.0, k=3, n_targets=2, ell=1)),
     "t_u": (

@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from mpsensor.sim.outcomes import TargetStage
-from mpsensor.stats import Proportion, proportion
+from mpsensor.stats import Proportion
 from mpsensor.sweep.results import ClaimVerdict, SweepReport
 
 __all__ = ["markdown"]
@@ -36,8 +36,11 @@ def _md_table(header: Sequence[str], rows: Iterable[Sequence[Any]]) -> str:
 
 def _verdict_table(verdicts: Sequence[ClaimVerdict]) -> str:
     return _md_table(
-        ["claim", "scope", "verdict", "e.g."],
-        [(v.claim, v.scope, v.verdict, ", ".join(v.counterexamples[:2])) for v in verdicts],
+        ["claim", "k", "scope", "verdict", "effective n (draws)", "e.g."],
+        [
+            (v.claim, v.k, v.scope, v.verdict, v.effective_n, ", ".join(v.counterexamples[:2]))
+            for v in verdicts
+        ],
     )
 
 
@@ -46,21 +49,15 @@ def markdown(rep: SweepReport, figures: Sequence[Path]) -> str:
     :math:`T_\ell`, worst cases, figures and errors."""
     md = [
         *_intro(rep),
-        "## Verdicts under the premise",
+        "## Verdicts on the 'premise' games (reflecting targets, totally covering layout), per k",
         "",
         _verdict_table(rep.verdicts),
         "",
-        "## The same claims on every game (premise or not)",
+        "## The same claims on every game, per k",
         "",
         _verdict_table(rep.all_games_verdicts),
         "",
-        "## Per group, N >= N_min under the premise",
-        "",
-        _md_table(
-            ["group", "N", "games", "terminated", "t_f <= T_u", "t_f <= T_u printed"],
-            _group_rows(rep),
-        ),
-        "",
+        *_arm_section(rep),
         *_step_section(rep),
         *_cell_section(rep),
         *_phase_section(rep),
@@ -76,19 +73,66 @@ def markdown(rep: SweepReport, figures: Sequence[Path]) -> str:
 
 def _intro(rep: SweepReport) -> list[str]:
     s = rep.summary
+    c = ", ".join(f"{x:g}" for x in s.censor_factors) or "c"
     return [
         "# Sweep report: Theorem 4.1 against simulated games",
         "",
-        f"{s.games} games ({s.errors} errors, not counted below) in {s.groups} groups; "
-        f"{s.premise_games} under the theorem's premise (targets stay in S: "
-        '`target_motion = "reflect"`, and the initial layout totally covering, P_S^2 = 1). '
+        f"{s.games} games ({s.errors} errors, not counted below) in {s.groups} groups, "
+        f"{s.draws} distinct target draws; k = {', '.join(map(str, s.ks)) or '-'} "
+        "(no verdict pools games across k). "
+        f"{s.premise_games} 'premise' games: targets that stay in S "
+        '(`target_motion = "reflect"`) and a totally covering initial layout (P_S^2 = 1). '
+        "Reflection is a stand-in, not the theorem's premise: App. C assumes a straight "
+        "track that is maintained, which a reflection breaks; the cross arm scores straight "
+        "targets by capture before they leave S. "
         f"Fewest games in a cell: {s.min_games_per_cell}. Motions: {', '.join(s.motions)}; "
         f"layouts: {', '.join(s.layouts)}.",
         "",
-        "Rates are given with their 95 % Wilson score interval and (successes/trials). "
+        "Rates are given with their 95 % Wilson score interval and (successes/trials), and "
+        "beside each its effective sample size: the distinct target draws (games of one seed "
+        "at several N, or in several arms, met the same targets and are not independent; "
+        "the interval on the trials is optimistic when the draws are fewer). "
+        f"Every test is two-sided at alpha = {s.alpha:g}: p >= alpha is 'not significant', "
+        "whatever its distance to alpha. "
+        f"Each game ran until c T_u (corrected), c = {c}: 'not ended by c T_u' is a game "
+        "with a target still in S then, or one that left S (it counts as t_f = inf, and in "
+        "max t_f / T_u as censored at c: '>=' marks a maximum that is such a game). "
         "Detections count once per distinct time (sec. 2: detections 'obtained at "
-        "different moments in time'). A game that did not end "
-        "counts as t_f = inf.",
+        "different moments in time').",
+        "",
+    ]
+
+
+def _arm_section(rep: SweepReport) -> list[str]:
+    if not rep.arms:
+        return []
+    return [
+        "## Arms, paired on the same target draws",
+        "",
+        "Two groups that differ in one key only, compared on the draws both played: "
+        "exact McNemar test (b/c: the draws where only B / only A has the outcome) and "
+        "the difference B - A with its 95 % interval (exact, conditional on the discordant "
+        f"pairs). Verdicts at alpha = {rep.summary.alpha:g}.",
+        "",
+        _md_table(
+            ["groups", "arm: A vs B", "N", "outcome", "pairs (draws)", "A", "B"]
+            + ["B - A [95 %]", "McNemar p (b/c)", "verdict"],
+            [
+                (
+                    r.group,
+                    f"{r.arm}: {r.a} vs {r.b}",
+                    r.n_sensors,
+                    r.outcome,
+                    r.pairs,
+                    r.rate_a,
+                    r.rate_b,
+                    f"{_fmt(r.difference)} [{_fmt(r.low)}, {_fmt(r.high)}]",
+                    _mcnemar(r.test),
+                    r.verdict,
+                )
+                for r in rep.arms
+            ],
+        ),
         "",
     ]
 
@@ -98,11 +142,13 @@ def _step_section(rep: SweepReport) -> list[str]:
         "## The step in termination",
         "",
         "Same seeds at every N (common random numbers): the McNemar tests are paired, exact, "
-        "two-sided.",
+        f"two-sided; a step is supported only if the test at it has p < alpha = "
+        f"{rep.summary.alpha:g}.",
         "",
         _md_table(
             ["group", "N_min (4.1)", "N_min (App. C)", "all end from N", "plateau from N"]
-            + ["McNemar N_min-1 -> N_min: p (b/c)", "at App. C's N_min", "supports"],
+            + ["McNemar N_min-1 -> N_min: p (b/c)", "at App. C's N_min", "at the step"]
+            + ["supports"],
             [
                 (
                     r.group,
@@ -112,6 +158,7 @@ def _step_section(rep: SweepReport) -> list[str]:
                     r.plateau_from,
                     _mcnemar(r.at_n_min),
                     _mcnemar(r.at_n_min_exception),
+                    _mcnemar(r.at_step),
                     r.supported,
                 )
                 for r in rep.steps
@@ -126,8 +173,9 @@ def _cell_section(rep: SweepReport) -> list[str]:
         "## Cells",
         "",
         _md_table(
-            ["group", "N", "N_min", "P_S^2", "premise", "games", "terminated"]
-            + ["t_f <= T_u", "T_u", "t_f median [95 %]", "max t_f/T_u"],
+            ["group", "N", "N_min", "P_S^2", "premise", "games", "effective n (draws)"]
+            + ["terminated", "not ended by c T_u", "t_f <= T_u", "T_u"]
+            + ["t_f median [95 %]", "max t_f/T_u"],
             [
                 (
                     r.group,
@@ -136,11 +184,13 @@ def _cell_section(rep: SweepReport) -> list[str]:
                     r.p_s2,
                     r.premise,
                     r.games,
+                    r.draws,
                     r.terminated,
+                    f"{r.not_ended} (c = {_fmt(r.censor_factor)})",
                     r.within_t_u,
                     r.t_u_corrected,
                     f"{_fmt(r.t_f.estimate)} [{_fmt(r.t_f.low)}, {_fmt(r.t_f.high)}]",
-                    r.ratio_max,
+                    (">= " if r.ratio_max_censored else "") + _fmt(r.ratio_max),
                 )
                 for r in rep.cells
             ],
@@ -156,8 +206,8 @@ def _phase_section(rep: SweepReport) -> list[str]:
         "A target whose phase had not finished when the bound ran out counts as beyond it.",
         "",
         _md_table(
-            ["group", "N", "phase", "bound", "targets", "within (corr.)", "within (printed)"]
-            + ["median ratio", "max ratio"],
+            ["group", "N", "phase", "bound", "targets", "effective n (draws)", "within (corr.)"]
+            + ["within (printed)", "median ratio", "max ratio"],
             [
                 (
                     r.group,
@@ -165,6 +215,7 @@ def _phase_section(rep: SweepReport) -> list[str]:
                     r.phase,
                     r.bound,
                     r.targets,
+                    r.draws,
                     r.within,
                     r.within_printed,
                     r.ratio_median,
@@ -235,39 +286,16 @@ def _worst_section(rep: SweepReport) -> list[str]:
     md = ["## Worst-case searches", ""]
     for w in rep.worst_cases:
         best = w.get("best") or {}
+        censored = "" if best.get("terminated") else ">= "
+        sample = w.get("sample_worst")
         md += [
-            f"- {w.get('label')}: max t_f / T_u = {_fmt(best.get('ratio'), 4)} "
-            f"({w.get('evaluations')} games, budget {w.get('budget')}, seed {w.get('seed')});"
-            f" entries {best.get('entry_points')}, headings {best.get('headings')}",
+            f"- {w.get('label')}: max t_f / T_u = {censored}{_fmt(best.get('ratio'), 4)} "
+            f"({w.get('evaluations')} games, budget {w.get('budget')}, "
+            f"seeds {w.get('seeds', w.get('seed'))}; the random sample's worst "
+            f"{_fmt(sample, 4)}); entries {best.get('entry_points')}, "
+            f"headings {best.get('headings')}",
         ]
     return [*md, ""]
-
-
-def _group_rows(rep: SweepReport) -> list[tuple]:
-    """The cells with N >= N_min under the premise, summed per group."""
-    groups: dict[str, list] = {}
-    for c in rep.cells:
-        if c.premise and c.n_sensors >= c.n_min:
-            groups.setdefault(c.group, []).append(c)
-    rows = []
-    for group, cells in groups.items():
-        games = sum(c.games for c in cells)
-
-        def total(name: str, cells: list = cells, games: int = games) -> Proportion:
-            return proportion(sum(getattr(c, name).successes for c in cells), games)
-
-        ns = f"{min(c.n_sensors for c in cells)}..{max(c.n_sensors for c in cells)}"
-        rows.append(
-            (
-                group,
-                ns,
-                games,
-                total("terminated"),
-                total("within_t_u"),
-                total("within_t_u_printed"),
-            )
-        )
-    return rows
 
 
 def _mcnemar(m: Any) -> str:

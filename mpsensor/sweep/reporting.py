@@ -572,9 +572,7 @@ def report(
         of_k = [s for s in steps_premise if k_of[s.group] == k]
         everyone = [s for s in steps if k_of[s.group] == k]
         scope = "" if k is None else f", k = {k}"
-        on_premise += verdicts(
-            [r for r in premise if r.k == k], f"premise games{scope}", "", of_k
-        )
+        on_premise += verdicts([r for r in premise if r.k == k], f"premise games{scope}", "", of_k)
         extra += verdicts([r for r in ok if r.k == k], f"all games{scope}", "all: ", everyone)
     on_premise += worst_verdicts(worst_cases)
     summary = SweepSummary(

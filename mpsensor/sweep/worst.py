@@ -1,24 +1,34 @@
 r"""A worst-case search for Theorem 4.1's bound: :func:`worst_case_search`.
 
-Random targets sample the bound; this attacks it.  For one game's
-parameters :math:`(L, r, k, M, N, \dots)` every target enters at
-:math:`t = 0` (simultaneous entry) at :math:`V_{\tau,\min}`, and
-:func:`scipy.optimize.differential_evolution` chooses the entry points and
-headings that maximise :math:`t_f / T_u` (corrected :math:`T_u`, the spec's
-speeds); each evaluation is one game (:func:`mpsensor.sweep.play_game`).
+Random targets sample the bound; this attacks it.  For one cell's
+parameters :math:`(L, r, k, M, N, \dots)` (its timing: target ``j`` enters
+at ``j * target_interval``), :func:`scipy.optimize.differential_evolution`
+chooses the targets that maximise :math:`t_f / T_u` (corrected :math:`T_u`,
+the spec's speeds) over the paper's full prior; each evaluation is one game
+(:func:`mpsensor.sweep.play_game`).
 
-Decision variables, two per target: the arc length :math:`s \in [0, 4L)`
-of the entry point along the perimeter (counter-clockwise from the origin:
-bottom, right, top, left side) and the heading offset from the inward
-normal of that side, in :math:`[-(\pi/2 - 10^{-3}), \pi/2 - 10^{-3}]`.
+Decision variables per target: the arc length :math:`s \in [0, 4L)` of the
+entry point along the perimeter (counter-clockwise from the origin:
+bottom, right, top, left side; corners included), the heading offset from
+the inward normal of that side in :math:`[-(\pi/2 - 10^{-9}), \pi/2 -
+10^{-9}]`, and the speed in :math:`[V_{\tau,\min}, V_{\tau,\max}]` (no
+variable when the two are equal).  Every game of the random sample of the
+cell (either prior) is a point of this space.
 
-Objective of one game: :math:`t_f / T_u` if it ended; if it did not,
-:math:`t_{\max} / T_u` (the game outlasted its limit: a termination
-failure, at least as bad as any game that ended) unless a target left S
-(``target_motion = "cross"``: outside the theorem's premise, scored 0).
-The budget is DE's: ``max(5, popsize * 2M)`` games per generation (scipy's
-population has at least 5 members), ``maxiter + 1`` generations (no early
-stop: ``tol = 0``); seeded.
+**Started from the sample.**  Given the records of the cell's random games
+(``sample``), the search plays at the seed of the worst of them and puts
+the ``starts`` worst games' targets, exactly, in the initial population of
+every optimiser seed (the rest: a seeded Latin hypercube); DE keeps the best
+member, so the result is at least the sample's worst :math:`t_f / T_u`
+(the first start replays the worst game itself).
+
+Objective of one game: :math:`t_f / T_u` if it ended; otherwise (a target
+still in S at :math:`c\,T_u`, or one that left S: not captured before
+leaving) :math:`c = t_{\max} / T_u`, *censored*: the game's true ratio is at
+least that.  The budget is DE's: ``max(5, popsize * D)`` games per
+generation (``D`` decision variables; scipy's population has at least 5
+members), ``maxiter + 1`` generations (no early stop: ``tol = 0``), per
+optimiser seed.
 """
 
 from __future__ import annotations
@@ -29,26 +39,29 @@ import functools
 import math
 import multiprocessing
 import time
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 from scipy import optimize
+from scipy.stats import qmc
 
-from mpsensor._validation import check_instance, check_int, check_rng
+from mpsensor._validation import check_instance, check_int, fail
 from mpsensor.geometry import INWARD_HEADINGS, SQUARE_SIDES
-from mpsensor.status import SolverResult, SolverStats, from_scipy
-from mpsensor.sweep.games import TargetSpec, _entry_point
-from mpsensor.sweep.params import GameParams
+from mpsensor.status import SolverResult, SolverStats, Status
+from mpsensor.sweep.games import TargetSpec, _entry_point, random_targets
+from mpsensor.sweep.params import PARAM_KEYS, GameParams
 from mpsensor.sweep.run import play_game
 
-__all__ = ["WorstCaseResult", "targets_of", "worst_case_search"]
+__all__ = ["WorstCaseResult", "score", "targets_of", "vector_of", "worst_case_search"]
 
 #: The heading offsets stay this far (rad) inside the inward half-circle.
-_EDGE = 1e-3
+_EDGE = 1e-9
 #: Perimeter sides in the order of the arc length s.
 _ARC_SIDES = ("bottom", "right", "top", "left")
+#: A decision vector within this of a start's is that start (its exact targets).
+_SAME = 1e-9
 
 
 def _entry(s: float, side: float) -> tuple[tuple[float, float], str]:
@@ -58,45 +71,97 @@ def _entry(s: float, side: float) -> tuple[tuple[float, float], str]:
     return _entry_point(name, s - q * side, side), name
 
 
-def targets_of(x: np.ndarray, params: GameParams) -> list[TargetSpec]:
-    """The targets of a decision vector (module docstring): all at
-    ``v_target_min``, entering at ``t = 0``.
+def _free_speed(params: GameParams) -> bool:
+    return float(params.v_target_max) > float(params.v_target_min)
+
+
+def _width(params: GameParams) -> int:
+    """Decision variables per target."""
+    return 3 if _free_speed(params) else 2
+
+
+def targets_of(x: np.ndarray | Sequence[float], params: GameParams) -> list[TargetSpec]:
+    """The targets of a decision vector (module docstring); target ``j``
+    enters at ``j * target_interval``.
 
     Parameters
     ----------
-    x : ndarray, shape (2 M,)
-        ``[s_1, offset_1, s_2, offset_2, ...]``.
+    x : array_like, shape (D M,)
+        ``[s_1, offset_1, (speed_1,) s_2, ...]``; the speed only when
+        ``v_target_min < v_target_max`` (else every target at that speed).
     params : GameParams
-        The game's parameters (``side``, ``v_target_min``).
+        The game's parameters (``side``, the speeds, ``target_interval``).
 
     Returns
     -------
     list of TargetSpec
     """
-    side = float(params.side)
+    side, w = float(params.side), _width(params)
     out = []
-    for s, offset in np.asarray(x, dtype=float).reshape(-1, 2):
-        point, name = _entry(s, side)
-        heading = INWARD_HEADINGS[SQUARE_SIDES.index(name)] + float(offset)
-        out.append(TargetSpec(point, heading, float(params.v_target_min), 0.0))
+    for j, row in enumerate(np.asarray(x, dtype=float).reshape(-1, w)):
+        point, name = _entry(row[0], side)
+        heading = INWARD_HEADINGS[SQUARE_SIDES.index(name)] + float(row[1])
+        speed = float(row[2]) if w == 3 else float(params.v_target_min)
+        out.append(TargetSpec(point, heading, speed, j * float(params.target_interval)))
     return out
 
 
-def _score(record: Mapping[str, Any]) -> float:
-    """t_f / T_u of a game's record (module docstring for the games that did not end)."""
+def vector_of(targets: Sequence[TargetSpec], params: GameParams) -> np.ndarray:
+    """The decision vector of some targets (the inverse of :func:`targets_of`,
+    up to rounding).
+
+    Parameters
+    ----------
+    targets : sequence of TargetSpec
+        On the boundary of S.
+    params : GameParams
+
+    Returns
+    -------
+    ndarray, shape (D M,)
+    """
+    side, w = float(params.side), _width(params)
+    out = []
+    for t in targets:
+        x, y = t.entry_point
+        if y == 0.0 and x < side:
+            q, along = 0, x
+        elif x == side and y < side:
+            q, along = 1, y
+        elif y == side and x > 0.0:
+            q, along = 2, side - x
+        else:
+            q, along = 3, side - y
+        normal = INWARD_HEADINGS[SQUARE_SIDES.index(_ARC_SIDES[q])]
+        offset = math.remainder(float(t.heading) - normal, 2.0 * math.pi)
+        row = [q * side + along, offset] + ([float(t.speed)] if w == 3 else [])
+        out += row
+    return np.array(out, dtype=float)
+
+
+def score(record: Mapping[str, Any]) -> tuple[float, bool]:
+    """(:math:`t_f / T_u`, censored?) of a game's record (module docstring)."""
     t_u = record.get("t_u_corrected")
     if record.get("error") is not None or not t_u:
-        return 0.0
+        return 0.0, False
     if record.get("terminated"):
-        return float(record["t_f"]) / t_u
-    if record.get("escapes"):
-        return 0.0  # a target left S: outside the premise
-    return float(record["end_time"]) / t_u
+        return float(record["t_f"]) / t_u, False
+    limit = record.get("t_max_used") or record.get("end_time") or 0.0
+    return float(limit) / t_u, True
 
 
-def _objective(x: np.ndarray, params: GameParams) -> float:
+def _objective(x: np.ndarray, params: GameParams, starts: tuple) -> float:
     """-(t_f / T_u) of the game with the targets of ``x`` (DE minimises)."""
-    return -_score(play_game(params, targets_of(x, params)))
+    return -score(play_game(params, _targets(x, params, starts)))[0]
+
+
+def _targets(x: np.ndarray, params: GameParams, starts: tuple) -> list[TargetSpec]:
+    """The targets of ``x``: a start's own (exact) targets when ``x`` is that start."""
+    tol = _SAME * max(1.0, float(params.side))
+    for xs, targets in starts:
+        if len(xs) == len(x) and np.max(np.abs(np.asarray(x) - xs)) <= tol:
+            return list(targets)
+    return targets_of(x, params)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -106,33 +171,42 @@ class WorstCaseResult(SolverResult):
     Attributes
     ----------
     label : str
-        ``"L=10 r=2.5 k=3 M=1 N=9 reflect theorem"``.
+        ``"L=10 r=2.5 k=3 M=1 N=9 reflect theorem full"``.
     params : GameParams
-        The game's parameters (``target_interval`` 0).
-    seed : int
+        The game's parameters (the seed of the sample's worst game).
+    seeds : tuple of int
+        The optimiser seeds.
     budget : int
-        Games DE may play: ``max(5, popsize * 2M) * (maxiter + 1)``.
+        Games DE may play, over every seed.
     evaluations : int
-        Games it played.
+        Games it played (the replay of the best aside).
     ratio : float
-        The largest :math:`t_f / T_u` found (the objective).
+        The largest :math:`t_f / T_u` found (censored at :math:`c` when the
+        game did not end: ``best["censored"]``).
+    sample_worst : float or None
+        The largest :math:`t_f / T_u` of the random sample it started from
+        (censored at :math:`c` likewise); ``ratio >= sample_worst``.
+    per_seed : tuple of float
+        The best ratio of each optimiser seed.
     best : dict
-        Its game: ``ratio``, ``terminated``, ``t_f``, ``end_time``,
-        ``t_u_corrected``, ``t_u_realised``, ``ratio_realised``, ``escapes``,
-        ``entry_points``, ``headings`` (rad), ``speed``, ``x``.
+        Its game: ``ratio``, ``censored``, ``terminated``, ``t_f``,
+        ``end_time``, ``t_u_corrected``, ``t_u_realised``,
+        ``ratio_realised``, ``escapes``, ``entry_points``, ``headings``
+        (rad), ``speeds``, ``x``.
     history : tuple of float
-        The best ratio after each generation.
+        The best ratio after each generation, seed after seed.
     status, message, stats
-        From :func:`mpsensor.status.from_scipy` (a search that used its
-        whole budget is ``LIMIT_REACHED``).
+        ``LIMIT_REACHED`` (the whole budget is used).
     """
 
     label: str
     params: GameParams
-    seed: int
+    seeds: tuple[int, ...]
     budget: int
     evaluations: int
     ratio: float
+    sample_worst: float | None = None
+    per_seed: tuple[float, ...] = ()
     best: dict[str, Any]
     history: tuple[float, ...] = field(default=())
 
@@ -141,10 +215,12 @@ class WorstCaseResult(SolverResult):
         return {
             "label": self.label,
             "params": self.params.to_dict(),
-            "seed": self.seed,
+            "seeds": list(self.seeds),
             "budget": self.budget,
             "evaluations": self.evaluations,
             "ratio": self.ratio,
+            "sample_worst": self.sample_worst,
+            "per_seed": list(self.per_seed),
             "best": dict(self.best),
             "history": list(self.history),
             "status": str(self.status),
@@ -155,32 +231,72 @@ class WorstCaseResult(SolverResult):
 def _label(p: GameParams) -> str:
     return (
         f"L={p.side:g} r={p.radius:g} k={p.k} M={p.n_targets} N={p.n_sensors} "
-        f"{p.target_motion} {p.layout}"
+        f"{p.target_motion} {p.layout} {p.target_prior}"
     )
+
+
+def _cell_of(p: GameParams) -> dict[str, Any]:
+    """The parameters that make a cell (all but the seed and the prior)."""
+    return {k: getattr(p, k) for k in PARAM_KEYS if k not in ("seed", "target_prior")}
+
+
+def _starts(
+    params: GameParams, sample: Sequence[Mapping[str, Any]], count: int
+) -> tuple[GameParams, float | None, list[tuple[np.ndarray, list[TargetSpec]]]]:
+    """The search's parameters (the worst game's seed), the sample's worst
+    ratio and the ``count`` worst games as (vector, exact targets)."""
+    if not sample:
+        return params, None, []
+    games = []
+    for i, rec in enumerate(sample):
+        if not isinstance(rec, Mapping):
+            fail(f"sample[{i}]", "must be a game's record (a mapping)", rec)
+        p = GameParams.from_dict(rec)
+        if _cell_of(p) != _cell_of(params):
+            fail(f"sample[{i}]", "must be a game of the cell of params (all but the seed)", p)
+        if rec.get("error") is None and rec.get("t_u_corrected"):
+            games.append((score(rec)[0], -int(p.seed), p))
+    if not games:
+        return params, None, []
+    games.sort(key=lambda g: (g[0], g[1]), reverse=True)
+    worst = games[0][2]
+    out = []
+    for _, _, p in games[:count]:
+        targets = random_targets(p)
+        out.append((vector_of(targets, params), targets))
+    return dataclasses.replace(params, seed=worst.seed, game_id=""), games[0][0], out
 
 
 def worst_case_search(
     params: GameParams,
     *,
+    sample: Sequence[Mapping[str, Any]] = (),
+    starts: int = 5,
     maxiter: int = 10,
     popsize: int = 8,
-    seed: int = 0,
+    seeds: Sequence[int] = (0, 1, 2),
     workers: int = 1,
 ) -> WorstCaseResult:
-    r"""Search the entry points and headings that maximise :math:`t_f / T_u`.
+    r"""Search the targets that maximise :math:`t_f / T_u` (module docstring).
 
     Parameters
     ----------
     params : GameParams
-        One element of :meth:`mpsensor.sweep.SweepSpec.games` (its targets
-        are replaced; ``target_interval`` is set to 0).
+        One game of the cell (:meth:`mpsensor.sweep.SweepSpec.games`; its
+        targets are replaced, its seed too when ``sample`` is given).
+    sample : sequence of dict
+        Records of the cell's random games (:func:`mpsensor.sweep.play_game`);
+        the search starts from the worst and finds at least its ratio.
+    starts : int
+        How many of the sample's worst games seed each initial population (>= 1).
     maxiter : int
         DE generations after the initial population (>= 0).
     popsize : int
-        DE's population multiplier (>= 2): ``max(5, popsize * 2M)`` games
-        per generation.
-    seed : int
-        DE's seed (>= 0): the search is deterministic.
+        DE's population multiplier (>= 2): ``max(5, popsize * D)`` games per
+        generation.
+    seeds : sequence of int
+        Optimiser seeds (>= 0, at least one; default three): the search is
+        deterministic.
     workers : int
         Processes that play a generation's games (1: in this process).
 
@@ -191,41 +307,58 @@ def worst_case_search(
     Raises
     ------
     mpsensor.errors.InvalidArgumentError
-        For a bad budget, seed or parameter set.
+        For a bad budget, seed, sample or parameter set.
     """
     maxiter = check_int("maxiter", maxiter, minimum=0, maximum=10_000)
     popsize = check_int("popsize", popsize, minimum=2, maximum=1_000)
-    seed = check_int("seed", seed, minimum=0)
+    starts = check_int("starts", starts, minimum=1, maximum=1_000)
     workers = check_int("workers", workers, minimum=1, maximum=1_024)
+    if isinstance(seeds, (str, bytes)) or not isinstance(seeds, Sequence) or not seeds:
+        fail("seeds", "must be a non-empty sequence of seeds", seeds)
+    seeds = tuple(check_int("seeds", s, minimum=0) for s in seeds)
     check_instance("params", params, GameParams, "the parameters of one game (SweepSpec.games())")
-    p = dataclasses.replace(params, target_interval=0.0)
+    if isinstance(sample, Mapping) or not isinstance(sample, Sequence):
+        fail("sample", "must be a sequence of game records", sample)
+    p, sample_worst, begun = _starts(params, sample, starts)
     side, m = float(p.side), int(p.n_targets)
-    dim = 2 * m
-    budget = max(5, popsize * dim) * (maxiter + 1)  # scipy's population has >= 5 members
-    bounds = [(0.0, 4.0 * side), (-(math.pi / 2 - _EDGE), math.pi / 2 - _EDGE)] * m
+    w = _width(p)
+    speed = [(float(p.v_target_min), float(p.v_target_max))] if w == 3 else []
+    bounds = [(0.0, 4.0 * side), (-(math.pi / 2 - _EDGE), math.pi / 2 - _EDGE), *speed] * m
+    lo, hi = np.array(bounds).T
+    size = max(5, popsize * w * m)
+    frozen = tuple((np.clip(x, lo, hi), t) for x, t in begun)
+    func = functools.partial(_objective, params=p, starts=frozen)
     history: list[float] = []
-
-    def record(intermediate_result: optimize.OptimizeResult) -> None:
-        history.append(-float(intermediate_result.fun))
-
+    per_seed, results, evaluations = [], [], 0
     t0 = time.perf_counter()
-    res = _evolve(
-        functools.partial(_objective, params=p), bounds, maxiter, popsize, seed, workers, record
-    )
-    best = _best(p, res)
+    for seed in seeds:
+        init = qmc.LatinHypercube(d=len(bounds), seed=seed).random(size)
+        init = lo + init * (hi - lo)
+        for i, (x, _) in enumerate(frozen[:size]):
+            init[i] = x
+        res = _evolve(func, bounds, maxiter, init, seed, workers, history)
+        per_seed.append(-float(res.fun))
+        results.append(res)
+        evaluations += int(res.nfev)
+    best_res = results[int(np.argmax(per_seed))]
+    best = _best(p, best_res.x, frozen)
     return WorstCaseResult(
         label=_label(p),
         params=p,
-        seed=seed,
-        budget=budget,
-        evaluations=int(res.nfev),
-        ratio=-float(res.fun),
+        seeds=seeds,
+        budget=size * (maxiter + 1) * len(seeds),
+        evaluations=evaluations,
+        ratio=max(per_seed),
+        sample_worst=sample_worst,
+        per_seed=tuple(per_seed),
         best=best,
         history=tuple(history),
-        status=from_scipy(res),
-        message=f"differential_evolution: {res.message}",
+        status=Status.LIMIT_REACHED,
+        message=f"differential_evolution, seeds {list(seeds)}: {best_res.message}",
         stats=SolverStats(
-            "differential_evolution", iterations=int(res.nit), wall_time=time.perf_counter() - t0
+            "differential_evolution",
+            iterations=sum(int(r.nit) for r in results),
+            wall_time=time.perf_counter() - t0,
         ),
     )
 
@@ -234,30 +367,33 @@ def _evolve(
     func: Any,
     bounds: list[tuple[float, float]],
     maxiter: int,
-    popsize: int,
+    init: np.ndarray,
     seed: int,
     workers: int,
-    callback: Any,
+    history: list[float],
 ) -> optimize.OptimizeResult:
-    """Run scipy's differential evolution (no early stop, no polish), in a
-    spawned process pool if ``workers > 1``."""
+    """Run scipy's differential evolution from ``init`` (no early stop, no
+    polish), in a spawned process pool if ``workers > 1``."""
     pool = None
     kw: dict[str, Any] = {}
     if workers > 1:
         pool = cf.ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"))
         kw = {"workers": pool.map, "updating": "deferred"}
+
+    def record(intermediate_result: optimize.OptimizeResult) -> None:
+        history.append(-float(intermediate_result.fun))
+
     try:
         return optimize.differential_evolution(
             func,
             bounds,
             maxiter=maxiter,
-            popsize=popsize,
             tol=0.0,
             atol=0.0,
             polish=False,
-            init="latinhypercube",
-            seed=check_rng("seed", seed),
-            callback=callback,
+            init=init,
+            rng=np.random.default_rng(seed),
+            callback=record,
             **kw,
         )
     finally:
@@ -265,13 +401,15 @@ def _evolve(
             pool.shutdown()
 
 
-def _best(p: GameParams, res: optimize.OptimizeResult) -> dict[str, Any]:
+def _best(p: GameParams, x: np.ndarray, starts: tuple) -> dict[str, Any]:
     """The game at DE's best decision vector, replayed, as the result's ``best``."""
-    rec = play_game(p, targets_of(res.x, p))
-    targets = targets_of(res.x, p)
+    targets = _targets(x, p, starts)
+    rec = play_game(p, targets)
     t_u_real = rec.get("t_u_realised")
+    ratio, censored = score(rec)
     return {
-        "ratio": _score(rec),
+        "ratio": ratio,
+        "censored": censored,
         "terminated": rec.get("terminated"),
         "t_f": rec.get("t_f"),
         "end_time": rec.get("end_time"),
@@ -281,7 +419,7 @@ def _best(p: GameParams, res: optimize.OptimizeResult) -> dict[str, Any]:
         "escapes": rec.get("escapes"),
         "entry_points": [list(t.entry_point) for t in targets],
         "headings": [t.heading for t in targets],
-        "speed": float(p.v_target_min),
-        "x": [float(v) for v in res.x],
+        "speeds": [t.speed for t in targets],
+        "x": [float(v) for v in x],
         "error": rec.get("error"),
     }
