@@ -35,7 +35,8 @@ def run(args: argparse.Namespace) -> int:
     print(f"games     {s.games} ({s.errors} errors, {s.premise_games} under the premise)")
     width = max((len(v.claim) for v in rep.verdicts), default=0)
     for v in rep.verdicts:
-        print(f"{v.claim:<{width}}  {v.verdict}")
+        k = "" if v.k is None else f"k={v.k}  "
+        print(f"{k}{v.claim:<{width}}  {v.verdict}")
     for path in rep.files:
         print(f"wrote {path}")
     return 0

@@ -10,6 +10,7 @@ variants, each phase per target, :math:`N < N_{\min}` not guaranteed,
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 from collections import defaultdict
@@ -74,8 +75,15 @@ _OLD_DEFAULTS = {
     "detection_model": "entry",
     "reuse": False,
 }
-#: The keys whose groups are paired arms (same draws, one cause changed).
-ARM_KEYS = ("target_motion", "detection_model", "reuse", "layout")
+#: The keys whose groups are paired arms (same draws, one cause changed),
+#: with the baseline value (arm A of a comparison; problems/sweeps/arms.toml).
+ARM_BASELINES: dict[str, Any] = {
+    "target_motion": "reflect",
+    "detection_model": "entry",
+    "reuse": False,
+    "layout": "theorem",
+}
+ARM_KEYS = tuple(ARM_BASELINES)
 
 
 def _motion(r: GameRecord) -> str:
@@ -328,7 +336,9 @@ def _arm_rows(groups: Mapping[tuple, Mapping[int, Sequence[GameRecord]]]) -> lis
             if len(diff) != 1 or _GROUP_KEYS[diff[0]] not in ARM_KEYS:
                 continue
             arm = _GROUP_KEYS[diff[0]]
-            a_key, b_key = sorted((ka, kb), key=lambda k: str(k[diff[0]]))
+            a_key, b_key = sorted(
+                (ka, kb), key=lambda k: (k[diff[0]] != ARM_BASELINES[arm], str(k[diff[0]]))
+            )
             for n in sorted(set(groups[a_key]) & set(groups[b_key])):
                 rows += _arm_pair(a_key, b_key, arm, n, groups[a_key][n], groups[b_key][n])
     return rows
@@ -572,8 +582,10 @@ def report(
         of_k = [s for s in steps_premise if k_of[s.group] == k]
         everyone = [s for s in steps if k_of[s.group] == k]
         scope = "" if k is None else f", k = {k}"
-        on_premise += verdicts([r for r in premise if r.k == k], f"premise games{scope}", "", of_k)
-        extra += verdicts([r for r in ok if r.k == k], f"all games{scope}", "all: ", everyone)
+        mine = verdicts([r for r in premise if r.k == k], f"premise games{scope}", "", of_k)
+        on_premise += [dataclasses.replace(v, k=k) for v in mine]  # an empty scope too
+        mine = verdicts([r for r in ok if r.k == k], f"all games{scope}", "all: ", everyone)
+        extra += [dataclasses.replace(v, k=k) for v in mine]
     on_premise += worst_verdicts(worst_cases)
     summary = SweepSummary(
         games=len(games),
