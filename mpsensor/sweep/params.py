@@ -193,11 +193,13 @@ def game_id(params: GameParams) -> str:
     Examples
     --------
     >>> from mpsensor.sweep import SweepSpec
-    >>> params = SweepSpec(n_targets=(3,), seeds=(7,)).games()[0]
-    >>> game_id(params)
+    >>> params = SweepSpec(n_targets=(3,), seeds=(7,), target_prior="restricted").games()[0]
+    >>> game_id(params)   # the id of this game before target_prior existed
     'L10-r2.5-k3-N9-M3-s7-612a0123'
     >>> game_id(dataclasses.replace(params, target_motion="reflect"))
     'L10-r2.5-k3-N9-M3-s7-reflect-7439c5f7'
+    >>> game_id(dataclasses.replace(params, target_prior="full", reuse=True))
+    'L10-r2.5-k3-N9-M3-s7-reuse-556edeb8'
     """
     body = {
         key: getattr(params, key)

@@ -313,7 +313,7 @@ def test_load_records_of_a_real_sweep_and_parquet_files(tmp_path):
 
 
 def test_targets_of_a_decision_vector():
-    params = SweepSpec(v_target=((0.1, 0.2),)).games()[0]
+    params = SweepSpec(v_target=((0.1, 0.1),)).games()[0]  # one speed: no speed variable
     assert (params.side, params.v_target_min) == (10.0, 0.1)
     t = targets_of([2.5, 0.0, 12.5, 0.3, 27.5, -0.2, 39.0, 0.0], params)
     assert [x.entry_point for x in t] == [(2.5, 0.0), (10.0, 2.5), (2.5, 10.0), (0.0, 1.0)]
@@ -323,16 +323,18 @@ def test_targets_of_a_decision_vector():
         round(-math.pi / 2 - 0.2, 6),
         0.0,
     ]
-    assert {x.speed for x in t} == {0.1} and {x.t0 for x in t} == {0.0}
+    assert {x.speed for x in t} == {0.1} and [x.t0 for x in t] == [0.0, 5.0, 10.0, 15.0]
+    free = SweepSpec(v_target=((0.1, 0.2),)).games()[0]  # (s, offset, speed) per target
+    assert [x.speed for x in targets_of([2.5, 0.0, 0.15, 12.5, 0.3, 0.2], free)] == [0.15, 0.2]
 
 
 def test_worst_case_search_is_seeded_and_keeps_its_budget(tmp_path):
     params = SweepSpec(n_sensors=(9,), dt=(0.5,), layout="theorem").games()[0]
-    a = worst_case_search(params, maxiter=1, popsize=2, seed=3)
-    b = worst_case_search(params, maxiter=1, popsize=2, seed=3)
+    a = worst_case_search(params, maxiter=1, popsize=2, seeds=(3,))
+    b = worst_case_search(params, maxiter=1, popsize=2, seeds=(3,))
     assert isinstance(a, WorstCaseResult)
     assert a.to_dict() == b.to_dict()  # deterministic
-    assert a.budget == max(5, 2 * 2) * (1 + 1) and a.evaluations == a.budget
+    assert a.budget == max(5, 2 * 3) * (1 + 1) and a.evaluations == a.budget
     assert a.status.value == "limit_reached"  # the whole budget was used
     assert a.ratio == pytest.approx(a.best["ratio"]) and a.ratio >= 0
     assert list(a.history) == sorted(a.history)  # the best so far never decreases
@@ -340,7 +342,7 @@ def test_worst_case_search_is_seeded_and_keeps_its_budget(tmp_path):
     rec = play_game(a.params, targets_of(a.best["x"], a.params))
     if rec["terminated"]:
         assert rec["t_f"] / rec["t_u_corrected"] == pytest.approx(a.ratio)
-    assert a.params.target_interval == 0.0
+    assert a.params.target_interval == params.target_interval  # the cell's timing
     verdicts = report([], tmp_path / "rep", worst_cases=[a.to_dict()])
     assert any(v.claim.startswith("worst case") for v in verdicts.verdicts)
     # the command line takes the search's JSON, a list of them, or benchmarks' bounds.json
@@ -366,7 +368,9 @@ def test_worst_case_search_arguments():
     for kwargs, argument in (
         ({"maxiter": -1}, "maxiter"),
         ({"popsize": 1}, "popsize"),
-        ({"seed": -1}, "seed"),
+        ({"seeds": (-1,)}, "seeds"),
+        ({"seeds": 3}, "seeds"),
+        ({"starts": 0}, "starts"),
         ({"workers": 0}, "workers"),
     ):
         with pytest.raises(InvalidArgumentError) as info:
