@@ -26,17 +26,16 @@ from mpsensor.io import atomic_write_text, write_json
 from mpsensor.scenario.motion import motion_class
 from mpsensor.sim.outcomes import TargetFate, TargetStage
 from mpsensor.stats import mcnemar_exact, proportion, quantile_interval
+from mpsensor.sweep.arms import arm_rows
 from mpsensor.sweep.claims import (
     ALPHA,
     PHASES,
     censor_factor,
     censored_ratio,
     count,
-    draw_of,
     draws,
     game_within,
     largest,
-    paired_difference,
     phase_outcome,
     ratio,
     verdicts,
@@ -48,7 +47,6 @@ from mpsensor.sweep.markdown import markdown
 from mpsensor.sweep.params import PARAM_KEYS
 from mpsensor.sweep.records import GameRecord
 from mpsensor.sweep.results import (
-    ArmRow,
     CellRow,
     EscapeRow,
     GameError,
@@ -75,15 +73,6 @@ _OLD_DEFAULTS = {
     "detection_model": "entry",
     "reuse": False,
 }
-#: The keys whose groups are paired arms (same draws, one cause changed),
-#: with the baseline value (arm A of a comparison; problems/sweeps/arms.toml).
-ARM_BASELINES: dict[str, Any] = {
-    "target_motion": "reflect",
-    "detection_model": "entry",
-    "reuse": False,
-    "layout": "theorem",
-}
-ARM_KEYS = tuple(ARM_BASELINES)
 
 
 def _motion(r: GameRecord) -> str:
@@ -310,92 +299,6 @@ def _step(label: str, per_n: Mapping[int, Sequence[GameRecord]]) -> StepRow:
 
 
 # --------------------------------------------------------------------------
-# the arms
-
-
-def _arm_label(key: tuple, arm: str) -> str:
-    """The label of the groups of one arm comparison (``arm`` left out)."""
-    parts = [f"{short}={key[_GROUP_KEYS.index(name)]:g}" for name, short in _LABEL_KEYS.items()]
-    parts += [
-        f"{name}={key[_GROUP_KEYS.index(name)]}"
-        for name in ARM_KEYS
-        if name != arm and name in _GROUP_KEYS
-    ]
-    parts.append(f"prior={key[_GROUP_KEYS.index('target_prior')]}")
-    return " ".join(parts)
-
-
-def _arm_rows(groups: Mapping[tuple, Mapping[int, Sequence[GameRecord]]]) -> list[ArmRow]:
-    """Every pair of groups that differ in one arm key only, at every N both
-    played, on the draws both played (:class:`ArmRow`)."""
-    keys = sorted(groups, key=lambda k: tuple(str(x) for x in k))
-    rows = []
-    for i, ka in enumerate(keys):
-        for kb in keys[i + 1 :]:
-            diff = [j for j, (x, y) in enumerate(zip(ka, kb, strict=True)) if x != y]
-            if len(diff) != 1 or _GROUP_KEYS[diff[0]] not in ARM_KEYS:
-                continue
-            arm = _GROUP_KEYS[diff[0]]
-            a_key, b_key = sorted(
-                (ka, kb), key=lambda k: (k[diff[0]] != ARM_BASELINES[arm], str(k[diff[0]]))
-            )
-            for n in sorted(set(groups[a_key]) & set(groups[b_key])):
-                rows += _arm_pair(a_key, b_key, arm, n, groups[a_key][n], groups[b_key][n])
-    return rows
-
-
-def _arm_pair(
-    a_key: tuple,
-    b_key: tuple,
-    arm: str,
-    n: int,
-    a_games: Sequence[GameRecord],
-    b_games: Sequence[GameRecord],
-) -> list[ArmRow]:
-    """The :class:`ArmRow` of each outcome at one N."""
-    b_by = {draw_of(r): r for r in b_games}
-    pairs = [(r, b_by[draw_of(r)]) for r in a_games if draw_of(r) in b_by]
-    if not pairs:
-        return []
-    j = _GROUP_KEYS.index(arm)
-    out = []
-    outcomes = {
-        "terminated": lambda r: bool(r.terminated),
-        "t_f <= T_u": lambda r: game_within(r, r.t_u_corrected),
-    }
-    for name, test in outcomes.items():
-        a = [test(ra) for ra, _ in pairs]
-        b = [test(rb) for _, rb in pairs]
-        mc, d, low, high = paired_difference(a, b)
-        if mc.p_value < ALPHA:
-            verdict = (
-                f"{b_key[j]} {'higher' if mc.b_only > mc.a_only else 'lower'} "
-                f"(p = {mc.p_value:.3g} < alpha = {ALPHA:g})"
-            )
-        else:
-            verdict = f"no difference shown at alpha = {ALPHA:g} (p = {mc.p_value:.3g})"
-        out.append(
-            ArmRow(
-                group=_arm_label(a_key, arm),
-                arm=arm,
-                a=str(a_key[j]),
-                b=str(b_key[j]),
-                n_sensors=n,
-                outcome=name,
-                pairs=len(pairs),
-                rate_a=proportion(sum(a), len(a)),
-                rate_b=proportion(sum(b), len(b)),
-                difference=d,
-                low=low,
-                high=high,
-                test=mc,
-                verdict=verdict,
-            )
-        )
-    return out
-
-
-# --------------------------------------------------------------------------
 # T_l
 
 
@@ -495,6 +398,45 @@ def _missing(value: Any) -> bool:
         return False
 
 
+def _out_dir(out_dir: Any, parquet: Any, worst_cases: Any) -> Path:
+    """Check the arguments of :func:`report`; the output directory, created."""
+    if not isinstance(out_dir, (str, os.PathLike)):
+        fail("out_dir", "must be a path", out_dir)
+    if not isinstance(parquet, bool):
+        fail("parquet", "must be a bool", parquet)
+    if not isinstance(worst_cases, (list, tuple)) or not all(
+        isinstance(w, Mapping) for w in worst_cases
+    ):
+        fail("worst_cases", "must be a sequence of WorstCaseResult.to_dict() dicts", worst_cases)
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        fail("out_dir", "is a file; give a directory", os.fspath(out_dir))
+    out.mkdir(parents=True, exist_ok=True)
+    return out
+
+
+def _verdicts_per_k(
+    ok: Sequence[GameRecord],
+    premise: Sequence[GameRecord],
+    steps: Sequence[StepRow],
+    steps_premise: Sequence[StepRow],
+    k_of: Mapping[str, int],
+) -> tuple[list, list]:
+    """The verdicts on the premise games and on every game, one set per k
+    (never pooled across k; each verdict carries its k, an empty scope too)."""
+    on_premise: list = []
+    extra: list = []
+    for k in sorted({r.k for r in ok}) or [None]:
+        of_k = [s for s in steps_premise if k_of[s.group] == k]
+        everyone = [s for s in steps if k_of[s.group] == k]
+        scope = "" if k is None else f", k = {k}"
+        mine = verdicts([r for r in premise if r.k == k], f"premise games{scope}", "", of_k)
+        on_premise += [dataclasses.replace(v, k=k) for v in mine]
+        mine = verdicts([r for r in ok if r.k == k], f"all games{scope}", "all: ", everyone)
+        extra += [dataclasses.replace(v, k=k) for v in mine]
+    return on_premise, extra
+
+
 def report(
     records_or_path: Iterable[Mapping[str, Any]] | str | os.PathLike[str],
     out_dir: str | os.PathLike[str],
@@ -539,18 +481,7 @@ def report(
     """
     records = _records(records_or_path)
     games = [GameRecord.from_dict(r) for r in records]
-    if not isinstance(out_dir, (str, os.PathLike)):
-        fail("out_dir", "must be a path", out_dir)
-    if not isinstance(parquet, bool):
-        fail("parquet", "must be a bool", parquet)
-    if not isinstance(worst_cases, (list, tuple)) or not all(
-        isinstance(w, Mapping) for w in worst_cases
-    ):
-        fail("worst_cases", "must be a sequence of WorstCaseResult.to_dict() dicts", worst_cases)
-    out = Path(out_dir)
-    if out.exists() and not out.is_dir():
-        fail("out_dir", "is a file; give a directory", os.fspath(out_dir))
-    out.mkdir(parents=True, exist_ok=True)
+    out = _out_dir(out_dir, parquet, worst_cases)
     ok = [r for r in games if r.error is None]
     for r in ok:
         for name in ("side", "radius", "k", "n_sensors", "n_targets", "n_min", "terminated"):
@@ -577,15 +508,7 @@ def report(
         tl += _t_ell_rows(labels[key], per_n)
     premise = [r for r in ok if r.premise]
     ks = sorted({r.k for r in ok})
-    on_premise, extra = [], []
-    for k in ks or [None]:  # never pooled across k
-        of_k = [s for s in steps_premise if k_of[s.group] == k]
-        everyone = [s for s in steps if k_of[s.group] == k]
-        scope = "" if k is None else f", k = {k}"
-        mine = verdicts([r for r in premise if r.k == k], f"premise games{scope}", "", of_k)
-        on_premise += [dataclasses.replace(v, k=k) for v in mine]  # an empty scope too
-        mine = verdicts([r for r in ok if r.k == k], f"all games{scope}", "all: ", everyone)
-        extra += [dataclasses.replace(v, k=k) for v in mine]
+    on_premise, extra = _verdicts_per_k(ok, premise, steps, steps_premise, k_of)
     on_premise += worst_verdicts(worst_cases)
     summary = SweepSummary(
         games=len(games),
@@ -617,7 +540,7 @@ def report(
         phases=tuple(phases),
         escapes=tuple(escapes),
         t_ell=tuple(tl),
-        arms=tuple(_arm_rows(groups)),
+        arms=tuple(arm_rows(groups, _GROUP_KEYS)),
         errors=errors,
         all_games_verdicts=tuple(extra),
         worst_cases=tuple(dict(w) for w in worst_cases),

@@ -14,7 +14,7 @@ import dataclasses
 import itertools
 import math
 import os
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from enum import StrEnum
 from typing import Any
@@ -26,12 +26,19 @@ from mpsensor._validation import (
     check_positive,
     check_real,
     fail,
-    is_number,
 )
 from mpsensor.bounds import ell_max, n_ell, n_min
 from mpsensor.errors import InvalidArgumentError
 from mpsensor.io import read_toml
 from mpsensor.scenario import DetectionModel, PolicyName, TargetMotion, game_problems
+from mpsensor.sweep._axes import (
+    MAX_GAMES,
+    bool_axis,
+    choice_axis,
+    collect,
+    seed_tables,
+    speed_ranges,
+)
 from mpsensor.sweep.params import GameParams
 
 __all__ = [
@@ -44,11 +51,6 @@ __all__ = [
     "load_sweep_spec",
     "theorem_n_range",
 ]
-
-#: Largest number of games a spec may hold (checked before the grid is built):
-#: listing them takes about 3 s; a larger study is several specs (or blocks
-#: of one file run as separate specs).
-MAX_GAMES = 200_000
 
 
 class SensorLayout(StrEnum):
@@ -141,37 +143,6 @@ RESTRICTED_SPREAD = math.pi / 3
 _POSITIVE_AXES = ("side", "radius", "v_pursuer_max", "omega_max", "dt", "t_max")
 #: Keys of a spec file that are read and ignored.
 _IGNORED_KEYS = ("schema_version", "description")
-
-
-def _collect(chk: Checker, check: Callable[..., Any], *args: Any, **kwargs: Any) -> Any:
-    """Run a raise-first check, recording its problem instead (None then)."""
-    try:
-        return check(*args, **kwargs)
-    except InvalidArgumentError as exc:
-        chk.extend(exc.problems)
-        return None
-
-
-def _speed_ranges(chk: Checker, value: Any) -> tuple[tuple[float, float], ...] | None:
-    """``v_target``: a list of ``(min, max)`` pairs (one pair alone is a list of one)."""
-    if not isinstance(value, (list, tuple)):
-        chk.add("v_target", value, "must be a list of [min, max] pairs")
-        return None
-    pairs = [value] if len(value) == 2 and all(is_number(x) for x in value) else list(value)
-    if not pairs:
-        chk.add("v_target", value, "must not be empty")
-        return None
-    out = []
-    for i, pair in enumerate(pairs):
-        name = f"v_target[{i}]"
-        numbers = _collect(chk, check_number_list, name, pair, float)
-        if numbers is None:
-            continue
-        if len(numbers) != 2 or not 0 < numbers[0] <= numbers[1]:
-            chk.add(name, pair, "must be a pair [min, max] with 0 < min <= max")
-            continue
-        out.append((numbers[0], numbers[1]))
-    return tuple(out) if len(out) == len(pairs) else None
 
 
 def theorem_n_range(side: float, radius: float, k: int, n_targets: int) -> tuple[int, ...]:
@@ -334,18 +305,18 @@ class SweepSpec:
         for key in GRID_KEYS:
             value = getattr(self, key)
             if key == "v_target":
-                axis = _speed_ranges(chk, value)
+                axis = speed_ranges(chk, value)
             elif key == "t_max" and isinstance(value, (list, tuple)) and not value:
                 axis = ()
             elif key == "n_sensors" and value == THEOREM_N:
                 axis = THEOREM_N
             elif key in _CHOICE_AXES:
-                axis = _choice_axis(chk, key, value)
+                axis = choice_axis(chk, key, value, _CHOICE_AXES[key])
             elif key in _BOOL_AXES:
-                axis = _bool_axis(chk, key, value)
+                axis = bool_axis(chk, key, value)
             else:
                 kind = int if key in _INT_AXES else float
-                axis = _collect(chk, check_number_list, key, value, kind)
+                axis = collect(chk, check_number_list, key, value, kind)
             if axis is None:
                 continue
             if isinstance(axis, tuple) and len(set(axis)) < len(axis):
@@ -354,16 +325,16 @@ class SweepSpec:
             if isinstance(axis, tuple):
                 for x in axis:
                     if key in _INT_AXES:
-                        _collect(chk, check_int, key, x, minimum=_INT_AXES[key])
+                        collect(chk, check_int, key, x, minimum=_INT_AXES[key])
                     elif key in _POSITIVE_AXES:
-                        _collect(chk, check_positive, key, x)
+                        collect(chk, check_positive, key, x)
             object.__setattr__(self, key, axis)
         if isinstance(self.t_max, tuple) and not self.t_max:
             if self.t_max_factor is None:
                 chk.add("t_max_factor", None, "must be > 0 when t_max is empty")
             else:
-                _collect(chk, check_positive, "t_max_factor", self.t_max_factor)
-        _collect(chk, check_positive, "target_interval", self.target_interval, allow_zero=True)
+                collect(chk, check_positive, "t_max_factor", self.t_max_factor)
+        collect(chk, check_positive, "target_interval", self.target_interval, allow_zero=True)
         self._check_spread(chk)
         problems, _ = game_problems(
             {
@@ -377,7 +348,7 @@ class SweepSpec:
         subs = self._check_blocks(chk)
         if not chk.problems and not subs and self.n_sensors == THEOREM_N:
             for side, radius in itertools.product(self.side, self.radius):
-                _collect(chk, _theorem_ends, side, radius, 3, 1)
+                collect(chk, _theorem_ends, side, radius, 3, 1)
         chk.raise_if_any(InvalidArgumentError)
         object.__setattr__(self, "_subs", subs)
         count = self._count()
@@ -393,7 +364,7 @@ class SweepSpec:
         """``heading_spread``: in (0, pi/2], and only with the restricted prior."""
         if self.heading_spread is None:
             return
-        spread = _collect(chk, check_real, "heading_spread", self.heading_spread)
+        spread = collect(chk, check_real, "heading_spread", self.heading_spread)
         if spread is not None and not 0 < spread <= math.pi / 2:
             chk.add("heading_spread", self.heading_spread, "must be in (0, pi/2]")
         elif isinstance(self.target_prior, tuple) and TargetPrior.FULL in self.target_prior:
@@ -557,56 +528,6 @@ class SweepSpec:
         return dataclasses.replace(self, **axes)
 
 
-def _choice_axis(chk: Checker, key: str, value: Any) -> tuple[str, ...] | None:
-    """A list of values of a vocabulary (a scalar is a list of one), as strings."""
-    items = list(value) if isinstance(value, (list, tuple)) else [value]
-    if not items:
-        chk.add(key, value, "must not be empty")
-        return None
-    out = []
-    for x in items:
-        member = chk.choice(key, x, _CHOICE_AXES[key])
-        if member is None:
-            return None
-        out.append(str(member))
-    return tuple(out)
-
-
-def _bool_axis(chk: Checker, key: str, value: Any) -> tuple[bool, ...] | None:
-    """A list of booleans (a scalar is a list of one)."""
-    items = list(value) if isinstance(value, (list, tuple)) else [value]
-    if not items:
-        chk.add(key, value, "must not be empty")
-        return None
-    for x in items:
-        if not isinstance(x, bool):
-            chk.add(key, x, "must be true or false")
-            return None
-    return tuple(items)
-
-
-def _seed_range(chk: Checker, table: Mapping[str, Any], where: str) -> tuple[int, ...] | None:
-    """``seeds = { count = n, start = s }`` (at most :data:`MAX_GAMES` seeds)."""
-    for key in table:
-        if key not in ("count", "start"):
-            chk.add(f"{where}.{key}", table[key], "unknown key (allowed: count, start)")
-    if "count" not in table:
-        chk.add(f"{where}.count", None, "required key is missing")
-        return None
-    count = _collect(chk, check_int, f"{where}.count", table["count"], minimum=1, maximum=MAX_GAMES)
-    start = _collect(chk, check_int, f"{where}.start", table.get("start", 0), minimum=0)
-    if count is None or start is None:
-        return None
-    return tuple(range(start, start + count))
-
-
-def _seed_tables(chk: Checker, data: dict[str, Any], where: str) -> None:
-    """Replace a ``seeds = { count, start }`` table of ``data`` by its seeds."""
-    if isinstance(data.get("seeds"), Mapping):
-        seeds = _seed_range(chk, data["seeds"], where)
-        data["seeds"] = (0,) if seeds is None else seeds
-
-
 def load_sweep_spec(path: str | os.PathLike[str]) -> SweepSpec:
     """Read a sweep spec from TOML (keys: ``problems/README.md``, "Sweep spec files").
 
@@ -647,16 +568,16 @@ def load_sweep_spec(path: str | os.PathLike[str]) -> SweepSpec:
             del data[key]
         elif key not in allowed:
             chk.add(key, data.pop(key), f"unknown key (allowed: {', '.join(allowed)})")
-    _seed_tables(chk, data, "seeds")
+    seed_tables(chk, data, "seeds")
     if isinstance(data.get("blocks"), list):
         blocks = []
         for i, block in enumerate(data["blocks"]):
             if isinstance(block, Mapping):
                 block = dict(block)
-                _seed_tables(chk, block, f"blocks[{i}].seeds")
+                seed_tables(chk, block, f"blocks[{i}].seeds")
             blocks.append(block)
         data["blocks"] = tuple(blocks)
-    spec = _collect(chk, SweepSpec, **data)
+    spec = collect(chk, SweepSpec, **data)
     if chk.problems:
         exc = InvalidArgumentError(chk.problems)
         exc.add_note(f"(while reading {os.fspath(path)})")
