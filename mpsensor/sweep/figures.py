@@ -173,8 +173,9 @@ def tf_over_tu_figure(ratios: Mapping[str, Mapping[int, Sequence[float]]]) -> Fi
     Parameters
     ----------
     ratios : mapping
-        ``{"corrected": {N - N_min: ratios}, "printed": {...}}`` over the
-        games that ended.
+        ``{"corrected": {N - N_min: ratios}, "printed": {...}}``: corrected
+        over every game, one that did not end at :math:`c` (censored: its
+        ratio is at least that); printed over the games that ended.
 
     Returns
     -------
@@ -186,7 +187,8 @@ def tf_over_tu_figure(ratios: Mapping[str, Mapping[int, Sequence[float]]]) -> Fi
         _boxes(ax, ratios.get(which, {}))
         ax.set_xlabel("N - N_min")
         ax.set_title(f"t_f / T_u ({which})")
-    axes[0].set_ylabel("t_f / T_u (games that ended)")
+    axes[0].set_ylabel("t_f / T_u (not ended: at c, censored)")
+    axes[1].set_ylabel("t_f / T_u (games that ended)")
     fig.tight_layout()
     return fig
 

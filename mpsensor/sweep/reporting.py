@@ -339,15 +339,19 @@ def _t_ell_rows(label: str, per_n: Mapping[int, Sequence[GameRecord]]) -> list[T
 # --------------------------------------------------------------------------
 # --------------------------------------------------------------------------
 def _figure_values(games: Sequence[GameRecord]) -> tuple[dict, dict]:
-    """The ratios of the box plots: t_f / T_u and phase / bound, per N - N_min."""
+    """The ratios of the box plots: t_f / T_u and phase / bound, per N - N_min
+    (t_f / T_u corrected: a game that did not end at c, censored; printed:
+    the games that ended)."""
     ratios: dict[str, dict[int, list[float]]] = {"corrected": {}, "printed": {}}
     phases: dict[str, dict[int, list[float]]] = {name: {} for name, *_ in PHASES}
     for r in games:
         x = r.n_sensors - r.n_min
-        for which, bound in (("corrected", r.t_u_corrected), ("printed", r.t_u_printed)):
-            value = ratio(r, bound)
-            if value is not None:
-                ratios[which].setdefault(x, []).append(value)
+        value = censored_ratio(r)[0]  # a game that did not end: at c (censored)
+        if value is not None:
+            ratios["corrected"].setdefault(x, []).append(value)
+        value = ratio(r, r.t_u_printed)
+        if value is not None:
+            ratios["printed"].setdefault(x, []).append(value)
         for name, start, end, b_corr, _ in PHASES:
             bound = getattr(r, b_corr)
             for o in r.target_records():
