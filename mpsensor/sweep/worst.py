@@ -272,7 +272,7 @@ def worst_case_search(
     *,
     sample: Sequence[Mapping[str, Any]] = (),
     starts: int = 5,
-    maxiter: int = 10,
+    maxiter: int = 14,
     popsize: int = 8,
     seeds: Sequence[int] = (0, 1, 2),
     workers: int = 1,
@@ -290,7 +290,9 @@ def worst_case_search(
     starts : int
         How many of the sample's worst games seed each initial population (>= 1).
     maxiter : int
-        DE generations after the initial population (>= 0).
+        DE generations after the initial population (>= 0).  The defaults
+        play ``24 * 15 * 3 = 1080`` games for one target with a speed range
+        (the issue's ">= 1,000 games per cell").
     popsize : int
         DE's population multiplier (>= 2): ``max(5, popsize * D)`` games per
         generation.
