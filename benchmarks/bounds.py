@@ -100,7 +100,9 @@ def _worst_cases(base: SweepSpec, maxiter: int, popsize: int, workers: int) -> l
     for label, axes in WORST_CASES:
         params = base.subset(blocks=(), seeds=(0,), n_targets=(1,), **axes).games()[0]
         t0 = time.perf_counter()
-        res = worst_case_search(params, maxiter=maxiter, popsize=popsize, seeds=(0,), workers=workers)
+        res = worst_case_search(
+            params, maxiter=maxiter, popsize=popsize, seeds=(0,), workers=workers
+        )
         d = res.to_dict()
         d["label"] = label
         d["wall_time"] = time.perf_counter() - t0
