@@ -10,6 +10,7 @@ variants, each phase per target, :math:`N < N_{\min}` not guaranteed,
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 from collections import defaultdict
@@ -25,10 +26,14 @@ from mpsensor.io import atomic_write_text, write_json
 from mpsensor.scenario.motion import motion_class
 from mpsensor.sim.outcomes import TargetFate, TargetStage
 from mpsensor.stats import mcnemar_exact, proportion, quantile_interval
+from mpsensor.sweep.arms import arm_rows
 from mpsensor.sweep.claims import (
     ALPHA,
     PHASES,
+    censor_factor,
+    censored_ratio,
     count,
+    draws,
     game_within,
     largest,
     phase_outcome,
@@ -59,6 +64,15 @@ __all__ = ["report"]
 _GROUP_KEYS = tuple(key for key in PARAM_KEYS if key not in ("n_sensors", "seed"))
 #: Always in a group's label, with their short names.
 _LABEL_KEYS = {"side": "L", "radius": "r", "k": "k", "n_targets": "M"}
+#: A parameter's value in a record written before the key existed.
+_OLD_DEFAULTS = {
+    "target_motion": "cross",
+    "layout": "ring",
+    "policy": "reward",
+    "target_prior": "restricted",
+    "detection_model": "entry",
+    "reuse": False,
+}
 
 
 def _motion(r: GameRecord) -> str:
@@ -72,14 +86,8 @@ def _layout(r: GameRecord) -> str:
 def _group_key(r: GameRecord) -> tuple:
     values = []
     for key in _GROUP_KEYS:
-        if key == "target_motion":
-            values.append(_motion(r))
-        elif key == "layout":
-            values.append(_layout(r))
-        elif key == "policy":
-            values.append(r.policy or "reward")
-        else:
-            values.append(getattr(r, key))
+        value = getattr(r, key)
+        values.append(_OLD_DEFAULTS[key] if value is None and key in _OLD_DEFAULTS else value)
     return tuple(values)
 
 
@@ -111,6 +119,9 @@ def _cell(label: str, games: Sequence[GameRecord]) -> CellRow:
     r = games[0]
     t_f = [g.t_f if g.terminated and g.t_f is not None else math.inf for g in games]
     ps = [g.p_s2 for g in games if g.p_s2 is not None]
+    censored = [censored_ratio(g) for g in games]
+    top = max((c for c in censored if c[0] is not None), default=(None, False))
+    cs = [c for c in (censor_factor(g) for g in games) if c is not None]
     return CellRow(
         group=label,
         side=r.side,
@@ -137,10 +148,14 @@ def _cell(label: str, games: Sequence[GameRecord]) -> CellRow:
         t_u_printed=r.t_u_printed,
         t_f=quantile_interval(t_f, 0.5),
         t_f_max=largest(g.t_f for g in games if g.terminated),
-        ratio_max=largest(ratio(g, g.t_u_corrected) for g in games),
+        ratio_max=top[0],
         ratio_realised_max=largest(ratio(g, g.t_u_realised) for g in games),
         ell=r.ell,
         t_ell=r.t_ell,
+        draws=draws(games),
+        not_ended=sum(not g.terminated for g in games),
+        censor_factor=max(cs) if cs else None,
+        ratio_max_censored=bool(top[1]),
     )
 
 
@@ -175,6 +190,7 @@ def _phase_rows(label: str, games: Sequence[GameRecord]) -> list[PhaseRow]:
                 within_printed=proportion(sum(ok_p), len(ok_p)),
                 ratio_median=float(np.median(ratios)) if ratios else None,
                 ratio_max=max(ratios) if ratios else None,
+                draws=draws(games),
             )
         )
     return rows
@@ -244,6 +260,11 @@ def _step(label: str, per_n: Mapping[int, Sequence[GameRecord]]) -> StepRow:
         return None
 
     step = all_from if all_from is not None else plateau
+    at_step = None
+    if step is not None and step != ns[0]:
+        below = ns[ns.index(step) - 1]
+        a, b = _paired(per_n[below], per_n[step])
+        at_step = mcnemar_exact(a, b) if a else None
     if max(rate.values()) == 0.0:
         supported = "undetermined: no game of the grid terminated"
     elif step is None:
@@ -258,6 +279,12 @@ def _step(label: str, per_n: Mapping[int, Sequence[GameRecord]]) -> StepRow:
         supported = "eq. 4.1"
     else:
         supported = f"neither (step at N = {step})"
+    if step is not None and step != ns[0] and (at_step is None or at_step.p_value >= ALPHA):
+        p = "no pairs" if at_step is None else f"p = {at_step.p_value:.3g}"
+        supported = (
+            f"not significant at alpha = {ALPHA:g} ({p} >= alpha at N = {step}): "
+            f"not supported (the point estimate would say: {supported})"
+        )
     return StepRow(
         group=label,
         n_min=nmin,
@@ -267,6 +294,7 @@ def _step(label: str, per_n: Mapping[int, Sequence[GameRecord]]) -> StepRow:
         at_n_min=at(nmin),
         at_n_min_exception=at(nmin_x) if nmin_x != nmin else None,
         supported=supported,
+        at_step=at_step,
     )
 
 
@@ -311,15 +339,19 @@ def _t_ell_rows(label: str, per_n: Mapping[int, Sequence[GameRecord]]) -> list[T
 # --------------------------------------------------------------------------
 # --------------------------------------------------------------------------
 def _figure_values(games: Sequence[GameRecord]) -> tuple[dict, dict]:
-    """The ratios of the box plots: t_f / T_u and phase / bound, per N - N_min."""
+    """The ratios of the box plots: t_f / T_u and phase / bound, per N - N_min
+    (t_f / T_u corrected: a game that did not end at c, censored; printed:
+    the games that ended)."""
     ratios: dict[str, dict[int, list[float]]] = {"corrected": {}, "printed": {}}
     phases: dict[str, dict[int, list[float]]] = {name: {} for name, *_ in PHASES}
     for r in games:
         x = r.n_sensors - r.n_min
-        for which, bound in (("corrected", r.t_u_corrected), ("printed", r.t_u_printed)):
-            value = ratio(r, bound)
-            if value is not None:
-                ratios[which].setdefault(x, []).append(value)
+        value = censored_ratio(r)[0]  # a game that did not end: at c (censored)
+        if value is not None:
+            ratios["corrected"].setdefault(x, []).append(value)
+        value = ratio(r, r.t_u_printed)
+        if value is not None:
+            ratios["printed"].setdefault(x, []).append(value)
         for name, start, end, b_corr, _ in PHASES:
             bound = getattr(r, b_corr)
             for o in r.target_records():
@@ -370,6 +402,45 @@ def _missing(value: Any) -> bool:
         return False
 
 
+def _out_dir(out_dir: Any, parquet: Any, worst_cases: Any) -> Path:
+    """Check the arguments of :func:`report`; the output directory, created."""
+    if not isinstance(out_dir, (str, os.PathLike)):
+        fail("out_dir", "must be a path", out_dir)
+    if not isinstance(parquet, bool):
+        fail("parquet", "must be a bool", parquet)
+    if not isinstance(worst_cases, (list, tuple)) or not all(
+        isinstance(w, Mapping) for w in worst_cases
+    ):
+        fail("worst_cases", "must be a sequence of WorstCaseResult.to_dict() dicts", worst_cases)
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        fail("out_dir", "is a file; give a directory", os.fspath(out_dir))
+    out.mkdir(parents=True, exist_ok=True)
+    return out
+
+
+def _verdicts_per_k(
+    ok: Sequence[GameRecord],
+    premise: Sequence[GameRecord],
+    steps: Sequence[StepRow],
+    steps_premise: Sequence[StepRow],
+    k_of: Mapping[str, int],
+) -> tuple[list, list]:
+    """The verdicts on the premise games and on every game, one set per k
+    (never pooled across k; each verdict carries its k, an empty scope too)."""
+    on_premise: list = []
+    extra: list = []
+    for k in sorted({r.k for r in ok}) or [None]:
+        of_k = [s for s in steps_premise if k_of[s.group] == k]
+        everyone = [s for s in steps if k_of[s.group] == k]
+        scope = "" if k is None else f", k = {k}"
+        mine = verdicts([r for r in premise if r.k == k], f"premise games{scope}", "", of_k)
+        on_premise += [dataclasses.replace(v, k=k) for v in mine]
+        mine = verdicts([r for r in ok if r.k == k], f"all games{scope}", "all: ", everyone)
+        extra += [dataclasses.replace(v, k=k) for v in mine]
+    return on_premise, extra
+
+
 def report(
     records_or_path: Iterable[Mapping[str, Any]] | str | os.PathLike[str],
     out_dir: str | os.PathLike[str],
@@ -414,18 +485,7 @@ def report(
     """
     records = _records(records_or_path)
     games = [GameRecord.from_dict(r) for r in records]
-    if not isinstance(out_dir, (str, os.PathLike)):
-        fail("out_dir", "must be a path", out_dir)
-    if not isinstance(parquet, bool):
-        fail("parquet", "must be a bool", parquet)
-    if not isinstance(worst_cases, (list, tuple)) or not all(
-        isinstance(w, Mapping) for w in worst_cases
-    ):
-        fail("worst_cases", "must be a sequence of WorstCaseResult.to_dict() dicts", worst_cases)
-    out = Path(out_dir)
-    if out.exists() and not out.is_dir():
-        fail("out_dir", "is a file; give a directory", os.fspath(out_dir))
-    out.mkdir(parents=True, exist_ok=True)
+    out = _out_dir(out_dir, parquet, worst_cases)
     ok = [r for r in games if r.error is None]
     for r in ok:
         for name in ("side", "radius", "k", "n_sensors", "n_targets", "n_min", "terminated"):
@@ -437,6 +497,7 @@ def report(
         groups[_group_key(r)][r.n_sensors].append(r)
     labels = _labels(groups)
     cells, phases, escapes, steps, steps_premise, tl = [], [], [], [], [], []
+    k_of: dict[str, int] = {}
     for key in sorted(groups, key=lambda k: tuple(str(x) for x in k)):
         per_n = groups[key]
         for n in sorted(per_n):
@@ -444,14 +505,15 @@ def report(
             phases += _phase_rows(labels[key], per_n[n])
             escapes.append(_escape_row(labels[key], per_n[n]))
         step = _step(labels[key], per_n)
+        k_of[step.group] = key[_GROUP_KEYS.index("k")]
         steps.append(step)
         if motion_class(key[_GROUP_KEYS.index("target_motion")], "target_motion").stays_inside:
             steps_premise.append(step)  # targets stay in S: the premise's groups
         tl += _t_ell_rows(labels[key], per_n)
     premise = [r for r in ok if r.premise]
-    on_premise = verdicts(premise, "premise games", "", steps_premise)
+    ks = sorted({r.k for r in ok})
+    on_premise, extra = _verdicts_per_k(ok, premise, steps, steps_premise, k_of)
     on_premise += worst_verdicts(worst_cases)
-    extra = verdicts(ok, "all games", "all: ", steps)
     summary = SweepSummary(
         games=len(games),
         errors=len(errors),
@@ -460,6 +522,12 @@ def report(
         layouts=tuple(sorted({_layout(r) for r in ok})),
         groups=len(groups),
         min_games_per_cell=min((c.games for c in cells), default=0),
+        draws=draws(ok),
+        ks=tuple(ks),
+        censor_factors=tuple(
+            sorted({round(c, 6) for c in (censor_factor(r) for r in ok) if c is not None})
+        ),
+        alpha=ALPHA,
     )
     shown = premise or ok  # the box plots pool the premise games when there are any
     figures = sweep_figures(cells, *_figure_values(shown), escapes, out) if ok else []
@@ -476,6 +544,7 @@ def report(
         phases=tuple(phases),
         escapes=tuple(escapes),
         t_ell=tuple(tl),
+        arms=tuple(arm_rows(groups, _GROUP_KEYS)),
         errors=errors,
         all_games_verdicts=tuple(extra),
         worst_cases=tuple(dict(w) for w in worst_cases),

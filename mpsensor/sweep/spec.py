@@ -14,7 +14,7 @@ import dataclasses
 import itertools
 import math
 import os
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from enum import StrEnum
 from typing import Any
@@ -26,12 +26,19 @@ from mpsensor._validation import (
     check_positive,
     check_real,
     fail,
-    is_number,
 )
 from mpsensor.bounds import ell_max, n_ell, n_min
 from mpsensor.errors import InvalidArgumentError
 from mpsensor.io import read_toml
-from mpsensor.scenario import PolicyName, TargetMotion, game_problems
+from mpsensor.scenario import DetectionModel, PolicyName, TargetMotion, game_problems
+from mpsensor.sweep._axes import (
+    MAX_GAMES,
+    bool_axis,
+    choice_axis,
+    collect,
+    seed_tables,
+    speed_ranges,
+)
 from mpsensor.sweep.params import GameParams
 
 __all__ = [
@@ -40,14 +47,10 @@ __all__ = [
     "SCALAR_KEYS",
     "SensorLayout",
     "SweepSpec",
+    "TargetPrior",
     "load_sweep_spec",
     "theorem_n_range",
 ]
-
-#: Largest number of games a spec may hold (checked before the grid is built):
-#: listing them takes about 3 s; a larger study is several specs (or blocks
-#: of one file run as separate specs).
-MAX_GAMES = 200_000
 
 
 class SensorLayout(StrEnum):
@@ -62,6 +65,29 @@ class SensorLayout(StrEnum):
     ring (the :math:`\lfloor 2L/r\rfloor`-sensor claim of App. C, checked
     by :math:`P_S^2`), from it on the concentric packing (C.2) / Fig. B.1
     (:func:`mpsensor.bounds.concentric_configuration`).  Deterministic."""
+    SPREAD = "spread"
+    r"""As ``"theorem"``, but no two sensors on one spot: the sensors that the
+    concentric packing leaves at the centre of S (where no further ring fits)
+    lie instead equally spaced on the circle of radius :math:`\min(r, L/4)`
+    about the centre, the first at angle :math:`\pi/4` (one sensor: the
+    centre itself) (:func:`mpsensor.sweep.games.sensor_layout`).
+    Deterministic; the same as ``"theorem"`` where that stacks none."""
+
+
+class TargetPrior(StrEnum):
+    """Where a sweep's random targets enter and where they head
+    (:func:`mpsensor.sweep.games.random_targets`)."""
+
+    FULL = "full"
+    r"""The paper's prior (sec. 3.1, ``CoverageModel.PAPER``): the entry point
+    uniform on the whole perimeter of S (corners included), the heading
+    uniform in :math:`(-\pi/2, \pi/2)` about the inward normal of its side.
+    A spec's default."""
+    RESTRICTED = "restricted"
+    r"""The earlier studies' prior: a uniform side, the point uniform within
+    :math:`[0.05 L, 0.95 L]` along it, the heading within
+    :math:`\pm` ``heading_spread`` (default :math:`\pi/3`) of the normal.
+    The records written before the key existed."""
 
 
 #: Keys of a spec that are lists (the grid axes), in the order of the game id.
@@ -79,6 +105,9 @@ GRID_KEYS: tuple[str, ...] = (
     "target_motion",
     "layout",
     "policy",
+    "target_prior",
+    "detection_model",
+    "reuse",
     "seeds",
 )
 
@@ -104,41 +133,16 @@ _CHOICE_AXES: dict[str, type[StrEnum]] = {
     "target_motion": TargetMotion,
     "layout": SensorLayout,
     "policy": PolicyName,
+    "target_prior": TargetPrior,
+    "detection_model": DetectionModel,
 }
+#: Grid axes of booleans.
+_BOOL_AXES = ("reuse",)
+#: ``heading_spread`` of the restricted prior when the spec gives none, rad.
+RESTRICTED_SPREAD = math.pi / 3
 _POSITIVE_AXES = ("side", "radius", "v_pursuer_max", "omega_max", "dt", "t_max")
 #: Keys of a spec file that are read and ignored.
 _IGNORED_KEYS = ("schema_version", "description")
-
-
-def _collect(chk: Checker, check: Callable[..., Any], *args: Any, **kwargs: Any) -> Any:
-    """Run a raise-first check, recording its problem instead (None then)."""
-    try:
-        return check(*args, **kwargs)
-    except InvalidArgumentError as exc:
-        chk.extend(exc.problems)
-        return None
-
-
-def _speed_ranges(chk: Checker, value: Any) -> tuple[tuple[float, float], ...] | None:
-    """``v_target``: a list of ``(min, max)`` pairs (one pair alone is a list of one)."""
-    if not isinstance(value, (list, tuple)):
-        chk.add("v_target", value, "must be a list of [min, max] pairs")
-        return None
-    pairs = [value] if len(value) == 2 and all(is_number(x) for x in value) else list(value)
-    if not pairs:
-        chk.add("v_target", value, "must not be empty")
-        return None
-    out = []
-    for i, pair in enumerate(pairs):
-        name = f"v_target[{i}]"
-        numbers = _collect(chk, check_number_list, name, pair, float)
-        if numbers is None:
-            continue
-        if len(numbers) != 2 or not 0 < numbers[0] <= numbers[1]:
-            chk.add(name, pair, "must be a pair [min, max] with 0 < min <= max")
-            continue
-        out.append((numbers[0], numbers[1]))
-    return tuple(out) if len(out) == len(pairs) else None
 
 
 def theorem_n_range(side: float, radius: float, k: int, n_targets: int) -> tuple[int, ...]:
@@ -222,18 +226,27 @@ class SweepSpec:
     t_max : tuple of float
         Time limit, s.  Empty: ``t_max_factor`` times the corrected
         :math:`T_u` of the game.
-    target_motion, layout, policy : tuple of str
+    target_motion, layout, policy, target_prior, detection_model : tuple of str
         Values of :class:`~mpsensor.scenario.TargetMotion` (default
-        ``"cross"``), :class:`SensorLayout` (``"ring"``) and
-        :class:`~mpsensor.scenario.PolicyName` (``"reward"``).
+        ``"cross"``), :class:`SensorLayout` (``"ring"``),
+        :class:`~mpsensor.scenario.PolicyName` (``"reward"``),
+        :class:`TargetPrior` (``"full"``) and
+        :class:`~mpsensor.scenario.DetectionModel` (``"entry"``).
+    reuse : tuple of bool
+        :attr:`~mpsensor.scenario.GameConfig.sensor_reuse` (default
+        ``(False,)``): App. C's repeated deployment on or off.
     seeds : tuple of int
         Game seeds (>= 0), the seed of :class:`mpsensor.sim.GameConfig` too.
     t_max_factor : float or None
         Used when ``t_max`` is empty (> 0 then).
-    target_interval, heading_spread, capture_radius, capture_timeframe, replan_interval
+    target_interval, capture_radius, capture_timeframe, replan_interval
         One value for every game, as in :class:`~mpsensor.sweep.GameParams`
-        (``target_interval >= 0``, ``0 < heading_spread <= pi/2``, the others
-        as :class:`~mpsensor.scenario.GameConfig` checks them).
+        (``target_interval >= 0``, the others as
+        :class:`~mpsensor.scenario.GameConfig` checks them).
+    heading_spread : float or None
+        Of the restricted prior only (``0 < heading_spread <= pi/2``; None:
+        :data:`RESTRICTED_SPREAD`); the full prior's is :math:`\pi/2` and a
+        spec that plays it may not set this key.
     blocks : tuple of dict
         Sub-grids: each maps some of the other keys (not ``name``) to
         values; empty: this spec is one grid.
@@ -274,10 +287,13 @@ class SweepSpec:
     target_motion: tuple[str, ...] = ("cross",)
     layout: tuple[str, ...] = ("ring",)
     policy: tuple[str, ...] = ("reward",)
+    target_prior: tuple[str, ...] = ("full",)
+    detection_model: tuple[str, ...] = ("entry",)
+    reuse: tuple[bool, ...] = (False,)
     seeds: tuple[int, ...] = (0,)
     t_max_factor: float | None = 2.0
     target_interval: float = 5.0
-    heading_spread: float = math.pi / 3
+    heading_spread: float | None = None
     capture_radius: float | None = None
     capture_timeframe: float = 0.1
     replan_interval: float = 1.0
@@ -289,16 +305,18 @@ class SweepSpec:
         for key in GRID_KEYS:
             value = getattr(self, key)
             if key == "v_target":
-                axis = _speed_ranges(chk, value)
+                axis = speed_ranges(chk, value)
             elif key == "t_max" and isinstance(value, (list, tuple)) and not value:
                 axis = ()
             elif key == "n_sensors" and value == THEOREM_N:
                 axis = THEOREM_N
             elif key in _CHOICE_AXES:
-                axis = _choice_axis(chk, key, value)
+                axis = choice_axis(chk, key, value, _CHOICE_AXES[key])
+            elif key in _BOOL_AXES:
+                axis = bool_axis(chk, key, value)
             else:
                 kind = int if key in _INT_AXES else float
-                axis = _collect(chk, check_number_list, key, value, kind)
+                axis = collect(chk, check_number_list, key, value, kind)
             if axis is None:
                 continue
             if isinstance(axis, tuple) and len(set(axis)) < len(axis):
@@ -307,19 +325,17 @@ class SweepSpec:
             if isinstance(axis, tuple):
                 for x in axis:
                     if key in _INT_AXES:
-                        _collect(chk, check_int, key, x, minimum=_INT_AXES[key])
+                        collect(chk, check_int, key, x, minimum=_INT_AXES[key])
                     elif key in _POSITIVE_AXES:
-                        _collect(chk, check_positive, key, x)
+                        collect(chk, check_positive, key, x)
             object.__setattr__(self, key, axis)
         if isinstance(self.t_max, tuple) and not self.t_max:
             if self.t_max_factor is None:
                 chk.add("t_max_factor", None, "must be > 0 when t_max is empty")
             else:
-                _collect(chk, check_positive, "t_max_factor", self.t_max_factor)
-        _collect(chk, check_positive, "target_interval", self.target_interval, allow_zero=True)
-        spread = _collect(chk, check_real, "heading_spread", self.heading_spread)
-        if spread is not None and not 0 < spread <= math.pi / 2:
-            chk.add("heading_spread", self.heading_spread, "must be in (0, pi/2]")
+                collect(chk, check_positive, "t_max_factor", self.t_max_factor)
+        collect(chk, check_positive, "target_interval", self.target_interval, allow_zero=True)
+        self._check_spread(chk)
         problems, _ = game_problems(
             {
                 "capture_radius": self.capture_radius,
@@ -332,7 +348,7 @@ class SweepSpec:
         subs = self._check_blocks(chk)
         if not chk.problems and not subs and self.n_sensors == THEOREM_N:
             for side, radius in itertools.product(self.side, self.radius):
-                _collect(chk, _theorem_ends, side, radius, 3, 1)
+                collect(chk, _theorem_ends, side, radius, 3, 1)
         chk.raise_if_any(InvalidArgumentError)
         object.__setattr__(self, "_subs", subs)
         count = self._count()
@@ -343,6 +359,21 @@ class SweepSpec:
                 else ("seeds", len(self.seeds))
             )
             fail(name, f"the grid has {count} games, more than {MAX_GAMES}", value)
+
+    def _check_spread(self, chk: Checker) -> None:
+        """``heading_spread``: in (0, pi/2], and only with the restricted prior."""
+        if self.heading_spread is None:
+            return
+        spread = collect(chk, check_real, "heading_spread", self.heading_spread)
+        if spread is not None and not 0 < spread <= math.pi / 2:
+            chk.add("heading_spread", self.heading_spread, "must be in (0, pi/2]")
+        elif isinstance(self.target_prior, tuple) and TargetPrior.FULL in self.target_prior:
+            chk.add(
+                "heading_spread",
+                self.heading_spread,
+                'applies to target_prior = "restricted" only (the full prior\'s heading is '
+                "uniform in (-pi/2, pi/2))",
+            )
 
     def _check_blocks(self, chk: Checker) -> tuple[SweepSpec, ...]:
         """The sub-specs of ``blocks`` (their problems recorded as ``blocks[i].key``)."""
@@ -474,55 +505,27 @@ class SweepSpec:
             target_motion=g["target_motion"],
             layout=g["layout"],
             policy=g["policy"],
+            target_prior=g["target_prior"],
+            detection_model=g["detection_model"],
+            reuse=g["reuse"],
             target_interval=self.target_interval,
-            heading_spread=self.heading_spread,
+            heading_spread=self._spread(g["target_prior"]),
             capture_radius=self.capture_radius,
             capture_timeframe=self.capture_timeframe,
             replan_interval=self.replan_interval,
             seed=g["seeds"],
         )
 
+    def _spread(self, prior: str) -> float:
+        """The heading half-width of a game of ``prior``, rad."""
+        if prior == TargetPrior.FULL:
+            return math.pi / 2
+        return RESTRICTED_SPREAD if self.heading_spread is None else self.heading_spread
+
     def subset(self, **axes: Any) -> SweepSpec:
         """A copy with some keys replaced (e.g. ``seeds=(0, 1)``); blocks keep
         their own values of the keys they set."""
         return dataclasses.replace(self, **axes)
-
-
-def _choice_axis(chk: Checker, key: str, value: Any) -> tuple[str, ...] | None:
-    """A list of values of a vocabulary (a scalar is a list of one), as strings."""
-    items = list(value) if isinstance(value, (list, tuple)) else [value]
-    if not items:
-        chk.add(key, value, "must not be empty")
-        return None
-    out = []
-    for x in items:
-        member = chk.choice(key, x, _CHOICE_AXES[key])
-        if member is None:
-            return None
-        out.append(str(member))
-    return tuple(out)
-
-
-def _seed_range(chk: Checker, table: Mapping[str, Any], where: str) -> tuple[int, ...] | None:
-    """``seeds = { count = n, start = s }`` (at most :data:`MAX_GAMES` seeds)."""
-    for key in table:
-        if key not in ("count", "start"):
-            chk.add(f"{where}.{key}", table[key], "unknown key (allowed: count, start)")
-    if "count" not in table:
-        chk.add(f"{where}.count", None, "required key is missing")
-        return None
-    count = _collect(chk, check_int, f"{where}.count", table["count"], minimum=1, maximum=MAX_GAMES)
-    start = _collect(chk, check_int, f"{where}.start", table.get("start", 0), minimum=0)
-    if count is None or start is None:
-        return None
-    return tuple(range(start, start + count))
-
-
-def _seed_tables(chk: Checker, data: dict[str, Any], where: str) -> None:
-    """Replace a ``seeds = { count, start }`` table of ``data`` by its seeds."""
-    if isinstance(data.get("seeds"), Mapping):
-        seeds = _seed_range(chk, data["seeds"], where)
-        data["seeds"] = (0,) if seeds is None else seeds
 
 
 def load_sweep_spec(path: str | os.PathLike[str]) -> SweepSpec:
@@ -565,16 +568,16 @@ def load_sweep_spec(path: str | os.PathLike[str]) -> SweepSpec:
             del data[key]
         elif key not in allowed:
             chk.add(key, data.pop(key), f"unknown key (allowed: {', '.join(allowed)})")
-    _seed_tables(chk, data, "seeds")
+    seed_tables(chk, data, "seeds")
     if isinstance(data.get("blocks"), list):
         blocks = []
         for i, block in enumerate(data["blocks"]):
             if isinstance(block, Mapping):
                 block = dict(block)
-                _seed_tables(chk, block, f"blocks[{i}].seeds")
+                seed_tables(chk, block, f"blocks[{i}].seeds")
             blocks.append(block)
         data["blocks"] = tuple(blocks)
-    spec = _collect(chk, SweepSpec, **data)
+    spec = collect(chk, SweepSpec, **data)
     if chk.problems:
         exc = InvalidArgumentError(chk.problems)
         exc.add_note(f"(while reading {os.fspath(path)})")
