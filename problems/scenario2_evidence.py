@@ -1,0 +1,540 @@
+"""Scenario 2 as a test: how much of Table 5.1 the calibration explains.
+
+``python problems/scenario2_evidence.py [--quick] [--json OUT]`` prints
+
+1. **ranges**: for each calibrated value of ``problems/scenario2.toml``, the
+   interval around it that keeps all twelve rows of Table 5.1 matching with
+   every other value held fixed (a scan outward from the calibrated value in
+   ``SCAN`` steps up to the search bound, then bisection of the first
+   failing step to the stated resolution: the connected interval seen by
+   that scan, not a proof that no failing gap narrower than a step exists);
+2. **hold-out**: the calibration of ``problems/calibrate_scenario2.py``
+   redone on rows 1-8 only and on the detection rows only (values that
+   those rows do not determine are held at the calibrated value and named),
+   then the remaining rows predicted, capture positions included;
+3. **alternative runs**: the P_S^2-optimal placement and the reward policy
+   beside the calibrated run;
+4. **a search** for a calibration with P_S^2 >= 0.39 that reproduces the
+   table: a static stage (the table's detections of stationary sensors and
+   the absence of any other detection are necessary conditions on the
+   initial positions; P_S^2 is maximised under them over every assignment
+   of the paper's radii) and, when it allows P_S^2 >= 0.39, a seeded
+   game-in-the-loop random search from its best layouts.
+
+A row matches at the table's resolution when event, sensor and target agree,
+``|t - t_paper| <= 0.05 s`` and detect/deploy positions are within 0.05 m
+(``LOSS_TIME_TOL``; ``compare_events`` defaults to 0.1 s).  The *loss* is the
+number of rows that do not match (plus extra events).  ``--quick``: fewer
+values, coarser resolution, smaller search budget (the test's form).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import itertools
+import json
+import math
+import sys
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from scipy.optimize import least_squares, minimize
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "problems"))
+
+import calibrate_scenario2 as cal  # noqa: E402
+
+from mpsensor.coverage import track_coverage  # noqa: E402
+from mpsensor.io import load_scenario  # noqa: E402
+from mpsensor.placement import place_scenario  # noqa: E402
+from mpsensor.scenario import GameConfig, Scenario  # noqa: E402
+from mpsensor.sim import PAPER_TABLE_5_1, compare_events, simulate  # noqa: E402
+
+#: The table's resolution: a row's time matches within 0.05 s (+1e-9 s so that
+#: one step of the 0.05 s clock written in binary floating point counts).
+LOSS_TIME_TOL = 0.05 + 1e-9
+POSITION_TOL = 0.05  # m, detect and deploy rows
+SCAN = 16  # scan steps from the calibrated value to each search bound
+T_TABLE = 10.0  # s played for a comparison (the table ends at 9.40 s)
+
+
+# --------------------------------------------------------------------- games
+def play(sc: Scenario, **overrides):
+    """The game up to the table's end (no final rearrangement)."""
+    cfg = GameConfig.from_scenario(sc, t_max=T_TABLE, final_rearrangement=False, **overrides)
+    return simulate(sc, cfg)
+
+
+def table(sc: Scenario, time_tol: float = LOSS_TIME_TOL, reference=PAPER_TABLE_5_1, **overrides):
+    """``compare_events`` of the game with the table at ``time_tol``."""
+    try:
+        events = play(sc, **overrides).events
+    except Exception as exc:  # an infeasible scenario (e.g. a platform off S)
+        return exc
+    return compare_events(events, reference, time_tol=time_tol, position_tol=POSITION_TOL)
+
+
+def loss(sc: Scenario, time_tol: float = LOSS_TIME_TOL) -> int:
+    """Rows that do not match (+ extra events); 13 for an infeasible scenario."""
+    cmp = table(sc, time_tol)
+    if isinstance(cmp, Exception):
+        return len(PAPER_TABLE_5_1) + 1
+    return len(cmp.rows) - cmp.n_matching + len(cmp.extra)
+
+
+def first_problem(cmp) -> str:
+    """The first failing row and why (``"-"`` when all match)."""
+    if isinstance(cmp, Exception):
+        return f"infeasible: {cmp}"
+    for a, r in enumerate(cmp.rows, 1):
+        if r.problems:
+            return f"row {a} ({r.reference.kind.value} {r.reference.time:.2f} s): " + "; ".join(
+                r.problems
+            )
+    return "extra event" if cmp.extra else "-"
+
+
+def ps2(sc: Scenario) -> float:
+    """P_S^2 of the scenario's initial positions (its coverage settings)."""
+    pos = np.array([s.position for s in sc.sensors], dtype=float)
+    rad = np.array([s.radius for s in sc.sensors], dtype=float)
+    return float(track_coverage(pos, rad, sc.side, 2, coverage=sc.coverage))
+
+
+# -------------------------------------------------------------------- ranges
+@dataclass(frozen=True)
+class Param:
+    """One calibrated value of the file: how to read and set it, its search
+    bound (absolute) and resolution, and how it was calibrated."""
+
+    name: str
+    how: str
+    get: Callable[[Scenario], float]
+    set: Callable[[Scenario, float], Scenario]
+    lo: float
+    hi: float
+    resolution: float
+    unit: str
+
+
+def _sensor(i: int, attr: str, comp: int | None = None):
+    def get(sc):
+        v = getattr(sc.sensors[i], attr)
+        return float(v if comp is None else v[comp])
+
+    def set_(sc, x):
+        s = sc.sensors[i]
+        if comp is None:
+            new = dataclasses.replace(s, **{attr: float(x)})
+        else:
+            p = list(s.position)
+            p[comp] = float(x)
+            new = dataclasses.replace(s, position=tuple(p))
+        sensors = list(sc.sensors)
+        sensors[i] = new
+        return sc.replace(sensors=tuple(sensors))
+
+    return get, set_
+
+
+def _target(j: int, attr: str, comp: int | None = None):
+    def get(sc):
+        v = getattr(sc.targets[j], attr)
+        return float(v if comp is None else v[comp])
+
+    def set_(sc, x):
+        t = sc.targets[j]
+        if comp is None:
+            new = dataclasses.replace(t, **{attr: float(x)})
+        else:
+            p = list(t.start)
+            p[comp] = float(x)
+            new = dataclasses.replace(t, start=tuple(p))
+        targets = list(sc.targets)
+        targets[j] = new
+        return sc.replace(targets=tuple(targets))
+
+    return get, set_
+
+
+def _game(attr: str):
+    def get(sc):
+        return float(getattr(sc.game, attr))
+
+    def set_(sc, x):
+        return sc.replace(game=dataclasses.replace(sc.game, **{attr: float(x)}))
+
+    return get, set_
+
+
+def params(sc: Scenario) -> list[Param]:
+    """Every calibrated value, with a search bound around it (module docstring)."""
+    out = []
+    ls, cf, hand = "least squares", "closed form", "by hand"
+    how_pos = {0: ls, 1: "by hand (x), least squares (y)", 2: ls, 3: cf, 4: hand}
+    for i, s in enumerate(sc.sensors):
+        n = f"sensor{i + 1}"
+        for c, axis in ((0, "x"), (1, "y")):
+            how = how_pos[i] if i != 1 else (hand if c == 0 else ls)
+            v = s.position[c]
+            out.append(Param(f"{n}.{axis}", how, *_sensor(i, "position", c),
+                             v - 1.0, v + 1.0, 0.005, "m"))  # fmt: skip
+        if i < 3:
+            h = s.heading
+            how = hand if i == 1 else ls
+            out.append(Param(f"{n}.heading", how, *_sensor(i, "heading"),
+                             h - math.pi, h + math.pi, 0.005, "rad"))  # fmt: skip
+        out.append(Param(f"{n}.v_max", ls if i < 3 else hand, *_sensor(i, "v_max"),
+                         0.3, 4.0, 0.005, "m/s"))  # fmt: skip
+        if i < 3:
+            out.append(Param(f"{n}.omega_max", hand, *_sensor(i, "omega_max"),
+                             0.25, 12.0, 0.05, "rad/s"))  # fmt: skip
+    out.append(Param("eps (capture_radius)", ls, *_game("capture_radius"), 0.02, 1.0, 0.005, "m"))
+    out.append(Param("Delta_c (capture_timeframe)", hand, *_game("capture_timeframe"),
+                     0.0, 1.0, 0.005, "s"))  # fmt: skip
+    out.append(Param("map_cell", "by hand (goal rule)", *_game("map_cell"), 0.1, 2.0, 0.01, "m"))
+    for j, t in enumerate(sc.targets):
+        n = f"target{j + 1}"
+        for c, axis in ((0, "x"), (1, "y")):
+            v = t.start[c]
+            lo = max(0.0, v - 0.5) if c == 0 else v - 0.5
+            hi = min(10.0, v + 0.5)
+            out.append(Param(f"{n}.start.{axis}", cf, *_target(j, "start", c),
+                             lo, hi, 0.001, "m"))  # fmt: skip
+        out.append(Param(f"{n}.heading", cf, *_target(j, "heading"),
+                         t.heading - 0.3, t.heading + 0.3, 0.0005, "rad"))  # fmt: skip
+        out.append(Param(f"{n}.speed", cf, *_target(j, "speed"),
+                         t.speed - 0.2, t.speed + 0.2, 0.0005, "m/s"))  # fmt: skip
+    return out
+
+
+QUICK_PARAMS = ("sensor3.v_max", "eps (capture_radius)", "sensor2.y", "target1.speed")
+
+
+@dataclass(frozen=True)
+class Range:
+    """The interval of one value that keeps 12/12 (others fixed)."""
+
+    name: str
+    how: str
+    unit: str
+    value: float
+    lo: float
+    hi: float
+    lo_bound: bool  # lo is the search bound (no flip found below)
+    hi_bound: bool
+    resolution: float
+    lo_flip: str  # what fails just below lo ("" at the bound)
+    hi_flip: str
+    games: int
+
+
+def _edge(p: Param, sc: Scenario, direction: int, ok: Callable[[float], bool]):
+    """Last passing value from the calibrated one towards ``direction`` and the
+    first failing one (None at the bound)."""
+    v0 = p.get(sc)
+    end = p.hi if direction > 0 else p.lo
+    step = (end - v0) / SCAN
+    good, bad = v0, None
+    for n in range(1, SCAN + 1):
+        x = v0 + n * step
+        if ok(x):
+            good = x
+        else:
+            bad = x
+            break
+    if bad is None or step == 0:
+        return good, None
+    while abs(bad - good) > p.resolution:
+        mid = (good + bad) / 2
+        if ok(mid):
+            good = mid
+        else:
+            bad = mid
+    return good, bad
+
+
+def value_range(p: Param, sc: Scenario) -> Range:
+    """:class:`Range` of ``p`` (module docstring: scan, then bisection)."""
+    games = 0
+
+    def ok(x: float) -> bool:
+        nonlocal games
+        games += 1
+        try:
+            return loss(p.set(sc, x)) == 0
+        except Exception:  # the value is not admissible (validation)
+            return False
+
+    lo, lo_bad = _edge(p, sc, -1, ok)
+    hi, hi_bad = _edge(p, sc, +1, ok)
+
+    def why(x):
+        if x is None:
+            return ""
+        try:
+            return first_problem(table(p.set(sc, x)))
+        except Exception as exc:
+            return f"not admissible: {exc}"
+
+    return Range(p.name, p.how, p.unit, p.get(sc), lo, hi, lo_bad is None, hi_bad is None,
+                 p.resolution, why(lo_bad), why(hi_bad), games)  # fmt: skip
+
+
+# ------------------------------------------------------------------ hold-out
+HOLDOUTS = {
+    "rows 1-8": PAPER_TABLE_5_1[:8],
+    "detection rows": tuple(e for e in PAPER_TABLE_5_1 if e.kind == "detect"),
+}
+
+
+def fit_targets(reference: Sequence) -> list:
+    """Step 1 of the calibration on the detections of ``reference`` only."""
+    from mpsensor.scenario import Target
+    from mpsensor.tracks import fit_track
+
+    out = []
+    for j in (0, 1):
+        rows = [e for e in reference if e.kind == "detect" and e.target == j]
+        est = fit_track([e.time for e in rows], [e.position for e in rows])
+        out.append(
+            Target(None, est.heading, est.speed, start=tuple(est.position_at(0.0)),
+                   name=f"target{j + 1}")  # fmt: skip
+        )
+    return out
+
+
+def _subset_residuals(x, targets, reference):
+    """:func:`calibrate_scenario2.residuals` on the rows of ``reference``."""
+    n = 2 * len(reference) + 1
+    try:
+        cmp = compare_events(play(cal.scenario(x, targets)).events, reference)
+    except Exception:
+        return np.full(n, 1e3)
+    out = []
+    for row in cmp.rows:
+        if not row.same_event:
+            out += [100.0, 100.0]
+            continue
+        out.append(row.time_error / 0.01)
+        out.append(row.position_error / 0.01 if row.position_checked else 0.0)
+    out.append(100.0 * len(cmp.extra))
+    return np.nan_to_num(np.array(out), nan=0.0)
+
+
+def calibrated_vector(sc: Scenario, targets) -> np.ndarray:
+    """The calibration's parameter vector (:data:`cal.NAMES`) of the file."""
+    s1, s2, s3 = sc.sensors[:3]
+    d1 = targets[1].position(0.40)
+    d3 = targets[0].position(5.45)
+    a1 = math.degrees(math.atan2(s1.position[1] - d1[1], s1.position[0] - d1[0]))
+    a3 = math.degrees(math.atan2(s3.position[1] - d3[1], s3.position[0] - d3[0]))
+    return np.array([a1, s1.heading, s1.v_max, a3, s3.heading, s3.v_max, s2.position[1],
+                     s2.v_max, sc.game.capture_radius])  # fmt: skip
+
+
+def holdout(sc: Scenario, label: str, max_nfev: int) -> dict:
+    """Refit on the rows of ``HOLDOUTS[label]``, predict all twelve (module docstring)."""
+    reference = HOLDOUTS[label]
+    targets = fit_targets(reference)
+    x_cal = calibrated_vector(sc, cal.fit_targets())
+    base = _subset_residuals(x_cal, targets, reference)
+    steps = np.array([5.0, 0.1, 0.05, 5.0, 0.1, 0.1, 0.1, 0.05, 0.02])
+    free = []
+    for i in range(len(x_cal)):  # does any of +-1, +-2 steps move the held-in residual?
+        moved = False
+        for m in (-2, -1, 1, 2):
+            x = x_cal.copy()
+            x[i] += m * steps[i]
+            if np.max(np.abs(_subset_residuals(x, targets, reference) - base)) > 1e-9:
+                moved = True
+                break
+        if moved:
+            free.append(i)
+    held = [cal.NAMES[i] for i in range(len(x_cal)) if i not in free]
+    x0 = cal.initial_guess(targets)
+    x0[[i for i in range(len(x_cal)) if i not in free]] = x_cal[
+        [i for i in range(len(x_cal)) if i not in free]
+    ]
+
+    def res(z):
+        x = x0.copy()
+        x[free] = z
+        return _subset_residuals(x, targets, reference)
+
+    lo, hi = (np.array(b)[free] for b in cal.BOUNDS)
+    start = np.clip(x0[free], lo + 1e-9, hi - 1e-9)
+    fit = least_squares(res, start, bounds=(lo, hi), diff_step=1e-3, x_scale="jac",
+                        max_nfev=max_nfev)  # fmt: skip
+    x = x0.copy()
+    x[free] = fit.x
+    fitted_sc = cal.scenario(x, targets)
+    cmp1 = table(fitted_sc, 0.1)
+    cmp05 = table(fitted_sc)
+    held_in = {id(e) for e in reference}
+    rows = []
+    for a, (r1, r05) in enumerate(zip(cmp1.rows, cmp05.rows, strict=True), 1):
+        rows.append({
+            "row": a, "kind": r1.reference.kind.value, "t_paper": r1.reference.time,
+            "held_in": id(r1.reference) in held_in, "time_error": r1.time_error,
+            "position_error": r1.position_error, "match_0.1": r1.matches,
+            "match_0.05": r05.matches, "problems": list(r05.problems),
+        })  # fmt: skip
+    return {
+        "label": label, "n_rows_used": len(reference), "fitted": free and [cal.NAMES[i] for i in free],
+        "held_at_calibrated": held, "games": int(fit.nfev), "x": dict(zip(cal.NAMES, x.round(4).tolist(), strict=True)),
+        "matches_0.1": cmp1.n_matching, "matches_0.05": cmp05.n_matching,
+        "extra": len(cmp05.extra), "rows": rows,
+    }  # fmt: skip
+
+
+# -------------------------------------------------------------- alternatives
+def alternatives(sc: Scenario) -> list[dict]:
+    """The calibrated run, the P_S^2-optimal placement and the reward policy."""
+    t0 = time.perf_counter()
+    placed = place_scenario(sc, "ipopt", rng=0)
+    place_s = time.perf_counter() - t0
+    runs = [
+        ("calibrated (faithful)", sc, {}),
+        ("P_S^2-optimal placement (ipopt, rng 0), faithful", placed.scenario, {}),
+        ("calibrated layout, reward policy", sc, {"policy": "reward"}),
+        ("P_S^2-optimal placement, reward policy", placed.scenario, {"policy": "reward"}),
+    ]
+    out = []
+    for label, s, over in runs:
+        c1, c05 = table(s, 0.1, **over), table(s, **over)
+        full = simulate(s, GameConfig.from_scenario(s, **over)).summary
+        out.append({
+            "run": label, "ps2": ps2(s), "matches_0.1": c1.n_matching, "matches_0.05": c05.n_matching,
+            "first_difference": first_problem(c1), "captures": full.captures,
+            "escapes": full.escapes, "end_time": full.end_time, "terminated": full.terminated,
+            "positions": [list(np.round(x.position, 3)) for x in s.sensors],
+        })  # fmt: skip
+    out[1]["placement_seconds"] = round(place_s, 2)
+    out[1]["placement_note"] = placed.result.message.split(";")[-1].strip()[:160]
+    return out
+
+
+# -------------------------------------------------------------------- search
+#: Detections of sensors that are stationary then (sensor, target) -> s:
+#: rows 1, 2, 3 and 7 of Table 5.1 (0-based indices).
+REQUIRED = {(0, 1): 0.40, (3, 0): 1.70, (2, 0): 5.45, (3, 1): 6.35}
+#: Until when each sensor is stationary in the table (deployed / pursuing /
+#: never moves) and until when each target moves (captured), s.
+STILL_UNTIL = (5.45, 6.35, 6.30, 9.40, 9.40)
+TARGET_UNTIL = (6.60, 9.40)
+SLACK_T, SLACK_P = 0.1, 0.05  # s, m: the comparison's tolerances (permissive)
+MARGIN = 0.125  # m: half the 0.25 m platform, inside S
+PS2_GOAL = 0.39
+
+
+def _tracks() -> list[tuple[np.ndarray, np.ndarray]]:
+    return [(np.asarray(t.start, float), np.asarray(t.velocity, float)) for t in cal.fit_targets()]
+
+
+def _entry(c, r, p0, v) -> float:
+    """First time t >= -inf at which p0 + v t is at distance r from c (NaN: never)."""
+    d = p0 - c
+    a, b, cc = v @ v, 2 * d @ v, d @ d - r * r
+    disc = b * b - 4 * a * cc
+    return math.nan if disc < 0 else (-b - math.sqrt(disc)) / (2 * a)
+
+
+def violation(pos: np.ndarray, radii: Sequence[float], tracks=None) -> float:
+    """How far (m, s) a layout is from the necessary conditions of the table:
+    0 when sensors 1, 3 and 4 see rows 1, 2, 3 and 7 within the tolerances
+    while stationary, no stationary sensor sees any other entry (``SLACK_P``
+    of intrusion allowed) and every platform is inside S."""
+    tracks = tracks or _tracks()
+    out = float(np.sum(np.maximum(0, MARGIN - pos)) + np.sum(np.maximum(0, pos - 10 + MARGIN)))
+    for i, j in itertools.product(range(5), range(2)):
+        c, r = pos[i], radii[i]
+        p0, v = tracks[j]
+        if (i, j) in REQUIRED:
+            t_in = _entry(c, r, p0, v)
+            if math.isnan(t_in):
+                d_min = np.linalg.norm(np.cross(np.append(c - p0, 0), np.append(v, 0))[2:]) / np.linalg.norm(v)
+                out += 1.0 + float(d_min) - r
+            else:
+                tol = SLACK_T + SLACK_P / float(np.linalg.norm(v))
+                out += max(0.0, abs(t_in - REQUIRED[(i, j)]) - tol)
+            continue
+        t_end = min(STILL_UNTIL[i], TARGET_UNTIL[j]) - SLACK_T
+        s = np.clip((c - p0) @ v / (v @ v), 0.0, t_end)
+        d_min = float(np.linalg.norm(p0 + s * v - c))
+        out += max(0.0, r - SLACK_P - d_min)
+    return out
+
+
+def _assignments() -> list[tuple[float, ...]]:
+    return sorted(set(itertools.permutations((1.5, 1.25, 1.0, 1.0, 1.0))))
+
+
+def _sample(rng, radii, tracks):
+    """A layout on the manifold of the required detections (None: no s4)."""
+    (p1, v1), (p2, v2) = tracks
+    pos = np.empty((5, 2))
+    for i, (p, v, t) in ((0, (p2, v2, 0.40)), (2, (p1, v1, 5.45))):
+        tau = t + rng.uniform(-SLACK_T, SLACK_T)
+        th = rng.uniform(0, 2 * math.pi)
+        pos[i] = p + tau * v + radii[i] * np.array([math.cos(th), math.sin(th)])
+    a = p1 + (1.70 + rng.uniform(-SLACK_T, SLACK_T)) * v1
+    b = p2 + (6.35 + rng.uniform(-SLACK_T, SLACK_T)) * v2
+    r, d = radii[3], float(np.linalg.norm(b - a))
+    if d >= 2 * r:
+        return None
+    n = np.array([a[1] - b[1], b[0] - a[0]]) / d
+    pos[3] = (a + b) / 2 + rng.choice((-1, 1)) * math.sqrt(r * r - d * d / 4) * n
+    pos[1] = rng.uniform(MARGIN, 10 - MARGIN, 2)
+    pos[4] = rng.uniform(MARGIN, 10 - MARGIN, 2)
+    return pos
+
+
+def static_search(sc: Scenario, samples: int, refine: int, seed: int = 0) -> dict:
+    """Max P_S^2 under :func:`violation` == 0, over every radius assignment."""
+    rng = np.random.default_rng(seed)
+    tracks = _tracks()
+    cov = sc.coverage
+
+    def p(pos, radii):
+        return float(track_coverage(pos, np.array(radii), sc.side, 2, coverage=cov))
+
+    per, evals = [], 0
+    for radii in _assignments():
+        feas = []
+        for _ in range(samples):
+            pos = _sample(rng, radii, tracks)
+            if pos is not None and violation(pos, radii, tracks) == 0:
+                evals += 1
+                feas.append((p(pos, radii), pos))
+        feas.sort(key=lambda e: -e[0])
+        best_v, best_pos = (feas[0][0], feas[0][1]) if feas else (0.0, None)
+        for _, pos in feas[:refine]:
+
+            def f(z, radii=radii):
+                q = z.reshape(5, 2)
+                viol = violation(q, radii, tracks)
+                return 1.0 + viol if viol > 0 else -p(q, radii)
+
+            res = minimize(f, pos.ravel(), method="Nelder-Mead",
+                           options={"maxfev": 400, "xatol": 1e-3, "fatol": 1e-5})  # fmt: skip
+            evals += res.nfev
+            if -res.fun > best_v:
+                best_v, best_pos = -res.fun, res.x.reshape(5, 2)
+        per.append({"radii": radii, "feasible_samples": len(feas), "max_ps2": best_v,
+                    "layout": None if best_pos is None else best_pos.round(4).tolist()})  # fmt: skip
+    per.sort(key=lambda e: -e["max_ps2"])
+    cal_pos = np.array([s.position for s in sc.sensors])
+    cal_radii = [s.radius for s in sc.sensors]
+    return {
+        "samples_per_assignment": samples, "refined_per_assignment": refine, "seed": seed,
+        "coverage_evaluations": evals, "assignments": len(per), "best": per[0],
+        "by_assignment": per, "calibrated_violation": violation(cal_pos, cal_radii, tracks),
+        "calibrated_ps2": ps2(sc),
+    }  # fmt: skip
