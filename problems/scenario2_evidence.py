@@ -38,7 +38,7 @@ import math
 import sys
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -183,21 +183,36 @@ def params(sc: Scenario) -> list[Param]:
         for c, axis in ((0, "x"), (1, "y")):
             how = how_pos[i] if i != 1 else (hand if c == 0 else ls)
             v = s.position[c]
-            out.append(Param(f"{n}.{axis}", how, *_sensor(i, "position", c),
-                             v - 1.0, v + 1.0, 0.005, "m"))  # fmt: skip
+            out.append(
+                Param(f"{n}.{axis}", how, *_sensor(i, "position", c), v - 1.0, v + 1.0, 0.005, "m")
+            )
         if i < 3:
             h = s.heading
             how = hand if i == 1 else ls
-            out.append(Param(f"{n}.heading", how, *_sensor(i, "heading"),
-                             h - math.pi, h + math.pi, 0.005, "rad"))  # fmt: skip
-        out.append(Param(f"{n}.v_max", ls if i < 3 else hand, *_sensor(i, "v_max"),
-                         0.3, 4.0, 0.005, "m/s"))  # fmt: skip
+            out.append(
+                Param(
+                    f"{n}.heading",
+                    how,
+                    *_sensor(i, "heading"),
+                    h - math.pi,
+                    h + math.pi,
+                    0.005,
+                    "rad",
+                )
+            )
+        out.append(
+            Param(f"{n}.v_max", ls if i < 3 else hand, *_sensor(i, "v_max"), 0.3, 4.0, 0.005, "m/s")
+        )
         if i < 3:
-            out.append(Param(f"{n}.omega_max", hand, *_sensor(i, "omega_max"),
-                             0.25, 12.0, 0.05, "rad/s"))  # fmt: skip
+            out.append(
+                Param(f"{n}.omega_max", hand, *_sensor(i, "omega_max"), 0.25, 12.0, 0.05, "rad/s")
+            )
     out.append(Param("eps (capture_radius)", ls, *_game("capture_radius"), 0.02, 1.0, 0.005, "m"))
-    out.append(Param("Delta_c (capture_timeframe)", hand, *_game("capture_timeframe"),
-                     0.0, 1.0, 0.005, "s"))  # fmt: skip
+    out.append(
+        Param(
+            "Delta_c (capture_timeframe)", hand, *_game("capture_timeframe"), 0.0, 1.0, 0.005, "s"
+        )
+    )
     out.append(Param("map_cell", "by hand (goal rule)", *_game("map_cell"), 0.1, 2.0, 0.01, "m"))
     for j, t in enumerate(sc.targets):
         n = f"target{j + 1}"
@@ -205,12 +220,23 @@ def params(sc: Scenario) -> list[Param]:
             v = t.start[c]
             lo = max(0.0, v - 0.5) if c == 0 else v - 0.5
             hi = min(10.0, v + 0.5)
-            out.append(Param(f"{n}.start.{axis}", cf, *_target(j, "start", c),
-                             lo, hi, 0.001, "m"))  # fmt: skip
-        out.append(Param(f"{n}.heading", cf, *_target(j, "heading"),
-                         t.heading - 0.3, t.heading + 0.3, 0.0005, "rad"))  # fmt: skip
-        out.append(Param(f"{n}.speed", cf, *_target(j, "speed"),
-                         t.speed - 0.2, t.speed + 0.2, 0.0005, "m/s"))  # fmt: skip
+            out.append(Param(f"{n}.start.{axis}", cf, *_target(j, "start", c), lo, hi, 0.001, "m"))
+        out.append(
+            Param(
+                f"{n}.heading",
+                cf,
+                *_target(j, "heading"),
+                t.heading - 0.3,
+                t.heading + 0.3,
+                0.0005,
+                "rad",
+            )
+        )
+        out.append(
+            Param(
+                f"{n}.speed", cf, *_target(j, "speed"), t.speed - 0.2, t.speed + 0.2, 0.0005, "m/s"
+            )
+        )
     return out
 
 
@@ -283,8 +309,20 @@ def value_range(p: Param, sc: Scenario) -> Range:
         except Exception as exc:
             return f"not admissible: {exc}"
 
-    return Range(p.name, p.how, p.unit, p.get(sc), lo, hi, lo_bad is None, hi_bad is None,
-                 p.resolution, why(lo_bad), why(hi_bad), games)  # fmt: skip
+    return Range(
+        p.name,
+        p.how,
+        p.unit,
+        p.get(sc),
+        lo,
+        hi,
+        lo_bad is None,
+        hi_bad is None,
+        p.resolution,
+        why(lo_bad),
+        why(hi_bad),
+        games,
+    )
 
 
 # ------------------------------------------------------------------ hold-out
@@ -304,8 +342,13 @@ def fit_targets(reference: Sequence) -> list:
         rows = [e for e in reference if e.kind == "detect" and e.target == j]
         est = fit_track([e.time for e in rows], [e.position for e in rows])
         out.append(
-            Target(None, est.heading, est.speed, start=tuple(est.position_at(0.0)),
-                   name=f"target{j + 1}")  # fmt: skip
+            Target(
+                None,
+                est.heading,
+                est.speed,
+                start=tuple(est.position_at(0.0)),
+                name=f"target{j + 1}",
+            )
         )
     return out
 
@@ -335,8 +378,19 @@ def calibrated_vector(sc: Scenario, targets) -> np.ndarray:
     d3 = targets[0].position(5.45)
     a1 = math.degrees(math.atan2(s1.position[1] - d1[1], s1.position[0] - d1[0]))
     a3 = math.degrees(math.atan2(s3.position[1] - d3[1], s3.position[0] - d3[0]))
-    return np.array([a1, s1.heading, s1.v_max, a3, s3.heading, s3.v_max, s2.position[1],
-                     s2.v_max, sc.game.capture_radius])  # fmt: skip
+    return np.array(
+        [
+            a1,
+            s1.heading,
+            s1.v_max,
+            a3,
+            s3.heading,
+            s3.v_max,
+            s2.position[1],
+            s2.v_max,
+            sc.game.capture_radius,
+        ]
+    )
 
 
 def holdout(sc: Scenario, label: str, max_nfev: int) -> dict:
@@ -370,8 +424,9 @@ def holdout(sc: Scenario, label: str, max_nfev: int) -> dict:
 
     lo, hi = (np.array(b)[free] for b in cal.BOUNDS)
     start = np.clip(x0[free], lo + 1e-9, hi - 1e-9)
-    fit = least_squares(res, start, bounds=(lo, hi), diff_step=1e-3, x_scale="jac",
-                        max_nfev=max_nfev)  # fmt: skip
+    fit = least_squares(
+        res, start, bounds=(lo, hi), diff_step=1e-3, x_scale="jac", max_nfev=max_nfev
+    )
     x = x0.copy()
     x[free] = fit.x
     fitted_sc = cal.scenario(x, targets)
@@ -380,18 +435,31 @@ def holdout(sc: Scenario, label: str, max_nfev: int) -> dict:
     held_in = {id(e) for e in reference}
     rows = []
     for a, (r1, r05) in enumerate(zip(cmp1.rows, cmp05.rows, strict=True), 1):
-        rows.append({
-            "row": a, "kind": r1.reference.kind.value, "t_paper": r1.reference.time,
-            "held_in": id(r1.reference) in held_in, "time_error": r1.time_error,
-            "position_error": r1.position_error, "match_0.1": r1.matches,
-            "match_0.05": r05.matches, "problems": list(r05.problems),
-        })  # fmt: skip
+        rows.append(
+            {
+                "row": a,
+                "kind": r1.reference.kind.value,
+                "t_paper": r1.reference.time,
+                "held_in": id(r1.reference) in held_in,
+                "time_error": r1.time_error,
+                "position_error": r1.position_error,
+                "match_0.1": r1.matches,
+                "match_0.05": r05.matches,
+                "problems": list(r05.problems),
+            }
+        )
     return {
-        "label": label, "n_rows_used": len(reference), "fitted": free and [cal.NAMES[i] for i in free],
-        "held_at_calibrated": held, "games": int(fit.nfev), "x": dict(zip(cal.NAMES, x.round(4).tolist(), strict=True)),
-        "matches_0.1": cmp1.n_matching, "matches_0.05": cmp05.n_matching,
-        "extra": len(cmp05.extra), "rows": rows,
-    }  # fmt: skip
+        "label": label,
+        "n_rows_used": len(reference),
+        "fitted": [cal.NAMES[i] for i in free],
+        "held_at_calibrated": held,
+        "games": int(fit.nfev),
+        "x": dict(zip(cal.NAMES, x.round(4).tolist(), strict=True)),
+        "matches_0.1": cmp1.n_matching,
+        "matches_0.05": cmp05.n_matching,
+        "extra": len(cmp05.extra),
+        "rows": rows,
+    }
 
 
 # -------------------------------------------------------------- alternatives
@@ -410,12 +478,20 @@ def alternatives(sc: Scenario) -> list[dict]:
     for label, s, over in runs:
         c1, c05 = table(s, 0.1, **over), table(s, **over)
         full = simulate(s, GameConfig.from_scenario(s, **over)).summary
-        out.append({
-            "run": label, "ps2": ps2(s), "matches_0.1": c1.n_matching, "matches_0.05": c05.n_matching,
-            "first_difference": first_problem(c1), "captures": full.captures,
-            "escapes": full.escapes, "end_time": full.end_time, "terminated": full.terminated,
-            "positions": [list(np.round(x.position, 3)) for x in s.sensors],
-        })  # fmt: skip
+        out.append(
+            {
+                "run": label,
+                "ps2": ps2(s),
+                "matches_0.1": c1.n_matching,
+                "matches_0.05": c05.n_matching,
+                "first_difference": first_problem(c1),
+                "captures": full.captures,
+                "escapes": full.escapes,
+                "end_time": full.end_time,
+                "terminated": full.terminated,
+                "positions": [list(np.round(x.position, 3)) for x in s.sensors],
+            }
+        )
     out[1]["placement_seconds"] = round(place_s, 2)
     out[1]["placement_note"] = placed.result.message.split(";")[-1].strip()[:160]
     return out
@@ -459,8 +535,9 @@ def violation(pos: np.ndarray, radii: Sequence[float], tracks=None) -> float:
         if (i, j) in REQUIRED:
             t_in = _entry(c, r, p0, v)
             if math.isnan(t_in):
-                d_min = np.linalg.norm(np.cross(np.append(c - p0, 0), np.append(v, 0))[2:]) / np.linalg.norm(v)
-                out += 1.0 + float(d_min) - r
+                w = c - p0
+                d_min = abs(w[0] * v[1] - w[1] * v[0]) / float(np.linalg.norm(v))
+                out += 1.0 + d_min - r
             else:
                 tol = SLACK_T + SLACK_P / float(np.linalg.norm(v))
                 out += max(0.0, abs(t_in - REQUIRED[(i, j)]) - tol)
@@ -522,19 +599,173 @@ def static_search(sc: Scenario, samples: int, refine: int, seed: int = 0) -> dic
                 viol = violation(q, radii, tracks)
                 return 1.0 + viol if viol > 0 else -p(q, radii)
 
-            res = minimize(f, pos.ravel(), method="Nelder-Mead",
-                           options={"maxfev": 400, "xatol": 1e-3, "fatol": 1e-5})  # fmt: skip
+            res = minimize(
+                f,
+                pos.ravel(),
+                method="Nelder-Mead",
+                options={"maxfev": 400, "xatol": 1e-3, "fatol": 1e-5},
+            )
             evals += res.nfev
             if -res.fun > best_v:
                 best_v, best_pos = -res.fun, res.x.reshape(5, 2)
-        per.append({"radii": radii, "feasible_samples": len(feas), "max_ps2": best_v,
-                    "layout": None if best_pos is None else best_pos.round(4).tolist()})  # fmt: skip
+        per.append(
+            {
+                "radii": radii,
+                "feasible_samples": len(feas),
+                "max_ps2": best_v,
+                "layout": None if best_pos is None else best_pos.round(4).tolist(),
+            }
+        )
     per.sort(key=lambda e: -e["max_ps2"])
     cal_pos = np.array([s.position for s in sc.sensors])
     cal_radii = [s.radius for s in sc.sensors]
     return {
-        "samples_per_assignment": samples, "refined_per_assignment": refine, "seed": seed,
-        "coverage_evaluations": evals, "assignments": len(per), "best": per[0],
-        "by_assignment": per, "calibrated_violation": violation(cal_pos, cal_radii, tracks),
+        "samples_per_assignment": samples,
+        "refined_per_assignment": refine,
+        "seed": seed,
+        "coverage_evaluations": evals,
+        "assignments": len(per),
+        "best": per[0],
+        "by_assignment": per,
+        "calibrated_violation": violation(cal_pos, cal_radii, tracks),
         "calibrated_ps2": ps2(sc),
-    }  # fmt: skip
+    }
+
+
+# -------------------------------------------------------------------- report
+def _fmt(x: float) -> str:
+    return f"{x:.4g}" if abs(x) < 100 else f"{x:.1f}"
+
+
+def print_ranges(ranges: list[Range]) -> None:
+    print(f"\n1. RANGES keeping 12/12 at 0.05 s (scan {SCAN} steps to the bound, then bisection)")
+    print(f"{'value':<28} {'how':<14} {'calibrated':>10}  {'range':<24} {'resolution':>10}  games")
+    for r in ranges:
+        lo = ("<=" if r.lo_bound else "") + _fmt(r.lo)
+        hi = _fmt(r.hi) + ("+" if r.hi_bound else "")
+        how = r.how.split(" (")[0][:14]
+        print(
+            f"{r.name:<28} {how:<14} {_fmt(r.value):>10}  [{lo}, {hi}] {r.unit:<6} "
+            f"{r.resolution:>8g}  {r.games}"
+        )
+    print("(<= / +: the search bound, no flip found; the first failing value's row: --json)")
+
+
+def print_holdout(h: dict) -> None:
+    print(f"\n2. HOLD-OUT: fitted on {h['label']} ({h['n_rows_used']} rows), {h['games']} games")
+    print(f"   fitted: {', '.join(h['fitted']) or '-'}")
+    print(
+        f"   held at the calibrated value (the rows do not determine them): "
+        f"{', '.join(h['held_at_calibrated']) or '-'}"
+    )
+    print(f"   all 12 rows: {h['matches_0.1']}/12 match at 0.1 s, {h['matches_0.05']}/12 at 0.05 s")
+    for r in h["rows"]:
+        if r["held_in"]:
+            continue
+        dp = "" if math.isnan(r["position_error"]) else f"{r['position_error']:.3f} m"
+        dt = "" if math.isnan(r["time_error"]) else f"{r['time_error']:+.3f} s"
+        verdict = "match" if r["match_0.05"] else "NO: " + "; ".join(r["problems"])
+        print(
+            f"   predicted row {r['row']:>2} {r['kind']:<8} {r['t_paper']:5.2f} s: "
+            f"dt {dt:<9} dp {dp:<8} {verdict}"
+        )
+
+
+def print_alternatives(alts: list[dict]) -> None:
+    print("\n3. ALTERNATIVE RUNS (rows of Table 5.1 matched; the full game as the file plays it)")
+    for a in alts:
+        print(
+            f"   {a['run']}: P_S^2 = {a['ps2']:.3f}; {a['matches_0.1']}/12 at 0.1 s, "
+            f"{a['matches_0.05']}/12 at 0.05 s; captures {a['captures']}/2, escapes "
+            f"{a['escapes']}, ended {a['end_time']:.2f} s"
+        )
+        print(f"      first difference: {a['first_difference']}")
+
+
+def print_search(s: dict) -> None:
+    b = s["best"]
+    print(f"\n4. SEARCH for a layout with P_S^2 >= {PS2_GOAL} that can reproduce the table")
+    print(
+        f"   budget: {s['assignments']} radius assignments x {s['samples_per_assignment']} "
+        f"seeded samples (seed {s['seed']}) + Nelder-Mead from the best "
+        f"{s['refined_per_assignment']}; {s['coverage_evaluations']} P_S^2 evaluations"
+    )
+    print(
+        f"   necessary conditions hold for the calibrated layout: violation "
+        f"{s['calibrated_violation']:.3g} (P_S^2 = {s['calibrated_ps2']:.3f})"
+    )
+    print(
+        f"   largest P_S^2 under them: {b['max_ps2']:.4f} (radii {b['radii']}; "
+        f"layout {b['layout']})"
+    )
+    print(f"   largest P_S^2 per seed: {[round(v, 4) for v in s['max_ps2_by_seed']]}")
+    verdict = "found" if b["max_ps2"] >= PS2_GOAL else "NONE found"
+    print(f"   {verdict}: the paper's P_S^2-optimal value is 0.397")
+
+
+def run(quick: bool) -> dict:
+    """Everything the report prints, as a dict (``--json``)."""
+    sc = load_scenario(cal.FILE)
+    t0 = time.perf_counter()
+    out: dict = {"quick": quick, "time_tol_loss": LOSS_TIME_TOL, "position_tol": POSITION_TOL}
+    cmp1, cmp05 = table(sc, 0.1), table(sc)
+    out["calibrated"] = {
+        "matches_0.1": cmp1.n_matching,
+        "matches_0.05": cmp05.n_matching,
+        "loss": loss(sc),
+        "max_time_error": max(abs(r.time_error) for r in cmp1.rows),
+        "capture_position_errors": [
+            r.position_error for r in cmp1.rows if r.reference.kind == "capture"
+        ],
+        "sensor3_to_target1_at_pursuit": sensor3_distance(sc),
+    }
+    print(cmp05.format())
+    c = out["calibrated"]
+    print(
+        f"loss at the table's resolution (rows not matching at 0.05 s): {c['loss']}; "
+        f"12/12 also at compare_events' default 0.1 s: {c['matches_0.1'] == 12}; largest "
+        f"time error {c['max_time_error']:.4f} s"
+    )
+    print(f"sensor 3 is {c['sensor3_to_target1_at_pursuit']:.3f} m from target 1 at 6.30 s")
+    ps = [p for p in params(sc) if not quick or p.name in QUICK_PARAMS]
+    if quick:
+        ps = [dataclasses.replace(p, resolution=p.resolution * 4) for p in ps]
+    ranges = [value_range(p, sc) for p in ps]
+    out["ranges"] = [dataclasses.asdict(r) for r in ranges]
+    print_ranges(ranges)
+    out["holdout"] = [holdout(sc, label, 30 if quick else 120) for label in HOLDOUTS]
+    for h in out["holdout"]:
+        print_holdout(h)
+    out["alternatives"] = alternatives(sc)
+    print_alternatives(out["alternatives"])
+    seeds = (0,) if quick else (0, 1, 2)
+    runs = [static_search(sc, 150 if quick else 2500, 1 if quick else 4, seed) for seed in seeds]
+    out["search"] = max(runs, key=lambda r: r["best"]["max_ps2"])
+    out["search"]["max_ps2_by_seed"] = [r["best"]["max_ps2"] for r in runs]
+    print_search(out["search"])
+    out["wall_time"] = time.perf_counter() - t0
+    print(f"\n{time.perf_counter() - t0:.0f} s")
+    return out
+
+
+def sensor3_distance(sc: Scenario) -> float:
+    """Distance (m) between sensor 3 and target 1 when its pursuit starts (6.30 s)."""
+    res = play(sc)
+    pursue = next(e for e in res.events if e.kind == "pursue" and e.target == 0)
+    p3 = np.asarray(sc.sensors[2].position)  # stationary until its pursuit
+    return float(np.linalg.norm(p3 - sc.targets[0].position(pursue.time)))
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="fewer values, smaller budgets")
+    ap.add_argument("--json", type=Path, help="write the results as JSON")
+    args = ap.parse_args(argv)
+    out = run(args.quick)
+    if args.json:
+        args.json.write_text(json.dumps(out, indent=1, default=float))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
