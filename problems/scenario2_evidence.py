@@ -173,6 +173,11 @@ def _game(attr: str):
     return get, set_
 
 
+def _pos_bound(i: int, v: float) -> tuple[float, float]:
+    """+-1 m; sensor 5 (placed out of the way by hand): the whole square."""
+    return (0.125, 9.875) if i == 4 else (v - 1.0, v + 1.0)
+
+
 def params(sc: Scenario) -> list[Param]:
     """Every calibrated value, with a search bound around it (module docstring)."""
     out = []
@@ -184,7 +189,7 @@ def params(sc: Scenario) -> list[Param]:
             how = how_pos[i] if i != 1 else (hand if c == 0 else ls)
             v = s.position[c]
             out.append(
-                Param(f"{n}.{axis}", how, *_sensor(i, "position", c), v - 1.0, v + 1.0, 0.005, "m")
+                Param(f"{n}.{axis}", how, *_sensor(i, "position", c), *_pos_bound(i, v), 0.005, "m")
             )
         if i < 3:
             h = s.heading
@@ -259,6 +264,7 @@ class Range:
     lo_flip: str  # what fails just below lo ("" at the bound)
     hi_flip: str
     games: int
+    time_tol: float = LOSS_TIME_TOL  # s: a row's time tolerance
 
 
 def _edge(p: Param, sc: Scenario, direction: int, ok: Callable[[float], bool]):
@@ -286,7 +292,7 @@ def _edge(p: Param, sc: Scenario, direction: int, ok: Callable[[float], bool]):
     return good, bad
 
 
-def value_range(p: Param, sc: Scenario) -> Range:
+def value_range(p: Param, sc: Scenario, time_tol: float = LOSS_TIME_TOL) -> Range:
     """:class:`Range` of ``p`` (module docstring: scan, then bisection)."""
     games = 0
 
@@ -294,7 +300,7 @@ def value_range(p: Param, sc: Scenario) -> Range:
         nonlocal games
         games += 1
         try:
-            return loss(p.set(sc, x)) == 0
+            return loss(p.set(sc, x), time_tol) == 0
         except Exception:  # the value is not admissible (validation)
             return False
 
@@ -305,7 +311,7 @@ def value_range(p: Param, sc: Scenario) -> Range:
         if x is None:
             return ""
         try:
-            return first_problem(table(p.set(sc, x)))
+            return first_problem(table(p.set(sc, x), time_tol))
         except Exception as exc:
             return f"not admissible: {exc}"
 
@@ -322,6 +328,7 @@ def value_range(p: Param, sc: Scenario) -> Range:
         why(lo_bad),
         why(hi_bad),
         games,
+        time_tol,
     )
 
 
@@ -573,7 +580,9 @@ def _sample(rng, radii, tracks):
     return pos
 
 
-def static_search(sc: Scenario, samples: int, refine: int, seed: int = 0) -> dict:
+def static_search(
+    sc: Scenario, samples: int, refine: int, seed: int = 0, maxfev: int = 400
+) -> dict:
     """Max P_S^2 under :func:`violation` == 0, over every radius assignment."""
     rng = np.random.default_rng(seed)
     tracks = _tracks()
@@ -603,7 +612,7 @@ def static_search(sc: Scenario, samples: int, refine: int, seed: int = 0) -> dic
                 f,
                 pos.ravel(),
                 method="Nelder-Mead",
-                options={"maxfev": 400, "xatol": 1e-3, "fatol": 1e-5},
+                options={"maxfev": maxfev, "xatol": 1e-3, "fatol": 1e-5},
             )
             evals += res.nfev
             if -res.fun > best_v:
@@ -688,7 +697,8 @@ def print_search(s: dict) -> None:
     print(
         f"   budget: {s['assignments']} radius assignments x {s['samples_per_assignment']} "
         f"seeded samples (seed {s['seed']}) + Nelder-Mead from the best "
-        f"{s['refined_per_assignment']}; {s['coverage_evaluations']} P_S^2 evaluations"
+        f"{s['refined_per_assignment']} ({s['nelder_mead_maxfev']} evaluations each); "
+        f"{s['coverage_evaluations']} P_S^2 evaluations in the best seed's run"
     )
     print(
         f"   necessary conditions hold for the calibrated layout: violation "
@@ -733,18 +743,54 @@ def run(quick: bool) -> dict:
     ranges = [value_range(p, sc) for p in ps]
     out["ranges"] = [dataclasses.asdict(r) for r in ranges]
     print_ranges(ranges)
+    wide = [value_range(p, sc, 0.1) for p in ps if p.name in QUICK_PARAMS[:2]]
+    out["ranges_0.1"] = [dataclasses.asdict(r) for r in wide]
+    for r in wide:
+        print(
+            f"at compare_events' default 0.1 s: {r.name} in [{_fmt(r.lo)}, {_fmt(r.hi)}] {r.unit}"
+        )
+    out["mpc"] = mpc_scope(sc)
+    for m in out["mpc"]:
+        print(
+            f"MPC, final rearrangement {m['final_rearrangement']}: {m['matches_0.05']}/12 rows at "
+            f"0.05 s; {m['steps']} MPC steps to {m['simulated_time']:.2f} s, tracking error rms "
+            f"{m['tracking_rms']:.3f} m, max {m['tracking_max']:.3f} m"
+        )
     out["holdout"] = [holdout(sc, label, 30 if quick else 120) for label in HOLDOUTS]
     for h in out["holdout"]:
         print_holdout(h)
     out["alternatives"] = alternatives(sc)
     print_alternatives(out["alternatives"])
     seeds = (0,) if quick else (0, 1, 2)
-    runs = [static_search(sc, 150 if quick else 2500, 1 if quick else 4, seed) for seed in seeds]
+    budget = (150, 1, 400) if quick else (2500, 6, 1000)
+    runs = [static_search(sc, *budget[:2], seed, budget[2]) for seed in seeds]
     out["search"] = max(runs, key=lambda r: r["best"]["max_ps2"])
-    out["search"]["max_ps2_by_seed"] = [r["best"]["max_ps2"] for r in runs]
+    out["search"]["max_ps2_by_seed"] = [float(r["best"]["max_ps2"]) for r in runs]
+    out["search"]["nelder_mead_maxfev"] = budget[2]
     print_search(out["search"])
     out["wall_time"] = time.perf_counter() - t0
     print(f"\n{time.perf_counter() - t0:.0f} s")
+    return out
+
+
+def mpc_scope(sc: Scenario) -> list[dict]:
+    """The game with the tracking MPC, with and without the final rearrangement."""
+    out = []
+    for fr in (True, False):
+        res = simulate(sc, GameConfig.from_scenario(sc, controller="mpc", final_rearrangement=fr))
+        cmp = compare_events(res.events, time_tol=LOSS_TIME_TOL, position_tol=POSITION_TOL)
+        ctl = res.summary.control
+        out.append(
+            {
+                "final_rearrangement": fr,
+                "matches_0.05": cmp.n_matching,
+                "steps": ctl.steps,
+                "simulated_time": res.summary.simulated_time,
+                "tracking_rms": ctl.tracking_rms,
+                "tracking_max": ctl.tracking_max,
+                "max_time_error": max(abs(r.time_error) for r in cmp.rows),
+            }
+        )
     return out
 
 
