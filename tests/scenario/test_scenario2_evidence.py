@@ -23,7 +23,12 @@ def evidence():
         "scenario2_evidence", PROBLEMS / "scenario2_evidence.py"
     )
     mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
+    sys.modules[spec.name] = mod  # its dataclasses look their module up
+    try:
+        spec.loader.exec_module(mod)
+    except BaseException:
+        del sys.modules[spec.name]
+        raise
     return mod
 
 
