@@ -642,6 +642,28 @@ def static_search(
 
 
 # -------------------------------------------------------------------- report
+def polish(sc: Scenario, best: dict, maxfev: int) -> dict:
+    """Nelder-Mead again from the best layout found (a larger budget)."""
+    tracks, radii = _tracks(), best["radii"]
+    z0 = np.asarray(best["layout"], float).ravel()
+
+    def f(z):
+        q = z.reshape(5, 2)
+        viol = violation(q, radii, tracks)
+        if viol > 0:
+            return 1.0 + viol
+        return -float(track_coverage(q, np.array(radii), sc.side, 2, coverage=sc.coverage))
+
+    res = minimize(f, z0, method="Nelder-Mead", options={"maxfev": maxfev, "xatol": 1e-4})
+    return {
+        "max_ps2": max(-res.fun, best["max_ps2"]),
+        "evaluations": int(res.nfev),
+        "layout": res.x.reshape(5, 2).round(4).tolist()
+        if -res.fun > best["max_ps2"]
+        else best["layout"],
+    }
+
+
 def _fmt(x: float) -> str:
     return f"{x:.4g}" if abs(x) < 100 else f"{x:.1f}"
 
@@ -709,7 +731,9 @@ def print_search(s: dict) -> None:
         f"layout {b['layout']})"
     )
     print(f"   largest P_S^2 per seed: {[round(v, 4) for v in s['max_ps2_by_seed']]}")
-    verdict = "found" if b["max_ps2"] >= PS2_GOAL else "NONE found"
+    pol = s["polished"]
+    print(f"   polished (Nelder-Mead, {pol['evaluations']} evaluations): {pol['max_ps2']:.4f}")
+    verdict = "found" if max(b["max_ps2"], pol["max_ps2"]) >= PS2_GOAL else "NONE found"
     print(f"   {verdict}: the paper's P_S^2-optimal value is 0.397")
 
 
@@ -767,6 +791,7 @@ def run(quick: bool) -> dict:
     out["search"] = max(runs, key=lambda r: r["best"]["max_ps2"])
     out["search"]["max_ps2_by_seed"] = [float(r["best"]["max_ps2"]) for r in runs]
     out["search"]["nelder_mead_maxfev"] = budget[2]
+    out["search"]["polished"] = polish(sc, out["search"]["best"], 4 * budget[2])
     print_search(out["search"])
     out["wall_time"] = time.perf_counter() - t0
     print(f"\n{time.perf_counter() - t0:.0f} s")

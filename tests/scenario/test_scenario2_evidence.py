@@ -97,6 +97,7 @@ def test_search_finds_no_table_consistent_layout_near_the_optimum(report, eviden
     s = report["search"]
     assert s["calibrated_violation"] == 0  # the conditions are necessary: the file meets them
     assert s["best"]["max_ps2"] < evidence.PS2_GOAL
+    assert s["best"]["max_ps2"] <= s["polished"]["max_ps2"] < evidence.PS2_GOAL
     best = np.array(s["best"]["layout"])
     assert evidence.violation(best, s["best"]["radii"]) < 1e-3  # (rounded to 0.1 mm)
     # the paper-optimal layout breaks the necessary conditions
