@@ -95,16 +95,17 @@ BOUNDS = (
 )
 
 
-def table_rows(kind: str, target: int) -> list:
-    """The rows of Table 5.1 of one kind and (0-based) target."""
-    return [e for e in PAPER_TABLE_5_1 if e.kind == kind and e.target == target]
+def table_rows(kind: str, target: int, reference=PAPER_TABLE_5_1) -> list:
+    """The rows of Table 5.1 (or of ``reference``) of one kind and (0-based) target."""
+    return [e for e in reference if e.kind == kind and e.target == target]
 
 
-def fit_targets() -> list[Target]:
-    """Step 1: least-squares tracks through each target's three detections."""
+def fit_targets(reference=PAPER_TABLE_5_1) -> list[Target]:
+    """Step 1: least-squares tracks through each target's detections (its
+    three of Table 5.1, or those among the rows of ``reference``)."""
     out = []
     for j in (0, 1):
-        rows = table_rows("detect", j)
+        rows = table_rows("detect", j, reference)
         est = fit_track([e.time for e in rows], [e.position for e in rows])
         start = est.position_at(0.0)
         out.append(Target(None, est.heading, est.speed, start=tuple(start), name=f"target{j + 1}"))
@@ -214,18 +215,20 @@ def scenario(x: np.ndarray, targets: list[Target]) -> Scenario:
     )
 
 
-def compare(sc: Scenario):
-    """Play the game up to the table's end and compare it with Table 5.1."""
+def compare(sc: Scenario, reference=PAPER_TABLE_5_1):
+    """Play the game up to the table's end and compare it with Table 5.1
+    (or with the rows of ``reference``)."""
     cfg = GameConfig.from_scenario(sc, t_max=10.0, final_rearrangement=False)
-    return compare_events(simulate(sc, cfg).events)
+    return compare_events(simulate(sc, cfg).events, reference)
 
 
-def residuals(x: np.ndarray, targets: list[Target]) -> np.ndarray:
+def residuals(x: np.ndarray, targets: list[Target], reference=PAPER_TABLE_5_1) -> np.ndarray:
     """Time errors (/0.01 s) of every row and position errors (/0.01 m) of the
-    detect/deploy rows; 100 for a row with the wrong event, sensor or target."""
-    n = 2 * len(PAPER_TABLE_5_1) + 1
+    detect/deploy rows; 100 for a row with the wrong event, sensor or target
+    (the rows of Table 5.1, or those of ``reference``)."""
+    n = 2 * len(reference) + 1
     try:
-        cmp = compare(scenario(x, targets))
+        cmp = compare(scenario(x, targets), reference)
     except Exception:  # an infeasible candidate (e.g. a platform off S)
         return np.full(n, 1e3)
     out = []

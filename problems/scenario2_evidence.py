@@ -123,44 +123,32 @@ class Param:
     unit: str
 
 
-def _sensor(i: int, attr: str, comp: int | None = None):
+def _field(group: str, i: int, attr: str, comp: int | None = None):
+    """Getter and setter of ``scenario.<group>[i].<attr>`` (component ``comp``)."""
+
     def get(sc):
-        v = getattr(sc.sensors[i], attr)
+        v = getattr(getattr(sc, group)[i], attr)
         return float(v if comp is None else v[comp])
 
     def set_(sc, x):
-        s = sc.sensors[i]
+        items = list(getattr(sc, group))
         if comp is None:
-            new = dataclasses.replace(s, **{attr: float(x)})
+            items[i] = dataclasses.replace(items[i], **{attr: float(x)})
         else:
-            p = list(s.position)
+            p = list(getattr(items[i], attr))
             p[comp] = float(x)
-            new = dataclasses.replace(s, position=tuple(p))
-        sensors = list(sc.sensors)
-        sensors[i] = new
-        return sc.replace(sensors=tuple(sensors))
+            items[i] = dataclasses.replace(items[i], **{attr: tuple(p)})
+        return sc.replace(**{group: tuple(items)})
 
     return get, set_
+
+
+def _sensor(i: int, attr: str, comp: int | None = None):
+    return _field("sensors", i, attr, comp)
 
 
 def _target(j: int, attr: str, comp: int | None = None):
-    def get(sc):
-        v = getattr(sc.targets[j], attr)
-        return float(v if comp is None else v[comp])
-
-    def set_(sc, x):
-        t = sc.targets[j]
-        if comp is None:
-            new = dataclasses.replace(t, **{attr: float(x)})
-        else:
-            p = list(t.start)
-            p[comp] = float(x)
-            new = dataclasses.replace(t, start=tuple(p))
-        targets = list(sc.targets)
-        targets[j] = new
-        return sc.replace(targets=tuple(targets))
-
-    return get, set_
+    return _field("targets", j, attr, comp)
 
 
 def _game(attr: str):
@@ -339,45 +327,6 @@ HOLDOUTS = {
 }
 
 
-def fit_targets(reference: Sequence) -> list:
-    """Step 1 of the calibration on the detections of ``reference`` only."""
-    from mpsensor.scenario import Target
-    from mpsensor.tracks import fit_track
-
-    out = []
-    for j in (0, 1):
-        rows = [e for e in reference if e.kind == "detect" and e.target == j]
-        est = fit_track([e.time for e in rows], [e.position for e in rows])
-        out.append(
-            Target(
-                None,
-                est.heading,
-                est.speed,
-                start=tuple(est.position_at(0.0)),
-                name=f"target{j + 1}",
-            )
-        )
-    return out
-
-
-def _subset_residuals(x, targets, reference):
-    """:func:`calibrate_scenario2.residuals` on the rows of ``reference``."""
-    n = 2 * len(reference) + 1
-    try:
-        cmp = compare_events(play(cal.scenario(x, targets)).events, reference)
-    except Exception:
-        return np.full(n, 1e3)
-    out = []
-    for row in cmp.rows:
-        if not row.same_event:
-            out += [100.0, 100.0]
-            continue
-        out.append(row.time_error / 0.01)
-        out.append(row.position_error / 0.01 if row.position_checked else 0.0)
-    out.append(100.0 * len(cmp.extra))
-    return np.nan_to_num(np.array(out), nan=0.0)
-
-
 def calibrated_vector(sc: Scenario, targets) -> np.ndarray:
     """The calibration's parameter vector (:data:`cal.NAMES`) of the file."""
     s1, s2, s3 = sc.sensors[:3]
@@ -403,9 +352,9 @@ def calibrated_vector(sc: Scenario, targets) -> np.ndarray:
 def holdout(sc: Scenario, label: str, max_nfev: int) -> dict:
     """Refit on the rows of ``HOLDOUTS[label]``, predict all twelve (module docstring)."""
     reference = HOLDOUTS[label]
-    targets = fit_targets(reference)
+    targets = cal.fit_targets(reference)
     x_cal = calibrated_vector(sc, cal.fit_targets())
-    base = _subset_residuals(x_cal, targets, reference)
+    base = cal.residuals(x_cal, targets, reference)
     steps = np.array([5.0, 0.1, 0.05, 5.0, 0.1, 0.1, 0.1, 0.05, 0.02])
     free = []
     for i in range(len(x_cal)):  # does any of +-1, +-2 steps move the held-in residual?
@@ -413,7 +362,7 @@ def holdout(sc: Scenario, label: str, max_nfev: int) -> dict:
         for m in (-2, -1, 1, 2):
             x = x_cal.copy()
             x[i] += m * steps[i]
-            if np.max(np.abs(_subset_residuals(x, targets, reference) - base)) > 1e-9:
+            if np.max(np.abs(cal.residuals(x, targets, reference) - base)) > 1e-9:
                 moved = True
                 break
         if moved:
@@ -427,7 +376,7 @@ def holdout(sc: Scenario, label: str, max_nfev: int) -> dict:
     def res(z):
         x = x0.copy()
         x[free] = z
-        return _subset_residuals(x, targets, reference)
+        return cal.residuals(x, targets, reference)
 
     lo, hi = (np.array(b)[free] for b in cal.BOUNDS)
     start = np.clip(x0[free], lo + 1e-9, hi - 1e-9)
