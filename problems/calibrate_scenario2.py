@@ -334,7 +334,7 @@ HEADER = """\
 # tracks through their detections; both are inside S at t = 0), sensor 4
 # (two circles through its two detections), the radii; optimised: the rest.
 # Sensor 3 is faster than the others: it captures target 1 0.30 s after its
-# pursuit starts, from at least 1 m away.  Sensor 5 stays out of the way.
+# pursuit starts, from 0.783 m away (inside its 1 m disk).  Sensor 5 stays out of the way.
 # The obstacles (unknown in the paper) are clear of every path.
 # Derivations and what differs from the paper: problems/scenario2.md.
 """
