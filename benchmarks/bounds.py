@@ -168,12 +168,13 @@ def main(argv=None) -> int:
         rep = report(records_path, report_dir, worst_cases=worst, parquet=True)
         print(f"study: {len(records)} games in {wall:.1f} s ({args.workers} workers)")
         print(
-            f"  {rep.summary.premise_games} under the premise; fewest games per cell "
+            f"  {rep.summary.premise_games} in scope (targets stay in S, layout totally "
+            f"covers); fewest games per cell "
             f"{rep.summary.min_games_per_cell}"
         )
         for v in rep.verdicts:
             print(f"  {v.claim:<34} {v.verdict}")
-        print("  every game (premise or not):")
+        print("  every game (in scope or not):")
         for v in rep.all_games_verdicts:
             print(f"  {v.claim:<34} {v.verdict}")
         for s in rep.steps:

@@ -54,8 +54,9 @@ reward = simulate(sc, GameConfig.from_scenario(sc, policy="reward"))
 print(f"reward policy: {compare_events(reward.events).verdict()}")
 
 # %%
-# A target that reflects at the walls stays in S for ever (Theorem 4.1's
-# premise); each bounce restarts its track.
+# A target that reflects at the walls stays in S for ever; each bounce
+# restarts its track (App. C assumes one straight track that is maintained,
+# so this is a stand-in, not Theorem 4.1's premise).
 bouncing = Target(None, 2.2, 0.4, start=(6.0, 1.0), motion="reflect", name="bouncer")
 game = simulate(sc.replace(targets=(bouncing,)), GameConfig(t_max=90.0))
 (o,) = game.summary.outcomes

@@ -25,8 +25,10 @@ from mpsensor.sweep.figures import t_f_vs_n_figure, termination_rate_figure
 
 # %%
 # The grid: L = 10 m, r = 2.5 m (so N_min = 9, or 8 with App. C's exception:
-# 2L/r = 8 is an integer), k = 3, one target that reflects at the walls (the
-# theorem's premise), App. C's layouts, N in {7, 8, 9}, two seeds each.
+# 2L/r = 8 is an integer), k = 3, one target that reflects at the walls (it
+# stays in S, each bounce restarting its track: a stand-in for App. C's
+# straight track, not the theorem's premise), App. C's layouts, N in {7, 8, 9},
+# two seeds each.
 spec = SweepSpec(
     side=(10.0,), radius=(2.5,), k=(3,), n_sensors=(7, 8, 9), n_targets=(1,), seeds=(0, 1),
     target_motion="reflect", layout="theorem", name="gallery",

@@ -32,7 +32,10 @@ def run(args: argparse.Namespace) -> int:
         worst += found
     rep = report(args.results, args.out, worst_cases=worst, parquet=args.parquet)
     s = rep.summary
-    print(f"games     {s.games} ({s.errors} errors, {s.premise_games} under the premise)")
+    print(
+        f"games     {s.games} ({s.errors} errors, {s.premise_games} in scope: "
+        "targets stay in S, layout totally covers)"
+    )
     width = max((len(v.claim) for v in rep.verdicts), default=0)
     for v in rep.verdicts:
         k = "" if v.k is None else f"k={v.k}  "

@@ -44,9 +44,12 @@ def run(args: argparse.Namespace) -> int:
     elapsed = time.perf_counter() - t0
     errors = sum(r["error"] is not None for r in records)
     done = sum(bool(r["terminated"]) for r in records)
-    premise = sum(bool(r.get("premise")) for r in records)
+    in_scope = sum(bool(r.get("premise")) for r in records)  # the archive key
     print(f"sweep     {spec.name or args.spec}: {len(records)} games ({spec.n_games} in the grid)")
-    print(f"ended     {done} terminated, {errors} errors, {premise} under the premise")
+    print(
+        f"ended     {done} terminated, {errors} errors, {in_scope} in scope "
+        "(targets stay in S, layout totally covers)"
+    )
     print(f"time      {elapsed:.1f} s")
     print(f"records   {args.out}")
     return 0

@@ -45,7 +45,8 @@ class TargetMotion(StrEnum):
     """A straight track at constant velocity (2.2); the target leaves S where the line does."""
     REFLECT = "reflect"
     """Straight legs with specular reflection at the boundary of S: the target stays in S
-    for ever (the premise of Theorem 4.1, sec. 2 and App. C)."""
+    for ever, each reflection restarting its track.  A stand-in for App. C's setting, not
+    the premise of Theorem 4.1 (App. C assumes a straight track that is maintained)."""
 
 
 class Motion(ABC):

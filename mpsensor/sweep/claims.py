@@ -270,7 +270,7 @@ def verdicts(
     Parameters
     ----------
     games : sequence of GameRecord
-        The scope (e.g. the games under the premise, of one :math:`k`: the
+        The scope (e.g. the in-scope games, of one :math:`k`: the
         report never pools across :math:`k`), errors excluded.
     scope_name : str
         Its name in the verdicts' ``scope``.

@@ -219,7 +219,8 @@ def target_table(records: pd.DataFrame | Iterable[Mapping[str, Any]] | str | os.
     pandas.DataFrame
         The game columns ``game_id``, ``side``, ``radius``, ``k``,
         ``n_sensors``, ``n_targets``, ``target_motion``, ``layout``,
-        ``seed``, ``premise``, ``n_min``, ``n_min_exception``, the phase
+        ``seed``, ``premise`` (in scope: targets stay in S, layout totally
+        covers), ``n_min``, ``n_min_exception``, the phase
         bounds, then :data:`TARGET_FIELDS`.
     """
     if isinstance(records, (str, os.PathLike)):

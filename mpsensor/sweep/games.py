@@ -22,9 +22,11 @@ McNemar test of the report).
   ``(-heading_spread, heading_spread)``.  The targets do not depend on the
   layout, the motion, the detection model or reuse: the arms of a study
   meet the same targets.
-- **The premise** (:func:`layout_coverage`): :math:`P_S^2` of the sensors'
+- **Total coverage** (:func:`layout_coverage`): :math:`P_S^2` of the sensors'
   initial layout, App. C's total-coverage configuration :math:`\mathcal
-  X_0^*` having :math:`P_S^2 = 1`.
+  X_0^*` having :math:`P_S^2 = 1`; with targets that stay in S it makes a
+  game in scope (the record's ``premise``: App. C's setting approximated,
+  not its premise).
 """
 
 from __future__ import annotations
@@ -246,7 +248,7 @@ def draw_key(params: GameParams) -> tuple:
 
 
 class LayoutCoverage(NamedTuple):
-    """:math:`P_S^2` of a layout (the premise :math:`P_S^2(\\mathcal X_0^*) = 1`).
+    """:math:`P_S^2` of a layout (App. C's total coverage :math:`P_S^2(\\mathcal X_0^*) = 1`).
 
     Attributes
     ----------

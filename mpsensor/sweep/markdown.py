@@ -49,7 +49,7 @@ def markdown(rep: SweepReport, figures: Sequence[Path]) -> str:
     :math:`T_\ell`, worst cases, figures and errors."""
     md = [
         *_intro(rep),
-        "## Verdicts on the 'premise' games (reflecting targets, totally covering layout), per k",
+        "## Verdicts on the in-scope games (targets stay in S, layout totally covers), per k",
         "",
         _verdict_table(rep.verdicts),
         "",
@@ -80,11 +80,12 @@ def _intro(rep: SweepReport) -> list[str]:
         f"{s.games} games ({s.errors} errors, not counted below) in {s.groups} groups, "
         f"{s.draws} distinct target draws; k = {', '.join(map(str, s.ks)) or '-'} "
         "(no verdict pools games across k). "
-        f"{s.premise_games} 'premise' games: targets that stay in S "
-        '(`target_motion = "reflect"`) and a totally covering initial layout (P_S^2 = 1). '
-        "Reflection is a stand-in, not the theorem's premise: App. C assumes a straight "
-        "track that is maintained, which a reflection breaks; the cross arm scores straight "
-        "targets by capture before they leave S. "
+        f"{s.premise_games} in-scope games (targets stay in S, layout totally covers): "
+        'targets that stay in S (`target_motion = "reflect"`) and a totally covering '
+        "initial layout (P_S^2 = 1). That is App. C's setting approximated, not the "
+        "theorem's premise: App. C assumes a straight track that is maintained, and each "
+        "reflection restarts the track; the cross arm scores straight targets by capture "
+        "before they leave S. "
         f"Fewest games in a cell: {s.min_games_per_cell}. Motions: {', '.join(s.motions)}; "
         f"layouts: {', '.join(s.layouts)}.",
         "",
@@ -173,7 +174,7 @@ def _cell_section(rep: SweepReport) -> list[str]:
         "## Cells",
         "",
         _md_table(
-            ["group", "N", "N_min", "P_S^2", "premise", "games", "effective n (draws)"]
+            ["group", "N", "N_min", "P_S^2", "in scope", "games", "effective n (draws)"]
             + ["terminated", "not ended by c T_u", "t_f <= T_u", "T_u"]
             + ["t_f median [95 %]", "max t_f/T_u"],
             [

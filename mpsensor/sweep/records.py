@@ -262,8 +262,12 @@ class GameRecord:
     total_coverage : bool or None
         Whether the initial layout is totally 2-covering (:math:`P_S^2 = 1`).
     premise : bool or None
-        The theorem's premise holds: targets stay in S (``"reflect"``) and
-        the layout is totally covering.
+        In scope: the targets stay in S (a reflecting or other stays-inside
+        motion) and the initial layout totally covers (:math:`P_S^2 = 1`) --
+        App. C's setting approximated, not its premise (App. C assumes a
+        straight track that is maintained; each reflection restarts the
+        track).  The key keeps its old name so that the stored archives
+        still load.
     t_max_used : float or None
         The time limit the game ran with, s; absent from the line (None)
         when the game did not run.

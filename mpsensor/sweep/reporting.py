@@ -1,7 +1,8 @@
 r"""Tables, figures and verdicts of a sweep: :func:`report`.
 
 The report checks each claim of Theorem 4.1 (termination with
-:math:`N \ge N_{\min}` under the premise, :math:`t_f \le T_u` in its
+:math:`N \ge N_{\min}` on the in-scope games (targets stay in S, layout
+totally covers), :math:`t_f \le T_u` in its
 variants, each phase per target, :math:`N < N_{\min}` not guaranteed,
 :math:`t_f \le T_\ell`, and where termination steps up: the verdicts of
 :mod:`mpsensor.sweep.claims`) on the records of
@@ -426,7 +427,7 @@ def _verdicts_per_k(
     steps_premise: Sequence[StepRow],
     k_of: Mapping[str, int],
 ) -> tuple[list, list]:
-    """The verdicts on the premise games and on every game, one set per k
+    """The verdicts on the in-scope games and on every game, one set per k
     (never pooled across k; each verdict carries its k, an empty scope too)."""
     on_premise: list = []
     extra: list = []
@@ -434,7 +435,7 @@ def _verdicts_per_k(
         of_k = [s for s in steps_premise if k_of[s.group] == k]
         everyone = [s for s in steps if k_of[s.group] == k]
         scope = "" if k is None else f", k = {k}"
-        mine = verdicts([r for r in premise if r.k == k], f"premise games{scope}", "", of_k)
+        mine = verdicts([r for r in premise if r.k == k], f"in-scope games{scope}", "", of_k)
         on_premise += [dataclasses.replace(v, k=k) for v in mine]
         mine = verdicts([r for r in ok if r.k == k], f"all games{scope}", "all: ", everyone)
         extra += [dataclasses.replace(v, k=k) for v in mine]
@@ -470,7 +471,8 @@ def report(
     Returns
     -------
     SweepReport
-        The verdicts under the premise (``verdicts``) and on every game
+        The verdicts on the in-scope games (targets stay in S, layout
+        totally covers: ``verdicts``) and on every game
         (``all_games_verdicts``), the rows of every
         table and the files written (``termination_rate.png``,
         ``t_f_vs_n.png``, ``tf_over_tu.png``, ``phase_ratios.png``,
@@ -508,7 +510,7 @@ def report(
         k_of[step.group] = key[_GROUP_KEYS.index("k")]
         steps.append(step)
         if motion_class(key[_GROUP_KEYS.index("target_motion")], "target_motion").stays_inside:
-            steps_premise.append(step)  # targets stay in S: the premise's groups
+            steps_premise.append(step)  # targets stay in S: the in-scope groups
         tl += _t_ell_rows(labels[key], per_n)
     premise = [r for r in ok if r.premise]
     ks = sorted({r.k for r in ok})
@@ -529,7 +531,7 @@ def report(
         ),
         alpha=ALPHA,
     )
-    shown = premise or ok  # the box plots pool the premise games when there are any
+    shown = premise or ok  # the box plots pool the in-scope games when there are any
     figures = sweep_figures(cells, *_figure_values(shown), escapes, out) if ok else []
     files = [*figures, out / "report.md", out / "report.json"]
     if parquet:

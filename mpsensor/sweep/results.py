@@ -99,8 +99,10 @@ class SweepSummary(_Row):
     games, errors : int
         Every game, and those with an error (left out of everything else).
     premise_games : int
-        Games under the theorem's premise (``reflect`` targets, a totally
-        covering initial layout).
+        In-scope games (targets stay in S, layout totally covers): a
+        stays-inside motion such as ``reflect`` and :math:`P_S^2 = 1` of the
+        initial layout -- App. C's setting approximated, not its premise
+        (the name is kept as a ``report.json`` key).
     motions, layouts : tuple of str
         The target motions and sensor layouts played.
     groups : int
@@ -189,7 +191,8 @@ class CellRow(_Row):
     p_s2 : float or None
         :math:`P_S^2` of the initial layout (the smallest of the cell).
     total_coverage, premise : bool
-        Every game of the cell has a totally covering layout / the premise.
+        Every game of the cell has a totally covering layout / is in scope
+        (targets stay in S, layout totally covers; the record's ``premise``).
     games : int
     terminated : Proportion
         Games that ended (every target captured).
@@ -512,9 +515,10 @@ class SweepReport:
     summary : SweepSummary
     verdicts : tuple of ClaimVerdict
         One per claim of Theorem 4.1 (and per variant of its bound), on the
-        games under the premise, then one per worst-case search.
+        in-scope games (targets stay in S, layout totally covers), then one
+        per worst-case search.
     all_games_verdicts : tuple of ClaimVerdict
-        The same claims on every game (premise or not).
+        The same claims on every game (in scope or not).
     cells : tuple of CellRow
     steps : tuple of StepRow
     phases : tuple of PhaseRow

@@ -180,8 +180,9 @@ def play_game(params: GameParams, targets: Sequence[Any] | None = None) -> dict[
     -------
     dict
         :meth:`GameRecord.to_dict <mpsensor.sweep.records.GameRecord.to_dict>`:
-        the parameters, the bounds, the premise (:math:`P_S^2` of the
-        layout, the motion), the outcome with one
+        the parameters, the bounds, whether the game is in scope
+        (``premise``: the targets stay in S and :math:`P_S^2` of the layout
+        is 1), the outcome with one
         :class:`~mpsensor.sweep.records.TargetRecord` per target,
         ``wall_time``, ``error`` (``None`` or ``"ExceptionType: message"``)
         and the provenance (:func:`mpsensor.sweep.provenance.provenance`:
