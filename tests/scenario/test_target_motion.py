@@ -1,5 +1,6 @@
 """Target motion models: targets that start inside S, and targets reflected at
-the walls of S (``motion = "reflect"``, the premise of Theorem 4.1).
+the walls of S (``motion = "reflect"``: the target stays in S, each reflection
+restarting its track; a stand-in for App. C's maintained straight track).
 
 References: an independent event-by-event reflection (time to the next wall,
 flip the velocity component, repeat) for positions and bounce times, and the
@@ -183,7 +184,7 @@ def _zigzag():
 
 
 def test_reflecting_target_bounces_several_times_and_is_captured():
-    """Theorem 4.1's premise: the target stays in S.  It bounces three times
+    """The reflecting stand-in: the target stays in S.  It bounces three times
     (each bounce restarts its track) before the three detectors of its fourth
     leg see it at three moments; the pursuer then captures it."""
     sc = _zigzag()

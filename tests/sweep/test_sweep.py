@@ -1,4 +1,4 @@
-"""Tests of mpsensor.sweep: specs, games, the premise, per-target outcomes,
+"""Tests of mpsensor.sweep: specs, games, the in-scope flag, per-target outcomes,
 resume (after a real kill), executors, failures and the command line."""
 
 from __future__ import annotations
@@ -393,7 +393,7 @@ def test_reflecting_targets_never_escape():
         rec = play_game(r)
         assert rec["error"] is None and rec["escapes"] == 0
         assert {t["fate"] for t in rec["targets"]} <= {"captured", "inside"}
-        # the premise: targets stay in S and the layout covers (N = 9 >= 8, not N = 6)
+        # in scope: targets stay in S and the layout covers (N = 9 >= 8, not N = 6)
         assert rec["premise"] == (r.n_sensors == 9) == rec["total_coverage"]
         if not rec["terminated"]:
             assert {t["fate"] for t in rec["targets"]} >= {"inside"}
@@ -764,11 +764,14 @@ def test_cli_sweep_and_report(tmp_path, capsys):
     spec.write_text("name = 'tiny'\nn_sensors = [9]\nn_targets = [1]\nseeds = [0]\n")
     out = tmp_path / "r.jsonl"
     assert main(["sweep", str(spec), "--out", str(out), "--workers", "1", "--quiet"]) == 0
-    assert "1 games" in capsys.readouterr().out
+    text = capsys.readouterr().out
+    assert "1 games" in text and "in scope (targets stay in S, layout totally covers)" in text
+    assert "premise" not in text  # the archive key, not a word of the summary
     assert len(read_record_dicts(out)) == 1
     assert main(["report", str(out), "--out", str(tmp_path / "rep"), "--parquet"]) == 0
     text = capsys.readouterr().out
     assert "report.md" in text and "games.parquet" in text and "termination" in text
+    assert "in scope: targets stay in S, layout totally covers" in text and "premise" not in text
     assert main(["sweep", str(tmp_path / "missing.toml"), "--out", str(out)]) == 2
     assert "missing.toml" in capsys.readouterr().err
 

@@ -112,7 +112,7 @@ def _rec(n, seed, t_f, *, premise=True, motion="reflect", error=None):
 
 
 def _study():
-    """N = 7: no game ends (layout not totally covering: not the premise);
+    """N = 7: no game ends (layout not totally covering: not in scope);
     N = 8: all end at 45 s; N = 9: all at 45 s but seed 0 at 120 s (> T_u);
     N = 10: all at 45 s but seed 1 at 95 s (> printed T_u = 90 s)."""
     out = []
@@ -131,11 +131,11 @@ def study(tmp_path_factory):
     return report(_study(), out / "rep"), out / "rep"
 
 
-def test_verdicts_under_the_premise(study):
+def test_verdicts_on_the_in_scope_games(study):
     rep, _ = study
     assert rep.summary.games == 41 and rep.summary.errors == 1
     assert rep.summary.premise_games == 30 and rep.summary.min_games_per_cell == 10
-    v = rep.verdict("termination")  # premise, N >= 9: 20 games, all end
+    v = rep.verdict("termination")  # in scope, N >= 9: 20 games, all end
     assert v.holds == proportion(20, 20) and v.verdict.startswith("holds in every game")
     assert rep.verdict("termination (App. C N_min)").holds == proportion(30, 30)
     v = rep.verdict("t_f <= T_u")  # seed 0 at N = 9 took 120 s > 100 s
@@ -151,7 +151,7 @@ def test_verdicts_under_the_premise(study):
     assert rep.verdict("observe <= dT_o").holds == proportion(18, 20)
     assert rep.verdict("capture <= dT_c").holds == proportion(20, 20)
     assert rep.verdict("capture <= dT_c printed").holds == proportion(0, 20)
-    v = rep.verdict("N < N_min not guaranteed")  # premise, N = 8: every game ended
+    v = rep.verdict("N < N_min not guaranteed")  # in scope, N = 8: every game ended
     assert v.holds == proportion(0, 10) and v.verdict.startswith("not shown")
     assert "App. C exception" in rep.verdict("step").verdict
     with pytest.raises(InvalidArgumentError):
@@ -212,6 +212,12 @@ def test_cells_escapes_and_files(study):
         assert (out / name).stat().st_size > 0
     md = (out / "report.md").read_text()
     assert "fails in 1 of 20 games" in md and "App. C exception" in md and "ValueError: boom" in md
+    # reflection is named a stand-in, never the theorem's premise
+    assert "30 in-scope games (targets stay in S, layout totally covers)" in md
+    assert "## Verdicts on the in-scope games" in md and "'premise'" not in md
+    assert "approximated, not the theorem's premise" in md
+    scopes = {v.scope.split(",")[0] for v in rep.verdicts if v.scope}
+    assert scopes == {"in-scope games", "targets of in-scope games"}
     on_disk = json.loads((out / "report.json").read_text())
     assert on_disk == rep.to_dict()
     back = SweepReport.from_dict(on_disk)
