@@ -81,8 +81,8 @@ def _intro(rep: SweepReport) -> list[str]:
         f"{s.draws} distinct target draws; k = {', '.join(map(str, s.ks)) or '-'} "
         "(no verdict pools games across k). "
         f"{s.premise_games} in-scope games (targets stay in S, layout totally covers): "
-        'targets that stay in S (`target_motion = "reflect"`) and a totally covering '
-        "initial layout (P_S^2 = 1). That is App. C's setting approximated, not the "
+        '`target_motion = "reflect"` (or another motion that keeps targets in S) and '
+        "P_S^2 = 1 of the initial layout. That is App. C's setting approximated, not the "
         "theorem's premise: App. C assumes a straight track that is maintained, and each "
         "reflection restarts the track; the cross arm scores straight targets by capture "
         "before they leave S. "
