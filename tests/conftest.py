@@ -72,6 +72,6 @@ def pytest_sessionfinish(session: pytest.Session, exitstatus: int) -> None:
         reporter = session.config.pluginmanager.get_plugin("terminalreporter")
         lines = ["the test run changed the repository's git status:", *changed]
         if reporter is not None:
-            reporter.ensure_newline()
+            reporter.write_line("")
             reporter.write_line("\n".join(lines), red=True)
         session.exitstatus = pytest.ExitCode.TESTS_FAILED
