@@ -70,6 +70,14 @@ from mpsensor.association.associator import Associator
 from mpsensor.association.base import TrackerBase
 from mpsensor.association.gates import Gates, consistent
 from mpsensor.association.metrics import AssociationMetrics, association_metrics
+from mpsensor.association.mot import (
+    Gospa,
+    MotFrame,
+    MotMetrics,
+    gospa,
+    mot_metrics,
+    ospa,
+)
 from mpsensor.association.records import (
     LENGTH_RTOL,
     MAX_BATCH,
@@ -92,7 +100,10 @@ __all__ = [
     "AssociationUpdate",
     "Associator",
     "Gates",
+    "Gospa",
     "GroundTruthAssociator",
+    "MotFrame",
+    "MotMetrics",
     "Track",
     "TrackChange",
     "TrackEvent",
@@ -100,4 +111,7 @@ __all__ = [
     "associate_stream",
     "association_metrics",
     "consistent",
+    "gospa",
+    "mot_metrics",
+    "ospa",
 ]

@@ -34,15 +34,20 @@ import dataclasses
 from collections.abc import Sequence
 from typing import Any
 
+import numpy as np
+
 from mpsensor.association import (
     AssociationMetrics,
     AssociationSettings,
     AssociationUpdate,
     Associator,
     GroundTruthAssociator,
+    MotFrame,
+    MotMetrics,
     Track,
     TrackEvent,
     association_metrics,
+    mot_metrics,
 )
 from mpsensor.scenario import AssociationMode, GameConfig, Scenario
 from mpsensor.sim.agents import TrackRecord
@@ -161,14 +166,61 @@ class TrackBook:
         who, n = self.majority(rec.track)
         return who is None or 2 * n <= len(rec.track.detections)
 
-    def metrics(self) -> AssociationMetrics:
-        """:func:`mpsensor.association.association_metrics` of the game's tracks
-        (the tracker's final tracks) against the truth."""
-        labelled = [
+    def _labelled(self) -> list[Track]:
+        """The tracker's final tracks, their detections with their truth."""
+        return [
             dataclasses.replace(tr, detections=tuple(self._truth[id(d)] for d in tr.detections))
             for tr in self.tracker.final_tracks
         ]
-        return association_metrics(labelled, self.detections, k=self.k, time_tol=SAME_TIME_TOL)
+
+    def metrics(self) -> AssociationMetrics:
+        """:func:`mpsensor.association.association_metrics` of the game's tracks
+        (the tracker's final tracks) against the truth."""
+        return association_metrics(
+            self._labelled(), self.detections, k=self.k, time_tol=SAME_TIME_TOL
+        )
+
+    def mot(self, times: Sequence[float], truth: Sequence[np.ndarray]) -> MotMetrics:
+        """:func:`mpsensor.association.mot_metrics` of the game (OSPA, GOSPA at
+        their default cut-off and order, and the track metrics).
+
+        The estimate of a track at a sampled time ``t`` is its last estimate
+        made at or before ``t`` (:attr:`history`), extrapolated to ``t``.
+
+        Parameters
+        ----------
+        times : sequence of float
+            The sampled times, s.
+        truth : sequence of ndarray, shape (m, 2)
+            The targets' positions at those times, m (NaN: not in S).
+
+        Returns
+        -------
+        MotMetrics
+        """
+        hist = {
+            tid: (np.array([h[0] for h in entries]), [h[1] for h in entries])
+            for tid, entries in self.history.items()
+        }
+        frames = []
+        for t, pos in zip(times, truth, strict=True):
+            here = np.flatnonzero(~np.isnan(pos[:, 0]))
+            ids, est = [], []
+            for tid, (ht, hs) in hist.items():
+                i = int(np.searchsorted(ht, t + SAME_TIME_TOL, side="right")) - 1
+                if i >= 0 and hs[i] is not None:
+                    ids.append(tid)
+                    est.append(hs[i].position_at(t))
+            frames.append(
+                MotFrame(
+                    time=float(t),
+                    truth_ids=tuple(here.tolist()),
+                    truth=pos[here],
+                    track_ids=tuple(ids),
+                    estimates=np.array(est).reshape(-1, 2),
+                )
+            )
+        return mot_metrics(frames, self._labelled(), self.detections, time_tol=SAME_TIME_TOL)
 
     # -- the tracker's verbs --------------------------------------------------------
 

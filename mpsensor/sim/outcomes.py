@@ -34,7 +34,7 @@ from typing import Any
 
 import numpy as np
 
-from mpsensor.association import AssociationMetrics
+from mpsensor.association import AssociationMetrics, MotMetrics
 from mpsensor.tracks import TrackState, distinct_times
 
 __all__ = [
@@ -261,6 +261,12 @@ class AssociationSummary:
     cancelled : int
         Pursuits and deployments cancelled (their track deleted or no longer
         fully observed; the lost pursuits included).
+    mot : MotMetrics or None
+        :func:`mpsensor.association.mot_metrics` of the game: mean OSPA and
+        GOSPA (cut-off ``c = 1`` m, order ``p = 2``; GOSPA's ``alpha = 2``)
+        over the recorded times between the targets in S and the tracks'
+        estimates, GOSPA's localisation / missed / false parts, track
+        purity, completeness, identity switches and fragmentations.
     """
 
     mode: str
@@ -272,11 +278,13 @@ class AssociationSummary:
     false_pursuits: int = 0
     lost: int = 0
     cancelled: int = 0
+    mot: MotMetrics | None = None
 
     def to_dict(self) -> dict[str, Any]:
-        """Plain data (``metrics`` as a dict)."""
+        """Plain data (``metrics`` and ``mot`` as dicts)."""
         out = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
         out["metrics"] = dataclasses.asdict(self.metrics)
+        out["mot"] = None if self.mot is None else dataclasses.asdict(self.mot)
         return out
 
 

@@ -156,6 +156,7 @@ class Recorder:
                 metrics=game.book.metrics(),
                 tracks=len(game.book.tracker.all_tracks),
                 **game.counts,
+                mot=game.book.mot(self.times, self._tpos),
             ),
         )
 

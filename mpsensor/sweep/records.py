@@ -309,6 +309,24 @@ class GameRecord:
     spec_hash : str or None
         :func:`mpsensor.sweep.provenance.spec_hash` of the spec the sweep
         ran (None for a game played outside :func:`~mpsensor.sweep.run_sweep`).
+    ospa, gospa : float or None
+        Mean OSPA and GOSPA (cut-off ``c = 1`` m, order ``p = 2``, GOSPA's
+        ``alpha = 2``) over the game's recorded times between the targets in
+        S and the tracks' estimates, m
+        (:attr:`mpsensor.sim.AssociationSummary.mot`,
+        :func:`mpsensor.association.mot_metrics`).
+    gospa_localisation, gospa_missed, gospa_false : float or None
+        Means of the parts of ``gospa ** 2``, m^2.
+    track_purity : float or None
+        Mean fraction of a track's detections made by its dominant target.
+    track_completeness : float or None
+        Mean fraction of a target's detection times covered by the tracks
+        it dominates.
+    id_switches, fragmentations : int or None
+        Identity switches (CLEAR MOT) and fragmentations of the game.
+
+        These nine are None in records written before they existed and for
+        a game that did not run.
 
     Raises
     ------
@@ -385,6 +403,15 @@ class GameRecord:
     commit: str | None = None
     dirty: bool | None = None
     spec_hash: str | None = None
+    ospa: float | None = None
+    gospa: float | None = None
+    gospa_localisation: float | None = None
+    gospa_missed: float | None = None
+    gospa_false: float | None = None
+    track_purity: float | None = None
+    track_completeness: float | None = None
+    id_switches: int | None = None
+    fragmentations: int | None = None
 
     def __post_init__(self) -> None:
         problems = _type_problems(self, "record")

@@ -160,6 +160,25 @@ def _outcome(result: SimulationResult, params: GameParams) -> dict[str, Any]:
         "escapes": summary.escapes,
         "targets": [o.to_dict() for o in target_records(result)],
         **_realised(result, params),
+        **_mot(result),
+    }
+
+
+def _mot(result: SimulationResult) -> dict[str, Any]:
+    """The tracking metrics of a game's record (:attr:`AssociationSummary.mot`)."""
+    mot = result.summary.association.mot if result.summary.association else None
+    if mot is None:
+        return {}
+    return {
+        "ospa": mot.ospa,
+        "gospa": mot.gospa,
+        "gospa_localisation": mot.gospa_localisation,
+        "gospa_missed": mot.gospa_missed,
+        "gospa_false": mot.gospa_false,
+        "track_purity": mot.purity,
+        "track_completeness": mot.completeness,
+        "id_switches": mot.id_switches,
+        "fragmentations": mot.fragmentations,
     }
 
 
