@@ -1,0 +1,222 @@
+"""Missed detections as evidence (issue 21): an independent refutation checker.
+
+For each random game (``SweepSpec(n_sensors=9, n_targets=3, t_max=120)``,
+no noise, no false alarms) the game is played with the associator and with
+ground-truth association; every grouping after every tracker update is
+recorded (a spy on ``TrackBook.refresh``).  At the first update where the
+groupings differ, every track mixing targets is checked against the
+sensors' recorded trajectories (``SimulationResult.sensor_states``, linear
+between samples) and the detection log, not against the gates: its
+least-squares line, from its first detection to the update time, is
+*refuted* when it enters some sensor's disk by more than ``TOL_DEPTH`` (a
+fraction of the radius) and that sensor made no detection within
+``TOL_TIME`` of the entry (p_detect = 1, entry model).
+
+Run: ``PYTHONPATH=$PWD python benchmarks/negative_evidence.py [n_seeds]``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import sys
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from mpsensor.footprint import DiskFootprint
+from mpsensor.scenario import GameConfig
+from mpsensor.sim import simulate
+from mpsensor.sim.network import TrackBook
+from mpsensor.sweep import SweepSpec
+from mpsensor.sweep.games import make_game
+
+TOL_DEPTH = 1e-3  # of the radius
+TOL_TIME = 1e-2  # s
+PRIOR = "restricted"  # the issue's games (the earlier studies' prior)
+
+
+@dataclass(frozen=True)
+class Silence:
+    """A disk entry a line implies that its sensor did not report."""
+
+    sensor: int
+    entry: float  # s
+    duration: float  # s inside
+    depth: float  # m, deepest
+
+
+def _key(e):
+    return (str(e.kind), e.time, e.position, e.sensor, e.target, e.sensor_position)
+
+
+def spied_games(scenario, config):
+    """(tracker result, truth result, tracker log, truth log); a log is a list of
+    (now, partition, {track id: Track}) after every refresh."""
+    logs: dict[int, list] = {}
+    orig = TrackBook.refresh
+
+    def spy(self, update, now):
+        out = orig(self, update, now)
+        part = frozenset(
+            frozenset((d.time, d.position, d.sensor) for d in rec.track.detections)
+            for rec in self.live.values()
+        )
+        logs.setdefault(id(self), []).append(
+            (now, part, {k: r.track for k, r in self.live.items()})
+        )
+        return out
+
+    TrackBook.refresh = spy
+    try:
+        a = simulate(scenario, dataclasses.replace(config, association="tracker"))
+        la = logs.pop(next(iter(logs))) if logs else []
+        b = simulate(scenario, dataclasses.replace(config, association="truth"))
+        lb = logs.pop(next(iter(logs))) if logs else []
+    finally:
+        TrackBook.refresh = orig
+    return a, b, la, lb
+
+
+def line_of(times, points):
+    """Least-squares constant-velocity line (tc, p0, v) through detections."""
+    t = np.asarray(times, float)
+    z = np.asarray(points, float).reshape(-1, 2)
+    tc = float(t.mean())
+    dt = t - tc
+    v = (dt @ (z - z.mean(axis=0))) / float(dt @ dt)
+    return tc, z.mean(axis=0), v
+
+
+def silences(line, t0, t1, times, positions, radii, reports):
+    """The disk entries of ``line`` in ``(t0, t1]`` that no detection reported.
+
+    Parameters
+    ----------
+    line : (tc, p0 (2,), v (2,))
+    times : ndarray (T,), positions : ndarray (T, N, 2)
+        The sensors' recorded positions (linear between samples).
+    radii : sequence of float (N,)
+    reports : dict sensor -> ndarray of detection times of that sensor
+    """
+    tc, p0, v = line
+    out: list[Silence] = []
+    k0 = max(0, int(np.searchsorted(times, t0, side="right")) - 1)
+    k1 = min(len(times) - 1, int(np.searchsorted(times, t1, side="left")))
+    for i, r in enumerate(radii):
+        fp = DiskFootprint(float(r))
+        spans = []  # (t_in, t_out, min distance)
+        for k in range(k0, k1):
+            a, b = max(times[k], t0), min(times[k + 1], t1)
+            if b <= a:
+                continue
+            w = (np.array([a, b]) - times[k]) / (times[k + 1] - times[k])
+            c = positions[k, i] + w[:, None] * (positions[k + 1, i] - positions[k, i])
+            q = p0 + np.outer(np.array([a, b]) - tc, v)
+            d0, d1 = q[0] - c[0], q[1] - c[1]
+            iv = fp.inside_interval(d0, d1)
+            if iv is None:
+                continue
+            e = d1 - d0
+            s = float(np.clip(-(d0 @ e) / (e @ e), iv[0], iv[1])) if e @ e > 0 else iv[0]
+            dmin = float(np.hypot(*(d0 + s * e)))
+            ti, to = a + iv[0] * (b - a), a + iv[1] * (b - a)
+            if spans and abs(spans[-1][1] - ti) < 1e-9:
+                spans[-1] = (spans[-1][0], to, min(spans[-1][2], dmin))
+            else:
+                spans.append((ti, to, dmin))
+        for ti, to, dmin in spans:
+            if ti <= t0 + TOL_TIME or r - dmin <= TOL_DEPTH * r:
+                continue  # inside at the start (entered earlier), or grazing
+            rep = reports.get(i, np.empty(0))
+            if not np.any(np.abs(rep - ti) <= TOL_TIME):
+                out.append(Silence(i, ti, to - ti, r - dmin))
+    return out
+
+
+def refuted_tracks(result, tracks, now):
+    """The tracks (Track records) refuted by a silent disk entry: [(track, silences)]."""
+    times = np.asarray(result.times)
+    pos = np.asarray(result.sensor_states)[:, :, :2]
+    radii = [s.radius for s in result.scenario.sensors]
+    reports: dict[int, list[float]] = {}
+    for e in result.events_of("detect"):
+        reports.setdefault(int(e.sensor), []).append(float(e.time))
+    rep = {i: np.array(v) for i, v in reports.items()}
+    out = []
+    for tr in tracks:
+        ts = [d.time for d in tr.detections]
+        if max(ts) - min(ts) <= 1e-9:
+            continue
+        line = line_of(ts, [d.position for d in tr.detections])
+        sil = silences(line, min(ts), now, times, pos, radii, rep)
+        if sil:
+            out.append((tr, sil))
+    return out
+
+
+def random_games(seeds):
+    spec = SweepSpec(
+        n_sensors=(9,), n_targets=(3,), seeds=tuple(seeds), t_max=(120.0,), target_prior=(PRIOR,)
+    )
+    for params in spec.games():
+        cfg = GameConfig(
+            dt=params.dt,
+            t_max=params.t_max,
+            capture_timeframe=params.capture_timeframe,
+            replan_interval=params.replan_interval,
+            seed=params.seed,
+        )
+        yield params.seed, make_game(params), cfg
+
+
+def check_game(sc, cfg):
+    """(identical, refutable silences at the first departure or [], end times)."""
+    a, b, la, lb = spied_games(sc, cfg)
+    same = [_key(e) for e in a.events] == [_key(e) for e in b.events]
+    if same:
+        return True, [], (a.end_time, b.end_time)
+    at = next((k for k, (x, y) in enumerate(zip(la, lb, strict=False)) if x[1] != y[1]), None)
+    if at is None:
+        return False, [], (a.end_time, b.end_time)
+    now, _, tracks = la[at]
+    # with the tracker's own log for the targets of its detections
+    tmap = {(e.time, e.position, e.sensor): e.target for e in a.events_of("detect")}
+    mixed = [
+        tr
+        for tr in tracks.values()
+        if len({tmap.get((d.time, d.position, d.sensor)) for d in tr.detections}) > 1
+    ]
+    return False, refuted_tracks(a, mixed, now), (a.end_time, b.end_time)
+
+
+def main(n: int = 100) -> dict:
+    t0 = time.perf_counter()
+    identical, departures, refutable = 0, [], []
+    for seed, sc, cfg in random_games(range(n)):
+        same, ref, ends = check_game(sc, cfg)
+        identical += same
+        if not same:
+            departures.append(seed)
+            if ref:
+                refutable.append(seed)
+                for tr, sil in ref:
+                    for s in sil:
+                        print(
+                            f"seed {seed}: track {tr.id} sensor {s.sensor + 1} entry "
+                            f"{s.entry:.2f} s, {s.duration:.1f} s inside, {s.depth:.3f} m deep; "
+                            f"ends {ends[0]:.1f} s vs truth {ends[1]:.1f} s"
+                        )
+    out = dict(
+        games=n,
+        identical=identical,
+        departures=departures,
+        refutable=refutable,
+        wall_s=round(time.perf_counter() - t0, 1),
+    )
+    print(out)
+    return out
+
+
+if __name__ == "__main__":
+    main(int(sys.argv[1]) if len(sys.argv) > 1 else 100)
