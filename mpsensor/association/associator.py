@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-from mpsensor._validation import check_instance
+from mpsensor._validation import check_instance, fail
 from mpsensor.association.base import TrackerBase
 from mpsensor.association.gates import Line
 from mpsensor.association.records import (
@@ -26,6 +26,7 @@ from mpsensor.association.records import (
     check_batch,
     ordered_changes,
 )
+from mpsensor.association.silence import SilenceModel, silence_likelihood
 from mpsensor.tracks import Detection, Loss, TrackEstimate, TrackState, fit_track
 
 __all__ = ["Associator"]
@@ -40,6 +41,7 @@ class _Hyp:
     line: Line | None  # None with one detection time
     last: float  # latest detection time, s
     seq: int  # creation order (the older wins ties)
+    silent: int = 0  # silent disk entries or scans its line implies (SilenceModel)
     key: frozenset[int] = field(init=False)
 
     def __post_init__(self) -> None:
@@ -47,11 +49,18 @@ class _Hyp:
 
 
 class Associator(TrackerBase):
-    """Online data association: detections in, tracks out (see :mod:`mpsensor.association`).
+    r"""Online data association: detections in, tracks out (see :mod:`mpsensor.association`).
 
     Parameters
     ----------
     settings : AssociationSettings
+    silence : SilenceModel or None, optional
+        Counts the disk entries or scans a hypothesis' line implies in which
+        the sensor reported nothing (a game injects it: it knows where its
+        sensors were); each tentative hypothesis is weighed by
+        :math:`(1 - p_\mathrm{detect})^n` and dropped below
+        ``min_silence_likelihood`` (:mod:`~mpsensor.association.silence`).
+        None: positive evidence only.
 
     Examples
     --------
@@ -75,8 +84,11 @@ class Associator(TrackerBase):
     ('fully_observed', 3, 0.5)
     """
 
-    def __init__(self, settings: AssociationSettings) -> None:
+    def __init__(self, settings: AssociationSettings, silence: SilenceModel | None = None) -> None:
         super().__init__(settings)
+        if silence is not None and not callable(silence):
+            fail("silence", "must be a SilenceModel (line, t0, t1) -> int, or None", silence)
+        self._silence = silence
         self._dets: list[Detection] = []
         self._times: list[float] = []
         self._pos: list[tuple[float, float]] = []
@@ -159,6 +171,7 @@ class Associator(TrackerBase):
         new = list(range(first, len(self._dets)))
         free = self._assign_confirmed(self._groups(new), t, changes)
         self._extend_pool(free, t)
+        self._weigh_silence(t)
         self._promote(t, changes)
         pruned = self._select(t, set(new), changes)
         return self._result(t, dets, new, changes, pruned)
@@ -347,17 +360,34 @@ class Associator(TrackerBase):
             born.append(_Hyp(tuple(g), n_times, line, t, self._new_seq()))
         self._pool.extend(born)
 
+    def _weigh_silence(self, t: float) -> None:
+        """Count each tentative hypothesis' silent entries or scans up to ``t``;
+        drop those whose likelihood is below ``min_silence_likelihood``."""
+        if self._silence is None:
+            return
+        s = self.settings
+        keep: list[_Hyp] = []
+        for h in self._pool:
+            if h.line is not None:
+                t0 = min(self._times[i] for i in h.dets)
+                h.silent = int(self._silence(h.line, t0, t))
+                if silence_likelihood(h.silent, s.p_detect) < s.min_silence_likelihood:
+                    continue
+            keep.append(h)
+        self._pool = keep
+
     def _new_seq(self) -> int:
         self._seq += 1
         return self._seq
 
     def _score(self, h: _Hyp, reported: set[frozenset[int]], new: set[int]) -> tuple:
-        """Larger is better: detection times, detections, fit, reported already
+        """Larger is better: detection times, detections, fewer silent entries
+        or scans, fit, reported already
         (or extending a reported track with this update's detections), older."""
         sigma = self.settings.noise
         fit = -h.line.ssr / sigma**2 if (h.line is not None and sigma > 0) else 0.0
         kept = int(h.key in reported or (h.key - new) in reported)
-        return (h.n_times, len(h.dets), fit, kept, -h.seq)
+        return (h.n_times, len(h.dets), -h.silent, fit, kept, -h.seq)
 
     def _tentative(self) -> list[int]:
         return sorted(tid for tid in self._members if tid not in self._confirmed)

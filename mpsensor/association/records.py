@@ -80,6 +80,13 @@ class AssociationSettings:
         Longest a hypothesis with one detection time is kept, s (> 0);
         ``None``: the longest a target at ``speed_min`` can stay in S from
         that detection (infinite when ``speed_min = 0``).
+    p_detect : float, optional
+        Probability that a disk entry (entry model) or a scan (scan model)
+        of a target detects it, in (0, 1]: weighs the silent entries or scans
+        a :class:`SilenceModel` finds (1: one refutes a hypothesis).
+    min_silence_likelihood : float, optional
+        A hypothesis with :math:`(1 - p_\mathrm{detect})^n < ` this, for
+        ``n`` silent entries or scans, is dropped, in [0, 1).
 
     Raises
     ------
@@ -98,6 +105,8 @@ class AssociationSettings:
     max_hypotheses: int = 1000
     robust: bool | None = None
     max_age: float | None = None
+    p_detect: float = 1.0
+    min_silence_likelihood: float = 1e-3
 
     def __post_init__(self) -> None:
         chk = Checker()
@@ -110,7 +119,14 @@ class AssociationSettings:
             "gate_probability": chk.number("gate_probability", self.gate_probability, gt=0),
             "time_tol": chk.number("time_tol", self.time_tol, ge=0),
             "max_hypotheses": chk.integer("max_hypotheses", self.max_hypotheses, ge=1),
+            "p_detect": chk.number("p_detect", self.p_detect, gt=0, le=1),
+            "min_silence_likelihood": chk.number(
+                "min_silence_likelihood", self.min_silence_likelihood, ge=0
+            ),
         }
+        m = values["min_silence_likelihood"]
+        if m is not None and not m < 1:
+            chk.add("min_silence_likelihood", m, "must be < 1")
         p = values["gate_probability"]
         if p is not None and not p < 1:
             chk.add("gate_probability", p, "must be < 1")

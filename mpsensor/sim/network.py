@@ -30,9 +30,13 @@ Each live track has a :class:`~mpsensor.sim.agents.TrackRecord`.
 
 from __future__ import annotations
 
+import bisect
 import dataclasses
+import math
 from collections.abc import Sequence
 from typing import Any
+
+import numpy as np
 
 from mpsensor.association import (
     AssociationMetrics,
@@ -44,13 +48,15 @@ from mpsensor.association import (
     TrackEvent,
     association_metrics,
 )
-from mpsensor.scenario import AssociationMode, GameConfig, Scenario
+from mpsensor.association.gates import Gates, Line, depth
+from mpsensor.footprint import DiskFootprint
+from mpsensor.scenario import AssociationMode, DetectionModel, GameConfig, Scenario
 from mpsensor.sim.agents import TrackRecord
 from mpsensor.sim.outcomes import SAME_TIME_TOL
 from mpsensor.sim.records import TargetMode, observation_mode
 from mpsensor.tracks import Detection, TrackEstimate, TrackState
 
-__all__ = ["TrackBook", "association_settings"]
+__all__ = ["SensorTrail", "TrackBook", "association_settings"]
 
 
 def association_settings(scenario: Scenario, config: GameConfig) -> AssociationSettings:
@@ -86,6 +92,7 @@ def association_settings(scenario: Scenario, config: GameConfig) -> AssociationS
         noise=config.measurement_noise,
         t_start=0.0 if empty_at_start else None,
         time_tol=SAME_TIME_TOL,
+        p_detect=config.p_detect,
     )
 
 
@@ -116,14 +123,19 @@ class TrackBook:
         self.mode = config.association
         self.k = scenario.k
         self.k_partial = max(2, scenario.k_partial)
+        self.detections: list[Detection] = []
+        #: Where the sensors were (the associator's negative evidence), or None
+        #: (footprints other than disks).
+        self.trail: SensorTrail | None = None
+        if all(type(s.footprint) is DiskFootprint for s in scenario.sensors):
+            self.trail = SensorTrail(scenario, config, self.settings, self.detections)
         self.tracker: Associator | GroundTruthAssociator = (
             GroundTruthAssociator(self.settings)
             if self.mode is AssociationMode.TRUTH
-            else Associator(self.settings)
+            else Associator(self.settings, silence=self.trail)
         )
         self.live: dict[int, TrackRecord] = {}
         self.history: dict[int, list[tuple[float, TrackEstimate | None]]] = {}
-        self.detections: list[Detection] = []
         self._truth: dict[int, Detection] = {}  # id(detection the tracker holds) -> with truth
         self._dead: dict[int, Track] = {}  # deleted track -> its last snapshot
 
@@ -281,3 +293,136 @@ class TrackBook:
         """The live tracks whose majority target is ``target`` (truth: for the
         target's recorded mode and outcome, never for a decision)."""
         return [rec for tid, rec in sorted(self.live.items()) if self.target_of(tid) == target]
+
+
+class SensorTrail:
+    """Where the game's sensors were: the :class:`~mpsensor.association.SilenceModel`
+    the associator is given.
+
+    Each sensor's positions are recorded whenever the game advances it
+    (:meth:`record`; linear between records, as the game's chords are).  A
+    call counts the silent disk entries (entry model) or scans (scan model)
+    of a line in ``(t0, t1]`` (up to the last record): the line enters a
+    disk (or is inside it at a scan) by more than ``TOL_DEPTH * r`` plus
+    its uncertainty :math:`z\\,\\sigma_p(t)`, inside S, and the sensor
+    reported no detection within ``TOL_TIME`` (plus the time the line
+    takes to cross its uncertainty) of then.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    config : GameConfig
+    settings : AssociationSettings
+    reports : list of Detection
+        The game's detections (the book's list, read as it grows).
+    """
+
+    TOL_DEPTH = 1e-3  #: of the radius
+    TOL_TIME = 0.05  #: s
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        config: GameConfig,
+        settings: AssociationSettings,
+        reports: list[Detection],
+    ) -> None:
+        self.radii = np.array([s.radius for s in scenario.sensors], dtype=float)
+        self.side = scenario.side
+        self.scan = config.scan_interval if config.detection_model is DetectionModel.SCAN else None
+        self._gate = Gates(settings)
+        self._t = [[0.0] for _ in scenario.sensors]
+        self._p = [[tuple(s.position)] for s in scenario.sensors]
+        self._reports = reports
+        self._seen = 0
+        self._by_sensor: dict[int, list[float]] = {}
+
+    def record(self, sensor: int, t: float, position: np.ndarray) -> None:
+        """The position (2,) of ``sensor`` at ``t`` (s, not decreasing)."""
+        ts = self._t[sensor]
+        if t < ts[-1]:
+            return
+        if t == ts[-1]:
+            self._p[sensor][-1] = (float(position[0]), float(position[1]))
+            return
+        ts.append(float(t))
+        self._p[sensor].append((float(position[0]), float(position[1])))
+
+    def _times_of(self, sensor: int) -> list[float]:
+        for d in self._reports[self._seen :]:
+            self._by_sensor.setdefault(int(d.sensor), []).append(float(d.time))
+        self._seen = len(self._reports)
+        return self._by_sensor.get(sensor, [])
+
+    def _reported(self, sensor: int, t: float, tol: float) -> bool:
+        ts = self._times_of(sensor)
+        k = bisect.bisect_left(ts, t - tol)
+        return k < len(ts) and ts[k] <= t + tol
+
+    def __call__(self, line: Line, t0: float, t1: float) -> int:
+        """Silent entries or scans of ``line`` in ``(t0, t1]`` (:class:`SensorTrail`)."""
+        n = 0
+        for i, r in enumerate(self.radii):
+            ts = self._t[i]
+            hi = min(t1, ts[-1])
+            if hi <= t0:
+                continue
+            k0 = max(0, bisect.bisect_right(ts, t0) - 1)
+            k1 = bisect.bisect_left(ts, hi)
+            tt = np.array([t0, *ts[k0 + 1 : k1], hi])
+            pp = np.array(self._p[i][k0 : k1 + 1])
+            tk = np.asarray(ts[k0 : k1 + 1])
+            c = np.column_stack([np.interp(tt, tk, pp[:, 0]), np.interp(tt, tk, pp[:, 1])])
+            if self.scan:
+                n += self._silent_scans(line, i, r, tt, c)
+            else:
+                n += self._silent_entries(
+                    line, i, r, tt, line.p0 + np.outer(tt - line.tc, line.v) - c
+                )
+        return n
+
+    def _margin(self, line: Line, t: float) -> float:
+        return self._gate.g1 * self._gate.sd_at(line, t)
+
+    def _in_s(self, q: np.ndarray) -> bool:
+        return depth(q, self.side) >= -self._gate.tol
+
+    def _silent_entries(self, line: Line, i: int, r: float, tt: np.ndarray, d: np.ndarray) -> int:
+        """Entries of the relative path ``d`` (m, 2) at ``tt`` (m,) into disk ``i``."""
+        d0, e = d[:-1], np.diff(d, axis=0)
+        a = np.einsum("ij,ij->i", e, e)
+        b = np.einsum("ij,ij->i", d0, e)
+        c = np.einsum("ij,ij->i", d0, d0) - r * r
+        disc = b * b - a * c
+        safe = np.where(a > 0, a, 1.0)
+        lo = np.where(a > 0, (-b - np.sqrt(np.maximum(disc, 0.0))) / safe, np.inf)
+        s_min = np.clip(np.where(a > 0, -b / safe, 0.0), 0.0, 1.0)
+        d_seg = np.hypot(*(d0 + s_min[:, None] * e).T)
+        out_after = np.hypot(*d[1:].T) >= r
+        n = 0
+        for j in np.flatnonzero((c >= 0) & (disc > 0) & (lo >= 0) & (lo < 1)):
+            m = j + int(np.argmax(out_after[j:])) if out_after[j:].any() else len(out_after) - 1
+            ti = float(tt[j] + lo[j] * (tt[j + 1] - tt[j]))
+            margin = self._margin(line, ti)
+            if r - float(np.min(d_seg[j : m + 1])) <= self.TOL_DEPTH * r + margin:
+                continue  # grazing, within the tolerance and the line's uncertainty
+            if not self._in_s(line.at(ti)):
+                continue
+            rel = math.sqrt(a[j]) / max(tt[j + 1] - tt[j], 1e-12)
+            if not self._reported(i, ti, self.TOL_TIME + 3.0 * margin / max(rel, 1e-9)):
+                n += 1
+        return n
+
+    def _silent_scans(self, line: Line, i: int, r: float, tt: np.ndarray, c: np.ndarray) -> int:
+        """Scans in ``(tt[0], tt[-1]]`` with the line inside disk ``i``, unreported."""
+        dt = float(self.scan)
+        k = np.arange(math.floor(tt[0] / dt) + 1, math.floor(tt[-1] / dt + 1e-9) + 1)
+        n = 0
+        for ts in k * dt:
+            ci = np.array([np.interp(ts, tt, c[:, 0]), np.interp(ts, tt, c[:, 1])])
+            q = line.at(float(ts))
+            if r - math.hypot(*(q - ci)) <= self.TOL_DEPTH * r + self._margin(line, float(ts)):
+                continue
+            if self._in_s(q) and not self._reported(i, float(ts), self.TOL_TIME):
+                n += 1
+        return n

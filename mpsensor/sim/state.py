@@ -288,9 +288,13 @@ class GameState:
                 state = self.pose(sensor, t)
                 s.distance += abs(float(s.u[0])) * (t - s.t_state)
                 s.state, s.t_state = state, t
+            if self.book.trail is not None:
+                self.book.trail.record(sensor, t, s.state)
             return
         state, dist = integrate_reference(s.state, s.ref, s.t_state - s.ref_start, t - s.ref_start)
         s.state, s.t_state, s.distance = state, t, s.distance + dist
+        if self.book.trail is not None:
+            self.book.trail.record(sensor, t, s.state)
 
     def may_move(self, sensor: int) -> bool:
         """Whether the game may change a sensor's motion now (False: the

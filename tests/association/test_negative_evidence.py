@@ -1,0 +1,117 @@
+"""Missed detections as evidence (issue 21): the silence seam, the game's
+sensor trail, and the refutable departures of the random games."""
+
+from __future__ import annotations
+
+import dataclasses
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from mpsensor.association import AssociationSettings, Associator
+from mpsensor.association.gates import fit_line
+from mpsensor.association.silence import SilenceModel, silence_likelihood
+from mpsensor.errors import InvalidArgumentError
+from mpsensor.scenario import GameConfig, Platform, Scenario, Sensor, Target, Workspace
+from mpsensor.sim.network import SensorTrail, TrackBook
+from mpsensor.tracks import Detection
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
+from benchmarks import negative_evidence as ne  # noqa: E402
+
+SETTINGS = AssociationSettings(k=3, speed_min=0.2, speed_max=1.0, side=10.0)
+
+
+def _play(assoc):
+    a = [c.track for c in assoc.update(Detection(2.0, (1.0, 5.0), 0)).changes]
+    b = assoc.update(Detection(6.0, (3.0, 5.0), 2))
+    return a, b, [len(t.detections) for t in assoc.tracks]
+
+
+def test_likelihood_and_settings():
+    assert silence_likelihood(0, 1.0) == 1.0
+    assert silence_likelihood(3, 1.0) == 0.0
+    assert silence_likelihood(2, 0.7) == pytest.approx(0.09)
+    for bad in (dict(p_detect=0.0), dict(p_detect=1.5), dict(min_silence_likelihood=1.0)):
+        with pytest.raises(InvalidArgumentError, match=next(iter(bad))):
+            dataclasses.replace(SETTINGS, **bad)
+    with pytest.raises(InvalidArgumentError, match="silence"):
+        Associator(SETTINGS, silence=3)
+
+
+def test_a_silent_entry_refutes_a_hypothesis_with_p_detect_one():
+    calls = []
+
+    def silent(line, t0, t1):
+        calls.append((t0, t1))
+        return 1
+
+    assert isinstance(silent, SilenceModel)
+    assert _play(Associator(SETTINGS))[2] == [2]  # positive evidence: one track
+    assert _play(Associator(SETTINGS, silence=silent))[2] == [1, 1]  # refuted: two
+    assert calls and calls[0] == (2.0, 6.0)
+    # p_detect < 1: weighed, kept above the threshold, dropped below it
+    soft = dataclasses.replace(SETTINGS, p_detect=0.5)
+    assert _play(Associator(soft, silence=silent))[2] == [2]
+    strict = dataclasses.replace(soft, min_silence_likelihood=0.6)
+    assert _play(Associator(strict, silence=silent))[2] == [1, 1]
+
+
+def _trail(path=((5.0, 5.0), (5.0, 5.0)), detection_model="entry"):
+    plat = Platform.square(0.25)
+    sc = Scenario(
+        Workspace(10.0),
+        (Sensor(path[0], 1.0, platform=plat, v_max=1.0, omega_max=2.0),),
+        (Target((0.0, 5.0), 0.0, 0.5),),
+        k=3,
+    )
+    cfg = GameConfig(dt=0.1, t_max=40.0, detection_model=detection_model)
+    book = TrackBook(sc, cfg)
+    for t in np.arange(0.0, 40.01, 0.1):
+        w = t / 40.0
+        book.trail.record(0, t, (1 - w) * np.array(path[0]) + w * np.array(path[1]))
+    return book
+
+
+def _line(y, t=(0.0, 2.0), x=(1.0, 2.0)):
+    return fit_line(np.array(t), np.array([[x[0], y], [x[1], y]]))
+
+
+def test_the_trail_counts_silent_entries():
+    book = _trail()
+    assert isinstance(book.tracker, Associator) and book.tracker._silence is book.trail
+    # along y = 5 at 0.5 m/s: into the disk at x = 4 (t = 6 s)
+    assert book.trail(_line(5.0), 0.0, 5.9) == 0  # not yet
+    assert book.trail(_line(5.0), 0.0, 10.0) == 1
+    assert book.trail(_line(5.9995), 0.0, 30.0) == 0  # 0.5 mm deep: within 1e-3 r
+    assert book.trail(_line(5.99), 0.0, 30.0) == 1  # 10 mm deep
+    book.detections.append(Detection(6.0, (4.0, 5.0), 0))  # the sensor reported it
+    assert book.trail(_line(5.0), 0.0, 10.0) == 0
+
+
+def test_the_trail_follows_a_moving_sensor_and_counts_scans():
+    # the sensor moves up from (5, 1) to (5, 9) in 40 s: meets y = 5 at t = 20 s
+    book = _trail(((5.0, 1.0), (5.0, 9.0)))
+    line = _line(5.0, t=(0.0, 2.0), x=(0.0, 0.5))  # 0.25 m/s: at x = 5 at t = 20 s
+    assert book.trail(line, 0.0, 15.0) == 0
+    assert book.trail(line, 0.0, 40.0) == 1
+    scans = _trail(detection_model="scan")
+    dt = scans.trail.scan
+    n = scans.trail(_line(5.0), 0.0, 10.0)  # inside for 6 < t < 10
+    assert n == len([k for k in range(1, 100) if 6.0 < k * dt < 10.0]) > 0
+
+
+@pytest.mark.parametrize("seed", [28, 39, 67])
+def test_the_refutable_departures_are_gone(seed, monkeypatch):
+    """The issue's seeds: without the negative evidence, the independent checker
+    (benchmarks/negative_evidence.py: sensors' trajectories and the detection
+    log, not the gates) refutes the first departure; with it, the game is the
+    ground truth's."""
+    ((_, sc, cfg),) = list(ne.random_games([seed]))
+    same, refuted, (t_a, t_b) = ne.check_game(sc, cfg)
+    assert same and not refuted and t_a == t_b
+    monkeypatch.setattr(SensorTrail, "__call__", lambda self, line, t0, t1: 0)
+    same, refuted, (t_a, t_b) = ne.check_game(sc, cfg)
+    assert not same and refuted and t_a > t_b
