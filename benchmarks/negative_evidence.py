@@ -190,6 +190,54 @@ def check_game(sc, cfg):
     return False, refuted_tracks(a, mixed, now), (a.end_time, b.end_time)
 
 
+def cost(n: int = 100) -> dict:
+    """Wall time of the associator per update (``update`` calls), with and
+    without the negative evidence, over the tracker's games; and of the
+    trail's calls alone."""
+    from mpsensor.association import Associator
+    from mpsensor.sim.network import SensorTrail
+
+    out = {}
+    for on in (False, True):
+        clock = {"update": 0.0, "n": 0, "trail": 0.0, "calls": 0}
+        up, call, init = Associator.update, SensorTrail.__call__, Associator.__init__
+
+        def timed_update(self, dets, _up=up, _c=clock):
+            t = time.perf_counter()
+            try:
+                return _up(self, dets)
+            finally:
+                _c["update"] += time.perf_counter() - t
+                _c["n"] += 1
+
+        def timed_call(self, line, t0, t1, _call=call, _c=clock):
+            t = time.perf_counter()
+            try:
+                return _call(self, line, t0, t1)
+            finally:
+                _c["trail"] += time.perf_counter() - t
+                _c["calls"] += 1
+
+        def plain_init(self, settings, silence=None, _init=init, _on=on):
+            _init(self, settings, silence if _on else None)
+
+        Associator.update, SensorTrail.__call__ = timed_update, timed_call
+        Associator.__init__ = plain_init
+        try:
+            for _, sc, cfg in random_games(range(n)):
+                simulate(sc, dataclasses.replace(cfg, association="tracker"))
+        finally:
+            Associator.update, SensorTrail.__call__, Associator.__init__ = up, call, init
+        out["with" if on else "without"] = dict(
+            updates=clock["n"],
+            ms_per_update=round(1e3 * clock["update"] / max(clock["n"], 1), 3),
+            trail_calls=clock["calls"],
+            us_per_trail_call=round(1e6 * clock["trail"] / max(clock["calls"], 1), 1),
+        )
+    print(out)
+    return out
+
+
 def main(n: int = 100) -> dict:
     t0 = time.perf_counter()
     identical, departures, refutable = 0, [], []
@@ -219,4 +267,6 @@ def main(n: int = 100) -> dict:
 
 
 if __name__ == "__main__":
-    main(int(sys.argv[1]) if len(sys.argv) > 1 else 100)
+    n_games = int(sys.argv[1]) if len(sys.argv) > 1 else 100
+    main(n_games)
+    cost(n_games)

@@ -57,6 +57,19 @@ Deletion (Stone Soup's deleters)
     again); those of a tentative track that left S stay in the other
     hypotheses (it may have been a wrong grouping).
 
+Negative evidence (:mod:`~mpsensor.association.silence`)
+    Silence is an observation: a game gives the associator a
+    :class:`SilenceModel` (``Associator(settings, silence=...)``) that
+    counts the disk entries (entry model) or scans (scan model) a
+    hypothesis' line implies, from its first detection to now, in which the
+    sensor reported nothing (the game knows where its sensors were:
+    :class:`mpsensor.sim.network.SensorTrail`).  At every update each
+    tentative hypothesis is weighed by :math:`(1 - p_\mathrm{detect})^n`
+    (``p_detect`` of the settings): with ``p_detect = 1`` one silent entry
+    refutes it; below ``min_silence_likelihood`` it is dropped; otherwise
+    fewer silent entries rank it higher (after detection times and
+    detections).  Without a model: positive evidence only.
+
 Bounds
     At most ``max_hypotheses`` hypotheses are kept (the worst are pruned,
     counted in :attr:`AssociationUpdate.pruned`); each update costs
@@ -80,6 +93,7 @@ from mpsensor.association.records import (
     TrackChange,
     TrackEvent,
 )
+from mpsensor.association.silence import SilenceModel, silence_likelihood
 from mpsensor.association.stream import associate_stream
 from mpsensor.association.truth import GroundTruthAssociator
 
@@ -93,6 +107,7 @@ __all__ = [
     "Associator",
     "Gates",
     "GroundTruthAssociator",
+    "SilenceModel",
     "Track",
     "TrackChange",
     "TrackEvent",
@@ -100,4 +115,5 @@ __all__ = [
     "associate_stream",
     "association_metrics",
     "consistent",
+    "silence_likelihood",
 ]
