@@ -331,22 +331,30 @@ class SensorTrail:
         self.side = scenario.side
         self.scan = config.scan_interval if config.detection_model is DetectionModel.SCAN else None
         self._gate = Gates(settings)
-        self._t = [[0.0] for _ in scenario.sensors]
-        self._p = [[tuple(s.position)] for s in scenario.sensors]
+        n = len(scenario.sensors)
+        self._t = np.zeros((n, 64))  # per sensor: record times, s (grown by doubling)
+        self._p = np.zeros((n, 64, 2))  # and positions, m
+        self._p[:, 0] = [s.position for s in scenario.sensors]
+        self._n = np.ones(n, dtype=int)  # records per sensor
         self._reports = reports
         self._seen = 0
         self._by_sensor: dict[int, list[float]] = {}
 
     def record(self, sensor: int, t: float, position: np.ndarray) -> None:
         """The position (2,) of ``sensor`` at ``t`` (s, not decreasing)."""
-        ts = self._t[sensor]
-        if t < ts[-1]:
+        m = int(self._n[sensor])
+        last = self._t[sensor, m - 1]
+        if t < last:
             return
-        if t == ts[-1]:
-            self._p[sensor][-1] = (float(position[0]), float(position[1]))
+        if t == last:
+            self._p[sensor, m - 1] = position[:2]
             return
-        ts.append(float(t))
-        self._p[sensor].append((float(position[0]), float(position[1])))
+        if m == self._t.shape[1]:
+            self._t = np.concatenate([self._t, np.zeros_like(self._t)], axis=1)
+            self._p = np.concatenate([self._p, np.zeros_like(self._p)], axis=1)
+        self._t[sensor, m] = t
+        self._p[sensor, m] = position[:2]
+        self._n[sensor] = m + 1
 
     def _times_of(self, sensor: int) -> list[float]:
         for d in self._reports[self._seen :]:
@@ -363,15 +371,15 @@ class SensorTrail:
         """Silent entries or scans of ``line`` in ``(t0, t1]`` (:class:`SensorTrail`)."""
         n = 0
         for i, r in enumerate(self.radii):
-            ts = self._t[i]
-            hi = min(t1, ts[-1])
+            ts = self._t[i, : self._n[i]]
+            hi = min(t1, float(ts[-1]))
             if hi <= t0:
                 continue
-            k0 = max(0, bisect.bisect_right(ts, t0) - 1)
-            k1 = bisect.bisect_left(ts, hi)
-            tt = np.array([t0, *ts[k0 + 1 : k1], hi])
-            pp = np.array(self._p[i][k0 : k1 + 1])
-            tk = np.asarray(ts[k0 : k1 + 1])
+            k0 = max(0, int(np.searchsorted(ts, t0, side="right")) - 1)
+            k1 = int(np.searchsorted(ts, hi, side="left"))
+            tt = np.concatenate(([t0], ts[k0 + 1 : k1], [hi]))
+            pp = self._p[i, k0 : k1 + 1]
+            tk = ts[k0 : k1 + 1]
             c = np.column_stack([np.interp(tt, tk, pp[:, 0]), np.interp(tt, tk, pp[:, 1])])
             if self.scan:
                 n += self._silent_scans(line, i, r, tt, c)
