@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import shutil
 import subprocess
 
 import pytest
@@ -17,8 +18,8 @@ def test_status_change_lists_only_the_difference():
 
 
 def test_a_file_written_into_a_work_tree_is_seen(tmp_path):
-    git = pytest.importorskip("shutil").which("git")
-    if git is None:
+    git = shutil.which("git")
+    if git is None:  # an unpacked sdist on a machine without git: conftest compares nothing then
         pytest.skip("git is not installed")
     subprocess.run([git, "init", "-q", str(tmp_path)], check=True)
     before = git_status(tmp_path)

@@ -117,8 +117,7 @@ def test_the_seed_30_record_of_the_default_study_is_reported_different():
     """The default study's archive (written before the decomposition fix):
     the game ended at 131.3 s there."""
     path = ROOT / "benchmarks" / "results" / "bounds_records.jsonl.gz"
-    if not path.exists():
-        pytest.skip("no study archive")
+    assert path.exists(), "the archived study is a repository file"
     with gzip.open(path, "rt", encoding="utf-8") as f:
         rec = next(json.loads(line) for line in f if SEED30 in line)
     res = replay_record(rec)
