@@ -13,6 +13,7 @@ out of the cross-object checks, which still run on the others.
 
 from __future__ import annotations
 
+import dataclasses
 import os
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
@@ -41,6 +42,7 @@ from mpsensor.scenario.checks import (
     obstacle_counts,
     with_default_names,
 )
+from mpsensor.scenario.motion import MOTIONS
 
 __all__ = ["SCHEMA_VERSION", "load_scenario", "parse_scenario"]
 
@@ -68,6 +70,13 @@ _SENSOR_REQUIRED = ("position", "radius")
 _PLATFORM_KEYS = ("square", "vertices")
 _TARGET_KEYS = ("name", "entry_point", "start", "heading", "speed", "t0", "motion")
 _TARGET_REQUIRED = ("heading", "speed")  # and one of entry_point / start (Target checks it)
+
+
+def _params_tables() -> dict[str, type]:
+    """Motion name -> its parameter record, for the models that have parameters
+    (the inline table named after the model: ``manoeuvre = { rate = 0.1 }``)."""
+    return {name: cls.Params for name, cls in MOTIONS.items() if cls.Params is not None}
+
 
 # Valid stand-ins for missing required keys, so that an object with a missing
 # key still has its other keys checked (the object itself is then discarded).
@@ -243,9 +252,34 @@ class _Parser:
             if table is None:
                 targets.append(None)
                 continue
-            extra = {} if "entry_point" in table else {"entry_point": None}
-            targets.append(self.build(path, Target, table, _TARGET_KEYS, _TARGET_REQUIRED, **extra))
+            extra: dict[str, Any] = {} if "entry_point" in table else {"entry_point": None}
+            params = self.motion_params(path, table)
+            if params is not None:
+                extra["motion_params"] = params
+            named = tuple(_params_tables())  # checked by motion_params, not passed on
+            rest = {k: v for k, v in table.items() if k not in named}
+            allowed = _TARGET_KEYS + named
+            targets.append(self.build(path, Target, rest, allowed, _TARGET_REQUIRED, **extra))
         return targets
+
+    def motion_params(self, path: str, table: Mapping[str, Any]) -> Any:
+        """The parameter record of a target's motion, from the table named after
+        it (None: absent, or problems recorded)."""
+        motion = table.get("motion", "cross")
+        out = None
+        for name, cls in _params_tables().items():
+            if name not in table:
+                continue
+            where = f"{path}.{name}"
+            if motion != name:
+                rule = f'is the parameter table of motion = "{name}", not of "{motion}"'
+                self.chk.add(where, table[name], rule)
+                continue
+            sub = self.table(where, table[name], f"{name} = {{ key = value, ... }}")
+            if sub is not None:
+                keys = tuple(f.name for f in dataclasses.fields(cls))
+                out = self.build(where, cls, sub, keys, ())
+        return out
 
 
 def _with_source(exc: ScenarioError, source: str) -> ScenarioError:

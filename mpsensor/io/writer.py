@@ -62,6 +62,12 @@ def _record_keys(record: Any, always: Sequence[str] = ()) -> list[tuple[str, Any
     return out
 
 
+def _given(params: Any) -> dict[str, Any]:
+    """The fields of a motion's parameter record that differ from their defaults
+    (``max_turn_rate = inf`` is a default, never written)."""
+    return dict(_record_keys(params))
+
+
 def dumps_scenario(scenario: Scenario) -> str:
     """A scenario as the text of a scenario file (TOML, ``schema_version = 1``).
 
@@ -120,7 +126,12 @@ def dumps_scenario(scenario: Scenario) -> str:
             lines.append(f"{key} = {_toml_value(value)}")
     for target in scenario.targets:
         lines += ["", "[[targets]]"]
-        lines += [f"{k} = {_toml_value(v)}" for k, v in _record_keys(target, ("name",))]
+        for key, value in _record_keys(target, ("name",)):
+            if key == "motion_params":  # the table named after the model, its given keys
+                key, value = str(target.motion), _given(value)
+                if not value:
+                    continue
+            lines.append(f"{key} = {_toml_value(value)}")
     game = scenario.game.given()
     if "placement_min_separation" in game:
         sep = game.pop("placement_min_separation")

@@ -372,6 +372,10 @@ def _target_problems(
                 "the paper assumes V_p,max > V_tau,max"
             )
             problems.append(Problem(f"{path}.speed", t.speed, rule))
+        top = getattr(getattr(t, "motion_params", None), "speed_max", None)
+        if fastest is not None and top is not None and not top < fastest:
+            rule = f"must be < the fastest sensor's v_max ({fastest!r}): V_p,max > V_tau,max"
+            problems.append(Problem(f"{path}.{t.motion}.speed_max", top, rule))
     return problems
 
 

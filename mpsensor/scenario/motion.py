@@ -5,8 +5,15 @@ A motion model is a :class:`Motion` (:class:`Straight`, the paper's ``"cross"``;
 course changes; the game engine splits its steps at the course changes (so
 that the entry times into the sensing disks are exact roots) and restarts the
 target's track at each.  A new motion model is one :class:`Motion` subclass,
-one :class:`TargetMotion` member and one :func:`register_motion` line here (a
+one :class:`TargetMotion` member and one :func:`register_motion` line (a
 motion registered without a member is usable by its registered name).
+
+A model with parameters declares them as :attr:`Motion.Params`, a frozen
+dataclass whose defaults are the model's defaults and whose ``__post_init__``
+validates them (:class:`~mpsensor.scenario.manoeuvre.ManoeuvreParams`); it
+is constructed with ``params=`` an instance (``Target.motion_params``, the
+inline table named after the model in a scenario file).  A model without
+parameters (``Params = None``) is constructed without ``params``.
 """
 
 from __future__ import annotations
@@ -14,7 +21,7 @@ from __future__ import annotations
 import math
 from abc import ABC, abstractmethod
 from enum import StrEnum
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -47,6 +54,10 @@ class TargetMotion(StrEnum):
     """Straight legs with specular reflection at the boundary of S: the target stays in S
     for ever, each reflection restarting its track.  A stand-in for App. C's setting, not
     the premise of Theorem 4.1 (App. C assumes a straight track that is maintained)."""
+    MANOEUVRE = "manoeuvre"
+    """Random course changes (:class:`~mpsensor.scenario.manoeuvre.Manoeuvre`): turns at
+    Poisson times, normal turn angles, an optional bounded turn rate and speed range; the
+    target leaves S where its path does (as ``"cross"``)."""
 
 
 class Motion(ABC):
@@ -62,6 +73,9 @@ class Motion(ABC):
         Speed > 0 at ``t0``, m/s.
     t0 : float
         Time at which the target is at ``origin``, s.
+    params : Params or None, optional
+        The model's parameters (an instance of :attr:`Params`; ``None``: its
+        defaults); a model without parameters takes none.
 
     Notes
     -----
@@ -74,8 +88,20 @@ class Motion(ABC):
 
     #: Whether the target stays in S for ever (then :meth:`exit_time` is ``inf``).
     stays_inside: ClassVar[bool] = False
+    #: The frozen dataclass of the model's parameters, or ``None`` (no parameters).
+    Params: ClassVar[type | None] = None
 
-    def __init__(self, origin: ArrayLike, heading: float, speed: float, t0: float) -> None:
+    def __init__(
+        self, origin: ArrayLike, heading: float, speed: float, t0: float, params: Any = None
+    ) -> None:
+        if self.Params is None and params is not None:
+            fail("params", f"must be None ({type(self).__name__} takes no parameters)", params)
+        if self.Params is not None:
+            params = self.Params() if params is None else params
+            if not isinstance(params, self.Params):
+                fail("params", f"must be a {self.Params.__name__} or None", params)
+        #: The model's parameters (an instance of :attr:`Params`), or ``None``.
+        self.params = params
         self.origin = np.asarray(origin, dtype=float)
         self.heading = float(heading)
         self.speed = float(speed)

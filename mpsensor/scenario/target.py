@@ -11,12 +11,21 @@ import dataclasses
 import math
 from dataclasses import dataclass
 from functools import cached_property
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+import mpsensor.scenario.manoeuvre  # noqa: F401  (registers "manoeuvre")
 from mpsensor._validation import Checker, Point
-from mpsensor.scenario.motion import Motion, TargetMotion, motion_class, motion_key, motion_names
+from mpsensor.scenario.motion import (
+    MOTIONS,
+    Motion,
+    TargetMotion,
+    motion_class,
+    motion_key,
+    motion_names,
+)
 
 __all__ = ["Target"]
 
@@ -50,8 +59,16 @@ class Target:
     motion : TargetMotion or str, keyword-only
         A name of :data:`mpsensor.scenario.motion.MOTIONS` (stored as its
         :class:`TargetMotion` member when it has one): ``"cross"`` (default,
-        :class:`~mpsensor.scenario.motion.Straight`) or ``"reflect"``
-        (:class:`~mpsensor.scenario.motion.Reflect`).
+        :class:`~mpsensor.scenario.motion.Straight`), ``"reflect"``
+        (:class:`~mpsensor.scenario.motion.Reflect`) or ``"manoeuvre"``
+        (:class:`~mpsensor.scenario.manoeuvre.Manoeuvre`).
+    motion_params : record or None, keyword-only
+        The parameters of a motion model that has some (an instance of its
+        :attr:`Motion.Params <mpsensor.scenario.motion.Motion.Params>`, e.g.
+        :class:`~mpsensor.scenario.manoeuvre.ManoeuvreParams`); ``None``: its
+        defaults (stored as the default record).  Must be ``None`` for a
+        model without parameters.  With a speed range (``speed_min``,
+        ``speed_max``) ``speed`` must lie in it.
 
     Raises
     ------
@@ -63,6 +80,11 @@ class Target:
     >>> t = Target(None, 0.0, 1.0, start=(8.0, 5.0), motion="reflect")
     >>> t.position(3.0, side=10.0).tolist(), t.course_changes(0.0, 5.0, 10.0).tolist()
     ([9.0, 5.0], [2.0])
+    >>> from mpsensor.scenario.manoeuvre import ManoeuvreParams
+    >>> m = Target((0.0, 5.0), 0.0, 1.0, motion="manoeuvre",
+    ...            motion_params=ManoeuvreParams(rate=0.0, min_changes=1, seed=4))
+    >>> m.course_changes(0.0, 60.0, 10.0).size
+    1
     """
 
     entry_point: Point | None
@@ -72,6 +94,7 @@ class Target:
     name: str = ""
     start: Point | None = dataclasses.field(default=None, kw_only=True)
     motion: TargetMotion | str = dataclasses.field(default=TargetMotion.CROSS, kw_only=True)
+    motion_params: Any = dataclasses.field(default=None, kw_only=True)
 
     def __post_init__(self) -> None:
         chk = Checker()
@@ -92,6 +115,7 @@ class Target:
         t0 = chk.number("t0", self.t0, ge=0)
         motion = chk.choice("motion", self.motion, motion_names())
         chk.string("name", self.name)
+        params = self._params(chk, motion, speed)
         chk.raise_if_any()
         object.__setattr__(self, "entry_point", entry_point)
         object.__setattr__(self, "start", start)
@@ -99,6 +123,28 @@ class Target:
         object.__setattr__(self, "speed", speed)
         object.__setattr__(self, "t0", t0)
         object.__setattr__(self, "motion", motion_key(motion))
+        object.__setattr__(self, "motion_params", params)
+
+    def _params(self, chk: Checker, motion: str | None, speed: float | None) -> Any:
+        """The checked ``motion_params`` (the defaults of the model for None)."""
+        cls = MOTIONS.get(motion) if motion is not None else None
+        value = self.motion_params
+        if cls is None:
+            return value
+        if cls.Params is None:
+            if value is not None:
+                rule = f'must be None (motion "{motion}" takes no parameters)'
+                chk.add("motion_params", value, rule)
+            return None
+        if value is None:
+            return cls.Params()
+        if not isinstance(value, cls.Params):
+            chk.add("motion_params", value, f"must be a {cls.Params.__name__} or None")
+            return None
+        lo, hi = getattr(value, "speed_min", None), getattr(value, "speed_max", None)
+        if speed is not None and lo is not None and hi is not None and not lo <= speed <= hi:
+            chk.add("speed", speed, f"must be in [speed_min, speed_max] = [{lo!r}, {hi!r}]")
+        return value
 
     @property
     def origin(self) -> NDArray[np.float64]:
@@ -120,7 +166,10 @@ class Target:
     def trajectory(self) -> Motion:
         """The :class:`~mpsensor.scenario.motion.Motion` of this target (its
         registered class, from its origin, heading, speed and ``t0``)."""
-        return motion_class(self.motion)(self.origin, self.heading, self.speed, self.t0)
+        cls = motion_class(self.motion)
+        if cls.Params is None:
+            return cls(self.origin, self.heading, self.speed, self.t0)
+        return cls(self.origin, self.heading, self.speed, self.t0, self.motion_params)
 
     def position(self, t: ArrayLike, side: float | None = None) -> NDArray[np.float64]:
         """Position at time(s) ``t``

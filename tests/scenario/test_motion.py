@@ -211,7 +211,9 @@ def test_a_registered_motion_is_a_target_motion(hexagon):
     np.testing.assert_allclose(t.course_changes(0.0, 9.5, L), [3.0, 5.0, 7.0, 9.0])
     assert t.velocity_at(3.0, L) == pytest.approx([0.25, 0.5 * math.sqrt(0.75)])
     assert t.exit_time(L) == math.inf
-    with pytest.raises(ScenarioError, match='motion: must be one of "cross", "reflect", "hexagon"'):
+    with pytest.raises(
+        ScenarioError, match='motion: must be one of "cross", "reflect", .*"hexagon"'
+    ):
         Target(None, 0.0, 0.5, start=(4.0, 3.0), motion="orbit")
 
 
