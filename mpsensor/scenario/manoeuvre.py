@@ -21,12 +21,14 @@ manoeuvres":
   flown as ``n = ceil(|D| / (max_turn_rate arc_step))`` straight legs of
   equal duration (``<= arc_step``), leg ``k`` at the heading of the arc's
   midpoint in it (``h + D (k + 1/2) / n``); then the final heading ``h + D``.
-  Every jump of heading is at most ``max_turn_rate arc_step``, so the
+  Every jump of heading is at most ``max_turn_rate arc_step``, and the
   heading changes by at most ``max_turn_rate (dt + arc_step)`` in any ``dt``.
   ``max_turn_rate = inf`` (the default): instantaneous turns, one course
   change per turn (each straight leg a leg of the tracker's model).  A turn
   that starts while an arc is being flown cuts it short: the new turn starts
-  from the heading flown at that time.
+  from the arc's heading at that time (the legs' headings stay within
+  ``max_turn_rate arc_step / 2`` of a continuous heading of rate <=
+  ``max_turn_rate``).
 - **Speed**: constant (the target's ``speed``) unless ``speed_min`` and
   ``speed_max`` are given; then redrawn uniform in ``[speed_min,
   speed_max]`` at the start of every turn (and kept during the arc).
@@ -202,6 +204,7 @@ class _Plan:
         self.t = [motion.t0]
         self.pos = [motion.origin.copy()]
         self.head = [motion.heading]
+        self.true_head = motion.heading  # of the arc (continuous), where the next turn starts
         self.speed = [motion.speed]
         self.turns: list[tuple[float, float, float]] = []
         self.queue: list[float] = []  # upcoming turn times (the window's first)
@@ -255,13 +258,16 @@ class _Plan:
         if p.speed_min is not None and p.speed_max is not None:
             speed = p.speed_min + u * (p.speed_max - p.speed_min)
         self.turns.append((tau, angle, speed))
-        h0 = self.head[-1]
+        h0 = self.true_head
         w = p.max_turn_rate
+        self.true_head = h0 + angle
         if math.isinf(w) or angle == 0.0:
             self._append(tau, h0 + angle, speed)
             return
         n = math.ceil(abs(angle) / (w * p.arc_step))
         d = abs(angle) / (w * n)
+        if following < tau + n * d:  # cut short: the arc's heading then
+            self.true_head = h0 + math.copysign(w * (following - tau), angle)
         for k in range(n + 1):
             start = tau + k * d
             if start >= following:

@@ -12,7 +12,9 @@ McNemar test of the report).
   the centre of S.
 - **Targets** (:func:`random_targets`; stream ``default_rng([seed, 1])``):
   target ``j`` enters at ``t0 = j * target_interval``, speed uniform in
-  ``[v_target_min, v_target_max]``, moving by the game's ``target_motion``.
+  ``[v_target_min, v_target_max]``, moving by the game's ``target_motion``
+  (``"manoeuvre"``: :class:`~mpsensor.scenario.manoeuvre.ManoeuvreParams`
+  defaults, speed constant, the path's seed from ``SeedSequence([seed, 3, j])``).
   With ``target_prior = "full"`` (the paper's prior) its entry point is
   uniform on the whole perimeter (arc length uniform in ``[0, 4L)``,
   counter-clockwise from the origin; corners included) and its heading the
@@ -47,6 +49,7 @@ from mpsensor.bounds import (
 from mpsensor.coverage import LIMIT, CoverageSettings, track_coverage
 from mpsensor.geometry import INWARD_HEADINGS, SQUARE_SIDES
 from mpsensor.scenario import Scenario, Sensor, Target, TargetMotion, Workspace
+from mpsensor.scenario.manoeuvre import ManoeuvreParams
 from mpsensor.sweep.params import GameParams
 from mpsensor.sweep.spec import SensorLayout, TargetPrior
 
@@ -104,13 +107,18 @@ def _entry_point(side: str, along: float, length: float) -> tuple[float, float]:
     }[side]
 
 
-def _target(spec: TargetSpec, motion: TargetMotion) -> Target:
+def _target(spec: TargetSpec, motion: TargetMotion, seed: int, j: int) -> Target:
+    params = None
+    if motion is TargetMotion.MANOEUVRE:  # target j's own path (stream [seed, 3, j])
+        (path_seed,) = np.random.SeedSequence([seed, 3, j]).generate_state(1)
+        params = ManoeuvreParams(seed=int(path_seed))
     return Target(
         entry_point=(float(spec.entry_point[0]), float(spec.entry_point[1])),
         heading=float(spec.heading),
         speed=float(spec.speed),
         t0=float(spec.t0),
         motion=motion,
+        motion_params=params,
     )
 
 
@@ -359,7 +367,7 @@ def make_game(params: GameParams, targets: Sequence[TargetSpec] | None = None) -
     return Scenario(
         workspace=Workspace(side),
         sensors=tuple(sensors),
-        targets=tuple(_target(t, motion) for t in chosen),
+        targets=tuple(_target(t, motion, int(params.seed), j) for j, t in enumerate(chosen)),
         k=int(params.k),
         name=str(params.game_id),
     )
