@@ -441,3 +441,21 @@ def test_a_manoeuvring_target_in_a_small_game():
     )
     res = simulate(Scenario(Workspace(L), sensors, (t,), k=2), GameConfig(t_max=30.0))
     assert res.summary.outcomes[0] is not None and res.end_time <= 30.0
+
+
+def test_sweep_games_give_each_manoeuvring_target_its_own_seed():
+    from mpsensor.sweep import SweepSpec
+    from mpsensor.sweep.games import make_game
+
+    def games(motion):
+        spec = SweepSpec(n_sensors=(6,), n_targets=(3,), seeds=(4, 5), target_motion=(motion,))
+        return [make_game(g) for g in spec.games()]
+
+    man, cross = games("manoeuvre"), games("cross")
+    seeds = [t.motion_params.seed for g in man for t in g.targets]
+    assert len(set(seeds)) == 6  # per game and target
+    assert seeds == [t.motion_params.seed for g in games("manoeuvre") for t in g.targets]
+    for a, b in zip(man, cross, strict=True):  # the same entries as the straight games
+        assert [(t.origin.tolist(), t.heading, t.speed) for t in a.targets] == [
+            (t.origin.tolist(), t.heading, t.speed) for t in b.targets
+        ]
