@@ -1,13 +1,15 @@
 """Validated, immutable description of a game scenario (layer 1).
 
 Records (:mod:`~mpsensor.scenario.records`), the target and its motion models
-(:mod:`~mpsensor.scenario.target`, :mod:`~mpsensor.scenario.motion`), the
+(:mod:`~mpsensor.scenario.target`, :mod:`~mpsensor.scenario.motion`,
+:mod:`~mpsensor.scenario.manoeuvre`), the
 settings and vocabularies (:mod:`~mpsensor.scenario.settings`, its field
 rules in :mod:`~mpsensor.scenario.rules`) and the cross-object checks
 (:mod:`~mpsensor.scenario.checks`), re-exported here but the rules.
 """
 
 from mpsensor.scenario.checks import scenario_problems, workspace_problems
+from mpsensor.scenario.manoeuvre import ManoeuvreParams
 from mpsensor.scenario.motion import TargetMotion
 from mpsensor.scenario.records import Obstacle, Platform, Scenario, Sensor, Target, Workspace
 from mpsensor.scenario.settings import (
@@ -37,6 +39,7 @@ __all__ = [
     "CoverageSettings",
     "DetectionModel",
     "GameConfig",
+    "ManoeuvreParams",
     "Obstacle",
     "PlacementMethod",
     "Platform",
