@@ -379,6 +379,15 @@ class GameConfig:
         detected this target" (entry model; with the scan model a sensor that
         detected a target sees it again at its next scan and stays a
         candidate either way).
+    redetect : bool
+        Whether the network re-detects what it missed (default ``False``):
+        a partially observed track whose predicted path ahead enters no
+        sensor's disk (its planned entry came without a detection, or its
+        round's goal lies behind the target) gets a sweep, the free mobile
+        sensor that can reach a point of the predicted path first, early
+        enough for the target to enter its disk there
+        (:mod:`mpsensor.sim.redetect`).  Only with ``p_detect < 1`` and the
+        entry model; with ``p_detect = 1`` it never acts.
     placement_min_separation : float or "disjoint" or None
         Minimum distance between the placed sensors, metres (>= 0), or
         ``"disjoint"`` (:math:`r_i + r_j`); ``None``: none (eq. 3.2 as
@@ -417,6 +426,7 @@ class GameConfig:
     target_speed_max: float | None = _number(None, gt=0)
     pursuit_timeout: float = _number(2.0, gt=0)
     sensor_reuse: bool = _field(False, Flag())
+    redetect: bool = _field(False, Flag())
     placement_min_separation: float | str | None = _field(
         None, Separation(optional=True, in_table=False)
     )

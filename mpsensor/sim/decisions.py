@@ -76,6 +76,9 @@ class Decisions:
             plan = g.planner.plan_interception(i, tid, known)
             if plan is not None and plan.status.ok and math.isfinite(plan.time):
                 g.follow(i, plan.waypoints, PathKind.REPLAN)
+        on_replan = getattr(self.policy, "on_replan", None)
+        if on_replan is not None:
+            on_replan(g)  # the policy's own re-plans (re-detection sweeps)
         if not (self.pending or g.interrupted):
             return
         if t - self.pending_tick + 1e-9 < cfg.replan_interval:

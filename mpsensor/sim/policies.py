@@ -45,6 +45,7 @@ from mpsensor.decomposition import map_cell_centre
 from mpsensor.footprint import DiskFootprint, Footprint
 from mpsensor.scenario import CoverageObjective, DetectionModel, PolicyName
 from mpsensor.sim.records import PathKind, SensorMode
+from mpsensor.sim.redetect import redetect
 from mpsensor.sim.state import GameState
 
 __all__ = [
@@ -80,6 +81,10 @@ class Policy(Protocol):
         Return True if a pursuer was assigned.
     on_coverage_update(game)
         A coverage update tick (only when ``coverage_update_interval`` is set).
+    on_replan(game)
+        Optional: called at every step end after the pursuers' re-plans
+        (the faithful and the reward policy's re-detection sweeps,
+        :mod:`mpsensor.sim.redetect`).
     """
 
     def on_partially_observed(self, game: GameState, track: int) -> None: ...
@@ -380,6 +385,9 @@ class FaithfulPolicy:
       (:func:`mpsensor.channel.plan_interception`); the least capture time
       wins ("the reward (distance)" of sec. 5.2).
     - **Coverage update** (Alg. 1 l. 29-34): see the module docstring.
+    - **Re-detection** (``config.redetect``, not in the paper): a partially
+      observed track whose round failed gets a sweep
+      (:mod:`mpsensor.sim.redetect`).
     """
 
     name = "faithful"
@@ -416,6 +424,11 @@ class FaithfulPolicy:
     def on_coverage_update(self, game: GameState) -> None:
         _coverage_update(game)
 
+    def on_replan(self, game: GameState) -> None:
+        """Every step end: the re-detection sweeps (``config.redetect``,
+        :func:`mpsensor.sim.redetect.redetect`; nothing otherwise)."""
+        redetect(game)
+
 
 class RewardPolicy:
     """The text of sec. 3 (Algorithm 1 with the reward (3.1)); the default.
@@ -433,6 +446,7 @@ class RewardPolicy:
       sensor, and failed plans, are not candidates.
     - Fully observed track: as :class:`FaithfulPolicy`.
     - Coverage update: see the module docstring.
+    - Re-detection: as :class:`FaithfulPolicy`.
     """
 
     name = "reward"
@@ -461,6 +475,11 @@ class RewardPolicy:
 
     def on_coverage_update(self, game: GameState) -> None:
         _coverage_update(game)
+
+    def on_replan(self, game: GameState) -> None:
+        """Every step end: the re-detection sweeps (``config.redetect``,
+        :func:`mpsensor.sim.redetect.redetect`; nothing otherwise)."""
+        redetect(game)
 
 
 class StaticPolicy:

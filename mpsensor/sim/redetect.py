@@ -1,0 +1,256 @@
+r"""Re-detection of what the network missed (``[game] redetect``): a policy's sweep rule.
+
+Under the entry model with ``p_detect < 1`` a planned disk entry can come
+without a detection, and Alg. 1 plans each observation round once: a
+partially observed track whose expected detection did not come is never
+observed again unless its target happens to enter another disk.  With
+``config.redetect`` the faithful and the reward policy
+(:mod:`mpsensor.sim.policies`) apply this rule at every re-plan tick (the
+step ends at which a multiple of ``replan_interval`` is passed):
+
+1. **Which tracks.**  Every live partially observed track (by id) with an
+   estimate, still inside S by its estimate
+   (:meth:`~mpsensor.sim.planner.Planner.remaining_track`), and **no
+   planned entry ahead**: the remaining predicted path (from the prediction
+   now to the exit from S) enters the footprint, shrunk by the tracker's
+   gate (:meth:`~mpsensor.footprint.Footprint.inset`), of none of its
+   planned observers (the detection-mode sensors deployed for it since its
+   last detection, :func:`planned_sensors`), each moving along the path it
+   follows (on the game's ``dt`` grid), then at rest.  So the track's round
+   failed or will: its planned entry came (the prediction is deeper than
+   the gate inside the disk) without a detection, its round's goal lies
+   where the predicted path does not pass, or no sensor was deployed.
+   Entries into other sensors' footprints do not count (a sweep is no
+   reason to wait for them).
+2. **The sweep.**  Candidates: the mobile detection-mode sensors not on
+   their way to another deployment (a sensor already deployed for the track
+   may be re-routed; any sensor may detect a target again at a new entry:
+   none is excluded for having detected it).  For each, the earliest time
+   :math:`\tau` on the game's ``dt`` grid at which the prediction
+   :math:`\hat p(\tau)` is in S, in the sensor's :math:`\mathcal C_{free}`
+   (within half a map cell's diagonal) and reached in time:
+   ``travel_time(path to p(tau)) + lead <= tau - now``, with ``lead = 0``
+   when the prediction now is farther than :math:`r_i` + gate from the
+   sensor (its footprint meets the target on the way or when it gets
+   there), else ``lead = (r_i + gate) / speed + replan_interval`` (a
+   sensor that may hold the target in its footprint gets ahead of it by its
+   reach and the gate, waits there at least one tick with the target
+   outside, and lets it enter again).  The least :math:`\tau` is deployed (ties: the
+   lower index), logged ``"deploy"`` with the detail ``"re-detection: ..."``.
+3. **Repeated** at every tick while the track is partially observed and
+   inside S: a sweep that misses again leaves no entry ahead, and the next
+   tick plans another.
+
+Nothing is drawn at random; nothing is tuned but the grid (the game's
+``dt``).  With ``p_detect = 1`` the rule never acts (a planned entry always
+detects; a refuted hypothesis is the associator's business), nor with the
+scan model (a sensor holding a target sees it at its next scan).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from mpsensor.channel import ChannelResult
+from mpsensor.scenario import DetectionModel
+from mpsensor.sim.records import EventKind, PathKind, SensorMode, TargetMode
+from mpsensor.sim.state import GameState
+
+__all__ = ["SweepPlan", "entry_ahead", "missed_tracks", "plan_sweep", "redetect"]
+
+#: Path plans tried per sensor when searching a sweep's goal.
+MAX_PLANS = 20
+
+
+def _tick(game: GameState) -> bool:
+    """Whether the step that ended now passed a multiple of ``replan_interval``."""
+    cfg = game.config
+    t, ri = game.time, cfg.replan_interval
+    return math.floor((t + 1e-9) / ri) > math.floor((t - cfg.dt + 1e-9) / ri)
+
+
+def active(game: GameState) -> bool:
+    """Whether the rule applies to this game (``redetect``, entry model, ``p_detect < 1``)."""
+    cfg = game.config
+    return (
+        bool(getattr(cfg, "redetect", False))
+        and cfg.p_detect < 1
+        and cfg.detection_model is DetectionModel.ENTRY
+    )
+
+
+def _enters(game: GameState, sensor: int, core, est, remaining: np.ndarray) -> bool:
+    """Whether the predicted target enters ``core`` (a sensor's footprint shrunk
+    by the gate) from now on, the sensor moving along its path and then at rest."""
+    s = game.sensors[sensor]
+    now, dt = game.time, game.config.dt
+    if s.mode is SensorMode.DETECTION and s.ref is not None and game.is_moving(sensor):
+        t_rest = s.ref_start + float(s.ref.times[-1])
+        times = now + dt * np.arange(0, max(1, math.ceil((t_rest - now) / dt)) + 1)
+        times = np.minimum(times, t_rest)
+        centres = np.array([game.pose(sensor, float(t))[:2] for t in times])
+        inside = np.asarray(core.contains(centres, est.position_at(times)), dtype=bool)
+        if np.any(inside[1:] & ~inside[:-1]):
+            return True  # it enters on the way
+        if inside[-1]:
+            return False  # inside at rest: its entry has come
+        c, start = centres[-1], est.position_at(t_rest)
+        if float((remaining[1] - start) @ est.velocity) <= 0:
+            return False  # the target is gone by then
+    else:
+        c, start = game.pose(sensor)[:2], remaining[0]
+    return bool(np.isfinite(core.entry_fraction(start - c, remaining[1] - c)))
+
+
+def planned_sensors(game: GameState, track: int) -> list[int]:
+    """The detection-mode sensors deployed for a live track (logged ``"deploy"``)
+    since its last detection, increasing: its planned observers."""
+    rec = game.live_tracks.get(track)
+    if rec is None or not rec.track.detections:
+        return []
+    t_last = max(float(d.time) for d in rec.track.detections)
+    out = {
+        e.sensor
+        for e in game.events
+        if e.kind is EventKind.DEPLOY and e.track == track and e.time >= t_last - 1e-9
+    }
+    return sorted(i for i in out if i is not None and game.sensors[i].mode is SensorMode.DETECTION)
+
+
+def entry_ahead(game: GameState, track: int, remaining: np.ndarray) -> bool:
+    """Whether the remaining predicted path of a track enters the footprint, shrunk
+    by the gate, of one of its planned observers (:func:`planned_sensors`),
+    each along the path it follows, then at rest.
+
+    Parameters
+    ----------
+    game : GameState
+    track : int
+    remaining : ndarray, shape (2, 2)
+        :meth:`~mpsensor.sim.planner.Planner.remaining_track`, m.
+    """
+    est = game.estimate(track)
+    if est is None:
+        return False
+    gate = game.book.gate_radius(track, game.time)
+    for i in planned_sensors(game, track):
+        core = game.planner.footprints[i].inset(gate)
+        if core is not None and _enters(game, i, core, est, remaining):
+            return True
+    return False
+
+
+def missed_tracks(game: GameState) -> list[int]:
+    """The partially observed live tracks whose round failed (rule 1 of the module), by id."""
+    out = []
+    for tid, rec in sorted(game.live_tracks.items()):
+        if rec.mode is not TargetMode.PARTIALLY_OBSERVED or rec.track.estimate is None:
+            continue
+        remaining = game.planner.remaining_track(tid)
+        if remaining is None or entry_ahead(game, tid, remaining):
+            continue
+        out.append(tid)
+    return out
+
+
+class SweepPlan:
+    """One sensor's sweep across a track's predicted path (rule 2 of the module).
+
+    Attributes
+    ----------
+    sensor : int
+    channel : ChannelResult
+        The obstacle-free path to the goal.
+    travel : float
+        Travel time along it, s.
+    at : float
+        When the prediction reaches the goal, s (game time).
+    """
+
+    __slots__ = ("at", "channel", "sensor", "travel")
+
+    def __init__(self, sensor: int, channel: ChannelResult, travel: float, at: float) -> None:
+        self.sensor, self.channel, self.travel, self.at = sensor, channel, travel, at
+
+
+def _sweep_of(game: GameState, track: int, sensor: int) -> SweepPlan | None:
+    """The earliest feasible sweep of one sensor (None if there is none)."""
+    est = game.estimate(track)
+    remaining = game.planner.remaining_track(track)
+    if est is None or remaining is None or not est.speed > 0:
+        return None
+    spec = game.scenario.sensors[sensor]
+    now, dt, v = game.time, game.config.dt, est.speed
+    u = est.velocity / v
+    t_exit = now + float((remaining[1] - est.position_at(now)) @ u) / v
+    if not t_exit > now + dt:
+        return None
+    taus = now + dt * np.arange(1, math.floor((t_exit - now) / dt) + 1)
+    points = est.position_at(taus)
+    r = game.planner.footprints[sensor].max_reach
+    gate = game.book.gate_radius(track, now)
+    here = game.pose(sensor)[:2]
+    holds = float(np.hypot(*(est.position_at(now) - here))) <= r + gate
+    lead = (r + gate) / v + game.config.replan_interval if holds else 0.0
+    bound = np.hypot(*(points - here).T) / spec.v_max + lead
+    h = game.config.resolved_map_cell(game.side)
+    dec = game.planner.decomposition(sensor, ())
+    m, plans = 0, 0
+    while plans < MAX_PLANS:
+        ok = np.nonzero(bound[m:] <= taus[m:] - now)[0]
+        if not len(ok):
+            return None
+        m += int(ok[0])
+        goal = dec.free_start(points[m], reach=h / math.sqrt(2.0))
+        path = None if goal is None else game.planner.plan_path(sensor, goal)
+        plans += 1
+        if path is not None and len(path.waypoints) >= 2:
+            travel = game.planner.travel_time(sensor, path.waypoints)
+            if math.isfinite(travel) and travel + lead <= taus[m] - now:
+                return SweepPlan(sensor, path, travel, float(taus[m]))
+            if math.isfinite(travel):
+                bound[m:] = np.maximum(bound[m:], travel + lead)  # heuristic jump
+        m += 1
+        if m >= len(taus):
+            return None
+    return None
+
+
+def plan_sweep(game: GameState, track: int) -> SweepPlan | None:
+    """The sweep of a track (rule 2): the candidate with the least ``at``
+    (ties: the lower index); None if no sensor can sweep."""
+    best: SweepPlan | None = None
+    for i in game.sensor_indices(mode=SensorMode.DETECTION, mobile=True):
+        if game.deployed_for[i] not in (None, track) and game.is_moving(i):
+            continue
+        plan = _sweep_of(game, track, i)
+        if plan is not None and (best is None or plan.at < best.at):
+            best = plan
+    return best
+
+
+def redetect(game: GameState) -> list[int]:
+    """Apply the rule now (module docstring): sweep every track whose round failed.
+
+    Returns
+    -------
+    list of int
+        The sensors deployed.
+    """
+    if not active(game) or not _tick(game):
+        return []
+    sent = []
+    for tid in missed_tracks(game):
+        plan = plan_sweep(game, tid)
+        if plan is None:
+            continue
+        goal = plan.channel.waypoints[-1]
+        detail = (
+            f"re-detection: goal ({goal[0]:.4g}, {goal[1]:.4g}) in {plan.travel:.4g} s, "
+            f"the track there at {plan.at:.4g} s"
+        )
+        if game.deploy(plan.sensor, tid, plan.channel, kind=PathKind.DEPLOY, detail=detail):
+            sent.append(plan.sensor)
+    return sent
