@@ -83,14 +83,17 @@ def active(game: GameState) -> bool:
 
 def _enters(game: GameState, sensor: int, core, est, remaining: np.ndarray) -> bool:
     """Whether the predicted target enters ``core`` (a sensor's footprint shrunk
-    by the gate) from now on, the sensor moving along its path and then at rest."""
+    by the gate) from now on, the sensor moving along its path (its reference's
+    samples, linearly interpolated on the ``dt`` grid) and then at rest."""
     s = game.sensors[sensor]
     now, dt = game.time, game.config.dt
     if s.mode is SensorMode.DETECTION and s.ref is not None and game.is_moving(sensor):
         t_rest = s.ref_start + float(s.ref.times[-1])
         times = now + dt * np.arange(0, max(1, math.ceil((t_rest - now) / dt)) + 1)
         times = np.minimum(times, t_rest)
-        centres = np.array([game.pose(sensor, float(t))[:2] for t in times])
+        rt = s.ref_start + np.asarray(s.ref.times, dtype=float)
+        xy = np.asarray(s.ref.states, dtype=float)[:, :2]
+        centres = np.column_stack([np.interp(times, rt, xy[:, 0]), np.interp(times, rt, xy[:, 1])])
         inside = np.asarray(core.contains(centres, est.position_at(times)), dtype=bool)
         if np.any(inside[1:] & ~inside[:-1]):
             return True  # it enters on the way

@@ -1,0 +1,158 @@
+"""Re-detection sweeps (issue 21): Scenario 2 under the entry model with p_detect < 1.
+
+For each detection probability (0.5, 0.7, 0.9 and 1) and each game seed
+(500-529; the hold-out 600-629 at 0.7), Scenario 2 (``problems/scenario2.toml``,
+its faithful policy, ``detection_model = "entry"``) is played with
+``redetect = false`` (the paper's rules: a planned entry is never retried)
+and ``redetect = true`` (:mod:`mpsensor.sim.redetect`).  "Terminated": every
+target captured (``SimulationResult.terminated``).  Printed and written to
+``benchmarks/results/redetection.json`` with the commit: the terminated
+counts, every game's outcome and end time, the mean game time ``t_f`` of
+the terminated games with a 95 % t-interval, paired against p_detect = 1 on
+the same seeds and against ``redetect = false`` on the seeds that terminate
+with both, and the wall time per game.
+
+Run: ``PYTHONPATH=$PWD python benchmarks/redetection.py`` (about a minute).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+from scipy import stats
+
+from mpsensor import simulate
+from mpsensor.io import load_scenario
+from mpsensor.scenario import GameConfig
+from mpsensor.sweep.provenance import git_state, versions
+
+SCENARIO = "problems/scenario2.toml"
+SEEDS = range(500, 530)
+HOLDOUT = range(600, 630)
+P_CURVE = (0.5, 0.7, 0.9, 1.0)
+OUT = Path(__file__).parent / "results" / "redetection.json"
+
+
+def play(sc, p: float, seeds, redetect: bool) -> list[dict]:
+    """One record per seed: terminated, end time, sweeps, wall time."""
+    out = []
+    for s in seeds:
+        cfg = GameConfig.from_scenario(
+            sc, p_detect=p, seed=s, detection_model="entry", redetect=redetect
+        )
+        t0 = time.perf_counter()
+        r = simulate(sc, cfg)
+        wall = time.perf_counter() - t0
+        sweeps = sum(1 for e in r.events if e.kind == "deploy" and "re-detection" in e.detail)
+        out.append(
+            {
+                "seed": s,
+                "terminated": bool(r.terminated),
+                "end_time": float(r.end_time),
+                "sweeps": sweeps,
+                "wall_s": wall,
+            }
+        )
+    return out
+
+
+def mean_ci(x: list[float]) -> dict:
+    """Mean and 95 % t-interval (NaN bounds with fewer than 2 values)."""
+    a = np.asarray(x, dtype=float)
+    n = len(a)
+    if n == 0:
+        return {"n": 0, "mean": math.nan, "lo": math.nan, "hi": math.nan}
+    m = float(a.mean())
+    if n < 2:
+        return {"n": 1, "mean": m, "lo": math.nan, "hi": math.nan}
+    h = float(stats.t.ppf(0.975, n - 1) * a.std(ddof=1) / math.sqrt(n))
+    return {"n": n, "mean": m, "lo": m - h, "hi": m + h}
+
+
+def paired(a: list[dict], b: list[dict]) -> dict:
+    """t_f of ``a`` minus ``b`` on the seeds that terminate in both."""
+    bb = {r["seed"]: r for r in b}
+    d = [
+        r["end_time"] - bb[r["seed"]]["end_time"]
+        for r in a
+        if r["terminated"] and r["seed"] in bb and bb[r["seed"]]["terminated"]
+    ]
+    return mean_ci(d)
+
+
+def tf(rows: list[dict]) -> dict:
+    return mean_ci([r["end_time"] for r in rows if r["terminated"]])
+
+
+def main() -> dict:
+    sc = load_scenario(SCENARIO)
+    runs: dict[str, list[dict]] = {}
+    for p in P_CURVE:
+        for rd in (False, True):
+            runs[f"p{p}_{'on' if rd else 'off'}_500"] = play(sc, p, SEEDS, rd)
+    for rd in (False, True):
+        runs[f"p0.7_{'on' if rd else 'off'}_600"] = play(sc, 0.7, HOLDOUT, rd)
+    ref = runs["p1.0_off_500"]
+    table = []
+    for key, rows in runs.items():
+        p = float(key.split("_")[0][1:])
+        rd, block = key.split("_")[1], key.split("_")[2]
+        other = runs[key.replace("_on_", "_off_")] if rd == "on" else None
+        row = {
+            "key": key,
+            "p_detect": p,
+            "redetect": rd == "on",
+            "seeds": f"{block}-{int(block) + 29}",
+            "terminated": sum(r["terminated"] for r in rows),
+            "n": len(rows),
+            "t_f": tf(rows),
+            "vs_p1_same_seeds": paired(rows, ref) if block == "500" else None,
+            "vs_redetect_off": paired(rows, other) if other is not None else None,
+            "sweeps_mean": float(np.mean([r["sweeps"] for r in rows])),
+            "wall_per_game_s": float(np.mean([r["wall_s"] for r in rows])),
+        }
+        table.append(row)
+    commit, dirty = git_state()
+    result = {
+        "scenario": SCENARIO,
+        "policy": sc.game.policy.value if hasattr(sc.game.policy, "value") else str(sc.game.policy),
+        "detection_model": "entry",
+        "commit": commit,
+        "dirty": dirty,
+        "versions": versions(),
+        "summary": table,
+        "games": runs,
+    }
+    print(
+        f"{'setting':22s} {'term':>6s}  {'mean t_f [95% CI] (s)':28s} "
+        f"{'vs p=1':22s} {'vs off':22s} sweeps wall/game"
+    )
+    for row in table:
+
+        def fmt(c):
+            if c is None or not c["n"]:
+                return "-"
+            return f"{c['mean']:+.2f} [{c['lo']:+.2f}, {c['hi']:+.2f}] n={c['n']}"
+
+        t = row["t_f"]
+        tf_s = f"{t['mean']:.2f} [{t['lo']:.2f}, {t['hi']:.2f}] n={t['n']}" if t["n"] else "-"
+        print(
+            f"{row['key']:22s} {row['terminated']:>2d}/{row['n']:<3d}  {tf_s:28s} "
+            f"{fmt(row['vs_p1_same_seeds']):22s} {fmt(row['vs_redetect_off']):22s} "
+            f"{row['sweeps_mean']:5.2f}  {row['wall_per_game_s']:.3f} s"
+        )
+    print(f"commit {commit} (dirty: {dirty})")
+    return result
+
+
+if __name__ == "__main__":
+    res = main()
+    if "--no-write" not in sys.argv:
+        OUT.parent.mkdir(parents=True, exist_ok=True)
+        OUT.write_text(json.dumps(res, indent=1, default=str) + "\n")
+        print(f"wrote {OUT}")
