@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import tomllib
 
 import pytest
@@ -85,3 +86,36 @@ def test_off_by_default_and_a_game_key():
     assert parse_scenario(tomllib.loads(text)).game.redetect is True
     with pytest.raises(ScenarioError, match="redetect"):
         parse_scenario(tomllib.loads(text.replace("redetect = true", 'redetect = "yes"')))
+
+
+def test_five_missed_sweeps_keep_the_true_track(monkeypatch):
+    # the negative evidence weighs a silent entry by (1 - p) = 0.3 and drops a
+    # hypothesis below 1e-3: five silent entries (0.3^5 = 2.4e-3) must leave the
+    # true track alive, so that the sixth entry's detection joins it
+    from mpsensor.sim import events
+
+    seen = {"n": 0}
+    detect = events.EventSources._detect
+
+    def scripted(self, i, j, true_pos, *, entry=True):
+        seen["n"] += 1
+        if 2 < seen["n"] <= 7:  # the planned entry and four sweeps miss
+            self.g.rng.random()
+            return
+        cfg, self.cfg = self.cfg, dataclasses.replace(self.cfg, p_detect=1.0)
+        try:
+            detect(self, i, j, true_pos, entry=entry)  # a sure detection
+        finally:
+            self.cfg = cfg
+
+    monkeypatch.setattr(events.EventSources, "_detect", scripted)
+    sensors = tuple(Sensor((x, 5.0), 1.0, v_max=1.0, omega_max=2.0) for x in (2.0, 4.0, 6.0))
+    sc = Scenario(Workspace(20.0), sensors, (Target((0.0, 5.5), 0.0, 0.3),), k=3, k_partial=2)
+    cfg = GameConfig(dt=0.1, t_max=80.0, policy="faithful", p_detect=0.7, seed=0, redetect=True)
+    res = simulate(sc, cfg)
+    dets = [e for e in res.events if e.kind == "detect"]
+    assert seen["n"] >= 8 and len(dets) == 3
+    assert len({e.track for e in dets}) == 1  # the third joined the first two
+    sweeps = [e for e in res.events if "re-detection" in e.detail]
+    assert len(sweeps) >= 4
+    assert res.terminated
