@@ -58,7 +58,15 @@ from mpsensor.scenario import DetectionModel
 from mpsensor.sim.records import EventKind, PathKind, SensorMode, TargetMode
 from mpsensor.sim.state import GameState
 
-__all__ = ["SweepPlan", "entry_ahead", "missed_tracks", "plan_sweep", "redetect"]
+__all__ = [
+    "SweepPlan",
+    "active",
+    "entry_ahead",
+    "missed_tracks",
+    "plan_sweep",
+    "planned_sensors",
+    "redetect",
+]
 
 #: Path plans tried per sensor when searching a sweep's goal.
 MAX_PLANS = 20
