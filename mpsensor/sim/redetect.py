@@ -35,14 +35,17 @@ step ends at which a multiple of ``replan_interval`` is passed):
    there), else ``lead = (r_i + gate) / speed + replan_interval`` (a
    sensor that may hold the target in its footprint gets ahead of it by its
    reach and the gate, waits there at least one tick with the target
-   outside, and lets it enter again).  The least :math:`\tau` is deployed (ties: the
-   lower index), logged ``"deploy"`` with the detail ``"re-detection: ..."``.
+   outside, and lets it enter again).  The least :math:`\tau` is deployed
+   (ties: the lower index), logged ``"deploy"`` with the detail ``"re-detection: ..."``.
 3. **Repeated** at every tick while the track is partially observed and
    inside S: a sweep that misses again leaves no entry ahead, and the next
    tick plans another.
 
-Nothing is drawn at random; nothing is tuned but the grid (the game's
-``dt``).  With ``p_detect = 1`` the rule never acts (a planned entry always
+Nothing is drawn at random, and no value is fitted to games: the time grid
+is the game's ``dt``, the holder's margin one ``replan_interval``, and at
+most :data:`MAX_PLANS` path plans per sensor and tick bound the cost (after
+a plan too slow for its goal the search skips to the goals its travel time
+could reach).  With ``p_detect = 1`` the rule never acts (a planned entry always
 detects; a refuted hypothesis is the associator's business), nor with the
 scan model (a sensor holding a target sees it at its next scan).
 """
@@ -50,6 +53,7 @@ scan model (a sensor holding a target sees it at its next scan).
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -166,6 +170,7 @@ def missed_tracks(game: GameState) -> list[int]:
     return out
 
 
+@dataclass(frozen=True)
 class SweepPlan:
     """One sensor's sweep across a track's predicted path (rule 2 of the module).
 
@@ -180,10 +185,10 @@ class SweepPlan:
         When the prediction reaches the goal, s (game time).
     """
 
-    __slots__ = ("at", "channel", "sensor", "travel")
-
-    def __init__(self, sensor: int, channel: ChannelResult, travel: float, at: float) -> None:
-        self.sensor, self.channel, self.travel, self.at = sensor, channel, travel, at
+    sensor: int
+    channel: ChannelResult
+    travel: float
+    at: float
 
 
 def _sweep_of(game: GameState, track: int, sensor: int) -> SweepPlan | None:
