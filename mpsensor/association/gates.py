@@ -22,7 +22,9 @@ detection times ``t`` (n,) and positions ``z`` (n, 2):
   target: a target moves into S);
 - **disk entry** (a detection with
   :attr:`~mpsensor.tracks.Detection.entry`): the velocity relative to the
-  disk points into it, :math:`(v - u)\cdot(c - z) \ge -\mathrm{slack}`.
+  disk points into it, :math:`(v - u)\cdot(c - z) \ge -\mathrm{slack}`;
+  and, when the entry knows the disk's radius, the detection is on its rim
+  within :math:`z\,\sigma` (:meth:`Gates.on_rim`).
 
 With known noise :math:`\sigma` the line's position at ``t`` has standard
 deviation :math:`\sigma\sqrt{1/n + (t - \bar t)^2 / \sum (t_i - \bar t)^2}`
@@ -168,7 +170,19 @@ class Gates:
             slack = self.g1 * (sd_v * math.hypot(*inward) + sigma * math.hypot(*rel))
             if float(rel @ inward) < -(slack + LENGTH_RTOL * s.speed_max * s.side):
                 return False
+            if not self.on_rim(entry, zi):
+                return False
         return True
+
+    def on_rim(self, entry: DiskEntry, z: np.ndarray) -> bool:
+        """The rim gate: a detection ``z`` (2,) at a disk entry is on the disk's
+        rim, :math:`\lvert\lvert z - c\rvert - r\rvert \le z_{1-(1-P)/2}\,\sigma`
+        plus ``1e-9 (L + r)`` (a false alarm inside the disk is not an entry);
+        True when the entry's radius is unknown."""
+        if entry.radius is None:
+            return True
+        off = abs(math.hypot(z[0] - entry.centre[0], z[1] - entry.centre[1]) - entry.radius)
+        return off <= self.g1 * self.settings.noise + self.tol + LENGTH_RTOL * entry.radius
 
     def through_s(self, line: Line, t0: float, t1: float) -> bool:
         """Whether the line is inside S by more than ``1e-9 L - g1 sd_at(t)``

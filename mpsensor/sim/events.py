@@ -165,7 +165,9 @@ class EventSources:
         entries were computed on (so the relative velocity points into it)."""
         t_from, p_from, vel = self.chord.get(i, (self.g.time, self.g.pose(i)[:2], np.zeros(2)))
         c = p_from + (self.g.time - t_from) * vel
-        return DiskEntry((float(c[0]), float(c[1])), (float(vel[0]), float(vel[1])))
+        fp = self.footprints[i]
+        r = float(fp.radius) if type(fp) is DiskFootprint else None
+        return DiskEntry((float(c[0]), float(c[1])), (float(vel[0]), float(vel[1])), r)
 
     def _motion_events(self, sensors: list[int], t_from: float, t_b: float, *, fresh: bool):
         """Entries into footprints and captures of ``sensors`` in ``[t_from, t_b]``.

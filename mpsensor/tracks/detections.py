@@ -44,14 +44,21 @@ class DiskEntry:
     velocity : tuple of float, length 2
         Velocity of the disk (of the sensor) then, m/s; ``(0, 0)`` for a static
         sensor.
+    radius : float or None, optional
+        Radius of the disk, m (> 0): a target entering it is on its rim, so
+        :math:`\lvert z - c\rvert = r` within the noise (the association's
+        rim gate).  None: unknown, no such gate.
     """
 
     centre: tuple[float, float]
     velocity: tuple[float, float] = (0.0, 0.0)
+    radius: float | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "centre", _check_position(self.centre, "centre"))
         object.__setattr__(self, "velocity", _check_position(self.velocity, "velocity"))
+        if self.radius is not None:
+            object.__setattr__(self, "radius", check_positive("radius", self.radius))
 
 
 @dataclass(frozen=True)
