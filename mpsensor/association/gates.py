@@ -176,9 +176,9 @@ class Gates:
 
     def on_rim(self, entry: DiskEntry, z: np.ndarray) -> bool:
         """The rim gate: a detection ``z`` (2,) at a disk entry is on the disk's
-        rim, :math:`\lvert\lvert z - c\rvert - r\rvert \le z_{1-(1-P)/2}\,\sigma`
-        plus ``1e-9 (L + r)`` (a false alarm inside the disk is not an entry);
-        True when the entry's radius is unknown."""
+        rim: ``abs(|z - c| - r) <= g1 sigma + 1e-9 (L + r)`` (a false alarm
+        inside the disk is not an entry); True when the entry's radius is
+        unknown."""
         if entry.radius is None:
             return True
         off = abs(math.hypot(z[0] - entry.centre[0], z[1] - entry.centre[1]) - entry.radius)
