@@ -356,6 +356,8 @@ class Associator(TrackerBase):
                 if self._gates(dets):
                     n_times, line = self._line_of(dets)
                     born.append(_Hyp(dets, n_times, line, t, self._new_seq()))
+            if not self._gates(g):
+                continue  # no target could have made it (off its disk's rim): no hypothesis
             n_times, line = self._line_of(g)
             born.append(_Hyp(tuple(g), n_times, line, t, self._new_seq()))
         self._pool.extend(born)

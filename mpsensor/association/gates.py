@@ -144,7 +144,9 @@ class Gates:
         n_times, line = self.line(t, z)
         if line is None:  # one time: one point within the noise
             spread = float(np.max(np.hypot(*(z - z.mean(axis=0)).T)))
-            return spread <= self.g1 * sigma * math.sqrt(2.0) + self.tol
+            if spread > self.g1 * sigma * math.sqrt(2.0) + self.tol:
+                return False
+            return all(e is None or self.on_rim(e, zi) for e, zi in zip(entries, z, strict=False))
         if line.n > 2:
             if sigma > 0:
                 if line.ssr > _chi2(s.gate_probability, 2 * line.n - 4) * sigma**2:
