@@ -386,9 +386,15 @@ class SensorTrail:
         self._p = np.zeros((n, 64, 2))  # and positions, m
         self._p[:, 0] = [s.position for s in scenario.sensors]
         self._n = np.ones(n, dtype=int)  # records per sensor
+        self._box = np.concatenate([self._p[:, 0], self._p[:, 0]], axis=1)  # (n, 4) x0 y0 x1 y1
         self._reports = reports
         self._seen = 0
         self._by_sensor: dict[int, list[float]] = {}
+        self._version = np.zeros(n, dtype=int)  # per sensor: changes of its records
+        #: (line, t0, sensor) -> (records' version, end, reports, count): a
+        #: hypothesis' line is weighed at every update; a sensor whose records and
+        #: reports have not changed since gives the same count
+        self.cache: dict[tuple, tuple[int, float, int, int]] | None = {}
 
     def record(self, sensor: int, t: float, position: np.ndarray) -> None:
         """The position (2,) of ``sensor`` at ``t`` (s, not decreasing)."""
@@ -396,8 +402,10 @@ class SensorTrail:
         last = self._t[sensor, m - 1]
         if t < last:
             return
+        self._version[sensor] += 1
         if t == last:
             self._p[sensor, m - 1] = position[:2]
+            self._grow_box(sensor, position)
             return
         if m == self._t.shape[1]:
             self._t = np.concatenate([self._t, np.zeros_like(self._t)], axis=1)
@@ -405,6 +413,29 @@ class SensorTrail:
         self._t[sensor, m] = t
         self._p[sensor, m] = position[:2]
         self._n[sensor] = m + 1
+        self._grow_box(sensor, position)
+
+    def _grow_box(self, sensor: int, position: np.ndarray) -> None:
+        """The bounding box of every recorded position of ``sensor`` (the
+        sensors a line can meet, :meth:`_near`)."""
+        b = self._box[sensor]
+        x, y = float(position[0]), float(position[1])
+        b[0], b[1], b[2], b[3] = min(b[0], x), min(b[1], y), max(b[2], x), max(b[3], y)
+
+    def _near(self, line: Line, t0: float, t1: float) -> np.ndarray:
+        """The sensors whose recorded positions' box, grown by the radius, meets
+        the box of ``line`` on ``[t0, t1]``: only their disks can it enter (the
+        others are farther than ``r`` from it at every time)."""
+        a, b = line.at(t0), line.at(t1)
+        lo, hi = np.minimum(a, b), np.maximum(a, b)
+        box, r = self._box, self.radii
+        far = (
+            (box[:, 0] - r > hi[0])
+            | (box[:, 1] - r > hi[1])
+            | (box[:, 2] + r < lo[0])
+            | (box[:, 3] + r < lo[1])
+        )
+        return np.flatnonzero(~far)
 
     def _times_of(self, sensor: int) -> list[float]:
         for d in self._reports[self._seen :]:
@@ -420,11 +451,23 @@ class SensorTrail:
     def __call__(self, line: Line, t0: float, t1: float) -> int:
         """Silent entries or scans of ``line`` in ``(t0, t1]`` (:class:`SensorTrail`)."""
         n = 0
-        for i, r in enumerate(self.radii):
+        key = (line.tc, *line.p0.tolist(), *line.v.tolist(), line.n, line.s_tt, t0)
+        cache = self.cache
+        if cache is not None and len(cache) > 100_000:
+            cache.clear()
+        for i in self._near(line, t0, t1).tolist():
+            r = float(self.radii[i])
             ts = self._t[i, : self._n[i]]
             hi = min(t1, float(ts[-1]))
             if hi <= t0:
                 continue
+            state = (int(self._version[i]), hi, len(self._times_of(i)))
+            if cache is not None:
+                got = cache.get((key, i))
+                if got is not None and got[:3] == state:
+                    n += got[3]
+                    continue
+            n0 = n
             k0 = max(0, int(np.searchsorted(ts, t0, side="right")) - 1)
             k1 = int(np.searchsorted(ts, hi, side="left"))
             tt = np.concatenate(([t0], ts[k0 + 1 : k1], [hi]))
@@ -437,6 +480,8 @@ class SensorTrail:
                 n += self._silent_entries(
                     line, i, r, tt, line.p0 + np.outer(tt - line.tc, line.v) - c
                 )
+            if cache is not None:
+                cache[(key, i)] = (*state, n - n0)
         return n
 
     def _margin(self, line: Line, t: float) -> float:
