@@ -111,6 +111,8 @@ from mpsensor._lazy import lazy_namespace
 _NAMES = {
     "GameConfig": "mpsensor.scenario",
     "MAX_FALSE_ALARMS": "mpsensor.sim.limits",
+    "MAX_FALSE_ALARMS_HARD": "mpsensor.sim.limits",
+    "false_alarm_limit": "mpsensor.sim.limits",
     "MAX_MANOEUVRE_TIME": "mpsensor.sim.limits",
     "MAX_RECORDED": "mpsensor.sim.limits",
     "QueueKind": "mpsensor.sim.events",

@@ -3,7 +3,8 @@
 Limits (checked before the game starts, each an
 :class:`~mpsensor.errors.InvalidArgumentError` naming the field):
 :data:`~mpsensor.scenario.MAX_GAME_STEPS` steps (and scans),
-:data:`MAX_FALSE_ALARMS` expected false alarms, :data:`MAX_RECORDED`
+expected false alarms (:func:`false_alarm_limit`: the game's other work,
+between :data:`MAX_FALSE_ALARMS` and :data:`MAX_FALSE_ALARMS_HARD`), :data:`MAX_RECORDED`
 recorded agent states, and a half turn or a crossing of S of a mobile
 sensor within :data:`MAX_MANOEUVRE_TIME`.
 """
@@ -25,18 +26,24 @@ from mpsensor.sim.records import PlacementSummary
 
 __all__ = [
     "MAX_FALSE_ALARMS",
+    "MAX_FALSE_ALARMS_HARD",
     "MAX_MANOEUVRE_TIME",
     "MAX_RECORDED",
     "PreparedGame",
     "check_limits",
+    "false_alarm_limit",
     "prepare_game",
 ]
 
 log = logging.getLogger("mpsensor.sim")
 
-#: Most false alarms a game may expect (``false_alarm_rate`` x sensors x ``t_max``):
-#: each is a detection for the tracker, whose work grows with them.
+#: False alarms a game may always expect (``false_alarm_rate`` x sensors x
+#: ``t_max``), however small its other work (:func:`false_alarm_limit`).
 MAX_FALSE_ALARMS = 10_000
+
+#: Most false alarms any game may expect: each is an update of the tracker
+#: (the hard ceiling of :func:`false_alarm_limit`, whatever the scenario).
+MAX_FALSE_ALARMS_HARD = 100_000
 
 #: Most agent states a game records: (steps + 1) x (sensors + targets).
 MAX_RECORDED = 5_000_000
@@ -127,6 +134,38 @@ def prepare_game(
     return PreparedGame(scenario, config, policy, placement, place_time)
 
 
+def false_alarm_limit(n_agents: int, n_steps: int) -> int:
+    """The most false alarms a game may expect: one per recorded agent state.
+
+    The game's other work is a move of every agent at every step, ``(n_steps
+    + 1) x n_agents`` recorded states; a false alarm is one update of the
+    tracker, which costs about as much as a step of one agent (a detection
+    off its disk's rim starts no hypothesis; measured in
+    ``benchmarks/false_alarms.py``).  So the game may expect as many false
+    alarms as recorded states, at least :data:`MAX_FALSE_ALARMS` and at most
+    :data:`MAX_FALSE_ALARMS_HARD`.
+
+    Parameters
+    ----------
+    n_agents : int
+        Sensors + targets.
+    n_steps : int
+        Steps of the game (``ceil(t_max / dt)``).
+
+    Returns
+    -------
+    int
+
+    Examples
+    --------
+    >>> false_alarm_limit(7, 1200), false_alarm_limit(60, 6000), false_alarm_limit(60, 10**6)
+    (10000, 100000, 100000)
+    >>> false_alarm_limit(20, 999)
+    20000
+    """
+    return int(min(MAX_FALSE_ALARMS_HARD, max(MAX_FALSE_ALARMS, (n_steps + 1) * n_agents)))
+
+
 def check_limits(scenario: Scenario, config: GameConfig) -> None:
     """The limits of a game (module docstring), before anything is allocated."""
     n, m = scenario.n_sensors, scenario.n_targets
@@ -139,11 +178,14 @@ def check_limits(scenario: Scenario, config: GameConfig) -> None:
             config.dt,
         )
     expected = config.false_alarm_rate * n * config.t_max
-    if expected > MAX_FALSE_ALARMS:
+    most = false_alarm_limit(n + m, n_steps)
+    if expected > most:
         fail(
             "config.false_alarm_rate",
             f"times {n} sensors and t_max = {config.t_max:g} s gives {expected:,.0f} expected "
-            f"false alarms; must be <= {MAX_FALSE_ALARMS:,} per game (limit of mpsensor)",
+            f"false alarms; must be <= {most:,} per game (one per recorded agent state, "
+            f"{n_steps + 1:,} x {n + m}, within {MAX_FALSE_ALARMS:,}..{MAX_FALSE_ALARMS_HARD:,}: "
+            "limit of mpsensor)",
             config.false_alarm_rate,
         )
     for i, s in enumerate(scenario.sensors):
