@@ -407,6 +407,14 @@ class SensorTrail:
             self._p[sensor, m - 1] = position[:2]
             self._grow_box(sensor, position)
             return
+        p = self._p[sensor]
+        if (
+            m >= 2
+            and p[m - 1, 0] == p[m - 2, 0] == position[0]
+            and (p[m - 1, 1] == p[m - 2, 1] == position[1])
+        ):  # still: the last record's time moves on (the same positions between)
+            self._t[sensor, m - 1] = t
+            return
         if m == self._t.shape[1]:
             self._t = np.concatenate([self._t, np.zeros_like(self._t)], axis=1)
             self._p = np.concatenate([self._p, np.zeros_like(self._p)], axis=1)
