@@ -12,39 +12,52 @@ from mpsensor.association import AssociationSettings, associate_stream, associat
 from mpsensor.errors import InvalidArgumentError
 from mpsensor.io import load_scenario
 from mpsensor.sim import simulate
-from mpsensor.sim.limits import MAX_FALSE_ALARMS, check_limits, false_alarm_limit
+from mpsensor.sim.limits import (
+    MAX_FALSE_ALARMS,
+    MAX_FALSE_ALARMS_HARD,
+    check_limits,
+    false_alarm_limit,
+)
 from mpsensor.sim.network import SensorTrail
 from mpsensor.tracks import Detection, DiskEntry
 
 # -- the scaled limit ------------------------------------------------------------
 
 
-def test_false_alarm_limit_is_one_per_recorded_state_within_floor_and_ceiling():
+def test_false_alarm_limit_is_a_tenth_of_the_recorded_states_within_floor_and_ceiling():
     assert false_alarm_limit(7, 100) == MAX_FALSE_ALARMS  # 707 states: the floor
-    assert false_alarm_limit(10, 1999) == 20_000
-    assert false_alarm_limit(60, 6000) == 100_000  # 360,060 states: the ceiling
+    assert false_alarm_limit(10, 19_999) == 20_000
+    assert false_alarm_limit(10, 20_000) == 20_001  # rounded up
+    assert false_alarm_limit(60, 10**6) == MAX_FALSE_ALARMS_HARD
 
 
 def test_large_scenario_at_the_limit_accepted_beyond_refused():
-    sc = load_scenario("problems/large.toml")
-    # 0.0625 x 50 sensors x 32,000 s = 100,000 exactly = the ceiling (6401 x 60 states)
-    at = dataclasses.replace(sc.game, t_max=32_000.0, false_alarm_rate=0.0625)
-    check_limits(sc, at)
+    sc = load_scenario("problems/large.toml")  # 6001 x 60 states: 36,006 false alarms
     check_limits(sc, dataclasses.replace(sc.game, false_alarm_rate=0.02))  # 30,000: issue 21
+    check_limits(sc, dataclasses.replace(sc.game, false_alarm_rate=0.024))  # 36,000
     with pytest.raises(InvalidArgumentError) as err:
-        check_limits(sc, dataclasses.replace(at, false_alarm_rate=0.0626))
+        check_limits(sc, dataclasses.replace(sc.game, false_alarm_rate=0.0241))
     text = str(err.value)
     assert text.startswith("config.false_alarm_rate: ")
-    assert "100,160 expected false alarms" in text and "<= 100,000" in text
-    assert text.endswith("got 0.0626")
+    assert "36,150 expected false alarms" in text and "<= 36,006" in text
+    assert text.endswith("got 0.0241")
 
 
-def test_small_scenario_limit_scales_with_its_steps():
+def test_hard_ceiling_whatever_the_scenario():
+    sc = load_scenario("problems/large.toml")
+    # 1/64 x 50 sensors x 128,000 s = 100,000 exactly (25,601 x 60 states allow more)
+    at = dataclasses.replace(sc.game, t_max=128_000.0, false_alarm_rate=1 / 64)
+    check_limits(sc, at)
+    with pytest.raises(InvalidArgumentError, match=r"100,800 expected .* <= 100,000"):
+        check_limits(sc, dataclasses.replace(at, false_alarm_rate=0.01575))
+
+
+def test_small_scenario_has_the_floor():
     sc = load_scenario("problems/scenario2.toml")
-    base = dataclasses.replace(sc.game, t_max=100.0)  # 2001 steps x 7 agents = 14,007
-    check_limits(sc, dataclasses.replace(base, false_alarm_rate=28.0))  # 14,000
-    with pytest.raises(InvalidArgumentError, match=r"14,050 expected .* <= 14,007"):
-        check_limits(sc, dataclasses.replace(base, false_alarm_rate=28.1))
+    base = dataclasses.replace(sc.game, t_max=100.0)  # 2001 x 7 states: the floor
+    check_limits(sc, dataclasses.replace(base, false_alarm_rate=20.0))  # 10,000
+    with pytest.raises(InvalidArgumentError, match=r"10,050 expected .* <= 10,000"):
+        check_limits(sc, dataclasses.replace(base, false_alarm_rate=20.1))
 
 
 # -- the rim gate: false-alarm-heavy entry streams ----------------------------------

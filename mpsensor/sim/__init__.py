@@ -112,6 +112,7 @@ _NAMES = {
     "GameConfig": "mpsensor.scenario",
     "MAX_FALSE_ALARMS": "mpsensor.sim.limits",
     "MAX_FALSE_ALARMS_HARD": "mpsensor.sim.limits",
+    "STATES_PER_FALSE_ALARM": "mpsensor.sim.limits",
     "false_alarm_limit": "mpsensor.sim.limits",
     "MAX_MANOEUVRE_TIME": "mpsensor.sim.limits",
     "MAX_RECORDED": "mpsensor.sim.limits",

@@ -29,6 +29,7 @@ __all__ = [
     "MAX_FALSE_ALARMS_HARD",
     "MAX_MANOEUVRE_TIME",
     "MAX_RECORDED",
+    "STATES_PER_FALSE_ALARM",
     "PreparedGame",
     "check_limits",
     "false_alarm_limit",
@@ -40,6 +41,9 @@ log = logging.getLogger("mpsensor.sim")
 #: False alarms a game may always expect (``false_alarm_rate`` x sensors x
 #: ``t_max``), however small its other work (:func:`false_alarm_limit`).
 MAX_FALSE_ALARMS = 10_000
+
+#: Recorded agent states per false alarm a game may expect (:func:`false_alarm_limit`).
+STATES_PER_FALSE_ALARM = 10
 
 #: Most false alarms any game may expect: each is an update of the tracker
 #: (the hard ceiling of :func:`false_alarm_limit`, whatever the scenario).
@@ -135,15 +139,16 @@ def prepare_game(
 
 
 def false_alarm_limit(n_agents: int, n_steps: int) -> int:
-    """The most false alarms a game may expect: one per recorded agent state.
+    """The most false alarms a game may expect: one per ten recorded agent states.
 
     The game's other work is a move of every agent at every step, ``(n_steps
-    + 1) x n_agents`` recorded states; a false alarm is one update of the
-    tracker, which costs about as much as a step of one agent (a detection
-    off its disk's rim starts no hypothesis; measured in
-    ``benchmarks/false_alarms.py``).  So the game may expect as many false
-    alarms as recorded states, at least :data:`MAX_FALSE_ALARMS` and at most
-    :data:`MAX_FALSE_ALARMS_HARD`.
+    + 1) x n_agents`` recorded states.  A false alarm is one update of the
+    tracker; at the paper's scale (``problems/large.toml``) one costs about
+    ten agent-steps (1.3 ms against 0.13 ms, ``benchmarks/false_alarms.py``;
+    a detection off its disk's rim starts no hypothesis).  So the game may
+    expect one false alarm per :data:`STATES_PER_FALSE_ALARM` recorded
+    states (their work about that of the rest of the game), at least
+    :data:`MAX_FALSE_ALARMS` and at most :data:`MAX_FALSE_ALARMS_HARD`.
 
     Parameters
     ----------
@@ -159,11 +164,10 @@ def false_alarm_limit(n_agents: int, n_steps: int) -> int:
     Examples
     --------
     >>> false_alarm_limit(7, 1200), false_alarm_limit(60, 6000), false_alarm_limit(60, 10**6)
-    (10000, 100000, 100000)
-    >>> false_alarm_limit(20, 999)
-    20000
+    (10000, 36006, 100000)
     """
-    return int(min(MAX_FALSE_ALARMS_HARD, max(MAX_FALSE_ALARMS, (n_steps + 1) * n_agents)))
+    most = -(-(n_steps + 1) * n_agents // STATES_PER_FALSE_ALARM)
+    return int(min(MAX_FALSE_ALARMS_HARD, max(MAX_FALSE_ALARMS, most)))
 
 
 def check_limits(scenario: Scenario, config: GameConfig) -> None:
@@ -183,9 +187,9 @@ def check_limits(scenario: Scenario, config: GameConfig) -> None:
         fail(
             "config.false_alarm_rate",
             f"times {n} sensors and t_max = {config.t_max:g} s gives {expected:,.0f} expected "
-            f"false alarms; must be <= {most:,} per game (one per recorded agent state, "
-            f"{n_steps + 1:,} x {n + m}, within {MAX_FALSE_ALARMS:,}..{MAX_FALSE_ALARMS_HARD:,}: "
-            "limit of mpsensor)",
+            f"false alarms; must be <= {most:,} per game (one per {STATES_PER_FALSE_ALARM} "
+            f"recorded agent states, {n_steps + 1:,} x {n + m}, within "
+            f"{MAX_FALSE_ALARMS:,}..{MAX_FALSE_ALARMS_HARD:,}: limit of mpsensor)",
             config.false_alarm_rate,
         )
     for i, s in enumerate(scenario.sensors):
