@@ -11,6 +11,14 @@ made, the association time and the tracker's purity.
 
 Run: ``PYTHONPATH=$PWD python benchmarks/false_alarms.py [repeats]``;
 writes ``benchmarks/results/false_alarms.json``.
+
+``python benchmarks/false_alarms.py purity [n_seeds]`` prints instead the
+pooled purity of confirmed tracks (detections of each confirmed track's
+majority target over their detections, tracks of false alarms only
+counted apart) and the terminations: Scenario 2 at 0.1 and 0.02 per
+sensor-second (game seeds 0..n-1), and the random games of
+``benchmarks/negative_evidence.py`` at 0.1 with 2 cm noise (seeds 0..n-1
+and the hold-out n..2n-1).
 """
 
 from __future__ import annotations
@@ -57,6 +65,65 @@ def play(rate: float) -> dict:
     )
 
 
+def _purity(games) -> dict:
+    """Pooled purity of the confirmed tracks and terminations over ``games``."""
+    from mpsensor.sim.network import TrackBook
+
+    final: list = []
+    orig = TrackBook.metrics
+
+    def spy(self):
+        final.append(self._labelled())
+        return orig(self)
+
+    TrackBook.metrics = spy
+    num = den = only_false = term = n = 0
+    try:
+        for sc, cfg in games:
+            r = simulate(sc, cfg)
+            n, term = n + 1, term + bool(r.terminated)
+            for tr in final.pop():
+                if tr.confirmed is None:
+                    continue
+                counts: dict = {}
+                for d in tr.detections:
+                    if d.target is not None:
+                        counts[d.target] = counts.get(d.target, 0) + 1
+                if not counts:
+                    only_false += 1
+                    continue
+                num, den = num + max(counts.values()), den + len(tr.detections)
+    finally:
+        TrackBook.metrics = orig
+    return dict(
+        games=n,
+        terminated=term,
+        confirmed_purity=num / den if den else 1.0,
+        impure=den - num,
+        scored=den,
+        false_only_confirmed=only_false,
+    )
+
+
+def purity(n: int = 100) -> None:
+    from negative_evidence import random_games
+
+    sc2 = load_scenario(ROOT / "problems" / "scenario2.toml")
+    for rate in (0.1, 0.02):
+        games = (
+            (sc2, dataclasses.replace(sc2.game, seed=s, false_alarm_rate=rate)) for s in range(n)
+        )
+        print(f"scenario2 rate {rate} seeds 0-{n - 1}:", _purity(games), flush=True)
+    for lo in (0, n):
+        games = (
+            (sc, dataclasses.replace(cfg, false_alarm_rate=0.1, measurement_noise=0.02))
+            for _, sc, cfg in random_games(range(lo, lo + n))
+        )
+        print(
+            f"random games rate 0.1 noise 0.02 seeds {lo}-{lo + n - 1}:", _purity(games), flush=True
+        )
+
+
 def main(repeats: int = 3) -> dict:
     load0 = os.getloadavg()
     runs: dict[float, list[dict]] = {r: [] for r in RATES}
@@ -89,4 +156,7 @@ def main(repeats: int = 3) -> dict:
 
 
 if __name__ == "__main__":
-    main(int(sys.argv[1]) if len(sys.argv) > 1 else 3)
+    if len(sys.argv) > 1 and sys.argv[1] == "purity":
+        purity(int(sys.argv[2]) if len(sys.argv) > 2 else 100)
+    else:
+        main(int(sys.argv[1]) if len(sys.argv) > 1 else 3)
