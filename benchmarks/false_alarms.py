@@ -1,0 +1,162 @@
+"""False alarms at the paper's scale (issue 21): wall time with and without them.
+
+``problems/large.toml`` (N = 50, M = 10, L = 100 km) is played with the
+same seed at ``false_alarm_rate = 0`` and ``0.02`` per sensor-second, the
+two settings alternating, ``repeats`` times each, in one process; the
+machine's load average is recorded before and after.  The target: the
+game with false alarms terminates in at most 3x the wall time of the game
+without.  Also recorded: the expected false alarms against the game's
+limit (:func:`mpsensor.sim.limits.false_alarm_limit`), the false alarms
+made, the association time and the tracker's purity.
+
+Run: ``PYTHONPATH=$PWD python benchmarks/false_alarms.py [repeats]``;
+writes ``benchmarks/results/false_alarms.json``.
+
+``python benchmarks/false_alarms.py purity [n_seeds]`` prints instead the
+pooled purity of confirmed tracks (detections of each confirmed track's
+majority target over their detections, tracks of false alarms only
+counted apart) and the terminations: Scenario 2 at 0.1 and 0.02 per
+sensor-second (game seeds 0..n-1), and the random games of
+``benchmarks/negative_evidence.py`` at 0.1 with 2 cm noise (seeds 0..n-1
+and the hold-out n..2n-1).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import os
+import sys
+import time
+from pathlib import Path
+
+from _bench import stats
+
+from mpsensor.io import load_scenario
+from mpsensor.sim import simulate
+from mpsensor.sim.limits import false_alarm_limit
+from mpsensor.sweep.provenance import provenance
+
+ROOT = Path(__file__).resolve().parent.parent
+RATES = (0.0, 0.02)
+
+
+def play(rate: float) -> dict:
+    """One game of ``problems/large.toml`` at ``rate`` (seed of the file)."""
+    sc = load_scenario(ROOT / "problems" / "large.toml")
+    cfg = dataclasses.replace(sc.game, false_alarm_rate=rate)
+    t0 = time.perf_counter()
+    r = simulate(sc, cfg)
+    wall = time.perf_counter() - t0
+    m = r.summary.association.metrics
+    n_steps = max(1, math.ceil(cfg.t_max / cfg.dt - 1e-9))
+    return dict(
+        wall_s=wall,
+        terminated=bool(r.terminated),
+        end_time_s=float(r.end_time),
+        false_alarms=int(r.summary.false_alarms),
+        expected_false_alarms=rate * sc.n_sensors * cfg.t_max,
+        limit=false_alarm_limit(sc.n_sensors + sc.n_targets, n_steps),
+        association_s=float(r.summary.module_time.get("association", 0.0)),
+        confirmed_purity=float(m.confirmed_purity),
+        false_tracks=int(m.false_tracks),
+        captures=int(r.summary.captures),
+    )
+
+
+def _purity(games) -> dict:
+    """Pooled purity of the confirmed tracks and terminations over ``games``."""
+    from mpsensor.sim.network import TrackBook
+
+    final: list = []
+    orig = TrackBook.metrics
+
+    def spy(self):
+        final.append(self._labelled())
+        return orig(self)
+
+    TrackBook.metrics = spy
+    num = den = only_false = term = n = 0
+    try:
+        for sc, cfg in games:
+            r = simulate(sc, cfg)
+            n, term = n + 1, term + bool(r.terminated)
+            for tr in final.pop():
+                if tr.confirmed is None:
+                    continue
+                counts: dict = {}
+                for d in tr.detections:
+                    if d.target is not None:
+                        counts[d.target] = counts.get(d.target, 0) + 1
+                if not counts:
+                    only_false += 1
+                    continue
+                num, den = num + max(counts.values()), den + len(tr.detections)
+    finally:
+        TrackBook.metrics = orig
+    return dict(
+        games=n,
+        terminated=term,
+        confirmed_purity=num / den if den else 1.0,
+        impure=den - num,
+        scored=den,
+        false_only_confirmed=only_false,
+    )
+
+
+def purity(n: int = 100) -> None:
+    from negative_evidence import random_games
+
+    sc2 = load_scenario(ROOT / "problems" / "scenario2.toml")
+    for rate in (0.1, 0.02):
+        games = (
+            (sc2, dataclasses.replace(sc2.game, seed=s, false_alarm_rate=rate)) for s in range(n)
+        )
+        print(f"scenario2 rate {rate} seeds 0-{n - 1}:", _purity(games), flush=True)
+    for lo in (0, n):
+        games = (
+            (sc, dataclasses.replace(cfg, false_alarm_rate=0.1, measurement_noise=0.02))
+            for _, sc, cfg in random_games(range(lo, lo + n))
+        )
+        print(
+            f"random games rate 0.1 noise 0.02 seeds {lo}-{lo + n - 1}:", _purity(games), flush=True
+        )
+
+
+def main(repeats: int = 3) -> dict:
+    load0 = os.getloadavg()
+    runs: dict[float, list[dict]] = {r: [] for r in RATES}
+    for k in range(repeats):
+        for rate in RATES:
+            out = play(rate)
+            runs[rate].append(out)
+            print(f"repeat {k}: rate {rate}: {out}", flush=True)
+    load1 = os.getloadavg()
+    walls = {r: [x["wall_s"] for x in runs[r]] for r in RATES}
+    ratio = stats(walls[0.02])["median_s"] / stats(walls[0.0])["median_s"]
+    result = dict(
+        scenario="problems/large.toml",
+        rates=list(RATES),
+        repeats=repeats,
+        runs={str(r): runs[r] for r in RATES},
+        wall={str(r): stats(walls[r]) for r in RATES},
+        ratio_median=ratio,
+        target_ratio=3.0,
+        met=bool(ratio <= 3.0 and all(x["terminated"] for x in runs[0.02])),
+        load_average_before=list(load0),
+        load_average_after=list(load1),
+        cpus=os.cpu_count(),
+        **provenance(),
+    )
+    out = ROOT / "benchmarks" / "results" / "false_alarms.json"
+    out.write_text(json.dumps(result, indent=1) + "\n")
+    print(f"median wall ratio (0.02 / 0): {ratio:.2f}; written {out}")
+    return result
+
+
+if __name__ == "__main__":
+    if len(sys.argv) > 1 and sys.argv[1] == "purity":
+        purity(int(sys.argv[2]) if len(sys.argv) > 2 else 100)
+    else:
+        main(int(sys.argv[1]) if len(sys.argv) > 1 else 3)
