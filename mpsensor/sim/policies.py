@@ -45,7 +45,7 @@ from mpsensor.decomposition import map_cell_centre
 from mpsensor.footprint import DiskFootprint, Footprint
 from mpsensor.scenario import CoverageObjective, DetectionModel, PolicyName
 from mpsensor.sim.records import PathKind, SensorMode
-from mpsensor.sim.redetect import redetect
+from mpsensor.sim.redetect import defer, redetect
 from mpsensor.sim.state import GameState
 
 __all__ = [
@@ -413,6 +413,8 @@ class FaithfulPolicy:
         if best is not None:
             t, i, path = best
             goal = path.waypoints[-1]
+            if defer(game, track, i, goal, t):
+                return
             detail = f"goal ({goal[0]:.4g}, {goal[1]:.4g}) in {t:.4g} s ({len(path.cells)} cells)"
             game.deploy(i, track, path, kind=PathKind.DEPLOY, detail=detail)
 

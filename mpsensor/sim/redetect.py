@@ -54,17 +54,21 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from weakref import WeakKeyDictionary
 
 import numpy as np
 
 from mpsensor.channel import ChannelResult
 from mpsensor.scenario import DetectionModel
 from mpsensor.sim.records import EventKind, PathKind, SensorMode, TargetMode
+from mpsensor.sim.redetect_seen import redetect_seen
 from mpsensor.sim.state import GameState
 
 __all__ = [
     "SweepPlan",
     "active",
+    "defer",
+    "deferred",
     "entry_ahead",
     "missed_tracks",
     "plan_sweep",
@@ -74,6 +78,9 @@ __all__ = [
 
 #: Path plans tried per sensor when searching a sweep's goal.
 MAX_PLANS = 20
+
+# per game: partially observed track -> when its deferred round may start, s
+_DEFER: WeakKeyDictionary[GameState, dict[int, float]] = WeakKeyDictionary()
 
 
 def _tick(game: GameState) -> bool:
@@ -157,11 +164,46 @@ def entry_ahead(game: GameState, track: int, remaining: np.ndarray) -> bool:
     return False
 
 
+def defer(game: GameState, track: int, sensor: int, goal: np.ndarray, travel: float) -> bool:
+    """Whether a partially observed track's round waits (rule 4 of the module).
+
+    With the rule active, the sensor chosen for the round (``travel`` s from
+    ``goal``) leaves at the last tick at which it is at the goal
+    ``2 * replan_interval`` before the estimate comes within its reach
+    :math:`r_i` of it; until then it stays where it is (covering what the
+    network has not seen) and the round is replayed at every tick
+    (``game.interrupted``).  Returns True if the round waits.
+    """
+    book = _DEFER.setdefault(game, {})
+    book.pop(track, None)
+    est = game.estimate(track)
+    if not active(game) or est is None or not est.speed > 0:
+        return False
+    now, ri = game.time, game.config.replan_interval
+    u = est.velocity / est.speed
+    t_goal = now + float((np.asarray(goal) - est.position_at(now)) @ u) / est.speed
+    r = game.planner.footprints[sensor].max_reach
+    leave = t_goal - r / est.speed - travel - 2.0 * ri
+    if leave < now + ri - 1e-9:
+        return False
+    book[track] = leave
+    game.interrupted.add(track)
+    return True
+
+
+def deferred(game: GameState, track: int) -> bool:
+    """Whether a track's round waits now (:func:`defer`)."""
+    leave = _DEFER.get(game, {}).get(track)
+    return leave is not None and game.time < leave - 1e-9
+
+
 def missed_tracks(game: GameState) -> list[int]:
     """The partially observed live tracks whose round failed (rule 1 of the module), by id."""
     out = []
     for tid, rec in sorted(game.live_tracks.items()):
         if rec.mode is not TargetMode.PARTIALLY_OBSERVED or rec.track.estimate is None:
+            continue
+        if deferred(game, tid):
             continue
         remaining = game.planner.remaining_track(tid)
         if remaining is None or entry_ahead(game, tid, remaining):
@@ -257,7 +299,7 @@ def redetect(game: GameState) -> list[int]:
     """
     if not active(game) or not _tick(game):
         return []
-    sent = []
+    sent = redetect_seen(game)
     for tid in missed_tracks(game):
         plan = plan_sweep(game, tid)
         if plan is None:

@@ -1,0 +1,244 @@
+r"""Re-detection of a track seen once (``[game] redetect``): a sweep over its reachable set.
+
+A track with detections at one time only (``SEEN``) has no predicted path,
+but the network knows where its target can be.  Its detection (time
+:math:`t_1`, position :math:`q`, by sensor :math:`i` whose disk, centre
+:math:`c`, moved with velocity :math:`w`) is an *entry*: the target's
+velocity :math:`v` relative to the disk pointed into it,
+:math:`(v - w)\cdot(c - q) > 0`, and its speed is in the association's
+``[speed_min, speed_max]``.  So at time :math:`t` the target is at one of
+the points :math:`q + v (t - t_1)` of a fan of straight-line hypotheses
+(:func:`hypotheses`: :data:`N_HEADINGS` headings times :data:`N_SPEEDS`
+speeds, the inward ones; with the association's ``t_start`` set, only
+those whose line was outside S, or on its boundary, at ``t_start``),
+those still inside S.
+
+The rule, at every re-plan tick, for every live ``SEEN`` track with a
+disk-entry detection and no sweep under way (the sensor last sent for it is
+still moving, or the time it was sent for has not come):
+
+1. **Candidates.**  The mobile detection-mode sensors not on their way to
+   another deployment (the detecting sensor included).
+2. **Where and when.**  For each candidate :math:`j` and each time
+   :math:`\tau` on the ``replan_interval`` grid until the fan has left S:
+   the hypotheses *outside* :math:`j`'s disk now (a target inside it
+   cannot enter it again until it leaves: the detecting sensor waits for
+   the fan to cross its disk) whose point at :math:`\tau` lies within
+   :math:`r_j (1 - ` :data:`MARGIN` :math:`)` of a goal, the goal being the
+   fan point (of :data:`MAX_CENTRES` evenly spaced ones) that covers the most.
+   A disk that moves onto a target counts as an entry (the entry model is
+   relative motion: :mod:`mpsensor.sim.events` finds the entries from the
+   target's position relative to the moving disk), and one that is on the
+   goal before :math:`\tau` lets the target enter it: either way a covered
+   hypothesis, outside the disk now and inside it at :math:`\tau`, entered.
+   Its score: the covered share of the whole fan.
+3. **The sweep.**  The best (highest share, then earliest :math:`\tau`,
+   then lower index) whose sensor reaches the goal in time
+   (``travel_time`` of its obstacle-free path :math:`\le \tau - t`; at most
+   :data:`MAX_PLANS` paths planned) is deployed, logged ``"deploy"`` with
+   the detail ``"re-detection (seen once): ..."``.  A sweep that gets no
+   detection (chance ``1 - p_detect`` per entry, or the target outside the
+   covered share) is followed by another at the next tick after its time.
+
+Nothing is random and nothing is fitted to games; the fan's resolution and
+the margin are stated constants.  With ``p_detect = 1`` it never acts
+(:func:`mpsensor.sim.redetect.active`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from weakref import WeakKeyDictionary
+
+import numpy as np
+
+from mpsensor.association import silence_likelihood
+from mpsensor.association.gates import Line
+from mpsensor.channel import ChannelResult
+from mpsensor.sim.records import PathKind, SensorMode, TargetMode
+from mpsensor.sim.state import GameState
+
+__all__ = ["SeenSweep", "hypotheses", "plan_seen_sweep", "redetect_seen", "seen_tracks"]
+
+#: Headings of the fan (evenly spaced over the circle).
+N_HEADINGS = 72
+#: Speeds of the fan (evenly spaced over ``[speed_min, speed_max]``).
+N_SPEEDS = 3
+#: A covered fan point lies within ``(1 - MARGIN) r`` of the goal.
+MARGIN = 0.05
+#: Fan points tried as goals per sensor and time.
+MAX_CENTRES = 48
+#: Path plans tried per track and tick.
+MAX_PLANS = 12
+
+# per game: track -> the time its last sweep was sent for, s
+_SENT: WeakKeyDictionary[GameState, dict[int, tuple[int, float]]] = WeakKeyDictionary()
+
+
+def hypotheses(game: GameState, track: int) -> tuple[float, np.ndarray, np.ndarray] | None:
+    """The fan of a track seen once: its detection time, point and admissible velocities.
+
+    Returns
+    -------
+    (t1, q, v) or None
+        ``t1`` (s), ``q`` shape (2,) (m), ``v`` shape (H, 2) (m/s): the
+        inward headings times the speeds; None if the track has no single
+        disk-entry detection.
+    """
+    rec = game.live_tracks.get(track)
+    if rec is None or not rec.track.detections:
+        return None
+    dets = rec.track.detections
+    if len({float(d.time) for d in dets}) != 1 or dets[0].entry is None:
+        return None
+    d = dets[0]
+    s = game.book.settings
+    q = np.asarray(d.position, dtype=float)
+    c = np.asarray(d.entry.centre, dtype=float)
+    w = np.asarray(d.entry.velocity, dtype=float)
+    ang = 2.0 * math.pi * np.arange(N_HEADINGS) / N_HEADINGS
+    speeds = np.unique(np.linspace(s.speed_min, s.speed_max, N_SPEEDS))
+    speeds = speeds[speeds > 0]
+    u = np.column_stack([np.cos(ang), np.sin(ang)])
+    v = (speeds[:, None, None] * u[None, :, :]).reshape(-1, 2)
+    keep = (v - w) @ (c - q) > 0
+    if s.t_start is not None:
+        p_start = q + (s.t_start - float(d.time)) * v
+        depth = np.minimum(p_start, s.side - p_start).min(axis=1)
+        keep &= depth <= 1e-6 * s.side
+    v = v[keep]
+    if not len(v):
+        return None
+    weight = np.ones(len(v))
+    trail = game.book.trail
+    if trail is not None:  # silence: the disk entries each line implies that reported nothing
+        p = game.config.p_detect
+        for h in range(len(v)):
+            line = Line(float(d.time), q, v[h], 1, math.inf, 0.0)
+            weight[h] = silence_likelihood(trail(line, 0.0, game.time), p)
+    return float(d.time), q, v, weight
+
+
+def seen_tracks(game: GameState) -> list[int]:
+    """The live ``SEEN`` tracks with no sweep under way, by id."""
+    sent = _SENT.get(game, {})
+    out = []
+    for tid, rec in sorted(game.live_tracks.items()):
+        if rec.mode is not TargetMode.SEEN:
+            continue
+        if tid in sent:
+            i, at = sent[tid]
+            if game.time < at - 1e-9 or (game.deployed_for[i] == tid and game.is_moving(i)):
+                continue
+        out.append(tid)
+    return out
+
+
+@dataclass(frozen=True)
+class SeenSweep:
+    """One sensor's sweep over a seen-once track's fan (rule 3 of the module).
+
+    Attributes
+    ----------
+    sensor : int
+    channel : ChannelResult
+        The obstacle-free path to the goal.
+    travel : float
+        Travel time along it, s.
+    at : float
+        The time the goal was chosen for, s (game time).
+    share : float
+        The covered share of the fan in S then, in [0, 1].
+    """
+
+    sensor: int
+    channel: ChannelResult
+    travel: float
+    at: float
+    share: float
+
+
+def _options(game: GameState, fan, sensor: int) -> list[tuple[float, float, int, np.ndarray]]:
+    """(-share, tau, sensor, goal) of one sensor for every tau it may reach (bound)."""
+    t1, q, v, weight = fan
+    now, ri = game.time, game.config.replan_interval
+    side = game.side
+    r = game.planner.footprints[sensor].max_reach
+    here = game.pose(sensor)[:2]
+    vmax = game.scenario.sensors[sensor].v_max
+    total = float(weight.sum())
+    outside = np.hypot(*(q + (now - t1) * v - here).T) > r
+    out = []
+    for k in range(1, 200):
+        tau = now + k * ri
+        pts = q + (tau - t1) * v
+        ins = np.all((pts >= 0) & (pts <= side), axis=1)
+        if not ins.any():
+            break
+        ok = ins & outside & (weight > 0)
+        if not ok.any():
+            continue
+        x, wx = pts[ok], weight[ok]
+        step = max(1, math.ceil(len(x) / MAX_CENTRES))
+        cand = x[::step]
+        dist = np.hypot(*(cand[:, None, :] - x[None, :, :]).transpose(2, 0, 1))
+        cover = (dist <= (1.0 - MARGIN) * r) @ wx
+        b = int(np.argmax(cover))
+        goal = cand[b]
+        if float(np.hypot(*(goal - here))) / vmax > tau - now:
+            continue
+        out.append((-float(cover[b]) / total, tau, sensor, goal))
+    return out
+
+
+def plan_seen_sweep(game: GameState, track: int) -> SeenSweep | None:
+    """The sweep of a seen-once track (rules 1-3 of the module); None if none."""
+    fan = hypotheses(game, track)
+    if fan is None:
+        return None
+    opts = []
+    for i in game.sensor_indices(mode=SensorMode.DETECTION, mobile=True):
+        if game.deployed_for[i] not in (None, track) and game.is_moving(i):
+            continue
+        opts += _options(game, fan, i)
+    opts.sort(key=lambda o: (o[0], o[1], o[2]))
+    h = game.config.resolved_map_cell(game.side)
+    plans = 0
+    for neg, tau, i, goal in opts:
+        if plans >= MAX_PLANS:
+            break
+        dec = game.planner.decomposition(i, ())
+        g = dec.free_start(goal, reach=h / math.sqrt(2.0))
+        path = None if g is None else game.planner.plan_path(i, g)
+        plans += 1
+        if path is None or len(path.waypoints) < 2:
+            continue
+        travel = game.planner.travel_time(i, path.waypoints)
+        if math.isfinite(travel) and travel <= tau - game.time:
+            return SeenSweep(i, path, travel, tau, -neg)
+    return None
+
+
+def redetect_seen(game: GameState) -> list[int]:
+    """Sweep every seen-once track with no sweep under way (the module's rule).
+
+    Returns
+    -------
+    list of int
+        The sensors deployed.
+    """
+    sent = []
+    for tid in seen_tracks(game):
+        plan = plan_seen_sweep(game, tid)
+        if plan is None:
+            continue
+        goal = plan.channel.waypoints[-1]
+        detail = (
+            f"re-detection (seen once): goal ({goal[0]:.4g}, {goal[1]:.4g}) in "
+            f"{plan.travel:.4g} s, {100 * plan.share:.3g} % of the fan there at {plan.at:.4g} s"
+        )
+        if game.deploy(plan.sensor, tid, plan.channel, kind=PathKind.DEPLOY, detail=detail):
+            _SENT.setdefault(game, {})[tid] = (plan.sensor, plan.at)
+            sent.append(plan.sensor)
+    return sent
