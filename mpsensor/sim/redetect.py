@@ -61,7 +61,7 @@ import numpy as np
 from mpsensor.channel import ChannelResult
 from mpsensor.scenario import DetectionModel
 from mpsensor.sim.records import EventKind, PathKind, SensorMode, TargetMode
-from mpsensor.sim.redetect_seen import redetect_seen
+from mpsensor.sim.redetect_seen import HOLD, redetect_seen
 from mpsensor.sim.state import GameState
 
 __all__ = [
@@ -289,6 +289,47 @@ def plan_sweep(game: GameState, track: int) -> SweepPlan | None:
     return best
 
 
+def post(game: GameState, sensor: int) -> np.ndarray:
+    """A sensor's post, shape (2,) (m): the goal of its last coverage update
+    (logged ``"update"``), else its initial position."""
+    for e in reversed(game.events):
+        if e.kind is EventKind.UPDATE and e.sensor == sensor and e.position is not None:
+            return np.asarray(e.position, dtype=float)
+    return np.asarray(game.scenario.sensors[sensor].position, dtype=float)
+
+
+def return_to_posts(game: GameState) -> list[int]:
+    """Rule 5 of the module: every idle mobile detection-mode sensor (deployed
+    for nothing, at rest) farther than half a map cell from its post
+    (:func:`post`) goes back to it, logged ``"update"``."""
+    h = game.config.resolved_map_cell(game.side)
+    hold = HOLD.get(game, {})
+    busy = {
+        i
+        for tid, rec in game.live_tracks.items()
+        if rec.mode is TargetMode.PARTIALLY_OBSERVED
+        for i in planned_sensors(game, tid)
+    }
+    sent = []
+    for i in game.sensor_indices(mode=SensorMode.DETECTION, mobile=True):
+        if game.deployed_for[i] is not None or game.is_moving(i) or i in busy:
+            continue
+        if game.time < hold.get(i, -math.inf) - 1e-9:
+            continue
+        goal = post(game, i)
+        if float(np.hypot(*(game.pose(i)[:2] - goal))) <= h / 2:
+            continue
+        dec = game.planner.decomposition(i, ())
+        g = dec.free_start(goal, reach=h / math.sqrt(2.0))
+        path = None if g is None else game.planner.plan_path(i, g)
+        if path is None or len(path.waypoints) < 2:
+            continue
+        detail = f"re-detection: back to its post ({goal[0]:.4g}, {goal[1]:.4g})"
+        if game.deploy(i, None, path, kind=PathKind.UPDATE, detail=detail):
+            sent.append(i)
+    return sent
+
+
 def redetect(game: GameState) -> list[int]:
     """Apply the rule now (module docstring): sweep every track whose round failed.
 
@@ -310,5 +351,6 @@ def redetect(game: GameState) -> list[int]:
             f"the track there at {plan.at:.4g} s"
         )
         if game.deploy(plan.sensor, tid, plan.channel, kind=PathKind.DEPLOY, detail=detail):
+            HOLD.setdefault(game, {})[plan.sensor] = plan.at + game.config.replan_interval
             sent.append(plan.sensor)
-    return sent
+    return sent + return_to_posts(game)

@@ -59,7 +59,7 @@ from mpsensor.channel import ChannelResult
 from mpsensor.sim.records import PathKind, SensorMode, TargetMode
 from mpsensor.sim.state import GameState
 
-__all__ = ["SeenSweep", "hypotheses", "plan_seen_sweep", "redetect_seen", "seen_tracks"]
+__all__ = ["HOLD", "SeenSweep", "hypotheses", "plan_seen_sweep", "redetect_seen", "seen_tracks"]
 
 #: Headings of the fan (evenly spaced over the circle).
 N_HEADINGS = 72
@@ -72,7 +72,9 @@ MAX_CENTRES = 48
 #: Path plans tried per track and tick.
 MAX_PLANS = 12
 
-# per game: track -> the time its last sweep was sent for, s
+#: Per game: sensor -> until when it waits at a sweep's goal, s (game time).
+HOLD: WeakKeyDictionary[GameState, dict[int, float]] = WeakKeyDictionary()
+# per game: track -> the sensor of its last sweep and the time it was sent for, s
 _SENT: WeakKeyDictionary[GameState, dict[int, tuple[int, float]]] = WeakKeyDictionary()
 
 
@@ -240,5 +242,6 @@ def redetect_seen(game: GameState) -> list[int]:
         )
         if game.deploy(plan.sensor, tid, plan.channel, kind=PathKind.DEPLOY, detail=detail):
             _SENT.setdefault(game, {})[tid] = (plan.sensor, plan.at)
+            HOLD.setdefault(game, {})[plan.sensor] = plan.at + game.config.replan_interval
             sent.append(plan.sensor)
     return sent
