@@ -69,13 +69,15 @@ N_SPEEDS = 3
 MARGIN = 0.05
 #: Fan points tried as goals per sensor and time.
 MAX_CENTRES = 48
+#: Sweeps of one track under way at once (the second covers what the first does not).
+MAX_SWEEPS = 1
 #: Path plans tried per track and tick.
 MAX_PLANS = 12
 
 #: Per game: sensor -> until when it waits at a sweep's goal, s (game time).
 HOLD: WeakKeyDictionary[GameState, dict[int, float]] = WeakKeyDictionary()
 # per game: track -> the sensor of its last sweep and the time it was sent for, s
-_SENT: WeakKeyDictionary[GameState, dict[int, tuple[int, float]]] = WeakKeyDictionary()
+_SENT: WeakKeyDictionary[GameState, dict[int, list]] = WeakKeyDictionary()
 
 
 def hypotheses(game: GameState, track: int) -> tuple[float, np.ndarray, np.ndarray] | None:
@@ -122,19 +124,23 @@ def hypotheses(game: GameState, track: int) -> tuple[float, np.ndarray, np.ndarr
     return float(d.time), q, v, weight
 
 
-def seen_tracks(game: GameState) -> list[int]:
-    """The live ``SEEN`` tracks with no sweep under way, by id."""
-    sent = _SENT.get(game, {})
+def under_way(game: GameState, track: int) -> list[tuple[int, float, np.ndarray]]:
+    """The sweeps of a track under way: (sensor, time, goal) of those whose sensor
+    is still on its way or whose time has not come."""
     out = []
-    for tid, rec in sorted(game.live_tracks.items()):
-        if rec.mode is not TargetMode.SEEN:
-            continue
-        if tid in sent:
-            i, at = sent[tid]
-            if game.time < at - 1e-9 or (game.deployed_for[i] == tid and game.is_moving(i)):
-                continue
-        out.append(tid)
+    for i, at, goal in _SENT.get(game, {}).get(track, []):
+        if game.time < at - 1e-9 or (game.deployed_for[i] == track and game.is_moving(i)):
+            out.append((i, at, goal))
     return out
+
+
+def seen_tracks(game: GameState) -> list[int]:
+    """The live ``SEEN`` tracks with fewer than :data:`MAX_SWEEPS` sweeps under way, by id."""
+    return [
+        tid
+        for tid, rec in sorted(game.live_tracks.items())
+        if rec.mode is TargetMode.SEEN and len(under_way(game, tid)) < MAX_SWEEPS
+    ]
 
 
 @dataclass(frozen=True)
@@ -194,14 +200,25 @@ def _options(game: GameState, fan, sensor: int) -> list[tuple[float, float, int,
     return out
 
 
-def plan_seen_sweep(game: GameState, track: int) -> SeenSweep | None:
-    """The sweep of a seen-once track (rules 1-3 of the module); None if none."""
+def plan_seen_sweep(game: GameState, track: int, busy=()) -> SeenSweep | None:
+    """The sweep of a seen-once track (rules 1-3 of the module); None if none.
+
+    ``busy``: the sweeps under way (:func:`under_way`): their sensors are not
+    candidates, and the hypotheses they cover do not count."""
     fan = hypotheses(game, track)
     if fan is None:
         return None
+    t1, q, v, weight = fan
+    for j, at, goal in busy:
+        r = game.planner.footprints[j].max_reach
+        weight = np.where(np.hypot(*(q + (at - t1) * v - goal).T) <= r, 0.0, weight)
+    if busy and not weight.sum() > 0:
+        return None
+    fan = (t1, q, v, weight)
+    taken = {j for j, _, _ in busy}
     opts = []
     for i in game.sensor_indices(mode=SensorMode.DETECTION, mobile=True):
-        if game.deployed_for[i] not in (None, track) and game.is_moving(i):
+        if i in taken or (game.deployed_for[i] not in (None, track) and game.is_moving(i)):
             continue
         opts += _options(game, fan, i)
     opts.sort(key=lambda o: (o[0], o[1], o[2]))
@@ -232,7 +249,7 @@ def redetect_seen(game: GameState) -> list[int]:
     """
     sent = []
     for tid in seen_tracks(game):
-        plan = plan_seen_sweep(game, tid)
+        plan = plan_seen_sweep(game, tid, under_way(game, tid))
         if plan is None:
             continue
         goal = plan.channel.waypoints[-1]
@@ -241,7 +258,8 @@ def redetect_seen(game: GameState) -> list[int]:
             f"{plan.travel:.4g} s, {100 * plan.share:.3g} % of the fan there at {plan.at:.4g} s"
         )
         if game.deploy(plan.sensor, tid, plan.channel, kind=PathKind.DEPLOY, detail=detail):
-            _SENT.setdefault(game, {})[tid] = (plan.sensor, plan.at)
+            book = _SENT.setdefault(game, {})
+            book[tid] = [*under_way(game, tid), (plan.sensor, plan.at, np.asarray(goal))]
             HOLD.setdefault(game, {})[plan.sensor] = plan.at + game.config.replan_interval
             sent.append(plan.sensor)
     return sent

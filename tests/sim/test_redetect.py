@@ -30,25 +30,53 @@ def _kinds(res):
     return [(str(e.kind), e.sensor) for e in res.events if e.kind in ("detect", "deploy")]
 
 
-def test_a_missed_planned_entry_is_swept_again_and_detected():
-    # seed 2: sensors 1 and 2 detect the target (2.27 s, 6.27 s), sensor 3 is
-    # deployed for the third detection and its planned entry draws a miss
+def test_a_track_seen_once_is_swept_and_detected_again():
+    # seed 2: without the rule sensor 1 detects the target at 2.27 s, sensor 2 at
+    # 6.27 s, and sensor 3's planned entry draws a miss: the target leaves S
     off = _play(False)
     assert _kinds(off) == [("detect", 0), ("detect", 1), ("deploy", 2)]
-    assert not off.terminated  # never retried: the target leaves S
+    assert not off.terminated
     on = _play(True)
-    assert on.terminated
-    sweeps = [e for e in on.events if e.kind == "deploy" and e.detail.startswith("re-detection")]
-    assert sweeps, "no re-plan after the missed entry"
-    first = sweeps[0]
-    assert first.track is not None and first.time > 6.27
-    # the same log up to the sweep: the rule changed nothing before the miss
-    head = [e for e in on.events if e.time < first.time]
-    assert head == [e for e in off.events if e.time < first.time]
-    later = [e for e in on.events if e.kind == "detect" and e.time > first.time]
-    assert later and later[0].sensor == first.sensor  # the sweeping sensor detects it
-    assert any(e.kind == "pursue" for e in on.events)
-    assert any(e.kind == "capture" for e in on.events)
+    first = next(e for e in on.events if "re-detection" in e.detail)
+    # the first act: a seen-once sweep at the first tick after the one detection
+    assert first.detail.startswith("re-detection (seen once)")
+    assert first.kind == "deploy" and first.time == pytest.approx(2.5)
+    assert [e for e in on.events if e.time < first.time] == [
+        e for e in off.events if e.time < first.time
+    ]
+    # the sweeping sensor's disk moves onto the target: the second detection,
+    # earlier than the natural one
+    second = [e for e in on.events if e.kind == "detect"][1]
+    assert second.sensor == first.sensor and first.time < second.time < 6.27
+    assert second.track == first.track
+    assert on.terminated and any(e.kind == "capture" for e in on.events)
+
+
+def test_seen_once_fan_is_the_inward_admissible_velocities():
+    from mpsensor.sim.redetect_seen import hypotheses
+    from mpsensor.sim.state import GameState
+
+    sc = _line_game()
+    cfg = GameConfig(dt=0.1, t_max=30.0, policy="faithful", p_detect=0.6, seed=2, redetect=True)
+    game = GameState(sc, cfg)
+    from mpsensor.tracks import Detection, DiskEntry
+
+    # sensor 1 at (2, 5) r = 1, at rest: the target entered its disk at (1, 5)
+    # at 3 s; the game's targets enter S through its boundary after t = 0
+    # (t_start = 0) at 0.5 m/s, so it came from x = 0 at most 1.5 m back
+    assert game.book.settings.t_start == 0.0
+    game.time = 3.0
+    game.observe([Detection(3.0, (1.0, 5.0), 0, 0, DiskEntry((2.0, 5.0), (0.0, 0.0)))])
+    (tid,) = game.live_tracks
+    t1, q, v, w = hypotheses(game, tid)
+    assert t1 == 3.0 and tuple(q) == (1.0, 5.0)
+    speed = (v**2).sum(axis=1) ** 0.5
+    s = game.book.settings
+    assert (speed >= s.speed_min - 1e-12).all() and (speed <= s.speed_max + 1e-12).all()
+    assert (v[:, 0] > 0).all()  # into the disk: a positive x component
+    # headings on the 5 degree grid with 1.5 cos(theta) >= 1: |theta| <= 45 deg
+    assert len(v) == 19 * len(set(speed.round(9)))
+    assert ((w > 0) & (w <= 1)).all()
 
 
 def test_the_sweep_is_repeated_while_the_track_is_in_s():
@@ -61,6 +89,13 @@ def test_the_sweep_is_repeated_while_the_track_is_in_s():
 
 def test_deterministic():
     assert _play(True).events == _play(True).events
+    assert _play(True, seed=38).events == _play(True, seed=38).events
+
+
+def test_never_acts_at_p_detect_1_line_game():
+    off, on = _play(False, p=1.0), _play(True, p=1.0)
+    assert on.events == off.events
+    assert not any("re-detection" in e.detail for e in on.events)
 
 
 def test_never_acts_at_p_detect_1_scenario2_log_identical():
