@@ -4,7 +4,9 @@ For each detection probability (0.5, 0.7, 0.9 and 1) and each game seed
 (500-529; the hold-out 600-629 at 0.7), Scenario 2 (``problems/scenario2.toml``,
 its faithful policy, ``detection_model = "entry"``) is played with
 ``redetect = false`` (the paper's rules: a planned entry is never retried)
-and ``redetect = true`` (:mod:`mpsensor.sim.redetect`).  "Terminated": every
+and ``redetect = true`` (:mod:`mpsensor.sim.redetect`: path sweeps, the
+seen-once sweeps of :mod:`mpsensor.sim.redetect_seen`, late rounds, returns
+to posts; the columns ``sweeps``, ``seen1`` and ``posts`` count them per game).  "Terminated": every
 target captured (``SimulationResult.terminated``).  Printed and written to
 ``benchmarks/results/redetection.json`` with the commit: the terminated
 counts, every game's outcome and end time, the mean game time ``t_f`` of
@@ -12,7 +14,7 @@ the terminated games with a 95 % t-interval, paired against p_detect = 1 on
 the same seeds and against ``redetect = false`` on the seeds that terminate
 with both, and the wall time per game.
 
-Run: ``PYTHONPATH=$PWD python benchmarks/redetection.py`` (about a minute).
+Run: ``PYTHONPATH=$PWD python benchmarks/redetection.py`` (about three minutes).
 """
 
 from __future__ import annotations
@@ -48,13 +50,18 @@ def play(sc, p: float, seeds, redetect: bool) -> list[dict]:
         t0 = time.perf_counter()
         r = simulate(sc, cfg)
         wall = time.perf_counter() - t0
-        sweeps = sum(1 for e in r.events if e.kind == "deploy" and "re-detection" in e.detail)
+        redet = [e for e in r.events if "re-detection" in e.detail]
+        seen = sum(1 for e in redet if e.kind == "deploy" and "(seen once)" in e.detail)
+        path = sum(1 for e in redet if e.kind == "deploy" and "(seen once)" not in e.detail)
+        posts = sum(1 for e in redet if e.kind == "update")
         out.append(
             {
                 "seed": s,
                 "terminated": bool(r.terminated),
                 "end_time": float(r.end_time),
-                "sweeps": sweeps,
+                "sweeps": path,
+                "seen_sweeps": seen,
+                "returns": posts,
                 "wall_s": wall,
             }
         )
@@ -114,6 +121,8 @@ def main() -> dict:
             "vs_p1_same_seeds": paired(rows, ref) if block == "500" else None,
             "vs_redetect_off": paired(rows, other) if other is not None else None,
             "sweeps_mean": float(np.mean([r["sweeps"] for r in rows])),
+            "seen_sweeps_mean": float(np.mean([r["seen_sweeps"] for r in rows])),
+            "returns_mean": float(np.mean([r["returns"] for r in rows])),
             "wall_per_game_s": float(np.mean([r["wall_s"] for r in rows])),
         }
         table.append(row)
@@ -130,7 +139,7 @@ def main() -> dict:
     }
     print(
         f"{'setting':22s} {'term':>6s}  {'mean t_f [95% CI] (s)':28s} "
-        f"{'vs p=1':22s} {'vs off':22s} sweeps wall/game"
+        f"{'vs p=1':22s} {'vs off':22s} sweeps seen1 posts wall/game"
     )
     for row in table:
 
@@ -144,7 +153,8 @@ def main() -> dict:
         print(
             f"{row['key']:22s} {row['terminated']:>2d}/{row['n']:<3d}  {tf_s:28s} "
             f"{fmt(row['vs_p1_same_seeds']):22s} {fmt(row['vs_redetect_off']):22s} "
-            f"{row['sweeps_mean']:5.2f}  {row['wall_per_game_s']:.3f} s"
+            f"{row['sweeps_mean']:5.2f} {row['seen_sweeps_mean']:5.2f} {row['returns_mean']:5.2f}"
+            f"  {row['wall_per_game_s']:.3f} s"
         )
     print(f"commit {commit} (dirty: {dirty})")
     return result

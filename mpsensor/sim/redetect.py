@@ -40,6 +40,22 @@ step ends at which a multiple of ``replan_interval`` is passed):
 3. **Repeated** at every tick while the track is partially observed and
    inside S: a sweep that misses again leaves no entry ahead, and the next
    tick plans another.
+4. **Rounds leave late** (:func:`defer`, called by the faithful policy's
+   partially observed round): the sensor chosen for a round stays where it
+   is until the last tick from which it is at the goal ``2 *
+   replan_interval`` before the estimate comes within its reach, so that it
+   covers what the network has not seen until then (a round sent at once
+   takes a sensor off its post seconds before it is needed).  A waiting
+   round is no missed round (rule 1 skips it).
+5. **Back to the post** (:func:`return_to_posts`): a mobile detection-mode
+   sensor that is idle (at rest, deployed for nothing, not waiting at a
+   sweep's goal, not a planned observer of a partially observed track)
+   and farther than half a map cell from its post (:func:`post`: the goal
+   of its last coverage update, else its initial position) goes back,
+   logged ``"update"``.
+
+Before these, the tracks seen once get their sweeps
+(:mod:`mpsensor.sim.redetect_seen`).
 
 Nothing is drawn at random, and no value is fitted to games: the time grid
 is the game's ``dt``, the holder's margin one ``replan_interval``, and at
