@@ -381,11 +381,14 @@ class GameConfig:
         candidate either way).
     redetect : bool
         Whether the network re-detects what it missed (default ``False``):
-        a partially observed track whose predicted path ahead enters no
-        sensor's disk (its planned entry came without a detection, or its
-        round's goal lies behind the target) gets a sweep, the free mobile
-        sensor that can reach a point of the predicted path first, early
-        enough for the target to enter its disk there
+        a track seen once gets a sweep over the fan of lines its entry
+        admits (:mod:`mpsensor.sim.redetect_seen`); a partially observed
+        track whose predicted path ahead enters no sensor's disk (its
+        planned entry came without a detection, or its round's goal lies
+        behind the target) gets a sweep, the free mobile sensor that can
+        reach a point of the predicted path first, early enough for the
+        target to enter its disk there; observation rounds leave at the
+        last tick and idle sensors return to their posts
         (:mod:`mpsensor.sim.redetect`).  Only with ``p_detect < 1`` and the
         entry model; with ``p_detect = 1`` it never acts.
     placement_min_separation : float or "disjoint" or None
