@@ -40,6 +40,22 @@ step ends at which a multiple of ``replan_interval`` is passed):
 3. **Repeated** at every tick while the track is partially observed and
    inside S: a sweep that misses again leaves no entry ahead, and the next
    tick plans another.
+4. **Rounds leave late** (:func:`defer`, called by the faithful policy's
+   partially observed round): the sensor chosen for a round stays where it
+   is until the last tick from which it is at the goal ``2 *
+   replan_interval`` before the estimate comes within its reach, so that it
+   covers what the network has not seen until then (a round sent at once
+   takes a sensor off its post seconds before it is needed).  A waiting
+   round is no missed round (rule 1 skips it).
+5. **Back to the post** (:func:`return_to_posts`): a mobile detection-mode
+   sensor that is idle (at rest, deployed for nothing, not waiting at a
+   sweep's goal, not a planned observer of a partially observed track)
+   and farther than half a map cell from its post (:func:`post`: the goal
+   of its last coverage update, else its initial position) goes back,
+   logged ``"update"``.
+
+Before these, the tracks seen once get their sweeps
+(:mod:`mpsensor.sim.redetect_seen`).
 
 Nothing is drawn at random, and no value is fitted to games: the time grid
 is the game's ``dt``, the holder's margin one ``replan_interval``, and at
@@ -54,17 +70,21 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from weakref import WeakKeyDictionary
 
 import numpy as np
 
 from mpsensor.channel import ChannelResult
 from mpsensor.scenario import DetectionModel
 from mpsensor.sim.records import EventKind, PathKind, SensorMode, TargetMode
+from mpsensor.sim.redetect_seen import HOLD, redetect_seen
 from mpsensor.sim.state import GameState
 
 __all__ = [
     "SweepPlan",
     "active",
+    "defer",
+    "deferred",
     "entry_ahead",
     "missed_tracks",
     "plan_sweep",
@@ -74,6 +94,9 @@ __all__ = [
 
 #: Path plans tried per sensor when searching a sweep's goal.
 MAX_PLANS = 20
+
+# per game: partially observed track -> when its deferred round may start, s
+_DEFER: WeakKeyDictionary[GameState, dict[int, float]] = WeakKeyDictionary()
 
 
 def _tick(game: GameState) -> bool:
@@ -157,11 +180,46 @@ def entry_ahead(game: GameState, track: int, remaining: np.ndarray) -> bool:
     return False
 
 
+def defer(game: GameState, track: int, sensor: int, goal: np.ndarray, travel: float) -> bool:
+    """Whether a partially observed track's round waits (rule 4 of the module).
+
+    With the rule active, the sensor chosen for the round (``travel`` s from
+    ``goal``) leaves at the last tick at which it is at the goal
+    ``2 * replan_interval`` before the estimate comes within its reach
+    :math:`r_i` of it; until then it stays where it is (covering what the
+    network has not seen) and the round is replayed at every tick
+    (``game.interrupted``).  Returns True if the round waits.
+    """
+    book = _DEFER.setdefault(game, {})
+    book.pop(track, None)
+    est = game.estimate(track)
+    if not active(game) or est is None or not est.speed > 0:
+        return False
+    now, ri = game.time, game.config.replan_interval
+    u = est.velocity / est.speed
+    t_goal = now + float((np.asarray(goal) - est.position_at(now)) @ u) / est.speed
+    r = game.planner.footprints[sensor].max_reach
+    leave = t_goal - r / est.speed - travel - 2.0 * ri
+    if leave < now + ri - 1e-9:
+        return False
+    book[track] = leave
+    game.interrupted.add(track)
+    return True
+
+
+def deferred(game: GameState, track: int) -> bool:
+    """Whether a track's round waits now (:func:`defer`)."""
+    leave = _DEFER.get(game, {}).get(track)
+    return leave is not None and game.time < leave - 1e-9
+
+
 def missed_tracks(game: GameState) -> list[int]:
     """The partially observed live tracks whose round failed (rule 1 of the module), by id."""
     out = []
     for tid, rec in sorted(game.live_tracks.items()):
         if rec.mode is not TargetMode.PARTIALLY_OBSERVED or rec.track.estimate is None:
+            continue
+        if deferred(game, tid):
             continue
         remaining = game.planner.remaining_track(tid)
         if remaining is None or entry_ahead(game, tid, remaining):
@@ -247,6 +305,47 @@ def plan_sweep(game: GameState, track: int) -> SweepPlan | None:
     return best
 
 
+def post(game: GameState, sensor: int) -> np.ndarray:
+    """A sensor's post, shape (2,) (m): the goal of its last coverage update
+    (logged ``"update"``), else its initial position."""
+    for e in reversed(game.events):
+        if e.kind is EventKind.UPDATE and e.sensor == sensor and e.position is not None:
+            return np.asarray(e.position, dtype=float)
+    return np.asarray(game.scenario.sensors[sensor].position, dtype=float)
+
+
+def return_to_posts(game: GameState) -> list[int]:
+    """Rule 5 of the module: every idle mobile detection-mode sensor (deployed
+    for nothing, at rest) farther than half a map cell from its post
+    (:func:`post`) goes back to it, logged ``"update"``."""
+    h = game.config.resolved_map_cell(game.side)
+    hold = HOLD.get(game, {})
+    busy = {
+        i
+        for tid, rec in game.live_tracks.items()
+        if rec.mode is TargetMode.PARTIALLY_OBSERVED
+        for i in planned_sensors(game, tid)
+    }
+    sent = []
+    for i in game.sensor_indices(mode=SensorMode.DETECTION, mobile=True):
+        if game.deployed_for[i] is not None or game.is_moving(i) or i in busy:
+            continue
+        if game.time < hold.get(i, -math.inf) - 1e-9:
+            continue
+        goal = post(game, i)
+        if float(np.hypot(*(game.pose(i)[:2] - goal))) <= h / 2:
+            continue
+        dec = game.planner.decomposition(i, ())
+        g = dec.free_start(goal, reach=h / math.sqrt(2.0))
+        path = None if g is None else game.planner.plan_path(i, g)
+        if path is None or len(path.waypoints) < 2:
+            continue
+        detail = f"re-detection: back to its post ({goal[0]:.4g}, {goal[1]:.4g})"
+        if game.deploy(i, None, path, kind=PathKind.UPDATE, detail=detail):
+            sent.append(i)
+    return sent
+
+
 def redetect(game: GameState) -> list[int]:
     """Apply the rule now (module docstring): sweep every track whose round failed.
 
@@ -257,7 +356,7 @@ def redetect(game: GameState) -> list[int]:
     """
     if not active(game) or not _tick(game):
         return []
-    sent = []
+    sent = redetect_seen(game)
     for tid in missed_tracks(game):
         plan = plan_sweep(game, tid)
         if plan is None:
@@ -268,5 +367,6 @@ def redetect(game: GameState) -> list[int]:
             f"the track there at {plan.at:.4g} s"
         )
         if game.deploy(plan.sensor, tid, plan.channel, kind=PathKind.DEPLOY, detail=detail):
+            HOLD.setdefault(game, {})[plan.sensor] = plan.at + game.config.replan_interval
             sent.append(plan.sensor)
-    return sent
+    return sent + return_to_posts(game)
