@@ -70,6 +70,19 @@ Negative evidence (:mod:`~mpsensor.association.silence`)
     fewer silent entries rank it higher (after detection times and
     detections).  Without a model: positive evidence only.
 
+Manoeuvres (:mod:`~mpsensor.association.legs`)
+    A confirmed track is a sequence of straight legs (:attr:`Track.legs`);
+    its estimate is its current leg's.  Detections no confirmed track took
+    (at least two times after a leg's last detection) start a new leg of
+    that track (``MANOEUVRED``) when one line does not explain them, they
+    form a leg of admissible speed, that leg meets the old one at a change
+    time in the gap (within the noise) and that change is
+    ``manoeuvre_odds`` times likelier than an unrelated new target
+    (continuity, the entry gate and the negative evidence).  A confirmed
+    track deleted because its line left S is remembered for a while: a
+    target that bounced at a wall comes back on its old id.  Setting
+    ``manoeuvres=False``: one straight line per track.
+
 Bounds
     At most ``max_hypotheses`` hypotheses are kept (the worst are pruned,
     counted in :attr:`AssociationUpdate.pruned`); each update costs
@@ -82,6 +95,7 @@ from __future__ import annotations
 from mpsensor.association.associator import Associator
 from mpsensor.association.base import TrackerBase
 from mpsensor.association.gates import Gates, consistent
+from mpsensor.association.legs import ChangePoint, continuity
 from mpsensor.association.metrics import AssociationMetrics, association_metrics
 from mpsensor.association.mot import (
     Gospa,
@@ -97,6 +111,7 @@ from mpsensor.association.records import (
     AssociationResult,
     AssociationSettings,
     AssociationUpdate,
+    Leg,
     Track,
     TrackChange,
     TrackEvent,
@@ -113,9 +128,11 @@ __all__ = [
     "AssociationSettings",
     "AssociationUpdate",
     "Associator",
+    "ChangePoint",
     "Gates",
     "Gospa",
     "GroundTruthAssociator",
+    "Leg",
     "MotFrame",
     "MotMetrics",
     "SilenceModel",
@@ -126,6 +143,7 @@ __all__ = [
     "associate_stream",
     "association_metrics",
     "consistent",
+    "continuity",
     "gospa",
     "mot_metrics",
     "ospa",

@@ -17,6 +17,7 @@ from scipy.optimize import linear_sum_assignment
 from mpsensor._validation import check_instance, fail
 from mpsensor.association.base import TrackerBase
 from mpsensor.association.gates import Line
+from mpsensor.association.manoeuvre import LEFT_S, LegSteps
 from mpsensor.association.records import (
     AssociationSettings,
     AssociationUpdate,
@@ -48,7 +49,7 @@ class _Hyp:
         self.key = frozenset(self.dets)
 
 
-class Associator(TrackerBase):
+class Associator(TrackerBase, LegSteps):
     r"""Online data association: detections in, tracks out (see :mod:`mpsensor.association`).
 
     Parameters
@@ -99,6 +100,10 @@ class Associator(TrackerBase):
         self._confirmed: dict[int, _Hyp] = {}  # the confirmed ones
         self._snap_key: dict[int, tuple[tuple[int, ...], bool]] = {}
         self._estimates: dict[tuple[tuple[int, ...], bool], TrackEstimate | None] = {}
+        self._legs: dict[int, list[tuple[tuple[int, ...], float, float]]] = {}  # closed legs
+        self._leg_start: dict[int, float] = {}  # of the current leg (tracks with legs)
+        self._pending: dict[int, list[tuple[int, ...]]] = {}  # candidate legs, short of odds
+        self._exited: dict = {}  # confirmed tracks whose line left S (LegSteps)
 
     # -- queries ---------------------------------------------------------------
 
@@ -170,6 +175,8 @@ class Associator(TrackerBase):
             self._pos.append(d.position)
         new = list(range(first, len(self._dets)))
         free = self._assign_confirmed(self._groups(new), t, changes)
+        if self.settings.manoeuvres:
+            free = self._new_legs(free, t, changes)
         self._extend_pool(free, t)
         self._weigh_silence(t)
         self._promote(t, changes)
@@ -249,8 +256,12 @@ class Associator(TrackerBase):
         """Delete a live track; ``retire``: its detections with it."""
         members = self._members[tid]
         self._refresh_one(tid, t, members)
+        if self.settings.manoeuvres and tid in self._confirmed and reason == LEFT_S:
+            self._keep_exited(tid, t)
         del self._members[tid]
         self._confirmed.pop(tid, None)
+        for book in (self._legs, self._leg_start, self._pending):
+            book.pop(tid, None)
         if retire:
             self._retired.update(members)
             self._pool = [h for h in self._pool if not (h.key & self._retired)]
@@ -298,7 +309,8 @@ class Associator(TrackerBase):
             dets = (*h.dets, *groups[a])
             n_times, line = self._line_of(dets)
             self._confirmed[tid] = _Hyp(dets, n_times, line, t, h.seq)
-            self._members[tid] = dets
+            self._members[tid] = self._prior(tid) + dets
+            self._pending.pop(tid, None)
             changes.append(TrackChange(tid, TrackEvent.EXTENDED, TrackState.FULLY_OBSERVED))
             back = self._refit(tid, t, changes)
             if back:
@@ -319,14 +331,16 @@ class Associator(TrackerBase):
             return set()
         out = {i for i, keep in zip(h.dets, est.inliers, strict=True) if not keep}
         dets = tuple(i for i in h.dets if i not in out)
+        if tid in self._legs and self._line_of(dets)[0] < 2:
+            return set()  # a new leg keeps its two times
         old = {i for i in out if self._times[i] < t - s.time_tol}
         self._retired.update(old)
         self._pool = [p for p in self._pool if not (p.key & self._retired)]
         n_times, line = self._line_of(dets)
         hyp = _Hyp(dets, n_times, line, max(self._times[i] for i in dets), h.seq)
-        self._members[tid] = dets
+        self._members[tid] = self._prior(tid) + dets
         words = f"robust re-fit rejected {len(out)} detection(s)"
-        if n_times >= s.k:
+        if n_times >= s.k or tid in self._legs:
             self._confirmed[tid] = hyp
         else:  # tentative again: back among the hypotheses, with its id
             del self._confirmed[tid]
@@ -526,15 +540,17 @@ class Associator(TrackerBase):
             when = old.confirmed if old.state is TrackState.FULLY_OBSERVED else t
         else:
             when = None
+        current = self._confirmed[tid].dets if tid in self._legs else members
         snap = Track(
             tid,
             self._state(n_times) if not confirmed else TrackState.FULLY_OBSERVED,
             tuple(self._dets[i] for i in members),
             n_times,
-            self._estimate(members, confirmed=confirmed),
+            self._estimate(current, confirmed=confirmed),
             old.created,
             t,
             when,
+            legs=self._leg_records(tid),
         )
         self._snap[tid] = snap
         self._history[tid] = snap

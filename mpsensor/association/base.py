@@ -75,7 +75,7 @@ class TrackerBase:
         target with probability ``gate_probability``, m (:meth:`Gates.gate_radius`;
         infinite for a track of one detection time)."""
         tr = self.track(track_id)
-        line = self._gate.line(*detection_arrays(tr.detections))[1]
+        line = self._gate.line(*detection_arrays(tr.current_detections))[1]
         return math.inf if line is None else self._gate.gate_radius(line, time)
 
     def next_expiry(self, until: float) -> float | None:

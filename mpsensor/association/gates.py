@@ -127,16 +127,32 @@ class Gates:
         n_times = self.n_times(t)
         return n_times, (fit_line(t, z) if n_times >= 2 else None)
 
+    def entered(self, line: Line) -> bool:
+        """Whether the line passes the entry gate (always, without ``t_start``):
+        at ``t_start`` it is outside S or on its boundary within the noise."""
+        s = self.settings
+        if s.t_start is None:
+            return True
+        inside = depth(line.at(s.t_start), s.side)
+        return inside <= self.g1 * self.sd_at(line, s.t_start) + self.tol
+
     def sd_at(self, line: Line, t: float) -> float:
         """Standard deviation per coordinate of ``line.at(t)``, m (known noise)."""
         dt = t - line.tc
         return self.settings.noise * math.sqrt(1.0 / line.n + dt * dt / line.s_tt)
 
     def consistent(
-        self, t: np.ndarray, z: np.ndarray, entries: Sequence[DiskEntry | None] = ()
+        self,
+        t: np.ndarray,
+        z: np.ndarray,
+        entries: Sequence[DiskEntry | None] = (),
+        *,
+        enter_s: bool = True,
     ) -> bool:
         """Whether one target could have made detections at ``t`` (n,), ``z`` (n, 2),
-        with ``entries`` (n, or empty: no disk entries)."""
+        with ``entries`` (n, or empty: no disk entries); ``enter_s=False``
+        leaves out the entry gate (a leg after a change of course need not
+        have entered S at ``t_start``)."""
         s = self.settings
         sigma = s.noise
         n_times, line = self.line(t, z)
@@ -154,7 +170,7 @@ class Gates:
         slack_v = self.g1 * sd_v + LENGTH_RTOL * s.speed_max
         if not s.speed_min - slack_v <= speed <= s.speed_max + slack_v:
             return False
-        if s.t_start is not None:
+        if enter_s and s.t_start is not None:
             inside = depth(line.at(s.t_start), s.side)
             if inside > self.g1 * self.sd_at(line, s.t_start) + self.tol:
                 return False

@@ -19,6 +19,7 @@ __all__ = [
     "AssociationResult",
     "AssociationSettings",
     "AssociationUpdate",
+    "Leg",
     "Track",
     "TrackChange",
     "TrackEvent",
@@ -46,6 +47,9 @@ class TrackEvent(StrEnum):
     DELETED = "deleted"
     """The track is gone (left S, went stale, explained by another track, or
     deleted on request); its id is not reused."""
+    MANOEUVRED = "manoeuvred"
+    """The track's target changed course: a new straight leg began
+    (:mod:`~mpsensor.association.legs`); its estimate is the new leg's."""
 
 
 @dataclass(frozen=True)
@@ -87,6 +91,14 @@ class AssociationSettings:
     min_silence_likelihood : float, optional
         A hypothesis with :math:`(1 - p_\mathrm{detect})^n < ` this, for
         ``n`` silent entries or scans, is dropped, in [0, 1).
+    manoeuvres : bool, optional
+        A confirmed track is a sequence of straight legs: detections that
+        fail its leg and pass the change-point test of
+        :mod:`~mpsensor.association.legs` start a new leg of the same track
+        (``MANOEUVRED``).  False: one straight line per track (as before).
+    manoeuvre_odds : float, optional
+        Least likelihood ratio of "the track's target changed course" to
+        "an unrelated new target" that starts a new leg (> 1).
 
     Raises
     ------
@@ -107,6 +119,8 @@ class AssociationSettings:
     max_age: float | None = None
     p_detect: float = 1.0
     min_silence_likelihood: float = 1e-3
+    manoeuvres: bool = True
+    manoeuvre_odds: float = 1e3
 
     def __post_init__(self) -> None:
         chk = Checker()
@@ -123,6 +137,7 @@ class AssociationSettings:
             "min_silence_likelihood": chk.number(
                 "min_silence_likelihood", self.min_silence_likelihood, ge=0
             ),
+            "manoeuvre_odds": chk.number("manoeuvre_odds", self.manoeuvre_odds, gt=1),
         }
         m = values["min_silence_likelihood"]
         if m is not None and not m < 1:
@@ -139,6 +154,8 @@ class AssociationSettings:
             values["max_age"] = chk.number("max_age", self.max_age, gt=0)
         if self.robust is not None and not isinstance(self.robust, bool):
             chk.add("robust", self.robust, "must be True, False or None")
+        if not isinstance(self.manoeuvres, bool):
+            chk.add("manoeuvres", self.manoeuvres, "must be True or False")
         chk.raise_if_any(InvalidArgumentError)
         for key, value in values.items():
             object.__setattr__(self, key, value)
@@ -147,6 +164,29 @@ class AssociationSettings:
     def robust_fit(self) -> bool:
         """Whether confirmed tracks are re-fitted robustly."""
         return self.noise > 0 if self.robust is None else self.robust
+
+
+@dataclass(frozen=True, eq=False)
+class Leg:
+    """One straight leg of a track (a snapshot).
+
+    Attributes
+    ----------
+    start : float
+        When the leg began, s: its first detection (the first leg), or the
+        estimated change time :math:`\tau` (:mod:`~mpsensor.association.legs`).
+    end : float or None
+        The change time that ended it, s; None for the current leg.
+    detections : tuple of Detection
+        The leg's detections, in the order they arrived.
+    estimate : TrackEstimate or None
+        :func:`mpsensor.tracks.fit_track` of them (None with fewer than 2 times).
+    """
+
+    start: float
+    end: float | None
+    detections: tuple[Detection, ...]
+    estimate: TrackEstimate | None
 
 
 @dataclass(frozen=True, eq=False)
@@ -164,9 +204,9 @@ class Track:
     n_times : int
         Distinct detection times (what counts toward ``k``).
     estimate : TrackEstimate or None
-        :func:`mpsensor.tracks.fit_track` of the detections (robust for a
-        confirmed track when :attr:`AssociationSettings.robust_fit`); None
-        with fewer than 2 times.
+        :func:`mpsensor.tracks.fit_track` of the detections of its current
+        leg (robust for a confirmed track when
+        :attr:`AssociationSettings.robust_fit`); None with fewer than 2 times.
     created, updated : float
         Time of creation and of the last change, s.
     confirmed : float or None
@@ -174,6 +214,10 @@ class Track:
     deleted : float or None
         When it was deleted, s; ``reason`` says why.
     reason : str
+    legs : tuple of Leg
+        Its straight legs, oldest first, when its target changed course
+        (``MANOEUVRED``); empty: one leg, whose detections and estimate are
+        the track's.
     """
 
     id: int
@@ -186,11 +230,17 @@ class Track:
     confirmed: float | None = None
     deleted: float | None = None
     reason: str = ""
+    legs: tuple[Leg, ...] = ()
 
     @property
     def alive(self) -> bool:
         """Whether the track has not been deleted."""
         return self.deleted is None
+
+    @property
+    def current_detections(self) -> tuple[Detection, ...]:
+        """The detections of its current leg (all of them with one leg)."""
+        return self.legs[-1].detections if self.legs else self.detections
 
 
 @dataclass(frozen=True)
@@ -229,7 +279,7 @@ class AssociationUpdate:
         (None: no reported track does; it may still be in a hypothesis).
     changes : tuple of TrackChange
         Grouped by kind: deletions, creations, extensions, overturns,
-        confirmations; by track id within a kind.
+        confirmations, new legs; by track id within a kind.
     pruned : int
         Hypotheses dropped by the ``max_hypotheses`` bound.
     """
@@ -303,6 +353,7 @@ _ORDER = {
     TrackEvent.EXTENDED: 2,
     TrackEvent.OVERTURNED: 3,
     TrackEvent.CONFIRMED: 4,
+    TrackEvent.MANOEUVRED: 5,
 }
 
 
@@ -310,7 +361,7 @@ def ordered_changes(
     changes: list[TrackChange], final: dict[int, TrackState]
 ) -> tuple[TrackChange, ...]:
     """Changes grouped by kind (deleted, created, extended, overturned,
-    confirmed), by track within a kind, one per (track, kind), each with the
+    confirmed, manoeuvred), by track within a kind, one per (track, kind), each with the
     track's state after the update; a track created and deleted in one
     update is left out."""
     seen: dict[tuple[int, TrackEvent], TrackChange] = {}

@@ -290,10 +290,14 @@ class TrackBook:
             gone, ``("decide", id, "")`` for a live track with a new
             distinct detection time since its last decision (its
             ``n_decided`` is set), ``("demoted", id, "")`` for a pursued
-            track that is no longer fully observed.
+            track that is no longer fully observed, ``("manoeuvred", id,
+            detail)`` for a track with a new leg (its target changed course:
+            :attr:`~mpsensor.association.TrackEvent.MANOEUVRED`; a track
+            deleted when its line left S may come back so).
         """
         out: list[tuple[str, int, str]] = []
         touched: list[int] = []
+        legs = {c.track: c.detail for c in update.changes if c.event is TrackEvent.MANOEUVRED}
         for c in update.changes:
             if c.event is TrackEvent.DELETED:
                 rec = self.live.pop(c.track, None)
@@ -312,6 +316,7 @@ class TrackBook:
             if rec is None:
                 rec = TrackRecord(tid, snap, TargetMode.UNOBSERVED)
                 self.live[tid] = rec
+                self._dead.pop(tid, None)
             rec.track = snap
             if snap.state is TrackState.FULLY_OBSERVED:
                 rec.mode = TargetMode.FULLY_OBSERVED
@@ -322,6 +327,8 @@ class TrackBook:
                 hist.append((now, snap.estimate))
             if rec.pursuer is not None and rec.mode is not TargetMode.FULLY_OBSERVED:
                 out.append(("demoted", tid, ""))
+            if tid in legs:
+                out.append(("manoeuvred", tid, legs[tid]))
             if snap.n_times > rec.n_decided:
                 rec.n_decided = snap.n_times
                 out.append(("decide", tid, ""))

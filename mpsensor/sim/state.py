@@ -488,10 +488,7 @@ class GameState:
         return self.settle(items)
 
     def restart_track(self, target: int) -> list[int]:
-        """A reflecting target bounced.  With ground-truth association the oracle
-        restarts its track (its detections so far lie on another line): the
-        track is deleted, with its consequences (:meth:`settle`); the associator
-        is told nothing (its track leaves S by its estimate)."""
+        """A target bounced: the oracle deletes its track (:meth:`settle`)."""
         _, items = self.book.restart(target, "its target bounced (ground truth)", self.time)
         return self.settle(items)
 
@@ -503,7 +500,7 @@ class GameState:
         observation round is not played again; each cancelled pursuit or
         deployment is logged ``"cancel"`` (the capturing pursuer's is not).
         A pursued track that is no longer fully observed loses its pursuer
-        (logged ``"cancel"``).  The records of the targets follow.
+        (logged ``"cancel"``); a new leg: :meth:`replan_on_leg`.  The records of the targets follow.
 
         Returns
         -------
@@ -516,14 +513,26 @@ class GameState:
                 self._gone(tid, why)
             elif what == "demoted":
                 rec = self.book.live[tid]
-                i = rec.pursuer
-                rec.pursuer = None
+                i, rec.pursuer = rec.pursuer, None
                 if i is not None:
                     self._end_pursuit(i, tid, "its track is no longer fully observed")
+            elif what == "manoeuvred":  # a "decide" item follows (new times)
+                self.replan_on_leg(tid, why)
             else:
                 decide.append(tid)
         self._refresh_targets()
         return sorted(set(decide))
+
+    def replan_on_leg(self, track: int, why: str) -> None:
+        """A track's new leg (``why``): logged; its pursuer re-plans on it now."""
+        rec = self.book.live[track]
+        i, j = rec.pursuer, self.book.target_of(track)
+        self.log(EventKind.MANOEUVRE, None, i, j, why, track=track)
+        if i is not None and self.sensors[i].pursuing == track:
+            rec.missed_since, self.sensors[i].last_plan = None, self.time
+            plan = self.planner.plan_interception(i, track)
+            if plan is not None and plan.status.ok and math.isfinite(plan.time):
+                self.follow(i, plan.waypoints, PathKind.REPLAN)
 
     def _end_pursuit(self, sensor: int, track: int, why: str) -> None:
         self.stop(sensor)

@@ -410,6 +410,7 @@ def test_vocabularies_are_enums():
         "update",
         "bounce",
         "cancel",
+        "manoeuvre",
     )
     assert tuple(m.value for m in SensorMode) == ("detection", "pursuit")
     assert [k.value for k in PathKind] == ["deploy", "pursue", "replan", "update", "agent"]

@@ -1,0 +1,168 @@
+r"""Manoeuvres: a track is a sequence of straight legs; the change-point test (layer 2).
+
+A confirmed track's estimate is the straight line of its *current leg*.  A
+target that changes course (a bounce at a wall, a turn) makes detections
+that fail that line; :func:`change_point` decides whether a set of them,
+``new`` (at least 2 distinct times, all after the leg's last detection
+:math:`t_\ell`), starts a new leg of the same track.  It holds when all of
+
+1. **residual** (one line): the leg's detections together with ``new`` fail
+   the fit gate of :mod:`~mpsensor.association.gates`
+   (:math:`\sum\lVert r\rVert^2 > \chi^2_{2n-4}(P)\,\sigma^2`; noise-free:
+   RMS > ``1e-9 L``), so one straight line does not explain them;
+2. **a leg**: ``new`` passes the gates of one target (fit, speed in
+   ``[speed_min, speed_max]`` within the noise, through S, disk entries)
+   except the entry gate (the new leg starts inside S);
+3. **continuity**: some change time :math:`\tau \in [t_\ell, t_1]`
+   (:math:`t_1`: the first time of ``new``) puts both lines at one point:
+   with :math:`d(\tau) = p_\mathrm{old}(\tau) - p_\mathrm{new}(\tau)` and
+   :math:`s^2(\tau) = \sigma_\mathrm{old}^2(\tau) + \sigma_\mathrm{new}^2(\tau)`
+   (the lines' position variances per coordinate, least-squares theory),
+   :math:`c^2 = \min_\tau \lVert d\rVert^2 / s^2 \le \chi^2_2(P)`;
+   noise-free, :math:`\min_\tau \lVert d\rVert \le` :data:`CONTINUITY_RTOL`
+   ``L``;
+4. **odds**: the change explains ``new`` better than an unrelated new target
+   by a likelihood ratio :math:`\Lambda \ge` ``manoeuvre_odds``:
+
+   .. math::
+
+      \Lambda = \frac{L^2}{2\pi s^2(\tau)}\, e^{-c^2/2}
+        \cdot \frac{(1-p)^{n_\mathrm{change}}}{(1-p)^{n_\mathrm{stay}}}
+
+   (a new target's position at :math:`\tau` is uniform on S, area
+   :math:`L^2`; the change's is normal about the old leg's), times the
+   negative evidence: :math:`n_\mathrm{stay}` silent entries or scans of
+   the old line continued to now (an unrelated target would leave the old
+   one on it), :math:`n_\mathrm{change}` of the old line up to
+   :math:`\tau` and of the new one from :math:`\tau`.  :math:`\Lambda` is
+   infinite noise-free (continuity at a point), when ``new`` fails the
+   entry gate (no new target could be on that line), or when
+   :math:`p = 1` and :math:`n_\mathrm{stay} > 0`; zero when :math:`p = 1`
+   and :math:`n_\mathrm{change} > 0`.
+
+The change time is the minimiser :math:`\tau` of (3): with noise on 257
+points of :math:`[t_\ell, t_1]`, noise-free in closed form
+(:math:`d` is linear in :math:`\tau`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from mpsensor.association.gates import Gates, Line
+
+__all__ = ["CONTINUITY_RTOL", "ChangePoint", "continuity", "odds"]
+
+#: Noise-free continuity tolerance, of the side ``L``: 1000 times the gates'
+#: ``LENGTH_RTOL``, since a two-point line extrapolated over a gap longer
+#: than its own baseline multiplies its rounding errors by that ratio.
+CONTINUITY_RTOL = 1e-6
+
+_GRID = 257
+
+
+@dataclass(frozen=True)
+class ChangePoint:
+    """The continuity of two lines across a gap (:func:`continuity`).
+
+    Attributes
+    ----------
+    tau : float
+        The change time, s.
+    c2 : float
+        :math:`\\lVert d(\\tau)\\rVert^2 / s^2(\\tau)` (noise-free:
+        :math:`\\lVert d(\\tau)\\rVert^2`, m^2).
+    s2 : float
+        :math:`s^2(\\tau)`, m^2 (0 noise-free).
+    ok : bool
+        Whether the continuity test (3) holds.
+    """
+
+    tau: float
+    c2: float
+    s2: float
+    ok: bool
+
+    def log_odds(self, side: float) -> float:
+        """:math:`\\log` of the positive-evidence factor of :math:`\\Lambda`
+        (infinite noise-free)."""
+        if not self.ok:
+            return -math.inf
+        if self.s2 <= 0:
+            return math.inf
+        return math.log(side * side / (2 * math.pi * self.s2)) - 0.5 * self.c2
+
+
+def continuity(gates: Gates, old: Line, new: Line, t_last: float, t_first: float) -> ChangePoint:
+    """Test (3) of the module docstring: do ``old`` and ``new`` meet in ``[t_last, t_first]``?
+
+    Parameters
+    ----------
+    gates : Gates
+        The problem (noise, side, gate probability).
+    old, new : Line
+        The current leg's line and the candidate leg's.
+    t_last, t_first : float
+        The old leg's last detection time and the new set's first, s
+        (``t_last <= t_first``).
+
+    Returns
+    -------
+    ChangePoint
+    """
+    s = gates.settings
+    b = old.v - new.v
+    a = old.p0 - old.v * old.tc - new.p0 + new.v * new.tc  # d(tau) = a + b tau
+    if s.noise <= 0:
+        bb = float(b @ b)
+        tau = t_last if bb == 0 else float(np.clip(-float(a @ b) / bb, t_last, t_first))
+        d = a + b * tau
+        c2 = float(d @ d)
+        return ChangePoint(tau, c2, 0.0, c2 <= (CONTINUITY_RTOL * s.side) ** 2)
+    taus = np.linspace(t_last, t_first, _GRID)
+    d = a[None, :] + np.outer(taus, b)
+    var = s.noise**2 * (
+        1.0 / old.n
+        + (taus - old.tc) ** 2 / old.s_tt
+        + 1.0 / new.n
+        + (taus - new.tc) ** 2 / new.s_tt
+    )
+    c2s = np.einsum("ij,ij->i", d, d) / var
+    k = int(np.argmin(c2s))
+    c2 = float(c2s[k])
+    return ChangePoint(float(taus[k]), c2, float(var[k]), c2 <= gates.g2)
+
+
+def odds(
+    point: ChangePoint, side: float, p_detect: float, n_change: int, n_stay: int, entered: bool
+) -> float:
+    """:math:`\\log\\Lambda` of test (4) (module docstring).
+
+    Parameters
+    ----------
+    point : ChangePoint
+    side : float
+        m.
+    p_detect : float
+    n_change, n_stay : int
+        Silent entries or scans under the change, and with the old line kept.
+    entered : bool
+        Whether the new leg's line passes the entry gate (a new target could
+        be on it).
+    """
+    if not point.ok:
+        return -math.inf
+    if p_detect >= 1.0:
+        if n_change > 0:
+            return -math.inf
+        if n_stay > 0:
+            return math.inf
+    if not entered:
+        return math.inf
+    base = point.log_odds(side)
+    if p_detect < 1.0:
+        base += (n_change - n_stay) * math.log(1.0 - p_detect)
+    return base

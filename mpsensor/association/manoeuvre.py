@@ -1,0 +1,229 @@
+"""The associator's legs: new legs of confirmed tracks (layer 2).
+
+:class:`LegSteps` is the part of :class:`~mpsensor.association.Associator`
+that keeps each confirmed track's closed legs and, at every update, tries
+the detections no confirmed track took as the start of a new leg of one
+(the change-point test of :mod:`~mpsensor.association.legs`).
+"""
+
+from __future__ import annotations
+
+import bisect
+import dataclasses
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from mpsensor.association.legs import continuity, odds
+from mpsensor.association.records import Leg, TrackChange, TrackEvent
+from mpsensor.tracks import TrackState
+
+__all__ = ["LegSteps"]
+
+#: Most candidate legs kept per track (those that pass the continuity test
+#: but fall short of the odds, waiting for one more detection).
+MAX_PENDING = 32
+
+#: Most tracks kept after their line left S (a target may have turned
+#: before: a bounce at a wall), the oldest forgotten first.
+MAX_EXITED = 64
+
+#: Why a track whose line left S is deleted (the associator's words).
+LEFT_S = "left S by its estimate"
+
+
+@dataclass
+class _Exited:
+    """A confirmed track deleted because its line left S: what restores it."""
+
+    hyp: Any
+    members: tuple[int, ...]
+    legs: list[tuple[tuple[int, ...], float, float]]
+    leg_start: float | None
+    until: float  # s: forgotten after
+
+
+class LegSteps:
+    """Legs of confirmed tracks (a mixin of the associator; its state is the
+    associator's ``_legs``, ``_leg_start`` and ``_pending``)."""
+
+    _legs: dict[int, list[tuple[tuple[int, ...], float, float]]]
+    _leg_start: dict[int, float]
+    _pending: dict[int, list[tuple[int, ...]]]
+    _exited: dict[int, _Exited]
+    _snap: dict[int, Any]
+    _history: dict[int, Any]
+    _confirmed: dict[int, Any]
+    _members: dict[int, tuple[int, ...]]
+    _retired: set[int]
+    _pool: list[Any]
+    _times: list[float]
+    _pos: list[tuple[float, float]]
+    _dets: list[Any]
+    _gate: Any
+    _silence: Any
+    settings: Any
+
+    def _prior(self, tid: int) -> tuple[int, ...]:
+        """The detections of a track's closed legs, oldest first."""
+        return tuple(i for dets, _, _ in self._legs.get(tid, ()) for i in dets)
+
+    def _leg_records(self, tid: int) -> tuple[Leg, ...]:
+        """The legs of a track with more than one (empty otherwise)."""
+        if tid not in self._legs:
+            return ()
+        out = [
+            Leg(start, end, self._detections(dets), self._estimate(dets, confirmed=True))
+            for dets, start, end in self._legs[tid]
+        ]
+        cur = self._confirmed[tid].dets
+        cur_est = self._estimate(cur, confirmed=True)
+        out.append(Leg(self._leg_start[tid], None, self._detections(cur), cur_est))
+        return tuple(out)
+
+    def _detections(self, idx: tuple[int, ...]) -> tuple[Any, ...]:
+        return tuple(self._dets[i] for i in idx)
+
+    def _new_legs(self, free: list[list[int]], t: float, changes: list[TrackChange]) -> list[Any]:
+        """Each free group, with earlier unclaimed detections (or a pending
+        candidate), tried as the start of a new leg of every confirmed track;
+        the groups left for the hypotheses are returned."""
+        self._exited = {tid: x for tid, x in self._exited.items() if x.until >= t}
+        if not (self._confirmed or self._exited) or not free:
+            return free
+        out = []
+        for g in free:
+            best = None
+            claimed = self._retired.union(*(self._members[tid] for tid in self._confirmed))
+            heads = [(tid, self._confirmed[tid]) for tid in sorted(self._confirmed)]
+            heads += [(tid, self._exited[tid].hyp) for tid in sorted(self._exited)]
+            for tid, h in heads:
+                found = self._try_leg(tid, h, g, t, claimed)
+                if found is not None and (best is None or found[0] > best[0]):
+                    best = (*found, tid)
+            if best is None:
+                out.append(g)
+                continue
+            tid, restored = best[3], best[3] in self._exited
+            if restored:
+                self._restore(tid)
+            self._apply_leg(tid, best[1], best[2], t, changes, restored=restored)
+        return out
+
+    def _keep_exited(self, tid: int, t: float) -> None:
+        """Remember a confirmed track whose line left S (deleted now)."""
+        h = self._confirmed[tid]
+        first = np.asarray(self._pos[h.dets[-1]])
+        until = t + self._gate.age(first)
+        legs = list(self._legs.get(tid, ()))
+        x = _Exited(h, self._members[tid], legs, self._leg_start.get(tid), until)
+        self._exited[tid] = x
+        while len(self._exited) > MAX_EXITED:
+            del self._exited[min(self._exited)]
+
+    def _restore(self, tid: int) -> None:
+        """Bring back a track deleted because its line left S (same id)."""
+        x = self._exited.pop(tid)
+        self._confirmed[tid] = x.hyp
+        self._members[tid] = x.members
+        if x.legs:
+            self._legs[tid] = x.legs
+            self._leg_start[tid] = x.leg_start
+        self._snap[tid] = dataclasses.replace(self._history[tid], deleted=None, reason="")
+
+    def _candidates(
+        self, tid: int, h: Any, g: list[int], t: float, claimed: set[int]
+    ) -> list[tuple]:
+        """Candidate new legs of track ``tid`` ending with group ``g``: an earlier
+        unclaimed detection after the leg's last one, within reach of the old
+        line (speed_max plus the noise), and ``g``; or a pending candidate and ``g``."""
+        s = self.settings
+        t_last = max(self._times[i] for i in h.dets)
+        lo = bisect.bisect_right(self._times, t_last + s.time_tol)
+        hi = bisect.bisect_left(self._times, t - s.time_tol)
+        js = [j for j in range(lo, hi) if j not in claimed]
+        cands: list[tuple] = []
+        if js:
+            z = np.array([self._pos[j] for j in js])
+            tj = np.array([self._times[j] for j in js])
+            q = h.line.at(t_last)
+            slack = 4 * self._gate.g1 * s.noise + 2 * self._gate.tol
+            slack += self._gate.g1 * self._gate.sd_at(h.line, t_last)
+            reach = np.hypot(*(z - q).T) <= s.speed_max * (tj - t_last) * (1 + 1e-9) + slack
+            cands += [(j, *g) for j, ok in zip(js, reach, strict=True) if ok]
+        for p in self._pending.get(tid, ()):
+            if not (set(p) & claimed) and max(self._times[i] for i in p) < t - s.time_tol:
+                cands.append((*p, *g))
+        return cands
+
+    def _try_leg(self, tid: int, h: Any, g: list[int], t: float, claimed: set[int]) -> tuple | None:
+        """The best new leg of ``tid`` ending with ``g``: (log odds, detections,
+        change time), or None; candidates short of the odds become pending."""
+        s = self.settings
+        if h.line is None:
+            return None
+        t_last = max(self._times[i] for i in h.dets)
+        best = None
+        need = math.log(s.manoeuvre_odds)
+        for cand in self._candidates(tid, h, g, t, claimed):
+            n_times, line = self._line_of(cand)
+            if line is None or n_times < 2:
+                continue
+            t_first = min(self._times[i] for i in cand)
+            cp = continuity(self._gate, h.line, line, t_last, t_first)
+            if not cp.ok:
+                continue
+            tc, zc = self._arrays(cand)
+            entries = [self._dets[i].entry for i in cand]
+            if not self._gate.consistent(tc, zc, entries, enter_s=False):
+                continue
+            if self._gates([*h.dets, *cand]):
+                continue  # one line explains them
+            n_change = n_stay = 0
+            if self._silence is not None:
+                n_stay = int(self._silence(h.line, t_last, t))
+                n_change = int(self._silence(h.line, t_last, cp.tau))
+                n_change += int(self._silence(line, cp.tau, t))
+            lo = odds(cp, s.side, s.p_detect, n_change, n_stay, self._gate.entered(line))
+            if lo >= need:
+                if best is None or (lo, len(cand)) > (best[0], len(best[1])):
+                    best = (lo, cand, cp.tau)
+            elif lo > -math.inf:
+                pend = self._pending.setdefault(tid, [])
+                if cand not in pend:
+                    pend.append(cand)
+                    del pend[:-MAX_PENDING]
+        return best
+
+    def _apply_leg(
+        self,
+        tid: int,
+        dets: tuple[int, ...],
+        tau: float,
+        t: float,
+        changes: list[TrackChange],
+        *,
+        restored: bool = False,
+    ) -> None:
+        """Close the current leg of ``tid`` at ``tau``; ``dets`` are its new leg."""
+        h = self._confirmed[tid]
+        start = self._leg_start.get(tid, min(self._times[i] for i in h.dets))
+        self._legs.setdefault(tid, []).append((h.dets, start, tau))
+        self._leg_start[tid] = tau
+        n_times, line = self._line_of(dets)
+        self._confirmed[tid] = dataclasses.replace(
+            h, dets=tuple(dets), n_times=n_times, line=line, last=t, silent=0
+        )
+        self._members[tid] = self._prior(tid) + tuple(dets)
+        taken = set(dets)
+        self._pool = [p for p in self._pool if not (p.key & taken)]
+        self._pending.pop(tid, None)
+        for other, pend in self._pending.items():
+            self._pending[other] = [p for p in pend if not (set(p) & taken)]
+        words = f"new leg from t = {tau:.6g} s ({len(dets)} detections)"
+        if restored:
+            words += "; back after its line left S"
+        changes.append(TrackChange(tid, TrackEvent.EXTENDED, TrackState.FULLY_OBSERVED))
+        changes.append(TrackChange(tid, TrackEvent.MANOEUVRED, TrackState.FULLY_OBSERVED, words))
