@@ -24,7 +24,7 @@ import pytest
 from mpsensor.association import Associator, consistent
 from mpsensor.io import load_scenario
 from mpsensor.scenario import GameConfig, Platform, Scenario, Sensor, Target, Workspace
-from mpsensor.sim import GameState, StaticPolicy, simulate
+from mpsensor.sim import GameState, StaticPolicy, network, simulate
 from mpsensor.sim.network import TrackBook, association_settings
 from mpsensor.sweep import SweepSpec
 from mpsensor.sweep.games import make_game
@@ -196,17 +196,29 @@ def test_a_pursuit_ends_when_the_track_says_its_target_left_s(association):
     assert (o.fate, o.stage) == ("escaped", "pursued")
 
 
-def test_a_bounce_drops_the_pursued_track_and_a_new_one_starts():
+def _bounce_game(monkeypatch=None, *, manoeuvres=True):
     """A reflecting target turns at the right wall while it is pursued (a
-    capture needs 5 s close to it): the associator is not told, the
-    estimate leaves S at the wall, the pursuit is cancelled there; the
-    detections of the way back make a new track."""
+    capture needs 5 s close to it)."""
+    if not manoeuvres:
+        plain = network.association_settings
+        monkeypatch.setattr(
+            network,
+            "association_settings",
+            lambda sc, cfg: dataclasses.replace(plain(sc, cfg), manoeuvres=False),
+        )
     target = Target(None, 0.0, 0.45, start=(0.5, 5.2), motion="reflect")
     sensors = tuple(Sensor((x, 5.0), 0.8, platform=PLAT) for x in (4.0, 6.0, 8.0))
     sensors += (Sensor((9.0, 8.5), 0.6, platform=PLAT, v_max=1.0, omega_max=2.0),)
     sc = Scenario(Workspace(10.0), sensors, (target,), k=3)
     cfg = GameConfig(dt=0.1, t_max=40.0, policy="static", capture_timeframe=5.0)
-    res = simulate(sc, cfg)
+    return simulate(sc, cfg)
+
+
+def test_a_bounce_drops_the_pursued_track_and_a_new_one_starts(monkeypatch):
+    """Without legs (``manoeuvres=False``): the associator is not told, the
+    estimate leaves S at the wall, the pursuit is cancelled there; the
+    detections of the way back make a new track."""
+    res = _bounce_game(monkeypatch, manoeuvres=False)
     bounce = res.events_of("bounce")[0]
     assert bounce.time == pytest.approx(9.5 / 0.45)
     (first, *_) = res.events_of("pursue")
@@ -215,6 +227,26 @@ def test_a_bounce_drops_the_pursued_track_and_a_new_one_starts():
     assert cancels[0].track == first.track
     back = [e for e in res.events_of("detect") if e.time > bounce.time]
     assert back and all(e.track != first.track for e in back)
+    assert not res.events_of("manoeuvre")
+
+
+def test_a_bounce_is_a_new_leg_of_the_pursued_track():
+    """With legs: the pursuit is cancelled when the estimate leaves S at the
+    wall; the second detection of the way back makes a new leg of the same
+    track, from the bounce (logged "manoeuvre"), and it is pursued again
+    and captured."""
+    res = _bounce_game()
+    bounce = res.events_of("bounce")[0]
+    (first, *later) = res.events_of("pursue")
+    (leg,) = res.events_of("manoeuvre")
+    assert leg.track == first.track and leg.target == 0
+    tau = float(leg.detail.split("t = ")[1].split(" s")[0])
+    assert tau == pytest.approx(bounce.time, abs=1e-4)
+    back = [e for e in res.events_of("detect") if e.time > bounce.time]
+    assert back[1].time == leg.time and all(e.track == first.track for e in back[1:])
+    assert later and later[0].time == leg.time and later[0].track == first.track
+    (cap,) = res.events_of("capture")
+    assert cap.track == first.track and res.summary.end_reason == "captured"
 
 
 class _FalseTrackPolicy(StaticPolicy):
