@@ -152,7 +152,13 @@ class LegSteps:
             slack = 4 * self._gate.g1 * s.noise + 2 * self._gate.tol
             slack += self._gate.g1 * self._gate.sd_at(h.line, t_last)
             reach = np.hypot(*(z - q).T) <= s.speed_max * (tj - t_last) * (1 + 1e-9) + slack
-            cands += [(j, *g) for j, ok in zip(js, reach, strict=True) if ok]
+            # the speed gate of test (2) on the pair (j, g), as loose as its
+            # loosest case (one detection in g: s_tt = dt^2 / 2)
+            dt = t - tj
+            speed = np.hypot(*(np.mean([self._pos[i] for i in g], axis=0) - z).T) / dt
+            slack_v = self._gate.g1 * s.noise * math.sqrt(2.0) / dt + 1e-9 * s.speed_max
+            fast = (speed <= s.speed_max + slack_v) & (speed >= s.speed_min - slack_v)
+            cands += [(j, *g) for j, ok in zip(js, reach & fast, strict=True) if ok]
         for p in self._pending.get(tid, ()):
             if not (set(p) & claimed) and max(self._times[i] for i in p) < t - s.time_tol:
                 cands.append((*p, *g))
