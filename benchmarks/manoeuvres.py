@@ -143,6 +143,20 @@ def splits(book) -> tuple[int, int, int, int]:
     return n, split, legs, extra
 
 
+def wrong_legs(book) -> tuple[int, int]:
+    """(new legs, wrong ones) of a game: a new leg is wrong when one of its
+    detections is not of the target of the track's first leg."""
+    n = bad = 0
+    for tr in book.tracker.all_tracks:
+        if not tr.legs:
+            continue
+        j = _majority(book, tr.legs[0].detections)
+        for leg in tr.legs[1:]:
+            n += 1
+            bad += any(book.truth(d) != j for d in leg.detections)
+    return n, bad
+
+
 def found(res, book) -> tuple[int, int, list[float]]:
     """(eligible bounces, found ones, |tau - t_b| of those found) of a reflect game."""
     tracks = [tr for tr in book.tracker.all_tracks if tr.confirmed is not None]
@@ -193,10 +207,12 @@ def measure_splits(n: int, n_reflect: int) -> list[dict]:
                 acc = np.zeros(4, int)
                 el = hit = 0
                 errs: list[float] = []
+                new_legs = np.zeros(2, int)
                 m = n if motion == "cross" else n_reflect
                 t_max = T_WATCH if motion == "cross" else T_WATCH_REFLECT
                 for _, sc, cfg in games(motion, range(m), noise=noise, rate=rate, t_max=t_max):
                     res, book = play(sc, cfg, watch=True)
+                    new_legs += wrong_legs(book)
                     if motion == "cross":
                         acc += splits(book)
                     else:
@@ -208,7 +224,7 @@ def measure_splits(n: int, n_reflect: int) -> list[dict]:
                     row |= dict(
                         true_tracks=int(acc[0]),
                         split=int(acc[1]),
-                        split_rate=round(acc[1] / max(acc[0], 1), 4),
+                        split_rate=round(float(acc[1] / max(acc[0], 1)), 4),
                         split_ci=wilson(int(acc[1]), int(acc[0])),
                         legs=int(acc[2]),
                         false_legs=int(acc[3]),
@@ -223,6 +239,11 @@ def measure_splits(n: int, n_reflect: int) -> list[dict]:
                         tau_error_max=round(max(errs), 6) if errs else None,
                         tau_error_median=round(float(np.median(errs)), 6) if errs else None,
                     )
+                row |= dict(
+                    new_legs=int(new_legs[0]),
+                    wrong_new_legs=int(new_legs[1]),
+                    wrong_ci=wilson(int(new_legs[1]), int(new_legs[0])),
+                )
                 row["wall_s"] = round(time.perf_counter() - t0, 1)
                 print(row, flush=True)
                 rows.append(row)

@@ -20,7 +20,14 @@ that fail that line; :func:`change_point` decides whether a set of them,
    (the lines' position variances per coordinate, least-squares theory),
    :math:`c^2 = \min_\tau \lVert d\rVert^2 / s^2 \le \chi^2_2(P)`;
    noise-free, :math:`\min_\tau \lVert d\rVert \le` :data:`CONTINUITY_RTOL`
-   ``L``;
+   ``L``.  The continuity is *informative* only when the change point
+   :math:`p_\mathrm{old}(\tau)` is outside the gate of the first new
+   detection (:math:`\lVert p_\mathrm{old}(\tau) - p_\mathrm{new}(t_1)\rVert^2
+   > \chi^2_2(P)\, s^2(\tau)`; noise-free: farther than the tolerance):
+   otherwise a point at the change time and a false alarm at an admissible
+   speed from it pass whatever the alarm's direction, and the candidate
+   waits for one more detection time (3 points: the fit gate of (2) then
+   tests the direction);
 4. **odds**: the change explains ``new`` better than an unrelated new target
    by a likelihood ratio :math:`\Lambda \ge` ``manoeuvre_odds``:
 
@@ -79,12 +86,15 @@ class ChangePoint:
         :math:`s^2(\\tau)`, m^2 (0 noise-free).
     ok : bool
         Whether the continuity test (3) holds.
+    informative : bool
+        Whether the change point is outside the first new detection's gate.
     """
 
     tau: float
     c2: float
     s2: float
     ok: bool
+    informative: bool = True
 
     def log_odds(self, side: float) -> float:
         """:math:`\\log` of the positive-evidence factor of :math:`\\Lambda`
@@ -121,7 +131,9 @@ def continuity(gates: Gates, old: Line, new: Line, t_last: float, t_first: float
         tau = t_last if bb == 0 else float(np.clip(-float(a @ b) / bb, t_last, t_first))
         d = a + b * tau
         c2 = float(d @ d)
-        return ChangePoint(tau, c2, 0.0, c2 <= (CONTINUITY_RTOL * s.side) ** 2)
+        tol2 = (CONTINUITY_RTOL * s.side) ** 2
+        e = old.at(tau) - new.at(t_first)
+        return ChangePoint(tau, c2, 0.0, c2 <= tol2, float(e @ e) > tol2)
     taus = np.linspace(t_last, t_first, _GRID)
     d = a[None, :] + np.outer(taus, b)
     var = s.noise**2 * (
@@ -132,8 +144,10 @@ def continuity(gates: Gates, old: Line, new: Line, t_last: float, t_first: float
     )
     c2s = np.einsum("ij,ij->i", d, d) / var
     k = int(np.argmin(c2s))
-    c2 = float(c2s[k])
-    return ChangePoint(float(taus[k]), c2, float(var[k]), c2 <= gates.g2)
+    c2, tau = float(c2s[k]), float(taus[k])
+    e = old.at(tau) - new.at(t_first)
+    informative = float(e @ e) > gates.g2 * float(var[k])
+    return ChangePoint(tau, c2, float(var[k]), c2 <= gates.g2, informative)
 
 
 def odds(
@@ -153,7 +167,7 @@ def odds(
         Whether the new leg's line passes the entry gate (a new target could
         be on it).
     """
-    if not point.ok:
+    if not (point.ok and point.informative):
         return -math.inf
     if p_detect >= 1.0:
         if n_change > 0:

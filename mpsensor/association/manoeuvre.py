@@ -196,7 +196,7 @@ class LegSteps:
             if lo >= need:
                 if best is None or (lo, len(cand)) > (best[0], len(best[1])):
                     best = (lo, cand, cp.tau)
-            elif lo > -math.inf:
+            elif lo > -math.inf or not cp.informative:
                 pend = self._pending.setdefault(tid, [])
                 if cand not in pend:
                     pend.append(cand)
