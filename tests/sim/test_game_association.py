@@ -437,3 +437,35 @@ def test_association_settings_of_a_game():
         GameConfig(target_speed_min=1.0, target_speed_max=0.5)
     g = GameState(sc, cfg)
     assert g.book.settings == s.__class__(**{**dataclasses.asdict(association_settings(sc, cfg))})
+
+
+def test_a_pursuit_is_replanned_on_a_new_leg():
+    """A target at 0.45 m/s along y = 2 turns by 90 degrees at t = 9 s while it
+    is pursued: the second detection after the turn makes a new leg of its
+    track (from t = 9 s); the game logs "manoeuvre" with the pursuer and the
+    pursuer re-plans at once (a ``replan`` path), still after that track."""
+    from mpsensor.sim.records import PathKind
+
+    g = GameState(load_scenario("problems/scenario2.toml"), GameConfig(dt=0.1))
+
+    def pos(t):
+        return (1.0 + 0.45 * t, 2.0) if t <= 9 else (5.05, 2.0 + 0.45 * (t - 9))
+
+    for k, t in enumerate((1.0, 4.0, 7.0)):
+        g.time = t
+        g.observe([Detection(t, pos(t), k, target=0)])
+    plan = g.planner.plan_interception(1, 1)
+    assert plan is not None and plan.status.ok and g.pursue(1, 1, plan)
+    for k, t in enumerate((11.0, 13.0)):
+        g.time = t
+        _, decide = g.observe([Detection(t, pos(t), 3 + k, target=0)])
+    assert decide == [1]
+    (leg,) = [e for e in g.journal.events if e.kind == "manoeuvre"]
+    assert (leg.time, leg.sensor, leg.track, leg.target) == (13.0, 1, 1, 0)
+    assert "new leg from t = 9 s" in leg.detail
+    paths = [(p.time, p.sensor, p.kind) for p in g.journal.planned_paths(20.0)]
+    assert paths == [(7.0, 1, PathKind.PURSUE), (13.0, 1, PathKind.REPLAN)]
+    assert g.sensors[1].pursuing == 1 and g.book.live[1].pursuer == 1
+    tr = g.book.live[1].track
+    assert [leg.start for leg in tr.legs] == [1.0, 9.0] and tr.estimate.speed == pytest.approx(0.45)
+    assert list(g.book.live) == [1]  # the tentative track of t = 11 s is explained otherwise
