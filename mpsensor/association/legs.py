@@ -2,9 +2,10 @@ r"""Manoeuvres: a track is a sequence of straight legs; the change-point test (l
 
 A confirmed track's estimate is the straight line of its *current leg*.  A
 target that changes course (a bounce at a wall, a turn) makes detections
-that fail that line; :func:`change_point` decides whether a set of them,
-``new`` (at least 2 distinct times, all after the leg's last detection
-:math:`t_\ell`), starts a new leg of the same track.  It holds when all of
+that fail that line; the change-point test (:func:`continuity`,
+:func:`odds`) decides whether a set of them, ``new`` (at least 2 distinct
+times, all after the leg's last detection :math:`t_\ell`), starts a new
+leg of the same track.  It holds when all of
 
 1. **residual** (one line): the leg's detections together with ``new`` fail
    the fit gate of :mod:`~mpsensor.association.gates`
