@@ -196,12 +196,12 @@ def found(res, book) -> tuple[int, int, list[float]]:
     return eligible, hit, errors
 
 
-def measure_splits(n: int, n_reflect: int) -> list[dict]:
+def measure_splits(n: int, n_reflect: int, noises=NOISES) -> list[dict]:
     """Watched streams (:class:`WatchPolicy`): straight targets, ``n`` per
     setting, ``T_WATCH`` s; reflecting ones, ``n_reflect``, ``T_WATCH_REFLECT`` s."""
     rows = []
     for motion in ("cross", "reflect"):
-        for noise in NOISES:
+        for noise in noises:
             for rate in RATES:
                 t0 = time.perf_counter()
                 acc = np.zeros(4, int)
@@ -290,7 +290,9 @@ def measure_pursuit(n: int) -> dict:
     return out
 
 
-def main(n: int = 200, n_reflect: int = 100, n_pursuit: int = 200) -> dict:
+def main(n: int = 200, n_reflect: int = 100, n_pursuit: int = 200, noises=NOISES) -> dict:
+    """All three measurements (``n_pursuit = 0``: no pursuit games; ``noises``:
+    the noise levels of 1 and 2)."""
     commit = subprocess.run(
         ["git", "rev-parse", "HEAD"], capture_output=True, text=True, cwd=Path(__file__).parent
     ).stdout.strip()
@@ -298,8 +300,8 @@ def main(n: int = 200, n_reflect: int = 100, n_pursuit: int = 200) -> dict:
         commit=commit,
         command=f"PYTHONPATH=$PWD python benchmarks/manoeuvres.py {n} {n_reflect} {n_pursuit}",
         tau_tolerance_s=TAU_TOL,
-        splits_and_found=measure_splits(n, n_reflect),
-        pursuit=measure_pursuit(n_pursuit),
+        splits_and_found=measure_splits(n, n_reflect, noises),
+        pursuit=measure_pursuit(n_pursuit) if n_pursuit else None,
     )
     OUT.parent.mkdir(parents=True, exist_ok=True)
     OUT.write_text(json.dumps(out, indent=1) + "\n")
@@ -308,4 +310,4 @@ def main(n: int = 200, n_reflect: int = 100, n_pursuit: int = 200) -> dict:
 
 if __name__ == "__main__":
     args = [int(a) for a in sys.argv[1:4]]
-    main(*args)
+    main(*args, **({"noises": tuple(map(float, sys.argv[4].split(",")))} if sys.argv[4:] else {}))

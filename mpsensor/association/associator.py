@@ -256,11 +256,17 @@ class Associator(TrackerBase, LegSteps):
         """Delete a live track; ``retire``: its detections with it."""
         members = self._members[tid]
         self._refresh_one(tid, t, members)
-        if self.settings.manoeuvres and tid in self._confirmed and reason == LEFT_S:
-            self._keep_exited(tid, t)
+        exited = self.settings.manoeuvres and tid in self._confirmed and reason == LEFT_S
+        if exited:
+            self._keep_exited(tid, t)  # its pending candidate legs stay
         del self._members[tid]
         self._confirmed.pop(tid, None)
-        for book in (self._legs, self._leg_start, self._pending):
+        books = (
+            (self._legs, self._leg_start)
+            if exited
+            else (self._legs, self._leg_start, self._pending)
+        )
+        for book in books:
             book.pop(tid, None)
         if retire:
             self._retired.update(members)

@@ -91,6 +91,8 @@ class LegSteps:
         candidate), tried as the start of a new leg of every confirmed track;
         the groups left for the hypotheses are returned."""
         self._exited = {tid: x for tid, x in self._exited.items() if x.until >= t}
+        for tid in [k for k in self._pending if k not in self._confirmed and k not in self._exited]:
+            del self._pending[tid]
         if not (self._confirmed or self._exited) or not free:
             return free
         out = []
@@ -181,6 +183,8 @@ class LegSteps:
             cp = continuity(self._gate, h.line, line, t_last, t_first)
             if not cp.ok:
                 continue
+            if n_times > 2:  # the fit gate tests the direction
+                cp = dataclasses.replace(cp, informative=True)
             tc, zc = self._arrays(cand)
             entries = [self._dets[i].entry for i in cand]
             if not self._gate.consistent(tc, zc, entries, enter_s=False):
