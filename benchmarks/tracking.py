@@ -59,9 +59,14 @@ NOISES = (0.0, 0.02)
 MOTIONS = ("cross", "manoeuvre")
 TUNE_SEED = 100_000
 METRICS = ("ospa", "gospa", "purity", "completeness", "switches_per_target", "fragmentations")
-GRID = {
-    "gnn": dict(q=(1e-3, 1e-2, 1e-1), gate=(3.0, 5.0), min_points=(2, 3), hold=(5.0, 15.0)),
-    "jpda": dict(q=(1e-3, 1e-2, 1e-1), prob_detect=(0.3, 0.8), min_points=(2, 3), hold=(5.0, 15.0)),
+_Q = (1e-4, 1e-3, 1e-2, 1e-1)
+GRID = {  # per detection model and Stone Soup tracker
+    ("entry", "gnn"): dict(q=_Q, gate=(3.0, 5.0), min_points=(2, 3), hold=(5.0, 15.0, 30.0)),
+    ("entry", "jpda"): dict(
+        q=_Q, prob_detect=(0.3, 0.8), min_points=(2, 3), hold=(5.0, 15.0, 30.0)
+    ),
+    ("scan", "gnn"): dict(q=_Q, gate=(3.0, 5.0), min_points=(2, 3), hold=(2.0, 5.0, 15.0)),
+    ("scan", "jpda"): dict(q=_Q, prob_detect=(0.3, 0.8), min_points=(2, 3), hold=(2.0, 5.0, 15.0)),
 }
 
 
@@ -108,9 +113,9 @@ def tune(n_streams: int, trackers: list[str], models=MODELS) -> tuple[dict, dict
             make_stream(spec, TUNE_SEED + s) for spec in specs for s in range(n_streams // 2)
         ]
         for tr in trackers:
-            if tr not in GRID:
+            if (model, tr) not in GRID:
                 continue
-            grid = GRID[tr]
+            grid = GRID[(model, tr)]
             keys = list(grid)
             rows = []
             for combo in itertools.product(*(grid[k] for k in keys)):
@@ -272,7 +277,7 @@ def main(argv: list[str] | None = None) -> dict:
     root = Path(__file__).resolve().parent
     out = a.out or str(root / "results" / ("tracking_quick.json" if a.quick else "tracking.json"))
     t0 = time.perf_counter()
-    ss_trackers = [t for t in trackers if t in GRID]
+    ss_trackers = [t for t in trackers if t in ("gnn", "jpda")]
     if a.quick or not ss_trackers:
         params, scores = {(m, t): SSParams() for m in MODELS for t in ss_trackers}, {}
     else:
@@ -306,7 +311,7 @@ def main(argv: list[str] | None = None) -> dict:
         },
         "stonesoup_params": {f"{m}/{t}": dataclasses.asdict(p) for (m, t), p in params.items()},
         "tuning": {
-            "grid": GRID,
+            "grid": {f"{m}/{t}": g for (m, t), g in GRID.items()},
             "tune_streams_per_model": a.tune_streams,
             "seeds_from": TUNE_SEED,
             "setting": "fa 0.02, noise 0.02 m, cross + manoeuvre",
