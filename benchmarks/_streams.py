@@ -38,6 +38,7 @@ Gaussian, ``noise`` m per coordinate.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -79,11 +80,13 @@ class Field:
     turn_rate: float = 1.0 / 8.0  # course changes per second (manoeuvre)
     turn_sd: float = 0.8  # rad
 
+    @functools.lru_cache(maxsize=8)  # noqa: B019 (a few frozen fields: hashable, kept)
     def centres(self) -> np.ndarray:
         """The patrol centres (9, 2), m."""
         g = np.array([1.0, 3.0, 5.0]) * self.side / 6.0
         return np.array([(x, y) for y in g for x in g])
 
+    @functools.lru_cache(maxsize=8)  # noqa: B019
     def directions(self) -> np.ndarray:
         """Unit direction of each sensor's patrol (9, 2)."""
         a = np.arange(len(self.centres())) * math.pi / 9.0

@@ -280,3 +280,10 @@ def test_quick_run_through_the_associator(tmp_path):
         assert 0.0 <= m["ospa"]["mean"] <= 1.0 and 0.0 <= m["purity"]["mean"] <= 1.0
         assert m["ms_per_update"]["mean"] > 0
     assert doc["results"].keys() == saved["results"].keys()
+
+
+def test_the_package_never_imports_stonesoup():
+    from conftest import ROOT
+
+    hits = [p for p in (ROOT / "mpsensor").rglob("*.py") if "stonesoup" in p.read_text()]
+    assert hits == []
