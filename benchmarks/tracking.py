@@ -166,14 +166,14 @@ def _provenance() -> dict:
     }
 
 
-def evaluate(specs, trackers, n_streams: int, params: dict) -> dict:
+def evaluate(specs, trackers, n_streams: int, params: dict, fld=FIELD) -> dict:
     """Every tracker on the same streams of every setting: per-setting summaries."""
     out = {}
     for spec in specs:
         per = {tr: {k: [] for k in (*METRICS, "ms_per_update")} for tr in trackers}
         t0 = time.perf_counter()
         for seed in range(n_streams):
-            st = make_stream(spec, seed)
+            st = make_stream(spec, seed, fld)
             for tr in trackers:
                 p = {tr: params[(spec.model, tr)]} if (spec.model, tr) in params else None
                 for k, v in _values(run(st, tr, p), FIELD.n_targets).items():
@@ -233,6 +233,18 @@ def verdicts(results: dict) -> list[dict]:
     return out
 
 
+def markdown(doc: dict) -> str:
+    """The results of a saved run as a Markdown table (mean +- 95 % half-width)."""
+    cols = ["OSPA", "GOSPA", "purity", "completeness", "switches/target", "fragm.", "ms/update"]
+    lines = ["| setting | tracker | " + " | ".join(cols) + " |", "|---|---|" + "---:|" * len(cols)]
+    for name, r in doc["results"].items():
+        for tr, m in r["trackers"].items():
+            cells = [f"{m[k]['mean']:.3f} ± {m[k]['ci95']:.3f}" for k in METRICS]
+            cells.append(f"{m['ms_per_update']['mean']:.2f}")
+            lines.append(f"| {name} | {tr} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
 def merge(paths: list[str], out: str | None) -> dict:
     """One document from runs on disjoint settings (same commit and streams)."""
     docs = [json.loads(Path(p).read_text()) for p in paths]
@@ -267,7 +279,22 @@ def main(argv: list[str] | None = None) -> dict:
         metavar="JSON",
         help="merge the outputs of runs on disjoint settings into --out",
     )
+    ap.add_argument(
+        "--table",
+        default=None,
+        metavar="JSON",
+        help="print the Markdown table of a saved run and exit",
+    )
+    ap.add_argument(
+        "--turn-sd",
+        type=float,
+        default=None,
+        help="sd of the manoeuvres' turns, rad (default 0.8; for the cause experiment)",
+    )
     a = ap.parse_args(argv)
+    if a.table:
+        print(markdown(json.loads(Path(a.table).read_text())))
+        return {}
     if a.merge:
         return merge(a.merge, a.out)
     trackers = [t for t in a.trackers.split(",") if t]
@@ -283,13 +310,14 @@ def main(argv: list[str] | None = None) -> dict:
     else:
         models = [m for m in MODELS if any(s.model == m for s in specs)]
         params, scores = tune(a.tune_streams, ss_trackers, models)
-    print(f"field: {dataclasses.asdict(FIELD)}")
+    fld = FIELD if a.turn_sd is None else dataclasses.replace(FIELD, turn_sd=a.turn_sd)
+    print(f"field: {dataclasses.asdict(fld)}")
     print(f"frames every {FRAME_DT} s, empty steps every {STEP_DT} s; OSPA/GOSPA c = 1 m, p = 2")
     for (m, t), p in sorted(params.items()):
         print(f"stonesoup {m}/{t}: {dataclasses.asdict(p)}")
     print(f"{a.streams} streams per setting (seeds 0..{a.streams - 1})")
     print(HEAD)
-    results = evaluate(specs, trackers, a.streams, params)
+    results = evaluate(specs, trackers, a.streams, params, fld)
     ver = verdicts(results)
     for v in ver:
         print(
@@ -300,7 +328,7 @@ def main(argv: list[str] | None = None) -> dict:
         **_provenance(),
         "streams_per_setting": a.streams,
         "seeds": [0, a.streams - 1],
-        "field": dataclasses.asdict(FIELD),
+        "field": dataclasses.asdict(fld),
         "frame_dt_s": FRAME_DT,
         "step_dt_s": STEP_DT,
         "metrics": {
