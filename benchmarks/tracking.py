@@ -291,6 +291,12 @@ def main(argv: list[str] | None = None) -> dict:
         default=None,
         help="sd of the manoeuvres' turns, rad (default 0.8; for the cause experiment)",
     )
+    ap.add_argument(
+        "--params-from",
+        default=None,
+        metavar="JSON",
+        help="take the Stone Soup tuning from a saved run instead of tuning",
+    )
     a = ap.parse_args(argv)
     if a.table:
         print(markdown(json.loads(Path(a.table).read_text())))
@@ -305,7 +311,11 @@ def main(argv: list[str] | None = None) -> dict:
     out = a.out or str(root / "results" / ("tracking_quick.json" if a.quick else "tracking.json"))
     t0 = time.perf_counter()
     ss_trackers = [t for t in trackers if t in ("gnn", "jpda")]
-    if a.quick or not ss_trackers:
+    if a.params_from:
+        saved = json.loads(Path(a.params_from).read_text())["stonesoup_params"]
+        params = {tuple(k.split("/")): SSParams(**v) for k, v in saved.items()}
+        scores = {"from": a.params_from}
+    elif a.quick or not ss_trackers:
         params, scores = {(m, t): SSParams() for m in MODELS for t in ss_trackers}, {}
     else:
         models = [m for m in MODELS if any(s.model == m for s in specs)]
