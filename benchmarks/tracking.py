@@ -307,6 +307,7 @@ def main(argv: list[str] | None = None) -> dict:
     if a.quick:
         a.streams = 2
     specs = [s for s in settings() if a.settings in s.name]
+    prov = _provenance()  # at the start: the commit whose code runs
     root = Path(__file__).resolve().parent
     out = a.out or str(root / "results" / ("tracking_quick.json" if a.quick else "tracking.json"))
     t0 = time.perf_counter()
@@ -335,7 +336,7 @@ def main(argv: list[str] | None = None) -> dict:
             f" assoc {v['assoc']:.4f} best Stone Soup {v['best_stonesoup']:.4f}"
         )
     doc = {
-        **_provenance(),
+        **prov,
         "streams_per_setting": a.streams,
         "seeds": [0, a.streams - 1],
         "field": dataclasses.asdict(fld),
