@@ -318,7 +318,9 @@ def _scenario(fld: Field, spec: StreamSpec, starts, headings, speeds, t0s) -> Sc
         for c in fld.sensor_position_all(0.0)
     )
     targets = tuple(
-        Target((float(p[0]), float(p[1])), float(h), float(v), t0=float(t))
+        # the motion label is the network's prior (legs on for manoeuvring
+        # streams, as in the game); the truth is the stream's own motions
+        Target((float(p[0]), float(p[1])), float(h), float(v), t0=float(t), motion=spec.motion)
         for p, h, v, t in zip(starts, headings, speeds, t0s, strict=True)
     )
     cfg = GameConfig(

@@ -95,7 +95,9 @@ class AssociationSettings:
         A confirmed track is a sequence of straight legs: detections that
         fail its leg and pass the change-point test of
         :mod:`~mpsensor.association.legs` start a new leg of the same track
-        (``MANOEUVRED``).  False: one straight line per track (as before).
+        (``MANOEUVRED``).  False (the default, the paper's straight targets):
+        one straight line per track.  The game sets it when a target's motion
+        model is not ``"cross"`` (:func:`mpsensor.sim.network.association_settings`).
     manoeuvre_odds : float, optional
         Least likelihood ratio of "the track's target changed course" to
         "an unrelated new target" that starts a new leg (> 1).
@@ -119,7 +121,7 @@ class AssociationSettings:
     max_age: float | None = None
     p_detect: float = 1.0
     min_silence_likelihood: float = 1e-3
-    manoeuvres: bool = True
+    manoeuvres: bool = False
     manoeuvre_odds: float = 1e3
 
     def __post_init__(self) -> None:

@@ -53,7 +53,7 @@ from mpsensor.association import (
 )
 from mpsensor.association.gates import Gates, Line, depth
 from mpsensor.footprint import DiskFootprint
-from mpsensor.scenario import AssociationMode, DetectionModel, GameConfig, Scenario
+from mpsensor.scenario import AssociationMode, DetectionModel, GameConfig, Scenario, TargetMotion
 from mpsensor.sim.agents import TrackRecord
 from mpsensor.sim.outcomes import SAME_TIME_TOL
 from mpsensor.sim.records import TargetMode, observation_mode
@@ -87,6 +87,9 @@ def association_settings(scenario: Scenario, config: GameConfig) -> AssociationS
     hi = max(speeds) if config.target_speed_max is None else config.target_speed_max
     hi = max(hi, lo)
     empty_at_start = all(t.start is None and t.t0 >= 0 for t in scenario.targets)
+    # the motion model is a prior the network may use (like the speed bounds): a
+    # track gets legs only when the scenario's targets may change course
+    turns = any(t.motion != TargetMotion.CROSS for t in scenario.targets)
     return AssociationSettings(
         k=scenario.k,
         speed_min=float(lo),
@@ -96,6 +99,7 @@ def association_settings(scenario: Scenario, config: GameConfig) -> AssociationS
         t_start=0.0 if empty_at_start else None,
         time_tol=SAME_TIME_TOL,
         p_detect=config.p_detect,
+        manoeuvres=turns,
     )
 
 

@@ -45,6 +45,7 @@ def _run(settings, dets):
 
 
 def _settings(noise=0.0, **kw):
+    kw.setdefault("manoeuvres", True)
     return AssociationSettings(k=3, speed_min=0.1, speed_max=1.0, side=10.0, noise=noise, **kw)
 
 
@@ -163,4 +164,5 @@ def test_manoeuvre_settings_are_checked():
         _settings(manoeuvre_odds=math.nan)
     with pytest.raises(InvalidArgumentError, match="manoeuvres: must be True or False"):
         _settings(manoeuvres=1)
-    assert _settings().manoeuvres is True and _settings().manoeuvre_odds == 1e3
+    plain = AssociationSettings(k=3, speed_min=0.1, speed_max=1.0, side=10.0)
+    assert plain.manoeuvres is False and plain.manoeuvre_odds == 1e3  # straight by default

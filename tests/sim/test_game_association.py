@@ -446,7 +446,12 @@ def test_a_pursuit_is_replanned_on_a_new_leg():
     pursuer re-plans at once (a ``replan`` path), still after that track."""
     from mpsensor.sim.records import PathKind
 
-    g = GameState(load_scenario("problems/scenario2.toml"), GameConfig(dt=0.1))
+    sc = load_scenario("problems/scenario2.toml")
+    # targets that may manoeuvre: the network's prior turns legs on
+    sc = dataclasses.replace(
+        sc, targets=tuple(dataclasses.replace(t, motion="manoeuvre") for t in sc.targets)
+    )
+    g = GameState(sc, GameConfig(dt=0.1))
 
     def pos(t):
         return (1.0 + 0.45 * t, 2.0) if t <= 9 else (5.05, 2.0 + 0.45 * (t - 9))
@@ -469,3 +474,14 @@ def test_a_pursuit_is_replanned_on_a_new_leg():
     tr = g.book.live[1].track
     assert [leg.start for leg in tr.legs] == [1.0, 9.0] and tr.estimate.speed == pytest.approx(0.45)
     assert list(g.book.live) == [1]  # the tentative track of t = 11 s is explained otherwise
+
+
+def test_legs_follow_the_scenarios_motion_model():
+    """The motion model is the network's prior: straight ("cross") targets
+    give one line per track, any other model turns legs on."""
+    sc = load_scenario("problems/scenario2.toml")
+    assert network.association_settings(sc, sc.game).manoeuvres is False
+    bouncing = dataclasses.replace(
+        sc, targets=tuple(dataclasses.replace(t, motion="reflect") for t in sc.targets)
+    )
+    assert network.association_settings(bouncing, bouncing.game).manoeuvres is True
