@@ -12,7 +12,8 @@ drawn once, by the game's detection models (``[game] detection_model``):
     ``p_detect`` (the detection carries the disk's centre and velocity,
     :class:`mpsensor.tracks.DiskEntry`, as the game's do); false alarms are
     Poisson in time, ``fa_rate`` per sensor-second, uniform in the disk, and
-    carry a ``DiskEntry`` too (the game reports them like entries).
+    carry a ``DiskEntry`` too (the game reports them like entries), with the
+    disk's radius, as the game's do (the associator's rim gate uses it).
 ``scan``
     Every ``scan_interval`` s (at 0, dt, 2 dt, ...) each sensor reports every
     target inside its disk with probability ``p_detect``, plus a Poisson
@@ -381,13 +382,15 @@ def make_stream(spec: StreamSpec, seed: int, fld: Field = FIELD) -> Stream:
                     if spec.p_detect < 1 and not rng_d.random() < spec.p_detect:
                         continue
                     c, u = fld.sensor_position(i, te), fld.sensor_velocity(i, te)
-                    disk = DiskEntry((float(c[0]), float(c[1])), (float(u[0]), float(u[1])))
+                    disk = DiskEntry(
+                        (float(c[0]), float(c[1])), (float(u[0]), float(u[1])), fld.radius
+                    )
                     dets.append(Detection(te, measure(m.position(te, fld.side)), i, j, disk))
         for i in range(n_s):
             for _ in range(int(rng_d.poisson(spec.fa_rate * fld.t_max))):
                 te = float(rng_d.uniform(0.0, fld.t_max))
                 c, u = fld.sensor_position(i, te), fld.sensor_velocity(i, te)
-                disk = DiskEntry((float(c[0]), float(c[1])), (float(u[0]), float(u[1])))
+                disk = DiskEntry((float(c[0]), float(c[1])), (float(u[0]), float(u[1])), fld.radius)
                 dets.append(
                     Detection(te, _disk_point(rng_d, c, fld.radius, fld.side), i, None, disk)
                 )
