@@ -227,6 +227,7 @@ def test_stonesoup_adapter_without_stonesoup(multi):
     assert hists[0].entries[-1] == (50.0, None, None)
 
 
+@pytest.mark.stonesoup
 def test_stonesoup_trackers_map_their_tracks():
     pytest.importorskip("stonesoup")
     st = S.make_stream(S.StreamSpec(model="scan", motion="cross"), 2)

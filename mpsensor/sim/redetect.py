@@ -47,10 +47,10 @@ step ends at which a multiple of ``replan_interval`` is passed):
    covers what the network has not seen until then (a round sent at once
    takes a sensor off its post seconds before it is needed).  A waiting
    round is no missed round (rule 1 skips it).
-5. **Back to the post** (:func:`return_to_posts`): a mobile detection-mode
+5. **Back to the post** (``return_to_posts``): a mobile detection-mode
    sensor that is idle (at rest, deployed for nothing, not waiting at a
    sweep's goal, not a planned observer of a partially observed track)
-   and farther than half a map cell from its post (:func:`post`: the goal
+   and farther than half a map cell from its post (``post``: the goal
    of its last coverage update, else its initial position) goes back,
    logged ``"update"``.
 
@@ -317,7 +317,7 @@ def post(game: GameState, sensor: int) -> np.ndarray:
 def return_to_posts(game: GameState) -> list[int]:
     """Rule 5 of the module: every idle mobile detection-mode sensor (deployed
     for nothing, at rest) farther than half a map cell from its post
-    (:func:`post`) goes back to it, logged ``"update"``."""
+    (``post``) goes back to it, logged ``"update"``."""
     h = game.config.resolved_map_cell(game.side)
     hold = HOLD.get(game, {})
     busy = {

@@ -203,7 +203,7 @@ def _options(game: GameState, fan, sensor: int) -> list[tuple[float, float, int,
 def plan_seen_sweep(game: GameState, track: int, busy=()) -> SeenSweep | None:
     """The sweep of a seen-once track (rules 1-3 of the module); None if none.
 
-    ``busy``: the sweeps under way (:func:`under_way`): their sensors are not
+    ``busy``: the sweeps under way (``under_way``): their sensors are not
     candidates, and the hypotheses they cover do not count."""
     fan = hypotheses(game, track)
     if fan is None:
