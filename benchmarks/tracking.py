@@ -166,13 +166,14 @@ def _provenance() -> dict:
     }
 
 
-def evaluate(specs, trackers, n_streams: int, params: dict, fld=FIELD) -> dict:
-    """Every tracker on the same streams of every setting: per-setting summaries."""
+def evaluate(specs, trackers, n_streams: int, params: dict, fld=FIELD, seed0: int = 0) -> dict:
+    """Every tracker on the same streams of every setting (seeds ``seed0`` ..
+    ``seed0 + n_streams - 1``): per-setting summaries."""
     out = {}
     for spec in specs:
         per = {tr: {k: [] for k in (*METRICS, "ms_per_update")} for tr in trackers}
         t0 = time.perf_counter()
-        for seed in range(n_streams):
+        for seed in range(seed0, seed0 + n_streams):
             st = make_stream(spec, seed, fld)
             for tr in trackers:
                 p = {tr: params[(spec.model, tr)]} if (spec.model, tr) in params else None
@@ -292,6 +293,12 @@ def main(argv: list[str] | None = None) -> dict:
         help="sd of the manoeuvres' turns, rad (default 0.8; for the cause experiment)",
     )
     ap.add_argument(
+        "--seed-offset",
+        type=int,
+        default=0,
+        help="first seed (default 0, the reported streams; develop on others, e.g. 1000)",
+    )
+    ap.add_argument(
         "--params-from",
         default=None,
         metavar="JSON",
@@ -326,9 +333,10 @@ def main(argv: list[str] | None = None) -> dict:
     print(f"frames every {FRAME_DT} s, empty steps every {STEP_DT} s; OSPA/GOSPA c = 1 m, p = 2")
     for (m, t), p in sorted(params.items()):
         print(f"stonesoup {m}/{t}: {dataclasses.asdict(p)}")
-    print(f"{a.streams} streams per setting (seeds 0..{a.streams - 1})")
+    seeds = [a.seed_offset, a.seed_offset + a.streams - 1]
+    print(f"{a.streams} streams per setting (seeds {seeds[0]}..{seeds[1]})")
     print(HEAD)
-    results = evaluate(specs, trackers, a.streams, params, fld)
+    results = evaluate(specs, trackers, a.streams, params, fld, a.seed_offset)
     ver = verdicts(results)
     for v in ver:
         print(
@@ -338,7 +346,7 @@ def main(argv: list[str] | None = None) -> dict:
     doc = {
         **prov,
         "streams_per_setting": a.streams,
-        "seeds": [0, a.streams - 1],
+        "seeds": seeds,
         "field": dataclasses.asdict(fld),
         "frame_dt_s": FRAME_DT,
         "step_dt_s": STEP_DT,
