@@ -494,6 +494,9 @@ class Associator(TrackerBase, LegSteps):
                 dtype=float,
             )
             ties = 1e-6 * np.arange(len(old))[None, :]  # the older id wins a tie
+            if s.manoeuvres:  # a tie: the one holding the track's latest detection
+                latest = [max(self._members[tid], key=self._times.__getitem__) for tid in old]
+                overlap += 0.5 * np.array([[i in h.key for i in latest] for h in chosen])
             rows, cols = linear_sum_assignment(-overlap + ties)
             heirs = {
                 int(a): old[int(b)] for a, b in zip(rows, cols, strict=True) if overlap[a, b] > 0

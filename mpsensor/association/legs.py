@@ -51,6 +51,24 @@ leg of the same track.  It holds when all of
 The change time is the minimiser :math:`\tau` of (3): with noise on 257
 points of :math:`[t_\ell, t_1]`, noise-free in closed form
 (:math:`d` is linear in :math:`\tau`).
+
+**Bridges** (:func:`bridge`): a target that turns more than once between
+two detections (course changes every few seconds, detections seconds
+apart) leaves no single change point: (3) fails although ``new`` is the
+same target after an unobserved short leg.  When (3) fails, ``new``
+still starts a new leg if the old leg's end :math:`p_\mathrm{old}(t_\ell)`
+and the new leg's start :math:`p_\mathrm{new}(t_1)` are within reach,
+:math:`\lVert p_\mathrm{new}(t_1) - p_\mathrm{old}(t_\ell)\rVert \le
+R + g_1 s`, :math:`R = v_\max (t_1 - t_\ell)` (:math:`s`: the two
+positions' sd, noise-free 0; plus the tolerance), and (1), (2) and (4)
+hold, (4) with the positive factor :math:`L^2 / (\pi R^2)` (the target's
+position at :math:`t_1` uniform on the disk it can reach, against uniform
+on S) and :math:`n_\mathrm{change}` the silent entries or scans of the new
+line from :math:`t_1` (the path between is unknown).  Without negative
+evidence that factor is small (:math:`R` = 1 m: 32): a bridge mostly
+passes on the silence of the old line continued (with :math:`p = 1`, one
+silent entry or scan of it).  The old leg ends at :math:`t_\ell`, the new
+one starts at :math:`t_1`.
 """
 
 from __future__ import annotations
@@ -62,7 +80,7 @@ import numpy as np
 
 from mpsensor.association.gates import Gates, Line
 
-__all__ = ["CONTINUITY_RTOL", "ChangePoint", "continuity", "odds"]
+__all__ = ["CONTINUITY_RTOL", "ChangePoint", "bridge", "continuity", "odds"]
 
 #: Noise-free continuity tolerance, of the side ``L``: 1000 times the gates'
 #: ``LENGTH_RTOL``, since a two-point line extrapolated over a gap longer
@@ -86,9 +104,14 @@ class ChangePoint:
     s2 : float
         :math:`s^2(\\tau)`, m^2 (0 noise-free).
     ok : bool
-        Whether the continuity test (3) holds.
+        Whether the continuity test (3) holds (a bridge: the reach test).
     informative : bool
         Whether the change point is outside the first new detection's gate.
+    start : float or None
+        A bridge (:func:`bridge`): the new leg's first detection time, s
+        (the old leg ends at ``tau``); None: both change at ``tau``.  A
+        bridge's ``s2`` is :math:`R^2 / 2` and ``c2`` 0, so that
+        :meth:`log_odds` is :math:`\\log(L^2 / (\\pi R^2))`.
     """
 
     tau: float
@@ -96,6 +119,7 @@ class ChangePoint:
     s2: float
     ok: bool
     informative: bool = True
+    start: float | None = None
 
     def log_odds(self, side: float) -> float:
         """:math:`\\log` of the positive-evidence factor of :math:`\\Lambda`
@@ -149,6 +173,34 @@ def continuity(gates: Gates, old: Line, new: Line, t_last: float, t_first: float
     e = old.at(tau) - new.at(t_first)
     informative = float(e @ e) > gates.g2 * float(var[k])
     return ChangePoint(tau, c2, float(var[k]), c2 <= gates.g2, informative)
+
+
+def bridge(gates: Gates, old: Line, new: Line, t_last: float, t_first: float) -> ChangePoint:
+    """The reach test of a bridge (module docstring): could the target have
+    gone from ``old`` at ``t_last`` to ``new`` at ``t_first`` by an unobserved path?
+
+    Parameters
+    ----------
+    gates : Gates
+    old, new : Line
+    t_last, t_first : float
+        s, ``t_last < t_first``.
+
+    Returns
+    -------
+    ChangePoint
+        ``tau = t_last``, ``start = t_first``; not ``ok`` when out of reach
+        or ``t_first <= t_last``.
+    """
+    s = gates.settings
+    dt = t_first - t_last
+    reach = s.speed_max * dt
+    if dt <= 0 or reach <= 0:
+        return ChangePoint(t_last, math.inf, 0.0, False, start=t_first)
+    d = float(np.hypot(*(new.at(t_first) - old.at(t_last))))
+    sd = math.hypot(gates.sd_at(old, t_last), gates.sd_at(new, t_first))
+    ok = d <= reach * (1 + 1e-9) + gates.g1 * sd + 2 * gates.tol
+    return ChangePoint(t_last, 0.0, 0.5 * reach * reach, ok, True, start=t_first)
 
 
 def odds(

@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from mpsensor.association.legs import continuity, odds
+from mpsensor.association.legs import bridge, continuity, odds
 from mpsensor.association.records import Leg, TrackChange, TrackEvent
 from mpsensor.tracks import TrackState
 
@@ -108,10 +108,10 @@ class LegSteps:
             if best is None:
                 out.append(g)
                 continue
-            tid, restored = best[3], best[3] in self._exited
+            tid, restored = best[4], best[4] in self._exited
             if restored:
                 self._restore(tid)
-            self._apply_leg(tid, best[1], best[2], t, changes, restored=restored)
+            self._apply_leg(tid, best[1], best[2], t, changes, restored=restored, start=best[3])
         return out
 
     def _keep_exited(self, tid: int, t: float) -> None:
@@ -181,8 +181,10 @@ class LegSteps:
                 continue
             t_first = min(self._times[i] for i in cand)
             cp = continuity(self._gate, h.line, line, t_last, t_first)
-            if not cp.ok:
-                continue
+            if not cp.ok:  # more than one turn in the gap?
+                cp = bridge(self._gate, h.line, line, t_last, t_first)
+                if not cp.ok:
+                    continue
             if n_times > 2:  # the fit gate tests the direction
                 cp = dataclasses.replace(cp, informative=True)
             tc, zc = self._arrays(cand)
@@ -194,12 +196,13 @@ class LegSteps:
             n_change = n_stay = 0
             if self._silence is not None:
                 n_stay = int(self._silence(h.line, t_last, t))
-                n_change = int(self._silence(h.line, t_last, cp.tau))
-                n_change += int(self._silence(line, cp.tau, t))
+                if cp.start is None:
+                    n_change = int(self._silence(h.line, t_last, cp.tau))
+                n_change += int(self._silence(line, cp.tau if cp.start is None else cp.start, t))
             lo = odds(cp, s.side, s.p_detect, n_change, n_stay, self._gate.entered(line))
             if lo >= need:
                 if best is None or (lo, len(cand)) > (best[0], len(best[1])):
-                    best = (lo, cand, cp.tau)
+                    best = (lo, cand, cp.tau, cp.start)
             elif lo > -math.inf or not cp.informative:
                 pend = self._pending.setdefault(tid, [])
                 if cand not in pend:
@@ -216,12 +219,14 @@ class LegSteps:
         changes: list[TrackChange],
         *,
         restored: bool = False,
+        start: float | None = None,
     ) -> None:
-        """Close the current leg of ``tid`` at ``tau``; ``dets`` are its new leg."""
+        """Close the current leg of ``tid`` at ``tau``; ``dets`` are its new
+        leg, from ``start`` (None: ``tau``; a bridge: its first detection)."""
         h = self._confirmed[tid]
-        start = self._leg_start.get(tid, min(self._times[i] for i in h.dets))
-        self._legs.setdefault(tid, []).append((h.dets, start, tau))
-        self._leg_start[tid] = tau
+        began = self._leg_start.get(tid, min(self._times[i] for i in h.dets))
+        self._legs.setdefault(tid, []).append((h.dets, began, tau))
+        self._leg_start[tid] = tau if start is None else start
         n_times, line = self._line_of(dets)
         self._confirmed[tid] = dataclasses.replace(
             h, dets=tuple(dets), n_times=n_times, line=line, last=t, silent=0
@@ -232,7 +237,9 @@ class LegSteps:
         self._pending.pop(tid, None)
         for other, pend in self._pending.items():
             self._pending[other] = [p for p in pend if not (set(p) & taken)]
-        words = f"new leg from t = {tau:.6g} s ({len(dets)} detections)"
+        words = f"new leg from t = {self._leg_start[tid]:.6g} s ({len(dets)} detections)"
+        if start is not None:
+            words += f"; unobserved since t = {tau:.6g} s"
         if restored:
             words += "; back after its line left S"
         changes.append(TrackChange(tid, TrackEvent.EXTENDED, TrackState.FULLY_OBSERVED))
