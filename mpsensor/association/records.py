@@ -100,7 +100,10 @@ class AssociationSettings:
         model is not ``"cross"`` (:func:`mpsensor.sim.network.association_settings`).
     manoeuvre_odds : float, optional
         Least likelihood ratio of "the track's target changed course" to
-        "an unrelated new target" that starts a new leg (> 1).
+        "an unrelated new target" that starts a new leg (> 1).  The default
+        30 is a fit (one value of 1e1, 3e1, 1e2, 1e3, 1e5, by identity
+        switches on the manoeuvring settings of ``benchmarks/tracking.py``,
+        seeds 1000-1059; checked on seeds 2000-2059; 1e3 before).
 
     Raises
     ------
@@ -122,7 +125,7 @@ class AssociationSettings:
     p_detect: float = 1.0
     min_silence_likelihood: float = 1e-3
     manoeuvres: bool = False
-    manoeuvre_odds: float = 1e3
+    manoeuvre_odds: float = 30.0
 
     def __post_init__(self) -> None:
         chk = Checker()

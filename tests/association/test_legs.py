@@ -165,4 +165,4 @@ def test_manoeuvre_settings_are_checked():
     with pytest.raises(InvalidArgumentError, match="manoeuvres: must be True or False"):
         _settings(manoeuvres=1)
     plain = AssociationSettings(k=3, speed_min=0.1, speed_max=1.0, side=10.0)
-    assert plain.manoeuvres is False and plain.manoeuvre_odds == 1e3  # straight by default
+    assert plain.manoeuvres is False and plain.manoeuvre_odds == 30.0  # straight by default
