@@ -494,9 +494,11 @@ class Associator(TrackerBase, LegSteps):
                 dtype=float,
             )
             ties = 1e-6 * np.arange(len(old))[None, :]  # the older id wins a tie
-            if s.manoeuvres:  # a tie: the one holding the track's latest detection
+            if s.manoeuvres:  # a tie: one with a line, then one holding the latest detection
                 latest = [max(self._members[tid], key=self._times.__getitem__) for tid in old]
-                overlap += 0.5 * np.array([[i in h.key for i in latest] for h in chosen])
+                held = np.array([[i in h.key for i in latest] for h in chosen], dtype=float)
+                lined = np.array([float(h.line is not None) for h in chosen])[:, None]
+                overlap += (0.5 * lined + 0.25 * held) * (overlap > 0)
             rows, cols = linear_sum_assignment(-overlap + ties)
             heirs = {
                 int(a): old[int(b)] for a, b in zip(rows, cols, strict=True) if overlap[a, b] > 0
