@@ -17,7 +17,7 @@ from scipy.optimize import linear_sum_assignment
 from mpsensor._validation import check_instance, fail
 from mpsensor.association.base import TrackerBase
 from mpsensor.association.gates import Line
-from mpsensor.association.manoeuvre import LEFT_S, LegSteps
+from mpsensor.association.manoeuvre import LEFT_S, LegSteps, h_legs, h_members
 from mpsensor.association.records import (
     AssociationSettings,
     AssociationUpdate,
@@ -43,10 +43,13 @@ class _Hyp:
     last: float  # latest detection time, s
     seq: int  # creation order (the older wins ties)
     silent: int = 0  # silent disk entries or scans its line implies (SilenceModel)
+    legs: tuple = ()  # closed legs ((dets, start, end), ...): a turning tentative track
+    start: float | None = None  # its current leg's start, s (with legs)
+    prior_n: int = 0  # distinct times of its closed legs (counted in n_times)
     key: frozenset[int] = field(init=False)
 
     def __post_init__(self) -> None:
-        self.key = frozenset(self.dets)
+        self.key = frozenset(self.dets).union(*(d for d, _, _ in self.legs))
 
 
 class Associator(TrackerBase, LegSteps):
@@ -104,6 +107,8 @@ class Associator(TrackerBase, LegSteps):
         self._leg_start: dict[int, float] = {}  # of the current leg (tracks with legs)
         self._pending: dict[int, list[tuple[int, ...]]] = {}  # candidate legs, short of odds
         self._exited: dict = {}  # confirmed tracks whose line left S (LegSteps)
+        self._born: list[_Hyp] = []  # new legs of tentative tracks (LegSteps)
+        self._tcur: dict[int, tuple[int, ...]] = {}  # a tentative track's current leg
 
     # -- queries ---------------------------------------------------------------
 
@@ -133,10 +138,10 @@ class Associator(TrackerBase, LegSteps):
         """(distinct times, least-squares line or None with one time)."""
         return self._gate.line(*self._arrays(idx))
 
-    def _gates(self, idx: Sequence[int]) -> bool:
+    def _gates(self, idx: Sequence[int], enter_s: bool = True) -> bool:
         """Whether one target could have made the detections ``idx``."""
         t, z = self._arrays(idx)
-        return self._gate.consistent(t, z, [self._dets[i].entry for i in idx])
+        return self._gate.consistent(t, z, [self._dets[i].entry for i in idx], enter_s=enter_s)
 
     def _left_s(self, hyp: _Hyp, t: float) -> bool:
         first = np.asarray(self._pos[hyp.dets[0]])
@@ -178,6 +183,7 @@ class Associator(TrackerBase, LegSteps):
         if self.settings.manoeuvres:
             free = self._new_legs(free, t, changes)
         self._extend_pool(free, t)
+        self._pool, self._born = self._pool + self._born, []
         self._weigh_silence(t)
         self._promote(t, changes)
         pruned = self._select(t, set(new), changes)
@@ -261,6 +267,7 @@ class Associator(TrackerBase, LegSteps):
             self._keep_exited(tid, t)  # its pending candidate legs stay
         del self._members[tid]
         self._confirmed.pop(tid, None)
+        self._tcur.pop(tid, None)
         books = (
             (self._legs, self._leg_start)
             if exited
@@ -373,9 +380,10 @@ class Associator(TrackerBase, LegSteps):
                 cand = [h for h, ok in zip(self._pool, near, strict=True) if ok]
             for h in cand:
                 dets = (*h.dets, *g)
-                if self._gates(dets):
+                if self._gates(dets, enter_s=not h.legs):
                     n_times, line = self._line_of(dets)
-                    born.append(_Hyp(dets, n_times, line, t, self._new_seq()))
+                    seq = self._new_seq()
+                    born.append(_Hyp(dets, n_times + h.prior_n, line, t, seq, 0, *h_legs(h)))
             if not self._gates(g):
                 continue  # no target could have made it (off its disk's rim): no hypothesis
             n_times, line = self._line_of(g)
@@ -440,8 +448,8 @@ class Associator(TrackerBase, LegSteps):
                     changes.append(
                         TrackChange(tid, TrackEvent.OVERTURNED, TrackState.FULLY_OBSERVED, words)
                     )
-            self._members[tid] = h.dets
-            self._confirmed[tid] = h
+            self._members[tid] = h_members(h)
+            self._confirmed[tid] = self._confirm_legs(tid, h)
             changes.append(TrackChange(tid, TrackEvent.CONFIRMED, TrackState.FULLY_OBSERVED))
             back += sorted(self._refit(tid, t, changes))
         self._pool = [h for h in self._pool if not (h.key & taken)]
@@ -494,11 +502,8 @@ class Associator(TrackerBase, LegSteps):
                 dtype=float,
             )
             ties = 1e-6 * np.arange(len(old))[None, :]  # the older id wins a tie
-            if s.manoeuvres:  # a tie: one with a line, then one holding the latest detection
-                latest = [max(self._members[tid], key=self._times.__getitem__) for tid in old]
-                held = np.array([[i in h.key for i in latest] for h in chosen], dtype=float)
-                lined = np.array([float(h.line is not None) for h in chosen])[:, None]
-                overlap += (0.5 * lined + 0.25 * held) * (overlap > 0)
+            if s.manoeuvres:
+                overlap += self._heir_ties(old, chosen, overlap)
             rows, cols = linear_sum_assignment(-overlap + ties)
             heirs = {
                 int(a): old[int(b)] for a, b in zip(rows, cols, strict=True) if overlap[a, b] > 0
@@ -520,7 +525,8 @@ class Associator(TrackerBase, LegSteps):
                 if before - h.key:
                     words = f"{len(before - h.key)} detection(s) now explained otherwise"
                     changes.append(TrackChange(tid, TrackEvent.OVERTURNED, state, words))
-            self._members[tid] = h.dets
+            self._members[tid] = h_members(h)
+            self._note_current(tid, h)
         return pruned
 
     # -- snapshots -----------------------------------------------------------------
@@ -553,7 +559,7 @@ class Associator(TrackerBase, LegSteps):
             when = old.confirmed if old.state is TrackState.FULLY_OBSERVED else t
         else:
             when = None
-        current = self._confirmed[tid].dets if tid in self._legs else members
+        current = self._current(tid, members, confirmed=confirmed)
         snap = Track(
             tid,
             self._state(n_times) if not confirmed else TrackState.FULLY_OBSERVED,

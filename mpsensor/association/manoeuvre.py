@@ -45,6 +45,17 @@ class _Exited:
     until: float  # s: forgotten after
 
 
+def h_legs(h: Any) -> tuple:
+    """The closed legs, current start and their times of hypothesis ``h`` (its
+    extensions keep them)."""
+    return h.legs, h.start, h.prior_n
+
+
+def h_members(h: Any) -> tuple[int, ...]:
+    """All detections of hypothesis ``h``: its closed legs', then its current leg's."""
+    return tuple(i for d, _, _ in h.legs for i in d) + h.dets
+
+
 class LegSteps:
     """Legs of confirmed tracks (a mixin of the associator; its state is the
     associator's ``_legs``, ``_leg_start`` and ``_pending``)."""
@@ -64,7 +75,71 @@ class LegSteps:
     _dets: list[Any]
     _gate: Any
     _silence: Any
+    _born: list[Any]
+    _tcur: dict[int, tuple[int, ...]]
     settings: Any
+
+    def _heir_ties(self, old: list[int], chosen: list[Any], overlap: np.ndarray) -> np.ndarray:
+        """Id ties broken (legs on): a hypothesis with a line, then one holding
+        the old track's latest detection."""
+        latest = [max(self._members[tid], key=self._times.__getitem__) for tid in old]
+        held = np.array([[i in h.key for i in latest] for h in chosen], dtype=float)
+        lined = np.array([float(h.line is not None) for h in chosen])[:, None]
+        return (0.5 * lined + 0.25 * held) * (overlap > 0)
+
+    def _note_current(self, tid: int, h: Any) -> None:
+        """Remember the current leg of tentative track ``tid`` (reported as ``h``)."""
+        if h.legs:
+            self._tcur[tid] = h.dets
+        else:
+            self._tcur.pop(tid, None)
+
+    def _current(self, tid: int, members: tuple[int, ...], *, confirmed: bool) -> tuple[int, ...]:
+        """The detections of a track's current leg (its estimate's)."""
+        if confirmed:
+            return self._confirmed[tid].dets if tid in self._legs else members
+        return self._tcur.get(tid, members)
+
+    def _confirm_legs(self, tid: int, h: Any) -> Any:
+        """A promoted hypothesis as a confirmed track: its closed legs (a turning
+        tentative track's) become the track's."""
+        if not h.legs:
+            return h
+        self._legs[tid] = list(h.legs)
+        self._leg_start[tid] = h.start
+        return dataclasses.replace(h, legs=(), start=None, prior_n=0, n_times=h.n_times - h.prior_n)
+
+    def _tentative_heads(self) -> list[tuple[int, Any]]:
+        """The reported tentative tracks with a line, as (id, hypothesis)."""
+        ids = {frozenset(m): tid for tid, m in self._members.items() if tid not in self._confirmed}
+        return sorted(
+            ((ids[h.key], h) for h in self._pool if h.line is not None and h.key in ids),
+            key=lambda x: x[0],
+        )
+
+    def _tentative_leg(
+        self, h: Any, dets: tuple[int, ...], tau: float, start: float | None
+    ) -> None:
+        """A new leg of a tentative track's hypothesis ``h``: a new hypothesis
+        (added to the pool after this update's extensions)."""
+        n_times, line = self._line_of(dets)
+        began = h.start if h.legs else min(self._times[i] for i in h.dets)
+        legs = (*h.legs, (h.dets, began, tau))
+        t = max(self._times[i] for i in dets)
+        self._born.append(
+            dataclasses.replace(
+                h,
+                dets=tuple(dets),
+                n_times=n_times + h.n_times,
+                line=line,
+                last=t,
+                seq=self._new_seq(),
+                silent=0,
+                legs=legs,
+                start=tau if start is None else start,
+                prior_n=h.n_times,
+            )
+        )
 
     def _prior(self, tid: int) -> tuple[int, ...]:
         """The detections of a track's closed legs, oldest first."""
@@ -93,7 +168,8 @@ class LegSteps:
         self._exited = {tid: x for tid, x in self._exited.items() if x.until >= t}
         for tid in [k for k in self._pending if k not in self._confirmed and k not in self._exited]:
             del self._pending[tid]
-        if not (self._confirmed or self._exited) or not free:
+        tents = self._tentative_heads()
+        if not (self._confirmed or self._exited or tents) or not free:
             return free
         out = []
         for g in free:
@@ -106,6 +182,10 @@ class LegSteps:
                 if found is not None and (best is None or found[0] > best[0]):
                     best = (*found, tid)
             if best is None:
+                for tid, h in tents:  # a turning tentative track: one more hypothesis
+                    found = self._try_leg(tid, h, g, t, claimed)
+                    if found is not None:
+                        self._tentative_leg(h, found[1], found[2], found[3])
                 out.append(g)
                 continue
             tid, restored = best[4], best[4] in self._exited
