@@ -3,7 +3,13 @@
 :class:`LegSteps` is the part of :class:`~mpsensor.association.Associator`
 that keeps each confirmed track's closed legs and, at every update, tries
 the detections no confirmed track took as the start of a new leg of one
-(the change-point test of :mod:`~mpsensor.association.legs`).
+(the change-point test of :mod:`~mpsensor.association.legs`, or its bridge
+when the target turned more than once between two detections).  A reported
+tentative track with a line gets the same test: a new leg that passes it is
+one more hypothesis (the track's detections so far as closed legs, the new
+ones as its current leg), which the hypotheses' ranking weighs against the
+others and which is confirmed with its legs at ``k`` distinct times.  Legs
+exist only with ``AssociationSettings.manoeuvres``.
 """
 
 from __future__ import annotations
