@@ -120,6 +120,7 @@ def _simulate(scenario: Any, config: Any, name: str, *, quiet: bool) -> Any:
 def _print_game(result: Any, scenario: Any, config: Any, wall: float) -> None:
     """Print the event log (beside Table 5.1 for Scenario 2) and the game's summary."""
     from mpsensor.sim import compare_events
+    from mpsensor.sim.outcomes import GameEnd
 
     s = result.summary
     if scenario.name == "scenario2":
@@ -129,6 +130,8 @@ def _print_game(result: Any, scenario: Any, config: Any, wall: float) -> None:
         print(result.event_table())
     if result.terminated:
         state = f"terminated at t = {result.end_time:.2f} s"
+    elif s.end_reason == GameEnd.CLEARED:  # nothing left in S, a target escaped
+        state = f"NOT terminated: every target captured or gone at t = {result.end_time:.2f} s"
     else:
         state = f"NOT terminated at t_max = {config.t_max:g} s (end time {result.end_time:.2f} s)"
     speed = f" ({s.simulated_time / wall:.0f}x real time)" if wall > 0 else ""

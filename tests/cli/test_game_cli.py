@@ -584,3 +584,15 @@ def test_run_progress_bar_on_a_tty(fake_sim, monkeypatch, tmp_path, quiet):
         assert err.getvalue() == ""
     else:
         assert "simulating scenario2" in err.getvalue() and "t = 3.00/3 s" in err.getvalue()
+
+
+def test_run_says_when_a_target_escaped_before_t_max(tmp_path, capsys):
+    """problems/manoeuvre.toml: target 1 escapes, target 2 is captured; the game
+    ends before t_max and the summary line says why (not "at t_max")."""
+    out = tmp_path / "run"
+    scenario = str(ROOT / "problems" / "manoeuvre.toml")
+    assert main(["run", scenario, "--out", str(out), "--no-figures", "--quiet"]) == 0
+    summary = next(ln for ln in capsys.readouterr().out.splitlines() if ln.startswith("game "))
+    assert summary.startswith("game NOT terminated: every target captured or gone at t = ")
+    assert "t_max" not in summary and "captures 1/2" in summary
+    assert json.loads((out / "summary.json").read_text())["summary"]["end_reason"] == "cleared"
