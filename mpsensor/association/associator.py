@@ -415,7 +415,10 @@ class Associator(TrackerBase, LegSteps):
         or scans, fit, reported already
         (or extending a reported track with this update's detections), older."""
         sigma = self.settings.noise
-        fit = -h.line.ssr / sigma**2 if (h.line is not None and sigma > 0) else 0.0
+        # a line through two points has no residual degree of freedom: its ssr
+        # is round-off, not a fit (ranking on it flipped ties of 2-point lines)
+        fitted = h.line is not None and h.line.n > 2 and sigma > 0
+        fit = -h.line.ssr / sigma**2 if fitted else 0.0
         kept = int(h.key in reported or (h.key - new) in reported)
         return (h.n_times, len(h.dets), -h.silent, fit, kept, -h.seq)
 
