@@ -412,11 +412,9 @@ class Associator(TrackerBase, LegSteps):
 
     def _score(self, h: _Hyp, reported: set[frozenset[int]], new: set[int]) -> tuple:
         """Larger is better: detection times, detections, fewer silent entries
-        or scans, fit, reported already
+        or scans, fit (chi^2; 0 without residual freedom), reported already
         (or extending a reported track with this update's detections), older."""
-        sigma = self.settings.noise
-        # a line through two points has no residual degree of freedom: its ssr
-        # is round-off, not a fit (ranking on it flipped ties of 2-point lines)
+        sigma = self.settings.noise  # a 2-point line's ssr is round-off, not a fit:
         fitted = h.line is not None and h.line.n > 2 and sigma > 0
         fit = -h.line.ssr / sigma**2 if fitted else 0.0
         kept = int(h.key in reported or (h.key - new) in reported)
