@@ -412,10 +412,11 @@ class Associator(TrackerBase, LegSteps):
 
     def _score(self, h: _Hyp, reported: set[frozenset[int]], new: set[int]) -> tuple:
         """Larger is better: detection times, detections, fewer silent entries
-        or scans, fit, reported already
+        or scans, fit (chi^2; 0 without residual freedom), reported already
         (or extending a reported track with this update's detections), older."""
-        sigma = self.settings.noise
-        fit = -h.line.ssr / sigma**2 if (h.line is not None and sigma > 0) else 0.0
+        sigma = self.settings.noise  # a 2-point line's ssr is round-off, not a fit:
+        fitted = h.line is not None and h.line.n > 2 and sigma > 0
+        fit = -h.line.ssr / sigma**2 if fitted else 0.0
         kept = int(h.key in reported or (h.key - new) in reported)
         return (h.n_times, len(h.dets), -h.silent, fit, kept, -h.seq)
 
