@@ -46,8 +46,8 @@ from pathlib import Path
 import numpy as np
 
 import mpsensor.sim.network as network
-from mpsensor.scenario import GameConfig
 from mpsensor.sim import StaticPolicy, simulate
+from mpsensor.stats import proportion
 from mpsensor.sweep import SweepSpec
 from mpsensor.sweep.games import make_game
 
@@ -60,14 +60,11 @@ OUT = Path(__file__).parent / "results" / "manoeuvres.json"
 
 
 def wilson(k: int, n: int) -> list[float]:
-    """Wilson 95 % interval of a fraction k / n."""
+    """Wilson 95 % interval of a fraction k / n (:func:`mpsensor.stats.proportion`), 4 decimals."""
     if n == 0:
         return [0.0, 1.0]
-    z, p = 1.96, k / n
-    den = 1 + z * z / n
-    mid = (p + z * z / (2 * n)) / den
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
-    return [round(max(0.0, mid - half), 4), round(min(1.0, mid + half), 4)]
+    p = proportion(k, n)
+    return [round(float(p.low), 4), round(float(p.high), 4)]
 
 
 def games(motion, seeds, *, noise=0.0, rate=0.0, v_pursuer=1.0, t_max=120.0):
@@ -80,15 +77,7 @@ def games(motion, seeds, *, noise=0.0, rate=0.0, v_pursuer=1.0, t_max=120.0):
         v_pursuer_max=(v_pursuer,),
     )
     for p in spec.games():
-        cfg = GameConfig(
-            dt=p.dt,
-            t_max=p.t_max,
-            capture_timeframe=p.capture_timeframe,
-            replan_interval=p.replan_interval,
-            seed=p.seed,
-            measurement_noise=noise,
-            false_alarm_rate=rate,
-        )
+        cfg = dataclasses.replace(p.game_config(), measurement_noise=noise, false_alarm_rate=rate)
         yield p.seed, make_game(p), cfg
 
 

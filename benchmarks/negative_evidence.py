@@ -25,7 +25,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from mpsensor.footprint import DiskFootprint
-from mpsensor.scenario import GameConfig
 from mpsensor.sim import simulate
 from mpsensor.sim.network import TrackBook
 from mpsensor.sweep import SweepSpec
@@ -160,13 +159,7 @@ def random_games(seeds):
         n_sensors=(9,), n_targets=(3,), seeds=tuple(seeds), t_max=(120.0,), target_prior=(PRIOR,)
     )
     for params in spec.games():
-        cfg = GameConfig(
-            dt=params.dt,
-            t_max=params.t_max,
-            capture_timeframe=params.capture_timeframe,
-            replan_interval=params.replan_interval,
-            seed=params.seed,
-        )
+        cfg = params.game_config()
         yield params.seed, make_game(params), cfg
 
 
