@@ -115,6 +115,30 @@ class Motion(ABC):
         o, name = self.origin.tolist(), type(self).__name__
         return f"{name}(origin={o}, heading={self.heading}, speed={self.speed}, t0={self.t0})"
 
+    def in_game(self, scenario: Any, index: int) -> Motion:
+        """The motion this target follows in one game of ``scenario`` (the game's
+        copy, :attr:`TargetState.motion <mpsensor.sim.agents.TargetState>`).
+
+        The default is ``self``: the motion is a function of the target's own
+        state and parameters.  A model whose path depends on the rest of the
+        scenario (its obstacles, the other targets) or on the game (a target
+        that reacts to the pursuers) overrides it to return a new instance per
+        game; the engine asks only this copy for positions, course changes and
+        the exit time.
+
+        Parameters
+        ----------
+        scenario : Scenario
+            The scenario played.
+        index : int
+            This target's index in ``scenario.targets``.
+
+        Returns
+        -------
+        Motion
+        """
+        return self
+
     def line(self, t: ArrayLike) -> NDArray[np.float64]:
         """The straight line of the state at ``t0``: ``origin + (t - t0) v0``, m,
         shape ``(..., 2)``."""

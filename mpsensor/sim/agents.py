@@ -9,11 +9,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
 from mpsensor.association import Track
 from mpsensor.control import Reference, trajectory_from_waypoints, unicycle_step
+from mpsensor.scenario.motion import Motion
 from mpsensor.sim.outcomes import TargetStage
 from mpsensor.sim.records import SensorMode, TargetMode
 from mpsensor.tracks import TrackEstimate
@@ -114,6 +116,10 @@ class TargetState:
         Its stage when it left the game.
     captured_by : int or None
         The sensor that captured it.
+    motion : Motion or None
+        The motion it follows in this game
+        (:meth:`Motion.in_game <mpsensor.scenario.motion.Motion.in_game>`; the
+        engine's truth of its positions, course changes and exit).
     """
 
     t0: float
@@ -128,6 +134,14 @@ class TargetState:
     left_at: float | None = None
     stage_at_exit: TargetStage | None = None
     captured_by: int | None = None
+    motion: Motion | None = None
+
+    @classmethod
+    def start(cls, scenario: Any, index: int) -> TargetState:
+        """The state of target ``index`` of ``scenario`` at the start of a game
+        (its motion from :meth:`Motion.in_game <mpsensor.scenario.motion.Motion.in_game>`)."""
+        motion = scenario.targets[index].trajectory.in_game(scenario, index)
+        return cls(scenario.targets[index].t0, motion.exit_time(scenario.side), motion=motion)
 
 
 @dataclass(eq=False)

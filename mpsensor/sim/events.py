@@ -102,8 +102,8 @@ class EventSources:
         its motion (:mod:`mpsensor.scenario.motion`: the bounces of ``Reflect``,
         none for ``Straight``).  Every piece of motion between them is a
         straight line."""
-        tgt = self.sc.targets[j]
-        return [float(b) for b in tgt.course_changes(t_from, t_to, self.sc.side)]
+        motion = self.g.targets[j].motion
+        return [float(b) for b in motion.course_changes(t_from, t_to, self.sc.side)]
 
     def observe(self, detections: list[Detection]) -> None:
         """Detections made now: logged, given to the tracker, decided on."""
@@ -204,7 +204,7 @@ class EventSources:
                 continue
             if tg.t0 > t_b or tg.t_exit <= t_from:
                 continue
-            tgt = sc.targets[j]
+            tgt = tg.motion
             ta = max(t_from, tg.t0)
             cuts = [ta, *(b for b in self.course_changes(j, ta, t_b) if b < t_b), t_b]
             if fresh or not tg.appeared:
@@ -265,7 +265,7 @@ class EventSources:
                 tg.appeared = True
             if tg.mode in _OUT:
                 continue
-            if t_a < tg.t_exit <= t_b:
+            if t_a <= tg.t_exit <= t_b:  # <=: a target steered out at t_a
                 queue.append(_Entry(tg.t_exit, QueueKind.EXIT, -1, j))
             for b in self.course_changes(j, t_a, t_b):
                 queue.append(_Entry(b, QueueKind.BOUNCE, -1, j))

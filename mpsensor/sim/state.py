@@ -144,7 +144,7 @@ class GameState:
         self.sensors = [
             SensorState(np.array([*s.position, s.heading], dtype=float)) for s in scenario.sensors
         ]
-        self.targets = [TargetState(t.t0, t.exit_time(self.side)) for t in scenario.targets]
+        self.targets = [TargetState.start(scenario, j) for j in range(len(scenario.targets))]
         self.deployed_for: list[int | str | None] = [None] * scenario.n_sensors
         self.interrupted: set[int] = set()
         self.changed: set[int] = set()
@@ -223,7 +223,7 @@ class GameState:
     def target_position(self, target: int, t: float | None = None) -> np.ndarray:
         """True position of a target at time ``t`` (default now), m."""
         t = self.time if t is None else t
-        return self.scenario.targets[target].position(t, self.side)
+        return self.targets[target].motion.position(t, self.side)
 
     def stage(self, target: int) -> TargetStage:
         """How far the network has got with a target now (:class:`TargetStage`): from
