@@ -135,7 +135,8 @@ def _print_game(result: Any, scenario: Any, config: Any, wall: float) -> None:
     else:
         state = f"NOT terminated at t_max = {config.t_max:g} s (end time {result.end_time:.2f} s)"
     speed = f" ({s.simulated_time / wall:.0f}x real time)" if wall > 0 else ""
-    if result.terminated and s.simulated_time > result.end_time:  # only the rearrangement plays on
+    ended = result.terminated or s.end_reason == GameEnd.CLEARED
+    if ended and s.simulated_time > result.end_time:  # only the rearrangement plays on
         speed += ", including the final rearrangement after the game"
     print(
         f"game {state}; captures {s.captures}/{scenario.n_targets}, detections "

@@ -550,11 +550,22 @@ def test_run_scenario2_end_to_end(tmp_path):
     assert "simulated 12.65 s" in summary and "including the final rearrangement" in summary
     rows = (out / "events.csv").read_text().splitlines()
     assert rows[0] == "kind,time,x,y,sensor,target,sensor_x,sensor_y,detail,track"
+
     # every detection went to a track of the network (its id, from 1)
     tracks = [r.split(",")[-1] for r in rows[1:] if r.startswith("detect,")]
     assert len(tracks) == 6 and all(t.isdigit() and int(t) >= 1 for t in tracks)
     assert isinstance(json.loads((out / "summary.json").read_text()), dict)
     assert (out / "game_1_placement.png").is_file() and (out / "game_6_final.png").is_file()
+
+
+def test_a_game_cleared_by_an_escape_says_the_rearrangement_played_on(tmp_path):
+    """problems/manoeuvre.toml: a target escapes, the other is captured at 11.96 s and the
+    recording runs on to 22 s for the final rearrangement (noticed at the last stop)."""
+    proc = _cli("run", str(ROOT / "problems" / "manoeuvre.toml"), "--out", str(tmp_path / "m"))
+    assert proc.returncode == 0, proc.stderr
+    summary = next(ln for ln in proc.stdout.splitlines() if ln.startswith("game "))
+    assert "every target captured or gone at t = 11.96 s" in summary
+    assert "simulated 22.00 s" in summary and "including the final rearrangement" in summary
 
 
 def test_run_bad_scenario_file_end_to_end(tmp_path):
