@@ -10,6 +10,9 @@ and :mod:`mpsensor.envs.spaces`.
 :class:`PaperPolicyAgent` (the paper's policy, i.e. the game's own) replays
 ``mpsensor run``; :class:`RandomWaypointAgent` is the random-waypoint
 mobility model; :func:`rollout` plays one episode.
+``parallel_env(scenario, evaders="agents")`` adds the targets as a second
+team, ``"evader_1"``, ... (:mod:`mpsensor.envs.evaders`);
+:class:`FleeingEvader` is a scripted evader.
 """
 
 from __future__ import annotations
@@ -23,6 +26,7 @@ except ImportError as exc:  # pragma: no cover - depends on the installation
     ) from exc
 
 from mpsensor.envs.agents import PaperPolicyAgent, RandomWaypointAgent, Rollout, rollout
+from mpsensor.envs.evaders import EVADER_SENSOR_FIELDS, EvaderControl, evader_name
 from mpsensor.envs.game_env import (
     MAX_SLOTS,
     RENDER_MODES,
@@ -41,11 +45,13 @@ from mpsensor.envs.spaces import (
 
 __all__ = [
     "DETECTION_FIELDS",
+    "EVADER_SENSOR_FIELDS",
     "MAX_SLOTS",
     "RENDER_MODES",
     "SENSOR_FIELDS",
     "TRACK_FIELDS",
     "ActionMode",
+    "EvaderControl",
     "HeldSensors",
     "PaperPolicyAgent",
     "RandomWaypointAgent",
@@ -53,6 +59,7 @@ __all__ = [
     "Rollout",
     "SensorNetworkEnv",
     "agent_name",
+    "evader_name",
     "parallel_env",
     "rollout",
 ]

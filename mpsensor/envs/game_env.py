@@ -33,6 +33,13 @@ Seeding
     ``reset()`` without a seed plays the scenario's own ``seed`` (so that
     the environment reproduces ``mpsensor run``), not an entropy seed as
     Gymnasium's default would.
+
+Evaders
+    ``evaders="agents"`` (:class:`~mpsensor.envs.evaders.EvaderControl`) adds
+    a second team, ``"evader_1"``, ... (one per target, after the sensors in
+    ``possible_agents``) that steers the targets: its observations, actions,
+    zero-sum rewards and ends are in :mod:`mpsensor.envs.evaders`.  The
+    default ``"motion"`` is the environment of the sensors alone.
 """
 
 from __future__ import annotations
@@ -46,7 +53,26 @@ from typing import Any
 import numpy as np
 from pettingzoo import ParallelEnv
 
-from mpsensor._validation import check_choice, check_instance, check_int, check_rng, fail
+from mpsensor._validation import (
+    check_choice,
+    check_instance,
+    check_int,
+    check_positive,
+    check_rng,
+    fail,
+)
+from mpsensor.envs.evaders import (
+    KEEP_TOL,
+    EvaderControl,
+    EvaderSettings,
+    evader_action,
+    evader_action_space,
+    evader_name,
+    evader_observation,
+    evader_observation_space,
+    evader_rewards,
+    target_gone,
+)
 from mpsensor.envs.held import HeldSensors
 from mpsensor.envs.spaces import (
     ActionMode,
@@ -59,9 +85,11 @@ from mpsensor.envs.spaces import (
 )
 from mpsensor.io import load_scenario
 from mpsensor.scenario import MAX_GAME_STEPS, GameConfig, Scenario
+from mpsensor.sim.network import association_settings
 from mpsensor.sim.outcomes import GameEnd
 from mpsensor.sim.records import EventKind, SensorMode, SimulationResult
 from mpsensor.sim.state import GameState
+from mpsensor.sim.steering import steer_target
 from mpsensor.sim.stepping import GameRun
 
 __all__ = ["MAX_SLOTS", "RENDER_MODES", "SensorNetworkEnv", "agent_name", "parallel_env"]
@@ -102,6 +130,8 @@ class SensorNetworkEnv(ParallelEnv):
         rewards: RewardWeights | Mapping[str, Any] | None = None,
         render_mode: str | None = None,
         render_pixels: int = 400,
+        evaders: EvaderControl | str = EvaderControl.MOTION,
+        evader_radius: float | None = None,
     ) -> None:
         check_instance("scenario", scenario, Scenario)
         config = GameConfig.from_scenario(scenario) if config is None else config
@@ -141,12 +171,36 @@ class SensorNetworkEnv(ParallelEnv):
             a: obs if i == 0 else _copy(obs) for i, a in enumerate(self.possible_agents)
         }
         self.action_spaces = {a: action_space(side) for a in self.possible_agents}
+        self._evader: dict[str, int] = {}
+        self.evaders = check_choice("evaders", evaders, EvaderControl)
+        self.evader_settings = self._evader_team(evader_radius)
         self.state_space = state_space(n, scenario.n_targets, side, t_max)
         self._rng: np.random.Generator | None = None
         self._run: GameRun | None = None
         self._held = HeldSensors()
         self._trail: list[np.ndarray] = []
         self._figure: Any = None
+
+    def _evader_team(self, radius: float | None) -> EvaderSettings | None:
+        """The evader agents and their spaces (with ``evaders="agents"``)."""
+        if self.evaders is not EvaderControl.AGENTS:
+            if radius is not None:
+                fail("evader_radius", 'needs evaders="agents"', radius)
+            return None
+        sc = self.scenario
+        radius = 0.2 * sc.side if radius is None else check_positive("evader_radius", radius)
+        speeds = association_settings(sc, self.config)
+        hi = speeds.speed_max
+        settings = EvaderSettings(float(radius), max(speeds.speed_min, 1e-3 * hi), hi)
+        obs = evader_observation_space(sc.n_sensors, sc.side, self.config.t_max)
+        act = evader_action_space(settings)
+        for j in range(sc.n_targets):
+            a = evader_name(j)
+            self._evader[a] = j
+            self.possible_agents.append(a)
+            self.observation_spaces[a] = obs if j == 0 else _copy(obs)
+            self.action_spaces[a] = act if j == 0 else _copy(act)
+        return settings
 
     # -- the spaces --------------------------------------------------------------
 
@@ -191,7 +245,7 @@ class SensorNetworkEnv(ParallelEnv):
         self.agents = list(self.possible_agents)
         self._trail = [self._positions()]
         g = self._run.state
-        obs = {a: observation(g, i, self.max_tracks, self.max_detections) for a, i in self._items()}
+        obs = self._observe(g)
         infos = {a: {"time": 0.0, "seed": game_seed} for a in self.agents}
         return obs, infos
 
@@ -209,12 +263,14 @@ class SensorNetworkEnv(ParallelEnv):
         if not isinstance(actions, Mapping):
             fail("actions", "must be a dict agent -> action", actions)
         g = run.state
-        commands = {}
+        commands: dict[str, Any] = {}
         for key in actions:
-            if key not in self._index:
+            if key not in self._index and key not in self._evader:
                 fail("actions", f"has an unknown agent {key!r}", key)
         for a, i in self._items():
             commands[a] = self._apply(g, a, i, actions.get(a))
+        evaders = self._evaders()
+        steers = {a: self._steer(g, a, j, actions.get(a)) for a, j in evaders}
         g.changed = set()
         first, t0 = len(g.events), run.time
         for _ in range(self.steps_per_action):
@@ -222,19 +278,30 @@ class SensorNetworkEnv(ParallelEnv):
                 break
         self._held.drop_captured_tracks(g, first)
         rewards = self._rewards(g, first, run.time - t0)
+        if evaders:
+            live = [j for _, j in evaders]
+            team = evader_rewards(
+                g.events[first:], self.rewards, self.scenario.n_sensors, live, run.time - t0
+            )
+            rewards.update({a: team[j] for a, j in evaders})
         done = run.done or self._ended(run, g)
-        obs = {a: observation(g, i, self.max_tracks, self.max_detections) for a, i in self._items()}
+        obs = self._observe(g)
         # the game's own end (captured, cleared, no targets), or t_max
         ended = done and run.end_reason is not GameEnd.T_MAX
         term = {a: ended for a in self.agents}
         trunc = {a: done and not ended for a in self.agents}
-        infos: dict[str, dict] = {
-            a: {"time": run.time, "command": commands[a]} for a in self.agents
-        }
+        infos: dict[str, dict] = {a: {"time": run.time} for a in self.agents}
+        for a, info in infos.items():
+            info.update(steers[a] if a in steers else {"command": commands[a]})
+        for a, j in evaders:
+            term[a] = term[a] or target_gone(g, j)
+            trunc[a] = trunc[a] and not term[a]
         if done:
             for a in self.agents:
                 infos[a]["end_reason"] = str(run.end_reason)
             self.agents = []
+        else:
+            self.agents = [a for a in self.agents if not term[a]]
         self._trail.append(self._positions())
         return obs, rewards, term, trunc, infos
 
@@ -250,7 +317,36 @@ class SensorNetworkEnv(ParallelEnv):
         return run.rearranged and not any(g.is_moving(i) for i in free)
 
     def _items(self):
-        return [(a, self._index[a]) for a in self.agents]
+        """``(agent, sensor)`` of the live sensor agents."""
+        return [(a, self._index[a]) for a in self.agents if a in self._index]
+
+    def _evaders(self) -> list[tuple[str, int]]:
+        """``(agent, target)`` of the live evader agents."""
+        return [(a, self._evader[a]) for a in self.agents if a in self._evader]
+
+    def _observe(self, g: GameState) -> dict[str, Any]:
+        """Every live agent's observation now."""
+        obs: dict[str, Any] = {
+            a: observation(g, i, self.max_tracks, self.max_detections) for a, i in self._items()
+        }
+        if self.evader_settings is not None:
+            radius = self.evader_settings.radius
+            obs.update({a: evader_observation(g, j, radius) for a, j in self._evaders()})
+        return obs
+
+    def _steer(self, g: GameState, agent: str, target: int, action: Any) -> dict[str, Any]:
+        """One evader's action now (:mod:`mpsensor.envs.evaders`); its infos."""
+        if action is None:
+            return {"steered": False, "clipped": False}
+        settings = self.evader_settings
+        heading, speed, clipped = evader_action(agent, action, settings)
+        steered = False
+        if g.in_game(target, g.time):
+            now = g.targets[target].motion.velocity(g.time, g.side)
+            new = speed * np.array([math.cos(heading), math.sin(heading)])
+            if float(np.hypot(*(new - now))) > KEEP_TOL * settings.speed_max:
+                steered = steer_target(g, target, heading, speed)
+        return {"steered": steered, "clipped": clipped, "heading": heading, "speed": speed}
 
     def _apply(self, g: GameState, agent: str, i: int, action: Any) -> str:
         """One agent's action now; what was done (``"policy"``, ``"waypoint"``,
@@ -395,7 +491,11 @@ def parallel_env(scenario: Scenario | str | os.PathLike[str], **options: Any) ->
         ``"detections"``, default 8), ``rewards``
         (:class:`~mpsensor.envs.spaces.RewardWeights` or a dict of its
         fields), ``render_mode`` (``"rgb_array"`` or None), ``render_pixels``
-        (side of the rendered image, default 400).
+        (side of the rendered image, default 400), ``evaders``
+        (:class:`~mpsensor.envs.evaders.EvaderControl`: ``"motion"``, the
+        default, or ``"agents"``: a second team ``"evader_1"``, ...),
+        ``evader_radius`` (the evaders' sensing radius, m; default ``0.2 L``;
+        only with ``evaders="agents"``).
 
     Returns
     -------
@@ -439,6 +539,8 @@ def parallel_env(scenario: Scenario | str | os.PathLike[str], **options: Any) ->
         "rewards",
         "render_mode",
         "render_pixels",
+        "evaders",
+        "evader_radius",
     )
     for key in options:
         if key not in allowed:
