@@ -25,7 +25,13 @@ except ImportError as exc:  # pragma: no cover - depends on the installation
         "mpsensor.envs needs PettingZoo and Gymnasium: pip install 'mpsensor[envs]'"
     ) from exc
 
-from mpsensor.envs.agents import PaperPolicyAgent, RandomWaypointAgent, Rollout, rollout
+from mpsensor.envs.agents import (
+    FleeingEvader,
+    PaperPolicyAgent,
+    RandomWaypointAgent,
+    Rollout,
+    rollout,
+)
 from mpsensor.envs.evaders import EVADER_SENSOR_FIELDS, EvaderControl, evader_name
 from mpsensor.envs.game_env import (
     MAX_SLOTS,
@@ -52,6 +58,7 @@ __all__ = [
     "TRACK_FIELDS",
     "ActionMode",
     "EvaderControl",
+    "FleeingEvader",
     "HeldSensors",
     "PaperPolicyAgent",
     "RandomWaypointAgent",

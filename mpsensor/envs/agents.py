@@ -1,11 +1,13 @@
 """Baseline agents of the environment and one episode played with them (:func:`rollout`).
 
 An agent is a callable ``agent(observation) -> action`` (the observation and
-action of :mod:`mpsensor.envs.spaces`).
+action of :mod:`mpsensor.envs.spaces` for a sensor, of
+:mod:`mpsensor.envs.evaders` for an evader).
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
@@ -16,7 +18,7 @@ from mpsensor.envs.game_env import SensorNetworkEnv
 from mpsensor.envs.spaces import ActionMode
 from mpsensor.sim.records import SimulationResult
 
-__all__ = ["PaperPolicyAgent", "RandomWaypointAgent", "Rollout", "rollout"]
+__all__ = ["FleeingEvader", "PaperPolicyAgent", "RandomWaypointAgent", "Rollout", "rollout"]
 
 Agent = Callable[[dict], dict]
 
@@ -86,6 +88,72 @@ class RandomWaypointAgent:
         return {"mode": int(ActionMode.WAYPOINT), "waypoint": self._goal.astype(np.float32)}
 
 
+class FleeingEvader:
+    """A scripted evader: away from the nearest sensor it sees, towards the nearest exit of S.
+
+    The rule, from the evader's observation (:mod:`mpsensor.envs.evaders`):
+
+    - no sensor within its sensing radius: keep the leg it is on (the action
+      is its own velocity, which the environment reads as "keep");
+    - else head along ``u_away + exit_weight * u_exit`` at ``speed_max``:
+      ``u_away`` the unit vector from the nearest sensor it sees (the first
+      row of ``"sensors"``: nearest, ties by index) to itself, ``u_exit`` the
+      outward normal of the nearest exit ahead: the nearest side of S among
+      those its velocity points to (every side when it stands still; ties:
+      left, right, bottom, top), so that a target that has just entered is
+      not sent back out where it came in; if that sum vanishes, ``u_exit``
+      alone.
+
+    Parameters
+    ----------
+    side : float
+        L, m.
+    speed_max : float
+        Its fleeing speed, m/s (the top of its action space: ``env.action_space(agent).high[1]``).
+    exit_weight : float
+        How strongly the nearest exit pulls (>= 0; 0: straight away from the sensor).
+    """
+
+    def __init__(self, side: float, speed_max: float, *, exit_weight: float = 1.0) -> None:
+        self.side = check_positive("side", side)
+        self.speed_max = check_positive("speed_max", speed_max)
+        self.exit_weight = check_positive("exit_weight", exit_weight, allow_zero=True)
+
+    def exit_direction(self, position: np.ndarray, velocity: np.ndarray) -> np.ndarray:
+        """The outward normal of the nearest exit ahead (class docstring), shape (2,).
+
+        Parameters
+        ----------
+        position : ndarray, shape (2,)
+            m.
+        velocity : ndarray, shape (2,)
+            m/s.
+        """
+        x, y = float(position[0]), float(position[1])
+        gaps = (x, self.side - x, y, self.side - y)
+        normals = ((-1.0, 0.0), (1.0, 0.0), (0.0, -1.0), (0.0, 1.0))
+        ahead = [k for k, n in enumerate(normals) if n[0] * velocity[0] + n[1] * velocity[1] > 0]
+        best = min(ahead or range(4), key=lambda k: (gaps[k], k))
+        return np.array(normals[best])
+
+    def __call__(self, observation: dict) -> np.ndarray:
+        """The action for ``observation``: ``[heading (rad), speed (m/s)]``, float32."""
+        own = np.asarray(observation["own"], dtype=float)
+        mask = np.asarray(observation["sensors_mask"])
+        if not mask.any():
+            speed = float(np.hypot(own[2], own[3]))
+            heading = math.atan2(own[3], own[2]) if speed > 0 else 0.0
+            return np.array([heading, speed if speed > 0 else self.speed_max], dtype=np.float32)
+        nearest = np.asarray(observation["sensors"][0, :2], dtype=float)
+        away = own[:2] - nearest
+        norm = float(np.hypot(*away))
+        u_exit = self.exit_direction(own[:2], own[2:])
+        d = (away / norm if norm > 0 else np.zeros(2)) + self.exit_weight * u_exit
+        if float(np.hypot(*d)) < 1e-9:
+            d = u_exit
+        return np.array([math.atan2(d[1], d[0]), self.speed_max], dtype=np.float32)
+
+
 @dataclass(frozen=True)
 class Rollout:
     """One episode of the environment (:func:`rollout`).
@@ -128,7 +196,7 @@ def rollout(
     ----------
     env : SensorNetworkEnv
     agents : callable or dict
-        One agent for every sensor, or agent name -> agent.
+        One agent for every agent (sensors and evaders), or agent name -> agent.
     seed : int, optional
         Of :meth:`SensorNetworkEnv.reset`.
     max_steps : int, optional

@@ -188,7 +188,9 @@ class SensorNetworkEnv(ParallelEnv):
                 fail("evader_radius", 'needs evaders="agents"', radius)
             return None
         sc = self.scenario
-        radius = 0.2 * sc.side if radius is None else check_positive("evader_radius", radius)
+        if radius is None:  # an evader sees as far as the farthest-seeing sensor
+            radius = max(spec.radius for spec in sc.sensors)
+        radius = check_positive("evader_radius", radius)
         speeds = association_settings(sc, self.config)
         hi = speeds.speed_max
         settings = EvaderSettings(float(radius), max(speeds.speed_min, 1e-3 * hi), hi)
@@ -494,8 +496,8 @@ def parallel_env(scenario: Scenario | str | os.PathLike[str], **options: Any) ->
         (side of the rendered image, default 400), ``evaders``
         (:class:`~mpsensor.envs.evaders.EvaderControl`: ``"motion"``, the
         default, or ``"agents"``: a second team ``"evader_1"``, ...),
-        ``evader_radius`` (the evaders' sensing radius, m; default ``0.2 L``;
-        only with ``evaders="agents"``).
+        ``evader_radius`` (the evaders' sensing radius, m; default the
+        largest sensing radius of the sensors; only with ``evaders="agents"``).
 
     Returns
     -------

@@ -68,6 +68,11 @@ class Steered(Motion):
         self.times: list[float] = []
         self.points: list[NDArray[np.float64]] = []
         self.velocities: list[NDArray[np.float64]] = []
+        # caches (a steer every step must not cost O(steers) per call): the legs
+        # as arrays, rebuilt after a steer; how many leading legs are known to
+        # stay in S of side ``_stay_side`` until the next steer (final legs)
+        self._arrays: tuple[NDArray[np.float64], ...] | None = None
+        self._stay, self._stay_side = 0, math.nan
 
     def __repr__(self) -> str:
         return f"Steered({self.base!r}, steers={len(self.times)})"
@@ -94,6 +99,17 @@ class Steered(Motion):
         self.times.append(float(t))
         self.points.append(np.asarray(point, dtype=float).copy())
         self.velocities.append(speed * np.array([math.cos(heading), math.sin(heading)]))
+        self._arrays = None
+
+    def _legs(self) -> tuple[NDArray[np.float64], ...]:
+        """``(times, points, velocities)`` of the steers as arrays (cached)."""
+        if self._arrays is None:
+            self._arrays = (
+                np.asarray(self.times, dtype=float),
+                np.asarray(self.points),
+                np.asarray(self.velocities),
+            )
+        return self._arrays
 
     def position(self, t: ArrayLike, side: float | None = None) -> NDArray[np.float64]:
         """Position at time(s) ``t``, m, shape ``(..., 2)``."""
@@ -101,12 +117,12 @@ class Steered(Motion):
             return self.base.position(t, side)
         tt = np.asarray(t, dtype=float)
         out = np.array(self.base.position(np.minimum(tt, self.times[0]), side), dtype=float)
-        k = np.searchsorted(np.asarray(self.times), tt, side="right") - 1
+        times, pts, vel = self._legs()
+        k = np.searchsorted(times, tt, side="right") - 1
         on = k >= 0
         if np.any(on):
             kk = k[on] if tt.ndim else int(k)
-            pts, vel = np.asarray(self.points), np.asarray(self.velocities)
-            dt = (tt[on] if tt.ndim else tt) - np.asarray(self.times)[kk]
+            dt = (tt[on] if tt.ndim else tt) - times[kk]
             leg = pts[kk] + np.asarray(dt)[..., None] * vel[kk]
             if tt.ndim:
                 out[on] = leg
@@ -116,7 +132,7 @@ class Steered(Motion):
 
     def velocity(self, t: float, side: float | None = None) -> NDArray[np.float64]:
         """Velocity on the leg the target is on at ``t`` (after a change at ``t``), m/s."""
-        k = int(np.searchsorted(np.asarray(self.times), float(t), side="right")) - 1
+        k = int(np.searchsorted(self._legs()[0], float(t), side="right")) - 1
         if k < 0:
             return self.base.velocity(t, side)
         return self.velocities[k].copy()
@@ -132,7 +148,8 @@ class Steered(Motion):
         base = self.base.course_changes(t_a, min(t_b, first), side)
         base = base[base < first]
         lo = max(t_a, self.t0)
-        own = np.asarray([s for s in self.times if lo < s <= t_b], dtype=float)
+        times = self._legs()[0]
+        own = times[(times > lo) & (times <= t_b)]
         return np.concatenate([base, own])
 
     def exit_time(self, side: float) -> float:
@@ -140,9 +157,15 @@ class Steered(Motion):
         base = self.base.exit_time(side)
         if not self.times or base < self.times[0]:
             return base
-        ends = [*self.times[1:], math.inf]
-        for t_k, p, v, t_next in zip(self.times, self.points, self.velocities, ends, strict=True):
-            t_out = t_k + float(geometry.ray_exit(p, v, side))
+        n = len(self.times)
+        start = self._stay if self._stay_side == side else 0
+        for k in range(start, n):
+            t_next = self.times[k + 1] if k + 1 < n else math.inf
+            t_out = self.times[k] + float(
+                geometry.ray_exit(self.points[k], self.velocities[k], side)
+            )
             if t_out < t_next:
                 return t_out
+            if k + 1 < n:  # a leg with a steer after it never changes again
+                self._stay, self._stay_side = k + 1, side
         return math.inf
