@@ -297,3 +297,39 @@ def test_fleeing_evader_rule():
     np.testing.assert_array_equal(
         flee.exit_direction(np.array([2.0, 5.0]), [0.0, 0.0]), [-1.0, 0.0]
     )
+
+
+def test_a_steer_every_step_keeps_the_motion_exact():
+    """Steered caches its legs (an evader steers every step): its exit time and
+    positions after many steers equal a direct computation over every leg."""
+    from mpsensor import geometry
+    from mpsensor.scenario.motion import Straight
+    from mpsensor.scenario.steered import Steered
+
+    rng = np.random.default_rng(1)
+    m = Steered(Straight((5.0, 5.0), 0.0, 0.3, 0.0))
+    t, legs = 0.0, []
+    for _ in range(300):
+        h, v = float(rng.uniform(-math.pi, math.pi)), float(rng.uniform(0.05, 0.4))
+        m.steer(t, h, v, 10.0)
+        if legs and legs[-1][0] == t:
+            legs.pop()
+        legs.append((t, m.points[-1], v * np.array([math.cos(h), math.sin(h)])))
+        assert m.exit_time(10.0) == _direct_exit(legs, 10.0, geometry)
+        t += 0.05 * int(rng.integers(0, 3))  # repeated times replace the last leg
+    ts = np.sort(rng.uniform(0.0, t + 1.0, 50))
+    k = np.searchsorted([leg[0] for leg in legs], ts, side="right") - 1
+    want = np.array(
+        [legs[i][1] + (s - legs[i][0]) * legs[i][2] for i, s in zip(k, ts, strict=True)]
+    )
+    np.testing.assert_array_equal(m.position(ts, 10.0), want)
+    assert m.exit_time(12.0) == _direct_exit(legs, 12.0, geometry)  # another side
+
+
+def _direct_exit(legs, side, geometry):
+    ends = [leg[0] for leg in legs[1:]] + [math.inf]
+    for (t_k, p, v), t_next in zip(legs, ends, strict=True):
+        t_out = t_k + float(geometry.ray_exit(p, v, side))
+        if t_out < t_next:
+            return t_out
+    return math.inf
