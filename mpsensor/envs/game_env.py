@@ -23,7 +23,8 @@ End
     ``terminated``: the game's own end (every target captured or gone, after
     the final rearrangement if the scenario asks for it, once the sensors
     the game moves have arrived; at once for a scenario without targets).
-    ``truncated``: ``t_max`` reached first.  Every agent ends at the same step.
+    ``truncated``: ``t_max`` reached first.  Every sensor agent ends at the same
+    step (an evader ends earlier when its target is captured or gone).
 
 Seeding
     ``reset(seed=s)`` plays the game with ``GameConfig.seed = s`` (the seed of
@@ -257,7 +258,8 @@ class SensorNetworkEnv(ParallelEnv):
         Returns
         -------
         observations, rewards, terminations, truncations, infos : dict
-            Keyed by the live agents (all of them until the game ends).
+            Keyed by the agents live at the step's start (every sensor until the
+            game ends; an evader until its target is captured or gone).
         """
         run = self.game
         if not self.agents:
