@@ -58,6 +58,10 @@ class TargetMotion(StrEnum):
     """Random course changes (:class:`~mpsensor.scenario.manoeuvre.Manoeuvre`): turns at
     Poisson times, normal turn angles, an optional bounded turn rate and speed range; the
     target leaves S where its path does (as ``"cross"``)."""
+    AVOID = "avoid"
+    """Around obstacles and clear of other targets (:class:`~mpsensor.scenario.avoid.Avoid`):
+    the shorter way along the margin-buffered boundary, back onto its line; speed chosen
+    to keep a separation from targets with right of way."""
 
 
 class Motion(ABC):
