@@ -32,10 +32,12 @@ targets' paths); it is straight legs at one constant speed, deterministic:
   pair, the distance and the time; ``"closest"`` (the default) flies the
   tried speed with the largest closest approach and warns
   (:class:`UserWarning`) with the same facts.  A start inside a buffered
-  obstacle, an exit point of the line inside one, and an obstacle that
-  with the walls closes both ways around (a margin that closes a passage,
-  an obstacle touching the boundary across the line) are always a
-  :class:`~mpsensor.errors.ScenarioError` at the game's start.
+  obstacle, and an obstacle that with the walls closes both ways around (a
+  margin that closes a passage, an obstacle touching the boundary across
+  the line), are a :class:`~mpsensor.errors.ScenarioError` at the game's
+  start.  A line whose exit point lies inside a buffered obstacle (one by
+  the wall) cannot be rejoined: the target follows the buffered boundary
+  the shorter way to the wall and leaves S there.
 - **Not foreseen**: targets steered at run time (reactive evaders,
   :mod:`mpsensor.sim.steering`) are avoided only along the path their
   scenario gives them; a target that is captured still counts.

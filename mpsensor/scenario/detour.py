@@ -15,9 +15,12 @@ bends a straight line around the components it would enter:
 - A way around that leaves the square ``S = [0, L]^2`` is not taken (the
   walls are not passable); with both ways out of S (the margin and the
   walls close the passage) the line is blocked: :class:`DetourError`.
-- A start inside a component, or a line whose exit point from S lies inside
-  one, is a :class:`DetourError` too (the target cannot get out, or cannot
-  get back onto its line).
+- A line whose exit point from S lies inside a component (an obstacle by
+  the wall where the line leaves) cannot be rejoined: the target follows the
+  component's boundary the shorter way to where it meets the wall and
+  leaves S there (the only case in which it leaves S off its line).
+- A start inside a component is a :class:`DetourError` (the target would
+  start within the margin of an obstacle).
 
 Buffers use limited mitre joins (``mitre_limit = 2``): a buffered convex
 polygon keeps its vertex count (at most twice it where a sharp corner is
@@ -183,15 +186,16 @@ def detour(
     -------
     points : ndarray, shape (n, 2)
         The path's vertices, from ``origin`` to the line's exit point from S
-        (``n = 2``: no obstacle in the way), m; consecutive points distinct.
+        (``n = 2``: no obstacle in the way; or to where a component that
+        holds that exit point meets the wall), m; consecutive points distinct.
     passed : tuple of int
         The components it went around, in order.
 
     Raises
     ------
     DetourError
-        A start or exit inside a component, or a component with both ways
-        around out of S.
+        A start inside a component, or a component with both ways around
+        out of S.
     """
     o = np.asarray(origin, dtype=float)
     d = np.array([math.cos(heading), math.sin(heading)])
@@ -209,10 +213,15 @@ def detour(
             break
         c, s_in, s_out = block
         s_in, s_out = s_cur + s_in, s_cur + s_out
-        if s_out >= s_exit - _LENGTH_TOL * L:
-            raise DetourError("has its exit point inside a buffered obstacle", cl.members[c])
         ring = cl.components[c].exterior
-        a, b = ring.project(Point(o + s_in * d)), ring.project(Point(o + s_out * d))
+        a = ring.project(Point(o + s_in * d))
+        if s_out >= s_exit - _LENGTH_TOL * L:  # the line's exit is inside: leave at the wall
+            way = _to_wall(ring, a, L)
+            way[0] = o + s_in * d
+            path.extend(way)
+            passed.append(c)
+            return _clean(path, o, L), tuple(passed)
+        b = ring.project(Point(o + s_out * d))
         ways = [w for w in _ways(ring, a, b) if _inside_square(w, L)]
         if not ways:
             raise DetourError("is blocked: both ways around leave S", cl.members[c])
@@ -224,9 +233,35 @@ def detour(
     else:
         raise DetourError("passes a buffered obstacle twice (round-off)", cl.members[c])
     path.append(end)
-    pts = np.asarray(path)
-    keep = np.concatenate([[True], np.linalg.norm(np.diff(pts, axis=0), axis=1) > 1e-12 * L])
-    pts = pts[keep]
+    pts = _clean(path, o, L)
     if len(pts) < 2:  # a start on the exit wall: the degenerate line itself
         pts = np.vstack([o, end])
     return pts, tuple(passed)
+
+
+def _clean(path: list[NDArray[np.float64]], o: NDArray[np.float64], side: float) -> NDArray:
+    """The path's points without repeats (closer than ``1e-12 side``)."""
+    pts = np.asarray(path)
+    keep = np.concatenate([[True], np.linalg.norm(np.diff(pts, axis=0), axis=1) > 1e-12 * side])
+    return pts[keep]
+
+
+def _to_wall(ring: shapely.LinearRing, a: float, side: float) -> NDArray[np.float64]:
+    """The shorter walk along ``ring`` from arc position ``a`` to a point where the
+    ring meets the boundary of ``[0, side]^2``, shape (n, 2).
+
+    Raises
+    ------
+    DetourError
+        If the ring does not meet the boundary (never for a component that
+        holds a point of it).
+    """
+    meet = ring.intersection(shapely.box(0.0, 0.0, side, side).exterior)
+    arcs = [ring.project(Point(q)) for q in shapely.get_coordinates(meet)]
+    if not arcs:
+        raise DetourError("has its exit point inside a buffered obstacle", ())
+    total = float(ring.length)
+    fwd = min(arcs, key=lambda b: (b - a) % total or total)
+    bwd = min(arcs, key=lambda b: (a - b) % total or total)
+    ahead, behind = _ways(ring, a, fwd)[0], _ways(ring, a, bwd)[1]
+    return ahead if _length(ahead) <= _length(behind) else behind

@@ -129,8 +129,10 @@ def test_many_lines_through_a_field_stay_clear_and_exit_where_their_line_does(ma
         made += 1
         _check_clear(m, polys, margin)
         line = Straight(origin, heading, 1.0, 0.0)
-        end = line.position(line.exit_time(L))
-        np.testing.assert_allclose(m.position(m.exit_time(L), L), end, atol=1e-9)
+        end, here = line.position(line.exit_time(L)), m.position(m.exit_time(L), L)
+        if not np.allclose(here, end, atol=1e-9):  # the line's exit inside a buffer
+            assert min(*here, *(L - here)) == pytest.approx(0.0, abs=1e-9)  # on the wall
+            continue
         if isinstance(m, PathMotion):  # the last leg is on the line, with its heading
             np.testing.assert_allclose(m.velocities[-1] / 0.5, line.direction, atol=1e-9)
             rel, (dx, dy) = m.points[[0, -2, -1]] - origin, line.direction
@@ -148,8 +150,9 @@ def test_touching_obstacles_are_passed_as_one():
     assert on_line.tolist() == [True, True] + [False] * (len(m.points) - 4) + [True, True]
 
 
-def test_a_way_that_leaves_S_is_not_taken():
-    low = [(4.0, 0.1), (6.0, 0.1), (6.0, 3.0), (4.0, 3.0)]  # 0.1 m from the bottom wall
+@pytest.mark.parametrize("gap", [0.0, 0.1])  # on the bottom wall, or 0.1 m from it
+def test_a_way_that_leaves_S_is_not_taken(gap):
+    low = [(4.0, gap), (6.0, gap), (6.0, 3.0), (4.0, 3.0)]
     sc = _sc([low], [_t((0.0, 0.5), 0.0, margin=0.25)])  # shorter way: south, outside S
     (m,) = _game(sc)
     assert m.points[:, 1].min() >= 0.5 - 1e-12 and m.points[:, 1].max() == pytest.approx(3.25)
@@ -161,9 +164,16 @@ def test_a_way_that_leaves_S_is_not_taken():
     [
         ([[(0.2, 3.0), (9.8, 3.0), (9.8, 4.0), (0.2, 4.0)]], ((5.0, 0.0), math.pi / 2), "blocked"),
         ([_SQUARE], ((3.9, 5.0), 0.0), "lies inside"),  # start within the margin
-        ([[(9.0, 4.0), (10.0, 4.0), (10.0, 6.0), (9.0, 6.0)]], ((0.0, 5.0), 0.0), "exit point"),
+        (
+            [
+                [(4.0, 0.0), (6.0, 0.0), (6.0, 4.9), (4.0, 4.9)],
+                [(4.0, 5.1), (6.0, 5.1), (6.0, L), (4.0, L)],
+            ],
+            ((0.0, 3.0), 0.0),
+            "blocked",
+        ),  # a 0.2 m gap between two obstacles on the walls, closed by the margins
     ],
-    ids=["margin-closes-the-passage", "start-inside", "exit-inside"],
+    ids=["margin-closes-the-wall-gaps", "start-inside", "margins-close-the-passage"],
 )
 def test_impossible_detours_are_scenario_errors_at_the_game_start(obstacles, target, reason):
     sc = _sc(obstacles, [_t(*target, margin=0.25)])  # the scenario itself is valid
@@ -173,6 +183,16 @@ def test_impossible_detours_are_scenario_errors_at_the_game_start(obstacles, tar
     assert p.path == "targets[0]" and reason in p.rule and "margin 0.25 m" in p.rule
     with pytest.raises(ScenarioError):
         simulate(sc, GameConfig(t_max=5.0))
+
+
+@pytest.mark.parametrize("gap", [0.0, 0.1])  # an obstacle on the wall, or 0.1 m from it
+def test_an_exit_inside_a_buffer_leaves_at_the_wall_the_shorter_way(gap):
+    block = [(9.0, 4.0), (L - gap, 4.0), (L - gap, 6.0), (9.0, 6.0)]
+    sc = _sc([block], [_t((0.0, 5.2), 0.0, margin=0.25)])  # north is shorter
+    (m,) = _game(sc)
+    np.testing.assert_allclose(m.points, [[0, 5.2], [8.75, 5.2], [8.75, 6.25], [L, 6.25]])
+    assert m.exit_time(L) == pytest.approx((8.75 + 1.05 + 1.25) / 0.5)
+    _check_clear(m, [Polygon(block)], 0.25)
 
 
 # -- other targets -----------------------------------------------------------
