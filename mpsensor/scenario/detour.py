@@ -29,8 +29,10 @@ at least ``margin`` from the obstacle.
 
 Cost: building a clearance is one vectorised ``shapely.buffer`` and one
 ``union_all`` over the ``n`` obstacles of ``V`` vertices in all
-(``O(V log V)``); a detour queries the tree (``O(log C)`` per step) and
-intersects the line with the components it hits, linear in their vertices.
+(``O(V log V)`` typically); a detour queries the tree once for its line
+(``O(log C + k)`` for ``k`` components hit), intersects the line once with
+each of them (linear in their vertices), then passes them in order along
+the line (``O(k^2)`` comparisons of floats; ``benchmarks/avoid.py``).
 """
 
 from __future__ import annotations
@@ -158,21 +160,34 @@ def _inside_square(points: NDArray[np.float64], side: float) -> bool:
     return bool(np.all((points >= -tol) & (points <= side + tol)))
 
 
-def _first_block(
+def _crossings(
     cl: Clearance, start: NDArray[np.float64], end: NDArray[np.float64]
-) -> tuple[int, float, float] | None:
-    """The first component the segment ``start -> end`` enters: its index and
-    the arc lengths (from ``start``) where the segment enters it and leaves it
-    for the last time; ``None`` if it enters none."""
+) -> dict[int, list[tuple[float, float]]]:
+    """The components whose interior the segment ``start -> end`` enters, each
+    with its pieces inside (arc lengths from ``start``): one tree query and
+    one intersection per component hit."""
     seg = LineString([start, end])
     tol = _LENGTH_TOL * cl.side
-    best = None
+    out = {}
     for c in cl.tree.query(seg, predicate="intersects"):
         pieces = _pieces(seg, cl.components[int(c)], tol)
         if pieces:
-            s_in, s_out = min(p[0] for p in pieces), max(p[1] for p in pieces)
+            out[int(c)] = pieces
+    return out
+
+
+def _next_block(
+    crossings: dict[int, list[tuple[float, float]]], s_cur: float, tol: float
+) -> tuple[int, float, float] | None:
+    """The first component entered after ``s_cur``: its index and where the line
+    enters it and leaves it for the last time; ``None`` if none is."""
+    best = None
+    for c, pieces in crossings.items():
+        ahead = [p for p in pieces if p[1] > s_cur + tol]
+        if ahead:
+            s_in, s_out = min(p[0] for p in ahead), max(p[1] for p in ahead)
             if best is None or s_in < best[1]:
-                best = (int(c), s_in, s_out)
+                best = (c, max(s_in, s_cur), s_out)
     return best
 
 
@@ -206,13 +221,13 @@ def detour(
     for c in cl.tree.query(here, predicate="intersects"):
         if cl.components[int(c)].contains(here):
             raise DetourError("lies inside a buffered obstacle", cl.members[int(c)])
+    crossings = _crossings(cl, o, end)
     path, passed, s_cur = [o], [], 0.0
-    for _ in range(len(cl.components) + 1):  # each component is passed at most once
-        block = _first_block(cl, o + s_cur * d, end)
+    for _ in range(len(crossings) + 1):  # each component is passed at most once
+        block = _next_block(crossings, s_cur, _LENGTH_TOL * L)
         if block is None:
             break
         c, s_in, s_out = block
-        s_in, s_out = s_cur + s_in, s_cur + s_out
         ring = cl.components[c].exterior
         a = ring.project(Point(o + s_in * d))
         if s_out >= s_exit - _LENGTH_TOL * L:  # the line's exit is inside: leave at the wall

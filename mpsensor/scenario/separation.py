@@ -74,8 +74,8 @@ def closest_approach(
     if len(ts) == 1:
         return Approach(float(np.linalg.norm(r[0])), float(ts[0]))
     dt = np.diff(ts)
-    # velocities on each interval, from the motions themselves (exact legs)
-    w = np.array([b.velocity(t, side) - a.velocity(t, side) for t in ts[:-1]])
+    # the relative velocity on each interval (both motions straight on it)
+    w = np.diff(r, axis=0) / dt[:, None]
     ww = np.einsum("ij,ij->i", w, w)
     with np.errstate(divide="ignore", invalid="ignore"):
         tau = np.where(ww > 0.0, -np.einsum("ij,ij->i", r[:-1], w) / ww, 0.0)
