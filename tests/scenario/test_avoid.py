@@ -140,6 +140,21 @@ def test_many_lines_through_a_field_stay_clear_and_exit_where_their_line_does(ma
     assert made >= 40
 
 
+def test_a_grid_of_many_obstacles_is_passed_clear():
+    ang = 2 * np.pi * np.arange(16) / 16 + 0.1
+    obs = [
+        [(i + 0.5 + 0.3 * math.cos(a), j + 0.5 + 0.3 * math.sin(a)) for a in ang]
+        for i in range(10)
+        for j in range(10)
+    ]
+    targets = [_t((0.0, y), 0.0, margin=0.1) for y in np.linspace(0.55, 9.55, 10)]
+    corner = Sensor((0.01, 9.99), 0.01, v_max=2.0, omega_max=2.0)
+    ms = _game(_sc(obs, targets, sensors=(corner,)))
+    for m in ms:
+        assert len(m.points) > 20  # around every obstacle of its row
+        _check_clear(m, [Polygon(o) for o in obs], 0.1)
+
+
 def test_touching_obstacles_are_passed_as_one():
     a = [(4.0, 4.0), (5.0, 4.0), (5.0, 6.0), (4.0, 6.0)]
     b = [(5.0, 4.5), (6.0, 4.5), (6.0, 5.5), (5.0, 5.5)]  # touches a along x = 5
@@ -357,6 +372,12 @@ def test_the_problem_file_plays_to_a_clean_end_on_its_bent_paths():
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         res = simulate(sc)
+    pos = res.target_positions  # (times, M, 2): every pair apart at every recorded time
+    for a in range(3):
+        for b in range(a + 1, 3):
+            gap = np.linalg.norm(pos[:, a] - pos[:, b], axis=1)
+            sep = sc.targets[max(a, b)].motion_params.separation
+            assert np.nanmin(gap) >= sep - 1e-9 and _pair_min(ms[a], ms[b]) >= sep - 1e-9
     assert all(o is not None for o in res.summary.outcomes)
     for j, m in enumerate(ms):
         logged = [e.time for e in res.events_of("bounce") if e.target == j]
