@@ -405,3 +405,41 @@ def test_a_detection_is_the_closed_form_entry_of_the_leg_it_lies_on():
         s = (-b - math.sqrt(b * b - 4 * a * cc)) / (2 * a)
         assert s > 0.0 and e.time == pytest.approx(m.times[k] + s, abs=1e-9)
         assert e.position == pytest.approx(m.position(e.time, L), abs=1e-9)
+
+
+def test_random_workspaces_give_clear_paths_or_stated_errors():
+    """4000 lines through 200 random workspaces (convex obstacles that do not
+    overlap, margins 0 to 0.6 m): every path is inside S, ends on the wall,
+    keeps the margin (exact, shapely); the only errors are the stated ones."""
+    from mpsensor.scenario.detour import DetourError, clearance, detour
+
+    rng = np.random.default_rng(1)
+    counts = {"ok": 0, "inside": 0, "blocked": 0}
+    for _ in range(200):
+        polys: list[Polygon] = []
+        for _ in range(int(rng.integers(1, 12))):
+            c, r, n = rng.uniform(0.5, 9.5, 2), rng.uniform(0.2, 1.5), int(rng.integers(3, 9))
+            ang = np.sort(rng.uniform(0, 2 * np.pi, n))
+            p = Polygon(np.clip(c + r * np.c_[np.cos(ang), np.sin(ang)], 0, L)).convex_hull
+            if p.area > 1e-3 and not any(p.intersection(q).area > 0 for q in polys):
+                polys.append(p)
+        margin = float(rng.choice([0.0, 0.1, 0.3, 0.6]))
+        cl = clearance(L, tuple(polys), margin)
+        for _ in range(20):
+            side, u = int(rng.integers(4)), float(rng.uniform(0.01, 9.99))
+            origin, inward = [((u, 0.0), 90.0), ((L, u), 180.0), ((u, L), 270.0), ((0.0, u), 0.0)][
+                side
+            ]
+            try:
+                pts, _ = detour(cl, origin, math.radians(inward + float(rng.uniform(-89, 89))))
+            except DetourError as exc:
+                key = "inside" if "lies inside" in exc.reason else "blocked"
+                assert key == "inside" or "both ways around leave S" in exc.reason
+                counts[key] += 1
+                continue
+            counts["ok"] += 1
+            assert np.all((pts >= -1e-9) & (pts <= L + 1e-9))
+            assert min(*pts[-1], *(L - pts[-1])) < 1e-9
+            path = LineString(pts)
+            assert all(path.distance(p) >= margin - 1e-9 for p in polys)
+    assert counts["ok"] > 3500
