@@ -266,6 +266,10 @@ class Avoid(Straight):
     def __repr__(self) -> str:
         return f"{super().__repr__()[:-1]}, params={self.params!r})"
 
+    def __getstate__(self) -> dict[str, Any]:
+        """Pickled without the cached game path (it holds a scenario)."""
+        return {**self.__dict__, "_game": None}
+
     def in_game(self, scenario: Any, index: int) -> Motion:
         """The path of this target in a game of ``scenario`` (module docstring):
         a :class:`~mpsensor.scenario.motion.Straight` when nothing is in its

@@ -443,3 +443,16 @@ def test_random_workspaces_give_clear_paths_or_stated_errors():
             path = LineString(pts)
             assert all(path.distance(p) >= margin - 1e-9 for p in polys)
     assert counts["ok"] > 3500
+
+
+def test_the_game_path_is_cached_per_scenario_and_not_pickled():
+    import pickle
+
+    sc = _sc([_SQUARE], [_t((0.0, 5.3), 0.0)])
+    m = _game(sc)[0]
+    assert sc.targets[0].trajectory.in_game(sc, 0) is m  # computed once per scenario
+    other = sc.replace(targets=sc.targets)
+    assert sc.targets[0].trajectory.in_game(other, 0) is not m
+    again = pickle.loads(pickle.dumps(sc))
+    assert again == sc and again.targets[0].trajectory._game is None
+    np.testing.assert_array_equal(_game(again)[0].points, m.points)
