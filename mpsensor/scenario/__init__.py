@@ -2,13 +2,14 @@
 
 Records (:mod:`~mpsensor.scenario.records`), the target and its motion models
 (:mod:`~mpsensor.scenario.target`, :mod:`~mpsensor.scenario.motion`,
-:mod:`~mpsensor.scenario.manoeuvre`), the
+:mod:`~mpsensor.scenario.manoeuvre`, :mod:`~mpsensor.scenario.evade`), the
 settings and vocabularies (:mod:`~mpsensor.scenario.settings`, its field
 rules in :mod:`~mpsensor.scenario.rules`) and the cross-object checks
 (:mod:`~mpsensor.scenario.checks`), re-exported here but the rules.
 """
 
 from mpsensor.scenario.checks import scenario_problems, workspace_problems
+from mpsensor.scenario.evade import EvadeParams
 from mpsensor.scenario.manoeuvre import ManoeuvreParams
 from mpsensor.scenario.motion import TargetMotion
 from mpsensor.scenario.records import Obstacle, Platform, Scenario, Sensor, Target, Workspace
@@ -38,6 +39,7 @@ __all__ = [
     "CoverageObjective",
     "CoverageSettings",
     "DetectionModel",
+    "EvadeParams",
     "GameConfig",
     "ManoeuvreParams",
     "Obstacle",

@@ -372,10 +372,11 @@ def _target_problems(
                 "the paper assumes V_p,max > V_tau,max"
             )
             problems.append(Problem(f"{path}.speed", t.speed, rule))
-        top = getattr(getattr(t, "motion_params", None), "speed_max", None)
-        if fastest is not None and top is not None and not top < fastest:
-            rule = f"must be < the fastest sensor's v_max ({fastest!r}): V_p,max > V_tau,max"
-            problems.append(Problem(f"{path}.{t.motion}.speed_max", top, rule))
+        for field in ("speed_max", "flee_speed"):  # manoeuvre's range, an evader's flight
+            top = getattr(getattr(t, "motion_params", None), field, None)
+            if fastest is not None and top is not None and not top < fastest:
+                rule = f"must be < the fastest sensor's v_max ({fastest!r}): V_p,max > V_tau,max"
+                problems.append(Problem(f"{path}.{t.motion}.{field}", top, rule))
     return problems
 
 

@@ -58,6 +58,10 @@ class TargetMotion(StrEnum):
     """Random course changes (:class:`~mpsensor.scenario.manoeuvre.Manoeuvre`): turns at
     Poisson times, normal turn angles, an optional bounded turn rate and speed range; the
     target leaves S where its path does (as ``"cross"``)."""
+    EVADE = "evade"
+    """A reactive evader (:class:`~mpsensor.scenario.evade.Evade`): straight as ``"cross"``
+    until it sees a mobile sensor within its sensing radius, then steered by the game
+    away from the nearest one, with a preference for the nearest exit of S."""
 
 
 class Motion(ABC):

@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+import mpsensor.scenario.evade  # noqa: F401  (registers "evade")
 import mpsensor.scenario.manoeuvre  # noqa: F401  (registers "manoeuvre")
 from mpsensor._validation import Checker, Point
 from mpsensor.scenario.motion import (

@@ -1,7 +1,8 @@
 """The one driver of a game (:class:`GameRun`): played step by step, or to the end.
 
-Each step of ``dt`` solves the MPC (``controller = "mpc"``, every
-``control_steps`` steps), plays the step's events
+Each step of ``dt`` lets the reactive evaders steer
+(:class:`~mpsensor.sim.evasion.Evasion`, in a game that has some), solves
+the MPC (``controller = "mpc"``, every ``control_steps`` steps), plays the step's events
 (:class:`~mpsensor.sim.events.EventSources`), moves every sensor to the
 step's end, re-plans (:class:`~mpsensor.sim.decisions.Decisions`), runs
 the coverage updates and records the agents
@@ -21,6 +22,7 @@ from typing import Any
 from mpsensor._validation import fail
 from mpsensor.scenario import GameConfig, Scenario
 from mpsensor.sim.decisions import Decisions
+from mpsensor.sim.evasion import Evasion
 from mpsensor.sim.events import EventSources
 from mpsensor.sim.limits import prepare_game
 from mpsensor.sim.outcomes import GameEnd
@@ -69,6 +71,9 @@ class GameRun:
         The policy's decisions (pending pursuits, re-plans).
     sources : EventSources
         The event queue of a step and its handlers.
+    evasion : Evasion or None
+        The reactive evaders (motion ``"evade"``), steered at the start of
+        every step; None in a game without any.
     steps : int
         Steps played.
     done : bool
@@ -117,6 +122,7 @@ class GameRun:
         g.module_time["placement"] = prep.placement_time
         self.decisions = Decisions(g, self.policy)
         self.sources = EventSources(g, self.decisions)
+        self.evasion = Evasion.of(g)
         self._next_update = cfg.coverage_update_interval or math.inf
         self.over = False  # nothing left to do (the game may play on to rearrange)
         self.rearranged = False
@@ -148,6 +154,9 @@ class GameRun:
         step = self.steps
         t_a = step * cfg.dt
         t_b = min(cfg.t_max, (step + 1) * cfg.dt)
+        if self.evasion is not None:  # the evaders see the sensors at t_a and steer
+            g.time = t_a
+            self.evasion.react(g)
         if g.mpc is not None and step % self._control_steps == 0:
             g.time = t_a
             g.control_tick()
