@@ -11,14 +11,13 @@ import tomllib
 
 import numpy as np
 import pytest
+from conftest import PROBLEMS  # noqa: E402
 
 from mpsensor.errors import ScenarioError
 from mpsensor.io import dumps_scenario, load_scenario, parse_scenario
 from mpsensor.scenario import EvadeParams, Target, TargetMotion
 from mpsensor.scenario.evade import Course, Evade, EvaderView, flee_heading
 from mpsensor.scenario.motion import Straight
-
-from conftest import PROBLEMS  # noqa: E402
 
 L = 10.0
 

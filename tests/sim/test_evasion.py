@@ -13,6 +13,7 @@ import math
 
 import numpy as np
 import pytest
+from conftest import PROBLEMS  # noqa: E402
 
 from mpsensor.io import load_scenario
 from mpsensor.scenario import EvadeParams, GameConfig, Scenario, Sensor, Target, Workspace
@@ -20,8 +21,6 @@ from mpsensor.scenario.steered import Steered
 from mpsensor.sim.evasion import Evasion
 from mpsensor.sim.outcomes import GameEnd
 from mpsensor.sim.stepping import GameRun
-
-from conftest import PROBLEMS  # noqa: E402
 
 L = 10.0
 _PURSUER = np.array([5.0, 3.0])  # mobile (v_max > 0): the evader flees it
