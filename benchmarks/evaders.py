@@ -16,7 +16,7 @@ the paired difference with a normal 95 % interval, 1.96 standard
 errors); McNemar's exact test on the paired game outcomes.
 
 Run: ``PYTHONPATH=$PWD python benchmarks/evaders.py [n_seeds] [first_seed]
-[radius] [exit_bias]`` (default 50 0 2.5 0.25); writes
+[radius] [exit_bias]`` (default 50 0 1.0 0.25); writes
 ``benchmarks/results/evaders_<radius>_<exit_bias>_<first_seed>.json``.
 """
 
@@ -136,7 +136,7 @@ def main(n: int, first: int, radius: float, bias: float) -> dict:
 if __name__ == "__main__":
     a = sys.argv[1:]
     n, first = (int(a[0]) if a else 50), (int(a[1]) if len(a) > 1 else 0)
-    radius, bias = (float(a[2]) if len(a) > 2 else 2.5), (float(a[3]) if len(a) > 3 else 0.25)
+    radius, bias = (float(a[2]) if len(a) > 2 else 1.0), (float(a[3]) if len(a) > 3 else 0.25)
     res = main(n, first, radius, bias)
     OUT.mkdir(exist_ok=True)
     path = OUT / f"evaders_{radius:g}_{bias:g}_{first}.json"
