@@ -8,7 +8,8 @@ control) and once as reactive evaders (``motion = "evade"``) with the
 parameters below (the same for every target).  The evaders' flee speed is
 their own speed (``flee_speed = None``): what changes is only their course.
 
-Per arm: the median time an escaped target spent in the game, the
+Per arm: the median time an escaped target spent in the game and a
+captured one took to be captured (from its entry), the
 fraction of targets captured (Wilson 95 %), the fraction of games ended
 with every target captured (Wilson 95 %), and t_f (the end of a game where
 every target was captured: the mean over the games both arms captured;
@@ -70,8 +71,14 @@ def play(sc, cfg) -> dict:
         for o in res.summary.outcomes
         if o.fate.value == "escaped"
     ]
+    captured_after = [  # from entry to capture, s
+        round(float(o.capture_time - o.entry_time), 3)
+        for o in res.summary.outcomes
+        if o.fate.value == "captured"
+    ]
     return {
         "escaped_after": escaped_after,
+        "captured_after": captured_after,
         "captured": sum(f == "captured" for f in fates),
         "targets": len(fates),
         "all_captured": all_captured,
@@ -103,6 +110,7 @@ def main(n: int, first: int, radius: float, bias: float) -> dict:
             "games_all_captured": [g, n, round(g / n, 4), wilson(g, n)],
             "course_changes": sum(r[arm]["course_changes"] for r in rows),
             "escaped_after_median_s": _median([x for r in rows for x in r[arm]["escaped_after"]]),
+            "captured_after_median_s": _median([x for r in rows for x in r[arm]["captured_after"]]),
         }
     both = [r for r in rows if r["cross"]["all_captured"] and r["evade"]["all_captured"]]
     if both:

@@ -9,7 +9,10 @@ position, heading and speed on the game's motion; the true positions of the
 mobile sensors within its sensing radius, never the network's estimates),
 asks the rule (:meth:`Evade.decide <mpsensor.scenario.evade.Evade.decide>`)
 and steers it (:func:`~mpsensor.sim.steering.steer_target`): the step that
-follows plays the new straight leg, with exact entry times.  A game without
+follows plays the new straight leg, with exact entry times.  Each turn is
+logged as a ``bounce`` (detail ``"evasive turn"``), as every course change
+of a target is; with ``association = "truth"`` the oracle restarts the
+target's track there, as at a bounce (the associator is not told).  A game without
 evaders makes no :class:`Evasion` (:meth:`Evasion.of` is None) and plays
 exactly as before.
 """
@@ -20,8 +23,11 @@ import math
 
 import numpy as np
 
+from mpsensor.scenario import AssociationMode
 from mpsensor.scenario.evade import Evade, EvaderView
 from mpsensor.scenario.steered import Steered
+from mpsensor.sim.decisions import Decisions
+from mpsensor.sim.records import EventKind
 from mpsensor.sim.state import GameState
 from mpsensor.sim.steering import steer_target
 
@@ -75,8 +81,12 @@ class Evasion:
         heading = math.atan2(v[1], v[0])
         return EvaderView(t, position, heading, float(math.hypot(*v)), last, seen)
 
-    def react(self, game: GameState) -> int:
-        """Let every evader in the game decide now and steer it; the number steered."""
+    def react(self, game: GameState, decisions: Decisions | None = None) -> int:
+        """Let every evader in the game decide now and steer it; the number steered.
+
+        ``decisions`` (the game's) takes the re-plans of a track restarted by
+        the ground-truth oracle (``association = "truth"``).
+        """
         n = 0
         for j in self.evaders:
             if not game.in_game(j, game.time):
@@ -84,6 +94,18 @@ class Evasion:
             rule: Evade = game.scenario.targets[j].trajectory
             course = rule.decide(self.view(game, j), game.side)
             if course is not None and steer_target(game, j, course.heading, course.speed):
+                self._turned(game, j, decisions)
                 n += 1
         self.changes += n
         return n
+
+    @staticmethod
+    def _turned(game: GameState, j: int, decisions: Decisions | None) -> None:
+        """Log target ``j``'s turn now (a ``bounce``); the oracle restarts its track."""
+        p = game.target_position(j)
+        truth = game.config.association is AssociationMode.TRUTH
+        detail = "evasive turn" + ("; track restarted (ground truth)" if truth else "")
+        game.log(EventKind.BOUNCE, (float(p[0]), float(p[1])), None, j, detail)
+        game.targets[j].restarts += 1
+        if truth and decisions is not None:
+            decisions.decide(game.restart_track(j))

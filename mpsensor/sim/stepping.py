@@ -156,7 +156,7 @@ class GameRun:
         t_b = min(cfg.t_max, (step + 1) * cfg.dt)
         if self.evasion is not None:  # the evaders see the sensors at t_a and steer
             g.time = t_a
-            self.evasion.react(g)
+            self.evasion.react(g, self.decisions)
         if g.mpc is not None and step % self._control_steps == 0:
             g.time = t_a
             g.control_tick()

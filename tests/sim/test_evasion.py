@@ -57,6 +57,10 @@ def test_the_evader_turns_once_when_the_pursuer_comes_within_its_radius():
     v = np.array([-0.6, 0.8]) * 0.8  # away from the pursuer: the 3-4-5 triangle, flee speed
     np.testing.assert_allclose(m.velocities[0], v, atol=1e-12)
     np.testing.assert_allclose(m.points[0], [3.5, 5.0], atol=1e-12)
+    # the turn is logged as a course change (a bounce) where it happened
+    (turn,) = res.events_of("bounce")
+    assert turn.time == 7.0 and turn.position == pytest.approx([3.5, 5.0])
+    assert turn.detail == "evasive turn" and res.summary.outcomes[0].track_restarts == 1
     # the static sensor detects it at the closed-form entry of the new leg
     (det,) = [e for e in res.events_of("detect") if e.sensor == 1]
     assert det.time == pytest.approx(_entry_time([3.5, 5.0], v, 7.0, _STATIC, 0.5), abs=1e-9)
@@ -124,3 +128,13 @@ def test_a_game_against_the_problem_files_evaders_ends_cleanly():
                     res.target_positions[k, j], tg.motion.position(t, sc.side), atol=1e-9
                 )
     assert isinstance(Evasion.of(run.state), Evasion)
+
+
+def test_with_the_ground_truth_oracle_the_turn_restarts_the_track():
+    sc = load_scenario(PROBLEMS / "evade.toml")
+    run = GameRun(sc, GameConfig.from_scenario(sc, association="truth"))
+    res = run.run()
+    turns = res.events_of("bounce")
+    assert len(turns) == run.evasion.changes >= 2
+    assert all(e.detail == "evasive turn; track restarted (ground truth)" for e in turns)
+    assert run.done
