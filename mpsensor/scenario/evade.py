@@ -16,18 +16,25 @@ leg when it answers.  The rule is a pure function of positions
   sensor may start a pursuit at its next detection.  A sensor that cannot
   move (``v_max = 0``) can capture only a target that runs into it, which a
   fleeing target does not do on purpose; it is not a pursuer.
-- **Where it goes**: away from the nearest pursuer ``p``, with a preference
-  for the nearest exit of S (the outward normal ``n`` of the nearest wall):
-  the heading of ``(1 - exit_bias) a + exit_bias n``, ``a = (x - p) / |x - p|``.
-  The exit is preferred only when it does not lie towards the pursuer
-  (``a . n >= 0``); else (and when the blend vanishes) the evader flees
-  straight away.  Why: a slower evader (``V_tau < V_p``) maximises the time
-  to its capture by one pursuer in the open plane by running straight away
-  from it (the distance closes at ``V_p - V_tau``, the slowest rate it can
-  close at); in S it escapes for good by leaving, and a path that closes
-  on the pursuer only shortens the chase.  ``exit_bias = 0``: pure flight;
-  ``1``: straight to the nearest wall whenever that is not towards the
-  pursuer.
+- **Where it goes**: away from the pursuers it sees, with a preference for
+  the nearest exit of S (the outward normal ``n`` of the nearest wall): the
+  heading of ``(1 - exit_bias) a + exit_bias n``, where ``a`` is the
+  direction of ``sum_i (x - p_i) / |x - p_i|^2`` (each pursuer pushes it
+  straight away from itself, the nearer the harder; with one pursuer ``a``
+  is straight away from it); when the pushes cancel (pursuers symmetric
+  about it, within ``1e-9`` of their sum of ``1 / |x - p_i|``) it flees the
+  nearest.  The exit is preferred only when it does not lie towards the
+  pursuers (``a . n >= -1e-9``); else (and when the blend vanishes) the evader
+  flees along ``a``.  Why: a slower evader (``V_tau < V_p``) maximises the
+  time to its capture by one pursuer in the open plane by running straight
+  away from it (the distance closes at ``V_p - V_tau``, the slowest rate it
+  can close at); in S it escapes for good by leaving, and a path that
+  closes on the pursuers only shortens the chase.  Fleeing only the nearest
+  of several makes an evader between two sensors turn back and forth
+  between them (on ``problems/evade.toml`` with a 1.5 m radius, target 2
+  was still inside S at t_max = 60 s after 119 turns; with the weighted
+  pushes it escapes at 27.4 s).  ``exit_bias = 0``: pure flight; ``1``:
+  straight to the nearest wall whenever that is not towards the pursuers.
 - **How fast**: at ``flee_speed`` from its first course change on (``None``:
   its own speed), below the fastest sensor's ``v_max`` (the paper's
   ``V_tau,max < V_p,max``, checked with the scenario).
@@ -189,13 +196,19 @@ def flee_heading(
     exit_bias : float
         In ``[0, 1]``.
     tol : float, optional
-        Distances within ``tol`` (m) of the least are a tie: lowest index.
+        Distances within ``tol`` (m) of the least are a tie (the nearest
+        pursuer when the pushes cancel, the nearest wall): lowest index.
 
     Returns
     -------
     float or None
         rad, in ``(-pi, pi]``; None with no pursuer (or one exactly on the
         evader: no direction is away from it).
+
+    Notes
+    -----
+    Two sensors ``(3, 2)`` and ``(5, 4)`` seen from ``(5, 2)``: pushes
+    ``(1, 0) / 2`` and ``(0, -1) / 2``, ``a = (1, -1) / sqrt 2``.
 
     Examples
     --------
@@ -207,14 +220,18 @@ def flee_heading(
     if len(p) == 0:
         return None
     d = np.hypot(*(x - p).T)
-    k = _first_min(d, tol)
-    if d[k] <= 0.0:
+    if d.min() <= 0.0:
         return None
-    away = (x - p[k]) / d[k]
+    push = ((x - p) / (d * d)[:, None]).sum(axis=0)  # sum of the unit aways / distance
+    if np.hypot(*push) > 1e-9 * float((1.0 / d).sum()):
+        away = push / np.hypot(*push)
+    else:  # the pushes cancel (pursuers symmetric about it): flee the nearest
+        k = _first_min(d, tol)
+        away = (x - p[k]) / d[k]
     wall = _first_min(geometry.side_distances(x, side), tol)
     out = -geometry.INWARD_NORMALS[wall]
     want = away
-    if float(away @ out) >= 0.0:
+    if float(away @ out) >= -_TIE_RTOL:  # not towards the pursuers (a right angle is not)
         blend = (1.0 - exit_bias) * away + exit_bias * out
         if np.hypot(*blend) > 1e-12:
             want = blend

@@ -41,6 +41,20 @@ def test_flee_heading_closed_forms():
     assert flee_heading((3.5, 5.0), [(5.0, 3.0)], L, 0.0) == pytest.approx(math.atan2(0.8, -0.6))
 
 
+def test_several_pursuers_push_by_inverse_distance():
+    # from (5, 2): (3, 2) pushes (1, 0) / 2, (5, 4) pushes (0, -1) / 2: a = (1, -1) / sqrt 2;
+    # the nearest wall (bottom, -y) is not towards them: blend 0.5 a + 0.5 (0, -1)
+    a = np.array([1.0, -1.0]) / math.sqrt(2)
+    want = 0.5 * a + 0.5 * np.array([0.0, -1.0])
+    got = flee_heading((5.0, 2.0), [(3.0, 2.0), (5.0, 4.0)], L, 0.5)
+    assert got == pytest.approx(math.atan2(want[1], want[0]))
+    assert flee_heading((5.0, 2.0), [(3.0, 2.0), (5.0, 4.0)], L, 0.0) == pytest.approx(-math.pi / 4)
+    # a nearer pursuer pushes harder: (4, 5) at 1 m and (5, 7) at 2 m from (5, 5)
+    push = np.array([1.0, 0.0]) / 1.0 + np.array([0.0, -1.0]) / 2.0
+    got = flee_heading((5.0, 5.0), [(4.0, 5.0), (5.0, 7.0)], L, 0.0)
+    assert got == pytest.approx(math.atan2(push[1], push[0]))
+
+
 def test_the_exit_is_not_preferred_when_it_lies_towards_the_pursuer():
     # evader (5, 1), pursuer (5, 0.5) between it and the bottom wall: straight away (+y)
     assert flee_heading((5.0, 1.0), [(5.0, 0.5)], L, 0.9) == pytest.approx(math.pi / 2)
