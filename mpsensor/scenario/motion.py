@@ -62,6 +62,10 @@ class TargetMotion(StrEnum):
     """Around obstacles and clear of other targets (:class:`~mpsensor.scenario.avoid.Avoid`):
     the shorter way along the margin-buffered boundary, back onto its line; speed chosen
     to keep a separation from targets with right of way."""
+    EVADE = "evade"
+    """A reactive evader (:class:`~mpsensor.scenario.evade.Evade`): straight as ``"cross"``
+    until it sees a mobile sensor within its sensing radius, then steered by the game
+    away from the nearest one, with a preference for the nearest exit of S."""
 
 
 class Motion(ABC):
