@@ -13,8 +13,11 @@ McNemar test of the report).
 - **Targets** (:func:`random_targets`; stream ``default_rng([seed, 1])``):
   target ``j`` enters at ``t0 = j * target_interval``, speed uniform in
   ``[v_target_min, v_target_max]``, moving by the game's ``target_motion``
-  (``"manoeuvre"``: :class:`~mpsensor.scenario.manoeuvre.ManoeuvreParams`
-  defaults, speed constant, the path's seed from ``SeedSequence([seed, 3, j])``).
+  (any registered model; its parameters the game's ``motion_options`` over
+  the model's defaults, e.g. ``"manoeuvre"``'s
+  :class:`~mpsensor.scenario.manoeuvre.ManoeuvreParams`; a model with a
+  ``seed`` field gets the path seed ``SeedSequence([seed, 3, j])``:
+  :func:`mpsensor.sweep.motion_options.target_params`).
   With ``target_prior = "full"`` (the paper's prior) its entry point is
   uniform on the whole perimeter (arc length uniform in ``[0, 4L)``,
   counter-clockwise from the origin; corners included) and its heading the
@@ -22,8 +25,8 @@ McNemar test of the report).
   with ``"restricted"`` (the earlier studies) a uniform side, a uniform
   point within ``[0.05 L, 0.95 L]`` along it, and an offset in
   ``(-heading_spread, heading_spread)``.  The targets do not depend on the
-  layout, the motion, the detection model or reuse: the arms of a study
-  meet the same targets.
+  layout, the motion or its options, the detection model or reuse: the arms
+  of a study meet the same targets.
 - **Total coverage** (:func:`layout_coverage`): :math:`P_S^2` of the sensors'
   initial layout, App. C's total-coverage configuration :math:`\mathcal
   X_0^*` having :math:`P_S^2 = 1`; with targets that stay in S it makes a
@@ -48,8 +51,9 @@ from mpsensor.bounds import (
 )
 from mpsensor.coverage import LIMIT, CoverageSettings, track_coverage
 from mpsensor.geometry import INWARD_HEADINGS, SQUARE_SIDES
-from mpsensor.scenario import Scenario, Sensor, Target, TargetMotion, Workspace
-from mpsensor.scenario.manoeuvre import ManoeuvreParams
+from mpsensor.scenario import Scenario, Sensor, Target, Workspace
+from mpsensor.scenario.motion import motion_class, motion_key
+from mpsensor.sweep.motion_options import target_params
 from mpsensor.sweep.params import GameParams
 from mpsensor.sweep.spec import SensorLayout, TargetPrior
 
@@ -107,18 +111,16 @@ def _entry_point(side: str, along: float, length: float) -> tuple[float, float]:
     }[side]
 
 
-def _target(spec: TargetSpec, motion: TargetMotion, seed: int, j: int) -> Target:
-    params = None
-    if motion is TargetMotion.MANOEUVRE:  # target j's own path (stream [seed, 3, j])
-        (path_seed,) = np.random.SeedSequence([seed, 3, j]).generate_state(1)
-        params = ManoeuvreParams(seed=int(path_seed))
+def _target(spec: TargetSpec, motion: str, params: GameParams, j: int) -> Target:
+    """Target ``j`` of a game: its draw, the game's motion and options (the path
+    seed of a model with one from ``SeedSequence([seed, 3, j])``)."""
     return Target(
         entry_point=(float(spec.entry_point[0]), float(spec.entry_point[1])),
         heading=float(spec.heading),
         speed=float(spec.speed),
         t0=float(spec.t0),
         motion=motion,
-        motion_params=params,
+        motion_params=target_params(motion, params.motion_options, int(params.seed), j),
     )
 
 
@@ -350,7 +352,8 @@ def make_game(params: GameParams, targets: Sequence[TargetSpec] | None = None) -
     v_p = float(params.v_pursuer_max)
     if not v_p > v_hi:
         fail("v_pursuer_max", f"must be > v_target_max ({v_hi!r}) (V_p,max > V_tau,max)", v_p)
-    motion = check_choice("target_motion", params.target_motion, TargetMotion)
+    motion_class(params.target_motion, "target_motion")
+    motion = motion_key(params.target_motion)
     pos, _ = sensor_layout(params)
     centre = np.array([side / 2, side / 2])
     sensors = [
@@ -367,7 +370,7 @@ def make_game(params: GameParams, targets: Sequence[TargetSpec] | None = None) -
     return Scenario(
         workspace=Workspace(side),
         sensors=tuple(sensors),
-        targets=tuple(_target(t, motion, int(params.seed), j) for j, t in enumerate(chosen)),
+        targets=tuple(_target(t, motion, params, j) for j, t in enumerate(chosen)),
         k=int(params.k),
         name=str(params.game_id),
     )

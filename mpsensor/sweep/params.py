@@ -11,6 +11,7 @@ from typing import Any
 
 from mpsensor._validation import fail
 from mpsensor.scenario import GameConfig
+from mpsensor.sweep.motion_options import MotionOptions, normalise_options, options_label
 
 __all__ = ["PARAM_KEYS", "GameParams", "game_id"]
 
@@ -23,6 +24,7 @@ _HASH_DEFAULTS: dict[str, Any] = {
     "target_prior": "restricted",
     "detection_model": "entry",
     "reuse": False,
+    "motion_options": (),
 }
 
 
@@ -62,6 +64,11 @@ class GameParams:
     reuse : bool
         :attr:`~mpsensor.scenario.GameConfig.sensor_reuse` (App. C's repeated
         deployment); default False.
+    motion_options : tuple of (str, value)
+        Parameters of the ``target_motion`` model (fields of its ``Params``
+        but ``seed``; :mod:`mpsensor.sweep.motion_options`), as sorted
+        pairs; a mapping or None is accepted and normalised.  Default
+        ``()``: the model's defaults (a record's ``null``).
     target_interval : float
         ``t0`` of target ``j`` is ``j * target_interval``, s.
     heading_spread : float
@@ -105,6 +112,7 @@ class GameParams:
     target_prior: str = "restricted"
     detection_model: str = "entry"
     reuse: bool = False
+    motion_options: MotionOptions = ()
     target_interval: float
     heading_spread: float
     capture_radius: float | None
@@ -114,13 +122,17 @@ class GameParams:
     game_id: str = ""
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "motion_options", normalise_options(self.motion_options))
         if not self.game_id:
             object.__setattr__(self, "game_id", game_id(self))
 
     def to_dict(self) -> dict[str, Any]:
         """Field name -> value, in order (:data:`PARAM_KEYS`, then ``game_id``):
-        the first keys of the game's record."""
-        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        the first keys of the game's record (``motion_options`` as a table,
+        None when empty)."""
+        out = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        out["motion_options"] = dict(self.motion_options) or None
+        return out
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> GameParams:
@@ -175,10 +187,11 @@ def game_id(params: GameParams) -> str:
     """Deterministic id of a game.
 
     A readable prefix (the motion when not ``"cross"``; ``-spread``,
-    ``-scan``, ``-reuse`` for those arms) plus 8 hex digits of the SHA-1 of
-    every parameter but ``target_motion = "cross"``, ``layout = "ring"``,
-    ``policy = "reward"``, ``target_prior = "restricted"``,
-    ``detection_model = "entry"`` and ``reuse = false`` (so that games of specs
+    ``-scan``, ``-reuse`` for those arms; the motion options, as
+    ``-rate0.05``) plus 8 hex digits of the SHA-1 of every parameter but
+    ``target_motion = "cross"``, ``layout = "ring"``, ``policy = "reward"``,
+    ``target_prior = "restricted"``, ``detection_model = "entry"``,
+    ``reuse = false`` and empty ``motion_options`` (so that games of specs
     without these keys keep their ids and resume).
 
     Parameters
@@ -200,15 +213,21 @@ def game_id(params: GameParams) -> str:
     'L10-r2.5-k3-N9-M3-s7-reflect-7439c5f7'
     >>> game_id(dataclasses.replace(params, target_prior="full", reuse=True))
     'L10-r2.5-k3-N9-M3-s7-reuse-556edeb8'
+    >>> game_id(dataclasses.replace(params, target_motion="manoeuvre",
+    ...                             motion_options={"rate": 0.05}))[:36]
+    'L10-r2.5-k3-N9-M3-s7-manoeuvre-rate0'
     """
     body = {
         key: getattr(params, key)
         for key in PARAM_KEYS
         if not (key in _HASH_DEFAULTS and getattr(params, key) == _HASH_DEFAULTS[key])
     }
+    if "motion_options" in body:
+        body["motion_options"] = dict(body["motion_options"])
     digest = hashlib.sha1(json.dumps(body, sort_keys=True).encode()).hexdigest()[:8]
     p = params
     motion = "" if p.target_motion == "cross" else f"-{p.target_motion}"
+    motion += f"-{options_label(p.motion_options)}" if p.motion_options else ""
     motion += "-spread" if p.layout == "spread" else ""
     motion += "-scan" if p.detection_model == "scan" else ""
     motion += "-reuse" if p.reuse else ""

@@ -91,7 +91,9 @@ def spec_hash(spec: Any) -> str:
     ----------
     spec : SweepSpec
         Its fields (as normalised by the spec) as JSON with sorted keys and
-        no spaces.
+        no spaces; ``motion_options`` left out at its default (the models'
+        defaults), so that a spec's hash is the one it had before the key
+        existed.
 
     Returns
     -------
@@ -102,6 +104,8 @@ def spec_hash(spec: Any) -> str:
     from mpsensor.io import to_jsonable
 
     body = {f.name: getattr(spec, f.name) for f in dataclasses.fields(spec) if f.init}
+    if body.get("motion_options") == ((),):
+        del body["motion_options"]
     text = json.dumps(to_jsonable(body), sort_keys=True, separators=(",", ":"), allow_nan=False)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 

@@ -230,7 +230,8 @@ class GameRecord:
     None in records written before a key existed: ``target_motion``
     ``"cross"``, ``layout`` ``"ring"``, ``policy`` ``"reward"``,
     ``target_prior`` ``"restricted"``, ``detection_model`` ``"entry"``,
-    ``reuse`` false).
+    ``reuse`` false, ``motion_options`` the model's defaults); a record's
+    ``motion_options`` is a table (parameter -> value) or None (none given).
 
     Parameters
     ----------
@@ -362,6 +363,7 @@ class GameRecord:
     target_prior: str | None = None
     detection_model: str | None = None
     reuse: bool | None = None
+    motion_options: dict[str, Any] | None = None
     target_interval: float | None = None
     heading_spread: float | None = None
     capture_radius: float | None = None

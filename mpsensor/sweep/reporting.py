@@ -45,6 +45,7 @@ from mpsensor.sweep.claims import (
 from mpsensor.sweep.figures import sweep_figures
 from mpsensor.sweep.files import read_record_dicts, records_frame, target_table
 from mpsensor.sweep.markdown import markdown
+from mpsensor.sweep.motion_options import normalise_options, options_label
 from mpsensor.sweep.params import PARAM_KEYS
 from mpsensor.sweep.records import GameRecord
 from mpsensor.sweep.results import (
@@ -88,8 +89,16 @@ def _group_key(r: GameRecord) -> tuple:
     values = []
     for key in _GROUP_KEYS:
         value = getattr(r, key)
+        if key == "motion_options":  # a table in the record; None: the defaults
+            value = normalise_options(value)
         values.append(_OLD_DEFAULTS[key] if value is None and key in _OLD_DEFAULTS else value)
     return tuple(values)
+
+
+def _value_label(name: str, value: Any) -> str:
+    if name == "motion_options":
+        return options_label(value, sep="=") or "motion_options=defaults"
+    return f"{name}={value}"
 
 
 def _labels(keys: Iterable[tuple]) -> dict[tuple, str]:
@@ -107,7 +116,7 @@ def _labels(keys: Iterable[tuple]) -> dict[tuple, str]:
     for key in keys:
         parts = [f"{short}={key[_GROUP_KEYS.index(name)]:g}" for name, short in _LABEL_KEYS.items()]
         parts += [key[_GROUP_KEYS.index("target_motion")], key[_GROUP_KEYS.index("layout")]]
-        parts += [f"{_GROUP_KEYS[i]}={key[i]}" for i in varying]
+        parts += [_value_label(_GROUP_KEYS[i], key[i]) for i in varying]
         out[key] = " ".join(parts)
     return out
 

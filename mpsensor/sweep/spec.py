@@ -30,7 +30,8 @@ from mpsensor._validation import (
 from mpsensor.bounds import ell_max, n_ell, n_min
 from mpsensor.errors import InvalidArgumentError
 from mpsensor.io import read_toml
-from mpsensor.scenario import DetectionModel, PolicyName, TargetMotion, game_problems
+from mpsensor.scenario import DetectionModel, PolicyName, game_problems
+from mpsensor.scenario.motion import motion_names
 from mpsensor.sweep._axes import (
     MAX_GAMES,
     bool_axis,
@@ -39,6 +40,7 @@ from mpsensor.sweep._axes import (
     seed_tables,
     speed_ranges,
 )
+from mpsensor.sweep.motion_options import grid_problems, options_axis
 from mpsensor.sweep.params import GameParams
 
 __all__ = [
@@ -103,6 +105,7 @@ GRID_KEYS: tuple[str, ...] = (
     "dt",
     "t_max",
     "target_motion",
+    "motion_options",
     "layout",
     "policy",
     "target_prior",
@@ -130,7 +133,6 @@ THEOREM_N = "theorem"
 _INT_AXES = {"k": 2, "n_sensors": 1, "n_targets": 1, "seeds": 0}
 #: Grid axes of strings and their vocabularies.
 _CHOICE_AXES: dict[str, type[StrEnum]] = {
-    "target_motion": TargetMotion,
     "layout": SensorLayout,
     "policy": PolicyName,
     "target_prior": TargetPrior,
@@ -235,6 +237,11 @@ class SweepSpec:
     reuse : tuple of bool
         :attr:`~mpsensor.scenario.GameConfig.sensor_reuse` (default
         ``(False,)``): App. C's repeated deployment on or off.
+    motion_options : tuple of mapping
+        Parameters of the ``target_motion`` model (any registered one), one
+        cell each, e.g. ``({"rate": 0.02}, {"rate": 0.05})``
+        (:func:`mpsensor.sweep.motion_options.options_axis`).  Default
+        ``((),)``: the models' defaults, games and ids as before the key.
     seeds : tuple of int
         Game seeds (>= 0), the seed of :class:`mpsensor.sim.GameConfig` too.
     t_max_factor : float or None
@@ -285,6 +292,7 @@ class SweepSpec:
     dt: tuple[float, ...] = (0.25,)
     t_max: tuple[float, ...] = ()
     target_motion: tuple[str, ...] = ("cross",)
+    motion_options: tuple[tuple[tuple[str, Any], ...], ...] = ((),)
     layout: tuple[str, ...] = ("ring",)
     policy: tuple[str, ...] = ("reward",)
     target_prior: tuple[str, ...] = ("full",)
@@ -310,6 +318,10 @@ class SweepSpec:
                 axis = ()
             elif key == "n_sensors" and value == THEOREM_N:
                 axis = THEOREM_N
+            elif key == "target_motion":  # any registered model (issue 22)
+                axis = choice_axis(chk, key, value, motion_names())
+            elif key == "motion_options":
+                axis = collect(chk, options_axis, value)
             elif key in _CHOICE_AXES:
                 axis = choice_axis(chk, key, value, _CHOICE_AXES[key])
             elif key in _BOOL_AXES:
@@ -336,6 +348,7 @@ class SweepSpec:
                 collect(chk, check_positive, "t_max_factor", self.t_max_factor)
         collect(chk, check_positive, "target_interval", self.target_interval, allow_zero=True)
         self._check_spread(chk)
+        chk.extend(grid_problems(self.target_motion, self.motion_options))
         problems, _ = game_problems(
             {
                 "capture_radius": self.capture_radius,
@@ -503,6 +516,7 @@ class SweepSpec:
             t_max=g["t_max"],
             t_max_factor=None if g["t_max"] is not None else self.t_max_factor,
             target_motion=g["target_motion"],
+            motion_options=g["motion_options"],
             layout=g["layout"],
             policy=g["policy"],
             target_prior=g["target_prior"],
