@@ -95,6 +95,14 @@ def _commit() -> dict:
     return {"commit": git("rev-parse", "HEAD") or None, "dirty": bool(git("status", "--porcelain"))}
 
 
+def _rel(path: Path) -> str:
+    """``path`` relative to the repository when inside it."""
+    try:
+        return str(path.resolve().relative_to(ROOT))
+    except ValueError:
+        return str(path)
+
+
 def _spec(args: argparse.Namespace):
     """The study's spec: the file, with the axis, N range and seeds of the flags."""
     spec = load_sweep_spec(args.spec)
@@ -107,6 +115,8 @@ def _spec(args: argparse.Namespace):
         axes["motion_options"] = tuple({args.param: _number(v)} for v in args.values.split(","))
     if args.seeds is not None:
         axes["seeds"] = spec.seeds[: args.seeds]
+    if args.layout:
+        axes["layout"] = (args.layout,)
     return spec.subset(**axes), low
 
 
@@ -365,6 +375,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--motion", default=None, help="target_motion (default: the spec's)")
     ap.add_argument("--param", default="rate", help="the motion parameter of the axis")
     ap.add_argument("--values", default=None, help="comma-separated values (default: the spec's)")
+    ap.add_argument("--layout", default=None, help="sensor layout (default: the spec's)")
     ap.add_argument("--extra", type=int, default=4, help="N from N_min to N_min + extra")
     ap.add_argument("--resume", action="store_true", help="continue the records file")
     ap.add_argument("--out", default=None, help="directory of every output (default benchmarks/)")
@@ -376,7 +387,7 @@ def main(argv: list[str] | None = None) -> int:
     results.mkdir(parents=True, exist_ok=True)
     records_path = results / f"motion_study_records{suffix}.jsonl"
     print(
-        f"spec {args.spec}: {spec.n_games} games ({len(spec.seeds)} seeds per cell, "
+        f"spec {_rel(Path(args.spec))}: {spec.n_games} games ({len(spec.seeds)} seeds per cell, "
         f"N = {n_low}..{n_low + args.extra}, {args.workers} workers)"
     )
     t0 = time.perf_counter()
@@ -401,7 +412,7 @@ def main(argv: list[str] | None = None) -> int:
             "command": " ".join(["python", "benchmarks/motion_study.py", *sys.argv[1:]]),
             **_commit(),
             "date": datetime.now(UTC).isoformat(timespec="seconds"),
-            "spec": str(args.spec),
+            "spec": _rel(Path(args.spec)),
             "games": len(records),
             "failed": len(failed),
             "failed_errors": sorted({r["error"] for r in failed})[:5],
@@ -410,13 +421,13 @@ def main(argv: list[str] | None = None) -> int:
             "wall_time": wall,
             "workers": args.workers,
             "game_seconds": game_seconds,
-            "records": str(records_path),
-            "figure": str(fig_path),
+            "records": _rel(records_path),
+            "figure": _rel(fig_path),
             "cells": cells,
             "answers": answers,
         },
     )
-    print(f"wrote {out_json}, {fig_path}, {records_path}")
+    print(f"wrote {_rel(out_json)}, {_rel(fig_path)}, {_rel(records_path)}")
     return 0
 
 
