@@ -59,7 +59,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import subprocess
 import sys
 import time
 from collections import defaultdict
@@ -77,6 +76,7 @@ from mpsensor.stats import quantile_interval  # noqa: E402
 from mpsensor.sweep import load_sweep_spec, run_sweep  # noqa: E402
 from mpsensor.sweep.claims import count, game_within, paired_difference  # noqa: E402
 from mpsensor.sweep.motion_options import options_label  # noqa: E402
+from mpsensor.sweep.provenance import git_state  # noqa: E402
 from mpsensor.sweep.records import GameRecord  # noqa: E402
 
 SPEC = ROOT / "problems" / "sweeps" / "motion_study.toml"
@@ -84,15 +84,9 @@ BOOTSTRAP = 2000
 
 
 def _commit() -> dict:
-    def git(*args: str) -> str:
-        try:
-            return subprocess.run(
-                ["git", *args], cwd=ROOT, capture_output=True, text=True, check=True
-            ).stdout.strip()
-        except (OSError, subprocess.CalledProcessError):
-            return ""
-
-    return {"commit": git("rev-parse", "HEAD") or None, "dirty": bool(git("status", "--porcelain"))}
+    """The commit and dirty flag of the checkout (tracked files; the sweep's own)."""
+    commit, dirty = git_state()
+    return {"commit": commit, "dirty": dirty}
 
 
 def _rel(path: Path) -> str:
