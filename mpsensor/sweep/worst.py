@@ -51,6 +51,7 @@ from mpsensor._validation import check_instance, check_int, fail
 from mpsensor.geometry import INWARD_HEADINGS, SQUARE_SIDES
 from mpsensor.status import SolverResult, SolverStats, Status
 from mpsensor.sweep.games import TargetSpec, _entry_point, random_targets
+from mpsensor.sweep.motion_options import options_label
 from mpsensor.sweep.params import PARAM_KEYS, GameParams
 from mpsensor.sweep.run import play_game
 
@@ -232,6 +233,7 @@ def _label(p: GameParams) -> str:
     return (
         f"L={p.side:g} r={p.radius:g} k={p.k} M={p.n_targets} N={p.n_sensors} "
         f"{p.target_motion} {p.layout} {p.target_prior}"
+        + (f" {options_label(p.motion_options, sep='=')}" if p.motion_options else "")
     )
 
 

@@ -257,3 +257,55 @@ def test_study_runs_end_to_end(tmp_path):
     lines = (tmp_path / "motion_study_records_seeds2.jsonl").read_text().splitlines()
     assert len(lines) == 8 and math.isfinite(json.loads(lines[0])["t_u_corrected"])
     assert dataclasses.is_dataclass(GameRecord.from_dict(json.loads(lines[0])))
+
+
+# --------------------------------------------------------------------------
+# a model registered later (as "evade" and "avoid" will be) works unchanged
+
+
+@dataclasses.dataclass(frozen=True)
+class _EvadeLikeParams:
+    sensing_radius: float = 1.0
+    turn: float = 0.5
+
+    def __post_init__(self):
+        if not self.sensing_radius > 0:
+            from mpsensor.errors import Problem, ScenarioError
+
+            raise ScenarioError([Problem("sensing_radius", self.sensing_radius, "must be > 0")])
+
+
+@pytest.fixture
+def evade_like():
+    from mpsensor.scenario.motion import MOTIONS, Straight, register_motion
+
+    class EvadeLike(Straight):
+        Params = _EvadeLikeParams
+
+    register_motion("test_evade_like", EvadeLike)
+    try:
+        yield "test_evade_like"
+    finally:
+        MOTIONS.pop("test_evade_like")
+
+
+def test_a_later_model_with_params_works_unchanged(evade_like):
+    spec = SweepSpec(
+        target_motion=evade_like,
+        motion_options=[{"sensing_radius": 2.0}, {"sensing_radius": 4.0}],
+        seeds=(5,),
+    )
+    games = spec.games()
+    assert [g.game_id.split("-")[6:8] for g in games] == [
+        ["test_evade_like", "sensing_radius2"],
+        ["test_evade_like", "sensing_radius4"],
+    ]
+    a, b = (make_game(g).targets[0] for g in games)
+    assert (a.motion_params.sensing_radius, b.motion_params.sensing_radius) == (2.0, 4.0)
+    assert a.entry_point == b.entry_point and a.heading == b.heading  # paired by seed
+    (plain,) = SweepSpec(target_motion=evade_like).games()
+    assert make_game(plain).targets[0].motion_params == _EvadeLikeParams()  # its defaults
+    text = _message(target_motion=evade_like, motion_options=[{"radius": 2.0}])
+    assert "(valid: sensing_radius, turn)" in text
+    text = _message(target_motion=evade_like, motion_options=[{"sensing_radius": -1.0}])
+    assert text == "motion_options[0].sensing_radius: must be > 0, got -1.0"
