@@ -42,8 +42,11 @@ Answers, per parameter value: ``holds_from`` -- the smallest :math:`N` of the
 grid at which no game exceeded :math:`T_u` (Theorem 4.1 as stated: a bound
 for every game), with the Wilson upper end of the exceedance share there;
 ``matches_from`` -- the smallest :math:`N` whose within-:math:`T_u` rate is
-at least the baseline's at :math:`N_{\min}` (point estimates, the paired
-test printed beside); ``extra = N - N_min``.  ``None``: not within the grid.
+at least the baseline's at :math:`N_{\min}` (point estimates);
+``not_worse_from`` -- the smallest :math:`N` whose within-:math:`T_u` rate
+is not shown lower than the baseline's at :math:`N_{\min}` on the same
+seeds (exact McNemar, :data:`mpsensor.sweep.claims.ALPHA`; a weak criterion
+with few seeds); ``extra = N - N_min``.  ``None``: not within the grid.
 
 Writes the records (``benchmarks/results/motion_study_records[_seedsN].jsonl``,
 readable by ``mpsensor report``), ``motion_study[_seedsN].json`` (cells,
@@ -74,7 +77,7 @@ from mpsensor.bounds import n_min  # noqa: E402
 from mpsensor.io import write_json  # noqa: E402
 from mpsensor.stats import quantile_interval  # noqa: E402
 from mpsensor.sweep import load_sweep_spec, run_sweep  # noqa: E402
-from mpsensor.sweep.claims import count, game_within, paired_difference  # noqa: E402
+from mpsensor.sweep.claims import ALPHA, count, game_within, paired_difference  # noqa: E402
 from mpsensor.sweep.motion_options import options_label  # noqa: E402
 from mpsensor.sweep.provenance import git_state  # noqa: E402
 from mpsensor.sweep.records import GameRecord  # noqa: E402
@@ -181,6 +184,20 @@ def _cell(games: list[GameRecord], base: list[GameRecord] | None) -> dict:
     return out
 
 
+def _within_test(base: list[GameRecord] | None, games: list[GameRecord]) -> dict | None:
+    """The within-T_u rate of ``games`` against the baseline cell at N_min, paired
+    by seed (exact McNemar; the difference B - A with its exact interval)."""
+    if not base:
+        return None
+    by_seed = {g.seed: g for g in base}
+    pairs = [(by_seed[g.seed], g) for g in games if g.seed in by_seed]
+    test, diff, low, high = paired_difference(
+        [game_within(a, a.t_u_corrected) for a, _ in pairs],
+        [game_within(b, b.t_u_corrected) for _, b in pairs],
+    )
+    return {"pairs": len(pairs), "difference": diff, "low": low, "high": high, "p": test.p_value}
+
+
 def analyse(records: list[dict], n_low: int) -> tuple[list[dict], list[dict]]:
     """The cells (one per parameter value and N) and the answers per value.
 
@@ -214,6 +231,7 @@ def analyse(records: list[dict], n_low: int) -> tuple[list[dict], list[dict]]:
                 continue
             base = groups.get((*order[0], n)) if key != order[0] else None
             cell = _cell(games, base)
+            cell["vs_baseline_at_n_min"] = _within_test(groups.get((*order[0], n_low)), games)
             cell.update(motion=key[0], options=dict(key[1]), label=_label(key), n_sensors=n)
             cells.append(cell)
     return cells, _answers(cells, order, n_low)
@@ -237,6 +255,18 @@ def _answers(cells: list[dict], order: list[tuple], n_low: int) -> list[dict]:
             None,
         )
         at_min = next((c for c in mine if c["n_sensors"] == n_low), None)
+        not_worse = next(
+            (
+                c
+                for c in mine
+                if c["vs_baseline_at_n_min"] is not None
+                and (
+                    c["vs_baseline_at_n_min"]["p"] >= ALPHA
+                    or (c["vs_baseline_at_n_min"]["difference"] or 0.0) >= 0.0
+                )
+            ),
+            None,
+        )
         out.append(
             {
                 "label": _label(key),
@@ -247,6 +277,8 @@ def _answers(cells: list[dict], order: list[tuple], n_low: int) -> list[dict]:
                 "holds_extra": None if holds is None else holds["n_sensors"] - n_low,
                 "matches_from": None if match is None else match["n_sensors"],
                 "matches_extra": None if match is None else match["n_sensors"] - n_low,
+                "not_worse_from": None if not_worse is None else not_worse["n_sensors"],
+                "not_worse_extra": None if not_worse is None else not_worse["n_sensors"] - n_low,
                 "baseline_within_at_n_min": target,
             }
         )
@@ -299,7 +331,10 @@ def print_table(cells: list[dict], answers: list[dict], n_low: int) -> None:
         )
     print()
     print(f"N_min = {n_low}; T_u holds = no game with t_f > T_u (Wilson upper end of the share)")
-    print(f"{'cell':<22}{'share t_f>T_u at N_min':<26}{'holds from N':<22}matches baseline from N")
+    print(
+        f"{'cell':<22}{'share t_f>T_u at N_min':<26}{'holds from N':<22}"
+        f"{'matches baseline from N':<25}not shown worse from N"
+    )
     for a in answers:
         e = a["exceed_at_n_min"]
         holds = (
@@ -312,7 +347,10 @@ def print_table(cells: list[dict], answers: list[dict], n_low: int) -> None:
             if a["matches_from"] is None
             else f"{a['matches_from']} (+{a['matches_extra']})"
         )
-        print(f"{a['label']:<22}{'-' if e is None else _p(e):<26}{holds:<22}{match:<24}")
+        worse = "not in grid"
+        if a["not_worse_from"] is not None:
+            worse = f"{a['not_worse_from']} (+{a['not_worse_extra']})"
+        print(f"{a['label']:<22}{'-' if e is None else _p(e):<26}{holds:<22}{match:<25}{worse}")
 
 
 def figure(cells: list[dict], path: Path, param: str) -> None:

@@ -243,6 +243,9 @@ def test_study_analysis_on_played_records():
     assert [a["label"] for a in answers] == ["manoeuvre rate=0", "manoeuvre rate=0.2"]
     for a in answers:
         assert a["holds_from"] is None or 9 <= a["holds_from"] <= 10
+        assert a["not_worse_from"] is None or 9 <= a["not_worse_from"] <= 10
+    assert answers[0]["not_worse_from"] == 9  # the baseline is not worse than itself
+    assert cells[1]["vs_baseline_at_n_min"]["pairs"] == 3
 
 
 @pytest.mark.slow
