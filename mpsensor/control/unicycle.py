@@ -349,20 +349,47 @@ def _pieces(length, psi, corners, limits, start_heading, scale) -> list[tuple[fl
 
 
 def _sample_pieces(start: np.ndarray, pieces, dt: float) -> Reference:
-    """Each piece in ``ceil(duration / dt)`` equal steps, integrated exactly from
-    ``start``; the last sample holds the control ``(0, 0)``."""
-    times = [0.0]
-    states = [start]
-    controls = []
-    for duration, pv, pw in pieces:
-        n = max(1, math.ceil(duration / dt - 1e-9))
-        h = duration / n
-        for _ in range(n):
-            states.append(unicycle_step(states[-1], (pv, pw), h))
-            times.append(times[-1] + h)
-            controls.append((pv, pw))
-    controls.append((0.0, 0.0))
-    return Reference(np.array(times), np.array(states), np.array(controls))
+    r"""Each piece in ``ceil(duration / dt)`` equal steps, integrated exactly from
+    ``start``; the last sample holds the control ``(0, 0)``.
+
+    Vectorised: within a piece every step has the same half-turn
+    :math:`h = \omega\,\Delta t/2` and chord
+    :math:`v\,\Delta t\,\operatorname{sinc}(h)`, so the headings, positions
+    and times are running sums (``numpy.cumsum`` adds left to right) of the
+    same terms, in the same order, as repeated :func:`unicycle_step` calls:
+    the result is bit-for-bit the step-by-step integration.
+    """
+    if not pieces:
+        return Reference(np.zeros(1), start[None, :], np.zeros((1, 2)))
+    dur = np.array([p[0] for p in pieces], dtype=float)
+    pv = np.array([p[1] for p in pieces], dtype=float)
+    pw = np.array([p[2] for p in pieces], dtype=float)
+    n = np.maximum(1, np.ceil(dur / dt - 1e-9)).astype(np.intp)
+    h = np.repeat(dur / n, n)  # the step of every sample interval, s
+    v = np.repeat(pv, n)
+    w = np.repeat(pw, n)
+    half = 0.5 * w * h
+    chord = v * h * np.sinc(half / np.pi)  # numpy's sinc is sin(pi x)/(pi x)
+    m = len(h)
+    theta = np.empty(m + 1)
+    theta[0] = start[2]
+    theta[1:] = 2.0 * half
+    np.cumsum(theta, out=theta)
+    mid = theta[:-1] + half
+    states = np.empty((m + 1, 3))
+    for j, (x0, trig) in enumerate(((start[0], np.cos), (start[1], np.sin))):
+        col = states[:, j]
+        col[0] = x0
+        col[1:] = chord * trig(mid)
+        np.cumsum(col, out=col)
+    states[:, 2] = theta
+    times = np.empty(m + 1)
+    times[0] = 0.0
+    times[1:] = h
+    np.cumsum(times, out=times)
+    controls = np.zeros((m + 1, 2))
+    controls[:-1, 0], controls[:-1, 1] = v, w
+    return Reference(times, states, controls)
 
 
 # ---------------------------------------------------------------- collision safety
