@@ -1,4 +1,4 @@
-r"""The unicycle model (2.1), time-parametrized references and collision-safe references.
+r"""The unicycle model (2.1), time-parametrized references and references through waypoints.
 
 The pursuers move as the nonholonomic unicycle of eq. (2.1),
 
@@ -9,33 +9,28 @@ with the limits :math:`0 \le v \le v_{\max}` and :math:`|\omega| \le \omega_{\ma
 (turn radius :math:`r_t = v_{\max}/\omega_{\max}`).
 
 The planning layers turn an A* channel into waypoints and pass them here;
-this module knows the unicycle and the workspace, never graphs or cells.
+this module knows the unicycle, never graphs or cells; the collision check
+and the collision-safe reference are in :mod:`mpsensor.control.safety`.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-import shapely
 from numpy.typing import ArrayLike, NDArray
 
 from mpsensor._validation import (
     as_float_array,
-    check_instance,
     check_points,
     check_positive,
     check_real,
     fail,
 )
-from mpsensor.scenario import Platform, Workspace
 
 __all__ = [
     "Reference",
-    "collides",
-    "collision_safe_reference",
     "trajectory_from_waypoints",
     "unicycle_step",
 ]
@@ -186,6 +181,47 @@ class Reference:
         tq = np.asarray(t, dtype=float)
         j = np.clip(np.searchsorted(self.times, tq, side="right") - 1, 0, len(self.times) - 1)
         return self.controls[j]
+
+    def integrate(self, state: ArrayLike, a: float, b: float) -> tuple[NDArray[np.float64], float]:
+        """Follow the controls exactly from local time ``a`` to ``b``, s.
+
+        The intervals between ``a``, the sample times in ``(a, b)`` and ``b``
+        are integrated in order with their held controls (stopped intervals
+        skipped), bit-for-bit as a loop of :func:`unicycle_step` calls.
+
+        Parameters
+        ----------
+        state : array_like, shape (3,)
+            ``[x, y, theta]`` at local time ``a``, metres and radians.
+        a, b : float
+            Local times, seconds; nothing moves when ``b <= a`` or
+            ``a >= t_end``.
+
+        Returns
+        -------
+        state : ndarray, shape (3,)
+            At ``b`` (``state`` itself when nothing moves).
+        distance : float
+            Travelled, metres.
+        """
+        if b <= a or a >= self.t_end:
+            return state, 0.0
+        s = np.asarray(state, dtype=float)
+        if s.shape != (3,):
+            fail("state", "must have shape (3,)", f"array of shape {s.shape}")
+        times = self.times
+        cuts = times[(times > a) & (times < b)]
+        pts = np.empty(len(cuts) + 2)
+        pts[0], pts[1:-1], pts[-1] = a, cuts, b
+        lo = pts[:-1]
+        u = self.sample_controls(lo)
+        moving = (u[:, 0] != 0.0) | (u[:, 1] != 0.0)
+        if not moving.any():
+            return state, 0.0
+        h = (pts[1:] - lo)[moving]
+        v, w = u[moving, 0], u[moving, 1]
+        dist = float(np.cumsum(np.abs(v) * h)[-1])
+        return _chain(s, v, w, h)[-1].copy(), dist
 
     def window(self, t: float, horizon: int, dt: float) -> NDArray[np.float64]:
         """The states at ``t, t + dt, ..., t + horizon dt``, shape (horizon + 1, 3):
@@ -348,188 +384,48 @@ def _pieces(length, psi, corners, limits, start_heading, scale) -> list[tuple[fl
     return pieces
 
 
-def _sample_pieces(start: np.ndarray, pieces, dt: float) -> Reference:
-    r"""Each piece in ``ceil(duration / dt)`` equal steps, integrated exactly from
-    ``start``; the last sample holds the control ``(0, 0)``.
+def _chain(start, v, w, h) -> np.ndarray:
+    r"""States after each of ``len(h)`` constant-control intervals from ``start``, shape (m + 1, 3).
 
-    Vectorised: within a piece every step has the same half-turn
-    :math:`h = \omega\,\Delta t/2` and chord
-    :math:`v\,\Delta t\,\operatorname{sinc}(h)`, so the headings, positions
-    and times are running sums (``numpy.cumsum`` adds left to right) of the
-    same terms, in the same order, as repeated :func:`unicycle_step` calls:
-    the result is bit-for-bit the step-by-step integration.
+    The chain of :func:`unicycle_step` calls, vectorised: with
+    :math:`h_k = \omega_k\,\Delta t_k/2` and the chord
+    :math:`v_k\,\Delta t_k\,\operatorname{sinc}(h_k)`, the headings and
+    positions are running sums (``numpy.cumsum`` adds left to right) of the
+    same terms, in the same order, as the loop, so the result is bit-for-bit
+    the step-by-step integration.  No validation (private; ``v``, ``w``, ``h``
+    are float arrays of one length, ``start`` a float array (3,)).
     """
-    if not pieces:
-        return Reference(np.zeros(1), start[None, :], np.zeros((1, 2)))
-    dur = np.array([p[0] for p in pieces], dtype=float)
-    pv = np.array([p[1] for p in pieces], dtype=float)
-    pw = np.array([p[2] for p in pieces], dtype=float)
-    n = np.maximum(1, np.ceil(dur / dt - 1e-9)).astype(np.intp)
-    h = np.repeat(dur / n, n)  # the step of every sample interval, s
-    v = np.repeat(pv, n)
-    w = np.repeat(pw, n)
     half = 0.5 * w * h
     chord = v * h * np.sinc(half / np.pi)  # numpy's sinc is sin(pi x)/(pi x)
     m = len(h)
-    theta = np.empty(m + 1)
+    states = np.empty((m + 1, 3))
+    theta = states[:, 2]
     theta[0] = start[2]
     theta[1:] = 2.0 * half
     np.cumsum(theta, out=theta)
     mid = theta[:-1] + half
-    states = np.empty((m + 1, 3))
-    for j, (x0, trig) in enumerate(((start[0], np.cos), (start[1], np.sin))):
+    for j, trig in ((0, np.cos), (1, np.sin)):
         col = states[:, j]
-        col[0] = x0
+        col[0] = start[j]
         col[1:] = chord * trig(mid)
         np.cumsum(col, out=col)
-    states[:, 2] = theta
-    times = np.empty(m + 1)
+    return states
+
+
+def _sample_pieces(start: np.ndarray, pieces, dt: float) -> Reference:
+    """Each piece in ``ceil(duration / dt)`` equal steps, integrated exactly from
+    ``start`` (:func:`_chain`); the last sample holds the control ``(0, 0)``."""
+    if not pieces:
+        return Reference(np.zeros(1), start[None, :], np.zeros((1, 2)))
+    dur, pv, pw = np.array(pieces, dtype=float).T
+    n = np.maximum(1, np.ceil(dur / dt - 1e-9)).astype(np.intp)
+    h = np.repeat(dur / n, n)  # the step of every sample interval, s
+    v = np.repeat(pv, n)
+    w = np.repeat(pw, n)
+    times = np.empty(len(h) + 1)
     times[0] = 0.0
     times[1:] = h
     np.cumsum(times, out=times)
-    controls = np.zeros((m + 1, 2))
+    controls = np.zeros((len(h) + 1, 2))
     controls[:-1, 0], controls[:-1, 1] = v, w
-    return Reference(times, states, controls)
-
-
-# ---------------------------------------------------------------- collision safety
-
-
-def collides(reference: Reference, workspace: Workspace, platform: Platform | None = None) -> bool:
-    """Whether a reference leaves S or overlaps an obstacle at one of its samples.
-
-    Parameters
-    ----------
-    reference : Reference
-    workspace : Workspace
-        The square S and its obstacles.
-    platform : Platform, optional
-        The vehicle's footprint, placed at every sample's pose; ``None``: a
-        point robot (its reference point is checked).
-
-    Returns
-    -------
-    bool
-        True when a sample's footprint sticks out of S by more than
-        ``1e-9 L`` or overlaps an obstacle by more than ``1e-12 L^2`` (a
-        point robot: lies inside an obstacle).
-
-    Examples
-    --------
-    >>> from mpsensor.scenario import Obstacle
-    >>> ws = Workspace(10.0, [Obstacle([[4, 4], [6, 4], [6, 6], [4, 6]])])
-    >>> ref = trajectory_from_waypoints([[1, 5], [9, 5]], 1.0, 1.0, dt=0.5)
-    >>> collides(ref, ws), collides(ref, Workspace(10.0))
-    (True, False)
-    """
-    check_instance("reference", reference, Reference)
-    check_instance("workspace", workspace, Workspace)
-    if platform is not None:
-        check_instance("platform", platform, Platform, "Platform or None")
-    side = workspace.side
-    obstacles = [o.polygon for o in workspace.obstacles]
-    tol = 1e-9 * side
-    if platform is None:
-        pts = reference.states[:, :2]
-        if np.any(pts < -tol) or np.any(pts > side + tol):
-            return True
-        if not obstacles:
-            return False
-        inside = shapely.contains_xy(shapely.union_all(obstacles), pts[:, 0], pts[:, 1])
-        return bool(np.any(inside))
-    verts = platform.placed(reference.states[:, :2], reference.states[:, 2])
-    if np.any(verts < -tol) or np.any(verts > side + tol):
-        return True
-    if not obstacles:
-        return False
-    polys = shapely.polygons(verts)
-    area = shapely.area(shapely.intersection(polys[:, None], np.array(obstacles)[None]))
-    return bool(np.any(area > 1e-12 * side**2))
-
-
-def collision_safe_reference(
-    pose: ArrayLike,
-    waypoints: ArrayLike,
-    v_max: float,
-    omega_max: float,
-    *,
-    dt: float,
-    workspace: Workspace,
-    platform: Platform | None = None,
-) -> Reference:
-    """The reference a vehicle at ``pose`` follows along a planned path.
-
-    The path starts at the vehicle: the first waypoint is replaced by the
-    pose's position when they coincide (within ``1e-9 L``), else the position
-    is put in front of it (a path planned from the nearest point of
-    :math:`\\mathcal C_{free}`, :meth:`mpsensor.decomposition.CellDecomposition.free_start`,
-    is reached first in a straight line).  The reference is
-    :func:`trajectory_from_waypoints` from the pose's heading; if that
-    :func:`collides` (a fillet clips an obstacle), it is rebuilt segment by
-    segment instead (turn in place, then straight), which stays on the
-    polyline.
-
-    Parameters
-    ----------
-    pose : array_like, shape (3,)
-        ``[x, y, theta]`` now, metres and radians.
-    waypoints : array_like, shape (m, 2)
-        The planned path, metres (m >= 1).
-    v_max, omega_max : float
-        Limits, m/s and rad/s (> 0).
-    dt : float
-        Largest sampling step, s.
-    workspace : Workspace
-    platform : Platform, optional
-        The vehicle's true footprint (``None``: a point robot).
-
-    Returns
-    -------
-    Reference
-        Starting at time 0; a one-sample stationary reference when the path
-        has no point besides the pose.
-
-    Examples
-    --------
-    >>> ref = collision_safe_reference(
-    ...     [1.0, 1.0, 0.0], [[1.0, 1.0], [5.0, 1.0]], 1.0, 2.0, dt=0.5, workspace=Workspace(10.0)
-    ... )
-    >>> ref.t_end, ref.states[-1].tolist()
-    (4.0, [5.0, 1.0, 0.0])
-    """
-    p = np.asarray(pose, dtype=float)
-    if p.shape != (3,) or not np.all(np.isfinite(p)):
-        fail("pose", "must be 3 finite numbers", pose)
-    wps = check_points("waypoints", waypoints)
-    if len(wps) == 0:
-        fail("waypoints", "must have at least one point", "an empty array")
-    check_instance("workspace", workspace, Workspace)
-    side = workspace.side
-    if np.hypot(*(wps[0] - p[:2])) > 1e-9 * side:  # planned from outside C_free
-        wps = np.vstack([p[:2], wps])
-    else:
-        wps = np.vstack([p[:2], wps[1:]])
-    if len(wps) < 2:
-        return Reference([0.0], [p], [[0.0, 0.0]])
-    ref = trajectory_from_waypoints(wps, v_max, omega_max, dt=dt, start_heading=float(p[2]))
-    if not collides(ref, workspace, platform):
-        return ref
-    return _segment_by_segment(p, wps, v_max, omega_max, dt)
-
-
-def _segment_by_segment(
-    pose: np.ndarray, wps: Sequence[np.ndarray], v_max: float, omega_max: float, dt: float
-) -> Reference:
-    """Turn in place, then straight, for every segment of the polyline."""
-    times, states, controls = [0.0], [pose.copy()], []
-    for a, b in zip(wps[:-1], wps[1:], strict=True):
-        piece = trajectory_from_waypoints(
-            np.vstack([a, b]), v_max, omega_max, dt=dt, start_heading=float(states[-1][2])
-        )
-        if len(piece.times) < 2:
-            continue
-        times += (times[-1] + piece.times[1:]).tolist()
-        states += list(piece.states[1:])
-        controls += list(piece.controls[:-1])
-    controls.append(np.zeros(2))
-    return Reference(np.array(times), np.array(states), np.array(controls))
+    return Reference(times, _chain(start, v, w, h), controls)

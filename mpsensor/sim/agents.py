@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from mpsensor.association import Track
-from mpsensor.control import Reference, trajectory_from_waypoints, unicycle_step
+from mpsensor.control import Reference, trajectory_from_waypoints
 from mpsensor.scenario.motion import Motion
 from mpsensor.sim.outcomes import TargetStage
 from mpsensor.sim.records import SensorMode, TargetMode
@@ -185,20 +185,11 @@ def integrate_reference(
     state: np.ndarray, ref: Reference | None, a: float, b: float
 ) -> tuple[np.ndarray, float]:
     """Follow a reference's controls exactly from local time ``a`` to ``b``:
-    the new state and the distance travelled (m)."""
-    if ref is None or b <= a or a >= ref.t_end:
+    the new state and the distance travelled (m); :meth:`Reference.integrate`
+    (``state`` unchanged without a reference)."""
+    if ref is None:
         return state, 0.0
-    times = ref.times
-    cuts = times[(times > a) & (times < b)]
-    pts = [a, *cuts.tolist(), b]
-    dist = 0.0
-    for lo, hi in zip(pts[:-1], pts[1:], strict=True):
-        u = ref.sample_controls(lo)
-        if u[0] == 0.0 and u[1] == 0.0:
-            continue
-        state = unicycle_step(state, u, hi - lo)
-        dist += abs(float(u[0])) * (hi - lo)
-    return state, dist
+    return ref.integrate(state, a, b)
 
 
 def path_duration(

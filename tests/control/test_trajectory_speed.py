@@ -12,9 +12,11 @@ import math
 
 import numpy as np
 import pytest
+import shapely
 
 from mpsensor.control import (
     Reference,
+    collides,
     collision_safe_reference,
     trajectory_from_waypoints,
     unicycle_step,
@@ -118,7 +120,7 @@ def test_vectorised_collision_safe_reference_is_bit_identical(monkeypatch):
         full = trajectory_from_waypoints(
             np.vstack([pose[:2], wps]), 1.0, 1.5, dt=0.1, start_heading=float(pose[2])
         )
-        fallbacks += uni.collides(full, ws, plat)
+        fallbacks += collides(full, ws, plat)
     assert fallbacks > 0  # the fallback branch was exercised
 
 
@@ -134,3 +136,51 @@ def test_vectorised_sampler_matches_the_closed_form_arc():
     r = np.hypot(arc[:, 0] - 1.5, arc[:, 1] - 0.5)
     np.testing.assert_allclose(r, 0.5, atol=1e-12)
     np.testing.assert_allclose(ref.states[-1], [2.0, 2.0, math.pi / 2], atol=1e-12)
+
+
+def _old_collides(reference, workspace, platform=None):
+    """Verbatim copy of :func:`collides` before the bounding-box prefilter."""
+    side = workspace.side
+    obstacles = [o.polygon for o in workspace.obstacles]
+    tol = 1e-9 * side
+    if platform is None:
+        pts = reference.states[:, :2]
+        if np.any(pts < -tol) or np.any(pts > side + tol):
+            return True
+        if not obstacles:
+            return False
+        inside = shapely.contains_xy(shapely.union_all(obstacles), pts[:, 0], pts[:, 1])
+        return bool(np.any(inside))
+    verts = platform.placed(reference.states[:, :2], reference.states[:, 2])
+    if np.any(verts < -tol) or np.any(verts > side + tol):
+        return True
+    if not obstacles:
+        return False
+    polys = shapely.polygons(verts)
+    area = shapely.area(shapely.intersection(polys[:, None], np.array(obstacles)[None]))
+    return bool(np.any(area > 1e-12 * side**2))
+
+
+def test_prefiltered_collides_gives_the_unfiltered_answer():
+    """Random references against touching obstacles, point robots and footprints,
+    a workspace rebuilt each round (the per-workspace index is not stale)."""
+    rng = np.random.default_rng(5)
+    answers = []
+    for k in range(120):
+        a, b = rng.uniform(2.0, 5.0, 2)
+        ws = Workspace(
+            10.0,
+            [
+                Obstacle([[a, b], [a + 2, b], [a + 2, b + 1], [a, b + 1]]),
+                Obstacle([[a + 2, b], [a + 3, b], [a + 3, b + 1], [a + 2, b + 1]]),  # touches
+            ],
+        )
+        wps = rng.uniform(0.2, 9.8, size=(int(rng.integers(2, 5)), 2))
+        if k % 4 == 0:  # along the shared edge
+            wps = np.array([[a + 2, b - 1.0], [a + 2, b + 0.5]])
+        ref = trajectory_from_waypoints(wps, 1.0, 2.0, dt=0.2)
+        plat = None if k % 2 else Platform.square(float(rng.uniform(0.05, 0.6)))
+        new = collides(ref, ws, plat)
+        assert new == _old_collides(ref, ws, plat)
+        answers.append(new)
+    assert 10 < sum(answers) < 110  # both answers occur
