@@ -1,0 +1,175 @@
+"""Benchmark of the environment step: steps/s with steady and random actions (issues 22, 23).
+
+``mpsensor.envs.parallel_env("problems/scenario2.toml")`` (5 sensors, one
+game step per environment step) is stepped with
+
+- **steady** actions: every agent repeats one sampled action, so a held
+  sensor keeps the waypoint it was sent to and is not re-planned;
+- **random** actions: ``action_space(agent).sample()`` every step (what an
+  untrained RL policy does): a new waypoint, hence a new plan and a new
+  collision-safe reference, for every held sensor at every step.
+
+The same measurement runs on this tree ("after") and on a baseline revision
+exported with ``git archive`` into a temporary directory outside the
+repository ("before"), in fresh interpreters, interleaved repeat by repeat,
+so the ratios are side by side in one run.  Only ``env.step`` calls are
+timed (resets when a game ends are not).  Target (issue 22): >= 200 steps/s
+with random actions on a 2-core machine.
+
+Run: ``python benchmarks/env_step.py`` (``--baseline REV``, default the
+commit before the vectorised trajectories; ``--profile`` prints the
+cProfile of the random-action run on this tree; ``--quick`` for a smoke run).
+Writes ``benchmarks/results/env_step.json``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from datetime import UTC, datetime
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENARIO = "problems/scenario2.toml"
+#: The last commit before the vectorised trajectories (issue 23's "Environment" item).
+BASELINE = "f4f1ed8"
+
+
+def measure(steps: int, seeds: list[int]) -> dict[str, list[float]]:
+    """Steps/s per seed for both action kinds, in this interpreter (the tree on ``sys.path``)."""
+    import mpsensor.envs as envs
+
+    env = envs.parallel_env(str(ROOT / SCENARIO))
+    out: dict[str, list[float]] = {"steady": [], "random": []}
+    for kind in out:
+        for seed in seeds:
+            env.reset(seed=seed)
+            for i, agent in enumerate(env.possible_agents):
+                env.action_space(agent).seed(1000 * seed + i)
+            fixed = {a: env.action_space(a).sample() for a in env.agents}
+            spent = 0.0
+            for _ in range(steps):
+                if not env.agents:
+                    env.reset(seed=seed + 1)
+                acts = {
+                    a: env.action_space(a).sample() if kind == "random" else fixed[a]
+                    for a in env.agents
+                }
+                t0 = time.perf_counter()
+                env.step(acts)
+                spent += time.perf_counter() - t0
+            out[kind].append(steps / spent)
+    return out
+
+
+def _run_tree(tree: Path, steps: int, seeds: list[int]) -> dict[str, list[float]]:
+    """:func:`measure` in a fresh interpreter that imports ``mpsensor`` from ``tree``."""
+    code = (
+        "import json, sys; sys.path.insert(0, sys.argv[1]); "
+        "sys.path.insert(0, sys.argv[2]); import env_step; "
+        "print(json.dumps(env_step.measure(int(sys.argv[3]), json.loads(sys.argv[4]))))"
+    )
+    env = dict(os.environ, PYTHONPATH=str(tree), PYTHONDONTWRITEBYTECODE="1")
+    args = [str(tree), str(ROOT / "benchmarks"), str(steps), json.dumps(seeds)]
+    res = subprocess.run(
+        [sys.executable, "-c", code, *args], env=env, capture_output=True, text=True, check=True
+    )
+    return json.loads(res.stdout.strip().splitlines()[-1])
+
+
+def _export(rev: str, into: Path) -> str:
+    """The baseline's tree (``git archive``) in ``into``; returns the full commit id."""
+    full = subprocess.run(
+        ["git", "-C", str(ROOT), "rev-parse", rev], capture_output=True, text=True, check=True
+    ).stdout.strip()
+    archive = subprocess.run(["git", "-C", str(ROOT), "archive", full], capture_output=True)
+    archive.check_returncode()
+    subprocess.run(["tar", "-x", "-C", str(into)], input=archive.stdout, check=True)
+    return full
+
+
+def profile(steps: int) -> str:
+    """The cProfile of ``steps`` random-action steps on this tree (top 20 by cumulative time)."""
+    import cProfile
+    import io
+    import pstats
+
+    sys.path.insert(0, str(ROOT))
+    prof = cProfile.Profile()
+    prof.enable()
+    measure(steps, [0])
+    prof.disable()
+    buf = io.StringIO()
+    pstats.Stats(prof, stream=buf).sort_stats("cumulative").print_stats(20)
+    return buf.getvalue()
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--baseline", default=BASELINE, help="git revision of the 'before' tree")
+    ap.add_argument("--steps", type=int, default=300)
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--seeds", type=int, default=2)
+    ap.add_argument("--profile", action="store_true")
+    ap.add_argument("--quick", action="store_true")
+    opts = ap.parse_args()
+    if opts.quick:
+        opts.steps, opts.repeats, opts.seeds = 40, 1, 1
+    seeds = list(range(opts.seeds))
+    runs: dict[str, dict[str, list[float]]] = {
+        t: {"steady": [], "random": []} for t in ("before", "after")
+    }
+    with tempfile.TemporaryDirectory(prefix="env_step_") as tmp:
+        commit = _export(opts.baseline, Path(tmp))
+        for _ in range(opts.repeats):
+            for tree, path in (("before", Path(tmp)), ("after", ROOT)):
+                for kind, rates in _run_tree(path, opts.steps, seeds).items():
+                    runs[tree][kind] += rates
+    med = {t: {k: statistics.median(v) for k, v in r.items()} for t, r in runs.items()}
+    print(
+        f"environment steps/s on {SCENARIO}, {opts.steps} steps x {opts.seeds} seeds x "
+        f"{opts.repeats} repeats (median; load {os.getloadavg()[0]:.2f})"
+    )
+    print(f"{'actions':8s} {'before':>10s} {'after':>10s} {'ratio':>7s}")
+    for kind in ("steady", "random"):
+        b, a = med["before"][kind], med["after"][kind]
+        print(f"{kind:8s} {b:10.1f} {a:10.1f} {a / b:7.2f}")
+    target = med["after"]["random"] >= 200.0
+    print(f"target >= 200 steps/s with random actions: {'met' if target else 'MISSED'}")
+    prof = profile(opts.steps) if opts.profile else None
+    if prof:
+        print(prof)
+    result = {
+        "benchmark": "env_step",
+        "date": datetime.now(UTC).isoformat(timespec="seconds"),
+        "machine": {
+            "cpus": os.cpu_count(),
+            "python": platform.python_version(),
+            "load_1min_at_end": os.getloadavg()[0],
+        },
+        "scenario": SCENARIO,
+        "baseline_commit": commit,
+        "steps": opts.steps,
+        "seeds": seeds,
+        "repeats": opts.repeats,
+        "steps_per_s": runs,
+        "median_steps_per_s": med,
+        "ratio_after_over_before": {k: med["after"][k] / med["before"][k] for k in med["after"]},
+        "target_random_200_met": target,
+        "profile_after_random": prof,
+    }
+    if not opts.quick:
+        out = ROOT / "benchmarks" / "results" / "env_step.json"
+        out.write_text(json.dumps(result, indent=1) + "\n")
+        print(f"wrote {out.relative_to(ROOT)}")
+
+
+if __name__ == "__main__":
+    main()
