@@ -143,6 +143,18 @@ class Reference:
         object.__setattr__(self, "states", _readonly(x))
         object.__setattr__(self, "controls", _readonly(u))
 
+    @classmethod
+    def _trusted(cls, times: np.ndarray, states: np.ndarray, controls: np.ndarray) -> Reference:
+        """A reference from fresh float arrays this module built (shapes, finiteness
+        and order hold by construction): no checks, no copies; headings unwrapped
+        as in :meth:`__post_init__`."""
+        ref = object.__new__(cls)
+        states[:, 2] = np.unwrap(states[:, 2])
+        for name, a in (("times", times), ("states", states), ("controls", controls)):
+            a.setflags(write=False)
+            object.__setattr__(ref, name, a)
+        return ref
+
     @property
     def t_start(self) -> float:
         """First time, seconds."""
@@ -428,4 +440,7 @@ def _sample_pieces(start: np.ndarray, pieces, dt: float) -> Reference:
     np.cumsum(times, out=times)
     controls = np.zeros((len(h) + 1, 2))
     controls[:-1, 0], controls[:-1, 1] = v, w
-    return Reference(times, _chain(start, v, w, h), controls)
+    states = _chain(start, v, w, h)
+    if not np.all(times[1:] > times[:-1]):  # a step below the clock's resolution
+        return Reference(times, states, controls)  # raises, naming ``times``
+    return Reference._trusted(times, states, controls)

@@ -184,3 +184,14 @@ def test_prefiltered_collides_gives_the_unfiltered_answer():
         assert new == _old_collides(ref, ws, plat)
         answers.append(new)
     assert 10 < sum(answers) < 110  # both answers occur
+
+
+def test_built_references_are_read_only_and_unwrapped():
+    # heading -pi + 0.01, then a right turn of about 0.22 rad across the +-pi cut
+    ref = trajectory_from_waypoints([[5, 5], [4, 4.99], [3, 5.2]], 1.0, 1.0, dt=0.05)
+    for a in (ref.times, ref.states, ref.controls):
+        assert not a.flags.writeable
+    assert np.all(np.abs(np.diff(ref.states[:, 2])) < math.pi)
+    assert ref.states[:, 2].min() < -math.pi  # unwrapped past the cut, not folded back
+    with pytest.raises(ValueError):
+        ref.states[0, 0] = 1.0
