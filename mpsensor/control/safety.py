@@ -13,6 +13,7 @@ workspace; only the samples whose bounding box meets an obstacle's are cut
 from __future__ import annotations
 
 from collections.abc import Sequence
+from functools import reduce
 
 import numpy as np
 import shapely
@@ -69,14 +70,38 @@ def collides(reference: Reference, workspace: Workspace, platform: Platform | No
         if not near.any():
             return False
         return bool(np.any(shapely.contains_xy(union, pts[near, 0], pts[near, 1])))
-    verts = platform.placed(reference.states[:, :2], reference.states[:, 2])
-    if np.any(verts < -tol) or np.any(verts > side + tol):
-        return True
-    if not workspace.obstacles:
+    return _footprint_collides(reference.states, workspace, platform)
+
+
+def _footprint_collides(states: np.ndarray, workspace: Workspace, platform: Platform) -> bool:
+    """:func:`collides` for a footprint at poses ``states`` (n, 3).
+
+    Only the poses whose disk of the platform's circumradius (padded for
+    round-off) comes near the border of S or meets an obstacle's box are
+    placed; of those, only the footprint-obstacle pairs with overlapping boxes
+    are cut: every other pose and pair is clear, so the answer is that of
+    checking them all.
+    """
+    side = workspace.side
+    tol = 1e-9 * side
+    pts = states[:, :2]
+    reach = platform.circumradius * (1.0 + 1e-9) + 1e-12 * side
+    near = ((pts - reach < -tol) | (pts + reach > side + tol)).any(axis=1)
+    boxes = None
+    if workspace.obstacles:
+        _, boxes = _obstacle_index(workspace)
+        near |= _in_boxes(pts - reach, pts + reach, boxes).any(axis=1)
+    if not near.any():
         return False
-    _, boxes = _obstacle_index(workspace)
+    verts = platform.placed(pts[near], states[near, 2])
+    corners = list(verts.transpose(1, 0, 2))  # k arrays (m, 2): faster than a reduce over axis 1
+    lo, hi = reduce(np.minimum, corners), reduce(np.maximum, corners)  # footprint boxes (m, 2)
+    if lo.min() < -tol or hi.max() > side + tol:
+        return True
+    if boxes is None:
+        return False
     # an overlap of positive area needs overlapping bounding boxes: only those pairs are cut
-    rows, cols = np.nonzero(_in_boxes(verts.min(axis=1), verts.max(axis=1), boxes))
+    rows, cols = np.nonzero(_in_boxes(lo, hi, boxes))
     if len(rows) == 0:
         return False
     obstacles = np.array([o.polygon for o in workspace.obstacles])
