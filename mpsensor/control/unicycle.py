@@ -222,11 +222,22 @@ class Reference:
         if s.shape != (3,):
             fail("state", "must have shape (3,)", f"array of shape {s.shape}")
         times = self.times
-        cuts = times[(times > a) & (times < b)]
-        pts = np.empty(len(cuts) + 2)
-        pts[0], pts[1:-1], pts[-1] = a, cuts, b
+        # the samples in (a, b) are times[i:j]; the control held at a is row i - 1
+        i, j = int(np.searchsorted(times, a, side="right")), int(np.searchsorted(times, b))
+        if i == j:  # one interval: the step of unicycle_step, on scalars
+            v, w = self.controls[max(i - 1, 0)]
+            if v == 0.0 and w == 0.0:
+                return state, 0.0
+            h = b - a
+            half = 0.5 * w * h
+            chord = v * h * np.sinc(half / np.pi)
+            mid = s[2] + half
+            out = [s[0] + chord * np.cos(mid), s[1] + chord * np.sin(mid), s[2] + 2.0 * half]
+            return np.array(out), abs(float(v)) * h
+        pts = np.empty(j - i + 2)
+        pts[0], pts[1:-1], pts[-1] = a, times[i:j], b
         lo = pts[:-1]
-        u = self.sample_controls(lo)
+        u = self.controls[np.maximum(np.arange(i - 1, j), 0)]
         moving = (u[:, 0] != 0.0) | (u[:, 1] != 0.0)
         if not moving.any():
             return state, 0.0

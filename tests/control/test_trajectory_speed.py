@@ -195,3 +195,41 @@ def test_built_references_are_read_only_and_unwrapped():
     assert ref.states[:, 2].min() < -math.pi  # unwrapped past the cut, not folded back
     with pytest.raises(ValueError):
         ref.states[0, 0] = 1.0
+
+
+def _old_integrate(state, ref, a, b):
+    """Verbatim copy of ``mpsensor.sim.agents.integrate_reference`` before it was vectorised."""
+    if ref is None or b <= a or a >= ref.t_end:
+        return state, 0.0
+    times = ref.times
+    cuts = times[(times > a) & (times < b)]
+    pts = [a, *cuts.tolist(), b]
+    dist = 0.0
+    for lo, hi in zip(pts[:-1], pts[1:], strict=True):
+        u = ref.sample_controls(lo)
+        if u[0] == 0.0 and u[1] == 0.0:
+            continue
+        state = unicycle_step(state, u, hi - lo)
+        dist += abs(float(u[0])) * (hi - lo)
+    return state, dist
+
+
+def test_reference_integrate_is_bit_identical_to_the_step_loop():
+    rng = np.random.default_rng(3)
+    moved = 0
+    for _ in range(300):
+        wps, v_max, omega_max, dt, heading, v_ref = _random_case(rng)
+        ref = trajectory_from_waypoints(
+            wps, v_max, omega_max, dt=dt, start_heading=heading, v_ref=v_ref
+        )
+        state = ref.states[0] + rng.normal(0.0, 0.1, 3)
+        span = ref.t_end + 1.0
+        a = float(rng.uniform(-0.5, span))
+        # within one sample interval, across a few, beyond the end, or backwards
+        b = a + float(rng.choice([1e-3, 0.05, 0.5, 5.0, -0.1])) * float(rng.uniform(0.1, 1.0))
+        if rng.random() < 0.2:
+            a = float(ref.times[int(rng.integers(len(ref.times)))])  # at a sample
+        new, old = ref.integrate(state, a, b), _old_integrate(state, ref, a, b)
+        assert np.array_equal(new[0], old[0]) and new[1] == old[1]
+        moved += new[1] > 0
+    assert moved > 100
