@@ -42,12 +42,14 @@ SCENARIO = "problems/scenario2.toml"
 BASELINE = "f4f1ed8"
 
 
-def measure(steps: int, seeds: list[int]) -> dict[str, list[float]]:
-    """Steps/s per seed for both action kinds, in this interpreter (the tree on ``sys.path``)."""
+def measure(
+    steps: int, seeds: list[int], kinds: tuple[str, ...] = ("steady", "random")
+) -> dict[str, list[float]]:
+    """Steps/s per seed for each action kind, in this interpreter (the tree on ``sys.path``)."""
     import mpsensor.envs as envs
 
     env = envs.parallel_env(str(ROOT / SCENARIO))
-    out: dict[str, list[float]] = {"steady": [], "random": []}
+    out: dict[str, list[float]] = {kind: [] for kind in kinds}
     for kind in out:
         for seed in seeds:
             env.reset(seed=seed)
@@ -96,18 +98,20 @@ def _export(rev: str, into: Path) -> str:
 
 
 def profile(steps: int) -> str:
-    """The cProfile of ``steps`` random-action steps on this tree (top 20 by cumulative time)."""
+    """The cProfile of ``steps`` random-action steps on this tree (top 25 by cumulative time)."""
     import cProfile
     import io
     import pstats
 
     sys.path.insert(0, str(ROOT))
+    import mpsensor.envs  # noqa: F401  (imports are not profiled)
+
     prof = cProfile.Profile()
     prof.enable()
-    measure(steps, [0])
+    measure(steps, [0], ("random",))
     prof.disable()
     buf = io.StringIO()
-    pstats.Stats(prof, stream=buf).sort_stats("cumulative").print_stats(20)
+    pstats.Stats(prof, stream=buf).sort_stats("cumulative").print_stats(25)
     return buf.getvalue()
 
 
