@@ -34,6 +34,7 @@ __all__ = [
     "GameConfig",
     "PlacementMethod",
     "PolicyName",
+    "PursuitFallback",
     "TrackGeometry",
     "game_problems",
     "resolve_boundary_step",
@@ -89,6 +90,16 @@ class Controller(StrEnum):
     """The reference's own piecewise constant controls, integrated exactly."""
     MPC = "mpc"
     """The tracking MPC (:class:`mpsensor.control.UnicycleMPC`) in closed loop."""
+
+
+class PursuitFallback(StrEnum):
+    """What a pursuer does when its track has no reachable interception point
+    (``[game] fallback``; :mod:`mpsensor.sim.guidance`)."""
+
+    NONE = "none"
+    """Today's rule: no pursuit starts; a pursuer keeps its last path."""
+    PURE_PURSUIT = "pure_pursuit"
+    """Steer at the track's current estimate along the A* path, re-planned every step."""
 
 
 class DetectionModel(StrEnum):
@@ -391,6 +402,10 @@ class GameConfig:
         last tick and idle sensors return to their posts
         (:mod:`mpsensor.sim.redetect`).  Only with ``p_detect < 1`` and the
         entry model; with ``p_detect = 1`` it never acts.
+    fallback : PursuitFallback or {"none", "pure_pursuit"}
+        What a pursuer does when its track has no reachable interception
+        point (:class:`PursuitFallback`, :mod:`mpsensor.sim.guidance`;
+        default ``"none"``, the paper's rule).
     placement_min_separation : float or "disjoint" or None
         Minimum distance between the placed sensors, metres (>= 0), or
         ``"disjoint"`` (:math:`r_i + r_j`); ``None``: none (eq. 3.2 as
@@ -430,6 +445,7 @@ class GameConfig:
     pursuit_timeout: float = _number(2.0, gt=0)
     sensor_reuse: bool = _field(False, Flag())
     redetect: bool = _field(False, Flag())
+    fallback: PursuitFallback = _choice(PursuitFallback.NONE)
     placement_min_separation: float | str | None = _field(
         None, Separation(optional=True, in_table=False)
     )

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 
+from mpsensor.sim.guidance import early_replan, follow_plan
 from mpsensor.sim.policies import Policy
 from mpsensor.sim.records import PathKind, SensorMode, TargetMode
 from mpsensor.sim.state import GameState
@@ -53,14 +54,15 @@ class Decisions:
                 self.policy.on_partially_observed(g, tid)
 
     def replan(self, t: float) -> None:
-        """Pursuers watch their track and re-plan every ``replan_interval``; a
-        pursuit whose target is not where its track says for ``pursuit_timeout``
+        """Pursuers watch their track and re-plan every ``replan_interval`` (with a
+        ``[game] fallback``, also earlier: :func:`~mpsensor.sim.guidance.early_replan`);
+        a pursuit whose target is not where its track says for ``pursuit_timeout``
         is given up (the track is dropped); pending decisions are retried."""
         g, cfg = self.g, self.cfg
         for i, s in enumerate(g.sensors):
             if s.mode != SensorMode.PURSUIT or s.pursuing is None:
                 continue
-            if t - s.last_plan + 1e-9 < cfg.replan_interval:
+            if t - s.last_plan + 1e-9 < cfg.replan_interval and not early_replan(g, i, t):
                 continue
             s.last_plan = t
             tid = s.pursuing
@@ -73,9 +75,7 @@ class Decisions:
                 why = f"its pursuer saw nothing where it said for {t - rec.missed_since:.3g} s"
                 self.decide(g.drop_track(tid, why))
                 continue
-            plan = g.planner.plan_interception(i, tid, known)
-            if plan is not None and plan.status.ok and math.isfinite(plan.time):
-                g.follow(i, plan.waypoints, PathKind.REPLAN)
+            follow_plan(g, i, g.planner.plan_interception(i, tid, known), PathKind.REPLAN)
         on_replan = getattr(self.policy, "on_replan", None)
         if on_replan is not None:
             on_replan(g)  # the policy's own re-plans (re-detection sweeps)

@@ -28,8 +28,9 @@ from mpsensor.channel import (
 )
 from mpsensor.coverage import CoverageProblem
 from mpsensor.decomposition import CellDecomposition, decompose
-from mpsensor.scenario import AssociationMode, Platform, Scenario
+from mpsensor.scenario import AssociationMode, GameConfig, Platform, PursuitFallback, Scenario
 from mpsensor.sim.agents import TargetState, path_duration
+from mpsensor.sim.guidance import pure_pursuit_plan, reachable
 from mpsensor.sim.network import TrackBook
 from mpsensor.tracks import TrackEstimate
 
@@ -43,6 +44,7 @@ class GameView(Protocol):
     :class:`~mpsensor.sim.state.GameState`)."""
 
     scenario: Scenario
+    config: GameConfig
     time: float
     book: TrackBook
     targets: list[TargetState]
@@ -85,6 +87,8 @@ class Planner:
         self.coverage_problem = CoverageProblem(
             sc.side, sc.radii, max(1, sc.k_partial), sc.coverage
         )
+        #: sensor -> the pursuit plan it follows now (set when it is followed)
+        self.following: dict[int, PursuitPlan] = {}
 
     def remaining_track(self, track: int) -> np.ndarray | None:
         """The part of a track's estimated chord in S still ahead of its target now,
@@ -229,7 +233,13 @@ class Planner:
         known: tuple[np.ndarray, np.ndarray, bool] | None = None,
     ) -> PursuitPlan | None:
         """:func:`mpsensor.channel.plan_interception` for a sensor and a live track now
-        (from :meth:`watch`, or ``known``: what it returned)."""
+        (from :meth:`watch`, or ``known``: what it returned).
+
+        With ``[game] fallback = "pure_pursuit"``, when that plan is not
+        reachable (:func:`~mpsensor.sim.guidance.reachable`) the pure-pursuit
+        plan to the same estimate
+        (:func:`~mpsensor.sim.guidance.pure_pursuit_plan`, a
+        :class:`~mpsensor.sim.guidance.GuidancePlan`) if there is one."""
         spec = self.scenario.sensors[sensor]
         if known is None:
             known = self.watch(sensor, track)
@@ -241,21 +251,23 @@ class Planner:
         if start is None:
             return None
         pose[:2] = start
+        omega_max, q, v = spec.omega_max, known[0], known[1]
+        plan: PursuitPlan | None
         try:
-            return self.game.timed(
+            plan = self.game.timed(
                 "plan_interception",
                 lambda: plan_interception(
-                    dec,
-                    pose,
-                    spec.v_max,
-                    spec.omega_max,
-                    known[0],
-                    known[1],
-                    workspace=self.scenario.workspace,
+                    dec, pose, spec.v_max, omega_max, q, v, workspace=self.scenario.workspace
                 ),
             )
         except nx.NetworkXException:
-            return None
+            plan = None
+        if self.game.config.fallback is PursuitFallback.NONE or reachable(plan):
+            return plan
+        guided = self.game.timed(
+            "plan_interception", lambda: pure_pursuit_plan(dec, start, spec.v_max, q, v, self.side)
+        )
+        return plan if guided is None else guided
 
     def plan_path(self, sensor: int, goal: np.ndarray) -> ChannelResult | None:
         """The obstacle-free shortest path of a sensor to ``goal`` now

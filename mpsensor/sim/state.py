@@ -38,6 +38,7 @@ from mpsensor.sim.agents import (
     TrackRecord,
     integrate_reference,
 )
+from mpsensor.sim.guidance import follow_plan
 from mpsensor.sim.journal import Journal
 from mpsensor.sim.network import TrackBook
 from mpsensor.sim.outcomes import TargetStage
@@ -420,7 +421,7 @@ class GameState:
         """Switch a sensor to pursuit of a live track along ``plan``; log "pursue".
 
         A pursuer already at the interception point stops there and waits."""
-        rec = self.book.live[track]
+        rec, self.planner.following[sensor] = self.book.live[track], plan
         if not self.follow(sensor, plan.waypoints, PathKind.PURSUE):
             self.stop(sensor)
         s = self.sensors[sensor]
@@ -442,7 +443,8 @@ class GameState:
             None,
             sensor,
             target,
-            f"interception at ({d[0]:.4g}, {d[1]:.4g}) in {plan.time:.4g} s ({plan.status})",
+            f"interception at ({d[0]:.4g}, {d[1]:.4g}) in {plan.time:.4g} s ({plan.status}"
+            f"{getattr(plan, 'note', '')})",
             track=track,
         )
         return True
@@ -530,9 +532,7 @@ class GameState:
         self.log(EventKind.MANOEUVRE, None, i, j, why, track=track)
         if i is not None and self.sensors[i].pursuing == track:
             rec.missed_since, self.sensors[i].last_plan = None, self.time
-            plan = self.planner.plan_interception(i, track)
-            if plan is not None and plan.status.ok and math.isfinite(plan.time):
-                self.follow(i, plan.waypoints, PathKind.REPLAN)
+            follow_plan(self, i, self.planner.plan_interception(i, track), PathKind.REPLAN)
 
     def _end_pursuit(self, sensor: int, track: int, why: str) -> None:
         self.stop(sensor)
