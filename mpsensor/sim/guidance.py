@@ -6,7 +6,11 @@ no root inside S (the target leaves S first, ``INFEASIBLE``), no root at all
 (``NO_SOLUTION``), or no free path leads to :math:`\delta`, the game today
 starts no pursuit (the track waits, retried every ``replan_interval``) and a
 pursuer already chasing keeps its last path, stops at its end and waits.
-With ``[game] fallback = "pure_pursuit"`` (:class:`~mpsensor.scenario.PursuitFallback`):
+With ``[game] fallback = "pure_pursuit"`` (:class:`~mpsensor.scenario.PursuitFallback`),
+when the leg has no interception point in S that the pursuer can reach
+((3.16) has no root, its root lies outside S, the path/time iteration does
+not settle, or no path exists; not when the point lies inside S in an
+obstacle's C-space: :func:`fallback_applies`):
 
 Pure pursuit
     The pursuer steers at the track's current estimate (the tracker's
@@ -55,6 +59,7 @@ __all__ = [
     "POINT_TOL",
     "GuidancePlan",
     "early_replan",
+    "fallback_applies",
     "follow_plan",
     "pure_pursuit_plan",
     "pure_pursuit_time",
@@ -92,6 +97,23 @@ class GuidancePlan(PursuitPlan):
 def reachable(plan: PursuitPlan | None) -> bool:
     """Whether a plan is one to follow: ok status and a finite time."""
     return plan is not None and plan.status.ok and math.isfinite(plan.time)
+
+
+def fallback_applies(plan: PursuitPlan | None, dec: CellDecomposition, side: float) -> bool:
+    """Whether the fallback law may replace an interception plan.
+
+    When the plan is not :func:`reachable` and its point is not one that
+    lies inside S but outside :math:`\\mathcal C_{free}` (the target crosses
+    an obstacle, which targets may: the point becomes reachable when it
+    comes out, and pure pursuit would chase it into the obstacle's shadow).
+    """
+    if reachable(plan):
+        return False
+    if plan is None:
+        return True
+    d = np.asarray(plan.point, dtype=float)
+    inside = bool(np.all(np.isfinite(d)) and np.all(d >= 0) and np.all(d <= side))
+    return not (inside and int(dec.locate(d[None])[0]) < 0)
 
 
 def pure_pursuit_time(

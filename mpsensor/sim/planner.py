@@ -30,7 +30,7 @@ from mpsensor.coverage import CoverageProblem
 from mpsensor.decomposition import CellDecomposition, decompose
 from mpsensor.scenario import AssociationMode, GameConfig, Platform, PursuitFallback, Scenario
 from mpsensor.sim.agents import TargetState, path_duration
-from mpsensor.sim.guidance import pure_pursuit_plan, reachable
+from mpsensor.sim.guidance import fallback_applies, pure_pursuit_plan
 from mpsensor.sim.network import TrackBook
 from mpsensor.tracks import TrackEstimate
 
@@ -236,7 +236,8 @@ class Planner:
         (from :meth:`watch`, or ``known``: what it returned).
 
         With ``[game] fallback = "pure_pursuit"``, when that plan is not
-        reachable (:func:`~mpsensor.sim.guidance.reachable`) the pure-pursuit
+        reachable and the fallback applies
+        (:func:`~mpsensor.sim.guidance.fallback_applies`) the pure-pursuit
         plan to the same estimate
         (:func:`~mpsensor.sim.guidance.pure_pursuit_plan`, a
         :class:`~mpsensor.sim.guidance.GuidancePlan`) if there is one."""
@@ -262,7 +263,9 @@ class Planner:
             )
         except nx.NetworkXException:
             plan = None
-        if self.game.config.fallback is PursuitFallback.NONE or reachable(plan):
+        if self.game.config.fallback is PursuitFallback.NONE or not fallback_applies(
+            plan, dec, self.side
+        ):
             return plan
         guided = self.game.timed(
             "plan_interception", lambda: pure_pursuit_plan(dec, start, spec.v_max, q, v, self.side)
