@@ -1,9 +1,18 @@
 """Pursuit that copes (issue 22): the pure-pursuit fallback against manoeuvring targets.
 
-Scenario 2's field and sensors with two manoeuvring targets
-(``problems/manoeuvre.toml``); game ``s`` gives target ``j`` the manoeuvre
-seed ``1000 s + j + 1`` (its own random turns) and the Poisson turn rate of
-the cell.  Every game is played twice on the same seeds (paired): with
+Cells:
+
+* ``manoeuvre.toml``: Scenario 2's field and sensors with two manoeuvring
+  targets (``problems/manoeuvre.toml``); game ``s`` gives target ``j`` the
+  manoeuvre seed ``1000 s + j + 1`` (its own random turns) and the Poisson
+  turn rate of the cell (0.1 and 0.3 per s).
+* ``sweep``: the random games of issue 21 (``SweepSpec(n_sensors=9,
+  n_targets=3, t_max=120)``, seed ``s``) with manoeuvring (``"manoeuvre"``)
+  or straight (``"cross"``) targets and slow pursuers (``v_pursuer_max =
+  0.25`` m/s for targets of 0.1-0.2 m/s), so that interception points
+  outside S are common.
+
+Every game is played twice on the same seeds (paired): with
 ``[game] fallback = "none"`` (the paper's rule) and ``"pure_pursuit"``
 (:mod:`mpsensor.sim.guidance`).  Per cell: the capture rate of each (Wilson
 95 %), the paired difference of captures per game (mean, normal 95 %
@@ -12,9 +21,8 @@ the fallback acted (a pursuit event or re-plan on a
 :class:`~mpsensor.sim.guidance.GuidancePlan`), and the paired difference of
 the mean capture time over the targets captured in both games.
 
-Run: ``PYTHONPATH=$PWD python benchmarks/fallback.py [n] [rate ...]``
-(default 200 games, rates 0.1 0.3 per s); writes
-``benchmarks/results/fallback.json``.
+Run: ``PYTHONPATH=$PWD python benchmarks/fallback.py [n]`` (default 150
+games per cell); writes ``benchmarks/results/fallback.json``.
 """
 
 from __future__ import annotations
@@ -32,6 +40,8 @@ import mpsensor.sim.guidance as guidance
 from mpsensor.io.loader import load_scenario
 from mpsensor.sim import simulate
 from mpsensor.stats import proportion
+from mpsensor.sweep import SweepSpec
+from mpsensor.sweep.games import make_game
 
 SCENARIO = Path(__file__).parent.parent / "problems" / "manoeuvre.toml"
 OUT = Path(__file__).parent / "results" / "fallback.json"
@@ -64,6 +74,21 @@ def game(base, s: int, rate: float):
     return dataclasses.replace(base, targets=targets)
 
 
+def sweep_game(motion: str, s: int):
+    """Game ``s`` of the issue-21 sweep with ``motion`` targets and slow pursuers."""
+    spec = SweepSpec(
+        n_sensors=(9,),
+        n_targets=(3,),
+        seeds=(s,),
+        t_max=(120.0,),
+        target_motion=(motion,),
+        v_pursuer_max=(0.25,),
+    )
+    (p,) = spec.games()
+    sc = make_game(p)
+    return dataclasses.replace(sc, game=p.game_config())
+
+
 def play(sc, fallback: str) -> dict:
     """Captures (target -> time), end time, and whether the fallback acted."""
     acted = []
@@ -87,50 +112,56 @@ def play(sc, fallback: str) -> dict:
     return {"captures": caps, "end": float(res.end_time), "acted": pursued or any(acted)}
 
 
-def cell(base, n: int, rate: float) -> dict:
+def cell(name: str, games, n: int) -> dict:
+    """The paired games ``games(s)``, ``s < n``, with and without the law."""
     rows = []
     for s in range(n):
-        sc = game(base, s, rate)
-        rows.append((play(sc, "none"), play(sc, "pure_pursuit")))
-    m = base.n_targets
-    k0 = sum(len(a["captures"]) for a, _ in rows)
-    k1 = sum(len(b["captures"]) for _, b in rows)
-    diff = [len(b["captures"]) - len(a["captures"]) for a, b in rows]
+        sc = games(s)
+        rows.append((play(sc, "none"), play(sc, "pure_pursuit"), sc.n_targets))
+    m = sum(k for _, _, k in rows)
+    k0 = sum(len(a["captures"]) for a, _, _ in rows)
+    k1 = sum(len(b["captures"]) for _, b, _ in rows)
+    diff = [len(b["captures"]) - len(a["captures"]) for a, b, _ in rows]
     both = [
         b["captures"][j] - a["captures"][j]
-        for a, b in rows
+        for a, b, _ in rows
         for j in a["captures"]
         if j in b["captures"]
     ]
     return {
-        "rate": rate,
+        "cell": name,
         "games": n,
-        "targets": n * m,
-        "capture_rate_none": [round(k0 / (n * m), 4), *wilson(k0, n * m)],
-        "capture_rate_pure_pursuit": [round(k1 / (n * m), 4), *wilson(k1, n * m)],
+        "targets": m,
+        "capture_rate_none": [round(k0 / m, 4), *wilson(k0, m)],
+        "capture_rate_pure_pursuit": [round(k1 / m, 4), *wilson(k1, m)],
         "captures_per_game_diff": mean_ci(diff),
         "games_more": sum(d > 0 for d in diff),
         "games_fewer": sum(d < 0 for d in diff),
-        "games_fallback_acted": sum(b["acted"] for _, b in rows),
-        "capture_time_diff_both": mean_ci(both),
+        "games_identical_captures": sum(a["captures"] == b["captures"] for a, b, _ in rows),
+        "games_fallback_acted": sum(b["acted"] for _, b, _ in rows),
+        "capture_time_diff_both_s": mean_ci(both),
         "captured_both": len(both),
     }
 
 
 def main() -> None:
-    n = int(sys.argv[1]) if len(sys.argv) > 1 else 200
-    rates = [float(r) for r in sys.argv[2:]] or [0.1, 0.3]
+    n = int(sys.argv[1]) if len(sys.argv) > 1 else 150
     base = load_scenario(SCENARIO)
     t0 = time.perf_counter()
     cells = []
-    for rate in rates:
-        c = cell(base, n, rate)
+    plan = [
+        *((f"manoeuvre.toml, rate {r:g}/s", lambda s, r=r: game(base, s, r)) for r in (0.1, 0.3)),
+        *(
+            (f"sweep, {m}, v_pursuer_max 0.25", lambda s, m=m: sweep_game(m, s))
+            for m in ("manoeuvre", "cross")
+        ),
+    ]
+    for name, games in plan:
+        c = cell(name, games, n)
         cells.append(c)
         print(json.dumps(c), flush=True)
     out = {
-        "command": f"PYTHONPATH=$PWD python benchmarks/fallback.py {n} "
-        + " ".join(f"{r:g}" for r in rates),
-        "setting": "problems/manoeuvre.toml, target j of game s: manoeuvre seed 1000 s + j + 1",
+        "command": f"PYTHONPATH=$PWD python benchmarks/fallback.py {n}",
         "wall_time_s": round(time.perf_counter() - t0, 1),
         "cells": cells,
     }
