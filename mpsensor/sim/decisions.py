@@ -75,7 +75,8 @@ class Decisions:
                 why = f"its pursuer saw nothing where it said for {t - rec.missed_since:.3g} s"
                 self.decide(g.drop_track(tid, why))
                 continue
-            follow_plan(g, i, g.planner.plan_interception(i, tid, known), PathKind.REPLAN)
+            plan = g.planner.plan_interception(i, tid, known)
+            follow_plan(g, i, plan, PathKind.REPLAN, keep=True)
         on_replan = getattr(self.policy, "on_replan", None)
         if on_replan is not None:
             on_replan(g)  # the policy's own re-plans (re-detection sweeps)

@@ -22,6 +22,11 @@ Pure pursuit
     step end (with ``controller = "mpc"``: every ``control_steps`` steps, at
     the MPC's period), and the pursuer goes back to the interception point
     as soon as one is reachable again (each re-plan tries (3.16) first).
+    A pursuer whose periodic re-plan finds no reachable point keeps the
+    interception path it is moving along (its end may still lie within the
+    capture radius of the target) and switches to the law when it arrives;
+    after a new leg of its track (:meth:`~mpsensor.sim.state.GameState.replan_on_leg`)
+    the law replaces the stale path at once.
     Why pure pursuit and not proportional navigation: the game's controllers
     follow waypoint references (turn at :math:`\omega_{\max}`, then
     straight), and pure pursuit *is* such a reference, re-aimed; PN commands
@@ -201,14 +206,27 @@ def pure_pursuit_plan(
     )
 
 
-def follow_plan(game: Any, sensor: int, plan: PursuitPlan | None, kind: Any) -> bool:
+def follow_plan(
+    game: Any, sensor: int, plan: PursuitPlan | None, kind: Any, *, keep: bool = False
+) -> bool:
     """A pursuer follows a re-planned pursuit (a
     :class:`~mpsensor.sim.state.GameState`'s ``follow``) if it is
     :func:`reachable`, and the planner remembers it (``planner.following``);
-    whether it does."""
+    whether it does.
+
+    ``keep`` (the periodic re-plans): a :class:`GuidancePlan` does not
+    replace an interception path the pursuer is still moving along (its end
+    may still be within the capture radius of the target; the law takes
+    over when the pursuer arrives).  After a new leg (``keep=False``) the
+    old path is stale and the law replaces it at once.
+    """
     if not reachable(plan):
         return False
     assert plan is not None
+    last = game.planner.following.get(sensor)
+    if keep and isinstance(plan, GuidancePlan) and not isinstance(last, GuidancePlan):
+        if last is not None and game.is_moving(sensor):
+            return False
     game.planner.following[sensor] = plan
     return bool(game.follow(sensor, plan.waypoints, kind))
 
@@ -221,7 +239,8 @@ def early_replan(game: Any, sensor: int, t: float) -> bool:
     :class:`GuidancePlan`, or when the interception point of its track's
     predicted estimate (no measurement is drawn) lies more than
     :data:`POINT_TOL` capture radii from the point it follows, or that point
-    became unreachable and the fallback can take over.
+    became unreachable and the pursuer has arrived at the end of its path
+    (the fallback takes over).
     """
     cfg = game.config
     if cfg.fallback is PursuitFallback.NONE:
@@ -239,7 +258,8 @@ def early_replan(game: Any, sensor: int, t: float) -> bool:
     known = (est.position_at(t), est.velocity, False)
     plan = game.planner.plan_interception(sensor, s.pursuing, known)
     if not reachable(plan) or isinstance(plan, GuidancePlan):
-        return isinstance(plan, GuidancePlan)  # the fallback takes over
+        # the fallback takes over once the pursuer has arrived (follow_plan's keep)
+        return isinstance(plan, GuidancePlan) and not game.is_moving(sensor)
     assert plan is not None
     tol = POINT_TOL * cfg.resolved_capture_radius(game.scenario.side)
     return float(np.hypot(*(plan.point - last.point))) > tol

@@ -212,3 +212,29 @@ def test_with_the_mpc_a_guided_pursuer_replans_at_the_mpc_period():
     gaps = np.diff(plans)
     assert len(gaps) > 10 and np.all(gaps >= period - 1e-9)
     assert np.all(gaps <= period + 1e-9)
+
+
+def test_a_periodic_replan_keeps_a_moving_interception_path():
+    """follow_plan(keep=True): the law waits until the pursuer has arrived."""
+    from types import SimpleNamespace
+
+    from mpsensor.channel import PursuitPlan
+    from mpsensor.sim.guidance import follow_plan
+
+    old = PursuitPlan(3.0, np.ones(2), np.zeros((2, 2)), [0], 0, status=Status.OPTIMAL)
+    law = GuidancePlan(4.0, np.ones(2), np.zeros((2, 2)), [0], 0, status=Status.OPTIMAL_INACCURATE)
+    followed = []
+
+    def game(moving):
+        return SimpleNamespace(
+            planner=SimpleNamespace(following={0: old}),
+            is_moving=lambda i: moving,
+            follow=lambda i, w, k: followed.append(i) or True,
+        )
+
+    g = game(True)
+    assert not follow_plan(g, 0, law, "replan", keep=True) and g.planner.following[0] is old
+    assert follow_plan(g, 0, law, "replan") and g.planner.following[0] is law  # a new leg
+    g = game(False)
+    assert follow_plan(g, 0, law, "replan", keep=True) and g.planner.following[0] is law
+    assert followed == [0, 0]
