@@ -94,9 +94,10 @@ def play(sc, fallback: str) -> dict:
     acted = []
     follow = guidance.follow_plan
 
-    def spy(g, i, plan, kind):
-        acted.append(isinstance(plan, guidance.GuidancePlan))
-        return follow(g, i, plan, kind)
+    def spy(g, i, plan, kind, **kw):
+        done = follow(g, i, plan, kind, **kw)
+        acted.append(done and isinstance(plan, guidance.GuidancePlan))
+        return done
 
     guidance.follow_plan = spy
     import mpsensor.sim.decisions as dec
