@@ -70,14 +70,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from weakref import WeakKeyDictionary
 
 import numpy as np
 
 from mpsensor.channel import ChannelResult
 from mpsensor.scenario import DetectionModel
 from mpsensor.sim.records import EventKind, PathKind, SensorMode, TargetMode
-from mpsensor.sim.redetect_seen import HOLD, redetect_seen
+from mpsensor.sim.redetect_seen import redetect_seen
 from mpsensor.sim.state import GameState
 
 __all__ = [
@@ -94,9 +93,6 @@ __all__ = [
 
 #: Path plans tried per sensor when searching a sweep's goal.
 MAX_PLANS = 20
-
-# per game: partially observed track -> when its deferred round may start, s
-_DEFER: WeakKeyDictionary[GameState, dict[int, float]] = WeakKeyDictionary()
 
 
 def _tick(game: GameState) -> bool:
@@ -190,7 +186,7 @@ def defer(game: GameState, track: int, sensor: int, goal: np.ndarray, travel: fl
     network has not seen) and the round is replayed at every tick
     (``game.interrupted``).  Returns True if the round waits.
     """
-    book = _DEFER.setdefault(game, {})
+    book = game.redetect_book.defer
     book.pop(track, None)
     est = game.estimate(track)
     if not active(game) or est is None or not est.speed > 0:
@@ -202,15 +198,15 @@ def defer(game: GameState, track: int, sensor: int, goal: np.ndarray, travel: fl
     leave = t_goal - r / est.speed - travel - 2.0 * ri
     if leave < now + ri - 1e-9:
         return False
-    book[track] = leave
+    book[track] = (leave, sensor)
     game.interrupted.add(track)
     return True
 
 
 def deferred(game: GameState, track: int) -> bool:
     """Whether a track's round waits now (:func:`defer`)."""
-    leave = _DEFER.get(game, {}).get(track)
-    return leave is not None and game.time < leave - 1e-9
+    leave = game.redetect_book.defer.get(track)
+    return leave is not None and game.time < leave[0] - 1e-9
 
 
 def missed_tracks(game: GameState) -> list[int]:
@@ -319,7 +315,7 @@ def return_to_posts(game: GameState) -> list[int]:
     for nothing, at rest) farther than half a map cell from its post
     (``post``) goes back to it, logged ``"update"``."""
     h = game.config.resolved_map_cell(game.side)
-    hold = HOLD.get(game, {})
+    hold = game.redetect_book.hold
     busy = {
         i
         for tid, rec in game.live_tracks.items()
@@ -367,6 +363,6 @@ def redetect(game: GameState) -> list[int]:
             f"the track there at {plan.at:.4g} s"
         )
         if game.deploy(plan.sensor, tid, plan.channel, kind=PathKind.DEPLOY, detail=detail):
-            HOLD.setdefault(game, {})[plan.sensor] = plan.at + game.config.replan_interval
+            game.redetect_book.hold[plan.sensor] = plan.at + game.config.replan_interval
             sent.append(plan.sensor)
     return sent + return_to_posts(game)

@@ -49,7 +49,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from weakref import WeakKeyDictionary
 
 import numpy as np
 
@@ -59,7 +58,7 @@ from mpsensor.channel import ChannelResult
 from mpsensor.sim.records import PathKind, SensorMode, TargetMode
 from mpsensor.sim.state import GameState
 
-__all__ = ["HOLD", "SeenSweep", "hypotheses", "plan_seen_sweep", "redetect_seen", "seen_tracks"]
+__all__ = ["SeenSweep", "hypotheses", "plan_seen_sweep", "redetect_seen", "seen_tracks"]
 
 #: Headings of the fan (evenly spaced over the circle).
 N_HEADINGS = 72
@@ -73,11 +72,6 @@ MAX_CENTRES = 48
 MAX_SWEEPS = 1
 #: Path plans tried per track and tick.
 MAX_PLANS = 12
-
-#: Per game: sensor -> until when it waits at a sweep's goal, s (game time).
-HOLD: WeakKeyDictionary[GameState, dict[int, float]] = WeakKeyDictionary()
-# per game: track -> the sensor of its last sweep and the time it was sent for, s
-_SENT: WeakKeyDictionary[GameState, dict[int, list]] = WeakKeyDictionary()
 
 
 def hypotheses(game: GameState, track: int) -> tuple[float, np.ndarray, np.ndarray] | None:
@@ -128,7 +122,7 @@ def under_way(game: GameState, track: int) -> list[tuple[int, float, np.ndarray]
     """The sweeps of a track under way: (sensor, time, goal) of those whose sensor
     is still on its way or whose time has not come."""
     out = []
-    for i, at, goal in _SENT.get(game, {}).get(track, []):
+    for i, at, goal in game.redetect_book.sent.get(track, []):
         if game.time < at - 1e-9 or (game.deployed_for[i] == track and game.is_moving(i)):
             out.append((i, at, goal))
     return out
@@ -258,8 +252,8 @@ def redetect_seen(game: GameState) -> list[int]:
             f"{plan.travel:.4g} s, {100 * plan.share:.3g} % of the fan there at {plan.at:.4g} s"
         )
         if game.deploy(plan.sensor, tid, plan.channel, kind=PathKind.DEPLOY, detail=detail):
-            book = _SENT.setdefault(game, {})
-            book[tid] = [*under_way(game, tid), (plan.sensor, plan.at, np.asarray(goal))]
-            HOLD.setdefault(game, {})[plan.sensor] = plan.at + game.config.replan_interval
+            book = game.redetect_book
+            book.sent[tid] = [*under_way(game, tid), (plan.sensor, plan.at, np.asarray(goal))]
+            book.hold[plan.sensor] = plan.at + game.config.replan_interval
             sent.append(plan.sensor)
     return sent

@@ -50,6 +50,7 @@ from mpsensor.sim.records import (
     SensorMode,
     TargetMode,
 )
+from mpsensor.sim.redetect_book import RedetectBook
 from mpsensor.sim.tracking import MPCDriver
 from mpsensor.tracks import Detection, TrackEstimate
 
@@ -80,16 +81,13 @@ class SensorDriver(Protocol):
 class GameState:
     """The mutable state of a running game, and the actions of a policy.
 
-    Policies read ``scenario``, ``config``, ``time``, ``deployed_for`` (per
-    sensor: the track of its detection deployment, ``"coverage"`` for a
-    coverage update, ``None``), ``live_tracks``, and call
-    :meth:`partial_tracks`, :meth:`estimate`, :meth:`sensor_indices`,
-    :meth:`has_detected`, :meth:`is_moving`, :meth:`deploy`, :meth:`pursue`
-    and the planner's methods (``planner``,
-    :class:`~mpsensor.sim.planner.Planner`).  A track is
-    named by its id (an int, the tracker's); the truth (``targets``,
-    :meth:`target_position`) is the simulator's, for the engine and the
-    records, and no policy reads it.
+    Policies read ``scenario``, ``config``, ``time``, ``deployed_for`` (per sensor: the track
+    of its detection deployment, ``"coverage"`` for a coverage update, ``None``),
+    ``live_tracks``, and call :meth:`partial_tracks`, :meth:`estimate`, :meth:`sensor_indices`,
+    :meth:`has_detected`, :meth:`is_moving`, :meth:`deploy`, :meth:`pursue` and the planner's
+    methods (``planner``, :class:`~mpsensor.sim.planner.Planner`).  A track is named by its
+    id (an int, the tracker's); the truth (``targets``, :meth:`target_position`) is the
+    simulator's, for the engine and the records, and no policy reads it.
 
     Attributes
     ----------
@@ -125,6 +123,7 @@ class GameState:
         The event log and the planned paths.
     hooks : SensorDriver or None
         Drives some sensors instead of the game (:meth:`may_move`).
+    redetect_book : RedetectBook
     """
 
     def __init__(
@@ -158,6 +157,7 @@ class GameState:
         self.hooks = hooks
         self.journal = Journal()
         self.planner = Planner(self)
+        self.redetect_book = RedetectBook()
         #: The tracking MPCs (``controller = "mpc"``), else None.
         self.mpc: MPCDriver | None = (
             MPCDriver(scenario.sensors, config, scenario.side)
