@@ -77,6 +77,7 @@ from mpsensor.channel import ChannelResult
 from mpsensor.scenario import DetectionModel
 from mpsensor.sim.records import EventKind, PathKind, SensorMode, TargetMode
 from mpsensor.sim.redetect_seen import redetect_seen
+from mpsensor.sim.search import post, record_step, search
 from mpsensor.sim.state import GameState
 
 __all__ = [
@@ -301,13 +302,14 @@ def plan_sweep(game: GameState, track: int) -> SweepPlan | None:
     return best
 
 
-def post(game: GameState, sensor: int) -> np.ndarray:
-    """A sensor's post, shape (2,) (m): the goal of its last coverage update
-    (logged ``"update"``), else its initial position."""
-    for e in reversed(game.events):
-        if e.kind is EventKind.UPDATE and e.sensor == sensor and e.position is not None:
-            return np.asarray(e.position, dtype=float)
-    return np.asarray(game.scenario.sensors[sensor].position, dtype=float)
+def planned_observers(game: GameState) -> set[int]:
+    """The planned observers (:func:`planned_sensors`) of every partially observed live track."""
+    return {
+        i
+        for tid, rec in game.live_tracks.items()
+        if rec.mode is TargetMode.PARTIALLY_OBSERVED
+        for i in planned_sensors(game, tid)
+    }
 
 
 def return_to_posts(game: GameState) -> list[int]:
@@ -316,12 +318,7 @@ def return_to_posts(game: GameState) -> list[int]:
     (``post``) goes back to it, logged ``"update"``."""
     h = game.config.resolved_map_cell(game.side)
     hold = game.redetect_book.hold
-    busy = {
-        i
-        for tid, rec in game.live_tracks.items()
-        if rec.mode is TargetMode.PARTIALLY_OBSERVED
-        for i in planned_sensors(game, tid)
-    }
+    busy = planned_observers(game)
     sent = []
     for i in game.sensor_indices(mode=SensorMode.DETECTION, mobile=True):
         if game.deployed_for[i] is not None or game.is_moving(i) or i in busy:
@@ -350,7 +347,10 @@ def redetect(game: GameState) -> list[int]:
     list of int
         The sensors deployed.
     """
-    if not active(game) or not _tick(game):
+    if not active(game):
+        return []
+    record_step(game)
+    if not _tick(game):
         return []
     sent = redetect_seen(game)
     for tid in missed_tracks(game):
@@ -365,4 +365,5 @@ def redetect(game: GameState) -> list[int]:
         if game.deploy(plan.sensor, tid, plan.channel, kind=PathKind.DEPLOY, detail=detail):
             game.redetect_book.hold[plan.sensor] = plan.at + game.config.replan_interval
             sent.append(plan.sensor)
+    sent += search(game, planned_observers(game))
     return sent + return_to_posts(game)
