@@ -6,15 +6,20 @@ its faithful policy, ``detection_model = "entry"``) is played with
 ``redetect = false`` (the paper's rules: a planned entry is never retried)
 and ``redetect = true`` (:mod:`mpsensor.sim.redetect`: path sweeps, the
 seen-once sweeps of :mod:`mpsensor.sim.redetect_seen`, late rounds, returns
-to posts; the columns ``sweeps``, ``seen1`` and ``posts`` count them per game).  "Terminated": every
+to posts; the columns ``sweeps``, ``seen1`` and ``posts`` count them per game);
+at 0.7 also ``redetect = true, search = true`` (key ``..._search_...``: the
+search for targets not yet seen, :mod:`mpsensor.sim.search`; column
+``search``: its moves per game), paired against ``redetect`` without it.  "Terminated": every
 target captured (``SimulationResult.terminated``).  Printed and written to
 ``benchmarks/results/redetection.json`` with the commit: the terminated
 counts, every game's outcome and end time, the mean game time ``t_f`` of
 the terminated games with a 95 % t-interval, paired against p_detect = 1 on
-the same seeds and against ``redetect = false`` on the seeds that terminate
-with both, and the wall time per game.
+the same seeds and against its base (``vs_base``: ``redetect = false`` for
+the redetect rows, ``redetect`` without the search for the search rows) on
+the seeds that terminate with both, and the wall time per game.
 
-Run: ``PYTHONPATH=$PWD python benchmarks/redetection.py`` (about three minutes).
+Run: ``PYTHONPATH=$PWD python benchmarks/redetection.py`` (about fifteen minutes;
+``--p07``: only p_detect 0.7 and the p = 1 reference, about eight).
 """
 
 from __future__ import annotations
@@ -40,12 +45,12 @@ P_CURVE = (0.5, 0.7, 0.9, 1.0)
 OUT = Path(__file__).parent / "results" / "redetection.json"
 
 
-def play(sc, p: float, seeds, redetect: bool) -> list[dict]:
+def play(sc, p: float, seeds, redetect: bool, search: bool = False) -> list[dict]:
     """One record per seed: terminated, end time, sweeps, wall time."""
     out = []
     for s in seeds:
         cfg = GameConfig.from_scenario(
-            sc, p_detect=p, seed=s, detection_model="entry", redetect=redetect
+            sc, p_detect=p, seed=s, detection_model="entry", redetect=redetect, search=search
         )
         t0 = time.perf_counter()
         r = simulate(sc, cfg)
@@ -54,6 +59,7 @@ def play(sc, p: float, seeds, redetect: bool) -> list[dict]:
         seen = sum(1 for e in redet if e.kind == "deploy" and "(seen once)" in e.detail)
         path = sum(1 for e in redet if e.kind == "deploy" and "(seen once)" not in e.detail)
         posts = sum(1 for e in redet if e.kind == "update")
+        moves = sum(1 for e in r.events if e.kind == "update" and e.detail.startswith("search:"))
         out.append(
             {
                 "seed": s,
@@ -62,6 +68,7 @@ def play(sc, p: float, seeds, redetect: bool) -> list[dict]:
                 "sweeps": path,
                 "seen_sweeps": seen,
                 "returns": posts,
+                "search_moves": moves,
                 "wall_s": wall,
             }
         )
@@ -96,33 +103,38 @@ def tf(rows: list[dict]) -> dict:
     return mean_ci([r["end_time"] for r in rows if r["terminated"]])
 
 
-def main() -> dict:
+def main(p_curve=P_CURVE) -> dict:
     sc = load_scenario(SCENARIO)
     runs: dict[str, list[dict]] = {}
-    for p in P_CURVE:
+    for p in p_curve:
         for rd in (False, True):
             runs[f"p{p}_{'on' if rd else 'off'}_500"] = play(sc, p, SEEDS, rd)
+    runs["p0.7_search_500"] = play(sc, 0.7, SEEDS, True, search=True)
     for rd in (False, True):
         runs[f"p0.7_{'on' if rd else 'off'}_600"] = play(sc, 0.7, HOLDOUT, rd)
+    runs["p0.7_search_600"] = play(sc, 0.7, HOLDOUT, True, search=True)
     ref = runs["p1.0_off_500"]
     table = []
     for key, rows in runs.items():
         p = float(key.split("_")[0][1:])
         rd, block = key.split("_")[1], key.split("_")[2]
-        other = runs[key.replace("_on_", "_off_")] if rd == "on" else None
+        base = {"on": "_off_", "search": "_on_"}
+        other = runs[key.replace(f"_{rd}_", base[rd])] if rd in base else None
         row = {
             "key": key,
             "p_detect": p,
-            "redetect": rd == "on",
+            "redetect": rd != "off",
+            "search": rd == "search",
             "seeds": f"{block}-{int(block) + 29}",
             "terminated": sum(r["terminated"] for r in rows),
             "n": len(rows),
             "t_f": tf(rows),
             "vs_p1_same_seeds": paired(rows, ref) if block == "500" else None,
-            "vs_redetect_off": paired(rows, other) if other is not None else None,
+            "vs_base": paired(rows, other) if other is not None else None,
             "sweeps_mean": float(np.mean([r["sweeps"] for r in rows])),
             "seen_sweeps_mean": float(np.mean([r["seen_sweeps"] for r in rows])),
             "returns_mean": float(np.mean([r["returns"] for r in rows])),
+            "search_moves_mean": float(np.mean([r["search_moves"] for r in rows])),
             "wall_per_game_s": float(np.mean([r["wall_s"] for r in rows])),
         }
         table.append(row)
@@ -139,7 +151,7 @@ def main() -> dict:
     }
     print(
         f"{'setting':22s} {'term':>6s}  {'mean t_f [95% CI] (s)':28s} "
-        f"{'vs p=1':22s} {'vs off':22s} sweeps seen1 posts wall/game"
+        f"{'vs p=1':22s} {'vs base':22s} sweeps seen1 posts search wall/game"
     )
     for row in table:
 
@@ -154,6 +166,7 @@ def main() -> dict:
             f"{row['key']:22s} {row['terminated']:>2d}/{row['n']:<3d}  {tf_s:28s} "
             f"{fmt(row['vs_p1_same_seeds']):22s} {fmt(row['vs_redetect_off']):22s} "
             f"{row['sweeps_mean']:5.2f} {row['seen_sweeps_mean']:5.2f} {row['returns_mean']:5.2f}"
+            f" {row['search_moves_mean']:6.2f}"
             f"  {row['wall_per_game_s']:.3f} s"
         )
     print(f"commit {commit} (dirty: {dirty})")
@@ -161,7 +174,7 @@ def main() -> dict:
 
 
 if __name__ == "__main__":
-    res = main()
+    res = main((0.7, 1.0) if "--p07" in sys.argv else P_CURVE)
     if "--no-write" not in sys.argv:
         OUT.parent.mkdir(parents=True, exist_ok=True)
         OUT.write_text(json.dumps(res, indent=1, default=str) + "\n")

@@ -391,6 +391,11 @@ class GameConfig:
         last tick and idle sensors return to their posts
         (:mod:`mpsensor.sim.redetect`).  Only with ``p_detect < 1`` and the
         entry model; with ``p_detect = 1`` it never acts.
+    search : bool
+        With :attr:`redetect` active, whether idle sensors also search for
+        targets not yet seen (default ``False``): straight lines entering S
+        through its boundary whose disk entries all drew a miss, swept where
+        the most of them will enter a disk (:mod:`mpsensor.sim.search`).
     placement_min_separation : float or "disjoint" or None
         Minimum distance between the placed sensors, metres (>= 0), or
         ``"disjoint"`` (:math:`r_i + r_j`); ``None``: none (eq. 3.2 as
@@ -430,6 +435,7 @@ class GameConfig:
     pursuit_timeout: float = _number(2.0, gt=0)
     sensor_reuse: bool = _field(False, Flag())
     redetect: bool = _field(False, Flag())
+    search: bool = _field(False, Flag())
     placement_min_separation: float | str | None = _field(
         None, Separation(optional=True, in_table=False)
     )

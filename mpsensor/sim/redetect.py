@@ -55,7 +55,9 @@ step ends at which a multiple of ``replan_interval`` is passed):
    logged ``"update"``.
 
 Before these, the tracks seen once get their sweeps
-(:mod:`mpsensor.sim.redetect_seen`).
+(:mod:`mpsensor.sim.redetect_seen`); with ``[game] search = true``, between
+rules 3 and 5, the idle sensors search for targets not yet seen
+(:mod:`mpsensor.sim.search`).
 
 Nothing is drawn at random, and no value is fitted to games: the time grid
 is the game's ``dt``, the holder's margin one ``replan_interval``, and at
@@ -349,7 +351,8 @@ def redetect(game: GameState) -> list[int]:
     """
     if not active(game):
         return []
-    record_step(game)
+    if getattr(game.config, "search", False):
+        record_step(game)
     if not _tick(game):
         return []
     sent = redetect_seen(game)
@@ -365,5 +368,6 @@ def redetect(game: GameState) -> list[int]:
         if game.deploy(plan.sensor, tid, plan.channel, kind=PathKind.DEPLOY, detail=detail):
             game.redetect_book.hold[plan.sensor] = plan.at + game.config.replan_interval
             sent.append(plan.sensor)
-    sent += search(game, planned_observers(game))
+    if getattr(game.config, "search", False):
+        sent += search(game, planned_observers(game))
     return sent + return_to_posts(game)

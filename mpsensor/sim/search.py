@@ -1,4 +1,4 @@
-r"""Search for targets the network has not seen (``[game] redetect``): a sweep over unseen lines.
+r"""Search for targets the network has not seen (``[game] search``): a sweep over unseen lines.
 
 Under the entry model a detection happens only when a target *enters* a
 disk (relative motion: a disk that moves onto a target is an entry too,
@@ -10,7 +10,11 @@ would be: a straight line that entered S through its boundary at a time
 :math:`\ge t_0` (the association's ``t_start``, else 0) with a speed in the
 association's ``[speed_min, speed_max]``, and every disk entry of that line
 so far drew a miss.  The search keeps those lines and moves the idle
-sensors where the most of them will enter a disk.
+sensors where the most of them will enter a disk.  It runs with ``[game]
+search = true`` on top of the re-detection rule (``redetect = true``,
+:func:`mpsensor.sim.redetect.active`: entry model, ``p_detect < 1``), at
+every re-plan tick after the sweeps of :mod:`mpsensor.sim.redetect_seen`
+and :mod:`mpsensor.sim.redetect` and before the returns to posts.
 
 **The hypotheses** (:class:`~mpsensor.sim.redetect_book.SearchHypotheses`,
 on ``GameState.redetect_book``).  Every :data:`ENTRY_TICKS` re-plan ticks
@@ -32,7 +36,9 @@ positions at every step since the last (recorded by
   seen, the tracker's business;
 - a line that has left S, or whose weight is below :data:`MIN_WEIGHT`, is dropped.
 
-**The sweep.**  For each idle mobile detection-mode sensor :math:`j` (at
+**The sweep** counts only the lines *missed at least once* (weight below 1:
+a line that has entered no disk yet is left to the posts, which see it when
+it enters one).  For each idle mobile detection-mode sensor :math:`j` (at
 rest, deployed for nothing, not held at a sweep's goal, not the sensor of a
 deferred round, not a planned observer of a partially observed track), in
 index order:
@@ -82,13 +88,13 @@ __all__ = [
 #: The detail of a search move's ``"update"`` event starts with this.
 SEARCH_DETAIL = "search:"
 #: Entry points per side of S.
-BOUNDARY_POINTS = 20
+BOUNDARY_POINTS = 10
 #: Headings per entry point, evenly spaced in [-MAX_ANGLE, MAX_ANGLE] about the inward normal.
-N_HEADINGS = 11
+N_HEADINGS = 7
 #: Largest angle between a heading and the inward normal, rad (75 degrees).
 MAX_ANGLE = math.radians(75.0)
-#: Speeds per heading, evenly spaced over the speed bounds.
-N_SPEEDS = 2
+#: Speeds per heading: the midpoints of equal pieces of the speed bounds.
+N_SPEEDS = 1
 #: A batch of lines enters every ENTRY_TICKS re-plan ticks.
 ENTRY_TICKS = 4
 #: Ticks ahead a sweep may be planned for.
@@ -160,7 +166,8 @@ def _spawn(game: GameState, hyp: SearchHypotheses | None) -> SearchHypotheses:
     st = game.book.settings
     t0 = float(st.t_start) if st.t_start is not None else 0.0
     every = ENTRY_TICKS * game.config.replan_interval
-    speeds = np.unique(np.linspace(st.speed_min, st.speed_max, N_SPEEDS))
+    lo, hi = float(st.speed_min), float(st.speed_max)
+    speeds = np.unique(lo + (np.arange(N_SPEEDS) + 0.5) / N_SPEEDS * (hi - lo))
     speeds = speeds[speeds > 0]
     n = game.scenario.n_sensors
     if hyp is None:
@@ -296,7 +303,7 @@ def search(game: GameState, planned: set[int]) -> list[int]:
         The sensors sent.
     """
     hyp = update_hypotheses(game)
-    weight = hyp.weight.copy()
+    weight = np.where(hyp.weight < 1.0, hyp.weight, 0.0)  # missed at least once
     h = game.config.resolved_map_cell(game.side)
     sent = []
     for i in idle_sensors(game, planned):
