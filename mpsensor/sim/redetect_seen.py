@@ -11,7 +11,11 @@ the points :math:`q + v (t - t_1)` of a fan of straight-line hypotheses
 (:func:`hypotheses`: :data:`N_HEADINGS` headings times :data:`N_SPEEDS`
 speeds, the inward ones; with the association's ``t_start`` set, only
 those whose line was outside S, or on its boundary, at ``t_start``),
-those still inside S.
+those still inside S.  With ``[game] search = true`` and no ``t_start``,
+the search's prior (:mod:`mpsensor.sim.search`): only the lines that were
+outside S, or within ``speed_max * replan_interval`` of its boundary, at
+:math:`t = 0` (targets enter S through its boundary, those there at the
+start within one re-plan tick's travel of it).
 
 The rule, at every re-plan tick, for every live ``SEEN`` track with a
 disk-entry detection and no sweep under way (the sensor last sent for it is
@@ -101,10 +105,13 @@ def hypotheses(game: GameState, track: int) -> tuple[float, np.ndarray, np.ndarr
     u = np.column_stack([np.cos(ang), np.sin(ang)])
     v = (speeds[:, None, None] * u[None, :, :]).reshape(-1, 2)
     keep = (v - w) @ (c - q) > 0
-    if s.t_start is not None:
-        p_start = q + (s.t_start - float(d.time)) * v
+    t0, tol = s.t_start, 1e-6 * s.side
+    if t0 is None and getattr(game.config, "search", False):  # the search's prior (sim.search)
+        t0, tol = 0.0, s.speed_max * game.config.replan_interval
+    if t0 is not None:
+        p_start = q + (t0 - float(d.time)) * v
         depth = np.minimum(p_start, s.side - p_start).min(axis=1)
-        keep &= depth <= 1e-6 * s.side
+        keep &= depth <= tol
     v = v[keep]
     if not len(v):
         return None
