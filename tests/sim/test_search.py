@@ -131,3 +131,32 @@ def test_never_acts_at_p_detect_1_scenario2_log_identical():
     assert [(e.time, e.kind, e.sensor, e.detail) for e in a.events] == [
         (e.time, e.kind, e.sensor, e.detail) for e in b.events
     ]
+
+
+def test_with_search_the_seen_once_fan_comes_from_the_boundary():
+    from mpsensor.sim.redetect_seen import hypotheses
+    from mpsensor.tracks import DiskEntry
+
+    sc = load_scenario("problems/scenario2.toml")
+    fans = {}
+    for on in (False, True):
+        cfg = GameConfig.from_scenario(sc, p_detect=0.7, redetect=True, search=on)
+        game = GameState(sc, cfg)
+        assert game.book.settings.t_start is None
+        game.time = 1.7  # sensor 4 (post (1.70, 6.68), r 1.25) saw a target at its rim
+        game.observe([Detection(1.7, (0.48, 6.99), 3, 0, DiskEntry((1.7022, 6.6844), (0.0, 0.0)))])
+        (tid,) = game.live_tracks
+        fans[on] = hypotheses(game, tid)[2]
+    wide, narrow = fans[False], fans[True]
+    assert 0 < len(narrow) < len(wide)
+    at0 = np.array([0.48, 6.99]) - 1.7 * narrow  # where each kept line was at t = 0
+    depth = np.minimum(at0, 10.0 - at0).min(axis=1)
+    tol = float(np.hypot(*wide.T).max()) * 0.5  # speed_max * replan_interval
+    assert np.all(depth <= tol + 1e-12)
+    kept = {tuple(v) for v in np.round(narrow, 12)}
+    out = [v for v in wide if tuple(np.round(v, 12)) not in kept]
+    d_out = np.minimum(
+        np.array([0.48, 6.99]) - 1.7 * np.array(out),
+        10.0 - (np.array([0.48, 6.99]) - 1.7 * np.array(out)),
+    ).min(axis=1)
+    assert np.all(d_out > tol)  # every dropped line was deeper than that in S at t = 0
