@@ -43,6 +43,7 @@ SEEDS = range(500, 530)
 HOLDOUT = range(600, 630)
 P_CURVE = (0.5, 0.7, 0.9, 1.0)
 OUT = Path(__file__).parent / "results" / "redetection.json"
+RAW = Path("/tmp") / "redetection_games.json"
 
 
 def play(sc, p: float, seeds, redetect: bool, search: bool = False) -> list[dict]:
@@ -139,6 +140,7 @@ def main(p_curve=P_CURVE) -> dict:
         }
         table.append(row)
     commit, dirty = git_state()
+    RAW.write_text(json.dumps(runs, default=str) + "\n")  # the games, before any printing
     result = {
         "scenario": SCENARIO,
         "policy": sc.game.policy.value if hasattr(sc.game.policy, "value") else str(sc.game.policy),
@@ -164,7 +166,7 @@ def main(p_curve=P_CURVE) -> dict:
         tf_s = f"{t['mean']:.2f} [{t['lo']:.2f}, {t['hi']:.2f}] n={t['n']}" if t["n"] else "-"
         print(
             f"{row['key']:22s} {row['terminated']:>2d}/{row['n']:<3d}  {tf_s:28s} "
-            f"{fmt(row['vs_p1_same_seeds']):22s} {fmt(row['vs_redetect_off']):22s} "
+            f"{fmt(row['vs_p1_same_seeds']):22s} {fmt(row['vs_base']):22s} "
             f"{row['sweeps_mean']:5.2f} {row['seen_sweeps_mean']:5.2f} {row['returns_mean']:5.2f}"
             f" {row['search_moves_mean']:6.2f}"
             f"  {row['wall_per_game_s']:.3f} s"
