@@ -402,6 +402,11 @@ class GameConfig:
         last tick and idle sensors return to their posts
         (:mod:`mpsensor.sim.redetect`).  Only with ``p_detect < 1`` and the
         entry model; with ``p_detect = 1`` it never acts.
+    search : bool
+        With :attr:`redetect` active, whether idle sensors also search for
+        targets not yet seen (default ``False``): straight lines entering S
+        through its boundary whose disk entries all drew a miss, swept where
+        the most of them will enter a disk (:mod:`mpsensor.sim.search`).
     fallback : PursuitFallback or {"none", "pure_pursuit"}
         What a pursuer does when its track has no reachable interception
         point (:class:`PursuitFallback`, :mod:`mpsensor.sim.guidance`;
@@ -445,6 +450,7 @@ class GameConfig:
     pursuit_timeout: float = _number(2.0, gt=0)
     sensor_reuse: bool = _field(False, Flag())
     redetect: bool = _field(False, Flag())
+    search: bool = _field(False, Flag())
     fallback: PursuitFallback = _choice(PursuitFallback.NONE)
     placement_min_separation: float | str | None = _field(
         None, Separation(optional=True, in_table=False)

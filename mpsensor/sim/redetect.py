@@ -55,7 +55,9 @@ step ends at which a multiple of ``replan_interval`` is passed):
    logged ``"update"``.
 
 Before these, the tracks seen once get their sweeps
-(:mod:`mpsensor.sim.redetect_seen`).
+(:mod:`mpsensor.sim.redetect_seen`); with ``[game] search = true``, between
+rules 3 and 5, the idle sensors search for targets not yet seen
+(:mod:`mpsensor.sim.search`).
 
 Nothing is drawn at random, and no value is fitted to games: the time grid
 is the game's ``dt``, the holder's margin one ``replan_interval``, and at
@@ -70,14 +72,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from weakref import WeakKeyDictionary
 
 import numpy as np
 
 from mpsensor.channel import ChannelResult
 from mpsensor.scenario import DetectionModel
 from mpsensor.sim.records import EventKind, PathKind, SensorMode, TargetMode
-from mpsensor.sim.redetect_seen import HOLD, redetect_seen
+from mpsensor.sim.redetect_seen import redetect_seen
+from mpsensor.sim.search import post, record_step, search
 from mpsensor.sim.state import GameState
 
 __all__ = [
@@ -94,9 +96,6 @@ __all__ = [
 
 #: Path plans tried per sensor when searching a sweep's goal.
 MAX_PLANS = 20
-
-# per game: partially observed track -> when its deferred round may start, s
-_DEFER: WeakKeyDictionary[GameState, dict[int, float]] = WeakKeyDictionary()
 
 
 def _tick(game: GameState) -> bool:
@@ -190,7 +189,7 @@ def defer(game: GameState, track: int, sensor: int, goal: np.ndarray, travel: fl
     network has not seen) and the round is replayed at every tick
     (``game.interrupted``).  Returns True if the round waits.
     """
-    book = _DEFER.setdefault(game, {})
+    book = game.redetect_book.defer
     book.pop(track, None)
     est = game.estimate(track)
     if not active(game) or est is None or not est.speed > 0:
@@ -202,15 +201,15 @@ def defer(game: GameState, track: int, sensor: int, goal: np.ndarray, travel: fl
     leave = t_goal - r / est.speed - travel - 2.0 * ri
     if leave < now + ri - 1e-9:
         return False
-    book[track] = leave
+    book[track] = (leave, sensor)
     game.interrupted.add(track)
     return True
 
 
 def deferred(game: GameState, track: int) -> bool:
     """Whether a track's round waits now (:func:`defer`)."""
-    leave = _DEFER.get(game, {}).get(track)
-    return leave is not None and game.time < leave - 1e-9
+    leave = game.redetect_book.defer.get(track)
+    return leave is not None and game.time < leave[0] - 1e-9
 
 
 def missed_tracks(game: GameState) -> list[int]:
@@ -305,13 +304,14 @@ def plan_sweep(game: GameState, track: int) -> SweepPlan | None:
     return best
 
 
-def post(game: GameState, sensor: int) -> np.ndarray:
-    """A sensor's post, shape (2,) (m): the goal of its last coverage update
-    (logged ``"update"``), else its initial position."""
-    for e in reversed(game.events):
-        if e.kind is EventKind.UPDATE and e.sensor == sensor and e.position is not None:
-            return np.asarray(e.position, dtype=float)
-    return np.asarray(game.scenario.sensors[sensor].position, dtype=float)
+def planned_observers(game: GameState) -> set[int]:
+    """The planned observers (:func:`planned_sensors`) of every partially observed live track."""
+    return {
+        i
+        for tid, rec in game.live_tracks.items()
+        if rec.mode is TargetMode.PARTIALLY_OBSERVED
+        for i in planned_sensors(game, tid)
+    }
 
 
 def return_to_posts(game: GameState) -> list[int]:
@@ -319,13 +319,8 @@ def return_to_posts(game: GameState) -> list[int]:
     for nothing, at rest) farther than half a map cell from its post
     (``post``) goes back to it, logged ``"update"``."""
     h = game.config.resolved_map_cell(game.side)
-    hold = HOLD.get(game, {})
-    busy = {
-        i
-        for tid, rec in game.live_tracks.items()
-        if rec.mode is TargetMode.PARTIALLY_OBSERVED
-        for i in planned_sensors(game, tid)
-    }
+    hold = game.redetect_book.hold
+    busy = planned_observers(game)
     sent = []
     for i in game.sensor_indices(mode=SensorMode.DETECTION, mobile=True):
         if game.deployed_for[i] is not None or game.is_moving(i) or i in busy:
@@ -354,7 +349,11 @@ def redetect(game: GameState) -> list[int]:
     list of int
         The sensors deployed.
     """
-    if not active(game) or not _tick(game):
+    if not active(game):
+        return []
+    if getattr(game.config, "search", False):
+        record_step(game)
+    if not _tick(game):
         return []
     sent = redetect_seen(game)
     for tid in missed_tracks(game):
@@ -367,6 +366,8 @@ def redetect(game: GameState) -> list[int]:
             f"the track there at {plan.at:.4g} s"
         )
         if game.deploy(plan.sensor, tid, plan.channel, kind=PathKind.DEPLOY, detail=detail):
-            HOLD.setdefault(game, {})[plan.sensor] = plan.at + game.config.replan_interval
+            game.redetect_book.hold[plan.sensor] = plan.at + game.config.replan_interval
             sent.append(plan.sensor)
+    if getattr(game.config, "search", False):
+        sent += search(game, planned_observers(game))
     return sent + return_to_posts(game)

@@ -11,7 +11,11 @@ the points :math:`q + v (t - t_1)` of a fan of straight-line hypotheses
 (:func:`hypotheses`: :data:`N_HEADINGS` headings times :data:`N_SPEEDS`
 speeds, the inward ones; with the association's ``t_start`` set, only
 those whose line was outside S, or on its boundary, at ``t_start``),
-those still inside S.
+those still inside S.  With ``[game] search = true`` and no ``t_start``,
+the search's prior (:mod:`mpsensor.sim.search`): only the lines that were
+outside S, or within ``speed_max * replan_interval`` of its boundary, at
+:math:`t = 0` (targets enter S through its boundary, those there at the
+start within one re-plan tick's travel of it).
 
 The rule, at every re-plan tick, for every live ``SEEN`` track with a
 disk-entry detection and no sweep under way (the sensor last sent for it is
@@ -49,7 +53,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from weakref import WeakKeyDictionary
 
 import numpy as np
 
@@ -59,7 +62,7 @@ from mpsensor.channel import ChannelResult
 from mpsensor.sim.records import PathKind, SensorMode, TargetMode
 from mpsensor.sim.state import GameState
 
-__all__ = ["HOLD", "SeenSweep", "hypotheses", "plan_seen_sweep", "redetect_seen", "seen_tracks"]
+__all__ = ["SeenSweep", "hypotheses", "plan_seen_sweep", "redetect_seen", "seen_tracks"]
 
 #: Headings of the fan (evenly spaced over the circle).
 N_HEADINGS = 72
@@ -73,11 +76,6 @@ MAX_CENTRES = 48
 MAX_SWEEPS = 1
 #: Path plans tried per track and tick.
 MAX_PLANS = 12
-
-#: Per game: sensor -> until when it waits at a sweep's goal, s (game time).
-HOLD: WeakKeyDictionary[GameState, dict[int, float]] = WeakKeyDictionary()
-# per game: track -> the sensor of its last sweep and the time it was sent for, s
-_SENT: WeakKeyDictionary[GameState, dict[int, list]] = WeakKeyDictionary()
 
 
 def hypotheses(game: GameState, track: int) -> tuple[float, np.ndarray, np.ndarray] | None:
@@ -107,10 +105,13 @@ def hypotheses(game: GameState, track: int) -> tuple[float, np.ndarray, np.ndarr
     u = np.column_stack([np.cos(ang), np.sin(ang)])
     v = (speeds[:, None, None] * u[None, :, :]).reshape(-1, 2)
     keep = (v - w) @ (c - q) > 0
-    if s.t_start is not None:
-        p_start = q + (s.t_start - float(d.time)) * v
+    t0, tol = s.t_start, 1e-6 * s.side
+    if t0 is None and getattr(game.config, "search", False):  # the search's prior (sim.search)
+        t0, tol = 0.0, s.speed_max * game.config.replan_interval
+    if t0 is not None:
+        p_start = q + (t0 - float(d.time)) * v
         depth = np.minimum(p_start, s.side - p_start).min(axis=1)
-        keep &= depth <= 1e-6 * s.side
+        keep &= depth <= tol
     v = v[keep]
     if not len(v):
         return None
@@ -128,7 +129,7 @@ def under_way(game: GameState, track: int) -> list[tuple[int, float, np.ndarray]
     """The sweeps of a track under way: (sensor, time, goal) of those whose sensor
     is still on its way or whose time has not come."""
     out = []
-    for i, at, goal in _SENT.get(game, {}).get(track, []):
+    for i, at, goal in game.redetect_book.sent.get(track, []):
         if game.time < at - 1e-9 or (game.deployed_for[i] == track and game.is_moving(i)):
             out.append((i, at, goal))
     return out
@@ -258,8 +259,8 @@ def redetect_seen(game: GameState) -> list[int]:
             f"{plan.travel:.4g} s, {100 * plan.share:.3g} % of the fan there at {plan.at:.4g} s"
         )
         if game.deploy(plan.sensor, tid, plan.channel, kind=PathKind.DEPLOY, detail=detail):
-            book = _SENT.setdefault(game, {})
-            book[tid] = [*under_way(game, tid), (plan.sensor, plan.at, np.asarray(goal))]
-            HOLD.setdefault(game, {})[plan.sensor] = plan.at + game.config.replan_interval
+            book = game.redetect_book
+            book.sent[tid] = [*under_way(game, tid), (plan.sensor, plan.at, np.asarray(goal))]
+            book.hold[plan.sensor] = plan.at + game.config.replan_interval
             sent.append(plan.sensor)
     return sent
