@@ -182,9 +182,7 @@ class UnicycleMPC:
         ubx = np.full((n, STAGE), np.inf)
         lbx[:, 0], ubx[:, 0] = 0.0, self.v_max
         lbx[:, 1], ubx[:, 1] = -self.omega_max, self.omega_max
-        import casadi as ca
-
-        self._lbx, self._ubx = ca.DM(lbx.ravel()), ca.DM(ubx.ravel())
+        self._lbx, self._ubx = lbx.ravel(), ubx.ravel()
         self._u_lo = np.array([0.0, -self.omega_max])
         self._u_hi = np.array([self.v_max, self.omega_max])
         self.force_failure = 0

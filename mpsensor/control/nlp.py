@@ -92,22 +92,46 @@ class StageNLP:
                 base = _sqp_options(jit_opts, options)
                 self.cold = ca.nlpsol("unicycle_mpc", "sqpmethod", nlp, base)
                 self.warm = self.cold
+        self._packed = {
+            True: _packed(self.warm, self.lbg, True),
+            False: _packed(self.cold, self.lbg, False),
+        }
 
     def solve(self, w0, p, lbx, ubx, ubg, lam_x0=None, lam_g0=None):
-        """One solve; returns (w, lam_x, lam_g, stats).  May raise RuntimeError."""
-        args = {"x0": w0, "p": p, "lbx": lbx, "ubx": ubx, "lbg": self.lbg, "ubg": ubg}
-        fn = self.cold
-        if lam_x0 is not None:
-            args["lam_x0"], args["lam_g0"] = lam_x0, lam_g0
-            fn = self.warm
-        sol = fn.call(args)  # constant inputs are DM already: each conversion costs ~20 us
-        stats = fn.stats()
-        return (
-            np.array(sol["x"].nonzeros()),
-            np.array(sol["lam_x"].nonzeros()),
-            np.array(sol["lam_g"].nonzeros()),
-            stats,
-        )
+        """One solve; returns (w, lam_x, lam_g, stats).  May raise RuntimeError.
+
+        All inputs are float arrays (``lbx``/``ubx`` of shape (n_w,), ``ubg``
+        of shape (n_g,)); they cross into CasADi as one packed vector
+        (:func:`_packed`), since each numpy -> ``DM`` conversion costs more
+        than the packing.
+        """
+        warm = lam_x0 is not None
+        parts = [w0, p, lbx, ubx, ubg] + ([lam_x0, lam_g0] if warm else [])
+        packed = self._packed[warm]
+        out = np.array(packed(np.concatenate(parts)).nonzeros())
+        n_w = self.n_w
+        stats = packed.stats()  # the solver's own stats (of the call inside)
+        return out[:n_w], out[n_w : 2 * n_w], out[2 * n_w :], stats
+
+
+def _packed(solver, lbg, warm: bool):
+    """``solver`` as a CasADi ``Function`` of one vector ``[x0, p, lbx, ubx,
+    ubg(, lam_x0, lam_g0)]`` returning ``[x, lam_x, lam_g]`` (``lbg`` fixed).
+
+    Built once with the NLP; its ``stats()`` are the solver's, of the last call.
+    """
+    import casadi as ca
+
+    n_w, n_p, n_g = solver.size1_in("x0"), solver.size1_in("p"), solver.size1_in("lbg")
+    sizes = [n_w, n_p, n_w, n_w, n_g] + ([n_w, n_g] if warm else [])
+    z = ca.MX.sym("z", sum(sizes))
+    parts = ca.vertsplit(z, np.cumsum([0, *sizes]).tolist())
+    names = ["x0", "p", "lbx", "ubx", "ubg"] + (["lam_x0", "lam_g0"] if warm else [])
+    args = dict(zip(names, parts, strict=True))
+    args["lbg"] = lbg
+    sol = solver.call(args)
+    out = ca.vertcat(sol["x"], sol["lam_x"], sol["lam_g"])
+    return ca.Function(f"{solver.name()}_packed", [z], [out])
 
 
 def _nlp_expressions(horizon: int, dt: float, weights: MPCWeights, m: int) -> dict[str, Any]:
