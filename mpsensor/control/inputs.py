@@ -34,12 +34,26 @@ def controls_from_states(states: np.ndarray, dt: float) -> np.ndarray:
     """Controls (n-1, 2) that move the unicycle exactly between consecutive
     states (n, 3) in ``dt``, if it can: omega from the heading change, v from
     the chord (inverse of :func:`~mpsensor.control.unicycle.unicycle_step`;
-    v >= 0 by construction)."""
-    theta = unwrap(states[:, 2])
-    omega = np.diff(theta) / dt
-    chord = np.linalg.norm(np.diff(states[:, :2], axis=0), axis=1)
-    v = chord / (dt * np.sinc(0.5 * omega * dt / np.pi))
-    return np.column_stack([v, omega])
+    v >= 0 by construction).
+
+    Written out with plain ufuncs (the MPC's hot path): the same floats as
+    ``numpy.linalg.norm`` and ``numpy.sinc``.
+    """
+    out = np.empty((states.shape[0] - 1, 2))
+    omega = np.diff(unwrap(states[:, 2]))
+    omega /= dt
+    d = np.diff(states[:, :2], axis=0)
+    d *= d
+    chord = np.sqrt(d[:, 0] + d[:, 1])
+    x = 0.5 * omega  # numpy.sinc(0.5 * omega * dt / pi), as numpy computes it
+    x *= dt
+    x /= np.pi
+    x[x == 0.0] = 1.0e-20
+    x *= np.pi
+    chord /= dt * (np.sin(x) / x)
+    out[:, 0] = chord
+    out[:, 1] = omega
+    return out
 
 
 def step_inputs(state, reference_window, reference_controls, horizon: int, dt: float, limits):
@@ -51,28 +65,29 @@ def step_inputs(state, reference_window, reference_controls, horizon: int, dt: f
     """
     n = horizon
     x0 = np.asarray(state, dtype=float)
-    if x0.shape != (3,) or not np.all(np.isfinite(x0)):
+    if x0.shape != (3,) or not np.isfinite(x0).all():
         fail("state", "must be 3 finite numbers", state)
-    ref = np.asarray(reference_window, dtype=float)
-    if ref.shape != (n + 1, 3) or not np.all(np.isfinite(ref)):
+    ref = np.array(reference_window, dtype=float)  # a copy
+    if ref.shape != (n + 1, 3) or not np.isfinite(ref).all():
         fail(
             "reference_window",
             f"must be a finite array of shape ({n + 1}, 3)",
             f"array of shape {ref.shape}",
         )
-    ref = ref.copy()
     ref[:, 2] = unwrap(ref[:, 2])
     if reference_controls is None:
         uref = controls_from_states(ref, dt)
     else:
-        uref = np.asarray(reference_controls, dtype=float)
-        if uref.shape != (n, 2) or not np.all(np.isfinite(uref)):
+        uref = np.array(reference_controls, dtype=float)
+        if uref.shape != (n, 2) or not np.isfinite(uref).all():
             fail(
                 "reference_controls",
                 f"must be a finite array of shape ({n}, 2)",
                 f"array of shape {uref.shape}",
             )
-    uref = np.clip(uref, *limits)
+    lo, hi = limits
+    np.maximum(uref, lo, out=uref)  # numpy.clip, without its overhead
+    np.minimum(uref, hi, out=uref)
     return x0, ref, uref
 
 

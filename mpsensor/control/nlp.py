@@ -23,9 +23,14 @@ STAGE = NX + NU  # decision variables per stage: (v_k, omega_k, x_{k+1}, y_{k+1}
 
 def step_raw(s: np.ndarray, u: np.ndarray, dt: float) -> np.ndarray:
     """:func:`unicycle_step` for float arrays of shapes (k, 3) and (k, 2) (or
-    (3,) and (2,)) without checks: the MPC's hot path."""
+    (3,) and (2,)) without checks: the MPC's hot path (the same floats as
+    ``numpy.sinc``, with fewer temporaries)."""
     half = (0.5 * dt) * u[..., 1]
-    chord = dt * u[..., 0] * np.sinc(half / np.pi)
+    x = half / np.pi  # numpy.sinc(x)
+    x = np.where(x == 0.0, 1.0e-20, x)
+    x *= np.pi
+    chord = dt * u[..., 0]
+    chord *= np.sin(x) / x
     mid = s[..., 2] + half
     out = np.empty(s.shape)
     out[..., 0] = s[..., 0] + chord * np.cos(mid)
@@ -276,9 +281,12 @@ def initial_guess(guess, dt, state, ref_rel, uref, origin):
     """
     if guess is not None:
         u_prev, x_prev = guess
-        u = np.vstack([u_prev[1:], u_prev[-1:]])
-        x_last = step_raw(x_prev[-1], u_prev[-1], dt)
-        x = np.vstack([x_prev[1:], x_last[None]])
+        u = np.empty_like(u_prev)
+        u[:-1] = u_prev[1:]
+        u[-1] = u_prev[-1]
+        x = np.empty_like(x_prev)
+        x[:-1] = x_prev[1:]
+        x[-1] = step_raw(x_prev[-1], u_prev[-1], dt)
         x[:, :2] -= origin
         # same branch of the heading as the measured state
         x[:, 2] += 2.0 * np.pi * np.round((state[2] - x[0, 2]) / (2.0 * np.pi))
@@ -290,13 +298,14 @@ def initial_guess(guess, dt, state, ref_rel, uref, origin):
 
 def shifted_duals(duals, horizon: int) -> tuple[np.ndarray, np.ndarray]:
     """The multipliers ``(lam_x, lam_g)`` of the last solve, shifted by one stage."""
-    lam_x, lam_g = duals
-    lx = lam_x.reshape(horizon, STAGE)
-    lg = lam_g.reshape(horizon, -1)
-    return (
-        np.vstack([lx[1:], lx[-1:]]).ravel(),
-        np.vstack([lg[1:], lg[-1:]]).ravel(),
-    )
+    out = []
+    for lam in duals:
+        stage = lam.size // horizon
+        shifted = np.empty_like(lam)
+        shifted[:-stage] = lam[stage:]
+        shifted[-stage:] = lam[-stage:]
+        out.append(shifted)
+    return out[0], out[1]
 
 
 def split_solution(w: np.ndarray, horizon: int) -> tuple[np.ndarray, np.ndarray]:
@@ -311,15 +320,13 @@ def violation(x0, u, x, normals, ubg_corr, dt, limits, has_corridor) -> float:
     ``limits`` is ``(v_max, omega_max)``; metres or radians.
     """
     v_max, omega_max = limits
-    prev = np.vstack([x0[None], x[:-1]])
-    dyn = np.max(np.abs(x - step_raw(prev, u, dt)))
-    worst = float(dyn)
+    prev = np.empty_like(x)
+    prev[0] = x0
+    prev[1:] = x[:-1]
+    worst = float(np.abs(x - step_raw(prev, u, dt)).max())
     if has_corridor:
         excess = np.einsum("kmi,ki->km", normals, x[:, :2]) - ubg_corr
-        worst = max(worst, float(np.max(excess, initial=0.0)))
-    bound = max(
-        float(np.max(-u[:, 0], initial=0.0)),
-        float(np.max(u[:, 0] - v_max, initial=0.0)),
-        float(np.max(np.abs(u[:, 1]) - omega_max, initial=0.0)),
-    )
-    return max(worst, bound)
+        worst = max(worst, float(excess.max()))
+    v, omega = u[:, 0], u[:, 1]
+    bound = max(float(-v.min()), float(v.max()) - v_max, float(np.abs(omega).max()) - omega_max)
+    return max(worst, bound, 0.0)
