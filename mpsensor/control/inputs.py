@@ -20,12 +20,13 @@ CorridorSpec = Any  # (A, b), stacked (A (N, m, 2), b (N, m)), or N pairs; see U
 
 
 def unwrap(theta: np.ndarray) -> np.ndarray:
-    """``numpy.unwrap`` of a 1-d array (jumps > pi folded), without its overhead."""
-    d = np.diff(theta)
-    d -= (2.0 * np.pi) * np.round(d / (2.0 * np.pi))
+    """``numpy.unwrap`` of a 1-d array (jumps > pi folded), without its overhead
+    (the same floats: ``diff`` as a subtraction, ``round`` as ``rint``)."""
+    d = theta[1:] - theta[:-1]
+    d -= (2.0 * np.pi) * np.rint(d / (2.0 * np.pi))
     out = np.empty_like(theta)
     out[0] = theta[0]
-    np.cumsum(d, out=out[1:])
+    np.add.accumulate(d, out=out[1:])
     out[1:] += theta[0]
     return out
 
@@ -37,18 +38,19 @@ def controls_from_states(states: np.ndarray, dt: float) -> np.ndarray:
     v >= 0 by construction).
 
     Written out with plain ufuncs (the MPC's hot path): the same floats as
-    ``numpy.linalg.norm`` and ``numpy.sinc``.
+    ``numpy.diff``, ``numpy.linalg.norm`` and ``numpy.sinc``.
     """
     out = np.empty((states.shape[0] - 1, 2))
-    omega = np.diff(unwrap(states[:, 2]))
+    theta = unwrap(states[:, 2])
+    omega = theta[1:] - theta[:-1]
     omega /= dt
-    d = np.diff(states[:, :2], axis=0)
+    d = states[1:, :2] - states[:-1, :2]
     d *= d
     chord = np.sqrt(d[:, 0] + d[:, 1])
     x = 0.5 * omega  # numpy.sinc(0.5 * omega * dt / pi), as numpy computes it
     x *= dt
     x /= np.pi
-    x[x == 0.0] = 1.0e-20
+    x += (x == 0.0) * 1.0e-20  # numpy.sinc's where(x == 0, 1e-20, x)
     x *= np.pi
     chord /= dt * (np.sin(x) / x)
     out[:, 0] = chord

@@ -267,7 +267,7 @@ class UnicycleMPC:
             return self._fallback(x0, Status.SOLVER_ERROR, "forced failure", 0.0, 0)
 
         origin = x0[:2].copy()
-        ref_rel = ref.copy()
+        ref_rel = ref  # step_inputs' own copy
         ref_rel[:, :2] -= origin
         x0_rel = np.array([0.0, 0.0, x0[2]])
         u_prev = uref[0] if self._last_control is None else self._last_control
@@ -275,7 +275,10 @@ class UnicycleMPC:
         p = step_parameters(x0_rel, ref_rel, uref, u_prev, normals)
         guess = self._guess if self.warm_start else None
         u_guess, x_guess, warm = initial_guess(guess, self.dt, x0, ref_rel, uref, origin)
-        w0 = np.hstack([u_guess, x_guess]).ravel()
+        w0 = np.empty((n, STAGE))
+        w0[:, :2] = u_guess
+        w0[:, 2:] = x_guess
+        w0 = w0.ravel()
         use_duals = warm and self._duals is not None
         duals = shifted_duals(self._duals, n) if use_duals else (None, None)
 
@@ -289,7 +292,7 @@ class UnicycleMPC:
         iterations = int(stats.get("iter_count", 0) or 0)
         status = from_nlpsol(self.solver, stats)
         message = f"{self.solver}: {stats.get('return_status', '')}"
-        if not (np.all(np.isfinite(w)) and np.all(np.isfinite(lam_x))):
+        if not (np.isfinite(w).all() and np.isfinite(lam_x).all()):
             return self._fallback(
                 x0, Status.SOLVER_ERROR, message + " (non-finite solution)", solve_time, iterations
             )
@@ -312,9 +315,9 @@ class UnicycleMPC:
         clipped to the limits, and return its step; ``timing = (solve_time, iterations)``."""
         u_sol, x_sol, duals = plan
         solve_time, iterations = timing
-        u_sol[:, 0] = np.clip(u_sol[:, 0], 0.0, self.v_max)
-        u_sol[:, 1] = np.clip(u_sol[:, 1], -self.omega_max, self.omega_max)
-        x_abs = x_sol.copy()
+        np.maximum(u_sol, self._u_lo, out=u_sol)  # numpy.clip, without its overhead
+        np.minimum(u_sol, self._u_hi, out=u_sol)
+        x_abs = x_sol  # split_solution's own copy
         x_abs[:, :2] += origin
         self._plan_u = u_sol
         self._plan_index = 0
@@ -323,7 +326,9 @@ class UnicycleMPC:
         self._failures = 0
         control = u_sol[0].copy()
         self._last_control = control
-        predicted = np.vstack([x0[None], x_abs])
+        predicted = np.empty((len(x_abs) + 1, 3))
+        predicted[0] = x0
+        predicted[1:] = x_abs
         return MPCStep(
             control,
             predicted,

@@ -27,7 +27,7 @@ def step_raw(s: np.ndarray, u: np.ndarray, dt: float) -> np.ndarray:
     ``numpy.sinc``, with fewer temporaries)."""
     half = (0.5 * dt) * u[..., 1]
     x = half / np.pi  # numpy.sinc(x)
-    x = np.where(x == 0.0, 1.0e-20, x)
+    x = x + (x == 0.0) * 1.0e-20  # numpy.sinc's where(x == 0, 1e-20, x)
     x *= np.pi
     chord = dt * u[..., 0]
     chord *= np.sin(x) / x
@@ -266,11 +266,14 @@ def step_parameters(x0_rel, ref_rel, uref, u_prev, normals) -> np.ndarray:
 
 def constraint_bounds(normals, offsets, origin) -> tuple[np.ndarray, np.ndarray]:
     """``ubg`` of one step and its corridor part (N, M), relative to ``origin``."""
-    n = normals.shape[0]
+    n, m = offsets.shape
+    ubg = np.zeros((n, NX + m))
+    if m == 0:
+        return ubg.ravel(), offsets
     with np.errstate(invalid="ignore"):
         ubg_corr = offsets - np.einsum("kmi,i->km", normals, origin)
-    ubg = np.hstack([np.zeros((n, NX)), ubg_corr]).ravel()
-    return ubg, ubg_corr
+    ubg[:, NX:] = ubg_corr
+    return ubg.ravel(), ubg_corr
 
 
 def initial_guess(guess, dt, state, ref_rel, uref, origin):
