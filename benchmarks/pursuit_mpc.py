@@ -24,14 +24,22 @@ Configurations
       problem (same cost, RK4 dynamics, ``opti.solve()`` per step after
       ``set_value``/``set_initial`` from the reference), scenario ``free``.
 
+When do-mpc is installed (an optional extra, ``pip install do-mpc``), its
+peer (``benchmarks/_dompc.py``: the same model, discretization, cost, bounds
+and horizon, IPOPT, do-mpc's own warm start) solves the same state and
+window as the default MPC at every step, alternating which goes first
+(scenario ``free``, one run per repeat): the median per-step time ratio is
+the figure compared with the target of >= 25x, and the two controls must
+agree.
+
 A paired run (scenario ``free``) also calls a warm and a cold MPC on the same
 state and window at every step, alternating which goes first, and reports
 their per-step time ratio and the largest difference of their solutions.
 
 Times: ``step`` = wall time of one ``UnicycleMPC.step`` call (argument
 packing, solve, checks; the figure compared with the target), ``solve`` =
-wall time of the solver call alone (``MPCStep.solve_time``).  The target is
-<= 2 ms median per step with warm starts; acados (not run here) reaches about
+wall time of the solver call alone (``MPCStep.solve_time``).  The target
+(issue 23) is <= 0.3 ms median per step with warm starts, quiet; acados (not run here) reaches about
 0.1 ms on this problem size, and the factor to it is printed.  The machine
 may be loaded by other jobs (the load average is printed and recorded):
 medians are robust to that, p99 values much less so.
@@ -80,7 +88,8 @@ HALF_WIDTH = 0.5  # corridor rectangles: the legs of the channel, +- 0.5 m
 X0_OFFSET = np.array([-0.1, 0.25, 0.3])
 NOISE_SIGMA = np.array([0.005, 0.005, 0.01])
 
-TARGET_MEDIAN_S = 2e-3
+TARGET_MEDIAN_S = 3e-4  # issue 23 (was 2 ms)
+TARGET_DOMPC_RATIO = 25.0  # issue 23: >= 25x faster than do-mpc, side by side
 ACADOS_MEDIAN_S = 1e-4
 PLAIN_OPTI_COLD_S = 6e-3  # the issue's figure for a plain Opti + IPOPT MPC, cold
 
@@ -309,6 +318,70 @@ def paired_loop(solver: str, ref: Reference, steps: int, seed: int) -> dict[str,
     }
 
 
+def dompc_paired_loop(ref: Reference, steps: int, seed: int) -> dict[str, Any]:
+    """The default MPC (sqp, warm) and the do-mpc peer solve the same state and
+    window at every step, alternating which goes first (the MPC's control
+    drives the loop; scenario ``free``): their per-step time ratio is measured
+    side by side, and their controls must agree."""
+    import _dompc
+
+    mpc = UnicycleMPC(V_MAX, OMEGA_MAX, HORIZON, DT)
+    peer = _dompc.DoMPCPeer(V_MAX, OMEGA_MAX, HORIZON, DT)
+    rng = np.random.default_rng(seed)
+    x = ref.states[0] + X0_OFFSET
+    t_mpc, t_peer, t_peer_solve, diff, fails = [], [], [], [], 0
+    for j in range(steps):
+        window = ref.window(j * DT, HORIZON, DT)
+        if j % 2 == 0:
+            t0 = time.perf_counter()
+            res = mpc.step(x, window)
+            t1 = time.perf_counter()
+            u, solve, ok = peer.step(x, window)
+            t2 = time.perf_counter()
+            dm, dp = t1 - t0, t2 - t1
+        else:
+            t0 = time.perf_counter()
+            u, solve, ok = peer.step(x, window)
+            t1 = time.perf_counter()
+            res = mpc.step(x, window)
+            t2 = time.perf_counter()
+            dp, dm = t1 - t0, t2 - t1
+        t_mpc.append(dm)
+        t_peer.append(dp)
+        t_peer_solve.append(solve)
+        fails += not ok
+        diff.append(float(np.max(np.abs(u - res.control))))
+        x = unicycle_step(x, res.control, DT) + rng.normal(0.0, NOISE_SIGMA)
+    ratio = np.asarray(t_peer) / np.asarray(t_mpc)
+    return {
+        "do_mpc_version": _dompc.version(),
+        "mpc_step": {**stats(t_mpc), "times_s": t_mpc},
+        "do_mpc_step": {**stats(t_peer), "times_s": t_peer},
+        "do_mpc_make_step": {**stats(t_peer_solve), "times_s": t_peer_solve},
+        "ratios": ratio.tolist(),
+        "do_mpc_failures": fails,
+        "median_time_ratio_dompc_over_mpc": float(np.median(ratio)),
+        "ratio_of_medians": float(np.median(t_peer) / np.median(t_mpc)),
+        "max_control_difference": float(np.max(diff)),
+        "median_control_difference": float(np.median(diff)),
+    }
+
+
+def _pool_dompc(runs: list[dict[str, Any]]) -> dict[str, Any]:
+    """The side-by-side runs of several rounds, pooled (medians of all steps)."""
+    out = dict(runs[0])
+    for key in ("mpc_step", "do_mpc_step", "do_mpc_make_step"):
+        times = np.concatenate([r[key]["times_s"] for r in runs])
+        out[key] = stats(times)
+    ratios = np.concatenate([r["ratios"] for r in runs])
+    out["ratios"] = ratios.tolist()
+    out["median_time_ratio_dompc_over_mpc"] = float(np.median(ratios))
+    out["ratio_of_medians"] = out["do_mpc_step"]["median_s"] / out["mpc_step"]["median_s"]
+    out["max_control_difference"] = max(r["max_control_difference"] for r in runs)
+    out["do_mpc_failures"] = sum(r["do_mpc_failures"] for r in runs)
+    return out
+
+
 def baseline_loop(ref: Reference, steps: int, seed: int):
     base = OptiBaseline()
     rng = np.random.default_rng(seed)
@@ -336,6 +409,7 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     p.add_argument("--quick", action="store_true", help="one timed run of 100 steps")
     p.add_argument("--jit", action="store_true", help="also time sqp with CasADi JIT")
     p.add_argument("--no-baseline", action="store_true", help="skip the plain Opti baseline")
+    p.add_argument("--no-dompc", action="store_true", help="skip the do-mpc peer")
     p.add_argument("--out", type=Path, default=None)
     args = p.parse_args(argv)
     if args.repeats is None:
@@ -427,6 +501,17 @@ def main(argv: list[str] | None = None) -> int:
         paired[solver] = paired_loop(solver, ref, steps, args.seed)
         print(f"  ran paired warm/cold {solver}", flush=True)
 
+    dompc = None
+    if not args.no_dompc:
+        import _dompc
+
+        if _dompc.available():
+            runs_d = [dompc_paired_loop(ref, steps, args.seed + r) for r in range(args.repeats)]
+            dompc = runs_d[-1] if len(runs_d) == 1 else _pool_dompc(runs_d)
+            print(f"  ran the do-mpc peer side by side (do-mpc {_dompc.version()})", flush=True)
+        else:
+            print("  do-mpc not installed: no do-mpc peer (pip install do-mpc)", flush=True)
+
     baseline = None
     if not args.no_baseline:
         times, fails = [], 0
@@ -471,7 +556,25 @@ def main(argv: list[str] | None = None) -> int:
     print()
     print(f"{'target (median per step, warm)':40s} {'measured':>9s}  verdict")
     for key, v in verdicts.items():
-        print(f"{key + ' <= 2 ms':40s} {fmt_time(v['measured_s']):>9s}  {v['text']}")
+        label = f"{key} <= {fmt_time(TARGET_MEDIAN_S)}"
+        print(f"{label:40s} {fmt_time(v['measured_s']):>9s}  {v['text']}")
+    if dompc:
+        ratio = dompc["median_time_ratio_dompc_over_mpc"]
+        ok = ratio >= TARGET_DOMPC_RATIO
+        verdicts["dompc_ratio"] = {
+            "target": TARGET_DOMPC_RATIO,
+            "measured": ratio,
+            "pass": ok,
+            "text": "PASS" if ok else f"MISS: {ratio:.1f}x < {TARGET_DOMPC_RATIO:g}x",
+        }
+        print(
+            f"vs do-mpc {dompc['do_mpc_version']} (same problem, same states, side by side): "
+            f"median {fmt_time(dompc['mpc_step']['median_s'])} vs "
+            f"{fmt_time(dompc['do_mpc_step']['median_s'])} per step, median per-step ratio "
+            f"{ratio:.1f}x (target >= {TARGET_DOMPC_RATIO:g}x: {verdicts['dompc_ratio']['text']}); "
+            f"controls agree to {dompc['max_control_difference']:.1e} (max), do-mpc "
+            f"failures {dompc['do_mpc_failures']}"
+        )
     acados = best["step"]["median_s"] / ACADOS_MEDIAN_S
     print(
         f"\nvs acados (~0.1 ms, quoted, not run here): the default MPC (sqp warm free) is "
@@ -537,6 +640,7 @@ def main(argv: list[str] | None = None) -> int:
         "results": results,
         "paired_warm_cold": paired,
         "opti_ipopt_baseline": baseline,
+        "do_mpc_side_by_side": dompc,
         "verdicts": verdicts,
         "comparisons": comparisons,
     }
