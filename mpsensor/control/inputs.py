@@ -151,14 +151,24 @@ def corridor_arrays(
                 f"{len(pairs)} entries",
             )
         seen: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = {}
+        start, last = 0, None  # runs of the same pair are written as one slice
         for k, pair in enumerate(pairs):
             key = (id(pair[0]), id(pair[1]))
             if key not in seen:
                 seen[key] = _polygon(f"corridor[{k}]", pair[0], pair[1], m)
-            a, b = seen[key]
-            normals[k, : len(a)] = a
-            offsets[k, : len(a)] = b
+            if key != last:
+                if last is not None:
+                    _write_rows(normals, offsets, start, k, seen[last])
+                start, last = k, key
+        _write_rows(normals, offsets, start, n, seen[last])
     return normals, offsets
+
+
+def _write_rows(normals, offsets, start: int, stop: int, pair) -> None:
+    """Steps ``start..stop-1`` get the half-planes ``pair = (A, b)``."""
+    a, b = pair
+    normals[start:stop, : len(a)] = a
+    offsets[start:stop, : len(a)] = b
 
 
 def _polygon(name: str, a: ArrayLike, b: ArrayLike, halfplanes: int, rows: int | None = None):

@@ -177,12 +177,7 @@ class UnicycleMPC:
             options,
             bool(jit),
         )
-        n = self.horizon
-        lbx = np.full((n, STAGE), -np.inf)
-        ubx = np.full((n, STAGE), np.inf)
-        lbx[:, 0], ubx[:, 0] = 0.0, self.v_max
-        lbx[:, 1], ubx[:, 1] = -self.omega_max, self.omega_max
-        self._lbx, self._ubx = lbx.ravel(), ubx.ravel()
+        self._limits = np.array([self.v_max, self.omega_max])
         self._u_lo = np.array([0.0, -self.omega_max])
         self._u_hi = np.array([self.v_max, self.omega_max])
         self.force_failure = 0
@@ -284,7 +279,7 @@ class UnicycleMPC:
 
         t0 = time.perf_counter()
         try:
-            w, lam_x, lam_g, stats = self._nlp.solve(w0, p, self._lbx, self._ubx, ubg, *duals)
+            w, lam_x, lam_g, stats = self._nlp.solve(w0, p, self._limits, ubg, *duals)
         except Exception as exc:  # CasADi raises RuntimeError on hard failures
             solve_time = time.perf_counter() - t0
             return self._fallback(x0, Status.SOLVER_ERROR, f"{self.solver}: {exc}", solve_time, 0)

@@ -102,16 +102,16 @@ class StageNLP:
             False: _packed(self.cold, self.lbg, False),
         }
 
-    def solve(self, w0, p, lbx, ubx, ubg, lam_x0=None, lam_g0=None):
+    def solve(self, w0, p, limits, ubg, lam_x0=None, lam_g0=None):
         """One solve; returns (w, lam_x, lam_g, stats).  May raise RuntimeError.
 
-        All inputs are float arrays (``lbx``/``ubx`` of shape (n_w,), ``ubg``
-        of shape (n_g,)); they cross into CasADi as one packed vector
-        (:func:`_packed`), since each numpy -> ``DM`` conversion costs more
-        than the packing.
+        ``w0`` (n_w,), ``p`` (n_p,), ``ubg`` (n_g,) and the multipliers are
+        float arrays, ``limits = (v_max, omega_max)`` the control bounds.  They
+        cross into CasADi as one packed vector (:func:`_packed`): each
+        numpy -> ``DM`` conversion has a fixed cost and a cost per element.
         """
         warm = lam_x0 is not None
-        parts = [w0, p, lbx, ubx, ubg] + ([lam_x0, lam_g0] if warm else [])
+        parts = [w0, p, limits, ubg] + ([lam_x0, lam_g0] if warm else [])
         packed = self._packed[warm]
         out = np.array(packed(np.concatenate(parts)).nonzeros())
         n_w = self.n_w
@@ -120,20 +120,28 @@ class StageNLP:
 
 
 def _packed(solver, lbg, warm: bool):
-    """``solver`` as a CasADi ``Function`` of one vector ``[x0, p, lbx, ubx,
-    ubg(, lam_x0, lam_g0)]`` returning ``[x, lam_x, lam_g]`` (``lbg`` fixed).
+    """``solver`` as a CasADi ``Function`` of one vector ``[x0, p, v_max,
+    omega_max, ubg(, lam_x0, lam_g0)]`` returning ``[x, lam_x, lam_g]``.
 
-    Built once with the NLP; its ``stats()`` are the solver's, of the last call.
+    ``lbg`` is fixed; the bounds on the decision variables are built inside
+    from the two limits (``0 <= v <= v_max``, ``|omega| <= omega_max``, states
+    free).  Built once with the NLP; its ``stats()`` are the solver's, of the
+    last call.
     """
     import casadi as ca
 
     n_w, n_p, n_g = solver.size1_in("x0"), solver.size1_in("p"), solver.size1_in("lbg")
-    sizes = [n_w, n_p, n_w, n_w, n_g] + ([n_w, n_g] if warm else [])
+    sizes = [n_w, n_p, 2, n_g] + ([n_w, n_g] if warm else [])
     z = ca.MX.sym("z", sum(sizes))
     parts = ca.vertsplit(z, np.cumsum([0, *sizes]).tolist())
-    names = ["x0", "p", "lbx", "ubx", "ubg"] + (["lam_x0", "lam_g0"] if warm else [])
-    args = dict(zip(names, parts, strict=True))
-    args["lbg"] = lbg
+    v_max, omega_max = ca.vertsplit(parts[2])
+    free = [-np.inf] * NX
+    lo = ca.vertcat(0.0, -omega_max, *free)
+    hi = ca.vertcat(v_max, omega_max, *(-f for f in free))
+    args = {"x0": parts[0], "p": parts[1], "ubg": parts[3], "lbg": lbg}
+    args["lbx"], args["ubx"] = ca.repmat(lo, n_w // STAGE, 1), ca.repmat(hi, n_w // STAGE, 1)
+    if warm:
+        args["lam_x0"], args["lam_g0"] = parts[4], parts[5]
     sol = solver.call(args)
     out = ca.vertcat(sol["x"], sol["lam_x"], sol["lam_g"])
     return ca.Function(f"{solver.name()}_packed", [z], [out])

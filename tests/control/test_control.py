@@ -404,7 +404,7 @@ def test_real_solver_failures_never_raise(monkeypatch):
     assert s.consecutive_failures == 3
     np.testing.assert_array_equal(s.control, ok[-1].planned_controls[3])
 
-    def nan_solution(w0, p, lbx, ubx, ubg, *duals):
+    def nan_solution(w0, p, limits, ubg, *duals):
         return np.full_like(w0, np.nan), np.zeros_like(w0), np.zeros(len(ubg)), {}
 
     monkeypatch.setattr(mpc._nlp, "solve", nan_solution)
