@@ -17,7 +17,23 @@ Solver choice (measured by ``benchmarks/pursuit_mpc.py``)
     1e-6).  A Gauss-Newton Hessian failed to converge from large initial
     errors; a regularized exact Hessian converged only linearly.
     ``jit=True`` compiles the ``SX`` functions with the system C compiler: a
-    slow build for a small gain at this size, so it is off by default.
+    slow build (4-7 s per shape, in every process) for a small gain at this
+    size (about 25 us of a 0.29 ms step, same floats), so it is off by default.
+
+Where a warm step's time goes (``benchmarks/pursuit_mpc.py``, issue 23)
+    About two thirds is the solver itself (two SQP iterations: the two QPs
+    about 80 us, the function evaluations about 55 us); the rest is the
+    conversion into and out of CasADi (one packed vector each way, see
+    :meth:`~mpsensor.control.nlp.StageNLP.solve`; each ``DM`` conversion
+    has a fixed cost and a cost per element) and the step's own numpy
+    work, written with plain ufuncs (the same floats as ``numpy.clip``,
+    ``numpy.diff``, ``numpy.sinc``, ...).  Measured and slower: ``fatrop``
+    (interior point, 36 iterations per step from a warm start, 5.6 ms),
+    and behind ``sqpmethod`` the QP solvers ``qpoases`` (14 ms), ``osqp``
+    and ``proxqp`` (0.5 ms solves vs 0.21 ms); ``daqp`` failed on every
+    step.  Not tried: ``hpipm``, which needs the NLP in its stage form, and
+    the control-rate terms couple consecutive controls across stages (the
+    last control would have to become a state).
 """
 
 from __future__ import annotations
