@@ -58,6 +58,7 @@ import math
 import os
 import platform
 import shlex
+import subprocess
 import sys
 import time
 from collections import Counter
@@ -131,6 +132,16 @@ def stats(times: list[float] | np.ndarray) -> dict[str, float]:
     }
 
 
+def _git(*args: str) -> str:
+    """``git -C <the measured mpsensor's folder> args`` (empty if that fails)."""
+    where = os.path.dirname(os.path.dirname(os.path.abspath(mpsensor.__file__)))
+    try:
+        out = subprocess.run(["git", "-C", where, *args], capture_output=True, text=True)
+    except OSError:
+        return ""
+    return out.stdout.strip() if out.returncode == 0 else ""
+
+
 def machine_info() -> dict[str, Any]:
     try:
         affinity = len(os.sched_getaffinity(0))
@@ -148,6 +159,9 @@ def machine_info() -> dict[str, Any]:
         "numpy": np.__version__,
         "casadi": ca.__version__,
         "mpsensor": getattr(mpsensor, "__version__", "unknown"),
+        "mpsensor_path": os.path.dirname(os.path.abspath(mpsensor.__file__)),
+        "commit": _git("rev-parse", "HEAD"),
+        "dirty": bool(_git("status", "--porcelain", "--", "mpsensor", "benchmarks")),
         "cpu_count": os.cpu_count(),
         "cpus_available": affinity,
         "load_average_1_5_15": load,

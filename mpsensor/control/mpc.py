@@ -31,9 +31,9 @@ Where a warm step's time goes (``benchmarks/pursuit_mpc.py``, issue 23)
     (interior point, 36 iterations per step from a warm start, 5.6 ms),
     and behind ``sqpmethod`` the QP solvers ``qpoases`` (14 ms), ``osqp``
     and ``proxqp`` (0.5 ms solves vs 0.21 ms); ``daqp`` failed on every
-    step.  Not tried: ``hpipm``, which needs the NLP in its stage form, and
-    the control-rate terms couple consecutive controls across stages (the
-    last control would have to become a state).
+    step.  ``hpipm`` rejected the NLP as it is (it needs the stage form, and
+    the control-rate terms couple consecutive controls across stages: the
+    last control would have to become a state; not tried).
 """
 
 from __future__ import annotations
