@@ -20,12 +20,13 @@ CorridorSpec = Any  # (A, b), stacked (A (N, m, 2), b (N, m)), or N pairs; see U
 
 
 def unwrap(theta: np.ndarray) -> np.ndarray:
-    """``numpy.unwrap`` of a 1-d array (jumps > pi folded), without its overhead."""
-    d = np.diff(theta)
-    d -= (2.0 * np.pi) * np.round(d / (2.0 * np.pi))
+    """``numpy.unwrap`` of a 1-d array (jumps > pi folded), without its overhead
+    (the same floats: ``diff`` as a subtraction, ``round`` as ``rint``)."""
+    d = theta[1:] - theta[:-1]
+    d -= (2.0 * np.pi) * np.rint(d / (2.0 * np.pi))
     out = np.empty_like(theta)
     out[0] = theta[0]
-    np.cumsum(d, out=out[1:])
+    np.add.accumulate(d, out=out[1:])
     out[1:] += theta[0]
     return out
 
@@ -34,12 +35,27 @@ def controls_from_states(states: np.ndarray, dt: float) -> np.ndarray:
     """Controls (n-1, 2) that move the unicycle exactly between consecutive
     states (n, 3) in ``dt``, if it can: omega from the heading change, v from
     the chord (inverse of :func:`~mpsensor.control.unicycle.unicycle_step`;
-    v >= 0 by construction)."""
+    v >= 0 by construction).
+
+    Written out with plain ufuncs (the MPC's hot path): the same floats as
+    ``numpy.diff``, ``numpy.linalg.norm`` and ``numpy.sinc``.
+    """
+    out = np.empty((states.shape[0] - 1, 2))
     theta = unwrap(states[:, 2])
-    omega = np.diff(theta) / dt
-    chord = np.linalg.norm(np.diff(states[:, :2], axis=0), axis=1)
-    v = chord / (dt * np.sinc(0.5 * omega * dt / np.pi))
-    return np.column_stack([v, omega])
+    omega = theta[1:] - theta[:-1]
+    omega /= dt
+    d = states[1:, :2] - states[:-1, :2]
+    d *= d
+    chord = np.sqrt(d[:, 0] + d[:, 1])
+    x = 0.5 * omega  # numpy.sinc(0.5 * omega * dt / pi), as numpy computes it
+    x *= dt
+    x /= np.pi
+    x += (x == 0.0) * 1.0e-20  # numpy.sinc's where(x == 0, 1e-20, x)
+    x *= np.pi
+    chord /= dt * (np.sin(x) / x)
+    out[:, 0] = chord
+    out[:, 1] = omega
+    return out
 
 
 def step_inputs(state, reference_window, reference_controls, horizon: int, dt: float, limits):
@@ -51,28 +67,29 @@ def step_inputs(state, reference_window, reference_controls, horizon: int, dt: f
     """
     n = horizon
     x0 = np.asarray(state, dtype=float)
-    if x0.shape != (3,) or not np.all(np.isfinite(x0)):
+    if x0.shape != (3,) or not np.isfinite(x0).all():
         fail("state", "must be 3 finite numbers", state)
-    ref = np.asarray(reference_window, dtype=float)
-    if ref.shape != (n + 1, 3) or not np.all(np.isfinite(ref)):
+    ref = np.array(reference_window, dtype=float)  # a copy
+    if ref.shape != (n + 1, 3) or not np.isfinite(ref).all():
         fail(
             "reference_window",
             f"must be a finite array of shape ({n + 1}, 3)",
             f"array of shape {ref.shape}",
         )
-    ref = ref.copy()
     ref[:, 2] = unwrap(ref[:, 2])
     if reference_controls is None:
         uref = controls_from_states(ref, dt)
     else:
-        uref = np.asarray(reference_controls, dtype=float)
-        if uref.shape != (n, 2) or not np.all(np.isfinite(uref)):
+        uref = np.array(reference_controls, dtype=float)
+        if uref.shape != (n, 2) or not np.isfinite(uref).all():
             fail(
                 "reference_controls",
                 f"must be a finite array of shape ({n}, 2)",
                 f"array of shape {uref.shape}",
             )
-    uref = np.clip(uref, *limits)
+    lo, hi = limits
+    np.maximum(uref, lo, out=uref)  # numpy.clip, without its overhead
+    np.minimum(uref, hi, out=uref)
     return x0, ref, uref
 
 
@@ -134,14 +151,24 @@ def corridor_arrays(
                 f"{len(pairs)} entries",
             )
         seen: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = {}
+        start, last = 0, None  # runs of the same pair are written as one slice
         for k, pair in enumerate(pairs):
             key = (id(pair[0]), id(pair[1]))
             if key not in seen:
                 seen[key] = _polygon(f"corridor[{k}]", pair[0], pair[1], m)
-            a, b = seen[key]
-            normals[k, : len(a)] = a
-            offsets[k, : len(a)] = b
+            if key != last:
+                if last is not None:
+                    _write_rows(normals, offsets, start, k, seen[last])
+                start, last = k, key
+        _write_rows(normals, offsets, start, n, seen[last])
     return normals, offsets
+
+
+def _write_rows(normals, offsets, start: int, stop: int, pair) -> None:
+    """Steps ``start..stop-1`` get the half-planes ``pair = (A, b)``."""
+    a, b = pair
+    normals[start:stop, : len(a)] = a
+    offsets[start:stop, : len(a)] = b
 
 
 def _polygon(name: str, a: ArrayLike, b: ArrayLike, halfplanes: int, rows: int | None = None):

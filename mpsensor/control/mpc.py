@@ -17,7 +17,23 @@ Solver choice (measured by ``benchmarks/pursuit_mpc.py``)
     1e-6).  A Gauss-Newton Hessian failed to converge from large initial
     errors; a regularized exact Hessian converged only linearly.
     ``jit=True`` compiles the ``SX`` functions with the system C compiler: a
-    slow build for a small gain at this size, so it is off by default.
+    slow build (4-7 s per shape, in every process) for a small gain at this
+    size (about 25 us of a 0.29 ms step, same floats), so it is off by default.
+
+Where a warm step's time goes (``benchmarks/pursuit_mpc.py``, issue 23)
+    About two thirds is the solver itself (two SQP iterations: the two QPs
+    about 80 us, the function evaluations about 55 us); the rest is the
+    conversion into and out of CasADi (one packed vector each way, see
+    :meth:`~mpsensor.control.nlp.StageNLP.solve`; each ``DM`` conversion
+    has a fixed cost and a cost per element) and the step's own numpy
+    work, written with plain ufuncs (the same floats as ``numpy.clip``,
+    ``numpy.diff``, ``numpy.sinc``, ...).  Measured and slower: ``fatrop``
+    (interior point, 36 iterations per step from a warm start, 5.6 ms),
+    and behind ``sqpmethod`` the QP solvers ``qpoases`` (14 ms), ``osqp``
+    and ``proxqp`` (0.5 ms solves vs 0.21 ms); ``daqp`` failed on every
+    step.  ``hpipm`` rejected the NLP as it is (it needs the stage form, and
+    the control-rate terms couple consecutive controls across stages: the
+    last control would have to become a state; not tried).
 """
 
 from __future__ import annotations
@@ -177,14 +193,7 @@ class UnicycleMPC:
             options,
             bool(jit),
         )
-        n = self.horizon
-        lbx = np.full((n, STAGE), -np.inf)
-        ubx = np.full((n, STAGE), np.inf)
-        lbx[:, 0], ubx[:, 0] = 0.0, self.v_max
-        lbx[:, 1], ubx[:, 1] = -self.omega_max, self.omega_max
-        import casadi as ca
-
-        self._lbx, self._ubx = ca.DM(lbx.ravel()), ca.DM(ubx.ravel())
+        self._limits = np.array([self.v_max, self.omega_max])
         self._u_lo = np.array([0.0, -self.omega_max])
         self._u_hi = np.array([self.v_max, self.omega_max])
         self.force_failure = 0
@@ -269,7 +278,7 @@ class UnicycleMPC:
             return self._fallback(x0, Status.SOLVER_ERROR, "forced failure", 0.0, 0)
 
         origin = x0[:2].copy()
-        ref_rel = ref.copy()
+        ref_rel = ref  # step_inputs' own copy
         ref_rel[:, :2] -= origin
         x0_rel = np.array([0.0, 0.0, x0[2]])
         u_prev = uref[0] if self._last_control is None else self._last_control
@@ -277,13 +286,16 @@ class UnicycleMPC:
         p = step_parameters(x0_rel, ref_rel, uref, u_prev, normals)
         guess = self._guess if self.warm_start else None
         u_guess, x_guess, warm = initial_guess(guess, self.dt, x0, ref_rel, uref, origin)
-        w0 = np.hstack([u_guess, x_guess]).ravel()
+        w0 = np.empty((n, STAGE))
+        w0[:, :2] = u_guess
+        w0[:, 2:] = x_guess
+        w0 = w0.ravel()
         use_duals = warm and self._duals is not None
         duals = shifted_duals(self._duals, n) if use_duals else (None, None)
 
         t0 = time.perf_counter()
         try:
-            w, lam_x, lam_g, stats = self._nlp.solve(w0, p, self._lbx, self._ubx, ubg, *duals)
+            w, lam_x, lam_g, stats = self._nlp.solve(w0, p, self._limits, ubg, *duals)
         except Exception as exc:  # CasADi raises RuntimeError on hard failures
             solve_time = time.perf_counter() - t0
             return self._fallback(x0, Status.SOLVER_ERROR, f"{self.solver}: {exc}", solve_time, 0)
@@ -291,7 +303,7 @@ class UnicycleMPC:
         iterations = int(stats.get("iter_count", 0) or 0)
         status = from_nlpsol(self.solver, stats)
         message = f"{self.solver}: {stats.get('return_status', '')}"
-        if not (np.all(np.isfinite(w)) and np.all(np.isfinite(lam_x))):
+        if not (np.isfinite(w).all() and np.isfinite(lam_x).all()):
             return self._fallback(
                 x0, Status.SOLVER_ERROR, message + " (non-finite solution)", solve_time, iterations
             )
@@ -314,9 +326,9 @@ class UnicycleMPC:
         clipped to the limits, and return its step; ``timing = (solve_time, iterations)``."""
         u_sol, x_sol, duals = plan
         solve_time, iterations = timing
-        u_sol[:, 0] = np.clip(u_sol[:, 0], 0.0, self.v_max)
-        u_sol[:, 1] = np.clip(u_sol[:, 1], -self.omega_max, self.omega_max)
-        x_abs = x_sol.copy()
+        np.maximum(u_sol, self._u_lo, out=u_sol)  # numpy.clip, without its overhead
+        np.minimum(u_sol, self._u_hi, out=u_sol)
+        x_abs = x_sol  # split_solution's own copy
         x_abs[:, :2] += origin
         self._plan_u = u_sol
         self._plan_index = 0
@@ -325,7 +337,9 @@ class UnicycleMPC:
         self._failures = 0
         control = u_sol[0].copy()
         self._last_control = control
-        predicted = np.vstack([x0[None], x_abs])
+        predicted = np.empty((len(x_abs) + 1, 3))
+        predicted[0] = x0
+        predicted[1:] = x_abs
         return MPCStep(
             control,
             predicted,

@@ -23,9 +23,14 @@ STAGE = NX + NU  # decision variables per stage: (v_k, omega_k, x_{k+1}, y_{k+1}
 
 def step_raw(s: np.ndarray, u: np.ndarray, dt: float) -> np.ndarray:
     """:func:`unicycle_step` for float arrays of shapes (k, 3) and (k, 2) (or
-    (3,) and (2,)) without checks: the MPC's hot path."""
+    (3,) and (2,)) without checks: the MPC's hot path (the same floats as
+    ``numpy.sinc``, with fewer temporaries)."""
     half = (0.5 * dt) * u[..., 1]
-    chord = dt * u[..., 0] * np.sinc(half / np.pi)
+    x = half / np.pi  # numpy.sinc(x)
+    x = x + (x == 0.0) * 1.0e-20  # numpy.sinc's where(x == 0, 1e-20, x)
+    x *= np.pi
+    chord = dt * u[..., 0]
+    chord *= np.sin(x) / x
     mid = s[..., 2] + half
     out = np.empty(s.shape)
     out[..., 0] = s[..., 0] + chord * np.cos(mid)
@@ -92,22 +97,54 @@ class StageNLP:
                 base = _sqp_options(jit_opts, options)
                 self.cold = ca.nlpsol("unicycle_mpc", "sqpmethod", nlp, base)
                 self.warm = self.cold
+        self._packed = {
+            True: _packed(self.warm, self.lbg, True),
+            False: _packed(self.cold, self.lbg, False),
+        }
 
-    def solve(self, w0, p, lbx, ubx, ubg, lam_x0=None, lam_g0=None):
-        """One solve; returns (w, lam_x, lam_g, stats).  May raise RuntimeError."""
-        args = {"x0": w0, "p": p, "lbx": lbx, "ubx": ubx, "lbg": self.lbg, "ubg": ubg}
-        fn = self.cold
-        if lam_x0 is not None:
-            args["lam_x0"], args["lam_g0"] = lam_x0, lam_g0
-            fn = self.warm
-        sol = fn.call(args)  # constant inputs are DM already: each conversion costs ~20 us
-        stats = fn.stats()
-        return (
-            np.array(sol["x"].nonzeros()),
-            np.array(sol["lam_x"].nonzeros()),
-            np.array(sol["lam_g"].nonzeros()),
-            stats,
-        )
+    def solve(self, w0, p, limits, ubg, lam_x0=None, lam_g0=None):
+        """One solve; returns (w, lam_x, lam_g, stats).  May raise RuntimeError.
+
+        ``w0`` (n_w,), ``p`` (n_p,), ``ubg`` (n_g,) and the multipliers are
+        float arrays, ``limits = (v_max, omega_max)`` the control bounds.  They
+        cross into CasADi as one packed vector (:func:`_packed`): each
+        numpy -> ``DM`` conversion has a fixed cost and a cost per element.
+        """
+        warm = lam_x0 is not None
+        parts = [w0, p, limits, ubg] + ([lam_x0, lam_g0] if warm else [])
+        packed = self._packed[warm]
+        out = np.array(packed(np.concatenate(parts)).nonzeros())
+        n_w = self.n_w
+        stats = packed.stats()  # the solver's own stats (of the call inside)
+        return out[:n_w], out[n_w : 2 * n_w], out[2 * n_w :], stats
+
+
+def _packed(solver, lbg, warm: bool):
+    """``solver`` as a CasADi ``Function`` of one vector ``[x0, p, v_max,
+    omega_max, ubg(, lam_x0, lam_g0)]`` returning ``[x, lam_x, lam_g]``.
+
+    ``lbg`` is fixed; the bounds on the decision variables are built inside
+    from the two limits (``0 <= v <= v_max``, ``|omega| <= omega_max``, states
+    free).  Built once with the NLP; its ``stats()`` are the solver's, of the
+    last call.
+    """
+    import casadi as ca
+
+    n_w, n_p, n_g = solver.size1_in("x0"), solver.size1_in("p"), solver.size1_in("lbg")
+    sizes = [n_w, n_p, 2, n_g] + ([n_w, n_g] if warm else [])
+    z = ca.MX.sym("z", sum(sizes))
+    parts = ca.vertsplit(z, np.cumsum([0, *sizes]).tolist())
+    v_max, omega_max = ca.vertsplit(parts[2])
+    free = [-np.inf] * NX
+    lo = ca.vertcat(0.0, -omega_max, *free)
+    hi = ca.vertcat(v_max, omega_max, *(-f for f in free))
+    args = {"x0": parts[0], "p": parts[1], "ubg": parts[3], "lbg": lbg}
+    args["lbx"], args["ubx"] = ca.repmat(lo, n_w // STAGE, 1), ca.repmat(hi, n_w // STAGE, 1)
+    if warm:
+        args["lam_x0"], args["lam_g0"] = parts[4], parts[5]
+    sol = solver.call(args)
+    out = ca.vertcat(sol["x"], sol["lam_x"], sol["lam_g"])
+    return ca.Function(f"{solver.name()}_packed", [z], [out])
 
 
 def _nlp_expressions(horizon: int, dt: float, weights: MPCWeights, m: int) -> dict[str, Any]:
@@ -237,11 +274,14 @@ def step_parameters(x0_rel, ref_rel, uref, u_prev, normals) -> np.ndarray:
 
 def constraint_bounds(normals, offsets, origin) -> tuple[np.ndarray, np.ndarray]:
     """``ubg`` of one step and its corridor part (N, M), relative to ``origin``."""
-    n = normals.shape[0]
+    n, m = offsets.shape
+    ubg = np.zeros((n, NX + m))
+    if m == 0:
+        return ubg.ravel(), offsets
     with np.errstate(invalid="ignore"):
         ubg_corr = offsets - np.einsum("kmi,i->km", normals, origin)
-    ubg = np.hstack([np.zeros((n, NX)), ubg_corr]).ravel()
-    return ubg, ubg_corr
+    ubg[:, NX:] = ubg_corr
+    return ubg.ravel(), ubg_corr
 
 
 def initial_guess(guess, dt, state, ref_rel, uref, origin):
@@ -252,9 +292,12 @@ def initial_guess(guess, dt, state, ref_rel, uref, origin):
     """
     if guess is not None:
         u_prev, x_prev = guess
-        u = np.vstack([u_prev[1:], u_prev[-1:]])
-        x_last = step_raw(x_prev[-1], u_prev[-1], dt)
-        x = np.vstack([x_prev[1:], x_last[None]])
+        u = np.empty_like(u_prev)
+        u[:-1] = u_prev[1:]
+        u[-1] = u_prev[-1]
+        x = np.empty_like(x_prev)
+        x[:-1] = x_prev[1:]
+        x[-1] = step_raw(x_prev[-1], u_prev[-1], dt)
         x[:, :2] -= origin
         # same branch of the heading as the measured state
         x[:, 2] += 2.0 * np.pi * np.round((state[2] - x[0, 2]) / (2.0 * np.pi))
@@ -266,13 +309,14 @@ def initial_guess(guess, dt, state, ref_rel, uref, origin):
 
 def shifted_duals(duals, horizon: int) -> tuple[np.ndarray, np.ndarray]:
     """The multipliers ``(lam_x, lam_g)`` of the last solve, shifted by one stage."""
-    lam_x, lam_g = duals
-    lx = lam_x.reshape(horizon, STAGE)
-    lg = lam_g.reshape(horizon, -1)
-    return (
-        np.vstack([lx[1:], lx[-1:]]).ravel(),
-        np.vstack([lg[1:], lg[-1:]]).ravel(),
-    )
+    out = []
+    for lam in duals:
+        stage = lam.size // horizon
+        shifted = np.empty_like(lam)
+        shifted[:-stage] = lam[stage:]
+        shifted[-stage:] = lam[-stage:]
+        out.append(shifted)
+    return out[0], out[1]
 
 
 def split_solution(w: np.ndarray, horizon: int) -> tuple[np.ndarray, np.ndarray]:
@@ -287,15 +331,13 @@ def violation(x0, u, x, normals, ubg_corr, dt, limits, has_corridor) -> float:
     ``limits`` is ``(v_max, omega_max)``; metres or radians.
     """
     v_max, omega_max = limits
-    prev = np.vstack([x0[None], x[:-1]])
-    dyn = np.max(np.abs(x - step_raw(prev, u, dt)))
-    worst = float(dyn)
+    prev = np.empty_like(x)
+    prev[0] = x0
+    prev[1:] = x[:-1]
+    worst = float(np.abs(x - step_raw(prev, u, dt)).max())
     if has_corridor:
         excess = np.einsum("kmi,ki->km", normals, x[:, :2]) - ubg_corr
-        worst = max(worst, float(np.max(excess, initial=0.0)))
-    bound = max(
-        float(np.max(-u[:, 0], initial=0.0)),
-        float(np.max(u[:, 0] - v_max, initial=0.0)),
-        float(np.max(np.abs(u[:, 1]) - omega_max, initial=0.0)),
-    )
-    return max(worst, bound)
+        worst = max(worst, float(excess.max()))
+    v, omega = u[:, 0], u[:, 1]
+    bound = max(float(-v.min()), float(v.max()) - v_max, float(np.abs(omega).max()) - omega_max)
+    return max(worst, bound, 0.0)
