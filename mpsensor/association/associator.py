@@ -17,7 +17,7 @@ from scipy.optimize import linear_sum_assignment
 from mpsensor._validation import check_instance, fail
 from mpsensor.association.base import TrackerBase
 from mpsensor.association.gates import Line
-from mpsensor.association.manoeuvre import LEFT_S, LegSteps, h_legs, h_members
+from mpsensor.association.manoeuvre import KEPT, LegSteps, h_legs, h_members
 from mpsensor.association.records import (
     AssociationSettings,
     AssociationUpdate,
@@ -179,7 +179,7 @@ class Associator(TrackerBase, LegSteps):
             self._times.append(d.time)
             self._pos.append(d.position)
         new = list(range(first, len(self._dets)))
-        free = self._assign_confirmed(self._groups(new), t, changes)
+        free = self._assign_confirmed(self._revive(self._groups(new), t), t, changes)
         if self.settings.manoeuvres:
             free = self._new_legs(free, t, changes)
         self._extend_pool(free, t)
@@ -241,6 +241,7 @@ class Associator(TrackerBase, LegSteps):
             for tid in sorted(self._confirmed)
             if self._left_s(self._confirmed[tid], t)
         ]
+        self._turned(t, gone)
         tentative = {
             frozenset(m): tid for tid, m in self._members.items() if tid not in self._confirmed
         }
@@ -262,18 +263,13 @@ class Associator(TrackerBase, LegSteps):
         """Delete a live track; ``retire``: its detections with it."""
         members = self._members[tid]
         self._refresh_one(tid, t, members)
-        exited = self.settings.manoeuvres and tid in self._confirmed and reason == LEFT_S
+        exited = self.settings.manoeuvres and tid in self._confirmed and reason in KEPT
         if exited:
-            self._keep_exited(tid, t)  # its pending candidate legs stay
+            self._keep_exited(tid, t, reason)  # its pending candidate legs stay
         del self._members[tid]
         self._confirmed.pop(tid, None)
         self._tcur.pop(tid, None)
-        books = (
-            (self._legs, self._leg_start)
-            if exited
-            else (self._legs, self._leg_start, self._pending)
-        )
-        for book in books:
+        for book in (self._legs, self._leg_start) + (() if exited else (self._pending,)):
             book.pop(tid, None)
         if retire:
             self._retired.update(members)

@@ -24,6 +24,7 @@ import numpy as np
 
 from mpsensor.association.legs import bridge, continuity, odds
 from mpsensor.association.records import Leg, TrackChange, TrackEvent
+from mpsensor.association.silence import silence_likelihood
 from mpsensor.tracks import TrackState
 
 __all__ = ["LegSteps"]
@@ -39,6 +40,13 @@ MAX_EXITED = 64
 #: Why a track whose line left S is deleted (the associator's words).
 LEFT_S = "left S by its estimate"
 
+#: Why a confirmed track is deleted (legs on) when the silence refutes its
+#: current leg after its last detection: its target turned (or left S).
+TURNED = "its line refuted by silence since its last detection"
+
+#: Reasons of deletion after which a confirmed track is kept to come back.
+KEPT = (LEFT_S, TURNED)
+
 
 @dataclass
 class _Exited:
@@ -49,6 +57,7 @@ class _Exited:
     legs: list[tuple[tuple[int, ...], float, float]]
     leg_start: float | None
     until: float  # s: forgotten after
+    reason: str = LEFT_S
 
 
 def h_legs(h: Any) -> tuple:
@@ -200,13 +209,43 @@ class LegSteps:
             self._apply_leg(tid, best[1], best[2], t, changes, restored=restored, start=best[3])
         return out
 
-    def _keep_exited(self, tid: int, t: float) -> None:
-        """Remember a confirmed track whose line left S (deleted now)."""
+    def _turned(self, t: float, gone: list[tuple[int, str, bool]]) -> None:
+        """Add to ``gone`` the confirmed tracks (legs on, with a silence model)
+        not in it whose current leg's line implies, from its latest detection
+        to ``t``, silent entries or scans of likelihood below
+        ``min_silence_likelihood`` (TURNED: the target is not on that line; it
+        turned, or left S).  They are kept like a track whose line left S: the
+        next detections their line explains (:meth:`_revive`), or a new leg,
+        bring them back on their id."""
+        s = self.settings
+        if not s.manoeuvres or self._silence is None:
+            return
+        done = {tid for tid, _, _ in gone}
+        for tid in sorted(set(self._confirmed) - done):
+            h = self._confirmed[tid]
+            if h.line is not None:
+                n = int(self._silence(h.line, h.last, t))
+                if silence_likelihood(n, s.p_detect) < s.min_silence_likelihood:
+                    gone.append((tid, TURNED, True))
+
+    def _revive(self, groups: list[list[int]], t: float) -> list[list[int]]:
+        """Restore the refuted tracks (TURNED) whose current leg's line explains
+        one of this update's ``groups`` (the associator then extends them);
+        returns ``groups``."""
+        for tid in sorted(self._exited):
+            x = self._exited[tid]
+            if x.reason != LEFT_S and x.until >= t and x.hyp.line is not None:
+                if any(self._gates([*x.hyp.dets, *g]) for g in groups):
+                    self._restore(tid)
+        return groups
+
+    def _keep_exited(self, tid: int, t: float, reason: str = LEFT_S) -> None:
+        """Remember a confirmed track whose line left S or was refuted (deleted now)."""
         h = self._confirmed[tid]
         first = np.asarray(self._pos[h.dets[-1]])
         until = t + self._gate.age(first)
         legs = list(self._legs.get(tid, ()))
-        x = _Exited(h, self._members[tid], legs, self._leg_start.get(tid), until)
+        x = _Exited(h, self._members[tid], legs, self._leg_start.get(tid), until, reason)
         self._exited[tid] = x
         while len(self._exited) > MAX_EXITED:
             del self._exited[min(self._exited)]
