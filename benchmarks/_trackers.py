@@ -21,6 +21,13 @@ one-detection tracks toward completeness.
     (:class:`mpsensor.sim.network.TrackBook`: ``association_settings`` of
     the scenario, the sensors' :class:`~mpsensor.sim.network.SensorTrail` as
     the silence model); ``assoc_noneg`` the same without the silence model.
+``assoc_conf``
+    ``assoc`` with only its confirmed tracks output (``k`` distinct
+    detection times), from their confirmation on: the output rule of Stone
+    Soup's ``MultiMeasurementInitiator`` (a track is released at
+    ``min_points``; the tuned value is 3 = the scenario's ``k``), where
+    ``assoc`` also outputs its tentative tracks with 2 detection times.
+    Same tracker, same run: only the output differs.
 ``gnn`` / ``jpda``
     Stone Soup (optional: imported on first use), :func:`stonesoup_tracker`.
 """
@@ -135,8 +142,9 @@ class RunResult:
     n_batches: int
 
 
-def run_associator(stream, *, silence: bool = True) -> RunResult:
-    """This project's associator as the game builds it (module docstring)."""
+def run_associator(stream, *, silence: bool = True, confirmed: bool = False) -> RunResult:
+    """This project's associator as the game builds it (module docstring);
+    ``confirmed``: only its confirmed tracks, from their confirmation on."""
     sc, fld = stream.scenario, stream.fld
     book = TrackBook(sc, sc.game)
     if not silence:
@@ -168,6 +176,13 @@ def run_associator(stream, *, silence: bool = True) -> RunResult:
             else:
                 rows.append((now, est.position_at(now), np.asarray(est.velocity, dtype=float)))
         hists.append(_Hist(tid, rows))
+    if confirmed:  # as Stone Soup's initiator releases a track at min_points
+        when = {tr.id: tr.confirmed for tr in book.tracker.final_tracks}
+        hists = [
+            _Hist(h.tid, [e for e in h.entries if e[0] >= when[h.tid]])
+            for h in hists
+            if when.get(h.tid) is not None
+        ]
     truth = {_key(d): d for d in stream.detections}
     reported = {h.tid for h in hists if any(e[1] is not None for e in h.entries)}
     tracks = [_relabel(tr, truth) for tr in book.tracker.final_tracks if tr.id in reported]
@@ -338,9 +353,12 @@ def run_stonesoup(stream, kind: str, p: SSParams) -> RunResult:
 
 
 def run(stream, tracker: str, params: dict[str, SSParams] | None = None) -> RunResult:
-    """Tracker ``tracker`` (``assoc``, ``assoc_noneg``, ``gnn``, ``jpda``) on ``stream``."""
+    """Tracker ``tracker`` (``assoc``, ``assoc_conf``, ``assoc_noneg``, ``gnn``,
+    ``jpda``) on ``stream``."""
     if tracker == "assoc":
         return run_associator(stream, silence=True)
+    if tracker == "assoc_conf":
+        return run_associator(stream, silence=True, confirmed=True)
     if tracker == "assoc_noneg":
         return run_associator(stream, silence=False)
     p = (params or {}).get(tracker, SSParams())

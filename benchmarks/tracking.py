@@ -52,7 +52,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from _streams import FIELD, StreamSpec, make_stream  # noqa: E402
 from _trackers import FRAME_DT, STEP_DT, SSParams, run  # noqa: E402
 
-TRACKERS = ("assoc", "assoc_noneg", "gnn", "jpda")
+TRACKERS = ("assoc", "assoc_conf", "assoc_noneg", "gnn", "jpda")
 MODELS = ("entry", "scan")
 FA_RATES = (0.0, 0.02, 0.1)
 NOISES = (0.0, 0.02)
@@ -215,22 +215,15 @@ def verdicts(results: dict) -> list[dict]:
     for name, r in results.items():
         trs = r["trackers"]
         ss = [t for t in ("gnn", "jpda") if t in trs]
-        if "assoc" not in trs or not ss:
-            continue
         keys = ("switches_per_target", "gospa") if r["spec"]["motion"] == "manoeuvre" else METRICS
-        for k in keys:
+        for ours_name, k in itertools.product(("assoc", "assoc_conf"), keys):
+            if ours_name not in trs or not ss:
+                continue
             best = (min if k in lower else max)(trs[t][k]["mean"] for t in ss)
-            ours = trs["assoc"][k]["mean"]
+            ours = trs[ours_name][k]["mean"]
             ok = ours <= best + 1e-12 if k in lower else ours >= best - 1e-12
-            out.append(
-                {
-                    "setting": name,
-                    "metric": k,
-                    "assoc": ours,
-                    "best_stonesoup": best,
-                    "met": bool(ok),
-                }
-            )
+            row = {"setting": name, "metric": k, "assoc": ours, "best_stonesoup": best}
+            out.append(row | {"met": bool(ok), "tracker": ours_name})
     return out
 
 
