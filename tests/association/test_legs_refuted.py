@@ -4,8 +4,12 @@ or left S) and comes back on its id with detections its line explains."""
 
 from __future__ import annotations
 
+import pytest
+
 from mpsensor.association import AssociationSettings, Associator, TrackEvent
 from mpsensor.association.manoeuvre import TURNED
+from mpsensor.scenario import GameConfig, Platform, Scenario, Sensor, Target, Workspace
+from mpsensor.sim import StaticPolicy, simulate
 from mpsensor.tracks import Detection, TrackState
 
 
@@ -77,3 +81,45 @@ def test_a_detection_off_its_line_does_not_bring_it_back_as_the_same_leg():
     a.advance(12.0)
     a.update(Detection(14.0, (2.0, 9.0), 3))
     assert 1 not in [t.id for t in a.tracks]
+
+
+class _FalseTrackPolicy(StaticPolicy):
+    """Three false alarms of sensor 0 on a line (a target at 0.2 m/s along
+    y = 8 that is not there) at its first coverage ticks: a confirmed track;
+    the static policy's pursuer goes after it."""
+
+    def __init__(self):
+        self.ticks = 0
+
+    def on_coverage_update(self, game):
+        self.ticks += 1
+        if self.ticks > 3:
+            return
+        t = game.time
+        decide = game.observe([Detection(t, (1.0 + 0.2 * t, 8.0), 0, None)])[1]
+        for tid in decide:
+            if game.live_tracks[tid].mode == "fully_observed":
+                assert self.on_fully_observed(game, tid)
+
+
+def test_in_a_game_with_legs_the_pursuers_silence_refutes_a_false_track():
+    """tests/sim/test_game_association.py's false track, the unseen target now
+    reflecting (legs on): when the pursuer's disk covers the track's
+    prediction and reports nothing, the track is deleted (TURNED), before the
+    policy's ``pursuit_timeout`` (1.5 s) would have given up."""
+    plat = Platform.square(0.25)
+    sensors = (
+        Sensor((0.5, 0.5), 0.5, platform=plat),
+        Sensor((6.0, 6.0), 1.0, platform=plat, v_max=1.0, omega_max=2.0),
+    )
+    target = Target(None, 0.3, 0.2, start=(9.0, 1.0), motion="reflect")  # never seen
+    sc = Scenario(Workspace(10.0), sensors, (target,), k=3)
+    cfg = GameConfig(dt=0.1, t_max=30.0, coverage_update_interval=3.0, pursuit_timeout=1.5)
+    res = simulate(sc, cfg, policy=_FalseTrackPolicy())
+    (pursue,) = res.events_of("pursue")
+    (cancel,) = res.events_of("cancel")
+    assert cancel.sensor == 1 and TURNED in cancel.detail
+    assert pursue.time < cancel.time < pursue.time + 12.0
+    assoc = res.summary.association
+    assert (assoc.lost, assoc.pursuits, assoc.false_pursuits) == (0, 1, 1)
+    assert res.tracks[pursue.track][-1] == (pytest.approx(cancel.time), None)

@@ -277,7 +277,9 @@ def test_a_pursuit_gives_up_when_nothing_is_where_its_track_says():
         Sensor((0.5, 0.5), 0.5, platform=PLAT),
         Sensor((6.0, 6.0), 1.0, platform=PLAT, v_max=1.0, omega_max=2.0),
     )
-    target = Target(None, 0.3, 0.2, start=(9.0, 1.0), motion="reflect")  # never seen
+    # never seen, in S until t_max; straight (legs off: with legs the silence
+    # refutes the track first, tests/association/test_legs_refuted.py)
+    target = Target(None, math.pi, 0.2, start=(9.0, 1.0))
     sc = Scenario(Workspace(10.0), sensors, (target,), k=3)
     cfg = GameConfig(dt=0.1, t_max=30.0, coverage_update_interval=3.0, pursuit_timeout=1.5)
     res = simulate(sc, cfg, policy=_FalseTrackPolicy())
