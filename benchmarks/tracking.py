@@ -258,6 +258,30 @@ def merge(paths: list[str], out: str | None) -> dict:
     return doc
 
 
+def graft(base: str, new: str, out: str | None) -> dict:
+    """``base`` with the trackers of run ``new`` (same streams: same seeds) put in
+    its settings; a tracker of ``base`` that ``new`` replaces is kept renamed
+    ``<name>_<base's associator commit, 7 digits>``."""
+    doc, add = (json.loads(Path(p).read_text()) for p in (base, new))
+    if doc["seeds"] != add["seeds"]:
+        raise SystemExit(f"--graft: seeds differ: {doc['seeds']} vs {add['seeds']}")
+    old = str(doc.get("assoc_rows", {}).get("commit", doc["commit"]))[:7]
+    for name, r in add["results"].items():
+        trs = doc["results"][name]["trackers"]
+        for tr, m in r["trackers"].items():
+            if tr in trs:
+                trs[f"{tr}_{old}"] = trs.pop(tr)
+            trs[tr] = m
+    doc["verdicts"] = verdicts(doc["results"])
+    doc["grafted"] = doc.get("grafted", []) + [
+        {k: add[k] for k in ("commit", "dirty", "command", "wall_s", "seeds")}
+    ]
+    dest = out or str(Path(__file__).resolve().parent / "results" / "tracking.json")
+    Path(dest).write_text(json.dumps(doc, indent=1, default=float))
+    print(f"wrote {dest}: {len(add['results'])} settings grafted from {new}")
+    return doc
+
+
 def main(argv: list[str] | None = None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--streams", type=int, default=200, help="streams per setting")
@@ -272,6 +296,13 @@ def main(argv: list[str] | None = None) -> dict:
         default=None,
         metavar="JSON",
         help="merge the outputs of runs on disjoint settings into --out",
+    )
+    ap.add_argument(
+        "--graft",
+        nargs=2,
+        default=None,
+        metavar=("BASE", "NEW"),
+        help="BASE's results with NEW's trackers put in (same seeds) into --out",
     )
     ap.add_argument(
         "--table",
@@ -303,6 +334,8 @@ def main(argv: list[str] | None = None) -> dict:
         return {}
     if a.merge:
         return merge(a.merge, a.out)
+    if a.graft:
+        return graft(*a.graft, a.out)
     trackers = [t for t in a.trackers.split(",") if t]
     if a.quick:
         a.streams = 2
