@@ -52,7 +52,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from _streams import FIELD, StreamSpec, make_stream  # noqa: E402
 from _trackers import FRAME_DT, STEP_DT, SSParams, run  # noqa: E402
 
-TRACKERS = ("assoc", "assoc_noneg", "gnn", "jpda")
+TRACKERS = ("assoc", "assoc_conf", "assoc_noneg", "gnn", "jpda")
 MODELS = ("entry", "scan")
 FA_RATES = (0.0, 0.02, 0.1)
 NOISES = (0.0, 0.02)
@@ -215,22 +215,15 @@ def verdicts(results: dict) -> list[dict]:
     for name, r in results.items():
         trs = r["trackers"]
         ss = [t for t in ("gnn", "jpda") if t in trs]
-        if "assoc" not in trs or not ss:
-            continue
         keys = ("switches_per_target", "gospa") if r["spec"]["motion"] == "manoeuvre" else METRICS
-        for k in keys:
+        for ours_name, k in itertools.product(("assoc", "assoc_conf"), keys):
+            if ours_name not in trs or not ss:
+                continue
             best = (min if k in lower else max)(trs[t][k]["mean"] for t in ss)
-            ours = trs["assoc"][k]["mean"]
+            ours = trs[ours_name][k]["mean"]
             ok = ours <= best + 1e-12 if k in lower else ours >= best - 1e-12
-            out.append(
-                {
-                    "setting": name,
-                    "metric": k,
-                    "assoc": ours,
-                    "best_stonesoup": best,
-                    "met": bool(ok),
-                }
-            )
+            row = {"setting": name, "metric": k, "assoc": ours, "best_stonesoup": best}
+            out.append(row | {"met": bool(ok), "tracker": ours_name})
     return out
 
 
@@ -265,6 +258,30 @@ def merge(paths: list[str], out: str | None) -> dict:
     return doc
 
 
+def graft(base: str, new: str, out: str | None) -> dict:
+    """``base`` with the trackers of run ``new`` (same streams: same seeds) put in
+    its settings; a tracker of ``base`` that ``new`` replaces is kept renamed
+    ``<name>_<base's associator commit, 7 digits>``."""
+    doc, add = (json.loads(Path(p).read_text()) for p in (base, new))
+    if doc["seeds"] != add["seeds"]:
+        raise SystemExit(f"--graft: seeds differ: {doc['seeds']} vs {add['seeds']}")
+    old = str(doc.get("assoc_rows", {}).get("commit", doc["commit"]))[:7]
+    for name, r in add["results"].items():
+        trs = doc["results"][name]["trackers"]
+        for tr, m in r["trackers"].items():
+            if tr in trs:
+                trs[f"{tr}_{old}"] = trs.pop(tr)
+            trs[tr] = m
+    doc["verdicts"] = verdicts(doc["results"])
+    doc["grafted"] = doc.get("grafted", []) + [
+        {k: add[k] for k in ("commit", "dirty", "command", "wall_s", "seeds")}
+    ]
+    dest = out or str(Path(__file__).resolve().parent / "results" / "tracking.json")
+    Path(dest).write_text(json.dumps(doc, indent=1, default=float))
+    print(f"wrote {dest}: {len(add['results'])} settings grafted from {new}")
+    return doc
+
+
 def main(argv: list[str] | None = None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--streams", type=int, default=200, help="streams per setting")
@@ -279,6 +296,13 @@ def main(argv: list[str] | None = None) -> dict:
         default=None,
         metavar="JSON",
         help="merge the outputs of runs on disjoint settings into --out",
+    )
+    ap.add_argument(
+        "--graft",
+        nargs=2,
+        default=None,
+        metavar=("BASE", "NEW"),
+        help="BASE's results with NEW's trackers put in (same seeds) into --out",
     )
     ap.add_argument(
         "--table",
@@ -310,6 +334,8 @@ def main(argv: list[str] | None = None) -> dict:
         return {}
     if a.merge:
         return merge(a.merge, a.out)
+    if a.graft:
+        return graft(*a.graft, a.out)
     trackers = [t for t in a.trackers.split(",") if t]
     if a.quick:
         a.streams = 2
