@@ -2,11 +2,17 @@ r"""The files of a sweep's records: JSON Lines (plain or gzip), pandas DataFrame
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
+import gc
 import gzip
+import itertools
 import json
 import os
-from collections.abc import Iterable, Mapping, Sequence
+import re
+import warnings
+import zlib
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import IO, TYPE_CHECKING, Any
 
@@ -48,7 +54,7 @@ def read_record_dicts(path: str | os.PathLike[str], *, name: str = "path") -> li
     """The records of a JSON Lines file as plain dicts, validated.
 
     A last line that does not parse (a truncated line after a crash) is
-    skipped; duplicates of a ``game_id`` keep the first.
+    skipped with a warning; duplicates of a ``game_id`` keep the first.
 
     Parameters
     ----------
@@ -67,9 +73,81 @@ def read_record_dicts(path: str | os.PathLike[str], *, name: str = "path") -> li
     ------
     mpsensor.errors.InvalidArgumentError
         Naming ``path`` for a missing or unreadable file, a line other than
-        the last that is not JSON, or a record that is not a
-        :class:`GameRecord` (the line number and the field).
+        the last that is not JSON (or nested too deep, or holding ``NaN`` /
+        ``Infinity``), or a record that is not a :class:`GameRecord` (the
+        line number and the field; a negative time or a target that is not
+        a mapping too).
     """
+    return _read(path, name)[0]
+
+
+def _read(path: str | os.PathLike[str], name: str) -> tuple[list[dict[str, Any]], dict | None]:
+    """The validated, de-duplicated record dicts and, when the fast check
+    passed, their columns (field -> list of values, one per record)."""
+    text = _text(path, name)
+    lines = text.splitlines()
+    with _no_gc():
+        return _parse(path, name, lines, _NEGATIVE.search(text) is not None)
+
+
+@contextlib.contextmanager
+def _no_gc() -> Iterator[None]:
+    """The cyclic garbage collector paused: parsing a study allocates a
+    million objects, no cycles, and the collector's passes over them cost a
+    third of the time."""
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if enabled:
+            gc.enable()
+
+
+#: A member's value that is a negative number (``"key": -1.5``).
+_NEGATIVE = re.compile(r":[ \t\r\n]*-")
+
+
+def _parse(path: Any, name: str, lines: list[str], negatives: bool):
+    recs, numbers = [], []
+    for number, line in enumerate(lines, start=1):
+        if not line.strip():
+            continue
+        rule = None
+        try:
+            rec = _DECODER.decode(line)
+        except json.JSONDecodeError:
+            if number == len(lines):
+                warnings.warn(
+                    f"{os.fspath(path)}: line {number} is truncated (skipped; a resumed"
+                    " sweep plays that game again)",
+                    stacklevel=4,
+                )
+                continue
+            rule = f"line {number} is not a JSON record"
+        except RecursionError:
+            rule = f"line {number} is nested too deep (not a game record)"
+        except ValueError as exc:  # NaN or Infinity (never written by a sweep)
+            rule = f"line {number} holds {exc} (not JSON; a sweep never writes it)"
+        if rule is None and (type(rec) is not dict or type(rec.get("game_id")) is not str):
+            rule = f"line {number} is not a game record (no game_id)"
+        if rule is not None:
+            _check_each(recs, numbers, path)  # an earlier line's error comes first
+            fail(name, rule, os.fspath(path))
+        recs.append(rec)
+        numbers.append(number)
+    columns = _columns(recs, negatives)
+    if columns is None:
+        _check_each(recs, numbers, path)  # raises (or accepts what the fast check could not)
+    keep = _first_of_each(recs)
+    if keep is not None:
+        recs = [recs[i] for i in keep]
+        if columns is not None:
+            columns = {key: [col[i] for i in keep] for key, col in columns.items()}
+    return recs, columns
+
+
+def _text(path: str | os.PathLike[str], name: str) -> str:
     if not isinstance(path, (str, os.PathLike)):
         fail(name, "must be the path of a records file", path)
     p = Path(path)
@@ -79,40 +157,126 @@ def read_record_dicts(path: str | os.PathLike[str], *, name: str = "path") -> li
     try:
         if p.suffix == ".gz":  # a compressed archive of a study's records
             with gzip.open(p, "rt", encoding="utf-8") as f:
-                lines = f.read().splitlines()
-        else:
-            lines = p.read_text(encoding="utf-8").splitlines()
-    except (OSError, EOFError, UnicodeDecodeError) as exc:
+                return f.read()
+        return p.read_text(encoding="utf-8")
+    except (OSError, EOFError, UnicodeDecodeError, zlib.error) as exc:
         fail(name, f"cannot be read ({exc})", os.fspath(path))
-    out: list[dict[str, Any]] = []
+
+
+def _no_constant(text: str) -> Any:
+    raise ValueError(text)
+
+
+#: JSON without the constants ``NaN``, ``Infinity``, ``-Infinity``.
+_DECODER = json.JSONDecoder(parse_constant=_no_constant)
+
+
+def _first_of_each(recs: Sequence[Mapping[str, Any]]) -> list[int] | None:
+    """The indices of the first record of each ``game_id`` (None: no duplicates)."""
+    ids = [r["game_id"] for r in recs]
+    if len(set(ids)) == len(ids):
+        return None
     seen: set[str] = set()
-    for number, line in enumerate(lines, start=1):
-        if not line.strip():
+    keep = []
+    for i, gid in enumerate(ids):
+        if gid not in seen:
+            seen.add(gid)
+            keep.append(i)
+    return keep
+
+
+# --------------------------------------------------------------------------
+# validation: by column (fast, exact JSON types) or record by record
+
+
+def _time_problems(rec: Mapping[str, Any], where: str) -> list[Problem]:
+    """Negative times of a record and its targets (no game or target time is < 0)."""
+    out = [
+        Problem(f"{where}.{key}", rec[key], "must be >= 0 (a time, s)")
+        for key in _TIME_FIELDS
+        if isinstance(rec.get(key), (int, float)) and rec[key] < 0
+    ]
+    for i, t in enumerate(rec.get("targets") or ()):
+        if not isinstance(t, Mapping):
+            out.append(Problem(f"{where}.targets[{i}]", t, "must be a target record (a mapping)"))
             continue
-        try:
-            rec = json.loads(line)
-        except json.JSONDecodeError:
-            if number == len(lines):
-                continue  # a truncated last line: the game is played again
-            fail(name, f"line {number} is not a JSON record", os.fspath(path))
-        if not isinstance(rec, dict) or not isinstance(rec.get("game_id"), str):
-            fail(name, f"line {number} is not a game record (no game_id)", os.fspath(path))
-        try:
-            GameRecord.from_dict(rec)
-        except InvalidArgumentError as exc:
+        for key, value in t.items():
+            if key.startswith("t_") and type(value) in (int, float) and value < 0:
+                out.append(
+                    Problem(f"{where}.targets[{i}].{key}", value, "must be >= 0 (a time, s)")
+                )
+    return out
+
+
+def _check_each(recs: Sequence[Mapping[str, Any]], numbers: Sequence[int], path: Any) -> None:
+    """Validate record by record (:meth:`GameRecord.from_dict`): the first bad
+    record's problems, its fields named ``line <number>.<field>``."""
+    for number, rec in zip(numbers, recs, strict=True):
+        problems = _time_problems(rec, "record")
+        if not problems:
+            try:
+                GameRecord.from_dict(rec)
+            except InvalidArgumentError as exc:
+                problems = exc.problems
+        if problems:
             err = InvalidArgumentError(
                 [
                     Problem(q.path.replace("record", f"line {number}", 1), q.value, q.rule)
-                    for q in exc.problems
+                    for q in problems
                 ]
             )
             err.add_note(f"(in {os.fspath(path)})")
             raise err from None
-        if rec["game_id"] in seen:
-            continue
-        seen.add(rec["game_id"])
-        out.append(rec)
+
+
+_NONE = type(None)
+#: The exact JSON types each annotation accepts (a stricter test than
+#: :class:`GameRecord`'s, so that a column passing it is a valid column).
+_JSON_TYPES = {"float": {float, int}, "int": {int}, "bool": {bool}, "str": {str}}
+_JSON_TYPES.update({"dict": {dict}, "tuple": {list}})
+
+
+def _kinds() -> dict[str, set[type] | None]:
+    out: dict[str, set[type] | None] = {}
+    for f in dataclasses.fields(GameRecord):
+        ann = str(f.type)
+        allowed = _JSON_TYPES.get(ann.split("|")[0].strip().split("[")[0])
+        out[f.name] = None if allowed is None else allowed | ({_NONE} if "None" in ann else set())
     return out
+
+
+_KINDS = _kinds()
+#: The game's times (s): never negative.
+_TIME_FIELDS = tuple(k for k in _KINDS if k.startswith("t_") or k in ("end_time", "wall_time"))
+
+
+def _columns(recs: Sequence[Mapping[str, Any]], negatives: bool) -> dict[str, list[Any]] | None:
+    """Field -> the records' values (None where missing) when every value has
+    an exact JSON type of its field and no time is negative; else None (the
+    records are then checked one by one).  ``negatives``: whether the text
+    holds a negative number as a member's value (else no target's time can be
+    negative)."""
+    if set().union(*recs) - _KINDS.keys():
+        return None  # an unknown field
+    keys = tuple(_KINDS)
+    transposed = zip(*(tuple(map(r.get, keys)) for r in recs), strict=True)
+    columns = dict(zip(keys, map(list, transposed), strict=True)) if recs else {}
+    columns = {key: columns.get(key, []) for key in keys}
+    for key, allowed in _KINDS.items():
+        if allowed is not None and not set(map(type, columns[key])) <= allowed:
+            return None
+    for key in _TIME_FIELDS:
+        values = [v for v in columns[key] if v is not None]
+        if values and min(values) < 0:
+            return None
+    targets = list(itertools.chain.from_iterable(filter(None, columns["targets"])))
+    if not set(map(type, targets)) <= {dict}:
+        return None
+    if negatives:  # some value in the file is negative: is it a target's time?
+        for t in targets:
+            if any(k[:2] == "t_" and type(v) in (int, float) and v < 0 for k, v in t.items()):
+                return None
+    return columns
 
 
 #: pandas dtypes of the record fields (nullable, so that None survives and
@@ -133,6 +297,12 @@ def _frame(rows: Sequence[Mapping[str, Any]], columns: Sequence[str], types: Map
     return df
 
 
+def _game_types() -> dict[str, str]:
+    types = {f.name: _dtype(str(f.type)) for f in dataclasses.fields(GameRecord)}
+    types["versions"] = "string"
+    return {k: v for k, v in types.items() if v}
+
+
 def records_frame(records: Iterable[Mapping[str, Any]]) -> pd.DataFrame:
     """The DataFrame of :func:`load_records` from record dicts (validated)."""
     rows = []
@@ -142,9 +312,32 @@ def records_frame(records: Iterable[Mapping[str, Any]]) -> pd.DataFrame:
         row["targets"] = list(row["targets"] or [])
         row["versions"] = json.dumps(row["versions"], sort_keys=True) if row["versions"] else None
         rows.append(row)
-    types = {f.name: _dtype(str(f.type)) for f in dataclasses.fields(GameRecord)}
-    types["versions"] = "string"
-    return _frame(rows, GAME_RECORD_FIELDS, {k: v for k, v in types.items() if v})
+    return _frame(rows, GAME_RECORD_FIELDS, _game_types())
+
+
+def _columns_frame(columns: Mapping[str, list[Any]]) -> pd.DataFrame:
+    """:func:`records_frame` of validated columns, built column by column."""
+    import pandas as pd
+
+    types = _game_types()
+    data: dict[str, Any] = {}
+    for key in GAME_RECORD_FIELDS:
+        col = columns[key]
+        if key == "targets":
+            col = [[dict(t) for t in ts] if ts else [] for ts in col]
+        elif key == "versions":
+            col = [json.dumps(v, sort_keys=True) if v else None for v in col]
+        dtype = types.get(key)
+        data[key] = pd.array(col, dtype=dtype) if dtype else _objects(col)
+    return pd.DataFrame(data, columns=list(GAME_RECORD_FIELDS))
+
+
+def _objects(values: list[Any]):
+    import numpy as np
+
+    out = np.empty(len(values), dtype=object)
+    out[:] = values
+    return out
 
 
 def load_records(path: str | os.PathLike[str]) -> pd.DataFrame:
@@ -179,7 +372,8 @@ def load_records(path: str | os.PathLike[str]) -> pd.DataFrame:
     >>> len(df), int(df.loc[0, "n_sensors"]), bool(df.loc[0, "terminated"])
     (1, 9, True)
     """
-    return records_frame(read_record_dicts(path))
+    recs, columns = _read(path, "path")
+    return records_frame(recs) if columns is None else _columns_frame(columns)
 
 
 #: The game columns repeated in every row of :func:`target_table`.
