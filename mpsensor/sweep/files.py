@@ -196,7 +196,8 @@ def _time_problems(rec: Mapping[str, Any], where: str) -> list[Problem]:
         for key in _TIME_FIELDS
         if isinstance(rec.get(key), (int, float)) and rec[key] < 0
     ]
-    for i, t in enumerate(rec.get("targets") or ()):
+    targets = rec.get("targets")
+    for i, t in enumerate(targets if isinstance(targets, (list, tuple)) else ()):
         if not isinstance(t, Mapping):
             out.append(Problem(f"{where}.targets[{i}]", t, "must be a target record (a mapping)"))
             continue
@@ -213,11 +214,12 @@ def _check_each(recs: Sequence[Mapping[str, Any]], numbers: Sequence[int], path:
     record's problems, its fields named ``line <number>.<field>``."""
     for number, rec in zip(numbers, recs, strict=True):
         problems = _time_problems(rec, "record")
-        if not problems:
-            try:
-                GameRecord.from_dict(rec)
-            except InvalidArgumentError as exc:
-                problems = exc.problems
+        try:
+            GameRecord.from_dict(rec)
+        except InvalidArgumentError as exc:
+            problems = [*exc.problems, *problems]
+        except TypeError:  # a target that is not a mapping: named above
+            pass
         if problems:
             err = InvalidArgumentError(
                 [
