@@ -373,6 +373,7 @@ def game_figures(result, out_dir: str | Path, *, dpi: int = 120) -> list[Path]:
     if len(times) == 0:
         raise ValueError("result: has no stored states (times is empty)")
     written = []
+    fig = None
     for stem, kind, what in GAME_FIGURES:
         if kind is None and stem.endswith("placement"):
             t_state = float(times[0])
@@ -394,7 +395,17 @@ def game_figures(result, out_dir: str | Path, *, dpi: int = 120) -> list[Path]:
             # Events happen inside a step; its end state shows their effect.
             i = int(np.searchsorted(times, t - 1e-9 * max(1.0, abs(t)), side="left"))
             t_state = float(times[min(i, len(times) - 1)])
-        fig = _game_figure(result, t_state, title)
+        if fig is None:
+            fig = _game_figure(result, t_state, title)
+        else:  # the same figure, axes and legend: only the snapshot and the title change
+            ax = fig.axes[0]
+            for artist in [*ax.lines, *ax.patches, *ax.texts, *ax.collections, *ax.images]:
+                artist.remove()
+            game_snapshot(ax, result, t_state)
+            fig.suptitle(title, fontsize=9)
+            # the constrained layout starts again from the grid's position, as on a new figure
+            ax.set_position(ax.get_subplotspec().get_position(fig))
+            ax.set_in_layout(True)
         path = out / f"{stem}.png"
         fig.savefig(path, dpi=dpi)
         written.append(path)
