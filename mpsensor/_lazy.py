@@ -9,6 +9,7 @@ first used, so that ``import mpsensor`` is cheap and importing one leaf (say
 from __future__ import annotations
 
 import importlib
+import importlib.util
 from collections.abc import Callable, Mapping
 from typing import Any
 
@@ -28,6 +29,7 @@ def lazy_namespace(
         Exported name -> the module that defines it.
     namespace : dict
         The package's ``globals()``; a name, once loaded, is stored there.
+        A name that is not exported but is a submodule imports it.
 
     Returns
     -------
@@ -37,6 +39,10 @@ def lazy_namespace(
     def __getattr__(name: str) -> Any:
         module = names.get(name)
         if module is None:
+            # a submodule not imported yet (``import pkg`` then ``pkg.sub``), as
+            # with an eager ``__init__`` that imported it
+            if not name.startswith("_") and importlib.util.find_spec(f"{package}.{name}"):
+                return importlib.import_module(f"{package}.{name}")
             raise AttributeError(f"module {package!r} has no attribute {name!r}")
         value = getattr(importlib.import_module(module), name)
         namespace[name] = value

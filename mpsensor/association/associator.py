@@ -12,7 +12,6 @@ from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.optimize import linear_sum_assignment
 
 from mpsensor._validation import check_instance, fail
 from mpsensor.association.base import TrackerBase
@@ -597,3 +596,11 @@ class Associator(TrackerBase, LegSteps):
             self._estimates.clear()
         self._estimates[key] = est
         return est
+
+
+def linear_sum_assignment(cost):  # noqa: ANN001, ANN201 - scipy's, imported when first needed
+    """:func:`scipy.optimize.linear_sum_assignment` (scipy.optimize costs a
+    second at start-up, so it is imported on the first assignment)."""
+    from scipy.optimize import linear_sum_assignment as lsa
+
+    return lsa(cost)

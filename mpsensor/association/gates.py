@@ -40,7 +40,6 @@ from collections.abc import Sequence
 from typing import NamedTuple
 
 import numpy as np
-from scipy.stats import chi2, norm
 
 from mpsensor._validation import check_instance, fail
 from mpsensor.association.records import LENGTH_RTOL, AssociationSettings, check_records
@@ -97,7 +96,26 @@ def fit_line(t: np.ndarray, z: np.ndarray) -> Line:
 
 @functools.lru_cache(maxsize=512)
 def _chi2(p: float, dof: int) -> float:
+    # scipy.stats.chi2.ppf's own formula for 0 < p < 1, dof > 0 (the same
+    # float), without importing scipy.stats (a second at start-up)
+    if dof > 0 and 0.0 < p < 1.0:
+        from scipy.special import gammaincinv
+
+        return float(2 * gammaincinv(dof / 2, p))
+    from scipy.stats import chi2
+
     return float(chi2.ppf(p, dof))
+
+
+def _norm_ppf(q: float) -> float:
+    # scipy.stats.norm.ppf's own formula for 0 < q < 1 (the same float)
+    if 0.0 < q < 1.0:
+        from scipy.special import ndtri
+
+        return float(ndtri(q))
+    from scipy.stats import norm
+
+    return float(norm.ppf(q))
 
 
 def depth(q: np.ndarray, side: float) -> float:
@@ -117,7 +135,7 @@ class Gates:
         self.settings = check_instance("settings", settings, AssociationSettings)
         self.tol = LENGTH_RTOL * settings.side
         self.g2 = _chi2(settings.gate_probability, 2)  # squared 2-D gate
-        self.g1 = float(norm.ppf(0.5 + 0.5 * settings.gate_probability))  # 1-D gate
+        self.g1 = _norm_ppf(0.5 + 0.5 * settings.gate_probability)  # 1-D gate
 
     def n_times(self, t: np.ndarray) -> int:
         """Distinct detection times (closer than ``time_tol``: one), by

@@ -46,7 +46,6 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from scipy.optimize import linear_sum_assignment
 
 from mpsensor._validation import check_positive, fail
 from mpsensor.association.records import Track, check_records
@@ -371,3 +370,11 @@ def mot_metrics(
         fragmentations=frags,
         n_frames=len(frames),
     )
+
+
+def linear_sum_assignment(cost):  # noqa: ANN001, ANN201 - scipy's, imported when first needed
+    """:func:`scipy.optimize.linear_sum_assignment` (scipy.optimize costs a
+    second at start-up, so it is imported on the first assignment)."""
+    from scipy.optimize import linear_sum_assignment as lsa
+
+    return lsa(cost)

@@ -44,27 +44,63 @@ Coverage settings
 
 from __future__ import annotations
 
-from mpsensor.coverage.cones import INSIDE_RTOL, coverage_cones
-from mpsensor.coverage.discrete import CoverageProfile
-from mpsensor.coverage.gradient import CoverageGradient
-from mpsensor.coverage.intercepts import MAX_STEPS_PER_SIDE, BoundaryIntercepts, boundary_intercepts
-from mpsensor.coverage.measures import MAX_INCLUSION_EXCLUSION_SUBSETS, METHODS, CoverageMethod
-from mpsensor.coverage.montecarlo import MonteCarloEstimate
-from mpsensor.coverage.problem import CoverageProblem
-from mpsensor.coverage.report import CoverageReport, coverage_report
-from mpsensor.coverage.verbs import (
-    coverage_gain,
-    coverage_profile,
-    track_coverage,
-    track_coverage_gradient,
-    track_coverage_montecarlo,
-)
-from mpsensor.scenario import (
-    CoverageModel,
-    CoverageSettings,
-    TrackGeometry,
-)
-from mpsensor.scenario.settings import LIMIT, BoundaryLimit
+from typing import TYPE_CHECKING
+
+from mpsensor._lazy import lazy_namespace
+
+if TYPE_CHECKING:
+    from mpsensor.coverage.cones import INSIDE_RTOL, coverage_cones
+    from mpsensor.coverage.discrete import CoverageProfile
+    from mpsensor.coverage.gradient import CoverageGradient
+    from mpsensor.coverage.intercepts import (
+        MAX_STEPS_PER_SIDE,
+        BoundaryIntercepts,
+        boundary_intercepts,
+    )
+    from mpsensor.coverage.measures import MAX_INCLUSION_EXCLUSION_SUBSETS, METHODS, CoverageMethod
+    from mpsensor.coverage.montecarlo import MonteCarloEstimate
+    from mpsensor.coverage.problem import CoverageProblem
+    from mpsensor.coverage.report import CoverageReport, coverage_report
+    from mpsensor.coverage.verbs import (
+        coverage_gain,
+        coverage_profile,
+        track_coverage,
+        track_coverage_gradient,
+        track_coverage_montecarlo,
+    )
+    from mpsensor.scenario import (
+        CoverageModel,
+        CoverageSettings,
+        TrackGeometry,
+    )
+    from mpsensor.scenario.settings import LIMIT, BoundaryLimit
+
+_LAZY = {
+    "INSIDE_RTOL": "mpsensor.coverage.cones",
+    "coverage_cones": "mpsensor.coverage.cones",
+    "CoverageProfile": "mpsensor.coverage.discrete",
+    "CoverageGradient": "mpsensor.coverage.gradient",
+    "MAX_STEPS_PER_SIDE": "mpsensor.coverage.intercepts",
+    "BoundaryIntercepts": "mpsensor.coverage.intercepts",
+    "boundary_intercepts": "mpsensor.coverage.intercepts",
+    "MAX_INCLUSION_EXCLUSION_SUBSETS": "mpsensor.coverage.measures",
+    "METHODS": "mpsensor.coverage.measures",
+    "CoverageMethod": "mpsensor.coverage.measures",
+    "MonteCarloEstimate": "mpsensor.coverage.montecarlo",
+    "CoverageProblem": "mpsensor.coverage.problem",
+    "CoverageReport": "mpsensor.coverage.report",
+    "coverage_report": "mpsensor.coverage.report",
+    "coverage_gain": "mpsensor.coverage.verbs",
+    "coverage_profile": "mpsensor.coverage.verbs",
+    "track_coverage": "mpsensor.coverage.verbs",
+    "track_coverage_gradient": "mpsensor.coverage.verbs",
+    "track_coverage_montecarlo": "mpsensor.coverage.verbs",
+    "CoverageModel": "mpsensor.scenario",
+    "CoverageSettings": "mpsensor.scenario",
+    "TrackGeometry": "mpsensor.scenario",
+    "LIMIT": "mpsensor.scenario.settings",
+    "BoundaryLimit": "mpsensor.scenario.settings",
+}
 
 __all__ = [
     "INSIDE_RTOL",
@@ -92,3 +128,5 @@ __all__ = [
     "track_coverage_gradient",
     "track_coverage_montecarlo",
 ]
+
+__getattr__, __dir__ = lazy_namespace(__name__, _LAZY, globals())

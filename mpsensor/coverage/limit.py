@@ -11,7 +11,6 @@ import warnings
 from typing import Any
 
 import numpy as np
-from scipy import integrate
 
 from mpsensor.coverage.discrete import _fractions
 from mpsensor.coverage.intercepts import _side_line
@@ -54,6 +53,8 @@ def _coverage_limit(
             b = np.empty((1, 2))
             b[0, axis], b[0, 1 - axis] = value, s
             return float(_fractions(b, normal, positions, radii, problem, method)[0])
+
+        from scipy import integrate  # here: scipy.integrate costs start-up time
 
         bps = _side_breakpoints(positions, radii, side, s_index)
         with warnings.catch_warnings():

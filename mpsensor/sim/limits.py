@@ -19,7 +19,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from mpsensor._validation import check_instance, fail
-from mpsensor.placement import place_scenario
 from mpsensor.scenario import GameConfig, Scenario
 from mpsensor.sim.policies import Policy, policy_from_name
 from mpsensor.sim.records import PlacementSummary
@@ -120,6 +119,8 @@ def prepare_game(
     placement = None
     place_time = 0.0
     if config.placement is not None:
+        from mpsensor.placement import place_scenario  # here: scipy.optimize costs start-up time
+
         placed = place_scenario(
             scenario,
             config.placement,

@@ -37,7 +37,6 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 import shapely
-from scipy.spatial import cKDTree
 
 from mpsensor._validation import check_choice
 from mpsensor.channel import ChannelResult, PursuitPlan
@@ -168,6 +167,8 @@ def _covers(centres: np.ndarray, points: np.ndarray, footprint: Footprint) -> np
         return out
     if type(footprint) is not DiskFootprint:
         return footprint.contains(centres[:, None, :], points[None, :, :])
+    from scipy.spatial import cKDTree  # here: scipy.spatial costs start-up time
+
     near = cKDTree(points).query_ball_point(centres, footprint.radius)
     rows = np.repeat(np.arange(len(centres)), [len(n) for n in near])
     out[rows, np.concatenate(near).astype(int)] = True
