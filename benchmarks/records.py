@@ -47,6 +47,8 @@ else:
 t0 = time.perf_counter()
 df = read(path)
 print(time.perf_counter() - t0)
+import mpsensor
+print(mpsensor.__file__, file=sys.stderr)
 if len(sys.argv) > 3:
     df.to_pickle(sys.argv[3])
 """
@@ -58,7 +60,12 @@ def _timed(how: str, tree: Path, path: Path, pickle_to: Path | None = None) -> f
     if pickle_to is not None:
         args.append(str(pickle_to))
     env = dict(os.environ, PYTHONPATH=str(tree))
-    res = subprocess.run(args, env=env, cwd=ROOT, capture_output=True, text=True, check=True)
+    # run outside the repository: ``python -c`` puts the working directory first on sys.path
+    res = subprocess.run(
+        args, env=env, cwd=tempfile.gettempdir(), capture_output=True, text=True, check=True
+    )
+    if how == "mpsensor" and not res.stderr.strip().startswith(str(tree)):
+        raise RuntimeError(f"{tree}: the interpreter imports {res.stderr.strip()}")
     return float(res.stdout.strip().splitlines()[-1])
 
 

@@ -56,10 +56,11 @@ def _env(tree: Path) -> dict[str, str]:
     return dict(os.environ, PYTHONPATH=str(tree))
 
 
-def _wall(args: list[str], tree: Path) -> float:
-    """Wall time of a fresh interpreter running ``args``, s."""
+def _wall(args: list[str], tree: Path, cwd: Path) -> float:
+    """Wall time of a fresh interpreter running ``args`` in ``cwd``, s (``cwd``
+    outside the repository: ``python -c`` and ``-m`` put it first on sys.path)."""
     t0 = time.perf_counter()
-    subprocess.run(args, env=_env(tree), cwd=ROOT, capture_output=True, text=True, check=True)
+    subprocess.run(args, env=_env(tree), cwd=cwd, capture_output=True, text=True, check=True)
     return time.perf_counter() - t0
 
 
@@ -68,18 +69,24 @@ def measure(tree: Path, tmp: Path, tag: str) -> dict[str, float]:
     py = sys.executable
     out = tmp / f"run_{tag}"
     figs = tmp / f"figs_{tag}"
+    check = "import mpsensor, sys; print(mpsensor.__file__)"
+    where = subprocess.run(
+        [py, "-c", check], env=_env(tree), cwd=tmp, capture_output=True, text=True
+    )
+    if not where.stdout.startswith(str(tree)):
+        raise RuntimeError(f"{tree}: the interpreter imports {where.stdout.strip()}")
     res = subprocess.run(
         [py, "-c", _FIGURES, str(ROOT / SCENARIO), str(figs)],
         env=_env(tree),
-        cwd=ROOT,
+        cwd=tmp,
         capture_output=True,
         text=True,
         check=True,
     )
     return {
-        "import_envs_s": _wall([py, "-c", "import mpsensor.envs"], tree),
+        "import_envs_s": _wall([py, "-c", "import mpsensor.envs"], tree, tmp),
         "run_scenario2_s": _wall(
-            [py, "-m", "mpsensor.cli", "run", str(ROOT / SCENARIO), "--out", str(out)], tree
+            [py, "-m", "mpsensor.cli", "run", str(ROOT / SCENARIO), "--out", str(out)], tree, tmp
         ),
         "game_figures_s": float(res.stdout.strip().splitlines()[-1]),
     }
