@@ -17,6 +17,7 @@ from mpsensor._validation import check_instance, fail
 from mpsensor.association.base import TrackerBase
 from mpsensor.association.gates import Line
 from mpsensor.association.manoeuvre import LEFT_S, LegSteps, h_legs, h_members
+from mpsensor.association.mot import _linear_sum_assignment as linear_sum_assignment
 from mpsensor.association.records import (
     AssociationSettings,
     AssociationUpdate,
@@ -596,11 +597,3 @@ class Associator(TrackerBase, LegSteps):
             self._estimates.clear()
         self._estimates[key] = est
         return est
-
-
-def linear_sum_assignment(cost):  # noqa: ANN001, ANN201 - scipy's, imported when first needed
-    """:func:`scipy.optimize.linear_sum_assignment` (scipy.optimize costs a
-    second at start-up, so it is imported on the first assignment)."""
-    from scipy.optimize import linear_sum_assignment as lsa
-
-    return lsa(cost)

@@ -173,7 +173,7 @@ def _assign(x: np.ndarray, y: np.ndarray, c: float, p: float) -> tuple[np.ndarra
     if len(x) == 0 or len(y) == 0:
         return np.zeros(0), []
     d = np.linalg.norm(x[:, None, :] - y[None, :, :], axis=2)
-    rows, cols = linear_sum_assignment(np.minimum(d, c) ** p)
+    rows, cols = _linear_sum_assignment(np.minimum(d, c) ** p)
     return d[rows, cols], list(zip(rows.tolist(), cols.tolist(), strict=True))
 
 
@@ -372,7 +372,7 @@ def mot_metrics(
     )
 
 
-def linear_sum_assignment(cost):  # noqa: ANN001, ANN201 - scipy's, imported when first needed
+def _linear_sum_assignment(cost):  # noqa: ANN001, ANN202 - scipy's, imported when first needed
     """:func:`scipy.optimize.linear_sum_assignment` (scipy.optimize costs a
     second at start-up, so it is imported on the first assignment)."""
     from scipy.optimize import linear_sum_assignment as lsa
