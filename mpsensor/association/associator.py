@@ -12,12 +12,12 @@ from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.optimize import linear_sum_assignment
 
 from mpsensor._validation import check_instance, fail
 from mpsensor.association.base import TrackerBase
 from mpsensor.association.gates import Line
 from mpsensor.association.manoeuvre import KEPT, LegSteps, h_legs, h_members
+from mpsensor.association.mot import _linear_sum_assignment as linear_sum_assignment
 from mpsensor.association.records import (
     AssociationSettings,
     AssociationUpdate,

@@ -46,7 +46,6 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from scipy.optimize import linear_sum_assignment
 
 from mpsensor._validation import check_positive, fail
 from mpsensor.association.records import Track, check_records
@@ -174,7 +173,7 @@ def _assign(x: np.ndarray, y: np.ndarray, c: float, p: float) -> tuple[np.ndarra
     if len(x) == 0 or len(y) == 0:
         return np.zeros(0), []
     d = np.linalg.norm(x[:, None, :] - y[None, :, :], axis=2)
-    rows, cols = linear_sum_assignment(np.minimum(d, c) ** p)
+    rows, cols = _linear_sum_assignment(np.minimum(d, c) ** p)
     return d[rows, cols], list(zip(rows.tolist(), cols.tolist(), strict=True))
 
 
@@ -371,3 +370,11 @@ def mot_metrics(
         fragmentations=frags,
         n_frames=len(frames),
     )
+
+
+def _linear_sum_assignment(cost):  # noqa: ANN001, ANN202 - scipy's, imported when first needed
+    """:func:`scipy.optimize.linear_sum_assignment` (scipy.optimize costs a
+    second at start-up, so it is imported on the first assignment)."""
+    from scipy.optimize import linear_sum_assignment as lsa
+
+    return lsa(cost)
