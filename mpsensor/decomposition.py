@@ -55,6 +55,7 @@ from mpsensor._validation import (
 from mpsensor.footprint import DiskFootprint, Footprint
 from mpsensor.geometry import c_obstacle
 from mpsensor.scenario import Platform, Workspace
+from mpsensor.trapezoidal import trapezoids
 
 __all__ = ["CellDecomposition", "c_target", "configuration_space", "decompose", "map_cell_centre"]
 
@@ -354,6 +355,7 @@ def decompose(
     *,
     quad_segs: int = 8,
     merge: bool = True,
+    method: str = "slab",
 ) -> CellDecomposition:
     """Decompose :math:`\\mathcal C_{free}` into void and observation cells (sec. 3.2).
 
@@ -374,7 +376,14 @@ def decompose(
     quad_segs : int
         Segments per quarter circle of the inscribed pill polygons.
     merge : bool
-        Merge horizontally adjacent trapezoids while the union stays convex.
+        Merge horizontally adjacent trapezoids while the union stays convex
+        (``method="slab"``).
+    method : {"slab", "sweep"}
+        ``"slab"`` (the default): walls through every vertex across all of
+        S, shapely overlays slab by slab, then merged.  ``"sweep"``: the
+        sweep-line vertical decomposition of :mod:`mpsensor.trapezoidal`
+        (walls only up to the nearest segment, O(n log n) events), the same
+        free area and connectivity, other cells.
 
     Returns
     -------
@@ -396,6 +405,8 @@ def decompose(
     if platform is not None:
         check_instance("platform", platform, Platform, "Platform or None")
     footprint = _footprint(radius)
+    if method not in ("slab", "sweep"):
+        fail("method", 'must be "slab" or "sweep"', repr(method))
     quad_segs = check_int("quad_segs", quad_segs, minimum=1)
     side = workspace.side
     a_tol = REL_TOL * side * side
@@ -413,6 +424,9 @@ def decompose(
         pill = footprint.grow(seg, quad_segs=quad_segs).intersection(cspace)
         ctargets.append(pill if pill.area > a_tol else None)
     live = [(j, p) for j, p in enumerate(ctargets) if p is not None]
+    if method == "sweep":
+        graph = _sweep_graph(cspace, cobs, live, REL_TOL * side)
+        return CellDecomposition(graph, free, cobs, ctargets, cspace)
 
     walls = _slab_walls(cspace, cobs, [p for _, p in live], REL_TOL * side)
     _, y0, _, y1 = cspace.bounds
@@ -450,6 +464,44 @@ def decompose(
         cells = _merge(cells, slab_of, walls, a_tol, REL_TOL * side)
 
     return CellDecomposition(_cell_graph(cells, REL_TOL * side), free, cobs, ctargets, cspace)
+
+
+def _sweep_graph(cspace, cobs, live, l_tol: float) -> nx.Graph:
+    """The connectivity graph of the sweep-line trapezoids (free ones, labelled)."""
+    clipped = [p for p in (c.intersection(cspace) for c in cobs) if p.area > 0]
+    tz = trapezoids([cspace, *clipped, *(p for _, p in live)], l_tol)
+    polys = tz.polygons
+    cen = shapely.centroid(polys)
+    keep = shapely.area(polys) > 0
+    if cobs:
+        hit = shapely.STRtree(cobs).query(cen, predicate="within")[0]
+        keep[hit] = False
+    labels: list[set[int]] = [set() for _ in polys]
+    if live:
+        pt, pj = shapely.STRtree([p for _, p in live]).query(cen, predicate="within")
+        for t, j in zip(pt.tolist(), pj.tolist(), strict=True):
+            labels[t].add(live[j][0])
+    ids = np.full(len(polys), -1, dtype=np.intp)
+    ids[keep] = np.arange(int(keep.sum()))
+    xy = shapely.get_coordinates(cen)
+    areas = shapely.area(polys)
+    g = nx.Graph()
+    for t in np.flatnonzero(keep).tolist():
+        lab = frozenset(labels[t])
+        g.add_node(
+            int(ids[t]),
+            polygon=polys[t],
+            kind="observation" if lab else "void",
+            centroid=xy[t].copy(),
+            track=lab,
+            area=float(areas[t]),
+        )
+    a, b = ids[tz.arcs[:, 0]], ids[tz.arcs[:, 1]]
+    ok = (a >= 0) & (b >= 0)
+    dist = np.linalg.norm(xy[tz.arcs[:, 0]] - xy[tz.arcs[:, 1]], axis=1)
+    for i, j, portal, d in zip(a[ok], b[ok], tz.portals[ok], dist[ok], strict=True):
+        g.add_edge(int(i), int(j), portal=portal, distance=float(d))
+    return g
 
 
 def _slab_walls(cspace: Polygon, cobs: list[Polygon], pills: list[Polygon], l_tol: float):

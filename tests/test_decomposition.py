@@ -53,8 +53,19 @@ def workspaces(draw):
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(workspaces())
 def test_decomposition_invariants(case):
+    _check_invariants(case, "slab")
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(workspaces())
+def test_sweep_decomposition_invariants(case):
+    """The sweep-line decomposition has the same invariants as the slab one."""
+    _check_invariants(case, "sweep")
+
+
+def _check_invariants(case, method):
     ws, platform, radius, tracks = case
-    dec = decompose(ws, platform, radius, tracks)
+    dec = decompose(ws, platform, radius, tracks, method=method)
     polys = dec.polygons
     side_tol = 1e-9 * L * L
     # free space rebuilt independently: C minus the obstacles grown by the platform
@@ -108,8 +119,14 @@ def test_decomposition_invariants(case):
         for end in e["portal"]:
             assert polys[i].boundary.distance(shapely.Point(end)) <= 1e-7 * L
             assert polys[j].boundary.distance(shapely.Point(end)) <= 1e-7 * L
-    for i, j in zip(a, b, strict=True):  # and every such pair is an arc
-        if i < j and shared_length(i, j) > 1e-6:
+    # and every such pair is an arc.  The sweep's cells meet exactly (to
+    # rounding: shared walls are the same floats), so a tighter band there: a
+    # 1e-9 L band also counts the steep sides of a thin triangle that touches
+    # a wall at one vertex (the apex of a C-target's leftmost arc).
+    band = 1e-9 * L if method == "slab" else 1e-12 * L
+    for i, j in zip(a, b, strict=True):
+        touch = polys[i].boundary.intersection(polys[j].boundary.buffer(band)).length
+        if i < j and touch > 1e-6:
             assert dec.graph.has_edge(int(i), int(j))
     if free.geom_type == "Polygon":  # G connected when C_free is
         assert nx.is_connected(dec.graph)
@@ -164,7 +181,8 @@ def test_bad_arguments():
 @given(workspaces())
 def test_decomposition_invariants_many_examples(case):
     """The same invariants on 300 random workspaces (``pytest -m slow``)."""
-    test_decomposition_invariants.hypothesis.inner_test(case)
+    _check_invariants(case, "slab")
+    _check_invariants(case, "sweep")
 
 
 # ---------------------------------------------------------------- free_start, to_dict
