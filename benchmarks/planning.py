@@ -12,9 +12,15 @@ N = 50, k = 3, r = 5 km, L = 100 km took 0.797 s; pursuit A* took
 2. the reward step against evaluating P_S^k from scratch for every
    observation cell (sweep, and the paper's cone union), target >= 100x;
 3. pursuit A* on random obstacle workspaces of ~340 and ~9,600 cells;
-   target <= 20 ms on the ~9,600-node graph.
+   target <= 20 ms on the ~9,600-node graph;
+4. (issue 23) the decomposition of the same random fields, today's slab
+   method against the sweep-line method, side by side: times, cells, arcs,
+   free area (1e-9 relative), reachability of 1,000 random point pairs, and
+   the pursuit path lengths (within 1 %); target <= 1 s and >= 20x on the
+   1,400-obstacle field.
 
-Run: ``python benchmarks/planning.py`` (``--quick`` for a smoke run).
+Run: ``python benchmarks/planning.py`` (``--quick`` for a smoke run;
+``--decomposition`` for part 4 alone).
 """
 
 from __future__ import annotations
@@ -24,6 +30,7 @@ import json
 import math
 import platform
 import statistics
+import subprocess
 import sys
 import time
 from datetime import UTC, datetime
@@ -85,13 +92,120 @@ def random_workspace(n, side=100_000.0, seed=0):
     return Workspace(side, [Obstacle(np.asarray(p.exterior.coords)[:-1]) for p in obs])
 
 
+def _git_commit() -> str:
+    out = subprocess.run(
+        ["git", "rev-parse", "HEAD"], capture_output=True, text=True, cwd=ROOT, check=False
+    )
+    dirty = subprocess.run(
+        ["git", "status", "--porcelain", "--untracked-files=no"],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        check=False,
+    )
+    return out.stdout.strip() + ("+dirty" if dirty.stdout.strip() else "")
+
+
+def reachability_and_paths(decs, side, n_pairs, n_paths, seed=2):
+    """Compare decompositions on random point pairs of S.
+
+    Reachable = both points in C_free (located) and in one connected component.
+    Path lengths (pursuit waypoints) are compared on the first ``n_paths``
+    pairs reachable in all.
+    """
+    rng = np.random.default_rng(seed)
+    pts = rng.uniform(0.0, side, (n_pairs, 2, 2))
+    answers = []
+    for d in decs:
+        comp = np.full(d.graph.number_of_nodes(), -1)
+        for k, cc in enumerate(nx.connected_components(d.graph)):
+            comp[list(cc)] = k
+        a, b = d.locate(pts[:, 0]), d.locate(pts[:, 1])
+        ok = (a >= 0) & (b >= 0)
+        answers.append(ok & (comp[np.maximum(a, 0)] == comp[np.maximum(b, 0)]))
+    same = np.all([ans == answers[0] for ans in answers], axis=0)
+    both = np.flatnonzero(np.all(answers, axis=0))[:n_paths]
+    lengths = np.array([[plan_pursuit_path(d, *pts[i]).length for i in both] for d in decs])
+    rel = np.abs(lengths[1:] / lengths[0] - 1.0) if len(both) else np.zeros((len(decs) - 1, 0))
+    return {
+        "pairs": n_pairs,
+        "reachable": int(answers[0].sum()),
+        "same_answer": int(same.sum()),
+        "paths_compared": len(both),
+        "path_rel_diff_median": float(np.median(rel)) if rel.size else 0.0,
+        "path_rel_diff_max": float(rel.max()) if rel.size else 0.0,
+        "paths_over_1pct": int((rel > 0.01).sum()),
+        "path_length_ratio_median": float(np.median(lengths[1:] / lengths[0])) if rel.size else 1,
+    }
+
+
+def compare_decompositions(n_obs, reps, n_pairs, n_paths):
+    """Part 4: slab vs sweep on one random field, side by side."""
+    ws = random_workspace(n_obs)
+    plat = Platform.square(10.0)
+    out = {"obstacles": len(ws.obstacles)}
+    decs = []
+    for method, r in (("slab", 1 if n_obs > 500 else reps), ("sweep", reps)):
+        ts = []
+        for _ in range(r):
+            t = time.perf_counter()
+            d = decompose(ws, plat, 5000.0, method=method)
+            ts.append(time.perf_counter() - t)
+        g = d.graph
+        out[method] = {
+            "median_s": statistics.median(ts),
+            "times_s": ts,
+            "nodes": g.number_of_nodes(),
+            "arcs": g.number_of_edges(),
+            "arcs_per_node": g.number_of_edges() / g.number_of_nodes(),
+            "area": float(sum(a for _, a in g.nodes(data="area"))),
+            "components": nx.number_connected_components(g),
+        }
+        decs.append(d)
+    a0 = out["slab"]["area"]
+    out["area_rel_diff"] = abs(out["sweep"]["area"] - a0) / a0
+    out["free_space_area_rel_diff"] = abs(out["sweep"]["area"] - decs[0].free_space.area) / a0
+    out["speedup"] = out["slab"]["median_s"] / out["sweep"]["median_s"]
+    out["agreement"] = reachability_and_paths(decs, ws.side, n_pairs, n_paths)
+    return out
+
+
+def part4(quick, reps, n_pairs, n_paths):
+    """Print and return part 4 (slab vs sweep decomposition)."""
+    res = {}
+    print(
+        f"{'field':<16} {'slab s':>9} {'sweep s':>9} {'speed-up':>9} {'nodes':>13} "
+        f"{'arcs/node':>11} {'area diff':>10} {'reach same':>11} {'path diff med/max':>18}"
+    )
+    for n_obs in (50, 300) if quick else (50, 1400):
+        r = compare_decompositions(n_obs, reps, n_pairs, n_paths)
+        res[f"{n_obs} obstacles"] = r
+        a, sl, sw = r["agreement"], r["slab"], r["sweep"]
+        print(
+            f"{n_obs:>5} obstacles {sl['median_s']:>9.3f} {sw['median_s']:>9.3f} "
+            f"{r['speedup']:>8.1f}x {sl['nodes']:>6}/{sw['nodes']:<6} "
+            f"{sl['arcs_per_node']:>5.2f}/{sw['arcs_per_node']:<5.2f} {r['area_rel_diff']:>10.1e} "
+            f"{a['same_answer']:>5}/{a['pairs']:<5} "
+            f"{a['path_rel_diff_median']:>8.2%}/{a['path_rel_diff_max']:.2%}"
+        )
+        if n_obs >= 1400:
+            ok = sw["median_s"] <= 1.0 and r["speedup"] >= 20
+            print(f"   target <= 1 s and >= 20x: {'PASS' if ok else 'MISS'}")
+    return res
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="few repeats, smaller graphs")
     ap.add_argument("--repeats", type=int, default=None)
     ap.add_argument("--out", default=None)
+    ap.add_argument("--decomposition", action="store_true", help="part 4 alone")
+    ap.add_argument("--pairs", type=int, default=1000, help="point pairs of part 4")
+    ap.add_argument("--paths", type=int, default=200, help="path lengths compared in part 4")
     args = ap.parse_args(argv)
     reps = args.repeats or (3 if args.quick else 15)
+    if args.decomposition:
+        return _main_part4(args, reps)
     out = Path(
         args.out
         or ROOT
@@ -328,6 +442,34 @@ def main(argv=None):
     out.write_text(json.dumps(results, indent=2))
     print(f"\nJSON written to {out}")
     print("Reproduce with: python benchmarks/planning.py" + (" --quick" if args.quick else ""))
+
+
+def _main_part4(args, reps):
+    import os
+
+    load = os.getloadavg()
+    print(f"load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f} (2 cores; not quiet)")
+    res = part4(args.quick, min(reps, 5), args.pairs, args.paths)
+    out = Path(
+        args.out
+        or ROOT / "benchmarks" / "results" / f"decomposition{'_quick' if args.quick else ''}.json"
+    )
+    doc = {
+        "date": datetime.now(UTC).isoformat(),
+        "command": " ".join([Path(sys.executable).name, *sys.argv]),
+        "commit": _git_commit(),
+        "load_average": load,
+        "machine": {
+            "platform": platform.platform(),
+            "python": platform.python_version(),
+            "shapely": shapely.__version__,
+            "networkx": nx.__version__,
+        },
+        "fields": res,
+    }
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(doc, indent=2))
+    print(f"JSON written to {out}")
 
 
 if __name__ == "__main__":

@@ -140,15 +140,20 @@ class _Sweep:
                 j += 1
 
 
-def _edge_arcs(sw: _Sweep, traps: np.ndarray) -> list[tuple[int, int, float, float, float, float]]:
-    """Arcs across the segments: a trapezoid below and one above, x overlap > 0."""
-    out = []
-    order = np.argsort(traps[:, 0], kind="stable")
+def _edge_arcs(seg: np.ndarray, traps: np.ndarray, l_tol: float) -> np.ndarray:
+    """Arcs across the segments: a trapezoid below and one above, x overlap > 0.
+
+    Returns shape (m, 6): the two trapezoids, then the portal (x0, y0, x1, y1).
+    """
+    xl, xr = traps[:, 0].tolist(), traps[:, 1].tolist()
     below: dict[int, list[int]] = {}
     above: dict[int, list[int]] = {}
-    for t in order.tolist():
-        below.setdefault(int(traps[t, 3]), []).append(t)
-        above.setdefault(int(traps[t, 2]), []).append(t)
+    order = np.argsort(traps[:, 0], kind="stable").tolist()
+    bottoms, tops = traps[:, 2].astype(np.intp).tolist(), traps[:, 3].astype(np.intp).tolist()
+    for t in order:
+        below.setdefault(tops[t], []).append(t)
+        above.setdefault(bottoms[t], []).append(t)
+    out: list[tuple[int, int, int, float, float]] = []
     for e, lows in below.items():
         highs = above.get(e)
         if not highs:
@@ -156,18 +161,19 @@ def _edge_arcs(sw: _Sweep, traps: np.ndarray) -> list[tuple[int, int, float, flo
         i = j = 0
         while i < len(lows) and j < len(highs):
             a, b = lows[i], highs[j]
-            xa = max(traps[a, 0], traps[b, 0])
-            xb = min(traps[a, 1], traps[b, 1])
-            if xb - xa > sw.l_tol:
-                sw.x = xa
-                ya = sw.y_at(e)
-                sw.x = xb
-                out.append((a, b, xa, ya, xb, sw.y_at(e)))
-            if traps[a, 1] < traps[b, 1]:
+            xa, xb = max(xl[a], xl[b]), min(xr[a], xr[b])
+            if xb - xa > l_tol:
+                out.append((a, b, e, xa, xb))
+            if xr[a] < xr[b]:
                 i += 1
             else:
                 j += 1
-    return out
+    if not out:
+        return np.zeros((0, 6))
+    arr = np.array(out)
+    e = arr[:, 2].astype(np.intp)
+    ya, yb = _y_at(seg, e, arr[:, 3]), _y_at(seg, e, arr[:, 4])
+    return np.column_stack([arr[:, :2], arr[:, 3], ya, arr[:, 4], yb])
 
 
 def trapezoids(boundaries: Sequence[Polygon], l_tol: float) -> Trapezoids:
@@ -200,8 +206,9 @@ def trapezoids(boundaries: Sequence[Polygon], l_tol: float) -> Trapezoids:
     for i, x in enumerate(xs.tolist()):
         sw.event(x, ys_of[i], ev_start[i])
     traps = np.array(sw.traps, dtype=float).reshape(-1, 4)
-    arcs = sw.arcs + _edge_arcs(sw, traps)
-    return Trapezoids(_polygons(seg, traps), *_arc_arrays(arcs))
+    arcs = np.vstack([np.array(sw.arcs).reshape(-1, 6), _edge_arcs(seg, traps, l_tol)])
+    pairs = np.sort(arcs[:, :2].astype(np.intp), axis=1)
+    return Trapezoids(_polygons(seg, traps), pairs, arcs[:, 2:].reshape(-1, 2, 2))
 
 
 def _y_at(seg: np.ndarray, e: np.ndarray, x: np.ndarray) -> np.ndarray:
@@ -224,12 +231,4 @@ def _polygons(seg: np.ndarray, traps: np.ndarray) -> np.ndarray:
     coords[:, 2] = np.c_[xb, _y_at(seg, top, xb)]
     coords[:, 3] = np.c_[xa, _y_at(seg, top, xa)]
     polys = shapely.polygons(coords)
-    return shapely.normalize(shapely.remove_repeated_points(polys))
-
-
-def _arc_arrays(arcs: list[tuple[int, int, float, float, float, float]]):
-    if not arcs:
-        return np.zeros((0, 2), dtype=np.intp), np.zeros((0, 2, 2))
-    a = np.array(arcs)
-    pairs = np.sort(a[:, :2].astype(np.intp), axis=1)
-    return pairs, a[:, 2:].reshape(-1, 2, 2)
+    return shapely.remove_repeated_points(polys)  # counter-clockwise, as built
