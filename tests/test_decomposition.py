@@ -300,3 +300,87 @@ def test_cells_offset_by_the_last_bits_still_merge_and_connect():
         g.add_node(i, centroid=np.array([p.centroid.x, p.centroid.y]))
     _connect(g, [left, right], 1e-8)
     assert list(g.edges()) == [(0, 1)]
+
+
+# ---------------------------------------------------------------- sweep vs slab
+
+
+def _random_field(n, side, seed):
+    """Up to n non-overlapping convex obstacles (3-6 vertices) in [0, side]^2."""
+    rng = np.random.default_rng(seed)
+    square = shapely.box(0, 0, side, side)
+    obs = []
+    size = side / (3 * math.sqrt(n) + 5)
+    for _ in range(50 * n):
+        if len(obs) == n:
+            break
+        c = rng.uniform(0.03 * side, 0.97 * side, 2)
+        a = np.sort(rng.uniform(0, 2 * np.pi, int(rng.integers(3, 7))))
+        rad = rng.uniform(0.2, 1.0, len(a)) * size
+        poly = shapely.Polygon(c + np.c_[rad * np.cos(a), rad * np.sin(a)]).convex_hull
+        if poly.area > 0 and square.contains(poly):
+            if not any(poly.buffer(side * 0.002).intersects(o) for o in obs):
+                obs.append(poly)
+    return Workspace(side, [Obstacle(np.asarray(p.exterior.coords)[:-1]) for p in obs])
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_sweep_agrees_with_the_slab_decomposition(seed):
+    """Free area, observation area per track, reachability and path lengths agree."""
+    from mpsensor.channel import plan_pursuit_path
+
+    side = 1000.0
+    ws = _random_field(40, side, seed)
+    rng = np.random.default_rng(seed + 10)
+    tracks = [rng.uniform(0, side, (2, 2)) for _ in range(2)]
+    decs = [decompose(ws, Platform.square(2.0), 60.0, tracks, method=m) for m in ("slab", "sweep")]
+    areas = [sum(a for _, a in d.graph.nodes(data="area")) for d in decs]
+    assert areas[1] == pytest.approx(areas[0], rel=1e-9)
+    assert areas[0] == pytest.approx(decs[0].free_space.area, rel=1e-9)
+    for j in range(len(tracks)):  # observation area of each track
+        obs = [sum(d.graph.nodes[c]["area"] for c in d.observation_cells(j)) for d in decs]
+        ref = decs[0].free_space.intersection(decs[0].c_targets[j]).area
+        assert obs[0] == pytest.approx(ref, rel=1e-9)
+        assert obs[1] == pytest.approx(ref, rel=1e-9)
+    pts = rng.uniform(0, side, (300, 2, 2))
+    reach = []
+    for d in decs:
+        comp = {c: k for k, cc in enumerate(nx.connected_components(d.graph)) for c in cc}
+        a, b = d.locate(pts[:, 0]), d.locate(pts[:, 1])
+        reach.append(
+            [ai >= 0 and bi >= 0 and comp[ai] == comp[bi] for ai, bi in zip(a, b, strict=True)]
+        )
+    assert reach[0] == reach[1]
+    assert sum(reach[0]) > 100  # the comparison is not vacuous
+    # pursuit paths (portal midpoints, shortcut): with C-targets the cells
+    # differ and so do some channels (a few % either way), the median agrees;
+    # on the obstacles alone (the planning benchmark's fields) each within 1 %
+    both = [i for i, r in enumerate(reach[0]) if r][:20]
+    lengths = np.array([[plan_pursuit_path(d, *pts[i]).length for i in both] for d in decs])
+    assert np.median(np.abs(lengths[1] / lengths[0] - 1)) <= 0.01
+    bare = [decompose(ws, Platform.square(2.0), 60.0, method=m) for m in ("slab", "sweep")]
+    lengths = np.array([[plan_pursuit_path(d, *pts[i]).length for i in both] for d in bare])
+    np.testing.assert_allclose(lengths[1], lengths[0], rtol=0.01)
+
+
+def test_trapezoids_of_a_square_with_a_square_hole():
+    """Left, below, inside, above, right of the hole; arcs: 6 across walls, 2 across edges."""
+    from mpsensor.trapezoidal import trapezoids
+
+    tz = trapezoids([shapely.box(0, 0, 10, 10), shapely.box(4, 4, 6, 6)], 1e-9)
+    got = sorted(tuple(np.round(p.bounds, 12)) for p in tz.polygons)
+    assert got == [
+        (0, 0, 4, 10),
+        (4, 0, 6, 4),
+        (4, 4, 6, 6),
+        (4, 6, 6, 10),
+        (6, 0, 10, 10),
+    ]
+    assert len(tz.arcs) == 8
+    lengths = sorted(np.round(np.linalg.norm(tz.portals[:, 1] - tz.portals[:, 0], axis=1), 12))
+    assert lengths == [2, 2, 2, 2, 4, 4, 4, 4]
+
+
+def test_decompose_method_must_be_known():
+    with pytest.raises(InvalidArgumentError, match="method"):
+        decompose(Workspace(L), None, 1.0, method="grid")
