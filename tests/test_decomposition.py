@@ -365,7 +365,7 @@ def test_sweep_agrees_with_the_slab_decomposition(seed):
 
 def test_trapezoids_of_a_square_with_a_square_hole():
     """Left, below, inside, above, right of the hole; arcs: 6 across walls, 2 across edges."""
-    from mpsensor.trapezoidal import trapezoids
+    from mpsensor.decomposition.trapezoidal import trapezoids
 
     tz = trapezoids([shapely.box(0, 0, 10, 10), shapely.box(4, 4, 6, 6)], 1e-9)
     got = sorted(tuple(np.round(p.bounds, 12)) for p in tz.polygons)

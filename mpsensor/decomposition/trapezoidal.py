@@ -51,11 +51,13 @@ class Trapezoids:
     portals: np.ndarray
 
 
-def _segments(boundaries: Sequence[Polygon]) -> np.ndarray:
+def _segments(boundaries: Sequence[Polygon], noded: bool = False) -> np.ndarray:
     """Noded segments of the polygons' boundaries, shape (k, 4): x0, y0, x1, y1
-    with (x0, y0) < (x1, y1) lexicographically."""
-    lines = shapely.union_all([shapely.boundary(p) for p in boundaries])
-    coords, index = shapely.get_coordinates(shapely.get_parts(lines), return_index=True)
+    with (x0, y0) < (x1, y1) lexicographically (``noded``: the boundaries
+    are known not to cross or touch, taken as they are)."""
+    rings = shapely.boundary(np.asarray(boundaries, dtype=object))
+    lines = shapely.get_parts(rings if noded else shapely.union_all(rings))
+    coords, index = shapely.get_coordinates(lines, return_index=True)
     same = index[1:] == index[:-1]
     seg = np.hstack([coords[:-1][same], coords[1:][same]])
     flip = (seg[:, 2] < seg[:, 0]) | ((seg[:, 2] == seg[:, 0]) & (seg[:, 3] < seg[:, 1]))
@@ -176,7 +178,7 @@ def _edge_arcs(seg: np.ndarray, traps: np.ndarray, l_tol: float) -> np.ndarray:
     return np.column_stack([arr[:, :2], arr[:, 3], ya, arr[:, 4], yb])
 
 
-def trapezoids(boundaries: Sequence[Polygon], l_tol: float) -> Trapezoids:
+def trapezoids(boundaries: Sequence[Polygon], l_tol: float, *, noded: bool = False) -> Trapezoids:
     """The vertical decomposition of the arrangement of the polygons' boundaries.
 
     Parameters
@@ -186,13 +188,16 @@ def trapezoids(boundaries: Sequence[Polygon], l_tol: float) -> Trapezoids:
         all boundaries are noded together.
     l_tol : float
         Shortest portal kept, metres.
+    noded : bool
+        The boundaries neither cross nor touch (and are simple rings): skip
+        the noding overlay.
 
     Returns
     -------
     Trapezoids
         Every trapezoid inside the first polygon (labels are the caller's).
     """
-    seg = _segments(boundaries)
+    seg = _segments(boundaries, noded)
     sw = _Sweep(seg, l_tol)
     pts = np.vstack([seg[:, :2], seg[:, 2:]])
     xs, inv = np.unique(pts[:, 0], return_inverse=True)
