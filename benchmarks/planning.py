@@ -188,6 +188,7 @@ def part4(quick, reps, n_pairs, n_paths):
             f"{a['same_answer']:>5}/{a['pairs']:<5} "
             f"{a['path_rel_diff_median']:>8.2%}/{a['path_rel_diff_max']:.2%}"
         )
+        print(f"   {a['paths_over_1pct']} of {a['paths_compared']} pursuit paths off by > 1 %")
         if n_obs >= 1400:
             ok = sw["median_s"] <= 1.0 and r["speedup"] >= 20
             print(f"   target <= 1 s and >= 20x: {'PASS' if ok else 'MISS'}")
