@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import functools
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
@@ -136,6 +137,22 @@ def _random_start(
     return np.clip(pts + jitter, lo, hi)
 
 
+#: The constructive baselines that draw no random numbers: their layouts are
+#: computed once per problem (:func:`_layout`) and reused by later solves
+#: (measured on Scenario 2: the greedy is 0.6-0.8 s of a 3.6-6 s solve).
+_SEEDLESS_STARTS = (PlacementMethod.BOUNDARY, PlacementMethod.LATTICE, PlacementMethod.GREEDY)
+
+
+@functools.lru_cache(maxsize=8)
+def _layout(problem: PlacementProblem, method: PlacementMethod) -> np.ndarray:
+    """The layout (N, 2) of a baseline of :data:`_SEEDLESS_STARTS`, read-only,
+    kept for the last problems (bit-identical to a fresh computation: these
+    baselines are deterministic functions of the problem)."""
+    pos = np.array(BASELINES[method](problem, initial=None, options={}, rng=None).positions, float)
+    pos.setflags(write=False)
+    return pos
+
+
 def _starts(
     problem: PlacementProblem,
     initial: np.ndarray | None,
@@ -156,8 +173,10 @@ def _starts(
         yield _Start("initial", np.asarray(initial, float), True)
     if constructive:
         for m in CONSTRUCTIVE_STARTS:
-            r = lloyd_rng if m is PlacementMethod.LLOYD else rng
-            layout = BASELINES[m](problem, initial=None, options={}, rng=r)
+            if m in _SEEDLESS_STARTS:
+                yield _Start(str(m), _layout(problem, m).copy(), True)
+                continue
+            layout = BASELINES[m](problem, initial=None, options={}, rng=lloyd_rng)
             yield _Start(str(m), np.asarray(layout.positions, float), True)
     for i in range(n_starts):  # two near the perimeter, then one uniform, ...
         band = i % 3 != 2

@@ -415,3 +415,18 @@ def test_refinement_stops_at_the_global_maximum(monkeypatch):
     res = refine_exact(problem, start)
     assert res.certified and res.objective >= refine.GLOBAL_MAX
     np.testing.assert_array_equal(res.positions, start)
+
+
+def test_seedless_starts_are_computed_once_and_equal_a_fresh_layout():
+    from mpsensor.placement.baselines import BASELINES
+    from mpsensor.placement.multistart import _SEEDLESS_STARTS, _layout
+
+    problem = PlacementProblem(Workspace(10.0), (1.0, 1.3, 0.7), 2, boundary_step=0.5)
+    for method in _SEEDLESS_STARTS:
+        fresh = BASELINES[method](problem, initial=None, options={}, rng=None).positions
+        cached = _layout(problem, method)
+        np.testing.assert_array_equal(cached, fresh)
+        assert _layout(problem, method) is cached  # built once
+        assert not cached.flags.writeable  # a start may not change the cache
+    res = solve_placement(problem, rng=0, n_starts=1, nlp=NLPSettings(smoothing=(1.0,)))
+    assert res.positions.flags.writeable

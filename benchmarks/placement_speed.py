@@ -1,0 +1,198 @@
+"""Speed of the default ``solve_placement`` on the 9 suite problems, before/after (issue 23).
+
+For every problem of ``benchmarks/placement.py`` (``PROBLEMS``) the default
+solver (``solve_placement(problem, rng=seed)``, the problem's own
+``NLPSettings``) runs on this tree ("after") and on a baseline revision
+exported with ``git archive`` into a temporary directory ("before"), each
+in a fresh interpreter, one problem after the other (before, then after),
+so the ratios are side by side in one run.  Each interpreter first makes
+one untimed call (it builds and JIT-compiles the NLP), then times the
+seeds.  Values are the exact :math:`P_S^k` of the returned placements.
+
+Then differential evolution (scipy, on the exact objective, popsize 15) is
+given 10x the after-median wall time of the default solver on each problem
+(``--de-seeds`` seeds); the target is that it ends *below* the default's
+median value on every problem.
+
+Targets (issue 23; medians, 2-core machine): <= 1 s for N <= 20 and
+<= 5 s for N = 50 (quiet), values >= the baseline's on every problem.
+
+Run: ``python benchmarks/placement_speed.py`` (``--baseline REV``,
+``--seeds 3``, ``--problems a,b``, ``--de-seeds 1``, ``--no-de``).
+Writes ``benchmarks/results/placement_speed.json``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import tempfile
+from datetime import UTC, datetime
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+#: The last commit before the issue-23 placement work.
+BASELINE = "22df380"
+
+
+def measure(name: str, seeds: list[int]) -> dict[str, list]:
+    """Default solve on problem ``name`` for each seed: values, wall times, best starts."""
+    import time
+
+    import placement as suite
+
+    from mpsensor.placement import NLPSettings, solve_placement
+
+    _, build, kw = suite.PROBLEMS[name]
+    problem = build()
+    nlp = NLPSettings(**kw)
+    t0 = time.perf_counter()
+    solve_placement(problem, rng=10_000, nlp=nlp)  # builds (and JIT-compiles) the NLP
+    first = time.perf_counter() - t0
+    out: dict[str, list] = {"objective": [], "time_s": [], "best_start": []}
+    out["first_call_s"] = [first]
+    for seed in seeds:
+        t0 = time.perf_counter()
+        res = solve_placement(problem, rng=seed, nlp=nlp)
+        out["time_s"].append(time.perf_counter() - t0)
+        out["objective"].append(float(res.objective))
+        out["best_start"].append(res.stats.extra.get("best_start"))
+    return out
+
+
+def de_run(name: str, budget_s: float, seed: int) -> dict[str, float]:
+    """Differential evolution on problem ``name`` stopped after ``budget_s`` seconds."""
+    import placement as suite
+
+    from mpsensor.placement import solve_placement
+
+    problem = suite.PROBLEMS[name][1]()
+    tracker = suite.DETracker(budget_s)
+    opts = {"maxiter": 100_000, "popsize": 15, "callback": tracker}
+    tracker.t0 = __import__("time").perf_counter()
+    res = solve_placement(problem, method="differential_evolution", rng=seed, options=opts)
+    return {"objective": float(res.objective), "time_s": float(res.stats.wall_time)}
+
+
+def _run_tree(tree: Path, call: str, *args: object) -> dict:
+    """``call(*args)`` of this module in a fresh interpreter importing mpsensor from ``tree``."""
+    code = (
+        "import json, sys; sys.path.insert(0, sys.argv[1]); sys.path.insert(0, sys.argv[2]); "
+        "import placement_speed as m; "
+        f"print(json.dumps(m.{call}(*json.loads(sys.argv[3]))))"
+    )
+    env = dict(os.environ, PYTHONPATH=str(tree), PYTHONDONTWRITEBYTECODE="1")
+    argv = [str(tree), str(ROOT / "benchmarks"), json.dumps(list(args))]
+    res = subprocess.run(
+        [sys.executable, "-c", code, *argv], env=env, capture_output=True, text=True, check=True
+    )
+    return json.loads(res.stdout.strip().splitlines()[-1])
+
+
+def _export(rev: str, into: Path) -> str:
+    """The baseline's tree (``git archive``) in ``into``; returns the full commit id."""
+    full = subprocess.run(
+        ["git", "-C", str(ROOT), "rev-parse", rev], capture_output=True, text=True, check=True
+    ).stdout.strip()
+    archive = subprocess.run(["git", "-C", str(ROOT), "archive", full], capture_output=True)
+    archive.check_returncode()
+    subprocess.run(["tar", "-x", "-C", str(into)], input=archive.stdout, check=True)
+    return full
+
+
+def main() -> None:
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    import placement as suite
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--baseline", default=BASELINE, help="git revision of the 'before' tree")
+    ap.add_argument("--seeds", type=int, default=3)
+    ap.add_argument("--problems", default=",".join(suite.PROBLEMS))
+    ap.add_argument("--de-seeds", type=int, default=1)
+    ap.add_argument("--no-de", action="store_true")
+    ap.add_argument("--out", type=Path, default=ROOT / "benchmarks/results/placement_speed.json")
+    opts = ap.parse_args()
+    names, seeds = opts.problems.split(","), list(range(opts.seeds))
+    load_start = os.getloadavg()
+    runs: dict[str, dict] = {}
+    with tempfile.TemporaryDirectory(prefix="placement_speed_") as tmp:
+        commit = _export(opts.baseline, Path(tmp))
+        for name in names:
+            runs[name] = {
+                "before": _run_tree(Path(tmp), "measure", name, seeds),
+                "after": _run_tree(ROOT, "measure", name, seeds),
+            }
+            r = runs[name]
+            print(
+                f"{name:15s} before {statistics.median(r['before']['objective']):.6f} "
+                f"{statistics.median(r['before']['time_s']):6.2f} s   after "
+                f"{statistics.median(r['after']['objective']):.6f} "
+                f"{statistics.median(r['after']['time_s']):6.2f} s "
+                f"(load {os.getloadavg()[0]:.1f})",
+                flush=True,
+            )
+            if not opts.no_de:
+                budget = 10.0 * statistics.median(r["after"]["time_s"])
+                r["de"] = [_run_tree(ROOT, "de_run", name, budget, s) for s in range(opts.de_seeds)]
+                r["de_budget_s"] = budget
+    rows = []
+    hdr = (
+        f"{'problem':15s} {'N':>3s} {'before P':>9s} {'after P':>9s} {'before':>8s} "
+        f"{'after':>8s} {'ratio':>6s} {'DE@10x':>9s}"
+    )
+    print(
+        f"\nmedians over seeds {seeds}; load at start {load_start[0]:.1f}, at end "
+        f"{os.getloadavg()[0]:.1f} (2 cores, shared: not quiet)\n{hdr}"
+    )
+    for name, r in runs.items():
+        n = len(suite.PROBLEMS[name][1]().radii)
+        b_obj, a_obj = (statistics.median(r[t]["objective"]) for t in ("before", "after"))
+        b_t, a_t = (statistics.median(r[t]["time_s"]) for t in ("before", "after"))
+        de = max((d["objective"] for d in r.get("de", [])), default=float("nan"))
+        row = {
+            "problem": name,
+            "n_sensors": n,
+            "before_objective": b_obj,
+            "after_objective": a_obj,
+            "before_time_s": b_t,
+            "after_time_s": a_t,
+            "speedup": b_t / a_t,
+            "value_not_lower": a_obj >= b_obj - 1e-12,
+            "de_best_at_10x": de,
+            "de_below_default": de < a_obj if r.get("de") else None,
+            "time_target_met_if_quiet": a_t <= (1.0 if n <= 20 else 5.0),
+        }
+        rows.append(row)
+        print(
+            f"{name:15s} {n:3d} {b_obj:9.6f} {a_obj:9.6f} {b_t:7.2f}s {a_t:7.2f}s "
+            f"{b_t / a_t:6.2f} {de:9.6f}"
+        )
+    result = {
+        "benchmark": "placement_speed",
+        "date": datetime.now(UTC).isoformat(timespec="seconds"),
+        "command": " ".join([sys.executable, *sys.argv]),
+        "machine": {
+            "cpus": os.cpu_count(),
+            "python": platform.python_version(),
+            "load_at_start": load_start,
+            "load_at_end": os.getloadavg(),
+        },
+        "baseline_commit": commit,
+        "after_commit": subprocess.run(
+            ["git", "-C", str(ROOT), "rev-parse", "HEAD"], capture_output=True, text=True
+        ).stdout.strip(),
+        "seeds": seeds,
+        "rows": rows,
+        "runs": runs,
+    }
+    opts.out.write_text(json.dumps(result, indent=1) + "\n")
+    print(f"wrote {opts.out}")
+
+
+if __name__ == "__main__":
+    main()
