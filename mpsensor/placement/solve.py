@@ -53,14 +53,19 @@ MAX_STARTS = 1000
 
 
 def default_starts(problem: PlacementProblem) -> int:
-    """The default number of random starts: ``clip(60 // N, 4, 12)``.
+    """The default number of random starts: ``clip(60 // N, 4, 12)`` for N < 8, else 4.
 
-    One start's NLP costs about N times the cost of one sensor's terms, so
-    this keeps the work of the random starts about the same for N from 5
-    to 15 (small problems, whose starts are cheap, get more of them) and
-    at 4 starts beyond.
+    A choice on data (issue 23): on the benchmark suite
+    (``benchmarks/placement.py``, seeds 0-4) 4 random starts instead of
+    ``clip(60 // N, 4, 12)`` gave the same value on every seed for N = 8
+    (``iso_chord``, 7 starts before), N = 10 (``hetero_k3``, 6) and N = 12
+    (``field12`` and ``field12_sep``, 5), in 0.6-0.9 of the time; for
+    N = 5 (Scenario 2 with disjoint disks) the median with 4 or 8 starts
+    was 1.3e-4 below the one with 12, so N < 8 (N = 6, 7 not measured)
+    keeps the earlier rule; N >= 15 had 4 already.
     """
-    return int(np.clip(60 // problem.n_sensors, 4, 12))
+    n = problem.n_sensors
+    return int(np.clip(60 // n, 4, 12)) if n < 8 else 4
 
 
 def solve_placement(
@@ -97,7 +102,7 @@ def solve_placement(
         three with each sensor within its radius of the perimeter, one
         uniform), besides ``initial`` and the constructive starts.
         ``None`` (default): :func:`default_starts` (12 starts for N <= 5,
-        6 for N = 10, 4 for N >= 15).  A feasible
+        4 for N >= 8).  A feasible
         start with :math:`P_S^k = 1` (the global maximum) ends the search at
         once.  More starts: better placements, more time.
     options : dict, optional
