@@ -55,14 +55,16 @@ MAX_STARTS = 1000
 def default_starts(problem: PlacementProblem) -> int:
     """The default number of random starts: ``clip(60 // N, 4, 12)`` for N < 8, else 4.
 
-    A choice on data (issue 23): on the benchmark suite
-    (``benchmarks/placement.py``, seeds 0-4) 4 random starts instead of
-    ``clip(60 // N, 4, 12)`` gave the same value on every seed for N = 8
-    (``iso_chord``, 7 starts before), N = 10 (``hetero_k3``, 6) and N = 12
-    (``field12`` and ``field12_sep``, 5), in 0.6-0.9 of the time; for
-    N = 5 (Scenario 2 with disjoint disks) the median with 4 or 8 starts
-    was 1.3e-4 below the one with 12, so N < 8 (N = 6, 7 not measured)
-    keeps the earlier rule; N >= 15 had 4 already.
+    A choice on data (issue 23; 1 value fitted on 20 runs): on the
+    benchmark suite (``benchmarks/placement.py``, seeds 0-4), 4 random
+    starts instead of ``clip(60 // N, 4, 12)`` gave the same value on 18 of
+    20 runs, one higher and one 3.5e-5 lower, and a median value at least
+    as high on each of the problems with N = 8 (``iso_chord``, 7 starts
+    before), N = 10 (``hetero_k3``, 6) and N = 12 (``field12`` and
+    ``field12_sep``, 5), in about 0.8-0.9 of the time.  For N = 5
+    (Scenario 2 with disjoint disks) the median with 4 or 8 starts was
+    1.3e-4 below the one with 12, so N < 8 (N = 6, 7 not measured) keeps
+    the earlier rule; N >= 15 had 4 already.
     """
     n = problem.n_sensors
     return int(np.clip(60 // n, 4, 12)) if n < 8 else 4
