@@ -24,7 +24,7 @@ Where a warm step's time goes (``benchmarks/pursuit_mpc.py``, issue 23)
     About two thirds is the solver itself (two SQP iterations: the two QPs
     about 80 us, the function evaluations about 55 us); the rest is the
     conversion into and out of CasADi (one packed vector each way, see
-    :meth:`~mpsensor.control.nlp.StageNLP.solve`; each ``DM`` conversion
+    ``StageNLP.solve`` in :mod:`mpsensor.control.nlp`; each ``DM`` conversion
     has a fixed cost and a cost per element) and the step's own numpy
     work, written with plain ufuncs (the same floats as ``numpy.clip``,
     ``numpy.diff``, ``numpy.sinc``, ...).  Measured and slower: ``fatrop``

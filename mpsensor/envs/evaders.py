@@ -29,8 +29,8 @@ Observation (a ``gymnasium.spaces.Dict``, ``float32``)
     not the network's modes.  Nothing else of the network (tracks,
     detections) is in it.
 
-Action (``Box`` of shape (2,): ``heading`` in [-pi, pi] rad, ``speed`` in
-[V_tau,min, V_tau,max] m/s)
+Action (``Box`` of shape (2,): ``heading`` rad, ``speed`` m/s)
+    ``heading`` in [-pi, pi], ``speed`` in [V_tau,min, V_tau,max].
     The speed bounds are the game's (``[game] target_speed_min`` /
     ``target_speed_max``, by default the least and greatest speed of the
     scenario's targets: :func:`mpsensor.sim.network.association_settings`),

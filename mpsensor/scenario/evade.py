@@ -246,7 +246,7 @@ def _wrap(angle: float) -> float:
 
 class Evade(Straight):
     """A reactive evader (module docstring): the straight line of ``"cross"``
-    until the game steers it by :meth:`decide`.
+    until the game steers it by :meth:`Evade.decide`.
 
     Examples
     --------

@@ -34,7 +34,6 @@ from mpsensor.scenario.motion import MOTIONS
 
 __all__ = [
     "NOT_OPTIONS",
-    "MotionOptions",
     "grid_problems",
     "normalise_options",
     "options_axis",
