@@ -345,6 +345,17 @@ def _game_figure(result, t_state: float, title: str, *, legend: bool = True) -> 
     return fig
 
 
+def _ending(result, t_state: float) -> str:
+    """How the game ended, for the title of the final figure (``t_state``: its time, s)."""
+    end = float(result.end_time)
+    if result.terminated:
+        since = "" if t_state <= end + 1e-9 else "; network rearranged since"
+        return f"all targets captured at {end:.2f} s{since}"
+    if str(result.summary.end_reason) == "cleared":  # a target left S
+        return f"NOT terminated: every target captured or gone at {end:.2f} s"
+    return "game NOT terminated at t_max"
+
+
 def game_figures(result, out_dir: str | Path, *, dpi: int = 120) -> list[Path]:
     """Snapshots of a game in the style of Figs. 5.2-5.7, saved as PNGs.
 
@@ -380,12 +391,7 @@ def game_figures(result, out_dir: str | Path, *, dpi: int = 120) -> list[Path]:
             title = f"t = {t_state:.2f} s: {what}"
         elif kind is None:
             t_state = float(times[-1])
-            if result.terminated:
-                end = float(result.end_time)
-                title = f"t = {t_state:.2f} s: {what} (all targets captured at {end:.2f} s"
-                title += ")" if t_state <= end + 1e-9 else "; network rearranged since)"
-            else:
-                title = f"t = {t_state:.2f} s: {what} (game NOT terminated at t_max)"
+            title = f"t = {t_state:.2f} s: {what} ({_ending(result, t_state)})"
         else:
             first = next((e for e in result.events if e.kind == kind), None)
             if first is None:

@@ -27,3 +27,18 @@ def test_each_snapshot_of_the_reused_figure_is_that_of_a_new_figure(tmp_path, mo
         (alone,) = game.game_figures(result, tmp_path / path.stem, dpi=60)
         assert alone.name == path.name
         np.testing.assert_array_equal(_pixels(path), _pixels(alone))
+
+
+def test_the_final_title_says_how_the_game_ended():
+    """Terminated, cleared by an escape (problems/evade.toml: both evaders leave S)
+    and the time limit each get their own words (the cleared game said "at t_max")."""
+    sc2 = load_scenario(ROOT / "problems" / "scenario2.toml")
+    done = simulate(sc2, GameConfig.from_scenario(sc2))
+    assert game._ending(done, float(done.end_time)).startswith("all targets captured at 9.40 s")
+    ev = load_scenario(ROOT / "problems" / "evade.toml")
+    cleared = simulate(ev, GameConfig.from_scenario(ev))
+    assert str(cleared.summary.end_reason) == "cleared"
+    text = game._ending(cleared, float(cleared.times[-1]))
+    assert text == f"NOT terminated: every target captured or gone at {cleared.end_time:.2f} s"
+    short = simulate(sc2, GameConfig.from_scenario(sc2, t_max=3.0))
+    assert game._ending(short, 3.0) == "game NOT terminated at t_max"
