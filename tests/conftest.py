@@ -11,11 +11,20 @@ fails the run, naming the paths it left behind.
 
 from __future__ import annotations
 
+import os
 import shutil
 import subprocess
 from pathlib import Path
 
 import pytest
+from hypothesis import settings
+
+#: Property tests draw the same examples on every run (CI included): a failing
+#: example is reproducible, and the suite's verdict does not depend on the draw.
+#: ``HYPOTHESIS_PROFILE=explore`` draws new random examples for a search.
+settings.register_profile("ci", derandomize=True, database=None)
+settings.register_profile("explore", derandomize=False)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 
 #: the repository's root (the folder holding ``pyproject.toml``)
 ROOT = Path(__file__).resolve().parent.parent

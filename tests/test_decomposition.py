@@ -101,8 +101,11 @@ def _check_invariants(case, method):
         for j in d["track"]:
             assert d["polygon"].difference(dec.c_targets[j]).area <= side_tol
         for j, ct in enumerate(dec.c_targets):  # and a void cell is outside every C-target
-            if ct is not None and j not in d["track"]:
-                assert d["polygon"].intersection(ct).area <= 1e-7 * d["polygon"].area + side_tol
+            if ct is not None and j not in d["track"]:  # snap-rounding overlay, as above:
+                # a cell edge noded onto the C-target's side is near-coincident with it, and
+                # GEOS's floating overlay once returned the whole cell as the intersection
+                inter = shapely.intersection(d["polygon"], ct, grid_size=1e-12 * L)
+                assert inter.area <= 1e-7 * d["polygon"].area + side_tol
 
     def shared_length(i, j):  # boundary of i within 1e-9 L of the boundary of j
         return polys[i].boundary.intersection(polys[j].boundary.buffer(1e-9 * L)).length
