@@ -103,7 +103,8 @@ def _check_invariants(case, method):
         for j, ct in enumerate(dec.c_targets):  # and a void cell is outside every C-target
             if ct is not None and j not in d["track"]:  # snap-rounding overlay, as above:
                 # a cell edge noded onto the C-target's side is near-coincident with it, and
-                # GEOS's floating overlay once returned the whole cell as the intersection
+                # the floating overlay is suspected of a whole-cell intersection seen
+                # once (not reproduced)
                 inter = shapely.intersection(d["polygon"], ct, grid_size=1e-12 * L)
                 assert inter.area <= 1e-7 * d["polygon"].area + side_tol
 
