@@ -42,8 +42,7 @@ def waypoints_through(
     pts.append(np.asarray(goal, float))
     wps = np.array(pts)
     if shortcut and len(wps) > 2:
-        free = dec.free_space.buffer(1e-9 * max(1.0, dec.configuration_space.length))
-        shapely.prepare(free)
+        free = _padded_free_space(dec)
         out = [wps[0]]
         i = 0
         while i < len(wps) - 1:
@@ -54,6 +53,17 @@ def waypoints_through(
             i = j
         wps = np.array(out)
     return wps
+
+
+def _padded_free_space(dec: CellDecomposition):
+    """:math:`\\mathcal C_{free}` of ``dec`` grown by ``1e-9 max(1, perimeter)``, prepared;
+    built once per decomposition (kept on it: a decomposition does not change)."""
+    free = dec.__dict__.get("_padded_free")
+    if free is None:
+        free = dec.free_space.buffer(1e-9 * max(1.0, dec.configuration_space.length))
+        shapely.prepare(free)
+        object.__setattr__(dec, "_padded_free", free)
+    return free
 
 
 def _length(wps: np.ndarray) -> float:

@@ -149,7 +149,7 @@ class Reference:
         and order hold by construction): no checks, no copies; headings unwrapped
         as in :meth:`__post_init__`."""
         ref = object.__new__(cls)
-        states[:, 2] = np.unwrap(states[:, 2])
+        states[:, 2] = _unwrap(states[:, 2])
         for name, a in (("times", times), ("states", states), ("controls", controls)):
             a.setflags(write=False)
             object.__setattr__(ref, name, a)
@@ -250,6 +250,18 @@ class Reference:
         """The states at ``t, t + dt, ..., t + horizon dt``, shape (horizon + 1, 3):
         the ``reference_window`` of :meth:`UnicycleMPC.step`."""
         return self.sample(float(t) + float(dt) * np.arange(int(horizon) + 1))
+
+
+def _unwrap(theta: np.ndarray) -> np.ndarray:
+    """``numpy.unwrap(theta)`` of a 1-D float array, bit for bit, without its
+    work when no jump reaches pi (the headings of :func:`_chain`, whose steps
+    are ``omega dt``): then unwrap adds zeros, which only turns ``-0.0`` into
+    ``0.0`` after the first entry, as here."""
+    if len(theta) > 1 and bool((np.abs(np.diff(theta)) < np.pi).all()):
+        out = theta.copy()
+        out[1:] += 0.0
+        return out
+    return np.unwrap(theta)
 
 
 def trajectory_from_waypoints(

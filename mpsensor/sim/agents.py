@@ -189,7 +189,25 @@ def integrate_reference(
     (``state`` unchanged without a reference)."""
     if ref is None:
         return state, 0.0
-    return ref.integrate(state, a, b)
+    if type(state) is not np.ndarray or state.dtype != np.float64:
+        return ref.integrate(state, a, b)
+    key = (id(ref), a, b, state.tobytes())
+    hit = _INTEGRATED.get(key)
+    if hit is not None and hit[0] is ref:
+        return hit[1].copy(), hit[2]
+    out, dist = ref.integrate(state, a, b)
+    if out is not state:
+        if len(_INTEGRATED) >= 64:
+            _INTEGRATED.clear()
+        _INTEGRATED[key] = (ref, out.copy(), dist)
+    return out, dist
+
+
+#: (id of the reference, a, b, the state's bytes) -> (the reference, the state at b, the
+#: distance): the game asks the same integration twice a step (the chord of the
+#: motion events at the step's end, then :meth:`GameState.advance`); keyed on the exact
+#: inputs (the reference itself is kept and checked, so a reused id cannot hit)
+_INTEGRATED: dict[tuple[int, float, float, bytes], tuple[Reference, np.ndarray, float]] = {}
 
 
 def path_duration(
