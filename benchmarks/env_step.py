@@ -16,10 +16,18 @@ so the ratios are side by side in one run.  Only ``env.step`` calls are
 timed (resets when a game ends are not).  Target (issue 22): >= 200 steps/s
 with random actions on a 2-core machine.
 
+``--evaders agents`` measures the two-team environment instead
+(``parallel_env(..., evaders="agents")``: the evaders are agents too, and
+"random" samples every agent's action, both teams; issue 22's target is
+on this one), against ``--baseline`` (default: the commit before the exact
+caches of the waypoint path, :data:`AGENTS_BASELINE`).
+
 Run: ``python benchmarks/env_step.py`` (``--baseline REV``, default the
-commit before the vectorised trajectories; ``--profile`` prints the
-cProfile of the random-action run on this tree; ``--quick`` for a smoke run).
-Writes ``benchmarks/results/env_step.json``.
+commit before the vectorised trajectories; ``--evaders agents``: the two-team
+environment; ``--profile`` prints the cProfile of the random-action run on
+this tree; ``--quick`` for a smoke run).  Writes
+``benchmarks/results/env_step.json`` (``env_step_agents.json`` with
+``--evaders agents``).
 """
 
 from __future__ import annotations
@@ -40,15 +48,22 @@ ROOT = Path(__file__).resolve().parents[1]
 SCENARIO = "problems/scenario2.toml"
 #: The last commit before the vectorised trajectories (issue 23's "Environment" item).
 BASELINE = "f4f1ed8"
+#: The last commit before the exact caches of the agents' waypoint paths (issue 22, two teams).
+AGENTS_BASELINE = "bad7d68"
 
 
 def measure(
-    steps: int, seeds: list[int], kinds: tuple[str, ...] = ("steady", "random")
+    steps: int,
+    seeds: list[int],
+    kinds: tuple[str, ...] = ("steady", "random"),
+    evaders: str = "motion",
 ) -> dict[str, list[float]]:
-    """Steps/s per seed for each action kind, in this interpreter (the tree on ``sys.path``)."""
+    """Steps/s per seed for each action kind, in this interpreter (the tree on ``sys.path``);
+    ``evaders``: the environment's ``evaders`` argument (``"motion"``: not passed)."""
     import mpsensor.envs as envs
 
-    env = envs.parallel_env(str(ROOT / SCENARIO))
+    extra = {} if evaders == "motion" else {"evaders": evaders}
+    env = envs.parallel_env(str(ROOT / SCENARIO), **extra)
     out: dict[str, list[float]] = {kind: [] for kind in kinds}
     for kind in out:
         for seed in seeds:
@@ -71,15 +86,18 @@ def measure(
     return out
 
 
-def _run_tree(tree: Path, steps: int, seeds: list[int]) -> dict[str, list[float]]:
+def _run_tree(
+    tree: Path, steps: int, seeds: list[int], evaders: str = "motion"
+) -> dict[str, list[float]]:
     """:func:`measure` in a fresh interpreter that imports ``mpsensor`` from ``tree``."""
     code = (
         "import json, sys; sys.path.insert(0, sys.argv[1]); "
         "sys.path.insert(0, sys.argv[2]); import env_step; "
-        "print(json.dumps(env_step.measure(int(sys.argv[3]), json.loads(sys.argv[4]))))"
+        "print(json.dumps(env_step.measure(int(sys.argv[3]), json.loads(sys.argv[4]), "
+        "evaders=sys.argv[5])))"
     )
     env = dict(os.environ, PYTHONPATH=str(tree), PYTHONDONTWRITEBYTECODE="1")
-    args = [str(tree), str(ROOT / "benchmarks"), str(steps), json.dumps(seeds)]
+    args = [str(tree), str(ROOT / "benchmarks"), str(steps), json.dumps(seeds), evaders]
     res = subprocess.run(
         [sys.executable, "-c", code, *args], env=env, capture_output=True, text=True, check=True
     )
@@ -97,7 +115,7 @@ def _export(rev: str, into: Path) -> str:
     return full
 
 
-def profile(steps: int) -> str:
+def profile(steps: int, evaders: str = "motion") -> str:
     """The cProfile of ``steps`` random-action steps on this tree (top 25 by cumulative time)."""
     import cProfile
     import io
@@ -108,7 +126,7 @@ def profile(steps: int) -> str:
 
     prof = cProfile.Profile()
     prof.enable()
-    measure(steps, [0], ("random",))
+    measure(steps, [0], ("random",), evaders)
     prof.disable()
     buf = io.StringIO()
     pstats.Stats(prof, stream=buf).sort_stats("cumulative").print_stats(25)
@@ -117,7 +135,8 @@ def profile(steps: int) -> str:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--baseline", default=BASELINE, help="git revision of the 'before' tree")
+    ap.add_argument("--baseline", default=None, help="git revision of the 'before' tree")
+    ap.add_argument("--evaders", choices=("motion", "agents"), default="motion")
     ap.add_argument("--steps", type=int, default=300)
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--seeds", type=int, default=2)
@@ -126,7 +145,10 @@ def main() -> None:
     opts = ap.parse_args()
     if opts.quick:
         opts.steps, opts.repeats, opts.seeds = 40, 1, 1
+    if opts.baseline is None:
+        opts.baseline = BASELINE if opts.evaders == "motion" else AGENTS_BASELINE
     seeds = list(range(opts.seeds))
+    load_start = os.getloadavg()[0]
     runs: dict[str, dict[str, list[float]]] = {
         t: {"steady": [], "random": []} for t in ("before", "after")
     }
@@ -134,12 +156,13 @@ def main() -> None:
         commit = _export(opts.baseline, Path(tmp))
         for _ in range(opts.repeats):
             for tree, path in (("before", Path(tmp)), ("after", ROOT)):
-                for kind, rates in _run_tree(path, opts.steps, seeds).items():
+                for kind, rates in _run_tree(path, opts.steps, seeds, opts.evaders).items():
                     runs[tree][kind] += rates
     med = {t: {k: statistics.median(v) for k, v in r.items()} for t, r in runs.items()}
     print(
-        f"environment steps/s on {SCENARIO}, {opts.steps} steps x {opts.seeds} seeds x "
-        f"{opts.repeats} repeats (median; load {os.getloadavg()[0]:.2f})"
+        f"environment steps/s on {SCENARIO} (evaders={opts.evaders}), {opts.steps} steps x "
+        f"{opts.seeds} seeds x {opts.repeats} repeats, before = {opts.baseline} "
+        f"(median; load {load_start:.2f} -> {os.getloadavg()[0]:.2f})"
     )
     print(f"{'actions':8s} {'before':>10s} {'after':>10s} {'ratio':>7s}")
     for kind in ("steady", "random"):
@@ -147,7 +170,7 @@ def main() -> None:
         print(f"{kind:8s} {b:10.1f} {a:10.1f} {a / b:7.2f}")
     target = med["after"]["random"] >= 200.0
     print(f"target >= 200 steps/s with random actions: {'met' if target else 'MISSED'}")
-    prof = profile(opts.steps) if opts.profile else None
+    prof = profile(opts.steps, opts.evaders) if opts.profile else None
     if prof:
         print(prof)
     result = {
@@ -156,9 +179,11 @@ def main() -> None:
         "machine": {
             "cpus": os.cpu_count(),
             "python": platform.python_version(),
+            "load_1min_at_start": load_start,
             "load_1min_at_end": os.getloadavg()[0],
         },
         "scenario": SCENARIO,
+        "evaders": opts.evaders,
         "baseline_commit": commit,
         "steps": opts.steps,
         "seeds": seeds,
@@ -170,7 +195,8 @@ def main() -> None:
         "profile_after_random": prof,
     }
     if not opts.quick:
-        out = ROOT / "benchmarks" / "results" / "env_step.json"
+        name = "env_step.json" if opts.evaders == "motion" else "env_step_agents.json"
+        out = ROOT / "benchmarks" / "results" / name
         out.write_text(json.dumps(result, indent=1) + "\n")
         print(f"wrote {out.relative_to(ROOT)}")
 
