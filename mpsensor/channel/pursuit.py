@@ -27,6 +27,15 @@ def _point(name: str, value: Any) -> np.ndarray:
     return p
 
 
+def _centroid_lists(dec: CellDecomposition) -> tuple[list[float], list[float]]:
+    """The cells' centroid x and y as lists of floats, once per decomposition (kept on it)."""
+    xy = dec.__dict__.get("_centroid_xy")
+    if xy is None:
+        xy = tuple(dec.centroids.T.tolist())
+        object.__setattr__(dec, "_centroid_xy", xy)
+    return xy
+
+
 def plan_pursuit_path(
     dec: CellDecomposition,
     start: np.ndarray,
@@ -53,7 +62,7 @@ def plan_pursuit_path(
         return _no_solution(f"start {start.tolist()} is outside C_free", start)
     if cf < 0:
         return _no_solution(f"goal {goal.tolist()} is outside C_free", start)
-    xs, ys = dec.centroids.T.tolist()  # plain floats: the heuristic runs per node
+    xs, ys = _centroid_lists(dec)  # plain floats: the heuristic runs per node
 
     def heuristic(u: int, v: int) -> float:
         return math.hypot(xs[u] - xs[v], ys[u] - ys[v])

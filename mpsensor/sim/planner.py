@@ -82,6 +82,10 @@ class Planner:
             for s in game.scenario.sensors
         ]
         self.footprints = [s.footprint for s in game.scenario.sensors]
+        #: sensor -> how far from its position its plans may start, m (see free_start)
+        self._start_reach = [
+            (0.0 if plat is None else plat.circumradius) + 1e-6 * self.side for plat in self._safe
+        ]
         sc = game.scenario
         #: the network's P_S^k problem of the detection mode (k_partial detections)
         self.coverage_problem = CoverageProblem(
@@ -148,9 +152,7 @@ class Planner:
     def free_start(self, sensor: int, dec: CellDecomposition, point: np.ndarray):
         """Where the sensor's plans start (within one rotation-safe
         circumradius plus ``1e-6 L`` of its position)."""
-        plat = self._safe[sensor]
-        reach = (0.0 if plat is None else plat.circumradius) + 1e-6 * self.side
-        return dec.free_start(point, reach=reach)
+        return dec.free_start(point, reach=self._start_reach[sensor])
 
     def plan_detection(
         self, sensor: int, tracks: Sequence[tuple[int, TrackEstimate]]

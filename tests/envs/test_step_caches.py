@@ -73,6 +73,18 @@ def test_padded_free_space_is_the_buffer_once():
     assert waypoints_module._padded_free_space(dec) is free
 
 
+def test_small_caches_are_the_plain_values():
+    import mpsensor.channel.pursuit as pursuit_module
+    import mpsensor.control.safety as safety_module
+
+    dec = _decomposition()
+    assert pursuit_module._centroid_lists(dec) == tuple(dec.centroids.T.tolist())
+    assert pursuit_module._centroid_lists(dec) is pursuit_module._centroid_lists(dec)
+    for side in (0.5, 0.7):
+        plat = Platform.square(side)
+        assert safety_module._circumradius(plat) == plat.circumradius
+
+
 def test_integrated_step_is_cached_exactly():
     ref = trajectory_from_waypoints([[1.0, 1.0], [5.0, 1.0], [5.0, 4.0]], 1.0, 2.0, dt=0.05)
     other = trajectory_from_waypoints([[1.0, 1.0], [1.0, 5.0]], 1.0, 2.0, dt=0.05)
@@ -136,4 +148,9 @@ def test_two_team_rollout_is_the_same_without_the_caches(monkeypatch):
     import mpsensor.control.unicycle as unicycle_module
 
     monkeypatch.setattr(unicycle_module, "_unwrap", np.unwrap)
+    import mpsensor.channel.pursuit as pursuit_module
+    import mpsensor.control.safety as safety_module
+
+    monkeypatch.setattr(safety_module, "_circumradius", lambda platform: platform.circumradius)
+    monkeypatch.setattr(pursuit_module, "_centroid_lists", lambda dec: dec.centroids.T.tolist())
     assert _rollout(5, 60) == with_caches
