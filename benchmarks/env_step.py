@@ -24,8 +24,10 @@ caches of the waypoint path, :data:`AGENTS_BASELINE`).
 
 Run: ``python benchmarks/env_step.py`` (``--baseline REV``, default the
 commit before the vectorised trajectories; ``--evaders agents``: the two-team
-environment; ``--profile`` prints the cProfile of the random-action run on
-this tree; ``--quick`` for a smoke run).  Writes
+environment; ``--ablate``: each exact cache of the two-team step switched off
+alone, steps per CPU second, ``benchmarks/results/env_caches.json``;
+``--profile`` prints the cProfile of the random-action run on this tree;
+``--quick`` for a smoke run).  Writes
 ``benchmarks/results/env_step.json`` (``env_step_agents.json`` with
 ``--evaders agents``).
 """
@@ -43,6 +45,7 @@ import tempfile
 import time
 from datetime import UTC, datetime
 from pathlib import Path
+from typing import Any
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIO = "problems/scenario2.toml"
@@ -133,6 +136,78 @@ def profile(steps: int, evaders: str = "motion") -> str:
     return buf.getvalue()
 
 
+def _cache_switches() -> dict[str, tuple[Any, str, Any]]:
+    """Issue 22's exact caches of this tree: name -> (module, attribute, its plain stand-in)."""
+    import numpy as np
+    import shapely
+
+    import mpsensor.channel.pursuit as pursuit
+    import mpsensor.channel.waypoints as waypoints
+    import mpsensor.control.unicycle as unicycle
+    import mpsensor.sim.agents as agents
+
+    class NoStore(dict):
+        def __setitem__(self, key, value) -> None:
+            pass
+
+    def padded(dec):
+        free = dec.free_space.buffer(1e-9 * max(1.0, dec.configuration_space.length))
+        shapely.prepare(free)
+        return free
+
+    return {
+        "padded free space": (waypoints, "_padded_free_space", padded),
+        "integrated step": (agents, "_INTEGRATED", NoStore()),
+        "unwrap fast path": (unicycle, "_unwrap", np.unwrap),
+        "centroid lists": (pursuit, "_centroid_lists", lambda dec: dec.centroids.T.tolist()),
+    }
+
+
+def ablate(steps: int, seeds: list[int], repeats: int) -> dict[str, list[float]]:
+    """Both-random steps per CPU second (``time.process_time``, less sensitive to the
+    other processes than wall time) of the two-team environment on this tree with
+    all caches, none, and each one switched off alone; the configurations run in a
+    shuffled order every repeat (seeded), in this one interpreter."""
+    import random
+
+    sys.path.insert(0, str(ROOT))
+    import mpsensor.envs as envs
+
+    switches = _cache_switches()
+    plain = {name: getattr(mod, attr) for name, (mod, attr, _) in switches.items()}
+    env = envs.parallel_env(str(ROOT / SCENARIO), evaders="agents")
+
+    def rate(seed: int) -> float:
+        env.reset(seed=seed)
+        for i, agent in enumerate(env.possible_agents):
+            env.action_space(agent).seed(1000 * seed + i)
+        spent = 0.0
+        for _ in range(steps):
+            if not env.agents:
+                env.reset(seed=seed + 1)
+            acts = {a: env.action_space(a).sample() for a in env.agents}
+            t0 = time.process_time()
+            env.step(acts)
+            spent += time.process_time() - t0
+        return steps / spent
+
+    configs = ["all caches", "no caches"] + [f"without {name}" for name in switches]
+    out: dict[str, list[float]] = {c: [] for c in configs}
+    order = list(configs)
+    rng = random.Random(0)
+    rate(99)  # warm-up
+    for _ in range(repeats):
+        rng.shuffle(order)
+        for config in order:
+            for name, (mod, attr, off) in switches.items():
+                on = config == "all caches" or (config != "no caches" and name not in config)
+                setattr(mod, attr, plain[name] if on else off)
+            out[config] += [rate(seed) for seed in seeds]
+    for name, (mod, attr, _) in switches.items():
+        setattr(mod, attr, plain[name])
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--baseline", default=None, help="git revision of the 'before' tree")
@@ -142,7 +217,15 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, default=2)
     ap.add_argument("--profile", action="store_true")
     ap.add_argument("--quick", action="store_true")
+    ap.add_argument(
+        "--ablate",
+        action="store_true",
+        help="the two-team environment on this tree with each exact cache switched off alone",
+    )
     opts = ap.parse_args()
+    if opts.ablate:
+        _main_ablate(opts)
+        return
     if opts.quick:
         opts.steps, opts.repeats, opts.seeds = 40, 1, 1
     if opts.baseline is None:
@@ -197,6 +280,47 @@ def main() -> None:
     if not opts.quick:
         name = "env_step.json" if opts.evaders == "motion" else "env_step_agents.json"
         out = ROOT / "benchmarks" / "results" / name
+        out.write_text(json.dumps(result, indent=1) + "\n")
+        print(f"wrote {out.relative_to(ROOT)}")
+
+
+def _main_ablate(opts: argparse.Namespace) -> None:
+    """``--ablate``: print the table, write ``benchmarks/results/env_caches.json``."""
+    if opts.quick:
+        opts.steps, opts.repeats, opts.seeds = 40, 1, 1
+    seeds = list(range(opts.seeds))
+    load_start = os.getloadavg()[0]
+    runs = ablate(opts.steps, seeds, opts.repeats)
+    med = {c: statistics.median(v) for c, v in runs.items()}
+    ref = med["all caches"]
+    print(
+        f"two-team environment, both teams random, {opts.steps} steps x {opts.seeds} seeds x "
+        f"{opts.repeats} repeats: steps per CPU second (median; load {load_start:.2f} -> "
+        f"{os.getloadavg()[0]:.2f})"
+    )
+    print(f"{'configuration':34s} {'steps/cpu-s':>12s} {'all/this':>9s}")
+    for config, m in med.items():
+        print(f"{config:34s} {m:12.1f} {ref / m:9.2f}")
+    if not opts.quick:
+        out = ROOT / "benchmarks" / "results" / "env_caches.json"
+        result = {
+            "benchmark": "env_step --ablate",
+            "date": datetime.now(UTC).isoformat(timespec="seconds"),
+            "machine": {
+                "cpus": os.cpu_count(),
+                "python": platform.python_version(),
+                "load_1min_at_start": load_start,
+                "load_1min_at_end": os.getloadavg()[0],
+            },
+            "scenario": SCENARIO,
+            "clock": "time.process_time",
+            "steps": opts.steps,
+            "seeds": seeds,
+            "repeats": opts.repeats,
+            "steps_per_cpu_s": runs,
+            "median_steps_per_cpu_s": med,
+            "all_over_this": {c: ref / m for c, m in med.items()},
+        }
         out.write_text(json.dumps(result, indent=1) + "\n")
         print(f"wrote {out.relative_to(ROOT)}")
 

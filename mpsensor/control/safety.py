@@ -85,7 +85,7 @@ def _footprint_collides(states: np.ndarray, workspace: Workspace, platform: Plat
     side = workspace.side
     tol = 1e-9 * side
     pts = states[:, :2]
-    reach = _circumradius(platform) * (1.0 + 1e-9) + 1e-12 * side
+    reach = platform.circumradius * (1.0 + 1e-9) + 1e-12 * side
     near = ((pts - reach < -tol) | (pts + reach > side + tol)).any(axis=1)
     boxes = None
     if workspace.obstacles:
@@ -125,20 +125,6 @@ def _obstacle_index(workspace: Workspace) -> tuple[object, np.ndarray]:
             _OBSTACLE_INDEX.pop(next(iter(_OBSTACLE_INDEX)))
         _OBSTACLE_INDEX[id(workspace)] = hit
     return hit[1], hit[2]
-
-
-#: Platform id -> (the platform, its circumradius): a frozen platform's radius, once.
-_CIRCUMRADIUS: dict[int, tuple[Platform, float]] = {}
-
-
-def _circumradius(platform: Platform) -> float:
-    """:attr:`Platform.circumradius`, computed once per platform (the last few are kept)."""
-    hit = _CIRCUMRADIUS.get(id(platform))
-    if hit is None or hit[0] is not platform:
-        if len(_CIRCUMRADIUS) >= 16:
-            _CIRCUMRADIUS.pop(next(iter(_CIRCUMRADIUS)))
-        hit = _CIRCUMRADIUS[id(platform)] = (platform, platform.circumradius)
-    return hit[1]
 
 
 def _in_boxes(lo: np.ndarray, hi: np.ndarray, boxes: np.ndarray) -> np.ndarray:

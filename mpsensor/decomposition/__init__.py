@@ -176,10 +176,6 @@ def _footprint(radius: float | Footprint) -> Footprint:
     return radius if isinstance(radius, Footprint) else DiskFootprint(radius)
 
 
-#: :meth:`CellDecomposition.locate` remembers the cells of calls with at most this many points
-_LOCATE_MEMO_POINTS = 4
-
-
 @dataclass(frozen=True)
 class CellDecomposition:
     """Cells of :math:`\\mathcal C_{free}` and their connectivity graph.
@@ -232,18 +228,6 @@ class CellDecomposition:
         contain it.
         """
         pts = check_points("points", points)
-        # a few points (a sensor's start and goal): their cells are remembered by the
-        # points' exact bytes, as the planners locate the same points more than once
-        small = len(pts) <= _LOCATE_MEMO_POINTS
-        if small:
-            memo = self.__dict__.get("_located")
-            if memo is None or len(memo) >= 256:
-                memo = {}
-                object.__setattr__(self, "_located", memo)
-            keys = [row.tobytes() for row in pts]
-            known = [memo.get(k) for k in keys]
-            if None not in known:
-                return np.array(known, dtype=np.intp)
         tree = self._tree()
         geoms = shapely.points(pts)
         idx = tree.query(geoms, predicate="intersects")
@@ -254,8 +238,6 @@ class CellDecomposition:
             first = np.ones(len(p_i), dtype=bool)
             first[1:] = p_i[1:] != p_i[:-1]
             out[p_i[first]] = c_i[first]
-        if small:
-            memo.update(zip(keys, out.tolist(), strict=True))
         return out
 
     def free_start(self, point: ArrayLike, *, reach: float) -> NDArray[np.float64] | None:

@@ -1,8 +1,8 @@
 """The exact caches of the environment step (issue 22): the same numbers as without them.
 
 The caches of the agents' waypoint paths (the padded free space of a
-decomposition, :meth:`CellDecomposition.locate` of a few points, the
-integrated reference step, the unwrap of a reference's headings) are keyed
+decomposition, the cells' centroid lists, the integrated reference step, the
+unwrap of a reference's headings) are keyed
 on their exact inputs; each is checked against the computation it replaces,
 and a seeded two-team rollout with random actions is replayed with all of
 them switched off.
@@ -17,7 +17,6 @@ import pytest
 import shapely
 
 import mpsensor.channel.waypoints as waypoints_module
-import mpsensor.decomposition as decomposition_module
 import mpsensor.sim.agents as agents_module
 from mpsensor.control import trajectory_from_waypoints
 from mpsensor.control.unicycle import _unwrap
@@ -46,25 +45,6 @@ def _decomposition():
     return decompose(ws, Platform.square(0.5), 0.5)
 
 
-def test_locate_memo_gives_the_tree_answers(monkeypatch):
-    dec = _decomposition()
-    rng = np.random.default_rng(0)
-    pts = rng.uniform(-1.0, 11.0, (40, 2))
-    pts[:4] = [[5.0, 5.0], [0.0, 0.0], [-0.0, 2.0], [2.0, 2.0]]  # inside an obstacle, a corner
-    # the answers of the tree alone (no memo): one call per point of a fresh decomposition
-    monkeypatch.setattr(decomposition_module, "_LOCATE_MEMO_POINTS", 0)
-    plain = _decomposition()
-    expected = plain.locate(pts)
-    assert "_located" not in plain.__dict__
-    monkeypatch.undo()
-    for _ in range(2):  # the second round hits the memo
-        for i in range(0, len(pts) - 1):
-            got = dec.locate(pts[i : i + 2])
-            assert got.dtype == expected.dtype and got.tolist() == expected[i : i + 2].tolist()
-    assert dec.__dict__["_located"]
-    assert dec.locate(pts).tolist() == expected.tolist()  # many points: the tree
-
-
 def test_padded_free_space_is_the_buffer_once():
     dec = _decomposition()
     free = waypoints_module._padded_free_space(dec)
@@ -73,16 +53,12 @@ def test_padded_free_space_is_the_buffer_once():
     assert waypoints_module._padded_free_space(dec) is free
 
 
-def test_small_caches_are_the_plain_values():
+def test_centroid_lists_are_the_plain_values():
     import mpsensor.channel.pursuit as pursuit_module
-    import mpsensor.control.safety as safety_module
 
     dec = _decomposition()
     assert pursuit_module._centroid_lists(dec) == tuple(dec.centroids.T.tolist())
     assert pursuit_module._centroid_lists(dec) is pursuit_module._centroid_lists(dec)
-    for side in (0.5, 0.7):
-        plat = Platform.square(side)
-        assert safety_module._circumradius(plat) == plat.circumradius
 
 
 def test_integrated_step_is_cached_exactly():
@@ -136,7 +112,6 @@ class _NoStore(dict):
 def test_two_team_rollout_is_the_same_without_the_caches(monkeypatch):
     pytest.importorskip("pettingzoo")
     with_caches = _rollout(5, 60)
-    monkeypatch.setattr(decomposition_module, "_LOCATE_MEMO_POINTS", 0)
     monkeypatch.setattr(agents_module, "_INTEGRATED", _NoStore())
 
     def padded(dec):
@@ -149,8 +124,6 @@ def test_two_team_rollout_is_the_same_without_the_caches(monkeypatch):
 
     monkeypatch.setattr(unicycle_module, "_unwrap", np.unwrap)
     import mpsensor.channel.pursuit as pursuit_module
-    import mpsensor.control.safety as safety_module
 
-    monkeypatch.setattr(safety_module, "_circumradius", lambda platform: platform.circumradius)
     monkeypatch.setattr(pursuit_module, "_centroid_lists", lambda dec: dec.centroids.T.tolist())
     assert _rollout(5, 60) == with_caches
