@@ -186,7 +186,8 @@ def integrate_reference(
 ) -> tuple[np.ndarray, float]:
     """Follow a reference's controls exactly from local time ``a`` to ``b``:
     the new state and the distance travelled (m); :meth:`Reference.integrate`
-    (``state`` unchanged without a reference)."""
+    (``state`` unchanged without a reference).  The last few results are
+    remembered by their exact inputs (the same numbers, a new array each call)."""
     if ref is None:
         return state, 0.0
     if type(state) is not np.ndarray or state.dtype != np.float64:
