@@ -26,12 +26,12 @@ PACKAGE = Path(mpsensor.__file__).parent
 #: modules of its own layer listed before it, or of lower layers.
 LAYERS: tuple[tuple[str, ...], ...] = (
     ("errors", "status", "_validation", "_casadi", "_lazy", "stats"),
-    ("geometry", "footprint", "scenario", "io"),
+    ("geometry", "footprint", "scenario", "io", "examples"),
     ("bounds", "coverage", "tracks", "association", "interception"),
     ("decomposition", "placement", "control"),
     ("channel",),
     ("sim",),
-    ("plotting", "sweep", "envs", "cli"),
+    ("plotting", "sweep", "envs", "cli", "__main__"),
 )
 ORDER = [name for layer in LAYERS for name in layer]
 

@@ -84,3 +84,38 @@ def test_the_wheel_ships_py_typed_license_and_the_version(tmp_path):
     names = zipfile.ZipFile(wheel).namelist()
     assert "mpsensor/py.typed" in names
     assert any(n.endswith("LICENSE") for n in names)
+
+
+def test_the_examples_are_a_build_step_not_a_second_copy():
+    # problems/ is the one source: setup.py copies it into the wheel, MANIFEST.in into the sdist
+    assert not (ROOT / "mpsensor" / "_problems").exists()
+    assert "problems" in (ROOT / "setup.py").read_text()
+    assert "recursive-include problems *.toml" in (ROOT / "MANIFEST.in").read_text()
+
+
+@pytest.mark.slow
+def test_the_wheel_ships_the_example_files_of_problems(tmp_path):
+    import shutil
+
+    src = tmp_path / "src"  # a copy: pip builds in the source folder, never in the clone
+    shutil.copytree(ROOT, src, ignore=shutil.ignore_patterns(".git", "build", "*.egg-info", "docs"))
+    proc = subprocess.run(
+        [sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(tmp_path), str(src)],
+        capture_output=True,
+        text=True,
+        timeout=600,
+        check=False,
+    )
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    (wheel,) = tmp_path.glob("mpsensor-*.whl")
+    with zipfile.ZipFile(wheel) as z:
+        shipped = {
+            n.removeprefix("mpsensor/_problems/"): z.read(n)
+            for n in z.namelist()
+            if n.startswith("mpsensor/_problems/")
+        }
+    problems = ROOT / "problems"
+    expected = {p.relative_to(problems).as_posix(): p for p in problems.rglob("*.toml")}
+    assert sorted(shipped) == sorted(expected) and "scenario2.toml" in shipped
+    for name, data in shipped.items():
+        assert data == expected[name].read_bytes(), name

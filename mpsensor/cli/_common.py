@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import difflib
 import enum
 import logging
 import os
@@ -24,7 +25,7 @@ import sys
 import warnings
 from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, NoReturn
 
 from mpsensor._validation import fail
 from mpsensor.errors import InvalidArgumentError, Problem
@@ -43,9 +44,11 @@ __all__ = [
     "command_logging",
     "common_options",
     "default_run_dir",
+    "did_you_mean",
     "flag_names",
     "log",
     "print_rows",
+    "resolve_example",
     "safe_folder_name",
 ]
 
@@ -250,6 +253,7 @@ def default_run_dir(scenario_name: str | None, scenario_file: str | os.PathLike[
 
 def check_paths(parser: Parser, args: argparse.Namespace) -> None:
     """Check every declared path argument of a parsed command (inputs first)."""
+    resolve_example(args)
     inputs = []
     for dest, (flag, kind, max_bytes) in parser.paths.items():
         value = getattr(args, dest, None)
@@ -334,8 +338,67 @@ class Parser(argparse.ArgumentParser):
         return action
 
     def add_scenario(self, text: str = "scenario file (TOML)") -> argparse.Action:
-        """The positional ``scenario`` input file (at most :data:`MAX_TOML_BYTES`)."""
-        return self.add_path("scenario", kind=PathKind.INPUT, max_bytes=MAX_TOML_BYTES, help=text)
+        """The positional ``scenario`` input file (at most :data:`MAX_TOML_BYTES`), or
+        ``--example NAME``: a scenario shipped with the package (:mod:`mpsensor.examples`)."""
+        self.add_argument(
+            "--example",
+            metavar="NAME",
+            help="a scenario shipped with mpsensor instead of a file (scenario2, scenario1, "
+            "avoid, evade, manoeuvre, large)",
+        )
+        return self.add_path(
+            "scenario", kind=PathKind.INPUT, max_bytes=MAX_TOML_BYTES, nargs="?", help=text
+        )
+
+    def error(self, message: str) -> NoReturn:
+        """argparse's error with a ``did you mean`` for a mistyped choice or option."""
+        super().error(message + did_you_mean(message, self))
+
+
+def did_you_mean(message: str, parser: argparse.ArgumentParser) -> str:
+    """`` (did you mean 'run'?)`` for an argparse message on a mistyped word, else ``""``.
+
+    The word is an invalid choice (a subcommand, ``--policy``'s values, ...)
+    or an unrecognized option; the candidates are the choices or the
+    parser's options, the closest by :func:`difflib.get_close_matches`.
+
+    Examples
+    --------
+    >>> p = argparse.ArgumentParser()
+    >>> _ = p.add_argument("--seed")
+    >>> did_you_mean("unrecognized arguments: --sede 3", p)
+    " (did you mean '--seed'?)"
+    >>> did_you_mean("argument COMMAND: invalid choice: 'rn' (choose from 'run', 'place')", p)
+    " (did you mean 'run'?)"
+    """
+    found = re.search(r"invalid choice: '([^']*)' \(choose from (.*)\)", message)
+    if found:
+        word, candidates = found[1], re.findall(r"'([^']*)'", found[2])
+        cutoff = 0.6
+    else:
+        found = re.search(r"unrecognized arguments: (.*)", message)
+        words = [w.split("=")[0] for w in (found[1].split() if found else []) if w[:1] == "-"]
+        if not words:
+            return ""
+        word = words[0]
+        candidates = [o for a in parser._actions for o in a.option_strings]
+        cutoff = 0.7  # higher: the shared "--" makes every two options look alike
+    close = difflib.get_close_matches(word, candidates, n=2, cutoff=cutoff)
+    return f" (did you mean {' or '.join(repr(c) for c in close)}?)" if close else ""
+
+
+def resolve_example(args: argparse.Namespace) -> None:
+    """``--example NAME`` -> ``args.scenario`` (the packaged file); one of the two is required."""
+    if not hasattr(args, "example"):
+        return
+    if args.example is not None:
+        if args.scenario is not None:
+            fail("--example", "must not be given with a scenario file", args.example)
+        from mpsensor.examples import path
+
+        args.scenario = str(path(args.example, flag="--example", kind="scenario"))
+    elif args.scenario is None:
+        fail("scenario", "is required: a scenario file (TOML) or --example NAME")
 
 
 def common_options() -> argparse.ArgumentParser:

@@ -1,0 +1,93 @@
+"""``python -m mpsensor``, ``--example NAME`` (the packaged scenarios) and ``did you mean``."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import pytest
+from conftest import PROBLEMS, ROOT
+
+from mpsensor import examples
+from mpsensor.cli import main
+from mpsensor.errors import InvalidArgumentError
+
+
+def test_python_dash_m_mpsensor_is_the_command():
+    proc = subprocess.run(
+        [sys.executable, "-m", "mpsensor", "coverage", "--example", "scenario2", "--k", "2"],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        timeout=120,
+        check=False,
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert "P_S^2     0.2010" in proc.stdout
+    bad = subprocess.run(
+        [sys.executable, "-m", "mpsensor", "rn"], capture_output=True, text=True, timeout=120
+    )
+    assert bad.returncode == 2 and "(did you mean 'run'?)" in bad.stderr
+
+
+def test_the_example_names_are_the_files_of_problems():
+    files = sorted(
+        p.relative_to(PROBLEMS).with_suffix("").as_posix() for p in PROBLEMS.rglob("*.toml")
+    )
+    assert list(examples.names()) == files
+    assert "scenario2" in examples.names("scenario") and "sweeps/smoke" in examples.names("sweep")
+    assert not set(examples.names("scenario")) & set(examples.names("sweep"))
+    assert examples.path("scenario2").read_bytes() == (PROBLEMS / "scenario2.toml").read_bytes()
+    assert examples.path("sweeps/smoke.toml") == examples.path("sweeps/smoke")
+
+
+def test_an_unknown_example_names_the_closest():
+    with pytest.raises(InvalidArgumentError, match=r"did you mean 'scenario2'.*got 'scenari2'"):
+        examples.path("scenari2")
+    with pytest.raises(InvalidArgumentError, match="must be one of"):
+        examples.path("sweeps/smoke", kind="scenario")
+
+
+def test_example_flag_is_the_same_as_the_file(capsys):
+    assert main(["coverage", "--example", "scenario2"]) == 0
+    by_name = capsys.readouterr().out.splitlines()[2]
+    assert main(["coverage", str(PROBLEMS / "scenario2.toml")]) == 0
+    assert capsys.readouterr().out.splitlines()[2] == by_name
+    assert by_name.startswith("P_S^3")
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["coverage"], "scenario: is required: a scenario file (TOML) or --example NAME"),
+        (["coverage", "x.toml", "--example", "scenario2"], "--example: must not be given with"),
+        (["place", "--example", "sweeps/smoke"], "--example: must be one of"),
+        (["run", "--example", "scenaro2"], "(did you mean 'scenario2'"),
+    ],
+)
+def test_example_errors(capsys, argv, message):
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"mpsensor {argv[0]}: error: ") and message in err
+
+
+@pytest.mark.parametrize(
+    ("argv", "hint"),
+    [
+        (["rnu"], "(did you mean 'run'?)"),
+        (["coverage", "--example", "scenario2", "--stpe", "0.1"], "(did you mean '--step'?)"),
+        (["run", "--example", "scenario2", "--policy", "rewrd"], "(did you mean 'reward'?)"),
+    ],
+)
+def test_did_you_mean_for_a_mistyped_word(capsys, argv, hint):
+    with pytest.raises(SystemExit) as exc:
+        main(argv)
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert hint in err and "error:" in err
+
+
+def test_no_suggestion_for_a_word_far_from_every_choice(capsys):
+    with pytest.raises(SystemExit):
+        main(["xyzzy"])
+    assert "did you mean" not in capsys.readouterr().err
