@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import warnings
 from typing import Any
 
 from mpsensor.cli._common import PathKind, flag_names, log, print_rows
@@ -57,6 +58,17 @@ def run(args: argparse.Namespace) -> int:
         ("method", str(report.method)),
         ("time", f"{report.wall_time * 1e3:.3f} ms"),
     ]
+    kp = scenario.k_partial
+    if args.k is None and kp != report.k and kp <= scenario.n_sensors:
+        # the k that `mpsensor place` maximizes by default (its --k defaults to k_partial);
+        # the same scenario and settings as above: its warnings were shown there, once
+        with flag_names(_COVERAGE_FLAGS), warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            partial = coverage_report(
+                scenario, kp, model=args.model, geometry=args.geometry, method=args.method,
+                **overrides,
+            )  # fmt: skip
+        rows.insert(3, (f"P_S^{kp}", f"{partial.value:.12f}  (k_partial: what place maximizes)"))
     print_rows(rows)
     if args.json:
         fields = to_jsonable(report)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from pathlib import Path
 from typing import Any
 
 from mpsensor.cli._common import EXIT_FAILURE, PathKind, log
@@ -47,7 +48,7 @@ def run(args: argparse.Namespace) -> int:
         if best_m is None:
             log.error("no feasible placement: --write-scenario not written")
             return EXIT_FAILURE
-        _write_placed(args.write_scenario, scenario, results[best_m].positions, best_m)
+        _write_placed(args.write_scenario, scenario, results[best_m], best_m, k)
     return 0
 
 
@@ -138,21 +139,34 @@ def _print_results(
     return best_m
 
 
-def _write_placed(path: str, scenario: Any, positions: Any, method: str) -> None:
-    """Write the scenario with its sensors at ``positions`` (not placed again)."""
+def _write_placed(path: str, scenario: Any, result: Any, method: str, k: int) -> None:
+    """Write the scenario with its sensors at the ``result``'s positions (not placed again).
+
+    The written scenario is named ``<name>_placed`` (so that ``mpsensor run``
+    does not compare it with Table 5.1), its description and a comment at the
+    top of the file record the method, ``k`` and the P_S^k it was placed for;
+    ``mpsensor coverage`` of the file prints P_S^k_partial beside P_S^k, which
+    is the value ``place`` maximized unless ``--k`` said otherwise.
+    """
     import dataclasses
 
     from mpsensor.io import write_scenario
 
     sensors = tuple(
         dataclasses.replace(s, position=(float(p[0]), float(p[1])))
-        for s, p in zip(scenario.sensors, positions, strict=True)
+        for s, p in zip(scenario.sensors, result.positions, strict=True)
     )
     # the sensors are placed: the written file does not place them again
     game = dataclasses.replace(scenario.game, placement=None, placement_min_separation=None)
-    placed = scenario.replace(sensors=sensors, game=game)
+    note = f"sensors placed by mpsensor place ({method}) for P_S^{k} = {result.objective:.5f}"
+    description = f"{scenario.description} ({note})" if scenario.description else note
+    name = f"{scenario.name or 'scenario'}_placed"
+    placed = scenario.replace(sensors=sensors, game=game, name=name, description=description)
     write_scenario(path, placed)
-    log.info("placed scenario (%s) written to %s", method, path)
+    check = f"mpsensor coverage {path}" + ("" if k == scenario.k_partial else f" --k {k}")
+    text = Path(path).read_text(encoding="utf-8")
+    Path(path).write_text(f"# {note}, k = {k}; check: {check}\n{text}", encoding="utf-8")
+    log.info("placed scenario (%s, P_S^%d) written to %s; check with: %s", method, k, path, check)
 
 
 def register(sub: Any, common: list[argparse.ArgumentParser]) -> None:

@@ -10,10 +10,10 @@ from pathlib import Path
 from typing import Any
 
 from mpsensor._validation import fail
-from mpsensor.cli._common import PathKind, default_run_dir
+from mpsensor.cli._common import PathKind, default_run_dir, log
 from mpsensor.scenario.settings import Controller, PolicyName
 
-__all__ = ["paper_table_5_1", "register", "run", "side_by_side"]
+__all__ = ["is_scenario2", "paper_table_5_1", "register", "run", "side_by_side"]
 
 
 def paper_table_5_1() -> list[str]:
@@ -34,6 +34,26 @@ def side_by_side(left: Sequence[str], right: Sequence[str], *, gap: str = "   | 
         b = right[i] if i < len(right) else ""
         rows.append(f"{a:<{width}}{gap}{b}".rstrip() if b else a.rstrip())
     return "\n".join(rows)
+
+
+def is_scenario2(scenario: Any) -> bool:
+    """Whether ``scenario`` is the paper's Scenario 2 (compared with Table 5.1).
+
+    Its name is ``"scenario2"`` and its workspace, sensors and targets are
+    those of the shipped file (``mpsensor.examples.path("scenario2")``): a
+    copy with moved sensors (``mpsensor place --write-scenario``) is not.
+    """
+    if scenario.name != "scenario2":
+        return False
+    from mpsensor.examples import path
+    from mpsensor.io import load_scenario
+
+    ref = load_scenario(path("scenario2"))
+    return (scenario.workspace, scenario.sensors, scenario.targets) == (
+        ref.workspace,
+        ref.sensors,
+        ref.targets,
+    )
 
 
 def run(args: argparse.Namespace) -> int:
@@ -123,11 +143,13 @@ def _print_game(result: Any, scenario: Any, config: Any, wall: float) -> None:
     from mpsensor.sim.outcomes import GameEnd
 
     s = result.summary
-    if scenario.name == "scenario2":
+    if is_scenario2(scenario):
         comparison = compare_events(result.events)
         print(comparison.format(left=f"this run (seed {config.seed}, policy {s.policy})"))
     else:
         print(result.event_table())
+        if scenario.name == "scenario2":
+            log.info("not Scenario 2's sensors and targets: not compared with Table 5.1")
     if result.terminated:
         state = f"terminated at t = {result.end_time:.2f} s"
     elif s.end_reason == GameEnd.CLEARED:  # nothing left in S, a target escaped
