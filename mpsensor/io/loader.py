@@ -14,6 +14,7 @@ out of the cross-object checks, which still run on the others.
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import os
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
@@ -124,7 +125,9 @@ class _Parser:
         """Report unknown and missing keys; return the missing ones."""
         for key, value in table.items():
             if key not in allowed:
-                rule = f"unknown key (allowed: {', '.join(allowed)})"
+                close = difflib.get_close_matches(str(key), allowed, n=1, cutoff=0.6)
+                hint = f" (did you mean {close[0]!r}?)" if close else ""
+                rule = f"unknown key (allowed: {', '.join(allowed)}){hint}"
                 self.chk.add(_join(path, str(key)), value, rule)
         missing = [key for key in required if key not in table]
         for key in missing:

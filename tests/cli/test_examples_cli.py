@@ -91,3 +91,16 @@ def test_no_suggestion_for_a_word_far_from_every_choice(capsys):
     with pytest.raises(SystemExit):
         main(["xyzzy"])
     assert "did you mean" not in capsys.readouterr().err
+
+
+def test_a_mistyped_scenario_key_names_the_closest(tmp_path, capsys):
+    text = (PROBLEMS / "scenario2.toml").read_text()
+    bad = tmp_path / "typo.toml"
+    bad.write_text(text.replace("\nk_partial =", "\nk_partal =", 1))
+    assert main(["coverage", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert "k_partal: unknown key (allowed: " in err and "(did you mean 'k_partial'?)" in err
+    bad.write_text(text + "\nzzzzzz = 1\n")
+    assert main(["coverage", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert "zzzzzz: unknown key" in err and "did you mean" not in err
