@@ -340,14 +340,22 @@ class Parser(argparse.ArgumentParser):
     def add_scenario(self, text: str = "scenario file (TOML)") -> argparse.Action:
         """The positional ``scenario`` input file (at most :data:`MAX_TOML_BYTES`), or
         ``--example NAME``: a scenario shipped with the package (:mod:`mpsensor.examples`)."""
+        return self.add_example_input("scenario", "scenario", text)
+
+    def add_example_input(self, dest: str, kind: str, text: str) -> argparse.Action:
+        """A positional TOML input file ``dest`` or ``--example NAME`` of ``kind``
+        (``"scenario"`` or ``"sweep"``, see :func:`mpsensor.examples.names`)."""
+        shown = "scenario2, scenario1, avoid, evade, manoeuvre, large"
+        if kind == "sweep":
+            shown = "sweeps/smoke, sweeps/default, sweeps/arms, ..."
         self.add_argument(
             "--example",
             metavar="NAME",
-            help="a scenario shipped with mpsensor instead of a file (scenario2, scenario1, "
-            "avoid, evade, manoeuvre, large)",
+            help=f"a {kind} file shipped with mpsensor instead of a file ({shown})",
         )
+        self.set_defaults(_example_input=(dest, kind))
         return self.add_path(
-            "scenario", kind=PathKind.INPUT, max_bytes=MAX_TOML_BYTES, nargs="?", help=text
+            dest, kind=PathKind.INPUT, max_bytes=MAX_TOML_BYTES, nargs="?", help=text
         )
 
     def error(self, message: str) -> NoReturn:
@@ -388,17 +396,18 @@ def did_you_mean(message: str, parser: argparse.ArgumentParser) -> str:
 
 
 def resolve_example(args: argparse.Namespace) -> None:
-    """``--example NAME`` -> ``args.scenario`` (the packaged file); one of the two is required."""
-    if not hasattr(args, "example"):
+    """``--example NAME`` -> the input file (the packaged one); one of the two is required."""
+    if not hasattr(args, "_example_input"):
         return
+    dest, kind = args._example_input
     if args.example is not None:
-        if args.scenario is not None:
-            fail("--example", "must not be given with a scenario file", args.example)
+        if getattr(args, dest) is not None:
+            fail("--example", f"must not be given with a {kind} file", args.example)
         from mpsensor.examples import path
 
-        args.scenario = str(path(args.example, flag="--example", kind="scenario"))
-    elif args.scenario is None:
-        fail("scenario", "is required: a scenario file (TOML) or --example NAME")
+        setattr(args, dest, str(path(args.example, flag="--example", kind=kind)))
+    elif getattr(args, dest) is None:
+        fail(dest, f"is required: a {kind} file (TOML) or --example NAME")
 
 
 def common_options() -> argparse.ArgumentParser:

@@ -7,7 +7,7 @@ import time
 from typing import Any
 
 from mpsensor._validation import fail
-from mpsensor.cli._common import MAX_TOML_BYTES, PathKind
+from mpsensor.cli._common import PathKind
 from mpsensor.errors import InvalidArgumentError
 
 __all__ = ["register", "run"]
@@ -69,7 +69,7 @@ def register(sub: Any, common: list[argparse.ArgumentParser]) -> None:
             "example: mpsensor sweep problems/sweeps/smoke.toml --out runs/smoke.jsonl --workers 2"
         ),
     )
-    p.add_path("spec", kind=PathKind.INPUT, max_bytes=MAX_TOML_BYTES, help="sweep spec file (TOML)")
+    p.add_example_input("spec", "sweep", "sweep spec file (TOML)")
     p.add_path("--out", kind=PathKind.FILE, required=True, metavar="PATH", help="JSON Lines output")
     p.add_argument("--workers", type=int, help="worker processes (default: CPU count)")
     p.add_argument(
