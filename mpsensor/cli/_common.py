@@ -468,8 +468,19 @@ def command_logging(command: str, verbose: int, quiet: bool) -> Iterator[None]:
     log.setLevel(level)
     log.propagate = False
 
+    # a warning the library both logs and raises (the no-targets warning) is shown once
+    logged: set[str] = set()
+
+    def remember(record: logging.LogRecord) -> bool:
+        if record.levelno >= logging.WARNING:
+            logged.add(record.getMessage())
+        return True
+
+    handler.addFilter(remember)
+
     def show(message: Any, category: type[Warning], *args: Any, **kwargs: Any) -> None:
-        log.warning("%s", message)
+        if str(message) not in logged:
+            log.warning("%s", message)
 
     try:
         with warnings.catch_warnings():

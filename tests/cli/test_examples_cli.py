@@ -106,3 +106,17 @@ def test_a_mistyped_scenario_key_names_the_closest(tmp_path, capsys):
     assert main(["coverage", str(bad)]) == 2
     err = capsys.readouterr().err
     assert "zzzzzz: unknown key" in err and "did you mean" not in err
+
+
+def test_the_no_targets_warning_is_printed_once(tmp_path, capsys):
+    text = (PROBLEMS / "scenario2.toml").read_text()
+    bare = tmp_path / "bare.toml"
+    bare.write_text(
+        text[: text.index("[[targets]]")].replace('name = "scenario2"', 'name = "bare"')
+    )
+    argv = ["run", str(bare), "--no-figures", "--out", str(tmp_path / "out")]
+    assert main(argv) == 0
+    err = capsys.readouterr().err
+    assert err.count("has no targets") == 1, err
+    assert main([*argv, "--quiet"]) == 0
+    assert capsys.readouterr().err.count("has no targets") == 1
