@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import sys
 import time
 from pathlib import Path
 from typing import Any
@@ -68,14 +67,13 @@ def _separation(text: str | None, scenario: Any) -> Any:
 
 def _solve(problem: Any, method: str, args: argparse.Namespace) -> Any:
     """One method's placement, with a progress bar on stderr after a second."""
-    from tqdm import tqdm
-
+    from mpsensor.cli._progress import progress_bar
     from mpsensor.placement import NLPSettings, solve_placement
 
-    quiet = args.quiet or not sys.stderr.isatty()
-    # a bar on stderr for the methods that take more than a second (tqdm's delay)
-    with tqdm(
-        total=1, desc=f"placing ({method})", file=sys.stderr, disable=quiet, delay=1.0, leave=False
+    # a bar on stderr for the methods that take more than a second (tqdm's delay);
+    # a plain line every 30 s when stderr is not a terminal
+    with progress_bar(
+        f"placing ({method})", 1, quiet=args.quiet, unit="starts", delay=1.0, leave=False
     ) as bar:
         t_bar = time.monotonic()
 

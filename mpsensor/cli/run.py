@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import sys
 import time
 from collections.abc import Sequence
 from pathlib import Path
@@ -68,7 +67,7 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out is not None else default_run_dir(scenario.name, args.scenario)
     name = scenario.name or Path(args.scenario).stem
     t0 = time.perf_counter()
-    result = _simulate(scenario, config, name, quiet=args.quiet or not sys.stderr.isatty())
+    result = _simulate(scenario, config, name, quiet=args.quiet)
     wall = time.perf_counter() - t0
     _print_game(result, scenario, config, wall)
     written = _write_files(result, out, args)
@@ -108,17 +107,16 @@ def _config(args: argparse.Namespace, scenario: Any) -> Any:
 
 
 def _simulate(scenario: Any, config: Any, name: str, *, quiet: bool) -> Any:
-    """:func:`mpsensor.simulate` with a progress bar of the simulated time on stderr."""
-    from tqdm import tqdm
-
+    """:func:`mpsensor.simulate` with a progress bar of the simulated time on stderr
+    (a plain line every 30 s when stderr is not a terminal)."""
+    from mpsensor.cli._progress import progress_bar
     from mpsensor.sim import simulate
 
-    bar = tqdm(
-        total=float(config.t_max),
+    bar = progress_bar(
+        f"simulating {name}",
+        float(config.t_max),
+        quiet=quiet,
         unit="s",
-        desc=f"simulating {name}",
-        file=sys.stderr,
-        disable=quiet,
         bar_format=(
             "{desc}: {percentage:3.0f}%|{bar}| t = {n:.2f}/{total:g} s [{elapsed}<{remaining}]"
         ),

@@ -120,3 +120,32 @@ def test_the_no_targets_warning_is_printed_once(tmp_path, capsys):
     assert err.count("has no targets") == 1, err
     assert main([*argv, "--quiet"]) == 0
     assert capsys.readouterr().err.count("has no targets") == 1
+
+
+def test_progress_is_a_plain_line_when_stderr_is_not_a_terminal(tmp_path, capsys, monkeypatch):
+    import mpsensor.cli._progress as progress
+
+    argv = ["run", "--example", "scenario2", "--t-max", "1", "--no-figures"]
+    assert main([*argv, "--out", str(tmp_path / "a")]) == 0  # 30 s: no line in a short game
+    assert "simulating" not in capsys.readouterr().err
+    monkeypatch.setattr(progress, "PLAIN_INTERVAL", 0.0)
+    assert main([*argv, "--out", str(tmp_path / "b")]) == 0
+    lines = [ln for ln in capsys.readouterr().err.splitlines() if "simulating" in ln]
+    assert lines and "\r" not in "".join(lines)
+    assert lines[-1].startswith("mpsensor run: simulating scenario2: 100% (1.00/1 s) after ")
+    assert main([*argv, "--out", str(tmp_path / "c"), "--quiet"]) == 0
+    assert "simulating" not in capsys.readouterr().err
+
+
+def test_plain_progress_counts_like_tqdm(capsys):
+    from mpsensor.cli._common import command_logging
+    from mpsensor.cli._progress import PlainProgress
+
+    with command_logging("place", 0, False), PlainProgress("placing", 4, interval=0.0) as bar:
+        bar.update(1)
+        bar.total, bar.n = 5, 2
+        bar.refresh()
+    err = capsys.readouterr().err.splitlines()
+    assert err[0].startswith("mpsensor place: placing: 25% (1/4) after ")
+    assert err[1].startswith("mpsensor place: placing: 40% (2/5) after ")
+    assert len(err) == 3  # and the last line at close
