@@ -9,6 +9,7 @@ command is one module plus its line in ``COMMANDS``.
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 from collections.abc import Sequence
 
@@ -33,7 +34,7 @@ from mpsensor.cli._common import (
 )
 from mpsensor.errors import MpsensorError
 
-__all__ = ["COMMANDS", "build_parser", "main"]
+__all__ = ["COMMANDS", "build_parser", "main", "numbered"]
 
 #: The subcommands' modules, in the order ``mpsensor --help`` lists them.
 COMMANDS = (
@@ -46,6 +47,27 @@ COMMANDS = (
     report_command,
     replay_command,
 )
+
+
+_INDEX = re.compile(r"\b(sensors|targets)\[(\d+)\]")
+
+
+def numbered(message: str) -> str:
+    r"""Each line of an error that names ``sensors[i]`` or ``targets[j]`` (the
+    file's 0-based array index) followed by the numbers of the tables (from 1).
+
+    Examples
+    --------
+    >>> numbered("sensors[0].radius: must be > 0, got -1.0")
+    'sensors[0].radius: must be > 0, got -1.0 (sensor 1)'
+    >>> numbered("2 problems:\n  targets[1].speed: must be > 0, got 0.0")
+    '2 problems:\n  targets[1].speed: must be > 0, got 0.0 (target 2)'
+    """
+    lines = []
+    for line in message.splitlines():
+        seen = dict.fromkeys(f"{k[:-1]} {int(i) + 1}" for k, i in _INDEX.findall(line))
+        lines.append(f"{line} ({', '.join(seen)})" if seen else line)
+    return "\n".join(lines)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -91,7 +113,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             return args.func(args)
         except (MpsensorError, ValueError) as exc:
             log.debug("the error's traceback", exc_info=True)
-            print(f"mpsensor {args.command}: error: {exc}", file=sys.stderr)
+            print(f"mpsensor {args.command}: error: {numbered(str(exc))}", file=sys.stderr)
             return EXIT_USAGE
         except OSError as exc:  # the disk, not the input: one line, status 1
             log.debug("the error's traceback", exc_info=True)

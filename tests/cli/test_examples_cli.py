@@ -149,3 +149,12 @@ def test_plain_progress_counts_like_tqdm(capsys):
     assert err[0].startswith("mpsensor place: placing: 25% (1/4) after ")
     assert err[1].startswith("mpsensor place: placing: 40% (2/5) after ")
     assert len(err) == 3  # and the last line at close
+
+
+def test_scenario_errors_add_the_sensor_and_target_numbers(tmp_path, capsys):
+    text = (PROBLEMS / "scenario2.toml").read_text()
+    bad = tmp_path / "bad.toml"
+    bad.write_text(text.replace("\nradius = 1.5", "\nradius = -1.5", 1))
+    assert main(["coverage", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert "sensors[1].radius: must be > 0, got -1.5 (sensor 2)" in err
