@@ -345,13 +345,16 @@ class Parser(argparse.ArgumentParser):
     def add_example_input(self, dest: str, kind: str, text: str) -> argparse.Action:
         """A positional TOML input file ``dest`` or ``--example NAME`` of ``kind``
         (``"scenario"`` or ``"sweep"``, see :func:`mpsensor.examples.names`)."""
-        shown = "scenario2, scenario1, avoid, evade, manoeuvre, large"
-        if kind == "sweep":
-            shown = "sweeps/smoke, sweeps/default, sweeps/arms, ..."
+        from mpsensor.examples import names
+
+        try:
+            shown = ", ".join(names(kind))
+        except FileNotFoundError:  # a package built without its data: the error says so later
+            shown = "none shipped"
         self.add_argument(
             "--example",
             metavar="NAME",
-            help=f"a {kind} file shipped with mpsensor instead of a file ({shown})",
+            help=f"a {_WHAT[kind]} shipped with mpsensor instead of a file ({shown})",
         )
         self.set_defaults(_example_input=(dest, kind))
         return self.add_path(
@@ -395,6 +398,10 @@ def did_you_mean(message: str, parser: argparse.ArgumentParser) -> str:
     return f" (did you mean {' or '.join(repr(c) for c in close)}?)" if close else ""
 
 
+#: What an ``--example`` of each kind is, in messages.
+_WHAT = {"scenario": "scenario file", "sweep": "sweep spec file"}
+
+
 def resolve_example(args: argparse.Namespace) -> None:
     """``--example NAME`` -> the input file (the packaged one); one of the two is required."""
     if not hasattr(args, "_example_input"):
@@ -402,12 +409,12 @@ def resolve_example(args: argparse.Namespace) -> None:
     dest, kind = args._example_input
     if args.example is not None:
         if getattr(args, dest) is not None:
-            fail("--example", f"must not be given with a {kind} file", args.example)
+            fail("--example", f"must not be given with a {_WHAT[kind]}", args.example)
         from mpsensor.examples import path
 
         setattr(args, dest, str(path(args.example, flag="--example", kind=kind)))
     elif getattr(args, dest) is None:
-        fail(dest, f"is required: a {kind} file (TOML) or --example NAME")
+        fail(dest, f"is required: a {_WHAT[kind]} (TOML) or --example NAME")
 
 
 def common_options() -> argparse.ArgumentParser:

@@ -63,7 +63,7 @@ def test_example_flag_is_the_same_as_the_file(capsys):
         (["coverage", "x.toml", "--example", "scenario2"], "--example: must not be given with"),
         (["place", "--example", "sweeps/smoke"], "--example: must be one of"),
         (["run", "--example", "scenaro2"], "(did you mean 'scenario2'"),
-        (["sweep", "--out", "x.jsonl"], "spec: is required: a sweep file (TOML) or --example"),
+        (["sweep", "--out", "x.jsonl"], "spec: is required: a sweep spec file (TOML) or --example"),
         (["sweep", "--example", "scenario2", "--out", "x.jsonl"], "--example: must be one of"),
     ],
 )
