@@ -100,7 +100,7 @@ def path(name: str, *, flag: str = "name", kind: str | None = None) -> Path:
     ------
     mpsensor.InvalidArgumentError
         ``name: must be one of ... (did you mean '...'?), got '...'`` for an
-        unknown name (the closest names by :mod:`difflib`).
+        unknown name (the closest names by ``difflib``).
     """
     known = names(kind)
     key = str(name).removesuffix(SUFFIX)
