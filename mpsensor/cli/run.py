@@ -3,17 +3,16 @@
 from __future__ import annotations
 
 import argparse
-import sys
 import time
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 from mpsensor._validation import fail
-from mpsensor.cli._common import PathKind, default_run_dir
+from mpsensor.cli._common import PathKind, default_run_dir, log
 from mpsensor.scenario.settings import Controller, PolicyName
 
-__all__ = ["paper_table_5_1", "register", "run", "side_by_side"]
+__all__ = ["is_scenario2", "paper_table_5_1", "register", "run", "side_by_side"]
 
 
 def paper_table_5_1() -> list[str]:
@@ -36,6 +35,26 @@ def side_by_side(left: Sequence[str], right: Sequence[str], *, gap: str = "   | 
     return "\n".join(rows)
 
 
+def is_scenario2(scenario: Any) -> bool:
+    """Whether ``scenario`` is the paper's Scenario 2 (compared with Table 5.1).
+
+    Its name is ``"scenario2"`` and its workspace, sensors and targets are
+    those of the shipped file (``mpsensor.examples.path("scenario2")``): a
+    copy with moved sensors (``mpsensor place --write-scenario``) is not.
+    """
+    if scenario.name != "scenario2":
+        return False
+    from mpsensor.examples import path
+    from mpsensor.io import load_scenario
+
+    ref = load_scenario(path("scenario2"))
+    return (scenario.workspace, scenario.sensors, scenario.targets) == (
+        ref.workspace,
+        ref.sensors,
+        ref.targets,
+    )
+
+
 def run(args: argparse.Namespace) -> int:
     """Play the game, print its event log (beside Table 5.1 for Scenario 2) and
     a summary, and write the event table, the summary and the figures."""
@@ -48,7 +67,7 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out is not None else default_run_dir(scenario.name, args.scenario)
     name = scenario.name or Path(args.scenario).stem
     t0 = time.perf_counter()
-    result = _simulate(scenario, config, name, quiet=args.quiet or not sys.stderr.isatty())
+    result = _simulate(scenario, config, name, quiet=args.quiet)
     wall = time.perf_counter() - t0
     _print_game(result, scenario, config, wall)
     written = _write_files(result, out, args)
@@ -88,17 +107,16 @@ def _config(args: argparse.Namespace, scenario: Any) -> Any:
 
 
 def _simulate(scenario: Any, config: Any, name: str, *, quiet: bool) -> Any:
-    """:func:`mpsensor.simulate` with a progress bar of the simulated time on stderr."""
-    from tqdm import tqdm
-
+    """:func:`mpsensor.simulate` with a progress bar of the simulated time on stderr
+    (a plain line every 30 s when stderr is not a terminal)."""
+    from mpsensor.cli._progress import progress_bar
     from mpsensor.sim import simulate
 
-    bar = tqdm(
-        total=float(config.t_max),
+    bar = progress_bar(
+        f"simulating {name}",
+        float(config.t_max),
+        quiet=quiet,
         unit="s",
-        desc=f"simulating {name}",
-        file=sys.stderr,
-        disable=quiet,
         bar_format=(
             "{desc}: {percentage:3.0f}%|{bar}| t = {n:.2f}/{total:g} s [{elapsed}<{remaining}]"
         ),
@@ -123,11 +141,13 @@ def _print_game(result: Any, scenario: Any, config: Any, wall: float) -> None:
     from mpsensor.sim.outcomes import GameEnd
 
     s = result.summary
-    if scenario.name == "scenario2":
+    if is_scenario2(scenario):
         comparison = compare_events(result.events)
         print(comparison.format(left=f"this run (seed {config.seed}, policy {s.policy})"))
     else:
         print(result.event_table())
+        if scenario.name == "scenario2":
+            log.info("not Scenario 2's sensors and targets: not compared with Table 5.1")
     if result.terminated:
         state = f"terminated at t = {result.end_time:.2f} s"
     elif s.end_reason == GameEnd.CLEARED:  # nothing left in S, a target escaped
