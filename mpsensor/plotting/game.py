@@ -11,6 +11,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Circle
 from matplotlib.patches import Polygon as MplPolygon
 
+from mpsensor.io.files import atomic_path
 from mpsensor.plotting.workspace import plot_workspace
 from mpsensor.sim.records import PathKind, PlannedPath
 
@@ -407,7 +408,8 @@ def game_figures(result, out_dir: str | Path, *, dpi: int = 120) -> list[Path]:
             ax.set_position(ax.get_subplotspec().get_position(fig))
             ax.set_in_layout(True)
         path = out / f"{stem}.png"
-        fig.savefig(path, dpi=dpi)
+        with atomic_path(path) as tmp:  # never through a planted symlink
+            fig.savefig(tmp, dpi=dpi, format="png")
         written.append(path)
     return written
 
@@ -479,6 +481,6 @@ def animate_game(
 
     anim = FuncAnimation(fig, draw, frames=frames, blit=False, cache_frame_data=False)
     out = Path(path)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    anim.save(out, writer=PillowWriter(fps=int(fps)), dpi=int(dpi))
+    with atomic_path(out) as tmp:  # a .gif temporary file beside out; never through a symlink
+        anim.save(tmp, writer=PillowWriter(fps=int(fps)), dpi=int(dpi))
     return out

@@ -12,6 +12,7 @@ from matplotlib.patches import Circle
 from matplotlib.patches import Polygon as MplPolygon
 
 from mpsensor.decomposition import CellDecomposition
+from mpsensor.io.files import atomic_path
 from mpsensor.scenario import Platform, Workspace
 
 __all__ = ["decomposition_figure", "placement_figure", "plot_placement", "plot_workspace"]
@@ -89,7 +90,8 @@ def placement_figure(
     for ax in axes[n:]:
         ax.set_visible(False)
     if path is not None:
-        fig.savefig(path, dpi=120)
+        with atomic_path(path) as tmp:  # never through a planted symlink
+            fig.savefig(tmp, dpi=120, format=Path(path).suffix[1:].lower() or None)
     return fig
 
 
@@ -133,5 +135,6 @@ def decomposition_figure(
         fontsize=9,
     )
     if path is not None:
-        fig.savefig(path, dpi=130)
+        with atomic_path(path) as tmp:  # never through a planted symlink
+            fig.savefig(tmp, dpi=130, format=Path(path).suffix[1:].lower() or None)
     return fig

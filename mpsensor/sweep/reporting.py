@@ -24,6 +24,7 @@ import numpy as np
 from mpsensor._validation import fail
 from mpsensor.bounds import Speeds, ell_max, n_ell, t_ell
 from mpsensor.io import atomic_write_text, write_json
+from mpsensor.io.files import atomic_path
 from mpsensor.scenario.motion import motion_class
 from mpsensor.sim.outcomes import TargetFate, TargetStage
 from mpsensor.stats import mcnemar_exact, proportion, quantile_interval
@@ -544,8 +545,9 @@ def report(
     figures = sweep_figures(cells, *_figure_values(shown), escapes, out) if ok else []
     files = [*figures, out / "report.md", out / "report.json"]
     if parquet:
-        records_frame(records).to_parquet(out / "games.parquet")
-        target_table(records).to_parquet(out / "targets.parquet")
+        for name, frame in (("games", records_frame), ("targets", target_table)):
+            with atomic_path(out / f"{name}.parquet") as tmp:  # never through a symlink
+                frame(records).to_parquet(tmp)
         files += [out / "games.parquet", out / "targets.parquet"]
     rep = SweepReport(
         summary=summary,

@@ -31,6 +31,7 @@ from mpsensor.bounds import (
     t_u,
     t_u_terms,
 )
+from mpsensor.io.files import open_append
 from mpsensor.scenario.motion import motion_class
 from mpsensor.sim import SimulationResult, simulate
 from mpsensor.sweep.files import append_record, dumps_record, read_record_dicts, write_records
@@ -460,7 +461,7 @@ def run_sweep(
         disable=not progress or not sys.stderr.isatty(),
     )
     try:
-        with path.open("a", encoding="utf-8") as f:
+        with open_append(path) as f:  # O_NOFOLLOW: never through a planted symlink
             for params, res in _iter_results(pending, executor, workers):
                 if isinstance(res, BaseException):
                     res = GameRecord.failed(params, res, provenance=provenance()).to_dict()

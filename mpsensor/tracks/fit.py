@@ -10,6 +10,7 @@ from typing import Any
 
 import numpy as np
 
+from mpsensor._casadi import check_solver_options
 from mpsensor._validation import (
     check_choice,
     check_instance,
@@ -59,12 +60,9 @@ def _fit_arguments(
         huber_delta = check_positive("huber_delta", huber_delta)
     if gate is not None:
         gate = math.inf if is_number(gate) and gate == math.inf else check_positive("gate", gate)
-    if solver_options is None:
-        solver_options = {}
-    if not isinstance(solver_options, Mapping) or not all(
-        isinstance(k, str) for k in solver_options
-    ):
-        fail("solver_options", "must be a mapping with str keys", solver_options)
+    if isinstance(solver_options, Mapping):
+        solver_options = dict(solver_options)
+    solver_options = check_solver_options("solver_options", solver_options)  # the allow-list
     return t, p, loss, huber_delta, gate, solver_options
 
 

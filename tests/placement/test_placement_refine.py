@@ -260,10 +260,12 @@ def test_bad_nlp_arguments_are_rejected_before_solving(kwargs, argument):
 
 def test_solver_options_keep_plain_values_and_allowed_compilers():
     opts = {"max_iter": 5, "jit": False, "jit_options": {"compiler": "gcc", "flags": ["-O1"]}}
-    assert check_solver_options("options", opts) == opts
+    assert check_solver_options("options", opts, trusted=True) == opts
+    with pytest.raises(InvalidArgumentError, match="jit_options"):  # not without the switch
+        check_solver_options("options", opts, trusted=False)
     assert check_solver_options("options", None) == {}
     with pytest.raises(InvalidArgumentError):
-        check_solver_options("options", {"qpsol_options": {"compiler": "bash"}})
+        check_solver_options("options", {"qpsol_options": {"compiler": "bash"}}, trusted=True)
 
 
 def test_mpc_rejects_a_compiler_command():
