@@ -73,7 +73,7 @@ TRUSTED_ENV = "MPSENSOR_TRUSTED_SOLVER_OPTIONS"
 #: (IPOPT, CasADi ``nlpsol``/``Function``), or they start the JIT compiler.
 REFUSED_OPTIONS: frozenset[str] = frozenset(
     {
-        "output_file", "option_file_name", "hsllib", "pardisolib", "linear_solver",
+        "output_file", "option_file_name", "hsllib", "pardisolib",
         "linear_system_scaling", "print_options_documentation", "compiler", "jit",
         "jit_options", "jit_name", "jit_temp_suffix", "jit_serialize", "jit_base",
         "dump", "dump_dir", "dump_in", "dump_out", "dump_format", "external",
@@ -83,6 +83,7 @@ REFUSED_OPTIONS: frozenset[str] = frozenset(
 #: The string values a user may give (everything else must be a number or a bool).
 STRING_OPTIONS: dict[str, tuple[str, ...]] = {
     "sb": ("yes", "no"),
+    "linear_solver": ("mumps",),  # the one bundled; the others load libraries (hsllib, ...)
     "mu_strategy": ("monotone", "adaptive"),
     "mu_oracle": ("probing", "loqo", "quality-function"),
     "hessian_approximation": ("exact", "limited-memory"),
@@ -237,7 +238,7 @@ def check_solver_options(name: str, options: Any, *, trusted: bool | None = None
     ``_options``, a table checked alike.  The options of
     :data:`REFUSED_OPTIONS` (files such as ``output_file`` and
     ``option_file_name``, libraries such as ``hsllib`` and
-    ``linear_solver``, the JIT compiler: ``compiler``, ``jit_options``,
+    ``linear_solver`` other than ``"mumps"``, the JIT compiler: ``compiler``, ``jit_options``,
     ``jit=True``) are refused; ``jit=False`` is allowed.
 
     With the trusted-code switch (``trusted=True``, or the environment
@@ -317,7 +318,7 @@ def _check_allowed(where: str, base: str, value: Any) -> None:
         if allowed is None:
             fail(where, f"takes no text (numbers and booleans only; unless {TRUSTED_ENV}=1)", value)
         if value not in allowed:
-            fail(where, f"must be one of {', '.join(allowed)}", value)
+            fail(where, f"must be one of {', '.join(allowed)} (unless {TRUSTED_ENV}=1)", value)
         return
     if isinstance(value, dict) and base.endswith(_TABLE_SUFFIX):
         return

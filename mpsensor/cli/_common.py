@@ -9,7 +9,11 @@ Written once for every subcommand, including those added later:
 - argument errors renamed to the command-line flags (:func:`flag_names`);
 - ``-q/--quiet`` and ``-v/--verbose`` (:func:`common_options`) and the
   ``mpsensor`` logger routed to stderr for one command (:func:`command_logging`);
-- two-column result rows (:func:`print_rows`).
+- two-column result rows (:func:`print_rows`);
+- text from the user (scenario names, ...) made harmless to a terminal:
+  :func:`printable` escapes control characters (``\\x1b``), and
+  :func:`command_logging` routes stdout and stderr through it for one command;
+- the bound of ``--dpi`` (:func:`check_dpi`).
 """
 
 from __future__ import annotations
@@ -32,11 +36,14 @@ from mpsensor.errors import InvalidArgumentError, Problem
 __all__ = [
     "EXIT_FAILURE",
     "EXIT_USAGE",
+    "MAX_DPI",
     "MAX_FOLDER_NAME",
+    "MAX_GIF_DPI",
     "MAX_TOML_BYTES",
     "CommandListFormatter",
     "Parser",
     "PathKind",
+    "check_dpi",
     "check_input_file",
     "check_output_path",
     "check_paths",
@@ -46,6 +53,7 @@ __all__ = [
     "flag_names",
     "log",
     "print_rows",
+    "printable",
     "safe_folder_name",
 ]
 
@@ -61,6 +69,16 @@ log = logging.getLogger("mpsensor")
 MAX_TOML_BYTES = 64 * 2**20
 #: Longest folder name made from a scenario name (``runs/<name>``).
 MAX_FOLDER_NAME = 100
+#: Largest ``--dpi`` of the figures: a 5.8 x 7.0 in figure is 3480 x 4200 px
+#: (58 MB of RGBA) at 600 dpi.
+MAX_DPI = 600
+#: Largest ``--dpi`` with ``--animate``: the GIF writer keeps every frame (up to
+#: 201 of 5.6 x 6.8 in, RGBA), 201 * 38.1 in^2 * 150^2 * 4 B = 0.69 GB at 150 dpi.
+MAX_GIF_DPI = 150
+#: Characters escaped by :func:`printable` when shown to a terminal: C0 (but
+#: tab, newline and carriage return), DEL, C1, and the bidirectional overrides.
+_UNSAFE = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\x7f-\x9f\u202a-\u202e\u2066-\u2069]")
+_UNSAFE_NAME = re.compile("[\x00-\x1f\x7f-\x9f\u202a-\u202e\u2066-\u2069]")
 
 
 # --------------------------------------------------------------------------
@@ -284,10 +302,65 @@ def flag_names(names: Mapping[str, str]) -> Iterator[None]:
 
 
 def print_rows(rows: Sequence[tuple[str, str]]) -> None:
-    """Print ``(name, value)`` rows as two columns, the names padded to one width."""
+    """Print ``(name, value)`` rows as two columns, the names padded to one width
+    (both through :func:`printable`)."""
+    rows = [(printable(a), printable(b)) for a, b in rows]
     width = max(len(a) for a, _ in rows)
     for a, b in rows:
         print(f"{a:<{width}}  {b}")
+
+
+def _escape(match: re.Match[str]) -> str:
+    code = ord(match.group())
+    return f"\\x{code:02x}" if code < 0x100 else f"\\u{code:04x}"
+
+
+def printable(text: Any, *, keep_lines: bool = False) -> str:
+    """``str(text)`` with the characters a terminal acts on escaped.
+
+    Control characters (C0, DEL, C1) and the bidirectional overrides become
+    ``\\xNN`` / ``\\uNNNN``, so that a name such as ``"\\x1b]0;owned\\x07"``
+    shows as text instead of setting the window title.
+
+    Parameters
+    ----------
+    text : Any
+    keep_lines : bool
+        Keep tab, newline and carriage return (for whole output, not names).
+
+    Examples
+    --------
+    >>> printable("a\\x1b[2Jb\\n")
+    'a\\\\x1b[2Jb\\\\x0a'
+    """
+    return (_UNSAFE if keep_lines else _UNSAFE_NAME).sub(_escape, str(text))
+
+
+def check_dpi(flag: str, value: int | None, *, animate: bool = False) -> int | None:
+    """``--dpi`` checked: an integer in ``[10, MAX_DPI]`` (``MAX_GIF_DPI`` with
+    ``--animate``: a bound on memory); ``None`` passes."""
+    if value is None:
+        return None
+    top = MAX_GIF_DPI if animate else MAX_DPI
+    if value < 10:
+        fail(flag, "must be >= 10", value)
+    if value > top:
+        fail(flag, f"must be <= {top}" + (" with --animate (memory)" if animate else ""), value)
+    return value
+
+
+class _Printable:
+    """A text stream that escapes what a terminal would act on (:func:`printable`)."""
+
+    def __init__(self, stream: Any) -> None:
+        self._stream = stream
+
+    def write(self, text: str) -> int:
+        self._stream.write(printable(text, keep_lines=True))
+        return len(text)
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._stream, name)
 
 
 class CommandListFormatter(argparse.HelpFormatter):
@@ -399,11 +472,14 @@ def command_logging(command: str, verbose: int, quiet: bool) -> Iterator[None]:
     def show(message: Any, category: type[Warning], *args: Any, **kwargs: Any) -> None:
         log.warning("%s", message)
 
+    streams = sys.stdout, sys.stderr
+    sys.stdout, sys.stderr = _Printable(sys.stdout), _Printable(sys.stderr)
     try:
         with warnings.catch_warnings():
             warnings.showwarning = show
             yield
     finally:
+        sys.stdout, sys.stderr = streams
         log.removeHandler(handler)
         log.setLevel(saved[0])
         log.propagate = saved[1]

@@ -10,7 +10,7 @@ from pathlib import Path
 from typing import Any
 
 from mpsensor._validation import fail
-from mpsensor.cli._common import PathKind, default_run_dir
+from mpsensor.cli._common import PathKind, check_dpi, default_run_dir
 from mpsensor.scenario.settings import Controller, PolicyName
 
 __all__ = ["paper_table_5_1", "register", "run", "side_by_side"]
@@ -78,9 +78,9 @@ def _config(args: argparse.Namespace, scenario: Any) -> Any:
     ):
         if value is not None:
             overrides[field] = value
-    for flag, value, low in (("--fps", args.fps, 1), ("--dpi", args.dpi, 10)):
-        if value is not None and value < low:
-            fail(flag, f"must be >= {low}", value)
+    if args.fps is not None and args.fps < 1:
+        fail("--fps", "must be >= 1", args.fps)
+    check_dpi("--dpi", args.dpi, animate=bool(getattr(args, "animate", False)))
     config = GameConfig.from_scenario(scenario)
     if overrides:
         config = dataclasses.replace(config, **overrides)
