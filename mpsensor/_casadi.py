@@ -22,11 +22,13 @@ process (see ``docs/guide/security.rst``).
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import math
 import numbers
 import os
 import re
+import shutil
 import tempfile
 from collections import OrderedDict
 from collections.abc import Callable, Hashable, Iterator
@@ -181,6 +183,7 @@ def _jit_dir() -> str | None:
             continue
         if _SHELL_SAFE.match(folder):
             _JIT_DIR = folder
+            atexit.register(shutil.rmtree, folder, ignore_errors=True)
             return folder
         os.rmdir(folder)
     return None
