@@ -7,8 +7,9 @@ source to the working directory, so JIT builds run inside :func:`in_jit_dir`
 
 Its ``"shell"`` compiler runs a command line through ``/bin/sh``, built from
 the JIT folder's absolute path and the compiler's name.  Neither takes text
-from the environment: the folder is a fresh ``mkdtemp`` under a fixed base
-(:data:`JIT_BASES`; never ``TMPDIR``), its path must consist of
+from the environment: the folder is ``mpsensor-jit-<uid>`` (mode 0700, owned
+by the user, not a link) under a fixed base (:data:`JIT_BASES`; never
+``TMPDIR``), its path must consist of
 ``[A-Za-z0-9_./-]`` only, and the compiler is an absolute path from
 :data:`JIT_COMPILER_PATHS` (never a ``PATH`` look-up); when no such folder
 or compiler exists, CasADi's virtual machine is used instead.
@@ -22,14 +23,12 @@ process (see ``docs/guide/security.rst``).
 
 from __future__ import annotations
 
-import atexit
 import contextlib
 import math
 import numbers
 import os
 import re
-import shutil
-import tempfile
+import stat
 from collections import OrderedDict
 from collections.abc import Callable, Hashable, Iterator
 from typing import Any, TypeVar
@@ -168,24 +167,31 @@ def in_jit_dir() -> Iterator[None]:
 
 
 def _jit_dir() -> str | None:
-    """A private folder (mode 0700) for the JIT's C files whose absolute path
-    is shell-safe and made of no environment text; ``None`` if none can be made."""
+    """The private folder of the JIT's C files, ``<base>/mpsensor-jit-<uid>``
+    (mode 0700, owned by this user, not a link), under the first of
+    :data:`JIT_BASES` where it can be made; ``None`` if none can.  Its path
+    is made of no environment text and is shell-safe."""
     global _JIT_DIR
-    if _JIT_DIR is not None and os.path.isdir(_JIT_DIR):
+    if _JIT_DIR is not None:
         return _JIT_DIR
-    _JIT_DIR = None
+    uid = os.getuid() if hasattr(os, "getuid") else None
+    if uid is None:
+        return None
     for base in JIT_BASES:
-        if not os.path.isdir(base) or os.path.islink(base):
-            continue
+        folder = os.path.join(base, f"mpsensor-jit-{uid}")
+        with contextlib.suppress(FileExistsError):
+            try:
+                os.mkdir(folder, 0o700)
+            except OSError:
+                continue
         try:
-            folder = tempfile.mkdtemp(prefix="mpsensor-jit-", dir=base)
+            st = os.lstat(folder)
         except OSError:
             continue
-        if _SHELL_SAFE.match(folder):
+        private = stat.S_ISDIR(st.st_mode) and st.st_uid == uid and not st.st_mode & 0o077
+        if private and _SHELL_SAFE.match(folder):
             _JIT_DIR = folder
-            atexit.register(shutil.rmtree, folder, ignore_errors=True)
             return folder
-        os.rmdir(folder)
     return None
 
 
