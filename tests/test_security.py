@@ -293,3 +293,17 @@ def test_run_refuses_a_huge_dpi_at_once(capsys, tmp_path):
     assert main(["run", SC2, "--animate", "--dpi", "300", "--out", str(tmp_path / "o")]) == 2
     assert f"--dpi: must be <= {MAX_GIF_DPI}" in capsys.readouterr().err
     assert not (tmp_path / "o").exists()
+
+
+def test_the_cli_writes_a_link_the_user_names_through_to_its_target(tmp_path, capsys):
+    from mpsensor.cli.parser import main
+
+    target = tmp_path / "real.json"
+    target.write_text("{}\n")
+    link = tmp_path / "named.json"
+    link.symlink_to(target)
+    bounds = ["bounds", *"--L 10 --r 1 --k 3 --M 2 --vt-min 0.3 --vt-mean 0.4".split()]
+    bounds += "--vp-mean 0.8 --vp-max 1".split()
+    assert main([*bounds, "--json", str(link)]) == 0, capsys.readouterr().err
+    assert link.is_symlink() and target.read_text() not in ("", "{}\n")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["named.json", "real.json"]

@@ -278,6 +278,11 @@ def check_paths(parser: Parser, args: argparse.Namespace) -> None:
         value = getattr(args, dest, None)
         if value is None or kind is PathKind.INPUT:
             continue
+        if kind is not PathKind.FOLDER and Path(value).is_symlink():
+            # a link the user names as the file to write: its target is written
+            # (replaced atomically); links inside an output folder stay errors
+            value = os.path.realpath(value)
+            setattr(args, dest, value)
         p = check_output_path(flag, value, kind, inputs=inputs)
         key = p.absolute()
         if key in seen:
