@@ -40,6 +40,7 @@ extensions = [
     "myst_parser",
     "apigen",
     "clidoc",
+    "offline_math",
 ]
 
 source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
@@ -72,7 +73,9 @@ nitpick_ignore_regex = [
     (r"py:.*", r"(.*\.)?_\w+(\..*)?"),  # private names
 ]
 
-# the docstrings' math and the guide's equations
+# the docstrings' math and the guide's equations: MathJax from the site itself
+# (_ext/offline_math.py copies it into _static/mathjax/), no CDN
+mathjax_path = "mathjax/tex-chtml.js"
 mathjax3_config = {"tex": {"macros": {"S": r"\mathcal{S}"}}}
 
 myst_enable_extensions = ["dollarmath"]
@@ -89,6 +92,8 @@ sphinx_gallery_conf = {
     "within_subsection_order": "FileNameSortKey",
     "remove_config_comments": True,
     "show_memory": False,
+    # the timing pages load jQuery and DataTables from CDNs: not written (offline site)
+    "write_computation_times": False,
     "min_reported_time": 1,
     "abort_on_example_error": True,
     "only_warn_on_example_error": False,

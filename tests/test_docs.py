@@ -160,6 +160,35 @@ def test_every_example_has_a_gallery_page(site):
         assert page.is_file(), script.name
 
 
+#: A tag attribute that the browser fetches when the page loads (links it does not).
+_FETCHED = re.compile(
+    r"<(?:script|link|img|iframe|source|video|audio|embed|object|track)\b[^>]*?"
+    r"\b(?:src|href|data|srcset|poster)\s*=\s*[\"']?\s*((?:https?:)?//[^\"'\s>]+)",
+    re.IGNORECASE,
+)
+_CSS_FETCHED = re.compile(r"(?:url\(\s*[\"']?|@import\s+[\"'])((?:https?:)?//[^\"')\s]+)")
+
+
+def test_no_page_loads_anything_from_the_network(site):
+    remote = set()
+    for page in site.rglob("*.html"):
+        html = page.read_text(encoding="utf-8")
+        remote |= {f"{page.relative_to(site)}: {url}" for url in _FETCHED.findall(html)}
+        for style in re.findall(r"<style\b.*?</style>", html, re.DOTALL | re.IGNORECASE):
+            remote |= {f"{page.relative_to(site)}: {url}" for url in _CSS_FETCHED.findall(style)}
+    for sheet in (site / "_static").rglob("*.css"):
+        text = sheet.read_text(encoding="utf-8", errors="replace")
+        remote |= {f"{sheet.relative_to(site)}: {url}" for url in _CSS_FETCHED.findall(text)}
+    assert sorted(remote) == []
+    page = (site / "guide" / "coverage.html").read_text(encoding="utf-8")
+    scripts = re.findall(r'<script[^>]*src="([^"]*mathjax[^"]*)"', page)
+    assert scripts == ["../_static/mathjax/tex-chtml.js"]
+    mathjax = site / "_static" / "mathjax"
+    assert (mathjax / "tex-chtml.js").stat().st_size > 500_000  # the real script, not a stub
+    assert list((mathjax / "output" / "chtml" / "fonts" / "woff-v2").glob("*.woff"))
+    assert (mathjax / "input" / "tex" / "extensions" / "boldsymbol.js").is_file()
+
+
 def test_the_design_and_the_changelog_are_pages(site):
     assert "Where does X live" in (site / "DESIGN.html").read_text()
     assert "Unreleased" in (site / "changelog.html").read_text()
