@@ -80,7 +80,7 @@ print(
 # %%
 # The animation: one frame per expansion, then the channel and its waypoints.
 polys = [np.asarray(p.exterior.coords) for p in dec.polygons]
-fig, ax = plt.subplots(figsize=(5.5, 5.5), layout="constrained", dpi=72)
+fig, ax = plt.subplots(figsize=(5.5, 5.5), layout="compressed", dpi=72)
 plot_workspace(ax, workspace)
 for co in dec.c_obstacles:
     ax.fill(*np.asarray(co.exterior.coords).T, color="0.8", zorder=0)
@@ -119,6 +119,7 @@ def draw(n: int) -> None:
         title.set_text(f"A*: {len(closed)} cells expanded, {len(frontier)} in the frontier")
 
 
+draw(frames[0])  # the first frame's title before the first layout: it is not cut
 animation = FuncAnimation(fig, draw, frames=frames, interval=120, repeat_delay=1500)
 if len(sys.argv) > 1 and sys.argv[1].endswith(".gif"):
     animation.save(sys.argv[1], writer="pillow", fps=8)

@@ -59,4 +59,5 @@ ax.plot(*plan.waypoints.T, "-o", color="tab:orange", ms=3, lw=2, label="detectio
 ax.plot(*path.waypoints.T, "-o", color="crimson", ms=3, lw=2, label="pursuit path")
 ax.plot(*sc.positions[sensor], "k^", ms=8, label="sensor 2")
 ax.legend(loc="lower right", fontsize=7)
+plt.figure(fig)  # hand the pyplot-less figure to pyplot, so that show() shows it
 plt.show()

@@ -65,7 +65,7 @@ for name, res in (("evaders", evaded), ("straight", control)):
 
 # %%
 # The final states: the evaders' bent tracks (left), the straight control (right).
-fig, axes = plt.subplots(1, 2, figsize=(10, 5), layout="constrained")
+fig, axes = plt.subplots(1, 2, figsize=(10, 5), layout="compressed")
 for ax, res in zip(axes, (evaded, control), strict=True):
     game_snapshot(ax, res, res.end_time)
 axes[0].set_title("reactive evaders")

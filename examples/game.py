@@ -66,7 +66,7 @@ print(f"reflecting target: {o.fate} at {o.capture_time:.2f} s after {o.track_res
 # The first pursuit and the end of the game.
 pursuits = [e.time for e in result.events if e.kind == "pursue"]
 times = [pursuits[0] if pursuits else result.end_time / 2, result.end_time]
-fig, axes = plt.subplots(1, 2, figsize=(10, 5), layout="constrained")
+fig, axes = plt.subplots(1, 2, figsize=(10, 5), layout="compressed")
 for ax, t in zip(axes, times, strict=True):
     game_snapshot(ax, result, t)
     ax.set_title(f"t = {t:.2f} s")

@@ -46,4 +46,5 @@ fig = placement_figure(
 )
 if out is not None:
     print("figure:", out)
+plt.figure(fig)  # hand the pyplot-less figure to pyplot, so that show() shows it
 plt.show()

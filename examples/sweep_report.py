@@ -58,4 +58,6 @@ for v in rep.verdicts[:3]:
 # Two of the report's figures.
 fig_termination = termination_rate_figure(rep.cells)
 fig_times = t_f_vs_n_figure(rep.cells)
+for fig in (fig_termination, fig_times):  # hand them to pyplot, so that show() shows them
+    plt.figure(fig)
 plt.show()

@@ -82,7 +82,7 @@ def placement_figure(
     n = len(placements)
     cols = min(n, 3)
     rows = -(-n // cols)
-    fig = Figure(figsize=(4.0 * cols, 4.0 * rows), layout="constrained")
+    fig = Figure(figsize=(4.0 * cols, 4.0 * rows), layout="compressed")
     axes = fig.subplots(rows, cols, squeeze=False).ravel()
     for ax, (name, pos) in zip(axes, placements.items(), strict=False):
         plot_placement(ax, workspace, pos, radii, platforms=platforms, title=name)

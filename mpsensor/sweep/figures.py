@@ -4,6 +4,7 @@ T_f against N, T_f / T_u, the phases' ratios and the escapes."""
 from __future__ import annotations
 
 import io
+import textwrap
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
@@ -40,6 +41,12 @@ def _panels(n: int, width: float = 4.2, height: float = 3.2) -> tuple[Figure, li
     for ax in axes[n:]:
         ax.set_visible(False)
     return fig, axes[:n]
+
+
+def _suptitle(fig: Figure, title: str) -> None:
+    """A 10 pt figure title, broken into lines where it is wider than the figure."""
+    per_line = int(fig.get_figwidth() * 12)  # 10 pt DejaVu Sans: < 1/12 in a character
+    fig.suptitle(textwrap.fill(title, width=per_line), fontsize=10)
 
 
 def _lines(cells: Sequence[CellRow]) -> dict[tuple[int, str], list[CellRow]]:
@@ -97,7 +104,7 @@ def termination_rate_figure(cells: Sequence[CellRow]) -> Figure:
         _panel_axes(ax, cs, "termination rate")
         ax.set_ylim(-0.03, 1.03)
         ax.legend(fontsize=6)
-    fig.suptitle("Games that end (every target captured), 95 % Wilson intervals", fontsize=10)
+    _suptitle(fig, "Games that end (every target captured), 95 % Wilson intervals")
     fig.tight_layout()
     return fig
 
@@ -153,9 +160,7 @@ def t_f_vs_n_figure(cells: Sequence[CellRow]) -> Figure:
         _panel_axes(ax, cs, "time, s")
         ax.set_ylim(0.0, top * 1.02)
         ax.legend(fontsize=5.5, ncol=2)
-    fig.suptitle(
-        "t_f (median, 95 % interval) and T_u (solid: corrected, dotted: printed)", fontsize=10
-    )
+    _suptitle(fig, "t_f (median, 95 % interval) and T_u (solid: corrected, dotted: printed)")
     fig.tight_layout()
     return fig
 
@@ -273,7 +278,7 @@ def escapes_figure(rows: Sequence[EscapeRow]) -> Figure:
         ax.set_title(label, fontsize=8)
         if ax.get_legend_handles_labels()[0]:
             ax.legend(fontsize=5.5)
-    fig.suptitle("Targets not captured, by the stage they had reached", fontsize=10)
+    _suptitle(fig, "Targets not captured, by the stage they had reached")
     fig.tight_layout()
     return fig
 
