@@ -30,6 +30,7 @@ from sphinx.util.inventory import InventoryFile
 import mpsensor
 from mpsensor.cli import build_parser
 
+DOCS = ROOT / "docs"
 GUIDE = [
     "conventions",
     "coverage",
@@ -187,6 +188,26 @@ def test_no_page_loads_anything_from_the_network(site):
     assert (mathjax / "tex-chtml.js").stat().st_size > 500_000  # the real script, not a stub
     assert list((mathjax / "output" / "chtml" / "fonts" / "woff-v2").glob("*.woff"))
     assert (mathjax / "input" / "tex" / "extensions" / "boldsymbol.js").is_file()
+
+
+def test_the_readme_picture_is_scenario2_as_the_script_draws_it(tmp_path):
+    """docs/_static/scenario2.png is what docs/_ext/readme_figure.py draws today."""
+    import importlib.util
+
+    import numpy as np
+    from PIL import Image
+
+    spec = importlib.util.spec_from_file_location("readme_figure", DOCS / "_ext/readme_figure.py")
+    script = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(script)
+    fig = script.scenario2_figure()
+    assert [ax.get_title() for ax in fig.axes] == ["t = 6.30 s: first pursuit", "t = 9.40 s: end"]
+    fresh = script.main([str(tmp_path / "scenario2.png")])
+    with Image.open(fresh) as a, Image.open(DOCS / "_static" / "scenario2.png") as b:
+        new, old = np.asarray(a.convert("RGB"), float), np.asarray(b.convert("RGB"), float)
+    assert new.shape == old.shape == (531, 900, 3)
+    # the same picture, up to the font rendering of another matplotlib or FreeType
+    assert np.mean(np.abs(new - old).max(axis=2) > 32) < 0.002, "regenerate the README picture"
 
 
 def test_the_design_and_the_changelog_are_pages(site):

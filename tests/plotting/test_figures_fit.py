@@ -6,8 +6,9 @@ window extent of every text that is drawn must lie inside the figure. The
 game's figures and the animation's frames are checked as they are saved (a
 hook on :meth:`matplotlib.figure.Figure.savefig`). The slow test runs every
 example and checks every figure it makes, at the gallery's 100 dpi, and that
-the example's closing ``plt.show()`` shows it (a figure made without pyplot
-is handed to pyplot with ``plt.figure(fig)``).
+the example's closing ``plt.show()`` shows every figure the example keeps in
+a variable (a figure made without pyplot is handed to pyplot with
+``plt.figure(fig)``).
 """
 
 from __future__ import annotations
@@ -164,12 +165,13 @@ def show(*args, **kwargs):  # what an interactive backend would show
     shown.update(id(plt.figure(num)) for num in plt.get_fignums())
 plt.show = show
 sys.argv = [sys.argv[1]]
-runpy.run_path(sys.argv[0], run_name="__main__")
+names = runpy.run_path(sys.argv[0], run_name="__main__")
+kept = {id(v) for v in names.values() if isinstance(v, Figure)}  # the example's own
 for i, fig in enumerate(made):
     if fig.axes:
         for text in clipped_texts(fig, 100):
             print(f"CLIPPED figure {i + 1}: {text}")
-        if id(fig) not in shown:
+        if id(fig) in kept and id(fig) not in shown:
             print(f"UNSHOWN figure {i + 1}: plt.show() does not show it")
 print("CHECKED", sum(1 for f in made if f.axes))
 """
