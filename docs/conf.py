@@ -41,6 +41,7 @@ extensions = [
     "apigen",
     "clidoc",
     "offline_math",
+    "guide_figures",
 ]
 
 source_suffix = {".rst": "restructuredtext", ".md": "markdown"}

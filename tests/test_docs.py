@@ -210,6 +210,25 @@ def test_the_readme_picture_is_scenario2_as_the_script_draws_it(tmp_path):
     assert np.mean(np.abs(new - old).max(axis=2) > 32) < 0.002, "regenerate the README picture"
 
 
+#: The guide pages that show an example's figure inline (``.. example-figure::``).
+GUIDE_FIGURES = {
+    "coverage": "coverage_and_bounds",
+    "placement": "placement",
+    "decomposition": "decomposition_channel",
+    "pursuit": "interception",
+    "game": "game",
+    "study": "sweep_report",
+    "envs": "plot_env_agents",
+}
+
+
+def test_guide_pages_point_to_their_figure_without_the_gallery(site):
+    for page, stem in GUIDE_FIGURES.items():
+        html = (site / "guide" / f"{page}.html").read_text(encoding="utf-8")
+        assert "a build with the gallery shows it here" in html, page
+        assert f"../auto_examples/{stem}.html" in html, page
+
+
 def test_the_design_and_the_changelog_are_pages(site):
     assert "Where does X live" in (site / "DESIGN.html").read_text()
     assert "Unreleased" in (site / "changelog.html").read_text()
@@ -223,3 +242,7 @@ def test_full_build_runs_every_example_and_shows_its_figures(tmp_path):
         figures = re.findall(r'class="sphx-glr-(?:single|multi)-img"', html)
         animated = "animation" in html and "<img" in html
         assert figures or animated, f"{script.name}: no figure in the gallery"
+    for page, stem in GUIDE_FIGURES.items():  # the guide shows the gallery's figure inline
+        html = (out / "guide" / f"{page}.html").read_text(encoding="utf-8")
+        assert f'src="../_images/sphx_glr_{stem}_001.png"' in html, page
+        assert (out / "_images" / f"sphx_glr_{stem}_001.png").is_file(), page
