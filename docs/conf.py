@@ -13,10 +13,12 @@ Without running the gallery's examples (fast; the figures are then missing)::
 from __future__ import annotations
 
 import os
+import re
 import sys
 from pathlib import Path
 
 import matplotlib
+import matplotlib.animation as _animation
 
 import mpsensor
 
@@ -81,6 +83,10 @@ mathjax3_config = {"tex": {"macros": {"S": r"\mathcal{S}"}}}
 
 myst_enable_extensions = ["dollarmath"]
 myst_heading_anchors = 3
+
+# the gallery's animations (matplotlib's jshtml) link Font Awesome 4 from a CDN for
+# their buttons; the theme's own Font Awesome (local, same class names) draws them
+_animation.JS_INCLUDE = re.sub(r"<link[^>]*font-awesome[^>]*>\s*", "", _animation.JS_INCLUDE)
 
 # the gallery: every script of examples/ runs and its figures are shown
 sphinx_gallery_conf = {

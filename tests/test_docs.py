@@ -170,7 +170,8 @@ _FETCHED = re.compile(
 _CSS_FETCHED = re.compile(r"(?:url\(\s*[\"']?|@import\s+[\"'])((?:https?:)?//[^\"')\s]+)")
 
 
-def test_no_page_loads_anything_from_the_network(site):
+def _remote_urls(site: Path) -> list[str]:
+    """What a page of ``site`` would fetch from the network when it loads."""
     remote = set()
     for page in site.rglob("*.html"):
         html = page.read_text(encoding="utf-8")
@@ -180,7 +181,11 @@ def test_no_page_loads_anything_from_the_network(site):
     for sheet in (site / "_static").rglob("*.css"):
         text = sheet.read_text(encoding="utf-8", errors="replace")
         remote |= {f"{sheet.relative_to(site)}: {url}" for url in _CSS_FETCHED.findall(text)}
-    assert sorted(remote) == []
+    return sorted(remote)
+
+
+def test_no_page_loads_anything_from_the_network(site):
+    assert _remote_urls(site) == []
     page = (site / "guide" / "coverage.html").read_text(encoding="utf-8")
     scripts = re.findall(r'<script[^>]*src="([^"]*mathjax[^"]*)"', page)
     assert scripts == ["../_static/mathjax/tex-chtml.js"]
@@ -242,6 +247,7 @@ def test_full_build_runs_every_example_and_shows_its_figures(tmp_path):
         figures = re.findall(r'class="sphx-glr-(?:single|multi)-img"', html)
         animated = "animation" in html and "<img" in html
         assert figures or animated, f"{script.name}: no figure in the gallery"
+    assert _remote_urls(out) == []  # the gallery's pages too (animations are inline)
     for page, stem in GUIDE_FIGURES.items():  # the guide shows the gallery's figure inline
         html = (out / "guide" / f"{page}.html").read_text(encoding="utf-8")
         assert f'src="../_images/sphx_glr_{stem}_001.png"' in html, page
