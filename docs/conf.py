@@ -13,10 +13,12 @@ Without running the gallery's examples (fast; the figures are then missing)::
 from __future__ import annotations
 
 import os
+import re
 import sys
 from pathlib import Path
 
 import matplotlib
+import matplotlib.animation as _animation
 
 import mpsensor
 
@@ -40,6 +42,8 @@ extensions = [
     "myst_parser",
     "apigen",
     "clidoc",
+    "offline_math",
+    "guide_figures",
 ]
 
 source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
@@ -72,11 +76,17 @@ nitpick_ignore_regex = [
     (r"py:.*", r"(.*\.)?_\w+(\..*)?"),  # private names
 ]
 
-# the docstrings' math and the guide's equations
+# the docstrings' math and the guide's equations: MathJax from the site itself
+# (_ext/offline_math.py copies it into _static/mathjax/), no CDN
+mathjax_path = "mathjax/tex-chtml.js"
 mathjax3_config = {"tex": {"macros": {"S": r"\mathcal{S}"}}}
 
 myst_enable_extensions = ["dollarmath"]
 myst_heading_anchors = 3
+
+# the gallery's animations (matplotlib's jshtml) link Font Awesome 4 from a CDN for
+# their buttons; the theme's own Font Awesome (local, same class names) draws them
+_animation.JS_INCLUDE = re.sub(r"<link[^>]*font-awesome[^>]*>\s*", "", _animation.JS_INCLUDE)
 
 # the gallery: every script of examples/ runs and its figures are shown
 sphinx_gallery_conf = {
@@ -89,6 +99,8 @@ sphinx_gallery_conf = {
     "within_subsection_order": "FileNameSortKey",
     "remove_config_comments": True,
     "show_memory": False,
+    # the timing pages load jQuery and DataTables from CDNs: not written (offline site)
+    "write_computation_times": False,
     "min_reported_time": 1,
     "abort_on_example_error": True,
     "only_warn_on_example_error": False,

@@ -30,6 +30,7 @@ from sphinx.util.inventory import InventoryFile
 import mpsensor
 from mpsensor.cli import build_parser
 
+DOCS = ROOT / "docs"
 GUIDE = [
     "conventions",
     "coverage",
@@ -160,6 +161,79 @@ def test_every_example_has_a_gallery_page(site):
         assert page.is_file(), script.name
 
 
+#: A tag attribute that the browser fetches when the page loads (links it does not).
+_FETCHED = re.compile(
+    r"<(?:script|link|img|iframe|source|video|audio|embed|object|track)\b[^>]*?"
+    r"\b(?:src|href|data|srcset|poster)\s*=\s*[\"']?\s*((?:https?:)?//[^\"'\s>]+)",
+    re.IGNORECASE,
+)
+_CSS_FETCHED = re.compile(r"(?:url\(\s*[\"']?|@import\s+[\"'])((?:https?:)?//[^\"')\s]+)")
+
+
+def _remote_urls(site: Path) -> list[str]:
+    """What a page of ``site`` would fetch from the network when it loads."""
+    remote = set()
+    for page in site.rglob("*.html"):
+        html = page.read_text(encoding="utf-8")
+        remote |= {f"{page.relative_to(site)}: {url}" for url in _FETCHED.findall(html)}
+        for style in re.findall(r"<style\b.*?</style>", html, re.DOTALL | re.IGNORECASE):
+            remote |= {f"{page.relative_to(site)}: {url}" for url in _CSS_FETCHED.findall(style)}
+    for sheet in (site / "_static").rglob("*.css"):
+        text = sheet.read_text(encoding="utf-8", errors="replace")
+        remote |= {f"{sheet.relative_to(site)}: {url}" for url in _CSS_FETCHED.findall(text)}
+    return sorted(remote)
+
+
+def test_no_page_loads_anything_from_the_network(site):
+    assert _remote_urls(site) == []
+    page = (site / "guide" / "coverage.html").read_text(encoding="utf-8")
+    scripts = re.findall(r'<script[^>]*src="([^"]*mathjax[^"]*)"', page)
+    assert scripts == ["../_static/mathjax/tex-chtml.js"]
+    mathjax = site / "_static" / "mathjax"
+    assert (mathjax / "tex-chtml.js").stat().st_size > 500_000  # the real script, not a stub
+    assert list((mathjax / "output" / "chtml" / "fonts" / "woff-v2").glob("*.woff"))
+    assert (mathjax / "input" / "tex" / "extensions" / "boldsymbol.js").is_file()
+
+
+def test_the_readme_picture_is_scenario2_as_the_script_draws_it(tmp_path):
+    """docs/_static/scenario2.png is what docs/_ext/readme_figure.py draws today."""
+    import importlib.util
+
+    import numpy as np
+    from PIL import Image
+
+    spec = importlib.util.spec_from_file_location("readme_figure", DOCS / "_ext/readme_figure.py")
+    script = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(script)
+    fig = script.scenario2_figure()
+    assert [ax.get_title() for ax in fig.axes] == ["t = 6.30 s: first pursuit", "t = 9.40 s: end"]
+    fresh = script.main([str(tmp_path / "scenario2.png")])
+    with Image.open(fresh) as a, Image.open(DOCS / "_static" / "scenario2.png") as b:
+        new, old = np.asarray(a.convert("RGB"), float), np.asarray(b.convert("RGB"), float)
+    assert new.shape == old.shape == (531, 900, 3)
+    # the same picture, up to the font rendering of another matplotlib or FreeType
+    assert np.mean(np.abs(new - old).max(axis=2) > 32) < 0.002, "regenerate the README picture"
+
+
+#: The guide pages that show an example's figure inline (``.. example-figure::``).
+GUIDE_FIGURES = {
+    "coverage": "coverage_and_bounds",
+    "placement": "placement",
+    "decomposition": "decomposition_channel",
+    "pursuit": "interception",
+    "game": "game",
+    "study": "sweep_report",
+    "envs": "plot_env_agents",
+}
+
+
+def test_guide_pages_point_to_their_figure_without_the_gallery(site):
+    for page, stem in GUIDE_FIGURES.items():
+        html = (site / "guide" / f"{page}.html").read_text(encoding="utf-8")
+        assert "a build with the gallery shows it here" in html, page
+        assert f"../auto_examples/{stem}.html" in html, page
+
+
 def test_the_design_and_the_changelog_are_pages(site):
     assert "Where does X live" in (site / "DESIGN.html").read_text()
     assert "Unreleased" in (site / "changelog.html").read_text()
@@ -173,3 +247,8 @@ def test_full_build_runs_every_example_and_shows_its_figures(tmp_path):
         figures = re.findall(r'class="sphx-glr-(?:single|multi)-img"', html)
         animated = "animation" in html and "<img" in html
         assert figures or animated, f"{script.name}: no figure in the gallery"
+    assert _remote_urls(out) == []  # the gallery's pages too (animations are inline)
+    for page, stem in GUIDE_FIGURES.items():  # the guide shows the gallery's figure inline
+        html = (out / "guide" / f"{page}.html").read_text(encoding="utf-8")
+        assert f'src="../_images/sphx_glr_{stem}_001.png"' in html, page
+        assert (out / "_images" / f"sphx_glr_{stem}_001.png").is_file(), page
