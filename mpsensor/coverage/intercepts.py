@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from mpsensor import budget
 from mpsensor._validation import check_positive, fail
 from mpsensor.geometry import INWARD_NORMALS, SQUARE_SIDES
 
@@ -69,6 +70,13 @@ def _steps_per_side(side: float, boundary_step: float) -> int:
             f"{MAX_STEPS_PER_SIDE:,} steps per side)",
             boundary_step,
         )
+    budget.check_work(
+        "boundary_step",
+        boundary_step,
+        4 * ratio,
+        budget.MAX_INTERCEPTS,
+        f"boundary intercepts (4 side / boundary_step, side = {side!r})",
+    )
     n = round(ratio)
     if n < 1 or abs(side / boundary_step - n) > 1e-9 * max(1.0, side / boundary_step):
         fail(

@@ -7,6 +7,7 @@ of the constraints (tolerance :data:`FEASIBILITY_TOL` times ``L``).
 from __future__ import annotations
 
 import functools
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -56,6 +57,26 @@ COINCIDENT_FRACTION = 0.1
 
 #: A progress callback, ``progress(done, total)``.
 Progress = Callable[[int, int], Any]
+
+
+def _check_separation(sep: float, problem: PlacementProblem) -> None:
+    """Refuse a separation no ``N`` reference points in S can have (at once).
+
+    Two necessary conditions for ``N >= 2`` points of ``[0, L]^2`` at pairwise
+    distances ``>= d``: ``d <= L sqrt(2)`` (the diagonal), and the ``N``
+    disjoint disks of radius ``d / 2`` about them lie in the square of side
+    ``L + d``, so ``N pi d^2 / 4 <= (L + d)^2``.
+    """
+    n, side = len(problem.radii), problem.workspace.side
+    if n < 2 or sep == 0:
+        return
+    if sep > side * math.sqrt(2) or n * math.pi * sep**2 / 4 > (side + sep) ** 2:
+        fail(
+            "min_separation",
+            f"is infeasible: no {n} points of a square of side {side:g} m are pairwise "
+            f"this far apart (needs <= side x sqrt(2) and N pi d^2 / 4 <= (side + d)^2)",
+            sep,
+        )
 
 
 @dataclass(frozen=True)
@@ -117,7 +138,7 @@ class PlacementProblem:
         object.__setattr__(self, "_coverage_problem", problem)
         sep = self.min_separation
         if sep is not None and sep != "disjoint":
-            check_positive("min_separation", sep, allow_zero=True)
+            _check_separation(check_positive("min_separation", sep, allow_zero=True), self)
         plats = self.platforms
         if plats is not None:
             if isinstance(plats, Platform):

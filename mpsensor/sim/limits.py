@@ -6,7 +6,9 @@ Limits (checked before the game starts, each an
 expected false alarms (:func:`false_alarm_limit`: the game's other work,
 between :data:`MAX_FALSE_ALARMS` and :data:`MAX_FALSE_ALARMS_HARD`), :data:`MAX_RECORDED`
 recorded agent states, and a half turn or a crossing of S of a mobile
-sensor within :data:`MAX_MANOEUVRE_TIME`.
+sensor within :data:`MAX_MANOEUVRE_TIME`; and the work budget
+(:mod:`mpsensor.budget`) of the work the values imply
+(:func:`estimate_work`: map cells, steps, scans, crossings of S).
 """
 
 from __future__ import annotations
@@ -18,9 +20,10 @@ import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
+from mpsensor import budget
 from mpsensor._validation import check_instance, fail
-from mpsensor.scenario import GameConfig, Scenario
-from mpsensor.sim.policies import Policy, policy_from_name
+from mpsensor.scenario import CoverageObjective, DetectionModel, GameConfig, Scenario
+from mpsensor.sim.policies import AREA_GRID, Policy, policy_from_name
 from mpsensor.sim.records import PlacementSummary
 
 __all__ = [
@@ -29,8 +32,10 @@ __all__ = [
     "MAX_MANOEUVRE_TIME",
     "MAX_RECORDED",
     "STATES_PER_FALSE_ALARM",
+    "GameWork",
     "PreparedGame",
     "check_limits",
+    "estimate_work",
     "false_alarm_limit",
     "prepare_game",
 ]
@@ -76,6 +81,100 @@ class PreparedGame:
     policy: Policy
     placement: PlacementSummary | None
     placement_time: float
+
+
+@dataclass(frozen=True)
+class GameWork:
+    """The work a game's values imply (:func:`estimate_work`), each bounded by
+    :mod:`mpsensor.budget`.
+
+    Attributes
+    ----------
+    map_cells : int
+        Cells of the area map, ``ceil(side / map_cell)^2``.
+    area_pairs : int
+        (map cell, area grid point) pairs of the ``"area"`` coverage objective
+        (0 with ``"track"``).
+    step_work : int
+        Steps x (:data:`~mpsensor.budget.STEP_OVERHEAD` + sensors + targets
+        + sensors x targets).
+    scan_pairs : int
+        Scans x sensors x targets (0 with the entry model).
+    crossings : float
+        Crossings of S by the targets, sum of ``speed x t_max / side``.
+    """
+
+    map_cells: int
+    area_pairs: int
+    step_work: int
+    scan_pairs: int
+    crossings: float
+
+
+def estimate_work(scenario: Scenario, config: GameConfig) -> GameWork:
+    """The work the values of a game imply, before anything is allocated.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    config : GameConfig
+
+    Returns
+    -------
+    GameWork
+    """
+    n, m = scenario.n_sensors, scenario.n_targets
+    side = scenario.side
+    cells_per_side = max(1, math.ceil(side / config.resolved_map_cell(side) - 1e-9))
+    cells = cells_per_side**2
+    area = cells * AREA_GRID**2 if config.coverage_objective is CoverageObjective.AREA else 0
+    n_steps = max(1, math.ceil(config.t_max / config.dt - 1e-9))
+    scans = 0
+    if config.detection_model is DetectionModel.SCAN:
+        scans = max(1, math.ceil(config.t_max / config.scan_interval - 1e-9)) * n * m
+    crossings = sum(t.speed for t in scenario.targets) * config.t_max / side
+    return GameWork(
+        cells, area, n_steps * (budget.STEP_OVERHEAD + n + m + n * m), scans, float(crossings)
+    )
+
+
+def check_work(scenario: Scenario, config: GameConfig) -> None:
+    """:func:`estimate_work` against the budget (:func:`mpsensor.budget.check_work`)."""
+    work = estimate_work(scenario, config)
+    n, m = scenario.n_sensors, scenario.n_targets
+    for name, value, estimate, limit, what in (
+        ("game.map_cell", config.map_cell, work.map_cells, budget.MAX_MAP_CELLS, "map cells"),
+        (
+            "game.map_cell",
+            config.map_cell,
+            work.area_pairs,
+            budget.MAX_AREA_PAIRS,
+            f"(map cell, point) pairs of the area objective ({AREA_GRID}^2 points a cell)",
+        ),
+        (
+            "game.dt",
+            config.dt,
+            work.step_work,
+            budget.MAX_STEP_WORK,
+            f"units of step work (t_max / dt x ({budget.STEP_OVERHEAD} + {n} + {m} + {n} x {m}))",
+        ),
+        (
+            "game.scan_interval",
+            config.scan_interval,
+            work.scan_pairs,
+            budget.MAX_SCAN_PAIRS,
+            f"looks (t_max / scan_interval x {n} sensors x {m} targets)",
+        ),
+        (
+            "targets[].speed",
+            max((t.speed for t in scenario.targets), default=0.0),
+            work.crossings,
+            budget.MAX_CROSSINGS,
+            f"crossings of S by the targets (sum of speed x t_max / side, t_max = "
+            f"{config.t_max:g} s)",
+        ),
+    ):
+        budget.check_work(name, value, estimate, limit, what)
 
 
 def _caller_stacklevel() -> int:
@@ -207,3 +306,4 @@ def check_limits(scenario: Scenario, config: GameConfig) -> None:
                     "(limit of mpsensor: plans that long lose the resolution of their times)",
                     getattr(s, field),
                 )
+    check_work(scenario, config)
