@@ -33,8 +33,11 @@ __all__ = [
     "MAX_SCAN_PAIRS",
     "MAX_STEP_WORK",
     "STEP_OVERHEAD",
+    "TARGET_PAIRS_PER_UNIT",
+    "TARGET_WEIGHT",
     "budget_factor",
     "check_work",
+    "step_work",
 ]
 
 #: Environment variable holding the budget factor (a positive number; default 1).
@@ -51,16 +54,38 @@ MAX_AREA_PAIRS = 100_000_000
 #: (about 0.5 kB of work arrays each in a placement).
 MAX_INTERCEPTS = 200_000
 
-#: Work a step costs besides its agents, in agent-steps (:data:`MAX_STEP_WORK`).
+#: Work a step costs besides its agents, in units of :data:`MAX_STEP_WORK`.
 STEP_OVERHEAD = 100
 
-#: Most work of a game's steps: steps x (:data:`STEP_OVERHEAD` + sensors +
-#: targets + sensors x targets), a move of each agent and a look of each sensor
-#: at each target per step.  Measured (``benchmarks/results/game.json`` and
-#: ``problems/scenario2.toml`` at ``dt = 1e-3``): 0.39 ms a step of 5 sensors and
-#: 2 targets, 2.3 ms a step of 50 and 10, about 3.5 us a unit; the limit is
-#: about a minute of wall time, 4 times ``problems/large.toml`` (3.96e6).
-MAX_STEP_WORK = 16_000_000
+#: Work of a target in a step (its track, gating, association), in units.
+TARGET_WEIGHT = 40
+
+#: Target pairs per unit of step work (association is quadratic in targets).
+TARGET_PAIRS_PER_UNIT = 8
+
+
+def step_work(n_sensors: int, n_targets: int) -> int:
+    """Units of work of one game step (:data:`MAX_STEP_WORK`).
+
+    ``STEP_OVERHEAD + n + TARGET_WEIGHT m + n m + m^2 / TARGET_PAIRS_PER_UNIT``
+    for ``n`` sensors and ``m`` targets; a unit is about 2 us.
+
+    Examples
+    --------
+    >>> step_work(5, 2), step_work(50, 10), step_work(3, 1000)
+    (196, 1063, 168103)
+    """
+    n, m = n_sensors, n_targets
+    return STEP_OVERHEAD + n + TARGET_WEIGHT * m + n * m + -(-(m * m) // TARGET_PAIRS_PER_UNIT)
+
+
+#: Most work of a game's steps: steps x :func:`step_work`.  Measured
+#: (wall time per step, ``dt = 0.05``): 0.39 ms for 5 sensors and 2 targets
+#: (196 units), 2.3 ms for 50 and 10 (``problems/large.toml``, 1,063 units;
+#: ``benchmarks/results/game.json``), 3.8 / 11.6 / 47 ms for 3 sensors and 10 /
+#: 100 / 300 targets (546 / 5,653 / 24,253 units): 2-7 us a unit.  The limit is
+#: about a minute of wall time, 3.9 times ``problems/large.toml`` (6.37e6).
+MAX_STEP_WORK = 25_000_000
 
 #: Most (scan, sensor, target) looks of the scan model: scans x sensors x targets.
 MAX_SCAN_PAIRS = 16_000_000

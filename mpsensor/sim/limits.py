@@ -96,8 +96,7 @@ class GameWork:
         (map cell, area grid point) pairs of the ``"area"`` coverage objective
         (0 with ``"track"``).
     step_work : int
-        Steps x (:data:`~mpsensor.budget.STEP_OVERHEAD` + sensors + targets
-        + sensors x targets).
+        Steps x :func:`mpsensor.budget.step_work` (sensors, targets).
     scan_pairs : int
         Scans x sensors x targets (0 with the entry model).
     crossings : float
@@ -133,9 +132,7 @@ def estimate_work(scenario: Scenario, config: GameConfig) -> GameWork:
     if config.detection_model is DetectionModel.SCAN:
         scans = max(1, math.ceil(config.t_max / config.scan_interval - 1e-9)) * n * m
     crossings = sum(t.speed for t in scenario.targets) * config.t_max / side
-    return GameWork(
-        cells, area, n_steps * (budget.STEP_OVERHEAD + n + m + n * m), scans, float(crossings)
-    )
+    return GameWork(cells, area, n_steps * budget.step_work(n, m), scans, float(crossings))
 
 
 def check_work(scenario: Scenario, config: GameConfig) -> None:
@@ -156,7 +153,8 @@ def check_work(scenario: Scenario, config: GameConfig) -> None:
             config.dt,
             work.step_work,
             budget.MAX_STEP_WORK,
-            f"units of step work (t_max / dt x ({budget.STEP_OVERHEAD} + {n} + {m} + {n} x {m}))",
+            f"units of step work (t_max / dt x {budget.step_work(n, m):,} for {n} sensors "
+            f"and {m} targets)",
         ),
         (
             "game.scan_interval",
