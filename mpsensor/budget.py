@@ -84,8 +84,10 @@ def step_work(n_sensors: int, n_targets: int) -> int:
 #: (196 units), 2.3 ms for 50 and 10 (``problems/large.toml``, 1,063 units;
 #: ``benchmarks/results/game.json``), 3.8 / 11.6 / 47 ms for 3 sensors and 10 /
 #: 100 / 300 targets (546 / 5,653 / 24,253 units): 2-7 us a unit.  The limit is
-#: about a minute of wall time, 3.9 times ``problems/large.toml`` (6.37e6).
-MAX_STEP_WORK = 25_000_000
+#: about 3-4 minutes of wall time (long games show progress), 15.7 times
+#: ``problems/large.toml`` (6.37e6) and 3.7 times the largest game a test
+#: checks (``large.toml`` at ``t_max = 128,000`` s, 2.72e7).
+MAX_STEP_WORK = 100_000_000
 
 #: Most (scan, sensor, target) looks of the scan model: scans x sensors x targets.
 MAX_SCAN_PAIRS = 16_000_000

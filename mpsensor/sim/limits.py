@@ -139,6 +139,7 @@ def check_work(scenario: Scenario, config: GameConfig) -> None:
     """:func:`estimate_work` against the budget (:func:`mpsensor.budget.check_work`)."""
     work = estimate_work(scenario, config)
     n, m = scenario.n_sensors, scenario.n_targets
+    fastest = max(range(m), key=lambda j: scenario.targets[j].speed, default=0)
     for name, value, estimate, limit, what in (
         ("game.map_cell", config.map_cell, work.map_cells, budget.MAX_MAP_CELLS, "map cells"),
         (
@@ -164,12 +165,12 @@ def check_work(scenario: Scenario, config: GameConfig) -> None:
             f"looks (t_max / scan_interval x {n} sensors x {m} targets)",
         ),
         (
-            "targets[].speed",
-            max((t.speed for t in scenario.targets), default=0.0),
+            f"targets[{fastest}].speed",
+            scenario.targets[fastest].speed if m else None,
             work.crossings,
             budget.MAX_CROSSINGS,
-            f"crossings of S by the targets (sum of speed x t_max / side, t_max = "
-            f"{config.t_max:g} s)",
+            f"crossings of S by the {m} targets (sum of speed x t_max / side, t_max = "
+            f"{config.t_max:g} s; the fastest named)",
         ),
     ):
         budget.check_work(name, value, estimate, limit, what)
