@@ -1,0 +1,210 @@
+"""The work budget (issue 25, first bullet): values that imply too much work are
+refused at once, with one line naming the value, the estimate and the limit;
+MPSENSOR_WORK_BUDGET raises every limit; every file in problems/ sits well below."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from pathlib import Path
+
+import pytest
+from conftest import ROOT
+
+from mpsensor import budget
+from mpsensor.cli import main
+from mpsensor.coverage import CoverageProblem
+from mpsensor.coverage.intercepts import boundary_intercepts
+from mpsensor.errors import InvalidArgumentError
+from mpsensor.io import load_scenario
+from mpsensor.placement.problem import PlacementProblem
+from mpsensor.scenario import CoverageSettings, GameConfig, Workspace
+from mpsensor.sim.engine import simulate
+from mpsensor.sim.limits import check_limits, estimate_work
+
+GOOD = (ROOT / "tests" / "data" / "good_minimal.toml").read_text()
+SC2 = ROOT / "problems" / "scenario2.toml"
+
+
+@pytest.fixture(autouse=True)
+def _factor_one(monkeypatch):
+    monkeypatch.delenv(budget.ENV_VAR, raising=False)
+
+
+def _refused(call, name: str, what: str) -> str:
+    """The one-line refusal of ``call``, in < 2 s."""
+    t0 = time.perf_counter()
+    with pytest.raises(InvalidArgumentError) as err:
+        call()
+    assert time.perf_counter() - t0 < 2.0
+    text = str(err.value)
+    assert "\n" not in text and text.startswith(f"{name}: implies ")
+    assert what in text and budget.ENV_VAR in text and "must be <=" in text
+    return text
+
+
+def _game(**changes):
+    sc = load_scenario(SC2)
+    return sc, dataclasses.replace(GameConfig.from_scenario(sc), **changes)
+
+
+def _copies(agent, n: int, what: str) -> tuple:
+    return tuple(dataclasses.replace(agent, name=f"{what}{i}") for i in range(n))
+
+
+def _minimal(tmp_path: Path, text: str = GOOD):
+    path = tmp_path / "s.toml"
+    path.write_text(text)
+    return load_scenario(path)
+
+
+def test_map_cell_1e_12_is_refused_before_allocating():
+    sc, cfg = _game(map_cell=1e-12)
+    text = _refused(lambda: simulate(sc, cfg), "game.map_cell", "map cells")
+    assert "1e+26 map cells" in text and "<= 1e+06" in text and text.endswith("got 1e-12")
+
+
+def test_map_cell_1e_4_with_the_area_objective():
+    sc, cfg = _game(map_cell=1e-4, coverage_objective="area")
+    _refused(lambda: simulate(sc, cfg), "game.map_cell", "1e+10 map cells")
+
+
+def test_area_objective_bounds_cells_times_grid_points():
+    # 0.02 m: 500^2 = 250,000 cells, allowed as a map; x 2,500 points is 6.25e8 pairs
+    sc, cfg = _game(map_cell=0.02, coverage_objective="track")
+    check_limits(sc, cfg)
+    area = dataclasses.replace(cfg, coverage_objective="area")
+    _refused(lambda: check_limits(sc, area), "game.map_cell", "6.25e+08 (map cell, point) pairs")
+
+
+def test_boundary_step_4e_6():
+    with pytest.raises(InvalidArgumentError) as err:
+        boundary_intercepts(10.0, 4e-6)
+    assert "1e+07 boundary intercepts" in str(err.value)
+    settings = CoverageSettings(boundary_step=4e-6)
+    _refused(lambda: CoverageProblem(10.0, [1.5], 1, settings), "boundary_step", "intercepts")
+    # the limit itself is allowed: 4 x 10 / 2e-4 = 200,000 intercepts
+    assert len(boundary_intercepts(10.0, 2e-4).points) == budget.MAX_INTERCEPTS
+
+
+def test_tiny_dt_with_scans_and_false_alarms(tmp_path):
+    # 3 sensors + 1 target: 4,000,004 recorded states and 9,900 false alarms are
+    # within the older limits; the 1e6 steps are not (the issue's hang)
+    sc = _minimal(tmp_path)
+    cfg = dataclasses.replace(
+        GameConfig.from_scenario(sc),
+        dt=1e-4,
+        t_max=100.0,
+        detection_model="scan",
+        scan_interval=1e-4,
+        false_alarm_rate=33.0,
+    )
+    text = _refused(lambda: simulate(sc, cfg), "game.dt", "units of step work")
+    assert f"{1_000_000 * budget.step_work(3, 1):.3g}" in text
+
+
+def test_1000_targets(tmp_path):
+    sc = _minimal(tmp_path)
+    sc = dataclasses.replace(sc, targets=_copies(sc.targets[0], 1000, "t"))
+    cfg = GameConfig.from_scenario(sc)
+    _refused(lambda: simulate(sc, cfg), "game.dt", "for 3 sensors and 1000 targets")
+
+
+def test_1000_mobile_sensors_one_target_is_within_the_budget(tmp_path):
+    sc = _minimal(tmp_path)
+    sc = dataclasses.replace(sc, sensors=_copies(sc.sensors[1], 1000, "s"))
+    cfg = GameConfig.from_scenario(sc)
+    steps = math.ceil(cfg.t_max / cfg.dt)
+    # independent count: overhead 100, 1000 sensors, 40 for the target, 1000 pairs, 1
+    assert estimate_work(sc, cfg).step_work == steps * (100 + 1000 + 40 + 1000 + 1)
+    check_limits(sc, cfg)
+    many = dataclasses.replace(sc, targets=_copies(sc.targets[0], 1000, "t"))
+    _refused(lambda: check_limits(many, cfg), "game.dt", "1000 sensors and 1000 targets")
+
+
+@pytest.mark.parametrize("speed", [1e4, 1e6, 1e8])
+def test_reflecting_targets_at_extreme_speeds(tmp_path, speed):
+    text = GOOD.replace("speed = 0.4", f'speed = {speed}\nmotion = "reflect"')
+    sc = _minimal(tmp_path, text.replace("v_max = 1.0", f"v_max = {2 * speed}"))
+    cfg = GameConfig.from_scenario(sc)
+    crossings = speed * cfg.t_max / sc.side
+    text = _refused(lambda: simulate(sc, cfg), "targets[0].speed", "crossings of S")
+    assert f"{crossings:.3g} crossings" in text
+
+
+def _placement(n: int, sep: float) -> PlacementProblem:
+    return PlacementProblem(Workspace(10.0), [0.5] * n, 1, 0.5, min_separation=sep)
+
+
+def test_min_separation_1e100_is_infeasible_at_once():
+    t0 = time.perf_counter()
+    with pytest.raises(InvalidArgumentError, match=r"^min_separation: is infeasible"):
+        _placement(3, 1e100)
+    assert time.perf_counter() - t0 < 2.0
+
+
+def test_min_separation_bounds():
+    side = 10.0
+    _placement(2, side * math.sqrt(2))  # the two opposite corners
+    with pytest.raises(InvalidArgumentError, match="infeasible"):
+        _placement(2, side * math.sqrt(2) * (1 + 1e-9))
+    # 100 points: a 10 x 10 grid at spacing 1 m exists; the packing bound
+    # 100 pi d^2 / 4 <= (10 + d)^2 fails at d = 1.3
+    _placement(100, 1.0)
+    with pytest.raises(InvalidArgumentError, match="infeasible"):
+        _placement(100, 1.3)
+    _placement(1, 1e100)  # one point has no pair
+
+
+def test_game_with_infeasible_separation_is_refused_before_solving():
+    sc, cfg = _game(placement="ipopt", placement_min_separation=1e100)
+    t0 = time.perf_counter()
+    with pytest.raises(InvalidArgumentError, match="infeasible"):
+        simulate(sc, cfg)
+    assert time.perf_counter() - t0 < 2.0
+
+
+def test_the_environment_variable_raises_every_limit(monkeypatch):
+    sc, cfg = _game(map_cell=1e-3, coverage_objective="track")  # 1e8 cells
+    _refused(lambda: check_limits(sc, cfg), "game.map_cell", "map cells")
+    monkeypatch.setenv(budget.ENV_VAR, "100")
+    assert budget.budget_factor() == 100.0
+    check_limits(sc, cfg)  # checked only: the game is not played
+    with pytest.raises(InvalidArgumentError, match=r"<= 1e\+08 \(work budget of mpsensor x 100"):
+        check_limits(sc, dataclasses.replace(cfg, map_cell=1e-4))
+
+
+@pytest.mark.parametrize("text", ["abc", "0", "-1", "inf", "nan"])
+def test_a_bad_budget_factor_is_one_line(monkeypatch, text):
+    monkeypatch.setenv(budget.ENV_VAR, text)
+    with pytest.raises(InvalidArgumentError, match=rf"^{budget.ENV_VAR}: must be a positive"):
+        budget.budget_factor()
+
+
+def test_cli_exit_2_with_one_line(tmp_path, capsys):
+    path = tmp_path / "s.toml"
+    path.write_text(GOOD.replace("k = 2", "k = 2\n\n[game]\nmap_cell = 1e-12"))
+    assert main(["run", str(path), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "game.map_cell: implies 1e+26 map cells" in err[0]
+
+
+def test_cli_coverage_boundary_step(tmp_path, capsys):
+    path = tmp_path / "s.toml"
+    path.write_text(GOOD.replace("k = 2", "k = 2\n\n[coverage]\nboundary_step = 4e-6"))
+    assert main(["coverage", str(path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "1e+07 boundary intercepts" in err[0]
+
+
+@pytest.mark.parametrize("path", sorted((ROOT / "problems").glob("*.toml")), ids=lambda p: p.name)
+def test_every_problem_file_sits_well_below_the_budget(path):
+    sc = load_scenario(path)
+    work = estimate_work(sc, GameConfig.from_scenario(sc))
+    assert work.map_cells * 100 <= budget.MAX_MAP_CELLS
+    assert work.area_pairs * 100 <= budget.MAX_AREA_PAIRS
+    assert work.step_work * 15 <= budget.MAX_STEP_WORK  # large.toml: 15.7x
+    assert work.scan_pairs * 100 <= budget.MAX_SCAN_PAIRS
+    assert work.crossings * 100 <= budget.MAX_CROSSINGS
+    assert 4 * sc.side / sc.boundary_step * 100 <= budget.MAX_INTERCEPTS
