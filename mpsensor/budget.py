@@ -30,6 +30,7 @@ __all__ = [
     "MAX_CROSSINGS",
     "MAX_INTERCEPTS",
     "MAX_MAP_CELLS",
+    "MAX_PLACEMENT_PAIRS",
     "MAX_SCAN_PAIRS",
     "MAX_STEP_WORK",
     "STEP_OVERHEAD",
@@ -78,6 +79,12 @@ def step_work(n_sensors: int, n_targets: int) -> int:
     n, m = n_sensors, n_targets
     return STEP_OVERHEAD + n + TARGET_WEIGHT * m + n * m + -(-(m * m) // TARGET_PAIRS_PER_UNIT)
 
+
+#: Most (intercept, sensor) pairs of a placement, ``4 side / boundary_step x N``:
+#: its objective and gradient are evaluated at every pair, many times.  Measured
+#: (``mpsensor place``, 3 sensors in a 10 m square): 800 intercepts 2.5 s, 8,000
+#: 39 s and 279 MB, 40,000 no answer in 60 s and 950 MB.
+MAX_PLACEMENT_PAIRS = 30_000
 
 #: Most work of a game's steps: steps x :func:`step_work`.  Measured
 #: (wall time per step, ``dt = 0.05``): 0.39 ms for 5 sensors and 2 targets

@@ -26,7 +26,7 @@ PACKAGE = Path(mpsensor.__file__).parent
 #: modules of its own layer listed before it, or of lower layers.
 LAYERS: tuple[tuple[str, ...], ...] = (
     ("errors", "status", "_validation", "_casadi", "_lazy", "stats"),
-    ("geometry", "footprint", "scenario", "io"),
+    ("geometry", "footprint", "scenario", "io", "budget"),
     ("bounds", "coverage", "tracks", "association", "interception"),
     ("decomposition", "placement", "control"),
     ("channel",),

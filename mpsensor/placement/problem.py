@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from mpsensor import budget
 from mpsensor._validation import (
     as_float_array,
     check_choice,
@@ -130,6 +131,14 @@ class PlacementProblem:
         if k > len(radii):
             fail("k", f"must be <= the number of sensors ({len(radii)})", k)
         step = check_positive("boundary_step", self.boundary_step)
+        budget.check_work(
+            "boundary_step",
+            step,
+            4 * self.workspace.side / step * len(radii),
+            budget.MAX_PLACEMENT_PAIRS,
+            f"(intercept, sensor) pairs of the placement (4 side / boundary_step x "
+            f"{len(radii)} sensors, side = {self.workspace.side!r})",
+        )
         object.__setattr__(self, "model", check_choice("model", self.model, CoverageModel))
         object.__setattr__(self, "geometry", check_choice("geometry", self.geometry, TrackGeometry))
         settings = CoverageSettings(step, self.model, self.geometry)
