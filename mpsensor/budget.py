@@ -83,8 +83,9 @@ def step_work(n_sensors: int, n_targets: int) -> int:
 #: Most (intercept, sensor) pairs of a placement, ``4 side / boundary_step x N``:
 #: its objective and gradient are evaluated at every pair, many times.  Measured
 #: (``mpsensor place``, 3 sensors in a 10 m square): 800 intercepts 2.5 s, 8,000
-#: 39 s and 279 MB, 40,000 no answer in 60 s and 950 MB.
-MAX_PLACEMENT_PAIRS = 30_000
+#: 27-39 s and 279 MB, 40,000 no answer in 60 s and 950 MB.  The limit is 10
+#: times the largest of the tests (10,000), 5 times ``problems/large.toml`` (20,000).
+MAX_PLACEMENT_PAIRS = 100_000
 
 #: Most work of a game's steps: steps x :func:`step_work`.  Measured
 #: (wall time per step, ``dt = 0.05``): 0.39 ms for 5 sensors and 2 targets

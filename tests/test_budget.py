@@ -208,3 +208,15 @@ def test_every_problem_file_sits_well_below_the_budget(path):
     assert work.scan_pairs * 100 <= budget.MAX_SCAN_PAIRS
     assert work.crossings * 100 <= budget.MAX_CROSSINGS
     assert 4 * sc.side / sc.boundary_step * 100 <= budget.MAX_INTERCEPTS
+    # large.toml: 400 x 50 = 20,000 pairs (5x); scenario1.toml 5,600 (17.9x)
+    assert 4 * sc.side / sc.boundary_step * sc.n_sensors * 5 <= budget.MAX_PLACEMENT_PAIRS
+
+
+def test_placement_intercept_sensor_pairs():
+    # 3 sensors x 4 x 10 / 1e-3 intercepts = 120,000 pairs (no answer in 60 s measured)
+    with pytest.raises(InvalidArgumentError) as err:
+        PlacementProblem(Workspace(10.0), [0.5] * 3, 1, 1e-3)
+    text = str(err.value)
+    assert text.startswith("boundary_step: implies 1.2e+05 (intercept, sensor) pairs")
+    assert "<= 1e+05" in text
+    PlacementProblem(Workspace(10.0), [0.5] * 3, 1, 0.04)  # 3,000 pairs
