@@ -98,7 +98,10 @@ MAX_PLACEMENT_PAIRS = 100_000
 MAX_STEP_WORK = 100_000_000
 
 #: Most (scan, sensor, target) looks of the scan model: scans x sensors x targets.
-MAX_SCAN_PAIRS = 16_000_000
+#: Measured (``tests/data/good_minimal.toml``, 3 sensors and 1 target, ``t_max =
+#: 60`` s, ``dt = 0.05`` s): ``scan_interval = 0.01`` s (18,000 looks) 1.0 s of
+#: wall time, ``0.001`` s (180,000 looks) 45 s.  The largest of the tests: 1,330.
+MAX_SCAN_PAIRS = 100_000
 
 #: Most crossings of S by the targets in a game, sum of ``speed x t_max / side``
 #: (each reflection or re-entry is an event and a new track).

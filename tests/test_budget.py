@@ -220,3 +220,13 @@ def test_placement_intercept_sensor_pairs():
     assert text.startswith("boundary_step: implies 1.2e+05 (intercept, sensor) pairs")
     assert "<= 1e+05" in text
     PlacementProblem(Workspace(10.0), [0.5] * 3, 1, 0.04)  # 3,000 pairs
+
+
+def test_scan_looks(tmp_path):
+    sc = _minimal(tmp_path)
+    cfg = dataclasses.replace(
+        GameConfig.from_scenario(sc), detection_model="scan", scan_interval=1e-3
+    )
+    # 60,000 scans x 3 sensors x 1 target (45 s of wall time measured)
+    _refused(lambda: simulate(sc, cfg), "game.scan_interval", "1.8e+05 looks")
+    check_limits(sc, dataclasses.replace(cfg, scan_interval=1e-2))  # 18,000 looks
