@@ -26,7 +26,6 @@ from mpsensor._validation import fail
 
 __all__ = [
     "ENV_VAR",
-    "MAX_AREA_PAIRS",
     "MAX_CROSSINGS",
     "MAX_INTERCEPTS",
     "MAX_MAP_CELLS",
@@ -44,15 +43,15 @@ __all__ = [
 #: Environment variable holding the budget factor (a positive number; default 1).
 ENV_VAR = "MPSENSOR_WORK_BUDGET"
 
-#: Most cells of a game's area map, ``ceil(side / map_cell)^2`` (16 MB of centres).
-MAX_MAP_CELLS = 1_000_000
+#: Most cells of a game's map, ``ceil(side / map_cell)^2``.  Measured
+#: (``problems/scenario2.toml``, whose coverage objective is ``"area"``; the same
+#: with ``"track"``): 10,000 cells 1.3 s and 412 MB, 40,000 4.1 s and 1.3 GB,
+#: 1,000,000 cells no answer in 60 s and 13 GB; the files in ``problems/``: 400.
+MAX_MAP_CELLS = 10_000
 
-#: Most (map cell, area grid point) pairs of the ``"area"`` coverage objective:
-#: its coverage matrix is cells x 2,500 booleans (100 MB).
-MAX_AREA_PAIRS = 100_000_000
-
-#: Most intercepts of the discretized boundary, ``4 side / boundary_step``
-#: (about 0.5 kB of work arrays each in a placement).
+#: Most intercepts of the discretized boundary, ``4 side / boundary_step``.
+#: Measured (``mpsensor coverage``, 3 sensors): 400,000 intercepts 0.9 s and 167 MB,
+#: 2,000,000 3.3 s and 597 MB; the largest of the tests 40,000 (5x below).
 MAX_INTERCEPTS = 200_000
 
 #: Work a step costs besides its agents, in units of :data:`MAX_STEP_WORK`.

@@ -62,7 +62,7 @@ def _minimal(tmp_path: Path, text: str = GOOD):
 def test_map_cell_1e_12_is_refused_before_allocating():
     sc, cfg = _game(map_cell=1e-12)
     text = _refused(lambda: simulate(sc, cfg), "game.map_cell", "map cells")
-    assert "1e+26 map cells" in text and "<= 1e+06" in text and text.endswith("got 1e-12")
+    assert "1e+26 map cells" in text and "<= 1e+04" in text and text.endswith("got 1e-12")
 
 
 def test_map_cell_1e_4_with_the_area_objective():
@@ -70,12 +70,14 @@ def test_map_cell_1e_4_with_the_area_objective():
     _refused(lambda: simulate(sc, cfg), "game.map_cell", "1e+10 map cells")
 
 
-def test_area_objective_bounds_cells_times_grid_points():
-    # 0.02 m: 500^2 = 250,000 cells, allowed as a map; x 2,500 points is 6.25e8 pairs
-    sc, cfg = _game(map_cell=0.02, coverage_objective="track")
+def test_map_cell_at_the_limit_is_allowed():
+    sc, cfg = _game(map_cell=0.1)  # 100^2 = 10,000 cells (1.3 s, 412 MB measured)
     check_limits(sc, cfg)
-    area = dataclasses.replace(cfg, coverage_objective="area")
-    _refused(lambda: check_limits(sc, area), "game.map_cell", "6.25e+08 (map cell, point) pairs")
+    _refused(
+        lambda: check_limits(sc, dataclasses.replace(cfg, map_cell=0.099)),
+        "game.map_cell",
+        "1.04e+04 map cells",
+    )
 
 
 def test_boundary_step_4e_6():
@@ -166,13 +168,13 @@ def test_game_with_infeasible_separation_is_refused_before_solving():
 
 
 def test_the_environment_variable_raises_every_limit(monkeypatch):
-    sc, cfg = _game(map_cell=1e-3, coverage_objective="track")  # 1e8 cells
+    sc, cfg = _game(map_cell=1e-2)  # 1e6 cells
     _refused(lambda: check_limits(sc, cfg), "game.map_cell", "map cells")
     monkeypatch.setenv(budget.ENV_VAR, "100")
     assert budget.budget_factor() == 100.0
     check_limits(sc, cfg)  # checked only: the game is not played
-    with pytest.raises(InvalidArgumentError, match=r"<= 1e\+08 \(work budget of mpsensor x 100"):
-        check_limits(sc, dataclasses.replace(cfg, map_cell=1e-4))
+    with pytest.raises(InvalidArgumentError, match=r"<= 1e\+06 \(work budget of mpsensor x 100"):
+        check_limits(sc, dataclasses.replace(cfg, map_cell=1e-3))
 
 
 @pytest.mark.parametrize("text", ["abc", "0", "-1", "inf", "nan"])
@@ -202,8 +204,7 @@ def test_cli_coverage_boundary_step(tmp_path, capsys):
 def test_every_problem_file_sits_well_below_the_budget(path):
     sc = load_scenario(path)
     work = estimate_work(sc, GameConfig.from_scenario(sc))
-    assert work.map_cells * 100 <= budget.MAX_MAP_CELLS
-    assert work.area_pairs * 100 <= budget.MAX_AREA_PAIRS
+    assert work.map_cells * 25 <= budget.MAX_MAP_CELLS
     assert work.step_work * 15 <= budget.MAX_STEP_WORK  # large.toml: 15.7x
     assert work.scan_pairs * 100 <= budget.MAX_SCAN_PAIRS
     assert work.crossings * 100 <= budget.MAX_CROSSINGS

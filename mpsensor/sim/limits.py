@@ -22,8 +22,8 @@ from pathlib import Path
 
 from mpsensor import budget
 from mpsensor._validation import check_instance, fail
-from mpsensor.scenario import CoverageObjective, DetectionModel, GameConfig, Scenario
-from mpsensor.sim.policies import AREA_GRID, Policy, policy_from_name
+from mpsensor.scenario import DetectionModel, GameConfig, Scenario
+from mpsensor.sim.policies import Policy, policy_from_name
 from mpsensor.sim.records import PlacementSummary
 
 __all__ = [
@@ -92,9 +92,6 @@ class GameWork:
     ----------
     map_cells : int
         Cells of the area map, ``ceil(side / map_cell)^2``.
-    area_pairs : int
-        (map cell, area grid point) pairs of the ``"area"`` coverage objective
-        (0 with ``"track"``).
     step_work : int
         Steps x :func:`mpsensor.budget.step_work` (sensors, targets).
     scan_pairs : int
@@ -104,7 +101,6 @@ class GameWork:
     """
 
     map_cells: int
-    area_pairs: int
     step_work: int
     scan_pairs: int
     crossings: float
@@ -126,13 +122,12 @@ def estimate_work(scenario: Scenario, config: GameConfig) -> GameWork:
     side = scenario.side
     cells_per_side = max(1, math.ceil(side / config.resolved_map_cell(side) - 1e-9))
     cells = cells_per_side**2
-    area = cells * AREA_GRID**2 if config.coverage_objective is CoverageObjective.AREA else 0
     n_steps = max(1, math.ceil(config.t_max / config.dt - 1e-9))
     scans = 0
     if config.detection_model is DetectionModel.SCAN:
         scans = max(1, math.ceil(config.t_max / config.scan_interval - 1e-9)) * n * m
     crossings = sum(t.speed for t in scenario.targets) * config.t_max / side
-    return GameWork(cells, area, n_steps * budget.step_work(n, m), scans, float(crossings))
+    return GameWork(cells, n_steps * budget.step_work(n, m), scans, float(crossings))
 
 
 def check_work(scenario: Scenario, config: GameConfig) -> None:
@@ -142,13 +137,6 @@ def check_work(scenario: Scenario, config: GameConfig) -> None:
     fastest = max(range(m), key=lambda j: scenario.targets[j].speed, default=0)
     for name, value, estimate, limit, what in (
         ("game.map_cell", config.map_cell, work.map_cells, budget.MAX_MAP_CELLS, "map cells"),
-        (
-            "game.map_cell",
-            config.map_cell,
-            work.area_pairs,
-            budget.MAX_AREA_PAIRS,
-            f"(map cell, point) pairs of the area objective ({AREA_GRID}^2 points a cell)",
-        ),
         (
             "game.dt",
             config.dt,
