@@ -7,12 +7,14 @@ of the constraints (tolerance :data:`FEASIBILITY_TOL` times ``L``).
 from __future__ import annotations
 
 import functools
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
+from mpsensor import budget
 from mpsensor._validation import (
     as_float_array,
     check_choice,
@@ -56,6 +58,26 @@ COINCIDENT_FRACTION = 0.1
 
 #: A progress callback, ``progress(done, total)``.
 Progress = Callable[[int, int], Any]
+
+
+def _check_separation(sep: float, problem: PlacementProblem) -> None:
+    """Refuse a separation no ``N`` reference points in S can have (at once).
+
+    Two necessary conditions for ``N >= 2`` points of ``[0, L]^2`` at pairwise
+    distances ``>= d``: ``d <= L sqrt(2)`` (the diagonal), and the ``N``
+    disjoint disks of radius ``d / 2`` about them lie in the square of side
+    ``L + d``, so ``N pi d^2 / 4 <= (L + d)^2``.
+    """
+    n, side = len(problem.radii), problem.workspace.side
+    if n < 2 or sep == 0:
+        return
+    if sep > side * math.sqrt(2) or n * math.pi * sep**2 / 4 > (side + sep) ** 2:
+        fail(
+            "min_separation",
+            f"is infeasible: no {n} points of a square of side {side:g} m are pairwise "
+            f"this far apart (needs <= side x sqrt(2) and N pi d^2 / 4 <= (side + d)^2)",
+            sep,
+        )
 
 
 @dataclass(frozen=True)
@@ -109,6 +131,14 @@ class PlacementProblem:
         if k > len(radii):
             fail("k", f"must be <= the number of sensors ({len(radii)})", k)
         step = check_positive("boundary_step", self.boundary_step)
+        budget.check_work(
+            "boundary_step",
+            step,
+            4 * self.workspace.side / step * len(radii),
+            budget.MAX_PLACEMENT_PAIRS,
+            f"(intercept, sensor) pairs of the placement (4 side / boundary_step x "
+            f"{len(radii)} sensors, side = {self.workspace.side!r})",
+        )
         object.__setattr__(self, "model", check_choice("model", self.model, CoverageModel))
         object.__setattr__(self, "geometry", check_choice("geometry", self.geometry, TrackGeometry))
         settings = CoverageSettings(step, self.model, self.geometry)
@@ -117,7 +147,7 @@ class PlacementProblem:
         object.__setattr__(self, "_coverage_problem", problem)
         sep = self.min_separation
         if sep is not None and sep != "disjoint":
-            check_positive("min_separation", sep, allow_zero=True)
+            _check_separation(check_positive("min_separation", sep, allow_zero=True), self)
         plats = self.platforms
         if plats is not None:
             if isinstance(plats, Platform):

@@ -1,0 +1,172 @@
+"""The work budget: the work that values imply is estimated and bounded before it starts.
+
+The loader's limits bound what a file says; they do not bound the work its
+values imply (a ``map_cell`` of 1e-12 m asks for 1e26 cells).  So before
+allocating or looping, the package estimates that work -- cells of the
+area map, boundary intercepts, agent-steps, scans, crossings of S -- and
+refuses an estimate above its limit with one
+:class:`~mpsensor.errors.InvalidArgumentError` line naming the value, the
+estimate and the limit (the CLI turns it into exit 2).
+
+Each limit is a constant of this module times the *budget factor*, 1 by
+default.  A user who means it raises every limit at once with the
+environment variable :data:`ENV_VAR` (``MPSENSOR_WORK_BUDGET=10`` allows
+ten times the work; a positive finite number, read at every check).  The
+limits sit at least 100 times above every file in ``problems/`` and every
+game of the tests (``problems/README.md``, "Work budget").
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from typing import Any
+
+from mpsensor._validation import fail
+
+__all__ = [
+    "ENV_VAR",
+    "MAX_CROSSINGS",
+    "MAX_INTERCEPTS",
+    "MAX_MAP_CELLS",
+    "MAX_PLACEMENT_PAIRS",
+    "MAX_SCAN_PAIRS",
+    "MAX_STEP_WORK",
+    "STEP_OVERHEAD",
+    "TARGET_PAIRS_PER_UNIT",
+    "TARGET_WEIGHT",
+    "budget_factor",
+    "check_work",
+    "step_work",
+]
+
+#: Environment variable holding the budget factor (a positive number; default 1).
+ENV_VAR = "MPSENSOR_WORK_BUDGET"
+
+#: Most cells of a game's map, ``ceil(side / map_cell)^2``.  Measured
+#: (``problems/scenario2.toml``, whose coverage objective is ``"area"``; the same
+#: with ``"track"``): 10,000 cells 1.3 s and 412 MB, 40,000 4.1 s and 1.3 GB,
+#: 1,000,000 cells no answer in 60 s and 13 GB; the files in ``problems/``: 400.
+MAX_MAP_CELLS = 10_000
+
+#: Most intercepts of the discretized boundary, ``4 side / boundary_step``.
+#: Measured (``mpsensor coverage``, 3 sensors): 400,000 intercepts 0.9 s and 167 MB,
+#: 2,000,000 3.3 s and 597 MB; the largest of the tests 40,000 (5x below).
+MAX_INTERCEPTS = 200_000
+
+#: Work a step costs besides its agents, in units of :data:`MAX_STEP_WORK`.
+STEP_OVERHEAD = 100
+
+#: Work of a target in a step (its track, gating, association), in units.
+TARGET_WEIGHT = 40
+
+#: Target pairs per unit of step work (association is quadratic in targets).
+TARGET_PAIRS_PER_UNIT = 8
+
+
+def step_work(n_sensors: int, n_targets: int) -> int:
+    """Units of work of one game step (:data:`MAX_STEP_WORK`).
+
+    ``STEP_OVERHEAD + n + TARGET_WEIGHT m + n m + m^2 / TARGET_PAIRS_PER_UNIT``
+    for ``n`` sensors and ``m`` targets; a unit is about 2 us.
+
+    Examples
+    --------
+    >>> step_work(5, 2), step_work(50, 10), step_work(3, 1000)
+    (196, 1063, 168103)
+    """
+    n, m = n_sensors, n_targets
+    return STEP_OVERHEAD + n + TARGET_WEIGHT * m + n * m + -(-(m * m) // TARGET_PAIRS_PER_UNIT)
+
+
+#: Most (intercept, sensor) pairs of a placement, ``4 side / boundary_step x N``:
+#: its objective and gradient are evaluated at every pair, many times.  Measured
+#: (``mpsensor place``, 3 sensors in a 10 m square): 800 intercepts 2.5 s, 8,000
+#: 27-39 s and 279 MB, 40,000 no answer in 60 s and 950 MB.  The limit is 10
+#: times the largest of the tests (10,000), 5 times ``problems/large.toml`` (20,000).
+MAX_PLACEMENT_PAIRS = 100_000
+
+#: Most work of a game's steps: steps x :func:`step_work`.  Measured
+#: (wall time per step, ``dt = 0.05``): 0.39 ms for 5 sensors and 2 targets
+#: (196 units), 2.3 ms for 50 and 10 (``problems/large.toml``, 1,063 units;
+#: ``benchmarks/results/game.json``), 3.8 / 11.6 / 47 ms for 3 sensors and 10 /
+#: 100 / 300 targets (546 / 5,653 / 24,253 units): 2-7 us a unit.  The limit is
+#: about 3-4 minutes of wall time (long games show progress), 15.7 times
+#: ``problems/large.toml`` (6.37e6) and 3.7 times the largest game a test
+#: checks (``large.toml`` at ``t_max = 128,000`` s, 2.72e7).
+MAX_STEP_WORK = 100_000_000
+
+#: Most (scan, sensor, target) looks of the scan model: scans x sensors x targets.
+#: Measured (``tests/data/good_minimal.toml``, 3 sensors and 1 target, ``t_max =
+#: 60`` s, ``dt = 0.05`` s): ``scan_interval = 0.01`` s (18,000 looks) 1.0 s of
+#: wall time, ``0.001`` s (180,000 looks) 45 s.  The largest of the tests: 1,330.
+MAX_SCAN_PAIRS = 100_000
+
+#: Most crossings of S by the targets in a game, sum of ``speed x t_max / side``
+#: (each reflection or re-entry is an event and a new track).
+MAX_CROSSINGS = 10_000
+
+
+def budget_factor() -> float:
+    """The budget factor: :data:`ENV_VAR` if set, else 1.
+
+    Returns
+    -------
+    float
+        A positive finite number.
+
+    Raises
+    ------
+    InvalidArgumentError
+        When the variable is set to anything but a positive finite number.
+    """
+    text = os.environ.get(ENV_VAR)
+    if text is None or not text.strip():
+        return 1.0
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value > 0):
+        fail(ENV_VAR, "must be a positive finite number (the work budget factor)", text)
+    return value
+
+
+def check_work(name: str, value: Any, estimate: float, limit: float, what: str) -> None:
+    """Refuse ``estimate`` above ``limit`` times :func:`budget_factor`.
+
+    Parameters
+    ----------
+    name : str
+        The value responsible, as the user wrote it (``"game.map_cell"``).
+    value : Any
+        Its value (printed as ``got value``).
+    estimate : float
+        The work it implies, in the unit of ``what``; NaN or inf is refused.
+    limit : float
+        The limit at factor 1 (a constant of this module).
+    what : str
+        The unit, plural (``"map cells"``).
+
+    Raises
+    ------
+    InvalidArgumentError
+        One line: ``name: implies <estimate> <what>; must be <= <limit> ...``.
+
+    Examples
+    --------
+    >>> check_work("game.map_cell", 0.5, 400, MAX_MAP_CELLS, "map cells")
+    >>> check_work("game.map_cell", 1e-12, 1e26, MAX_MAP_CELLS, "map cells")  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    mpsensor.errors.InvalidArgumentError: game.map_cell: implies 1e+26 map cells; must be <= ...
+    """
+    factor = budget_factor()
+    most = limit * factor
+    if not estimate <= most:  # NaN and inf are refused
+        fail(
+            name,
+            f"implies {estimate:.3g} {what}; must be <= {most:.3g} (work budget of mpsensor "
+            f"x {factor:g}; raise it with {ENV_VAR}=<factor>)",
+            value,
+        )
