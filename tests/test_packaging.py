@@ -65,7 +65,9 @@ def test_changelog_has_the_released_and_the_unreleased_version():
 def test_the_test_extra_includes_the_docs_extra():
     extras = PYPROJECT["project"]["optional-dependencies"]
     names = {re.split(r"[<>=\[ ]", d)[0] for d in extras["docs"]}
-    assert names == {"sphinx", "pydata-sphinx-theme", "numpydoc", "sphinx-gallery", "myst-parser"}
+    chosen = {"sphinx", "pydata-sphinx-theme", "numpydoc", "sphinx-gallery", "myst-parser"}
+    # and MathJax's files for the offline site (docs/_ext/offline_math.py, issue 24)
+    assert names == chosen | {"sphinx-mathjax-offline"}
     assert "mpsensor[docs]" in extras["test"]
 
 
