@@ -179,11 +179,12 @@ def _jit_dir() -> str | None:
         return None
     for base in JIT_BASES:
         folder = os.path.join(base, f"mpsensor-jit-{uid}")
-        with contextlib.suppress(FileExistsError):
-            try:
-                os.mkdir(folder, 0o700)
-            except OSError:
-                continue
+        try:
+            os.mkdir(folder, 0o700)
+        except FileExistsError:  # made by an earlier process: checked below
+            pass
+        except OSError:
+            continue
         try:
             st = os.lstat(folder)
         except OSError:

@@ -165,6 +165,24 @@ def test_a_hostile_tmpdir_runs_nothing(tmp_path):
         assert ";" not in folder and "touch" not in folder
 
 
+def test_the_jit_folder_an_earlier_process_made_is_used_again(tmp_path, monkeypatch):
+    """A second process finds the private folder made by the first one and JIT-compiles
+    in it (a FileExistsError was once caught as an OSError, so every later process
+    skipped the folder and ran CasADi's virtual machine: 5.0 s vs 3.5 s for Scenario 2's
+    placement on a quiet machine)."""
+    import mpsensor._casadi as C
+
+    monkeypatch.setattr(C, "JIT_BASES", (str(tmp_path),))
+    monkeypatch.setattr(C, "_JIT_DIR", None)
+    first = C._jit_dir()
+    assert first == os.path.join(str(tmp_path), f"mpsensor-jit-{os.getuid()}")
+    monkeypatch.setattr(C, "_JIT_DIR", None)  # a new process: the folder exists now
+    assert C._jit_dir() == first
+    os.chmod(first, 0o755)  # no longer private: refused
+    monkeypatch.setattr(C, "_JIT_DIR", None)
+    assert C._jit_dir() is None
+
+
 # --------------------------------------------------------------------------
 # 3. no file is written through a symbolic link
 
