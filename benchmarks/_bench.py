@@ -6,13 +6,19 @@ The scripts run as ``python benchmarks/NAME.py``, so this folder is on
 
 from __future__ import annotations
 
+import subprocess
+import sys
 import time
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-__all__ = ["fmt_factor", "stats", "timed"]
+__all__ = ["export_tree", "fmt_factor", "stats", "timed"]
+
+#: The repository the scripts belong to.
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def stats(times: list[float]) -> dict[str, Any]:
@@ -49,3 +55,24 @@ def fmt_factor(f: float, over: bool) -> str:
         if not over or float(s) > 1.0:
             return s
     return repr(f)
+
+
+def export_tree(rev: str, into: Path, *, package_only: bool = False) -> str:
+    """A revision's tree (``git archive``) extracted into ``into``: the "before" side of a
+    before/after benchmark run side by side.  ``package_only``: only ``mpsensor/``,
+    byte-compiled (so that start-up timings do not pay for compiling it).  Returns the
+    full commit id."""
+    git = ["git", "-C", str(ROOT)]
+    full = subprocess.run(
+        [*git, "rev-parse", rev], capture_output=True, text=True, check=True
+    ).stdout.strip()
+    archive = subprocess.run(
+        [*git, "archive", full, *(["mpsensor"] if package_only else [])], capture_output=True
+    )
+    archive.check_returncode()
+    subprocess.run(["tar", "-x", "-C", str(into)], input=archive.stdout, check=True)
+    if package_only:
+        subprocess.run(
+            [sys.executable, "-m", "compileall", "-q", str(into / "mpsensor")], check=True
+        )
+    return full

@@ -47,6 +47,8 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
+from _bench import export_tree
+
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIO = "problems/scenario2.toml"
 #: The last commit before the vectorised trajectories (issue 23's "Environment" item).
@@ -105,17 +107,6 @@ def _run_tree(
         [sys.executable, "-c", code, *args], env=env, capture_output=True, text=True, check=True
     )
     return json.loads(res.stdout.strip().splitlines()[-1])
-
-
-def _export(rev: str, into: Path) -> str:
-    """The baseline's tree (``git archive``) in ``into``; returns the full commit id."""
-    full = subprocess.run(
-        ["git", "-C", str(ROOT), "rev-parse", rev], capture_output=True, text=True, check=True
-    ).stdout.strip()
-    archive = subprocess.run(["git", "-C", str(ROOT), "archive", full], capture_output=True)
-    archive.check_returncode()
-    subprocess.run(["tar", "-x", "-C", str(into)], input=archive.stdout, check=True)
-    return full
 
 
 def profile(steps: int, evaders: str = "motion") -> str:
@@ -236,7 +227,7 @@ def main() -> None:
         t: {"steady": [], "random": []} for t in ("before", "after")
     }
     with tempfile.TemporaryDirectory(prefix="env_step_") as tmp:
-        commit = _export(opts.baseline, Path(tmp))
+        commit = export_tree(opts.baseline, Path(tmp))
         for _ in range(opts.repeats):
             for tree, path in (("before", Path(tmp)), ("after", ROOT)):
                 for kind, rates in _run_tree(path, opts.steps, seeds, opts.evaders).items():

@@ -35,6 +35,8 @@ import tempfile
 from datetime import UTC, datetime
 from pathlib import Path
 
+from _bench import export_tree
+
 ROOT = Path(__file__).resolve().parents[1]
 #: The last commit before the issue-23 placement work.
 BASELINE = "22df380"
@@ -94,17 +96,6 @@ def _run_tree(tree: Path, call: str, *args: object) -> dict:
     return json.loads(res.stdout.strip().splitlines()[-1])
 
 
-def _export(rev: str, into: Path) -> str:
-    """The baseline's tree (``git archive``) in ``into``; returns the full commit id."""
-    full = subprocess.run(
-        ["git", "-C", str(ROOT), "rev-parse", rev], capture_output=True, text=True, check=True
-    ).stdout.strip()
-    archive = subprocess.run(["git", "-C", str(ROOT), "archive", full], capture_output=True)
-    archive.check_returncode()
-    subprocess.run(["tar", "-x", "-C", str(into)], input=archive.stdout, check=True)
-    return full
-
-
 def main() -> None:
     sys.path.insert(0, str(ROOT / "benchmarks"))
     import placement as suite
@@ -121,7 +112,7 @@ def main() -> None:
     load_start = os.getloadavg()
     runs: dict[str, dict] = {}
     with tempfile.TemporaryDirectory(prefix="placement_speed_") as tmp:
-        commit = _export(opts.baseline, Path(tmp))
+        commit = export_tree(opts.baseline, Path(tmp))
         for name in names:
             runs[name] = {
                 "before": _run_tree(Path(tmp), "measure", name, seeds),

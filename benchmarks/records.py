@@ -30,6 +30,8 @@ import tempfile
 from datetime import UTC, datetime
 from pathlib import Path
 
+from _bench import export_tree
+
 ROOT = Path(__file__).resolve().parents[1]
 STUDY = "benchmarks/results/bounds_records.jsonl.gz"
 #: The last commit before the column-wise reader.
@@ -67,20 +69,6 @@ def _timed(how: str, tree: Path, path: Path, pickle_to: Path | None = None) -> f
     if how == "mpsensor" and not res.stderr.strip().startswith(str(tree)):
         raise RuntimeError(f"{tree}: the interpreter imports {res.stderr.strip()}")
     return float(res.stdout.strip().splitlines()[-1])
-
-
-def _export(rev: str, into: Path) -> str:
-    """The baseline's tree (``git archive``) in ``into``, byte-compiled; the full commit id."""
-    full = subprocess.run(
-        ["git", "-C", str(ROOT), "rev-parse", rev], capture_output=True, text=True, check=True
-    ).stdout.strip()
-    archive = subprocess.run(
-        ["git", "-C", str(ROOT), "archive", full, "mpsensor"], capture_output=True
-    )
-    archive.check_returncode()
-    subprocess.run(["tar", "-x", "-C", str(into)], input=archive.stdout, check=True)
-    subprocess.run([sys.executable, "-m", "compileall", "-q", str(into / "mpsensor")], check=True)
-    return full
 
 
 def _commit() -> dict[str, object]:
@@ -126,7 +114,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory(prefix="records_") as name:
         tmp = Path(name)
         (tmp / "before").mkdir()
-        commit = _export(opts.baseline, tmp / "before")
+        commit = export_tree(opts.baseline, tmp / "before", package_only=True)
         for _ in range(opts.repeats):
             times["before"].append(_timed("mpsensor", tmp / "before", study))
             times["after"].append(_timed("mpsensor", ROOT, study))

@@ -34,6 +34,8 @@ import time
 from datetime import UTC, datetime
 from pathlib import Path
 
+from _bench import export_tree
+
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIO = "problems/scenario2.toml"
 #: The last commit before this work (issue 23's "Records" and "Start-up" items).
@@ -44,6 +46,8 @@ import sys, time
 from mpsensor.io import load_scenario
 from mpsensor.sim import GameConfig, simulate
 from mpsensor import plotting
+
+from _bench import export_tree
 sc = load_scenario(sys.argv[1])
 res = simulate(sc, GameConfig.from_scenario(sc))
 t0 = time.perf_counter()
@@ -105,20 +109,6 @@ def compare_pngs(a: Path, b: Path) -> dict[str, int]:
     return out
 
 
-def _export(rev: str, into: Path) -> str:
-    """The baseline's tree (``git archive``) in ``into``, byte-compiled; the full commit id."""
-    full = subprocess.run(
-        ["git", "-C", str(ROOT), "rev-parse", rev], capture_output=True, text=True, check=True
-    ).stdout.strip()
-    archive = subprocess.run(
-        ["git", "-C", str(ROOT), "archive", full, "mpsensor"], capture_output=True
-    )
-    archive.check_returncode()
-    subprocess.run(["tar", "-x", "-C", str(into)], input=archive.stdout, check=True)
-    subprocess.run([sys.executable, "-m", "compileall", "-q", str(into / "mpsensor")], check=True)
-    return full
-
-
 def _commit() -> dict[str, object]:
     git = ["git", "-C", str(ROOT)]
     head = subprocess.run([*git, "rev-parse", "HEAD"], capture_output=True, text=True).stdout
@@ -142,7 +132,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory(prefix="startup_") as name:
         tmp = Path(name)
         (tmp / "before").mkdir()
-        commit = _export(opts.baseline, tmp / "before")
+        commit = export_tree(opts.baseline, tmp / "before", package_only=True)
         for _ in range(opts.repeats):
             for tag, tree in (("before", tmp / "before"), ("after", ROOT)):
                 for key, value in measure(tree, tmp, tag).items():
