@@ -79,8 +79,11 @@ def test_a_refuted_track_comes_back_on_its_id_with_a_detection_on_its_line():
 def test_a_detection_off_its_line_does_not_bring_it_back_as_the_same_leg():
     a = _confirmed(True)
     a.advance(12.0)
-    a.update(Detection(14.0, (2.0, 9.0), 3))
+    u = a.update(Detection(14.0, (2.0, 9.0), 3))
+    # (2, 9) is 4 m off the line y = 5: track 1 stays deleted, nothing extends it
     assert 1 not in [t.id for t in a.tracks]
+    assert list(u.assigned) != [1]  # the detection is not given to track 1
+    assert (1, TrackEvent.EXTENDED) not in {(c.track, c.event) for c in u.changes}
 
 
 class _FalseTrackPolicy(StaticPolicy):
