@@ -175,7 +175,7 @@ def _print_game(result: Any, scenario: Any, config: Any, wall: float) -> None:
 
 
 def _write_files(result: Any, out: Path, args: argparse.Namespace) -> list[Path]:
-    """Write events.csv, summary.json, the figures and the GIF into ``out``."""
+    """Write events.csv, summary.json, the figures, the GIF and the replay page into ``out``."""
     out.mkdir(parents=True, exist_ok=True)
     written = [out / "events.csv", out / "summary.json"]
     result.to_csv(written[0])
@@ -187,9 +187,33 @@ def _write_files(result: Any, out: Path, args: argparse.Namespace) -> list[Path]
         if not args.no_figures:
             written += plotting.game_figures(result, out, **dpi)
         if args.animate:
-            fps = {} if args.fps is None else {"fps": args.fps}
-            written.append(plotting.animate_game(result, out / "game.gif", **fps, **dpi))
+            written.append(_animate(result, out / "game.gif", args, dpi))
+    if args.html:
+        from mpsensor.plotting.replay_html import write_replay_html
+
+        written.append(write_replay_html(result, out / "replay.html"))
     return written
+
+
+def _animate(result: Any, path: Path, args: argparse.Namespace, dpi: dict[str, int]) -> Path:
+    """:func:`mpsensor.plotting.animate_game` with a progress bar of the frames on
+    stderr (a plain line every 30 s when stderr is not a terminal)."""
+    from mpsensor import plotting
+    from mpsensor.cli._progress import progress_bar
+
+    fps = {} if args.fps is None else {"fps": args.fps}
+    bar = progress_bar(f"writing {path.name}", 0, quiet=args.quiet, unit="frames")
+
+    def progress(done: int, total: int) -> None:
+        if bar.total != total:
+            bar.total = total
+        if done > bar.n:
+            bar.update(done - bar.n)
+
+    try:
+        return plotting.animate_game(result, path, progress=progress, **fps, **dpi)
+    finally:
+        bar.close()
 
 
 def register(sub: Any, common: list[argparse.ArgumentParser]) -> None:
@@ -203,7 +227,7 @@ def register(sub: Any, common: list[argparse.ArgumentParser]) -> None:
             "event log (for the paper's Scenario 2, next to Table 5.1 with a verdict per row) "
             "and a summary, and write events.csv and summary.json (sensors and targets "
             "numbered from 1), figures in the style of Figs. 5.2-5.7 and optionally a GIF "
-            "into --out."
+            "and a replay page for the browser (replay.html) into --out."
         ),
         epilog="example: mpsensor run problems/scenario2.toml --out runs/scenario2 --animate",
     )
@@ -231,4 +255,9 @@ def register(sub: Any, common: list[argparse.ArgumentParser]) -> None:
     p.add_argument("--fps", type=int, metavar="N", help="frames per second of game.gif (10)")
     p.add_argument("--dpi", type=int, metavar="N", help="resolution of the figures and the GIF")
     p.add_argument("--no-figures", action="store_true", help="do not write the PNG figures")
+    p.add_argument(
+        "--html",
+        action="store_true",
+        help="also write replay.html: the game in a browser, one file with no network use",
+    )
     p.set_defaults(func=run)

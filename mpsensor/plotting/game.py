@@ -3,6 +3,7 @@ figures of a game and its GIF (sec. 5, Figs. 5.2-5.7)."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -428,6 +429,7 @@ def animate_game(
     stride: int | None = None,
     max_frames: int = 200,
     dpi: int = 80,
+    progress: Callable[[int, int], None] | None = None,
 ) -> Path:
     """A GIF of the whole game, with the legend of :func:`game_legend_handles`
     (matplotlib ``FuncAnimation`` + ``PillowWriter``).
@@ -447,6 +449,9 @@ def animate_game(
         Bound on the number of frames when ``stride`` is not given.
     dpi : int
         Resolution (>= 10).
+    progress : callable, optional
+        Called as ``progress(done, total)`` after each frame is drawn
+        (``done`` = 1 ... ``total`` frames), e.g. to show a progress bar.
 
     Returns
     -------
@@ -488,5 +493,10 @@ def animate_game(
     anim = FuncAnimation(fig, draw, frames=frames, blit=False, cache_frame_data=False)
     out = Path(path)
     with atomic_path(out) as tmp:  # a .gif temporary file beside out; never through a symlink
-        anim.save(tmp, writer=PillowWriter(fps=int(fps)), dpi=int(dpi))
+        anim.save(
+            tmp,
+            writer=PillowWriter(fps=int(fps)),
+            dpi=int(dpi),
+            progress_callback=None if progress is None else (lambda i, n: progress(i + 1, n)),
+        )
     return out
