@@ -26,7 +26,7 @@ h1 { font-size: 18px; margin: 0 0 8px; }
 #clock { font-variant-numeric: tabular-nums; min-width: 16em; }
 #main { display: flex; gap: 12px; align-items: flex-start; }
 #field { width: min(70vh, 60vw); height: min(70vh, 60vw); border: 1px solid #ccc; flex: none; }
-#side { flex: 1; max-height: 80vh; overflow: auto; }
+#side { flex: 1; min-width: 0; max-height: 80vh; overflow: auto; }
 table { border-collapse: collapse; font-size: 12px; }
 th, td { padding: 2px 6px; text-align: left; border-bottom: 1px solid #eee; }
 tr.event { cursor: pointer; }
@@ -36,7 +36,7 @@ tr.event.future { color: #999; }
 tr.event.current { background: #ffd; }
 .sensor-disk.detection { fill: rgba(51,115,217,0.18); stroke: rgb(26,77,179); }
 .sensor-disk.pursuit { fill: rgba(230,38,38,0.22); stroke: rgb(191,13,13); }
-.legend span { margin-right: 12px; white-space: nowrap; }
+.legend span { display: inline-block; margin-right: 12px; white-space: nowrap; }
 """
 
 #: The page's script (runs once the data element is in the document).
@@ -160,7 +160,8 @@ PAGE_SCRIPT = r"""
 
   // ---- drawing at time t
   function drawSensors(t, i) {
-    var poses = posesAt(t, i), modes = D.modes[i];
+    // modes: the end of the step that holds t (events happen inside a step; as the figures)
+    var poses = posesAt(t, i), modes = D.modes[t > D.times[i] + tol(t) ? Math.min(i + 1, T - 1) : i];
     D.sensors.forEach(function (s, k) {
       var p = poses[k], mode = D.mode_names[modes[k]] || "detection";
       var trail = D.states.slice(0, i + 1).map(function (q) { return q[k]; });

@@ -195,7 +195,8 @@ def replay_html(result: Any) -> str:
 
     A time slider, play/pause and the speed, an SVG of the workspace with
     the sensors at time ``t`` (positions linearly interpolated between the
-    stored states; sensing disks coloured by mode, platforms, trails), the
+    stored states; sensing disks coloured by the mode at the end of the step
+    that holds ``t``, as in the figures; platforms, trails), the
     targets and their tracks so far, the detections, the hypothesized
     tracks, the planned paths being followed, the captures, and the event
     list: clicking an event sets the time to it.
