@@ -161,7 +161,8 @@ PAGE_SCRIPT = r"""
   // ---- drawing at time t
   function drawSensors(t, i) {
     // modes: the end of the step that holds t (events happen inside a step; as the figures)
-    var poses = posesAt(t, i), modes = D.modes[t > D.times[i] + tol(t) ? Math.min(i + 1, T - 1) : i];
+    var poses = posesAt(t, i);
+    var modes = D.modes[t > D.times[i] + tol(t) ? Math.min(i + 1, T - 1) : i];
     D.sensors.forEach(function (s, k) {
       var p = poses[k], mode = D.mode_names[modes[k]] || "detection";
       var trail = D.states.slice(0, i + 1).map(function (q) { return q[k]; });

@@ -224,8 +224,7 @@ def test_page_in_a_browser(browser, run_dir):
         "r => Array.from(r.cells).map(c => c.textContent))"
     )
     assert [(c[0].replace(" ", "_"), c[1], c[3], c[4]) for c in listed] == [
-        (r["kind"], f"{float(r['time']):.2f}", r["sensor"] or "-", r["target"] or "-")
-        for r in rows
+        (r["kind"], f"{float(r['time']):.2f}", r["sensor"] or "-", r["target"] or "-") for r in rows
     ]
 
     side = float(load_scenario(SCENARIO2).workspace.side)
