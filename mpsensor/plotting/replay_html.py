@@ -3,9 +3,9 @@
 :func:`replay_data` turns a :class:`~mpsensor.sim.SimulationResult` into the
 plain data the page draws (the records that ``events.csv`` and the figures
 of :mod:`mpsensor.plotting.game` are made from); :func:`replay_html` puts that
-data, as JSON, and the page's script (:mod:`mpsensor.plotting._replay_page`)
+data, as JSON, and the page's script (``mpsensor.plotting._replay_page``)
 into one HTML document; :func:`write_replay_html` writes it with the
-symlink-safe writer (:func:`mpsensor.io.files.atomic_write_text`).
+symlink-safe writer (:func:`mpsensor.io.atomic_write_text`).
 
 The page needs no server and makes no network request: no CDN, no font, no
 image; its Content-Security-Policy (``default-src 'none'``) forbids any.
@@ -224,7 +224,7 @@ def replay_html(result: Any) -> str:
 
 def write_replay_html(result: Any, path: str | Path) -> Path:
     """Write :func:`replay_html` to ``path`` atomically, never through a symlink
-    (:func:`mpsensor.io.files.atomic_write_text`).
+    (:func:`mpsensor.io.atomic_write_text`).
 
     Parameters
     ----------
