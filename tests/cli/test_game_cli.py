@@ -507,6 +507,7 @@ def test_run_policy_controller_fps_and_dpi_flags(fake_sim, monkeypatch, tmp_path
     args = ["run", SC2, "--out", str(tmp_path), "--policy", "reward", "--controller", "mpc"]
     assert main([*args, "--animate", "--fps", "4", "--dpi", "60"]) == 0
     assert (fake_sim["config"].policy, fake_sim["config"].controller) == ("reward", "mpc")
+    assert callable(seen["animate"].pop("progress"))  # the GIF's progress bar
     assert seen == {"animate": {"fps": 4, "dpi": 60}, "figures": {"dpi": 60}}
 
 
