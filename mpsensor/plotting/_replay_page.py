@@ -286,7 +286,7 @@ PAGE_SCRIPT = r"""
       if (e.time <= e0) { nd += e.kind === "detect"; nc += e.kind === "capture"; }
     });
     clock.textContent = "t = " + t.toFixed(2) + " s of " + tEnd.toFixed(2) +
-      " s   detections " + nd + "   captures " + nc;
+      " s \u00b7 detections " + nd + " \u00b7 captures " + nc;
   }
 
   // ---- playing
