@@ -14,6 +14,7 @@ import dataclasses
 import json
 import re
 import shutil
+import time
 from pathlib import Path
 
 import numpy as np
@@ -251,9 +252,6 @@ def test_page_in_a_browser(browser, run_dir):
 def test_play_moves_the_clock(browser, run_dir):
     _open(browser, run_dir / "replay.html")
     browser.find_element("id", "play").click()
-    browser.implicitly_wait(0)
-    import time
-
     time.sleep(0.5)
     t = float(browser.find_element("id", "time").get_attribute("value"))
     browser.find_element("id", "play").click()  # pause
