@@ -11,7 +11,14 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import Any
 
-__all__ = ["InvalidArgumentError", "MpsensorError", "Problem", "ScenarioError"]
+__all__ = [
+    "InvalidArgumentError",
+    "MissingExtraError",
+    "MpsensorError",
+    "Problem",
+    "ScenarioError",
+    "require_extra",
+]
 
 
 class MpsensorError(Exception):
@@ -129,3 +136,38 @@ class ScenarioError(InvalidArgumentError):
         n = len(self.problems)
         head = f"{n} problem{'s' if n != 1 else ''} in scenario:"
         return "\n".join([head, *(f"  {p}" for p in self.problems)])
+
+
+class MissingExtraError(MpsensorError, ImportError):
+    """A feature needs a package of an optional extra that is not installed.
+
+    The message is one line: what needs it and the ``pip install`` that adds it
+    (the command-line tool prints it and exits with status 2).
+    """
+
+
+def require_extra(module: str, extra: str, feature: str) -> Any:
+    """Import ``module`` for ``feature``, or raise :class:`MissingExtraError`.
+
+    Parameters
+    ----------
+    module : str
+        The module to import (e.g. ``"pyarrow"``).
+    extra : str
+        The extra of mpsensor that installs it (e.g. ``"parquet"``).
+    feature : str
+        What needs it, as the user asked for it (e.g. ``"report --parquet"``).
+
+    Returns
+    -------
+    module
+        The imported module.
+    """
+    import importlib
+
+    try:
+        return importlib.import_module(module)
+    except ImportError:
+        raise MissingExtraError(
+            f"{feature} needs {module}, which is not installed: pip install 'mpsensor[{extra}]'"
+        ) from None

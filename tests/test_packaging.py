@@ -121,3 +121,24 @@ def test_the_wheel_ships_the_example_files_of_problems(tmp_path):
     assert sorted(shipped) == sorted(expected) and "scenario2.toml" in shipped
     for name, data in shipped.items():
         assert data == expected[name].read_bytes(), name
+
+
+def test_the_default_install_leaves_out_what_the_main_job_never_imports():
+    """Issue 24's slim install: cvxpy without its default solvers (clarabel solves every
+    cvxpy problem here) and Parquet support as an extra that the test extra pulls in."""
+    deps = {re.split(r"[<>=\[ ]", d)[0] for d in PYPROJECT["project"]["dependencies"]}
+    assert "cvxpy-base" in deps and "clarabel" in deps
+    assert not deps & {"cvxpy", "pyarrow", "scs", "osqp", "highspy"}
+    extras = PYPROJECT["project"]["optional-dependencies"]
+    assert extras["parquet"] == ["pyarrow>=14"] and "mpsensor[parquet]" in extras["test"]
+
+
+def test_every_cvxpy_problem_is_solved_by_clarabel():
+    """What makes cvxpy-base enough: no cvxpy solve without ``solver=cp.CLARABEL``."""
+    users = [p for p in (ROOT / "mpsensor").rglob("*.py") if "import cvxpy" in p.read_text()]
+    assert users  # the check below would pass vacuously otherwise
+    for path in users:
+        solves = [ln for ln in path.read_text().splitlines() if ".solve(" in ln]
+        assert solves, path.name
+        for line in solves:
+            assert "solver=cp.CLARABEL" in line, f"{path.name}: {line.strip()}"

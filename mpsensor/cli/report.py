@@ -69,6 +69,7 @@ def register(sub: Any, common: list[argparse.ArgumentParser]) -> None:
     p.add_argument(
         "--parquet",
         action="store_true",
-        help="also write games.parquet and targets.parquet (pandas + pyarrow)",
+        help="also write games.parquet and targets.parquet "
+        "(the parquet extra: pip install 'mpsensor[parquet]')",
     )
     p.set_defaults(func=run)

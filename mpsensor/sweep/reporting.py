@@ -23,6 +23,7 @@ import numpy as np
 
 from mpsensor._validation import fail
 from mpsensor.bounds import Speeds, ell_max, n_ell, t_ell
+from mpsensor.errors import require_extra
 from mpsensor.io import atomic_write_text, write_json
 from mpsensor.io.files import atomic_path
 from mpsensor.scenario.motion import motion_class
@@ -419,6 +420,8 @@ def _out_dir(out_dir: Any, parquet: Any, worst_cases: Any) -> Path:
         fail("out_dir", "must be a path", out_dir)
     if not isinstance(parquet, bool):
         fail("parquet", "must be a bool", parquet)
+    if parquet:  # before any work: a missing extra is one line, not a late ImportError
+        require_extra("pyarrow", "parquet", "Parquet tables (report --parquet)")
     if not isinstance(worst_cases, (list, tuple)) or not all(
         isinstance(w, Mapping) for w in worst_cases
     ):
