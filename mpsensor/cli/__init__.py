@@ -22,8 +22,11 @@ Conventions shared by every subcommand:
 - every path is checked before any work starts (:func:`check_input_file`,
   :func:`check_output_path`: no folder where a file is written, no
   overwritten input, missing parents created only inside the working directory);
-- sensors and targets are numbered from 1 in every table printed (the
-  Python API and the files it writes are 0-based).
+- sensors and targets are numbered from 1 wherever a person reads them
+  (printed tables, messages, command-line flags, agent names and the files a
+  game writes: ``events.csv``, ``summary.json``, the figures) and indexed from
+  0 wherever code reads them (the Python API and the sweep records, JSON
+  Lines).
 
 A new subcommand is one module (``register`` and ``run``; a path argument
 declared with ``Parser.add_path``) and its line in
