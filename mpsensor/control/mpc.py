@@ -49,6 +49,7 @@ from numpy.typing import ArrayLike
 
 from mpsensor._casadi import check_solver_options
 from mpsensor._validation import check_choice, check_int, check_positive, fail
+from mpsensor.control.condensed import get_gn
 from mpsensor.control.inputs import CorridorSpec, corridor_arrays, step_inputs
 from mpsensor.control.nlp import (
     STAGE,
@@ -184,18 +185,21 @@ class UnicycleMPC:
         options = check_solver_options("solver_options", solver_options)
         ipopt = self.solver is MPCSolver.IPOPT
         options["ipopt.max_iter" if ipopt else "max_iter"] = self.max_iter
+        gn = self.solver is MPCSolver.GN
         self._nlp = get_nlp(
             self.horizon,
             self.dt,
             self.weights,
             self.corridor_halfplanes,
-            self.solver,
+            MPCSolver.SQP if gn else self.solver,
             options,
             bool(jit),
         )
+        self._gn = get_gn(self.horizon, self.dt, self.weights) if gn else None
         self._limits = np.array([self.v_max, self.omega_max])
         self._u_lo = np.array([0.0, -self.omega_max])
         self._u_hi = np.array([self.v_max, self.omega_max])
+        self._bounds = (np.tile(self._u_lo, self.horizon), np.tile(self._u_hi, self.horizon))
         self.force_failure = 0
         self.reset()
 
@@ -286,6 +290,12 @@ class UnicycleMPC:
         p = step_parameters(x0_rel, ref_rel, uref, u_prev, normals)
         guess = self._guess if self.warm_start else None
         u_guess, x_guess, warm = initial_guess(guess, self.dt, x0, ref_rel, uref, origin)
+        gn_time = 0.0
+        if self._gn is not None:
+            corr = (normals, ubg_corr)
+            done, gn_time = self._solve_gn(x0, origin, u_guess, p, corr)
+            if done is not None:
+                return done
         w0 = np.empty((n, STAGE))
         w0[:, :2] = u_guess
         w0[:, 2:] = x_guess
@@ -299,10 +309,10 @@ class UnicycleMPC:
         except Exception as exc:  # CasADi raises RuntimeError on hard failures
             solve_time = time.perf_counter() - t0
             return self._fallback(x0, Status.SOLVER_ERROR, f"{self.solver}: {exc}", solve_time, 0)
-        solve_time = time.perf_counter() - t0
+        solve_time = time.perf_counter() - t0 + gn_time
         iterations = int(stats.get("iter_count", 0) or 0)
         status = from_nlpsol(self.solver, stats)
-        message = f"{self.solver}: {stats.get('return_status', '')}"
+        message = f"{self._nlp.solver_name}: {stats.get('return_status', '')}"
         if not (np.isfinite(w).all() and np.isfinite(lam_x).all()):
             return self._fallback(
                 x0, Status.SOLVER_ERROR, message + " (non-finite solution)", solve_time, iterations
@@ -320,6 +330,31 @@ class UnicycleMPC:
             return self._fallback(x0, status, message, solve_time, iterations)
         plan = (u_sol, x_sol, (lam_x, lam_g))
         return self._accept(x0, origin, plan, status, message, (solve_time, iterations))
+
+    def _solve_gn(self, x0, origin, u_guess, p, corridor):
+        """The Gauss-Newton attempt of a step: ``(MPCStep or None, seconds)``;
+        ``None`` when ``sqpmethod`` must solve the step (not converged, or the
+        plan violates a constraint by more than :data:`FEASIBILITY_TOL`)."""
+        gn = self._gn
+        t0 = time.perf_counter()
+        lo, hi = self._bounds
+        sol = gn.solve(u_guess.ravel(), p[: gn.n_p], lo, hi, max_iter=min(self.max_iter, 10))
+        seconds = time.perf_counter() - t0
+        if sol is None:
+            return None, seconds
+        u_sol, x_sol, iterations = sol
+        normals, ubg_corr = corridor
+        x0_rel = np.array([0.0, 0.0, x0[2]])
+        limits = (self.v_max, self.omega_max)
+        worst = violation(
+            x0_rel, u_sol, x_sol, normals, ubg_corr, self.dt, limits, self.corridor_halfplanes
+        )
+        if worst > FEASIBILITY_TOL:
+            return None, seconds
+        plan = (u_sol, x_sol, None)
+        timing = (seconds, iterations)
+        step = self._accept(x0, origin, plan, Status.OPTIMAL, "gn: converged", timing)
+        return step, seconds
 
     def _accept(self, x0, origin, plan, status, message, timing) -> MPCStep:
         """Store a solved plan ``(U, X relative to origin, duals)``, its controls

@@ -36,6 +36,9 @@ class MPCSolver(StrEnum):
     """CasADi's ``sqpmethod`` with the exact Hessian and the active-set QP ``qrqp``."""
     IPOPT = "ipopt"
     """IPOPT with the exact Hessian (warm-started when multipliers are available)."""
+    GN = "gn"
+    """Condensed Gauss-Newton with a box active set (:mod:`mpsensor.control.condensed`);
+    ``SQP`` solves the steps it does not converge on or whose plan leaves the corridor."""
 
 
 class MPCFallback(StrEnum):

@@ -1,0 +1,212 @@
+r"""The MPC's condensed Gauss-Newton solver (``solver="gn"``, issue 23).
+
+The tracking cost of :class:`~mpsensor.control.mpc.UnicycleMPC` is a sum
+of squared residuals :math:`J(U) = \lVert r(U)\rVert^2` of the controls
+alone once the states are eliminated (single shooting through the exact
+discretization, the degree-14 sinc polynomial of
+:func:`~mpsensor.control.nlp.sinc_series`), and its only constraints
+without a corridor are the control bounds.  So each iteration is one
+Gauss-Newton step: the residuals and their dense Jacobian (one CasADi
+``SX`` function, called through a ``FunctionBuffer`` on preallocated numpy
+arrays: no ``DM`` conversion), then the box-constrained QP
+:math:`\min_d \lVert r + J d\rVert^2,\ lo \le U + d \le hi` by a
+primal-dual active set (Hintermueller, Ito and Kunisch 2002) on the
+40 x 40 normal equations (Cholesky, LAPACK).  It stops when the projected
+gradient of :math:`J` is below ``tol`` (the same 1e-6 as ``sqpmethod``'s
+``tol_du``) and then has the same minimizer as the exact-Hessian SQP
+(Gauss-Newton differs only in the Hessian).
+
+It never decides a step alone: :meth:`CondensedGN.solve` returns ``None``
+when it does not converge within ``max_iter`` iterations, the normal
+equations are singular or the active set cycles, and the MPC then solves
+the same step with ``sqpmethod`` (the corridor constraints, state
+constraints, are likewise left to ``sqpmethod`` when the Gauss-Newton plan
+violates one).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from mpsensor._casadi import build_once
+from mpsensor.control.nlp import NU, NX, sinc_series
+from mpsensor.control.records import MPCWeights
+
+__all__: list[str] = []
+
+
+def _functions(horizon: int, dt: float, weights: MPCWeights):
+    """CasADi ``SX`` functions ``(U, p) -> (g, J_p, X)``, ``(U, p) -> (g, X)``
+    and ``(U, p) -> J``.
+
+    ``U`` (2N,) stacks ``u_0..u_{N-1}``; ``p`` is the first
+    ``3 + 3N + 2N + 2`` entries of the NLP's parameter vector (``x_0``
+    relative, reference states 1..N, feed-forward controls, previous
+    control).  The residuals ``r`` (8N,) are those of
+    :func:`mpsensor.control.nlp._nlp_expressions`, the N position pairs
+    first; ``g = J^T r`` (2N,) is half the cost's gradient, ``J_p`` (2N, 2N)
+    the dense Jacobian of the position residuals, ``X`` the predicted
+    states (3, N), ``J`` the dense Jacobian of all residuals (8N, 2N).
+    """
+    import casadi as ca
+
+    n = horizon
+    u_all = ca.SX.sym("U", NU * n)
+    x0 = ca.SX.sym("x0", NX)
+    ref = ca.SX.sym("ref", NX, n)
+    uref = ca.SX.sym("uref", NU, n)
+    uprev = ca.SX.sym("uprev", NU)
+    x, u_last = x0, uprev
+    res_pos, res, states = [], [], []
+    for k in range(n):
+        u = u_all[NU * k : NU * (k + 1)]
+        half = 0.5 * dt * u[1]
+        chord = dt * u[0] * sinc_series(half)
+        x = ca.vertcat(
+            x[0] + chord * ca.cos(x[2] + half),
+            x[1] + chord * ca.sin(x[2] + half),
+            x[2] + dt * u[1],
+        )
+        states.append(x)
+        c = weights.terminal if k == n - 1 else 1.0
+        sp, sh = math.sqrt(c * weights.position), math.sqrt(c * weights.heading)
+        res_pos.append(sp * (x[:2] - ref[:2, k]))
+        res += [
+            sh * (ca.cos(x[2]) - ca.cos(ref[2, k])),
+            sh * (ca.sin(x[2]) - ca.sin(ref[2, k])),
+            math.sqrt(weights.v) * (u[0] - uref[0, k]),
+            math.sqrt(weights.omega) * (u[1] - uref[1, k]),
+            math.sqrt(weights.dv) * (u[0] - u_last[0]),
+            math.sqrt(weights.domega) * (u[1] - u_last[1]),
+        ]
+        u_last = u
+    r_pos = ca.vertcat(*res_pos)
+    r = ca.vertcat(r_pos, *res)
+    p = ca.vertcat(x0, ca.vec(ref), ca.vec(uref), uprev)
+    g = ca.jtimes(r, u_all, r, True)
+    x_all = ca.horzcat(*states)
+    j_pos = ca.densify(ca.jacobian(r_pos, u_all))
+    full = ca.Function("mpc_gn", [u_all, p], [g, j_pos, x_all])
+    grad = ca.Function("mpc_gn_grad", [u_all, p], [g, x_all])
+    jac = ca.Function("mpc_gn_jac", [u_all, p], [ca.densify(ca.jacobian(r, u_all))])
+    return full, grad, jac
+
+
+def box_qp(h: np.ndarray, g: np.ndarray, lo: np.ndarray, hi: np.ndarray, max_iter: int = 20):
+    """``argmin 0.5 d^T h d + g^T d`` s.t. ``lo <= d <= hi`` (primal-dual active set).
+
+    ``h`` (n, n) symmetric positive definite, ``g``, ``lo``, ``hi`` (n,)
+    with ``lo <= 0 <= hi``.  Returns ``d`` (n,), or ``None`` when the active
+    set has not settled after ``max_iter`` iterations (or ``h`` is not
+    positive definite on a free set).
+    """
+    from scipy.linalg.lapack import dposv
+
+    _, d, info = dposv(h, g)
+    if info != 0:
+        return None
+    d = -d
+    if (d >= lo).all() and (d <= hi).all():
+        return d
+    mu = np.zeros_like(g)  # h d + g + mu = 0; mu > 0 at upper, < 0 at lower bounds
+    upper = lower = None
+    for _ in range(max_iter):
+        new_upper = mu + (d - hi) > 0.0
+        new_lower = mu + (d - lo) < 0.0
+        if upper is not None and (new_upper == upper).all() and (new_lower == lower).all():
+            return d
+        upper, lower = new_upper, new_lower
+        fixed = upper | lower
+        free = ~fixed
+        d = hi * upper + lo * lower
+        if free.any():
+            rhs = g[free] + h[np.ix_(free, fixed)] @ d[fixed]
+            _, sub, info = dposv(h[np.ix_(free, free)], rhs)
+            if info != 0:
+                return None
+            d[free] = -sub
+        mu = -(h @ d + g)
+        mu[free] = 0.0
+    return None
+
+
+class CondensedGN:
+    r"""The Gauss-Newton solver of one MPC shape (horizon, dt, weights).
+
+    Built once per shape (:func:`get_gn`) and shared by the MPCs of that
+    shape; its buffers are overwritten by every call (not thread-safe, like
+    the rest of the MPC).
+
+    Only the position residuals' Jacobian changes with ``U``: the control
+    residuals are linear, and the two heading residuals of a stage have
+    Jacobian rows :math:`s_h(-\sin\theta_k, \cos\theta_k)\,
+    \partial\theta_k/\partial U` whose Gauss-Newton product
+    :math:`s_h^2\, a_k a_k^T` (:math:`a_k = \partial\theta_k/\partial U`, constant) does
+    not depend on :math:`\theta_k`.  So the Gauss-Newton matrix is
+    ``J_p^T J_p + C`` with ``C`` computed once (:attr:`constant`).
+    """
+
+    def __init__(self, horizon: int, dt: float, weights: MPCWeights) -> None:
+        n = horizon
+        self.horizon = n
+        full, grad, jac = _functions(horizon, dt, weights)
+        self._fns = (full, grad)  # the buffers below point into these
+        self.n_p = int(full.size1_in(1))
+        self.u = np.zeros(NU * n)
+        self.p = np.zeros(self.n_p)
+        self.g = np.zeros(NU * n)
+        self.jpt = np.zeros((NU * n, NU * n))  # column-major J_p == row-major J_p^T
+        self.x = np.zeros((n, NX))  # column-major (3, N) == row-major (N, 3)
+        self._full = self._buffer(full, (self.u, self.p), (self.g, self.jpt, self.x))
+        self._grad = self._buffer(grad, (self.u, self.p), (self.g, self.x))
+        # C = J_rest^T J_rest, at any U (here 0.1 rad/s turns, so that no sine vanishes)
+        j_all = np.array(jac(np.tile([0.5, 0.1], n), np.zeros(self.n_p)))
+        rest = j_all[NU * n :]
+        self.constant = rest.T @ rest
+
+    @staticmethod
+    def _buffer(fn, args, results):
+        buf, call = fn.buffer()
+        for i, a in enumerate(args):
+            buf.set_arg(i, memoryview(a))
+        for i, a in enumerate(results):
+            buf.set_res(i, memoryview(a))
+        return buf, call
+
+    def solve(self, u0, p, lo, hi, tol=1e-6, max_iter=10):
+        """Minimize from ``u0`` (2N,) with parameters ``p`` (n_p,) and bounds
+        ``lo``, ``hi`` (2N,).
+
+        Returns ``(U (N, 2), X (N, 3), iterations)`` (copies; ``X`` relative
+        to the same origin as ``p``) once the projected gradient of the cost
+        is below ``tol`` in every component, or ``None``.
+        """
+        u = self.u
+        np.minimum(np.maximum(u0, lo), hi, out=u)
+        self.p[:] = p
+        call = self._full[1]
+        call()
+        jpt = self.jpt
+        for it in range(max_iter):
+            h = jpt @ jpt.T
+            h += self.constant
+            d = box_qp(h, self.g, lo - u, hi - u)
+            if d is None or not np.isfinite(d).all():
+                return None
+            u += d
+            np.minimum(np.maximum(u, lo), hi, out=u)  # rounding of d = hi - u
+            self._grad[1]()
+            grad = 2.0 * self.g
+            grad[((u <= lo) & (grad > 0.0)) | ((u >= hi) & (grad < 0.0))] = 0.0
+            if np.abs(grad).max() <= tol:
+                return u.reshape(-1, NU).copy(), self.x.copy(), it + 1
+            call()  # the next linearization
+        return None
+
+
+def get_gn(horizon: int, dt: float, weights: MPCWeights) -> CondensedGN:
+    """Built once per shape (:func:`mpsensor._casadi.build_once`)."""
+    key = (horizon, dt, weights)
+    return build_once("mpc_gn", key, lambda: CondensedGN(horizon, dt, weights))
