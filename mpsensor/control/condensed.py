@@ -26,15 +26,23 @@ violates one).
 
 from __future__ import annotations
 
+import hashlib
 import math
+import os
+import stat
+import subprocess
 
 import numpy as np
 
-from mpsensor._casadi import build_once
+from mpsensor._casadi import JIT_COMPILER_PATHS, _jit_dir, build_once
 from mpsensor.control.nlp import NU, NX, sinc_series
 from mpsensor.control.records import MPCWeights
 
 __all__: list[str] = []
+
+#: The whole environment of the compiler (a constant: ``gcc`` finds ``as``
+#: and ``ld`` on this fixed ``PATH``; nothing comes from the caller's environment).
+_COMPILER_ENV = {"PATH": "/usr/bin:/bin", "LC_ALL": "C"}
 
 
 def _functions(horizon: int, dt: float, weights: MPCWeights):
@@ -94,6 +102,62 @@ def _functions(horizon: int, dt: float, weights: MPCWeights):
     return full, grad, jac
 
 
+def compiled(functions):
+    """``functions`` (CasADi functions) compiled to one shared library,
+    once per machine and content, and loaded back; ``None`` when no C
+    compiler or private folder is available (the caller keeps the VM).
+
+    The C source is CasADi's own code generation of ``functions`` (their
+    names are fixed in this module; numbers come from the shape); the
+    library is named after the SHA-256 of that source and kept in the JIT
+    folder of :mod:`mpsensor._casadi` (``mpsensor-jit-<uid>``, mode 0700,
+    never ``TMPDIR``), so later processes load it without compiling.  The
+    compiler is run by absolute path (:data:`~mpsensor._casadi.JIT_COMPILER_PATHS`)
+    with an argument list, no shell, and no text from the environment or the
+    caller (its environment is the constant :data:`_COMPILER_ENV`); a
+    library is loaded only if it is a regular file owned by this user and
+    writable by nobody else.
+    """
+    import casadi as ca
+
+    folder = _jit_dir()
+    compiler = next((c for c in JIT_COMPILER_PATHS if os.access(c, os.X_OK)), None)
+    if folder is None or compiler is None:
+        return None
+    gen = ca.CodeGenerator("mpsensor_mpc_gn", {"with_header": False})
+    for fn in functions:
+        gen.add(fn)
+    source = gen.dump()
+    digest = hashlib.sha256(source.encode()).hexdigest()[:24]
+    lib = os.path.join(folder, f"mpsensor_mpc_gn_{digest}.so")
+    if not _trusted_file(lib):
+        tmp = os.path.join(folder, f"mpsensor_mpc_gn_{digest}_{os.getpid()}")
+        with open(tmp + ".c", "w") as fh:
+            fh.write(source)
+        cmd = [compiler, "-O2", "-shared", "-fPIC", "-o", tmp + ".so", tmp + ".c"]
+        try:
+            subprocess.run(cmd, check=True, capture_output=True, env=_COMPILER_ENV, timeout=300)
+            os.replace(tmp + ".so", lib)
+        except (OSError, subprocess.SubprocessError):
+            return None
+        finally:
+            for leftover in (tmp + ".c", tmp + ".so"):
+                if os.path.exists(leftover):
+                    os.remove(leftover)
+        if not _trusted_file(lib):
+            return None
+    return [ca.external(fn.name(), lib) for fn in functions]
+
+
+def _trusted_file(path: str) -> bool:
+    """A regular file (not a link) owned by this user, writable by nobody else."""
+    try:
+        st = os.lstat(path)
+    except OSError:
+        return False
+    return stat.S_ISREG(st.st_mode) and st.st_uid == os.getuid() and not st.st_mode & 0o022
+
+
 def box_qp(h: np.ndarray, g: np.ndarray, lo: np.ndarray, hi: np.ndarray, max_iter: int = 20):
     """``argmin 0.5 d^T h d + g^T d`` s.t. ``lo <= d <= hi`` (primal-dual active set).
 
@@ -148,10 +212,14 @@ class CondensedGN:
     ``J_p^T J_p + C`` with ``C`` computed once (:attr:`constant`).
     """
 
-    def __init__(self, horizon: int, dt: float, weights: MPCWeights) -> None:
+    def __init__(self, horizon: int, dt: float, weights: MPCWeights, jit: bool = False) -> None:
         n = horizon
         self.horizon = n
         full, grad, jac = _functions(horizon, dt, weights)
+        fns = compiled([full, grad]) if jit else None
+        self.jit = fns is not None
+        if fns is not None:
+            full, grad = fns
         self._fns = (full, grad)  # the buffers below point into these
         self.n_p = int(full.size1_in(1))
         self.u = np.zeros(NU * n)
@@ -206,7 +274,8 @@ class CondensedGN:
         return None
 
 
-def get_gn(horizon: int, dt: float, weights: MPCWeights) -> CondensedGN:
-    """Built once per shape (:func:`mpsensor._casadi.build_once`)."""
-    key = (horizon, dt, weights)
-    return build_once("mpc_gn", key, lambda: CondensedGN(horizon, dt, weights))
+def get_gn(horizon: int, dt: float, weights: MPCWeights, jit: bool = False) -> CondensedGN:
+    """Built once per shape (:func:`mpsensor._casadi.build_once`); ``jit``:
+    its functions compiled (:func:`compiled`, cached on disk)."""
+    key = (horizon, dt, weights, jit)
+    return build_once("mpc_gn", key, lambda: CondensedGN(horizon, dt, weights, jit))

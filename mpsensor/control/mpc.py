@@ -193,9 +193,9 @@ class UnicycleMPC:
             self.corridor_halfplanes,
             MPCSolver.SQP if gn else self.solver,
             options,
-            bool(jit),
+            bool(jit) and not gn,
         )
-        self._gn = get_gn(self.horizon, self.dt, self.weights) if gn else None
+        self._gn = get_gn(self.horizon, self.dt, self.weights, bool(jit)) if gn else None
         self._limits = np.array([self.v_max, self.omega_max])
         self._u_lo = np.array([0.0, -self.omega_max])
         self._u_hi = np.array([self.v_max, self.omega_max])
