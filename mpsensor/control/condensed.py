@@ -159,12 +159,15 @@ def _trusted_file(path: str) -> bool:
 
 
 def box_qp(h: np.ndarray, g: np.ndarray, lo: np.ndarray, hi: np.ndarray, max_iter: int = 20):
-    """``argmin 0.5 d^T h d + g^T d`` s.t. ``lo <= d <= hi`` (primal-dual active set).
+    """``argmin 0.5 d^T h d + g^T d`` s.t. ``lo <= d <= hi``.
 
     ``h`` (n, n) symmetric positive definite, ``g``, ``lo``, ``hi`` (n,)
-    with ``lo <= 0 <= hi``.  Returns ``d`` (n,), or ``None`` when the active
-    set has not settled after ``max_iter`` iterations (or ``h`` is not
-    positive definite on a free set).
+    with ``lo <= 0 <= hi``.  The unconstrained minimizer when it is in the
+    box; else a primal-dual active set (Hintermueller, Ito and Kunisch
+    2002: fast, but it may cycle when ``h`` is not an M-matrix) for
+    ``max_iter`` iterations, then a primal active set (:func:`_primal_box_qp`,
+    finite).  Returns ``d`` (n,), or ``None`` when ``h`` is not positive
+    definite on a free set or neither settles.
     """
     from scipy.linalg.lapack import dposv
 
@@ -193,6 +196,42 @@ def box_qp(h: np.ndarray, g: np.ndarray, lo: np.ndarray, hi: np.ndarray, max_ite
             d[free] = -sub
         mu = -(h @ d + g)
         mu[free] = 0.0
+    return _primal_box_qp(h, g, lo, hi, 4 * len(g) + 10)
+
+
+def _primal_box_qp(h, g, lo, hi, max_iter):
+    """The box QP of :func:`box_qp` by a primal active set from ``d = 0``
+    (Nocedal and Wright, Algorithm 16.3): the cost decreases at every step."""
+    from scipy.linalg.lapack import dposv
+
+    n = len(g)
+    d = np.zeros(n)
+    side = np.zeros(n, dtype=np.int8)  # -1 at lo, +1 at hi (the working set), 0 free
+    for _ in range(max_iter):
+        grad = h @ d + g
+        free = side == 0
+        step = np.zeros(n)
+        if free.any():
+            _, sub, info = dposv(h[np.ix_(free, free)], grad[free])
+            if info != 0:
+                return None
+            step[free] = -sub
+        if np.abs(step).max() <= 1e-14 * (1.0 + np.abs(d).max()):
+            mult = grad * -side  # >= 0 at an optimum (outward gradient at a bound)
+            worst = int(np.argmin(mult))
+            if side[worst] == 0 or mult[worst] >= 0.0:
+                return d
+            side[worst] = 0
+            continue
+        with np.errstate(divide="ignore", invalid="ignore"):
+            room = np.where(step > 0, (hi - d) / step, np.where(step < 0, (lo - d) / step, np.inf))
+        room[~free] = np.inf
+        block = int(np.argmin(room))
+        alpha = min(1.0, float(room[block]))
+        d += alpha * step
+        if alpha < 1.0:
+            side[block] = 1 if step[block] > 0 else -1
+            d[block] = hi[block] if step[block] > 0 else lo[block]
     return None
 
 

@@ -333,8 +333,9 @@ class UnicycleMPC:
 
     def _solve_gn(self, x0, origin, u_guess, p, corridor):
         """The Gauss-Newton attempt of a step: ``(MPCStep or None, seconds)``;
-        ``None`` when ``sqpmethod`` must solve the step (not converged, or the
-        plan violates a constraint by more than :data:`FEASIBILITY_TOL`)."""
+        ``None`` when ``sqpmethod`` must solve the step: not converged, a
+        dynamics or bound violation above :data:`FEASIBILITY_TOL`, or any
+        predicted position outside the corridor (which Gauss-Newton ignores)."""
         gn = self._gn
         t0 = time.perf_counter()
         lo, hi = self._bounds
@@ -346,11 +347,13 @@ class UnicycleMPC:
         normals, ubg_corr = corridor
         x0_rel = np.array([0.0, 0.0, x0[2]])
         limits = (self.v_max, self.omega_max)
-        worst = violation(
-            x0_rel, u_sol, x_sol, normals, ubg_corr, self.dt, limits, self.corridor_halfplanes
-        )
+        worst = violation(x0_rel, u_sol, x_sol, normals, ubg_corr, self.dt, limits, False)
         if worst > FEASIBILITY_TOL:
             return None, seconds
+        if self.corridor_halfplanes:  # the plan ignored the corridor: it must be inside
+            excess = np.einsum("kmi,ki->km", normals, x_sol[:, :2]) - ubg_corr
+            if excess.max() > 0.0:
+                return None, seconds
         plan = (u_sol, x_sol, None)
         timing = (seconds, iterations)
         step = self._accept(x0, origin, plan, Status.OPTIMAL, "gn: converged", timing)
