@@ -598,7 +598,7 @@ def test_mpc_nlp_is_built_once_through_the_shared_cache(mpc):
 
 
 def test_mpc_vocabularies_are_enums_accepting_plain_strings(mpc):
-    assert tuple(m.value for m in MPCSolver) == ("sqp", "ipopt")
+    assert tuple(m.value for m in MPCSolver) == ("sqp", "ipopt", "gn")
     assert tuple(m.value for m in MPCFallback) == ("none", "shifted_plan", "stop")
     assert mpc.solver is MPCSolver.SQP
     assert UnicycleMPC(V_MAX, OMEGA_MAX, solver=MPCSolver.IPOPT).solver is MPCSolver.IPOPT
