@@ -77,6 +77,7 @@ from mpsensor.control import (
     trajectory_from_waypoints,
     unicycle_step,
 )
+from mpsensor.control.records import FEASIBILITY_TOL
 from mpsensor.io import write_json
 
 DEFAULT_OUT = Path("benchmarks") / "results" / "pursuit_mpc.json"
@@ -210,7 +211,8 @@ def closed_loop(
     rects = corridor_rectangles() if corridor else None
     mpc.reset()
     x = ref.states[0] + X0_OFFSET
-    step_t, solve_t, iters, statuses, errors = [], [], [], [], []
+    step_t, solve_t, iters, statuses, errors, excess = [], [], [], [], [], []
+    lo, hi = np.array([0.0, -OMEGA_MAX]), np.array([V_MAX, OMEGA_MAX])
     for j in range(steps):
         t = j * DT
         window = ref.window(t, HORIZON, DT)
@@ -221,9 +223,21 @@ def closed_loop(
         solve_t.append(res.solve_time)
         iters.append(res.iterations)
         statuses.append(str(res.status))
+        excess.append(constraint_excess(res, spec, lo, hi))
         x = unicycle_step(x, res.control, DT) + rng.normal(0.0, sigma)
         errors.append(float(np.linalg.norm(x[:2] - ref.sample(t + DT)[:2])))
-    return step_t, solve_t, iters, statuses, errors
+    return step_t, solve_t, iters, statuses, errors, excess
+
+
+def constraint_excess(res, spec, lo, hi) -> float:
+    """Largest excess of a step's plan over its constraints: control bounds
+    (m/s, rad/s) and, with a corridor, every predicted position 1..N (m)."""
+    u = res.planned_controls
+    worst = max(float(np.max(lo - u)), float(np.max(u - hi)), 0.0)
+    if spec is not None:
+        for (a, b), q in zip(spec, res.predicted[1:, :2], strict=True):
+            worst = max(worst, float(np.max(a @ q - b)))
+    return worst
 
 
 class OptiBaseline:
@@ -332,67 +346,97 @@ def paired_loop(solver: str, ref: Reference, steps: int, seed: int) -> dict[str,
     }
 
 
+#: The MPCs timed side by side with do-mpc: (solver, jit); the first is the default.
+DOMPC_CONFIGS = {"sqp": ("sqp", False), "gn": ("gn", False), "gn+jit": ("gn", True)}
+
+
+def _timed(fn, *args):
+    t0 = time.perf_counter()
+    out = fn(*args)
+    return out, time.perf_counter() - t0
+
+
 def dompc_paired_loop(ref: Reference, steps: int, seed: int) -> dict[str, Any]:
-    """The default MPC (sqp, warm) and the do-mpc peer solve the same state and
-    window at every step, alternating which goes first (the MPC's control
-    drives the loop; scenario ``free``): their per-step time ratio is measured
-    side by side, and their controls must agree."""
+    """The MPCs of :data:`DOMPC_CONFIGS` (warm) and the do-mpc peer solve the
+    same state and window at every step, their order rotating from step to
+    step (the default MPC's control drives the loop; scenario ``free``):
+    each one's per-step time ratio to do-mpc is measured side by side, and
+    the controls must agree."""
     import _dompc
 
-    mpc = UnicycleMPC(V_MAX, OMEGA_MAX, HORIZON, DT)
+    mpcs = {
+        name: UnicycleMPC(V_MAX, OMEGA_MAX, HORIZON, DT, solver=solver, jit=jit)
+        for name, (solver, jit) in DOMPC_CONFIGS.items()
+    }
     peer = _dompc.DoMPCPeer(V_MAX, OMEGA_MAX, HORIZON, DT)
     rng = np.random.default_rng(seed)
     x = ref.states[0] + X0_OFFSET
-    t_mpc, t_peer, t_peer_solve, diff, fails = [], [], [], [], 0
+    names = ["do-mpc", *mpcs]
+    times: dict[str, list[float]] = {name: [] for name in names}
+    diff: dict[str, list[float]] = {name: [] for name in mpcs}
+    t_peer_solve, fails = [], 0
     for j in range(steps):
         window = ref.window(j * DT, HORIZON, DT)
-        if j % 2 == 0:
-            t0 = time.perf_counter()
-            res = mpc.step(x, window)
-            t1 = time.perf_counter()
-            u, solve, ok = peer.step(x, window)
-            t2 = time.perf_counter()
-            dm, dp = t1 - t0, t2 - t1
-        else:
-            t0 = time.perf_counter()
-            u, solve, ok = peer.step(x, window)
-            t1 = time.perf_counter()
-            res = mpc.step(x, window)
-            t2 = time.perf_counter()
-            dp, dm = t1 - t0, t2 - t1
-        t_mpc.append(dm)
-        t_peer.append(dp)
-        t_peer_solve.append(solve)
-        fails += not ok
-        diff.append(float(np.max(np.abs(u - res.control))))
-        x = unicycle_step(x, res.control, DT) + rng.normal(0.0, NOISE_SIGMA)
-    ratio = np.asarray(t_peer) / np.asarray(t_mpc)
+        order = names[j % len(names) :] + names[: j % len(names)]
+        controls = {}
+        for name in order:
+            if name == "do-mpc":
+                (u, solve, ok), dt = _timed(peer.step, x, window)
+                t_peer_solve.append(solve)
+                fails += not ok
+            else:
+                res, dt = _timed(mpcs[name].step, x, window)
+                controls[name] = res.control
+            times[name].append(dt)
+        for name, control in controls.items():
+            diff[name].append(float(np.max(np.abs(u - control))))
+        x = unicycle_step(x, controls["sqp"], DT) + rng.normal(0.0, NOISE_SIGMA)
+    t_peer = times["do-mpc"]
+    configs = {}
+    for name in mpcs:
+        ratio = np.asarray(t_peer) / np.asarray(times[name])
+        configs[name] = {
+            "mpc_step": {**stats(times[name]), "times_s": times[name]},
+            "ratios": ratio.tolist(),
+            "median_time_ratio_dompc_over_mpc": float(np.median(ratio)),
+            "ratio_of_medians": float(np.median(t_peer) / np.median(times[name])),
+            "max_control_difference": float(np.max(diff[name])),
+            "median_control_difference": float(np.median(diff[name])),
+        }
     return {
         "do_mpc_version": _dompc.version(),
-        "mpc_step": {**stats(t_mpc), "times_s": t_mpc},
+        **configs["sqp"],
         "do_mpc_step": {**stats(t_peer), "times_s": t_peer},
         "do_mpc_make_step": {**stats(t_peer_solve), "times_s": t_peer_solve},
-        "ratios": ratio.tolist(),
         "do_mpc_failures": fails,
-        "median_time_ratio_dompc_over_mpc": float(np.median(ratio)),
-        "ratio_of_medians": float(np.median(t_peer) / np.median(t_mpc)),
-        "max_control_difference": float(np.max(diff)),
-        "median_control_difference": float(np.median(diff)),
+        "configs": configs,
     }
 
 
 def _pool_dompc(runs: list[dict[str, Any]]) -> dict[str, Any]:
     """The side-by-side runs of several rounds, pooled (medians of all steps)."""
     out = dict(runs[0])
-    for key in ("mpc_step", "do_mpc_step", "do_mpc_make_step"):
-        times = np.concatenate([r[key]["times_s"] for r in runs])
-        out[key] = stats(times)
-    ratios = np.concatenate([r["ratios"] for r in runs])
-    out["ratios"] = ratios.tolist()
-    out["median_time_ratio_dompc_over_mpc"] = float(np.median(ratios))
-    out["ratio_of_medians"] = out["do_mpc_step"]["median_s"] / out["mpc_step"]["median_s"]
-    out["max_control_difference"] = max(r["max_control_difference"] for r in runs)
+    peer = np.concatenate([r["do_mpc_step"]["times_s"] for r in runs])
+    for key in ("do_mpc_step", "do_mpc_make_step"):
+        out[key] = stats(np.concatenate([r[key]["times_s"] for r in runs]))
     out["do_mpc_failures"] = sum(r["do_mpc_failures"] for r in runs)
+    configs = {}
+    for name in runs[0]["configs"]:
+        parts = [r["configs"][name] for r in runs]
+        times = np.concatenate([c["mpc_step"]["times_s"] for c in parts])
+        ratios = np.concatenate([c["ratios"] for c in parts])
+        configs[name] = {
+            "mpc_step": stats(times),
+            "ratios": ratios.tolist(),
+            "median_time_ratio_dompc_over_mpc": float(np.median(ratios)),
+            "ratio_of_medians": float(np.median(peer) / np.median(times)),
+            "max_control_difference": max(c["max_control_difference"] for c in parts),
+            "median_control_difference": float(
+                np.median([c["median_control_difference"] for c in parts])
+            ),
+        }
+    out.update(configs["sqp"])
+    out["configs"] = configs
     return out
 
 
@@ -456,10 +500,12 @@ def main(argv: list[str] | None = None) -> int:
     # scenario: (corridor, process noise)
     scenarios = {"free": (False, True), "corridor": (True, True), "exact_model": (False, False)}
     configs = []
-    for solver in ("sqp", "ipopt"):
+    for solver in ("sqp", "ipopt", "gn"):
         for scen in scenarios:
             for warm in (True, False):
                 configs.append({"solver": solver, "warm": warm, "scenario": scen, "jit": False})
+    for scen in scenarios:  # gn's compiled functions are cached on disk: built once per machine
+        configs.append({"solver": "gn", "warm": True, "scenario": scen, "jit": True})
     if args.jit:
         configs.append({"solver": "sqp", "warm": True, "scenario": "free", "jit": True})
 
@@ -483,7 +529,7 @@ def main(argv: list[str] | None = None) -> int:
         )
         build = time.perf_counter() - t0
         closed_loop(mpc, ref, min(steps, 30), args.seed + 1000, corridor, noise)  # warm-up
-        runs[name] = {"cfg": cfg, "mpc": mpc, "build": build, "out": [[], [], [], [], []]}
+        runs[name] = {"cfg": cfg, "mpc": mpc, "build": build, "out": [[], [], [], [], [], []]}
         print(f"  built {name:26s} ({fmt_time(build)}; same-shape MPCs share the NLP)", flush=True)
     # round robin over the configurations, so that load changes hit all of them alike
     for r in range(args.repeats):
@@ -495,7 +541,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"  timed round {r + 1}/{args.repeats}", flush=True)
     results: dict[str, Any] = {}
     for name, run in runs.items():
-        step_t, solve_t, iters, statuses, errors = run["out"]
+        step_t, solve_t, iters, statuses, errors, excess = run["out"]
         corridor, noise = scenarios[run["cfg"]["scenario"]]
         results[name] = {
             **run["cfg"],
@@ -507,11 +553,13 @@ def main(argv: list[str] | None = None) -> int:
             "iterations_mean": float(np.mean(iters)),
             "statuses": dict(Counter(statuses)),
             "rms_position_error_m": float(np.sqrt(np.mean(np.square(errors)))),
+            "max_constraint_excess": float(np.max(excess)),
+            "constraint_violations": int(np.sum(np.asarray(excess) > FEASIBILITY_TOL)),
             "step_times_s": step_t,
         }
 
     paired = {}
-    for solver in ("sqp", "ipopt"):
+    for solver in ("sqp", "ipopt", "gn"):
         paired[solver] = paired_loop(solver, ref, steps, args.seed)
         print(f"  ran paired warm/cold {solver}", flush=True)
 
@@ -540,7 +588,7 @@ def main(argv: list[str] | None = None) -> int:
     print()
     header = (
         f"{'configuration':28s} {'step median':>11s} {'step p99':>9s} {'solve median':>12s} "
-        f"{'iters':>6s} {'rms err':>8s}  statuses"
+        f"{'iters':>6s} {'rms err':>8s} {'viol':>4s}  statuses"
     )
     print(header)
     print("-" * len(header))
@@ -548,7 +596,8 @@ def main(argv: list[str] | None = None) -> int:
         print(
             f"{name:28s} {fmt_time(r['step']['median_s']):>11s} "
             f"{fmt_time(r['step']['p99_s']):>9s} {fmt_time(r['solve']['median_s']):>12s} "
-            f"{r['iterations_mean']:6.2f} {r['rms_position_error_m']:7.4f}m  {r['statuses']}"
+            f"{r['iterations_mean']:6.2f} {r['rms_position_error_m']:7.4f}m "
+            f"{r['constraint_violations']:4d}  {r['statuses']}"
         )
     if baseline:
         print(
@@ -567,28 +616,36 @@ def main(argv: list[str] | None = None) -> int:
             results["ipopt warm free"]["step"]["median_s"], TARGET_MEDIAN_S
         ),
     }
+    for name in ("gn warm free", "gn warm corridor", "gn+jit warm free", "gn+jit warm corridor"):
+        key = name.replace(" ", "_").replace("+", "_") + "_step_median"
+        verdicts[key] = verdict(results[name]["step"]["median_s"], TARGET_MEDIAN_S)
     print()
     print(f"{'target (median per step, warm)':40s} {'measured':>9s}  verdict")
     for key, v in verdicts.items():
         label = f"{key} <= {fmt_time(TARGET_MEDIAN_S)}"
         print(f"{label:40s} {fmt_time(v['measured_s']):>9s}  {v['text']}")
     if dompc:
-        ratio = dompc["median_time_ratio_dompc_over_mpc"]
-        ok = ratio >= TARGET_DOMPC_RATIO
-        verdicts["dompc_ratio"] = {
-            "target": TARGET_DOMPC_RATIO,
-            "measured": ratio,
-            "pass": ok,
-            "text": "PASS" if ok else f"MISS: {ratio:.1f}x < {TARGET_DOMPC_RATIO:g}x",
-        }
         print(
-            f"vs do-mpc {dompc['do_mpc_version']} (same problem, same states, side by side): "
-            f"median {fmt_time(dompc['mpc_step']['median_s'])} vs "
-            f"{fmt_time(dompc['do_mpc_step']['median_s'])} per step, median per-step ratio "
-            f"{ratio:.1f}x (target >= {TARGET_DOMPC_RATIO:g}x: {verdicts['dompc_ratio']['text']}); "
-            f"controls agree to {dompc['max_control_difference']:.1e} (max), do-mpc "
-            f"failures {dompc['do_mpc_failures']}"
+            f"vs do-mpc {dompc['do_mpc_version']} (same problem, same states, side by side, "
+            f"do-mpc median {fmt_time(dompc['do_mpc_step']['median_s'])} per step, "
+            f"failures {dompc['do_mpc_failures']}):"
         )
+        for name, cfg in dompc["configs"].items():
+            ratio = cfg["median_time_ratio_dompc_over_mpc"]
+            ok = ratio >= TARGET_DOMPC_RATIO
+            key = "dompc_ratio" if name == "sqp" else f"dompc_ratio_{name.replace('+', '_')}"
+            verdicts[key] = {
+                "target": TARGET_DOMPC_RATIO,
+                "measured": ratio,
+                "pass": ok,
+                "text": "PASS" if ok else f"MISS: {ratio:.1f}x < {TARGET_DOMPC_RATIO:g}x",
+            }
+            print(
+                f"  {name:7s} median {fmt_time(cfg['mpc_step']['median_s'])} per step, median "
+                f"per-step ratio {ratio:.1f}x (target >= {TARGET_DOMPC_RATIO:g}x: "
+                f"{verdicts[key]['text']}); controls agree to "
+                f"{cfg['max_control_difference']:.1e} (max)"
+            )
     acados = best["step"]["median_s"] / ACADOS_MEDIAN_S
     print(
         f"\nvs acados (~0.1 ms, quoted, not run here): the default MPC (sqp warm free) is "
@@ -613,7 +670,7 @@ def main(argv: list[str] | None = None) -> int:
             f"{pr['median_time_ratio_warm_over_cold']:.3f}; solutions agree to "
             f"{pr['max_prediction_difference_m']:.1e} m"
         )
-    for solver in ("sqp", "ipopt"):
+    for solver in ("sqp", "ipopt", "gn"):
         for scen in scenarios:
             w, c = results[f"{solver} warm {scen}"], results[f"{solver} cold {scen}"]
             print(
