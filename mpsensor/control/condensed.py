@@ -46,8 +46,8 @@ _COMPILER_ENV = {"PATH": "/usr/bin:/bin", "LC_ALL": "C"}
 
 
 def _functions(horizon: int, dt: float, weights: MPCWeights):
-    """CasADi ``SX`` functions ``(U, p) -> (g, J_p, X)``, ``(U, p) -> (g, X)``
-    and ``(U, p) -> J``.
+    """CasADi ``SX`` functions ``(U, p) -> (g, J_p)``, ``(U, p, lo, hi) ->
+    (kkt, X)`` and ``(U, p) -> J``.
 
     ``U`` (2N,) stacks ``u_0..u_{N-1}``; ``p`` is the first
     ``3 + 3N + 2N + 2`` entries of the NLP's parameter vector (``x_0``
@@ -55,8 +55,9 @@ def _functions(horizon: int, dt: float, weights: MPCWeights):
     control).  The residuals ``r`` (8N,) are those of
     :func:`mpsensor.control.nlp._nlp_expressions`, the N position pairs
     first; ``g = J^T r`` (2N,) is half the cost's gradient, ``J_p`` (2N, 2N)
-    the dense Jacobian of the position residuals, ``X`` the predicted
-    states (3, N), ``J`` the dense Jacobian of all residuals (8N, 2N).
+    the dense Jacobian of the position residuals, ``kkt`` the largest
+    magnitude of the cost's gradient projected on the bounds ``lo``, ``hi``
+    (2N,), ``X`` the predicted states (3, N), ``J`` the dense Jacobian of all residuals (8N, 2N).
     """
     import casadi as ca
 
@@ -96,8 +97,14 @@ def _functions(horizon: int, dt: float, weights: MPCWeights):
     g = ca.jtimes(r, u_all, r, True)
     x_all = ca.horzcat(*states)
     j_pos = ca.densify(ca.jacobian(r_pos, u_all))
-    full = ca.Function("mpc_gn", [u_all, p], [g, j_pos, x_all])
-    grad = ca.Function("mpc_gn_grad", [u_all, p], [g, x_all])
+    full = ca.Function("mpc_gn", [u_all, p], [g, j_pos])
+    # the projected gradient of the cost r^T r (2 g), zero where a bound holds it
+    lo, hi = ca.SX.sym("lo", NU * n), ca.SX.sym("hi", NU * n)
+    held = ca.logic_or(ca.logic_and(u_all <= lo, g > 0.0), ca.logic_and(u_all >= hi, g < 0.0))
+    projected = ca.if_else(held, 0.0, 2.0 * g)
+    # its largest magnitude; + 0 * sum: a NaN anywhere is NaN (fmax would drop it)
+    kkt = ca.mmax(ca.fabs(projected)) + 0.0 * ca.sum1(projected)
+    grad = ca.Function("mpc_gn_grad", [u_all, p, lo, hi], [kkt, x_all])
     jac = ca.Function("mpc_gn_jac", [u_all, p], [ca.densify(ca.jacobian(r, u_all))])
     return full, grad, jac
 
@@ -158,6 +165,19 @@ def _trusted_file(path: str) -> bool:
     return stat.S_ISREG(st.st_mode) and st.st_uid == os.getuid() and not st.st_mode & 0o022
 
 
+def _dposv():
+    """LAPACK's ``dposv`` (Cholesky solve), imported on first use."""
+    global _DPOSV
+    if _DPOSV is None:
+        from scipy.linalg.lapack import dposv
+
+        _DPOSV = dposv
+    return _DPOSV
+
+
+_DPOSV = None
+
+
 def box_qp(h: np.ndarray, g: np.ndarray, lo: np.ndarray, hi: np.ndarray, max_iter: int = 20):
     """``argmin 0.5 d^T h d + g^T d`` s.t. ``lo <= d <= hi``.
 
@@ -169,8 +189,7 @@ def box_qp(h: np.ndarray, g: np.ndarray, lo: np.ndarray, hi: np.ndarray, max_ite
     finite).  Returns ``d`` (n,), or ``None`` when ``h`` is not positive
     definite on a free set or neither settles.
     """
-    from scipy.linalg.lapack import dposv
-
+    dposv = _DPOSV or _dposv()
     _, d, info = dposv(h, g)
     if info != 0:
         return None
@@ -202,8 +221,7 @@ def box_qp(h: np.ndarray, g: np.ndarray, lo: np.ndarray, hi: np.ndarray, max_ite
 def _primal_box_qp(h, g, lo, hi, max_iter):
     """The box QP of :func:`box_qp` by a primal active set from ``d = 0``
     (Nocedal and Wright, Algorithm 16.3): the cost decreases at every step."""
-    from scipy.linalg.lapack import dposv
-
+    dposv = _DPOSV or _dposv()
     n = len(g)
     d = np.zeros(n)
     side = np.zeros(n, dtype=np.int8)  # -1 at lo, +1 at hi (the working set), 0 free
@@ -266,8 +284,11 @@ class CondensedGN:
         self.g = np.zeros(NU * n)
         self.jpt = np.zeros((NU * n, NU * n))  # column-major J_p == row-major J_p^T
         self.x = np.zeros((n, NX))  # column-major (3, N) == row-major (N, 3)
-        self._full = self._buffer(full, (self.u, self.p), (self.g, self.jpt, self.x))
-        self._grad = self._buffer(grad, (self.u, self.p), (self.g, self.x))
+        self.lo, self.hi = np.zeros(NU * n), np.zeros(NU * n)
+        self.kkt = np.zeros(1)
+        self._full = self._buffer(full, (self.u, self.p), (self.g, self.jpt))
+        args = (self.u, self.p, self.lo, self.hi)
+        self._grad = self._buffer(grad, args, (self.kkt, self.x))
         # C = J_rest^T J_rest, at any U (here 0.1 rad/s turns, so that no sine vanishes)
         j_all = np.array(jac(np.tile([0.5, 0.1], n), np.zeros(self.n_p)))
         rest = j_all[NU * n :]
@@ -293,21 +314,20 @@ class CondensedGN:
         u = self.u
         np.minimum(np.maximum(u0, lo), hi, out=u)
         self.p[:] = p
-        call = self._full[1]
+        self.lo[:], self.hi[:] = lo, hi
+        call, check, kkt = self._full[1], self._grad[1], self.kkt
         call()
         jpt = self.jpt
         for it in range(max_iter):
             h = jpt @ jpt.T
             h += self.constant
             d = box_qp(h, self.g, lo - u, hi - u)
-            if d is None or not np.isfinite(d).all():
+            if d is None:
                 return None
             u += d
             np.minimum(np.maximum(u, lo), hi, out=u)  # rounding of d = hi - u
-            self._grad[1]()
-            grad = 2.0 * self.g
-            grad[((u <= lo) & (grad > 0.0)) | ((u >= hi) & (grad < 0.0))] = 0.0
-            if np.abs(grad).max() <= tol:
+            check()
+            if kkt[0] <= tol:  # False for NaN
                 return u.reshape(-1, NU).copy(), self.x.copy(), it + 1
             call()  # the next linearization
         return None

@@ -289,13 +289,18 @@ class UnicycleMPC:
         ubg, ubg_corr = constraint_bounds(normals, offsets, origin)
         p = step_parameters(x0_rel, ref_rel, uref, u_prev, normals)
         guess = self._guess if self.warm_start else None
-        u_guess, x_guess, warm = initial_guess(guess, self.dt, x0, ref_rel, uref, origin)
         gn_time = 0.0
         if self._gn is not None:
-            corr = (normals, ubg_corr)
-            done, gn_time = self._solve_gn(x0, origin, u_guess, p, corr)
+            if guess is None:
+                u_guess = uref.ravel()
+            else:  # initial_guess's controls, without its states
+                u_guess = np.empty(2 * n)
+                u_guess[:-2] = guess[0][1:].ravel()
+                u_guess[-2:] = guess[0][-1]
+            done, gn_time = self._solve_gn(x0, origin, u_guess, p, (normals, ubg_corr))
             if done is not None:
                 return done
+        u_guess, x_guess, warm = initial_guess(guess, self.dt, x0, ref_rel, uref, origin)
         w0 = np.empty((n, STAGE))
         w0[:, :2] = u_guess
         w0[:, 2:] = x_guess
@@ -339,7 +344,7 @@ class UnicycleMPC:
         gn = self._gn
         t0 = time.perf_counter()
         lo, hi = self._bounds
-        sol = gn.solve(u_guess.ravel(), p[: gn.n_p], lo, hi, max_iter=min(self.max_iter, 10))
+        sol = gn.solve(u_guess, p[: gn.n_p], lo, hi, max_iter=min(self.max_iter, 10))
         seconds = time.perf_counter() - t0
         if sol is None:
             return None, seconds
