@@ -10,30 +10,50 @@ optimal is checked independently (dynamics residual, corridor excess,
 bounds) and downgraded to ``SOLVER_ERROR`` above :data:`FEASIBILITY_TOL`.
 
 Solver choice (measured by ``benchmarks/pursuit_mpc.py``)
-    The default ``solver="sqp"`` is CasADi's ``sqpmethod`` with the exact
-    Hessian and the active-set QP solver ``qrqp`` (tolerances 1e-6): from a
-    warm start it needs one or two SQP iterations per step and is several
-    times faster than IPOPT (``solver="ipopt"``, exact Hessian, tolerance
-    1e-6).  A Gauss-Newton Hessian failed to converge from large initial
-    errors; a regularized exact Hessian converged only linearly.
-    ``jit=True`` compiles the ``SX`` functions with the system C compiler: a
-    slow build (4-7 s per shape, in every process) for a small gain at this
-    size (about 25 us of a 0.29 ms step, same floats), so it is off by default.
+    The default ``solver="gn"`` (:mod:`mpsensor.control.condensed`, issue
+    23) eliminates the states and takes Gauss-Newton steps on the controls
+    alone, each a 2N x 2N box-constrained QP (a primal-dual active set on
+    LAPACK's Cholesky), until the projected gradient is below 1e-6, the
+    ``tol_du`` of ``sqpmethod``; it has the same minimizer (plans 1e-6
+    apart on the benchmark's loop).  Every step it does not converge on
+    within 10 iterations, and every step whose plan leaves the corridor (a
+    state constraint it ignores), is solved again by ``solver="sqp"``:
+    CasADi's ``sqpmethod`` with the exact Hessian and the active-set QP
+    solver ``qrqp`` (tolerances 1e-6), which needs one or two SQP
+    iterations from a warm start and is several times faster than IPOPT
+    (``solver="ipopt"``, exact Hessian, tolerance 1e-6).  ``sqpmethod``'s
+    own Gauss-Newton Hessian failed to converge from large initial errors;
+    a regularized exact Hessian converged only linearly.
+    ``jit=True`` compiles the functions with the system C compiler.  With
+    ``"gn"`` they are compiled once per machine and shape and cached in the
+    private JIT folder (:func:`mpsensor.control.condensed.compiled`): a
+    build of a few seconds the first time, then a load; the floats are
+    the VM's.  With ``"sqp"``/``"ipopt"`` the NLP is compiled by CasADi in
+    every process (4-7 s per shape) for a small gain (about 25 us of a
+    0.29 ms step).  Off by default: the first build would fall on whoever
+    first uses a shape, tests included.
 
 Where a warm step's time goes (``benchmarks/pursuit_mpc.py``, issue 23)
-    About two thirds is the solver itself (two SQP iterations: the two QPs
-    about 80 us, the function evaluations about 55 us); the rest is the
-    conversion into and out of CasADi (one packed vector each way, see
-    ``StageNLP.solve`` in :mod:`mpsensor.control.nlp`; each ``DM`` conversion
-    has a fixed cost and a cost per element) and the step's own numpy
-    work, written with plain ufuncs (the same floats as ``numpy.clip``,
-    ``numpy.diff``, ``numpy.sinc``, ...).  Measured and slower: ``fatrop``
-    (interior point, 36 iterations per step from a warm start, 5.6 ms),
-    and behind ``sqpmethod`` the QP solvers ``qpoases`` (14 ms), ``osqp``
-    and ``proxqp`` (0.5 ms solves vs 0.21 ms); ``daqp`` failed on every
-    step.  ``hpipm`` rejected the NLP as it is (it needs the stage form, and
-    the control-rate terms couple consecutive controls across stages: the
-    last control would have to become a state; not tried).
+    With ``"gn"`` (CPU time of one step on the benchmark's loop, about
+    0.1 ms): the step's checks and numpy work around the solver (the
+    inputs about 20 us, the independent feasibility check 13 us), then
+    about 13 us per Gauss-Newton iteration of numpy and LAPACK (the
+    40 x 40 Gauss-Newton matrix, the QP) plus the two CasADi calls (about
+    25 us in the VM, 2 us compiled), three iterations at most steps.  With
+    ``"sqp"`` about two thirds is the solver itself (two SQP iterations:
+    the two QPs about 80 us, the function evaluations about 55 us); the
+    rest is the conversion into and out of CasADi (one packed vector each
+    way, see ``StageNLP.solve`` in :mod:`mpsensor.control.nlp`; each ``DM``
+    conversion has a fixed cost and a cost per element) and the step's own
+    numpy work, written with plain ufuncs (the same floats as
+    ``numpy.clip``, ``numpy.diff``, ``numpy.sinc``, ...).  Measured and
+    slower: ``fatrop`` (interior point, 36 iterations per step from a warm
+    start, 5.6 ms), and behind ``sqpmethod`` the QP solvers ``qpoases``
+    (14 ms), ``osqp`` and ``proxqp`` (0.5 ms solves vs 0.21 ms); ``daqp``
+    failed on every step.  ``hpipm`` rejected the NLP as it is (it needs
+    the stage form, and the control-rate terms couple consecutive controls
+    across stages: the last control would have to become a state; not
+    tried).
 """
 
 from __future__ import annotations
@@ -91,11 +111,13 @@ class UnicycleMPC:
     4e-12 for :math:`\omega_{\max}\Delta t \le \pi`, which is required), the
     cost :math:`J` of :class:`MPCWeights` and the optional convex corridor
     :math:`A_k p \le b_k` on every predicted position (not on :math:`x_0`,
-    which is measured).  Multiple shooting; the NLP is built once per shape
-    (and shared between instances of the same shape) and solved with the
-    previous solution shifted by one step as the initial guess, primal and
-    dual.  The first step, and every step after a failure, starts from the
-    reference window instead (see :meth:`step`).
+    which is measured).  Multiple shooting (``"sqp"``, ``"ipopt"``) or
+    the states eliminated (``"gn"``, falling back to ``"sqp"``); the NLP is
+    built once per shape (and shared between instances of the same shape)
+    and solved with the previous solution shifted by one step as the
+    initial guess (primal and dual; ``"gn"``: the controls).  The first
+    step, and every step after a failure, starts from the reference window
+    instead (see :meth:`step`).
 
     Parameters
     ----------
@@ -117,14 +139,17 @@ class UnicycleMPC:
     max_iter : int
         Iteration limit of the solver; 0 forces a ``LIMIT_REACHED`` failure
         unless the initial guess is already optimal (for tests).
-    solver : MPCSolver or {"sqp", "ipopt"}
-        The NLP solver (:class:`~mpsensor.control.records.MPCSolver`).
+    solver : MPCSolver or {"gn", "sqp", "ipopt"}
+        The NLP solver (:class:`~mpsensor.control.records.MPCSolver`); ``"gn"``
+        hands the steps it does not solve to ``"sqp"`` (module docstring).
     warm_start : bool
         Initialize each solve from the shifted previous solution (primal and
         multipliers); ``False`` initializes every solve from the reference
         window (for comparisons).
     jit : bool
-        Compile the NLP's functions with the system C compiler, if one works.
+        Compile the NLP's functions with the system C compiler, if one works
+        (``"gn"``: once per machine and shape, cached on disk; its ``"sqp"``
+        fallback stays in CasADi's VM).
     solver_options : dict, optional
         Extra CasADi/solver options (e.g. ``{"qpsol": "osqp"}`` or
         ``{"ipopt.tol": 1e-6}``).
@@ -147,7 +172,7 @@ class UnicycleMPC:
         *,
         corridor_halfplanes: int | None = None,
         max_iter: int = 50,
-        solver: MPCSolver | str = MPCSolver.SQP,
+        solver: MPCSolver | str = MPCSolver.GN,
         warm_start: bool = True,
         jit: bool = False,
         solver_options: dict[str, Any] | None = None,

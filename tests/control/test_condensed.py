@@ -84,12 +84,15 @@ def test_gn_steps_solve_the_same_problem_as_sqp():
     """On the states of a closed loop, both solvers' plans agree (same minimizer)."""
     gn = UnicycleMPC(1.0, 2.0, 20, 0.1, solver="gn")
     sqp = UnicycleMPC(1.0, 2.0, 20, 0.1, solver="sqp")
+    cold = UnicycleMPC(1.0, 2.0, 20, 0.1, solver="gn", warm_start=False)
     kinds = []
     for x, window, _, res in _loop(gn):
-        ref = sqp.step(x, window)
+        ref, other = sqp.step(x, window), cold.step(x, window)
         assert res.status is Status.OPTIMAL and ref.status is Status.OPTIMAL
-        np.testing.assert_allclose(res.planned_controls, ref.planned_controls, atol=2e-5)
-        np.testing.assert_allclose(res.predicted, ref.predicted, atol=2e-6)
+        # measured: 1.3e-6 (controls) and 2.3e-7 m apart; 2.2e-6 from the reference start
+        np.testing.assert_allclose(res.planned_controls, ref.planned_controls, atol=5e-6)
+        np.testing.assert_allclose(res.predicted, ref.predicted, atol=1e-6)
+        np.testing.assert_allclose(res.planned_controls, other.planned_controls, atol=5e-6)
         kinds.append(res.message.split(":")[0])
     assert kinds.count("gn") >= 85  # sqpmethod solved the others (cold first steps)
 
@@ -99,7 +102,7 @@ def test_gn_closed_loop_tracks_as_sqp():
     for solver in ("gn", "sqp"):
         run = _loop(UnicycleMPC(1.0, 2.0, 20, 0.1, solver=solver), steps=60)
         err[solver] = [r.control for *_, r in run]
-    np.testing.assert_allclose(err["gn"], err["sqp"], atol=2e-5)
+    np.testing.assert_allclose(err["gn"], err["sqp"], atol=5e-6)
 
 
 A_BOX = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])

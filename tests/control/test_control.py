@@ -386,7 +386,8 @@ def test_real_solver_failures_never_raise(monkeypatch):
     assert [s.consecutive_failures for s in steps] == [1, 2, 3]
     assert all(s.fallback == "stop" and not s.control.any() for s in steps)
     # an infeasible corridor (far away) after a success: the shifted plan is used
-    mpc = UnicycleMPC(V_MAX, OMEGA_MAX, corridor_halfplanes=4)
+    # (sqpmethod's failures: the default "gn" hands such steps to it)
+    mpc = UnicycleMPC(V_MAX, OMEGA_MAX, corridor_halfplanes=4, solver="sqp")
     ok, x = _run(mpc, ref, np.array([0.0, 0.0, 0.0]), 2)
     far = _rect(10.0, 10.0, 11.0, 11.0)
     bad, x = _run(mpc, ref, x, 2, t0=2 * DT, corridor=far)
@@ -419,8 +420,9 @@ def test_real_solver_failures_never_raise(monkeypatch):
 
 def test_warm_start_saves_iterations_same_solution():
     ref = trajectory_from_waypoints(L_WAYPOINTS, 0.8, 1.6, dt=DT)
-    warm = UnicycleMPC(V_MAX, OMEGA_MAX, warm_start=True)
-    cold = UnicycleMPC(V_MAX, OMEGA_MAX, warm_start=False)
+    # sqpmethod's warm start (primal and multipliers); gn: tests/control/test_condensed.py
+    warm = UnicycleMPC(V_MAX, OMEGA_MAX, warm_start=True, solver="sqp")
+    cold = UnicycleMPC(V_MAX, OMEGA_MAX, warm_start=False, solver="sqp")
     x = np.array([0.4, 0.3, 0.4])
     it_w, it_c, t_w, t_c = [], [], [], []
     for j in range(60):
@@ -577,7 +579,7 @@ def test_mpc_results_share_the_solver_result_core(mpc):
     ref = _line_reference()
     step = mpc.step(ref.states[0], ref.window(0.0, N, DT))
     assert isinstance(step, SolverResult) and step.ok
-    assert step.stats.solver == "sqp" and step.stats.iterations == step.iterations
+    assert step.stats.solver == "gn" and step.stats.iterations == step.iterations
     assert step.stats.wall_time == step.solve_time
     res = simulate_tracking(mpc, ref, ref.states[0], steps=5)
     assert isinstance(res, TrackingResult) and res.ok and res.status is Status.OPTIMAL
@@ -600,7 +602,7 @@ def test_mpc_nlp_is_built_once_through_the_shared_cache(mpc):
 def test_mpc_vocabularies_are_enums_accepting_plain_strings(mpc):
     assert tuple(m.value for m in MPCSolver) == ("sqp", "ipopt", "gn")
     assert tuple(m.value for m in MPCFallback) == ("none", "shifted_plan", "stop")
-    assert mpc.solver is MPCSolver.SQP
+    assert mpc.solver is MPCSolver.GN  # the default
     assert UnicycleMPC(V_MAX, OMEGA_MAX, solver=MPCSolver.IPOPT).solver is MPCSolver.IPOPT
     with pytest.raises(InvalidArgumentError) as info:
         UnicycleMPC(V_MAX, OMEGA_MAX, solver="acados")
