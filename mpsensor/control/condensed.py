@@ -68,19 +68,28 @@ def _functions(horizon: int, dt: float, weights: MPCWeights):
     uref = ca.SX.sym("uref", NU, n)
     uprev = ca.SX.sym("uprev", NU)
     x, u_last = x0, uprev
-    res_pos, res, states = [], [], []
+    res_pos, res, states, scales = [], [], [], []
+    d_v, d_omega, turn = [], [], []  # per stage: dp/dv_k, own dp/domega_k, later dp/domega_k
     for k in range(n):
         u = u_all[NU * k : NU * (k + 1)]
         half = 0.5 * dt * u[1]
-        chord = dt * u[0] * sinc_series(half)
-        x = ca.vertcat(
-            x[0] + chord * ca.cos(x[2] + half),
-            x[1] + chord * ca.sin(x[2] + half),
-            x[2] + dt * u[1],
-        )
+        sinc = sinc_series(half)
+        chord = dt * u[0] * sinc
+        mid = x[2] + half
+        heading = ca.vertcat(ca.cos(mid), ca.sin(mid))
+        normal = ca.vertcat(-heading[1], heading[0])
+        x = ca.vertcat(x[0] + chord * heading[0], x[1] + chord * heading[1], x[2] + dt * u[1])
         states.append(x)
+        # the position Jacobian by hand (single shooting): p_{m} for m > k moves
+        # with v_k along the chord, with omega_k by the chord's own turn and, for
+        # m > k + 1, by the turn of every later chord (theta_i, i > k, gains dt)
+        d_v.append(dt * sinc * heading)
+        d_chord = dt * u[0] * ca.jacobian(sinc, u[1])
+        d_omega.append(d_chord * heading + (0.5 * dt) * chord * normal)
+        turn.append(dt * chord * normal)
         c = weights.terminal if k == n - 1 else 1.0
         sp, sh = math.sqrt(c * weights.position), math.sqrt(c * weights.heading)
+        scales.append(sp)
         res_pos.append(sp * (x[:2] - ref[:2, k]))
         res += [
             sh * (ca.cos(x[2]) - ca.cos(ref[2, k])),
@@ -96,7 +105,7 @@ def _functions(horizon: int, dt: float, weights: MPCWeights):
     p = ca.vertcat(x0, ca.vec(ref), ca.vec(uref), uprev)
     g = ca.jtimes(r, u_all, r, True)
     x_all = ca.horzcat(*states)
-    j_pos = ca.densify(ca.jacobian(r_pos, u_all))
+    j_pos = _position_jacobian(scales, d_v, d_omega, turn)
     full = ca.Function("mpc_gn", [u_all, p], [g, j_pos])
     # the projected gradient of the cost r^T r (2 g), zero where a bound holds it
     lo, hi = ca.SX.sym("lo", NU * n), ca.SX.sym("hi", NU * n)
@@ -107,6 +116,25 @@ def _functions(horizon: int, dt: float, weights: MPCWeights):
     grad = ca.Function("mpc_gn_grad", [u_all, p, lo, hi], [kkt, x_all])
     jac = ca.Function("mpc_gn_jac", [u_all, p], [ca.densify(ca.jacobian(r, u_all))])
     return full, grad, jac
+
+
+def _position_jacobian(scales, d_v, d_omega, turn):
+    """The dense (2N, 2N) Jacobian of the position residuals (``SX``) from the
+    per-stage derivatives of :func:`_functions`: row pair k (position k + 1,
+    scaled by ``scales[k]``) has ``d_v[j]`` and ``d_omega[j] + sum(turn[j+1..k])``
+    in the columns of ``v_j`` and ``omega_j`` for j <= k, zeros after."""
+    import casadi as ca
+
+    n = len(scales)
+    rows = []
+    for k in range(n):
+        cols, later = [None] * n, ca.SX.zeros(2, 1)
+        for j in range(k, -1, -1):
+            cols[j] = ca.horzcat(d_v[j], d_omega[j] + later)
+            later = later + turn[j]
+        block = ca.horzcat(*cols[: k + 1], ca.SX.zeros(2, 2 * (n - k - 1)))
+        rows.append(scales[k] * block)
+    return ca.densify(ca.vertcat(*rows))
 
 
 def compiled(functions):

@@ -214,3 +214,17 @@ def test_no_compiler_or_folder_keeps_the_vm(monkeypatch):
     assert compiled(_functions(2, 0.1, MPCWeights())[:2]) is None
     gn = CondensedGN(2, 0.1, MPCWeights(), jit=True)
     assert not gn.jit
+
+
+def test_hand_written_position_jacobian_is_the_ad_one():
+    n, w = 7, MPCWeights(terminal=4.0)
+    gn = CondensedGN(n, 0.1, w)
+    jac = _functions(n, 0.1, w)[2]
+    rng = np.random.default_rng(4)
+    for _ in range(5):
+        gn.u[:] = rng.normal(0.5, 1.0, 2 * n)
+        gn.u[1::2] *= rng.integers(0, 2, n)  # some omega exactly 0
+        gn.p[:] = rng.normal(0.0, 1.0, gn.n_p)
+        gn._full[1]()
+        j = np.array(jac(gn.u, gn.p))  # CasADi's AD of all residuals, positions first
+        np.testing.assert_allclose(gn.jpt.T, j[: 2 * n], rtol=0, atol=1e-12)
