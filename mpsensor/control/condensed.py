@@ -169,7 +169,9 @@ def compiled(functions):
         tmp = os.path.join(folder, f"mpsensor_mpc_gn_{digest}_{os.getpid()}")
         with open(tmp + ".c", "w") as fh:
             fh.write(source)
-        cmd = [compiler, "-O2", "-shared", "-fPIC", "-o", tmp + ".so", tmp + ".c"]
+        # -ffp-contract=off: no fused multiply-adds, so the VM's floats on every target
+        cmd = [compiler, "-O2", "-ffp-contract=off", "-shared", "-fPIC"]
+        cmd += ["-o", tmp + ".so", tmp + ".c"]
         try:
             subprocess.run(cmd, check=True, capture_output=True, env=_COMPILER_ENV, timeout=300)
             os.replace(tmp + ".so", lib)
