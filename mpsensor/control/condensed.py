@@ -43,6 +43,9 @@ __all__: list[str] = []
 #: The whole environment of the compiler (a constant: ``gcc`` finds ``as``
 #: and ``ld`` on this fixed ``PATH``; nothing comes from the caller's environment).
 _COMPILER_ENV = {"PATH": "/usr/bin:/bin", "LC_ALL": "C"}
+#: The compiler's flags (-ffp-contract=off: no fused multiply-adds, so the VM's
+#: floats on every target).
+_FLAGS = ("-O2", "-ffp-contract=off", "-shared", "-fPIC")
 
 
 def _functions(horizon: int, dt: float, weights: MPCWeights):
@@ -163,15 +166,14 @@ def compiled(functions):
     for fn in functions:
         gen.add(fn)
     source = gen.dump()
-    digest = hashlib.sha256(source.encode()).hexdigest()[:24]
+    # the library's name: its source and compiler flags (a change of either rebuilds)
+    digest = hashlib.sha256("\0".join([source, *_FLAGS]).encode()).hexdigest()[:24]
     lib = os.path.join(folder, f"mpsensor_mpc_gn_{digest}.so")
     if not _trusted_file(lib):
         tmp = os.path.join(folder, f"mpsensor_mpc_gn_{digest}_{os.getpid()}")
         with open(tmp + ".c", "w") as fh:
             fh.write(source)
-        # -ffp-contract=off: no fused multiply-adds, so the VM's floats on every target
-        cmd = [compiler, "-O2", "-ffp-contract=off", "-shared", "-fPIC"]
-        cmd += ["-o", tmp + ".so", tmp + ".c"]
+        cmd = [compiler, *_FLAGS, "-o", tmp + ".so", tmp + ".c"]
         try:
             subprocess.run(cmd, check=True, capture_output=True, env=_COMPILER_ENV, timeout=300)
             os.replace(tmp + ".so", lib)
