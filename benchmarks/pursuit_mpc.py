@@ -10,8 +10,12 @@ every configuration once each (round robin, so that load changes hit all
 configurations alike) and the figures pool the steps of all rounds.
 
 Configurations
-    * ``sqp`` / ``ipopt``: the module's two solvers (``sqpmethod`` + ``qrqp``
-      with exact Hessian, and IPOPT with exact Hessian);
+    * ``gn`` / ``sqp`` / ``ipopt``: the module's three solvers (the default
+      condensed Gauss-Newton, which hands the steps it does not solve to
+      ``sqp``; ``sqpmethod`` + ``qrqp`` with exact Hessian; IPOPT with exact
+      Hessian); ``gn+jit``: ``gn`` with its two functions compiled (once per
+      machine, cached on disk: the build time printed is a load after the
+      first run);
     * ``warm``: initial guess = previous solution shifted by one step, primal
       and multipliers (the default); ``cold``: every solve starts from the
       reference window with zero multipliers;
@@ -27,10 +31,13 @@ Configurations
 When do-mpc is installed (an optional extra, ``pip install do-mpc``), its
 peer (``benchmarks/_dompc.py``: the same model, discretization, cost, bounds
 and horizon, IPOPT, do-mpc's own warm start) solves the same state and
-window as the default MPC at every step, alternating which goes first
-(scenario ``free``, one run per repeat): the median per-step time ratio is
-the figure compared with the target of >= 25x, and the two controls must
-agree.
+window as ``sqp``, ``gn`` (the default) and ``gn+jit`` at every step, the
+order of the four rotating from step to step (scenario ``free``, one run
+per repeat; ``sqp``'s control drives the loop): each one's median per-step
+time ratio is compared with the target of >= 25x, and the controls must
+agree.  Every configuration's table row counts its constraint violations
+(``viol``: steps whose plan exceeds a control bound or, with the corridor,
+a half-plane by more than ``FEASIBILITY_TOL``).
 
 A paired run (scenario ``free``) also calls a warm and a cold MPC on the same
 state and window at every step, alternating which goes first, and reports
