@@ -138,7 +138,9 @@ class UnicycleMPC:
         corridor constraints (``step(corridor=...)`` is then an error).
     max_iter : int
         Iteration limit of the solver; 0 forces a ``LIMIT_REACHED`` failure
-        unless the initial guess is already optimal (for tests).
+        unless the initial guess is already optimal (for tests).  ``"gn"``
+        takes at most ``min(max_iter, 10)`` Gauss-Newton steps, then hands
+        the step to ``"sqp"`` with ``max_iter``.
     solver : MPCSolver or {"gn", "sqp", "ipopt"}
         The NLP solver (:class:`~mpsensor.control.records.MPCSolver`); ``"gn"``
         hands the steps it does not solve to ``"sqp"`` (module docstring).
@@ -152,7 +154,8 @@ class UnicycleMPC:
         fallback stays in CasADi's VM).
     solver_options : dict, optional
         Extra CasADi/solver options (e.g. ``{"qpsol": "osqp"}`` or
-        ``{"ipopt.tol": 1e-6}``).
+        ``{"ipopt.tol": 1e-6}``); with ``"gn"`` those of its ``"sqp"``
+        fallback.
 
     Attributes
     ----------
