@@ -31,9 +31,9 @@ Configurations
 When do-mpc is installed (an optional extra, ``pip install do-mpc``), its
 peer (``benchmarks/_dompc.py``: the same model, discretization, cost, bounds
 and horizon, IPOPT, do-mpc's own warm start) solves the same state and
-window as ``sqp``, ``gn`` (the default) and ``gn+jit`` at every step, the
+window as ``gn`` (the default), ``sqp`` and ``gn+jit`` at every step, the
 order of the four rotating from step to step (scenario ``free``, one run
-per repeat; ``sqp``'s control drives the loop): each one's median per-step
+per repeat; the default's control drives the loop): each one's median per-step
 time ratio is compared with the target of >= 25x, and the controls must
 agree.  Every configuration's table row counts its constraint violations
 (``viol``: steps whose plan exceeds a control bound or, with the corridor,
@@ -354,7 +354,8 @@ def paired_loop(solver: str, ref: Reference, steps: int, seed: int) -> dict[str,
 
 
 #: The MPCs timed side by side with do-mpc: (solver, jit); the first is the default.
-DOMPC_CONFIGS = {"sqp": ("sqp", False), "gn": ("gn", False), "gn+jit": ("gn", True)}
+DOMPC_CONFIGS = {"gn": ("gn", False), "sqp": ("sqp", False), "gn+jit": ("gn", True)}
+DEFAULT = next(iter(DOMPC_CONFIGS))
 
 
 def _timed(fn, *args):
@@ -397,7 +398,7 @@ def dompc_paired_loop(ref: Reference, steps: int, seed: int) -> dict[str, Any]:
             times[name].append(dt)
         for name, control in controls.items():
             diff[name].append(float(np.max(np.abs(u - control))))
-        x = unicycle_step(x, controls["sqp"], DT) + rng.normal(0.0, NOISE_SIGMA)
+        x = unicycle_step(x, controls[DEFAULT], DT) + rng.normal(0.0, NOISE_SIGMA)
     t_peer = times["do-mpc"]
     configs = {}
     for name in mpcs:
@@ -412,7 +413,8 @@ def dompc_paired_loop(ref: Reference, steps: int, seed: int) -> dict[str, Any]:
         }
     return {
         "do_mpc_version": _dompc.version(),
-        **configs["sqp"],
+        **configs[DEFAULT],
+        "default": DEFAULT,
         "do_mpc_step": {**stats(t_peer), "times_s": t_peer},
         "do_mpc_make_step": {**stats(t_peer_solve), "times_s": t_peer_solve},
         "do_mpc_failures": fails,
@@ -442,7 +444,7 @@ def _pool_dompc(runs: list[dict[str, Any]]) -> dict[str, Any]:
                 np.median([c["median_control_difference"] for c in parts])
             ),
         }
-    out.update(configs["sqp"])
+    out.update(configs[DEFAULT])
     out["configs"] = configs
     return out
 
@@ -613,7 +615,7 @@ def main(argv: list[str] | None = None) -> int:
             f"failures {baseline['failures']}"
         )
 
-    best = results["sqp warm free"]
+    best = results["gn warm free"]  # the default
     verdicts = {
         "sqp_warm_free_step_median": verdict(best["step"]["median_s"], TARGET_MEDIAN_S),
         "sqp_warm_corridor_step_median": verdict(
@@ -640,7 +642,7 @@ def main(argv: list[str] | None = None) -> int:
         for name, cfg in dompc["configs"].items():
             ratio = cfg["median_time_ratio_dompc_over_mpc"]
             ok = ratio >= TARGET_DOMPC_RATIO
-            key = "dompc_ratio" if name == "sqp" else f"dompc_ratio_{name.replace('+', '_')}"
+            key = "dompc_ratio" if name == DEFAULT else f"dompc_ratio_{name.replace('+', '_')}"
             verdicts[key] = {
                 "target": TARGET_DOMPC_RATIO,
                 "measured": ratio,
@@ -655,7 +657,7 @@ def main(argv: list[str] | None = None) -> int:
             )
     acados = best["step"]["median_s"] / ACADOS_MEDIAN_S
     print(
-        f"\nvs acados (~0.1 ms, quoted, not run here): the default MPC (sqp warm free) is "
+        f"\nvs acados (~0.1 ms, quoted, not run here): the default MPC (gn warm free) is "
         f"{fmt_factor(acados, over=True)}x slower per step."
     )
     comparisons = {"acados_factor": acados}
