@@ -617,7 +617,9 @@ def main(argv: list[str] | None = None) -> int:
 
     best = results["gn warm free"]  # the default
     verdicts = {
-        "sqp_warm_free_step_median": verdict(best["step"]["median_s"], TARGET_MEDIAN_S),
+        "sqp_warm_free_step_median": verdict(
+            results["sqp warm free"]["step"]["median_s"], TARGET_MEDIAN_S
+        ),
         "sqp_warm_corridor_step_median": verdict(
             results["sqp warm corridor"]["step"]["median_s"], TARGET_MEDIAN_S
         ),
