@@ -20,6 +20,12 @@ the seeds that terminate with both, and the wall time per game.
 
 Run: ``PYTHONPATH=$PWD python benchmarks/redetection.py`` (about fifteen minutes;
 ``--p07``: only p_detect 0.7 and the p = 1 reference, about eight).
+
+``--holdout [A-B ...]`` (default ``700-759``, seeds never used for design):
+only ``redetect = true, search = true`` at p_detect 0.7 and the p = 1
+reference on the same seeds, the terminated count with its Clopper-Pearson
+95 % interval, ``t_f`` paired against p = 1 and the wall time per game;
+written to ``benchmarks/results/redetection_holdout.json``.
 """
 
 from __future__ import annotations
@@ -43,6 +49,7 @@ SEEDS = range(500, 530)
 HOLDOUT = range(600, 630)
 P_CURVE = (0.5, 0.7, 0.9, 1.0)
 OUT = Path(__file__).parent / "results" / "redetection.json"
+OUT_HOLDOUT = Path(__file__).parent / "results" / "redetection_holdout.json"
 RAW = Path("/tmp") / "redetection_games.json"
 
 
@@ -175,9 +182,64 @@ def main(p_curve=P_CURVE) -> dict:
     return result
 
 
+def clopper_pearson(k: int, n: int) -> tuple[float, float]:
+    """Exact binomial 95 % interval of k successes in n trials."""
+    lo = 0.0 if k == 0 else float(stats.beta.ppf(0.025, k, n - k + 1))
+    hi = 1.0 if k == n else float(stats.beta.ppf(0.975, k + 1, n - k))
+    return lo, hi
+
+
+def holdout(blocks: list[str]) -> dict:
+    """The search at p_detect 0.7 and the p = 1 reference on the seed blocks given."""
+    sc = load_scenario(SCENARIO)
+    table, games = [], {}
+    for block in blocks:
+        a, _, b = block.partition("-")
+        seeds = range(int(a), int(b or a) + 1)
+        rows = play(sc, 0.7, seeds, True, search=True)
+        ref = play(sc, 1.0, seeds, False)
+        games[f"p0.7_search_{block}"], games[f"p1.0_off_{block}"] = rows, ref
+        k, n = sum(r["terminated"] for r in rows), len(rows)
+        lo, hi = clopper_pearson(k, n)
+        row = {
+            "seeds": block,
+            "terminated": k,
+            "n": n,
+            "share": k / n,
+            "ci95": [lo, hi],
+            "t_f": tf(rows),
+            "t_f_p1": tf(ref),
+            "vs_p1_same_seeds": paired(rows, ref),
+            "wall_per_game_s": float(np.mean([r["wall_s"] for r in rows])),
+            "wall_per_game_p1_s": float(np.mean([r["wall_s"] for r in ref])),
+        }
+        table.append(row)
+        d = row["vs_p1_same_seeds"]
+        print(
+            f"seeds {block}: terminated {k}/{n} = {k / n:.3f} [95 % CI {lo:.3f}, {hi:.3f}]; "
+            f"t_f vs p=1 {d['mean']:+.2f} s [{d['lo']:+.2f}, {d['hi']:+.2f}] n={d['n']}; "
+            f"wall/game {row['wall_per_game_s']:.2f} s (p=1: {row['wall_per_game_p1_s']:.2f} s)",
+            flush=True,
+        )
+    commit, dirty = git_state()
+    return {
+        "scenario": SCENARIO,
+        "setting": "p_detect 0.7, entry model, redetect = true, search = true",
+        "commit": commit,
+        "dirty": dirty,
+        "versions": versions(),
+        "summary": table,
+        "games": games,
+    }
+
+
 if __name__ == "__main__":
-    res = main((0.7, 1.0) if "--p07" in sys.argv else P_CURVE)
+    if "--holdout" in sys.argv:
+        blocks = [a for a in sys.argv[sys.argv.index("--holdout") + 1 :] if a[0].isdigit()]
+        res, out = holdout(blocks or ["700-759"]), OUT_HOLDOUT
+    else:
+        res, out = main((0.7, 1.0) if "--p07" in sys.argv else P_CURVE), OUT
     if "--no-write" not in sys.argv:
-        OUT.parent.mkdir(parents=True, exist_ok=True)
-        OUT.write_text(json.dumps(res, indent=1, default=str) + "\n")
-        print(f"wrote {OUT}")
+        out.parent.mkdir(parents=True, exist_ok=True)
+        out.write_text(json.dumps(res, indent=1, default=str) + "\n")
+        print(f"wrote {out}")

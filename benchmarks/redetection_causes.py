@@ -27,6 +27,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import json
+import sys
 import time
 from collections import Counter
 from pathlib import Path
@@ -60,7 +61,7 @@ class Recorder:
         self._orig = _events.EventSources._detect
 
     def __enter__(self):
-        rec, orig = self, self._orig
+        rec = self
 
         def _detect(src, i, j, true_pos, *, entry=True):
             g = src.g
@@ -129,6 +130,8 @@ def run(seeds, *, search=True, force=0, p_after=None, p=0.7) -> list[dict]:
             t0 = time.perf_counter()
             r = simulate(sc, cfg)
             wall = time.perf_counter() - t0
+        done = f"seed {s}: terminated {bool(r.terminated)} ({wall:.1f} s)"
+        print(done, file=sys.stderr, flush=True)
         rows.append(
             {
                 "seed": s,
@@ -150,7 +153,7 @@ def main() -> None:
     ap.add_argument("--p-after", type=float, default=None)
     ap.add_argument("--json", type=Path, default=None)
     ap.add_argument(
-        "--set", action="append", default=[], help="module.NAME=value, e.g. redetect_seen.MAX_SWEEPS=2"
+        "--set", action="append", default=[], help="module.NAME=value (redetect_seen.MAX_SWEEPS=2)"
     )
     a = ap.parse_args()
     for item in a.set:  # one constant changed alone (an experiment)

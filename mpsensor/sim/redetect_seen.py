@@ -76,6 +76,8 @@ MAX_CENTRES = 48
 MAX_SWEEPS = 1
 #: Path plans tried per track and tick.
 MAX_PLANS = 12
+#: Ticks ahead a sweep may be planned for (the fan leaves S sooner in Scenario 2).
+HORIZON_TICKS = 199
 
 
 def hypotheses(game: GameState, track: int) -> tuple[float, np.ndarray, np.ndarray] | None:
@@ -179,7 +181,7 @@ def _options(game: GameState, fan, sensor: int) -> list[tuple[float, float, int,
     total = float(weight.sum())
     outside = np.hypot(*(q + (now - t1) * v - here).T) > r
     out = []
-    for k in range(1, 200):
+    for k in range(1, HORIZON_TICKS + 1):
         tau = now + k * ri
         pts = q + (tau - t1) * v
         ins = np.all((pts >= 0) & (pts <= side), axis=1)
