@@ -34,6 +34,7 @@ import json
 import math
 import sys
 import time
+from collections import Counter
 from pathlib import Path
 
 import numpy as np
@@ -43,6 +44,9 @@ from mpsensor import simulate
 from mpsensor.io import load_scenario
 from mpsensor.scenario import GameConfig
 from mpsensor.sweep.provenance import git_state, versions
+
+sys.path.insert(0, str(Path(__file__).parent))
+import redetection_causes as causes  # noqa: E402
 
 SCENARIO = "problems/scenario2.toml"
 SEEDS = range(500, 530)
@@ -196,7 +200,7 @@ def holdout(blocks: list[str]) -> dict:
     for block in blocks:
         a, _, b = block.partition("-")
         seeds = range(int(a), int(b or a) + 1)
-        rows = play(sc, 0.7, seeds, True, search=True)
+        rows = causes.run(seeds, search=True)  # the games of play(), every entry recorded
         ref = play(sc, 1.0, seeds, False)
         games[f"p0.7_search_{block}"], games[f"p1.0_off_{block}"] = rows, ref
         k, n = sum(r["terminated"] for r in rows), len(rows)
@@ -212,13 +216,15 @@ def holdout(blocks: list[str]) -> dict:
             "vs_p1_same_seeds": paired(rows, ref),
             "wall_per_game_s": float(np.mean([r["wall_s"] for r in rows])),
             "wall_per_game_p1_s": float(np.mean([r["wall_s"] for r in ref])),
+            "lost_by_class": dict(Counter(t["class"] for r in rows for t in r["lost"])),
         }
         table.append(row)
         d = row["vs_p1_same_seeds"]
         print(
             f"seeds {block}: terminated {k}/{n} = {k / n:.3f} [95 % CI {lo:.3f}, {hi:.3f}]; "
             f"t_f vs p=1 {d['mean']:+.2f} s [{d['lo']:+.2f}, {d['hi']:+.2f}] n={d['n']}; "
-            f"wall/game {row['wall_per_game_s']:.2f} s (p=1: {row['wall_per_game_p1_s']:.2f} s)",
+            f"wall/game {row['wall_per_game_s']:.2f} s (p=1: {row['wall_per_game_p1_s']:.2f} s); "
+            f"lost targets {row['lost_by_class']}",
             flush=True,
         )
     commit, dirty = git_state()

@@ -119,6 +119,20 @@ def classify(result, entries: list[dict]) -> list[dict]:
     return out
 
 
+def per_target(result, entries: list[dict]) -> list[dict]:
+    """Every target's entries, hits (detected entries) and whether it was captured."""
+    cap = {e.target for e in result.events if e.kind is EventKind.CAPTURE}
+    return [
+        {
+            "target": j,
+            "entries": sum(e["target"] == j for e in entries),
+            "hits": sum(e["target"] == j and e["hit"] for e in entries),
+            "captured": j in cap,
+        }
+        for j in range(result.scenario.n_targets)
+    ]
+
+
 def run(seeds, *, search=True, force=0, p_after=None, p=0.7) -> list[dict]:
     sc = load_scenario(SCENARIO)
     rows = []
@@ -140,6 +154,7 @@ def run(seeds, *, search=True, force=0, p_after=None, p=0.7) -> list[dict]:
                 "wall_s": wall,
                 "lost": classify(r, rec.entries),
                 "n_entries": len(rec.entries),
+                "targets": per_target(r, rec.entries),
             }
         )
     return rows
