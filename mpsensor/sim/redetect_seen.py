@@ -76,7 +76,8 @@ MAX_CENTRES = 48
 MAX_SWEEPS = 1
 #: Path plans tried per track and tick.
 MAX_PLANS = 12
-#: Ticks ahead a sweep may be planned for (the fan leaves S sooner in Scenario 2).
+#: Ticks ahead a sweep may be planned for (199: until the fan leaves S, in every game seen;
+#: 4, 6 and 8 were tried on the dev seeds: 50/60 each vs 49/60, the same seeds lost).
 HORIZON_TICKS = 199
 
 
