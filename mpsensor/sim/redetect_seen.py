@@ -79,6 +79,8 @@ MAX_PLANS = 12
 #: Ticks ahead a sweep may be planned for (199: until the fan leaves S, in every game seen;
 #: 4, 6 and 8 were tried on the dev seeds: 50/60 each vs 49/60, the same seeds lost).
 HORIZON_TICKS = 199
+#: Weigh the fan by the silence of the disk entries each line implies (an experiment's switch).
+SILENCE = True
 
 
 def hypotheses(game: GameState, track: int) -> tuple[float, np.ndarray, np.ndarray] | None:
@@ -120,7 +122,9 @@ def hypotheses(game: GameState, track: int) -> tuple[float, np.ndarray, np.ndarr
         return None
     weight = np.ones(len(v))
     trail = game.book.trail
-    if trail is not None:  # silence: the disk entries each line implies that reported nothing
+    if (
+        trail is not None and SILENCE
+    ):  # silence: the disk entries each line implies that reported nothing
         p = game.config.p_detect
         for h in range(len(v)):
             line = Line(float(d.time), q, v[h], 1, math.inf, 0.0)
