@@ -20,6 +20,15 @@ options, so that a cause can be tested on the same seeds, and so is
 ``--set module.NAME=value`` (a constant of ``mpsensor.sim.<module>``).
 
 Run: ``PYTHONPATH=$PWD python benchmarks/redetection_causes.py 500-529 600-629``.
+
+Findings at 16bc1d1's policy (``results/redetection_causes.json``, ``..._holdout.json``):
+on 500-529 and 600-629, 49/60 terminate; 9 of the 11 lost targets are target 1, which is in S
+for 12.26 s; every lost game ends at the escape (t_max 120 changes none).  One more
+detection per target (``--force 1``) gives 59/60; the sweep-planner variants tried alone
+(seen-once horizon 4, 6, 8 ticks; the fan without silence) give 50/60 with 10 of the 11
+same seeds lost, and two concurrent seen-once sweeps (43/60) or one batch of unseen lines
+(40/60) lose more.  On the fresh seeds 700-759: 44/60, of which 2 lost games are a pursuit
+of target 2's track that captured target 1 on its way (the track is deleted as captured).
 """
 
 from __future__ import annotations
