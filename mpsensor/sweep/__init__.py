@@ -24,11 +24,13 @@ if TYPE_CHECKING:
     from mpsensor.sweep.files import load_records, read_record_dicts, target_table
     from mpsensor.sweep.games import layout_coverage, make_game
     from mpsensor.sweep.params import PARAM_KEYS, GameParams, game_id
+    from mpsensor.sweep.pool import MainGuardError
     from mpsensor.sweep.records import (
         GAME_RECORD_FIELDS,
         GameRecord,
         TargetRecord,
     )
+    from mpsensor.sweep.remote import connect_dask
     from mpsensor.sweep.reporting import report
     from mpsensor.sweep.results import (
         CellRow,
@@ -40,7 +42,7 @@ if TYPE_CHECKING:
         SweepSummary,
         TEllRow,
     )
-    from mpsensor.sweep.run import connect_dask, play_game, run_sweep, target_records
+    from mpsensor.sweep.run import play_game, run_sweep, target_records
     from mpsensor.sweep.spec import (
         GRID_KEYS,
         SensorLayout,
@@ -80,7 +82,8 @@ _LAZY = {
     "SweepReport": "mpsensor.sweep.results",
     "SweepSummary": "mpsensor.sweep.results",
     "TEllRow": "mpsensor.sweep.results",
-    "connect_dask": "mpsensor.sweep.run",
+    "connect_dask": "mpsensor.sweep.remote",
+    "MainGuardError": "mpsensor.sweep.pool",
     "play_game": "mpsensor.sweep.run",
     "run_sweep": "mpsensor.sweep.run",
     "target_records": "mpsensor.sweep.run",
@@ -97,6 +100,7 @@ __all__ = [
     "GRID_KEYS",
     "GameParams",
     "GameRecord",
+    "MainGuardError",
     "PARAM_KEYS",
     "PhaseRow",
     "SensorLayout",

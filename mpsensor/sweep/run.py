@@ -10,17 +10,17 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import json
-import multiprocessing
 import os
 import sys
 import time
+import warnings
 from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
 from tqdm import tqdm
 
-from mpsensor._validation import check_instance, check_int, check_positive, fail
+from mpsensor._validation import check_instance, check_int, fail
 from mpsensor.bounds import (
     Speeds,
     detection_time_bound,
@@ -37,8 +37,10 @@ from mpsensor.sim import SimulationResult, simulate
 from mpsensor.sweep.files import append_record, dumps_record, read_record_dicts, write_records
 from mpsensor.sweep.games import layout_coverage, make_game
 from mpsensor.sweep.params import GameParams
+from mpsensor.sweep.pool import refuse_in_spawned_child, start_pool, stop_pool, submit
 from mpsensor.sweep.provenance import provenance, spec_hash
 from mpsensor.sweep.records import RESULT_FIELDS, GameRecord, TargetRecord
+from mpsensor.sweep.remote import connect_dask, dask_client
 from mpsensor.sweep.spec import SweepSpec
 
 __all__ = ["connect_dask", "play_game", "run_sweep", "target_records"]
@@ -237,84 +239,11 @@ def play_game(params: GameParams, targets: Sequence[Any] | None = None) -> dict[
 # executors
 
 
-def connect_dask(address: str, *, timeout: float = 3.0) -> Any:
-    """A :class:`distributed.Client` of the Dask scheduler at ``address``.
-
-    Parameters
-    ----------
-    address : str
-        E.g. ``"tcp://10.0.0.5:8786"`` (``dask scheduler`` prints it).
-    timeout : float
-        Seconds to wait for the scheduler (> 0).
-
-    Returns
-    -------
-    distributed.Client
-
-    Raises
-    ------
-    mpsensor.errors.InvalidArgumentError
-        Naming ``scheduler`` when no scheduler answers at ``address`` within
-        ``timeout`` (one line, not the connection's traceback) or the
-        address does not parse.
-    """
-    timeout = check_positive("timeout", timeout)
-    if not isinstance(address, str) or not address.strip():
-        fail("scheduler", "must be a Dask scheduler address such as tcp://host:8786", address)
-    import logging
-
-    import distributed
-
-    quiet = [logging.getLogger(name) for name in ("distributed", "distributed.client")]
-    levels = [log.level for log in quiet]
-    for log in quiet:
-        log.setLevel(logging.CRITICAL)  # the one-line error below says it all
-    try:
-        return distributed.Client(address, timeout=timeout)
-    except (OSError, TimeoutError) as exc:
-        reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        fail(
-            "scheduler",
-            f"no Dask scheduler answered within {timeout:g} s ({reason})",
-            address,
-        )
-    except (ValueError, TypeError) as exc:
-        fail("scheduler", f"is not a Dask scheduler address ({exc})", address)
-    finally:
-        for log, level in zip(quiet, levels, strict=True):
-            log.setLevel(level)
-
-
-def _dask_client(executor: Any, workers: int | None) -> tuple[Any, Any]:
-    """(client, owned cluster or None) for ``executor="dask"`` or a Client."""
-    import distributed
-
-    if executor != "dask":
-        return executor, None
-    try:
-        return distributed.get_client(), None
-    except ValueError:
-        return _local_cluster(workers or os.cpu_count() or 1)
-
-
-def _local_cluster(workers: int) -> tuple[Any, Any]:
-    """(client, cluster): a Dask LocalCluster of ``workers`` processes, one
-    thread each, with the workers' statistical profiler off (it samples the
-    task thread every 10 ms, a measurable cost for CPU-bound Python games)."""
-    import dask.config
-    import distributed
-
-    with dask.config.set({"distributed.worker.profile.enabled": False}):
-        cluster = distributed.LocalCluster(
-            n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
-        )
-    return distributed.Client(cluster), cluster
-
-
 def _iter_results(
     games: Sequence[GameParams], executor: Any, workers: int | None
 ) -> Iterable[tuple[GameParams, dict[str, Any] | BaseException]]:
-    """Yield ``(params, record or exception)`` as games finish."""
+    """Yield ``(params, record or exception)`` as games finish (``executor``:
+    "serial", an Executor, ``"dask"`` or a Dask client; never None)."""
     fn: Callable[[GameParams], dict[str, Any]] = play_game
     if not games:
         return
@@ -322,25 +251,15 @@ def _iter_results(
         for g in games:
             yield g, fn(g)
         return
-    if executor is None or isinstance(executor, cf.Executor):
-        pool = executor
-        if pool is None:
-            ctx = multiprocessing.get_context("spawn")
-            pool = cf.ProcessPoolExecutor(
-                max_workers=workers or os.cpu_count() or 1, mp_context=ctx
-            )
-        try:
-            futures = {pool.submit(fn, g): g for g in games}
-            for fut in cf.as_completed(futures):
-                exc = fut.exception()
-                yield futures[fut], fut.result() if exc is None else exc
-        finally:
-            if executor is None:
-                pool.shutdown(cancel_futures=True)
+    if isinstance(executor, cf.Executor):
+        futures = {submit(executor, fn, g): g for g in games}
+        for fut in cf.as_completed(futures):
+            exc = fut.exception()
+            yield futures[fut], fut.result() if exc is None else exc
         return
     import distributed
 
-    client, cluster = _dask_client(executor, workers)
+    client, cluster = dask_client(executor, workers)
     try:
         futures = [client.submit(fn, g, pure=False) for g in games]
         by_key = {f.key: g for f, g in zip(futures, games, strict=True)}
@@ -369,19 +288,38 @@ def _check_executor(executor: Any) -> None:
         fail("executor", "must have a submit method", executor)
 
 
-def _resume(path: Path, resume: bool) -> dict[str, dict[str, Any]]:
-    """The records already in ``path`` by game id (a truncated last line is
-    dropped and the file rewritten); ``resume=False`` empties the file."""
-    if not path.exists():
+def _done(path: Path, resume: bool) -> dict[str, dict[str, Any]]:
+    """The records already in ``path`` by game id (none when ``resume`` is
+    False); reads only."""
+    if not resume or not path.exists():
         return {}
+    return {r["game_id"]: r for r in read_record_dicts(path)}
+
+
+def _prepare(path: Path, resume: bool, done: dict[str, dict[str, Any]]) -> None:
+    """Before the first record is appended (and only in the parent, after the
+    pool started): ``resume=False`` empties the file; a resumed file whose
+    text is not exactly its records (a torn last line) is rewritten."""
+    if not path.exists():
+        return
     if not resume:
         write_records(path, [])
-        return {}
-    kept = read_record_dicts(path)
+        return
     raw = path.read_text(encoding="utf-8")
-    if raw and (not raw.endswith("\n") or len(kept) != len(raw.splitlines())):
-        write_records(path, kept)
-    return {r["game_id"]: r for r in kept}
+    if raw and (not raw.endswith("\n") or len(done) != len(raw.splitlines())):
+        write_records(path, list(done.values()))
+
+
+def _say_failures(new: Sequence[dict[str, Any]]) -> None:
+    """One warning with the number of games of this run that failed."""
+    failed = [r for r in new if r.get("error") is not None]
+    if failed:
+        warnings.warn(
+            f"{len(failed)} of {len(new)} games failed (their records hold the error;"
+            f" first: {failed[0]['error'].splitlines()[0][:200]})",
+            RuntimeWarning,
+            stacklevel=3,
+        )
 
 
 def run_sweep(
@@ -394,6 +332,20 @@ def run_sweep(
     progress: bool = True,
 ) -> list[dict[str, Any]]:
     """Play every game of a spec and write one JSON Lines record per game.
+
+    The default executor spawns worker processes, and a spawned worker
+    re-imports the script that started it: call ``run_sweep`` from a script
+    under the main guard (or pass ``executor="serial"``)::
+
+        if __name__ == "__main__":
+            run_sweep(spec, out="runs/study.jsonl", workers=2)
+
+    Without the guard the workers stop at once and ``run_sweep`` raises
+    :class:`~mpsensor.sweep.pool.MainGuardError` (one line) before ``out``
+    is touched.  The records file is opened, emptied (``resume=False``) or
+    rewritten only by this process, after the pool started.  Workers ignore
+    ``SIGINT`` and die with this process (a killed sweep leaves no worker);
+    a ``KeyboardInterrupt`` ends them without waiting for their games.
 
     Parameters
     ----------
@@ -426,13 +378,18 @@ def run_sweep(
         each carries the spec's ``spec_hash`` and the provenance of the
         process that played it (``commit``, ...).
         An executor-level failure (e.g. a killed worker) is recorded like a
-        game error.
+        game error; when games of this run failed, one ``RuntimeWarning``
+        says how many.
 
     Raises
     ------
     mpsensor.errors.InvalidArgumentError
-        For a bad ``spec``, ``executor`` or ``workers``.
+        For a bad ``spec``, ``executor`` or ``workers``, or a records file
+        ``out`` that does not read (:func:`read_record_dicts`).
+    mpsensor.sweep.pool.MainGuardError
+        The default pool was started from a script without the main guard.
     """
+    refuse_in_spawned_child()  # an unguarded script re-run by a worker: exit now
     _check_executor(executor)
     check_instance("spec", spec, SweepSpec)
     if workers is not None:
@@ -451,24 +408,37 @@ def run_sweep(
     games = spec.games()
     digest = spec_hash(spec)
     ids = [g.game_id for g in games]
-    done = _resume(path, resume)
+    done = _done(path, resume)
     pending = [g for g in games if g.game_id not in done]
     pending.sort(key=_cost, reverse=True)  # longest first: a short tail on the pool
+    own = None
+    if executor is None and pending:  # started before the file is touched
+        own = start_pool(workers or os.cpu_count() or 1)
     bar = tqdm(
         total=len(pending),
         unit="game",
         desc=spec.name or "sweep",
         disable=not progress or not sys.stderr.isatty(),
     )
+    new: list[dict[str, Any]] = []
     try:
+        _prepare(path, resume, done)
         with open_append(path) as f:  # O_NOFOLLOW: never through a planted symlink
-            for params, res in _iter_results(pending, executor, workers):
+            for params, res in _iter_results(pending, own or executor, workers):
                 if isinstance(res, BaseException):
                     res = GameRecord.failed(params, res, provenance=provenance()).to_dict()
                 res["spec_hash"] = digest
                 append_record(f, res)
                 done[res["game_id"]] = json.loads(dumps_record(res))
+                new.append(res)
                 bar.update(1)
+    except BaseException:
+        if own is not None:
+            stop_pool(own)
+        raise
     finally:
         bar.close()
+    if own is not None:
+        own.shutdown(cancel_futures=True)
+    _say_failures(new)
     return [done[i] for i in ids if i in done]

@@ -1,0 +1,165 @@
+"""The local process pool of a sweep: started cleanly or not at all.
+
+Three guarantees of :func:`~mpsensor.sweep.run_sweep`'s default executor:
+
+- **The main guard.** A spawned worker re-imports the script that started
+  the pool (as ``__mp_main__``).  A script that calls ``run_sweep`` at its
+  top level, without ``if __name__ == "__main__":``, would call it again in
+  every worker.  :func:`refuse_in_spawned_child` makes that inner call end
+  the worker at once (status :data:`REIMPORT_EXIT`, no traceback, no file
+  touched) and :func:`start_pool` waits for one worker to start before the
+  records file is touched, so the parent raises one line
+  (:class:`MainGuardError`) and the file is left as it was.
+- **Workers die with their parent.** Each worker asks the kernel to kill it
+  when its parent dies (Linux ``PR_SET_PDEATHSIG``) and watches its parent's
+  pid (every other system): a ``SIGKILL`` of the sweep leaves no worker, and
+  the resource tracker, whose last writers were the workers, then exits.
+- **Ctrl-C stops cleanly.** Workers ignore ``SIGINT`` (the terminal sends it
+  to the whole process group): only the parent sees it, and
+  :func:`stop_pool` ends the workers without waiting for their games.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import contextlib
+import ctypes
+import multiprocessing
+import os
+import signal
+import sys
+import threading
+import time
+from collections.abc import Iterator
+
+from mpsensor.errors import MpsensorError
+
+__all__ = ["REIMPORT_EXIT", "MainGuardError", "refuse_in_spawned_child", "start_pool", "stop_pool"]
+
+#: The exit status of a worker that re-imported an unguarded script.
+REIMPORT_EXIT = 87
+
+#: The one line of :class:`MainGuardError`.
+GUARD_RULE = (
+    "the worker processes re-ran the script that called run_sweep: put the call under"
+    ' `if __name__ == "__main__":` (or use executor="serial"); the records file was not touched'
+)
+
+
+class MainGuardError(MpsensorError, RuntimeError):
+    """A process pool started from a module that its spawned workers re-import
+    (a script without ``if __name__ == "__main__":``)."""
+
+
+def in_spawned_child_import() -> bool:
+    """Whether this process is a spawned child still importing its parent's
+    ``__main__`` (multiprocessing's own test, ``_inheriting``)."""
+    return bool(getattr(multiprocessing.current_process(), "_inheriting", False))
+
+
+def refuse_in_spawned_child() -> None:
+    """End this process at once when it is a spawned worker re-running an
+    unguarded script (called first by ``run_sweep``): status
+    :data:`REIMPORT_EXIT`, nothing printed, no file opened."""
+    if in_spawned_child_import():
+        sys.stderr.flush()
+        os._exit(REIMPORT_EXIT)
+
+
+# --------------------------------------------------------------------------
+# the workers
+
+
+def _set_parent_death_signal() -> None:
+    """Linux: SIGKILL this process when its parent dies (best effort)."""
+    if not sys.platform.startswith("linux"):
+        return
+    with contextlib.suppress(OSError, AttributeError):
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, int(signal.SIGKILL), 0, 0, 0)  # PR_SET_PDEATHSIG = 1
+
+
+def _watch_parent(parent: int, period: float = 0.5) -> None:
+    while True:
+        if os.getppid() != parent:
+            os._exit(1)
+        time.sleep(period)
+
+
+def init_worker(parent: int) -> None:
+    """A pool worker's initializer: ignore SIGINT, die with the parent ``parent`` (a pid)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _set_parent_death_signal()
+    if os.getppid() != parent:  # the parent died before the death signal was set
+        os._exit(1)
+    threading.Thread(target=_watch_parent, args=(parent,), daemon=True).start()
+
+
+def _probe() -> int:
+    return os.getpid()
+
+
+@contextlib.contextmanager
+def _sigint_ignored() -> Iterator[None]:
+    """SIGINT ignored while workers are spawned (a child inherits SIG_IGN, so a
+    Ctrl-C during a worker's start-up does not print its traceback)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def submit(pool: cf.Executor, fn, *args) -> cf.Future:
+    """``pool.submit(fn, *args)`` with SIGINT ignored while it may spawn a worker."""
+    with _sigint_ignored():
+        return pool.submit(fn, *args)
+
+
+def start_pool(workers: int) -> cf.ProcessPoolExecutor:
+    """A spawn-context process pool of ``workers`` processes, one of which has
+    started (ran its initializer and a probe task).
+
+    Raises
+    ------
+    MainGuardError
+        A worker re-imported an unguarded script (status :data:`REIMPORT_EXIT`).
+    RuntimeError
+        Another failure to start a worker (its first line).
+    """
+    ctx = multiprocessing.get_context("spawn")
+    pool = cf.ProcessPoolExecutor(
+        max_workers=workers, mp_context=ctx, initializer=init_worker, initargs=(os.getpid(),)
+    )
+    try:
+        probe = submit(pool, _probe)
+        procs = list((getattr(pool, "_processes", None) or {}).values())  # spawned by submit
+        probe.result()
+    except cf.process.BrokenProcessPool as exc:
+        stop_pool(pool)
+        codes = [p.exitcode for p in procs]
+        if REIMPORT_EXIT in codes:
+            raise MainGuardError(GUARD_RULE) from None
+        raise RuntimeError(f"the sweep's worker processes did not start ({exc})") from None
+    except BaseException:
+        stop_pool(pool)
+        raise
+    return pool
+
+
+def stop_pool(pool: cf.ProcessPoolExecutor, timeout: float = 5.0) -> None:
+    """End a pool now: pending games cancelled, running workers terminated."""
+    procs = list((getattr(pool, "_processes", None) or {}).values())
+    pool.shutdown(wait=False, cancel_futures=True)
+    for p in procs:
+        with contextlib.suppress(Exception):
+            p.terminate()
+    deadline = time.monotonic() + timeout
+    for p in procs:
+        with contextlib.suppress(Exception):
+            p.join(max(0.0, deadline - time.monotonic()))
+            if p.is_alive():
+                p.kill()
