@@ -3,19 +3,43 @@
 from __future__ import annotations
 
 import argparse
+import logging
+import sys
 import time
 from typing import Any
 
 from mpsensor._validation import fail
-from mpsensor.cli._common import PathKind
+from mpsensor.cli._common import EXIT_FAILURE, PathKind
 from mpsensor.errors import InvalidArgumentError
+
+log = logging.getLogger("mpsensor")
+
+#: The exit status after Ctrl-C (128 + SIGINT, the shell's convention).
+EXIT_INTERRUPTED = 130
 
 __all__ = ["register", "run"]
 
 
+def _connect(args: argparse.Namespace) -> Any:
+    """The Dask client of ``--scheduler`` (errors name the flag they are about)."""
+    from mpsensor.sweep import connect_dask
+
+    try:
+        return connect_dask(args.scheduler, timeout=args.connect_timeout)
+    except InvalidArgumentError as exc:
+        problem = exc.problems[0]
+        if problem.path == "timeout":
+            fail("--connect-timeout", problem.rule, args.connect_timeout)
+        fail("--scheduler", problem.rule, args.scheduler)
+
+
 def run(args: argparse.Namespace) -> int:
-    """Play every game of the spec (resuming ``--out``) and print a summary."""
-    from mpsensor.sweep import connect_dask, load_sweep_spec, run_sweep
+    """Play every game of the spec (resuming ``--out``) and print a summary.
+
+    Exit status: 0; 1 when every game of the sweep failed; 130 after Ctrl-C
+    (the records written so far are kept; the same command resumes).
+    """
+    from mpsensor.sweep import load_sweep_spec, run_sweep
 
     spec = load_sweep_spec(args.spec)
     executor = None
@@ -23,11 +47,9 @@ def run(args: argparse.Namespace) -> int:
     if args.scheduler == "local-dask":
         executor = "dask"
     elif args.scheduler:
-        try:
-            client = connect_dask(args.scheduler, timeout=args.connect_timeout)
-        except InvalidArgumentError as exc:
-            fail("--scheduler", exc.problems[0].rule, args.scheduler)
-        executor = client
+        executor = client = _connect(args)
+    if args.quarantine:
+        _quarantine(args.out)
     t0 = time.perf_counter()
     try:
         records = run_sweep(
@@ -38,6 +60,13 @@ def run(args: argparse.Namespace) -> int:
             workers=args.workers,
             progress=not args.quiet,
         )
+    except KeyboardInterrupt:
+        print(
+            f"mpsensor sweep: interrupted; the records written so far are in {args.out}"
+            " (the same command resumes)",
+            file=sys.stderr,
+        )
+        return EXIT_INTERRUPTED
     finally:
         if client is not None:
             client.close()
@@ -52,7 +81,26 @@ def run(args: argparse.Namespace) -> int:
     )
     print(f"time      {elapsed:.1f} s")
     print(f"records   {args.out}")
+    if records and errors == len(records):
+        print(f"mpsensor sweep: error: every game failed ({errors} of {errors})", file=sys.stderr)
+        return EXIT_FAILURE
     return 0
+
+
+def _quarantine(out: str) -> None:
+    """``--quarantine``: move the records file's bad lines to ``<out>.bad``."""
+    from pathlib import Path
+
+    from mpsensor.sweep import quarantine_records
+
+    if not Path(out).is_file():
+        return
+    moved = quarantine_records(out)
+    if moved.lines:
+        numbers = ", ".join(map(str, moved.lines[:10])) + (" ..." if len(moved.lines) > 10 else "")
+        log.warning(
+            "%s: %d bad line(s) moved to %s (lines %s)", out, len(moved.lines), moved.bad, numbers
+        )
 
 
 def register(sub: Any, common: list[argparse.ArgumentParser]) -> None:
@@ -82,7 +130,12 @@ def register(sub: Any, common: list[argparse.ArgumentParser]) -> None:
         type=float,
         default=3.0,
         metavar="S",
-        help="seconds to wait for the Dask scheduler (default 3)",
+        help="seconds to wait for the Dask scheduler (default 3, at most 300)",
     )
     p.add_argument("--no-resume", action="store_true", help="start a new file")
+    p.add_argument(
+        "--quarantine",
+        action="store_true",
+        help="move the lines of --out that are not valid records to <out>.bad, then resume",
+    )
     p.set_defaults(func=run)

@@ -21,7 +21,13 @@ from mpsensor._lazy import lazy_namespace
 if TYPE_CHECKING:
     from mpsensor.scenario import TargetMotion
     from mpsensor.sim.outcomes import TargetFate, TargetStage
-    from mpsensor.sweep.files import load_records, read_record_dicts, target_table
+    from mpsensor.sweep.files import (
+        Quarantined,
+        load_records,
+        quarantine_records,
+        read_record_dicts,
+        target_table,
+    )
     from mpsensor.sweep.games import layout_coverage, make_game
     from mpsensor.sweep.params import PARAM_KEYS, GameParams, game_id
     from mpsensor.sweep.pool import MainGuardError
@@ -73,6 +79,8 @@ _LAZY = {
     "TargetStage": "mpsensor.sim.outcomes",
     "load_records": "mpsensor.sweep.files",
     "read_record_dicts": "mpsensor.sweep.files",
+    "quarantine_records": "mpsensor.sweep.files",
+    "Quarantined": "mpsensor.sweep.files",
     "target_table": "mpsensor.sweep.files",
     "CellRow": "mpsensor.sweep.results",
     "ClaimVerdict": "mpsensor.sweep.results",
@@ -103,6 +111,7 @@ __all__ = [
     "MainGuardError",
     "PARAM_KEYS",
     "PhaseRow",
+    "Quarantined",
     "SensorLayout",
     "StepRow",
     "SweepReport",
@@ -122,6 +131,7 @@ __all__ = [
     "load_sweep_spec",
     "make_game",
     "play_game",
+    "quarantine_records",
     "read_record_dicts",
     "report",
     "run_sweep",

@@ -8,6 +8,7 @@ import gc
 import gzip
 import itertools
 import json
+import math
 import os
 import re
 import warnings
@@ -31,9 +32,11 @@ if TYPE_CHECKING:
     import pandas as pd
 
 __all__ = [
+    "Quarantined",
     "append_record",
     "dumps_record",
     "load_records",
+    "quarantine_records",
     "read_record_dicts",
     "records_frame",
     "target_table",
@@ -87,7 +90,12 @@ def _read(path: str | os.PathLike[str], name: str) -> tuple[list[dict[str, Any]]
     text = _text(path, name)
     lines = text.splitlines()
     with _no_gc():
-        return _parse(path, name, lines, _NEGATIVE.search(text) is not None)
+        return _parse(path, name, lines, _flags(text))
+
+
+def _flags(text: str) -> tuple[bool, bool]:
+    """(a negative value, a number that may not fit a float64 / int64) in ``text``."""
+    return _NEGATIVE.search(text) is not None, _HUGE.search(text) is not None
 
 
 @contextlib.contextmanager
@@ -106,9 +114,11 @@ def _no_gc() -> Iterator[None]:
 
 #: A member's value that is a negative number (``"key": -1.5``).
 _NEGATIVE = re.compile(r":[ \t\r\n]*-")
+#: 19 digits in a row or a 3-digit exponent: maybe not an int64 / a finite float.
+_HUGE = re.compile(r"\d{19}|[eE][+-]?\d{3}")
 
 
-def _parse(path: Any, name: str, lines: list[str], negatives: bool):
+def _parse(path: Any, name: str, lines: list[str], flags: tuple[bool, bool]):
     recs, numbers = [], []
     for number, line in enumerate(lines, start=1):
         if not line.strip():
@@ -136,7 +146,8 @@ def _parse(path: Any, name: str, lines: list[str], negatives: bool):
             fail(name, rule, os.fspath(path))
         recs.append(rec)
         numbers.append(number)
-    columns = _columns(recs, negatives)
+    negatives, huge = flags
+    columns = None if huge else _columns(recs, negatives)
     if columns is None:
         _check_each(recs, numbers, path)  # raises (or accepts what the fast check could not)
     keep = _first_of_each(recs)
@@ -156,11 +167,17 @@ def _text(path: str | os.PathLike[str], name: str) -> str:
         fail(name, f"{what} (mpsensor sweep writes one)", os.fspath(path))
     try:
         if p.suffix == ".gz":  # a compressed archive of a study's records
-            with gzip.open(p, "rt", encoding="utf-8") as f:
-                return f.read()
-        return p.read_text(encoding="utf-8")
-    except (OSError, EOFError, UnicodeDecodeError, zlib.error) as exc:
+            with gzip.open(p, "rb") as f:
+                data = f.read()
+        else:
+            data = p.read_bytes()
+    except (OSError, EOFError, zlib.error) as exc:
         fail(name, f"cannot be read ({exc})", os.fspath(path))
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = data.count(b"\n", 0, exc.start) + 1
+        fail(name, f"cannot be read: line {line} is not UTF-8 ({exc.reason})", os.fspath(path))
 
 
 def _no_constant(text: str) -> Any:
@@ -189,9 +206,23 @@ def _first_of_each(recs: Sequence[Mapping[str, Any]]) -> list[int] | None:
 # validation: by column (fast, exact JSON types) or record by record
 
 
+def _number_problems(values: Mapping[str, Any], where: str) -> list[Problem]:
+    """Numbers that do not fit the frame's columns: an int beyond int64, a
+    float that overflowed to infinity (``1e400``)."""
+    out = []
+    for key, value in values.items():
+        if type(value) is int and not -(2**63) <= value < 2**63:
+            out.append(Problem(f"{where}.{key}", value, "must fit in 64 bits"))
+        elif type(value) is float and not math.isfinite(value):
+            out.append(Problem(f"{where}.{key}", value, "must be finite"))
+    return out
+
+
 def _time_problems(rec: Mapping[str, Any], where: str) -> list[Problem]:
-    """Negative times of a record and its targets (no game or target time is < 0)."""
-    out = [
+    """Negative times of a record and its targets (no game or target time is
+    < 0), and numbers out of range (:func:`_number_problems`)."""
+    out = _number_problems(rec, where)
+    out += [
         Problem(f"{where}.{key}", rec[key], "must be >= 0 (a time, s)")
         for key in _TIME_FIELDS
         if isinstance(rec.get(key), (int, float)) and rec[key] < 0
@@ -201,6 +232,7 @@ def _time_problems(rec: Mapping[str, Any], where: str) -> list[Problem]:
         if not isinstance(t, Mapping):
             out.append(Problem(f"{where}.targets[{i}]", t, "must be a target record (a mapping)"))
             continue
+        out += _number_problems(t, f"{where}.targets[{i}]")
         for key, value in t.items():
             if key.startswith("t_") and type(value) in (int, float) and value < 0:
                 out.append(
@@ -469,3 +501,88 @@ def append_record(f: IO[str], record: Mapping[str, Any]) -> None:
     f.write(dumps_record(record) + "\n")
     f.flush()
     os.fsync(f.fileno())
+
+
+# --------------------------------------------------------------------------
+# quarantine: the bad lines moved aside, the rest kept
+
+
+@dataclasses.dataclass(frozen=True)
+class Quarantined:
+    """What :func:`quarantine_records` did.
+
+    Attributes
+    ----------
+    kept : int
+        The valid records left in the file.
+    lines : tuple of int
+        The 1-based numbers of the lines moved (in the original file).
+    bad : pathlib.Path
+        ``<file>.bad``, where they were appended (unchanged when none).
+    """
+
+    kept: int
+    lines: tuple[int, ...]
+    bad: Path
+
+
+def _bad_line(path: Any, line: str) -> bool:
+    """Whether one line, alone, is not a valid record (a torn line included)."""
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            _parse(path, "path", [line], _flags(line))
+    except (InvalidArgumentError, Warning):
+        return True
+    return False
+
+
+def quarantine_records(path: str | os.PathLike[str]) -> Quarantined:
+    """Move the lines of a records file that are not valid records to
+    ``<path>.bad`` (appended, with their line numbers) and keep the rest.
+
+    Each line is checked alone as :func:`read_record_dicts` checks it (JSON,
+    depth, no ``NaN``, the record's fields and types, no negative time); a
+    torn last line is moved too.  The file is replaced atomically by its
+    valid lines (in order, byte for byte), so a resumed sweep goes on and
+    replays only the games of the moved lines.
+
+    Parameters
+    ----------
+    path : str or path-like
+        A plain (not gzip) records file.
+
+    Returns
+    -------
+    Quarantined
+
+    Raises
+    ------
+    mpsensor.errors.InvalidArgumentError
+        Naming ``path`` for a missing or unreadable file.
+    """
+    text = _text(path, "path")
+    bad_path = Path(os.fspath(path) + ".bad")
+    keep, moved = [], []
+    with _no_gc():
+        for number, line in enumerate(text.splitlines(), start=1):
+            if not line.strip():
+                continue
+            if _bad_line(path, line):
+                moved.append((number, line))
+            else:
+                keep.append(line)
+    if moved:
+        from mpsensor.io.files import open_append
+
+        with open_append(bad_path) as f:
+            f.write("".join(f"{_dumps_bad(path, n, line)}\n" for n, line in moved))
+            f.flush()
+            os.fsync(f.fileno())
+        atomic_write_text(path, "".join(line + "\n" for line in keep))
+    return Quarantined(kept=len(keep), lines=tuple(n for n, _ in moved), bad=bad_path)
+
+
+def _dumps_bad(path: Any, number: int, line: str) -> str:
+    """A quarantined line as one JSON line: where it came from and its text."""
+    return json.dumps({"file": os.fspath(path), "line": number, "text": line})
