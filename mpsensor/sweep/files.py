@@ -9,6 +9,7 @@ import gzip
 import itertools
 import json
 import math
+import operator
 import os
 import re
 import warnings
@@ -20,7 +21,9 @@ from typing import IO, TYPE_CHECKING, Any
 from mpsensor._validation import fail
 from mpsensor.errors import InvalidArgumentError, Problem
 from mpsensor.io import atomic_write_text, to_jsonable
+from mpsensor.sim.outcomes import STAGE_RENAMES, TargetFate, TargetStage
 from mpsensor.sweep.records import (
+    _OLD_DERIVED,
     DURATION_FIELDS,
     GAME_RECORD_FIELDS,
     TARGET_FIELDS,
@@ -174,7 +177,7 @@ def _text(path: str | os.PathLike[str], name: str) -> str:
     except (OSError, EOFError, zlib.error) as exc:
         fail(name, f"cannot be read ({exc})", os.fspath(path))
     try:
-        return data.decode("utf-8")
+        return data.decode("utf-8").removeprefix("\ufeff")  # an editor's BOM
     except UnicodeDecodeError as exc:
         line = data.count(b"\n", 0, exc.start) + 1
         fail(name, f"cannot be read: line {line} is not UTF-8 ({exc.reason})", os.fspath(path))
@@ -233,12 +236,27 @@ def _time_problems(rec: Mapping[str, Any], where: str) -> list[Problem]:
             out.append(Problem(f"{where}.targets[{i}]", t, "must be a target record (a mapping)"))
             continue
         out += _number_problems(t, f"{where}.targets[{i}]")
+        out += _target_problems(t, f"{where}.targets[{i}]")
         for key, value in t.items():
             if key.startswith("t_") and type(value) in (int, float) and value < 0:
                 out.append(
                     Problem(f"{where}.targets[{i}].{key}", value, "must be >= 0 (a time, s)")
                 )
     return out
+
+
+def _target_problems(t: Mapping[str, Any], where: str) -> list[Problem]:
+    """The problems of one target record (:meth:`TargetRecord.from_dict`)."""
+    missing = sorted(_TARGET_REQUIRED - t.keys())
+    if missing:
+        return [Problem(where, t, f"must have the fields {', '.join(missing)}")]
+    try:
+        TargetRecord.from_dict(t)
+    except InvalidArgumentError as exc:
+        return [Problem(q.path.replace("target", where, 1), q.value, q.rule) for q in exc.problems]
+    except (TypeError, ValueError) as exc:  # pragma: no cover - named by the checks above
+        return [Problem(where, t, f"must be a target record ({exc})")]
+    return []
 
 
 def _check_each(recs: Sequence[Mapping[str, Any]], numbers: Sequence[int], path: Any) -> None:
@@ -280,6 +298,45 @@ def _kinds() -> dict[str, set[type] | None]:
 
 
 _KINDS = _kinds()
+
+
+def _target_kinds() -> tuple[frozenset[str], dict[str, tuple[set[type], Any]]]:
+    """(the required target fields, field -> (exact JSON types, default))."""
+    required, kinds = set(), {}
+    for f in dataclasses.fields(TargetRecord):
+        head = str(f.type).split("|")[0].strip()
+        allowed = _JSON_TYPES.get(head, {str}) | ({_NONE} if "None" in str(f.type) else set())
+        if f.default is dataclasses.MISSING:
+            required.add(f.name)
+        kinds[f.name] = (allowed, None if f.default is dataclasses.MISSING else f.default)
+    for name in (*DURATION_FIELDS, *_OLD_DERIVED):
+        kinds[name] = ({float, int, _NONE}, None)
+    return frozenset(required), kinds
+
+
+_TARGET_REQUIRED, _TARGET_KINDS = _target_kinds()
+#: The target fields holding a vocabulary's word (old stage names included).
+_TARGET_WORDS = {
+    "fate": {str(m) for m in TargetFate},
+    "stage": {str(m) for m in TargetStage} | set(STAGE_RENAMES),
+}
+
+
+def _targets_valid(targets: list[dict[str, Any]]) -> bool:
+    """Whether every target dict is a valid :class:`TargetRecord` (field by
+    field over all targets at once: exact JSON types, the required fields, no
+    unknown field, the fate and stage words)."""
+    for keys in set(map(frozenset, targets)):
+        if not _TARGET_REQUIRED <= keys <= _TARGET_KINDS.keys():
+            return False
+    for key, (allowed, default) in _TARGET_KINDS.items():
+        if not set(map(type, map(operator.methodcaller("get", key, default), targets))) <= allowed:
+            return False
+    return all(
+        set(map(operator.itemgetter(key), targets)) <= words for key, words in _TARGET_WORDS.items()
+    )
+
+
 #: The game's times (s): never negative.
 _TIME_FIELDS = tuple(k for k in _KINDS if k.startswith("t_") or k in ("end_time", "wall_time"))
 
@@ -304,7 +361,7 @@ def _columns(recs: Sequence[Mapping[str, Any]], negatives: bool) -> dict[str, li
         if values and min(values) < 0:
             return None
     targets = list(itertools.chain.from_iterable(filter(None, columns["targets"])))
-    if not set(map(type, targets)) <= {dict}:
+    if not set(map(type, targets)) <= {dict} or not _targets_valid(targets):
         return None
     if negatives:  # some value in the file is negative: is it a target's time?
         for t in targets:

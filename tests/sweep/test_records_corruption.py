@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import random
+import re
 import warnings
 from pathlib import Path
 
@@ -233,3 +234,48 @@ def test_quarantine_then_resume_goes_on(tmp_path, capsys):
         '{"targets": [1]}',
     ]
     assert len(load_records(out)) == 3
+
+
+@pytest.mark.parametrize(
+    ("edit", "expected"),
+    [
+        (lambda r: {**r, "targets": [1]}, "line 2.targets[0]: must be a target record"),
+        (lambda r: {**r, "targets": [{"t_entry": 0.0}]}, "line 2.targets[0]: must have the fields"),
+        (lambda r: {**r, "t_f": -1.0}, "line 2.t_f: must be >= 0"),
+        (lambda r: {**r, "seed": 2**70}, "line 2.seed: must fit in 64 bits"),
+        (lambda r: {**r, "n_sensors": "9"}, "line 2.n_sensors"),
+    ],
+)
+def test_each_hostile_value_names_its_line_and_field(edit, expected, tmp_path):
+    lines = _base_lines(3)
+    lines[1] = json.dumps(edit(json.loads(lines[1])))
+    path = tmp_path / "r.jsonl"
+    path.write_text("\n".join(lines) + "\n")
+    with pytest.raises(InvalidArgumentError, match=re.escape(expected)):
+        load_records(path)
+
+
+@pytest.mark.parametrize(
+    ("text", "expected"),
+    [
+        ('"deep": ' + "[" * 1000 + "]" * 1000, "line 2 is nested too deep"),
+        ('"t_f": NaN', "line 2 holds NaN"),
+        ('"t_f": 1e400', "line 2.t_f: must be finite"),
+        ('"t_f": 1' + "0" * 5000, "line 2 holds"),
+    ],
+)
+def test_each_hostile_token_names_its_line(text, expected, tmp_path):
+    lines = _base_lines(3)
+    lines[1] = lines[1][:-1] + ", " + text + "}"
+    path = tmp_path / "r.jsonl"
+    path.write_text("\n".join(lines) + "\n")
+    with pytest.raises(InvalidArgumentError, match=re.escape(expected)):
+        load_records(path)
+
+
+def test_a_bom_is_read_and_a_torn_last_line_warns(tmp_path):
+    lines = _base_lines(3)
+    path = tmp_path / "r.jsonl"
+    path.write_text("\ufeff" + "\n".join(lines) + "\n" + lines[0][:40], encoding="utf-8")
+    with pytest.warns(UserWarning, match="line 4 is truncated"):
+        assert len(load_records(path)) == 3

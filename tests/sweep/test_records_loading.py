@@ -52,10 +52,21 @@ def _write(path: Path, lines: list[str]) -> Path:
     return path
 
 
+#: A target record with an old key (``detect_time``) and the optional ones missing.
+_TARGET = {
+    "target": 0,
+    "fate": "captured",
+    "stage": "never_detected",
+    "speed": 0.1,
+    "t_entry": 0.0,
+    "detect_time": 1.0,
+}
+
+
 def test_missing_extra_and_old_keys_load_like_the_per_record_path(tmp_path):
     recs = [
         {"game_id": "a", "n_sensors": 9, "side": 10, "terminated": True, "t_max_used": 3.5},
-        {"game_id": "b", "radius": 2.5, "targets": [{"t_entry": 0.0, "detect_time": 1.0}]},
+        {"game_id": "b", "radius": 2.5, "targets": [_TARGET]},
         {
             "game_id": "c",
             "versions": {"numpy": "2.0", "casadi": None},
@@ -70,7 +81,7 @@ def test_missing_extra_and_old_keys_load_like_the_per_record_path(tmp_path):
     pd.testing.assert_frame_equal(df, _per_record(path), check_exact=True)
     assert list(df["game_id"]) == ["a", "b", "c", "d", "e"]
     assert int(df.loc[0, "n_sensors"]) == 9 and df.loc[4, "t_f"] == 0.0
-    assert df.loc[1, "targets"] == [{"t_entry": 0.0, "detect_time": 1.0}]
+    assert df.loc[1, "targets"] == [_TARGET]
     assert json.loads(df.loc[2, "versions"]) == {"casadi": None, "numpy": "2.0"}
     assert pd.isna(df.loc[4, "versions"]) and df.loc[3, "targets"] == []
     assert [r["game_id"] for r in read_record_dicts(path)] == ["a", "b", "c", "d", "e"]

@@ -1,0 +1,254 @@
+"""Sweeps that cannot lose records (issue 25): the main guard, failures counted,
+workers that die with their parent, Ctrl-C, a peer that is not Dask, and the
+same records on 1 and 2 workers."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import threading
+import time
+
+import psutil
+import pytest
+from conftest import ROOT
+
+from mpsensor.cli import main
+from mpsensor.errors import InvalidArgumentError
+from mpsensor.sweep import (
+    SweepSpec,
+    connect_dask,
+    load_sweep_spec,
+    read_record_dicts,
+    run_sweep,
+)
+
+SMOKE = ROOT / "problems" / "sweeps" / "smoke.toml"
+ENV = {**os.environ, "PYTHONPATH": str(ROOT)}
+
+
+def _strip(records):
+    drop = ("wall_time", "spec_hash")
+    return sorted(
+        ({k: v for k, v in r.items() if k not in drop} for r in records),
+        key=lambda r: r["game_id"],
+    )
+
+
+# --------------------------------------------------------------------------
+# the main guard
+
+
+_SCRIPT = """
+from mpsensor.sweep import load_sweep_spec, run_sweep
+
+spec = load_sweep_spec({spec!r})
+run_sweep(spec, out="records.jsonl", resume=False, workers=2, progress=False)
+print("returned")
+"""
+
+
+def test_an_unguarded_script_is_one_line_and_leaves_the_records(tmp_path):
+    records = tmp_path / "records.jsonl"
+    records.write_text('{"game_id": "kept"}\n')
+    script = tmp_path / "script.py"
+    script.write_text(_SCRIPT.format(spec=str(SMOKE)))
+    proc = subprocess.run(
+        [sys.executable, str(script)], cwd=tmp_path, env=ENV, capture_output=True, text=True
+    )
+    assert proc.returncode != 0 and "returned" not in proc.stdout
+    err = proc.stderr.strip().splitlines()
+    assert err[-1].startswith("mpsensor.sweep.pool.MainGuardError: ")
+    assert 'if __name__ == "__main__":' in err[-1] and 'executor="serial"' in err[-1]
+    assert proc.stderr.count("Traceback") == 1  # the parent's; no worker printed one
+    assert records.read_text() == '{"game_id": "kept"}\n'  # not truncated
+
+
+def test_a_guarded_script_runs(tmp_path):
+    script = tmp_path / "script.py"
+    lines = _SCRIPT.format(spec=str(SMOKE)).strip().splitlines()
+    guarded = [*lines[:2], 'if __name__ == "__main__":', *("    " + x for x in lines[2:])]
+    script.write_text("\n".join(guarded) + "\n")
+    proc = subprocess.run(
+        [sys.executable, str(script)], cwd=tmp_path, env=ENV, capture_output=True, text=True
+    )
+    assert proc.returncode == 0 and "returned" in proc.stdout, proc.stderr
+    assert len(read_record_dicts(tmp_path / "records.jsonl")) == 8
+
+
+# --------------------------------------------------------------------------
+# failures
+
+
+def test_failures_are_counted_and_all_failed_exits_1(tmp_path, capsys):
+    bad = SweepSpec(n_sensors=(9,), v_target=((0.1, 0.2),), v_pursuer_max=(0.15,), seeds=(0,))
+    with pytest.warns(RuntimeWarning, match=r"^1 of 1 games failed .*InvalidArgumentError"):
+        run_sweep(bad, executor="serial", out=tmp_path / "a.jsonl", progress=False)
+    spec = tmp_path / "bad.toml"
+    spec.write_text(SMOKE.read_text().replace("v_pursuer_max = 1.0", "v_pursuer_max = 0.15"))
+    code = main(["sweep", str(spec), "--out", str(tmp_path / "b.jsonl"), "--workers", "1"])
+    captured = capsys.readouterr()
+    assert code == 1 and "8 errors" in captured.out
+    assert "every game failed (8 of 8)" in captured.err and "8 of 8 games failed" in captured.err
+    assert "Traceback" not in captured.err
+
+
+# --------------------------------------------------------------------------
+# workers die with their parent; Ctrl-C
+
+
+def _session(pid: int) -> list[psutil.Process]:
+    """The live processes of the session led by ``pid`` (zombies excluded)."""
+    out = []
+    for p in psutil.process_iter(["pid", "status"]):
+        try:
+            if os.getsid(p.pid) == pid and p.info["status"] != psutil.STATUS_ZOMBIE:
+                out.append(p)
+        except (ProcessLookupError, PermissionError, psutil.Error):
+            continue
+    return out
+
+
+def _start_sweep(tmp_path, n: int):
+    spec = tmp_path / "long.toml"
+    spec.write_text(SMOKE.read_text().replace("seeds = [0, 1]", f"seeds = {{ count = {n} }}"))
+    out = tmp_path / "r.jsonl"
+    cmd = [sys.executable, "-m", "mpsensor.cli", "sweep", str(spec), "--out", str(out)]
+    proc = subprocess.Popen(
+        [*cmd, "--workers", "2", "--quiet"],
+        cwd=ROOT,
+        env=ENV,
+        start_new_session=True,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline:  # the pool is up: a record was written
+        if out.exists() and out.read_text().count("\n") >= 1:
+            break
+        time.sleep(0.05)
+    assert len(_session(proc.pid)) >= 3  # the sweep, 2 workers (+ the resource tracker)
+    return proc, out
+
+
+def _left_after(pid: int, seconds: float = 10.0) -> list[psutil.Process]:
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        left = _session(pid)
+        if not left:
+            return []
+        time.sleep(0.1)
+    return _session(pid)
+
+
+def _kill_and_count(tmp_path) -> int:
+    proc, out = _start_sweep(tmp_path, 20)
+    os.kill(proc.pid, signal.SIGKILL)  # the parent only, as the OOM killer would
+    proc.wait()
+    proc.stderr.close()
+    left = _left_after(proc.pid)
+    for p in left:  # clean up before failing
+        p.kill()
+    return len(left)
+
+
+def test_a_killed_sweep_leaves_no_process(tmp_path):
+    assert _kill_and_count(tmp_path) == 0
+
+
+@pytest.mark.slow
+def test_ten_killed_sweeps_leave_no_process(tmp_path):
+    counts = []
+    for i in range(10):
+        folder = tmp_path / str(i)
+        folder.mkdir()
+        counts.append(_kill_and_count(folder))
+    assert counts == [0] * 10
+
+
+def test_ctrl_c_is_one_line_exit_130_and_resumes(tmp_path):
+    proc, out = _start_sweep(tmp_path, 20)
+    os.killpg(proc.pid, signal.SIGINT)  # the terminal sends it to the whole group
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130
+    assert err.strip().count("\n") == 0 and "interrupted" in err and "Traceback" not in err, err
+    assert _left_after(proc.pid) == []
+    kept = read_record_dicts(out)
+    assert 1 <= len(kept) < 80
+
+
+# --------------------------------------------------------------------------
+# a peer that is not Dask; the timeout's bound
+
+
+def _server(mode: str):
+    srv = socket.socket()
+    srv.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+    srv.bind(("127.0.0.1", 0))
+    srv.listen()
+    held = []
+
+    def serve():
+        while True:
+            try:
+                conn, _ = srv.accept()
+            except OSError:
+                return
+            held.append(conn)
+            if mode == "http":
+                conn.recv(100)
+                conn.sendall(b"HTTP/1.1 200 OK\r\nContent-Length: 2\r\n\r\nok" * 20)
+            elif mode == "garbage":
+                conn.sendall(b"\xff" * 4096)
+            elif mode == "close":
+                conn.close()
+            # "silent": accept and never answer
+
+    threading.Thread(target=serve, daemon=True).start()
+    return srv, f"tcp://127.0.0.1:{srv.getsockname()[1]}"
+
+
+@pytest.mark.parametrize("mode", ["http", "garbage", "close", "silent"])
+def test_a_peer_that_is_not_dask_is_one_line(mode, tmp_path, capsys):
+    pytest.importorskip("distributed")
+    srv, address = _server(mode)
+    try:
+        t0 = time.perf_counter()
+        with pytest.raises(InvalidArgumentError) as info:
+            connect_dask(address, timeout=1.5)
+        assert time.perf_counter() - t0 < 10
+        assert info.value.argument == "scheduler" and "\n" not in str(info.value)
+        argv = ["sweep", str(SMOKE), "--out", str(tmp_path / "x.jsonl"), "--quiet"]
+        code = main([*argv, "--scheduler", address, "--connect-timeout", "1"])
+        err = capsys.readouterr().err
+        assert code == 2 and err.count("\n") == 1 and "--scheduler" in err
+        assert "Traceback" not in err and not (tmp_path / "x.jsonl").exists()
+    finally:
+        srv.close()
+
+
+@pytest.mark.parametrize("value", ["1e9", "301", "nan", "inf", "0", "-1"])
+def test_the_connect_timeout_is_bounded_and_named(value, tmp_path, capsys):
+    argv = ["sweep", str(SMOKE), "--out", str(tmp_path / "x.jsonl"), "--quiet"]
+    code = main([*argv, "--scheduler", "tcp://127.0.0.1:9", "--connect-timeout", value])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and "--connect-timeout" in err, err
+    with pytest.raises(InvalidArgumentError, match="^timeout: "):
+        connect_dask("tcp://127.0.0.1:9", timeout=float(value))
+
+
+# --------------------------------------------------------------------------
+# determinism
+
+
+def test_the_same_records_on_one_and_two_workers(tmp_path):
+    spec = load_sweep_spec(SMOKE)
+    one = run_sweep(spec, out=tmp_path / "1.jsonl", workers=1, progress=False)
+    two = run_sweep(spec, out=tmp_path / "2.jsonl", workers=2, progress=False)
+    assert _strip(one) == _strip(two)
+    assert [json.loads(x)["game_id"] for x in (tmp_path / "2.jsonl").read_text().splitlines()]
