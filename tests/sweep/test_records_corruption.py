@@ -279,3 +279,21 @@ def test_a_bom_is_read_and_a_torn_last_line_warns(tmp_path):
     path.write_text("\ufeff" + "\n".join(lines) + "\n" + lines[0][:40], encoding="utf-8")
     with pytest.warns(UserWarning, match="line 4 is truncated"):
         assert len(load_records(path)) == 3
+
+
+def test_sweep_quarantine_flag_moves_the_bad_lines_and_resumes(tmp_path, capsys, monkeypatch):
+    import mpsensor.sweep.run as run_mod
+
+    monkeypatch.setattr(run_mod, "_iter_results", lambda *args: iter(()))
+    monkeypatch.setattr(run_mod, "start_pool", lambda workers: _NoPool())
+    out = tmp_path / "r.jsonl"
+    lines = _base_lines(2)
+    out.write_text("\n".join([lines[0], "{oops", lines[1]]) + "\n")
+    argv = ["sweep", str(SMOKE), "--out", str(out), "--workers", "1"]
+    assert main(argv) == 2  # without the flag: the bad line blocks the resume, named
+    assert "line 2 is not a JSON record" in capsys.readouterr().err
+    assert main([*argv, "--quarantine"]) == 0
+    err = capsys.readouterr().err
+    assert "1 bad line(s) moved to" in err and "(lines 2)" in err
+    assert out.read_text().splitlines() == lines
+    assert json.loads((tmp_path / "r.jsonl.bad").read_text())["text"] == "{oops"
