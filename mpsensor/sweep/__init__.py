@@ -21,16 +21,11 @@ from mpsensor._lazy import lazy_namespace
 if TYPE_CHECKING:
     from mpsensor.scenario import TargetMotion
     from mpsensor.sim.outcomes import TargetFate, TargetStage
-    from mpsensor.sweep.files import (
-        Quarantined,
-        load_records,
-        quarantine_records,
-        read_record_dicts,
-        target_table,
-    )
+    from mpsensor.sweep.files import load_records, read_record_dicts, target_table
     from mpsensor.sweep.games import layout_coverage, make_game
     from mpsensor.sweep.params import PARAM_KEYS, GameParams, game_id
     from mpsensor.sweep.pool import MainGuardError
+    from mpsensor.sweep.quarantine import Quarantined, quarantine_records
     from mpsensor.sweep.records import (
         GAME_RECORD_FIELDS,
         GameRecord,
@@ -79,8 +74,8 @@ _LAZY = {
     "TargetStage": "mpsensor.sim.outcomes",
     "load_records": "mpsensor.sweep.files",
     "read_record_dicts": "mpsensor.sweep.files",
-    "quarantine_records": "mpsensor.sweep.files",
-    "Quarantined": "mpsensor.sweep.files",
+    "quarantine_records": "mpsensor.sweep.quarantine",
+    "Quarantined": "mpsensor.sweep.quarantine",
     "target_table": "mpsensor.sweep.files",
     "CellRow": "mpsensor.sweep.results",
     "ClaimVerdict": "mpsensor.sweep.results",
