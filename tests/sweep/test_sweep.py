@@ -581,7 +581,8 @@ def test_wrong_scheduler_is_one_line_exit_2_within_seconds(tmp_path, capsys):
 
 def test_failing_game_is_recorded(tmp_path):
     spec = SweepSpec(n_sensors=(9,), v_target=((0.1, 0.2),), v_pursuer_max=(0.15, 1.0), seeds=(0,))
-    recs = run_sweep(spec, executor="serial", out=tmp_path / "f.jsonl", progress=False)
+    with pytest.warns(RuntimeWarning, match="1 of 2 games failed"):
+        recs = run_sweep(spec, executor="serial", out=tmp_path / "f.jsonl", progress=False)
     assert len(recs) == 2 and len(read_record_dicts(tmp_path / "f.jsonl")) == 2
     bad = [r for r in recs if r["v_pursuer_max"] == 0.15][0]
     good = [r for r in recs if r["v_pursuer_max"] == 1.0][0]
@@ -601,7 +602,8 @@ class _BrokenExecutor(cf.Executor):
 
 def test_executor_failure_is_recorded(tmp_path):
     spec = SweepSpec(seeds=(0, 1))
-    recs = run_sweep(spec, executor=_BrokenExecutor(), out=tmp_path / "b.jsonl", progress=False)
+    with pytest.warns(RuntimeWarning, match="2 of 2 games failed"):
+        recs = run_sweep(spec, executor=_BrokenExecutor(), out=tmp_path / "b.jsonl", progress=False)
     assert [r["error"] for r in recs] == ["RuntimeError: worker died"] * 2
 
 
