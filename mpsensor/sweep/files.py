@@ -115,8 +115,9 @@ def _no_gc() -> Iterator[None]:
 
 #: A member's value that is a negative number (``"key": -1.5``).
 _NEGATIVE = re.compile(r":[ \t\r\n]*-")
-#: 19 digits in a row or a 3-digit exponent: maybe not an int64 / a finite float.
-_HUGE = re.compile(r"\d{19}|[eE][+-]?\d{3}")
+#: A number with a 19-digit integer part or a 3-digit exponent: maybe not an
+#: int64 or a finite float (the record is then checked value by value).
+_HUGE = re.compile(r"[:\[,][ \t]*-?(?:\d{19}|\d+(?:\.\d+)?[eE][+-]?\d{3})")
 
 
 def _parse(path: Any, name: str, lines: list[str], flags: tuple[bool, bool]):
@@ -324,15 +325,25 @@ def _targets_valid(targets: list[dict[str, Any]]) -> bool:
     """Whether every target dict is a valid :class:`TargetRecord` (field by
     field over all targets at once: exact JSON types, the required fields, no
     unknown field, the fate and stage words)."""
-    for keys in set(map(frozenset, targets)):
-        if not _TARGET_REQUIRED <= keys <= _TARGET_KINDS.keys():
+    if not targets:
+        return True
+    keysets = set(map(tuple, targets))  # the key orders (one, for a sweep's file)
+    for keys in keysets:
+        if not _TARGET_REQUIRED <= set(keys) <= _TARGET_KINDS.keys():
             return False
-    for key, (allowed, default) in _TARGET_KINDS.items():
-        if not set(map(type, map(operator.methodcaller("get", key, default), targets))) <= allowed:
+    if len(keysets) == 1:  # the common case: one C call per target, then transposed
+        names = keysets.pop()  # >= 5 names (the required ones)
+        columns = zip(*map(operator.itemgetter(*names), targets), strict=True)
+        values = dict(zip(names, columns, strict=True))
+    else:  # a missing optional field has its default (of an allowed type)
+        values = {
+            key: list(map(operator.methodcaller("get", key, default), targets))
+            for key, (_, default) in _TARGET_KINDS.items()
+        }
+    for key, column in values.items():
+        if not set(map(type, column)) <= _TARGET_KINDS[key][0]:
             return False
-    return all(
-        set(map(operator.itemgetter(key), targets)) <= words for key, words in _TARGET_WORDS.items()
-    )
+    return all(set(values[key]) <= words for key, words in _TARGET_WORDS.items())
 
 
 #: The game's times (s): never negative.
