@@ -91,12 +91,12 @@ def _read(path: str | os.PathLike[str], name: str) -> tuple[list[dict[str, Any]]
     text = _text(path, name)
     lines = text.splitlines()
     with _no_gc():
-        return _parse(path, name, lines, _flags(text))
+        return _parse(path, name, lines, _negatives(text))
 
 
-def _flags(text: str) -> tuple[bool, bool]:
-    """(a negative value, a number that may not fit a float64 / int64) in ``text``."""
-    return _NEGATIVE.search(text) is not None, _HUGE.search(text) is not None
+def _negatives(text: str) -> bool:
+    """Whether a member's value in ``text`` is a negative number."""
+    return _NEGATIVE.search(text) is not None
 
 
 @contextlib.contextmanager
@@ -115,12 +115,9 @@ def _no_gc() -> Iterator[None]:
 
 #: A member's value that is a negative number (``"key": -1.5``).
 _NEGATIVE = re.compile(r":[ \t\r\n]*-")
-#: A number with a 19-digit integer part or a 3-digit exponent: maybe not an
-#: int64 or a finite float (the record is then checked value by value).
-_HUGE = re.compile(r"[:\[,][ \t]*-?(?:\d{19}|\d+(?:\.\d+)?[eE][+-]?\d{3})")
 
 
-def _parse(path: Any, name: str, lines: list[str], flags: tuple[bool, bool]):
+def _parse(path: Any, name: str, lines: list[str], negatives: bool):
     recs, numbers = [], []
     for number, line in enumerate(lines, start=1):
         if not line.strip():
@@ -148,8 +145,7 @@ def _parse(path: Any, name: str, lines: list[str], flags: tuple[bool, bool]):
             fail(name, rule, os.fspath(path))
         recs.append(rec)
         numbers.append(number)
-    negatives, huge = flags
-    columns = None if huge else _columns(recs, negatives)
+    columns = _columns(recs, negatives)
     if columns is None:
         _check_each(recs, numbers, path)  # raises (or accepts what the fast check could not)
     keep = _first_of_each(recs)
@@ -321,6 +317,18 @@ _TARGET_WORDS = {
 }
 
 
+#: The numbers of a column the frame holds: within int64 (and so finite).
+_INT64 = (-(2**63), 2**63 - 1)
+
+
+def _in_range(column: Sequence[Any]) -> bool:
+    """Whether the numbers of a column (ints, floats, None) are within int64
+    (a float out of it, ``1e400`` = inf included, sends the records to the
+    record-by-record check, which refuses only ints and infinities)."""
+    nonzero = list(filter(None, column))  # None and 0 dropped (in range)
+    return not nonzero or (_INT64[0] <= min(nonzero) and max(nonzero) <= _INT64[1])
+
+
 def _targets_valid(targets: list[dict[str, Any]]) -> bool:
     """Whether every target dict is a valid :class:`TargetRecord` (field by
     field over all targets at once: exact JSON types, the required fields, no
@@ -341,7 +349,8 @@ def _targets_valid(targets: list[dict[str, Any]]) -> bool:
             for key, (_, default) in _TARGET_KINDS.items()
         }
     for key, column in values.items():
-        if not set(map(type, column)) <= _TARGET_KINDS[key][0]:
+        allowed = _TARGET_KINDS[key][0]
+        if not set(map(type, column)) <= allowed or (int in allowed and not _in_range(column)):
             return False
     return all(set(values[key]) <= words for key, words in _TARGET_WORDS.items())
 
@@ -364,6 +373,8 @@ def _columns(recs: Sequence[Mapping[str, Any]], negatives: bool) -> dict[str, li
     columns = {key: columns.get(key, []) for key in keys}
     for key, allowed in _KINDS.items():
         if allowed is not None and not set(map(type, columns[key])) <= allowed:
+            return None
+        if allowed is not None and int in allowed and not _in_range(columns[key]):
             return None
     for key in _TIME_FIELDS:
         values = [v for v in columns[key] if v is not None]

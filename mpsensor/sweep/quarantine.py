@@ -17,7 +17,7 @@ from typing import Any
 from mpsensor.errors import InvalidArgumentError
 from mpsensor.io import atomic_write_text
 from mpsensor.io.files import open_append
-from mpsensor.sweep.files import _flags, _no_gc, _parse, _text
+from mpsensor.sweep.files import _negatives, _no_gc, _parse, _text
 
 __all__ = ["Quarantined", "quarantine_records"]
 
@@ -46,7 +46,7 @@ def _bad_line(path: Any, line: str) -> bool:
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("error")
-            _parse(path, "path", [line], _flags(line))
+            _parse(path, "path", [line], _negatives(line))
     except (InvalidArgumentError, Warning):
         return True
     return False
