@@ -293,6 +293,8 @@ def _kinds() -> dict[str, set[type] | None]:
 
 
 _KINDS = _kinds()
+#: The number fields of a record (ints or floats).
+_NUMERIC_FIELDS = tuple(k for k, a in _KINDS.items() if a is not None and int in a)
 
 
 def _target_kinds() -> tuple[frozenset[str], dict[str, tuple[set[type], Any]]]:
@@ -321,12 +323,12 @@ _TARGET_WORDS = {
 _INT64 = (-(2**63), 2**63 - 1)
 
 
-def _in_range(column: Sequence[Any]) -> bool:
-    """Whether the numbers of a column (ints, floats, None) are within int64
-    (a float out of it, ``1e400`` = inf included, sends the records to the
-    record-by-record check, which refuses only ints and infinities)."""
-    nonzero = list(filter(None, column))  # None and 0 dropped (in range)
-    return not nonzero or (_INT64[0] <= min(nonzero) and max(nonzero) <= _INT64[1])
+def _in_range(values: Iterable[Any]) -> bool:
+    """Whether numbers (ints, floats, None) are all within int64, tested in one
+    pass by the sum of their magnitudes (a large sum, or ``1e400`` = inf,
+    sends the records to the record-by-record check, which refuses only ints
+    beyond int64 and infinities)."""
+    return sum(map(abs, filter(None, values))) <= _INT64[1]
 
 
 def _targets_valid(targets: list[dict[str, Any]]) -> bool:
@@ -374,8 +376,8 @@ def _columns(recs: Sequence[Mapping[str, Any]], negatives: bool) -> dict[str, li
     for key, allowed in _KINDS.items():
         if allowed is not None and not set(map(type, columns[key])) <= allowed:
             return None
-        if allowed is not None and int in allowed and not _in_range(columns[key]):
-            return None
+    if not _in_range(itertools.chain.from_iterable(columns[k] for k in _NUMERIC_FIELDS)):
+        return None
     for key in _TIME_FIELDS:
         values = [v for v in columns[key] if v is not None]
         if values and min(values) < 0:
