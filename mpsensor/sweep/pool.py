@@ -9,7 +9,7 @@ Three guarantees of :func:`~mpsensor.sweep.run_sweep`'s default executor:
   the worker at once (status :data:`REIMPORT_EXIT`, no traceback, no file
   touched) and :func:`start_pool` waits for one worker to start before the
   records file is touched, so the parent raises one line
-  (:class:`MainGuardError`) and the file is left as it was.
+  (:class:`~mpsensor.sweep.MainGuardError`) and the file is left as it was.
 - **Workers die with their parent.** Each worker asks the kernel to kill it
   when its parent dies (Linux ``PR_SET_PDEATHSIG``) and watches its parent's
   pid (every other system): a ``SIGKILL`` of the sweep leaves no worker, and
@@ -39,7 +39,7 @@ __all__ = ["REIMPORT_EXIT", "MainGuardError", "refuse_in_spawned_child", "start_
 #: The exit status of a worker that re-imported an unguarded script.
 REIMPORT_EXIT = 87
 
-#: The one line of :class:`MainGuardError`.
+#: The one line of :class:`~mpsensor.sweep.MainGuardError`.
 GUARD_RULE = (
     "the worker processes re-ran the script that called run_sweep: put the call under"
     ' `if __name__ == "__main__":` (or use executor="serial"); the records file was not touched'

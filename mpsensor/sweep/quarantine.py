@@ -1,6 +1,6 @@
 """Quarantine of a records file: its bad lines moved to ``<file>.bad``, the rest kept.
 
-``mpsensor sweep --quarantine`` calls :func:`quarantine_records` before it
+``mpsensor sweep --quarantine`` calls :func:`~mpsensor.sweep.quarantine_records` before it
 resumes: a garbage line in the middle of a records file no longer blocks the
 resume (the only way on was ``--no-resume``, which empties the file).
 """
@@ -24,7 +24,7 @@ __all__ = ["Quarantined", "quarantine_records"]
 
 @dataclasses.dataclass(frozen=True)
 class Quarantined:
-    """What :func:`quarantine_records` did.
+    """What :func:`~mpsensor.sweep.quarantine_records` did.
 
     Attributes
     ----------
@@ -56,7 +56,7 @@ def quarantine_records(path: str | os.PathLike[str]) -> Quarantined:
     """Move the lines of a records file that are not valid records to
     ``<path>.bad`` (appended, with their line numbers) and keep the rest.
 
-    Each line is checked alone as :func:`read_record_dicts` checks it (JSON,
+    Each line is checked alone as :func:`~mpsensor.sweep.read_record_dicts` checks it (JSON,
     depth, no ``NaN``, the record's fields and types, no negative time); a
     torn last line is moved too.  The file is replaced atomically by its
     valid lines (in order, byte for byte), so a resumed sweep goes on and

@@ -1,6 +1,6 @@
 """The Dask side of a sweep: a bounded connection to a scheduler and a local cluster.
 
-:func:`connect_dask` first shakes hands with the peer itself, under one
+:func:`~mpsensor.sweep.connect_dask` first shakes hands with the peer itself, under one
 deadline (``distributed.Client`` waits for the peer's handshake without
 one: a TCP server that accepts and stays silent would hang it), then
 connects; every failure of a peer that is not a Dask scheduler (silence,

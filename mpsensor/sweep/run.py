@@ -341,7 +341,7 @@ def run_sweep(
             run_sweep(spec, out="runs/study.jsonl", workers=2)
 
     Without the guard the workers stop at once and ``run_sweep`` raises
-    :class:`~mpsensor.sweep.pool.MainGuardError` (one line) before ``out``
+    :class:`~mpsensor.sweep.MainGuardError` (one line) before ``out``
     is touched.  The records file is opened, emptied (``resume=False``) or
     rewritten only by this process, after the pool started.  Workers ignore
     ``SIGINT`` and die with this process (a killed sweep leaves no worker);
@@ -385,8 +385,8 @@ def run_sweep(
     ------
     mpsensor.errors.InvalidArgumentError
         For a bad ``spec``, ``executor`` or ``workers``, or a records file
-        ``out`` that does not read (:func:`read_record_dicts`).
-    mpsensor.sweep.pool.MainGuardError
+        ``out`` that does not read (:func:`~mpsensor.sweep.read_record_dicts`).
+    mpsensor.sweep.MainGuardError
         The default pool was started from a script without the main guard.
     """
     refuse_in_spawned_child()  # an unguarded script re-run by a worker: exit now
