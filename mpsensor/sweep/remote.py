@@ -141,3 +141,24 @@ def local_cluster(workers: int) -> tuple[Any, Any]:
             n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
         )
     return distributed.Client(cluster), cluster
+
+
+def start_dask(workers: int | None) -> tuple[Any, Any]:
+    """(client, owned cluster or None) of ``executor="dask"``, started before a
+    records file is touched.
+
+    Raises
+    ------
+    RuntimeError
+        One line when the LocalCluster does not start (its first cause, and
+        the main-guard hint: its workers are spawned processes too).
+    """
+    try:
+        return dask_client("dask", workers)
+    except Exception as exc:
+        cause = exc.__cause__ or exc
+        raise RuntimeError(
+            f"the Dask LocalCluster did not start ({_reason(cause)}); when run_sweep is"
+            ' called from a script, the call must be under `if __name__ == "__main__":`'
+            " (the workers re-import the script); the records file was not touched"
+        ) from None

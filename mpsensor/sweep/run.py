@@ -40,7 +40,7 @@ from mpsensor.sweep.params import GameParams
 from mpsensor.sweep.pool import refuse_in_spawned_child, start_pool, stop_pool, submit
 from mpsensor.sweep.provenance import provenance, spec_hash
 from mpsensor.sweep.records import RESULT_FIELDS, GameRecord, TargetRecord
-from mpsensor.sweep.remote import connect_dask, dask_client
+from mpsensor.sweep.remote import connect_dask, dask_client, start_dask
 from mpsensor.sweep.spec import SweepSpec
 
 __all__ = ["connect_dask", "play_game", "run_sweep", "target_records"]
@@ -411,9 +411,11 @@ def run_sweep(
     done = _done(path, resume)
     pending = [g for g in games if g.game_id not in done]
     pending.sort(key=_cost, reverse=True)  # longest first: a short tail on the pool
-    own = None
-    if executor is None and pending:  # started before the file is touched
+    own = cluster = None  # a pool or a Dask cluster of this call: started before
+    if executor is None and pending:  # the file is touched
         own = start_pool(workers or os.cpu_count() or 1)
+    elif executor == "dask" and pending:
+        executor, cluster = start_dask(workers)
     bar = tqdm(
         total=len(pending),
         unit="game",
@@ -438,6 +440,9 @@ def run_sweep(
         raise
     finally:
         bar.close()
+        if cluster is not None:
+            executor.close()
+            cluster.close()
     if own is not None:
         own.shutdown(cancel_futures=True)
     _say_failures(new)

@@ -68,6 +68,24 @@ def test_an_unguarded_script_is_one_line_and_leaves_the_records(tmp_path):
     assert records.read_text() == '{"game_id": "kept"}\n'  # not truncated
 
 
+@pytest.mark.slow
+def test_an_unguarded_script_on_a_dask_local_cluster_leaves_the_records(tmp_path):
+    pytest.importorskip("distributed")
+    records = tmp_path / "records.jsonl"
+    records.write_text('{"game_id": "kept"}\n')
+    script = tmp_path / "script.py"
+    body = _SCRIPT.format(spec=str(SMOKE)).replace("progress=False", 'executor="dask"')
+    script.write_text(body)
+    proc = subprocess.run(
+        [sys.executable, str(script)], cwd=tmp_path, env=ENV, capture_output=True, text=True
+    )
+    assert proc.returncode != 0 and proc.stderr.count("Traceback") == 1
+    last = proc.stderr.strip().splitlines()[-1]
+    assert last.startswith("RuntimeError: the Dask LocalCluster did not start")
+    assert 'if __name__ == "__main__":' in last
+    assert records.read_text() == '{"game_id": "kept"}\n'
+
+
 def test_a_guarded_script_runs(tmp_path):
     script = tmp_path / "script.py"
     lines = _SCRIPT.format(spec=str(SMOKE)).strip().splitlines()
