@@ -114,7 +114,11 @@ def _sigint_ignored() -> Iterator[None]:
 
 
 def submit(pool: cf.Executor, fn, *args) -> cf.Future:
-    """``pool.submit(fn, *args)`` with SIGINT ignored while it may spawn a worker."""
+    """``pool.submit(fn, *args)`` with SIGINT ignored while it may spawn a
+    worker (a process pool not yet full; a Ctrl-C is never lost later)."""
+    procs = getattr(pool, "_processes", None)
+    if procs is None or len(procs) >= getattr(pool, "_max_workers", 0):
+        return pool.submit(fn, *args)
     with _sigint_ignored():
         return pool.submit(fn, *args)
 
