@@ -24,11 +24,14 @@ if TYPE_CHECKING:
     from mpsensor.sweep.files import load_records, read_record_dicts, target_table
     from mpsensor.sweep.games import layout_coverage, make_game
     from mpsensor.sweep.params import PARAM_KEYS, GameParams, game_id
+    from mpsensor.sweep.pool import MainGuardError
+    from mpsensor.sweep.quarantine import Quarantined, quarantine_records
     from mpsensor.sweep.records import (
         GAME_RECORD_FIELDS,
         GameRecord,
         TargetRecord,
     )
+    from mpsensor.sweep.remote import connect_dask
     from mpsensor.sweep.reporting import report
     from mpsensor.sweep.results import (
         CellRow,
@@ -40,7 +43,7 @@ if TYPE_CHECKING:
         SweepSummary,
         TEllRow,
     )
-    from mpsensor.sweep.run import connect_dask, play_game, run_sweep, target_records
+    from mpsensor.sweep.run import play_game, run_sweep, target_records
     from mpsensor.sweep.spec import (
         GRID_KEYS,
         SensorLayout,
@@ -71,6 +74,8 @@ _LAZY = {
     "TargetStage": "mpsensor.sim.outcomes",
     "load_records": "mpsensor.sweep.files",
     "read_record_dicts": "mpsensor.sweep.files",
+    "quarantine_records": "mpsensor.sweep.quarantine",
+    "Quarantined": "mpsensor.sweep.quarantine",
     "target_table": "mpsensor.sweep.files",
     "CellRow": "mpsensor.sweep.results",
     "ClaimVerdict": "mpsensor.sweep.results",
@@ -80,7 +85,8 @@ _LAZY = {
     "SweepReport": "mpsensor.sweep.results",
     "SweepSummary": "mpsensor.sweep.results",
     "TEllRow": "mpsensor.sweep.results",
-    "connect_dask": "mpsensor.sweep.run",
+    "connect_dask": "mpsensor.sweep.remote",
+    "MainGuardError": "mpsensor.sweep.pool",
     "play_game": "mpsensor.sweep.run",
     "run_sweep": "mpsensor.sweep.run",
     "target_records": "mpsensor.sweep.run",
@@ -97,8 +103,10 @@ __all__ = [
     "GRID_KEYS",
     "GameParams",
     "GameRecord",
+    "MainGuardError",
     "PARAM_KEYS",
     "PhaseRow",
+    "Quarantined",
     "SensorLayout",
     "StepRow",
     "SweepReport",
@@ -118,6 +126,7 @@ __all__ = [
     "load_sweep_spec",
     "make_game",
     "play_game",
+    "quarantine_records",
     "read_record_dicts",
     "report",
     "run_sweep",

@@ -8,6 +8,8 @@ import gc
 import gzip
 import itertools
 import json
+import math
+import operator
 import os
 import re
 import warnings
@@ -19,7 +21,9 @@ from typing import IO, TYPE_CHECKING, Any
 from mpsensor._validation import fail
 from mpsensor.errors import InvalidArgumentError, Problem
 from mpsensor.io import atomic_write_text, to_jsonable
+from mpsensor.sim.outcomes import STAGE_RENAMES, TargetFate, TargetStage
 from mpsensor.sweep.records import (
+    _OLD_DERIVED,
     DURATION_FIELDS,
     GAME_RECORD_FIELDS,
     TARGET_FIELDS,
@@ -87,7 +91,12 @@ def _read(path: str | os.PathLike[str], name: str) -> tuple[list[dict[str, Any]]
     text = _text(path, name)
     lines = text.splitlines()
     with _no_gc():
-        return _parse(path, name, lines, _NEGATIVE.search(text) is not None)
+        return _parse(path, name, lines, _negatives(text))
+
+
+def _negatives(text: str) -> bool:
+    """Whether a member's value in ``text`` is a negative number."""
+    return _NEGATIVE.search(text) is not None
 
 
 @contextlib.contextmanager
@@ -156,11 +165,17 @@ def _text(path: str | os.PathLike[str], name: str) -> str:
         fail(name, f"{what} (mpsensor sweep writes one)", os.fspath(path))
     try:
         if p.suffix == ".gz":  # a compressed archive of a study's records
-            with gzip.open(p, "rt", encoding="utf-8") as f:
-                return f.read()
-        return p.read_text(encoding="utf-8")
-    except (OSError, EOFError, UnicodeDecodeError, zlib.error) as exc:
+            with gzip.open(p, "rb") as f:
+                data = f.read()
+        else:
+            data = p.read_bytes()
+    except (OSError, EOFError, zlib.error) as exc:
         fail(name, f"cannot be read ({exc})", os.fspath(path))
+    try:
+        return data.decode("utf-8").removeprefix("\ufeff")  # an editor's BOM
+    except UnicodeDecodeError as exc:
+        line = data.count(b"\n", 0, exc.start) + 1
+        fail(name, f"cannot be read: line {line} is not UTF-8 ({exc.reason})", os.fspath(path))
 
 
 def _no_constant(text: str) -> Any:
@@ -189,9 +204,23 @@ def _first_of_each(recs: Sequence[Mapping[str, Any]]) -> list[int] | None:
 # validation: by column (fast, exact JSON types) or record by record
 
 
+def _number_problems(values: Mapping[str, Any], where: str) -> list[Problem]:
+    """Numbers that do not fit the frame's columns: an int beyond int64, a
+    float that overflowed to infinity (``1e400``)."""
+    out = []
+    for key, value in values.items():
+        if type(value) is int and not -(2**63) <= value < 2**63:
+            out.append(Problem(f"{where}.{key}", value, "must fit in 64 bits"))
+        elif type(value) is float and not math.isfinite(value):
+            out.append(Problem(f"{where}.{key}", value, "must be finite"))
+    return out
+
+
 def _time_problems(rec: Mapping[str, Any], where: str) -> list[Problem]:
-    """Negative times of a record and its targets (no game or target time is < 0)."""
-    out = [
+    """Negative times of a record and its targets (no game or target time is
+    < 0), and numbers out of range (:func:`_number_problems`)."""
+    out = _number_problems(rec, where)
+    out += [
         Problem(f"{where}.{key}", rec[key], "must be >= 0 (a time, s)")
         for key in _TIME_FIELDS
         if isinstance(rec.get(key), (int, float)) and rec[key] < 0
@@ -201,12 +230,28 @@ def _time_problems(rec: Mapping[str, Any], where: str) -> list[Problem]:
         if not isinstance(t, Mapping):
             out.append(Problem(f"{where}.targets[{i}]", t, "must be a target record (a mapping)"))
             continue
+        out += _number_problems(t, f"{where}.targets[{i}]")
+        out += _target_problems(t, f"{where}.targets[{i}]")
         for key, value in t.items():
             if key.startswith("t_") and type(value) in (int, float) and value < 0:
                 out.append(
                     Problem(f"{where}.targets[{i}].{key}", value, "must be >= 0 (a time, s)")
                 )
     return out
+
+
+def _target_problems(t: Mapping[str, Any], where: str) -> list[Problem]:
+    """The problems of one target record (:meth:`TargetRecord.from_dict`)."""
+    missing = sorted(_TARGET_REQUIRED - t.keys())
+    if missing:
+        return [Problem(where, t, f"must have the fields {', '.join(missing)}")]
+    try:
+        TargetRecord.from_dict(t)
+    except InvalidArgumentError as exc:
+        return [Problem(q.path.replace("target", where, 1), q.value, q.rule) for q in exc.problems]
+    except (TypeError, ValueError) as exc:  # pragma: no cover - named by the checks above
+        return [Problem(where, t, f"must be a target record ({exc})")]
+    return []
 
 
 def _check_each(recs: Sequence[Mapping[str, Any]], numbers: Sequence[int], path: Any) -> None:
@@ -248,6 +293,70 @@ def _kinds() -> dict[str, set[type] | None]:
 
 
 _KINDS = _kinds()
+#: The number fields of a record (ints or floats).
+_NUMERIC_FIELDS = tuple(k for k, a in _KINDS.items() if a is not None and int in a)
+
+
+def _target_kinds() -> tuple[frozenset[str], dict[str, tuple[set[type], Any]]]:
+    """(the required target fields, field -> (exact JSON types, default))."""
+    required, kinds = set(), {}
+    for f in dataclasses.fields(TargetRecord):
+        head = str(f.type).split("|")[0].strip()
+        allowed = _JSON_TYPES.get(head, {str}) | ({_NONE} if "None" in str(f.type) else set())
+        if f.default is dataclasses.MISSING:
+            required.add(f.name)
+        kinds[f.name] = (allowed, None if f.default is dataclasses.MISSING else f.default)
+    for name in (*DURATION_FIELDS, *_OLD_DERIVED):
+        kinds[name] = ({float, int, _NONE}, None)
+    return frozenset(required), kinds
+
+
+_TARGET_REQUIRED, _TARGET_KINDS = _target_kinds()
+#: The target fields holding a vocabulary's word (old stage names included).
+_TARGET_WORDS = {
+    "fate": {str(m) for m in TargetFate},
+    "stage": {str(m) for m in TargetStage} | set(STAGE_RENAMES),
+}
+
+
+#: The numbers of a column the frame holds: within int64 (and so finite).
+_INT64 = (-(2**63), 2**63 - 1)
+
+
+def _in_range(values: Iterable[Any]) -> bool:
+    """Whether numbers (ints, floats, None) are all within int64, tested in one
+    pass by the sum of their magnitudes (a large sum, or ``1e400`` = inf,
+    sends the records to the record-by-record check, which refuses only ints
+    beyond int64 and infinities)."""
+    return sum(map(abs, filter(None, values))) <= _INT64[1]
+
+
+def _targets_valid(targets: list[dict[str, Any]]) -> bool:
+    """Whether every target dict is a valid :class:`TargetRecord` (field by
+    field over all targets at once: exact JSON types, the required fields, no
+    unknown field, the fate and stage words)."""
+    if not targets:
+        return True
+    keysets = set(map(tuple, targets))  # the key orders (one, for a sweep's file)
+    for keys in keysets:
+        if not _TARGET_REQUIRED <= set(keys) <= _TARGET_KINDS.keys():
+            return False
+    if len(keysets) == 1:  # the common case: one C call per target, then transposed
+        names = keysets.pop()  # >= 5 names (the required ones)
+        columns = zip(*map(operator.itemgetter(*names), targets), strict=True)
+        values = dict(zip(names, columns, strict=True))
+    else:  # a missing optional field has its default (of an allowed type)
+        values = {
+            key: list(map(operator.methodcaller("get", key, default), targets))
+            for key, (_, default) in _TARGET_KINDS.items()
+        }
+    for key, column in values.items():
+        allowed = _TARGET_KINDS[key][0]
+        if not set(map(type, column)) <= allowed or (int in allowed and not _in_range(column)):
+            return False
+    return all(set(values[key]) <= words for key, words in _TARGET_WORDS.items())
+
+
 #: The game's times (s): never negative.
 _TIME_FIELDS = tuple(k for k in _KINDS if k.startswith("t_") or k in ("end_time", "wall_time"))
 
@@ -267,12 +376,14 @@ def _columns(recs: Sequence[Mapping[str, Any]], negatives: bool) -> dict[str, li
     for key, allowed in _KINDS.items():
         if allowed is not None and not set(map(type, columns[key])) <= allowed:
             return None
+    if not _in_range(itertools.chain.from_iterable(columns[k] for k in _NUMERIC_FIELDS)):
+        return None
     for key in _TIME_FIELDS:
         values = [v for v in columns[key] if v is not None]
         if values and min(values) < 0:
             return None
     targets = list(itertools.chain.from_iterable(filter(None, columns["targets"])))
-    if not set(map(type, targets)) <= {dict}:
+    if not set(map(type, targets)) <= {dict} or not _targets_valid(targets):
         return None
     if negatives:  # some value in the file is negative: is it a target's time?
         for t in targets:
