@@ -14,10 +14,17 @@ Actions
     exactly the game of :func:`mpsensor.simulate` and ``mpsensor run``,
     event for event (:class:`~mpsensor.envs.agents.PaperPolicyAgent`).
     ``{"mode": 1, "waypoint": [x, y]}`` holds the sensor: it goes to the
-    waypoint (clipped to S; the nearest point of the free space if it is in
-    an obstacle) along the obstacle-free shortest path at ``v_max``
+    waypoint (the nearest point of the free space if it is in an obstacle)
+    along the obstacle-free shortest path at ``v_max``
     (:class:`~mpsensor.envs.held.HeldSensors`, the game's hook, says what a
     held sensor may do).  A missing agent's action is mode 0.
+    **Out-of-range waypoints are clipped, never refused**: a finite waypoint
+    outside the action space's ``[0, L]^2`` goes to its nearest point of
+    ``[0, L]^2`` (each coordinate clipped), and ``infos[agent]["clipped"]``
+    is True at that step (False otherwise, and for mode 0); a non-finite or
+    misshapen waypoint is an error.  ``flatten=True``
+    (:mod:`mpsensor.envs.flat`) makes every observation and action a
+    ``Box``, with the same values and rules.
 
 End
     ``terminated``: the game's own end (every target captured or gone, after
@@ -33,7 +40,9 @@ Seeding
     seed draws the next game's seed from that generator.  The first
     ``reset()`` without a seed plays the scenario's own ``seed`` (so that
     the environment reproduces ``mpsensor run``), not an entropy seed as
-    Gymnasium's default would.
+    Gymnasium's default would.  ``random_targets=True`` (or
+    ``reset(options={"random_targets": True})``) draws the targets anew from
+    the game's seed (:mod:`mpsensor.envs.drawn`).
 
 Evaders
     ``evaders="agents"`` (:class:`~mpsensor.envs.evaders.EvaderControl`) adds
@@ -62,6 +71,7 @@ from mpsensor._validation import (
     check_rng,
     fail,
 )
+from mpsensor.envs.drawn import draw_targets, pinned_config, targets_rng
 from mpsensor.envs.evaders import (
     KEEP_TOL,
     EvaderControl,
@@ -74,7 +84,9 @@ from mpsensor.envs.evaders import (
     evader_rewards,
     target_gone,
 )
+from mpsensor.envs.flat import EVADER_KEYS, SENSOR_KEYS, FlatLayout, flat_action, flat_action_space
 from mpsensor.envs.held import HeldSensors
+from mpsensor.envs.render import render_game
 from mpsensor.envs.spaces import (
     ActionMode,
     RewardWeights,
@@ -88,7 +100,7 @@ from mpsensor.io import load_scenario
 from mpsensor.scenario import MAX_GAME_STEPS, GameConfig, Scenario
 from mpsensor.sim.network import association_settings
 from mpsensor.sim.outcomes import GameEnd
-from mpsensor.sim.records import EventKind, SensorMode, SimulationResult
+from mpsensor.sim.records import EventKind, SimulationResult
 from mpsensor.sim.state import GameState
 from mpsensor.sim.steering import steer_target
 from mpsensor.sim.stepping import GameRun
@@ -133,6 +145,8 @@ class SensorNetworkEnv(ParallelEnv):
         render_pixels: int = 400,
         evaders: EvaderControl | str = EvaderControl.MOTION,
         evader_radius: float | None = None,
+        flatten: bool = False,
+        random_targets: bool = False,
     ) -> None:
         check_instance("scenario", scenario, Scenario)
         config = GameConfig.from_scenario(scenario) if config is None else config
@@ -176,11 +190,20 @@ class SensorNetworkEnv(ParallelEnv):
         self.evaders = check_choice("evaders", evaders, EvaderControl)
         self.evader_settings = self._evader_team(evader_radius)
         self.state_space = state_space(n, scenario.n_targets, side, t_max)
+        self.random_targets = _flag("random_targets", random_targets)
+        self.flatten = _flag("flatten", flatten)
+        self._flat: dict[str, FlatLayout] = {}
+        if self.flatten:  # module mpsensor.envs.flat
+            for a in self.possible_agents:
+                keys = EVADER_KEYS if a in self._evader else SENSOR_KEYS
+                self._flat[a] = FlatLayout.of(self.observation_spaces[a], keys)
+                self.observation_spaces[a] = self._flat[a].space
+                if a in self._index:
+                    self.action_spaces[a] = flat_action_space(side)
         self._rng: np.random.Generator | None = None
         self._run: GameRun | None = None
         self._held = HeldSensors()
         self._trail: list[np.ndarray] = []
-        self._figure: Any = None
 
     def _evader_team(self, radius: float | None) -> EvaderSettings | None:
         """The evader agents and their spaces (with ``evaders="agents"``)."""
@@ -232,7 +255,9 @@ class SensorNetworkEnv(ParallelEnv):
         seed : int, optional
             The game's seed (module docstring, Seeding).
         options : dict, optional
-            Accepted for the API; no option is read.
+            ``{"random_targets": bool}`` draws this game's targets anew, or
+            not, whatever :func:`parallel_env`'s ``random_targets`` says
+            (:mod:`mpsensor.envs.drawn`); no other key is read.
         """
         if seed is not None:
             self._rng = check_rng("seed", seed)
@@ -243,8 +268,13 @@ class SensorNetworkEnv(ParallelEnv):
         else:
             game_seed = int(self._rng.integers(0, 2**31 - 1))
         config = dataclasses.replace(self.config, seed=game_seed)
+        scenario = self.scenario
+        draw = (options or {}).get("random_targets", self.random_targets)
+        if _flag("options['random_targets']", draw) and scenario.n_targets:
+            config = pinned_config(scenario, config)
+            scenario = draw_targets(scenario, config, targets_rng(game_seed))
         self._held = HeldSensors()
-        self._run = GameRun(self.scenario, config, hooks=self._held)
+        self._run = GameRun(scenario, config, hooks=self._held)
         self.agents = list(self.possible_agents)
         self._trail = [self._positions()]
         g = self._run.state
@@ -296,7 +326,7 @@ class SensorNetworkEnv(ParallelEnv):
         trunc = {a: done and not ended for a in self.agents}
         infos: dict[str, dict] = {a: {"time": run.time} for a in self.agents}
         for a, info in infos.items():
-            info.update(steers[a] if a in steers else {"command": commands[a]})
+            info.update(steers[a] if a in steers else commands[a])
         for a, j in evaders:
             term[a] = term[a] or target_gone(g, j)
             trunc[a] = trunc[a] and not term[a]
@@ -336,6 +366,8 @@ class SensorNetworkEnv(ParallelEnv):
         if self.evader_settings is not None:
             radius = self.evader_settings.radius
             obs.update({a: evader_observation(g, j, radius) for a, j in self._evaders()})
+        if self._flat:
+            return {a: self._flat[a].flatten(o) for a, o in obs.items()}
         return obs
 
     def _steer(self, g: GameState, agent: str, target: int, action: Any) -> dict[str, Any]:
@@ -352,10 +384,13 @@ class SensorNetworkEnv(ParallelEnv):
                 steered = steer_target(g, target, heading, speed)
         return {"steered": steered, "clipped": clipped, "heading": heading, "speed": speed}
 
-    def _apply(self, g: GameState, agent: str, i: int, action: Any) -> str:
-        """One agent's action now; what was done (``"policy"``, ``"waypoint"``,
-        ``"no path"``)."""
+    def _apply(self, g: GameState, agent: str, i: int, action: Any) -> dict[str, Any]:
+        """One agent's action now; its infos: what was done (``"command"``:
+        ``"policy"``, ``"waypoint"``, ``"no path"``) and whether the waypoint
+        was outside S (``"clipped"``; module docstring, Actions)."""
         mode, goal = ActionMode.POLICY, None
+        if action is not None and self._flat:
+            action = flat_action(agent, action)
         if action is not None:
             if not isinstance(action, Mapping) or "mode" not in action:
                 fail(f"actions[{agent!r}]", 'must be a dict with "mode" (and "waypoint")', action)
@@ -378,10 +413,10 @@ class SensorNetworkEnv(ParallelEnv):
                     )
         if mode is ActionMode.POLICY:
             self._held.release(g, i)
-            return "policy"
-        side = self.scenario.side
-        goal = np.clip(goal, 0.0, side)
-        return "waypoint" if self._held.command(g, i, goal) else "no path"
+            return {"command": "policy", "clipped": False}
+        inside = np.clip(goal, 0.0, self.scenario.side)
+        done = "waypoint" if self._held.command(g, i, inside) else "no path"
+        return {"command": done, "clipped": bool(np.any(inside != goal))}
 
     def _rewards(self, g: GameState, first: int, elapsed: float) -> dict[str, float]:
         w = self.rewards
@@ -417,60 +452,23 @@ class SensorNetworkEnv(ParallelEnv):
 
     def render(self) -> np.ndarray | None:
         """An ``(H, W, 3)`` ``uint8`` image of the game now (``render_mode="rgb_array"``:
-        the workspace, the footprints coloured by mode, the paths so far, the track
-        estimates and, as crosses, the true targets); None without a render mode."""
+        :func:`mpsensor.envs.render.render_game`); None without a render mode."""
         if self.render_mode is None:
             return None
-        from matplotlib.backends.backend_agg import FigureCanvasAgg
-        from matplotlib.figure import Figure
-
-        from mpsensor.plotting import MODE_COLOURS, TARGET_COLOURS, plot_workspace
-
-        g = self.game.state
-        sc = self.scenario
-        dpi = 100
-        fig = Figure(figsize=(self.render_pixels / dpi,) * 2, dpi=dpi)
-        canvas = FigureCanvasAgg(fig)
-        ax = fig.add_axes((0.02, 0.02, 0.96, 0.9))
-        plot_workspace(ax, sc.workspace)
         trail = np.array(self._trail)
-        for i, s in enumerate(g.sensors):
-            mode = "pursuit" if s.mode is SensorMode.PURSUIT else "detection"
-            face, edge = MODE_COLOURS[mode]
-            x, y, th = s.state
-            ax.add_patch(sc.sensors[i].footprint.patch((x, y), fc=face, ec=edge, lw=1))
-            ax.plot(trail[:, i, 0], trail[:, i, 1], color=edge, lw=0.8)
-            r = 0.03 * sc.side
-            ax.plot([x, x + r * math.cos(th)], [y, y + r * math.sin(th)], color="k", lw=1.5)
-            ax.text(x, y, str(i + 1), fontsize=7, ha="center", va="center")
-        for _, rec in sorted(g.live_tracks.items()):
-            est = rec.track.estimate
-            if est is None:
-                continue
-            p = est.position_at(g.time)
-            v = est.velocity
-            ax.plot(*p, "o", ms=4, color="0.2")
-            ax.plot([p[0], p[0] + 2 * v[0]], [p[1], p[1] + 2 * v[1]], color="0.2", lw=1)
-        for j in range(sc.n_targets):
-            if g.in_game(j, g.time):
-                q = g.target_position(j)
-                ax.plot(*q, "x", ms=7, mew=2, color=TARGET_COLOURS[j % len(TARGET_COLOURS)])
-        ax.set_xlim(0, sc.side)
-        ax.set_ylim(0, sc.side)
-        ax.set_aspect("equal")
-        ax.set_xticks([])
-        ax.set_yticks([])
-        ax.set_xlabel("")
-        ax.set_ylabel("")
-        ax.set_title(f"{sc.name or 'game'}  t = {g.time:.2f} s", fontsize=9)
-        canvas.draw()
-        img = np.asarray(canvas.buffer_rgba())[..., :3].copy()
-        return img
+        return render_game(self.scenario, self.game.state, trail, self.render_pixels)
 
     def close(self) -> None:
         """Nothing to release (no window is opened); the game is dropped."""
         self._run = None
         self.agents = []
+
+
+def _flag(name: str, value: Any) -> bool:
+    """``value``, a bool (``name: must be True or False, got ...`` otherwise)."""
+    if not isinstance(value, (bool, np.bool_)):
+        fail(name, "must be True or False", value)
+    return bool(value)
 
 
 def _copy(space):
@@ -499,7 +497,12 @@ def parallel_env(scenario: Scenario | str | os.PathLike[str], **options: Any) ->
         (:class:`~mpsensor.envs.evaders.EvaderControl`: ``"motion"``, the
         default, or ``"agents"``: a second team ``"evader_1"``, ...),
         ``evader_radius`` (the evaders' sensing radius, m; default the
-        largest sensing radius of the sensors; only with ``evaders="agents"``).
+        largest sensing radius of the sensors; only with ``evaders="agents"``),
+        ``flatten`` (True: ``Box`` observations and actions,
+        :mod:`mpsensor.envs.flat`; default False, the ``Dict`` spaces),
+        ``random_targets`` (True: every reset draws the targets from the
+        game's seed, :mod:`mpsensor.envs.drawn`; default False, the
+        scenario's own targets).
 
     Returns
     -------
@@ -528,6 +531,17 @@ def parallel_env(scenario: Scenario | str | os.PathLike[str], **options: Any) ->
     >>> obs, rewards, term, trunc, infos = env.step(actions)
     >>> infos["sensor_2"]["command"], int(obs["sensor_2"]["mode"])
     ('waypoint', 1)
+
+    ``flatten=True``: one ``float32`` vector per agent; an action ``[mode, x, y]``
+    (mode >= 0.5: go to the waypoint, clipped into S):
+
+    >>> flat = parallel_env("problems/scenario2.toml", flatten=True)
+    >>> obs, infos = flat.reset(seed=0)
+    >>> obs["sensor_1"].shape, flat.action_space("sensor_1").shape
+    ((125,), (3,))
+    >>> out = flat.step({"sensor_2": [1.0, 5.0, 12.0]})
+    >>> out[4]["sensor_2"]["command"], out[4]["sensor_2"]["clipped"]
+    ('waypoint', True)
     """
     if not isinstance(scenario, Scenario):
         if not isinstance(scenario, (str, os.PathLike)) or isinstance(scenario, bytes):
@@ -545,6 +559,8 @@ def parallel_env(scenario: Scenario | str | os.PathLike[str], **options: Any) ->
         "render_pixels",
         "evaders",
         "evader_radius",
+        "flatten",
+        "random_targets",
     )
     for key in options:
         if key not in allowed:
