@@ -13,6 +13,10 @@ mobility model; :func:`rollout` plays one episode.
 ``parallel_env(scenario, evaders="agents")`` adds the targets as a second
 team, ``"evader_1"``, ... (:mod:`mpsensor.envs.evaders`);
 :class:`FleeingEvader` is a scripted evader.
+``parallel_env(scenario, flatten=True)`` gives every agent ``Box``
+observations and actions (:mod:`mpsensor.envs.flat`: the layout, for
+SuperSuit and single-vector learners); ``random_targets=True`` draws the
+targets anew at every reset from the game's seed (:mod:`mpsensor.envs.drawn`).
 """
 
 from __future__ import annotations
@@ -32,7 +36,9 @@ from mpsensor.envs.agents import (
     Rollout,
     rollout,
 )
+from mpsensor.envs.drawn import draw_targets
 from mpsensor.envs.evaders import EVADER_SENSOR_FIELDS, EvaderControl, evader_name
+from mpsensor.envs.flat import EVADER_KEYS, SENSOR_KEYS, FlatField, FlatLayout
 from mpsensor.envs.game_env import (
     MAX_SLOTS,
     RENDER_MODES,
@@ -51,13 +57,17 @@ from mpsensor.envs.spaces import (
 
 __all__ = [
     "DETECTION_FIELDS",
+    "EVADER_KEYS",
     "EVADER_SENSOR_FIELDS",
     "MAX_SLOTS",
     "RENDER_MODES",
     "SENSOR_FIELDS",
+    "SENSOR_KEYS",
     "TRACK_FIELDS",
     "ActionMode",
     "EvaderControl",
+    "FlatField",
+    "FlatLayout",
     "FleeingEvader",
     "HeldSensors",
     "PaperPolicyAgent",
@@ -66,6 +76,7 @@ __all__ = [
     "Rollout",
     "SensorNetworkEnv",
     "agent_name",
+    "draw_targets",
     "evader_name",
     "parallel_env",
     "rollout",

@@ -10,12 +10,14 @@ motion model and motion parameters; it gets
 - an entry point on the boundary of S, uniform along the perimeter
   (:math:`4L`), entered at ``t0``;
 - a heading uniform within :data:`HEADING_SPREAD` of the inward normal of
-  its side, so that it crosses S;
+  its side, so that it crosses S, along a straight chord of at least
+  :data:`MIN_CHORD` times ``L`` (a draw that would only clip a corner is
+  drawn again);
 - a speed uniform in the game's :math:`[V_{\tau,\min}, V_{\tau,\max}]`
   (:func:`mpsensor.sim.network.association_settings`: ``[game]
   target_speed_min`` / ``target_speed_max``, by default the least and
   greatest speed of the scenario's own targets), within the motion model's
-  own speed range when it has one.
+  own speed range when it has one (an error if the two do not meet).
 
 The drawn scenario is validated like a file (:class:`~mpsensor.scenario.Scenario`);
 a draw it refuses (an entry point in an obstacle, say) is drawn again, up to
@@ -37,10 +39,20 @@ from mpsensor.geometry import INWARD_HEADINGS, SQUARE_SIDES
 from mpsensor.scenario import GameConfig, Scenario, Target
 from mpsensor.sim.network import association_settings
 
-__all__ = ["HEADING_SPREAD", "MAX_DRAWS", "draw_targets", "pinned_config", "targets_rng"]
+__all__ = [
+    "HEADING_SPREAD",
+    "MAX_DRAWS",
+    "MIN_CHORD",
+    "chord",
+    "draw_targets",
+    "pinned_config",
+    "targets_rng",
+]
 
 #: Largest angle between a drawn heading and the inward normal of its side, rad.
 HEADING_SPREAD = 0.95 * math.pi / 2
+#: Shortest straight crossing of S a drawn target may have, as a fraction of ``L``.
+MIN_CHORD = 0.1
 #: Most draws of one target before :func:`draw_targets` gives up.
 MAX_DRAWS = 100
 #: The second word of the targets' seed (``default_rng([seed, 24])``).
@@ -69,11 +81,36 @@ def _point(side_name: str, along: float, side: float) -> tuple[float, float]:
     }[side_name]
 
 
+def _speeds(target: Target, j: int, lo: float, hi: float) -> tuple[float, float]:
+    """The speed range of target ``j``'s draw: the game's, within its motion's."""
+    params = target.motion_params
+    own_lo, own_hi = getattr(params, "speed_min", None), getattr(params, "speed_max", None)
+    if own_lo is None or own_hi is None:
+        return lo, hi
+    if own_hi < lo or own_lo > hi:
+        fail(
+            "random_targets",
+            f"needs target {j + 1}'s motion speed range [{own_lo!r}, {own_hi!r}] m/s "
+            f"to meet the game's [{lo!r}, {hi!r}] m/s",
+            target.name,
+        )
+    return max(lo, own_lo), min(hi, own_hi)
+
+
+def chord(point: tuple[float, float], heading: float, side: float) -> float:
+    """The length of the straight crossing of ``[0, side]^2`` from ``point`` at
+    ``heading`` (m; 0 when it points out at once)."""
+    out = math.inf
+    for x, d in zip(point, (math.cos(heading), math.sin(heading)), strict=True):
+        if d > 1e-15:
+            out = min(out, (side - x) / d)
+        elif d < -1e-15:
+            out = min(out, -x / d)
+    return max(out, 0.0)
+
+
 def _draw_one(target: Target, side: float, speeds: tuple[float, float], rng) -> Target:
     lo, hi = speeds
-    params = target.motion_params
-    lo = max(lo, getattr(params, "speed_min", None) or lo)
-    hi = min(hi, getattr(params, "speed_max", None) or hi)
     arc = rng.uniform(0.0, 4.0 * side)
     k = min(int(arc // side), 3)
     name = _SIDES[k]
@@ -110,16 +147,19 @@ def draw_targets(scenario: Scenario, config: GameConfig, rng: np.random.Generato
     Raises
     ------
     mpsensor.errors.InvalidArgumentError
-        When :data:`MAX_DRAWS` draws of a target are all refused.
+        When a target's motion speed range misses the game's, or
+        :data:`MAX_DRAWS` draws of a target are all refused.
     """
     s = association_settings(scenario, config)
-    speeds = (s.speed_min, s.speed_max)
     side = scenario.side
     drawn: list[Target] = []
     for j, target in enumerate(scenario.targets):
+        speeds = _speeds(target, j, s.speed_min, s.speed_max)
         for _ in range(MAX_DRAWS):
+            new = _draw_one(target, side, speeds, rng)
+            if chord(new.entry_point, new.heading, side) < MIN_CHORD * side:
+                continue
             try:
-                new = _draw_one(target, side, speeds, rng)
                 dataclasses.replace(scenario, targets=(*drawn, new))
             except ScenarioError:
                 continue

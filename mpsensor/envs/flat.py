@@ -36,8 +36,10 @@ holds the sensor and sends it to the waypoint ``(x, y)`` (m;
 :attr:`~mpsensor.envs.spaces.ActionMode.WAYPOINT`).  Any finite value is
 accepted: the mode is thresholded, the waypoint clipped into ``[0, L]^2``
 by the environment's rule (``infos[agent]["clipped"]``,
-:mod:`mpsensor.envs.game_env`).  An evader's action is already a ``Box``
-and is unchanged.
+:mod:`mpsensor.envs.game_env`).  A ``Dict`` action (``{"mode": 0}``, ...)
+is still accepted, so that :class:`~mpsensor.envs.PaperPolicyAgent` and
+:func:`~mpsensor.envs.rollout` play the flat environment too.  An evader's
+action is already a ``Box`` and is unchanged.
 """
 
 from __future__ import annotations

@@ -238,6 +238,15 @@ class SensorNetworkEnv(ParallelEnv):
         """The action space of ``agent`` (the same object at every call)."""
         return self.action_spaces[agent]
 
+    def flat_layout(self, agent: str) -> FlatLayout:
+        """Which slice of ``agent``'s flat observation is what (``flatten=True`` only;
+        :class:`~mpsensor.envs.flat.FlatLayout`)."""
+        if not self._flat:
+            fail("flat_layout", "needs flatten=True", agent)
+        if agent not in self._flat:
+            fail("agent", f"must be one of {self.possible_agents}", agent)
+        return self._flat[agent]
+
     # -- the game ------------------------------------------------------------------
 
     @property
@@ -389,7 +398,7 @@ class SensorNetworkEnv(ParallelEnv):
         ``"policy"``, ``"waypoint"``, ``"no path"``) and whether the waypoint
         was outside S (``"clipped"``; module docstring, Actions)."""
         mode, goal = ActionMode.POLICY, None
-        if action is not None and self._flat:
+        if action is not None and self._flat and not isinstance(action, Mapping):
             action = flat_action(agent, action)
         if action is not None:
             if not isinstance(action, Mapping) or "mode" not in action:
