@@ -142,8 +142,8 @@ def test_paper_policy_replays_simulate_on_the_flat_env(sc2):
 def test_out_of_range_waypoints_are_clipped_and_reported(sc2):
     """The rule: each coordinate clipped into [0, L]; infos say so; the sensor
     plays exactly the game of the clipped waypoint."""
-    far = parallel_env(sc2)
-    near = parallel_env(sc2)
+    far = parallel_env(sc2, steps_per_action=10)
+    near = parallel_env(sc2, steps_per_action=10)
     far.reset(seed=1)
     near.reset(seed=1)
     side = sc2.side
@@ -157,7 +157,8 @@ def test_out_of_range_waypoints_are_clipped_and_reported(sc2):
         assert fi["sensor_4"]["command"] == "policy"
         assert not any(info["clipped"] for info in ni.values())
     np.testing.assert_array_equal(far.result().sensor_states, near.result().sensor_states)
-    assert far.result().sensor_states[-1, 0, 0] < 0.5  # went to the left wall
+    end = far.result().sensor_states[-1, 0, :2]  # went to (0, 4), on the left wall
+    assert np.hypot(*(end - [0.0, 4.0])) < 0.5, end
 
 
 def test_bad_flat_actions_and_layouts(sc2):
