@@ -9,19 +9,19 @@ values of the ``Dict`` form (:mod:`mpsensor.envs.spaces`,
 flattened row by row (C order).  A sensor's observation, with ``N``
 sensors, ``T = max_tracks``, ``D = max_detections``:
 
-==============================  =================  ====================================
-slice                           key                content (units)
-==============================  =================  ====================================
-``[0:3]``                       ``pose``           own ``x, y`` (m), heading (rad)
-``[3]``                         ``mode``           0 detection, 1 pursuit
-``[4]``                         ``time``           the game's clock (s)
-``[5 : 5+4(N-1)]``              ``others``         ``N - 1`` rows ``x, y, heading, mode``
-then ``7 T``                    ``tracks``         ``T`` rows ``x, y, vx, vy, times,
-                                                   level, pursuer`` (m, m/s, -)
-then ``T``                      ``tracks_mask``    1 for a real row of ``tracks``
-then ``4 D``                    ``detections``     ``D`` rows ``age, x, y, mine`` (s, m, -)
-then ``D``                      ``detections_mask`` 1 for a real row
-==============================  =================  ====================================
+======================  =====================  ======================================
+slice                   key                    content (units)
+======================  =====================  ======================================
+``[0:3]``               ``pose``               own ``x, y`` (m), heading (rad)
+``[3]``                 ``mode``               0 detection, 1 pursuit
+``[4]``                 ``time``               the game's clock (s)
+``[5 : 5+4(N-1)]``      ``others``             ``N - 1`` rows ``x, y, heading, mode``
+then ``7 T``            ``tracks``             ``T`` rows ``x, y, vx, vy, times,
+                                               level, pursuer`` (m, m/s, -)
+then ``T``              ``tracks_mask``        1 for a real row of ``tracks``
+then ``4 D``            ``detections``         ``D`` rows ``age, x, y, mine`` (s, m, -)
+then ``D``              ``detections_mask``    1 for a real row
+======================  =====================  ======================================
 
 An evader's (``evaders="agents"``): ``own`` (4: ``x, y, vx, vy``, m, m/s),
 ``in_game`` (1), ``time`` (1, s), ``sensors`` (``4 N``: rows ``x, y,
