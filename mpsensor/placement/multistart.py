@@ -195,9 +195,10 @@ def _solve_start(
     problem: PlacementProblem,
     start: _Start,
     stages: tuple[float, ...],
-    get_nlp: Callable[[], _NLP],
+    get_nlp: Callable[[float], _NLP],
 ) -> _StartOutcome:
-    """The continuation ``stages`` (smoothings) from one start.
+    """The continuation ``stages`` (smoothings) from one start (``get_nlp(s)``:
+    the NLP of stage ``s``).
 
     Every stage starts from the best point so far and is kept only if it
     raises the exact objective (feasible points before infeasible ones).
@@ -219,7 +220,7 @@ def _solve_start(
     iterations = 0
     x = np.clip(start.positions, lo, hi).ravel()
     for s in stages:
-        stage = get_nlp().solve(x, s)
+        stage = get_nlp(s).solve(x, s)
         iterations += stage.iterations
         last = stage
         if stage.status is Status.SOLVER_ERROR:
@@ -280,7 +281,7 @@ def _explore(
     starts: Iterator[_Start],
     total: int,
     schedule: tuple[float, ...],
-    get_nlp: Callable[[], _NLP],
+    get_nlp: Callable[[float], _NLP],
     progress: Progress | None,
 ) -> tuple[list[_StartOutcome], int, float]:
     """Explore: random starts run the coarse stages; warm starts are only
@@ -317,7 +318,7 @@ def _exploit(
     problem: PlacementProblem,
     outcomes: list[_StartOutcome],
     schedule: tuple[float, ...],
-    get_nlp: Callable[[], _NLP],
+    get_nlp: Callable[[float], _NLP],
 ) -> int:
     """Exploit: the sharpest stage for the best warm starts (``outcomes``
     sorted best first and updated in place); returns the iterations."""
@@ -395,9 +396,17 @@ def solve_nlp(
     t0 = time.perf_counter()
     schedule, constructive = tuple(settings.smoothing), settings.constructive
     nlp: _NLP | None = None  # built on first use (a start at the global maximum needs none)
+    coarse: _NLP | None = None  # the coarse stages' NLP, if lighter (built on first use)
 
-    def get_nlp() -> _NLP:
-        nonlocal nlp
+    def get_nlp(smoothing: float | None = None) -> _NLP:
+        """The NLP of a stage: the coarse stages' (``settings.coarse_tracks``)
+        for every smoothing but the sharpest, if set; else the problem's."""
+        nonlocal nlp, coarse
+        light = settings.coarse_tracks
+        if light is not None and smoothing is not None and smoothing != schedule[-1]:
+            if coarse is None:
+                coarse = _get_nlp(problem, method, options, settings.n_headings, light)
+            return coarse
         if nlp is None:
             nlp = _get_nlp(problem, method, options, settings.n_headings, settings.max_tracks)
         return nlp

@@ -261,6 +261,10 @@ class NLPSettings:
     smoothing : tuple of float
         Continuation schedule, 1 to :data:`MAX_STAGES` numbers > 0, strictly
         decreasing (coarse to sharp).
+    coarse_tracks : int or None
+        Largest number of sample tracks of the coarse stages (every stage
+        but the sharpest), >= 1: a lighter surrogate where the smoothing is
+        wide.  ``None`` (default): ``max_tracks`` for every stage.
 
     Examples
     --------
@@ -276,6 +280,7 @@ class NLPSettings:
     n_headings: int = 24
     max_tracks: int = 2000
     smoothing: tuple[float, ...] = SMOOTHING_SCHEDULE
+    coarse_tracks: int | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.constructive, (bool, np.bool_)):
@@ -285,6 +290,9 @@ class NLPSettings:
         object.__setattr__(self, "n_headings", n_headings)
         object.__setattr__(self, "max_tracks", check_int("max_tracks", self.max_tracks, minimum=1))
         object.__setattr__(self, "smoothing", check_schedule(self.smoothing))
+        if self.coarse_tracks is not None:
+            light = check_int("coarse_tracks", self.coarse_tracks, minimum=1)
+            object.__setattr__(self, "coarse_tracks", light)
 
 
 # ---------------------------------------------------------------- NLP

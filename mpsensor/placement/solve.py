@@ -157,6 +157,8 @@ def solve_placement(
     if progress is not None and not callable(progress):
         fail("progress", "must be a callable progress(done, total) or None", progress)
     check_surrogate(problem, nlp.n_headings, nlp.max_tracks)
+    if nlp.coarse_tracks is not None:
+        check_surrogate(problem, nlp.n_headings, nlp.coarse_tracks)
     n = problem.n_sensors
     if initial is not None:
         initial = as_float_array("initial", initial, finite=False)
