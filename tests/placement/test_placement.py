@@ -377,3 +377,35 @@ def test_differential_evolution_stopped_by_a_callback_is_a_limit():
         options={"maxiter": 20, "popsize": 4, "callback": stop_after_two},
     )
     assert res.status is Status.LIMIT_REACHED and "callback" in res.message
+
+
+def test_coarse_tracks_give_the_coarse_stages_a_lighter_surrogate(monkeypatch):
+    from mpsensor.placement import nlp as nlp_module
+
+    seen = []
+    solve = nlp_module._NLP.solve
+
+    def spy(self, x0, smoothing):
+        seen.append((smoothing, self.surrogate.n_tracks))
+        return solve(self, x0, smoothing)
+
+    monkeypatch.setattr(nlp_module._NLP, "solve", spy)
+    problem = PlacementProblem(Workspace(10.0), (2.0, 2.0, 2.5), 2, boundary_step=0.5)
+    settings = NLPSettings(constructive=False, n_headings=8, max_tracks=320, coarse_tracks=80)
+    res = solve_placement(problem, n_starts=2, rng=3, nlp=settings)
+    assert res.feasible
+    assert {s for s, _ in seen} == {1.0, 0.35}
+    # 80 entry points: strides 2 (40 x 8 = 320 tracks) and 8 (10 x 8 = 80)
+    assert {t for s, t in seen if s == 1.0} == {80}
+    assert {t for s, t in seen if s == 0.35} == {320}
+    assert res.stats.extra["n_tracks"] == 320  # the result's surrogate is the sharp one
+
+
+def test_coarse_tracks_are_checked():
+    from mpsensor.errors import InvalidArgumentError
+
+    with pytest.raises(InvalidArgumentError, match=r"^coarse_tracks: must be >= 1, got 0$"):
+        NLPSettings(coarse_tracks=0)
+    problem = PlacementProblem(Workspace(10.0), (2.0,), 1, boundary_step=0.01)
+    with pytest.raises(InvalidArgumentError, match="sample tracks"):  # 4,000 x 64 > MAX_TRACKS
+        solve_placement(problem, nlp=NLPSettings(n_headings=64, coarse_tracks=10**9))
