@@ -18,7 +18,9 @@ Targets (issue 23; medians, 2-core machine): <= 1 s for N <= 20 and
 <= 5 s for N = 50 (quiet), values >= the baseline's on every problem.
 
 Run: ``python benchmarks/placement_speed.py`` (``--baseline REV``,
-``--seeds 3``, ``--problems a,b``, ``--de-seeds 1``, ``--no-de``).
+``--seeds 3``, ``--problems a,b``, ``--de-seeds 1``, ``--no-de``,
+``--coarse-tracks 1000``: the "after" side with a lighter surrogate in the
+coarse continuation stage, ``NLPSettings.coarse_tracks``).
 Writes ``benchmarks/results/placement_speed.json``.
 """
 
@@ -42,8 +44,9 @@ ROOT = Path(__file__).resolve().parents[1]
 BASELINE = "22df380"
 
 
-def measure(name: str, seeds: list[int]) -> dict[str, list]:
-    """Default solve on problem ``name`` for each seed: values, wall times, best starts."""
+def measure(name: str, seeds: list[int], extra: dict | None = None) -> dict[str, list]:
+    """Default solve on problem ``name`` for each seed: values, wall times, best starts
+    (``extra``: ``NLPSettings`` fields over the problem's own, e.g. ``coarse_tracks``)."""
     import time
 
     import placement as suite
@@ -52,7 +55,7 @@ def measure(name: str, seeds: list[int]) -> dict[str, list]:
 
     _, build, kw = suite.PROBLEMS[name]
     problem = build()
-    nlp = NLPSettings(**kw)
+    nlp = NLPSettings(**{**kw, **(extra or {})})
     t0 = time.perf_counter()
     solve_placement(problem, rng=10_000, nlp=nlp)  # builds (and JIT-compiles) the NLP
     first = time.perf_counter() - t0
@@ -106,17 +109,24 @@ def main() -> None:
     ap.add_argument("--problems", default=",".join(suite.PROBLEMS))
     ap.add_argument("--de-seeds", type=int, default=1)
     ap.add_argument("--no-de", action="store_true")
+    ap.add_argument(
+        "--coarse-tracks",
+        type=int,
+        default=None,
+        help="NLPSettings.coarse_tracks of the 'after' side (default: the solver's default)",
+    )
     ap.add_argument("--out", type=Path, default=ROOT / "benchmarks/results/placement_speed.json")
     opts = ap.parse_args()
     names, seeds = opts.problems.split(","), list(range(opts.seeds))
     load_start = os.getloadavg()
     runs: dict[str, dict] = {}
+    after_kw = {} if opts.coarse_tracks is None else {"coarse_tracks": opts.coarse_tracks}
     with tempfile.TemporaryDirectory(prefix="placement_speed_") as tmp:
         commit = export_tree(opts.baseline, Path(tmp))
         for name in names:
             runs[name] = {
                 "before": _run_tree(Path(tmp), "measure", name, seeds),
-                "after": _run_tree(ROOT, "measure", name, seeds),
+                "after": _run_tree(ROOT, "measure", name, seeds, after_kw),
             }
             r = runs[name]
             print(
@@ -178,6 +188,7 @@ def main() -> None:
             ["git", "-C", str(ROOT), "rev-parse", "HEAD"], capture_output=True, text=True
         ).stdout.strip(),
         "seeds": seeds,
+        "after_nlp_settings": after_kw,
         "rows": rows,
         "runs": runs,
     }
