@@ -29,6 +29,7 @@ __all__ = [
     "Checker",
     "as_float_array",
     "broadcast_rows",
+    "check_bool",
     "check_choice",
     "check_id",
     "check_instance",
@@ -70,6 +71,33 @@ def _as_float(value: Any) -> float:
         return float(value)
     except OverflowError:  # an int too large for a float
         return math.inf
+
+
+#: The range of every integer argument (counts, indices, sizes): int64.
+INT64_MIN, INT64_MAX = -(2**63), 2**63 - 1
+
+#: The array kinds that are numbers: signed and unsigned integers, floats
+#: (booleans, complex numbers, strings, bytes, dates and objects are not).
+_NUMERIC_KINDS = "iuf"
+
+
+def _float_array(value: Any, *, copy: bool) -> NDArray[np.float64]:
+    """``value`` as a float array; TypeError for anything but real numbers.
+
+    ``np.array(value, dtype=float)`` alone accepts ``"1.5"``, ``True``, a
+    boolean array and (with a warning) a complex array, dropping the
+    imaginary part; here the elements' kind is checked first.  An object
+    array is accepted when every element is a real number (Python ints too
+    large for int64, ``Fraction``); an int too large for a float is an
+    OverflowError.
+    """
+    if isinstance(value, (str, bytes, bool, np.bool_)):
+        raise TypeError("not a number")
+    raw = np.asarray(value)
+    if raw.dtype.kind not in _NUMERIC_KINDS:
+        if raw.dtype.kind != "O" or not all(is_number(x) for x in raw.ravel()):
+            raise TypeError("not an array of real numbers")
+    return np.array(raw, dtype=float) if copy else np.asarray(raw, dtype=float)
 
 
 def choice_values(choices: Iterable[Any] | type[Enum]) -> tuple[str, ...]:
@@ -118,7 +146,16 @@ def check_int(
         fail(name, f"must be >= {minimum}", value)
     if maximum is not None and n > maximum:
         fail(name, f"must be <= {maximum}", value)
+    if not INT64_MIN <= n <= INT64_MAX:  # counts and indices are 64-bit integers
+        fail(name, f"must be <= {INT64_MAX} in magnitude (a 64-bit integer)", value)
     return n
+
+
+def check_bool(name: str, value: Any) -> bool:
+    """Return ``value`` if it is a bool (a numpy bool too): not 1, not ``"yes"``."""
+    if not isinstance(value, (bool, np.bool_)):
+        fail(name, "must be True or False", value)
+    return bool(value)
 
 
 def check_choice(name: str, value: Any, choices: Iterable[Any] | type[E]) -> Any:
@@ -167,10 +204,8 @@ def as_float_array(
     finite : bool
         Reject NaN and infinities.
     """
-    if isinstance(value, (str, bytes)) or isinstance(value, (bool, np.bool_)):
-        fail(name, "must be an array of numbers", value)
     try:
-        a = np.array(value, dtype=float)
+        a = _float_array(value, copy=True)
     except (TypeError, ValueError, OverflowError):
         fail(name, "must be an array of numbers", value)
     if shape is not None and a.shape[a.ndim - len(shape) :] != shape:
@@ -184,7 +219,7 @@ def as_float_array(
 def _asarray(name: str, value: Any, rule: str) -> NDArray[np.float64]:
     """``np.asarray(value, dtype=float)``, or fail with ``rule``."""
     try:
-        return np.asarray(value, dtype=float)
+        return _float_array(value, copy=False)
     except (TypeError, ValueError, OverflowError):
         fail(name, rule, value)
 
@@ -389,6 +424,9 @@ class Checker:
             self.add(path, value, "must be an integer")
             return None
         n = int(value)
+        if not INT64_MIN <= n <= INT64_MAX:
+            self.add(path, value, f"must be <= {INT64_MAX} in magnitude (a 64-bit integer)")
+            return None
         if ge is not None and n < ge:
             self.add(path, n, f"must be >= {ge}")
             return None

@@ -47,7 +47,14 @@ from enum import StrEnum
 import numpy as np
 from scipy import stats as _scipy_stats
 
-from mpsensor._validation import check_choice, check_int, check_real, fail, is_sequence
+from mpsensor._validation import (
+    as_float_array,
+    check_choice,
+    check_int,
+    check_real,
+    fail,
+    is_sequence,
+)
 
 __all__ = [
     "MAX_TRIALS",
@@ -329,10 +336,7 @@ def quantile_interval(
     confidence = _check_confidence(confidence)
     if not is_sequence(values):
         fail("values", "must be a sequence of numbers", values)
-    try:
-        x = np.sort(np.asarray(values, dtype=float).ravel())
-    except (TypeError, ValueError):
-        fail("values", "must be a sequence of numbers", values)
+    x = np.sort(as_float_array("values", values, finite=False).ravel())
     if np.isnan(x).any():
         fail("values", "must not hold NaN", values)
     n = int(x.size)

@@ -85,8 +85,10 @@ def test_20000_vertex_obstacle_is_rejected_before_allocating(tmp_path):
         tracemalloc.stop()
     assert p.path == "workspace.obstacles[0].vertices"
     assert "at most 1,000 vertices" in p.rule and p.value == 20_000
-    # the TOML document itself is ~1 MB; the old O(n^2) check needed ~6 GB
-    assert peak < 100e6 and time.perf_counter() - t0 < 5.0
+    # the TOML document itself is ~1 MB; the old O(n^2) check needed ~6 GB.  The
+    # memory bound is the test; the time bound is loose (0.5 s quiet, 9-11 s at
+    # load 12 under tracemalloc, on the code before and after issue 25's campaign)
+    assert peak < 100e6 and time.perf_counter() - t0 < 60.0
 
 
 def test_1000_vertex_obstacle_is_accepted(tmp_path):

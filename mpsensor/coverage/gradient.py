@@ -184,7 +184,7 @@ def _gradient(problem: Any, positions: np.ndarray, radii: np.ndarray) -> Coverag
     n = positions.shape[0]
     total = 0.0
     grad = np.zeros((n, 2))
-    rows = max(1, _GRADIENT_BLOCK // (n * (14 if problem.geometry == "chord" else 1)))
+    rows = max(1, _GRADIENT_BLOCK // (max(n, 1) * (14 if problem.geometry == "chord" else 1)))
     for s in range(0, len(ib.points), rows):
         pts, nrm = ib.points[s : s + rows], ib.normals[s : s + rows]
         lo, hi, dlo, dhi = _cone_jacobian(

@@ -15,7 +15,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from mpsensor._validation import broadcast_rows, check_choice, check_rows, fail
+from mpsensor._validation import as_float_array, broadcast_rows, check_choice, check_rows, fail
 from mpsensor.interception.records import TurnRule, TurnStraightPath
 
 __all__ = ["turn_straight_path"]
@@ -159,10 +159,7 @@ def turn_straight_path(
     pose, _ = check_rows("pursuer_pose", pursuer_pose, 3)
     pts, _ = check_rows("point", point, 2)
     rule = "must be >= 0 and finite, a number or shape (P,)"
-    try:
-        r = np.asarray(turn_radius, dtype=float)
-    except (TypeError, ValueError, OverflowError):
-        fail("turn_radius", rule, turn_radius)
+    r = as_float_array("turn_radius", turn_radius, finite=False)
     if r.ndim > 1 or not np.isfinite(r).all() or (r < 0).any():
         fail("turn_radius", rule, turn_radius)
     n, arr = broadcast_rows({"pursuer_pose": pose, "point": pts, "turn_radius": np.atleast_1d(r)})

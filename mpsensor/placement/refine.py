@@ -53,7 +53,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mpsensor._validation import check_instance, check_points, check_positive, fail
+from mpsensor._validation import check_instance, check_points, check_positive, fail, is_number
 from mpsensor.coverage import track_coverage
 from mpsensor.placement.baselines import CandidateGains, free_grid
 from mpsensor.placement.problem import (
@@ -395,7 +395,7 @@ def refine_exact(
     x = check_points("positions", positions, n=problem.n_sensors)
     if not isinstance(global_moves, (bool, np.bool_)):
         fail("global_moves", "must be True or False", global_moves)
-    if time_limit != math.inf:
+    if not (is_number(time_limit) and time_limit == math.inf):
         time_limit = check_positive("time_limit", time_limit)
     deadline = time.perf_counter() + time_limit
     value = start = problem.objective(x)

@@ -20,7 +20,7 @@ from typing import Any
 
 from tqdm import tqdm
 
-from mpsensor._validation import check_instance, check_int, check_positive, fail
+from mpsensor._validation import check_bool, check_instance, check_int, check_positive, fail
 from mpsensor.bounds import (
     Speeds,
     detection_time_bound,
@@ -441,6 +441,7 @@ def run_sweep(
         fail("out", "must be a path", out)
     if not isinstance(resume, bool):
         fail("resume", "must be a bool", resume)
+    check_bool("progress", progress)
     path = Path(out)
     if path.is_dir():
         fail("out", "is a directory; give the path of a JSON Lines file", os.fspath(out))

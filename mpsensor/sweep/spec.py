@@ -316,7 +316,7 @@ class SweepSpec:
                 axis = speed_ranges(chk, value)
             elif key == "t_max" and isinstance(value, (list, tuple)) and not value:
                 axis = ()
-            elif key == "n_sensors" and value == THEOREM_N:
+            elif key == "n_sensors" and isinstance(value, str) and value == THEOREM_N:
                 axis = THEOREM_N
             elif key == "target_motion":  # any registered model (issue 22)
                 axis = choice_axis(chk, key, value, motion_names())
