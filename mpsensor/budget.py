@@ -27,6 +27,7 @@ from mpsensor._validation import fail
 __all__ = [
     "ENV_VAR",
     "MAX_CROSSINGS",
+    "MAX_CTARGET_PAIRS",
     "MAX_INTERCEPTS",
     "MAX_MAP_CELLS",
     "MAX_PLACEMENT_PAIRS",
@@ -105,6 +106,14 @@ MAX_SCAN_PAIRS = 100_000
 #: Most crossings of S by the targets in a game, sum of ``speed x t_max / side``
 #: (each reflection or re-entry is an event and a new track).
 MAX_CROSSINGS = 10_000
+
+
+#: Most pairs of hypothesized tracks in one cell decomposition, ``tracks^2``
+#: (their C-targets are overlaid with each other).  Measured (``mpsensor decompose
+#: problems/scenario1.toml`` with 25 / 50 / 100 targets' tracks, load ~12): 2.4 /
+#: 4.7 / 17.9 s wall, 1,000 tracks no answer in 60 s.  A game decomposes only its
+#: partially observed tracks (a few); the files in problems/ at most 10 targets.
+MAX_CTARGET_PAIRS = 10_000
 
 
 def budget_factor() -> float:

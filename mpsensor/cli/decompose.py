@@ -7,6 +7,7 @@ import enum
 import time
 from typing import Any
 
+from mpsensor import budget
 from mpsensor._validation import fail
 from mpsensor.cli._common import PathKind, log, print_rows
 
@@ -39,6 +40,9 @@ def run(args: argparse.Namespace) -> int:
     if args.tracks == TrackSource.TARGETS:  # the targets' true lines as hypothesized tracks
         chords = (t.chord(side) for t in scenario.targets)
         tracks = [c for c in chords if c is not None]
+        n = len(tracks)  # the file's key, before decompose names its argument
+        limit = budget.MAX_CTARGET_PAIRS
+        budget.check_work("targets", f"{n} tracks", n * n, limit, "C-target pairs (--tracks none)")
     t0 = time.perf_counter()
     dec = decompose(scenario.workspace, sensor.platform, sensor.radius, tracks)
     elapsed = time.perf_counter() - t0

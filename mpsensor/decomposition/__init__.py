@@ -55,6 +55,7 @@ import shapely.ops
 from numpy.typing import ArrayLike, NDArray
 from shapely.geometry import Polygon, box
 
+from mpsensor import budget
 from mpsensor._validation import (
     as_float_array,
     check_instance,
@@ -389,6 +390,8 @@ def decompose(
     if method not in ("slab", "sweep"):
         fail("method", 'must be "slab" or "sweep"', repr(method))
     quad_segs = check_int("quad_segs", quad_segs, minimum=1)
+    n = len(tracks)
+    budget.check_work("tracks", f"{n} tracks", n * n, budget.MAX_CTARGET_PAIRS, "C-target pairs")
     side = workspace.side
     a_tol = REL_TOL * side * side
     cspace = configuration_space(workspace, platform)
