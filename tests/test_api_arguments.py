@@ -10,6 +10,8 @@ any other exception is a bug.
 
 from __future__ import annotations
 
+import decimal
+import fractions
 import json
 import math
 import tempfile
@@ -18,12 +20,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 from conftest import ROOT
+from fuzzing import Hang, time_bound
 
 from mpsensor import association, bounds, control, coverage, decomposition, stats, sweep, tracks
 from mpsensor.channel import plan_detection, plan_interception, plan_pursuit_path
 from mpsensor.coverage import CoverageProblem
 from mpsensor.envs import parallel_env
-from mpsensor.errors import InvalidArgumentError
+from mpsensor.errors import InvalidArgumentError, MpsensorError
 from mpsensor.interception import intercept, intercept_holonomic, turn_straight_path
 from mpsensor.io import dumps_scenario, load_scenario
 from mpsensor.placement import NLPSettings, PlacementProblem, refine_exact, solve_placement
@@ -38,6 +41,7 @@ from mpsensor.scenario import (
     Workspace,
 )
 from mpsensor.sim import PAPER_TABLE_5_1, compare_events, policy_from_name, simulate
+from mpsensor.tracks import track_state
 
 #: Values no argument of the API accepts everywhere.
 HOSTILE = (
@@ -373,3 +377,205 @@ def test_hostile_argument(name, param, i):
         ok = ok or (param == "path" and "" in named)  # the file itself (not found, bad TOML)
         assert ok, f"{name}({param}={bad!r}) raised an error naming {sorted(named)}: {err}"
     # any other exception propagates and fails the test: a raw traceback
+
+
+# ---------------------------------------------------------------- typed hostility (issue 25)
+
+#: Values of the wrong *type* that numpy would silently convert: a complex or a
+#: boolean array (``np.asarray(x, float)`` drops the imaginary part, makes
+#: True 1.0), a number written as a string, bytes, a Decimal, an object array,
+#: an int beyond 64 bits, a set; and values that are valid somewhere (5, a
+#: Fraction, -0.0, None, an empty array, a numpy bool, a callable, ``{}``).
+TYPED = {
+    "complex_array": np.array([[1 + 1j, 2.0], [3.0, 4.0]]),
+    "complex": 1.5 + 0j,
+    "bool_array": np.array([[True, False], [True, True]]),
+    "numpy_bool": np.bool_(True),
+    "str_number": "1.5",
+    "bytes": b"1",
+    "decimal": decimal.Decimal("1.5"),
+    "fraction": fractions.Fraction(3, 2),
+    "none": None,
+    "dict": {},
+    "object_array": np.array([1.0, "x"], dtype=object),
+    "empty_array": np.zeros((0, 2)),
+    "int5": 5,
+    "neg_zero": -0.0,
+    "huge_int": 10**400,
+    "callable": lambda *a, **k: 3,
+    "set": {1.0, 2.0},
+}
+
+#: Kinds of value that are valid wherever a call accepts them: real numbers
+#: (5, 3/2, -0.0) where a number of that range is asked for.
+VALID_KINDS = {"int5", "fraction", "neg_zero"}
+
+#: Every other (call, argument, kind) that returns, reviewed one by one: a
+#: documented meaning, so it is valid (the reason after the colon).
+REVIEWED = {
+    **dict.fromkeys(
+        [
+            ("track_coverage", "coverage", "none"),
+            ("coverage_gain", "coverage", "none"),
+            ("track_coverage_gradient", "coverage", "none"),
+            ("CoverageProblem", "settings", "none"),
+            ("decompose", "platform", "none"),
+            ("solve_placement_settings", "initial", "none"),
+            ("solve_placement_settings", "n_starts", "none"),
+            ("solve_placement_settings", "options", "none"),
+            ("solve_placement_settings", "nlp", "none"),
+            ("solve_placement_settings", "progress", "none"),
+            ("simulate", "config", "none"),
+            ("GameConfig", "map_cell", "none"),
+            ("CoverageSettings", "boundary_step", "none"),
+            ("Target(start)", "entry_point", "none"),
+            ("parallel_env", "config", "none"),
+            ("parallel_env", "rewards", "none"),
+            ("AssociationSettings", "t_start", "none"),
+            ("track_coverage_montecarlo", "rng", "none"),
+        ],
+        "None is the documented default",
+    ),
+    **dict.fromkeys(
+        [
+            ("track_coverage", "positions", "empty_array"),
+            ("coverage_gain", "candidates", "empty_array"),
+            ("track_coverage_montecarlo", "positions", "empty_array"),
+            ("track_coverage_gradient", "positions", "empty_array"),
+            ("intercept", "target_position", "empty_array"),
+            ("intercept", "target_velocity", "empty_array"),
+            ("intercept_holonomic", "pursuer_position", "empty_array"),
+            ("intercept_holonomic", "target_position", "empty_array"),
+            ("intercept_holonomic", "target_velocity", "empty_array"),
+            ("turn_straight_path", "point", "empty_array"),
+            ("unicycle_step", "control", "empty_array"),
+            ("unicycle_step", "dt", "empty_array"),
+            ("map_cell_centre", "points", "empty_array"),
+            ("quantile_interval", "values", "empty_array"),
+            ("compare_events", "events", "empty_array"),
+            ("compare_events", "position_kinds", "empty_array"),
+            ("associate_stream", "detections", "empty_array"),
+            ("association_metrics", "tracks", "empty_array"),
+            ("association_metrics", "detections", "empty_array"),
+            ("target_table", "records", "empty_array"),
+            ("report", "records_or_path", "empty_array"),
+        ],
+        "zero rows (no sensors, no points, no records): an empty, documented result",
+    ),
+    **dict.fromkeys(
+        [
+            ("compare_events", "events", "dict"),
+            ("compare_events", "position_kinds", "dict"),
+            ("associate_stream", "detections", "dict"),
+            ("association_metrics", "tracks", "dict"),
+            ("association_metrics", "detections", "dict"),
+            ("solve_placement_settings", "options", "dict"),
+            ("parallel_env", "rewards", "dict"),
+        ],
+        "an empty collection: nothing to compare, no options, default rewards",
+    ),
+    **dict.fromkeys(
+        [
+            ("n_min", "integer_exception", "numpy_bool"),
+            ("NLPSettings", "constructive", "numpy_bool"),
+            ("run_sweep", "progress", "numpy_bool"),
+        ],
+        "a numpy bool is a bool",
+    ),
+    ("solve_placement_settings", "progress", "callable"): "a progress callback",
+    ("report", "out_dir", "str_number"): "a folder named 1.5",
+    ("Detection", "sensor", "str_number"): "a sensor id may be a name (int or str)",
+    ("Detection", "sensor", "huge_int"): "an id, never used as a number",
+    ("track_coverage_montecarlo", "rng", "huge_int"): "any int >= 0 seeds numpy",
+    ("run_sweep", "executor", "none"): "None: the default local process pool",
+}
+
+#: Calls whose hostile value starts a process pool (slow, not a hang); skipped.
+POOLS = {("run_sweep", "executor", "none"), ("worst_case_search", "workers", "int5")}
+
+TYPED_CASES = [
+    (name, param, kind)
+    for name, (_, kwargs) in CALLS.items()
+    for param in kwargs
+    for kind in TYPED
+    if (name, param, kind) not in POOLS
+]
+
+
+def _typed_call(name, param, kind):
+    fn, kwargs = CALLS[name]
+    try:
+        with time_bound(20.0):
+            fn(**{**kwargs, param: TYPED[kind]})
+    except InvalidArgumentError:
+        return "refused"
+    except MpsensorError as err:  # a documented subclass, named in the message
+        return f"refused ({type(err).__name__})"
+    except Hang:
+        pytest.fail(f"{name}({param}={kind}) ran past 20 s")
+    return "returned"
+
+
+def _check_typed(cases):
+    for name, param, kind in cases:
+        outcome = _typed_call(name, param, kind)
+        if outcome == "returned":
+            assert kind in VALID_KINDS or (name, param, kind) in REVIEWED, (
+                f"{name}({param}=<{kind}>) returned: reject it or review it in REVIEWED"
+            )
+
+
+def test_typed_hostile_arguments_sample():
+    rng = np.random.default_rng(25)
+    picks = rng.choice(len(TYPED_CASES), size=300, replace=False)
+    _check_typed([TYPED_CASES[i] for i in sorted(picks)])
+
+
+@pytest.mark.slow
+def test_typed_hostile_arguments_all():
+    assert len(TYPED_CASES) >= 700
+    _check_typed(TYPED_CASES)
+
+
+@pytest.mark.parametrize(
+    "call",
+    [
+        lambda: sweep.make_game({}),
+        lambda: sweep.play_game({}),
+        lambda: sweep.make_game(None),
+        lambda: sweep.play_game(3),
+        lambda: plan_detection(**CALLS["plan_detection"][1], p_reward=3),
+        lambda: plan_detection(**CALLS["plan_detection"][1], p_reward="uniform"),
+        lambda: sweep.run_sweep(**{**CALLS["run_sweep"][1], "progress": 5}),
+        lambda: sweep.run_sweep(**{**CALLS["run_sweep"][1], "progress": "yes"}),
+        lambda: track_state(2, 10**400),
+        lambda: GameConfig(seed=10**400),
+    ],
+    ids=[
+        "make_game-dict",
+        "play_game-dict",
+        "make_game-None",
+        "play_game-int",
+        "p_reward-3",
+        "p_reward-str",
+        "progress-5",
+        "progress-str",
+        "k-beyond-int64",
+        "seed-beyond-int64",
+    ],
+)
+def test_issue_25_api_cases_are_one_line_errors(call):
+    with pytest.raises(InvalidArgumentError) as info:
+        call()
+    # one line, or a record's "1 problem in ...:" header and its problem line
+    assert len(str(info.value).splitlines()) in (1, 1 + len(info.value.problems))
+
+
+def test_complex_and_boolean_arrays_are_not_numbers():
+    for bad in (np.array([1 + 1j, 2.0]), np.array([True, False]), "1.5", b"1"):
+        with pytest.raises(InvalidArgumentError, match="radii"):
+            coverage.track_coverage(_POS[:2], bad, 10.0, 1)
+    # the same values as real numbers are accepted, and give the same result
+    a = coverage.track_coverage(_POS[:2], np.array([1.5, 1.0]), 10.0, 1)
+    b = coverage.track_coverage(_POS[:2], [fractions.Fraction(3, 2), 1], 10.0, 1)
+    assert a == b

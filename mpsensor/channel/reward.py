@@ -69,7 +69,9 @@ def cell_rewards(
     """
     check_instance("dec", dec, CellDecomposition)
     check_instance("problem", problem, CoverageProblem)
-    reward = p_reward or uniform_track_reward()
+    if p_reward is not None and not callable(p_reward):
+        fail("p_reward", "must be a callable p_reward(dec, cell) -> P_R or None", p_reward)
+    reward = uniform_track_reward() if p_reward is None else p_reward
     n = dec.graph.number_of_nodes()
     p_r = np.array([reward(dec, i) for i in range(n)])
     return p_r, problem.gain(positions, sensor, dec.centroids)

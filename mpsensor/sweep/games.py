@@ -43,7 +43,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from mpsensor._validation import check_choice, fail
+from mpsensor._validation import check_choice, check_instance, fail
 from mpsensor.bounds import (
     boundary_configuration,
     concentric_configuration,
@@ -347,6 +347,7 @@ def make_game(params: GameParams, targets: Sequence[TargetSpec] | None = None) -
     >>> game.n_sensors, len(game.targets), [t.t0 for t in game.targets]
     (4, 2, [0.0, 5.0])
     """
+    check_instance("params", params, GameParams)
     side, radius = float(params.side), float(params.radius)
     v_hi = float(params.v_target_max)
     v_p = float(params.v_pursuer_max)

@@ -209,6 +209,7 @@ def play_game(params: GameParams, targets: Sequence[Any] | None = None) -> dict[
         ``versions``, ``mpsensor_version``, ``commit``, ``dirty``;
         ``spec_hash`` None, :func:`run_sweep` sets it).
     """
+    check_instance("params", params, GameParams)  # an argument error, not a game's
     t0 = time.perf_counter()
     record: dict[str, Any] = params.to_dict()
     record.update({key: None for key in RESULT_FIELDS})

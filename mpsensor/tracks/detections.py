@@ -8,18 +8,17 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from mpsensor._validation import check_id, check_instance, check_positive, fail
+from mpsensor._validation import as_float_array, check_id, check_instance, check_positive, fail
+from mpsensor.errors import InvalidArgumentError
 
 __all__ = ["Detection", "DetectionArrays", "DiskEntry", "associate", "detection_arrays"]
 
 
 def _check_position(value: Any, name: str = "position") -> tuple[float, float]:
     """A finite point ``(x, y)``: exactly two numbers (not an array of points)."""
-    if isinstance(value, str | bytes):
-        fail(name, "must be a sequence of 2 numbers (x, y)", value)
     try:
-        pos = np.asarray(value, dtype=float)
-    except (TypeError, ValueError, OverflowError):
+        pos = as_float_array(name, value, finite=False)
+    except InvalidArgumentError:
         fail(name, "must be a sequence of 2 numbers (x, y)", value)
     if pos.shape != (2,):
         fail(name, "must be a sequence of 2 numbers (x, y)", value)
