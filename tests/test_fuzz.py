@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from fuzz_grammar import STRATEGIES, grammar_mutants
 from fuzzing import ROOT, Hang, dumps, mutants, mutate_document, run_cli, time_bound, write
 
 from mpsensor.errors import InvalidArgumentError, ScenarioError
@@ -275,3 +276,48 @@ def test_time_bound_interrupts_a_hang():
         while True:
             pass
     assert time.perf_counter() - t0 < 2.0
+
+
+# -------------------------------------------------------- grammar-aware strategies (issue 25)
+
+
+def _check_grammar(n, seed, tmp_path):
+    """Each strategy of tests/fuzz_grammar.py through ``load_scenario``: a Scenario
+    or a ScenarioError (one line per problem), within the time bound."""
+    kinds: dict[str, set[str]] = {}
+    for name, strategy, text in grammar_mutants(n, seed):
+        path = tmp_path / f"{name[:80]}.toml"
+        path.write_bytes(text.encode("utf-8", errors="surrogatepass"))
+        try:
+            with time_bound(LOAD_SECONDS):
+                load_scenario(path)
+            outcome = "scenario"
+        except ScenarioError as err:
+            assert len(str(err).splitlines()) == 1 + len(err.problems), name
+            outcome = "error"
+        except Hang:
+            pytest.fail(f"{name}: load_scenario ran past {LOAD_SECONDS} s")
+        kinds.setdefault(strategy, set()).add(outcome)
+    return kinds
+
+
+def test_fuzz_grammar_strategies(tmp_path):
+    kinds = _check_grammar(len(STRATEGIES) * 4, 25, tmp_path)
+    assert set(kinds) == set(STRATEGIES)
+    assert any("scenario" in k for k in kinds.values())  # not everything is refused
+
+
+@pytest.mark.slow
+def test_fuzz_grammar_strategies_long(tmp_path):
+    _check_grammar(1300, 26, tmp_path)
+
+
+def test_fuzz_grammar_cli(tmp_path, monkeypatch):
+    """A few grammar-aware files through coverage and decompose (cheap verbs)."""
+    monkeypatch.chdir(tmp_path)
+    for i, (name, _, text) in enumerate(grammar_mutants(26, 27)):
+        path = tmp_path / f"g{i}.toml"
+        path.write_bytes(text.encode("utf-8", errors="surrogatepass"))
+        verb = ("coverage", "decompose")[i % 2]
+        code, err, _ = run_cli([verb, str(path), "--json", str(tmp_path / f"o{i}.json")], 20.0)
+        assert code in (0, 2) and "Traceback" not in err, f"{name}: {verb} -> {code}: {err[-400:]}"
