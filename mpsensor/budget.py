@@ -173,9 +173,13 @@ def check_work(name: str, value: Any, estimate: float, limit: float, what: str) 
     factor = budget_factor()
     most = limit * factor
     if not estimate <= most:  # NaN and inf are refused
+        try:
+            shown = f"{estimate:.3g}"
+        except OverflowError:  # an int beyond a float (k = 10**400 squared)
+            shown = f"~1e{len(str(abs(int(estimate)))) - 1}"
         fail(
             name,
-            f"implies {estimate:.3g} {what}; must be <= {most:.3g} (work budget of mpsensor "
+            f"implies {shown} {what}; must be <= {most:.3g} (work budget of mpsensor "
             f"x {factor:g}; raise it with {ENV_VAR}=<factor>)",
             value,
         )

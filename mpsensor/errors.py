@@ -51,7 +51,7 @@ class Problem:
         return Problem(path, self.value, self.rule)
 
     def __str__(self) -> str:
-        where = self.path or "<scenario>"
+        where = _visible(self.path) or "<scenario>"
         if self.value is MISSING:
             return f"{where}: {self.rule}"
         return f"{where}: {self.rule}, got {_short_repr(self.value)}"
@@ -66,6 +66,15 @@ class _Missing:
 MISSING: Any = _Missing()
 
 _REPR_LIMIT = 200  # characters of a value shown in a message
+
+
+def _visible(text: str) -> str:
+    """``text`` with control and format characters escaped (``"\\n"``, ``"\\u202e"``):
+    a key of a file is printed as one line that cannot drive the terminal."""
+    if text.isprintable():
+        return text
+    escaped = (c if c.isprintable() else c.encode("unicode_escape").decode("ascii") for c in text)
+    return "".join(escaped)
 
 
 def _short_repr(value: Any) -> str:

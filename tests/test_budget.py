@@ -231,3 +231,22 @@ def test_scan_looks(tmp_path):
     # 60,000 scans x 3 sensors x 1 target (45 s of wall time measured)
     _refused(lambda: simulate(sc, cfg), "game.scan_interval", "1.8e+05 looks")
     check_limits(sc, dataclasses.replace(cfg, scan_interval=1e-2))  # 18,000 looks
+
+
+def test_an_estimate_beyond_a_float_is_one_line():
+    """``map_cell = 1e-300`` implies ~1e601 cells, an int no float holds (campaign case)."""
+    from mpsensor.budget import MAX_MAP_CELLS, check_work
+
+    with pytest.raises(InvalidArgumentError) as info:
+        check_work("game.map_cell", 1e-300, (10**301) ** 2, MAX_MAP_CELLS, "map cells")
+    text = str(info.value)
+    assert "implies ~1e602 map cells" in text and len(text.splitlines()) == 1
+
+
+def test_a_key_with_control_characters_is_printed_on_one_line():
+    """An unknown key ``"\\n"`` or ``"\\u202e"`` is escaped in the message (campaign case)."""
+    from mpsensor.errors import Problem
+
+    assert str(Problem("\n", 1, "unknown key")) == "\\n: unknown key, got 1"
+    assert str(Problem("a\u202eb", 1, "r")).startswith("a\\u202eb: r")
+    assert str(Problem("名前", 1, "r")).startswith("名前: r")  # printable text is kept

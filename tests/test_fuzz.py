@@ -45,7 +45,7 @@ def _check_loads(n, seed, tmp_path):
             lines = str(err).splitlines()
             assert len(lines) == 1 + len(err.problems), name
             for line, p in zip(lines[1:], err.problems, strict=True):
-                assert line.startswith(f"  {p.path or '<scenario>'}: ") and p.rule, name
+                assert line == f"  {p}" and p.rule and "\n" not in str(p), name
         except Hang:
             pytest.fail(f"{name}: load_scenario ran past {LOAD_SECONDS} s")
         except Exception as exc:
