@@ -424,9 +424,6 @@ class Checker:
             self.add(path, value, "must be an integer")
             return None
         n = int(value)
-        if not INT64_MIN <= n <= INT64_MAX:
-            self.add(path, value, f"must be <= {INT64_MAX} in magnitude (a 64-bit integer)")
-            return None
         if ge is not None and n < ge:
             self.add(path, n, f"must be >= {ge}")
             return None

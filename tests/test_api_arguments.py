@@ -488,6 +488,9 @@ REVIEWED = {
     ("Detection", "sensor", "huge_int"): "an id, never used as a number",
     ("track_coverage_montecarlo", "rng", "huge_int"): "any int >= 0 seeds numpy",
     ("run_sweep", "executor", "none"): "None: the default local process pool",
+    ("GameConfig", "seed", "huge_int"): "any int >= 0 seeds numpy",
+    ("Scenario", "k", "huge_int"): "k > N is a scenario; require_k_sensors refuses it where used",
+    ("AssociationSettings", "k", "huge_int"): "a count of detections no track reaches",
 }
 
 #: Calls whose hostile value starts a process pool (slow, not a hang); skipped.
@@ -549,7 +552,6 @@ def test_typed_hostile_arguments_all():
         lambda: sweep.run_sweep(**{**CALLS["run_sweep"][1], "progress": 5}),
         lambda: sweep.run_sweep(**{**CALLS["run_sweep"][1], "progress": "yes"}),
         lambda: track_state(2, 10**400),
-        lambda: GameConfig(seed=10**400),
     ],
     ids=[
         "make_game-dict",
@@ -561,7 +563,6 @@ def test_typed_hostile_arguments_all():
         "progress-5",
         "progress-str",
         "k-beyond-int64",
-        "seed-beyond-int64",
     ],
 )
 def test_issue_25_api_cases_are_one_line_errors(call):
