@@ -27,6 +27,7 @@ from mpsensor._validation import fail
 __all__ = [
     "ENV_VAR",
     "MAX_CROSSINGS",
+    "MAX_CTARGET_PAIRS",
     "MAX_INTERCEPTS",
     "MAX_MAP_CELLS",
     "MAX_PLACEMENT_PAIRS",
@@ -107,6 +108,14 @@ MAX_SCAN_PAIRS = 100_000
 MAX_CROSSINGS = 10_000
 
 
+#: Most pairs of hypothesized tracks in one cell decomposition, ``tracks^2``
+#: (their C-targets are overlaid with each other).  Measured (``mpsensor decompose
+#: problems/scenario1.toml`` with 25 / 50 / 100 targets' tracks, load ~12): 2.4 /
+#: 4.7 / 17.9 s wall, 1,000 tracks no answer in 60 s.  A game decomposes only its
+#: partially observed tracks (a few); the files in problems/ at most 10 targets.
+MAX_CTARGET_PAIRS = 10_000
+
+
 def budget_factor() -> float:
     """The budget factor: :data:`ENV_VAR` if set, else 1.
 
@@ -164,9 +173,13 @@ def check_work(name: str, value: Any, estimate: float, limit: float, what: str) 
     factor = budget_factor()
     most = limit * factor
     if not estimate <= most:  # NaN and inf are refused
+        try:
+            shown = f"{estimate:.3g}"
+        except OverflowError:  # an int beyond a float (k = 10**400 squared)
+            shown = f"~1e{len(str(abs(int(estimate)))) - 1}"
         fail(
             name,
-            f"implies {estimate:.3g} {what}; must be <= {most:.3g} (work budget of mpsensor "
+            f"implies {shown} {what}; must be <= {most:.3g} (work budget of mpsensor "
             f"x {factor:g}; raise it with {ENV_VAR}=<factor>)",
             value,
         )

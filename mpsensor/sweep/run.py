@@ -20,7 +20,7 @@ from typing import Any
 
 from tqdm import tqdm
 
-from mpsensor._validation import check_instance, check_int, fail
+from mpsensor._validation import check_bool, check_instance, check_int, fail
 from mpsensor.bounds import (
     Speeds,
     detection_time_bound,
@@ -211,6 +211,7 @@ def play_game(params: GameParams, targets: Sequence[Any] | None = None) -> dict[
         ``versions``, ``mpsensor_version``, ``commit``, ``dirty``;
         ``spec_hash`` None, :func:`run_sweep` sets it).
     """
+    check_instance("params", params, GameParams)  # an argument error, not a game's
     t0 = time.perf_counter()
     record: dict[str, Any] = params.to_dict()
     record.update({key: None for key in RESULT_FIELDS})
@@ -398,6 +399,7 @@ def run_sweep(
         fail("out", "must be a path", out)
     if not isinstance(resume, bool):
         fail("resume", "must be a bool", resume)
+    check_bool("progress", progress)
     path = Path(out)
     if path.is_dir():
         fail("out", "is a directory; give the path of a JSON Lines file", os.fspath(out))
