@@ -183,6 +183,7 @@ class Associator(TrackerBase, LegSteps):
         if self.settings.manoeuvres:
             free = self._new_legs(free, t, changes)
         self._extend_pool(free, t)
+        self._bridge_singles(t)
         self._pool, self._born = self._pool + self._born, []
         self._weigh_silence(t)
         self._promote(t, changes)

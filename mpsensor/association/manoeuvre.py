@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from mpsensor.association.legs import bridge, continuity, odds
+from mpsensor.association.legs import ChangePoint, bridge, continuity, odds
 from mpsensor.association.records import Leg, TrackChange, TrackEvent
 from mpsensor.association.silence import silence_likelihood
 from mpsensor.tracks import TrackState
@@ -208,6 +208,53 @@ class LegSteps:
                 self._restore(tid)
             self._apply_leg(tid, best[1], best[2], t, changes, restored=restored, start=best[3])
         return out
+
+    def _bridge_singles(self, t: float) -> None:
+        r"""A lone earlier detection as the first leg of a two-time hypothesis born
+        now (legs on): the bridge test of :func:`~mpsensor.association.legs.bridge`
+        with a one-detection old leg (its end within reach of the new line's
+        start, :math:`v_\max` times the gap plus the noise; odds with the
+        factor :math:`L^2 / (\pi R^2)` and the new line's silence), so that a
+        target that turned between its first and second detection times is
+        confirmed at ``k`` times, like one that did not (a new hypothesis,
+        ranked against the others)."""
+        s = self.settings
+        if not s.manoeuvres:
+            return
+        need = math.log(s.manoeuvre_odds)
+        singles = [h for h in self._pool if h.line is None and not h.legs]
+        for h in [h for h in self._pool if h.last >= t and h.n_times == 2 and not h.legs]:
+            if h.line is None:
+                continue
+            t2 = min(self._times[i] for i in h.dets)
+            q = h.line.at(t2)
+            sd = math.hypot(s.noise, self._gate.sd_at(h.line, t2))
+            for h1 in singles:
+                if h1.last >= t2 - s.time_tol or h1.key & h.key:
+                    continue
+                reach = s.speed_max * (t2 - h1.last)
+                z1 = np.mean([self._pos[i] for i in h1.dets], axis=0)
+                d = float(np.hypot(*(q - z1)))
+                if d > reach * (1 + 1e-9) + self._gate.g1 * sd + 2 * self._gate.tol:
+                    continue
+                if self._gates([*h1.dets, *h.dets]):
+                    continue  # one line explains them: an ordinary extension
+                cp = ChangePoint(h1.last, 0.0, 0.5 * reach * reach, True, True, start=t2)
+                n_change = int(self._silence(h.line, t2, t)) if self._silence is not None else 0
+                if odds(cp, s.side, s.p_detect, n_change, 0, self._gate.entered(h.line)) < need:
+                    continue
+                legs = ((h1.dets, min(self._times[i] for i in h1.dets), h1.last),)
+                self._born.append(
+                    dataclasses.replace(
+                        h,
+                        n_times=h.n_times + 1,
+                        seq=self._new_seq(),
+                        silent=0,
+                        legs=legs,
+                        start=t2,
+                        prior_n=1,
+                    )
+                )
 
     def _turned(self, t: float, gone: list[tuple[int, str, bool]]) -> None:
         """Add to ``gone`` the confirmed tracks (legs on, with a silence model)
