@@ -211,31 +211,43 @@ class LegSteps:
 
     def _bridge_singles(self, t: float) -> None:
         r"""A lone earlier detection as the first leg of a two-time hypothesis born
-        now (legs on): the bridge test of :func:`~mpsensor.association.legs.bridge`
-        with a one-detection old leg (its end within reach of the new line's
-        start, :math:`v_\max` times the gap plus the noise; odds with the
-        factor :math:`L^2 / (\pi R^2)` and the new line's silence), so that a
-        target that turned between its first and second detection times is
-        confirmed at ``k`` times, like one that did not (a new hypothesis,
-        ranked against the others)."""
+        now (legs on), so that a target that turned between its first and second
+        detection times is confirmed at ``k`` times, like one that did not.
+
+        A target at one speed :math:`v` (the new line's) that turned once after
+        its detection :math:`z_1` at :math:`t_1` meets the new line by
+        :math:`t_2` (its first time) iff :math:`\lVert p_\mathrm{new}(t_2) -
+        z_1\rVert \le R = v (t_2 - t_1)` (plus the noise): the path is longer
+        than the chord.  The same target turning after :math:`t_2` instead fails
+        it (its chord to the next detection is shorter than its path), so the
+        test does not join the first two of a leg to a third after a turn.  The
+        odds are the bridge's (:func:`~mpsensor.association.legs.bridge`):
+        :math:`L^2 / (\pi R^2)` times the silence of the new line from
+        :math:`t_2`, against ``manoeuvre_odds``.  The first leg ends at
+        :math:`t_1`, the new one starts at :math:`t_2`; the hypothesis is ranked
+        against the others."""
         s = self.settings
         if not s.manoeuvres:
             return
         need = math.log(s.manoeuvre_odds)
         singles = [h for h in self._pool if h.line is None and not h.legs]
         for h in [h for h in self._pool if h.last >= t and h.n_times == 2 and not h.legs]:
-            if h.line is None:
+            if h.line is None or not singles:
                 continue
             t2 = min(self._times[i] for i in h.dets)
-            q = h.line.at(t2)
-            sd = math.hypot(s.noise, self._gate.sd_at(h.line, t2))
+            q, v = h.line.at(t2), float(np.hypot(*h.line.v))
             for h1 in singles:
-                if h1.last >= t2 - s.time_tol or h1.key & h.key:
+                gap = t2 - h1.last
+                if gap <= s.time_tol or h1.key & h.key:
                     continue
-                reach = s.speed_max * (t2 - h1.last)
+                reach = v * gap
+                sd = math.hypot(s.noise, self._gate.sd_at(h.line, t2))
+                sd = math.hypot(sd, s.noise * gap / math.sqrt(h.line.s_tt))  # of v
                 z1 = np.mean([self._pos[i] for i in h1.dets], axis=0)
-                d = float(np.hypot(*(q - z1)))
-                if d > reach * (1 + 1e-9) + self._gate.g1 * sd + 2 * self._gate.tol:
+                if (
+                    float(np.hypot(*(q - z1)))
+                    > reach * (1 + 1e-9) + self._gate.g1 * sd + 2 * self._gate.tol
+                ):
                     continue
                 if self._gates([*h1.dets, *h.dets]):
                     continue  # one line explains them: an ordinary extension

@@ -27,21 +27,21 @@ def _run(settings, dets):
     return a, ups
 
 
-# at 0.5 m/s along +x from (2, 5); at t = 1 it turns by 90 degrees at (2.5, 5)
-# and goes up: detections at 0 (first leg) and at 2, 3 (second leg)
-FIRST = _det(0, 2, 5)
-SECOND = [_det(2, 2.5, 5.5, 1), _det(3, 2.5, 6.0, 2)]
+# at 0.5 m/s along +x from (1.5, 5); at t = 2 it turns by 90 degrees at
+# (2.5, 5) and goes up: detections at 0 (first leg) and at 3, 4 (second leg)
+FIRST = _det(0, 1.5, 5)
+SECOND = [_det(3, 2.5, 5.5, 1), _det(4, 2.5, 6.0, 2)]
 
 
 def test_a_turn_after_the_first_detection_is_confirmed_at_k_times():
     """One track, confirmed at its third detection time, with two legs: the
-    first ends at its detection (0 s), the second starts at its first (2 s)."""
+    first ends at its detection (0 s), the second starts at its first (3 s)."""
     a, ups = _run(_settings(), [FIRST, *SECOND])
     confirmed = [c.track for c in ups[-1].changes if c.event is TrackEvent.CONFIRMED]
     assert len(confirmed) == 1
     tr = a.track(confirmed[0])
     assert tr.state is TrackState.FULLY_OBSERVED and len(tr.detections) == 3
-    assert [(leg.start, leg.end) for leg in tr.legs] == [(0.0, 0.0), (2.0, None)]
+    assert [(leg.start, leg.end) for leg in tr.legs] == [(0.0, 0.0), (3.0, None)]
     assert tr.estimate.velocity == pytest.approx((0.0, 0.5), abs=1e-9)
 
 
@@ -53,15 +53,23 @@ def test_without_legs_the_same_detections_are_not_confirmed():
 
 
 def test_a_first_detection_out_of_reach_is_not_joined():
-    """The first detection 3 m away: out of reach at v_max = 1 m/s in 2 s."""
-    far = _det(0, 2, 2)
+    """The first detection 3.6 m away: out of reach (R = 0.5 m/s * 3 s)."""
+    far = _det(0, 1.5, 2)
     a, ups = _run(_settings(), [far, *SECOND])
     assert all(c.event is not TrackEvent.CONFIRMED for u in ups for c in u.changes)
 
 
+def test_a_first_detection_too_far_for_the_new_speed_is_not_joined():
+    """At (0.9, 5), 1.68 m from the new line's start: within v_max = 1 m/s
+    times 3 s, but not within the new leg's own speed times 3 s (1.5 m): one
+    turn at one speed cannot join it."""
+    a, ups = _run(_settings(), [_det(0, 0.9, 5), *SECOND])
+    assert all(c.event is not TrackEvent.CONFIRMED for u in ups for c in u.changes)
+
+
 def test_the_bridge_needs_the_odds():
-    """Reach R = v_max * 2 s = 2 m: the factor L^2 / (pi R^2) is 31.8 on a
-    20 m square (>= the default odds 30) and 8.0 on a 10 m one (short)."""
-    assert 400 / (math.pi * 4) >= 30 > 100 / (math.pi * 4)
+    """Reach R = 0.5 m/s * 3 s = 1.5 m: the factor L^2 / (pi R^2) is 56.6 on
+    a 20 m square (>= the default odds 30) and 14.1 on a 10 m one (short)."""
+    assert 400 / (math.pi * 2.25) >= 30 > 100 / (math.pi * 2.25)
     a, ups = _run(_settings(side=10.0), [FIRST, *SECOND])
     assert all(c.event is not TrackEvent.CONFIRMED for u in ups for c in u.changes)
