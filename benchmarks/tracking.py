@@ -287,7 +287,11 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--streams", type=int, default=200, help="streams per setting")
     ap.add_argument("--tune-streams", type=int, default=10, help="tuning streams per model")
     ap.add_argument("--quick", action="store_true", help="2 streams, no tuning (a smoke test)")
-    ap.add_argument("--settings", default="", help="only settings whose name contains this")
+    ap.add_argument(
+        "--settings",
+        default="",
+        help="only settings whose name contains this (comma-separated: each of them)",
+    )
     ap.add_argument("--trackers", default=",".join(TRACKERS))
     ap.add_argument("--out", default=None)
     ap.add_argument(
@@ -339,7 +343,8 @@ def main(argv: list[str] | None = None) -> dict:
     trackers = [t for t in a.trackers.split(",") if t]
     if a.quick:
         a.streams = 2
-    specs = [s for s in settings() if a.settings in s.name]
+    parts = a.settings.split(",")
+    specs = [s for s in settings() if all(p in s.name for p in parts)]
     prov = _provenance()  # at the start: the commit whose code runs
     root = Path(__file__).resolve().parent
     out = a.out or str(root / "results" / ("tracking_quick.json" if a.quick else "tracking.json"))
