@@ -225,9 +225,9 @@ class LegSteps:
         :math:`L^2 / (\pi R^2)` times the silence of the new line from
         :math:`t_2`, against ``manoeuvre_odds``.  The first leg ends at
         :math:`t_1`, the new one starts at :math:`t_2`; the hypothesis is ranked
-        against the others."""
+        against the others.  Only with ``AssociationSettings.bridge_single``."""
         s = self.settings
-        if not s.manoeuvres:
+        if not (s.manoeuvres and s.bridge_single):
             return
         need = math.log(s.manoeuvre_odds)
         singles = [h for h in self._pool if h.line is None and not h.legs]

@@ -104,6 +104,15 @@ class AssociationSettings:
         30 is a fit (one value of 1e1, 3e1, 1e2, 1e3, 1e5, by identity
         switches on the manoeuvring settings of ``benchmarks/tracking.py``,
         seeds 1000-1059; checked on seeds 2000-2059; 1e3 before).
+    bridge_single : bool, optional
+        With ``manoeuvres``: a lone earlier detection may be the first leg of
+        a two-time hypothesis (one turn at the new leg's speed between them;
+        :meth:`~mpsensor.association.manoeuvre.LegSteps._bridge_singles`), so
+        that a target that turned between its first and second detection
+        times is confirmed at ``k`` times.  False (the default): such a
+        target waits for ``k`` times on one leg.  Off by default because it
+        changed 3 of the 121 games of the CI replay archive, two of them for
+        the worse (a wrong join: 3 -> 1 and 2 -> 1 captures).
 
     Raises
     ------
@@ -126,6 +135,7 @@ class AssociationSettings:
     min_silence_likelihood: float = 1e-3
     manoeuvres: bool = False
     manoeuvre_odds: float = 30.0
+    bridge_single: bool = False
 
     def __post_init__(self) -> None:
         chk = Checker()
@@ -159,8 +169,9 @@ class AssociationSettings:
             values["max_age"] = chk.number("max_age", self.max_age, gt=0)
         if self.robust is not None and not isinstance(self.robust, bool):
             chk.add("robust", self.robust, "must be True, False or None")
-        if not isinstance(self.manoeuvres, bool):
-            chk.add("manoeuvres", self.manoeuvres, "must be True or False")
+        for name in ("manoeuvres", "bridge_single"):
+            if not isinstance(getattr(self, name), bool):
+                chk.add(name, getattr(self, name), "must be True or False")
         chk.raise_if_any(InvalidArgumentError)
         for key, value in values.items():
             object.__setattr__(self, key, value)

@@ -1,6 +1,6 @@
-"""Legs of tracks (issue 21, manoeuvres): a target that turns between its first
-and second detection times is confirmed at ``k`` times (a one-detection first
-leg bridged to a two-time line), not one detection time later."""
+"""Legs of tracks (issue 21, manoeuvres), ``bridge_single``: a target that turns
+between its first and second detection times is confirmed at ``k`` times (a
+one-detection first leg bridged to a two-time line), not one detection time later."""
 
 from __future__ import annotations
 
@@ -9,11 +9,13 @@ import math
 import pytest
 
 from mpsensor.association import AssociationSettings, Associator, TrackEvent
+from mpsensor.errors import InvalidArgumentError
 from mpsensor.tracks import Detection, TrackState
 
 
 def _settings(side=20.0, **kw):
     kw.setdefault("manoeuvres", True)
+    kw.setdefault("bridge_single", True)
     return AssociationSettings(k=3, speed_min=0.2, speed_max=1.0, side=side, **kw)
 
 
@@ -50,6 +52,18 @@ def test_without_legs_the_same_detections_are_not_confirmed():
     a, ups = _run(_settings(manoeuvres=False), [FIRST, *SECOND])
     assert all(c.event is not TrackEvent.CONFIRMED for u in ups for c in u.changes)
     assert all(t.state is not TrackState.FULLY_OBSERVED for t in a.tracks)
+
+
+def test_off_by_default_the_same_detections_wait_for_a_fourth():
+    """bridge_single = False (the default): not confirmed at three times."""
+    assert AssociationSettings(k=3, speed_min=0.2, speed_max=1.0, side=20.0).bridge_single is False
+    a, ups = _run(_settings(bridge_single=False), [FIRST, *SECOND])
+    assert all(c.event is not TrackEvent.CONFIRMED for u in ups for c in u.changes)
+
+
+def test_bridge_single_must_be_a_bool():
+    with pytest.raises(InvalidArgumentError, match="bridge_single: must be True or False"):
+        _settings(bridge_single=1)
 
 
 def test_a_first_detection_out_of_reach_is_not_joined():
