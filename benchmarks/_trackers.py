@@ -28,6 +28,9 @@ one-detection tracks toward completeness.
     ``min_points``; the tuned value is 3 = the scenario's ``k``), where
     ``assoc`` also outputs its tentative tracks with 2 detection times.
     Same tracker, same run: only the output differs.
+``assoc_bridge`` / ``assoc_conf_bridge``
+    ``assoc`` / ``assoc_conf`` with ``AssociationSettings.bridge_single``
+    (a lone earlier detection as a turning track's first leg; off in the game).
 ``gnn`` / ``jpda``
     Stone Soup (optional: imported on first use), :func:`stonesoup_tracker`.
 """
@@ -142,11 +145,19 @@ class RunResult:
     n_batches: int
 
 
-def run_associator(stream, *, silence: bool = True, confirmed: bool = False) -> RunResult:
+def run_associator(
+    stream, *, silence: bool = True, confirmed: bool = False, bridge: bool = False
+) -> RunResult:
     """This project's associator as the game builds it (module docstring);
-    ``confirmed``: only its confirmed tracks, from their confirmation on."""
+    ``confirmed``: only its confirmed tracks, from their confirmation on;
+    ``bridge``: with ``AssociationSettings.bridge_single``."""
+    import dataclasses
+
     sc, fld = stream.scenario, stream.fld
     book = TrackBook(sc, sc.game)
+    if bridge:
+        book.settings = dataclasses.replace(book.settings, bridge_single=True)
+        book.tracker = Associator(book.settings, silence=book.trail)
     if not silence:
         book.tracker = Associator(book.settings)
     trail = book.trail
@@ -359,6 +370,8 @@ def run(stream, tracker: str, params: dict[str, SSParams] | None = None) -> RunR
         return run_associator(stream, silence=True)
     if tracker == "assoc_conf":
         return run_associator(stream, silence=True, confirmed=True)
+    if tracker in ("assoc_bridge", "assoc_conf_bridge"):
+        return run_associator(stream, confirmed=tracker == "assoc_conf_bridge", bridge=True)
     if tracker == "assoc_noneg":
         return run_associator(stream, silence=False)
     p = (params or {}).get(tracker, SSParams())
