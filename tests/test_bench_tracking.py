@@ -283,6 +283,18 @@ def test_quick_run_through_the_associator(tmp_path):
     assert doc["results"].keys() == saved["results"].keys()
 
 
+def test_settings_filter_takes_every_part_and_the_bridge_rows(tmp_path):
+    """--settings "scan/fa0/sd0/,manoeuvre": the one setting with both parts;
+    the bridge rows are the same streams with bridge_single on."""
+    out = tmp_path / "t.json"
+    argv = ["--quick", "--trackers", "assoc_conf,assoc_conf_bridge", "--out", str(out)]
+    doc = tracking.main([*argv, "--settings", "scan/fa0/sd0/,manoeuvre"])
+    assert list(doc["results"]) == ["scan/fa0/sd0/manoeuvre"]
+    trs = doc["results"]["scan/fa0/sd0/manoeuvre"]["trackers"]
+    assert set(trs) == {"assoc_conf", "assoc_conf_bridge"}
+    assert trs["assoc_conf_bridge"]["gospa"]["n"] == 2
+
+
 def test_the_package_never_imports_stonesoup():
     from conftest import ROOT
 
