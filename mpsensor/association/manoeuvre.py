@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from mpsensor.association.legs import bridge, continuity, odds
+from mpsensor.association.legs import ChangePoint, bridge, continuity, odds
 from mpsensor.association.records import Leg, TrackChange, TrackEvent
 from mpsensor.association.silence import silence_likelihood
 from mpsensor.tracks import TrackState
@@ -208,6 +208,65 @@ class LegSteps:
                 self._restore(tid)
             self._apply_leg(tid, best[1], best[2], t, changes, restored=restored, start=best[3])
         return out
+
+    def _bridge_singles(self, t: float) -> None:
+        r"""A lone earlier detection as the first leg of a two-time hypothesis born
+        now (legs on), so that a target that turned between its first and second
+        detection times is confirmed at ``k`` times, like one that did not.
+
+        A target at one speed :math:`v` (the new line's) that turned once after
+        its detection :math:`z_1` at :math:`t_1` meets the new line by
+        :math:`t_2` (its first time) iff :math:`\lVert p_\mathrm{new}(t_2) -
+        z_1\rVert \le R = v (t_2 - t_1)` (plus the noise): the path is longer
+        than the chord.  The same target turning after :math:`t_2` instead fails
+        it (its chord to the next detection is shorter than its path), so the
+        test does not join the first two of a leg to a third after a turn.  The
+        odds are the bridge's (:func:`~mpsensor.association.legs.bridge`):
+        :math:`L^2 / (\pi R^2)` times the silence of the new line from
+        :math:`t_2`, against ``manoeuvre_odds``.  The first leg ends at
+        :math:`t_1`, the new one starts at :math:`t_2`; the hypothesis is ranked
+        against the others.  Only with ``AssociationSettings.bridge_single``."""
+        s = self.settings
+        if not (s.manoeuvres and s.bridge_single):
+            return
+        need = math.log(s.manoeuvre_odds)
+        singles = [h for h in self._pool if h.line is None and not h.legs]
+        for h in [h for h in self._pool if h.last >= t and h.n_times == 2 and not h.legs]:
+            if h.line is None or not singles:
+                continue
+            t2 = min(self._times[i] for i in h.dets)
+            q, v = h.line.at(t2), float(np.hypot(*h.line.v))
+            for h1 in singles:
+                gap = t2 - h1.last
+                if gap <= s.time_tol or h1.key & h.key:
+                    continue
+                reach = v * gap
+                sd = math.hypot(s.noise, self._gate.sd_at(h.line, t2))
+                sd = math.hypot(sd, s.noise * gap / math.sqrt(h.line.s_tt))  # of v
+                z1 = np.mean([self._pos[i] for i in h1.dets], axis=0)
+                if (
+                    float(np.hypot(*(q - z1)))
+                    > reach * (1 + 1e-9) + self._gate.g1 * sd + 2 * self._gate.tol
+                ):
+                    continue
+                if self._gates([*h1.dets, *h.dets]):
+                    continue  # one line explains them: an ordinary extension
+                cp = ChangePoint(h1.last, 0.0, 0.5 * reach * reach, True, True, start=t2)
+                n_change = int(self._silence(h.line, t2, t)) if self._silence is not None else 0
+                if odds(cp, s.side, s.p_detect, n_change, 0, self._gate.entered(h.line)) < need:
+                    continue
+                legs = ((h1.dets, min(self._times[i] for i in h1.dets), h1.last),)
+                self._born.append(
+                    dataclasses.replace(
+                        h,
+                        n_times=h.n_times + 1,
+                        seq=self._new_seq(),
+                        silent=0,
+                        legs=legs,
+                        start=t2,
+                        prior_n=1,
+                    )
+                )
 
     def _turned(self, t: float, gone: list[tuple[int, str, bool]]) -> None:
         """Add to ``gone`` the confirmed tracks (legs on, with a silence model)
