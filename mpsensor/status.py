@@ -15,6 +15,8 @@ from dataclasses import dataclass, field
 from enum import StrEnum
 from typing import Any
 
+from mpsensor._interrupt import check as check_interrupt
+
 __all__ = [
     "CVXPY_STATUS_MAP",
     "IPOPT_STATUS_MAP",
@@ -147,6 +149,7 @@ def from_nlpsol(solver: str, stats: Mapping[str, Any]) -> Status:
     >>> from_nlpsol("ipopt", {"return_status": "Solve_Succeeded"})
     <Status.OPTIMAL: 'optimal'>
     """
+    check_interrupt()  # a Ctrl-C that CasADi caught inside the solve
     text = str(stats.get("return_status", ""))
     if solver == "ipopt":
         return IPOPT_STATUS_MAP.get(text, Status.SOLVER_ERROR)
@@ -192,6 +195,7 @@ def from_rootfinder(stats: Mapping[str, Any]) -> Status:
     limit (``"max_iteration_reached"``) -> ``LIMIT_REACHED``; anything else
     ``SOLVER_ERROR``.
     """
+    check_interrupt()  # a Ctrl-C that CasADi caught inside the solve
     if stats.get("success", False):
         return Status.OPTIMAL
     text = str(stats.get("return_status", "")).lower()

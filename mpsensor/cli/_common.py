@@ -36,6 +36,7 @@ from mpsensor.errors import InvalidArgumentError, Problem
 
 __all__ = [
     "EXIT_FAILURE",
+    "EXIT_INTERRUPTED",
     "EXIT_USAGE",
     "MAX_DPI",
     "MAX_FOLDER_NAME",
@@ -64,6 +65,8 @@ __all__ = [
 EXIT_USAGE = 2
 #: Exit status of an operating-system failure while running (a full disk, ...).
 EXIT_FAILURE = 1
+#: Exit status after Ctrl-C (128 + SIGINT, the shell's convention).
+EXIT_INTERRUPTED = 130
 
 #: The logger of the command line (notes and warnings go to stderr through it).
 log = logging.getLogger("mpsensor")

@@ -22,8 +22,10 @@ import mpsensor.cli.report as report_command
 import mpsensor.cli.run as run_command
 import mpsensor.cli.sweep as sweep_command
 from mpsensor import __version__
+from mpsensor._interrupt import catching
 from mpsensor.cli._common import (
     EXIT_FAILURE,
+    EXIT_INTERRUPTED,
     EXIT_USAGE,
     CommandListFormatter,
     Parser,
@@ -110,7 +112,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         log.debug("mpsensor %s, Python %s", __version__, sys.version.split()[0])
         try:
             check_paths(command, args)
-            return args.func(args)
+            with catching():  # Ctrl-C reaches through CasADi's solvers (mpsensor._interrupt)
+                return args.func(args)
+        except KeyboardInterrupt:
+            print(f"mpsensor {args.command}: interrupted (Ctrl-C)", file=sys.stderr)
+            return EXIT_INTERRUPTED
         except (MpsensorError, ValueError) as exc:
             log.debug("the error's traceback", exc_info=True)
             print(f"mpsensor {args.command}: error: {numbered(str(exc))}", file=sys.stderr)

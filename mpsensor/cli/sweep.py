@@ -9,13 +9,10 @@ import time
 from typing import Any
 
 from mpsensor._validation import fail
-from mpsensor.cli._common import EXIT_FAILURE, PathKind
+from mpsensor.cli._common import EXIT_FAILURE, EXIT_INTERRUPTED, PathKind
 from mpsensor.errors import InvalidArgumentError
 
 log = logging.getLogger("mpsensor")
-
-#: The exit status after Ctrl-C (128 + SIGINT, the shell's convention).
-EXIT_INTERRUPTED = 130
 
 __all__ = ["register", "run"]
 

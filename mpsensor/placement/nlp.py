@@ -62,12 +62,14 @@ across starts and continuation stages.
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
+from mpsensor import _casadi, _interrupt
 from mpsensor._casadi import build_once, in_jit_dir, jit_options
 from mpsensor._validation import check_instance, check_int, check_points, check_positive, fail
 from mpsensor.coverage import boundary_intercepts
@@ -381,8 +383,7 @@ class _NLP:
             opts.update(
                 {f"ipopt.{k}" if not k.startswith(own) else k: v for k, v in options.items()}
             )
-            with in_jit_dir():
-                self.solver = ca.nlpsol("placement", "ipopt", nlp, opts)
+            self.solver = _nlpsol(nlp, "ipopt", opts)
         else:
             opts = {
                 "print_time": False,
@@ -401,8 +402,7 @@ class _NLP:
             }
             opts.update(jit)
             opts.update(options)
-            with in_jit_dir():
-                self.solver = ca.nlpsol("placement", "sqpmethod", nlp, opts)
+            self.solver = _nlpsol(nlp, "sqpmethod", opts)
 
     def solve(self, x0: np.ndarray, smoothing: float) -> _Stage:
         """One solve from ``x0`` (2N,) at smoothing ``s``."""
@@ -427,6 +427,36 @@ class _NLP:
             str(stats.get("return_status", "")),
             int(stats.get("iter_count", 0) or 0),
         )
+
+
+def _nlpsol(nlp: dict[str, Any], plugin: str, opts: dict[str, Any]) -> Any:
+    """``casadi.nlpsol`` of the placement NLP; when the JIT's C compile fails
+    (CasADi runs the compiler through ``system()``, so a Ctrl-C kills the
+    compiler, not this process): ``KeyboardInterrupt`` under the command line's
+    :func:`mpsensor._interrupt.catching` when the compiler still works (the
+    Ctrl-C was meant for the command), else the same solver on CasADi's virtual
+    machine, with a warning.  Any other error (an option CasADi rejects)
+    propagates."""
+    import casadi as ca
+
+    try:
+        with in_jit_dir():
+            return ca.nlpsol("placement", plugin, nlp, opts)
+    except RuntimeError as exc:
+        if not opts.get("jit") or "Compilation failed" not in str(exc):
+            raise
+    # the command line: the compiler died although it works (a probe compiles):
+    # the Ctrl-C that killed it was meant for the command
+    if _interrupt.active() and _casadi._probe_jit():
+        raise KeyboardInterrupt
+    warnings.warn(
+        f"placement ({plugin}): the JIT's C compile failed (interrupted?); "
+        "solving the same NLP on CasADi's virtual machine (slower)",
+        RuntimeWarning,
+        stacklevel=4,
+    )
+    vm = {k: v for k, v in opts.items() if k not in ("jit", "compiler", "jit_options")}
+    return ca.nlpsol("placement", plugin, nlp, vm)
 
 
 def _get_nlp(

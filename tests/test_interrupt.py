@@ -1,0 +1,121 @@
+"""Ctrl-C stops a command cleanly, also inside a CasADi solver (issue 25).
+
+CasADi catches the ``KeyboardInterrupt`` raised inside an IPOPT solve and returns
+``NonIpopt_Exception_Thrown``, and it runs the JIT compiler through ``system()``,
+which ignores SIGINT in the caller: before, a Ctrl-C during ``mpsensor place``
+was swallowed (the next start ran, exit 0) or reported as "options: not accepted
+by ipopt"; during ``mpsensor run`` it ended in a traceback.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+import pytest
+from conftest import ROOT
+
+from mpsensor import _interrupt
+from mpsensor.status import from_nlpsol
+
+
+def _long_ipopt():
+    import casadi as ca
+
+    n = 3000
+    x = ca.SX.sym("x", n)
+    f = ca.sum1(ca.sin(x) ** 2 * ca.cos(3 * x) ** 2 + 1e-3 * x**4)
+    opts = {
+        "print_time": 0,
+        "ipopt.print_level": 0,
+        "ipopt.sb": "yes",
+        "ipopt.max_iter": 100000,
+        "ipopt.tol": 1e-300,
+        "ipopt.acceptable_iter": 0,
+        "ipopt.hessian_approximation": "limited-memory",
+    }
+    return ca.nlpsol("long", "ipopt", {"x": x, "f": f}, opts), ca.DM.ones(n) * 3
+
+
+def test_a_ctrl_c_inside_ipopt_is_raised_once_the_solver_returns():
+    solver, x0 = _long_ipopt()
+    timer = threading.Timer(0.3, os.kill, (os.getpid(), signal.SIGINT))
+    with _interrupt.catching():
+        assert _interrupt.active()
+        timer.start()
+        t0 = time.perf_counter()
+        solver(x0=x0)  # CasADi swallows the KeyboardInterrupt and returns
+        assert time.perf_counter() - t0 < 30  # it did stop early
+        assert solver.stats()["return_status"] == "NonIpopt_Exception_Thrown"
+        with pytest.raises(KeyboardInterrupt):
+            from_nlpsol("ipopt", solver.stats())
+        from_nlpsol("ipopt", solver.stats())  # raised once, then cleared
+    assert not _interrupt.active()
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+
+
+def test_catching_does_nothing_where_sigint_is_not_python_s_default():
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)  # a sweep's pool worker
+    try:
+        with _interrupt.catching():
+            assert not _interrupt.active()
+            assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def test_a_failed_jit_compile_falls_back_to_the_vm_with_a_warning():
+    import casadi as ca
+
+    from mpsensor.placement.nlp import _nlpsol
+
+    x = ca.SX.sym("x", 2)
+    nlp = {"x": x, "f": ca.sumsqr(x - 1)}
+    opts = {
+        "print_time": False,
+        "ipopt.print_level": 0,
+        "ipopt.sb": "yes",
+        "jit": True,
+        "compiler": "shell",
+        "jit_options": {"compiler": "/bin/false", "flags": ["-O2"]},
+    }
+    with pytest.warns(RuntimeWarning, match="JIT's C compile failed"):
+        solver = _nlpsol(nlp, "ipopt", opts)
+    assert [round(v, 6) for v in solver(x0=[0, 0])["x"].nonzeros()] == [1.0, 1.0]
+
+
+def _interrupted(args, delay, tmp_path):
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "mpsensor", *args],
+        cwd=tmp_path,
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,  # its own process group, as a terminal's Ctrl-C reaches
+    )
+    time.sleep(delay)
+    os.killpg(proc.pid, signal.SIGINT)
+    out, err = proc.communicate(timeout=60)
+    return proc.returncode, err
+
+
+@pytest.mark.parametrize(
+    ("args", "delay"),
+    [
+        (["run", str(ROOT / "problems" / "large.toml"), "--no-figures", "--out", "o"], 8.0),
+        (["place", str(ROOT / "problems" / "large.toml"), "--method", "ipopt"], 8.0),
+    ],
+    ids=["run", "place"],
+)
+def test_ctrl_c_ends_a_command_with_one_line_and_status_130(args, delay, tmp_path):
+    status, err = _interrupted(args, delay, tmp_path)
+    assert status == 130, err
+    assert err.strip().splitlines()[-1] == f"mpsensor {args[0]}: interrupted (Ctrl-C)"
+    assert "Traceback" not in err
+    assert not (tmp_path / "o").exists() or not any((tmp_path / "o").iterdir())
