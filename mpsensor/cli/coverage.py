@@ -68,7 +68,8 @@ def run(args: argparse.Namespace) -> int:
                 scenario, kp, model=args.model, geometry=args.geometry, method=args.method,
                 **overrides,
             )  # fmt: skip
-        rows.insert(3, (f"P_S^{kp}", f"{partial.value:.12f}  (k_partial: what place maximizes)"))
+        note = "(k_partial: what place maximizes without --k)"
+        rows.insert(3, (f"P_S^{kp}", f"{partial.value:.12f}  {note}"))
     print_rows(rows)
     if args.json:
         fields = to_jsonable(report)

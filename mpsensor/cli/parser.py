@@ -9,6 +9,7 @@ command is one module plus its line in ``COMMANDS``.
 from __future__ import annotations
 
 import argparse
+import os
 import re
 import sys
 from collections.abc import Sequence
@@ -121,6 +122,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             log.debug("the error's traceback", exc_info=True)
             print(f"mpsensor {args.command}: error: {numbered(str(exc))}", file=sys.stderr)
             return EXIT_USAGE
+        except BrokenPipeError:  # the reader left (`| head`): stop quietly, as a filter does
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # no flush error at exit
+            return EXIT_FAILURE
         except OSError as exc:  # the disk, not the input: one line, status 1
             log.debug("the error's traceback", exc_info=True)
             what = f"{exc.strerror or exc}" + (f": {exc.filename!r}" if exc.filename else "")

@@ -133,7 +133,7 @@ def _print_results(
                 pairs,
             )
         if not r.status.ok:
-            log.warning("%s: %s", m, r.message)
+            log.warning("%s: %s", m, r.message.removeprefix(f"{m}: "))  # not "ipopt: ipopt:"
     return best_m
 
 

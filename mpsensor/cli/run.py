@@ -151,7 +151,10 @@ def _print_game(result: Any, scenario: Any, config: Any, wall: float) -> None:
     if result.terminated:
         state = f"terminated at t = {result.end_time:.2f} s"
     elif s.end_reason == GameEnd.CLEARED:  # nothing left in S, a target escaped
-        state = f"NOT terminated: every target captured or gone at t = {result.end_time:.2f} s"
+        state = (  # "terminated" is the paper's: every target captured (sec. 2)
+            f"NOT terminated: {s.escapes} of {len(scenario.targets)} targets escaped; "
+            f"no target left in S at t = {result.end_time:.2f} s"
+        )
     else:
         state = f"NOT terminated at t_max = {config.t_max:g} s (end time {result.end_time:.2f} s)"
     speed = f" ({s.simulated_time / wall:.0f}x real time)" if wall > 0 else ""

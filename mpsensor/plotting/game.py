@@ -354,7 +354,8 @@ def _ending(result, t_state: float) -> str:
         since = "" if t_state <= end + 1e-9 else "; network rearranged since"
         return f"all targets captured at {end:.2f} s{since}"
     if str(result.summary.end_reason) == "cleared":  # a target left S
-        return f"NOT terminated: every target captured or gone at {end:.2f} s"
+        escaped = int(result.summary.escapes)
+        return f"NOT terminated: {escaped} escaped, no target left in S at {end:.2f} s"
     return "game NOT terminated at t_max"
 
 

@@ -19,6 +19,7 @@ from contextlib import contextmanager
 from typing import Any
 
 from mpsensor._validation import check_positive, fail
+from mpsensor.errors import require_extra
 
 __all__ = ["MAX_CONNECT_TIMEOUT", "connect_dask"]
 
@@ -38,6 +39,12 @@ def _quiet() -> Iterator[None]:
     finally:
         for log, level in zip(quiet, levels, strict=True):
             log.setLevel(level)
+
+
+def _require_dask() -> Any:
+    """``distributed``, or one line naming the extra that installs it."""
+    require_extra("dask", "dask", "a Dask cluster (executor='dask', --scheduler)")
+    return require_extra("distributed", "dask", "a Dask cluster (executor='dask', --scheduler)")
 
 
 def _reason(exc: BaseException) -> str:
@@ -90,7 +97,7 @@ def connect_dask(address: str, *, timeout: float = 3.0) -> Any:
         fail("timeout", f"must be <= {MAX_CONNECT_TIMEOUT:g} (seconds)", timeout)
     if not isinstance(address, str) or not address.strip():
         fail("scheduler", "must be a Dask scheduler address such as tcp://host:8786", address)
-    import distributed
+    distributed = _require_dask()
 
     with _quiet():
         try:
@@ -153,6 +160,7 @@ def start_dask(workers: int | None) -> tuple[Any, Any]:
         One line when the LocalCluster does not start (its first cause, and
         the main-guard hint: its workers are spawned processes too).
     """
+    _require_dask()  # a missing extra is one line, not a cluster that "did not start"
     try:
         return dask_client("dask", workers)
     except Exception as exc:

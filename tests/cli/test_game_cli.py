@@ -9,6 +9,7 @@ from __future__ import annotations
 import dataclasses
 import io
 import json
+import re
 import subprocess
 import sys
 import types
@@ -565,7 +566,7 @@ def test_a_game_cleared_by_an_escape_says_the_rearrangement_played_on(tmp_path):
     proc = _cli("run", str(ROOT / "problems" / "manoeuvre.toml"), "--out", str(tmp_path / "m"))
     assert proc.returncode == 0, proc.stderr
     summary = next(ln for ln in proc.stdout.splitlines() if ln.startswith("game "))
-    assert "every target captured or gone at t = 11.96 s" in summary
+    assert "targets escaped; no target left in S at t = 11.96 s" in summary
     assert "simulated 22.00 s" in summary and "including the final rearrangement" in summary
 
 
@@ -605,6 +606,8 @@ def test_run_says_when_a_target_escaped_before_t_max(tmp_path, capsys):
     scenario = str(ROOT / "problems" / "manoeuvre.toml")
     assert main(["run", scenario, "--out", str(out), "--no-figures", "--quiet"]) == 0
     summary = next(ln for ln in capsys.readouterr().out.splitlines() if ln.startswith("game "))
-    assert summary.startswith("game NOT terminated: every target captured or gone at t = ")
+    assert re.match(
+        r"game NOT terminated: \d+ of \d+ targets escaped; no target left in S at t = ", summary
+    )
     assert "t_max" not in summary and "captures 1/2" in summary
     assert json.loads((out / "summary.json").read_text())["summary"]["end_reason"] == "cleared"

@@ -39,6 +39,11 @@ def test_the_final_title_says_how_the_game_ended():
     cleared = simulate(ev, GameConfig.from_scenario(ev))
     assert str(cleared.summary.end_reason) == "cleared"
     text = game._ending(cleared, float(cleared.times[-1]))
-    assert text == f"NOT terminated: every target captured or gone at {cleared.end_time:.2f} s"
+    escaped = cleared.summary.escapes
+    assert escaped >= 1
+    assert (
+        text
+        == f"NOT terminated: {escaped} escaped, no target left in S at {cleared.end_time:.2f} s"
+    )
     short = simulate(sc2, GameConfig.from_scenario(sc2, t_max=3.0))
     assert game._ending(short, 3.0) == "game NOT terminated at t_max"
