@@ -4,7 +4,7 @@ The tracking cost of :class:`~mpsensor.control.mpc.UnicycleMPC` is a sum
 of squared residuals :math:`J(U) = \lVert r(U)\rVert^2` of the controls
 alone once the states are eliminated (single shooting through the exact
 discretization, the degree-14 sinc polynomial of
-:func:`~mpsensor.control.nlp.sinc_series`), and its only constraints
+``mpsensor.control.nlp.sinc_series``), and its only constraints
 without a corridor are the control bounds.  So each iteration is one
 Gauss-Newton step: the residuals and their dense Jacobian (one CasADi
 ``SX`` function, called through a ``FunctionBuffer`` on preallocated numpy
@@ -16,7 +16,7 @@ gradient of :math:`J` is below ``tol`` (the same 1e-6 as ``sqpmethod``'s
 ``tol_du``) and then has the same minimizer as the exact-Hessian SQP
 (Gauss-Newton differs only in the Hessian).
 
-It never decides a step alone: :meth:`CondensedGN.solve` returns ``None``
+It never decides a step alone: ``CondensedGN.solve`` returns ``None``
 when it does not converge within ``max_iter`` iterations, the normal
 equations are singular or the active set cycles, and the MPC then solves
 the same step with ``sqpmethod`` (the corridor constraints, state

@@ -26,7 +26,7 @@ Solver choice (measured by ``benchmarks/pursuit_mpc.py``)
     a regularized exact Hessian converged only linearly.
     ``jit=True`` compiles the functions with the system C compiler.  With
     ``"gn"`` they are compiled once per machine and shape and cached in the
-    private JIT folder (:func:`mpsensor.control.condensed.compiled`): a
+    private JIT folder (``mpsensor.control.condensed.compiled``): a
     build of a few seconds the first time, then a load; the floats are
     the VM's.  With ``"sqp"``/``"ipopt"`` the NLP is compiled by CasADi in
     every process (4-7 s per shape) for a small gain (about 25 us of a
