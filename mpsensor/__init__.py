@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from mpsensor._lazy import lazy_namespace
 
+#: The version of this mpsensor (PEP 440).
 __version__ = "0.1.0"
 
 _LAZY = {

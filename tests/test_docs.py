@@ -31,6 +31,8 @@ import mpsensor
 from mpsensor.cli import build_parser
 
 DOCS = ROOT / "docs"
+#: The pages docs/_ext/schemadoc.py writes at every build (not copied into a build).
+GENERATED = ("scenario.rst", "sweep.rst", "problems.md")
 GUIDE = [
     "conventions",
     "coverage",
@@ -58,12 +60,17 @@ EQUATIONS = {
 
 def _build(tmp: Path, *, gallery: bool) -> Path:
     """Build a copy of docs/ (and examples/, problems/, CHANGELOG.md) in ``tmp``."""
-    ignore = shutil.ignore_patterns("_build", "api", "auto_examples", "sg_execution_times.rst")
+    ignore = shutil.ignore_patterns(
+        "_build", "api", "auto_examples", "gen_modules", "sg_execution_times.rst", *GENERATED
+    )
     shutil.copytree(ROOT / "docs", tmp / "docs", ignore=ignore)
     shutil.copytree(ROOT / "examples", tmp / "examples", ignore=shutil.ignore_patterns("*.png"))
     shutil.copy(ROOT / "CHANGELOG.md", tmp / "CHANGELOG.md")
     if gallery:
         shutil.copytree(ROOT / "problems", tmp / "problems")
+    else:  # the provenance part of the file reference (docs/_ext/schemadoc.py)
+        (tmp / "problems").mkdir()
+        shutil.copy(ROOT / "problems" / "README.md", tmp / "problems" / "README.md")
     out = tmp / "html"
     cmd = [sys.executable, "-m", "sphinx", "-W", "--keep-going", "-q", "-b", "html"]
     cmd += [] if gallery else ["-D", "plot_gallery=0"]
@@ -79,9 +86,20 @@ def _build(tmp: Path, *, gallery: bool) -> Path:
     return out
 
 
+#: The quick build, once per session (tests/test_docs_browser.py opens it too).
+_SITES: dict[str, Path] = {}
+
+
+def quick_site(tmp_path_factory) -> Path:
+    """The site built without the gallery's examples, built on first use."""
+    if "quick" not in _SITES:
+        _SITES["quick"] = _build(tmp_path_factory.mktemp("docs"), gallery=False)
+    return _SITES["quick"]
+
+
 @pytest.fixture(scope="module")
 def site(tmp_path_factory) -> Path:
-    return _build(tmp_path_factory.mktemp("docs"), gallery=False)
+    return quick_site(tmp_path_factory)
 
 
 def _public_modules() -> list[str]:
@@ -252,3 +270,175 @@ def test_full_build_runs_every_example_and_shows_its_figures(tmp_path):
         html = (out / "guide" / f"{page}.html").read_text(encoding="utf-8")
         assert f'src="../_images/sphx_glr_{stem}_001.png"' in html, page
         assert (out / "_images" / f"sphx_glr_{stem}_001.png").is_file(), page
+
+
+def _ext(name: str):
+    """A module of docs/_ext/, imported from its file."""
+    import importlib.util
+
+    if str(DOCS / "_ext") not in sys.path:
+        sys.path.insert(0, str(DOCS / "_ext"))
+    spec = importlib.util.spec_from_file_location(name, DOCS / "_ext" / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def _text(html: str) -> str:
+    return re.sub(r"\s+", " ", re.sub(r"<[^>]+>", " ", html))
+
+
+#: The topics of the API index and a package each must list (a package's page
+#: lists its modules; the index lists none of them).
+TOPICS = {
+    "Problems and files": "mpsensor.scenario",
+    "Coverage, placement and bounds": "mpsensor.coverage",
+    "Planning and pursuit": "mpsensor.interception",
+    "Tracking": "mpsensor.tracks",
+    "The game": "mpsensor.sim",
+    "Studies": "mpsensor.sweep",
+    "Foundations": "mpsensor.errors",
+    "Command line": "mpsensor.cli",
+}
+
+
+def test_the_api_index_lists_packages_by_topic_with_whole_summaries(site):
+    html = (site / "api" / "index.html").read_text(encoding="utf-8")
+    text = _text(html)
+    for topic, package in TOPICS.items():
+        assert topic in text, topic
+        assert f'href="{package}.html"' in html, package
+    # the first sentence, not cut at "eq." (autosummary's cut)
+    assert "by a unicycle pursuer, eq. (3.16) (layer 2)." in text
+    submodules = [m for m in _public_modules() if m.count(".") >= 2]
+    assert submodules
+    listed = set(re.findall(r'href="(mpsensor[\w.]*)\.html"', html))
+    assert listed.isdisjoint(submodules), "a submodule in the index"
+    assert {m for m in _public_modules() if m.count(".") <= 1} <= listed
+    coverage = (site / "api" / "mpsensor.coverage.html").read_text(encoding="utf-8")
+    children = [m for m in submodules if m.rsplit(".", 1)[0] == "mpsensor.coverage"]
+    for child in children:  # the package's page lists its modules
+        assert f'href="{child}.html"' in coverage, child
+    bounds = _text((site / "api" / "mpsensor.bounds.html").read_text(encoding="utf-8"))
+    assert "guarantees termination, eq. (4.1) / (C.1)." in bounds  # autosummary's table
+
+
+def test_every_public_constant_has_a_comment():
+    docs, missing = _ext("apigen").constant_docs()
+    assert missing == []
+    assert len(docs) > 100
+    assert docs["mpsensor.cli.EXIT_USAGE"][0].startswith("Exit status of bad input")
+
+
+def test_constant_pages_show_their_comment_and_value(site):
+    html = (site / "api" / "generated" / "mpsensor.cli.EXIT_USAGE.html").read_text("utf-8")
+    text = _text(html)
+    assert "Exit status of bad input" in text
+    assert "= 2" in text
+    assert "int([x])" not in text
+    builtin_docs = ("int([x]) -&gt; integer", "Convert a string or number to a floating",
+                    "Built-in immutable sequence", "str(object='') -&gt; str")  # fmt: skip
+    offenders = []
+    for page in (site / "api" / "generated").glob("*.html"):
+        body = page.read_text(encoding="utf-8")
+        offenders += [page.name for doc in builtin_docs if doc in body]
+    assert offenders == []
+    git_state = site / "api" / "generated" / "mpsensor.sweep.provenance.git_state.html"
+    assert 'class="py function"' in git_state.read_text(encoding="utf-8")
+
+
+def _allowed(message: str, key: str) -> list[str]:
+    """The allowed keys that an "unknown key" message lists for ``key``."""
+    found = re.search(rf"{re.escape(key)}: unknown key \(allowed: ([^)]*)\)", message)
+    assert found is not None, message
+    return [k.strip() for k in found.group(1).split(",")]
+
+
+_BOGUS = "zz_not_a_key"
+
+
+def _scenario_allowed() -> dict[str, list[str]]:
+    """Table -> the keys the scenario loader accepts, read from its own refusals."""
+    import copy
+
+    from mpsensor.errors import ScenarioError
+    from mpsensor.io import parse_scenario
+    from mpsensor.scenario.motion import MOTIONS
+
+    base = {
+        "schema_version": 1,
+        "k": 1,
+        "workspace": {"side": 10.0, "obstacles": [{"vertices": [[1, 1], [2, 1], [1, 2]]}]},
+        "sensors": [{"position": [5.0, 5.0], "radius": 1.0, "platform": {"square": 0.1}}],
+        "targets": [{"entry_point": [0.0, 5.0], "heading": 0.0, "speed": 1.0}],
+        "coverage": {},
+        "game": {},
+    }
+    where = {
+        "top": ([], ""),
+        "coverage": (["coverage"], "coverage."),
+        "workspace": (["workspace"], "workspace."),
+        "obstacles": (["workspace", "obstacles", 0], "workspace.obstacles[0]."),
+        "sensors": (["sensors", 0], "sensors[0]."),
+        "platform": (["sensors", 0, "platform"], "sensors[0].platform."),
+        "targets": (["targets", 0], "targets[0]."),
+        "game": (["game"], "game."),
+    }
+    for name, cls in MOTIONS.items():
+        if cls.Params is not None:
+            where[f"motion-{name}"] = (["targets", 0, name], f"targets[0].{name}.")
+    out = {}
+    for table, (path, prefix) in where.items():
+        doc = copy.deepcopy(base)
+        node = doc
+        for part in path:
+            if part not in ("obstacles",) and isinstance(node, dict) and part not in node:
+                node[part] = {}
+            node = node[part]
+        node[_BOGUS] = 1
+        if table.startswith("motion-"):
+            doc["targets"][0]["motion"] = table.removeprefix("motion-")
+        with pytest.raises(ScenarioError) as err:
+            parse_scenario(doc)
+        out[table] = _allowed(str(err.value), prefix + _BOGUS)
+    return out
+
+
+def _page_keys(html: str) -> dict[str, list[str]]:
+    keys: dict[str, list[str]] = {}
+    for table, key in re.findall(r'data-table="([\w-]+)" data-key="(\w+)"', html):
+        keys.setdefault(table, []).append(key)
+    return keys
+
+
+def test_the_file_reference_has_every_key_the_loaders_accept(site, tmp_path):
+    from mpsensor.sweep import load_sweep_spec
+
+    page = _page_keys((site / "reference" / "scenario.html").read_text(encoding="utf-8"))
+    accepted = {f"scenario-{t}": keys for t, keys in _scenario_allowed().items()}
+    assert {t: sorted(k) for t, k in page.items()} == {t: sorted(k) for t, k in accepted.items()}
+    spec = tmp_path / "spec.toml"
+    spec.write_text(f"k = [3]\n{_BOGUS} = 1\n")
+    with pytest.raises(Exception) as err:  # noqa: PT011 - the message is checked
+        load_sweep_spec(spec)
+    sweep = _page_keys((site / "reference" / "sweep.html").read_text(encoding="utf-8"))
+    on_page = sorted(k for keys in sweep.values() for k in keys)
+    assert on_page == sorted(_allowed(str(err.value), _BOGUS))
+    text = _text((site / "reference" / "scenario.html").read_text(encoding="utf-8"))
+    assert "capture_radius" in text and "number &gt; 0" in text  # a rule
+    problems = _text((site / "reference" / "problems.html").read_text(encoding="utf-8"))
+    assert "Calibrated" in problems and "scenario2.toml" in problems
+
+
+def test_pages_that_name_the_file_reference_link_it(site):
+    linked = 0
+    for page in site.rglob("*.html"):
+        html = page.read_text(encoding="utf-8")
+        if "problems/README.md" not in html or page.parts[-2] == "reference":
+            continue
+        bare = re.findall(
+            r'(?<!">)<code[^>]*><span class="pre">problems/README.md</span></code>', html
+        )
+        assert bare == [], page
+        linked += 1
+    assert linked >= 20

@@ -13,6 +13,7 @@ from __future__ import annotations
 import importlib
 import inspect
 import pkgutil
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import ModuleType
@@ -111,6 +112,81 @@ def collect(modules: list[str]) -> tuple[dict[str, list[Entry]], list[Entry]]:
     return per_module, entries
 
 
+#: The API index: a heading per topic, the top-level modules under it (a public
+#: top-level module missing here fails the build: :func:`check_topics`).
+TOPICS = (
+    ("Problems and files", ("mpsensor.scenario", "mpsensor.io", "mpsensor.examples")),
+    (
+        "Coverage, placement and bounds",
+        ("mpsensor.coverage", "mpsensor.placement", "mpsensor.bounds"),
+    ),
+    (
+        "Planning and pursuit",
+        ("mpsensor.decomposition", "mpsensor.channel", "mpsensor.interception", "mpsensor.control"),
+    ),
+    ("Tracking", ("mpsensor.tracks", "mpsensor.association")),
+    ("The game", ("mpsensor.sim", "mpsensor.plotting")),
+    ("Studies", ("mpsensor.sweep", "mpsensor.stats")),
+    ("The environment", ("mpsensor.envs",)),
+    (
+        "Foundations",
+        (
+            "mpsensor",
+            "mpsensor.errors",
+            "mpsensor.status",
+            "mpsensor.geometry",
+            "mpsensor.footprint",
+            "mpsensor.budget",
+        ),
+    ),
+    ("Command line", ("mpsensor.cli",)),
+)
+
+#: Abbreviations after which a period does not end a summary's first sentence.
+ABBREVIATIONS = ("eq", "eqs", "Eq", "sec", "secs", "App", "Fig", "Figs", "cf", "e.g", "i.e", "vs")
+_SENTENCE_END = re.compile(
+    "".join(rf"(?<!\b{re.escape(a)})" for a in ABBREVIATIONS) + r"\.(?:\s+|$)"
+)
+
+
+def summary(obj: object) -> str:
+    """The first sentence of ``obj``'s docstring, on one line (not cut at "eq.")."""
+    doc = inspect.getdoc(obj) or ""
+    paragraph = " ".join(doc.strip().split("\n\n")[0].split())
+    match = _SENTENCE_END.search(paragraph)
+    return paragraph if match is None else paragraph[: match.start() + 1]
+
+
+def top_level(modules: list[str]) -> list[str]:
+    """The modules that the index lists: the package and its direct children."""
+    return [m for m in modules if m.count(".") <= 1]
+
+
+def parent_page(module: str, modules: list[str]) -> str | None:
+    """The page that lists ``module`` (its nearest public ancestor), None for the index."""
+    if module.count(".") <= 1:
+        return None
+    ancestors = [m for m in modules if module.startswith(m + ".") and m.count(".") >= 1]
+    return max(ancestors, key=len)
+
+
+def check_topics(modules: list[str]) -> None:
+    """Raise if a top-level public module is in no topic of :data:`TOPICS` (or in two)."""
+    listed = [m for _, group in TOPICS for m in group]
+    missing = sorted(set(top_level(modules)) - set(listed))
+    twice = sorted({m for m in listed if listed.count(m) > 1})
+    if missing or twice:
+        raise ValueError(f"apigen.TOPICS: not in a topic {missing}, in two {twice}")
+
+
+def _module_table(names: list[str]) -> list[str]:
+    rows = [".. list-table::", "   :widths: 30 70", ""]
+    for name in names:
+        text = summary(importlib.import_module(name)) or " "
+        rows += [f"   * - :mod:`{name}`", f"     - {text}"]
+    return [*rows, ""]
+
+
 def _title(text: str, char: str = "=") -> str:
     return f"{text}\n{char * len(text)}\n"
 
@@ -160,26 +236,45 @@ def write_pages(out: Path, package: str = "mpsensor") -> list[str]:
                 *(f"   ~{e.target}" for e in elsewhere),
                 "",
             ]
+        children = [m for m in modules if parent_page(m, modules) == modname]
+        if children:
+            lines += [
+                _title("Modules", "-"),
+                *_module_table(children),
+                ".. toctree::",
+                "   :hidden:",
+                "",
+                *(f"   {m}" for m in children),
+                "",
+            ]
         (out / f"{modname}.rst").write_text("\n".join(lines))
+    check_topics(modules)
     index = [
         ".. _api:",
         "",
         _title("API reference"),
-        "Every public name of mpsensor, one page per public module (in the",
-        "layer order of :doc:`../DESIGN`). The Python API is **0-based**: sensor",
-        "``i`` is ``scenario.sensors[i]`` and events carry 0-based indices; the",
-        "tables the command line prints number sensors and targets from 1.",
+        "Every public name of mpsensor, by topic: each package below has a page",
+        "with its names and the modules it is made of (one page each). The Python",
+        "API is **0-based**: sensor ``i`` is ``scenario.sensors[i]`` and events",
+        "carry 0-based indices; the tables the command line prints number sensors",
+        "and targets from 1.",
         "",
         "Each object is documented once, in the module that owns it; the",
         "packages re-export the names of their modules, and a page lists what",
-        "it re-exports with links.",
+        "it re-exports with links. The scenario and sweep files:",
+        ":doc:`../reference/index`.",
         "",
         ".. toctree::",
+        "   :hidden:",
         "   :maxdepth: 1",
         "",
-        *(f"   {m}" for m in modules),
+        *(f"   {m}" for _, group in TOPICS for m in group if m in modules),
         "",
     ]
+    for topic, group in TOPICS:
+        present = [m for m in group if m in modules]
+        if present:
+            index += [_title(topic, "-"), *_module_table(present)]
     (out / "index.rst").write_text("\n".join(index))
     return modules
 
@@ -276,14 +371,101 @@ def _private(module: str) -> bool:
     return any(part.startswith("_") for part in module.split(".")[1:])
 
 
+def is_data(obj: object) -> bool:
+    """A constant (not a module, class or function; an ``lru_cache``-d function is one)."""
+    if inspect.ismodule(obj) or inspect.isclass(obj) or inspect.isroutine(obj):
+        return False
+    return not (callable(obj) and inspect.isfunction(getattr(obj, "__wrapped__", None)))
+
+
+def _all_modules(package: str = "mpsensor") -> list[ModuleType]:
+    """Every importable module of ``package``, private ones too (where constants live)."""
+    pkg = importlib.import_module(package)
+    found = [pkg]
+    for info in pkgutil.walk_packages(pkg.__path__, prefix=package + "."):
+        try:
+            found.append(importlib.import_module(info.name))
+        except ImportError:  # an optional extra that is not installed
+            continue
+    return found
+
+
+def constant_docs(package: str = "mpsensor") -> tuple[dict[str, list[str]], list[str]]:
+    """The ``#:`` comment of every public constant, by documented path, and the
+    public constants that have none.
+
+    A constant's comment is the one at its definition, in whichever module
+    (private ones too) binds the same object under the same name; the module
+    that documents it (:attr:`Entry.canonical`) may be another.
+    """
+    from sphinx.pycode import ModuleAnalyzer
+
+    comments: dict[str, list[tuple[object, list[str]]]] = {}
+    for module in _all_modules(package):
+        try:
+            attr_docs = ModuleAnalyzer.for_module(module.__name__).find_attr_docs()
+        except Exception:  # noqa: BLE001 - no source (a compiled module)
+            continue
+        for (scope, name), lines in attr_docs.items():
+            if scope == "" and hasattr(module, name):
+                comments.setdefault(name, []).append((getattr(module, name), list(lines)))
+    _, entries = collect(public_modules(package))
+    docs, missing = {}, []
+    for e in entries:
+        if not is_data(e.obj):
+            continue
+        found = [lines for obj, lines in comments.get(e.name, ()) if obj is e.obj]
+        if found and any(line.strip() for line in found[0]):
+            docs[e.target] = found[0]
+        else:
+            missing.append(e.target)
+    return docs, sorted(missing)
+
+
+def backreference_names(package: str = "mpsensor") -> dict[str, str]:
+    """Documented path -> every path an example may reach the object by (for the
+    page's minigallery: sphinx-gallery files an example under the shortest)."""
+    names: dict[str, set[str]] = {}
+    for alias, target in aliases(package).items():
+        names.setdefault(target, {target}).add(alias)
+    return {target: " ".join(sorted(found)) for target, found in names.items()}
+
+
+_CONSTANT_DOCS: dict[str, list[str]] = {}
+
+
+def on_process_docstring(app, what, name, obj, options, lines):  # pragma: no cover
+    """A constant's docstring is its ``#:`` comment, not its type's docstring."""
+    if what in ("data", "attribute") and name in _CONSTANT_DOCS:
+        lines[:] = [*_CONSTANT_DOCS[name], ""]
+
+
 def on_config_inited(app, config) -> None:  # pragma: no cover - run by Sphinx
+    from sphinx.errors import ExtensionError
+
     write_pages(Path(app.srcdir) / "api")
     _ALIASES.clear()
     _ALIASES.update(aliases())
+    docs, missing = constant_docs()
+    if missing:
+        raise ExtensionError(f"public constants without a '#:' comment: {', '.join(missing)}")
+    _CONSTANT_DOCS.clear()
+    _CONSTANT_DOCS.update(docs)
+    config.autosummary_context = {
+        **(config.autosummary_context or {}),
+        "backreference_names": backreference_names(),
+    }
 
 
 def setup(app):  # pragma: no cover - run by Sphinx
     # before Sphinx lists the source files (autosummary then writes the stubs)
     app.connect("config-inited", on_config_inited)
     app.connect("missing-reference", on_missing_reference)
+    app.connect("autodoc-process-docstring", on_process_docstring)
+    # a summary line is not cut at "eq." (autosummary's tables; the index: summary())
+    from sphinx.ext import autosummary
+
+    autosummary.WELL_KNOWN_ABBREVIATIONS = tuple(
+        {*autosummary.WELL_KNOWN_ABBREVIATIONS, *(f"{a}." for a in ABBREVIATIONS)}
+    )
     return {"parallel_read_safe": True, "parallel_write_safe": True}

@@ -56,7 +56,8 @@ __all__ = [
     "workspace_problems",
 ]
 
-LENGTH_RTOL = 1e-9  # lengths, relative to the workspace side
+#: Lengths below ``LENGTH_RTOL * side`` are zero (relative to the workspace side).
+LENGTH_RTOL = 1e-9
 AREA_RTOL = 1e-12  # areas, relative to the squared workspace side
 _HEADING_TOL = 1e-12  # cos of the angle to the wall for "strictly inward"
 

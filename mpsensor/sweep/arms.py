@@ -31,6 +31,7 @@ ARM_BASELINES: dict[str, Any] = {
     "reuse": False,
     "layout": "theorem",
 }
+#: The keys of :data:`ARM_BASELINES`, in its order.
 ARM_KEYS = tuple(ARM_BASELINES)
 
 

@@ -21,6 +21,7 @@ HUBER_DELTA_FLOOR = 1e-6
 #: and absolute per detection in the scaled problem (unit RMS data), a little
 #: above Clarabel's default duality-gap tolerances (1e-8).
 OBJECTIVE_RTOL = 1e-4
+#: The absolute tolerance of that check (see :data:`OBJECTIVE_RTOL`).
 OBJECTIVE_ATOL = 1e-7
 
 
