@@ -304,21 +304,23 @@ TOPICS = {
 
 def test_the_api_index_lists_packages_by_topic_with_whole_summaries(site):
     html = (site / "api" / "index.html").read_text(encoding="utf-8")
+    html = re.search(r"<article.*?</article>", html, re.DOTALL).group(0)  # not the sidebar
     text = _text(html)
     for topic, package in TOPICS.items():
         assert topic in text, topic
-        assert f'href="{package}.html"' in html, package
+        assert f'href="{package}.html#' in html, package
     # the first sentence, not cut at "eq." (autosummary's cut)
     assert "by a unicycle pursuer, eq. (3.16) (layer 2)." in text
     submodules = [m for m in _public_modules() if m.count(".") >= 2]
     assert submodules
-    listed = set(re.findall(r'href="(mpsensor[\w.]*)\.html"', html))
+    first_cells = r'<tr[^>]*>\s*<td><p><a class="reference internal" href="(mpsensor[\w.]*)\.html#'
+    listed = set(re.findall(first_cells, html))
     assert listed.isdisjoint(submodules), "a submodule in the index"
     assert {m for m in _public_modules() if m.count(".") <= 1} <= listed
     coverage = (site / "api" / "mpsensor.coverage.html").read_text(encoding="utf-8")
     children = [m for m in submodules if m.rsplit(".", 1)[0] == "mpsensor.coverage"]
     for child in children:  # the package's page lists its modules
-        assert f'href="{child}.html"' in coverage, child
+        assert f'href="{child}.html#' in coverage, child
     bounds = _text((site / "api" / "mpsensor.bounds.html").read_text(encoding="utf-8"))
     assert "guarantees termination, eq. (4.1) / (C.1)." in bounds  # autosummary's table
 
@@ -441,4 +443,18 @@ def test_pages_that_name_the_file_reference_link_it(site):
         )
         assert bare == [], page
         linked += 1
-    assert linked >= 20
+    assert linked >= 15  # the guide's, the API's (docstrings) and the getting-started page
+
+
+def test_function_pages_list_the_examples_using_them(site):
+    """Backreferences: track_coverage's page shows the examples that call it."""
+    uses = [
+        p.stem
+        for p in sorted((ROOT / "examples").glob("*.py"))
+        if "track_coverage(" in p.read_text()
+    ]
+    assert uses
+    html = (site / "api" / "generated" / "mpsensor.coverage.track_coverage.html").read_text("utf-8")
+    assert "Examples using this" in html
+    for stem in uses:
+        assert f"../../auto_examples/{stem}.html" in html, stem

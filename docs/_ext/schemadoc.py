@@ -22,6 +22,7 @@ the reference (:func:`on_doctree_resolved`).
 from __future__ import annotations
 
 import dataclasses
+import importlib
 import inspect
 import re
 from dataclasses import dataclass
@@ -146,6 +147,7 @@ def scenario_tables() -> list[Table]:
     )
 
     version = {"schema_version": EXTRA["schema_version"].format(version=L.SCHEMA_VERSION)}
+    motions = tuple(L._params_tables())  # the models with parameters
     out = [
         table(
             "top",
@@ -155,14 +157,14 @@ def scenario_tables() -> list[Table]:
             L._TOP_KEYS,
             L._TOP_REQUIRED,
             version,
-        ),  # fmt: skip
+        ),
         table(
             "coverage",
             "[coverage]",
             "How coverage is computed (optional).",
             CoverageSettings,
             L._COVERAGE_KEYS,
-        ),  # fmt: skip
+        ),
         table(
             "workspace",
             "[workspace]",
@@ -170,7 +172,7 @@ def scenario_tables() -> list[Table]:
             Workspace,
             L._WORKSPACE_KEYS,
             ("side",),
-        ),  # fmt: skip
+        ),
         table(
             "obstacles",
             "[[workspace.obstacles]]",
@@ -178,7 +180,7 @@ def scenario_tables() -> list[Table]:
             Obstacle,
             L._OBSTACLE_KEYS,
             ("vertices",),
-        ),  # fmt: skip
+        ),
         table(
             "sensors",
             "[[sensors]]",
@@ -186,22 +188,27 @@ def scenario_tables() -> list[Table]:
             Sensor,
             L._SENSOR_KEYS,
             L._SENSOR_REQUIRED,
-        ),  # fmt: skip
+        ),
         table(
             "platform",
             "sensors.platform = { ... }",
             "A sensor's platform: exactly one of the keys.",
             Platform,
             L._PLATFORM_KEYS,
-        ),  # fmt: skip
+        ),
         table(
             "targets",
             "[[targets]]",
             "One table per target (target 1 first); one of ``entry_point``, ``start``.",
             Target,
-            L._TARGET_KEYS,
+            (*L._TARGET_KEYS, *motions),
             L._TARGET_REQUIRED,
-        ),  # fmt: skip
+            {
+                name: f'The parameters of ``motion = "{name}"``, an inline table: '
+                f":ref:`schema-scenario-motion-{name}`."
+                for name in motions
+            },
+        ),
     ]
     for name, params in L._params_tables().items():
         keys = tuple(f.name for f in dataclasses.fields(params))
@@ -276,7 +283,8 @@ def problems_page(readme: Path) -> str:
     start, end = text.index("\n## Problems"), text.index("\n## What the game writes")
     part = re.sub(r"\[([^\]]+)\]\([^)]+\)", r"\1", text[start:end])
     head = "# The example problems\n\nFrom `problems/README.md` (the provenance of every file).\n"
-    return head + part.replace("\n## Problems\n", "\n", 1)
+    part = part.replace("\n## Problems\n", "\n", 1).replace("\n### ", "\n## ")
+    return head + part
 
 
 def write_pages(out: Path, readme: Path | None) -> None:
@@ -312,12 +320,24 @@ def on_missing_reference(app, env, node, contnode):  # pragma: no cover - run by
     target = node.get("reftarget", "")
     for record in _RECORDS:
         documented = apigen._alias_of(f"{record}.{target}", None)
-        if documented is not None:
-            found = domain.resolve_xref(
-                env, node["refdoc"], app.builder, node["reftype"], documented, node, contnode
-            )
-            if found is not None:
-                return found
+        if documented is None:
+            continue
+        found = domain.resolve_xref(
+            env, node["refdoc"], app.builder, node["reftype"], documented, node, contnode
+        )
+        owner = documented.rpartition(".")[0]
+        if found is None and node["reftype"] in ("attr", "meth") and "." not in target:
+            # a dataclass field (no entry of its own: the record's Parameters): the record
+            module, _, name = record.rpartition(".")
+            cls = getattr(importlib.import_module(module), name)
+            is_record = dataclasses.is_dataclass(cls)
+            fields = {f.name for f in dataclasses.fields(cls)} if is_record else ()
+            if target in fields or hasattr(cls, target):
+                found = domain.resolve_xref(
+                    env, node["refdoc"], app.builder, "class", owner, node, contnode
+                )
+        if found is not None:
+            return found
     return None
 
 
