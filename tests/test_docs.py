@@ -273,15 +273,10 @@ def test_full_build_runs_every_example_and_shows_its_figures(tmp_path):
 
 
 def _ext(name: str):
-    """A module of docs/_ext/, imported from its file."""
-    import importlib.util
-
+    """A module of docs/_ext/ (the folder is on the path, as in conf.py)."""
     if str(DOCS / "_ext") not in sys.path:
         sys.path.insert(0, str(DOCS / "_ext"))
-    spec = importlib.util.spec_from_file_location(name, DOCS / "_ext" / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return importlib.import_module(name)
 
 
 def _text(html: str) -> str:

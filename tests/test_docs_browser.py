@@ -36,6 +36,9 @@ PAGES = {
     "api/generated/mpsensor.bounds.n_min.html": 1,
     "reference/scenario.html": 0,
 }
+#: URLs that do not leave the machine (``chrome://``: the browser's own start page,
+#: whose requests the performance log may still show on the first page).
+LOCAL = ("file://", "data:", "blob:", "chrome://", "about:")
 #: How long MathJax may take to typeset a page on a loaded machine, s.
 TYPESET_TIMEOUT = 60.0
 
@@ -79,6 +82,8 @@ def _typeset(driver) -> None:
         "if (!window.MathJax || !MathJax.startup || !MathJax.startup.promise) { done('none'); }"
         "else { MathJax.startup.promise.then(() => done('ok'), e => done('error: ' + e)); }"
     )
+    if not driver.execute_script("return !!document.querySelector('script[src*=mathjax]')"):
+        return  # a page without math loads no MathJax
     driver.set_script_timeout(TYPESET_TIMEOUT)
     deadline = time.monotonic() + TYPESET_TIMEOUT
     state = driver.execute_async_script(script)
@@ -96,12 +101,12 @@ def test_a_built_page_renders_offline(offline_browser, tmp_path_factory, path):
     requests = _open(offline_browser, page)
     _typeset(offline_browser)
     requests += _open_log(offline_browser)
-    remote = [url for url in requests if not url.startswith(("file://", "data:", "blob:"))]
+    remote = [url for url in requests if not url.startswith(LOCAL)]
     assert remote == [], f"{path}: requests that left the file system"
     entries = offline_browser.execute_script(
         "return performance.getEntriesByType('resource').map(e => e.name)"
     )
-    assert [u for u in entries if not u.startswith(("file://", "data:", "blob:"))] == []
+    assert [u for u in entries if not u.startswith(LOCAL)] == []
     text = offline_browser.execute_script("return document.body.innerText")
     assert "\\(" not in text and "\\[" not in text, f"{path}: raw TeX left"
     formulas = offline_browser.execute_script(
