@@ -49,7 +49,7 @@ extensions = [
 
 source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
 root_doc = "index"
-exclude_patterns = ["_build", "gen_modules", "**/README.md", "auto_examples/*.ipynb", "auto_examples/*.py"]
+exclude_patterns = ["_build", "**/README.md", "auto_examples/*.ipynb", "auto_examples/*.py"]
 templates_path = ["_templates"]
 
 # the API reference: one page per public module (_ext/apigen.py), a page per name
@@ -107,7 +107,8 @@ sphinx_gallery_conf = {
     "only_warn_on_example_error": False,
     "reset_modules": ("matplotlib",),
     # "Examples using this" on every class and function page (_templates/autosummary/)
-    "backreferences_dir": "gen_modules/backreferences",
+    # (under docs/api/, which git ignores and apigen writes at every build)
+    "backreferences_dir": "api/backreferences",
     "doc_module": ("mpsensor",),
     "image_scrapers": ("gallery_scraper.figure_objects", "matplotlib"),
     "capture_repr": ("_repr_html_", "__repr__"),

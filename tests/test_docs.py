@@ -61,7 +61,7 @@ EQUATIONS = {
 def _build(tmp: Path, *, gallery: bool) -> Path:
     """Build a copy of docs/ (and examples/, problems/, CHANGELOG.md) in ``tmp``."""
     ignore = shutil.ignore_patterns(
-        "_build", "api", "auto_examples", "gen_modules", "sg_execution_times.rst", *GENERATED
+        "_build", "api", "auto_examples", "sg_execution_times.rst", *GENERATED
     )
     shutil.copytree(ROOT / "docs", tmp / "docs", ignore=ignore)
     shutil.copytree(ROOT / "examples", tmp / "examples", ignore=shutil.ignore_patterns("*.png"))
