@@ -77,6 +77,19 @@ def _descriptions(cls: type) -> dict[str, str]:
     return out
 
 
+def toml_value(value: Any) -> str:
+    """A default as a file would spell it (``"cross"``, ``true``, ``[0.1, 0.2]``)."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):  # a StrEnum member too: its file spelling
+        return f'"{value}"'
+    if isinstance(value, (tuple, list)):
+        return "[" + ", ".join(toml_value(v) for v in value) + "]"
+    if isinstance(value, dict):
+        return "{ " + ", ".join(f"{k} = {toml_value(v)}" for k, v in value.items()) + " }"
+    return repr(value)
+
+
 def _default(field: dataclasses.Field) -> str:
     if field.default is not dataclasses.MISSING:
         value = field.default
@@ -84,15 +97,11 @@ def _default(field: dataclasses.Field) -> str:
         value = field.default_factory()
     else:
         return ""
-    if hasattr(value, "value") and isinstance(value.value, str):
-        value = value.value  # a StrEnum member: its file spelling
-    if isinstance(value, tuple) and len(value) == 1:
-        value = list(value)
     if value is None:
         return "none"
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    return f"``{value!r}``" if not isinstance(value, str) else f'``"{value}"``'
+    if dataclasses.is_dataclass(value):
+        return "every key of the table at its default"
+    return f"``{toml_value(value)}``"
 
 
 def describe_rule(rule: Any) -> str:
