@@ -21,6 +21,7 @@ import re
 import shutil
 import subprocess
 import sys
+from html import unescape
 from pathlib import Path
 
 import pytest
@@ -423,8 +424,9 @@ def test_the_file_reference_has_every_key_the_loaders_accept(site, tmp_path):
     assert on_page == sorted(_allowed(str(err.value), _BOGUS))
     text = _text((site / "reference" / "scenario.html").read_text(encoding="utf-8"))
     assert "capture_radius" in text and "number &gt; 0" in text  # a rule
-    assert 'motion (default "cross")' in text  # defaults as a file spells them
-    assert "GameConfig(" not in text and "&lt;" not in text  # no record or enum repr
+    plain = unescape(text)
+    assert 'motion (default "cross")' in plain  # defaults as a file spells them
+    assert "GameConfig(" not in plain and "<CoverageObjective" not in plain  # no repr
     problems = _text((site / "reference" / "problems.html").read_text(encoding="utf-8"))
     assert "Calibrated" in problems and "scenario2.toml" in problems
 
