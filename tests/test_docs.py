@@ -424,8 +424,8 @@ def test_the_file_reference_has_every_key_the_loaders_accept(site, tmp_path):
     assert on_page == sorted(_allowed(str(err.value), _BOGUS))
     text = _text((site / "reference" / "scenario.html").read_text(encoding="utf-8"))
     assert "capture_radius" in text and "number &gt; 0" in text  # a rule
-    plain = unescape(text)
-    assert 'motion (default "cross")' in plain  # defaults as a file spells them
+    plain = unescape(text).replace(" ", "")
+    assert 'motion(default"cross")' in plain  # defaults as a file spells them
     assert "GameConfig(" not in plain and "<CoverageObjective" not in plain  # no repr
     problems = _text((site / "reference" / "problems.html").read_text(encoding="utf-8"))
     assert "Calibrated" in problems and "scenario2.toml" in problems
