@@ -44,6 +44,7 @@ extensions = [
     "clidoc",
     "offline_math",
     "guide_figures",
+    "schemadoc",
 ]
 
 source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
@@ -105,7 +106,10 @@ sphinx_gallery_conf = {
     "abort_on_example_error": True,
     "only_warn_on_example_error": False,
     "reset_modules": ("matplotlib",),
-    "backreferences_dir": None,
+    # "Examples using this" on every class and function page (_templates/autosummary/)
+    # (under docs/api/, which git ignores and apigen writes at every build)
+    "backreferences_dir": "api/backreferences",
+    "doc_module": ("mpsensor",),
     "image_scrapers": ("gallery_scraper.figure_objects", "matplotlib"),
     "capture_repr": ("_repr_html_", "__repr__"),
 }
