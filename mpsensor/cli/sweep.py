@@ -9,7 +9,7 @@ import time
 from typing import Any
 
 from mpsensor._validation import fail
-from mpsensor.cli._common import EXIT_FAILURE, EXIT_INTERRUPTED, PathKind
+from mpsensor.cli._common import EXIT_FAILURE, EXIT_INTERRUPTED, PathKind, flag_names
 from mpsensor.errors import InvalidArgumentError
 
 log = logging.getLogger("mpsensor")
@@ -47,16 +47,18 @@ def run(args: argparse.Namespace) -> int:
         executor = client = _connect(args)
     if args.quarantine:
         _quarantine(args.out)
+    already = 0 if args.no_resume else _recorded(args.out, spec)
     t0 = time.perf_counter()
     try:
-        records = run_sweep(
-            spec,
-            executor=executor,
-            out=args.out,
-            resume=not args.no_resume,
-            workers=args.workers,
-            progress=not args.quiet,
-        )
+        with flag_names({"out": "--out", "workers": "--workers"}):
+            records = run_sweep(
+                spec,
+                executor=executor,
+                out=args.out,
+                resume=not args.no_resume,
+                workers=args.workers,
+                progress=not args.quiet,
+            )
     except KeyboardInterrupt:
         print(
             f"mpsensor sweep: interrupted; the records written so far are in {args.out}"
@@ -72,6 +74,12 @@ def run(args: argparse.Namespace) -> int:
     done = sum(bool(r["terminated"]) for r in records)
     in_scope = sum(bool(r.get("premise")) for r in records)  # the archive key
     print(f"sweep     {spec.name or args.spec}: {len(records)} games ({spec.n_games} in the grid)")
+    played = len(records) - already
+    print(
+        f"resumed   {already} already recorded in {args.out}, {played} played"
+        if already
+        else f"played    {played}"
+    )
     print(
         f"ended     {done} terminated, {errors} errors, {in_scope} in scope "
         "(targets stay in S, layout totally covers)"
@@ -82,6 +90,25 @@ def run(args: argparse.Namespace) -> int:
         print(f"mpsensor sweep: error: every game failed ({errors} of {errors})", file=sys.stderr)
         return EXIT_FAILURE
     return 0
+
+
+def _recorded(out: str, spec: Any) -> int:
+    """How many games of ``spec`` the records file ``out`` already holds (0 if
+    it does not exist or does not read: :func:`run_sweep` then says why)."""
+    import warnings
+    from pathlib import Path
+
+    from mpsensor.sweep import read_record_dicts
+
+    if not Path(out).is_file():
+        return 0
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # run_sweep warns about a torn line
+            found = {r["game_id"] for r in read_record_dicts(out, name="--out")}
+    except (InvalidArgumentError, OSError):
+        return 0
+    return len(found & {g.game_id for g in spec.games()})
 
 
 def _quarantine(out: str) -> None:

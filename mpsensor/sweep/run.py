@@ -297,6 +297,22 @@ def _done(path: Path, resume: bool) -> dict[str, dict[str, Any]]:
     return {r["game_id"]: r for r in read_record_dicts(path)}
 
 
+def _check_same_spec(
+    out: Any, done: dict[str, dict[str, Any]], digest: str, spec: SweepSpec
+) -> None:
+    """Refuse to resume into a records file written by another spec (its
+    records carry another ``spec_hash``): one file, one spec."""
+    other = sorted({r.get("spec_hash") for r in done.values()} - {None, digest})
+    if other:
+        name = f"spec {spec.name!r}" if spec.name else "this spec"
+        fail(
+            "out",
+            f"holds records of another sweep spec (spec_hash {', '.join(other)}; {name} has"
+            f" {digest}): use another --out or --no-resume",
+            os.fspath(out),
+        )
+
+
 def _prepare(path: Path, resume: bool, done: dict[str, dict[str, Any]]) -> None:
     """Before the first record is appended (and only in the parent, after the
     pool started): ``resume=False`` empties the file; a resumed file whose
@@ -385,8 +401,10 @@ def run_sweep(
     Raises
     ------
     mpsensor.errors.InvalidArgumentError
-        For a bad ``spec``, ``executor`` or ``workers``, or a records file
-        ``out`` that does not read (:func:`~mpsensor.sweep.read_record_dicts`).
+        For a bad ``spec``, ``executor`` or ``workers``, a records file
+        ``out`` that does not read (:func:`~mpsensor.sweep.read_record_dicts`),
+        or (resuming) one whose records carry another ``spec_hash`` (before
+        any game is played).
     mpsensor.sweep.MainGuardError
         The default pool was started from a script without the main guard.
     """
@@ -411,6 +429,7 @@ def run_sweep(
     digest = spec_hash(spec)
     ids = [g.game_id for g in games]
     done = _done(path, resume)
+    _check_same_spec(out, done, digest, spec)
     pending = [g for g in games if g.game_id not in done]
     pending.sort(key=_cost, reverse=True)  # longest first: a short tail on the pool
     own = cluster = None  # a pool or a Dask cluster of this call: started before
