@@ -14,6 +14,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
+import warnings
 from collections import defaultdict
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
@@ -433,6 +434,20 @@ def _out_dir(out_dir: Any, parquet: Any, worst_cases: Any) -> Path:
     return out
 
 
+def _mixed_specs(records: Sequence[Mapping[str, Any]]) -> str:
+    """One line when the records come from more than one sweep spec (several
+    ``spec_hash`` values: a file resumed with another spec), warned; else ``""``."""
+    hashes = sorted({str(r["spec_hash"]) for r in records if r.get("spec_hash") is not None})
+    if len(hashes) < 2:
+        return ""
+    note = (
+        f"the records come from {len(hashes)} sweep specs (spec_hash {', '.join(hashes)});"
+        " every statistic pools them"
+    )
+    warnings.warn(note, RuntimeWarning, stacklevel=3)
+    return note
+
+
 def _verdicts_per_k(
     ok: Sequence[GameRecord],
     premise: Sequence[GameRecord],
@@ -465,6 +480,8 @@ def report(
     r"""Verdicts, tables and figures of a sweep: ``report.md``, PNGs, ``report.json``.
 
     Records with an ``error`` are listed but left out of every statistic.
+    Records of several sweep specs (several ``spec_hash`` values) are pooled
+    with one ``RuntimeWarning``, also stated at the top of ``report.md``.
 
     Parameters
     ----------
@@ -499,6 +516,7 @@ def report(
         and the field), or an ``out_dir`` that is a file.
     """
     records = _records(records_or_path)
+    mixed = _mixed_specs(records)
     games = [GameRecord.from_dict(r) for r in records]
     out = _out_dir(out_dir, parquet, worst_cases)
     ok = [r for r in games if r.error is None]
@@ -566,6 +584,10 @@ def report(
         worst_cases=tuple(dict(w) for w in worst_cases),
         files=tuple(str(p) for p in files),
     )
-    atomic_write_text(out / "report.md", markdown(rep, figures))
+    text = markdown(rep, figures)
+    if mixed:  # after the title
+        title, _, rest = text.partition("\n")
+        text = f"{title}\n\n**Warning:** {mixed}.\n{rest}"
+    atomic_write_text(out / "report.md", text)
     write_json(out / "report.json", rep.to_dict())
     return rep
