@@ -25,6 +25,7 @@ import enum
 import logging
 import os
 import re
+import stat
 import sys
 import warnings
 from collections.abc import Iterator, Mapping, Sequence
@@ -32,6 +33,8 @@ from pathlib import Path
 from typing import Any, NoReturn
 
 from mpsensor._validation import fail
+from mpsensor.cli._examples import WHAT as _WHAT
+from mpsensor.cli._examples import example_hint, resolve_example
 from mpsensor.errors import InvalidArgumentError, Problem
 
 __all__ = [
@@ -162,6 +165,19 @@ def _inside(path: Path, folder: Path) -> bool:
     return True
 
 
+def _regular_output(flag: str, text: str) -> None:
+    """Refuse ``-`` (not stdout here) and a path that is, or links to, a pipe,
+    a device or a socket: an output is written to a temporary file and renamed."""
+    if text == "-":
+        fail(flag, "must be a file name ('-' does not mean stdout; ./- names a file '-')", text)
+    try:
+        mode = os.stat(text).st_mode  # follows links: /dev/stdout -> a pipe, a terminal
+    except (OSError, ValueError):
+        return
+    if stat.S_ISFIFO(mode) or stat.S_ISCHR(mode) or stat.S_ISBLK(mode) or stat.S_ISSOCK(mode):
+        fail(flag, "must be a regular file (not a pipe, a device or a socket)", text)
+
+
 def check_output_path(
     flag: str,
     path: str | os.PathLike[str],
@@ -173,10 +189,12 @@ def check_output_path(
 
     An output file must not be an existing folder, an output folder not an
     existing file; an output must not be one of the ``inputs``; a figure's
-    name must end in a format matplotlib writes. The folder that will hold the
-    output must be writable; missing parent folders are created later only
-    when they lie inside the working directory (nothing is written elsewhere
-    but where the user pointed).
+    name must end in a format matplotlib writes. An output file must not be
+    ``-`` nor (through links) a pipe, a device or a socket: every output is
+    written to a temporary file and renamed, and the check comes before the work.
+    The folder that will hold the output must be writable; missing parent
+    folders are created later only when they lie inside the working directory
+    (nothing is written elsewhere but where the user pointed).
 
     Parameters
     ----------
@@ -203,6 +221,8 @@ def check_output_path(
     text = str(path)
     if not text or "\0" in text:
         fail(flag, "must be a path", text)
+    if kind is not PathKind.FOLDER:
+        _regular_output(flag, text)
     if kind is PathKind.FOLDER:
         if p.exists() and not p.is_dir():
             fail(flag, "must be a folder, not an existing file", text)
@@ -279,12 +299,17 @@ def check_paths(parser: Parser, args: argparse.Namespace) -> None:
     for dest, (flag, kind, max_bytes) in parser.paths.items():
         value = getattr(args, dest, None)
         if value is not None and kind is PathKind.INPUT:
+            hint = example_hint(args, dest)
+            if hint:
+                fail(flag, f"must be an existing file (no such file{hint})", str(value))
             inputs.append(check_input_file(flag, value, max_bytes=max_bytes))
     seen: dict[Path, str] = {}
     for dest, (flag, kind, _) in parser.paths.items():
         value = getattr(args, dest, None)
         if value is None or kind is PathKind.INPUT:
             continue
+        if kind is not PathKind.FOLDER:
+            _regular_output(flag, str(value))  # before the link is resolved
         if kind is not PathKind.FOLDER and Path(value).is_symlink():
             # a link the user names as the file to write: its target is written
             # (replaced atomically); links inside an output folder stay errors
@@ -477,25 +502,6 @@ def did_you_mean(message: str, parser: argparse.ArgumentParser) -> str:
         cutoff = 0.7  # higher: the shared "--" makes every two options look alike
     close = difflib.get_close_matches(word, candidates, n=2, cutoff=cutoff)
     return f" (did you mean {' or '.join(repr(c) for c in close)}?)" if close else ""
-
-
-#: What an ``--example`` of each kind is, in messages.
-_WHAT = {"scenario": "scenario file", "sweep": "sweep spec file"}
-
-
-def resolve_example(args: argparse.Namespace) -> None:
-    """``--example NAME`` -> the input file (the packaged one); one of the two is required."""
-    if not hasattr(args, "_example_input"):
-        return
-    dest, kind = args._example_input
-    if args.example is not None:
-        if getattr(args, dest) is not None:
-            fail("--example", f"must not be given with a {_WHAT[kind]}", args.example)
-        from mpsensor.examples import path
-
-        setattr(args, dest, str(path(args.example, flag="--example", kind=kind)))
-    elif getattr(args, dest) is None:
-        fail(dest, f"is required: a {_WHAT[kind]} (TOML) or --example NAME")
 
 
 def common_options() -> argparse.ArgumentParser:
