@@ -298,17 +298,21 @@ def _done(path: Path, resume: bool) -> dict[str, dict[str, Any]]:
 
 
 def _check_same_spec(
-    out: Any, done: dict[str, dict[str, Any]], digest: str, spec: SweepSpec
+    out: Any, done: dict[str, dict[str, Any]], games: Sequence[GameParams], spec: SweepSpec
 ) -> None:
-    """Refuse to resume into a records file written by another spec (its
-    records carry another ``spec_hash``): one file, one spec."""
-    other = sorted({r.get("spec_hash") for r in done.values()} - {None, digest})
+    """Refuse to resume into a records file that holds games of another spec
+    (game ids not in this grid, another ``spec_hash``): ``report`` would pool
+    both. Records of a part of this grid (``spec.subset(...)``) are resumed."""
+    digest = spec_hash(spec)
+    ids = {g.game_id for g in games}
+    other = {r.get("spec_hash") for r in done.values() if r["game_id"] not in ids} - {digest}
     if other:
+        shown = ", ".join(sorted(str(h or "none") for h in other))
         name = f"spec {spec.name!r}" if spec.name else "this spec"
         fail(
             "out",
-            f"holds records of another sweep spec (spec_hash {', '.join(other)}; {name} has"
-            f" {digest}): use another --out or --no-resume",
+            f"holds records of another sweep spec (spec_hash {shown}; {name} has {digest}):"
+            " use another --out or --no-resume",
             os.fspath(out),
         )
 
@@ -403,8 +407,8 @@ def run_sweep(
     mpsensor.errors.InvalidArgumentError
         For a bad ``spec``, ``executor`` or ``workers``, a records file
         ``out`` that does not read (:func:`~mpsensor.sweep.read_record_dicts`),
-        or (resuming) one whose records carry another ``spec_hash`` (before
-        any game is played).
+        or (resuming) one that holds games of another spec (game ids not in
+        this grid, another ``spec_hash``; before any game is played).
     mpsensor.sweep.MainGuardError
         The default pool was started from a script without the main guard.
     """
@@ -429,7 +433,7 @@ def run_sweep(
     digest = spec_hash(spec)
     ids = [g.game_id for g in games]
     done = _done(path, resume)
-    _check_same_spec(out, done, digest, spec)
+    _check_same_spec(out, done, games, spec)
     pending = [g for g in games if g.game_id not in done]
     pending.sort(key=_cost, reverse=True)  # longest first: a short tail on the pool
     own = cluster = None  # a pool or a Dask cluster of this call: started before
