@@ -448,6 +448,12 @@ def _mixed_specs(records: Sequence[Mapping[str, Any]]) -> str:
     return note
 
 
+def _with_note(text: str, note: str) -> str:
+    """``report.md`` with the warning ``note`` (if any) after its title."""
+    title, _, rest = text.partition("\n")
+    return f"{title}\n\n**Warning:** {note}.\n{rest}" if note else text
+
+
 def _verdicts_per_k(
     ok: Sequence[GameRecord],
     premise: Sequence[GameRecord],
@@ -584,10 +590,6 @@ def report(
         worst_cases=tuple(dict(w) for w in worst_cases),
         files=tuple(str(p) for p in files),
     )
-    text = markdown(rep, figures)
-    if mixed:  # after the title
-        title, _, rest = text.partition("\n")
-        text = f"{title}\n\n**Warning:** {mixed}.\n{rest}"
-    atomic_write_text(out / "report.md", text)
+    atomic_write_text(out / "report.md", _with_note(markdown(rep, figures), mixed))
     write_json(out / "report.json", rep.to_dict())
     return rep

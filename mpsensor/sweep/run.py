@@ -305,9 +305,10 @@ def _check_same_spec(
     both. Records of a part of this grid (``spec.subset(...)``) are resumed."""
     digest = spec_hash(spec)
     ids = {g.game_id for g in games}
-    other = {r.get("spec_hash") for r in done.values() if r["game_id"] not in ids} - {digest}
+    other = {r.get("spec_hash") for r in done.values() if r["game_id"] not in ids}
+    other -= {digest, None}  # a record without a hash (older files) cannot tell
     if other:
-        shown = ", ".join(sorted(str(h or "none") for h in other))
+        shown = ", ".join(sorted(other))
         name = f"spec {spec.name!r}" if spec.name else "this spec"
         fail(
             "out",

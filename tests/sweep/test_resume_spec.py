@@ -50,13 +50,14 @@ def test_resuming_into_a_file_of_another_spec_is_refused_before_any_game(part, t
         run_sweep(whole, executor=_NoGames(), out=out, progress=False)  # gets to the games
 
 
-def test_a_file_whose_foreign_records_have_no_hash_is_refused_too(part, tmp_path):
+def test_foreign_records_without_a_hash_are_not_refused(part, tmp_path):
+    """Records of older files carry no ``spec_hash``: nothing tells their spec."""
     _, src = part
     out = tmp_path / "old.jsonl"
     lines = [json.loads(x) for x in src.read_text().splitlines()]
     out.write_text("".join(json.dumps({**r, "spec_hash": None}) + "\n" for r in lines))
     other = load_sweep_spec(SMOKE).subset(seeds=(1,))
-    with pytest.raises(InvalidArgumentError, match=r"spec_hash none;"):
+    with pytest.raises(AssertionError, match="submitted"):  # gets to the games
         run_sweep(other, executor=_NoGames(), out=out, progress=False)
 
 
