@@ -33,8 +33,9 @@ from mpsensor.footprint import DiskFootprint, containment, entry_fractions
 from mpsensor.scenario import AssociationMode, DetectionModel
 from mpsensor.sim.agents import CloseWindow
 from mpsensor.sim.decisions import Decisions
+from mpsensor.sim.guidance import follow_plan
 from mpsensor.sim.outcomes import TargetStage
-from mpsensor.sim.records import EventKind, SensorMode, TargetMode
+from mpsensor.sim.records import EventKind, PathKind, SensorMode, TargetMode
 from mpsensor.sim.state import GameState
 from mpsensor.tracks import Detection, DiskEntry
 
@@ -323,23 +324,33 @@ class EventSources:
                 g.changed = set()
 
     def _capture(self, i: int, j: int, t_e: float) -> None:
-        """Pursuer ``i`` stayed close to target ``j`` for the capture timeframe."""
+        """Pursuer ``i`` stayed close to target ``j`` for the capture timeframe.
+
+        The network drops the track :meth:`captured_track` names (the live
+        track nearest the capture point, else the pursued one).  When that is
+        not the pursued track (the pursuer caught another target on its way),
+        the pursuit of its own track goes on: it re-plans from now, and the
+        capture's detail says so."""
         g = self.g
         tg = g.targets[j]
         s = g.sensors[i]
         if s.mode is not SensorMode.PURSUIT or tg.mode in _OUT:
             return
         tid = s.pursuing
+        drop, detail = self.captured_track(i, t_e)
         p = g.target_position(j, t_e)
-        g.log(EventKind.CAPTURE, (float(p[0]), float(p[1])), i, j, track=tid)
+        g.log(EventKind.CAPTURE, (float(p[0]), float(p[1])), i, j, detail, track=drop)
         tg.left_at, tg.stage_at_exit = t_e, TargetStage.PURSUED
         tg.mode = TargetMode.CAPTURED
         tg.captured_by = i
         decide: list[int] = []
-        if tid is not None and tid in g.live_tracks:
-            decide = g.drop_track(tid, "captured")
-        if tid is not None:
-            self.decisions.pending.discard(tid)
+        if drop is not None and drop in g.live_tracks:
+            decide = g.drop_track(drop, "captured")
+        if drop is not None:
+            self.decisions.pending.discard(drop)
+        if drop != tid and tid is not None and s.pursuing == tid and tid in g.live_tracks:
+            s.last_plan = t_e  # its own pursuit goes on: a re-plan from now
+            follow_plan(g, i, g.planner.plan_interception(i, tid), PathKind.REPLAN)
         # a sensor is free again: replay the observation round of the
         # partially observed tracks that nobody is deployed for
         for other, rec in sorted(g.live_tracks.items()):
@@ -347,6 +358,55 @@ class EventSources:
                 g.interrupted.add(other)
         self.decisions.decide(decide)
         self._queue_expiry()
+
+    def captured_track(self, i: int, t_e: float) -> tuple[int | None, str]:
+        r"""The track the network drops when pursuer ``i`` captures at ``t_e``, and
+        the capture's log detail.
+
+        The network does not know which target it caught, but it knows where:
+        the pursuer's position :math:`p`.  The caught target is within the
+        capture radius :math:`\varepsilon` of :math:`p`, and a track of it
+        holds it within its gate radius :math:`g(t_e)` about its estimate
+        (:meth:`~mpsensor.sim.network.TrackBook.gate_radius`, the tracker's
+        gate probability; noise-free: rounding only).  So the candidates are
+        the live tracks with an estimate whose position at ``t_e`` lies within
+        :math:`\varepsilon + g(t_e)` of :math:`p`; the nearest one is dropped
+        (ties: the pursued track, then the lowest id).  With no candidate,
+        the pursued track (the rule before this test).  Ground-truth
+        association: always the pursued track (the oracle's rule, unchanged).
+
+        Returns
+        -------
+        track : int or None
+            The track to drop (None: the pursuer pursued none).
+        detail : str
+            Empty when the pursued track is dropped; else which track was
+            dropped, its distance and gate (m), and that the pursuit goes on.
+        """
+        g = self.g
+        tid = g.sensors[i].pursuing
+        if self.truth:
+            return tid, ""
+        p = g.pose(i, t_e)[:2]
+        best: tuple[float, int, int] | None = None  # (distance, not pursued, id)
+        gate_of: dict[int, float] = {}
+        for other, rec in g.live_tracks.items():
+            est = rec.track.estimate
+            if est is None:
+                continue
+            d = float(np.hypot(*(est.position_at(t_e) - p)))
+            gate = self.eps + g.book.gate_radius(other, t_e)
+            if d <= gate:
+                gate_of[other] = gate
+                key = (d, int(other != tid), other)
+                best = key if best is None or key < best else best
+        if best is None or best[2] == tid:
+            return tid, ""
+        d, _, drop = best
+        return drop, (
+            f"pursuing track {tid}; track {drop} dropped: nearest the capture point "
+            f"({d:.4g} m, gate {gate_of[drop]:.4g} m); the pursuit of track {tid} goes on"
+        )
 
     def _exit(self, j: int, t_e: float) -> None:
         """Target ``j`` leaves S (the network is not told: its track leaves S by
