@@ -1,0 +1,156 @@
+"""Which track a capture drops (issue 21: seeds 729 and 744 of Scenario 2).
+
+A pursuer that catches another target on its way to its own must drop the
+track of the target it caught, not the one it pursues
+(:meth:`mpsensor.sim.events.EventSources.captured_track`).
+
+The toy (the smallest game that shows it): one mobile pursuer at (5, 1)
+facing north; target B comes south along x = 5 from (5, 9.9) at 0.3 m/s and
+is detected three times by static disks (radius 1.05 m at x = 6, y = 9, 8, 7),
+so the pursuer pursues B's track; target A comes south along x = 5 from
+(5, 5.5) at 0.2 m/s, detected twice (disks at y = 4.6 and 3.6): a track with
+an estimate, partially observed, that nobody pursues.  The pursuer meets A
+head-on on its way to B.
+
+References (none from the code under test): the closed-form positions of the
+straight targets, ``y(t) = y0 - v t``; the entry times of a vertical line into
+a disk of radius r centred 1 m off it, ``y = y_c + sqrt(r^2 - 1)``; the
+default capture radius ``0.02 * side``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from mpsensor import simulate
+from mpsensor.io import load_scenario
+from mpsensor.scenario import GameConfig, Scenario, Sensor, Target, Workspace
+from mpsensor.sim import StaticPolicy
+from mpsensor.sim.events import EventSources
+
+SIDE = 10.0
+EPS = 0.02 * SIDE  # the default capture radius, m
+V_A, Y_A = 0.2, 5.5  # target A (index 0): speed (m/s), start y (m)
+V_B, Y_B = 0.3, 9.9  # target B (index 1)
+DY = math.sqrt(1.05**2 - 1.0)  # a line 1 m from a disk's centre enters it DY above
+
+
+def _toy(a_sensors: bool = True) -> Scenario:
+    south = -math.pi / 2
+    sensors = [
+        Sensor((5.0, 1.0), 0.3, heading=math.pi / 2, v_max=1.0, omega_max=2.0),
+        Sensor((6.0, 9.0), 1.05),
+        Sensor((6.0, 8.0), 1.05),
+        Sensor((6.0, 7.0), 1.05),
+    ]
+    if a_sensors:
+        sensors += [Sensor((6.0, 4.6), 1.05), Sensor((6.0, 3.6), 1.05)]
+    targets = (
+        Target(None, south, V_A, start=(5.0, Y_A)),
+        Target(None, south, V_B, start=(5.0, Y_B)),
+    )
+    return Scenario(Workspace(SIDE), tuple(sensors), targets, k=3)
+
+
+def _play(association: str = "tracker", **kw):
+    cfg = GameConfig(dt=0.05, t_max=40.0, association=association, **kw)
+    return simulate(_toy(), cfg, policy=StaticPolicy())
+
+
+def _captures(res):
+    return [(e.target, e.track) for e in res.events_of("capture")]
+
+
+def test_the_toy_is_what_it_says():
+    res = _play()
+    dets = [(e.target, e.sensor, e.time) for e in res.events_of("detect")][:5]
+    # B enters the disks at y = 9 + DY, 8 + DY, 7 + DY; A at 4.6 + DY, 3.6 + DY
+    t_b = [(Y_B - y - DY) / V_B for y in (9.0, 8.0, 7.0)]
+    t_a = [(Y_A - y - DY) / V_A for y in (4.6, 3.6)]
+    expect = sorted([(1, s, t) for s, t in zip((1, 2, 3), t_b, strict=True)], key=lambda x: x[2])
+    expect = sorted(
+        expect + [(0, s, t) for s, t in zip((4, 5), t_a, strict=True)], key=lambda x: x[2]
+    )
+    assert [(j, s) for j, s, _ in dets] == [(j, s) for j, s, _ in expect]
+    assert [t for *_, t in dets] == pytest.approx([t for *_, t in expect], abs=1e-6)
+    (first, *_) = res.events_of("pursue")
+    assert first.track == 1 and first.target == 1  # the pursuer goes for B's track
+    assert first.time == pytest.approx(t_b[-1], abs=1e-6)
+
+
+def test_a_capture_on_the_way_drops_the_caught_targets_track():
+    res = _play()
+    cap_a, cap_b = res.events_of("capture")
+    # A is caught first, on the way; the network drops A's track (2), not B's (1)
+    assert (cap_a.target, cap_a.track) == (0, 2)
+    assert cap_a.position[1] == pytest.approx(Y_A - V_A * cap_a.time, abs=1e-9)
+    d = math.dist(cap_a.position, cap_a.sensor_position)
+    assert d <= EPS + 1e-9  # the caught target is within the capture radius
+    assert "track 2 dropped" in cap_a.detail and "pursuit of track 1 goes on" in cap_a.detail
+    # the pursuit of B's track goes on and catches B: no cancel, no new track
+    assert (cap_b.target, cap_b.track) == (1, 1)
+    assert cap_b.position[1] == pytest.approx(Y_B - V_B * cap_b.time, abs=1e-9)
+    assert not res.events_of("cancel")
+    assert res.terminated and cap_b.time < 15.0
+
+
+def test_the_old_rule_drops_the_pursued_track(monkeypatch):
+    """Today's rule (the pursued track is dropped) loses B's track: the network
+    keeps a track for the caught A and B leaves its pursuer's mind."""
+    monkeypatch.setattr(
+        EventSources, "captured_track", lambda self, i, t: (self.g.sensors[i].pursuing, "")
+    )
+    res = _play()
+    cap_a = res.events_of("capture")[0]
+    assert (cap_a.target, cap_a.track) == (0, 1)  # A caught, B's track dropped
+    after = [e for e in res.events if e.time > cap_a.time and e.kind == "pursue"]
+    assert after[0].track == 2 and after[0].target == 0  # pursues the captured target
+    assert [e.track for e in res.events_of("cancel")] == [2]  # ... in vain
+    monkeypatch.undo()
+    fixed = _play()
+    assert res.end_time > fixed.end_time + 5.0
+
+
+def test_ground_truth_association_keeps_the_pursued_track_rule():
+    """The oracle's game is as before: the pursued track is dropped."""
+    res = _play("truth")
+    assert _captures(res)[0] == (0, 1)
+    assert res.events_of("capture")[0].detail == ""
+
+
+def test_no_track_within_the_gate_drops_the_pursued_track():
+    """Without A's disks A has one detection (the pursuer's own entry), so no
+    estimate: no candidate, and the pursued track is dropped (the old rule)."""
+    cfg = GameConfig(dt=0.05, t_max=40.0)
+    res = simulate(_toy(a_sensors=False), cfg, policy=StaticPolicy())
+    cap = res.events_of("capture")[0]
+    assert (cap.target, cap.track, cap.detail) == (0, 1, "")
+
+
+def test_with_measurement_noise_the_gate_grows_and_still_finds_the_caught_track():
+    res = _play(measurement_noise=0.01, seed=3)
+    cap_a = res.events_of("capture")[0]
+    assert (cap_a.target, cap_a.track) == (0, 2)
+    gate = float(cap_a.detail.split("gate ")[1].split(" m")[0])
+    assert gate > EPS  # the track's own uncertainty is added to the capture radius
+
+
+@pytest.mark.parametrize("seed", [729, 744])
+def test_scenario2_seeds_729_744_drop_the_caught_targets_track(seed):
+    """The finding: at p_detect 0.7 (entry, redetect and search on) the pursuer
+    of target 2's track caught target 1 at 4.94 s; the fix drops target 1's
+    track and the game terminates (before: target 2 left S untracked)."""
+    sc = load_scenario("problems/scenario2.toml")
+    cfg = GameConfig.from_scenario(
+        sc, p_detect=0.7, seed=seed, detection_model="entry", redetect=True, search=True
+    )
+    res = simulate(sc, cfg)
+    first = res.events_of("capture")[0]
+    assert first.time == pytest.approx(4.938, abs=1e-3)
+    assert first.target == 0
+    # the dropped track is target 1's (index 0): every detection it holds is
+    in_it = {e.target for e in res.events_of("detect") if e.track == first.track}
+    assert in_it == {0}
+    assert res.terminated
