@@ -368,11 +368,14 @@ class EventSources:
         capture radius :math:`\varepsilon` of :math:`p`, and a track of it
         holds it within its gate radius :math:`g(t_e)` about its estimate
         (:meth:`~mpsensor.sim.network.TrackBook.gate_radius`, the tracker's
-        gate probability; noise-free: rounding only).  So the candidates are
-        the live tracks with an estimate whose position at ``t_e`` lies within
-        :math:`\varepsilon + g(t_e)` of :math:`p`; the nearest one is dropped
-        (ties: the pursued track, then the lowest id).  With no candidate,
-        the pursued track (the rule before this test).  Ground-truth
+        gate probability; noise-free: rounding only).  So a track of the
+        caught target has its estimate at ``t_e`` within the gate
+        :math:`\varepsilon + g(t_e)` of :math:`p`.  The pursued track is
+        dropped when it lies within its gate (it is consistent with the
+        capture and the pursuer was sent for it; geometry cannot tell two
+        tracks near one capture apart); else the live track with an estimate
+        nearest :math:`p` within its gate (ties: the lowest id); else, with
+        none, the pursued track (the rule before this test).  Ground-truth
         association: always the pursued track (the oracle's rule, unchanged).
 
         Returns
@@ -388,24 +391,25 @@ class EventSources:
         if self.truth:
             return tid, ""
         p = g.pose(i, t_e)[:2]
-        best: tuple[float, int, int] | None = None  # (distance, not pursued, id)
-        gate_of: dict[int, float] = {}
-        for other, rec in g.live_tracks.items():
+        best: tuple[float, int, float] | None = None  # (distance, id, gate), m
+        for other, rec in sorted(g.live_tracks.items()):
             est = rec.track.estimate
             if est is None:
                 continue
             d = float(np.hypot(*(est.position_at(t_e) - p)))
             gate = self.eps + g.book.gate_radius(other, t_e)
-            if d <= gate:
-                gate_of[other] = gate
-                key = (d, int(other != tid), other)
-                best = key if best is None or key < best else best
-        if best is None or best[2] == tid:
+            if d > gate:
+                continue
+            if other == tid:
+                return tid, ""  # the pursued track is consistent with the capture
+            if best is None or d < best[0]:
+                best = (d, other, gate)
+        if best is None:
             return tid, ""
-        d, _, drop = best
+        d, drop, gate = best
         return drop, (
             f"pursuing track {tid}; track {drop} dropped: nearest the capture point "
-            f"({d:.4g} m, gate {gate_of[drop]:.4g} m); the pursuit of track {tid} goes on"
+            f"({d:.4g} m, gate {gate:.4g} m); the pursuit of track {tid} goes on"
         )
 
     def _exit(self, j: int, t_e: float) -> None:
