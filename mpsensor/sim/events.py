@@ -15,7 +15,9 @@ decisions that follow (:class:`~mpsensor.sim.decisions.Decisions`) are
 about tracks.  The tracker's deletions by time (a track whose estimate has
 left S) are queued at their exact times
 (:meth:`mpsensor.association.Associator.next_expiry`), so that a pursuer
-stops when its track says its target has left, not a step later.
+stops when its track says its target has left, not a step later.  A
+capture drops the track the capture point names
+(:meth:`EventSources.captured_track`), not always the pursued one.
 """
 
 from __future__ import annotations

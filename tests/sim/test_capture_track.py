@@ -21,7 +21,9 @@ default capture radius ``0.02 * side``.
 from __future__ import annotations
 
 import math
+from types import SimpleNamespace
 
+import numpy as np
 import pytest
 
 from mpsensor import simulate
@@ -154,3 +156,55 @@ def test_scenario2_seeds_729_744_drop_the_caught_targets_track(seed):
     in_it = {e.target for e in res.events_of("detect") if e.track == first.track}
     assert in_it == {0}
     assert res.terminated
+
+
+# --------------------------------------------------------------------------
+# the rule itself, on a stub game (distances by hand)
+
+
+class _Est:
+    def __init__(self, x: float, y: float):
+        self.p = np.array([x, y])
+
+    def position_at(self, t: float) -> np.ndarray:
+        return self.p
+
+
+def _stub(pursued: int, tracks: dict, gates: dict, truth: bool = False):
+    """An EventSources without a game: a pursuer at the origin pursuing
+    ``pursued``; ``tracks`` id -> (x, y) or None (no estimate)."""
+    live = {
+        tid: SimpleNamespace(track=SimpleNamespace(estimate=None if xy is None else _Est(*xy)))
+        for tid, xy in tracks.items()
+    }
+    g = SimpleNamespace(
+        sensors=[SimpleNamespace(pursuing=pursued)],
+        live_tracks=live,
+        pose=lambda i, t: np.array([0.0, 0.0, 0.0]),
+        book=SimpleNamespace(gate_radius=lambda tid, t: gates.get(tid, 0.0)),
+    )
+    return SimpleNamespace(g=g, eps=EPS, truth=truth)
+
+
+def _rule(*args, **kw):
+    return EventSources.captured_track(_stub(*args, **kw), 0, 1.0)
+
+
+def test_the_pursued_track_within_its_gate_is_dropped_even_if_another_is_nearer():
+    assert _rule(1, {1: (0.15, 0.0), 2: (0.05, 0.0)}, {}) == (1, "")
+
+
+def test_the_nearest_track_within_its_gate_when_the_pursued_one_is_outside():
+    drop, detail = _rule(1, {1: (3.0, 0.0), 2: (0.0, 0.19), 3: (0.12, 0.0), 4: None}, {})
+    assert drop == 3 and "track 3 dropped" in detail and "(0.12 m, gate 0.2 m)" in detail
+
+
+def test_the_gate_is_the_capture_radius_plus_the_tracks_gate_radius():
+    # 0.25 m away: outside eps = 0.2 alone, inside with a 0.06 m gate radius
+    assert _rule(1, {1: (3.0, 0.0), 2: (0.25, 0.0)}, {})[0] == 1
+    assert _rule(1, {1: (3.0, 0.0), 2: (0.25, 0.0)}, {2: 0.06})[0] == 2
+
+
+def test_ties_go_to_the_lowest_id_and_truth_keeps_the_pursued_track():
+    assert _rule(1, {1: (3.0, 0.0), 5: (0.1, 0.0), 4: (0.0, 0.1)}, {})[0] == 4
+    assert _rule(1, {1: (3.0, 0.0), 2: (0.0, 0.0)}, {}, truth=True) == (1, "")
