@@ -285,7 +285,12 @@ def main() -> None:
 
 def report(args: argparse.Namespace, done: list[dict], wall: float) -> None:
     """Write the JSON of a campaign and print its counts."""
+    from mpsensor.sweep.provenance import git_state
+
+    commit, dirty = git_state()
     result = {
+        "commit": commit,
+        "dirty": dirty,
         "label": args.label,
         "seed": args.seed,
         "jobs": args.jobs,
