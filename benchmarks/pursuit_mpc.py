@@ -10,12 +10,12 @@ every configuration once each (round robin, so that load changes hit all
 configurations alike) and the figures pool the steps of all rounds.
 
 Configurations
-    * ``gn`` / ``sqp`` / ``ipopt``: the module's three solvers (the default
+    * ``gn`` / ``sqp`` / ``ipopt``: the module's three solvers (the
       condensed Gauss-Newton, which hands the steps it does not solve to
       ``sqp``; ``sqpmethod`` + ``qrqp`` with exact Hessian; IPOPT with exact
       Hessian); ``gn+jit``: ``gn`` with its two functions compiled (once per
       machine, cached on disk: the build time printed is a load after the
-      first run);
+      first run), the default of ``UnicycleMPC`` (``jit=None``);
     * ``warm``: initial guess = previous solution shifted by one step, primal
       and multipliers (the default); ``cold``: every solve starts from the
       reference window with zero multipliers;
@@ -31,7 +31,7 @@ Configurations
 When do-mpc is installed (an optional extra, ``pip install do-mpc``), its
 peer (``benchmarks/_dompc.py``: the same model, discretization, cost, bounds
 and horizon, IPOPT, do-mpc's own warm start) solves the same state and
-window as ``gn`` (the default), ``sqp`` and ``gn+jit`` at every step, the
+window as ``gn+jit`` (the default), ``gn`` and ``sqp`` at every step, the
 order of the four rotating from step to step (scenario ``free``, one run
 per repeat; the default's control drives the loop): each one's median per-step
 time ratio is compared with the target of >= 25x, and the controls must
@@ -353,8 +353,9 @@ def paired_loop(solver: str, ref: Reference, steps: int, seed: int) -> dict[str,
     }
 
 
-#: The MPCs timed side by side with do-mpc: (solver, jit); the first is the default.
-DOMPC_CONFIGS = {"gn": ("gn", False), "sqp": ("sqp", False), "gn+jit": ("gn", True)}
+#: The MPCs timed side by side with do-mpc: (solver, jit); the first is the default
+#: (``UnicycleMPC()``: gn, compiled once per machine and shape, jit=None).
+DOMPC_CONFIGS = {"gn+jit": ("gn", True), "gn": ("gn", False), "sqp": ("sqp", False)}
 DEFAULT = next(iter(DOMPC_CONFIGS))
 
 
@@ -615,7 +616,7 @@ def main(argv: list[str] | None = None) -> int:
             f"failures {baseline['failures']}"
         )
 
-    best = results["gn warm free"]  # the default
+    best = results["gn+jit warm free"]  # the default (jit=None compiles gn)
     verdicts = {
         "sqp_warm_free_step_median": verdict(
             results["sqp warm free"]["step"]["median_s"], TARGET_MEDIAN_S
@@ -659,7 +660,7 @@ def main(argv: list[str] | None = None) -> int:
             )
     acados = best["step"]["median_s"] / ACADOS_MEDIAN_S
     print(
-        f"\nvs acados (~0.1 ms, quoted, not run here): the default MPC (gn warm free) is "
+        f"\nvs acados (~0.1 ms, quoted, not run here): the default MPC (gn+jit warm free) is "
         f"{fmt_factor(acados, over=True)}x slower per step."
     )
     comparisons = {"acados_factor": acados}

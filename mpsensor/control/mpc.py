@@ -27,11 +27,14 @@ Solver choice (measured by ``benchmarks/pursuit_mpc.py``)
     ``jit=True`` compiles the functions with the system C compiler.  With
     ``"gn"`` they are compiled once per machine and shape and cached in the
     private JIT folder (``mpsensor.control.condensed.compiled``): a
-    build of a few seconds the first time, then a load; the floats are
-    the VM's.  With ``"sqp"``/``"ipopt"`` the NLP is compiled by CasADi in
-    every process (4-7 s per shape) for a small gain (about 25 us of a
-    0.29 ms step).  Off by default: the first build would fall on whoever
-    first uses a shape, tests included.
+    build of about 1.4 s the first time (quiet machine), then a load of
+    0.08 s; the floats are the VM's (bit-identical: ``-ffp-contract=off``).
+    That is the default for ``"gn"`` (``jit=None``; CasADi's VM when no
+    compiler works): quiet, it makes the warm step 0.137 -> 0.097 ms and the
+    ratio to do-mpc 20x -> 35x (``benchmarks/pursuit_mpc.py``).  With
+    ``"sqp"``/``"ipopt"`` the NLP is compiled by CasADi in every process (4-7 s
+    per shape) for a small gain (about 25 us of a 0.29 ms step): off unless
+    ``jit=True``.
 
 Where a warm step's time goes (``benchmarks/pursuit_mpc.py``, issue 23)
     With ``"gn"`` (CPU time of one step on the benchmark's loop, about
@@ -148,10 +151,11 @@ class UnicycleMPC:
         Initialize each solve from the shifted previous solution (primal and
         multipliers); ``False`` initializes every solve from the reference
         window (for comparisons).
-    jit : bool
+    jit : bool or None
         Compile the NLP's functions with the system C compiler, if one works
         (``"gn"``: once per machine and shape, cached on disk; its ``"sqp"``
-        fallback stays in CasADi's VM).
+        fallback stays in CasADi's VM).  ``None`` (default): compiled for
+        ``"gn"``, CasADi's VM for ``"sqp"`` and ``"ipopt"``.
     solver_options : dict, optional
         Extra CasADi/solver options (e.g. ``{"qpsol": "osqp"}`` or
         ``{"ipopt.tol": 1e-6}``); with ``"gn"`` those of its ``"sqp"``
@@ -177,7 +181,7 @@ class UnicycleMPC:
         max_iter: int = 50,
         solver: MPCSolver | str = MPCSolver.GN,
         warm_start: bool = True,
-        jit: bool = False,
+        jit: bool | None = None,
         solver_options: dict[str, Any] | None = None,
     ) -> None:
         self.v_max = check_positive("v_max", v_max)
@@ -223,7 +227,8 @@ class UnicycleMPC:
             options,
             bool(jit) and not gn,
         )
-        self._gn = get_gn(self.horizon, self.dt, self.weights, bool(jit)) if gn else None
+        gn_jit = True if jit is None else bool(jit)  # compiled once per machine, cached
+        self._gn = get_gn(self.horizon, self.dt, self.weights, gn_jit) if gn else None
         self._limits = np.array([self.v_max, self.omega_max])
         self._u_lo = np.array([0.0, -self.omega_max])
         self._u_hi = np.array([self.v_max, self.omega_max])

@@ -228,3 +228,16 @@ def test_hand_written_position_jacobian_is_the_ad_one():
         gn._full[1]()
         j = np.array(jac(gn.u, gn.p))  # CasADi's AD of all residuals, positions first
         np.testing.assert_allclose(gn.jpt.T, j[: 2 * n], rtol=0, atol=1e-12)
+
+
+def test_gn_is_compiled_by_default_and_sqp_is_not(folder):
+    """``jit=None`` (default): gn's two functions compiled once per machine and
+    shape (its floats are the VM's, above); sqp and ipopt stay in CasADi's VM."""
+    _compiler()
+    _casadi.clear_cache("mpc_gn")
+    assert UnicycleMPC(1.0, 2.0, horizon=4)._gn.jit
+    assert not UnicycleMPC(1.0, 2.0, horizon=4, jit=False)._gn.jit
+    assert len(list(folder.glob("*.so"))) == 1  # one library for the shape, reused
+    sqp = UnicycleMPC(1.0, 2.0, horizon=4, solver="sqp")
+    assert sqp._gn is None and len(list(folder.glob("*.so"))) == 1
+    _casadi.clear_cache("mpc_gn")
