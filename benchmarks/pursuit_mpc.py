@@ -659,9 +659,14 @@ def main(argv: list[str] | None = None) -> int:
                 f"{cfg['max_control_difference']:.1e} (max)"
             )
     acados = best["step"]["median_s"] / ACADOS_MEDIAN_S
+    relation = (
+        f"{fmt_factor(acados, over=True)}x slower"
+        if acados > 1
+        else f"{fmt_factor(1 / acados, over=False)}x faster"
+    )
     print(
         f"\nvs acados (~0.1 ms, quoted, not run here): the default MPC (gn+jit warm free) is "
-        f"{fmt_factor(acados, over=True)}x slower per step."
+        f"{relation} per step."
     )
     comparisons = {"acados_factor": acados}
     if baseline:
