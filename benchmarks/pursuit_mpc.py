@@ -32,7 +32,8 @@ When do-mpc is installed (an optional extra, ``pip install do-mpc``), its
 peer (``benchmarks/_dompc.py``: the same model, discretization, cost, bounds
 and horizon, IPOPT, do-mpc's own warm start) solves the same state and
 window as ``gn+jit`` (the default), ``gn`` and ``sqp`` at every step, the
-order of the four rotating from step to step (scenario ``free``, one run
+order of the four drawn at random per step (seeded; a plain rotation put the
+first MPC right after do-mpc in 3 of every 4 steps; scenario ``free``, one run
 per repeat; the default's control drives the loop): each one's median per-step
 time ratio is compared with the target of >= 25x, and the controls must
 agree.  Every configuration's table row counts its constraint violations
@@ -367,8 +368,8 @@ def _timed(fn, *args):
 
 def dompc_paired_loop(ref: Reference, steps: int, seed: int) -> dict[str, Any]:
     """The MPCs of :data:`DOMPC_CONFIGS` (warm) and the do-mpc peer solve the
-    same state and window at every step, their order rotating from step to
-    step (the default MPC's control drives the loop; scenario ``free``):
+    same state and window at every step, in a seeded random order per step
+    (the default MPC's control drives the loop; scenario ``free``):
     each one's per-step time ratio to do-mpc is measured side by side, and
     the controls must agree."""
     import _dompc
@@ -379,6 +380,7 @@ def dompc_paired_loop(ref: Reference, steps: int, seed: int) -> dict[str, Any]:
     }
     peer = _dompc.DoMPCPeer(V_MAX, OMEGA_MAX, HORIZON, DT)
     rng = np.random.default_rng(seed)
+    shuffle = np.random.default_rng([seed, 1])
     x = ref.states[0] + X0_OFFSET
     names = ["do-mpc", *mpcs]
     times: dict[str, list[float]] = {name: [] for name in names}
@@ -386,7 +388,9 @@ def dompc_paired_loop(ref: Reference, steps: int, seed: int) -> dict[str, Any]:
     t_peer_solve, fails = [], 0
     for j in range(steps):
         window = ref.window(j * DT, HORIZON, DT)
-        order = names[j % len(names) :] + names[: j % len(names)]
+        # a seeded random order per step: a plain rotation put the first MPC right after
+        # do-mpc (whose solve evicts the caches) in 3 of every 4 steps and the last never
+        order = [names[i] for i in shuffle.permutation(len(names))]
         controls = {}
         for name in order:
             if name == "do-mpc":
