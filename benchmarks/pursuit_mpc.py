@@ -701,8 +701,13 @@ def main(argv: list[str] | None = None) -> int:
             )
 
     cwd = os.getcwd()
+    from mpsensor.sweep.provenance import git_state
+
+    commit, dirty = git_state()
     out = {
         "benchmark": "mpsensor.control.UnicycleMPC",
+        "commit": commit,
+        "dirty": dirty,
         "date_utc": started.isoformat(),
         "command": command,
         "cwd": cwd,
