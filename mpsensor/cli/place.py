@@ -7,11 +7,20 @@ import time
 from pathlib import Path
 from typing import Any
 
-from mpsensor.cli._common import EXIT_FAILURE, PathKind, log
+from mpsensor.cli._common import EXIT_FAILURE, PathKind, flag_names, log
 from mpsensor.errors import InvalidArgumentError, Problem
 from mpsensor.scenario.settings import PlacementMethod
 
 __all__ = ["register", "run"]
+
+#: Argument of :func:`mpsensor.placement.solve_placement` (and of the problem) -> flag.
+_PLACE_FLAGS = {
+    "k": "--k",
+    "n_starts": "--starts",
+    "min_separation": "--separation",
+    "rng": "--seed",
+    "seed": "--seed",
+}
 
 
 def run(args: argparse.Namespace) -> int:
@@ -21,14 +30,18 @@ def run(args: argparse.Namespace) -> int:
 
     scenario = load_scenario(args.scenario)
     k = scenario.k_partial if args.k is None else args.k
-    if k > scenario.n_sensors:
-        scenario.replace(k=k).require_k_sensors()
     sep = _separation(args.separation, scenario)
-    problem = PlacementProblem.from_scenario(scenario, k=k, min_separation=sep)
-    methods = args.method or [str(scenario.game.placement or PlacementMethod.IPOPT.value)]
-    if "all" in methods:
-        methods = list(METHODS)
-    results = {m: _solve(problem, m, args) for m in methods}
+    # after the file is checked: errors name the flag (a value taken from the file keeps its name)
+    given = {"k": args.k, "min_separation": args.separation}
+    names = {a: f for a, f in _PLACE_FLAGS.items() if given.get(a, True) is not None}
+    with flag_names(names):
+        if k > scenario.n_sensors:
+            scenario.replace(k=k).require_k_sensors()
+        problem = PlacementProblem.from_scenario(scenario, k=k, min_separation=sep)
+        methods = args.method or [str(scenario.game.placement or PlacementMethod.IPOPT.value)]
+        if "all" in methods:
+            methods = list(METHODS)
+        results = {m: _solve(problem, m, args) for m in methods}
     best_m = _print_results(args, scenario, problem, results, k, sep)
     if args.plot:
         from mpsensor.plotting import placement_figure
@@ -173,7 +186,11 @@ def register(sub: Any, common: list[argparse.ArgumentParser]) -> None:
         "place",
         parents=common,
         help="optimal initial placement of the sensors (eq. 3.2)",
-        description="Place the scenario's sensors to maximize P_S^k (CasADi NLP or a baseline).",
+        description=(
+            "Optimal initial placement (eq. 3.2): places the scenario's [[sensors]] (their "
+            "number and radii come from the file) to maximize P_S^k, with a CasADi NLP or a "
+            "baseline; to place N sensors, give the file N [[sensors]] entries."
+        ),
         epilog=(
             "example: mpsensor place problems/scenario2.toml --method ipopt --method lloyd "
             "--separation disjoint --plot placement.png"

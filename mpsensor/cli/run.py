@@ -12,7 +12,15 @@ from mpsensor._validation import fail
 from mpsensor.cli._common import PathKind, check_dpi, default_run_dir, log
 from mpsensor.scenario.settings import Controller, PolicyName
 
-__all__ = ["is_scenario2", "paper_table_5_1", "register", "run", "side_by_side"]
+__all__ = [
+    "RUN_OUTPUTS",
+    "is_scenario2",
+    "paper_table_5_1",
+    "register",
+    "run",
+    "side_by_side",
+    "stale_outputs",
+]
 
 
 def paper_table_5_1() -> list[str]:
@@ -72,7 +80,30 @@ def run(args: argparse.Namespace) -> int:
     _print_game(result, scenario, config, wall)
     written = _write_files(result, out, args)
     print(f"wrote {len(written)} files to {out}: " + ", ".join(p.name for p in written))
+    _warn_of_stale(out, written)
     return 0
+
+
+#: Names of the files ``mpsensor run`` writes in one mode or another (globs).
+RUN_OUTPUTS = ("events.csv", "summary.json", "game_*.png", "game.gif", "replay.html")
+
+
+def stale_outputs(out: Path, written: Sequence[Path]) -> list[str]:
+    """Names of the files in ``out`` that ``mpsensor run`` writes in some mode
+    (:data:`RUN_OUTPUTS`) and that are not among ``written``: an earlier run's
+    figures, GIF or replay page left beside this run's files (sorted)."""
+    fresh = {p.name for p in written}
+    found = {p.name for pattern in RUN_OUTPUTS for p in out.glob(pattern) if p.is_file()}
+    return sorted(found - fresh)
+
+
+def _warn_of_stale(out: Path, written: Sequence[Path]) -> None:
+    """One warning naming the files of an earlier run left in ``out`` (never deleted)."""
+    stale = stale_outputs(out, written)
+    if stale:
+        log.warning(
+            "%s also holds files of an earlier run: %s (not rewritten)", out, ", ".join(stale)
+        )
 
 
 def _config(args: argparse.Namespace, scenario: Any) -> Any:

@@ -379,6 +379,38 @@ def _refine_best(
     return best, refined, status, text
 
 
+def _usable_at_limit(
+    method: PlacementMethod,
+    best: _StartOutcome,
+    refined: Refinement | None,
+    status: Status,
+    violation: float,
+) -> str:
+    """The message of a feasible placement whose best start stopped at the
+    solver's limit (status ``LIMIT_REACHED``, kept) and that the exact
+    refinement then climbed: what it means first, the solver's details after.
+    ``""`` for any other result (its message is the solver's text)."""
+    if refined is None or status is not Status.LIMIT_REACHED or violation > 0:
+        return ""
+    limit = "time" if "time" in best.text.split(";")[0].lower() else "iteration"
+    climb = f"{refined.initial_objective:.6f} -> {refined.objective:.6f}"
+    if refined.certified:
+        verdict = (
+            f"the exact refinement then reached a certified local maximum ({climb}): "
+            "the placement is usable"
+        )
+    else:
+        verdict = (
+            f"the exact refinement then stopped by its limits ({climb}) before certifying "
+            "a local maximum: the placement is feasible and usable, perhaps not a local maximum"
+        )
+    return (
+        f"{method}: start {best.label} stopped at its {limit} limit; {verdict} "
+        f"(solver: {best.text}; refinement: {refined.gradient_steps} gradient steps, "
+        f"{refined.pattern_moves} pattern moves, {refined.global_moves} relocations/swaps)"
+    )
+
+
 def solve_nlp(
     problem: PlacementProblem,
     method: PlacementMethod,
@@ -428,7 +460,8 @@ def solve_nlp(
         violation = feasibility(problem, positions)
     if progress is not None:
         progress(total, total)
-    message = f"{method}: start {best.label}: {text}"
+    message = _usable_at_limit(method, best, refined, status, violation)
+    message = message or f"{method}: start {best.label}: {text}"
     if violation > 0:
         message += f"; no feasible placement found (violation {violation:.3g} m)"
         status = Status.INFEASIBLE
