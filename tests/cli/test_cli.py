@@ -157,7 +157,7 @@ def test_place_prints_table_writes_figure_and_json(capsys, tmp_path):
 
 def test_place_bad_separation_is_a_clean_error(capsys):
     assert main(["place", SC2, "--separation", "-2"]) == 2
-    assert "min_separation: must be >= 0" in capsys.readouterr().err
+    assert "--separation: must be >= 0" in capsys.readouterr().err  # names the flag
 
 
 def test_decompose_prints_counts_and_writes_figure(capsys, tmp_path):
