@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import math
 import sys
 import time
 from typing import Any
@@ -30,6 +31,14 @@ def _connect(args: argparse.Namespace) -> Any:
         fail("--scheduler", problem.rule, args.scheduler)
 
 
+def _check_timeout(value: float) -> None:
+    """``--connect-timeout``: in (0, MAX_CONNECT_TIMEOUT] s, whether or not it is used."""
+    from mpsensor.sweep.remote import MAX_CONNECT_TIMEOUT
+
+    if not (math.isfinite(value) and 0 < value <= MAX_CONNECT_TIMEOUT):
+        fail("--connect-timeout", f"must be in (0, {MAX_CONNECT_TIMEOUT:g}] seconds", value)
+
+
 def run(args: argparse.Namespace) -> int:
     """Play every game of the spec (resuming ``--out``) and print a summary.
 
@@ -38,6 +47,7 @@ def run(args: argparse.Namespace) -> int:
     """
     from mpsensor.sweep import load_sweep_spec, run_sweep
 
+    _check_timeout(args.connect_timeout)  # also without --scheduler: no flag is ignored
     spec = load_sweep_spec(args.spec)
     executor = None
     client = None

@@ -37,3 +37,12 @@ def test_scheduler_without_the_dask_extra_is_one_line(no_dask, scheduler, tmp_pa
     assert len(err) == 1 and "pip install 'mpsensor[dask]'" in err[0], err
     assert "__main__" not in err[0]  # not the script's main-guard hint
     assert not out.exists()
+
+
+@pytest.mark.parametrize("value", ["-1", "0", "301", "nan", "inf"])
+def test_connect_timeout_is_checked_without_a_scheduler_too(value, tmp_path, capsys):
+    out = tmp_path / "r.jsonl"
+    status = main(["sweep", SMOKE, "--out", str(out), "--connect-timeout", value, "--quiet"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert status == 2 and len(err) == 1 and "--connect-timeout: must be in (0, 300]" in err[0]
+    assert not out.exists()
