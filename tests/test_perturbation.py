@@ -5,10 +5,14 @@ rebuilt, their scenario inputs multiplied by ``1 + 1e-12 s`` (a seeded sign
 ``s`` per number) and played again: the outcome (terminated, captures) must
 not change.  Perturbing the targets (entry points, starts, headings,
 speeds) changes none of 121 x 2 games.  Perturbing the sensors (positions,
-headings) changes 5 of 242 (four games): in one of them the first divergence
-is a deploy at t = 5.55 s whose goal cell changes (reward 4 -> 5.00014), after
-sensors placed on the boundary of S (``layout = "theorem"``) were moved 1e-11 m
-off it; the tie is not isolated yet, so that test is an expected failure.
+headings) changed 5 of 242 (four games) on two ties: sensors placed on the
+boundary of S (``layout = "theorem"``) moved 1e-11 m off it put entry points
+just outside their circles (the "inside the closed disk" test of
+:mod:`mpsensor.coverage.cones`, relative tolerance 1e-12), and with S fully
+covered every observation cell scores 2 up to rounding (the goal of
+:func:`mpsensor.channel.plan_detection`, exact comparison).  Both are
+tolerance decisions now (``INSIDE_RTOL = 1e-9``, ``SCORE_TOL = 1e-9``;
+tests/test_ties.py): 0 of 242 change.
 """
 
 from __future__ import annotations
@@ -91,6 +95,5 @@ def test_perturbed_targets_keep_the_outcome_all():
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="5 of 242 change: sensors moved 1e-11 m off S's boundary")
 def test_perturbed_sensors_keep_the_outcome_all():
     assert _changed(_games(), 2, sensors=True, targets=False) == []

@@ -19,14 +19,26 @@ from mpsensor.status import Status
 __all__ = ["plan_detection"]
 
 
+#: Scores (probabilities, ``P_R + P_S^k``) and gains closer than this are a
+#: tie: e.g. every cell of a fully covered square scores 2 up to rounding,
+#: and moving the sensors by 1e-12 relative changes the rounding (issue 25).
+SCORE_TOL = 1e-9
+
+
+def _first_best(cells: list[int], value: np.ndarray) -> int:
+    """The lowest index of ``cells`` whose value is within ``SCORE_TOL`` of the best."""
+    best = max(value[i] for i in cells)
+    return min(i for i in cells if value[i] >= best - SCORE_TOL)
+
+
 def _goal_cell(dec: CellDecomposition, c0: int, score: np.ndarray, gain: np.ndarray) -> int:
-    """The goal of :func:`plan_detection` (ties to the lowest index)."""
+    """The goal of :func:`plan_detection` (ties, to ``SCORE_TOL``, to the lowest index)."""
     comp = nx.node_connected_component(dec.graph, c0)
     obs = [i for i in dec.observation_cells() if i in comp]
     if obs:
-        return max(obs, key=lambda i: (score[i], -i))
-    goal = max(sorted(comp), key=lambda i: (gain[i], -i))
-    return c0 if gain[goal] <= 0 else goal
+        return _first_best(obs, score)
+    goal = _first_best(sorted(comp), gain)
+    return c0 if gain[goal] <= SCORE_TOL else goal
 
 
 def plan_detection(

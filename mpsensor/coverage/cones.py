@@ -23,8 +23,13 @@ from mpsensor.scenario import TrackGeometry
 __all__ = ["INSIDE_RTOL", "coverage_cones"]
 
 #: Relative tolerance of the "entry point inside the closed disk" test, so
-#: that points on a circle computed in floating point count as on it.
-INSIDE_RTOL = 1e-12
+#: that points on a circle computed in floating point count as on it.  The
+#: test is a tie where the value jumps: an entry point inside the disk of a
+#: centre on its side of S is covered for every inward heading (A2), one just
+#: outside for half of them.  Sensors placed on the boundary of S (layout
+#: "theorem") put entry points exactly on circles; 1e-9 keeps them on the
+#: circle when the inputs move by 1e-12 relative (issue 25; 1e-12 did not).
+INSIDE_RTOL = 1e-9
 
 
 def _to_frame(points: np.ndarray, normals: np.ndarray, centres: np.ndarray):
