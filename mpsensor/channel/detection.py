@@ -55,7 +55,9 @@ def plan_detection(
 
     The goal is the reachable observation cell of highest :math:`P_R +
     P_S^k`; without one, the cell whose centroid most increases
-    :math:`P_S^k` (the current cell when no move helps).
+    :math:`P_S^k` (the current cell when no move helps by more than
+    ``SCORE_TOL``).  Values within ``SCORE_TOL = 1e-9`` of the best are a
+    tie, won by the lowest cell index.
 
     Parameters
     ----------
