@@ -37,6 +37,7 @@ __all__ = [
     "MAX_BOUNDARY_STEPS",
     "MAX_MAGNITUDE",
     "MAX_OBSTACLES",
+    "MAX_OVERLAP_PROBLEMS",
     "MAX_POLYGON_VERTICES",
     "MAX_RADIUS_OVER_SIDE",
     "MAX_SENSORS",
@@ -188,15 +189,35 @@ def workspace_problems(
         polys = np.array([o.polygon for _, o in valid], dtype=object)
         first, second = shapely.STRtree(polys).query(polys, predicate="intersects")
         pairs = sorted((int(a), int(b)) for a, b in zip(first, second, strict=True) if a < b)
-        if pairs:
-            ia, ib = np.array(pairs).T
-            areas = shapely.area(shapely.intersection(polys[ia], polys[ib]))
-            for (a, b), area in zip(pairs, areas, strict=True):
-                if area > AREA_RTOL * side**2:
-                    (i, _), (j, oj) = valid[a], valid[b]
-                    rule = f"must not overlap obstacles[{i}] (intersection area {area:.3g})"
-                    problems.append(Problem(f"obstacles[{j}].vertices", oj.vertices, rule))
+        problems += _overlaps(valid, polys, pairs, AREA_RTOL * side**2)
     return problems
+
+
+#: Overlapping obstacle pairs listed one by one; beyond them one line counts the rest
+#: (a file of 1,500 copies of one obstacle implies a million pairs: issue 25's fuzzing).
+MAX_OVERLAP_PROBLEMS = 20
+
+
+def _overlaps(valid: list, polys: np.ndarray, pairs: list, min_area: float) -> list[Problem]:
+    """The first :data:`MAX_OVERLAP_PROBLEMS` overlapping pairs (in index order),
+    then one problem counting the pairs not examined or not listed."""
+    out: list[Problem] = []
+    for start in range(0, len(pairs), 4 * MAX_OVERLAP_PROBLEMS):
+        chunk = pairs[start : start + 4 * MAX_OVERLAP_PROBLEMS]
+        ia, ib = np.array(chunk).T
+        areas = shapely.area(shapely.intersection(polys[ia], polys[ib]))
+        for k, ((a, b), area) in enumerate(zip(chunk, areas, strict=True)):
+            if area <= min_area:
+                continue
+            if len(out) == MAX_OVERLAP_PROBLEMS:
+                rest = f"{len(pairs) - start - k} more pairs that meet (touching ones included)"
+                rule = f"must not overlap one another ({MAX_OVERLAP_PROBLEMS} pairs listed)"
+                out.append(Problem("obstacles", rest, rule))
+                return out
+            (i, _), (j, oj) = valid[a], valid[b]
+            rule = f"must not overlap obstacles[{i}] (intersection area {area:.3g})"
+            out.append(Problem(f"obstacles[{j}].vertices", oj.vertices, rule))
+    return out
 
 
 def obstacle_counts(chk: Checker, path: str, items: Any) -> bool:
