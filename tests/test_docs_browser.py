@@ -18,16 +18,12 @@ Skipped, with the reason, where Chromium, chromedriver or Selenium is missing.
 
 from __future__ import annotations
 
-import sys
 import time
 from pathlib import Path
 
 import pytest
-from conftest import ROOT
-
-sys.path.insert(0, str(ROOT / "tests" / "plotting"))
-from test_docs import quick_site  # noqa: E402
-from test_replay_html import CHROMEDRIVER, CHROMIUM, _browser_missing, _open  # noqa: E402
+from browser import chromium, open_page, requested
+from test_docs import quick_site
 
 #: Pages opened: path in the site -> how many typeset formulas it has at least.
 PAGES = {
@@ -46,33 +42,9 @@ TYPESET_TIMEOUT = 60.0
 @pytest.fixture(scope="module")
 def offline_browser(tmp_path_factory):
     """Headless Chromium that cannot resolve any host name."""
-    why = _browser_missing()
-    if why:
-        pytest.skip(why)
-    from selenium import webdriver
-    from selenium.webdriver.chrome.service import Service
-
-    opts = webdriver.ChromeOptions()
-    opts.binary_location = CHROMIUM
     profile = tmp_path_factory.mktemp("chromium-profile")
-    for flag in (
-        "--headless",
-        "--no-sandbox",  # as root
-        "--disable-gpu",
-        "--disable-quic",
-        "--no-first-run",
-        "--disable-background-networking",
-        "--disable-component-update",
-        "--disable-sync",
-        "--host-resolver-rules=MAP * ~NOTFOUND",  # the network blocked
-        f"--user-data-dir={profile}",
-    ):
-        opts.add_argument(flag)
-    opts.set_capability("goog:loggingPrefs", {"browser": "ALL", "performance": "ALL"})
-    driver = webdriver.Chrome(service=Service(CHROMEDRIVER), options=opts)
-    driver.set_page_load_timeout(60)
-    yield driver
-    driver.quit()
+    # the network blocked
+    yield from chromium(profile, ("--host-resolver-rules=MAP * ~NOTFOUND",), page_load_timeout=60)
 
 
 def _typeset(driver) -> None:
@@ -98,9 +70,9 @@ def test_a_built_page_renders_offline(offline_browser, tmp_path_factory, path):
     site = quick_site(tmp_path_factory)
     page = site / path
     assert page.is_file(), path
-    requests = _open(offline_browser, page)
+    requests = open_page(offline_browser, page)
     _typeset(offline_browser)
-    requests += _open_log(offline_browser)
+    requests += requested(offline_browser)
     remote = [url for url in requests if not url.startswith(LOCAL)]
     assert remote == [], f"{path}: requests that left the file system"
     entries = offline_browser.execute_script(
@@ -117,18 +89,6 @@ def test_a_built_page_renders_offline(offline_browser, tmp_path_factory, path):
     assert errors == [], f"{path}: console errors"
 
 
-def _open_log(driver) -> list[str]:
-    """The URLs requested since the page was opened (MathJax loads parts lazily)."""
-    import json
-
-    messages = [json.loads(e["message"])["message"] for e in driver.get_log("performance")]
-    return [
-        m["params"]["request"]["url"]
-        for m in messages
-        if m["method"] == "Network.requestWillBeSent"
-    ]
-
-
 def test_the_check_sees_a_remote_request(offline_browser, tmp_path):
     """The harness notices a page that asks the network (and the host is refused)."""
     page = tmp_path / "remote.html"
@@ -136,6 +96,6 @@ def test_the_check_sees_a_remote_request(offline_browser, tmp_path):
         "<!doctype html><html><body><img src='https://example.invalid/x.png'></body></html>",
         encoding="utf-8",
     )
-    requests = _open(offline_browser, page) + _open_log(offline_browser)
+    requests = open_page(offline_browser, page) + requested(offline_browser)
     assert any(url.startswith("https://example.invalid/") for url in requests)
     assert Path(page).is_file()

@@ -13,12 +13,12 @@ import csv
 import dataclasses
 import json
 import re
-import shutil
 import time
 from pathlib import Path
 
 import numpy as np
 import pytest
+from browser import chromium, open_page
 from conftest import ROOT
 
 from mpsensor.cli import main
@@ -28,7 +28,6 @@ from mpsensor.plotting.replay_html import DIGITS, replay_data, replay_html, writ
 from mpsensor.sim import GameConfig, simulate
 
 SCENARIO2 = ROOT / "problems" / "scenario2.toml"
-CHROMIUM, CHROMEDRIVER = "/usr/bin/chromium", "/usr/bin/chromedriver"
 #: Sensor positions on the page vs ``events.csv`` (m): the page interpolates
 #: linearly between the stored states (step ends, dt = 0.05 s) and rounds to
 #: DIGITS decimals; measured on Scenario 2 <= 0.0006 m (a sensor moves at most
@@ -129,63 +128,9 @@ def _csv_rows(path: Path) -> list[dict[str, str]]:
 # ---------------------------------------------------------------- the browser
 
 
-def _browser_missing() -> str | None:
-    """Why the browser tests cannot run here, or None."""
-    for exe in (CHROMIUM, CHROMEDRIVER):
-        if shutil.which(exe) is None:
-            return (
-                f"{exe} is missing (Debian: apt-get install chromium chromium-driver; "
-                ".ci/run installs them when it runs as root)"
-            )
-    try:
-        import selenium  # noqa: F401
-    except ImportError:
-        return "selenium is not installed (pip install '.[test]')"
-    return None
-
-
 @pytest.fixture(scope="module")
 def browser(tmp_path_factory):
-    why = _browser_missing()
-    if why:
-        pytest.skip(why)
-    from selenium import webdriver
-    from selenium.webdriver.chrome.service import Service
-
-    opts = webdriver.ChromeOptions()
-    opts.binary_location = CHROMIUM
-    profile = tmp_path_factory.mktemp("chromium-profile")
-    for flag in (
-        "--headless",
-        "--no-sandbox",  # as root
-        "--disable-gpu",
-        "--disable-quic",
-        "--no-first-run",
-        "--disable-background-networking",
-        "--disable-component-update",
-        "--disable-sync",
-        f"--user-data-dir={profile}",
-    ):
-        opts.add_argument(flag)
-    opts.set_capability("goog:loggingPrefs", {"browser": "ALL", "performance": "ALL"})
-    # an explicit driver: Selenium Manager (which would download one) is not run
-    driver = webdriver.Chrome(service=Service(CHROMEDRIVER), options=opts)
-    driver.set_page_load_timeout(30)
-    yield driver
-    driver.quit()
-
-
-def _open(driver, page: Path) -> list[str]:
-    """Load ``page``; the URLs the browser requested while loading it."""
-    driver.get_log("performance")  # drain what the blank start page did
-    driver.get_log("browser")
-    driver.get(page.resolve().as_uri())
-    messages = [json.loads(e["message"])["message"] for e in driver.get_log("performance")]
-    return [
-        m["params"]["request"]["url"]
-        for m in messages
-        if m["method"] == "Network.requestWillBeSent"
-    ]
+    yield from chromium(tmp_path_factory.mktemp("chromium-profile"))
 
 
 def _set_slider(driver, t: float) -> None:
@@ -213,7 +158,7 @@ def run_dir(tmp_path_factory):
 
 def test_page_in_a_browser(browser, run_dir):
     page = run_dir / "replay.html"
-    requests = _open(browser, page)
+    requests = open_page(browser, page)
     assert requests == [page.resolve().as_uri()]  # the page itself, nothing else
     assert browser.execute_script("return performance.getEntriesByType('resource').length") == 0
     assert browser.get_log("browser") == []  # no console message at all, errors included
@@ -250,7 +195,7 @@ def test_page_in_a_browser(browser, run_dir):
 
 
 def test_play_moves_the_clock(browser, run_dir):
-    _open(browser, run_dir / "replay.html")
+    open_page(browser, run_dir / "replay.html")
     browser.find_element("id", "play").click()
     time.sleep(0.5)
     t = float(browser.find_element("id", "time").get_attribute("value"))
@@ -261,7 +206,7 @@ def test_play_moves_the_clock(browser, run_dir):
 
 def test_hostile_name_stays_text(browser, result, tmp_path):
     page = write_replay_html(_renamed(result, HOSTILE), tmp_path / "replay.html")
-    requests = _open(browser, page)
+    requests = open_page(browser, page)
     assert requests == [page.resolve().as_uri()]
     assert browser.get_log("browser") == []
     assert browser.title == f"mpsensor replay: {HOSTILE}"
