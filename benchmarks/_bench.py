@@ -1,21 +1,32 @@
-"""Timing and formatting helpers shared by the benchmark scripts.
+"""Timing, formatting and provenance helpers shared by the benchmark scripts.
 
 The scripts run as ``python benchmarks/NAME.py``, so this folder is on
 ``sys.path`` and they import this module as ``_bench``.
+
+Every JSON file a script writes into ``benchmarks/results/`` carries a
+``"provenance"`` entry, made the one way: ``prov = provenance()`` when the
+script starts, ``"provenance": finish(prov)`` in the record it writes (the
+commit and state of the measured tree, the date, the command, the machine and
+its load before and after, the wall time).
 """
 
 from __future__ import annotations
 
+import datetime as _dt
+import os
+import platform
+import shlex
 import subprocess
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
+from importlib import metadata
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-__all__ = ["export_tree", "fmt_factor", "stats", "timed"]
+__all__ = ["export_tree", "finish", "fmt_factor", "git_state", "provenance", "stats", "timed"]
 
 #: The repository the scripts belong to.
 ROOT = Path(__file__).resolve().parents[1]
@@ -76,3 +87,139 @@ def export_tree(rev: str, into: Path, *, package_only: bool = False) -> str:
             [sys.executable, "-m", "compileall", "-q", str(into / "mpsensor")], check=True
         )
     return full
+
+
+#: The distributions whose versions a provenance record lists.
+_DISTS = ("mpsensor", "numpy", "scipy", "casadi", "shapely")
+
+#: Left out of the ``dirty`` flag: the benchmarks' own output folder.
+_RESULTS = "benchmarks/results"
+
+_GIT_TIMEOUT = 10.0  # s, per git call
+
+
+def _git(root: Path, *args: str) -> str | None:
+    """The stripped output of ``git -C root args``; None on any failure."""
+    try:
+        done = subprocess.run(
+            ["git", "-C", str(root), *args],
+            capture_output=True,
+            text=True,
+            timeout=_GIT_TIMEOUT,
+            check=False,
+        )
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return done.stdout.strip() if done.returncode == 0 else None
+
+
+def git_state(root: Path) -> tuple[str, bool | None]:
+    """``(commit, dirty)`` of the git work tree whose top folder is ``root``.
+
+    Parameters
+    ----------
+    root : Path
+        The folder that holds the imported ``mpsensor/`` package.
+
+    Returns
+    -------
+    commit : str
+        The 40 hex digits of ``HEAD``, or ``"unknown"`` when ``root`` is not
+        the top of a git work tree (an exported tree, an installed wheel) or
+        git fails.
+    dirty : bool or None
+        Whether ``git status --porcelain`` lists anything (modified, staged
+        or untracked files) outside ``benchmarks/results/``; None with an
+        unknown commit.
+    """
+    root = Path(root).resolve()
+    top = _git(root, "rev-parse", "--show-toplevel")
+    commit = _git(root, "rev-parse", "HEAD") if top is not None else None
+    if top is None or Path(top).resolve() != root or not commit:
+        return "unknown", None
+    status = _git(root, "status", "--porcelain", "--", ".", f":(exclude){_RESULTS}")
+    return commit, None if status is None else bool(status)
+
+
+def _load() -> list[float] | None:
+    """The 1-, 5- and 15-minute load averages (None where the OS has none)."""
+    try:
+        return [round(x, 2) for x in os.getloadavg()]
+    except (AttributeError, OSError):
+        return None
+
+
+def _versions() -> dict[str, str | None]:
+    out: dict[str, str | None] = {}
+    for dist in _DISTS:
+        try:
+            out[dist] = metadata.version(dist)
+        except metadata.PackageNotFoundError:
+            out[dist] = None
+    return out
+
+
+def provenance(argv: Sequence[str] | None = None, *, root: Path | None = None) -> dict[str, Any]:
+    """Where a benchmark record comes from; call it when the script starts.
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        The command line after the interpreter, script first (default
+        ``sys.argv``); a ``main(argv)`` called with a list passes
+        ``[script, *argv]``.
+    root : Path, optional
+        The tree to describe (default: the folder holding the imported
+        ``mpsensor`` package, i.e. the code measured).
+
+    Returns
+    -------
+    dict
+        ``commit`` (40 hex digits or ``"unknown"``), ``dirty`` (bool, None
+        outside git; see :func:`git_state`), ``package_root``, ``date``
+        (UTC, ISO 8601, milliseconds), ``command`` (shell-quoted, with the
+        interpreter), ``cwd``, ``machine`` (``cpus``, ``cpus_available``,
+        ``python``, ``platform``), ``versions`` (installed versions of
+        mpsensor, numpy, scipy, casadi, shapely) and ``load_at_start`` (the
+        1-, 5-, 15-minute load averages, or None).  :func:`finish` adds the
+        load at the end and the wall time.
+    """
+    if root is None:
+        import mpsensor
+
+        root = Path(mpsensor.__file__).resolve().parents[1]
+    commit, dirty = git_state(root)
+    try:
+        available: int | None = len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        available = None
+    return {
+        "commit": commit,
+        "dirty": dirty,
+        "package_root": str(Path(root).resolve()),
+        "date": _dt.datetime.now(_dt.UTC).isoformat(timespec="milliseconds"),
+        "command": shlex.join([sys.executable, *(sys.argv if argv is None else argv)]),
+        "cwd": os.getcwd(),
+        "machine": {
+            "cpus": os.cpu_count(),
+            "cpus_available": available,
+            "python": platform.python_version(),
+            "platform": platform.platform(),
+        },
+        "versions": _versions(),
+        "load_at_start": _load(),
+    }
+
+
+def finish(prov: dict[str, Any]) -> dict[str, Any]:
+    """``prov`` (from :func:`provenance`) completed when the script is about to write.
+
+    Returns
+    -------
+    dict
+        A copy of ``prov`` with ``load_at_end`` (the 1-, 5-, 15-minute load
+        averages, or None) and ``wall_s`` (seconds since ``prov["date"]``).
+    """
+    started = _dt.datetime.fromisoformat(prov["date"])
+    wall = (_dt.datetime.now(_dt.UTC) - started).total_seconds()
+    return {**prov, "load_at_end": _load(), "wall_s": round(wall, 3)}
