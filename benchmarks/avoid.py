@@ -14,12 +14,13 @@ with the obstacles and the targets.
 Best of 3 repeats each (a fresh scenario each time: nothing cached across
 repeats but the clearance of part 1, timed separately).
 
-Run: ``PYTHONPATH=$PWD python benchmarks/avoid.py``; writes
-``benchmarks/results/avoid.json``.
+Run: ``PYTHONPATH=$PWD python benchmarks/avoid.py [--out FILE]``; writes
+``benchmarks/results/avoid.json`` (with its provenance, ``_bench.provenance``).
 """
 
 from __future__ import annotations
 
+import argparse
 import json
 import math
 import time
@@ -27,6 +28,7 @@ import warnings
 from pathlib import Path
 
 import numpy as np
+from _bench import finish, provenance
 
 from mpsensor.scenario import Scenario, Sensor, Target, Workspace
 from mpsensor.scenario.avoid import AvoidParams
@@ -159,11 +161,16 @@ def targets_part() -> list[dict]:
     return rows
 
 
-def main() -> None:
-    result = {"obstacles": obstacles_part(), "targets": targets_part()}
-    OUT.parent.mkdir(parents=True, exist_ok=True)
-    OUT.write_text(json.dumps(result, indent=2) + "\n")
-    print(f"wrote {OUT}")
+def main(argv: list[str] | None = None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", type=Path, default=OUT, help=f"JSON output (default {OUT})")
+    args = ap.parse_args(argv)
+    prov = provenance(None if argv is None else [__file__, *argv])
+    parts = {"obstacles": obstacles_part(), "targets": targets_part()}
+    result = {"provenance": finish(prov), **parts}
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(json.dumps(result, indent=2) + "\n")
+    print(f"wrote {args.out}")
 
 
 if __name__ == "__main__":

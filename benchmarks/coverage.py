@@ -28,10 +28,8 @@ Run from the repository root::
 from __future__ import annotations
 
 import argparse
-import datetime as _dt
 import math
 import os
-import platform
 import shlex
 import sys
 import time
@@ -40,10 +38,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import scipy
-from _bench import fmt_factor, timed  # noqa: E402
+from _bench import finish, fmt_factor, provenance, timed
 
-import mpsensor
 from mpsensor.coverage import (
     LIMIT,
     CoverageSettings,
@@ -236,25 +232,6 @@ def discretization_errors(pos, rad, side, k, limit: float) -> list[dict[str, flo
     return rows
 
 
-def machine_info() -> dict[str, Any]:
-    try:
-        affinity = len(os.sched_getaffinity(0))
-    except AttributeError:  # not on Linux
-        affinity = None
-    return {
-        "platform": platform.platform(),
-        "machine": platform.machine(),
-        "processor": platform.processor(),
-        "python": sys.version,
-        "python_implementation": platform.python_implementation(),
-        "numpy": np.__version__,
-        "scipy": scipy.__version__,
-        "mpsensor": getattr(mpsensor, "__version__", "unknown"),
-        "cpu_count": os.cpu_count(),
-        "cpus_available": affinity,
-    }
-
-
 # --------------------------------------------------------------------------
 # Main
 # --------------------------------------------------------------------------
@@ -309,10 +286,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
-    script_argv = sys.argv if argv is None else ["benchmarks/coverage.py", *argv]
-    command = shlex.join([sys.executable, *script_argv])
+    prov = provenance(None if argv is None else [__file__, *argv])
     cwd = os.getcwd()
-    started = _dt.datetime.now(_dt.UTC)
     t_start = time.perf_counter()
 
     sc = load_scenario(SCENARIO)
@@ -535,7 +510,7 @@ def main(argv: list[str] | None = None) -> int:
         f"gain max abs error {r_gain['max_abs_error']:.3e}",
     ]
     n_miss = sum(not v["pass"] for v in verdicts.values())
-    reproduce = f"cd {shlex.quote(cwd)} && {command}"
+    reproduce = f"cd {shlex.quote(cwd)} && {prov['command']}"
 
     print()
     print("\n".join(table_lines))
@@ -551,10 +526,7 @@ def main(argv: list[str] | None = None) -> int:
 
     result = {
         "benchmark": "mpsensor.coverage",
-        "date_utc": started.isoformat(),
-        "command": command,
-        "cwd": cwd,
-        "reproduce": reproduce,
+        "provenance": finish(prov),
         "quick": args.quick,
         "repeats": {
             "sweep_and_gain": args.repeats,
@@ -563,7 +535,6 @@ def main(argv: list[str] | None = None) -> int:
             "warmup_calls": 1,
         },
         "statistic": "median of repeats (min and IQR also given), time.perf_counter",
-        "machine": machine_info(),
         "scenario": {
             "file": str(SCENARIO.relative_to(ROOT)),
             "side_m": side,
@@ -594,7 +565,6 @@ def main(argv: list[str] | None = None) -> int:
         "checks": checks,
         "n_targets": len(verdicts),
         "n_missed": n_miss,
-        "wall_time_s": time.perf_counter() - t_start,
     }
     out = args.out if args.out.is_absolute() else Path(cwd) / args.out
     write_json(out, result)

@@ -21,20 +21,21 @@ the fallback acted (a pursuit event or re-plan on a
 :class:`~mpsensor.sim.guidance.GuidancePlan`), and the paired difference of
 the mean capture time over the targets captured in both games.
 
-Run: ``PYTHONPATH=$PWD python benchmarks/fallback.py [n]`` (default 150
-games per cell); writes ``benchmarks/results/fallback.json``.
+Run: ``PYTHONPATH=$PWD python benchmarks/fallback.py [n] [--out FILE]``
+(default 150 games per cell); writes ``benchmarks/results/fallback.json``
+(with its provenance, ``_bench.provenance``).
 """
 
 from __future__ import annotations
 
+import argparse
 import dataclasses
 import json
 import math
-import sys
-import time
 from pathlib import Path
 
 import numpy as np
+from _bench import finish, provenance
 
 import mpsensor.sim.guidance as guidance
 from mpsensor.io.loader import load_scenario
@@ -145,10 +146,14 @@ def cell(name: str, games, n: int) -> dict:
     }
 
 
-def main() -> None:
-    n = int(sys.argv[1]) if len(sys.argv) > 1 else 150
+def main(argv: list[str] | None = None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("n", nargs="?", type=int, default=150, help="games per cell")
+    ap.add_argument("--out", type=Path, default=OUT, help=f"JSON output (default {OUT})")
+    args = ap.parse_args(argv)
+    prov = provenance(None if argv is None else [__file__, *argv])
+    n = args.n
     base = load_scenario(SCENARIO)
-    t0 = time.perf_counter()
     cells = []
     plan = [
         *((f"manoeuvre.toml, rate {r:g}/s", lambda s, r=r: game(base, s, r)) for r in (0.1, 0.3)),
@@ -161,14 +166,10 @@ def main() -> None:
         c = cell(name, games, n)
         cells.append(c)
         print(json.dumps(c), flush=True)
-    out = {
-        "command": f"PYTHONPATH=$PWD python benchmarks/fallback.py {n}",
-        "wall_time_s": round(time.perf_counter() - t0, 1),
-        "cells": cells,
-    }
-    OUT.parent.mkdir(parents=True, exist_ok=True)
-    OUT.write_text(json.dumps(out, indent=1) + "\n")
-    print(f"wrote {OUT} in {out['wall_time_s']} s")
+    out = {"provenance": finish(prov), "cells": cells}
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(json.dumps(out, indent=1) + "\n")
+    print(f"wrote {args.out} in {out['provenance']['wall_s']:.1f} s")
 
 
 if __name__ == "__main__":

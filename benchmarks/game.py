@@ -41,12 +41,12 @@ game with t_max = 1000 s, one repeat, results in ``game_quick.json``).
 from __future__ import annotations
 
 import argparse
-import platform
 import statistics
 import sys
 import time
-from datetime import UTC, datetime
 from pathlib import Path
+
+from _bench import finish, provenance
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
@@ -113,6 +113,7 @@ def main(argv=None) -> int:
     ap.add_argument("--large-dt", type=float, default=5.0, help="s (5)")
     ap.add_argument("--out", type=Path, default=None)
     args = ap.parse_args(argv)
+    prov = provenance(None if argv is None else [__file__, *argv])
     large_t_max = args.large_t_max or (1000.0 if args.quick else 6000.0)
     out = args.out or ROOT / "benchmarks" / "results" / (
         "game_quick.json" if args.quick else "game.json"
@@ -227,9 +228,7 @@ def main(argv=None) -> int:
             )
     data = {
         "benchmark": "game",
-        "date": datetime.now(UTC).isoformat(timespec="seconds"),
-        "machine": {"platform": platform.platform(), "python": platform.python_version()},
-        "command": "python benchmarks/game.py" + (" " + " ".join(argv or sys.argv[1:])).rstrip(),
+        "provenance": finish(prov),
         "checks": checks,
         "runs": {
             k: {kk: vv for kk, vv in r.items() if kk != "event_table"} for k, r in runs.items()
@@ -237,7 +236,7 @@ def main(argv=None) -> int:
         "scenario2_event_table": runs["scenario2_exact"]["event_table"],
     }
     write_json(out, data)
-    print(f"wrote {out.relative_to(ROOT)}")
+    print(f"wrote {out}")
     return 0
 
 

@@ -13,7 +13,9 @@ Runs, in one process and one run:
    capture (distance < 0.1 m) or at 3x the predicted time + 5 s.  Reports the
    capture rate and the capture time against the (3.16) prediction.
 
-Run: ``python benchmarks/pursuit.py`` (``--quick`` for a smoke run).
+Run: ``python benchmarks/pursuit.py`` (``--quick`` for a smoke run; ``--out FILE``
+to write the JSON elsewhere than ``benchmarks/results/``, parts 1 and 2 then
+write theirs beside it).
 """
 
 from __future__ import annotations
@@ -21,10 +23,8 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import platform
 import statistics
 import sys
-from datetime import UTC, datetime
 from pathlib import Path
 
 import numpy as np
@@ -32,6 +32,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "benchmarks"))
+
+from _bench import finish, provenance  # noqa: E402
 
 from mpsensor.control import Reference, UnicycleMPC, unicycle_step  # noqa: E402
 from mpsensor.interception import intercept  # noqa: E402
@@ -104,16 +106,23 @@ def main(argv=None):
     ap.add_argument("--runs", type=int, default=None, help="closed-loop runs (100; 10 quick)")
     ap.add_argument("--seed", type=int, default=7)
     ap.add_argument("--skip-parts", action="store_true", help="only the closed loop")
+    ap.add_argument("--out", type=Path, default=None, help="JSON output of part 3")
     args = ap.parse_args(argv)
+    prov = provenance(None if argv is None else [__file__, *argv])
+    suffix = "_quick.json" if args.quick else ".json"
+    out = args.out or ROOT / "benchmarks" / "results" / f"pursuit{suffix}"
     quick = ["--quick"] if args.quick else []
     if not args.skip_parts:
         import pursuit_intercept
         import pursuit_mpc
 
+        def part(name: str) -> list[str]:
+            return [*quick, "--out", str(out.parent / f"{name}{suffix}")] if args.out else quick
+
         print("=" * 30, "1. interception", "=" * 30)
-        pursuit_intercept.main(quick)
+        pursuit_intercept.main(part("pursuit_intercept"))
         print("=" * 30, "2. MPC step", "=" * 30)
-        pursuit_mpc.main(quick)
+        pursuit_mpc.main(part("pursuit_mpc"))
     print("=" * 30, "3. closed-loop capture", "=" * 30)
     n = args.runs or (10 if args.quick else 100)
     rows = closed_loop(np.random.default_rng(args.seed), n)
@@ -131,14 +140,11 @@ def main(argv=None):
             f"{statistics.median(over):.2f} s, max {max(over):.2f} s"
         )
     print(f"MPC steps that fell back: {sum(r['mpc_failures'] for r in rows)}")
-    out = ROOT / "benchmarks" / "results" / ("pursuit_quick.json" if args.quick else "pursuit.json")
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(
         json.dumps(
             {
-                "date": datetime.now(UTC).isoformat(),
-                "command": " ".join(["python", *sys.argv]),
-                "machine": {"platform": platform.platform(), "python": platform.python_version()},
+                "provenance": finish(prov),
                 "closed_loop": {
                     "runs": n,
                     "captured": len(cap),
@@ -152,7 +158,7 @@ def main(argv=None):
         )
     )
     print(f"JSON written to {out}")
-    print("Reproduce with: python benchmarks/pursuit.py" + (" --quick" if args.quick else ""))
+    print(f"Reproduce with: {prov['command']}")
 
 
 if __name__ == "__main__":

@@ -26,21 +26,16 @@ Run from the repository root::
 from __future__ import annotations
 
 import argparse
-import datetime as _dt
 import os
-import platform
 import shlex
-import sys
 import time
 from collections import Counter
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-import scipy
-from _bench import timed  # noqa: E402
+from _bench import finish, provenance, timed
 
-import mpsensor
 from mpsensor.interception import InterceptOptions, intercept, intercept_holonomic
 from mpsensor.io import write_json
 
@@ -102,29 +97,6 @@ def fmt_seconds(x: float) -> str:
     return f"{x:.3e} s"
 
 
-def machine_info() -> dict[str, Any]:
-    try:
-        affinity = len(os.sched_getaffinity(0))
-    except AttributeError:  # not on Linux
-        affinity = None
-    try:
-        load = os.getloadavg()
-    except (AttributeError, OSError):
-        load = None
-    return {
-        "platform": platform.platform(),
-        "machine": platform.machine(),
-        "processor": platform.processor(),
-        "python": sys.version,
-        "numpy": np.__version__,
-        "scipy": scipy.__version__,
-        "mpsensor": getattr(mpsensor, "__version__", "unknown"),
-        "cpu_count": os.cpu_count(),
-        "cpus_available": affinity,
-        "load_average_1_5_15": load,
-    }
-
-
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p = argparse.ArgumentParser(description="Time mpsensor.intercept (eq. 3.16).")
     p.add_argument("--n", type=int, default=None, help="problems (default 10000; 1000 quick)")
@@ -144,11 +116,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 
 
 def main(argv: list[str] | None = None) -> int:
-    script_argv = sys.argv if argv is None else [sys.argv[0], *argv]
     args = parse_args(argv)
-    command = shlex.join([sys.executable, *script_argv])
+    prov = provenance(None if argv is None else [__file__, *argv])
     cwd = os.getcwd()
-    started = _dt.datetime.now(_dt.UTC)
     t_start = time.perf_counter()
     n = args.n
     problems = random_problems(n, args.seed)
@@ -210,7 +180,7 @@ def main(argv: list[str] | None = None) -> int:
         f"max residual of exact roots: {max_residual:.3e} m",
     ]
     n_miss = sum(not v["pass"] for v in verdicts.values())
-    reproduce = f"cd {shlex.quote(cwd)} && {command}"
+    reproduce = f"cd {shlex.quote(cwd)} && {prov['command']}"
     note = (
         "Note: the machine may be loaded (other jobs share its CPUs); timings are medians "
         "of repeats after a warm-up, and a rerun can differ."
@@ -230,13 +200,9 @@ def main(argv: list[str] | None = None) -> int:
     )
     result = {
         "benchmark": "mpsensor.intercept",
-        "date_utc": started.isoformat(),
-        "command": command,
-        "cwd": cwd,
-        "reproduce": reproduce,
+        "provenance": finish(prov),
         "quick": args.quick,
         "note": note,
-        "machine": machine_info(),
         "problems": {
             "n": n,
             "seed": args.seed,
@@ -255,7 +221,6 @@ def main(argv: list[str] | None = None) -> int:
         "table": table,
         "checks": checks,
         "n_missed": n_miss,
-        "wall_time_s": time.perf_counter() - t_start,
     }
     out = args.out if args.out.is_absolute() else Path(cwd) / args.out
     write_json(out, result)

@@ -61,13 +61,8 @@ Run from the repository root::
 from __future__ import annotations
 
 import argparse
-import datetime as _dt
 import math
-import os
-import platform
 import shlex
-import subprocess
-import sys
 import time
 from collections import Counter
 from pathlib import Path
@@ -75,9 +70,8 @@ from typing import Any
 
 import casadi as ca
 import numpy as np
-from _bench import fmt_factor  # noqa: E402
+from _bench import finish, fmt_factor, provenance
 
-import mpsensor
 from mpsensor.control import (
     MPCWeights,
     Reference,
@@ -138,42 +132,6 @@ def stats(times: list[float] | np.ndarray) -> dict[str, float]:
         "mean_s": float(np.mean(t)),
         "min_s": float(np.min(t)),
         "max_s": float(np.max(t)),
-    }
-
-
-def _git(*args: str) -> str:
-    """``git -C <the measured mpsensor's folder> args`` (empty if that fails)."""
-    where = os.path.dirname(os.path.dirname(os.path.abspath(mpsensor.__file__)))
-    try:
-        out = subprocess.run(["git", "-C", where, *args], capture_output=True, text=True)
-    except OSError:
-        return ""
-    return out.stdout.strip() if out.returncode == 0 else ""
-
-
-def machine_info() -> dict[str, Any]:
-    try:
-        affinity = len(os.sched_getaffinity(0))
-    except AttributeError:  # not on Linux
-        affinity = None
-    try:
-        load = list(os.getloadavg())
-    except OSError:
-        load = None
-    return {
-        "platform": platform.platform(),
-        "machine": platform.machine(),
-        "processor": platform.processor(),
-        "python": sys.version,
-        "numpy": np.__version__,
-        "casadi": ca.__version__,
-        "mpsensor": getattr(mpsensor, "__version__", "unknown"),
-        "mpsensor_path": os.path.dirname(os.path.abspath(mpsensor.__file__)),
-        "commit": _git("rev-parse", "HEAD"),
-        "dirty": bool(_git("status", "--porcelain", "--", "mpsensor", "benchmarks")),
-        "cpu_count": os.cpu_count(),
-        "cpus_available": affinity,
-        "load_average_1_5_15": load,
     }
 
 
@@ -495,10 +453,7 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
 
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
-    script_argv = sys.argv if argv is None else ["benchmarks/pursuit_mpc.py", *argv]
-    command = shlex.join([sys.executable, *script_argv])
-    started = _dt.datetime.now(_dt.UTC)
-    info = machine_info()
+    prov = provenance(None if argv is None else [__file__, *argv])
     ref = reference()
     steps = args.steps or (100 if args.quick else math.ceil(ref.duration / DT))
     print(
@@ -507,7 +462,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     print(
         f"NOTE: the machine may be loaded by other jobs (load average "
-        f"{info['load_average_1_5_15']}, {info['cpus_available']} CPUs): medians are "
+        f"{prov['load_at_start']}, {prov['machine']['cpus_available']} CPUs): medians are "
         "robust to that, p99 much less."
     )
 
@@ -700,21 +655,11 @@ def main(argv: list[str] | None = None) -> int:
                 f"{fmt_time(w['step']['median_s'])} vs {fmt_time(c['step']['median_s'])}."
             )
 
-    cwd = os.getcwd()
-    from mpsensor.sweep.provenance import git_state
-
-    commit, dirty = git_state()
     out = {
         "benchmark": "mpsensor.control.UnicycleMPC",
-        "commit": commit,
-        "dirty": dirty,
-        "date_utc": started.isoformat(),
-        "command": command,
-        "cwd": cwd,
-        "reproduce": f"cd {shlex.quote(cwd)} && {command}",
+        "provenance": finish(prov),
         "quick": args.quick,
-        "machine": info,
-        "machine_note": "the machine may be loaded by other jobs; see load_average_1_5_15",
+        "machine_note": "the machine may be loaded by other jobs; see provenance.load_at_*",
         "problem": {
             "horizon": HORIZON,
             "dt_s": DT,
@@ -743,7 +688,7 @@ def main(argv: list[str] | None = None) -> int:
     }
     path = write_json(args.out, out)
     print(f"\nResults written to {path}")
-    print(f"Reproduce with: cd {shlex.quote(cwd)} && {command}")
+    print(f"Reproduce with: cd {shlex.quote(prov['cwd'])} && {prov['command']}")
     return 0
 
 
