@@ -35,12 +35,12 @@ in ``env_agents_quick.json``).
 from __future__ import annotations
 
 import argparse
-import platform
 import statistics
 import sys
 import time
-from datetime import UTC, datetime
 from pathlib import Path
+
+from _bench import finish, provenance
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
@@ -110,6 +110,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--out", type=Path, default=None)
     args = ap.parse_args(argv)
+    prov = provenance(None if argv is None else [__file__, *argv])
     if args.quick:
         args.steps, args.random_steps, args.repeats = 200, 60, 1
     out = args.out or ROOT / "benchmarks" / "results" / (
@@ -155,22 +156,19 @@ def main(argv: list[str] | None = None) -> int:
                 "meets_200": med >= TARGET,
             }
         )
-    command = "python benchmarks/env_agents.py" + (" --quick" if args.quick else "")
     write_json(
         out,
         {
             "benchmark": "env_agents",
+            "provenance": finish(prov),
             "scenario": "problems/scenario2.toml",
             "target_steps_per_s": TARGET,
             "repeats": args.repeats,
             "warmup": args.warmup,
             "rows": rows,
-            "machine": {"python": platform.python_version(), "platform": platform.platform()},
-            "date": datetime.now(UTC).isoformat(timespec="seconds"),
-            "command": command,
         },
     )
-    print(f"wrote {out}\nreproduce: {command}")
+    print(f"wrote {out}\nreproduce: {prov['command']}")
     return 0
 
 

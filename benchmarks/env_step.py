@@ -27,9 +27,11 @@ commit before the vectorised trajectories; ``--evaders agents``: the two-team
 environment; ``--ablate``: each exact cache of the two-team step switched off
 alone, steps per CPU second, ``benchmarks/results/env_caches.json``;
 ``--profile`` prints the cProfile of the random-action run on this tree;
-``--quick`` for a smoke run).  Writes
+``--quick`` for a smoke run, no JSON unless ``--out``).  Writes
 ``benchmarks/results/env_step.json`` (``env_step_agents.json`` with
-``--evaders agents``).
+``--evaders agents``; ``--out FILE`` elsewhere), with the provenance of this
+tree (``_bench.provenance``: its commit, the "after" side) and the baseline's
+commit.
 """
 
 from __future__ import annotations
@@ -37,17 +39,15 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import statistics
 import subprocess
 import sys
 import tempfile
 import time
-from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
-from _bench import export_tree
+from _bench import export_tree, finish, provenance
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIO = "problems/scenario2.toml"
@@ -208,12 +208,14 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, default=2)
     ap.add_argument("--profile", action="store_true")
     ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--out", type=Path, default=None, help="JSON output (default: see above)")
     ap.add_argument(
         "--ablate",
         action="store_true",
         help="the two-team environment on this tree with each exact cache switched off alone",
     )
     opts = ap.parse_args()
+    opts.provenance = provenance(root=ROOT)  # the "after" tree
     if opts.ablate:
         _main_ablate(opts)
         return
@@ -249,13 +251,7 @@ def main() -> None:
         print(prof)
     result = {
         "benchmark": "env_step",
-        "date": datetime.now(UTC).isoformat(timespec="seconds"),
-        "machine": {
-            "cpus": os.cpu_count(),
-            "python": platform.python_version(),
-            "load_1min_at_start": load_start,
-            "load_1min_at_end": os.getloadavg()[0],
-        },
+        "provenance": finish(opts.provenance),
         "scenario": SCENARIO,
         "evaders": opts.evaders,
         "baseline_commit": commit,
@@ -268,11 +264,11 @@ def main() -> None:
         "target_random_200_met": target,
         "profile_after_random": prof,
     }
-    if not opts.quick:
+    if opts.out is not None or not opts.quick:
         name = "env_step.json" if opts.evaders == "motion" else "env_step_agents.json"
-        out = ROOT / "benchmarks" / "results" / name
+        out = opts.out or ROOT / "benchmarks" / "results" / name
         out.write_text(json.dumps(result, indent=1) + "\n")
-        print(f"wrote {out.relative_to(ROOT)}")
+        print(f"wrote {out}")
 
 
 def _main_ablate(opts: argparse.Namespace) -> None:
@@ -292,17 +288,11 @@ def _main_ablate(opts: argparse.Namespace) -> None:
     print(f"{'configuration':34s} {'steps/cpu-s':>12s} {'all/this':>9s}")
     for config, m in med.items():
         print(f"{config:34s} {m:12.1f} {ref / m:9.2f}")
-    if not opts.quick:
-        out = ROOT / "benchmarks" / "results" / "env_caches.json"
+    if opts.out is not None or not opts.quick:
+        out = opts.out or ROOT / "benchmarks" / "results" / "env_caches.json"
         result = {
             "benchmark": "env_step --ablate",
-            "date": datetime.now(UTC).isoformat(timespec="seconds"),
-            "machine": {
-                "cpus": os.cpu_count(),
-                "python": platform.python_version(),
-                "load_1min_at_start": load_start,
-                "load_1min_at_end": os.getloadavg()[0],
-            },
+            "provenance": finish(opts.provenance),
             "scenario": SCENARIO,
             "clock": "time.process_time",
             "steps": opts.steps,
@@ -313,7 +303,7 @@ def _main_ablate(opts: argparse.Namespace) -> None:
             "all_over_this": {c: ref / m for c, m in med.items()},
         }
         out.write_text(json.dumps(result, indent=1) + "\n")
-        print(f"wrote {out.relative_to(ROOT)}")
+        print(f"wrote {out}")
 
 
 if __name__ == "__main__":

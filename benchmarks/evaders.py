@@ -17,21 +17,21 @@ the paired difference with a normal 95 % interval, 1.96 standard
 errors); McNemar's exact test on the paired game outcomes.
 
 Run: ``PYTHONPATH=$PWD python benchmarks/evaders.py [n_seeds] [first_seed]
-[radius] [exit_bias]`` (default 50 0 1.0 0.25); writes
-``benchmarks/results/evaders_<radius>_<exit_bias>_<first_seed>.json``.
+[radius] [exit_bias] [--out FILE]`` (default 50 0 1.0 0.25); writes
+``benchmarks/results/evaders_<radius>_<exit_bias>_<first_seed>.json`` (with
+its provenance, ``_bench.provenance``).
 """
 
 from __future__ import annotations
 
+import argparse
 import dataclasses
 import json
 import math
-import subprocess
-import sys
-import time
 from pathlib import Path
 
 import numpy as np
+from _bench import finish, provenance
 
 from mpsensor.scenario import EvadeParams
 from mpsensor.sim.stepping import GameRun
@@ -93,13 +93,11 @@ def main(n: int, first: int, radius: float, bias: float) -> dict:
         n_sensors=(9,), n_targets=(3,), seeds=tuple(range(first, first + n)), t_max=(120.0,)
     )
     rows = []
-    t0 = time.perf_counter()
     for p in spec.games():
         sc, cfg = make_game(p), p.game_config()
         rows.append(
             {"seed": p.seed, "cross": play(sc, cfg), "evade": play(evaders(sc, params), cfg)}
         )
-    wall = time.perf_counter() - t0
     out: dict = {"n_seeds": n, "first_seed": first, "params": dataclasses.asdict(params)}
     for arm in ("cross", "evade"):
         k = sum(r[arm]["captured"] for r in rows)
@@ -134,21 +132,29 @@ def main(n: int, first: int, radius: float, bias: float) -> dict:
         "evade_only": mc.b_only,
         "p_value": round(float(mc.p_value), 6),
     }
-    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True)
-    out["commit"] = commit.stdout.strip()
-    out["wall_s"] = round(wall, 1)
     out["games"] = rows
     return out
 
 
-if __name__ == "__main__":
-    a = sys.argv[1:]
-    n, first = (int(a[0]) if a else 50), (int(a[1]) if len(a) > 1 else 0)
-    radius, bias = (float(a[2]) if len(a) > 2 else 1.0), (float(a[3]) if len(a) > 3 else 0.25)
-    res = main(n, first, radius, bias)
-    OUT.mkdir(exist_ok=True)
-    path = OUT / f"evaders_{radius:g}_{bias:g}_{first}.json"
+def cli(argv: list[str] | None = None) -> None:
+    """The command line (see the module docstring)."""
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("n_seeds", nargs="?", type=int, default=50)
+    ap.add_argument("first_seed", nargs="?", type=int, default=0)
+    ap.add_argument("radius", nargs="?", type=float, default=1.0)
+    ap.add_argument("exit_bias", nargs="?", type=float, default=0.25)
+    ap.add_argument("--out", type=Path, default=None, help="JSON output (default: see above)")
+    a = ap.parse_args(argv)
+    prov = provenance(None if argv is None else [__file__, *argv])
+    res = main(a.n_seeds, a.first_seed, a.radius, a.exit_bias)
+    res = {"provenance": finish(prov), **res}
+    path = a.out or OUT / f"evaders_{a.radius:g}_{a.exit_bias:g}_{a.first_seed}.json"
+    path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(res, indent=1) + "\n")
     summary = {k: v for k, v in res.items() if k != "games"}
     print(json.dumps(summary, indent=1))
     print(f"wrote {path}")
+
+
+if __name__ == "__main__":
+    cli()

@@ -9,8 +9,11 @@ without.  Also recorded: the expected false alarms against the game's
 limit (:func:`mpsensor.sim.limits.false_alarm_limit`), the false alarms
 made, the association time and the tracker's purity.
 
-Run: ``PYTHONPATH=$PWD python benchmarks/false_alarms.py [repeats]``;
-writes ``benchmarks/results/false_alarms.json``.
+Run: ``PYTHONPATH=$PWD python benchmarks/false_alarms.py [repeats] [--out FILE]``;
+writes ``benchmarks/results/false_alarms.json`` (with its provenance,
+``_bench.provenance``: the load before and after is its ``load_at_start`` and
+``load_at_end``).  ``false_alarms.py purity [n]`` prints the tracker's purity
+on ``n`` random games (no JSON).
 
 ``python benchmarks/false_alarms.py purity [n_seeds]`` prints instead the
 pooled purity of confirmed tracks (detections of each confirmed track's
@@ -23,20 +26,19 @@ and the hold-out n..2n-1).
 
 from __future__ import annotations
 
+import argparse
 import dataclasses
 import json
 import math
-import os
 import sys
 import time
 from pathlib import Path
 
-from _bench import stats
+from _bench import finish, provenance, stats
 
 from mpsensor.io import load_scenario
 from mpsensor.sim import simulate
 from mpsensor.sim.limits import false_alarm_limit
-from mpsensor.sweep.provenance import provenance
 
 ROOT = Path(__file__).resolve().parent.parent
 RATES = (0.0, 0.02)
@@ -124,18 +126,20 @@ def purity(n: int = 100) -> None:
         )
 
 
-def main(repeats: int = 3) -> dict:
-    load0 = os.getloadavg()
+def main(repeats: int = 3, out: Path | None = None, prov: dict | None = None) -> dict:
+    """Play, print and write ``out`` (default ``benchmarks/results/false_alarms.json``)
+    with the provenance ``prov`` (default: taken now)."""
+    prov = provenance() if prov is None else prov
     runs: dict[float, list[dict]] = {r: [] for r in RATES}
     for k in range(repeats):
         for rate in RATES:
             out = play(rate)
             runs[rate].append(out)
             print(f"repeat {k}: rate {rate}: {out}", flush=True)
-    load1 = os.getloadavg()
     walls = {r: [x["wall_s"] for x in runs[r]] for r in RATES}
     ratio = stats(walls[0.02])["median_s"] / stats(walls[0.0])["median_s"]
     result = dict(
+        provenance=finish(prov),
         scenario="problems/large.toml",
         rates=list(RATES),
         repeats=repeats,
@@ -144,19 +148,26 @@ def main(repeats: int = 3) -> dict:
         ratio_median=ratio,
         target_ratio=3.0,
         met=bool(ratio <= 3.0 and all(x["terminated"] for x in runs[0.02])),
-        load_average_before=list(load0),
-        load_average_after=list(load1),
-        cpus=os.cpu_count(),
-        **provenance(),
     )
-    out = ROOT / "benchmarks" / "results" / "false_alarms.json"
+    out = out or ROOT / "benchmarks" / "results" / "false_alarms.json"
+    out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(result, indent=1) + "\n")
     print(f"median wall ratio (0.02 / 0): {ratio:.2f}; written {out}")
     return result
 
 
+def cli(argv: list[str] | None = None) -> None:
+    """The command line (see the module docstring)."""
+    args = sys.argv[1:] if argv is None else argv
+    if args[:1] == ["purity"]:
+        purity(int(args[1]) if len(args) > 1 else 100)
+        return
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("repeats", nargs="?", type=int, default=3)
+    ap.add_argument("--out", type=Path, default=None, help="JSON output (default: see above)")
+    a = ap.parse_args(args)
+    main(a.repeats, a.out, provenance(None if argv is None else [__file__, *argv]))
+
+
 if __name__ == "__main__":
-    if len(sys.argv) > 1 and sys.argv[1] == "purity":
-        purity(int(sys.argv[2]) if len(sys.argv) > 2 else 100)
-    else:
-        main(int(sys.argv[1]) if len(sys.argv) > 1 else 3)
+    cli()

@@ -29,21 +29,22 @@ reflecting ones 150 s); 3 is the game itself.
 Intervals: Wilson 95 % for fractions; for paired differences the mean
 with a normal 95 % interval (1.96 standard errors).
 
-Run: ``PYTHONPATH=$PWD python benchmarks/manoeuvres.py [n] [n_reflect] [n_pursuit]``
-(default 200 100 200); writes ``benchmarks/results/manoeuvres.json``.
+Run: ``PYTHONPATH=$PWD python benchmarks/manoeuvres.py [n] [n_reflect] [n_pursuit]
+[noises] [--out FILE]`` (default 200 100 200 0,0.02); writes
+``benchmarks/results/manoeuvres.json`` (with its provenance, ``_bench.provenance``).
 """
 
 from __future__ import annotations
 
+import argparse
 import dataclasses
 import json
 import math
-import subprocess
-import sys
 import time
 from pathlib import Path
 
 import numpy as np
+from _bench import finish, provenance
 
 import mpsensor.sim.network as network
 from mpsensor.sim import StaticPolicy, simulate
@@ -279,24 +280,43 @@ def measure_pursuit(n: int) -> dict:
     return out
 
 
-def main(n: int = 200, n_reflect: int = 100, n_pursuit: int = 200, noises=NOISES) -> dict:
+def main(
+    n: int = 200,
+    n_reflect: int = 100,
+    n_pursuit: int = 200,
+    noises=NOISES,
+    *,
+    out_path: Path = OUT,
+    prov: dict | None = None,
+) -> dict:
     """All three measurements (``n_pursuit = 0``: no pursuit games; ``noises``:
-    the noise levels of 1 and 2)."""
-    commit = subprocess.run(
-        ["git", "rev-parse", "HEAD"], capture_output=True, text=True, cwd=Path(__file__).parent
-    ).stdout.strip()
-    out = dict(
-        commit=commit,
-        command=f"PYTHONPATH=$PWD python benchmarks/manoeuvres.py {n} {n_reflect} {n_pursuit}",
+    the noise levels of 1 and 2), written to ``out_path`` with the provenance
+    ``prov`` (default: taken now, ``_bench.provenance``)."""
+    prov = provenance() if prov is None else prov
+    parts = dict(
         tau_tolerance_s=TAU_TOL,
         splits_and_found=measure_splits(n, n_reflect, noises),
         pursuit=measure_pursuit(n_pursuit) if n_pursuit else None,
     )
-    OUT.parent.mkdir(parents=True, exist_ok=True)
-    OUT.write_text(json.dumps(out, indent=1) + "\n")
+    out = {"provenance": finish(prov), **parts}
+    out_path.parent.mkdir(parents=True, exist_ok=True)
+    out_path.write_text(json.dumps(out, indent=1) + "\n")
     return out
 
 
+def cli(argv: list[str] | None = None) -> None:
+    """The command line (see the module docstring)."""
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("n", nargs="?", type=int, default=200)
+    ap.add_argument("n_reflect", nargs="?", type=int, default=100)
+    ap.add_argument("n_pursuit", nargs="?", type=int, default=200)
+    ap.add_argument("noises", nargs="?", default=",".join(map(str, NOISES)), help="comma-separated")
+    ap.add_argument("--out", type=Path, default=OUT, help=f"JSON output (default {OUT})")
+    a = ap.parse_args(argv)
+    prov = provenance(None if argv is None else [__file__, *argv])
+    noises = tuple(map(float, a.noises.split(",")))
+    main(a.n, a.n_reflect, a.n_pursuit, noises, out_path=a.out, prov=prov)
+
+
 if __name__ == "__main__":
-    args = [int(a) for a in sys.argv[1:4]]
-    main(*args, **({"noises": tuple(map(float, sys.argv[4].split(",")))} if sys.argv[4:] else {}))
+    cli()
