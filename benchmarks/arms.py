@@ -31,6 +31,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from _bench import finish, provenance  # noqa: E402
+
 from mpsensor.sweep import load_sweep_spec, report, run_sweep, worst_case_search  # noqa: E402
 from mpsensor.sweep.files import read_record_dicts  # noqa: E402
 from mpsensor.sweep.params import GameParams  # noqa: E402
@@ -88,13 +90,14 @@ def main(argv=None) -> int:
     ap.add_argument("--skip-search", action="store_true")
     ap.add_argument("--out", default=str(ROOT / "benchmarks" / "results"))
     args = ap.parse_args(argv)
+    prov = provenance(None if argv is None else [__file__, *argv])
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     archive = out / "arms_records.jsonl.gz"
     plain = Path(args.records) if args.records else out / "arms_records.jsonl"
     spec = load_sweep_spec(args.spec)
     print(f"spec {args.spec}: {spec.n_games} games ({len(spec.seeds)} seeds per cell)")
-    summary: dict = {"spec": args.spec, "games": spec.n_games}
+    summary: dict = {"provenance": prov, "spec": args.spec, "games": spec.n_games}
     if not args.skip_study:
         t0 = time.perf_counter()
         run_sweep(spec, out=plain, resume=True, workers=args.workers, progress=True)
@@ -109,6 +112,7 @@ def main(argv=None) -> int:
     summary["worst_cases"] = worst
     rep = report(records, out / "arms_report", worst_cases=worst)
     summary["report"] = json.loads((out / "arms_report" / "report.json").read_text())
+    summary["provenance"] = finish(prov)
     (out / "arms.json").write_text(json.dumps(summary, indent=1, default=str) + "\n")
     for v in rep.verdicts:
         print(f"  {v.claim:<34} {v.verdict}")

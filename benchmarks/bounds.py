@@ -22,7 +22,8 @@
 Prints the verdicts, the figures and a PASS/MISS table, writes
 ``benchmarks/results/bounds.json`` (``bounds_quick.json`` with ``--quick``,
 ``bounds_seedsN.json`` with ``--seeds N``: a reduced study never overwrites
-the full one's files).
+the full one's files; ``--out FILE``: the JSON there, the records and the
+report beside it), with its provenance (``_bench.provenance``).
 
 Run: ``python benchmarks/bounds.py`` (``--quick``: 4 seeds, a small search
 budget, scaling on 2 seeds).
@@ -34,15 +35,15 @@ import argparse
 import concurrent.futures as cf
 import multiprocessing
 import os
-import platform
 import sys
 import tempfile
 import time
-from datetime import UTC, datetime
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+
+from _bench import finish, provenance  # noqa: E402
 
 from mpsensor.io import write_json  # noqa: E402
 from mpsensor.sweep import (  # noqa: E402
@@ -130,8 +131,13 @@ def main(argv=None) -> int:
     ap.add_argument("--search-popsize", type=int, default=8, help="DE popsize (default 8)")
     ap.add_argument("--resume", action="store_true", help="continue the records file")
     ap.add_argument("--quick", action="store_true", help="4 seeds, small search, scaling on 2")
-    ap.add_argument("--out", default=None, help="JSON output (default benchmarks/results/)")
+    ap.add_argument(
+        "--out",
+        default=None,
+        help="JSON output (default benchmarks/results/); the records and report beside it",
+    )
     args = ap.parse_args(argv)
+    prov = provenance(None if argv is None else [__file__, *argv])
     if args.quick:
         args.seeds = args.seeds or 4
         args.scaling_seeds = 2
@@ -139,8 +145,10 @@ def main(argv=None) -> int:
         args.search_popsize = min(args.search_popsize, 3)
     # a reduced run (--seeds N) writes its own files, never the full study's
     suffix = "_quick" if args.quick else (f"_seeds{args.seeds}" if args.seeds else "")
-    results = ROOT / "benchmarks" / "results"
-    out_json = Path(args.out) if args.out else results / f"bounds{suffix}.json"
+    out_json = (
+        Path(args.out) if args.out else ROOT / "benchmarks" / "results" / f"bounds{suffix}.json"
+    )
+    results = out_json.parent
     records_path = results / f"bounds_records{suffix}.jsonl"
     report_dir = results / f"bounds_report{suffix}"
 
@@ -269,15 +277,7 @@ def main(argv=None) -> int:
     write_json(
         out_json,
         {
-            "date_utc": datetime.now(UTC).isoformat(timespec="seconds"),
-            "command": " ".join([sys.executable, *sys.argv]),
-            "reproduce": "python benchmarks/bounds.py"
-            + (" --quick" if args.quick else (f" --seeds {args.seeds}" if args.seeds else "")),
-            "machine": {
-                "platform": platform.platform(),
-                "python": platform.python_version(),
-                "cpu_count": os.cpu_count(),
-            },
+            "provenance": finish(prov),
             "spec": args.spec,
             "seeds_per_cell": len(spec.seeds),
             **summary,
