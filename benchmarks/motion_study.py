@@ -50,7 +50,7 @@ with few seeds); ``extra = N - N_min``.  ``None``: not within the grid.
 
 Writes the records (``benchmarks/results/motion_study_records[_seedsN].jsonl``,
 readable by ``mpsensor report``), ``motion_study[_seedsN].json`` (cells,
-answers, commit, command, wall time) and the figure
+answers, wall time, provenance: ``_bench.provenance``) and the figure
 ``benchmarks/figures/motion_study[_seedsN].png``; ``--out DIR`` puts all
 three in ``DIR``.
 
@@ -65,7 +65,6 @@ import math
 import sys
 import time
 from collections import defaultdict
-from datetime import UTC, datetime
 from pathlib import Path
 
 import numpy as np
@@ -73,23 +72,18 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from _bench import finish, provenance  # noqa: E402
+
 from mpsensor.bounds import n_min  # noqa: E402
 from mpsensor.io import write_json  # noqa: E402
 from mpsensor.stats import quantile_interval  # noqa: E402
 from mpsensor.sweep import load_sweep_spec, run_sweep  # noqa: E402
 from mpsensor.sweep.claims import ALPHA, count, game_within, paired_difference  # noqa: E402
 from mpsensor.sweep.motion_options import options_label  # noqa: E402
-from mpsensor.sweep.provenance import git_state  # noqa: E402
 from mpsensor.sweep.records import GameRecord  # noqa: E402
 
 SPEC = ROOT / "problems" / "sweeps" / "motion_study.toml"
 BOOTSTRAP = 2000
-
-
-def _commit() -> dict:
-    """The commit and dirty flag of the checkout (tracked files; the sweep's own)."""
-    commit, dirty = git_state()
-    return {"commit": commit, "dirty": dirty}
 
 
 def _rel(path: Path) -> str:
@@ -412,6 +406,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--resume", action="store_true", help="continue the records file")
     ap.add_argument("--out", default=None, help="directory of every output (default benchmarks/)")
     args = ap.parse_args(argv)
+    prov = provenance(None if argv is None else [__file__, *argv])
     spec, n_low = _spec(args)
     suffix = f"_seeds{args.seeds}" if args.seeds is not None else ""
     results = Path(args.out) if args.out else ROOT / "benchmarks" / "results"
@@ -441,9 +436,7 @@ def main(argv: list[str] | None = None) -> int:
     write_json(
         out_json,
         {
-            "command": " ".join(["python", "benchmarks/motion_study.py", *sys.argv[1:]]),
-            **_commit(),
-            "date": datetime.now(UTC).isoformat(timespec="seconds"),
+            "provenance": finish(prov),
             "spec": _rel(Path(args.spec)),
             "games": len(records),
             "failed": len(failed),

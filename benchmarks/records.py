@@ -14,7 +14,8 @@ exact).
 Target (issue 23): ``load_records`` within 2x of ``pandas.read_json``.
 
 Run: ``python benchmarks/records.py`` (``--baseline REV``, ``--repeats N``,
-``--quick`` for a smoke run).  Writes ``benchmarks/results/records.json``.
+``--quick`` for a smoke run, ``--out FILE``).  Writes
+``benchmarks/results/records.json`` (with its provenance, ``_bench.provenance``).
 """
 
 from __future__ import annotations
@@ -22,15 +23,13 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import statistics
 import subprocess
 import sys
 import tempfile
-from datetime import UTC, datetime
 from pathlib import Path
 
-from _bench import export_tree
+from _bench import export_tree, finish, provenance
 
 ROOT = Path(__file__).resolve().parents[1]
 STUDY = "benchmarks/results/bounds_records.jsonl.gz"
@@ -71,15 +70,6 @@ def _timed(how: str, tree: Path, path: Path, pickle_to: Path | None = None) -> f
     return float(res.stdout.strip().splitlines()[-1])
 
 
-def _commit() -> dict[str, object]:
-    git = ["git", "-C", str(ROOT)]
-    head = subprocess.run([*git, "rev-parse", "HEAD"], capture_output=True, text=True).stdout
-    dirty = subprocess.run(
-        [*git, "status", "--porcelain", "mpsensor"], capture_output=True, text=True
-    )
-    return {"commit": head.strip(), "dirty": bool(dirty.stdout.strip())}
-
-
 def _same_frames(before: Path, after: Path, tmp: Path) -> dict[str, bool]:
     """Every archived records file loaded by both trees: identical frames?"""
     import pandas as pd
@@ -104,7 +94,9 @@ def main() -> None:
     ap.add_argument("--baseline", default=BASELINE, help="git revision of the 'before' tree")
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--out", type=Path, default=None, help="JSON output (default: see above)")
     opts = ap.parse_args()
+    prov = provenance(root=ROOT)  # the "after" tree
     if opts.quick:
         opts.repeats = 1
     subprocess.run([sys.executable, "-m", "compileall", "-q", str(ROOT / "mpsensor")], check=True)
@@ -134,13 +126,8 @@ def main() -> None:
     print("identical frames (before vs after): " + ", ".join(f"{k} {v}" for k, v in same.items()))
     result = {
         "benchmark": "records",
-        "date": datetime.now(UTC).isoformat(timespec="seconds"),
-        "machine": {
-            "cpus": os.cpu_count(),
-            "python": platform.python_version(),
-            "load_1min": loads,
-        },
-        **_commit(),
+        "provenance": finish(prov),
+        "load_1min_per_repeat": loads,
         "file": STUDY,
         "baseline_commit": commit,
         "repeats": opts.repeats,
@@ -152,9 +139,10 @@ def main() -> None:
         "identical_frames": same,
     }
     name = "records_quick.json" if opts.quick else "records.json"
-    out = ROOT / "benchmarks" / "results" / name
+    out = opts.out or ROOT / "benchmarks" / "results" / name
+    out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(result, indent=1) + "\n")
-    print(f"wrote {out.relative_to(ROOT)}")
+    print(f"wrote {out}")
 
 
 if __name__ == "__main__":
