@@ -17,7 +17,8 @@ Target (issue 23): the ``run`` command <= 3 s end to end on a quiet 2-core
 machine.  The six PNGs of both trees are compared pixel by pixel.
 
 Run: ``python benchmarks/startup.py`` (``--baseline REV``, ``--repeats N``,
-``--quick`` for a smoke run).  Writes ``benchmarks/results/startup.json``.
+``--quick`` for a smoke run, ``--out FILE``).  Writes
+``benchmarks/results/startup.json`` (with its provenance, ``_bench.provenance``).
 """
 
 from __future__ import annotations
@@ -25,16 +26,14 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import statistics
 import subprocess
 import sys
 import tempfile
 import time
-from datetime import UTC, datetime
 from pathlib import Path
 
-from _bench import export_tree
+from _bench import export_tree, finish, provenance
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIO = "problems/scenario2.toml"
@@ -46,8 +45,6 @@ import sys, time
 from mpsensor.io import load_scenario
 from mpsensor.sim import GameConfig, simulate
 from mpsensor import plotting
-
-from _bench import export_tree
 sc = load_scenario(sys.argv[1])
 res = simulate(sc, GameConfig.from_scenario(sc))
 t0 = time.perf_counter()
@@ -109,21 +106,14 @@ def compare_pngs(a: Path, b: Path) -> dict[str, int]:
     return out
 
 
-def _commit() -> dict[str, object]:
-    git = ["git", "-C", str(ROOT)]
-    head = subprocess.run([*git, "rev-parse", "HEAD"], capture_output=True, text=True).stdout
-    dirty = subprocess.run(
-        [*git, "status", "--porcelain", "mpsensor"], capture_output=True, text=True
-    )
-    return {"commit": head.strip(), "dirty": bool(dirty.stdout.strip())}
-
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--baseline", default=BASELINE, help="git revision of the 'before' tree")
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--out", type=Path, default=None, help="JSON output (default: see above)")
     opts = ap.parse_args()
+    prov = provenance(root=ROOT)  # the "after" tree
     if opts.quick:
         opts.repeats = 1
     subprocess.run([sys.executable, "-m", "compileall", "-q", str(ROOT / "mpsensor")], check=True)
@@ -164,13 +154,8 @@ def main() -> None:
     print(f"target run <= 3 s: {'met' if target else 'MISSED'} (at this load)")
     result = {
         "benchmark": "startup",
-        "date": datetime.now(UTC).isoformat(timespec="seconds"),
-        "machine": {
-            "cpus": os.cpu_count(),
-            "python": platform.python_version(),
-            "load_1min": loads,
-        },
-        **_commit(),
+        "provenance": finish(prov),
+        "load_1min_per_repeat": loads,
         "scenario": SCENARIO,
         "baseline_commit": commit,
         "repeats": opts.repeats,
@@ -182,9 +167,10 @@ def main() -> None:
         "target_run_3s_met": target,
     }
     name = "startup_quick.json" if opts.quick else "startup.json"
-    out = ROOT / "benchmarks" / "results" / name
+    out = opts.out or ROOT / "benchmarks" / "results" / name
+    out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(result, indent=1) + "\n")
-    print(f"wrote {out.relative_to(ROOT)}")
+    print(f"wrote {out}")
 
 
 if __name__ == "__main__":
