@@ -36,7 +36,8 @@ detection streams (``tests/streams.py``, static sensors, written from sec. 2
 independently of the game engine), kept for comparison.
 
 Prints tables and writes ``benchmarks/results/robustness.json``
-(``robustness_quick.json`` with ``--quick``).
+(``robustness_quick.json`` with ``--quick``; ``--out FILE`` elsewhere), with
+its provenance (``_bench.provenance``).
 """
 
 from __future__ import annotations
@@ -53,6 +54,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))  # the synthetic streams of the tests
 
+from _bench import finish, provenance  # noqa: E402
 from streams import entry_stream, grid, random_lines, scan_stream, scenario2  # noqa: E402
 
 from mpsensor.association import (  # noqa: E402
@@ -344,6 +346,7 @@ def main(argv=None):
     ap.add_argument("--no-streams", action="store_true", help="skip the synthetic streams")
     ap.add_argument("--out", help="JSON output (default benchmarks/results/robustness.json)")
     args = ap.parse_args(argv)
+    prov = provenance(None if argv is None else [__file__, *argv])
     seeds = args.seeds or (20 if args.quick else 100)
     name = "robustness_quick.json" if args.quick else "robustness.json"
     out = Path(args.out) if args.out else ROOT / "benchmarks" / "results" / name
@@ -408,11 +411,10 @@ def main(argv=None):
                 f"{r['missed_targets']:4d} {r['swaps']:5d} "
                 f"{r['false_alarms_in_confirmed']:4d}/{r['false_alarms']:<5d} {truth:>9s}"
             )
-    cmd = "python benchmarks/robustness.py" + (" --quick" if args.quick else "")
     write_json(
         out,
         {
-            "command": cmd,
+            "provenance": finish(prov),
             "seeds": seeds,
             "games": games,
             "purity_target": PURITY_TARGET,
@@ -421,7 +423,7 @@ def main(argv=None):
             "streams": rows,
         },
     )
-    print(f"\nwrote {out.relative_to(ROOT) if out.is_relative_to(ROOT) else out}; command: {cmd}")
+    print(f"\nwrote {out}; command: {prov['command']}")
 
 
 if __name__ == "__main__":
