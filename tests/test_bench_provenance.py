@@ -111,3 +111,44 @@ def test_finish_adds_the_load_at_the_end_and_the_wall_time(repo):
     for key in ("load_at_start", "load_at_end"):
         assert done[key] is None or (len(done[key]) == 3 and min(done[key]) >= 0.0)
     assert {k: done[k] for k in prov} == prov
+
+
+#: Scripts that write JSON but do not take ``_bench.provenance`` yet (other helpers own
+#: them this session); each should leave this set when it does.
+PENDING = {
+    "fuzz_campaign.py",
+    "jit_speed.py",
+    "placement.py",
+    "placement_diagnosis.py",
+    "placement_speed.py",
+    "planning.py",
+    "redetection.py",
+    "redetection_causes.py",
+    "tracking.py",
+}
+
+_WRITES = re.compile(r"write_json\(|\.write_text\(\s*json\.dumps|json\.dump\(")
+_AD_HOC = re.compile(r"\"rev-parse\"|sweep\.provenance import|getloadavg\(\)\s*if|def machine_info")
+
+
+def _scripts() -> dict[str, str]:
+    folder = ROOT / "benchmarks"
+    return {
+        p.name: p.read_text() for p in sorted(folder.glob("*.py")) if not p.name.startswith("_")
+    }
+
+
+def test_every_benchmark_that_writes_json_takes_the_one_provenance():
+    scripts = _scripts()
+    assert PENDING <= set(scripts), sorted(PENDING - set(scripts))
+    writers = {name for name, text in scripts.items() if _WRITES.search(text)}
+    assert len(writers) >= 15  # the pattern still finds the writers
+    missing = [
+        name
+        for name in sorted(writers - PENDING)
+        if not re.search(r"from _bench import [^\n]*\bprovenance\b", scripts[name])
+        or "finish(" not in scripts[name]
+    ]
+    assert missing == []
+    ad_hoc = [name for name in sorted(set(scripts) - PENDING) if _AD_HOC.search(scripts[name])]
+    assert ad_hoc == []
