@@ -29,9 +29,13 @@ def _load_bench():
 bench = _load_bench()
 
 
+#: An identity and no signing, whatever the user's git configuration says.
+_CFG = ("-c", "user.name=t", "-c", "user.email=t@t", "-c", "commit.gpgsign=false")
+
+
 def _git(repo: Path, *args: str) -> str:
     done = subprocess.run(
-        ["git", "-C", str(repo), "-c", "user.name=t", "-c", "user.email=t@t", *args],
+        ["git", "-C", str(repo), *_CFG, *args],
         capture_output=True,
         text=True,
         check=True,
