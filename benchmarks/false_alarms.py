@@ -126,16 +126,16 @@ def purity(n: int = 100) -> None:
         )
 
 
-def main(repeats: int = 3, out: Path | None = None, prov: dict | None = None) -> dict:
-    """Play, print and write ``out`` (default ``benchmarks/results/false_alarms.json``)
+def main(repeats: int = 3, out_path: Path | None = None, prov: dict | None = None) -> dict:
+    """Play, print and write ``out_path`` (default ``benchmarks/results/false_alarms.json``)
     with the provenance ``prov`` (default: taken now)."""
     prov = provenance() if prov is None else prov
     runs: dict[float, list[dict]] = {r: [] for r in RATES}
     for k in range(repeats):
         for rate in RATES:
-            out = play(rate)
-            runs[rate].append(out)
-            print(f"repeat {k}: rate {rate}: {out}", flush=True)
+            row = play(rate)
+            runs[rate].append(row)
+            print(f"repeat {k}: rate {rate}: {row}", flush=True)
     walls = {r: [x["wall_s"] for x in runs[r]] for r in RATES}
     ratio = stats(walls[0.02])["median_s"] / stats(walls[0.0])["median_s"]
     result = dict(
@@ -149,7 +149,7 @@ def main(repeats: int = 3, out: Path | None = None, prov: dict | None = None) ->
         target_ratio=3.0,
         met=bool(ratio <= 3.0 and all(x["terminated"] for x in runs[0.02])),
     )
-    out = out or ROOT / "benchmarks" / "results" / "false_alarms.json"
+    out = out_path or ROOT / "benchmarks" / "results" / "false_alarms.json"
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(result, indent=1) + "\n")
     print(f"median wall ratio (0.02 / 0): {ratio:.2f}; written {out}")
