@@ -16,12 +16,11 @@ from __future__ import annotations
 
 import gzip
 import json
-import subprocess
 from collections import defaultdict
-from datetime import UTC, datetime
 from pathlib import Path
 
 import numpy as np
+from _bench import finish, provenance
 
 from mpsensor.stats import proportion
 
@@ -69,6 +68,7 @@ def clustered(games: list[dict], ok, rng: np.random.Generator, resamples: int = 
 
 
 def main() -> None:
+    prov = provenance()
     records = [json.loads(line) for line in gzip.open(RECORDS, "rt")]
     rng = np.random.default_rng(0)
     rows = {}
@@ -93,15 +93,11 @@ def main() -> None:
                     f"draws with a failing game: {row['n_draws_failing']}; "
                     f"draws whose every game holds: {row['draws_ending_every_game']}"
                 )
-    commit = subprocess.run(
-        ["git", "-C", str(ROOT), "rev-parse", "HEAD"], capture_output=True, text=True
-    ).stdout.strip()
     OUT.write_text(
         json.dumps(
             {
                 "benchmark": "arms_clusters",
-                "date": datetime.now(UTC).isoformat(timespec="seconds"),
-                "commit": commit or "unknown",
+                "provenance": finish(prov),
                 "records": str(RECORDS.relative_to(ROOT)),
                 "records_commit": sorted({r["commit"] for r in records}),
                 "rows": rows,
