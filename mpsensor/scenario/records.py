@@ -326,16 +326,18 @@ class Sensor:
         radius).  :attr:`footprint` is the one in use.  Scenario files do not
         name one yet.
 
-    Every number has a magnitude ``<= 1e100``, and every positive one is
-    ``>= 1e-100`` (:mod:`mpsensor.scenario.checks`: the limits); the radius
-    relative to the workspace and the platform's size are checked by
-    :class:`Scenario`.
-
     Raises
     ------
     mpsensor.errors.ScenarioError
         Listing every problem, with paths such as ``"radius"`` or
         ``"platform.vertices"``.
+
+    Notes
+    -----
+    Every number has a magnitude ``<= 1e100``, and every positive one is
+    ``>= 1e-100`` (:mod:`mpsensor.scenario.checks`: the limits); the radius
+    relative to the workspace and the platform's size are checked by
+    :class:`Scenario`.
     """
 
     position: Point
