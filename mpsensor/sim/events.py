@@ -332,7 +332,8 @@ class EventSources:
         track nearest the capture point, else the pursued one).  When that is
         not the pursued track (the pursuer caught another target on its way),
         the pursuit of its own track goes on: it re-plans from now, and the
-        capture's detail says so."""
+        capture's detail says so; a sensor that pursued the dropped track
+        stops with a ``"cancel"`` event naming the capturing sensor (from 1)."""
         g = self.g
         tg = g.targets[j]
         s = g.sensors[i]
@@ -347,6 +348,10 @@ class EventSources:
         tg.captured_by = i
         decide: list[int] = []
         if drop is not None and drop in g.live_tracks:
+            for k, other in enumerate(g.sensors):  # another pursuer of the caught target
+                if k != i and other.pursuing == drop:
+                    why = f"track {drop} dropped: sensor {i + 1}'s capture was nearest it"
+                    g.end_pursuit(k, drop, why)
             decide = g.drop_track(drop, "captured")
         if drop is not None:
             self.decisions.pending.discard(drop)

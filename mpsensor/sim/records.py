@@ -71,7 +71,7 @@ class EventKind(StrEnum):
     CANCEL = "cancel"
     """A pursuit or a deployment is cancelled: its track was deleted (its estimate
     left S, its detections are explained otherwise, its pursuer saw nothing where it
-    said) or is no longer fully observed."""
+    said, another sensor's capture dropped it) or is no longer fully observed."""
     MANOEUVRE = "manoeuvre"
     """A track got a new straight leg (its target changed course): its pursuer
     re-plans on the new leg."""

@@ -32,12 +32,7 @@ from mpsensor._validation import check_choice
 from mpsensor.channel import ChannelResult, PursuitPlan
 from mpsensor.control import Reference, collision_safe_reference, unicycle_step
 from mpsensor.scenario import Controller, GameConfig, Scenario
-from mpsensor.sim.agents import (
-    SensorState,
-    TargetState,
-    TrackRecord,
-    integrate_reference,
-)
+from mpsensor.sim.agents import SensorState, TargetState, TrackRecord, integrate_reference
 from mpsensor.sim.guidance import follow_plan
 from mpsensor.sim.journal import Journal
 from mpsensor.sim.network import TrackBook
@@ -517,7 +512,7 @@ class GameState:
                 rec = self.book.live[tid]
                 i, rec.pursuer = rec.pursuer, None
                 if i is not None:
-                    self._end_pursuit(i, tid, "its track is no longer fully observed")
+                    self.end_pursuit(i, tid, "its track is no longer fully observed")
             elif what == "manoeuvred":  # a "decide" item follows (new times)
                 self.replan_on_leg(tid, why)
             else:
@@ -534,7 +529,8 @@ class GameState:
             rec.missed_since, self.sensors[i].last_plan = None, self.time
             follow_plan(self, i, self.planner.plan_interception(i, track), PathKind.REPLAN)
 
-    def _end_pursuit(self, sensor: int, track: int, why: str) -> None:
+    def end_pursuit(self, sensor: int, track: int, why: str) -> None:
+        """``sensor`` gives up its pursuit of ``track``: it stops; a ``"cancel"`` says ``why``."""
         self.stop(sensor)
         s = self.sensors[sensor]
         s.mode, s.pursuing = SensorMode.DETECTION, None
@@ -552,7 +548,7 @@ class GameState:
                     s.mode, s.pursuing = SensorMode.DETECTION, None
                     self.targets_close_reset(i)
                 else:
-                    self._end_pursuit(i, track, f"track {track} deleted: {why}")
+                    self.end_pursuit(i, track, f"track {track} deleted: {why}")
         for i, d in enumerate(self.deployed_for):
             if d != track:
                 continue
