@@ -17,9 +17,11 @@ from mpsensor._validation import broadcast_rows, check_choice, check_per_problem
 from mpsensor.interception.records import (
     HolonomicSolver,
     InterceptSolution,
+    check_limits,
     check_workspace,
     outside,
     package_solution,
+    problem_units,
     status_array,
 )
 from mpsensor.scenario import Workspace
@@ -200,6 +202,10 @@ def intercept_holonomic(
     tau0, s2 = check_rows("target_position", target_position, 2)
     vel, s3 = check_rows("target_velocity", target_velocity, 2)
     vmax, s4 = check_per_problem("v_max", v_max)
+    for name, a, one in (("pursuer_position", p0, s1), ("target_position", tau0, s2)):
+        check_limits(name, a, one)
+    check_limits("target_velocity", vel, s3)
+    check_limits("v_max", vmax, s4, positive=True)
     single = s1 and s2 and s3 and s4
     n, arr = broadcast_rows(
         {
@@ -213,10 +219,12 @@ def intercept_holonomic(
     vmax = np.asarray(arr["v_max"], dtype=float)
     w = tau0 - p0
     iterations = 0
-    if solver is HolonomicSolver.CLOSED_FORM:
-        a = vmax**2 - (vel**2).sum(axis=1)
-        t1, _, exists = holonomic_roots((w**2).sum(axis=1), (w * vel).sum(axis=1), a)
-        time = np.where(exists, t1, np.nan)
+    if solver is HolonomicSolver.CLOSED_FORM:  # in the problems' own units (1 but at extremes)
+        unit_l, unit_v = problem_units(np.hypot(*w.T), np.maximum(vmax, np.hypot(*vel.T)))
+        ws, vs, vm = w / unit_l[:, None], vel / unit_v[:, None], vmax / unit_v
+        a = vm**2 - (vs**2).sum(axis=1)
+        t1, _, exists = holonomic_roots((ws**2).sum(axis=1), (ws * vs).sum(axis=1), a)
+        time = np.where(exists, t1 * (unit_l / unit_v), np.nan)
         status = status_array(n, Status.NO_SOLUTION)
         status[exists] = Status.OPTIMAL
         message = np.where(

@@ -13,9 +13,10 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-from mpsensor._validation import check_choice, check_instance, check_positive
+from mpsensor._validation import check_choice, check_instance, check_positive, fail
 from mpsensor.geometry import side_distances
 from mpsensor.scenario import Workspace
+from mpsensor.scenario.checks import MAX_MAGNITUDE, MIN_MAGNITUDE
 from mpsensor.status import SolverStats, Status
 
 __all__ = [
@@ -28,6 +29,10 @@ __all__ = [
 ]
 
 WORKSPACE_RTOL = 1e-9  # points within 1e-9 L outside S count as inside
+#: Problems whose length and speed lie within ``2**-UNIT_EXPONENT`` and
+#: ``2**UNIT_EXPONENT`` (m, m/s) are solved as given; the others in units of
+#: their own size (:func:`problem_units`), so that no square overflows.
+UNIT_EXPONENT = 32
 
 
 class InterceptMethod(StrEnum):
@@ -199,6 +204,47 @@ def check_workspace(workspace: Any) -> Workspace | None:
     if workspace is not None:
         check_instance("workspace", workspace, Workspace, "mpsensor.scenario.Workspace or None")
     return workspace
+
+
+def check_limits(name: str, a: NDArray, single: bool, *, positive: bool = False) -> None:
+    """Refuse numbers beyond mpsensor's limits (:mod:`mpsensor.scenario.checks`).
+
+    Every entry of ``a`` (rows of a ``(P, k)`` array, or a ``(P,)`` array)
+    must have a magnitude ``<= MAX_MAGNITUDE``; with ``positive`` (speeds,
+    turn rates: ``inf`` passes), every entry must be ``>= MIN_MAGNITUDE``.
+    """
+    big = np.abs(a) > MAX_MAGNITUDE
+    if positive:
+        big &= ~np.isinf(a)
+    small = (a < MIN_MAGNITUDE) if positive else np.zeros(a.shape, dtype=bool)
+    for bad, rule in (
+        (big, f"must have a magnitude <= {MAX_MAGNITUDE:g} (limit of mpsensor)"),
+        (small, f"must be >= {MIN_MAGNITUDE:g} (limit of mpsensor)"),
+    ):
+        rows = bad if bad.ndim == 1 else bad.any(axis=1)
+        if rows.any():
+            i = int(np.flatnonzero(rows)[0])
+            value = a[i].tolist() if a.ndim == 2 else float(a[i])
+            fail(name if single else f"{name}[{i}]", rule, value)
+
+
+def problem_units(length: NDArray, speed: NDArray) -> tuple[NDArray, NDArray]:
+    """Length and speed units of problems (m, m/s; shape (n,)): powers of 2.
+
+    ``length`` and ``speed`` are each problem's size (its largest length and
+    speed); within ``2**-UNIT_EXPONENT .. 2**UNIT_EXPONENT`` both units are 1
+    (the problem is solved as given, bit for bit); else the powers of 2
+    nearest them, so that the scaled problem has sizes near 1.  Scaling by
+    powers of 2 is exact in binary floating point.
+    """
+    units = []
+    for x in (length, speed):
+        e = np.zeros(x.shape)
+        pos = x > 0.0
+        e[pos] = np.round(np.log2(x[pos]))
+        units.append(e)
+    normal = (np.abs(units[0]) <= UNIT_EXPONENT) & (np.abs(units[1]) <= UNIT_EXPONENT)
+    return tuple(np.where(normal, 1.0, np.exp2(e)) for e in units)
 
 
 def outside(points: NDArray, workspace: Workspace) -> NDArray:

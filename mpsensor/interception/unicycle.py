@@ -43,9 +43,11 @@ from mpsensor.interception.records import (
     InterceptOptions,
     InterceptSolution,
     TurnRule,
+    check_limits,
     check_workspace,
     outside,
     package_solution,
+    problem_units,
 )
 from mpsensor.interception.rootfinder import casadi_roots
 from mpsensor.interception.turn_straight import Batch
@@ -72,8 +74,11 @@ class _Times(NamedTuple):
     iterations: int  # most iterations of any problem (0: not counted)
 
 
-def _find_times(batch: Batch, method: InterceptMethod, tol: float) -> tuple[_Times, NDArray]:
-    """The first interception time of every problem by ``method``; also ``scale``."""
+def _find_times(
+    batch: Batch, method: InterceptMethod, tol: float, t_unit: NDArray
+) -> tuple[_Times, NDArray]:
+    """The first interception time of every problem by ``method`` (in units of
+    ``t_unit``, s, shape (n,)); also ``scale``."""
     n = batch.n
     t_lo, t_hi, exists, scale = search_window(batch)
     atol = tol * scale
@@ -149,7 +154,8 @@ def _find_times(batch: Batch, method: InterceptMethod, tol: float) -> tuple[_Tim
     )
     for i in miss[~fast[miss]]:
         code[i] = CODE[Status.SOLVER_ERROR]
-        message[i] = f"no sign change of the time equation up to t_hi = {t_hi[i]:.9g} s"
+        t_hi_s = t_hi[i] * t_unit[i]
+        message[i] = f"no sign change of the time equation up to t_hi = {t_hi_s:.9g} s"
     return _Times(time, code, message, av_l, av_r, explicit, iterations), scale
 
 
@@ -161,8 +167,12 @@ def _verify(
     tol: float,
     scale: NDArray,
     workspace: Workspace | None,
+    units: tuple[NDArray, NDArray],
 ) -> dict[str, NDArray]:
     """The fields of the solution at the times found, the residual checked.
+
+    ``batch``, ``found`` and ``scale`` are in the problems' own units
+    ``units = (length, time)`` (m, s; shape (n,)); the fields in m and s.
 
     The check may only downgrade an ``OPTIMAL`` time: to
     ``OPTIMAL_INACCURATE`` (residual above ``tol * scale``), to
@@ -183,6 +193,8 @@ def _verify(
     left = np.where(pick, ev_explicit.left, ev_closed.left)
     F = length - vmax * ts
     residual = np.abs(F)
+    unit_l, unit_t = units
+    time, ts, length, res_m = time * unit_t, ts * unit_t, length * unit_l, residual * unit_l
     point = tau0 + ts[:, None] * vel
 
     ok_run = solved & (code == CODE[Status.OPTIMAL])
@@ -197,7 +209,7 @@ def _verify(
     message[inaccurate] = _MSG_INACCURATE
     code[failed] = CODE[Status.LIMIT_REACHED]
     for i in np.flatnonzero(failed):
-        message[i] = f"no convergence: residual {residual[i]:.3e} m > 1e-6 * scale"
+        message[i] = f"no convergence: residual {res_m[i]:.3e} m > 1e-6 * scale"
     for i in np.flatnonzero(jump):
         message[i] = (
             f"no exact root (erratum C2): the time equation jumps below 0 at t = {ts[i]:.9g} s, "
@@ -215,6 +227,7 @@ def _verify(
     point[nan] = np.nan
     length[nan] = np.nan
     arc = np.where(nan, np.nan, arc)
+    residual = res_m
     residual[nan] = np.nan
     return {
         "time": time,
@@ -236,17 +249,25 @@ def _problems(
     target_position: ArrayLike,
     target_velocity: ArrayLike,
     turn_rule: TurnRule,
-) -> tuple[bool, Batch, NDArray, NDArray]:
+) -> tuple[bool, Batch, NDArray, NDArray, tuple[NDArray, NDArray]]:
     """Checked, broadcast problems of :func:`intercept` in the pursuer's body frame.
 
-    Returns ``(single, batch, tau0, vel)``: whether every input was a single
-    problem, the problems, and the target positions and velocities (n, 2).
+    Returns ``(single, batch, tau0, vel, units)``: whether every input was a
+    single problem, the problems in their own units, the target positions and
+    velocities (n, 2), and the units ``(length, time)`` (m, s; shape (n,):
+    :func:`~mpsensor.interception.records.problem_units`, 1 but for problems
+    of extreme sizes).
     """
     pose, s1 = check_rows("pursuer_pose", pursuer_pose, 3)
     tau0, s2 = check_rows("target_position", target_position, 2)
     vel, s3 = check_rows("target_velocity", target_velocity, 2)
     vmax, s4 = check_per_problem("v_max", v_max)
     omega, s5 = check_per_problem("omega_max", omega_max, allow_inf=True)
+    for name, a, one in (("pursuer_pose", pose, s1), ("target_position", tau0, s2)):
+        check_limits(name, a, one)
+    check_limits("target_velocity", vel, s3)
+    check_limits("v_max", vmax, s4, positive=True)
+    check_limits("omega_max", omega, s5, positive=True)
     single = s1 and s2 and s3 and s4 and s5
     _, arr = broadcast_rows(
         {
@@ -262,16 +283,15 @@ def _problems(
     c, s = np.cos(pose[:, 2]), np.sin(pose[:, 2])
     wx, wy = tau0[:, 0] - pose[:, 0], tau0[:, 1] - pose[:, 1]
     r = vmax / omega  # omega = inf -> 0
-    batch = Batch(
-        c * wx + s * wy,
-        -s * wx + c * wy,
-        c * vel[:, 0] + s * vel[:, 1],
-        -s * vel[:, 0] + c * vel[:, 1],
-        vmax,
-        r,
-        turn_rule,
+    ef0, es0 = c * wx + s * wy, -s * wx + c * wy
+    vf, vs = c * vel[:, 0] + s * vel[:, 1], -s * vel[:, 0] + c * vel[:, 1]
+    unit_l, unit_v = problem_units(
+        np.maximum(np.hypot(ef0, es0), r), np.maximum(vmax, np.hypot(vf, vs))
     )
-    return single, batch, tau0, vel
+    batch = Batch(
+        ef0 / unit_l, es0 / unit_l, vf / unit_v, vs / unit_v, vmax / unit_v, r / unit_l, turn_rule
+    )
+    return single, batch, tau0, vel, (unit_l, unit_l / unit_v)
 
 
 def intercept(
@@ -355,10 +375,10 @@ def intercept(
     check_instance("options", options, InterceptOptions, "InterceptOptions or None")
     method, tol = options.method, options.tol
     workspace = check_workspace(workspace)
-    single, batch, tau0, vel = _problems(
+    single, batch, tau0, vel, units = _problems(
         pursuer_pose, v_max, omega_max, target_position, target_velocity, options.turn_rule
     )
-    found, scale = _find_times(batch, method, tol)
-    fields = _verify(batch, found, tau0, vel, tol, scale, workspace)
+    found, scale = _find_times(batch, method, tol, units[1])
+    fields = _verify(batch, found, tau0, vel, tol, scale, workspace, units)
     stats = SolverStats(method.value, found.iterations, _time.perf_counter() - start)
     return package_solution(single, stats, **fields)
