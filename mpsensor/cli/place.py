@@ -78,6 +78,35 @@ def _separation(text: str | None, scenario: Any) -> Any:
         ) from None
 
 
+#: The NLP methods: their progress counts the starts, then one step for the
+#: refinement (the best starts at the sharpest smoothing, then refined on the
+#: exact objective, :func:`mpsensor.placement.solve_placement`).
+_COUNTS_STARTS = (PlacementMethod.IPOPT.value, PlacementMethod.SQP.value)
+#: What the other methods' progress counts.
+_UNITS = {
+    PlacementMethod.GREEDY.value: "sensors",
+    PlacementMethod.DIFFERENTIAL_EVOLUTION.value: "generations",
+}
+
+
+def _progress_label(method: str, done: int, total: int) -> str:
+    """The placement bar's description after ``progress(done, total)`` of ``method``.
+
+    The NLP methods' ``total`` is their starts plus one step, the refinement:
+    the description says which one runs (``"placing (ipopt): start 3 of 12,
+    then the refinement"``, then ``"placing (ipopt): refining the best
+    start"`` while the last step runs, ``"placing (ipopt): 12 starts and the
+    refinement"`` at the end); the other methods' is ``"placing (<method>)"``.
+    """
+    if method not in _COUNTS_STARTS or total < 2:
+        return f"placing ({method})"
+    if done < total - 1:
+        return f"placing ({method}): start {done + 1} of {total - 1}, then the refinement"
+    if done == total - 1:
+        return f"placing ({method}): refining the best start"
+    return f"placing ({method}): {total - 1} starts and the refinement"
+
+
 def _solve(problem: Any, method: str, args: argparse.Namespace) -> Any:
     """One method's placement, with a progress bar on stderr after a second."""
     from mpsensor.cli._progress import progress_bar
@@ -85,13 +114,14 @@ def _solve(problem: Any, method: str, args: argparse.Namespace) -> Any:
 
     # a bar on stderr for the methods that take more than a second (tqdm's delay);
     # a plain line every 30 s when stderr is not a terminal
-    with progress_bar(
-        f"placing ({method})", 1, quiet=args.quiet, unit="starts", delay=1.0, leave=False
-    ) as bar:
+    unit = "steps" if method in _COUNTS_STARTS else _UNITS.get(method, "steps")
+    desc = f"placing ({method})"
+    with progress_bar(desc, 1, quiet=args.quiet, unit=unit, delay=1.0, leave=False) as bar:
         t_bar = time.monotonic()
 
         def progress(done: int, total: int, bar: Any = bar, t0: float = t_bar) -> None:
             bar.total, bar.n = total, done
+            bar.desc = _progress_label(method, done, total)
             if time.monotonic() - t0 >= 1.0:  # shown only after a second
                 bar.refresh()
 
