@@ -26,6 +26,11 @@ A row matches at the table's resolution when event, sensor and target agree,
 (``LOSS_TIME_TOL``; ``compare_events`` defaults to 0.1 s).  The *loss* is the
 number of rows that do not match (plus extra events).  ``--quick``: fewer
 values, coarser resolution, smaller search budget (the test's form).
+
+It takes minutes (about 6 on 2 cores; ``--quick`` about 1): it says how long
+it expects at its start and a line per part as it goes, on stderr (stdout is
+the report).  The estimate is one game's time here times the number of
+game-times each part took in a reference run (:data:`PART_GAMES`).
 """
 
 from __future__ import annotations
@@ -62,6 +67,65 @@ LOSS_TIME_TOL = 0.05 + 1e-9
 POSITION_TOL = 0.05  # m, detect and deploy rows
 SCAN = 16  # scan steps from the calibrated value to each search bound
 T_TABLE = 10.0  # s played for a comparison (the table ends at 9.40 s)
+#: Each part's wall time in a reference run, in units of one game's time there
+#: (the calibrated game up to the table's end, the first one played), for the
+#: estimate printed at the start: {"full": {part: game-times}, "quick": ...}.
+PART_GAMES = {
+    "full": {"ranges": 0.0, "mpc": 0.0, "hold-out": 0.0, "alternatives": 0.0, "search": 0.0},
+    "quick": {"ranges": 84.0, "mpc": 7.6, "hold-out": 211.0, "alternatives": 105.0, "search": 25.0},
+}
+
+
+class Progress:
+    """Lines on stderr: the estimate at the start, then one per part.
+
+    Parameters
+    ----------
+    game_seconds : float
+        One game's wall time here, s.
+    quick : bool
+        Which reference (``--quick`` or the full run) the estimate scales.
+    """
+
+    def __init__(self, game_seconds: float, quick: bool) -> None:
+        self.t0 = time.perf_counter()
+        self.game = game_seconds
+        self.parts = PART_GAMES["quick" if quick else "full"]
+        self.seconds: dict[str, float] = {}
+        self.current: tuple[str, float] | None = None
+        total = sum(self.parts.values()) * game_seconds
+        self.say(
+            f"about {_duration(total)} in all (one game takes {game_seconds:.2f} s here; the "
+            f"parts took {sum(self.parts.values()):.0f} game-times in a reference run)"
+        )
+
+    def say(self, text: str) -> None:
+        print(f"scenario2_evidence: {text}", file=sys.stderr, flush=True)
+
+    def part(self, name: str) -> None:
+        """Part ``name`` starts (the previous one, if any, ends)."""
+        now = time.perf_counter()
+        self.end(now)
+        names = list(self.parts)
+        left = sum(self.parts[n] for n in names[names.index(name) :]) * self.game
+        self.say(
+            f"part {names.index(name) + 1}/{len(names)}: {name} (about "
+            f"{_duration(self.parts[name] * self.game)}; {_duration(now - self.t0)} so far, "
+            f"about {_duration(left)} left)"
+        )
+        self.current = (name, now)
+
+    def end(self, now: float | None = None) -> None:
+        """The current part ends (``now``: the clock, s; default: read it)."""
+        if self.current is not None:
+            name, t = self.current
+            self.seconds[name] = (time.perf_counter() if now is None else now) - t
+            self.current = None
+
+
+def _duration(seconds: float) -> str:
+    """``"45 s"`` or ``"6.2 min"``."""
+    return f"{seconds:.0f} s" if seconds < 90 else f"{seconds / 60:.1f} min"
 
 
 # --------------------------------------------------------------------- games
@@ -691,7 +755,9 @@ def run(quick: bool) -> dict:
     sc = load_scenario(cal.FILE)
     t0 = time.perf_counter()
     out: dict = {"quick": quick, "time_tol_loss": LOSS_TIME_TOL, "position_tol": POSITION_TOL}
-    cmp1, cmp05 = table(sc, 0.1), table(sc)
+    cmp1 = table(sc, 0.1)
+    progress = Progress(time.perf_counter() - t0, quick)
+    cmp05 = table(sc)
     out["calibrated"] = {
         "matches_0.1": cmp1.n_matching,
         "matches_0.05": cmp05.n_matching,
@@ -713,6 +779,7 @@ def run(quick: bool) -> dict:
     ps = [p for p in params(sc) if not quick or p.name in QUICK_PARAMS]
     if quick:
         ps = [dataclasses.replace(p, resolution=p.resolution * 4) for p in ps]
+    progress.part("ranges")
     ranges = [value_range(p, sc) for p in ps]
     out["ranges"] = [dataclasses.asdict(r) for r in ranges]
     print_ranges(ranges)
@@ -722,6 +789,7 @@ def run(quick: bool) -> dict:
         print(
             f"at compare_events' default 0.1 s: {r.name} in [{_fmt(r.lo)}, {_fmt(r.hi)}] {r.unit}"
         )
+    progress.part("mpc")
     out["mpc"] = mpc_scope(sc)
     for m in out["mpc"]:
         print(
@@ -729,11 +797,14 @@ def run(quick: bool) -> dict:
             f"0.05 s; {m['steps']} MPC steps to {m['simulated_time']:.2f} s, tracking error rms "
             f"{m['tracking_rms']:.3f} m, max {m['tracking_max']:.3f} m"
         )
+    progress.part("hold-out")
     out["holdout"] = [holdout(sc, label, 30 if quick else 120) for label in HOLDOUTS]
     for h in out["holdout"]:
         print_holdout(h)
+    progress.part("alternatives")
     out["alternatives"] = alternatives(sc)
     print_alternatives(out["alternatives"])
+    progress.part("search")
     seeds = (0,) if quick else (0, 1, 2)
     budget = (150, 1, 400) if quick else (2500, 6, 1000)
     runs = [static_search(sc, *budget[:2], seed, budget[2]) for seed in seeds]
@@ -742,7 +813,11 @@ def run(quick: bool) -> dict:
     out["search"]["nelder_mead_maxfev"] = budget[2]
     out["search"]["polished"] = polish(sc, out["search"]["best"], 4 * budget[2])
     print_search(out["search"])
+    progress.end()
     out["wall_time"] = time.perf_counter() - t0
+    out["game_seconds"] = progress.game
+    out["part_games"] = {k: v / progress.game for k, v in progress.seconds.items()}
+    progress.say(f"done in {_duration(out['wall_time'])}")
     print(f"\n{time.perf_counter() - t0:.0f} s")
     return out
 

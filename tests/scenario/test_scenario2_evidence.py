@@ -105,3 +105,32 @@ def test_search_finds_no_table_consistent_layout_near_the_optimum(report, eviden
     radii = [1.0, 1.5, 1.0, 1.25, 1.0]
     assert evidence.violation(np.array(placed["positions"]), radii) > 0
     assert not math.isnan(s["best"]["max_ps2"])
+
+
+def test_it_says_how_long_it_expects_then_a_line_per_part(evidence, monkeypatch, capsys):
+    """The estimate: one game's time here x each part's game-times in the
+    reference run (PART_GAMES); stderr only, so the report on stdout is unchanged."""
+    clock = iter([0.0, 100.0, 160.0, 400.0])  # start, part 1, part 2, end
+    monkeypatch.setattr(evidence.time, "perf_counter", lambda: next(clock))
+    monkeypatch.setitem(evidence.PART_GAMES, "quick", {"ranges": 200.0, "search": 100.0})
+    progress = evidence.Progress(0.5, quick=True)
+    progress.part("ranges")
+    progress.part("search")
+    progress.end()
+    out, err = capsys.readouterr()
+    assert out == ""
+    assert err.splitlines() == [
+        "scenario2_evidence: about 2.5 min in all (one game takes 0.50 s here; "
+        "the parts took 300 game-times in a reference run)",
+        "scenario2_evidence: part 1/2: ranges (about 1.7 min; 1.7 min so far, about 2.5 min left)",
+        "scenario2_evidence: part 2/2: search (about 50 s; 2.7 min so far, about 50 s left)",
+    ]
+    assert progress.seconds == {"ranges": 60.0, "search": 240.0}
+    assert set(evidence.PART_GAMES["full"]) == {
+        "ranges",
+        "mpc",
+        "hold-out",
+        "alternatives",
+        "search",
+    }
+    assert all(v > 0 for v in evidence.PART_GAMES["full"].values())
