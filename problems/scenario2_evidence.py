@@ -27,9 +27,9 @@ A row matches at the table's resolution when event, sensor and target agree,
 number of rows that do not match (plus extra events).  ``--quick``: fewer
 values, coarser resolution, smaller search budget (the test's form).
 
-It takes minutes (about 6 on 2 cores; ``--quick`` about 1): it says how long
-it expects at its start and a line per part as it goes, on stderr (stdout is
-the report).  The estimate is one game's time here times the number of
+It takes minutes (21 min, ``--quick`` 2.8 min, at load 14-22 on the shared
+2 cores): it says how long it expects at its start and a line per part as it
+goes, on stderr (stdout is the report).  The estimate is one game's time here times the number of
 game-times each part took in a reference run (:data:`PART_GAMES`).
 """
 
@@ -69,9 +69,17 @@ SCAN = 16  # scan steps from the calibrated value to each search bound
 T_TABLE = 10.0  # s played for a comparison (the table ends at 9.40 s)
 #: Each part's wall time in a reference run, in units of one game's time there
 #: (the calibrated game up to the table's end, the first one played), for the
-#: estimate printed at the start: {"full": {part: game-times}, "quick": ...}.
+#: estimate printed at the start: {"full": {part: game-times}, "quick": ...}
+#: (measured at load 14-22 on the shared 2 cores: full 1,748 game-times of
+#: 0.73 s, 21 min; quick 433 of 0.38 s, 2.8 min).
 PART_GAMES = {
-    "full": {"ranges": 0.0, "mpc": 0.0, "hold-out": 0.0, "alternatives": 0.0, "search": 0.0},
+    "full": {
+        "ranges": 826.0,
+        "mpc": 8.9,
+        "hold-out": 179.0,
+        "alternatives": 128.0,
+        "search": 607.0,
+    },
     "quick": {"ranges": 84.0, "mpc": 7.6, "hold-out": 211.0, "alternatives": 105.0, "search": 25.0},
 }
 
