@@ -59,12 +59,13 @@ def measure(name: str, seeds: list[int], extra: dict | None = None) -> dict[str,
     t0 = time.perf_counter()
     solve_placement(problem, rng=10_000, nlp=nlp)  # builds (and JIT-compiles) the NLP
     first = time.perf_counter() - t0
-    out: dict[str, list] = {"objective": [], "time_s": [], "best_start": []}
+    out: dict[str, list] = {"objective": [], "time_s": [], "cpu_s": [], "best_start": []}
     out["first_call_s"] = [first]
     for seed in seeds:
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         res = solve_placement(problem, rng=seed, nlp=nlp)
         out["time_s"].append(time.perf_counter() - t0)
+        out["cpu_s"].append(time.process_time() - c0)
         out["objective"].append(float(res.objective))
         out["best_start"].append(res.stats.extra.get("best_start"))
     return out
@@ -133,8 +134,9 @@ def main() -> None:
                 f"{name:15s} before {statistics.median(r['before']['objective']):.6f} "
                 f"{statistics.median(r['before']['time_s']):6.2f} s   after "
                 f"{statistics.median(r['after']['objective']):.6f} "
-                f"{statistics.median(r['after']['time_s']):6.2f} s "
-                f"(load {os.getloadavg()[0]:.1f})",
+                f"{statistics.median(r['after']['time_s']):6.2f} s   CPU "
+                f"{statistics.median(r['before']['cpu_s']):.2f} -> "
+                f"{statistics.median(r['after']['cpu_s']):.2f} s (load {os.getloadavg()[0]:.1f})",
                 flush=True,
             )
             if not opts.no_de:

@@ -429,6 +429,7 @@ def solve_nlp(
     schedule, constructive = tuple(settings.smoothing), settings.constructive
     nlp: _NLP | None = None  # built on first use (a start at the global maximum needs none)
     coarse: _NLP | None = None  # the coarse stages' NLP, if lighter (built on first use)
+    pairs = not settings.far_pairs  # the numpy surrogate skipping far pairs
 
     def get_nlp(smoothing: float | None = None) -> _NLP:
         """The NLP of a stage: the coarse stages' (``settings.coarse_tracks``)
@@ -437,10 +438,12 @@ def solve_nlp(
         light = settings.coarse_tracks
         if light is not None and smoothing is not None and smoothing != schedule[-1]:
             if coarse is None:
-                coarse = _get_nlp(problem, method, options, settings.n_headings, light)
+                coarse = _get_nlp(problem, method, options, settings.n_headings, light, pairs)
             return coarse
         if nlp is None:
-            nlp = _get_nlp(problem, method, options, settings.n_headings, settings.max_tracks)
+            nlp = _get_nlp(
+                problem, method, options, settings.n_headings, settings.max_tracks, pairs
+            )
         return nlp
 
     total = (initial is not None) + len(CONSTRUCTIVE_STARTS) * constructive + n_starts + 1
