@@ -45,6 +45,7 @@ __all__ = [
     "feasibility",
     "move_violation",
     "sensor_violations",
+    "sensor_violations_many",
     "stacked_pairs",
     "stacking_note",
 ]
@@ -396,20 +397,27 @@ def sensor_violations(problem: PlacementProblem, positions: np.ndarray) -> np.nd
     """Largest constraint violation of each sensor (N,), metres, no tolerance.
 
     Box, C-obstacles and separation (charged to both sensors of a pair);
-    vectorized over the sensors.
+    vectorized over the sensors (:func:`sensor_violations_many` of one
+    placement).
     """
-    p = np.asarray(positions, dtype=float)
+    return sensor_violations_many(problem, np.asarray(positions, dtype=float)[None])[0]
+
+
+def sensor_violations_many(problem: PlacementProblem, placements: np.ndarray) -> np.ndarray:
+    """:func:`sensor_violations` of many placements (S, N, 2) at once: (S, N), metres."""
+    p = np.asarray(placements, dtype=float)
     lo, hi = problem.position_bounds()
-    worst = np.maximum(np.max(lo - p, axis=1), np.max(p - hi, axis=1))
+    worst = np.maximum(np.max(lo - p, axis=2), np.max(p - hi, axis=2))
     worst = np.maximum(worst, 0.0)
     for nrm, off in _stacked_halfplanes(problem):  # (N, m, 2), (N, m) per obstacle
-        worst = np.maximum(worst, -np.max(np.einsum("nmj,nj->nm", nrm, p) - off, axis=1))
+        worst = np.maximum(worst, -np.max(np.einsum("nmj,snj->snm", nrm, p) - off, axis=2))
     sep = problem.separation_matrix()
-    if sep is not None and len(p) > 1:
-        d = np.linalg.norm(p[:, None, :] - p[None, :, :], axis=2)
+    if sep is not None and p.shape[1] > 1:
+        d = np.linalg.norm(p[:, :, None, :] - p[:, None, :, :], axis=3)
         short = sep - d
-        np.fill_diagonal(short, -np.inf)
-        worst = np.maximum(worst, np.max(short, axis=1))
+        diag = np.arange(p.shape[1])
+        short[:, diag, diag] = -np.inf
+        worst = np.maximum(worst, np.max(short, axis=2))
     return worst
 
 

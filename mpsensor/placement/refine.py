@@ -61,6 +61,7 @@ from mpsensor.placement.problem import (
     PlacementProblem,
     move_violation,
     sensor_violations,
+    sensor_violations_many,
 )
 
 __all__ = [
@@ -171,6 +172,12 @@ def _violation(problem: PlacementProblem, positions: np.ndarray) -> np.ndarray:
     return np.maximum(sensor_violations(problem, positions) - tol, 0.0)
 
 
+def _violations(problem: PlacementProblem, placements: np.ndarray) -> np.ndarray:
+    """:func:`_violation` of many placements (S, N, 2): (S, N)."""
+    tol = FEASIBILITY_TOL * problem.side
+    return np.maximum(sensor_violations_many(problem, placements) - tol, 0.0)
+
+
 def _gradient_phase(
     problem: PlacementProblem, x: np.ndarray, value: float, deadline: float
 ) -> tuple[np.ndarray, float, int]:
@@ -188,19 +195,18 @@ def _gradient_phase(
         if not np.any(norm > 0):
             break
         d = g / norm.max()
-        ys = []
-        for t in steps:
-            y = np.clip(x + t * d, lo, hi)
-            if constrained:
-                bad = _violation(problem, y) > 0
-                if bad.any():  # hold the sensors that would break a constraint
-                    y[bad] = x[bad]
-                    if np.any(_violation(problem, y) > 0):
-                        continue
-            ys.append(y)
-        if not ys:
+        ys = np.clip(x[None] + steps[:, None, None] * d[None], lo, hi)  # (S, N, 2)
+        if constrained:  # hold the sensors that would break a constraint
+            bad = _violations(problem, ys) > 0
+            if bad.any():
+                ys = np.where(bad[:, :, None], x[None], ys)
+                redo = bad.any(axis=1)
+                ok = ~redo
+                ok[redo] = ~np.any(_violations(problem, ys[redo]) > 0, axis=1)
+                ys = ys[ok]
+        if not len(ys):
             break
-        values = problem.objectives(np.stack(ys))  # one batch for the whole ray
+        values = problem.objectives(ys)  # one batch for the whole ray
         j = int(np.argmax(values))  # the first of the best, as a scan with ">" keeps
         if not values[j] > value + 1e-12:
             break
