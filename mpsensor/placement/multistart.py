@@ -429,7 +429,7 @@ def solve_nlp(
     schedule, constructive = tuple(settings.smoothing), settings.constructive
     nlp: _NLP | None = None  # built on first use (a start at the global maximum needs none)
     coarse: _NLP | None = None  # the coarse stages' NLP, if lighter (built on first use)
-    pairs = not settings.far_pairs  # the numpy surrogate skipping far pairs
+    build = functools.partial(_get_nlp, problem, method, options, settings.n_headings)
 
     def get_nlp(smoothing: float | None = None) -> _NLP:
         """The NLP of a stage: the coarse stages' (``settings.coarse_tracks``)
@@ -437,13 +437,9 @@ def solve_nlp(
         nonlocal nlp, coarse
         light = settings.coarse_tracks
         if light is not None and smoothing is not None and smoothing != schedule[-1]:
-            if coarse is None:
-                coarse = _get_nlp(problem, method, options, settings.n_headings, light, pairs)
+            coarse = coarse or build(light, not settings.far_pairs)
             return coarse
-        if nlp is None:
-            nlp = _get_nlp(
-                problem, method, options, settings.n_headings, settings.max_tracks, pairs
-            )
+        nlp = nlp or build(settings.max_tracks, not settings.far_pairs)
         return nlp
 
     total = (initial is not None) + len(CONSTRUCTIVE_STARTS) * constructive + n_starts + 1

@@ -370,15 +370,7 @@ class _NLP:
                 g.append(ca.logsumexp(beta * z) / beta)  # smooth max >= max
                 lbg.append(math.log(len(off)) / beta)  # LSE >= log(m)/beta => max >= 0
         self.n_g = len(g)
-        if pairs:  # numpy, far pairs skipped (mpsensor.placement.pairs)
-            chord = problem.geometry == "chord"
-            self.pairs = PairSurrogate(self.surrogate.tracks, problem.radii, problem.k, chord)
-            self._f = surrogate_callback(self.pairs, objective_scale(problem))
-            f = self._f(X, P)
-        else:
-            self.pairs = None
-            f = -objective_scale(problem) * self.surrogate.value
-        nlp = {"x": X, "p": P, "f": f}
+        nlp = {"x": X, "p": P, "f": self._objective(problem, pairs)}
         if g:
             nlp["g"] = ca.vertcat(*g)
         self.lbg = np.array(lbg)
@@ -423,6 +415,18 @@ class _NLP:
             opts.update(jit)
             opts.update(options)
             self.solver = _nlpsol(nlp, "sqpmethod", opts)
+
+    def _objective(self, problem: PlacementProblem, pairs: bool) -> Any:
+        """The NLP's objective ``-objective_scale * surrogate`` (MX of ``x, p``):
+        with ``pairs`` a callback of :class:`mpsensor.placement.pairs.PairSurrogate`
+        (far pairs skipped, kept alive on ``self``), else the CasADi expression."""
+        self.pairs = None
+        if not pairs:
+            return -objective_scale(problem) * self.surrogate.value
+        chord = problem.geometry == "chord"
+        self.pairs = PairSurrogate(self.surrogate.tracks, problem.radii, problem.k, chord)
+        self._f = surrogate_callback(self.pairs, objective_scale(problem))
+        return self._f(self.surrogate.x, self.surrogate.p)
 
     def solve(self, x0: np.ndarray, smoothing: float) -> _Stage:
         """One solve from ``x0`` (2N,) at smoothing ``s``."""
