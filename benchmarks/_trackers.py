@@ -31,6 +31,9 @@ one-detection tracks toward completeness.
 ``assoc_bridge`` / ``assoc_conf_bridge``
     ``assoc`` / ``assoc_conf`` with ``AssociationSettings.bridge_single``
     (a lone earlier detection as a turning track's first leg; off in the game).
+``assoc_prov`` / ``assoc_conf_prov``
+    ``assoc`` / ``assoc_conf`` with ``AssociationSettings.provisional_legs``
+    (a detection after a turn as the track's provisional estimate).
 ``gnn`` / ``jpda``
     Stone Soup (optional: imported on first use), :func:`stonesoup_tracker`.
 """
@@ -146,17 +149,25 @@ class RunResult:
 
 
 def run_associator(
-    stream, *, silence: bool = True, confirmed: bool = False, bridge: bool = False
+    stream,
+    *,
+    silence: bool = True,
+    confirmed: bool = False,
+    bridge: bool = False,
+    provisional: bool = False,
 ) -> RunResult:
     """This project's associator as the game builds it (module docstring);
     ``confirmed``: only its confirmed tracks, from their confirmation on;
-    ``bridge``: with ``AssociationSettings.bridge_single``."""
+    ``bridge``: with ``AssociationSettings.bridge_single``; ``provisional``:
+    with ``AssociationSettings.provisional_legs``."""
     import dataclasses
 
     sc, fld = stream.scenario, stream.fld
     book = TrackBook(sc, sc.game)
-    if bridge:
-        book.settings = dataclasses.replace(book.settings, bridge_single=True)
+    if bridge or provisional:
+        book.settings = dataclasses.replace(
+            book.settings, bridge_single=bridge, provisional_legs=provisional
+        )
         book.tracker = Associator(book.settings, silence=book.trail)
     if not silence:
         book.tracker = Associator(book.settings)
@@ -372,6 +383,8 @@ def run(stream, tracker: str, params: dict[str, SSParams] | None = None) -> RunR
         return run_associator(stream, silence=True, confirmed=True)
     if tracker in ("assoc_bridge", "assoc_conf_bridge"):
         return run_associator(stream, confirmed=tracker == "assoc_conf_bridge", bridge=True)
+    if tracker in ("assoc_prov", "assoc_conf_prov"):
+        return run_associator(stream, confirmed=tracker == "assoc_conf_prov", provisional=True)
     if tracker == "assoc_noneg":
         return run_associator(stream, silence=False)
     p = (params or {}).get(tracker, SSParams())

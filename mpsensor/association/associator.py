@@ -18,6 +18,7 @@ from mpsensor.association.base import TrackerBase
 from mpsensor.association.gates import Line
 from mpsensor.association.manoeuvre import KEPT, LegSteps, h_legs, h_members
 from mpsensor.association.mot import _linear_sum_assignment as linear_sum_assignment
+from mpsensor.association.provisional import ProvisionalLegs
 from mpsensor.association.records import (
     AssociationSettings,
     AssociationUpdate,
@@ -52,7 +53,7 @@ class _Hyp:
         self.key = frozenset(self.dets).union(*(d for d, _, _ in self.legs))
 
 
-class Associator(TrackerBase, LegSteps):
+class Associator(TrackerBase, LegSteps, ProvisionalLegs):
     r"""Online data association: detections in, tracks out (see :mod:`mpsensor.association`).
 
     Parameters
@@ -181,7 +182,7 @@ class Associator(TrackerBase, LegSteps):
         new = list(range(first, len(self._dets)))
         free = self._assign_confirmed(self._revive(self._groups(new), t), t, changes)
         if self.settings.manoeuvres:
-            free = self._new_legs(free, t, changes)
+            self._provisional(free := self._new_legs(free, t, changes), t, changes)
         self._extend_pool(free, t)
         self._bridge_singles(t)
         self._pool, self._born = self._pool + self._born, []
@@ -547,7 +548,7 @@ class Associator(TrackerBase, LegSteps):
     def _refresh_one(self, tid: int, t: float, members: tuple[int, ...]) -> None:
         """Re-build the snapshot of a track whose detections or state changed."""
         confirmed = tid in self._confirmed
-        key = (members, confirmed)
+        key = (members, confirmed, self._prov_estimate(tid))
         if self._snap_key.get(tid) == key:
             return
         self._snap_key[tid] = key
@@ -563,7 +564,7 @@ class Associator(TrackerBase, LegSteps):
             self._state(n_times) if not confirmed else TrackState.FULLY_OBSERVED,
             tuple(self._dets[i] for i in members),
             n_times,
-            self._estimate(current, confirmed=confirmed),
+            key[2] or self._estimate(current, confirmed=confirmed),
             old.created,
             t,
             when,

@@ -50,6 +50,11 @@ class TrackEvent(StrEnum):
     MANOEUVRED = "manoeuvred"
     """The track's target changed course: a new straight leg began
     (:mod:`~mpsensor.association.legs`); its estimate is the new leg's."""
+    PROVISIONAL = "provisional"
+    """One detection no track took suggests the track's target turned: its
+    estimate is provisional until its detections change
+    (``AssociationSettings.provisional_legs``,
+    :mod:`~mpsensor.association.provisional`)."""
 
 
 @dataclass(frozen=True)
@@ -136,6 +141,7 @@ class AssociationSettings:
     manoeuvres: bool = False
     manoeuvre_odds: float = 30.0
     bridge_single: bool = False
+    provisional_legs: bool = False
 
     def __post_init__(self) -> None:
         chk = Checker()
@@ -169,7 +175,7 @@ class AssociationSettings:
             values["max_age"] = chk.number("max_age", self.max_age, gt=0)
         if self.robust is not None and not isinstance(self.robust, bool):
             chk.add("robust", self.robust, "must be True, False or None")
-        for name in ("manoeuvres", "bridge_single"):
+        for name in ("manoeuvres", "bridge_single", "provisional_legs"):
             if not isinstance(getattr(self, name), bool):
                 chk.add(name, getattr(self, name), "must be True or False")
         chk.raise_if_any(InvalidArgumentError)
@@ -295,7 +301,7 @@ class AssociationUpdate:
         (None: no reported track does; it may still be in a hypothesis).
     changes : tuple of TrackChange
         Grouped by kind: deletions, creations, extensions, overturns,
-        confirmations, new legs; by track id within a kind.
+        confirmations, new legs, provisional estimates; by track id within a kind.
     pruned : int
         Hypotheses dropped by the ``max_hypotheses`` bound.
     """
@@ -370,6 +376,7 @@ _ORDER = {
     TrackEvent.OVERTURNED: 3,
     TrackEvent.CONFIRMED: 4,
     TrackEvent.MANOEUVRED: 5,
+    TrackEvent.PROVISIONAL: 6,
 }
 
 
@@ -377,7 +384,7 @@ def ordered_changes(
     changes: list[TrackChange], final: dict[int, TrackState]
 ) -> tuple[TrackChange, ...]:
     """Changes grouped by kind (deleted, created, extended, overturned,
-    confirmed, manoeuvred), by track within a kind, one per (track, kind), each with the
+    confirmed, manoeuvred, provisional), by track within a kind, one per (track, kind), each with the
     track's state after the update; a track created and deleted in one
     update is left out."""
     seen: dict[tuple[int, TrackEvent], TrackChange] = {}
