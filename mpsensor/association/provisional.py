@@ -15,8 +15,8 @@ track and each track takes at most one (the nearest to its prediction,
 :func:`scipy.optimize.linear_sum_assignment`).  It changes only what is
 reported: the detection stays free (it may start the new leg, or another
 hypothesis, at the next update), and the provisional estimate lasts until
-the track's detections change (``PROVISIONAL`` in the update's changes).  Cost per update: one pass over the free
-groups times the confirmed tracks.
+the track's detections change (``PROVISIONAL`` in the update's changes).
+Cost per update: one pass over the free groups times the confirmed tracks.
 """
 
 from __future__ import annotations

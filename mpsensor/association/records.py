@@ -384,8 +384,8 @@ def ordered_changes(
     changes: list[TrackChange], final: dict[int, TrackState]
 ) -> tuple[TrackChange, ...]:
     """Changes grouped by kind (deleted, created, extended, overturned,
-    confirmed, manoeuvred, provisional), by track within a kind, one per (track, kind), each with the
-    track's state after the update; a track created and deleted in one
+    confirmed, manoeuvred, provisional), by track within a kind, one per
+    (track, kind), each with the track's state after the update; a track created and deleted in one
     update is left out."""
     seen: dict[tuple[int, TrackEvent], TrackChange] = {}
     for c in changes:
