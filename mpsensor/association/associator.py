@@ -207,6 +207,7 @@ class Associator(TrackerBase, LegSteps, ProvisionalLegs):
         changes: list[TrackChange] = []
         self._expire(t, changes)
         self._now = t
+        self._refute_provisional(t, changes)
         pruned = self._select(t, set(), changes)
         return self._result(t, (), [], changes, pruned)
 

@@ -10,12 +10,18 @@ becomes the track's *provisional* estimate: the detection's position at its
 time, moving at the leg's speed (clipped to ``[speed_min, speed_max]``)
 away from the turn point :math:`p(\tau)` on the old line, where
 :math:`\tau` solves :math:`\lVert z - p(\tau) \rVert = s\,(t - \tau)`
-(one turn, constant speed).  Each free detection goes to at most one
+(one turn, constant speed).  The detection must pass the rim gate of its
+disk and the provisional velocity must move into it (entry model).  Each
+free detection goes to at most one
 track and each track takes at most one (the nearest to its prediction,
 :func:`scipy.optimize.linear_sum_assignment`).  It changes only what is
 reported: the detection stays free (it may start the new leg, or another
 hypothesis, at the next update), and the provisional estimate lasts until
-the track's detections change (``PROVISIONAL`` in the update's changes).
+the track's detections change (``PROVISIONAL`` in the update's changes),
+or until the silence refutes it: with a :class:`SilenceModel`, the line
+from the turn point to the detection is weighed like a hypothesis from the
+detection's time on (:math:`(1 - p_\mathrm{detect})^n` below
+``min_silence_likelihood``: dropped, the track is back on its leg).
 Cost per update: one pass over the free groups times the confirmed tracks.
 """
 
@@ -26,9 +32,11 @@ from typing import Any
 
 import numpy as np
 
+from mpsensor.association.gates import Line
 from mpsensor.association.mot import _linear_sum_assignment as linear_sum_assignment
 from mpsensor.association.records import TrackChange, TrackEvent
-from mpsensor.status import Status
+from mpsensor.association.silence import silence_likelihood
+from mpsensor.status import SolverStats, Status
 from mpsensor.tracks import TrackEstimate, TrackState
 
 __all__ = ["ProvisionalLegs", "turn_point"]
@@ -98,55 +106,90 @@ class ProvisionalLegs:
     _members: dict[int, tuple[int, ...]]
     _times: list[float]
     _pos: list[tuple[float, float]]
+    _dets: list[Any]
     _gate: Any
+    _silence: Any
     settings: Any
+
+    _gates: Any  # the associator's: whether one target could have made detections
 
     def _provisional(self, free: list[list[int]], t: float, changes: list) -> None:
         """Give confirmed tracks a provisional estimate from this update's free
-        groups (module docstring)."""
+        groups (module docstring); first drop those the silence refutes."""
         prov = self.__dict__.setdefault("_prov", {})
         s = self.settings
-        if not (s.manoeuvres and s.provisional_legs) or not free or not self._confirmed:
+        if not (s.manoeuvres and s.provisional_legs):
             return
+        self._refute_provisional(t, changes)
         ids = [tid for tid in sorted(self._confirmed) if self._confirmed[tid].line is not None]
+        free = [g for g in free if self._gates(g)]  # on its disk's rim (entry model)
+        if not free or not ids:
+            return
         slack = 4 * self._gate.g1 * s.noise + 2 * self._gate.tol
-        big = 1e300
-        cost = np.full((len(free), len(ids)), big)
+        cost = np.full((len(free), len(ids)), math.inf)
         zs = [np.mean([self._pos[i] for i in g], axis=0) for g in free]
+        turns: dict[tuple[int, int], tuple[float, np.ndarray]] = {}
         for b, tid in enumerate(ids):
-            h = self._confirmed[tid]
-            t_last = max(self._times[i] for i in h.dets)
+            line = self._confirmed[tid].line
+            t_last = max(self._times[i] for i in self._confirmed[tid].dets)
             if t - t_last <= s.time_tol:
                 continue
-            p_last = h.line.at(t_last)
+            speed = max(min(max(math.hypot(*line.v), s.speed_min), s.speed_max), 1e-12)
             for a, z in enumerate(zs):
-                if math.hypot(*(z - p_last)) <= s.speed_max * (t - t_last) + slack:
-                    cost[a, b] = math.hypot(*(z - h.line.at(t)))
-        if not np.any(cost < big):
+                if math.hypot(*(z - line.at(t_last))) > s.speed_max * (t - t_last) + slack:
+                    continue
+                tau, w = turn_point(line.at(t_last), line.v, t_last, z, t, speed)
+                if self._inward(free[a], z, w):
+                    cost[a, b] = math.hypot(*(z - line.at(t)))
+                    turns[(a, b)] = (tau, w)
+        finite = np.where(np.isfinite(cost), cost, 1e300)
+        for a, b in zip(*linear_sum_assignment(finite), strict=True):
+            if (a, b) in turns:
+                tid = ids[b]
+                prov[tid] = (self._members[tid], _estimate(zs[a], t, *turns[(a, b)]))
+                changes.append(TrackChange(tid, TrackEvent.PROVISIONAL, TrackState.FULLY_OBSERVED))
+
+    def _inward(self, g: list[int], z: np.ndarray, w: np.ndarray) -> bool:
+        """Whether velocity ``w`` moves into the disk of every entry of group ``g``."""
+        for i in g:
+            e = self._dets[i].entry
+            if (
+                e is not None
+                and float(np.dot(w - np.asarray(e.velocity), np.asarray(e.centre) - z)) < 0
+            ):
+                return False
+        return True
+
+    def _refute_provisional(self, t: float, changes: list) -> None:
+        """Drop the provisional estimates whose line (turn point to detection)
+        implies silent entries or scans of likelihood below
+        ``min_silence_likelihood`` since their detection (back on the leg)."""
+        prov = self.__dict__.setdefault("_prov", {})
+        s = self.settings
+        if self._silence is None:
             return
-        rows, cols = linear_sum_assignment(cost)
-        for a, b in zip(rows, cols, strict=True):
-            if cost[a, b] >= big:
+        for tid in sorted(prov):
+            est = self._prov_estimate(tid)
+            if est is None:
+                del prov[tid]
                 continue
-            tid = ids[b]
-            h = self._confirmed[tid]
-            t_last = max(self._times[i] for i in h.dets)
-            speed = min(max(math.hypot(*h.line.v), s.speed_min), s.speed_max)
-            _, w = turn_point(h.line.at(t_last), h.line.v, t_last, zs[a], t, max(speed, 1e-12))
-            est = TrackEstimate(
-                t,
-                zs[a],
-                w,
-                np.zeros((4, 4)),
+            tau = float(est.stats.extra["turn_time"])
+            dt = max(est.t_ref - tau, 1e-6)
+            line = Line(
+                0.5 * (tau + est.t_ref),
+                est.position_at(0.5 * (tau + est.t_ref)),
+                np.asarray(est.velocity),
+                2,
+                0.5 * dt * dt,
                 0.0,
-                np.ones(len(free[a]), dtype=bool),
-                0,
-                "lstsq",
-                status=Status.OPTIMAL,
-                message="provisional: one detection after a turn of the current leg",
             )
-            prov[tid] = (self._members[tid], est)
-            changes.append(TrackChange(tid, TrackEvent.PROVISIONAL, TrackState.FULLY_OBSERVED))
+            n = int(self._silence(line, est.t_ref, t))
+            if silence_likelihood(n, s.p_detect) < s.min_silence_likelihood:
+                del prov[tid]
+                words = "provisional estimate refuted by silence: back on the current leg"
+                changes.append(
+                    TrackChange(tid, TrackEvent.PROVISIONAL, TrackState.FULLY_OBSERVED, words)
+                )
 
     def _prov_estimate(self, tid: int) -> TrackEstimate | None:
         """The valid provisional estimate of track ``tid`` (its detections unchanged)."""
@@ -154,3 +197,20 @@ class ProvisionalLegs:
         if got is None or tid not in self._confirmed or self._members.get(tid) != got[0]:
             return None
         return got[1]
+
+
+def _estimate(z: np.ndarray, t: float, tau: float, w: np.ndarray) -> TrackEstimate:
+    """The provisional estimate: at ``z`` (2,) at ``t``, velocity ``w`` (2,), turned at ``tau``."""
+    return TrackEstimate(
+        t,
+        z,
+        w,
+        np.zeros((4, 4)),
+        0.0,
+        np.ones(1, dtype=bool),
+        0,
+        "lstsq",
+        status=Status.OPTIMAL,
+        message="provisional: one detection after a turn of the current leg",
+        stats=SolverStats("turn_point", extra={"turn_time": tau}),
+    )
