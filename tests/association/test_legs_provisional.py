@@ -130,3 +130,46 @@ def test_the_association_is_the_same_with_provisional_estimates(seed):
             ]
         )
     assert out[0] == out[1]
+
+
+class _SilentProvisional:
+    """A silence model: one silent scan for a line through (5, 6) heading +y
+    (the provisional one) followed past ``t_silent``; none for the others."""
+
+    def __init__(self, t_silent: float) -> None:
+        self.t_silent = t_silent
+
+    def __call__(self, line, t0: float, t1: float) -> int:
+        provisional = abs(line.v[0]) < 1e-9 and line.v[1] > 0
+        return int(provisional and t0 >= 12.0 and t1 > self.t_silent)
+
+
+def test_the_silence_refutes_a_provisional_estimate():
+    a = Associator(_settings(provisional_legs=True), silence=_SilentProvisional(12.5))
+    for d in LINE:
+        a.update(d)
+    a.update(TURNED[0])
+    assert a.track(1).estimate.position_at(12.0) == pytest.approx([5.0, 6.0])
+    u = a.advance(13.0)
+    words = [c.detail for c in u.changes if c.event is TrackEvent.PROVISIONAL]
+    assert words and "refuted by silence" in words[0]
+    assert a.track(1).estimate.position_at(13.0) == pytest.approx([6.5, 5.0])  # the old leg
+
+
+def test_an_entry_the_provisional_velocity_would_leave_gives_none():
+    """Entry model: the detection is a disk entry; a provisional velocity that
+    moves out of the disk (relative to its motion) is no entry there."""
+    from mpsensor.tracks import DiskEntry
+
+    a = Associator(_settings(provisional_legs=True))
+    for d in LINE:
+        a.update(d)
+    # at (5, 6), moving +y after the turn: entering a disk centred above it
+    # (5, 7) is possible; one centred below it (5, 5) the target would leave
+    inside = Detection(12.0, (5.0, 6.0), 3, entry=DiskEntry((5.0, 7.0), (0.0, 0.0), 1.0))
+    assert TrackEvent.PROVISIONAL in [c.event for c in a.update(inside).changes]
+    b = Associator(_settings(provisional_legs=True))
+    for d in LINE:
+        b.update(d)
+    leaving = Detection(12.0, (5.0, 6.0), 3, entry=DiskEntry((5.0, 5.0), (0.0, 0.0), 1.0))
+    assert TrackEvent.PROVISIONAL not in [c.event for c in b.update(leaving).changes]
