@@ -208,7 +208,8 @@ def _rows(name: str, res: dict) -> str:
 
 
 def verdicts(results: dict) -> list[dict]:
-    """The issue's targets per setting: manoeuvring targets: switches per target
+    """The issue's targets per setting, for ``assoc``, ``assoc_conf`` and every
+    tracker of ``EXTRA`` in the results: manoeuvring targets: switches per target
     <= and GOSPA <= the best Stone Soup tracker's; straight: every metric at least
     as good (OSPA, GOSPA, switches, fragmentations lower; purity, completeness higher)."""
     out = []
@@ -217,7 +218,8 @@ def verdicts(results: dict) -> list[dict]:
         trs = r["trackers"]
         ss = [t for t in ("gnn", "jpda") if t in trs]
         keys = ("switches_per_target", "gospa") if r["spec"]["motion"] == "manoeuvre" else METRICS
-        for ours_name, k in itertools.product(("assoc", "assoc_conf"), keys):
+        ours = [t for t in ("assoc", "assoc_conf", *EXTRA) if t in trs]  # extras when run
+        for ours_name, k in itertools.product(ours, keys):
             if ours_name not in trs or not ss:
                 continue
             best = (min if k in lower else max)(trs[t][k]["mean"] for t in ss)

@@ -257,6 +257,17 @@ def test_verdicts():
     assert [x["metric"] for x in v if x["setting"] == "b" and not x["met"]] == ["purity"]
     v = tracking.verdicts({"m": r("manoeuvre", worse, base)})
     assert [x["metric"] for x in v] == ["switches_per_target", "gospa"]
+    # an extra tracker (here assoc_conf_prov) is judged when it was run
+    m = r("manoeuvre", base, dict(base, gospa=0.1))
+    m["trackers"]["assoc_conf_prov"] = {k: {"mean": v} for k, v in base.items()}
+    m["trackers"]["assoc_conf_prov"]["gospa"] = {"mean": 0.05}
+    v = tracking.verdicts({"m": m})
+    assert [(x["tracker"], x["metric"], x["met"]) for x in v] == [
+        ("assoc", "switches_per_target", True),
+        ("assoc", "gospa", False),
+        ("assoc_conf_prov", "switches_per_target", True),
+        ("assoc_conf_prov", "gospa", True),
+    ]
 
 
 def test_quick_run_through_the_associator(tmp_path):
