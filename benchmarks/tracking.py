@@ -53,7 +53,7 @@ from _streams import FIELD, StreamSpec, make_stream  # noqa: E402
 from _trackers import FRAME_DT, STEP_DT, SSParams, run  # noqa: E402
 
 TRACKERS = ("assoc", "assoc_conf", "assoc_noneg", "gnn", "jpda")
-EXTRA = ("assoc_bridge", "assoc_conf_bridge")  # on request (--trackers): bridge_single on
+EXTRA = ("assoc_bridge", "assoc_conf_bridge", "assoc_prov", "assoc_conf_prov")  # on request
 MODELS = ("entry", "scan")
 FA_RATES = (0.0, 0.02, 0.1)
 NOISES = (0.0, 0.02)
@@ -208,7 +208,8 @@ def _rows(name: str, res: dict) -> str:
 
 
 def verdicts(results: dict) -> list[dict]:
-    """The issue's targets per setting: manoeuvring targets: switches per target
+    """The issue's targets per setting, for ``assoc``, ``assoc_conf`` and every
+    tracker of ``EXTRA`` in the results: manoeuvring targets: switches per target
     <= and GOSPA <= the best Stone Soup tracker's; straight: every metric at least
     as good (OSPA, GOSPA, switches, fragmentations lower; purity, completeness higher)."""
     out = []
@@ -217,7 +218,8 @@ def verdicts(results: dict) -> list[dict]:
         trs = r["trackers"]
         ss = [t for t in ("gnn", "jpda") if t in trs]
         keys = ("switches_per_target", "gospa") if r["spec"]["motion"] == "manoeuvre" else METRICS
-        for ours_name, k in itertools.product(("assoc", "assoc_conf"), keys):
+        ours = [t for t in ("assoc", "assoc_conf", *EXTRA) if t in trs]  # extras when run
+        for ours_name, k in itertools.product(ours, keys):
             if ours_name not in trs or not ss:
                 continue
             best = (min if k in lower else max)(trs[t][k]["mean"] for t in ss)
