@@ -127,11 +127,37 @@ def test_scenario1_has_static_sensors_and_one_pursuer():
 
 @pytest.mark.slow
 def test_scenario1_regenerates(tmp_path):
+    """problems/make_scenario1.py rewrites problems/scenario1.toml byte for byte.
+
+    The placement is compared first (exact P_S^2, no tolerance beyond rounding):
+    a worse value is a regression of ``solve_placement``, a better one means the
+    archive is stale and must be regenerated with the reason.
+    """
     spec = importlib.util.spec_from_file_location("make_scenario1", PROBLEMS / "make_scenario1.py")
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     out = mod.main(tmp_path / "scenario1.toml")
+    # first the placement's quality: the exact P_S^2 (step 0.05) of both files'
+    # static detectors, so that a failure says whether the script's placement
+    # got worse (a regression of solve_placement) or better (the archive is stale)
+    archived, regenerated = (_static_coverage(f) for f in (PROBLEMS / "scenario1.toml", out))
+    assert regenerated >= archived - 1e-9, (
+        f"make_scenario1.py now places the detectors worse: P_S^2 {regenerated:.6f} < archived "
+        f"{archived:.6f} (a regression of solve_placement, not of the archive)"
+    )
+    assert regenerated <= archived + 1e-9, (
+        f"make_scenario1.py now places the detectors better: P_S^2 {regenerated:.6f} > archived "
+        f"{archived:.6f}: regenerate problems/scenario1.toml (and its event logs) with the reason"
+    )
     assert out.read_text() == (PROBLEMS / "scenario1.toml").read_text()
+
+
+def _static_coverage(path):
+    """Exact P_S^2 (eq. 3.2, step 0.05, no obstacles) of a scenario file's static detectors."""
+    static = [s for s in load_scenario(path).sensors if s.v_max == 0]
+    pos = np.array([s.position for s in static])
+    radii = np.array([s.radius for s in static])
+    return track_coverage(pos, radii, 10.0, 2, coverage=CoverageSettings(0.05))
 
 
 def _calibration():
