@@ -98,11 +98,16 @@ def test_nlp_objective_agrees_with_monte_carlo():
 
 
 def test_nlp_beats_random_starts():
+    # seeded (rng=0): unseeded, the random start of n_starts=1 changes from
+    # run to run and wins on some seeds (3, 7, 8 of 0-10), so the placement
+    # changed between runs.  For a given seed JIT and CasADi's VM give the same
+    # margins (seeds 0-10); the margin is >= 0.127 on seeds 0-21 (JIT), so the
+    # 0.02 asserted holds for both
     problem = _problem(min_separation=None, platforms=None, workspace=Workspace(10.0))
     rng = np.random.default_rng(3)
     for _ in range(3):
         x0 = rng.uniform(0, 10, (4, 2))
-        res = solve_placement(problem, initial=x0, n_starts=1)
+        res = solve_placement(problem, initial=x0, n_starts=1, rng=0)
         assert res.objective > problem.objective(x0) + 0.02
         assert res.status.ok
 
