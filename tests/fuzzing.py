@@ -211,20 +211,35 @@ class Hang(Exception):
     """A call ran past its time bound."""
 
 
+#: The wall-clock backstop of :func:`time_bound`, in multiples of its CPU bound.
+WALL_FACTOR = 10.0
+
+
 @contextlib.contextmanager
 def time_bound(seconds: float):
-    """Raise :class:`Hang` in the main thread after ``seconds`` (SIGALRM)."""
+    """Raise :class:`Hang` in the main thread after ``seconds`` of this
+    process's CPU time (SIGPROF), or ``WALL_FACTOR * seconds`` of wall time
+    (SIGALRM: a call that blocks).
+
+    CPU time, not wall time: a runaway loop is caught the same at any load,
+    while on a shared machine (2 cores, load 13-20) inputs that take 1.0 s of
+    CPU took 3-6 s of wall time and failed a 5 s wall bound."""
 
     def handler(signum, frame):
-        raise Hang(f"still running after {seconds} s")
+        if signum == signal.SIGPROF:
+            raise Hang(f"still running after {seconds:g} s of CPU time")
+        raise Hang(f"still running after {WALL_FACTOR * seconds:g} s of wall time")
 
-    old = signal.signal(signal.SIGALRM, handler)
-    signal.setitimer(signal.ITIMER_REAL, seconds)
+    old = {sig: signal.signal(sig, handler) for sig in (signal.SIGPROF, signal.SIGALRM)}
+    signal.setitimer(signal.ITIMER_PROF, seconds)
+    signal.setitimer(signal.ITIMER_REAL, WALL_FACTOR * seconds)
     try:
         yield
     finally:
+        signal.setitimer(signal.ITIMER_PROF, 0)
         signal.setitimer(signal.ITIMER_REAL, 0)
-        signal.signal(signal.SIGALRM, old)
+        for sig, handler_before in old.items():
+            signal.signal(sig, handler_before)
 
 
 def run_cli(argv: list[str], seconds: float) -> tuple[int | str, str, float]:

@@ -28,8 +28,8 @@ from mpsensor.io import load_scenario
 from mpsensor.scenario import Scenario
 from mpsensor.sweep import SweepSpec, load_sweep_spec
 
-LOAD_SECONDS = 5.0  # per file
-CLI_SECONDS = 10.0  # per command
+LOAD_SECONDS = 5.0  # CPU seconds per file (fuzzing.time_bound)
+CLI_SECONDS = 10.0  # CPU seconds per command
 AUDIT_SECONDS = 3.0  # per command of the audit's list (each takes < 2 s when it works)
 
 
@@ -271,11 +271,19 @@ def test_cli_run_writes_nothing_outside_the_working_directory(tmp_path, monkeypa
 
 
 def test_time_bound_interrupts_a_hang():
-    t0 = time.perf_counter()
-    with pytest.raises(Hang), time_bound(0.2):
+    t0 = time.process_time()
+    with pytest.raises(Hang, match="CPU time"), time_bound(0.2):
         while True:
             pass
-    assert time.perf_counter() - t0 < 2.0
+    assert time.process_time() - t0 < 1.0
+
+
+def test_time_bound_interrupts_a_blocked_call():
+    # a call that sleeps uses no CPU: the wall-clock backstop stops it
+    t0 = time.perf_counter()
+    with pytest.raises(Hang, match="wall time"), time_bound(0.05):
+        time.sleep(30)
+    assert time.perf_counter() - t0 < 10.0
 
 
 # -------------------------------------------------------- grammar-aware strategies (issue 25)
