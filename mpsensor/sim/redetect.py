@@ -96,6 +96,9 @@ __all__ = [
 
 #: Path plans tried per sensor when searching a sweep's goal.
 MAX_PLANS = 20
+#: Rule 3b (early sweeps): a sweep goes out while a round is planned when it
+#: reaches the track at least this many ``replan_interval`` s before the round does.
+EARLY_TICKS = 1.0
 
 
 def _tick(game: GameState) -> bool:
@@ -210,6 +213,52 @@ def deferred(game: GameState, track: int) -> bool:
     """Whether a track's round waits now (:func:`defer`)."""
     leave = game.redetect_book.defer.get(track)
     return leave is not None and game.time < leave[0] - 1e-9
+
+
+def first_entry(game: GameState, track: int) -> float:
+    """When the predicted target of a track first enters the footprint, shrunk by
+    the gate, of one of its planned observers (:func:`planned_sensors`), each
+    along its path (its reference's samples on the ``dt`` grid) and then at rest,
+    s (game time); ``inf`` if it enters none before it leaves S."""
+    est = game.estimate(track)
+    remaining = game.planner.remaining_track(track)
+    if est is None or remaining is None or not est.speed > 0:
+        return math.inf
+    now, dt = game.time, game.config.dt
+    u = est.velocity / est.speed
+    t_exit = now + float((remaining[1] - est.position_at(now)) @ u) / est.speed
+    times = np.minimum(now + dt * np.arange(0, max(1, math.ceil((t_exit - now) / dt)) + 1), t_exit)
+    points = est.position_at(times)
+    gate = game.book.gate_radius(track, now)
+    best = math.inf
+    for i in planned_sensors(game, track):
+        core = game.planner.footprints[i].inset(gate)
+        if core is None:
+            continue
+        s = game.sensors[i]
+        if s.ref is not None and game.is_moving(i):
+            rt = s.ref_start + np.asarray(s.ref.times, dtype=float)
+            xy = np.asarray(s.ref.states, dtype=float)[:, :2]
+            c = np.column_stack([np.interp(times, rt, xy[:, 0]), np.interp(times, rt, xy[:, 1])])
+        else:
+            c = np.broadcast_to(game.pose(i)[:2], points.shape)
+        inside = np.asarray(core.contains(c, points), dtype=bool)
+        k = np.nonzero(inside[1:] & ~inside[:-1])[0]
+        if len(k):
+            best = min(best, float(times[k[0] + 1]))
+    return best
+
+
+def early_tracks(game: GameState) -> list[int]:
+    """The partially observed live tracks with a round planned whose entry comes
+    late (rule 3b of the module), by id."""
+    out = []
+    for tid, rec in sorted(game.live_tracks.items()):
+        if rec.mode is not TargetMode.PARTIALLY_OBSERVED or rec.track.estimate is None:
+            continue
+        if not deferred(game, tid) and math.isfinite(first_entry(game, tid)):
+            out.append(tid)
+    return out
 
 
 def missed_tracks(game: GameState) -> list[int]:
@@ -356,9 +405,14 @@ def redetect(game: GameState) -> list[int]:
     if not _tick(game):
         return []
     sent = redetect_seen(game)
-    for tid in missed_tracks(game):
+    missed = missed_tracks(game)
+    early = [t for t in early_tracks(game) if t not in missed] if EARLY_TICKS > 0 else []
+    for tid in missed + early:
         plan = plan_sweep(game, tid)
         if plan is None:
+            continue
+        lag = EARLY_TICKS * game.config.replan_interval
+        if tid in early and not plan.at + lag <= first_entry(game, tid):
             continue
         goal = plan.channel.waypoints[-1]
         detail = (
