@@ -177,14 +177,18 @@ def main() -> None:
     ap.add_argument("--p-after", type=float, default=None)
     ap.add_argument("--json", type=Path, default=None)
     ap.add_argument(
-        "--set", action="append", default=[], help="module.NAME=value (redetect_seen.MAX_SWEEPS=2)"
+        "--set", action="append", default=[], help="module.NAME=value (redetect_seen.MAX_SWEEPS=2; a tuple: comma-separated, or empty)"
     )
     a = ap.parse_args()
     for item in a.set:  # one constant changed alone (an experiment)
         name, _, value = item.partition("=")
         mod, _, const = name.rpartition(".")
         module = importlib.import_module(f"mpsensor.sim.{mod}")
-        setattr(module, const, type(getattr(module, const))(float(value)))
+        cur = getattr(module, const)
+        if isinstance(cur, tuple):  # comma-separated floats, "" for none
+            setattr(module, const, tuple(float(x) for x in value.split(",") if x))
+        else:
+            setattr(module, const, type(cur)(float(value)))
     rows = run(seeds_of(a.seeds), search=not a.no_search, force=a.force, p_after=a.p_after)
     cls: Counter = Counter()
     for r in rows:

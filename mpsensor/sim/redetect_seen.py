@@ -81,6 +81,14 @@ MAX_PLANS = 12
 HORIZON_TICKS = 199
 #: Weigh the fan by the silence of the disk entries each line implies (an experiment's switch).
 SILENCE = True
+#: Sweep the seen-once track whose best sweep covers the largest share first (else by id).
+BEST_FIRST = True
+#: Step-back distances of rule 2b, in footprint radii (empty: no step-backs).
+BOUNCE = (0.25, 0.5, 1.0, 1.5, 2.0)
+#: Step-back headings of rule 2b.
+BOUNCE_HEADINGS = 8
+#: Ticks ahead a step-back may be planned for.
+BOUNCE_TICKS = 16
 
 
 def hypotheses(game: GameState, track: int) -> tuple[float, np.ndarray, np.ndarray] | None:
@@ -208,6 +216,58 @@ def _options(game: GameState, fan, sensor: int) -> list[tuple[float, float, int,
     return out
 
 
+def _bounce_options(
+    game: GameState, fan, sensor: int
+) -> list[tuple[float, float, int, np.ndarray]]:
+    """(-share, tau, sensor, goal) of one sensor's step-backs (rule 2b of the module).
+
+    A sensor whose disk holds fan lines now turns at ``omega_max`` to one of
+    :data:`BOUNCE_HEADINGS` headings (evenly spaced from their weighted mean
+    velocity), moves straight at ``v_max`` by ``d`` (:data:`BOUNCE` times its
+    reach) and stops.  A line that is outside the moving disk at a ``dt``
+    sample and within ``(1 - MARGIN) r`` of its centre at a later one, in S,
+    no later than ``tau`` (at most :data:`BOUNCE_TICKS` ticks ahead), left
+    the disk and entered it again: a new disk entry, a new draw."""
+    t1, q, v, weight = fan
+    now, ri, dt, side = game.time, game.config.replan_interval, game.config.dt, game.side
+    r = game.planner.footprints[sensor].max_reach
+    spec = game.scenario.sensors[sensor]
+    pose = game.pose(sensor)
+    here = pose[:2]
+    inside = np.hypot(*(q + (now - t1) * v - here).T) <= r
+    w_in = np.where(inside, weight, 0.0)
+    mean = v.T @ w_in
+    if not w_in.sum() > 0 or not float(np.hypot(*mean)) > 0:
+        return []
+    ts = now + dt * np.arange(0, round(BOUNCE_TICKS * ri / dt) + 1)
+    pts = q + (ts[:, None, None] - t1) * v[None, :, :]  # (T, H, 2)
+    in_s = np.all((pts >= 0) & (pts <= side), axis=2)
+    total = float(weight.sum())
+    ticks = np.arange(1, BOUNCE_TICKS + 1) * round(ri / dt)  # sample index of each tau
+    out = []
+    base = math.atan2(mean[1], mean[0])
+    for a in base + 2.0 * math.pi * np.arange(BOUNCE_HEADINGS) / BOUNCE_HEADINGS:
+        u = np.array([math.cos(a), math.sin(a)])
+        t_move = now + abs(math.remainder(a - float(pose[2]), 2.0 * math.pi)) / spec.omega_max
+        for d in BOUNCE:
+            goal = here + d * r * u
+            if not np.all((goal >= 0) & (goal <= side)):
+                continue
+            c = here + np.clip((ts - t_move) * spec.v_max, 0.0, d * r)[:, None] * u
+            dist = np.hypot(*(pts - c[:, None, :]).transpose(2, 0, 1))  # (T, H)
+            was_out = np.maximum.accumulate(dist > r, axis=0)
+            entry = (dist[1:] <= (1.0 - MARGIN) * r) & was_out[:-1] & in_s[1:]
+            first = np.where(entry.any(axis=0), entry.argmax(axis=0) + 1, len(ts))
+            t_arr = t_move + d * r / spec.v_max
+            for k in ticks:
+                if ts[k] < t_arr - 1e-9:
+                    continue
+                cover = float(weight[first <= k].sum())
+                if cover > 0:
+                    out.append((-cover / total, float(ts[k]), sensor, goal))
+    return out
+
+
 def plan_seen_sweep(game: GameState, track: int, busy=()) -> SeenSweep | None:
     """The sweep of a seen-once track (rules 1-3 of the module); None if none.
 
@@ -229,6 +289,8 @@ def plan_seen_sweep(game: GameState, track: int, busy=()) -> SeenSweep | None:
         if i in taken or (game.deployed_for[i] not in (None, track) and game.is_moving(i)):
             continue
         opts += _options(game, fan, i)
+        if BOUNCE:
+            opts += _bounce_options(game, fan, i)
     opts.sort(key=lambda o: (o[0], o[1], o[2]))
     h = game.config.resolved_map_cell(game.side)
     plans = 0
@@ -256,10 +318,15 @@ def redetect_seen(game: GameState) -> list[int]:
         The sensors deployed.
     """
     sent = []
-    for tid in seen_tracks(game):
-        plan = plan_seen_sweep(game, tid, under_way(game, tid))
-        if plan is None:
+    tracks = seen_tracks(game)
+    while tracks:  # best first: every track planned again after each deployment
+        ask = tracks if BEST_FIRST else tracks[:1]
+        plans = [(p, t) for t in ask if (p := plan_seen_sweep(game, t, under_way(game, t)))]
+        if not plans:
+            tracks = tracks[len(ask) :]
             continue
+        plan, tid = min(plans, key=lambda pt: (-pt[0].share, pt[1]))
+        tracks.remove(tid)
         goal = plan.channel.waypoints[-1]
         detail = (
             f"re-detection (seen once): goal ({goal[0]:.4g}, {goal[1]:.4g}) in "
