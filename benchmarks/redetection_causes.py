@@ -177,7 +177,10 @@ def main() -> None:
     ap.add_argument("--p-after", type=float, default=None)
     ap.add_argument("--json", type=Path, default=None)
     ap.add_argument(
-        "--set", action="append", default=[], help="module.NAME=value (redetect_seen.MAX_SWEEPS=2; a tuple: comma-separated, or empty)"
+        "--set",
+        action="append",
+        default=[],
+        help="module.NAME=value (redetect_seen.MAX_SWEEPS=2; tuples: 0.5,1 or empty)",
     )
     a = ap.parse_args()
     for item in a.set:  # one constant changed alone (an experiment)
