@@ -25,7 +25,7 @@ Run: ``PYTHONPATH=$PWD python benchmarks/redetection.py`` (about fifteen minutes
 only ``redetect = true, search = true`` at p_detect 0.7 and the p = 1
 reference on the same seeds, the terminated count with its Clopper-Pearson
 95 % interval, ``t_f`` paired against p = 1 and the wall time per game;
-written to ``benchmarks/results/redetection_holdout.json``.
+written to ``benchmarks/results/redetection_holdout.json`` (``--out PATH``: elsewhere).
 """
 
 from __future__ import annotations
@@ -243,6 +243,8 @@ if __name__ == "__main__":
     if "--holdout" in sys.argv:
         blocks = [a for a in sys.argv[sys.argv.index("--holdout") + 1 :] if a[0].isdigit()]
         res, out = holdout(blocks or ["700-759"]), OUT_HOLDOUT
+        if "--out" in sys.argv:  # another file (the earlier hold-outs stay)
+            out = Path(sys.argv[sys.argv.index("--out") + 1])
     else:
         res, out = main((0.7, 1.0) if "--p07" in sys.argv else P_CURVE), OUT
     if "--no-write" not in sys.argv:

@@ -40,6 +40,15 @@ step ends at which a multiple of ``replan_interval`` is passed):
 3. **Repeated** at every tick while the track is partially observed and
    inside S: a sweep that misses again leaves no entry ahead, and the next
    tick plans another.
+
+   3b. **Early sweeps** (:func:`early_tracks`): a partially observed track
+   whose round is planned (not waiting, rule 4) but whose first planned
+   entry (:func:`first_entry`: the predicted target entering a planned
+   observer's footprint shrunk by the gate, on the ``dt`` grid) comes later
+   than the sweep of rule 2 by at least :data:`EARLY_TICKS` ticks gets that
+   sweep at once (the round's sensor may be the one re-routed).  A round
+   sent to a cell the target passes seconds before the sensor arrives
+   otherwise keeps its track waiting until its late entry draws a miss.
 4. **Rounds leave late** (:func:`defer`, called by the faithful policy's
    partially observed round): the sensor chosen for a round stays where it
    is until the last tick from which it is at the goal ``2 *

@@ -36,6 +36,13 @@ still moving, or the time it was sent for has not come):
    goal before :math:`\tau` lets the target enter it: either way a covered
    hypothesis, outside the disk now and inside it at :math:`\tau`, entered.
    Its score: the covered share of the whole fan.
+
+   2b. **Step-backs** (:func:`_bounce_options`, :data:`BOUNCE`): a sensor
+   whose disk holds fan lines now (the detecting sensor, whose target
+   cannot enter its disk again until it leaves) may turn to one of
+   :data:`BOUNCE_HEADINGS` headings, move straight by a few tenths of its
+   reach and stop: the lines it leaves behind and that enter its disk
+   again by :math:`\tau` are covered (a new entry, a new draw).
 3. **The sweep.**  The best (highest share, then earliest :math:`\tau`,
    then lower index) whose sensor reaches the goal in time
    (``travel_time`` of its obstacle-free path :math:`\le \tau - t`; at most
@@ -43,6 +50,10 @@ still moving, or the time it was sent for has not come):
    the detail ``"re-detection (seen once): ..."``.  A sweep that gets no
    detection (chance ``1 - p_detect`` per entry, or the target outside the
    covered share) is followed by another at the next tick after its time.
+   With several seen-once tracks (:data:`BEST_FIRST`), the track whose best
+   sweep covers the largest share is deployed first, and the others are
+   planned again without its sensor (in id order, a track seen early could
+   take the sensor that holds a track seen just now).
 
 Nothing is random and nothing is fitted to games; the fan's resolution and
 the margin are stated constants.  With ``p_detect = 1`` it never acts
