@@ -140,10 +140,17 @@ def test_with_measurement_noise_the_gate_grows_and_still_finds_the_caught_track(
 
 
 @pytest.mark.parametrize("seed", [729, 744])
-def test_scenario2_seeds_729_744_drop_the_caught_targets_track(seed):
+def test_scenario2_seeds_729_744_drop_the_caught_targets_track(seed, monkeypatch):
     """The finding: at p_detect 0.7 (entry, redetect and search on) the pursuer
     of target 2's track caught target 1 at 4.94 s; the fix drops target 1's
-    track and the game terminates (before: target 2 left S untracked)."""
+    track and the game terminates (before: target 2 left S untracked).  Played
+    with the re-detection policy of the finding (no early sweeps, step-backs or
+    best-first order, which came later and change these games)."""
+    from mpsensor.sim import redetect, redetect_seen
+
+    monkeypatch.setattr(redetect, "EARLY_TICKS", 0.0)
+    monkeypatch.setattr(redetect_seen, "BOUNCE", ())
+    monkeypatch.setattr(redetect_seen, "BEST_FIRST", False)
     sc = load_scenario("problems/scenario2.toml")
     cfg = GameConfig.from_scenario(
         sc, p_detect=0.7, seed=seed, detection_model="entry", redetect=True, search=True

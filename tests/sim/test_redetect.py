@@ -152,5 +152,8 @@ def test_five_missed_sweeps_keep_the_true_track(monkeypatch):
     assert seen["n"] >= 8 and len(dets) == 3
     assert len({e.track for e in dets}) == 1  # the third joined the first two
     sweeps = [e for e in res.events if "re-detection" in e.detail]
-    assert len(sweeps) >= 4
+    # the first sweep is sensor 1's step-back (redetect_seen rule 2b), which
+    # gives the second detection; the five misses then fall on later entries
+    assert sweeps[0].sensor == 0 and "seen once" in sweeps[0].detail
+    assert len(sweeps) >= 3
     assert res.terminated
