@@ -29,6 +29,13 @@ detection per target (``--force 1``) gives 59/60; the sweep-planner variants tri
 same seeds lost, and two concurrent seen-once sweeps (43/60) or one batch of unseen lines
 (40/60) lose more.  On the fresh seeds 700-759: 44/60, of which 2 lost games are a pursuit
 of target 2's track that captured target 1 on its way (the track is deleted as captured).
+
+Session 30 (``results/redetection_causes.json``, key ``session30``): the base at its head
+(the three new switches off: ``--set redetect.EARLY_TICKS=0 --set redetect_seen.BOUNCE=
+--set redetect_seen.BEST_FIRST=0``) 49/60; early sweeps of partial tracks alone 50/60;
+with best-first seen-once order 50/60; with step-backs in id order 50/60 (other seeds);
+all three 52/60 (505, 616, 623 gained, none lost).  Hold-out 900-999, run once:
+91/100 [0.836, 0.958] (``results/redetection_holdout_900.json``).
 """
 
 from __future__ import annotations
