@@ -34,7 +34,8 @@ Session 30 (``results/redetection_causes.json``, key ``session30``): the base at
 (the three new switches off: ``--set redetect.EARLY_TICKS=0 --set redetect_seen.BOUNCE=
 --set redetect_seen.BEST_FIRST=0``) 49/60; early sweeps of partial tracks alone 50/60;
 with best-first seen-once order 50/60; with step-backs in id order 50/60 (other seeds);
-all three 52/60 (505, 616, 623 gained, none lost).  Hold-out 900-999, run once:
+all three 52/60 (505, 616, 623 gained, none lost), on 700-759 46/60 and on 800-859
+56/60 (as before: one seed gained, one lost in each).  Hold-out 900-999, run once:
 91/100 [0.836, 0.958] (``results/redetection_holdout_900.json``).
 """
 
