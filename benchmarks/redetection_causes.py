@@ -29,6 +29,14 @@ detection per target (``--force 1``) gives 59/60; the sweep-planner variants tri
 same seeds lost, and two concurrent seen-once sweeps (43/60) or one batch of unseen lines
 (40/60) lose more.  On the fresh seeds 700-759: 44/60, of which 2 lost games are a pursuit
 of target 2's track that captured target 1 on its way (the track is deleted as captured).
+
+Session 30 (``results/redetection_causes.json``, key ``session30``): the base at its head
+(the three new switches off: ``--set redetect.EARLY_TICKS=0 --set redetect_seen.BOUNCE=
+--set redetect_seen.BEST_FIRST=0``) 49/60; early sweeps of partial tracks alone 50/60;
+with best-first seen-once order 50/60; with step-backs in id order 50/60 (other seeds);
+all three 52/60 (505, 616, 623 gained, none lost), on 700-759 46/60 and on 800-859
+56/60 (as before: one seed gained, one lost in each).  Hold-out 900-999, run once:
+91/100 [0.836, 0.958] (``results/redetection_holdout_900.json``).
 """
 
 from __future__ import annotations
@@ -177,14 +185,21 @@ def main() -> None:
     ap.add_argument("--p-after", type=float, default=None)
     ap.add_argument("--json", type=Path, default=None)
     ap.add_argument(
-        "--set", action="append", default=[], help="module.NAME=value (redetect_seen.MAX_SWEEPS=2)"
+        "--set",
+        action="append",
+        default=[],
+        help="module.NAME=value (redetect_seen.MAX_SWEEPS=2; tuples: 0.5,1 or empty)",
     )
     a = ap.parse_args()
     for item in a.set:  # one constant changed alone (an experiment)
         name, _, value = item.partition("=")
         mod, _, const = name.rpartition(".")
         module = importlib.import_module(f"mpsensor.sim.{mod}")
-        setattr(module, const, type(getattr(module, const))(float(value)))
+        cur = getattr(module, const)
+        if isinstance(cur, tuple):  # comma-separated floats, "" for none
+            setattr(module, const, tuple(float(x) for x in value.split(",") if x))
+        else:
+            setattr(module, const, type(cur)(float(value)))
     rows = run(seeds_of(a.seeds), search=not a.no_search, force=a.force, p_after=a.p_after)
     cls: Counter = Counter()
     for r in rows:
