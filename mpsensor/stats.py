@@ -62,6 +62,7 @@ __all__ = [
     "McNemarResult",
     "Proportion",
     "QuantileInterval",
+    "clustered_proportion",
     "mcnemar_exact",
     "proportion",
     "quantile_interval",
@@ -99,6 +100,12 @@ class Proportion:
     confidence : float
         E.g. 0.95.
     method : IntervalMethod
+    clusters : int or None
+        The clusters the trials come in (:func:`clustered_proportion`), whose
+        interval counts them; None for independent trials.
+    effective_trials : float or None
+        The effective sample size :math:`n_{eff}` the clustered interval is
+        computed at (:math:`\\le` ``trials``); None for independent trials.
     """
 
     successes: int
@@ -108,10 +115,13 @@ class Proportion:
     high: float | None
     confidence: float
     method: IntervalMethod
+    clusters: int | None = None
+    effective_trials: float | None = None
 
     def to_dict(self) -> dict[str, object]:
-        """Field name -> value (``method`` as its string)."""
-        return {
+        """Field name -> value (``method`` as its string; the cluster fields
+        only when set)."""
+        out: dict[str, object] = {
             "successes": self.successes,
             "trials": self.trials,
             "rate": self.rate,
@@ -120,16 +130,23 @@ class Proportion:
             "confidence": self.confidence,
             "method": str(self.method),
         }
+        if self.clusters is not None:
+            out["clusters"] = self.clusters
+            out["effective_trials"] = self.effective_trials
+        return out
+
+    def interval_text(self, digits: int = 3) -> str:
+        """``"0.97 [0.95, 0.98]"``; ``"-"`` without trials."""
+        if self.rate is None or self.low is None or self.high is None:
+            return "-"
+        f = f"{{:.{digits}g}}"
+        return f"{f.format(self.rate)} [{f.format(self.low)}, {f.format(self.high)}]"
 
     def text(self, digits: int = 3) -> str:
-        """``"0.97 [0.95, 0.98] (291/300)"``; ``"- (0/0)"`` without trials."""
-        if self.rate is None or self.low is None or self.high is None:
-            return f"- ({self.successes}/{self.trials})"
-        f = f"{{:.{digits}g}}"
-        return (
-            f"{f.format(self.rate)} [{f.format(self.low)}, {f.format(self.high)}]"
-            f" ({self.successes}/{self.trials})"
-        )
+        """``"0.97 [0.95, 0.98] (291/300)"``; ``"- (0/0)"`` without trials;
+        clustered: ``"0.97 [0.94, 0.99] (291/300 in 30 clusters)"``."""
+        where = "" if self.clusters is None else f" in {self.clusters} clusters"
+        return f"{self.interval_text(digits)} ({self.successes}/{self.trials}{where})"
 
 
 def _check_confidence(confidence: float) -> float:
@@ -188,6 +205,126 @@ def proportion(
     # scipy's Wilson ends can miss the rate by a rounding error at x = 0 or n
     low, high = min(float(ci.low), rate), max(float(ci.high), rate)
     return Proportion(successes, trials, rate, max(low, 0.0), min(high, 1.0), confidence, method)
+
+
+def _clusters(name: str, value: object) -> np.ndarray:
+    if not is_sequence(value):
+        fail(name, "must be a sequence of counts, one per cluster", value)
+    out = []
+    for x in value:  # type: ignore[union-attr]
+        out.append(check_int(name, x, minimum=0, maximum=MAX_TRIALS))
+    return np.asarray(out, dtype=np.int64)
+
+
+def _design_n_eff(y: np.ndarray, m: np.ndarray, confidence: float) -> float:
+    """Korn and Graubard's effective sample size of a pooled rate of clusters."""
+    n, c = float(m.sum()), int(m.size)
+    p = float(y.sum()) / n
+    if c == 1:
+        return 1.0
+    var = c / (c - 1) * float(np.sum((y - p * m) ** 2)) / n**2
+    if p in (0.0, 1.0):
+        n_eff = float(c)  # no failure (or success) to estimate the correlation from
+    else:
+        n_eff = n if var == 0.0 else min(n, p * (1 - p) / var)
+    alpha = 1.0 - confidence
+    z = float(_scipy_stats.norm.ppf(1 - alpha / 2))
+    t = float(_scipy_stats.t.ppf(1 - alpha / 2, c - 1))
+    return n_eff * (z / t) ** 2
+
+
+def _interval_at(p: float, n_eff: float, confidence: float, method: IntervalMethod):
+    """The interval of a rate ``p`` observed on ``n_eff`` (real) trials."""
+    alpha = 1.0 - confidence
+    if method is IntervalMethod.WILSON:
+        z = float(_scipy_stats.norm.ppf(1 - alpha / 2))
+        centre = (p + z * z / (2 * n_eff)) / (1 + z * z / n_eff)
+        half = z * math.sqrt(p * (1 - p) / n_eff + z * z / (4 * n_eff**2)) / (1 + z * z / n_eff)
+        return max(0.0, min(centre - half, p)), min(1.0, max(centre + half, p))
+    x = p * n_eff
+    low = 0.0 if p == 0.0 else float(_scipy_stats.beta.ppf(alpha / 2, x, n_eff - x + 1))
+    high = 1.0 if p == 1.0 else float(_scipy_stats.beta.ppf(1 - alpha / 2, x + 1, n_eff - x))
+    return min(low, p), max(high, p)
+
+
+def clustered_proportion(
+    successes: Sequence[int],
+    trials: Sequence[int],
+    *,
+    confidence: float = 0.95,
+    method: IntervalMethod | str = IntervalMethod.WILSON,
+) -> Proportion:
+    r"""A pooled rate of trials that come in clusters, with an interval that counts the clusters.
+
+    Trials of one cluster (e.g. the games of one target draw at several
+    :math:`N`) are not independent; the pooled rate
+    :math:`\hat p = \sum_i y_i / \sum_i m_i` of :math:`C` clusters
+    (:math:`y_i` successes of :math:`m_i` trials) gets the interval of
+    ``method`` at the effective sample size of Korn & Graubard (Survey
+    Methodology 24, 1998):
+
+    .. math::
+        v = \frac{C}{C-1} \frac{\sum_i (y_i - \hat p\, m_i)^2}{n^2},\quad
+        n_{eff} = \min\Bigl(n, \frac{\hat p (1 - \hat p)}{v}\Bigr)
+        \Bigl(\frac{z_{\alpha/2}}{t_{\alpha/2,\,C-1}}\Bigr)^2
+
+    (:math:`n = \sum m_i`; :math:`v` the linearised variance of the ratio
+    estimator, so :math:`n / n_{eff}` is the design effect).  With
+    :math:`\hat p` = 0 or 1 the data hold no estimate of the correlation and
+    :math:`n_{eff} = C` (each cluster counts once) times the same factor; one
+    cluster gives :math:`n_{eff} = 1`.  Wilson's interval takes the real
+    :math:`n_{eff}`; Clopper-Pearson's the Beta quantiles at
+    :math:`x = \hat p\, n_{eff}`.  When every cluster holds one trial the
+    trials are independent and the result is :func:`proportion`'s, exactly.
+    Deterministic (no resampling).
+
+    Parameters
+    ----------
+    successes, trials : sequence of int
+        Per cluster, shape (C,): :math:`y_i` and :math:`m_i \ge 1`,
+        :math:`0 \le y_i \le m_i`.  Empty: no trials.
+    confidence : float
+        In (0, 1).
+    method : IntervalMethod or {"wilson", "clopper_pearson"}
+
+    Returns
+    -------
+    Proportion
+        With ``clusters`` = C and ``effective_trials`` = :math:`n_{eff}`
+        (both None when every cluster holds one trial).
+
+    Raises
+    ------
+    mpsensor.errors.InvalidArgumentError
+        Naming the bad argument.
+
+    Examples
+    --------
+    >>> p = clustered_proportion([11] * 299 + [5], [11] * 300)   # 6 failures in one draw
+    >>> p.successes, p.trials, p.clusters
+    (3294, 3300, 300)
+    >>> round(p.low, 4), round(p.high, 4), round(p.effective_trials, 1)
+    (0.9895, 0.9996, 300.9)
+    >>> clustered_proportion([1, 0, 1], [1, 1, 1]) == proportion(2, 3)
+    True
+    """
+    y, m = _clusters("successes", successes), _clusters("trials", trials)
+    if y.size != m.size:
+        fail("trials", f"must have one count per cluster, as successes ({y.size})", len(m))
+    if (m < 1).any():
+        fail("trials", "must be >= 1 in every cluster", trials)
+    if (y > m).any():
+        fail("successes", "must be <= the cluster's trials", successes)
+    confidence = _check_confidence(confidence)
+    method = check_choice("method", method, IntervalMethod)
+    x, n = int(y.sum()), int(m.sum())
+    check_int("trials", n, maximum=MAX_TRIALS)
+    if n == 0 or (m == 1).all():
+        return proportion(x, n, confidence=confidence, method=method)
+    rate = x / n
+    n_eff = _design_n_eff(y, m, confidence)
+    low, high = _interval_at(rate, n_eff, confidence, method)
+    return Proportion(x, n, rate, low, high, confidence, method, int(m.size), n_eff)
 
 
 @dataclass(frozen=True)

@@ -1,8 +1,12 @@
 r"""The claims of Theorem 4.1 and the data's verdict on each (:func:`verdicts`).
 
 A claim is checked on a scope of games (or of their targets); its verdict
-is the rate at which it holds with a 95 % Wilson interval
-(:func:`mpsensor.stats.proportion`) and up to five counterexamples.  The
+is the rate at which it holds with a 95 % Wilson interval and up to five
+counterexamples.  Games of one target draw (:func:`draw_of`: the same seed
+at several :math:`N`, or in several arms) are not independent, so the
+interval counts draws, not games (:func:`by_draw`,
+:func:`mpsensor.stats.clustered_proportion`); when every game is its own
+draw it is :func:`mpsensor.stats.proportion`'s, exactly.  The
 helpers here (:func:`game_within`, :func:`phase_outcome`, :data:`PHASES`)
 are the one definition of "within a bound" the report's tables share.
 """
@@ -13,7 +17,14 @@ from collections.abc import Callable, Iterable, Mapping, Sequence
 from typing import Any
 
 from mpsensor.sim.outcomes import TargetFate
-from mpsensor.stats import IntervalMethod, McNemarResult, Proportion, mcnemar_exact, proportion
+from mpsensor.stats import (
+    IntervalMethod,
+    McNemarResult,
+    Proportion,
+    clustered_proportion,
+    mcnemar_exact,
+    proportion,
+)
 from mpsensor.sweep.records import GameRecord, TargetRecord
 from mpsensor.sweep.results import ClaimVerdict, StepRow
 
@@ -21,6 +32,7 @@ __all__ = [
     "ALPHA",
     "PHASES",
     "SLACK",
+    "by_draw",
     "censor_factor",
     "censored_ratio",
     "count",
@@ -31,6 +43,7 @@ __all__ = [
     "largest",
     "paired_difference",
     "phase_outcome",
+    "rate_text",
     "ratio",
     "verdicts",
     "within_bound",
@@ -87,6 +100,38 @@ def draw_of(r: GameRecord) -> tuple:
         spread,
         r.target_interval,
     )
+
+
+def by_draw(units: Iterable[tuple[Any, bool]]) -> Proportion:
+    """The rate of ``(cluster, holds)`` pairs with its interval clustered by cluster.
+
+    Parameters
+    ----------
+    units : iterable of (hashable, bool)
+        Per game (or target): its draw (:func:`draw_of`; of a target, the
+        draw and the target's index) and whether the claim holds.
+
+    Returns
+    -------
+    Proportion
+        :func:`mpsensor.stats.clustered_proportion` over the draws: Wilson
+        at the design effect's effective sample size, with ``clusters`` the
+        number of draws; every draw once: :func:`mpsensor.stats.proportion`.
+    """
+    hits: dict[Any, int] = {}
+    sizes: dict[Any, int] = {}
+    for key, ok in units:
+        hits[key] = hits.get(key, 0) + bool(ok)
+        sizes[key] = sizes.get(key, 0) + 1
+    return clustered_proportion(list(hits.values()), [sizes[k] for k in hits])
+
+
+def rate_text(p: Proportion, what: str = "games", clusters: str = "draws") -> str:
+    """``"0.998 [0.99, 1] by 300 draws (3294/3300 games)"`` of a clustered
+    rate, ``p.text()`` of one on independent games."""
+    if p.clusters is None:
+        return p.text()
+    return f"{p.interval_text()} by {p.clusters} {clusters} ({p.successes}/{p.trials} {what})"
 
 
 def draws(games: Iterable[GameRecord]) -> int:
@@ -196,9 +241,11 @@ def phase_outcome(
 def _verdict_text(p: Proportion, what: str, detail: str = "") -> str:
     if p.trials == 0:
         return f"no {what} in scope"
+    clusters = "draws" if what == "games" else "drawn targets"
+    rate = rate_text(p, what, clusters)
     if p.successes == p.trials:
-        return f"holds in every {what[:-1]} ({p.text()})"
-    return f"fails in {p.trials - p.successes} of {p.trials} {what}{detail} (holds: {p.text()})"
+        return f"holds in every {what[:-1]} ({rate})"
+    return f"fails in {p.trials - p.successes} of {p.trials} {what}{detail} (holds: {rate})"
 
 
 def _claim(
@@ -208,7 +255,7 @@ def _claim(
     games: Sequence[GameRecord],
     test: Callable[[GameRecord], bool],
 ) -> ClaimVerdict:
-    p = count(games, test)
+    p = by_draw((draw_of(r), test(r)) for r in games)
     failed = [r for r in games if not test(r)]
     bad = [r.game_id for r in failed][:5]
     unended = sum(not r.terminated for r in failed)
@@ -238,18 +285,18 @@ def _phase_claim(
     claim: str, statement: str, scope: str, games: Sequence[GameRecord], phase: int, printed: bool
 ) -> ClaimVerdict:
     _, start, end, b_corr, b_print = PHASES[phase]
-    ok, bad, seen = [], [], set()
+    ok, bad = [], []
     for r in games:
         bound = getattr(r, b_print if printed else b_corr)
         for o in r.target_records():
             within, _ = phase_outcome(r, o, start, end, bound)
             if within is None:
                 continue
-            ok.append(within)
-            seen.add((draw_of(r), o.target))
+            ok.append(((draw_of(r), o.target), within))
             if not within and r.game_id not in bad:
                 bad.append(r.game_id)
-    p = proportion(sum(ok), len(ok))
+    p = by_draw(ok)
+    seen = {key for key, _ in ok}
     return ClaimVerdict(
         claim=claim,
         statement=statement,
@@ -405,7 +452,7 @@ def _phase_claims(ge: Sequence[GameRecord], scope: str, prefix: str) -> list[Cla
 def _below_n_min(lt: Sequence[GameRecord], scope_name: str, prefix: str) -> ClaimVerdict:
     """App. C: with N < N_min termination is not guaranteed (shown if a game did not end)."""
     not_ended = sum(not r.terminated for r in lt)
-    p = proportion(not_ended, len(lt))
+    p = by_draw((draw_of(r), not r.terminated) for r in lt)
     c = factor_text(lt)
     return ClaimVerdict(
         claim=prefix + "N < N_min not guaranteed",
@@ -416,7 +463,7 @@ def _below_n_min(lt: Sequence[GameRecord], scope_name: str, prefix: str) -> Clai
             "no games in scope"
             if not lt
             else (
-                f"shown: {not_ended} of {len(lt)} games not ended by {c} T_u ({p.text()})"
+                f"shown: {not_ended} of {len(lt)} games not ended by {c} T_u ({rate_text(p)})"
                 if not_ended
                 else f"not shown: every one of {len(lt)} games terminated "
                 "(a worst case may still not)"
