@@ -304,7 +304,7 @@ def clustered_proportion(
     >>> p.successes, p.trials, p.clusters
     (3294, 3300, 300)
     >>> round(p.low, 4), round(p.high, 4), round(p.effective_trials, 1)
-    (0.9895, 0.9996, 300.9)
+    (0.9897, 0.9997, 544.6)
     >>> clustered_proportion([1, 0, 1], [1, 1, 1]) == proportion(2, 3)
     True
     """

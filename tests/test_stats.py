@@ -16,11 +16,12 @@ import math
 import numpy as np
 import pytest
 from scipy import optimize
-from scipy.stats import binom, norm
+from scipy.stats import beta, binom, norm, t
 
 from mpsensor.errors import InvalidArgumentError
 from mpsensor.stats import (
     IntervalMethod,
+    clustered_proportion,
     mcnemar_exact,
     proportion,
     quantile_interval,
@@ -146,3 +147,97 @@ def test_quantile_interval_order_statistics():
         quantile_interval([1.0, math.nan])
     with pytest.raises(InvalidArgumentError):
         quantile_interval([1.0], q=1.0)
+
+
+# --- clustered_proportion: Korn & Graubard's design effect, worked by hand ---
+
+#: (z / t_{0.025, 9})^2 of 10 clusters: the degrees-of-freedom factor.
+DF10 = (Z / t.ppf(0.975, 9)) ** 2
+
+
+def _wilson_at(p, n):
+    """Wilson's ends at a real n (the closed form of the module docstring)."""
+    c = (p + Z * Z / (2 * n)) / (1 + Z * Z / n)
+    h = Z * math.sqrt(p * (1 - p) / n + Z * Z / (4 * n * n)) / (1 + Z * Z / n)
+    return c - h, c + h
+
+
+def test_clustered_19_of_20_in_10_clusters_by_hand():
+    # 9 clusters 2/2 and one 1/2: p = 0.95; sum (y - p m)^2 = 9 * 0.1^2 + 0.9^2 = 0.9;
+    # v = 10/9 * 0.9 / 400 = 0.0025; n_eff = p(1-p)/v = 0.0475 / 0.0025 = 19 (< n = 20)
+    r = clustered_proportion([1] + [2] * 9, [2] * 10)
+    assert (r.successes, r.trials, r.clusters, r.rate) == (19, 20, 10, 0.95)
+    assert r.effective_trials == pytest.approx(19 * DF10, rel=1e-12)
+    lo, hi = _wilson_at(0.95, 19 * DF10)
+    assert (r.low, r.high) == (pytest.approx(lo, rel=1e-12), pytest.approx(hi, rel=1e-12))
+    plain = proportion(19, 20)
+    assert r.low < plain.low and r.high > plain.high  # wider than on the 20 games
+
+
+def test_clustered_without_failures_counts_each_cluster_once():
+    # p = 1: no estimate of the correlation: n_eff = C; Wilson's low end n / (n + z^2)
+    r = clustered_proportion([11] * 10, [11] * 10)
+    assert r.effective_trials == pytest.approx(10 * DF10)
+    assert r.low == pytest.approx(10 * DF10 / (10 * DF10 + Z * Z)) and r.high == 1.0
+    r = clustered_proportion([0] * 10, [3] * 10, method="clopper_pearson")
+    assert r.low == 0.0 and r.high == pytest.approx(1 - 0.025 ** (1 / (10 * DF10)))
+
+
+def test_clustered_capped_at_the_trials():
+    # every cluster at the same rate: v = 0, so n_eff = n (capped), not infinite
+    r = clustered_proportion([1] * 10, [2] * 10)
+    assert r.effective_trials == pytest.approx(20 * DF10)
+    # one cluster: n_eff = 1, Wilson at n = 1
+    r = clustered_proportion([3], [4])
+    assert r.effective_trials == 1.0 and r.clusters == 1
+    assert (r.low, r.high) == pytest.approx(_wilson_at(0.75, 1.0))
+
+
+def test_clustered_perfectly_correlated_is_wilson_on_the_clusters():
+    # 10 clusters of 5, 3 all-fail and 7 all-succeed: deff = C/(C-1) * m, so
+    # n_eff = 50 / (5 * 10/9) = 9 clusters' worth (times the df factor)
+    r = clustered_proportion([5] * 7 + [0] * 3, [5] * 10)
+    assert r.effective_trials == pytest.approx(9 * DF10)
+
+
+def test_clustered_clopper_pearson_between_ends():
+    r = clustered_proportion([1] + [2] * 9, [2] * 10, method=IntervalMethod.CLOPPER_PEARSON)
+    n = 19 * DF10  # the Beta quantiles at x = p n_eff, n_eff real
+
+    assert r.low == pytest.approx(beta.ppf(0.025, 0.95 * n, 0.05 * n + 1))
+    assert r.high == pytest.approx(beta.ppf(0.975, 0.95 * n + 1, 0.05 * n))
+
+
+@pytest.mark.parametrize("x, n", [(0, 1), (0, 7), (3, 7), (7, 7), (291, 300)])
+@pytest.mark.parametrize("method", list(IntervalMethod))
+def test_clustered_of_single_trials_is_proportion_bit_for_bit(x, n, method):
+    r = clustered_proportion([1] * x + [0] * (n - x), [1] * n, method=method)
+    assert r == proportion(x, n, method=method) and r.clusters is None
+    assert r.to_dict() == proportion(x, n, method=method).to_dict()
+
+
+def test_clustered_text_and_dict():
+    r = clustered_proportion([1] + [2] * 9, [2] * 10)
+    assert r.text() == f"{r.interval_text()} (19/20 in 10 clusters)"
+    assert r.to_dict()["clusters"] == 10 and r.to_dict()["effective_trials"] == r.effective_trials
+    assert "clusters" not in proportion(1, 2).to_dict()
+    assert clustered_proportion([], []) == proportion(0, 0)
+
+
+@pytest.mark.parametrize(
+    "y, m, kw, match",
+    [
+        ([1, 2], [2], {}, "trials: must have one count per cluster"),
+        ([3], [2], {}, "successes: must be <= the cluster's trials"),
+        ([0], [0], {}, "trials: must be >= 1 in every cluster"),
+        ([-1], [2], {}, "successes: must be >= 0"),
+        ([1.5], [2], {}, "successes: must be an integer"),
+        (3, [2], {}, "successes: must be a sequence"),
+        ([1], [2], {"confidence": float("nan")}, "confidence"),
+        ([1], [2], {"confidence": 1.0}, "confidence: must be in"),
+        ([1], [2], {"method": "bootstrap"}, "method"),
+    ],
+)
+def test_clustered_rejects(y, m, kw, match):
+    with pytest.raises(InvalidArgumentError, match=match):
+        clustered_proportion(y, m, **kw)

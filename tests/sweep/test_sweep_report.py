@@ -19,7 +19,7 @@ from conftest import ROOT
 
 from mpsensor.cli import main
 from mpsensor.errors import InvalidArgumentError
-from mpsensor.stats import mcnemar_exact, proportion
+from mpsensor.stats import clustered_proportion, mcnemar_exact, proportion
 from mpsensor.sweep import (
     GAME_RECORD_FIELDS,
     SweepReport,
@@ -125,6 +125,11 @@ def _study():
     return out
 
 
+def _draws(hits, sizes):
+    """The clustered rate of draws with these (hits, games), as the report's."""
+    return clustered_proportion(hits, sizes)
+
+
 @pytest.fixture(scope="module")
 def study(tmp_path_factory):
     out = tmp_path_factory.mktemp("study")
@@ -135,36 +140,65 @@ def test_verdicts_on_the_in_scope_games(study):
     rep, _ = study
     assert rep.summary.games == 41 and rep.summary.errors == 1
     assert rep.summary.premise_games == 30 and rep.summary.min_games_per_cell == 10
+    # the games at N = 9 and 10 (and 8) of one seed met one target draw: the
+    # intervals are clustered by the 10 draws (2 or 3 games each), not by game
     v = rep.verdict("termination")  # in scope, N >= 9: 20 games, all end
-    assert v.holds == proportion(20, 20) and v.verdict.startswith("holds in every game")
-    assert rep.verdict("termination (App. C N_min)").holds == proportion(30, 30)
+    assert v.holds == _draws([2] * 10, [2] * 10) and v.holds.clusters == 10
+    assert v.verdict == "holds in every game (" + v.holds.interval_text() + (
+        " by 10 draws (20/20 games))"
+    )
+    assert rep.verdict("termination (App. C N_min)").holds == _draws([3] * 10, [3] * 10)
     v = rep.verdict("t_f <= T_u")  # seed 0 at N = 9 took 120 s > 100 s
-    assert v.holds == proportion(19, 20) and v.counterexamples == ("g-N9-s0-reflect",)
+    assert v.holds == _draws([1] + [2] * 9, [2] * 10) and v.counterexamples == ("g-N9-s0-reflect",)
+    assert "(holds: " + v.holds.interval_text() + " by 10 draws (19/20 games))" in v.verdict
     assert v.verdict.startswith("fails in 1 of 20 games: 0 not ended by 2 T_u, 1 ended late")
     assert v.k == 3 and v.effective_n == 10  # 20 games at N = 9, 10 hold 10 target draws
-    assert rep.verdict("t_f <= T_u printed").holds == proportion(18, 20)  # and 95 > 90
-    assert rep.verdict("t_f <= T_u after last entry").holds == proportion(19, 20)
-    assert rep.verdict("t_f <= T_l").holds == proportion(19, 20)
+    # and 95 > 90: seeds 0 (N = 9) and 1 (N = 10) fail
+    assert rep.verdict("t_f <= T_u printed").holds == _draws([1, 1] + [2] * 8, [2] * 10)
+    assert rep.verdict("t_f <= T_u after last entry").holds == _draws([1] + [2] * 9, [2] * 10)
+    assert rep.verdict("t_f <= T_l").holds == _draws([1] + [2] * 9, [2] * 10)
     # per target: detection 10 s <= 50; observation t_f - 20 <= 30 except 120 and 95 s;
     # capture 10 s <= 20 (corrected) but > 8 (printed)
-    assert rep.verdict("detect <= dT_d").holds == proportion(20, 20)
-    assert rep.verdict("observe <= dT_o").holds == proportion(18, 20)
-    assert rep.verdict("capture <= dT_c").holds == proportion(20, 20)
-    assert rep.verdict("capture <= dT_c printed").holds == proportion(0, 20)
+    # (one target a game: 10 drawn targets, 2 games each)
+    assert rep.verdict("detect <= dT_d").holds == _draws([2] * 10, [2] * 10)
+    v = rep.verdict("observe <= dT_o")
+    assert v.holds == _draws([1, 1] + [2] * 8, [2] * 10)
+    assert v.verdict.endswith(" by 10 drawn targets (18/20 targets))")
+    assert rep.verdict("capture <= dT_c").holds == _draws([2] * 10, [2] * 10)
+    assert rep.verdict("capture <= dT_c printed").holds == _draws([0] * 10, [2] * 10)
     v = rep.verdict("N < N_min not guaranteed")  # in scope, N = 8: every game ended
-    assert v.holds == proportion(0, 10) and v.verdict.startswith("not shown")
+    assert v.holds == proportion(0, 10) and v.verdict.startswith("not shown")  # 1 game a draw
     assert "App. C exception" in rep.verdict("step").verdict
     with pytest.raises(InvalidArgumentError):
         rep.verdict("nonsense")
+
+
+def test_one_game_a_draw_keeps_the_wilson_interval_bit_for_bit(tmp_path):
+    # without N = 10 every in-scope scope holds one game of each draw (N = 9; N = 8
+    # below N_min): the intervals and texts are those of proportion(), as before
+    rep = report([r for r in _study() if r["n_sensors"] != 10], tmp_path / "rep")
+    v = rep.verdict("termination")
+    assert v.holds == proportion(10, 10) and v.holds.clusters is None
+    assert v.verdict == f"holds in every game ({proportion(10, 10).text()})"
+    v = rep.verdict("t_f <= T_u")
+    assert v.holds == proportion(9, 10)
+    assert v.verdict == (
+        "fails in 1 of 10 games: 0 not ended by 2 T_u, 1 ended late "
+        f"(holds: {proportion(9, 10).text()})"
+    )
+    assert rep.verdict("observe <= dT_o").holds == proportion(9, 10)
+    assert rep.verdict("N < N_min not guaranteed").holds == proportion(0, 10)
+    assert rep.to_dict()["verdicts"][0]["holds"] == proportion(10, 10).to_dict()
 
 
 def test_verdicts_on_every_game(study):
     rep, _ = study
     by = {v.claim: v for v in rep.all_games_verdicts}
     v = by["all: N < N_min not guaranteed"]  # N = 7 and 8: the 10 games at N = 7 never end
-    assert v.holds == proportion(10, 20) and v.verdict.startswith("shown: 10 of 20")
+    assert v.holds == _draws([1] * 10, [2] * 10) and v.verdict.startswith("shown: 10 of 20")
+    assert v.verdict.endswith(" by 10 draws (10/20 games))")
     # N = 7's targets were seen once and never again in 200 s: beyond dT_d = 50 s
-    assert by["all: detect <= dT_d"].holds == proportion(20, 20)  # N >= 9 only
+    assert by["all: detect <= dT_d"].holds == _draws([2] * 10, [2] * 10)  # N >= 9 only
     phases = {(p.n_sensors, p.phase): p for p in rep.phases}
     assert phases[(7, "detect")].within == proportion(0, 10)
     assert phases[(9, "observe")].within == proportion(9, 10)
@@ -274,7 +308,9 @@ def test_load_records_is_a_dataframe_one_row_per_game(tmp_path):
     assert len(tt) == 40 and set(tt["fate"]) == {"captured", "inside"}
     assert tt.loc[tt["n_sensors"] == 9, "capture_duration"].max() == 10.0
     tt.to_parquet(tmp_path / "targets.parquet")
-    assert report(df, tmp_path / "rep").verdict("t_f <= T_u").holds == proportion(19, 20)
+    assert report(df, tmp_path / "rep").verdict("t_f <= T_u").holds == _draws(
+        [1] + [2] * 9, [2] * 10
+    )
 
 
 def test_gzip_records_load_like_the_plain_file(tmp_path):
