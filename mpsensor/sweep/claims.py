@@ -1,12 +1,13 @@
 r"""The claims of Theorem 4.1 and the data's verdict on each (:func:`verdicts`).
 
 A claim is checked on a scope of games (or of their targets); its verdict
-is the rate at which it holds with a 95 % Wilson interval and up to five
+is the rate at which it holds with a 95 % interval and up to five
 counterexamples.  Games of one target draw (:func:`draw_of`: the same seed
 at several :math:`N`, or in several arms) are not independent, so the
-interval counts draws, not games (:func:`by_draw`,
+interval counts draws, not games (:func:`by_draw`: Clopper-Pearson at the
+design effect's effective sample size,
 :func:`mpsensor.stats.clustered_proportion`); when every game is its own
-draw it is :func:`mpsensor.stats.proportion`'s, exactly.  The
+draw it is the Wilson interval of :func:`mpsensor.stats.proportion`, exactly.  The
 helpers here (:func:`game_within`, :func:`phase_outcome`, :data:`PHASES`)
 are the one definition of "within a bound" the report's tables share.
 """
@@ -30,6 +31,7 @@ from mpsensor.sweep.results import ClaimVerdict, StepRow
 
 __all__ = [
     "ALPHA",
+    "CLUSTERED_METHOD",
     "PHASES",
     "SLACK",
     "by_draw",
@@ -52,6 +54,14 @@ __all__ = [
 
 #: Relative slack of "t <= bound" (rounding of the recorded times).
 SLACK = 1e-9
+
+#: The interval of a rate whose games share draws (:func:`by_draw`):
+#: Clopper-Pearson at Korn & Graubard's effective sample size.  Chosen on
+#: ``benchmarks/cluster_coverage.py`` (36 cells of clustered Bernoulli data,
+#: 1,000 replicates each): its coverage at 95 % was >= 0.933 in every cell
+#: (Wilson at the same n_eff: down to 0.904, at 300 clusters of 11 with
+#: p = 0.998, the arms study's shape; a cluster bootstrap: down to 0.086).
+CLUSTERED_METHOD = IntervalMethod.CLOPPER_PEARSON
 
 #: Significance level of every test of the report (the step's and the arms'
 #: McNemar tests): a p-value below it is "significant", any other (0.0525
@@ -114,16 +124,21 @@ def by_draw(units: Iterable[tuple[Any, bool]]) -> Proportion:
     Returns
     -------
     Proportion
-        :func:`mpsensor.stats.clustered_proportion` over the draws: Wilson
-        at the design effect's effective sample size, with ``clusters`` the
-        number of draws; every draw once: :func:`mpsensor.stats.proportion`.
+        :func:`mpsensor.stats.clustered_proportion` over the draws
+        (:data:`CLUSTERED_METHOD` at the design effect's effective sample
+        size), with ``clusters`` the number of draws; when every draw holds
+        one unit, :func:`mpsensor.stats.proportion` (Wilson), exactly.
     """
     hits: dict[Any, int] = {}
     sizes: dict[Any, int] = {}
     for key, ok in units:
         hits[key] = hits.get(key, 0) + bool(ok)
         sizes[key] = sizes.get(key, 0) + 1
-    return clustered_proportion(list(hits.values()), [sizes[k] for k in hits])
+    if all(m == 1 for m in sizes.values()):  # independent: Wilson, as ever
+        return proportion(sum(hits.values()), len(sizes))
+    return clustered_proportion(
+        list(hits.values()), [sizes[k] for k in hits], method=CLUSTERED_METHOD
+    )
 
 
 def rate_text(p: Proportion, what: str = "games", clusters: str = "draws") -> str:

@@ -159,8 +159,9 @@ class ClaimVerdict(_Row):
     effective_n : int or None
         Distinct target draws in scope (of targets: distinct draws times
         target indices); the games of one draw at several :math:`N` are not
-        independent, so the interval of ``holds`` (on its ``trials``) is
-        optimistic when this is smaller.
+        independent, so when this is smaller than ``holds.trials`` the
+        interval of ``holds`` counts the draws
+        (:func:`mpsensor.sweep.claims.by_draw`).
     """
 
     _PROPORTIONS = ("holds",)

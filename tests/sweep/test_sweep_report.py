@@ -127,7 +127,7 @@ def _study():
 
 def _draws(hits, sizes):
     """The clustered rate of draws with these (hits, games), as the report's."""
-    return clustered_proportion(hits, sizes)
+    return clustered_proportion(hits, sizes, method="clopper_pearson")
 
 
 @pytest.fixture(scope="module")
