@@ -276,7 +276,10 @@ def clustered_proportion(
     :math:`n_{eff}`; Clopper-Pearson's the Beta quantiles at
     :math:`x = \hat p\, n_{eff}`.  When every cluster holds one trial the
     trials are independent and the result is :func:`proportion`'s, exactly.
-    Deterministic (no resampling).
+    Deterministic (no resampling).  With few clusters holding the rare
+    outcome the design effect is estimated from those few and the interval
+    can cover less than ``confidence`` (``benchmarks/cluster_coverage.py``:
+    0.86-0.93 at 95 % for :math:`p \ge 0.99` with correlated clusters).
 
     Parameters
     ----------

@@ -58,9 +58,12 @@ SLACK = 1e-9
 #: The interval of a rate whose games share draws (:func:`by_draw`):
 #: Clopper-Pearson at Korn & Graubard's effective sample size.  Chosen on
 #: ``benchmarks/cluster_coverage.py`` (36 cells of clustered Bernoulli data,
-#: 1,000 replicates each): its coverage at 95 % was >= 0.933 in every cell
-#: (Wilson at the same n_eff: down to 0.904, at 300 clusters of 11 with
-#: p = 0.998, the arms study's shape; a cluster bootstrap: down to 0.086).
+#: 1,000 replicates each): coverage at 95 % >= 0.933 in every cell (Wilson
+#: at the same n_eff: down to 0.904, at 300 clusters of 11 with p = 0.998,
+#: the arms study's shape; a cluster bootstrap: down to 0.086).  Not
+#: nominal for rare failures concentrated in few draws: 0.86-0.93 on the
+#: hold-out cells with p >= 0.99 (``--holdout``), where too few failing
+#: draws estimate the design effect (at the true one: 0.98-0.99).
 CLUSTERED_METHOD = IntervalMethod.CLOPPER_PEARSON
 
 #: Significance level of every test of the report (the step's and the arms'
