@@ -1,8 +1,13 @@
 r"""The claims of Theorem 4.1 and the data's verdict on each (:func:`verdicts`).
 
 A claim is checked on a scope of games (or of their targets); its verdict
-is the rate at which it holds with a 95 % Wilson interval
-(:func:`mpsensor.stats.proportion`) and up to five counterexamples.  The
+is the rate at which it holds with a 95 % interval and up to five
+counterexamples.  Games of one target draw (:func:`draw_of`: the same seed
+at several :math:`N`, or in several arms) are not independent, so the
+interval counts draws, not games (:func:`by_draw`: Clopper-Pearson at the
+design effect's effective sample size,
+:func:`mpsensor.stats.clustered_proportion`); when every game is its own
+draw it is the Wilson interval of :func:`mpsensor.stats.proportion`, exactly.  The
 helpers here (:func:`game_within`, :func:`phase_outcome`, :data:`PHASES`)
 are the one definition of "within a bound" the report's tables share.
 """
@@ -13,14 +18,23 @@ from collections.abc import Callable, Iterable, Mapping, Sequence
 from typing import Any
 
 from mpsensor.sim.outcomes import TargetFate
-from mpsensor.stats import IntervalMethod, McNemarResult, Proportion, mcnemar_exact, proportion
+from mpsensor.stats import (
+    IntervalMethod,
+    McNemarResult,
+    Proportion,
+    clustered_proportion,
+    mcnemar_exact,
+    proportion,
+)
 from mpsensor.sweep.records import GameRecord, TargetRecord
 from mpsensor.sweep.results import ClaimVerdict, StepRow
 
 __all__ = [
     "ALPHA",
+    "CLUSTERED_METHOD",
     "PHASES",
     "SLACK",
+    "by_draw",
     "censor_factor",
     "censored_ratio",
     "count",
@@ -31,6 +45,7 @@ __all__ = [
     "largest",
     "paired_difference",
     "phase_outcome",
+    "rate_text",
     "ratio",
     "verdicts",
     "within_bound",
@@ -39,6 +54,17 @@ __all__ = [
 
 #: Relative slack of "t <= bound" (rounding of the recorded times).
 SLACK = 1e-9
+
+#: The interval of a rate whose games share draws (:func:`by_draw`):
+#: Clopper-Pearson at Korn & Graubard's effective sample size.  Chosen on
+#: ``benchmarks/cluster_coverage.py`` (36 cells of clustered Bernoulli data,
+#: 1,000 replicates each): coverage at 95 % >= 0.933 in every cell (Wilson
+#: at the same n_eff: down to 0.904, at 300 clusters of 11 with p = 0.998,
+#: the arms study's shape; a cluster bootstrap: down to 0.086).  Not
+#: nominal for rare failures concentrated in few draws: 0.86-0.93 on the
+#: hold-out cells with p >= 0.99 (``--holdout``), where too few failing
+#: draws estimate the design effect (at the true one: 0.98-0.99).
+CLUSTERED_METHOD = IntervalMethod.CLOPPER_PEARSON
 
 #: Significance level of every test of the report (the step's and the arms'
 #: McNemar tests): a p-value below it is "significant", any other (0.0525
@@ -87,6 +113,43 @@ def draw_of(r: GameRecord) -> tuple:
         spread,
         r.target_interval,
     )
+
+
+def by_draw(units: Iterable[tuple[Any, bool]]) -> Proportion:
+    """The rate of ``(cluster, holds)`` pairs with its interval clustered by cluster.
+
+    Parameters
+    ----------
+    units : iterable of (hashable, bool)
+        Per game (or target): its draw (:func:`draw_of`; of a target, the
+        draw and the target's index) and whether the claim holds.
+
+    Returns
+    -------
+    Proportion
+        :func:`mpsensor.stats.clustered_proportion` over the draws
+        (:data:`CLUSTERED_METHOD` at the design effect's effective sample
+        size), with ``clusters`` the number of draws; when every draw holds
+        one unit, :func:`mpsensor.stats.proportion` (Wilson), exactly.
+    """
+    hits: dict[Any, int] = {}
+    sizes: dict[Any, int] = {}
+    for key, ok in units:
+        hits[key] = hits.get(key, 0) + bool(ok)
+        sizes[key] = sizes.get(key, 0) + 1
+    if all(m == 1 for m in sizes.values()):  # independent: Wilson, as ever
+        return proportion(sum(hits.values()), len(sizes))
+    return clustered_proportion(
+        list(hits.values()), [sizes[k] for k in hits], method=CLUSTERED_METHOD
+    )
+
+
+def rate_text(p: Proportion, what: str = "games", clusters: str = "draws") -> str:
+    """``"0.998 [0.99, 1] by 300 draws (3294/3300 games)"`` of a clustered
+    rate, ``p.text()`` of one on independent games."""
+    if p.clusters is None:
+        return p.text()
+    return f"{p.interval_text()} by {p.clusters} {clusters} ({p.successes}/{p.trials} {what})"
 
 
 def draws(games: Iterable[GameRecord]) -> int:
@@ -196,9 +259,11 @@ def phase_outcome(
 def _verdict_text(p: Proportion, what: str, detail: str = "") -> str:
     if p.trials == 0:
         return f"no {what} in scope"
+    clusters = "draws" if what == "games" else "drawn targets"
+    rate = rate_text(p, what, clusters)
     if p.successes == p.trials:
-        return f"holds in every {what[:-1]} ({p.text()})"
-    return f"fails in {p.trials - p.successes} of {p.trials} {what}{detail} (holds: {p.text()})"
+        return f"holds in every {what[:-1]} ({rate})"
+    return f"fails in {p.trials - p.successes} of {p.trials} {what}{detail} (holds: {rate})"
 
 
 def _claim(
@@ -208,7 +273,7 @@ def _claim(
     games: Sequence[GameRecord],
     test: Callable[[GameRecord], bool],
 ) -> ClaimVerdict:
-    p = count(games, test)
+    p = by_draw((draw_of(r), test(r)) for r in games)
     failed = [r for r in games if not test(r)]
     bad = [r.game_id for r in failed][:5]
     unended = sum(not r.terminated for r in failed)
@@ -238,18 +303,18 @@ def _phase_claim(
     claim: str, statement: str, scope: str, games: Sequence[GameRecord], phase: int, printed: bool
 ) -> ClaimVerdict:
     _, start, end, b_corr, b_print = PHASES[phase]
-    ok, bad, seen = [], [], set()
+    ok, bad = [], []
     for r in games:
         bound = getattr(r, b_print if printed else b_corr)
         for o in r.target_records():
             within, _ = phase_outcome(r, o, start, end, bound)
             if within is None:
                 continue
-            ok.append(within)
-            seen.add((draw_of(r), o.target))
+            ok.append(((draw_of(r), o.target), within))
             if not within and r.game_id not in bad:
                 bad.append(r.game_id)
-    p = proportion(sum(ok), len(ok))
+    p = by_draw(ok)
+    seen = {key for key, _ in ok}
     return ClaimVerdict(
         claim=claim,
         statement=statement,
@@ -405,7 +470,7 @@ def _phase_claims(ge: Sequence[GameRecord], scope: str, prefix: str) -> list[Cla
 def _below_n_min(lt: Sequence[GameRecord], scope_name: str, prefix: str) -> ClaimVerdict:
     """App. C: with N < N_min termination is not guaranteed (shown if a game did not end)."""
     not_ended = sum(not r.terminated for r in lt)
-    p = proportion(not_ended, len(lt))
+    p = by_draw((draw_of(r), not r.terminated) for r in lt)
     c = factor_text(lt)
     return ClaimVerdict(
         claim=prefix + "N < N_min not guaranteed",
@@ -416,7 +481,7 @@ def _below_n_min(lt: Sequence[GameRecord], scope_name: str, prefix: str) -> Clai
             "no games in scope"
             if not lt
             else (
-                f"shown: {not_ended} of {len(lt)} games not ended by {c} T_u ({p.text()})"
+                f"shown: {not_ended} of {len(lt)} games not ended by {c} T_u ({rate_text(p)})"
                 if not_ended
                 else f"not shown: every one of {len(lt)} games terminated "
                 "(a worst case may still not)"
