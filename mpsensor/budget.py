@@ -28,6 +28,7 @@ __all__ = [
     "ENV_VAR",
     "MAX_CROSSINGS",
     "MAX_CTARGET_PAIRS",
+    "MAX_DE_WORK",
     "MAX_INTERCEPTS",
     "MAX_MAP_CELLS",
     "MAX_PLACEMENT_PAIRS",
@@ -37,7 +38,9 @@ __all__ = [
     "TARGET_PAIRS_PER_UNIT",
     "TARGET_WEIGHT",
     "budget_factor",
+    "check_differential_evolution",
     "check_work",
+    "de_work",
     "step_work",
 ]
 
@@ -183,3 +186,72 @@ def check_work(name: str, value: Any, estimate: float, limit: float, what: str) 
             f"x {factor:g}; raise it with {ENV_VAR}=<factor>)",
             value,
         )
+
+
+#: Most work of a differential-evolution placement, in units of :func:`de_work`
+#: (a member evaluation of the exact objective and its constraint costs about
+#: ``intercepts x sqrt(N)`` units).  Measured (``/tmp`` script of session 30,
+#: quiet, 2 cores): 0.28-0.61 us a unit over 12 problems (N = 3-50, 400-1,600
+#: intercepts, with obstacles); the constant of the limit is the largest of 6
+#: of them (0.613 us, N = 50 and 400 intercepts), the other 6 all below it.  So
+#: the limit allows at most about 34 s; ``mpsensor place problems/scenario2.toml
+#: --method differential_evolution`` (scipy's default 200 generations x 150
+#: members, 5.4e7 units) took 16.7 s and is allowed, 1.02 times under it.
+MAX_DE_WORK = 55_000_000
+
+
+def de_work(n_sensors: int, intercepts: int, maxiter: int, population: int) -> float:
+    """Units of work of a differential evolution (:data:`MAX_DE_WORK`).
+
+    ``(maxiter + 1) x population x intercepts x sqrt(n_sensors)``: scipy
+    evaluates the initial population and then every member in each of at most
+    ``maxiter`` generations; one evaluation of the exact objective sweeps the
+    ``intercepts`` boundary points over the sensors (``sqrt(N)``: measured,
+    the cost grows more slowly than N).
+
+    Examples
+    --------
+    >>> de_work(5, 800, 200, 150) == 201 * 150 * 800 * math.sqrt(5)
+    True
+    """
+    return (maxiter + 1) * population * intercepts * math.sqrt(n_sensors)
+
+
+def check_differential_evolution(n_sensors: int, intercepts: int, options: dict[str, Any]) -> None:
+    """Refuse a differential evolution whose :func:`de_work` exceeds the budget.
+
+    Parameters
+    ----------
+    n_sensors : int
+        Sensors placed (2 N parameters).
+    intercepts : int
+        Boundary intercepts of the exact objective, ``4 side / boundary_step``.
+    options : dict
+        The keyword arguments of :func:`scipy.optimize.differential_evolution`
+        (``maxiter``, ``popsize``, ``init``; the defaults of mpsensor: 200, 15).
+
+    Raises
+    ------
+    InvalidArgumentError
+        One line naming ``maxiter``, the estimate, the limit and the ways out.
+    """
+    maxiter, popsize = options.get("maxiter", 200), options.get("popsize", 15)
+    init = options.get("init")
+    try:
+        if init is not None and not isinstance(init, str):
+            population = len(init)  # an array of members
+        else:
+            population = max(5, int(popsize) * 2 * n_sensors)  # scipy's rule
+        estimate = de_work(n_sensors, intercepts, int(maxiter), population)
+    except (TypeError, ValueError, OverflowError):
+        return  # not numbers: scipy says why
+    check_work(
+        "maxiter",
+        maxiter,
+        estimate,
+        MAX_DE_WORK,
+        f"units of differential-evolution work ((maxiter + 1) x {population:,} members x "
+        f"{intercepts:,} intercepts x sqrt({n_sensors}) sensors); ask for fewer generations "
+        "(place --maxiter, options maxiter), a smaller popsize, a coarser boundary_step "
+        "or another method",
+    )

@@ -18,7 +18,11 @@ Conventions shared by every subcommand:
   traceback of an error);
 - bad input prints one message naming the flag and the rule to stderr and
   exits with status 2, with no traceback (an unknown option also shows the
-  usage); an operating-system failure while running is one line and status 1;
+  usage), and so does work above the work budget (:mod:`mpsensor.budget`);
+  an operating-system failure while running is one line and status 1; a
+  command that ran to its end with a negative result (no feasible placement,
+  every game of a sweep failed, a replayed game that differs) says so in one
+  line and exits with status 3; Ctrl-C is one line and status 130;
 - every path is checked before any work starts (:func:`check_input_file`,
   :func:`check_output_path`: no folder where a file is written, no
   overwritten input, missing parents created only inside the working directory);
@@ -37,6 +41,7 @@ from __future__ import annotations
 
 from mpsensor.cli._common import (
     EXIT_FAILURE,
+    EXIT_NEGATIVE,
     EXIT_USAGE,
     PathKind,
     check_input_file,
@@ -48,6 +53,7 @@ from mpsensor.cli.parser import build_parser, main
 
 __all__ = [
     "EXIT_FAILURE",
+    "EXIT_NEGATIVE",
     "EXIT_USAGE",
     "PathKind",
     "build_parser",

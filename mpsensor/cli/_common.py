@@ -40,6 +40,7 @@ from mpsensor.errors import InvalidArgumentError, Problem
 __all__ = [
     "EXIT_FAILURE",
     "EXIT_INTERRUPTED",
+    "EXIT_NEGATIVE",
     "EXIT_USAGE",
     "MAX_DPI",
     "MAX_FOLDER_NAME",
@@ -68,6 +69,12 @@ __all__ = [
 EXIT_USAGE = 2
 #: Exit status of an operating-system failure while running (a full disk, ...).
 EXIT_FAILURE = 1
+#: Exit status of a command that ran to its end with a negative result, said in
+#: one line on stderr: no feasible placement (``place``: each method's status in
+#: the table says why), every game of a sweep failed (``sweep``), a replayed game
+#: differs from its record (``replay``).  A result, not a failure of the input
+#: (2) or of the operating system (1).
+EXIT_NEGATIVE = 3
 #: Exit status after Ctrl-C (128 + SIGINT, the shell's convention).
 EXIT_INTERRUPTED = 130
 

@@ -100,9 +100,28 @@ def main(argv: Sequence[str] | None = None) -> int:
     Returns
     -------
     int
-        0 on success, :data:`EXIT_USAGE` (2) for bad input, :data:`EXIT_FAILURE`
-        (1) when the operating system fails a write; argparse exits (2) on
-        an unknown option after showing the subcommand's usage.
+        The exit status, the same rule for every command:
+
+        - 0: the command ran and printed its result; a game that ended with
+          targets escaped (``run``, ``sweep``), a placement that is feasible
+          but not certified optimal (``place``, a warning) are results;
+        - 2 (:data:`EXIT_USAGE`): bad input, one line naming the flag or the
+          file's key, before any work; so is work above the work budget
+          (:mod:`mpsensor.budget`; the line names the value, the estimate, the
+          limit and ``MPSENSOR_WORK_BUDGET``); argparse also exits 2 on an
+          unknown option after showing the subcommand's usage;
+        - 3 (:data:`~mpsensor.cli.EXIT_NEGATIVE`): the command ran to its end and its result
+          is negative, said in one line on stderr after the results: ``place``
+          found no feasible placement (each method's status in the table says
+          why; ``--write-scenario`` is not written, ``--json`` and ``--plot``
+          are), ``sweep``: every game failed, ``replay``: a game differs from
+          its record;
+        - 1 (:data:`EXIT_FAILURE`): the operating system failed the command (a
+          full disk, a refused write, a closed pipe);
+        - 130 (:data:`EXIT_INTERRUPTED`): Ctrl-C, one line.
+
+        ``coverage``, ``bounds``, ``decompose`` and ``run`` have no negative
+        result: valid input gives 0.
     """
     parser = build_parser()
     args, extra = parser.parse_known_args(argv)

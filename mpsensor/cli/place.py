@@ -7,7 +7,9 @@ import time
 from pathlib import Path
 from typing import Any
 
-from mpsensor.cli._common import EXIT_FAILURE, PathKind, flag_names, log
+from mpsensor._validation import check_int
+from mpsensor.budget import check_differential_evolution
+from mpsensor.cli._common import EXIT_NEGATIVE, PathKind, flag_names, log
 from mpsensor.errors import InvalidArgumentError, Problem
 from mpsensor.scenario.settings import PlacementMethod
 
@@ -20,6 +22,7 @@ _PLACE_FLAGS = {
     "min_separation": "--separation",
     "rng": "--seed",
     "seed": "--seed",
+    "maxiter": "--maxiter",
 }
 
 
@@ -32,7 +35,7 @@ def run(args: argparse.Namespace) -> int:
     k = scenario.k_partial if args.k is None else args.k
     sep = _separation(args.separation, scenario)
     # after the file is checked: errors name the flag (a value taken from the file keeps its name)
-    given = {"k": args.k, "min_separation": args.separation}
+    given = {"k": args.k, "min_separation": args.separation, "maxiter": args.maxiter}
     names = {a: f for a, f in _PLACE_FLAGS.items() if given.get(a, True) is not None}
     with flag_names(names):
         if k > scenario.n_sensors:
@@ -41,6 +44,9 @@ def run(args: argparse.Namespace) -> int:
         methods = args.method or [str(scenario.game.placement or PlacementMethod.IPOPT.value)]
         if "all" in methods:
             methods = list(METHODS)
+        if PlacementMethod.DIFFERENTIAL_EVOLUTION.value in methods:  # before any method runs
+            intercepts = round(4 * problem.side / problem.boundary_step)
+            check_differential_evolution(problem.n_sensors, intercepts, _options(args))
         results = {m: _solve(problem, m, args) for m in methods}
     best_m = _print_results(args, scenario, problem, results, k, sep)
     if args.plot:
@@ -56,12 +62,20 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         write_json(args.json, {"scenario": scenario.name, "k": k, "results": results})
         log.info("wrote %s", args.json)
+    if best_m is None:  # a result, not a failure: the statuses above say why
+        skipped = "; --write-scenario not written" if args.write_scenario else ""
+        log.error("no feasible placement: the status of each method above says why%s", skipped)
+        return EXIT_NEGATIVE
     if args.write_scenario:
-        if best_m is None:
-            log.error("no feasible placement: --write-scenario not written")
-            return EXIT_FAILURE
         _write_placed(args.write_scenario, scenario, results[best_m], best_m, k)
     return 0
+
+
+def _options(args: argparse.Namespace) -> dict[str, Any]:
+    """The options of differential evolution (``--maxiter``); none for the others."""
+    if args.maxiter is None:
+        return {}
+    return {"maxiter": check_int("--maxiter", args.maxiter, minimum=0)}
 
 
 def _separation(text: str | None, scenario: Any) -> Any:
@@ -95,9 +109,11 @@ def _solve(problem: Any, method: str, args: argparse.Namespace) -> Any:
             if time.monotonic() - t0 >= 1.0:  # shown only after a second
                 bar.refresh()
 
+        de = method == PlacementMethod.DIFFERENTIAL_EVOLUTION.value
         return solve_placement(
             problem,
             method=method,
+            options=_options(args) if de else None,
             n_starts=args.starts,
             nlp=NLPSettings(constructive=not args.random_only),
             rng=args.seed,
@@ -220,6 +236,12 @@ def register(sub: Any, common: list[argparse.ArgumentParser]) -> None:
         "--separation",
         help="minimum separation in metres, or 'disjoint' (default: the scenario's [game] "
         "placement min_separation, else none)",
+    )
+    p.add_argument(
+        "--maxiter",
+        type=int,
+        help="generations of differential_evolution (default 200; the work budget bounds "
+        "them: see MPSENSOR_WORK_BUDGET)",
     )
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     p.add_path(

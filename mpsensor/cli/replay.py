@@ -6,7 +6,7 @@ import argparse
 import sys
 from typing import Any
 
-from mpsensor.cli._common import EXIT_FAILURE, PathKind, flag_names
+from mpsensor.cli._common import EXIT_NEGATIVE, PathKind, flag_names
 
 __all__ = ["register", "run"]
 
@@ -17,7 +17,7 @@ def _show(value: Any) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Replay the games (all, or a seeded sample); 0 when every one is identical, 1 otherwise."""
+    """Replay the games (all, or a seeded sample); 0 when every one is identical, 3 otherwise."""
     from mpsensor._validation import fail
     from mpsensor.sweep.files import read_record_dicts
     from mpsensor.sweep.replay import replay_record, sample_records
@@ -51,7 +51,7 @@ def run(args: argparse.Namespace) -> int:
             f"(first: {first.game_id}, field {first.field})",
             file=sys.stderr,
         )
-        return EXIT_FAILURE
+        return EXIT_NEGATIVE
     return 0
 
 
@@ -66,7 +66,7 @@ def register(sub: Any, common: list[argparse.ArgumentParser]) -> None:
             "parameters and compare each new record with the archived one field by field "
             "(floats exactly; wall_time and the provenance fields versions, "
             "mpsensor_version, commit, dirty, spec_hash not compared). Exit status 0 when "
-            "every game is identical, 1 when one differs (its first differing field is "
+            "every game is identical, 3 when one differs (its first differing field is "
             "printed), 2 on bad input."
         ),
         epilog="example: mpsensor replay tests/data/replay_records.jsonl --sample 10 --seed 1",

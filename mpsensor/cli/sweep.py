@@ -10,7 +10,7 @@ import time
 from typing import Any
 
 from mpsensor._validation import fail
-from mpsensor.cli._common import EXIT_FAILURE, EXIT_INTERRUPTED, PathKind, flag_names
+from mpsensor.cli._common import EXIT_INTERRUPTED, EXIT_NEGATIVE, PathKind, flag_names
 from mpsensor.errors import InvalidArgumentError
 
 log = logging.getLogger("mpsensor")
@@ -42,7 +42,7 @@ def _check_timeout(value: float) -> None:
 def run(args: argparse.Namespace) -> int:
     """Play every game of the spec (resuming ``--out``) and print a summary.
 
-    Exit status: 0; 1 when every game of the sweep failed; 130 after Ctrl-C
+    Exit status: 0; 3 when every game of the sweep failed; 130 after Ctrl-C
     (the records written so far are kept; the same command resumes).
     """
     from mpsensor.sweep import load_sweep_spec, run_sweep
@@ -98,7 +98,7 @@ def run(args: argparse.Namespace) -> int:
     print(f"records   {args.out}")
     if records and errors == len(records):
         print(f"mpsensor sweep: error: every game failed ({errors} of {errors})", file=sys.stderr)
-        return EXIT_FAILURE
+        return EXIT_NEGATIVE
     return 0
 
 

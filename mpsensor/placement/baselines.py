@@ -33,6 +33,7 @@ import numpy as np
 from scipy import optimize
 from scipy.spatial import cKDTree
 
+from mpsensor import budget
 from mpsensor.bounds import boundary_configuration, total_coverage_count
 from mpsensor.coverage import boundary_intercepts, coverage_cones, coverage_gain, track_coverage
 from mpsensor.geometry import halfplanes
@@ -337,6 +338,7 @@ def _differential_evolution(
         constraints.append(optimize.NonlinearConstraint(cons, 0.0, np.inf))
     kw = dict(maxiter=200, popsize=15, tol=1e-8, polish=False, seed=rng)
     kw.update(options)
+    budget.check_differential_evolution(n, round(4 * side / problem.boundary_step), kw)
     if progress is not None:
         user, generation = kw.get("callback"), [0]
 
