@@ -21,8 +21,13 @@ Outcomes counted: exit 0; exit 2 with a clean refusal (the last lines of
 stderr are ``mpsensor VERB: error: ...`` plus, for a scenario file, one
 indented line per problem; no traceback); exit 2 otherwise; a traceback
 (``Traceback`` on stderr, an exception escaping ``main``, or death by a
-signal); a hang; exit 1 (an operating-system error); and, across all of them,
-runs above 1 GB.  Usage::
+signal); a hang; exit 3 with one error line (a negative result: no feasible
+placement); exit 1 (an operating-system error); and, across all of them,
+runs above 1 GB.  Each case records its wall and CPU seconds and the load
+average when it ended: on a loaded machine a case can pass 60 s of wall time
+with far less CPU, so every hang is run again alone afterwards (one job, the
+same timeout) and the second outcome is recorded beside it (``hangs_alone``).
+Usage::
 
     nice python benchmarks/fuzz_campaign.py --runs 2000 --seed 2500 --jobs 2 \\
         --out benchmarks/results/fuzz_campaign.json
@@ -172,9 +177,11 @@ def classify(case: dict, status: int | None, err: str, hung: bool) -> str:
         return "traceback"  # killed by a signal of its own (SIGSEGV, SIGABRT)
     if status == 0:
         return "exit0"
+    lines = [line for line in err.splitlines() if line.strip()]
     if status == 2:
-        lines = [line for line in err.splitlines() if line.strip()]
         return "exit2_clean" if _clean_refusal(lines, case["verb"]) else "exit2_other"
+    if status == 3:  # a negative result (no feasible placement): one error line, last
+        return "exit3_negative" if _clean_refusal(lines, case["verb"]) else "exit3_other"
     return f"exit{status}"
 
 
@@ -182,10 +189,12 @@ def _status(raw: int) -> int:
     return -os.WTERMSIG(raw) if os.WIFSIGNALED(raw) else os.WEXITSTATUS(raw)
 
 
-def campaign(todo: list[dict], tmp: Path, jobs: int, timeout: float, as_cap: int) -> list[dict]:
+def campaign(
+    todo: list[dict], tmp: Path, jobs: int, timeout: float, as_cap: int, log_name: str = "cases"
+) -> list[dict]:
     """Run every case (``jobs`` at a time); each gains outcome, seconds, rss_mb, stderr
-    (and is appended to ``tmp/cases.jsonl`` as it ends, for a campaign cut short)."""
-    log = (tmp / "cases.jsonl").open("a", encoding="utf-8")
+    (and is appended to ``tmp/<log_name>.jsonl`` as it ends, for a campaign cut short)."""
+    log = (tmp / f"{log_name}.jsonl").open("a", encoding="utf-8")
     running: dict[int, tuple[dict, float, bool]] = {}
     queue = collections.deque(todo)
     done = []
@@ -209,7 +218,9 @@ def campaign(todo: list[dict], tmp: Path, jobs: int, timeout: float, as_cap: int
             del running[pid]
             case_dir = tmp / f"c{case['id']:05d}"
             err = (case_dir / "stderr").read_text(errors="replace")
+            cpu = usage.ru_utime + usage.ru_stime
             case.update(seconds=round(time.monotonic() - t0, 3), rss_mb=usage.ru_maxrss / 1024)
+            case.update(cpu_seconds=round(cpu, 3), load=round(os.getloadavg()[0], 2))
             case["status"] = _status(raw)
             case["outcome"] = classify(case, None if killed else case["status"], err, killed)
             case["stderr_tail"] = err[-400:]
@@ -234,7 +245,9 @@ def summary(done: list[dict]) -> dict:
         }
         for key in ("verb", "strategy")
     }
-    bad = [c for c in done if c["outcome"] not in ("exit0", "exit2_clean") or c["rss_mb"] > 1024]
+    clean = ("exit0", "exit2_clean", "exit3_negative")
+    bad = [c for c in done if c["outcome"] not in clean or c["rss_mb"] > 1024]
+    loads = [c.get("load", math.nan) for c in done]
     return {
         "runs": len(done),
         "counts": dict(counts),
@@ -242,10 +255,13 @@ def summary(done: list[dict]) -> dict:
         "max_rss_mb": max(c["rss_mb"] for c in done),
         "max_seconds": max(c["seconds"] for c in done),
         "total_seconds": round(sum(c["seconds"] for c in done), 1),
+        "max_cpu_seconds": max(c.get("cpu_seconds", math.nan) for c in done),
+        "load_at_case_end": {"median": float(np.median(loads)), "max": max(loads)},
         "by_verb": by["verb"],
         "by_strategy": by["strategy"],
         "not_clean": [
-            {k: c[k] for k in ("id", "name", "strategy", "argv", "outcome", "status", "seconds")}
+            {k: c.get(k) for k in ("id", "name", "strategy", "argv", "outcome", "status")}
+            | {k: c.get(k) for k in ("seconds", "cpu_seconds", "load")}
             | {"rss_mb": round(c["rss_mb"]), "stderr_tail": c["stderr_tail"]}
             for c in bad
         ],
@@ -266,7 +282,7 @@ def main() -> None:
     args = ap.parse_args()
     if args.from_jsonl:
         done = [json.loads(line) for line in args.from_jsonl.read_text().splitlines()]
-        report(args, done, math.nan)
+        report(args, done, math.nan, math.nan, [])
         return
     os.environ.setdefault("MPLBACKEND", "Agg")
     for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
@@ -279,11 +295,22 @@ def main() -> None:
     import mpsensor.sim  # noqa: F401
 
     t0 = time.monotonic()
+    load0 = os.getloadavg()[0]
     done = campaign(todo, tmp, args.jobs, args.timeout, int(args.as_cap_gb * GIB))
-    report(args, done, time.monotonic() - t0)
+    wall = time.monotonic() - t0
+    hangs = [c for c in done if c["outcome"] == "hang"]
+    alone = []
+    if hangs:  # each again, alone: load or work?
+        again = [{k: c[k] for k in ("id", "name", "strategy", "verb", "argv")} for c in hangs]
+        for c in again:
+            shutil.rmtree(tmp / f"c{c['id']:05d}" / "run", ignore_errors=True)
+        alone = campaign(again, tmp, 1, args.timeout, int(args.as_cap_gb * GIB), "alone")
+    report(args, done, wall, load0, alone)
 
 
-def report(args: argparse.Namespace, done: list[dict], wall: float) -> None:
+def report(
+    args: argparse.Namespace, done: list[dict], wall: float, load0: float, alone: list[dict]
+) -> None:
     """Write the JSON of a campaign and print its counts."""
     from mpsensor.sweep.provenance import git_state
 
@@ -297,11 +324,18 @@ def report(args: argparse.Namespace, done: list[dict], wall: float) -> None:
         "timeout_s": args.timeout,
         "as_cap_gb": args.as_cap_gb,
         "wall_s": round(wall, 1),
+        "load_at_start": round(load0, 2),
         "command": " ".join(["python", *sys.argv]),
     } | summary(done)
+    result["hangs_alone"] = [
+        {k: c.get(k) for k in ("id", "name", "outcome", "status", "seconds", "cpu_seconds")}
+        for c in alone
+    ]
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(result, indent=1, ensure_ascii=True) + "\n")
-    print(json.dumps({k: result[k] for k in ("runs", "counts", "above_1GB", "max_rss_mb")}))
+    keys = ("runs", "counts", "above_1GB", "max_rss_mb", "load_at_start", "load_at_case_end")
+    print(json.dumps({k: result[k] for k in keys}))
+    print("hangs run again alone:", json.dumps(result["hangs_alone"]))
     print(json.dumps(result["by_strategy"]))
     for c in result["not_clean"][:60]:
         tail = c["stderr_tail"].strip().splitlines()[-1:] or [""]

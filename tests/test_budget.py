@@ -250,3 +250,51 @@ def test_a_key_with_control_characters_is_printed_on_one_line():
     assert str(Problem("\n", 1, "unknown key")) == "\\n: unknown key, got 1"
     assert str(Problem("a\u202eb", 1, "r")).startswith("a\\u202eb: r")
     assert str(Problem("名前", 1, "r")).startswith("名前: r")  # printable text is kept
+
+
+def _de_problem(path: Path = SC2) -> PlacementProblem:
+    sc = load_scenario(path)
+    return PlacementProblem.from_scenario(sc, k=sc.k_partial)
+
+
+def test_differential_evolution_work_is_counted_independently():
+    # scenario2: 5 sensors, 4 x 10 / 0.05 = 800 intercepts; scipy's population 15 x 2 x 5
+    assert budget.de_work(5, 800, 200, 150) == pytest.approx(201 * 150 * 800 * 5**0.5)
+    budget.check_differential_evolution(5, 800, {})  # the defaults: 5.39e7 <= 5.5e7
+    text = _refused(
+        lambda: budget.check_differential_evolution(5, 800, {"maxiter": 250}),
+        "maxiter",
+        "units of differential-evolution work",
+    )
+    assert "(maxiter + 1) x 150 members x 800 intercepts x sqrt(5)" in text
+    assert "--maxiter" in text and "6.74e+07" in text  # 251 x 150 x 800 x sqrt 5
+    # an array of members counts its rows; popsize its multiple of 2 N (scipy's rule)
+    rows = [[0.0] * 10] * 1000
+    _refused(
+        lambda: budget.check_differential_evolution(5, 800, {"init": rows}), "maxiter", "1,000 m"
+    )
+    _refused(
+        lambda: budget.check_differential_evolution(5, 800, {"popsize": 20}), "maxiter", "200 m"
+    )
+
+
+def test_differential_evolution_of_large_toml_is_refused_before_any_member():
+    """N = 50 at scipy's defaults: no answer in 60 s in the campaign of session 29."""
+    from mpsensor.placement import solve_placement
+
+    problem = _de_problem(ROOT / "problems" / "large.toml")
+    run = lambda: solve_placement(problem, method="differential_evolution", rng=0)  # noqa: E731
+    text = _refused(run, "maxiter", "1,500 members x 400 intercepts x sqrt(50)")
+    assert "8.53e+08" in text
+
+
+def test_differential_evolution_with_a_raised_budget(monkeypatch):
+    monkeypatch.setenv(budget.ENV_VAR, "20")
+    budget.check_differential_evolution(50, 400, {})  # 8.5e8 <= 20 x 5.5e7
+    monkeypatch.setenv(budget.ENV_VAR, "10")
+    with pytest.raises(InvalidArgumentError, match=r"must be <= 5.5e\+08 .* x 10;"):
+        budget.check_differential_evolution(50, 400, {})
+
+
+def test_differential_evolution_options_that_are_not_numbers_are_left_to_scipy():
+    budget.check_differential_evolution(5, 800, {"maxiter": "x", "popsize": None})

@@ -145,11 +145,11 @@ def test_replay_cli_exit_0_when_identical(archive, tmp_path, capsys):
     assert "3 of 3 games: 3 identical, 0 different" in out
 
 
-def test_replay_cli_exit_1_names_the_game_and_field(archive, tmp_path, capsys):
+def test_replay_cli_exit_3_names_the_game_and_field(archive, tmp_path, capsys):
     bad = copy.deepcopy(archive[1])
     bad["end_time"] = 1.25
     path = _write(tmp_path / "r.jsonl", [archive[0], bad])
-    assert main(["replay", path]) == 1
+    assert main(["replay", path]) == 3  # a negative result (EXIT_NEGATIVE)
     captured = capsys.readouterr()
     line = next(x for x in captured.out.splitlines() if x.startswith("different"))
     assert bad["game_id"] in line and "end_time: archived 1.25, replayed" in line

@@ -102,7 +102,7 @@ def test_a_guarded_script_runs(tmp_path):
 # failures
 
 
-def test_failures_are_counted_and_all_failed_exits_1(tmp_path, capsys):
+def test_failures_are_counted_and_all_failed_exits_3(tmp_path, capsys):
     bad = SweepSpec(n_sensors=(9,), v_target=((0.1, 0.2),), v_pursuer_max=(0.15,), seeds=(0,))
     with pytest.warns(RuntimeWarning, match=r"^1 of 1 games failed .*InvalidArgumentError"):
         run_sweep(bad, executor="serial", out=tmp_path / "a.jsonl", progress=False)
@@ -110,7 +110,7 @@ def test_failures_are_counted_and_all_failed_exits_1(tmp_path, capsys):
     spec.write_text(SMOKE.read_text().replace("v_pursuer_max = 1.0", "v_pursuer_max = 0.15"))
     code = main(["sweep", str(spec), "--out", str(tmp_path / "b.jsonl"), "--workers", "1"])
     captured = capsys.readouterr()
-    assert code == 1 and "8 errors" in captured.out
+    assert code == 3 and "8 errors" in captured.out  # a negative result (EXIT_NEGATIVE)
     assert "every game failed (8 of 8)" in captured.err and "8 of 8 games failed" in captured.err
     assert "Traceback" not in captured.err
 
