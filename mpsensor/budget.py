@@ -34,13 +34,17 @@ __all__ = [
     "MAX_PLACEMENT_PAIRS",
     "MAX_SCAN_PAIRS",
     "MAX_STEP_WORK",
+    "DISK_CROSSING_WORK",
+    "SENSOR_PAIRS_PER_UNIT",
+    "SENSOR_WEIGHT",
     "STEP_OVERHEAD",
-    "TARGET_PAIRS_PER_UNIT",
+    "TARGET_PAIR_WEIGHT",
     "TARGET_WEIGHT",
     "budget_factor",
     "check_differential_evolution",
     "check_work",
     "de_work",
+    "disk_crossings",
     "step_work",
 ]
 
@@ -58,29 +62,59 @@ MAX_MAP_CELLS = 10_000
 #: 2,000,000 3.3 s and 597 MB; the largest of the tests 40,000 (5x below).
 MAX_INTERCEPTS = 200_000
 
-#: Work a step costs besides its agents, in units of :data:`MAX_STEP_WORK`.
-STEP_OVERHEAD = 100
+#: Work of a game step besides its agents, in units of :data:`MAX_STEP_WORK`
+#: (about 1 us of CPU each, :func:`step_work`).
+STEP_OVERHEAD = 700
 
-#: Work of a target in a step (its track, gating, association), in units.
-TARGET_WEIGHT = 40
+#: Work of a sensor in a step (its move, its plan), units.
+SENSOR_WEIGHT = 24
 
-#: Target pairs per unit of step work (association is quadratic in targets).
-TARGET_PAIRS_PER_UNIT = 8
+#: Sensor pairs per unit of step work (the network's pairwise checks).
+SENSOR_PAIRS_PER_UNIT = 9
+
+#: Work of a target in a step (its track, gating), units.
+TARGET_WEIGHT = 43
+
+#: Units of step work per target pair (association is quadratic in targets).
+TARGET_PAIR_WEIGHT = 1
+
+#: Units of work of one crossing of a sensing disk's rim by a target (a
+#: detection event: the tracker's update and the replanning it starts).
+DISK_CROSSING_WORK = 20_000
 
 
 def step_work(n_sensors: int, n_targets: int) -> int:
-    """Units of work of one game step (:data:`MAX_STEP_WORK`).
+    """Units of work of one game step (:data:`MAX_STEP_WORK`), about 1 us each.
 
-    ``STEP_OVERHEAD + n + TARGET_WEIGHT m + n m + m^2 / TARGET_PAIRS_PER_UNIT``
-    for ``n`` sensors and ``m`` targets; a unit is about 2 us.
+    ``STEP_OVERHEAD + SENSOR_WEIGHT n + n^2 / SENSOR_PAIRS_PER_UNIT +
+    TARGET_WEIGHT m + TARGET_PAIR_WEIGHT m^2`` for ``n`` sensors and ``m``
+    targets; the detection events are counted apart (:func:`disk_crossings`).
 
     Examples
     --------
-    >>> step_work(5, 2), step_work(50, 10), step_work(3, 1000)
-    (196, 1063, 168103)
+    >>> step_work(5, 2), step_work(50, 10), step_work(5, 1000)
+    (913, 2708, 1043823)
     """
     n, m = n_sensors, n_targets
-    return STEP_OVERHEAD + n + TARGET_WEIGHT * m + n * m + -(-(m * m) // TARGET_PAIRS_PER_UNIT)
+    pairs = -(-(n * n) // SENSOR_PAIRS_PER_UNIT)
+    return (
+        STEP_OVERHEAD + SENSOR_WEIGHT * n + pairs + TARGET_WEIGHT * m + TARGET_PAIR_WEIGHT * m * m
+    )
+
+
+def disk_crossings(speeds: Any, radii: Any, t_max: float, side: float) -> float:
+    """Expected crossings of the sensing disks' rims by the targets in a game.
+
+    A straight path of length ``l`` in a square of area ``A`` crosses a circle
+    of radius ``r`` inside it ``4 l r / A`` times on average (Cauchy-Crofton),
+    so ``sum(speeds) x t_max x 4 sum(radii) / side^2``.
+
+    Examples
+    --------
+    >>> disk_crossings([0.5, 0.5], [1.0] * 5, 10.0, 10.0)
+    2.0
+    """
+    return float(sum(speeds)) * t_max * 4.0 * float(sum(radii)) / side**2
 
 
 #: Most (intercept, sensor) pairs of a placement, ``4 side / boundary_step x N``:
@@ -90,15 +124,17 @@ def step_work(n_sensors: int, n_targets: int) -> int:
 #: times the largest of the tests (10,000), 5 times ``problems/large.toml`` (20,000).
 MAX_PLACEMENT_PAIRS = 100_000
 
-#: Most work of a game's steps: steps x :func:`step_work`.  Measured
-#: (wall time per step, ``dt = 0.05``): 0.39 ms for 5 sensors and 2 targets
-#: (196 units), 2.3 ms for 50 and 10 (``problems/large.toml``, 1,063 units;
-#: ``benchmarks/results/game.json``), 3.8 / 11.6 / 47 ms for 3 sensors and 10 /
-#: 100 / 300 targets (546 / 5,653 / 24,253 units): 2-7 us a unit.  The limit is
-#: about 3-4 minutes of wall time (long games show progress), 15.7 times
-#: ``problems/large.toml`` (6.37e6) and 3.7 times the largest game a test
-#: checks (``large.toml`` at ``t_max = 128,000`` s, 2.72e7).
-MAX_STEP_WORK = 100_000_000
+#: Most work of a game: steps x :func:`step_work` + :data:`DISK_CROSSING_WORK`
+#: x :func:`disk_crossings`, in units of about 1 us of CPU: 30 s.  A fit
+#: (session 30, CPU seconds of ``mpsensor run --no-figures``, the cost of a step
+#: from two horizons of the same game, 5 and 10 or 20 s): the 5 weights of
+#: :func:`step_work` from 5 crowds (5 sensors and 2, 30 or 300 targets; 100 or
+#: 300 mobile sensors and 2 targets), the crossing weight from 1 (100 sensors
+#: and 30 targets); checked on the others (``problems/large.toml`` predicted
+#: 2.71 ms a step against 2.63 measured, 16.6 s of CPU for the whole game).
+#: ``problems/large.toml`` (1.93e7 units) is the largest game of the package:
+#: 1.55 times under the limit; the other files in problems/ at least 60 times.
+MAX_STEP_WORK = 30_000_000
 
 #: Most (scan, sensor, target) looks of the scan model: scans x sensors x targets.
 #: Measured (``tests/data/good_minimal.toml``, 3 sensors and 1 target, ``t_max =

@@ -102,8 +102,9 @@ def test_tiny_dt_with_scans_and_false_alarms(tmp_path):
         scan_interval=1e-4,
         false_alarm_rate=33.0,
     )
-    text = _refused(lambda: simulate(sc, cfg), "game.dt", "units of step work")
-    assert f"{1_000_000 * budget.step_work(3, 1):.3g}" in text
+    text = _refused(lambda: simulate(sc, cfg), "game.dt", "units of game work")
+    assert f"implies {estimate_work(sc, cfg).game_work:.3g} units" in text
+    assert estimate_work(sc, cfg).step_work == 1_000_000 * budget.step_work(3, 1)
 
 
 def test_1000_targets(tmp_path):
@@ -113,16 +114,21 @@ def test_1000_targets(tmp_path):
     _refused(lambda: simulate(sc, cfg), "game.dt", "for 3 sensors and 1000 targets")
 
 
-def test_1000_mobile_sensors_one_target_is_within_the_budget(tmp_path):
+def test_1000_mobile_sensors_one_target_is_refused_100_allowed(tmp_path):
+    """500-1,000 mobile sensors: no answer in 60 s (the issue); 100 with 2 targets
+    took 2.4 s of CPU for 20 s of game (session 30)."""
     sc = _minimal(tmp_path)
-    sc = dataclasses.replace(sc, sensors=_copies(sc.sensors[1], 1000, "s"))
     cfg = GameConfig.from_scenario(sc)
     steps = math.ceil(cfg.t_max / cfg.dt)
-    # independent count: overhead 100, 1000 sensors, 40 for the target, 1000 pairs, 1
-    assert estimate_work(sc, cfg).step_work == steps * (100 + 1000 + 40 + 1000 + 1)
-    check_limits(sc, cfg)
-    many = dataclasses.replace(sc, targets=_copies(sc.targets[0], 1000, "t"))
-    _refused(lambda: check_limits(many, cfg), "game.dt", "1000 sensors and 1000 targets")
+    many = dataclasses.replace(sc, sensors=_copies(sc.sensors[1], 1000, "s"))
+    # independent count: overhead 700, 24 x 1000 sensors, 1000^2 / 9 pairs (rounded up),
+    # 43 for the target, 1 target pair; the events: speed x t_max x 4 sum(r) / side^2
+    work = estimate_work(many, cfg)
+    assert work.step_work == steps * (700 + 24_000 + 111_112 + 43 + 1)
+    r = many.sensors[0].radius
+    assert work.disk_crossings == pytest.approx(0.4 * cfg.t_max * 4 * 1000 * r / 100)
+    _refused(lambda: check_limits(many, cfg), "game.dt", "for 1000 sensors and 1 targets")
+    check_limits(dataclasses.replace(sc, sensors=_copies(sc.sensors[1], 100, "s")), cfg)
 
 
 @pytest.mark.parametrize("speed", [1e4, 1e6, 1e8])
@@ -205,7 +211,8 @@ def test_every_problem_file_sits_well_below_the_budget(path):
     sc = load_scenario(path)
     work = estimate_work(sc, GameConfig.from_scenario(sc))
     assert work.map_cells * 25 <= budget.MAX_MAP_CELLS
-    assert work.step_work * 15 <= budget.MAX_STEP_WORK  # large.toml: 15.7x
+    # large.toml: 2.06e7 of 3e7, 1.46x (its game takes 16.6 s of CPU); the others >= 19x
+    assert work.game_work * (1.4 if path.name == "large.toml" else 10) <= budget.MAX_STEP_WORK
     assert work.scan_pairs * 100 <= budget.MAX_SCAN_PAIRS
     assert work.crossings * 100 <= budget.MAX_CROSSINGS
     assert 4 * sc.side / sc.boundary_step * 100 <= budget.MAX_INTERCEPTS
@@ -298,3 +305,15 @@ def test_differential_evolution_with_a_raised_budget(monkeypatch):
 
 def test_differential_evolution_options_that_are_not_numbers_are_left_to_scipy():
     budget.check_differential_evolution(5, 800, {"maxiter": "x", "popsize": None})
+
+
+def test_the_campaign_crowd_of_1000_targets_is_refused():
+    """Session 29's campaign: 5 sensors and 1,000 targets for 20 s, allowed by the
+    budget then (6.8e7 of 1e8 units), no answer in 60 s; now 400 x 1,043,823 units."""
+    sc, cfg = _game(t_max=20.0)
+    crowd = dataclasses.replace(sc, targets=_copies(sc.targets[0], 1000, "t"))
+    text = _refused(lambda: simulate(crowd, cfg), "game.dt", "5 sensors and 1000 targets")
+    assert estimate_work(crowd, cfg).step_work == 400 * (700 + 120 + 3 + 43_000 + 1_000_000)
+    assert "expected detection events x 20,000" in text
+    ten = dataclasses.replace(sc, targets=_copies(sc.targets[0], 10, "t"))
+    check_limits(ten, cfg)  # 400 x 1,353 units + events

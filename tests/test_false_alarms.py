@@ -43,7 +43,8 @@ def test_large_scenario_at_the_limit_accepted_beyond_refused():
     assert text.endswith("got 0.0241")
 
 
-def test_hard_ceiling_whatever_the_scenario():
+def test_hard_ceiling_whatever_the_scenario(monkeypatch):
+    monkeypatch.setenv("MPSENSOR_WORK_BUDGET", "10")  # 128,000 s of large.toml: 2.7x the budget
     sc = load_scenario("problems/large.toml")
     # 1/64 x 50 sensors x 128,000 s = 100,000 exactly (25,601 x 60 states allow more)
     at = dataclasses.replace(sc.game, t_max=128_000.0, false_alarm_rate=1 / 64)

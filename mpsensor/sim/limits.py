@@ -94,6 +94,9 @@ class GameWork:
         Cells of the area map, ``ceil(side / map_cell)^2``.
     step_work : int
         Steps x :func:`mpsensor.budget.step_work` (sensors, targets).
+    disk_crossings : float
+        Expected crossings of the sensing disks' rims by the targets
+        (:func:`mpsensor.budget.disk_crossings`, each a detection event).
     scan_pairs : int
         Scans x sensors x targets (0 with the entry model).
     crossings : float
@@ -104,6 +107,12 @@ class GameWork:
     step_work: int
     scan_pairs: int
     crossings: float
+    disk_crossings: float = 0.0
+
+    @property
+    def game_work(self) -> float:
+        """Steps and detection events, units of :data:`mpsensor.budget.MAX_STEP_WORK`."""
+        return self.step_work + budget.DISK_CROSSING_WORK * self.disk_crossings
 
 
 def estimate_work(scenario: Scenario, config: GameConfig) -> GameWork:
@@ -126,8 +135,10 @@ def estimate_work(scenario: Scenario, config: GameConfig) -> GameWork:
     scans = 0
     if config.detection_model is DetectionModel.SCAN:
         scans = max(1, math.ceil(config.t_max / config.scan_interval - 1e-9)) * n * m
-    crossings = sum(t.speed for t in scenario.targets) * config.t_max / side
-    return GameWork(cells, n_steps * budget.step_work(n, m), scans, float(crossings))
+    speeds = [t.speed for t in scenario.targets]
+    crossings = sum(speeds) * config.t_max / side
+    rims = budget.disk_crossings(speeds, scenario.radii, config.t_max, side)
+    return GameWork(cells, n_steps * budget.step_work(n, m), scans, float(crossings), rims)
 
 
 def check_work(scenario: Scenario, config: GameConfig) -> None:
@@ -135,15 +146,26 @@ def check_work(scenario: Scenario, config: GameConfig) -> None:
     work = estimate_work(scenario, config)
     n, m = scenario.n_sensors, scenario.n_targets
     fastest = max(range(m), key=lambda j: scenario.targets[j].speed, default=0)
+    speed = (f"targets[{fastest}].speed", scenario.targets[fastest].speed if m else None)
+    # the value responsible for the game's work: dt, or the speeds when events dominate
+    events = budget.DISK_CROSSING_WORK * work.disk_crossings > work.step_work
     for name, value, estimate, limit, what in (
         ("game.map_cell", config.map_cell, work.map_cells, budget.MAX_MAP_CELLS, "map cells"),
         (
-            "game.dt",
-            config.dt,
-            work.step_work,
+            *speed,
+            work.crossings,
+            budget.MAX_CROSSINGS,
+            f"crossings of S by the {m} targets (sum of speed x t_max / side, t_max = "
+            f"{config.t_max:g} s; the fastest named)",
+        ),
+        (
+            *(speed if events else ("game.dt", config.dt)),
+            work.game_work,
             budget.MAX_STEP_WORK,
-            f"units of step work (t_max / dt x {budget.step_work(n, m):,} for {n} sensors "
-            f"and {m} targets)",
+            f"units of game work, ~1 us each (t_max / dt x {budget.step_work(n, m):,} for {n} "
+            f"sensors and {m} targets + {work.disk_crossings:.3g} expected detection events "
+            f"x {budget.DISK_CROSSING_WORK:,}, t_max = {config.t_max:g} s; fewer agents, a "
+            "shorter t_max or a longer dt)",
         ),
         (
             "game.scan_interval",
@@ -151,14 +173,6 @@ def check_work(scenario: Scenario, config: GameConfig) -> None:
             work.scan_pairs,
             budget.MAX_SCAN_PAIRS,
             f"looks (t_max / scan_interval x {n} sensors x {m} targets)",
-        ),
-        (
-            f"targets[{fastest}].speed",
-            scenario.targets[fastest].speed if m else None,
-            work.crossings,
-            budget.MAX_CROSSINGS,
-            f"crossings of S by the {m} targets (sum of speed x t_max / side, t_max = "
-            f"{config.t_max:g} s; the fastest named)",
         ),
     ):
         budget.check_work(name, value, estimate, limit, what)
