@@ -12,8 +12,13 @@ Each limit is a constant of this module times the *budget factor*, 1 by
 default.  A user who means it raises every limit at once with the
 environment variable :data:`ENV_VAR` (``MPSENSOR_WORK_BUDGET=10`` allows
 ten times the work; a positive finite number, read at every check).  The
-limits sit at least 100 times above every file in ``problems/`` and every
-game of the tests (``problems/README.md``, "Work budget").
+time-bound limits (:data:`MAX_STEP_WORK` for a game, :data:`MAX_DE_WORK` for
+differential evolution) are set so that what they allow takes at most about
+30 s of CPU on the reference machine (2 cores; a fit, stated at each); the
+files in ``problems/`` sit 19-29 times under the game limit except
+``problems/large.toml``, 1.46 times (it is a 16.6 s game), and the placement
+of ``problems/scenario2.toml`` by differential evolution with scipy's default
+generations 1.02 times (``problems/README.md``, "Work budget").
 """
 
 from __future__ import annotations
@@ -125,15 +130,19 @@ def disk_crossings(speeds: Any, radii: Any, t_max: float, side: float) -> float:
 MAX_PLACEMENT_PAIRS = 100_000
 
 #: Most work of a game: steps x :func:`step_work` + :data:`DISK_CROSSING_WORK`
-#: x :func:`disk_crossings`, in units of about 1 us of CPU: 30 s.  A fit
-#: (session 30, CPU seconds of ``mpsensor run --no-figures``, the cost of a step
-#: from two horizons of the same game, 5 and 10 or 20 s): the 5 weights of
-#: :func:`step_work` from 5 crowds (5 sensors and 2, 30 or 300 targets; 100 or
-#: 300 mobile sensors and 2 targets), the crossing weight from 1 (100 sensors
-#: and 30 targets); checked on the others (``problems/large.toml`` predicted
-#: 2.71 ms a step against 2.63 measured, 16.6 s of CPU for the whole game).
-#: ``problems/large.toml`` (1.93e7 units) is the largest game of the package:
-#: 1.55 times under the limit; the other files in problems/ at least 60 times.
+#: x :func:`disk_crossings`, in units of about 1 us of CPU: 30 s, half of 60.
+#: A fit (session 30; CPU seconds of ``mpsensor run --no-figures`` on crowds in
+#: Scenario 2's square without obstacles, the cost of a step from two horizons
+#: of the same game, 5 and 10 or 20 s): the 5 weights of :func:`step_work` from 5
+#: games (5 sensors and 2, 30 or 300 targets; 100 or 300 mobile sensors and 2
+#: targets), the crossing weight the largest residual per event of 13 games; an
+#: upper bound on all 13 (measured / estimated 0.27-1.0) and on 4 held-out
+#: games of another seed and sizes (70 sensors and 40 targets, 150 and 20, 10
+#: and 150, ``problems/large.toml``: 0.24-0.77).  ``problems/large.toml``
+#: (2.06e7 units; 16.6 s of CPU measured) is the largest game of the package,
+#: 1.46 times under the limit; the other files in problems/ 19-29 times.  The
+#: crowd of 5 sensors and 1,000 targets for 20 s of session 29's campaign (no
+#: answer in 60 s): 4.5e8 units, refused.
 MAX_STEP_WORK = 30_000_000
 
 #: Most (scan, sensor, target) looks of the scan model: scans x sensors x targets.
@@ -226,13 +235,16 @@ def check_work(name: str, value: Any, estimate: float, limit: float, what: str) 
 
 #: Most work of a differential-evolution placement, in units of :func:`de_work`
 #: (a member evaluation of the exact objective and its constraint costs about
-#: ``intercepts x sqrt(N)`` units).  Measured (``/tmp`` script of session 30,
-#: quiet, 2 cores): 0.28-0.61 us a unit over 12 problems (N = 3-50, 400-1,600
-#: intercepts, with obstacles); the constant of the limit is the largest of 6
-#: of them (0.613 us, N = 50 and 400 intercepts), the other 6 all below it.  So
-#: the limit allows at most about 34 s; ``mpsensor place problems/scenario2.toml
-#: --method differential_evolution`` (scipy's default 200 generations x 150
-#: members, 5.4e7 units) took 16.7 s and is allowed, 1.02 times under it.
+#: ``intercepts x sqrt(N)`` units).  A fit (session 30, in-process wall time of
+#: :func:`~mpsensor.placement.solve_placement` with a few generations): 0.28-0.61 us
+#: a unit over 12 problems (N = 3-50, 400-1,600 intercepts, with obstacles); the
+#: constant is the largest of 6 of them (0.613 us, N = 50 and 400 intercepts), the
+#: other 6 all below it.  So the limit allows about 34 s at most: at its edge,
+#: ``mpsensor place problems/large.toml --method differential_evolution
+#: --maxiter 11`` (5.1e7 units) took 14.2 s of CPU, and ``--maxiter 12`` is
+#: refused; ``mpsensor place problems/scenario2.toml --method
+#: differential_evolution`` (scipy's 200 generations x 150 members, 5.4e7 units)
+#: took 16.7 s and is allowed, 1.02 times under the limit.
 MAX_DE_WORK = 55_000_000
 
 
