@@ -205,7 +205,9 @@ def register(sub: Any, common: list[argparse.ArgumentParser]) -> None:
         description=(
             "Optimal initial placement (eq. 3.2): places the scenario's [[sensors]] (their "
             "number and radii come from the file) to maximize P_S^k, with a CasADi NLP or a "
-            "baseline; to place N sensors, give the file N [[sensors]] entries."
+            "baseline; to place N sensors, give the file N [[sensors]] entries. Exit status 3 "
+            "when no method finds a feasible placement (a negative result: the status column "
+            "says why); 2 for bad input, or differential evolution above the work budget."
         ),
         epilog=(
             "example: mpsensor place problems/scenario2.toml --method ipopt --method lloyd "

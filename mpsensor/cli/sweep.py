@@ -145,7 +145,8 @@ def register(sub: Any, common: list[argparse.ArgumentParser]) -> None:
         help="play a grid of random games, one JSON Lines record each",
         description=(
             "Play every game of a sweep spec (problems/README.md, 'Sweep spec files') on a "
-            "local process pool or a Dask cluster; resumes an interrupted run."
+            "local process pool or a Dask cluster; resumes an interrupted run. Exit status 3 "
+            "when every game failed (a negative result; some failed: 0, counted)."
         ),
         epilog=(
             "example: mpsensor sweep problems/sweeps/smoke.toml --out runs/smoke.jsonl --workers 2"
