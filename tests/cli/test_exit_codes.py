@@ -83,3 +83,12 @@ def test_differential_evolution_above_the_budget_is_refused_before_any_method(me
     assert len(err) == 1 and err[0].startswith("mpsensor place: error: maxiter: implies 8.53e+08")
     assert "--maxiter" in err[0] and "MPSENSOR_WORK_BUDGET" in err[0]
     assert captured.out == ""  # refused before any method ran
+
+
+def test_maxiter_above_the_budget_names_the_flag(capsys):
+    # scenario2: 301 x 150 members x 800 intercepts x sqrt(5) = 8.08e7 > 5.5e7
+    argv = ["place", str(SC2), "--method", "differential_evolution", "--maxiter", "300"]
+    assert main([*argv, "--quiet"]) == EXIT_USAGE
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("mpsensor place: error: --maxiter: implies 8.08e+07")
+    assert err[0].endswith("got 300")
