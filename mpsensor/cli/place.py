@@ -110,10 +110,11 @@ def _solve(problem: Any, method: str, args: argparse.Namespace) -> Any:
                 bar.refresh()
 
         de = method == PlacementMethod.DIFFERENTIAL_EVOLUTION.value
+        extra = {"options": _options(args)} if de and args.maxiter is not None else {}
         return solve_placement(
             problem,
             method=method,
-            options=_options(args) if de else None,
+            **extra,
             n_starts=args.starts,
             nlp=NLPSettings(constructive=not args.random_only),
             rng=args.seed,
