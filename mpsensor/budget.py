@@ -12,8 +12,13 @@ Each limit is a constant of this module times the *budget factor*, 1 by
 default.  A user who means it raises every limit at once with the
 environment variable :data:`ENV_VAR` (``MPSENSOR_WORK_BUDGET=10`` allows
 ten times the work; a positive finite number, read at every check).  The
-limits sit at least 100 times above every file in ``problems/`` and every
-game of the tests (``problems/README.md``, "Work budget").
+time-bound limits (:data:`MAX_STEP_WORK` for a game, :data:`MAX_DE_WORK` for
+differential evolution) are set so that what they allow takes at most about
+30 s of CPU on the reference machine (2 cores; a fit, stated at each); the
+files in ``problems/`` sit 19-29 times under the game limit except
+``problems/large.toml``, 1.46 times (it is a 16.6 s game), and the placement
+of ``problems/scenario2.toml`` by differential evolution with scipy's default
+generations 1.02 times (``problems/README.md``, "Work budget").
 """
 
 from __future__ import annotations
@@ -28,16 +33,23 @@ __all__ = [
     "ENV_VAR",
     "MAX_CROSSINGS",
     "MAX_CTARGET_PAIRS",
+    "MAX_DE_WORK",
     "MAX_INTERCEPTS",
     "MAX_MAP_CELLS",
     "MAX_PLACEMENT_PAIRS",
     "MAX_SCAN_PAIRS",
     "MAX_STEP_WORK",
+    "DISK_CROSSING_WORK",
+    "SENSOR_PAIRS_PER_UNIT",
+    "SENSOR_WEIGHT",
     "STEP_OVERHEAD",
-    "TARGET_PAIRS_PER_UNIT",
+    "TARGET_PAIR_WEIGHT",
     "TARGET_WEIGHT",
     "budget_factor",
+    "check_differential_evolution",
     "check_work",
+    "de_work",
+    "disk_crossings",
     "step_work",
 ]
 
@@ -55,29 +67,59 @@ MAX_MAP_CELLS = 10_000
 #: 2,000,000 3.3 s and 597 MB; the largest of the tests 40,000 (5x below).
 MAX_INTERCEPTS = 200_000
 
-#: Work a step costs besides its agents, in units of :data:`MAX_STEP_WORK`.
-STEP_OVERHEAD = 100
+#: Work of a game step besides its agents, in units of :data:`MAX_STEP_WORK`
+#: (about 1 us of CPU each, :func:`step_work`).
+STEP_OVERHEAD = 700
 
-#: Work of a target in a step (its track, gating, association), in units.
-TARGET_WEIGHT = 40
+#: Work of a sensor in a step (its move, its plan), units.
+SENSOR_WEIGHT = 24
 
-#: Target pairs per unit of step work (association is quadratic in targets).
-TARGET_PAIRS_PER_UNIT = 8
+#: Sensor pairs per unit of step work (the network's pairwise checks).
+SENSOR_PAIRS_PER_UNIT = 9
+
+#: Work of a target in a step (its track, gating), units.
+TARGET_WEIGHT = 43
+
+#: Units of step work per target pair (association is quadratic in targets).
+TARGET_PAIR_WEIGHT = 1
+
+#: Units of work of one crossing of a sensing disk's rim by a target (a
+#: detection event: the tracker's update and the replanning it starts).
+DISK_CROSSING_WORK = 20_000
 
 
 def step_work(n_sensors: int, n_targets: int) -> int:
-    """Units of work of one game step (:data:`MAX_STEP_WORK`).
+    """Units of work of one game step (:data:`MAX_STEP_WORK`), about 1 us each.
 
-    ``STEP_OVERHEAD + n + TARGET_WEIGHT m + n m + m^2 / TARGET_PAIRS_PER_UNIT``
-    for ``n`` sensors and ``m`` targets; a unit is about 2 us.
+    ``STEP_OVERHEAD + SENSOR_WEIGHT n + n^2 / SENSOR_PAIRS_PER_UNIT +
+    TARGET_WEIGHT m + TARGET_PAIR_WEIGHT m^2`` for ``n`` sensors and ``m``
+    targets; the detection events are counted apart (:func:`disk_crossings`).
 
     Examples
     --------
-    >>> step_work(5, 2), step_work(50, 10), step_work(3, 1000)
-    (196, 1063, 168103)
+    >>> step_work(5, 2), step_work(50, 10), step_work(5, 1000)
+    (913, 2708, 1043823)
     """
     n, m = n_sensors, n_targets
-    return STEP_OVERHEAD + n + TARGET_WEIGHT * m + n * m + -(-(m * m) // TARGET_PAIRS_PER_UNIT)
+    pairs = -(-(n * n) // SENSOR_PAIRS_PER_UNIT)
+    return (
+        STEP_OVERHEAD + SENSOR_WEIGHT * n + pairs + TARGET_WEIGHT * m + TARGET_PAIR_WEIGHT * m * m
+    )
+
+
+def disk_crossings(speeds: Any, radii: Any, t_max: float, side: float) -> float:
+    """Expected crossings of the sensing disks' rims by the targets in a game.
+
+    A straight path of length ``l`` in a square of area ``A`` crosses a circle
+    of radius ``r`` inside it ``4 l r / A`` times on average (Cauchy-Crofton),
+    so ``sum(speeds) x t_max x 4 sum(radii) / side^2``.
+
+    Examples
+    --------
+    >>> disk_crossings([0.5, 0.5], [1.0] * 5, 10.0, 10.0)
+    2.0
+    """
+    return float(sum(speeds)) * t_max * 4.0 * float(sum(radii)) / side**2
 
 
 #: Most (intercept, sensor) pairs of a placement, ``4 side / boundary_step x N``:
@@ -87,15 +129,21 @@ def step_work(n_sensors: int, n_targets: int) -> int:
 #: times the largest of the tests (10,000), 5 times ``problems/large.toml`` (20,000).
 MAX_PLACEMENT_PAIRS = 100_000
 
-#: Most work of a game's steps: steps x :func:`step_work`.  Measured
-#: (wall time per step, ``dt = 0.05``): 0.39 ms for 5 sensors and 2 targets
-#: (196 units), 2.3 ms for 50 and 10 (``problems/large.toml``, 1,063 units;
-#: ``benchmarks/results/game.json``), 3.8 / 11.6 / 47 ms for 3 sensors and 10 /
-#: 100 / 300 targets (546 / 5,653 / 24,253 units): 2-7 us a unit.  The limit is
-#: about 3-4 minutes of wall time (long games show progress), 15.7 times
-#: ``problems/large.toml`` (6.37e6) and 3.7 times the largest game a test
-#: checks (``large.toml`` at ``t_max = 128,000`` s, 2.72e7).
-MAX_STEP_WORK = 100_000_000
+#: Most work of a game: steps x :func:`step_work` + :data:`DISK_CROSSING_WORK`
+#: x :func:`disk_crossings`, in units of about 1 us of CPU: 30 s, half of 60.
+#: A fit (session 30; CPU seconds of ``mpsensor run --no-figures`` on crowds in
+#: Scenario 2's square without obstacles, the cost of a step from two horizons
+#: of the same game, 5 and 10 or 20 s): the 5 weights of :func:`step_work` from 5
+#: games (5 sensors and 2, 30 or 300 targets; 100 or 300 mobile sensors and 2
+#: targets), the crossing weight the largest residual per event of 13 games; an
+#: upper bound on all 13 (measured / estimated 0.27-1.0) and on 4 held-out
+#: games of another seed and sizes (70 sensors and 40 targets, 150 and 20, 10
+#: and 150, ``problems/large.toml``: 0.24-0.77).  ``problems/large.toml``
+#: (2.06e7 units; 16.6 s of CPU measured) is the largest game of the package,
+#: 1.46 times under the limit; the other files in problems/ 19-29 times.  The
+#: crowd of 5 sensors and 1,000 targets for 20 s of session 29's campaign (no
+#: answer in 60 s): 4.5e8 units, refused.
+MAX_STEP_WORK = 30_000_000
 
 #: Most (scan, sensor, target) looks of the scan model: scans x sensors x targets.
 #: Measured (``tests/data/good_minimal.toml``, 3 sensors and 1 target, ``t_max =
@@ -183,3 +231,75 @@ def check_work(name: str, value: Any, estimate: float, limit: float, what: str) 
             f"x {factor:g}; raise it with {ENV_VAR}=<factor>)",
             value,
         )
+
+
+#: Most work of a differential-evolution placement, in units of :func:`de_work`
+#: (a member evaluation of the exact objective and its constraint costs about
+#: ``intercepts x sqrt(N)`` units).  A fit (session 30, in-process wall time of
+#: :func:`~mpsensor.placement.solve_placement` with a few generations): 0.28-0.61 us
+#: a unit over 12 problems (N = 3-50, 400-1,600 intercepts, with obstacles); the
+#: constant is the largest of 6 of them (0.613 us, N = 50 and 400 intercepts), the
+#: other 6 all below it.  So the limit allows about 34 s at most: at its edge,
+#: ``mpsensor place problems/large.toml --method differential_evolution
+#: --maxiter 11`` (5.1e7 units) took 14.2 s of CPU, and ``--maxiter 12`` is
+#: refused; ``mpsensor place problems/scenario2.toml --method
+#: differential_evolution`` (scipy's 200 generations x 150 members, 5.4e7 units)
+#: took 16.7 s and is allowed, 1.02 times under the limit.
+MAX_DE_WORK = 55_000_000
+
+
+def de_work(n_sensors: int, intercepts: int, maxiter: int, population: int) -> float:
+    """Units of work of a differential evolution (:data:`MAX_DE_WORK`).
+
+    ``(maxiter + 1) x population x intercepts x sqrt(n_sensors)``: scipy
+    evaluates the initial population and then every member in each of at most
+    ``maxiter`` generations; one evaluation of the exact objective sweeps the
+    ``intercepts`` boundary points over the sensors (``sqrt(N)``: measured,
+    the cost grows more slowly than N).
+
+    Examples
+    --------
+    >>> de_work(5, 800, 200, 150) == 201 * 150 * 800 * math.sqrt(5)
+    True
+    """
+    return (maxiter + 1) * population * intercepts * math.sqrt(n_sensors)
+
+
+def check_differential_evolution(n_sensors: int, intercepts: int, options: dict[str, Any]) -> None:
+    """Refuse a differential evolution whose :func:`de_work` exceeds the budget.
+
+    Parameters
+    ----------
+    n_sensors : int
+        Sensors placed (2 N parameters).
+    intercepts : int
+        Boundary intercepts of the exact objective, ``4 side / boundary_step``.
+    options : dict
+        The keyword arguments of :func:`scipy.optimize.differential_evolution`
+        (``maxiter``, ``popsize``, ``init``; the defaults of mpsensor: 200, 15).
+
+    Raises
+    ------
+    InvalidArgumentError
+        One line naming ``maxiter``, the estimate, the limit and the ways out.
+    """
+    maxiter, popsize = options.get("maxiter", 200), options.get("popsize", 15)
+    init = options.get("init")
+    try:
+        if init is not None and not isinstance(init, str):
+            population = len(init)  # an array of members
+        else:
+            population = max(5, int(popsize) * 2 * n_sensors)  # scipy's rule
+        estimate = de_work(n_sensors, intercepts, int(maxiter), population)
+    except (TypeError, ValueError, OverflowError):
+        return  # not numbers: scipy says why
+    check_work(
+        "maxiter",
+        maxiter,
+        estimate,
+        MAX_DE_WORK,
+        f"units of differential-evolution work ((maxiter + 1) x {population:,} members x "
+        f"{intercepts:,} intercepts x sqrt({n_sensors}) sensors); ask for fewer generations "
+        "(place --maxiter, options maxiter), a smaller popsize, a coarser boundary_step "
+        "or another method",
+    )

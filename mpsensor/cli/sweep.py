@@ -10,7 +10,7 @@ import time
 from typing import Any
 
 from mpsensor._validation import fail
-from mpsensor.cli._common import EXIT_FAILURE, EXIT_INTERRUPTED, PathKind, flag_names
+from mpsensor.cli._common import EXIT_INTERRUPTED, EXIT_NEGATIVE, PathKind, flag_names
 from mpsensor.errors import InvalidArgumentError
 
 log = logging.getLogger("mpsensor")
@@ -42,7 +42,7 @@ def _check_timeout(value: float) -> None:
 def run(args: argparse.Namespace) -> int:
     """Play every game of the spec (resuming ``--out``) and print a summary.
 
-    Exit status: 0; 1 when every game of the sweep failed; 130 after Ctrl-C
+    Exit status: 0; 3 when every game of the sweep failed; 130 after Ctrl-C
     (the records written so far are kept; the same command resumes).
     """
     from mpsensor.sweep import load_sweep_spec, run_sweep
@@ -98,7 +98,7 @@ def run(args: argparse.Namespace) -> int:
     print(f"records   {args.out}")
     if records and errors == len(records):
         print(f"mpsensor sweep: error: every game failed ({errors} of {errors})", file=sys.stderr)
-        return EXIT_FAILURE
+        return EXIT_NEGATIVE
     return 0
 
 
@@ -145,7 +145,8 @@ def register(sub: Any, common: list[argparse.ArgumentParser]) -> None:
         help="play a grid of random games, one JSON Lines record each",
         description=(
             "Play every game of a sweep spec (problems/README.md, 'Sweep spec files') on a "
-            "local process pool or a Dask cluster; resumes an interrupted run."
+            "local process pool or a Dask cluster; resumes an interrupted run. Exit status 3 "
+            "when every game failed (a negative result; some failed: 0, counted)."
         ),
         epilog=(
             "example: mpsensor sweep problems/sweeps/smoke.toml --out runs/smoke.jsonl --workers 2"
