@@ -71,7 +71,8 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
-sys.path.insert(0, str(ROOT / "benchmarks"))  # _bench, also when imported as benchmarks.motion_study
+# _bench, also when the tests import this file as a module
+sys.path.insert(0, str(ROOT / "benchmarks"))
 
 from _bench import finish, provenance  # noqa: E402
 
