@@ -14,13 +14,17 @@ Starts
     A feasible start with :math:`P_S^k = 1` (the global maximum, to
     :data:`~mpsensor.placement.refine.GLOBAL_MAX`) ends the search at once;
     so does an outcome of :data:`EARLY_REFINE` or more, best so far, that
-    the local refinement takes to 1 within the mean time of a start.
+    the local refinement takes to 1 within a budget of evaluations about the
+    time of a start (:data:`EARLY_REFINE_EVALUATIONS`; counted, not timed).
 Continuation that keeps a good start
     A random start runs the whole smoothing schedule; a given or
-    constructive ("warm") start is only scored, and the best
-    :data:`EXPLOIT_STARTS` of all outcomes that are warm enter at the
-    sharpest stage only (a coarse surrogate flattens a good placement:
-    measured on N = 50, P_S^2 1.0 -> 0.44 at s = 1).  Every stage starts
+    constructive ("warm") start is only scored, and then every warm start
+    enters at the sharpest stage only (a coarse surrogate flattens a good
+    placement: measured on N = 50, P_S^2 1.0 -> 0.44 at s = 1).  Every warm
+    start, not the best few: a warm start's rank before that stage says
+    little about its rank after it (Scenario 1: the greedy start ranked
+    below the best two outcomes when scored and was the best once sharpened;
+    a sharp stage costs ~25 ms CPU on Scenario 2).  Every stage starts
     from the best point so far and is kept only if it raises the *exact*
     objective.
 Refinement
@@ -37,6 +41,7 @@ from __future__ import annotations
 import copy
 import dataclasses
 import functools
+import math
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
@@ -54,7 +59,7 @@ from mpsensor.status import SolverStats, Status
 __all__ = [
     "CONSTRUCTIVE_STARTS",
     "EARLY_REFINE",
-    "EXPLOIT_STARTS",
+    "EARLY_REFINE_EVALUATIONS",
     "REFINE_STARTS",
     "solve_nlp",
 ]
@@ -68,20 +73,24 @@ CONSTRUCTIVE_STARTS: tuple[PlacementMethod, ...] = (
     PlacementMethod.GREEDY,
 )
 
-#: The warm starts among the best outcomes of the exploration (random starts
-#: after their schedule, warm ones only scored) that get the sharpest stage.
-EXPLOIT_STARTS = 2
-
 #: Best distinct outcomes of the multistart refined on the exact objective.
 REFINE_STARTS = 2
 
 #: An NLP outcome with at least this exact P_S^k that is the best so far is
-#: refined at once (local search only, for at most the mean time of a start
-#: so far); if that reaches P_S^k = 1, the global maximum, the search ends.
-#: Measured on the paper's N = 50 case (seeds 0-2, 12 random starts):
-#: the local refinement took every outcome >= 0.9948 to 1 (0.3-1.6 s) and
-#: none below 0.9935 within 2 s.
+#: refined at once (local search only, within
+#: :data:`EARLY_REFINE_EVALUATIONS`); if that reaches P_S^k = 1, the global
+#: maximum, the search ends.  Measured on the paper's N = 50 case (seeds
+#: 0-2, 12 random starts): the local refinement took every outcome >= 0.9948
+#: to 1 (0.3-1.6 s) and none below 0.9935 within 2 s.
 EARLY_REFINE = 0.995
+
+#: The early refinement's budget: this many refinement evaluations
+#: (:attr:`~mpsensor.placement.refine.Refinement.evaluations`) per NLP
+#: iteration of the mean start so far, so about the time of a start (the
+#: budget was "the mean time of a start so far", which made a placement
+#: depend on the machine's load).  Counted, not timed: the same seed gives
+#: the same placement at any load.  CALIBRATION
+EARLY_REFINE_EVALUATIONS = 1.0
 
 
 @dataclass(frozen=True)
@@ -259,12 +268,12 @@ def _solve_start(
 
 
 def _refine_to_global(
-    problem: PlacementProblem, out: _StartOutcome, time_limit: float
+    problem: PlacementProblem, out: _StartOutcome, max_evaluations: int
 ) -> _StartOutcome:
     """The outcome refined on the exact objective (local search, at most
-    ``time_limit`` s) if that reaches the global maximum P_S^k = 1, else
-    ``out`` unchanged (see :data:`EARLY_REFINE`)."""
-    ref = refine_exact(problem, out.positions, global_moves=False, time_limit=time_limit)
+    ``max_evaluations`` evaluations) if that reaches the global maximum
+    P_S^k = 1, else ``out`` unchanged (see :data:`EARLY_REFINE`)."""
+    ref = refine_exact(problem, out.positions, global_moves=False, max_evaluations=max_evaluations)
     if ref.objective < GLOBAL_MAX or feasibility(problem, ref.positions) > 0:
         return out
     text = (
@@ -289,15 +298,14 @@ def _explore(
     outcomes: list[_StartOutcome] = []
     iterations = 0
     t_starts = 0.0  # time building the constructive starts
-    t_stages: list[float] = []  # time of each start that ran NLP stages
+    stage_iterations: list[int] = []  # NLP iterations of each start that ran stages
     for done in range(1, total):
         t = time.perf_counter()
         start = next(starts)
         t_starts += time.perf_counter() - t
-        t = time.perf_counter()
         out = _solve_start(problem, start, () if start.warm else schedule, get_nlp)
         if out.status is not None:
-            t_stages.append(time.perf_counter() - t)
+            stage_iterations.append(out.iterations)
         iterations += out.iterations
         if (
             out.status is not None
@@ -305,7 +313,8 @@ def _explore(
             and EARLY_REFINE <= out.key[1] < GLOBAL_MAX
             and all(out.key >= o.key for o in outcomes)
         ):
-            out = _refine_to_global(problem, out, float(np.mean(t_stages)))
+            budget = math.ceil(EARLY_REFINE_EVALUATIONS * max(np.mean(stage_iterations), 1.0))
+            out = _refine_to_global(problem, out, budget)
         outcomes.append(out)
         if progress is not None:
             progress(done, total)
@@ -320,12 +329,13 @@ def _exploit(
     schedule: tuple[float, ...],
     get_nlp: Callable[[float], _NLP],
 ) -> int:
-    """Exploit: the sharpest stage for the best warm starts (``outcomes``
-    sorted best first and updated in place); returns the iterations."""
+    """Exploit: the sharpest stage for every warm start, best scored first
+    (``outcomes`` sorted best first and updated in place; none if the best
+    is at the global maximum); returns the iterations."""
     iterations = 0
     outcomes.sort(key=lambda o: o.key, reverse=True)
     if not outcomes[0].global_max:
-        for i, out in enumerate(outcomes[:EXPLOIT_STARTS]):
+        for i, out in enumerate(outcomes):
             if out.status is None:  # a warm start, only scored so far
                 warm = _Start(out.label, out.positions, True)
                 outcomes[i] = _solve_start(problem, warm, schedule[-1:], get_nlp)

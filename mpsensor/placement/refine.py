@@ -53,7 +53,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mpsensor._validation import check_instance, check_points, check_positive, fail, is_number
+from mpsensor._validation import (
+    check_instance,
+    check_int,
+    check_points,
+    check_positive,
+    fail,
+    is_number,
+)
 from mpsensor.coverage import track_coverage
 from mpsensor.placement.baselines import CandidateGains, free_grid
 from mpsensor.placement.problem import (
@@ -154,6 +161,9 @@ class Refinement:
         one-sensor move of :data:`PATTERN_STEPS` in :data:`DIRECTIONS`.
     global_moves : int
         Accepted relocations and swaps.
+    evaluations : int
+        Work done, in evaluations (:class:`_Budget`): one per gradient step
+        tried, one per sensor visited by a compass sweep.
     """
 
     positions: np.ndarray
@@ -163,6 +173,29 @@ class Refinement:
     pattern_moves: int
     certified: bool
     global_moves: int = 0
+    evaluations: int = 0
+
+
+class _Budget:
+    """The limits of one refinement: a deadline (``time.perf_counter``, s) and
+    a number of evaluations (one per gradient step tried, one per sensor
+    visited by a compass sweep: each one batched exact evaluation).  The
+    evaluation count, unlike the clock, is the same at any machine load."""
+
+    def __init__(self, deadline: float, evaluations: float) -> None:
+        self.deadline = deadline
+        self.limit = evaluations
+        self.used = 0
+
+    def spend(self, n: int = 1) -> None:
+        """Count ``n`` evaluations done."""
+        self.used += n
+
+    def exhausted(self) -> bool:
+        """Either limit passed (the clock read only if a deadline is set)."""
+        if self.used >= self.limit:
+            return True
+        return self.deadline < math.inf and time.perf_counter() > self.deadline
 
 
 def _violation(problem: PlacementProblem, positions: np.ndarray) -> np.ndarray:
@@ -179,7 +212,7 @@ def _violations(problem: PlacementProblem, placements: np.ndarray) -> np.ndarray
 
 
 def _gradient_phase(
-    problem: PlacementProblem, x: np.ndarray, value: float, deadline: float
+    problem: PlacementProblem, x: np.ndarray, value: float, budget: _Budget
 ) -> tuple[np.ndarray, float, int]:
     """Projected gradient ascent on the exact objective (module docstring)."""
     cover = problem.coverage_problem
@@ -188,8 +221,9 @@ def _gradient_phase(
     steps = np.asarray(RAY_STEPS) * problem.side
     accepted = 0
     for _ in range(MAX_GRADIENT_STEPS):
-        if time.perf_counter() > deadline:
+        if budget.exhausted():
             break
+        budget.spend()
         _, g = cover.gradient(x)
         norm = np.linalg.norm(g, axis=1)
         if not np.any(norm > 0):
@@ -222,13 +256,14 @@ def _offsets(side: float, steps: tuple[float, ...]) -> np.ndarray:
 
 
 def _sweep(
-    problem: PlacementProblem, x: np.ndarray, offsets: np.ndarray, sensors
+    problem: PlacementProblem, x: np.ndarray, offsets: np.ndarray, sensors, budget: _Budget
 ) -> tuple[np.ndarray, list[int]]:
     """One compass sweep over ``sensors``: each takes its best feasible move if
     it gains more than :data:`MOVE_GAIN`.  Returns the placement and the
     sensors that moved."""
     tol = FEASIBILITY_TOL * problem.side
     moved = []
+    budget.spend(len(sensors))
     for i in sensors:
         cand = x[i] + offsets
         cand = cand[move_violation(problem, x, i, cand) <= tol]
@@ -257,7 +292,7 @@ def _local(
     problem: PlacementProblem,
     x: np.ndarray,
     value: float,
-    deadline: float,
+    budget: _Budget,
     certify: bool = True,
 ) -> tuple[np.ndarray, float, int, int, bool]:
     """Gradient phases and compass sweeps until a certifying sweep moves no
@@ -270,19 +305,19 @@ def _local(
     steps = moves = 0
     active = everyone
     for _ in range(MAX_SWEEPS):
-        if time.perf_counter() > deadline:
+        if budget.exhausted():
             break
-        x, value, n = _gradient_phase(problem, x, value, deadline)
+        x, value, n = _gradient_phase(problem, x, value, budget)
         steps += n
         if value >= GLOBAL_MAX:  # the global maximum: no move can raise it
             return x, value, steps, moves, True
-        x, moved = _sweep(problem, x, coarse, active)
+        x, moved = _sweep(problem, x, coarse, active, budget)
         if moved and (v := problem.objective(x)) >= GLOBAL_MAX:
             return x, v, steps, moves + len(moved), True
         if not moved and not certify:
             return x, problem.objective(x), steps, moves, False
         if not moved:  # the certifying sweep: every sensor, every step
-            x, moved = _sweep(problem, x, full, everyone)
+            x, moved = _sweep(problem, x, full, everyone, budget)
             if not moved:
                 return x, problem.objective(x), steps, moves, True
         moves += len(moved)
@@ -367,6 +402,7 @@ def refine_exact(
     *,
     global_moves: bool = True,
     time_limit: float = math.inf,
+    max_evaluations: int | None = None,
 ) -> Refinement:
     """Climb the exact :math:`P_S^k` from ``positions`` to a certified local maximum.
 
@@ -390,7 +426,13 @@ def refine_exact(
         Also try relocations and swaps.
     time_limit : float
         Seconds; the refinement stops after the phase that passes it
-        (``certified`` False).
+        (``certified`` False).  The result then depends on the machine's
+        speed and load: for a reproducible limit use ``max_evaluations``.
+    max_evaluations : int or None
+        Evaluations (one per gradient step tried, one per sensor visited by
+        a compass sweep; :attr:`Refinement.evaluations`); the refinement
+        stops after the phase that reaches it (``certified`` False).  The
+        same start and limit give the same placement at any machine load.
 
     Returns
     -------
@@ -403,21 +445,24 @@ def refine_exact(
         fail("global_moves", "must be True or False", global_moves)
     if not (is_number(time_limit) and time_limit == math.inf):
         time_limit = check_positive("time_limit", time_limit)
-    deadline = time.perf_counter() + time_limit
+    limit = math.inf
+    if max_evaluations is not None:
+        limit = check_int("max_evaluations", max_evaluations, minimum=1)
+    budget = _Budget(time.perf_counter() + time_limit, limit)
     value = start = problem.objective(x)
     if np.any(_violation(problem, x) > 0):
         return Refinement(x, start, start, 0, 0, False)
-    x, value, steps, moves, certified = _local(problem, x, value, deadline)
+    x, value, steps, moves, certified = _local(problem, x, value, budget)
     jumps = deep = 0
     if global_moves and certified and value < GLOBAL_MAX:  # (else the global maximum)
         grid = _relocation_grid(problem)
         for _ in range(MAX_GLOBAL_MOVES):
-            if time.perf_counter() > deadline:
+            if budget.exhausted():
                 break
             move = _global_move(problem, x, value, grid)
             if move is None and deep < MAX_DEEP_ROUNDS:
                 deep += 1
-                move = _deep_swap(problem, x, value, deadline)
+                move = _deep_swap(problem, x, value, budget)
                 if move is not None:  # already a certified local maximum
                     jumps += 1
                     x, value, n, m = move
@@ -427,15 +472,15 @@ def refine_exact(
                 break
             jumps += 1
             x, value, _ = move
-            x, value, n, m, certified = _local(problem, x, value, deadline)
+            x, value, n, m, certified = _local(problem, x, value, budget)
             steps, moves = steps + n, moves + m
             if not certified:
                 break
-    return Refinement(x, value, start, steps, moves, certified, jumps)
+    return Refinement(x, value, start, steps, moves, certified, jumps, budget.used)
 
 
 def _deep_swap(
-    problem: PlacementProblem, x: np.ndarray, value: float, deadline: float
+    problem: PlacementProblem, x: np.ndarray, value: float, budget: _Budget
 ) -> tuple[np.ndarray, float, int, int] | None:
     """Swaps of two sensors of different radii followed by the local search.
 
@@ -465,13 +510,13 @@ def _deep_swap(
     # screened value by < 1e-4)
     best, steps, moves = None, 0, 0
     for v, y in swaps[:DEEP_SWAPS]:
-        y, v, n, m, _ = _local(problem, y, v, deadline, certify=False)
+        y, v, n, m, _ = _local(problem, y, v, budget, certify=False)
         steps, moves = steps + n, moves + m
         if best is None or v > best[1]:
             best = (y, v)
     if best is None or best[1] <= value:
         return None
-    y, v, n, m, ok = _local(problem, best[0], best[1], deadline)
+    y, v, n, m, ok = _local(problem, best[0], best[1], budget)
     steps, moves = steps + n, moves + m
     if ok and v > value + GLOBAL_GAIN:
         return y, v, steps, moves
