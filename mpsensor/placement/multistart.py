@@ -89,8 +89,13 @@ EARLY_REFINE = 0.995
 #: iteration of the mean start so far, so about the time of a start (the
 #: budget was "the mean time of a start so far", which made a placement
 #: depend on the machine's load).  Counted, not timed: the same seed gives
-#: the same placement at any load.  CALIBRATION
-EARLY_REFINE_EVALUATIONS = 1.0
+#: the same placement at any load.  Measured (CPU time as the quiet wall
+#: time) on the paper's N = 50 case from random starts, the 7 early
+#: refinements of seeds 0 and 2-7: a start took 0.42-0.58 s CPU for 119-120
+#: NLP iterations, an evaluation 4.0-6.3 ms (11 ms in a refinement of 8),
+#: so the old budget allowed 0.60-1.01 evaluations per iteration (0.35 in
+#: that short one); median 0.75 (one value fitted to 7 observations).
+EARLY_REFINE_EVALUATIONS = 0.75
 
 
 @dataclass(frozen=True)

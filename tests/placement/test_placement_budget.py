@@ -67,7 +67,9 @@ def test_early_refinement_gives_the_same_placement_under_a_slow_clock(monkeypatc
     nlp = NLPSettings(constructive=False)
     real = solve_placement(problem, rng=2, nlp=nlp)
     assert real.stats.extra["starts"] == 1 and real.objective >= GLOBAL_MAX
+    assert "(the global maximum)" in real.message  # the early refinement's verdict
     _slow_clock(monkeypatch)
     slow = solve_placement(problem, rng=2, nlp=nlp)
     np.testing.assert_array_equal(slow.positions, real.positions)
     assert slow.stats.extra["start_labels"] == real.stats.extra["start_labels"]
+    assert slow.message == real.message
