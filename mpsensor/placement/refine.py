@@ -162,7 +162,7 @@ class Refinement:
     global_moves : int
         Accepted relocations and swaps.
     evaluations : int
-        Work done, in evaluations (:class:`_Budget`): one per gradient step
+        Work done, in evaluations: one per gradient step
         tried, one per sensor visited by a compass sweep.
     """
 
