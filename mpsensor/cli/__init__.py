@@ -41,6 +41,7 @@ from __future__ import annotations
 
 from mpsensor.cli._common import (
     EXIT_FAILURE,
+    EXIT_INTERRUPTED,
     EXIT_NEGATIVE,
     EXIT_USAGE,
     PathKind,
@@ -53,6 +54,7 @@ from mpsensor.cli.parser import build_parser, main
 
 __all__ = [
     "EXIT_FAILURE",
+    "EXIT_INTERRUPTED",
     "EXIT_NEGATIVE",
     "EXIT_USAGE",
     "PathKind",

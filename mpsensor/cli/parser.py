@@ -105,7 +105,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         - 0: the command ran and printed its result; a game that ended with
           targets escaped (``run``, ``sweep``), a placement that is feasible
           but not certified optimal (``place``, a warning) are results;
-        - 2 (:data:`EXIT_USAGE`): bad input, one line naming the flag or the
+        - 2 (:data:`~mpsensor.cli.EXIT_USAGE`): bad input, one line naming the flag or the
           file's key, before any work; so is work above the work budget
           (:mod:`mpsensor.budget`; the line names the value, the estimate, the
           limit and ``MPSENSOR_WORK_BUDGET``); argparse also exits 2 on an
@@ -116,9 +116,9 @@ def main(argv: Sequence[str] | None = None) -> int:
           why; ``--write-scenario`` is not written, ``--json`` and ``--plot``
           are), ``sweep``: every game failed, ``replay``: a game differs from
           its record;
-        - 1 (:data:`EXIT_FAILURE`): the operating system failed the command (a
+        - 1 (:data:`~mpsensor.cli.EXIT_FAILURE`): the operating system failed the command (a
           full disk, a refused write, a closed pipe);
-        - 130 (:data:`EXIT_INTERRUPTED`): Ctrl-C, one line.
+        - 130 (:data:`~mpsensor.cli.EXIT_INTERRUPTED`): Ctrl-C, one line.
 
         ``coverage``, ``bounds``, ``decompose`` and ``run`` have no negative
         result: valid input gives 0.
