@@ -12,9 +12,10 @@ from __future__ import annotations
 import numpy as np
 import shapely
 
+from mpsensor.channel.funnel import funnel, oriented_portals
 from mpsensor.decomposition import CellDecomposition
 
-__all__ = ["waypoints_through"]
+__all__ = ["funnel_waypoints", "waypoints_through"]
 
 
 def waypoints_through(
@@ -68,3 +69,34 @@ def _padded_free_space(dec: CellDecomposition):
 
 def _length(wps: np.ndarray) -> float:
     return float(np.sum(np.linalg.norm(np.diff(wps, axis=0), axis=1))) if len(wps) > 1 else 0.0
+
+
+def funnel_waypoints(
+    dec: CellDecomposition, cells: list[int], start: np.ndarray, goal: np.ndarray
+) -> np.ndarray:
+    """The shortest path from ``start`` to ``goal`` inside the channel ``cells``.
+
+    The funnel algorithm (:mod:`mpsensor.channel.funnel`) over the portals of
+    the channel: the polyline bends only at portal endpoints and lies in the
+    closed cells, so in :math:`\\mathcal C_{free}`; no free-space test.
+
+    Parameters
+    ----------
+    dec : CellDecomposition
+    cells : list of int
+        The channel, consecutive cells adjacent in ``dec.graph``.
+    start, goal : ndarray, shape (2,)
+        Points of the first and the last cell, metres.
+
+    Returns
+    -------
+    ndarray, shape (m, 2)
+        ``start``, the bends, ``goal`` (m >= 2).
+    """
+    g = dec.graph
+    portals = [g.edges[u, v]["portal"] for u, v in zip(cells, cells[1:], strict=False)]
+    sides = [g.nodes[u]["centroid"] for u in cells[:-1]]
+    tol = 1e-12 * max(1.0, dec.configuration_space.length)
+    return funnel(
+        np.asarray(start, float), np.asarray(goal, float), oriented_portals(portals, sides), tol
+    )
