@@ -10,7 +10,8 @@ import numpy as np
 
 from mpsensor._validation import as_float_array, check_instance, fail
 from mpsensor.channel.records import _ASTAR, ChannelResult, PlanIteration, PursuitPlan, _no_solution
-from mpsensor.channel.waypoints import _length, waypoints_through
+from mpsensor.channel.visibility import shortest_path
+from mpsensor.channel.waypoints import _length, funnel_waypoints, greedy_shortcut
 from mpsensor.decomposition import CellDecomposition
 from mpsensor.interception import intercept
 from mpsensor.scenario import Workspace
@@ -74,7 +75,10 @@ def plan_pursuit_path(
     cost = float(
         sum(dec.graph.edges[u, v]["distance"] for u, v in zip(cells, cells[1:], strict=False))
     )
-    wps = waypoints_through(dec, cells, start, goal)
+    wps = greedy_shortcut(dec, funnel_waypoints(dec, cells, start, goal))
+    best = shortest_path(dec, start, goal, _length(wps))
+    if best is not None:
+        wps = best
     return ChannelResult(
         cells,
         wps,

@@ -43,17 +43,38 @@ def waypoints_through(
     pts.append(np.asarray(goal, float))
     wps = np.array(pts)
     if shortcut and len(wps) > 2:
-        free = _padded_free_space(dec)
-        out = [wps[0]]
-        i = 0
-        while i < len(wps) - 1:
-            j = len(wps) - 1
-            while j > i + 1 and not free.covers(shapely.LineString([wps[i], wps[j]])):
-                j -= 1
-            out.append(wps[j])
-            i = j
-        wps = np.array(out)
+        wps = greedy_shortcut(dec, wps)
     return wps
+
+
+def greedy_shortcut(dec: CellDecomposition, wps: np.ndarray) -> np.ndarray:
+    """Drop waypoints greedily: from each kept one, jump to the farthest later
+    waypoint it sees within :math:`\\mathcal C_{free}` (padded by
+    ``1e-9 max(1, perimeter)``).
+
+    Parameters
+    ----------
+    dec : CellDecomposition
+    wps : ndarray, shape (m, 2)
+        A polyline in :math:`\\mathcal C_{free}`, metres.
+
+    Returns
+    -------
+    ndarray, shape (k, 2)
+        A sub-sequence of ``wps`` with the same ends (k <= m).
+    """
+    if len(wps) <= 2:
+        return wps
+    free = _padded_free_space(dec)
+    out = [wps[0]]
+    i = 0
+    while i < len(wps) - 1:
+        j = len(wps) - 1
+        while j > i + 1 and not free.covers(shapely.LineString([wps[i], wps[j]])):
+            j -= 1
+        out.append(wps[j])
+        i = j
+    return np.array(out)
 
 
 def _padded_free_space(dec: CellDecomposition):
