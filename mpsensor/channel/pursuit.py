@@ -7,11 +7,18 @@ from typing import Any
 
 import networkx as nx
 import numpy as np
+import shapely
 
 from mpsensor._validation import as_float_array, check_instance, fail
 from mpsensor.channel.records import _ASTAR, ChannelResult, PlanIteration, PursuitPlan, _no_solution
 from mpsensor.channel.visibility import shortest_path
-from mpsensor.channel.waypoints import _length, funnel_waypoints, greedy_shortcut
+from mpsensor.channel.waypoints import (
+    _length,
+    _padded_free_space,
+    funnel_waypoints,
+    greedy_shortcut,
+    waypoints_through,
+)
 from mpsensor.decomposition import CellDecomposition
 from mpsensor.interception import intercept
 from mpsensor.scenario import Workspace
@@ -41,12 +48,29 @@ def plan_pursuit_path(
     dec: CellDecomposition,
     start: np.ndarray,
     goal: np.ndarray,
+    *,
+    exact: bool = False,
 ) -> ChannelResult:
     """Obstacle-free shortest channel from ``start`` to ``goal`` (sec. 3.3, 3.17).
 
     A* on the centroid distances (3.17) with the straight-line heuristic,
     from the cell of ``start`` to the cell of ``goal``; waypoints through the
     portals, shortcut inside :math:`\\mathcal C_{free}`.
+
+    Parameters
+    ----------
+    dec : CellDecomposition
+    start, goal : array_like, shape (2,)
+        Points of :math:`\\mathcal C_{free}`, metres.
+    exact : bool
+        Instead of the portal midpoints: the shortest path inside the
+        channel (funnel), shortcut, then, bounded by its length, the
+        shortest path in :math:`\\mathcal C_{free}` (visibility graph,
+        :mod:`mpsensor.channel.visibility`), kept when it lies in
+        :math:`\\mathcal C_{free}`; it does not depend on how the free
+        space is cut.  Off by default: it touches obstacle corners (no
+        clearance), which the cell-corridor MPC cannot always follow.
+        ``cells`` stays the A* channel.
 
     Returns
     -------
@@ -75,10 +99,15 @@ def plan_pursuit_path(
     cost = float(
         sum(dec.graph.edges[u, v]["distance"] for u, v in zip(cells, cells[1:], strict=False))
     )
-    wps = greedy_shortcut(dec, funnel_waypoints(dec, cells, start, goal))
-    best = shortest_path(dec, start, goal, _length(wps))
-    if best is not None:
-        wps = best
+    if exact:
+        wps = greedy_shortcut(dec, funnel_waypoints(dec, cells, start, goal))
+        best = shortest_path(dec, start, goal, _length(wps))
+        # kept if inside C_free: shrinking the C-obstacles opens a hair's gap
+        # where one touches another or the boundary of C
+        if best is not None and _padded_free_space(dec).covers(shapely.LineString(best)):
+            wps = best
+    else:
+        wps = waypoints_through(dec, cells, start, goal)
     return ChannelResult(
         cells,
         wps,

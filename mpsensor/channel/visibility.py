@@ -45,7 +45,7 @@ def _vertices(dec: CellDecomposition):
         else:
             v = prv = nxt = np.zeros((0, 2))
         inside = shapely.covers(dec.configuration_space, shapely.points(v)) if len(v) else []
-        eps = 1e-9 * max(1.0, dec.configuration_space.length)
+        eps = 1e-12 * max(1.0, dec.configuration_space.length)  # << the 1e-9 padding
         shrunk = shapely.buffer(np.asarray(dec.c_obstacles, dtype=object), -eps, join_style="mitre")
         cached = (v[inside], prv[inside], nxt[inside], shapely.STRtree(shrunk))
         object.__setattr__(dec, "_visibility", cached)

@@ -1,0 +1,57 @@
+"""The funnel (shortest path inside a channel) and the exact pursuit path."""
+
+from __future__ import annotations
+
+import networkx as nx
+import numpy as np
+import pytest
+import shapely
+
+from mpsensor.channel import plan_pursuit_path
+from mpsensor.channel.waypoints import _length, funnel_waypoints
+from mpsensor.decomposition import decompose
+from mpsensor.scenario import Obstacle, Workspace
+
+WS = Workspace(10.0, [Obstacle([[4.0, 1.0], [6.0, 1.0], [6.0, 9.0], [4.0, 9.0]])])
+
+
+def _in_free(dec, wps):
+    # the package's padding (1e-9 perimeter): the cells' vertices carry the
+    # decomposition's 1e-9 L rounding, and the funnel bends at them
+    pad = 1e-9 * dec.configuration_space.length
+    return dec.free_space.buffer(pad).covers(shapely.LineString(wps))
+
+
+@pytest.mark.parametrize("method", ["slab", "sweep"])
+def test_funnel_over_the_wall_bends_at_its_two_corners(method):
+    dec = decompose(WS, None, 1.0, method=method)
+    a, b = np.array([2.0, 8.0]), np.array([8.0, 8.0])
+    cells = nx.shortest_path(dec.graph, *(int(c) for c in dec.locate(np.array([a, b]))))
+    wps = funnel_waypoints(dec, cells, a, b)
+    # the fewest-cells channel goes over or under the wall: its two corners
+    y = 9.0 if wps[1, 1] > 5.0 else 1.0
+    np.testing.assert_allclose(wps[1:3], [[4.0, y], [6.0, y]], atol=1e-8)
+    assert _length(wps) == pytest.approx(2 * np.hypot(2.0, y - 8.0) + 2.0, rel=1e-8)
+    assert _in_free(dec, wps)
+
+
+def test_funnel_is_the_straight_line_when_the_channel_allows_it():
+    dec = decompose(Workspace(10.0), None, 1.0, [[[0.0, 5.0], [10.0, 5.0]]])
+    a, b = np.array([1.0, 1.0]), np.array([9.0, 9.0])
+    c0, cf = (int(c) for c in dec.locate(np.array([a, b])))
+    wps = funnel_waypoints(dec, nx.shortest_path(dec.graph, c0, cf), a, b)
+    np.testing.assert_allclose(wps, [a, b])
+
+
+def test_exact_path_is_the_closed_form_and_no_longer_than_the_default():
+    # around the 2 x 8 wall from (2, 5) to (8, 5): over a corner pair, length
+    # 2 * hypot(2, 4) + 2 (independent of the cells; the cells carry 1e-9 rounding)
+    lengths = []
+    for method in ("slab", "sweep"):
+        dec = decompose(WS, None, 1.0, method=method)
+        ex = plan_pursuit_path(dec, [2.0, 5.0], [8.0, 5.0], exact=True)
+        old = plan_pursuit_path(dec, [2.0, 5.0], [8.0, 5.0])
+        assert _in_free(dec, ex.waypoints)
+        assert ex.length <= old.length + 1e-12
+        lengths.append(ex.length)
+    np.testing.assert_allclose(lengths, 2 * np.hypot(2.0, 4.0) + 2.0, rtol=1e-8)
