@@ -51,6 +51,53 @@ def oriented_portals(
     return out
 
 
+def reflex_chords(
+    cell, x_in: float, x_out: float
+) -> list[tuple[tuple[float, float], tuple[float, float]]]:
+    """Vertical chords of a cell through its reflex vertices, as oriented portals.
+
+    A slab cell is x-monotone (a floor and a ceiling chain between vertical
+    walls); when it is not convex, the vertical chords through its reflex
+    vertices cut it into convex pieces, and a path crossing them in order
+    stays in the cell.
+
+    Parameters
+    ----------
+    cell : shapely.Polygon
+        An x-monotone cell, metres.
+    x_in, x_out : float
+        Abscissae where the path enters and leaves the cell, metres.
+
+    Returns
+    -------
+    list of ((float, float), (float, float))
+        ``(left, right)`` chords strictly between ``x_in`` and ``x_out``, in
+        walking order; empty for a convex cell.
+    """
+    ring = np.asarray(cell.exterior.coords)[:-1]
+    if cell.exterior.is_ccw is False:
+        ring = ring[::-1]
+    e1 = ring - np.roll(ring, 1, axis=0)
+    e2 = np.roll(ring, -1, axis=0) - ring
+    reflex = ring[e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0] < 0]
+    lo, hi = min(x_in, x_out), max(x_in, x_out)
+    xs = np.unique(reflex[(reflex[:, 0] > lo) & (reflex[:, 0] < hi), 0])
+    if not len(xs):
+        return []
+    a, b = ring, np.roll(ring, -1, axis=0)
+    east = x_out > x_in
+    out = []
+    for x in xs if east else xs[::-1]:
+        span = (np.minimum(a[:, 0], b[:, 0]) <= x) & (np.maximum(a[:, 0], b[:, 0]) >= x)
+        span &= a[:, 0] != b[:, 0]
+        t = (x - a[span, 0]) / (b[span, 0] - a[span, 0])
+        y = a[span, 1] + t * (b[span, 1] - a[span, 1])
+        top, bottom = (float(x), float(y.max())), (float(x), float(y.min()))
+        # walking east the upper end is on the left
+        out.append((top, bottom) if east else (bottom, top))
+    return out
+
+
 def funnel(
     start: np.ndarray,
     goal: np.ndarray,

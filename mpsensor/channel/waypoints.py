@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 import shapely
 
-from mpsensor.channel.funnel import funnel, oriented_portals
+from mpsensor.channel.funnel import funnel, oriented_portals, reflex_chords
 from mpsensor.decomposition import CellDecomposition
 
 __all__ = ["funnel_waypoints", "waypoints_through"]
@@ -99,7 +99,12 @@ def funnel_waypoints(
 
     The funnel algorithm (:mod:`mpsensor.channel.funnel`) over the portals of
     the channel: the polyline bends only at portal endpoints and lies in the
-    closed cells, so in :math:`\\mathcal C_{free}`; no free-space test.
+    closed cells, so in :math:`\\mathcal C_{free}`; no free-space test.  A
+    cell that is not convex (the slab method merges trapezoids whose union's
+    hull exceeds it by up to ``1e-9 L^2``, so a C-obstacle corner may poke
+    into the cell by centimetres) is cut at its reflex vertices by vertical
+    chords (:func:`~mpsensor.channel.funnel.reflex_chords`), extra portals
+    that keep the path out of the corner.
 
     Parameters
     ----------
@@ -115,9 +120,15 @@ def funnel_waypoints(
         ``start``, the bends, ``goal`` (m >= 2).
     """
     g = dec.graph
+    start, goal = np.asarray(start, float), np.asarray(goal, float)
     portals = [g.edges[u, v]["portal"] for u, v in zip(cells, cells[1:], strict=False)]
     sides = [g.nodes[u]["centroid"] for u in cells[:-1]]
+    gates = oriented_portals(portals, sides)
+    xs = [start[0], *(0.5 * (p[0, 0] + p[1, 0]) for p in portals), goal[0]]
+    out = []
+    for k, c in enumerate(cells):
+        out += reflex_chords(dec.polygons[c], xs[k], xs[k + 1])
+        if k < len(gates):
+            out.append(gates[k])
     tol = 1e-12 * max(1.0, dec.configuration_space.length)
-    return funnel(
-        np.asarray(start, float), np.asarray(goal, float), oriented_portals(portals, sides), tol
-    )
+    return funnel(start, goal, out, tol)

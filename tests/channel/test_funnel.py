@@ -55,3 +55,19 @@ def test_exact_path_is_the_closed_form_and_no_longer_than_the_default():
         assert ex.length <= old.length + 1e-12
         lengths.append(ex.length)
     np.testing.assert_allclose(lengths, 2 * np.hypot(2.0, 4.0) + 2.0, rtol=1e-8)
+
+
+def test_reflex_chords_keep_the_funnel_out_of_a_poking_corner():
+    # one x-monotone, non-convex cell: the floor bends up to (5, 1)
+    from mpsensor.channel.funnel import funnel, reflex_chords
+
+    cell = shapely.Polygon([(0, 0), (5, 1), (10, 0), (10, 10), (0, 10)])
+    a, b = np.array([0.5, 0.3]), np.array([9.5, 0.3])
+    chords = reflex_chords(cell, a[0], b[0])
+    assert chords == [((5.0, 10.0), (5.0, 1.0))]
+    wps = funnel(a, b, chords, 1e-12)
+    np.testing.assert_allclose(wps, [a, [5.0, 1.0], b])
+    assert cell.buffer(1e-12).covers(shapely.LineString(wps))
+    # walking west the chord is reversed; a convex cell has none
+    assert reflex_chords(cell, b[0], a[0]) == [((5.0, 1.0), (5.0, 10.0))]
+    assert reflex_chords(shapely.box(0, 0, 10, 10), 0.5, 9.5) == []
