@@ -9,7 +9,7 @@ import networkx as nx
 import numpy as np
 import shapely
 
-from mpsensor._validation import as_float_array, check_instance, fail
+from mpsensor._validation import as_float_array, check_bool, check_instance, fail
 from mpsensor.channel.records import _ASTAR, ChannelResult, PlanIteration, PursuitPlan, _no_solution
 from mpsensor.channel.visibility import shortest_path
 from mpsensor.channel.waypoints import (
@@ -79,6 +79,7 @@ def plan_pursuit_path(
         the two cells are not connected.
     """
     check_instance("dec", dec, CellDecomposition)
+    exact = check_bool("exact", exact)
     start = _point("start", start)
     goal = _point("goal", goal)
     pts = np.vstack([start, goal])
@@ -179,7 +180,9 @@ def plan_interception(
         Report a target that leaves S before the interception.
     iteration : PlanIteration, optional
         Limits of the path/time iteration (default ``PlanIteration()``: 30
-        re-solves, relative tolerance 1e-6).
+        re-solves, relative tolerance 1e-6, ``exact=False``; with
+        ``exact=True`` the shortest paths in :math:`\\mathcal C_{free}` and
+        the iteration from the obstacle-free time).
 
     Returns
     -------
@@ -215,15 +218,15 @@ def plan_interception(
     if iteration is None:
         iteration = PlanIteration()
     check_instance("iteration", iteration, PlanIteration, "PlanIteration or None")
-    max_iter, tol = iteration.max_iter, iteration.tol
+    max_iter, tol, exact = iteration.max_iter, iteration.tol, iteration.exact
     sol = intercept(pose, v_max, omega_max, tau0, vel, workspace=workspace)
     start = pose[:2]
     if not sol.status.ok or not np.all(np.isfinite(sol.point)):
         status = Status.SOLVER_ERROR if sol.status.ok else sol.status  # ok but not finite
         return _plan(math.inf, tau0, start[None], [], 0, status, f"no interception: {sol.message}")
-    t = float(sol.time)
+    t = t_free = float(sol.time)
     delta = np.asarray(sol.point, dtype=float)
-    path = plan_pursuit_path(dec, start, delta)
+    path = plan_pursuit_path(dec, start, delta, exact=exact)
     if path.status is not Status.OPTIMAL:
         return _plan(t, delta, start[None], [], 0, Status.NO_SOLUTION, path.message)
     if len(path.waypoints) == 2:  # line of sight: the (3.16) solution stands
@@ -231,9 +234,10 @@ def plan_interception(
     status, message = Status.LIMIT_REACHED, f"path/time iteration did not settle in {max_iter}"
     it = 0
     for it in range(1, max_iter + 1):
-        t_new = max(t, path.length / v_max)
+        # exact: from the lower bound t_free, so the time may also go down
+        t_new = max(t_free if exact else t, path.length / v_max)
         delta = tau0 + t_new * vel
-        path = plan_pursuit_path(dec, start, delta)
+        path = plan_pursuit_path(dec, start, delta, exact=exact)
         if path.status is not Status.OPTIMAL:
             return _plan(
                 t_new,

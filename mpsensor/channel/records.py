@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mpsensor._validation import check_int, check_positive
+from mpsensor._validation import check_bool, check_int, check_positive
 from mpsensor.status import SolverResult, SolverStats, Status
 
 __all__ = ["ChannelResult", "PlanIteration", "PursuitPlan"]
@@ -124,11 +124,20 @@ class PlanIteration:
     tol : float
         Relative change of the interception time below which the iteration
         has settled (> 0, dimensionless).
+    exact : bool
+        Plan with the shortest path in :math:`\\mathcal C_{free}`
+        (``plan_pursuit_path(..., exact=True)``) and iterate
+        ``t <- max(t_free, L(t) / v_max)`` from the obstacle-free time
+        ``t_free`` (a lower bound), so the time can also go down when the
+        path shortens as the target moves; default False: the portal
+        waypoints and ``t <- max(t, L(t) / v_max)`` (non-decreasing).
     """
 
     max_iter: int = 30
     tol: float = 1e-6
+    exact: bool = False
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "max_iter", check_int("max_iter", self.max_iter, minimum=0))
         object.__setattr__(self, "tol", check_positive("tol", self.tol))
+        object.__setattr__(self, "exact", check_bool("exact", self.exact))

@@ -1,18 +1,19 @@
 r"""The shortest obstacle-free path: a visibility graph inside an ellipse.
 
-A shortest path in :math:`\mathcal C_{free}` (a convex C minus convex
-C-obstacles) is a polyline that bends only at C-obstacle vertices, along
-segments tangent to the obstacle at both ends.  Given the length ``bound`` of
-any obstacle-free path from ``a`` to ``b`` (e.g. the channel's), only the
-vertices ``v`` with ``|a - v| + |v - b| <= bound`` (an ellipse) can lie on a
-shorter one.  Those vertices, their bitangent segments that no C-obstacle
-(shrunk by a hair) crosses, and Dijkstra give the shortest path: the same
-for any cell decomposition of the same :math:`\mathcal C_{free}`.
-
-Where C-obstacles overlap, the path may also bend where their boundaries
-cross; those points are not candidates here, so the result is then only a
-path no longer than ``bound`` (never a wrong one: the caller keeps the
-shorter of the two).
+A shortest path in :math:`\mathcal C_{free}` (a polygon with holes) is a
+polyline that bends only at reflex vertices of its boundary (C-obstacle
+corners seen from the free side), along segments tangent to the boundary at
+both ends.  Given the length ``bound`` of any obstacle-free path from ``a``
+to ``b`` (e.g. the channel's), only the vertices ``v`` with
+``|a - v| + |v - b| <= bound`` (an ellipse) can lie on a shorter one.  Those
+vertices, their tangent segments that :math:`\mathcal C_{free}` covers
+(grown by the package's ``1e-9 max(1, perimeter)``, nothing shrunk), and
+Dijkstra give the shortest path: the same for any cell decomposition of the
+same :math:`\mathcal C_{free}`.  The vertices are those of the free-space
+polygon itself, so C-obstacles that touch or overlap each other or the
+boundary of C leave no gap between them, and the points where their
+boundaries cross are ring vertices too (they are never bends: the free
+space is convex there).
 """
 
 from __future__ import annotations
@@ -21,7 +22,9 @@ import numpy as np
 import scipy.sparse as sp
 import shapely
 from scipy.sparse.csgraph import dijkstra
+from shapely.geometry.polygon import orient
 
+from mpsensor.channel.waypoints import _padded_free_space
 from mpsensor.decomposition import CellDecomposition
 
 __all__: list[str] = []
@@ -33,21 +36,25 @@ MAX_VERTICES = 400
 
 
 def _vertices(dec: CellDecomposition):
-    """Candidate vertices (inside C), their ring neighbours, and the tree of
-    shrunk C-obstacles; built once per decomposition (kept on it)."""
+    """Candidate bends (the reflex vertices of :math:`\\mathcal C_{free}`, seen
+    from the free side), their ring neighbours, and the padded free space;
+    built once per decomposition (kept on it)."""
     cached = dec.__dict__.get("_visibility")
     if cached is None:
-        rings = [np.asarray(o.exterior.coords)[:-1] for o in dec.c_obstacles]
-        if rings:
-            v = np.vstack(rings)
-            prv = np.vstack([np.roll(r, 1, axis=0) for r in rings])
-            nxt = np.vstack([np.roll(r, -1, axis=0) for r in rings])
-        else:
-            v = prv = nxt = np.zeros((0, 2))
-        inside = shapely.covers(dec.configuration_space, shapely.points(v)) if len(v) else []
-        eps = 1e-12 * max(1.0, dec.configuration_space.length)  # << the 1e-9 padding
-        shrunk = shapely.buffer(np.asarray(dec.c_obstacles, dtype=object), -eps, join_style="mitre")
-        cached = (v[inside], prv[inside], nxt[inside], shapely.STRtree(shrunk))
+        v, prv, nxt = [], [], []
+        for poly in shapely.get_parts(dec.free_space):
+            # exterior counter-clockwise, holes clockwise: the free side is left
+            poly = orient(poly, 1.0)
+            for ring in (poly.exterior, *poly.interiors):
+                r = np.asarray(ring.coords)[:-1]
+                p, q = np.roll(r, 1, axis=0), np.roll(r, -1, axis=0)
+                e1, e2 = r - p, q - r
+                reflex = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0] < 0  # a right turn
+                v.append(r[reflex])
+                prv.append(p[reflex])
+                nxt.append(q[reflex])
+        v, prv, nxt = (np.vstack(x) if x else np.zeros((0, 2)) for x in (v, prv, nxt))
+        cached = (v, prv, nxt, _padded_free_space(dec))
         object.__setattr__(dec, "_visibility", cached)
     return cached
 
@@ -91,19 +98,19 @@ def shortest_path(
     before ``bound``: a path found in an ellipse is the shortest, since any
     shorter one lies in it too.
     """
-    verts, prv, nxt, tree = _vertices(dec)
-    if not tree.query(shapely.LineString([a, b]), predicate="intersects").size:
+    verts, prv, nxt, free = _vertices(dec)
+    if free.covers(shapely.LineString([a, b])):
         return np.array([a, b], dtype=float)
     straight = float(np.hypot(*(b - a)))
     for slack in SLACKS:
         if slack * straight < bound:
-            path = _within(verts, prv, nxt, tree, a, b, slack * straight)
+            path = _within(verts, prv, nxt, free, a, b, slack * straight)
             if path is not None:
                 return path
-    return _within(verts, prv, nxt, tree, a, b, bound)
+    return _within(verts, prv, nxt, free, a, b, bound)
 
 
-def _within(verts, prv, nxt, tree, a, b, bound):
+def _within(verts, prv, nxt, free, a, b, bound):
     """The shortest path shorter than ``bound`` on the ellipse's visibility graph, or None."""
     reach = np.linalg.norm(verts - a, axis=1) + np.linalg.norm(verts - b, axis=1)
     sel = np.flatnonzero(reach <= bound * (1 + 1e-9))
@@ -127,9 +134,8 @@ def _within(verts, prv, nxt, tree, a, b, bound):
         c.append(idx[keep])
     r, c = np.concatenate(r), np.concatenate(c)
     lines = shapely.linestrings(np.stack([pts[r], pts[c]], axis=1))
-    free = np.ones(len(r), dtype=bool)
-    free[np.unique(tree.query(lines, predicate="intersects")[0])] = False
-    r, c = r[free], c[free]
+    seen = shapely.covers(free, lines)
+    r, c = r[seen], c[seen]
     w = np.maximum(np.linalg.norm(pts[r] - pts[c], axis=1), 1e-300)  # 0 is "no arc"
     graph = sp.csr_matrix((w, (r, c)), shape=(n + 2, n + 2))
     dist, pred = dijkstra(graph, directed=False, indices=n, return_predecessors=True)

@@ -71,3 +71,59 @@ def test_reflex_chords_keep_the_funnel_out_of_a_poking_corner():
     # walking west the chord is reversed; a convex cell has none
     assert reflex_chords(cell, b[0], a[0]) == [((5.0, 1.0), (5.0, 10.0))]
     assert reflex_chords(shapely.box(0, 0, 10, 10), 0.5, 9.5) == []
+
+
+def test_exact_path_leaves_no_gap_between_touching_obstacles():
+    # two boxes sharing the edge y = 5 and one box standing on the wall y = 0:
+    # shrinking the C-obstacles would open a hair-wide gap along each contact
+    ws = Workspace(
+        10.0,
+        [
+            Obstacle([[3, 2], [5, 2], [5, 5], [3, 5]]),
+            Obstacle([[3, 5], [5, 5], [5, 8], [3, 8]]),
+            Obstacle([[7, 0], [8, 0], [8, 3], [7, 3]]),
+        ],
+    )
+    for method in ("slab", "sweep"):
+        dec = decompose(ws, None, 1.0, method=method)
+        around = plan_pursuit_path(dec, [1.0, 5.0], [9.0, 5.0], exact=True)
+        assert around.length == pytest.approx(np.hypot(2, 3) + 2 + 5, rel=1e-9)
+        over = plan_pursuit_path(dec, [6.0, 1.0], [9.0, 1.0], exact=True)
+        np.testing.assert_allclose(over.waypoints, [[6, 1], [7, 3], [8, 3], [9, 1]], atol=1e-9)
+        assert _in_free(dec, around.waypoints) and _in_free(dec, over.waypoints)
+
+
+@pytest.mark.parametrize("bad", [1, "yes", None])
+def test_exact_must_be_a_bool(bad):
+    from mpsensor.channel import PlanIteration
+
+    dec = decompose(WS, None, 1.0)
+    with pytest.raises(ValueError, match="exact: must be True or False"):
+        plan_pursuit_path(dec, [2.0, 5.0], [8.0, 5.0], exact=bad)
+    with pytest.raises(ValueError, match="exact: must be True or False"):
+        PlanIteration(exact=bad)
+
+
+def test_exact_interception_reaches_the_fixed_point_as_the_path_shortens():
+    # target east of the wall moving north at 0.3 m/s: the path over the top
+    # corners (4, 9), (6, 9) shortens as it moves; the interception time solves
+    # t = hypot(2, 4) + 2 + hypot(2, 4 - 0.3 t) (v_max = 1)
+    from scipy.optimize import brentq
+
+    from mpsensor.channel import PlanIteration, plan_interception
+
+    t_star = brentq(lambda t: np.hypot(2, 4) + 2 + np.hypot(2, 4 - 0.3 * t) - t, 1.0, 20.0)
+    for method in ("slab", "sweep"):
+        dec = decompose(WS, None, 1.0, method=method)
+        plan = plan_interception(
+            dec,
+            [2.0, 5.0, 0.0],
+            1.0,
+            2.0,
+            [8.0, 5.0],
+            [0.0, 0.3],
+            iteration=PlanIteration(exact=True),
+        )
+        assert str(plan.status) == "optimal"
+        assert plan.time == pytest.approx(t_star, rel=1e-5)
+        np.testing.assert_allclose(plan.point, [8.0, 5.0 + 0.3 * t_star], rtol=1e-5)
