@@ -20,7 +20,8 @@ N = 50, k = 3, r = 5 km, L = 100 km took 0.797 s; pursuit A* took
    1,400-obstacle field.
 
 Run: ``python benchmarks/planning.py`` (``--quick`` for a smoke run;
-``--decomposition`` for part 4 alone).
+``--decomposition`` for part 4 alone; ``--exact`` to compare the exact
+pursuit paths there too: agreement, length, paths leaving C_free, time).
 """
 
 from __future__ import annotations
@@ -106,12 +107,52 @@ def _git_commit() -> str:
     return out.stdout.strip() + ("+dirty" if dirty.stdout.strip() else "")
 
 
-def reachability_and_paths(decs, side, n_pairs, n_paths, seed=2):
+def _valid(dec, wps):
+    """Whether a path lies in C_free grown by the package's 1e-9 perimeter."""
+    pad = 1e-9 * max(1.0, dec.configuration_space.length)
+    free = dec.__dict__.get("_bench_free")
+    if free is None:
+        free = dec.free_space.buffer(pad)
+        shapely.prepare(free)
+        object.__setattr__(dec, "_bench_free", free)
+    return bool(free.covers(shapely.LineString(wps)))
+
+
+def _paths(decs, pairs, exact):
+    """Lengths (decs x pairs), invalid count, seconds per plan."""
+    lengths, invalid, ts = [], 0, []
+    for d in decs:
+        row = []
+        for a, b in pairs:
+            t = time.perf_counter()
+            r = plan_pursuit_path(d, a, b, exact=exact)
+            ts.append(time.perf_counter() - t)
+            row.append(r.length)
+            invalid += not _valid(d, r.waypoints)
+        lengths.append(row)
+    return np.array(lengths), invalid, ts
+
+
+def _agreement(lengths, prefix=""):
+    rel = np.abs(lengths[1:] / lengths[0] - 1.0) if lengths.shape[1] else np.zeros((1, 0))
+    return {
+        f"{prefix}path_rel_diff_median": float(np.median(rel)) if rel.size else 0.0,
+        f"{prefix}path_rel_diff_max": float(rel.max()) if rel.size else 0.0,
+        f"{prefix}paths_over_1pct": int((rel > 0.01).sum()),
+        f"{prefix}path_length_ratio_median": float(np.median(lengths[1:] / lengths[0]))
+        if rel.size
+        else 1.0,
+    }
+
+
+def reachability_and_paths(decs, side, n_pairs, n_paths, seed=2, exact=False):
     """Compare decompositions on random point pairs of S.
 
     Reachable = both points in C_free (located) and in one connected component.
     Path lengths (pursuit waypoints) are compared on the first ``n_paths``
-    pairs reachable in all.
+    pairs reachable in all; with ``exact`` also the exact paths
+    (``plan_pursuit_path(..., exact=True)``): their agreement, their length
+    against the default's, the paths of each leaving C_free, time per plan.
     """
     rng = np.random.default_rng(seed)
     pts = rng.uniform(0.0, side, (n_pairs, 2, 2))
@@ -125,21 +166,35 @@ def reachability_and_paths(decs, side, n_pairs, n_paths, seed=2):
         answers.append(ok & (comp[np.maximum(a, 0)] == comp[np.maximum(b, 0)]))
     same = np.all([ans == answers[0] for ans in answers], axis=0)
     both = np.flatnonzero(np.all(answers, axis=0))[:n_paths]
-    lengths = np.array([[plan_pursuit_path(d, *pts[i]).length for i in both] for d in decs])
-    rel = np.abs(lengths[1:] / lengths[0] - 1.0) if len(both) else np.zeros((len(decs) - 1, 0))
-    return {
+    lengths, invalid, ts = _paths(decs, pts[both], False)
+    out = {
         "pairs": n_pairs,
         "reachable": int(answers[0].sum()),
         "same_answer": int(same.sum()),
         "paths_compared": len(both),
-        "path_rel_diff_median": float(np.median(rel)) if rel.size else 0.0,
-        "path_rel_diff_max": float(rel.max()) if rel.size else 0.0,
-        "paths_over_1pct": int((rel > 0.01).sum()),
-        "path_length_ratio_median": float(np.median(lengths[1:] / lengths[0])) if rel.size else 1,
+        **_agreement(lengths),
     }
+    if exact:
+        ex, ex_invalid, ex_ts = _paths(decs, pts[both], True)
+        ratio = ex / lengths
+        out.update(_agreement(ex, "exact_"))
+        out |= {
+            "invalid_default": invalid,
+            "invalid_exact": ex_invalid,
+            "plans_checked": int(lengths.size),
+            "exact_to_default_median": float(np.median(ratio)),
+            "exact_to_default_p10": float(np.percentile(ratio, 10)),
+            "exact_to_default_max": float(ratio.max()),
+            "exact_longer_than_default": int((ratio > 1 + 1e-9).sum()),
+            "ms_per_plan_default_median": 1e3 * statistics.median(ts),
+            "ms_per_plan_exact_median": 1e3 * statistics.median(ex_ts),
+            "ms_per_plan_default_p90": 1e3 * float(np.percentile(ts, 90)),
+            "ms_per_plan_exact_p90": 1e3 * float(np.percentile(ex_ts, 90)),
+        }
+    return out
 
 
-def compare_decompositions(n_obs, reps, n_pairs, n_paths):
+def compare_decompositions(n_obs, reps, n_pairs, n_paths, exact=False):
     """Part 4: slab vs sweep on one random field, side by side."""
     ws = random_workspace(n_obs)
     plat = Platform.square(10.0)
@@ -166,11 +221,11 @@ def compare_decompositions(n_obs, reps, n_pairs, n_paths):
     out["area_rel_diff"] = abs(out["sweep"]["area"] - a0) / a0
     out["free_space_area_rel_diff"] = abs(out["sweep"]["area"] - decs[0].free_space.area) / a0
     out["speedup"] = out["slab"]["median_s"] / out["sweep"]["median_s"]
-    out["agreement"] = reachability_and_paths(decs, ws.side, n_pairs, n_paths)
+    out["agreement"] = reachability_and_paths(decs, ws.side, n_pairs, n_paths, exact=exact)
     return out
 
 
-def part4(quick, reps, n_pairs, n_paths):
+def part4(quick, reps, n_pairs, n_paths, exact=False):
     """Print and return part 4 (slab vs sweep decomposition)."""
     res = {}
     print(
@@ -178,7 +233,7 @@ def part4(quick, reps, n_pairs, n_paths):
         f"{'arcs/node':>11} {'area diff':>10} {'reach same':>11} {'path diff med/max':>18}"
     )
     for n_obs in (50, 300) if quick else (50, 1400):
-        r = compare_decompositions(n_obs, reps, n_pairs, n_paths)
+        r = compare_decompositions(n_obs, reps, n_pairs, n_paths, exact)
         res[f"{n_obs} obstacles"] = r
         a, sl, sw = r["agreement"], r["slab"], r["sweep"]
         print(
@@ -189,6 +244,17 @@ def part4(quick, reps, n_pairs, n_paths):
             f"{a['path_rel_diff_median']:>8.2%}/{a['path_rel_diff_max']:.2%}"
         )
         print(f"   {a['paths_over_1pct']} of {a['paths_compared']} pursuit paths off by > 1 %")
+        if exact:
+            print(
+                f"   exact: {a['exact_paths_over_1pct']} of {a['paths_compared']} off by > 1 %"
+                f" (max {a['exact_path_rel_diff_max']:.2%}); leaving C_free: default "
+                f"{a['invalid_default']}, exact {a['invalid_exact']} of {a['plans_checked']}; "
+                f"exact/default length median {a['exact_to_default_median']:.4f}, p10 "
+                f"{a['exact_to_default_p10']:.4f}, max {a['exact_to_default_max']:.4f}; "
+                f"ms/plan median default {a['ms_per_plan_default_median']:.1f}, exact "
+                f"{a['ms_per_plan_exact_median']:.1f} (p90 {a['ms_per_plan_default_p90']:.0f}"
+                f" / {a['ms_per_plan_exact_p90']:.0f})"
+            )
         if n_obs >= 1400:
             ok = sw["median_s"] <= 1.0 and r["speedup"] >= 20
             print(f"   target <= 1 s and >= 20x: {'PASS' if ok else 'MISS'}")
@@ -203,6 +269,11 @@ def main(argv=None):
     ap.add_argument("--decomposition", action="store_true", help="part 4 alone")
     ap.add_argument("--pairs", type=int, default=1000, help="point pairs of part 4")
     ap.add_argument("--paths", type=int, default=200, help="path lengths compared in part 4")
+    ap.add_argument(
+        "--exact",
+        action="store_true",
+        help="part 4 also compares plan_pursuit_path(..., exact=True)",
+    )
     args = ap.parse_args(argv)
     reps = args.repeats or (3 if args.quick else 15)
     if args.decomposition:
@@ -450,7 +521,7 @@ def _main_part4(args, reps):
 
     load = os.getloadavg()
     print(f"load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f} (2 cores; not quiet)")
-    res = part4(args.quick, min(reps, 5), args.pairs, args.paths)
+    res = part4(args.quick, min(reps, 5), args.pairs, args.paths, args.exact)
     out = Path(
         args.out
         or ROOT / "benchmarks" / "results" / f"decomposition{'_quick' if args.quick else ''}.json"

@@ -9,7 +9,8 @@ import networkx as nx
 import numpy as np
 import shapely
 
-from mpsensor._validation import as_float_array, check_bool, check_instance, fail
+from mpsensor._validation import as_float_array, check_bool, check_instance, check_positive, fail
+from mpsensor.channel.clearance import with_clearance
 from mpsensor.channel.records import _ASTAR, ChannelResult, PlanIteration, PursuitPlan, _no_solution
 from mpsensor.channel.visibility import shortest_path
 from mpsensor.channel.waypoints import (
@@ -50,6 +51,7 @@ def plan_pursuit_path(
     goal: np.ndarray,
     *,
     exact: bool = False,
+    clearance: float = 0.0,
 ) -> ChannelResult:
     """Obstacle-free shortest channel from ``start`` to ``goal`` (sec. 3.3, 3.17).
 
@@ -71,6 +73,11 @@ def plan_pursuit_path(
         space is cut.  Off by default: it touches obstacle corners (no
         clearance), which the cell-corridor MPC cannot always follow.
         ``cells`` stays the A* channel.
+    clearance : float
+        Move each bend this far off the corner it turns around, along the
+        turn's outer bisector, where the path stays in
+        :math:`\\mathcal C_{free}` (:mod:`mpsensor.channel.clearance`),
+        metres (>= 0; default 0: the bends touch the corners).
 
     Returns
     -------
@@ -80,6 +87,7 @@ def plan_pursuit_path(
     """
     check_instance("dec", dec, CellDecomposition)
     exact = check_bool("exact", exact)
+    clearance = check_positive("clearance", clearance, allow_zero=True)
     start = _point("start", start)
     goal = _point("goal", goal)
     pts = np.vstack([start, goal])
@@ -109,6 +117,8 @@ def plan_pursuit_path(
             wps = best
     else:
         wps = waypoints_through(dec, cells, start, goal)
+    if clearance > 0:
+        wps = with_clearance(dec, wps, clearance)
     return ChannelResult(
         cells,
         wps,
@@ -218,7 +228,8 @@ def plan_interception(
     if iteration is None:
         iteration = PlanIteration()
     check_instance("iteration", iteration, PlanIteration, "PlanIteration or None")
-    max_iter, tol, exact = iteration.max_iter, iteration.tol, iteration.exact
+    max_iter, tol = iteration.max_iter, iteration.tol
+    exact, clearance = iteration.exact, iteration.clearance
     sol = intercept(pose, v_max, omega_max, tau0, vel, workspace=workspace)
     start = pose[:2]
     if not sol.status.ok or not np.all(np.isfinite(sol.point)):
@@ -226,7 +237,7 @@ def plan_interception(
         return _plan(math.inf, tau0, start[None], [], 0, status, f"no interception: {sol.message}")
     t = t_free = float(sol.time)
     delta = np.asarray(sol.point, dtype=float)
-    path = plan_pursuit_path(dec, start, delta, exact=exact)
+    path = plan_pursuit_path(dec, start, delta, exact=exact, clearance=clearance)
     if path.status is not Status.OPTIMAL:
         return _plan(t, delta, start[None], [], 0, Status.NO_SOLUTION, path.message)
     if len(path.waypoints) == 2:  # line of sight: the (3.16) solution stands
@@ -237,7 +248,7 @@ def plan_interception(
         # exact: from the lower bound t_free, so the time may also go down
         t_new = max(t_free if exact else t, path.length / v_max)
         delta = tau0 + t_new * vel
-        path = plan_pursuit_path(dec, start, delta, exact=exact)
+        path = plan_pursuit_path(dec, start, delta, exact=exact, clearance=clearance)
         if path.status is not Status.OPTIMAL:
             return _plan(
                 t_new,

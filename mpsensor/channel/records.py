@@ -131,13 +131,19 @@ class PlanIteration:
         ``t_free`` (a lower bound), so the time can also go down when the
         path shortens as the target moves; default False: the portal
         waypoints and ``t <- max(t, L(t) / v_max)`` (non-decreasing).
+    clearance : float
+        ``clearance`` of :func:`~mpsensor.channel.plan_pursuit_path`: bends
+        moved this far off the corners, metres (>= 0, default 0).
     """
 
     max_iter: int = 30
     tol: float = 1e-6
     exact: bool = False
+    clearance: float = 0.0
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "max_iter", check_int("max_iter", self.max_iter, minimum=0))
         object.__setattr__(self, "tol", check_positive("tol", self.tol))
         object.__setattr__(self, "exact", check_bool("exact", self.exact))
+        c = check_positive("clearance", self.clearance, allow_zero=True)
+        object.__setattr__(self, "clearance", c)

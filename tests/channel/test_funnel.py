@@ -127,3 +127,30 @@ def test_exact_interception_reaches_the_fixed_point_as_the_path_shortens():
         assert str(plan.status) == "optimal"
         assert plan.time == pytest.approx(t_star, rel=1e-5)
         np.testing.assert_allclose(plan.point, [8.0, 5.0 + 0.3 * t_star], rtol=1e-5)
+
+
+@pytest.mark.parametrize("method", ["slab", "sweep"])
+def test_clearance_moves_the_bends_off_the_corners_inside_free_space(method):
+    dec = decompose(WS, None, 1.0, method=method)
+    wall = shapely.box(4.0, 1.0, 6.0, 9.0)
+    ex = plan_pursuit_path(dec, [2.0, 5.0], [8.0, 5.0], exact=True)
+    off = plan_pursuit_path(dec, [2.0, 5.0], [8.0, 5.0], exact=True, clearance=0.5)
+    assert len(off.waypoints) == len(ex.waypoints) == 4
+    gaps = [wall.distance(shapely.Point(p)) for p in off.waypoints[1:-1]]
+    np.testing.assert_allclose(gaps, 0.5, atol=1e-7)  # the cells carry 1e-9 L rounding
+    assert _in_free(dec, off.waypoints)
+    assert ex.length < off.length < ex.length + 2.0
+    # a wall 0.2 m below the top of C: the full offset leaves C, a halved one fits
+    ws = Workspace(10.0, [Obstacle([[4.0, 1.0], [6.0, 1.0], [6.0, 9.8], [4.0, 9.8]])])
+    dec = decompose(ws, None, 1.0, method=method)
+    tight = plan_pursuit_path(dec, [2.0, 5.0], [8.0, 9.5], exact=True, clearance=0.5)
+    assert _in_free(dec, tight.waypoints)
+    gaps = [shapely.box(4, 1, 6, 9.8).distance(shapely.Point(p)) for p in tight.waypoints[1:-1]]
+    assert all(0.0 < g < 0.5 for g in gaps)
+
+
+def test_clearance_must_be_finite_and_not_negative():
+    dec = decompose(WS, None, 1.0)
+    for bad in (-0.1, float("nan"), float("inf")):
+        with pytest.raises(ValueError, match="clearance"):
+            plan_pursuit_path(dec, [2.0, 5.0], [8.0, 5.0], clearance=bad)
