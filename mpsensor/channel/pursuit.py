@@ -70,9 +70,11 @@ def plan_pursuit_path(
         shortest path in :math:`\\mathcal C_{free}` (visibility graph,
         :mod:`mpsensor.channel.visibility`), kept when it lies in
         :math:`\\mathcal C_{free}`; it does not depend on how the free
-        space is cut.  Off by default: it touches obstacle corners (no
-        clearance), which the cell-corridor MPC cannot always follow.
-        ``cells`` stays the A* channel.
+        space is cut (when more than
+        :data:`~mpsensor.channel.visibility.MAX_VERTICES` corners lie in
+        the ellipse, the funnel path is kept).  Off by default: it touches
+        obstacle corners (see ``clearance``), which the cell-corridor MPC
+        cannot always follow.  ``cells`` stays the A* channel.
     clearance : float
         Move each bend this far off the corner it turns around, along the
         turn's outer bisector, where the path stays in

@@ -150,7 +150,11 @@ def test_clearance_moves_the_bends_off_the_corners_inside_free_space(method):
 
 
 def test_clearance_must_be_finite_and_not_negative():
+    from mpsensor.channel import PlanIteration
+
     dec = decompose(WS, None, 1.0)
     for bad in (-0.1, float("nan"), float("inf")):
         with pytest.raises(ValueError, match="clearance"):
             plan_pursuit_path(dec, [2.0, 5.0], [8.0, 5.0], clearance=bad)
+        with pytest.raises(ValueError, match="clearance"):
+            PlanIteration(clearance=bad)
