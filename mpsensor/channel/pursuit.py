@@ -66,7 +66,8 @@ def plan_pursuit_path(
         Points of :math:`\\mathcal C_{free}`, metres.
     exact : bool
         Instead of the portal midpoints: the shortest path inside the
-        channel (funnel), shortcut, then, bounded by its length, the
+        channel (funnel), shortcut, or the default path if shorter (so
+        never longer than the default), then, bounded by its length, the
         shortest path in :math:`\\mathcal C_{free}` (visibility graph,
         :mod:`mpsensor.channel.visibility`), kept when it lies in
         :math:`\\mathcal C_{free}`; it does not depend on how the free
@@ -112,10 +113,15 @@ def plan_pursuit_path(
     )
     if exact:
         wps = greedy_shortcut(dec, funnel_waypoints(dec, cells, start, goal))
+        # the portal midpoints, shortcut, can leave the channel and be shorter
+        free = _padded_free_space(dec)
+        alt = waypoints_through(dec, cells, start, goal)
+        if _length(alt) < _length(wps) and free.covers(shapely.LineString(alt)):
+            wps = alt
         best = shortest_path(dec, start, goal, _length(wps))
         # kept if inside C_free: shrinking the C-obstacles opens a hair's gap
         # where one touches another or the boundary of C
-        if best is not None and _padded_free_space(dec).covers(shapely.LineString(best)):
+        if best is not None and free.covers(shapely.LineString(best)):
             wps = best
     else:
         wps = waypoints_through(dec, cells, start, goal)
