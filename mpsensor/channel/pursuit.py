@@ -7,10 +7,19 @@ from typing import Any
 
 import networkx as nx
 import numpy as np
+import shapely
 
-from mpsensor._validation import as_float_array, check_instance, fail
+from mpsensor._validation import as_float_array, check_bool, check_instance, check_positive, fail
+from mpsensor.channel.clearance import with_clearance
 from mpsensor.channel.records import _ASTAR, ChannelResult, PlanIteration, PursuitPlan, _no_solution
-from mpsensor.channel.waypoints import _length, waypoints_through
+from mpsensor.channel.visibility import shortest_path
+from mpsensor.channel.waypoints import (
+    _length,
+    _padded_free_space,
+    funnel_waypoints,
+    greedy_shortcut,
+    waypoints_through,
+)
 from mpsensor.decomposition import CellDecomposition
 from mpsensor.interception import intercept
 from mpsensor.scenario import Workspace
@@ -40,12 +49,38 @@ def plan_pursuit_path(
     dec: CellDecomposition,
     start: np.ndarray,
     goal: np.ndarray,
+    *,
+    exact: bool = False,
+    clearance: float = 0.0,
 ) -> ChannelResult:
     """Obstacle-free shortest channel from ``start`` to ``goal`` (sec. 3.3, 3.17).
 
     A* on the centroid distances (3.17) with the straight-line heuristic,
     from the cell of ``start`` to the cell of ``goal``; waypoints through the
     portals, shortcut inside :math:`\\mathcal C_{free}`.
+
+    Parameters
+    ----------
+    dec : CellDecomposition
+    start, goal : array_like, shape (2,)
+        Points of :math:`\\mathcal C_{free}`, metres.
+    exact : bool
+        Instead of the portal midpoints: the shortest path inside the
+        channel (funnel), shortcut, or the default path if shorter (so
+        never longer than the default), then, bounded by its length, the
+        shortest path in :math:`\\mathcal C_{free}` (visibility graph,
+        :mod:`mpsensor.channel.visibility`), kept when it lies in
+        :math:`\\mathcal C_{free}`; it does not depend on how the free
+        space is cut (when more than
+        :data:`~mpsensor.channel.visibility.MAX_VERTICES` corners lie in
+        the ellipse, the funnel path is kept).  Off by default: it touches
+        obstacle corners (see ``clearance``), which the cell-corridor MPC
+        cannot always follow.  ``cells`` stays the A* channel.
+    clearance : float
+        Move each bend this far off the corner it turns around, along the
+        turn's outer bisector, where the path stays in
+        :math:`\\mathcal C_{free}` (:mod:`mpsensor.channel.clearance`),
+        metres (>= 0; default 0: the bends touch the corners).
 
     Returns
     -------
@@ -54,6 +89,8 @@ def plan_pursuit_path(
         the two cells are not connected.
     """
     check_instance("dec", dec, CellDecomposition)
+    exact = check_bool("exact", exact)
+    clearance = check_positive("clearance", clearance, allow_zero=True)
     start = _point("start", start)
     goal = _point("goal", goal)
     pts = np.vstack([start, goal])
@@ -74,7 +111,22 @@ def plan_pursuit_path(
     cost = float(
         sum(dec.graph.edges[u, v]["distance"] for u, v in zip(cells, cells[1:], strict=False))
     )
-    wps = waypoints_through(dec, cells, start, goal)
+    if exact:
+        wps = greedy_shortcut(dec, funnel_waypoints(dec, cells, start, goal))
+        # the portal midpoints, shortcut, can leave the channel and be shorter
+        free = _padded_free_space(dec)
+        alt = waypoints_through(dec, cells, start, goal)
+        if _length(alt) < _length(wps) and free.covers(shapely.LineString(alt)):
+            wps = alt
+        best = shortest_path(dec, start, goal, _length(wps))
+        # kept if inside C_free: shrinking the C-obstacles opens a hair's gap
+        # where one touches another or the boundary of C
+        if best is not None and free.covers(shapely.LineString(best)):
+            wps = best
+    else:
+        wps = waypoints_through(dec, cells, start, goal)
+    if clearance > 0:
+        wps = with_clearance(dec, wps, clearance)
     return ChannelResult(
         cells,
         wps,
@@ -146,7 +198,9 @@ def plan_interception(
         Report a target that leaves S before the interception.
     iteration : PlanIteration, optional
         Limits of the path/time iteration (default ``PlanIteration()``: 30
-        re-solves, relative tolerance 1e-6).
+        re-solves, relative tolerance 1e-6, ``exact=False``; with
+        ``exact=True`` the shortest paths in :math:`\\mathcal C_{free}` and
+        the iteration from the obstacle-free time).
 
     Returns
     -------
@@ -183,14 +237,15 @@ def plan_interception(
         iteration = PlanIteration()
     check_instance("iteration", iteration, PlanIteration, "PlanIteration or None")
     max_iter, tol = iteration.max_iter, iteration.tol
+    exact, clearance = iteration.exact, iteration.clearance
     sol = intercept(pose, v_max, omega_max, tau0, vel, workspace=workspace)
     start = pose[:2]
     if not sol.status.ok or not np.all(np.isfinite(sol.point)):
         status = Status.SOLVER_ERROR if sol.status.ok else sol.status  # ok but not finite
         return _plan(math.inf, tau0, start[None], [], 0, status, f"no interception: {sol.message}")
-    t = float(sol.time)
+    t = t_free = float(sol.time)
     delta = np.asarray(sol.point, dtype=float)
-    path = plan_pursuit_path(dec, start, delta)
+    path = plan_pursuit_path(dec, start, delta, exact=exact, clearance=clearance)
     if path.status is not Status.OPTIMAL:
         return _plan(t, delta, start[None], [], 0, Status.NO_SOLUTION, path.message)
     if len(path.waypoints) == 2:  # line of sight: the (3.16) solution stands
@@ -198,9 +253,10 @@ def plan_interception(
     status, message = Status.LIMIT_REACHED, f"path/time iteration did not settle in {max_iter}"
     it = 0
     for it in range(1, max_iter + 1):
-        t_new = max(t, path.length / v_max)
+        # exact: from the lower bound t_free, so the time may also go down
+        t_new = max(t_free if exact else t, path.length / v_max)
         delta = tau0 + t_new * vel
-        path = plan_pursuit_path(dec, start, delta)
+        path = plan_pursuit_path(dec, start, delta, exact=exact, clearance=clearance)
         if path.status is not Status.OPTIMAL:
             return _plan(
                 t_new,

@@ -12,9 +12,10 @@ from __future__ import annotations
 import numpy as np
 import shapely
 
+from mpsensor.channel.funnel import funnel, oriented_portals, reflex_chords
 from mpsensor.decomposition import CellDecomposition
 
-__all__ = ["waypoints_through"]
+__all__ = ["funnel_waypoints", "waypoints_through"]
 
 
 def waypoints_through(
@@ -42,17 +43,38 @@ def waypoints_through(
     pts.append(np.asarray(goal, float))
     wps = np.array(pts)
     if shortcut and len(wps) > 2:
-        free = _padded_free_space(dec)
-        out = [wps[0]]
-        i = 0
-        while i < len(wps) - 1:
-            j = len(wps) - 1
-            while j > i + 1 and not free.covers(shapely.LineString([wps[i], wps[j]])):
-                j -= 1
-            out.append(wps[j])
-            i = j
-        wps = np.array(out)
+        wps = greedy_shortcut(dec, wps)
     return wps
+
+
+def greedy_shortcut(dec: CellDecomposition, wps: np.ndarray) -> np.ndarray:
+    """Drop waypoints greedily: from each kept one, jump to the farthest later
+    waypoint it sees within :math:`\\mathcal C_{free}` (padded by
+    ``1e-9 max(1, perimeter)``).
+
+    Parameters
+    ----------
+    dec : CellDecomposition
+    wps : ndarray, shape (m, 2)
+        A polyline in :math:`\\mathcal C_{free}`, metres.
+
+    Returns
+    -------
+    ndarray, shape (k, 2)
+        A sub-sequence of ``wps`` with the same ends (k <= m).
+    """
+    if len(wps) <= 2:
+        return wps
+    free = _padded_free_space(dec)
+    out = [wps[0]]
+    i = 0
+    while i < len(wps) - 1:
+        j = len(wps) - 1
+        while j > i + 1 and not free.covers(shapely.LineString([wps[i], wps[j]])):
+            j -= 1
+        out.append(wps[j])
+        i = j
+    return np.array(out)
 
 
 def _padded_free_space(dec: CellDecomposition):
@@ -68,3 +90,45 @@ def _padded_free_space(dec: CellDecomposition):
 
 def _length(wps: np.ndarray) -> float:
     return float(np.sum(np.linalg.norm(np.diff(wps, axis=0), axis=1))) if len(wps) > 1 else 0.0
+
+
+def funnel_waypoints(
+    dec: CellDecomposition, cells: list[int], start: np.ndarray, goal: np.ndarray
+) -> np.ndarray:
+    """The shortest path from ``start`` to ``goal`` inside the channel ``cells``.
+
+    The funnel algorithm (:mod:`mpsensor.channel.funnel`) over the portals of
+    the channel: the polyline bends only at portal endpoints and lies in the
+    closed cells, so in :math:`\\mathcal C_{free}`; no free-space test.  A
+    cell that is not convex (the slab method merges trapezoids whose union's
+    hull exceeds it by up to ``1e-9 L^2``, so a C-obstacle corner may poke
+    into the cell by centimetres) is cut at its reflex vertices by vertical
+    chords (:func:`~mpsensor.channel.funnel.reflex_chords`), extra portals
+    that keep the path out of the corner.
+
+    Parameters
+    ----------
+    dec : CellDecomposition
+    cells : list of int
+        The channel, consecutive cells adjacent in ``dec.graph``.
+    start, goal : ndarray, shape (2,)
+        Points of the first and the last cell, metres.
+
+    Returns
+    -------
+    ndarray, shape (m, 2)
+        ``start``, the bends, ``goal`` (m >= 2).
+    """
+    g = dec.graph
+    start, goal = np.asarray(start, float), np.asarray(goal, float)
+    portals = [g.edges[u, v]["portal"] for u, v in zip(cells, cells[1:], strict=False)]
+    sides = [g.nodes[u]["centroid"] for u in cells[:-1]]
+    gates = oriented_portals(portals, sides)
+    xs = [start[0], *(0.5 * (p[0, 0] + p[1, 0]) for p in portals), goal[0]]
+    out = []
+    for k, c in enumerate(cells):
+        out += reflex_chords(dec.polygons[c], xs[k], xs[k + 1])
+        if k < len(gates):
+            out.append(gates[k])
+    tol = 1e-12 * max(1.0, dec.configuration_space.length)
+    return funnel(start, goal, out, tol)
