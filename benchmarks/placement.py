@@ -225,6 +225,12 @@ def machine_info() -> dict[str, Any]:
 # Runs
 
 
+#: DE runs here are stopped by :class:`DETracker`'s time budget, with ``maxiter``
+#: far above mpsensor's work budget (``mpsensor.budget``), which this benchmark
+#: raises for them (``MPSENSOR_WORK_BUDGET``; a user who means it does the same).
+DE_WORK_BUDGET = "1e9"
+
+
 class DETracker:
     """DE callback: best exact objective after each generation; stops at ``budget_s``."""
 
@@ -281,6 +287,7 @@ def run_method(problem, method: str, seeds: list[int], kw: dict[str, Any], de_s:
         if method == "differential_evolution":
             tracker = DETracker(de_s)
             opts = {"maxiter": 100_000, "popsize": 15, "callback": tracker}
+            os.environ["MPSENSOR_WORK_BUDGET"] = DE_WORK_BUDGET
             tracker.t0 = time.perf_counter()
             res = solve_placement(problem, method=method, rng=seed, options=opts)
             out["runs"].append(
@@ -365,6 +372,7 @@ def best_known_search(args: argparse.Namespace, names: list[str]) -> int:
         t0 = time.perf_counter()
         tracker = DETracker(args.de_long_s)
         opts = {"maxiter": 10**7, "popsize": 15, "callback": tracker}
+        os.environ["MPSENSOR_WORK_BUDGET"] = DE_WORK_BUDGET
         de = solve_placement(problem, method="differential_evolution", rng=1, options=opts)
         if de.feasible:
             pol = refine_exact(problem, de.positions)

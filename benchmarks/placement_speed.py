@@ -77,6 +77,7 @@ def de_run(name: str, budget_s: float, seed: int) -> dict[str, float]:
 
     from mpsensor.placement import solve_placement
 
+    os.environ["MPSENSOR_WORK_BUDGET"] = suite.DE_WORK_BUDGET  # the tracker's time stops DE
     problem = suite.PROBLEMS[name][1]()
     tracker = suite.DETracker(budget_s)
     opts = {"maxiter": 100_000, "popsize": 15, "callback": tracker}
