@@ -103,7 +103,7 @@ def funnel_waypoints(
     cell that is not convex (the slab method merges trapezoids whose union's
     hull exceeds it by up to ``1e-9 L^2``, so a C-obstacle corner may poke
     into the cell by centimetres) is cut at its reflex vertices by vertical
-    chords (:func:`~mpsensor.channel.funnel.reflex_chords`), extra portals
+    chords (``mpsensor.channel.funnel.reflex_chords``), extra portals
     that keep the path out of the corner.
 
     Parameters
