@@ -20,11 +20,12 @@ import subprocess
 import sys
 import time
 from collections.abc import Callable, Sequence
-from importlib import metadata
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from mpsensor.sweep.provenance import git_output, versions
 
 __all__ = ["export_tree", "finish", "fmt_factor", "git_state", "provenance", "stats", "timed"]
 
@@ -89,28 +90,8 @@ def export_tree(rev: str, into: Path, *, package_only: bool = False) -> str:
     return full
 
 
-#: The distributions whose versions a provenance record lists.
-_DISTS = ("mpsensor", "numpy", "scipy", "casadi", "shapely")
-
 #: Left out of the ``dirty`` flag: the benchmarks' own output folder.
 _RESULTS = "benchmarks/results"
-
-_GIT_TIMEOUT = 10.0  # s, per git call
-
-
-def _git(root: Path, *args: str) -> str | None:
-    """The stripped output of ``git -C root args``; None on any failure."""
-    try:
-        done = subprocess.run(
-            ["git", "-C", str(root), *args],
-            capture_output=True,
-            text=True,
-            timeout=_GIT_TIMEOUT,
-            check=False,
-        )
-    except (OSError, subprocess.SubprocessError):
-        return None
-    return done.stdout.strip() if done.returncode == 0 else None
 
 
 def git_state(root: Path) -> tuple[str, bool | None]:
@@ -133,11 +114,11 @@ def git_state(root: Path) -> tuple[str, bool | None]:
         unknown commit.
     """
     root = Path(root).resolve()
-    top = _git(root, "rev-parse", "--show-toplevel")
-    commit = _git(root, "rev-parse", "HEAD") if top is not None else None
+    top = git_output(root, "rev-parse", "--show-toplevel")
+    commit = git_output(root, "rev-parse", "HEAD") if top is not None else None
     if top is None or Path(top).resolve() != root or not commit:
         return "unknown", None
-    status = _git(root, "status", "--porcelain", "--", ".", f":(exclude){_RESULTS}")
+    status = git_output(root, "status", "--porcelain", "--", ".", f":(exclude){_RESULTS}")
     return commit, None if status is None else bool(status)
 
 
@@ -147,16 +128,6 @@ def _load() -> list[float] | None:
         return [round(x, 2) for x in os.getloadavg()]
     except (AttributeError, OSError):
         return None
-
-
-def _versions() -> dict[str, str | None]:
-    out: dict[str, str | None] = {}
-    for dist in _DISTS:
-        try:
-            out[dist] = metadata.version(dist)
-        except metadata.PackageNotFoundError:
-            out[dist] = None
-    return out
 
 
 def provenance(argv: Sequence[str] | None = None, *, root: Path | None = None) -> dict[str, Any]:
@@ -206,7 +177,7 @@ def provenance(argv: Sequence[str] | None = None, *, root: Path | None = None) -
             "python": platform.python_version(),
             "platform": platform.platform(),
         },
-        "versions": _versions(),
+        "versions": versions(),
         "load_at_start": _load(),
     }
 

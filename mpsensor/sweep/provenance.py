@@ -21,7 +21,15 @@ from importlib import metadata
 from pathlib import Path
 from typing import Any
 
-__all__ = ["DIST_VERSIONS", "PROVENANCE_FIELDS", "git_state", "provenance", "spec_hash", "versions"]
+__all__ = [
+    "DIST_VERSIONS",
+    "PROVENANCE_FIELDS",
+    "git_output",
+    "git_state",
+    "provenance",
+    "spec_hash",
+    "versions",
+]
 
 #: The distributions whose versions a record carries (its ``versions`` dict).
 DIST_VERSIONS = ("mpsensor", "casadi", "shapely", "numpy", "scipy")
@@ -44,14 +52,28 @@ def versions() -> dict[str, str | None]:
     return out
 
 
-def _git(root: Path, *args: str) -> str | None:
-    """The stripped output of ``git -C root args``, None on any failure."""
+def git_output(root: Path, *args: str, timeout: float = _GIT_TIMEOUT) -> str | None:
+    """The stripped output of ``git -C root args``, None on any failure.
+
+    Parameters
+    ----------
+    root : Path
+        The folder git runs in.
+    *args : str
+        git's arguments (no shell: each is one argument).
+    timeout : float
+        Seconds before the call is abandoned (None is returned).
+
+    Returns
+    -------
+    str or None
+    """
     try:
         done = subprocess.run(
             ["git", "-C", str(root), *args],
             capture_output=True,
             text=True,
-            timeout=_GIT_TIMEOUT,
+            timeout=timeout,
             check=False,
         )
     except (OSError, subprocess.SubprocessError):
@@ -74,13 +96,13 @@ def git_state() -> tuple[str | None, bool | None]:
         counted); None with ``commit``.
     """
     root = Path(__file__).resolve().parent.parent.parent
-    top = _git(root, "rev-parse", "--show-toplevel")
+    top = git_output(root, "rev-parse", "--show-toplevel")
     if top is None or Path(top).resolve() != root:
         return None, None
-    commit = _git(root, "rev-parse", "HEAD")
+    commit = git_output(root, "rev-parse", "HEAD")
     if commit is None:
         return None, None
-    status = _git(root, "status", "--porcelain", "--untracked-files=no")
+    status = git_output(root, "status", "--porcelain", "--untracked-files=no")
     return commit, None if status is None else bool(status)
 
 

@@ -219,7 +219,7 @@ def test_a_record_carries_its_provenance():
 
 def test_git_state_outside_a_checkout_is_none(monkeypatch):
     prov.git_state.cache_clear()
-    monkeypatch.setattr(prov, "_git", lambda root, *args: None)
+    monkeypatch.setattr(prov, "git_output", lambda root, *args: None)
     try:
         assert prov.git_state() == (None, None)
         assert prov.provenance()["commit"] is None
@@ -230,8 +230,8 @@ def test_git_state_outside_a_checkout_is_none(monkeypatch):
 def test_git_state_is_looked_up_once(monkeypatch):
     calls = []
     prov.git_state.cache_clear()
-    real = prov._git
-    monkeypatch.setattr(prov, "_git", lambda root, *a: calls.append(a) or real(root, *a))
+    real = prov.git_output
+    monkeypatch.setattr(prov, "git_output", lambda root, *a: calls.append(a) or real(root, *a))
     try:
         prov.git_state()
         n = len(calls)
