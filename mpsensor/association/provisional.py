@@ -31,6 +31,7 @@ import math
 from typing import Any
 
 import numpy as np
+from scipy.optimize import brentq
 
 from mpsensor.association.gates import Line
 from mpsensor.association.mot import _linear_sum_assignment as linear_sum_assignment
@@ -76,7 +77,7 @@ def turn_point(p_last: np.ndarray, v: np.ndarray, t_last: float, z: np.ndarray, 
     (1, 1): it turned at t = 1 s by 90 degrees.
 
     >>> tau, w = turn_point(np.zeros(2), np.array([1.0, 0.0]), 0.0, np.array([1.0, 1.0]), 2.0, 1.0)
-    >>> round(tau, 9), np.round(w, 9).tolist()
+    >>> round(tau, 9), (np.round(w, 9) + 0.0).tolist()  # + 0.0: no negative zero
     (1.0, [0.0, 1.0])
     """
 
@@ -85,14 +86,7 @@ def turn_point(p_last: np.ndarray, v: np.ndarray, t_last: float, z: np.ndarray, 
 
     if f(t_last) >= 0.0:
         return t_last, (z - p_last) / (t - t_last)
-    lo, hi = t_last, t
-    for _ in range(60):
-        mid = 0.5 * (lo + hi)
-        if f(mid) < 0.0:
-            lo = mid
-        else:
-            hi = mid
-    tau = 0.5 * (lo + hi)
+    tau = brentq(f, t_last, t, xtol=1e-12, rtol=4 * np.finfo(float).eps)  # f(t) >= 0 > f(t_last)
     d = z - p_last - v * (tau - t_last)
     n = math.hypot(*d)
     w = v.copy() if n <= 0.0 else s * d / n
