@@ -234,7 +234,11 @@ def _design_n_eff(y: np.ndarray, m: np.ndarray, confidence: float) -> float:
 
 
 def _interval_at(p: float, n_eff: float, confidence: float, method: IntervalMethod):
-    """The interval of a rate ``p`` observed on ``n_eff`` (real) trials."""
+    """The interval of a rate ``p`` observed on ``n_eff`` (real) trials.
+
+    Written out rather than taken from scipy's ``BinomTestResult.proportion_ci``
+    (what :func:`proportion` uses), which needs integer counts; ``n_eff`` is real.
+    """
     alpha = 1.0 - confidence
     if method is IntervalMethod.WILSON:
         z = float(_scipy_stats.norm.ppf(1 - alpha / 2))
