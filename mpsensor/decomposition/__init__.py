@@ -29,9 +29,10 @@ Methods (``decompose(..., method=)``):
   all of C), computed with shapely set operations slab by slab; inside a
   slab no vertex lies strictly between the walls, so every piece is a
   convex trapezoid.  Horizontally adjacent trapezoids with the same track
-  set are then merged greedily while their union stays convex, which
-  removes most of the walls that the full vertical decomposition would not
-  have.
+  set are then merged greedily while their union stays convex to an area
+  tolerance (``REL_TOL L^2``: a merged cell can be slightly non-convex; the
+  channel's funnel cuts it at its reflex vertices), which removes most of
+  the walls that the full vertical decomposition would not have.
 - ``"sweep"`` (:mod:`mpsensor.decomposition.sweep`,
   :mod:`mpsensor.decomposition.trapezoidal`): the vertical decomposition
   itself, by a sweep line over the sorted vertices (O(n log n) events, a

@@ -5,8 +5,11 @@ of the arrangement, across all of the configuration space, computed with
 shapely set operations slab by slab; inside a slab no vertex lies strictly
 between the walls, so every piece is a convex trapezoid.  Horizontally
 adjacent trapezoids with the same track set are then merged greedily while
-their union stays convex.  Arcs join cells whose boundaries share a segment
-of positive length (to a tolerance band).
+their union stays convex to an area tolerance (its convex hull may exceed it
+by ``max(REL_TOL L^2, 1e-9 area)``, L the side of S), so a merged cell can be
+slightly non-convex: the channel's funnel cuts such cells at their reflex
+vertices (``mpsensor.channel.funnel.reflex_chords``).  Arcs join cells
+whose boundaries share a segment of positive length (to a tolerance band).
 """
 
 from __future__ import annotations
