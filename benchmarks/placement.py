@@ -39,11 +39,8 @@ Run from the repository root::
 from __future__ import annotations
 
 import argparse
-import datetime as _dt
 import math
 import os
-import platform
-import shlex
 import sys
 import time
 from collections import Counter
@@ -52,9 +49,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import scipy
+from _bench import finish, provenance
 
-import mpsensor
 from mpsensor.io import load_scenario, write_json
 from mpsensor.placement import (
     NLPSettings,
@@ -201,26 +197,6 @@ def render_table(header: tuple[str, ...], rows: list[tuple[Any, ...]]) -> list[s
     ]
 
 
-def machine_info() -> dict[str, Any]:
-    import casadi
-
-    try:
-        affinity = len(os.sched_getaffinity(0))
-    except AttributeError:  # not on Linux
-        affinity = None
-    return {
-        "platform": platform.platform(),
-        "python": sys.version,
-        "numpy": np.__version__,
-        "scipy": scipy.__version__,
-        "casadi": casadi.__version__,
-        "mpsensor": getattr(mpsensor, "__version__", "unknown"),
-        "cpu_count": os.cpu_count(),
-        "cpus_available": affinity,
-        "load_average": os.getloadavg() if hasattr(os, "getloadavg") else None,
-    }
-
-
 # --------------------------------------------------------------------------
 # Runs
 
@@ -355,6 +331,7 @@ def load_best_known(path: Path) -> dict[str, Any]:
 
 def best_known_search(args: argparse.Namespace, names: list[str]) -> int:
     """Long DE (polished with refine_exact) plus a long multistart per problem."""
+    prov = provenance()
     path = Path(args.best_known_out)
     data = load_best_known(path)
     data.setdefault("problems", {})
@@ -399,6 +376,7 @@ def best_known_search(args: argparse.Namespace, names: list[str]) -> int:
             entry = {"objective": value, "positions_m": np.asarray(pos).tolist(), "source": source}
         entry["search_wall_time_s"] = t_de + t_ms
         data["problems"][name] = entry
+        data["provenance"] = finish(prov)
         write_json(path, data)
     return 0
 
@@ -484,8 +462,7 @@ def main(argv: list[str] | None = None) -> int:
         for path in write_figures(args.figures_from, ROOT / "benchmarks" / "figures"):
             print(f"figure written to {path}")
         return 0
-    command = shlex.join([sys.executable, *(sys.argv if argv is None else ["x", *argv])])
-    started = _dt.datetime.now(_dt.UTC)
+    prov = provenance(None if argv is None else [sys.argv[0], *argv])
     t_start = time.perf_counter()
     seeds = list(range(args.seeds))
     best = load_best_known(ROOT / BEST_KNOWN)
@@ -597,15 +574,12 @@ def main(argv: list[str] | None = None) -> int:
         out,
         {
             "benchmark": "mpsensor.placement suite",
-            "date_utc": started.isoformat(),
-            "command": command,
-            "reproduce": f"cd {shlex.quote(os.getcwd())} && {command}",
+            "provenance": finish(prov),
             "quick": args.quick,
             "seeds": seeds,
             "de_budget_s": args.de_seconds,
             "best_known_file": str(BEST_KNOWN),
             "best_known_budget": best.get("budget"),
-            "machine": machine_info(),
             "results": results,
             "table": table,
             "targets_table": targets,

@@ -41,6 +41,7 @@ from mpsensor.placement.multistart import _random_start
 from mpsensor.scenario import PlacementMethod, Workspace
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _bench import finish, provenance  # noqa: E402
 from placement import PROBLEMS  # noqa: E402
 
 OUT = Path("benchmarks") / "results" / "placement_diagnosis.json"
@@ -76,6 +77,7 @@ def run(problem, starts, schedule, n_headings=24, max_tracks=2000, scale=None):
 
 
 def main() -> int:
+    prov = provenance()
     problem = PROBLEMS["field12"][1]()
     free = PlacementProblem(Workspace(problem.side), problem.radii, problem.k, 0.15)
     rng = np.random.default_rng(2024)
@@ -111,6 +113,7 @@ def main() -> int:
     write_json(
         OUT,
         {
+            "provenance": finish(prov),
             "problem": PROBLEMS["field12"][0],
             "starts_min_distance_m": d,
             "variants": rows,

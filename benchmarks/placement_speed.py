@@ -29,15 +29,13 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import statistics
 import subprocess
 import sys
 import tempfile
-from datetime import UTC, datetime
 from pathlib import Path
 
-from _bench import export_tree
+from _bench import export_tree, finish, provenance
 
 ROOT = Path(__file__).resolve().parents[1]
 #: The last commit before the issue-23 placement work.
@@ -119,6 +117,7 @@ def main() -> None:
     )
     ap.add_argument("--out", type=Path, default=ROOT / "benchmarks/results/placement_speed.json")
     opts = ap.parse_args()
+    prov = provenance()
     names, seeds = opts.problems.split(","), list(range(opts.seeds))
     load_start = os.getloadavg()
     runs: dict[str, dict] = {}
@@ -178,18 +177,8 @@ def main() -> None:
         )
     result = {
         "benchmark": "placement_speed",
-        "date": datetime.now(UTC).isoformat(timespec="seconds"),
-        "command": " ".join([sys.executable, *sys.argv]),
-        "machine": {
-            "cpus": os.cpu_count(),
-            "python": platform.python_version(),
-            "load_at_start": load_start,
-            "load_at_end": os.getloadavg(),
-        },
+        "provenance": finish(prov),
         "baseline_commit": commit,
-        "after_commit": subprocess.run(
-            ["git", "-C", str(ROOT), "rev-parse", "HEAD"], capture_output=True, text=True
-        ).stdout.strip(),
         "seeds": seeds,
         "after_nlp_settings": after_kw,
         "rows": rows,
