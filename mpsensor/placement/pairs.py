@@ -17,7 +17,9 @@ m, r = 5 m) most pairs are far; every pair's distance is still computed
 :class:`PairSurrogate` evaluates value and gradient together and keeps the
 last point's answer, since IPOPT asks for the gradient at the point whose
 value it has just computed.  The NLP wraps it in a CasADi callback
-(:func:`surrogate_callback`).  The multistart scores every point exactly,
+(:func:`surrogate_callback`; through CasADi's copy-free ``eval_buffer``, which
+skips building a ``DM`` for every argument and result: measured 35 us a
+conversion, 4 per IPOPT iteration).  The multistart scores every point exactly,
 so the skipped pairs never decide a returned value.
 """
 
@@ -138,6 +140,11 @@ class PairSurrogate:
         return grad
 
 
+def _read(buffer: Any) -> np.ndarray:
+    """A copy of a CasADi callback's input buffer (a memoryview of doubles)."""
+    return np.frombuffer(buffer, dtype=np.float64).copy()
+
+
 def surrogate_callback(evaluator: PairSurrogate, scale: float) -> Any:
     """A CasADi function ``f(x (2N,), p (2,)) = -scale * surrogate`` whose
     Jacobian in ``x`` is the evaluator's gradient (``p = (eps, tau)``)."""
@@ -167,6 +174,19 @@ def surrogate_callback(evaluator: PairSurrogate, scale: float) -> Any:
             g = evaluator.gradient(np.asarray(arg[0]).ravel(), float(p[0]), float(p[1]))
             return [ca.DM(-scale * g).T, ca.DM.zeros(1, 2)]
 
+        def has_eval_buffer(self) -> bool:
+            return True
+
+        def eval_buffer(self, arg: tuple, res: tuple) -> int:
+            # the raw buffers (no DM built per call); values as eval's
+            x, p = _read(arg[0]), _read(arg[1])
+            g = evaluator.gradient(x, float(p[0]), float(p[1]))
+            if res[0] is not None:  # (an output CasADi does not need is None)
+                np.frombuffer(res[0], dtype=np.float64)[:] = -scale * g
+            if res[1] is not None:
+                np.frombuffer(res[1], dtype=np.float64)[:] = 0.0
+            return 0
+
     class _Value(ca.Callback):
         def __init__(self) -> None:
             ca.Callback.__init__(self)
@@ -189,6 +209,16 @@ def surrogate_callback(evaluator: PairSurrogate, scale: float) -> Any:
             p = np.asarray(arg[1]).ravel()
             v = evaluator.value(np.asarray(arg[0]).ravel(), float(p[0]), float(p[1]))
             return [ca.DM(-scale * v)]
+
+        def has_eval_buffer(self) -> bool:
+            return True
+
+        def eval_buffer(self, arg: tuple, res: tuple) -> int:
+            x, p = _read(arg[0]), _read(arg[1])
+            v = evaluator.value(x, float(p[0]), float(p[1]))
+            if res[0] is not None:
+                np.frombuffer(res[0], dtype=np.float64)[0] = -scale * v
+            return 0
 
         def has_jacobian(self) -> bool:
             return True

@@ -91,3 +91,26 @@ def test_sensor_violations_many_is_each_placement_s():
         # an independent code path: each sensor's own move onto where it is
         own = [move_violation(problem, x, i, x[i][None])[0] for i in range(3)]
         np.testing.assert_allclose(row, own, rtol=0, atol=1e-12)
+
+
+def test_callback_buffers_give_the_evaluators_numbers_exactly():
+    """The copy-free ``eval_buffer`` path: value and Jacobian through CasADi
+    equal ``-scale`` times the evaluator's own, to the last bit."""
+    import casadi as ca
+
+    from mpsensor.placement.pairs import surrogate_callback
+
+    problem = _problems()[0]
+    sur = _Surrogate(problem, 8, 400)
+    ev = PairSurrogate(sur.tracks, problem.radii, problem.k, False)
+    f = surrogate_callback(ev, 2.5)
+    X, P = ca.MX.sym("x", 2 * problem.n_sensors), ca.MX.sym("p", 2)
+    fg = ca.Function("fg", [X, P], [f(X, P), ca.jacobian(f(X, P), X)])
+    ref = PairSurrogate(sur.tracks, problem.radii, problem.k, False)
+    x = np.random.default_rng(3).uniform(0.0, problem.side, 2 * problem.n_sensors)
+    p = np.asarray(sur.params(0.35), dtype=float)
+    v, g = fg(x, p)
+    v0, g0 = ref.evaluate(x, *p)
+    assert float(v) == -2.5 * v0
+    assert np.array_equal(np.asarray(g).ravel(), -2.5 * g0)
+    assert ev.evaluations == 1  # value and gradient from one pass
