@@ -18,9 +18,10 @@ m, r = 5 m) most pairs are far; every pair's distance is still computed
 last point's answer, since IPOPT asks for the gradient at the point whose
 value it has just computed.  The NLP wraps it in a CasADi callback
 (:func:`surrogate_callback`; through CasADi's copy-free ``eval_buffer``, which
-skips building a ``DM`` for every argument and result: measured 35 us a
-conversion, 4 per IPOPT iteration).  The multistart scores every point exactly,
-so the skipped pairs never decide a returned value.
+skips building a ``DM`` for every argument and result: measured at a kept
+point, a value call 55 -> 33 us and a Jacobian call 107 -> 38 us).  The
+multistart scores every point exactly, so the skipped pairs never decide a
+returned value.
 """
 
 from __future__ import annotations
