@@ -122,9 +122,6 @@ def test_finish_adds_the_load_at_the_end_and_the_wall_time(repo):
 PENDING = {
     "fuzz_campaign.py",
     "jit_speed.py",
-    "placement.py",
-    "placement_diagnosis.py",
-    "placement_speed.py",
     "planning.py",
     "redetection.py",
     "redetection_causes.py",
