@@ -1,6 +1,7 @@
 """Scenario 2 as a test: how much of Table 5.1 the calibration explains.
 
-``python problems/scenario2_evidence.py [--quick] [--json OUT]`` prints
+``python problems/scenario2_evidence.py [--quick] [--json OUT]`` prints (``--json``: with
+the provenance record of ``benchmarks/_bench.provenance``)
 
 1. **ranges**: for each calibrated value of ``problems/scenario2.toml``, the
    interval around it that keeps all twelve rows of Table 5.1 matching with
@@ -864,8 +865,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--quick", action="store_true", help="fewer values, smaller budgets")
     ap.add_argument("--json", type=Path, help="write the results as JSON")
     args = ap.parse_args(argv)
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    from _bench import finish, provenance  # the one provenance record of a stored result
+
+    prov = provenance(None if argv is None else [__file__, *argv])
     out = run(args.quick)
     if args.json:
+        out = {"provenance": finish(prov), **out}
         args.json.write_text(json.dumps(out, indent=1, default=float))
     return 0
 
