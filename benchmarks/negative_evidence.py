@@ -12,15 +12,23 @@ least-squares line, from its first detection to the update time, is
 fraction of the radius) and that sensor made no detection within
 ``TOL_TIME`` of the entry (p_detect = 1, entry model).
 
-Run: ``PYTHONPATH=$PWD python benchmarks/negative_evidence.py [n_seeds]``.
+Also the associator's wall time per update with and without the evidence,
+each game played both ways in turn (:func:`cost`).
+
+Run: ``PYTHONPATH=$PWD python benchmarks/negative_evidence.py [n_seeds] [--out FILE]``;
+writes ``benchmarks/results/negative_evidence.json`` (with the provenance of
+``_bench.provenance``).
 """
 
 from __future__ import annotations
 
+import argparse
 import dataclasses
+import json
 import sys
 import time
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -33,6 +41,7 @@ from mpsensor.sweep.games import make_game
 TOL_DEPTH = 1e-3  # of the radius
 TOL_TIME = 1e-2  # s
 PRIOR = "restricted"  # the issue's games (the earlier studies' prior)
+OUT = Path(__file__).resolve().parent / "results" / "negative_evidence.json"
 
 
 @dataclass(frozen=True)
@@ -186,47 +195,60 @@ def check_game(sc, cfg):
 def cost(n: int = 100) -> dict:
     """Wall time of the associator per update (``update`` calls), with and
     without the negative evidence, over the tracker's games; and of the
-    trail's calls alone."""
+    trail's calls alone.  Each game is played both ways in turn (without
+    first in even games, with first in odd ones), so that both settings meet
+    the same load (their ratio is what
+    a loaded machine leaves comparable)."""
     from mpsensor.association import Associator
     from mpsensor.sim.network import SensorTrail
 
-    out = {}
-    for on in (False, True):
-        clock = {"update": 0.0, "n": 0, "trail": 0.0, "calls": 0}
-        up, call, init = Associator.update, SensorTrail.__call__, Associator.__init__
+    clocks = {on: {"update": 0.0, "n": 0, "trail": 0.0, "calls": 0} for on in (False, True)}
+    state = {"on": False}
+    up, call, init = Associator.update, SensorTrail.__call__, Associator.__init__
 
-        def timed_update(self, dets, _up=up, _c=clock):
-            t = time.perf_counter()
-            try:
-                return _up(self, dets)
-            finally:
-                _c["update"] += time.perf_counter() - t
-                _c["n"] += 1
-
-        def timed_call(self, line, t0, t1, _call=call, _c=clock):
-            t = time.perf_counter()
-            try:
-                return _call(self, line, t0, t1)
-            finally:
-                _c["trail"] += time.perf_counter() - t
-                _c["calls"] += 1
-
-        def plain_init(self, settings, silence=None, _init=init, _on=on):
-            _init(self, settings, silence if _on else None)
-
-        Associator.update, SensorTrail.__call__ = timed_update, timed_call
-        Associator.__init__ = plain_init
+    def timed_update(self, dets, _up=up):
+        c = clocks[state["on"]]
+        t = time.perf_counter()
         try:
-            for _, sc, cfg in random_games(range(n)):
-                simulate(sc, dataclasses.replace(cfg, association="tracker"))
+            return _up(self, dets)
         finally:
-            Associator.update, SensorTrail.__call__, Associator.__init__ = up, call, init
+            c["update"] += time.perf_counter() - t
+            c["n"] += 1
+
+    def timed_call(self, line, t0, t1, _call=call):
+        c = clocks[state["on"]]
+        t = time.perf_counter()
+        try:
+            return _call(self, line, t0, t1)
+        finally:
+            c["trail"] += time.perf_counter() - t
+            c["calls"] += 1
+
+    def plain_init(self, settings, silence=None, _init=init):
+        _init(self, settings, silence if state["on"] else None)
+
+    Associator.update, SensorTrail.__call__ = timed_update, timed_call
+    Associator.__init__ = plain_init
+    try:
+        for k, (_, sc, cfg) in enumerate(random_games(range(n))):
+            for on in (False, True) if k % 2 == 0 else (True, False):
+                state["on"] = on
+                simulate(sc, dataclasses.replace(cfg, association="tracker"))
+    finally:
+        Associator.update, SensorTrail.__call__, Associator.__init__ = up, call, init
+    out = {}
+    for on, c in clocks.items():
         out["with" if on else "without"] = dict(
-            updates=clock["n"],
-            ms_per_update=round(1e3 * clock["update"] / max(clock["n"], 1), 3),
-            trail_calls=clock["calls"],
-            us_per_trail_call=round(1e6 * clock["trail"] / max(clock["calls"], 1), 1),
+            updates=c["n"],
+            update_s=round(c["update"], 4),
+            ms_per_update=round(1e3 * c["update"] / max(c["n"], 1), 3),
+            trail_calls=c["calls"],
+            us_per_trail_call=round(1e6 * c["trail"] / max(c["calls"], 1), 1),
         )
+    w, wo = out["with"], out["without"]
+    out["ratio_with_over_without"] = (
+        round(w["update_s"] / wo["update_s"], 3) if wo["update_s"] else None
+    )
     print(out)
     return out
 
@@ -250,6 +272,7 @@ def main(n: int = 100) -> dict:
                         )
     out = dict(
         games=n,
+        seeds=[0, n - 1],
         identical=identical,
         departures=departures,
         refutable=refutable,
@@ -259,7 +282,23 @@ def main(n: int = 100) -> dict:
     return out
 
 
+def cli(argv: list[str] | None = None) -> dict:
+    """The command line: ``[n_seeds] [--out FILE]``; writes the JSON record."""
+    from _bench import finish, provenance  # here: the tests import this module as a package's
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("n_seeds", nargs="?", type=int, default=100)
+    ap.add_argument("--out", type=Path, default=None, help=f"JSON output (default {OUT})")
+    a = ap.parse_args(sys.argv[1:] if argv is None else argv)
+    prov = provenance(None if argv is None else [__file__, *argv])
+    record = dict(grouping=main(a.n_seeds), cost=cost(a.n_seeds))
+    record = {"provenance": finish(prov), "prior": PRIOR, **record}
+    out = a.out or OUT
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(record, indent=1) + "\n")
+    print(f"written {out}")
+    return record
+
+
 if __name__ == "__main__":
-    n_games = int(sys.argv[1]) if len(sys.argv) > 1 else 100
-    main(n_games)
-    cost(n_games)
+    cli()
