@@ -12,21 +12,26 @@ made, the association time and the tracker's purity.
 Run: ``PYTHONPATH=$PWD python benchmarks/false_alarms.py [repeats] [--out FILE]``;
 writes ``benchmarks/results/false_alarms.json`` (with its provenance,
 ``_bench.provenance``: the load before and after is its ``load_at_start`` and
-``load_at_end``).  ``false_alarms.py purity [n]`` prints the tracker's purity
-on ``n`` random games (no JSON).
+``load_at_end``).
 
-``python benchmarks/false_alarms.py purity [n_seeds]`` prints instead the
-pooled purity of confirmed tracks (detections of each confirmed track's
-majority target over their detections, tracks of false alarms only
-counted apart) and the terminations: Scenario 2 at 0.1 and 0.02 per
-sensor-second (game seeds 0..n-1), and the random games of
-``benchmarks/negative_evidence.py`` at 0.1 with 2 cm noise (seeds 0..n-1
-and the hold-out n..2n-1).
+``python benchmarks/false_alarms.py purity [n_seeds] [--off CHANGES] [--out FILE]``
+prints and writes instead (``benchmarks/results/false_alarms_purity.json``)
+the pooled purity of confirmed tracks (detections of each confirmed track's
+majority target over their detections, tracks of false alarms only counted
+apart) and the terminations: Scenario 2 at 0.1 and 0.02 per sensor-second
+(game seeds 0..n-1), and the random games of ``benchmarks/negative_evidence.py``
+at 0.1 with 2 cm noise (seeds 0..n-1 and the hold-out n..2n-1).  Then the
+same games (Scenario 2 at 0.1, random seeds 0..n-1) with one change switched
+off alone by a monkeypatch here (no setting exists): ``rim_gate`` (the rim gate
+of disk entries, ``Gates.on_rim``) and ``tie_rule`` (37f9b9c: 2-point lines
+rank with no fit instead of their round-off ``ssr``); ``--off`` picks from
+``none,rim_gate,tie_rule`` (all by default).
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import json
 import math
@@ -107,23 +112,79 @@ def _purity(games) -> dict:
     )
 
 
-def purity(n: int = 100) -> None:
+def _old_score(self, h, reported, new):
+    """``Associator._score`` before the tie rule of 37f9b9c: a 2-point line's
+    ``ssr`` (round-off) ranks as a fit (the only change)."""
+    sigma = self.settings.noise
+    fit = -h.line.ssr / sigma**2 if (h.line is not None and sigma > 0) else 0.0
+    kept = int(h.key in reported or (h.key - new) in reported)
+    return (h.n_times, len(h.dets), -h.silent, fit, kept, -h.seq)
+
+
+@contextlib.contextmanager
+def switched_off(change: str):
+    """One change switched off by a monkeypatch of the benchmark (no setting of
+    ``AssociationSettings`` exists for either): ``"rim_gate"`` (``Gates.on_rim``
+    passes every detection), ``"tie_rule"`` (:func:`_old_score`), ``"none"``."""
+    from mpsensor.association.associator import Associator
+    from mpsensor.association.gates import Gates
+
+    target = {"rim_gate": (Gates, "on_rim", lambda self, entry, z: True)}
+    target["tie_rule"] = (Associator, "_score", _old_score)
+    if change == "none":
+        yield
+        return
+    cls, name, repl = target[change]
+    orig = getattr(cls, name)
+    setattr(cls, name, repl)
+    try:
+        yield
+    finally:
+        setattr(cls, name, orig)
+
+
+#: The changes :func:`purity` can switch off, one at a time.
+CHANGES = ("none", "rim_gate", "tie_rule")
+
+
+def _purity_sets(n: int, change: str):
+    """(label, games) of :func:`purity`: with every change on, all four sets;
+    with one off, the sets whose "before" figures were quoted (Scenario 2 at
+    0.1, the random games of seeds 0..n-1)."""
     from negative_evidence import random_games
 
     sc2 = load_scenario(ROOT / "problems" / "scenario2.toml")
-    for rate in (0.1, 0.02):
+    for rate in (0.1, 0.02) if change == "none" else (0.1,):
         games = (
             (sc2, dataclasses.replace(sc2.game, seed=s, false_alarm_rate=rate)) for s in range(n)
         )
-        print(f"scenario2 rate {rate} seeds 0-{n - 1}:", _purity(games), flush=True)
-    for lo in (0, n):
+        yield f"scenario2 rate {rate} seeds 0-{n - 1}", games
+    for lo in (0, n) if change == "none" else (0,):
         games = (
             (sc, dataclasses.replace(cfg, false_alarm_rate=0.1, measurement_noise=0.02))
             for _, sc, cfg in random_games(range(lo, lo + n))
         )
-        print(
-            f"random games rate 0.1 noise 0.02 seeds {lo}-{lo + n - 1}:", _purity(games), flush=True
-        )
+        yield f"random games rate 0.1 noise 0.02 seeds {lo}-{lo + n - 1}", games
+
+
+def purity(n: int = 100, changes=CHANGES, out_path: Path | None = None, prov=None) -> dict:
+    """Purity and terminations with every change on and with each of ``changes``
+    switched off alone; written to ``out_path`` (default
+    ``benchmarks/results/false_alarms_purity.json``)."""
+    prov = provenance() if prov is None else prov
+    rows: dict = {}
+    for change in changes:
+        with switched_off(change):
+            for label, games in _purity_sets(n, change):
+                row = _purity(games)
+                rows.setdefault(change, {})[label] = row
+                print(f"{change} off: {label}:", row, flush=True)
+    result = dict(provenance=finish(prov), n_seeds=n, switched_off=rows)
+    out = out_path or ROOT / "benchmarks" / "results" / "false_alarms_purity.json"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(result, indent=1) + "\n")
+    print(f"written {out}")
+    return result
 
 
 def main(repeats: int = 3, out_path: Path | None = None, prov: dict | None = None) -> dict:
@@ -159,14 +220,24 @@ def main(repeats: int = 3, out_path: Path | None = None, prov: dict | None = Non
 def cli(argv: list[str] | None = None) -> None:
     """The command line (see the module docstring)."""
     args = sys.argv[1:] if argv is None else argv
+    prov = provenance(None if argv is None else [__file__, *argv])
     if args[:1] == ["purity"]:
-        purity(int(args[1]) if len(args) > 1 else 100)
+        ap = argparse.ArgumentParser(prog="false_alarms.py purity")
+        ap.add_argument("n", nargs="?", type=int, default=100)
+        ap.add_argument("--off", default=",".join(CHANGES), help="changes, comma-separated")
+        ap.add_argument("--out", type=Path, default=None)
+        a = ap.parse_args(args[1:])
+        offs = tuple(a.off.split(","))
+        bad = [c for c in offs if c not in CHANGES]
+        if bad:
+            ap.error(f"--off: one of {', '.join(CHANGES)}, got {bad[0]!r}")
+        purity(a.n, offs, a.out, prov)
         return
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("repeats", nargs="?", type=int, default=3)
     ap.add_argument("--out", type=Path, default=None, help="JSON output (default: see above)")
     a = ap.parse_args(args)
-    main(a.repeats, a.out, provenance(None if argv is None else [__file__, *argv]))
+    main(a.repeats, a.out, prov)
 
 
 if __name__ == "__main__":
