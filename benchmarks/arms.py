@@ -13,15 +13,20 @@
    (it finds at least the sample's worst ``t_f / T_u``).
 3. **The report** (``benchmarks/results/arms_report/``: ``report.md``,
    ``report.json``, the figures) and ``benchmarks/results/arms.json`` (the
-   verdicts per k with their effective n, the arm comparisons, the searches).
+   provenance, the records' commits, the study's wall time, the searches, and
+   the report named by path and sha256, not copied).
 
 Run: ``python benchmarks/arms.py --workers 2`` (about 45 min on 2 shared cores).
+From the stored records without playing a game: ``python benchmarks/arms.py
+--skip-study --reuse-searches`` (the report again; the searches and their
+provenance taken from the previous ``arms.json``; ``study_wall_time`` None).
 """
 
 from __future__ import annotations
 
 import argparse
 import gzip
+import hashlib
 import json
 import shutil
 import sys
@@ -81,6 +86,15 @@ def _searches(records: list[dict], workers: int, cells=WORST_CELLS) -> list[dict
     return out
 
 
+def _sha256(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def _previous(path: Path) -> dict:
+    """The ``arms.json`` a run with ``--skip-study`` / ``--reuse-searches`` takes from."""
+    return json.loads(path.read_text()) if path.exists() else {}
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--spec", default=str(ROOT / "problems/sweeps/arms.toml"))
@@ -88,11 +102,17 @@ def main(argv=None) -> int:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--skip-study", action="store_true", help="report the records as they are")
     ap.add_argument("--skip-search", action="store_true")
+    ap.add_argument(
+        "--reuse-searches",
+        action="store_true",
+        help="the worst-case searches of the previous arms.json (none run)",
+    )
     ap.add_argument("--out", default=str(ROOT / "benchmarks" / "results"))
     args = ap.parse_args(argv)
     prov = provenance(None if argv is None else [__file__, *argv])
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    previous = _previous(out / "arms.json")
     archive = out / "arms_records.jsonl.gz"
     plain = Path(args.records) if args.records else out / "arms_records.jsonl"
     spec = load_sweep_spec(args.spec)
@@ -104,14 +124,26 @@ def main(argv=None) -> int:
         summary["study_wall_time"] = time.perf_counter() - t0
         with open(plain, "rb") as src, gzip.open(archive, "wb") as dst:
             shutil.copyfileobj(src, dst)
+    else:
+        summary["study_wall_time"] = None  # no game played by this run
     records = list(read_record_dicts(archive if archive.exists() else plain))
     commits = sorted({str(r.get("commit")) for r in records})
     print(f"{len(records)} records; commits {commits}")
     summary["commits"] = commits
-    worst = [] if args.skip_search else _searches(records, args.workers)
+    summary["games_wall_time_sum"] = sum(float(r.get("wall_time") or 0.0) for r in records)
+    if args.reuse_searches:
+        worst = previous.get("worst_cases", [])
+        summary["worst_cases_from"] = previous.get("worst_cases_from") or {
+            "file": "arms.json",
+            "provenance": previous.get("provenance"),
+            "commits": previous.get("commits"),
+        }
+    else:
+        worst = [] if args.skip_search else _searches(records, args.workers)
     summary["worst_cases"] = worst
     rep = report(records, out / "arms_report", worst_cases=worst)
-    summary["report"] = json.loads((out / "arms_report" / "report.json").read_text())
+    report_json = out / "arms_report" / "report.json"
+    summary["report"] = {"path": "arms_report/report.json", "sha256": _sha256(report_json)}
     summary["provenance"] = finish(prov)
     (out / "arms.json").write_text(json.dumps(summary, indent=1, default=str) + "\n")
     for v in rep.verdicts:
