@@ -16,6 +16,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+from _bench import finish, provenance
+
 ROOT = Path(__file__).resolve().parents[1]
 
 CHILD = r"""
@@ -42,6 +44,7 @@ print(json.dumps({"first": first, "next": sum(ts) / 3, "objective": float(r.obje
 
 
 def main() -> None:
+    prov = provenance()
     out = Path(sys.argv[1]) if len(sys.argv) > 1 else ROOT / "benchmarks/results/jit_speed.json"
     scenario = str(ROOT / "problems" / "scenario2.toml")
     rows = {}
@@ -63,7 +66,8 @@ def main() -> None:
             f"same objective: {jit['objective'] == vm['objective']}"
         )
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(rows, indent=2) + "\n")
+    record = {"provenance": finish(prov), **rows}
+    out.write_text(json.dumps(record, indent=2) + "\n")
 
 
 if __name__ == "__main__":

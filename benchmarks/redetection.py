@@ -11,7 +11,7 @@ at 0.7 also ``redetect = true, search = true`` (key ``..._search_...``: the
 search for targets not yet seen, :mod:`mpsensor.sim.search`; column
 ``search``: its moves per game), paired against ``redetect`` without it.  "Terminated": every
 target captured (``SimulationResult.terminated``).  Printed and written to
-``benchmarks/results/redetection.json`` with the commit: the terminated
+``benchmarks/results/redetection.json`` with its provenance (``_bench.provenance``): the terminated
 counts, every game's outcome and end time, the mean game time ``t_f`` of
 the terminated games with a 95 % t-interval, paired against p_detect = 1 on
 the same seeds and against its base (``vs_base``: ``redetect = false`` for
@@ -43,10 +43,10 @@ from scipy import stats
 from mpsensor import simulate
 from mpsensor.io import load_scenario
 from mpsensor.scenario import GameConfig
-from mpsensor.sweep.provenance import git_state, versions
 
 sys.path.insert(0, str(Path(__file__).parent))
 import redetection_causes as causes  # noqa: E402
+from _bench import finish, provenance  # noqa: E402
 
 SCENARIO = "problems/scenario2.toml"
 SEEDS = range(500, 530)
@@ -115,7 +115,8 @@ def tf(rows: list[dict]) -> dict:
     return mean_ci([r["end_time"] for r in rows if r["terminated"]])
 
 
-def main(p_curve=P_CURVE) -> dict:
+def main(p_curve=P_CURVE, prov: dict | None = None) -> dict:
+    prov = provenance() if prov is None else prov
     sc = load_scenario(SCENARIO)
     runs: dict[str, list[dict]] = {}
     for p in p_curve:
@@ -150,15 +151,12 @@ def main(p_curve=P_CURVE) -> dict:
             "wall_per_game_s": float(np.mean([r["wall_s"] for r in rows])),
         }
         table.append(row)
-    commit, dirty = git_state()
     RAW.write_text(json.dumps(runs, default=str) + "\n")  # the games, before any printing
     result = {
+        "provenance": finish(prov),
         "scenario": SCENARIO,
         "policy": sc.game.policy.value if hasattr(sc.game.policy, "value") else str(sc.game.policy),
         "detection_model": "entry",
-        "commit": commit,
-        "dirty": dirty,
-        "versions": versions(),
         "summary": table,
         "games": runs,
     }
@@ -182,7 +180,7 @@ def main(p_curve=P_CURVE) -> dict:
             f" {row['search_moves_mean']:6.2f}"
             f"  {row['wall_per_game_s']:.3f} s"
         )
-    print(f"commit {commit} (dirty: {dirty})")
+    print(f"commit {result['provenance']['commit']} (dirty: {result['provenance']['dirty']})")
     return result
 
 
@@ -193,8 +191,9 @@ def clopper_pearson(k: int, n: int) -> tuple[float, float]:
     return lo, hi
 
 
-def holdout(blocks: list[str]) -> dict:
+def holdout(blocks: list[str], prov: dict | None = None) -> dict:
     """The search at p_detect 0.7 and the p = 1 reference on the seed blocks given."""
+    prov = provenance() if prov is None else prov
     sc = load_scenario(SCENARIO)
     table, games = [], {}
     for block in blocks:
@@ -227,26 +226,24 @@ def holdout(blocks: list[str]) -> dict:
             f"lost targets {row['lost_by_class']}",
             flush=True,
         )
-    commit, dirty = git_state()
     return {
+        "provenance": finish(prov),
         "scenario": SCENARIO,
         "setting": "p_detect 0.7, entry model, redetect = true, search = true",
-        "commit": commit,
-        "dirty": dirty,
-        "versions": versions(),
         "summary": table,
         "games": games,
     }
 
 
 if __name__ == "__main__":
+    prov = provenance()
     if "--holdout" in sys.argv:
         blocks = [a for a in sys.argv[sys.argv.index("--holdout") + 1 :] if a[0].isdigit()]
-        res, out = holdout(blocks or ["700-759"]), OUT_HOLDOUT
+        res, out = holdout(blocks or ["700-759"], prov), OUT_HOLDOUT
         if "--out" in sys.argv:  # another file (the earlier hold-outs stay)
             out = Path(sys.argv[sys.argv.index("--out") + 1])
     else:
-        res, out = main((0.7, 1.0) if "--p07" in sys.argv else P_CURVE), OUT
+        res, out = main((0.7, 1.0) if "--p07" in sys.argv else P_CURVE, prov), OUT
     if "--no-write" not in sys.argv:
         out.parent.mkdir(parents=True, exist_ok=True)
         out.write_text(json.dumps(res, indent=1, default=str) + "\n")

@@ -13,7 +13,8 @@ Every target that is not captured is put in one class, from the truth:
   left S (or the game ended) uncaptured.
 
 Printed per seed with the missed entries (time, sensor) and the target's
-exit time; ``--json PATH`` writes the records.  Experiments that change one
+exit time; ``--json PATH`` writes the records (``{"provenance", "seeds", "set",
+"games"}``; before session 31 the bare list of games).  Experiments that change one
 thing alone (``--force N``: the first N missed entries of every target are
 detected instead; ``--p-after T``: ``p_detect = 1`` from time T on) are
 options, so that a cause can be tested on the same seeds, and so is
@@ -178,6 +179,9 @@ def run(seeds, *, search=True, force=0, p_after=None, p=0.7) -> list[dict]:
 
 
 def main() -> None:
+    from _bench import finish, provenance  # here: the tests import this module bare
+
+    prov = provenance()
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("seeds", nargs="+")
     ap.add_argument("--no-search", action="store_true")
@@ -214,8 +218,9 @@ def main() -> None:
     term = sum(r["terminated"] for r in rows)
     wall = sum(r["wall_s"] for r in rows) / max(n, 1)
     print(f"terminated {term}/{n}; lost targets by class: {dict(cls)}; wall/game {wall:.2f} s")
-    if a.json:
-        a.json.write_text(json.dumps(rows, indent=1) + "\n")
+    if a.json:  # the games, after the one provenance record
+        record = {"provenance": finish(prov), "seeds": a.seeds, "set": a.set, "games": rows}
+        a.json.write_text(json.dumps(record, indent=1) + "\n")
 
 
 if __name__ == "__main__":
