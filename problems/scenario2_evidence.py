@@ -27,6 +27,9 @@ A row matches at the table's resolution when event, sensor and target agree,
 (``LOSS_TIME_TOL``; ``compare_events`` defaults to 0.1 s).  The *loss* is the
 number of rows that do not match (plus extra events).  ``--quick``: fewer
 values, coarser resolution, smaller search budget (the test's form).
+``--parts ranges,search`` (a subset of :data:`PARTS`), ``--params 'a;b'`` (the
+ranges of these values only) and ``--search-seeds 2``: a stated fraction of
+the run, each figure as the full run computes it.
 
 It takes minutes (21 min, ``--quick`` 2.8 min, at load 14-22 on the shared
 2 cores): it says how long it expects at its start and a line per part as it
@@ -94,12 +97,17 @@ class Progress:
         One game's wall time here, s.
     quick : bool
         Which reference (``--quick`` or the full run) the estimate scales.
+    parts : sequence of str, optional
+        The parts run (default all; the estimate counts these only).
     """
 
-    def __init__(self, game_seconds: float, quick: bool) -> None:
+    def __init__(
+        self, game_seconds: float, quick: bool, parts: Sequence[str] | None = None
+    ) -> None:
         self.t0 = time.perf_counter()
         self.game = game_seconds
-        self.parts = PART_GAMES["quick" if quick else "full"]
+        ref = PART_GAMES["quick" if quick else "full"]
+        self.parts = {k: v for k, v in ref.items() if parts is None or k in parts}
         self.seconds: dict[str, float] = {}
         self.current: tuple[str, float] | None = None
         total = sum(self.parts.values()) * game_seconds
@@ -759,13 +767,13 @@ def print_search(s: dict) -> None:
     print(f"   {verdict}: the paper's P_S^2-optimal value is 0.397")
 
 
-def run(quick: bool) -> dict:
-    """Everything the report prints, as a dict (``--json``)."""
-    sc = load_scenario(cal.FILE)
-    t0 = time.perf_counter()
-    out: dict = {"quick": quick, "time_tol_loss": LOSS_TIME_TOL, "position_tol": POSITION_TOL}
+#: The report's parts, in order (``--parts`` picks some).
+PARTS = ("ranges", "mpc", "hold-out", "alternatives", "search")
+
+
+def _calibrated(sc: Scenario, out: dict) -> None:
+    """The calibrated game's table (printed) and its summary into ``out``."""
     cmp1 = table(sc, 0.1)
-    progress = Progress(time.perf_counter() - t0, quick)
     cmp05 = table(sc)
     out["calibrated"] = {
         "matches_0.1": cmp1.n_matching,
@@ -785,10 +793,14 @@ def run(quick: bool) -> dict:
         f"time error {c['max_time_error']:.4f} s"
     )
     print(f"sensor 3 is {c['sensor3_to_target1_at_pursuit']:.3f} m from target 1 at 6.30 s")
+
+
+def _ranges(sc: Scenario, out: dict, quick: bool, names: Sequence[str] | None) -> None:
     ps = [p for p in params(sc) if not quick or p.name in QUICK_PARAMS]
+    if names is not None:  # a subset, each at its own resolution (the ranges are independent)
+        ps = [p for p in ps if p.name in names]
     if quick:
         ps = [dataclasses.replace(p, resolution=p.resolution * 4) for p in ps]
-    progress.part("ranges")
     ranges = [value_range(p, sc) for p in ps]
     out["ranges"] = [dataclasses.asdict(r) for r in ranges]
     print_ranges(ranges)
@@ -798,30 +810,57 @@ def run(quick: bool) -> dict:
         print(
             f"at compare_events' default 0.1 s: {r.name} in [{_fmt(r.lo)}, {_fmt(r.hi)}] {r.unit}"
         )
-    progress.part("mpc")
-    out["mpc"] = mpc_scope(sc)
-    for m in out["mpc"]:
-        print(
-            f"MPC, final rearrangement {m['final_rearrangement']}: {m['matches_0.05']}/12 rows at "
-            f"0.05 s; {m['steps']} MPC steps to {m['simulated_time']:.2f} s, tracking error rms "
-            f"{m['tracking_rms']:.3f} m, max {m['tracking_max']:.3f} m"
-        )
-    progress.part("hold-out")
-    out["holdout"] = [holdout(sc, label, 30 if quick else 120) for label in HOLDOUTS]
-    for h in out["holdout"]:
-        print_holdout(h)
-    progress.part("alternatives")
-    out["alternatives"] = alternatives(sc)
-    print_alternatives(out["alternatives"])
-    progress.part("search")
-    seeds = (0,) if quick else (0, 1, 2)
+
+
+def _search(sc: Scenario, out: dict, quick: bool, seeds: Sequence[int] | None) -> None:
+    seeds = ((0,) if quick else (0, 1, 2)) if seeds is None else tuple(seeds)
     budget = (150, 1, 400) if quick else (2500, 6, 1000)
     runs = [static_search(sc, *budget[:2], seed, budget[2]) for seed in seeds]
     out["search"] = max(runs, key=lambda r: r["best"]["max_ps2"])
+    out["search"]["seeds"] = list(seeds)
     out["search"]["max_ps2_by_seed"] = [float(r["best"]["max_ps2"]) for r in runs]
     out["search"]["nelder_mead_maxfev"] = budget[2]
     out["search"]["polished"] = polish(sc, out["search"]["best"], 4 * budget[2])
     print_search(out["search"])
+
+
+def run(
+    quick: bool,
+    parts: Sequence[str] = PARTS,
+    names: Sequence[str] | None = None,
+    search_seeds: Sequence[int] | None = None,
+) -> dict:
+    """Everything the report prints, as a dict (``--json``); ``parts``, ``names``
+    (the values whose ranges are scanned) and ``search_seeds``: a stated
+    fraction of the run (the same values and seeds, fewer of them)."""
+    sc = load_scenario(cal.FILE)
+    t0 = time.perf_counter()
+    out: dict = {"quick": quick, "time_tol_loss": LOSS_TIME_TOL, "position_tol": POSITION_TOL}
+    out["parts"] = list(parts)
+    table(sc, 0.1)  # one game's time, for the estimate
+    progress = Progress(time.perf_counter() - t0, quick, parts)
+    _calibrated(sc, out)
+    for name in parts:
+        progress.part(name)
+        if name == "ranges":
+            _ranges(sc, out, quick, names)
+        elif name == "mpc":
+            out["mpc"] = mpc_scope(sc)
+            for m in out["mpc"]:
+                print(
+                    f"MPC, final rearrangement {m['final_rearrangement']}: {m['matches_0.05']}/12 "
+                    f"rows at 0.05 s; {m['steps']} MPC steps to {m['simulated_time']:.2f} s, "
+                    f"tracking error rms {m['tracking_rms']:.3f} m, max {m['tracking_max']:.3f} m"
+                )
+        elif name == "hold-out":
+            out["holdout"] = [holdout(sc, label, 30 if quick else 120) for label in HOLDOUTS]
+            for h in out["holdout"]:
+                print_holdout(h)
+        elif name == "alternatives":
+            out["alternatives"] = alternatives(sc)
+            print_alternatives(out["alternatives"])
+        else:
+            _search(sc, out, quick, search_seeds)
     progress.end()
     out["wall_time"] = time.perf_counter() - t0
     out["game_seconds"] = progress.game
@@ -864,12 +903,18 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="fewer values, smaller budgets")
     ap.add_argument("--json", type=Path, help="write the results as JSON")
+    ap.add_argument("--parts", default=",".join(PARTS), help="a subset of " + ",".join(PARTS))
+    ap.add_argument("--params", default=None, help="ranges of these values only (names, ';')")
+    ap.add_argument("--search-seeds", default=None, help="e.g. 2 or 0,1,2 (default 0,1,2)")
     args = ap.parse_args(argv)
+    parts = [p for p in PARTS if p in args.parts.split(",")]
+    names = None if args.params is None else args.params.split(";")
+    seeds = None if args.search_seeds is None else [int(x) for x in args.search_seeds.split(",")]
     sys.path.insert(0, str(ROOT / "benchmarks"))
     from _bench import finish, provenance  # the one provenance record of a stored result
 
     prov = provenance(None if argv is None else [__file__, *argv])
-    out = run(args.quick)
+    out = run(args.quick, parts, names, seeds)
     if args.json:
         out = {"provenance": finish(prov), **out}
         args.json.write_text(json.dumps(out, indent=1, default=float))
