@@ -17,7 +17,8 @@ each game played both ways in turn (:func:`cost`).
 
 Run: ``PYTHONPATH=$PWD python benchmarks/negative_evidence.py [n_seeds] [--out FILE]``;
 writes ``benchmarks/results/negative_evidence.json`` (with the provenance of
-``_bench.provenance``).
+``_bench.provenance``).  ``--positive-only``: the grouping alone, with the
+trail reporting no silent entry (the tests' switch; ``--out`` elsewhere).
 """
 
 from __future__ import annotations
@@ -289,9 +290,20 @@ def cli(argv: list[str] | None = None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("n_seeds", nargs="?", type=int, default=100)
     ap.add_argument("--out", type=Path, default=None, help=f"JSON output (default {OUT})")
+    ap.add_argument(
+        "--positive-only",
+        action="store_true",
+        help="the grouping without the missed-detection evidence (no cost part)",
+    )
     a = ap.parse_args(sys.argv[1:] if argv is None else argv)
     prov = provenance(None if argv is None else [__file__, *argv])
-    record = dict(grouping=main(a.n_seeds), cost=cost(a.n_seeds))
+    if a.positive_only:  # the one change: the trail reports no silent entry
+        from mpsensor.sim.network import SensorTrail
+
+        SensorTrail.__call__ = lambda self, line, t0, t1: 0
+        record = dict(positive_evidence_only=True, grouping=main(a.n_seeds))
+    else:
+        record = dict(grouping=main(a.n_seeds), cost=cost(a.n_seeds))
     record = {"provenance": finish(prov), "prior": PRIOR, **record}
     out = a.out or OUT
     out.parent.mkdir(parents=True, exist_ok=True)
