@@ -121,10 +121,7 @@ def test_finish_adds_the_load_at_the_end_and_the_wall_time(repo):
 #: them this session); each should leave this set when it does.
 PENDING = {
     "fuzz_campaign.py",
-    "jit_speed.py",
     "planning.py",
-    "redetection.py",
-    "redetection_causes.py",
     "tracking.py",
 }
 
