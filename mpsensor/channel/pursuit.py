@@ -68,12 +68,10 @@ def plan_pursuit_path(
         Instead of the portal midpoints: the shortest path inside the
         channel (funnel), shortcut, or the default path if shorter (so
         never longer than the default), then, bounded by its length, the
-        shortest path in :math:`\\mathcal C_{free}` (visibility graph,
-        :mod:`mpsensor.channel.visibility`), kept when it lies in
-        :math:`\\mathcal C_{free}`; it does not depend on how the free
-        space is cut (when more than
-        :data:`~mpsensor.channel.visibility.MAX_VERTICES` corners lie in
-        the ellipse, the funnel path is kept).  Off by default: it touches
+        shortest path in :math:`\\mathcal C_{free}` (A* on a visibility
+        graph built as it is searched, :mod:`mpsensor.channel.visibility`):
+        the same for any cell decomposition of the same
+        :math:`\\mathcal C_{free}`.  Off by default: it touches
         obstacle corners (see ``clearance``), which the cell-corridor MPC
         cannot always follow.  ``cells`` stays the A* channel.
     clearance : float
@@ -112,17 +110,18 @@ def plan_pursuit_path(
         sum(dec.graph.edges[u, v]["distance"] for u, v in zip(cells, cells[1:], strict=False))
     )
     if exact:
-        wps = greedy_shortcut(dec, funnel_waypoints(dec, cells, start, goal))
-        # the portal midpoints, shortcut, can leave the channel and be shorter
-        free = _padded_free_space(dec)
-        alt = waypoints_through(dec, cells, start, goal)
-        if _length(alt) < _length(wps) and free.covers(shapely.LineString(alt)):
-            wps = alt
-        best = shortest_path(dec, start, goal, _length(wps))
-        # kept if inside C_free: shrinking the C-obstacles opens a hair's gap
-        # where one touches another or the boundary of C
-        if best is not None and free.covers(shapely.LineString(best)):
-            wps = best
+        # the shortest in C_free: within thin ellipses, else bounded by the funnel path
+        wps = shortest_path(dec, start, goal)
+        if wps is None:
+            channel = funnel_waypoints(dec, cells, start, goal)
+            wps = shortest_path(dec, start, goal, _length(channel))
+        if wps is None:  # not met on the benchmark fields: the shorter channel path
+            wps = greedy_shortcut(dec, channel)
+            alt = waypoints_through(dec, cells, start, goal)
+            if _length(alt) < _length(wps) and _padded_free_space(dec).covers(
+                shapely.LineString(alt)
+            ):
+                wps = alt
     else:
         wps = waypoints_through(dec, cells, start, goal)
     if clearance > 0:

@@ -127,7 +127,7 @@ def funnel_waypoints(
     xs = [start[0], *(0.5 * (p[0, 0] + p[1, 0]) for p in portals), goal[0]]
     out = []
     for k, c in enumerate(cells):
-        out += reflex_chords(dec.polygons[c], xs[k], xs[k + 1])
+        out += reflex_chords(g.nodes[c]["polygon"], xs[k], xs[k + 1])
         if k < len(gates):
             out.append(gates[k])
     tol = 1e-12 * max(1.0, dec.configuration_space.length)
