@@ -21,7 +21,9 @@ N = 50, k = 3, r = 5 km, L = 100 km took 0.797 s; pursuit A* took
 
 Run: ``python benchmarks/planning.py`` (``--quick`` for a smoke run;
 ``--decomposition`` for part 4 alone; ``--exact`` to compare the exact
-pursuit paths there too: agreement, length, paths leaving C_free, time).
+pursuit paths there too: agreement, length, paths leaving C_free, time;
+``--fields 1400 --field-seed 1300 --pair-seed 1301`` for a hold-out field).
+The JSON carries ``_bench.provenance()``.
 """
 
 from __future__ import annotations
@@ -29,12 +31,9 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import platform
 import statistics
-import subprocess
 import sys
 import time
-from datetime import UTC, datetime
 from pathlib import Path
 
 import networkx as nx
@@ -43,6 +42,8 @@ import shapely
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+
+from _bench import finish, provenance  # noqa: E402
 
 from mpsensor.channel import cell_rewards, plan_detection, plan_pursuit_path  # noqa: E402
 from mpsensor.coverage import CoverageProblem, CoverageSettings, track_coverage  # noqa: E402
@@ -91,20 +92,6 @@ def random_workspace(n, side=100_000.0, seed=0):
             continue
         obs.append(poly)
     return Workspace(side, [Obstacle(np.asarray(p.exterior.coords)[:-1]) for p in obs])
-
-
-def _git_commit() -> str:
-    out = subprocess.run(
-        ["git", "rev-parse", "HEAD"], capture_output=True, text=True, cwd=ROOT, check=False
-    )
-    dirty = subprocess.run(
-        ["git", "status", "--porcelain", "--untracked-files=no"],
-        capture_output=True,
-        text=True,
-        cwd=ROOT,
-        check=False,
-    )
-    return out.stdout.strip() + ("+dirty" if dirty.stdout.strip() else "")
 
 
 def _valid(dec, wps):
@@ -194,11 +181,14 @@ def reachability_and_paths(decs, side, n_pairs, n_paths, seed=2, exact=False):
     return out
 
 
-def compare_decompositions(n_obs, reps, n_pairs, n_paths, exact=False):
-    """Part 4: slab vs sweep on one random field, side by side."""
-    ws = random_workspace(n_obs)
+def compare_decompositions(n_obs, reps, n_pairs, n_paths, exact=False, seeds=(0, 2)):
+    """Part 4: slab vs sweep on one random field, side by side.
+
+    ``seeds``: of the field (``random_workspace``) and of the point pairs.
+    """
+    ws = random_workspace(n_obs, seed=seeds[0])
     plat = Platform.square(10.0)
-    out = {"obstacles": len(ws.obstacles)}
+    out = {"obstacles": len(ws.obstacles), "field_seed": seeds[0], "pair_seed": seeds[1]}
     decs = []
     for method, r in (("slab", 1 if n_obs > 500 else reps), ("sweep", reps)):
         ts = []
@@ -221,19 +211,22 @@ def compare_decompositions(n_obs, reps, n_pairs, n_paths, exact=False):
     out["area_rel_diff"] = abs(out["sweep"]["area"] - a0) / a0
     out["free_space_area_rel_diff"] = abs(out["sweep"]["area"] - decs[0].free_space.area) / a0
     out["speedup"] = out["slab"]["median_s"] / out["sweep"]["median_s"]
-    out["agreement"] = reachability_and_paths(decs, ws.side, n_pairs, n_paths, exact=exact)
+    out["agreement"] = reachability_and_paths(
+        decs, ws.side, n_pairs, n_paths, seed=seeds[1], exact=exact
+    )
     return out
 
 
-def part4(quick, reps, n_pairs, n_paths, exact=False):
-    """Print and return part 4 (slab vs sweep decomposition)."""
+def part4(quick, reps, n_pairs, n_paths, exact=False, fields=None, seeds=(0, 2)):
+    """Print and return part 4 (slab vs sweep decomposition) on the fields of
+    ``fields`` obstacles (default 50 and 1,400; ``quick``: 50 and 300)."""
     res = {}
     print(
         f"{'field':<16} {'slab s':>9} {'sweep s':>9} {'speed-up':>9} {'nodes':>13} "
         f"{'arcs/node':>11} {'area diff':>10} {'reach same':>11} {'path diff med/max':>18}"
     )
-    for n_obs in (50, 300) if quick else (50, 1400):
-        r = compare_decompositions(n_obs, reps, n_pairs, n_paths, exact)
+    for n_obs in fields or ((50, 300) if quick else (50, 1400)):
+        r = compare_decompositions(n_obs, reps, n_pairs, n_paths, exact, seeds)
         res[f"{n_obs} obstacles"] = r
         a, sl, sw = r["agreement"], r["slab"], r["sweep"]
         print(
@@ -274,10 +267,18 @@ def main(argv=None):
         action="store_true",
         help="part 4 also compares plan_pursuit_path(..., exact=True)",
     )
+    ap.add_argument(
+        "--fields", type=int, nargs="+", default=None, help="obstacle counts of part 4's fields"
+    )
+    ap.add_argument(
+        "--field-seed", type=int, default=0, help="seed of part 4's fields (hold-out: not 0)"
+    )
+    ap.add_argument("--pair-seed", type=int, default=2, help="seed of part 4's point pairs")
     args = ap.parse_args(argv)
+    prov = provenance(None if argv is None else [__file__, *argv])
     reps = args.repeats or (3 if args.quick else 15)
     if args.decomposition:
-        return _main_part4(args, reps)
+        return _main_part4(args, reps, prov)
     out = Path(
         args.out
         or ROOT
@@ -480,15 +481,7 @@ def main(argv=None):
             verdict = "PASS" if ok else f"MISS: {value / target:.1f}x over"
             print(f"{name:<52} {v:>10} {f'<= {target * 1e3:g} ms':>10}  {verdict}; {note}")
     results = {
-        "date": datetime.now(UTC).isoformat(),
-        "command": " ".join([Path(sys.executable).name, *sys.argv]),
-        "machine": {
-            "platform": platform.platform(),
-            "python": platform.python_version(),
-            "numpy": np.__version__,
-            "networkx": nx.__version__,
-            "shapely": shapely.__version__,
-        },
+        "provenance": finish(prov),
         "detection_round": {
             "decompose_s": t_dec,
             "rewards_s": t_rew,
@@ -516,29 +509,17 @@ def main(argv=None):
     print("Reproduce with: python benchmarks/planning.py" + (" --quick" if args.quick else ""))
 
 
-def _main_part4(args, reps):
-    import os
-
-    load = os.getloadavg()
-    print(f"load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f} (2 cores; not quiet)")
-    res = part4(args.quick, min(reps, 5), args.pairs, args.paths, args.exact)
+def _main_part4(args, reps, prov):
+    load = prov["load_at_start"]
+    if load:
+        print(f"load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f} (2 cores; not quiet)")
+    seeds = (args.field_seed, args.pair_seed)
+    res = part4(args.quick, min(reps, 5), args.pairs, args.paths, args.exact, args.fields, seeds)
     out = Path(
         args.out
         or ROOT / "benchmarks" / "results" / f"decomposition{'_quick' if args.quick else ''}.json"
     )
-    doc = {
-        "date": datetime.now(UTC).isoformat(),
-        "command": " ".join([Path(sys.executable).name, *sys.argv]),
-        "commit": _git_commit(),
-        "load_average": load,
-        "machine": {
-            "platform": platform.platform(),
-            "python": platform.python_version(),
-            "shapely": shapely.__version__,
-            "networkx": nx.__version__,
-        },
-        "fields": res,
-    }
+    doc = {"provenance": finish(prov), "fields": res}
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(doc, indent=2))
     print(f"JSON written to {out}")
