@@ -39,8 +39,6 @@ import itertools
 import json
 import math
 import os
-import platform
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -49,6 +47,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
+from _bench import finish, provenance  # noqa: E402
 from _streams import FIELD, StreamSpec, make_stream  # noqa: E402
 from _trackers import FRAME_DT, STEP_DT, SSParams, run  # noqa: E402
 
@@ -134,37 +133,18 @@ def tune(n_streams: int, trackers: list[str], models=MODELS) -> tuple[dict, dict
     return best, scores
 
 
-def _provenance() -> dict:
-    def git(*args: str) -> str:
-        try:
-            return subprocess.run(
-                ["git", *args], capture_output=True, text=True, check=True
-            ).stdout.strip()
-        except (OSError, subprocess.CalledProcessError):
-            return ""
-
-    import mpsensor
-
+def _stonesoup_version() -> str | None:
     try:
         import stonesoup
-
-        ss = stonesoup.__version__
     except ImportError:
-        ss = None
-    return {
-        "commit": git("rev-parse", "HEAD"),
-        "dirty": bool(git("status", "--porcelain")),
-        "date_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
-        "command": " ".join([os.path.basename(sys.executable), *sys.argv]),
-        "machine": {
-            "platform": platform.platform(),
-            "python": platform.python_version(),
-            "numpy": np.__version__,
-            "mpsensor": getattr(mpsensor, "__version__", ""),
-            "stonesoup": ss,
-            "cpu_count": os.cpu_count(),
-        },
-    }
+        return None
+    return stonesoup.__version__
+
+
+def _stamp(doc: dict, key: str):
+    """A provenance field of a saved run: ``doc["provenance"][key]`` (runs since the
+    migration to ``_bench``), else the older top-level ``doc[key]``."""
+    return doc.get("provenance", {}).get(key, doc.get(key))
 
 
 def evaluate(specs, trackers, n_streams: int, params: dict, fld=FIELD, seed0: int = 0) -> dict:
@@ -251,10 +231,10 @@ def merge(paths: list[str], out: str | None) -> dict:
     doc["tuning"] = dict(docs[0]["tuning"])
     doc["tuning"]["scores"] = {k: v for d in docs for k, v in d["tuning"]["scores"].items()}
     doc["verdicts"] = verdicts(doc["results"])
-    doc["merged_from"] = [{"command": d["command"], "wall_s": d["wall_s"]} for d in docs]
-    doc["wall_s"] = sum(d["wall_s"] for d in docs)
-    if len({d["commit"] for d in docs}) != 1:
-        doc["commit"] = [d["commit"] for d in docs]
+    doc["merged_from"] = [{k: _stamp(d, k) for k in ("commit", "command", "wall_s")} for d in docs]
+    doc["wall_s"] = sum(_stamp(d, "wall_s") for d in docs)
+    if len({_stamp(d, "commit") for d in docs}) != 1:
+        doc["commit"] = [_stamp(d, "commit") for d in docs]
     dest = out or str(Path(__file__).resolve().parent / "results" / "tracking.json")
     Path(dest).write_text(json.dumps(doc, indent=1, default=float))
     print(f"wrote {dest}: {len(doc['results'])} settings")
@@ -268,7 +248,7 @@ def graft(base: str, new: str, out: str | None) -> dict:
     doc, add = (json.loads(Path(p).read_text()) for p in (base, new))
     if doc["seeds"] != add["seeds"]:
         raise SystemExit(f"--graft: seeds differ: {doc['seeds']} vs {add['seeds']}")
-    old = str(doc.get("assoc_rows", {}).get("commit", doc["commit"]))[:7]
+    old = str(doc.get("assoc_rows", {}).get("commit", _stamp(doc, "commit")))[:7]
     for name, r in add["results"].items():
         trs = doc["results"][name]["trackers"]
         for tr, m in r["trackers"].items():
@@ -277,7 +257,7 @@ def graft(base: str, new: str, out: str | None) -> dict:
             trs[tr] = m
     doc["verdicts"] = verdicts(doc["results"])
     doc["grafted"] = doc.get("grafted", []) + [
-        {k: add[k] for k in ("commit", "dirty", "command", "wall_s", "seeds")}
+        {k: _stamp(add, k) for k in ("commit", "dirty", "command", "wall_s", "seeds")}
     ]
     dest = out or str(Path(__file__).resolve().parent / "results" / "tracking.json")
     Path(dest).write_text(json.dumps(doc, indent=1, default=float))
@@ -348,7 +328,7 @@ def main(argv: list[str] | None = None) -> dict:
         a.streams = 2
     parts = a.settings.split(",")
     specs = [s for s in settings() if all(p in s.name for p in parts)]
-    prov = _provenance()  # at the start: the commit whose code runs
+    prov = provenance(None if argv is None else [__file__, *argv])  # the code that runs
     root = Path(__file__).resolve().parent
     out = a.out or str(root / "results" / ("tracking_quick.json" if a.quick else "tracking.json"))
     t0 = time.perf_counter()
@@ -378,7 +358,7 @@ def main(argv: list[str] | None = None) -> dict:
             f" assoc {v['assoc']:.4f} best Stone Soup {v['best_stonesoup']:.4f}"
         )
     doc = {
-        **prov,
+        "stonesoup_version": _stonesoup_version(),
         "streams_per_setting": a.streams,
         "seeds": seeds,
         "field": dataclasses.asdict(fld),
@@ -402,6 +382,7 @@ def main(argv: list[str] | None = None) -> dict:
         "results": results,
         "verdicts": verdicts(results),
         "wall_s": round(time.perf_counter() - t0, 1),
+        "provenance": finish(prov),
     }
     Path(out).parent.mkdir(parents=True, exist_ok=True)
     Path(out).write_text(json.dumps(doc, indent=1, default=float))
