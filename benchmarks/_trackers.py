@@ -33,7 +33,11 @@ one-detection tracks toward completeness.
     (a lone earlier detection as a turning track's first leg; off in the game).
 ``assoc_prov`` / ``assoc_conf_prov``
     ``assoc`` / ``assoc_conf`` with ``AssociationSettings.provisional_legs``
-    (a detection after a turn as the track's provisional estimate).
+    (a detection after a turn as the track's provisional estimate) whatever
+    the detection model (the game: on with manoeuvres under the scan model).
+``assoc_noprov`` / ``assoc_conf_noprov``
+    ``assoc`` / ``assoc_conf`` with ``provisional_legs`` off whatever the
+    model (the game's rule before it was on under the scan model).
 ``gnn`` / ``jpda``
     Stone Soup (optional: imported on first use), :func:`stonesoup_tracker`.
 """
@@ -154,19 +158,20 @@ def run_associator(
     silence: bool = True,
     confirmed: bool = False,
     bridge: bool = False,
-    provisional: bool = False,
+    provisional: bool | None = None,
 ) -> RunResult:
     """This project's associator as the game builds it (module docstring);
     ``confirmed``: only its confirmed tracks, from their confirmation on;
     ``bridge``: with ``AssociationSettings.bridge_single``; ``provisional``:
-    with ``AssociationSettings.provisional_legs``."""
+    ``AssociationSettings.provisional_legs`` forced on or off (None: the game's)."""
     import dataclasses
 
     sc, fld = stream.scenario, stream.fld
     book = TrackBook(sc, sc.game)
-    if bridge or provisional:
+    if bridge or provisional is not None:
+        prov = book.settings.provisional_legs if provisional is None else provisional
         book.settings = dataclasses.replace(
-            book.settings, bridge_single=bridge, provisional_legs=provisional
+            book.settings, bridge_single=bridge, provisional_legs=prov
         )
         book.tracker = Associator(book.settings, silence=book.trail)
     if not silence:
@@ -385,6 +390,8 @@ def run(stream, tracker: str, params: dict[str, SSParams] | None = None) -> RunR
         return run_associator(stream, confirmed=tracker == "assoc_conf_bridge", bridge=True)
     if tracker in ("assoc_prov", "assoc_conf_prov"):
         return run_associator(stream, confirmed=tracker == "assoc_conf_prov", provisional=True)
+    if tracker in ("assoc_noprov", "assoc_conf_noprov"):
+        return run_associator(stream, confirmed=tracker == "assoc_conf_noprov", provisional=False)
     if tracker == "assoc_noneg":
         return run_associator(stream, silence=False)
     p = (params or {}).get(tracker, SSParams())

@@ -52,7 +52,14 @@ from _streams import FIELD, StreamSpec, make_stream  # noqa: E402
 from _trackers import FRAME_DT, STEP_DT, SSParams, run  # noqa: E402
 
 TRACKERS = ("assoc", "assoc_conf", "assoc_noneg", "gnn", "jpda")
-EXTRA = ("assoc_bridge", "assoc_conf_bridge", "assoc_prov", "assoc_conf_prov")  # on request
+EXTRA = (  # on request
+    "assoc_bridge",
+    "assoc_conf_bridge",
+    "assoc_prov",
+    "assoc_conf_prov",
+    "assoc_noprov",
+    "assoc_conf_noprov",
+)
 MODELS = ("entry", "scan")
 FA_RATES = (0.0, 0.02, 0.1)
 NOISES = (0.0, 0.02)

@@ -118,6 +118,20 @@ class AssociationSettings:
         target waits for ``k`` times on one leg.  Off by default because it
         changed 3 of the 121 games of the CI replay archive, two of them for
         the worse (a wrong join: 3 -> 1 and 2 -> 1 captures).
+    provisional_legs : bool, optional
+        With ``manoeuvres``: one free detection that a confirmed track's
+        target could have reached by one turn at its leg's speed becomes the
+        track's provisional estimate until its detections change or the
+        silence refutes it (:mod:`~mpsensor.association.provisional`).
+        False (the default here).  The game turns it on with ``manoeuvres``
+        under the scan model only
+        (:func:`mpsensor.sim.network.association_settings`): there the next
+        scan, one scan interval later, extends the new leg or is silent and
+        refutes the estimate; under the entry model a detection is the next
+        disk entry, so a wrong provisional estimate (another target's first
+        detection) stands for seconds and shows as an identity switch
+        (``benchmarks/tracking.py``, report streams: switches per target
+        0.093 vs Stone Soup's best 0.085 at entry, no false alarms, 2 cm).
 
     Raises
     ------

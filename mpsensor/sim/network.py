@@ -100,6 +100,7 @@ def association_settings(scenario: Scenario, config: GameConfig) -> AssociationS
         time_tol=SAME_TIME_TOL,
         p_detect=config.p_detect,
         manoeuvres=turns,
+        provisional_legs=turns and config.detection_model is DetectionModel.SCAN,
     )
 
 
