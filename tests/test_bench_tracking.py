@@ -284,7 +284,10 @@ def test_quick_run_through_the_associator(tmp_path):
         ]
     )
     saved = json.loads(out.read_text())
-    assert saved["streams_per_setting"] == 2 and len(saved["commit"]) in (0, 40)
+    assert saved["streams_per_setting"] == 2
+    prov = saved["provenance"]  # benchmarks/_bench.provenance()/finish()
+    assert prov["commit"] == "unknown" or len(prov["commit"]) == 40
+    assert prov["wall_s"] >= 0 and "load_at_end" in prov and "commit" not in saved
     (res,) = saved["results"].values()
     for tr in ("assoc", "assoc_noneg"):
         m = res["trackers"][tr]
@@ -304,6 +307,32 @@ def test_settings_filter_takes_every_part_and_the_bridge_rows(tmp_path):
     trs = doc["results"]["scan/fa0/sd0/manoeuvre"]["trackers"]
     assert set(trs) == {"assoc_conf", "assoc_conf_bridge"}
     assert trs["assoc_conf_bridge"]["gospa"]["n"] == 2
+
+
+def test_graft_reads_old_top_level_and_new_provenance_stamps(tmp_path):
+    """A base stamped the old way (top-level ``commit``) and a run stamped by
+    ``_bench`` (``provenance``): the base's replaced row is renamed by its commit,
+    the graft records the new run's commit."""
+    row = {"gospa": {"mean": 0.5, "ci95": 0.0, "n": 1}}
+    spec = {"motion": "manoeuvre"}
+    base = {
+        "commit": "a" * 40,
+        "seeds": [0, 1],
+        "results": {"s": {"spec": spec, "trackers": {"assoc": row}}},
+    }
+    new = {
+        "seeds": [0, 1],
+        "wall_s": 1.0,
+        "provenance": {"commit": "b" * 40, "dirty": False, "command": "x", "wall_s": 2.0},
+        "results": {"s": {"spec": spec, "trackers": {"assoc": row}}},
+    }
+    paths = [tmp_path / "base.json", tmp_path / "new.json"]
+    for path, doc in zip(paths, (base, new), strict=True):
+        path.write_text(json.dumps(doc))
+    out = tracking.graft(str(paths[0]), str(paths[1]), str(tmp_path / "out.json"))
+    assert set(out["results"]["s"]["trackers"]) == {"assoc", "assoc_aaaaaaa"}
+    (g,) = out["grafted"]
+    assert g["commit"] == "b" * 40 and g["seeds"] == [0, 1] and g["wall_s"] == 2.0
 
 
 def test_the_package_never_imports_stonesoup():
