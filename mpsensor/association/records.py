@@ -130,8 +130,9 @@ class AssociationSettings:
         refutes the estimate; under the entry model a detection is the next
         disk entry, so a wrong provisional estimate (another target's first
         detection) stands for seconds and shows as an identity switch
-        (``benchmarks/tracking.py``, report streams: switches per target
-        0.093 vs Stone Soup's best 0.085 at entry, no false alarms, 2 cm).
+        (``benchmarks/tracking.py``, entry model, report seeds 0-199: on, the
+        switches per target miss Stone Soup's best in 3 of the 6 manoeuvring
+        settings, e.g. 0.093 vs 0.085; off, 0 of 6).
 
     Raises
     ------
