@@ -121,7 +121,6 @@ def test_finish_adds_the_load_at_the_end_and_the_wall_time(repo):
 #: them this session); each should leave this set when it does.
 PENDING = {
     "fuzz_campaign.py",
-    "tracking.py",
 }
 
 _WRITES = re.compile(r"write_json\(|\.write_text\(\s*json\.dumps|json\.dump\(")
