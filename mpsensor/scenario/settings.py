@@ -407,6 +407,12 @@ class GameConfig:
         targets not yet seen (default ``False``): straight lines entering S
         through its boundary whose disk entries all drew a miss, swept where
         the most of them will enter a disk (:mod:`mpsensor.sim.search`).
+    late_pursuit : bool
+        With :attr:`redetect` active, whether a partially observed track is
+        pursued before its ``k``-th detection when waiting for it leaves no
+        time to capture (default ``False``): the earliest entry a round or a
+        sweep could give plus the pursuit's duration now comes after the
+        target's predicted exit from S (:mod:`mpsensor.sim.redetect_pursue`).
     fallback : PursuitFallback or {"none", "pure_pursuit"}
         What a pursuer does when its track has no reachable interception
         point (:class:`PursuitFallback`, :mod:`mpsensor.sim.guidance`;
@@ -451,6 +457,7 @@ class GameConfig:
     sensor_reuse: bool = _field(False, Flag())
     redetect: bool = _field(False, Flag())
     search: bool = _field(False, Flag())
+    late_pursuit: bool = _field(False, Flag())
     fallback: PursuitFallback = _choice(PursuitFallback.NONE)
     placement_min_separation: float | str | None = _field(
         None, Separation(optional=True, in_table=False)

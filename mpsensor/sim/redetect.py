@@ -63,7 +63,9 @@ step ends at which a multiple of ``replan_interval`` is passed):
    of its last coverage update, else its initial position) goes back,
    logged ``"update"``.
 
-Before these, the tracks seen once get their sweeps
+Before these, with ``[game] late_pursuit = true``, a partially observed
+track whose next detection would come too late for a capture is pursued
+(:mod:`mpsensor.sim.redetect_pursue`); then the tracks seen once get their sweeps
 (:mod:`mpsensor.sim.redetect_seen`); with ``[game] search = true``, between
 rules 3 and 5, the idle sensors search for targets not yet seen
 (:mod:`mpsensor.sim.search`).
@@ -87,6 +89,7 @@ import numpy as np
 from mpsensor.channel import ChannelResult
 from mpsensor.scenario import DetectionModel
 from mpsensor.sim.records import EventKind, PathKind, SensorMode, TargetMode
+from mpsensor.sim.redetect_pursue import late_pursuits
 from mpsensor.sim.redetect_seen import redetect_seen
 from mpsensor.sim.search import post, record_step, search
 from mpsensor.sim.state import GameState
@@ -415,7 +418,8 @@ def redetect(game: GameState) -> list[int]:
         record_step(game)
     if not _tick(game):
         return []
-    sent = redetect_seen(game)
+    sent = late_pursuits(game) if getattr(game.config, "late_pursuit", False) else []
+    sent += redetect_seen(game)
     missed = missed_tracks(game)
     early = [t for t in early_tracks(game) if t not in missed] if EARLY_TICKS > 0 else []
     for tid in missed + early:

@@ -1,0 +1,155 @@
+"""Late pursuit (``[game] late_pursuit``, issue 21): paired games at p_detect 0.7, off and on.
+
+Scenario 2 (``problems/scenario2.toml``, entry model, p_detect 0.7,
+``redetect = true, search = true``) is played on each seed with
+``late_pursuit = true`` (every entry recorded, as in
+``redetection_causes.py``).  The switch is the only change; a game in which
+the rule never fired (no ``"pursue"`` event whose detail names the late
+pursuit) is, by construction, the game with the switch off (the rule is the
+only code the switch reaches, and it decides nothing in that game), so the
+"off" game is played only where the rule fired, plus the first
+``--verify N`` other seeds (default 5), whose "off" event logs must equal the
+"on" ones (checked and written).  Printed and written: the terminated counts
+with and without the switch and their Clopper-Pearson 95 % intervals, the
+paired table (gained, lost) with the exact McNemar p (a two-sided binomial
+test on the discordant seeds), the mean game time of the seeds that
+terminate both ways (paired difference) and the wall time per game.
+
+Run: ``PYTHONPATH=$PWD python benchmarks/redetection_s31.py 1400-1499 --out
+benchmarks/results/redetection_s31_1400.json``; ``--merge A.json B.json
+--out C.json``: the summary of several blocks together.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+from _bench import finish, provenance
+from scipy import stats
+
+from mpsensor import simulate
+from mpsensor.io import load_scenario
+from mpsensor.scenario import GameConfig
+
+sys.path.insert(0, str(Path(__file__).parent))
+import redetection_causes as causes  # noqa: E402
+from redetection import clopper_pearson, mean_ci  # noqa: E402
+
+SCENARIO = "problems/scenario2.toml"
+
+
+def game(sc, seed: int, on: bool) -> tuple[dict, list[str]]:
+    """One game's record and its event log (``repr`` of each event)."""
+    cfg = GameConfig.from_scenario(
+        sc,
+        p_detect=0.7,
+        seed=seed,
+        detection_model="entry",
+        redetect=True,
+        search=True,
+        late_pursuit=on,
+    )
+    with causes.Recorder() as rec:
+        t0 = time.perf_counter()
+        r = simulate(sc, cfg)
+        wall = time.perf_counter() - t0
+    late = [e for e in r.events if "late pursuit" in e.detail]
+    row = {
+        "seed": seed,
+        "terminated": bool(r.terminated),
+        "end_time": float(r.end_time),
+        "wall_s": wall,
+        "late_pursuits": [[e.time, e.sensor, e.target, e.detail] for e in late],
+        "lost": causes.classify(r, rec.entries),
+    }
+    return row, [repr(e) for e in r.events] + [repr((r.terminated, r.end_time))]
+
+
+def play(seeds: list[int], verify: int) -> dict:
+    sc = load_scenario(SCENARIO)
+    on, off, checked = [], [], []
+    for s in seeds:
+        row, log = game(sc, s, True)
+        on.append(row)
+        if row["late_pursuits"] or len(checked) < verify:
+            other, log_off = game(sc, s, False)
+            if not row["late_pursuits"]:
+                checked.append({"seed": s, "identical": log == log_off})
+            other["played"] = True
+        else:
+            other = {**row, "played": False, "wall_s": None}
+        off.append(other)
+        print(
+            f"seed {s}: on {row['terminated']} off {other['terminated']} "
+            f"late {len(row['late_pursuits'])} ({row['wall_s']:.1f} s)",
+            file=sys.stderr,
+            flush=True,
+        )
+    return {"on": on, "off": off, "identity_checks": checked}
+
+
+def summary(on: list[dict], off: list[dict]) -> dict:
+    n = len(on)
+    k_on, k_off = sum(r["terminated"] for r in on), sum(r["terminated"] for r in off)
+    gained = sum(a["terminated"] and not b["terminated"] for a, b in zip(on, off, strict=True))
+    lost = sum(b["terminated"] and not a["terminated"] for a, b in zip(on, off, strict=True))
+    p = float(stats.binomtest(gained, gained + lost, 0.5).pvalue) if gained + lost else 1.0
+    both = [(a, b) for a, b in zip(on, off, strict=True) if a["terminated"] and b["terminated"]]
+    walls = [r["wall_s"] for r in on]
+    walls_off = [r["wall_s"] for r in off if r.get("played")]
+    return {
+        "n": n,
+        "terminated_on": k_on,
+        "ci95_on": clopper_pearson(k_on, n),
+        "terminated_off": k_off,
+        "ci95_off": clopper_pearson(k_off, n),
+        "gained": gained,
+        "lost": lost,
+        "mcnemar_exact_p": p,
+        "fired_games": sum(bool(r["late_pursuits"]) for r in on),
+        "t_f_on_minus_off": mean_ci([a["end_time"] - b["end_time"] for a, b in both]),
+        "wall_per_game_on_s": sum(walls) / max(len(walls), 1),
+        "wall_per_game_off_played_s": sum(walls_off) / max(len(walls_off), 1),
+    }
+
+
+def report(s: dict) -> None:
+    print(
+        f"n {s['n']}: terminated on {s['terminated_on']} {s['ci95_on']}, off {s['terminated_off']} "
+        f"{s['ci95_off']}; gained {s['gained']} lost {s['lost']}, McNemar exact p "
+        f"{s['mcnemar_exact_p']:.3g}; rule fired in {s['fired_games']} games; t_f on - off "
+        f"{s['t_f_on_minus_off']}; wall/game on {s['wall_per_game_on_s']:.2f} s"
+    )
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("seeds", nargs="*")
+    ap.add_argument("--verify", type=int, default=5)
+    ap.add_argument("--merge", nargs="+", type=Path, default=None)
+    ap.add_argument("--out", type=Path, required=True)
+    a = ap.parse_args()
+    prov = provenance()
+    if a.merge:
+        parts = [json.loads(p.read_text()) for p in a.merge]
+        on = [r for d in parts for r in d["games"]["on"]]
+        off = [r for d in parts for r in d["games"]["off"]]
+        checks = [c for d in parts for c in d["games"]["identity_checks"]]
+        res = {"merged": [str(p) for p in a.merge], "identity_checks": checks}
+    else:
+        g = play(causes.seeds_of(a.seeds), a.verify)
+        on, off, res = g["on"], g["off"], {"games": g}
+    s = summary(on, off)
+    report(s)
+    a.out.write_text(
+        json.dumps({"provenance": finish(prov), "summary": s, **res}, indent=1, default=str) + "\n"
+    )
+    print(f"wrote {a.out}")
+
+
+if __name__ == "__main__":
+    main()
