@@ -18,16 +18,29 @@ terminate both ways (paired difference) and the wall time per game.
 Run: ``PYTHONPATH=$PWD python benchmarks/redetection_s31.py 1400-1499 --out
 benchmarks/results/redetection_s31_1400.json``; ``--merge A.json B.json
 --out C.json``: the summary of several blocks together.
+
+``--oracle NAME`` (with seeds, switch off): the experiments that isolate the
+mechanisms of the lost games, each changing one thing (the truth used as an
+oracle), printed per seed with the lost targets' classes:
+
+- ``fan1``: the seen-once fan of a track whose detection is target 1's
+  (:func:`mpsensor.sim.redetect_seen.hypotheses`) is its true velocity only;
+- ``search``: the search's lines (:mod:`mpsensor.sim.search`) are the targets'
+  true lines only, entering at t = 0 (no other batch);
+- ``silence0``: the associator never drops a hypothesis for its silence
+  (``AssociationSettings.min_silence_likelihood = 0``; the game's is 1e-3).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 import time
 from pathlib import Path
 
+import numpy as np
 from _bench import finish, provenance
 from scipy import stats
 
@@ -126,14 +139,77 @@ def report(s: dict) -> None:
     )
 
 
+def _true_lines(sc) -> tuple[np.ndarray, np.ndarray]:
+    """The targets' start points and velocities, shapes (M, 2), m and m/s (the truth)."""
+    v = [(t.speed * math.cos(t.heading), t.speed * math.sin(t.heading)) for t in sc.targets]
+    return np.array([t.start for t in sc.targets], dtype=float), np.array(v, dtype=float)
+
+
+def oracle(name: str, seeds: list[int]) -> list[dict]:
+    """Play the seeds (switch off) with one oracle (module docstring) in place."""
+    import dataclasses
+
+    from mpsensor.sim import network, redetect_seen, search
+
+    sc = load_scenario(SCENARIO)
+    start, vel = _true_lines(sc)
+    if name == "fan1":
+        orig = redetect_seen.hypotheses
+
+        def fan(game, track):
+            out = orig(game, track)
+            if out is not None and np.hypot(*(start[0] + out[0] * vel[0] - out[1])) < 1e-6:
+                return out[0], out[1], vel[:1], np.ones(1)
+            return out
+
+        redetect_seen.hypotheses = fan
+    elif name == "search":
+        search.ENTRY_TICKS = 10**9  # one batch, replaced by the true lines
+
+        def spawn(game, hyp, _orig=search._spawn):
+            first = hyp is None
+            hyp = _orig(game, hyp)
+            if first:
+                m, n = len(start), game.scenario.n_sensors
+                hyp.t_enter, hyp.start, hyp.velocity = np.zeros(m), start.copy(), vel.copy()
+                hyp.weight, hyp.inside = np.ones(m), np.zeros((m, n), bool)
+            return hyp
+
+        search._spawn = spawn
+    elif name == "silence0":
+        orig_s = network.association_settings
+
+        def settings(scenario, config):
+            return dataclasses.replace(orig_s(scenario, config), min_silence_likelihood=0.0)
+
+        network.association_settings = settings
+    else:
+        raise SystemExit(f"--oracle: one of fan1, search, silence0, got {name!r}")
+    rows = causes.run(seeds)
+    for r in rows:
+        lost = [(t["target"] + 1, t["class"], t["detect_times"]) for t in r["lost"]]
+        print(f"seed {r['seed']}: terminated {r['terminated']} lost {lost}")
+    print(f"oracle {name}: terminated {sum(r['terminated'] for r in rows)}/{len(rows)}")
+    return rows
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("seeds", nargs="*")
     ap.add_argument("--verify", type=int, default=5)
     ap.add_argument("--merge", nargs="+", type=Path, default=None)
-    ap.add_argument("--out", type=Path, required=True)
+    ap.add_argument("--oracle", default=None)
+    ap.add_argument("--out", type=Path, default=None)
     a = ap.parse_args()
     prov = provenance()
+    if a.oracle:
+        rows = oracle(a.oracle, causes.seeds_of(a.seeds))
+        if a.out:
+            rec = {"provenance": finish(prov), "oracle": a.oracle, "games": rows}
+            a.out.write_text(json.dumps(rec, indent=1, default=str) + "\n")
+        return
+    if a.out is None:
+        raise SystemExit("--out: required")
     if a.merge:
         parts = [json.loads(p.read_text()) for p in a.merge]
         on = [r for d in parts for r in d["games"]["on"]]
