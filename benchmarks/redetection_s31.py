@@ -29,6 +29,22 @@ oracle), printed per seed with the lost targets' classes:
   true lines only, entering at t = 0 (no other batch);
 - ``silence0``: the associator never drops a hypothesis for its silence
   (``AssociationSettings.min_silence_likelihood = 0``; the game's is 1e-3).
+
+Findings (session 31).  Dev seeds 1300-1399 (``redetection_causes.py 1300-1399``
+at c806055): 83/100; 18 lost targets, 13 of them target 1 (in S for 12.26 s).
+(a) seen once at 1.7 s, the seen-once sweep's entry draws a miss and the next
+sweeps cover other parts of the fan, the second detection comes at 10.8 s or
+never: 5 (1310, 1373, 1376, 1384, 1342); ``--oracle fan1`` 5/5 terminate.
+(b) never seen (its two natural entries, 1.7 s and 4.07 s, both missed): 5
+(1304, 1314, 1352, 1372, 1379); ``--oracle search`` 1/5 (the search then gets
+it entries, but three detections and a capture do not fit before 12.26 s).
+(c) both first entries missed, detected late: 3 (1326, 1359, 1369).  Target 2:
+3 detections whose line the associator drops after its sixth silent entry
+(0.3^6 < 1e-3): 2 (1304, 1356), ``--oracle silence0`` captures both; seen
+once or never with 3-4 misses: 3.  Fresh seeds 1400-1599, run once at 9e0a0c2
+(``results/redetection_s31_paired.json``): off 180/200 [0.850, 0.938], on
+182/200 [0.861, 0.946]; 2 gained, 0 lost, McNemar exact p = 0.5; the rule
+fired in 10 games; where it fired and both terminate (7) t_f -1.42 s.
 """
 
 from __future__ import annotations
