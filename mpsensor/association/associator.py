@@ -18,6 +18,7 @@ from mpsensor.association.base import TrackerBase
 from mpsensor.association.gates import Line
 from mpsensor.association.manoeuvre import KEPT, LegSteps, h_legs, h_members
 from mpsensor.association.mot import _linear_sum_assignment as linear_sum_assignment
+from mpsensor.association.overlap import overlaps
 from mpsensor.association.provisional import ProvisionalLegs
 from mpsensor.association.records import (
     AssociationSettings,
@@ -497,10 +498,7 @@ class Associator(TrackerBase, LegSteps, ProvisionalLegs):
         chosen.sort(key=lambda h: min(h.dets))
         heirs: dict[int, int] = {}
         if chosen and old:
-            overlap = np.array(
-                [[len(h.key & frozenset(self._members[tid])) for tid in old] for h in chosen],
-                dtype=float,
-            )
+            overlap = overlaps([h.key for h in chosen], [self._members[tid] for tid in old])
             ties = 1e-6 * np.arange(len(old))[None, :]  # the older id wins a tie
             if s.manoeuvres:
                 overlap += self._heir_ties(old, chosen, overlap)

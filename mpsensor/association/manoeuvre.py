@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from mpsensor.association.legs import ChangePoint, bridge, continuity, odds
+from mpsensor.association.overlap import overlaps
 from mpsensor.association.records import Leg, TrackChange, TrackEvent
 from mpsensor.association.silence import silence_likelihood
 from mpsensor.tracks import TrackState
@@ -98,7 +99,7 @@ class LegSteps:
         """Id ties broken (legs on): a hypothesis with a line, then one holding
         the old track's latest detection."""
         latest = [max(self._members[tid], key=self._times.__getitem__) for tid in old]
-        held = np.array([[i in h.key for i in latest] for h in chosen], dtype=float)
+        held = overlaps([h.key for h in chosen], [(i,) for i in latest])
         lined = np.array([float(h.line is not None) for h in chosen])[:, None]
         return (0.5 * lined + 0.25 * held) * (overlap > 0)
 
