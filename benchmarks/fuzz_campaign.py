@@ -27,7 +27,8 @@ runs above 1 GB.  Each case records its wall and CPU seconds and the load
 average when it ended: on a loaded machine a case can pass 60 s of wall time
 with far less CPU, so every hang is run again alone afterwards (one job, the
 same timeout) and the second outcome is recorded beside it (``hangs_alone``).
-Usage::
+The JSON carries its provenance (``_bench.provenance``: commit, state of the
+tree, command, machine, load before and after).  Usage::
 
     nice python benchmarks/fuzz_campaign.py --runs 2000 --seed 2500 --jobs 2 \\
         --out benchmarks/results/fuzz_campaign.json
@@ -52,6 +53,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
 
+from _bench import finish, provenance  # noqa: E402
 from fuzz_grammar import SEEDS, grammar_mutants  # noqa: E402
 
 VERBS = ("run", "coverage", "place", "decompose")
@@ -280,9 +282,10 @@ def main() -> None:
     ap.add_argument("--label", default="")
     ap.add_argument("--from-jsonl", type=Path, help="only summarize the cases of a cut-short run")
     args = ap.parse_args()
+    prov = provenance()
     if args.from_jsonl:
         done = [json.loads(line) for line in args.from_jsonl.read_text().splitlines()]
-        report(args, done, math.nan, math.nan, [])
+        report(args, prov, done, math.nan, math.nan, [])
         return
     os.environ.setdefault("MPLBACKEND", "Agg")
     for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
@@ -305,19 +308,20 @@ def main() -> None:
         for c in again:
             shutil.rmtree(tmp / f"c{c['id']:05d}" / "run", ignore_errors=True)
         alone = campaign(again, tmp, 1, args.timeout, int(args.as_cap_gb * GIB), "alone")
-    report(args, done, wall, load0, alone)
+    report(args, prov, done, wall, load0, alone)
 
 
 def report(
-    args: argparse.Namespace, done: list[dict], wall: float, load0: float, alone: list[dict]
+    args: argparse.Namespace,
+    prov: dict,
+    done: list[dict],
+    wall: float,
+    load0: float,
+    alone: list[dict],
 ) -> None:
-    """Write the JSON of a campaign and print its counts."""
-    from mpsensor.sweep.provenance import git_state
-
-    commit, dirty = git_state()
+    """Write the JSON of a campaign (with its provenance, ``_bench``) and print its counts."""
     result = {
-        "commit": commit,
-        "dirty": dirty,
+        "provenance": finish(prov),
         "label": args.label,
         "seed": args.seed,
         "jobs": args.jobs,
@@ -325,7 +329,6 @@ def report(
         "as_cap_gb": args.as_cap_gb,
         "wall_s": round(wall, 1),
         "load_at_start": round(load0, 2),
-        "command": " ".join(["python", *sys.argv]),
     } | summary(done)
     result["hangs_alone"] = [
         {k: c.get(k) for k in ("id", "name", "outcome", "status", "seconds", "cpu_seconds")}
