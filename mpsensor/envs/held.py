@@ -112,7 +112,8 @@ class HeldSensors:
         it, within the tracker's gate plus the capture radius, is deleted as
         captured.  A track of one detection time predicts its detection's
         position, with a gate of ``speed_max`` times the time since plus three
-        noise deviations."""
+        noise deviations.  A policy pursuer of a deleted track stops: a
+        ``"cancel"`` event says so (sensor, truth target, track)."""
         eps = game.config.resolved_capture_radius(game.side)
         settings = game.book.settings
         for e in game.events[first_event:]:
@@ -133,4 +134,18 @@ class HeldSensors:
                 if d <= gate + eps and (best is None or d < best[0]):
                     best = (d, tid)
             if best is not None:
-                game.drop_track(best[1], "captured")
+                self._drop_captured(game, best[1], e.sensor)
+
+    @staticmethod
+    def _drop_captured(game: GameState, track: int, captor: int | None) -> None:
+        """Delete ``track`` as captured by ``captor`` (an agent's sensor); the
+        policy's pursuers of it stop, each logged ``"cancel"`` as the game logs
+        a pursuit it ends (:meth:`~mpsensor.sim.state.GameState.end_pursuit`)."""
+        others = [i for i, s in enumerate(game.sensors) if s.pursuing == track and i != captor]
+        target = game.book.target_of(track)
+        game.drop_track(track, "captured")
+        who = "an agent's sensor" if captor is None else f"sensor {captor + 1}, an agent's"
+        for i in others:
+            game.counts["cancelled"] += 1
+            why = f"pursuit: track {track} deleted: captured by {who}"
+            game.log(EventKind.CANCEL, None, i, target, why, track=track)
