@@ -18,7 +18,7 @@ from mpsensor.association.base import TrackerBase
 from mpsensor.association.gates import Line
 from mpsensor.association.manoeuvre import KEPT, LegSteps, h_legs, h_members
 from mpsensor.association.mot import _linear_sum_assignment as linear_sum_assignment
-from mpsensor.association.overlap import overlaps
+from mpsensor.association.overlap import matching, overlap_counts, to_matrix
 from mpsensor.association.provisional import ProvisionalLegs
 from mpsensor.association.records import (
     AssociationSettings,
@@ -497,8 +497,12 @@ class Associator(TrackerBase, LegSteps, ProvisionalLegs):
         # overlaps most (linear_sum_assignment on the overlaps), else a new one
         chosen.sort(key=lambda h: min(h.dets))
         heirs: dict[int, int] = {}
-        if chosen and old:
-            overlap = overlaps([h.key for h in chosen], [self._members[tid] for tid in old])
+        counts = overlap_counts([h.key for h in chosen], [self._members[tid] for tid in old])
+        pairs = matching(counts) if len(old) < 10**5 else None
+        if pairs is not None:  # one overlap per row and column: the heirs (matching())
+            heirs = {a: old[b] for a, b in pairs.items()}
+        elif chosen and old:
+            overlap = to_matrix(counts, (len(chosen), len(old)))
             ties = 1e-6 * np.arange(len(old))[None, :]  # the older id wins a tie
             if s.manoeuvres:
                 overlap += self._heir_ties(old, chosen, overlap)
