@@ -540,8 +540,10 @@ class SensorTrail:
         dt = float(self.scan)
         k = np.arange(math.floor(tt[0] / dt) + 1, math.floor(tt[-1] / dt + 1e-9) + 1)
         n = 0
-        for ts in k * dt:
-            ci = np.array([np.interp(ts, tt, c[:, 0]), np.interp(ts, tt, c[:, 1])])
+        scans = k * dt  # the disk's centre at each scan: one np.interp (the same values)
+        cx, cy = np.interp(scans, tt, c[:, 0]), np.interp(scans, tt, c[:, 1])
+        for j, ts in enumerate(scans):
+            ci = np.array([cx[j], cy[j]])
             q = line.at(float(ts))
             if r - math.hypot(*(q - ci)) <= self.TOL_DEPTH * r + self._margin(line, float(ts)):
                 continue
