@@ -540,13 +540,15 @@ class SensorTrail:
         dt = float(self.scan)
         k = np.arange(math.floor(tt[0] / dt) + 1, math.floor(tt[-1] / dt + 1e-9) + 1)
         n = 0
-        scans = k * dt  # the disk's centre at each scan: one np.interp (the same values)
+        # the disk's centre and the line at every scan at once (the values of
+        # np.interp and Line.at per scan, element by element); math.hypot per scan
+        scans = k * dt
         cx, cy = np.interp(scans, tt, c[:, 0]), np.interp(scans, tt, c[:, 1])
-        for j, ts in enumerate(scans):
-            ci = np.array([cx[j], cy[j]])
-            q = line.at(float(ts))
-            if r - math.hypot(*(q - ci)) <= self.TOL_DEPTH * r + self._margin(line, float(ts)):
+        qs = line.p0 + np.outer(scans - line.tc, line.v)
+        dx, dy = (qs[:, 0] - cx).tolist(), (qs[:, 1] - cy).tolist()
+        for j, ts in enumerate(scans.tolist()):
+            if r - math.hypot(dx[j], dy[j]) <= self.TOL_DEPTH * r + self._margin(line, ts):
                 continue
-            if self._in_s(q) and not self._reported(i, float(ts), self.TOL_TIME):
+            if self._in_s(qs[j]) and not self._reported(i, ts, self.TOL_TIME):
                 n += 1
         return n
