@@ -117,11 +117,9 @@ def test_finish_adds_the_load_at_the_end_and_the_wall_time(repo):
     assert {k: done[k] for k in prov} == prov
 
 
-#: Scripts that write JSON but do not take ``_bench.provenance`` yet (other helpers own
-#: them this session); each should leave this set when it does.
-PENDING = {
-    "fuzz_campaign.py",
-}
+#: Scripts that write JSON but do not take ``_bench.provenance`` yet; each leaves
+#: this set when it does (empty since session 31: every writer takes it).
+PENDING: set[str] = set()
 
 _WRITES = re.compile(r"write_json\(|\.write_text\(\s*json\.dumps|json\.dump\(")
 _AD_HOC = re.compile(r"\"rev-parse\"|sweep\.provenance import|getloadavg\(\)\s*if|def machine_info")
