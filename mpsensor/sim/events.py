@@ -382,8 +382,16 @@ class EventSources:
         capture and the pursuer was sent for it; geometry cannot tell two
         tracks near one capture apart); else the live track with an estimate
         nearest :math:`p` within its gate (ties: the lowest id); else, with
-        none, the pursued track (the rule before this test).  Ground-truth
-        association: always the pursued track (the oracle's rule, unchanged).
+        none, the pursued track (the rule before this test).
+
+        The rule is the same under ground-truth association: it reads only
+        what the network knows (the pursuer's position, the live tracks'
+        estimates and gates), never the caught target, so that a game whose
+        tracker groups the detections as ground truth does plays the same
+        events as the oracle's (issue 21's "identical to ground truth"
+        compares the event logs).  Before, the oracle always dropped the
+        pursued track, which alone made random game 12 depart (its pursuer
+        caught another target on its way).
 
         Returns
         -------
@@ -395,8 +403,6 @@ class EventSources:
         """
         g = self.g
         tid = g.sensors[i].pursuing
-        if self.truth:
-            return tid, ""
         p = g.pose(i, t_e)[:2]
         best: tuple[float, int, float] | None = None  # (distance, id, gate), m
         for other, rec in sorted(g.live_tracks.items()):

@@ -20,6 +20,7 @@ default capture radius ``0.02 * side``.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from types import SimpleNamespace
 
@@ -115,11 +116,42 @@ def test_the_old_rule_drops_the_pursued_track(monkeypatch):
     assert res.end_time > fixed.end_time + 5.0
 
 
-def test_ground_truth_association_keeps_the_pursued_track_rule():
-    """The oracle's game is as before: the pursued track is dropped."""
-    res = _play("truth")
-    assert _captures(res)[0] == (0, 1)
-    assert res.events_of("capture")[0].detail == ""
+def test_ground_truth_association_plays_the_same_rule_and_the_same_game():
+    """The oracle drops the caught target's track too (the rule reads only the
+    network's tracks, not the association), so the two games' event logs are
+    the same when the groupings are (issue 21's random game 12 departed only
+    by this: before, the oracle always dropped the pursued track)."""
+    truth, tracker = _play("truth"), _play()
+    assert _captures(truth) == [(0, 2), (1, 1)]
+    assert "track 2 dropped" in truth.events_of("capture")[0].detail
+    assert [_key(e) for e in truth.events] == [_key(e) for e in tracker.events]
+
+
+def _key(e):
+    return (str(e.kind), e.time, e.position, e.sensor, e.target, e.track, e.detail)
+
+
+def test_random_game_12_is_identical_to_ground_truth():
+    """Issue 21's random game 12 (``SweepSpec(n_sensors=9, n_targets=3,
+    t_max=120)``, restricted prior): pursuer 9 catches target 2 at 39.24 s on
+    its way to target 3.  Both associations drop target 2's track and go on
+    to catch target 3 (before, the oracle dropped the pursued track and the
+    game ended at 58.74 s, target 3 escaped, against 39.77 s)."""
+    from mpsensor.sweep import SweepSpec
+    from mpsensor.sweep.games import make_game
+
+    spec = SweepSpec(
+        n_sensors=(9,), n_targets=(3,), seeds=(12,), t_max=(120.0,), target_prior=("restricted",)
+    )
+    (params,) = spec.games()
+    sc, cfg = make_game(params), params.game_config()
+    games = [simulate(sc, dataclasses.replace(cfg, association=a)) for a in ("tracker", "truth")]
+    logs = [[_key(e) for e in r.events] for r in games]
+    assert logs[0] == logs[1]
+    caps = games[1].events_of("capture")
+    assert [(e.sensor, e.target) for e in caps] == [(8, 0), (8, 1), (8, 2)]  # sensor 9
+    assert "track 2 dropped" in caps[1].detail and caps[1].time == pytest.approx(39.239, abs=1e-3)
+    assert games[1].terminated and games[1].end_time == pytest.approx(39.766, abs=1e-3)
 
 
 def test_no_track_within_the_gate_drops_the_pursued_track():
@@ -212,6 +244,7 @@ def test_the_gate_is_the_capture_radius_plus_the_tracks_gate_radius():
     assert _rule(1, {1: (3.0, 0.0), 2: (0.25, 0.0)}, {2: 0.06})[0] == 2
 
 
-def test_ties_go_to_the_lowest_id_and_truth_keeps_the_pursued_track():
+def test_ties_go_to_the_lowest_id_and_truth_plays_the_same_rule():
     assert _rule(1, {1: (3.0, 0.0), 5: (0.1, 0.0), 4: (0.0, 0.1)}, {})[0] == 4
-    assert _rule(1, {1: (3.0, 0.0), 2: (0.0, 0.0)}, {}, truth=True) == (1, "")
+    for truth in (False, True):
+        assert _rule(1, {1: (3.0, 0.0), 2: (0.0, 0.0)}, {}, truth=truth)[0] == 2
