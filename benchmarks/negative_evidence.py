@@ -19,6 +19,10 @@ Run: ``PYTHONPATH=$PWD python benchmarks/negative_evidence.py [n_seeds] [--out F
 writes ``benchmarks/results/negative_evidence.json`` (with the provenance of
 ``_bench.provenance``).  ``--positive-only``: the grouping alone, with the
 trail reporting no silent entry (the tests' switch; ``--out`` elsewhere).
+``--wait-ambiguous``: the grouping with a policy switch (:func:`wait_when_ambiguous`:
+no deployment on a two-time track whose newest detection another one-time
+track could have taken), with each game's end times; writes
+``results/negative_evidence_s31_wait.json`` unless ``--out``.
 """
 
 from __future__ import annotations
@@ -254,11 +258,12 @@ def cost(n: int = 100) -> dict:
     return out
 
 
-def main(n: int = 100) -> dict:
+def main(n: int = 100, *, ends_too: bool = False) -> dict:
     t0 = time.perf_counter()
-    identical, departures, refutable = 0, [], []
+    identical, departures, refutable, end_times = 0, [], [], {}
     for seed, sc, cfg in random_games(range(n)):
         same, ref, ends = check_game(sc, cfg)
+        end_times[seed] = [round(ends[0], 4), round(ends[1], 4)]
         identical += same
         if not same:
             departures.append(seed)
@@ -280,7 +285,71 @@ def main(n: int = 100) -> dict:
         wall_s=round(time.perf_counter() - t0, 1),
     )
     print(out)
+    if ends_too:  # per seed: [tracker, truth] end time, s
+        out["end_times"] = end_times
     return out
+
+
+def _times(track) -> list[float]:
+    """A track's distinct detection times, s (within 1e-9)."""
+    out: list[float] = []
+    for t in sorted(d.time for d in track.detections):
+        if not out or t - out[-1] > 1e-9:
+            out.append(t)
+    return out
+
+
+def ambiguous(game, tid: int) -> bool:
+    """Whether live track ``tid`` of two detection times has a newest detection
+    that another live track of one detection time could have taken as well:
+    within the settings' speed annulus (``speed_min``, ``speed_max``, plus 3
+    noise deviations) of that track's detection.  Only what the network
+    knows: its live tracks and the association settings."""
+    rec = game.live_tracks[tid]
+    if len(_times(rec.track)) != 2:
+        return False
+    st = game.book.settings
+    new = max(rec.track.detections, key=lambda d: d.time)
+    for other, orec in game.live_tracks.items():
+        if other == tid or len(_times(orec.track)) != 1:
+            continue
+        d0 = orec.track.detections[0]
+        dt = new.time - d0.time
+        if dt <= 0:
+            continue
+        dist = float(np.hypot(new.position[0] - d0.position[0], new.position[1] - d0.position[1]))
+        if st.speed_min * dt - 3 * st.noise <= dist <= st.speed_max * dt + 3 * st.noise:
+            return True
+    return False
+
+
+def wait_when_ambiguous() -> dict:
+    """The policy switch ``--wait-ambiguous``: no deployment for a partially
+    observed track that :func:`ambiguous` flags; it is decided again at its
+    next detection time.  Patches ``Decisions.decide`` (a benchmark switch,
+    not a game setting); returns the counter of deferred decisions."""
+    from mpsensor.sim.decisions import Decisions
+    from mpsensor.sim.records import TargetMode
+
+    count = {"deferred": 0}
+    orig = Decisions.decide
+
+    def decide(self, tracks, _orig=orig):
+        keep = []
+        for tid in tracks:
+            rec = self.g.live_tracks.get(tid)
+            if (
+                rec is not None
+                and rec.mode is TargetMode.PARTIALLY_OBSERVED
+                and ambiguous(self.g, tid)
+            ):
+                count["deferred"] += 1
+                continue
+            keep.append(tid)
+        _orig(self, keep)
+
+    Decisions.decide = decide
+    return count
 
 
 def cli(argv: list[str] | None = None) -> dict:
@@ -295,8 +364,23 @@ def cli(argv: list[str] | None = None) -> dict:
         action="store_true",
         help="the grouping without the missed-detection evidence (no cost part)",
     )
+    ap.add_argument(
+        "--wait-ambiguous",
+        action="store_true",
+        help="the policy defers deploying on an ambiguous two-time track (no cost part)",
+    )
     a = ap.parse_args(sys.argv[1:] if argv is None else argv)
     prov = provenance(None if argv is None else [__file__, *argv])
+    if a.wait_ambiguous:
+        deferred = wait_when_ambiguous()
+        record = dict(
+            wait_ambiguous=True, grouping=main(a.n_seeds, ends_too=True), deferred=deferred
+        )
+        record = {"provenance": finish(prov), "prior": PRIOR, **record}
+        out = a.out or OUT.with_name("negative_evidence_s31_wait.json")
+        out.write_text(json.dumps(record, indent=1) + "\n")
+        print(f"written {out}")
+        return record
     if a.positive_only:  # the one change: the trail reports no silent entry
         from mpsensor.sim.network import SensorTrail
 
