@@ -318,7 +318,8 @@ def ambiguous(game, tid: int) -> bool:
         if dt <= 0:
             continue
         dist = float(np.hypot(new.position[0] - d0.position[0], new.position[1] - d0.position[1]))
-        if st.speed_min * dt - 3 * st.noise <= dist <= st.speed_max * dt + 3 * st.noise:
+        lo, hi = st.speed_min * dt * (1 - 1e-9), st.speed_max * dt * (1 + 1e-9)
+        if lo - 3 * st.noise <= dist <= hi + 3 * st.noise:  # the associator's rounding
             return True
     return False
 
