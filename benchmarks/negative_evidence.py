@@ -22,7 +22,8 @@ trail reporting no silent entry (the tests' switch; ``--out`` elsewhere).
 ``--wait-ambiguous``: the grouping with a policy switch (:func:`wait_when_ambiguous`:
 no deployment on a two-time track whose newest detection another one-time
 track could have taken), with each game's end times; writes
-``results/negative_evidence_s31_wait.json`` unless ``--out``.
+``results/negative_evidence_s31_wait.json`` unless ``--out``.  ``--first S``:
+the games ``S .. S + n_seeds - 1`` (a hold-out).
 """
 
 from __future__ import annotations
@@ -258,10 +259,10 @@ def cost(n: int = 100) -> dict:
     return out
 
 
-def main(n: int = 100, *, ends_too: bool = False) -> dict:
+def main(n: int = 100, *, ends_too: bool = False, first: int = 0) -> dict:
     t0 = time.perf_counter()
     identical, departures, refutable, end_times = 0, [], [], {}
-    for seed, sc, cfg in random_games(range(n)):
+    for seed, sc, cfg in random_games(range(first, first + n)):
         same, ref, ends = check_game(sc, cfg)
         end_times[seed] = [round(ends[0], 4), round(ends[1], 4)]
         identical += same
@@ -278,7 +279,7 @@ def main(n: int = 100, *, ends_too: bool = False) -> dict:
                         )
     out = dict(
         games=n,
-        seeds=[0, n - 1],
+        seeds=[first, first + n - 1],
         identical=identical,
         departures=departures,
         refutable=refutable,
@@ -366,6 +367,12 @@ def cli(argv: list[str] | None = None) -> dict:
         help="the grouping without the missed-detection evidence (no cost part)",
     )
     ap.add_argument(
+        "--first",
+        type=int,
+        default=0,
+        help="the first game seed (default 0; a hold-out: 1300 and on); the cost part plays 0..n-1",
+    )
+    ap.add_argument(
         "--wait-ambiguous",
         action="store_true",
         help="the policy defers deploying on an ambiguous two-time track (no cost part)",
@@ -375,7 +382,9 @@ def cli(argv: list[str] | None = None) -> dict:
     if a.wait_ambiguous:
         deferred = wait_when_ambiguous()
         record = dict(
-            wait_ambiguous=True, grouping=main(a.n_seeds, ends_too=True), deferred=deferred
+            wait_ambiguous=True,
+            grouping=main(a.n_seeds, ends_too=True, first=a.first),
+            deferred=deferred,
         )
         record = {"provenance": finish(prov), "prior": PRIOR, **record}
         out = a.out or OUT.with_name("negative_evidence_s31_wait.json")
@@ -386,9 +395,9 @@ def cli(argv: list[str] | None = None) -> dict:
         from mpsensor.sim.network import SensorTrail
 
         SensorTrail.__call__ = lambda self, line, t0, t1: 0
-        record = dict(positive_evidence_only=True, grouping=main(a.n_seeds))
+        record = dict(positive_evidence_only=True, grouping=main(a.n_seeds, first=a.first))
     else:
-        record = dict(grouping=main(a.n_seeds), cost=cost(a.n_seeds))
+        record = dict(grouping=main(a.n_seeds, first=a.first), cost=cost(a.n_seeds))
     record = {"provenance": finish(prov), "prior": PRIOR, **record}
     out = a.out or OUT
     out.parent.mkdir(parents=True, exist_ok=True)
