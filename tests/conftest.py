@@ -7,6 +7,13 @@ arithmetic, so a test file can move between the folders of ``tests/``.
 At the end of a run the working tree's ``git status`` must equal the one at
 its start: a test that writes into the repository (instead of ``tmp_path``)
 fails the run, naming the paths it left behind.
+
+The default run is parallel (pytest-xdist, ``-n auto --dist loadgroup`` in
+``pyproject.toml``); ``-n 0`` runs it in one process.  A test that uses a
+module- or session-scoped fixture of the suite runs on the worker of that
+fixture's module (an ``xdist_group``), so the fixture is built once per run,
+as in a serial run; :data:`SHARED_GROUPS` adds the files that share a cache
+outside fixtures.
 """
 
 from __future__ import annotations
@@ -70,7 +77,52 @@ _STATUS_AT_START: list[frozenset[str] | None] = []
 
 
 def pytest_sessionstart(session: pytest.Session) -> None:
-    _STATUS_AT_START.append(git_status())
+    if getattr(session.config, "workerinput", None) is None:  # the controller (or no xdist)
+        _STATUS_AT_START.append(git_status())
+
+
+#: Test files (relative to ``tests/``) that share a value built outside a fixture,
+#: so they run on one worker under xdist: the quick documentation build
+#: (``test_docs.quick_site``, about 15 s) that the browser test opens too.
+SHARED_GROUPS = {
+    "test_docs.py": "docs-site",
+    "test_docs_browser.py": "docs-site",
+}
+#: Fixture scopes built once per module or run (a test using one joins its group).
+_SHARED_SCOPES = ("module", "package", "session")
+
+
+def xdist_group_of(item: pytest.Item) -> str | None:
+    """The worker group of a test: :data:`SHARED_GROUPS`, else the module of the
+    first module/session-scoped fixture of the suite it uses, else None."""
+    path = Path(str(item.path))
+    try:
+        rel = path.relative_to(Path(__file__).resolve().parent).as_posix()
+    except ValueError:
+        rel = None
+    if rel in SHARED_GROUPS:
+        return SHARED_GROUPS[rel]
+    info = getattr(item, "_fixtureinfo", None)
+    for name in getattr(item, "fixturenames", ()):
+        defs = info.name2fixturedefs.get(name) if info is not None else None
+        if not defs:
+            continue
+        fdef = defs[-1]
+        if fdef.scope in _SHARED_SCOPES and getattr(fdef, "has_location", bool(fdef.baseid)):
+            # a module-scoped fixture of a conftest is built once per test module
+            where = item.nodeid.split("::")[0] if fdef.scope == "module" else fdef.baseid
+            return f"{where}:{fdef.scope}"
+    return None
+
+
+@pytest.hookimpl(tryfirst=True)
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    if not config.pluginmanager.hasplugin("xdist"):
+        return  # ``-p no:xdist``: the mark would be unknown, and there are no workers
+    for item in items:
+        group = xdist_group_of(item)
+        if group is not None:
+            item.add_marker(pytest.mark.xdist_group(group))
 
 
 def pytest_sessionfinish(session: pytest.Session, exitstatus: int) -> None:
