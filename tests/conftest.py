@@ -8,7 +8,7 @@ At the end of a run the working tree's ``git status`` must equal the one at
 its start: a test that writes into the repository (instead of ``tmp_path``)
 fails the run, naming the paths it left behind.
 
-The default run is parallel (pytest-xdist, ``-n auto --dist loadgroup`` in
+The default run is parallel (pytest-xdist, ``-n logical --dist loadgroup`` in
 ``pyproject.toml``); ``-n 0`` runs it in one process.  A test that uses a
 module- or session-scoped fixture of the suite runs on the worker of that
 fixture's module (an ``xdist_group``), so the fixture is built once per run,
