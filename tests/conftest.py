@@ -8,12 +8,13 @@ At the end of a run the working tree's ``git status`` must equal the one at
 its start: a test that writes into the repository (instead of ``tmp_path``)
 fails the run, naming the paths it left behind.
 
-The default run is parallel (pytest-xdist, ``-n logical --dist loadgroup`` in
+The default run is parallel (pytest-xdist, ``--numprocesses logical --dist loadgroup`` in
 ``pyproject.toml``); ``-n 0`` runs it in one process.  A test that uses a
 module- or session-scoped fixture of the suite runs on the worker of that
 fixture's module (an ``xdist_group``), so the fixture is built once per run,
 as in a serial run; :data:`SHARED_GROUPS` adds the files that share a cache
-outside fixtures.
+outside fixtures.  Without pytest-xdist (not installed, or ``-p no:xdist``)
+the ``--numprocesses``/``--dist`` of ``addopts`` are accepted and the run is serial.
 """
 
 from __future__ import annotations
@@ -74,6 +75,21 @@ def status_change(before: frozenset[str] | None, after: frozenset[str] | None) -
 
 
 _STATUS_AT_START: list[frozenset[str] | None] = []
+
+
+def pytest_addoption(parser: pytest.Parser, pluginmanager: pytest.PytestPluginManager) -> None:
+    if pluginmanager.hasplugin("xdist"):
+        return
+    # the options of addopts, so that the suite runs serially without pytest-xdist
+    group = parser.getgroup("xdist", "without pytest-xdist (the run is serial)")
+    group.addoption("--numprocesses", dest="numprocesses", default=None, help="ignored")
+    group.addoption("--dist", dest="dist", default="no", help="ignored")
+
+
+def pytest_report_header(config: pytest.Config) -> str | None:
+    if config.pluginmanager.hasplugin("xdist"):
+        return None
+    return "pytest-xdist is not installed or disabled: the tests run in one process"
 
 
 def pytest_sessionstart(session: pytest.Session) -> None:
