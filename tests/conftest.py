@@ -10,11 +10,11 @@ fails the run, naming the paths it left behind.
 
 The default run is parallel (pytest-xdist, ``--numprocesses logical --dist loadgroup`` in
 ``pyproject.toml``); ``-n 0`` runs it in one process.  A test that uses a
-module- or session-scoped fixture of the suite runs on the worker of that
-fixture's module (an ``xdist_group``), so the fixture is built once per run,
-as in a serial run; :data:`SHARED_GROUPS` adds the files that share a cache
-outside fixtures.  Without pytest-xdist (not installed, or ``-p no:xdist``)
-the ``--numprocesses``/``--dist`` of ``addopts`` are accepted and the run is serial.
+module-scoped fixture of the suite runs on the worker of its module (an
+``xdist_group``), so the fixture is built once per run, as in a serial run;
+:data:`SHARED_GROUPS` adds the files that share a cache outside fixtures.
+Without pytest-xdist (not installed, or ``-p no:xdist``) the
+``--numprocesses``/``--dist`` of ``addopts`` are accepted and the run is serial.
 """
 
 from __future__ import annotations
@@ -104,13 +104,12 @@ SHARED_GROUPS = {
     "test_docs.py": "docs-site",
     "test_docs_browser.py": "docs-site",
 }
-#: Fixture scopes built once per module or run (a test using one joins its group).
-_SHARED_SCOPES = ("module", "package", "session")
 
 
 def xdist_group_of(item: pytest.Item) -> str | None:
-    """The worker group of a test: :data:`SHARED_GROUPS`, else the module of the
-    first module/session-scoped fixture of the suite it uses, else None."""
+    """The worker group of a test: :data:`SHARED_GROUPS`, else its module's when
+    it uses a module-scoped fixture of the suite, else None (a session-scoped
+    fixture is built once per worker: grouping its users would serialise them)."""
     path = Path(str(item.path))
     try:
         rel = path.relative_to(Path(__file__).resolve().parent).as_posix()
@@ -124,10 +123,9 @@ def xdist_group_of(item: pytest.Item) -> str | None:
         if not defs:
             continue
         fdef = defs[-1]
-        if fdef.scope in _SHARED_SCOPES and getattr(fdef, "has_location", bool(fdef.baseid)):
-            # a module-scoped fixture of a conftest is built once per test module
-            where = item.nodeid.split("::")[0] if fdef.scope == "module" else fdef.baseid
-            return f"{where}:{fdef.scope}"
+        if fdef.scope == "module" and getattr(fdef, "has_location", bool(fdef.baseid)):
+            # built once per test module (a conftest's too): the module's group
+            return f"{item.nodeid.split('::')[0]}:module"
     return None
 
 
@@ -152,3 +150,14 @@ def pytest_sessionfinish(session: pytest.Session, exitstatus: int) -> None:
             reporter.write_line("")
             reporter.write_line("\n".join(lines), red=True)
         session.exitstatus = pytest.ExitCode.TESTS_FAILED
+
+
+@pytest.fixture(scope="session")
+def scenario2_game():
+    """``(scenario, result)``: Scenario 2 played with its file's settings, once per
+    session (per worker); the tests only read it (the records are frozen)."""
+    from mpsensor.io import load_scenario
+    from mpsensor.sim import GameConfig, simulate
+
+    scenario = load_scenario(PROBLEMS / "scenario2.toml")
+    return scenario, simulate(scenario, GameConfig.from_scenario(scenario))

@@ -19,7 +19,7 @@ import sys
 
 import numpy as np
 import pytest
-from conftest import EXAMPLES, PROBLEMS, ROOT
+from conftest import EXAMPLES, ROOT
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.text import Text
@@ -103,13 +103,9 @@ def test_the_checker_sees_a_clipped_title():
     assert clipped_texts(fig, 100) == []
 
 
-@pytest.fixture(scope="module")
-def scenario2_result():
-    from mpsensor.io import load_scenario
-    from mpsensor.sim import GameConfig, simulate
-
-    scenario = load_scenario(PROBLEMS / "scenario2.toml")
-    return scenario, simulate(scenario, GameConfig.from_scenario(scenario))
+@pytest.fixture
+def scenario2_result(scenario2_game):
+    return scenario2_game
 
 
 @pytest.mark.parametrize("panels", [1, 2, 3, 4])

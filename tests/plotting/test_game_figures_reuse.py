@@ -17,9 +17,10 @@ def _pixels(path):
         return np.asarray(im.convert("RGBA"))
 
 
-def test_each_snapshot_of_the_reused_figure_is_that_of_a_new_figure(tmp_path, monkeypatch):
-    scenario = load_scenario(ROOT / "problems" / "scenario2.toml")
-    result = simulate(scenario, GameConfig.from_scenario(scenario))
+def test_each_snapshot_of_the_reused_figure_is_that_of_a_new_figure(
+    scenario2_game, tmp_path, monkeypatch
+):
+    _, result = scenario2_game
     written = game.game_figures(result, tmp_path / "all", dpi=60)
     assert len(written) == len(game.GAME_FIGURES) == 6
     for entry, path in zip(game.GAME_FIGURES, written, strict=True):
@@ -29,11 +30,10 @@ def test_each_snapshot_of_the_reused_figure_is_that_of_a_new_figure(tmp_path, mo
         np.testing.assert_array_equal(_pixels(path), _pixels(alone))
 
 
-def test_the_final_title_says_how_the_game_ended():
+def test_the_final_title_says_how_the_game_ended(scenario2_game):
     """Terminated, cleared by an escape (problems/evade.toml: both evaders leave S)
     and the time limit each get their own words (the cleared game said "at t_max")."""
-    sc2 = load_scenario(ROOT / "problems" / "scenario2.toml")
-    done = simulate(sc2, GameConfig.from_scenario(sc2))
+    sc2, done = scenario2_game
     assert game._ending(done, float(done.end_time)).startswith("all targets captured at 9.40 s")
     ev = load_scenario(ROOT / "problems" / "evade.toml")
     cleared = simulate(ev, GameConfig.from_scenario(ev))

@@ -25,7 +25,6 @@ from mpsensor.cli import main
 from mpsensor.errors import InvalidArgumentError
 from mpsensor.io import load_scenario
 from mpsensor.plotting.replay_html import DIGITS, replay_data, replay_html, write_replay_html
-from mpsensor.sim import GameConfig, simulate
 
 SCENARIO2 = ROOT / "problems" / "scenario2.toml"
 #: Sensor positions on the page vs ``events.csv`` (m): the page interpolates
@@ -37,10 +36,10 @@ POSITION_TOL = 0.01
 HOSTILE = '</script><script>document.title="pwned"</script><img src=x onerror="alert(1)">&amp;'
 
 
-@pytest.fixture(scope="module")
-def result():
-    sc = load_scenario(SCENARIO2)
-    return simulate(sc, GameConfig.from_scenario(sc))
+@pytest.fixture
+def result(scenario2_game):
+    """Scenario 2 as its file plays it (tests/conftest.py, once per session)."""
+    return scenario2_game[1]
 
 
 def _renamed(result, name):
