@@ -86,6 +86,13 @@ def pytest_addoption(parser: pytest.Parser, pluginmanager: pytest.PytestPluginMa
     group.addoption("--dist", dest="dist", default="no", help="ignored")
 
 
+@pytest.hookimpl(tryfirst=True)
+def pytest_configure(config: pytest.Config) -> None:
+    if not config.pluginmanager.hasplugin("xdist"):  # the options taken above: nothing
+        config.option.numprocesses = None  # distributes, as other plugins that read them see
+        config.option.dist = "no"
+
+
 def pytest_report_header(config: pytest.Config) -> str | None:
     if config.pluginmanager.hasplugin("xdist"):
         return None
