@@ -14,7 +14,8 @@ module-scoped fixture of the suite runs on the worker of its module (an
 ``xdist_group``), so the fixture is built once per run, as in a serial run;
 :data:`SHARED_GROUPS` adds the files that share a cache outside fixtures.
 Without pytest-xdist (not installed, or ``-p no:xdist``) the
-``--numprocesses``/``--dist`` of ``addopts`` are accepted and the run is serial.
+``-n``/``--numprocesses``/``--dist`` of ``addopts`` or the command line are accepted and
+the run is serial.
 """
 
 from __future__ import annotations
@@ -82,7 +83,8 @@ def pytest_addoption(parser: pytest.Parser, pluginmanager: pytest.PytestPluginMa
         return
     # the options of addopts, so that the suite runs serially without pytest-xdist
     group = parser.getgroup("xdist", "without pytest-xdist (the run is serial)")
-    group.addoption("--numprocesses", dest="numprocesses", default=None, help="ignored")
+    # pytest reserves lowercase short options for itself; xdist registers "-n" the same way
+    group._addoption("-n", "--numprocesses", dest="numprocesses", default=None, help="ignored")
     group.addoption("--dist", dest="dist", default="no", help="ignored")
 
 
