@@ -179,4 +179,5 @@ def require_extra(module: str, extra: str, feature: str) -> Any:
     except ImportError:
         raise MissingExtraError(
             f"{feature} needs {module}, which is not installed: pip install 'mpsensor[{extra}]'"
+            f" (in a clone of the repository: pip install '.[{extra}]')"
         ) from None

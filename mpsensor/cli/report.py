@@ -70,6 +70,6 @@ def register(sub: Any, common: list[argparse.ArgumentParser]) -> None:
         "--parquet",
         action="store_true",
         help="also write games.parquet and targets.parquet "
-        "(the parquet extra: pip install 'mpsensor[parquet]')",
+        "(the parquet extra: pip install 'mpsensor[parquet]', in a clone pip install '.[parquet]')",
     )
     p.set_defaults(func=run)

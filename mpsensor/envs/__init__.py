@@ -27,6 +27,7 @@ try:
 except ImportError as exc:  # pragma: no cover - depends on the installation
     raise ImportError(
         "mpsensor.envs needs PettingZoo and Gymnasium: pip install 'mpsensor[envs]'"
+        " (in a clone of the repository: pip install '.[envs]')"
     ) from exc
 
 from mpsensor.envs.agents import (
