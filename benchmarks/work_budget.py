@@ -13,6 +13,11 @@ of a step is the difference of two horizons of the same game over their steps.
 problem (``N`` sensors: the file's radii repeated; ``-``: the file's), wall time per
 member evaluation and per unit of :func:`mpsensor.budget.de_work`.
 
+``search SPEC,INDEX,MAXITER,POPSIZE ...``: :func:`mpsensor.sweep.worst_case_search` (one
+optimiser seed, in this process) on game ``INDEX`` of the sweep spec ``SPEC``; CPU
+seconds (``time.process_time``) per game and per unit of the search's estimate (games x
+the game's own estimate, :func:`mpsensor.budget.check_search`).
+
 Run with ``MPSENSOR_WORK_BUDGET=100`` so that nothing is refused, e.g.::
 
     MPSENSOR_WORK_BUDGET=100 python benchmarks/work_budget.py crowd -,30,0,5,5 -,30,0,5,20
@@ -111,6 +116,30 @@ def de(spec: str) -> dict:
     }  # fmt: skip
 
 
+def search(spec: str) -> dict:
+    """One worst-case search (module docstring)."""
+    from mpsensor.sweep import load_sweep_spec, worst_case_search
+    from mpsensor.sweep.worst import _game_work
+
+    path, index, gens, popsize = spec.split(",")
+    params = load_sweep_spec(path).games()[int(index)]
+    work = _game_work(params)
+    t0, c0 = time.perf_counter(), time.process_time()
+    res = worst_case_search(params, maxiter=int(gens), popsize=int(popsize), seeds=(0,))
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    games = res.evaluations + 1
+    return {
+        "kind": "search", "spec": spec, "n": params.n_sensors, "m": params.n_targets,
+        "motion": params.target_motion, "games": games, "game_units": work,
+        "units": games * work, "wall_s": round(wall, 2), "cpu_s": round(cpu, 2),
+        "us_per_unit": round(cpu / (games * work) * 1e6, 4),
+        "load": round(os.getloadavg()[0], 2),
+    }  # fmt: skip
+
+
+KINDS = {"crowd": crowd, "de": de, "search": search}
+
+
 def main() -> None:
     args = sys.argv[1:]
     out = None
@@ -119,7 +148,7 @@ def main() -> None:
         out, args = Path(args[i + 1]), args[:i] + args[i + 2 :]
     kind, specs = args[0], args[1:]
     for spec in specs:
-        row = crowd(spec) if kind == "crowd" else de(spec)
+        row = KINDS[kind](spec)
         line = json.dumps(row)
         print(line, flush=True)
         if out is not None:

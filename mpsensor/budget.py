@@ -38,8 +38,10 @@ __all__ = [
     "MAX_MAP_CELLS",
     "MAX_PLACEMENT_PAIRS",
     "MAX_SCAN_PAIRS",
+    "MAX_SEARCH_WORK",
     "MAX_STEP_WORK",
     "DISK_CROSSING_WORK",
+    "PARTIAL_EVENT_WORK",
     "SENSOR_PAIRS_PER_UNIT",
     "SENSOR_WEIGHT",
     "STEP_OVERHEAD",
@@ -47,9 +49,11 @@ __all__ = [
     "TARGET_WEIGHT",
     "budget_factor",
     "check_differential_evolution",
+    "check_search",
     "check_work",
     "de_work",
     "disk_crossings",
+    "partial_events",
     "step_work",
 ]
 
@@ -87,6 +91,15 @@ TARGET_PAIR_WEIGHT = 1
 #: detection event: the tracker's update and the replanning it starts).
 DISK_CROSSING_WORK = 20_000
 
+#: Units of work of one more partially observed detection event
+#: (:func:`partial_events`) per sensor: the network re-plans its free sensors
+#: (detection plans over the boundary, the cell decomposition) and re-weighs
+#: the silence of every open hypothesis.  A fit (session 31): 1 weight from 2
+#: games, ``problems/large.toml`` with ``k = 10`` (66.2 s of CPU; 70 events x
+#: 50 sensors) and ``k = 51`` (80.6 s; 217.5 x 50), less the 13.0 s of its own
+#: ``k = 3`` (0 events); the larger per unit of the two (15,200 and 6,200).
+PARTIAL_EVENT_WORK = 15_500
+
 
 def step_work(n_sensors: int, n_targets: int) -> int:
     """Units of work of one game step (:data:`MAX_STEP_WORK`), about 1 us each.
@@ -120,6 +133,27 @@ def disk_crossings(speeds: Any, radii: Any, t_max: float, side: float) -> float:
     2.0
     """
     return float(sum(speeds)) * t_max * 4.0 * float(sum(radii)) / side**2
+
+
+def partial_events(crossings: float, n_targets: int, k: int, k_partial: int) -> float:
+    """Expected detection events that leave a track partially observed a second time or more.
+
+    A target's detections from its ``k_partial``-th to its ``(k - 1)``-th
+    each leave its track partially observed; the first of them is in the
+    cost of a step (the fit of :func:`step_work` had ``k = k_partial + 1``),
+    the others are counted here, and a game has at most ``crossings``
+    detection events (:func:`disk_crossings`):
+    ``min(crossings, m x max(0, k - k_partial - 1))``.
+
+    Examples
+    --------
+    >>> partial_events(217.5, 10, 3, 2), partial_events(217.5, 10, 10, 2)
+    (0.0, 70.0)
+    >>> partial_events(217.5, 10, 51, 2)
+    217.5
+    """
+    most = n_targets * max(0, int(k) - int(k_partial) - 1)  # an int: k may be beyond a float
+    return float(crossings) if most > crossings else float(most)
 
 
 #: Most (intercept, sensor) pairs of a placement, ``4 side / boundary_step x N``:
@@ -302,4 +336,49 @@ def check_differential_evolution(n_sensors: int, intercepts: int, options: dict[
         f"{intercepts:,} intercepts x sqrt({n_sensors}) sensors); ask for fewer generations "
         "(place --maxiter, options maxiter), a smaller popsize, a coarser boundary_step "
         "or another method",
+    )
+
+
+#: Most work of a worst-case search (:func:`mpsensor.sweep.worst_case_search`):
+#: its games (``(maxiter + 1) x max(5, popsize x D) x seeds``, and the replay of
+#: the best) x the work of one of its games, the game estimate of
+#: :data:`MAX_STEP_WORK` (units of about 1 us; its targets at the top speed).
+#: A search is a batch job, so the limit is not 30 s: see
+#: ``problems/README.md`` ("Work budget") for what it allows, measured.
+MAX_SEARCH_WORK = 10_000_000_000
+
+
+def check_search(games: int, game_work: float, maxiter: int) -> None:
+    """Refuse a worst-case search of ``games x game_work`` above :data:`MAX_SEARCH_WORK`.
+
+    Parameters
+    ----------
+    games : int
+        Games the search plays (every generation of every optimiser seed).
+    game_work : float
+        Units of work of one of its games (:data:`MAX_STEP_WORK`).
+    maxiter : int
+        The search's generations (the value named).
+
+    Raises
+    ------
+    InvalidArgumentError
+        One line naming ``maxiter``, the estimate, the limit, ``popsize`` and
+        :data:`ENV_VAR`.
+
+    Examples
+    --------
+    >>> check_search(1081, 8.6e5, 14)
+    >>> check_search(10**6, 8.6e5, 10_000)  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    mpsensor.errors.InvalidArgumentError: maxiter: implies 8.6e+11 units of search work ...
+    """
+    check_work(
+        "maxiter",
+        maxiter,
+        games * game_work,
+        MAX_SEARCH_WORK,
+        f"units of search work ({games:,} games x {game_work:.3g} units of one game, ~1 us "
+        "each); ask for fewer generations (maxiter), a smaller popsize or fewer seeds",
     )

@@ -101,6 +101,10 @@ class GameWork:
         Scans x sensors x targets (0 with the entry model).
     crossings : float
         Crossings of S by the targets, sum of ``speed x t_max / side``.
+    partial_work : float
+        Units of the re-planning of partially observed events,
+        :data:`mpsensor.budget.PARTIAL_EVENT_WORK` x sensors x
+        :func:`mpsensor.budget.partial_events`.
     """
 
     map_cells: int
@@ -108,11 +112,12 @@ class GameWork:
     scan_pairs: int
     crossings: float
     disk_crossings: float = 0.0
+    partial_work: float = 0.0
 
     @property
     def game_work(self) -> float:
         """Steps and detection events, units of :data:`mpsensor.budget.MAX_STEP_WORK`."""
-        return self.step_work + budget.DISK_CROSSING_WORK * self.disk_crossings
+        return self.step_work + budget.DISK_CROSSING_WORK * self.disk_crossings + self.partial_work
 
 
 def estimate_work(scenario: Scenario, config: GameConfig) -> GameWork:
@@ -138,7 +143,11 @@ def estimate_work(scenario: Scenario, config: GameConfig) -> GameWork:
     speeds = [t.speed for t in scenario.targets]
     crossings = sum(speeds) * config.t_max / side
     rims = budget.disk_crossings(speeds, scenario.radii, config.t_max, side)
-    return GameWork(cells, n_steps * budget.step_work(n, m), scans, float(crossings), rims)
+    partial = budget.partial_events(rims, m, scenario.k, scenario.k_partial)
+    partial_work = budget.PARTIAL_EVENT_WORK * n * partial
+    return GameWork(
+        cells, n_steps * budget.step_work(n, m), scans, float(crossings), rims, partial_work
+    )
 
 
 def check_work(scenario: Scenario, config: GameConfig) -> None:
@@ -147,8 +156,12 @@ def check_work(scenario: Scenario, config: GameConfig) -> None:
     n, m = scenario.n_sensors, scenario.n_targets
     fastest = max(range(m), key=lambda j: scenario.targets[j].speed, default=0)
     speed = (f"targets[{fastest}].speed", scenario.targets[fastest].speed if m else None)
-    # the value responsible for the game's work: dt, or the speeds when events dominate
+    # the value responsible for the game's work: dt, the speeds when events dominate, or
+    # k when the re-planning of partially observed tracks does
     events = budget.DISK_CROSSING_WORK * work.disk_crossings > work.step_work
+    culprit = speed if events else ("game.dt", config.dt)
+    if work.partial_work > max(work.step_work, budget.DISK_CROSSING_WORK * work.disk_crossings):
+        culprit = ("k", scenario.k)
     for name, value, estimate, limit, what in (
         ("game.map_cell", config.map_cell, work.map_cells, budget.MAX_MAP_CELLS, "map cells"),
         (
@@ -159,13 +172,14 @@ def check_work(scenario: Scenario, config: GameConfig) -> None:
             f"{config.t_max:g} s; the fastest named)",
         ),
         (
-            *(speed if events else ("game.dt", config.dt)),
+            *culprit,
             work.game_work,
             budget.MAX_STEP_WORK,
             f"units of game work, ~1 us each (t_max / dt x {budget.step_work(n, m):,} for {n} "
             f"sensors and {m} targets + {work.disk_crossings:.3g} expected detection events "
-            f"x {budget.DISK_CROSSING_WORK:,}, t_max = {config.t_max:g} s; fewer agents, a "
-            "shorter t_max or a longer dt)",
+            f"x {budget.DISK_CROSSING_WORK:,} + {work.partial_work:.3g} for re-planning "
+            f"partially observed tracks (k = {scenario.k}), t_max = {config.t_max:g} s; fewer "
+            "agents, a smaller k, a shorter t_max or a longer dt)",
         ),
         (
             "game.scan_interval",

@@ -47,13 +47,16 @@ import numpy as np
 from scipy import optimize
 from scipy.stats import qmc
 
+from mpsensor import budget
 from mpsensor._validation import check_instance, check_int, fail
+from mpsensor.errors import InvalidArgumentError
 from mpsensor.geometry import INWARD_HEADINGS, SQUARE_SIDES
+from mpsensor.sim.limits import check_work, estimate_work
 from mpsensor.status import SolverResult, SolverStats, Status
-from mpsensor.sweep.games import TargetSpec, _entry_point, random_targets
+from mpsensor.sweep.games import TargetSpec, _entry_point, make_game, random_targets
 from mpsensor.sweep.motion_options import options_label
 from mpsensor.sweep.params import PARAM_KEYS, GameParams
-from mpsensor.sweep.run import play_game
+from mpsensor.sweep.run import _bounds, play_game
 
 __all__ = ["WorstCaseResult", "score", "targets_of", "vector_of", "worst_case_search"]
 
@@ -311,7 +314,11 @@ def worst_case_search(
     Raises
     ------
     mpsensor.errors.InvalidArgumentError
-        For a bad budget, seed, sample or parameter set.
+        For a bad budget, seed, sample or parameter set; for a search above
+        the work budget (:data:`mpsensor.budget.MAX_SEARCH_WORK`: its games x
+        the work of one, :data:`mpsensor.budget.MAX_STEP_WORK` units; lower
+        ``maxiter``, ``popsize`` or ``seeds``, or raise
+        ``MPSENSOR_WORK_BUDGET``) or one of its games above the game budget.
     """
     maxiter = check_int("maxiter", maxiter, minimum=0, maximum=10_000)
     popsize = check_int("popsize", popsize, minimum=2, maximum=1_000)
@@ -330,6 +337,10 @@ def worst_case_search(
     bounds = [(0.0, 4.0 * side), (-(math.pi / 2 - _EDGE), math.pi / 2 - _EDGE), *speed] * m
     lo, hi = np.array(bounds).T
     size = max(5, popsize * w * m)
+    games = size * (maxiter + 1) * len(seeds) + 1  # and the replay of the best
+    work = _game_work(p)
+    if work is not None:
+        budget.check_search(games, work, maxiter)
     frozen = tuple((np.clip(x, lo, hi), t) for x, t in begun)
     func = functools.partial(_objective, params=p, starts=frozen)
     history: list[float] = []
@@ -365,6 +376,43 @@ def worst_case_search(
             wall_time=time.perf_counter() - t0,
         ),
     )
+
+
+def _game_work(params: GameParams) -> float | None:
+    """Units of work of one game of a search (:func:`mpsensor.sim.limits.estimate_work`).
+
+    Its targets at the top speed ``v_target_max`` (the most detection
+    events); ``t_max`` as :func:`mpsensor.sweep.play_game` sets it.
+
+    Parameters
+    ----------
+    params : GameParams
+
+    Returns
+    -------
+    float or None
+        None when the game cannot be built for another reason than an
+        argument (every game of the search then fails as a record, as before).
+
+    Raises
+    ------
+    mpsensor.errors.InvalidArgumentError
+        When one game is above the game budget (:data:`mpsensor.budget.MAX_STEP_WORK`)
+        or its parameters break a rule of the game.
+    """
+    try:
+        top = float(params.v_target_max)
+        scenario = make_game(params, [t._replace(speed=top) for t in random_targets(params)])
+        t_max = params.t_max
+        if t_max is None:
+            t_max = float(params.t_max_factor) * _bounds(params)["t_u_corrected"]
+        config = params.game_config(t_max)
+    except InvalidArgumentError:
+        raise  # one line naming the value: every game of the search would fail with it
+    except (ValueError, TypeError, ArithmeticError):
+        return None
+    check_work(scenario, config)
+    return estimate_work(scenario, config).game_work
 
 
 def _evolve(
