@@ -3,7 +3,8 @@
 The loader's limits bound what a file says; they do not bound the work its
 values imply (a ``map_cell`` of 1e-12 m asks for 1e26 cells).  So before
 allocating or looping, the package estimates that work -- cells of the
-area map, boundary intercepts, agent-steps, scans, crossings of S -- and
+area map, boundary intercepts, agent-steps, scans, crossings of S, the
+re-planning of partially observed tracks, the games of a worst-case search -- and
 refuses an estimate above its limit with one
 :class:`~mpsensor.errors.InvalidArgumentError` line naming the value, the
 estimate and the limit (the CLI turns it into exit 2).
@@ -94,11 +95,15 @@ DISK_CROSSING_WORK = 20_000
 #: Units of work of one more partially observed detection event
 #: (:func:`partial_events`) per sensor: the network re-plans its free sensors
 #: (detection plans over the boundary, the cell decomposition) and re-weighs
-#: the silence of every open hypothesis.  A fit (session 31): 1 weight from 2
-#: games, ``problems/large.toml`` with ``k = 10`` (66.2 s of CPU; 70 events x
-#: 50 sensors) and ``k = 51`` (80.6 s; 217.5 x 50), less the 13.0 s of its own
-#: ``k = 3`` (0 events); the larger per unit of the two (15,200 and 6,200).
-PARTIAL_EVENT_WORK = 15_500
+#: the silence of every open hypothesis (profile of ``k = 51``: 81 and 50 of
+#: 163 s).  A fit (session 31, CPU of ``mpsensor run --no-figures`` at load
+#: 3-9): 1 weight from 4 games, ``problems/large.toml`` with ``k`` = 4, 5, 10,
+#: 51 (26.8, 46.0, 66.2, 80.6 s; 10, 20, 70, 217.5 events x 50 sensors) less
+#: the 13.0 s of its own ``k = 3``: 27,600, 33,000, 15,200 and 6,200 units an
+#: event and sensor; the largest.  The cost saturates in ``k`` (a target is
+#: detected about 7 times in that game), so the term is an upper bound several
+#: times over for large ``k``, and it refuses ``k = 4`` (3.7e7 units; 26.8 s).
+PARTIAL_EVENT_WORK = 33_000
 
 
 def step_work(n_sensors: int, n_targets: int) -> int:
@@ -343,8 +348,16 @@ def check_differential_evolution(n_sensors: int, intercepts: int, options: dict[
 #: its games (``(maxiter + 1) x max(5, popsize x D) x seeds``, and the replay of
 #: the best) x the work of one of its games, the game estimate of
 #: :data:`MAX_STEP_WORK` (units of about 1 us; its targets at the top speed).
-#: A search is a batch job, so the limit is not 30 s: see
-#: ``problems/README.md`` ("Work budget") for what it allows, measured.
+#: A search is a batch job, so the limit is not 30 s: 1e10 units is 2.8 h by
+#: the nominal 1 us, but the game estimate is an upper bound about 10 times
+#: over the short games of a search (``benchmarks/work_budget.py search``, 49
+#: games of two cells of ``problems/sweeps/arms.toml``, load 10: 0.094 and
+#: 0.084 us of CPU a unit), so about 15 min of CPU.  The default search
+#: (``maxiter`` 14, ``popsize`` 8, 3 seeds) of every cell of
+#: ``problems/sweeps/*.toml`` is allowed: the arms benchmark's 4 cells
+#: 7.3e8-1.6e9 units (6.4-13.7x under), the largest cell of ``arms.toml``
+#: 2.6e9 (3.9x), ``smoke.toml``'s 2-target cells 5.2e9 (1.9x),
+#: ``default.toml``'s 3-target cells 6.6e9 (3,241 games, 1.5x).
 MAX_SEARCH_WORK = 10_000_000_000
 
 

@@ -317,3 +317,33 @@ def test_the_campaign_crowd_of_1000_targets_is_refused():
     assert "expected detection events x 20,000" in text
     ten = dataclasses.replace(sc, targets=_copies(sc.targets[0], 10, "t"))
     check_limits(ten, cfg)  # 400 x 1,353 units + events
+
+
+def test_partial_events_are_counted_independently():
+    # k = k_partial + 1 (every file in problems/): the first partial event is in a step's cost
+    assert budget.partial_events(217.5, 10, 3, 2) == 0.0
+    assert budget.partial_events(217.5, 10, 10, 2) == 10 * 7
+    assert budget.partial_events(217.5, 10, 51, 2) == 217.5  # at most the detection events
+    assert budget.partial_events(5.0, 3, 10**400, 2) == 5.0  # k beyond a float
+
+
+def test_k_far_above_k_partial_is_refused_naming_k():
+    """Session 31's campaign, case 371: ``problems/large.toml`` with ``k = 51`` ran
+    80.6 s of CPU (``k = 5``: 46.0 s, ``k = 10``: 66.2 s; its own ``k = 3``: 13.0 s),
+    allowed then."""
+    sc = load_scenario(ROOT / "problems" / "large.toml")
+    cfg = GameConfig.from_scenario(sc)
+    base = estimate_work(sc, cfg)
+    assert base.partial_work == 0.0  # k = 3: the estimate of every file is unchanged
+    for k, events in ((51, base.disk_crossings), (10, 10 * 7), (5, 10 * 2)):
+        wide = dataclasses.replace(sc, k=k)
+        work = estimate_work(wide, cfg)
+        assert work.partial_work == pytest.approx(budget.PARTIAL_EVENT_WORK * 50 * events)
+        assert work.game_work == pytest.approx(base.game_work + work.partial_work)
+        text = _refused(lambda w=wide: check_limits(w, cfg), "k", "partially observed tracks")
+        assert f"got {k}" in text
+    # k = 4: 2.06e7 + 33,000 x 50 x 10 = 3.7e7 units, refused (26.8 s measured: the
+    # term is an upper bound); k = 3 allowed
+    check_limits(sc, cfg)
+    with pytest.raises(InvalidArgumentError):
+        check_limits(dataclasses.replace(sc, k=4), cfg)

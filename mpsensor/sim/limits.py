@@ -8,7 +8,8 @@ between :data:`MAX_FALSE_ALARMS` and :data:`MAX_FALSE_ALARMS_HARD`), :data:`MAX_
 recorded agent states, and a half turn or a crossing of S of a mobile
 sensor within :data:`MAX_MANOEUVRE_TIME`; and the work budget
 (:mod:`mpsensor.budget`) of the work the values imply
-(:func:`estimate_work`: map cells, steps, scans, crossings of S).
+(:func:`estimate_work`: map cells, steps, scans, crossings of S, the
+re-planning of partially observed tracks).
 """
 
 from __future__ import annotations

@@ -77,7 +77,7 @@ def test_a_game_above_the_game_budget_refuses_the_search():
 @pytest.mark.parametrize("path", SPECS, ids=lambda p: p.stem)
 def test_default_searches_of_every_sweep_spec_stay_allowed(path):
     """Every cell of problems/sweeps/*.toml, searched with the defaults, is allowed:
-    the largest (3 targets with a speed range: 3,241 games) by 1.5x or more."""
+    the largest (default.toml, 3 targets with a speed range: 3,241 games) by 1.5x."""
     seen, worst = set(), 0.0
     for g in load_sweep_spec(path).games():
         key = repr({k: v for k, v in g.to_dict().items() if k not in ("seed", "game_id")})
