@@ -349,12 +349,13 @@ def check_differential_evolution(n_sensors: int, intercepts: int, options: dict[
 #: the best) x the work of one of its games, the game estimate of
 #: :data:`MAX_STEP_WORK` (units of about 1 us; its targets at the top speed).
 #: A search is a batch job, so the limit is not 30 s: 1e10 units is 2.8 h by
-#: the nominal 1 us, but the game estimate is an upper bound about 10 times
-#: over the short games of a search (``benchmarks/work_budget.py search``, 49
-#: games of two cells of ``problems/sweeps/arms.toml``, load 10: 0.094 and
-#: 0.084 us of CPU a unit), so about 15 min of CPU.  The default search
-#: (``maxiter`` 14, ``popsize`` 8, 3 seeds) of every cell of
-#: ``problems/sweeps/*.toml`` is allowed: the arms benchmark's 4 cells
+#: the nominal 1 us, but the game estimate is an upper bound 5-12 times over
+#: the short games of a search (``benchmarks/work_budget.py search``, one
+#: seed, 1 generation of popsize 8, load 10-13: two cells of
+#: ``problems/sweeps/arms.toml``, 49 games, 0.094 and 0.084 us of CPU a unit;
+#: the 3-target cell of ``default.toml``, 145 games, 0.189 us), so about
+#: 14-32 min of CPU.  The default search (``maxiter`` 14, ``popsize`` 8, 3
+#: seeds) of every cell of ``problems/sweeps/*.toml`` is allowed: the arms benchmark's 4 cells
 #: 7.3e8-1.6e9 units (6.4-13.7x under), the largest cell of ``arms.toml``
 #: 2.6e9 (3.9x), ``smoke.toml``'s 2-target cells 5.2e9 (1.9x),
 #: ``default.toml``'s 3-target cells 6.6e9 (3,241 games, 1.5x).
