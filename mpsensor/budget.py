@@ -103,6 +103,11 @@ DISK_CROSSING_WORK = 20_000
 #: event and sensor; the largest.  The cost saturates in ``k`` (a target is
 #: detected about 7 times in that game), so the term is an upper bound several
 #: times over for large ``k``, and it refuses ``k = 4`` (3.7e7 units; 26.8 s).
+#: Held out (``benchmarks/results/work_budget_s31.jsonl``): measured /
+#: estimated 0.40-0.44 on ``scenario2.toml`` and ``avoid.toml`` with ``k = 6``,
+#: 0.73 on ``large.toml``'s first 5 targets with ``k = 8``, but **1.30** on
+#: ``large.toml`` with ``k = 6`` and ``t_max = 15000`` s (77.7 s of CPU at load
+#: 12-13, which inflates CPU time: ``large.toml`` itself took 13.0-20.4 s).
 PARTIAL_EVENT_WORK = 33_000
 
 
