@@ -3,7 +3,8 @@
 The loader's limits bound what a file says; they do not bound the work its
 values imply (a ``map_cell`` of 1e-12 m asks for 1e26 cells).  So before
 allocating or looping, the package estimates that work -- cells of the
-area map, boundary intercepts, agent-steps, scans, crossings of S -- and
+area map, boundary intercepts, agent-steps, scans, crossings of S, the
+re-planning of partially observed tracks, the games of a worst-case search -- and
 refuses an estimate above its limit with one
 :class:`~mpsensor.errors.InvalidArgumentError` line naming the value, the
 estimate and the limit (the CLI turns it into exit 2).
@@ -38,8 +39,10 @@ __all__ = [
     "MAX_MAP_CELLS",
     "MAX_PLACEMENT_PAIRS",
     "MAX_SCAN_PAIRS",
+    "MAX_SEARCH_WORK",
     "MAX_STEP_WORK",
     "DISK_CROSSING_WORK",
+    "PARTIAL_EVENT_WORK",
     "SENSOR_PAIRS_PER_UNIT",
     "SENSOR_WEIGHT",
     "STEP_OVERHEAD",
@@ -47,9 +50,11 @@ __all__ = [
     "TARGET_WEIGHT",
     "budget_factor",
     "check_differential_evolution",
+    "check_search",
     "check_work",
     "de_work",
     "disk_crossings",
+    "partial_events",
     "step_work",
 ]
 
@@ -87,6 +92,24 @@ TARGET_PAIR_WEIGHT = 1
 #: detection event: the tracker's update and the replanning it starts).
 DISK_CROSSING_WORK = 20_000
 
+#: Units of work of one more partially observed detection event
+#: (:func:`partial_events`) per sensor: the network re-plans its free sensors
+#: (detection plans over the boundary, the cell decomposition) and re-weighs
+#: the silence of every open hypothesis (profile of ``k = 51``: 81 and 50 of
+#: 163 s).  A fit (session 31, CPU of ``mpsensor run --no-figures`` at load
+#: 3-9): 1 weight from 4 games, ``problems/large.toml`` with ``k`` = 4, 5, 10,
+#: 51 (26.8, 46.0, 66.2, 80.6 s; 10, 20, 70, 217.5 events x 50 sensors) less
+#: the 13.0 s of its own ``k = 3``: 27,600, 33,000, 15,200 and 6,200 units an
+#: event and sensor; the largest.  The cost saturates in ``k`` (a target is
+#: detected about 7 times in that game), so the term is an upper bound several
+#: times over for large ``k``, and it refuses ``k = 4`` (3.7e7 units; 26.8 s).
+#: Held out (``benchmarks/results/work_budget_s31.jsonl``): measured /
+#: estimated 0.40-0.44 on ``scenario2.toml`` and ``avoid.toml`` with ``k = 6``,
+#: 0.73 on ``large.toml``'s first 5 targets with ``k = 8``, but **1.30** on
+#: ``large.toml`` with ``k = 6`` and ``t_max = 15000`` s (77.7 s of CPU at load
+#: 12-13, which inflates CPU time: ``large.toml`` itself took 13.0-20.4 s).
+PARTIAL_EVENT_WORK = 33_000
+
 
 def step_work(n_sensors: int, n_targets: int) -> int:
     """Units of work of one game step (:data:`MAX_STEP_WORK`), about 1 us each.
@@ -120,6 +143,27 @@ def disk_crossings(speeds: Any, radii: Any, t_max: float, side: float) -> float:
     2.0
     """
     return float(sum(speeds)) * t_max * 4.0 * float(sum(radii)) / side**2
+
+
+def partial_events(crossings: float, n_targets: int, k: int, k_partial: int) -> float:
+    """Expected detection events that leave a track partially observed a second time or more.
+
+    A target's detections from its ``k_partial``-th to its ``(k - 1)``-th
+    each leave its track partially observed; the first of them is in the
+    cost of a step (the fit of :func:`step_work` had ``k = k_partial + 1``),
+    the others are counted here, and a game has at most ``crossings``
+    detection events (:func:`disk_crossings`):
+    ``min(crossings, m x max(0, k - k_partial - 1))``.
+
+    Examples
+    --------
+    >>> partial_events(217.5, 10, 3, 2), partial_events(217.5, 10, 10, 2)
+    (0.0, 70.0)
+    >>> partial_events(217.5, 10, 51, 2)
+    217.5
+    """
+    most = n_targets * max(0, int(k) - int(k_partial) - 1)  # an int: k may be beyond a float
+    return float(crossings) if most > crossings else float(most)
 
 
 #: Most (intercept, sensor) pairs of a placement, ``4 side / boundary_step x N``:
@@ -302,4 +346,58 @@ def check_differential_evolution(n_sensors: int, intercepts: int, options: dict[
         f"{intercepts:,} intercepts x sqrt({n_sensors}) sensors); ask for fewer generations "
         "(place --maxiter, options maxiter), a smaller popsize, a coarser boundary_step "
         "or another method",
+    )
+
+
+#: Most work of a worst-case search (:func:`mpsensor.sweep.worst_case_search`):
+#: its games (``(maxiter + 1) x max(5, popsize x D) x seeds``, and the replay of
+#: the best) x the work of one of its games, the game estimate of
+#: :data:`MAX_STEP_WORK` (units of about 1 us; its targets at the top speed).
+#: A search is a batch job, so the limit is not 30 s: 1e10 units is 2.8 h by
+#: the nominal 1 us, but the game estimate is an upper bound 5-12 times over
+#: the short games of a search (``benchmarks/work_budget.py search``, one
+#: seed, 1 generation of popsize 8, load 10-13: two cells of
+#: ``problems/sweeps/arms.toml``, 49 games, 0.094 and 0.084 us of CPU a unit;
+#: the 3-target cell of ``default.toml``, 145 games, 0.189 us), so about
+#: 14-32 min of CPU.  The default search (``maxiter`` 14, ``popsize`` 8, 3
+#: seeds) of every cell of ``problems/sweeps/*.toml`` is allowed: the arms benchmark's 4 cells
+#: 7.3e8-1.6e9 units (6.4-13.7x under), the largest cell of ``arms.toml``
+#: 2.6e9 (3.9x), ``smoke.toml``'s 2-target cells 5.2e9 (1.9x),
+#: ``default.toml``'s 3-target cells 6.6e9 (3,241 games, 1.5x).
+MAX_SEARCH_WORK = 10_000_000_000
+
+
+def check_search(games: int, game_work: float, maxiter: int) -> None:
+    """Refuse a worst-case search of ``games x game_work`` above :data:`MAX_SEARCH_WORK`.
+
+    Parameters
+    ----------
+    games : int
+        Games the search plays (every generation of every optimiser seed).
+    game_work : float
+        Units of work of one of its games (:data:`MAX_STEP_WORK`).
+    maxiter : int
+        The search's generations (the value named).
+
+    Raises
+    ------
+    InvalidArgumentError
+        One line naming ``maxiter``, the estimate, the limit, ``popsize`` and
+        :data:`ENV_VAR`.
+
+    Examples
+    --------
+    >>> check_search(1081, 8.6e5, 14)
+    >>> check_search(10**6, 8.6e5, 10_000)  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    mpsensor.errors.InvalidArgumentError: maxiter: implies 8.6e+11 units of search work ...
+    """
+    check_work(
+        "maxiter",
+        maxiter,
+        games * game_work,
+        MAX_SEARCH_WORK,
+        f"units of search work ({games:,} games x {game_work:.3g} units of one game, ~1 us "
+        "each); ask for fewer generations (maxiter), a smaller popsize or fewer seeds",
     )
