@@ -231,6 +231,15 @@ def prepare_game(
         text = f"scenario {scenario.name or '(unnamed)'} has no targets: the game is over at t = 0"
         log.warning("%s", text)
         warnings.warn(text, UserWarning, stacklevel=_caller_stacklevel())
+    if config.late_pursuit and not (
+        config.redetect and config.p_detect < 1 and config.detection_model is DetectionModel.ENTRY
+    ):
+        text = (
+            "game.late_pursuit has no effect: it acts only with game.redetect = true, "
+            "the entry model and p_detect < 1"
+        )
+        log.warning("%s", text)
+        warnings.warn(text, UserWarning, stacklevel=_caller_stacklevel())
     placement = None
     place_time = 0.0
     if config.placement is not None:
