@@ -132,7 +132,9 @@ def xdist_group_of(item: pytest.Item) -> str | None:
         if not defs:
             continue
         fdef = defs[-1]
-        if fdef.scope == "module" and getattr(fdef, "has_location", bool(fdef.baseid)):
+        # a fixture of the suite's files has a base id (plugins' have none; pytest 9
+        # deprecates FixtureDef.has_location, which said the same)
+        if fdef.scope == "module" and bool(fdef.baseid):
             # built once per test module (a conftest's too): the module's group
             return f"{item.nodeid.split('::')[0]}:module"
     return None
