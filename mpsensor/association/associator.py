@@ -29,7 +29,7 @@ from mpsensor.association.records import (
     check_batch,
     ordered_changes,
 )
-from mpsensor.association.silence import SilenceModel, silence_likelihood
+from mpsensor.association.silence import SilenceModel, silence_tail
 from mpsensor.tracks import Detection, Loss, TrackEstimate, TrackState, fit_track
 
 __all__ = ["Associator"]
@@ -391,8 +391,7 @@ class Associator(TrackerBase, LegSteps, ProvisionalLegs):
         self._pool.extend(born)
 
     def _weigh_silence(self, t: float) -> None:
-        """Count each tentative hypothesis' silent entries or scans up to ``t``;
-        drop those whose likelihood is below ``min_silence_likelihood``."""
+        """Drop the hypotheses whose silence up to ``t`` is too unlikely (:func:`silence_tail`)."""
         if self._silence is None:
             return
         s = self.settings
@@ -401,7 +400,8 @@ class Associator(TrackerBase, LegSteps, ProvisionalLegs):
             if h.line is not None:
                 t0 = min(self._times[i] for i in h.dets)
                 h.silent = int(self._silence(h.line, t0, t))
-                if silence_likelihood(h.silent, s.p_detect) < s.min_silence_likelihood:
+                hits = h.n_times - h.prior_n - 2 if s.silence_hits else 0  # looks, detected
+                if silence_tail(h.silent, hits, s.p_detect) < s.min_silence_likelihood:
                     continue
             keep.append(h)
         self._pool = keep

@@ -96,6 +96,14 @@ class AssociationSettings:
     min_silence_likelihood : float, optional
         A hypothesis with :math:`(1 - p_\mathrm{detect})^n < ` this, for
         ``n`` silent entries or scans, is dropped, in [0, 1).
+    silence_hits : bool, optional
+        True (the default): a tentative hypothesis with more than two
+        detection times counts its detections after the first two among its
+        looks, and is dropped when a true line would have this many silent
+        ones with probability below ``min_silence_likelihood``
+        (:func:`~mpsensor.association.silence.silence_tail`); False: by
+        :math:`(1 - p_\mathrm{detect})^n` alone (before session 31).  The
+        same with ``p_detect = 1`` or two detection times.
     manoeuvres : bool, optional
         A confirmed track is a sequence of straight legs: detections that
         fail its leg and pass the change-point test of
@@ -153,6 +161,7 @@ class AssociationSettings:
     max_age: float | None = None
     p_detect: float = 1.0
     min_silence_likelihood: float = 1e-3
+    silence_hits: bool = True
     manoeuvres: bool = False
     manoeuvre_odds: float = 30.0
     bridge_single: bool = False
@@ -190,7 +199,7 @@ class AssociationSettings:
             values["max_age"] = chk.number("max_age", self.max_age, gt=0)
         if self.robust is not None and not isinstance(self.robust, bool):
             chk.add("robust", self.robust, "must be True, False or None")
-        for name in ("manoeuvres", "bridge_single", "provisional_legs"):
+        for name in ("silence_hits", "manoeuvres", "bridge_single", "provisional_legs"):
             if not isinstance(getattr(self, name), bool):
                 chk.add(name, getattr(self, name), "must be True or False")
         chk.raise_if_any(InvalidArgumentError)

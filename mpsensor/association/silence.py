@@ -10,15 +10,28 @@ and detection probability :math:`p` the hypothesis has likelihood
 :math:`(1 - p)^n` relative to one without them
 (:func:`silence_likelihood`): with :math:`p = 1` a single one refutes it;
 below ``min_silence_likelihood`` it is dropped.
+
+The looks (``silence_hits``, the default): a hypothesis with more than two
+detection times has been looked at more often than its silent entries say.
+Its detections after the first two (the two that fix a line) are entries in
+which the sensor did detect it, so a line with :math:`n` silent entries and
+:math:`h` such detections has had :math:`L = n + h` looks, and a true line
+has :math:`n` or more misses in :math:`L` looks with probability
+:math:`P(N \ge n)`, :math:`N \sim \mathrm{Bin}(L, 1 - p)`
+(:func:`silence_tail`): the test drops a true line with probability at most
+``min_silence_likelihood`` whatever the number of looks (the network's own
+re-detection sweeps make many).  With :math:`h = 0` it is
+:math:`(1 - p)^n` exactly; with :math:`p = 1` it is 0 for :math:`n > 0`.
 """
 
 from __future__ import annotations
 
+import math
 from typing import Protocol, runtime_checkable
 
 from mpsensor.association.gates import Line
 
-__all__ = ["SilenceModel", "silence_likelihood"]
+__all__ = ["SilenceModel", "silence_likelihood", "silence_tail"]
 
 
 @runtime_checkable
@@ -54,3 +67,22 @@ def silence_likelihood(n_silent: int, p_detect: float) -> float:
     if n_silent <= 0:
         return 1.0
     return (1.0 - p_detect) ** n_silent
+
+
+def silence_tail(n_silent: int, n_hits: int, p_detect: float) -> float:
+    """:math:`P(N \\ge n)`, :math:`N \\sim \\mathrm{Bin}(n + h, 1 - p)`: ``n_silent``
+    or more misses in ``n_silent + n_hits`` looks of a true line.
+
+    ``n_hits`` (the detections beyond the two that fix the line) <= 0 gives
+    :func:`silence_likelihood` exactly; ``p = 1`` gives 0 for ``n > 0``.
+
+    >>> silence_tail(2, 0, 0.5), silence_tail(1, 1, 0.5), silence_tail(0, 3, 0.7)
+    (0.25, 0.75, 1.0)
+    >>> round(silence_tail(6, 1, 0.7), 6), silence_tail(1, 4, 1.0)
+    (0.003791, 0.0)
+    """
+    if n_hits <= 0 or n_silent <= 0 or p_detect >= 1.0:
+        return silence_likelihood(n_silent, p_detect)
+    q, looks = 1.0 - p_detect, n_silent + n_hits
+    tail = range(n_silent, looks + 1)
+    return float(sum(math.comb(looks, j) * q**j * p_detect ** (looks - j) for j in tail))
