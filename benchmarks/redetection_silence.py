@@ -1,0 +1,172 @@
+"""The silence test that counts the looks (``silence_hits``, issue 21): paired games.
+
+Scenario 2 (``problems/scenario2.toml``, entry model by default, p_detect 0.7,
+``redetect = true, search = true``) is played on each seed with the default
+(``silence_hits = True``: a tentative hypothesis with more than two detection
+times is dropped when a true line would have this many silent entries in its
+looks with probability below ``min_silence_likelihood``,
+:func:`mpsensor.association.silence.silence_tail`).  The setting is the only
+change: it reaches one comparison, so a game in which no hypothesis was kept
+that :math:`(1 - p)^n` alone would have dropped (the rule never "fired") is,
+by construction, the game with the setting off; the "off" game
+(``silence_hits = False``, before session 31) is played only where it fired,
+plus the first ``--verify N`` other seeds (default 5), whose "off" event logs
+must equal the "on" ones (checked and written).  Printed and written: the
+terminated counts both ways with Clopper-Pearson 95 % intervals, the paired
+table (gained, lost) with the exact McNemar p, the game-time difference of
+the seeds that terminate both ways and the wall time per game.
+
+Run: ``PYTHONPATH=$PWD python benchmarks/redetection_silence.py 1600-1799
+--out benchmarks/results/redetection_s31_silence_1600.json`` (``--model
+scan`` for the scan model).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import sys
+import time
+from pathlib import Path
+
+from _bench import finish, provenance
+from scipy import stats
+
+from mpsensor import simulate
+from mpsensor.association import associator as _assoc
+from mpsensor.association.silence import silence_likelihood, silence_tail
+from mpsensor.io import load_scenario
+from mpsensor.scenario import GameConfig
+from mpsensor.sim import network
+
+sys.path.insert(0, str(Path(__file__).parent))
+import redetection_causes as causes  # noqa: E402
+from redetection import clopper_pearson, mean_ci  # noqa: E402
+
+SCENARIO = "problems/scenario2.toml"
+
+
+class Fired:
+    """Counts the weighings in which the looks kept a hypothesis that
+    :math:`(1 - p)^n` alone would have dropped; with ``off``, the game's
+    settings have ``silence_hits = False``."""
+
+    def __init__(self, off: bool):
+        self.off, self.times = off, []
+
+    def __enter__(self):
+        fired = self
+
+        def tail(n, h, p):
+            out = silence_tail(n, h, p)
+            if out >= 1e-3 > silence_likelihood(n, p):
+                fired.times.append((n, h))
+            return out
+
+        def settings(scenario, config, _orig=network.association_settings):
+            s = _orig(scenario, config)
+            return dataclasses.replace(s, silence_hits=False) if fired.off else s
+
+        self._saved = (_assoc.silence_tail, network.association_settings)
+        _assoc.silence_tail, network.association_settings = tail, settings
+        return self
+
+    def __exit__(self, *exc):
+        _assoc.silence_tail, network.association_settings = self._saved
+
+
+def game(sc, seed: int, off: bool, model: str) -> tuple[dict, list[str]]:
+    """One game's record and its event log (``repr`` of each event)."""
+    cfg = GameConfig.from_scenario(
+        sc, p_detect=0.7, seed=seed, detection_model=model, redetect=True, search=True
+    )
+    with causes.Recorder() as rec, Fired(off) as fired:
+        t0 = time.perf_counter()
+        r = simulate(sc, cfg)
+        wall = time.perf_counter() - t0
+    row = {
+        "seed": seed,
+        "terminated": bool(r.terminated),
+        "end_time": float(r.end_time),
+        "wall_s": wall,
+        "fired": len(fired.times),
+        "fired_n_h": sorted(set(fired.times)),
+        "lost": causes.classify(r, rec.entries),
+    }
+    return row, [repr(e) for e in r.events] + [repr((r.terminated, r.end_time))]
+
+
+def play(seeds: list[int], verify: int, model: str) -> dict:
+    sc = load_scenario(SCENARIO)
+    on, off, checked = [], [], []
+    for s in seeds:
+        row, log = game(sc, s, False, model)
+        on.append(row)
+        if row["fired"] or len(checked) < verify:
+            other, log_off = game(sc, s, True, model)
+            if not row["fired"]:
+                checked.append({"seed": s, "identical": log == log_off})
+            other["played"] = True
+        else:
+            other = {**row, "played": False, "wall_s": None}
+        off.append(other)
+        print(
+            f"seed {s}: on {row['terminated']} off {other['terminated']} fired {row['fired']} "
+            f"({row['wall_s']:.1f} s)",
+            file=sys.stderr,
+            flush=True,
+        )
+    return {"on": on, "off": off, "identity_checks": checked}
+
+
+def summary(on: list[dict], off: list[dict]) -> dict:
+    n = len(on)
+    k_on, k_off = sum(r["terminated"] for r in on), sum(r["terminated"] for r in off)
+    pairs = list(zip(on, off, strict=True))
+    gained = sum(a["terminated"] and not b["terminated"] for a, b in pairs)
+    lost = sum(b["terminated"] and not a["terminated"] for a, b in pairs)
+    p = float(stats.binomtest(gained, gained + lost, 0.5).pvalue) if gained + lost else 1.0
+    both = [(a, b) for a, b in pairs if a["terminated"] and b["terminated"]]
+    walls = [r["wall_s"] for r in on]
+    return {
+        "n": n,
+        "terminated_on": k_on,
+        "ci95_on": clopper_pearson(k_on, n),
+        "terminated_off": k_off,
+        "ci95_off": clopper_pearson(k_off, n),
+        "gained": gained,
+        "lost": lost,
+        "gained_seeds": [a["seed"] for a, b in pairs if a["terminated"] and not b["terminated"]],
+        "lost_seeds": [a["seed"] for a, b in pairs if b["terminated"] and not a["terminated"]],
+        "mcnemar_exact_p": p,
+        "fired_games": sum(bool(r["fired"]) for r in on),
+        "t_f_on_minus_off": mean_ci([a["end_time"] - b["end_time"] for a, b in both]),
+        "wall_per_game_on_s": sum(walls) / max(len(walls), 1),
+    }
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("seeds", nargs="+")
+    ap.add_argument("--verify", type=int, default=5)
+    ap.add_argument("--model", choices=["entry", "scan"], default="entry")
+    ap.add_argument("--out", type=Path, required=True)
+    a = ap.parse_args()
+    prov = provenance()
+    g = play(causes.seeds_of(a.seeds), a.verify, a.model)
+    s = summary(g["on"], g["off"])
+    print(
+        f"n {s['n']}: on {s['terminated_on']} {s['ci95_on']}, off {s['terminated_off']} "
+        f"{s['ci95_off']}; gained {s['gained']} {s['gained_seeds']} lost {s['lost']} "
+        f"{s['lost_seeds']}, McNemar exact p {s['mcnemar_exact_p']:.3g}; fired in "
+        f"{s['fired_games']} games; t_f on - off {s['t_f_on_minus_off']}; identical "
+        f"{[c['identical'] for c in g['identity_checks']]}"
+    )
+    rec = {"provenance": finish(prov), "model": a.model, "summary": s, "games": g}
+    a.out.write_text(json.dumps(rec, indent=1, default=str) + "\n")
+    print(f"wrote {a.out}")
+
+
+if __name__ == "__main__":
+    main()
