@@ -18,7 +18,8 @@ the seeds that terminate both ways and the wall time per game.
 
 Run: ``PYTHONPATH=$PWD python benchmarks/redetection_silence.py 1600-1799
 --out benchmarks/results/redetection_s31_silence_1600.json`` (``--model
-scan`` for the scan model).
+scan`` for the scan model); ``--merge A.json B.json --out C.json``: the
+summary of several blocks together (their games and provenance kept).
 """
 
 from __future__ import annotations
@@ -148,13 +149,20 @@ def summary(on: list[dict], off: list[dict]) -> dict:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("seeds", nargs="+")
+    ap.add_argument("seeds", nargs="*")
+    ap.add_argument("--merge", nargs="+", type=Path, default=None)
     ap.add_argument("--verify", type=int, default=5)
     ap.add_argument("--model", choices=["entry", "scan"], default="entry")
     ap.add_argument("--out", type=Path, required=True)
     a = ap.parse_args()
     prov = provenance()
-    g = play(causes.seeds_of(a.seeds), a.verify, a.model)
+    if a.merge:
+        parts = [json.loads(p.read_text()) for p in a.merge]
+        g = {k: [r for d in parts for r in d["games"][k]] for k in ("on", "off", "identity_checks")}
+        pairs = zip(a.merge, parts, strict=True)
+        prov["parts"] = [{"file": str(p), "provenance": d["provenance"]} for p, d in pairs]
+    else:
+        g = play(causes.seeds_of(a.seeds), a.verify, a.model)
     s = summary(g["on"], g["off"])
     print(
         f"n {s['n']}: on {s['terminated_on']} {s['ci95_on']}, off {s['terminated_off']} "
