@@ -20,6 +20,18 @@ Run: ``PYTHONPATH=$PWD python benchmarks/redetection_silence.py 1600-1799
 --out benchmarks/results/redetection_s31_silence_1600.json`` (``--model
 scan`` for the scan model); ``--merge A.json B.json --out C.json``: the
 summary of several blocks together (their games and provenance kept).
+
+Findings (session 31).  Dev seeds 1304 and 1356 (the two games of
+``redetection_s31.py --oracle silence0``): target 2's 3-detection line had 6
+and 7 silent entries, every one a real missed entry of the target (the
+engine's own entry, same sensor and time; the line exact, no noise), one hit
+among 7 and 8 looks: :math:`(1-p)^n` = 7.3e-4, 2.2e-4 dropped it; the tail
+3.8e-3, 1.3e-3 keeps it and target 2 is captured in both (1356 terminates;
+1304 does not, its target 1 never seen).  Fresh seeds 1600-1799, run once
+(``results/redetection_s31_silence_1600.json``, two blocks of 100 merged):
+on 174/200 = off 174/200 [0.815, 0.913]; the rule fired in 1 game (1622,
+terminated both ways, t_f 14.20 -> 12.22 s); 5 of 5 identity checks equal.
+Scan model, seeds 1820-1849: 23/30 both ways, fired in 0 games.
 """
 
 from __future__ import annotations
