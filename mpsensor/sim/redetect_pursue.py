@@ -105,7 +105,10 @@ def late_pursuits(game: GameState) -> list[int]:
         sensor, plan = best[1], best[2]
         if game.pursue(sensor, tid, plan):
             e = game.events[-1]  # the "pursue" event just logged: say why
-            note = f" ({LATE_DETAIL}: exit at {t_exit:.4g} s, next entry at {tau:.4g} s)"
+            note = (
+                f" ({LATE_DETAIL}: exit at {t_exit:.4g} s, next entry at {tau:.4g} s"
+                f" + pursuit {best[0]:.4g} s = {tau + best[0]:.4g} s)"
+            )
             game.events[-1] = dataclasses.replace(e, detail=e.detail + note)
             sent.append(sensor)
     return sent
