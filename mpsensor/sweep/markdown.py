@@ -173,6 +173,14 @@ def _step_section(rep: SweepReport) -> list[str]:
     ]
 
 
+def _median_cell(m) -> str:
+    """A median with its interval; a lower end of -inf (t_f >= 0) only says that
+    too few games give one."""
+    if math.isinf(m.low) and m.low < 0:
+        return f"{_fmt(m.estimate)} [too few games for an interval]"
+    return f"{_fmt(m.estimate)} [{_fmt(m.low)}, {_fmt(m.high)}]"
+
+
 def _cell_section(rep: SweepReport) -> list[str]:
     return [
         "## Cells",
@@ -194,7 +202,7 @@ def _cell_section(rep: SweepReport) -> list[str]:
                     f"{r.not_ended} (c = {_fmt(r.censor_factor)})",
                     r.within_t_u,
                     r.t_u_corrected,
-                    f"{_fmt(r.t_f.estimate)} [{_fmt(r.t_f.low)}, {_fmt(r.t_f.high)}]",
+                    _median_cell(r.t_f),
                     (">= " if r.ratio_max_censored else "") + _fmt(r.ratio_max),
                 )
                 for r in rep.cells
