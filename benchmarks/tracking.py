@@ -238,13 +238,81 @@ def merge(paths: list[str], out: str | None) -> dict:
     doc["tuning"] = dict(docs[0]["tuning"])
     doc["tuning"]["scores"] = {k: v for d in docs for k, v in d["tuning"]["scores"].items()}
     doc["verdicts"] = verdicts(doc["results"])
-    doc["merged_from"] = [{k: _stamp(d, k) for k in ("commit", "command", "wall_s")} for d in docs]
+    doc["merged_from"] = [
+        {k: _stamp(d, k) for k in ("commit", "command", "wall_s")}
+        | {k: d[k] for k in ("seeds", "pooled_from") if k in d}
+        for d in docs
+    ]
     doc["wall_s"] = sum(_stamp(d, "wall_s") for d in docs)
+    if len({json.dumps(d["seeds"]) for d in docs}) != 1:  # e.g. a pooled run
+        doc["seeds"] = {k: d["seeds"] for d in docs for k in d["results"]}
+        doc["streams_per_setting"] = {
+            k: d["streams_per_setting"] for d in docs for k in d["results"]
+        }
     if len({_stamp(d, "commit") for d in docs}) != 1:
         doc["commit"] = [_stamp(d, "commit") for d in docs]
     dest = out or str(Path(__file__).resolve().parent / "results" / "tracking.json")
     Path(dest).write_text(json.dumps(doc, indent=1, default=float))
     print(f"wrote {dest}: {len(doc['results'])} settings")
+    return doc
+
+
+def _pooled(parts: list[dict]) -> dict[str, float]:
+    """One summary (mean, 95 % t half-width, n) from summaries of disjoint
+    samples: the exact pooled mean and sample variance (each part's standard
+    deviation recovered from its half-width)."""
+    from scipy.stats import t as student
+
+    ns = np.array([p["n"] for p in parts], dtype=float)
+    ms = np.array([p["mean"] for p in parts])
+    sd = [
+        p["ci95"] * math.sqrt(p["n"]) / student.ppf(0.975, p["n"] - 1) if p["n"] > 1 else 0.0
+        for p in parts
+    ]
+    n = int(ns.sum())
+    mean = float((ns * ms).sum() / n)
+    ss = float(((ns - 1) * np.square(sd) + ns * np.square(ms - mean)).sum())
+    half = float(student.ppf(0.975, n - 1) * math.sqrt(ss / (n - 1) / n))
+    return {"mean": mean, "ci95": half, "n": n}
+
+
+def pool(paths: list[str], out: str | None) -> dict:
+    """One document from runs of the same settings on disjoint seed ranges: the
+    trackers every run has, pooled per metric (:func:`_pooled`); a tracker that
+    only some runs have is left out (listed in ``pool_dropped``)."""
+    docs = [json.loads(Path(p).read_text()) for p in paths]
+    seeds = sorted(tuple(d["seeds"]) for d in docs)
+    if any(a[1] >= b[0] for a, b in itertools.pairwise(seeds)):
+        raise SystemExit(f"--pool: seed ranges overlap: {seeds}")
+    if len({json.dumps(d["stonesoup_params"], sort_keys=True) for d in docs}) != 1:
+        raise SystemExit("--pool: the runs' Stone Soup parameters differ")
+    doc = dict(docs[-1])
+    doc["results"], dropped = {}, {}
+    for name in docs[0]["results"]:
+        rs = [d["results"][name] for d in docs]  # KeyError: a setting not in every run
+        common = [t for t in rs[0]["trackers"] if all(t in r["trackers"] for r in rs)]
+        dropped[name] = sorted({t for r in rs for t in r["trackers"]} - set(common))
+        doc["results"][name] = {
+            "spec": rs[0]["spec"],
+            "wall_s": round(sum(r["wall_s"] for r in rs), 1),
+            "trackers": {
+                t: {k: _pooled([r["trackers"][t][k] for r in rs]) for k in rs[0]["trackers"][t]}
+                for t in common
+            },
+        }
+    doc["seeds"] = [seeds[0][0], seeds[-1][1]]
+    doc["streams_per_setting"] = sum(d["streams_per_setting"] for d in docs)
+    doc["verdicts"] = verdicts(doc["results"])
+    doc["pool_dropped"] = {k: v for k, v in dropped.items() if v}
+    doc["pooled_from"] = [
+        {"seeds": d["seeds"]} | {k: _stamp(d, k) for k in ("commit", "dirty", "command", "wall_s")}
+        for d in docs
+    ]
+    doc["wall_s"] = sum(_stamp(d, "wall_s") for d in docs)
+    doc["provenance"] = dict(doc["provenance"]) | {"wall_s": doc["wall_s"]}  # the last part's
+    dest = out or str(Path(__file__).resolve().parent / "results" / "tracking.json")
+    Path(dest).write_text(json.dumps(doc, indent=1, default=float))
+    print(f"wrote {dest}: {len(doc['results'])} settings, seeds {doc['seeds']}")
     return doc
 
 
@@ -292,6 +360,13 @@ def main(argv: list[str] | None = None) -> dict:
         help="merge the outputs of runs on disjoint settings into --out",
     )
     ap.add_argument(
+        "--pool",
+        nargs="+",
+        default=None,
+        metavar="JSON",
+        help="pool runs of the same settings on disjoint seed ranges into --out",
+    )
+    ap.add_argument(
         "--graft",
         nargs=2,
         default=None,
@@ -328,6 +403,8 @@ def main(argv: list[str] | None = None) -> dict:
         return {}
     if a.merge:
         return merge(a.merge, a.out)
+    if a.pool:
+        return pool(a.pool, a.out)
     if a.graft:
         return graft(*a.graft, a.out)
     trackers = [t for t in a.trackers.split(",") if t]
