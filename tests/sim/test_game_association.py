@@ -347,9 +347,16 @@ def test_the_game_ends_when_every_target_is_captured_or_gone():
     assert res.summary.outcomes[0].fate == "inside"
 
 
-def test_k_beyond_reach_ends_when_the_targets_are_gone():
+def test_k_beyond_reach_ends_when_the_targets_are_gone(monkeypatch):
     """The audit's ``k = 10**18``: no track can be fully observed, the game ends
-    when both targets have left S (not at t_max)."""
+    when both targets have left S (not at t_max).
+
+    The work budget refuses this game at factor 1: its estimate charges a
+    re-plan per expected detection event over all of ``t_max`` (5.7e7 units),
+    while the straight targets leave S by 40 s and the game takes under a
+    second (an over-estimate stated in problems/README.md); the test raises the
+    budget as a user who means it does."""
+    monkeypatch.setenv("MPSENSOR_WORK_BUDGET", "10")
     sc = load_scenario("problems/scenario2.toml")
     sc = dataclasses.replace(sc, k=10**18)
     res = simulate(sc, GameConfig.from_scenario(sc, t_max=1000.0))
