@@ -109,7 +109,11 @@ def _interrupted(args, delay, tmp_path):
     ("args", "delay"),
     [
         (["run", str(ROOT / "problems" / "large.toml"), "--no-figures", "--out", "o"], 8.0),
-        (["place", str(ROOT / "problems" / "large.toml"), "--method", "ipopt"], 8.0),
+        # 60 starts: the default finished inside 8 s on a quiet machine once placement got faster
+        (
+            ["place", str(ROOT / "problems" / "large.toml"), "--method", "ipopt", "--starts", "60"],
+            8.0,
+        ),
     ],
     ids=["run", "place"],
 )
