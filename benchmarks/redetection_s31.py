@@ -58,7 +58,6 @@ from pathlib import Path
 
 import numpy as np
 from _bench import finish, provenance
-from scipy import stats
 
 from mpsensor import simulate
 from mpsensor.io import load_scenario
@@ -66,7 +65,7 @@ from mpsensor.scenario import GameConfig
 
 sys.path.insert(0, str(Path(__file__).parent))
 import redetection_causes as causes  # noqa: E402
-from redetection import clopper_pearson, mean_ci  # noqa: E402
+from _paired import paired_summary, play_paired  # noqa: E402
 
 SCENARIO = "problems/scenario2.toml"
 
@@ -98,52 +97,19 @@ def game(sc, seed: int, on: bool) -> tuple[dict, list[str]]:
     return row, [repr(e) for e in r.events] + [repr((r.terminated, r.end_time))]
 
 
+def _late(row: dict) -> bool:
+    return bool(row["late_pursuits"])
+
+
 def play(seeds: list[int], verify: int) -> dict:
     sc = load_scenario(SCENARIO)
-    on, off, checked = [], [], []
-    for s in seeds:
-        row, log = game(sc, s, True)
-        on.append(row)
-        if row["late_pursuits"] or len(checked) < verify:
-            other, log_off = game(sc, s, False)
-            if not row["late_pursuits"]:
-                checked.append({"seed": s, "identical": log == log_off})
-            other["played"] = True
-        else:
-            other = {**row, "played": False, "wall_s": None}
-        off.append(other)
-        print(
-            f"seed {s}: on {row['terminated']} off {other['terminated']} "
-            f"late {len(row['late_pursuits'])} ({row['wall_s']:.1f} s)",
-            file=sys.stderr,
-            flush=True,
-        )
-    return {"on": on, "off": off, "identity_checks": checked}
+    return play_paired(
+        seeds, verify, lambda s: game(sc, s, True), lambda s: game(sc, s, False), _late
+    )
 
 
 def summary(on: list[dict], off: list[dict]) -> dict:
-    n = len(on)
-    k_on, k_off = sum(r["terminated"] for r in on), sum(r["terminated"] for r in off)
-    gained = sum(a["terminated"] and not b["terminated"] for a, b in zip(on, off, strict=True))
-    lost = sum(b["terminated"] and not a["terminated"] for a, b in zip(on, off, strict=True))
-    p = float(stats.binomtest(gained, gained + lost, 0.5).pvalue) if gained + lost else 1.0
-    both = [(a, b) for a, b in zip(on, off, strict=True) if a["terminated"] and b["terminated"]]
-    walls = [r["wall_s"] for r in on]
-    walls_off = [r["wall_s"] for r in off if r.get("played")]
-    return {
-        "n": n,
-        "terminated_on": k_on,
-        "ci95_on": clopper_pearson(k_on, n),
-        "terminated_off": k_off,
-        "ci95_off": clopper_pearson(k_off, n),
-        "gained": gained,
-        "lost": lost,
-        "mcnemar_exact_p": p,
-        "fired_games": sum(bool(r["late_pursuits"]) for r in on),
-        "t_f_on_minus_off": mean_ci([a["end_time"] - b["end_time"] for a, b in both]),
-        "wall_per_game_on_s": sum(walls) / max(len(walls), 1),
-        "wall_per_game_off_played_s": sum(walls_off) / max(len(walls_off), 1),
-    }
+    return paired_summary(on, off, _late)
 
 
 def report(s: dict) -> None:

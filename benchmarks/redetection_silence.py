@@ -44,7 +44,6 @@ import time
 from pathlib import Path
 
 from _bench import finish, provenance
-from scipy import stats
 
 from mpsensor import simulate
 from mpsensor.association import associator as _assoc
@@ -55,7 +54,7 @@ from mpsensor.sim import network
 
 sys.path.insert(0, str(Path(__file__).parent))
 import redetection_causes as causes  # noqa: E402
-from redetection import clopper_pearson, mean_ci  # noqa: E402
+from _paired import paired_summary, play_paired  # noqa: E402
 
 SCENARIO = "problems/scenario2.toml"
 
@@ -110,53 +109,23 @@ def game(sc, seed: int, off: bool, model: str) -> tuple[dict, list[str]]:
     return row, [repr(e) for e in r.events] + [repr((r.terminated, r.end_time))]
 
 
+def _fired(row: dict) -> bool:
+    return bool(row["fired"])
+
+
 def play(seeds: list[int], verify: int, model: str) -> dict:
     sc = load_scenario(SCENARIO)
-    on, off, checked = [], [], []
-    for s in seeds:
-        row, log = game(sc, s, False, model)
-        on.append(row)
-        if row["fired"] or len(checked) < verify:
-            other, log_off = game(sc, s, True, model)
-            if not row["fired"]:
-                checked.append({"seed": s, "identical": log == log_off})
-            other["played"] = True
-        else:
-            other = {**row, "played": False, "wall_s": None}
-        off.append(other)
-        print(
-            f"seed {s}: on {row['terminated']} off {other['terminated']} fired {row['fired']} "
-            f"({row['wall_s']:.1f} s)",
-            file=sys.stderr,
-            flush=True,
-        )
-    return {"on": on, "off": off, "identity_checks": checked}
+    return play_paired(
+        seeds,
+        verify,
+        lambda s: game(sc, s, False, model),
+        lambda s: game(sc, s, True, model),
+        _fired,
+    )
 
 
 def summary(on: list[dict], off: list[dict]) -> dict:
-    n = len(on)
-    k_on, k_off = sum(r["terminated"] for r in on), sum(r["terminated"] for r in off)
-    pairs = list(zip(on, off, strict=True))
-    gained = sum(a["terminated"] and not b["terminated"] for a, b in pairs)
-    lost = sum(b["terminated"] and not a["terminated"] for a, b in pairs)
-    p = float(stats.binomtest(gained, gained + lost, 0.5).pvalue) if gained + lost else 1.0
-    both = [(a, b) for a, b in pairs if a["terminated"] and b["terminated"]]
-    walls = [r["wall_s"] for r in on]
-    return {
-        "n": n,
-        "terminated_on": k_on,
-        "ci95_on": clopper_pearson(k_on, n),
-        "terminated_off": k_off,
-        "ci95_off": clopper_pearson(k_off, n),
-        "gained": gained,
-        "lost": lost,
-        "gained_seeds": [a["seed"] for a, b in pairs if a["terminated"] and not b["terminated"]],
-        "lost_seeds": [a["seed"] for a, b in pairs if b["terminated"] and not a["terminated"]],
-        "mcnemar_exact_p": p,
-        "fired_games": sum(bool(r["fired"]) for r in on),
-        "t_f_on_minus_off": mean_ci([a["end_time"] - b["end_time"] for a, b in both]),
-        "wall_per_game_on_s": sum(walls) / max(len(walls), 1),
-    }
+    return paired_summary(on, off, _fired)
 
 
 def main() -> None:

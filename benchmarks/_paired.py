@@ -1,0 +1,70 @@
+"""Paired switch-off / switch-on games of Scenario 2 (the redetection_s31 and
+redetection_silence benchmarks): play, and summarise with McNemar's exact test.
+
+A game whose rule never acted is played once with the switch on and counted as
+identical with it off; ``verify`` such seeds are played both ways to check it.
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Callable, Sequence
+
+from redetection import clopper_pearson, mean_ci
+from scipy import stats
+
+Game = Callable[[int], tuple[dict, list[str]]]
+
+
+def play_paired(seeds: Sequence[int], verify: int, on: Game, off: Game, acted) -> dict:
+    """Every seed with the switch on; with it off where ``acted(row)`` or to verify."""
+    rows_on, rows_off, checked = [], [], []
+    for s in seeds:
+        row, log = on(s)
+        rows_on.append(row)
+        if acted(row) or len(checked) < verify:
+            other, log_off = off(s)
+            if not acted(row):
+                checked.append({"seed": s, "identical": log == log_off})
+            other["played"] = True
+        else:
+            other = {**row, "played": False, "wall_s": None}
+        rows_off.append(other)
+        print(
+            f"seed {s}: on {row['terminated']} off {other['terminated']} "
+            f"acted {bool(acted(row))} ({row['wall_s']:.1f} s)",
+            file=sys.stderr,
+            flush=True,
+        )
+    return {"on": rows_on, "off": rows_off, "identity_checks": checked}
+
+
+def paired_summary(on: list[dict], off: list[dict], acted) -> dict:
+    """Terminated counts with Clopper-Pearson intervals, gained / lost seeds,
+    McNemar's exact p, the games the rule acted in, t_f on - off, wall times."""
+    n = len(on)
+    k_on, k_off = sum(r["terminated"] for r in on), sum(r["terminated"] for r in off)
+    pairs = list(zip(on, off, strict=True))
+    gained = [a["seed"] for a, b in pairs if a["terminated"] and not b["terminated"]]
+    lost = [a["seed"] for a, b in pairs if b["terminated"] and not a["terminated"]]
+    k = len(gained) + len(lost)
+    p = float(stats.binomtest(len(gained), k, 0.5).pvalue) if k else 1.0
+    both = [(a, b) for a, b in pairs if a["terminated"] and b["terminated"]]
+    walls = [r["wall_s"] for r in on]
+    walls_off = [r["wall_s"] for r in off if r.get("played")]
+    return {
+        "n": n,
+        "terminated_on": k_on,
+        "ci95_on": clopper_pearson(k_on, n),
+        "terminated_off": k_off,
+        "ci95_off": clopper_pearson(k_off, n),
+        "gained": len(gained),
+        "lost": len(lost),
+        "gained_seeds": gained,
+        "lost_seeds": lost,
+        "mcnemar_exact_p": p,
+        "fired_games": sum(bool(acted(r)) for r in on),
+        "t_f_on_minus_off": mean_ci([a["end_time"] - b["end_time"] for a, b in both]),
+        "wall_per_game_on_s": sum(walls) / max(len(walls), 1),
+        "wall_per_game_off_played_s": sum(walls_off) / max(len(walls_off), 1),
+    }
