@@ -143,8 +143,7 @@ def start_pool(workers: int) -> cf.ProcessPoolExecutor:
         procs = list((getattr(pool, "_processes", None) or {}).values())  # spawned by submit
         probe.result()
     except cf.process.BrokenProcessPool as exc:
-        stop_pool(pool)
-        codes = [p.exitcode for p in procs]
+        codes = _exit_codes(pool, procs)
         if REIMPORT_EXIT in codes:
             raise MainGuardError(GUARD_RULE) from None
         raise RuntimeError(f"the sweep's worker processes did not start ({exc})") from None
@@ -152,6 +151,21 @@ def start_pool(workers: int) -> cf.ProcessPoolExecutor:
         stop_pool(pool)
         raise
     return pool
+
+
+def _exit_codes(pool: cf.ProcessPoolExecutor, procs: list, timeout: float = 10.0) -> list:
+    """The exit statuses of a broken pool's workers ``procs``, once known.
+
+    The pool's manager thread reaps the dead workers; until it has, a worker's
+    ``exitcode`` can read ``None`` (its ``waitpid`` raced ours), so the thread is
+    joined first (``shutdown(wait=True)`` of a broken pool returns once it has
+    cleaned up) and the statuses polled until set."""
+    pool.shutdown(wait=True, cancel_futures=True)
+    stop_pool(pool)
+    deadline = time.monotonic() + timeout
+    while any(p.exitcode is None for p in procs) and time.monotonic() < deadline:
+        time.sleep(0.01)
+    return [p.exitcode for p in procs]
 
 
 def stop_pool(pool: cf.ProcessPoolExecutor, timeout: float = 5.0) -> None:
