@@ -255,7 +255,8 @@ def test_study_runs_end_to_end(tmp_path):
     assert study.main([*args, "--out", str(tmp_path)]) == 0
     out = json.loads((tmp_path / "motion_study_seeds2.json").read_text())
     assert out["games"] == 8 and out["failed"] == 0 and len(out["cells"]) == 4
-    assert out["command"].startswith("python benchmarks/motion_study.py")
+    command = out["provenance"]["command"]  # _bench.provenance: interpreter, script, arguments
+    assert "benchmarks/motion_study.py --seeds 2 --values 0,0.2" in command
     assert (tmp_path / "motion_study_seeds2.png").stat().st_size > 0
     lines = (tmp_path / "motion_study_records_seeds2.jsonl").read_text().splitlines()
     assert len(lines) == 8 and math.isfinite(json.loads(lines[0])["t_u_corrected"])
