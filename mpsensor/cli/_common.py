@@ -376,12 +376,17 @@ def command_logging(command: str, verbose: int, quiet: bool) -> Iterator[None]:
     log.setLevel(level)
     log.propagate = False
 
-    # a warning the library both logs and raises (the no-targets warning) is shown once
+    # a warning is shown once per command: one the library both logs and raises
+    # (the no-targets warning), or the same text logged again (a second game, method, ...)
     logged: set[str] = set()
 
     def remember(record: logging.LogRecord) -> bool:
-        if record.levelno >= logging.WARNING:
-            logged.add(record.getMessage())
+        if record.levelno < logging.WARNING:
+            return True
+        text = record.getMessage()
+        if record.levelno == logging.WARNING and text in logged:
+            return False  # errors are always shown
+        logged.add(text)
         return True
 
     handler.addFilter(remember)

@@ -103,21 +103,24 @@ _UNITS = {
 }
 
 
-def _progress_label(method: str, done: int, total: int) -> str:
+def _progress_label(method: str, done: int, total: int, rounds: int = 0) -> str:
     """The placement bar's description after ``progress(done, total)`` of ``method``.
 
     The NLP methods' ``total`` is their starts plus one step, the refinement:
     the description says which one runs (``"placing (ipopt): start 3 of 12,
     then the refinement"``, then ``"placing (ipopt): refining the best
-    start"`` while the last step runs, ``"placing (ipopt): 12 starts and the
-    refinement"`` at the end); the other methods' is ``"placing (<method>)"``.
+    start"`` while the last step runs, with the ``rounds`` of exact
+    evaluations it has begun once there are some (``"..., round 40"``), and
+    ``"placing (ipopt): 12 starts and the refinement"`` at the end); the
+    other methods' is ``"placing (<method>)"``.
     """
     if method not in _COUNTS_STARTS or total < 2:
         return f"placing ({method})"
     if done < total - 1:
         return f"placing ({method}): start {done + 1} of {total - 1}, then the refinement"
     if done == total - 1:
-        return f"placing ({method}): refining the best start"
+        text = f"placing ({method}): refining the best start"
+        return f"{text}, round {rounds}" if rounds else text
     return f"placing ({method}): {total - 1} starts and the refinement"
 
 
@@ -132,10 +135,12 @@ def _solve(problem: Any, method: str, args: argparse.Namespace) -> Any:
     desc = f"placing ({method})"
     with progress_bar(desc, 1, quiet=args.quiet, unit=unit, delay=1.0, leave=False) as bar:
         t_bar = time.monotonic()
+        calls = [0]  # calls at done = total - 1: the last start's, then the refinement's
 
         def progress(done: int, total: int, bar: Any = bar, t0: float = t_bar) -> None:
             bar.total, bar.n = total, done
-            bar.desc = _progress_label(method, done, total)
+            calls[0] = calls[0] + 1 if done == total - 1 else 0
+            bar.desc = _progress_label(method, done, total, max(calls[0] - 1, 0))
             if time.monotonic() - t0 >= 1.0:  # shown only after a second
                 bar.refresh()
 
@@ -181,20 +186,32 @@ def _print_results(
         print(f"{'sensor':>6}  {'name':<12} {'radius (m)':>10} {'x (m)':>10} {'y (m)':>10}")
         for i, (s, p) in enumerate(zip(scenario.sensors, best.positions, strict=True), 1):
             print(f"{i:>6}  {s.name:<12} {s.radius:>10.4g} {p[0]:>10.4f} {p[1]:>10.4f}")
+    from mpsensor.placement.problem import stacking_note  # loaded: the results came from it
+
+    _warn_stacked(results)
     for m, r in results.items():
-        if r.stacked:
-            pairs = ", ".join(f"{i + 1} and {j + 1}" for i, j in r.stacked)
-            log.warning(
-                "%s: sensors %s are (nearly) stacked: eq. (3.2) counts two coincident disks as "
-                "two detections; use --separation DIST or --separation disjoint (or [game] "
-                "placement = { method = ..., min_separation = ... }) for spatially distributed "
-                "detections",
-                m,
-                pairs,
-            )
-        if not r.status.ok:
-            log.warning("%s: %s", m, r.message.removeprefix(f"{m}: "))  # not "ipopt: ipopt:"
+        if not r.status.ok:  # not "ipopt: ipopt:", nor the stacking note a second time
+            text = r.message.removeprefix(f"{m}: ")
+            note = stacking_note(r.stacked)
+            text = text.replace(f"; {note}", "") if note else text
+            log.warning("%s: %s", m, text)
     return best_m
+
+
+def _warn_stacked(results: dict[str, Any]) -> None:
+    """One warning for the stacked sensors of every method (one cause, one warning)."""
+    stacked = [
+        f"{m}: sensors {', '.join(f'{i + 1} and {j + 1}' for i, j in r.stacked)}"
+        for m, r in results.items()
+        if r.stacked
+    ]
+    if stacked:
+        log.warning(
+            "%s are (nearly) stacked: eq. (3.2) counts two coincident disks as two detections; "
+            "use --separation DIST or --separation disjoint (or [game] placement = { method = "
+            "..., min_separation = ... }) for spatially distributed detections",
+            "; ".join(stacked),
+        )
 
 
 def _write_placed(path: str, scenario: Any, result: Any, method: str, k: int) -> None:

@@ -349,7 +349,9 @@ def _exploit(
 
 
 def _refine_outcomes(
-    problem: PlacementProblem, outcomes: list[_StartOutcome]
+    problem: PlacementProblem,
+    outcomes: list[_StartOutcome],
+    progress: Callable[[int], Any] | None = None,
 ) -> tuple[_StartOutcome, Refinement]:
     """Refine the best distinct outcomes (sorted best first), the next one
     only if it could win: its gap to the best refined value is less than
@@ -368,15 +370,18 @@ def _refine_outcomes(
                 continue
             if top - out.key[1] >= 2.0 * gained:
                 break
-        pairs.append((out, refine_exact(problem, out.positions)))
+        pairs.append((out, refine_exact(problem, out.positions, progress=progress)))
     return max(pairs, key=lambda p: p[1].objective)
 
 
 def _refine_best(
-    problem: PlacementProblem, outcomes: list[_StartOutcome]
+    problem: PlacementProblem,
+    outcomes: list[_StartOutcome],
+    progress: Callable[[int], Any] | None = None,
 ) -> tuple[_StartOutcome, Refinement, Status, str]:
-    """The refined best outcome, its refinement, status and message text."""
-    best, refined = _refine_outcomes(problem, outcomes)
+    """The refined best outcome, its refinement, status and message text
+    (``progress`` passed to :func:`refine_exact`)."""
+    best, refined = _refine_outcomes(problem, outcomes, progress)
     status, text = best.status, best.text
     if status is None:  # a warm start refined without an NLP stage
         status, text = Status.OPTIMAL, "no NLP stage run on it"
@@ -469,7 +474,9 @@ def solve_nlp(
     certified = best.global_max
     refined = None
     if best.violation <= 0 and not best.global_max:
-        best, refined, status, text = _refine_best(problem, outcomes)
+        # the refinement's own progress: progress(total - 1, total) at each of its steps
+        tick = None if progress is None else lambda _: progress(total - 1, total)
+        best, refined, status, text = _refine_best(problem, outcomes, tick)
         positions, certified = refined.positions, refined.certified
         violation = feasibility(problem, positions)
     if progress is not None:

@@ -49,7 +49,9 @@ from __future__ import annotations
 import functools
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -182,14 +184,19 @@ class _Budget:
     visited by a compass sweep: each one batched exact evaluation).  The
     evaluation count, unlike the clock, is the same at any machine load."""
 
-    def __init__(self, deadline: float, evaluations: float) -> None:
+    def __init__(
+        self, deadline: float, evaluations: float, progress: Callable[[int], Any] | None = None
+    ) -> None:
         self.deadline = deadline
         self.limit = evaluations
         self.used = 0
+        self.progress = progress
 
     def spend(self, n: int = 1) -> None:
-        """Count ``n`` evaluations done."""
+        """Count ``n`` evaluations done (and report the count so far)."""
         self.used += n
+        if self.progress is not None:
+            self.progress(self.used)
 
     def exhausted(self) -> bool:
         """Either limit passed (the clock read only if a deadline is set)."""
@@ -403,6 +410,7 @@ def refine_exact(
     global_moves: bool = True,
     time_limit: float = math.inf,
     max_evaluations: int | None = None,
+    progress: Callable[[int], Any] | None = None,
 ) -> Refinement:
     """Climb the exact :math:`P_S^k` from ``positions`` to a certified local maximum.
 
@@ -433,6 +441,11 @@ def refine_exact(
         a compass sweep; :attr:`Refinement.evaluations`); the refinement
         stops after the phase that reaches it (``certified`` False).  The
         same start and limit give the same placement at any machine load.
+    progress : callable, optional
+        ``progress(evaluations)`` with the count so far, before each batch
+        of exact evaluations (a gradient step tried, a compass sweep) and
+        each search for a relocation or swap; it only reports: the result
+        does not depend on it.
 
     Returns
     -------
@@ -448,7 +461,9 @@ def refine_exact(
     limit = math.inf
     if max_evaluations is not None:
         limit = check_int("max_evaluations", max_evaluations, minimum=1)
-    budget = _Budget(time.perf_counter() + time_limit, limit)
+    if progress is not None and not callable(progress):
+        fail("progress", "must be a callable progress(evaluations) or None", progress)
+    budget = _Budget(time.perf_counter() + time_limit, limit, progress)
     value = start = problem.objective(x)
     if np.any(_violation(problem, x) > 0):
         return Refinement(x, start, start, 0, 0, False)
@@ -459,6 +474,8 @@ def refine_exact(
         for _ in range(MAX_GLOBAL_MOVES):
             if budget.exhausted():
                 break
+            if progress is not None:  # a relocation scan evaluates no budget
+                progress(budget.used)
             move = _global_move(problem, x, value, grid)
             if move is None and deep < MAX_DEEP_ROUNDS:
                 deep += 1

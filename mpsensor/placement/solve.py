@@ -120,8 +120,10 @@ def solve_placement(
         continuation schedule (default ``NLPSettings()``).
     progress : callable, optional
         ``progress(done, total)`` after each start of the NLP methods (and
-        the refinement), each sensor of ``"greedy"`` and each generation of
-        DE.
+        the refinement, their last step: ``progress(total - 1, total)``
+        before each of its batches of exact evaluations, then
+        ``progress(total, total)``), each sensor of ``"greedy"`` and each
+        generation of DE.  It only reports: the result does not depend on it.
 
     Returns
     -------
