@@ -3,12 +3,35 @@
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 from typing import Any
 
 from mpsensor.cli._common import EXIT_NEGATIVE, PathKind, flag_names
 
 __all__ = ["register", "run"]
+
+
+#: A target's field in a record: ``targets[<0-based index>].<name>``.
+_TARGET_FIELD = re.compile(r"targets\[(\d+)\]\.(\w+)")
+
+
+def _readable_field(field: str) -> str:
+    """A record field as a person reads it: targets numbered from 1, as in
+    ``mpsensor run``'s summary, events.csv and figures, and the record's own
+    (0-based) path after it.
+
+    Examples
+    --------
+    >>> _readable_field("targets[1].t_capture")
+    'target 2 t_capture (record field targets[1].t_capture)'
+    >>> _readable_field("end_time")
+    'end_time'
+    """
+    m = _TARGET_FIELD.fullmatch(field)
+    if m is None:
+        return field
+    return f"target {int(m[1]) + 1} {m[2]} (record field {field})"
 
 
 def _show(value: Any) -> str:
@@ -35,9 +58,11 @@ def run(args: argparse.Namespace) -> int:
         else:
             different.append(res)
             more = len(res.fields) - 1
-            also = f" (and {more} more: {', '.join(res.fields[1:])})" if more else ""
+            others = ", ".join(_readable_field(f) for f in res.fields[1:])
+            also = f" (and {more} more: {others})" if more else ""
             print(
-                f"different  {res.game_id}  {res.field}: archived {_show(res.archived)}, "
+                f"different  {res.game_id}  {_readable_field(res.field)}: "
+                f"archived {_show(res.archived)}, "
                 f"replayed {_show(res.replayed)}{also}"
             )
     print(
@@ -48,7 +73,7 @@ def run(args: argparse.Namespace) -> int:
         first = different[0]
         print(
             f"mpsensor replay: {len(different)} of {len(picked)} games differ "
-            f"(first: {first.game_id}, field {first.field})",
+            f"(first: {first.game_id}, field {_readable_field(first.field)})",
             file=sys.stderr,
         )
         return EXIT_NEGATIVE
@@ -65,7 +90,10 @@ def register(sub: Any, common: list[argparse.ArgumentParser]) -> None:
             "Play the games of a records file again (all, or a seeded sample) from their "
             "parameters and compare each new record with the archived one field by field "
             "(floats exactly; wall_time and the provenance fields versions, "
-            "mpsensor_version, commit, dirty, spec_hash not compared). Exit status 0 when "
+            "mpsensor_version, commit, dirty, spec_hash not compared). A target's field is "
+            "named with the target numbered from 1, as in the summary and the figures of "
+            "mpsensor run, then its 0-based path in the record ('target 2 t_capture (record "
+            "field targets[1].t_capture)'). Exit status 0 when "
             "every game is identical, 3 when one differs (its first differing field is "
             "printed), 2 on bad input."
         ),
