@@ -125,7 +125,8 @@ def test_proc_is_refused_before_the_game(out, tmp_path, monkeypatch, capsys):
     _no_work(monkeypatch)
     assert main(["run", SC2, "--out", out]) == 2
     line = _one_error(capsys.readouterr().err, "run")
-    assert line.startswith("mpsensor run: error: --out: must be writable (no file can be created")
+    # (root: no file can be created there; another user: permission denied)
+    assert line.startswith("mpsensor run: error: --out: must be writable (")
     assert line.endswith(f"got {out!r}")
 
 
