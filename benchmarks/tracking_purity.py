@@ -16,7 +16,11 @@ dominant target's detections over all the tracks' detections).
 experiment): ``tie_rule`` and ``rim_gate`` (``false_alarms.switched_off``),
 ``silence`` (no silence model), ``manoeuvres`` (one straight leg per track:
 ``AssociationSettings.manoeuvres`` off), ``provisional`` (provisional legs
-off), ``none``.
+off), ``bridge`` (no bridge legs: :func:`mpsensor.association.legs.bridge`
+never within reach), ``bridge_stay`` (a bridge's odds without the silence of
+the old line continued, ``n_stay = 0``: with ``p_detect = 1`` that silence
+alone makes them infinite), ``none``.  Under the rule off the table's other
+metrics of ``assoc`` and ``assoc_conf`` (``_trackers.run``) are printed too.
 
 Run: ``PYTHONPATH=$PWD python benchmarks/tracking_purity.py [--settings S]
 [--seeds A B] [--off RULE] [--stonesoup] [--quiet]``; prints, and with
@@ -37,12 +41,22 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
 from _bench import finish, provenance  # noqa: E402
 from _streams import StreamSpec, make_stream  # noqa: E402
-from _trackers import SSParams, _steps, run_stonesoup  # noqa: E402
+from _trackers import SSParams, _steps, run, run_stonesoup  # noqa: E402
+from tracking import METRICS, _summary, _values  # noqa: E402
 
 from mpsensor.association import Associator, mot_metrics  # noqa: E402
 from mpsensor.sim.network import TrackBook  # noqa: E402
 
-RULES = ("none", "tie_rule", "rim_gate", "silence", "manoeuvres", "provisional")
+RULES = (
+    "none",
+    "tie_rule",
+    "rim_gate",
+    "silence",
+    "manoeuvres",
+    "provisional",
+    "bridge",
+    "bridge_stay",
+)
 
 
 def _counts(tr) -> dict:
@@ -103,8 +117,35 @@ def rule_off(rule: str):
     if rule in ("tie_rule", "rim_gate"):
         with switched_off(rule):
             yield book_rule
+    elif rule in ("bridge", "bridge_stay"):
+        with _patched(rule):
+            yield book_rule
     else:
         yield book_rule
+
+
+@contextlib.contextmanager
+def _patched(rule: str):
+    """``bridge``: no bridge is within reach; ``bridge_stay``: a bridge's odds
+    (``point.start`` set) with ``n_stay = 0`` (monkeypatches of
+    :mod:`mpsensor.association.manoeuvre`'s names)."""
+    from mpsensor.association import manoeuvre
+
+    name = "bridge" if rule == "bridge" else "odds"
+    orig = getattr(manoeuvre, name)
+
+    def no_bridge(gates, old, new, t_last, t_first):
+        return dataclasses.replace(orig(gates, old, new, t_last, t_first), ok=False)
+
+    def odds(point, side, p_detect, n_change, n_stay, entered):
+        stay = 0 if point.start is not None else n_stay
+        return orig(point, side, p_detect, n_change, stay, entered)
+
+    setattr(manoeuvre, name, no_bridge if rule == "bridge" else odds)
+    try:
+        yield
+    finally:
+        setattr(manoeuvre, name, orig)
 
 
 def play(stream, book_rule) -> tuple[list, dict]:
@@ -172,9 +213,15 @@ def main(argv: list[str] | None = None) -> dict:
         if a.stonesoup:
             pooled |= {"gnn": [], "jpda": []}
         impure_seeds = []
+        table: dict = {"assoc": [], "assoc_conf": []}
         with rule_off(a.off) as book_rule:
             for seed in range(a.seeds[0], a.seeds[1] + 1):
                 st = make_stream(spec, seed)
+                if a.off in ("silence", "manoeuvres", "provisional"):
+                    pass  # settings rules: _trackers.run builds its own book
+                else:
+                    for kind in table:
+                        table[kind].append(_values(run(st, kind), st.fld.n_targets))
                 tracks, log = play(st, book_rule)
                 pooled["assoc_conf"].append(tracks)
                 bad = [tr for tr in tracks if len(_counts(tr)) > 1]
@@ -191,6 +238,9 @@ def main(argv: list[str] | None = None) -> dict:
                     pooled[kind].append(_ss_tracks(st, kind, params[f"{model}/{kind}"]))
         rows[name] = {k: _stream_mean(v) for k, v in pooled.items()}
         rows[name]["impure_seeds"] = impure_seeds
+        rows[name]["metrics"] = {
+            k: {m: _summary([r[m] for r in v]) for m in METRICS} for k, v in table.items() if v
+        }
         print(f"{name} off={a.off} seeds {a.seeds[0]}-{a.seeds[1]}:")
         for k, v in rows[name].items():
             print(f"  {k}: {v}")
