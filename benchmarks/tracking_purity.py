@@ -148,9 +148,11 @@ def _patched(rule: str):
         setattr(manoeuvre, name, orig)
 
 
-def play(stream, book_rule) -> tuple[list, dict]:
+def play(stream, book_rule, everything: bool = False) -> tuple[list, dict]:
     """The associator on ``stream`` (``_trackers.run_associator``'s loop): (its
-    confirmed tracks labelled with the truth, track id -> its changes)."""
+    confirmed tracks labelled with the truth, track id -> its changes);
+    ``everything``: its tracks with >= 2 detection times too (those ``assoc``
+    scores: a track with one time never has an estimate)."""
     sc, fld = stream.scenario, stream.fld
     book = TrackBook(sc, sc.game)
     book_rule(book)
@@ -168,7 +170,11 @@ def play(stream, book_rule) -> tuple[list, dict]:
         up, _ = book.update(batch, t) if batch else book.advance(t)
         for c in up.changes:
             log.setdefault(c.track, []).append((round(t, 3), str(c.event), c.detail))
-    tracks = [tr for tr in book._labelled() if tr.confirmed is not None]
+    tracks = [
+        tr
+        for tr in book._labelled()
+        if tr.confirmed is not None or (everything and tr.n_times >= 2)
+    ]
     return tracks, log
 
 
@@ -186,7 +192,8 @@ def describe(tr, log: dict) -> str:
     legs = " ".join(f"[{lg.start:.2f},{e}]" for lg, e in zip(tr.legs, ends, strict=True))
     ev = "; ".join(f"{t} {e}{' (' + w + ')' if w else ''}" for t, e, w in log.get(tr.id, []))
     return (
-        f"  track {tr.id} confirmed {tr.confirmed:.2f} counts {_counts(tr)} legs {legs or '1'}\n"
+        f"  track {tr.id} confirmed {'-' if tr.confirmed is None else f'{tr.confirmed:.2f}'}"
+        f" counts {_counts(tr)} legs {legs or '1'}\n"
         f"    dets {dets}\n    changes {ev}"
     )
 
@@ -199,6 +206,7 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--stonesoup", action="store_true", help="also gnn and jpda")
     ap.add_argument("--params-from", default="benchmarks/results/tracking.json")
     ap.add_argument("--quiet", action="store_true", help="counts only")
+    ap.add_argument("--all", action="store_true", help="tentative tracks too (assoc's)")
     ap.add_argument("--out", default=None)
     a = ap.parse_args(argv)
     prov = provenance(None if argv is None else [__file__, *argv])
@@ -222,7 +230,7 @@ def main(argv: list[str] | None = None) -> dict:
                 else:
                     for kind in table:
                         table[kind].append(_values(run(st, kind), st.fld.n_targets))
-                tracks, log = play(st, book_rule)
+                tracks, log = play(st, book_rule, a.all)
                 pooled["assoc_conf"].append(tracks)
                 bad = [tr for tr in tracks if len(_counts(tr)) > 1]
                 if bad:
