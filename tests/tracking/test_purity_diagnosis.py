@@ -45,7 +45,9 @@ def test_the_mixed_track_of_a_manoeuvring_stream_is_a_bridge():
     is on such a leg; with bridges off alone the stream's confirmed tracks are pure."""
     st = make_stream(StreamSpec(model="entry", motion="manoeuvre"), 1000)
     bad, log = _impure(st, "none")
-    assert bad  # the case the diagnosis found (tracking_purity.py)
+    # the case the diagnosis found (tracking_purity.py); a fix of the bridge's
+    # odds that makes this stream pure should turn this test into its regression
+    assert bad, "seed 1000 is pure now: the bridge mixing is fixed, update this test"
     for tr in bad:
         who = max(tp._counts(tr).items(), key=lambda kv: kv[1])[0]
         legs = tr.legs
