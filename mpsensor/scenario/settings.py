@@ -407,6 +407,12 @@ class GameConfig:
         targets not yet seen (default ``False``): straight lines entering S
         through its boundary whose disk entries all drew a miss, swept where
         the most of them will enter a disk (:mod:`mpsensor.sim.search`).
+    seen_sweeps : int
+        With :attr:`redetect` active, how many sweeps of one track seen
+        once may be under way at once (default 1, 1 to 5): the second and
+        later cover what the others do not and go only to a sensor away from
+        its post (on a sweep or a search move), so no post is emptied for
+        them (:mod:`mpsensor.sim.redetect_seen`).
     late_pursuit : bool
         With :attr:`redetect` active, whether a partially observed track is
         pursued before its ``k``-th detection when waiting for it leaves no
@@ -457,6 +463,7 @@ class GameConfig:
     sensor_reuse: bool = _field(False, Flag())
     redetect: bool = _field(False, Flag())
     search: bool = _field(False, Flag())
+    seen_sweeps: int = _field(1, Integer(ge=1, le=5))
     late_pursuit: bool = _field(False, Flag())
     fallback: PursuitFallback = _choice(PursuitFallback.NONE)
     placement_min_separation: float | str | None = _field(

@@ -71,9 +71,17 @@ from mpsensor.association import silence_likelihood
 from mpsensor.association.gates import Line
 from mpsensor.channel import ChannelResult
 from mpsensor.sim.records import PathKind, SensorMode, TargetMode
+from mpsensor.sim.search import post
 from mpsensor.sim.state import GameState
 
-__all__ = ["SeenSweep", "hypotheses", "plan_seen_sweep", "redetect_seen", "seen_tracks"]
+__all__ = [
+    "SeenSweep",
+    "concurrency",
+    "hypotheses",
+    "plan_seen_sweep",
+    "redetect_seen",
+    "seen_tracks",
+]
 
 #: Headings of the fan (evenly spaced over the circle).
 N_HEADINGS = 72
@@ -85,6 +93,14 @@ MARGIN = 0.05
 MAX_CENTRES = 48
 #: Sweeps of one track under way at once (the second covers what the first does not).
 MAX_SWEEPS = 1
+#: A second concurrent sweep (``MAX_SWEEPS > 1``) only by a sensor away from its post
+#: (farther than half a map cell: one already on a sweep or a search move).
+CONCURRENT_OFF_POST = False
+#: ... and only by one at rest (not on a search move or a sweep).
+IDLE_ONLY = True
+#: Rank a track's sweep options by their covered share per second until their time (an
+#: experiment's switch; else by share, then the earlier time).
+RATE = False
 #: Path plans tried per track and tick.
 MAX_PLANS = 12
 #: Ticks ahead a sweep may be planned for (199: until the fan leaves S, in every game seen;
@@ -162,12 +178,22 @@ def under_way(game: GameState, track: int) -> list[tuple[int, float, np.ndarray]
 
 
 def seen_tracks(game: GameState) -> list[int]:
-    """The live ``SEEN`` tracks with fewer than :data:`MAX_SWEEPS` sweeps under way, by id."""
+    """The live ``SEEN`` tracks, by id, with fewer sweeps under way than :func:`concurrency`
+    allows."""
+    limit = concurrency(game)[0]
     return [
         tid
         for tid, rec in sorted(game.live_tracks.items())
-        if rec.mode is TargetMode.SEEN and len(under_way(game, tid)) < MAX_SWEEPS
+        if rec.mode is TargetMode.SEEN and len(under_way(game, tid)) < limit
     ]
+
+
+def concurrency(game: GameState) -> tuple[int, bool]:
+    """(sweeps of one track under way at once, whether the second and later need
+    a sensor away from its post): ``[game] seen_sweeps`` when above 1, else
+    :data:`MAX_SWEEPS` and :data:`CONCURRENT_OFF_POST` (the experiments' constants)."""
+    n = int(getattr(game.config, "seen_sweeps", 1))
+    return (n, True) if n > 1 else (MAX_SWEEPS, CONCURRENT_OFF_POST)
 
 
 @dataclass(frozen=True)
@@ -279,6 +305,12 @@ def _bounce_options(
     return out
 
 
+def _at_post(game: GameState, sensor: int) -> bool:
+    """Whether a sensor is within half a map cell of its post (:func:`mpsensor.sim.search.post`)."""
+    h = game.config.resolved_map_cell(game.side)
+    return float(np.hypot(*(game.pose(sensor)[:2] - post(game, sensor)))) <= 0.5 * h
+
+
 def plan_seen_sweep(game: GameState, track: int, busy=()) -> SeenSweep | None:
     """The sweep of a seen-once track (rules 1-3 of the module); None if none.
 
@@ -295,14 +327,21 @@ def plan_seen_sweep(game: GameState, track: int, busy=()) -> SeenSweep | None:
         return None
     fan = (t1, q, v, weight)
     taken = {j for j, _, _ in busy}
+    off_post = bool(busy) and concurrency(game)[1]
     opts = []
     for i in game.sensor_indices(mode=SensorMode.DETECTION, mobile=True):
         if i in taken or (game.deployed_for[i] not in (None, track) and game.is_moving(i)):
             continue
+        if off_post and (_at_post(game, i) or (IDLE_ONLY and game.is_moving(i))):
+            continue
         opts += _options(game, fan, i)
         if BOUNCE:
             opts += _bounce_options(game, fan, i)
-    opts.sort(key=lambda o: (o[0], o[1], o[2]))
+    if RATE:
+        now = game.time
+        opts.sort(key=lambda o: (o[0] / max(o[1] - now, 1e-9), o[1], o[2]))
+    else:
+        opts.sort(key=lambda o: (o[0], o[1], o[2]))
     h = game.config.resolved_map_cell(game.side)
     plans = 0
     for neg, tau, i, goal in opts:

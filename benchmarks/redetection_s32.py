@@ -1,0 +1,142 @@
+"""Concurrent sweeps of a seen-once track (``[game] seen_sweeps``, issue 21): paired games.
+
+Scenario 2 (``problems/scenario2.toml``, entry model, p_detect 0.7,
+``redetect = true, search = true``) is played on each seed twice:
+``seen_sweeps = 1`` (off, today's rule) and ``seen_sweeps = N`` (on, default
+2), the only change.  Both are played on every seed (no earlier record of
+these seeds exists); a game whose event log is the same both ways is one the
+switch did not change.  Printed and written: the terminated counts with their
+Clopper-Pearson 95 % intervals, the paired table (gained, lost) with the exact
+McNemar p (a two-sided binomial test on the discordant seeds), the games the
+switch changed, the mean paired difference of the game time of the seeds that
+terminate both ways, and the wall time per game.
+
+Run: ``PYTHONPATH=$PWD python benchmarks/redetection_s32.py 2000-2099 --out
+/tmp/a.json``; ``--merge A.json B.json --out C.json``: the summary of
+several blocks together.
+
+Findings (session 32).  Dev seeds 1300-1399 (``redetection_causes.py``,
+diagnosis only): the base 84/100.  The five games lost to a seen-once target 1
+(1310, 1373, 1376, 1384 one draw pattern; 1342): the true velocity is in the
+fan (nearest fan velocity within 1e-7 m/s), the first sweep covers the true
+line (0.86 m and 0.71 m from its goal, inside 0.95 r) and its entry draws a
+miss (3.52 s; 3.40 s and 3.91 s in 1342); the next sweeps, one at a time, go
+to the other parts of the fan (the true line's weight is then 0.3 of the
+others', the silence of the missed entry); the next sweep over the true line
+is planned at 8.5 s for 12.0 s and detects at 10.77 s, too late for a
+capture before the exit at 12.26 s.  One change each, on 1300-1399:
+``redetect_seen.MAX_SWEEPS=2`` 82/100 (6 gained, 8 lost: the lost are the
+other targets' first detections that come late, posts emptied);
+the same with the second sweep only by a sensor away from its post (the
+switch) and the options ranked by share per second (``RATE``): see the
+report of session 32.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+from _bench import finish, provenance
+
+from mpsensor import simulate
+from mpsensor.io import load_scenario
+from mpsensor.scenario import GameConfig
+
+sys.path.insert(0, str(Path(__file__).parent))
+import redetection_causes as causes  # noqa: E402
+from _paired import paired_summary  # noqa: E402
+
+SCENARIO = "problems/scenario2.toml"
+SEEN = "re-detection (seen once)"
+
+
+def game(sc, seed: int, sweeps: int) -> tuple[dict, list[str]]:
+    """One game's record and its event log (``repr`` of each event)."""
+    cfg = GameConfig.from_scenario(
+        sc,
+        p_detect=0.7,
+        seed=seed,
+        detection_model="entry",
+        redetect=True,
+        search=True,
+        seen_sweeps=sweeps,
+    )
+    with causes.Recorder() as rec:
+        t0 = time.perf_counter()
+        r = simulate(sc, cfg)
+        wall = time.perf_counter() - t0
+    row = {
+        "seed": seed,
+        "terminated": bool(r.terminated),
+        "end_time": float(r.end_time),
+        "wall_s": wall,
+        "seen_sweeps": sum(e.detail.startswith(SEEN) for e in r.events),
+        "lost": causes.classify(r, rec.entries),
+    }
+    return row, [repr(e) for e in r.events] + [repr((r.terminated, r.end_time))]
+
+
+def play(seeds: list[int], sweeps: int) -> dict:
+    """Every seed off and on; ``changed``: the event logs differ."""
+    sc = load_scenario(SCENARIO)
+    on, off = [], []
+    for s in seeds:
+        a, log_a = game(sc, s, sweeps)
+        b, log_b = game(sc, s, 1)
+        a["changed"] = b["changed"] = log_a != log_b
+        b["played"] = True
+        on.append(a)
+        off.append(b)
+        print(
+            f"seed {s}: on {a['terminated']} off {b['terminated']} changed {a['changed']} "
+            f"({a['wall_s']:.1f} + {b['wall_s']:.1f} s)",
+            file=sys.stderr,
+            flush=True,
+        )
+    return {"on": on, "off": off, "seen_sweeps_on": sweeps}
+
+
+def summary(on: list[dict], off: list[dict]) -> dict:
+    return paired_summary(on, off, lambda r: r["changed"])
+
+
+def report(s: dict) -> None:
+    print(
+        f"n {s['n']}: terminated on {s['terminated_on']} {s['ci95_on']}, off {s['terminated_off']} "
+        f"{s['ci95_off']}; gained {s['gained']} lost {s['lost']}, McNemar exact p "
+        f"{s['mcnemar_exact_p']:.3g}; changed {s['fired_games']} games; t_f on - off "
+        f"{s['t_f_on_minus_off']}; wall/game on {s['wall_per_game_on_s']:.2f} s, off "
+        f"{s['wall_per_game_off_played_s']:.2f} s"
+    )
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("seeds", nargs="*")
+    ap.add_argument("--sweeps", type=int, default=2)
+    ap.add_argument("--merge", nargs="+", type=Path, default=None)
+    ap.add_argument("--out", type=Path, required=True)
+    a = ap.parse_args()
+    prov = provenance()
+    if a.merge:
+        parts = [json.loads(p.read_text()) for p in a.merge]
+        on = [r for d in parts for r in d["games"]["on"]]
+        off = [r for d in parts for r in d["games"]["off"]]
+        res = {"merged": [str(p) for p in a.merge], "parts": [d["provenance"] for d in parts]}
+    else:
+        g = play(causes.seeds_of(a.seeds), a.sweeps)
+        on, off, res = g["on"], g["off"], {"games": g}
+    s = summary(on, off)
+    report(s)
+    a.out.write_text(
+        json.dumps({"provenance": finish(prov), "summary": s, **res}, indent=1, default=str) + "\n"
+    )
+    print(f"wrote {a.out}")
+
+
+if __name__ == "__main__":
+    main()

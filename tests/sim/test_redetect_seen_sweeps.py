@@ -1,0 +1,101 @@
+"""Concurrent sweeps of a seen-once track (``[game] seen_sweeps``, ``sim.redetect_seen``)."""
+
+from __future__ import annotations
+
+import re
+import tomllib
+
+import numpy as np
+import pytest
+
+from mpsensor import simulate
+from mpsensor.errors import ScenarioError
+from mpsensor.io import load_scenario, parse_scenario
+from mpsensor.scenario import GAME_KEYS, GameConfig
+from mpsensor.sim import redetect_seen
+from mpsensor.sim.search import post
+
+SEEN = "re-detection (seen once)"
+
+
+def _game(seed: int, p: float, t_max: float, **kw):
+    sc = load_scenario("problems/scenario2.toml")
+    cfg = GameConfig.from_scenario(
+        sc, p_detect=p, seed=seed, detection_model="entry", t_max=t_max, **kw
+    )
+    return simulate(sc, cfg)
+
+
+def _log(r) -> list[str]:
+    return [repr(e) for e in r.events] + [repr((r.terminated, r.end_time))]
+
+
+def _overlapping(r) -> list[tuple[float, int, int]]:
+    """(time, target, sensor) of the seen-once deploys made while another sensor's
+    seen-once sweep of the same target was still before its time (from the details)."""
+    seen = [
+        (e.time, e.target, e.sensor, float(re.search(r"there at ([0-9.e+-]+) s", e.detail)[1]))
+        for e in r.events
+        if e.detail.startswith(SEEN)
+    ]
+    return [
+        b[:3] for a in seen for b in seen if b[1] == a[1] and b[2] != a[2] and a[0] < b[0] < a[3]
+    ]
+
+
+def test_one_by_default_validated_and_a_game_key():
+    assert GameConfig().seen_sweeps == 1
+    assert "seen_sweeps" in GAME_KEYS
+    for bad in (0, 6, 1.5, True, "2"):
+        with pytest.raises(ScenarioError, match=r"seen_sweeps: "):
+            GameConfig(seen_sweeps=bad)
+    text = (
+        "schema_version = 1\nk = 3\n[workspace]\nside = 10.0\n"
+        "[[sensors]]\nposition = [5.0, 5.0]\nradius = 2.0\nv_max = 1.0\nomega_max = 2.0\n"
+        "[[targets]]\nentry_point = [0.0, 5.0]\nheading = 0.0\nspeed = 0.1\n"
+        "[game]\nseen_sweeps = 3\n"
+    )
+    assert parse_scenario(tomllib.loads(text)).game.seen_sweeps == 3
+
+
+def test_concurrency_reads_the_switch():
+    class G:  # the only attribute concurrency() reads
+        def __init__(self, n):
+            self.config = GameConfig(seen_sweeps=n)
+
+    assert redetect_seen.concurrency(G(1)) == (redetect_seen.MAX_SWEEPS, False)
+    assert redetect_seen.concurrency(G(3)) == (3, True)
+
+
+@pytest.mark.parametrize(
+    "kw", [dict(p=1.0, redetect=True, search=True), dict(p=0.7, redetect=False)]
+)
+def test_games_the_rule_does_not_reach_are_unchanged(kw):
+    p = kw.pop("p")
+    assert _log(_game(1301, p, 8.0, seen_sweeps=3, **kw)) == _log(_game(1301, p, 8.0, **kw))
+
+
+def test_a_second_sweep_goes_only_to_an_idle_sensor_away_from_its_post(monkeypatch):
+    """Seed 1301: target 1 seen at 1.7 s, its sweep sent at 2.0 s for 4.5 s; with two
+    sweeps allowed a second goes out at 2.5 s, by a sensor at rest off its post."""
+    seconds = []
+    orig = redetect_seen.plan_seen_sweep
+
+    def plan(game, track, busy=()):
+        out = orig(game, track, busy)
+        if busy and out is not None:
+            i = out.sensor
+            off = float(np.hypot(*(game.pose(i)[:2] - post(game, i))))
+            seconds.append((game.time, i, off, game.is_moving(i), {j for j, _, _ in busy}))
+        return out
+
+    off = _game(1301, 0.7, 3.0, redetect=True, search=True)
+    monkeypatch.setattr(redetect_seen, "plan_seen_sweep", plan)
+    on = _game(1301, 0.7, 3.0, redetect=True, search=True, seen_sweeps=2)
+    assert _overlapping(off) == []
+    assert _overlapping(on) == [(2.5, 0, 2)]
+    assert seconds and all(
+        off_post > 0.25 and not moving and i not in busy for _, i, off_post, moving, busy in seconds
+    )
+    first = next(k for k, e in enumerate(on.events) if e.time >= 2.5)
+    assert _log(on)[:first] == _log(off)[:first]  # the same game until then
