@@ -28,8 +28,15 @@ capture before the exit at 12.26 s.  One change each, on 1300-1399:
 ``redetect_seen.MAX_SWEEPS=2`` 82/100 (6 gained, 8 lost: the lost are the
 other targets' first detections that come late, posts emptied);
 the same with the second sweep only by a sensor away from its post (the
-switch) and the options ranked by share per second (``RATE``): see the
-report of session 32.
+switch, ``--set redetect_seen.MAX_SWEEPS=2 --set
+redetect_seen.CONCURRENT_OFF_POST=1``) 87/100 (9 gained: 1310, 1326, 1342,
+1352, 1369, 1373, 1379, 1383, 1384, four of the five seen-once games; 6 lost:
+1320, 1328, 1332, 1355, 1356, 1390); ranking the options by share per second
+(``RATE``, stopped at 66 seeds) 58/66 vs 58/66; the second sweep only by a
+sensor at rest (``IDLE_ONLY``, stopped at 26) 22/26 vs 22/26.  Every change
+of a sensor's motion re-deals the entry draws of the rest of the game, so
+gained and lost seeds are mostly that noise: the switch's measure is the
+paired run on fresh seeds.
 """
 
 from __future__ import annotations

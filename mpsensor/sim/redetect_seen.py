@@ -96,8 +96,9 @@ MAX_SWEEPS = 1
 #: A second concurrent sweep (``MAX_SWEEPS > 1``) only by a sensor away from its post
 #: (farther than half a map cell: one already on a sweep or a search move).
 CONCURRENT_OFF_POST = False
-#: ... and only by one at rest (not on a search move or a sweep).
-IDLE_ONLY = True
+#: ... and only by one at rest, not on a search move (an experiment's switch;
+#: on dev seeds 1300-1325 22/26 both ways, stopped there).
+IDLE_ONLY = False
 #: Rank a track's sweep options by their covered share per second until their time (an
 #: experiment's switch; else by share, then the earlier time).
 RATE = False

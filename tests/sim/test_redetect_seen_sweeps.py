@@ -75,9 +75,9 @@ def test_games_the_rule_does_not_reach_are_unchanged(kw):
     assert _log(_game(1301, p, 8.0, seen_sweeps=3, **kw)) == _log(_game(1301, p, 8.0, **kw))
 
 
-def test_a_second_sweep_goes_only_to_an_idle_sensor_away_from_its_post(monkeypatch):
-    """Seed 1301: target 1 seen at 1.7 s, its sweep sent at 2.0 s for 4.5 s; with two
-    sweeps allowed a second goes out at 2.5 s, by a sensor at rest off its post."""
+def test_a_second_sweep_goes_only_to_a_sensor_away_from_its_post(monkeypatch):
+    """Seed 1301: with two sweeps allowed, second sweeps go out (target 2 seen at 0.4 s
+    gets one at 1.0 s), each by a sensor off its post; the game is the same until then."""
     seconds = []
     orig = redetect_seen.plan_seen_sweep
 
@@ -86,16 +86,15 @@ def test_a_second_sweep_goes_only_to_an_idle_sensor_away_from_its_post(monkeypat
         if busy and out is not None:
             i = out.sensor
             off = float(np.hypot(*(game.pose(i)[:2] - post(game, i))))
-            seconds.append((game.time, i, off, game.is_moving(i), {j for j, _, _ in busy}))
+            seconds.append((game.time, i, off, {j for j, _, _ in busy}))
         return out
 
     off = _game(1301, 0.7, 3.0, redetect=True, search=True)
     monkeypatch.setattr(redetect_seen, "plan_seen_sweep", plan)
     on = _game(1301, 0.7, 3.0, redetect=True, search=True, seen_sweeps=2)
     assert _overlapping(off) == []
-    assert _overlapping(on) == [(2.5, 0, 2)]
-    assert seconds and all(
-        off_post > 0.25 and not moving and i not in busy for _, i, off_post, moving, busy in seconds
-    )
-    first = next(k for k, e in enumerate(on.events) if e.time >= 2.5)
+    second = _overlapping(on)
+    assert second and second[0][:2] == (1.0, 1)
+    assert seconds and all(off_post > 0.25 and i not in busy for _, i, off_post, busy in seconds)
+    first = next(k for k, e in enumerate(on.events) if e.time >= second[0][0])
     assert _log(on)[:first] == _log(off)[:first]  # the same game until then
