@@ -54,6 +54,20 @@ still moving, or the time it was sent for has not come):
    sweep covers the largest share is deployed first, and the others are
    planned again without its sensor (in id order, a track seen early could
    take the sensor that holds a track seen just now).
+4. **Concurrent sweeps** (``[game] seen_sweeps = n``, default 1,
+   :func:`concurrency`): up to ``n`` sweeps of one track under way at once.
+   A track with fewer than ``n`` under way is planned again at the tick
+   with the others' sensors taken and the lines they cover (their disk at
+   their goal and time) given no weight; the second and later sweeps go only
+   to a sensor farther than half a map cell from its post
+   (:func:`mpsensor.sim.search.post`: one on a sweep, a search move, or back
+   from one), so that no post is emptied for them.  The reason (session 32,
+   dev seeds 1300-1399): in the games lost to a target seen once, the first
+   sweep covers the true line and draws a miss, and the sweeps that follow,
+   one at a time and 2-4 s each, reach the true line again too late for the
+   ``k``-th detection and a capture; a second sweep by any sensor
+   (``MAX_SWEEPS = 2``) empties posts and costs other targets' first
+   detections.
 
 Nothing is random and nothing is fitted to games; the fan's resolution and
 the margin are stated constants.  With ``p_detect = 1`` it never acts
