@@ -36,7 +36,12 @@ redetect_seen.CONCURRENT_OFF_POST=1``) 87/100 (9 gained: 1310, 1326, 1342,
 sensor at rest (``IDLE_ONLY``, stopped at 26) 22/26 vs 22/26.  Every change
 of a sensor's motion re-deals the entry draws of the rest of the game, so
 gained and lost seeds are mostly that noise: the switch's measure is the
-paired run on fresh seeds.
+paired run on fresh seeds.  Fresh seeds 2000-2199, run once at 5f13a6d
+(``results/redetection_s32_paired.json``, parts ``_2000``, ``_2100``): on
+174/200 [0.815, 0.913], off 177/200 [0.832, 0.926]; 16 gained, 19 lost,
+McNemar exact p = 0.74; every game changed; t_f on - off +0.24 s [-0.04,
+0.52] (158 both terminate).  Target 1 lost seen once: on 8, off 5; seen
+twice or more and not captured: on 15, off 5.  Not adopted (default 1).
 """
 
 from __future__ import annotations
