@@ -67,7 +67,9 @@ still moving, or the time it was sent for has not come):
    one at a time and 2-4 s each, reach the true line again too late for the
    ``k``-th detection and a capture; a second sweep by any sensor
    (``MAX_SWEEPS = 2``) empties posts and costs other targets' first
-   detections.
+   detections.  Measured on fresh seeds 2000-2199 (``seen_sweeps = 2``
+   against 1, paired): 174 against 177 of 200 terminate, McNemar p = 0.74
+   (``benchmarks/redetection_s32.py``): no gain shown, so the default is 1.
 
 Nothing is random and nothing is fitted to games; the fan's resolution and
 the margin are stated constants.  With ``p_detect = 1`` it never acts
