@@ -54,6 +54,22 @@ still moving, or the time it was sent for has not come):
    sweep covers the largest share is deployed first, and the others are
    planned again without its sensor (in id order, a track seen early could
    take the sensor that holds a track seen just now).
+4. **Concurrent sweeps** (``[game] seen_sweeps = n``, default 1,
+   :func:`concurrency`): up to ``n`` sweeps of one track under way at once.
+   A track with fewer than ``n`` under way is planned again at the tick
+   with the others' sensors taken and the lines they cover (their disk at
+   their goal and time) given no weight; the second and later sweeps go only
+   to a sensor farther than half a map cell from its post
+   (:func:`mpsensor.sim.search.post`: one on a sweep, a search move, or back
+   from one), so that no post is emptied for them.  The reason (session 32,
+   dev seeds 1300-1399): in the games lost to a target seen once, the first
+   sweep covers the true line and draws a miss, and the sweeps that follow,
+   one at a time and 2-4 s each, reach the true line again too late for the
+   ``k``-th detection and a capture; a second sweep by any sensor
+   (``MAX_SWEEPS = 2``) empties posts and costs other targets' first
+   detections.  Measured on fresh seeds 2000-2199 (``seen_sweeps = 2``
+   against 1, paired): 174 against 177 of 200 terminate, McNemar p = 0.74
+   (``benchmarks/redetection_s32.py``): no gain shown, so the default is 1.
 
 Nothing is random and nothing is fitted to games; the fan's resolution and
 the margin are stated constants.  With ``p_detect = 1`` it never acts
@@ -71,9 +87,17 @@ from mpsensor.association import silence_likelihood
 from mpsensor.association.gates import Line
 from mpsensor.channel import ChannelResult
 from mpsensor.sim.records import PathKind, SensorMode, TargetMode
+from mpsensor.sim.search import post
 from mpsensor.sim.state import GameState
 
-__all__ = ["SeenSweep", "hypotheses", "plan_seen_sweep", "redetect_seen", "seen_tracks"]
+__all__ = [
+    "SeenSweep",
+    "concurrency",
+    "hypotheses",
+    "plan_seen_sweep",
+    "redetect_seen",
+    "seen_tracks",
+]
 
 #: Headings of the fan (evenly spaced over the circle).
 N_HEADINGS = 72
@@ -85,6 +109,15 @@ MARGIN = 0.05
 MAX_CENTRES = 48
 #: Sweeps of one track under way at once (the second covers what the first does not).
 MAX_SWEEPS = 1
+#: A second concurrent sweep (``MAX_SWEEPS > 1``) only by a sensor away from its post
+#: (farther than half a map cell: one already on a sweep or a search move).
+CONCURRENT_OFF_POST = False
+#: ... and only by one at rest, not on a search move (an experiment's switch;
+#: on dev seeds 1300-1325 22/26 both ways, stopped there).
+IDLE_ONLY = False
+#: Rank a track's sweep options by their covered share per second until their time (an
+#: experiment's switch; else by share, then the earlier time).
+RATE = False
 #: Path plans tried per track and tick.
 MAX_PLANS = 12
 #: Ticks ahead a sweep may be planned for (199: until the fan leaves S, in every game seen;
@@ -162,12 +195,22 @@ def under_way(game: GameState, track: int) -> list[tuple[int, float, np.ndarray]
 
 
 def seen_tracks(game: GameState) -> list[int]:
-    """The live ``SEEN`` tracks with fewer than :data:`MAX_SWEEPS` sweeps under way, by id."""
+    """The live ``SEEN`` tracks, by id, with fewer sweeps under way than :func:`concurrency`
+    allows."""
+    limit = concurrency(game)[0]
     return [
         tid
         for tid, rec in sorted(game.live_tracks.items())
-        if rec.mode is TargetMode.SEEN and len(under_way(game, tid)) < MAX_SWEEPS
+        if rec.mode is TargetMode.SEEN and len(under_way(game, tid)) < limit
     ]
+
+
+def concurrency(game: GameState) -> tuple[int, bool]:
+    """(sweeps of one track under way at once, whether the second and later need
+    a sensor away from its post): ``[game] seen_sweeps`` when above 1, else
+    :data:`MAX_SWEEPS` and :data:`CONCURRENT_OFF_POST` (the experiments' constants)."""
+    n = int(getattr(game.config, "seen_sweeps", 1))
+    return (n, True) if n > 1 else (MAX_SWEEPS, CONCURRENT_OFF_POST)
 
 
 @dataclass(frozen=True)
@@ -279,6 +322,12 @@ def _bounce_options(
     return out
 
 
+def _at_post(game: GameState, sensor: int) -> bool:
+    """Whether a sensor is within half a map cell of its post (:func:`mpsensor.sim.search.post`)."""
+    h = game.config.resolved_map_cell(game.side)
+    return float(np.hypot(*(game.pose(sensor)[:2] - post(game, sensor)))) <= 0.5 * h
+
+
 def plan_seen_sweep(game: GameState, track: int, busy=()) -> SeenSweep | None:
     """The sweep of a seen-once track (rules 1-3 of the module); None if none.
 
@@ -295,14 +344,21 @@ def plan_seen_sweep(game: GameState, track: int, busy=()) -> SeenSweep | None:
         return None
     fan = (t1, q, v, weight)
     taken = {j for j, _, _ in busy}
+    off_post = bool(busy) and concurrency(game)[1]
     opts = []
     for i in game.sensor_indices(mode=SensorMode.DETECTION, mobile=True):
         if i in taken or (game.deployed_for[i] not in (None, track) and game.is_moving(i)):
             continue
+        if off_post and (_at_post(game, i) or (IDLE_ONLY and game.is_moving(i))):
+            continue
         opts += _options(game, fan, i)
         if BOUNCE:
             opts += _bounce_options(game, fan, i)
-    opts.sort(key=lambda o: (o[0], o[1], o[2]))
+    if RATE:
+        now = game.time
+        opts.sort(key=lambda o: (o[0] / max(o[1] - now, 1e-9), o[1], o[2]))
+    else:
+        opts.sort(key=lambda o: (o[0], o[1], o[2]))
     h = game.config.resolved_map_cell(game.side)
     plans = 0
     for neg, tau, i, goal in opts:
