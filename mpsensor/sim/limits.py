@@ -231,11 +231,20 @@ def prepare_game(
         text = f"scenario {scenario.name or '(unnamed)'} has no targets: the game is over at t = 0"
         log.warning("%s", text)
         warnings.warn(text, UserWarning, stacklevel=_caller_stacklevel())
-    if config.late_pursuit and not (
+    redetecting = (
         config.redetect and config.p_detect < 1 and config.detection_model is DetectionModel.ENTRY
-    ):
+    )
+    idle = [
+        name
+        for name, on in (
+            ("late_pursuit", config.late_pursuit),
+            ("seen_sweeps", getattr(config, "seen_sweeps", 1) > 1),
+        )
+        if on and not redetecting
+    ]
+    for name in idle:
         text = (
-            "game.late_pursuit has no effect: it acts only with game.redetect = true, "
+            f"game.{name} has no effect: it acts only with game.redetect = true, "
             "the entry model and p_detect < 1"
         )
         log.warning("%s", text)

@@ -72,7 +72,9 @@ def test_concurrency_reads_the_switch():
 )
 def test_games_the_rule_does_not_reach_are_unchanged(kw):
     p = kw.pop("p")
-    assert _log(_game(1301, p, 8.0, seen_sweeps=3, **kw)) == _log(_game(1301, p, 8.0, **kw))
+    with pytest.warns(UserWarning, match=r"game\.seen_sweeps has no effect"):
+        on = _game(1301, p, 8.0, seen_sweeps=3, **kw)
+    assert _log(on) == _log(_game(1301, p, 8.0, **kw))
 
 
 def test_a_second_sweep_goes_only_to_a_sensor_away_from_its_post(monkeypatch):
@@ -98,3 +100,29 @@ def test_a_second_sweep_goes_only_to_a_sensor_away_from_its_post(monkeypatch):
     assert seconds and all(off_post > 0.25 and i not in busy for _, i, off_post, busy in seconds)
     first = next(k for k, e in enumerate(on.events) if e.time >= second[0][0])
     assert _log(on)[:first] == _log(off)[:first]  # the same game until then
+
+
+def test_concurrent_sweeps_that_cannot_act_are_warned_about_once():
+    """seen_sweeps > 1 acts only with redetect, the entry model and p_detect < 1:
+    otherwise one warning; seen_sweeps = 1 or an acting game warns nothing."""
+    import warnings
+
+    from mpsensor import GameConfig, load_scenario, simulate
+
+    sc = load_scenario("problems/scenario2.toml")
+    quiet = dict(t_max=0.2, seed=0, detection_model="entry")
+    for kw in (
+        dict(p_detect=0.7, redetect=False),
+        dict(p_detect=1.0, redetect=True),
+        dict(p_detect=0.7, redetect=True, detection_model="scan"),
+    ):
+        cfg = GameConfig.from_scenario(sc, **{**quiet, **kw}, seen_sweeps=2)
+        with pytest.warns(UserWarning, match=r"game\.seen_sweeps has no effect") as rec:
+            simulate(sc, cfg)
+        assert sum("seen_sweeps" in str(w.message) for w in rec) == 1
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        simulate(
+            sc, GameConfig.from_scenario(sc, **quiet, p_detect=0.7, redetect=True, seen_sweeps=2)
+        )
+        simulate(sc, GameConfig.from_scenario(sc, **quiet, p_detect=0.7, redetect=False))
