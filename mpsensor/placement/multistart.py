@@ -49,6 +49,7 @@ from typing import Any
 
 import numpy as np
 
+from mpsensor.placement import parallel
 from mpsensor.placement.baselines import BASELINES, free_grid
 from mpsensor.placement.nlp import _NLP, NLPSettings, _get_nlp, _Stage
 from mpsensor.placement.problem import PlacementProblem, PlacementResult, Progress, feasibility
@@ -297,18 +298,37 @@ def _explore(
     schedule: tuple[float, ...],
     get_nlp: Callable[[float], _NLP],
     progress: Progress | None,
+    rng: np.random.Generator | None = None,
 ) -> tuple[list[_StartOutcome], int, float]:
     """Explore: random starts run the coarse stages; warm starts are only
-    scored.  ``(outcomes, iterations, time building the starts)``."""
+    scored.  ``(outcomes, iterations, time building the starts)``.
+
+    With a helper process (:func:`mpsensor.placement.parallel.current`),
+    the next random start runs there while this one runs here; the outcomes
+    are taken in the serial order, so the decisions are the serial ones (a
+    start drawn ahead and not used is given back to ``rng``)."""
     outcomes: list[_StartOutcome] = []
     iterations = 0
     t_starts = 0.0  # time building the constructive starts
     stage_iterations: list[int] = []  # NLP iterations of each start that ran stages
+    ahead: _Start | None = None  # the next start, running in the helper
+    state = None  # the state of rng before ``ahead`` was drawn
+    helper = None
     for done in range(1, total):
-        t = time.perf_counter()
-        start = next(starts)
-        t_starts += time.perf_counter() - t
-        out = _solve_start(problem, start, () if start.warm else schedule, get_nlp)
+        if ahead is not None:
+            start, ahead = ahead, None
+            out = helper.result("start", start, schedule)  # (computed here if it died)
+        else:
+            t = time.perf_counter()
+            start = next(starts)
+            if not start.warm and done + 1 < total and rng is not None:
+                helper = parallel.current(problem)  # forked at the first random start
+            if helper is not None and not start.warm and done + 1 < total:
+                state = copy.deepcopy(rng.bit_generator.state)
+                ahead = next(starts)  # (every start after a random one is random)
+                helper.submit("start", ahead, schedule)
+            t_starts += time.perf_counter() - t
+            out = _solve_start(problem, start, () if start.warm else schedule, get_nlp)
         if out.status is not None:
             stage_iterations.append(out.iterations)
         iterations += out.iterations
@@ -324,6 +344,10 @@ def _explore(
         if progress is not None:
             progress(done, total)
         if out.global_max:  # nothing to improve, and no later start can do better
+            if ahead is not None:  # drawn ahead, not used: as if never drawn
+                if helper is not None:
+                    helper.abandon()
+                rng.bit_generator.state = state
             break
     return outcomes, iterations, t_starts
 
@@ -340,11 +364,18 @@ def _exploit(
     iterations = 0
     outcomes.sort(key=lambda o: o.key, reverse=True)
     if not outcomes[0].global_max:
-        for i, out in enumerate(outcomes):
-            if out.status is None:  # a warm start, only scored so far
-                warm = _Start(out.label, out.positions, True)
-                outcomes[i] = _solve_start(problem, warm, schedule[-1:], get_nlp)
-                iterations += outcomes[i].iterations
+        todo = [i for i, out in enumerate(outcomes) if out.status is None]  # warm, only scored
+        items = [
+            (_Start(outcomes[i].label, outcomes[i].positions, True), schedule[-1:]) for i in todo
+        ]
+        helper = parallel.current(problem) if len(items) > 1 else None
+        if helper is not None:  # every second one in the helper (the same results)
+            done = helper.map("start", items)
+        else:
+            done = [_solve_start(problem, w, stages, get_nlp) for w, stages in items]
+        for i, out in zip(todo, done, strict=True):
+            outcomes[i] = out
+            iterations += out.iterations
     return iterations
 
 
@@ -457,21 +488,37 @@ def solve_nlp(
         nlp = nlp or build(settings.max_tracks, not settings.far_pairs)
         return nlp
 
+    def tasks() -> dict[str, Callable[..., Any]]:
+        """What the helper process runs (the NLPs built first, so that it inherits them)."""
+        get_nlp()
+        if settings.coarse_tracks is not None:
+            get_nlp(schedule[0])
+        cover = problem.coverage_problem
+        return {
+            "start": lambda start, stages: _solve_start(problem, start, stages, get_nlp),
+            "gain": cover.gain,
+            "objectives": problem.objectives,
+        }
+
     total = (initial is not None) + len(CONSTRUCTIVE_STARTS) * constructive + n_starts + 1
     starts = _starts(problem, initial, n_starts, constructive, rng)
-    outcomes, iterations, t_starts = _explore(problem, starts, total, schedule, get_nlp, progress)
-    iterations += _exploit(problem, outcomes, schedule, get_nlp)
-    t_nlp = time.perf_counter()
-    outcomes.sort(key=lambda o: o.key, reverse=True)
-    best = outcomes[0]
-    positions, violation = best.positions, best.violation
-    status, text = best.status or Status.OPTIMAL, best.text  # (the top ones ran a stage)
-    certified = best.global_max
-    refined = None
-    if best.violation <= 0 and not best.global_max:
-        best, refined, status, text = _refine_best(problem, outcomes)
-        positions, certified = refined.positions, refined.certified
-        violation = feasibility(problem, positions)
+    with parallel.helping(problem, tasks, settings.parallel) as session:
+        outcomes, iterations, t_starts = _explore(
+            problem, starts, total, schedule, get_nlp, progress, rng
+        )
+        iterations += _exploit(problem, outcomes, schedule, get_nlp)
+        t_nlp = time.perf_counter()
+        outcomes.sort(key=lambda o: o.key, reverse=True)
+        best = outcomes[0]
+        positions, violation = best.positions, best.violation
+        status, text = best.status or Status.OPTIMAL, best.text  # (the top ones ran a stage)
+        certified = best.global_max
+        refined = None
+        if best.violation <= 0 and not best.global_max:
+            best, refined, status, text = _refine_best(problem, outcomes)
+            positions, certified = refined.positions, refined.certified
+            violation = feasibility(problem, positions)
+        helped = 0 if session is None or session.helper is None else session.helper.tasks_run
     if progress is not None:
         progress(total, total)
     message = _usable_at_limit(method, best, refined, status, violation)
@@ -506,6 +553,7 @@ def solve_nlp(
                 "time_starts_s": t_starts,
                 "time_nlp_s": t_nlp - t0 - t_starts,
                 "time_refine_s": time.perf_counter() - t_nlp,
+                "helper_tasks": helped,
             },
         ),
     )

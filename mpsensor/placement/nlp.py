@@ -275,6 +275,12 @@ class NLPSettings:
         ~1e-15, 1.6-3x less CPU per NLP solve on the suite).  ``True``: every
         pair, the CasADi expression (JIT-compiled where the JIT works), the
         solver before issue 23's pair skipping.
+    parallel : bool
+        ``True`` (default): a second core runs every second random start,
+        warm start and exact gain in a forked helper process
+        (:mod:`mpsensor.placement.parallel`; Linux, main process, 2 or more
+        cores, no other threads); the placement is bit-identical to
+        ``False``, the serial solve.
 
     Examples
     --------
@@ -292,9 +298,10 @@ class NLPSettings:
     smoothing: tuple[float, ...] = SMOOTHING_SCHEDULE
     coarse_tracks: int | None = None
     far_pairs: bool = False
+    parallel: bool = True
 
     def __post_init__(self) -> None:
-        for name in ("constructive", "far_pairs"):
+        for name in ("constructive", "far_pairs", "parallel"):
             value = getattr(self, name)
             if not isinstance(value, (bool, np.bool_)):
                 fail(name, "must be True or False", value)

@@ -62,6 +62,7 @@ from mpsensor._validation import (
     is_number,
 )
 from mpsensor.coverage import track_coverage
+from mpsensor.placement import parallel
 from mpsensor.placement.baselines import CandidateGains, free_grid
 from mpsensor.placement.problem import (
     FEASIBILITY_TOL,
@@ -240,7 +241,7 @@ def _gradient_phase(
                 ys = ys[ok]
         if not len(ys):
             break
-        values = problem.objectives(ys)  # one batch for the whole ray
+        values = _objectives(problem, ys)  # one batch for the whole ray
         j = int(np.argmax(values))  # the first of the best, as a scan with ">" keeps
         if not values[j] > value + 1e-12:
             break
@@ -255,26 +256,72 @@ def _offsets(side: float, steps: tuple[float, ...]) -> np.ndarray:
     return (lengths[:, None, None] * DIRECTIONS[None]).reshape(-1, 2)
 
 
+def _objectives(problem: PlacementProblem, ys: np.ndarray) -> np.ndarray:
+    """``problem.objectives(ys)`` (S,), the second half in the solve's helper
+    process if there is one (each value is computed alone: bit-identical)."""
+    helper = parallel.current(problem) if len(ys) > 1 else None
+    if helper is None:
+        return problem.objectives(ys)
+    h = len(ys) // 2
+    helper.submit("objectives", ys[h:])
+    first = problem.objectives(ys[:h])
+    return np.concatenate([first, helper.result("objectives", ys[h:])])
+
+
 def _sweep(
     problem: PlacementProblem, x: np.ndarray, offsets: np.ndarray, sensors, budget: _Budget
 ) -> tuple[np.ndarray, list[int]]:
     """One compass sweep over ``sensors``: each takes its best feasible move if
     it gains more than :data:`MOVE_GAIN`.  Returns the placement and the
-    sensors that moved."""
+    sensors that moved.
+
+    With the solve's helper process, the next sensor's gains (on the same
+    placement) are computed there while this one's are computed here, and
+    used only if this sensor does not move (else dropped): the serial sweep."""
     tol = FEASIBILITY_TOL * problem.side
+    cover = problem.coverage_problem
+    helper = parallel.current(problem)
+    seq = list(sensors)
     moved = []
-    budget.spend(len(sensors))
-    for i in sensors:
+    budget.spend(len(seq))
+
+    def candidates(i: int) -> np.ndarray:
         cand = x[i] + offsets
-        cand = cand[move_violation(problem, x, i, cand) <= tol]
+        return cand[move_violation(problem, x, i, cand) <= tol]
+
+    p = 0
+    while p < len(seq):
+        i, cand = seq[p], candidates(seq[p])
         if not len(cand):
+            p += 1
             continue
-        gain = problem.coverage_problem.gain(x, i, cand)
+        q, c2 = p + 1, None
+        while helper is not None and q < len(seq):  # the next sensor with candidates
+            c2 = candidates(seq[q])
+            if len(c2):
+                helper.submit("gain", x, seq[q], c2)
+                break
+            q += 1
+        gain = cover.gain(x, i, cand)
         j = int(np.argmax(gain))
         if gain[j] > MOVE_GAIN:
             x = x.copy()
             x[i] = cand[j]
             moved.append(i)
+            if q < len(seq) and c2 is not None and len(c2):
+                helper.abandon()  # computed on the placement before this move
+            p += 1
+            continue
+        if q >= len(seq) or c2 is None or not len(c2):
+            p = q if helper is not None else p + 1
+            continue
+        gain = helper.result("gain", x, seq[q], c2)
+        j = int(np.argmax(gain))
+        if gain[j] > MOVE_GAIN:
+            x = x.copy()
+            x[seq[q]] = c2[j]
+            moved.append(seq[q])
+        p = q + 1
     return x, moved
 
 
@@ -383,7 +430,7 @@ def _global_move(
             swaps.append(y)
             labels.append(f"sensors {i + 1} and {j + 1} swapped")
     if swaps:  # one batch for every swap, compared in the order of the scan
-        for y, v, what in zip(swaps, problem.objectives(np.stack(swaps)), labels, strict=True):
+        for y, v, what in zip(swaps, _objectives(problem, np.stack(swaps)), labels, strict=True):
             if v > best_value:
                 best, best_value = (y, float(v), what), float(v)
     return best
@@ -501,7 +548,7 @@ def _deep_swap(
                 y[[i, j]] = x[[j, i]]
                 if not np.any(_violation(problem, y) > 0):
                     ys.append(y)
-    values = problem.objectives(np.stack(ys)) if ys else []  # one batch for every swap
+    values = _objectives(problem, np.stack(ys)) if ys else []  # one batch for every swap
     swaps = [(float(v), y) for v, y in zip(values, ys, strict=True)]
     swaps.sort(key=lambda t: -t[0])
     # screen each swap with the coarse local search (no certifying sweep),
