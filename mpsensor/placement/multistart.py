@@ -457,6 +457,42 @@ def _usable_at_limit(
     )
 
 
+def _helper_tasks(
+    problem: PlacementProblem, settings: NLPSettings, get_nlp: Callable[..., _NLP]
+) -> dict[str, Callable[..., Any]]:
+    """What the helper process (:mod:`mpsensor.placement.parallel`) runs; the
+    NLPs are built first, so that it inherits them."""
+    get_nlp()
+    if settings.coarse_tracks is not None:
+        get_nlp(tuple(settings.smoothing)[0])
+    return {
+        "start": lambda start, stages: _solve_start(problem, start, stages, get_nlp),
+        "gain": problem.coverage_problem.gain,
+        "objectives": problem.objectives,
+    }
+
+
+def _final_message(
+    method: PlacementMethod,
+    best: _StartOutcome,
+    refined: Refinement | None,
+    status: Status,
+    text: str,
+    violation: float,
+    outcomes: list[_StartOutcome],
+) -> tuple[str, Status]:
+    """The result's message and final status."""
+    message = _usable_at_limit(method, best, refined, status, violation)
+    message = message or f"{method}: start {best.label}: {text}"
+    if violation > 0:
+        message += f"; no feasible placement found (violation {violation:.3g} m)"
+        status = Status.INFEASIBLE
+    failed = [o.label for o in outcomes if o.status is Status.SOLVER_ERROR]
+    if failed:
+        message += f"; {method} failed on {len(failed)} of {len(outcomes)} starts"
+    return message, status
+
+
 def solve_nlp(
     problem: PlacementProblem,
     method: PlacementMethod,
@@ -488,20 +524,9 @@ def solve_nlp(
         nlp = nlp or build(settings.max_tracks, not settings.far_pairs)
         return nlp
 
-    def tasks() -> dict[str, Callable[..., Any]]:
-        """What the helper process runs (the NLPs built first, so that it inherits them)."""
-        get_nlp()
-        if settings.coarse_tracks is not None:
-            get_nlp(schedule[0])
-        cover = problem.coverage_problem
-        return {
-            "start": lambda start, stages: _solve_start(problem, start, stages, get_nlp),
-            "gain": cover.gain,
-            "objectives": problem.objectives,
-        }
-
     total = (initial is not None) + len(CONSTRUCTIVE_STARTS) * constructive + n_starts + 1
     starts = _starts(problem, initial, n_starts, constructive, rng)
+    tasks = functools.partial(_helper_tasks, problem, settings, get_nlp)
     with parallel.helping(problem, tasks, settings.parallel) as session:
         outcomes, iterations, t_starts = _explore(
             problem, starts, total, schedule, get_nlp, progress, rng
@@ -521,14 +546,7 @@ def solve_nlp(
         helped = 0 if session is None or session.helper is None else session.helper.tasks_run
     if progress is not None:
         progress(total, total)
-    message = _usable_at_limit(method, best, refined, status, violation)
-    message = message or f"{method}: start {best.label}: {text}"
-    if violation > 0:
-        message += f"; no feasible placement found (violation {violation:.3g} m)"
-        status = Status.INFEASIBLE
-    failed = [o.label for o in outcomes if o.status is Status.SOLVER_ERROR]
-    if failed:
-        message += f"; {method} failed on {len(failed)} of {len(outcomes)} starts"
+    message, status = _final_message(method, best, refined, status, text, violation, outcomes)
     return PlacementResult(
         positions=positions,
         objective=problem.objective(positions),
