@@ -49,9 +49,9 @@ from typing import Any
 
 import numpy as np
 
-from mpsensor.placement import parallel
 from mpsensor.placement.baselines import BASELINES, free_grid
 from mpsensor.placement.nlp import _NLP, NLPSettings, _get_nlp, _Stage
+from mpsensor.placement.parallel import current, helping
 from mpsensor.placement.problem import PlacementProblem, PlacementResult, Progress, feasibility
 from mpsensor.placement.refine import GLOBAL_MAX, Refinement, refine_exact
 from mpsensor.scenario import PlacementMethod
@@ -322,7 +322,7 @@ def _explore(
             t = time.perf_counter()
             start = next(starts)
             if not start.warm and done + 1 < total and rng is not None:
-                helper = parallel.current(problem)  # forked at the first random start
+                helper = current(problem)  # forked at the first random start
             if helper is not None and not start.warm and done + 1 < total:
                 state = copy.deepcopy(rng.bit_generator.state)
                 ahead = next(starts)  # (every start after a random one is random)
@@ -368,7 +368,7 @@ def _exploit(
         items = [
             (_Start(outcomes[i].label, outcomes[i].positions, True), schedule[-1:]) for i in todo
         ]
-        helper = parallel.current(problem) if len(items) > 1 else None
+        helper = current(problem) if len(items) > 1 else None
         if helper is not None:  # every second one in the helper (the same results)
             done = helper.map("start", items)
         else:
@@ -527,7 +527,7 @@ def solve_nlp(
     total = (initial is not None) + len(CONSTRUCTIVE_STARTS) * constructive + n_starts + 1
     starts = _starts(problem, initial, n_starts, constructive, rng)
     tasks = functools.partial(_helper_tasks, problem, settings, get_nlp)
-    with parallel.helping(problem, tasks, settings.parallel) as session:
+    with helping(problem, tasks, settings.parallel) as session:
         outcomes, iterations, t_starts = _explore(
             problem, starts, total, schedule, get_nlp, progress, rng
         )

@@ -183,7 +183,7 @@ class Session:
             if _can_fork():
                 self.helper = Helper(self._tasks())
         h = self.helper
-        return h if h is not None and h.alive else None
+        return h if h is not None and h.alive and not h._busy else None
 
 
 #: The session of the running solve (None: serial).
@@ -191,8 +191,9 @@ _CURRENT: list[Session | None] = [None]
 
 
 def current(owner: Any) -> Helper | None:
-    """The helper of the running solve of ``owner`` (a problem), if any: forked
-    now if not yet; ``None`` outside such a solve."""
+    """The helper of the running solve of ``owner`` (a problem), if any and
+    idle: forked now if not yet; ``None`` outside such a solve or while the
+    helper runs a task (a caller nested in that task's overlap runs serially)."""
     s = _CURRENT[0]
     return s.get() if s is not None and s.owner is owner else None
 

@@ -62,8 +62,8 @@ from mpsensor._validation import (
     is_number,
 )
 from mpsensor.coverage import track_coverage
-from mpsensor.placement import parallel
 from mpsensor.placement.baselines import CandidateGains, free_grid
+from mpsensor.placement.parallel import current
 from mpsensor.placement.problem import (
     FEASIBILITY_TOL,
     PlacementProblem,
@@ -259,7 +259,7 @@ def _offsets(side: float, steps: tuple[float, ...]) -> np.ndarray:
 def _objectives(problem: PlacementProblem, ys: np.ndarray) -> np.ndarray:
     """``problem.objectives(ys)`` (S,), the second half in the solve's helper
     process if there is one (each value is computed alone: bit-identical)."""
-    helper = parallel.current(problem) if len(ys) > 1 else None
+    helper = current(problem) if len(ys) > 1 else None
     if helper is None:
         return problem.objectives(ys)
     h = len(ys) // 2
@@ -280,7 +280,7 @@ def _sweep(
     used only if this sensor does not move (else dropped): the serial sweep."""
     tol = FEASIBILITY_TOL * problem.side
     cover = problem.coverage_problem
-    helper = parallel.current(problem)
+    helper = current(problem)
     seq = list(sensors)
     moved = []
     budget.spend(len(seq))

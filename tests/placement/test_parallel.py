@@ -1,0 +1,81 @@
+"""The placement's helper process (mpsensor.placement.parallel): the same
+placement as the serial solve, no process left behind, failures handled."""
+
+from __future__ import annotations
+
+import multiprocessing
+
+import numpy as np
+import pytest
+
+from mpsensor.placement import NLPSettings, PlacementProblem, parallel, solve_placement
+from mpsensor.scenario import Workspace
+
+needs_fork = pytest.mark.skipif(
+    not parallel._can_fork(), reason="no helper here (not Linux, one core, or other threads)"
+)
+
+
+def _problem() -> PlacementProblem:
+    return PlacementProblem(Workspace(10.0), (2.0, 2.0, 1.5), 2, boundary_step=0.5)
+
+
+def _solve(problem, seed, on, **kw):
+    return solve_placement(problem, rng=seed, nlp=NLPSettings(parallel=on, **kw), n_starts=4)
+
+
+@needs_fork
+def test_parallel_placement_is_the_serial_one():
+    problem = _problem()
+    for seed in (0, 1):
+        serial, par = _solve(problem, seed, False), _solve(problem, seed, True)
+        assert par.positions.tobytes() == serial.positions.tobytes()
+        assert par.objective == serial.objective
+        assert par.stats.iterations == serial.stats.iterations
+        assert serial.stats.extra["helper_tasks"] == 0
+        assert par.stats.extra["helper_tasks"] > 0  # the helper did work
+    assert multiprocessing.active_children() == []  # stopped and reaped
+
+
+@needs_fork
+def test_rng_given_back_when_a_start_reaches_the_global_maximum():
+    # radii this large cover every track twice: the first random start has P = 1
+    problem = PlacementProblem(Workspace(10.0), (9.0, 9.0, 9.0), 2, boundary_step=1.0)
+    states = []
+    for on in (False, True):
+        rng = np.random.default_rng(5)
+        res = _solve(problem, rng, on, constructive=False)
+        assert res.objective == 1.0
+        assert res.stats.extra["starts"] == 1
+        states.append(rng.bit_generator.state)
+    assert states[0] == states[1]
+
+
+@needs_fork
+def test_helper_results_errors_and_death():
+    with parallel.helping("owner", lambda: {"twice": lambda v: 2 * v, "bad": lambda: 1 / 0}) as s:
+        h = parallel.current("owner")
+        assert h is not None and parallel.current("other") is None
+        assert h.map("twice", [(1,), (2,), (3,)]) == [2, 4, 6]
+        h.submit("bad")
+        assert parallel.current("owner") is None  # busy: nested callers run serially
+        with pytest.raises(ZeroDivisionError):
+            h.result("bad")
+        h.submit("twice", 5)
+        h._proc.kill()
+        h._proc.join()
+        assert h.result("twice", 5) == 10  # computed here once the helper died
+        assert not h.alive and parallel.current("owner") is None
+    assert s.helper is not None and multiprocessing.active_children() == []
+
+
+def test_serial_when_disabled():
+    with parallel.helping("owner", lambda: {}, enabled=False) as s:
+        assert s is None and parallel.current("owner") is None
+
+
+def test_parallel_must_be_a_bool():
+    from mpsensor.errors import InvalidArgumentError
+
+    with pytest.raises(InvalidArgumentError, match="parallel"):
+        NLPSettings(parallel=2)
