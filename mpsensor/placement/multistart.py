@@ -53,7 +53,13 @@ from mpsensor.placement.baselines import BASELINES, free_grid
 from mpsensor.placement.nlp import _NLP, NLPSettings, _get_nlp, _Stage
 from mpsensor.placement.parallel import current, helping
 from mpsensor.placement.problem import PlacementProblem, PlacementResult, Progress, feasibility
-from mpsensor.placement.refine import GLOBAL_MAX, Refinement, refine_exact
+from mpsensor.placement.refine import (
+    GLOBAL_MAX,
+    Refinement,
+    _relocation_grid,
+    _relocations,
+    refine_exact,
+)
 from mpsensor.scenario import PlacementMethod
 from mpsensor.status import SolverStats, Status
 
@@ -465,10 +471,12 @@ def _helper_tasks(
     get_nlp()
     if settings.coarse_tracks is not None:
         get_nlp(tuple(settings.smoothing)[0])
+    _relocation_grid(problem)  # (kept for the problem: built once, shared)
     return {
         "start": lambda start, stages: _solve_start(problem, start, stages, get_nlp),
         "gain": problem.coverage_problem.gain,
         "objectives": problem.objectives,
+        "relocations": functools.partial(_relocations, problem),
     }
 
 

@@ -372,52 +372,70 @@ def _local(
     return x, problem.objective(x), steps, moves, False
 
 
-def _global_move(
-    problem: PlacementProblem, x: np.ndarray, value: float, grid: CandidateGains
-) -> tuple[np.ndarray, float, str] | None:
-    """The best relocation of one sensor to a grid point, or swap of two
-    sensors of different radii, if it raises the exact objective by more
-    than :data:`GLOBAL_GAIN`: ``(placement, value, what)``; else ``None``."""
+def _relocations(
+    problem: PlacementProblem, x: np.ndarray, value: float, i: int
+) -> list[tuple[float, np.ndarray, float, str]]:
+    """Sensor ``i``'s best relocation to a grid point and onto another sensor:
+    ``(gain as scored, placement, exact value, what)`` each, the exact value
+    computed only if the move could gain more than :data:`GLOBAL_GAIN`
+    (else NaN).  Independent of the other sensors' moves, so the sensors can
+    be scored in any order and compared in the serial one."""
     tol = FEASIBILITY_TOL * problem.side
     radii = np.asarray(problem.radii)
     cover = problem.coverage_problem
+    grid = _relocation_grid(problem)
+    n = problem.n_sensors
+    out: list[tuple[float, np.ndarray, float, str]] = []
+    others = np.delete(np.arange(n), i)
+    base = (
+        track_coverage(x[others], radii[others], problem.side, problem.k, coverage=problem.coverage)
+        if n > 1
+        else 0.0
+    )
+    if grid.ok:
+        gains = grid.gains(x[others], radii[others], problem.k, float(radii[i])) + base
+    else:  # too many intercepts for the tables: the chunked coverage_gain
+        gains = value + cover.gain(x, i, grid.candidates)
+    ok = move_violation(problem, x, i, grid.candidates) <= tol
+    gains[~ok] = -np.inf
+    j = int(np.argmax(gains))
+    y = x.copy()
+    y[i] = grid.candidates[j]
+    v = problem.objective(y) if gains[j] > value + GLOBAL_GAIN else math.nan  # exact
+    out.append((float(gains[j]), y, v, f"sensor {i + 1} to a grid point"))
+    # onto another sensor: the stacked optima of eq. (3.2) without a separation
+    onto = x[others][move_violation(problem, x, i, x[others]) <= tol]
+    if len(onto):
+        stack = value + cover.gain(x, i, onto)
+        j = int(np.argmax(stack))
+        y = x.copy()
+        y[i] = onto[j]
+        v = problem.objective(y) if stack[j] > value + GLOBAL_GAIN else math.nan
+        out.append((float(stack[j]), y, v, f"sensor {i + 1} onto another sensor"))
+    return out
+
+
+def _global_move(
+    problem: PlacementProblem, x: np.ndarray, value: float
+) -> tuple[np.ndarray, float, str] | None:
+    """The best relocation of one sensor to a grid point, or swap of two
+    sensors of different radii, if it raises the exact objective by more
+    than :data:`GLOBAL_GAIN`: ``(placement, value, what)``; else ``None``.
+    Every second sensor is scored in the solve's helper process, if any
+    (:func:`_relocations`: the same decisions)."""
+    radii = np.asarray(problem.radii)
     best: tuple[np.ndarray, float, str] | None = None
     best_value = value + GLOBAL_GAIN
     n = problem.n_sensors
-    for i in range(n):
-        others = np.delete(np.arange(n), i)
-        base = (
-            track_coverage(
-                x[others], radii[others], problem.side, problem.k, coverage=problem.coverage
-            )
-            if n > 1
-            else 0.0
-        )
-        if grid.ok:
-            gains = grid.gains(x[others], radii[others], problem.k, float(radii[i])) + base
-        else:  # too many intercepts for the tables: the chunked coverage_gain
-            cand = grid.candidates
-            gains = value + cover.gain(x, i, cand)
-        ok = move_violation(problem, x, i, grid.candidates) <= tol
-        gains[~ok] = -np.inf
-        j = int(np.argmax(gains))
-        if gains[j] > best_value:
-            y = x.copy()
-            y[i] = grid.candidates[j]
-            v = problem.objective(y)  # exact (the gains are exact to rounding)
-            if v > best_value:
-                best, best_value = (y, v, f"sensor {i + 1} to a grid point"), v
-        # onto another sensor: the stacked optima of eq. (3.2) without a separation
-        onto = x[others][move_violation(problem, x, i, x[others]) <= tol]
-        if len(onto):
-            stack = value + cover.gain(x, i, onto)
-            j = int(np.argmax(stack))
-            if stack[j] > best_value:
-                y = x.copy()
-                y[i] = onto[j]
-                v = problem.objective(y)
-                if v > best_value:
-                    best, best_value = (y, v, f"sensor {i + 1} onto another sensor"), v
+    helper = current(problem) if n > 1 else None
+    items = [(x, value, i) for i in range(n)]
+    scored = (
+        helper.map("relocations", items) if helper else [_relocations(problem, *a) for a in items]
+    )
+    for moves in scored:  # compared in the order of the serial scan
+        for gain, y, v, what in moves:
+            if gain > best_value and v > best_value:
+                best, best_value = (y, v, what), v
     swaps, labels = [], []
     for i in range(n):
         for j in range(i + 1, n):
@@ -502,11 +520,10 @@ def refine_exact(
     x, value, steps, moves, certified = _local(problem, x, value, budget)
     jumps = deep = 0
     if global_moves and certified and value < GLOBAL_MAX:  # (else the global maximum)
-        grid = _relocation_grid(problem)
         for _ in range(MAX_GLOBAL_MOVES):
             if budget.exhausted():
                 break
-            move = _global_move(problem, x, value, grid)
+            move = _global_move(problem, x, value)
             if move is None and deep < MAX_DEEP_ROUNDS:
                 deep += 1
                 move = _deep_swap(problem, x, value, budget)

@@ -27,6 +27,7 @@ def _solve(problem, seed, on, **kw):
 @needs_fork
 def test_parallel_placement_is_the_serial_one():
     problem = _problem()
+    before = set(multiprocessing.active_children())
     for seed in (0, 1):
         serial, par = _solve(problem, seed, False), _solve(problem, seed, True)
         assert par.positions.tobytes() == serial.positions.tobytes()
@@ -34,7 +35,7 @@ def test_parallel_placement_is_the_serial_one():
         assert par.stats.iterations == serial.stats.iterations
         assert serial.stats.extra["helper_tasks"] == 0
         assert par.stats.extra["helper_tasks"] > 0  # the helper did work
-    assert multiprocessing.active_children() == []  # stopped and reaped
+    assert set(multiprocessing.active_children()) <= before  # stopped and reaped
 
 
 @needs_fork
@@ -61,12 +62,12 @@ def test_helper_results_errors_and_death():
         assert parallel.current("owner") is None  # busy: nested callers run serially
         with pytest.raises(ZeroDivisionError):
             h.result("bad")
-        h.submit("twice", 5)
-        h._proc.kill()
+        h._proc.kill()  # (before the task is sent: a helper killed after it may have answered)
         h._proc.join()
-        assert h.result("twice", 5) == 10  # computed here once the helper died
+        h.submit("twice", 5)
+        assert h.result("twice", 5) == 10  # computed here: the helper died
         assert not h.alive and parallel.current("owner") is None
-    assert s.helper is not None and multiprocessing.active_children() == []
+    assert s.helper is not None and s.helper._proc.exitcode is not None  # reaped
 
 
 def test_serial_when_disabled():
