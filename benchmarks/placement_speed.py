@@ -20,7 +20,10 @@ Targets (issue 23; medians, 2-core machine): <= 1 s for N <= 20 and
 Run: ``python benchmarks/placement_speed.py`` (``--baseline REV``,
 ``--seeds 3``, ``--problems a,b``, ``--de-seeds 1``, ``--no-de``,
 ``--coarse-tracks 1000``: the "after" side with a lighter surrogate in the
-coarse continuation stage, ``NLPSettings.coarse_tracks``).
+coarse continuation stage, ``NLPSettings.coarse_tracks``; ``--after-serial``:
+the "after" side without the helper process, ``NLPSettings(parallel=False)``).
+CPU times are the solving process's; the helper process's CPU (reaped by each
+solve) is recorded separately (``cpu_children_s``).
 Writes ``benchmarks/results/placement_speed.json``.
 """
 
@@ -59,11 +62,17 @@ def measure(name: str, seeds: list[int], extra: dict | None = None) -> dict[str,
     first = time.perf_counter() - t0
     out: dict[str, list] = {"objective": [], "time_s": [], "cpu_s": [], "best_start": []}
     out["first_call_s"] = [first]
+    out["cpu_children_s"], out["helper_tasks"] = [], []
     for seed in seeds:
-        t0, c0 = time.perf_counter(), time.process_time()
+        t0, c0, k0 = time.perf_counter(), time.process_time(), os.times()
         res = solve_placement(problem, rng=seed, nlp=nlp)
         out["time_s"].append(time.perf_counter() - t0)
         out["cpu_s"].append(time.process_time() - c0)
+        k1 = os.times()  # the placement's helper process, reaped by the solve
+        out["cpu_children_s"].append(
+            k1.children_user + k1.children_system - k0.children_user - k0.children_system
+        )
+        out["helper_tasks"].append(res.stats.extra.get("helper_tasks", 0))
         out["objective"].append(float(res.objective))
         out["best_start"].append(res.stats.extra.get("best_start"))
     return out
@@ -115,6 +124,11 @@ def main() -> None:
         default=None,
         help="NLPSettings.coarse_tracks of the 'after' side (default: the solver's default)",
     )
+    ap.add_argument(
+        "--after-serial",
+        action="store_true",
+        help="the 'after' side without the helper process (NLPSettings(parallel=False))",
+    )
     ap.add_argument("--out", type=Path, default=ROOT / "benchmarks/results/placement_speed.json")
     opts = ap.parse_args()
     prov = provenance()
@@ -122,6 +136,8 @@ def main() -> None:
     load_start = os.getloadavg()
     runs: dict[str, dict] = {}
     after_kw = {} if opts.coarse_tracks is None else {"coarse_tracks": opts.coarse_tracks}
+    if opts.after_serial:
+        after_kw["parallel"] = False
     with tempfile.TemporaryDirectory(prefix="placement_speed_") as tmp:
         commit = export_tree(opts.baseline, Path(tmp))
         for name in names:
@@ -136,7 +152,9 @@ def main() -> None:
                 f"{statistics.median(r['after']['objective']):.6f} "
                 f"{statistics.median(r['after']['time_s']):6.2f} s   CPU "
                 f"{statistics.median(r['before']['cpu_s']):.2f} -> "
-                f"{statistics.median(r['after']['cpu_s']):.2f} s (load {os.getloadavg()[0]:.1f})",
+                f"{statistics.median(r['after']['cpu_s']):.2f} s (+ helper "
+                f"{statistics.median(r['after'].get('cpu_children_s', [0.0])):.2f} s) "
+                f"(load {os.getloadavg()[0]:.1f})",
                 flush=True,
             )
             if not opts.no_de:
@@ -165,6 +183,9 @@ def main() -> None:
             "before_time_s": b_t,
             "after_time_s": a_t,
             "speedup": b_t / a_t,
+            "before_cpu_s": statistics.median(r["before"]["cpu_s"]),
+            "after_cpu_s": statistics.median(r["after"]["cpu_s"]),
+            "after_cpu_helper_s": statistics.median(r["after"].get("cpu_children_s", [0.0])),
             "value_not_lower": a_obj >= b_obj - 1e-12,
             "de_best_at_10x": de,
             "de_below_default": de < a_obj if r.get("de") else None,
