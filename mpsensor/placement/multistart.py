@@ -32,6 +32,14 @@ Refinement
     exact objective (gradient ascent, compass search to a certified local
     maximum, relocations and swaps) and the best is returned.
 
+Two cores
+    With :attr:`~mpsensor.placement.NLPSettings.parallel` (default) a forked
+    helper process (:mod:`mpsensor.placement.parallel`) runs the next
+    random start while this process runs the current one, every second
+    warm start's sharp stage, and half of the refinement's exact gains and
+    values; the outcomes are taken in the serial order and the serial
+    decisions replayed, so the placement is bit-identical to the serial one.
+
 Why the constructive greedy start matters (sensors stacked in pairs, issue 11):
 ``docs/DESIGN.md``, section 3.
 """

@@ -39,6 +39,13 @@ Global moves (variable-neighbourhood search)
     :class:`mpsensor.placement.baselines.CandidateGains`), and the local
     search runs again, until no such move gains.
 
+Inside :func:`~mpsensor.placement.solve_placement` with a helper process
+(:mod:`mpsensor.placement.parallel`), the next sensor's compass gains, every
+second sensor's relocations and half of each batch of exact values are
+computed there, on the same placement, and used in the serial order (a
+speculative gain is dropped when the sensor before it moved): the same
+moves as the serial refinement.
+
 A refinement whose last sweep moved no sensor is *certified*: no move of
 one sensor in any of the 8 directions by any of the steps raises the exact
 :math:`P_S^k` by more than :data:`MOVE_GAIN` (``1e-7``).
