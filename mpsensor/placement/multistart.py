@@ -66,6 +66,7 @@ from mpsensor.placement.refine import (
     Refinement,
     _relocation_grid,
     _relocations,
+    _screen,
     refine_exact,
 )
 from mpsensor.scenario import PlacementMethod
@@ -485,6 +486,7 @@ def _helper_tasks(
         "gain": problem.coverage_problem.gain,
         "objectives": problem.objectives,
         "relocations": functools.partial(_relocations, problem),
+        "screen": functools.partial(_screen, problem),
     }
 
 

@@ -53,7 +53,6 @@ one sensor in any of the 8 directions by any of the steps raises the exact
 
 from __future__ import annotations
 
-import functools
 import math
 import time
 from dataclasses import dataclass
@@ -68,8 +67,6 @@ from mpsensor._validation import (
     fail,
     is_number,
 )
-from mpsensor.coverage import track_coverage
-from mpsensor.placement.baselines import CandidateGains, free_grid
 from mpsensor.placement.parallel import current
 from mpsensor.placement.problem import (
     FEASIBILITY_TOL,
@@ -77,6 +74,11 @@ from mpsensor.placement.problem import (
     move_violation,
     sensor_violations,
     sensor_violations_many,
+)
+from mpsensor.placement.relocate import (
+    GLOBAL_GAIN,
+    RELOCATION_GRID,
+    _relocations,
 )
 
 __all__ = [
@@ -126,11 +128,6 @@ GLOBAL_MAX = 1.0 - MOVE_GAIN
 #: Pattern-search sweeps, at most (a sweep visits the active sensors).
 MAX_SWEEPS = 200
 
-#: Points per side of the relocation grid of the global moves.
-RELOCATION_GRID = 25
-
-#: A relocation or swap is taken only if it raises the exact P_S^k by more than this.
-GLOBAL_GAIN = 1e-5
 
 #: Relocations and swaps per refinement, at most.
 MAX_GLOBAL_MOVES = 50
@@ -379,49 +376,6 @@ def _local(
     return x, problem.objective(x), steps, moves, False
 
 
-def _relocations(
-    problem: PlacementProblem, x: np.ndarray, value: float, i: int
-) -> list[tuple[float, np.ndarray, float, str]]:
-    """Sensor ``i``'s best relocation to a grid point and onto another sensor:
-    ``(gain as scored, placement, exact value, what)`` each, the exact value
-    computed only if the move could gain more than :data:`GLOBAL_GAIN`
-    (else NaN).  Independent of the other sensors' moves, so the sensors can
-    be scored in any order and compared in the serial one."""
-    tol = FEASIBILITY_TOL * problem.side
-    radii = np.asarray(problem.radii)
-    cover = problem.coverage_problem
-    grid = _relocation_grid(problem)
-    n = problem.n_sensors
-    out: list[tuple[float, np.ndarray, float, str]] = []
-    others = np.delete(np.arange(n), i)
-    base = (
-        track_coverage(x[others], radii[others], problem.side, problem.k, coverage=problem.coverage)
-        if n > 1
-        else 0.0
-    )
-    if grid.ok:
-        gains = grid.gains(x[others], radii[others], problem.k, float(radii[i])) + base
-    else:  # too many intercepts for the tables: the chunked coverage_gain
-        gains = value + cover.gain(x, i, grid.candidates)
-    ok = move_violation(problem, x, i, grid.candidates) <= tol
-    gains[~ok] = -np.inf
-    j = int(np.argmax(gains))
-    y = x.copy()
-    y[i] = grid.candidates[j]
-    v = problem.objective(y) if gains[j] > value + GLOBAL_GAIN else math.nan  # exact
-    out.append((float(gains[j]), y, v, f"sensor {i + 1} to a grid point"))
-    # onto another sensor: the stacked optima of eq. (3.2) without a separation
-    onto = x[others][move_violation(problem, x, i, x[others]) <= tol]
-    if len(onto):
-        stack = value + cover.gain(x, i, onto)
-        j = int(np.argmax(stack))
-        y = x.copy()
-        y[i] = onto[j]
-        v = problem.objective(y) if stack[j] > value + GLOBAL_GAIN else math.nan
-        out.append((float(stack[j]), y, v, f"sensor {i + 1} onto another sensor"))
-    return out
-
-
 def _global_move(
     problem: PlacementProblem, x: np.ndarray, value: float
 ) -> tuple[np.ndarray, float, str] | None:
@@ -459,13 +413,6 @@ def _global_move(
             if v > best_value:
                 best, best_value = (y, float(v), what), float(v)
     return best
-
-
-@functools.lru_cache(maxsize=2)
-def _relocation_grid(problem: PlacementProblem) -> CandidateGains:
-    """The relocation candidates and their cone tables, kept for the last
-    problems (the tables are built once per radius)."""
-    return CandidateGains(problem, free_grid(problem, RELOCATION_GRID))
 
 
 def refine_exact(
@@ -579,9 +526,20 @@ def _deep_swap(
     # then certify only the best one, if it could win (measured: the
     # certifying sweeps were half the time of this search, and change a
     # screened value by < 1e-4)
+    # (with the solve's helper process and no limit, the second screen runs
+    # there: the screens are independent, their order and count the serial ones)
     best, steps, moves = None, 0, 0
-    for v, y in swaps[:DEEP_SWAPS]:
-        y, v, n, m, _ = _local(problem, y, v, budget, certify=False)
+    todo = swaps[:DEEP_SWAPS]
+    unlimited = budget.limit == math.inf and budget.deadline == math.inf
+    helper = current(problem) if unlimited and len(todo) > 1 else None
+    if helper is not None:
+        helper.submit("screen", todo[1][1], todo[1][0])
+    for k, (v, y) in enumerate(todo):
+        if helper is not None and k == 1:
+            y, v, n, m, used = helper.result("screen", y, v)
+            budget.spend(used)
+        else:
+            y, v, n, m, _ = _local(problem, y, v, budget, certify=False)
         steps, moves = steps + n, moves + m
         if best is None or v > best[1]:
             best = (y, v)
@@ -592,3 +550,14 @@ def _deep_swap(
     if ok and v > value + GLOBAL_GAIN:
         return y, v, steps, moves
     return None
+
+
+def _screen(
+    problem: PlacementProblem, y: np.ndarray, value: float
+) -> tuple[np.ndarray, float, int, int, int]:
+    """A swap's coarse local search (no certifying sweep) without limits, as
+    :func:`_deep_swap` runs it: ``(placement, value, gradient steps, pattern
+    moves, evaluations)`` (a task of the solve's helper process)."""
+    budget = _Budget(math.inf, math.inf)
+    y, value, n, m, _ = _local(problem, y, value, budget, certify=False)
+    return y, value, n, m, budget.used
