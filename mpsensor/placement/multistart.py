@@ -61,14 +61,8 @@ from mpsensor.placement.baselines import BASELINES, free_grid
 from mpsensor.placement.nlp import _NLP, NLPSettings, _get_nlp, _Stage
 from mpsensor.placement.parallel import current, helping
 from mpsensor.placement.problem import PlacementProblem, PlacementResult, Progress, feasibility
-from mpsensor.placement.refine import (
-    GLOBAL_MAX,
-    Refinement,
-    _relocation_grid,
-    _relocations,
-    _screen,
-    refine_exact,
-)
+from mpsensor.placement.refine import GLOBAL_MAX, Refinement, _screen, refine_exact
+from mpsensor.placement.relocate import _relocation_grid, _relocations
 from mpsensor.scenario import PlacementMethod
 from mpsensor.status import SolverStats, Status
 
