@@ -39,6 +39,13 @@ Global moves (variable-neighbourhood search)
     :class:`mpsensor.placement.baselines.CandidateGains`), and the local
     search runs again, until no such move gains.
 
+Inside :func:`~mpsensor.placement.solve_placement` with a helper process
+(:mod:`mpsensor.placement.parallel`), the next sensor's compass gains, every
+second sensor's relocations and half of each batch of exact values are
+computed there, on the same placement, and used in the serial order (a
+speculative gain is dropped when the sensor before it moved): the same
+moves as the serial refinement.
+
 A refinement whose last sweep moved no sensor is *certified*: no move of
 one sensor in any of the 8 directions by any of the steps raises the exact
 :math:`P_S^k` by more than :data:`MOVE_GAIN` (``1e-7``).
@@ -46,7 +53,6 @@ one sensor in any of the 8 directions by any of the steps raises the exact
 
 from __future__ import annotations
 
-import functools
 import math
 import time
 from collections.abc import Callable
@@ -63,14 +69,18 @@ from mpsensor._validation import (
     fail,
     is_number,
 )
-from mpsensor.coverage import track_coverage
-from mpsensor.placement.baselines import CandidateGains, free_grid
+from mpsensor.placement.parallel import current
 from mpsensor.placement.problem import (
     FEASIBILITY_TOL,
     PlacementProblem,
     move_violation,
     sensor_violations,
     sensor_violations_many,
+)
+from mpsensor.placement.relocate import (
+    GLOBAL_GAIN,
+    RELOCATION_GRID,
+    _relocations,
 )
 
 __all__ = [
@@ -120,11 +130,6 @@ GLOBAL_MAX = 1.0 - MOVE_GAIN
 #: Pattern-search sweeps, at most (a sweep visits the active sensors).
 MAX_SWEEPS = 200
 
-#: Points per side of the relocation grid of the global moves.
-RELOCATION_GRID = 25
-
-#: A relocation or swap is taken only if it raises the exact P_S^k by more than this.
-GLOBAL_GAIN = 1e-5
 
 #: Relocations and swaps per refinement, at most.
 MAX_GLOBAL_MOVES = 50
@@ -247,7 +252,7 @@ def _gradient_phase(
                 ys = ys[ok]
         if not len(ys):
             break
-        values = problem.objectives(ys)  # one batch for the whole ray
+        values = _objectives(problem, ys)  # one batch for the whole ray
         j = int(np.argmax(values))  # the first of the best, as a scan with ">" keeps
         if not values[j] > value + 1e-12:
             break
@@ -262,26 +267,72 @@ def _offsets(side: float, steps: tuple[float, ...]) -> np.ndarray:
     return (lengths[:, None, None] * DIRECTIONS[None]).reshape(-1, 2)
 
 
+def _objectives(problem: PlacementProblem, ys: np.ndarray) -> np.ndarray:
+    """``problem.objectives(ys)`` (S,), the second half in the solve's helper
+    process if there is one (each value is computed alone: bit-identical)."""
+    helper = current(problem) if len(ys) > 1 else None
+    if helper is None:
+        return problem.objectives(ys)
+    h = len(ys) // 2
+    helper.submit("objectives", ys[h:])
+    first = problem.objectives(ys[:h])
+    return np.concatenate([first, helper.result("objectives", ys[h:])])
+
+
 def _sweep(
     problem: PlacementProblem, x: np.ndarray, offsets: np.ndarray, sensors, budget: _Budget
 ) -> tuple[np.ndarray, list[int]]:
     """One compass sweep over ``sensors``: each takes its best feasible move if
     it gains more than :data:`MOVE_GAIN`.  Returns the placement and the
-    sensors that moved."""
+    sensors that moved.
+
+    With the solve's helper process, the next sensor's gains (on the same
+    placement) are computed there while this one's are computed here, and
+    used only if this sensor does not move (else dropped): the serial sweep."""
     tol = FEASIBILITY_TOL * problem.side
+    cover = problem.coverage_problem
+    helper = current(problem)
+    seq = list(sensors)
     moved = []
-    budget.spend(len(sensors))
-    for i in sensors:
+    budget.spend(len(seq))
+
+    def candidates(i: int) -> np.ndarray:
         cand = x[i] + offsets
-        cand = cand[move_violation(problem, x, i, cand) <= tol]
+        return cand[move_violation(problem, x, i, cand) <= tol]
+
+    p = 0
+    while p < len(seq):
+        i, cand = seq[p], candidates(seq[p])
         if not len(cand):
+            p += 1
             continue
-        gain = problem.coverage_problem.gain(x, i, cand)
+        q, c2 = p + 1, None
+        while helper is not None and q < len(seq):  # the next sensor with candidates
+            c2 = candidates(seq[q])
+            if len(c2):
+                helper.submit("gain", x, seq[q], c2)
+                break
+            q += 1
+        gain = cover.gain(x, i, cand)
         j = int(np.argmax(gain))
         if gain[j] > MOVE_GAIN:
             x = x.copy()
             x[i] = cand[j]
             moved.append(i)
+            if q < len(seq) and c2 is not None and len(c2):
+                helper.abandon()  # computed on the placement before this move
+            p += 1
+            continue
+        if q >= len(seq) or c2 is None or not len(c2):
+            p = q if helper is not None else p + 1
+            continue
+        gain = helper.result("gain", x, seq[q], c2)
+        j = int(np.argmax(gain))
+        if gain[j] > MOVE_GAIN:
+            x = x.copy()
+            x[seq[q]] = c2[j]
+            moved.append(seq[q])
+        p = q + 1
     return x, moved
 
 
@@ -333,51 +384,26 @@ def _local(
 
 
 def _global_move(
-    problem: PlacementProblem, x: np.ndarray, value: float, grid: CandidateGains
+    problem: PlacementProblem, x: np.ndarray, value: float
 ) -> tuple[np.ndarray, float, str] | None:
     """The best relocation of one sensor to a grid point, or swap of two
     sensors of different radii, if it raises the exact objective by more
-    than :data:`GLOBAL_GAIN`: ``(placement, value, what)``; else ``None``."""
-    tol = FEASIBILITY_TOL * problem.side
+    than :data:`GLOBAL_GAIN`: ``(placement, value, what)``; else ``None``.
+    Every second sensor is scored in the solve's helper process, if any
+    (:func:`_relocations`: the same decisions)."""
     radii = np.asarray(problem.radii)
-    cover = problem.coverage_problem
     best: tuple[np.ndarray, float, str] | None = None
     best_value = value + GLOBAL_GAIN
     n = problem.n_sensors
-    for i in range(n):
-        others = np.delete(np.arange(n), i)
-        base = (
-            track_coverage(
-                x[others], radii[others], problem.side, problem.k, coverage=problem.coverage
-            )
-            if n > 1
-            else 0.0
-        )
-        if grid.ok:
-            gains = grid.gains(x[others], radii[others], problem.k, float(radii[i])) + base
-        else:  # too many intercepts for the tables: the chunked coverage_gain
-            cand = grid.candidates
-            gains = value + cover.gain(x, i, cand)
-        ok = move_violation(problem, x, i, grid.candidates) <= tol
-        gains[~ok] = -np.inf
-        j = int(np.argmax(gains))
-        if gains[j] > best_value:
-            y = x.copy()
-            y[i] = grid.candidates[j]
-            v = problem.objective(y)  # exact (the gains are exact to rounding)
-            if v > best_value:
-                best, best_value = (y, v, f"sensor {i + 1} to a grid point"), v
-        # onto another sensor: the stacked optima of eq. (3.2) without a separation
-        onto = x[others][move_violation(problem, x, i, x[others]) <= tol]
-        if len(onto):
-            stack = value + cover.gain(x, i, onto)
-            j = int(np.argmax(stack))
-            if stack[j] > best_value:
-                y = x.copy()
-                y[i] = onto[j]
-                v = problem.objective(y)
-                if v > best_value:
-                    best, best_value = (y, v, f"sensor {i + 1} onto another sensor"), v
+    helper = current(problem) if n > 1 else None
+    items = [(x, value, i) for i in range(n)]
+    scored = (
+        helper.map("relocations", items) if helper else [_relocations(problem, *a) for a in items]
+    )
+    for moves in scored:  # compared in the order of the serial scan
+        for gain, y, v, what in moves:
+            if gain > best_value and v > best_value:
+                best, best_value = (y, v, what), v
     swaps, labels = [], []
     for i in range(n):
         for j in range(i + 1, n):
@@ -390,17 +416,10 @@ def _global_move(
             swaps.append(y)
             labels.append(f"sensors {i + 1} and {j + 1} swapped")
     if swaps:  # one batch for every swap, compared in the order of the scan
-        for y, v, what in zip(swaps, problem.objectives(np.stack(swaps)), labels, strict=True):
+        for y, v, what in zip(swaps, _objectives(problem, np.stack(swaps)), labels, strict=True):
             if v > best_value:
                 best, best_value = (y, float(v), what), float(v)
     return best
-
-
-@functools.lru_cache(maxsize=2)
-def _relocation_grid(problem: PlacementProblem) -> CandidateGains:
-    """The relocation candidates and their cone tables, kept for the last
-    problems (the tables are built once per radius)."""
-    return CandidateGains(problem, free_grid(problem, RELOCATION_GRID))
 
 
 def refine_exact(
@@ -470,13 +489,12 @@ def refine_exact(
     x, value, steps, moves, certified = _local(problem, x, value, budget)
     jumps = deep = 0
     if global_moves and certified and value < GLOBAL_MAX:  # (else the global maximum)
-        grid = _relocation_grid(problem)
         for _ in range(MAX_GLOBAL_MOVES):
             if budget.exhausted():
                 break
             if progress is not None:  # a relocation scan evaluates no budget
                 progress(budget.used)
-            move = _global_move(problem, x, value, grid)
+            move = _global_move(problem, x, value)
             if move is None and deep < MAX_DEEP_ROUNDS:
                 deep += 1
                 move = _deep_swap(problem, x, value, budget)
@@ -518,16 +536,27 @@ def _deep_swap(
                 y[[i, j]] = x[[j, i]]
                 if not np.any(_violation(problem, y) > 0):
                     ys.append(y)
-    values = problem.objectives(np.stack(ys)) if ys else []  # one batch for every swap
+    values = _objectives(problem, np.stack(ys)) if ys else []  # one batch for every swap
     swaps = [(float(v), y) for v, y in zip(values, ys, strict=True)]
     swaps.sort(key=lambda t: -t[0])
     # screen each swap with the coarse local search (no certifying sweep),
     # then certify only the best one, if it could win (measured: the
     # certifying sweeps were half the time of this search, and change a
     # screened value by < 1e-4)
+    # (with the solve's helper process and no limit, the second screen runs
+    # there: the screens are independent, their order and count the serial ones)
     best, steps, moves = None, 0, 0
-    for v, y in swaps[:DEEP_SWAPS]:
-        y, v, n, m, _ = _local(problem, y, v, budget, certify=False)
+    todo = swaps[:DEEP_SWAPS]
+    unlimited = budget.limit == math.inf and budget.deadline == math.inf
+    helper = current(problem) if unlimited and len(todo) > 1 else None
+    if helper is not None:
+        helper.submit("screen", todo[1][1], todo[1][0])
+    for k, (v, y) in enumerate(todo):
+        if helper is not None and k == 1:
+            y, v, n, m, used = helper.result("screen", y, v)
+            budget.spend(used)
+        else:
+            y, v, n, m, _ = _local(problem, y, v, budget, certify=False)
         steps, moves = steps + n, moves + m
         if best is None or v > best[1]:
             best = (y, v)
@@ -538,3 +567,14 @@ def _deep_swap(
     if ok and v > value + GLOBAL_GAIN:
         return y, v, steps, moves
     return None
+
+
+def _screen(
+    problem: PlacementProblem, y: np.ndarray, value: float
+) -> tuple[np.ndarray, float, int, int, int]:
+    """A swap's coarse local search (no certifying sweep) without limits, as
+    :func:`_deep_swap` runs it: ``(placement, value, gradient steps, pattern
+    moves, evaluations)`` (a task of the solve's helper process)."""
+    budget = _Budget(math.inf, math.inf)
+    y, value, n, m, _ = _local(problem, y, value, budget, certify=False)
+    return y, value, n, m, budget.used
