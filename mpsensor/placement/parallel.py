@@ -29,6 +29,7 @@ import os
 import signal
 import sys
 import threading
+import warnings
 from collections.abc import Callable, Iterator
 from typing import Any
 
@@ -91,7 +92,19 @@ class Helper:
         ctx = multiprocessing.get_context("fork")
         self._conn, child = ctx.Pipe()
         self._proc = ctx.Process(target=_serve, args=(child, tasks), daemon=True)
-        self._proc.start()
+        with warnings.catch_warnings():
+            # Python >= 3.12 warns on fork() beside native threads; the only ones
+            # here are OpenBLAS's pool, which re-creates itself after a fork
+            # (pthread_atfork); Python threads rule the helper out (_can_fork).
+            warnings.filterwarnings(
+                "ignore", message=r"This process .* is multi-threaded", category=DeprecationWarning
+            )
+            try:
+                self._proc.start()
+            except BaseException:
+                self._conn.close()
+                child.close()
+                raise
         child.close()
         self._busy = self._stale = False
         self.alive = True
@@ -181,7 +194,10 @@ class Session:
         if not self._tried:
             self._tried = True
             if _can_fork():
-                self.helper = Helper(self._tasks())
+                try:
+                    self.helper = Helper(self._tasks())
+                except OSError:  # no process could be made (EAGAIN, ENOMEM): serial
+                    self.helper = None
         h = self.helper
         return h if h is not None and h.alive and not h._busy else None
 

@@ -4,6 +4,10 @@ placement as the serial solve, no process left behind, failures handled."""
 from __future__ import annotations
 
 import multiprocessing
+import os
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -12,8 +16,27 @@ from mpsensor.placement import NLPSettings, PlacementProblem, parallel, solve_pl
 from mpsensor.scenario import Workspace
 
 needs_fork = pytest.mark.skipif(
-    not parallel._can_fork(), reason="no helper here (not Linux, one core, or other threads)"
+    not sys.platform.startswith("linux") or parallel.available_cores() < 2,
+    reason="no helper on this machine (not Linux, or one core)",
 )
+
+
+def _fresh(check) -> None:
+    """Run ``check`` here if a helper can be forked here, else in a fresh
+    interpreter (a pytest-xdist worker runs threads, which rule the helper
+    out): the parallel path is exercised in the default parallel run too."""
+    if parallel._can_fork():
+        check()
+        return
+    code = (
+        f"import sys; sys.path.insert(0, {str(Path(__file__).parent)!r}); "
+        f"import {Path(__file__).stem} as t; t.{check.__name__}()"
+    )
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).parents[2])}
+    proc = subprocess.run(
+        [sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=600
+    )
+    assert proc.returncode == 0, proc.stderr[-3000:]
 
 
 def _problem() -> PlacementProblem:
@@ -24,8 +47,8 @@ def _solve(problem, seed, on, **kw):
     return solve_placement(problem, rng=seed, nlp=NLPSettings(parallel=on, **kw), n_starts=4)
 
 
-@needs_fork
-def test_parallel_placement_is_the_serial_one():
+def _check_parallel_placement_is_the_serial_one() -> None:
+    assert parallel._can_fork()
     problem = _problem()
     before = set(multiprocessing.active_children())
     for seed in (0, 1):
@@ -38,8 +61,8 @@ def test_parallel_placement_is_the_serial_one():
     assert set(multiprocessing.active_children()) <= before  # stopped and reaped
 
 
-@needs_fork
-def test_rng_given_back_when_a_start_reaches_the_global_maximum():
+def _check_rng_given_back_when_a_start_reaches_the_global_maximum() -> None:
+    assert parallel._can_fork()
     # radii this large cover every track twice: the first random start has P = 1
     problem = PlacementProblem(Workspace(10.0), (9.0, 9.0, 9.0), 2, boundary_step=1.0)
     states = []
@@ -52,8 +75,8 @@ def test_rng_given_back_when_a_start_reaches_the_global_maximum():
     assert states[0] == states[1]
 
 
-@needs_fork
-def test_helper_results_errors_and_death():
+def _check_helper_results_errors_and_death() -> None:
+    assert parallel._can_fork()
     with parallel.helping("owner", lambda: {"twice": lambda v: 2 * v, "bad": lambda: 1 / 0}) as s:
         h = parallel.current("owner")
         assert h is not None and parallel.current("other") is None
@@ -80,3 +103,33 @@ def test_parallel_must_be_a_bool():
 
     with pytest.raises(InvalidArgumentError, match="parallel"):
         NLPSettings(parallel=2)
+
+
+@needs_fork
+def test_parallel_placement_is_the_serial_one():
+    _fresh(_check_parallel_placement_is_the_serial_one)
+
+
+@needs_fork
+def test_rng_given_back_when_a_start_reaches_the_global_maximum():
+    _fresh(_check_rng_given_back_when_a_start_reaches_the_global_maximum)
+
+
+@needs_fork
+def test_helper_results_errors_and_death():
+    _fresh(_check_helper_results_errors_and_death)
+
+
+def test_serial_when_no_process_can_be_made(monkeypatch):
+    """A fork that fails (EAGAIN, ENOMEM) leaves a serial solve with the same placement."""
+    problem = _problem()
+    serial = _solve(problem, 0, False)
+
+    def refuse(self):
+        raise OSError(11, "Resource temporarily unavailable")
+
+    monkeypatch.setattr(parallel, "_can_fork", lambda: True)
+    monkeypatch.setattr(multiprocessing.get_context("fork").Process, "start", refuse)
+    res = _solve(problem, 0, True)
+    assert res.positions.tobytes() == serial.positions.tobytes()
+    assert res.stats.extra["helper_tasks"] == 0
