@@ -9,6 +9,7 @@ by ipopt"; during ``mpsensor run`` it ended in a traceback.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import subprocess
@@ -16,6 +17,7 @@ import sys
 import threading
 import time
 
+import psutil
 import pytest
 from conftest import ROOT
 
@@ -88,7 +90,19 @@ def test_a_failed_jit_compile_falls_back_to_the_vm_with_a_warning():
     assert [round(v, 6) for v in solver(x0=[0, 0])["x"].nonzeros()] == [1.0, 1.0]
 
 
-def _interrupted(args, delay, tmp_path):
+def _cpu_seconds(proc: psutil.Process) -> float:
+    times = proc.cpu_times()
+    return times.user + times.system
+
+
+def _interrupted(args, cpu, tmp_path):
+    """Run ``mpsensor *args``; Ctrl-C its process group once it has used ``cpu``
+    seconds of CPU time: (exit status, stderr).
+
+    CPU time, not a wall-clock delay: the command's start-up (imports, ~0.75 s
+    of CPU) took 4 s of wall time at load 9, so a fixed delay meets it in its
+    imports on a slower or busier machine (a traceback, status -2) and after
+    its end on a faster one; the child's CPU time is the same at any load."""
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     proc = subprocess.Popen(
         [sys.executable, "-m", "mpsensor", *args],
@@ -99,26 +113,33 @@ def _interrupted(args, delay, tmp_path):
         text=True,
         start_new_session=True,  # its own process group, as a terminal's Ctrl-C reaches
     )
-    time.sleep(delay)
+    child = psutil.Process(proc.pid)
+    deadline = time.monotonic() + 600  # a backstop only
+    while proc.poll() is None and time.monotonic() < deadline:
+        with contextlib.suppress(psutil.Error):
+            if _cpu_seconds(child) >= cpu:
+                break
+        time.sleep(0.05)
+    assert proc.poll() is None, "the command ended before the Ctrl-C"
     os.killpg(proc.pid, signal.SIGINT)
-    out, err = proc.communicate(timeout=60)
+    out, err = proc.communicate(timeout=600)
     return proc.returncode, err
 
 
 @pytest.mark.parametrize(
-    ("args", "delay"),
+    ("args", "cpu"),
     [
-        (["run", str(ROOT / "problems" / "large.toml"), "--no-figures", "--out", "o"], 8.0),
-        # 60 starts: the default finished inside 8 s on a quiet machine once placement got faster
+        (["run", str(ROOT / "problems" / "large.toml"), "--no-figures", "--out", "o"], 4.0),
+        # 60 starts (37 s quiet): the default placement ended before the Ctrl-C on a quiet machine
         (
             ["place", str(ROOT / "problems" / "large.toml"), "--method", "ipopt", "--starts", "60"],
-            8.0,
+            4.0,
         ),
     ],
     ids=["run", "place"],
 )
-def test_ctrl_c_ends_a_command_with_one_line_and_status_130(args, delay, tmp_path):
-    status, err = _interrupted(args, delay, tmp_path)
+def test_ctrl_c_ends_a_command_with_one_line_and_status_130(args, cpu, tmp_path):
+    status, err = _interrupted(args, cpu, tmp_path)
     assert status == 130, err
     assert err.strip().splitlines()[-1] == f"mpsensor {args[0]}: interrupted (Ctrl-C)"
     assert "Traceback" not in err
