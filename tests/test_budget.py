@@ -33,11 +33,13 @@ def _factor_one(monkeypatch):
 
 
 def _refused(call, name: str, what: str) -> str:
-    """The one-line refusal of ``call``, in < 2 s."""
-    t0 = time.perf_counter()
+    """The one-line refusal of ``call``, in < 2 s of CPU time (this process's:
+    the work refused would take minutes of it; a wall-clock bound failed on a
+    busy machine, where 0.6 s of CPU took 14 s of wall time at load 13)."""
+    t0 = time.process_time()
     with pytest.raises(InvalidArgumentError) as err:
         call()
-    assert time.perf_counter() - t0 < 2.0
+    assert time.process_time() - t0 < 2.0
     text = str(err.value)
     assert "\n" not in text and text.startswith(f"{name}: implies ")
     assert what in text and budget.ENV_VAR in text and "must be <=" in text
@@ -146,10 +148,10 @@ def _placement(n: int, sep: float) -> PlacementProblem:
 
 
 def test_min_separation_1e100_is_infeasible_at_once():
-    t0 = time.perf_counter()
+    t0 = time.process_time()  # CPU time: the same at any load
     with pytest.raises(InvalidArgumentError, match=r"^min_separation: is infeasible"):
         _placement(3, 1e100)
-    assert time.perf_counter() - t0 < 2.0
+    assert time.process_time() - t0 < 2.0
 
 
 def test_min_separation_bounds():
@@ -167,10 +169,10 @@ def test_min_separation_bounds():
 
 def test_game_with_infeasible_separation_is_refused_before_solving():
     sc, cfg = _game(placement="ipopt", placement_min_separation=1e100)
-    t0 = time.perf_counter()
+    t0 = time.process_time()  # CPU time: the same at any load
     with pytest.raises(InvalidArgumentError, match="infeasible"):
         simulate(sc, cfg)
-    assert time.perf_counter() - t0 < 2.0
+    assert time.process_time() - t0 < 2.0
 
 
 def test_the_environment_variable_raises_every_limit(monkeypatch):

@@ -77,7 +77,7 @@ def _circle(n, c=(5.0, 5.0), r=0.5):
 def test_20000_vertex_obstacle_is_rejected_before_allocating(tmp_path):
     text = GOOD.replace(OBSTACLE, f"vertices = [{_circle(20_000)}]")
     tracemalloc.start()
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     try:
         (p,) = _problems(tmp_path, text)
         peak = tracemalloc.get_traced_memory()[1]
@@ -86,9 +86,10 @@ def test_20000_vertex_obstacle_is_rejected_before_allocating(tmp_path):
     assert p.path == "workspace.obstacles[0].vertices"
     assert "at most 1,000 vertices" in p.rule and p.value == 20_000
     # the TOML document itself is ~1 MB; the old O(n^2) check needed ~6 GB.  The
-    # memory bound is the test; the time bound is loose (0.5 s quiet, 9-11 s at
-    # load 12 under tracemalloc, on the code before and after issue 25's campaign)
-    assert peak < 100e6 and time.perf_counter() - t0 < 60.0
+    # memory bound is the test; the time bound is loose (0.5 s quiet, 9-11 s of wall
+    # time at load 12 under tracemalloc, on the code before and after issue 25's
+    # campaign) and in CPU time, which a busy machine does not stretch
+    assert peak < 100e6 and time.process_time() - t0 < 60.0
 
 
 def test_1000_vertex_obstacle_is_accepted(tmp_path):
@@ -155,10 +156,10 @@ def test_file_size_limit(tmp_path):
 
 @pytest.mark.skipif(not Path("/dev/zero").exists(), reason="no /dev/zero on this system")
 def test_endless_file_is_not_read_to_its_end():
-    t0 = time.perf_counter()
+    t0 = time.process_time()  # CPU time, the same at any load (reading to the end never ends)
     with pytest.raises(ScenarioError, match="larger than"):
         load_scenario("/dev/zero")
-    assert time.perf_counter() - t0 < 5.0
+    assert time.process_time() - t0 < 5.0
 
 
 # ---------------------------------------------------------------- the records

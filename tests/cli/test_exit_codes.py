@@ -75,9 +75,9 @@ def test_differential_evolution_above_the_budget_is_refused_before_any_method(me
     60 s in the last campaign (N = 50: 201 x 1,500 members x 400 intercepts)."""
     import time
 
-    t0 = time.perf_counter()
+    t0 = time.process_time()  # CPU time, the same at any load (DE would take minutes of it)
     code = main(["place", str(ROOT / "problems" / "large.toml"), "--method", method, "--quiet"])
-    assert code == EXIT_USAGE and time.perf_counter() - t0 < 5.0
+    assert code == EXIT_USAGE and time.process_time() - t0 < 5.0
     captured = capsys.readouterr()
     err = captured.err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("mpsensor place: error: maxiter: implies 8.53e+08")

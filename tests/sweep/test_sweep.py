@@ -561,11 +561,15 @@ def test_local_pool_and_dask_match_serial(smoke, serial_records, tmp_path):
 
 
 def test_wrong_scheduler_is_one_line_exit_2_within_seconds(tmp_path, capsys):
+    argv = ["sweep", str(SMOKE), "--out", str(tmp_path / "x.jsonl"), "--quiet"]
+    argv += ["--scheduler", "tcp://127.0.0.1:9", "--connect-timeout", "1"]
+    # the first call imports distributed and the sweep's modules: 0.6 s of CPU,
+    # 14 s of wall time at load 13; the second times the connection alone (1 s
+    # allowed; distributed's own default is 30 s)
+    assert main(argv) == 2
+    assert capsys.readouterr().err.count("\n") == 1
     t0 = time.perf_counter()
-    code = main(
-        ["sweep", str(SMOKE), "--out", str(tmp_path / "x.jsonl"), "--quiet"]
-        + ["--scheduler", "tcp://127.0.0.1:9", "--connect-timeout", "1"]
-    )
+    code = main(argv)
     assert code == 2 and time.perf_counter() - t0 < 10
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "--scheduler" in err and "Traceback" not in err
