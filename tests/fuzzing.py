@@ -213,26 +213,37 @@ class Hang(Exception):
 
 #: The wall-clock backstop of :func:`time_bound`, in multiples of its CPU bound.
 WALL_FACTOR = 10.0
+#: The share of a core below which a call counts as blocked at the backstop.
+BLOCKED_SHARE = 0.01
 
 
 @contextlib.contextmanager
 def time_bound(seconds: float):
     """Raise :class:`Hang` in the main thread after ``seconds`` of this
-    process's CPU time (SIGPROF), or ``WALL_FACTOR * seconds`` of wall time
-    (SIGALRM: a call that blocks).
+    process's CPU time (SIGPROF), or when a period of ``WALL_FACTOR * seconds``
+    of wall time gave it less than ``BLOCKED_SHARE`` of a core (SIGALRM, every
+    period: a call that blocks).
 
     CPU time, not wall time: a runaway loop is caught the same at any load,
     while on a shared machine (2 cores, load 13-20) inputs that take 1.0 s of
-    CPU took 3-6 s of wall time and failed a 5 s wall bound."""
+    CPU took 3-6 s of wall time and failed a 5 s wall bound.  The backstop
+    passes a call that computes, however slowly: at load 19 a test's process
+    got 2.6 % of a core, and a plain 10x wall bound stopped a busy loop before
+    its CPU bound (test_time_bound_interrupts_a_hang, 1 of 10 stressed runs)."""
+    period = WALL_FACTOR * seconds
+    last = [time.process_time()]
 
     def handler(signum, frame):
         if signum == signal.SIGPROF:
             raise Hang(f"still running after {seconds:g} s of CPU time")
-        raise Hang(f"still running after {WALL_FACTOR * seconds:g} s of wall time")
+        now = time.process_time()
+        used, last[0] = now - last[0], now
+        if used < BLOCKED_SHARE * period:
+            raise Hang(f"blocked: {period:g} s of wall time with {used:.2g} s of CPU")
 
     old = {sig: signal.signal(sig, handler) for sig in (signal.SIGPROF, signal.SIGALRM)}
     signal.setitimer(signal.ITIMER_PROF, seconds)
-    signal.setitimer(signal.ITIMER_REAL, WALL_FACTOR * seconds)
+    signal.setitimer(signal.ITIMER_REAL, period, period)
     try:
         yield
     finally:

@@ -19,11 +19,11 @@ import importlib
 import pkgutil
 import re
 import shutil
-import subprocess
 import sys
 from html import unescape
 from pathlib import Path
 
+import bounded  # CPU-time bounds, not wall-clock ones
 import pytest
 from conftest import ROOT
 from sphinx.util.inventory import InventoryFile
@@ -75,11 +75,11 @@ def _build(tmp: Path, *, gallery: bool) -> Path:
     out = tmp / "html"
     cmd = [sys.executable, "-m", "sphinx", "-W", "--keep-going", "-q", "-b", "html"]
     cmd += [] if gallery else ["-D", "plot_gallery=0"]
-    proc = subprocess.run(
+    proc = bounded.run(
         [*cmd, str(tmp / "docs"), str(out)],
         capture_output=True,
         text=True,
-        timeout=1500,
+        cpu=1500,
         check=False,
         cwd=tmp,
     )

@@ -11,9 +11,9 @@ from __future__ import annotations
 import ast
 import os
 import re
-import subprocess
 import sys
 
+import bounded  # CPU-time bounds, not wall-clock ones
 import pytest
 from conftest import EXAMPLES as EXAMPLES_DIR  # noqa: E402
 
@@ -39,12 +39,12 @@ print("FIGURES", sum(1 for f in made if f.axes))
 @pytest.mark.parametrize("script", EXAMPLES, ids=lambda p: p.name)
 def test_example_runs_and_makes_a_figure(script, tmp_path):
     env = {**os.environ, "MPLBACKEND": "Agg"}
-    proc = subprocess.run(
+    proc = bounded.run(
         [sys.executable, "-c", RUNNER, str(script)],
         cwd=tmp_path,
         capture_output=True,
         text=True,
-        timeout=300,
+        cpu=300,
         check=False,
         env=env,
     )

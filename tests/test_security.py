@@ -6,10 +6,10 @@ from __future__ import annotations
 
 import json
 import os
-import subprocess
 import sys
 from pathlib import Path
 
+import bounded  # CPU-time bounds, not wall-clock ones
 import numpy as np
 import pytest
 
@@ -148,13 +148,13 @@ def test_a_hostile_tmpdir_runs_nothing(tmp_path):
     hostile.mkdir()
     env = dict(os.environ, TMPDIR=str(hostile), PYTHONPATH=str(ROOT))
     env.pop(TRUSTED_ENV, None)
-    run = subprocess.run(
+    run = bounded.run(
         [sys.executable, "-c", _JIT_SCRIPT],
         cwd=tmp_path,
         env=env,
         capture_output=True,
         text=True,
-        timeout=120,
+        cpu=120,
     )
     assert run.returncode == 0, run.stderr
     jit, value, folder = run.stdout.split()

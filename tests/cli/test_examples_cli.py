@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-import subprocess
 import sys
 
+import bounded  # CPU-time bounds, not wall-clock ones
 import pytest
 from conftest import PROBLEMS, ROOT
 
@@ -14,18 +14,18 @@ from mpsensor.errors import InvalidArgumentError
 
 
 def test_python_dash_m_mpsensor_is_the_command():
-    proc = subprocess.run(
+    proc = bounded.run(
         [sys.executable, "-m", "mpsensor", "coverage", "--example", "scenario2", "--k", "2"],
         capture_output=True,
         text=True,
         cwd=ROOT,
-        timeout=120,
+        cpu=120,
         check=False,
     )
     assert proc.returncode == 0, proc.stderr
     assert "P_S^2     0.2010" in proc.stdout
-    bad = subprocess.run(
-        [sys.executable, "-m", "mpsensor", "rn"], capture_output=True, text=True, timeout=120
+    bad = bounded.run(
+        [sys.executable, "-m", "mpsensor", "rn"], capture_output=True, text=True, cpu=120
     )
     assert bad.returncode == 2 and "(did you mean 'run'?)" in bad.stderr
 

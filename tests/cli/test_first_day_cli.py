@@ -5,9 +5,9 @@ the ``--example`` hint, and outputs that are not regular files refused up front.
 from __future__ import annotations
 
 import os
-import subprocess
 import sys
 
+import bounded  # CPU-time bounds, not wall-clock ones
 import pytest
 from conftest import ROOT
 
@@ -113,13 +113,13 @@ def test_dash_and_special_files_are_refused_before_any_work(tmp_path, capsys, mo
 
 
 def test_json_to_dev_stdout_through_a_pipe_is_refused_up_front(tmp_path):
-    proc = subprocess.run(
+    proc = bounded.run(
         [sys.executable, "-m", "mpsensor", "decompose", "--example", "scenario2"]
         + ["--json", "/dev/stdout"],
         capture_output=True,
         text=True,
         cwd=tmp_path,
-        timeout=120,
+        cpu=120,
         check=False,
     )
     assert proc.returncode == 2 and not proc.stdout

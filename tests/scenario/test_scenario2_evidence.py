@@ -7,9 +7,9 @@ import importlib.util
 import json
 import math
 import os
-import subprocess
 import sys
 
+import bounded  # CPU-time bounds, not wall-clock ones
 import numpy as np
 import pytest
 from conftest import PROBLEMS, ROOT
@@ -36,13 +36,13 @@ def evidence():
 def report(tmp_path_factory):
     out = tmp_path_factory.mktemp("s2") / "evidence.json"
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    proc = subprocess.run(
+    proc = bounded.run(
         [sys.executable, str(PROBLEMS / "scenario2_evidence.py"), "--quick", "--json", str(out)],
         capture_output=True,
         text=True,
         env=env,
         cwd=ROOT,
-        timeout=300,
+        cpu=300,
         check=True,
     )
     assert "1. RANGES" in proc.stdout and "4. SEARCH" in proc.stdout
