@@ -509,7 +509,7 @@ def test_resume_after_a_real_kill_loses_nothing(tmp_path):
     out = tmp_path / "killed.jsonl"
     cmd = [sys.executable, "-m", "mpsensor.cli", "sweep", str(spec_path), "--out", str(out)]
     proc = subprocess.Popen([*cmd, "--workers", "1", "--quiet"], cwd=ROOT, start_new_session=True)
-    deadline = time.monotonic() + 120
+    deadline = time.monotonic() + 900  # a backstop only: the loop ends at the 2nd record
     while time.monotonic() < deadline:
         if out.exists() and len(out.read_text().splitlines()) >= 2:
             break

@@ -145,7 +145,9 @@ def _start_sweep(tmp_path, n: int):
         stderr=subprocess.PIPE,
         text=True,
     )
-    deadline = time.monotonic() + 120
+    # a backstop only (the loop ends at the first record): at load 19 a process of
+    # the suite got 2.6 % of a core, and the start-up's few CPU seconds took minutes
+    deadline = time.monotonic() + 900
     while time.monotonic() < deadline:  # the pool is up: a record was written
         if out.exists() and out.read_text().count("\n") >= 1:
             break
@@ -192,7 +194,7 @@ def test_ten_killed_sweeps_leave_no_process(tmp_path):
 def test_ctrl_c_is_one_line_exit_130_and_resumes(tmp_path):
     proc, out = _start_sweep(tmp_path, 20)
     os.killpg(proc.pid, signal.SIGINT)  # the terminal sends it to the whole group
-    _, err = proc.communicate(timeout=60)
+    _, err = proc.communicate(timeout=600)  # a backstop: it ends in seconds
     assert proc.returncode == 130
     assert err.strip().count("\n") == 0 and "interrupted" in err and "Traceback" not in err, err
     assert _left_after(proc.pid) == []
