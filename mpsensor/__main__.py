@@ -2,7 +2,7 @@
 
 import sys
 
-from mpsensor.cli.parser import main
+from mpsensor._console import main
 
 if __name__ == "__main__":  # pragma: no cover
     sys.exit(main())

@@ -31,7 +31,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("decomposition", "placement", "control"),
     ("channel",),
     ("sim",),
-    ("plotting", "sweep", "envs", "cli", "__main__"),
+    ("plotting", "sweep", "envs", "cli", "_console", "__main__"),
 )
 ORDER = [name for layer in LAYERS for name in layer]
 
