@@ -15,7 +15,7 @@ The helper lives for one :func:`~mpsensor.placement.solve_placement` call
 raises, it asks the kernel to kill it if its parent dies
 (``PR_SET_PDEATHSIG``) and it ignores ``SIGINT`` (a Ctrl-C reaches the
 parent, which stops it).  No helper is started in a process that is itself
-a child of :mod:`multiprocessing` (a sweep's worker: its cores are taken),
+a child of ``multiprocessing`` (a sweep's worker: its cores are taken),
 when other threads run (a fork copies their locks), without ``fork``, or
 on one core; then everything runs serially, with the same results.
 """
@@ -181,7 +181,7 @@ class Helper:
 
 
 class Session:
-    """The helper of one solve, forked on first use (:meth:`get`) and stopped by :func:`helping`."""
+    """The helper of one solve, forked on first use (``get()``) and stopped by :func:`helping`."""
 
     def __init__(self, owner: Any, tasks: Callable[[], dict[str, Callable[..., Any]]]):
         self.owner = owner
