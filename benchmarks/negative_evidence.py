@@ -23,7 +23,10 @@ trail reporting no silent entry (the tests' switch; ``--out`` elsewhere).
 no deployment on a two-time track whose newest detection another one-time
 track could have taken), with each game's end times; writes
 ``results/negative_evidence_s31_wait.json`` unless ``--out``.  ``--first S``:
-the games ``S .. S + n_seeds - 1`` (a hold-out).
+the games ``S .. S + n_seeds - 1`` (a hold-out).  ``--ties older|newer``:
+the grouping alone, with each game's end times, under the tie rule
+``AssociationSettings.newer_wins_ties`` (False / True; the one change);
+writes ``results/negative_evidence_s32_<first>_<rule>.json`` unless ``--out``.
 """
 
 from __future__ import annotations
@@ -291,6 +294,19 @@ def main(n: int = 100, *, ends_too: bool = False, first: int = 0) -> dict:
     return out
 
 
+def tie_rule(newer: bool) -> None:
+    """The games' association settings with ``newer_wins_ties = newer`` (patches
+    :func:`mpsensor.sim.network.association_settings`, a benchmark switch)."""
+    import mpsensor.sim.network as network
+
+    orig = network.association_settings
+
+    def settings(scenario, config, _orig=orig):
+        return dataclasses.replace(_orig(scenario, config), newer_wins_ties=newer)
+
+    network.association_settings = settings
+
+
 def _times(track) -> list[float]:
     """A track's distinct detection times, s (within 1e-9)."""
     out: list[float] = []
@@ -377,8 +393,25 @@ def cli(argv: list[str] | None = None) -> dict:
         action="store_true",
         help="the policy defers deploying on an ambiguous two-time track (no cost part)",
     )
+    ap.add_argument(
+        "--ties",
+        choices=("older", "newer"),
+        default=None,
+        help="the grouping under this tie rule (newer_wins_ties False / True; no cost part)",
+    )
     a = ap.parse_args(sys.argv[1:] if argv is None else argv)
     prov = provenance(None if argv is None else [__file__, *argv])
+    if a.ties is not None:
+        tie_rule(a.ties == "newer")
+        record = dict(
+            newer_wins_ties=a.ties == "newer",
+            grouping=main(a.n_seeds, ends_too=True, first=a.first),
+        )
+        record = {"provenance": finish(prov), "prior": PRIOR, **record}
+        out = a.out or OUT.with_name(f"negative_evidence_s32_{a.first}_{a.ties}.json")
+        out.write_text(json.dumps(record, indent=1) + "\n")
+        print(f"written {out}")
+        return record
     if a.wait_ambiguous:
         deferred = wait_when_ambiguous()
         record = dict(

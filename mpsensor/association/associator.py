@@ -43,7 +43,7 @@ class _Hyp:
     n_times: int
     line: Line | None  # None with one detection time
     last: float  # latest detection time, s
-    seq: int  # creation order (the older wins ties)
+    seq: int  # creation order (the older wins ties; newer_wins_ties: the newer)
     silent: int = 0  # silent disk entries or scans its line implies (SilenceModel)
     legs: tuple = ()  # closed legs ((dets, start, end), ...): a turning tentative track
     start: float | None = None  # its current leg's start, s (with legs)
@@ -413,12 +413,12 @@ class Associator(TrackerBase, LegSteps, ProvisionalLegs):
     def _score(self, h: _Hyp, reported: set[frozenset[int]], new: set[int]) -> tuple:
         """Larger is better: detection times, detections, fewer silent entries
         or scans, fit (chi^2; 0 without residual freedom), reported already
-        (or extending a reported track with this update's detections), older."""
-        sigma = self.settings.noise  # a 2-point line's ssr is round-off, not a fit:
-        fitted = h.line is not None and h.line.n > 2 and sigma > 0
-        fit = -h.line.ssr / sigma**2 if fitted else 0.0
+        (or extending a reported track by new detections), older (newer_wins_ties: newer)."""
+        s = self.settings  # a 2-point line's ssr is round-off, not a fit:
+        fit = -h.line.ssr / s.noise**2 if h.line is not None and h.line.n > 2 and s.noise else 0.0
         kept = int(h.key in reported or (h.key - new) in reported)
-        return (h.n_times, len(h.dets), -h.silent, fit, kept, -h.seq)
+        age = h.seq if s.newer_wins_ties else -h.seq
+        return (h.n_times, len(h.dets), -h.silent, fit, kept, age)
 
     def _tentative(self) -> list[int]:
         return sorted(tid for tid in self._members if tid not in self._confirmed)

@@ -141,6 +141,12 @@ class AssociationSettings:
         (``benchmarks/tracking.py``, entry model, report seeds 0-199: on, the
         switches per target miss Stone Soup's best in 3 of the 6 manoeuvring
         settings, e.g. 0.093 vs 0.085; off, 0 of 6).
+    newer_wins_ties : bool, optional
+        Between hypotheses equal on every other ranking criterion (detection
+        times, detections, silent entries, fit, reported already), the one
+        created last wins; in practice: a new detection that two one-time
+        tracks could both have made joins the more recent one.  False (the
+        default): the one created first, the older one-time track.
 
     Raises
     ------
@@ -166,6 +172,7 @@ class AssociationSettings:
     manoeuvre_odds: float = 30.0
     bridge_single: bool = False
     provisional_legs: bool = False
+    newer_wins_ties: bool = False
 
     def __post_init__(self) -> None:
         chk = Checker()
@@ -199,7 +206,14 @@ class AssociationSettings:
             values["max_age"] = chk.number("max_age", self.max_age, gt=0)
         if self.robust is not None and not isinstance(self.robust, bool):
             chk.add("robust", self.robust, "must be True, False or None")
-        for name in ("silence_hits", "manoeuvres", "bridge_single", "provisional_legs"):
+        bools = (
+            "silence_hits",
+            "manoeuvres",
+            "bridge_single",
+            "provisional_legs",
+            "newer_wins_ties",
+        )
+        for name in bools:
             if not isinstance(getattr(self, name), bool):
                 chk.add(name, getattr(self, name), "must be True or False")
         chk.raise_if_any(InvalidArgumentError)

@@ -1,0 +1,55 @@
+"""The tie rule between two one-time hypotheses (``AssociationSettings.newer_wins_ties``).
+
+A detection at t = 10 s that the one-time track of t = 0 s and the one-time
+track of t = 2 s could both have made (no noise, speeds 0.4-0.5 m/s): either
+pairing is a two-point line that fits exactly, so every ranking criterion
+before creation order is equal.  The default gives it to the older track,
+``newer_wins_ties`` to the newer one.
+"""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from mpsensor.association import AssociationSettings, Associator
+from mpsensor.errors import InvalidArgumentError
+from mpsensor.tracks import Detection
+
+A = (0.0, (2.0, 5.0))
+B = (2.0, (7.0, 5.0))
+D = (10.0, (5.229, 8.134))
+
+
+def _grouping(**kw) -> dict[int, list[float]]:
+    s = AssociationSettings(k=3, speed_min=0.4, speed_max=0.5, side=10.0, **kw)
+    assoc = Associator(s)
+    for k, (t, p) in enumerate((A, B, D)):
+        assoc.update(Detection(t, p, k))
+    return {tr.id: sorted(d.time for d in tr.detections) for tr in assoc.tracks}
+
+
+def test_the_case_is_a_tie_within_the_speed_limits():
+    # an independent check: both pairings need a speed in [0.4, 0.5] m/s, the
+    # two one-time detections cannot be one target
+    def speed(u, v):
+        return math.dist(u[1], v[1]) / abs(u[0] - v[0])
+
+    assert 0.4 <= speed(A, D) <= 0.5
+    assert 0.4 <= speed(B, D) <= 0.5
+    assert speed(A, B) > 0.5
+
+
+def test_default_gives_the_detection_to_the_older_track():
+    assert _grouping() == {1: [0.0, 10.0], 2: [2.0]}
+    assert _grouping(newer_wins_ties=False) == _grouping()
+
+
+def test_newer_wins_ties_gives_it_to_the_newer_track():
+    assert _grouping(newer_wins_ties=True) == {1: [0.0], 2: [2.0, 10.0]}
+
+
+def test_newer_wins_ties_must_be_a_bool():
+    with pytest.raises(InvalidArgumentError, match="newer_wins_ties: must be True or False"):
+        AssociationSettings(k=3, speed_min=0.4, speed_max=0.5, side=10.0, newer_wins_ties=1)
