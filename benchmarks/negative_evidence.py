@@ -27,6 +27,10 @@ the games ``S .. S + n_seeds - 1`` (a hold-out).  ``--ties older|newer``:
 the grouping alone, with each game's end times, under the tie rule
 ``AssociationSettings.newer_wins_ties`` (False / True; the one change);
 writes ``results/negative_evidence_s32_<first>_<rule>.json`` unless ``--out``.
+``--paired A B [A B ...]``: from saved ``--ties`` records (pairs of the same
+seeds), the identical counts, the seeds gained and lost from A to B and
+McNemar's exact p (:func:`paired`); writes ``results/negative_evidence_s32_paired.json``
+unless ``--out``.
 """
 
 from __future__ import annotations
@@ -307,6 +311,39 @@ def tie_rule(newer: bool) -> None:
     network.association_settings = settings
 
 
+def paired(a: dict, b: dict) -> dict:
+    """Two ``--ties`` records of the same seeds: identical counts, the seeds
+    identical under ``b`` only (gained) and under ``a`` only (lost), McNemar's
+    exact p (:func:`mpsensor.stats.mcnemar_exact`)."""
+    from mpsensor.stats import mcnemar_exact
+
+    ga, gb = a["grouping"], b["grouping"]
+    if ga["seeds"] != gb["seeds"]:
+        raise ValueError(f"seeds: must be the same, got {ga['seeds']} and {gb['seeds']}")
+    seeds = range(ga["seeds"][0], ga["seeds"][1] + 1)
+    same_a = [s not in ga["departures"] for s in seeds]
+    same_b = [s not in gb["departures"] for s in seeds]
+    test = mcnemar_exact(same_a, same_b)
+    return dict(
+        seeds=ga["seeds"],
+        rules=[a.get("newer_wins_ties"), b.get("newer_wins_ties")],
+        identical=[ga["identical"], gb["identical"]],
+        refutable=[ga["refutable"], gb["refutable"]],
+        gained=sorted(set(ga["departures"]) - set(gb["departures"])),
+        lost=sorted(set(gb["departures"]) - set(ga["departures"])),
+        mcnemar_exact_p=round(test.p_value, 4),
+        commits=[a["provenance"].get("commit"), b["provenance"].get("commit")],
+    )
+
+
+def pooled_p(gained: int, lost: int) -> float:
+    """McNemar's exact p of ``gained`` and ``lost`` discordant pairs."""
+    from mpsensor.stats import mcnemar_exact
+
+    a = [True] * lost + [False] * gained
+    return round(mcnemar_exact(a, [not x for x in a]).p_value, 4)
+
+
 def _times(track) -> list[float]:
     """A track's distinct detection times, s (within 1e-9)."""
     out: list[float] = []
@@ -399,8 +436,29 @@ def cli(argv: list[str] | None = None) -> dict:
         default=None,
         help="the grouping under this tie rule (newer_wins_ties False / True; no cost part)",
     )
+    ap.add_argument("--paired", nargs="+", type=Path, default=None, metavar="JSON")
     a = ap.parse_args(sys.argv[1:] if argv is None else argv)
     prov = provenance(None if argv is None else [__file__, *argv])
+    if a.paired is not None:
+        docs = [json.loads(p.read_text()) for p in a.paired]
+        rows = [paired(x, y) for x, y in zip(docs[::2], docs[1::2], strict=True)]
+        if len(rows) > 1:  # all the pairs pooled (disjoint seeds)
+            g, lo = sum(len(r["gained"]) for r in rows), sum(len(r["lost"]) for r in rows)
+            pooled = dict(
+                games=sum(r["seeds"][1] - r["seeds"][0] + 1 for r in rows),
+                identical=[sum(r["identical"][k] for r in rows) for k in (0, 1)],
+                gained=g,
+                lost=lo,
+                mcnemar_exact_p=pooled_p(g, lo),
+            )
+            rows.append({"pooled": pooled})
+        for row in rows:
+            print(row)
+        record = {"provenance": finish(prov), "paired": rows}
+        out = a.out or OUT.with_name("negative_evidence_s32_paired.json")
+        out.write_text(json.dumps(record, indent=1) + "\n")
+        print(f"written {out}")
+        return record
     if a.ties is not None:
         tie_rule(a.ties == "newer")
         record = dict(

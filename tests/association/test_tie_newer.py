@@ -53,3 +53,23 @@ def test_newer_wins_ties_gives_it_to_the_newer_track():
 def test_newer_wins_ties_must_be_a_bool():
     with pytest.raises(InvalidArgumentError, match="newer_wins_ties: must be True or False"):
         AssociationSettings(k=3, speed_min=0.4, speed_max=0.5, side=10.0, newer_wins_ties=1)
+
+
+def test_the_benchmark_pairs_two_tie_rule_records():
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
+    from benchmarks import negative_evidence as ne
+
+    def rec(newer, departures):
+        grouping = dict(seeds=[10, 19], identical=10 - len(departures), departures=departures)
+        return dict(provenance={}, newer_wins_ties=newer, grouping={**grouping, "refutable": []})
+
+    row = ne.paired(rec(False, [11, 12, 13]), rec(True, [13, 15]))
+    assert row["identical"] == [7, 8]
+    assert (row["gained"], row["lost"]) == ([11, 12], [15])
+    assert row["mcnemar_exact_p"] == 1.0  # 2 vs 1 discordant: 2 * P(Bin(3, 1/2) <= 1) = 1
+    assert ne.pooled_p(5, 0) == 0.0625  # 2 * 0.5 ** 5
+    with pytest.raises(ValueError, match="seeds"):
+        ne.paired(rec(False, []), {**rec(True, []), "grouping": {"seeds": [0, 9]}})
