@@ -37,7 +37,8 @@ Tracks
     other hypothesis holding one is dropped).  Among the other hypotheses
     the associator reports a best set of disjoint ones (most detection
     times, then most detections, best fit, the one already reported, the
-    oldest) as the tentative tracks (``SEEN``, ``PARTIALLY_OBSERVED``).
+    oldest, or the newest with ``newer_wins_ties``) as the tentative tracks
+    (``SEEN``, ``PARTIALLY_OBSERVED``).
     Later detections go first to the confirmed tracks: gated on the
     predicted position (Mahalanobis, :math:`\chi^2_2(P)`) and assigned with
     :func:`scipy.optimize.linear_sum_assignment`.  A confirmed track is

@@ -146,7 +146,11 @@ class AssociationSettings:
         times, detections, silent entries, fit, reported already), the one
         created last wins; in practice: a new detection that two one-time
         tracks could both have made joins the more recent one.  False (the
-        default): the one created first, the older one-time track.
+        default): the one created first, the older one-time track.  Off
+        because on fresh seeds it did not help: in the random games of
+        ``benchmarks/negative_evidence.py`` (seeds 2000-2099) 91 of 100 play
+        like ground truth with it, 92 without (4 games gained, 5 lost,
+        McNemar p = 1.0; ``results/negative_evidence_s32_paired.json``).
 
     Raises
     ------
