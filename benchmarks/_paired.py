@@ -7,13 +7,53 @@ identical with it off; ``verify`` such seeds are played both ways to check it.
 
 from __future__ import annotations
 
+import contextlib
 import sys
+import time
 from collections.abc import Callable, Sequence
 
+import redetection_causes as causes
 from redetection import clopper_pearson, mean_ci
 from scipy import stats
 
+from mpsensor import simulate
+from mpsensor.scenario import GameConfig
+
 Game = Callable[[int], tuple[dict, list[str]]]
+
+
+def play_game(sc, seed: int, *, extra=None, context=None, **settings) -> tuple[dict, list[str]]:
+    """One game of scenario ``sc`` at p_detect = 0.7, entry model, ``redetect``
+    and ``search`` (``settings`` override or add game keys): its record (seed,
+    terminated, end time, wall time, ``extra(result, context)``'s fields, the
+    lost targets' classes) and its event log (``repr`` of each event).
+
+    ``context`` (a context manager, entered around the game) patches what the
+    benchmark switches; ``extra`` reads what it recorded."""
+    cfg = GameConfig.from_scenario(
+        sc,
+        **{
+            "p_detect": 0.7,
+            "seed": seed,
+            "detection_model": "entry",
+            "redetect": True,
+            "search": True,
+            **settings,
+        },
+    )
+    with causes.Recorder() as rec, context or contextlib.nullcontext() as ctx:
+        t0 = time.perf_counter()
+        r = simulate(sc, cfg)
+        wall = time.perf_counter() - t0
+    row = {
+        "seed": seed,
+        "terminated": bool(r.terminated),
+        "end_time": float(r.end_time),
+        "wall_s": wall,
+        **(extra(r, ctx) if extra is not None else {}),
+        "lost": causes.classify(r, rec.entries),
+    }
+    return row, [repr(e) for e in r.events] + [repr((r.terminated, r.end_time))]
 
 
 def play_paired(seeds: Sequence[int], verify: int, on: Game, off: Game, acted) -> dict:

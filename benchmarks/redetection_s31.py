@@ -53,48 +53,28 @@ import argparse
 import json
 import math
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
 from _bench import finish, provenance
 
-from mpsensor import simulate
 from mpsensor.io import load_scenario
-from mpsensor.scenario import GameConfig
 
 sys.path.insert(0, str(Path(__file__).parent))
 import redetection_causes as causes  # noqa: E402
-from _paired import paired_summary, play_paired  # noqa: E402
+from _paired import paired_summary, play_game, play_paired  # noqa: E402
 
 SCENARIO = "problems/scenario2.toml"
 
 
 def game(sc, seed: int, on: bool) -> tuple[dict, list[str]]:
-    """One game's record and its event log (``repr`` of each event)."""
-    cfg = GameConfig.from_scenario(
-        sc,
-        p_detect=0.7,
-        seed=seed,
-        detection_model="entry",
-        redetect=True,
-        search=True,
-        late_pursuit=on,
-    )
-    with causes.Recorder() as rec:
-        t0 = time.perf_counter()
-        r = simulate(sc, cfg)
-        wall = time.perf_counter() - t0
-    late = [e for e in r.events if "late pursuit" in e.detail]
-    row = {
-        "seed": seed,
-        "terminated": bool(r.terminated),
-        "end_time": float(r.end_time),
-        "wall_s": wall,
-        "late_pursuits": [[e.time, e.sensor, e.target, e.detail] for e in late],
-        "lost": causes.classify(r, rec.entries),
-    }
-    return row, [repr(e) for e in r.events] + [repr((r.terminated, r.end_time))]
+    """One game's record and its event log, ``late_pursuit`` on or off."""
+
+    def late(r, _):
+        found = [e for e in r.events if "late pursuit" in e.detail]
+        return {"late_pursuits": [[e.time, e.sensor, e.target, e.detail] for e in found]}
+
+    return play_game(sc, seed, extra=late, late_pursuit=on)
 
 
 def _late(row: dict) -> bool:

@@ -49,47 +49,27 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-import time
 from pathlib import Path
 
 from _bench import finish, provenance
 
-from mpsensor import simulate
 from mpsensor.io import load_scenario
-from mpsensor.scenario import GameConfig
 
 sys.path.insert(0, str(Path(__file__).parent))
 import redetection_causes as causes  # noqa: E402
-from _paired import paired_summary  # noqa: E402
+from _paired import paired_summary, play_game  # noqa: E402
 
 SCENARIO = "problems/scenario2.toml"
 SEEN = "re-detection (seen once)"
 
 
 def game(sc, seed: int, sweeps: int) -> tuple[dict, list[str]]:
-    """One game's record and its event log (``repr`` of each event)."""
-    cfg = GameConfig.from_scenario(
-        sc,
-        p_detect=0.7,
-        seed=seed,
-        detection_model="entry",
-        redetect=True,
-        search=True,
-        seen_sweeps=sweeps,
-    )
-    with causes.Recorder() as rec:
-        t0 = time.perf_counter()
-        r = simulate(sc, cfg)
-        wall = time.perf_counter() - t0
-    row = {
-        "seed": seed,
-        "terminated": bool(r.terminated),
-        "end_time": float(r.end_time),
-        "wall_s": wall,
-        "seen_sweeps": sum(e.detail.startswith(SEEN) for e in r.events),
-        "lost": causes.classify(r, rec.entries),
-    }
-    return row, [repr(e) for e in r.events] + [repr((r.terminated, r.end_time))]
+    """One game's record and its event log, ``seen_sweeps = sweeps``."""
+
+    def sweeps_sent(r, _):
+        return {"seen_sweeps": sum(e.detail.startswith(SEEN) for e in r.events)}
+
+    return play_game(sc, seed, extra=sweeps_sent, seen_sweeps=sweeps)
 
 
 def play(seeds: list[int], sweeps: int) -> dict:

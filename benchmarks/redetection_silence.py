@@ -40,21 +40,18 @@ import argparse
 import dataclasses
 import json
 import sys
-import time
 from pathlib import Path
 
 from _bench import finish, provenance
 
-from mpsensor import simulate
 from mpsensor.association import associator as _assoc
 from mpsensor.association.silence import silence_likelihood, silence_tail
 from mpsensor.io import load_scenario
-from mpsensor.scenario import GameConfig
 from mpsensor.sim import network
 
 sys.path.insert(0, str(Path(__file__).parent))
 import redetection_causes as causes  # noqa: E402
-from _paired import paired_summary, play_paired  # noqa: E402
+from _paired import paired_summary, play_game, play_paired  # noqa: E402
 
 SCENARIO = "problems/scenario2.toml"
 
@@ -89,24 +86,12 @@ class Fired:
 
 
 def game(sc, seed: int, off: bool, model: str) -> tuple[dict, list[str]]:
-    """One game's record and its event log (``repr`` of each event)."""
-    cfg = GameConfig.from_scenario(
-        sc, p_detect=0.7, seed=seed, detection_model=model, redetect=True, search=True
-    )
-    with causes.Recorder() as rec, Fired(off) as fired:
-        t0 = time.perf_counter()
-        r = simulate(sc, cfg)
-        wall = time.perf_counter() - t0
-    row = {
-        "seed": seed,
-        "terminated": bool(r.terminated),
-        "end_time": float(r.end_time),
-        "wall_s": wall,
-        "fired": len(fired.times),
-        "fired_n_h": sorted(set(fired.times)),
-        "lost": causes.classify(r, rec.entries),
-    }
-    return row, [repr(e) for e in r.events] + [repr((r.terminated, r.end_time))]
+    """One game's record and its event log, the silence test's new form off or on."""
+
+    def fired(_, ctx):
+        return {"fired": len(ctx.times), "fired_n_h": sorted(set(ctx.times))}
+
+    return play_game(sc, seed, extra=fired, context=Fired(off), detection_model=model)
 
 
 def _fired(row: dict) -> bool:
