@@ -79,6 +79,19 @@ class SSParams:
     r_floor: float = 0.01
 
 
+def record_sensors(trail, fld, turns: list[float], t: float) -> None:
+    """Record every sensor of field ``fld`` in ``trail`` at its turns before
+    ``t`` (popped from ``turns``, ascending) and at ``t``: the positions the
+    game's track book knows by time ``t``."""
+    n_s = len(fld.centres())
+    while turns and turns[0] < t:
+        tau = turns.pop(0)
+        for i in range(n_s):
+            trail.record(i, tau, fld.sensor_position(i, tau))
+    for i in range(n_s):
+        trail.record(i, t, fld.sensor_position(i, t))
+
+
 def _steps(stream) -> list[tuple[float, list[Detection]]]:
     """Batches and empty steps (every ``STEP_DT``) merged in time order (an empty
     step at a batch's time is that batch)."""
@@ -176,17 +189,10 @@ def run_associator(
         book.tracker = Associator(book.settings, silence=book.trail)
     if not silence:
         book.tracker = Associator(book.settings)
-    trail = book.trail
     turns = list(fld.sensor_turns(0.0, fld.t_max + 1.0))
-    n_s = len(fld.centres())
     spent, n_b = 0.0, 0
     for t, batch in _steps(stream):
-        while turns and turns[0] < t:
-            tau = turns.pop(0)
-            for i in range(n_s):
-                trail.record(i, tau, fld.sensor_position(i, tau))
-        for i in range(n_s):
-            trail.record(i, t, fld.sensor_position(i, t))
+        record_sensors(book.trail, fld, turns, t)
         if batch:
             t0 = _time.perf_counter()
             book.update(batch, t)

@@ -41,7 +41,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
 from _bench import finish, provenance  # noqa: E402
 from _streams import StreamSpec, make_stream  # noqa: E402
-from _trackers import SSParams, _steps, run, run_stonesoup  # noqa: E402
+from _trackers import SSParams, _steps, record_sensors, run, run_stonesoup  # noqa: E402
 from tracking import METRICS, _summary, _values  # noqa: E402
 
 from mpsensor.association import Associator, mot_metrics  # noqa: E402
@@ -156,17 +156,10 @@ def play(stream, book_rule, everything: bool = False) -> tuple[list, dict]:
     sc, fld = stream.scenario, stream.fld
     book = TrackBook(sc, sc.game)
     book_rule(book)
-    trail = book.trail
     turns = list(fld.sensor_turns(0.0, fld.t_max + 1.0))
-    n_s = len(fld.centres())
     log: dict = {}
     for t, batch in _steps(stream):
-        while turns and turns[0] < t:
-            tau = turns.pop(0)
-            for i in range(n_s):
-                trail.record(i, tau, fld.sensor_position(i, tau))
-        for i in range(n_s):
-            trail.record(i, t, fld.sensor_position(i, t))
+        record_sensors(book.trail, fld, turns, t)
         up, _ = book.update(batch, t) if batch else book.advance(t)
         for c in up.changes:
             log.setdefault(c.track, []).append((round(t, 3), str(c.event), c.detail))
