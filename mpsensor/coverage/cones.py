@@ -237,3 +237,123 @@ def coverage_cones(
     side = check_positive("side", side)
     geometry = check_choice("geometry", geometry, TrackGeometry)
     return _cone_angles(points, normals, positions[None], radii, side, geometry)
+
+
+_CORNERS = ((0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0))  # times the side
+
+
+def _present_candidates(centres: np.ndarray, radii: np.ndarray, side: float) -> np.ndarray:
+    """Which of the side-line intersections (4 sides) and corners (4) of
+    :func:`_chord_candidates` exist, per disk: (N, 8) bools, by the same
+    expressions (``centres`` (N, 2), ``radii`` (N,)).  They depend on the
+    disk only, not on the entry point; the two tangent points always enter."""
+    out = np.zeros((len(centres), 8), dtype=bool)
+    with np.errstate(invalid="ignore"):
+        for s_index in range(len(SQUARE_SIDES)):
+            axis, value = _side_line(s_index, side)
+            out[:, s_index] = ~np.isnan(np.sqrt(radii**2 - (centres[:, axis] - value) ** 2))
+    for c, (fx, fy) in enumerate(_CORNERS):
+        cx, cy = fx * side, fy * side
+        ok = np.hypot(centres[:, 0] - cx, centres[:, 1] - cy) <= radii * (1.0 + INSIDE_RTOL)
+        out[:, 4 + c] = ok
+    return out
+
+
+def _chord_cone_angles_of(points, normals, centres, radii, side, d, present):
+    """:func:`_chord_cone_angles` of disks that share the pattern ``present``
+    (8 bools, :func:`_present_candidates`): the same expressions on the two
+    tangent points and the present candidates only.  The absent ones are NaN
+    (invalid) in :func:`_chord_candidates` for every entry point, and the
+    min / max of the valid angles is exact in any order: bit-identical."""
+    r = np.broadcast_to(radii, centres.shape[:2])
+    px, py = centres[..., 0], centres[..., 1]
+    tol = 1e-12 * side
+    cands = []
+    bx = points[:, None, 0]
+    by = points[:, None, 1]
+    vx, vy = px - bx, py - by
+    with np.errstate(divide="ignore", invalid="ignore"):
+        sin_a = np.minimum(r / d, 1.0)
+        cos_a = np.sqrt(1.0 - sin_a**2)
+        ux, uy = vx / d, vy / d
+        t = d * cos_a
+        for sgn in (1.0, -1.0):
+            dx = ux * cos_a - sgn * uy * sin_a
+            dy = uy * cos_a + sgn * ux * sin_a
+            cands.append(np.stack([bx + t * dx, by + t * dy], axis=-1))
+    shape = (points.shape[0], centres.shape[1], 2)
+    for s_index in range(len(SQUARE_SIDES)):
+        if not present[s_index]:
+            continue
+        axis, value = _side_line(s_index, side)
+        c_axis = np.broadcast_to(centres[..., axis], shape[:2])
+        c_other = np.broadcast_to(centres[..., 1 - axis], shape[:2])
+        with np.errstate(invalid="ignore"):
+            h = np.sqrt(r**2 - (c_axis - value) ** 2)
+        for sgn in (1.0, -1.0):
+            pt = np.empty(shape)
+            pt[..., axis] = value
+            pt[..., 1 - axis] = c_other + sgn * h
+            cands.append(pt)
+    for c, (fx, fy) in enumerate(_CORNERS):
+        if present[4 + c]:
+            pt = np.empty(shape)
+            pt[..., 0] = fx * side
+            pt[..., 1] = fy * side
+            cands.append(pt)
+    pts = np.stack(cands, axis=2)  # (n_b, N, C, 2)
+    valid = (
+        np.isfinite(pts).all(axis=-1)
+        & (pts[..., 0] >= -tol)
+        & (pts[..., 0] <= side + tol)
+        & (pts[..., 1] >= -tol)
+        & (pts[..., 1] <= side + tol)
+    )
+    ang = _angles_in_frame(points, normals, np.where(valid[..., None], pts, 0.0))
+    ang = np.clip(ang, -math.pi / 2, math.pi / 2)
+    lo = np.where(valid, ang, np.inf).min(axis=2)
+    hi = np.where(valid, ang, -np.inf).max(axis=2)
+    none = ~valid.any(axis=2)
+    lo = np.where(none, 0.0, lo)
+    hi = np.where(none, 0.0, hi)
+    return lo, hi
+
+
+def _split_chord_cone_angles(points, normals, centres, radii, side, d):
+    """:func:`_chord_cone_angles`, the disks grouped by which candidates exist
+    (:func:`_present_candidates`) and each group through
+    :func:`_chord_cone_angles_of`: bit-identical, 2-7x less work (a disk
+    inside S has 2 candidates of 14, one across a side 4).  ``centres``
+    (1, N, 2), ``radii`` (N,)."""
+    present = _present_candidates(centres[0], radii, side)
+    patterns, group = np.unique(present, axis=0, return_inverse=True)
+    group = np.asarray(group).reshape(-1)
+    lo = np.empty(d.shape)
+    hi = np.empty(d.shape)
+    for g, pattern in enumerate(patterns):
+        cols = np.flatnonzero(group == g)
+        lo[:, cols], hi[:, cols] = _chord_cone_angles_of(
+            points, normals, centres[:, cols], radii[cols], side, d[:, cols], pattern
+        )
+    return lo, hi
+
+
+def _cones_split(points, normals, centres, radii, problem: Any):
+    """:func:`_cones` (bit-identical) with the chord cones of the disks inside S
+    from their two tangent points only (:func:`_split_chord_cone_angles`).
+    ``centres`` (1, N, 2), ``radii`` (N,); used by the gain (3.11) of
+    :mod:`mpsensor.coverage.gains`."""
+    radii = np.asarray(radii, dtype=float)
+    if problem.geometry != "chord" or centres.shape[0] != 1 or radii.ndim != 1:
+        return _cones(points, normals, centres, radii, problem)
+    half = math.pi / 2
+    vn, vt = _to_frame(points, normals, centres)
+    d = np.sqrt(vn * vn + vt * vt)
+    inside = d <= radii * (1.0 + INSIDE_RTOL)
+    lo, hi = _split_chord_cone_angles(points, normals, centres, radii, problem.side, d)
+    np.minimum(lo, hi, out=lo)  # an empty cone becomes lo == hi
+    lo[inside] = -half
+    hi[inside] = half
+    if problem.model == "isotropic":
+        return np.sin(lo), np.sin(hi)
+    return lo, hi

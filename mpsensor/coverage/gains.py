@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from mpsensor.coverage.cones import _cones
+from mpsensor.coverage.cones import _cones_split
 from mpsensor.coverage.discrete import _half_range
 
 __all__: list[str] = []
@@ -41,13 +41,13 @@ def _gain(
     old = 0.0
     for s in range(0, len(ib.points), rows):
         pts, nrm = ib.points[s : s + rows], ib.normals[s : s + rows]
-        lo, hi = _cones(pts, nrm, positions[None, others], radii[others], problem)
+        lo, hi = _cones_split(pts, nrm, positions[None, others], radii[others], problem)
         table = _ExactlyCovered(lo, hi, k - 1, a, cells=4096 if m >= 1024 else 0)
-        o_lo, o_hi = _cones(pts, nrm, positions[None, [sensor]], radii[[sensor]], problem)
+        o_lo, o_hi = _cones_split(pts, nrm, positions[None, [sensor]], radii[[sensor]], problem)
         old += float((table(o_hi) - table(o_lo)).sum())
         for c in range(0, m, cols):
             cand = candidates[c : c + cols]
-            c_lo, c_hi = _cones(pts, nrm, cand[None], np.full(len(cand), r_i), problem)
+            c_lo, c_hi = _cones_split(pts, nrm, cand[None], np.full(len(cand), r_i), problem)
             total[c : c + cols] += (table(c_hi) - table(c_lo)).sum(axis=0)
     return (total - old) * (ib.weight / (2.0 * a))
 
