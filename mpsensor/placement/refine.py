@@ -69,6 +69,7 @@ from mpsensor._validation import (
     fail,
     is_number,
 )
+from mpsensor.placement.memo import GainMemo
 from mpsensor.placement.parallel import current
 from mpsensor.placement.problem import (
     FEASIBILITY_TOL,
@@ -280,7 +281,12 @@ def _objectives(problem: PlacementProblem, ys: np.ndarray) -> np.ndarray:
 
 
 def _sweep(
-    problem: PlacementProblem, x: np.ndarray, offsets: np.ndarray, sensors, budget: _Budget
+    problem: PlacementProblem,
+    x: np.ndarray,
+    offsets: np.ndarray,
+    sensors,
+    budget: _Budget,
+    memo: GainMemo,
 ) -> tuple[np.ndarray, list[int]]:
     """One compass sweep over ``sensors``: each takes its best feasible move if
     it gains more than :data:`MOVE_GAIN`.  Returns the placement and the
@@ -288,9 +294,10 @@ def _sweep(
 
     With the solve's helper process, the next sensor's gains (on the same
     placement) are computed there while this one's are computed here, and
-    used only if this sensor does not move (else dropped): the serial sweep."""
+    used only if this sensor does not move (else dropped): the serial sweep.
+    Gains already computed on the same placement are taken from ``memo``
+    (bit-identical, :mod:`mpsensor.placement.memo`)."""
     tol = FEASIBILITY_TOL * problem.side
-    cover = problem.coverage_problem
     helper = current(problem)
     seq = list(sensors)
     moved = []
@@ -306,27 +313,30 @@ def _sweep(
         if not len(cand):
             p += 1
             continue
-        q, c2 = p + 1, None
+        q, c2, todo = p + 1, None, None
         while helper is not None and q < len(seq):  # the next sensor with candidates
             c2 = candidates(seq[q])
             if len(c2):
-                helper.submit("gain", x, seq[q], c2)
+                todo = memo.plan(x, seq[q], c2)
+                if len(todo):
+                    helper.submit("gain", x, seq[q], c2[todo])
                 break
             q += 1
-        gain = cover.gain(x, i, cand)
+        gain = memo.gain(x, i, cand)
         j = int(np.argmax(gain))
         if gain[j] > MOVE_GAIN:
             x = x.copy()
             x[i] = cand[j]
             moved.append(i)
-            if q < len(seq) and c2 is not None and len(c2):
+            if q < len(seq) and c2 is not None and len(c2) and len(todo):
                 helper.abandon()  # computed on the placement before this move
             p += 1
             continue
         if q >= len(seq) or c2 is None or not len(c2):
             p = q if helper is not None else p + 1
             continue
-        gain = helper.result("gain", x, seq[q], c2)
+        part = helper.result("gain", x, seq[q], c2[todo]) if len(todo) else np.empty(0)
+        gain = memo.merge(seq[q], c2, todo, part)
         j = int(np.argmax(gain))
         if gain[j] > MOVE_GAIN:
             x = x.copy()
@@ -360,6 +370,7 @@ def _local(
     coarse = _offsets(problem.side, COARSE_STEPS)
     full = _offsets(problem.side, PATTERN_STEPS)
     everyone = list(range(problem.n_sensors))
+    memo = GainMemo(problem.coverage_problem)
     steps = moves = 0
     active = everyone
     for _ in range(MAX_SWEEPS):
@@ -369,13 +380,13 @@ def _local(
         steps += n
         if value >= GLOBAL_MAX:  # the global maximum: no move can raise it
             return x, value, steps, moves, True
-        x, moved = _sweep(problem, x, coarse, active, budget)
+        x, moved = _sweep(problem, x, coarse, active, budget, memo)
         if moved and (v := problem.objective(x)) >= GLOBAL_MAX:
             return x, v, steps, moves + len(moved), True
         if not moved and not certify:
             return x, problem.objective(x), steps, moves, False
         if not moved:  # the certifying sweep: every sensor, every step
-            x, moved = _sweep(problem, x, full, everyone, budget)
+            x, moved = _sweep(problem, x, full, everyone, budget, memo)
             if not moved:
                 return x, problem.objective(x), steps, moves, True
         moves += len(moved)
