@@ -83,6 +83,10 @@ def progress_bar(
     """
     from tqdm import tqdm
 
+    # no monitor thread (it only tunes ``miniters`` of bars updated in a loop; these are
+    # set and refreshed by hand): a running thread rules out the placement's forked
+    # helper (mpsensor.placement.parallel), so with it every CLI placement was serial
+    tqdm.monitor_interval = 0
     if quiet or sys.stderr.isatty():
         return tqdm(
             total=total, desc=desc, unit=unit or "it", file=sys.stderr, disable=quiet,

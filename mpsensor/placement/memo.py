@@ -3,7 +3,7 @@
 A compass sweep of :mod:`mpsensor.placement.refine` that moves no sensor is
 followed by the certifying sweep on the *same* placement, whose candidates
 (every step of ``PATTERN_STEPS``) include the coarse sweep's (every step of
-``COARSE_STEPS``).  :class:`GainMemo` keeps each sensor's gains on the
+``COARSE_STEPS``).  ``GainMemo`` keeps each sensor's gains on the
 current placement, keyed by the candidate's bytes, and computes only the
 candidates it has not seen.
 

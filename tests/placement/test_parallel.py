@@ -10,6 +10,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import psutil  # installed by distributed, a test dependency
 import pytest
 
 from mpsensor.placement import NLPSettings, PlacementProblem, parallel, solve_placement
@@ -133,3 +134,82 @@ def test_serial_when_no_process_can_be_made(monkeypatch):
     res = _solve(problem, 0, True)
     assert res.positions.tobytes() == serial.positions.tobytes()
     assert res.stats.extra["helper_tasks"] == 0
+
+
+def _session(pid: int) -> list[psutil.Process]:
+    """The live processes of the session led by ``pid`` (zombies excluded)."""
+    out = []
+    for p in psutil.process_iter(["pid", "status"]):
+        try:
+            if os.getsid(p.pid) == pid and p.info["status"] != psutil.STATUS_ZOMBIE:
+                out.append(p)
+        except (ProcessLookupError, PermissionError, psutil.Error):
+            continue
+    return out
+
+
+@needs_fork
+def test_a_killed_placement_leaves_no_helper(tmp_path):
+    """SIGKILL of ``mpsensor place`` while its helper runs (as the OOM killer
+    would: the parent only) leaves no process: the helper dies with it."""
+    import signal
+    import time
+
+    root = Path(__file__).parents[2]
+    cmd = [sys.executable, "-m", "mpsensor.cli", "place", str(root / "problems" / "large.toml")]
+    proc = subprocess.Popen(
+        [*cmd, "--quiet", "--json", str(tmp_path / "p.json")],
+        cwd=tmp_path,
+        env={**os.environ, "PYTHONPATH": str(root)},
+        start_new_session=True,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        deadline = time.monotonic() + 600  # a backstop: the helper starts in seconds
+        while len(_session(proc.pid)) < 2 and proc.poll() is None:
+            assert time.monotonic() < deadline, "no helper process appeared"
+            time.sleep(0.05)
+        assert proc.poll() is None, proc.stderr.read()[-2000:]  # still placing, with its helper
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait()
+        deadline = time.monotonic() + 10
+        while _session(proc.pid) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        left = _session(proc.pid)
+        for p in left:  # clean up before failing
+            p.kill()
+        assert left == []
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        proc.stderr.close()
+
+
+@needs_fork
+def test_the_cli_places_with_the_helper(tmp_path):
+    """``mpsensor place`` gets the second core: no thread of its own (tqdm's
+    monitor was one) rules the helper out, and the placement is the serial one."""
+    import json
+
+    from mpsensor.io import load_scenario
+
+    root = Path(__file__).parents[2]
+    scenario = root / "problems" / "scenario2.toml"
+    out = tmp_path / "p.json"
+    proc = subprocess.run(
+        [sys.executable, "-m", "mpsensor.cli", "place", str(scenario), "--json", str(out)],
+        cwd=tmp_path,
+        env={**os.environ, "PYTHONPATH": str(root)},
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    res = json.loads(out.read_text())["results"]["ipopt"]
+    assert res["stats"]["extra"]["helper_tasks"] > 0
+    sc = load_scenario(scenario)
+    problem = PlacementProblem.from_scenario(sc, k=sc.k_partial)  # as the command builds it
+    serial = solve_placement(problem, rng=0, nlp=NLPSettings(parallel=False))  # --seed 0
+    assert res["objective"] == serial.objective
