@@ -8,9 +8,11 @@ identical with it off; ``verify`` such seeds are played both ways to check it.
 from __future__ import annotations
 
 import contextlib
+import json
 import sys
 import time
 from collections.abc import Callable, Sequence
+from pathlib import Path
 
 import redetection_causes as causes
 from redetection import clopper_pearson, mean_ci
@@ -108,3 +110,23 @@ def paired_summary(on: list[dict], off: list[dict], acted) -> dict:
         "wall_per_game_on_s": sum(walls) / max(len(walls), 1),
         "wall_per_game_off_played_s": sum(walls_off) / max(len(walls_off), 1),
     }
+
+
+def merged_arms(paths: Sequence[Path]) -> tuple[list[dict], list[dict], list[dict]]:
+    """The two arms of the part files ``paths`` (their ``games.on`` / ``games.off``
+    rows in order) and the parts themselves, for ``--merge``."""
+    parts = [json.loads(p.read_text()) for p in paths]
+    on = [r for d in parts for r in d["games"]["on"]]
+    off = [r for d in parts for r in d["games"]["off"]]
+    return on, off, parts
+
+
+def write_paired(out: Path, prov: dict, summary: dict, rest: dict) -> None:
+    """The benchmark's JSON: its provenance (finished now), the summary and ``rest``."""
+    from _bench import finish
+
+    text = json.dumps(
+        {"provenance": finish(prov), "summary": summary, **rest}, indent=1, default=str
+    )
+    out.write_text(text + "\n")
+    print(f"wrote {out}")

@@ -62,7 +62,7 @@ from mpsensor.io import load_scenario
 
 sys.path.insert(0, str(Path(__file__).parent))
 import redetection_causes as causes  # noqa: E402
-from _paired import paired_summary, play_game, play_paired  # noqa: E402
+from _paired import merged_arms, paired_summary, play_game, play_paired, write_paired  # noqa: E402
 
 SCENARIO = "problems/scenario2.toml"
 
@@ -173,9 +173,7 @@ def main() -> None:
     if a.out is None:
         raise SystemExit("--out: required")
     if a.merge:
-        parts = [json.loads(p.read_text()) for p in a.merge]
-        on = [r for d in parts for r in d["games"]["on"]]
-        off = [r for d in parts for r in d["games"]["off"]]
+        on, off, parts = merged_arms(a.merge)
         checks = [c for d in parts for c in d["games"]["identity_checks"]]
         res = {"merged": [str(p) for p in a.merge], "identity_checks": checks}
     else:
@@ -183,10 +181,7 @@ def main() -> None:
         on, off, res = g["on"], g["off"], {"games": g}
     s = summary(on, off)
     report(s)
-    a.out.write_text(
-        json.dumps({"provenance": finish(prov), "summary": s, **res}, indent=1, default=str) + "\n"
-    )
-    print(f"wrote {a.out}")
+    write_paired(a.out, prov, s, res)
 
 
 if __name__ == "__main__":

@@ -47,17 +47,16 @@ twice or more and not captured: on 15, off 5.  Not adopted (default 1).
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
-from _bench import finish, provenance
+from _bench import provenance
 
 from mpsensor.io import load_scenario
 
 sys.path.insert(0, str(Path(__file__).parent))
 import redetection_causes as causes  # noqa: E402
-from _paired import paired_summary, play_game  # noqa: E402
+from _paired import merged_arms, paired_summary, play_game, write_paired  # noqa: E402
 
 SCENARIO = "problems/scenario2.toml"
 SEEN = "re-detection (seen once)"
@@ -115,19 +114,14 @@ def main() -> None:
     a = ap.parse_args()
     prov = provenance()
     if a.merge:
-        parts = [json.loads(p.read_text()) for p in a.merge]
-        on = [r for d in parts for r in d["games"]["on"]]
-        off = [r for d in parts for r in d["games"]["off"]]
+        on, off, parts = merged_arms(a.merge)
         res = {"merged": [str(p) for p in a.merge], "parts": [d["provenance"] for d in parts]}
     else:
         g = play(causes.seeds_of(a.seeds), a.sweeps)
         on, off, res = g["on"], g["off"], {"games": g}
     s = summary(on, off)
     report(s)
-    a.out.write_text(
-        json.dumps({"provenance": finish(prov), "summary": s, **res}, indent=1, default=str) + "\n"
-    )
-    print(f"wrote {a.out}")
+    write_paired(a.out, prov, s, res)
 
 
 if __name__ == "__main__":

@@ -96,6 +96,27 @@ def _cone_angles(
     return lo, hi
 
 
+def _tangent_points(points, centres, r, d):
+    """The two tangent points of each circle from ``b``, b + sqrt(d^2 - r^2) *
+    direction(phi +- alpha): a list of two (n_b, N, 2) arrays (NaN where d = 0:
+    b is inside the disk, which the callers treat apart)."""
+    px, py = centres[..., 0], centres[..., 1]
+    bx = points[:, None, 0]
+    by = points[:, None, 1]
+    vx, vy = px - bx, py - by
+    out = []
+    with np.errstate(divide="ignore", invalid="ignore"):
+        sin_a = np.minimum(r / d, 1.0)
+        cos_a = np.sqrt(1.0 - sin_a**2)
+        ux, uy = vx / d, vy / d
+        t = d * cos_a
+        for sgn in (1.0, -1.0):
+            dx = ux * cos_a - sgn * uy * sin_a
+            dy = uy * cos_a + sgn * ux * sin_a
+            out.append(np.stack([bx + t * dx, by + t * dy], axis=-1))
+    return out
+
+
 def _chord_candidates(points, centres, radii, side, d, *, jacobian=False):
     """Candidate extreme points of the directions from ``b`` to ``D_i ∩ S``.
 
@@ -111,20 +132,7 @@ def _chord_candidates(points, centres, radii, side, d, *, jacobian=False):
     r = np.broadcast_to(radii, centres.shape[:2])
     px, py = centres[..., 0], centres[..., 1]
     tol = 1e-12 * side
-    cands, side_jac = [], []
-    # Tangent points from b: b + sqrt(d^2 - r^2) * direction(phi +- alpha).
-    bx = points[:, None, 0]
-    by = points[:, None, 1]
-    vx, vy = px - bx, py - by
-    with np.errstate(divide="ignore", invalid="ignore"):  # d = 0: b is inside anyway
-        sin_a = np.minimum(r / d, 1.0)
-        cos_a = np.sqrt(1.0 - sin_a**2)
-        ux, uy = vx / d, vy / d
-        t = d * cos_a
-        for sgn in (1.0, -1.0):
-            dx = ux * cos_a - sgn * uy * sin_a
-            dy = uy * cos_a + sgn * ux * sin_a
-            cands.append(np.stack([bx + t * dx, by + t * dy], axis=-1))
+    cands, side_jac = _tangent_points(points, centres, r, d), []
     # Circle / side-line intersections.
     for s_index in range(len(SQUARE_SIDES)):
         axis, value = _side_line(s_index, side)
@@ -266,21 +274,8 @@ def _chord_cone_angles_of(points, normals, centres, radii, side, d, present):
     (invalid) in :func:`_chord_candidates` for every entry point, and the
     min / max of the valid angles is exact in any order: bit-identical."""
     r = np.broadcast_to(radii, centres.shape[:2])
-    px, py = centres[..., 0], centres[..., 1]
     tol = 1e-12 * side
-    cands = []
-    bx = points[:, None, 0]
-    by = points[:, None, 1]
-    vx, vy = px - bx, py - by
-    with np.errstate(divide="ignore", invalid="ignore"):
-        sin_a = np.minimum(r / d, 1.0)
-        cos_a = np.sqrt(1.0 - sin_a**2)
-        ux, uy = vx / d, vy / d
-        t = d * cos_a
-        for sgn in (1.0, -1.0):
-            dx = ux * cos_a - sgn * uy * sin_a
-            dy = uy * cos_a + sgn * ux * sin_a
-            cands.append(np.stack([bx + t * dx, by + t * dy], axis=-1))
+    cands = _tangent_points(points, centres, r, d)
     shape = (points.shape[0], centres.shape[1], 2)
     for s_index in range(len(SQUARE_SIDES)):
         if not present[s_index]:

@@ -16,6 +16,7 @@ from pathlib import Path
 
 import pytest
 from conftest import ROOT
+from guards import forbid_work
 
 import mpsensor.sim.engine  # noqa: F401  (loaded before any test patches its imports)
 import mpsensor.sweep.reporting  # noqa: F401
@@ -185,10 +186,6 @@ def test_report_on_a_missing_file_is_exit_2(tmp_path, monkeypatch, capsys):
 # output paths: checked before any work, exit 2, one line
 
 
-def _fail_if_called(*args, **kwargs):
-    raise AssertionError("the work started before the output path was checked")
-
-
 @pytest.mark.parametrize(
     "args, rule",
     [
@@ -206,22 +203,7 @@ def _fail_if_called(*args, **kwargs):
     ],
 )
 def test_bad_output_path_is_exit_2_before_any_work(args, rule, tmp_path, monkeypatch, capsys):
-    import mpsensor.coverage
-    import mpsensor.decomposition
-    import mpsensor.placement
-    import mpsensor.sim
-    import mpsensor.sweep
-
-    for module, name in [
-        (mpsensor.coverage, "coverage_report"),
-        (mpsensor.placement, "solve_placement"),
-        (mpsensor.decomposition, "decompose"),
-        (mpsensor.sim, "simulate"),
-        (mpsensor.sweep, "run_sweep"),
-        (mpsensor.sweep, "report"),
-        (bounds, "n_min"),
-    ]:
-        monkeypatch.setattr(module, name, _fail_if_called)
+    forbid_work(monkeypatch)
     (tmp_path / "existing_file").write_text("{}\n")
     before = sorted(tmp_path.iterdir())
     argv = [a.replace("{tmp}", str(tmp_path)) for a in args]

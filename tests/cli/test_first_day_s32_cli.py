@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from conftest import ROOT
+from guards import forbid_work
 
 import mpsensor.cli._paths as paths_module
 import mpsensor.cli._progress as progress_module
@@ -56,29 +57,6 @@ OUTPUTS = [
 ]
 
 
-def _no_work(monkeypatch) -> None:
-    """Make every command's work fail the test if it starts."""
-    import mpsensor.coverage
-    import mpsensor.decomposition
-    import mpsensor.sim
-    import mpsensor.sweep
-    from mpsensor import bounds
-
-    def called(*args, **kwargs):
-        raise AssertionError("the work started before the output path was checked")
-
-    for module, name in [
-        (mpsensor.coverage, "coverage_report"),
-        (mpsensor.placement, "solve_placement"),
-        (mpsensor.decomposition, "decompose"),
-        (mpsensor.sim, "simulate"),
-        (mpsensor.sweep, "run_sweep"),
-        (mpsensor.sweep, "report"),
-        (bounds, "n_min"),
-    ]:
-        monkeypatch.setattr(module, name, called)
-
-
 def _one_error(err: str, command: str) -> str:
     lines = [x for x in err.splitlines() if x.strip()]
     assert len(lines) == 1, err
@@ -107,7 +85,7 @@ def test_a_folder_that_refuses_files_is_exit_2_before_any_work(args, tmp_path, m
         return real(*a, dir=dir, **kw)
 
     monkeypatch.setattr(paths_module.tempfile, "mkstemp", mkstemp)
-    _no_work(monkeypatch)
+    forbid_work(monkeypatch)
     argv = [a.replace("{out}", str(out)).replace("{records}", str(records)) for a in args]
     assert main(argv) == 2
     line = _one_error(capsys.readouterr().err, args[0])
@@ -122,7 +100,7 @@ def test_proc_is_refused_before_the_game(out, tmp_path, monkeypatch, capsys):
     """The review's case: as root ``os.access`` said yes, the game was played and
     the write failed after it (exit 1)."""
     monkeypatch.chdir(tmp_path)
-    _no_work(monkeypatch)
+    forbid_work(monkeypatch)
     assert main(["run", SC2, "--out", out]) == 2
     line = _one_error(capsys.readouterr().err, "run")
     # (root: no file can be created there; another user: permission denied)

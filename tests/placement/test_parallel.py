@@ -10,8 +10,8 @@ import sys
 from pathlib import Path
 
 import numpy as np
-import psutil  # installed by distributed, a test dependency
 import pytest
+from processes import left_after, session
 
 from mpsensor.placement import NLPSettings, PlacementProblem, parallel, solve_placement
 from mpsensor.scenario import Workspace
@@ -136,18 +136,6 @@ def test_serial_when_no_process_can_be_made(monkeypatch):
     assert res.stats.extra["helper_tasks"] == 0
 
 
-def _session(pid: int) -> list[psutil.Process]:
-    """The live processes of the session led by ``pid`` (zombies excluded)."""
-    out = []
-    for p in psutil.process_iter(["pid", "status"]):
-        try:
-            if os.getsid(p.pid) == pid and p.info["status"] != psutil.STATUS_ZOMBIE:
-                out.append(p)
-        except (ProcessLookupError, PermissionError, psutil.Error):
-            continue
-    return out
-
-
 @needs_fork
 def test_a_killed_placement_leaves_no_helper(tmp_path):
     """SIGKILL of ``mpsensor place`` while its helper runs (as the OOM killer
@@ -168,16 +156,13 @@ def test_a_killed_placement_leaves_no_helper(tmp_path):
     )
     try:
         deadline = time.monotonic() + 600  # a backstop: the helper starts in seconds
-        while len(_session(proc.pid)) < 2 and proc.poll() is None:
+        while len(session(proc.pid)) < 2 and proc.poll() is None:
             assert time.monotonic() < deadline, "no helper process appeared"
             time.sleep(0.05)
         assert proc.poll() is None, proc.stderr.read()[-2000:]  # still placing, with its helper
         os.kill(proc.pid, signal.SIGKILL)
         proc.wait()
-        deadline = time.monotonic() + 10
-        while _session(proc.pid) and time.monotonic() < deadline:
-            time.sleep(0.1)
-        left = _session(proc.pid)
+        left = left_after(proc.pid)
         for p in left:  # clean up before failing
             p.kill()
         assert left == []

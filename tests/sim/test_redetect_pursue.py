@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import math
 import tomllib
-import warnings
 
 import pytest
 
@@ -37,24 +36,7 @@ def test_off_by_default_and_a_game_key():
     assert parse_scenario(tomllib.loads(text)).game.late_pursuit is True
 
 
-def test_a_late_pursuit_that_cannot_act_is_warned_about_once():
-    """Without redetect, at p_detect = 1 or under the scan model the switch does nothing:
-    one warning."""
-    sc = load_scenario("problems/scenario2.toml")
-    quiet = dict(t_max=0.2, seed=0, detection_model="entry")
-    for kw in (
-        dict(p_detect=0.7, redetect=False),
-        dict(p_detect=1.0, redetect=True),
-        dict(p_detect=0.7, redetect=True, detection_model="scan"),
-    ):
-        cfg = GameConfig.from_scenario(sc, **{**quiet, **kw}, late_pursuit=True)
-        with pytest.warns(UserWarning, match=r"game\.late_pursuit has no effect") as rec:
-            simulate(sc, cfg)
-        assert sum("late_pursuit" in str(w.message) for w in rec) == 1
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        cfg = GameConfig.from_scenario(sc, **quiet, p_detect=0.7, redetect=True, late_pursuit=True)
-        simulate(sc, cfg)
+# the warning when late_pursuit cannot act: tests/sim/test_redetect_seen_sweeps.py
 
 
 @pytest.mark.slow

@@ -102,13 +102,16 @@ def test_a_second_sweep_goes_only_to_a_sensor_away_from_its_post(monkeypatch):
     assert _log(on)[:first] == _log(off)[:first]  # the same game until then
 
 
-def test_concurrent_sweeps_that_cannot_act_are_warned_about_once():
-    """seen_sweeps > 1 acts only with redetect, the entry model and p_detect < 1:
-    otherwise one warning; seen_sweeps = 1 or an acting game warns nothing."""
+@pytest.mark.parametrize("switch", [{"seen_sweeps": 2}, {"late_pursuit": True}], ids=str)
+def test_a_redetect_switch_that_cannot_act_is_warned_about_once(switch):
+    """seen_sweeps > 1 and late_pursuit act only with redetect, the entry model
+    and p_detect < 1: otherwise one warning; an acting game, or one without the
+    switch, warns nothing."""
     import warnings
 
     from mpsensor import GameConfig, load_scenario, simulate
 
+    (name,) = switch
     sc = load_scenario("problems/scenario2.toml")
     quiet = dict(t_max=0.2, seed=0, detection_model="entry")
     for kw in (
@@ -116,13 +119,11 @@ def test_concurrent_sweeps_that_cannot_act_are_warned_about_once():
         dict(p_detect=1.0, redetect=True),
         dict(p_detect=0.7, redetect=True, detection_model="scan"),
     ):
-        cfg = GameConfig.from_scenario(sc, **{**quiet, **kw}, seen_sweeps=2)
-        with pytest.warns(UserWarning, match=r"game\.seen_sweeps has no effect") as rec:
+        cfg = GameConfig.from_scenario(sc, **{**quiet, **kw}, **switch)
+        with pytest.warns(UserWarning, match=rf"game\.{name} has no effect") as rec:
             simulate(sc, cfg)
-        assert sum("seen_sweeps" in str(w.message) for w in rec) == 1
+        assert sum(name in str(w.message) for w in rec) == 1
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        simulate(
-            sc, GameConfig.from_scenario(sc, **quiet, p_detect=0.7, redetect=True, seen_sweeps=2)
-        )
+        simulate(sc, GameConfig.from_scenario(sc, **quiet, p_detect=0.7, redetect=True, **switch))
         simulate(sc, GameConfig.from_scenario(sc, **quiet, p_detect=0.7, redetect=False))

@@ -13,9 +13,9 @@ import sys
 import threading
 import time
 
-import psutil
 import pytest
 from conftest import ROOT
+from processes import left_after, session
 
 from mpsensor.cli import main
 from mpsensor.errors import InvalidArgumentError
@@ -119,18 +119,6 @@ def test_failures_are_counted_and_all_failed_exits_3(tmp_path, capsys):
 # workers die with their parent; Ctrl-C
 
 
-def _session(pid: int) -> list[psutil.Process]:
-    """The live processes of the session led by ``pid`` (zombies excluded)."""
-    out = []
-    for p in psutil.process_iter(["pid", "status"]):
-        try:
-            if os.getsid(p.pid) == pid and p.info["status"] != psutil.STATUS_ZOMBIE:
-                out.append(p)
-        except (ProcessLookupError, PermissionError, psutil.Error):
-            continue
-    return out
-
-
 def _start_sweep(tmp_path, n: int):
     spec = tmp_path / "long.toml"
     spec.write_text(SMOKE.read_text().replace("seeds = [0, 1]", f"seeds = {{ count = {n} }}"))
@@ -152,18 +140,8 @@ def _start_sweep(tmp_path, n: int):
         if out.exists() and out.read_text().count("\n") >= 1:
             break
         time.sleep(0.05)
-    assert len(_session(proc.pid)) >= 3  # the sweep, 2 workers (+ the resource tracker)
+    assert len(session(proc.pid)) >= 3  # the sweep, 2 workers (+ the resource tracker)
     return proc, out
-
-
-def _left_after(pid: int, seconds: float = 10.0) -> list[psutil.Process]:
-    deadline = time.monotonic() + seconds
-    while time.monotonic() < deadline:
-        left = _session(pid)
-        if not left:
-            return []
-        time.sleep(0.1)
-    return _session(pid)
 
 
 def _kill_and_count(tmp_path) -> int:
@@ -171,7 +149,7 @@ def _kill_and_count(tmp_path) -> int:
     os.kill(proc.pid, signal.SIGKILL)  # the parent only, as the OOM killer would
     proc.wait()
     proc.stderr.close()
-    left = _left_after(proc.pid)
+    left = left_after(proc.pid)
     for p in left:  # clean up before failing
         p.kill()
     return len(left)
@@ -197,7 +175,7 @@ def test_ctrl_c_is_one_line_exit_130_and_resumes(tmp_path):
     _, err = proc.communicate(timeout=600)  # a backstop: it ends in seconds
     assert proc.returncode == 130
     assert err.strip().count("\n") == 0 and "interrupted" in err and "Traceback" not in err, err
-    assert _left_after(proc.pid) == []
+    assert left_after(proc.pid) == []
     kept = read_record_dicts(out)
     assert 1 <= len(kept) < 80
 
