@@ -222,7 +222,7 @@ CALLS = {
     "solve_placement": (solve_placement, dict(problem=_PROBLEM, method="greedy")),
     "NLPSettings": (
         NLPSettings,
-        dict(constructive=True, n_headings=8, max_tracks=200, smoothing=(1.0,)),
+        dict(constructive=True, n_headings=8, max_tracks=200, smoothing=(1.0,), parallel=False),
     ),
     "solve_placement_settings": (  # the NLP settings are checked for every method
         solve_placement,
@@ -240,7 +240,10 @@ CALLS = {
         coverage.track_coverage_gradient,
         dict(positions=_POS, radii=1.5, side=10.0, k=2, coverage=CoverageSettings(0.5)),
     ),
-    "refine_exact": (refine_exact, dict(problem=_PROBLEM, positions=_POS, time_limit=1.0)),
+    "refine_exact": (
+        refine_exact,
+        dict(problem=_PROBLEM, positions=_POS, time_limit=1.0, progress=None),
+    ),
     "dumps_scenario": (dumps_scenario, dict(scenario=_SMALL)),
     "PlacementProblem": (
         PlacementProblem,
@@ -270,6 +273,7 @@ CALLS = {
             coverage_update_interval=2.0,
             coverage_objective="area",
             final_rearrangement=True,
+            seen_sweeps=1,
         ),
     ),
     "compare_events": (
@@ -310,7 +314,15 @@ CALLS = {
     ),
     "AssociationSettings": (
         association.AssociationSettings,
-        dict(k=3, speed_min=0.2, speed_max=1.0, side=10.0, noise=0.01, t_start=0.0),
+        dict(
+            k=3,
+            speed_min=0.2,
+            speed_max=1.0,
+            side=10.0,
+            noise=0.01,
+            t_start=0.0,
+            newer_wins_ties=False,
+        ),
     ),
     "Associator": (association.Associator, dict(settings=_ASSOC)),
     "consistent": (association.consistent, dict(detections=_DETS, settings=_ASSOC)),
@@ -425,6 +437,7 @@ REVIEWED = {
             ("solve_placement_settings", "options", "none"),
             ("solve_placement_settings", "nlp", "none"),
             ("solve_placement_settings", "progress", "none"),
+            ("refine_exact", "progress", "none"),
             ("simulate", "config", "none"),
             ("GameConfig", "map_cell", "none"),
             ("CoverageSettings", "boundary_step", "none"),
@@ -478,11 +491,13 @@ REVIEWED = {
         [
             ("n_min", "integer_exception", "numpy_bool"),
             ("NLPSettings", "constructive", "numpy_bool"),
+            ("NLPSettings", "parallel", "numpy_bool"),
             ("run_sweep", "progress", "numpy_bool"),
         ],
         "a numpy bool is a bool",
     ),
     ("solve_placement_settings", "progress", "callable"): "a progress callback",
+    ("refine_exact", "progress", "callable"): "a progress callback",
     ("report", "out_dir", "str_number"): "a folder named 1.5",
     ("Detection", "sensor", "str_number"): "a sensor id may be a name (int or str)",
     ("Detection", "sensor", "huge_int"): "an id, never used as a number",
