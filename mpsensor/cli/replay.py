@@ -97,7 +97,10 @@ def register(sub: Any, common: list[argparse.ArgumentParser]) -> None:
             "every game is identical, 3 when one differs (its first differing field is "
             "printed), 2 on bad input."
         ),
-        epilog="example: mpsensor replay tests/data/replay_records.jsonl --sample 10 --seed 1",
+        epilog=(
+            "example (in a clone of the repository; gzip-compressed records are read as "
+            "they are): mpsensor replay tests/data/replay_records.jsonl.gz --sample 10 --seed 1"
+        ),
     )
     p.add_path("records", kind=PathKind.INPUT, help="JSON Lines records of mpsensor sweep")
     p.add_argument("--sample", type=int, metavar="N", help="replay N games drawn at random")

@@ -391,3 +391,20 @@ def test_decompose_names_the_sensor_by_its_number(capsys):
     assert main(["decompose", SC2, "--sensor", "1", "--tracks", "none"]) == 0
     out = capsys.readouterr().out
     assert re.search(r"(?m)^sensor\s+1: sensor1 \(radius", out)
+
+
+def test_the_files_a_help_example_reads_exist():
+    """Every input file an ``example:`` of a command's help names (under problems/
+    or tests/) is in the repository (replay's once named a file shipped gzipped)."""
+    import argparse
+
+    from mpsensor.cli.parser import build_parser
+
+    sub = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
+    named = [
+        (name, token.rstrip("."))
+        for name, parser in sub.choices.items()
+        for token in re.findall(r"(?:problems|tests)/[\w./-]+", parser.epilog or "")
+    ]
+    assert len(named) >= 6  # the examples were read
+    assert [(cmd, f) for cmd, f in named if not (ROOT / f).is_file()] == []
