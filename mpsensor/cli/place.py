@@ -49,6 +49,7 @@ def run(args: argparse.Namespace) -> int:
             check_differential_evolution(problem.n_sensors, intercepts, _options(args))
         results = {m: _solve(problem, m, args) for m in methods}
     best_m = _print_results(args, scenario, problem, results, k, sep)
+    _warn_if_file_placement_better(scenario, problem, results, best_m, k, args.write_scenario)
     if args.plot:
         from mpsensor.plotting import placement_figure
 
@@ -67,8 +68,39 @@ def run(args: argparse.Namespace) -> int:
         log.error("no feasible placement: the status of each method above says why%s", skipped)
         return EXIT_NEGATIVE
     if args.write_scenario:
-        _write_placed(args.write_scenario, scenario, results[best_m], best_m, k)
+        best = results[best_m]
+        _write_placed(args.write_scenario, scenario, best.positions, best.objective, best_m, k)
     return 0
+
+
+def _warn_if_file_placement_better(
+    scenario: Any,
+    problem: Any,
+    results: dict[str, Any],
+    best_m: str | None,
+    k: int,
+    writing: str | None,
+) -> None:
+    """Warn when the scenario file's own placement is feasible and scores higher
+    than every method's: the methods asked for are what ``--write-scenario``
+    writes, but not without saying that the file's placement was better."""
+    if best_m is None:
+        return
+    from mpsensor.placement.problem import feasibility
+
+    best = results[best_m]
+    current = problem.objective(scenario.positions)
+    if current <= best.objective or feasibility(problem, scenario.positions) > 0.0:
+        return
+    log.warning(
+        "the scenario file's own placement scores higher than every method "
+        "(P_S^%d = %.6f vs %.6f by %s)%s",
+        k,
+        current,
+        best.objective,
+        best_m,
+        f"; --write-scenario writes {best_m}'s, as asked" if writing else "",
+    )
 
 
 def _options(args: argparse.Namespace) -> dict[str, Any]:
@@ -162,7 +194,10 @@ def _print_results(
 ) -> str | None:
     """Print the table of the methods and the best feasible positions; warn of
     stacked sensors and failed methods. Returns the best feasible method."""
+    from mpsensor.placement.problem import feasibility
+
     current = problem.objective(scenario.positions)
+    violation = feasibility(problem, scenario.positions)
     print(
         f"placement of {scenario.n_sensors} sensors, {scenario.name or args.scenario}: "
         f"P_S^{k} ({problem.model}, {problem.geometry}, step {problem.boundary_step:g} m), "
@@ -171,7 +206,10 @@ def _print_results(
     head = f"{'method':<24} {'P_S^' + str(k):>9} {'surrogate':>9} {'status':<19} {'time (s)':>8}"
     print(head)
     print("-" * len(head))
-    print(f"{'(scenario file)':<24} {current:>9.5f} {'':>9} {'':<19} {'':>8}")
+    # the file's own placement may break this problem's constraints (a platform over the
+    # boundary, a separation): said in its status, as for the methods' results
+    state = f"violates {violation:.3g} m" if violation > 0.0 else ""
+    print(f"{'(scenario file)':<24} {current:>9.5f} {'':>9} {state:<19} {'':>8}")
     for m, r in results.items():
         print(
             f"{m:<24} {r.objective:>9.5f} {r.surrogate_objective:>9.4f} {str(r.status):<19} "
@@ -214,8 +252,10 @@ def _warn_stacked(results: dict[str, Any]) -> None:
         )
 
 
-def _write_placed(path: str, scenario: Any, result: Any, method: str, k: int) -> None:
-    """Write the scenario with its sensors at the ``result``'s positions (not placed again).
+def _write_placed(
+    path: str, scenario: Any, positions: Any, objective: float, method: str, k: int
+) -> None:
+    """Write the scenario with its sensors at ``positions`` (not placed again).
 
     The written scenario is named ``<name>_placed`` (so that ``mpsensor run``
     does not compare it with Table 5.1), its description and a comment at the
@@ -229,11 +269,11 @@ def _write_placed(path: str, scenario: Any, result: Any, method: str, k: int) ->
 
     sensors = tuple(
         dataclasses.replace(s, position=(float(p[0]), float(p[1])))
-        for s, p in zip(scenario.sensors, result.positions, strict=True)
+        for s, p in zip(scenario.sensors, positions, strict=True)
     )
     # the sensors are placed: the written file does not place them again
     game = dataclasses.replace(scenario.game, placement=None, placement_min_separation=None)
-    note = f"sensors placed by mpsensor place ({method}) for P_S^{k} = {result.objective:.5f}"
+    note = f"sensors placed by mpsensor place ({method}) for P_S^{k} = {objective:.5f}"
     description = f"{scenario.description} ({note})" if scenario.description else note
     name = f"{scenario.name or 'scenario'}_placed"
     placed = scenario.replace(sensors=sensors, game=game, name=name, description=description)

@@ -56,3 +56,30 @@ def test_a_placed_scenario2_is_not_compared_with_table_5_1(placed, tmp_path, cap
     )
     text = capsys.readouterr().out
     assert "Table 5.1" not in text and "rows match" not in text
+
+
+def test_a_file_placement_better_than_every_method_is_said(tmp_path, capsys):
+    """Scenario 2's own sensors (P_S^2 = 0.20101) beat the lattice (0.19033): a
+    warning says so; the method asked for is what is written."""
+    out = tmp_path / "lattice.toml"
+    argv = ["place", "--example", "scenario2", "--method", "lattice", "--write-scenario", str(out)]
+    assert main(argv) == 0
+    err = capsys.readouterr().err
+    assert (
+        "the scenario file's own placement scores higher than every method "
+        "(P_S^2 = 0.201008 vs 0.190326 by lattice); --write-scenario writes lattice's, as asked"
+    ) in err
+    assert "(lattice)" in out.read_text().splitlines()[0]
+
+
+def test_an_infeasible_file_placement_is_marked(tmp_path, capsys):
+    """large.toml's layout puts platforms over the boundary (4.9 m): its P_S^2 = 1 is
+    shown with the violation, and no warning calls it better."""
+    out = tmp_path / "large.toml"
+    argv = ["place", "--example", "large", "--method", "lattice", "--write-scenario", str(out)]
+    assert main(argv) == 0
+    captured = capsys.readouterr()
+    (row,) = [ln for ln in captured.out.splitlines() if ln.startswith("(scenario file)")]
+    assert "violates 4.9 m" in row
+    assert "scores higher" not in captured.err
+    assert "(lattice)" in out.read_text().splitlines()[0]
