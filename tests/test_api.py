@@ -25,7 +25,7 @@ PACKAGE = Path(mpsensor.__file__).parent
 #: The layers of docs/DESIGN.md, bottom first: a module may import only
 #: modules of its own layer listed before it, or of lower layers.
 LAYERS: tuple[tuple[str, ...], ...] = (
-    ("errors", "_interrupt", "status", "_validation", "_casadi", "_lazy", "stats"),
+    ("errors", "_interrupt", "status", "_validation", "_casadi", "_lazy", "stats", "_progress"),
     ("geometry", "footprint", "scenario", "io", "examples", "budget"),
     ("bounds", "coverage", "tracks", "association", "interception"),
     ("decomposition", "placement", "control"),

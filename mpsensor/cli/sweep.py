@@ -90,9 +90,10 @@ def run(args: argparse.Namespace) -> int:
         if already
         else f"played    {played}"
     )
+    not_ended = len(records) - done - errors
     print(
-        f"ended     {done} terminated, {errors} errors, {in_scope} in scope "
-        "(targets stay in S, layout totally covers)"
+        f"ended     {done} terminated, {not_ended} not terminated by t_max, {errors} errors; "
+        f"{in_scope} in scope (targets stay in S, layout totally covers)"
     )
     print(f"time      {elapsed:.1f} s")
     print(f"records   {args.out}")

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import json
+import logging
 import os
 import sys
 import time
@@ -20,6 +21,7 @@ from typing import Any
 
 from tqdm import tqdm
 
+from mpsensor._progress import PlainProgress
 from mpsensor._validation import check_bool, check_instance, check_int, fail
 from mpsensor.bounds import (
     Speeds,
@@ -42,6 +44,11 @@ from mpsensor.sweep.provenance import provenance, spec_hash
 from mpsensor.sweep.records import RESULT_FIELDS, GameRecord, TargetRecord
 from mpsensor.sweep.remote import connect_dask, dask_client, start_dask
 from mpsensor.sweep.spec import SweepSpec
+
+#: Seconds between two plain progress lines when stderr is not a terminal.
+PROGRESS_INTERVAL = 30.0
+
+_log = logging.getLogger("mpsensor")
 
 __all__ = ["connect_dask", "play_game", "run_sweep", "target_records"]
 
@@ -389,7 +396,10 @@ def run_sweep(
     workers : int, optional
         Default ``os.cpu_count()``.
     progress : bool
-        A tqdm bar with the ETA on stderr (only when stderr is a TTY).
+        A tqdm bar with the ETA on stderr when it is a terminal, else a line
+        ``<name>: 40% (400/1000 games) after 120 s`` to the ``mpsensor``
+        logger every ``mpsensor.sweep.run.PROGRESS_INTERVAL`` (30) seconds (shown by
+        ``mpsensor sweep``; in Python, by a handler for that logger).
 
     Returns
     -------
@@ -442,15 +452,19 @@ def run_sweep(
         own = start_pool(workers or os.cpu_count() or 1)
     elif executor == "dask" and pending:
         executor, cluster = start_dask(workers)
-    bar = tqdm(
-        total=len(pending),
-        unit="game",
-        desc=spec.name or "sweep",
-        disable=not progress or not sys.stderr.isatty(),
-    )
+    desc = spec.name or "sweep"
+    if progress and not sys.stderr.isatty():  # a log or a pipe: a line every 30 s
+        bar: Any = PlainProgress(desc, len(pending), unit="games", interval=PROGRESS_INTERVAL)
+    else:
+        bar = tqdm(total=len(pending), unit="game", desc=desc, disable=not progress)
     new: list[dict[str, Any]] = []
     try:
         _prepare(path, resume, done)
+        if isinstance(bar, PlainProgress):  # said at once: a large grid takes long
+            kept = (
+                f", {len(ids) - len(pending)} already recorded" if len(pending) < len(ids) else ""
+            )
+            _log.info("%s: %d games to play%s", desc, len(pending), kept)
         with open_append(path) as f:  # O_NOFOLLOW: never through a planted symlink
             for params, res in _iter_results(pending, own or executor, workers):
                 if isinstance(res, BaseException):

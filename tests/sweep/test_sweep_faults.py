@@ -250,3 +250,27 @@ def test_the_same_records_on_one_and_two_workers(tmp_path):
     two = run_sweep(spec, out=tmp_path / "2.jsonl", workers=2, progress=False)
     assert _strip(one) == _strip(two)
     assert [json.loads(x)["game_id"] for x in (tmp_path / "2.jsonl").read_text().splitlines()]
+
+
+# --------------------------------------------------------------------------
+# progress off a terminal
+
+
+def test_a_sweep_says_its_size_first_and_its_progress_off_a_terminal(tmp_path, monkeypatch, capsys):
+    """Under nohup or into a log, a sweep says how many games it has at once and
+    a line every PROGRESS_INTERVAL seconds (here every game), not only at the end."""
+    import mpsensor.sweep.run as run_module
+
+    monkeypatch.setattr(run_module, "PROGRESS_INTERVAL", 0.0)
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: False, raising=False)
+    out = tmp_path / "s.jsonl"
+    assert main(["sweep", str(SMOKE), "--out", str(out), "--workers", "1"]) == 0
+    captured = capsys.readouterr()
+    err = captured.err.splitlines()
+    assert err[0] == "mpsensor sweep: smoke: 8 games to play"
+    lines = [x.split(": ", 2)[2].split(" after")[0] for x in err if "games) after" in x]
+    assert lines[:8] == [f"{100 * k / 8:.0f}% ({k}/8 games)" for k in range(1, 9)]
+    assert "1 not terminated by t_max" in captured.out  # 7 of the 8 games terminate
+    # --quiet: neither
+    assert main(["sweep", str(SMOKE), "--out", str(out), "--workers", "1", "--quiet"]) == 0
+    assert capsys.readouterr().err == ""
