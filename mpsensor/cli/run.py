@@ -179,6 +179,11 @@ def _print_game(result: Any, scenario: Any, config: Any, wall: float) -> None:
         print(result.event_table())
         if scenario.name == "scenario2":
             log.info("not Scenario 2's sensors and targets: not compared with Table 5.1")
+    if any(e.kind == "capture" for e in result.events):  # (EventKind, a StrEnum) not x, y
+        print(
+            "Position: the measured point of a detection, the goal of a deployment, the pursuer "
+            "at a capture (events.csv: x, y the target; sensor_x, sensor_y the pursuer)"
+        )
     if result.terminated:
         state = f"terminated at t = {result.end_time:.2f} s"
     elif s.end_reason == GameEnd.CLEARED:  # nothing left in S, a target escaped

@@ -611,3 +611,14 @@ def test_run_says_when_a_target_escaped_before_t_max(tmp_path, capsys):
     )
     assert "t_max" not in summary and "captures 1/2" in summary
     assert json.loads((out / "summary.json").read_text())["summary"]["end_reason"] == "cleared"
+
+
+def test_the_table_says_whose_position_a_capture_shows(tmp_path, capsys):
+    """The printed capture position is the pursuer's; events.csv's x, y is the
+    target's: one line under the table says so (new-user review)."""
+    from mpsensor.cli import main
+
+    argv = ["run", "--example", "scenario2", "--no-figures", "--out", str(tmp_path)]
+    assert main(argv) == 0
+    out = capsys.readouterr().out
+    assert "the pursuer at a capture (events.csv: x, y the target; sensor_x, sensor_y" in out
