@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import importlib
 import importlib.util
+import types
 from collections.abc import Callable, Mapping
 from typing import Any
 
@@ -49,6 +50,14 @@ def lazy_namespace(
         return value
 
     def __dir__() -> list[str]:
-        return sorted(set(namespace) | set(names))
+        # the exports, the submodules and the private names; not what the package's
+        # own module imported for itself (``annotations``, ``lazy_namespace``)
+        public = set(names) | set(namespace.get("__all__", ()))
+        own = {
+            n
+            for n, v in namespace.items()
+            if n in public or n.startswith("_") or isinstance(v, types.ModuleType)
+        }
+        return sorted(own | set(names))
 
     return __getattr__, __dir__

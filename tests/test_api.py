@@ -251,3 +251,22 @@ def test_at_most_eight_parameters(name):
         doc = inspect.getdoc(obj) or ""
         if not name.endswith(".solve_nlp"):
             assert re.search(r"\b(\w+|\d+) parameters\b", doc), f"{name}: say why in the docstring"
+
+
+@pytest.mark.parametrize(
+    "package", ["mpsensor", "mpsensor.sweep", "mpsensor.sim", "mpsensor.coverage"]
+)
+def test_dir_shows_the_exports_and_submodules_not_the_packages_own_imports(package):
+    """``dir(mpsensor)`` (tab completion) lists the exports, not ``annotations`` or
+    ``lazy_namespace`` (new-user review)."""
+    import importlib
+    import types
+
+    module = importlib.import_module(package)
+    shown = dir(module)
+    assert set(module.__all__) <= set(shown)
+    assert "annotations" not in shown and "lazy_namespace" not in shown
+    public = [n for n in shown if not n.startswith("_")]
+    assert all(
+        n in module.__all__ or isinstance(getattr(module, n), types.ModuleType) for n in public
+    )
