@@ -115,6 +115,10 @@ def _bounds(args: argparse.Namespace) -> int:
             print(f"{a:>{w[0] + 2}} {b:>{w[1] + 2}} {c:>12}")
         if len(rings) < top:
             print(f"({len(rings)} of the {top:,} rings l = 1..{top:,}; --rows to show more)")
+        print(
+            "(N_l sensors in l rings reach T_l, eq. (4.4) / (C.8); termination itself needs "
+            "N >= N_min)"
+        )
     if args.json:
         from mpsensor.io import write_json
 

@@ -242,3 +242,13 @@ def test_python_m_mpsensor_cli():
         cwd=ROOT,
     )
     assert proc.returncode == 0 and proc.stdout.startswith("Theorem 4.1, corrected")
+
+
+def test_bounds_says_the_ring_table_does_not_lower_n_min(capsys):
+    """N_1 < N_min in the table (40 < 41): a line says termination still needs
+    N >= N_min (new-user review)."""
+    args = "--L 100000 --r 5000 --k 3 --M 10 --vt-min 5 --vt-mean 7 --vp-mean 15 --vp-max 20"
+    assert main(["bounds", *args.split()]) == 0
+    out = capsys.readouterr().out
+    assert "N_min = 41" in out and "  1    40 " in out
+    assert "termination itself needs N >= N_min)" in out.splitlines()[-1]
