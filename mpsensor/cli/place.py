@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 import time
 from pathlib import Path
 from typing import Any
@@ -24,6 +25,19 @@ _PLACE_FLAGS = {
     "seed": "--seed",
     "maxiter": "--maxiter",
 }
+
+
+#: The methods that construct a placement rather than optimize one (their status
+#: ``optimal`` means "built"; the table prints "done").
+_CONSTRUCTIONS = frozenset(
+    m.value
+    for m in (
+        PlacementMethod.BOUNDARY,
+        PlacementMethod.LATTICE,
+        PlacementMethod.LLOYD,
+        PlacementMethod.GREEDY,
+    )
+)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -211,10 +225,11 @@ def _print_results(
     state = f"violates {violation:.3g} m" if violation > 0.0 else ""
     print(f"{'(scenario file)':<24} {current:>9.5f} {'':>9} {state:<19} {'':>8}")
     for m, r in results.items():
-        print(
-            f"{m:<24} {r.objective:>9.5f} {r.surrogate_objective:>9.4f} {str(r.status):<19} "
-            f"{r.stats.wall_time:>8.2f}"
-        )
+        # a construction (boundary, lattice, Lloyd, greedy) optimizes nothing and has no
+        # surrogate: "done" and "-", not "optimal" and "nan" (the records keep the status)
+        status = "done" if m in _CONSTRUCTIONS and r.status.ok else str(r.status)
+        surrogate = "-" if math.isnan(r.surrogate_objective) else f"{r.surrogate_objective:.4f}"
+        print(f"{m:<24} {r.objective:>9.5f} {surrogate:>9} {status:<19} {r.stats.wall_time:>8.2f}")
     feasible = {m: r for m, r in results.items() if r.feasible}
     best_m = max(feasible, key=lambda m: feasible[m].objective) if feasible else None
     if best_m is not None:
