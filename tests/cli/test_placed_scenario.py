@@ -83,3 +83,11 @@ def test_an_infeasible_file_placement_is_marked(tmp_path, capsys):
     assert "violates 4.9 m" in row
     assert "scores higher" not in captured.err
     assert "(lattice)" in out.read_text().splitlines()[0]
+
+
+def test_a_construction_reads_done_without_a_surrogate(capsys):
+    """lattice builds a placement, optimizes nothing: ``done`` and ``-`` in the table,
+    ``optimal`` kept in the JSON (the API's status)."""
+    assert main(["place", "--example", "scenario2", "--method", "lattice"]) == 0
+    (row,) = [ln for ln in capsys.readouterr().out.splitlines() if ln.startswith("lattice ")]
+    assert row.split()[2:4] == ["-", "done"]
