@@ -52,6 +52,12 @@ __all__ = [
     "worst_verdicts",
 ]
 
+#: Below this many draws a clustered interval is flagged as saying little: the
+#: degrees-of-freedom factor (z / t_{C-1})^2 of Korn & Graubard is 0.024 at 2
+#: draws (an effective sample of 0.048 games), 0.38 at 4, 0.50 at 5
+#: (:func:`mpsensor.stats.clustered_proportion`).
+FEW_CLUSTERS = 5
+
 #: Relative slack of "t <= bound" (rounding of the recorded times).
 SLACK = 1e-9
 
@@ -149,7 +155,10 @@ def rate_text(p: Proportion, what: str = "games", clusters: str = "draws") -> st
     rate, ``p.text()`` of one on independent games."""
     if p.clusters is None:
         return p.text()
-    return f"{p.interval_text()} by {p.clusters} {clusters} ({p.successes}/{p.trials} {what})"
+    text = f"{p.interval_text()} by {p.clusters} {clusters} ({p.successes}/{p.trials} {what})"
+    if p.clusters < FEW_CLUSTERS:  # Korn & Graubard's t factor leaves almost [0, 1]
+        text += f"; {p.clusters} {clusters} bound it hardly at all"
+    return text
 
 
 def draws(games: Iterable[GameRecord]) -> int:

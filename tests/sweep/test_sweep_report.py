@@ -433,3 +433,20 @@ def test_the_committed_archive_of_earlier_records_still_loads():
     assert set(tt["stage"]) <= {s.value for s in TargetStage} and "unobserved" in set(tt["stage"])
     assert "capture_duration" in tt.columns and "capture_time" not in tt.columns
     assert tt["capture_duration"].max() > 0
+
+
+def test_a_rate_from_fewer_than_five_draws_is_flagged():
+    """Two draws of four games, all holding: Korn & Graubard's t factor (z / t_1)^2 =
+    0.024 leaves an effective sample of 0.048 and a lower bound near 0; the text
+    says the draws bound it hardly at all (new-user review); five draws are not flagged."""
+    from scipy import stats
+
+    from mpsensor.stats import clustered_proportion
+    from mpsensor.sweep.claims import FEW_CLUSTERS, rate_text
+
+    two = clustered_proportion([4, 4], [4, 4], method="clopper_pearson")
+    assert two.effective_trials == pytest.approx(2 * (1.959964 / stats.t.ppf(0.975, 1)) ** 2)
+    assert two.low < 1e-30 and two.high == 1.0
+    assert rate_text(two).endswith("; 2 draws bound it hardly at all")
+    five = clustered_proportion([4] * FEW_CLUSTERS, [4] * FEW_CLUSTERS, method="clopper_pearson")
+    assert "hardly" not in rate_text(five)
