@@ -59,6 +59,7 @@ def run(args: argparse.Namespace) -> int:
         ("time", f"{report.wall_time * 1e3:.3f} ms"),
     ]
     kp = scenario.k_partial
+    partial = None
     if args.k is None and kp != report.k and kp <= scenario.n_sensors:
         # the k that `mpsensor place` maximizes by default (its --k defaults to k_partial);
         # the same scenario and settings as above: its warnings were shown there, once
@@ -73,9 +74,10 @@ def run(args: argparse.Namespace) -> int:
     print_rows(rows)
     if args.json:
         fields = to_jsonable(report)
-        write_json(
-            args.json, {"scenario": fields.pop("scenario"), "file": str(args.scenario), **fields}
-        )
+        record = {"scenario": fields.pop("scenario"), "file": str(args.scenario), **fields}
+        if partial is not None:  # printed beside P_S^k: written too
+            record["k_partial"] = {"k": kp, "value": partial.value}
+        write_json(args.json, record)
         log.info("wrote %s", args.json)
     return 0
 

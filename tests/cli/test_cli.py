@@ -252,3 +252,16 @@ def test_bounds_says_the_ring_table_does_not_lower_n_min(capsys):
     out = capsys.readouterr().out
     assert "N_min = 41" in out and "  1    40 " in out
     assert "termination itself needs N >= N_min)" in out.splitlines()[-1]
+
+
+def test_coverage_json_has_the_k_partial_value_it_prints(tmp_path, capsys):
+    """``coverage --json`` writes the P_S^k_partial line it prints (new-user review)."""
+    import json
+
+    out = tmp_path / "c.json"
+    assert main(["coverage", "--example", "scenario2", "--json", str(out)]) == 0
+    printed = capsys.readouterr().out
+    (line,) = [ln for ln in printed.splitlines() if ln.startswith("P_S^2 ")]
+    record = json.loads(out.read_text())
+    assert record["k"] == 3 and record["k_partial"]["k"] == 2
+    assert f"{record['k_partial']['value']:.12f}" == line.split()[1]
