@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
+from matplotlib.ticker import MaxNLocator
 
 from mpsensor.io import atomic_write_bytes
 from mpsensor.sweep.results import CellRow, EscapeRow
@@ -65,6 +66,7 @@ def _panel_axes(ax: Axes, cells: Sequence[CellRow], ylabel: str) -> None:
             c.n_min_exception, color="0.5", lw=0.9, ls=":", label=f"App. C: {c.n_min_exception}"
         )
     ax.set_xlabel("N")
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))  # N is a count: no N = 6.5
     ax.set_ylabel(ylabel)
     ax.set_title(f"L={c.side:g} r={c.radius:g} k={c.k} ({c.layout})", fontsize=9)
 
@@ -155,7 +157,13 @@ def t_f_vs_n_figure(cells: Sequence[CellRow]) -> Figure:
                 ls="none",
                 label=f"t_f median, M={m} {motion}",
             )
-            ax.plot(n, [c.t_u_corrected for c in line], color=colour, lw=1.0, label="T_u corr.")
+            ax.plot(  # one legend entry per line: its M and motion named (not "T_u corr." twice)
+                n,
+                [c.t_u_corrected for c in line],
+                color=colour,
+                lw=1.0,
+                label=f"T_u corr., M={m} {motion}",
+            )
             ax.plot(n, [c.t_u_printed for c in line], color=colour, lw=0.8, ls=":")
         _panel_axes(ax, cs, "time, s")
         ax.set_ylim(0.0, top * 1.02)

@@ -450,3 +450,23 @@ def test_a_rate_from_fewer_than_five_draws_is_flagged():
     assert rate_text(two).endswith("; 2 draws bound it hardly at all")
     five = clustered_proportion([4] * FEW_CLUSTERS, [4] * FEW_CLUSTERS, method="clopper_pearson")
     assert "hardly" not in rate_text(five)
+
+
+def test_t_f_vs_n_names_each_t_u_line_and_ticks_whole_sensors(study):
+    """One legend entry per line with its M and motion (not "T_u corr." twice), and
+    integer N ticks (new-user review)."""
+    import matplotlib.pyplot as plt
+
+    from mpsensor.sweep.figures import t_f_vs_n_figure
+
+    rep, _ = study
+    fig = t_f_vs_n_figure(rep.cells)
+    try:
+        for ax in fig.axes:
+            labels = [t.get_text() for t in ax.get_legend().get_texts()]
+            assert len(labels) == len(set(labels))
+            assert any(x.startswith("T_u corr., M=") for x in labels)
+            ticks = ax.get_xticks()
+            assert all(float(t).is_integer() for t in ticks)
+    finally:
+        plt.close(fig)
