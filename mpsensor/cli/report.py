@@ -37,9 +37,15 @@ def run(args: argparse.Namespace) -> int:
         "targets stay in S, layout totally covers)"
     )
     width = max((len(v.claim) for v in rep.verdicts), default=0)
+    every = {(v.claim, v.k): v for v in rep.all_games_verdicts}
     for v in rep.verdicts:
         k = "" if v.k is None else f"k={v.k}  "
         print(f"{k}{v.claim:<{width}}  {v.verdict}")
+        other = every.get((f"all: {v.claim}", v.k))
+        empty = v.holds is not None and v.holds.trials == 0
+        if empty and other is not None and other.holds is not None and other.holds.trials:
+            # nothing in scope: what report.md says of every game, not silence
+            print(f"{' ' * len(k)}{'':<{width}}  all games: {other.verdict}")
     for path in rep.files:
         print(f"wrote {path}")
     return 0

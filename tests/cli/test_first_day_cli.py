@@ -124,3 +124,15 @@ def test_json_to_dev_stdout_through_a_pipe_is_refused_up_front(tmp_path):
     )
     assert proc.returncode == 2 and not proc.stdout
     assert "--json: must be a regular file" in proc.stderr and "tmp" not in proc.stderr
+
+
+def test_report_shows_every_games_verdict_where_none_is_in_scope(smoke_file, tmp_path, capsys):
+    """The smoke grid's N = 6 games are out of scope: the terminal shows the
+    all-games verdict report.md has, not only "no games in scope" (new-user review)."""
+    assert main(["report", str(smoke_file), "--out", str(tmp_path / "rep")]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    i = next(j for j, ln in enumerate(lines) if "N < N_min not guaranteed" in ln)
+    assert lines[i].endswith("no games in scope")
+    assert lines[i + 1].strip().startswith("all games: shown: 1 of 4 games not ended by 2 T_u")
+    md = (tmp_path / "rep" / "report.md").read_text()
+    assert "shown: 1 of 4 games not ended by 2 T_u" in md
