@@ -321,21 +321,38 @@ def feasibility(problem: PlacementProblem, positions: np.ndarray) -> float:
     overlapping the obstacle), each in metres, minus the
     tolerance ``FEASIBILITY_TOL * L``; a value <= 0 means feasible.
     """
+    worst = max(violation_parts(problem, positions).values())
+    tol = FEASIBILITY_TOL * problem.side
+    return worst - tol if worst > tol else 0.0
+
+
+#: What each part of :func:`violation_parts` is, for messages.
+VIOLATION_NAMES = {
+    "box": "the box (a platform outside S)",
+    "separation": "the separation",
+    "obstacles": "an obstacle (a platform overlapping it)",
+}
+
+
+def violation_parts(problem: PlacementProblem, positions: np.ndarray) -> dict[str, float]:
+    """The largest violation of each kind of constraint, metres, no tolerance:
+    ``{"box": ..., "separation": ..., "obstacles": ...}`` (0 where none is
+    broken); :func:`feasibility` is their maximum less the tolerance."""
     p = np.asarray(positions, dtype=float)
-    side = problem.side
-    tol = FEASIBILITY_TOL * side
     lo, hi = problem.position_bounds()
-    worst = float(max(np.max(lo - p), np.max(p - hi), 0.0))
+    parts = {"box": float(max(np.max(lo - p), np.max(p - hi), 0.0))}
+    parts["separation"] = 0.0
     sep = problem.separation_matrix()
     if sep is not None and len(p) > 1:
         d = np.linalg.norm(p[:, None, :] - p[None, :, :], axis=2)
         iu = np.triu_indices(len(p), 1)
-        worst = max(worst, float(np.max(sep[iu] - d[iu], initial=0.0)))
+        parts["separation"] = float(np.max(sep[iu] - d[iu], initial=0.0))
+    worst = 0.0
     for i, planes in enumerate(cobstacle_halfplanes(problem)):
         for n, b in planes:
-            inside = -float(np.max(n @ p[i] - b))  # > 0: depth inside
-            worst = max(worst, inside)
-    return worst - tol if worst > tol else 0.0
+            worst = max(worst, -float(np.max(n @ p[i] - b)))  # > 0: depth inside
+    parts["obstacles"] = worst
+    return parts
 
 
 def stacked_pairs(problem: PlacementProblem, positions: np.ndarray) -> tuple[tuple[int, int], ...]:

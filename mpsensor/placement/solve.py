@@ -32,12 +32,14 @@ from mpsensor.placement.baselines import BASELINES
 from mpsensor.placement.multistart import solve_nlp
 from mpsensor.placement.nlp import NLP_METHODS, NLPSettings, check_surrogate
 from mpsensor.placement.problem import (
+    VIOLATION_NAMES,
     PlacementProblem,
     PlacementResult,
     Progress,
     feasibility,
     stacked_pairs,
     stacking_note,
+    violation_parts,
 )
 from mpsensor.scenario import PlacementMethod, Scenario
 from mpsensor.status import SolverStats, Status
@@ -205,7 +207,10 @@ def _solve_baseline(
     message = layout.message
     if viol > 0:
         status = Status.INFEASIBLE
-        message = (message + "; " if message else "") + f"constraints violated by {viol:.3g} m"
+        parts = violation_parts(problem, pos)
+        kind = max(parts, key=parts.__getitem__)
+        broken = f"constraints violated by {viol:.3g} m: {VIOLATION_NAMES[kind]}"
+        message = (message + "; " if message else "") + broken
     else:
         status = Status.OPTIMAL if layout.status is None else layout.status
     return PlacementResult(

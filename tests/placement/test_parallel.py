@@ -30,7 +30,8 @@ def _fresh(check) -> None:
         check()
         return
     code = (
-        f"import sys; sys.path.insert(0, {str(Path(__file__).parent)!r}); "
+        f"import sys; sys.path[:0] = [{str(Path(__file__).parent)!r}, "
+        f"{str(Path(__file__).parents[1])!r}]; "  # the module, and tests/ (shared helpers)
         f"import {Path(__file__).stem} as t; t.{check.__name__}()"
     )
     env = {**os.environ, "PYTHONPATH": str(Path(__file__).parents[2])}

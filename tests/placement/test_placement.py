@@ -414,3 +414,21 @@ def test_coarse_tracks_are_checked():
     problem = PlacementProblem(Workspace(10.0), (2.0,), 1, boundary_step=0.01)
     with pytest.raises(InvalidArgumentError, match="sample tracks"):  # 4,000 x 64 > MAX_TRACKS
         solve_placement(problem, nlp=NLPSettings(n_headings=64, coarse_tracks=10**9))
+
+
+def test_an_infeasible_layout_names_the_constraint_it_breaks():
+    """Scenario 2's boundary layout puts platforms outside S: the message says
+    which constraint, not only by how much (new-user review)."""
+    from mpsensor.examples import path
+    from mpsensor.io import load_scenario
+    from mpsensor.placement.problem import violation_parts
+
+    sc = load_scenario(path("scenario2"))
+    problem = PlacementProblem.from_scenario(sc, k=2)
+    res = solve_placement(problem, method="boundary", rng=0)
+    assert not res.feasible
+    assert res.message.endswith(
+        f"constraints violated by {res.max_violation:.3g} m: the box (a platform outside S)"
+    )
+    parts = violation_parts(problem, res.positions)
+    assert parts["box"] > 0 and parts["box"] == max(parts.values())
