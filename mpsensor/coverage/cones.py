@@ -96,6 +96,20 @@ def _cone_angles(
     return lo, hi
 
 
+def _cone_extremes(points, normals, pts, valid):
+    """[min, max] of the angles of the ``valid`` candidate points ``pts`` (n_b, N,
+    C, 2) in each entry point's frame, clipped to [-pi/2, pi/2]; (0, 0) where
+    no candidate is valid (an empty cone)."""
+    ang = _angles_in_frame(points, normals, np.where(valid[..., None], pts, 0.0))
+    ang = np.clip(ang, -math.pi / 2, math.pi / 2)
+    lo = np.where(valid, ang, np.inf).min(axis=2)
+    hi = np.where(valid, ang, -np.inf).max(axis=2)
+    none = ~valid.any(axis=2)
+    lo = np.where(none, 0.0, lo)
+    hi = np.where(none, 0.0, hi)
+    return lo, hi
+
+
 def _tangent_points(points, centres, r, d):
     """The two tangent points of each circle from ``b``, b + sqrt(d^2 - r^2) *
     direction(phi +- alpha): a list of two (n_b, N, 2) arrays (NaN where d = 0:
@@ -181,14 +195,7 @@ def _chord_cone_angles(points, normals, centres, radii, side, d):
     n_b = points.shape[0]
     centres = np.broadcast_to(centres, (n_b, centres.shape[1], 2))
     pts, valid, _ = _chord_candidates(points, centres, radii, side, d)
-    ang = _angles_in_frame(points, normals, np.where(valid[..., None], pts, 0.0))
-    ang = np.clip(ang, -math.pi / 2, math.pi / 2)
-    lo = np.where(valid, ang, np.inf).min(axis=2)
-    hi = np.where(valid, ang, -np.inf).max(axis=2)
-    none = ~valid.any(axis=2)
-    lo = np.where(none, 0.0, lo)
-    hi = np.where(none, 0.0, hi)
-    return lo, hi
+    return _cone_extremes(points, normals, pts, valid)
 
 
 def _cones(points, normals, centres, radii, problem: Any):
@@ -304,14 +311,7 @@ def _chord_cone_angles_of(points, normals, centres, radii, side, d, present):
         & (pts[..., 1] >= -tol)
         & (pts[..., 1] <= side + tol)
     )
-    ang = _angles_in_frame(points, normals, np.where(valid[..., None], pts, 0.0))
-    ang = np.clip(ang, -math.pi / 2, math.pi / 2)
-    lo = np.where(valid, ang, np.inf).min(axis=2)
-    hi = np.where(valid, ang, -np.inf).max(axis=2)
-    none = ~valid.any(axis=2)
-    lo = np.where(none, 0.0, lo)
-    hi = np.where(none, 0.0, hi)
-    return lo, hi
+    return _cone_extremes(points, normals, pts, valid)
 
 
 def _split_chord_cone_angles(points, normals, centres, radii, side, d):
