@@ -80,8 +80,12 @@ def open_page(driver: Any, page: Path) -> list[str]:
 def requested(driver: Any) -> list[str]:
     """The URLs requested since the performance log was last read."""
     messages = [json.loads(e["message"])["message"] for e in driver.get_log("performance")]
+    # chrome:// is the browser's own pages (its start page, still loading when the log was
+    # drained: one CI run beside the slow suite saw chrome://resources/images/icon_clear_old.svg); a
+    # file:// page cannot request it, so it says nothing about what the page loads
     return [
         m["params"]["request"]["url"]
         for m in messages
         if m["method"] == "Network.requestWillBeSent"
+        and not m["params"]["request"]["url"].startswith("chrome://")
     ]
