@@ -63,7 +63,6 @@ def run(args: argparse.Namespace) -> int:
             check_differential_evolution(problem.n_sensors, intercepts, _options(args))
         results = {m: _solve(problem, m, args) for m in methods}
     best_m = _print_results(args, scenario, problem, results, k, sep)
-    _warn_if_file_placement_better(scenario, problem, results, best_m, k, args.write_scenario)
     if args.plot:
         from mpsensor.plotting import placement_figure
 
@@ -88,23 +87,12 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _warn_if_file_placement_better(
-    scenario: Any,
-    problem: Any,
-    results: dict[str, Any],
-    best_m: str | None,
-    k: int,
-    writing: str | None,
+    current: float, violation: float, best: Any, best_m: str, k: int, writing: str | None
 ) -> None:
-    """Warn when the scenario file's own placement is feasible and scores higher
-    than every method's: the methods asked for are what ``--write-scenario``
-    writes, but not without saying that the file's placement was better."""
-    if best_m is None:
-        return
-    from mpsensor.placement.problem import feasibility
-
-    best = results[best_m]
-    current = problem.objective(scenario.positions)
-    if current <= best.objective or feasibility(problem, scenario.positions) > 0.0:
+    """Warn when the scenario file's own placement (value ``current``, largest
+    ``violation``) is feasible and scores higher than the best method's: the
+    method asked for is what ``--write-scenario`` writes, but not silently."""
+    if current <= best.objective or violation > 0.0:
         return
     log.warning(
         "the scenario file's own placement scores higher than every method "
@@ -248,6 +236,10 @@ def _print_results(
             note = stacking_note(r.stacked)
             text = text.replace(f"; {note}", "") if note else text
             log.warning("%s: %s", m, text)
+    if best_m is not None:
+        _warn_if_file_placement_better(
+            current, violation, feasible[best_m], best_m, k, args.write_scenario
+        )
     return best_m
 
 

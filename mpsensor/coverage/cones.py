@@ -96,6 +96,18 @@ def _cone_angles(
     return lo, hi
 
 
+def _in_square(pts, side, tol):
+    """Which candidate points ``pts`` (..., 2) exist (finite) and lie in S = [0,
+    side]^2 to ``tol``."""
+    return (
+        np.isfinite(pts).all(axis=-1)
+        & (pts[..., 0] >= -tol)
+        & (pts[..., 0] <= side + tol)
+        & (pts[..., 1] >= -tol)
+        & (pts[..., 1] <= side + tol)
+    )
+
+
 def _cone_extremes(points, normals, pts, valid):
     """[min, max] of the angles of the ``valid`` candidate points ``pts`` (n_b, N,
     C, 2) in each entry point's frame, clipped to [-pi/2, pi/2]; (0, 0) where
@@ -174,13 +186,7 @@ def _chord_candidates(points, centres, radii, side, d, *, jacobian=False):
         pt[~ok] = np.nan
         cands.append(pt)
     pts = np.stack(cands, axis=2)  # (n_b, N, 14, 2)
-    valid = (
-        np.isfinite(pts).all(axis=-1)
-        & (pts[..., 0] >= -tol)
-        & (pts[..., 0] <= side + tol)
-        & (pts[..., 1] >= -tol)
-        & (pts[..., 1] <= side + tol)
-    )
+    valid = _in_square(pts, side, tol)
     return pts, valid, side_jac
 
 
@@ -304,13 +310,7 @@ def _chord_cone_angles_of(points, normals, centres, radii, side, d, present):
             pt[..., 1] = fy * side
             cands.append(pt)
     pts = np.stack(cands, axis=2)  # (n_b, N, C, 2)
-    valid = (
-        np.isfinite(pts).all(axis=-1)
-        & (pts[..., 0] >= -tol)
-        & (pts[..., 0] <= side + tol)
-        & (pts[..., 1] >= -tol)
-        & (pts[..., 1] <= side + tol)
-    )
+    valid = _in_square(pts, side, tol)
     return _cone_extremes(points, normals, pts, valid)
 
 
