@@ -27,7 +27,13 @@ the games ``S .. S + n_seeds - 1`` (a hold-out).  ``--ties older|newer``:
 the grouping alone, with each game's end times, under the tie rule
 ``AssociationSettings.newer_wins_ties`` (False / True; the one change);
 writes ``results/negative_evidence_s32_<first>_<rule>.json`` unless ``--out``.
-``--paired A B [A B ...]``: from saved ``--ties`` records (pairs of the same
+``--likelihood on|off``: the grouping alone, with each game's end times, with
+``AssociationSettings.likelihood_ties`` on / off (the one change; with
+``on`` also the associator's wall time per update both ways, over the first
+50 of the games, :func:`likelihood_cost`); writes
+``results/negative_evidence_s34_<first>_<on|off>.json`` unless ``--out``.
+(``--ties`` runs with the default ``likelihood_ties``, on since session 34.)
+``--paired A B [A B ...]``: from saved ``--ties`` or ``--likelihood`` records (pairs of the same
 seeds), the identical counts, the seeds gained and lost from A to B and
 McNemar's exact p (:func:`paired`); writes ``results/negative_evidence_s32_paired.json``
 unless ``--out``.
@@ -311,10 +317,84 @@ def tie_rule(newer: bool) -> None:
     network.association_settings = settings
 
 
+def _network_settings():
+    import mpsensor.sim.network as network
+
+    return network.association_settings
+
+
+def _restore_settings(fn) -> None:
+    import mpsensor.sim.network as network
+
+    network.association_settings = fn
+
+
+def likelihood_rule(on: bool) -> None:
+    """The games' association settings with ``likelihood_ties = on`` (patches
+    :func:`mpsensor.sim.network.association_settings`, a benchmark switch)."""
+    import mpsensor.sim.network as network
+
+    orig = network.association_settings
+
+    def settings(scenario, config, _orig=orig):
+        return dataclasses.replace(_orig(scenario, config), likelihood_ties=on)
+
+    network.association_settings = settings
+
+
+def likelihood_cost(n: int, first: int) -> dict:
+    """Wall time of ``Associator.update`` with and without ``likelihood_ties``
+    over the tracker's games ``first .. first + n - 1``, each game played both
+    ways in turn (off first in even games), and the silence calls the
+    likelihood's survival grid made."""
+    import mpsensor.sim.network as network
+    from mpsensor.association import Associator
+
+    clocks = {on: {"update": 0.0, "n": 0} for on in (False, True)}
+    state = {"on": False}
+    up, orig = Associator.update, network.association_settings
+    calls = {"survival": 0}
+
+    def timed_update(self, dets, _up=up):
+        c = clocks[state["on"]]
+        t = time.perf_counter()
+        try:
+            return _up(self, dets)
+        finally:
+            c["update"] += time.perf_counter() - t
+            c["n"] += 1
+            if self._survival is not None:
+                calls["survival"] += self._survival.calls
+                self._survival.calls = 0
+
+    def settings(scenario, config, _orig=orig):
+        return dataclasses.replace(_orig(scenario, config), likelihood_ties=state["on"])
+
+    Associator.update, network.association_settings = timed_update, settings
+    try:
+        for k, (_, sc, cfg) in enumerate(random_games(range(first, first + n))):
+            for on in (False, True) if k % 2 == 0 else (True, False):
+                state["on"] = on
+                simulate(sc, dataclasses.replace(cfg, association="tracker"))
+    finally:
+        Associator.update, network.association_settings = up, orig
+    out = {}
+    for on, c in clocks.items():
+        out["on" if on else "off"] = dict(
+            updates=c["n"],
+            update_s=round(c["update"], 4),
+            ms_per_update=round(1e3 * c["update"] / max(c["n"], 1), 3),
+        )
+    out["survival_silence_calls"] = calls["survival"]
+    out["ratio_on_over_off"] = round(out["on"]["update_s"] / out["off"]["update_s"], 3)
+    print(out)
+    return out
+
+
 def paired(a: dict, b: dict) -> dict:
-    """Two ``--ties`` records of the same seeds: identical counts, the seeds
-    identical under ``b`` only (gained) and under ``a`` only (lost), McNemar's
-    exact p (:func:`mpsensor.stats.mcnemar_exact`)."""
+    """Two ``--ties`` (or two ``--likelihood``) records of the same seeds:
+    identical counts, the seeds identical under ``b`` only (gained) and under
+    ``a`` only (lost), McNemar's exact p (:func:`mpsensor.stats.mcnemar_exact`)."""
     from mpsensor.stats import mcnemar_exact
 
     ga, gb = a["grouping"], b["grouping"]
@@ -326,7 +406,7 @@ def paired(a: dict, b: dict) -> dict:
     test = mcnemar_exact(same_a, same_b)
     return dict(
         seeds=ga["seeds"],
-        rules=[a.get("newer_wins_ties"), b.get("newer_wins_ties")],
+        rules=[_rule(a), _rule(b)],
         identical=[ga["identical"], gb["identical"]],
         refutable=[ga["refutable"], gb["refutable"]],
         gained=sorted(set(ga["departures"]) - set(gb["departures"])),
@@ -334,6 +414,13 @@ def paired(a: dict, b: dict) -> dict:
         mcnemar_exact_p=round(test.p_value, 4),
         commits=[a["provenance"].get("commit"), b["provenance"].get("commit")],
     )
+
+
+def _rule(record: dict) -> str:
+    """The one change a record was made under (``--ties`` or ``--likelihood``)."""
+    if "likelihood_ties" in record:
+        return f"likelihood_ties={record['likelihood_ties']}"
+    return f"newer_wins_ties={record.get('newer_wins_ties')}"
 
 
 def pooled_p(gained: int, lost: int) -> float:
@@ -436,6 +523,13 @@ def cli(argv: list[str] | None = None) -> dict:
         default=None,
         help="the grouping under this tie rule (newer_wins_ties False / True; no cost part)",
     )
+    ap.add_argument(
+        "--likelihood",
+        choices=("on", "off"),
+        default=None,
+        help="the grouping with likelihood_ties on / off (the one change; with the "
+        "association's wall time per update both ways)",
+    )
     ap.add_argument("--paired", nargs="+", type=Path, default=None, metavar="JSON")
     a = ap.parse_args(sys.argv[1:] if argv is None else argv)
     prov = provenance(None if argv is None else [__file__, *argv])
@@ -456,6 +550,22 @@ def cli(argv: list[str] | None = None) -> dict:
             print(row)
         record = {"provenance": finish(prov), "paired": rows}
         out = a.out or OUT.with_name("negative_evidence_s32_paired.json")
+        out.write_text(json.dumps(record, indent=1) + "\n")
+        print(f"written {out}")
+        return record
+    if a.likelihood is not None:
+        on = a.likelihood == "on"
+        orig = _network_settings()
+        likelihood_rule(on)
+        grouping = main(a.n_seeds, ends_too=True, first=a.first)
+        _restore_settings(orig)
+        record = dict(
+            likelihood_ties=on,
+            grouping=grouping,
+            cost=likelihood_cost(min(a.n_seeds, 50), a.first) if on else None,
+        )
+        record = {"provenance": finish(prov), "prior": PRIOR, **record}
+        out = a.out or OUT.with_name(f"negative_evidence_s34_{a.first}_{a.likelihood}.json")
         out.write_text(json.dumps(record, indent=1) + "\n")
         print(f"written {out}")
         return record

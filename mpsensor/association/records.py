@@ -151,6 +151,16 @@ class AssociationSettings:
         ``benchmarks/negative_evidence.py`` (seeds 2000-2099) 91 of 100 play
         like ground truth with it, 92 without (4 games gained, 5 lost,
         McNemar p = 1.0; ``results/negative_evidence_s32_paired.json``).
+    likelihood_ties : bool, optional
+        True (the default): two-time hypotheses that share a detection (a new
+        detection that two one-time tracks could both have made) are ranked,
+        after detection times, by their likelihood under the paper's target
+        model (:mod:`~mpsensor.association.likelihood`: the density of the
+        line's disk entry, and the probability that the other one-time track
+        stayed unseen), before the count of detections and the tie rules.
+        Not with ``manoeuvres`` (the likelihood is the straight-track
+        model's; a turning target's legs are ranked as before).  False: by
+        the count of detections, then the tie rules (before session 34).
 
     Raises
     ------
@@ -177,6 +187,7 @@ class AssociationSettings:
     bridge_single: bool = False
     provisional_legs: bool = False
     newer_wins_ties: bool = False
+    likelihood_ties: bool = True
 
     def __post_init__(self) -> None:
         chk = Checker()
@@ -216,6 +227,7 @@ class AssociationSettings:
             "bridge_single",
             "provisional_legs",
             "newer_wins_ties",
+            "likelihood_ties",
         )
         for name in bools:
             if not isinstance(getattr(self, name), bool):
