@@ -25,7 +25,7 @@ The partition that pairs :math:`D_1` with :math:`D_0` also says that the
 other one-time track stayed silent until now, and the other way round; so
 each pairing is divided by the probability that *its own* one-time track
 would have stayed unseen until now, :math:`S(D_0, t)`
-(:func:`survival`): the share of a fixed grid of lines from :math:`z_0`
+(:class:`Survival`): the share of a fixed grid of lines from :math:`z_0`
 (:data:`SPEEDS` speeds times :data:`HEADINGS` headings, uniform in the
 inward half-plane on the boundary of S, the whole circle inside it) whose
 silent entries, counted by the game's
