@@ -163,3 +163,10 @@ def test_the_likelihood_overrules_the_newer_wins_tie():
     assert _partition(b) == [[0.0, 8.0], [2.0]]
     assert _partition(b, newer_wins_ties=True) == [[0.0, 8.0], [2.0]]
     assert _partition(b, newer_wins_ties=True, likelihood_ties=False) == [[0.0], [2.0, 8.0]]
+
+
+def test_not_with_manoeuvres():
+    # the likelihood is the straight-track model's: with legs the tie rules decide
+    b = (0.0, 7.0)
+    assert _partition(b, manoeuvres=True) == _partition(b, likelihood_ties=False)
+    assert _partition(b, manoeuvres=True) != _partition(b)
