@@ -24,10 +24,8 @@ at 0.1 with 2 cm noise (seeds 0..n-1 and the hold-out n..2n-1).  Then the
 same games (Scenario 2 at 0.1, random seeds 0..n-1) with one change switched
 off alone by a monkeypatch here (no setting exists): ``rim_gate`` (the rim gate
 of disk entries, ``Gates.on_rim``) and ``tie_rule`` (37f9b9c: 2-point lines
-rank with no fit instead of their round-off ``ssr``; its score has no
-likelihood term either) and ``likelihood`` (``likelihood_ties`` off, session
-34); ``--off`` picks from ``none,rim_gate,tie_rule,likelihood`` (all by
-default).
+rank with no fit instead of their round-off ``ssr``); ``--off`` picks from
+``none,rim_gate,tie_rule`` (all by default).
 """
 
 from __future__ import annotations
@@ -127,22 +125,12 @@ def _old_score(self, h, reported, new):
 def switched_off(change: str):
     """One change switched off by a monkeypatch of the benchmark (no setting of
     ``AssociationSettings`` exists for either): ``"rim_gate"`` (``Gates.on_rim``
-    passes every detection), ``"tie_rule"`` (:func:`_old_score`; it has no
-    likelihood term either), ``"likelihood"`` (``likelihood_ties`` off, session
-    34), ``"none"``."""
+    passes every detection), ``"tie_rule"`` (:func:`_old_score`), ``"none"``."""
     from mpsensor.association.associator import Associator
     from mpsensor.association.gates import Gates
 
-    import mpsensor.sim.network as network
-
     target = {"rim_gate": (Gates, "on_rim", lambda self, entry, z: True)}
     target["tie_rule"] = (Associator, "_score", _old_score)
-    settings = network.association_settings
-    target["likelihood"] = (
-        network,
-        "association_settings",
-        lambda sc, cfg: dataclasses.replace(settings(sc, cfg), likelihood_ties=False),
-    )
     if change == "none":
         yield
         return
@@ -156,7 +144,7 @@ def switched_off(change: str):
 
 
 #: The changes :func:`purity` can switch off, one at a time.
-CHANGES = ("none", "rim_gate", "tie_rule", "likelihood")
+CHANGES = ("none", "rim_gate", "tie_rule")
 
 
 def _purity_sets(n: int, change: str):

@@ -32,7 +32,7 @@ writes ``results/negative_evidence_s32_<first>_<rule>.json`` unless ``--out``.
 ``on`` also the associator's wall time per update both ways, over the first
 50 of the games, :func:`likelihood_cost`); writes
 ``results/negative_evidence_s34_<first>_<on|off>.json`` unless ``--out``.
-(``--ties`` runs with the default ``likelihood_ties``, on since session 34.)
+(``--ties`` runs with the default ``likelihood_ties``, off.)
 ``--paired A B [A B ...]``: from saved ``--ties`` or ``--likelihood`` records (pairs of the same
 seeds), the identical counts, the seeds gained and lost from A to B and
 McNemar's exact p (:func:`paired`); writes ``results/negative_evidence_s32_paired.json``

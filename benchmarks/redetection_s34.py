@@ -3,8 +3,8 @@ issue 21) at p_detect 0.7: paired games.
 
 Scenario 2 (``problems/scenario2.toml``, entry model, p_detect 0.7,
 ``redetect = true, search = true``) is played on each seed twice: with the
-association's ``likelihood_ties`` on (the default since session 34) and off
-(the rule before), the only change (a context manager patches
+association's ``likelihood_ties`` on and off (the default), the only change
+(a context manager patches
 :func:`mpsensor.sim.network.association_settings`).  Both arms are played on
 every seed.  Printed and written (``_paired``): the terminated counts with
 their Clopper-Pearson 95 % intervals, gained and lost seeds with the exact
@@ -14,6 +14,10 @@ game time where both terminate, and the wall time per game.
 Run: ``PYTHONPATH=$PWD python benchmarks/redetection_s34.py 2200-2249 --out
 /tmp/a.json`` (and the other half in a second process), then ``--merge
 A.json B.json --out benchmarks/results/redetection_s34_paired.json``.
+
+Findings (session 34, fresh seeds 2200-2299, run once at 8b760c4, where the
+rule was briefly the default): the rule changed none of the 100 games (their
+event logs are identical both ways); 89/100 terminate either way.
 """
 
 from __future__ import annotations

@@ -36,8 +36,10 @@ Tracks
     that share no detection; they take their detections for good (every
     other hypothesis holding one is dropped).  Among the other hypotheses
     the associator reports a best set of disjoint ones (most detection
-    times, then most detections, best fit, the one already reported, the
-    oldest, or the newest with ``newer_wins_ties``) as the tentative tracks
+    times, then, with ``likelihood_ties``, the likelier of two-time
+    hypotheses that share a detection (:mod:`~mpsensor.association.likelihood`),
+    most detections, best fit, the one already reported, the oldest, or the
+    newest with ``newer_wins_ties``) as the tentative tracks
     (``SEEN``, ``PARTIALLY_OBSERVED``).
     Later detections go first to the confirmed tracks: gated on the
     predicted position (Mahalanobis, :math:`\chi^2_2(P)`) and assigned with

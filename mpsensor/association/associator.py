@@ -461,10 +461,10 @@ class Associator(TrackerBase, LegSteps, ProvisionalLegs):
         z0 = np.mean([self._pos[i] for i in d0], axis=0)
         z1 = np.mean([self._pos[i] for i in d1], axis=0)
         ll = line_term(z0, t0, z1, t1, [self._dets[i] for i in d1])
+        if h.silent and self.settings.p_detect < 1.0:  # its own missed entries
+            ll += h.silent * math.log1p(-self.settings.p_detect)
         if self._survival is not None:
             ll -= math.log(max(self._survival(d0, z0, t0, t), 1e-300))
-            if h.silent and self.settings.p_detect < 1.0:
-                ll += h.silent * math.log1p(-self.settings.p_detect)
         return ll
 
     def _tentative(self) -> list[int]:

@@ -152,15 +152,20 @@ class AssociationSettings:
         like ground truth with it, 92 without (4 games gained, 5 lost,
         McNemar p = 1.0; ``results/negative_evidence_s32_paired.json``).
     likelihood_ties : bool, optional
-        True (the default): two-time hypotheses that share a detection (a new
-        detection that two one-time tracks could both have made) are ranked,
-        after detection times, by their likelihood under the paper's target
-        model (:mod:`~mpsensor.association.likelihood`: the density of the
-        line's disk entry, and the probability that the other one-time track
-        stayed unseen), before the count of detections and the tie rules.
-        Not with ``manoeuvres`` (the likelihood is the straight-track
-        model's; a turning target's legs are ranked as before).  False: by
-        the count of detections, then the tie rules (before session 34).
+        Two-time hypotheses that share a detection (a new detection that two
+        one-time tracks could both have made) are ranked, after detection
+        times, by their likelihood under the paper's target model
+        (:mod:`~mpsensor.association.likelihood`: the density of the line's
+        disk entry and, with a silence model, the probability that its
+        one-time track would have stayed unseen), before the count of
+        detections and the tie rules.  Not with ``manoeuvres`` (the model is
+        the straight track's).  False (the default): by the count of
+        detections, then the tie rules.  Off because it is not shown to help
+        and is slow at scale: in the random games of
+        ``benchmarks/negative_evidence.py`` 478 of 500 play like ground truth
+        with it and 472 without (five sets of 100; 16 gained, 10 lost,
+        McNemar p = 0.33), and ``problems/large.toml`` spends 52.7 s in the
+        association with it instead of 0.68 s (the survival's silence calls).
 
     Raises
     ------
@@ -187,7 +192,7 @@ class AssociationSettings:
     bridge_single: bool = False
     provisional_legs: bool = False
     newer_wins_ties: bool = False
-    likelihood_ties: bool = True
+    likelihood_ties: bool = False
 
     def __post_init__(self) -> None:
         chk = Checker()

@@ -131,6 +131,11 @@ def test_inside_s_every_heading():
     assert s((0,), np.array([5.0, 5.0]), 0.0, 5.0) == 0.5
 
 
+def test_likelihood_ties_is_off_by_default():
+    s = AssociationSettings(k=3, speed_min=0.4, speed_max=0.5, side=10.0)
+    assert s.likelihood_ties is False
+
+
 def test_likelihood_ties_must_be_a_bool():
     with pytest.raises(InvalidArgumentError, match="likelihood_ties: must be True or False"):
         AssociationSettings(k=3, speed_min=0.4, speed_max=0.5, side=10.0, likelihood_ties="yes")
@@ -140,6 +145,7 @@ def _partition(b, **kw):
     """One-time tracks A at (0, 5) at t = 0 and ``b`` at t = 2 (no target can be
     both), then an entry at the disk's leftmost point at t = 8 that either
     could have made."""
+    kw.setdefault("likelihood_ties", True)
     s = AssociationSettings(k=3, speed_min=V_LO, speed_max=V_HI, side=10.0, **kw)
     a = Associator(s)
     z1 = tuple(C + (-R, 0.0))

@@ -108,16 +108,7 @@ def test_the_refutable_departures_are_gone(seed, monkeypatch):
     """The issue's seeds: without the negative evidence, the independent checker
     (benchmarks/negative_evidence.py: sensors' trajectories and the detection
     log, not the gates) refutes the first departure; with it, the game is the
-    ground truth's.  (The likelihood ranking is off on both sides: it reads
-    the silence too, and alone it already plays seed 67 like the truth.)"""
-    import mpsensor.sim.network as network
-
-    settings = network.association_settings
-    monkeypatch.setattr(
-        network,
-        "association_settings",
-        lambda sc, cfg: dataclasses.replace(settings(sc, cfg), likelihood_ties=False),
-    )
+    ground truth's."""
     ((_, sc, cfg),) = list(ne.random_games([seed]))
     same, refuted, (t_a, t_b) = ne.check_game(sc, cfg)
     assert same and not refuted and t_a == t_b

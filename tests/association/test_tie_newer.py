@@ -41,23 +41,13 @@ def test_the_case_is_a_tie_within_the_speed_limits():
     assert speed(A, B) > 0.5
 
 
-def test_without_the_likelihood_the_older_track_wins_the_tie():
-    assert _grouping(likelihood_ties=False) == {1: [0.0, 10.0], 2: [2.0]}
-    assert _grouping(likelihood_ties=False, newer_wins_ties=False) == _grouping(
-        likelihood_ties=False
-    )
+def test_default_gives_the_detection_to_the_older_track():
+    assert _grouping() == {1: [0.0, 10.0], 2: [2.0]}
+    assert _grouping(newer_wins_ties=False) == _grouping()
 
 
 def test_newer_wins_ties_gives_it_to_the_newer_track():
-    assert _grouping(likelihood_ties=False, newer_wins_ties=True) == {1: [0.0], 2: [2.0, 10.0]}
-
-
-def test_the_likelihood_decides_before_the_tie_rules():
-    # both lines need 0.45 m/s; without disk entries and a silence model the
-    # likelihood term is the position density -log v - 2 log s: the 8 s gap
-    # beats the 10 s one whatever the tie rule
-    assert _grouping() == {1: [0.0], 2: [2.0, 10.0]}
-    assert _grouping(newer_wins_ties=True) == _grouping()
+    assert _grouping(newer_wins_ties=True) == {1: [0.0], 2: [2.0, 10.0]}
 
 
 def test_newer_wins_ties_must_be_a_bool():
@@ -83,3 +73,11 @@ def test_the_benchmark_pairs_two_tie_rule_records():
     assert ne.pooled_p(5, 0) == 0.0625  # 2 * 0.5 ** 5
     with pytest.raises(ValueError, match="seeds"):
         ne.paired(rec(False, []), {**rec(True, []), "grouping": {"seeds": [0, 9]}})
+
+
+def test_the_likelihood_decides_before_the_tie_rules():
+    # both lines need 0.45 m/s; without disk entries and a silence model the
+    # likelihood term (likelihood_ties) is the position density -log v - 2 log s:
+    # the 8 s gap beats the 10 s one whatever the tie rule
+    assert _grouping(likelihood_ties=True) == {1: [0.0], 2: [2.0, 10.0]}
+    assert _grouping(likelihood_ties=True, newer_wins_ties=True) == {1: [0.0], 2: [2.0, 10.0]}
