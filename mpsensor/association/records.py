@@ -164,8 +164,10 @@ class AssociationSettings:
         and is slow at scale: in the random games of
         ``benchmarks/negative_evidence.py`` 478 of 500 play like ground truth
         with it and 472 without (five sets of 100; 16 gained, 10 lost,
-        McNemar p = 0.33), and ``problems/large.toml`` spends 52.7 s in the
-        association with it instead of 0.68 s (the survival's silence calls).
+        McNemar p = 0.33), and ``problems/large.toml`` spends 40.0 s in the
+        association with it instead of 0.58 s, its wall time 54.7 s instead
+        of 21.7 s (``benchmarks/likelihood_cost.py``: the survival's silence
+        calls).
 
     Raises
     ------
