@@ -12,6 +12,8 @@ its load before and after, the wall time).
 
 from __future__ import annotations
 
+import contextlib
+import dataclasses
 import datetime as _dt
 import os
 import platform
@@ -27,7 +29,16 @@ import numpy as np
 
 from mpsensor.sweep.provenance import git_output, versions
 
-__all__ = ["export_tree", "finish", "fmt_factor", "git_state", "provenance", "stats", "timed"]
+__all__ = [
+    "association_fields",
+    "export_tree",
+    "finish",
+    "fmt_factor",
+    "git_state",
+    "provenance",
+    "stats",
+    "timed",
+]
 
 #: The repository the scripts belong to.
 ROOT = Path(__file__).resolve().parents[1]
@@ -194,3 +205,22 @@ def finish(prov: dict[str, Any]) -> dict[str, Any]:
     started = _dt.datetime.fromisoformat(prov["date"])
     wall = (_dt.datetime.now(_dt.UTC) - started).total_seconds()
     return {**prov, "load_at_end": _load(), "wall_s": round(wall, 3)}
+
+
+@contextlib.contextmanager
+def association_fields(**fields: Any):
+    """Inside: the games' association settings with ``fields`` replaced (patches
+    :func:`mpsensor.sim.network.association_settings`, a benchmark's one-change
+    switch such as ``likelihood_ties=True``); restored on exit."""
+    import mpsensor.sim.network as network
+
+    orig = network.association_settings
+
+    def settings(scenario, config):
+        return dataclasses.replace(orig(scenario, config), **fields)
+
+    network.association_settings = settings
+    try:
+        yield None
+    finally:
+        network.association_settings = orig

@@ -58,6 +58,26 @@ def play_game(sc, seed: int, *, extra=None, context=None, **settings) -> tuple[d
     return row, [repr(e) for e in r.events] + [repr((r.terminated, r.end_time))]
 
 
+def play_both(seeds: Sequence[int], on: Game, off: Game) -> dict:
+    """Every seed with the switch on and off (both played); ``changed``: the
+    event logs differ.  ``{"on": rows, "off": rows}``; progress on stderr."""
+    rows_on, rows_off = [], []
+    for s in seeds:
+        a, log_a = on(s)
+        b, log_b = off(s)
+        a["changed"] = b["changed"] = log_a != log_b
+        b["played"] = True
+        rows_on.append(a)
+        rows_off.append(b)
+        print(
+            f"seed {s}: on {a['terminated']} off {b['terminated']} changed {a['changed']} "
+            f"({a['wall_s']:.1f} + {b['wall_s']:.1f} s)",
+            file=sys.stderr,
+            flush=True,
+        )
+    return {"on": rows_on, "off": rows_off}
+
+
 def play_paired(seeds: Sequence[int], verify: int, on: Game, off: Game, acted) -> dict:
     """Every seed with the switch on; with it off where ``acted(row)`` or to verify."""
     rows_on, rows_off, checked = [], [], []
@@ -110,6 +130,18 @@ def paired_summary(on: list[dict], off: list[dict], acted) -> dict:
         "wall_per_game_on_s": sum(walls) / max(len(walls), 1),
         "wall_per_game_off_played_s": sum(walls_off) / max(len(walls_off), 1),
     }
+
+
+def print_summary(s: dict) -> None:
+    """One line of a :func:`paired_summary`: the counts with their intervals,
+    gained and lost, McNemar's p, the games changed, t_f and the wall times."""
+    print(
+        f"n {s['n']}: terminated on {s['terminated_on']} {s['ci95_on']}, off {s['terminated_off']} "
+        f"{s['ci95_off']}; gained {s['gained']} lost {s['lost']}, McNemar exact p "
+        f"{s['mcnemar_exact_p']:.3g}; changed {s['fired_games']} games; t_f on - off "
+        f"{s['t_f_on_minus_off']}; wall/game on {s['wall_per_game_on_s']:.2f} s, off "
+        f"{s['wall_per_game_off_played_s']:.2f} s"
+    )
 
 
 def merged_arms(paths: Sequence[Path]) -> tuple[list[dict], list[dict], list[dict]]:

@@ -2,8 +2,8 @@
 
 ``problems/large.toml`` (N = 50, M = 10, no false alarms, the file's seed) is
 played with the switch off and on, alternating, ``repeats`` times each, in
-one process (:func:`false_alarms.play`; the switch by a patch of
-:func:`mpsensor.sim.network.association_settings`, the only change).  Printed
+one process (:func:`false_alarms.play`; the switch by ``_bench.association_fields``,
+the only change).  Printed
 and written: wall time, association time (the game's own module clock), end
 time and captures of each game.
 
@@ -14,37 +14,27 @@ writes ``benchmarks/results/likelihood_cost.json`` unless ``--out``.
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import sys
 from pathlib import Path
 
-from _bench import finish, provenance, stats
+from _bench import association_fields, finish, provenance, stats
 from false_alarms import play
 
 OUT = Path(__file__).resolve().parent / "results" / "likelihood_cost.json"
 
 
 def main(argv: list[str] | None = None) -> dict:
-    import mpsensor.sim.network as network
-
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("repeats", nargs="?", type=int, default=1)
     ap.add_argument("--out", type=Path, default=OUT)
     a = ap.parse_args(sys.argv[1:] if argv is None else argv)
     prov = provenance(None if argv is None else [__file__, *argv])
-    orig = network.association_settings
     runs: dict[str, list[dict]] = {"off": [], "on": []}
     for k in range(a.repeats):
         for name in ("off", "on"):
-            on = name == "on"
-            network.association_settings = lambda sc, cfg, on=on: dataclasses.replace(
-                orig(sc, cfg), likelihood_ties=on
-            )
-            try:
+            with association_fields(likelihood_ties=name == "on"):
                 row = play(0.0)
-            finally:
-                network.association_settings = orig
             runs[name].append(row)
             print(f"repeat {k}: likelihood_ties {name}: {row}", flush=True)
     result = dict(

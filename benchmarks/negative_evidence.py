@@ -211,6 +211,33 @@ def check_game(sc, cfg):
     return False, refuted_tracks(a, mixed, now), (a.end_time, b.end_time)
 
 
+def _clocked(fn, clocks: dict, state: dict, key: str = "update", count: str = "n", after=None):
+    """``fn`` (a method) timed into ``clocks[state["on"]][key]``, its calls
+    counted in ``[count]``; ``after(self)`` after each call."""
+
+    def clocked(self, *args):
+        c = clocks[state["on"]]
+        t = time.perf_counter()
+        try:
+            return fn(self, *args)
+        finally:
+            c[key] += time.perf_counter() - t
+            c[count] += 1
+            if after is not None:
+                after(self)
+
+    return clocked
+
+
+def _per_update(c: dict) -> dict:
+    """The updates, their time and the time per update of a clock of :func:`_clocked`."""
+    return dict(
+        updates=c["n"],
+        update_s=round(c["update"], 4),
+        ms_per_update=round(1e3 * c["update"] / max(c["n"], 1), 3),
+    )
+
+
 def cost(n: int = 100) -> dict:
     """Wall time of the associator per update (``update`` calls), with and
     without the negative evidence, over the tracker's games; and of the
@@ -225,23 +252,8 @@ def cost(n: int = 100) -> dict:
     state = {"on": False}
     up, call, init = Associator.update, SensorTrail.__call__, Associator.__init__
 
-    def timed_update(self, dets, _up=up):
-        c = clocks[state["on"]]
-        t = time.perf_counter()
-        try:
-            return _up(self, dets)
-        finally:
-            c["update"] += time.perf_counter() - t
-            c["n"] += 1
-
-    def timed_call(self, line, t0, t1, _call=call):
-        c = clocks[state["on"]]
-        t = time.perf_counter()
-        try:
-            return _call(self, line, t0, t1)
-        finally:
-            c["trail"] += time.perf_counter() - t
-            c["calls"] += 1
+    timed_update = _clocked(up, clocks, state)
+    timed_call = _clocked(call, clocks, state, "trail", "calls")
 
     def plain_init(self, settings, silence=None, _init=init):
         _init(self, settings, silence if state["on"] else None)
@@ -258,9 +270,7 @@ def cost(n: int = 100) -> dict:
     out = {}
     for on, c in clocks.items():
         out["with" if on else "without"] = dict(
-            updates=c["n"],
-            update_s=round(c["update"], 4),
-            ms_per_update=round(1e3 * c["update"] / max(c["n"], 1), 3),
+            **_per_update(c),
             trail_calls=c["calls"],
             us_per_trail_call=round(1e6 * c["trail"] / max(c["calls"], 1), 1),
         )
@@ -304,87 +314,37 @@ def main(n: int = 100, *, ends_too: bool = False, first: int = 0) -> dict:
     return out
 
 
-def tie_rule(newer: bool) -> None:
-    """The games' association settings with ``newer_wins_ties = newer`` (patches
-    :func:`mpsensor.sim.network.association_settings`, a benchmark switch)."""
-    import mpsensor.sim.network as network
-
-    orig = network.association_settings
-
-    def settings(scenario, config, _orig=orig):
-        return dataclasses.replace(_orig(scenario, config), newer_wins_ties=newer)
-
-    network.association_settings = settings
-
-
-def _network_settings():
-    import mpsensor.sim.network as network
-
-    return network.association_settings
-
-
-def _restore_settings(fn) -> None:
-    import mpsensor.sim.network as network
-
-    network.association_settings = fn
-
-
-def likelihood_rule(on: bool) -> None:
-    """The games' association settings with ``likelihood_ties = on`` (patches
-    :func:`mpsensor.sim.network.association_settings`, a benchmark switch)."""
-    import mpsensor.sim.network as network
-
-    orig = network.association_settings
-
-    def settings(scenario, config, _orig=orig):
-        return dataclasses.replace(_orig(scenario, config), likelihood_ties=on)
-
-    network.association_settings = settings
-
-
 def likelihood_cost(n: int, first: int) -> dict:
     """Wall time of ``Associator.update`` with and without ``likelihood_ties``
     over the tracker's games ``first .. first + n - 1``, each game played both
     ways in turn (off first in even games), and the silence calls the
     likelihood's survival grid made."""
-    import mpsensor.sim.network as network
+    from _bench import association_fields
+
     from mpsensor.association import Associator
 
     clocks = {on: {"update": 0.0, "n": 0} for on in (False, True)}
     state = {"on": False}
-    up, orig = Associator.update, network.association_settings
+    up = Associator.update
     calls = {"survival": 0}
 
-    def timed_update(self, dets, _up=up):
-        c = clocks[state["on"]]
-        t = time.perf_counter()
-        try:
-            return _up(self, dets)
-        finally:
-            c["update"] += time.perf_counter() - t
-            c["n"] += 1
-            if self._survival is not None:
-                calls["survival"] += self._survival.calls
-                self._survival.calls = 0
+    def survival_calls(self):
+        if self._survival is not None:
+            calls["survival"] += self._survival.calls
+            self._survival.calls = 0
 
-    def settings(scenario, config, _orig=orig):
-        return dataclasses.replace(_orig(scenario, config), likelihood_ties=state["on"])
-
-    Associator.update, network.association_settings = timed_update, settings
+    Associator.update = _clocked(up, clocks, state, after=survival_calls)
     try:
         for k, (_, sc, cfg) in enumerate(random_games(range(first, first + n))):
             for on in (False, True) if k % 2 == 0 else (True, False):
                 state["on"] = on
-                simulate(sc, dataclasses.replace(cfg, association="tracker"))
+                with association_fields(likelihood_ties=on):
+                    simulate(sc, dataclasses.replace(cfg, association="tracker"))
     finally:
-        Associator.update, network.association_settings = up, orig
+        Associator.update = up
     out = {}
     for on, c in clocks.items():
-        out["on" if on else "off"] = dict(
-            updates=c["n"],
-            update_s=round(c["update"], 4),
-            ms_per_update=round(1e3 * c["update"] / max(c["n"], 1), 3),
-        )
+        out["on" if on else "off"] = _per_update(c)
     out["survival_silence_calls"] = calls["survival"]
     out["ratio_on_over_off"] = round(out["on"]["update_s"] / out["off"]["update_s"], 3)
     print(out)
@@ -496,7 +456,8 @@ def wait_when_ambiguous() -> dict:
 
 def cli(argv: list[str] | None = None) -> dict:
     """The command line: ``[n_seeds] [--out FILE]``; writes the JSON record."""
-    from _bench import finish, provenance  # here: the tests import this module as a package's
+    # here: the tests import this module as a package's
+    from _bench import association_fields, finish, provenance
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("n_seeds", nargs="?", type=int, default=100)
@@ -555,10 +516,8 @@ def cli(argv: list[str] | None = None) -> dict:
         return record
     if a.likelihood is not None:
         on = a.likelihood == "on"
-        orig = _network_settings()
-        likelihood_rule(on)
-        grouping = main(a.n_seeds, ends_too=True, first=a.first)
-        _restore_settings(orig)
+        with association_fields(likelihood_ties=on):
+            grouping = main(a.n_seeds, ends_too=True, first=a.first)
         record = dict(
             likelihood_ties=on,
             grouping=grouping,
@@ -570,11 +529,9 @@ def cli(argv: list[str] | None = None) -> dict:
         print(f"written {out}")
         return record
     if a.ties is not None:
-        tie_rule(a.ties == "newer")
-        record = dict(
-            newer_wins_ties=a.ties == "newer",
-            grouping=main(a.n_seeds, ends_too=True, first=a.first),
-        )
+        with association_fields(newer_wins_ties=a.ties == "newer"):
+            grouping = main(a.n_seeds, ends_too=True, first=a.first)
+        record = dict(newer_wins_ties=a.ties == "newer", grouping=grouping)
         record = {"provenance": finish(prov), "prior": PRIOR, **record}
         out = a.out or OUT.with_name(f"negative_evidence_s32_{a.first}_{a.ties}.json")
         out.write_text(json.dumps(record, indent=1) + "\n")

@@ -56,7 +56,14 @@ from mpsensor.io import load_scenario
 
 sys.path.insert(0, str(Path(__file__).parent))
 import redetection_causes as causes  # noqa: E402
-from _paired import merged_arms, paired_summary, play_game, write_paired  # noqa: E402
+from _paired import (  # noqa: E402
+    merged_arms,
+    paired_summary,
+    play_both,
+    play_game,
+    print_summary,
+    write_paired,
+)
 
 SCENARIO = "problems/scenario2.toml"
 SEEN = "re-detection (seen once)"
@@ -74,35 +81,12 @@ def game(sc, seed: int, sweeps: int) -> tuple[dict, list[str]]:
 def play(seeds: list[int], sweeps: int) -> dict:
     """Every seed off and on; ``changed``: the event logs differ."""
     sc = load_scenario(SCENARIO)
-    on, off = [], []
-    for s in seeds:
-        a, log_a = game(sc, s, sweeps)
-        b, log_b = game(sc, s, 1)
-        a["changed"] = b["changed"] = log_a != log_b
-        b["played"] = True
-        on.append(a)
-        off.append(b)
-        print(
-            f"seed {s}: on {a['terminated']} off {b['terminated']} changed {a['changed']} "
-            f"({a['wall_s']:.1f} + {b['wall_s']:.1f} s)",
-            file=sys.stderr,
-            flush=True,
-        )
-    return {"on": on, "off": off, "seen_sweeps_on": sweeps}
+    both = play_both(seeds, lambda s: game(sc, s, sweeps), lambda s: game(sc, s, 1))
+    return {**both, "seen_sweeps_on": sweeps}
 
 
 def summary(on: list[dict], off: list[dict]) -> dict:
     return paired_summary(on, off, lambda r: r["changed"])
-
-
-def report(s: dict) -> None:
-    print(
-        f"n {s['n']}: terminated on {s['terminated_on']} {s['ci95_on']}, off {s['terminated_off']} "
-        f"{s['ci95_off']}; gained {s['gained']} lost {s['lost']}, McNemar exact p "
-        f"{s['mcnemar_exact_p']:.3g}; changed {s['fired_games']} games; t_f on - off "
-        f"{s['t_f_on_minus_off']}; wall/game on {s['wall_per_game_on_s']:.2f} s, off "
-        f"{s['wall_per_game_off_played_s']:.2f} s"
-    )
 
 
 def main() -> None:
@@ -120,7 +104,7 @@ def main() -> None:
         g = play(causes.seeds_of(a.seeds), a.sweeps)
         on, off, res = g["on"], g["off"], {"games": g}
     s = summary(on, off)
-    report(s)
+    print_summary(s)
     write_paired(a.out, prov, s, res)
 
 
