@@ -5,16 +5,52 @@ exit status 130 instead of a traceback.
 
 This module imports nothing of its own at load time (``mpsensor/__init__`` is
 lazy), so the window left is the interpreter's own start-up.
+
+After an interrupted command the interpreter's exit is bounded
+(:func:`_exit_guard`): Python 3.11's process pools can deadlock while they
+are torn down at exit after their workers were stopped (CPython gh-125451,
+fixed in 3.12.8 and 3.13.1: the pool's manager thread holds its shutdown lock
+while joining the queue's feeder thread, which waits for that lock to report
+a failed write), and the interpreter joins that thread before it exits.
 """
 
 from __future__ import annotations
 
+import os
 import sys
+import threading
+import time
 
 __all__ = ["main"]
 
 #: The exit status of a Ctrl-C (128 + SIGINT), as :data:`mpsensor.cli.EXIT_INTERRUPTED`.
 _INTERRUPTED = 130
+
+#: Seconds the interpreter may take to exit after an interrupted command
+#: before :func:`_exit_guard` ends the process (its normal exit takes < 1 s).
+EXIT_GRACE = 10.0
+
+
+def _exit_guard(status: int, grace: float | None = None) -> None:
+    """End the process with ``status`` if it is still alive ``grace`` seconds
+    (default :data:`EXIT_GRACE`) from now: a daemon thread, which keeps running
+    while the interpreter's exit joins the other threads and runs its exit
+    handlers, and dies with a normal exit."""
+    grace = EXIT_GRACE if grace is None else grace
+
+    def guard() -> None:
+        time.sleep(grace)
+        try:
+            print(
+                f"mpsensor: the interpreter did not exit within {grace:g} s of the interrupt "
+                "(a worker pool's teardown); exiting",
+                file=sys.stderr,
+                flush=True,
+            )
+        finally:
+            os._exit(status)
+
+    threading.Thread(target=guard, name="mpsensor-exit-guard", daemon=True).start()
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -23,7 +59,10 @@ def main(argv: list[str] | None = None) -> int:
     try:
         from mpsensor.cli.parser import main as run
 
-        return run(argv)
+        status = run(argv)
     except KeyboardInterrupt:  # before (or after) the command's own handler
         print("mpsensor: interrupted (Ctrl-C)", file=sys.stderr)
-        return _INTERRUPTED
+        status = _INTERRUPTED
+    if status == _INTERRUPTED:
+        _exit_guard(status)
+    return status

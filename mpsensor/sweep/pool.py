@@ -169,8 +169,17 @@ def _exit_codes(pool: cf.ProcessPoolExecutor, procs: list, timeout: float = 10.0
 
 
 def stop_pool(pool: cf.ProcessPoolExecutor, timeout: float = 5.0) -> None:
-    """End a pool now: pending games cancelled, running workers terminated."""
+    """End a pool now: pending games cancelled, running workers terminated.
+
+    Then the pool's manager thread is given the rest of ``timeout`` to finish
+    its own teardown, so that it is done before the interpreter exits: at
+    exit, Python 3.11 wakes that thread's pipe without its lock and can write
+    into a pipe the thread has just closed (an ``OSError: [Errno 9] Bad file
+    descriptor`` traceback after the command's last line; seen once in 160
+    interrupted sweeps).  A deadlocked teardown (CPython gh-125451) is left to
+    the console's exit guard (:mod:`mpsensor._console`)."""
     procs = list((getattr(pool, "_processes", None) or {}).values())
+    manager = getattr(pool, "_executor_manager_thread", None)  # cleared by the shutdown
     pool.shutdown(wait=False, cancel_futures=True)
     for p in procs:
         with contextlib.suppress(Exception):
@@ -181,3 +190,5 @@ def stop_pool(pool: cf.ProcessPoolExecutor, timeout: float = 5.0) -> None:
             p.join(max(0.0, deadline - time.monotonic()))
             if p.is_alive():
                 p.kill()
+    if isinstance(manager, threading.Thread) and manager is not threading.current_thread():
+        manager.join(max(0.0, deadline - time.monotonic()))

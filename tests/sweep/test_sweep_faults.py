@@ -274,3 +274,19 @@ def test_a_sweep_says_its_size_first_and_its_progress_off_a_terminal(tmp_path, m
     # --quiet: neither
     assert main(["sweep", str(SMOKE), "--out", str(out), "--workers", "1", "--quiet"]) == 0
     assert capsys.readouterr().err == ""
+
+
+def test_stop_pool_waits_for_the_pools_manager_thread():
+    """After stop_pool the pool's manager thread has finished its teardown, so the
+    interpreter's exit does not race it (an EBADF traceback on Python 3.11)."""
+    from mpsensor.sweep.pool import start_pool, stop_pool, submit
+
+    pool = start_pool(1)
+    running = submit(pool, time.sleep, 60)
+    manager = pool._executor_manager_thread
+    assert manager is not None and manager.is_alive()
+    t0 = time.monotonic()
+    stop_pool(pool)
+    assert not manager.is_alive()
+    assert time.monotonic() - t0 < 30  # the game was not waited for
+    assert running.done()
