@@ -7,11 +7,12 @@ This module imports nothing of its own at load time (``mpsensor/__init__`` is
 lazy), so the window left is the interpreter's own start-up.
 
 After an interrupted command the interpreter's exit is bounded
-(:func:`_exit_guard`): Python 3.11's process pools can deadlock while they
-are torn down at exit after their workers were stopped (CPython gh-125451,
-fixed in 3.12.8 and 3.13.1: the pool's manager thread holds its shutdown lock
-while joining the queue's feeder thread, which waits for that lock to report
-a failed write), and the interpreter joins that thread before it exits.
+(:func:`_exit_guard`): in stress loops of interrupted sweeps 2 of 260 exits
+took longer than 10 s (their stacks were not captured).  One known way is
+CPython gh-125451 (fixed in 3.12.8 and 3.13.1, not in 3.11): a process pool's
+manager thread holds its shutdown lock while it joins the queue's feeder
+thread, which waits for that lock to report a failed write, and the
+interpreter joins the manager thread before it exits.
 """
 
 from __future__ import annotations

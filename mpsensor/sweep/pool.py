@@ -102,20 +102,32 @@ def _probe() -> int:
 @contextlib.contextmanager
 def _sigint_ignored() -> Iterator[None]:
     """SIGINT ignored while workers are spawned (a child inherits SIG_IGN, so a
-    Ctrl-C during a worker's start-up does not print its traceback)."""
+    Ctrl-C during a worker's start-up does not print its traceback), and held:
+    it is also blocked in this thread (as in the pool's threads started
+    meanwhile, which inherit the mask), so a Ctrl-C in the window stays
+    pending and is delivered, as a ``KeyboardInterrupt``, when the window
+    closes (Linux keeps a blocked signal pending whatever its action).  Before,
+    a Ctrl-C in the first ~0.4 s of a sweep could be lost and the sweep played
+    on (once in about 500 interrupted sweeps)."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    mask = getattr(signal, "pthread_sigmask", None)
+    held = mask(signal.SIG_BLOCK, {signal.SIGINT}) if mask is not None else None
     try:
-        yield
+        previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+        try:
+            yield
+        finally:
+            signal.signal(signal.SIGINT, previous)
     finally:
-        signal.signal(signal.SIGINT, previous)
+        if mask is not None:
+            mask(signal.SIG_SETMASK, held)  # a Ctrl-C held meanwhile is delivered now
 
 
 def submit(pool: cf.Executor, fn, *args) -> cf.Future:
-    """``pool.submit(fn, *args)`` with SIGINT ignored while it may spawn a
-    worker (a process pool not yet full; a Ctrl-C is never lost later)."""
+    """``pool.submit(fn, *args)`` with SIGINT ignored and held while it may
+    spawn a worker (a process pool not yet full; :func:`_sigint_ignored`)."""
     procs = getattr(pool, "_processes", None)
     if procs is None or len(procs) >= getattr(pool, "_max_workers", 0):
         return pool.submit(fn, *args)
@@ -172,12 +184,14 @@ def stop_pool(pool: cf.ProcessPoolExecutor, timeout: float = 5.0) -> None:
     """End a pool now: pending games cancelled, running workers terminated.
 
     Then the pool's manager thread is given the rest of ``timeout`` to finish
-    its own teardown, so that it is done before the interpreter exits: at
-    exit, Python 3.11 wakes that thread's pipe without its lock and can write
-    into a pipe the thread has just closed (an ``OSError: [Errno 9] Bad file
-    descriptor`` traceback after the command's last line; seen once in 160
-    interrupted sweeps).  A deadlocked teardown (CPython gh-125451) is left to
-    the console's exit guard (:mod:`mpsensor._console`)."""
+    its own teardown, so that it is done before the interpreter exits.  Why:
+    once in about 160 interrupted sweeps (before this wait) the command's last
+    line was followed by ``OSError: [Errno 9] Bad file descriptor``; the rest
+    of that output was not captured, and the cause named here is a
+    presumption: at exit, Python 3.11's ``concurrent.futures`` wakes every
+    manager thread's pipe without the lock that the thread takes to close it.
+    A teardown that deadlocks (as in CPython gh-125451) is left to the
+    console's exit guard (:mod:`mpsensor._console`)."""
     procs = list((getattr(pool, "_processes", None) or {}).values())
     manager = getattr(pool, "_executor_manager_thread", None)  # cleared by the shutdown
     pool.shutdown(wait=False, cancel_futures=True)

@@ -290,3 +290,29 @@ def test_stop_pool_waits_for_the_pools_manager_thread():
     assert not manager.is_alive()
     assert time.monotonic() - t0 < 30  # the game was not waited for
     assert running.done()
+
+
+_HELD = """
+import os, signal, sys
+from mpsensor.sweep.pool import _sigint_ignored
+
+try:
+    with _sigint_ignored():
+        os.kill(os.getpid(), signal.SIGINT)
+        print("inside", flush=True)  # not interrupted here
+except KeyboardInterrupt:
+    print("delivered after the window", flush=True)
+    sys.exit(130)
+print("lost", flush=True)
+"""
+
+
+def test_a_ctrl_c_while_workers_spawn_is_held_not_lost():
+    """A SIGINT in the spawn window (SIGINT ignored for the children) is
+    delivered as a KeyboardInterrupt when the window closes."""
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    proc = subprocess.run(
+        [sys.executable, "-c", _HELD], env=env, capture_output=True, text=True, timeout=120
+    )
+    assert proc.stdout.split() == ["inside", "delivered", "after", "the", "window"], proc.stderr
+    assert proc.returncode == 130
