@@ -100,38 +100,45 @@ def _probe() -> int:
 
 
 @contextlib.contextmanager
-def _sigint_ignored() -> Iterator[None]:
-    """SIGINT ignored while workers are spawned (a child inherits SIG_IGN, so a
-    Ctrl-C during a worker's start-up does not print its traceback), and held:
-    it is also blocked in this thread (as in the pool's threads started
-    meanwhile, which inherit the mask), so a Ctrl-C in the window stays
-    pending and is delivered, as a ``KeyboardInterrupt``, when the window
-    closes (Linux keeps a blocked signal pending whatever its action).  Before,
-    a Ctrl-C in the first ~0.4 s of a sweep could be lost and the sweep played
-    on (once in about 500 interrupted sweeps)."""
+def _sigint_held() -> Iterator[None]:
+    """SIGINT blocked in this thread while workers are spawned.
+
+    A spawned child inherits the mask, so a Ctrl-C (sent to the whole process
+    group) during its start-up stays pending there instead of printing its
+    traceback, and its initializer, which ignores SIGINT, discards it.  This
+    process does not lose it: the kernel hands it to a thread that does not
+    block it (Python then raises ``KeyboardInterrupt`` in the main thread) or
+    keeps it pending until the window closes.  Before session 34 SIGINT was
+    *ignored* in the window, and a Ctrl-C there was lost: the sweep played on
+    (twice in about 650 interrupted sweeps of a stress loop; blocking it in
+    this thread alone, with the action still "ignore", lost one too, presumably
+    handed to a native thread such as the BLAS pool's).  Without ``pthread_sigmask`` (Windows): ignored, as before.
+    """
     if threading.current_thread() is not threading.main_thread():
         yield
         return
     mask = getattr(signal, "pthread_sigmask", None)
-    held = mask(signal.SIG_BLOCK, {signal.SIGINT}) if mask is not None else None
-    try:
+    if mask is None:
         previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
         try:
             yield
         finally:
             signal.signal(signal.SIGINT, previous)
+        return
+    held = mask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        yield
     finally:
-        if mask is not None:
-            mask(signal.SIG_SETMASK, held)  # a Ctrl-C held meanwhile is delivered now
+        mask(signal.SIG_SETMASK, held)  # a Ctrl-C held meanwhile is delivered now
 
 
 def submit(pool: cf.Executor, fn, *args) -> cf.Future:
-    """``pool.submit(fn, *args)`` with SIGINT ignored and held while it may
-    spawn a worker (a process pool not yet full; :func:`_sigint_ignored`)."""
+    """``pool.submit(fn, *args)`` with SIGINT held while it may spawn a worker
+    (a process pool not yet full; :func:`_sigint_held`)."""
     procs = getattr(pool, "_processes", None)
     if procs is None or len(procs) >= getattr(pool, "_max_workers", 0):
         return pool.submit(fn, *args)
-    with _sigint_ignored():
+    with _sigint_held():
         return pool.submit(fn, *args)
 
 

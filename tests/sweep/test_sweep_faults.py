@@ -294,10 +294,10 @@ def test_stop_pool_waits_for_the_pools_manager_thread():
 
 _HELD = """
 import os, signal, sys
-from mpsensor.sweep.pool import _sigint_ignored
+from mpsensor.sweep.pool import _sigint_held
 
 try:
-    with _sigint_ignored():
+    with _sigint_held():
         os.kill(os.getpid(), signal.SIGINT)
         print("inside", flush=True)  # not interrupted here
 except KeyboardInterrupt:
@@ -308,11 +308,45 @@ print("lost", flush=True)
 
 
 def test_a_ctrl_c_while_workers_spawn_is_held_not_lost():
-    """A SIGINT in the spawn window (SIGINT ignored for the children) is
-    delivered as a KeyboardInterrupt when the window closes."""
+    """A SIGINT in the spawn window (SIGINT blocked, so that the children
+    inherit it blocked) is delivered as a KeyboardInterrupt when the window
+    closes."""
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     proc = subprocess.run(
         [sys.executable, "-c", _HELD], env=env, capture_output=True, text=True, timeout=120
     )
     assert proc.stdout.split() == ["inside", "delivered", "after", "the", "window"], proc.stderr
     assert proc.returncode == 130
+
+
+_CHILD = """
+import signal, sys
+import multiprocessing as mp
+from mpsensor.sweep.pool import _sigint_held
+
+
+def blocked():
+    return signal.SIGINT in signal.pthread_sigmask(signal.SIG_BLOCK, set())
+
+
+if __name__ == "__main__":
+    ctx = mp.get_context("spawn")
+    with ctx.Pool(1) as pool:  # spawned outside the window
+        outside = pool.apply(blocked)
+    with _sigint_held():
+        pool = ctx.Pool(1)  # spawned inside it
+    inside = pool.apply(blocked)
+    pool.close()
+    pool.join()
+    print(outside, inside)
+"""
+
+
+def test_a_worker_spawned_in_the_window_starts_with_sigint_blocked(tmp_path):
+    script = tmp_path / "child.py"
+    script.write_text(_CHILD)
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    proc = subprocess.run(
+        [sys.executable, str(script)], env=env, capture_output=True, text=True, timeout=300
+    )
+    assert proc.stdout.split() == ["False", "True"], proc.stderr
