@@ -7,7 +7,7 @@ This module imports nothing of its own at load time (``mpsensor/__init__`` is
 lazy), so the window left is the interpreter's own start-up.
 
 After an interrupted command the interpreter's exit is bounded
-(:func:`_exit_guard`): in stress loops of interrupted sweeps 2 of 260 exits
+(:func:`_exit_guard`): in stress loops of interrupted sweeps 3 of 350 exits
 took longer than 10 s (their stacks were not captured).  One known way is
 CPython gh-125451 (fixed in 3.12.8 and 3.13.1, not in 3.11): a process pool's
 manager thread holds its shutdown lock while it joins the queue's feeder
@@ -29,7 +29,7 @@ _INTERRUPTED = 130
 
 #: Seconds the interpreter may take to exit after an interrupted command
 #: before :func:`_exit_guard` ends the process (its normal exit takes < 1 s).
-EXIT_GRACE = 10.0
+EXIT_GRACE = 5.0
 
 
 def _exit_guard(status: int, grace: float | None = None) -> None:

@@ -112,7 +112,8 @@ def _sigint_held() -> Iterator[None]:
     *ignored* in the window, and a Ctrl-C there was lost: the sweep played on
     (twice in about 650 interrupted sweeps of a stress loop; blocking it in
     this thread alone, with the action still "ignore", lost one too, presumably
-    handed to a native thread such as the BLAS pool's).  Without ``pthread_sigmask`` (Windows): ignored, as before.
+    handed to a native thread such as the BLAS pool's).  Without
+    ``pthread_sigmask`` (Windows): ignored, as before.
     """
     if threading.current_thread() is not threading.main_thread():
         yield
@@ -187,11 +188,15 @@ def _exit_codes(pool: cf.ProcessPoolExecutor, procs: list, timeout: float = 10.0
     return [p.exitcode for p in procs]
 
 
+#: Seconds :func:`stop_pool` waits for the pool's manager thread, at most.
+MANAGER_WAIT = 2.0
+
+
 def stop_pool(pool: cf.ProcessPoolExecutor, timeout: float = 5.0) -> None:
     """End a pool now: pending games cancelled, running workers terminated.
 
-    Then the pool's manager thread is given the rest of ``timeout`` to finish
-    its own teardown, so that it is done before the interpreter exits.  Why:
+    Then the pool's manager thread is given :data:`MANAGER_WAIT` (within
+    ``timeout``) to finish its own teardown, so that it is done before the interpreter exits.  Why:
     once in about 160 interrupted sweeps (before this wait) the command's last
     line was followed by ``OSError: [Errno 9] Bad file descriptor``; the rest
     of that output was not captured, and the cause named here is a
@@ -212,4 +217,4 @@ def stop_pool(pool: cf.ProcessPoolExecutor, timeout: float = 5.0) -> None:
             if p.is_alive():
                 p.kill()
     if isinstance(manager, threading.Thread) and manager is not threading.current_thread():
-        manager.join(max(0.0, deadline - time.monotonic()))
+        manager.join(min(MANAGER_WAIT, max(0.0, deadline - time.monotonic())))
