@@ -7,7 +7,7 @@ This module imports nothing of its own at load time (``mpsensor/__init__`` is
 lazy), so the window left is the interpreter's own start-up.
 
 After an interrupted command the interpreter's exit is bounded
-(:func:`_exit_guard`): in stress loops of interrupted sweeps 3 of 350 exits
+(:func:`_exit_guard`): in stress loops of interrupted sweeps 4 of 554 exits
 took longer than 10 s (their stacks were not captured).  One known way is
 CPython gh-125451 (fixed in 3.12.8 and 3.13.1, not in 3.11): a process pool's
 manager thread holds its shutdown lock while it joins the queue's feeder

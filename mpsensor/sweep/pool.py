@@ -110,9 +110,9 @@ def _sigint_held() -> Iterator[None]:
     block it (Python then raises ``KeyboardInterrupt`` in the main thread) or
     keeps it pending until the window closes.  Before session 34 SIGINT was
     *ignored* in the window, and a Ctrl-C there was lost: the sweep played on
-    (twice in about 650 interrupted sweeps of a stress loop; blocking it in
-    this thread alone, with the action still "ignore", lost one too, presumably
-    handed to a native thread such as the BLAS pool's).  Without
+    (once in 579 interrupted sweeps of a stress loop; blocked in this thread
+    with the action still "ignore", once in 100, presumably handed to a native
+    thread such as the BLAS pool's; blocked alone, 0 in 90).  Without
     ``pthread_sigmask`` (Windows): ignored, as before.
     """
     if threading.current_thread() is not threading.main_thread():
@@ -197,8 +197,9 @@ def stop_pool(pool: cf.ProcessPoolExecutor, timeout: float = 5.0) -> None:
 
     Then the pool's manager thread is given :data:`MANAGER_WAIT` (within
     ``timeout``) to finish its own teardown, so that it is done before the interpreter exits.  Why:
-    once in about 160 interrupted sweeps (before this wait) the command's last
-    line was followed by ``OSError: [Errno 9] Bad file descriptor``; the rest
+    once in 215 interrupted sweeps of a stress loop (before this wait; 0 in
+    554 after) the command's last line was followed by ``OSError: [Errno 9]
+    Bad file descriptor``; the rest
     of that output was not captured, and the cause named here is a
     presumption: at exit, Python 3.11's ``concurrent.futures`` wakes every
     manager thread's pipe without the lock that the thread takes to close it.
