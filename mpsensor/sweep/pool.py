@@ -34,7 +34,14 @@ from collections.abc import Iterator
 
 from mpsensor.errors import MpsensorError
 
-__all__ = ["REIMPORT_EXIT", "MainGuardError", "refuse_in_spawned_child", "start_pool", "stop_pool"]
+__all__ = [
+    "REIMPORT_EXIT",
+    "MainGuardError",
+    "interrupt_as_future",
+    "refuse_in_spawned_child",
+    "start_pool",
+    "stop_pool",
+]
 
 #: The exit status of a worker that re-imported an unguarded script.
 REIMPORT_EXIT = 87
@@ -131,6 +138,51 @@ def _sigint_held() -> Iterator[None]:
         yield
     finally:
         mask(signal.SIG_SETMASK, held)  # a Ctrl-C held meanwhile is delivered now
+
+
+@contextlib.contextmanager
+def interrupt_as_future() -> Iterator[cf.Future]:
+    """While active (in the main thread), a Ctrl-C completes the yielded future
+    instead of raising ``KeyboardInterrupt`` wherever the main thread is.
+
+    Waited on together with a pool's futures (``as_completed``), it wakes the
+    wait at once, and the caller raises ``KeyboardInterrupt`` at a point of its
+    choosing.  Why: a ``KeyboardInterrupt`` raised while the main thread holds
+    a future's lock (``as_completed`` takes every future's lock in turn, and
+    ``result`` takes one) leaves that lock held, and the pool's manager thread,
+    cancelling that future when the pool is stopped, blocks on it for ever; the
+    interpreter's exit then waits for that thread (seen in a stress loop of
+    interrupted sweeps: the manager thread in ``Future.cancel``, the main thread
+    in ``concurrent.futures``' exit handler).  The handler only sets an event;
+    a relay thread completes the future, so the handler takes no lock that the
+    main thread may hold.  Elsewhere than the main thread: a future never
+    completed, SIGINT untouched.
+    """
+    sentinel: cf.Future = cf.Future()
+    if threading.current_thread() is not threading.main_thread():
+        yield sentinel
+        return
+    fired, closing = threading.Event(), threading.Event()
+
+    def relay() -> None:
+        fired.wait()
+        if not closing.is_set():
+            sentinel.set_result(None)
+
+    def handler(signum, frame) -> None:  # noqa: ARG001 (the signal module's signature)
+        fired.set()
+
+    thread = threading.Thread(target=relay, name="mpsensor-interrupt-relay", daemon=True)
+    thread.start()
+    previous = signal.signal(signal.SIGINT, handler)
+    try:
+        yield sentinel
+    finally:
+        signal.signal(signal.SIGINT, previous)
+        if not fired.is_set():
+            closing.set()
+            fired.set()
+        thread.join(1.0)
 
 
 def submit(pool: cf.Executor, fn, *args) -> cf.Future:

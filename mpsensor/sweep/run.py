@@ -39,7 +39,13 @@ from mpsensor.sim import SimulationResult, simulate
 from mpsensor.sweep.files import append_record, dumps_record, read_record_dicts, write_records
 from mpsensor.sweep.games import layout_coverage, make_game
 from mpsensor.sweep.params import GameParams
-from mpsensor.sweep.pool import refuse_in_spawned_child, start_pool, stop_pool, submit
+from mpsensor.sweep.pool import (
+    interrupt_as_future,
+    refuse_in_spawned_child,
+    start_pool,
+    stop_pool,
+    submit,
+)
 from mpsensor.sweep.provenance import provenance, spec_hash
 from mpsensor.sweep.records import RESULT_FIELDS, GameRecord, TargetRecord
 from mpsensor.sweep.remote import connect_dask, dask_client, start_dask
@@ -260,10 +266,23 @@ def _iter_results(
             yield g, fn(g)
         return
     if isinstance(executor, cf.Executor):
-        futures = {submit(executor, fn, g): g for g in games}
-        for fut in cf.as_completed(futures):
-            exc = fut.exception()
-            yield futures[fut], fut.result() if exc is None else exc
+        # a Ctrl-C completes ``interrupt`` and is raised here, between waits, never
+        # inside a future's lock (:func:`mpsensor.sweep.pool.interrupt_as_future`)
+        with interrupt_as_future() as interrupt:
+            futures = {}
+            for g in games:
+                futures[submit(executor, fn, g)] = g
+                if interrupt.done():
+                    raise KeyboardInterrupt
+            left = len(futures)
+            for fut in cf.as_completed([*futures, interrupt]):
+                if fut is interrupt or interrupt.done():
+                    raise KeyboardInterrupt
+                exc = fut.exception()
+                yield futures[fut], fut.result() if exc is None else exc
+                left -= 1
+                if not left:  # (the interrupt future is never waited for alone)
+                    break
         return
     import distributed
 

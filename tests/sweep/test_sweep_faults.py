@@ -350,3 +350,37 @@ def test_a_worker_spawned_in_the_window_starts_with_sigint_blocked(tmp_path):
         [sys.executable, str(script)], env=env, capture_output=True, text=True, timeout=300
     )
     assert proc.stdout.split() == ["False", "True"], proc.stderr
+
+
+_RELAY = """
+import os, signal
+from mpsensor.sweep.pool import interrupt_as_future
+
+before = signal.getsignal(signal.SIGINT)
+with interrupt_as_future() as interrupt:
+    os.kill(os.getpid(), signal.SIGINT)  # no KeyboardInterrupt here
+    interrupt.result(timeout=10)
+    print("completed", flush=True)
+print("restored", signal.getsignal(signal.SIGINT) is before, flush=True)
+with interrupt_as_future() as quiet:
+    pass
+print("quiet", quiet.done(), flush=True)
+"""
+
+
+def test_a_ctrl_c_during_the_pool_wait_completes_the_interrupt_future():
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    proc = subprocess.run(
+        [sys.executable, "-c", _RELAY], env=env, capture_output=True, text=True, timeout=120
+    )
+    assert proc.stdout.split() == ["completed", "restored", "True", "quiet", "False"], proc.stderr
+    assert proc.returncode == 0
+
+
+def test_a_pool_sweep_ends_when_its_games_do(tmp_path):
+    # the interrupt future is waited on with the games' futures, never alone
+    spec = load_sweep_spec(ROOT / "problems" / "sweeps" / "smoke.toml")
+    t0 = time.monotonic()
+    recs = run_sweep(spec, out=tmp_path / "r.jsonl", workers=2, progress=False)
+    assert len(recs) == len(spec.games())
+    assert time.monotonic() - t0 < 300
