@@ -7,12 +7,12 @@ This module imports nothing of its own at load time (``mpsensor/__init__`` is
 lazy), so the window left is the interpreter's own start-up.
 
 After an interrupted command the interpreter's exit is bounded
-(:func:`_exit_guard`): in stress loops of interrupted sweeps 4 of 554 exits
-took longer than 10 s (their stacks were not captured).  One known way is
-CPython gh-125451 (fixed in 3.12.8 and 3.13.1, not in 3.11): a process pool's
-manager thread holds its shutdown lock while it joins the queue's feeder
-thread, which waits for that lock to report a failed write, and the
-interpreter joins the manager thread before it exits.
+(:func:`_exit_guard`).  In stress loops of interrupted sweeps some exits
+waited for ever for a process pool's manager thread (deadlocked on a future's
+lock kept by the interrupted main thread: prevented since by
+:func:`mpsensor.sweep.pool.interrupt_as_future`); CPython gh-125451 (fixed in
+3.12.8 and 3.13.1, not in 3.11) is another such teardown deadlock.  The guard
+bounds what is not prevented.
 """
 
 from __future__ import annotations
