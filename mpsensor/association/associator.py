@@ -2,6 +2,10 @@
 
 One algorithm (expire, assign to confirmed tracks, extend the hypotheses,
 promote, select) on one set of detection arrays and one hypothesis pool.
+(About 600 lines: the five steps share that state; the legs of turning
+targets, provisional legs and the likelihood ranking are their own modules,
+:mod:`~mpsensor.association.manoeuvre`, :mod:`~mpsensor.association.provisional`,
+:mod:`~mpsensor.association.likelihood`.)
 """
 
 from __future__ import annotations
@@ -16,7 +20,7 @@ import numpy as np
 from mpsensor._validation import check_instance, fail
 from mpsensor.association.base import TrackerBase
 from mpsensor.association.gates import Line
-from mpsensor.association.likelihood import DECIMALS, Survival, line_term
+from mpsensor.association.likelihood import Survival, competing_terms
 from mpsensor.association.manoeuvre import KEPT, LegSteps, h_legs, h_members
 from mpsensor.association.mot import _linear_sum_assignment as linear_sum_assignment
 from mpsensor.association.overlap import matching, overlap_counts, to_matrix
@@ -96,13 +100,7 @@ class Associator(TrackerBase, LegSteps, ProvisionalLegs):
         if silence is not None and not callable(silence):
             fail("silence", "must be a SilenceModel (line, t0, t1) -> int, or None", silence)
         self._silence = silence
-        st = self.settings
-        self._survival = (
-            None
-            if silence is None
-            else Survival(silence, st.speed_min, st.speed_max, st.side, st.p_detect, self._gate.tol)
-        )
-        self._ll: dict[int, float] = {}  # id(hypothesis) -> its likelihood term, this update
+        self._survival = None if silence is None else Survival.of(silence, self.settings)
         self._dets: list[Detection] = []
         self._times: list[float] = []
         self._pos: list[tuple[float, float]] = []
@@ -418,9 +416,12 @@ class Associator(TrackerBase, LegSteps, ProvisionalLegs):
         self._seq += 1
         return self._seq
 
-    def _score(self, h: _Hyp, reported: set[frozenset[int]], new: set[int]) -> tuple:
-        """Larger is better: detection times, the likelihood term of a two-time
-        hypothesis competing for a detection (:meth:`_likelihoods`; 0 for the
+    def _score(
+        self, h: _Hyp, reported: set[frozenset[int]], new: set[int], ll: dict | None = None
+    ) -> tuple:
+        """Larger is better: detection times, the likelihood term ``ll`` of a
+        two-time hypothesis competing for a detection (by ``id``,
+        :func:`~mpsensor.association.likelihood.competing_terms`; 0 for the
         others), detections, fewer silent entries or scans, fit (chi^2; 0
         without residual freedom), reported already (or extending a reported
         track by new detections), older (newer_wins_ties: newer)."""
@@ -428,44 +429,8 @@ class Associator(TrackerBase, LegSteps, ProvisionalLegs):
         fit = -h.line.ssr / s.noise**2 if h.line is not None and h.line.n > 2 and s.noise else 0.0
         kept = int(h.key in reported or (h.key - new) in reported)
         age = h.seq if s.newer_wins_ties else -h.seq
-        return (h.n_times, self._ll.get(id(h), 0.0), len(h.dets), -h.silent, fit, kept, age)
-
-    def _likelihoods(self, t: float) -> dict[int, float]:
-        """The likelihood term :math:`\\ell(h)` (:mod:`~mpsensor.association.likelihood`)
-        of every straight two-time hypothesis that shares a detection with
-        another one, by ``id``, rounded to ``DECIMALS`` (``likelihood_ties``;
-        not with ``manoeuvres``: the term is the straight-track model's)."""
-        if not self.settings.likelihood_ties or self.settings.manoeuvres:
-            return {}
-        two = [h for h in self._pool if h.n_times == 2 and not h.legs and h.line is not None]
-        if len(two) < 2:
-            return {}
-        out: dict[int, float] = {}
-        owner: dict[int, _Hyp] = {}  # detection -> the first two-time hypothesis holding it
-        for h in two:
-            for i in h.dets:
-                first = owner.setdefault(i, h)
-                if first is not h:
-                    for g in (first, h):
-                        if id(g) not in out:
-                            out[id(g)] = round(self._likelihood(g, t), DECIMALS)
-        return out
-
-    def _likelihood(self, h: _Hyp, t: float) -> float:
-        """:math:`\\ell(h)` of a straight two-time hypothesis at time ``t``."""
-        times = [self._times[i] for i in h.dets]
-        t0, t1 = min(times), max(times)
-        tol = self.settings.time_tol
-        d0 = tuple(i for i, ti in zip(h.dets, times, strict=True) if ti - t0 <= tol)
-        d1 = [i for i, ti in zip(h.dets, times, strict=True) if t1 - ti <= tol]
-        z0 = np.mean([self._pos[i] for i in d0], axis=0)
-        z1 = np.mean([self._pos[i] for i in d1], axis=0)
-        ll = line_term(z0, t0, z1, t1, [self._dets[i] for i in d1])
-        if h.silent and self.settings.p_detect < 1.0:  # its own missed entries
-            ll += h.silent * math.log1p(-self.settings.p_detect)
-        if self._survival is not None:
-            ll -= math.log(max(self._survival(d0, z0, t0, t), 1e-300))
-        return ll
+        term = ll.get(id(h), 0.0) if ll else 0.0
+        return (h.n_times, term, len(h.dets), -h.silent, fit, kept, age)
 
     def _tentative(self) -> list[int]:
         return sorted(tid for tid in self._members if tid not in self._confirmed)
@@ -526,11 +491,11 @@ class Associator(TrackerBase, LegSteps, ProvisionalLegs):
         s = self.settings
         old = self._tentative()
         reported = {frozenset(self._members[tid]) for tid in old}
-        self._ll = self._likelihoods(t)
-        try:
-            ranked = sorted(self._pool, key=lambda h: self._score(h, reported, new), reverse=True)
-        finally:
-            self._ll = {}
+        ll = {}
+        if s.likelihood_ties and not s.manoeuvres:  # the straight-track model's term
+            dets = (self._times, self._pos, self._dets)
+            ll = competing_terms(self._pool, *dets, s, self._survival, t)
+        ranked = sorted(self._pool, key=lambda h: self._score(h, reported, new, ll), reverse=True)
         chosen: list[_Hyp] = []
         taken: set[int] = set()
         for h in ranked:

@@ -50,11 +50,13 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from mpsensor.association.gates import Line
+from mpsensor.association.gates import LENGTH_RTOL, Line
+from mpsensor.association.records import AssociationSettings
 from mpsensor.association.silence import SilenceModel
+from mpsensor.geometry import INWARD_HEADINGS, side_distances
 from mpsensor.tracks import Detection
 
-__all__ = ["HEADINGS", "SPEEDS", "Survival", "line_term"]
+__all__ = ["HEADINGS", "SPEEDS", "Survival", "competing_terms", "line_term"]
 
 #: Speeds of the survival grid (midpoints of equal parts of the speed range).
 SPEEDS = 5
@@ -66,8 +68,6 @@ DEAD = 1e-12
 #: Log-likelihoods are compared to this many decimals (a tie within it falls
 #: to the next criterion, not to the last bits of a float).
 DECIMALS = 6
-#: Inward normals of the sides of S: x = 0, x = L, y = 0, y = L.
-_NORMALS = ((1.0, 0.0), (-1.0, 0.0), (0.0, 1.0), (0.0, -1.0))
 
 
 def line_term(
@@ -132,11 +132,25 @@ class Survival:
         self._cache: dict[tuple[int, ...], tuple[list[Line], np.ndarray, float]] = {}
         self.calls = 0  # silence calls made (the cost)
 
+    @classmethod
+    def of(cls, silence: SilenceModel, settings: AssociationSettings) -> Survival:
+        """The survival of an associator's one-time tracks under ``settings`` (its
+        speed range, side and ``p_detect``; on a side within the gates' length
+        tolerance, ``LENGTH_RTOL * side``)."""
+        return cls(
+            silence,
+            settings.speed_min,
+            settings.speed_max,
+            settings.side,
+            settings.p_detect,
+            LENGTH_RTOL * settings.side,
+        )
+
     def _headings(self, z0: np.ndarray) -> np.ndarray:
-        dists = (z0[0], self.side - z0[0], z0[1], self.side - z0[1])
+        dists = side_distances(z0, self.side)
         j = int(np.argmin(dists))
         if dists[j] <= self.tol:  # on a side: the inward half-plane
-            c = math.atan2(_NORMALS[j][1], _NORMALS[j][0])
+            c = INWARD_HEADINGS[j]
             return c - math.pi / 2 + math.pi * (np.arange(HEADINGS) + 0.5) / HEADINGS
         return 2.0 * math.pi * (np.arange(HEADINGS) + 0.5) / HEADINGS
 
@@ -168,3 +182,61 @@ class Survival:
             self._cache.clear()
         self._cache[key] = (lines, weights, now)
         return float(weights.sum()) / (SPEEDS * HEADINGS)
+
+
+def competing_terms(
+    hyps: Sequence,
+    times: Sequence[float],
+    positions: Sequence[tuple[float, float]],
+    detections: Sequence[Detection],
+    settings: AssociationSettings,
+    survival: Survival | None,
+    now: float,
+) -> dict[int, float]:
+    r""":math:`\ell(h)` of every straight two-time hypothesis that shares a
+    detection with another one, by ``id``, rounded to :data:`DECIMALS` (the
+    others rank as if 0: no competitor of theirs is ranked by it).
+
+    Parameters
+    ----------
+    hyps : sequence
+        The associator's hypotheses (``dets``, ``n_times``, ``legs``,
+        ``line``, ``silent``).
+    times, positions, detections : sequence
+        Its detections' times (s), positions (m) and records, by index.
+    settings : AssociationSettings
+    survival : Survival or None
+        None: the line's term alone (no silence model).
+    now : float
+        The update's time, s.
+    """
+    two = [h for h in hyps if h.n_times == 2 and not h.legs and h.line is not None]
+    out: dict[int, float] = {}
+    owner: dict[int, object] = {}  # detection -> the first two-time hypothesis holding it
+    for h in two:
+        for i in h.dets:
+            first = owner.setdefault(i, h)
+            if first is h:
+                continue
+            for g in (first, h):
+                if id(g) not in out:
+                    ll = _term(g, times, positions, detections, settings, survival, now)
+                    out[id(g)] = round(ll, DECIMALS)
+    return out
+
+
+def _term(h, times, positions, detections, settings, survival, now) -> float:
+    r""":math:`\ell(h)` of one straight two-time hypothesis at ``now``."""
+    ts = [times[i] for i in h.dets]
+    t0, t1 = min(ts), max(ts)
+    tol = settings.time_tol
+    d0 = tuple(i for i, ti in zip(h.dets, ts, strict=True) if ti - t0 <= tol)
+    d1 = [i for i, ti in zip(h.dets, ts, strict=True) if t1 - ti <= tol]
+    z0 = np.mean([positions[i] for i in d0], axis=0)
+    z1 = np.mean([positions[i] for i in d1], axis=0)
+    ll = line_term(z0, t0, z1, t1, [detections[i] for i in d1])
+    if h.silent and settings.p_detect < 1.0:  # its own missed entries
+        ll += h.silent * math.log1p(-settings.p_detect)
+    if survival is not None:
+        ll -= math.log(max(survival(d0, z0, t0, now), 1e-300))
+    return ll
