@@ -80,12 +80,20 @@ def open_page(driver: Any, page: Path) -> list[str]:
 def requested(driver: Any) -> list[str]:
     """The URLs requested since the performance log was last read."""
     messages = [json.loads(e["message"])["message"] for e in driver.get_log("performance")]
-    # chrome:// is the browser's own pages (its start page, still loading when the log was
-    # drained: one CI run beside the slow suite saw chrome://resources/images/icon_clear_old.svg); a
-    # file:// page cannot request it, so it says nothing about what the page loads
+    # Requests made by the browser's own chrome:// pages are not the page's: its start page
+    # (chrome://new-tab-page-third-party/) may still be loading when the log was drained, and
+    # it requests chrome:// resources and a data: image (both seen in CI runs under load:
+    # chrome://resources/images/icon_clear_old.svg, then data:image/gif;base64,R0lGOD...).
+    # Each request names the document that made it (documentURL); a file:// page can
+    # request neither, so dropping them hides nothing the page loads.
     return [
         m["params"]["request"]["url"]
         for m in messages
-        if m["method"] == "Network.requestWillBeSent"
-        and not m["params"]["request"]["url"].startswith("chrome://")
+        if m["method"] == "Network.requestWillBeSent" and not _browser_own(m["params"])
     ]
+
+
+def _browser_own(params: dict[str, Any]) -> bool:
+    """Whether a request is for, or made by, one of the browser's own chrome:// pages."""
+    urls = (params["request"]["url"], params.get("documentURL") or "")
+    return any(url.startswith("chrome://") for url in urls)
