@@ -140,7 +140,7 @@ def test_rim_gate_rejects_a_lone_false_alarm_but_not_a_true_entry():
     assert consistent([unknown], SETTINGS)  # radius unknown: no rim gate
 
 
-# -- the trail's box filter and cache --------------------------------------------------
+# -- the trail's box filter, path cut and cache -----------------------------------------
 
 
 def _log(result):
@@ -159,7 +159,17 @@ def test_trail_cache_and_box_give_the_same_game(monkeypatch, seed):
         self.cache = None
 
     monkeypatch.setattr(SensorTrail, "__init__", plain)
-    monkeypatch.setattr(SensorTrail, "_near", lambda self, line, t0, t1: np.arange(len(self.radii)))
+
+    def everywhere(self, p0, v, tc, t0, t1):  # every sensor, its whole path (no cut)
+        shape = (len(tc), len(self.radii))
+        return np.full(shape, -np.inf), np.full(shape, np.inf)
+
+    monkeypatch.setattr(
+        SensorTrail,
+        "_near",
+        lambda self, p0, v, tc, t0, t1: np.ones((len(tc), len(self.radii)), bool),
+    )
+    monkeypatch.setattr(SensorTrail, "_in_box", everywhere)
     slow = simulate(sc, cfg)
     assert fast.summary.false_alarms > 10
     assert _log(fast) == _log(slow)

@@ -52,7 +52,7 @@ import numpy as np
 
 from mpsensor.association.gates import LENGTH_RTOL, Line
 from mpsensor.association.records import AssociationSettings
-from mpsensor.association.silence import SilenceModel
+from mpsensor.association.silence import SilenceModel, silent_counts
 from mpsensor.geometry import INWARD_HEADINGS, side_distances
 from mpsensor.tracks import Detection
 
@@ -113,8 +113,10 @@ class Survival:
     likelihoods are kept; a later call counts only the lines still above
     :data:`DEAD`, over the whole interval from the track's time (so the
     value equals a count from scratch except for a line once dropped).
-    Cost: one ``silence`` call per live grid line, at most
-    ``SPEEDS * HEADINGS`` (180) for a new track.
+    Cost: the silent entries of every live grid line (at most
+    ``SPEEDS * HEADINGS``, 180, for a new track) over the track's whole
+    interval at each update, in one batched call where the model has one
+    (:func:`~mpsensor.association.silence.silent_counts`).
     """
 
     def __init__(
@@ -171,10 +173,8 @@ class Survival:
             lines, weights, _ = got
         keep = weights > DEAD
         live = [line for line, k in zip(lines, keep, strict=True) if k]
-        w = np.zeros(len(live))
-        for j, line in enumerate(live):
-            n = int(self.silence(line, t0, now))
-            w[j] = (1.0 - self.p) ** n if n else 1.0
+        counts = silent_counts(self.silence, live, t0, now).tolist()
+        w = np.array([(1.0 - self.p) ** n if n else 1.0 for n in counts], dtype=float)
         self.calls += len(live)
         weights = w
         lines = live

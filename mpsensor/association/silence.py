@@ -27,11 +27,14 @@ re-detection sweeps make many).  With :math:`h = 0` it is
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import Protocol, runtime_checkable
+
+import numpy as np
 
 from mpsensor.association.gates import Line
 
-__all__ = ["SilenceModel", "silence_likelihood", "silence_tail"]
+__all__ = ["SilenceModel", "silence_likelihood", "silence_tail", "silent_counts"]
 
 
 @runtime_checkable
@@ -56,6 +59,19 @@ class SilenceModel(Protocol):
             the model's tolerance in which that sensor reported nothing.
         """
         ...
+
+
+def silent_counts(model: SilenceModel, lines: Sequence[Line], t0: float, t1: float) -> np.ndarray:
+    """The silent entries or scans of each of ``lines`` in ``(t0, t1]``, shape (L,) int.
+
+    A model with a ``counts(lines, t0, t1)`` method (the game's
+    :class:`~mpsensor.sim.network.SensorTrail`: the same counts, batched) is
+    asked once; any other is called line by line.
+    """
+    batch = getattr(model, "counts", None)
+    if callable(batch):
+        return np.asarray(batch(lines, t0, t1), dtype=int)
+    return np.array([int(model(line, t0, t1)) for line in lines], dtype=int)
 
 
 def silence_likelihood(n_silent: int, p_detect: float) -> float:

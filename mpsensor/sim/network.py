@@ -381,6 +381,9 @@ class SensorTrail:
 
     TOL_DEPTH = 1e-3  #: of the radius
     TOL_TIME = 0.05  #: s
+    #: m: a path is cut only where a line is this much farther out than the box
+    #: grown by the radius (:meth:`_in_box`; covers the rounding of the cut times)
+    CUT_MARGIN = 1e-6
 
     def __init__(
         self,
@@ -442,20 +445,45 @@ class SensorTrail:
         x, y = float(position[0]), float(position[1])
         b[0], b[1], b[2], b[3] = min(b[0], x), min(b[1], y), max(b[2], x), max(b[3], y)
 
-    def _near(self, line: Line, t0: float, t1: float) -> np.ndarray:
-        """The sensors whose recorded positions' box, grown by the radius, meets
-        the box of ``line`` on ``[t0, t1]``: only their disks can it enter (the
-        others are farther than ``r`` from it at every time)."""
-        a, b = line.at(t0), line.at(t1)
+    def _near(self, p0: np.ndarray, v: np.ndarray, tc: np.ndarray, t0: float, t1: float):
+        """Which sensors each line ``p0 + v (t - tc)`` ((L, 2), (L, 2), (L,)) may
+        meet on ``[t0, t1]``, shape (L, n): those whose recorded positions' box,
+        grown by the radius, meets the box of the line's segment (only their
+        disks can it enter: the others are farther than ``r`` from it at every time)."""
+        a, b = p0 + v * (t0 - tc)[:, None], p0 + v * (t1 - tc)[:, None]
         lo, hi = np.minimum(a, b), np.maximum(a, b)
         box, r = self._box, self.radii
         far = (
-            (box[:, 0] - r > hi[0])
-            | (box[:, 1] - r > hi[1])
-            | (box[:, 2] + r < lo[0])
-            | (box[:, 3] + r < lo[1])
+            (box[None, :, 0] - r > hi[:, None, 0])
+            | (box[None, :, 1] - r > hi[:, None, 1])
+            | (box[None, :, 2] + r < lo[:, None, 0])
+            | (box[None, :, 3] + r < lo[:, None, 1])
         )
-        return np.flatnonzero(~far)
+        return ~far
+
+    def _in_box(
+        self, p0: np.ndarray, v: np.ndarray, tc: np.ndarray, t0: float, t1: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """When the lines ((L, 2), (L, 2), (L,)) are inside each sensor's box grown
+        by its radius, within ``[t0, t1]`` (t1 (n,), per sensor): from ``ta`` to
+        ``tb`` (each (L, n); empty where ``ta > tb``).  Outside that box a line
+        is farther than the radius from the sensor (its recorded positions are
+        all in the box), so no entry happens there; the box is grown by
+        :attr:`CUT_MARGIN` more, for the rounding of these times."""
+        r = self.radii + self.CUT_MARGIN
+        ta = np.full((len(tc), len(r)), float(t0))
+        tb = np.broadcast_to(np.asarray(t1, dtype=float), ta.shape).copy()
+        with np.errstate(divide="ignore", invalid="ignore"):
+            for ax in (0, 1):
+                lo, hi = self._box[:, ax] - r, self._box[:, ax + 2] + r  # (n,)
+                u, x = v[:, ax, None], p0[:, ax, None]  # (L, 1)
+                x0 = x - u * tc[:, None]  # x(t) = x0 + u t
+                s1, s2 = (lo - x0) / u, (hi - x0) / u
+                in_slab = (lo <= x) & (x <= hi)
+                always = np.where(in_slab, -np.inf, np.inf)  # u = 0: always or never
+                np.maximum(ta, np.where(u == 0, always, np.minimum(s1, s2)), out=ta)
+                np.minimum(tb, np.where(u == 0, -always, np.maximum(s1, s2)), out=tb)
+        return ta, tb
 
     def _times_of(self, sensor: int) -> list[float]:
         for d in self._reports[self._seen :]:
@@ -475,7 +503,8 @@ class SensorTrail:
         cache = self.cache
         if cache is not None and len(cache) > 100_000:
             cache.clear()
-        for i in self._near(line, t0, t1).tolist():
+        p0, v, tc = line.p0[None], line.v[None], np.array([line.tc])
+        for i in np.flatnonzero(self._near(p0, v, tc, t0, t1)[0]).tolist():
             r = float(self.radii[i])
             ts = self._t[i, : self._n[i]]
             hi = min(t1, float(ts[-1]))
@@ -488,21 +517,96 @@ class SensorTrail:
                     n += got[3]
                     continue
             n0 = n
-            k0 = max(0, int(np.searchsorted(ts, t0, side="right")) - 1)
-            k1 = int(np.searchsorted(ts, hi, side="left"))
-            tt = np.concatenate(([t0], ts[k0 + 1 : k1], [hi]))
-            pp = self._p[i, k0 : k1 + 1]
-            tk = ts[k0 : k1 + 1]
-            c = np.column_stack([np.interp(tt, tk, pp[:, 0]), np.interp(tt, tk, pp[:, 1])])
-            if self.scan:
-                n += self._silent_scans(line, i, r, tt, c)
-            else:
-                n += self._silent_entries(
-                    line, i, r, tt, line.p0 + np.outer(tt - line.tc, line.v) - c
-                )
+            ta, tb = self._in_box(p0, v, tc, t0, np.array([hi]))
+            a, b = float(ta[0, i]), float(tb[0, i])
+            if a <= b:
+                tt, c = self._window(i, t0, hi, a, b)
+                if self.scan:
+                    n += self._silent_scans(line, i, r, tt, c)
+                else:
+                    d = line.p0 + np.outer(tt - line.tc, line.v) - c
+                    n += self._count_entries(line, i, r, tt, *_entry_geometry(d, r))
             if cache is not None:
                 cache[(key, i)] = (*state, n - n0)
         return n
+
+    def counts(self, lines: Sequence[Line], t0: float, t1: float) -> np.ndarray:
+        """:meth:`__call__` of each of ``lines`` on the same interval, shape (L,) int.
+
+        The same counts by the same arithmetic, element by element, batched:
+        the relative paths of every (line, sensor) pair whose sensor's path
+        has the same knots at once (entry model; the scan model counts line
+        by line).  Uncached: for many lines asked once per update
+        (:class:`~mpsensor.association.likelihood.Survival`'s grid).
+        """
+        out = np.zeros(len(lines), dtype=int)
+        if not len(lines):
+            return out
+        tc = np.array([ln.tc for ln in lines], dtype=float)
+        p0 = np.array([ln.p0 for ln in lines], dtype=float).reshape(-1, 2)
+        v = np.array([ln.v for ln in lines], dtype=float).reshape(-1, 2)
+        his = np.minimum(t1, self._t[np.arange(len(self.radii)), self._n - 1])
+        ta, tb = self._in_box(p0, v, tc, t0, his)
+        near = self._near(p0, v, tc, t0, t1) & (ta <= tb) & (his > t0)
+        groups: dict[bytes, list[tuple[int, np.ndarray, np.ndarray, np.ndarray]]] = {}
+        for i in np.flatnonzero(near.any(axis=0)).tolist():
+            rows = np.flatnonzero(near[:, i])
+            a, b = float(ta[rows, i].min()), float(tb[rows, i].max())
+            tt, c = self._window(i, t0, float(his[i]), a, b)
+            if self.scan:
+                r = float(self.radii[i])
+                for q in rows.tolist():
+                    out[q] += self._silent_scans(lines[q], i, r, tt, c)
+            else:
+                groups.setdefault(tt.tobytes(), []).append((i, rows, tt, c))
+        for members in groups.values():
+            tt = members[0][2]
+            # line.p0 + np.outer(tt - line.tc, line.v) - c, for every pair at once
+            d = np.concatenate(
+                [
+                    p0[rows, None, :]
+                    + (tt[None, :] - tc[rows, None])[:, :, None] * v[rows, None, :]
+                    - c
+                    for _, rows, _, c in members
+                ]
+            )
+            sensor = np.concatenate([np.full(len(rows), i) for i, rows, _, _ in members])
+            row = np.concatenate([rows for _, rows, _, _ in members])
+            radii = self.radii[sensor]
+            geometry = _entry_geometry(d, radii[:, None])
+            for q in np.flatnonzero(geometry[-1].any(axis=1)).tolist():
+                i, r = int(sensor[q]), float(radii[q])
+                pair = tuple(g[q] for g in geometry)
+                out[row[q]] += self._count_entries(lines[row[q]], i, r, tt, *pair)
+        return out
+
+    def _window(
+        self, i: int, t0: float, hi: float, a: float, b: float
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Sensor ``i``'s path on ``[t0, hi]`` (``t0 < hi`` <= its last record),
+        cut to the records around ``[a, b]`` (:meth:`_in_box`): the times (m,)
+        ``t0`` (or the last record before ``a``), its record times between and
+        ``hi`` (or the first record after ``b``); its positions there (m, 2).
+
+        The cut leaves out only segments on which every line is out of the
+        grown box, so out of the disk; the segments kept are the uncut
+        path's own (the same knots, the records' own positions: ``np.interp``
+        at a record returns it), so the counts are the uncut ones exactly.
+        """
+        ts = self._t[i, : self._n[i]]
+        k0 = max(0, int(np.searchsorted(ts, t0, side="right")) - 1)
+        k1 = int(np.searchsorted(ts, hi, side="left"))
+        start, end = t0, hi
+        j0 = int(np.searchsorted(ts, a, side="right")) - 1  # the last record <= a
+        if k0 < j0 < k1:
+            k0, start = j0, float(ts[j0])
+        j1 = int(np.searchsorted(ts, b, side="left"))  # the first record >= b
+        if k0 < j1 < k1:
+            k1, end = j1, float(ts[j1])
+        tt = np.concatenate(([start], ts[k0 + 1 : k1], [end]))
+        pp = self._p[i, k0 : k1 + 1]
+        tk = ts[k0 : k1 + 1]
+        return tt, np.column_stack([np.interp(tt, tk, pp[:, 0]), np.interp(tt, tk, pp[:, 1])])
 
     def _margin(self, line: Line, t: float) -> float:
         return self._gate.g1 * self._gate.sd_at(line, t)
@@ -510,20 +614,22 @@ class SensorTrail:
     def _in_s(self, q: np.ndarray) -> bool:
         return depth(q, self.side) >= -self._gate.tol
 
-    def _silent_entries(self, line: Line, i: int, r: float, tt: np.ndarray, d: np.ndarray) -> int:
-        """Entries of the relative path ``d`` (m, 2) at ``tt`` (m,) into disk ``i``."""
-        d0, e = d[:-1], np.diff(d, axis=0)
-        a = np.einsum("ij,ij->i", e, e)
-        b = np.einsum("ij,ij->i", d0, e)
-        c = np.einsum("ij,ij->i", d0, d0) - r * r
-        disc = b * b - a * c
-        safe = np.where(a > 0, a, 1.0)
-        lo = np.where(a > 0, (-b - np.sqrt(np.maximum(disc, 0.0))) / safe, np.inf)
-        s_min = np.clip(np.where(a > 0, -b / safe, 0.0), 0.0, 1.0)
-        d_seg = np.hypot(*(d0 + s_min[:, None] * e).T)
-        out_after = np.hypot(*d[1:].T) >= r
+    def _count_entries(
+        self,
+        line: Line,
+        i: int,
+        r: float,
+        tt: np.ndarray,
+        a: np.ndarray,
+        lo: np.ndarray,
+        d_seg: np.ndarray,
+        out_after: np.ndarray,
+        entering: np.ndarray,
+    ) -> int:
+        """Silent entries of ``line`` into disk ``i`` among the segments of its
+        relative path at ``tt`` (m,) that enter it (:func:`_entry_geometry`)."""
         n = 0
-        for j in np.flatnonzero((c >= 0) & (disc > 0) & (lo >= 0) & (lo < 1)):
+        for j in np.flatnonzero(entering):
             m = j + int(np.argmax(out_after[j:])) if out_after[j:].any() else len(out_after) - 1
             ti = float(tt[j] + lo[j] * (tt[j + 1] - tt[j]))
             margin = self._margin(line, ti)
@@ -553,3 +659,24 @@ class SensorTrail:
             if self._in_s(qs[j]) and not self._reported(i, ts, self.TOL_TIME):
                 n += 1
         return n
+
+
+def _entry_geometry(d: np.ndarray, r: float | np.ndarray) -> tuple[np.ndarray, ...]:
+    """Per segment of relative paths ``d`` (..., m, 2) to a disk of radius ``r``
+    (a number, or (..., 1): each path's own):
+    squared length, entry parameter, least distance, whether the path is out of
+    the disk at the segment's end, and whether the segment enters the disk
+    (each (..., m - 1))."""
+    d0, e = d[..., :-1, :], np.diff(d, axis=-2)
+    a = np.einsum("...ij,...ij->...i", e, e)
+    b = np.einsum("...ij,...ij->...i", d0, e)
+    c = np.einsum("...ij,...ij->...i", d0, d0) - r * r
+    disc = b * b - a * c
+    safe = np.where(a > 0, a, 1.0)
+    lo = np.where(a > 0, (-b - np.sqrt(np.maximum(disc, 0.0))) / safe, np.inf)
+    s_min = np.clip(np.where(a > 0, -b / safe, 0.0), 0.0, 1.0)
+    closest = d0 + s_min[..., None] * e
+    d_seg = np.hypot(closest[..., 0], closest[..., 1])
+    out_after = np.hypot(d[..., 1:, 0], d[..., 1:, 1]) >= r
+    entering = (c >= 0) & (disc > 0) & (lo >= 0) & (lo < 1)
+    return a, lo, d_seg, out_after, entering

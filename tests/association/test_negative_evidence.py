@@ -115,3 +115,56 @@ def test_the_refutable_departures_are_gone(seed, monkeypatch):
     monkeypatch.setattr(SensorTrail, "__call__", lambda self, line, t0, t1: 0)
     same, refuted, (t_a, t_b) = ne.check_game(sc, cfg)
     assert not same and refuted and t_a > t_b
+
+
+@pytest.mark.parametrize("detection_model", ["entry", "scan"])
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_the_trails_batched_counts_are_its_counts(detection_model, seed):
+    """``SensorTrail.counts`` (the survival's grid at once) equals the count line by
+    line, and both the count over the whole path (no cut to the times a line is
+    near the sensor): three sensors on random walks, random reports, a grid of
+    lines from two boundary points and lines through random points, intervals
+    inside and past the records."""
+    rng = np.random.default_rng(seed)
+    plat = Platform.square(0.25)
+    sensors = tuple(
+        Sensor(tuple(rng.uniform(2, 8, 2)), r, platform=plat, v_max=1.0, omega_max=2.0)
+        for r in (1.0, 1.5, 0.8)
+    )
+    sc = Scenario(Workspace(10.0), sensors, (Target((0.0, 5.0), 0.0, 0.5),), k=2)
+    book = TrackBook(sc, GameConfig(dt=0.1, t_max=40.0, detection_model=detection_model))
+    trail = book.trail
+    pos = np.array([s.position for s in sensors])
+    for t in np.arange(0.0, 30.01, 0.25):
+        pos = np.clip(pos + rng.normal(0, 0.04, pos.shape) * (rng.random(3) < 0.7)[:, None], 1, 9)
+        for i in range(3):
+            trail.record(i, float(t), pos[i])
+    for t in np.sort(rng.uniform(0, 30, 12)):
+        book.detections.append(
+            Detection(float(t), tuple(rng.uniform(0, 10, 2)), int(rng.integers(3)))
+        )
+    lines = [
+        fit_line(np.array([0.0, 1.0]), np.array([[0.0, y], [v * np.cos(a), y + v * np.sin(a)]]))
+        for y in (3.0, 5.5)
+        for v in (0.2, 0.5, 0.9)
+        for a in np.linspace(-1.4, 1.4, 15)
+    ]
+    lines += [
+        fit_line(np.sort(rng.uniform(0, 10, 3)), rng.uniform(0, 10, (3, 2))) for _ in range(20)
+    ]
+    uncut = SensorTrail.__new__(SensorTrail)  # the same trail, its paths never cut
+    uncut.__dict__.update(trail.__dict__, cache=None)
+    shape = (len(lines), len(sensors))
+    uncut._in_box = lambda *_: (np.full(shape, -np.inf), np.full(shape, np.inf))
+    cuts = []
+    window = trail._window
+    trail._window = lambda i, t0, hi, a, b: (
+        cuts.append(t0 < a and b < hi) or window(i, t0, hi, a, b)
+    )
+    for t0, t1 in ((0.0, 12.0), (1.0, 29.9), (4.0, 45.0)):
+        one_by_one = [trail(line, t0, t1) for line in lines]
+        assert [uncut(line, t0, t1) for line in lines] == one_by_one
+        assert trail.counts(lines, t0, t1).tolist() == one_by_one
+        assert sum(one_by_one) > 0  # something to count
+    assert any(cuts) and not all(cuts)  # paths cut at both ends, and not
+    assert trail.counts([], 0.0, 10.0).shape == (0,)
