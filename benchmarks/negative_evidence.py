@@ -32,7 +32,7 @@ writes ``results/negative_evidence_s32_<first>_<rule>.json`` unless ``--out``.
 ``on`` also the associator's wall time per update both ways, over the first
 50 of the games, :func:`likelihood_cost`); writes
 ``results/negative_evidence_s34_<first>_<on|off>.json`` unless ``--out``.
-(``--ties`` runs with the default ``likelihood_ties``, off.)
+(``--ties`` runs with the default ``likelihood_ties``: on since session 35, off before.)
 ``--paired A B [A B ...]``: from saved ``--ties`` or ``--likelihood`` records (pairs of the same
 seeds), the identical counts, the seeds gained and lost from A to B and
 McNemar's exact p (:func:`paired`); writes ``results/negative_evidence_s32_paired.json``
@@ -553,6 +553,7 @@ def cli(argv: list[str] | None = None) -> dict:
         from mpsensor.sim.network import SensorTrail
 
         SensorTrail.__call__ = lambda self, line, t0, t1: 0
+        SensorTrail.counts = lambda self, lines, t0, t1: np.zeros(len(lines), dtype=int)
         record = dict(positive_evidence_only=True, grouping=main(a.n_seeds, first=a.first))
     else:
         record = dict(grouping=main(a.n_seeds, first=a.first), cost=cost(a.n_seeds))

@@ -159,15 +159,18 @@ class AssociationSettings:
         disk entry and, with a silence model, the probability that its
         one-time track would have stayed unseen), before the count of
         detections and the tie rules.  Not with ``manoeuvres`` (the model is
-        the straight track's).  False (the default): by the count of
-        detections, then the tie rules.  Off because it is not shown to help
-        and is slow at scale: in the random games of
-        ``benchmarks/negative_evidence.py`` 478 of 500 play like ground truth
-        with it and 472 without (five sets of 100; 16 gained, 10 lost,
-        McNemar p = 0.33), and ``problems/large.toml`` spends 40.0 s in the
-        association with it instead of 0.58 s, its wall time 54.7 s instead
-        of 21.7 s (``benchmarks/likelihood_cost.py``: the survival's silence
-        calls).
+        the straight track's).  True (the default, since session 35); False:
+        by the count of detections, then the tie rules.  On because it does
+        no worse, fits nothing and is now cheap: in the random games of
+        ``benchmarks/negative_evidence.py`` 574 of 600 play like ground truth
+        with it and 567 without (six sets of 100, four of them hold-outs
+        never used to build it, 2400-2499 run once after the switch was
+        settled: 96 vs 95; 20 gained, 13 lost, McNemar p = 0.30, **not
+        significant**; ``results/negative_evidence_s35_paired.json``); the
+        associator's update 1.2-1.3x slower on those games, and
+        ``problems/large.toml`` 1.2x slower in wall time
+        (``benchmarks/likelihood_cost.py``: the survival's batched silence
+        counts, :meth:`mpsensor.sim.network.SensorTrail.counts`).
 
     Raises
     ------
@@ -194,7 +197,7 @@ class AssociationSettings:
     bridge_single: bool = False
     provisional_legs: bool = False
     newer_wins_ties: bool = False
-    likelihood_ties: bool = False
+    likelihood_ties: bool = True
 
     def __post_init__(self) -> None:
         chk = Checker()

@@ -131,9 +131,9 @@ def test_inside_s_every_heading():
     assert s((0,), np.array([5.0, 5.0]), 0.0, 5.0) == 0.5
 
 
-def test_likelihood_ties_is_off_by_default():
+def test_likelihood_ties_is_on_by_default():
     s = AssociationSettings(k=3, speed_min=0.4, speed_max=0.5, side=10.0)
-    assert s.likelihood_ties is False
+    assert s.likelihood_ties is True
 
 
 def test_likelihood_ties_must_be_a_bool():

@@ -103,16 +103,30 @@ def test_the_trail_follows_a_moving_sensor_and_counts_scans():
     assert n == len([k for k in range(1, 100) if 6.0 < k * dt < 10.0]) > 0
 
 
-@pytest.mark.parametrize("seed", [28, 39, 67])
-def test_the_refutable_departures_are_gone(seed, monkeypatch):
-    """The issue's seeds: without the negative evidence, the independent checker
-    (benchmarks/negative_evidence.py: sensors' trajectories and the detection
-    log, not the gates) refutes the first departure; with it, the game is the
-    ground truth's."""
+@pytest.mark.parametrize(("seed", "line_term_settles"), [(28, False), (39, False), (67, True)])
+def test_the_refutable_departures_are_gone(seed, line_term_settles, monkeypatch):
+    """The issue's seeds: without the negative evidence (and the likelihood
+    ranking, off), the independent checker (benchmarks/negative_evidence.py:
+    sensors' trajectories and the detection log, not the gates) refutes the
+    first departure; with it, the game is the ground truth's.  The likelihood's
+    line term alone (no silence) settles seed 67 too, not 28 or 39."""
+    import mpsensor.sim.network as network
+
     ((_, sc, cfg),) = list(ne.random_games([seed]))
     same, refuted, (t_a, t_b) = ne.check_game(sc, cfg)
     assert same and not refuted and t_a == t_b
     monkeypatch.setattr(SensorTrail, "__call__", lambda self, line, t0, t1: 0)
+    monkeypatch.setattr(
+        SensorTrail, "counts", lambda self, lines, t0, t1: np.zeros(len(lines), int)
+    )
+    same, refuted, _ = ne.check_game(sc, cfg)
+    assert bool(same) is line_term_settles and bool(refuted) is not line_term_settles
+    orig = network.association_settings
+    monkeypatch.setattr(
+        network,
+        "association_settings",
+        lambda *a: dataclasses.replace(orig(*a), likelihood_ties=False),
+    )
     same, refuted, (t_a, t_b) = ne.check_game(sc, cfg)
     assert not same and refuted and t_a > t_b
 

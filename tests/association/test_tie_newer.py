@@ -23,6 +23,7 @@ D = (10.0, (5.229, 8.134))
 
 
 def _grouping(**kw) -> dict[int, list[float]]:
+    kw.setdefault("likelihood_ties", False)  # the tie rules alone (the likelihood decides first)
     s = AssociationSettings(k=3, speed_min=0.4, speed_max=0.5, side=10.0, **kw)
     assoc = Associator(s)
     for k, (t, p) in enumerate((A, B, D)):
