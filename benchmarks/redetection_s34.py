@@ -3,7 +3,7 @@ issue 21) at p_detect 0.7: paired games.
 
 Scenario 2 (``problems/scenario2.toml``, entry model, p_detect 0.7,
 ``redetect = true, search = true``) is played on each seed twice: with the
-association's ``likelihood_ties`` on and off (the default), the only change
+association's ``likelihood_ties`` on (the default since session 35) and off, the only change
 (``_bench.association_fields``).  Both arms are played on
 every seed.  Printed and written (``_paired``): the terminated counts with
 their Clopper-Pearson 95 % intervals, gained and lost seeds with the exact
@@ -16,7 +16,9 @@ A.json B.json --out benchmarks/results/redetection_s34_paired.json``.
 
 Findings (session 34, fresh seeds 2200-2299, run once at 8b760c4, where the
 rule was briefly the default): the rule changed none of the 100 games (their
-event logs are identical both ways); 89/100 terminate either way.
+event logs are identical both ways); 89/100 terminate either way.  Session 35, fresh seeds
+2500-2599 at 43703ff (``results/redetection_s35_2500.json``): 85/100 either way, one game's
+events changed.
 """
 
 from __future__ import annotations
