@@ -163,14 +163,15 @@ class AssociationSettings:
         by the count of detections, then the tie rules.  On because it does
         no worse, fits nothing and is now cheap: in the random games of
         ``benchmarks/negative_evidence.py`` 574 of 600 play like ground truth
-        with it and 567 without (six sets of 100, four of them hold-outs
-        never used to build it, 2400-2499 run once after the switch was
-        settled: 96 vs 95; 20 gained, 13 lost, McNemar p = 0.30, **not
-        significant**; ``results/negative_evidence_s35_paired.json``); the
-        associator's update 1.2-1.3x slower on those games, and
-        ``problems/large.toml`` 1.2x slower in wall time
-        (``benchmarks/likelihood_cost.py``: the survival's batched silence
-        counts, :meth:`mpsensor.sim.network.SensorTrail.counts`).
+        with it and 567 without (six sets of 100: five hold-outs, three of
+        them never used to build it, the last, 2400-2499, run once with the
+        code of the change before the default was changed: 96 vs 95; 20
+        gained, 13 lost, McNemar p = 0.30, **not significant**;
+        ``results/negative_evidence_s35_paired.json``); the associator's
+        update 1.2-1.3x slower on those games, and ``problems/large.toml``
+        1.05x in wall time (6.4 s of association instead of 0.6 s; its game
+        also ends earlier; ``benchmarks/likelihood_cost.py``: the survival's
+        batched silence counts, :meth:`mpsensor.sim.network.SensorTrail.counts`).
 
     Raises
     ------
