@@ -384,6 +384,8 @@ class SensorTrail:
     #: m: a path is cut only where a line is this much farther out than the box
     #: grown by the radius (:meth:`_in_box`; covers the rounding of the cut times)
     CUT_MARGIN = 1e-6
+    #: :meth:`counts`' kept pairs, at most (then forgotten at once)
+    KEPT_MAX = 500_000
 
     def __init__(
         self,
@@ -410,6 +412,9 @@ class SensorTrail:
         #: hypothesis' line is weighed at every update; a sensor whose records and
         #: reports have not changed since gives the same count
         self.cache: dict[tuple, tuple[int, float, int, int]] | None = {}
+        #: (line, t0, sensor) -> (reports, final record time, count) of :meth:`counts`
+        #: (used only while ``cache`` is not None)
+        self._kept: dict[tuple, tuple[int, float, int]] = {}
 
     def record(self, sensor: int, t: float, position: np.ndarray) -> None:
         """The position (2,) of ``sensor`` at ``t`` (s, not decreasing)."""
@@ -462,16 +467,22 @@ class SensorTrail:
         return ~far
 
     def _in_box(
-        self, p0: np.ndarray, v: np.ndarray, tc: np.ndarray, t0: float, t1: np.ndarray
+        self,
+        p0: np.ndarray,
+        v: np.ndarray,
+        tc: np.ndarray,
+        t0: float | np.ndarray,
+        t1: np.ndarray,
     ) -> tuple[np.ndarray, np.ndarray]:
         """When the lines ((L, 2), (L, 2), (L,)) are inside each sensor's box grown
-        by its radius, within ``[t0, t1]`` (t1 (n,), per sensor): from ``ta`` to
+        by its radius, within ``[t0, t1]`` (t1 (n,), per sensor; t0 a number or
+        (L, n), per pair): from ``ta`` to
         ``tb`` (each (L, n); empty where ``ta > tb``).  Outside that box a line
         is farther than the radius from the sensor (its recorded positions are
         all in the box), so no entry happens there; the box is grown by
         :attr:`CUT_MARGIN` more, for the rounding of these times."""
         r = self.radii + self.CUT_MARGIN
-        ta = np.full((len(tc), len(r)), float(t0))
+        ta = np.broadcast_to(np.asarray(t0, dtype=float), (len(tc), len(r))).copy()
         tb = np.broadcast_to(np.asarray(t1, dtype=float), ta.shape).copy()
         with np.errstate(divide="ignore", invalid="ignore"):
             for ax in (0, 1):
@@ -536,8 +547,14 @@ class SensorTrail:
         The same counts by the same arithmetic, element by element, batched:
         the relative paths of every (line, sensor) pair whose sensor's path
         has the same knots at once (entry model; the scan model counts line
-        by line).  Uncached: for many lines asked once per update
-        (:class:`~mpsensor.association.likelihood.Survival`'s grid).
+        by line).  For many lines asked at every update
+        (:class:`~mpsensor.association.likelihood.Survival`'s grid), so a
+        pair's count is kept once the line has left the sensor's grown box
+        before a record that can no longer change (every record but a
+        sensor's last is final): later it is reused as long as the sensor
+        has reported nothing new and the line has not come into its (grown)
+        box again since that record; the count splits exactly there (a
+        record, with the line out of the disk).
         """
         out = np.zeros(len(lines), dtype=int)
         if not len(lines):
@@ -545,9 +562,30 @@ class SensorTrail:
         tc = np.array([ln.tc for ln in lines], dtype=float)
         p0 = np.array([ln.p0 for ln in lines], dtype=float).reshape(-1, 2)
         v = np.array([ln.v for ln in lines], dtype=float).reshape(-1, 2)
-        his = np.minimum(t1, self._t[np.arange(len(self.radii)), self._n - 1])
+        n_sensors = len(self.radii)
+        his = np.minimum(t1, self._t[np.arange(n_sensors), self._n - 1])
         ta, tb = self._in_box(p0, v, tc, t0, his)
         near = self._near(p0, v, tc, t0, t1) & (ta <= tb) & (his > t0)
+        kept = self._kept if self.cache is not None else None
+        keys: list[tuple] = []
+        reports = [len(self._times_of(i)) for i in range(n_sensors)]
+        if kept is not None:
+            if len(kept) > self.KEPT_MAX:
+                kept.clear()
+            keys = [(ln.tc, *ln.p0.tolist(), *ln.v.tolist(), ln.n, ln.s_tt, t0) for ln in lines]
+            since = np.full(near.shape, np.nan)
+            held = np.zeros(near.shape, dtype=int)
+            for q, i in zip(*np.nonzero(near), strict=True):
+                got = kept.get((keys[q], int(i)))
+                if got is not None and got[0] == reports[i] and got[1] <= his[i]:
+                    since[q, i], held[q, i] = got[1], got[2]
+            again = np.isfinite(since)
+            if again.any():
+                ta2, tb2 = self._in_box(p0, v, tc, np.where(again, since, t0), his)
+                done = again & (ta2 > tb2)  # nothing in the box since the kept record
+                out += (held * done).sum(axis=1)
+                near &= ~done
+        counted: list[tuple[int, np.ndarray, np.ndarray]] = []  # (sensor, rows, counts)
         groups: dict[bytes, list[tuple[int, np.ndarray, np.ndarray, np.ndarray]]] = {}
         for i in np.flatnonzero(near.any(axis=0)).tolist():
             rows = np.flatnonzero(near[:, i])
@@ -555,8 +593,8 @@ class SensorTrail:
             tt, c = self._window(i, t0, float(his[i]), a, b)
             if self.scan:
                 r = float(self.radii[i])
-                for q in rows.tolist():
-                    out[q] += self._silent_scans(lines[q], i, r, tt, c)
+                got = [self._silent_scans(lines[q], i, r, tt, c) for q in rows.tolist()]
+                counted.append((i, rows, np.array(got, dtype=int)))
             else:
                 groups.setdefault(tt.tobytes(), []).append((i, rows, tt, c))
         for members in groups.values():
@@ -574,10 +612,27 @@ class SensorTrail:
             row = np.concatenate([rows for _, rows, _, _ in members])
             radii = self.radii[sensor]
             geometry = _entry_geometry(d, radii[:, None])
+            n = np.zeros(len(row), dtype=int)
             for q in np.flatnonzero(geometry[-1].any(axis=1)).tolist():
                 i, r = int(sensor[q]), float(radii[q])
                 pair = tuple(g[q] for g in geometry)
-                out[row[q]] += self._count_entries(lines[row[q]], i, r, tt, *pair)
+                n[q] = self._count_entries(lines[row[q]], i, r, tt, *pair)
+            start = 0
+            for i, rows, _, _ in members:
+                counted.append((i, rows, n[start : start + len(rows)]))
+                start += len(rows)
+        for i, rows, n in counted:
+            out[rows] += n
+            if kept is None or self._n[i] < 2:
+                continue
+            ts = self._t[i, : self._n[i]]  # a final record (not the last) at or before hi
+            k = int(np.searchsorted(ts[:-1], his[i], side="right")) - 1
+            if k < 0 or ts[k] <= t0:
+                continue
+            final = float(ts[k])
+            for q, nq in zip(rows.tolist(), n.tolist(), strict=True):
+                if tb[q, i] < final:  # out of the box from before that record on
+                    kept[(keys[q], i)] = (reports[i], final, nq)
         return out
 
     def _window(

@@ -167,7 +167,7 @@ def test_the_trails_batched_counts_are_its_counts(detection_model, seed):
         fit_line(np.sort(rng.uniform(0, 10, 3)), rng.uniform(0, 10, (3, 2))) for _ in range(20)
     ]
     uncut = SensorTrail.__new__(SensorTrail)  # the same trail, its paths never cut
-    uncut.__dict__.update(trail.__dict__, cache=None)
+    uncut.__dict__.update(trail.__dict__, cache=None, _by_sensor={}, _seen=0)
     shape = (len(lines), len(sensors))
     uncut._in_box = lambda *_: (np.full(shape, -np.inf), np.full(shape, np.inf))
     cuts = []
@@ -182,3 +182,49 @@ def test_the_trails_batched_counts_are_its_counts(detection_model, seed):
         assert sum(one_by_one) > 0  # something to count
     assert any(cuts) and not all(cuts)  # paths cut at both ends, and not
     assert trail.counts([], 0.0, 10.0).shape == (0,)
+
+
+@pytest.mark.parametrize("detection_model", ["entry", "scan"])
+def test_the_trails_kept_counts_follow_the_game(detection_model):
+    """``SensorTrail.counts`` asked at every update while the sensors move on and
+    report (what the survival grid does): the counts it keeps for lines that
+    have left a sensor's box equal a fresh uncut count at every update."""
+    rng = np.random.default_rng(7)
+    plat = Platform.square(0.25)
+    sensors = tuple(
+        Sensor(tuple(rng.uniform(2, 8, 2)), r, platform=plat, v_max=1.0, omega_max=2.0)
+        for r in (1.0, 1.5, 0.8)
+    )
+    sc = Scenario(Workspace(10.0), sensors, (Target((0.0, 5.0), 0.0, 0.5),), k=2)
+    book = TrackBook(sc, GameConfig(dt=0.1, t_max=40.0, detection_model=detection_model))
+    trail = book.trail
+    lines = [
+        fit_line(np.array([0.0, 1.0]), np.array([[0.0, y], [v * np.cos(a), y + v * np.sin(a)]]))
+        for y in (3.0, 5.5)
+        for v in (0.3, 0.9)
+        for a in np.linspace(-1.4, 1.4, 12)
+    ]
+    pos = np.array([s.position for s in sensors])
+    for i in range(3):
+        trail.record(i, 0.0, pos[i])
+    shape = (len(lines), len(sensors))
+
+    def uncut_box(*_):
+        return np.full(shape, -np.inf), np.full(shape, np.inf)
+
+    kept_seen = 0
+    for t in np.arange(0.25, 25.01, 0.25):
+        pos = np.clip(pos + rng.normal(0, 0.05, pos.shape) * (rng.random(3) < 0.6)[:, None], 1, 9)
+        for i in range(3):
+            trail.record(i, float(t), pos[i])
+        if rng.random() < 0.1:
+            book.detections.append(
+                Detection(float(t), tuple(rng.uniform(0, 10, 2)), int(rng.integers(3)))
+            )
+        fresh = SensorTrail.__new__(SensorTrail)  # the same records, nothing kept, no cut
+        fresh.__dict__.update(trail.__dict__, cache=None, _kept={}, _by_sensor={}, _seen=0)
+        fresh._in_box = uncut_box
+        want = [fresh(line, 0.0, float(t)) for line in lines]
+        assert trail.counts(lines, 0.0, float(t)).tolist() == want, t
+        kept_seen = max(kept_seen, len(trail._kept))
+    assert kept_seen > 0 and sum(want) > 0
