@@ -74,6 +74,10 @@ def run(args: argparse.Namespace) -> int:
     # the default folder is runs/<name> with the name made safe (never outside the cwd)
     out = Path(args.out) if args.out is not None else default_run_dir(scenario.name, args.scenario)
     name = scenario.name or Path(args.scenario).stem
+    # the game's modules (imported on first use) before its clock: the wall time
+    # printed is the game's, not the imports' (about 1.3 s of a 1.6 s run before)
+    import mpsensor.sim.engine  # noqa: F401
+
     t0 = time.perf_counter()
     result = _simulate(scenario, config, name, quiet=args.quiet)
     wall = time.perf_counter() - t0
