@@ -196,7 +196,7 @@ def _print_results(
 ) -> str | None:
     """Print the table of the methods and the best feasible positions; warn of
     stacked sensors and failed methods. Returns the best feasible method."""
-    from mpsensor.placement.problem import feasibility
+    from mpsensor.placement.problem import feasibility, violation_parts
 
     current = problem.objective(scenario.positions)
     violation = feasibility(problem, scenario.positions)
@@ -210,7 +210,10 @@ def _print_results(
     print("-" * len(head))
     # the file's own placement may break this problem's constraints (a platform over the
     # boundary, a separation): said in its status, as for the methods' results
-    state = f"violates {violation:.3g} m" if violation > 0.0 else ""
+    state = ""
+    if violation > 0.0:  # and which constraint: the largest of each kind
+        parts = violation_parts(problem, scenario.positions)
+        state = f"violates {violation:.3g} m ({max(parts, key=parts.__getitem__)})"
     print(f"{'(scenario file)':<24} {current:>9.5f} {'':>9} {state:<19} {'':>8}")
     for m, r in results.items():
         # a construction (boundary, lattice, Lloyd, greedy) optimizes nothing and has no

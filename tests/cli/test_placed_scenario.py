@@ -80,7 +80,7 @@ def test_an_infeasible_file_placement_is_marked(tmp_path, capsys):
     assert main(argv) == 0
     captured = capsys.readouterr()
     (row,) = [ln for ln in captured.out.splitlines() if ln.startswith("(scenario file)")]
-    assert "violates 4.9 m" in row
+    assert "violates 4.9 m (box)" in row  # and which constraint
     assert "scores higher" not in captured.err
     assert "(lattice)" in out.read_text().splitlines()[0]
 
@@ -91,3 +91,12 @@ def test_a_construction_reads_done_without_a_surrogate(capsys):
     assert main(["place", "--example", "scenario2", "--method", "lattice"]) == 0
     (row,) = [ln for ln in capsys.readouterr().out.splitlines() if ln.startswith("lattice ")]
     assert row.split()[2:4] == ["-", "done"]
+
+
+def test_the_file_placements_broken_constraint_is_named(capsys):
+    """Scenario 2's own layout overlaps two disks by 1.8 mm: with
+    ``--separation disjoint`` its row says which constraint it breaks."""
+    argv = ["place", "--example", "scenario2", "--method", "lloyd", "--separation", "disjoint"]
+    assert main(argv) == 0
+    (row,) = [ln for ln in capsys.readouterr().out.splitlines() if ln.startswith("(scenario file)")]
+    assert "violates 0.00184 m (separation)" in row
