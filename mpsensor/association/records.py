@@ -171,7 +171,8 @@ class AssociationSettings:
         update 1.2-1.3x slower on those games, and ``problems/large.toml``
         1.05x in wall time (6.4 s of association instead of 0.6 s; its game
         also ends earlier; ``benchmarks/likelihood_cost.py``: the survival's
-        batched silence counts, :meth:`mpsensor.sim.network.SensorTrail.counts`).
+        batched and kept silence counts,
+        :meth:`mpsensor.sim.network.SensorTrail.counts`).
 
     Raises
     ------
