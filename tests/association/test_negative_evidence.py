@@ -131,6 +131,18 @@ def test_the_refutable_departures_are_gone(seed, line_term_settles, monkeypatch)
     assert not same and refuted and t_a > t_b
 
 
+def _three_sensors(rng, detection_model):
+    """Three mobile sensors (radii 1, 1.5, 0.8 m) at random places in a 10 m square,
+    and the game's book of them (its trail empty)."""
+    plat = Platform.square(0.25)
+    sensors = tuple(
+        Sensor(tuple(rng.uniform(2, 8, 2)), r, platform=plat, v_max=1.0, omega_max=2.0)
+        for r in (1.0, 1.5, 0.8)
+    )
+    sc = Scenario(Workspace(10.0), sensors, (Target((0.0, 5.0), 0.0, 0.5),), k=2)
+    return sensors, TrackBook(sc, GameConfig(dt=0.1, t_max=40.0, detection_model=detection_model))
+
+
 @pytest.mark.parametrize("detection_model", ["entry", "scan"])
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_the_trails_batched_counts_are_its_counts(detection_model, seed):
@@ -140,13 +152,7 @@ def test_the_trails_batched_counts_are_its_counts(detection_model, seed):
     lines from two boundary points and lines through random points, intervals
     inside and past the records."""
     rng = np.random.default_rng(seed)
-    plat = Platform.square(0.25)
-    sensors = tuple(
-        Sensor(tuple(rng.uniform(2, 8, 2)), r, platform=plat, v_max=1.0, omega_max=2.0)
-        for r in (1.0, 1.5, 0.8)
-    )
-    sc = Scenario(Workspace(10.0), sensors, (Target((0.0, 5.0), 0.0, 0.5),), k=2)
-    book = TrackBook(sc, GameConfig(dt=0.1, t_max=40.0, detection_model=detection_model))
+    sensors, book = _three_sensors(rng, detection_model)
     trail = book.trail
     pos = np.array([s.position for s in sensors])
     for t in np.arange(0.0, 30.01, 0.25):
@@ -190,13 +196,7 @@ def test_the_trails_kept_counts_follow_the_game(detection_model):
     report (what the survival grid does): the counts it keeps for lines that
     have left a sensor's box equal a fresh uncut count at every update."""
     rng = np.random.default_rng(7)
-    plat = Platform.square(0.25)
-    sensors = tuple(
-        Sensor(tuple(rng.uniform(2, 8, 2)), r, platform=plat, v_max=1.0, omega_max=2.0)
-        for r in (1.0, 1.5, 0.8)
-    )
-    sc = Scenario(Workspace(10.0), sensors, (Target((0.0, 5.0), 0.0, 0.5),), k=2)
-    book = TrackBook(sc, GameConfig(dt=0.1, t_max=40.0, detection_model=detection_model))
+    sensors, book = _three_sensors(rng, detection_model)
     trail = book.trail
     lines = [
         fit_line(np.array([0.0, 1.0]), np.array([[0.0, y], [v * np.cos(a), y + v * np.sin(a)]]))
