@@ -28,7 +28,7 @@ disks sweep over the targets (with static disks a target makes 1.7 entry
 detections on average, with these 3.9).  A target that enters S inside a
 disk is detected there without a ``DiskEntry`` (the game's "appeared
 inside").  The trajectories are known (piecewise linear), which is what the negative
-evidence (:class:`mpsensor.sim.network.SensorTrail`) reads.  Three targets
+evidence (:class:`mpsensor.sim.trail.SensorTrail`) reads.  Three targets
 enter S through its boundary at uniform times in [0, 20] s, heading inward
 within 60 degrees of the normal, at speeds uniform in [0.4, 0.5] m/s (the
 speeds of Scenario 2's targets); they leave S where their path does;

@@ -19,7 +19,7 @@ one-detection tracks toward completeness.
 ``assoc`` / ``assoc_noneg``
     :class:`mpsensor.association.Associator` as the game builds it
     (:class:`mpsensor.sim.network.TrackBook`: ``association_settings`` of
-    the scenario, the sensors' :class:`~mpsensor.sim.network.SensorTrail` as
+    the scenario, the sensors' :class:`~mpsensor.sim.trail.SensorTrail` as
     the silence model); ``assoc_noneg`` the same without the silence model.
 ``assoc_conf``
     ``assoc`` with only its confirmed tracks output (``k`` distinct

@@ -66,7 +66,7 @@ Negative evidence (:mod:`~mpsensor.association.silence`)
     counts the disk entries (entry model) or scans (scan model) a
     hypothesis' line implies, from its first detection to now, in which the
     sensor reported nothing (the game knows where its sensors were:
-    :class:`mpsensor.sim.network.SensorTrail`).  At every update each
+    :class:`mpsensor.sim.trail.SensorTrail`).  At every update each
     tentative hypothesis is weighed by :math:`(1 - p_\mathrm{detect})^n`
     (``p_detect`` of the settings): with ``p_detect = 1`` one silent entry
     refutes it; below ``min_silence_likelihood`` it is dropped; otherwise

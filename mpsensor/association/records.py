@@ -172,7 +172,7 @@ class AssociationSettings:
         1.05x in wall time (6.4 s of association instead of 0.6 s; its game
         also ends earlier; ``benchmarks/likelihood_cost.py``: the survival's
         batched and kept silence counts,
-        :meth:`mpsensor.sim.network.SensorTrail.counts`).
+        :meth:`mpsensor.sim.trail.SensorTrail.counts`).
 
     Raises
     ------

@@ -65,7 +65,7 @@ def silent_counts(model: SilenceModel, lines: Sequence[Line], t0: float, t1: flo
     """The silent entries or scans of each of ``lines`` in ``(t0, t1]``, shape (L,) int.
 
     A model with a ``counts(lines, t0, t1)`` method (the game's
-    :class:`~mpsensor.sim.network.SensorTrail`: the same counts, batched) is
+    :class:`~mpsensor.sim.trail.SensorTrail`: the same counts, batched) is
     asked once; any other is called line by line.
     """
     batch = getattr(model, "counts", None)

@@ -131,6 +131,20 @@ def test_the_refutable_departures_are_gone(seed, line_term_settles, monkeypatch)
     assert not same and refuted and t_a > t_b
 
 
+def _uncut(trail):
+    """A copy of ``trail`` (the same records) that keeps nothing and never cuts a path:
+    every line is in every sensor's box at all times."""
+    copy = SensorTrail.__new__(SensorTrail)
+    copy.__dict__.update(trail.__dict__, cache=None, _kept={}, _by_sensor={}, _seen=0)
+
+    def everywhere(p0, v, tc, t0, t1):
+        shape = (len(tc), len(copy.radii))
+        return np.full(shape, -np.inf), np.full(shape, np.inf)
+
+    copy._in_box = everywhere
+    return copy
+
+
 def _three_sensors(rng, detection_model):
     """Three mobile sensors (radii 1, 1.5, 0.8 m) at random places in a 10 m square,
     and the game's book of them (its trail empty)."""
@@ -172,10 +186,7 @@ def test_the_trails_batched_counts_are_its_counts(detection_model, seed):
     lines += [
         fit_line(np.sort(rng.uniform(0, 10, 3)), rng.uniform(0, 10, (3, 2))) for _ in range(20)
     ]
-    uncut = SensorTrail.__new__(SensorTrail)  # the same trail, its paths never cut
-    uncut.__dict__.update(trail.__dict__, cache=None, _by_sensor={}, _seen=0)
-    shape = (len(lines), len(sensors))
-    uncut._in_box = lambda *_: (np.full(shape, -np.inf), np.full(shape, np.inf))
+    uncut = _uncut(trail)
     cuts = []
     window = trail._window
     trail._window = lambda i, t0, hi, a, b: (
@@ -207,11 +218,6 @@ def test_the_trails_kept_counts_follow_the_game(detection_model):
     pos = np.array([s.position for s in sensors])
     for i in range(3):
         trail.record(i, 0.0, pos[i])
-    shape = (len(lines), len(sensors))
-
-    def uncut_box(*_):
-        return np.full(shape, -np.inf), np.full(shape, np.inf)
-
     kept_seen = 0
     for t in np.arange(0.25, 25.01, 0.25):
         pos = np.clip(pos + rng.normal(0, 0.05, pos.shape) * (rng.random(3) < 0.6)[:, None], 1, 9)
@@ -221,9 +227,7 @@ def test_the_trails_kept_counts_follow_the_game(detection_model):
             book.detections.append(
                 Detection(float(t), tuple(rng.uniform(0, 10, 2)), int(rng.integers(3)))
             )
-        fresh = SensorTrail.__new__(SensorTrail)  # the same records, nothing kept, no cut
-        fresh.__dict__.update(trail.__dict__, cache=None, _kept={}, _by_sensor={}, _seen=0)
-        fresh._in_box = uncut_box
+        fresh = _uncut(trail)
         want = [fresh(line, 0.0, float(t)) for line in lines]
         assert trail.counts(lines, 0.0, float(t)).tolist() == want, t
         kept_seen = max(kept_seen, len(trail._kept))
