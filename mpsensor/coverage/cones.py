@@ -39,7 +39,14 @@ def _to_frame(points: np.ndarray, normals: np.ndarray, centres: np.ndarray):
     vy = centres[..., 1] - points[:, None, 1]
     nx = normals[:, None, 0]
     ny = normals[:, None, 1]
-    return vx * nx + vy * ny, vy * nx - vx * ny
+    # vx * nx + vy * ny and vy * nx - vx * ny, the same operations in place
+    # (large temporaries cost page faults: measured 1.7x on 400 x 232 cones)
+    vn = vx * nx
+    tmp = vy * ny
+    vn += tmp
+    vt = np.multiply(vy, nx, out=vy)
+    vt -= np.multiply(vx, ny, out=tmp)
+    return vn, vt
 
 
 def _angles_in_frame(points, normals, pts):
@@ -76,15 +83,20 @@ def _cone_angles(
     """
     half = math.pi / 2
     vn, vt = _to_frame(points, normals, centres)
-    d = np.sqrt(vn * vn + vt * vt)  # (hypot is ~15x slower here)
+    # sqrt(vn * vn + vt * vt) (hypot is ~15x slower here); the buffers are
+    # reused below, each once its value is no longer needed
+    d = vn * vn
+    tmp = np.multiply(vt, vt)
+    d += tmp
+    np.sqrt(d, out=d)
     inside = d <= radii * (1.0 + INSIDE_RTOL)
     if geometry == "ray":
-        phi = np.arctan2(vt, vn)
+        phi = np.arctan2(vt, vn, out=vt)
         with np.errstate(divide="ignore"):
-            alpha = np.divide(radii, d)
+            alpha = np.divide(radii, d, out=vn)
         np.minimum(alpha, 1.0, out=alpha)
         np.arcsin(alpha, out=alpha)
-        lo = np.subtract(phi, alpha)
+        lo = np.subtract(phi, alpha, out=tmp)
         np.maximum(lo, -half, out=lo)
         hi = np.add(phi, alpha, out=phi)
         np.minimum(hi, half, out=hi)

@@ -43,12 +43,15 @@ def _gain(
         pts, nrm = ib.points[s : s + rows], ib.normals[s : s + rows]
         lo, hi = _cones_split(pts, nrm, positions[None, others], radii[others], problem)
         table = _ExactlyCovered(lo, hi, k - 1, a, cells=4096 if m >= 1024 else 0)
+        # few candidates: the overlap with E_{k-1}'s intervals (no search);
+        # many: F(hi) - F(lo) through the grid
+        cover = table.overlap if m < 1024 else table.between
         o_lo, o_hi = _cones_split(pts, nrm, positions[None, [sensor]], radii[[sensor]], problem)
-        old += float((table(o_hi) - table(o_lo)).sum())
+        old += float(cover(o_lo, o_hi).sum())
         for c in range(0, m, cols):
             cand = candidates[c : c + cols]
             c_lo, c_hi = _cones_split(pts, nrm, cand[None], np.full(len(cand), r_i), problem)
-            total[c : c + cols] += (table(c_hi) - table(c_lo)).sum(axis=0)
+            total[c : c + cols] += cover(c_lo, c_hi).sum(axis=0)
     return (total - old) * (ib.weight / (2.0 * a))
 
 
@@ -108,6 +111,47 @@ class _ExactlyCovered:
         self.a_cell = (f_node - s * nodes[None, :]).ravel()
         self.s_flat = s.ravel()
         self.row_base = flat
+
+    def between(self, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+        """|E_b ∩ [lo, hi]| = F_b(hi) - F_b(lo) for intervals ``lo <= hi`` of
+        shape (rows, M)."""
+        return self(hi) - self(lo)
+
+    def overlap(self, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+        """|E_b ∩ [lo, hi]| (rows, M) as the sum of the overlaps with the
+        intervals of E_b, at most ``J`` per row (J <= 8 on the suite's
+        placements): 2-4x faster than :meth:`between`'s binary searches
+        when few queries share a table (measured, M = 56-232 candidates
+        on 400-800 rows), the same value to rounding.  Each element is
+        computed from its own ``lo``, ``hi`` only."""
+        starts, ends = self._intervals()
+        out = np.zeros(lo.shape)
+        width, start = np.empty(lo.shape), np.empty(lo.shape)
+        for j in range(starts.shape[1]):
+            np.minimum(hi, ends[:, j : j + 1], out=width)
+            width -= np.maximum(lo, starts[:, j : j + 1], out=start)
+            np.maximum(width, 0.0, out=width)
+            out += width
+        return out
+
+    def _intervals(self) -> tuple[np.ndarray, np.ndarray]:
+        """E_b as intervals ``[starts, ends]`` (rows, J), maximal runs of
+        slope 1, padded with empty intervals at -a (built on first use)."""
+        if not hasattr(self, "_runs"):
+            one = self.slope == 1.0
+            pad = np.zeros((self.rows, 1), dtype=bool)
+            first = one & ~np.concatenate([pad, one[:, :-1]], axis=1)
+            last = one & ~np.concatenate([one[:, 1:], pad], axis=1)
+            rank = np.cumsum(first, axis=1) - 1
+            n_runs = max(1, int(rank[:, -1].max(initial=-1)) + 1)
+            starts = np.full((self.rows, n_runs), -self.a)
+            ends = np.full((self.rows, n_runs), -self.a)
+            ri, ci = np.nonzero(first)
+            starts[ri, rank[ri, ci]] = self.xs[ri, ci]
+            ri, ci = np.nonzero(last)
+            ends[ri, rank[ri, ci]] = self.xs[ri, ci + 1]
+            self._runs = (starts, ends)
+        return self._runs
 
     def exact(self, ri: np.ndarray, xq: np.ndarray) -> np.ndarray:
         """F at points ``xq`` of rows ``ri`` (1-d arrays) by binary search."""

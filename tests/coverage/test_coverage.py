@@ -344,6 +344,51 @@ def test_coverage_gain_many_candidates_matches_in_blocks():
         assert g[j] == pytest.approx(ref, abs=1e-12)
 
 
+def test_exactly_covered_overlap_equals_the_cumulative_measure():
+    # |E ∩ [lo, hi]| by the intervals of E (few candidates) and by F(hi) - F(lo)
+    # (binary search, and the grid of many candidates): one value to rounding,
+    # on random cones with shared endpoints, empty cones and full cones
+    from mpsensor.coverage.gains import _ExactlyCovered
+
+    rng = np.random.default_rng(11)
+    a = math.pi / 2
+    for j in range(4):
+        lo = rng.uniform(-a, a, (50, 7))
+        hi = np.minimum(lo + rng.uniform(0, 1.5, lo.shape), a)
+        hi[:, 0] = lo[:, 0]  # an empty cone
+        lo[:, 1], hi[:, 1] = -a, a  # a full one
+        lo[:, 2] = hi[:, 3]  # touching cones
+        q_lo = rng.uniform(-a, a, (50, 40))
+        q_hi = np.minimum(q_lo + rng.uniform(0, 2.0, q_lo.shape), a)
+        q_hi[:, :3] = q_lo[:, :3]  # empty queries
+        q_lo[:, 3], q_hi[:, 3] = -a, a
+        search = _ExactlyCovered(lo, hi, j, a, cells=0)
+        grid = _ExactlyCovered(lo, hi, j, a, cells=64)
+        ref = search.between(q_lo, q_hi)
+        assert search.overlap(q_lo, q_hi) == pytest.approx(ref, abs=1e-12)
+        assert grid.between(q_lo, q_hi) == pytest.approx(ref, abs=1e-12)
+        # the full query measures all of E_j; an empty one nothing
+        assert np.all(search.overlap(q_lo, q_hi)[:, :3] == 0.0)
+        assert search.overlap(q_lo, q_hi)[:, 3] == pytest.approx(search.cum[:, -1], abs=1e-12)
+
+
+def test_cone_frame_in_place_is_the_plain_formula_bit_for_bit():
+    # _to_frame reuses its buffers: the same operations as the plain formula
+    from mpsensor.coverage.cones import _to_frame
+
+    rng = np.random.default_rng(3)
+    points = rng.uniform(0, L, (30, 2))
+    normals = rng.normal(size=(30, 2))
+    normals /= np.linalg.norm(normals, axis=1)[:, None]
+    for centres in (rng.uniform(0, L, (1, 9, 2)), rng.uniform(0, L, (30, 9, 2))):
+        vx = centres[..., 0] - points[:, None, 0]
+        vy = centres[..., 1] - points[:, None, 1]
+        nx, ny = normals[:, None, 0], normals[:, None, 1]
+        vn, vt = _to_frame(points, normals, centres)
+        assert np.array_equal(vn, vx * nx + vy * ny)
+        assert np.array_equal(vt, vy * nx - vx * ny)
+
+
 # ---------------------------------------------------------------- bad input
 
 
