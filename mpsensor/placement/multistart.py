@@ -388,6 +388,18 @@ def _exploit(
     return iterations
 
 
+def _runner_up(outcomes: list[_StartOutcome]) -> _StartOutcome | None:
+    """The outcome :func:`_refine_outcomes` refines second, if it gets there:
+    the first feasible one after the best whose value differs from the best's
+    (``None`` if an infeasible one comes first, or there is none)."""
+    for out in outcomes[1:]:
+        if out.violation > 0:
+            return None
+        if out.key[1] != outcomes[0].key[1]:
+            return out
+    return None
+
+
 def _refine_outcomes(
     problem: PlacementProblem,
     outcomes: list[_StartOutcome],
@@ -396,8 +408,28 @@ def _refine_outcomes(
     """Refine the best distinct outcomes (sorted best first), the next one
     only if it could win: its gap to the best refined value is less than
     twice what the refinement gained on the first; stop at the global
-    maximum.  The outcome whose refinement is best, and that refinement."""
+    maximum.  The outcome whose refinement is best, and that refinement.
+
+    With the solve's helper process, the second outcome is refined there
+    while the first is refined here (serially: the helper is then busy) as
+    soon as the first refinement's value shows that the second will be
+    needed: the second is refined if the first gains more than the gap
+    between the two (the rule above), and every value the climb reports
+    (``on_value``) is a lower bound of its result.  The same decisions and
+    results as the serial order."""
     pairs: list[tuple[_StartOutcome, Refinement]] = []
+    second = _runner_up(outcomes) if REFINE_STARTS >= 2 and outcomes[0].violation <= 0 else None
+    ahead: list[Any] = []  # the helper running the second refinement, once sent
+
+    def watch(value: float) -> None:
+        """Send the second refinement to the helper once it is sure to be needed."""
+        if ahead or value - outcomes[0].key[1] <= outcomes[0].key[1] - second.key[1]:
+            return
+        helper = current(problem)
+        if helper is not None:
+            helper.submit("refine", second.positions)
+            ahead.append(helper)
+
     for out in outcomes:
         if len(pairs) == REFINE_STARTS or out.violation > 0:
             break
@@ -410,7 +442,14 @@ def _refine_outcomes(
                 continue
             if top - out.key[1] >= 2.0 * gained:
                 break
-        pairs.append((out, refine_exact(problem, out.positions, progress=progress)))
+        if ahead and out is second:
+            refined = ahead.pop().result("refine", out.positions)
+        else:
+            on_value = watch if second is not None and not pairs else None
+            refined = refine_exact(problem, out.positions, progress=progress, on_value=on_value)
+        pairs.append((out, refined))
+    if ahead:  # not needed after all: the first reached the global maximum
+        ahead.pop().abandon()
     return max(pairs, key=lambda p: p[1].objective)
 
 
@@ -486,6 +525,7 @@ def _helper_tasks(
         "objectives": problem.objectives,
         "relocations": functools.partial(_relocations, problem),
         "screen": functools.partial(_screen, problem),
+        "refine": functools.partial(refine_exact, problem),
     }
 
 

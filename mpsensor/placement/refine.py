@@ -362,11 +362,13 @@ def _local(
     value: float,
     budget: _Budget,
     certify: bool = True,
+    on_value: Callable[[float], Any] | None = None,
 ) -> tuple[np.ndarray, float, int, int, bool]:
     """Gradient phases and compass sweeps until a certifying sweep moves no
     sensor: ``(x, value, gradient steps, pattern moves, certified)``.
     ``certify=False``: stop when a coarse sweep moves no sensor (a cheaper
-    screen of a start; ``certified`` False)."""
+    screen of a start; ``certified`` False).  ``on_value(value)`` after each
+    gradient phase (see :func:`refine_exact`)."""
     coarse = _offsets(problem.side, COARSE_STEPS)
     full = _offsets(problem.side, PATTERN_STEPS)
     everyone = list(range(problem.n_sensors))
@@ -378,6 +380,8 @@ def _local(
             break
         x, value, n = _gradient_phase(problem, x, value, budget)
         steps += n
+        if on_value is not None:
+            on_value(value)
         if value >= GLOBAL_MAX:  # the global maximum: no move can raise it
             return x, value, steps, moves, True
         x, moved = _sweep(problem, x, coarse, active, budget, memo)
@@ -441,6 +445,7 @@ def refine_exact(
     time_limit: float = math.inf,
     max_evaluations: int | None = None,
     progress: Callable[[int], Any] | None = None,
+    on_value: Callable[[float], Any] | None = None,
 ) -> Refinement:
     """Climb the exact :math:`P_S^k` from ``positions`` to a certified local maximum.
 
@@ -476,6 +481,11 @@ def refine_exact(
         of exact evaluations (a gradient step tried, a compass sweep) and
         each search for a relocation or swap; it only reports: the result
         does not depend on it.
+    on_value : callable, optional
+        ``on_value(value)`` with the exact :math:`P_S^k` of the placement
+        so far after each gradient phase of the climb (not of the swaps it
+        only tries): a lower bound of the returned ``objective``.  It only
+        reports.
 
     Returns
     -------
@@ -493,11 +503,13 @@ def refine_exact(
         limit = check_int("max_evaluations", max_evaluations, minimum=1)
     if progress is not None and not callable(progress):
         fail("progress", "must be a callable progress(evaluations) or None", progress)
+    if on_value is not None and not callable(on_value):
+        fail("on_value", "must be a callable on_value(objective) or None", on_value)
     budget = _Budget(time.perf_counter() + time_limit, limit, progress)
     value = start = problem.objective(x)
     if np.any(_violation(problem, x) > 0):
         return Refinement(x, start, start, 0, 0, False)
-    x, value, steps, moves, certified = _local(problem, x, value, budget)
+    x, value, steps, moves, certified = _local(problem, x, value, budget, on_value=on_value)
     jumps = deep = 0
     if global_moves and certified and value < GLOBAL_MAX:  # (else the global maximum)
         for _ in range(MAX_GLOBAL_MOVES):
@@ -518,7 +530,7 @@ def refine_exact(
                 break
             jumps += 1
             x, value, _ = move
-            x, value, n, m, certified = _local(problem, x, value, budget)
+            x, value, n, m, certified = _local(problem, x, value, budget, on_value=on_value)
             steps, moves = steps + n, moves + m
             if not certified:
                 break

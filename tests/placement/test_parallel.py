@@ -53,6 +53,24 @@ def _check_parallel_placement_is_the_serial_one() -> None:
     assert parallel._can_fork()
     problem = _problem()
     before = set(multiprocessing.active_children())
+    sent: list[str] = []  # the helper's tasks, by name
+    submit = parallel.Helper.submit
+
+    def record(self, name, *args):
+        sent.append(name)
+        return submit(self, name, *args)
+
+    parallel.Helper.submit = record
+    try:
+        _compare_serial_and_parallel(problem)
+    finally:
+        parallel.Helper.submit = submit
+    # seed 0 refines its second outcome, in the helper while the first is refined
+    assert {"start", "gain", "refine"} <= set(sent)
+    assert set(multiprocessing.active_children()) <= before  # stopped and reaped
+
+
+def _compare_serial_and_parallel(problem) -> None:
     for seed in (0, 1):
         serial, par = _solve(problem, seed, False), _solve(problem, seed, True)
         assert par.positions.tobytes() == serial.positions.tobytes()
@@ -60,7 +78,6 @@ def _check_parallel_placement_is_the_serial_one() -> None:
         assert par.stats.iterations == serial.stats.iterations
         assert serial.stats.extra["helper_tasks"] == 0
         assert par.stats.extra["helper_tasks"] > 0  # the helper did work
-    assert set(multiprocessing.active_children()) <= before  # stopped and reaped
 
 
 def _check_rng_given_back_when_a_start_reaches_the_global_maximum() -> None:
@@ -199,3 +216,71 @@ def test_the_cli_places_with_the_helper(tmp_path):
     problem = PlacementProblem.from_scenario(sc, k=sc.k_partial)  # as the command builds it
     serial = solve_placement(problem, rng=0, nlp=NLPSettings(parallel=False))  # --seed 0
     assert res["objective"] == serial.objective
+
+
+class _FakeHelper:
+    """A stand-in for the helper: records what the refinement sends it."""
+
+    def __init__(self):
+        self.calls: list[str] = []
+        self.busy = False
+
+    def submit(self, name, *args):
+        self.calls.append(f"submit {name}")
+        self.busy = True
+
+    def result(self, name, positions):
+        from mpsensor.placement.refine import Refinement
+
+        self.calls.append(f"result {name}")
+        self.busy = False
+        return Refinement(positions, 0.51, 0.49, 1, 1, True)
+
+    def abandon(self):
+        self.calls.append("abandon")
+        self.busy = False
+
+
+def _outcomes(values):
+    from mpsensor.placement.multistart import _StartOutcome
+
+    return [
+        _StartOutcome(f"o{i}", (True, v), np.full((3, 2), float(i)), None, "", 0.0, v)
+        for i, v in enumerate(values)
+    ]
+
+
+@pytest.mark.parametrize(
+    "climb, final, expected",
+    [
+        # the first climbs past the gap (0.01): the second is sent and used
+        ([0.52, 0.56], 0.6, ["submit refine", "result refine"]),
+        # it passes the gap only at its end: the second is refined here
+        ([0.505, 0.509], 0.52, []),
+        # it passes the gap, then reaches the global maximum: the second is dropped
+        ([0.55], 1.0, ["submit refine", "abandon"]),
+    ],
+)
+def test_the_second_refinement_is_sent_only_once_it_is_needed(monkeypatch, climb, final, expected):
+    import mpsensor.placement.multistart as ms
+    from mpsensor.placement.refine import Refinement
+
+    fake = _FakeHelper()
+    monkeypatch.setattr(ms, "current", lambda problem: None if fake.busy else fake)
+    here: list[float] = []
+
+    def refine(problem, positions, progress=None, on_value=None):
+        start = 0.5 if positions[0, 0] == 0 else 0.49
+        here.append(start)
+        for v in climb if on_value is not None else ():
+            on_value(v)
+        value = final if start == 0.5 else start + 0.02
+        return Refinement(positions, value, start, 1, 1, True)
+
+    monkeypatch.setattr(ms, "refine_exact", refine)
+    outcomes = _outcomes([0.5, 0.49, 0.3])
+    best, refined = ms._refine_outcomes("problem", outcomes)
+    assert fake.calls == expected
+    sent = expected[:1] == ["submit refine"]
+    assert here == ([0.5] if sent else [0.5, 0.49])  # what this process refined
+    assert best is outcomes[0] and refined.objective == final

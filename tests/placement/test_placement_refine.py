@@ -432,3 +432,20 @@ def test_seedless_starts_are_computed_once_and_equal_a_fresh_layout():
         assert not cached.flags.writeable  # a start may not change the cache
     res = solve_placement(problem, rng=0, n_starts=1, nlp=NLPSettings(smoothing=(1.0,)))
     assert res.positions.flags.writeable
+
+
+def test_refinement_reports_values_that_bound_its_result():
+    # on_value: the exact value of the climb so far after each gradient phase,
+    # non-decreasing, from the start's value up to (at most) the result's; a
+    # report only (the same refinement without it)
+    problem = PlacementProblem(Workspace(10.0), (2.0, 2.0, 1.5), 2, boundary_step=0.5)
+    start = np.array([[2.0, 2.0], [5.0, 6.0], [8.0, 3.0]])
+    seen: list[float] = []
+    res = refine_exact(problem, start, on_value=seen.append)
+    plain = refine_exact(problem, start)
+    assert res.positions.tobytes() == plain.positions.tobytes()
+    assert len(seen) >= 2 and np.all(np.diff(seen) >= 0)
+    assert seen[0] > res.initial_objective  # the first gradient phase climbed
+    assert seen[-1] <= res.objective
+    with pytest.raises(InvalidArgumentError, match="on_value: must be a callable"):
+        refine_exact(problem, start, on_value=3)
