@@ -21,7 +21,10 @@ Run: ``python benchmarks/placement_speed.py`` (``--baseline REV``,
 ``--seeds 3``, ``--problems a,b``, ``--de-seeds 1``, ``--no-de``,
 ``--coarse-tracks 1000``: the "after" side with a lighter surrogate in the
 coarse continuation stage, ``NLPSettings.coarse_tracks``; ``--after-serial``:
-the "after" side without the helper process, ``NLPSettings(parallel=False)``).
+the "after" side without the helper process, ``NLPSettings(parallel=False)``;
+``--interleave R``: before and after in two persistent workers, seed by seed
+in ABBA order, R rounds, so that each ratio compares two solves seconds apart
+("paired": the median of those ratios)).
 CPU times are the solving process's; the helper process's CPU (reaped by each
 solve) is recorded separately (``cpu_children_s``).
 Writes ``benchmarks/results/placement_speed.json``.
@@ -93,6 +96,76 @@ def de_run(name: str, budget_s: float, seed: int) -> dict[str, float]:
     return {"objective": float(res.objective), "time_s": float(res.stats.wall_time)}
 
 
+def serve(name: str, extra: dict | None = None) -> None:
+    """A worker of ``--interleave``: builds problem ``name`` and solves it once
+    untimed, then for each seed read from stdin prints one JSON line
+    (wall and CPU seconds, the helper's CPU, the objective)."""
+    import time
+
+    import placement as suite
+
+    from mpsensor.placement import NLPSettings, solve_placement
+
+    _, build, kw = suite.PROBLEMS[name]
+    problem = build()
+    nlp = NLPSettings(**{**kw, **(extra or {})})
+    solve_placement(problem, rng=10_000, nlp=nlp)
+    print(json.dumps({"ready": True}), flush=True)
+    for line in sys.stdin:
+        seed = int(line)
+        t0, c0, k0 = time.perf_counter(), time.process_time(), os.times()
+        res = solve_placement(problem, rng=seed, nlp=nlp)
+        wall, cpu, k1 = time.perf_counter() - t0, time.process_time() - c0, os.times()
+        helper = k1.children_user + k1.children_system - k0.children_user - k0.children_system
+        out = {"time_s": wall, "cpu_s": cpu, "cpu_children_s": helper}
+        print(json.dumps({**out, "objective": float(res.objective)}), flush=True)
+
+
+def _worker(tree: Path, name: str, extra: dict | None) -> subprocess.Popen:
+    """A :func:`serve` process importing mpsensor from ``tree``, once ready."""
+    code = (
+        "import json, sys; sys.path.insert(0, sys.argv[1]); sys.path.insert(0, sys.argv[2]); "
+        "import placement_speed as m; m.serve(*json.loads(sys.argv[3]))"
+    )
+    env = dict(os.environ, PYTHONPATH=str(tree), PYTHONDONTWRITEBYTECODE="1")
+    argv = [str(tree), str(ROOT / "benchmarks"), json.dumps([name, extra])]
+    proc = subprocess.Popen(
+        [sys.executable, "-c", code, *argv], env=env, stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    json.loads(proc.stdout.readline())  # ready
+    return proc
+
+
+def interleaved(tree: Path, name: str, seeds: list[int], reps: int, extra: dict | None) -> dict:
+    """Before and after of problem ``name`` in two persistent workers, one solve
+    at a time, seed by seed in ABBA order (``reps`` rounds): each pair of
+    solves of one seed is seconds apart, so the machine's drift (its speed
+    varied 1.5x within minutes here) cancels in the pair's ratio."""
+    procs = {"before": _worker(tree, name, None), "after": _worker(ROOT, name, extra)}
+    out: dict[str, dict[str, list]] = {
+        side: {"objective": [], "time_s": [], "cpu_s": [], "cpu_children_s": [], "seed": []}
+        for side in procs
+    }
+    try:
+        for rep in range(reps):
+            for j, seed in enumerate(seeds):
+                order = ("before", "after") if (rep + j) % 2 == 0 else ("after", "before")
+                for side in order:
+                    proc = procs[side]
+                    proc.stdin.write(f"{seed}\n")
+                    proc.stdin.flush()
+                    row = json.loads(proc.stdout.readline())
+                    for key, value in row.items():
+                        out[side][key].append(value)
+                    out[side]["seed"].append(seed)
+    finally:
+        for proc in procs.values():
+            proc.stdin.close()
+            proc.wait()
+    return out
+
+
 def _run_tree(tree: Path, call: str, *args: object) -> dict:
     """``call(*args)`` of this module in a fresh interpreter importing mpsensor from ``tree``."""
     code = (
@@ -129,6 +202,14 @@ def main() -> None:
         action="store_true",
         help="the 'after' side without the helper process (NLPSettings(parallel=False))",
     )
+    ap.add_argument(
+        "--interleave",
+        type=int,
+        default=0,
+        metavar="R",
+        help="R rounds of before/after seed by seed in ABBA order in two persistent "
+        "workers (ratios per pair: see interleaved); 0: before, then after",
+    )
     ap.add_argument("--out", type=Path, default=ROOT / "benchmarks/results/placement_speed.json")
     opts = ap.parse_args()
     prov = provenance()
@@ -141,10 +222,13 @@ def main() -> None:
     with tempfile.TemporaryDirectory(prefix="placement_speed_") as tmp:
         commit = export_tree(opts.baseline, Path(tmp))
         for name in names:
-            runs[name] = {
-                "before": _run_tree(Path(tmp), "measure", name, seeds),
-                "after": _run_tree(ROOT, "measure", name, seeds, after_kw),
-            }
+            if opts.interleave:
+                runs[name] = interleaved(Path(tmp), name, seeds, opts.interleave, after_kw)
+            else:
+                runs[name] = {
+                    "before": _run_tree(Path(tmp), "measure", name, seeds),
+                    "after": _run_tree(ROOT, "measure", name, seeds, after_kw),
+                }
             r = runs[name]
             print(
                 f"{name:15s} before {statistics.median(r['before']['objective']):.6f} "
@@ -164,7 +248,7 @@ def main() -> None:
     rows = []
     hdr = (
         f"{'problem':15s} {'N':>3s} {'before P':>9s} {'after P':>9s} {'before':>8s} "
-        f"{'after':>8s} {'ratio':>6s} {'DE@10x':>9s}"
+        f"{'after':>8s} {'ratio':>6s} {'paired':>6s} {'DE@10x':>9s}"
     )
     print(
         f"\nmedians over seeds {seeds}; load at start {load_start[0]:.1f}, at end "
@@ -174,6 +258,7 @@ def main() -> None:
         n = len(suite.PROBLEMS[name][1]().radii)
         b_obj, a_obj = (statistics.median(r[t]["objective"]) for t in ("before", "after"))
         b_t, a_t = (statistics.median(r[t]["time_s"]) for t in ("before", "after"))
+        pairs = [b / a for b, a in zip(r["before"]["time_s"], r["after"]["time_s"], strict=True)]
         de = max((d["objective"] for d in r.get("de", [])), default=float("nan"))
         row = {
             "problem": name,
@@ -183,6 +268,8 @@ def main() -> None:
             "before_time_s": b_t,
             "after_time_s": a_t,
             "speedup": b_t / a_t,
+            "paired_speedups": pairs,  # per (seed, round); the pairs of --interleave
+            "median_paired_speedup": statistics.median(pairs),
             "before_cpu_s": statistics.median(r["before"]["cpu_s"]),
             "after_cpu_s": statistics.median(r["after"]["cpu_s"]),
             "after_cpu_helper_s": statistics.median(r["after"].get("cpu_children_s", [0.0])),
@@ -194,13 +281,14 @@ def main() -> None:
         rows.append(row)
         print(
             f"{name:15s} {n:3d} {b_obj:9.6f} {a_obj:9.6f} {b_t:7.2f}s {a_t:7.2f}s "
-            f"{b_t / a_t:6.2f} {de:9.6f}"
+            f"{b_t / a_t:6.2f} {statistics.median(pairs):6.2f} {de:9.6f}"
         )
     result = {
         "benchmark": "placement_speed",
         "provenance": finish(prov),
         "baseline_commit": commit,
         "seeds": seeds,
+        "interleave_rounds": opts.interleave,
         "after_nlp_settings": after_kw,
         "rows": rows,
         "runs": runs,
