@@ -36,8 +36,9 @@ Two cores
     With :attr:`~mpsensor.placement.NLPSettings.parallel` (default) a forked
     helper process (:mod:`mpsensor.placement.parallel`) runs the next
     random start while this process runs the current one, every second
-    warm start's sharp stage, and half of the refinement's exact gains and
-    values; the outcomes are taken in the serial order and the serial
+    warm start's sharp stage, half of the refinement's exact gains and
+    values, and the second outcome's refinement once the first's shows it
+    is needed; the outcomes are taken in the serial order and the serial
     decisions replayed, so the placement is bit-identical to the serial one.
 
 Why the constructive greedy start matters (sensors stacked in pairs, issue 11):
