@@ -34,6 +34,7 @@ from mpsensor.cli._common import (
     command_logging,
     common_options,
     log,
+    printable,
 )
 from mpsensor.errors import MpsensorError
 
@@ -71,6 +72,16 @@ def numbered(message: str) -> str:
         seen = dict.fromkeys(f"{k[:-1]} {int(i) + 1}" for k, i in _INDEX.findall(line))
         lines.append(f"{line} ({', '.join(seen)})" if seen else line)
     return "\n".join(lines)
+
+
+def _located(exc: Exception) -> str:
+    """The error's message (:func:`numbered`), led by the file it came from
+    when a loader recorded it (``exc.source``) and the message does not name it."""
+    text = numbered(str(exc))
+    source = getattr(exc, "source", "")
+    if source and str(source) not in text:
+        text = f"{printable(source)}: {text}"
+    return text
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -139,7 +150,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             return EXIT_INTERRUPTED
         except (MpsensorError, ValueError) as exc:
             log.debug("the error's traceback", exc_info=True)
-            print(f"mpsensor {args.command}: error: {numbered(str(exc))}", file=sys.stderr)
+            print(f"mpsensor {args.command}: error: {_located(exc)}", file=sys.stderr)
             return EXIT_USAGE
         except BrokenPipeError:  # the reader left (`| head`): stop quietly, as a filter does
             os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # no flush error at exit

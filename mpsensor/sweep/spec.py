@@ -594,6 +594,7 @@ def load_sweep_spec(path: str | os.PathLike[str]) -> SweepSpec:
     spec = collect(chk, SweepSpec, **data)
     if chk.problems:
         exc = InvalidArgumentError(chk.problems)
-        exc.add_note(f"(while reading {os.fspath(path)})")
+        exc.source = os.fspath(path)  # type: ignore[attr-defined]
+        exc.add_note(f"(while reading {exc.source})")
         raise exc
     return spec

@@ -399,7 +399,17 @@ def test_run_bad_scenario_file_exits_2(tmp_path, capsys):
     assert main(["run", str(bad), "--out", str(tmp_path / "out")]) == 2
     err = capsys.readouterr().err
     assert err.startswith("mpsensor run: error:") and "Traceback" not in err
+    # the first line names the file (a new-user review: it was only in the exception's note)
+    assert err.startswith(f"mpsensor run: error: {bad}: 3 problems in scenario:\n")
     assert not (tmp_path / "out").exists()
+
+
+def test_a_bad_sweep_spec_is_named_in_the_error(tmp_path, capsys):
+    bad = tmp_path / "spec.toml"
+    bad.write_text("n_sensors = 0\n")
+    assert main(["sweep", str(bad), "--out", str(tmp_path / "r.jsonl")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"mpsensor sweep: error: {bad}: n_sensors: must be >= 1")
 
 
 def test_run_missing_file_exits_2(tmp_path, capsys):
