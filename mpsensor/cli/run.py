@@ -296,7 +296,12 @@ def register(sub: Any, common: list[argparse.ArgumentParser]) -> None:
     )
     p.add_argument("--animate", action="store_true", help="also write game.gif")
     p.add_argument("--fps", type=int, metavar="N", help="frames per second of game.gif (10)")
-    p.add_argument("--dpi", type=int, metavar="N", help="resolution of the figures and the GIF")
+    p.add_argument(
+        "--dpi",
+        type=int,
+        metavar="N",
+        help="resolution of the figures and the GIF (default: 120 for the figures, 80 for the GIF)",
+    )
     p.add_argument("--no-figures", action="store_true", help="do not write the PNG figures")
     p.add_argument(
         "--html",

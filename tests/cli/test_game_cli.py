@@ -348,6 +348,20 @@ def test_capture_label_is_set_off_from_the_marker():
 # the command line
 
 
+def test_run_help_states_the_figures_default_resolutions(capsys):
+    # the defaults --dpi leaves in place, as the plotting functions define them
+    import inspect
+
+    from mpsensor.plotting import animate_game, game_figures
+
+    with pytest.raises(SystemExit):
+        main(["run", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    figures = inspect.signature(game_figures).parameters["dpi"].default
+    gif = inspect.signature(animate_game).parameters["dpi"].default
+    assert f"(default: {figures} for the figures, {gif} for the GIF)" in text
+
+
 def test_help_lists_run_with_an_example(capsys):
     with pytest.raises(SystemExit) as exc:
         main(["--help"])
