@@ -142,6 +142,8 @@ class TableComparison:
         out.append(line(["-" * w for w in widths]))
         out += [line(b) for b in body]
         out.append(self.verdict())
+        if any(b[11].startswith("(") for b in body):
+            out.append("dp in parentheses: a position that is shown, not compared")
         return "\n".join(out)
 
 

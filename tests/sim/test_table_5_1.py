@@ -143,6 +143,12 @@ def test_comparison_names_each_mismatch():
     assert bad[3] == ("sensor 3 instead of 1",)
     assert cmp.rows[8].matches and cmp.rows[8].position_error == pytest.approx(1.0)
     assert cmp.n_matching == 9 and not cmp.all_match
+    # the capture's position error is shown in parentheses, and the table says why
+    text = cmp.format()
+    assert "(1.000)" in text.splitlines()[3 + 8]
+    assert text.endswith("dp in parentheses: a position that is shown, not compared")
+    only_checked = compare_events(PAPER_TABLE_5_1[:8])  # no capture row: no note
+    assert "parentheses" not in only_checked.format()
     # a missing event shifts the rest; an extra one before the end is reported
     short = compare_events(PAPER_TABLE_5_1[:-1])
     assert short.rows[-1].problems == ("no event",)
