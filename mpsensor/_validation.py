@@ -111,6 +111,22 @@ def _choice_rule(choices: Iterable[Any] | type[Enum]) -> str:
     return "must be one of " + ", ".join(repr(c) for c in choice_values(choices))
 
 
+def unknown_key_rule(key: Any, allowed: Sequence[str]) -> str:
+    """The rule of a table's unknown key: the allowed keys, and the closest
+    one if a key is close (``difflib``, cutoff 0.6).
+
+    Examples
+    --------
+    >>> unknown_key_rule("n_sensor", ("k", "n_sensors"))
+    "unknown key (allowed: k, n_sensors) (did you mean 'n_sensors'?)"
+    """
+    import difflib
+
+    close = difflib.get_close_matches(str(key), list(allowed), n=1, cutoff=0.6)
+    hint = f" (did you mean {close[0]!r}?)" if close else ""
+    return f"unknown key (allowed: {', '.join(allowed)}){hint}"
+
+
 # --------------------------------------------------------------------------
 # raise-first checks
 

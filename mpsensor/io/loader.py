@@ -14,12 +14,11 @@ out of the cross-object checks, which still run on the others.
 from __future__ import annotations
 
 import dataclasses
-import difflib
 import os
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
-from mpsensor._validation import Checker
+from mpsensor._validation import Checker, unknown_key_rule
 from mpsensor.errors import MISSING, InvalidArgumentError, Problem, ScenarioError
 from mpsensor.io.toml import as_path, read_toml
 from mpsensor.scenario import (
@@ -125,10 +124,7 @@ class _Parser:
         """Report unknown and missing keys; return the missing ones."""
         for key, value in table.items():
             if key not in allowed:
-                close = difflib.get_close_matches(str(key), allowed, n=1, cutoff=0.6)
-                hint = f" (did you mean {close[0]!r}?)" if close else ""
-                rule = f"unknown key (allowed: {', '.join(allowed)}){hint}"
-                self.chk.add(_join(path, str(key)), value, rule)
+                self.chk.add(_join(path, str(key)), value, unknown_key_rule(key, allowed))
         missing = [key for key in required if key not in table]
         for key in missing:
             self.chk.add(_join(path, key), MISSING, "required key is missing")

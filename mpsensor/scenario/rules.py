@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from enum import StrEnum
 from typing import Any
 
-from mpsensor._validation import Checker
+from mpsensor._validation import Checker, unknown_key_rule
 from mpsensor.errors import MISSING
 
 __all__ = [
@@ -151,7 +151,7 @@ def _placement(chk: Checker, value: Any, methods: type[StrEnum], out: dict[str, 
         return
     for key in value:
         if key not in PLACEMENT_KEYS:
-            chk.add(f"placement.{key}", value[key], "unknown key (allowed: method, min_separation)")
+            chk.add(f"placement.{key}", value[key], unknown_key_rule(key, PLACEMENT_KEYS))
     if "method" not in value:
         chk.add("placement.method", MISSING, "required key is missing")
     else:

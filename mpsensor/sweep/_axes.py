@@ -8,7 +8,7 @@ from collections.abc import Callable, Mapping
 from enum import StrEnum
 from typing import Any
 
-from mpsensor._validation import Checker, check_int, check_number_list, is_number
+from mpsensor._validation import Checker, check_int, check_number_list, is_number, unknown_key_rule
 from mpsensor.errors import InvalidArgumentError
 
 __all__ = [
@@ -91,7 +91,7 @@ def seed_range(chk: Checker, table: Mapping[str, Any], where: str) -> tuple[int,
     """``seeds = { count = n, start = s }`` (at most :data:`MAX_GAMES` seeds)."""
     for key in table:
         if key not in ("count", "start"):
-            chk.add(f"{where}.{key}", table[key], "unknown key (allowed: count, start)")
+            chk.add(f"{where}.{key}", table[key], unknown_key_rule(key, ("count", "start")))
     if "count" not in table:
         chk.add(f"{where}.count", None, "required key is missing")
         return None

@@ -26,6 +26,7 @@ from mpsensor._validation import (
     check_positive,
     check_real,
     fail,
+    unknown_key_rule,
 )
 from mpsensor.bounds import ell_max, n_ell, n_min
 from mpsensor.errors import InvalidArgumentError
@@ -404,9 +405,7 @@ class SweepSpec:
                 continue
             bad = [key for key in block if key not in allowed]
             for key in bad:
-                chk.add(
-                    f"{where}.{key}", block[key], f"unknown key (allowed: {', '.join(allowed)})"
-                )
+                chk.add(f"{where}.{key}", block[key], unknown_key_rule(key, allowed))
             if bad:
                 continue
             try:
@@ -581,7 +580,7 @@ def load_sweep_spec(path: str | os.PathLike[str]) -> SweepSpec:
         if key in _IGNORED_KEYS:
             del data[key]
         elif key not in allowed:
-            chk.add(key, data.pop(key), f"unknown key (allowed: {', '.join(allowed)})")
+            chk.add(key, data.pop(key), unknown_key_rule(key, allowed))
     seed_tables(chk, data, "seeds")
     if isinstance(data.get("blocks"), list):
         blocks = []

@@ -143,6 +143,16 @@ def test_spec_toml_forms_and_errors(tmp_path):
     with pytest.raises(InvalidArgumentError, match="nonsense: unknown key") as info:
         load_sweep_spec(p)
     assert info.value.argument == "nonsense" and str(p) in info.value.__notes__[0]
+    assert "did you mean" not in str(info.value)  # nothing is close to "nonsense"
+    # a near miss names the key it resembles, at the top level, in a block and in seeds
+    p.write_text("n_sensor = 3\nseeds = { count = 3, strat = 1 }\nblocks = [{ n_targts = 2 }]\n")
+    with pytest.raises(InvalidArgumentError) as info:
+        load_sweep_spec(p)
+    text = str(info.value)
+    assert "n_sensor: unknown key (allowed: side, radius" in text
+    assert "(did you mean 'n_sensors'?), got 3" in text
+    assert "seeds.strat: unknown key (allowed: count, start) (did you mean 'start'?), got 1" in text
+    assert "blocks[0].n_targts: unknown key" in text and "(did you mean 'n_targets'?)" in text
     with pytest.raises(ValueError, match="k: must be >= 2"):
         SweepSpec(k=(1,))
     with pytest.raises(ValueError, match="t_max_factor"):
