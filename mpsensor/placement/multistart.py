@@ -416,8 +416,12 @@ def _refine_outcomes(
     soon as the first refinement's value shows that the second will be
     needed: the second is refined if the first gains more than the gap
     between the two (the rule above), and every value the climb reports
-    (``on_value``) is a lower bound of its result.  The same decisions and
-    results as the serial order."""
+    (``on_value``) is a lower bound of its result.  (In floating point the
+    rule's own test can still skip it, when the two values lie in different
+    binades, or the first can reach the global maximum: then the helper's
+    work is dropped.)  The same decisions and results as the serial order;
+    ``progress(0)`` is called every 0.2 s while this process waits for the
+    helper."""
     pairs: list[tuple[_StartOutcome, Refinement]] = []
     second = _runner_up(outcomes) if REFINE_STARTS >= 2 and outcomes[0].violation <= 0 else None
     ahead: list[Any] = []  # the helper running the second refinement, once sent
@@ -444,12 +448,15 @@ def _refine_outcomes(
             if top - out.key[1] >= 2.0 * gained:
                 break
         if ahead and out is second:
-            refined = ahead.pop().result("refine", out.positions)
+            helper = ahead.pop()
+            while progress is not None and not helper.ready(0.2):
+                progress(0)  # (a bar keeps moving while the helper refines)
+            refined = helper.result("refine", out.positions)
         else:
             on_value = watch if second is not None and not pairs else None
             refined = refine_exact(problem, out.positions, progress=progress, on_value=on_value)
         pairs.append((out, refined))
-    if ahead:  # not needed after all: the first reached the global maximum
+    if ahead:  # not refined after all (the global maximum, or the rule's rounding)
         ahead.pop().abandon()
     return max(pairs, key=lambda p: p[1].objective)
 

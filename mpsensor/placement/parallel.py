@@ -148,6 +148,17 @@ class Helper:
                 return out
         return self.tasks[name](*args)
 
+    def ready(self, timeout: float = 0.0) -> bool:
+        """Whether the submitted task's result can be taken without waiting
+        (waiting up to ``timeout`` seconds for it); True when no task is
+        submitted or the helper died (:meth:`result` then computes it here)."""
+        if not self._busy:
+            return True
+        try:
+            return bool(self._conn.poll(timeout))
+        except (EOFError, OSError):
+            return True
+
     def abandon(self) -> None:
         """Drop the submitted task's result (not needed after all): received
         before the next task is sent, so the parent does not wait for it now."""

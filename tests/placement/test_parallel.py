@@ -100,8 +100,10 @@ def _check_helper_results_errors_and_death() -> None:
         h = parallel.current("owner")
         assert h is not None and parallel.current("other") is None
         assert h.map("twice", [(1,), (2,), (3,)]) == [2, 4, 6]
+        assert h.ready()  # nothing submitted
         h.submit("bad")
         assert parallel.current("owner") is None  # busy: nested callers run serially
+        assert h.ready(10.0)  # its answer arrives (an error, raised by result)
         with pytest.raises(ZeroDivisionError):
             h.result("bad")
         h._proc.kill()  # (before the task is sent: a helper killed after it may have answered)
@@ -219,22 +221,29 @@ def test_the_cli_places_with_the_helper(tmp_path):
 
 
 class _FakeHelper:
-    """A stand-in for the helper: records what the refinement sends it."""
+    """A stand-in for the helper: records what the refinement sends it; its
+    result is ready after ``waits`` polls."""
 
-    def __init__(self):
+    def __init__(self, second_value: float, waits: int = 0):
         self.calls: list[str] = []
         self.busy = False
+        self.second_value = second_value
+        self.waits = waits
 
     def submit(self, name, *args):
         self.calls.append(f"submit {name}")
         self.busy = True
+
+    def ready(self, timeout=0.0):
+        self.waits -= 1
+        return self.waits < 0
 
     def result(self, name, positions):
         from mpsensor.placement.refine import Refinement
 
         self.calls.append(f"result {name}")
         self.busy = False
-        return Refinement(positions, 0.51, 0.49, 1, 1, True)
+        return Refinement(positions, self.second_value, 0.0, 1, 1, True)
 
     def abandon(self):
         self.calls.append("abandon")
@@ -250,37 +259,51 @@ def _outcomes(values):
     ]
 
 
+#: A first outcome, a second in a lower binade, and a climb to ``TOP``: the
+#: trigger ``TOP - K1 > K1 - K2`` holds, and so does the serial rule's skip
+#: ``TOP - K2 >= 2 (TOP - K1)`` (both sides 0.8424463133366856: rounding;
+#: found by a referee helper's random search).
+K1, K2, TOP = 0.4238528103957013, 0.00262965372735851, 0.8450759670640441
+
+
 @pytest.mark.parametrize(
-    "climb, final, expected",
+    "keys, climb, final, expected, refined_here",
     [
         # the first climbs past the gap (0.01): the second is sent and used
-        ([0.52, 0.56], 0.6, ["submit refine", "result refine"]),
+        ((0.5, 0.49), [0.52, 0.56], 0.6, ["submit refine", "result refine"], 1),
         # it passes the gap only at its end: the second is refined here
-        ([0.505, 0.509], 0.52, []),
+        ((0.5, 0.49), [0.505, 0.509], 0.52, [], 2),
         # it passes the gap, then reaches the global maximum: the second is dropped
-        ([0.55], 1.0, ["submit refine", "abandon"]),
+        ((0.5, 0.49), [0.55], 1.0, ["submit refine", "abandon"], 1),
+        # the trigger holds but the serial rule, rounded, skips the second: dropped
+        ((K1, K2), [TOP], TOP, ["submit refine", "abandon"], 1),
     ],
 )
-def test_the_second_refinement_is_sent_only_once_it_is_needed(monkeypatch, climb, final, expected):
+def test_the_second_refinement_is_sent_only_once_it_is_needed(
+    monkeypatch, keys, climb, final, expected, refined_here
+):
     import mpsensor.placement.multistart as ms
     from mpsensor.placement.refine import Refinement
 
-    fake = _FakeHelper()
+    assert (TOP - K1 > K1 - K2) and (TOP - K2 >= 2.0 * (TOP - K1))  # the rounding case
+    fake = _FakeHelper(second_value=keys[1] + 0.02, waits=3)
     monkeypatch.setattr(ms, "current", lambda problem: None if fake.busy else fake)
-    here: list[float] = []
+    here: list[int] = []
 
     def refine(problem, positions, progress=None, on_value=None):
-        start = 0.5 if positions[0, 0] == 0 else 0.49
-        here.append(start)
+        i = int(positions[0, 0])
+        here.append(i)
         for v in climb if on_value is not None else ():
             on_value(v)
-        value = final if start == 0.5 else start + 0.02
-        return Refinement(positions, value, start, 1, 1, True)
+        value = final if i == 0 else keys[1] + 0.02
+        return Refinement(positions, value, keys[i], 1, 1, True)
 
     monkeypatch.setattr(ms, "refine_exact", refine)
-    outcomes = _outcomes([0.5, 0.49, 0.3])
-    best, refined = ms._refine_outcomes("problem", outcomes)
+    outcomes = _outcomes([*keys, 0.0])
+    ticks: list[int] = []
+    best, refined = ms._refine_outcomes("problem", outcomes, ticks.append)
     assert fake.calls == expected
-    sent = expected[:1] == ["submit refine"]
-    assert here == ([0.5] if sent else [0.5, 0.49])  # what this process refined
+    assert here == [0, 1][:refined_here]  # what this process refined
     assert best is outcomes[0] and refined.objective == final
+    # while it waited for the helper's result, the progress moved (3 polls)
+    assert ticks == ([0, 0, 0] if "result refine" in expected else [])
