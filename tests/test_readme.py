@@ -71,3 +71,13 @@ def test_readme_quick_start_prints_what_the_readme_shows(monkeypatch, capsys):
     monkeypatch.chdir(ROOT)
     exec(compile(_blocks("python")[0], "README.md", "exec"), {"__name__": "__readme__"})
     assert capsys.readouterr().out == shown.group(1)
+
+
+def test_readme_lists_every_subcommand():
+    # the features list's command line names each command the parser has
+    # (it once left out `replay`: a new-user review)
+    from mpsensor.cli.parser import build_parser
+
+    listed = re.search(r"\*\*Command line\*\*: `mpsensor ([^`]*)`", README).group(1)
+    sub = build_parser()._subparsers._group_actions[0].choices  # type: ignore[union-attr]
+    assert [c.strip() for c in " ".join(listed.split()).split("|")] == list(sub)

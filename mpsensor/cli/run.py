@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from mpsensor._validation import fail
-from mpsensor.cli._common import PathKind, check_dpi, default_run_dir, log
+from mpsensor.cli._common import PathKind, check_dpi, default_run_dir, flag_names, log
 from mpsensor.scenario.settings import Controller, PolicyName
 
 __all__ = [
@@ -136,8 +136,12 @@ def _config(args: argparse.Namespace, scenario: Any) -> Any:
         fail("--fps", "must be >= 1", args.fps)
     check_dpi("--dpi", args.dpi, animate=bool(getattr(args, "animate", False)))
     config = GameConfig.from_scenario(scenario)
-    if overrides:
-        config = dataclasses.replace(config, **overrides)
+    if overrides:  # a rule a flag's value breaks names the flag
+        flags = {"t_max": "--t-max", "dt": "--dt"}
+        names = {f: flags.get(f, f"--{f}") for f in overrides}
+        names.setdefault("dt", "[game] dt")  # the file's, against a --t-max
+        with flag_names(names):
+            config = dataclasses.replace(config, **overrides)
     return config
 
 
@@ -199,8 +203,12 @@ def _print_game(result: Any, scenario: Any, config: Any, wall: float) -> None:
         state = f"NOT terminated at t_max = {config.t_max:g} s (end time {result.end_time:.2f} s)"
     speed = f" ({s.simulated_time / wall:.0f}x real time)" if wall > 0 else ""
     ended = result.terminated or s.end_reason == GameEnd.CLEARED
-    if ended and s.simulated_time > result.end_time:  # only the rearrangement plays on
+    # only the rearrangement plays on past the step that ended the game
+    played_on = s.simulated_time > result.end_time + config.dt * (1.0 + 1e-9)
+    if ended and config.final_rearrangement and played_on:
         speed += ", including the final rearrangement after the game"
+    if s.placement is not None:
+        print(_placement_line(s.placement, result.scenario))
     print(
         f"game {state}; captures {s.captures}/{scenario.n_targets}, detections "
         f"{s.detections}; simulated {s.simulated_time:.2f} s in {wall:.2f} s of wall time{speed}"
@@ -215,6 +223,18 @@ def _print_game(result: Any, scenario: Any, config: Any, wall: float) -> None:
             f"MPC: {c.steps} steps every {c.period:g} s ({counts}), {c.fallbacks} fallbacks; "
             f"tracking error rms {c.tracking_rms:.3f} m, max {c.tracking_max:.3f} m"
         )
+
+
+def _placement_line(placement: Any, scenario: Any) -> str:
+    """What the scenario's ``[game] placement`` did before the game: the
+    sensors' new positions (numbered from 1), or why they stayed."""
+    what = f"{placement.method} (P_S^{scenario.k_partial} = {placement.objective:.4f})"
+    if not placement.used:
+        why = f": {placement.message}" if placement.message else ""
+        return f"placement: {what} not used, the sensors start where the file puts them{why}"
+    spots = [s.position for s in scenario.sensors]
+    at = ", ".join(f"{i + 1} ({x:.2f}, {y:.2f})" for i, (x, y) in enumerate(spots))
+    return f"placement: the sensors were moved before the game by {what} to: {at}"
 
 
 def _write_files(result: Any, out: Path, args: argparse.Namespace) -> list[Path]:

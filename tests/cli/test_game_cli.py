@@ -646,3 +646,71 @@ def test_the_table_says_whose_position_a_capture_shows(tmp_path, capsys):
     assert main(argv) == 0
     out = capsys.readouterr().out
     assert "the pursuer at a capture (events.csv: x, y the target; sensor_x, sensor_y" in out
+
+
+def _scenario2_with(tmp_path: Path, extra: str, name: str = "s.toml") -> Path:
+    """Scenario 2's file with ``extra`` lines added to its [game] table."""
+    text = Path(SC2).read_text().replace("[game]\n", f"[game]\n{extra}\n", 1)
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def test_run_says_where_a_game_placement_moved_the_sensors(tmp_path, capsys):
+    # a new-user review: [game] placement moved the sensors and nothing said so
+    path = _scenario2_with(tmp_path, 'placement = "greedy"')
+    assert main(["run", str(path), "--out", str(tmp_path / "o"), "--no-figures", "-q"]) == 0
+    out = capsys.readouterr().out
+    summary = json.loads((tmp_path / "o" / "summary.json").read_text())["summary"]
+    (line,) = [ln for ln in out.splitlines() if ln.startswith("placement:")]
+    assert summary["placement"]["used"] is True
+    assert line.startswith("placement: the sensors were moved before the game by greedy (P_S^2 = ")
+    assert f"= {summary['placement']['objective']:.4f})" in line
+    # the positions printed are the placement's (greedy: deterministic)
+    from mpsensor.io import load_scenario
+    from mpsensor.placement import place_scenario
+
+    placed = place_scenario(load_scenario(path), "greedy")
+    assert placed.used
+    at = ", ".join(
+        f"{i + 1} ({x:.2f}, {y:.2f})" for i, (x, y) in enumerate(placed.result.positions)
+    )
+    assert line.endswith(f" to: {at}")
+
+
+def test_run_final_rearrangement_note_only_when_it_played(tmp_path, capsys):
+    # the note followed any fraction of a step past the end (a new-user review)
+    path = _scenario2_with(tmp_path, "", "plain.toml")
+    path.write_text(
+        path.read_text().replace("final_rearrangement = true", "final_rearrangement = false")
+    )
+    assert main(["run", str(path), "--out", str(tmp_path / "o"), "--no-figures", "-q"]) == 0
+    (line,) = [ln for ln in capsys.readouterr().out.splitlines() if ln.startswith("game ")]
+    assert "terminated" in line and "including the final rearrangement" not in line
+
+
+@pytest.mark.parametrize(
+    "flags, message",
+    [
+        (["--seed", "-1"], "mpsensor run: error: --seed: must be >= 0, got -1"),
+        (["--t-max", "0.01"], "mpsensor run: error: [game] dt: must be <= t_max (0.01), got 0.05"),
+        (["--dt", "-1"], "mpsensor run: error: --dt: must be > 0, got -1"),
+    ],
+)
+def test_run_flag_errors_name_the_flag(tmp_path, capsys, flags, message):
+    assert main(["run", SC2, "--out", str(tmp_path / "o"), *flags]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(message) and "in scenario" not in err
+
+
+def test_placement_line_when_the_placement_was_not_used():
+    from mpsensor.cli.run import _placement_line
+    from mpsensor.io import load_scenario
+    from mpsensor.sim.records import PlacementSummary
+
+    sc = load_scenario(SC2)
+    kept = PlacementSummary("ipopt", "infeasible", 0.25, False, "placement infeasible")
+    assert _placement_line(kept, sc) == (
+        "placement: ipopt (P_S^2 = 0.2500) not used, the sensors start where the file puts "
+        "them: placement infeasible"
+    )
