@@ -34,7 +34,15 @@ def run(args: argparse.Namespace) -> int:
         overrides["boundary_step"] = LIMIT
     elif args.step is not None:  # --step 0 is an error, not "the file's step"
         overrides["boundary_step"] = args.step
-    with flag_names(_COVERAGE_FLAGS):
+    given = {
+        "k": args.k is not None,
+        "boundary_step": bool(overrides),
+        "model": args.model is not None,
+        "geometry": args.geometry is not None,
+        "method": args.method is not None,
+    }
+    # a rule broken by a flag's value names the flag; by the file's, the file's key
+    with flag_names({key: flag for key, flag in _COVERAGE_FLAGS.items() if given[key]}):
         report = coverage_report(
             scenario,
             args.k,

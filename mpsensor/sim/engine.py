@@ -21,7 +21,7 @@ def simulate(
     scenario: Scenario,
     config: GameConfig | None = None,
     *,
-    policy: Policy | None = None,
+    policy: Policy | str | None = None,
     progress: Callable[[float, float], Any] | None = None,
 ) -> SimulationResult:
     """Play the detection-pursuit game of a scenario.
@@ -36,8 +36,9 @@ def simulate(
     scenario : Scenario
     config : GameConfig, optional
         Default: :meth:`GameConfig.from_scenario` (the file's ``[game]`` table).
-    policy : Policy, optional
-        Default: the policy named by ``config.policy``
+    policy : Policy or str, optional
+        A policy, or a policy's name as ``config.policy`` takes.  Default:
+        the policy named by ``config.policy``
         (:func:`~mpsensor.sim.policies.policy_from_name`; ``"reward"``
         unless the scenario says otherwise).
     progress : callable, optional

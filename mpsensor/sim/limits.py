@@ -22,8 +22,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from mpsensor import budget
-from mpsensor._validation import check_instance, fail
-from mpsensor.scenario import DetectionModel, GameConfig, Scenario
+from mpsensor._validation import check_choice, check_instance, fail
+from mpsensor.scenario import DetectionModel, GameConfig, PolicyName, Scenario
 from mpsensor.sim.policies import Policy, policy_from_name
 from mpsensor.sim.records import PlacementSummary
 
@@ -203,7 +203,7 @@ def _caller_stacklevel() -> int:
 
 
 def prepare_game(
-    scenario: Scenario, config: GameConfig | None, policy: Policy | None
+    scenario: Scenario, config: GameConfig | None, policy: Policy | str | None
 ) -> PreparedGame:
     """The checks and the placement of a game, before its first step.
 
@@ -224,9 +224,12 @@ def prepare_game(
                     config.mpc_period,
                 )
     check_limits(scenario, config)
-    policy = policy_from_name(config.policy) if policy is None else policy
+    if isinstance(policy, str):  # a name, as GameConfig.policy takes
+        policy = policy_from_name(check_choice("policy", policy, PolicyName))
+    elif policy is None:
+        policy = policy_from_name(config.policy)
     if not isinstance(policy, Policy):
-        fail("policy", "must implement the Policy protocol", policy)
+        fail("policy", "must implement the Policy protocol or be a policy's name", policy)
     if scenario.n_targets == 0:
         text = f"scenario {scenario.name or '(unnamed)'} has no targets: the game is over at t = 0"
         log.warning("%s", text)

@@ -103,7 +103,7 @@ class GameRun:
         scenario: Scenario,
         config: GameConfig | None = None,
         *,
-        policy: Policy | None = None,
+        policy: Policy | str | None = None,
         hooks: SensorDriver | None = None,
         progress: Callable[[float, float], Any] | None = None,
     ) -> None:

@@ -56,6 +56,18 @@ def test_coverage_k_larger_than_n_is_a_clean_error(capsys):
     err = capsys.readouterr().err
     assert "k: must be <= the number of sensors" in err
     assert "Traceback" not in err
+    assert err.startswith("mpsensor coverage: error: --k: must be <= the number of sensors (N=5)")
+
+
+def test_coverage_names_the_files_k_when_no_flag_gave_it(tmp_path, capsys):
+    # the file's k is the file's key, not a flag the user never gave (a new-user review)
+    path = tmp_path / "k9.toml"
+    path.write_text(open(SC2).read().replace("k = 3 ", "k = 9 ", 1))
+    assert main(["coverage", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(
+        "mpsensor coverage: error: k: must be <= the number of sensors (N=5), got 9"
+    )
 
 
 def test_coverage_bad_file_exit_code_and_message(tmp_path):

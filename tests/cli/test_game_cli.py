@@ -443,6 +443,7 @@ def fake_sim(monkeypatch):
         seed: int = 0
         policy: str = "faithful"
         controller: str = "exact"
+        final_rearrangement: bool = False
 
         @classmethod
         def from_scenario(cls, scenario):
@@ -461,6 +462,9 @@ def fake_sim(monkeypatch):
     module.simulate = simulate
     module.compare_events = compare_events
     monkeypatch.setitem(sys.modules, "mpsensor.sim", module)
+    # `mpsensor run` imports the game's engine before its clock: the fake stands
+    # in for it too (else the test passed only where another test had imported it)
+    monkeypatch.setitem(sys.modules, "mpsensor.sim.engine", module)
     import mpsensor
 
     monkeypatch.setattr(mpsensor, "sim", module, raising=False)

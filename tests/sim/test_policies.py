@@ -233,3 +233,21 @@ def test_game_config_selects_the_policy():
     faithful = simulate(sc, GameConfig(dt=0.1, t_max=15.0, policy="faithful"))
     faithful = faithful.events_of("deploy")[0]
     assert faithful.position == pytest.approx((5.25, 5.25))
+
+
+def test_simulate_takes_a_policy_by_name():
+    # as GameConfig.policy does (a new-user review: simulate(sc, policy="reward") failed)
+    from conftest import ROOT
+
+    from mpsensor.io import load_scenario
+
+    sc = load_scenario(ROOT / "problems" / "scenario2.toml")
+    config = GameConfig.from_scenario(sc, t_max=12.0)
+    by_name = simulate(sc, config, policy="reward")
+    by_object = simulate(sc, config, policy=RewardPolicy())
+    assert by_name.summary.policy == by_object.summary.policy == "reward"
+    assert by_name.events == by_object.events
+    with pytest.raises(ValueError, match="policy: must be one of 'faithful', 'reward', 'static', "):
+        simulate(sc, config, policy="rewrd")
+    with pytest.raises(ValueError, match="policy: must implement the Policy protocol or be"):
+        simulate(sc, config, policy=3)
