@@ -107,8 +107,21 @@ def choice_values(choices: Iterable[Any] | type[Enum]) -> tuple[str, ...]:
     return tuple(str(c) for c in choices)
 
 
-def _choice_rule(choices: Iterable[Any] | type[Enum]) -> str:
-    return "must be one of " + ", ".join(repr(c) for c in choice_values(choices))
+def _choice_rule(choices: Iterable[Any] | type[Enum], value: Any = None) -> str:
+    """``must be one of 'a', 'b'``, and the closest choice to a string ``value``."""
+    allowed = choice_values(choices)
+    return "must be one of " + ", ".join(repr(c) for c in allowed) + _did_you_mean(value, allowed)
+
+
+def _did_you_mean(value: Any, allowed: Sequence[str], quote: str = "'") -> str:
+    """`` (did you mean 'x'?)`` for the choice closest to a string ``value``
+    (``difflib``, cutoff 0.6), else ``""``."""
+    if not isinstance(value, str):
+        return ""
+    import difflib
+
+    close = difflib.get_close_matches(value, list(allowed), n=1, cutoff=0.6)
+    return f" (did you mean {quote}{close[0]}{quote}?)" if close else ""
 
 
 def unknown_key_rule(key: Any, allowed: Sequence[str]) -> str:
@@ -120,11 +133,7 @@ def unknown_key_rule(key: Any, allowed: Sequence[str]) -> str:
     >>> unknown_key_rule("n_sensor", ("k", "n_sensors"))
     "unknown key (allowed: k, n_sensors) (did you mean 'n_sensors'?)"
     """
-    import difflib
-
-    close = difflib.get_close_matches(str(key), list(allowed), n=1, cutoff=0.6)
-    hint = f" (did you mean {close[0]!r}?)" if close else ""
-    return f"unknown key (allowed: {', '.join(allowed)}){hint}"
+    return f"unknown key (allowed: {', '.join(allowed)}){_did_you_mean(str(key), allowed)}"
 
 
 # --------------------------------------------------------------------------
@@ -188,10 +197,10 @@ def check_choice(name: str, value: Any, choices: Iterable[Any] | type[E]) -> Any
                 return choices(value)
             except ValueError:
                 pass
-        fail(name, _choice_rule(choices), value)
+        fail(name, _choice_rule(choices, value), value)
     allowed = tuple(choices)
     if not isinstance(value, str) or value not in allowed:
-        fail(name, _choice_rule(allowed), value)
+        fail(name, _choice_rule(allowed, value), value)
     return value
 
 
@@ -464,9 +473,9 @@ class Checker:
                 return choices(value)
         elif isinstance(value, str) and value in choices:
             return value
-        self.add(
-            path, value, "must be one of " + ", ".join(f'"{c}"' for c in choice_values(choices))
-        )
+        allowed = choice_values(choices)
+        rule = "must be one of " + ", ".join(f'"{c}"' for c in allowed)
+        self.add(path, value, rule + _did_you_mean(value, allowed, quote='"'))
         return None
 
     @staticmethod

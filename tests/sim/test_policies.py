@@ -11,6 +11,7 @@ initial turn / omega_max, interception times with
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -247,7 +248,8 @@ def test_simulate_takes_a_policy_by_name():
     by_object = simulate(sc, config, policy=RewardPolicy())
     assert by_name.summary.policy == by_object.summary.policy == "reward"
     assert by_name.events == by_object.events
-    with pytest.raises(ValueError, match="policy: must be one of 'faithful', 'reward', 'static', "):
+    rule = "policy: must be one of 'faithful', 'reward', 'static' (did you mean 'reward'?), "
+    with pytest.raises(ValueError, match=re.escape(rule)):
         simulate(sc, config, policy="rewrd")
     with pytest.raises(ValueError, match="policy: must implement the Policy protocol or be"):
         simulate(sc, config, policy=3)
