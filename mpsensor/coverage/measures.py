@@ -90,7 +90,7 @@ def _inclusion_exclusion_measure(lo: np.ndarray, hi: np.ndarray, k: int) -> np.n
         fail(
             "method",
             f"'inclusion_exclusion' needs C(N, k) <= {MAX_INCLUSION_EXCLUSION_SUBSETS} "
-            f"(it has 2**C(N, k) - 1 terms, here C({n}, {k}) = {m}; use method='sweep')",
+            f"(it has 2**C(N, k) - 1 terms, here C({n}, {k}) = {m}; use the method 'sweep')",
             "inclusion_exclusion",
         )
     masks = np.array([sum(1 << i for i in s) for s in subsets], dtype=np.int64)

@@ -147,6 +147,8 @@ class PlacementProblem:
         problem = CoverageProblem(self.workspace.side, radii, k, settings)
         object.__setattr__(self, "_coverage_problem", problem)
         sep = self.min_separation
+        if isinstance(sep, str) and sep != "disjoint":
+            fail("min_separation", "must be a distance >= 0 (metres), 'disjoint' or None", sep)
         if sep is not None and sep != "disjoint":
             _check_separation(check_positive("min_separation", sep, allow_zero=True), self)
         plats = self.platforms

@@ -213,6 +213,10 @@ def test_nlp_beats_area_coverage_on_scenario2():
         (dict(k=5), "k: must be <= the number of sensors"),
         (dict(radii=(1.0, -1.0)), "radii[1]: must be > 0"),
         (dict(min_separation=-1.0), "min_separation: must be >= 0"),
+        (
+            dict(min_separation="disjiont"),
+            "min_separation: must be a distance >= 0 (metres), 'disjoint' or None, got 'disjiont'",
+        ),
         (dict(boundary_step=0.3), "boundary_step: must divide"),
         (dict(model="flat"), "model: must be one of"),
         (dict(platforms=(Platform.square(0.5),) * 3), "platforms: must be one Platform or 4"),
