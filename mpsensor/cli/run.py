@@ -314,7 +314,12 @@ def register(sub: Any, common: list[argparse.ArgumentParser]) -> None:
         choices=[m.value for m in Controller],
         help="path following: the reference's controls or the tracking MPC (default: scenario)",
     )
-    p.add_argument("--animate", action="store_true", help="also write game.gif")
+    p.add_argument(
+        "--animate",
+        action="store_true",
+        help="also write game.gif (slow: up to 200 frames drawn one by one; Scenario 2 took "
+        "about 40 s here)",
+    )
     p.add_argument("--fps", type=int, metavar="N", help="frames per second of game.gif (10)")
     p.add_argument(
         "--dpi",
