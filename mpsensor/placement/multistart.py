@@ -28,9 +28,10 @@ Continuation that keeps a good start
     from the best point so far and is kept only if it raises the *exact*
     objective.
 Refinement
-    The best :data:`REFINE_STARTS` distinct outcomes are refined on the
-    exact objective (gradient ascent, compass search to a certified local
-    maximum, relocations and swaps) and the best is returned.
+    The best :data:`~mpsensor.placement.polish.REFINE_STARTS` distinct
+    outcomes are refined on the exact objective (gradient ascent, compass
+    search to a certified local maximum, relocations and swaps) and the best
+    is returned (:mod:`mpsensor.placement.polish`, with the result's message).
 
 Two cores
     With :attr:`~mpsensor.placement.NLPSettings.parallel` (default) a forked
@@ -61,8 +62,9 @@ import numpy as np
 from mpsensor.placement.baselines import BASELINES, free_grid
 from mpsensor.placement.nlp import _NLP, NLPSettings, _get_nlp, _Stage
 from mpsensor.placement.parallel import current, helping
+from mpsensor.placement.polish import REFINE_STARTS, _final_message, _refine_best
 from mpsensor.placement.problem import PlacementProblem, PlacementResult, Progress, feasibility
-from mpsensor.placement.refine import GLOBAL_MAX, Refinement, _screen, refine_exact
+from mpsensor.placement.refine import GLOBAL_MAX, _screen, refine_exact
 from mpsensor.placement.relocate import _relocation_grid, _relocations
 from mpsensor.scenario import PlacementMethod
 from mpsensor.status import SolverStats, Status
@@ -83,9 +85,6 @@ CONSTRUCTIVE_STARTS: tuple[PlacementMethod, ...] = (
     PlacementMethod.LLOYD,
     PlacementMethod.GREEDY,
 )
-
-#: Best distinct outcomes of the multistart refined on the exact objective.
-REFINE_STARTS = 2
 
 #: An NLP outcome with at least this exact P_S^k that is the best so far is
 #: refined at once (local search only, within
@@ -389,135 +388,6 @@ def _exploit(
     return iterations
 
 
-def _runner_up(outcomes: list[_StartOutcome]) -> _StartOutcome | None:
-    """The outcome :func:`_refine_outcomes` refines second, if it gets there:
-    the first feasible one after the best whose value differs from the best's
-    (``None`` if an infeasible one comes first, or there is none)."""
-    for out in outcomes[1:]:
-        if out.violation > 0:
-            return None
-        if out.key[1] != outcomes[0].key[1]:
-            return out
-    return None
-
-
-def _refine_outcomes(
-    problem: PlacementProblem,
-    outcomes: list[_StartOutcome],
-    progress: Callable[[int], Any] | None = None,
-) -> tuple[_StartOutcome, Refinement]:
-    """Refine the best distinct outcomes (sorted best first), the next one
-    only if it could win: its gap to the best refined value is less than
-    twice what the refinement gained on the first; stop at the global
-    maximum.  The outcome whose refinement is best, and that refinement.
-
-    With the solve's helper process, the second outcome is refined there
-    while the first is refined here (serially: the helper is then busy) as
-    soon as the first refinement's value shows that the second will be
-    needed: the second is refined if the first gains more than the gap
-    between the two (the rule above), and every value the climb reports
-    (``on_value``) is a lower bound of its result.  (In floating point the
-    rule's own test can still skip it, when the two values lie in different
-    binades, or the first can reach the global maximum: then the helper's
-    work is dropped.)  The same decisions and results as the serial order;
-    ``progress(0)`` is called every 0.2 s while this process waits for the
-    helper."""
-    pairs: list[tuple[_StartOutcome, Refinement]] = []
-    second = _runner_up(outcomes) if REFINE_STARTS >= 2 and outcomes[0].violation <= 0 else None
-    ahead: list[Any] = []  # the helper running the second refinement, once sent
-
-    def watch(value: float) -> None:
-        """Send the second refinement to the helper once it is sure to be needed."""
-        if ahead or value - outcomes[0].key[1] <= outcomes[0].key[1] - second.key[1]:
-            return
-        helper = current(problem)
-        if helper is not None:
-            helper.submit("refine", second.positions)
-            ahead.append(helper)
-
-    for out in outcomes:
-        if len(pairs) == REFINE_STARTS or out.violation > 0:
-            break
-        if pairs:
-            top = max(r.objective for _, r in pairs)
-            gained = pairs[0][1].objective - pairs[0][1].initial_objective
-            if top >= GLOBAL_MAX:  # the global maximum
-                break
-            if out.key[1] == pairs[-1][0].key[1]:  # the same point, likely
-                continue
-            if top - out.key[1] >= 2.0 * gained:
-                break
-        if ahead and out is second:
-            helper = ahead.pop()
-            while progress is not None and not helper.ready(0.2):
-                progress(0)  # (a bar keeps moving while the helper refines)
-            refined = helper.result("refine", out.positions)
-        else:
-            on_value = watch if second is not None and not pairs else None
-            refined = refine_exact(problem, out.positions, progress=progress, on_value=on_value)
-        pairs.append((out, refined))
-    if ahead:  # not refined after all (the global maximum, or the rule's rounding)
-        ahead.pop().abandon()
-    return max(pairs, key=lambda p: p[1].objective)
-
-
-def _refine_best(
-    problem: PlacementProblem,
-    outcomes: list[_StartOutcome],
-    progress: Callable[[int], Any] | None = None,
-) -> tuple[_StartOutcome, Refinement, Status, str]:
-    """The refined best outcome, its refinement, status and message text
-    (``progress`` passed to :func:`refine_exact`)."""
-    best, refined = _refine_outcomes(problem, outcomes, progress)
-    status, text = best.status, best.text
-    if status is None:  # a warm start refined without an NLP stage
-        status, text = Status.OPTIMAL, "no NLP stage run on it"
-    text += (
-        f"; refined on the exact objective: {refined.initial_objective:.6f} -> "
-        f"{refined.objective:.6f} ({refined.gradient_steps} gradient steps, "
-        f"{refined.pattern_moves} pattern moves, {refined.global_moves} relocations/swaps)"
-    )
-    if refined.certified:
-        text += ", a certified local maximum"
-    else:
-        text += ", stopped by its limits before certifying a local maximum"
-        if status is Status.OPTIMAL:
-            status = Status.OPTIMAL_INACCURATE
-    return best, refined, status, text
-
-
-def _usable_at_limit(
-    method: PlacementMethod,
-    best: _StartOutcome,
-    refined: Refinement | None,
-    status: Status,
-    violation: float,
-) -> str:
-    """The message of a feasible placement whose best start stopped at the
-    solver's limit (status ``LIMIT_REACHED``, kept) and that the exact
-    refinement then climbed: what it means first, the solver's details after.
-    ``""`` for any other result (its message is the solver's text)."""
-    if refined is None or status is not Status.LIMIT_REACHED or violation > 0:
-        return ""
-    limit = "time" if "time" in best.text.split(";")[0].lower() else "iteration"
-    climb = f"{refined.initial_objective:.6f} -> {refined.objective:.6f}"
-    if refined.certified:
-        verdict = (
-            f"the exact refinement then reached a certified local maximum ({climb}): "
-            "the placement is usable"
-        )
-    else:
-        verdict = (
-            f"the exact refinement then stopped by its limits ({climb}) before certifying "
-            "a local maximum: the placement is feasible and usable, perhaps not a local maximum"
-        )
-    return (
-        f"{method}: start {best.label} stopped at its {limit} limit; {verdict} "
-        f"(solver: {best.text}; refinement: {refined.gradient_steps} gradient steps, "
-        f"{refined.pattern_moves} pattern moves, {refined.global_moves} relocations/swaps)"
-    )
-
-
 def _helper_tasks(
     problem: PlacementProblem, settings: NLPSettings, get_nlp: Callable[..., _NLP]
 ) -> dict[str, Callable[..., Any]]:
@@ -535,27 +405,6 @@ def _helper_tasks(
         "screen": functools.partial(_screen, problem),
         "refine": functools.partial(refine_exact, problem),
     }
-
-
-def _final_message(
-    method: PlacementMethod,
-    best: _StartOutcome,
-    refined: Refinement | None,
-    status: Status,
-    text: str,
-    violation: float,
-    outcomes: list[_StartOutcome],
-) -> tuple[str, Status]:
-    """The result's message and final status."""
-    message = _usable_at_limit(method, best, refined, status, violation)
-    message = message or f"{method}: start {best.label}: {text}"
-    if violation > 0:
-        message += f"; no feasible placement found (violation {violation:.3g} m)"
-        status = Status.INFEASIBLE
-    failed = [o.label for o in outcomes if o.status is Status.SOLVER_ERROR]
-    if failed:
-        message += f"; {method} failed on {len(failed)} of {len(outcomes)} starts"
-    return message, status
 
 
 def solve_nlp(

@@ -49,6 +49,11 @@ moves as the serial refinement.
 A refinement whose last sweep moved no sensor is *certified*: no move of
 one sensor in any of the 8 directions by any of the steps raises the exact
 :math:`P_S^k` by more than :data:`MOVE_GAIN` (``1e-7``).
+
+One algorithm in one file (about 600 lines): the gradient phases, compass
+sweeps, global moves and deep swaps all run through :func:`_local` and one
+evaluation budget, so they are not split (the relocations' scoring, which
+needs neither, lives in :mod:`mpsensor.placement.relocate`).
 """
 
 from __future__ import annotations

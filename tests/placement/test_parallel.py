@@ -3,6 +3,7 @@ placement as the serial solve, no process left behind, failures handled."""
 
 from __future__ import annotations
 
+import dataclasses
 import multiprocessing
 import os
 import subprocess
@@ -282,12 +283,12 @@ K1, K2, TOP = 0.4238528103957013, 0.00262965372735851, 0.8450759670640441
 def test_the_second_refinement_is_sent_only_once_it_is_needed(
     monkeypatch, keys, climb, final, expected, refined_here
 ):
-    import mpsensor.placement.multistart as ms
+    import mpsensor.placement.polish as polish
     from mpsensor.placement.refine import Refinement
 
     assert (TOP - K1 > K1 - K2) and (TOP - K2 >= 2.0 * (TOP - K1))  # the rounding case
     fake = _FakeHelper(second_value=keys[1] + 0.02, waits=3)
-    monkeypatch.setattr(ms, "current", lambda problem: None if fake.busy else fake)
+    monkeypatch.setattr(polish, "current", lambda problem: None if fake.busy else fake)
     here: list[int] = []
 
     def refine(problem, positions, progress=None, on_value=None):
@@ -298,12 +299,21 @@ def test_the_second_refinement_is_sent_only_once_it_is_needed(
         value = final if i == 0 else keys[1] + 0.02
         return Refinement(positions, value, keys[i], 1, 1, True)
 
-    monkeypatch.setattr(ms, "refine_exact", refine)
+    monkeypatch.setattr(polish, "refine_exact", refine)
     outcomes = _outcomes([*keys, 0.0])
     ticks: list[int] = []
-    best, refined = ms._refine_outcomes("problem", outcomes, ticks.append)
+    best, refined = polish._refine_outcomes("problem", outcomes, ticks.append)
     assert fake.calls == expected
     assert here == [0, 1][:refined_here]  # what this process refined
     assert best is outcomes[0] and refined.objective == final
     # while it waited for the helper's result, the progress moved (3 polls)
     assert ticks == ([0, 0, 0] if "result refine" in expected else [])
+
+
+def test_the_outcomes_refined_are_the_distinct_feasible_ones():
+    from mpsensor.placement.polish import _distinct
+
+    outs = _outcomes([0.5, 0.5, 0.49, 0.49, 0.3])
+    assert [o.label for o in _distinct(outs)] == ["o0", "o2", "o4"]  # equal values once
+    infeasible = [*outs[:2], dataclasses.replace(outs[2], violation=0.1), *outs[3:]]
+    assert [o.label for o in _distinct(infeasible)] == ["o0"]  # a feasible prefix only
