@@ -60,6 +60,31 @@ def test_a_ctrl_c_inside_ipopt_is_raised_once_the_solver_returns():
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
 
 
+@pytest.mark.parametrize("interrupted", [True, False])
+def test_a_ctrl_c_while_the_placement_nlp_is_built_is_an_interrupt(monkeypatch, interrupted):
+    # CasADi wraps a KeyboardInterrupt raised in a callback's Jacobian while it
+    # builds the NLP as a RuntimeError; it was reported as "options: not accepted
+    # by ipopt" (a CI run's Ctrl-C test at 6dc66d6). A RuntimeError without a
+    # Ctrl-C still names the options.
+    import mpsensor.placement.nlp as nlp
+    from mpsensor.errors import InvalidArgumentError
+    from mpsensor.placement import PlacementProblem
+    from mpsensor.scenario import PlacementMethod, Workspace
+
+    def build(*args, **kwargs):
+        if interrupted:
+            _interrupt._pending = True  # what the handler records before raising
+        raise RuntimeError("Error in Call::ad_reverse ... KeyboardInterrupt, got {}")
+
+    monkeypatch.setattr(nlp, "_NLP", build)
+    problem = PlacementProblem(Workspace(10.0), (2.0, 1.5), 1, 1.0)
+    with _interrupt.catching():
+        expected = KeyboardInterrupt if interrupted else InvalidArgumentError
+        with pytest.raises(expected):
+            nlp._get_nlp(problem, PlacementMethod.IPOPT, {}, 8, 64)
+        _interrupt.check()  # raised once, then cleared
+
+
 def test_catching_does_nothing_where_sigint_is_not_python_s_default():
     previous = signal.signal(signal.SIGINT, signal.SIG_IGN)  # a sweep's pool worker
     try:

@@ -509,5 +509,8 @@ def _get_nlp(
             max_size=_NLP_CACHE_SIZE,
         )
     except RuntimeError as exc:  # CasADi rejects unknown or ill-typed options
+        # ... or wraps a Ctrl-C that came while it built the NLP (its callbacks'
+        # Jacobians run Python): the command's interrupt, not an option's fault
+        _interrupt.check()
         reason = str(exc)
     fail("options", f"not accepted by {method}: {reason}", options)
