@@ -398,10 +398,7 @@ class _NLP:
                 "ipopt.acceptable_tol": 1e-3,
             }
             opts.update(jit)
-            own = ("ipopt.", "print", "jit", "compiler")  # nlpsol's own options
-            opts.update(
-                {f"ipopt.{k}" if not k.startswith(own) else k: v for k, v in options.items()}
-            )
+            opts.update({k if _nlpsol_own(k) else f"ipopt.{k}": v for k, v in options.items()})
             self.solver = _nlpsol(nlp, "ipopt", opts)
         else:
             opts = {
@@ -458,6 +455,26 @@ class _NLP:
             str(stats.get("return_status", "")),
             int(stats.get("iter_count", 0) or 0),
         )
+
+
+#: CasADi's own (``nlpsol``-level) options among the names that start with
+#: ``print``; IPOPT's (``print_level``, ``print_timing_statistics``, ...) are
+#: the others.
+_CASADI_PRINT_OPTIONS = frozenset({"print_time", "print_in", "print_out", "print_canonical"})
+
+
+def _nlpsol_own(key: str) -> bool:
+    """Whether a user option of the IPOPT method is CasADi's (passed as is:
+    ``ipopt.``-prefixed names, the JIT's, ``print_time`` and its kin, and the
+    ``nlpsol`` options of the plugin) rather than IPOPT's (given the
+    ``ipopt.`` prefix)."""
+    import casadi as ca
+
+    return (
+        key.startswith(("ipopt.", "jit", "compiler"))
+        or key in _CASADI_PRINT_OPTIONS
+        or key in ca.nlpsol_options("ipopt")
+    )
 
 
 def _nlpsol(nlp: dict[str, Any], plugin: str, opts: dict[str, Any]) -> Any:

@@ -274,6 +274,21 @@ def test_unknown_solver_option_is_a_clear_error():
         )
 
 
+def test_ipopt_options_that_start_with_print_reach_ipopt(capfd):
+    # IPOPT's print_level (and print_timing_statistics, ...) went to CasADi,
+    # which rejected it: "options: not accepted by ipopt: Unknown option"
+    problem = PlacementProblem(Workspace(10.0), (1.0, 1.1), 2, boundary_step=0.5)
+    one = NLPSettings(smoothing=(1.0,), constructive=False, parallel=False)
+    kw = dict(n_starts=1, initial=[[2.0, 2.0], [6.0, 6.0]], nlp=one)
+    capfd.readouterr()
+    solve_placement(problem, options={"max_iter": 3, "print_level": 5}, **kw)
+    out = capfd.readouterr().out
+    assert "iter    objective" in out  # IPOPT's own iteration table
+    res = solve_placement(problem, options={"print_time": True, "max_iter": 3}, **kw)  # CasADi's
+    out = capfd.readouterr().out
+    assert res.feasible and "nlp_grad_f" in out and "iter    objective" not in out
+
+
 def test_differential_evolution_budget_is_a_limit_not_optimal():
     problem = PlacementProblem(Workspace(10.0), (1.0, 1.1), 2, boundary_step=0.5)
     res = solve_placement(
