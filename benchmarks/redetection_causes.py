@@ -18,7 +18,8 @@ exit time; ``--json PATH`` writes the records (``{"provenance", "seeds", "set",
 thing alone (``--force N``: the first N missed entries of every target are
 detected instead; ``--p-after T``: ``p_detect = 1`` from time T on) are
 options, so that a cause can be tested on the same seeds, and so is
-``--set module.NAME=value`` (a constant of ``mpsensor.sim.<module>``).
+``--set module.NAME=value`` (a constant of ``mpsensor.sim.<module>``) and ``--game
+key=value`` (a ``[game]`` setting, e.g. ``late_pursuit=true``).
 
 Run: ``PYTHONPATH=$PWD python benchmarks/redetection_causes.py 500-529 600-629``.
 
@@ -151,12 +152,18 @@ def per_target(result, entries: list[dict]) -> list[dict]:
     ]
 
 
-def run(seeds, *, search=True, force=0, p_after=None, p=0.7) -> list[dict]:
+def run(seeds, *, search=True, force=0, p_after=None, p=0.7, game=None) -> list[dict]:
     sc = load_scenario(SCENARIO)
     rows = []
     for s in seeds:
         cfg = GameConfig.from_scenario(
-            sc, p_detect=p, seed=s, detection_model="entry", redetect=True, search=search
+            sc,
+            p_detect=p,
+            seed=s,
+            detection_model="entry",
+            redetect=True,
+            search=search,
+            **(game or {}),
         )
         with Recorder(force, p_after) as rec:
             t0 = time.perf_counter()
@@ -186,6 +193,12 @@ def main() -> None:
     ap.add_argument("seeds", nargs="+")
     ap.add_argument("--no-search", action="store_true")
     ap.add_argument("--force", type=int, default=0)
+    ap.add_argument(
+        "--game",
+        action="append",
+        default=[],
+        help="a [game] key=value (late_pursuit=true, seen_sweeps=2): a game setting changed alone",
+    )
     ap.add_argument("--p-after", type=float, default=None)
     ap.add_argument("--json", type=Path, default=None)
     ap.add_argument(
@@ -204,7 +217,16 @@ def main() -> None:
             setattr(module, const, tuple(float(x) for x in value.split(",") if x))
         else:
             setattr(module, const, type(cur)(float(value)))
-    rows = run(seeds_of(a.seeds), search=not a.no_search, force=a.force, p_after=a.p_after)
+    game = {}
+    for item in a.game:
+        key, _, value = item.partition("=")
+        low = value.strip().lower()
+        game[key] = low == "true" if low in ("true", "false") else float(value)
+        if isinstance(game[key], float) and game[key].is_integer():
+            game[key] = int(game[key])
+    rows = run(
+        seeds_of(a.seeds), search=not a.no_search, force=a.force, p_after=a.p_after, game=game
+    )
     cls: Counter = Counter()
     for r in rows:
         for lost in r["lost"]:
@@ -219,7 +241,13 @@ def main() -> None:
     wall = sum(r["wall_s"] for r in rows) / max(n, 1)
     print(f"terminated {term}/{n}; lost targets by class: {dict(cls)}; wall/game {wall:.2f} s")
     if a.json:  # the games, after the one provenance record
-        record = {"provenance": finish(prov), "seeds": a.seeds, "set": a.set, "games": rows}
+        record = {
+            "provenance": finish(prov),
+            "seeds": a.seeds,
+            "set": a.set,
+            "game": a.game,
+            "games": rows,
+        }
         a.json.write_text(json.dumps(record, indent=1) + "\n")
 
 

@@ -118,6 +118,14 @@ IDLE_ONLY = False
 #: Rank a track's sweep options by their covered share per second until their time (an
 #: experiment's switch; else by share, then the earlier time).
 RATE = False
+#: Weigh each covered line by the share of its time left in S that remains after the
+#: sweep's time, ``(exit - tau) / (exit - now)`` (an experiment's switch; else 1).
+#: Session 37, dev seeds 2000-2299 and 2500-2599 (used before as hold-outs): 353/400
+#: against 351/400 (13 gained, 11 lost; ``results/redetection_s37_remaining.json``).
+#: It reaches the true line sooner after a missed entry (7 of the 9 games lost to a
+#: target seen once at 1.7 s whose sweep's entry at 3.52 s drew a miss were gained),
+#: and loses as many to other draw patterns: not adopted.
+REMAINING = False
 #: Path plans tried per track and tick.
 MAX_PLANS = 12
 #: Ticks ahead a sweep may be planned for (199: until the fan leaves S, in every game seen;
@@ -182,6 +190,23 @@ def hypotheses(game: GameState, track: int) -> tuple[float, np.ndarray, np.ndarr
             line = Line(float(d.time), q, v[h], 1, math.inf, 0.0)
             weight[h] = silence_likelihood(trail(line, 0.0, game.time), p)
     return float(d.time), q, v, weight
+
+
+def _exit_times(game: GameState, fan) -> np.ndarray:
+    """The time (s) at which each line of the fan leaves S (H,)."""
+    t1, q, v, _ = fan
+    side = game.side
+    with np.errstate(divide="ignore", invalid="ignore"):
+        hi = np.where(v > 0, (side - q) / v, np.where(v < 0, -q / v, np.inf))
+    return t1 + hi.min(axis=1)
+
+
+def _left(game: GameState, fan, tau: float) -> np.ndarray:
+    """:data:`REMAINING`'s factor of each line at ``tau`` (H,), in [0, 1]."""
+    if not REMAINING:
+        return np.ones(len(fan[2]))
+    e = _exit_times(game, fan)
+    return np.clip((e - tau) / np.maximum(e - game.time, 1e-9), 0.0, 1.0)
 
 
 def under_way(game: GameState, track: int) -> list[tuple[int, float, np.ndarray]]:
@@ -257,7 +282,7 @@ def _options(game: GameState, fan, sensor: int) -> list[tuple[float, float, int,
         ok = ins & outside & (weight > 0)
         if not ok.any():
             continue
-        x, wx = pts[ok], weight[ok]
+        x, wx = pts[ok], (weight * _left(game, fan, tau))[ok]
         step = max(1, math.ceil(len(x) / MAX_CENTRES))
         cand = x[::step]
         dist = np.hypot(*(cand[:, None, :] - x[None, :, :]).transpose(2, 0, 1))
@@ -316,7 +341,7 @@ def _bounce_options(
             for k in ticks:
                 if ts[k] < t_arr - 1e-9:
                     continue
-                cover = float(weight[first <= k].sum())
+                cover = float((weight * _left(game, fan, float(ts[k])))[first <= k].sum())
                 if cover > 0:
                     out.append((-cover / total, float(ts[k]), sensor, goal))
     return out

@@ -127,3 +127,20 @@ def test_a_redetect_switch_that_cannot_act_is_warned_about_once(switch):
         warnings.simplefilter("error")
         simulate(sc, GameConfig.from_scenario(sc, **quiet, p_detect=0.7, redetect=True, **switch))
         simulate(sc, GameConfig.from_scenario(sc, **quiet, p_detect=0.7, redetect=False))
+
+
+def test_remaining_factor_is_the_share_of_time_left_in_s(monkeypatch):
+    # the experiment's switch (off by default): the factor of each fan line at tau is
+    # (exit - tau) / (exit - now), from its exit time out of S (closed form here)
+    class _Game:
+        side, time = 10.0, 2.0
+
+    q = np.array([4.0, 5.0])
+    v = np.array([[1.0, 0.0], [0.0, -0.5], [-2.0, 0.0]])  # exits at x = 10, y = 0, x = 0
+    fan = (1.0, q, v, np.ones(3))
+    exits = redetect_seen._exit_times(_Game(), fan)
+    assert np.allclose(exits, [1.0 + 6.0, 1.0 + 10.0, 1.0 + 2.0])
+    assert np.array_equal(redetect_seen._left(_Game(), fan, 4.0), np.ones(3))  # off: 1
+    monkeypatch.setattr(redetect_seen, "REMAINING", True)
+    left = redetect_seen._left(_Game(), fan, 4.0)
+    assert np.allclose(left, [(7.0 - 4.0) / 5.0, (11.0 - 4.0) / 9.0, 0.0])  # gone: 0
