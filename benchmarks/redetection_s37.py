@@ -26,6 +26,14 @@ on seeds 2000-2299 and 2500-2599, all used before as hold-outs, at a9125b2):
 late pursuit alone 10 gained, 7 of them one draw pattern's copies, and 7 lost): so
 the candidate is late pursuit alone.  Session 31's fresh 1400-1599: 182 against 180
 of 200 (2 gained, 0 lost).
+
+Fresh seeds 2600-2799, run once at 89b5171 (``results/redetection_s37_paired.json``,
+parts ``_2600``, ``_2700``): on 176/200 = 0.88 [0.827, 0.922], off 170/200 = 0.85
+[0.793, 0.896]; 6 gained, 0 lost, McNemar exact p = 0.031; 14 games changed; where
+both terminate (170) the game time on - off -0.07 s [-0.13, -0.02]; wall per game
+2.28 s on, 2.14 s off.  By the rule above, late pursuit is the default since
+session 37 (``GameConfig.late_pursuit = None``: on wherever the re-detection rule
+acts).  Issue 21's >= 90 % is still missed: 0.88 on these seeds.
 """
 
 from __future__ import annotations

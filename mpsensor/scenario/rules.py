@@ -105,10 +105,13 @@ class OneOf(Rule):
 
 @dataclass(frozen=True, kw_only=True)
 class Flag(Rule):
-    """``True`` or ``False``."""
+    """``True`` or ``False`` (or ``None`` where ``optional``: unset, the default's own
+    meaning; TOML has no null, so a file sets only true or false)."""
+
+    optional: bool = False
 
     def normalise(self, chk: Checker, key: str, value: Any, out: dict[str, Any]) -> None:
-        if isinstance(value, bool):
+        if isinstance(value, bool) or (value is None and self.optional):
             out[key] = value
         else:
             chk.add(key, value, "must be a boolean (true or false)")

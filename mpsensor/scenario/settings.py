@@ -413,12 +413,18 @@ class GameConfig:
         later cover what the others do not and go only to a sensor away from
         its post (on a sweep or a search move), so no post is emptied for
         them (:mod:`mpsensor.sim.redetect_seen`).
-    late_pursuit : bool
+    late_pursuit : bool or None
         With :attr:`redetect` active, whether a partially observed track is
         pursued before its ``k``-th detection when waiting for it leaves no
-        time to capture (default ``False``): the earliest entry a round or a
-        sweep could give plus the pursuit's duration now comes after the
-        target's predicted exit from S (:mod:`mpsensor.sim.redetect_pursue`).
+        time to capture: the earliest entry a round or a sweep could give
+        plus the pursuit's duration now comes after the target's predicted
+        exit from S (:mod:`mpsensor.sim.redetect_pursue`).  ``None``
+        (default): on wherever the re-detection rule acts; ``True``: the
+        same, with a warning where it cannot act (redetect off, the scan
+        model or ``p_detect = 1``); ``False``: off.  On by default since
+        session 37: paired on Scenario 2 at p_detect 0.7 (fresh seeds
+        1400-1599 and 2600-2799), it gained 8 games and lost none
+        (``benchmarks/redetection_s37.py``).
     fallback : PursuitFallback or {"none", "pure_pursuit"}
         What a pursuer does when its track has no reachable interception
         point (:class:`PursuitFallback`, :mod:`mpsensor.sim.guidance`;
@@ -464,7 +470,7 @@ class GameConfig:
     redetect: bool = _field(False, Flag())
     search: bool = _field(False, Flag())
     seen_sweeps: int = _field(1, Integer(ge=1, le=5))
-    late_pursuit: bool = _field(False, Flag())
+    late_pursuit: bool | None = _field(None, Flag(optional=True))
     fallback: PursuitFallback = _choice(PursuitFallback.NONE)
     placement_min_separation: float | str | None = _field(
         None, Separation(optional=True, in_table=False)

@@ -240,7 +240,7 @@ def prepare_game(
     idle = [
         name
         for name, on in (
-            ("late_pursuit", config.late_pursuit),
+            ("late_pursuit", config.late_pursuit is True),  # (None: on where it can act)
             ("seen_sweeps", getattr(config, "seen_sweeps", 1) > 1),
         )
         if on and not redetecting

@@ -63,7 +63,7 @@ step ends at which a multiple of ``replan_interval`` is passed):
    of its last coverage update, else its initial position) goes back,
    logged ``"update"``.
 
-Before these, with ``[game] late_pursuit = true``, a partially observed
+Before these, unless ``[game] late_pursuit = false``, a partially observed
 track whose next detection would come too late for a capture is pursued
 (:mod:`mpsensor.sim.redetect_pursue`); then the tracks seen once get their sweeps
 (:mod:`mpsensor.sim.redetect_seen`); with ``[game] search = true``, between
@@ -418,7 +418,8 @@ def redetect(game: GameState) -> list[int]:
         record_step(game)
     if not _tick(game):
         return []
-    sent = late_pursuits(game) if getattr(game.config, "late_pursuit", False) else []
+    late = getattr(game.config, "late_pursuit", None) is not False  # (None: the default, on)
+    sent = late_pursuits(game) if late else []
     sent += redetect_seen(game)
     missed = missed_tracks(game)
     early = [t for t in early_tracks(game) if t not in missed] if EARLY_TICKS > 0 else []

@@ -5,8 +5,9 @@ detection late: in Scenario 2 target 1 is in S for 12.26 s, and a missed
 round or sweep leaves its second detection seconds before it leaves S.  The
 paper pursues at the ``k``-th detection only (Alg. 1), so such a track waits
 for a third that cannot come in time, and its target escapes although two
-detections (without noise) fix its line.  With ``[game] late_pursuit = true``
-(and the re-detection rule active, :func:`mpsensor.sim.redetect.active`)
+detections (without noise) fix its line.  Unless ``[game] late_pursuit =
+false`` (on by default since session 37; the re-detection rule active,
+:func:`mpsensor.sim.redetect.active`)
 at every re-plan tick, before the sweeps, for every live partially observed
 track without a pursuer (by id):
 

@@ -22,11 +22,14 @@ def _scenario2(seed: int, p: float, **kw):
     return sc, simulate(sc, cfg)
 
 
-def test_off_by_default_and_a_game_key():
-    assert GameConfig().late_pursuit is False
+def test_unset_by_default_and_a_game_key():
+    # None: on wherever the re-detection rule acts (session 37); True or False set it
+    assert GameConfig().late_pursuit is None
+    assert GameConfig(late_pursuit=False).late_pursuit is False
     assert "late_pursuit" in GAME_KEYS
-    with pytest.raises(ScenarioError, match=r"late_pursuit: .*got 1"):
-        GameConfig(late_pursuit=1)
+    for bad in (1, 0, "true"):
+        with pytest.raises(ScenarioError, match=rf"late_pursuit: .*got {bad!r}"):
+            GameConfig(late_pursuit=bad)
     text = (
         "schema_version = 1\nk = 3\n[workspace]\nside = 10.0\n"
         "[[sensors]]\nposition = [5.0, 5.0]\nradius = 2.0\nv_max = 1.0\nomega_max = 2.0\n"
@@ -34,6 +37,8 @@ def test_off_by_default_and_a_game_key():
         "[game]\nlate_pursuit = true\n"
     )
     assert parse_scenario(tomllib.loads(text)).game.late_pursuit is True
+    off = text.replace("late_pursuit = true", "late_pursuit = false")
+    assert parse_scenario(tomllib.loads(off)).game.late_pursuit is False
 
 
 # the warning when late_pursuit cannot act: tests/sim/test_redetect_seen_sweeps.py
@@ -52,10 +57,12 @@ def test_never_acts_at_p_detect_1():
 def test_a_late_second_detection_is_pursued_and_captured():
     # dev seed 1326 (not a hold-out): target 1's first two entries (1.7 s, 4.07 s)
     # draw misses, it is detected at 9.15 s and 10.13 s; a round would come after
-    # its exit from S.  Without the switch it escapes; with it, it is pursued at
-    # the next tick and captured.
-    sc, off = _scenario2(1326, 0.7)
+    # its exit from S.  With the rule off it escapes; on (the default), it is
+    # pursued at the next tick and captured.
+    sc, off = _scenario2(1326, 0.7, late_pursuit=False)
     _, on = _scenario2(1326, 0.7, late_pursuit=True)
+    _, default = _scenario2(1326, 0.7)
+    assert default.events == on.events
     assert not off.terminated
     assert not any(LATE_DETAIL in e.detail for e in off.events)
     late = [e for e in on.events if LATE_DETAIL in e.detail]
