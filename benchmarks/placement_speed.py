@@ -7,7 +7,9 @@ exported with ``git archive`` into a temporary directory ("before"), each
 in a fresh interpreter, one problem after the other (before, then after),
 so the ratios are side by side in one run.  Each interpreter first makes
 one untimed call (it builds and JIT-compiles the NLP), then times the
-seeds.  Values are the exact :math:`P_S^k` of the returned placements.
+seeds.  Values are the exact :math:`P_S^k` of the returned placements; each
+placement's SHA-256 (its float64 bytes) is recorded, so "the same
+placements" is checked bit for bit (``placements_identical``, pair by pair).
 
 Then differential evolution (scipy, on the exact objective, popsize 15) is
 given 10x the after-median wall time of the default solver on each problem
@@ -48,6 +50,16 @@ ROOT = Path(__file__).resolve().parents[1]
 BASELINE = "22df380"
 
 
+def placement_sha256(positions) -> str:
+    """The SHA-256 of a placement's float64 bytes (N, 2): equal hashes, the same
+    placement bit for bit."""
+    import hashlib
+
+    import numpy as np
+
+    return hashlib.sha256(np.ascontiguousarray(positions, dtype=np.float64).tobytes()).hexdigest()
+
+
 def measure(name: str, seeds: list[int], extra: dict | None = None) -> dict[str, list]:
     """Default solve on problem ``name`` for each seed: values, wall times, best starts
     (``extra``: ``NLPSettings`` fields over the problem's own, e.g. ``coarse_tracks``)."""
@@ -65,7 +77,7 @@ def measure(name: str, seeds: list[int], extra: dict | None = None) -> dict[str,
     first = time.perf_counter() - t0
     out: dict[str, list] = {"objective": [], "time_s": [], "cpu_s": [], "best_start": []}
     out["first_call_s"] = [first]
-    out["cpu_children_s"], out["helper_tasks"] = [], []
+    out["cpu_children_s"], out["helper_tasks"], out["positions_sha256"] = [], [], []
     for seed in seeds:
         t0, c0, k0 = time.perf_counter(), time.process_time(), os.times()
         res = solve_placement(problem, rng=seed, nlp=nlp)
@@ -78,6 +90,7 @@ def measure(name: str, seeds: list[int], extra: dict | None = None) -> dict[str,
         out["helper_tasks"].append(res.stats.extra.get("helper_tasks", 0))
         out["objective"].append(float(res.objective))
         out["best_start"].append(res.stats.extra.get("best_start"))
+        out["positions_sha256"].append(placement_sha256(res.positions))
     return out
 
 
@@ -118,6 +131,7 @@ def serve(name: str, extra: dict | None = None) -> None:
         wall, cpu, k1 = time.perf_counter() - t0, time.process_time() - c0, os.times()
         helper = k1.children_user + k1.children_system - k0.children_user - k0.children_system
         out = {"time_s": wall, "cpu_s": cpu, "cpu_children_s": helper}
+        out["positions_sha256"] = placement_sha256(res.positions)
         print(json.dumps({**out, "objective": float(res.objective)}), flush=True)
 
 
@@ -144,7 +158,14 @@ def interleaved(tree: Path, name: str, seeds: list[int], reps: int, extra: dict 
     varied 1.5x within minutes here) cancels in the pair's ratio."""
     procs = {"before": _worker(tree, name, None), "after": _worker(ROOT, name, extra)}
     out: dict[str, dict[str, list]] = {
-        side: {"objective": [], "time_s": [], "cpu_s": [], "cpu_children_s": [], "seed": []}
+        side: {
+            "objective": [],
+            "time_s": [],
+            "cpu_s": [],
+            "cpu_children_s": [],
+            "positions_sha256": [],
+            "seed": [],
+        }  # fmt: skip
         for side in procs
     }
     try:
@@ -274,6 +295,9 @@ def main() -> None:
             "after_cpu_s": statistics.median(r["after"]["cpu_s"]),
             "after_cpu_helper_s": statistics.median(r["after"].get("cpu_children_s", [0.0])),
             "value_not_lower": a_obj >= b_obj - 1e-12,
+            # the same placement bit for bit, pair by pair (same seed, same round)
+            "placements_identical": r["before"].get("positions_sha256") is not None
+            and r["before"]["positions_sha256"] == r["after"]["positions_sha256"],
             "de_best_at_10x": de,
             "de_below_default": de < a_obj if r.get("de") else None,
             "time_target_met_if_quiet": a_t <= (1.0 if n <= 20 else 5.0),
@@ -281,7 +305,8 @@ def main() -> None:
         rows.append(row)
         print(
             f"{name:15s} {n:3d} {b_obj:9.6f} {a_obj:9.6f} {b_t:7.2f}s {a_t:7.2f}s "
-            f"{b_t / a_t:6.2f} {statistics.median(pairs):6.2f} {de:9.6f}"
+            f"{b_t / a_t:6.2f} {statistics.median(pairs):6.2f} {de:9.6f} "
+            f"{'same' if row['placements_identical'] else 'DIFFERENT'} placements"
         )
     result = {
         "benchmark": "placement_speed",
