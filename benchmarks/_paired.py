@@ -162,3 +162,21 @@ def write_paired(out: Path, prov: dict, summary: dict, rest: dict) -> None:
     )
     out.write_text(text + "\n")
     print(f"wrote {out}")
+
+
+def run_or_merge(
+    a, prov: dict, play: Callable[[list[int]], dict], extra: dict | None = None
+) -> None:
+    """The ``main`` of a benchmark that plays both arms on every seed: ``--merge``
+    the part files ``a.merge``, or play the seeds ``a.seeds`` (``play(seeds)`` ->
+    :func:`play_both`'s ``{"on", "off"}``; ``extra``: more fields of the record);
+    the summary printed and written to ``a.out`` (``changed``: the event logs differ)."""
+    if a.merge:
+        on, off, parts = merged_arms(a.merge)
+        res = {"merged": [str(p) for p in a.merge], "parts": [d["provenance"] for d in parts]}
+    else:
+        g = play(causes.seeds_of(a.seeds))
+        on, off, res = g["on"], g["off"], {"games": g, **(extra or {})}
+    s = paired_summary(on, off, lambda r: r["changed"])
+    print_summary(s)
+    write_paired(a.out, prov, s, res)

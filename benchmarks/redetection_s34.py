@@ -33,7 +33,6 @@ from mpsensor.io import load_scenario
 
 sys.path.insert(0, str(Path(__file__).parent))
 import _paired as paired  # noqa: E402
-import redetection_causes as causes  # noqa: E402
 
 SCENARIO = "problems/scenario2.toml"
 
@@ -54,16 +53,7 @@ def main() -> None:
     ap.add_argument("--merge", nargs="+", type=Path, default=None)
     ap.add_argument("--out", type=Path, required=True)
     a = ap.parse_args()
-    prov = provenance()
-    if a.merge:
-        on, off, parts = paired.merged_arms(a.merge)
-        res = {"merged": [str(p) for p in a.merge], "parts": [d["provenance"] for d in parts]}
-    else:
-        g = play(causes.seeds_of(a.seeds))
-        on, off, res = g["on"], g["off"], {"games": g}
-    s = paired.paired_summary(on, off, lambda r: r["changed"])
-    paired.print_summary(s)
-    paired.write_paired(a.out, prov, s, res)
+    paired.run_or_merge(a, provenance(), play)
 
 
 if __name__ == "__main__":

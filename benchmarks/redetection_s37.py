@@ -49,7 +49,6 @@ from mpsensor.io import load_scenario
 
 sys.path.insert(0, str(Path(__file__).parent))
 import _paired as paired  # noqa: E402
-import redetection_causes as causes  # noqa: E402
 
 SCENARIO = "problems/scenario2.toml"
 
@@ -87,15 +86,7 @@ def main() -> None:
     ap.add_argument("--out", type=Path, required=True)
     a = ap.parse_args()
     prov = provenance()
-    if a.merge:
-        on, off, parts = paired.merged_arms(a.merge)
-        res = {"merged": [str(p) for p in a.merge], "parts": [d["provenance"] for d in parts]}
-    else:
-        g = play(causes.seeds_of(a.seeds), a.remaining)
-        on, off, res = g["on"], g["off"], {"games": g, "remaining": a.remaining}
-    s = paired.paired_summary(on, off, lambda r: r["changed"])
-    paired.print_summary(s)
-    paired.write_paired(a.out, prov, s, res)
+    paired.run_or_merge(a, prov, lambda seeds: play(seeds, a.remaining), {"remaining": a.remaining})
 
 
 if __name__ == "__main__":
