@@ -86,6 +86,7 @@ import numpy as np
 from mpsensor.association import silence_likelihood
 from mpsensor.association.gates import Line
 from mpsensor.channel import ChannelResult
+from mpsensor.geometry import ray_exit
 from mpsensor.sim.records import PathKind, SensorMode, TargetMode
 from mpsensor.sim.search import post
 from mpsensor.sim.state import GameState
@@ -195,10 +196,7 @@ def hypotheses(game: GameState, track: int) -> tuple[float, np.ndarray, np.ndarr
 def _exit_times(game: GameState, fan) -> np.ndarray:
     """The time (s) at which each line of the fan leaves S (H,)."""
     t1, q, v, _ = fan
-    side = game.side
-    with np.errstate(divide="ignore", invalid="ignore"):
-        hi = np.where(v > 0, (side - q) / v, np.where(v < 0, -q / v, np.inf))
-    return t1 + hi.min(axis=1)
+    return t1 + ray_exit(q, v, game.side)  # (with a velocity, ray_exit's parameter is a time)
 
 
 def _left(game: GameState, fan, tau: float) -> np.ndarray:
