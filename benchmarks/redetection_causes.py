@@ -85,7 +85,7 @@ class Recorder:
         def _detect(src, i, j, true_pos, *, entry=True):
             g = src.g
             p = src.cfg.p_detect
-            draw = g.rng.random() if p < 1 else 0.0  # the same draw as the engine's
+            draw = src.detection_draw(i, j) if p < 1 else 0.0  # the same draw as the engine's
             hit = draw < p
             late = rec.p_after is not None and g.time >= rec.p_after
             if not hit and (late or rec.forced[j] < rec.force):
@@ -185,6 +185,42 @@ def run(seeds, *, search=True, force=0, p_after=None, p=0.7, game=None) -> list[
     return rows
 
 
+def constants(items: list[str]) -> list[tuple[object, str, object]]:
+    """``module.NAME=value`` items (``redetect_seen.MAX_SWEEPS=2``; a tuple constant
+    takes comma-separated floats, empty for none) as ``(module, NAME, value)`` of
+    ``mpsensor.sim.module``, the value of the constant's own type."""
+    out = []
+    for item in items:
+        name, _, value = item.partition("=")
+        mod, _, const = name.rpartition(".")
+        module = importlib.import_module(f"mpsensor.sim.{mod}")
+        cur = getattr(module, const)
+        if isinstance(cur, tuple):
+            out.append((module, const, tuple(float(x) for x in value.split(",") if x)))
+        else:
+            out.append((module, const, type(cur)(float(value))))
+    return out
+
+
+def game_settings(items: list[str]) -> dict:
+    """``key=value`` items of ``[game]`` (``late_pursuit=true``, ``seen_sweeps=2``,
+    ``detection_draws=pair``): booleans, whole numbers as int, numbers, else text."""
+    game: dict = {}
+    for item in items:
+        key, _, value = item.partition("=")
+        low = value.strip().lower()
+        if low in ("true", "false"):
+            game[key] = low == "true"
+            continue
+        try:
+            num = float(value)
+        except ValueError:
+            game[key] = value.strip()
+            continue
+        game[key] = int(num) if num.is_integer() else num
+    return game
+
+
 def main() -> None:
     from _bench import finish, provenance  # here: the tests import this module bare
 
@@ -208,22 +244,9 @@ def main() -> None:
         help="module.NAME=value (redetect_seen.MAX_SWEEPS=2; tuples: 0.5,1 or empty)",
     )
     a = ap.parse_args()
-    for item in a.set:  # one constant changed alone (an experiment)
-        name, _, value = item.partition("=")
-        mod, _, const = name.rpartition(".")
-        module = importlib.import_module(f"mpsensor.sim.{mod}")
-        cur = getattr(module, const)
-        if isinstance(cur, tuple):  # comma-separated floats, "" for none
-            setattr(module, const, tuple(float(x) for x in value.split(",") if x))
-        else:
-            setattr(module, const, type(cur)(float(value)))
-    game = {}
-    for item in a.game:
-        key, _, value = item.partition("=")
-        low = value.strip().lower()
-        game[key] = low == "true" if low in ("true", "false") else float(value)
-        if isinstance(game[key], float) and game[key].is_integer():
-            game[key] = int(game[key])
+    for module, const, value in constants(a.set):  # one constant changed alone
+        setattr(module, const, value)
+    game = game_settings(a.game)
     rows = run(
         seeds_of(a.seeds), search=not a.no_search, force=a.force, p_after=a.p_after, game=game
     )

@@ -114,6 +114,22 @@ class DetectionModel(StrEnum):
     false alarms of mean ``false_alarm_rate * scan_interval``."""
 
 
+class DetectionDraws(StrEnum):
+    """Where the game's detection decisions draw their random numbers (``[game]
+    detection_draws``)."""
+
+    GAME = "game"
+    """One stream for the whole game (:attr:`GameConfig.seed`), shared with the noise and
+    the false alarms: a decision's draw depends on every draw made before it."""
+    PAIR = "pair"
+    """One stream per sensor and target: the ``n``-th detection decision of sensor ``i``
+    on target ``j`` (its ``n``-th entry into the disk, or its ``n``-th scan inside it)
+    always gets the same draw, whatever the policy did before.  Common random numbers
+    for paired comparisons of policies: two policies that send the same sensors into
+    the same targets see the same hits and misses, so a paired experiment counts what
+    the policies change, not a re-deal of every later draw."""
+
+
 class AssociationMode(StrEnum):
     """Who groups the game's detections into tracks (``[game] association``)."""
 
@@ -367,6 +383,12 @@ class GameConfig:
         up to a whole number of game steps ``dt`` (default 0.1 s).
     detection_model : DetectionModel or {"entry", "scan"}
         How sensors detect (:class:`DetectionModel`).
+    detection_draws : DetectionDraws or {"game", "pair"}
+        Where the detection decisions (``p_detect < 1``) draw their random
+        numbers (:class:`DetectionDraws`; default ``"game"``).  Either way
+        each decision is a hit with probability ``p_detect``, independently
+        of the others; ``"pair"`` makes paired comparisons of policies on
+        the same seed sharper.
     scan_interval : float
         Time between two scans of a sensor, s (> 0; default 1): scans at
         ``0, scan_interval, 2 scan_interval, ...`` (scan model only).
@@ -461,6 +483,7 @@ class GameConfig:
     mpc_horizon: int = _field(10, Integer(ge=1, le=200))  # the NLP grows linearly
     mpc_period: float = _number(0.1, gt=0)
     detection_model: DetectionModel = _choice(DetectionModel.ENTRY)
+    detection_draws: DetectionDraws = _choice(DetectionDraws.GAME)
     scan_interval: float = _number(1.0, gt=0)
     association: AssociationMode = _choice(AssociationMode.TRACKER)
     target_speed_min: float | None = _number(None, ge=0)

@@ -32,7 +32,7 @@ import numpy as np
 
 from mpsensor.association import MAX_BATCH
 from mpsensor.footprint import DiskFootprint, containment, entry_fractions
-from mpsensor.scenario import AssociationMode, DetectionModel
+from mpsensor.scenario import AssociationMode, DetectionDraws, DetectionModel
 from mpsensor.sim.agents import CloseWindow
 from mpsensor.sim.decisions import Decisions
 from mpsensor.sim.guidance import follow_plan
@@ -99,6 +99,22 @@ class EventSources:
         # per sensor: the chord it moves on now (start time, start point, velocity)
         self.chord: dict[int, tuple[float, np.ndarray, np.ndarray]] = {}
         self.appears: set[tuple[int, int]] = set()  # (sensor, target): appears inside
+        # detection_draws = "pair": a stream per (sensor, target), made at its first draw
+        self.pair_draws = config.detection_draws is DetectionDraws.PAIR
+        self._pair_rngs: dict[tuple[int, int], np.random.Generator] = {}
+
+    def detection_draw(self, i: int, j: int) -> float:
+        """The uniform draw in [0, 1) of sensor ``i``'s next detection decision on
+        target ``j`` (a hit when below ``p_detect``): from the game's stream, or
+        with ``detection_draws = "pair"`` the next one of the pair's own stream
+        (``SeedSequence(seed, spawn_key=(i, j))``)."""
+        if not self.pair_draws:
+            return float(self.g.rng.random())
+        rng = self._pair_rngs.get((i, j))
+        if rng is None:
+            seq = np.random.SeedSequence(self.cfg.seed, spawn_key=(i, j))
+            rng = self._pair_rngs[(i, j)] = np.random.default_rng(seq)
+        return float(rng.random())
 
     def course_changes(self, j: int, t_from: float, t_to: float) -> list[float]:
         """The times target ``j`` changes course in ``[t_from, t_to]`` (s), from
@@ -157,7 +173,7 @@ class EventSources:
         disk moved, :class:`~mpsensor.tracks.DiskEntry`); False: it appeared
         inside it."""
         g = self.g
-        if self.cfg.p_detect < 1 and not g.rng.random() < self.cfg.p_detect:
+        if self.cfg.p_detect < 1 and not self.detection_draw(i, j) < self.cfg.p_detect:
             return
         z = g.measure(true_pos)
         disk = self._disk_entry(i) if entry else None
@@ -477,7 +493,7 @@ class EventSources:
                 q = g.target_position(j, t_s)
                 if not self.footprints[i].contains(c, q):
                     continue
-                if cfg.p_detect < 1 and not g.rng.random() < cfg.p_detect:
+                if cfg.p_detect < 1 and not self.detection_draw(i, j) < cfg.p_detect:
                     continue
                 z = g.measure(q)
                 dets.append(Detection(t_s, (float(z[0]), float(z[1])), i, j))

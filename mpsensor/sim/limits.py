@@ -23,7 +23,7 @@ from pathlib import Path
 
 from mpsensor import budget
 from mpsensor._validation import check_choice, check_instance, fail
-from mpsensor.scenario import DetectionModel, GameConfig, PolicyName, Scenario
+from mpsensor.scenario import DetectionDraws, DetectionModel, GameConfig, PolicyName, Scenario
 from mpsensor.sim.policies import Policy, policy_from_name
 from mpsensor.sim.records import PlacementSummary
 
@@ -250,6 +250,10 @@ def prepare_game(
             f"game.{name} has no effect: it acts only with game.redetect = true, "
             "the entry model and p_detect < 1"
         )
+        log.warning("%s", text)
+        warnings.warn(text, UserWarning, stacklevel=_caller_stacklevel())
+    if config.detection_draws is DetectionDraws.PAIR and config.p_detect >= 1:
+        text = "game.detection_draws has no effect: with p_detect = 1 nothing is drawn"
         log.warning("%s", text)
         warnings.warn(text, UserWarning, stacklevel=_caller_stacklevel())
     placement = None
