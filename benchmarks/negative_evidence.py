@@ -37,6 +37,12 @@ writes ``results/negative_evidence_s32_<first>_<rule>.json`` unless ``--out``.
 seeds), the identical counts, the seeds gained and lost from A to B and
 McNemar's exact p (:func:`paired`); writes ``results/negative_evidence_s32_paired.json``
 unless ``--out``.
+
+Session 38's run, stated before it: five more fresh blocks, ``--first 3000``
+to ``3400`` (never used by this benchmark), each run once with ``100 --ties
+older`` at one commit; reported alone and pooled with session 37's ten
+hold-outs (1300, 2000, 2200-2400, 2500-2900), whatever they give; no block
+is run again or dropped.
 """
 
 from __future__ import annotations
