@@ -48,3 +48,29 @@ def test_classes_and_a_forced_entry():
     with C.Recorder(force=100) as rec:  # every miss forced: the p = 1 outcome
         forced = simulate(sc, _cfg(sc, 500))
     assert forced.terminated and all(e["hit"] for e in rec.entries)
+
+
+def test_recorder_replays_pair_draws_too():
+    sc = load_scenario(C.SCENARIO)
+    cfg = GameConfig.from_scenario(
+        sc, p_detect=0.7, seed=2877, detection_model="entry", detection_draws="pair"
+    )
+    plain = simulate(sc, cfg)
+    with C.Recorder():
+        wrapped = simulate(sc, cfg)
+    assert _log(wrapped) == _log(plain)
+
+
+def test_game_settings_and_constants_parse_their_items():
+    assert C.game_settings(
+        ["late_pursuit=true", "seen_sweeps=2", "detection_draws=pair", "pursuit_timeout=1.5"]
+    ) == {"late_pursuit": True, "seen_sweeps": 2, "detection_draws": "pair", "pursuit_timeout": 1.5}
+    from mpsensor.sim import redetect_seen, search
+
+    got = C.constants(["redetect_seen.REMAINING=1", "search.N_SPEEDS=3", "redetect_seen.BOUNCE="])
+    assert got == [
+        (redetect_seen, "REMAINING", True),
+        (search, "N_SPEEDS", 3),
+        (redetect_seen, "BOUNCE", ()),
+    ]
+    assert redetect_seen.REMAINING is False  # parsed, not set
