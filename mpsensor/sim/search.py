@@ -21,9 +21,9 @@ on ``GameState.redetect_book``).  Every :data:`ENTRY_TICKS` re-plan ticks
 from :math:`t_0` a batch of lines enters S: from the points spaced
 ``side`` / :data:`BOUNDARY_POINTS` along each side (midpoints of equal
 pieces), at :data:`N_HEADINGS` headings evenly spaced within
-:data:`MAX_ANGLE` of the inward normal, at :data:`N_SPEEDS` speeds evenly
-spaced over the speed bounds.  Weight 1 each (a flat prior over entry
-point, heading and speed).  At every re-plan tick, from the sensors'
+:data:`MAX_ANGLE` of the inward normal, at :data:`N_SPEEDS` speeds (the
+midpoints of equal pieces of the speed bounds).  Weight 1 each (a flat prior
+over entry point, heading and speed).  At every re-plan tick, from the sensors'
 positions at every step since the last (recorded by
 :func:`mpsensor.sim.redetect.redetect`):
 
@@ -93,8 +93,13 @@ BOUNDARY_POINTS = 10
 N_HEADINGS = 7
 #: Largest angle between a heading and the inward normal, rad (75 degrees).
 MAX_ANGLE = math.radians(75.0)
-#: Speeds per heading: the midpoints of equal pieces of the speed bounds.
-N_SPEEDS = 1
+#: Speeds per heading: the midpoints of equal pieces of the speed bounds.  3 since
+#: session 38 (1 before): chosen among five one-change candidates on dev seeds
+#: 2000-2299 and 2500-2599 (371 vs 357 of 400 with common random numbers), then run
+#: once on fresh seeds 3000-3399: 370 vs 358 of 400 (28 gained, 16 lost, McNemar
+#: exact p = 0.096), game time -0.65 s, 1.55x the wall time per game
+#: (``benchmarks/redetection_s38.py``, ``results/redetection_s38_fresh.json``).
+N_SPEEDS = 3
 #: A batch of lines enters every ENTRY_TICKS re-plan ticks.
 ENTRY_TICKS = 4
 #: Ticks ahead a sweep may be planned for.

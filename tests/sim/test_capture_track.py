@@ -177,9 +177,11 @@ def test_scenario2_seeds_729_744_drop_the_caught_targets_track(seed, monkeypatch
     of target 2's track caught target 1 at 4.94 s; the fix drops target 1's
     track and the game terminates (before: target 2 left S untracked).  Played
     with the re-detection policy of the finding (no early sweeps, step-backs or
-    best-first order, which came later and change these games)."""
-    from mpsensor.sim import redetect, redetect_seen
+    best-first order, which came later and change these games, and the search's one
+    speed per line of that time)."""
+    from mpsensor.sim import redetect, redetect_seen, search
 
+    monkeypatch.setattr(search, "N_SPEEDS", 1)
     monkeypatch.setattr(redetect, "EARLY_TICKS", 0.0)
     monkeypatch.setattr(redetect_seen, "BOUNCE", ())
     monkeypatch.setattr(redetect_seen, "BEST_FIRST", False)

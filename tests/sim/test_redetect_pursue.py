@@ -54,11 +54,16 @@ def test_never_acts_at_p_detect_1():
 
 
 @pytest.mark.slow
-def test_a_late_second_detection_is_pursued_and_captured():
+def test_a_late_second_detection_is_pursued_and_captured(monkeypatch):
     # dev seed 1326 (not a hold-out): target 1's first two entries (1.7 s, 4.07 s)
     # draw misses, it is detected at 9.15 s and 10.13 s; a round would come after
     # its exit from S.  With the rule off it escapes; on (the default), it is
-    # pursued at the next tick and captured.
+    # pursued at the next tick and captured.  Played with the search of the finding
+    # (one speed per line; with session 38's three speeds this game terminates with
+    # the rule off too).
+    from mpsensor.sim import search
+
+    monkeypatch.setattr(search, "N_SPEEDS", 1)
     sc, off = _scenario2(1326, 0.7, late_pursuit=False)
     _, on = _scenario2(1326, 0.7, late_pursuit=True)
     _, default = _scenario2(1326, 0.7)

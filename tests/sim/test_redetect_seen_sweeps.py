@@ -79,7 +79,8 @@ def test_games_the_rule_does_not_reach_are_unchanged(kw):
 
 def test_a_second_sweep_goes_only_to_a_sensor_away_from_its_post(monkeypatch):
     """Seed 1301: with two sweeps allowed, second sweeps go out (target 2 seen at 0.4 s
-    gets one at 1.0 s), each by a sensor off its post; the game is the same until then."""
+    gets one at 1.5 s; at 1.0 s with the search's one speed before session 38), each by
+    a sensor off its post; the game is the same until then."""
     seconds = []
     orig = redetect_seen.plan_seen_sweep
 
@@ -96,7 +97,7 @@ def test_a_second_sweep_goes_only_to_a_sensor_away_from_its_post(monkeypatch):
     on = _game(1301, 0.7, 3.0, redetect=True, search=True, seen_sweeps=2)
     assert _overlapping(off) == []
     second = _overlapping(on)
-    assert second and second[0][:2] == (1.0, 1)
+    assert second and second[0][:2] == (1.5, 1)
     assert seconds and all(off_post > 0.25 and i not in busy for _, i, off_post, busy in seconds)
     first = next(k for k, e in enumerate(on.events) if e.time >= second[0][0])
     assert _log(on)[:first] == _log(off)[:first]  # the same game until then
