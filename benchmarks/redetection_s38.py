@@ -27,6 +27,19 @@ p, the games whose event logs differ, the paired game time, the wall times.
    loses no more games than it gains there; the figure for issue 21 is then
    its "on" count on those seeds.
 
+Results (session 38): dev (``results/redetection_s38_dev.json``, the off arm
+357/400): ``redetect_seen.REMAINING=1`` 362 (17 gained, 12 lost), ``RATE=1`` 358
+(20, 19), ``seen_sweeps=2`` 357 (27, 27), ``search.N_SPEEDS=3`` **371** (34, 20),
+``sensor_reuse=true`` 357 (3, 3); the best, three search speeds, run once on
+fresh seeds 3000-3399 (``results/redetection_s38_fresh.json``, at ff2c651): 370
+vs 358 of 400, 28 gained, 16 lost, McNemar exact p = 0.096, game time -0.65 s
+[-0.87, -0.44], wall per game 2.37 vs 1.53 s: adopted (``search.N_SPEEDS = 3``).
+
+Then, stated before it was run: the new default once more on fresh seeds
+3400-3799 with the game's own draws (``python benchmarks/redetection_causes.py
+3400-3599`` and ``3600-3799``, ``results/redetection_s38_default_3400.json``),
+reported alone and pooled with the 370/400, whatever it gives.
+
 Each arm is played on its own (``--arm off``: the default; ``--arm on`` with
 the candidate), so one "off" run serves every candidate on the same seeds:
 ``PYTHONPATH=$PWD python benchmarks/redetection_s38.py 2000-2199 --arm off --out
