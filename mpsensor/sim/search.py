@@ -112,6 +112,9 @@ MATCH = 1.0
 MIN_WEIGHT = 1e-3
 #: Path plans tried per sensor and tick.
 MAX_PLANS = 6
+#: Steps of the sensors' record taken at once by :func:`update_hypotheses` (memory
+#: ``STEP_BLOCK x H x N`` booleans and floats).
+STEP_BLOCK = 32
 
 
 def post(game: GameState, sensor: int) -> np.ndarray:
@@ -197,29 +200,56 @@ def _at(hyp: SearchHypotheses, t: float) -> np.ndarray:
 
 
 def update_hypotheses(game: GameState) -> SearchHypotheses:
-    """Bring the hypotheses up to now (the module's update); returns them."""
+    """Bring the hypotheses up to now (the module's update); returns them.
+
+    The steps since the last update are taken :data:`STEP_BLOCK` at a time, every
+    line's distance to every sensor at all of them in one array operation; the
+    weights are then multiplied step by step, in time order (the same products as
+    one step at a time)."""
     book = game.redetect_book
     hyp = _spawn(game, book.search)
     book.search = hyp
-    radii = np.array([s.radius for s in game.scenario.sensors], dtype=float)
+    radii2 = np.array([s.radius for s in game.scenario.sensors], dtype=float) ** 2
     dets = game.book.detections
     tol = game.config.dt + 1e-9
     miss = 1.0 - game.config.p_detect
+    steps = []
     for t, centres in book.steps:
-        if t <= hyp.updated + 1e-12:
-            continue
-        p = _at(hyp, t)
-        live = (hyp.t_enter <= t + 1e-9) & _in_s(p, game.side)
-        d2 = ((p[:, None, :] - centres[None, :, :]) ** 2).sum(axis=2)
-        ins = (d2 <= radii[None, :] ** 2) & live[:, None]
-        entered = ins & ~hyp.inside
-        if entered.any():
+        if t > (steps[-1][0] if steps else hyp.updated) + 1e-12:
+            steps.append((t, centres))
+    radius = np.sqrt(radii2)
+    speed = np.hypot(hyp.velocity[:, 0], hyp.velocity[:, 1])
+    for b in range(0, len(steps), STEP_BLOCK):
+        block = steps[b : b + STEP_BLOCK]
+        ts = np.array([t for t, _ in block])
+        cs = np.stack([c for _, c in block])  # (T, N, 2)
+        # only the lines that can come within a radius of a sensor at a step of the
+        # block: from their distance at its middle step, less how far the line and
+        # the sensor move from there (a bound; the test itself is unchanged)
+        mid = len(ts) // 2
+        pm = hyp.start + (ts[mid] - hyp.t_enter)[:, None] * hyp.velocity
+        dm = np.hypot(pm[:, None, 0] - cs[mid, :, 0], pm[:, None, 1] - cs[mid, :, 1])
+        moved = np.max(np.hypot(*(cs - cs[mid]).transpose(2, 0, 1)), axis=0)  # (N,)
+        slack = speed * float(np.max(np.abs(ts - ts[mid])))
+        cand = np.flatnonzero(np.any(dm - slack[:, None] - moved <= radius + 1e-6, axis=1))
+        sub = hyp.start[cand], hyp.t_enter[cand], hyp.velocity[cand]
+        p = sub[0][None] + (ts[:, None] - sub[1][None])[:, :, None] * sub[2][None]
+        live = (sub[1][None] <= ts[:, None] + 1e-9) & _in_s(p, game.side)
+        d2 = ((p[:, :, None, :] - cs[:, None, :, :]) ** 2).sum(axis=3)
+        ins = (d2 <= radii2) & live[:, :, None]  # (T, H', N)
+        before = np.concatenate([hyp.inside[cand][None], ins[:-1]])
+        entered = ins & ~before
+        for k in np.flatnonzero(entered.any(axis=(1, 2))):
+            t = ts[k]
             near = {int(d.sensor) for d in dets if abs(d.time - t) <= tol}
-            reported = np.array([i in near for i in range(len(radii))])
-            silent = (entered & ~reported[None, :]).sum(axis=1)
+            reported = np.array([i in near for i in range(len(radii2))])
+            silent = np.zeros(len(hyp.weight), dtype=int)
+            silent[cand] = (entered[k] & ~reported[None, :]).sum(axis=1)
             hyp.weight = hyp.weight * miss**silent
-        hyp.inside = ins
-        hyp.updated = t
+        inside = np.zeros_like(hyp.inside)
+        inside[cand] = ins[-1]
+        hyp.inside = inside
+        hyp.updated = float(ts[-1])
     book.steps.clear()
     match = MATCH * game.side / BOUNDARY_POINTS
     for d in dets[hyp.reports :]:
@@ -269,28 +299,36 @@ def _options(game: GameState, hyp: SearchHypotheses, weight: np.ndarray, sensor:
     offsets = _disk_offsets(r, h)
     centres = (np.arange(n) + 0.5) * h
     cx, cy = np.meshgrid(centres, centres, indexing="ij")
-    stay = np.zeros(len(weight), bool)
+    # every tick of the horizon at once: (K, H) points, (K, n, n) grids
+    # (the lines outside the disk now with a weight, in line order)
+    sel = np.flatnonzero(out_now)
+    start, t_enter, vel, wsel = hyp.start[sel], hyp.t_enter[sel], hyp.velocity[sel], weight[sel]
+    taus = now + np.arange(1, HORIZON_TICKS + 1) * ri
+    p = start[None] + (taus[:, None] - t_enter[None])[:, :, None] * vel[None]
+    ok = _in_s(p, side) & (t_enter[None] <= taus[:, None])
+    near = np.hypot(p[..., 0] - here[0], p[..., 1] - here[1]) <= r
+    stay = (ok & near).any(axis=0)
+    ks, hs = np.nonzero(ok)  # by tick, then line: each grid cell sums in line order
+    ij = np.clip((p[ks, hs] / h).astype(int), 0, n - 1)
+    cells = (ks * n + ij[:, 0]) * n + ij[:, 1]
+    grid = np.bincount(cells, weights=wsel[hs], minlength=len(taus) * n * n)
+    grid = grid.reshape(len(taus), n, n)
+    w = max((max(abs(a), abs(b)) for a, b in offsets), default=0)
+    pad = np.pad(grid, ((0, 0), (w, w), (w, w)))
+    cover = np.zeros_like(grid)
+    for a, b in offsets:
+        cover = cover + pad[:, w + a : w + a + n, w + b : w + b + n]
+    reach = np.hypot(cx - here[0], cy - here[1])[None] <= vmax * (taus - now)[:, None, None]
+    cover = np.where(reach, cover, 0.0)
     opts = []
-    for k in range(1, HORIZON_TICKS + 1):
-        tau = now + k * ri
-        p = _at(hyp, tau)
-        ok = out_now & _in_s(p, side) & (hyp.t_enter <= tau)
-        stay |= ok & (np.hypot(*(p - here).T) <= r)
-        if not ok.any():
-            continue
-        ij = np.clip((p[ok] / h).astype(int), 0, n - 1)
-        grid = np.zeros((n, n))
-        np.add.at(grid, (ij[:, 0], ij[:, 1]), weight[ok])
-        pad = np.pad(grid, len(offsets) and max(max(abs(a), abs(b)) for a, b in offsets))
-        m = (pad.shape[0] - n) // 2
-        cover = sum(pad[m + a : m + a + n, m + b : m + b + n] for a, b in offsets)
-        reach = np.hypot(cx - here[0], cy - here[1]) <= vmax * (tau - now)
-        cover = np.where(reach, cover, 0.0)
-        a, b = np.unravel_index(int(np.argmax(cover)), cover.shape)
-        if cover[a, b] > 0:
-            opts.append((-float(cover[a, b]), tau, np.array([centres[a], centres[b]])))
+    for k in np.flatnonzero(ok.any(axis=1)):
+        a, b = np.unravel_index(int(np.argmax(cover[k])), cover[k].shape)
+        if cover[k, a, b] > 0:
+            opts.append(
+                (-float(cover[k, a, b]), float(taus[k]), np.array([centres[a], centres[b]]))
+            )
     opts.sort(key=lambda o: (o[0], o[1]))
-    return float(weight[stay].sum()), opts
+    return float(wsel[stay].sum()), opts
 
 
 def search(game: GameState, planned: set[int]) -> list[int]:

@@ -160,3 +160,66 @@ def test_with_search_the_seen_once_fan_comes_from_the_boundary():
         10.0 - (np.array([0.48, 6.99]) - 1.7 * np.array(out)),
     ).min(axis=1)
     assert np.all(d_out > tol)  # every dropped line was deeper than that in S at t = 0
+
+
+def _reference_update(hyp, steps, radii, dets, tol, miss, side):
+    """The update one step at a time over every line (the rule as first written)."""
+    w, inside, updated = hyp.weight.copy(), hyp.inside.copy(), hyp.updated
+    for t, centres in steps:
+        if t <= updated + 1e-12:
+            continue
+        p = hyp.start + (t - hyp.t_enter)[:, None] * hyp.velocity
+        live = (hyp.t_enter <= t + 1e-9) & np.all((p >= -1e-9) & (p <= side + 1e-9), axis=1)
+        d2 = ((p[:, None, :] - centres[None, :, :]) ** 2).sum(axis=2)
+        ins = (d2 <= radii[None, :] ** 2) & live[:, None]
+        entered = ins & ~inside
+        if entered.any():
+            near = {int(d.sensor) for d in dets if abs(d.time - t) <= tol}
+            reported = np.array([i in near for i in range(len(radii))])
+            w = w * miss ** (entered & ~reported[None, :]).sum(axis=1)
+        inside, updated = ins, t
+    return w, inside
+
+
+def test_the_block_update_equals_one_step_at_a_time_over_every_line(monkeypatch):
+    # many lines, four sensors moving fast across S over 80 steps, one of them
+    # reporting at some steps: the pruned block update gives the same weights and
+    # inside flags, bit for bit, as the plain loop over every line and step
+    monkeypatch.setattr(S, "STEP_BLOCK", 7)  # several blocks, one of them short
+    rng = np.random.default_rng(5)
+    sensors = tuple(
+        Sensor(tuple(rng.uniform(1, 9, 2)), float(rng.uniform(0.5, 1.5)), v_max=2.0, omega_max=2.0)
+        for _ in range(4)
+    )
+    targets = (Target((0.0, 2.0), 0.0, 0.2), Target((0.0, 3.0), 0.0, 0.9))
+    sc = Scenario(Workspace(10.0), sensors, targets, k=3, k_partial=2)
+    cfg = GameConfig(dt=0.05, p_detect=0.6, redetect=True, search=True, policy="faithful")
+    g = GameState(sc, cfg)
+    g.time = 6.0
+    hyp = S._spawn(g, None)  # batches entering at 0, 2, 4, 6 s
+    radii = np.array([s.radius for s in sensors])
+    path = rng.uniform(0, 10, (4, 2)) + np.cumsum(rng.normal(0, 0.3, (80, 4, 2)), axis=0)
+    steps = [(2.0 + 0.05 * k, path[k]) for k in range(80)]
+    dets = [Detection(2.0 + 0.05 * k, (5.0, 5.0), 1, None) for k in range(0, 80, 9)]
+    want_w, want_in = _reference_update(hyp, steps, radii, dets, cfg.dt + 1e-9, 0.4, 10.0)
+    g.redetect_book.search = hyp
+    g.redetect_book.steps.extend(steps)
+    g.book.detections.extend(dets)
+    g.time = steps[-1][0]
+    n_before = len(hyp.weight)
+    start, t_enter, vel = hyp.start.copy(), hyp.t_enter.copy(), hyp.velocity.copy()
+    got = S.update_hypotheses(g)  # (its lines are then filtered in place)
+    assert np.any(want_w < 1) and np.any(want_in)  # the test exercises entries
+    # update_hypotheses then drops lines (detections' matches, left S, too light):
+    # compare before that step by recomputing its mask
+    match = S.MATCH * 10.0 / S.BOUNDARY_POINTS
+    w = want_w.copy()
+    for d in dets:
+        p = start + (d.time - t_enter)[:, None] * vel
+        w[(np.hypot(*(p - np.asarray(d.position)).T) <= match) & (t_enter <= d.time + 1e-9)] = 0
+    p_now = start + (g.time - t_enter)[:, None] * vel
+    ahead = (t_enter > g.time) | np.all((p_now >= -1e-9) & (p_now <= 10 + 1e-9), axis=1)
+    keep = (w >= S.MIN_WEIGHT) & ahead
+    assert len(got.weight) == keep.sum() < n_before
+    np.testing.assert_array_equal(got.weight, w[keep])
+    np.testing.assert_array_equal(got.inside, want_in[keep])
