@@ -29,6 +29,8 @@ ROOT = Path(__file__).resolve().parents[1]
 
 _GAMES = """
 import hashlib, json, sys, time
+sys.path.insert(0, sys.argv[3])  # before the working directory, which "-c" puts first
+import mpsensor
 from mpsensor import simulate
 from mpsensor.io import load_scenario
 from mpsensor.sim import GameConfig
@@ -43,7 +45,7 @@ for s in json.loads(sys.argv[2]):
     log = repr((r.events, r.terminated, r.end_time)).encode()
     rows.append({"seed": s, "wall_s": wall, "terminated": bool(r.terminated),
                  "log_sha256": hashlib.sha256(log).hexdigest()})
-print(json.dumps(rows))
+print(json.dumps({"imported": mpsensor.__file__, "rows": rows}))
 """
 
 
@@ -68,14 +70,20 @@ def main() -> None:
         base = export_tree(a.baseline, Path(tmp), package_only=True)
         procs = {
             side: subprocess.Popen(
-                [sys.executable, "-c", _GAMES, scenario, json.dumps(seeds)],
+                [sys.executable, "-c", _GAMES, scenario, json.dumps(seeds), path],
                 env={**os.environ, "PYTHONPATH": path},
+                cwd=path,
                 stdout=subprocess.PIPE,
                 text=True,
             )
             for side, path in (("before", tmp), ("after", str(ROOT)))
         }
-        rows = {side: json.loads(p.communicate()[0]) for side, p in procs.items()}
+        outs = {side: json.loads(p.communicate()[0]) for side, p in procs.items()}
+        for side, path in (("before", tmp), ("after", str(ROOT))):
+            got = Path(outs[side]["imported"]).resolve()
+            if not got.is_relative_to(Path(path).resolve()):  # the side ran other code
+                raise SystemExit(f"{side}: imported {got}, not from {path}")
+        rows = {side: o["rows"] for side, o in outs.items()}
     wall = {side: sum(r["wall_s"] for r in rs) for side, rs in rows.items()}
     differ = [
         b["seed"]
