@@ -9,8 +9,12 @@ written: the total wall time of each side, their ratio, and whether every
 game's log is the same on both sides (``logs_identical``: a change meant to
 be bit-identical, or the list of seeds that differ).
 
-Run: ``python benchmarks/search_cost.py --baseline REV 3040-3079 --out
-benchmarks/results/search_cost.json``.
+``--random R`` adds R random games (``SweepSpec(n_sensors=9, n_targets=3)``,
+p_detect 0.6, ``t_max`` 40 s), recorded as seeds -1, -2, ... (their wall time
+apart from Scenario 2's).
+
+Run: ``python benchmarks/search_cost.py --baseline REV 3040-3079 [--random 16]
+--out benchmarks/results/search_cost.json``.
 """
 
 from __future__ import annotations
@@ -35,10 +39,19 @@ from mpsensor import simulate
 from mpsensor.io import load_scenario
 from mpsensor.sim import GameConfig
 sc = load_scenario(sys.argv[1])
+from mpsensor.sweep import SweepSpec
+from mpsensor.sweep.games import make_game
+seeds, n_random = json.loads(sys.argv[2])
+games = [(s, sc, GameConfig.from_scenario(sc, p_detect=0.7, seed=s, detection_model="entry",
+                                          redetect=True, search=True)) for s in seeds]
+spec = n_random and SweepSpec(n_sensors=9, n_targets=3, t_max=60, seeds=list(range(n_random)))
+for params in spec.games() if spec else []:
+    rg = make_game(params)
+    games.append((-1 - params.seed, rg, GameConfig.from_scenario(
+        rg, p_detect=0.6, seed=params.seed, detection_model="entry", redetect=True,
+        search=True, t_max=40.0)))
 rows = []
-for s in json.loads(sys.argv[2]):
-    cfg = GameConfig.from_scenario(sc, p_detect=0.7, seed=s, detection_model="entry",
-                                   redetect=True, search=True)
+for s, sc, cfg in games:
     t = time.perf_counter()
     r = simulate(sc, cfg)
     wall = time.perf_counter() - t
@@ -61,6 +74,13 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("seeds", nargs="+")
     ap.add_argument("--baseline", required=True)
+    ap.add_argument(
+        "--random",
+        type=int,
+        default=0,
+        help="also this many random games (SweepSpec(n_sensors=9, n_targets=3), seeds 0..R-1, "
+        "p_detect 0.6, t_max 40 s), recorded as seeds -1, -2, ...",
+    )
     ap.add_argument("--out", type=Path, default=ROOT / "benchmarks/results/search_cost.json")
     a = ap.parse_args()
     prov = provenance()
@@ -70,7 +90,7 @@ def main() -> None:
         base = export_tree(a.baseline, Path(tmp), package_only=True)
         procs = {
             side: subprocess.Popen(
-                [sys.executable, "-c", _GAMES, scenario, json.dumps(seeds), path],
+                [sys.executable, "-c", _GAMES, scenario, json.dumps([seeds, a.random]), path],
                 env={**os.environ, "PYTHONPATH": path},
                 cwd=path,
                 stdout=subprocess.PIPE,
@@ -84,25 +104,30 @@ def main() -> None:
             if not got.is_relative_to(Path(path).resolve()):  # the side ran other code
                 raise SystemExit(f"{side}: imported {got}, not from {path}")
         rows = {side: o["rows"] for side, o in outs.items()}
-    wall = {side: sum(r["wall_s"] for r in rs) for side, rs in rows.items()}
+    wall = {side: sum(r["wall_s"] for r in rs if r["seed"] >= 0) for side, rs in rows.items()}
+    wall_random = {side: sum(r["wall_s"] for r in rs if r["seed"] < 0) for side, rs in rows.items()}
     differ = [
         b["seed"]
         for b, c in zip(rows["before"], rows["after"], strict=True)
         if b["log_sha256"] != c["log_sha256"]
     ]
     summary = {
-        "games": len(seeds),
+        "games": len(seeds),  # Scenario 2's (the random ones apart)
         "baseline": base,
         "wall_before_s": wall["before"],
         "wall_after_s": wall["after"],
         "before_over_after": wall["before"] / wall["after"],
+        "random_games": a.random,
+        "random_wall_before_s": wall_random["before"],
+        "random_wall_after_s": wall_random["after"],
         "logs_identical": not differ,
         "seeds_differing": differ,
         "terminated_before": sum(r["terminated"] for r in rows["before"]),
         "terminated_after": sum(r["terminated"] for r in rows["after"]),
     }
     print(
-        f"{len(seeds)} games: before {wall['before']:.1f} s, after {wall['after']:.1f} s, "
+        f"{len(seeds)} Scenario 2 games (+ {a.random} random): before {wall['before']:.1f} s, "
+        f"after {wall['after']:.1f} s, "
         f"ratio {summary['before_over_after']:.2f}; logs identical: {not differ}"
     )
     a.out.write_text(

@@ -97,7 +97,7 @@ MAX_ANGLE = math.radians(75.0)
 #: session 38 (1 before): chosen among five one-change candidates on dev seeds
 #: 2000-2299 and 2500-2599 (371 vs 357 of 400 with common random numbers), then run
 #: once on fresh seeds 3000-3399: 370 vs 358 of 400 (28 gained, 16 lost, McNemar
-#: exact p = 0.096), game time -0.65 s, 1.55x the wall time per game
+#: exact p = 0.096), game time -0.65 s where both terminate, 1.55x the wall time per game
 #: (``benchmarks/redetection_s38.py``, ``results/redetection_s38_fresh.json``); the
 #: same games 1.71x faster since (:func:`update_hypotheses`, :func:`_options`), 0.93x
 #: the wall time of the one-speed search before them (``benchmarks/search_cost.py``).
