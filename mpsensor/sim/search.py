@@ -99,8 +99,8 @@ MAX_ANGLE = math.radians(75.0)
 #: once on fresh seeds 3000-3399: 370 vs 358 of 400 (28 gained, 16 lost, McNemar
 #: exact p = 0.096), game time -0.65 s where both terminate, 1.55x the wall time per game
 #: (``benchmarks/redetection_s38.py``, ``results/redetection_s38_fresh.json``); the
-#: same games 1.71x faster since (:func:`update_hypotheses`, :func:`_options`), 0.93x
-#: the wall time of the one-speed search before them (``benchmarks/search_cost.py``).
+#: same games 1.71-1.72x faster since (:func:`update_hypotheses`, :func:`_options`),
+#: about the wall time of the one-speed search before them (``benchmarks/search_cost.py``).
 N_SPEEDS = 3
 #: A batch of lines enters every ENTRY_TICKS re-plan ticks.
 ENTRY_TICKS = 4
