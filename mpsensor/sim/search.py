@@ -211,7 +211,8 @@ def update_hypotheses(game: GameState) -> SearchHypotheses:
     book = game.redetect_book
     hyp = _spawn(game, book.search)
     book.search = hyp
-    radii2 = np.array([s.radius for s in game.scenario.sensors], dtype=float) ** 2
+    radius = np.array([s.radius for s in game.scenario.sensors], dtype=float)
+    radii2 = radius**2
     dets = game.book.detections
     tol = game.config.dt + 1e-9
     miss = 1.0 - game.config.p_detect
@@ -219,7 +220,6 @@ def update_hypotheses(game: GameState) -> SearchHypotheses:
     for t, centres in book.steps:
         if t > (steps[-1][0] if steps else hyp.updated) + 1e-12:
             steps.append((t, centres))
-    radius = np.sqrt(radii2)
     speed = np.hypot(hyp.velocity[:, 0], hyp.velocity[:, 1])
     for b in range(0, len(steps), STEP_BLOCK):
         block = steps[b : b + STEP_BLOCK]
@@ -245,9 +245,9 @@ def update_hypotheses(game: GameState) -> SearchHypotheses:
             t = ts[k]
             near = {int(d.sensor) for d in dets if abs(d.time - t) <= tol}
             reported = np.array([i in near for i in range(len(radii2))])
-            silent = np.zeros(len(hyp.weight), dtype=int)
-            silent[cand] = (entered[k] & ~reported[None, :]).sum(axis=1)
-            hyp.weight = hyp.weight * miss**silent
+            weight = hyp.weight.copy()  # (the lines pruned from the block enter nothing)
+            weight[cand] *= miss ** (entered[k] & ~reported[None, :]).sum(axis=1)
+            hyp.weight = weight
         inside = np.zeros_like(hyp.inside)
         inside[cand] = ins[-1]
         hyp.inside = inside
