@@ -43,6 +43,8 @@ import sys
 import tempfile
 from pathlib import Path
 
+from _bench import export_tree, finish, provenance
+
 ROOT = Path(__file__).resolve().parents[1]
 #: The last commit before the issue-23 placement work.
 BASELINE = "22df380"
@@ -201,10 +203,6 @@ def _run_tree(tree: Path, call: str, *args: object) -> dict:
 
 
 def main() -> None:
-    # imported here, not at the top: the workers import this module with a
-    # baseline tree first on sys.path, and _bench needs this tree's mpsensor
-    from _bench import export_tree, finish, provenance
-
     sys.path.insert(0, str(ROOT / "benchmarks"))
     import placement as suite
 
