@@ -27,7 +27,13 @@ from typing import Any
 
 import numpy as np
 
-from mpsensor.sweep.provenance import git_output, versions
+
+def _versions() -> dict[str, Any]:
+    """The package versions of the record (imported on use, as ``git_output``)."""
+    from mpsensor.sweep.provenance import versions
+
+    return versions()
+
 
 __all__ = [
     "association_fields",
@@ -125,6 +131,10 @@ def git_state(root: Path) -> tuple[str, bool | None]:
         unknown commit.
     """
     root = Path(root).resolve()
+    # imported on use: a benchmark's worker may import this module with a
+    # baseline tree's mpsensor first on sys.path (one without these helpers)
+    from mpsensor.sweep.provenance import git_output
+
     top = git_output(root, "rev-parse", "--show-toplevel")
     commit = git_output(root, "rev-parse", "HEAD") if top is not None else None
     if top is None or Path(top).resolve() != root or not commit:
@@ -188,7 +198,7 @@ def provenance(argv: Sequence[str] | None = None, *, root: Path | None = None) -
             "python": platform.python_version(),
             "platform": platform.platform(),
         },
-        "versions": versions(),
+        "versions": _versions(),
         "load_at_start": _load(),
     }
 
