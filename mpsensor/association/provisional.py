@@ -31,7 +31,6 @@ import math
 from typing import Any
 
 import numpy as np
-from scipy.optimize import brentq
 
 from mpsensor.association.gates import Line
 from mpsensor.association.mot import _linear_sum_assignment as linear_sum_assignment
@@ -86,6 +85,8 @@ def turn_point(p_last: np.ndarray, v: np.ndarray, t_last: float, z: np.ndarray, 
 
     if f(t_last) >= 0.0:
         return t_last, (z - p_last) / (t - t_last)
+    from scipy.optimize import brentq  # here: scipy.optimize costs 0.5 s of start-up
+
     tau = brentq(f, t_last, t, xtol=1e-12, rtol=4 * np.finfo(float).eps)  # f(t) >= 0 > f(t_last)
     d = z - p_last - v * (tau - t_last)
     n = math.hypot(*d)

@@ -305,6 +305,18 @@ def test_mpsensor_imports_without_pettingzoo():
     subprocess.run([sys.executable, "-c", code], check=True, cwd=ROOT)
 
 
+def test_envs_import_defers_the_heavy_modules():
+    """``import mpsensor.envs`` leaves scipy.optimize (0.3-0.5 s; the tracker's
+    assignment imports it at its first use), CasADi, matplotlib and pandas
+    to the code that uses them (issue 23's start-up)."""
+    heavy = ("scipy.optimize", "casadi", "matplotlib", "pandas")
+    code = f"import sys, mpsensor.envs; print([m for m in {heavy!r} if m in sys.modules])"
+    out = subprocess.run(
+        [sys.executable, "-c", code], check=True, cwd=ROOT, capture_output=True, text=True
+    )
+    assert out.stdout.strip() == "[]"
+
+
 def test_game_run_steps_are_simulate(sc2):
     """sim.stepping.GameRun, stepped to the end, is simulate (a second scenario:
     the faithful policy with noise and false alarms)."""
