@@ -429,7 +429,11 @@ def records_frame(records: Iterable[Mapping[str, Any]]) -> pd.DataFrame:
 
 
 def _columns_frame(columns: Mapping[str, list[Any]]) -> pd.DataFrame:
-    """:func:`records_frame` of validated columns, built column by column."""
+    """:func:`records_frame` of validated columns, built column by column.
+
+    The columns are the freshly parsed values of one file (no object appears
+    twice, none is kept elsewhere), so each game's ``targets`` list goes into
+    the frame as parsed, not copied."""
     import pandas as pd
 
     types = _game_types()
@@ -437,12 +441,32 @@ def _columns_frame(columns: Mapping[str, list[Any]]) -> pd.DataFrame:
     for key in GAME_RECORD_FIELDS:
         col = columns[key]
         if key == "targets":
-            col = [[dict(t) for t in ts] if ts else [] for ts in col]
+            col = [ts or [] for ts in col]
         elif key == "versions":
-            col = [json.dumps(v, sort_keys=True) if v else None for v in col]
+            col = _versions_texts(col)
         dtype = types.get(key)
         data[key] = pd.array(col, dtype=dtype) if dtype else _objects(col)
     return pd.DataFrame(data, columns=list(GAME_RECORD_FIELDS))
+
+
+def _versions_texts(values: list[Any]) -> list[str | None]:
+    """``json.dumps(v, sort_keys=True)`` of each versions dict (None for an empty
+    or missing one), each distinct dict of strings written once: a study's
+    games share a few (the same text as one ``dumps`` per game)."""
+    texts: dict[tuple[tuple[str, str], ...], str] = {}
+    out: list[str | None] = []
+    for v in values:
+        if not v:
+            out.append(None)
+        elif all(type(x) is str for x in v.values()):  # (1 == True == 1.0: texts differ)
+            key = tuple(v.items())
+            text = texts.get(key)
+            if text is None:
+                text = texts[key] = json.dumps(v, sort_keys=True)
+            out.append(text)
+        else:
+            out.append(json.dumps(v, sort_keys=True))
+    return out
 
 
 def _objects(values: list[Any]):

@@ -87,6 +87,21 @@ def test_missing_extra_and_old_keys_load_like_the_per_record_path(tmp_path):
     assert [r["game_id"] for r in read_record_dicts(path)] == ["a", "b", "c", "d", "e"]
 
 
+def test_shared_and_look_alike_versions_keep_their_own_texts(tmp_path):
+    """Versions dicts are written once per distinct dict of strings; equal
+    dicts in another key order give the same sorted text, and values that
+    compare equal but are not strings (1, true, 1.0) keep their own texts."""
+    same = {"numpy": "2.0", "casadi": "3.7"}
+    versions = [same, dict(same), dict(reversed(same.items())), {"x": 1}, {"x": True}, {"x": 1.0}]
+    recs = [{"game_id": f"g{i}", "versions": v} for i, v in enumerate(versions)]
+    path = _write(tmp_path / "r.jsonl", [json.dumps(r) for r in recs])
+    df = load_records(path)
+    pd.testing.assert_frame_equal(df, _per_record(path), check_exact=True)
+    assert list(df["versions"]) == [json.dumps(v, sort_keys=True) for v in versions]
+    assert df.loc[2, "versions"] == df.loc[0, "versions"]
+    assert len(set(df.loc[3:, "versions"])) == 3
+
+
 def test_an_empty_file_is_an_empty_frame_with_the_columns(tmp_path):
     path = _write(tmp_path / "r.jsonl", [])
     pd.testing.assert_frame_equal(load_records(path), records_frame([]))
