@@ -146,3 +146,24 @@ def test_every_benchmark_that_writes_json_takes_the_one_provenance():
     assert missing == []
     ad_hoc = [name for name in sorted(set(scripts) - PENDING) if _AD_HOC.search(scripts[name])]
     assert ad_hoc == []
+
+
+def test_bench_imports_beside_a_baseline_tree_without_the_helpers(tmp_path):
+    """A benchmark worker puts a baseline tree first on sys.path and imports
+    the suite, which imports this module: a tree older than the provenance
+    helpers (22df380) must not break the import (they are imported on use)."""
+    old = tmp_path / "old"
+    (old / "mpsensor" / "sweep").mkdir(parents=True)
+    (old / "mpsensor" / "__init__.py").write_text("")
+    (old / "mpsensor" / "sweep" / "__init__.py").write_text("")
+    (old / "mpsensor" / "sweep" / "provenance.py").write_text("")  # neither helper
+    code = (
+        "import sys; sys.path[:0] = [sys.argv[1], sys.argv[2]]; import _bench; "
+        "print(_bench.stats([1.0, 2.0, 3.0])['median_s'])"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", code, str(old), str(ROOT / "benchmarks")],
+        capture_output=True, text=True, cwd=tmp_path,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "2.0"
