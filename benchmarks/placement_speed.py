@@ -24,9 +24,11 @@ Run: ``python benchmarks/placement_speed.py`` (``--baseline REV``,
 ``--coarse-tracks 1000``: the "after" side with a lighter surrogate in the
 coarse continuation stage, ``NLPSettings.coarse_tracks``; ``--after-serial``:
 the "after" side without the helper process, ``NLPSettings(parallel=False)``;
-``--interleave R``: before and after in two persistent workers, seed by seed
-in ABBA order, R rounds, so that each ratio compares two solves seconds apart
-("paired": the median of those ratios)).
+``--after-far-pairs``: the "after" side with the CasADi surrogate of every
+pair, ``NLPSettings(far_pairs=True)``; ``--interleave R``: before and after
+in two persistent workers, seed by seed in ABBA order, R rounds, so that each
+ratio compares two solves seconds apart ("paired": the median of those
+ratios)).
 CPU times are the solving process's; the helper process's CPU (reaped by each
 solve) is recorded separately (``cpu_children_s``).
 Writes ``benchmarks/results/placement_speed.json``.
@@ -224,6 +226,12 @@ def main() -> None:
         help="the 'after' side without the helper process (NLPSettings(parallel=False))",
     )
     ap.add_argument(
+        "--after-far-pairs",
+        action="store_true",
+        help="the 'after' side with the CasADi surrogate of every pair "
+        "(NLPSettings(far_pairs=True)): whether a value difference is the numpy surrogate's",
+    )
+    ap.add_argument(
         "--interleave",
         type=int,
         default=0,
@@ -240,6 +248,8 @@ def main() -> None:
     after_kw = {} if opts.coarse_tracks is None else {"coarse_tracks": opts.coarse_tracks}
     if opts.after_serial:
         after_kw["parallel"] = False
+    if opts.after_far_pairs:
+        after_kw["far_pairs"] = True
     with tempfile.TemporaryDirectory(prefix="placement_speed_") as tmp:
         commit = export_tree(opts.baseline, Path(tmp))
         for name in names:
