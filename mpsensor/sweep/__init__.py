@@ -28,6 +28,7 @@ if TYPE_CHECKING:
     from mpsensor.sweep.quarantine import Quarantined, quarantine_records
     from mpsensor.sweep.records import (
         GAME_RECORD_FIELDS,
+        TARGET_FIELDS,
         GameRecord,
         TargetRecord,
     )
@@ -68,6 +69,7 @@ _LAZY = {
     "layout_coverage": "mpsensor.sweep.games",
     "make_game": "mpsensor.sweep.games",
     "GAME_RECORD_FIELDS": "mpsensor.sweep.records",
+    "TARGET_FIELDS": "mpsensor.sweep.records",
     "GameRecord": "mpsensor.sweep.records",
     "TargetFate": "mpsensor.sim.outcomes",
     "TargetRecord": "mpsensor.sweep.records",
@@ -112,6 +114,7 @@ __all__ = [
     "SweepReport",
     "SweepSpec",
     "SweepSummary",
+    "TARGET_FIELDS",
     "TEllRow",
     "TargetFate",
     "TargetMotion",

@@ -492,8 +492,10 @@ def load_records(path: str | os.PathLike[str]) -> pd.DataFrame:
         nullable dtypes (``Float64``, ``Int64``, ``boolean``, ``string``;
         a missing value is ``<NA>``); ``targets`` holds each game's list of
         :meth:`TargetRecord.to_dict` dicts (:func:`target_table` flattens
-        them), ``versions`` a JSON string.  ``df.to_parquet(...)`` writes it
-        (pyarrow).
+        them), ``versions`` a JSON string, ``motion_options`` the game's
+        target-motion options (a dict, or None; object dtype).
+        ``df.to_parquet(...)`` writes it (pyarrow: ``pip install
+        '.[parquet]'``).
 
     Raises
     ------

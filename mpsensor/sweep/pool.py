@@ -53,9 +53,36 @@ GUARD_RULE = (
 )
 
 
+#: The one line of :class:`~mpsensor.sweep.MainGuardError` when the main script
+#: has no file the workers could run (``python -`` reads it from standard input).
+NO_FILE_RULE = (
+    "the worker processes cannot start: they re-run the main script, and {path!r} is not"
+    " a file (a script read from standard input): save it to a file, with the call under"
+    ' `if __name__ == "__main__":`, or use executor="serial"; the records file was not touched'
+)
+
+
 class MainGuardError(MpsensorError, RuntimeError):
     """A process pool started from a module that its spawned workers re-import
-    (a script without ``if __name__ == "__main__":``)."""
+    (a script without ``if __name__ == "__main__":``, or one read from
+    standard input, which they cannot re-run)."""
+
+
+def _unrunnable_main() -> str | None:
+    """The main script's path when spawned workers would fail to run it, else None.
+
+    A spawned worker runs the parent's ``__main__`` again from its file
+    (``multiprocessing.spawn``: by module name under ``python -m``, by path for
+    a script, not at all for ``python -c`` or an interactive session); a
+    script read from standard input has the path ``"<stdin>"``, which is no
+    file, and every worker would die with ``FileNotFoundError``."""
+    main = sys.modules.get("__main__")
+    if getattr(getattr(main, "__spec__", None), "name", None) is not None:
+        return None
+    path = getattr(main, "__file__", None)
+    if path is None:
+        return None
+    return None if os.path.isfile(path) else str(path)
 
 
 def in_spawned_child_import() -> bool:
@@ -202,10 +229,15 @@ def start_pool(workers: int) -> cf.ProcessPoolExecutor:
     Raises
     ------
     MainGuardError
-        A worker re-imported an unguarded script (status :data:`REIMPORT_EXIT`).
+        A worker re-imported an unguarded script (status :data:`REIMPORT_EXIT`),
+        or the main script is no file a worker could run (read from standard
+        input), found before any worker starts.
     RuntimeError
         Another failure to start a worker (its first line).
     """
+    missing = _unrunnable_main()
+    if missing is not None:
+        raise MainGuardError(NO_FILE_RULE.format(path=missing))
     ctx = multiprocessing.get_context("spawn")
     pool = cf.ProcessPoolExecutor(
         max_workers=workers, mp_context=ctx, initializer=init_worker, initargs=(os.getpid(),)

@@ -68,6 +68,25 @@ def test_an_unguarded_script_is_one_line_and_leaves_the_records(tmp_path):
     assert records.read_text() == '{"game_id": "kept"}\n'  # not truncated
 
 
+def test_a_script_from_standard_input_is_one_line_before_any_worker_starts(tmp_path):
+    """``python - < script``: the workers could not re-run a script without a
+    file; the parent says so before it starts them (no worker's
+    FileNotFoundError, no broken pool)."""
+    records = tmp_path / "records.jsonl"
+    records.write_text('{"game_id": "kept"}\n')
+    proc = subprocess.run(
+        [sys.executable, "-"],
+        input=_SCRIPT.format(spec=str(SMOKE)),
+        cwd=tmp_path, env=ENV, capture_output=True, text=True,
+    )  # fmt: skip
+    assert proc.returncode != 0 and "returned" not in proc.stdout
+    err = proc.stderr.strip().splitlines()
+    assert err[-1].startswith("mpsensor.sweep.pool.MainGuardError: ")
+    assert "'<stdin>' is not a file" in err[-1] and 'executor="serial"' in err[-1]
+    assert "FileNotFoundError" not in proc.stderr and proc.stderr.count("Traceback") == 1
+    assert records.read_text() == '{"game_id": "kept"}\n'  # not truncated
+
+
 @pytest.mark.slow
 def test_an_unguarded_script_on_a_dask_local_cluster_leaves_the_records(tmp_path):
     pytest.importorskip("distributed")
