@@ -67,6 +67,15 @@ def test_map_cell_1e_12_is_refused_before_allocating():
     assert "1e+26 map cells" in text and "<= 1e+04" in text and text.endswith("got 1e-12")
 
 
+@pytest.mark.parametrize("cell", [5e-324, 1e-310])
+def test_a_subnormal_map_cell_is_refused_not_an_overflow(cell):
+    """side / map_cell overflows to inf (fuzz campaign 10000, case 946: an
+    ``OverflowError`` traceback); the budget refuses it in one line."""
+    sc, cfg = _game(map_cell=cell)
+    text = _refused(lambda: simulate(sc, cfg), "game.map_cell", "map cells")
+    assert "implies inf map cells" in text and text.endswith(f"got {cell!r}")
+
+
 def test_map_cell_1e_4_with_the_area_objective():
     sc, cfg = _game(map_cell=1e-4, coverage_objective="area")
     _refused(lambda: simulate(sc, cfg), "game.map_cell", "1e+10 map cells")

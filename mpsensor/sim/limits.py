@@ -91,8 +91,10 @@ class GameWork:
 
     Attributes
     ----------
-    map_cells : int
-        Cells of the area map, ``ceil(side / map_cell)^2``.
+    map_cells : int or float
+        Cells of the area map, ``ceil(side / map_cell)^2``; ``inf`` when
+        ``side / map_cell`` overflows (a subnormal ``map_cell``), which the
+        budget refuses.
     step_work : int
         Steps x :func:`mpsensor.budget.step_work` (sensors, targets).
     disk_crossings : float
@@ -108,7 +110,7 @@ class GameWork:
         :func:`mpsensor.budget.partial_events`.
     """
 
-    map_cells: int
+    map_cells: float
     step_work: int
     scan_pairs: int
     crossings: float
@@ -135,8 +137,8 @@ def estimate_work(scenario: Scenario, config: GameConfig) -> GameWork:
     """
     n, m = scenario.n_sensors, scenario.n_targets
     side = scenario.side
-    cells_per_side = max(1, math.ceil(side / config.resolved_map_cell(side) - 1e-9))
-    cells = cells_per_side**2
+    per_side = side / config.resolved_map_cell(side)  # inf for a subnormal map_cell (5e-324)
+    cells = max(1, math.ceil(per_side - 1e-9)) ** 2 if math.isfinite(per_side) else math.inf
     n_steps = max(1, math.ceil(config.t_max / config.dt - 1e-9))
     scans = 0
     if config.detection_model is DetectionModel.SCAN:
