@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import sys
 from dataclasses import dataclass, field
 from enum import StrEnum
 from typing import Any
@@ -545,8 +546,13 @@ class GameConfig:
         return side / 20 if self.map_cell is None else float(self.map_cell)
 
     def control_steps(self) -> int:
-        """Game steps per MPC step: ``ceil(mpc_period / dt)`` (at least 1)."""
-        return max(1, math.ceil(self.mpc_period / self.dt - 1e-9))
+        """Game steps per MPC step: ``ceil(mpc_period / dt)`` (at least 1).
+
+        A period so long that ``mpc_period / dt`` overflows (``1e308``) gives
+        :data:`sys.maxsize`: like any period longer than the game, the MPC is
+        solved at the first step only."""
+        ratio = self.mpc_period / self.dt
+        return max(1, math.ceil(ratio - 1e-9)) if math.isfinite(ratio) else sys.maxsize
 
 
 #: Keys of the optional ``[game]`` table, in schema order: the fields of

@@ -553,6 +553,21 @@ def test_placement_time_is_in_the_wall_time_of_the_one_summary(scenario2):
     assert isinstance(s.placement, PlacementSummary) and s.placement.method == "boundary"
 
 
+def test_an_mpc_period_that_overflows_is_longer_than_any_game(scenario2):
+    """mpc_period / dt = inf (fuzz: 1.7e308 gave an OverflowError traceback):
+    the MPC period is longer than the game; the exact controller plays the
+    game as with any period, the MPC controller refuses it in one line."""
+    import sys
+
+    huge = GameConfig(mpc_period=1.7e308, t_max=3.0)
+    assert huge.control_steps() == sys.maxsize
+    events = [(e.kind, e.time, e.sensor, e.target) for e in simulate(scenario2, huge).events]
+    ref = simulate(scenario2, GameConfig(mpc_period=1e6, t_max=3.0)).events
+    assert events == [(e.kind, e.time, e.sensor, e.target) for e in ref] and events
+    with pytest.raises(InvalidArgumentError, match="at most half a turn per step"):
+        simulate(scenario2, GameConfig(controller="mpc", mpc_period=1.7e308, t_max=3.0))
+
+
 def test_simulate_misuse_names_the_argument(scenario2):
     slow_mpc = GameConfig(controller="mpc", mpc_period=2.0)  # 2 s x 2 rad/s > pi
     with pytest.raises(InvalidArgumentError, match="at most half a turn per step") as info:
