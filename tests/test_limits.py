@@ -206,3 +206,13 @@ def test_target_magnitudes():
     with pytest.raises(ScenarioError) as err:
         Scenario(ws, (sensor,), (Target((0, 5), 0.0, 1e-300),))
     assert [p.path for p in err.value.problems] == ["targets[0].speed"]
+
+
+@pytest.mark.parametrize("side", ["5e-324", "2e-322"])
+def test_a_subnormal_side_is_a_problem_not_a_division_by_zero(tmp_path, side):
+    """side / 100 (the default boundary step) underflows to 0 for these sides
+    (fuzz sweep of session 39: ``ZeroDivisionError`` in ``coverage``, ``run``,
+    ``place``); the workspace's side is named among the file's problems."""
+    problems = _problems(tmp_path, GOOD.replace("side = 10.0", f"side = {side}"))
+    (p,) = [p for p in problems if p.path == "workspace.side"]
+    assert "underflows to 0" in p.rule and p.value == float(side)
