@@ -301,7 +301,14 @@ class Avoid(Straight):
         p: AvoidParams = self.params
         L = float(scenario.side)
         where = f"targets[{index}]"
-        cl = clearance(L, tuple(scenario.workspace.obstacle_polygons), p.margin)
+        obstacles = tuple(scenario.workspace.obstacle_polygons)
+        if obstacles and not p.margin < 2.0 * L:  # (and GEOS's buffer overflows near 1e308)
+            rule = (
+                f"lies inside a buffered obstacle (a margin of {p.margin:g} m >= 2 side grows "
+                "every obstacle over all of S)"
+            )
+            raise ScenarioError(Problem(where, self.origin.tolist(), rule))
+        cl = clearance(L, obstacles, p.margin)
         try:
             points, _ = detour(cl, self.origin, self.heading)
         except DetourError as exc:

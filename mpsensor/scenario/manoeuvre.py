@@ -264,8 +264,18 @@ class _Plan:
         if math.isinf(w) or angle == 0.0:
             self._append(tau, h0 + angle, speed)
             return
-        n = math.ceil(abs(angle) / (w * p.arc_step))
+        ratio = abs(angle) / (w * p.arc_step) if w * p.arc_step > 0 else math.inf
+        if not math.isfinite(ratio):  # too slow a turn to count its legs (w = 5e-324)
+            self._slow_turn(tau, following, h0, angle, speed)
+            return
+        n = math.ceil(ratio)
         d = abs(angle) / (w * n)
+        if not tau + d > tau:  # legs too short to advance the clock: they would never end
+            fail(
+                "arc_step",
+                f"gives legs of {d:.3g} s, too short to advance time at t = {tau:g} s",
+                p.arc_step,
+            )
         if following < tau + n * d:  # cut short: the arc's heading then
             self.true_head = h0 + math.copysign(w * (following - tau), angle)
         for k in range(n + 1):
@@ -273,6 +283,23 @@ class _Plan:
             if start >= following:
                 return
             self._append(start, h0 + angle * min(k + 0.5, n) / n, speed)
+
+    def _slow_turn(
+        self, tau: float, following: float, h0: float, angle: float, speed: float
+    ) -> None:
+        """A turn whose legs cannot be counted (``|D| / (max_turn_rate arc_step)``
+        overflows): legs of ``arc_step`` until the next turn, each at the heading
+        of its midpoint, ``h0 +- max_turn_rate (t - tau)``."""
+        w, step = self.p.max_turn_rate, self.p.arc_step
+        if not tau + step > tau:
+            fail("arc_step", f"is too short to advance time at t = {tau:g} s", step)
+        self.true_head = h0 + math.copysign(min(w * (following - tau), abs(angle)), angle)
+        k = 0
+        while (start := tau + k * step) < following:
+            self._append(
+                start, h0 + math.copysign(min(w * (k + 0.5) * step, abs(angle)), angle), speed
+            )
+            k += 1
 
     def extend(self, t_need: float) -> None:
         """Generate every leg that starts at or before ``t_need``."""

@@ -200,6 +200,19 @@ def test_impossible_detours_are_scenario_errors_at_the_game_start(obstacles, tar
         simulate(sc, GameConfig(t_max=5.0))
 
 
+@pytest.mark.parametrize("margin", [2.0 * L, 1e200, 1.7e308])
+def test_a_margin_wider_than_S_is_one_problem_not_a_broken_buffer(margin):
+    """A margin >= 2 side grows any obstacle over S. 1e200 played a game on
+    a NaN clearance with a warning; 1.7e308 raised GEOS's own exception (a
+    numeric sweep of session 39). Now it is the start's one problem."""
+    sc = _sc([_SQUARE], [_t((0.0, 3.0), 0.0, margin=margin)])
+    with pytest.raises(ScenarioError) as info:
+        _game(sc)
+    (p,) = info.value.problems
+    assert p.path == "targets[0]" and "lies inside a buffered obstacle" in p.rule
+    assert ">= 2 side" in p.rule
+
+
 @pytest.mark.parametrize("gap", [0.0, 0.1])  # an obstacle on the wall, or 0.1 m from it
 def test_an_exit_inside_a_buffer_leaves_at_the_wall_the_shorter_way(gap):
     block = [(9.0, 4.0), (L - gap, 4.0), (L - gap, 6.0), (9.0, 6.0)]

@@ -95,6 +95,26 @@ def test_the_turn_rate_is_bounded_and_every_turn_is_completed_or_cut():
     assert kinds[0::2] and sum(kinds[0::2]) > 50 and sum(kinds[1::2]) > 5  # both kinds seen
 
 
+@pytest.mark.parametrize("w", [5e-324, 1e-310, 1e-300])
+def test_a_turn_too_slow_to_count_its_legs_is_a_near_straight_path(w):
+    """|D| / (max_turn_rate arc_step) overflows or divides by zero (a numeric
+    sweep of session 39: ZeroDivisionError, OverflowError): the legs of
+    arc_step turn by max_turn_rate per second, at most the turn's angle."""
+    m = _m(3, rate=1.0, turn_sd=1.0, max_turn_rate=w, arc_step=0.25)
+    starts, h, v = _headings(m, 5.0)
+    assert len(starts) > 10 and np.all(np.isfinite(h)) and np.allclose(v, 1.0)
+    assert np.all(np.abs(h - h[0]) <= w * 5.0 + 1e-300)  # not turned (heading 0 at t0)
+    assert np.all(np.isfinite(m.position(5.0)))
+
+
+def test_legs_too_short_to_advance_time_are_refused_not_a_hang():
+    """arc_step = 1e-300 s: legs of no duration at t > 0 never end (it hung);
+    now the legs' cap or the arc_step rule refuses it in one line."""
+    m = _m(0, rate=1.0, turn_sd=1.0, max_turn_rate=1.0, arc_step=1e-300)
+    with pytest.raises(InvalidArgumentError, match="arc_step|legs"):
+        m.position(5.0)
+
+
 def test_speeds_stay_in_their_range_and_are_redrawn():
     lo, hi = 0.2, 0.35
     speeds = []
