@@ -240,6 +240,10 @@ class CoverageSettings:
 #: and the memory of a game before it starts.
 MAX_GAME_STEPS = 1_000_000
 
+#: The largest speed bound a game accepts, m/s: the speed of light (a bound
+#: near 1e308 overflows the tracker's grid of speeds).
+SPEED_OF_LIGHT = 299_792_458.0
+
 
 def _number(
     default: Any, *, gt: float | None = None, ge: float | None = None, le: float | None = None
@@ -397,8 +401,9 @@ class GameConfig:
         Who groups detections into tracks (:class:`AssociationMode`).
     target_speed_min, target_speed_max : float or None
         The bounds of the targets' speeds that the associator gates with,
-        m/s (:math:`V_{\tau,\min}`, :math:`V_{\tau,\max}` of sec. 2);
-        ``None``: the least / greatest speed of the scenario's targets.
+        m/s (:math:`V_{\tau,\min}`, :math:`V_{\tau,\max}` of sec. 2), at
+        most :data:`SPEED_OF_LIGHT` (1e308 overflowed the tracker's speed
+        grid); ``None``: the least / greatest speed of the scenario's targets.
     pursuit_timeout : float
         s (> 0; default 2): a pursuer that expects its target inside its
         disk (the track's prediction lies there by more than the gate) and
@@ -487,8 +492,8 @@ class GameConfig:
     detection_draws: DetectionDraws = _choice(DetectionDraws.GAME)
     scan_interval: float = _number(1.0, gt=0)
     association: AssociationMode = _choice(AssociationMode.TRACKER)
-    target_speed_min: float | None = _number(None, ge=0)
-    target_speed_max: float | None = _number(None, gt=0)
+    target_speed_min: float | None = _number(None, ge=0, le=SPEED_OF_LIGHT)
+    target_speed_max: float | None = _number(None, gt=0, le=SPEED_OF_LIGHT)
     pursuit_timeout: float = _number(2.0, gt=0)
     sensor_reuse: bool = _field(False, Flag())
     redetect: bool = _field(False, Flag())

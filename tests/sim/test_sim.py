@@ -343,6 +343,8 @@ def test_progress_callback(scenario2):
         ({"mpc_horizon": 500}, "mpc_horizon: must be <= 200"),
         ({"mpc_period": 0.0}, "mpc_period: must be > 0"),
         ({"map_cell": -0.5}, "map_cell: must be > 0"),
+        ({"target_speed_max": 1e308}, "target_speed_max: must be <= 2.99792e+08"),  # overflowed
+        ({"target_speed_min": 3e8}, "target_speed_min: must be <= 2.99792e+08"),
         ({"coverage_objective": "volume"}, "coverage_objective: must be one of"),
         ({"final_rearrangement": 1}, "final_rearrangement: must be a boolean"),
         ({"final_rearrangement": True}, "final_rearrangement: needs a coverage_update_interval"),
