@@ -208,11 +208,18 @@ def test_target_magnitudes():
     assert [p.path for p in err.value.problems] == ["targets[0].speed"]
 
 
-@pytest.mark.parametrize("side", ["5e-324", "2e-322"])
-def test_a_subnormal_side_is_a_problem_not_a_division_by_zero(tmp_path, side):
-    """side / 100 (the default boundary step) underflows to 0 for these sides
-    (fuzz sweep of session 39: ``ZeroDivisionError`` in ``coverage``, ``run``,
-    ``place``); the workspace's side is named among the file's problems."""
+@pytest.mark.parametrize(
+    ("side", "rule"),
+    [
+        ("5e-324", ">= 1e-100"),  # side / 100 underflowed: ZeroDivisionError (numeric sweep)
+        ("2e-322", ">= 1e-100"),
+        ("1e300", "magnitude <= 1e+100"),  # side**2 overflowed: OverflowError (fuzz 10100)
+    ],
+)
+def test_a_side_beyond_mpsensors_magnitudes_is_a_problem_not_an_exception(tmp_path, side, rule):
+    """The file's side is held to the magnitudes a Workspace accepts (it was
+    not: 5e-324 divided by zero in coverage, run and place; 1e300 overflowed
+    an area), named among the file's problems."""
     problems = _problems(tmp_path, GOOD.replace("side = 10.0", f"side = {side}"))
     (p,) = [p for p in problems if p.path == "workspace.side"]
-    assert "underflows to 0" in p.rule and p.value == float(side)
+    assert rule in p.rule and p.value == float(side)

@@ -39,6 +39,7 @@ from mpsensor.scenario.checks import (
     MAX_TARGETS,
     check_counts,
     count_at_most,
+    magnitude,
     obstacle_counts,
     with_default_names,
 )
@@ -177,7 +178,10 @@ class _Parser:
             return None, [], None
         n_before = len(self.chk.problems)
         self.keys("workspace", table, _WORKSPACE_KEYS, ("side",))
-        side = self.chk.number("workspace.side", table["side"], gt=0) if "side" in table else None
+        side = None
+        if "side" in table:  # within mpsensor's magnitudes, as Workspace checks it
+            side = self.chk.number("workspace.side", table["side"], gt=0)
+            side = magnitude(self.chk, "workspace.side", side, positive=True)
         obstacles: list[Obstacle | None] = []
         if "obstacles" in table:
             items = self.array_of_tables("workspace.obstacles", table["obstacles"]) or []

@@ -463,10 +463,6 @@ def scenario_problems(
             rule = "must be a step in metres (the db -> 0 limit is an option of the evaluation)"
             problems.append(Problem("coverage.boundary_step", str(step), rule))
             return problems
-        if not step > 0:  # the default side / 100 of a subnormal side underflows to 0
-            rule = "must be a normal float (its default boundary step, side / 100, underflows to 0)"
-            problems.append(Problem("workspace.side", side, rule))
-            return problems
         ratio = side / step
         if not ratio <= MAX_BOUNDARY_STEPS:
             rule = (
