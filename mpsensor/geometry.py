@@ -322,7 +322,9 @@ def ray_exit(points: ArrayLike, directions: ArrayLike, side: float) -> NDArray[n
     """
     p = np.asarray(points, dtype=float)
     d = np.asarray(directions, dtype=float)
-    with np.errstate(divide="ignore", invalid="ignore"):
+    # a component so small that the quotient overflows (1e-310) never reaches
+    # that wall: inf, as the zero component's, and the minimum is the other's
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         s = np.where(
             d > 0,
             (side - p) / np.where(d > 0, d, 1.0),

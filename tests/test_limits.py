@@ -223,3 +223,18 @@ def test_a_side_beyond_mpsensors_magnitudes_is_a_problem_not_an_exception(tmp_pa
     problems = _problems(tmp_path, GOOD.replace("side = 10.0", f"side = {side}"))
     (p,) = [p for p in problems if p.path == "workspace.side"]
     assert rule in p.rule and p.value == float(side)
+
+
+def test_a_heading_that_nearly_grazes_a_wall_plays_without_a_warning():
+    """A target entering along the wall's normal up to 1e-310 rad: the ray's
+    exit time divided by a component of ~1e-310 and overflowed, with a numpy
+    RuntimeWarning (numeric_extremes.py, session 39); the exit is the other
+    wall's, the same as at heading 0."""
+    import warnings
+
+    from mpsensor.geometry import ray_exit
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        s = float(ray_exit([0.0, 6.5], [1.0, 1e-310], 10.0))
+    assert s == float(ray_exit([0.0, 6.5], [1.0, 0.0], 10.0)) == 10.0
