@@ -402,8 +402,9 @@ class GameConfig:
     target_speed_min, target_speed_max : float or None
         The bounds of the targets' speeds that the associator gates with,
         m/s (:math:`V_{\tau,\min}`, :math:`V_{\tau,\max}` of sec. 2), at
-        most :data:`SPEED_OF_LIGHT` (1e308 overflowed the tracker's speed
-        grid); ``None``: the least / greatest speed of the scenario's targets.
+        most the speed of light, 299,792,458 m/s (1e308 overflowed the
+        tracker's speed grid); ``None``: the least / greatest speed of the
+        scenario's targets.
     pursuit_timeout : float
         s (> 0; default 2): a pursuer that expects its target inside its
         disk (the track's prediction lies there by more than the gate) and
@@ -554,7 +555,7 @@ class GameConfig:
         """Game steps per MPC step: ``ceil(mpc_period / dt)`` (at least 1).
 
         A period so long that ``mpc_period / dt`` overflows (``1e308``) gives
-        :data:`sys.maxsize`: like any period longer than the game, the MPC is
+        ``sys.maxsize``: like any period longer than the game, the MPC is
         solved at the first step only."""
         ratio = self.mpc_period / self.dt
         return max(1, math.ceil(ratio - 1e-9)) if math.isfinite(ratio) else sys.maxsize
