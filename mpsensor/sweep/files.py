@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import functools
 import gc
 import gzip
 import itertools
@@ -429,11 +430,8 @@ def records_frame(records: Iterable[Mapping[str, Any]]) -> pd.DataFrame:
 
 
 def _columns_frame(columns: Mapping[str, list[Any]]) -> pd.DataFrame:
-    """:func:`records_frame` of validated columns, built column by column.
-
-    The columns are the freshly parsed values of one file (no object appears
-    twice, none is kept elsewhere), so each game's ``targets`` list goes into
-    the frame as parsed, not copied."""
+    """:func:`records_frame` of validated columns, built column by column; the
+    values are one file's fresh parse (no object twice), so ``targets`` go in uncopied."""
     import pandas as pd
 
     types = _game_types()
@@ -450,23 +448,16 @@ def _columns_frame(columns: Mapping[str, list[Any]]) -> pd.DataFrame:
 
 
 def _versions_texts(values: list[Any]) -> list[str | None]:
-    """``json.dumps(v, sort_keys=True)`` of each versions dict (None for an empty
-    or missing one), each distinct dict of strings written once: a study's
-    games share a few (the same text as one ``dumps`` per game)."""
-    texts: dict[tuple[tuple[str, str], ...], str] = {}
-    out: list[str | None] = []
-    for v in values:
-        if not v:
-            out.append(None)
-        elif all(type(x) is str for x in v.values()):  # (1 == True == 1.0: texts differ)
-            key = tuple(v.items())
-            text = texts.get(key)
-            if text is None:
-                text = texts[key] = json.dumps(v, sort_keys=True)
-            out.append(text)
-        else:
-            out.append(json.dumps(v, sort_keys=True))
-    return out
+    """``json.dumps(v, sort_keys=True)`` of each versions dict (None for an empty or
+    missing one); a dict of strings is written once however many games share it."""
+    dumps = functools.partial(json.dumps, sort_keys=True)
+    once = functools.lru_cache(maxsize=None)(lambda items: dumps(dict(items)))
+    strings = [bool(v) and all(type(x) is str for x in v.values()) for v in values]
+    # (only strings are keys: 1 == True == 1.0 would share one text)
+    return [
+        once(tuple(v.items())) if s else dumps(v) if v else None
+        for v, s in zip(values, strings, strict=True)
+    ]
 
 
 def _objects(values: list[Any]):
