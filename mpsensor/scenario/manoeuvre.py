@@ -22,7 +22,9 @@ manoeuvres":
   equal duration (``<= arc_step``), leg ``k`` at the heading of the arc's
   midpoint in it (``h + D (k + 1/2) / n``); then the final heading ``h + D``.
   Every jump of heading is at most ``max_turn_rate arc_step``, and the
-  heading changes by at most ``max_turn_rate (dt + arc_step)`` in any ``dt``.
+  heading changes by at most ``max_turn_rate (dt + arc_step)`` in any ``dt``
+  (except a turn so slow that ``n`` overflows: ``n = sys.maxsize`` legs of
+  ``arc_step``, jumps below 1e-18 rad).
   ``max_turn_rate = inf`` (the default): instantaneous turns, one course
   change per turn (each straight leg a leg of the tracker's model).  A turn
   that starts while an arc is being flown cuts it short: the new turn starts
@@ -48,6 +50,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import sys
 from dataclasses import dataclass
 
 import numpy as np
@@ -265,11 +268,12 @@ class _Plan:
             self._append(tau, h0 + angle, speed)
             return
         ratio = abs(angle) / (w * p.arc_step) if w * p.arc_step > 0 else math.inf
-        if not math.isfinite(ratio):  # too slow a turn to count its legs (w = 5e-324)
-            self._slow_turn(tau, following, h0, angle, speed)
-            return
-        n = math.ceil(ratio)
-        d = abs(angle) / (w * n)
+        if math.isfinite(ratio):
+            n = math.ceil(ratio)
+            d = abs(angle) / (w * n)
+        else:  # too slow to count its legs (w = 5e-324): it outlasts any game; its
+            # heading then moves |D| / maxsize < 1e-18 rad a leg, straight to the plan's precision
+            n, d = sys.maxsize, p.arc_step
         if not tau + d > tau:  # legs too short to advance the clock: they would never end
             fail(
                 "arc_step",
@@ -283,23 +287,6 @@ class _Plan:
             if start >= following:
                 return
             self._append(start, h0 + angle * min(k + 0.5, n) / n, speed)
-
-    def _slow_turn(
-        self, tau: float, following: float, h0: float, angle: float, speed: float
-    ) -> None:
-        """A turn whose legs cannot be counted (``|D| / (max_turn_rate arc_step)``
-        overflows): legs of ``arc_step`` until the next turn, each at the heading
-        of its midpoint, ``h0 +- max_turn_rate (t - tau)``."""
-        w, step = self.p.max_turn_rate, self.p.arc_step
-        if not tau + step > tau:
-            fail("arc_step", f"is too short to advance time at t = {tau:g} s", step)
-        self.true_head = h0 + math.copysign(min(w * (following - tau), abs(angle)), angle)
-        k = 0
-        while (start := tau + k * step) < following:
-            self._append(
-                start, h0 + math.copysign(min(w * (k + 0.5) * step, abs(angle)), angle), speed
-            )
-            k += 1
 
     def extend(self, t_need: float) -> None:
         """Generate every leg that starts at or before ``t_need``."""

@@ -98,12 +98,13 @@ def test_the_turn_rate_is_bounded_and_every_turn_is_completed_or_cut():
 @pytest.mark.parametrize("w", [5e-324, 1e-310, 1e-300])
 def test_a_turn_too_slow_to_count_its_legs_is_a_near_straight_path(w):
     """|D| / (max_turn_rate arc_step) overflows or divides by zero (a numeric
-    sweep of session 39: ZeroDivisionError, OverflowError): the legs of
-    arc_step turn by max_turn_rate per second, at most the turn's angle."""
+    sweep of session 39: ZeroDivisionError, OverflowError): the turn outlasts
+    the game, flown as legs of arc_step on a course that does not turn."""
     m = _m(3, rate=1.0, turn_sd=1.0, max_turn_rate=w, arc_step=0.25)
     starts, h, v = _headings(m, 5.0)
     assert len(starts) > 10 and np.all(np.isfinite(h)) and np.allclose(v, 1.0)
-    assert np.all(np.abs(h - h[0]) <= w * 5.0 + 1e-300)  # not turned (heading 0 at t0)
+    assert np.all(np.diff(starts) <= 0.25 + 1e-12)  # legs of at most arc_step
+    assert np.all(np.abs(h - h[0]) <= 1e-15)  # not turned (heading 0 at t0)
     assert np.all(np.isfinite(m.position(5.0)))
 
 
